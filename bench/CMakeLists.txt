@@ -1,0 +1,1 @@
+# Benchmarks: speed of the library's kernels, FQI and the daemons, printed beside references.

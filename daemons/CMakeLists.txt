@@ -1,0 +1,1 @@
+# Daemons: long-running LCM processes (render, camera, agent, trainer).

@@ -1,0 +1,68 @@
+/* dfq_alloc.c: aligned allocation with an injectable failure, for allocation-failure tests. */
+#include "dfq_alloc.h"
+
+#include <stdatomic.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define DFQ_ALIGNMENT 64
+
+static atomic_long fail_countdown; /* 0: never fail; k > 0: the k-th call from now fails */
+static atomic_long live_blocks;
+
+void dfq_alloc_fail_after(long n)
+{
+    atomic_store(&fail_countdown, n > 0 ? n : 0);
+}
+
+long dfq_alloc_live(void)
+{
+    return atomic_load(&live_blocks);
+}
+
+static int injected_failure(void)
+{
+    long k = atomic_load(&fail_countdown);
+    while (k > 0) {
+        if (k == 1)
+            return 1; /* stays at 1: every later allocation fails too */
+        if (atomic_compare_exchange_weak(&fail_countdown, &k, k - 1))
+            return 0;
+    }
+    return 0;
+}
+
+void *dfq_alloc(size_t bytes)
+{
+    if (injected_failure())
+        return NULL;
+    size_t rounded = (bytes + DFQ_ALIGNMENT - 1) / DFQ_ALIGNMENT * DFQ_ALIGNMENT;
+    if (rounded < bytes)
+        return NULL;
+    if (rounded == 0)
+        rounded = DFQ_ALIGNMENT;
+    void *ptr = aligned_alloc(DFQ_ALIGNMENT, rounded);
+    if (ptr)
+        atomic_fetch_add(&live_blocks, 1);
+    return ptr;
+}
+
+void *dfq_calloc(size_t count, size_t size)
+{
+    if (size != 0 && count > SIZE_MAX / size)
+        return NULL;
+    size_t bytes = count * size;
+    unsigned char *ptr = dfq_alloc(bytes);
+    if (ptr)
+        memset(ptr, 0, bytes);
+    return ptr;
+}
+
+void dfq_free(void *ptr)
+{
+    if (!ptr)
+        return;
+    atomic_fetch_sub(&live_blocks, 1);
+    free(ptr);
+}

@@ -1,0 +1,26 @@
+# Every test of the project, registered with ctest. Labels: `unit` (Check unit tests),
+# `integration` (daemons over LCM in a private network namespace), `slow` (excluded from
+# the default run: ctest -LE slow).
+pkg_check_modules(CHECK REQUIRED IMPORTED_TARGET check)
+
+# dfq_add_test(NAME SOURCES file... [LIBS lib...] [LABELS label...] [TIMEOUT seconds])
+function(dfq_add_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/dfq_check.c)
+  target_link_libraries(${name} PRIVATE dfq PkgConfig::CHECK ${T_LIBS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE DFQ_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  add_test(NAME ${name} COMMAND ${name})
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  # CK_FORK=no keeps sanitizer and leak reports inside the test's own process.
+  set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+                       ENVIRONMENT "CK_FORK=no")
+endfunction()
+
+dfq_add_test(test_error SOURCES test_error.c)
+dfq_add_test(test_rng SOURCES test_rng.c)

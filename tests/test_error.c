@@ -1,0 +1,71 @@
+/* test_error.c: every error code has a distinct message and name; unknown codes are handled;
+ * the replaceable allocator fails exactly when told to and counts live blocks. */
+#include "dfq_check.h"
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dfq_alloc.h"
+#include "dfq_error.h"
+
+static const int all_codes[] = {
+#define CODE(name, value, message) name,
+    DFQ_ERROR_TABLE(CODE)
+#undef CODE
+};
+
+START_TEST(messages_are_distinct)
+{
+    size_t n = sizeof all_codes / sizeof all_codes[0];
+    ck_assert_uint_ge(n, 10);
+    for (size_t i = 0; i < n; i++) {
+        ck_assert_int_le(all_codes[i], 0);
+        ck_assert_str_ne(dfq_strerror(all_codes[i]), "unknown error");
+        for (size_t j = 0; j < i; j++) {
+            ck_assert_int_ne(all_codes[i], all_codes[j]);
+            ck_assert_str_ne(dfq_strerror(all_codes[i]), dfq_strerror(all_codes[j]));
+        }
+    }
+    ck_assert_str_eq(dfq_strerror(DFQ_ERR_NOMEM), "out of memory");
+    ck_assert_str_eq(dfq_error_name(DFQ_ERR_CHECKSUM), "DFQ_ERR_CHECKSUM");
+    ck_assert_str_eq(dfq_strerror(-12345), "unknown error");
+    ck_assert_str_eq(dfq_error_name(42), "DFQ_ERR_UNKNOWN");
+}
+END_TEST
+
+START_TEST(allocator_fails_on_request)
+{
+    long live = dfq_alloc_live();
+    void *a = dfq_alloc(100);
+    ck_assert_ptr_nonnull(a);
+    ck_assert_uint_eq((uintptr_t)a % 64, 0);
+    ck_assert_int_eq(dfq_alloc_live(), live + 1);
+    dfq_alloc_fail_after(2);
+    void *b = dfq_alloc(10);
+    ck_assert_ptr_nonnull(b);
+    ck_assert_ptr_null(dfq_alloc(10));
+    ck_assert_ptr_null(dfq_calloc(3, 4));
+    dfq_alloc_fail_after(0);
+    unsigned char *c = dfq_calloc(5, 7);
+    ck_assert_ptr_nonnull(c);
+    for (int i = 0; i < 35; i++)
+        ck_assert_uint_eq(c[i], 0);
+    ck_assert_ptr_null(dfq_calloc(SIZE_MAX / 2, 4));
+    dfq_free(a);
+    dfq_free(b);
+    dfq_free(c);
+    dfq_free(NULL);
+    ck_assert_int_eq(dfq_alloc_live(), live);
+}
+END_TEST
+
+Suite *dfq_test_suite(void)
+{
+    Suite *s = suite_create("error");
+    TCase *tc = tcase_create("core");
+    tcase_add_test(tc, messages_are_distinct);
+    tcase_add_test(tc, allocator_fails_on_request);
+    tcase_set_timeout(tc, 120);
+    suite_add_tcase(s, tc);
+    return s;
+}

@@ -1,0 +1,1 @@
+# Command-line tools: experiments, data sets, training, evaluation and plots.
