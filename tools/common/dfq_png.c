@@ -23,7 +23,7 @@ int dfq_png_write(const char *path, const uint8_t *pixels, int width, int height
     }
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
     png_infop info = png ? png_create_info_struct(png) : NULL;
-    int ok = 0;
+    volatile int ok = 0; /* survives a longjmp from libpng */
     if (png && info && !setjmp(png_jmpbuf(png))) {
         png_init_io(png, f);
         png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, 8,
