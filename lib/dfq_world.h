@@ -54,7 +54,8 @@ void dfq_world_cell_of(dfq_state s, int *col, int *row);
 int dfq_world_in_goal(dfq_state s);
 
 /* One move. Returns the next state; *reward = -1; *terminal = 1 if the next state is in
- * the goal. An action outside 0..3 returns s unchanged with *reward = 0, *terminal = 0. */
+ * the goal. An action outside 0..3 returns s unchanged with *reward = 0, *terminal = 0.
+ * A state already in the goal is absorbing: it stays, *reward = 0, *terminal = 1. */
 dfq_state dfq_world_step(dfq_state s, int action, double *reward, int *terminal);
 
 /* A uniformly random position inside a uniformly chosen free non-goal cell. */
@@ -75,5 +76,22 @@ int dfq_world_render(dfq_state s, int width, int height, int pixels_per_metre, f
 void dfq_world_add_noise(float *pixels, size_t n, double sigma, dfq_rng *rng);
 /* 8-bit grey: byte = floor(255 * v + 0.5) of v clipped to [0, 1]. */
 void dfq_world_quantize(const float *pixels, size_t n, uint8_t *bytes);
+
+/* An episode of at most DFQ_WORLD_MAX_STEPS steps. `terminal` is set when a step enters
+ * the goal; `timeout` when the cap is reached outside the goal (not a terminal state:
+ * learners must bootstrap through it). `steps` counts the steps taken. */
+typedef struct dfq_world_episode {
+    dfq_state state;
+    int steps;
+    int terminal;
+    int timeout;
+} dfq_world_episode;
+
+/* Starts an episode at s (s must lie in a free cell; a goal start is terminal at once). */
+void dfq_world_episode_begin(dfq_world_episode *ep, dfq_state s);
+/* One step of the episode: moves, sets *reward, updates steps/terminal/timeout.
+ * Returns 0, DFQ_ERR_INVALID for an action outside 0..3 (nothing changes), or
+ * DFQ_ERR_STATE if the episode has already ended (terminal or timeout). */
+int dfq_world_episode_step(dfq_world_episode *ep, int action, double *reward);
 
 #endif

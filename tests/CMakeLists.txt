@@ -24,3 +24,4 @@ endfunction()
 
 dfq_add_test(test_error SOURCES test_error.c)
 dfq_add_test(test_rng SOURCES test_rng.c)
+dfq_add_test(test_world SOURCES test_world.c)
