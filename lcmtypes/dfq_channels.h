@@ -1,0 +1,14 @@
+/* dfq_channels.h: the LCM channel names of the system, defined once. One message type per
+ * channel (the type is named beside each); every daemon and tool uses these macros. */
+#ifndef DFQ_CHANNELS_H
+#define DFQ_CHANNELS_H
+
+#define DFQ_CHANNEL_OBSERVATION "DFQ_OBSERVATION"         /* dfq_observation_t */
+#define DFQ_CHANNEL_ACTION "DFQ_ACTION"                   /* dfq_action_t */
+#define DFQ_CHANNEL_EPISODE_CONTROL "DFQ_EPISODE_CONTROL" /* dfq_episode_control_t */
+#define DFQ_CHANNEL_TRANSITION "DFQ_TRANSITION"           /* dfq_transition_t */
+#define DFQ_CHANNEL_MODEL "DFQ_MODEL"                     /* dfq_model_t */
+#define DFQ_CHANNEL_STATUS "DFQ_STATUS"                   /* dfq_status_t */
+#define DFQ_CHANNEL_STATUS_REQUEST "DFQ_STATUS_REQUEST"   /* dfq_status_request_t */
+
+#endif
