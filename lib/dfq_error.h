@@ -22,7 +22,9 @@
     X(DFQ_ERR_THREAD, -11, "could not start a worker thread")                           \
     X(DFQ_ERR_STATE, -12, "operation not valid in the object's current state")          \
     X(DFQ_ERR_NOT_CONVERGED, -13, "iteration cap reached before convergence")          \
-    X(DFQ_ERR_EMPTY, -14, "no data: the operation needs at least one sample")
+    X(DFQ_ERR_EMPTY, -14, "no data: the operation needs at least one sample")          \
+    X(DFQ_ERR_RENDER, -15, "off-screen rendering (OSMesa/OpenGL) failed")              \
+    X(DFQ_ERR_LCM, -16, "LCM communication failed")
 
 enum dfq_error {
 #define DFQ_ERROR_ENUM(name, value, message) name = value,
