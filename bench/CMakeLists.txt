@@ -1,1 +1,7 @@
 # Benchmarks: speed of the library's kernels, FQI and the daemons, printed beside references.
+
+# dfq-bench-render: the render daemon's action -> observation round-trip rate over LCM.
+if(TARGET dfq_lcmtypes)
+  add_executable(dfq-bench-render bench_render.c)
+  target_link_libraries(dfq-bench-render PRIVATE dfq dfq_lcmtypes)
+endif()

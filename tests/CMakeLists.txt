@@ -3,14 +3,19 @@
 # the default run: ctest -LE slow).
 pkg_check_modules(CHECK REQUIRED IMPORTED_TARGET check)
 
-# dfq_add_test(NAME SOURCES file... [LIBS lib...] [LABELS label...] [TIMEOUT seconds])
+# dfq_add_test(NAME SOURCES file... [LIBS lib...] [LABELS label...] [TIMEOUT seconds] [NETNS])
+# NETNS runs the test inside a private network namespace (tools/dfq-netns), for LCM.
 function(dfq_add_test name)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "NETNS" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/dfq_check.c)
   target_link_libraries(${name} PRIVATE dfq PkgConfig::CHECK ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE DFQ_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
-  add_test(NAME ${name} COMMAND ${name})
+  if(T_NETNS)
+    add_test(NAME ${name} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns $<TARGET_FILE:${name}>)
+  else()
+    add_test(NAME ${name} COMMAND ${name})
+  endif()
   if(NOT T_LABELS)
     set(T_LABELS unit)
   endif()
@@ -27,3 +32,12 @@ dfq_add_test(test_rng SOURCES test_rng.c)
 dfq_add_test(test_world SOURCES test_world.c)
 dfq_add_test(test_crc32 SOURCES test_crc32.c)
 dfq_add_test(test_rprop SOURCES test_rprop.c)
+if(TARGET dfq_daemon_common)
+  dfq_add_test(test_gl_render SOURCES test_gl_render.c LIBS dfq_daemon_common)
+  dfq_add_test(test_obslog SOURCES test_obslog.c LIBS dfq_daemon_common)
+  # The round-trip rate of issue 4 (target 3000 steps/s), with a margin for a loaded machine.
+  add_test(NAME bench_render_rate
+           COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns $<TARGET_FILE:dfq-bench-render>
+                   --render $<TARGET_FILE:dfq-render> --steps 5000 --min-rate 2000)
+  set_tests_properties(bench_render_rate PROPERTIES LABELS "integration;bench" TIMEOUT 120)
+endif()

@@ -6,3 +6,9 @@ file(GLOB DFQ_TOOLING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/comm
 add_library(dfq_tooling STATIC ${DFQ_TOOLING_SOURCES})
 target_include_directories(dfq_tooling PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_tooling PUBLIC dfq PkgConfig::PNG m)
+
+# dfq-dataset: perfect sampling of noisy observations into an LCM log (issue 4).
+if(TARGET dfq_daemon_common)
+  add_executable(dfq-dataset dfq_dataset.c)
+  target_link_libraries(dfq-dataset PRIVATE dfq_daemon_common dfq_tooling)
+endif()

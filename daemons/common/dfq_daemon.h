@@ -1,0 +1,67 @@
+/* dfq_daemon.h: the small pieces every DFQ daemon shares: a stop flag set by SIGINT and
+ * SIGTERM, the time in microseconds, a loop over lcm_handle_timeout with a periodic tick,
+ * screening of received raw messages (size limit, type fingerprint) and the counters that
+ * fill a dfq_status_t. */
+#ifndef DFQ_DAEMON_H
+#define DFQ_DAEMON_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include <lcm/lcm.h>
+
+#include "lcmtypes/dfq_status_t.h"
+
+/* Microseconds since the Unix epoch (CLOCK_REALTIME), the `utime` of every message. */
+int64_t dfq_daemon_utime_now(void);
+/* Microseconds of a monotonic clock, for intervals. */
+int64_t dfq_daemon_monotonic_us(void);
+
+/* Installs SIGINT and SIGTERM handlers that only set the stop flag (and ignores SIGPIPE).
+ * Returns 0 or -1 (errno set). */
+int dfq_daemon_install_signals(void);
+/* 1 once SIGINT/SIGTERM arrived or dfq_daemon_request_stop() was called. */
+int dfq_daemon_stop_requested(void);
+void dfq_daemon_request_stop(void);
+
+/* Called about every tick_us microseconds from dfq_daemon_run(); a non-zero return stops
+ * the loop and becomes run's return value. */
+typedef int (*dfq_daemon_tick_fn)(void *user);
+
+/* Handles LCM messages until the stop flag is set, calling tick (may be NULL) every
+ * tick_us microseconds (and once at the start). Returns 0 after a stop request, the tick's
+ * non-zero value, or DFQ_ERR_LCM if lcm_handle_timeout fails. */
+int dfq_daemon_run(lcm_t *lcm, int64_t tick_us, dfq_daemon_tick_fn tick, void *user);
+
+/* Counters of one daemon; they map one to one onto dfq_status_t. */
+typedef struct dfq_daemon_counters {
+    int64_t start_us;   /* dfq_daemon_monotonic_us() at start */
+    int64_t received, published;
+    int64_t dropped_malformed, dropped_oversized, dropped_out_of_sequence, unknown;
+} dfq_daemon_counters;
+
+void dfq_daemon_counters_init(dfq_daemon_counters *c);
+
+/* The verdict on a raw message before it is decoded. */
+typedef enum dfq_daemon_screen {
+    DFQ_SCREEN_OK = 0,
+    DFQ_SCREEN_OVERSIZED, /* more than max_bytes: counted in dropped_oversized */
+    DFQ_SCREEN_UNKNOWN,   /* shorter than a fingerprint or another type's: counted in unknown */
+} dfq_daemon_screen;
+
+/* Counts the message as received and screens it: size first, then the 8-byte big-endian
+ * LCM fingerprint against `hash` (the type's __dfq_X_t_get_hash()). Counts the drops. */
+dfq_daemon_screen dfq_daemon_screen_message(dfq_daemon_counters *c, const lcm_recv_buf_t *rbuf,
+                                            size_t max_bytes, int64_t hash);
+
+/* Fills msg from the counters; `daemon` and `detail` are borrowed (not copied) and must
+ * outlive the message's use. `episode`/`step` are the daemon's current position. */
+void dfq_daemon_fill_status(const dfq_daemon_counters *c, const char *daemon, const char *detail,
+                            int64_t episode, int32_t step, dfq_status_t *msg);
+
+/* Rate-limited logging to stderr ("dfq-NAME: message"): the first 20 reports of a kind,
+ * then every 1000th; `count` is the running count of that kind. */
+void dfq_daemon_log_drop(const char *daemon, int64_t count, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+#endif

@@ -1,0 +1,162 @@
+/* dfq_obslog.c: reading and writing LCM event logs of dfq_observation_t (dfq_obslog.h). */
+#include "dfq_obslog.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <lcm/eventlog.h>
+
+#include "dfq_channels.h"
+#include "dfq_error.h"
+
+struct dfq_obslog_writer {
+    lcm_eventlog_t *log;
+    int failed;
+};
+
+static int grow(dfq_obslog *out, size_t *cap, size_t image_bytes)
+{
+    size_t ncap = *cap ? 2 * *cap : 256;
+    uint8_t *p = realloc(out->pixels, ncap * image_bytes);
+    if (!p)
+        return DFQ_ERR_NOMEM;
+    out->pixels = p;
+    double *s = realloc(out->states, ncap * 2 * sizeof(double));
+    if (!s)
+        return DFQ_ERR_NOMEM;
+    out->states = s;
+    *cap = ncap;
+    return 0;
+}
+
+int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out)
+{
+    memset(out, 0, sizeof *out);
+    if (!channel)
+        channel = DFQ_CHANNEL_OBSERVATION;
+    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
+    if (!log)
+        return DFQ_ERR_IO;
+    size_t cap = 0, image_bytes = 0;
+    int rc = 0;
+    lcm_eventlog_event_t *ev;
+    while (rc == 0 && (ev = lcm_eventlog_read_next_event(log)) != NULL) {
+        if (strcmp(ev->channel, channel) != 0) {
+            lcm_eventlog_free_event(ev);
+            continue;
+        }
+        dfq_observation_t msg;
+        if (dfq_observation_t_decode(ev->data, 0, ev->datalen, &msg) < 0) {
+            out->malformed++;
+            lcm_eventlog_free_event(ev);
+            continue;
+        }
+        int ok = msg.width > 0 && msg.height > 0 &&
+                 msg.width <= DFQ_OBSERVATION_T_MAX_SIDE && msg.height <= DFQ_OBSERVATION_T_MAX_SIDE &&
+                 (int64_t)msg.width * msg.height == msg.num_pixels;
+        if (ok && out->count == 0) {
+            out->width = msg.width;
+            out->height = msg.height;
+            image_bytes = (size_t)msg.num_pixels;
+        }
+        ok = ok && msg.width == out->width && msg.height == out->height;
+        if (!ok) {
+            out->malformed++;
+        } else {
+            if (out->count == cap)
+                rc = grow(out, &cap, image_bytes);
+            if (rc == 0) {
+                memcpy(out->pixels + out->count * image_bytes, msg.pixels, image_bytes);
+                out->states[2 * out->count] = msg.has_true_state ? msg.true_x : NAN;
+                out->states[2 * out->count + 1] = msg.has_true_state ? msg.true_y : NAN;
+                out->count++;
+            }
+        }
+        dfq_observation_t_decode_cleanup(&msg);
+        lcm_eventlog_free_event(ev);
+    }
+    lcm_eventlog_destroy(log);
+    if (rc == 0 && out->count == 0)
+        rc = DFQ_ERR_EMPTY;
+    if (rc) {
+        size_t malformed = out->malformed;
+        dfq_obslog_free(out);
+        out->malformed = malformed;
+    }
+    return rc;
+}
+
+void dfq_obslog_free(dfq_obslog *log)
+{
+    if (!log)
+        return;
+    free(log->pixels);
+    free(log->states);
+    memset(log, 0, sizeof *log);
+}
+
+int dfq_obslog_writer_open(const char *path, dfq_obslog_writer **out)
+{
+    *out = NULL;
+    dfq_obslog_writer *w = calloc(1, sizeof *w);
+    if (!w)
+        return DFQ_ERR_NOMEM;
+    w->log = lcm_eventlog_create(path, "w");
+    if (!w->log) {
+        free(w);
+        return DFQ_ERR_IO;
+    }
+    *out = w;
+    return 0;
+}
+
+int dfq_obslog_writer_write_raw(dfq_obslog_writer *w, const char *channel, int64_t timestamp,
+                                const void *data, int32_t size)
+{
+    lcm_eventlog_event_t ev;
+    memset(&ev, 0, sizeof ev);
+    ev.timestamp = timestamp;
+    ev.channel = (char *)channel;
+    ev.channellen = (int32_t)strlen(channel);
+    ev.data = (void *)data;
+    ev.datalen = size;
+    if (lcm_eventlog_write_event(w->log, &ev) != 0) {
+        w->failed = 1;
+        return DFQ_ERR_IO;
+    }
+    return 0;
+}
+
+int dfq_obslog_writer_write(dfq_obslog_writer *w, const char *channel,
+                            const dfq_observation_t *msg)
+{
+    if (!channel)
+        channel = DFQ_CHANNEL_OBSERVATION;
+    int size = dfq_observation_t_encoded_size(msg);
+    if (size <= 0)
+        return DFQ_ERR_MALFORMED;
+    void *buf = malloc((size_t)size);
+    if (!buf)
+        return DFQ_ERR_NOMEM;
+    int rc = 0;
+    if (dfq_observation_t_encode(buf, 0, size, msg) != size)
+        rc = DFQ_ERR_MALFORMED;
+    else
+        rc = dfq_obslog_writer_write_raw(w, channel, msg->utime, buf, size);
+    free(buf);
+    return rc;
+}
+
+int dfq_obslog_writer_close(dfq_obslog_writer *w)
+{
+    if (!w)
+        return 0;
+    int rc = w->failed ? DFQ_ERR_IO : 0;
+    if (fflush(w->log->f) != 0 || ferror(w->log->f))
+        rc = DFQ_ERR_IO;
+    lcm_eventlog_destroy(w->log);
+    free(w);
+    return rc;
+}

@@ -1,0 +1,45 @@
+/* dfq_obslog.h: LCM event logs of dfq_observation_t (the lcm_eventlog_* file format, so
+ * lcm-logplayer can replay them): the data-set tool writes them, the training tools and
+ * tests read them whole into memory. */
+#ifndef DFQ_OBSLOG_H
+#define DFQ_OBSLOG_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "lcmtypes/dfq_observation_t.h"
+
+typedef struct dfq_obslog {
+    size_t count;       /* observations read */
+    int width, height;  /* of every observation (the first one's; others are skipped) */
+    uint8_t *pixels;    /* count * width * height, image after image, row 0 at the top */
+    double *states;     /* count * 2: true (x, y), evaluation only; NaN where not known */
+    size_t malformed;   /* events on the channel that were skipped: undecodable, an
+                           inconsistent size, or another image size than the first */
+} dfq_obslog;
+
+/* Reads every observation on `channel` (NULL: DFQ_CHANNEL_OBSERVATION) of the LCM log at
+ * path; events on other channels are ignored. Returns 0, DFQ_ERR_IO if the file cannot be
+ * opened, DFQ_ERR_EMPTY if it holds no valid observation, or DFQ_ERR_NOMEM. *out is
+ * always initialised, also on failure, so dfq_obslog_free(out) is always safe. */
+int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out);
+/* Frees the arrays of a log filled by dfq_obslog_read and zeroes it; NULL is allowed. */
+void dfq_obslog_free(dfq_obslog *log);
+
+typedef struct dfq_obslog_writer dfq_obslog_writer;
+
+/* Creates (truncates) an LCM log at path for writing. Returns 0 and *out, DFQ_ERR_IO or
+ * DFQ_ERR_NOMEM (then *out is NULL). */
+int dfq_obslog_writer_open(const char *path, dfq_obslog_writer **out);
+/* Appends msg on channel (NULL: DFQ_CHANNEL_OBSERVATION), timestamped with msg->utime.
+ * Returns 0, DFQ_ERR_MALFORMED if msg cannot be encoded, DFQ_ERR_NOMEM or DFQ_ERR_IO. */
+int dfq_obslog_writer_write(dfq_obslog_writer *w, const char *channel,
+                            const dfq_observation_t *msg);
+/* Appends an already encoded event as is (tests use it to plant bad events). */
+int dfq_obslog_writer_write_raw(dfq_obslog_writer *w, const char *channel, int64_t timestamp,
+                                const void *data, int32_t size);
+/* Flushes, closes and frees the writer; returns 0 or DFQ_ERR_IO if the data did not reach
+ * the file. NULL is allowed (returns 0). */
+int dfq_obslog_writer_close(dfq_obslog_writer *w);
+
+#endif

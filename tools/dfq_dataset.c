@@ -1,0 +1,253 @@
+/* dfq_dataset.c: dfq-dataset, "perfect sampling" of the paper's section V-A: N noisy images
+ * with the agent's position spread evenly over all free positions, written as an LCM log of
+ * observation_t on DFQ_OBSERVATION (replayable with lcm-logplayer, readable with
+ * dfq_obslog_read), optionally with PNGs of a few observations, noisy and noise-free.
+ *
+ * How positions are spread: a position is an agent pixel (px, py), py counted from the
+ * bottom, whose centre lies in a free cell (not a wall, inside the world; the goal cell
+ * included). At 30 x 30 and 5 px/m there are 900 - 125 = 775 of them (the paper's count).
+ * They are numbered row by row from the bottom, left to right; image i (0-based) shows the
+ * agent at position i mod P, at the pixel's centre ((px + 0.5) / ppm, (py + 0.5) / ppm).
+ * So every block of P consecutive images holds each position once; the paper's 6200 = 8 x
+ * 775 gives 4 of each position in images 0..3099 (training) and 4 in 3100..6199 (testing).
+ *
+ * Noise: the seed seeds a dfq_rng `base`; the noise is drawn from dfq_rng_split(&base, 2)
+ * (as dfq-render does), one dfq_rng_normal per pixel, image after image.
+ */
+#include <errno.h>
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+#include "dfq_channels.h"
+#include "dfq_error.h"
+#include "dfq_gl_render.h"
+#include "dfq_obslog.h"
+#include "dfq_png.h"
+#include "dfq_world.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: dfq-dataset --out FILE.lcmlog [options]\n"
+            "Perfect sampling (paper section V-A): N noisy images, the agent's position spread\n"
+            "evenly over every free pixel position (775 at 30x30), as an LCM log of\n"
+            "observations on " DFQ_CHANNEL_OBSERVATION ". Image i shows position i mod P.\n\n"
+            "  --out FILE        the LCM log to write (required)\n"
+            "  --count N         number of images (default 6200: 3100 training + 3100 testing)\n"
+            "  --noise SIGMA     sensor noise standard deviation, 0..10 (default 0.1)\n"
+            "  --seed S          noise seed (default 1)\n"
+            "  --width W --height H --ppm P   image geometry (default 30 30 5)\n"
+            "  --png-dir DIR     also write PNGs of a few observations, noisy and noise-free\n"
+            "  --png-count K     how many observations get PNGs (default 6, spread over the set)\n"
+            "  --png-scale S     enlarge the PNGs S times, nearest neighbour (default 8)\n"
+            "  --help            this text\n");
+}
+
+static int bad(const char *opt, const char *val)
+{
+    fprintf(stderr, "dfq-dataset: bad %s '%s' (try --help)\n", opt, val ? val : "");
+    return 2;
+}
+
+static int to_long(const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno || end == s || *end || v < lo || v > hi)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+/* Writes a width x height grey image enlarged `scale` times. */
+static int write_png(const char *path, const uint8_t *px, int w, int h, int scale)
+{
+    uint8_t *big = malloc((size_t)w * scale * (size_t)h * scale);
+    if (!big)
+        return -1;
+    for (int y = 0; y < h * scale; y++)
+        for (int x = 0; x < w * scale; x++)
+            big[(size_t)y * w * scale + x] = px[(size_t)(y / scale) * w + x / scale];
+    int rc = dfq_png_write(path, big, w * scale, h * scale, 1);
+    free(big);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    const char *out = NULL, *png_dir = NULL;
+    long count = 6200, width = 30, height = 30, ppm = 5, png_count = 6, png_scale = 8;
+    double sigma = 0.1;
+    uint64_t seed = 1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            return 0;
+        }
+        const char *v = i + 1 < argc ? argv[++i] : NULL;
+        if (!v)
+            return bad(a, "(missing value)");
+        char *end;
+        if (!strcmp(a, "--out"))
+            out = v;
+        else if (!strcmp(a, "--png-dir"))
+            png_dir = v;
+        else if (!strcmp(a, "--count")) {
+            if (to_long(v, 1, 100000000, &count))
+                return bad(a, v);
+        } else if (!strcmp(a, "--width")) {
+            if (to_long(v, 1, DFQ_GL_RENDER_MAX_SIDE, &width))
+                return bad(a, v);
+        } else if (!strcmp(a, "--height")) {
+            if (to_long(v, 1, DFQ_GL_RENDER_MAX_SIDE, &height))
+                return bad(a, v);
+        } else if (!strcmp(a, "--ppm")) {
+            if (to_long(v, 1, 1000, &ppm))
+                return bad(a, v);
+        } else if (!strcmp(a, "--png-count")) {
+            if (to_long(v, 1, 1000, &png_count))
+                return bad(a, v);
+        } else if (!strcmp(a, "--png-scale")) {
+            if (to_long(v, 1, 64, &png_scale))
+                return bad(a, v);
+        } else if (!strcmp(a, "--noise")) {
+            errno = 0;
+            sigma = strtod(v, &end);
+            if (errno || end == v || *end || !(sigma >= 0.0 && sigma <= 10.0))
+                return bad(a, v);
+        } else if (!strcmp(a, "--seed")) {
+            errno = 0;
+            unsigned long long s = strtoull(v, &end, 0);
+            if (errno || end == v || *end || *v == '-')
+                return bad(a, v);
+            seed = (uint64_t)s;
+        } else {
+            return bad("option", a);
+        }
+    }
+    if (!out) {
+        fprintf(stderr, "dfq-dataset: --out FILE is required (try --help)\n");
+        return 2;
+    }
+
+    /* the free positions, bottom row first */
+    size_t npos = 0;
+    int *pos = malloc(sizeof(int) * 2 * (size_t)width * (size_t)height);
+    if (!pos) {
+        fprintf(stderr, "dfq-dataset: out of memory\n");
+        return 1;
+    }
+    for (int py = 0; py < height; py++)
+        for (int px = 0; px < width; px++)
+            if (dfq_world_cell_is_free(px / (int)ppm, py / (int)ppm)) {
+                pos[2 * npos] = px;
+                pos[2 * npos + 1] = py;
+                npos++;
+            }
+    if (npos == 0) {
+        fprintf(stderr, "dfq-dataset: no free agent position in a %ldx%ld image at %ld px/m\n", width,
+                height, ppm);
+        free(pos);
+        return 2;
+    }
+
+    dfq_gl_render *gl = NULL;
+    int rc = dfq_gl_render_create((int)width, (int)height, (int)ppm, &gl);
+    if (rc) {
+        fprintf(stderr, "dfq-dataset: cannot create the renderer: %s\n", dfq_strerror(rc));
+        free(pos);
+        return 1;
+    }
+    dfq_obslog_writer *w = NULL;
+    rc = dfq_obslog_writer_open(out, &w);
+    if (rc) {
+        fprintf(stderr, "dfq-dataset: cannot write %s: %s\n", out, strerror(errno));
+        dfq_gl_render_destroy(gl);
+        free(pos);
+        return 1;
+    }
+    if (png_dir && mkdir(png_dir, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "dfq-dataset: cannot create %s: %s\n", png_dir, strerror(errno));
+        png_dir = NULL;
+        rc = 1;
+    }
+    dfq_rng base, noise;
+    dfq_rng_seed(&base, seed);
+    noise = dfq_rng_split(&base, 2);
+    size_t n = (size_t)width * (size_t)height;
+    uint8_t *bytes = malloc(n), *clean = malloc(n);
+    if (!bytes || !clean) {
+        fprintf(stderr, "dfq-dataset: out of memory\n");
+        rc = 1;
+        goto done;
+    }
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    int64_t utime0 = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+    long png_step = count / png_count > 0 ? count / png_count : 1;
+    /* PNGs for images 0, step, 2 step ...: positions spread over the maze */
+    for (long i = 0; i < count && rc == 0; i++) {
+        size_t p = (size_t)i % npos;
+        dfq_state s = {(pos[2 * p] + 0.5) / (double)ppm, (pos[2 * p + 1] + 0.5) / (double)ppm};
+        int e = dfq_gl_render_observe(gl, s, sigma, &noise, bytes);
+        if (e) {
+            fprintf(stderr, "dfq-dataset: rendering failed: %s\n", dfq_strerror(e));
+            rc = 1;
+            break;
+        }
+        dfq_observation_t m;
+        memset(&m, 0, sizeof m);
+        m.utime = utime0 + (int64_t)i * 1000; /* lcm-logplayer replays 1000 images/s */
+        m.episode = i + 1;
+        m.step = 0;
+        m.last_action = -1;
+        m.terminal = dfq_world_in_goal(s);
+        m.width = (int32_t)width;
+        m.height = (int32_t)height;
+        m.num_pixels = (int32_t)n;
+        m.pixels = bytes;
+        m.noise_sigma = sigma;
+        m.pixels_per_metre = (int32_t)ppm;
+        m.has_true_state = 1;
+        m.true_x = s.x;
+        m.true_y = s.y;
+        e = dfq_obslog_writer_write(w, NULL, &m);
+        if (e) {
+            fprintf(stderr, "dfq-dataset: writing %s failed: %s\n", out, dfq_strerror(e));
+            rc = 1;
+            break;
+        }
+        if (png_dir && i % png_step == 0 && i / png_step < png_count) {
+            char path[4096];
+            dfq_gl_render_observe(gl, s, 0.0, NULL, clean);
+            snprintf(path, sizeof path, "%s/obs_%05ld_noisy.png", png_dir, i);
+            int pe = write_png(path, bytes, (int)width, (int)height, (int)png_scale);
+            snprintf(path, sizeof path, "%s/obs_%05ld_clean.png", png_dir, i);
+            pe |= write_png(path, clean, (int)width, (int)height, (int)png_scale);
+            if (pe) {
+                fprintf(stderr, "dfq-dataset: cannot write PNGs into %s\n", png_dir);
+                rc = 1;
+            }
+        }
+    }
+done:
+    if (dfq_obslog_writer_close(w) != 0 && rc == 0) {
+        fprintf(stderr, "dfq-dataset: writing %s failed\n", out);
+        rc = 1;
+    }
+    if (rc == 0)
+        fprintf(stderr,
+                "dfq-dataset: wrote %ld observations (%zu free positions, %.2f images each) to %s\n",
+                count, npos, (double)count / (double)npos, out);
+    free(bytes);
+    free(clean);
+    free(pos);
+    dfq_gl_render_destroy(gl);
+    return rc;
+}
