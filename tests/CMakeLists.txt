@@ -29,6 +29,8 @@ endfunction()
 
 dfq_add_test(test_error SOURCES test_error.c)
 dfq_add_test(test_rng SOURCES test_rng.c)
+dfq_add_test(test_layer SOURCES test_layer.c ref_net.c)
+dfq_add_test(test_autoencoder SOURCES test_autoencoder.c ref_net.c)
 dfq_add_test(test_world SOURCES test_world.c)
 dfq_add_test(test_crc32 SOURCES test_crc32.c)
 dfq_add_test(test_rprop SOURCES test_rprop.c)

@@ -1,0 +1,290 @@
+/* dfq_layer.c: connection tables of dense, receptive-field and convolution layers, and the
+ * portable batched kernels (forward, backward, gradient) over feature-major activations. */
+#include "dfq_layer.h"
+
+#include <string.h>
+
+#include "dfq_alloc.h"
+#include "dfq_error.h"
+
+#define TILE DFQ_LAYER_TILE
+#define DOT_WIDTH 16 /* partial sums per dot product in the weight-gradient kernel */
+
+int dfq_layer_spec_check(const dfq_layer_spec *s)
+{
+    if (!s || s->in_w < 1 || s->in_h < 1 || s->out_w < 1 || s->out_h < 1)
+        return DFQ_ERR_INVALID;
+    if ((size_t)s->in_w * (size_t)s->in_h > (1u << 24) || (size_t)s->out_w * (size_t)s->out_h > (1u << 24))
+        return DFQ_ERR_INVALID;
+    switch (s->kind) {
+    case DFQ_LAYER_DENSE:
+        return s->window == 0 ? DFQ_OK : DFQ_ERR_INVALID;
+    case DFQ_LAYER_RECEPTIVE:
+    case DFQ_LAYER_CONV:
+        return (s->window >= 1 && s->window % 2 == 1 && s->window <= 255) ? DFQ_OK : DFQ_ERR_INVALID;
+    default:
+        return DFQ_ERR_INVALID;
+    }
+}
+
+/* Centre of output o's window: round(o (n_in - 1) / (n_out - 1)), halves rounded up. */
+static int window_centre(int o, int n_out, int n_in)
+{
+    if (n_out == 1)
+        return (n_in - 1) / 2;
+    long num = 2L * o * (n_in - 1) + (n_out - 1);
+    return (int)(num / (2L * (n_out - 1)));
+}
+
+void dfq_layer_window(int o, int n_out, int n_in, int window, int *lo, int *hi)
+{
+    int c = window_centre(o, n_out, n_in), r = window / 2;
+    *lo = c - r < 0 ? 0 : c - r;
+    *hi = c + r > n_in - 1 ? n_in - 1 : c + r;
+}
+
+void dfq_layer_release(dfq_layer *layer)
+{
+    if (!layer)
+        return;
+    dfq_free(layer->row_start);
+    dfq_free(layer->row_input);
+    dfq_free(layer->row_weight);
+    dfq_free(layer->col_start);
+    dfq_free(layer->col_output);
+    dfq_free(layer->col_weight);
+    memset(layer, 0, sizeof *layer);
+}
+
+/* Number of connections of a checked spec (overflow-safe for checked sizes). */
+static size_t count_connections(const dfq_layer_spec *s, size_t n_in, size_t n_out)
+{
+    if (s->kind == DFQ_LAYER_DENSE)
+        return n_in * n_out;
+    size_t total = 0;
+    for (int oy = 0; oy < s->out_h; oy++) {
+        int ylo, yhi;
+        dfq_layer_window(oy, s->out_h, s->in_h, s->window, &ylo, &yhi);
+        for (int ox = 0; ox < s->out_w; ox++) {
+            int xlo, xhi;
+            dfq_layer_window(ox, s->out_w, s->in_w, s->window, &xlo, &xhi);
+            total += (size_t)(yhi - ylo + 1) * (size_t)(xhi - xlo + 1);
+        }
+    }
+    return total;
+}
+
+/* Fills the CSR tables (row_*) in canonical order. */
+static void fill_rows(dfq_layer *L)
+{
+    const dfq_layer_spec *s = &L->spec;
+    size_t k = 0;
+    if (s->kind == DFQ_LAYER_DENSE) {
+        for (size_t o = 0; o < L->n_out; o++) {
+            L->row_start[o] = (uint32_t)k;
+            for (size_t i = 0; i < L->n_in; i++, k++) {
+                L->row_input[k] = (uint32_t)i;
+                L->row_weight[k] = (uint32_t)k;
+            }
+        }
+        L->row_start[L->n_out] = (uint32_t)k;
+        return;
+    }
+    int r = s->window / 2;
+    for (int oy = 0; oy < s->out_h; oy++) {
+        int ylo, yhi, cy = window_centre(oy, s->out_h, s->in_h);
+        dfq_layer_window(oy, s->out_h, s->in_h, s->window, &ylo, &yhi);
+        for (int ox = 0; ox < s->out_w; ox++) {
+            int xlo, xhi, cx = window_centre(ox, s->out_w, s->in_w);
+            dfq_layer_window(ox, s->out_w, s->in_w, s->window, &xlo, &xhi);
+            L->row_start[(size_t)oy * (size_t)s->out_w + (size_t)ox] = (uint32_t)k;
+            for (int iy = ylo; iy <= yhi; iy++)
+                for (int ix = xlo; ix <= xhi; ix++, k++) {
+                    L->row_input[k] = (uint32_t)(iy * s->in_w + ix);
+                    L->row_weight[k] = s->kind == DFQ_LAYER_CONV
+                                           ? (uint32_t)((iy - cy + r) * s->window + (ix - cx + r))
+                                           : (uint32_t)k;
+                }
+        }
+    }
+    L->row_start[L->n_out] = (uint32_t)k;
+}
+
+/* Builds the CSC tables (col_*) from the CSR ones; within an input, outputs ascend. */
+static void fill_columns(dfq_layer *L)
+{
+    memset(L->col_start, 0, (L->n_in + 1) * sizeof *L->col_start);
+    for (size_t k = 0; k < L->n_conn; k++)
+        L->col_start[L->row_input[k] + 1]++;
+    for (size_t i = 0; i < L->n_in; i++)
+        L->col_start[i + 1] += L->col_start[i];
+    for (size_t o = 0; o < L->n_out; o++)
+        for (uint32_t k = L->row_start[o]; k < L->row_start[o + 1]; k++) {
+            uint32_t slot = L->col_start[L->row_input[k]]++;
+            L->col_output[slot] = (uint32_t)o;
+            L->col_weight[slot] = L->row_weight[k];
+        }
+    for (size_t i = L->n_in; i > 0; i--) /* undo the shift left by the fill */
+        L->col_start[i] = L->col_start[i - 1];
+    L->col_start[0] = 0;
+}
+
+int dfq_layer_init(dfq_layer *L, const dfq_layer_spec *spec)
+{
+    memset(L, 0, sizeof *L);
+    int rc = dfq_layer_spec_check(spec);
+    if (rc)
+        return rc;
+    L->spec = *spec;
+    L->n_in = (size_t)spec->in_w * (size_t)spec->in_h;
+    L->n_out = (size_t)spec->out_w * (size_t)spec->out_h;
+    L->n_conn = count_connections(spec, L->n_in, L->n_out);
+    if (L->n_conn == 0 || L->n_conn >= UINT32_MAX)
+        return DFQ_ERR_INVALID;
+    L->n_weights = spec->kind == DFQ_LAYER_CONV ? (size_t)spec->window * (size_t)spec->window : L->n_conn;
+    L->row_start = dfq_alloc((L->n_out + 1) * sizeof *L->row_start);
+    L->row_input = dfq_alloc(L->n_conn * sizeof *L->row_input);
+    L->row_weight = dfq_alloc(L->n_conn * sizeof *L->row_weight);
+    L->col_start = dfq_alloc((L->n_in + 1) * sizeof *L->col_start);
+    L->col_output = dfq_alloc(L->n_conn * sizeof *L->col_output);
+    L->col_weight = dfq_alloc(L->n_conn * sizeof *L->col_weight);
+    if (!L->row_start || !L->row_input || !L->row_weight || !L->col_start || !L->col_output ||
+        !L->col_weight) {
+        dfq_layer_release(L);
+        return DFQ_ERR_NOMEM;
+    }
+    fill_rows(L);
+    fill_columns(L);
+    return DFQ_OK;
+}
+
+/* exp(x) for x in [-87, 87]: 2^n * p(r), r = x - n ln 2 in [-ln2/2, ln2/2], p the degree-6
+ * Taylor polynomial (relative error < 2e-7). Written so that compilers vectorise it. */
+static inline float exp_approx(float x)
+{
+    x = x < -87.0f ? -87.0f : (x > 87.0f ? 87.0f : x);
+    float n = (x * 1.44269504088896341f + 12582912.0f) - 12582912.0f; /* round(x / ln 2) */
+    float r = x - n * 0.693145751953125f;
+    r = r - n * 1.428606765330187e-06f;
+    float p = 1.0f / 720.0f;
+    p = p * r + 1.0f / 120.0f;
+    p = p * r + 1.0f / 24.0f;
+    p = p * r + 1.0f / 6.0f;
+    p = p * r + 0.5f;
+    p = p * r + 1.0f;
+    p = p * r + 1.0f;
+    int32_t bits = ((int32_t)n + 127) << 23;
+    float scale;
+    memcpy(&scale, &bits, sizeof scale);
+    return p * scale;
+}
+
+/* v[n] <- 1 / (1 + exp(-v[n])) */
+void dfq_sigmoid_inplace(float *restrict v, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        v[i] = 1.0f / (1.0f + exp_approx(-v[i]));
+}
+
+/* y[n_out][ld] = sigmoid(bias + W x), x[n_in][ld]; register tiles of TILE columns. */
+void dfq_layer_forward(const dfq_layer *L, const float *params, const float *restrict x,
+                       float *restrict y, size_t ld)
+{
+    const float *w = params, *bias = params + L->n_weights;
+    for (size_t o = 0; o < L->n_out; o++) {
+        float *restrict yo = y + o * ld;
+        const uint32_t k0 = L->row_start[o], k1 = L->row_start[o + 1];
+        for (size_t b0 = 0; b0 < ld; b0 += TILE) {
+            float acc[TILE];
+            for (int j = 0; j < TILE; j++)
+                acc[j] = bias[o];
+            for (uint32_t k = k0; k < k1; k++) {
+                const float wk = w[L->row_weight[k]];
+                const float *restrict xk = x + (size_t)L->row_input[k] * ld + b0;
+                for (int j = 0; j < TILE; j++)
+                    acc[j] += wk * xk[j];
+            }
+            memcpy(yo + b0, acc, sizeof acc);
+        }
+        dfq_sigmoid_inplace(yo, ld);
+    }
+}
+
+/* Adds sum_b d[b] * xk[b] over ld columns (ld a multiple of DOT_WIDTH) for four rows xk at once:
+ * out[0..3] += dot(d, x0..x3). Fixed summation order: DOT_WIDTH lanes, then lanes in order. */
+static void dot4_accumulate(const float *restrict d, const float *restrict x0,
+                            const float *restrict x1, const float *restrict x2,
+                            const float *restrict x3, size_t ld, float out[4])
+{
+    float a0[DOT_WIDTH] = {0}, a1[DOT_WIDTH] = {0}, a2[DOT_WIDTH] = {0}, a3[DOT_WIDTH] = {0};
+    for (size_t b = 0; b < ld; b += DOT_WIDTH)
+        for (int j = 0; j < DOT_WIDTH; j++) {
+            a0[j] += d[b + j] * x0[b + j];
+            a1[j] += d[b + j] * x1[b + j];
+            a2[j] += d[b + j] * x2[b + j];
+            a3[j] += d[b + j] * x3[b + j];
+        }
+    float s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    for (int j = 0; j < DOT_WIDTH; j++) {
+        s0 += a0[j];
+        s1 += a1[j];
+        s2 += a2[j];
+        s3 += a3[j];
+    }
+    out[0] += s0;
+    out[1] += s1;
+    out[2] += s2;
+    out[3] += s3;
+}
+
+/* dy[n_out][ld] (dE/dy, becomes dE/ds) ; x[n_in][ld], y[n_out][ld] ; grad[n_weights + n_out] += ;
+ * dx[n_in][ld] = W^T ds (if dx). */
+void dfq_layer_backward(const dfq_layer *L, const float *params, const float *restrict x,
+                        const float *restrict y, float *restrict dy, float *restrict dx,
+                        float *restrict grad, size_t ld)
+{
+    const float *w = params;
+    float *gw = grad, *gbias = grad + L->n_weights;
+    for (size_t o = 0; o < L->n_out; o++) {
+        float *restrict d = dy + o * ld;
+        const float *restrict yo = y + o * ld;
+        float bias_sum = 0.0f;
+        for (size_t b = 0; b < ld; b++) {
+            d[b] = d[b] * yo[b] * (1.0f - yo[b]);
+            bias_sum += d[b];
+        }
+        gbias[o] += bias_sum;
+        const uint32_t k0 = L->row_start[o], k1 = L->row_start[o + 1];
+        uint32_t k = k0;
+        for (; k + 4 <= k1; k += 4) {
+            float sums[4] = {0, 0, 0, 0};
+            dot4_accumulate(d, x + (size_t)L->row_input[k] * ld, x + (size_t)L->row_input[k + 1] * ld,
+                            x + (size_t)L->row_input[k + 2] * ld, x + (size_t)L->row_input[k + 3] * ld,
+                            ld, sums);
+            for (int q = 0; q < 4; q++)
+                gw[L->row_weight[k + q]] += sums[q];
+        }
+        for (; k < k1; k++) {
+            float sums[4] = {0, 0, 0, 0};
+            const float *xk = x + (size_t)L->row_input[k] * ld;
+            dot4_accumulate(d, xk, xk, xk, xk, ld, sums);
+            gw[L->row_weight[k]] += sums[0];
+        }
+    }
+    if (!dx)
+        return;
+    for (size_t i = 0; i < L->n_in; i++) {
+        float *restrict dxi = dx + i * ld;
+        const uint32_t k0 = L->col_start[i], k1 = L->col_start[i + 1];
+        for (size_t b0 = 0; b0 < ld; b0 += TILE) {
+            float acc[TILE] = {0};
+            for (uint32_t k = k0; k < k1; k++) {
+                const float wk = w[L->col_weight[k]];
+                const float *restrict dk = dy + (size_t)L->col_output[k] * ld + b0;
+                for (int j = 0; j < TILE; j++)
+                    acc[j] += wk * dk[j];
+            }
+            memcpy(dxi + b0, acc, sizeof acc);
+        }
+    }
+}

@@ -1,0 +1,89 @@
+/* dfq_layer.h: layers of logistic sigmoid units and their batched kernels (paper §III-B, §III-D).
+ *
+ * Three kinds of connection between a layer of inputs and a layer of outputs:
+ *  - dense: every output sees every input;
+ *  - receptive field: inputs and outputs are 2-D grids; output unit (ox, oy) sees the
+ *    window x window square of the input grid centred at c = round(o (n_in - 1) / (n_out - 1))
+ *    on each axis (corners map to corners), clipped at the borders; unshared weights;
+ *  - convolution: the same windows, but one window x window kernel shared by all outputs
+ *    (a clipped window uses the matching part of the kernel); one bias per output unit.
+ * Every kind is stored as a list of connections (CSR by output, CSC by input), so one set of
+ * kernels serves all three.
+ *
+ * Activations are feature-major: a layer's batch is a matrix [units][ld] of floats, one row per
+ * unit, one column per sample, ld (the row stride) a multiple of DFQ_LAYER_TILE. Columns
+ * beyond the batch are padding: they must hold finite values, and the deltas there must be 0.
+ *
+ * A layer's parameters are its weights (n_weights floats, canonical order below) followed by
+ * its n_out biases. Canonical weight order: dense, W[o][i] row-major; receptive field, output
+ * by output and within an output by ascending input index (window rows top to bottom, each
+ * left to right); convolution, the kernel row-major, kernel row 0 = the window's top row.
+ */
+#ifndef DFQ_LAYER_H
+#define DFQ_LAYER_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define DFQ_LAYER_TILE 64 /* batch columns processed per register tile; ld is a multiple */
+
+typedef enum dfq_layer_kind {
+    DFQ_LAYER_DENSE = 0,
+    DFQ_LAYER_RECEPTIVE = 1,
+    DFQ_LAYER_CONV = 2
+} dfq_layer_kind;
+
+typedef struct dfq_layer_spec {
+    int kind;         /* dfq_layer_kind */
+    int in_w, in_h;   /* input units as a grid (a flat layer of n units: n x 1) */
+    int out_w, out_h; /* output units as a grid */
+    int window;       /* receptive field / convolution: odd window side; dense: 0 */
+} dfq_layer_spec;
+
+typedef struct dfq_layer {
+    dfq_layer_spec spec;
+    size_t n_in, n_out;
+    size_t n_weights;     /* weight parameters (then n_out biases) */
+    size_t n_conn;        /* connections; = n_weights unless weights are shared */
+    uint32_t *row_start;  /* [n_out + 1]: connections of output o are row_start[o] .. [o+1]-1 */
+    uint32_t *row_input;  /* [n_conn]: the input unit of each connection */
+    uint32_t *row_weight; /* [n_conn]: its weight index */
+    uint32_t *col_start;  /* [n_in + 1]: the same connections grouped by input unit */
+    uint32_t *col_output; /* [n_conn] */
+    uint32_t *col_weight; /* [n_conn] */
+} dfq_layer;
+
+/* Checks a spec: positive sizes, odd window >= 1 for receptive/conv, grids given for them.
+ * DFQ_OK or DFQ_ERR_INVALID. */
+int dfq_layer_spec_check(const dfq_layer_spec *spec);
+/* The input window [*lo, *hi] (inclusive) of output o along an axis of n_out outputs over
+ * n_in inputs. */
+void dfq_layer_window(int o, int n_out, int n_in, int window, int *lo, int *hi);
+
+/* Builds the connection tables of a checked spec. DFQ_ERR_INVALID, DFQ_ERR_NOMEM. */
+int dfq_layer_init(dfq_layer *layer, const dfq_layer_spec *spec);
+void dfq_layer_release(dfq_layer *layer);
+/* Parameters of the layer: weights then biases. */
+static inline size_t dfq_layer_n_params(const dfq_layer *layer)
+{
+    return layer->n_weights + layer->n_out;
+}
+
+/* Forward pass of nb samples (nb <= ld, ld a multiple of DFQ_LAYER_TILE):
+ *   params [n_weights + n_out], x [n_in][ld]  ->  y [n_out][ld],
+ *   y[o][b] = sigmoid(bias[o] + sum over connections k of o: w[k] * x[input(k)][b]).
+ * All ld columns are computed (padding included). */
+void dfq_layer_forward(const dfq_layer *layer, const float *params, const float *x, float *y,
+                       size_t ld);
+
+/* Backward pass. On entry dy [n_out][ld] holds dE/dy (0 in padding columns); on return it
+ * holds dE/ds, the delta at the units' net input. Adds dE/dw and dE/dbias into
+ * grad [n_weights + n_out]; writes dE/dx into dx [n_in][ld] unless dx is NULL.
+ *   x [n_in][ld] and y [n_out][ld] are the forward pass's input and output. */
+void dfq_layer_backward(const dfq_layer *layer, const float *params, const float *x,
+                        const float *y, float *dy, float *dx, float *grad, size_t ld);
+
+/* The logistic function applied in place to n floats (the kernels' own vectorised exp). */
+void dfq_sigmoid_inplace(float *v, size_t n);
+
+#endif
