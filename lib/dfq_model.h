@@ -1,0 +1,63 @@
+/* dfq_model.h: the versioned, checksummed binary model file, in a file or a memory buffer.
+ *
+ * Layout (all integers little-endian, floats IEEE-754 binary32 little-endian):
+ *   offset 0   8 bytes  magic "DFQMODEL"
+ *          8   u32      format version (DFQ_MODEL_VERSION)
+ *         12   u32      number of sections
+ *         16   u64      total length of the file in bytes, trailer included
+ *         24   sections, each: u32 kind, u32 reserved (0), u64 payload length, payload
+ *    end - 4   u32      CRC-32 (IEEE, as zlib) of every byte before it
+ * Section kinds: DFQ_MODEL_NET (a network), DFQ_MODEL_QFUNCTION (a fitted Q-function,
+ * dfq_fqi.h), DFQ_MODEL_META (free text, key=value lines). A network payload is
+ *   u32 n_layers; per layer 6 x i32: kind, in_w, in_h, out_w, out_h, window;
+ *   u64 n_params; n_params x f32: the parameters in canonical order (dfq_layer.h),
+ *   layer after layer, each layer's weights then its biases.
+ * A reader rejects, each with its own code: a buffer shorter than the header or than the total
+ * length (DFQ_ERR_TRUNCATED), a wrong magic (DFQ_ERR_BAD_MAGIC), another version
+ * (DFQ_ERR_VERSION), a CRC mismatch (DFQ_ERR_CHECKSUM), impossible fields (DFQ_ERR_MALFORMED),
+ * a network other than the expected one (DFQ_ERR_TOPOLOGY). On error nothing stays allocated.
+ */
+#ifndef DFQ_MODEL_H
+#define DFQ_MODEL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "dfq_net.h"
+
+#define DFQ_MODEL_VERSION 1u
+#define DFQ_MODEL_MAX_SECTIONS 16
+
+enum dfq_model_kind { DFQ_MODEL_NET = 1, DFQ_MODEL_QFUNCTION = 2, DFQ_MODEL_META = 3 };
+
+typedef struct dfq_model_section {
+    uint32_t kind;
+    const uint8_t *data; /* payload */
+    size_t size;
+} dfq_model_section;
+
+/* Packs n sections into a new buffer *out (free with dfq_free) of *out_len bytes. */
+int dfq_model_pack(const dfq_model_section *sections, int n, uint8_t **out, size_t *out_len);
+/* Checks a packed buffer and lists its sections (pointing into buf) in sections[max]. */
+int dfq_model_unpack(const uint8_t *buf, size_t len, dfq_model_section *sections, int max, int *n);
+/* The first section of a kind, or NULL. */
+const dfq_model_section *dfq_model_find(const dfq_model_section *sections, int n, uint32_t kind);
+
+/* A network section's payload: encode into a new buffer; decode into a new network. With
+ * `expect` not NULL, a network of another topology is DFQ_ERR_TOPOLOGY. */
+int dfq_model_net_encode(const dfq_net *net, uint8_t **out, size_t *out_len);
+int dfq_model_net_decode(const uint8_t *data, size_t len, const dfq_net *expect, dfq_net **out);
+
+/* A model file holding one network (a section DFQ_MODEL_NET), as a buffer or a file. */
+int dfq_model_save_net_buffer(const dfq_net *net, uint8_t **out, size_t *out_len);
+int dfq_model_load_net_buffer(const uint8_t *buf, size_t len, const dfq_net *expect, dfq_net **out);
+int dfq_model_save_net(const dfq_net *net, const char *path);
+int dfq_model_load_net(const char *path, const dfq_net *expect, dfq_net **out);
+
+/* Writes len bytes to path atomically: into "path.tmp", flushed to disk (fsync), then renamed
+ * over path, so a reader sees the old file or the new one, never half of one. DFQ_ERR_IO. */
+int dfq_model_write_file(const char *path, const uint8_t *buf, size_t len);
+/* Reads a whole file into a new buffer (free with dfq_free). DFQ_ERR_IO, DFQ_ERR_NOMEM. */
+int dfq_model_read_file(const char *path, uint8_t **out, size_t *out_len);
+
+#endif
