@@ -176,7 +176,7 @@ int main(int argc, char **argv)
     lcm_subscribe(b.lcm, DFQ_CHANNEL_STATUS, on_status, &b);
     /* wait for the daemon: ask for its status until it answers (10 s at most) */
     for (int k = 0; k < 100 && !b.got_status; k++) {
-        dfq_status_request_t q = {utime_now(), "render"};
+        dfq_status_request_t q = {utime_now(), "render", 1};
         dfq_status_request_t_publish(b.lcm, DFQ_CHANNEL_STATUS_REQUEST, &q);
         wait_for(&b, &b.got_status, 100000);
     }

@@ -38,6 +38,14 @@ dfq_add_test(test_rprop SOURCES test_rprop.c)
 if(TARGET dfq_daemon_common)
   dfq_add_test(test_gl_render SOURCES test_gl_render.c LIBS dfq_daemon_common)
   dfq_add_test(test_obslog SOURCES test_obslog.c LIBS dfq_daemon_common)
+  dfq_add_test(test_render_daemon SOURCES test_render_daemon.c LIBS dfq_daemon_common
+               LABELS integration NETNS TIMEOUT 120)
+  target_compile_definitions(test_render_daemon PRIVATE
+    DFQ_RENDER_BIN="$<TARGET_FILE:dfq-render>" DFQ_DATASET_BIN="$<TARGET_FILE:dfq-dataset>")
+  add_dependencies(test_render_daemon dfq-render dfq-dataset)
+  dfq_add_test(test_dataset SOURCES test_dataset.c LIBS dfq_daemon_common)
+  target_compile_definitions(test_dataset PRIVATE DFQ_DATASET_BIN="$<TARGET_FILE:dfq-dataset>")
+  add_dependencies(test_dataset dfq-dataset)
   # The round-trip rate of issue 4 (target 3000 steps/s), with a margin for a loaded machine.
   add_test(NAME bench_render_rate
            COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns $<TARGET_FILE:dfq-bench-render>

@@ -119,12 +119,13 @@ static void seed_streams(render_daemon *d, uint64_t seed)
     d->noise_rng = dfq_rng_split(&base, 2);
 }
 
-static void publish_status(render_daemon *d)
+static void publish_status(render_daemon *d, int64_t request_id)
 {
     dfq_status_t st;
     snprintf(d->detail, sizeof d->detail, "%dx%d %d px/m noise %g%s", d->width, d->height, d->ppm,
              d->sigma, d->running ? "" : ", no episode yet");
     dfq_daemon_fill_status(&d->ctr, NAME, d->detail, d->episode, d->running ? d->ep.steps : 0, &st);
+    st.request_id = request_id;
     if (dfq_status_t_publish(d->lcm, DFQ_CHANNEL_STATUS, &st) == 0)
         d->ctr.published++;
 }
@@ -270,14 +271,15 @@ static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, v
         return;
     }
     int mine = !m.daemon || m.daemon[0] == 0 || strcmp(m.daemon, NAME) == 0;
+    int64_t id = m.request_id;
     dfq_status_request_t_decode_cleanup(&m);
     if (mine)
-        publish_status(d);
+        publish_status(d, id);
 }
 
 static int heartbeat(void *user)
 {
-    publish_status(user);
+    publish_status(user, 0);
     return 0;
 }
 
