@@ -46,9 +46,14 @@ if(TARGET dfq_daemon_common)
   dfq_add_test(test_dataset SOURCES test_dataset.c LIBS dfq_daemon_common)
   target_compile_definitions(test_dataset PRIVATE DFQ_DATASET_BIN="$<TARGET_FILE:dfq-dataset>")
   add_dependencies(test_dataset dfq-dataset)
+  foreach(t test_gl_render test_render_daemon test_dataset)
+    set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT
+                 "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+  endforeach()
   # The round-trip rate of issue 4 (target 3000 steps/s), with a margin for a loaded machine.
   add_test(NAME bench_render_rate
            COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns $<TARGET_FILE:dfq-bench-render>
                    --render $<TARGET_FILE:dfq-render> --steps 5000 --min-rate 2000)
-  set_tests_properties(bench_render_rate PROPERTIES LABELS "integration;bench" TIMEOUT 120)
+  set_tests_properties(bench_render_rate PROPERTIES LABELS "integration;bench" TIMEOUT 120
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
 endif()

@@ -153,6 +153,45 @@ START_TEST(many_observations_grow)
 }
 END_TEST
 
+START_TEST(safe_decode_checks_the_pixel_count)
+{
+    uint8_t px[900];
+    dfq_observation_t m = make_obs(1, 30, 30, px);
+    m.num_pixels = 0x01020304; /* a recognisable value: find it at the documented offset */
+    m.pixels = calloc(1, (size_t)m.num_pixels);
+    ck_assert_ptr_nonnull(m.pixels);
+    int size = dfq_observation_t_encoded_size(&m);
+    uint8_t *buf = malloc((size_t)size);
+    ck_assert_int_eq(dfq_observation_t_encode(buf, 0, size, &m), size);
+    ck_assert(buf[47] == 1 && buf[48] == 2 && buf[49] == 3 && buf[50] == 4);
+    free(m.pixels);
+    free(buf);
+
+    m = make_obs(2, 30, 30, px);
+    size = dfq_observation_t_encoded_size(&m);
+    buf = malloc((size_t)size);
+    ck_assert_int_eq(dfq_observation_t_encode(buf, 0, size, &m), size);
+    dfq_observation_t out;
+    ck_assert_int_eq(dfq_obslog_decode(buf, (size_t)size, &out), 0);
+    ck_assert_int_eq(out.num_pixels, 900);
+    ck_assert_mem_eq(out.pixels, px, 900);
+    ck_assert_double_eq(out.true_y, m.true_y);
+    dfq_observation_t_decode_cleanup(&out);
+    /* cut anywhere: malformed, nothing allocated (LeakSanitizer would see it) */
+    for (int cut = 0; cut < size; cut += 7) {
+        ck_assert_int_eq(dfq_obslog_decode(buf, (size_t)cut, &out), DFQ_ERR_MALFORMED);
+        ck_assert_ptr_null(out.pixels);
+    }
+    /* forged pixel counts: huge, negative, more than the bytes at hand */
+    static const uint8_t forged[][4] = {{0x7f, 0xff, 0xff, 0xff}, {0xff, 0xff, 0xff, 0xf0}, {0, 0, 0x10, 0}};
+    for (int k = 0; k < 3; k++) {
+        memcpy(buf + 47, forged[k], 4);
+        ck_assert_int_eq(dfq_obslog_decode(buf, (size_t)size, &out), DFQ_ERR_MALFORMED);
+    }
+    free(buf);
+}
+END_TEST
+
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("obslog");
@@ -161,6 +200,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, round_trip_with_bad_events);
     tcase_add_test(tc, missing_and_empty_files);
     tcase_add_test(tc, many_observations_grow);
+    tcase_add_test(tc, safe_decode_checks_the_pixel_count);
     suite_add_tcase(s, tc);
     return s;
 }

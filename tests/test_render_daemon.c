@@ -323,6 +323,10 @@ START_TEST(bad_messages_are_counted_and_dropped)
     dfq_action_t a = {0, 1, 0, DFQ_ACTION_T_EAST};
     n = dfq_action_t_encode(buf, 0, sizeof buf, &a);
     send_raw(&c, DFQ_CHANNEL_ACTION, buf, (size_t)n - 3);
+    dfq_status_request_t cut = {0, "render", 5};
+    n = dfq_status_request_t_encode(buf, 0, sizeof buf, &cut);
+    send_raw(&c, DFQ_CHANNEL_STATUS_REQUEST, buf, (size_t)n - 4); /* string kept, id cut off */
+    n = dfq_action_t_encode(buf, 0, sizeof buf, &a);
     a.action = 9;
     dfq_action_t_publish(c.lcm, DFQ_CHANNEL_ACTION, &a);
     dfq_episode_control_t ec = {0, 0, 7, 0, 0, 0, 0};
@@ -342,7 +346,7 @@ START_TEST(bad_messages_are_counted_and_dropped)
     free(big);
     fresh_status(&c);
     ck_assert_int_eq(c.st.unknown - s0.unknown, 3);
-    ck_assert_int_eq(c.st.dropped_malformed - s0.dropped_malformed, 6);
+    ck_assert_int_eq(c.st.dropped_malformed - s0.dropped_malformed, 7);
     ck_assert_int_eq(c.st.dropped_oversized - s0.dropped_oversized, 2);
     ck_assert_int_eq(c.st.dropped_out_of_sequence - s0.dropped_out_of_sequence, 1);
     ck_assert_int_eq(c.n_obs, 0); /* none of them started an episode */

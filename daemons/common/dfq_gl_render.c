@@ -73,8 +73,11 @@ void dfq_gl_render_destroy(dfq_gl_render *r)
 {
     if (!r)
         return;
-    if (r->ctx)
+    if (r->ctx) {
+        if (OSMesaGetCurrentContext() == r->ctx) /* unbind first, so Mesa frees the framebuffer */
+            OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
         OSMesaDestroyContext(r->ctx);
+    }
     dfq_free(r->rgba);
     dfq_free(r->grey);
     dfq_free(r);

@@ -16,6 +16,29 @@ struct dfq_obslog_writer {
     int failed;
 };
 
+/* Byte offset of num_pixels in an encoded observation_t: fingerprint 8, utime 8, episode 8,
+ * step 4, last_action 1, reward 8, terminal 1, timeout 1, width 4, height 4. test_obslog
+ * checks it against the generated encoder. */
+#define NUM_PIXELS_OFFSET 47
+
+int dfq_obslog_decode(const void *data, size_t size, dfq_observation_t *msg)
+{
+    memset(msg, 0, sizeof *msg);
+    if (size < NUM_PIXELS_OFFSET + 4 || size > (size_t)INT32_MAX)
+        return DFQ_ERR_MALFORMED;
+    const uint8_t *b = data;
+    int32_t n = (int32_t)((uint32_t)b[NUM_PIXELS_OFFSET] << 24 | (uint32_t)b[NUM_PIXELS_OFFSET + 1] << 16 |
+                          (uint32_t)b[NUM_PIXELS_OFFSET + 2] << 8 | (uint32_t)b[NUM_PIXELS_OFFSET + 3]);
+    if (n < 0 || n > DFQ_OBSERVATION_T_MAX_PIXELS || (size_t)n > size - (NUM_PIXELS_OFFSET + 4))
+        return DFQ_ERR_MALFORMED;
+    if (dfq_observation_t_decode(data, 0, (int)size, msg) < 0) {
+        free(msg->pixels); /* the generated decoder leaks it when a later field is cut off */
+        memset(msg, 0, sizeof *msg);
+        return DFQ_ERR_MALFORMED;
+    }
+    return 0;
+}
+
 static int grow(dfq_obslog *out, size_t *cap, size_t image_bytes)
 {
     size_t ncap = *cap ? 2 * *cap : 256;
@@ -48,7 +71,7 @@ int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out)
             continue;
         }
         dfq_observation_t msg;
-        if (dfq_observation_t_decode(ev->data, 0, ev->datalen, &msg) < 0) {
+        if (ev->datalen < 0 || dfq_obslog_decode(ev->data, (size_t)ev->datalen, &msg) != 0) {
             out->malformed++;
             lcm_eventlog_free_event(ev);
             continue;

@@ -26,6 +26,12 @@ int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out);
 /* Frees the arrays of a log filled by dfq_obslog_read and zeroes it; NULL is allowed. */
 void dfq_obslog_free(dfq_obslog *log);
 
+/* Decodes an observation_t from untrusted bytes. Unlike the bare generated decoder it checks
+ * num_pixels (0..MAX_PIXELS, and no more than the bytes at hand) before anything is allocated
+ * and frees what a failed decode allocated. Returns 0 (free msg with
+ * dfq_observation_t_decode_cleanup) or DFQ_ERR_MALFORMED (nothing to free). */
+int dfq_obslog_decode(const void *data, size_t size, dfq_observation_t *msg);
+
 typedef struct dfq_obslog_writer dfq_obslog_writer;
 
 /* Creates (truncates) an LCM log at path for writing. Returns 0 and *out, DFQ_ERR_IO or

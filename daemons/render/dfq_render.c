@@ -161,7 +161,7 @@ static void publish_observation(render_daemon *d)
         fprintf(stderr, "dfq-render: publishing an observation failed\n");
 }
 
-/* Screens and decodes; returns 1 if msg holds a decoded message. */
+/* Screens a raw message (size, type); returns 1 if it may be decoded. */
 static int screen(render_daemon *d, const lcm_recv_buf_t *rbuf, const char *channel, size_t max,
                   int64_t hash)
 {
@@ -266,7 +266,9 @@ static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, v
     if (!screen(d, rbuf, channel, MAX_STATUS_REQUEST_BYTES, __dfq_status_request_t_get_hash()))
         return;
     dfq_status_request_t m;
+    memset(&m, 0, sizeof m);
     if (dfq_status_request_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        free(m.daemon); /* the generated decoder leaks the string when a later field is cut off */
         malformed(d, channel, "cannot decode");
         return;
     }
