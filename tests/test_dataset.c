@@ -134,7 +134,7 @@ START_TEST(paper_set_noise_and_halves)
     ck_assert_double_eq_tol(e1 / nw, 0.0, 0.001);
     ck_assert_double_eq_tol(sqrt(e2 / nw), 0.10006, 0.001);
     /* PNGs of 3 observations, noisy and noise-free */
-    static const long idx[3] = {0, 2066, 4132};
+    static const long idx[3] = {0, 258, 516}; /* k * 775 / 3 */
     for (int k = 0; k < 3; k++)
         for (int v = 0; v < 2; v++) {
             char f[256];

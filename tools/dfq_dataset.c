@@ -190,8 +190,10 @@ int main(int argc, char **argv)
     struct timespec ts;
     clock_gettime(CLOCK_REALTIME, &ts);
     int64_t utime0 = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-    long png_step = count / png_count > 0 ? count / png_count : 1;
-    /* PNGs for images 0, step, 2 step ...: positions spread over the maze */
+    /* PNGs of images i_k = k * min(count, P) / K, k = 0..K-1: within the first P images
+     * image i shows position i, so the pictures spread over the maze (bottom to top). */
+    long png_span = count < (long)npos ? count : (long)npos;
+    long next_png = 0, png_done = 0;
     for (long i = 0; i < count && rc == 0; i++) {
         size_t p = (size_t)i % npos;
         dfq_state s = {(pos[2 * p] + 0.5) / (double)ppm, (pos[2 * p + 1] + 0.5) / (double)ppm};
@@ -223,7 +225,11 @@ int main(int argc, char **argv)
             rc = 1;
             break;
         }
-        if (png_dir && i % png_step == 0 && i / png_step < png_count) {
+        if (png_dir && png_done < png_count && i == next_png) {
+            png_done++;
+            next_png = png_done * png_span / png_count;
+            if (next_png <= i) /* more PNGs asked for than images: one each */
+                next_png = i + 1;
             char path[4096];
             dfq_gl_render_observe(gl, s, 0.0, NULL, clean);
             snprintf(path, sizeof path, "%s/obs_%05ld_noisy.png", png_dir, i);
