@@ -57,3 +57,5 @@ if(TARGET dfq_daemon_common)
   set_tests_properties(bench_render_rate PROPERTIES LABELS "integration;bench" TIMEOUT 120
     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
 endif()
+dfq_add_test(test_fqi SOURCES test_fqi.c)
+dfq_add_test(test_approx SOURCES test_approx.c)
