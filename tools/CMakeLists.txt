@@ -12,3 +12,7 @@ if(TARGET dfq_daemon_common)
   add_executable(dfq-dataset dfq_dataset.c)
   target_link_libraries(dfq-dataset PRIVATE dfq_daemon_common dfq_tooling)
 endif()
+
+# dfq-plot: learning curves, line plots, scatter plots, heat maps and image grids as PNG.
+add_executable(dfq-plot dfq_plot_main.c)
+target_link_libraries(dfq-plot PRIVATE dfq_tooling)
