@@ -5,3 +5,7 @@ if(TARGET dfq_lcmtypes)
   add_executable(dfq-bench-render bench_render.c)
   target_link_libraries(dfq-bench-render PRIVATE dfq dfq_lcmtypes)
 endif()
+
+# dfq-bench-fqi: FQI to convergence on 100,000 transitions with a 20 x 20 grid (issue 5).
+add_executable(dfq-bench-fqi bench_fqi.c)
+target_link_libraries(dfq-bench-fqi PRIVATE dfq)

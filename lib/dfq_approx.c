@@ -25,6 +25,22 @@
 
 _Static_assert(sizeof(float) == 4 && sizeof(double) == 8, "IEEE 754 binary32/64 expected");
 
+/* k-d tree over centres (see "k-d tree" below). */
+enum { KD_LEAF = 8 };
+
+typedef struct kd_node {
+    uint32_t left, right; /* children; UINT32_MAX for a leaf */
+    uint32_t begin, end;  /* the node's range in perm */
+    uint32_t axis;
+    float split;
+} kd_node;
+
+typedef struct kd_tree {
+    kd_node *nodes; /* at most 2k nodes */
+    uint32_t *perm; /* k centre indices */
+    size_t count;
+} kd_tree;
+
 struct dfq_approx {
     dfq_approx_kind kind;
     size_t dim, actions;
@@ -41,6 +57,7 @@ struct dfq_approx {
     double scale[DFQ_APPROX_MAX_DIM]; /* cells[i] / (hi[i] - lo[i]) */
     /* irregular grid */
     float *centres; /* regions x dim */
+    kd_tree tree;   /* over centres */
     /* kernel averager */
     double bandwidth, cutoff, radius2;
     size_t max_neighbours;
@@ -52,6 +69,10 @@ struct dfq_approx {
     size_t *bucket_start;   /* actions * buckets + 1 */
     uint32_t *bucket_items; /* regions, sorted by (action, bucket) */
 };
+
+static int kd_alloc(kd_tree *t, size_t k);
+static void kd_fill(kd_tree *t, const float *centres, size_t k, size_t dim);
+static size_t kd_nearest(const kd_tree *t, const float *centres, size_t dim, const float *z);
 
 static int all_finite_f(const float *v, size_t n)
 {
@@ -84,6 +105,8 @@ void dfq_approx_destroy(dfq_approx *q)
     dfq_free(q->support_action);
     dfq_free(q->bucket_start);
     dfq_free(q->bucket_items);
+    dfq_free(q->tree.nodes);
+    dfq_free(q->tree.perm);
     dfq_free(q);
 }
 
@@ -179,6 +202,10 @@ int dfq_approx_create_irregular(dfq_approx **out, size_t dim, size_t actions, si
         else
             memcpy(q->centres, centres, k * dim * sizeof *q->centres);
     }
+    if (rc == DFQ_OK)
+        rc = kd_alloc(&q->tree, k);
+    if (rc == DFQ_OK)
+        kd_fill(&q->tree, q->centres, k, dim);
     if (rc < 0) {
         dfq_approx_destroy(q);
         return rc;
@@ -265,6 +292,8 @@ int dfq_approx_clone(dfq_approx **out, const dfq_approx *q)
     c->bucket_start =
         dup_block(q->bucket_start, (q->actions * q->buckets + 1) * sizeof(size_t), &failed);
     c->bucket_items = dup_block(q->bucket_items, q->regions * sizeof(uint32_t), &failed);
+    c->tree.nodes = dup_block(q->tree.nodes, q->tree.count * sizeof(kd_node), &failed);
+    c->tree.perm = dup_block(q->tree.perm, q->regions * sizeof(uint32_t), &failed);
     if (failed) {
         dfq_approx_destroy(c);
         return DFQ_ERR_NOMEM;
@@ -358,18 +387,145 @@ static double dist2(const float *a, const float *b, size_t dim)
     return s;
 }
 
-/* z: dim; centres: k x dim. Index of the nearest centre, ties to the lowest index. */
-static size_t nearest_centre(const float *centres, size_t k, size_t dim, const float *z)
+/* ---------------------------------------------------------------------------------------
+ * k-d tree over a set of centres: exact nearest centre (ties to the lowest index) in
+ * O(log k) typical instead of O(k). Leaves hold up to KD_LEAF centres; an internal node
+ * splits its range at the median along the axis of largest spread, so every centre of the
+ * left child has coordinate <= split and every one of the right child >= split.
+ */
+static void kd_free(kd_tree *t)
 {
-    size_t best = 0;
-    double bd = INFINITY;
-    for (size_t c = 0; c < k; c++) {
-        double d = dist2(centres + c * dim, z, dim);
-        if (d < bd) {
-            bd = d;
-            best = c;
+    dfq_free(t->nodes);
+    dfq_free(t->perm);
+    t->nodes = NULL;
+    t->perm = NULL;
+    t->count = 0;
+}
+
+/* Reorders perm[lo, hi) so that perm[mid] holds the element of rank mid by key (centre
+ * coordinate `axis`), smaller-or-equal keys before it, greater-or-equal after. Three-way
+ * partitioning, so runs of equal keys cost nothing extra. */
+static void kd_select(uint32_t *perm, size_t lo, size_t hi, size_t mid, const float *c,
+                      size_t dim, size_t axis)
+{
+    while (hi - lo > 1) {
+        float pivot = c[(size_t)perm[lo + (hi - lo) / 2] * dim + axis];
+        size_t lt = lo, i = lo, gt = hi;
+        while (i < gt) {
+            float v = c[(size_t)perm[i] * dim + axis];
+            uint32_t tmp;
+            if (v < pivot) {
+                tmp = perm[lt];
+                perm[lt++] = perm[i];
+                perm[i++] = tmp;
+            } else if (v > pivot) {
+                tmp = perm[--gt];
+                perm[gt] = perm[i];
+                perm[i] = tmp;
+            } else {
+                i++;
+            }
+        }
+        if (mid < lt)
+            hi = lt;
+        else if (mid >= gt)
+            lo = gt;
+        else
+            return;
+    }
+}
+
+static uint32_t kd_build_node(kd_tree *t, const float *c, size_t dim, size_t begin, size_t end)
+{
+    uint32_t id = (uint32_t)t->count++;
+    kd_node *nd = &t->nodes[id];
+    nd->left = nd->right = UINT32_MAX;
+    nd->begin = (uint32_t)begin;
+    nd->end = (uint32_t)end;
+    nd->axis = 0;
+    nd->split = 0.0f;
+    if (end - begin <= KD_LEAF)
+        return id;
+    size_t axis = 0;
+    float spread = -1.0f;
+    for (size_t i = 0; i < dim; i++) {
+        float mn = c[(size_t)t->perm[begin] * dim + i], mx = mn;
+        for (size_t k = begin + 1; k < end; k++) {
+            float v = c[(size_t)t->perm[k] * dim + i];
+            mn = v < mn ? v : mn;
+            mx = v > mx ? v : mx;
+        }
+        if (mx - mn > spread) {
+            spread = mx - mn;
+            axis = i;
         }
     }
+    if (!(spread > 0.0f)) /* all centres of the range coincide: keep them in one leaf */
+        return id;
+    size_t mid = begin + (end - begin) / 2;
+    kd_select(t->perm, begin, end, mid, c, dim, axis);
+    float split = c[(size_t)t->perm[mid] * dim + axis];
+    uint32_t left = kd_build_node(t, c, dim, begin, mid);
+    uint32_t right = kd_build_node(t, c, dim, mid, end);
+    nd = &t->nodes[id];
+    nd->axis = (uint32_t)axis;
+    nd->split = split;
+    nd->left = left;
+    nd->right = right;
+    return id;
+}
+
+/* Room for a tree of k centres. */
+static int kd_alloc(kd_tree *t, size_t k)
+{
+    t->nodes = dfq_alloc(2 * k * sizeof *t->nodes);
+    t->perm = dfq_alloc(k * sizeof *t->perm);
+    t->count = 0;
+    if (!t->nodes || !t->perm) {
+        kd_free(t);
+        return DFQ_ERR_NOMEM;
+    }
+    return DFQ_OK;
+}
+
+/* (Re)builds the tree of centres[k x dim] in memory from kd_alloc(t, k). */
+static void kd_fill(kd_tree *t, const float *centres, size_t k, size_t dim)
+{
+    for (size_t i = 0; i < k; i++)
+        t->perm[i] = (uint32_t)i;
+    t->count = 0;
+    kd_build_node(t, centres, dim, 0, k);
+}
+
+static void kd_search(const kd_tree *t, uint32_t id, const float *c, size_t dim,
+                      const float *z, double *best_d2, uint32_t *best)
+{
+    const kd_node *nd = &t->nodes[id];
+    if (nd->left == UINT32_MAX) {
+        for (size_t k = nd->begin; k < nd->end; k++) {
+            uint32_t i = t->perm[k];
+            double d2 = dist2(c + (size_t)i * dim, z, dim);
+            if (d2 < *best_d2 || (d2 == *best_d2 && i < *best)) {
+                *best_d2 = d2;
+                *best = i;
+            }
+        }
+        return;
+    }
+    double diff = (double)z[nd->axis] - (double)nd->split;
+    uint32_t near = diff <= 0.0 ? nd->left : nd->right;
+    uint32_t far = diff <= 0.0 ? nd->right : nd->left;
+    kd_search(t, near, c, dim, z, best_d2, best);
+    if (diff * diff <= *best_d2) /* <=: an equally near centre with a lower index counts */
+        kd_search(t, far, c, dim, z, best_d2, best);
+}
+
+/* Nearest centre of z (ties to the lowest index), the same answer as a linear scan. */
+static size_t kd_nearest(const kd_tree *t, const float *centres, size_t dim, const float *z)
+{
+    double best_d2 = INFINITY;
+    uint32_t best = UINT32_MAX;
+    kd_search(t, 0, centres, dim, z, &best_d2, &best);
     return best;
 }
 
@@ -379,7 +535,7 @@ int64_t dfq_approx_region(const dfq_approx *q, const float *z)
     case DFQ_APPROX_GRID:
         return (int64_t)grid_cell(q, z);
     case DFQ_APPROX_IRREGULAR:
-        return (int64_t)nearest_centre(q->centres, q->regions, q->dim, z);
+        return (int64_t)kd_nearest(&q->tree, q->centres, q->dim, z);
     default:
         return -1;
     }
@@ -976,7 +1132,7 @@ void dfq_approx_kmeans_config_default(dfq_approx_kmeans_config *cfg, size_t k)
     cfg->k = k;
     cfg->iterations = 100;
     cfg->restarts = 4;
-    cfg->sample = 0;
+    cfg->sample = 20000;
 }
 
 typedef struct kmeans_work {
@@ -987,6 +1143,7 @@ typedef struct kmeans_work {
     double *sums;     /* k x dim */
     size_t *counts;   /* k */
     uint32_t *assign; /* m */
+    kd_tree tree;     /* over the current centres */
 } kmeans_work;
 
 /* An index drawn with probability d2[i] / total (d2: m, total = its sum); uniform when
@@ -1049,9 +1206,10 @@ static double kmeans_run(kmeans_work *w, dfq_rng *rng, float *centres)
         w->assign[i] = UINT32_MAX;
     for (size_t it = 0; it < w->iterations; it++) {
         size_t changed = 0;
+        kd_fill(&w->tree, centres, k, dim);
         for (size_t i = 0; i < m; i++) {
             const float *p = point_at(w->points, w->sel, i, dim);
-            uint32_t c = (uint32_t)nearest_centre(centres, k, dim, p);
+            uint32_t c = (uint32_t)kd_nearest(&w->tree, centres, dim, p);
             if (c != w->assign[i]) {
                 w->assign[i] = c;
                 changed++;
@@ -1073,9 +1231,10 @@ static double kmeans_run(kmeans_work *w, dfq_rng *rng, float *centres)
                     centres[c * dim + j] = (float)(w->sums[c * dim + j] / (double)w->counts[c]);
     }
     double sse = 0.0;
+    kd_fill(&w->tree, centres, k, dim);
     for (size_t i = 0; i < m; i++) {
         const float *p = point_at(w->points, w->sel, i, dim);
-        sse += dist2(p, centres + nearest_centre(centres, k, dim, p) * dim, dim);
+        sse += dist2(p, centres + kd_nearest(&w->tree, centres, dim, p) * dim, dim);
     }
     return sse;
 }
@@ -1093,7 +1252,8 @@ int dfq_approx_kmeans(const float *points, size_t n, size_t dim,
     size_t m = (cfg->sample > 0 && cfg->sample < n) ? cfg->sample : n;
     if (k > m)
         return DFQ_ERR_INVALID;
-    kmeans_work w = {points, NULL, m, dim, k, cfg->iterations, NULL, NULL, NULL, NULL};
+    kmeans_work w = {points, NULL, m, dim, k, cfg->iterations, NULL, NULL, NULL, NULL,
+                     {NULL, NULL, 0}};
     size_t *sel = m < n ? dfq_alloc(n * sizeof *sel) : NULL;
     float *trial = cfg->restarts > 1 ? dfq_alloc(k * dim * sizeof *trial) : NULL;
     w.d2 = dfq_alloc(m * sizeof *w.d2);
@@ -1101,8 +1261,9 @@ int dfq_approx_kmeans(const float *points, size_t n, size_t dim,
     w.counts = dfq_alloc(k * sizeof *w.counts);
     w.assign = dfq_alloc(m * sizeof *w.assign);
     int rc = DFQ_OK;
+    int tree_rc = kd_alloc(&w.tree, k);
     if (!w.d2 || !w.sums || !w.counts || !w.assign || (m < n && !sel) ||
-        (cfg->restarts > 1 && !trial)) {
+        (cfg->restarts > 1 && !trial) || tree_rc < 0) {
         rc = DFQ_ERR_NOMEM;
         goto out;
     }
@@ -1134,6 +1295,7 @@ out:
     dfq_free(w.sums);
     dfq_free(w.counts);
     dfq_free(w.assign);
+    kd_free(&w.tree);
     return rc;
 }
 

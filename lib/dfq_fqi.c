@@ -8,7 +8,10 @@
  *   for every distinct successor j
  *       V[j] = max over informed a' of sum_k w[j, a', k] * theta[idx[j, a', k]]
  * which is exactly "mean over the group of r_t + gamma max_a' Q(z'_t, a')": the DP step and
- * the fit of one FQI iteration, with the sum over transitions merged by successor.
+ * the fit of one FQI iteration, with the sum over transitions merged by successor. The
+ * iterations run on the hit parameters packed into one dense array (unhit ones are never
+ * read: the weights point at hit parameters only), which keeps a sparse 500 x 500 grid's
+ * working set in cache; the result is scattered back into the approximator at the end.
  */
 #include "dfq_fqi.h"
 
@@ -179,8 +182,9 @@ struct dfq_fqi {
     size_t *succ_row;  /* nsucc * actions + 1 */
     uint32_t *succ_idx; /* succ_row[nsucc * actions] */
     double *succ_w;
-    double *v;    /* nsucc */
-    double *next; /* nhit */
+    double *v;       /* nsucc */
+    double *theta_c; /* nhit: the hit parameters, packed (succ_idx indexes this) */
+    double *next;    /* nhit */
     dfq_fqi_stats info;
 };
 
@@ -198,6 +202,7 @@ void dfq_fqi_destroy(dfq_fqi *f)
     dfq_free(f->succ_idx);
     dfq_free(f->succ_w);
     dfq_free(f->v);
+    dfq_free(f->theta_c);
     dfq_free(f->next);
     dfq_free(f);
 }
@@ -255,9 +260,10 @@ static int compile(dfq_fqi *f, const dfq_fqi_transitions *set)
     f->hit = dfq_alloc(f->nhit * sizeof *f->hit);
     f->rbar = dfq_alloc(f->nhit * sizeof *f->rbar);
     f->next = dfq_alloc(f->nhit * sizeof *f->next);
+    f->theta_c = dfq_alloc(f->nhit * sizeof *f->theta_c);
     f->row = dfq_alloc((f->nhit + 1) * sizeof *f->row);
     order_start = dfq_calloc(f->nhit + 1, sizeof *order_start);
-    if (!f->hit || !f->rbar || !f->next || !f->row || !order_start)
+    if (!f->hit || !f->rbar || !f->next || !f->theta_c || !f->row || !order_start)
         goto out;
     for (size_t p = 0, h = 0; p < P; p++) {
         hitpos[p] = NONE;
@@ -288,6 +294,8 @@ static int compile(dfq_fqi *f, const dfq_fqi_transitions *set)
                 rc = m;
                 goto out;
             }
+            for (int k = 0; k < m; k++) /* parameter -> packed position (always hit) */
+                f->succ_idx[nw + (size_t)k] = hitpos[f->succ_idx[nw + (size_t)k]];
             nw += (size_t)m;
         }
         marker[j] = NONE;
@@ -449,10 +457,11 @@ int dfq_fqi_transfer(dfq_fqi *f, const dfq_approx *q_old, const dfq_fqi_transiti
 }
 
 /* One FQI step on the compiled rows; returns max |theta' - theta| over hit parameters.
- * theta: params (read), f->next: nhit (written), then copied into theta. */
-static double fqi_step(dfq_fqi *f, double *theta, double gamma)
+ * f->theta_c: nhit packed hit parameters, read, then overwritten by the new values. */
+static double fqi_step(dfq_fqi *f, double gamma)
 {
     const size_t A = f->actions;
+    const double *theta = f->theta_c;
     for (size_t j = 0; j < f->nsucc; j++) {
         double best = 0.0;
         int any = 0;
@@ -476,13 +485,12 @@ static double fqi_step(dfq_fqi *f, double *theta, double gamma)
         for (size_t k = f->row[h]; k < f->row[h + 1]; k++)
             s += f->row_coef[k] * f->v[f->row_succ[k]];
         double nv = f->rbar[h] + gamma * s;
-        double diff = fabs(nv - theta[f->hit[h]]);
+        double diff = fabs(nv - theta[h]);
         if (!(diff <= residual)) /* also catches NaN */
             residual = diff;
         f->next[h] = nv;
     }
-    for (size_t h = 0; h < f->nhit; h++)
-        theta[f->hit[h]] = f->next[h];
+    memcpy(f->theta_c, f->next, f->nhit * sizeof *f->next);
     return residual;
 }
 
@@ -492,17 +500,21 @@ int dfq_fqi_iterate(dfq_fqi *f, const dfq_fqi_config *cfg, dfq_fqi_stats *stats)
         cfg->tolerance < 0.0 || cfg->max_iterations < 1)
         return DFQ_ERR_INVALID;
     double *theta = dfq_approx_theta_mut(f->q);
+    for (size_t h = 0; h < f->nhit; h++)
+        f->theta_c[h] = theta[f->hit[h]];
     double residual = INFINITY;
     size_t it = 0;
     int converged = 0;
     while (it < cfg->max_iterations) {
-        residual = fqi_step(f, theta, cfg->gamma);
+        residual = fqi_step(f, cfg->gamma);
         it++;
         if (residual <= cfg->tolerance) {
             converged = 1;
             break;
         }
     }
+    for (size_t h = 0; h < f->nhit; h++)
+        theta[f->hit[h]] = f->theta_c[h];
     dfq_approx_fill(f->q);
     f->info.iterations = it;
     f->info.converged = converged;

@@ -193,6 +193,52 @@ START_TEST(irregular_fill_rule)
 }
 END_TEST
 
+START_TEST(irregular_regions_match_a_linear_scan)
+{
+    /* The k-d tree must give exactly the linear scan's answer, ties to the lowest index:
+     * random centres with duplicates and lattice points (many exact ties), in 1 to 3
+     * dimensions, queries anywhere (also exactly on centres and on split planes). */
+    dfq_rng rng;
+    dfq_rng_seed(&rng, 21);
+    for (size_t dim = 1; dim <= 3; dim++)
+        for (size_t k = 1; k <= 300; k = k * 3 + 1) {
+            float c[300 * 3];
+            for (size_t i = 0; i < k * dim; i++)
+                c[i] = (i % 7 == 3) ? (float)(dfq_rng_below(&rng, 4)) /* lattice: ties */
+                                    : (float)dfq_rng_uniform(&rng) * 4;
+            if (k > 2)
+                memcpy(c + dim, c, dim * sizeof *c); /* a duplicate of centre 0 */
+            dfq_approx *q = NULL;
+            ck_assert_int_eq(dfq_approx_create_irregular(&q, dim, 2, k, c), DFQ_OK);
+            for (int t = 0; t < 2000; t++) {
+                float z[3];
+                for (size_t i = 0; i < dim; i++)
+                    z[i] = t % 3 == 0 ? (float)dfq_rng_below(&rng, 5) - 0.5f
+                                      : (float)(dfq_rng_uniform(&rng) * 5 - 0.5);
+                if (t % 11 == 0)
+                    memcpy(z, c + dfq_rng_below(&rng, k) * dim, dim * sizeof *z);
+                size_t best = 0;
+                double bd = INFINITY;
+                for (size_t j = 0; j < k; j++) {
+                    double d2 = 0;
+                    for (size_t i = 0; i < dim; i++) {
+                        double d = (double)c[j * dim + i] - (double)z[i];
+                        d2 += d * d;
+                    }
+                    if (d2 < bd) {
+                        bd = d2;
+                        best = j;
+                    }
+                }
+                ck_assert_msg(dfq_approx_region(q, z) == (int64_t)best,
+                              "dim %zu k %zu query %d: %lld vs %zu", dim, k, t,
+                              (long long)dfq_approx_region(q, z), best);
+            }
+            dfq_approx_destroy(q);
+        }
+}
+END_TEST
+
 START_TEST(kernel_weights_by_hand)
 {
     /* Support of action 0 at distance 0.1 (t0), 0.2 (t1, t3) and 0.5 (t2) from the query
@@ -705,6 +751,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, creation_checks_arguments);
     tcase_add_test(tc, grid_fill_rule);
     tcase_add_test(tc, irregular_fill_rule);
+    tcase_add_test(tc, irregular_regions_match_a_linear_scan);
     tcase_add_test(tc, kernel_weights_by_hand);
     tcase_add_test(tc, kernel_matches_brute_force);
     tcase_add_test(tc, kmeans_on_blobs);
