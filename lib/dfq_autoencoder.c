@@ -128,6 +128,8 @@ void dfq_autoencoder_config_default(dfq_autoencoder_config *cfg)
     cfg->pretrain_epochs = 100;
     cfg->finetune_epochs = 300;
     dfq_rprop_config_default(&cfg->rprop);
+    cfg->finetune_rprop = cfg->rprop;
+    cfg->finetune_rprop.delta0 = 1e-3f;
 }
 
 /* Copies the parameters of layer `from` of src into layer `to` of dst (same spec). */
@@ -209,6 +211,8 @@ int dfq_autoencoder_train(dfq_net *ae, const float *images, size_t count,
     if (count == 0)
         return DFQ_ERR_EMPTY;
     int rc = dfq_rprop_config_check(&cfg->rprop);
+    if (!rc)
+        rc = dfq_rprop_config_check(&cfg->finetune_rprop);
     if (rc)
         return rc;
     dfq_autoencoder_report r = {0};
@@ -224,7 +228,7 @@ int dfq_autoencoder_train(dfq_net *ae, const float *images, size_t count,
     r.pretrain_error = r.final_error = error / (double)count;
     if (!rc && cfg->finetune_epochs > 0) {
         int half = ae->n_layers / 2;
-        dfq_train_config tc = {.rprop = cfg->rprop, .epochs = cfg->finetune_epochs,
+        dfq_train_config tc = {.rprop = cfg->finetune_rprop, .epochs = cfg->finetune_epochs,
                                .progress = cfg->progress, .user = cfg->user};
         dfq_train_progress stage = {.stage = half + 1, .stages = half + 1, .stage_name = "fine-tuning",
                                     .elapsed = dfq_train_clock() - start};

@@ -42,14 +42,18 @@ int dfq_autoencoder_encoder(dfq_net **out, const dfq_net *autoencoder);
 typedef struct dfq_autoencoder_config {
     long pretrain_epochs;        /* per shallow autoencoder; 0 skips pre-training */
     long finetune_epochs;        /* of the whole net; 0 skips fine-tuning */
-    dfq_rprop_config rprop;
+    dfq_rprop_config rprop;      /* pre-training */
+    dfq_rprop_config finetune_rprop; /* fine-tuning: a small initial step keeps what
+                                        pre-training learned (the first update moves every
+                                        weight by delta0) */
     int threads;                 /* 0: one per processor */
     size_t chunk;                /* samples per cache block; 0: the engine's default */
     dfq_train_callback progress; /* may be NULL */
     void *user;
 } dfq_autoencoder_config;
 
-/* 100 pre-training epochs per layer pair, 300 fine-tuning epochs, iRprop-, all processors. */
+/* 100 pre-training epochs per layer pair, 300 fine-tuning epochs, iRprop- with its defaults
+ * for pre-training and delta0 = 1e-3 for fine-tuning, all processors. */
 void dfq_autoencoder_config_default(dfq_autoencoder_config *cfg);
 
 typedef struct dfq_autoencoder_report {

@@ -11,6 +11,9 @@ target_link_libraries(dfq_tooling PUBLIC dfq PkgConfig::PNG m)
 if(TARGET dfq_daemon_common)
   add_executable(dfq-dataset dfq_dataset.c)
   target_link_libraries(dfq-dataset PRIVATE dfq_daemon_common dfq_tooling)
+  # dfq-train-ae: trains an autoencoder on the observations of an LCM log (issue 2).
+  add_executable(dfq-train-ae dfq_train_ae.c)
+  target_link_libraries(dfq-train-ae PRIVATE dfq_daemon_common dfq_tooling)
 endif()
 
 # dfq-plot: learning curves, line plots, scatter plots, heat maps and image grids as PNG.

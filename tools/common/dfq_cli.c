@@ -1,0 +1,39 @@
+/* dfq_cli.c: number parsing and the one-line usage error of dfq_cli.h. */
+#include "dfq_cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+int dfq_cli_long(const char *text, long lo, long hi, long *out)
+{
+    if (!text || !*text)
+        return -1;
+    char *end;
+    errno = 0;
+    long v = strtol(text, &end, 10);
+    if (errno || *end || v < lo || v > hi)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+int dfq_cli_double(const char *text, double lo, double hi, double *out)
+{
+    if (!text || !*text)
+        return -1;
+    char *end;
+    errno = 0;
+    double v = strtod(text, &end);
+    if (errno || *end || !isfinite(v) || v < lo || v > hi)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+int dfq_cli_bad(const char *program, const char *option, const char *value)
+{
+    fprintf(stderr, "%s: bad value '%s' for %s (try --help)\n", program, value ? value : "", option);
+    return 2;
+}

@@ -1,0 +1,12 @@
+/* dfq_cli.h: strict parsing of command-line numbers for the tools and daemons. */
+#ifndef DFQ_CLI_H
+#define DFQ_CLI_H
+
+/* Whole string is a decimal integer in [lo, hi]: 0 and *out; else -1. */
+int dfq_cli_long(const char *text, long lo, long hi, long *out);
+/* Whole string is a finite number in [lo, hi]: 0 and *out; else -1. */
+int dfq_cli_double(const char *text, double lo, double hi, double *out);
+/* "NAME: bad VALUE for --OPTION (try --help)" on stderr; returns 2, the exit code for bad usage. */
+int dfq_cli_bad(const char *program, const char *option, const char *value);
+
+#endif
