@@ -62,3 +62,6 @@ dfq_add_test(test_plot SOURCES test_plot.c LIBS dfq_tooling)
 add_test(NAME test_plot_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_cli.sh $<TARGET_FILE:dfq-plot>)
 set_tests_properties(test_plot_cli PROPERTIES LABELS unit TIMEOUT 60)
 dfq_add_test(test_approx SOURCES test_approx.c)
+# dfq-bench-fqi as a check: the compiled FQI and the plain per-transition loop agree (exit 1 if not).
+add_test(NAME bench_fqi COMMAND dfq-bench-fqi --repeat 1)
+set_tests_properties(bench_fqi PROPERTIES LABELS "bench" TIMEOUT 120)

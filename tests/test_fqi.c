@@ -710,6 +710,29 @@ START_TEST(allocation_failures)
             ck_assert_int_lt(n, 1000);
         }
     }
+    /* Growing a transition set: a failed add leaves the set as it was. */
+    for (long n = 1;; n++) {
+        dfq_fqi_transitions *s = NULL;
+        float z[2] = {0.5f, 0.25f};
+        dfq_alloc_fail_after(n);
+        int rc = dfq_fqi_transitions_create(&s, 2, 2);
+        size_t added = 0;
+        for (int i = 0; rc == DFQ_OK && i < 40; i++) {
+            rc = dfq_fqi_transitions_add(s, z, i % 4, -1.0, z, 0);
+            added += rc == DFQ_OK;
+        }
+        dfq_alloc_fail_after(0);
+        ck_assert(rc == DFQ_OK || rc == DFQ_ERR_NOMEM);
+        if (s) {
+            ck_assert_uint_eq(s->count, added);
+            for (size_t t = 0; t < s->count; t++)
+                ck_assert_uint_eq(s->action[t], t % 4);
+        }
+        dfq_fqi_transitions_destroy(s);
+        ck_assert_int_eq(dfq_alloc_live(), base);
+        if (rc == DFQ_OK)
+            break;
+    }
     dfq_approx_destroy(q_old);
     dfq_fqi_transitions_destroy(set);
     dfq_fqi_transitions_destroy(old_set);
