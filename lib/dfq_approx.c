@@ -1465,10 +1465,21 @@ static int parse_body(reader *r, dfq_approx_kind kind, size_t dim, size_t action
             hi[i] = get_f32(r);
         if (r->bad)
             return DFQ_ERR_MALFORMED;
+        /* The parameters must fit in the bytes that follow: no allocation beyond what the
+         * input itself can justify. */
+        uint64_t params = actions;
+        for (size_t i = 0; i < dim; i++) {
+            if (cells[i] < 1 || params > UINT32_MAX / cells[i])
+                return DFQ_ERR_MALFORMED;
+            params *= cells[i];
+        }
+        if (!need(r, params * 12))
+            return DFQ_ERR_MALFORMED;
         rc = dfq_approx_create_grid(&q, dim, actions, cells, lo, hi);
     } else if (kind == DFQ_APPROX_IRREGULAR) {
         uint64_t k = get_u64(r);
-        if (r->bad || k < 1 || k > UINT32_MAX / actions || !need(r, k * dim * 4))
+        if (r->bad || k < 1 || k > UINT32_MAX / actions ||
+            !need(r, k * dim * 4 + k * actions * 12))
             return DFQ_ERR_MALFORMED;
         float *centres = dfq_alloc((size_t)k * dim * sizeof *centres);
         if (!centres)
@@ -1481,7 +1492,7 @@ static int parse_body(reader *r, dfq_approx_kind kind, size_t dim, size_t action
         double bandwidth = get_f64(r), cutoff = get_f64(r);
         uint32_t maxn = get_u32(r), reserved = get_u32(r);
         uint64_t n = get_u64(r);
-        if (r->bad || reserved != 0 || n > UINT32_MAX || !need(r, n * dim * 4 + n))
+        if (r->bad || reserved != 0 || n > UINT32_MAX || !need(r, n * dim * 4 + n + n * 12))
             return DFQ_ERR_MALFORMED;
         rc = dfq_approx_create_kernel(&q, dim, actions, bandwidth, cutoff, maxn);
         if (rc == DFQ_OK) {

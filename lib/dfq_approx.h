@@ -212,9 +212,12 @@ size_t dfq_approx_serialized_size(const dfq_approx *q);
  * small (nothing written). */
 int dfq_approx_serialize(const dfq_approx *q, void *buf, size_t cap, size_t *written);
 /* Reads an approximator from buf[len] (len may exceed the encoded size; *consumed, may be
- * NULL, gets the bytes used). Errors: DFQ_ERR_TRUNCATED, DFQ_ERR_BAD_MAGIC,
- * DFQ_ERR_VERSION, DFQ_ERR_CHECKSUM, DFQ_ERR_MALFORMED, DFQ_ERR_NOMEM; on error *out is
- * NULL and nothing is allocated. */
+ * NULL, gets the bytes used). Checks magic, version, size and CRC, then every field, and
+ * allocates nothing that the bytes cannot back. The values of unhit parameters are derived
+ * data: the loader recomputes them by the fill rule (for bytes written by
+ * dfq_approx_serialize this changes nothing, so round trips are byte-exact). Errors:
+ * DFQ_ERR_TRUNCATED, DFQ_ERR_BAD_MAGIC, DFQ_ERR_VERSION, DFQ_ERR_CHECKSUM,
+ * DFQ_ERR_MALFORMED, DFQ_ERR_NOMEM; on error *out is NULL and nothing is allocated. */
 int dfq_approx_deserialize(dfq_approx **out, const void *buf, size_t len, size_t *consumed);
 
 #endif

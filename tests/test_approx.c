@@ -664,6 +664,25 @@ START_TEST(serialisation_refuses_damage)
             bad[size - 4 + k] = (unsigned char)(crc >> (8 * k));
         ck_assert_int_eq(dfq_approx_deserialize(&r, bad, size, NULL), DFQ_ERR_MALFORMED);
         ck_assert_int_eq(dfq_approx_deserialize(&r, "XXXX", 4, NULL), DFQ_ERR_BAD_MAGIC);
+        /* A header that claims far more parameters than the bytes hold is refused before
+         * anything is allocated for them (60000 x 60000 cells would be 43 GB). */
+        if (kind == DFQ_APPROX_GRID) {
+            memcpy(bad, buf, size);
+            for (int k = 0; k < 4; k++) {
+                bad[32 + k] = (unsigned char)(60000u >> (8 * k));
+                bad[36 + k] = (unsigned char)(60000u >> (8 * k));
+            }
+            bad[24] = 1; /* one action */
+            crc = dfq_crc32(0, bad, size - 4);
+            for (int k = 0; k < 4; k++)
+                bad[size - 4 + k] = (unsigned char)(crc >> (8 * k));
+            long before = dfq_alloc_live();
+            dfq_alloc_fail_after(1); /* any allocation would fail the test with NOMEM */
+            int rc = dfq_approx_deserialize(&r, bad, size, NULL);
+            dfq_alloc_fail_after(0);
+            ck_assert_int_eq(rc, DFQ_ERR_MALFORMED);
+            ck_assert_int_eq(dfq_alloc_live(), before);
+        }
         dfq_free(bad);
         dfq_free(buf);
         dfq_approx_destroy(q);
