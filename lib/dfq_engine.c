@@ -1,5 +1,11 @@
 /* dfq_engine.c: the thread pool, per-thread workspaces and the chunked forward/backward
- * passes behind dfq_engine.h. */
+ * passes behind dfq_engine.h, running the panel kernels of dfq_kernel.h.
+ *
+ * Per call, the calling thread packs the current parameters into panel order (forward
+ * panels, and the transposed panels for the input deltas); each thread then runs its
+ * contiguous range of samples chunk by chunk through all layers, forward then backward,
+ * accumulating panel-ordered gradients in its own buffers. At the end the buffers are summed
+ * in thread order and scattered back into canonical parameter order. */
 #include "dfq_engine.h"
 
 #include <string.h>
@@ -10,20 +16,29 @@
 
 #include "dfq_alloc.h"
 #include "dfq_error.h"
+#include "dfq_kernel.h"
 #include "dfq_pool.h"
 
+#define SPARE DFQ_KERNEL_R /* spare rows after every activation array (dfq_kernel.h) */
+
 typedef struct workspace {
-    float **act;   /* [n_layers + 1]: act[l] is [units(l)][ld] */
-    float **delta; /* [n_layers + 1]: delta[l] is [units(l)][ld] (delta[0] unused) */
-    float *grad;   /* [n_params] */
+    float **act;     /* [n_layers + 1]: act[l] is [units(l) + SPARE][ld] */
+    float *delta[2]; /* ping-pong deltas, [max units + SPARE][ld] each */
+    float *target;   /* [outputs + SPARE][ld]: explicit targets, transposed */
+    float **gw;      /* [n_layers]: panel-ordered weight gradients [4 n_entries] */
+    float *gbias;    /* [total units of layer outputs]: bias gradients, layer after layer */
     double error;
 } workspace;
 
 struct dfq_engine {
     const dfq_net *net;
+    const dfq_kernel_ops *ops;
     dfq_pool *pool;
-    size_t chunk, ld;
-    workspace *ws; /* [threads] */
+    size_t chunk, ld, max_units;
+    dfq_panels *fwd, *bwd; /* [n_layers]: panels of each layer and of its transpose (bwd[0] unused) */
+    float **wf, **bf, **wb; /* [n_layers]: packed forward weights, biases, transposed weights */
+    size_t *bias_offset;    /* [n_layers]: layer l's biases in gbias */
+    workspace *ws;          /* [threads] */
 };
 
 typedef enum job_kind { JOB_FORWARD, JOB_GRADIENT } job_kind;
@@ -44,29 +59,36 @@ static void workspace_release(workspace *ws, int n_layers)
     if (ws->act)
         for (int l = 0; l <= n_layers; l++)
             dfq_free(ws->act[l]);
-    if (ws->delta)
-        for (int l = 0; l <= n_layers; l++)
-            dfq_free(ws->delta[l]);
+    if (ws->gw)
+        for (int l = 0; l < n_layers; l++)
+            dfq_free(ws->gw[l]);
     dfq_free(ws->act);
-    dfq_free(ws->delta);
-    dfq_free(ws->grad);
+    dfq_free(ws->gw);
+    dfq_free(ws->delta[0]);
+    dfq_free(ws->delta[1]);
+    dfq_free(ws->target);
+    dfq_free(ws->gbias);
 }
 
-static int workspace_init(workspace *ws, const dfq_net *net, size_t ld)
+static int workspace_init(workspace *ws, const dfq_engine *e)
 {
+    const dfq_net *net = e->net;
     int L = net->n_layers;
+    size_t ld = e->ld;
     ws->act = dfq_calloc((size_t)L + 1, sizeof *ws->act);
-    ws->delta = dfq_calloc((size_t)L + 1, sizeof *ws->delta);
-    ws->grad = dfq_alloc(net->n_params * sizeof *ws->grad);
-    if (!ws->act || !ws->delta || !ws->grad)
+    ws->gw = dfq_calloc((size_t)L, sizeof *ws->gw);
+    ws->delta[0] = dfq_calloc((e->max_units + SPARE) * ld, sizeof(float));
+    ws->delta[1] = dfq_calloc((e->max_units + SPARE) * ld, sizeof(float));
+    ws->target = dfq_calloc((dfq_net_outputs(net) + SPARE) * ld, sizeof(float));
+    ws->gbias = dfq_calloc(e->bias_offset[L - 1] + net->layers[L - 1].n_out, sizeof(float));
+    if (!ws->act || !ws->gw || !ws->delta[0] || !ws->delta[1] || !ws->target || !ws->gbias)
         return DFQ_ERR_NOMEM;
-    for (int l = 0; l <= L; l++) {
-        size_t floats = dfq_net_units(net, l) * ld;
-        ws->act[l] = dfq_calloc(floats, sizeof(float));
-        ws->delta[l] = l > 0 ? dfq_calloc(floats, sizeof(float)) : NULL;
-        if (!ws->act[l] || (l > 0 && !ws->delta[l]))
+    for (int l = 0; l <= L; l++)
+        if (!(ws->act[l] = dfq_calloc((dfq_net_units(net, l) + SPARE) * ld, sizeof(float))))
             return DFQ_ERR_NOMEM;
-    }
+    for (int l = 0; l < L; l++)
+        if (!(ws->gw[l] = dfq_calloc(4 * e->fwd[l].n_entries, sizeof(float))))
+            return DFQ_ERR_NOMEM;
     return DFQ_OK;
 }
 
@@ -74,12 +96,62 @@ void dfq_engine_destroy(dfq_engine *engine)
 {
     if (!engine)
         return;
+    int L = engine->net->n_layers;
     if (engine->ws)
         for (int t = 0; t < dfq_pool_threads(engine->pool); t++)
-            workspace_release(&engine->ws[t], engine->net->n_layers);
+            workspace_release(&engine->ws[t], L);
+    for (int l = 0; l < L; l++) {
+        if (engine->fwd)
+            dfq_panels_release(&engine->fwd[l]);
+        if (engine->bwd)
+            dfq_panels_release(&engine->bwd[l]);
+        if (engine->wf)
+            dfq_free(engine->wf[l]);
+        if (engine->bf)
+            dfq_free(engine->bf[l]);
+        if (engine->wb)
+            dfq_free(engine->wb[l]);
+    }
+    dfq_free(engine->fwd);
+    dfq_free(engine->bwd);
+    dfq_free(engine->wf);
+    dfq_free(engine->bf);
+    dfq_free(engine->wb);
+    dfq_free(engine->bias_offset);
     dfq_free(engine->ws);
     dfq_pool_destroy(engine->pool);
     dfq_free(engine);
+}
+
+/* Panels and packed-weight buffers of every layer. */
+static int build_panels(dfq_engine *e)
+{
+    const dfq_net *net = e->net;
+    size_t L = (size_t)net->n_layers;
+    e->fwd = dfq_calloc(L, sizeof *e->fwd);
+    e->bwd = dfq_calloc(L, sizeof *e->bwd);
+    e->wf = dfq_calloc(L, sizeof *e->wf);
+    e->bf = dfq_calloc(L, sizeof *e->bf);
+    e->wb = dfq_calloc(L, sizeof *e->wb);
+    e->bias_offset = dfq_calloc(L, sizeof *e->bias_offset);
+    if (!e->fwd || !e->bwd || !e->wf || !e->bf || !e->wb || !e->bias_offset)
+        return DFQ_ERR_NOMEM;
+    int rc;
+    for (size_t l = 0; l < L; l++) {
+        const dfq_layer *layer = &net->layers[l];
+        if ((rc = dfq_panels_build(&e->fwd[l], layer, 0)))
+            return rc;
+        if (l > 0 && (rc = dfq_panels_build(&e->bwd[l], layer, 1)))
+            return rc;
+        e->wf[l] = dfq_alloc(4 * e->fwd[l].n_entries * sizeof(float));
+        e->bf[l] = dfq_alloc(4 * e->fwd[l].n_panels * sizeof(float));
+        e->wb[l] = dfq_alloc(4 * e->bwd[l].n_entries * sizeof(float));
+        if (!e->wf[l] || !e->bf[l] || !e->wb[l])
+            return DFQ_ERR_NOMEM;
+        if (l > 0)
+            e->bias_offset[l] = e->bias_offset[l - 1] + net->layers[l - 1].n_out;
+    }
+    return DFQ_OK;
 }
 
 int dfq_engine_create(dfq_engine **out, const dfq_net *net, int threads, size_t chunk)
@@ -91,11 +163,19 @@ int dfq_engine_create(dfq_engine **out, const dfq_net *net, int threads, size_t 
     if (!e)
         return DFQ_ERR_NOMEM;
     e->net = net;
+    e->ops = dfq_kernel_ops_get(DFQ_ISA_AUTO);
     e->chunk = chunk ? chunk : DFQ_ENGINE_DEFAULT_CHUNK;
     e->ld = (e->chunk + DFQ_LAYER_TILE - 1) / DFQ_LAYER_TILE * DFQ_LAYER_TILE;
+    for (int l = 0; l <= net->n_layers; l++)
+        if (dfq_net_units(net, l) > e->max_units)
+            e->max_units = dfq_net_units(net, l);
     int rc = dfq_pool_create(&e->pool, threads);
     if (rc) {
         dfq_free(e);
+        return rc;
+    }
+    if ((rc = build_panels(e))) {
+        dfq_engine_destroy(e);
         return rc;
     }
     int n = dfq_pool_threads(e->pool);
@@ -105,7 +185,7 @@ int dfq_engine_create(dfq_engine **out, const dfq_net *net, int threads, size_t 
         return DFQ_ERR_NOMEM;
     }
     for (int t = 0; t < n; t++)
-        if ((rc = workspace_init(&e->ws[t], net, e->ld))) {
+        if ((rc = workspace_init(&e->ws[t], e))) {
             dfq_engine_destroy(e);
             return rc;
         }
@@ -118,16 +198,35 @@ int dfq_engine_threads(const dfq_engine *engine)
     return dfq_pool_threads(engine->pool);
 }
 
-/* act [units][ld] <- columns 0..nb-1 from rows [nb][units] of src; padding columns zeroed. */
+int dfq_engine_set_isa(dfq_engine *engine, dfq_kernel_isa isa)
+{
+    const dfq_kernel_ops *ops = engine ? dfq_kernel_ops_get(isa) : NULL;
+    if (!ops)
+        return DFQ_ERR_INVALID;
+    engine->ops = ops;
+    return DFQ_OK;
+}
+
+dfq_kernel_isa dfq_engine_isa(const dfq_engine *engine)
+{
+    return engine->ops->isa;
+}
+
+/* act [units][ld] <- columns 0..nb-1 from rows [nb][units] of src; padding columns zeroed.
+ * Tiles of 16 x 16 keep both sides in cache. */
 static void load_columns(float *restrict act, const float *restrict src, size_t nb, size_t units,
                          size_t ld)
 {
-    for (size_t i = 0; i < units; i++) {
-        float *restrict row = act + i * ld;
-        for (size_t b = 0; b < nb; b++)
-            row[b] = src[b * units + i];
-        for (size_t b = nb; b < ld; b++)
-            row[b] = 0.0f;
+    for (size_t i0 = 0; i0 < units; i0 += 16) {
+        size_t i1 = i0 + 16 < units ? i0 + 16 : units;
+        for (size_t b0 = 0; b0 < nb; b0 += 16) {
+            size_t b1 = b0 + 16 < nb ? b0 + 16 : nb;
+            for (size_t i = i0; i < i1; i++)
+                for (size_t b = b0; b < b1; b++)
+                    act[i * ld + b] = src[b * units + i];
+        }
+        for (size_t i = i0; i < i1; i++)
+            memset(act + i * ld + nb, 0, (ld - nb) * sizeof *act);
     }
 }
 
@@ -135,61 +234,58 @@ static void load_columns(float *restrict act, const float *restrict src, size_t 
 static void store_columns(float *restrict dst, const float *restrict act, size_t nb, size_t units,
                           size_t ld)
 {
-    for (size_t b = 0; b < nb; b++)
-        for (size_t i = 0; i < units; i++)
-            dst[b * units + i] = act[i * ld + b];
-}
-
-/* delta [units][ld] = 2 (y - t) on columns < nb, 0 on padding; returns sum (y - t)^2.
- *   y [units][ld], targets [nb][units] */
-static double output_delta(float *restrict delta, const float *restrict y,
-                           const float *restrict targets, size_t nb, size_t units, size_t ld)
-{
-    double error = 0.0;
-    for (size_t i = 0; i < units; i++) {
-        const float *restrict yi = y + i * ld;
-        float *restrict di = delta + i * ld;
-        float row_error = 0.0f;
-        for (size_t b = 0; b < nb; b++) {
-            float diff = yi[b] - targets[b * units + i];
-            di[b] = 2.0f * diff;
-            row_error += diff * diff;
+    for (size_t b0 = 0; b0 < nb; b0 += 16) {
+        size_t b1 = b0 + 16 < nb ? b0 + 16 : nb;
+        for (size_t i0 = 0; i0 < units; i0 += 16) {
+            size_t i1 = i0 + 16 < units ? i0 + 16 : units;
+            for (size_t b = b0; b < b1; b++)
+                for (size_t i = i0; i < i1; i++)
+                    dst[b * units + i] = act[i * ld + b];
         }
-        for (size_t b = nb; b < ld; b++)
-            di[b] = 0.0f;
-        error += row_error;
     }
-    return error;
 }
 
 static void run_chunk(const job *J, workspace *ws, size_t first, size_t nb)
 {
     const dfq_engine *e = J->engine;
     const dfq_net *net = e->net;
+    const dfq_kernel_ops *ops = e->ops;
     const size_t ld = e->ld, n_in = dfq_net_inputs(net);
     int run = J->kind == JOB_FORWARD ? J->n_layers : net->n_layers;
     load_columns(ws->act[0], J->inputs + first * n_in, nb, n_in, ld);
     for (int l = 0; l < run; l++)
-        dfq_layer_forward(&net->layers[l], dfq_net_layer_params(net, l), ws->act[l], ws->act[l + 1], ld);
+        ops->panel_forward(&e->fwd[l], e->wf[l], e->bf[l], ws->act[l], ws->act[l + 1], ld, 1);
     size_t n_out = dfq_net_units(net, run);
     if (J->kind == JOB_FORWARD) {
         store_columns(J->outputs + first * n_out, ws->act[run], nb, n_out, ld);
         return;
     }
-    const float *targets = (J->targets ? J->targets : J->inputs) + first * n_out;
-    ws->error += output_delta(ws->delta[run], ws->act[run], targets, nb, n_out, ld);
+    const float *t = ws->act[0];
+    if (J->targets) {
+        load_columns(ws->target, J->targets + first * n_out, nb, n_out, ld);
+        t = ws->target;
+    }
+    int cur = 0;
+    ws->error += ops->output_delta(ws->delta[cur], ws->act[run], t, n_out, nb, ld);
     if (!J->want_grad)
         return;
-    for (int l = run - 1; l >= J->first_trainable; l--)
-        dfq_layer_backward(&net->layers[l], dfq_net_layer_params(net, l), ws->act[l], ws->act[l + 1],
-                           ws->delta[l + 1], l > J->first_trainable ? ws->delta[l] : NULL,
-                           ws->grad + net->param_offset[l], ld);
+    for (int l = run - 1; l >= J->first_trainable; l--) {
+        const dfq_layer *layer = &net->layers[l];
+        float *d = ws->delta[cur];
+        ops->sigmoid_delta(d, ws->act[l + 1], layer->n_out, ld, ws->gbias + e->bias_offset[l]);
+        ops->panel_gradient(&e->fwd[l], d, ws->act[l], ws->gw[l], ld);
+        if (l > J->first_trainable) {
+            ops->panel_forward(&e->bwd[l], e->wb[l], NULL, d, ws->delta[1 - cur], ld, 0);
+            cur = 1 - cur;
+        }
+    }
 }
 
 static void engine_job(void *arg, int t, int n)
 {
     const job *J = arg;
     dfq_engine *e = J->engine;
+    const dfq_net *net = e->net;
     workspace *ws = &e->ws[t];
 #ifdef DFQ_HAVE_MXCSR
     unsigned int saved_csr = _mm_getcsr();
@@ -199,8 +295,12 @@ static void engine_job(void *arg, int t, int n)
     dfq_pool_split(J->count, t, n, &begin, &end);
     if (J->kind == JOB_GRADIENT) {
         ws->error = 0.0;
-        if (J->want_grad)
-            memset(ws->grad, 0, e->net->n_params * sizeof *ws->grad);
+        if (J->want_grad) {
+            for (int l = J->first_trainable; l < net->n_layers; l++)
+                memset(ws->gw[l], 0, 4 * e->fwd[l].n_entries * sizeof(float));
+            int L = net->n_layers;
+            memset(ws->gbias, 0, (e->bias_offset[L - 1] + net->layers[L - 1].n_out) * sizeof(float));
+        }
     }
     for (size_t first = begin; first < end; first += e->chunk) {
         size_t nb = end - first < e->chunk ? end - first : e->chunk;
@@ -211,11 +311,27 @@ static void engine_job(void *arg, int t, int n)
 #endif
 }
 
+/* Packs the parameters of layers [0, n_layers) (and the transposes of layers above
+ * first_transposed) into panel order. */
+static void pack_weights(dfq_engine *e, int n_layers, int first_transposed)
+{
+    const dfq_net *net = e->net;
+    for (int l = 0; l < n_layers; l++) {
+        const float *params = dfq_net_layer_params(net, l);
+        dfq_panels_pack(&e->fwd[l], &net->layers[l], params, e->wf[l], e->bf[l]);
+        if (l > first_transposed)
+            dfq_panels_pack(&e->bwd[l], &net->layers[l], params, e->wb[l], NULL);
+    }
+}
+
 int dfq_engine_forward(dfq_engine *engine, const float *inputs, size_t count, int n_layers,
                        float *outputs)
 {
     if (!engine || !inputs || !outputs || n_layers < 1 || n_layers > engine->net->n_layers)
         return DFQ_ERR_INVALID;
+    if (count == 0)
+        return DFQ_OK;
+    pack_weights(engine, n_layers, engine->net->n_layers);
     job J = {.engine = engine, .kind = JOB_FORWARD, .inputs = inputs, .count = count,
              .n_layers = n_layers, .outputs = outputs};
     dfq_pool_run(engine->pool, engine_job, &J);
@@ -227,23 +343,40 @@ int dfq_engine_gradient(dfq_engine *engine, const float *inputs, const float *ta
 {
     if (!engine || !inputs || first_trainable < 0 || first_trainable >= engine->net->n_layers)
         return DFQ_ERR_INVALID;
-    if (!targets && dfq_net_inputs(engine->net) != dfq_net_outputs(engine->net))
+    const dfq_net *net = engine->net;
+    if (!targets && dfq_net_inputs(net) != dfq_net_outputs(net))
         return DFQ_ERR_SIZE;
+    pack_weights(engine, net->n_layers, grad ? first_trainable : net->n_layers);
     job J = {.engine = engine, .kind = JOB_GRADIENT, .inputs = inputs, .targets = targets,
              .count = count, .first_trainable = first_trainable, .want_grad = grad != NULL};
-    dfq_pool_run(engine->pool, engine_job, &J);
+    if (count > 0)
+        dfq_pool_run(engine->pool, engine_job, &J);
     int n = dfq_pool_threads(engine->pool);
     double total = 0.0;
-    for (int t = 0; t < n; t++)
+    for (int t = 0; t < n && count > 0; t++)
         total += engine->ws[t].error;
     if (error)
         *error = total;
-    if (grad) {
-        size_t np = engine->net->n_params;
-        memcpy(grad, engine->ws[0].grad, np * sizeof *grad);
-        for (int t = 1; t < n; t++)
-            for (size_t k = 0; k < np; k++)
-                grad[k] += engine->ws[t].grad[k];
+    if (!grad)
+        return DFQ_OK;
+    memset(grad, 0, net->n_params * sizeof *grad);
+    if (count == 0)
+        return DFQ_OK;
+    workspace *w0 = &engine->ws[0];
+    for (int l = first_trainable; l < net->n_layers; l++) {
+        const dfq_layer *layer = &net->layers[l];
+        size_t ne = 4 * engine->fwd[l].n_entries;
+        float *gb = w0->gbias + engine->bias_offset[l];
+        for (int t = 1; t < n; t++) { /* thread order: ((t0 + t1) + t2) ... */
+            const float *src = engine->ws[t].gw[l], *srcb = engine->ws[t].gbias + engine->bias_offset[l];
+            for (size_t k = 0; k < ne; k++)
+                w0->gw[l][k] += src[k];
+            for (size_t o = 0; o < layer->n_out; o++)
+                gb[o] += srcb[o];
+        }
+        float *g = grad + net->param_offset[l];
+        dfq_panels_unpack_add(&engine->fwd[l], w0->gw[l], g);
+        memcpy(g + layer->n_weights, gb, layer->n_out * sizeof *g);
     }
     return DFQ_OK;
 }

@@ -5,6 +5,7 @@
  * own gradient buffer, summed in thread order at the end. Results therefore depend on the
  * thread count and chunk size but never on timing: the same inputs, threads and chunk give
  * bit-identical outputs. Denormals are flushed to zero inside the kernels (x86 MXCSR FTZ/DAZ).
+ * The kernels are the panel kernels of dfq_kernel.h, vectorised for the CPU found at run time.
  *
  * Inputs, targets and outputs are batch-major: sample after sample, count x units floats.
  * The error is the sum over samples and output units of (y - t)^2.
@@ -14,6 +15,7 @@
 
 #include <stddef.h>
 
+#include "dfq_kernel.h"
 #include "dfq_net.h"
 
 #define DFQ_ENGINE_DEFAULT_CHUNK 256
@@ -26,6 +28,10 @@ typedef struct dfq_engine dfq_engine;
 int dfq_engine_create(dfq_engine **out, const dfq_net *net, int threads, size_t chunk);
 void dfq_engine_destroy(dfq_engine *engine);
 int dfq_engine_threads(const dfq_engine *engine);
+/* The instruction set of the engine's kernels (dfq_kernel.h): chosen at creation as
+ * dfq_kernel_isa_best(); set_isa switches it (DFQ_ERR_INVALID if isa is not supported). */
+int dfq_engine_set_isa(dfq_engine *engine, dfq_kernel_isa isa);
+dfq_kernel_isa dfq_engine_isa(const dfq_engine *engine);
 
 /* Runs layers [0, n_layers) of the net on inputs [count][units(0)] and writes the activations
  * of layer n_layers, outputs [count][units(n_layers)]. n_layers in 1 .. net->n_layers. */

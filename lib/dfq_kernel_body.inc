@@ -1,0 +1,414 @@
+/* dfq_kernel_body.inc: the fast kernels of dfq_kernel.h, written once over 16-float vectors
+ * and included by dfq_kernel.c once per instruction set, with KISA set to 1 (portable C),
+ * 2 (AVX2 + FMA) or 3 (AVX-512F) and K(name) giving every name its suffix. Only the vector
+ * primitives at the top differ between the sets; the kernels below are shared.
+ */
+
+/* ---- 16-float vectors: vf (floats), vi (int32 lanes) ---------------------------------- */
+#if KISA == 3
+typedef __m512 K(vf);
+typedef __m512i K(vi);
+#define vf K(vf)
+#define vi K(vi)
+static inline vf K(vzero)(void) { return _mm512_setzero_ps(); }
+static inline vf K(vset1)(float a) { return _mm512_set1_ps(a); }
+static inline vf K(vload)(const float *p) { return _mm512_loadu_ps(p); }
+static inline vi K(viload)(const int32_t *p) { return _mm512_loadu_si512((const void *)p); }
+static inline void K(vstore)(float *p, vf v) { _mm512_storeu_ps(p, v); }
+static inline vf K(vadd)(vf a, vf b) { return _mm512_add_ps(a, b); }
+static inline vf K(vsub)(vf a, vf b) { return _mm512_sub_ps(a, b); }
+static inline vf K(vmul)(vf a, vf b) { return _mm512_mul_ps(a, b); }
+static inline vf K(vfma)(vf a, vf b, vf c) { return _mm512_fmadd_ps(a, b, c); }
+static inline vf K(vmin)(vf a, vf b) { return _mm512_min_ps(a, b); }
+static inline vf K(vmax)(vf a, vf b) { return _mm512_max_ps(a, b); }
+/* 1 / a: 14-bit estimate and one Newton step (relative error < 1e-7 for a in [1, 2^127]). */
+static inline vf K(vrecip)(vf a)
+{
+    vf r = _mm512_rcp14_ps(a);
+    return _mm512_fmadd_ps(r, _mm512_fnmadd_ps(a, r, _mm512_set1_ps(1.0f)), r);
+}
+/* p 2^n for integral n in [-127, 127] */
+static inline vf K(vscale2)(vf p, vf n) { return _mm512_scalef_ps(p, n); }
+/* 16 floats picked from the 32 of lo:hi by idx (0..31) */
+static inline vf K(vperm32)(vf lo, vf hi, vi idx) { return _mm512_permutex2var_ps(lo, idx, hi); }
+static inline float K(vhsum)(vf a) { return _mm512_reduce_add_ps(a); }
+/* out[4 a + b] += sum of the lanes of acc[4 b + a], a, b in 0..3: a transposing tree. */
+static inline void K(reduce16_add)(const vf acc[16], float *out)
+{
+    __m512 s1[8], s2[4], s3[2];
+    for (int j = 0; j < 8; j++)
+        s1[j] = _mm512_add_ps(_mm512_shuffle_f32x4(acc[2 * j], acc[2 * j + 1], 0x44),
+                              _mm512_shuffle_f32x4(acc[2 * j], acc[2 * j + 1], 0xEE));
+    for (int j = 0; j < 4; j++)
+        s2[j] = _mm512_add_ps(_mm512_shuffle_f32x4(s1[2 * j], s1[2 * j + 1], 0x88),
+                              _mm512_shuffle_f32x4(s1[2 * j], s1[2 * j + 1], 0xDD));
+    for (int j = 0; j < 2; j++)
+        s3[j] = _mm512_add_ps(
+            _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(s2[2 * j]), _mm512_castps_pd(s2[2 * j + 1]))),
+            _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(s2[2 * j]), _mm512_castps_pd(s2[2 * j + 1]))));
+    __m512 s4 = _mm512_add_ps(_mm512_shuffle_ps(s3[0], s3[1], 0x88), _mm512_shuffle_ps(s3[0], s3[1], 0xDD));
+    _mm512_storeu_ps(out, _mm512_add_ps(_mm512_loadu_ps(out), s4));
+}
+#define KCOLS 4 /* 16-column vectors per register tile of the forward kernel */
+
+#elif KISA == 2
+typedef struct K(vf) {
+    __m256 lo, hi;
+} K(vf);
+typedef struct K(vi) {
+    __m256i lo, hi;
+} K(vi);
+#define vf K(vf)
+#define vi K(vi)
+static inline vf K(vmk)(__m256 lo, __m256 hi) { vf r = {lo, hi}; return r; }
+static inline vf K(vzero)(void) { return K(vmk)(_mm256_setzero_ps(), _mm256_setzero_ps()); }
+static inline vf K(vset1)(float a) { return K(vmk)(_mm256_set1_ps(a), _mm256_set1_ps(a)); }
+static inline vf K(vload)(const float *p) { return K(vmk)(_mm256_loadu_ps(p), _mm256_loadu_ps(p + 8)); }
+static inline vi K(viload)(const int32_t *p)
+{
+    vi r = {_mm256_loadu_si256((const __m256i *)p), _mm256_loadu_si256((const __m256i *)(p + 8))};
+    return r;
+}
+static inline void K(vstore)(float *p, vf v) { _mm256_storeu_ps(p, v.lo); _mm256_storeu_ps(p + 8, v.hi); }
+static inline vf K(vadd)(vf a, vf b) { return K(vmk)(_mm256_add_ps(a.lo, b.lo), _mm256_add_ps(a.hi, b.hi)); }
+static inline vf K(vsub)(vf a, vf b) { return K(vmk)(_mm256_sub_ps(a.lo, b.lo), _mm256_sub_ps(a.hi, b.hi)); }
+static inline vf K(vmul)(vf a, vf b) { return K(vmk)(_mm256_mul_ps(a.lo, b.lo), _mm256_mul_ps(a.hi, b.hi)); }
+static inline vf K(vfma)(vf a, vf b, vf c)
+{
+    return K(vmk)(_mm256_fmadd_ps(a.lo, b.lo, c.lo), _mm256_fmadd_ps(a.hi, b.hi, c.hi));
+}
+static inline vf K(vmin)(vf a, vf b) { return K(vmk)(_mm256_min_ps(a.lo, b.lo), _mm256_min_ps(a.hi, b.hi)); }
+static inline vf K(vmax)(vf a, vf b) { return K(vmk)(_mm256_max_ps(a.lo, b.lo), _mm256_max_ps(a.hi, b.hi)); }
+static inline __m256 K(rcp8)(__m256 a)
+{
+    __m256 r = _mm256_rcp_ps(a);
+    return _mm256_fmadd_ps(r, _mm256_fnmadd_ps(a, r, _mm256_set1_ps(1.0f)), r);
+}
+static inline vf K(vrecip)(vf a) { return K(vmk)(K(rcp8)(a.lo), K(rcp8)(a.hi)); }
+static inline __m256 K(scale8)(__m256 p, __m256 n)
+{
+    __m256i e = _mm256_slli_epi32(_mm256_add_epi32(_mm256_cvtps_epi32(n), _mm256_set1_epi32(127)), 23);
+    return _mm256_mul_ps(p, _mm256_castsi256_ps(e));
+}
+static inline vf K(vscale2)(vf p, vf n) { return K(vmk)(K(scale8)(p.lo, n.lo), K(scale8)(p.hi, n.hi)); }
+/* 8 floats picked from the 32 of a0:a1:a2:a3 by idx */
+static inline __m256 K(perm8of32)(__m256 a0, __m256 a1, __m256 a2, __m256 a3, __m256i idx)
+{
+    __m256 p0 = _mm256_permutevar8x32_ps(a0, idx), p1 = _mm256_permutevar8x32_ps(a1, idx);
+    __m256 p2 = _mm256_permutevar8x32_ps(a2, idx), p3 = _mm256_permutevar8x32_ps(a3, idx);
+    __m256 bit3 = _mm256_castsi256_ps(_mm256_slli_epi32(idx, 28));
+    __m256 bit4 = _mm256_castsi256_ps(_mm256_slli_epi32(idx, 27));
+    __m256 q0 = _mm256_blendv_ps(p0, p1, bit3), q1 = _mm256_blendv_ps(p2, p3, bit3);
+    return _mm256_blendv_ps(q0, q1, bit4);
+}
+static inline vf K(vperm32)(vf lo, vf hi, vi idx)
+{
+    return K(vmk)(K(perm8of32)(lo.lo, lo.hi, hi.lo, hi.hi, idx.lo),
+                  K(perm8of32)(lo.lo, lo.hi, hi.lo, hi.hi, idx.hi));
+}
+static inline float K(hsum8)(__m256 a)
+{
+    __m128 s = _mm_add_ps(_mm256_castps256_ps128(a), _mm256_extractf128_ps(a, 1));
+    s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+    s = _mm_add_ss(s, _mm_shuffle_ps(s, s, 1));
+    return _mm_cvtss_f32(s);
+}
+static inline float K(vhsum)(vf a) { return K(hsum8)(_mm256_add_ps(a.lo, a.hi)); }
+static inline void K(reduce16_add)(const vf acc[16], float *out)
+{
+    for (int a = 0; a < 4; a++)
+        for (int b = 0; b < 4; b++)
+            out[4 * a + b] += K(vhsum)(acc[4 * b + a]);
+}
+#define KCOLS 1
+
+#else /* portable C */
+typedef struct K(vf) {
+    float v[16];
+} K(vf);
+typedef struct K(vi) {
+    int32_t v[16];
+} K(vi);
+#define vf K(vf)
+#define vi K(vi)
+#define KLANES for (int j = 0; j < 16; j++)
+static inline vf K(vzero)(void) { vf r; KLANES r.v[j] = 0.0f; return r; }
+static inline vf K(vset1)(float a) { vf r; KLANES r.v[j] = a; return r; }
+static inline vf K(vload)(const float *p) { vf r; memcpy(r.v, p, sizeof r.v); return r; }
+static inline vi K(viload)(const int32_t *p) { vi r; memcpy(r.v, p, sizeof r.v); return r; }
+static inline void K(vstore)(float *p, vf v) { memcpy(p, v.v, sizeof v.v); }
+static inline vf K(vadd)(vf a, vf b) { KLANES a.v[j] += b.v[j]; return a; }
+static inline vf K(vsub)(vf a, vf b) { KLANES a.v[j] -= b.v[j]; return a; }
+static inline vf K(vmul)(vf a, vf b) { KLANES a.v[j] *= b.v[j]; return a; }
+/* a b + c with two roundings (C11 does not contract unless told to) */
+static inline vf K(vfma)(vf a, vf b, vf c) { KLANES c.v[j] += a.v[j] * b.v[j]; return c; }
+static inline vf K(vmin)(vf a, vf b) { KLANES a.v[j] = a.v[j] < b.v[j] ? a.v[j] : b.v[j]; return a; }
+static inline vf K(vmax)(vf a, vf b) { KLANES a.v[j] = a.v[j] > b.v[j] ? a.v[j] : b.v[j]; return a; }
+static inline vf K(vrecip)(vf a) { KLANES a.v[j] = 1.0f / a.v[j]; return a; }
+static inline vf K(vscale2)(vf p, vf n)
+{
+    KLANES {
+        int32_t bits = ((int32_t)n.v[j] + 127) * (1 << 23);
+        float s;
+        memcpy(&s, &bits, sizeof s);
+        p.v[j] *= s;
+    }
+    return p;
+}
+static inline vf K(vperm32)(vf lo, vf hi, vi idx)
+{
+    vf r;
+    KLANES r.v[j] = idx.v[j] < 16 ? lo.v[idx.v[j]] : hi.v[idx.v[j] - 16];
+    return r;
+}
+static inline float K(vhsum)(vf a)
+{
+    float s = 0.0f;
+    KLANES s += a.v[j];
+    return s;
+}
+static inline void K(reduce16_add)(const vf acc[16], float *out)
+{
+    for (int a = 0; a < 4; a++)
+        for (int b = 0; b < 4; b++)
+            out[4 * a + b] += K(vhsum)(acc[4 * b + a]);
+}
+#undef KLANES
+#define KCOLS 1
+#endif
+
+#define vzero K(vzero)
+#define vset1 K(vset1)
+#define vload K(vload)
+#define viload K(viload)
+#define vstore K(vstore)
+#define vadd K(vadd)
+#define vsub K(vsub)
+#define vmul K(vmul)
+#define vfma K(vfma)
+#define vmin K(vmin)
+#define vmax K(vmax)
+#define vrecip K(vrecip)
+#define vscale2 K(vscale2)
+#define vperm32 K(vperm32)
+#define vhsum K(vhsum)
+#define reduce16_add K(reduce16_add)
+
+/* ---- the logistic function ------------------------------------------------------------ */
+
+/* exp(x) for x clamped to [-87, 87]: 2^n p(r), r = x - n ln 2, p the degree-6 Taylor
+ * polynomial, as dfq_layer.c's scalar version. */
+static inline vf K(vexp)(vf x)
+{
+    x = vmax(vmin(x, vset1(87.0f)), vset1(-87.0f));
+    const vf magic = vset1(12582912.0f);
+    vf n = vsub(vfma(x, vset1(1.44269504088896341f), magic), magic);
+    vf r = vsub(x, vmul(n, vset1(0.693145751953125f)));
+    r = vsub(r, vmul(n, vset1(1.428606765330187e-06f)));
+    vf p = vset1(1.0f / 720.0f);
+    p = vfma(p, r, vset1(1.0f / 120.0f));
+    p = vfma(p, r, vset1(1.0f / 24.0f));
+    p = vfma(p, r, vset1(1.0f / 6.0f));
+    p = vfma(p, r, vset1(0.5f));
+    p = vfma(p, r, vset1(1.0f));
+    p = vfma(p, r, vset1(1.0f));
+    return vscale2(p, n);
+}
+
+static inline vf K(vsigmoid)(vf s)
+{
+    return vrecip(vadd(vset1(1.0f), K(vexp)(vsub(vzero(), s))));
+}
+
+/* ---- panel kernels -------------------------------------------------------------------- */
+
+/* y[out rows][ld] = f(bias + Wp x): Wp [4 n_entries], bias [4 n_panels] or NULL,
+ * x [n_in + 4][ld], y [n_out + 4][ld]. Register tile: 4 outputs x 16 KCOLS columns. */
+static void K(panel_forward)(const dfq_panels *P, const float *Wp, const float *bias,
+                             const float *x, float *y, size_t ld, int sigmoid)
+{
+    const size_t tile = 16 * KCOLS;
+    for (size_t b0 = 0; b0 < ld; b0 += tile)
+        for (size_t p = 0; p < P->n_panels; p++) {
+            vf acc[4][KCOLS];
+            for (int r = 0; r < 4; r++) {
+                vf init = bias ? vset1(bias[4 * p + r]) : vzero();
+                for (int c = 0; c < KCOLS; c++)
+                    acc[r][c] = init;
+            }
+            const uint32_t e1 = P->start[p + 1];
+            for (uint32_t e = P->start[p]; e < e1; e++) {
+                const float *xr = x + (size_t)P->input[e] * ld + b0;
+                vf xv[KCOLS];
+                for (int c = 0; c < KCOLS; c++)
+                    xv[c] = vload(xr + 16 * c);
+                const float *w = Wp + 4 * (size_t)e;
+                for (int r = 0; r < 4; r++) {
+                    vf wr = vset1(w[r]);
+                    for (int c = 0; c < KCOLS; c++)
+                        acc[r][c] = vfma(wr, xv[c], acc[r][c]);
+                }
+            }
+            for (int r = 0; r < 4; r++) {
+                float *yr = y + (size_t)P->out[4 * p + r] * ld + b0;
+                for (int c = 0; c < KCOLS; c++)
+                    vstore(yr + 16 * c, sigmoid ? K(vsigmoid)(acc[r][c]) : acc[r][c]);
+            }
+        }
+}
+
+/* gWp[4 n_entries] += d x^T over ld columns: gWp[4 e + r] += sum_b d[out(r)][b] x[input(e)][b].
+ *   d [n_out + 4][ld], x [n_in + 4][ld]; register tile: 4 outputs x 4 entries. */
+static void K(panel_gradient)(const dfq_panels *P, const float *d, const float *x, float *gWp,
+                              size_t ld)
+{
+    for (size_t p = 0; p < P->n_panels; p++) {
+        const float *dr[4];
+        for (int r = 0; r < 4; r++)
+            dr[r] = d + (size_t)P->out[4 * p + r] * ld;
+        const uint32_t e1 = P->start[p + 1];
+        for (uint32_t e0 = P->start[p]; e0 < e1; e0 += 4) {
+            const float *xr[4];
+            for (int k = 0; k < 4; k++)
+                xr[k] = x + (size_t)P->input[e0 + k] * ld;
+            vf acc[16];
+            for (int i = 0; i < 16; i++)
+                acc[i] = vzero();
+            for (size_t b = 0; b < ld; b += 16) {
+                vf dv[4];
+                for (int r = 0; r < 4; r++)
+                    dv[r] = vload(dr[r] + b);
+                for (int k = 0; k < 4; k++) {
+                    vf xv = vload(xr[k] + b);
+                    for (int r = 0; r < 4; r++)
+                        acc[4 * r + k] = vfma(dv[r], xv, acc[4 * r + k]);
+                }
+            }
+            reduce16_add(acc, gWp + 4 * (size_t)e0); /* lane 4 k + r <- acc[4 r + k] */
+        }
+    }
+}
+
+/* d[n][ld] *= y (1 - y); gbias[n] += the row sums. */
+static void K(sigmoid_delta)(float *d, const float *y, size_t n, size_t ld, float *gbias)
+{
+    const vf one = vset1(1.0f);
+    for (size_t o = 0; o < n; o++) {
+        float *dr = d + o * ld;
+        const float *yr = y + o * ld;
+        vf sum = vzero();
+        for (size_t b = 0; b < ld; b += 16) {
+            vf yv = vload(yr + b);
+            vf dv = vmul(vmul(vload(dr + b), yv), vsub(one, yv));
+            vstore(dr + b, dv);
+            sum = vadd(sum, dv);
+        }
+        gbias[o] += vhsum(sum);
+    }
+}
+
+/* d[n][ld] = 2 (y - t) on columns < nb, 0 beyond; returns sum (y - t)^2 over columns < nb.
+ *   y, t [n][ld] */
+static double K(output_delta)(float *d, const float *y, const float *t, size_t n, size_t nb,
+                              size_t ld)
+{
+    double error = 0.0;
+    const size_t full = nb / 16 * 16;
+    const vf two = vset1(2.0f);
+    for (size_t o = 0; o < n; o++) {
+        float *dr = d + o * ld;
+        const float *yr = y + o * ld, *tr = t + o * ld;
+        vf sum = vzero();
+        for (size_t b = 0; b < full; b += 16) {
+            vf diff = vsub(vload(yr + b), vload(tr + b));
+            vstore(dr + b, vmul(two, diff));
+            sum = vfma(diff, diff, sum);
+        }
+        float row = vhsum(sum);
+        for (size_t b = full; b < nb; b++) {
+            float diff = yr[b] - tr[b];
+            dr[b] = 2.0f * diff;
+            row += diff * diff;
+        }
+        for (size_t b = nb; b < ld; b++)
+            dr[b] = 0.0f;
+        error += row;
+    }
+    return error;
+}
+
+/* ---- single-image encoder kernels ------------------------------------------------------ */
+
+/* One receptive-field / convolution layer of one image, lanes over output columns:
+ *   x [in rows][32] -> y [G->out_h][32]; output row oy, segment s (columns 16 s ..):
+ *   y = sigmoid(bias + sum over input rows dy, offsets dx of w * x[iy][idx[s][dx]]). */
+static void K(enc_grid)(const dfq_enc_grid *G, const float *x, float *y)
+{
+    const float *w = G->w;
+    const int nw = G->window;
+    for (int oy = 0; oy < G->out_h; oy++)
+        for (int s = 0; s < G->n_seg; s++) {
+            vf acc[4] = {vload(G->bias + ((size_t)oy * (size_t)G->n_seg + (size_t)s) * 16), vzero(),
+                         vzero(), vzero()};
+            const int32_t *idx = G->idx + (size_t)s * (size_t)nw * 16;
+            for (int dy = 0; dy < G->n_dy[oy]; dy++) {
+                const float *xr = x + (size_t)(G->iy_lo[oy] + dy) * 32;
+                vf lo = vload(xr), hi = vload(xr + 16);
+                for (int dx = 0; dx < nw; dx++, w += 16)
+                    acc[dx & 3] = vfma(vload(w), vperm32(lo, hi, viload(idx + 16 * dx)), acc[dx & 3]);
+            }
+            vf s4 = vadd(vadd(acc[0], acc[1]), vadd(acc[2], acc[3]));
+            vstore(y + (size_t)oy * 32 + 16 * (size_t)s, K(vsigmoid)(s4));
+        }
+}
+
+/* One dense layer of one image: y[16 n_vec] = sigmoid(bias + wt^T x), x [n_in],
+ * wt [n_in][16 n_vec]; 8 output vectors at a time. */
+static void K(enc_dense)(const dfq_enc_dense *D, const float *x, float *y)
+{
+    const size_t stride = 16 * D->n_vec;
+    for (size_t v0 = 0; v0 < D->n_vec; v0 += 8) {
+        size_t nv = D->n_vec - v0 < 8 ? D->n_vec - v0 : 8;
+        vf acc[8];
+        for (size_t v = 0; v < 8; v++)
+            acc[v] = v < nv ? vload(D->bias + 16 * (v0 + v)) : vzero();
+        for (size_t i = 0; i < D->n_in; i++) {
+            vf xi = vset1(x[i]);
+            const float *wr = D->wt + i * stride + 16 * v0;
+            for (size_t v = 0; v < nv; v++)
+                acc[v] = vfma(xi, vload(wr + 16 * v), acc[v]);
+        }
+        for (size_t v = 0; v < nv; v++)
+            vstore(y + 16 * (v0 + v), K(vsigmoid)(acc[v]));
+    }
+}
+
+static const dfq_kernel_ops K(ops) = {
+    .isa = (dfq_kernel_isa)KISA,
+    .panel_forward = K(panel_forward),
+    .panel_gradient = K(panel_gradient),
+    .sigmoid_delta = K(sigmoid_delta),
+    .output_delta = K(output_delta),
+    .enc_grid = K(enc_grid),
+    .enc_dense = K(enc_dense),
+};
+
+#undef vf
+#undef vi
+#undef vzero
+#undef vset1
+#undef vload
+#undef viload
+#undef vstore
+#undef vadd
+#undef vsub
+#undef vmul
+#undef vfma
+#undef vmin
+#undef vmax
+#undef vrecip
+#undef vscale2
+#undef vperm32
+#undef vhsum
+#undef reduce16_add
+#undef KCOLS
