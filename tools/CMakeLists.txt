@@ -16,6 +16,10 @@ if(TARGET dfq_daemon_common)
   target_link_libraries(dfq-train-ae PRIVATE dfq_daemon_common dfq_tooling)
 endif()
 
+# dfq-experiment: the DFQ grid-world experiment in one process (issues 5, 6).
+add_executable(dfq-experiment dfq_experiment.c)
+target_link_libraries(dfq-experiment PRIVATE dfq_tooling)
+
 # dfq-plot: learning curves, line plots, scatter plots, heat maps and image grids as PNG.
 add_executable(dfq-plot dfq_plot_main.c)
 target_link_libraries(dfq-plot PRIVATE dfq_tooling)

@@ -1,0 +1,517 @@
+/* dfq_loop.c: storage of observations and transitions, the re-training schedule, encoding,
+ * FQI and Q transfer of the DFQ loop (dfq_loop.h). */
+#include "dfq_loop.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "dfq_alloc.h"
+#include "dfq_engine.h"
+#include "dfq_error.h"
+#include "dfq_model.h"
+
+typedef struct stored_transition {
+    uint32_t from, to;
+    float reward;
+    uint8_t action, flags;
+} stored_transition;
+
+struct dfq_loop {
+    dfq_loop_config cfg;
+    size_t pixels;          /* per observation */
+    size_t code_dim;
+    uint8_t *obs;           /* [obs_cap][pixels] */
+    size_t n_obs, obs_cap;
+    stored_transition *trans;
+    size_t n_trans, trans_cap;
+    dfq_net *ae, *encoder;
+    dfq_engine *encoder_engine;
+    int generation;
+    size_t trained_at, next_training;
+    float *codes;           /* [obs_cap][code_dim] */
+    size_t encoded;
+    float *old_codes;       /* codes of the previous generation, for transfer */
+    dfq_approx *q, *old_q;
+    float lo[DFQ_APPROX_MAX_DIM], hi[DFQ_APPROX_MAX_DIM];
+};
+
+void dfq_loop_config_default(dfq_loop_config *cfg)
+{
+    memset(cfg, 0, sizeof *cfg);
+    snprintf(cfg->topology, sizeof cfg->topology, "lange2010");
+    cfg->first_training = 100;
+    cfg->growth = 2.0;
+    dfq_autoencoder_config_default(&cfg->autoencoder);
+    cfg->approximator = DFQ_APPROX_GRID;
+    cfg->grid_cells = 20;
+    cfg->grid_margin = 0.05;
+    cfg->irregular_centres = 400;
+    cfg->kernel_bandwidth = 0.02;
+    dfq_fqi_config_default(&cfg->fqi);
+    cfg->transfer = 1;
+    cfg->actions = 4;
+    cfg->seed = 1;
+}
+
+void dfq_loop_destroy(dfq_loop *loop)
+{
+    if (!loop)
+        return;
+    dfq_free(loop->obs);
+    dfq_free(loop->trans);
+    dfq_engine_destroy(loop->encoder_engine);
+    dfq_net_destroy(loop->encoder);
+    dfq_net_destroy(loop->ae);
+    dfq_free(loop->codes);
+    dfq_free(loop->old_codes);
+    dfq_approx_destroy(loop->q);
+    dfq_approx_destroy(loop->old_q);
+    dfq_free(loop);
+}
+
+/* Makes loop->ae the current autoencoder: new encoder half and its engine. */
+static int install_encoder(dfq_loop *loop)
+{
+    dfq_net *encoder = NULL;
+    dfq_engine *engine = NULL;
+    int rc = dfq_autoencoder_encoder(&encoder, loop->ae);
+    if (!rc)
+        rc = dfq_engine_create(&engine, encoder, loop->cfg.autoencoder.threads, 0);
+    if (rc) {
+        dfq_net_destroy(encoder);
+        return rc;
+    }
+    dfq_engine_destroy(loop->encoder_engine);
+    dfq_net_destroy(loop->encoder);
+    loop->encoder = encoder;
+    loop->encoder_engine = engine;
+    loop->encoded = 0;
+    return DFQ_OK;
+}
+
+int dfq_loop_create(dfq_loop **out, const dfq_loop_config *cfg)
+{
+    *out = NULL;
+    if (!cfg || cfg->first_training < 1 || !(cfg->growth > 1.0) || cfg->actions < 1 ||
+        cfg->actions > DFQ_APPROX_MAX_ACTIONS || cfg->grid_cells < 1 || cfg->grid_margin < 0 ||
+        cfg->irregular_centres < 1 || !(cfg->kernel_bandwidth > 0) ||
+        memchr(cfg->topology, '\0', sizeof cfg->topology) == NULL)
+        return DFQ_ERR_INVALID;
+    if (cfg->approximator != DFQ_APPROX_GRID && cfg->approximator != DFQ_APPROX_IRREGULAR &&
+        cfg->approximator != DFQ_APPROX_KERNEL)
+        return DFQ_ERR_INVALID;
+    dfq_loop *loop = dfq_calloc(1, sizeof *loop);
+    if (!loop)
+        return DFQ_ERR_NOMEM;
+    loop->cfg = *cfg;
+    int rc = dfq_autoencoder_create(&loop->ae, cfg->topology, cfg->seed);
+    if (!rc)
+        rc = install_encoder(loop);
+    if (rc) {
+        dfq_loop_destroy(loop);
+        return rc;
+    }
+    loop->pixels = dfq_net_inputs(loop->ae);
+    loop->code_dim = dfq_net_outputs(loop->encoder);
+    if (loop->code_dim > DFQ_APPROX_MAX_DIM) {
+        dfq_loop_destroy(loop);
+        return DFQ_ERR_INVALID;
+    }
+    loop->next_training = cfg->first_training;
+    *out = loop;
+    return DFQ_OK;
+}
+
+/* Grows obs and codes to hold at least `need` observations. */
+static int reserve_observations(dfq_loop *loop, size_t need)
+{
+    if (need <= loop->obs_cap)
+        return DFQ_OK;
+    if (need > UINT32_MAX)
+        return DFQ_ERR_INVALID;
+    size_t cap = loop->obs_cap ? loop->obs_cap : 256;
+    while (cap < need)
+        cap *= 2;
+    uint8_t *obs = dfq_alloc(cap * loop->pixels);
+    float *codes = dfq_alloc(cap * loop->code_dim * sizeof *codes);
+    float *old = loop->old_codes ? dfq_alloc(cap * loop->code_dim * sizeof *old) : NULL;
+    if (!obs || !codes || (loop->old_codes && !old)) {
+        dfq_free(obs);
+        dfq_free(codes);
+        dfq_free(old);
+        return DFQ_ERR_NOMEM;
+    }
+    if (loop->n_obs) {
+        memcpy(obs, loop->obs, loop->n_obs * loop->pixels);
+        memcpy(codes, loop->codes, loop->n_obs * loop->code_dim * sizeof *codes);
+        if (old)
+            memcpy(old, loop->old_codes, loop->n_obs * loop->code_dim * sizeof *old);
+    }
+    dfq_free(loop->obs);
+    dfq_free(loop->codes);
+    dfq_free(loop->old_codes);
+    loop->obs = obs;
+    loop->codes = codes;
+    loop->old_codes = old;
+    loop->obs_cap = cap;
+    return DFQ_OK;
+}
+
+int dfq_loop_add_observation(dfq_loop *loop, const uint8_t *pixels, size_t *id)
+{
+    if (!loop || !pixels)
+        return DFQ_ERR_INVALID;
+    int rc = reserve_observations(loop, loop->n_obs + 1);
+    if (rc)
+        return rc;
+    memcpy(loop->obs + loop->n_obs * loop->pixels, pixels, loop->pixels);
+    if (id)
+        *id = loop->n_obs;
+    loop->n_obs++;
+    return DFQ_OK;
+}
+
+int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double reward, size_t to,
+                            unsigned flags)
+{
+    if (!loop || from >= loop->n_obs || to >= loop->n_obs || action < 0 ||
+        (size_t)action >= loop->cfg.actions || !isfinite(reward) ||
+        (flags & ~(unsigned)(DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT)))
+        return DFQ_ERR_INVALID;
+    if (loop->n_trans == loop->trans_cap) {
+        size_t cap = loop->trans_cap ? 2 * loop->trans_cap : 256;
+        stored_transition *t = dfq_alloc(cap * sizeof *t);
+        if (!t)
+            return DFQ_ERR_NOMEM;
+        if (loop->n_trans)
+            memcpy(t, loop->trans, loop->n_trans * sizeof *t);
+        dfq_free(loop->trans);
+        loop->trans = t;
+        loop->trans_cap = cap;
+    }
+    loop->trans[loop->n_trans++] = (stored_transition){(uint32_t)from, (uint32_t)to, (float)reward,
+                                                       (uint8_t)action, (uint8_t)flags};
+    return DFQ_OK;
+}
+
+int dfq_loop_add_transition_images(dfq_loop *loop, const uint8_t *from, int action,
+                                   double reward, const uint8_t *to, unsigned flags, size_t *seq)
+{
+    if (!loop || !from || !to || action < 0 || (size_t)action >= loop->cfg.actions)
+        return DFQ_ERR_INVALID;
+    size_t before_obs = loop->n_obs, id_from, id_to;
+    int rc = DFQ_OK;
+    if (loop->n_obs && memcmp(loop->obs + (loop->n_obs - 1) * loop->pixels, from, loop->pixels) == 0)
+        id_from = loop->n_obs - 1;
+    else
+        rc = dfq_loop_add_observation(loop, from, &id_from);
+    if (!rc)
+        rc = dfq_loop_add_observation(loop, to, &id_to);
+    if (!rc)
+        rc = dfq_loop_add_transition(loop, id_from, action, reward, id_to, flags);
+    if (rc) {
+        loop->n_obs = before_obs; /* all or nothing */
+        return rc;
+    }
+    if (seq)
+        *seq = loop->n_trans - 1;
+    return DFQ_OK;
+}
+
+int dfq_loop_training_due(const dfq_loop *loop)
+{
+    return loop->n_obs >= loop->next_training;
+}
+
+/* floats [n][pixels] in [0, 1] from the stored bytes */
+static float *observations_as_floats(const dfq_loop *loop)
+{
+    size_t n = loop->n_obs * loop->pixels;
+    float *x = dfq_alloc(n * sizeof *x);
+    if (x)
+        for (size_t i = 0; i < n; i++)
+            x[i] = (float)loop->obs[i] * (1.0f / 255.0f);
+    return x;
+}
+
+static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
+{
+    dfq_net *ae = NULL;
+    int rc;
+    if (loop->cfg.warm_start)
+        rc = dfq_net_slice(&ae, loop->ae, 0, loop->ae->n_layers);
+    else
+        rc = dfq_autoencoder_create(&ae, loop->cfg.topology,
+                                    loop->cfg.seed + (uint64_t)loop->generation + 1);
+    float *x = rc ? NULL : observations_as_floats(loop);
+    if (!rc && !x)
+        rc = DFQ_ERR_NOMEM;
+    if (!rc)
+        rc = dfq_autoencoder_train(ae, x, loop->n_obs, &loop->cfg.autoencoder, &r->autoencoder);
+    dfq_free(x);
+    if (rc) {
+        dfq_net_destroy(ae);
+        return rc;
+    }
+    /* keep the previous codes and Q for the transfer */
+    if (!loop->old_codes) {
+        loop->old_codes = dfq_alloc(loop->obs_cap * loop->code_dim * sizeof(float));
+        if (!loop->old_codes) {
+            dfq_net_destroy(ae);
+            return DFQ_ERR_NOMEM;
+        }
+    }
+    dfq_net *previous = loop->ae;
+    loop->ae = ae;
+    if ((rc = install_encoder(loop))) {
+        loop->ae = previous;
+        dfq_net_destroy(ae);
+        return rc;
+    }
+    dfq_net_destroy(previous);
+    memcpy(loop->old_codes, loop->codes, loop->n_obs * loop->code_dim * sizeof(float));
+    dfq_approx_destroy(loop->old_q);
+    loop->old_q = loop->q; /* NULL if no FQI ran in the previous generation */
+    loop->q = NULL;
+    loop->generation++;
+    loop->trained_at = loop->n_obs;
+    double next = ceil((double)loop->n_obs * loop->cfg.growth);
+    loop->next_training = next > (double)SIZE_MAX / 2 ? SIZE_MAX / 2 : (size_t)next;
+    r->trained = 1;
+    return DFQ_OK;
+}
+
+/* Encodes the observations not yet encoded with the current encoder. */
+static int encode_new(dfq_loop *loop)
+{
+    if (loop->encoded >= loop->n_obs)
+        return DFQ_OK;
+    size_t first = loop->encoded, n = loop->n_obs - first;
+    const size_t block = 4096;
+    float *x = dfq_alloc((n < block ? n : block) * loop->pixels * sizeof *x);
+    if (!x)
+        return DFQ_ERR_NOMEM;
+    int rc = DFQ_OK;
+    for (size_t done = 0; done < n && !rc; done += block) {
+        size_t m = n - done < block ? n - done : block;
+        const uint8_t *src = loop->obs + (first + done) * loop->pixels;
+        for (size_t i = 0; i < m * loop->pixels; i++)
+            x[i] = (float)src[i] * (1.0f / 255.0f);
+        rc = dfq_engine_forward(loop->encoder_engine, x, m, loop->encoder->n_layers,
+                                loop->codes + (first + done) * loop->code_dim);
+    }
+    dfq_free(x);
+    if (!rc)
+        loop->encoded = loop->n_obs;
+    return rc;
+}
+
+/* Feature-space transitions from stored ones with the given codes. */
+static int build_set(const dfq_loop *loop, const float *codes, dfq_fqi_transitions **out)
+{
+    int rc = dfq_fqi_transitions_create(out, loop->code_dim, loop->n_trans);
+    for (size_t t = 0; t < loop->n_trans && !rc; t++) {
+        const stored_transition *s = &loop->trans[t];
+        rc = dfq_fqi_transitions_add(*out, codes + (size_t)s->from * loop->code_dim, s->action,
+                                     s->reward, codes + (size_t)s->to * loop->code_dim, s->flags);
+    }
+    if (rc) {
+        dfq_fqi_transitions_destroy(*out);
+        *out = NULL;
+    }
+    return rc;
+}
+
+/* The approximator of a new feature space, its geometry from the current codes. */
+static int create_approximator(dfq_loop *loop, dfq_approx **out)
+{
+    size_t d = loop->code_dim, n = loop->n_obs;
+    for (size_t i = 0; i < d; i++) {
+        loop->lo[i] = INFINITY;
+        loop->hi[i] = -INFINITY;
+    }
+    for (size_t k = 0; k < n; k++)
+        for (size_t i = 0; i < d; i++) {
+            float v = loop->codes[k * d + i];
+            loop->lo[i] = v < loop->lo[i] ? v : loop->lo[i];
+            loop->hi[i] = v > loop->hi[i] ? v : loop->hi[i];
+        }
+    float extent = 0.0f;
+    for (size_t i = 0; i < d; i++) {
+        float w = loop->hi[i] - loop->lo[i];
+        if (!(w > 1e-6f))
+            w = 1e-6f;
+        float m = (float)loop->cfg.grid_margin * w;
+        loop->lo[i] -= m;
+        loop->hi[i] = loop->lo[i] + w + 2.0f * m;
+        extent = w > extent ? w : extent;
+    }
+    switch (loop->cfg.approximator) {
+    case DFQ_APPROX_GRID: {
+        size_t cells[DFQ_APPROX_MAX_DIM];
+        for (size_t i = 0; i < d; i++)
+            cells[i] = loop->cfg.grid_cells;
+        return dfq_approx_create_grid(out, d, loop->cfg.actions, cells, loop->lo, loop->hi);
+    }
+    case DFQ_APPROX_IRREGULAR: {
+        size_t k = loop->cfg.irregular_centres < n ? loop->cfg.irregular_centres : n;
+        float *centres = dfq_alloc(k * d * sizeof *centres);
+        if (!centres)
+            return DFQ_ERR_NOMEM;
+        dfq_approx_kmeans_config kc;
+        dfq_approx_kmeans_config_default(&kc, k);
+        dfq_rng rng;
+        dfq_rng_seed(&rng, loop->cfg.seed ^ (0x9e37u + (uint64_t)loop->generation));
+        int rc = dfq_approx_kmeans(loop->codes, n, d, &kc, &rng, centres, NULL);
+        if (!rc)
+            rc = dfq_approx_create_irregular(out, d, loop->cfg.actions, k, centres);
+        dfq_free(centres);
+        return rc;
+    }
+    default:
+        return dfq_approx_create_kernel(out, d, loop->cfg.actions,
+                                        loop->cfg.kernel_bandwidth * (double)extent,
+                                        DFQ_APPROX_DEFAULT_CUTOFF, DFQ_APPROX_DEFAULT_NEIGHBOURS);
+    }
+}
+
+/* Step E: FQI on all transitions; from a transferred Q right after a new encoder. */
+static int run_fqi(dfq_loop *loop, dfq_loop_report *r)
+{
+    dfq_fqi_transitions *set = NULL, *old_set = NULL;
+    dfq_fqi *fqi = NULL;
+    int fresh_space = loop->q == NULL;
+    int rc = DFQ_OK;
+    if (fresh_space)
+        rc = create_approximator(loop, &loop->q);
+    if (!rc)
+        rc = build_set(loop, loop->codes, &set);
+    if (!rc)
+        rc = dfq_fqi_create(&fqi, loop->q, set);
+    if (!rc && fresh_space && loop->cfg.transfer && loop->old_q && loop->generation > 0) {
+        rc = build_set(loop, loop->old_codes, &old_set);
+        if (!rc)
+            rc = dfq_fqi_transfer(fqi, loop->old_q, old_set, loop->cfg.fqi.gamma);
+        if (!rc)
+            r->transferred = 1;
+    }
+    if (!rc) {
+        rc = dfq_fqi_iterate(fqi, &loop->cfg.fqi, &r->fqi);
+        r->fqi_converged = rc == DFQ_OK;
+        if (rc == DFQ_ERR_NOT_CONVERGED)
+            rc = DFQ_OK; /* Q holds the last iterate: usable, and reported */
+    }
+    dfq_fqi_destroy(fqi);
+    dfq_fqi_transitions_destroy(set);
+    dfq_fqi_transitions_destroy(old_set);
+    if (rc && fresh_space) {
+        dfq_approx_destroy(loop->q);
+        loop->q = NULL;
+    }
+    return rc;
+}
+
+int dfq_loop_update(dfq_loop *loop, dfq_loop_report *report)
+{
+    if (!loop)
+        return DFQ_ERR_INVALID;
+    dfq_loop_report r;
+    memset(&r, 0, sizeof r);
+    int rc = DFQ_OK;
+    double t0 = dfq_train_clock();
+    if (dfq_loop_training_due(loop)) {
+        rc = encode_new(loop); /* every observation gets its old code, for the transfer */
+        if (!rc)
+            rc = train_autoencoder(loop, &r);
+    }
+    double t1 = dfq_train_clock();
+    if (!rc)
+        rc = encode_new(loop);
+    double t2 = dfq_train_clock();
+    if (!rc && loop->n_trans > 0 && loop->generation > 0)
+        rc = run_fqi(loop, &r);
+    double t3 = dfq_train_clock();
+    r.generation = loop->generation;
+    r.observations = loop->n_obs;
+    r.transitions = loop->n_trans;
+    r.seconds_train = t1 - t0;
+    r.seconds_encode = t2 - t1;
+    r.seconds_fqi = t3 - t2;
+    if (report)
+        *report = r;
+    return rc;
+}
+
+int dfq_loop_generation(const dfq_loop *loop) { return loop->generation; }
+size_t dfq_loop_observations(const dfq_loop *loop) { return loop->n_obs; }
+size_t dfq_loop_transitions(const dfq_loop *loop) { return loop->n_trans; }
+size_t dfq_loop_next_training(const dfq_loop *loop) { return loop->next_training; }
+const dfq_net *dfq_loop_autoencoder(const dfq_loop *loop) { return loop->ae; }
+const dfq_net *dfq_loop_encoder(const dfq_loop *loop) { return loop->encoder; }
+const dfq_approx *dfq_loop_qfunction(const dfq_loop *loop) { return loop->q; }
+
+const uint8_t *dfq_loop_observation(const dfq_loop *loop, size_t id)
+{
+    return id < loop->n_obs ? loop->obs + id * loop->pixels : NULL;
+}
+
+const float *dfq_loop_codes(const dfq_loop *loop, size_t *encoded)
+{
+    if (encoded)
+        *encoded = loop->encoded;
+    return loop->codes;
+}
+
+int dfq_loop_model(const dfq_loop *loop, uint8_t **out, size_t *out_len)
+{
+    *out = NULL;
+    *out_len = 0;
+    uint8_t *net = NULL, *q = NULL;
+    size_t net_len = 0, q_len = 0;
+    int rc = dfq_model_net_encode(loop->encoder, &net, &net_len);
+    if (!rc && loop->q) {
+        q_len = dfq_approx_serialized_size(loop->q);
+        q = dfq_alloc(q_len);
+        rc = q ? dfq_approx_serialize(loop->q, q, q_len, NULL) : DFQ_ERR_NOMEM;
+    }
+    char meta[256];
+    int meta_len = snprintf(meta, sizeof meta, "generation=%d\nobservations=%zu\ntransitions=%zu\n",
+                            loop->generation, loop->n_obs, loop->n_trans);
+    if (!rc) {
+        dfq_model_section sections[3] = {{DFQ_MODEL_NET, net, net_len},
+                                         {DFQ_MODEL_META, (const uint8_t *)meta, (size_t)meta_len},
+                                         {DFQ_MODEL_QFUNCTION, q, q_len}};
+        rc = dfq_model_pack(sections, loop->q ? 3 : 2, out, out_len);
+    }
+    dfq_free(net);
+    dfq_free(q);
+    return rc;
+}
+
+int dfq_loop_restore(dfq_loop *loop, const dfq_net *ae, int generation, size_t trained_at)
+{
+    if (!loop || !ae || generation < 0 || !dfq_net_same_topology(ae, loop->ae))
+        return DFQ_ERR_INVALID;
+    dfq_net *copy = NULL;
+    int rc = dfq_net_slice(&copy, ae, 0, ae->n_layers);
+    if (rc)
+        return rc;
+    dfq_net *previous = loop->ae;
+    loop->ae = copy;
+    if ((rc = install_encoder(loop))) {
+        loop->ae = previous;
+        dfq_net_destroy(copy);
+        return rc;
+    }
+    dfq_net_destroy(previous);
+    dfq_approx_destroy(loop->q);
+    dfq_approx_destroy(loop->old_q);
+    loop->q = loop->old_q = NULL;
+    loop->generation = generation;
+    loop->trained_at = trained_at;
+    double next = generation == 0 ? (double)loop->cfg.first_training
+                                  : ceil((double)trained_at * loop->cfg.growth);
+    loop->next_training = (size_t)next;
+    return DFQ_OK;
+}

@@ -1,0 +1,123 @@
+/* dfq_loop.h: the DFQ learning loop of the paper's section III-C (steps A-F), with no I/O and
+ * no LCM: the trainer daemon and the single-process experiment tool both drive it.
+ *
+ * A. Initialisation: an autoencoder with random weights (its encoder is the initial, random
+ *    encoder ENC(.; W_0)), no Q-function (the agent's initial strategy is random), empty F_O.
+ * B. The caller feeds the observed transitions (o_t, a_t, r_t+1, o_t+1) one by one. Each
+ *    observation is stored once (8-bit pixels); a transition refers to its two observations,
+ *    so 100,000 transitions of 30 x 30 images take about 90 MB.
+ * C. dfq_loop_update trains an autoencoder on all stored observations when their number
+ *    reaches `first_training` (100), and again whenever it reaches `growth` (2) times the
+ *    number the last one was trained on: at 100, 200, 400, ... observations. Each training
+ *    is a new generation; by default a fresh net from random weights (seed + generation),
+ *    layer-wise pre-trained and fine-tuned; optionally warm-started from the previous one.
+ * D. Every stored observation is encoded with the current encoder (incrementally: only new
+ *    observations, unless the encoder changed), giving F_Z.
+ * E. FQI on F_Z from Q_0 = 0 (or, right after a new encoder with `transfer` on, from the Q
+ *    transferred out of the previous feature space: section III-D). Not before the first
+ *    trained encoder: the random encoder maps every image to nearly the same code, and a
+ *    Q-function on it would replace the random exploration strategy pi_0 by one constant
+ *    action, so until the first training the strategy stays pi_0 (no Q-function).
+ * F. The current encoder and Q-function are handed out (dfq_loop_model packs them into a
+ *    model file for the agent); the caller derives the epsilon-greedy strategy from them.
+ *
+ * The approximator's geometry is fixed for a generation: a regular grid of grid_cells cells
+ * per dimension over the bounding box of the codes when the encoder was trained, widened by
+ * grid_margin of its extent on each side (later codes outside fall into border cells); an
+ * irregular grid of irregular_centres k-means centres of those codes; or a kernel averager
+ * whose bandwidth is kernel_bandwidth times the box's largest extent.
+ *
+ * Reproducibility: the same configuration, seed, thread count and transition sequence give
+ * bit-identical autoencoders and Q-functions.
+ */
+#ifndef DFQ_LOOP_H
+#define DFQ_LOOP_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "dfq_approx.h"
+#include "dfq_autoencoder.h"
+#include "dfq_fqi.h"
+#include "dfq_net.h"
+
+typedef struct dfq_loop_config {
+    char topology[512];          /* autoencoder topology (default "lange2010") */
+    size_t first_training;       /* observations before the first autoencoder (100) */
+    double growth;               /* re-train at growth x the last training's count (2.0) */
+    int warm_start;              /* 1: start each training from the previous autoencoder */
+    dfq_autoencoder_config autoencoder; /* epochs, RProp, threads, progress callback */
+    dfq_approx_kind approximator;       /* DFQ_APPROX_GRID (default), _IRREGULAR, _KERNEL */
+    size_t grid_cells;           /* per dimension (20) */
+    double grid_margin;          /* fraction of the code range added on each side (0.05) */
+    size_t irregular_centres;    /* k-means centres (400) */
+    double kernel_bandwidth;     /* fraction of the code range (0.02) */
+    dfq_fqi_config fqi;          /* gamma, tolerance, iteration cap */
+    int transfer;                /* 1: transfer Q into each new feature space (default 1) */
+    size_t actions;              /* 4 */
+    uint64_t seed;               /* autoencoder weights, k-means */
+} dfq_loop_config;
+
+/* The defaults above; FQI with dfq_fqi_config_default; the autoencoder with
+ * dfq_autoencoder_config_default. */
+void dfq_loop_config_default(dfq_loop_config *cfg);
+
+typedef struct dfq_loop_report {
+    int trained;              /* 1 if this update trained a new autoencoder */
+    int generation;           /* generation after the update (0: the random encoder) */
+    size_t observations, transitions;
+    dfq_autoencoder_report autoencoder; /* when trained */
+    dfq_fqi_stats fqi;
+    int fqi_converged;
+    int transferred;          /* 1 if FQI started from a transferred Q */
+    double seconds_train, seconds_encode, seconds_fqi;
+} dfq_loop_report;
+
+typedef struct dfq_loop dfq_loop;
+
+int dfq_loop_create(dfq_loop **out, const dfq_loop_config *cfg);
+void dfq_loop_destroy(dfq_loop *loop);
+
+/* Stores an observation (dfq_net_inputs(autoencoder) pixels) and gives its id. */
+int dfq_loop_add_observation(dfq_loop *loop, const uint8_t *pixels, size_t *id);
+/* Stores the transition between two stored observations; flags DFQ_FQI_TERMINAL/_TIMEOUT. */
+int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double reward, size_t to,
+                            unsigned flags);
+/* Stores a transition given by its two images; `from` is not stored again if it equals the
+ * last stored observation (the previous step's successor). *seq (may be NULL) gets the
+ * transition's index. */
+int dfq_loop_add_transition_images(dfq_loop *loop, const uint8_t *from, int action,
+                                   double reward, const uint8_t *to, unsigned flags, size_t *seq);
+
+/* 1 if the next dfq_loop_update will train an autoencoder. */
+int dfq_loop_training_due(const dfq_loop *loop);
+/* Steps C (if due), D and E. report may be NULL. E runs once an encoder was trained and
+ * transitions are stored. */
+int dfq_loop_update(dfq_loop *loop, dfq_loop_report *report);
+
+int dfq_loop_generation(const dfq_loop *loop);
+size_t dfq_loop_observations(const dfq_loop *loop);
+size_t dfq_loop_transitions(const dfq_loop *loop);
+/* Observations the next autoencoder will be trained at. */
+size_t dfq_loop_next_training(const dfq_loop *loop);
+const uint8_t *dfq_loop_observation(const dfq_loop *loop, size_t id);
+/* The current autoencoder (generation 0: random weights) and its encoder half. */
+const dfq_net *dfq_loop_autoencoder(const dfq_loop *loop);
+const dfq_net *dfq_loop_encoder(const dfq_loop *loop);
+/* The current Q-function, or NULL before the first FQI. */
+const dfq_approx *dfq_loop_qfunction(const dfq_loop *loop);
+/* Codes of the observations [observations][code size] under the current encoder, valid up
+ * to the last update (observations added since are not yet encoded). */
+const float *dfq_loop_codes(const dfq_loop *loop, size_t *encoded);
+
+/* A model file for the agent: a DFQ_MODEL_NET section with the encoder, a
+ * DFQ_MODEL_QFUNCTION section with the Q-function (absent before the first FQI) and a
+ * DFQ_MODEL_META section "generation=G\nobservations=N\ntransitions=T\n". */
+int dfq_loop_model(const dfq_loop *loop, uint8_t **out, size_t *out_len);
+
+/* Resume: installs ae (same topology; copied) as generation `generation`, trained at
+ * `trained_at` observations, so the next training happens at growth x trained_at. Call
+ * after re-adding the stored transitions and before dfq_loop_update. */
+int dfq_loop_restore(dfq_loop *loop, const dfq_net *ae, int generation, size_t trained_at);
+
+#endif

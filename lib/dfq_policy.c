@@ -1,0 +1,167 @@
+/* dfq_policy.c: encoder + Q-function -> actions (dfq_policy.h). */
+#include "dfq_policy.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "dfq_alloc.h"
+#include "dfq_engine.h"
+#include "dfq_error.h"
+#include "dfq_fqi.h"
+#include "dfq_model.h"
+
+struct dfq_policy {
+    dfq_net *encoder;
+    dfq_engine *engine;
+    dfq_approx *q;
+    size_t actions, inputs, code_size;
+    float *x, *z;       /* scratch for `capacity` images */
+    size_t capacity;
+};
+
+void dfq_policy_destroy(dfq_policy *p)
+{
+    if (!p)
+        return;
+    dfq_engine_destroy(p->engine);
+    dfq_net_destroy(p->encoder);
+    dfq_approx_destroy(p->q);
+    dfq_free(p->x);
+    dfq_free(p->z);
+    dfq_free(p);
+}
+
+int dfq_policy_create(dfq_policy **out, const dfq_net *encoder, const dfq_approx *q,
+                      size_t actions, int threads)
+{
+    *out = NULL;
+    if (!encoder || (q && dfq_approx_dim(q) != dfq_net_outputs(encoder)))
+        return DFQ_ERR_INVALID;
+    if (q)
+        actions = dfq_approx_actions(q);
+    if (actions < 1)
+        return DFQ_ERR_INVALID;
+    dfq_policy *p = dfq_calloc(1, sizeof *p);
+    if (!p)
+        return DFQ_ERR_NOMEM;
+    p->actions = actions;
+    int rc = dfq_net_slice(&p->encoder, encoder, 0, encoder->n_layers);
+    if (!rc)
+        rc = dfq_engine_create(&p->engine, p->encoder, threads, 0);
+    if (!rc && q)
+        rc = dfq_approx_clone(&p->q, q);
+    if (rc) {
+        dfq_policy_destroy(p);
+        return rc;
+    }
+    p->inputs = dfq_net_inputs(p->encoder);
+    p->code_size = dfq_net_outputs(p->encoder);
+    *out = p;
+    return DFQ_OK;
+}
+
+int dfq_policy_from_model(dfq_policy **out, const uint8_t *buf, size_t len, size_t actions,
+                          int threads, int *generation)
+{
+    *out = NULL;
+    if (generation)
+        *generation = -1;
+    dfq_model_section sections[DFQ_MODEL_MAX_SECTIONS];
+    int n = 0;
+    int rc = dfq_model_unpack(buf, len, sections, DFQ_MODEL_MAX_SECTIONS, &n);
+    if (rc)
+        return rc;
+    const dfq_model_section *net_s = dfq_model_find(sections, n, DFQ_MODEL_NET);
+    const dfq_model_section *q_s = dfq_model_find(sections, n, DFQ_MODEL_QFUNCTION);
+    const dfq_model_section *meta = dfq_model_find(sections, n, DFQ_MODEL_META);
+    if (!net_s)
+        return DFQ_ERR_MALFORMED;
+    dfq_net *encoder = NULL;
+    dfq_approx *q = NULL;
+    rc = dfq_model_net_decode(net_s->data, net_s->size, NULL, &encoder);
+    if (!rc && q_s) {
+        size_t used = 0;
+        rc = dfq_approx_deserialize(&q, q_s->data, q_s->size, &used);
+        if (!rc && used != q_s->size)
+            rc = DFQ_ERR_MALFORMED;
+    }
+    if (!rc)
+        rc = dfq_policy_create(out, encoder, q, actions, threads);
+    if (!rc && generation && meta) {
+        char text[128];
+        size_t m = meta->size < sizeof text - 1 ? meta->size : sizeof text - 1;
+        memcpy(text, meta->data, m);
+        text[m] = '\0';
+        if (strncmp(text, "generation=", 11) == 0)
+            *generation = atoi(text + 11);
+    }
+    dfq_net_destroy(encoder);
+    dfq_approx_destroy(q);
+    return rc;
+}
+
+size_t dfq_policy_inputs(const dfq_policy *p) { return p->inputs; }
+size_t dfq_policy_code_size(const dfq_policy *p) { return p->code_size; }
+const dfq_net *dfq_policy_encoder(const dfq_policy *p) { return p->encoder; }
+const dfq_approx *dfq_policy_qfunction(const dfq_policy *p) { return p->q; }
+
+static int reserve(dfq_policy *p, size_t n)
+{
+    if (n <= p->capacity)
+        return DFQ_OK;
+    float *x = dfq_alloc(n * p->inputs * sizeof *x), *z = dfq_alloc(n * p->code_size * sizeof *z);
+    if (!x || !z) {
+        dfq_free(x);
+        dfq_free(z);
+        return DFQ_ERR_NOMEM;
+    }
+    dfq_free(p->x);
+    dfq_free(p->z);
+    p->x = x;
+    p->z = z;
+    p->capacity = n;
+    return DFQ_OK;
+}
+
+int dfq_policy_encode(dfq_policy *p, const uint8_t *images, size_t n, float *codes)
+{
+    if (!p || !images || !codes)
+        return DFQ_ERR_INVALID;
+    int rc = reserve(p, n);
+    if (rc)
+        return rc;
+    for (size_t i = 0; i < n * p->inputs; i++)
+        p->x[i] = (float)images[i] * (1.0f / 255.0f);
+    return dfq_engine_forward(p->engine, p->x, n, p->encoder->n_layers, codes);
+}
+
+int dfq_policy_act(dfq_policy *p, const uint8_t *images, size_t n, double epsilon, dfq_rng *rng,
+                   int *actions, float *codes, double *values)
+{
+    if (!p || !images || !rng || !actions || !(epsilon >= 0.0 && epsilon <= 1.0))
+        return DFQ_ERR_INVALID;
+    int rc = reserve(p, n);
+    if (!rc)
+        rc = dfq_policy_encode(p, images, n, p->z);
+    for (size_t i = 0; i < n && !rc; i++) {
+        const float *z = p->z + i * p->code_size;
+        double v = 0.0;
+        int a;
+        if (!p->q)
+            a = (int)dfq_rng_below(rng, p->actions);
+        else if (epsilon > 0.0)
+            a = dfq_fqi_epsilon_greedy(p->q, z, epsilon, rng);
+        else if ((a = dfq_fqi_greedy(p->q, z, &v)) == DFQ_ERR_EMPTY)
+            a = (int)dfq_rng_below(rng, p->actions);
+        if (a < 0)
+            return a;
+        if (p->q && values && epsilon > 0.0)
+            dfq_fqi_greedy(p->q, z, &v);
+        actions[i] = a;
+        if (values)
+            values[i] = v;
+        if (codes)
+            memcpy(codes + i * p->code_size, z, p->code_size * sizeof *z);
+    }
+    return rc;
+}
