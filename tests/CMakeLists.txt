@@ -32,6 +32,11 @@ dfq_add_test(test_rng SOURCES test_rng.c)
 dfq_add_test(test_layer SOURCES test_layer.c ref_net.c)
 dfq_add_test(test_autoencoder SOURCES test_autoencoder.c ref_net.c)
 dfq_add_test(test_model SOURCES test_model.c)
+dfq_add_test(test_loop SOURCES test_loop.c)
+# The noise-free proof of concept (paper IV-C) in one process: optimum -5.1 within 65 episodes.
+add_test(NAME experiment_noise_free
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_noise_free.sh $<TARGET_FILE:dfq-experiment> 1)
+set_tests_properties(experiment_noise_free PROPERTIES LABELS integration TIMEOUT 600)
 dfq_add_test(test_world SOURCES test_world.c)
 dfq_add_test(test_crc32 SOURCES test_crc32.c)
 dfq_add_test(test_rprop SOURCES test_rprop.c)

@@ -1,0 +1,228 @@
+/* test_loop.c: the DFQ loop's schedule (autoencoders at exactly 100, 200, 400, ... observations),
+ * observation storage (each image once), its model file against the agent's policy, resuming
+ * from a saved autoencoder, and reproducibility from the seed. */
+#include <string.h>
+
+#include "dfq_alloc.h"
+#include "dfq_check.h"
+#include "dfq_error.h"
+#include "dfq_eval.h"
+#include "dfq_loop.h"
+#include "dfq_policy.h"
+
+#define SMALL_TOPOLOGY "30x30,r9:6x6,2"
+
+static void small_config(dfq_loop_config *cfg, uint64_t seed)
+{
+    dfq_loop_config_default(cfg);
+    strcpy(cfg->topology, SMALL_TOPOLOGY);
+    cfg->autoencoder.pretrain_epochs = 2;
+    cfg->autoencoder.finetune_epochs = 3;
+    cfg->autoencoder.threads = 1;
+    cfg->seed = seed;
+}
+
+/* A random walk through the world: transition t goes from image t to image t + 1, so every
+ * transition after the first adds exactly one observation. */
+static int feed_walk(dfq_loop *loop, dfq_rng *rng, dfq_state *s, uint8_t *prev, int steps)
+{
+    uint8_t next[900];
+    for (int k = 0; k < steps; k++) {
+        int action = (int)dfq_rng_below(rng, 4);
+        double reward;
+        int terminal;
+        dfq_state n = dfq_world_step(*s, action, &reward, &terminal);
+        if (dfq_eval_observe(n, 30, 30, 5, 0.1, rng, next))
+            return -1;
+        if (dfq_loop_add_transition_images(loop, prev, action, reward, next,
+                                           terminal ? DFQ_FQI_TERMINAL : 0, NULL))
+            return -1;
+        memcpy(prev, next, sizeof next);
+        *s = terminal ? dfq_world_random_start(rng) : n;
+        if (terminal && dfq_eval_observe(*s, 30, 30, 5, 0.1, rng, prev))
+            return -1;
+    }
+    return 0;
+}
+
+START_TEST(autoencoders_at_every_doubling)
+{
+    dfq_loop_config cfg;
+    small_config(&cfg, 3);
+    dfq_loop *loop = NULL;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
+    dfq_rng rng;
+    dfq_rng_seed(&rng, 4);
+    dfq_state s = dfq_world_random_start(&rng);
+    uint8_t prev[900];
+    dfq_eval_observe(s, 30, 30, 5, 0.1, &rng, prev);
+    size_t trained_at[8];
+    int n_trained = 0;
+    ck_assert(dfq_loop_qfunction(loop) == NULL);
+    while (dfq_loop_observations(loop) < 1700) {
+        ck_assert_int_eq(feed_walk(loop, &rng, &s, prev, 1), 0);
+        dfq_loop_report r;
+        ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+        if (r.trained) {
+            ck_assert_int_lt(n_trained, 8);
+            trained_at[n_trained++] = r.observations;
+            ck_assert_int_eq(r.generation, n_trained);
+        }
+        /* the random strategy pi_0 until the first encoder, a Q-function from then on */
+        ck_assert_int_eq(dfq_loop_qfunction(loop) != NULL, n_trained > 0);
+    }
+    /* a goal reached mid-walk adds a fresh start image, so an update may see one extra */
+    static const size_t schedule[5] = {100, 200, 400, 800, 1600};
+    ck_assert_int_eq(n_trained, 5);
+    for (int i = 0; i < 5; i++) {
+        ck_assert_uint_ge(trained_at[i], schedule[i]);
+        ck_assert_uint_le(trained_at[i], schedule[i] + 1);
+    }
+    ck_assert_uint_eq(dfq_loop_next_training(loop), 2 * trained_at[4]);
+    /* each observation is stored once: transitions + 1 + goal restarts */
+    ck_assert_uint_le(dfq_loop_observations(loop), dfq_loop_transitions(loop) + 1 + 100);
+    dfq_loop_destroy(loop);
+}
+END_TEST
+
+START_TEST(model_file_gives_the_same_policy)
+{
+    dfq_loop_config cfg;
+    small_config(&cfg, 5);
+    cfg.first_training = 50;
+    dfq_loop *loop = NULL;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
+    dfq_rng rng;
+    dfq_rng_seed(&rng, 6);
+    dfq_state s = dfq_world_random_start(&rng);
+    uint8_t prev[900];
+    dfq_eval_observe(s, 30, 30, 5, 0.1, &rng, prev);
+    ck_assert_int_eq(feed_walk(loop, &rng, &s, prev, 120), 0);
+    dfq_loop_report r;
+    ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+    ck_assert_int_eq(r.generation, 1);
+    ck_assert_ptr_nonnull(dfq_loop_qfunction(loop));
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    ck_assert_int_eq(dfq_loop_model(loop, &buf, &len), DFQ_OK);
+    dfq_policy *from_file = NULL, *direct = NULL;
+    int generation = -1;
+    ck_assert_int_eq(dfq_policy_from_model(&from_file, buf, len, 4, 1, &generation), DFQ_OK);
+    ck_assert_int_eq(generation, 1);
+    ck_assert_int_eq(dfq_policy_create(&direct, dfq_loop_encoder(loop), dfq_loop_qfunction(loop), 4, 1),
+                     DFQ_OK);
+    size_t n = dfq_loop_observations(loop);
+    int *a1 = dfq_alloc(n * sizeof *a1), *a2 = dfq_alloc(n * sizeof *a2);
+    float *z1 = dfq_alloc(n * 2 * sizeof *z1), *z2 = dfq_alloc(n * 2 * sizeof *z2);
+    dfq_rng r1, r2;
+    dfq_rng_seed(&r1, 9);
+    dfq_rng_seed(&r2, 9);
+    ck_assert_int_eq(dfq_policy_act(from_file, dfq_loop_observation(loop, 0), n, 0.0, &r1, a1, z1, NULL), DFQ_OK);
+    ck_assert_int_eq(dfq_policy_act(direct, dfq_loop_observation(loop, 0), n, 0.0, &r2, a2, z2, NULL), DFQ_OK);
+    ck_assert_int_eq(memcmp(a1, a2, n * sizeof *a1), 0);
+    ck_assert_int_eq(memcmp(z1, z2, n * 2 * sizeof *z1), 0);
+    size_t encoded = 0;
+    const float *codes = dfq_loop_codes(loop, &encoded);
+    ck_assert_uint_eq(encoded, n);
+    ck_assert_int_eq(memcmp(codes, z1, n * 2 * sizeof *z1), 0);
+    /* a damaged model file is refused */
+    buf[len / 2] ^= 1;
+    dfq_policy *bad = NULL;
+    ck_assert_int_eq(dfq_policy_from_model(&bad, buf, len, 4, 1, NULL), DFQ_ERR_CHECKSUM);
+    ck_assert_ptr_null(bad);
+    dfq_free(a1);
+    dfq_free(a2);
+    dfq_free(z1);
+    dfq_free(z2);
+    dfq_free(buf);
+    dfq_policy_destroy(from_file);
+    dfq_policy_destroy(direct);
+    dfq_loop_destroy(loop);
+}
+END_TEST
+
+/* Two loops fed the same walk: the same models, byte for byte; and a third loop that replays
+ * the walk and restores the saved autoencoder continues exactly like the original. */
+START_TEST(reproducible_and_resumable)
+{
+    dfq_loop *loops[3] = {NULL, NULL, NULL};
+    dfq_loop_config cfg;
+    small_config(&cfg, 7);
+    for (int i = 0; i < 3; i++)
+        ck_assert_int_eq(dfq_loop_create(&loops[i], &cfg), DFQ_OK);
+    for (int i = 0; i < 2; i++) {
+        dfq_rng rng;
+        dfq_rng_seed(&rng, 8);
+        dfq_state s = dfq_world_random_start(&rng);
+        uint8_t prev[900];
+        dfq_eval_observe(s, 30, 30, 5, 0.1, &rng, prev);
+        for (int k = 0; k < 250; k++) {
+            ck_assert_int_eq(feed_walk(loops[i], &rng, &s, prev, 1), 0);
+            ck_assert_int_eq(dfq_loop_update(loops[i], NULL), DFQ_OK);
+        }
+    }
+    ck_assert_int_eq(dfq_loop_generation(loops[0]), 2);
+    uint8_t *m0, *m1;
+    size_t l0, l1;
+    ck_assert_int_eq(dfq_loop_model(loops[0], &m0, &l0), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_model(loops[1], &m1, &l1), DFQ_OK);
+    ck_assert_uint_eq(l0, l1);
+    ck_assert_int_eq(memcmp(m0, m1, l0), 0);
+    /* resume: the stored data again, then the last autoencoder */
+    dfq_loop *orig = loops[0], *resumed = loops[2];
+    for (size_t id = 0; id < dfq_loop_observations(orig); id++)
+        ck_assert_int_eq(dfq_loop_add_observation(resumed, dfq_loop_observation(orig, id), NULL), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_restore(resumed, dfq_loop_autoencoder(orig), 2, 200), DFQ_OK);
+    ck_assert_uint_eq(dfq_loop_next_training(resumed), 400);
+    dfq_net *other = NULL;
+    ck_assert_int_eq(dfq_autoencoder_create(&other, "30x30,r9:5x5,2", 1), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_restore(resumed, other, 2, 200), DFQ_ERR_INVALID);
+    dfq_net_destroy(other);
+    ck_assert_int_eq(dfq_loop_update(resumed, NULL), DFQ_OK);
+    size_t e0, e2;
+    const float *c0 = dfq_loop_codes(orig, &e0), *c2 = dfq_loop_codes(resumed, &e2);
+    ck_assert_uint_eq(e0, e2);
+    ck_assert_int_eq(memcmp(c0, c2, e0 * 2 * sizeof(float)), 0);
+    dfq_free(m0);
+    dfq_free(m1);
+    for (int i = 0; i < 3; i++)
+        dfq_loop_destroy(loops[i]);
+}
+END_TEST
+
+START_TEST(bad_arguments_are_refused)
+{
+    dfq_loop_config cfg;
+    small_config(&cfg, 1);
+    dfq_loop *loop = NULL;
+    cfg.growth = 1.0;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_ERR_INVALID);
+    small_config(&cfg, 1);
+    strcpy(cfg.topology, "30x30,r8:6x6,2");
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_ERR_INVALID);
+    small_config(&cfg, 1);
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
+    uint8_t img[900] = {0};
+    size_t id;
+    ck_assert_int_eq(dfq_loop_add_observation(loop, img, &id), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_add_transition(loop, id, 4, -1, id, 0), DFQ_ERR_INVALID);
+    ck_assert_int_eq(dfq_loop_add_transition(loop, id, 0, -1, id + 1, 0), DFQ_ERR_INVALID);
+    ck_assert_int_eq(dfq_loop_add_transition(loop, id, 0, -1, id, 8), DFQ_ERR_INVALID);
+    ck_assert_int_eq(dfq_loop_add_transition(loop, id, 0, -1, id, DFQ_FQI_TIMEOUT), DFQ_OK);
+    ck_assert_uint_eq(dfq_loop_transitions(loop), 1);
+    dfq_loop_destroy(loop);
+}
+END_TEST
+
+Suite *dfq_test_suite(void)
+{
+    Suite *s = suite_create("loop");
+    TCase *tc = tcase_create("core");
+    tcase_set_timeout(tc, 300);
+    tcase_add_test(tc, autoencoders_at_every_doubling);
+    tcase_add_test(tc, model_file_gives_the_same_policy);
+    tcase_add_test(tc, reproducible_and_resumable);
+    tcase_add_test(tc, bad_arguments_are_refused);
+    suite_add_tcase(s, tc);
+    return s;
+}
