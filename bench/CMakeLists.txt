@@ -9,3 +9,8 @@ endif()
 # dfq-bench-fqi: FQI to convergence on 100,000 transitions with a 20 x 20 grid (issue 5).
 add_executable(dfq-bench-fqi bench_fqi.c)
 target_link_libraries(dfq-bench-fqi PRIVATE dfq)
+
+# dfq-bench-ae: lange2010 training epochs, encoder throughput, FQI, beside PyTorch (issue 3).
+add_executable(dfq-bench-ae bench_ae.c)
+target_link_libraries(dfq-bench-ae PRIVATE dfq)
+target_compile_definitions(dfq-bench-ae PRIVATE DFQ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -85,7 +85,7 @@ typedef struct dfq_enc_grid {
 } dfq_enc_grid;
 
 typedef struct dfq_enc_dense {
-    size_t n_in, n_vec;         /* inputs, 16-lane output vectors */
+    size_t n_in, n_vec;         /* inputs, 16-lane output vectors (a multiple of 4) */
     const float *wt;            /* [n_in][16 n_vec]: transposed weights, outputs padded to 0 */
     const float *bias;          /* [16 n_vec] */
 } dfq_enc_dense;
@@ -110,7 +110,8 @@ typedef struct dfq_kernel_ops {
                            size_t ld);
     /* One grid layer of one image: x [rows][32] -> y [G->out_h][32]. */
     void (*enc_grid)(const dfq_enc_grid *G, const float *x, float *y);
-    /* One dense layer of one image: x [n_in] -> y [16 n_vec] (sigmoid). */
+    /* One dense layer of one image: x [n_in] -> y [16 n_vec] (sigmoid; outputs beyond the
+     * layer's are padding). */
     void (*enc_dense)(const dfq_enc_dense *D, const float *x, float *y);
 } dfq_kernel_ops;
 

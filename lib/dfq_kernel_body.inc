@@ -348,39 +348,72 @@ static void K(enc_grid)(const dfq_enc_grid *G, const float *x, float *y)
     const int nw = G->window;
     for (int oy = 0; oy < G->out_h; oy++)
         for (int s = 0; s < G->n_seg; s++) {
-            vf acc[4] = {vload(G->bias + ((size_t)oy * (size_t)G->n_seg + (size_t)s) * 16), vzero(),
-                         vzero(), vzero()};
+            /* four independent chains hide the latency of the multiply-adds */
+            vf a0 = vload(G->bias + ((size_t)oy * (size_t)G->n_seg + (size_t)s) * 16);
+            vf a1 = vzero(), a2 = vzero(), a3 = vzero();
             const int32_t *idx = G->idx + (size_t)s * (size_t)nw * 16;
             for (int dy = 0; dy < G->n_dy[oy]; dy++) {
                 const float *xr = x + (size_t)(G->iy_lo[oy] + dy) * 32;
                 vf lo = vload(xr), hi = vload(xr + 16);
-                for (int dx = 0; dx < nw; dx++, w += 16)
-                    acc[dx & 3] = vfma(vload(w), vperm32(lo, hi, viload(idx + 16 * dx)), acc[dx & 3]);
+                int dx = 0;
+                for (; dx + 4 <= nw; dx += 4, w += 64) {
+                    const int32_t *id = idx + 16 * dx;
+                    a0 = vfma(vload(w), vperm32(lo, hi, viload(id)), a0);
+                    a1 = vfma(vload(w + 16), vperm32(lo, hi, viload(id + 16)), a1);
+                    a2 = vfma(vload(w + 32), vperm32(lo, hi, viload(id + 32)), a2);
+                    a3 = vfma(vload(w + 48), vperm32(lo, hi, viload(id + 48)), a3);
+                }
+                for (; dx < nw; dx++, w += 16)
+                    a0 = vfma(vload(w), vperm32(lo, hi, viload(idx + 16 * dx)), a0);
             }
-            vf s4 = vadd(vadd(acc[0], acc[1]), vadd(acc[2], acc[3]));
-            vstore(y + (size_t)oy * 32 + 16 * (size_t)s, K(vsigmoid)(s4));
+            vstore(y + (size_t)oy * 32 + 16 * (size_t)s, vadd(vadd(a0, a1), vadd(a2, a3)));
+        }
+    /* the logistic function last, over independent vectors (its chain is long) */
+    for (int oy = 0; oy < G->out_h; oy++)
+        for (int s = 0; s < G->n_seg; s++) {
+            float *yv = y + (size_t)oy * 32 + 16 * (size_t)s;
+            vstore(yv, K(vsigmoid)(vload(yv)));
         }
 }
 
 /* One dense layer of one image: y[16 n_vec] = sigmoid(bias + wt^T x), x [n_in],
- * wt [n_in][16 n_vec]; 8 output vectors at a time. */
+ * wt [n_in][16 n_vec] (n_vec a multiple of 4); 4 output vectors at a time, each summed in
+ * two chains (even and odd inputs) to hide the latency of the multiply-adds. */
 static void K(enc_dense)(const dfq_enc_dense *D, const float *x, float *y)
 {
-    const size_t stride = 16 * D->n_vec;
-    for (size_t v0 = 0; v0 < D->n_vec; v0 += 8) {
-        size_t nv = D->n_vec - v0 < 8 ? D->n_vec - v0 : 8;
-        vf acc[8];
-        for (size_t v = 0; v < 8; v++)
-            acc[v] = v < nv ? vload(D->bias + 16 * (v0 + v)) : vzero();
-        for (size_t i = 0; i < D->n_in; i++) {
-            vf xi = vset1(x[i]);
-            const float *wr = D->wt + i * stride + 16 * v0;
-            for (size_t v = 0; v < nv; v++)
-                acc[v] = vfma(xi, vload(wr + 16 * v), acc[v]);
+    const size_t stride = 16 * D->n_vec, n_in = D->n_in;
+    for (size_t v0 = 0; v0 < D->n_vec; v0 += 4) {
+        const float *b = D->bias + 16 * v0;
+        vf a0 = vload(b), a1 = vload(b + 16), a2 = vload(b + 32), a3 = vload(b + 48);
+        vf c0 = vzero(), c1 = vzero(), c2 = vzero(), c3 = vzero();
+        const float *wr = D->wt + 16 * v0;
+        size_t i = 0;
+        for (; i + 2 <= n_in; i += 2, wr += 2 * stride) {
+            vf xi = vset1(x[i]), xj = vset1(x[i + 1]);
+            a0 = vfma(xi, vload(wr), a0);
+            a1 = vfma(xi, vload(wr + 16), a1);
+            a2 = vfma(xi, vload(wr + 32), a2);
+            a3 = vfma(xi, vload(wr + 48), a3);
+            c0 = vfma(xj, vload(wr + stride), c0);
+            c1 = vfma(xj, vload(wr + stride + 16), c1);
+            c2 = vfma(xj, vload(wr + stride + 32), c2);
+            c3 = vfma(xj, vload(wr + stride + 48), c3);
         }
-        for (size_t v = 0; v < nv; v++)
-            vstore(y + 16 * (v0 + v), K(vsigmoid)(acc[v]));
+        if (i < n_in) {
+            vf xi = vset1(x[i]);
+            a0 = vfma(xi, vload(wr), a0);
+            a1 = vfma(xi, vload(wr + 16), a1);
+            a2 = vfma(xi, vload(wr + 32), a2);
+            a3 = vfma(xi, vload(wr + 48), a3);
+        }
+        float *yv = y + 16 * v0;
+        vstore(yv, vadd(a0, c0));
+        vstore(yv + 16, vadd(a1, c1));
+        vstore(yv + 32, vadd(a2, c2));
+        vstore(yv + 48, vadd(a3, c3));
     }
+    for (size_t v = 0; v < D->n_vec; v++)
+        vstore(y + 16 * v, K(vsigmoid)(vload(y + 16 * v)));
 }
 
 static const dfq_kernel_ops K(ops) = {

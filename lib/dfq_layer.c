@@ -28,7 +28,7 @@ int dfq_layer_spec_check(const dfq_layer_spec *s)
 }
 
 /* Centre of output o's window: round(o (n_in - 1) / (n_out - 1)), halves rounded up. */
-static int window_centre(int o, int n_out, int n_in)
+int dfq_layer_centre(int o, int n_out, int n_in)
 {
     if (n_out == 1)
         return (n_in - 1) / 2;
@@ -38,7 +38,7 @@ static int window_centre(int o, int n_out, int n_in)
 
 void dfq_layer_window(int o, int n_out, int n_in, int window, int *lo, int *hi)
 {
-    int c = window_centre(o, n_out, n_in), r = window / 2;
+    int c = dfq_layer_centre(o, n_out, n_in), r = window / 2;
     *lo = c - r < 0 ? 0 : c - r;
     *hi = c + r > n_in - 1 ? n_in - 1 : c + r;
 }
@@ -92,10 +92,10 @@ static void fill_rows(dfq_layer *L)
     }
     int r = s->window / 2;
     for (int oy = 0; oy < s->out_h; oy++) {
-        int ylo, yhi, cy = window_centre(oy, s->out_h, s->in_h);
+        int ylo, yhi, cy = dfq_layer_centre(oy, s->out_h, s->in_h);
         dfq_layer_window(oy, s->out_h, s->in_h, s->window, &ylo, &yhi);
         for (int ox = 0; ox < s->out_w; ox++) {
-            int xlo, xhi, cx = window_centre(ox, s->out_w, s->in_w);
+            int xlo, xhi, cx = dfq_layer_centre(ox, s->out_w, s->in_w);
             dfq_layer_window(ox, s->out_w, s->in_w, s->window, &xlo, &xhi);
             L->row_start[(size_t)oy * (size_t)s->out_w + (size_t)ox] = (uint32_t)k;
             for (int iy = ylo; iy <= yhi; iy++)

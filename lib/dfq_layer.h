@@ -59,6 +59,9 @@ int dfq_layer_spec_check(const dfq_layer_spec *spec);
 /* The input window [*lo, *hi] (inclusive) of output o along an axis of n_out outputs over
  * n_in inputs. */
 void dfq_layer_window(int o, int n_out, int n_in, int window, int *lo, int *hi);
+/* The unclipped centre of that window: round(o (n_in - 1) / (n_out - 1)), halves rounded up
+ * ((n_in - 1) / 2 when n_out == 1). */
+int dfq_layer_centre(int o, int n_out, int n_in);
 
 /* Builds the connection tables of a checked spec. DFQ_ERR_INVALID, DFQ_ERR_NOMEM. */
 int dfq_layer_init(dfq_layer *layer, const dfq_layer_spec *spec);

@@ -31,6 +31,8 @@ dfq_add_test(test_error SOURCES test_error.c)
 dfq_add_test(test_rng SOURCES test_rng.c)
 dfq_add_test(test_layer SOURCES test_layer.c ref_net.c)
 dfq_add_test(test_autoencoder SOURCES test_autoencoder.c ref_net.c)
+dfq_add_test(test_kernel SOURCES test_kernel.c)
+dfq_add_test(test_encoder SOURCES test_encoder.c)
 dfq_add_test(test_model SOURCES test_model.c)
 dfq_add_test(test_loop SOURCES test_loop.c)
 # The noise-free proof of concept (paper IV-C) in one process: optimum -5.1 within 65 episodes.
