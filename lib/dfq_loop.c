@@ -7,7 +7,7 @@
 #include <string.h>
 
 #include "dfq_alloc.h"
-#include "dfq_engine.h"
+#include "dfq_encoder.h"
 #include "dfq_error.h"
 #include "dfq_model.h"
 
@@ -26,7 +26,7 @@ struct dfq_loop {
     stored_transition *trans;
     size_t n_trans, trans_cap;
     dfq_net *ae, *encoder;
-    dfq_engine *encoder_engine;
+    dfq_encoder *fast;      /* the encoder, one image at a time (as the agent's policy) */
     int generation;
     size_t trained_at, next_training;
     float *codes;           /* [obs_cap][code_dim] */
@@ -60,7 +60,7 @@ void dfq_loop_destroy(dfq_loop *loop)
         return;
     dfq_free(loop->obs);
     dfq_free(loop->trans);
-    dfq_engine_destroy(loop->encoder_engine);
+    dfq_encoder_destroy(loop->fast);
     dfq_net_destroy(loop->encoder);
     dfq_net_destroy(loop->ae);
     dfq_free(loop->codes);
@@ -74,18 +74,18 @@ void dfq_loop_destroy(dfq_loop *loop)
 static int install_encoder(dfq_loop *loop)
 {
     dfq_net *encoder = NULL;
-    dfq_engine *engine = NULL;
+    dfq_encoder *fast = NULL;
     int rc = dfq_autoencoder_encoder(&encoder, loop->ae);
     if (!rc)
-        rc = dfq_engine_create(&engine, encoder, loop->cfg.autoencoder.threads, 0);
+        rc = dfq_encoder_create(&fast, encoder, 1);
     if (rc) {
         dfq_net_destroy(encoder);
         return rc;
     }
-    dfq_engine_destroy(loop->encoder_engine);
+    dfq_encoder_destroy(loop->fast);
     dfq_net_destroy(loop->encoder);
     loop->encoder = encoder;
-    loop->encoder_engine = engine;
+    loop->fast = fast;
     loop->encoded = 0;
     return DFQ_OK;
 }
@@ -282,28 +282,23 @@ static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
     return DFQ_OK;
 }
 
-/* Encodes the observations not yet encoded with the current encoder. */
+/* Encodes the observations not yet encoded with the current encoder, one image at a time
+ * (10 us each), exactly as dfq_policy does. */
 static int encode_new(dfq_loop *loop)
 {
-    if (loop->encoded >= loop->n_obs)
-        return DFQ_OK;
-    size_t first = loop->encoded, n = loop->n_obs - first;
-    const size_t block = 4096;
-    float *x = dfq_alloc((n < block ? n : block) * loop->pixels * sizeof *x);
+    float *x = dfq_alloc(loop->pixels * sizeof *x);
     if (!x)
         return DFQ_ERR_NOMEM;
     int rc = DFQ_OK;
-    for (size_t done = 0; done < n && !rc; done += block) {
-        size_t m = n - done < block ? n - done : block;
-        const uint8_t *src = loop->obs + (first + done) * loop->pixels;
-        for (size_t i = 0; i < m * loop->pixels; i++)
+    for (; loop->encoded < loop->n_obs && !rc; loop->encoded++) {
+        const uint8_t *src = loop->obs + loop->encoded * loop->pixels;
+        for (size_t i = 0; i < loop->pixels; i++)
             x[i] = (float)src[i] * (1.0f / 255.0f);
-        rc = dfq_engine_forward(loop->encoder_engine, x, m, loop->encoder->n_layers,
-                                loop->codes + (first + done) * loop->code_dim);
+        rc = dfq_encoder_encode(loop->fast, x, loop->codes + loop->encoded * loop->code_dim);
     }
+    if (rc)
+        loop->encoded--; /* the failed one is not encoded */
     dfq_free(x);
-    if (!rc)
-        loop->encoded = loop->n_obs;
     return rc;
 }
 

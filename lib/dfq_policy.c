@@ -5,14 +5,14 @@
 #include <string.h>
 
 #include "dfq_alloc.h"
-#include "dfq_engine.h"
+#include "dfq_encoder.h"
 #include "dfq_error.h"
 #include "dfq_fqi.h"
 #include "dfq_model.h"
 
 struct dfq_policy {
     dfq_net *encoder;
-    dfq_engine *engine;
+    dfq_encoder *fast;  /* one image at a time: codes independent of the batch */
     dfq_approx *q;
     size_t actions, inputs, code_size;
     float *x, *z;       /* scratch for `capacity` images */
@@ -23,7 +23,7 @@ void dfq_policy_destroy(dfq_policy *p)
 {
     if (!p)
         return;
-    dfq_engine_destroy(p->engine);
+    dfq_encoder_destroy(p->fast);
     dfq_net_destroy(p->encoder);
     dfq_approx_destroy(p->q);
     dfq_free(p->x);
@@ -47,7 +47,7 @@ int dfq_policy_create(dfq_policy **out, const dfq_net *encoder, const dfq_approx
     p->actions = actions;
     int rc = dfq_net_slice(&p->encoder, encoder, 0, encoder->n_layers);
     if (!rc)
-        rc = dfq_engine_create(&p->engine, p->encoder, threads, 0);
+        rc = dfq_encoder_create(&p->fast, p->encoder, 1);
     if (!rc && q)
         rc = dfq_approx_clone(&p->q, q);
     if (rc) {
@@ -132,7 +132,9 @@ int dfq_policy_encode(dfq_policy *p, const uint8_t *images, size_t n, float *cod
         return rc;
     for (size_t i = 0; i < n * p->inputs; i++)
         p->x[i] = (float)images[i] * (1.0f / 255.0f);
-    return dfq_engine_forward(p->engine, p->x, n, p->encoder->n_layers, codes);
+    for (size_t i = 0; i < n && !rc; i++)
+        rc = dfq_encoder_encode(p->fast, p->x + i * p->inputs, codes + i * p->code_size);
+    return rc;
 }
 
 int dfq_policy_act(dfq_policy *p, const uint8_t *images, size_t n, double epsilon, dfq_rng *rng,

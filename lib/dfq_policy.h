@@ -14,7 +14,9 @@
 typedef struct dfq_policy dfq_policy;
 
 /* A policy from an encoder (copied) and a Q-function (cloned; NULL: random policy) for
- * `actions` actions (the Q-function's, if given). threads: for batched encoding. */
+ * `actions` actions (the Q-function's, if given). Images are encoded one at a time with
+ * dfq_encoder_encode, as the DFQ loop encodes its observations, so the agent and the trainer
+ * compute bit-identical codes for the same image. `threads` is reserved (pass 0 or 1). */
 int dfq_policy_create(dfq_policy **out, const dfq_net *encoder, const dfq_approx *q,
                       size_t actions, int threads);
 /* A policy from a model file in memory (sections DFQ_MODEL_NET and, optionally,
