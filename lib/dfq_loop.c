@@ -247,8 +247,11 @@ static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
     float *x = rc ? NULL : observations_as_floats(loop);
     if (!rc && !x)
         rc = DFQ_ERR_NOMEM;
+    dfq_autoencoder_config ac = loop->cfg.autoencoder;
+    if (loop->cfg.warm_start && loop->generation > 0)
+        ac.pretrain_epochs = 0; /* a warm start fine-tunes the previous, pre-trained net */
     if (!rc)
-        rc = dfq_autoencoder_train(ae, x, loop->n_obs, &loop->cfg.autoencoder, &r->autoencoder);
+        rc = dfq_autoencoder_train(ae, x, loop->n_obs, &ac, &r->autoencoder);
     dfq_free(x);
     if (rc) {
         dfq_net_destroy(ae);

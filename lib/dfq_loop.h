@@ -45,7 +45,8 @@ typedef struct dfq_loop_config {
     char topology[512];          /* autoencoder topology (default "lange2010") */
     size_t first_training;       /* observations before the first autoencoder (100) */
     double growth;               /* re-train at growth x the last training's count (2.0) */
-    int warm_start;              /* 1: start each training from the previous autoencoder */
+    int warm_start;              /* 1: each training after the first fine-tunes the previous
+                                    autoencoder (no new pre-training) */
     dfq_autoencoder_config autoencoder; /* epochs, RProp, threads, progress callback */
     dfq_approx_kind approximator;       /* DFQ_APPROX_GRID (default), _IRREGULAR, _KERNEL */
     size_t grid_cells;           /* per dimension (20) */
