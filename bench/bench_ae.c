@@ -392,10 +392,10 @@ static void run_torch(const options *o, const char *shared, torch_result *r)
             r->train_med[th] = b;
             r->ok = 1;
         }
-        const char *e1 = strstr(line, "batch1 "), *eb = strstr(line, "img/s); batch ");
+        const char *e1 = strstr(line, "batch1 "), *eb = strstr(line, "; batch ");
         if (!strncmp(line, "infer band", 10) && e1 && eb) {
             r->b1_rate[th] = atof(e1 + 7);
-            const char *colon = strchr(eb + 14, ':');
+            const char *colon = strchr(eb + 8, ':');
             if (colon)
                 r->big_rate[th] = atof(colon + 1);
         }

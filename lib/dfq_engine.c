@@ -212,37 +212,14 @@ dfq_kernel_isa dfq_engine_isa(const dfq_engine *engine)
     return engine->ops->isa;
 }
 
-/* act [units][ld] <- columns 0..nb-1 from rows [nb][units] of src; padding columns zeroed.
- * Tiles of 16 x 16 keep both sides in cache. */
-static void load_columns(float *restrict act, const float *restrict src, size_t nb, size_t units,
-                         size_t ld)
+/* act [units][ld] <- columns 0..nb-1 from rows [nb][units] of src; padding columns zeroed. */
+static void load_columns(const dfq_kernel_ops *ops, float *act, const float *src, size_t nb,
+                         size_t units, size_t ld)
 {
-    for (size_t i0 = 0; i0 < units; i0 += 16) {
-        size_t i1 = i0 + 16 < units ? i0 + 16 : units;
-        for (size_t b0 = 0; b0 < nb; b0 += 16) {
-            size_t b1 = b0 + 16 < nb ? b0 + 16 : nb;
-            for (size_t i = i0; i < i1; i++)
-                for (size_t b = b0; b < b1; b++)
-                    act[i * ld + b] = src[b * units + i];
-        }
-        for (size_t i = i0; i < i1; i++)
+    ops->transpose(act, ld, src, units, nb, units);
+    if (nb < ld)
+        for (size_t i = 0; i < units; i++)
             memset(act + i * ld + nb, 0, (ld - nb) * sizeof *act);
-    }
-}
-
-/* dst [nb][units] <- columns 0..nb-1 of act [units][ld]. */
-static void store_columns(float *restrict dst, const float *restrict act, size_t nb, size_t units,
-                          size_t ld)
-{
-    for (size_t b0 = 0; b0 < nb; b0 += 16) {
-        size_t b1 = b0 + 16 < nb ? b0 + 16 : nb;
-        for (size_t i0 = 0; i0 < units; i0 += 16) {
-            size_t i1 = i0 + 16 < units ? i0 + 16 : units;
-            for (size_t b = b0; b < b1; b++)
-                for (size_t i = i0; i < i1; i++)
-                    dst[b * units + i] = act[i * ld + b];
-        }
-    }
 }
 
 static void run_chunk(const job *J, workspace *ws, size_t first, size_t nb)
@@ -252,30 +229,33 @@ static void run_chunk(const job *J, workspace *ws, size_t first, size_t nb)
     const dfq_kernel_ops *ops = e->ops;
     const size_t ld = e->ld, n_in = dfq_net_inputs(net);
     int run = J->kind == JOB_FORWARD ? J->n_layers : net->n_layers;
-    load_columns(ws->act[0], J->inputs + first * n_in, nb, n_in, ld);
+    load_columns(ops, ws->act[0], J->inputs + first * n_in, nb, n_in, ld);
     for (int l = 0; l < run; l++)
-        ops->panel_forward(&e->fwd[l], e->wf[l], e->bf[l], ws->act[l], ws->act[l + 1], ld, 1);
+        ops->panel_forward(&e->fwd[l], e->wf[l], e->bf[l], ws->act[l], ws->act[l + 1], ld,
+                           DFQ_KERNEL_SIGMOID, NULL, NULL);
     size_t n_out = dfq_net_units(net, run);
-    if (J->kind == JOB_FORWARD) {
-        store_columns(J->outputs + first * n_out, ws->act[run], nb, n_out, ld);
+    if (J->kind == JOB_FORWARD) { /* outputs [nb][n_out] <- act [n_out][ld] */
+        ops->transpose(J->outputs + first * n_out, n_out, ws->act[run], ld, n_out, nb);
         return;
     }
     const float *t = ws->act[0];
     if (J->targets) {
-        load_columns(ws->target, J->targets + first * n_out, nb, n_out, ld);
+        load_columns(ops, ws->target, J->targets + first * n_out, nb, n_out, ld);
         t = ws->target;
     }
-    int cur = 0;
-    ws->error += ops->output_delta(ws->delta[cur], ws->act[run], t, n_out, nb, ld);
+    int cur = 0, top = run - 1;
+    float *gbias_top = J->want_grad ? ws->gbias + e->bias_offset[top] : NULL;
+    ws->error += ops->output_delta(ws->delta[cur], ws->act[run], t, n_out, nb, ld, gbias_top);
     if (!J->want_grad)
         return;
-    for (int l = run - 1; l >= J->first_trainable; l--) {
-        const dfq_layer *layer = &net->layers[l];
+    /* delta[cur] holds dE/ds of layer l's outputs; the transposed panels turn it into dE/ds of
+     * layer l - 1's outputs (fused with their sigmoid derivative and bias sums). */
+    for (int l = top; l >= J->first_trainable; l--) {
         float *d = ws->delta[cur];
-        ops->sigmoid_delta(d, ws->act[l + 1], layer->n_out, ld, ws->gbias + e->bias_offset[l]);
         ops->panel_gradient(&e->fwd[l], d, ws->act[l], ws->gw[l], ld);
         if (l > J->first_trainable) {
-            ops->panel_forward(&e->bwd[l], e->wb[l], NULL, d, ws->delta[1 - cur], ld, 0);
+            ops->panel_forward(&e->bwd[l], e->wb[l], NULL, d, ws->delta[1 - cur], ld,
+                               DFQ_KERNEL_DELTA, ws->act[l], ws->gbias + e->bias_offset[l - 1]);
             cur = 1 - cur;
         }
     }
@@ -311,17 +291,80 @@ static void engine_job(void *arg, int t, int n)
 #endif
 }
 
+/* Packing the parameters into panel order and summing the threads' gradients are split
+ * over the pool by layers: thread t takes the layers whose cumulative panel sizes fall in
+ * its share (the work of one layer stays on one thread, so results do not depend on it). */
+typedef struct layer_job {
+    dfq_engine *engine;
+    int n_layers, first; /* pack: layers [0, n_layers), transposes above `first`;
+                            reduce: layers [first, n_layers) */
+    float *grad;         /* reduce: NULL for a pack */
+} layer_job;
+
+/* The owner of a layer is the thread whose share of the total size holds the layer's centre;
+ * owners do not decrease with l, so thread t's layers are the range [*begin, *end). */
+static void layer_share(const dfq_engine *e, int lo, int hi, int t, int n, int *begin, int *end)
+{
+    size_t total = 0, acc = 0;
+    for (int l = lo; l < hi; l++)
+        total += e->fwd[l].n_entries + e->bwd[l].n_entries;
+    *begin = *end = hi;
+    for (int l = lo; l < hi; l++) {
+        size_t size = e->fwd[l].n_entries + e->bwd[l].n_entries;
+        size_t owner = total ? (acc + size / 2) * (size_t)n / total : 0;
+        acc += size;
+        if (owner >= (size_t)t && *begin == hi)
+            *begin = l;
+        if (owner > (size_t)t) {
+            *end = l;
+            return;
+        }
+    }
+}
+
+static void layer_job_run(void *arg, int t, int n)
+{
+    const layer_job *J = arg;
+    dfq_engine *e = J->engine;
+    const dfq_net *net = e->net;
+    int begin, end;
+    if (!J->grad) {
+        layer_share(e, 0, J->n_layers, t, n, &begin, &end);
+        for (int l = begin; l < end; l++) {
+            const float *params = dfq_net_layer_params(net, l);
+            dfq_panels_pack(&e->fwd[l], &net->layers[l], params, e->wf[l], e->bf[l]);
+            if (l > J->first)
+                dfq_panels_pack(&e->bwd[l], &net->layers[l], params, e->wb[l], NULL);
+        }
+        return;
+    }
+    layer_share(e, J->first, J->n_layers, t, n, &begin, &end);
+    workspace *w0 = &e->ws[0];
+    int threads = dfq_pool_threads(e->pool);
+    for (int l = begin; l < end; l++) {
+        const dfq_layer *layer = &net->layers[l];
+        size_t ne = 4 * e->fwd[l].n_entries;
+        float *gb = w0->gbias + e->bias_offset[l];
+        for (int k = 1; k < threads; k++) { /* thread order: ((t0 + t1) + t2) ... */
+            const float *src = e->ws[k].gw[l], *srcb = e->ws[k].gbias + e->bias_offset[l];
+            for (size_t i = 0; i < ne; i++)
+                w0->gw[l][i] += src[i];
+            for (size_t o = 0; o < layer->n_out; o++)
+                gb[o] += srcb[o];
+        }
+        float *g = J->grad + net->param_offset[l];
+        memset(g, 0, layer->n_weights * sizeof *g);
+        dfq_panels_unpack_add(&e->fwd[l], w0->gw[l], g);
+        memcpy(g + layer->n_weights, gb, layer->n_out * sizeof *g);
+    }
+}
+
 /* Packs the parameters of layers [0, n_layers) (and the transposes of layers above
  * first_transposed) into panel order. */
 static void pack_weights(dfq_engine *e, int n_layers, int first_transposed)
 {
-    const dfq_net *net = e->net;
-    for (int l = 0; l < n_layers; l++) {
-        const float *params = dfq_net_layer_params(net, l);
-        dfq_panels_pack(&e->fwd[l], &net->layers[l], params, e->wf[l], e->bf[l]);
-        if (l > first_transposed)
-            dfq_panels_pack(&e->bwd[l], &net->layers[l], params, e->wb[l], NULL);
-    }
+    layer_job J = {.engine = e, .n_layers = n_layers, .first = first_transposed, .grad = NULL};
+    dfq_pool_run(e->pool, layer_job_run, &J);
 }
 
 int dfq_engine_forward(dfq_engine *engine, const float *inputs, size_t count, int n_layers,
@@ -359,24 +402,12 @@ int dfq_engine_gradient(dfq_engine *engine, const float *inputs, const float *ta
         *error = total;
     if (!grad)
         return DFQ_OK;
-    memset(grad, 0, net->n_params * sizeof *grad);
-    if (count == 0)
+    if (count == 0) {
+        memset(grad, 0, net->n_params * sizeof *grad);
         return DFQ_OK;
-    workspace *w0 = &engine->ws[0];
-    for (int l = first_trainable; l < net->n_layers; l++) {
-        const dfq_layer *layer = &net->layers[l];
-        size_t ne = 4 * engine->fwd[l].n_entries;
-        float *gb = w0->gbias + engine->bias_offset[l];
-        for (int t = 1; t < n; t++) { /* thread order: ((t0 + t1) + t2) ... */
-            const float *src = engine->ws[t].gw[l], *srcb = engine->ws[t].gbias + engine->bias_offset[l];
-            for (size_t k = 0; k < ne; k++)
-                w0->gw[l][k] += src[k];
-            for (size_t o = 0; o < layer->n_out; o++)
-                gb[o] += srcb[o];
-        }
-        float *g = grad + net->param_offset[l];
-        dfq_panels_unpack_add(&engine->fwd[l], w0->gw[l], g);
-        memcpy(g + layer->n_weights, gb, layer->n_out * sizeof *g);
     }
+    memset(grad, 0, net->param_offset[first_trainable] * sizeof *grad);
+    layer_job R = {.engine = engine, .n_layers = net->n_layers, .first = first_trainable, .grad = grad};
+    dfq_pool_run(engine->pool, layer_job_run, &R);
     return DFQ_OK;
 }

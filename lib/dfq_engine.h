@@ -18,7 +18,7 @@
 #include "dfq_kernel.h"
 #include "dfq_net.h"
 
-#define DFQ_ENGINE_DEFAULT_CHUNK 256
+#define DFQ_ENGINE_DEFAULT_CHUNK 128 /* measured best for lange2010 (docs/speed.md) */
 
 typedef struct dfq_engine dfq_engine;
 

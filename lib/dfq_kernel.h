@@ -90,24 +90,30 @@ typedef struct dfq_enc_dense {
     const float *bias;          /* [16 n_vec] */
 } dfq_enc_dense;
 
+enum { DFQ_KERNEL_LINEAR = 0, DFQ_KERNEL_SIGMOID = 1, DFQ_KERNEL_DELTA = 2 }; /* modes */
+
 /* The kernels of one instruction set. Shapes: x, y, d are feature-major [rows][ld] with the
  * spare rows of dfq_panels; ld a multiple of DFQ_LAYER_TILE. */
 typedef struct dfq_kernel_ops {
     dfq_kernel_isa isa;
-    /* y[out rows][ld] = f(bias + Wp x), f = sigmoid if `sigmoid`, else identity (bias NULL:
-     * none). Wp [4 n_entries], bias [4 n_panels], x [n_in + 4][ld], y [n_out + 4][ld]. */
+    /* y[out rows][ld] = f(bias + Wp x) (bias NULL: none), f by mode (DFQ_KERNEL_LINEAR,
+     * _SIGMOID, or _DELTA: y = (Wp x) ya (1 - ya), the delta at the net input of the layer
+     * below, with gbias[row] += its row sums for rows < n_out). Wp [4 n_entries],
+     * bias [4 n_panels], x [n_in + 4][ld], y and ya [n_out + 4][ld]. */
     void (*panel_forward)(const dfq_panels *P, const float *Wp, const float *bias,
-                          const float *x, float *y, size_t ld, int sigmoid);
+                          const float *x, float *y, size_t ld, int mode, const float *ya,
+                          float *gbias);
     /* gWp[4 n_entries] += sum over the ld columns of d[out row] * x[input row].
      *   d [n_out + 4][ld], x [n_in + 4][ld] */
     void (*panel_gradient)(const dfq_panels *P, const float *d, const float *x, float *gWp,
                            size_t ld);
-    /* d[n][ld] *= y (1 - y) (dE/dy -> dE/ds), gbias[n] += row sums of the result. */
-    void (*sigmoid_delta)(float *d, const float *y, size_t n, size_t ld, float *gbias);
-    /* d[n][ld] = 2 (y - t) on columns < nb, 0 beyond; returns the sum of (y - t)^2 there.
-     *   y, t [n][ld] */
+    /* d[n][ld] = 2 (y - t) y (1 - y) on columns < nb, 0 beyond, gbias[n] += its row sums
+     * (gbias may be NULL); returns the sum of (y - t)^2 there.   y, t [n][ld] */
     double (*output_delta)(float *d, const float *y, const float *t, size_t n, size_t nb,
-                           size_t ld);
+                           size_t ld, float *gbias);
+    /* dst[c][r] = src[r][c] for r < rows, c < cols; src [rows][sstride], dst [cols][dstride] */
+    void (*transpose)(float *dst, size_t dstride, const float *src, size_t sstride, size_t rows,
+                      size_t cols);
     /* One grid layer of one image: x [rows][32] -> y [G->out_h][32]. */
     void (*enc_grid)(const dfq_enc_grid *G, const float *x, float *y);
     /* One dense layer of one image: x [n_in] -> y [16 n_vec] (sigmoid; outputs beyond the

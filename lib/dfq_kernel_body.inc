@@ -49,6 +49,35 @@ static inline void K(reduce16_add)(const vf acc[16], float *out)
     __m512 s4 = _mm512_add_ps(_mm512_shuffle_ps(s3[0], s3[1], 0x88), _mm512_shuffle_ps(s3[0], s3[1], 0xDD));
     _mm512_storeu_ps(out, _mm512_add_ps(_mm512_loadu_ps(out), s4));
 }
+/* dst[c][r] = src[r][c] for a 16 x 16 block: src rows sstride apart, dst rows dstride apart */
+static inline void K(transpose16)(const float *src, size_t sstride, float *dst, size_t dstride)
+{
+    __m512 r[16], t[16];
+    for (int i = 0; i < 16; i++)
+        r[i] = _mm512_loadu_ps(src + (size_t)i * sstride);
+    for (int i = 0; i < 16; i += 2) {
+        t[i] = _mm512_unpacklo_ps(r[i], r[i + 1]);
+        t[i + 1] = _mm512_unpackhi_ps(r[i], r[i + 1]);
+    }
+    for (int i = 0; i < 16; i += 4) {
+        r[i] = _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(t[i]), _mm512_castps_pd(t[i + 2])));
+        r[i + 1] = _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(t[i]), _mm512_castps_pd(t[i + 2])));
+        r[i + 2] = _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(t[i + 1]), _mm512_castps_pd(t[i + 3])));
+        r[i + 3] = _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(t[i + 1]), _mm512_castps_pd(t[i + 3])));
+    }
+    /* r[4 g + k] now holds, in each 128-bit lane q, column 4 q + k' of rows 4 g .. 4 g + 3
+     * (k' = 0, 1, 2, 3 for k = 0, 1, 2, 3); gather the lanes of the four groups */
+    for (int k = 0; k < 4; k++) {
+        __m512 a = _mm512_shuffle_f32x4(r[k], r[4 + k], 0x88), b = _mm512_shuffle_f32x4(r[k], r[4 + k], 0xDD);
+        __m512 c = _mm512_shuffle_f32x4(r[8 + k], r[12 + k], 0x88), d = _mm512_shuffle_f32x4(r[8 + k], r[12 + k], 0xDD);
+        t[k] = _mm512_shuffle_f32x4(a, c, 0x88);      /* column k */
+        t[8 + k] = _mm512_shuffle_f32x4(a, c, 0xDD);  /* column 8 + k */
+        t[4 + k] = _mm512_shuffle_f32x4(b, d, 0x88);  /* column 4 + k */
+        t[12 + k] = _mm512_shuffle_f32x4(b, d, 0xDD); /* column 12 + k */
+    }
+    for (int i = 0; i < 16; i++)
+        _mm512_storeu_ps(dst + (size_t)i * dstride, t[i]);
+}
 #define KCOLS 4 /* 16-column vectors per register tile of the forward kernel */
 
 #elif KISA == 2
@@ -120,6 +149,13 @@ static inline void K(reduce16_add)(const vf acc[16], float *out)
         for (int b = 0; b < 4; b++)
             out[4 * a + b] += K(vhsum)(acc[4 * b + a]);
 }
+/* dst[c][r] = src[r][c] for a 16 x 16 block: src rows sstride apart, dst rows dstride apart */
+static inline void K(transpose16)(const float *src, size_t sstride, float *dst, size_t dstride)
+{
+    for (size_t c = 0; c < 16; c++)
+        for (size_t r = 0; r < 16; r++)
+            dst[c * dstride + r] = src[r * sstride + c];
+}
 #define KCOLS 1
 
 #else /* portable C */
@@ -173,6 +209,13 @@ static inline void K(reduce16_add)(const vf acc[16], float *out)
         for (int b = 0; b < 4; b++)
             out[4 * a + b] += K(vhsum)(acc[4 * b + a]);
 }
+/* dst[c][r] = src[r][c] for a 16 x 16 block: src rows sstride apart, dst rows dstride apart */
+static inline void K(transpose16)(const float *src, size_t sstride, float *dst, size_t dstride)
+{
+    for (size_t c = 0; c < 16; c++)
+        for (size_t r = 0; r < 16; r++)
+            dst[c * dstride + r] = src[r * sstride + c];
+}
 #undef KLANES
 #define KCOLS 1
 #endif
@@ -193,6 +236,7 @@ static inline void K(reduce16_add)(const vf acc[16], float *out)
 #define vperm32 K(vperm32)
 #define vhsum K(vhsum)
 #define reduce16_add K(reduce16_add)
+#define transpose16 K(transpose16)
 
 /* ---- the logistic function ------------------------------------------------------------ */
 
@@ -222,12 +266,19 @@ static inline vf K(vsigmoid)(vf s)
 
 /* ---- panel kernels -------------------------------------------------------------------- */
 
+#if KISA != 1
 /* y[out rows][ld] = f(bias + Wp x): Wp [4 n_entries], bias [4 n_panels] or NULL,
- * x [n_in + 4][ld], y [n_out + 4][ld]. Register tile: 4 outputs x 16 KCOLS columns. */
+ * x [n_in + 4][ld], y [n_out + 4][ld]. f by mode: DFQ_KERNEL_LINEAR the identity,
+ * DFQ_KERNEL_SIGMOID the logistic function, DFQ_KERNEL_DELTA multiplication by
+ * ya (1 - ya) with ya [n_out + 4][ld] (an input delta becomes the delta at the net input of
+ * the layer below), adding each row's sum to gbias[row] (rows < n_out).
+ * Register tile: 4 outputs x 16 KCOLS columns. */
 static void K(panel_forward)(const dfq_panels *P, const float *Wp, const float *bias,
-                             const float *x, float *y, size_t ld, int sigmoid)
+                             const float *x, float *y, size_t ld, int mode, const float *ya,
+                             float *gbias)
 {
     const size_t tile = 16 * KCOLS;
+    const vf one = vset1(1.0f);
     for (size_t b0 = 0; b0 < ld; b0 += tile)
         for (size_t p = 0; p < P->n_panels; p++) {
             vf acc[4][KCOLS];
@@ -250,9 +301,26 @@ static void K(panel_forward)(const dfq_panels *P, const float *Wp, const float *
                 }
             }
             for (int r = 0; r < 4; r++) {
-                float *yr = y + (size_t)P->out[4 * p + r] * ld + b0;
-                for (int c = 0; c < KCOLS; c++)
-                    vstore(yr + 16 * c, sigmoid ? K(vsigmoid)(acc[r][c]) : acc[r][c]);
+                const size_t row = P->out[4 * p + r];
+                float *yr = y + row * ld + b0;
+                if (mode == DFQ_KERNEL_SIGMOID) {
+                    for (int c = 0; c < KCOLS; c++)
+                        vstore(yr + 16 * c, K(vsigmoid)(acc[r][c]));
+                } else if (mode == DFQ_KERNEL_DELTA) {
+                    const float *yar = ya + row * ld + b0;
+                    vf sum = vzero();
+                    for (int c = 0; c < KCOLS; c++) {
+                        vf yv = vload(yar + 16 * c);
+                        vf dv = vmul(vmul(acc[r][c], yv), vsub(one, yv));
+                        vstore(yr + 16 * c, dv);
+                        sum = vadd(sum, dv);
+                    }
+                    if (row < P->n_out)
+                        gbias[row] += vhsum(sum);
+                } else {
+                    for (int c = 0; c < KCOLS; c++)
+                        vstore(yr + 16 * c, acc[r][c]);
+                }
             }
         }
 }
@@ -289,52 +357,140 @@ static void K(panel_gradient)(const dfq_panels *P, const float *d, const float *
     }
 }
 
-/* d[n][ld] *= y (1 - y); gbias[n] += the row sums. */
-static void K(sigmoid_delta)(float *d, const float *y, size_t n, size_t ld, float *gbias)
+#else
+/* Portable versions of the two kernels above, same arithmetic per column, written as plain
+ * loops over float arrays (what C compilers vectorise best for any target); tiles of PTILE
+ * columns keep the accumulators in the 16 registers of SSE2. */
+#define PTILE 8
+static void K(panel_forward)(const dfq_panels *P, const float *Wp, const float *bias,
+                             const float *x, float *y, size_t ld, int mode, const float *ya,
+                             float *gbias)
 {
-    const vf one = vset1(1.0f);
-    for (size_t o = 0; o < n; o++) {
-        float *dr = d + o * ld;
-        const float *yr = y + o * ld;
-        vf sum = vzero();
-        for (size_t b = 0; b < ld; b += 16) {
-            vf yv = vload(yr + b);
-            vf dv = vmul(vmul(vload(dr + b), yv), vsub(one, yv));
-            vstore(dr + b, dv);
-            sum = vadd(sum, dv);
+    for (size_t b0 = 0; b0 < ld; b0 += PTILE)
+        for (size_t p = 0; p < P->n_panels; p++) {
+            float acc[4][PTILE];
+            for (int r = 0; r < 4; r++)
+                for (int j = 0; j < PTILE; j++)
+                    acc[r][j] = bias ? bias[4 * p + r] : 0.0f;
+            const uint32_t e1 = P->start[p + 1];
+            for (uint32_t e = P->start[p]; e < e1; e++) {
+                const float *restrict xr = x + (size_t)P->input[e] * ld + b0;
+                const float *w = Wp + 4 * (size_t)e;
+                const float w0 = w[0], w1 = w[1], w2 = w[2], w3 = w[3];
+                for (int j = 0; j < PTILE; j++) {
+                    const float xj = xr[j];
+                    acc[0][j] += w0 * xj;
+                    acc[1][j] += w1 * xj;
+                    acc[2][j] += w2 * xj;
+                    acc[3][j] += w3 * xj;
+                }
+            }
+            for (int r = 0; r < 4; r++) {
+                const size_t row = P->out[4 * p + r];
+                float *restrict yr = y + row * ld + b0;
+                if (mode == DFQ_KERNEL_SIGMOID) {
+                    memcpy(yr, acc[r], sizeof acc[r]);
+                    if (b0 % 16 == 16 - PTILE) /* a whole vector of outputs is complete */
+                        vstore(yr - (16 - PTILE), K(vsigmoid)(vload(yr - (16 - PTILE))));
+                } else if (mode == DFQ_KERNEL_DELTA) {
+                    const float *restrict yar = ya + row * ld + b0;
+                    float sum = 0.0f;
+                    for (int j = 0; j < PTILE; j++) {
+                        yr[j] = acc[r][j] * yar[j] * (1.0f - yar[j]);
+                        sum += yr[j];
+                    }
+                    if (row < P->n_out)
+                        gbias[row] += sum;
+                } else {
+                    memcpy(yr, acc[r], sizeof acc[r]);
+                }
+            }
         }
-        gbias[o] += vhsum(sum);
+}
+
+static void K(panel_gradient)(const dfq_panels *P, const float *d, const float *x, float *gWp,
+                              size_t ld)
+{
+    for (size_t p = 0; p < P->n_panels; p++) {
+        const float *dr[4];
+        for (int r = 0; r < 4; r++)
+            dr[r] = d + (size_t)P->out[4 * p + r] * ld;
+        const uint32_t e1 = P->start[p + 1];
+        for (uint32_t e0 = P->start[p]; e0 < e1; e0 += 4) {
+            const float *xr[4];
+            for (int k = 0; k < 4; k++)
+                xr[k] = x + (size_t)P->input[e0 + k] * ld;
+            float acc[16][4] = {{0}};
+            for (size_t b = 0; b < ld; b += 4)
+                for (int r = 0; r < 4; r++)
+                    for (int k = 0; k < 4; k++)
+                        for (int j = 0; j < 4; j++)
+                            acc[4 * r + k][j] += dr[r][b + (size_t)j] * xr[k][b + (size_t)j];
+            for (int k = 0; k < 4; k++)
+                for (int r = 0; r < 4; r++) {
+                    const float *a = acc[4 * r + k];
+                    gWp[4 * ((size_t)e0 + (size_t)k) + (size_t)r] += (a[0] + a[1]) + (a[2] + a[3]);
+                }
+        }
     }
 }
 
-/* d[n][ld] = 2 (y - t) on columns < nb, 0 beyond; returns sum (y - t)^2 over columns < nb.
- *   y, t [n][ld] */
+#undef PTILE
+#endif
+
+/* d[n][ld] = 2 (y - t) y (1 - y) (the delta at the output units' net input) on columns < nb,
+ * 0 beyond; gbias[n] += its row sums (gbias may be NULL); returns the sum of (y - t)^2
+ * over columns < nb.   y, t [n][ld] */
 static double K(output_delta)(float *d, const float *y, const float *t, size_t n, size_t nb,
-                              size_t ld)
+                              size_t ld, float *gbias)
 {
     double error = 0.0;
     const size_t full = nb / 16 * 16;
-    const vf two = vset1(2.0f);
+    const vf two = vset1(2.0f), one = vset1(1.0f);
     for (size_t o = 0; o < n; o++) {
         float *dr = d + o * ld;
         const float *yr = y + o * ld, *tr = t + o * ld;
-        vf sum = vzero();
+        vf sum = vzero(), gsum = vzero();
         for (size_t b = 0; b < full; b += 16) {
-            vf diff = vsub(vload(yr + b), vload(tr + b));
-            vstore(dr + b, vmul(two, diff));
+            vf yv = vload(yr + b);
+            vf diff = vsub(yv, vload(tr + b));
+            vf dv = vmul(vmul(vmul(two, diff), yv), vsub(one, yv));
+            vstore(dr + b, dv);
             sum = vfma(diff, diff, sum);
+            gsum = vadd(gsum, dv);
         }
-        float row = vhsum(sum);
+        float row = vhsum(sum), grow = vhsum(gsum);
         for (size_t b = full; b < nb; b++) {
             float diff = yr[b] - tr[b];
-            dr[b] = 2.0f * diff;
+            dr[b] = 2.0f * diff * yr[b] * (1.0f - yr[b]);
             row += diff * diff;
+            grow += dr[b];
         }
         for (size_t b = nb; b < ld; b++)
             dr[b] = 0.0f;
         error += row;
+        if (gbias)
+            gbias[o] += grow;
     }
     return error;
+}
+
+/* dst[c][r] = src[r][c] for r < rows, c < cols: src [rows][sstride], dst [cols][dstride];
+ * 16 x 16 blocks, the ragged edges element by element. */
+static void K(transpose)(float *dst, size_t dstride, const float *src, size_t sstride,
+                         size_t rows, size_t cols)
+{
+    const size_t r16 = rows / 16 * 16, c16 = cols / 16 * 16;
+    for (size_t c0 = 0; c0 < c16; c0 += 16) {
+        for (size_t r0 = 0; r0 < r16; r0 += 16)
+            transpose16(src + r0 * sstride + c0, sstride, dst + c0 * dstride + r0, dstride);
+        for (size_t c = c0; c < c0 + 16; c++)
+            for (size_t r = r16; r < rows; r++)
+                dst[c * dstride + r] = src[r * sstride + c];
+    }
+    for (size_t c = c16; c < cols; c++)
+        for (size_t r = 0; r < rows; r++)
+            dst[c * dstride + r] = src[r * sstride + c];
 }
 
 /* ---- single-image encoder kernels ------------------------------------------------------ */
@@ -420,8 +576,8 @@ static const dfq_kernel_ops K(ops) = {
     .isa = (dfq_kernel_isa)KISA,
     .panel_forward = K(panel_forward),
     .panel_gradient = K(panel_gradient),
-    .sigmoid_delta = K(sigmoid_delta),
     .output_delta = K(output_delta),
+    .transpose = K(transpose),
     .enc_grid = K(enc_grid),
     .enc_dense = K(enc_dense),
 };
@@ -444,4 +600,5 @@ static const dfq_kernel_ops K(ops) = {
 #undef vperm32
 #undef vhsum
 #undef reduce16_add
+#undef transpose16
 #undef KCOLS

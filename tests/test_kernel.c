@@ -26,15 +26,16 @@ START_TEST(isa_names_and_selection)
     ck_assert_int_eq(dfq_kernel_isa_parse(NULL), -1);
     ck_assert(dfq_kernel_isa_supported(DFQ_ISA_PORTABLE));
     ck_assert_ptr_null(dfq_kernel_ops_get((dfq_kernel_isa)7));
+    const char *old = getenv("DFQ_ISA"); /* the CPU's best, whatever the caller's DFQ_ISA */
+    char saved[32] = "";
+    if (old)
+        snprintf(saved, sizeof saved, "%s", old);
+    unsetenv("DFQ_ISA");
     dfq_kernel_isa best = dfq_kernel_isa_best();
     ck_assert(dfq_kernel_isa_supported(best));
     ck_assert_int_ne(best, DFQ_ISA_AUTO);
     printf("best instruction set: %s\n", dfq_kernel_isa_name(best));
     /* DFQ_ISA forces the portable path for engines created afterwards */
-    const char *old = getenv("DFQ_ISA");
-    char saved[32] = "";
-    if (old)
-        snprintf(saved, sizeof saved, "%s", old);
     setenv("DFQ_ISA", "portable", 1);
     ck_assert_int_eq(dfq_kernel_isa_best(), DFQ_ISA_PORTABLE);
     dfq_net *net = NULL;
