@@ -15,6 +15,9 @@
  *  - when `python3 -c 'import torch'` works, ../shared/bench/pytorch_ae.py (impl band) in the
  *    same session, and the ratios;
  *  - peak memory (getrusage ru_maxrss).
+ * Beside every wall-clock time the process CPU time is printed (per thread: divided by the
+ * thread count), and the load average at the start: on a shared machine the wall clock
+ * includes time slices lost to other processes, the CPU time does not.
  */
 #include <math.h>
 #include <stdio.h>
@@ -43,6 +46,13 @@ static double now_s(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -157,19 +167,21 @@ static int parse_args(int argc, char **argv, options *o)
 /* ---- training ---- */
 
 typedef struct epoch_log {
-    double t[MAX_EPOCHS + 101];
+    double t[MAX_EPOCHS + 101], cpu[MAX_EPOCHS + 101];
 } epoch_log;
 
 static int on_epoch(void *user, const dfq_train_progress *p)
 {
     epoch_log *log = user;
-    if (p->epoch <= MAX_EPOCHS + 100)
+    if (p->epoch <= MAX_EPOCHS + 100) {
         log->t[p->epoch] = p->elapsed;
+        log->cpu[p->epoch] = cpu_s();
+    }
     return 0;
 }
 
-static int bench_training(const options *o, const float *x, int threads, stats *s, double *loss0,
-                          double *loss1)
+static int bench_training(const options *o, const float *x, int threads, stats *s, stats *cpu,
+                          double *loss0, double *loss1)
 {
     dfq_net *ae = NULL;
     dfq_engine *engine = NULL;
@@ -185,16 +197,20 @@ static int bench_training(const options *o, const float *x, int threads, stats *
         cfg.epochs = o->warm + o->epochs;
         cfg.progress = on_epoch;
         cfg.user = &log;
-        log.t[0] = 0.0;
         rc = dfq_engine_gradient(engine, x, NULL, (size_t)o->count, 0, NULL, loss0);
+        log.t[0] = 0.0;
+        log.cpu[0] = cpu_s();
         if (!rc)
             rc = dfq_train_rprop(engine, ae, &cfg, x, NULL, (size_t)o->count, NULL, loss1);
     }
     if (!rc) {
-        double d[MAX_EPOCHS];
-        for (long e = 0; e < o->epochs; e++)
+        double d[MAX_EPOCHS], c[MAX_EPOCHS];
+        for (long e = 0; e < o->epochs; e++) {
             d[e] = log.t[o->warm + e + 1] - log.t[o->warm + e];
+            c[e] = (log.cpu[o->warm + e + 1] - log.cpu[o->warm + e]) / threads;
+        }
         *s = summarize(d, (size_t)o->epochs);
+        *cpu = summarize(c, (size_t)o->epochs);
     }
     dfq_engine_destroy(engine);
     dfq_net_destroy(ae);
@@ -203,7 +219,8 @@ static int bench_training(const options *o, const float *x, int threads, stats *
 
 /* ---- encoder ---- */
 
-static int bench_encoder(const options *o, const float *x, int threads, double *b1, double *big)
+static int bench_encoder(const options *o, const float *x, int threads, double *b1, double *big,
+                         double *b1_cpu, double *big_cpu)
 {
     dfq_net *ae = NULL, *enc = NULL;
     dfq_encoder *e = NULL;
@@ -218,22 +235,26 @@ static int bench_encoder(const options *o, const float *x, int threads, double *
     if (!rc && !codes)
         rc = DFQ_ERR_NOMEM;
     if (!rc) {
-        double t1[10], tb[10], sink = 0;
+        double t1[10], tb[10], c1[10], cb[10], sink = 0;
         for (int r = 0; r < 10; r++) { /* batch 1: cycle through the images */
-            double t0 = now_s();
+            double t0 = now_s(), u0 = cpu_s();
             for (long i = 0; i < o->encode_reps; i++)
                 dfq_encoder_encode(e, x + (size_t)(i % o->count) * 900, codes);
             t1[r] = (now_s() - t0) / (double)o->encode_reps;
+            c1[r] = (cpu_s() - u0) / (double)o->encode_reps;
             sink += codes[0];
         }
         dfq_encoder_encode_batch(e, x, (size_t)o->count, codes); /* warm */
         for (int r = 0; r < 10; r++) {
-            double t0 = now_s();
+            double t0 = now_s(), u0 = cpu_s();
             rc = dfq_encoder_encode_batch(e, x, (size_t)o->count, codes);
             tb[r] = now_s() - t0;
+            cb[r] = (cpu_s() - u0) / threads;
         }
         *b1 = summarize(t1, 10).med;
         *big = summarize(tb, 10).med;
+        *b1_cpu = summarize(c1, 10).med;
+        *big_cpu = summarize(cb, 10).med;
         if (!(sink == sink))
             rc = DFQ_ERR_INVALID;
     }
@@ -330,7 +351,7 @@ static int python_peak(const char *shared, double peak[3])
     char cmd[1024];
     snprintf(cmd, sizeof cmd,
              "python3 -c 'import numpy' 2>/dev/null && env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "
-             "python3 '%s/bench/peak.py' --reps 5 2>/dev/null",
+             "python3 '%s/bench/peak.py' --reps 3 --sizes 2048 2>/dev/null",
              shared);
     FILE *p = popen(cmd, "r");
     if (!p)
@@ -420,6 +441,13 @@ int main(int argc, char **argv)
     const double conns = 329212.0, enc_conns = 141205.0;
     printf("dfq-bench-ae: lange2010 (%.0f connections, encoder %.0f), %ld random images, kernels %s\n",
            conns, enc_conns, o.count, dfq_kernel_isa_name(isa));
+    FILE *la = fopen("/proc/loadavg", "r");
+    char load[128] = "";
+    if (la) {
+        if (fgets(load, sizeof load, la))
+            printf("load average at start (other processes share the CPUs): %s", load);
+        fclose(la);
+    }
 
     double peak[3] = {0, 0, 0};
     const char *peak_src = "not measured; README figures 159 / 323 GFLOP/s";
@@ -447,9 +475,9 @@ int main(int argc, char **argv)
     double train_med[MAX_THREADS + 1] = {0};
     for (int k = 0; k < o.n_threads; k++) {
         int t = o.threads[k];
-        stats s;
+        stats s, cpu;
         double l0 = 0, l1 = 0;
-        int rc = bench_training(&o, x, t, &s, &l0, &l1);
+        int rc = bench_training(&o, x, t, &s, &cpu, &l0, &l1);
         if (rc) {
             fprintf(stderr, "dfq-bench-ae: training failed: %s\n", dfq_strerror(rc));
             return 1;
@@ -457,9 +485,10 @@ int main(int argc, char **argv)
         double gflops = 6.0 * conns * (double)o.count / s.med * 1e-9;
         double pk = t <= 2 ? peak[t] : peak[1] * t;
         printf("train threads=%d: s/epoch min/med/max = %.4f/%.4f/%.4f (n=%ld)  MCUPS=%.1f  "
-               "GFLOP/s=%.1f (%.0f %% of peak)  error/image %.1f -> %.1f\n",
+               "GFLOP/s=%.1f (%.0f %% of peak)  error/image %.1f -> %.1f\n"
+               "                 CPU s/epoch per thread min/med/max = %.4f/%.4f/%.4f\n",
                t, s.min, s.med, s.max, o.epochs, conns * (double)o.count / s.med * 1e-6, gflops,
-               100.0 * gflops / pk, l0 / (double)o.count, l1);
+               100.0 * gflops / pk, l0 / (double)o.count, l1, cpu.min, cpu.med, cpu.max);
         if (t <= MAX_THREADS)
             train_med[t] = s.med;
     }
@@ -469,14 +498,16 @@ int main(int argc, char **argv)
     double enc_b1[3] = {0}, enc_big[3] = {0};
     for (int k = 0; k < o.n_threads; k++) {
         int t = o.threads[k];
-        double b1, big;
-        int rc = bench_encoder(&o, x, t, &b1, &big);
+        double b1 = 0, big = 0, b1_cpu = 0, big_cpu = 0;
+        int rc = bench_encoder(&o, x, t, &b1, &big, &b1_cpu, &big_cpu);
         if (rc) {
             fprintf(stderr, "dfq-bench-ae: encoder failed: %s\n", dfq_strerror(rc));
             return 1;
         }
-        printf("encode threads=%d: batch 1 %.0f images/s (%.2f us/image); batch %ld %.0f images/s (%.2f ms)\n",
-               t, 1.0 / b1, b1 * 1e6, o.count, (double)o.count / big, big * 1e3);
+        printf("encode threads=%d: batch 1 %.0f images/s (%.2f us/image); batch %ld %.0f images/s (%.2f ms)\n"
+               "                  CPU per thread: batch 1 %.2f us/image; batch %ld %.2f ms\n",
+               t, 1.0 / b1, b1 * 1e6, o.count, (double)o.count / big, big * 1e3, b1_cpu * 1e6,
+               o.count, big_cpu * 1e3);
         if (t <= 2) {
             enc_b1[t] = 1.0 / b1;
             enc_big[t] = (double)o.count / big;
