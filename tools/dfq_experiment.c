@@ -7,7 +7,6 @@
  * run the same loop over LCM (tools/dfq-run); this tool is the reproducible reference. */
 #include <errno.h>
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,11 +26,6 @@
 #define PROGRAM "dfq-experiment"
 
 static volatile sig_atomic_t interrupted;
-static void on_signal(int sig)
-{
-    (void)sig;
-    interrupted = 1;
-}
 
 static void usage(FILE *f)
 {
@@ -268,11 +262,7 @@ int main(int argc, char **argv)
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
         return 1;
     }
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
+    dfq_cli_catch_interrupts(&interrupted);
 
     dfq_rng base, start_rng, noise_rng, act_rng, eval_rng;
     dfq_rng_seed(&base, (uint64_t)o.seed);

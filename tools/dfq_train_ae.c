@@ -2,7 +2,6 @@
  * observations of an LCM log: layer-wise pre-training then fine-tuning with RProp, progress
  * on stdout, the model file written atomically, and optionally a report folder with the
  * per-epoch errors (CSV) and test images beside their reconstructions (PNG). */
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,11 +19,6 @@
 #define PROGRAM "dfq-train-ae"
 
 static volatile sig_atomic_t interrupted;
-static void on_signal(int sig)
-{
-    (void)sig;
-    interrupted = 1;
-}
 
 static void usage(FILE *f)
 {
@@ -268,11 +262,7 @@ int main(int argc, char **argv)
     }
     cfg.progress = on_progress;
     cfg.user = &ps;
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
+    dfq_cli_catch_interrupts(&interrupted);
 
     dfq_autoencoder_report r;
     rc = dfq_autoencoder_train(ae, x_train, n_train, &cfg, &r);

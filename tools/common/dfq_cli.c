@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 int dfq_cli_long(const char *text, long lo, long hi, long *out)
 {
@@ -36,4 +37,23 @@ int dfq_cli_bad(const char *program, const char *option, const char *value)
 {
     fprintf(stderr, "%s: bad value '%s' for %s (try --help)\n", program, value ? value : "", option);
     return 2;
+}
+
+static volatile sig_atomic_t *interrupt_flag;
+
+static void on_interrupt(int sig)
+{
+    (void)sig;
+    if (interrupt_flag)
+        *interrupt_flag = 1;
+}
+
+int dfq_cli_catch_interrupts(volatile sig_atomic_t *flag)
+{
+    interrupt_flag = flag;
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_interrupt;
+    sigemptyset(&sa.sa_mask);
+    return sigaction(SIGINT, &sa, NULL) || sigaction(SIGTERM, &sa, NULL) ? -1 : 0;
 }

@@ -2,11 +2,17 @@
 #ifndef DFQ_CLI_H
 #define DFQ_CLI_H
 
+#include <signal.h>
+
 /* Whole string is a decimal integer in [lo, hi]: 0 and *out; else -1. */
 int dfq_cli_long(const char *text, long lo, long hi, long *out);
 /* Whole string is a finite number in [lo, hi]: 0 and *out; else -1. */
 int dfq_cli_double(const char *text, double lo, double hi, double *out);
 /* "NAME: bad VALUE for --OPTION (try --help)" on stderr; returns 2, the exit code for bad usage. */
 int dfq_cli_bad(const char *program, const char *option, const char *value);
+
+/* Makes SIGINT and SIGTERM set *flag to 1 instead of ending the process, so a long-running
+ * tool can stop after its current step and still write its results. Returns 0 or -1. */
+int dfq_cli_catch_interrupts(volatile sig_atomic_t *flag);
 
 #endif
