@@ -10,10 +10,14 @@
  *    and batch --count (dfq_encoder_encode_batch), images per second;
  *  - FQI throughput: 100,000 random grid-world transitions on a 20 x 20 regular grid,
  *    transition-updates per second to convergence;
- *  - the CPU's FP32 SGEMM peak: ../shared/bench/peak.py when numpy is installed (its best
- *    one-thread and two-thread numbers), else a built-in register-blocked FMA loop;
+ *  - the CPU's FP32 SGEMM peak: ../shared/bench/peak.py when numpy (and threadpoolctl) are
+ *    installed, its best one-thread and two-thread numbers, else the README's figures; and
+ *    the multiply-add peak of one core with the kernels' instruction set (a loop of
+ *    independent vector FMAs, dfq_kernel_ops.fma_loop) in CPU time;
  *  - when `python3 -c 'import torch'` works, ../shared/bench/pytorch_ae.py (impl band) in the
- *    same session, and the ratios;
+ *    same session, and the ratios; then the same script again at 1 thread with its clock
+ *    (time.perf_counter) replaced by the process CPU time, so that both sides are also
+ *    compared in CPU time, which other processes on a shared machine do not inflate;
  *  - peak memory (getrusage ru_maxrss).
  * Beside every wall-clock time the process CPU time is printed (per thread: divided by the
  * thread count), and the load average at the start: on a shared machine the wall clock
@@ -86,6 +90,7 @@ static void usage(FILE *out)
             "  --isa NAME       portable, avx2 or avx512 (default: the best the CPU has)\n"
             "  --encode-reps R  batch-1 encodes timed per repetition (default 20000)\n"
             "  --no-torch       skip the PyTorch reference\n"
+            "  --no-torch-cpu   skip the PyTorch run timed in CPU time\n"
             "  --no-peak        skip the SGEMM peak measurement (fractions then use 159/323 GFLOP/s)\n"
             "  --no-fqi         skip the FQI measurement\n"
             "  --shared DIR     where bench/pytorch_ae.py and bench/peak.py are\n"
@@ -107,14 +112,14 @@ static int parse_long(const char *s, long lo, long hi, long *out)
 typedef struct options {
     long epochs, warm, count, chunk, encode_reps, seed;
     int threads[MAX_THREADS], n_threads;
-    int isa, torch, peak, fqi;
+    int isa, torch, torch_cpu, peak, fqi;
     const char *shared;
 } options;
 
 static int parse_args(int argc, char **argv, options *o)
 {
     *o = (options){.epochs = 10, .warm = 2, .count = 3100, .encode_reps = 20000, .seed = 1,
-                   .threads = {1, 2}, .n_threads = 2, .isa = DFQ_ISA_AUTO, .torch = 1, .peak = 1,
+                   .threads = {1, 2}, .n_threads = 2, .isa = DFQ_ISA_AUTO, .torch = 1, .torch_cpu = 1, .peak = 1,
                    .fqi = 1, .shared = getenv("DFQ_SHARED")};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -124,6 +129,8 @@ static int parse_args(int argc, char **argv, options *o)
             exit(0);
         } else if (!strcmp(a, "--no-torch"))
             o->torch = 0;
+        else if (!strcmp(a, "--no-torch-cpu"))
+            o->torch_cpu = 0;
         else if (!strcmp(a, "--no-peak"))
             o->peak = 0;
         else if (!strcmp(a, "--no-fqi"))
@@ -321,28 +328,28 @@ static int bench_fqi(const options *o, double *seconds, double *updates_per_s, s
 
 /* ---- SGEMM peak ---- */
 
-/* A built-in stand-in for the SGEMM peak: `threads` processes' worth is not measured, only
- * one thread: 12 independent FMA chains over 16-float vectors (compilers vectorise it with
- * -O3; without FMA hardware it measures multiply + add). GFLOP/s. */
-static double builtin_peak(void)
+static double thread_cpu_s(void)
 {
-    float acc[12][16];
-    for (int i = 0; i < 12; i++)
-        for (int j = 0; j < 16; j++)
-            acc[i][j] = 1.0f + 1e-3f * (float)(i + j);
-    const float m = 0.9999999f, c = 1e-7f;
-    const long n = 20000000;
-    double t0 = now_s();
-    for (long k = 0; k < n; k++)
-        for (int i = 0; i < 12; i++)
-            for (int j = 0; j < 16; j++)
-                acc[i][j] = acc[i][j] * m + c;
-    double t = now_s() - t0;
-    float s = 0;
-    for (int i = 0; i < 12; i++)
-        for (int j = 0; j < 16; j++)
-            s += acc[i][j];
-    return (double)n * 12 * 16 * 2 / t * 1e-9 + (s < 0 ? 1 : 0);
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The FP32 multiply-add peak of one core with the kernels' instruction set, timed in thread CPU
+ * time (so other processes do not lower it): GFLOP/s, best of 5. */
+static double fma_peak(dfq_kernel_isa isa)
+{
+    const dfq_kernel_ops *ops = dfq_kernel_ops_get(isa);
+    double best = 0;
+    float sink = 0;
+    for (int r = 0; r < 5; r++) {
+        const long n = 2000000;
+        double t0 = thread_cpu_s();
+        ops->fma_loop(n, &sink);
+        double t = thread_cpu_s() - t0, g = 2.0 * 16.0 * ops->fma_chains * (double)n / t * 1e-9;
+        best = g > best ? g : best;
+    }
+    return best + (sink < 0 ? 1e-9 : 0);
 }
 
 /* Runs peak.py and takes its best GFLOP/s for 1 and 2 threads (lines "... threads=T  GFLOP/s best= X"). */
@@ -380,19 +387,30 @@ typedef struct torch_result {
     int ok;
 } torch_result;
 
-static void run_torch(const options *o, const char *shared, torch_result *r)
+static int have_torch(void)
+{
+    return system("python3 -c 'import torch' >/dev/null 2>&1") == 0;
+}
+
+/* cpu_clock: time the script with the process CPU time instead of time.perf_counter, at one
+ * thread (its own file is not changed: a wrapper replaces the clock before running it). */
+static void run_torch(const options *o, const char *shared, int cpu_clock, torch_result *r)
 {
     memset(r, 0, sizeof *r);
-    if (system("python3 -c 'import torch' >/dev/null 2>&1") != 0) {
-        printf("PyTorch: not installed (pip install torch), no side-by-side reference\n");
-        return;
-    }
-    char cmd[1024];
-    snprintf(cmd, sizeof cmd,
-             "python3 '%s/bench/pytorch_ae.py' --mode all --impl band --threads 1,2 --epochs %ld "
-             "--warm %ld --batch %ld 2>&1",
-             shared, o->epochs, o->warm, o->count);
-    printf("PyTorch reference, same session: %s\n", cmd);
+    char cmd[2048];
+    if (!cpu_clock)
+        snprintf(cmd, sizeof cmd,
+                 "python3 '%s/bench/pytorch_ae.py' --mode all --impl band --threads 1,2 --epochs %ld "
+                 "--warm %ld --batch %ld 2>&1",
+                 shared, o->epochs, o->warm, o->count);
+    else
+        snprintf(cmd, sizeof cmd,
+                 "python3 -c \"import sys, time; sys.path.insert(0, '%s/bench'); import pytorch_ae; "
+                 "time.perf_counter = time.process_time; sys.argv = ['pytorch_ae.py', '--mode', 'all', "
+                 "'--impl', 'band', '--threads', '1', '--epochs', '%ld', '--warm', '%ld', '--batch', "
+                 "'%ld']; pytorch_ae.main()\" 2>&1",
+                 shared, o->epochs, o->warm, o->count);
+    printf("PyTorch reference, same session%s: %s\n", cpu_clock ? ", timed in process CPU time" : "", cmd);
     fflush(stdout);
     FILE *p = popen(cmd, "r");
     if (!p)
@@ -449,20 +467,19 @@ int main(int argc, char **argv)
         fclose(la);
     }
 
-    double peak[3] = {0, 0, 0};
-    const char *peak_src = "not measured; README figures 159 / 323 GFLOP/s";
+    double peak[3] = {0, 0, 0}, core_peak = fma_peak(isa);
+    const char *peak_src = "not measured (--no-peak); README figures 159 / 323 GFLOP/s";
     if (o.peak && python_peak(shared, peak) == 0)
-        peak_src = "peak.py (numpy SGEMM)";
-    else if (o.peak) {
-        peak[1] = builtin_peak();
-        peak[2] = 2 * peak[1];
-        peak_src = "built-in FMA loop (1 thread; 2 threads = twice that)";
-    }
+        peak_src = "peak.py (numpy/torch SGEMM), wall clock";
+    else if (o.peak)
+        peak_src = "peak.py needs numpy and threadpoolctl; README figures 159 / 323 GFLOP/s";
     if (peak[1] <= 0)
         peak[1] = 159, peak[2] = 323;
     if (peak[2] <= 0)
         peak[2] = 2 * peak[1];
-    printf("FP32 peak: %.1f GFLOP/s (1 thread), %.1f GFLOP/s (2 threads) [%s]\n", peak[1], peak[2], peak_src);
+    printf("FP32 SGEMM peak: %.1f GFLOP/s (1 thread), %.1f GFLOP/s (2 threads) [%s]\n", peak[1], peak[2], peak_src);
+    printf("FP32 multiply-add peak of one core, %s, in CPU time: %.1f GFLOP/s\n", dfq_kernel_isa_name(isa),
+           core_peak);
 
     float *x = dfq_alloc((size_t)o.count * 900 * sizeof *x);
     if (!x)
@@ -472,7 +489,7 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < (size_t)o.count * 900; i++)
         x[i] = dfq_rng_uniform_float(&rng, 0.0f, 1.0f);
 
-    double train_med[MAX_THREADS + 1] = {0};
+    double train_med[MAX_THREADS + 1] = {0}, train_cpu[MAX_THREADS + 1] = {0};
     for (int k = 0; k < o.n_threads; k++) {
         int t = o.threads[k];
         stats s, cpu;
@@ -485,17 +502,22 @@ int main(int argc, char **argv)
         double gflops = 6.0 * conns * (double)o.count / s.med * 1e-9;
         double pk = t <= 2 ? peak[t] : peak[1] * t;
         printf("train threads=%d: s/epoch min/med/max = %.4f/%.4f/%.4f (n=%ld)  MCUPS=%.1f  "
-               "GFLOP/s=%.1f (%.0f %% of peak)  error/image %.1f -> %.1f\n"
-               "                 CPU s/epoch per thread min/med/max = %.4f/%.4f/%.4f\n",
+               "GFLOP/s=%.1f (%.0f %% of SGEMM peak)  error/image %.1f -> %.1f\n"
+               "                 CPU s/epoch per thread min/med/max = %.4f/%.4f/%.4f  "
+               "GFLOP/s per core=%.1f (%.0f %% of the core's multiply-add peak)\n",
                t, s.min, s.med, s.max, o.epochs, conns * (double)o.count / s.med * 1e-6, gflops,
-               100.0 * gflops / pk, l0 / (double)o.count, l1, cpu.min, cpu.med, cpu.max);
-        if (t <= MAX_THREADS)
+               100.0 * gflops / pk, l0 / (double)o.count, l1, cpu.min, cpu.med, cpu.max,
+               6.0 * conns * (double)o.count / cpu.med / t * 1e-9,
+               100.0 * 6.0 * conns * (double)o.count / cpu.med / t * 1e-9 / core_peak);
+        if (t <= MAX_THREADS) {
             train_med[t] = s.med;
+            train_cpu[t] = cpu.med;
+        }
     }
     if (train_med[1] > 0 && train_med[2] > 0)
         printf("train speed-up 2 threads / 1 thread: %.2fx\n", train_med[1] / train_med[2]);
 
-    double enc_b1[3] = {0}, enc_big[3] = {0};
+    double enc_b1[3] = {0}, enc_big[3] = {0}, enc_b1_cpu[3] = {0}, enc_big_cpu[3] = {0};
     for (int k = 0; k < o.n_threads; k++) {
         int t = o.threads[k];
         double b1 = 0, big = 0, b1_cpu = 0, big_cpu = 0;
@@ -511,6 +533,8 @@ int main(int argc, char **argv)
         if (t <= 2) {
             enc_b1[t] = 1.0 / b1;
             enc_big[t] = (double)o.count / big;
+            enc_b1_cpu[t] = 1.0 / b1_cpu;
+            enc_big_cpu[t] = (double)o.count / (big_cpu * t); /* all threads' CPU time */
         }
     }
 
@@ -529,19 +553,26 @@ int main(int argc, char **argv)
     getrusage(RUSAGE_SELF, &ru);
     printf("peak memory (ru_maxrss): %.1f MB\n", (double)ru.ru_maxrss / 1024.0);
 
-    if (o.torch) {
-        torch_result tr;
-        run_torch(&o, shared, &tr);
-        for (int t = 1; t <= 2 && tr.ok; t++) {
-            if (tr.train_med[t] > 0 && train_med[t] > 0)
-                printf("ratio train threads=%d: PyTorch band %.4f s / dfq %.4f s = %.2fx\n", t,
-                       tr.train_med[t], train_med[t], tr.train_med[t] / train_med[t]);
-            if (tr.b1_rate[t] > 0 && enc_b1[t] > 0)
-                printf("ratio encode batch 1 threads=%d: dfq %.0f / PyTorch %.0f images/s = %.1fx\n", t,
-                       enc_b1[t], tr.b1_rate[t], enc_b1[t] / tr.b1_rate[t]);
-            if (tr.big_rate[t] > 0 && enc_big[t] > 0)
-                printf("ratio encode batch %ld threads=%d: dfq %.0f / PyTorch %.0f images/s = %.1fx\n",
-                       o.count, t, enc_big[t], tr.big_rate[t], enc_big[t] / tr.big_rate[t]);
+    if (o.torch && !have_torch())
+        printf("PyTorch: not installed (pip install torch), no side-by-side reference\n");
+    else if (o.torch) {
+        for (int cpu_clock = 0; cpu_clock <= o.torch_cpu; cpu_clock++) {
+            torch_result tr;
+            run_torch(&o, shared, cpu_clock, &tr);
+            const double *ours_train = cpu_clock ? train_cpu : train_med;
+            const double *ours_b1 = cpu_clock ? enc_b1_cpu : enc_b1, *ours_big = cpu_clock ? enc_big_cpu : enc_big;
+            const char *clock = cpu_clock ? "CPU time" : "wall clock";
+            for (int t = 1; t <= 2 - cpu_clock && tr.ok; t++) {
+                if (tr.train_med[t] > 0 && ours_train[t] > 0)
+                    printf("ratio train threads=%d (%s): PyTorch band %.4f s / dfq %.4f s = %.2fx\n", t, clock,
+                           tr.train_med[t], ours_train[t], tr.train_med[t] / ours_train[t]);
+                if (tr.b1_rate[t] > 0 && ours_b1[t] > 0)
+                    printf("ratio encode batch 1 threads=%d (%s): dfq %.0f / PyTorch %.0f images/s = %.1fx\n", t,
+                           clock, ours_b1[t], tr.b1_rate[t], ours_b1[t] / tr.b1_rate[t]);
+                if (tr.big_rate[t] > 0 && ours_big[t] > 0)
+                    printf("ratio encode batch %ld threads=%d (%s): dfq %.0f / PyTorch %.0f images/s = %.1fx\n",
+                           o.count, t, clock, ours_big[t], tr.big_rate[t], ours_big[t] / tr.big_rate[t]);
+            }
         }
     }
     dfq_free(x);

@@ -114,6 +114,10 @@ typedef struct dfq_kernel_ops {
     /* dst[c][r] = src[r][c] for r < rows, c < cols; src [rows][sstride], dst [cols][dstride] */
     void (*transpose)(float *dst, size_t dstride, const float *src, size_t sstride, size_t rows,
                       size_t cols);
+    /* n rounds of fma_chains independent 16-lane multiply-adds (2 x 16 x fma_chains x n
+     * floating-point operations): times the CPU's peak for these kernels. */
+    void (*fma_loop)(long n, float *sink);
+    int fma_chains;
     /* One grid layer of one image: x [rows][32] -> y [G->out_h][32]. */
     void (*enc_grid)(const dfq_enc_grid *G, const float *x, float *y);
     /* One dense layer of one image: x [n_in] -> y [16 n_vec] (sigmoid; outputs beyond the

@@ -79,6 +79,7 @@ static inline void K(transpose16)(const float *src, size_t sstride, float *dst, 
         _mm512_storeu_ps(dst + (size_t)i * dstride, t[i]);
 }
 #define KCOLS 4 /* 16-column vectors per register tile of the forward kernel */
+#define KCHAINS 12 /* independent multiply-add chains that saturate the FMA units */
 
 #elif KISA == 2
 typedef struct K(vf) {
@@ -157,6 +158,7 @@ static inline void K(transpose16)(const float *src, size_t sstride, float *dst, 
             dst[c * dstride + r] = src[r * sstride + c];
 }
 #define KCOLS 1
+#define KCHAINS 6
 
 #else /* portable C */
 typedef struct K(vf) {
@@ -218,6 +220,7 @@ static inline void K(transpose16)(const float *src, size_t sstride, float *dst, 
 }
 #undef KLANES
 #define KCOLS 1
+#define KCHAINS 4
 #endif
 
 #define vzero K(vzero)
@@ -572,12 +575,31 @@ static void K(enc_dense)(const dfq_enc_dense *D, const float *x, float *y)
         vstore(y + 16 * v, K(vsigmoid)(vload(y + 16 * v)));
 }
 
+/* n rounds of KCHAINS independent vector multiply-adds: the CPU's peak rate for these kernels
+ * (2 x 16 x KCHAINS x n floating-point operations); *sink keeps the result alive. */
+static void K(fma_loop)(long n, float *sink)
+{
+    vf a[KCHAINS];
+    for (int j = 0; j < KCHAINS; j++)
+        a[j] = vset1(1.0f + 1e-3f * (float)j);
+    const vf m = vset1(0.9999999f), c = vset1(1e-7f);
+    for (long i = 0; i < n; i++)
+        for (int j = 0; j < KCHAINS; j++)
+            a[j] = vfma(a[j], m, c);
+    vf t = vzero();
+    for (int j = 0; j < KCHAINS; j++)
+        t = vadd(t, a[j]);
+    *sink = vhsum(t);
+}
+
 static const dfq_kernel_ops K(ops) = {
     .isa = (dfq_kernel_isa)KISA,
     .panel_forward = K(panel_forward),
     .panel_gradient = K(panel_gradient),
     .output_delta = K(output_delta),
     .transpose = K(transpose),
+    .fma_loop = K(fma_loop),
+    .fma_chains = KCHAINS,
     .enc_grid = K(enc_grid),
     .enc_dense = K(enc_dense),
 };
@@ -602,3 +624,4 @@ static const dfq_kernel_ops K(ops) = {
 #undef reduce16_add
 #undef transpose16
 #undef KCOLS
+#undef KCHAINS
