@@ -50,6 +50,7 @@ void dfq_loop_config_default(dfq_loop_config *cfg)
     cfg->kernel_bandwidth = 0.02;
     dfq_fqi_config_default(&cfg->fqi);
     cfg->transfer = 1;
+    cfg->keep_better = 1;
     cfg->actions = 4;
     cfg->seed = 1;
 }
@@ -252,10 +253,26 @@ static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
         ac.pretrain_epochs = 0; /* a warm start fine-tunes the previous, pre-trained net */
     if (!rc)
         rc = dfq_autoencoder_train(ae, x, loop->n_obs, &ac, &r->autoencoder);
+    r->previous_error = NAN;
+    if (!rc && loop->cfg.keep_better && loop->generation > 0)
+        rc = dfq_autoencoder_error(loop->ae, x, NULL, loop->n_obs, ac.threads, &r->previous_error);
     dfq_free(x);
     if (rc) {
         dfq_net_destroy(ae);
         return rc;
+    }
+    r->trained = 1;
+    double next = ceil((double)loop->n_obs * loop->cfg.growth);
+    if (!(r->previous_error > r->autoencoder.final_error)) {
+        /* the candidate reconstructs the data worse than the current net: keep the current
+         * feature space (and its Q-function); the schedule moves on all the same */
+        if (loop->cfg.keep_better && loop->generation > 0) {
+            dfq_net_destroy(ae);
+            r->kept_previous = 1;
+            loop->trained_at = loop->n_obs;
+            loop->next_training = next > (double)SIZE_MAX / 2 ? SIZE_MAX / 2 : (size_t)next;
+            return DFQ_OK;
+        }
     }
     /* keep the previous codes and Q for the transfer */
     if (!loop->old_codes) {
@@ -279,9 +296,7 @@ static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
     loop->q = NULL;
     loop->generation++;
     loop->trained_at = loop->n_obs;
-    double next = ceil((double)loop->n_obs * loop->cfg.growth);
     loop->next_training = next > (double)SIZE_MAX / 2 ? SIZE_MAX / 2 : (size_t)next;
-    r->trained = 1;
     return DFQ_OK;
 }
 

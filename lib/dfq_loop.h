@@ -11,6 +11,9 @@
  *    number the last one was trained on: at 100, 200, 400, ... observations. Each training
  *    is a new generation; by default a fresh net from random weights (seed + generation),
  *    layer-wise pre-trained and fine-tuned; optionally warm-started from the previous one.
+ *    With keep_better (default), a candidate whose reconstruction error on the observations is
+ *    not below the current net's is discarded, and the current feature space stays: a single
+ *    badly converged training must not throw away a good encoder.
  * D. Every stored observation is encoded with the current encoder (incrementally: only new
  *    observations, unless the encoder changed), giving F_Z.
  * E. FQI on F_Z from Q_0 = 0 (or, right after a new encoder with `transfer` on, from the Q
@@ -55,6 +58,9 @@ typedef struct dfq_loop_config {
     double kernel_bandwidth;     /* fraction of the code range (0.02) */
     dfq_fqi_config fqi;          /* gamma, tolerance, iteration cap */
     int transfer;                /* 1: transfer Q into each new feature space (default 1) */
+    int keep_better;             /* 1: a new autoencoder that reconstructs the current
+                                    observations worse than the current one is discarded and
+                                    the feature space kept (default 1) */
     size_t actions;              /* 4 */
     uint64_t seed;               /* autoencoder weights, k-means */
 } dfq_loop_config;
@@ -65,6 +71,9 @@ void dfq_loop_config_default(dfq_loop_config *cfg);
 
 typedef struct dfq_loop_report {
     int trained;              /* 1 if this update trained a new autoencoder */
+    int kept_previous;        /* 1 if it was discarded (keep_better): the generation stays */
+    double previous_error;    /* the current net's error per image on the same data (NaN
+                                 when not measured) */
     int generation;           /* generation after the update (0: the random encoder) */
     size_t observations, transitions;
     dfq_autoencoder_report autoencoder; /* when trained */

@@ -19,6 +19,7 @@ static void small_config(dfq_loop_config *cfg, uint64_t seed)
     cfg->autoencoder.pretrain_epochs = 2;
     cfg->autoencoder.finetune_epochs = 3;
     cfg->autoencoder.threads = 1;
+    cfg->keep_better = 0; /* every training a new generation: the schedule is the subject */
     cfg->seed = seed;
 }
 
@@ -190,6 +191,48 @@ START_TEST(reproducible_and_resumable)
 }
 END_TEST
 
+/* keep_better: a candidate that reconstructs worse (here: one trained for no epochs at all)
+ * is discarded, the generation and its Q-function stay, the schedule moves on. */
+START_TEST(a_worse_autoencoder_is_discarded)
+{
+    dfq_loop_config cfg;
+    small_config(&cfg, 11);
+    cfg.autoencoder.finetune_epochs = 60;
+    dfq_loop *trained = NULL, *loop = NULL;
+    ck_assert_int_eq(dfq_loop_create(&trained, &cfg), DFQ_OK);
+    dfq_rng rng;
+    dfq_rng_seed(&rng, 12);
+    dfq_state s = dfq_world_random_start(&rng);
+    uint8_t prev[900];
+    dfq_eval_observe(s, 30, 30, 5, 0.1, &rng, prev);
+    ck_assert_int_eq(feed_walk(trained, &rng, &s, prev, 150), 0);
+    ck_assert_int_eq(dfq_loop_update(trained, NULL), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_generation(trained), 1);
+    cfg.keep_better = 1;
+    cfg.autoencoder.pretrain_epochs = 0;
+    cfg.autoencoder.finetune_epochs = 0;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
+    for (size_t id = 0; id < dfq_loop_observations(trained); id++)
+        ck_assert_int_eq(dfq_loop_add_observation(loop, dfq_loop_observation(trained, id), NULL), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_add_transition(loop, 0, 1, -1.0, 1, 0), DFQ_OK);
+    size_t n = dfq_loop_observations(loop);
+    ck_assert_int_eq(dfq_loop_restore(loop, dfq_loop_autoencoder(trained), 1, n / 2), DFQ_OK);
+    dfq_loop_report r;
+    ck_assert(dfq_loop_training_due(loop));
+    ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+    ck_assert_int_eq(r.trained, 1);
+    ck_assert_int_eq(r.kept_previous, 1);
+    ck_assert_double_lt(r.previous_error, r.autoencoder.final_error);
+    ck_assert_int_eq(dfq_loop_generation(loop), 1);
+    ck_assert_uint_eq(dfq_loop_next_training(loop), 2 * n);
+    ck_assert_int_eq(memcmp(dfq_loop_autoencoder(loop)->params, dfq_loop_autoencoder(trained)->params,
+                            dfq_loop_autoencoder(loop)->n_params * sizeof(float)), 0);
+    ck_assert_ptr_nonnull(dfq_loop_qfunction(loop));
+    dfq_loop_destroy(loop);
+    dfq_loop_destroy(trained);
+}
+END_TEST
+
 START_TEST(bad_arguments_are_refused)
 {
     dfq_loop_config cfg;
@@ -222,6 +265,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, autoencoders_at_every_doubling);
     tcase_add_test(tc, model_file_gives_the_same_policy);
     tcase_add_test(tc, reproducible_and_resumable);
+    tcase_add_test(tc, a_worse_autoencoder_is_discarded);
     tcase_add_test(tc, bad_arguments_are_refused);
     suite_add_tcase(s, tc);
     return s;

@@ -37,7 +37,7 @@ static void usage(FILE *f)
             "  --noise SIGMA          image noise, training and evaluation (default 0.1)\n"
             "  --starts random|centres  episode starts: uniform in the free cells (default) or\n"
             "                         the 30 cell centres in turn (the noise-free proof of concept)\n"
-            "  --epsilon E            exploration (default 0.1)\n"
+            "  --epsilon E            exploration (default 0.2)\n"
             "  --approximator A       grid (default), irregular, kernel\n"
             "  --grid N               cells per feature dimension (default 20)\n"
             "  --centres K            irregular grid: k-means centres (default 400)\n"
@@ -45,6 +45,8 @@ static void usage(FILE *f)
             "  --first-training N     observations before the first autoencoder (default 100)\n"
             "  --no-transfer          FQI from Q = 0 after a new encoder (default: transfer Q)\n"
             "  --warm-start           train each new autoencoder from the previous weights\n"
+            "  --always-replace       use every new autoencoder, even one that reconstructs the\n"
+            "                         observations worse than the current one\n"
             "  --topology T           autoencoder (default lange2010)\n"
             "  --pretrain-epochs N    per layer pair (default 100)\n"
             "  --finetune-epochs N    (default 300)\n"
@@ -59,7 +61,7 @@ typedef struct options {
     const char *out;
     long episodes, seed, threads, first_training, grid, centres;
     double noise, epsilon, gamma, stop_at;
-    int centre_starts, transfer, warm_start, approximator;
+    int centre_starts, transfer, warm_start, always_replace, approximator;
     const char *topology;
     long pretrain_epochs, finetune_epochs;
 } options;
@@ -67,7 +69,7 @@ typedef struct options {
 static int parse(int argc, char **argv, options *o)
 {
     *o = (options){.episodes = 1000, .seed = 1, .threads = 0, .first_training = 100, .grid = 20,
-                   .centres = 400, .noise = 0.1, .epsilon = 0.1, .gamma = 0.95, .stop_at = NAN,
+                   .centres = 400, .noise = 0.1, .epsilon = 0.2, .gamma = 0.95, .stop_at = NAN,
                    .transfer = 1, .approximator = DFQ_APPROX_GRID, .topology = "lange2010",
                    .pretrain_epochs = 100, .finetune_epochs = 300};
     for (int i = 1; i < argc; i++) {
@@ -80,6 +82,9 @@ static int parse(int argc, char **argv, options *o)
             continue;
         } else if (!strcmp(a, "--warm-start")) {
             o->warm_start = 1;
+            continue;
+        } else if (!strcmp(a, "--always-replace")) {
+            o->always_replace = 1;
             continue;
         }
         if (!v) {
@@ -242,6 +247,7 @@ int main(int argc, char **argv)
     }
     cfg.first_training = (size_t)o.first_training;
     cfg.warm_start = o.warm_start;
+    cfg.keep_better = !o.always_replace;
     cfg.autoencoder.pretrain_epochs = o.pretrain_epochs;
     cfg.autoencoder.finetune_epochs = o.finetune_epochs;
     cfg.autoencoder.threads = (int)o.threads;
@@ -317,7 +323,10 @@ int main(int argc, char **argv)
                 policy = next;
             }
         }
-        if (!rc && rep.trained) {
+        if (!rc && rep.kept_previous)
+            printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
+                   rep.generation, rep.autoencoder.final_error, rep.previous_error);
+        if (!rc && rep.trained && !rep.kept_previous) {
             uint8_t *buf = NULL;
             size_t len = 0;
             char name[64];
