@@ -228,10 +228,13 @@ static void run_chunk(const job *J, workspace *ws, size_t first, size_t nb)
     const dfq_net *net = e->net;
     const dfq_kernel_ops *ops = e->ops;
     const size_t ld = e->ld, n_in = dfq_net_inputs(net);
+    /* columns computed: the chunk rounded up to whole 64-column tiles (a short last chunk
+     * costs no more than its tiles); the padding columns inside them stay well defined */
+    const size_t width = (nb + DFQ_LAYER_TILE - 1) / DFQ_LAYER_TILE * DFQ_LAYER_TILE;
     int run = J->kind == JOB_FORWARD ? J->n_layers : net->n_layers;
     load_columns(ops, ws->act[0], J->inputs + first * n_in, nb, n_in, ld);
     for (int l = 0; l < run; l++)
-        ops->panel_forward(&e->fwd[l], e->wf[l], e->bf[l], ws->act[l], ws->act[l + 1], ld,
+        ops->panel_forward(&e->fwd[l], e->wf[l], e->bf[l], ws->act[l], ws->act[l + 1], ld, width,
                            DFQ_KERNEL_SIGMOID, NULL, NULL);
     size_t n_out = dfq_net_units(net, run);
     if (J->kind == JOB_FORWARD) { /* outputs [nb][n_out] <- act [n_out][ld] */
@@ -252,9 +255,9 @@ static void run_chunk(const job *J, workspace *ws, size_t first, size_t nb)
      * layer l - 1's outputs (fused with their sigmoid derivative and bias sums). */
     for (int l = top; l >= J->first_trainable; l--) {
         float *d = ws->delta[cur];
-        ops->panel_gradient(&e->fwd[l], d, ws->act[l], ws->gw[l], ld);
+        ops->panel_gradient(&e->fwd[l], d, ws->act[l], ws->gw[l], ld, width);
         if (l > J->first_trainable) {
-            ops->panel_forward(&e->bwd[l], e->wb[l], NULL, d, ws->delta[1 - cur], ld,
+            ops->panel_forward(&e->bwd[l], e->wb[l], NULL, d, ws->delta[1 - cur], ld, width,
                                DFQ_KERNEL_DELTA, ws->act[l], ws->gbias + e->bias_offset[l - 1]);
             cur = 1 - cur;
         }

@@ -96,17 +96,18 @@ enum { DFQ_KERNEL_LINEAR = 0, DFQ_KERNEL_SIGMOID = 1, DFQ_KERNEL_DELTA = 2 }; /*
  * spare rows of dfq_panels; ld a multiple of DFQ_LAYER_TILE. */
 typedef struct dfq_kernel_ops {
     dfq_kernel_isa isa;
-    /* y[out rows][ld] = f(bias + Wp x) (bias NULL: none), f by mode (DFQ_KERNEL_LINEAR,
-     * _SIGMOID, or _DELTA: y = (Wp x) ya (1 - ya), the delta at the net input of the layer
-     * below, with gbias[row] += its row sums for rows < n_out). Wp [4 n_entries],
-     * bias [4 n_panels], x [n_in + 4][ld], y and ya [n_out + 4][ld]. */
+    /* y[out rows][ld] = f(bias + Wp x) (bias NULL: none) on columns [0, width), width a
+     * multiple of 64 <= ld; f by mode (DFQ_KERNEL_LINEAR, _SIGMOID, or _DELTA:
+     * y = (Wp x) ya (1 - ya), the delta at the net input of the layer below, with
+     * gbias[row] += its row sums for rows < n_out). Wp [4 n_entries], bias [4 n_panels],
+     * x [n_in + 4][ld], y and ya [n_out + 4][ld]. */
     void (*panel_forward)(const dfq_panels *P, const float *Wp, const float *bias,
-                          const float *x, float *y, size_t ld, int mode, const float *ya,
-                          float *gbias);
-    /* gWp[4 n_entries] += sum over the ld columns of d[out row] * x[input row].
+                          const float *x, float *y, size_t ld, size_t width, int mode,
+                          const float *ya, float *gbias);
+    /* gWp[4 n_entries] += sum over columns [0, width) of d[out row] * x[input row].
      *   d [n_out + 4][ld], x [n_in + 4][ld] */
     void (*panel_gradient)(const dfq_panels *P, const float *d, const float *x, float *gWp,
-                           size_t ld);
+                           size_t ld, size_t width);
     /* d[n][ld] = 2 (y - t) y (1 - y) on columns < nb, 0 beyond, gbias[n] += its row sums
      * (gbias may be NULL); returns the sum of (y - t)^2 there.   y, t [n][ld] */
     double (*output_delta)(float *d, const float *y, const float *t, size_t n, size_t nb,

@@ -270,19 +270,19 @@ static inline vf K(vsigmoid)(vf s)
 /* ---- panel kernels -------------------------------------------------------------------- */
 
 #if KISA != 1
-/* y[out rows][ld] = f(bias + Wp x): Wp [4 n_entries], bias [4 n_panels] or NULL,
- * x [n_in + 4][ld], y [n_out + 4][ld]. f by mode: DFQ_KERNEL_LINEAR the identity,
+/* y[out rows][ld] = f(bias + Wp x) on the first `width` columns (a multiple of 64, <= ld):
+ * Wp [4 n_entries], bias [4 n_panels] or NULL, x [n_in + 4][ld], y [n_out + 4][ld]. f by mode: DFQ_KERNEL_LINEAR the identity,
  * DFQ_KERNEL_SIGMOID the logistic function, DFQ_KERNEL_DELTA multiplication by
  * ya (1 - ya) with ya [n_out + 4][ld] (an input delta becomes the delta at the net input of
  * the layer below), adding each row's sum to gbias[row] (rows < n_out).
  * Register tile: 4 outputs x 16 KCOLS columns. */
 static void K(panel_forward)(const dfq_panels *P, const float *Wp, const float *bias,
-                             const float *x, float *y, size_t ld, int mode, const float *ya,
-                             float *gbias)
+                             const float *x, float *y, size_t ld, size_t width, int mode,
+                             const float *ya, float *gbias)
 {
     const size_t tile = 16 * KCOLS;
     const vf one = vset1(1.0f);
-    for (size_t b0 = 0; b0 < ld; b0 += tile)
+    for (size_t b0 = 0; b0 < width; b0 += tile)
         for (size_t p = 0; p < P->n_panels; p++) {
             vf acc[4][KCOLS];
             for (int r = 0; r < 4; r++) {
@@ -328,10 +328,11 @@ static void K(panel_forward)(const dfq_panels *P, const float *Wp, const float *
         }
 }
 
-/* gWp[4 n_entries] += d x^T over ld columns: gWp[4 e + r] += sum_b d[out(r)][b] x[input(e)][b].
+/* gWp[4 n_entries] += d x^T over the first `width` columns (a multiple of 64, <= ld):
+ * gWp[4 e + r] += sum_b d[out(r)][b] x[input(e)][b].
  *   d [n_out + 4][ld], x [n_in + 4][ld]; register tile: 4 outputs x 4 entries. */
 static void K(panel_gradient)(const dfq_panels *P, const float *d, const float *x, float *gWp,
-                              size_t ld)
+                              size_t ld, size_t width)
 {
     for (size_t p = 0; p < P->n_panels; p++) {
         const float *dr[4];
@@ -345,7 +346,7 @@ static void K(panel_gradient)(const dfq_panels *P, const float *d, const float *
             vf acc[16];
             for (int i = 0; i < 16; i++)
                 acc[i] = vzero();
-            for (size_t b = 0; b < ld; b += 16) {
+            for (size_t b = 0; b < width; b += 16) {
                 vf dv[4];
                 for (int r = 0; r < 4; r++)
                     dv[r] = vload(dr[r] + b);
@@ -366,10 +367,10 @@ static void K(panel_gradient)(const dfq_panels *P, const float *d, const float *
  * columns keep the accumulators in the 16 registers of SSE2. */
 #define PTILE 8
 static void K(panel_forward)(const dfq_panels *P, const float *Wp, const float *bias,
-                             const float *x, float *y, size_t ld, int mode, const float *ya,
-                             float *gbias)
+                             const float *x, float *y, size_t ld, size_t width, int mode,
+                             const float *ya, float *gbias)
 {
-    for (size_t b0 = 0; b0 < ld; b0 += PTILE)
+    for (size_t b0 = 0; b0 < width; b0 += PTILE)
         for (size_t p = 0; p < P->n_panels; p++) {
             float acc[4][PTILE];
             for (int r = 0; r < 4; r++)
@@ -412,7 +413,7 @@ static void K(panel_forward)(const dfq_panels *P, const float *Wp, const float *
 }
 
 static void K(panel_gradient)(const dfq_panels *P, const float *d, const float *x, float *gWp,
-                              size_t ld)
+                              size_t ld, size_t width)
 {
     for (size_t p = 0; p < P->n_panels; p++) {
         const float *dr[4];
@@ -424,7 +425,7 @@ static void K(panel_gradient)(const dfq_panels *P, const float *d, const float *
             for (int k = 0; k < 4; k++)
                 xr[k] = x + (size_t)P->input[e0 + k] * ld;
             float acc[16][4] = {{0}};
-            for (size_t b = 0; b < ld; b += 4)
+            for (size_t b = 0; b < width; b += 4)
                 for (int r = 0; r < 4; r++)
                     for (int k = 0; k < 4; k++)
                         for (int j = 0; j < 4; j++)
