@@ -1,0 +1,131 @@
+#!/usr/bin/env bash
+# test_evaluate.sh: dfq-evaluate end to end. `short`: small sizes (a small autoencoder, few
+# epochs) in the default suite; `full`: the whole report with its default settings (ctest
+# label `slow`), which must also reach the paper's numbers and finish within 20 minutes.
+# Both check that every file of the report is written, that every number in its CSV files
+# is in range, and --help and bad arguments.
+# Usage: test_evaluate.sh PATH/TO/dfq-evaluate short|full [REPORT_DIR]
+set -u
+EVAL=$1
+MODE=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+OUT=${3:-$tmp/report}
+failures=0
+fail() {
+    echo "FAIL: $*"
+    failures=$((failures + 1))
+}
+
+# ---- usage ----
+"$EVAL" --help >"$tmp/help" 2>&1 || fail "--help exits non-zero"
+grep -q "usage: dfq-evaluate" "$tmp/help" || fail "--help prints no usage"
+for bad in "--train 3" "--snapshots 5,2" "--rows ten" "--frobnicate 1" "--train"; do
+    # shellcheck disable=SC2086
+    "$EVAL" $bad --out "$tmp/bad" >/dev/null 2>"$tmp/err"
+    rc=$?
+    [ "$rc" -eq 2 ] || fail "dfq-evaluate $bad: exit status $rc, want 2"
+    [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "dfq-evaluate $bad: want one line on stderr"
+done
+
+# ---- the report ----
+start=$(date +%s)
+if [ "$MODE" = short ]; then
+    "$EVAL" --out "$OUT" --train 465 --test 310 --topology "30x30,r9:15x15,r9:8x8,20,2" \
+        --pretrain-epochs 20 --finetune-epochs 40 --snapshots 0,20,40 --eval-every 20 \
+        --task-epochs 300 --head-epochs 100 --adapt-epochs 10 --rows 155 \
+        --robust-samples 3 --cloud-samples 20 --noise-free-epochs 10 --threads 2 >"$tmp/log" 2>&1
+else
+    nice -n 19 "$EVAL" --out "$OUT" >"$tmp/log" 2>&1
+fi
+rc=$?
+elapsed=$(($(date +%s) - start))
+tail -n 3 "$tmp/log"
+[ "$rc" -eq 0 ] || { fail "dfq-evaluate exit status $rc"; cat "$tmp/log"; }
+grep -q "^report written to $OUT/summary.md" "$tmp/log" || fail "the report's path is not printed"
+
+# Every file, non-empty; PNGs with the PNG signature.
+for f in summary.md finetune.csv reconstruction.csv table1.csv pca.csv tasks.csv criteria.csv \
+    codes_test.csv autoencoder.dfq fig6ab_reconstructions.png fig6c_noisy_encoder.png \
+    fig6c_noise_free_encoder.png fig7_pca.png fig8_class_before.png fig8_class_after.png \
+    fig9_topology_before.png fig9_topology_after.png fig10_value_before.png \
+    fig10_value_after.png fig5_epoch_0000.png; do
+    [ -s "$OUT/$f" ] || { fail "$f missing or empty"; continue; }
+    case $f in
+    *.png) [ "$(head -c 8 "$OUT/$f" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] ||
+        fail "$f is not a PNG" ;;
+    esac
+done
+[ "$(ls "$OUT"/fig5_epoch_*.png 2>/dev/null | wc -l)" -ge 2 ] || fail "fewer than 2 Fig. 5 snapshots"
+# Every picture and CSV named in the summary exists.
+for f in $(grep -o '([a-z0-9_]*\.png)' "$OUT/summary.md" | tr -d '()'); do
+    [ -s "$OUT/$f" ] || fail "summary.md shows $f, which is not there"
+done
+
+# in_range FILE COLUMN LO HI: every data row's COLUMN (1-based) is a number in [LO, HI].
+in_range() {
+    awk -F, -v c="$2" -v lo="$3" -v hi="$4" -v f="$1" '
+        NR > 1 && $c != "" {
+            if ($c !~ /^-?[0-9.]+(e-?[0-9]+)?$/ || $c + 0 < lo || $c + 0 > hi) {
+                printf "FAIL: %s row %d column %d = %s not in [%s, %s]\n", f, NR, c, $c, lo, hi
+                bad = 1
+            }
+            rows++
+        }
+        END { if (!rows) { printf "FAIL: %s has no data rows in column %d\n", f, c; bad = 1 }
+              exit bad }' "$OUT/$1" || failures=$((failures + 1))
+}
+in_range reconstruction.csv 3 0.5 60
+in_range table1.csv 4 0 1
+in_range table1.csv 5 0 1
+in_range pca.csv 2 0 1
+in_range pca.csv 3 0 1
+in_range tasks.csv 4 0 1
+in_range tasks.csv 5 0 1
+in_range criteria.csv 2 0 1000
+in_range criteria.csv 3 0 1
+in_range criteria.csv 6 0 1
+in_range criteria.csv 7 0 1
+in_range criteria.csv 8 -1 1
+in_range codes_test.csv 5 0 1
+in_range codes_test.csv 6 0 1
+[ "$(tail -n +2 "$OUT/codes_test.csv" | wc -l)" -eq "$([ "$MODE" = short ] && echo 310 || echo 3100)" ] ||
+    fail "codes_test.csv does not hold one row per test image"
+# Cumulative explained variance increases and the summary has the main table.
+awk -F, 'NR > 2 && $3 + 1e-9 < prev { exit 1 } NR > 1 { prev = $3 }' "$OUT/pca.csv" ||
+    fail "pca.csv: cumulative variance decreases"
+grep -q "^## Main table" "$OUT/summary.md" || fail "summary.md has no main table"
+grep -q "^## Closing note" "$OUT/summary.md" || fail "summary.md has no closing note"
+# The test error must have fallen during fine-tuning (the curve is real).
+awk -F, 'NR > 1 && $5 != "nan" && $5 != "" { if (!first) first = $5; last = $5 }
+         END { exit !(last < first) }' "$OUT/finetune.csv" ||
+    fail "finetune.csv: the test error did not fall during fine-tuning"
+
+if [ "$MODE" = full ]; then
+    # The paper's numbers (issue 7's "what it must show") and the time limit.
+    value() { awk -F, -v k="$2" -v c="$3" '$1 == k || $2 == k { print $c; exit }' "$OUT/$1"; }
+    re=$(awk -F, '$1 == "fine-tuning" && $2 == "noisy image" { print $3 }' "$OUT/reconstruction.csv")
+    awk -v v="$re" 'BEGIN { exit !(v <= 7.3) }' || fail "reconstruction error $re > 7.3"
+    check_rate() { # FEATURES COLUMN-MATCH TASK MIN
+        local r
+        r=$(awk -F, -v t="$1" -v f="$2" '$1 == t && $2 == f { print $5 }' "$OUT/tasks.csv")
+        awk -v v="$r" -v m="$3" 'BEGIN { exit !(v >= m) }' || fail "$1 on $2: $r < $3"
+    }
+    check_rate "6x6 tiles" "DL fixed" 0.8010
+    check_rate "6x6 tiles" "DL adapted" 0.9946
+    check_rate "optimal value" "DL fixed" 0.7865
+    check_rate "optimal value" "DL adapted" 0.9945
+    dl=$(awk -F, '$2 == "DL fixed" && $1 == "6x6 tiles" { print $5 }' "$OUT/tasks.csv")
+    for k in 2 4; do
+        p=$(awk -F, -v f="PCA $k" '$2 == f { print $5 }' "$OUT/tasks.csv")
+        awk -v p="$p" -v d="$dl" 'BEGIN { exit !(p < d) }' || fail "PCA $k ($p) not worse than DL ($dl)"
+    done
+    [ "$elapsed" -le 1200 ] || fail "the report took $elapsed s (limit 1200 s)"
+    echo "full report: $elapsed s"
+fi
+
+if [ "$failures" -ne 0 ]; then
+    echo "$failures failed"
+    exit 1
+fi
+echo "test_evaluate $MODE: all checks passed ($elapsed s)"
