@@ -1,3 +1,6 @@
 # Daemons: long-running LCM processes (render, camera, agent, trainer).
 add_subdirectory(common)
 add_subdirectory(render)
+add_subdirectory(protocol)
+add_subdirectory(agent)
+add_subdirectory(trainer)

@@ -57,6 +57,19 @@ if(TARGET dfq_daemon_common)
     set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT
                  "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
+  dfq_add_test(test_proto SOURCES test_proto.c LIBS dfq_proto)
+  # Issue 6: bad input to the agent and trainer daemons, and the experiment through the daemons.
+  dfq_add_test(test_daemon_inputs SOURCES test_daemon_inputs.c LIBS dfq_proto dfq_daemon_common
+               LABELS integration NETNS TIMEOUT 300)
+  target_compile_definitions(test_daemon_inputs PRIVATE
+    DFQ_AGENT_BIN="$<TARGET_FILE:dfq-agent>" DFQ_TRAINER_BIN="$<TARGET_FILE:dfq-trainer>")
+  add_dependencies(test_daemon_inputs dfq-agent dfq-trainer)
+  foreach(m noise_free match replay kill)
+    add_test(NAME daemons_${m} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+             ${CMAKE_CURRENT_SOURCE_DIR}/test_daemons.sh ${m} ${CMAKE_BINARY_DIR})
+    set_tests_properties(daemons_${m} PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
+      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+  endforeach()
   # The round-trip rate of issue 4 (target 3000 steps/s), with a margin for a loaded machine.
   add_test(NAME bench_render_rate
            COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns $<TARGET_FILE:dfq-bench-render>

@@ -24,6 +24,12 @@ target_link_libraries(dfq-experiment PRIVATE dfq_tooling)
 add_executable(dfq-plot dfq_plot_main.c)
 target_link_libraries(dfq-plot PRIVATE dfq_tooling)
 
+# dfq-run-report: the pictures and summary of a run folder of the daemons (issue 6).
+if(TARGET dfq_proto)
+  add_executable(dfq-run-report dfq_run_report.c)
+  target_link_libraries(dfq-run-report PRIVATE dfq_proto dfq_tooling)
+endif()
+
 # dfq-evaluate: the paper's section V as one report (issue 7). Its PCA goes through OpenCV's
 # cv::PCA, the project's only C++ (dfq_evaluate_pca.cpp); without OpenCV it is not built.
 find_package(OpenCV QUIET COMPONENTS core)

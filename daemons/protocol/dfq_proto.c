@@ -1,0 +1,337 @@
+/* dfq_proto.c: message views, episode boundaries and the trainer's transition log
+ * (dfq_proto.h). The byte layouts are LCM's: big-endian integers and IEEE doubles, a nested
+ * type without its own fingerprint, arrays after their length fields; test_proto checks every
+ * view against lcm-gen's encoders. */
+#include "dfq_proto.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/types.h>
+#include <unistd.h>
+
+#include <lcm/eventlog.h>
+
+#include "dfq_error.h"
+#include "lcmtypes/dfq_evaluation_t.h"
+#include "lcmtypes/dfq_model_chunk_t.h"
+#include "lcmtypes/dfq_model_t.h"
+#include "lcmtypes/dfq_observation_t.h"
+#include "lcmtypes/dfq_transition_t.h"
+
+/* A read cursor over untrusted bytes: every read checks the bytes left and sets bad. */
+typedef struct cursor {
+    const uint8_t *p;
+    size_t left;
+    int bad;
+} cursor;
+
+static uint64_t rd_u(cursor *c, size_t n)
+{
+    if (c->bad || c->left < n) {
+        c->bad = 1;
+        return 0;
+    }
+    uint64_t v = 0;
+    for (size_t i = 0; i < n; i++)
+        v = (v << 8) | c->p[i];
+    c->p += n;
+    c->left -= n;
+    return v;
+}
+
+static int64_t rd_i64(cursor *c) { return (int64_t)rd_u(c, 8); }
+static int32_t rd_i32(cursor *c) { return (int32_t)(uint32_t)rd_u(c, 4); }
+static int8_t rd_i8(cursor *c) { return (int8_t)(uint8_t)rd_u(c, 1); }
+static int rd_bool(cursor *c) { return rd_u(c, 1) != 0; }
+
+static double rd_f64(cursor *c)
+{
+    uint64_t u = rd_u(c, 8);
+    double d;
+    memcpy(&d, &u, sizeof d);
+    return d;
+}
+
+/* n bytes in place (n checked non-negative and within the buffer). */
+static const uint8_t *rd_bytes(cursor *c, int64_t n)
+{
+    if (c->bad || n < 0 || (uint64_t)n > c->left) {
+        c->bad = 1;
+        return NULL;
+    }
+    const uint8_t *p = c->p;
+    c->p += n;
+    c->left -= (size_t)n;
+    return p;
+}
+
+static int start(cursor *c, const void *data, size_t size, int64_t hash)
+{
+    c->p = data;
+    c->left = data ? size : 0;
+    c->bad = 0;
+    return rd_u(c, 8) == (uint64_t)hash && !c->bad;
+}
+
+static int finish(const cursor *c)
+{
+    return !c->bad && c->left == 0 ? DFQ_OK : DFQ_ERR_MALFORMED;
+}
+
+static void rd_obs(cursor *c, dfq_proto_obs *o)
+{
+    o->utime = rd_i64(c);
+    o->episode = rd_i64(c);
+    o->step = rd_i32(c);
+    o->last_action = rd_i8(c);
+    o->reward = rd_f64(c);
+    o->terminal = rd_bool(c);
+    o->timeout = rd_bool(c);
+    o->width = rd_i32(c);
+    o->height = rd_i32(c);
+    o->num_pixels = rd_i32(c);
+    o->pixels = rd_bytes(c, o->num_pixels);
+    o->noise_sigma = rd_f64(c);
+    o->pixels_per_metre = rd_i32(c);
+    o->has_true_state = rd_bool(c);
+    o->true_x = rd_f64(c);
+    o->true_y = rd_f64(c);
+}
+
+int dfq_proto_parse_observation(const void *data, size_t size, dfq_proto_obs *o)
+{
+    memset(o, 0, sizeof *o);
+    cursor c;
+    if (!start(&c, data, size, __dfq_observation_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    rd_obs(&c, o);
+    return finish(&c);
+}
+
+int dfq_proto_parse_transition(const void *data, size_t size, dfq_proto_transition *t)
+{
+    memset(t, 0, sizeof *t);
+    cursor c;
+    if (!start(&c, data, size, __dfq_transition_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    t->utime = rd_i64(&c);
+    t->seq = rd_i64(&c);
+    rd_obs(&c, &t->obs);
+    t->action = rd_i8(&c);
+    t->reward = rd_f64(&c);
+    rd_obs(&c, &t->next);
+    t->terminal = rd_bool(&c);
+    t->timeout = rd_bool(&c);
+    return finish(&c);
+}
+
+static const char *obs_check(const dfq_proto_obs *o, size_t pixels)
+{
+    if (o->num_pixels < 0 || (size_t)o->num_pixels != pixels)
+        return "an image of the wrong size";
+    if (o->width < 1 || o->height < 1 || (int64_t)o->width * o->height != o->num_pixels)
+        return "width x height is not the pixel count";
+    return NULL;
+}
+
+const char *dfq_proto_transition_check(const dfq_proto_transition *t, size_t pixels)
+{
+    const char *why;
+    if (t->seq < 1)
+        return "sequence number below 1";
+    if ((why = obs_check(&t->obs, pixels)) || (why = obs_check(&t->next, pixels)))
+        return why;
+    if (t->action < 0 || t->action > 3)
+        return "action outside 0..3";
+    if (!isfinite(t->reward))
+        return "reward not finite";
+    if (t->obs.terminal || t->obs.timeout)
+        return "the first observation already ended its episode";
+    return NULL;
+}
+
+int dfq_proto_parse_model(const void *data, size_t size, dfq_proto_model *m)
+{
+    memset(m, 0, sizeof *m);
+    cursor c;
+    if (!start(&c, data, size, __dfq_model_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    m->utime = rd_i64(&c);
+    m->generation = rd_i64(&c);
+    m->num_observations = rd_i64(&c);
+    m->size = rd_i32(&c);
+    if (m->size > DFQ_MODEL_T_MAX_SIZE)
+        return DFQ_ERR_MALFORMED;
+    m->data = rd_bytes(&c, m->size);
+    m->checksum = rd_i64(&c);
+    return finish(&c);
+}
+
+int dfq_proto_parse_chunk(const void *data, size_t size, dfq_proto_chunk *k)
+{
+    memset(k, 0, sizeof *k);
+    cursor c;
+    if (!start(&c, data, size, __dfq_model_chunk_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    k->utime = rd_i64(&c);
+    k->model_id = rd_i64(&c);
+    k->model_size = rd_i32(&c);
+    k->model_checksum = rd_i64(&c);
+    k->offset = rd_i32(&c);
+    k->size = rd_i32(&c);
+    if (k->size < 1 || k->size > DFQ_MODEL_CHUNK_T_MAX_DATA || k->model_size < 1 ||
+        k->model_size > DFQ_MODEL_CHUNK_T_MAX_MODEL || k->offset < 0 ||
+        (int64_t)k->offset + k->size > k->model_size || k->model_id < 1)
+        return DFQ_ERR_MALFORMED;
+    k->data = rd_bytes(&c, k->size);
+    return finish(&c);
+}
+
+int dfq_proto_parse_evaluation(const void *data, size_t size, dfq_proto_evaluation *e)
+{
+    memset(e, 0, sizeof *e);
+    cursor c;
+    if (!start(&c, data, size, __dfq_evaluation_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    e->utime = rd_i64(&c);
+    e->episode = rd_i64(&c);
+    e->mean_reward = rd_f64(&c);
+    e->successes = rd_i32(&c);
+    e->optimal = rd_i32(&c);
+    e->num_starts = rd_i32(&c);
+    if (e->num_starts < 0 || e->num_starts > 1024)
+        return DFQ_ERR_MALFORMED;
+    e->steps_be = rd_bytes(&c, (int64_t)e->num_starts * 4);
+    e->model_id = rd_i64(&c);
+    e->generation = rd_i32(&c);
+    e->num_observations = rd_i64(&c);
+    e->num_transitions = rd_i64(&c);
+    e->fqi_iterations = rd_i32(&c);
+    return finish(&c);
+}
+
+int32_t dfq_proto_evaluation_steps(const dfq_proto_evaluation *e, int32_t i)
+{
+    if (i < 0 || i >= e->num_starts)
+        return 0;
+    cursor c = {e->steps_be + 4 * (size_t)i, 4, 0};
+    return rd_i32(&c);
+}
+
+void dfq_proto_bounds_init(dfq_proto_bounds *b)
+{
+    memset(b, 0, sizeof *b);
+    b->last_ended = 1;
+}
+
+int dfq_proto_bounds_feed(dfq_proto_bounds *b, const dfq_proto_transition *t, int *closes_previous)
+{
+    *closes_previous = b->last_seq > 0 && !b->last_ended && t->obs.episode != b->last_episode;
+    b->last_seq = t->seq;
+    b->last_episode = t->next.episode;
+    b->last_ended = t->terminal || t->timeout;
+    return b->last_ended;
+}
+
+struct dfq_translog {
+    lcm_eventlog_t *log;
+};
+
+int dfq_translog_scan(const char *path, dfq_translog_fn fn, void *user, long *good_end)
+{
+    if (good_end)
+        *good_end = 0;
+    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
+    if (!log)
+        return DFQ_ERR_IO;
+    int rc = 0;
+    lcm_eventlog_event_t *ev;
+    while (!rc && (ev = lcm_eventlog_read_next_event(log)) != NULL) {
+        if (good_end)
+            *good_end = ftell(log->f);
+        if (ev->datalen >= 0 && ev->channel)
+            rc = fn(user, ev->channel, ev->timestamp, ev->data, (size_t)ev->datalen);
+        lcm_eventlog_free_event(ev);
+    }
+    lcm_eventlog_destroy(log);
+    return rc;
+}
+
+static int count_nothing(void *user, const char *channel, int64_t timestamp, const uint8_t *data,
+                         size_t size)
+{
+    (void)channel, (void)timestamp, (void)data, (void)size;
+    ++*(long *)user;
+    return 0;
+}
+
+int dfq_translog_open(const char *path, dfq_translog **out, long *torn_bytes)
+{
+    *out = NULL;
+    if (torn_bytes)
+        *torn_bytes = 0;
+    FILE *f = fopen(path, "rb");
+    if (f) {
+        if (fseek(f, 0, SEEK_END) != 0) {
+            fclose(f);
+            return DFQ_ERR_IO;
+        }
+        long end = ftell(f);
+        fclose(f);
+        long good = 0, events = 0;
+        if (end > 0 && dfq_translog_scan(path, count_nothing, &events, &good) != 0)
+            return DFQ_ERR_IO;
+        if (good < end) {
+            if (truncate(path, (off_t)good) != 0)
+                return DFQ_ERR_IO;
+            if (torn_bytes)
+                *torn_bytes = end - good;
+        }
+    }
+    dfq_translog *t = calloc(1, sizeof *t);
+    if (!t)
+        return DFQ_ERR_NOMEM;
+    t->log = lcm_eventlog_create(path, "a");
+    if (!t->log) {
+        free(t);
+        return DFQ_ERR_IO;
+    }
+    *out = t;
+    return DFQ_OK;
+}
+
+int dfq_translog_append(dfq_translog *log, const char *channel, int64_t timestamp, const void *data,
+                        size_t size)
+{
+    if (!log || !channel || size > INT32_MAX)
+        return DFQ_ERR_INVALID;
+    lcm_eventlog_event_t ev;
+    memset(&ev, 0, sizeof ev);
+    ev.timestamp = timestamp;
+    ev.channellen = (int32_t)strlen(channel);
+    ev.datalen = (int32_t)size;
+    ev.channel = (char *)channel;
+    ev.data = (void *)data;
+    return lcm_eventlog_write_event(log->log, &ev) == 0 ? DFQ_OK : DFQ_ERR_IO;
+}
+
+int dfq_translog_sync(dfq_translog *log)
+{
+    if (!log)
+        return DFQ_ERR_INVALID;
+    if (fflush(log->log->f) != 0 || fdatasync(fileno(log->log->f)) != 0)
+        return DFQ_ERR_IO;
+    return DFQ_OK;
+}
+
+int dfq_translog_close(dfq_translog *log)
+{
+    if (!log)
+        return DFQ_OK;
+    int rc = dfq_translog_sync(log);
+    lcm_eventlog_destroy(log->log);
+    free(log);
+    return rc;
+}

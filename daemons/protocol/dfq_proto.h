@@ -1,0 +1,127 @@
+/* dfq_proto.h: the agent-trainer protocol's shared pieces: bounds-checked, allocation-free
+ * views of untrusted LCM messages (transitions, whole models, model chunks, evaluations),
+ * the episode boundaries that schedule the trainer's updates, and the trainer's transition
+ * log (an LCM event log, so lcm-logplayer replays it) with durable appends and recovery of
+ * a torn last event after a crash.
+ *
+ * Why views: lcm-gen's decoders allocate whatever length a message claims and leak on
+ * truncated input. A view walks the encoded bytes once, checks every length against the
+ * bytes at hand and points into the buffer; nothing is allocated and nothing needs freeing.
+ */
+#ifndef DFQ_PROTO_H
+#define DFQ_PROTO_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* Byte offset of transition_t.seq (after the fingerprint and utime); patched in place by
+ * the agent when it numbers a transition encoded before the trainer was heard. */
+#define DFQ_PROTO_TRANSITION_SEQ_OFFSET 16
+
+/* One observation_t inside a message. pixels points into the message bytes. */
+typedef struct dfq_proto_obs {
+    int64_t utime, episode;
+    int32_t step;
+    int8_t last_action;
+    double reward;
+    int terminal, timeout;
+    int32_t width, height, num_pixels;
+    const uint8_t *pixels;
+    double noise_sigma;
+    int32_t pixels_per_metre;
+    int has_true_state;
+    double true_x, true_y;
+} dfq_proto_obs;
+
+/* An observation_t from untrusted bytes (fingerprint included): 0 or DFQ_ERR_MALFORMED. */
+int dfq_proto_parse_observation(const void *data, size_t size, dfq_proto_obs *o);
+
+typedef struct dfq_proto_transition {
+    int64_t utime, seq;
+    dfq_proto_obs obs, next;
+    int8_t action;
+    double reward;
+    int terminal, timeout;
+} dfq_proto_transition;
+
+/* A transition_t from untrusted bytes (fingerprint included): 0, or DFQ_ERR_MALFORMED if the
+ * fingerprint is another type's, a length is negative or beyond the bytes, or bytes are left
+ * over. Checks the structure only; dfq_proto_transition_check judges the values. */
+int dfq_proto_parse_transition(const void *data, size_t size, dfq_proto_transition *t);
+/* NULL if t is a usable transition of images of `pixels` pixels, else why not: seq < 1, an
+ * image of another size (or width x height != num_pixels), an action outside 0..3, a reward
+ * that is not finite, a terminal successor that is also a timeout... */
+const char *dfq_proto_transition_check(const dfq_proto_transition *t, size_t pixels);
+
+/* A whole model_t: data points into the message. */
+typedef struct dfq_proto_model {
+    int64_t utime, generation, num_observations;
+    int32_t size;
+    const uint8_t *data;
+    int64_t checksum;
+} dfq_proto_model;
+int dfq_proto_parse_model(const void *data, size_t size, dfq_proto_model *m);
+
+typedef struct dfq_proto_chunk {
+    int64_t utime, model_id;
+    int32_t model_size;
+    int64_t model_checksum;
+    int32_t offset, size;
+    const uint8_t *data;
+} dfq_proto_chunk;
+/* Also checks 0 < size <= MAX_DATA, 0 < model_size <= MAX_MODEL and that the chunk lies
+ * inside the model. */
+int dfq_proto_parse_chunk(const void *data, size_t size, dfq_proto_chunk *c);
+
+typedef struct dfq_proto_evaluation {
+    int64_t utime, episode;
+    double mean_reward;
+    int32_t successes, optimal, num_starts;
+    const uint8_t *steps_be; /* num_starts big-endian int32 (see dfq_proto_evaluation_steps) */
+    int64_t model_id;
+    int32_t generation;
+    int64_t num_observations, num_transitions;
+    int32_t fqi_iterations;
+} dfq_proto_evaluation;
+/* Accepts 0 <= num_starts <= 1024. */
+int dfq_proto_parse_evaluation(const void *data, size_t size, dfq_proto_evaluation *e);
+int32_t dfq_proto_evaluation_steps(const dfq_proto_evaluation *e, int32_t i);
+
+/* Episode boundaries, the trainer's update points: a transition ends an episode if its
+ * successor is terminal or a timeout; a transition whose first observation belongs to
+ * another episode than its predecessor's successor closes the predecessor's episode too
+ * (an episode the agent abandoned when the world stopped answering). Feed the transitions
+ * in sequence order; the same sequence gives the same points, live or replayed. */
+typedef struct dfq_proto_bounds {
+    int64_t last_seq;      /* last transition fed (0: none) */
+    int64_t last_episode;  /* its successor's episode */
+    int last_ended;        /* it ended an episode */
+} dfq_proto_bounds;
+void dfq_proto_bounds_init(dfq_proto_bounds *b);
+/* Feeds transition t. *closes_previous gets 1 if t shows that the previous transition
+ * (last_seq before the call) ended an abandoned episode; returns 1 if t itself ends one. */
+int dfq_proto_bounds_feed(dfq_proto_bounds *b, const dfq_proto_transition *t, int *closes_previous);
+
+/* The trainer's log. */
+typedef struct dfq_translog dfq_translog;
+
+/* Opens the log at path for appending, creating it if needed. An incomplete last event (a
+ * crash in the middle of a write: never acknowledged) is cut off first; *torn_bytes (may be
+ * NULL) gets how many bytes were cut. DFQ_ERR_IO, DFQ_ERR_NOMEM. */
+int dfq_translog_open(const char *path, dfq_translog **out, long *torn_bytes);
+/* Appends an event (buffered; durable only after dfq_translog_sync). DFQ_ERR_IO. */
+int dfq_translog_append(dfq_translog *log, const char *channel, int64_t timestamp, const void *data,
+                        size_t size);
+/* fflush + fdatasync: every appended event is on disk when this returns 0. DFQ_ERR_IO. */
+int dfq_translog_sync(dfq_translog *log);
+/* Syncs and closes; returns the sync's result. NULL is allowed. */
+int dfq_translog_close(dfq_translog *log);
+
+/* Calls fn for every complete event of the LCM log at path, in file order, until fn returns
+ * non-zero (which scan returns). *good_end (may be NULL) gets the byte offset just after the
+ * last complete event. DFQ_ERR_IO if the file cannot be opened. */
+typedef int (*dfq_translog_fn)(void *user, const char *channel, int64_t timestamp, const uint8_t *data,
+                               size_t size);
+int dfq_translog_scan(const char *path, dfq_translog_fn fn, void *user, long *good_end);
+
+#endif

@@ -1,0 +1,399 @@
+/* test_proto.c: the agent-trainer protocol (daemons/protocol/dfq_proto): every message view
+ * against lcm-gen's encoders (all fields, every truncation, forged lengths, trailing bytes,
+ * another type's fingerprint), the value checks of a transition, the episode boundaries that
+ * schedule the trainer's updates, and the transition log: durable appends read back in order,
+ * a torn last event cut off on reopening, appends after it readable. */
+#include "dfq_check.h"
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "dfq_error.h"
+#include "dfq_proto.h"
+#include "lcmtypes/dfq_evaluation_t.h"
+#include "lcmtypes/dfq_model_chunk_t.h"
+#include "lcmtypes/dfq_model_t.h"
+#include "lcmtypes/dfq_transition_t.h"
+
+static uint8_t px_a[900], px_b[900];
+
+static dfq_observation_t obs(int64_t episode, int32_t step, uint8_t *px, int seed)
+{
+    for (int i = 0; i < 900; i++)
+        px[i] = (uint8_t)(seed * 37 + i * 11);
+    dfq_observation_t o = {1000 + seed, episode, step, (int8_t)(step ? 2 : -1), step ? -1.0 : 0.0, 0, 0,
+                           30, 30, 900, px, 0.1, 5, 1, 0.5 + seed, 5.5 - seed};
+    return o;
+}
+
+static uint8_t *encode_transition(const dfq_transition_t *t, int *size)
+{
+    *size = dfq_transition_t_encoded_size(t);
+    uint8_t *b = malloc((size_t)*size);
+    ck_assert_ptr_nonnull(b);
+    ck_assert_int_eq(dfq_transition_t_encode(b, 0, *size, t), *size);
+    return b;
+}
+
+static dfq_transition_t transition(int64_t seq, int64_t episode, int32_t step, int terminal, int timeout)
+{
+    dfq_transition_t t = {77, seq, obs(episode, step, px_a, 1), 3, -1.0, obs(episode, step + 1, px_b, 2),
+                          (int8_t)terminal, (int8_t)timeout};
+    t.next_observation.terminal = (int8_t)terminal;
+    t.next_observation.timeout = (int8_t)timeout;
+    return t;
+}
+
+START_TEST(transition_view_matches_the_generated_encoder)
+{
+    dfq_transition_t t = transition(12345678901LL, 7, 4, 1, 0);
+    int size;
+    uint8_t *b = encode_transition(&t, &size);
+    ck_assert_int_eq(size, 179 + 900 + 900);
+    dfq_proto_transition v;
+    ck_assert_int_eq(dfq_proto_parse_transition(b, (size_t)size, &v), 0);
+    ck_assert_int_eq(v.utime, 77);
+    ck_assert_int_eq(v.seq, 12345678901LL);
+    ck_assert_int_eq(v.action, 3);
+    ck_assert_double_eq(v.reward, -1.0);
+    ck_assert(v.terminal && !v.timeout);
+    ck_assert_int_eq(v.obs.episode, 7);
+    ck_assert_int_eq(v.obs.step, 4);
+    ck_assert_int_eq(v.obs.last_action, 2);
+    ck_assert_int_eq(v.obs.width, 30);
+    ck_assert_int_eq(v.obs.num_pixels, 900);
+    ck_assert_mem_eq(v.obs.pixels, px_a, 900);
+    ck_assert_mem_eq(v.next.pixels, px_b, 900);
+    ck_assert_int_eq(v.next.step, 5);
+    ck_assert(v.next.terminal);
+    ck_assert_double_eq(v.obs.noise_sigma, 0.1);
+    ck_assert_int_eq(v.obs.pixels_per_metre, 5);
+    ck_assert(v.obs.has_true_state);
+    ck_assert_double_eq(v.obs.true_x, 1.5);
+    ck_assert_double_eq(v.next.true_y, 3.5);
+    ck_assert_ptr_null(dfq_proto_transition_check(&v, 900));
+    /* the agent numbers transitions in place: the field sits at the documented offset */
+    for (int i = 0; i < 8; i++)
+        b[DFQ_PROTO_TRANSITION_SEQ_OFFSET + i] = (uint8_t)(i == 7 ? 42 : 0);
+    dfq_transition_t back;
+    ck_assert_int_eq(dfq_transition_t_decode(b, 0, size, &back), size);
+    ck_assert_int_eq(back.seq, 42);
+    dfq_transition_t_decode_cleanup(&back);
+
+    /* every cut, one byte too many, another fingerprint: rejected */
+    for (int cut = 0; cut < size; cut++)
+        ck_assert_int_eq(dfq_proto_parse_transition(b, (size_t)cut, &v), DFQ_ERR_MALFORMED);
+    uint8_t *longer = malloc((size_t)size + 1);
+    memcpy(longer, b, (size_t)size);
+    longer[size] = 0;
+    ck_assert_int_eq(dfq_proto_parse_transition(longer, (size_t)size + 1, &v), DFQ_ERR_MALFORMED);
+    free(longer);
+    b[0] ^= 1;
+    ck_assert_int_eq(dfq_proto_parse_transition(b, (size_t)size, &v), DFQ_ERR_MALFORMED);
+    b[0] ^= 1;
+    /* forged pixel counts of the first observation (at 8 + 8 + 8 + 39): huge, negative, a bit
+     * more than there is */
+    static const uint8_t forged[][4] = {{0x7f, 0xff, 0xff, 0xff}, {0xff, 0xff, 0xff, 0xf0}, {0, 0, 0x07, 0x85}};
+    for (int k = 0; k < 3; k++) {
+        uint8_t keep[4];
+        memcpy(keep, b + 63, 4);
+        memcpy(b + 63, forged[k], 4);
+        ck_assert_int_eq(dfq_proto_parse_transition(b, (size_t)size, &v), DFQ_ERR_MALFORMED);
+        memcpy(b + 63, keep, 4);
+    }
+    ck_assert_int_eq(dfq_proto_parse_transition(b, (size_t)size, &v), 0);
+    ck_assert_int_eq(dfq_proto_parse_transition(NULL, 0, &v), DFQ_ERR_MALFORMED);
+    free(b);
+}
+END_TEST
+
+START_TEST(transition_values_are_checked)
+{
+    dfq_proto_transition v;
+    int size;
+    const char *why;
+#define CHECK_SPOILED(stmt, expect_substring)                                                      \
+    do {                                                                                           \
+        dfq_transition_t t = transition(5, 1, 0, 0, 0);                                            \
+        stmt;                                                                                      \
+        uint8_t *b = encode_transition(&t, &size);                                                 \
+        ck_assert_int_eq(dfq_proto_parse_transition(b, (size_t)size, &v), 0);                      \
+        why = dfq_proto_transition_check(&v, 900);                                                 \
+        ck_assert_msg(why && strstr(why, expect_substring), "got '%s', want '%s'", why ? why : "(accepted)", \
+                      expect_substring);                                                           \
+        free(b);                                                                                   \
+    } while (0)
+    CHECK_SPOILED(t.seq = 0, "sequence");
+    CHECK_SPOILED(t.action = 4, "action");
+    CHECK_SPOILED(t.action = -1, "action");
+    CHECK_SPOILED(t.reward = NAN, "reward");
+    CHECK_SPOILED(t.reward = INFINITY, "reward");
+    CHECK_SPOILED((t.observation.num_pixels = 899, t.observation.width = 31, t.observation.height = 29), "size");
+    CHECK_SPOILED((t.next_observation.width = 45, t.next_observation.height = 21), "width x height");
+    CHECK_SPOILED(t.observation.terminal = 1, "already ended");
+    /* a 40 x 40 image where 30 x 30 is expected */
+    uint8_t big[1600];
+    memset(big, 9, sizeof big);
+    CHECK_SPOILED((t.next_observation.pixels = big, t.next_observation.num_pixels = 1600,
+                   t.next_observation.width = 40, t.next_observation.height = 40),
+                  "wrong size");
+#undef CHECK_SPOILED
+    /* and the same transition for a trainer of 1600-pixel images is the wrong size too */
+    dfq_transition_t t = transition(5, 1, 0, 0, 0);
+    uint8_t *b = encode_transition(&t, &size);
+    ck_assert_int_eq(dfq_proto_parse_transition(b, (size_t)size, &v), 0);
+    ck_assert_ptr_null(dfq_proto_transition_check(&v, 900));
+    ck_assert_ptr_nonnull(dfq_proto_transition_check(&v, 1600));
+    free(b);
+}
+END_TEST
+
+START_TEST(model_chunk_and_evaluation_views)
+{
+    uint8_t data[100];
+    for (int i = 0; i < 100; i++)
+        data[i] = (uint8_t)(200 - i);
+    dfq_model_t m = {5, 17, 1234, 100, data, 0xdeadbeefLL};
+    int size = dfq_model_t_encoded_size(&m);
+    uint8_t *b = malloc((size_t)size);
+    ck_assert_int_eq(dfq_model_t_encode(b, 0, size, &m), size);
+    dfq_proto_model pm;
+    ck_assert_int_eq(dfq_proto_parse_model(b, (size_t)size, &pm), 0);
+    ck_assert_int_eq(pm.generation, 17);
+    ck_assert_int_eq(pm.num_observations, 1234);
+    ck_assert_int_eq(pm.size, 100);
+    ck_assert_mem_eq(pm.data, data, 100);
+    ck_assert_int_eq(pm.checksum, 0xdeadbeefLL);
+    for (int cut = 0; cut < size; cut++)
+        ck_assert_int_eq(dfq_proto_parse_model(b, (size_t)cut, &pm), DFQ_ERR_MALFORMED);
+    b[35] = 101; /* size field (offset 32) claims one byte more */
+    ck_assert_int_eq(dfq_proto_parse_model(b, (size_t)size, &pm), DFQ_ERR_MALFORMED);
+    b[32] = 0x7f; /* far beyond MAX_SIZE */
+    ck_assert_int_eq(dfq_proto_parse_model(b, (size_t)size, &pm), DFQ_ERR_MALFORMED);
+    free(b);
+
+    dfq_model_chunk_t c = {9, 3, 250, 0x12345678LL, 200, 50, data};
+    size = dfq_model_chunk_t_encoded_size(&c);
+    b = malloc((size_t)size);
+    ck_assert_int_eq(dfq_model_chunk_t_encode(b, 0, size, &c), size);
+    dfq_proto_chunk pc;
+    ck_assert_int_eq(dfq_proto_parse_chunk(b, (size_t)size, &pc), 0);
+    ck_assert_int_eq(pc.model_id, 3);
+    ck_assert_int_eq(pc.model_size, 250);
+    ck_assert_int_eq(pc.model_checksum, 0x12345678LL);
+    ck_assert_int_eq(pc.offset, 200);
+    ck_assert_int_eq(pc.size, 50);
+    ck_assert_mem_eq(pc.data, data, 50);
+    for (int cut = 0; cut < size; cut++)
+        ck_assert_int_eq(dfq_proto_parse_chunk(b, (size_t)cut, &pc), DFQ_ERR_MALFORMED);
+    free(b);
+    /* a chunk that would stick out of its model, an empty one, model id 0 */
+    dfq_model_chunk_t bad[3] = {{9, 3, 240, 0, 200, 50, data}, {9, 3, 250, 0, 200, 0, data}, {9, 0, 250, 0, 200, 50, data}};
+    for (int k = 0; k < 3; k++) {
+        size = dfq_model_chunk_t_encoded_size(&bad[k]);
+        b = malloc((size_t)size);
+        ck_assert_int_eq(dfq_model_chunk_t_encode(b, 0, size, &bad[k]), size);
+        ck_assert_int_eq(dfq_proto_parse_chunk(b, (size_t)size, &pc), DFQ_ERR_MALFORMED);
+        free(b);
+    }
+
+    int32_t steps[30];
+    for (int i = 0; i < 30; i++)
+        steps[i] = i % 21;
+    dfq_evaluation_t e = {1, 12, -5.6, 29, 20, 30, steps, 13, 4, 999, 888, 55};
+    size = dfq_evaluation_t_encoded_size(&e);
+    b = malloc((size_t)size);
+    ck_assert_int_eq(dfq_evaluation_t_encode(b, 0, size, &e), size);
+    dfq_proto_evaluation pe;
+    ck_assert_int_eq(dfq_proto_parse_evaluation(b, (size_t)size, &pe), 0);
+    ck_assert_int_eq(pe.episode, 12);
+    ck_assert_double_eq(pe.mean_reward, -5.6);
+    ck_assert_int_eq(pe.successes, 29);
+    ck_assert_int_eq(pe.num_starts, 30);
+    for (int i = 0; i < 30; i++)
+        ck_assert_int_eq(dfq_proto_evaluation_steps(&pe, i), i % 21);
+    ck_assert_int_eq(pe.model_id, 13);
+    ck_assert_int_eq(pe.generation, 4);
+    ck_assert_int_eq(pe.num_transitions, 888);
+    ck_assert_int_eq(pe.fqi_iterations, 55);
+    for (int cut = 0; cut < size; cut++)
+        ck_assert_int_eq(dfq_proto_parse_evaluation(b, (size_t)cut, &pe), DFQ_ERR_MALFORMED);
+    b[40] = 0x40; /* num_starts (offset 40) huge */
+    ck_assert_int_eq(dfq_proto_parse_evaluation(b, (size_t)size, &pe), DFQ_ERR_MALFORMED);
+    /* one type's bytes are not another's */
+    ck_assert_int_eq(dfq_proto_parse_model(b, (size_t)size, &pm), DFQ_ERR_MALFORMED);
+    ck_assert_int_eq(dfq_proto_parse_chunk(b, (size_t)size, &pc), DFQ_ERR_MALFORMED);
+    free(b);
+}
+END_TEST
+
+static dfq_proto_transition view(int64_t seq, int64_t episode, int64_t next_episode, int terminal, int timeout)
+{
+    dfq_proto_transition v;
+    memset(&v, 0, sizeof v);
+    v.seq = seq;
+    v.obs.episode = episode;
+    v.next.episode = next_episode;
+    v.terminal = terminal;
+    v.timeout = timeout;
+    return v;
+}
+
+START_TEST(episode_boundaries)
+{
+    dfq_proto_bounds b;
+    dfq_proto_bounds_init(&b);
+    int closes;
+    /* episode 1: three steps into the goal */
+    dfq_proto_transition v = view(1, 1, 1, 0, 0);
+    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 0);
+    ck_assert_int_eq(closes, 0);
+    v = view(2, 1, 1, 0, 0);
+    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 0);
+    v = view(3, 1, 1, 1, 0);
+    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 1);
+    ck_assert_int_eq(closes, 0);
+    /* episode 2 (numbers may jump: the world also ran evaluation episodes) ends in a timeout */
+    v = view(4, 9, 9, 0, 0);
+    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 0);
+    ck_assert_int_eq(closes, 0); /* the previous one had ended already */
+    v = view(5, 9, 9, 0, 1);
+    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 1);
+    /* episode 3 abandoned after two steps; episode 4's first transition closes it */
+    v = view(6, 12, 12, 0, 0);
+    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 0);
+    v = view(7, 12, 12, 0, 0);
+    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 0);
+    ck_assert_int_eq(closes, 0);
+    v = view(8, 13, 13, 0, 0);
+    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 0);
+    ck_assert_int_eq(closes, 1);
+    ck_assert_int_eq(b.last_seq, 8);
+}
+END_TEST
+
+static char log_path[64];
+
+static void log_setup(void)
+{
+    snprintf(log_path, sizeof log_path, "/tmp/dfq_test_proto_%ld.lcmlog", (long)getpid());
+    unlink(log_path);
+}
+
+static void log_teardown(void)
+{
+    unlink(log_path);
+}
+
+typedef struct seen {
+    int n;
+    int64_t ts[64];
+    char channel[64][32];
+    size_t size[64];
+    uint8_t first[64];
+} seen;
+
+static int collect(void *user, const char *channel, int64_t timestamp, const uint8_t *data, size_t size)
+{
+    seen *s = user;
+    if (s->n < 64) {
+        s->ts[s->n] = timestamp;
+        snprintf(s->channel[s->n], sizeof s->channel[0], "%s", channel);
+        s->size[s->n] = size;
+        s->first[s->n] = size ? data[0] : 0;
+    }
+    s->n++;
+    return 0;
+}
+
+static int stop_at_three(void *user, const char *channel, int64_t timestamp, const uint8_t *data, size_t size)
+{
+    collect(user, channel, timestamp, data, size);
+    return ((seen *)user)->n == 3 ? 7 : 0;
+}
+
+START_TEST(log_appends_reads_and_recovers_a_torn_end)
+{
+    dfq_translog *log;
+    long torn = -1;
+    ck_assert_int_eq(dfq_translog_open(log_path, &log, &torn), 0);
+    ck_assert_int_eq(torn, 0);
+    uint8_t data[300];
+    for (int i = 0; i < 5; i++) {
+        memset(data, 10 + i, sizeof data);
+        ck_assert_int_eq(dfq_translog_append(log, i == 2 ? "DFQ_UPDATE" : "DFQ_TRANSITION", 100 + i, data,
+                                             (size_t)(100 + i)), 0);
+    }
+    ck_assert_int_eq(dfq_translog_sync(log), 0);
+    /* durable before close: a reader sees all five now */
+    seen s;
+    memset(&s, 0, sizeof s);
+    long end = -1;
+    ck_assert_int_eq(dfq_translog_scan(log_path, collect, &s, &end), 0);
+    ck_assert_int_eq(s.n, 5);
+    ck_assert_int_eq(dfq_translog_close(log), 0);
+    for (int i = 0; i < 5; i++) {
+        ck_assert_int_eq(s.ts[i], 100 + i);
+        ck_assert_str_eq(s.channel[i], i == 2 ? "DFQ_UPDATE" : "DFQ_TRANSITION");
+        ck_assert_int_eq(s.size[i], 100 + i);
+        ck_assert_int_eq(s.first[i], 10 + i);
+    }
+    /* an event header is 4 + 8 + 8 + 4 + 4 bytes, then channel and data */
+    long expect = 0;
+    for (int i = 0; i < 5; i++)
+        expect += 28 + (i == 2 ? 10 : 14) + 100 + i;
+    ck_assert_int_eq(end, expect);
+    /* the callback's non-zero return ends the scan and is returned */
+    memset(&s, 0, sizeof s);
+    ck_assert_int_eq(dfq_translog_scan(log_path, stop_at_three, &s, NULL), 7);
+    ck_assert_int_eq(s.n, 3);
+
+    /* a crash in the middle of a sixth event: its first 60 bytes are on disk */
+    ck_assert_int_eq(dfq_translog_open(log_path, &log, &torn), 0);
+    ck_assert_int_eq(torn, 0);
+    memset(data, 99, sizeof data);
+    ck_assert_int_eq(dfq_translog_append(log, "DFQ_TRANSITION", 200, data, 250), 0);
+    ck_assert_int_eq(dfq_translog_close(log), 0);
+    ck_assert_int_eq(truncate(log_path, expect + 60), 0);
+    memset(&s, 0, sizeof s);
+    ck_assert_int_eq(dfq_translog_scan(log_path, collect, &s, &end), 0);
+    ck_assert_int_eq(s.n, 5);
+    ck_assert_int_eq(end, expect);
+    /* reopening cuts the torn bytes off; what is appended next reads back after the five */
+    ck_assert_int_eq(dfq_translog_open(log_path, &log, &torn), 0);
+    ck_assert_int_eq(torn, 60);
+    memset(data, 55, sizeof data);
+    ck_assert_int_eq(dfq_translog_append(log, "DFQ_TRANSITION", 300, data, 7), 0);
+    ck_assert_int_eq(dfq_translog_close(log), 0);
+    memset(&s, 0, sizeof s);
+    ck_assert_int_eq(dfq_translog_scan(log_path, collect, &s, &end), 0);
+    ck_assert_int_eq(s.n, 6);
+    ck_assert_int_eq(s.ts[5], 300);
+    ck_assert_int_eq(s.size[5], 7);
+    ck_assert_int_eq(s.first[5], 55);
+    ck_assert_int_eq(end, expect + 28 + 14 + 7);
+
+    ck_assert_int_eq(dfq_translog_scan("/nonexistent/dir/log", collect, &s, NULL), DFQ_ERR_IO);
+    ck_assert_int_eq(dfq_translog_open("/nonexistent/dir/log", &log, NULL), DFQ_ERR_IO);
+    ck_assert_ptr_null(log);
+    ck_assert_int_eq(dfq_translog_close(NULL), 0);
+}
+END_TEST
+
+Suite *dfq_test_suite(void)
+{
+    Suite *s = suite_create("proto");
+    TCase *tc = tcase_create("views");
+    tcase_add_test(tc, transition_view_matches_the_generated_encoder);
+    tcase_add_test(tc, transition_values_are_checked);
+    tcase_add_test(tc, model_chunk_and_evaluation_views);
+    tcase_add_test(tc, episode_boundaries);
+    suite_add_tcase(s, tc);
+    TCase *tl = tcase_create("log");
+    tcase_add_checked_fixture(tl, log_setup, log_teardown);
+    tcase_add_test(tl, log_appends_reads_and_recovers_a_torn_end);
+    suite_add_tcase(s, tl);
+    return s;
+}
