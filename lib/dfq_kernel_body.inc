@@ -581,9 +581,11 @@ static void K(enc_dense)(const dfq_enc_dense *D, const float *x, float *y)
 static void K(fma_loop)(long n, float *sink)
 {
     vf a[KCHAINS];
+    /* values that depend on n, so that no compiler can run the loop at compile time */
+    const float u = 1.0f / (float)(n + 1000);
     for (int j = 0; j < KCHAINS; j++)
-        a[j] = vset1(1.0f + 1e-3f * (float)j);
-    const vf m = vset1(0.9999999f), c = vset1(1e-7f);
+        a[j] = vset1(1.0f + u * (float)(j + 1));
+    const vf m = vset1(1.0f - u), c = vset1(0.5f * u);
     for (long i = 0; i < n; i++)
         for (int j = 0; j < KCHAINS; j++)
             a[j] = vfma(a[j], m, c);
