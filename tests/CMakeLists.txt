@@ -96,3 +96,6 @@ if(TARGET dfq-evaluate)
            $<TARGET_FILE:dfq-evaluate> full ${CMAKE_BINARY_DIR}/evaluate-report)
   set_tests_properties(evaluate_report PROPERTIES LABELS slow TIMEOUT 1800)
 endif()
+# Issue 8: the labyrinth screen's picture and the screen-filming emulation.
+dfq_add_test(test_screen SOURCES test_screen.c)
+dfq_add_test(test_optics SOURCES test_optics.c)
