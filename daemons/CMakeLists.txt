@@ -1,6 +1,7 @@
 # Daemons: long-running LCM processes (render, camera, agent, trainer).
 add_subdirectory(common)
 add_subdirectory(render)
+add_subdirectory(screen)
 add_subdirectory(protocol)
 add_subdirectory(agent)
 add_subdirectory(trainer)

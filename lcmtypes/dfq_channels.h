@@ -10,6 +10,7 @@
 #define DFQ_CHANNEL_MODEL "DFQ_MODEL"                     /* dfq_model_t */
 #define DFQ_CHANNEL_STATUS "DFQ_STATUS"                   /* dfq_status_t */
 #define DFQ_CHANNEL_STATUS_REQUEST "DFQ_STATUS_REQUEST"   /* dfq_status_request_t */
+#define DFQ_CHANNEL_DRAWN "DFQ_DRAWN"                     /* dfq_drawn_t */
 #define DFQ_CHANNEL_TRAINER_STATE "DFQ_TRAINER_STATE"     /* dfq_trainer_state_t */
 #define DFQ_CHANNEL_MODEL_REQUEST "DFQ_MODEL_REQUEST"     /* dfq_model_request_t */
 #define DFQ_CHANNEL_MODEL_CHUNK "DFQ_MODEL_CHUNK"         /* dfq_model_chunk_t */
