@@ -59,21 +59,22 @@ static void usage(FILE *f)
         "  --model FILE           evaluate this trained autoencoder instead of training one\n"
         "  --topology T           lange2010 (default) or the syntax of dfq-train-ae\n"
         "  --pretrain-epochs N    per layer pair (default 100)\n"
-        "  --finetune-epochs N    of the whole net (default 1500)\n"
+        "  --finetune-epochs N    of the whole net (default 800)\n"
         "  --delta0 D             RProp initial step in pre-training (default 0.1)\n"
         "  --finetune-delta0 D    RProp initial step in fine-tuning (default 0.001)\n"
         "  --delta-max D          RProp largest step in pre-training (default 50)\n"
-        "  --finetune-delta-max D RProp largest step in fine-tuning (default 50)\n"
+        "  --finetune-delta-max D RProp largest step in fine-tuning (default 0.001: bounded\n"
+        "                         steps overfit the noise of the training images less)\n"
         "  --rprop V              irprop- (default), irprop+, rprop+, rprop-\n"
         "  --snapshots LIST       fine-tuning epochs at which the feature space is pictured\n"
-        "                         (Fig. 5; default 0,50,200,500,1500: 0 is after pre-training)\n"
+        "                         (Fig. 5; default 0,50,200,500,800: 0 is after pre-training)\n"
         "  --eval-every N         test error every N fine-tuning epochs (default 50)\n"
         "Task nets (paper §V-C, E, F):\n"
         "  --task-epochs N        task nets on fixed features (default 3000)\n"
         "  --head-epochs N        task layers alone before adapting the encoder (default 1000)\n"
-        "  --adapt-epochs N       whole net, error back-propagated into the encoder (default 300)\n"
+        "  --adapt-epochs N       whole net, error back-propagated into the encoder (default 500)\n"
         "  --adapt-delta0 D       RProp initial step while adapting (default 0.001)\n"
-        "  --adapt-delta-max D    RProp largest step while adapting (default 50)\n"
+        "  --adapt-delta-max D    RProp largest step while adapting (default 0.001)\n"
         "  --rows LIST            further Table I rows: training-set sizes with an autoencoder\n"
         "                         of their own (default 1550,775,310; 'none' for none; below\n"
         "                         1550 the positions are drawn at random, as in the paper)\n"
@@ -329,6 +330,10 @@ typedef struct tracker {
     float *snap_codes[MAX_SNAPSHOTS]; /* [test n][2] at o->snapshots[k] */
     long snap_epoch[MAX_SNAPSHOTS];
     long epochs_done;
+    double *curve;         /* [capacity][3]: epoch, train error, test error (NaN: not measured) */
+    size_t curve_n, curve_cap;
+    double best_test;      /* lowest test error seen during fine-tuning, and its epoch */
+    long best_epoch;
 } tracker;
 
 static double tracker_test_error(tracker *t)
@@ -358,8 +363,13 @@ static int on_progress(void *user, const dfq_train_progress *p)
     double test_error = NAN;
     if (finetune) {
         t->epochs_done = p->epoch;
-        if (t->test && (p->epoch % t->o->eval_every == 0 || p->epoch == p->epochs))
+        if (t->test && (p->epoch % t->o->eval_every == 0 || p->epoch == p->epochs)) {
             test_error = tracker_test_error(t);
+            if (!(test_error >= t->best_test)) {
+                t->best_test = test_error;
+                t->best_epoch = p->epoch;
+            }
+        }
         while (t->test && t->snap_next < t->o->n_snapshots &&
                t->o->snapshots[t->snap_next] <= p->epoch) {
             if (t->o->snapshots[t->snap_next] == p->epoch || p->epoch == p->epochs)
@@ -370,10 +380,15 @@ static int on_progress(void *user, const dfq_train_progress *p)
     if (t->csv)
         fprintf(t->csv, "%d,%s,%ld,%.6f,%.6f,%.3f\n", p->stage, p->stage_name, p->epoch, p->error,
                 test_error, p->elapsed);
-    if (p->elapsed - t->last_print >= 10.0 || p->epoch == p->epochs || interrupted) {
+    if (finetune && t->curve && t->curve_n < t->curve_cap) {
+        double *c = t->curve + 3 * t->curve_n++;
+        c[0] = (double)p->epoch, c[1] = p->error, c[2] = test_error;
+    }
+    double now = dfq_train_clock();
+    if (now - t->last_print >= 10.0 || p->epoch == p->epochs || interrupted) {
         say("%s: %s %d/%d epoch %ld/%ld, train error %.3f%s", t->name, p->stage_name, p->stage,
             p->stages, p->epoch, p->epochs, p->error, interrupted ? " (interrupted)" : "");
-        t->last_print = p->elapsed;
+        t->last_print = now;
     }
     return interrupted;
 }
@@ -432,6 +447,10 @@ static void train_ae(const options *o, const char *name, const dataset *train, c
         if (tr->csv)
             fprintf(tr->csv, "0,pre-trained,0,%.6f,%.6f,%.3f\n", rep.pretrain_error, r->re_pre_noisy,
                     r->pretrain_s);
+        tr->curve_cap = (size_t)finetune + 1;
+        tr->curve = xalloc(3 * tr->curve_cap * sizeof *tr->curve);
+        tr->curve[0] = 0, tr->curve[1] = rep.pretrain_error, tr->curve[2] = r->re_pre_noisy;
+        tr->curve_n = 1;
     }
     say("%s: after pre-training (%.0f s): test error %.3f per image (noise-free target %.3f)",
         name, r->pretrain_s, r->re_pre_noisy, r->re_pre_clean);
@@ -730,10 +749,10 @@ int main(int argc, char **argv)
 {
     options o = {.out = "evaluate-report", .model = NULL, .topology = "lange2010", .n_train = 3100,
                  .n_test = 3100, .seed = 1, .threads = 0, .noise = 0.1, .pretrain_epochs = 100,
-                 .finetune_epochs = 1500, .eval_every = 50, .delta0 = 0.1, .finetune_delta0 = 1e-3,
-                 .delta_max = 50, .finetune_delta_max = 50, .variant = DFQ_IRPROP_MINUS,
-                 .snapshots = {0, 50, 200, 500, 1500}, .n_snapshots = 5, .task_epochs = 3000,
-                 .head_epochs = 1000, .adapt_epochs = 300, .adapt_delta0 = 1e-3, .adapt_delta_max = 50,
+                 .finetune_epochs = 800, .eval_every = 50, .delta0 = 0.1, .finetune_delta0 = 1e-3,
+                 .delta_max = 50, .finetune_delta_max = 1e-3, .variant = DFQ_IRPROP_MINUS,
+                 .snapshots = {0, 50, 200, 500, 800}, .n_snapshots = 5, .task_epochs = 3000,
+                 .head_epochs = 1000, .adapt_epochs = 500, .adapt_delta0 = 1e-3, .adapt_delta_max = 1e-3,
                  .rows = {1550, 775, 310}, .n_rows = 3, .row_finetune_epochs = -1,
                  .robust_samples = 10, .cloud_samples = 300, .noise_free_epochs = -1};
     int snapshots_given = 0;
@@ -906,7 +925,8 @@ int main(int argc, char **argv)
     memset(&main_ae, 0, sizeof main_ae);
     FILE *progress_csv = open_csv("finetune.csv",
                                   "stage,stage_name,epoch,train_error_per_image,test_error_per_image,elapsed_s");
-    tracker tr = {.o = &o, .name = "autoencoder", .csv = progress_csv, .last_print = -1e9};
+    tracker tr = {.o = &o, .name = "autoencoder", .csv = progress_csv, .last_print = -1e9,
+                  .best_test = INFINITY, .best_epoch = -1};
     if (o.model) {
         check(dfq_model_load_net(o.model, NULL, &main_ae.ae), o.model);
         if (main_ae.ae->n_layers < 2 || main_ae.ae->n_layers % 2 || dfq_net_inputs(main_ae.ae) != NPIX ||
@@ -962,6 +982,25 @@ int main(int argc, char **argv)
         scatter2(file, tr.snap_codes[k], 2, test.tile, test.n, TILES, title, "feature 1", "feature 2");
         size_t len = strlen(fig5_list);
         snprintf(fig5_list + len, sizeof fig5_list - len, "%s![%s](%s)", len ? " " : "", file, file);
+    }
+
+    if (tr.curve_n > 1) { /* the fine-tuning curve */
+        size_t n = tr.curve_n, m = 0;
+        double *ex = xalloc(n * sizeof *ex), *ey = xalloc(n * sizeof *ey);
+        double *tx = xalloc(n * sizeof *tx), *ty = xalloc(n * sizeof *ty);
+        for (size_t i = 0; i < n; i++) {
+            ex[i] = tr.curve[3 * i], ey[i] = tr.curve[3 * i + 1];
+            if (isfinite(tr.curve[3 * i + 2]))
+                tx[m] = tr.curve[3 * i], ty[m++] = tr.curve[3 * i + 2];
+        }
+        dfq_plot_series ser[2] = {
+            {.x = ex, .y = ey, .n = n, .label = "training images", .color = dfq_plot_palette(0)},
+            {.x = tx, .y = ty, .n = m, .label = "test images", .color = dfq_plot_palette(1), .markers = 1}};
+        dfq_plot_refline ref = {PAPER_RE_FINAL, "paper: 7.3 on the test images", {120, 120, 120}};
+        dfq_plot_opts po = {.title = "Reconstruction error per image during fine-tuning",
+                            .xlabel = "fine-tuning epoch", .ylabel = "sum of squares per image"};
+        check(dfq_plot_lines(path_of("fig_finetune.png"), ser, 2, &ref, 1, &po), "fig_finetune.png");
+        dfq_free(ex), dfq_free(ey), dfq_free(tx), dfq_free(ty);
     }
 
     /* ---- PCA ---- */
@@ -1241,6 +1280,9 @@ int main(int argc, char **argv)
         "| --- | --- | --- |\n| after pre-training | %.3f (paper 17) | %.3f |\n"
         "| after fine-tuning | %.3f (paper 7.3) | %.3f |\n\n",
         main_ae.re_pre_noisy, main_ae.re_pre_clean, main_ae.re_noisy, main_ae.re_clean);
+    if (isfinite(tr.best_test))
+        mdf("The test error was measured every %ld epochs; its lowest value was %.3f at epoch %ld.\n\n"
+            "![fine-tuning curve](fig_finetune.png)\n\n", o.eval_every, tr.best_test, tr.best_epoch);
     mdf("Training-set error after fine-tuning: %.3f. The noise alone costs about 4 per image "
         "against the noisy image (clipped N(0, 0.01) on 900 pixels), so no reconstruction can "
         "score much below it.\n\n", main_ae.re_train);
@@ -1327,21 +1369,35 @@ int main(int argc, char **argv)
         mdf("Every number of the paper's section V that the issue names is reached or beaten.\n\n");
     else {
         mdf("Short of the paper:\n\n");
-        if (!re_ok)
-            mdf("- reconstruction error %.2f > 7.3: fine-tuning stopped after %ld epochs while the "
-                "error was still falling (finetune.csv); more epochs or another RProp step would "
-                "lower it.\n", main_ae.re_noisy, main_ae.epochs_done);
+        if (!re_ok && isfinite(tr.best_test) && tr.best_epoch < main_ae.epochs_done)
+            mdf("- reconstruction error %.2f > 7.3. The test error was lowest, %.2f, at fine-tuning "
+                "epoch %ld and rose afterwards while the training error kept falling (to %.2f): "
+                "the net fits the noise of its %zu training images, and its encoder maps new "
+                "noisy images of a position to other codes (robustness ratio %.2f above). "
+                "Bounding the RProp step (--finetune-delta-max) slows this overfitting but does "
+                "not stop it.\n", main_ae.re_noisy, tr.best_test, tr.best_epoch, main_ae.re_train,
+                train.n, crit[0].rob.ratio);
+        else if (!re_ok)
+            mdf("- reconstruction error %.2f > 7.3 (training error %.2f): the test error was "
+                "still falling after %ld fine-tuning epochs (finetune.csv); more epochs would "
+                "lower it.\n", main_ae.re_noisy, main_ae.re_train, main_ae.epochs_done);
         if (!fixed_ok)
-            mdf("- fixed-feature classification %.2f %% < 80.10 %%: the feature space of this "
-                "autoencoder still has folds (Fig. 5, Fig. 9) where tiles overlap.\n", 100 * cr_fixed);
+            mdf("- fixed-feature classification %.2f %% < 80.10 %%: the feature space is folded "
+                "(k-NN preservation %.0f %%, rank correlation %.2f; Figs. 5, 9), so tiles overlap, "
+                "and noise moves codes across tile borders (identification under noise %.0f %%).\n",
+                100 * cr_fixed, 100 * crit[0].top.knn_preservation, crit[0].top.rank_correlation,
+                100 * crit[0].rob.identification);
         if (!adapt_ok)
-            mdf("- adapted classification %.2f %% < 99.46 %%: %ld adapting epochs; the rate was "
-                "still rising.\n", 100 * ad_cls.rate, o.adapt_epochs);
+            mdf("- adapted classification %.2f %% < 99.46 %% after %ld adapting epochs (%.2f %% "
+                "on the training images): the adapted encoder inherits the noise sensitivity.\n",
+                100 * ad_cls.rate, o.adapt_epochs, 100 * ad_cls.rate_train);
         if (!vf_ok)
-            mdf("- fixed-encoder value regression %.2f %% < 78.65 %%.\n", 100 * value_fixed);
+            mdf("- fixed-encoder value regression %.2f %% < 78.65 %%, for the same folds.\n",
+                100 * value_fixed);
         if (!va_ok)
-            mdf("- adapted value regression %.2f %% < 99.45 %%: %ld adapting epochs.\n",
-                100 * ad_val.rate, o.adapt_epochs);
+            mdf("- adapted value regression %.2f %% < 99.45 %% after %ld adapting epochs (%.2f %% "
+                "on the training images).\n", 100 * ad_val.rate, o.adapt_epochs,
+                100 * ad_val.rate_train);
         if (!pca_ok)
             mdf("- PCA with 2 or 4 components was not worse than our 2-D features.\n");
         mdf("\nSmall settings (as in the short test) are expected to fall short; the default "
@@ -1361,6 +1417,7 @@ int main(int argc, char **argv)
     for (int k = 0; k < n_crit; k++)
         dfq_free(crit[k].centroids);
     dfq_engine_destroy(tr.engine);
+    dfq_free(tr.curve);
     dfq_free(tr.recon);
     dfq_free(ztrain);
     dfq_free(ztest);
