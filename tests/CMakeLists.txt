@@ -99,14 +99,3 @@ endif()
 # Issue 8: the labyrinth screen's picture and the screen-filming emulation.
 dfq_add_test(test_screen SOURCES test_screen.c)
 dfq_add_test(test_optics SOURCES test_optics.c)
-# Issue 7: task nets and feature-space figures; dfq-evaluate short (default) and full (slow).
-dfq_add_test(test_evaluate_tasknet SOURCES test_evaluate_tasknet.c)
-dfq_add_test(test_evaluate_featspace SOURCES test_evaluate_featspace.c)
-if(TARGET dfq-evaluate)
-  add_test(NAME test_evaluate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_evaluate.sh
-           $<TARGET_FILE:dfq-evaluate> short)
-  set_tests_properties(test_evaluate PROPERTIES LABELS unit TIMEOUT 300)
-  add_test(NAME evaluate_report COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_evaluate.sh
-           $<TARGET_FILE:dfq-evaluate> full ${CMAKE_BINARY_DIR}/evaluate-report)
-  set_tests_properties(evaluate_report PROPERTIES LABELS slow TIMEOUT 1800)
-endif()

@@ -49,21 +49,3 @@ else()
   message(WARNING "OpenCV not found (tools/install-deps installs it): dfq-evaluate is not built")
 endif()
 
-# dfq-evaluate: the paper's section V as one report (issue 7). Its PCA goes through OpenCV's
-# cv::PCA, the project's only C++ (dfq_evaluate_pca.cpp); without OpenCV it is not built.
-find_package(OpenCV QUIET COMPONENTS core)
-if(OpenCV_FOUND)
-  enable_language(CXX)
-  add_library(dfq_evaluate_pca STATIC dfq_evaluate_pca.cpp)
-  target_include_directories(dfq_evaluate_pca PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_include_directories(dfq_evaluate_pca SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-  target_link_libraries(dfq_evaluate_pca PRIVATE ${OpenCV_LIBS})
-  get_target_property(DFQ_PCA_OPTIONS dfq_evaluate_pca COMPILE_OPTIONS)
-  list(REMOVE_ITEM DFQ_PCA_OPTIONS -Wstrict-prototypes -Wmissing-prototypes) # C-only warnings
-  set_target_properties(dfq_evaluate_pca PROPERTIES COMPILE_OPTIONS "${DFQ_PCA_OPTIONS}")
-  add_executable(dfq-evaluate dfq_evaluate.c)
-  target_link_libraries(dfq-evaluate PRIVATE dfq_tooling dfq_evaluate_pca)
-  set_target_properties(dfq-evaluate PROPERTIES LINKER_LANGUAGE CXX)
-else()
-  message(WARNING "OpenCV not found (tools/install-deps installs it): dfq-evaluate is not built")
-endif()

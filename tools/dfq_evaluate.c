@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 
 #include "dfq_alloc.h"
@@ -1403,8 +1404,15 @@ int main(int argc, char **argv)
         mdf("\nSmall settings (as in the short test) are expected to fall short; the default "
             "settings are the reproduction.\n\n");
     }
-    mdf("Run time %.0f s on %d thread(s); load average %.2f when it started%s.\n", elapsed,
-        threads ? threads : 0, load0, interrupted ? "; interrupted with Ctrl-C" : "");
+    struct rusage ru;
+    double cpu = NAN;
+    if (!getrusage(RUSAGE_SELF, &ru))
+        cpu = (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
+              (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
+    mdf("Run time %.0f s wall clock, %.0f s CPU time (all threads), %s; load average %.2f when "
+        "it started, %.2f at the end%s.\n", elapsed, cpu,
+        threads ? "the given threads" : "one thread per processor", load0, load_average(),
+        interrupted ? "; interrupted with Ctrl-C" : "");
     fclose(md);
     if (rename(path_of("summary.md.tmp"), path_of("summary.md"))) {
         fprintf(stderr, PROGRAM ": cannot write %s\n", path_of("summary.md"));
