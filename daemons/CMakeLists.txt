@@ -2,6 +2,7 @@
 add_subdirectory(common)
 add_subdirectory(render)
 add_subdirectory(screen)
+add_subdirectory(camera)
 add_subdirectory(protocol)
 add_subdirectory(agent)
 add_subdirectory(trainer)

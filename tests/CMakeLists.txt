@@ -96,6 +96,23 @@ if(TARGET dfq-evaluate)
            $<TARGET_FILE:dfq-evaluate> full ${CMAKE_BINARY_DIR}/evaluate-report)
   set_tests_properties(evaluate_report PROPERTIES LABELS slow TIMEOUT 1800)
 endif()
-# Issue 8: the labyrinth screen's picture and the screen-filming emulation.
+# Issue 8: the labyrinth screen's picture and the screen-filming emulation (unit tests), the
+# camera daemon on a video file recorded from dfq-render, on a GStreamer test
+# source and on bad sources; the screen and the camera on Xvfb (ximagesrc).
 dfq_add_test(test_screen SOURCES test_screen.c)
 dfq_add_test(test_optics SOURCES test_optics.c)
+if(TARGET dfq-camera)
+  enable_language(CXX) # the tests link dfq_capture (OpenCV)
+  dfq_add_test(test_camera_daemon SOURCES test_camera_daemon.c camera_client.c
+               LIBS dfq_daemon_common dfq_capture LABELS integration NETNS TIMEOUT 180)
+  target_compile_definitions(test_camera_daemon PRIVATE
+    DFQ_CAMERA_BIN="$<TARGET_FILE:dfq-camera>" DFQ_RENDER_BIN="$<TARGET_FILE:dfq-render>")
+  add_dependencies(test_camera_daemon dfq-camera dfq-render)
+endif()
+if(TARGET dfq-camera AND TARGET dfq-screen)
+  dfq_add_test(test_screen_camera SOURCES test_screen_camera.c camera_client.c
+               LIBS dfq_daemon_common LABELS integration NETNS TIMEOUT 180)
+  target_compile_definitions(test_screen_camera PRIVATE
+    DFQ_CAMERA_BIN="$<TARGET_FILE:dfq-camera>" DFQ_SCREEN_BIN="$<TARGET_FILE:dfq-screen>")
+  add_dependencies(test_screen_camera dfq-camera dfq-screen)
+endif()

@@ -49,3 +49,10 @@ else()
   message(WARNING "OpenCV not found (tools/install-deps installs it): dfq-evaluate is not built")
 endif()
 
+if(TARGET dfq_capture)
+  # dfq-video: observations of an LCM log as a video file, through OpenCV (issue 8).
+  enable_language(CXX) # it links dfq_capture
+  add_executable(dfq-video dfq_video.c)
+  target_link_libraries(dfq-video PRIVATE dfq_daemon_common dfq_tooling dfq_capture)
+  set_target_properties(dfq-video PROPERTIES LINKER_LANGUAGE CXX)
+endif()

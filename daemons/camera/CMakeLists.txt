@@ -1,0 +1,18 @@
+# dfq-camera: the camera daemon (issue 8). OpenCV's videoio only behind dfq_capture.cpp (the
+# thin C++ face of dfq_capture.h, also used by dfq-video); the daemon itself is C.
+find_package(OpenCV QUIET COMPONENTS core imgproc videoio)
+if(OpenCV_FOUND)
+  enable_language(CXX)
+  add_library(dfq_capture STATIC dfq_capture.cpp)
+  target_include_directories(dfq_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(dfq_capture SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(dfq_capture PRIVATE ${OpenCV_LIBS})
+  get_target_property(DFQ_CAPTURE_OPTIONS dfq_capture COMPILE_OPTIONS)
+  list(REMOVE_ITEM DFQ_CAPTURE_OPTIONS -Wstrict-prototypes -Wmissing-prototypes) # C-only warnings
+  set_target_properties(dfq_capture PROPERTIES COMPILE_OPTIONS "${DFQ_CAPTURE_OPTIONS}")
+  add_executable(dfq-camera dfq_camera.c)
+  target_link_libraries(dfq-camera PRIVATE dfq_daemon_common dfq_tooling dfq_capture Threads::Threads)
+  set_target_properties(dfq-camera PROPERTIES LINKER_LANGUAGE CXX)
+else()
+  message(WARNING "OpenCV (videoio) not found (tools/install-deps installs it): dfq-camera is not built")
+endif()

@@ -1,0 +1,986 @@
+/* dfq_camera.c: dfq-camera, the camera daemon (paper section VI: the labyrinth filmed from a
+ * computer screen). A capture thread grabs frames from whatever OpenCV opens (dfq_capture.h:
+ * a V4L2 device, a video file, a network stream, a GStreamer pipeline such as ximagesrc on a
+ * screen) as 8-bit grey and stamps each with its capture time; the main thread crops a
+ * region, scales it to the configured size (80 x 60 by default) through lib/dfq_optics
+ * (a plain area average for a real camera; with --emulate the screen-filming emulation:
+ * barrel distortion, aliasing, vignetting, uneven lighting, sensor noise) and publishes
+ * observation_t exactly as dfq-render does, so the agent cannot tell the difference.
+ *
+ * Modes: `screen` (default) pairs each drawn_t of the labyrinth server (dfq-screen) with the
+ * first frame captured at least --settle after the signal arrived and publishes it with the
+ * signal's episode, step, reward, flags and true state; `stream` publishes every frame at the
+ * camera's rate (a file at its frame rate or --rate), numbered as dfq-dataset numbers images
+ * (episode = frame number, step 0). A frame's capture time is its own timestamp from the
+ * source (GStreamer's running time of the capture, V4L2's buffer time) mapped onto the local
+ * clock, so a frame that reaches the daemon late (a busy machine) is not mistaken for a new
+ * one; without timestamps, the time it arrived.
+ *
+ * A source that fails to open at start is an error (exit status 1). A source that stops
+ * later (end of a file, a device unplugged, a pipeline error) is reported on the status
+ * channel and opened again (after 0.2 s, then backing off to 5 s), while the daemon keeps
+ * serving; a file thus plays in a loop.
+ *
+ * Timing: for every paired observation it records the pairing delay (signal -> frame), the
+ * frame-to-action latency (capture time -> the utime of the agent's action_t answering it)
+ * and the cycle (capture of step k -> capture of step k + 1 of the same episode), split by
+ * whether the trainer's last status_t heartbeat said it was training; median and 99th
+ * percentile go to the status detail, stderr at exit, --stats FILE, and every record to
+ * --timing FILE (CSV).
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <inttypes.h>
+#include <math.h>
+#include <poll.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+
+#include "dfq_capture.h"
+#include "dfq_channels.h"
+#include "dfq_cli.h"
+#include "dfq_daemon.h"
+#include "dfq_error.h"
+#include "dfq_optics.h"
+#include "dfq_rng.h"
+#include "lcmtypes/dfq_action_t.h"
+#include "lcmtypes/dfq_drawn_t.h"
+#include "lcmtypes/dfq_observation_t.h"
+#include "lcmtypes/dfq_status_request_t.h"
+#include "lcmtypes/dfq_status_t.h"
+
+#define NAME "camera"
+#define PROGRAM "dfq-camera"
+#define RING 4                 /* frames between the capture thread and the main thread */
+#define MAX_DRAWN_BYTES 512
+#define MAX_ACTION_BYTES 256
+#define MAX_STATUS_REQUEST_BYTES 1024
+#define MAX_STATUS_BYTES 4096
+#define REOPEN_FIRST_US 200000
+#define REOPEN_MAX_US 5000000
+
+enum { MODE_SCREEN = 0, MODE_STREAM = 1 };
+enum { SRC_OPEN = 0, SRC_LOST = 1 };
+
+typedef struct options {
+    const char *url, *source, *stats, *timing;
+    dfq_capture_backend backend;
+    dfq_capture_request req;
+    int mode, emulate, crop_x, crop_y, crop_w, crop_h; /* crop_w 0: the whole frame */
+    long width, height, samples, seed;
+    double rate, settle_ms, status_interval, stall_s;
+    double barrel, vignetting, gradient, angle, noise; /* NaN: the mode's default */
+} options;
+
+typedef struct slot {
+    uint8_t *px;
+    size_t cap;
+    int w, h;
+    int64_t t_us, utime; /* capture time: monotonic and epoch microseconds */
+    int reliable;        /* its capture time is known well enough to pair it */
+} slot;
+
+/* One paired observation's timing (microseconds; -1: not measured). */
+typedef struct record {
+    int64_t utime, episode;
+    int32_t step;
+    int64_t pair_us, latency_us, cycle_us;
+    int busy; /* trainer training: 1, idle: 0, unknown: -1 */
+} record;
+
+typedef struct camera {
+    options o;
+    lcm_t *lcm;
+    dfq_daemon_counters ctr;
+    int64_t status_interval_us, next_status_us;
+    char detail[512];
+
+    /* shared with the capture thread (mu) */
+    pthread_t thread;
+    int thread_started;
+    pthread_mutex_t mu;
+    pthread_cond_t done_cv;
+    int thread_done;
+    int wake[2];
+    dfq_capture *cap;
+    slot ring[RING];
+    uint64_t produced;
+    int src_state, status_due;
+    int64_t src_lost, src_reopened, src_last_frame_us;
+    int src_w, src_h;
+    double src_fps;
+    char src_backend[32], src_error[256];
+
+    /* main thread */
+    uint64_t consumed;
+    int64_t frames, skipped, bad_frames, superseded, last_stream_us;
+    dfq_optics *optics;
+    int optics_w, optics_h;
+    dfq_rng noise_rng;
+    uint8_t *crop_buf, *out;
+    int stalled;
+
+    /* the drawn signal waiting for its frame */
+    int pending;
+    dfq_drawn_t sig;
+    int64_t sig_us;
+
+    /* the last observation published */
+    int have_last;
+    int64_t last_episode, last_utime, last_t_us;
+    int32_t last_step;
+    size_t last_record;
+
+    int trainer_busy;
+    record *rec;
+    size_t nrec, caprec;
+} camera;
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: " PROGRAM " --source SRC [options]\n"
+            "The camera daemon (paper section VI): frames from OpenCV, grey, cropped, scaled, published\n"
+            "as " DFQ_CHANNEL_OBSERVATION ". Listens on " DFQ_CHANNEL_DRAWN " (screen mode), " DFQ_CHANNEL_ACTION
+            " (latency), " DFQ_CHANNEL_STATUS " (the trainer's)\n"
+            "and " DFQ_CHANNEL_STATUS_REQUEST "; publishes " DFQ_CHANNEL_OBSERVATION " and " DFQ_CHANNEL_STATUS ".\n\n"
+            "  --source SRC           a V4L2 device index (0) or path (/dev/video0), a video file, a URL,\n"
+            "                         or a GStreamer pipeline (anything with '!'; ending in appsink, or\n"
+            "                         ' ! videoconvert ! appsink' is appended)\n"
+            "  --backend B            auto (default), v4l2, gstreamer, ffmpeg\n"
+            "  --request-size WxH     ask the device for this frame size\n"
+            "  --request-fps F        ask the device for this frame rate\n"
+            "  --request-fourcc CODE  ask the device for this pixel format (e.g. MJPG)\n"
+            "  --crop X,Y,W,H         region of the frame to use (default: all of it)\n"
+            "  --width W, --height H  observation size (default 80 x 60)\n"
+            "  --mode screen|stream   screen: pair frames with drawn signals (default); stream: every frame\n"
+            "  --rate FPS             stream mode: at most FPS observations/s (files: default their rate;\n"
+            "                         0: as fast as they decode)\n"
+            "  --emulate              emulate filming a screen (barrel 0.08, 1 sample per pixel: aliasing,\n"
+            "                         vignetting 0.3, gradient 0.15 at 30 degrees, noise 0.05); without it\n"
+            "                         a plain area-averaging resize\n"
+            "  --barrel K, --samples S, --vignetting V, --gradient G, --angle DEG, --noise SIGMA\n"
+            "                         set one effect (see docs/camera.md; 0 turns it off)\n"
+            "  --seed N               seed of the emulated sensor noise (default 1)\n"
+            "  --settle MS            pair only frames taken at least MS after a signal (default 1; a real\n"
+            "                         screen and camera: the display's delay plus the exposure)\n"
+            "  --stall S              report the source as stalled after S s without a frame (default 5)\n"
+            "  --stats FILE           write the timing summary to FILE at exit\n"
+            "  --timing FILE          write every paired observation's timing as CSV\n"
+            "  --lcm-url URL          LCM provider (default: $LCM_DEFAULT_URL or LCM's default)\n"
+            "  --status-interval S    seconds between status heartbeats (default 1)\n"
+            "  --help                 this text\n");
+}
+
+static int bad_arg(const char *opt, const char *val, const char *why)
+{
+    fprintf(stderr, PROGRAM ": bad %s '%s': %s (try --help)\n", opt, val ? val : "", why);
+    return 2;
+}
+
+static int parse_size(const char *v, int *w, int *h)
+{
+    long a, b;
+    char buf[64];
+    const char *x = strchr(v, 'x');
+    if (!x || (size_t)(x - v) >= sizeof buf)
+        return -1;
+    memcpy(buf, v, (size_t)(x - v));
+    buf[x - v] = 0;
+    if (dfq_cli_long(buf, 1, 65535, &a) || dfq_cli_long(x + 1, 1, 65535, &b))
+        return -1;
+    *w = (int)a;
+    *h = (int)b;
+    return 0;
+}
+
+static int parse_crop(const char *v, options *o)
+{
+    long n[4];
+    const char *p = v;
+    for (int k = 0; k < 4; k++) {
+        char buf[32];
+        const char *e = strchr(p, ',');
+        size_t len = e ? (size_t)(e - p) : strlen(p);
+        if ((k < 3) != (e != NULL) || len == 0 || len >= sizeof buf)
+            return -1;
+        memcpy(buf, p, len);
+        buf[len] = 0;
+        if (dfq_cli_long(buf, k < 2 ? 0 : 1, 65535, &n[k]))
+            return -1;
+        p = e ? e + 1 : p + len;
+    }
+    o->crop_x = (int)n[0];
+    o->crop_y = (int)n[1];
+    o->crop_w = (int)n[2];
+    o->crop_h = (int)n[3];
+    return 0;
+}
+
+static int parse(int argc, char **argv, options *o)
+{
+    *o = (options){.width = 80, .height = 60, .samples = -1, .seed = 1, .rate = -1, .settle_ms = 1.0, .status_interval = 1.0,
+                   .stall_s = 5.0, .barrel = NAN, .vignetting = NAN, .gradient = NAN, .angle = NAN, .noise = NAN};
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            exit(0);
+        } else if (!strcmp(a, "--emulate")) {
+            o->emulate = 1;
+            continue;
+        }
+        if (strncmp(a, "--", 2) != 0)
+            return bad_arg("argument", a, "unexpected");
+        if (!v)
+            return bad_arg(a, "", "unknown option or missing value");
+        i++;
+        int bad = 0;
+        if (!strcmp(a, "--source"))
+            o->source = v;
+        else if (!strcmp(a, "--lcm-url"))
+            o->url = v;
+        else if (!strcmp(a, "--stats"))
+            o->stats = v;
+        else if (!strcmp(a, "--timing"))
+            o->timing = v;
+        else if (!strcmp(a, "--backend"))
+            bad = dfq_capture_parse_backend(v, &o->backend);
+        else if (!strcmp(a, "--request-size"))
+            bad = parse_size(v, &o->req.width, &o->req.height);
+        else if (!strcmp(a, "--request-fps"))
+            bad = dfq_cli_double(v, 0.1, 10000, &o->req.fps);
+        else if (!strcmp(a, "--request-fourcc")) {
+            bad = strlen(v) != 4;
+            if (!bad)
+                memcpy(o->req.fourcc, v, 5);
+        } else if (!strcmp(a, "--crop"))
+            bad = parse_crop(v, o);
+        else if (!strcmp(a, "--width"))
+            bad = dfq_cli_long(v, 1, DFQ_OBSERVATION_T_MAX_SIDE, &o->width);
+        else if (!strcmp(a, "--height"))
+            bad = dfq_cli_long(v, 1, DFQ_OBSERVATION_T_MAX_SIDE, &o->height);
+        else if (!strcmp(a, "--mode")) {
+            if (!strcmp(v, "screen"))
+                o->mode = MODE_SCREEN;
+            else if (!strcmp(v, "stream"))
+                o->mode = MODE_STREAM;
+            else
+                bad = 1;
+        } else if (!strcmp(a, "--rate"))
+            bad = dfq_cli_double(v, 0, 10000, &o->rate);
+        else if (!strcmp(a, "--barrel"))
+            bad = dfq_cli_double(v, 0, 1, &o->barrel);
+        else if (!strcmp(a, "--samples"))
+            bad = dfq_cli_long(v, 1, DFQ_OPTICS_MAX_SAMPLES, &o->samples);
+        else if (!strcmp(a, "--vignetting"))
+            bad = dfq_cli_double(v, 0, 1, &o->vignetting);
+        else if (!strcmp(a, "--gradient"))
+            bad = dfq_cli_double(v, 0, 1, &o->gradient);
+        else if (!strcmp(a, "--angle"))
+            bad = dfq_cli_double(v, -360, 360, &o->angle);
+        else if (!strcmp(a, "--noise"))
+            bad = dfq_cli_double(v, 0, 1, &o->noise);
+        else if (!strcmp(a, "--seed"))
+            bad = dfq_cli_long(v, 0, 2147483647L, &o->seed);
+        else if (!strcmp(a, "--settle"))
+            bad = dfq_cli_double(v, 0, 10000, &o->settle_ms);
+        else if (!strcmp(a, "--stall"))
+            bad = dfq_cli_double(v, 0.1, 3600, &o->stall_s);
+        else if (!strcmp(a, "--status-interval"))
+            bad = dfq_cli_double(v, 0.001, 3600, &o->status_interval);
+        else
+            return bad_arg("option", a, "unknown");
+        if (bad)
+            return dfq_cli_bad(PROGRAM, a, v);
+    }
+    if (!o->source) {
+        fprintf(stderr, PROGRAM ": --source SRC is required (try --help)\n");
+        return 2;
+    }
+    return 0;
+}
+
+/* ---- the capture thread ----------------------------------------------------------------- */
+
+static void sleep_us(int64_t us)
+{
+    struct timespec ts = {(time_t)(us / 1000000), (long)(us % 1000000) * 1000};
+    while (nanosleep(&ts, &ts) != 0 && errno == EINTR)
+        ;
+}
+
+static void wake_main(camera *c)
+{
+    char b = 1;
+    ssize_t r = write(c->wake[1], &b, 1); /* non-blocking: a full pipe already wakes it */
+    (void)r;
+}
+
+static void note_source(camera *c, const dfq_capture *cap)
+{
+    snprintf(c->src_backend, sizeof c->src_backend, "%s", dfq_capture_backend_name(cap));
+    c->src_fps = dfq_capture_fps(cap);
+}
+
+static void *capture_main(void *user)
+{
+    camera *c = user;
+    const options *o = &c->o;
+    int64_t backoff = REOPEN_FIRST_US, next_frame_us = 0;
+    /* Capture times: a frame's own stamp s (ms, on the source's clock) maps to the monotonic
+     * clock as s + offset, offset = the least (delivery time - s) seen since the source was
+     * opened: the source's clock origin plus the pipeline's quickest delivery. So a frame
+     * delivered late (a busy machine, a descheduled thread) keeps the time it was taken.
+     * Without stamps the delivery time is the capture time. */
+    int64_t offset = 0, last_stamp = INT64_MIN;
+    long since_open = 0;
+    while (!dfq_daemon_stop_requested()) {
+        if (!c->cap) {
+            char err[256];
+            dfq_capture *cap = NULL;
+            if (dfq_capture_open(&cap, o->source, o->backend, &o->req, err, sizeof err) == 0) {
+                pthread_mutex_lock(&c->mu);
+                c->cap = cap;
+                c->src_state = SRC_OPEN;
+                c->src_reopened++;
+                c->src_last_frame_us = dfq_daemon_monotonic_us();
+                note_source(c, cap);
+                c->status_due = 1;
+                pthread_mutex_unlock(&c->mu);
+                fprintf(stderr, PROGRAM ": source re-opened (%s)\n", c->src_backend);
+                backoff = REOPEN_FIRST_US;
+                since_open = 0;
+                wake_main(c);
+            } else {
+                pthread_mutex_lock(&c->mu);
+                snprintf(c->src_error, sizeof c->src_error, "%s", err);
+                pthread_mutex_unlock(&c->mu);
+                for (int64_t t = 0; t < backoff && !dfq_daemon_stop_requested(); t += 50000)
+                    sleep_us(50000);
+                backoff = backoff * 2 > REOPEN_MAX_US ? REOPEN_MAX_US : backoff * 2;
+                continue;
+            }
+        }
+        const uint8_t *px;
+        int w, h;
+        size_t stride;
+        double stamp_ms;
+        if (!dfq_capture_read(c->cap, &px, &w, &h, &stride, &stamp_ms)) {
+            pthread_mutex_lock(&c->mu);
+            dfq_capture *dead = c->cap;
+            c->cap = NULL;
+            c->src_state = SRC_LOST;
+            c->src_lost++;
+            snprintf(c->src_error, sizeof c->src_error, "the source stopped (end of stream or read error)");
+            c->status_due = 1;
+            pthread_mutex_unlock(&c->mu);
+            dfq_capture_close(dead);
+            fprintf(stderr, PROGRAM ": the source stopped (%" PRId64 " time%s); re-opening it\n", c->src_lost,
+                    c->src_lost == 1 ? "" : "s");
+            wake_main(c);
+            for (int64_t t = 0; t < backoff && !dfq_daemon_stop_requested(); t += 50000)
+                sleep_us(50000);
+            continue;
+        }
+        int64_t t = dfq_daemon_monotonic_us(), ut = dfq_daemon_utime_now();
+        /* a file plays at its frame rate (or --rate): a camera's pace */
+        if (dfq_capture_is_file(c->cap)) {
+            double fps = o->rate >= 0 ? o->rate : (dfq_capture_fps(c->cap) > 0 ? dfq_capture_fps(c->cap) : 25.0);
+            if (fps > 0) {
+                int64_t period = (int64_t)(1e6 / fps);
+                if (next_frame_us > t) {
+                    sleep_us(next_frame_us - t);
+                    int64_t now = dfq_daemon_monotonic_us();
+                    ut += now - t;
+                    t = now;
+                }
+                /* keep the schedule unless more than a period late */
+                next_frame_us = next_frame_us && t - next_frame_us < period ? next_frame_us + period : t + period;
+            }
+        }
+        int64_t cap_t = t;
+        int stamped = isfinite(stamp_ms) && !dfq_capture_is_file(c->cap);
+        if (stamped) {
+            int64_t st = (int64_t)(stamp_ms * 1000.0);
+            if (since_open == 0 || st <= last_stamp) /* a new pipeline, or its clock went back */
+                offset = t - st, since_open = 0;
+            else if (t - st < offset)
+                offset = t - st;
+            last_stamp = st;
+            cap_t = st + offset;
+        }
+        since_open++;
+        pthread_mutex_lock(&c->mu);
+        slot *s = &c->ring[c->produced % RING];
+        size_t need = (size_t)w * (size_t)h;
+        if (s->cap < need) {
+            uint8_t *p = realloc(s->px, need);
+            if (!p) {
+                pthread_mutex_unlock(&c->mu);
+                continue;
+            }
+            s->px = p;
+            s->cap = need;
+        }
+        for (int r = 0; r < h; r++)
+            memcpy(s->px + (size_t)r * (size_t)w, px + (size_t)r * stride, (size_t)w);
+        s->w = w;
+        s->h = h;
+        s->t_us = cap_t;
+        s->utime = ut - (t - cap_t);
+        s->reliable = !stamped || since_open > 5; /* the offset needs a few frames to settle */
+        c->produced++;
+        c->src_w = w;
+        c->src_h = h;
+        c->src_last_frame_us = t;
+        pthread_mutex_unlock(&c->mu);
+        wake_main(c);
+    }
+    pthread_mutex_lock(&c->mu);
+    c->thread_done = 1;
+    pthread_cond_signal(&c->done_cv);
+    pthread_mutex_unlock(&c->mu);
+    return NULL;
+}
+
+/* ---- statistics --------------------------------------------------------------------------- */
+
+static int cmp_i64(const void *a, const void *b)
+{
+    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* Median and 99th percentile (nearest rank) of a field over the records with busy == want
+ * (want -2: all); returns the count. */
+static size_t percentiles(const camera *c, size_t field, int want, double *median_ms, double *p99_ms,
+                          double *mean_ms)
+{
+    int64_t *v = malloc((c->nrec ? c->nrec : 1) * sizeof *v);
+    size_t n = 0;
+    double sum = 0;
+    if (!v)
+        return 0;
+    for (size_t i = 0; i < c->nrec; i++) {
+        const record *r = &c->rec[i];
+        int64_t x = field == 0 ? r->pair_us : field == 1 ? r->latency_us : r->cycle_us;
+        if (x < 0 || (want != -2 && r->busy != want))
+            continue;
+        v[n++] = x;
+        sum += (double)x;
+    }
+    if (n) {
+        qsort(v, n, sizeof *v, cmp_i64);
+        *median_ms = v[(n - 1) / 2] / 1000.0;
+        size_t k = (size_t)ceil(0.99 * (double)n);
+        *p99_ms = v[(k ? k : 1) - 1] / 1000.0;
+        *mean_ms = sum / (double)n / 1000.0;
+    } else {
+        *median_ms = *p99_ms = *mean_ms = NAN;
+    }
+    free(v);
+    return n;
+}
+
+/* The summary lines (also the stats file). */
+static void write_stats(const camera *c, FILE *f)
+{
+    static const char *names[3] = {"pairing (drawn signal -> frame)", "frame-to-action (capture -> action published)",
+                                   "cycle (capture -> next step's capture)"};
+    static const struct {
+        int want;
+        const char *label;
+    } parts[3] = {{-2, "all"}, {1, "trainer training"}, {0, "trainer idle"}};
+    fprintf(f, "frames %" PRId64 ", observations %" PRId64 ", skipped frames %" PRId64 ", superseded signals %" PRId64
+               ", source stopped %" PRId64 " times\n",
+            c->frames, c->ctr.published, c->skipped, c->superseded, c->src_lost);
+    for (size_t field = 0; field < 3; field++)
+        for (int k = 0; k < 3; k++) {
+            double med, p99, mean;
+            size_t n = percentiles(c, field, parts[k].want, &med, &p99, &mean);
+            if (!n)
+                continue;
+            fprintf(f, "%s, %s: n %zu, median %.2f ms, p99 %.2f ms, mean %.2f ms", names[field], parts[k].label, n,
+                    med, p99, mean);
+            if (field == 2)
+                fprintf(f, " -> %.1f images/s end to end", 1000.0 / mean);
+            fputc('\n', f);
+        }
+}
+
+/* Every paired observation's timing as CSV; empty fields were not measured. */
+static int write_timing(const camera *c, const char *path)
+{
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return -1;
+    fprintf(f, "capture_utime,episode,step,pair_us,latency_us,cycle_us,trainer_busy\n");
+    for (size_t i = 0; i < c->nrec; i++) {
+        const record *r = &c->rec[i];
+        fprintf(f, "%" PRId64 ",%" PRId64 ",%d,%" PRId64 ",", r->utime, r->episode, r->step, r->pair_us);
+        if (r->latency_us >= 0)
+            fprintf(f, "%" PRId64, r->latency_us);
+        fputc(',', f);
+        if (r->cycle_us >= 0)
+            fprintf(f, "%" PRId64, r->cycle_us);
+        fprintf(f, ",%d\n", r->busy);
+    }
+    return fclose(f) == 0 ? 0 : -1;
+}
+
+static void add_record(camera *c, const record *r)
+{
+    if (c->nrec == c->caprec) {
+        size_t cap = c->caprec ? 2 * c->caprec : 4096;
+        record *p = realloc(c->rec, cap * sizeof *p);
+        if (!p)
+            return; /* statistics are best effort */
+        c->rec = p;
+        c->caprec = cap;
+    }
+    c->rec[c->nrec++] = *r;
+}
+
+/* ---- the main thread ---------------------------------------------------------------------- */
+
+static void publish_status(camera *c, int64_t request_id)
+{
+    pthread_mutex_lock(&c->mu);
+    int state = c->src_state, w = c->src_w, h = c->src_h;
+    double fps = c->src_fps;
+    int64_t lost = c->src_lost;
+    char err[256], backend[32];
+    snprintf(err, sizeof err, "%s", c->src_error);
+    snprintf(backend, sizeof backend, "%s", c->src_backend);
+    pthread_mutex_unlock(&c->mu);
+    double med = NAN, p99 = NAN, mean = NAN, cmed = NAN, cp99 = NAN, cmean = NAN;
+    if (c->nrec) {
+        percentiles(c, 1, -2, &med, &p99, &mean);
+        percentiles(c, 2, -2, &cmed, &cp99, &cmean);
+    }
+    if (state == SRC_LOST)
+        snprintf(c->detail, sizeof c->detail, "source lost (%" PRId64 " times): %s; re-opening", lost, err);
+    else if (c->stalled)
+        snprintf(c->detail, sizeof c->detail, "source stalled: no frame for %.1f s", c->o.stall_s);
+    else
+        snprintf(c->detail, sizeof c->detail,
+                 "%s %dx%d%s%.1f fps, %s mode; %" PRId64 " frames, %zu paired; frame-to-action median %.1f ms p99 %.1f "
+                 "ms; %.1f images/s; source stopped %" PRId64 " times",
+                 backend, w, h, fps > 0 ? " at " : "", fps > 0 ? fps : 0.0,
+                 c->o.mode == MODE_SCREEN ? "screen" : "stream", c->frames, c->nrec, med, p99,
+                 cmean > 0 ? 1000.0 / cmean : 0.0, lost);
+    dfq_status_t st;
+    dfq_daemon_fill_status(&c->ctr, NAME, c->detail, c->have_last ? c->last_episode : 0,
+                           c->have_last ? c->last_step : 0, &st);
+    st.request_id = request_id;
+    if (dfq_status_t_publish(c->lcm, DFQ_CHANNEL_STATUS, &st) == 0)
+        c->ctr.published++;
+}
+
+/* (Re)creates the optics for a w x h input (the crop, or the whole frame). */
+static int ensure_optics(camera *c, int w, int h)
+{
+    if (c->optics && c->optics_w == w && c->optics_h == h)
+        return 0;
+    dfq_optics_destroy(c->optics);
+    c->optics = NULL;
+    const options *o = &c->o;
+    dfq_optics_config cfg;
+    if (o->emulate)
+        dfq_optics_config_emulate(&cfg, w, h, (int)o->width, (int)o->height);
+    else
+        dfq_optics_config_plain(&cfg, w, h, (int)o->width, (int)o->height);
+    if (!isnan(o->barrel))
+        cfg.barrel = o->barrel;
+    if (o->samples > 0)
+        cfg.samples = (int)o->samples;
+    if (!isnan(o->vignetting))
+        cfg.vignetting = o->vignetting;
+    if (!isnan(o->gradient))
+        cfg.gradient = o->gradient;
+    if (!isnan(o->angle))
+        cfg.angle = o->angle;
+    if (!isnan(o->noise))
+        cfg.noise_sigma = o->noise;
+    int rc = dfq_optics_create(&c->optics, &cfg);
+    if (rc)
+        return rc;
+    c->optics_w = w;
+    c->optics_h = h;
+    return 0;
+}
+
+/* Crops and scales a frame into c->out. Returns 0, or -1 if the frame is smaller than the crop. */
+static int form_image(camera *c, const slot *s)
+{
+    const options *o = &c->o;
+    int x = 0, y = 0, w = s->w, h = s->h;
+    if (o->crop_w > 0) {
+        if (o->crop_x + o->crop_w > s->w || o->crop_y + o->crop_h > s->h)
+            return -1;
+        x = o->crop_x;
+        y = o->crop_y;
+        w = o->crop_w;
+        h = o->crop_h;
+    }
+    if (ensure_optics(c, w, h))
+        return -1;
+    return dfq_optics_apply(c->optics, s->px + (size_t)y * (size_t)s->w + (size_t)x, (size_t)s->w, &c->noise_rng,
+                            c->out) ? -1 : 0;
+}
+
+static void publish_observation(camera *c, const slot *s, const dfq_drawn_t *sig)
+{
+    dfq_observation_t obs;
+    memset(&obs, 0, sizeof obs);
+    obs.utime = s->utime;
+    if (sig) {
+        obs.episode = sig->episode;
+        obs.step = sig->step;
+        obs.last_action = sig->last_action;
+        obs.reward = sig->reward;
+        obs.terminal = sig->terminal;
+        obs.timeout = sig->timeout;
+        obs.has_true_state = sig->has_true_state;
+        obs.true_x = sig->true_x;
+        obs.true_y = sig->true_y;
+    } else {
+        obs.episode = c->frames;
+        obs.last_action = -1;
+    }
+    obs.width = (int32_t)c->o.width;
+    obs.height = (int32_t)c->o.height;
+    obs.num_pixels = obs.width * obs.height;
+    obs.pixels = c->out;
+    obs.noise_sigma = dfq_optics_config_of(c->optics)->noise_sigma;
+    obs.pixels_per_metre = 0; /* a camera's scale is not known */
+    if (dfq_observation_t_publish(c->lcm, DFQ_CHANNEL_OBSERVATION, &obs) != 0) {
+        fprintf(stderr, PROGRAM ": publishing an observation failed\n");
+        return;
+    }
+    c->ctr.published++;
+    if (!sig)
+        return;
+    record r = {s->utime, sig->episode, sig->step, s->t_us - c->sig_us, -1, -1, c->trainer_busy};
+    if (c->have_last && c->last_episode == sig->episode && sig->step == c->last_step + 1)
+        r.cycle_us = s->t_us - c->last_t_us;
+    c->have_last = 1;
+    c->last_episode = sig->episode;
+    c->last_step = sig->step;
+    c->last_utime = s->utime;
+    c->last_t_us = s->t_us;
+    add_record(c, &r);
+    c->last_record = c->nrec - 1;
+}
+
+/* New frames from the capture thread, oldest first. */
+static void take_frames(camera *c)
+{
+    char drain[64];
+    while (read(c->wake[0], drain, sizeof drain) > 0)
+        ;
+    for (;;) {
+        pthread_mutex_lock(&c->mu);
+        if (c->consumed == c->produced) {
+            pthread_mutex_unlock(&c->mu);
+            return;
+        }
+        if (c->produced - c->consumed > RING) { /* fell behind: the oldest were overwritten */
+            c->skipped += (int64_t)(c->produced - c->consumed - RING);
+            c->consumed = c->produced - RING;
+        }
+        slot s = c->ring[c->consumed % RING];
+        /* the slot's pixels are copied out under the lock: the thread may overwrite it next */
+        size_t n = (size_t)s.w * (size_t)s.h;
+        uint8_t *copy = c->crop_buf ? realloc(c->crop_buf, n) : malloc(n);
+        if (copy) {
+            memcpy(copy, s.px, n);
+            c->crop_buf = copy;
+        }
+        c->consumed++;
+        pthread_mutex_unlock(&c->mu);
+        if (!copy)
+            continue;
+        s.px = copy;
+        c->frames++;
+        c->stalled = 0;
+        int want = 0;
+        if (c->o.mode == MODE_SCREEN)
+            want = c->pending && s.reliable && s.t_us >= c->sig_us + (int64_t)(c->o.settle_ms * 1000.0);
+        else if (c->o.rate > 0)
+            want = s.t_us - c->last_stream_us >= (int64_t)(0.75e6 / c->o.rate); /* a quarter period of jitter */
+        else
+            want = 1;
+        if (!want)
+            continue;
+        if (form_image(c, &s)) {
+            c->bad_frames++;
+            dfq_daemon_log_drop(NAME, c->bad_frames, "a %dx%d frame does not hold the crop %d,%d,%d,%d; skipped", s.w,
+                                s.h, c->o.crop_x, c->o.crop_y, c->o.crop_w, c->o.crop_h);
+            continue;
+        }
+        if (c->o.mode == MODE_SCREEN) {
+            c->pending = 0;
+            publish_observation(c, &s, &c->sig);
+        } else {
+            c->last_stream_us = s.t_us;
+            publish_observation(c, &s, NULL);
+        }
+    }
+}
+
+static int screen_msg(camera *c, const lcm_recv_buf_t *rbuf, const char *channel, size_t max, int64_t hash)
+{
+    dfq_daemon_screen v = dfq_daemon_screen_message(&c->ctr, rbuf, max, hash);
+    if (v == DFQ_SCREEN_OVERSIZED)
+        dfq_daemon_log_drop(NAME, c->ctr.dropped_oversized, "dropped an oversized message on %s (%u bytes)", channel,
+                            (unsigned)rbuf->data_size);
+    else if (v == DFQ_SCREEN_UNKNOWN)
+        dfq_daemon_log_drop(NAME, c->ctr.unknown, "dropped a message of an unknown type on %s (%u bytes)", channel,
+                            (unsigned)rbuf->data_size);
+    return v == DFQ_SCREEN_OK;
+}
+
+static void malformed(camera *c, const char *channel, const char *why)
+{
+    c->ctr.dropped_malformed++;
+    dfq_daemon_log_drop(NAME, c->ctr.dropped_malformed, "dropped a malformed message on %s: %s", channel, why);
+}
+
+static void on_drawn(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    camera *c = user;
+    int64_t now = dfq_daemon_monotonic_us();
+    if (!screen_msg(c, rbuf, channel, MAX_DRAWN_BYTES, __dfq_drawn_t_get_hash()))
+        return;
+    dfq_drawn_t m;
+    if (dfq_drawn_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        malformed(c, channel, "cannot decode");
+        return;
+    }
+    /* decoded with nothing to clean up: the type has no arrays or strings */
+    if (m.episode < 0 || m.step < 0 || m.last_action < -1 || m.last_action > 3 || !isfinite(m.reward) ||
+        (m.terminal && m.timeout)) {
+        malformed(c, channel, "impossible fields");
+        return;
+    }
+    if (c->o.mode != MODE_SCREEN)
+        return;
+    if (c->pending) {
+        c->superseded++; /* the screen moved on before a frame came: that state is gone */
+        c->ctr.dropped_out_of_sequence++;
+        dfq_daemon_log_drop(NAME, c->ctr.dropped_out_of_sequence,
+                            "a drawn signal (episode %" PRId64 " step %d) was superseded before a frame came",
+                            c->sig.episode, c->sig.step);
+    }
+    c->sig = m;
+    c->sig_us = now;
+    c->pending = 1;
+}
+
+static void on_action(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    camera *c = user;
+    int64_t now = dfq_daemon_utime_now();
+    if (!screen_msg(c, rbuf, channel, MAX_ACTION_BYTES, __dfq_action_t_get_hash()))
+        return;
+    dfq_action_t m;
+    if (dfq_action_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        malformed(c, channel, "cannot decode");
+        return;
+    }
+    if (!c->have_last || m.episode != c->last_episode || m.step != c->last_step || c->last_record >= c->nrec ||
+        c->rec[c->last_record].latency_us >= 0)
+        return; /* not an answer to the last observation, or a repeat */
+    int64_t t = m.utime > 0 && m.utime - c->last_utime >= 0 && m.utime - c->last_utime < 60000000 ? m.utime : now;
+    c->rec[c->last_record].latency_us = t - c->last_utime;
+}
+
+/* The trainer's heartbeat says whether it is training ("..., training, ..." in its detail). */
+static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    camera *c = user;
+    if (rbuf->data_size > MAX_STATUS_BYTES || rbuf->data_size < 8)
+        return;
+    dfq_status_t m;
+    memset(&m, 0, sizeof m);
+    if (dfq_status_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        free(m.daemon);
+        free(m.detail);
+        return;
+    }
+    if (m.daemon && !strcmp(m.daemon, "trainer") && m.detail)
+        c->trainer_busy = strstr(m.detail, "training") != NULL;
+    dfq_status_t_decode_cleanup(&m);
+}
+
+static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    camera *c = user;
+    if (!screen_msg(c, rbuf, channel, MAX_STATUS_REQUEST_BYTES, __dfq_status_request_t_get_hash()))
+        return;
+    dfq_status_request_t m;
+    memset(&m, 0, sizeof m);
+    if (dfq_status_request_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        free(m.daemon); /* the generated decoder leaks the string when a later field is cut off */
+        malformed(c, channel, "cannot decode");
+        return;
+    }
+    int mine = !m.daemon || m.daemon[0] == 0 || strcmp(m.daemon, NAME) == 0;
+    int64_t id = m.request_id;
+    dfq_status_request_t_decode_cleanup(&m);
+    if (mine)
+        publish_status(c, id);
+}
+
+static int run(camera *c)
+{
+    int lfd = lcm_get_fileno(c->lcm);
+    while (!dfq_daemon_stop_requested()) {
+        int64_t now = dfq_daemon_monotonic_us();
+        pthread_mutex_lock(&c->mu);
+        int due = c->status_due;
+        c->status_due = 0;
+        int64_t last = c->src_last_frame_us;
+        int open = c->src_state == SRC_OPEN;
+        pthread_mutex_unlock(&c->mu);
+        if (open && !c->stalled && now - last > (int64_t)(c->o.stall_s * 1e6)) {
+            c->stalled = 1;
+            fprintf(stderr, PROGRAM ": no frame from the source for %.1f s\n", c->o.stall_s);
+            due = 1;
+        }
+        if (due || now >= c->next_status_us) {
+            publish_status(c, 0);
+            c->next_status_us = now + c->status_interval_us;
+        }
+        int64_t wait = (c->next_status_us - now) / 1000;
+        struct pollfd p[2] = {{lfd, POLLIN, 0}, {c->wake[0], POLLIN, 0}};
+        int r = poll(p, 2, (int)(wait < 1 ? 1 : wait > 100 ? 100 : wait));
+        if (r < 0 && errno != EINTR)
+            return DFQ_ERR_LCM;
+        if (r > 0 && (p[1].revents & POLLIN))
+            take_frames(c);
+        if (r > 0 && (p[0].revents & POLLIN) && lcm_handle(c->lcm) != 0)
+            return DFQ_ERR_LCM;
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    camera c;
+    memset(&c, 0, sizeof c);
+    int rc = parse(argc, argv, &c.o);
+    if (rc)
+        return rc;
+    dfq_capture_quiet();
+    char err[256];
+    if (dfq_capture_open(&c.cap, c.o.source, c.o.backend, &c.o.req, err, sizeof err) != 0) {
+        fprintf(stderr, PROGRAM ": cannot open the source '%s': %s\n", c.o.source, err);
+        return 1;
+    }
+    note_source(&c, c.cap);
+    c.out = malloc((size_t)c.o.width * (size_t)c.o.height);
+    c.lcm = lcm_create(c.o.url);
+    if (!c.out || !c.lcm) {
+        fprintf(stderr, PROGRAM ": %s\n", c.out ? "cannot create the LCM instance (check --lcm-url)" : "out of memory");
+        dfq_capture_close(c.cap);
+        free(c.out);
+        return 1;
+    }
+    if (dfq_daemon_install_signals() != 0 || pipe(c.wake) != 0) {
+        fprintf(stderr, PROGRAM ": cannot install signal handlers or make a pipe\n");
+        return 1;
+    }
+    fcntl(c.wake[0], F_SETFL, O_NONBLOCK);
+    fcntl(c.wake[1], F_SETFL, O_NONBLOCK);
+    dfq_rng base;
+    dfq_rng_seed(&base, (uint64_t)c.o.seed);
+    c.noise_rng = dfq_rng_split(&base, 2);
+    dfq_daemon_counters_init(&c.ctr);
+    c.status_interval_us = (int64_t)(c.o.status_interval * 1e6);
+    c.trainer_busy = -1;
+    c.src_last_frame_us = dfq_daemon_monotonic_us();
+    pthread_mutex_init(&c.mu, NULL);
+    pthread_cond_init(&c.done_cv, NULL);
+
+    lcm_subscription_t *subs[4] = {
+        lcm_subscribe(c.lcm, DFQ_CHANNEL_DRAWN, on_drawn, &c),
+        lcm_subscribe(c.lcm, DFQ_CHANNEL_ACTION, on_action, &c),
+        lcm_subscribe(c.lcm, DFQ_CHANNEL_STATUS, on_status, &c),
+        lcm_subscribe(c.lcm, DFQ_CHANNEL_STATUS_REQUEST, on_status_request, &c),
+    };
+    if (!subs[0] || !subs[1] || !subs[2] || !subs[3]) {
+        fprintf(stderr, PROGRAM ": cannot subscribe\n");
+        rc = DFQ_ERR_LCM;
+    } else if (pthread_create(&c.thread, NULL, capture_main, &c) != 0) {
+        fprintf(stderr, PROGRAM ": cannot start the capture thread\n");
+        rc = DFQ_ERR_THREAD;
+    } else {
+        c.thread_started = 1;
+        fprintf(stderr, PROGRAM ": %s from '%s' (%s%s%.1f fps) -> %ldx%ld observations, %s\n",
+                c.o.mode == MODE_SCREEN ? "pairing frames with drawn signals" : "streaming frames", c.o.source,
+                c.src_backend, c.src_fps > 0 ? ", " : ", rate unknown ", c.src_fps, c.o.width, c.o.height,
+                c.o.emulate ? "emulating a camera filming a screen" : "plain resize");
+        rc = run(&c);
+    }
+    dfq_daemon_request_stop();
+    int joined = 0;
+    if (c.thread_started) {
+        /* the thread may sit in a read of a source that stalled: wait at most 3 s for it */
+        struct timespec dl;
+        clock_gettime(CLOCK_REALTIME, &dl);
+        dl.tv_sec += 3;
+        pthread_mutex_lock(&c.mu);
+        while (!c.thread_done)
+            if (pthread_cond_timedwait(&c.done_cv, &c.mu, &dl) != 0)
+                break;
+        joined = c.thread_done;
+        pthread_mutex_unlock(&c.mu);
+        if (joined)
+            pthread_join(c.thread, NULL);
+        else
+            fprintf(stderr, PROGRAM ": the capture thread did not stop (a stalled source); leaving it\n");
+    }
+    for (int k = 0; k < 4; k++)
+        if (subs[k])
+            lcm_unsubscribe(c.lcm, subs[k]);
+    fprintf(stderr, PROGRAM ": stopping: %" PRId64 " received, %" PRId64 " published, dropped %" PRId64 " malformed, %" PRId64
+                    " oversized, %" PRId64 " superseded, %" PRId64 " unknown\n",
+            c.ctr.received, c.ctr.published, c.ctr.dropped_malformed, c.ctr.dropped_oversized, c.superseded,
+            c.ctr.unknown);
+    write_stats(&c, stderr);
+    if (c.o.stats) {
+        FILE *f = fopen(c.o.stats, "w");
+        if (f) {
+            write_stats(&c, f);
+            fclose(f);
+        } else {
+            fprintf(stderr, PROGRAM ": cannot write %s\n", c.o.stats);
+        }
+    }
+    if (c.o.timing && write_timing(&c, c.o.timing) != 0)
+        fprintf(stderr, PROGRAM ": cannot write %s\n", c.o.timing);
+    lcm_destroy(c.lcm);
+    if (joined || !c.thread_started) {
+        dfq_capture_close(c.cap);
+        for (int k = 0; k < RING; k++)
+            free(c.ring[k].px);
+    }
+    dfq_optics_destroy(c.optics);
+    free(c.out);
+    free(c.crop_buf);
+    free(c.rec);
+    if (rc) {
+        fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
+        return 1;
+    }
+    return 0;
+}

@@ -1,0 +1,175 @@
+/* camera_client.c: child processes and the LCM test client of the camera tests (camera_client.h). */
+#include "camera_client.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "dfq_channels.h"
+#include "lcmtypes/dfq_action_t.h"
+#include "lcmtypes/dfq_episode_control_t.h"
+#include "lcmtypes/dfq_observation_t.h"
+#include "lcmtypes/dfq_status_t.h"
+
+int64_t cc_mono_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+pid_t cc_spawn(char *const argv[], const char *err_path)
+{
+    pid_t pid = fork();
+    if (pid == 0) {
+        prctl(PR_SET_PDEATHSIG, SIGTERM); /* never outlive a failed test */
+        if (err_path) {
+            int fd = open(err_path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            if (fd >= 0) {
+                dup2(fd, 2);
+                close(fd);
+            }
+        }
+        execv(argv[0], argv);
+        _exit(127);
+    }
+    return pid;
+}
+
+int cc_wait_exit(pid_t pid, int timeout_ms)
+{
+    int64_t end = cc_mono_us() + (int64_t)timeout_ms * 1000;
+    int st;
+    while (cc_mono_us() < end) {
+        pid_t r = waitpid(pid, &st, WNOHANG);
+        if (r == pid)
+            return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
+        struct timespec ts = {0, 10000000};
+        nanosleep(&ts, NULL);
+    }
+    kill(pid, SIGKILL);
+    waitpid(pid, &st, 0);
+    return -1;
+}
+
+int cc_stop(pid_t pid, int timeout_ms)
+{
+    kill(pid, SIGTERM);
+    return cc_wait_exit(pid, timeout_ms);
+}
+
+static void on_obs(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    cc_client *c = user;
+    dfq_observation_t m;
+    if (dfq_observation_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0)
+        return;
+    if (c->n_obs < CC_MAX_OBS && m.num_pixels > 0 && m.num_pixels <= CC_MAX_PIXELS) {
+        cc_obs *o = &c->obs[c->n_obs];
+        *o = (cc_obs){m.utime, m.episode, m.step, m.width, m.height, m.last_action, m.reward, m.true_x, m.true_y,
+                      m.noise_sigma, m.terminal, m.timeout, m.has_true_state, malloc((size_t)m.num_pixels)};
+        if (o->pixels)
+            memcpy(o->pixels, m.pixels, (size_t)m.num_pixels);
+        c->obs_recv_us[c->n_obs] = cc_mono_us();
+    }
+    dfq_observation_t_decode_cleanup(&m);
+    c->n_obs++;
+}
+
+static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    cc_client *c = user;
+    dfq_status_t m;
+    if (dfq_status_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0)
+        return;
+    if (m.daemon && strcmp(m.daemon, "camera") == 0) {
+        snprintf(c->detail, sizeof c->detail, "%s", m.detail ? m.detail : "");
+        c->published = m.published;
+        if (strstr(c->detail, "source lost"))
+            c->n_status_lost++;
+        c->n_status++;
+    }
+    dfq_status_t_decode_cleanup(&m);
+}
+
+void cc_connect(cc_client *c)
+{
+    memset(c, 0, sizeof *c);
+    c->lcm = lcm_create(NULL);
+    if (!c->lcm)
+        return;
+    lcm_subscription_t *s = lcm_subscribe(c->lcm, DFQ_CHANNEL_OBSERVATION, on_obs, c);
+    lcm_subscription_set_queue_capacity(s, 1000);
+    lcm_subscribe(c->lcm, DFQ_CHANNEL_STATUS, on_status, c);
+}
+
+void cc_close(cc_client *c)
+{
+    if (c->lcm)
+        lcm_destroy(c->lcm);
+    for (int k = 0; k < CC_MAX_OBS && k < c->n_obs; k++)
+        free(c->obs[k].pixels);
+    memset(c, 0, sizeof *c);
+}
+
+int cc_wait(cc_client *c, const int *counter, int before, int timeout_ms)
+{
+    int64_t end = cc_mono_us() + (int64_t)timeout_ms * 1000;
+    while (*counter <= before) {
+        int64_t left = end - cc_mono_us();
+        if (left <= 0)
+            return -1;
+        lcm_handle_timeout(c->lcm, (int)(left / 1000) + 1);
+    }
+    return 0;
+}
+
+void cc_drain(cc_client *c, int ms)
+{
+    int64_t end = cc_mono_us() + (int64_t)ms * 1000;
+    while (cc_mono_us() < end)
+        lcm_handle_timeout(c->lcm, 10);
+}
+
+const cc_obs *cc_last(const cc_client *c)
+{
+    int k = c->n_obs < CC_MAX_OBS ? c->n_obs : CC_MAX_OBS;
+    return k ? &c->obs[k - 1] : NULL;
+}
+
+void cc_start_at(cc_client *c, double x, double y)
+{
+    dfq_episode_control_t m = {0, 0, DFQ_EPISODE_CONTROL_T_START_AT, x, y, 0, 0};
+    dfq_episode_control_t_publish(c->lcm, DFQ_CHANNEL_EPISODE_CONTROL, &m);
+}
+
+void cc_act_for(cc_client *c, int64_t episode, int32_t step, int action)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    dfq_action_t a = {(int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000, episode, step, (int8_t)action};
+    dfq_action_t_publish(c->lcm, DFQ_CHANNEL_ACTION, &a);
+}
+
+void cc_act(cc_client *c, int action)
+{
+    const cc_obs *o = cc_last(c);
+    cc_act_for(c, o ? o->episode : 0, o ? o->step : 0, action);
+}
+
+void cc_read_file(const char *path, char *buf, size_t size)
+{
+    buf[0] = 0;
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return;
+    size_t n = fread(buf, 1, size - 1, f);
+    buf[n] = 0;
+    fclose(f);
+}

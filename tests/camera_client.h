@@ -1,0 +1,60 @@
+/* camera_client.h: what the camera tests share: starting daemons as children that die with
+ * the test, and an LCM client that collects observations and the camera's status and plays
+ * the agent (episode starts, actions). */
+#ifndef CAMERA_CLIENT_H
+#define CAMERA_CLIENT_H
+
+#include <stdint.h>
+#include <sys/types.h>
+
+#include <lcm/lcm.h>
+
+#define CC_MAX_OBS 512
+#define CC_MAX_PIXELS (320 * 240)
+
+typedef struct cc_obs {
+    int64_t utime, episode;
+    int32_t step, width, height;
+    int8_t last_action;
+    double reward, true_x, true_y, noise_sigma;
+    int terminal, timeout, has_true_state;
+    uint8_t *pixels; /* width * height, owned */
+} cc_obs;
+
+typedef struct cc_client {
+    lcm_t *lcm;
+    int n_obs;                 /* observations received so far */
+    cc_obs obs[CC_MAX_OBS];    /* the first CC_MAX_OBS of them */
+    int64_t obs_recv_us[CC_MAX_OBS];
+    int n_status;              /* camera status messages */
+    char detail[512];          /* the last camera status detail */
+    int64_t published;         /* ... its published counter */
+    int n_status_lost;         /* camera statuses that reported the source lost */
+} cc_client;
+
+int64_t cc_mono_us(void);
+/* fork + exec argv[0] with argv; the child gets SIGTERM when the test dies. stderr of the
+ * child goes to err_path if not NULL. */
+pid_t cc_spawn(char *const argv[], const char *err_path);
+/* SIGTERM, then waits up to timeout_ms; returns the exit status (or -1 if it had to be killed). */
+int cc_stop(pid_t pid, int timeout_ms);
+/* Waits for the child to exit by itself; the exit status, or -1 after timeout_ms (then killed). */
+int cc_wait_exit(pid_t pid, int timeout_ms);
+
+void cc_connect(cc_client *c);
+void cc_close(cc_client *c);
+/* Handles messages until *counter exceeds `before` or timeout_ms passes: 0 or -1. */
+int cc_wait(cc_client *c, const int *counter, int before, int timeout_ms);
+/* Handles messages for ms milliseconds. */
+void cc_drain(cc_client *c, int ms);
+/* Last observation received. */
+const cc_obs *cc_last(const cc_client *c);
+/* Sends an episode start at (x, y) / an action for the last observation. */
+void cc_start_at(cc_client *c, double x, double y);
+void cc_act(cc_client *c, int action);
+/* Sends an action for (episode, step). */
+void cc_act_for(cc_client *c, int64_t episode, int32_t step, int action);
+/* Reads the whole file (for stderr checks) into buf (NUL-terminated). */
+void cc_read_file(const char *path, char *buf, size_t size);
+
+#endif
