@@ -49,6 +49,15 @@ else()
   message(WARNING "OpenCV not found (tools/install-deps installs it): dfq-evaluate is not built")
 endif()
 
+# dfq-camera-experiment: the camera experiment (issue 8) in one process: the labyrinth screen's
+# picture through the screen-filming emulation (lib/dfq_screen, lib/dfq_optics).
+add_executable(dfq-camera-experiment dfq_camera_experiment.c)
+target_link_libraries(dfq-camera-experiment PRIVATE dfq_tooling)
+if(TARGET dfq_daemon_common)
+  # dfq-camera-report: pictures and summary of a camera run through the daemons (issue 8).
+  add_executable(dfq-camera-report dfq_camera_report.c)
+  target_link_libraries(dfq-camera-report PRIVATE dfq_daemon_common dfq_tooling)
+endif()
 if(TARGET dfq_capture)
   # dfq-video: observations of an LCM log as a video file, through OpenCV (issue 8).
   enable_language(CXX) # it links dfq_capture

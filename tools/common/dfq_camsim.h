@@ -1,0 +1,58 @@
+/* dfq_camsim.h: the camera experiment's image formation in process, without an X display or a
+ * camera: the labyrinth server's picture (lib/dfq_screen.h) through the screen-filming
+ * emulation (lib/dfq_optics.h), exactly what dfq-screen draws and dfq-camera makes of a
+ * capture of it. With the greedy evaluation of the paper's section VI and the feature-space
+ * picture on such images, for dfq-camera-experiment and the camera run reports. */
+#ifndef DFQ_CAMSIM_H
+#define DFQ_CAMSIM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "dfq_eval.h"
+#include "dfq_optics.h"
+#include "dfq_policy.h"
+#include "dfq_rng.h"
+#include "dfq_screen.h"
+#include "dfq_world.h"
+
+/* The autoencoder of the camera experiment: lange2010's layers scaled to the 80 x 60 grid
+ * (30x30 -> 80x60, 22x22 -> 59x44, 15x15 -> 40x30, 11x11 -> 29x22), the same 9 x 9 receptive
+ * fields between the five outermost layers, the same dense layers from 113 units in. */
+#define DFQ_CAMSIM_TOPOLOGY "80x60,r9:80x60,r9:59x44,r9:40x30,r9:29x22,113,57,29,15,8,2"
+
+typedef struct dfq_camsim dfq_camsim;
+
+/* A simulated camera filming the whole picture of `layout`: the optics' input size must be
+ * the layout's (DFQ_ERR_SIZE otherwise). Both are copied. DFQ_ERR_INVALID, DFQ_ERR_NOMEM. */
+int dfq_camsim_create(dfq_camsim **out, const dfq_screen_layout *layout, const dfq_optics_config *optics);
+void dfq_camsim_destroy(dfq_camsim *c);
+/* Pixels of one observation (out_width * out_height). */
+size_t dfq_camsim_pixels(const dfq_camsim *c);
+const dfq_optics_config *dfq_camsim_optics(const dfq_camsim *c);
+
+/* One observation of s: pixels [out_height][out_width], noise drawn from rng (unused when the
+ * optics have no noise). */
+int dfq_camsim_observe(dfq_camsim *c, dfq_state s, dfq_rng *rng, uint8_t *pixels);
+
+/* The greedy evaluation (dfq_eval_greedy's protocol: the 30 starts, at most 20 steps, no
+ * exploration) on simulated camera images. The policy must take dfq_camsim_pixels inputs. */
+int dfq_camsim_eval_greedy(dfq_camsim *c, dfq_policy *policy, dfq_rng *rng, dfq_eval_result *result);
+
+/* Feature-space picture from observations: codes [n][d] (d >= 2, the first two plotted) of
+ * images whose true states are states [n]; CSV (x,y,z1,z2,cell) and a scatter plot coloured by
+ * the 6 x 6 tiling (either path may be NULL). Points whose state is not finite are skipped. */
+int dfq_camsim_scatter(const float *codes, size_t d, const dfq_state *states, size_t n,
+                       const char *title, const char *csv_path, const char *png_path);
+
+/* The bounding box lo[2], hi[2] of n 2-D codes [n][2] for a value-function picture, each side
+ * at least 1e-3 wide (a collapsed feature space still gets a picture). */
+void dfq_camsim_code_box(const float *codes, size_t n, float *lo, float *hi);
+
+/* The feature space of the policy's encoder on one simulated observation (noise from seed) of
+ * every free agent position of the reference grid (the 775 centres of 0.2 m squares in free
+ * cells, as dfq_report_feature_space). */
+int dfq_camsim_feature_space(dfq_camsim *c, dfq_policy *policy, uint64_t seed, const char *title,
+                             const char *csv_path, const char *png_path);
+
+#endif
