@@ -48,6 +48,7 @@
 #include "dfq_daemon.h"
 #include "dfq_error.h"
 #include "dfq_optics.h"
+#include "dfq_png.h"
 #include "dfq_rng.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_drawn_t.h"
@@ -69,7 +70,7 @@ enum { MODE_SCREEN = 0, MODE_STREAM = 1 };
 enum { SRC_OPEN = 0, SRC_LOST = 1 };
 
 typedef struct options {
-    const char *url, *source, *stats, *timing;
+    const char *url, *source, *stats, *timing, *snapshot;
     dfq_capture_backend backend;
     dfq_capture_request req;
     int mode, emulate, crop_x, crop_y, crop_w, crop_h; /* crop_w 0: the whole frame */
@@ -173,6 +174,8 @@ static void usage(FILE *f)
             "  --stall S              report the source as stalled after S s without a frame (default 5)\n"
             "  --stats FILE           write the timing summary to FILE at exit\n"
             "  --timing FILE          write every paired observation's timing as CSV\n"
+            "  --snapshot PREFIX      write PREFIX-frame.png (a whole frame, the crop outlined in red)\n"
+            "                         and PREFIX-observation.png (what would be published, 4x), then exit\n"
             "  --lcm-url URL          LCM provider (default: $LCM_DEFAULT_URL or LCM's default)\n"
             "  --status-interval S    seconds between status heartbeats (default 1)\n"
             "  --help                 this text\n");
@@ -250,6 +253,8 @@ static int parse(int argc, char **argv, options *o)
             o->stats = v;
         else if (!strcmp(a, "--timing"))
             o->timing = v;
+        else if (!strcmp(a, "--snapshot"))
+            o->snapshot = v;
         else if (!strcmp(a, "--backend"))
             bad = dfq_capture_parse_backend(v, &o->backend);
         else if (!strcmp(a, "--request-size"))
@@ -549,6 +554,77 @@ static void add_record(camera *c, const record *r)
 }
 
 /* ---- the main thread ---------------------------------------------------------------------- */
+
+static int form_image(camera *c, const slot *s);
+
+/* --snapshot: the tenth frame (a camera's exposure settles first) as it comes, with the crop
+ * outlined, and the observation made of it. 0, or 1 with a message. */
+static int snapshot(camera *c)
+{
+    const uint8_t *px = NULL;
+    int w = 0, h = 0;
+    size_t stride = 0;
+    double stamp;
+    for (int k = 0; k < 10; k++)
+        if (!dfq_capture_read(c->cap, &px, &w, &h, &stride, &stamp)) {
+            fprintf(stderr, PROGRAM ": the source gave no frame to take\n");
+            return 1;
+        }
+    slot s = {malloc((size_t)w * (size_t)h), 0, w, h, 0, 0, 1};
+    uint8_t *rgb = malloc((size_t)w * (size_t)h * 3), *big = malloc((size_t)c->o.width * (size_t)c->o.height * 16);
+    if (!s.px || !rgb || !big) {
+        free(s.px);
+        free(rgb);
+        free(big);
+        fprintf(stderr, PROGRAM ": out of memory\n");
+        return 1;
+    }
+    for (int r = 0; r < h; r++)
+        memcpy(s.px + (size_t)r * (size_t)w, px + (size_t)r * stride, (size_t)w);
+    int cx = 0, cy = 0, cw = w, ch = h;
+    if (c->o.crop_w > 0) {
+        cx = c->o.crop_x;
+        cy = c->o.crop_y;
+        cw = c->o.crop_w;
+        ch = c->o.crop_h;
+    }
+    for (int r = 0; r < h; r++)
+        for (int q = 0; q < w; q++) {
+            uint8_t *d = rgb + ((size_t)r * (size_t)w + (size_t)q) * 3;
+            int edge = ((r == cy || r == cy + ch - 1) && q >= cx && q < cx + cw) ||
+                       ((q == cx || q == cx + cw - 1) && r >= cy && r < cy + ch);
+            d[0] = edge ? 255 : s.px[(size_t)r * (size_t)w + (size_t)q];
+            d[1] = d[2] = edge ? 0 : d[0];
+        }
+    char path[4096];
+    int rc = 0;
+    snprintf(path, sizeof path, "%s-frame.png", c->o.snapshot);
+    if (dfq_png_write(path, rgb, w, h, 3)) {
+        fprintf(stderr, PROGRAM ": cannot write %s\n", path);
+        rc = 1;
+    } else {
+        printf("%s: the whole %dx%d frame, the crop %d,%d,%d,%d in red\n", path, w, h, cx, cy, cw, ch);
+    }
+    if (!rc && form_image(c, &s)) {
+        fprintf(stderr, PROGRAM ": the %dx%d frame does not hold the crop\n", w, h);
+        rc = 1;
+    }
+    const int ow = (int)c->o.width, oh = (int)c->o.height;
+    for (int r = 0; !rc && r < 4 * oh; r++)
+        for (int q = 0; q < 4 * ow; q++)
+            big[(size_t)r * (size_t)(4 * ow) + (size_t)q] = c->out[(size_t)(r / 4) * (size_t)ow + (size_t)(q / 4)];
+    snprintf(path, sizeof path, "%s-observation.png", c->o.snapshot);
+    if (!rc && dfq_png_write(path, big, 4 * ow, 4 * oh, 1)) {
+        fprintf(stderr, PROGRAM ": cannot write %s\n", path);
+        rc = 1;
+    } else if (!rc) {
+        printf("%s: the %dx%d observation, enlarged 4 times\n", path, ow, oh);
+    }
+    free(s.px);
+    free(rgb);
+    free(big);
+    return rc;
+}
 
 static void publish_status(camera *c, int64_t request_id)
 {
@@ -888,6 +964,16 @@ int main(int argc, char **argv)
     }
     note_source(&c, c.cap);
     c.out = malloc((size_t)c.o.width * (size_t)c.o.height);
+    if (c.o.snapshot) {
+        dfq_rng sbase;
+        dfq_rng_seed(&sbase, (uint64_t)c.o.seed);
+        c.noise_rng = dfq_rng_split(&sbase, 2);
+        rc = c.out ? snapshot(&c) : 1;
+        dfq_capture_close(c.cap);
+        dfq_optics_destroy(c.optics);
+        free(c.out);
+        return rc;
+    }
     c.lcm = lcm_create(c.o.url);
     if (!c.out || !c.lcm) {
         fprintf(stderr, PROGRAM ": %s\n", c.out ? "cannot create the LCM instance (check --lcm-url)" : "out of memory");
