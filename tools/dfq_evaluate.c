@@ -75,7 +75,7 @@ static void usage(FILE *f)
         "  --head-epochs N        task layers alone before adapting the encoder (default 1000)\n"
         "  --adapt-epochs N       whole net, error back-propagated into the encoder (default 500)\n"
         "  --adapt-delta0 D       RProp initial step while adapting (default 0.001)\n"
-        "  --adapt-delta-max D    RProp largest step while adapting (default 0.001)\n"
+        "  --adapt-delta-max D    RProp largest step while adapting (default 0.01)\n"
         "  --rows LIST            further Table I rows: training-set sizes with an autoencoder\n"
         "                         of their own (default 1550,775,310; 'none' for none; below\n"
         "                         1550 the positions are drawn at random, as in the paper)\n"
@@ -753,7 +753,7 @@ int main(int argc, char **argv)
                  .finetune_epochs = 800, .eval_every = 50, .delta0 = 0.1, .finetune_delta0 = 1e-3,
                  .delta_max = 50, .finetune_delta_max = 1e-3, .variant = DFQ_IRPROP_MINUS,
                  .snapshots = {0, 50, 200, 500, 800}, .n_snapshots = 5, .task_epochs = 3000,
-                 .head_epochs = 1000, .adapt_epochs = 500, .adapt_delta0 = 1e-3, .adapt_delta_max = 1e-3,
+                 .head_epochs = 1000, .adapt_epochs = 500, .adapt_delta0 = 1e-3, .adapt_delta_max = 1e-2,
                  .rows = {1550, 775, 310}, .n_rows = 3, .row_finetune_epochs = -1,
                  .robust_samples = 10, .cloud_samples = 300, .noise_free_epochs = -1};
     int snapshots_given = 0;
