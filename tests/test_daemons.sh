@@ -22,7 +22,7 @@ tmp=$(mktemp -d)
 pids=()
 cleanup() {
   for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
-  rm -rf "$tmp"
+  if [ -n "${DFQ_TEST_KEEP:-}" ]; then echo "kept $tmp"; else rm -rf "$tmp"; fi
 }
 trap cleanup EXIT
 fail() { echo "FAIL: $*"; exit 1; }
@@ -33,6 +33,7 @@ fast=(--first-training 60 --pretrain-epochs 4 --finetune-epochs 8)
 crcs() { awk -F, 'NR > 1 { print $2, $17 }' "$1/updates.csv"; }
 same_models() { # DIR_A DIR_B: identical updates and identical model files
   local a=$1 b=$2 f
+  shopt -s nullglob
   [ "$(crcs "$a" | wc -l)" -gt 0 ] || fail "$a has no updates"
   diff <(crcs "$a") <(crcs "$b") > /dev/null || { diff <(crcs "$a") <(crcs "$b") | head; fail "updates of $b differ from $a"; }
   for f in "$a"/models/autoencoder-gen*.dfq "$a"/models/policy-gen*.dfq; do

@@ -25,6 +25,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
@@ -907,10 +908,11 @@ static void publish_status(agent *a, int64_t request_id)
 {
     static const char *phases[] = {"idle", "starting an episode", "acting", "waiting for the trainer", "done"};
     snprintf(a->detail, sizeof a->detail,
-             "%s%s; %ld episodes, model %" PRId64 " gen %d; %zu unacknowledged, %" PRId64 " published; trainer %s",
+             "%s%s; %ld episodes, model %" PRId64 " gen %d; %zu unacknowledged, %" PRId64 " published, %" PRId64
+             " re-sends; trainer %s; %" PRId64 " world timeouts",
              a->eval_episode && a->phase != PHASE_IDLE ? "evaluating, " : "", phases[a->phase], a->train_done,
              a->cur.id, a->cur.generation, a->qn - a->qhead, a->seq_base ? a->seq_base + a->created - 1 : 0,
-             a->heard ? (a->silent_logged_us ? "silent" : "heard") : "not heard yet");
+             a->resends, a->heard ? (a->silent_logged_us ? "silent" : "heard") : "not heard yet", a->world_timeouts);
     dfq_status_t st;
     dfq_daemon_fill_status(&a->ctr, NAME, a->detail, a->episode, a->step, &st);
     st.request_id = request_id;
@@ -1172,6 +1174,12 @@ int main(int argc, char **argv)
             a.world_timeouts, a.abandoned, a.ctr.received, a.ctr.published, a.ctr.dropped_malformed,
             a.ctr.dropped_oversized, a.ctr.dropped_out_of_sequence, a.ctr.unknown);
     int left_over = a.qhead < a.qn && !dfq_daemon_stop_requested(); /* SIGTERM: a clean exit */
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    fprintf(stderr, PROGRAM ": CPU time %.1f s (user %.1f s, system %.1f s), %.1f s since the start, peak memory %.0f MB\n",
+            (double)ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + (double)ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6,
+            (double)ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6, (double)ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6,
+            total, (double)ru.ru_maxrss / 1024.0);
     for (size_t i = a.qhead; i < a.qn; i++)
         free(a.q[i].raw);
     free(a.q);

@@ -21,6 +21,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -794,7 +795,8 @@ static void *worker_main(void *arg)
             t->has_result = 1;
             break;
         }
-        memcpy(batch, t->queue.v + first, n * sizeof *batch);
+        if (n) /* none after a restart's first update: they are in the loop already */
+            memcpy(batch, t->queue.v + first, n * sizeof *batch);
         t->queue.head = last;
         t->busy = 1;
         pthread_mutex_unlock(&t->mu);
@@ -1330,6 +1332,12 @@ int main(int argc, char **argv)
     int lrc = dfq_translog_close(t.log);
     if (!rc)
         rc = lrc;
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    fprintf(stderr, PROGRAM ": CPU time %.1f s (user %.1f s, system %.1f s), %.1f s since the start, peak memory %.0f MB\n",
+            (double)ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + (double)ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6,
+            (double)ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6, (double)ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6,
+            dfq_train_clock() - t.t_start, (double)ru.ru_maxrss / 1024.0);
     fprintf(stderr,
             PROGRAM ": stopping: %" PRId64 " transitions stored, %" PRId64 " updates; %" PRId64 " received, %" PRId64
                     " published, dropped %" PRId64 " malformed, %" PRId64 " oversized, %" PRId64
