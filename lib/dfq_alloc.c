@@ -10,6 +10,7 @@
 
 static atomic_long fail_countdown; /* 0: never fail; k > 0: the k-th call from now fails */
 static atomic_long live_blocks;
+static atomic_long alloc_calls;  /* dfq_alloc calls (dfq_calloc's included) */
 
 void dfq_alloc_fail_after(long n)
 {
@@ -19,6 +20,11 @@ void dfq_alloc_fail_after(long n)
 long dfq_alloc_live(void)
 {
     return atomic_load(&live_blocks);
+}
+
+long dfq_alloc_calls(void)
+{
+    return atomic_load(&alloc_calls);
 }
 
 static int injected_failure(void)
@@ -35,6 +41,7 @@ static int injected_failure(void)
 
 void *dfq_alloc(size_t bytes)
 {
+    atomic_fetch_add(&alloc_calls, 1);
     if (injected_failure())
         return NULL;
     size_t rounded = (bytes + DFQ_ALIGNMENT - 1) / DFQ_ALIGNMENT * DFQ_ALIGNMENT;

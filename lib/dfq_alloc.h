@@ -22,5 +22,8 @@ void dfq_free(void *ptr);
 void dfq_alloc_fail_after(long n);
 /* Number of blocks allocated and not yet freed (process-wide). */
 long dfq_alloc_live(void);
+/* Number of calls to dfq_alloc/dfq_calloc so far, failed ones included (process-wide): an
+ * allocation-failure test counts the allocations of a run to know which n to fail. */
+long dfq_alloc_calls(void);
 
 #endif

@@ -200,6 +200,8 @@ int dfq_model_net_decode(const uint8_t *data, size_t len, const dfq_net *expect,
 
 int dfq_model_save_net_buffer(const dfq_net *net, uint8_t **out, size_t *out_len)
 {
+    *out = NULL;
+    *out_len = 0;
     uint8_t *payload = NULL;
     size_t payload_len = 0;
     int rc = dfq_model_net_encode(net, &payload, &payload_len);

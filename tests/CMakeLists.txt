@@ -96,6 +96,8 @@ if(TARGET dfq-evaluate)
            $<TARGET_FILE:dfq-evaluate> full ${CMAKE_BINARY_DIR}/evaluate-report)
   set_tests_properties(evaluate_report PROPERTIES LABELS slow TIMEOUT 1800)
 endif()
+# Issue 9: every allocation of the main library paths fails once: DFQ_ERR_NOMEM, no leak.
+dfq_add_test(test_alloc_failures SOURCES test_alloc_failures.c TIMEOUT 900)
 # Issue 8: the labyrinth screen's picture and the screen-filming emulation (unit tests), the
 # camera daemon on a video file recorded from dfq-render, on a GStreamer test
 # source and on bad sources; the screen and the camera on Xvfb (ximagesrc).
