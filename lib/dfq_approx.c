@@ -697,6 +697,9 @@ static int kernel_index(dfq_approx *q)
     size_t nb[DFQ_APPROX_MAX_DIM], bstride[DFQ_APPROX_MAX_DIM];
     double blo[DFQ_APPROX_MAX_DIM], binv[DFQ_APPROX_MAX_DIM];
     size_t total = 1;
+    /* At most twice as many buckets as points: per_axis^d alone reaches 2^d for d above
+     * log2(n), a table (and a query box) of 2^64 buckets in 64 dimensions. */
+    const size_t cap = 2 * (n > 0 ? n : 1);
     for (size_t i = 0; i < d; i++) {
         double mn = INFINITY, mx = -INFINITY;
         for (size_t t = 0; t < n; t++) {
@@ -713,8 +716,8 @@ static int kernel_index(dfq_approx *q)
             want = (size_t)by_radius;
         if (want < 1)
             want = 1;
-        if (total > (SIZE_MAX / 4) / want) /* keep the table finite in absurd dimensions */
-            want = 1;
+        if (want > cap / total)
+            want = cap / total > 1 ? cap / total : 1;
         nb[i] = want;
         blo[i] = mn;
         binv[i] = extent > 0.0 ? (double)want / extent : 1.0;

@@ -56,22 +56,42 @@ void dfq_layer_release(dfq_layer *layer)
     memset(layer, 0, sizeof *layer);
 }
 
-/* Number of connections of a checked spec (overflow-safe for checked sizes). */
+/* Number of connections of a checked spec (overflow-safe for checked sizes). A window's
+ * size is its row span times its column span, so the sum over all outputs is the product
+ * of the sums along each axis: O(out_w + out_h). */
 static size_t count_connections(const dfq_layer_spec *s, size_t n_in, size_t n_out)
 {
     if (s->kind == DFQ_LAYER_DENSE)
         return n_in * n_out;
-    size_t total = 0;
+    size_t rows = 0, cols = 0;
     for (int oy = 0; oy < s->out_h; oy++) {
         int ylo, yhi;
         dfq_layer_window(oy, s->out_h, s->in_h, s->window, &ylo, &yhi);
-        for (int ox = 0; ox < s->out_w; ox++) {
-            int xlo, xhi;
-            dfq_layer_window(ox, s->out_w, s->in_w, s->window, &xlo, &xhi);
-            total += (size_t)(yhi - ylo + 1) * (size_t)(xhi - xlo + 1);
-        }
+        rows += (size_t)(yhi - ylo + 1);
     }
-    return total;
+    for (int ox = 0; ox < s->out_w; ox++) {
+        int xlo, xhi;
+        dfq_layer_window(ox, s->out_w, s->in_w, s->window, &xlo, &xhi);
+        cols += (size_t)(xhi - xlo + 1);
+    }
+    return rows * cols;
+}
+
+int dfq_layer_spec_size(const dfq_layer_spec *spec, size_t *params, size_t *connections)
+{
+    *params = 0;
+    *connections = 0;
+    if (dfq_layer_spec_check(spec))
+        return DFQ_ERR_INVALID;
+    size_t n_in = (size_t)spec->in_w * (size_t)spec->in_h;
+    size_t n_out = (size_t)spec->out_w * (size_t)spec->out_h;
+    size_t n_conn = count_connections(spec, n_in, n_out);
+    if (n_conn == 0 || n_conn >= UINT32_MAX)
+        return DFQ_ERR_INVALID;
+    size_t n_weights = spec->kind == DFQ_LAYER_CONV ? (size_t)spec->window * (size_t)spec->window : n_conn;
+    *params = n_weights + n_out;
+    *connections = n_conn;
+    return DFQ_OK;
 }
 
 /* Fills the CSR tables (row_*) in canonical order. */
@@ -159,10 +179,13 @@ int dfq_layer_init(dfq_layer *L, const dfq_layer_spec *spec)
 }
 
 /* exp(x) for x in [-87, 87]: 2^n * p(r), r = x - n ln 2 in [-ln2/2, ln2/2], p the degree-6
- * Taylor polynomial (relative error < 2e-7). Written so that compilers vectorise it. */
+ * Taylor polynomial (relative error < 2e-7). Written so that compilers vectorise it. The
+ * clamp is min then max, as the vector kernels' (dfq_kernel_body.inc): a NaN becomes 87
+ * (converting a NaN n to int below would be undefined). */
 static inline float exp_approx(float x)
 {
-    x = x < -87.0f ? -87.0f : (x > 87.0f ? 87.0f : x);
+    x = x < 87.0f ? x : 87.0f;
+    x = x > -87.0f ? x : -87.0f;
     float n = (x * 1.44269504088896341f + 12582912.0f) - 12582912.0f; /* round(x / ln 2) */
     float r = x - n * 0.693145751953125f;
     r = r - n * 1.428606765330187e-06f;

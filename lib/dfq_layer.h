@@ -63,6 +63,10 @@ void dfq_layer_window(int o, int n_out, int n_in, int window, int *lo, int *hi);
  * ((n_in - 1) / 2 when n_out == 1). */
 int dfq_layer_centre(int o, int n_out, int n_in);
 
+/* The parameters (weights then biases) and connections a layer of this spec has, computed
+ * without building it (O(out_w + out_h)). DFQ_ERR_INVALID (both 0) if dfq_layer_init would
+ * reject the spec. */
+int dfq_layer_spec_size(const dfq_layer_spec *spec, size_t *params, size_t *connections);
 /* Builds the connection tables of a checked spec. DFQ_ERR_INVALID, DFQ_ERR_NOMEM. */
 int dfq_layer_init(dfq_layer *layer, const dfq_layer_spec *spec);
 void dfq_layer_release(dfq_layer *layer);

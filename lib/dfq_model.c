@@ -173,6 +173,29 @@ int dfq_model_net_decode(const uint8_t *data, size_t len, const dfq_net *expect,
             f[i] = (int)get_u32(p);
         specs[l] = (dfq_layer_spec){f[0], f[1], f[2], f[3], f[4], f[5]};
     }
+    /* Allocate nothing the bytes cannot back: every parameter the specs declare must be
+     * there (4 bytes each), and units and connections stay within the bounds of
+     * dfq_model.h, all checked before the network and its tables are built. */
+    size_t rest = len - (size_t)(p - data), params = 0, conns = 0, units = 0;
+    int ok = 1;
+    for (uint32_t l = 0; l < n_layers && ok; l++) {
+        size_t k = 0, c = 0;
+        ok = dfq_layer_spec_size(&specs[l], &k, &c) == DFQ_OK;
+        size_t n_in = (size_t)specs[l].in_w * (size_t)specs[l].in_h;
+        size_t n_out = (size_t)specs[l].out_w * (size_t)specs[l].out_h;
+        if (l == 0)
+            units = n_in;
+        /* each term is below 2^32 (dfq_layer.h), so the sums of 1024 layers cannot wrap */
+        params += k;
+        conns += c;
+        units += n_out;
+    }
+    if (!ok || rest < 8 || (rest - 8) % 4 || (rest - 8) / 4 != params || get_u64(p) != params ||
+        units > DFQ_MODEL_NET_FREE_UNITS + len / 4 ||
+        conns > DFQ_MODEL_NET_FREE_CONNECTIONS + 16 * (uint64_t)len) {
+        dfq_free(specs);
+        return DFQ_ERR_MALFORMED;
+    }
     dfq_net *net = NULL;
     int rc = dfq_net_create(&net, specs, (int)n_layers);
     dfq_free(specs);
@@ -180,8 +203,7 @@ int dfq_model_net_decode(const uint8_t *data, size_t len, const dfq_net *expect,
         return rc;
     if (rc)
         return DFQ_ERR_MALFORMED;
-    size_t rest = len - (size_t)(p - data);
-    if (rest < 8 || get_u64(p) != net->n_params || (rest - 8) / 4 != net->n_params || (rest - 8) % 4) {
+    if (params != net->n_params) { /* dfq_layer_spec_size and dfq_net_create agree */
         dfq_net_destroy(net);
         return DFQ_ERR_MALFORMED;
     }

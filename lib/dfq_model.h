@@ -16,6 +16,13 @@
  * length (DFQ_ERR_TRUNCATED), a wrong magic (DFQ_ERR_BAD_MAGIC), another version
  * (DFQ_ERR_VERSION), a CRC mismatch (DFQ_ERR_CHECKSUM), impossible fields (DFQ_ERR_MALFORMED),
  * a network other than the expected one (DFQ_ERR_TOPOLOGY). On error nothing stays allocated.
+ * A network payload of len bytes must back what it declares before anything is built: all
+ * its parameters present, at most DFQ_MODEL_NET_FREE_UNITS + len / 4 units (the inputs of
+ * the first layer and the outputs of every layer) and DFQ_MODEL_NET_FREE_CONNECTIONS +
+ * 16 len connections (shared weights give a convolution many connections per parameter);
+ * else DFQ_ERR_MALFORMED. So a few bytes cannot make a loader, or an engine or encoder made
+ * from what it loaded, allocate gigabytes. The lange2010 net (5 706 units, 329 212
+ * connections in 1.3 MB) is far inside these bounds.
  */
 #ifndef DFQ_MODEL_H
 #define DFQ_MODEL_H
@@ -27,6 +34,8 @@
 
 #define DFQ_MODEL_VERSION 1u
 #define DFQ_MODEL_MAX_SECTIONS 16
+#define DFQ_MODEL_NET_FREE_UNITS 65536u          /* units any network payload may have */
+#define DFQ_MODEL_NET_FREE_CONNECTIONS 4194304u  /* connections any network payload may have */
 
 enum dfq_model_kind { DFQ_MODEL_NET = 1, DFQ_MODEL_QFUNCTION = 2, DFQ_MODEL_META = 3 };
 

@@ -123,3 +123,5 @@ if(TARGET dfq-camera AND TARGET dfq-screen AND TARGET dfq-camera-report)
   add_test(NAME test_camera_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_camera_run.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(test_camera_run PROPERTIES LABELS integration TIMEOUT 600)
 endif()
+# Issue 9: the defects fuzzing found, one test each (their inputs are in fuzz/corpus too).
+dfq_add_test(test_fuzz_regressions SOURCES test_fuzz_regressions.c)
