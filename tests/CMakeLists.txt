@@ -125,3 +125,7 @@ if(TARGET dfq-camera AND TARGET dfq-screen AND TARGET dfq-camera-report)
 endif()
 # Issue 9: the defects fuzzing found, one test each (their inputs are in fuzz/corpus too).
 dfq_add_test(test_fuzz_regressions SOURCES test_fuzz_regressions.c)
+if(TARGET dfq_proto)
+  dfq_add_test(test_daemon_regressions SOURCES test_daemon_regressions.c
+               LIBS dfq_daemon_common dfq_proto)
+endif()

@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
@@ -106,6 +107,29 @@ dfq_daemon_screen dfq_daemon_screen_message(dfq_daemon_counters *c, const lcm_re
         return DFQ_SCREEN_UNKNOWN;
     }
     return DFQ_SCREEN_OK;
+}
+
+/* Offsets in an encoded status_request_t: fingerprint 8, utime 8, then the string (int32
+ * length with its NUL, the bytes), then request_id 8. */
+#define STATUS_REQUEST_STRING 16
+#define STATUS_REQUEST_FIXED 28
+
+int dfq_daemon_decode_status_request(const void *data, size_t size, dfq_status_request_t *msg)
+{
+    memset(msg, 0, sizeof *msg);
+    if (size < STATUS_REQUEST_FIXED + 1 || size > (size_t)INT32_MAX)
+        return DFQ_ERR_MALFORMED;
+    const uint8_t *b = data;
+    const uint8_t *l = b + STATUS_REQUEST_STRING;
+    int32_t len = (int32_t)((uint32_t)l[0] << 24 | (uint32_t)l[1] << 16 | (uint32_t)l[2] << 8 | l[3]);
+    if (len < 1 || (size_t)len > size - STATUS_REQUEST_FIXED || b[STATUS_REQUEST_STRING + 4 + len - 1] != 0)
+        return DFQ_ERR_MALFORMED;
+    if (dfq_status_request_t_decode(data, 0, (int)size, msg) < 0) {
+        free(msg->daemon); /* the generated decoder leaks the string when a later field is cut off */
+        memset(msg, 0, sizeof *msg);
+        return DFQ_ERR_MALFORMED;
+    }
+    return 0;
 }
 
 void dfq_daemon_fill_status(const dfq_daemon_counters *c, const char *daemon, const char *detail,

@@ -1,7 +1,7 @@
 /* dfq_daemon.h: the small pieces every DFQ daemon shares: a stop flag set by SIGINT and
  * SIGTERM, the time in microseconds, a loop over lcm_handle_timeout with a periodic tick,
- * screening of received raw messages (size limit, type fingerprint) and the counters that
- * fill a dfq_status_t. */
+ * screening of received raw messages (size limit, type fingerprint), a checked decoder of
+ * status requests and the counters that fill a dfq_status_t. */
 #ifndef DFQ_DAEMON_H
 #define DFQ_DAEMON_H
 
@@ -10,6 +10,7 @@
 
 #include <lcm/lcm.h>
 
+#include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
 
 /* Microseconds since the Unix epoch (CLOCK_REALTIME), the `utime` of every message. */
@@ -53,6 +54,14 @@ typedef enum dfq_daemon_screen {
  * LCM fingerprint against `hash` (the type's __dfq_X_t_get_hash()). Counts the drops. */
 dfq_daemon_screen dfq_daemon_screen_message(dfq_daemon_counters *c, const lcm_recv_buf_t *rbuf,
                                             size_t max_bytes, int64_t hash);
+
+/* Decodes a status_request_t from untrusted bytes (fingerprint included). The generated
+ * decoder trusts the string's length field: a negative one makes it memcpy gigabytes (a
+ * crash), one beyond the bytes allocates that much first, and a string without its NUL is
+ * read past its end by the first strcmp. This checks the length (1 .. the bytes at hand) and
+ * the terminating NUL before anything is allocated. Returns 0 (free msg with
+ * dfq_status_request_t_decode_cleanup) or DFQ_ERR_MALFORMED (nothing to free). */
+int dfq_daemon_decode_status_request(const void *data, size_t size, dfq_status_request_t *msg);
 
 /* Fills msg from the counters; `daemon` and `detail` are borrowed (not copied) and must
  * outlive the message's use. `episode`/`step` are the daemon's current position. */

@@ -29,7 +29,8 @@ int dfq_obslog_decode(const void *data, size_t size, dfq_observation_t *msg)
     const uint8_t *b = data;
     int32_t n = (int32_t)((uint32_t)b[NUM_PIXELS_OFFSET] << 24 | (uint32_t)b[NUM_PIXELS_OFFSET + 1] << 16 |
                           (uint32_t)b[NUM_PIXELS_OFFSET + 2] << 8 | (uint32_t)b[NUM_PIXELS_OFFSET + 3]);
-    if (n < 0 || n > DFQ_OBSERVATION_T_MAX_PIXELS || (size_t)n > size - (NUM_PIXELS_OFFSET + 4))
+    /* n == 0 too: no image has no pixels, and the generated decoder would memcpy(NULL, .., 0) */
+    if (n < 1 || n > DFQ_OBSERVATION_T_MAX_PIXELS || (size_t)n > size - (NUM_PIXELS_OFFSET + 4))
         return DFQ_ERR_MALFORMED;
     if (dfq_observation_t_decode(data, 0, (int)size, msg) < 0) {
         free(msg->pixels); /* the generated decoder leaks it when a later field is cut off */

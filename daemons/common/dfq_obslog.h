@@ -27,7 +27,7 @@ int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out);
 void dfq_obslog_free(dfq_obslog *log);
 
 /* Decodes an observation_t from untrusted bytes. Unlike the bare generated decoder it checks
- * num_pixels (0..MAX_PIXELS, and no more than the bytes at hand) before anything is allocated
+ * num_pixels (1..MAX_PIXELS, and no more than the bytes at hand) before anything is allocated
  * and frees what a failed decode allocated. Returns 0 (free msg with
  * dfq_observation_t_decode_cleanup) or DFQ_ERR_MALFORMED (nothing to free). */
 int dfq_obslog_decode(const void *data, size_t size, dfq_observation_t *msg);

@@ -239,6 +239,31 @@ struct dfq_translog {
     lcm_eventlog_t *log;
 };
 
+/* Where the event ev that lcm_eventlog_read_next_event just returned ends. The reader peeks
+ * 4 bytes past each event for the next magic number and steps back, except at the end of
+ * the file: with 1 to 3 bytes of a torn header after the last event (a crash in the middle
+ * of the next write), ftell is past the event by those bytes, and a recovery that kept them
+ * would hide the event (and every later append) from the next reader. So at the end of the
+ * file, find the offset in [pos - 3, pos] after which the event's own 28-byte header
+ * (magic, number, time, lengths) lies event-size bytes back. */
+static long event_end(FILE *f, const lcm_eventlog_event_t *ev, long pos)
+{
+    if (!feof(f))
+        return pos;
+    long size = 28 + (long)ev->channellen + (long)ev->datalen;
+    for (long back = 0; back <= 3; back++) {
+        long start = pos - back - size;
+        uint8_t h[28];
+        if (start < 0 || pread(fileno(f), h, sizeof h, (off_t)start) != (ssize_t)sizeof h)
+            continue;
+        cursor c = {h, sizeof h, 0};
+        if (rd_u(&c, 4) == 0xEDA1DA01u && rd_i64(&c) == ev->eventnum && rd_i64(&c) == ev->timestamp &&
+            rd_i32(&c) == ev->channellen && rd_i32(&c) == ev->datalen)
+            return pos - back;
+    }
+    return pos;
+}
+
 int dfq_translog_scan(const char *path, dfq_translog_fn fn, void *user, long *good_end)
 {
     if (good_end)
@@ -250,7 +275,7 @@ int dfq_translog_scan(const char *path, dfq_translog_fn fn, void *user, long *go
     lcm_eventlog_event_t *ev;
     while (!rc && (ev = lcm_eventlog_read_next_event(log)) != NULL) {
         if (good_end)
-            *good_end = ftell(log->f);
+            *good_end = event_end(log->f, ev, ftell(log->f));
         if (ev->datalen >= 0 && ev->channel)
             rc = fn(user, ev->channel, ev->timestamp, ev->data, (size_t)ev->datalen);
         lcm_eventlog_free_event(ev);

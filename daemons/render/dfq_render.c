@@ -266,9 +266,7 @@ static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, v
     if (!screen(d, rbuf, channel, MAX_STATUS_REQUEST_BYTES, __dfq_status_request_t_get_hash()))
         return;
     dfq_status_request_t m;
-    memset(&m, 0, sizeof m);
-    if (dfq_status_request_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        free(m.daemon); /* the generated decoder leaks the string when a later field is cut off */
+    if (dfq_daemon_decode_status_request(rbuf->data, rbuf->data_size, &m) != 0) {
         malformed(d, channel, "cannot decode");
         return;
     }
