@@ -67,6 +67,7 @@ static void usage(FILE *f)
             "  --topology T           autoencoder (default the 80x60 topology below)\n"
             "  --pretrain-epochs N    per layer pair (default 100)\n"
             "  --finetune-epochs N    (default 300)\n"
+            "  --finetune-delta-max D largest RProp step in fine-tuning (default: RProp's 50)\n"
             "  --threads N            (default 0: one per processor)\n"
             "  --seed S               everything random in the run (default 1)\n"
             "  --stop-at R            stop once the evaluation reaches R (e.g. -5.1)\n"
@@ -80,7 +81,7 @@ typedef struct options {
     const char *out, *topology;
     long episodes, seed, threads, first_training, grid, centres, pretrain_epochs, finetune_epochs;
     long screen_w, screen_h, width, height, samples;
-    double epsilon, gamma, stop_at, barrel, vignetting, gradient, angle, noise;
+    double epsilon, gamma, stop_at, barrel, vignetting, gradient, angle, noise, finetune_delta_max;
     int transfer, warm_start, always_replace, approximator, plain;
 } options;
 
@@ -105,7 +106,7 @@ static int parse(int argc, char **argv, options *o)
     *o = (options){.episodes = 635, .seed = 1, .first_training = 100, .grid = 20, .centres = 400,
                    .pretrain_epochs = 100, .finetune_epochs = 300, .screen_w = 320, .screen_h = 240,
                    .width = 80, .height = 60, .samples = -1, .epsilon = 0.2, .gamma = 0.95, .stop_at = NAN,
-                   .barrel = NAN, .vignetting = NAN, .gradient = NAN, .angle = NAN, .noise = NAN,
+                   .finetune_delta_max = NAN, .barrel = NAN, .vignetting = NAN, .gradient = NAN, .angle = NAN, .noise = NAN,
                    .transfer = 1, .approximator = DFQ_APPROX_IRREGULAR, .topology = DFQ_CAMSIM_TOPOLOGY};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -166,6 +167,8 @@ static int parse(int argc, char **argv, options *o)
             bad = dfq_cli_double(v, 0, 1, &o->gamma);
         else if (!strcmp(a, "--stop-at"))
             bad = dfq_cli_double(v, -100, 0, &o->stop_at);
+        else if (!strcmp(a, "--finetune-delta-max"))
+            bad = dfq_cli_double(v, 1e-6, 1000, &o->finetune_delta_max);
         else if (!strcmp(a, "--barrel"))
             bad = dfq_cli_double(v, 0, 1, &o->barrel);
         else if (!strcmp(a, "--vignetting"))
@@ -349,6 +352,11 @@ int main(int argc, char **argv)
     cfg.keep_better = !o.always_replace;
     cfg.autoencoder.pretrain_epochs = o.pretrain_epochs;
     cfg.autoencoder.finetune_epochs = o.finetune_epochs;
+    if (!isnan(o.finetune_delta_max)) {
+        cfg.autoencoder.finetune_rprop.delta_max = (float)o.finetune_delta_max;
+        if (cfg.autoencoder.finetune_rprop.delta0 > cfg.autoencoder.finetune_rprop.delta_max)
+            cfg.autoencoder.finetune_rprop.delta0 = cfg.autoencoder.finetune_rprop.delta_max;
+    }
     cfg.autoencoder.threads = (int)o.threads;
     cfg.autoencoder.progress = autoencoder_progress;
     cfg.approximator = o.approximator;
@@ -502,9 +510,13 @@ int main(int argc, char **argv)
     join(path, sizeof path, o.out, "summary.txt");
     FILE *s = fopen(path, "w");
     for (FILE *f = stdout; f; f = (f == stdout ? s : NULL)) {
+        double tail = 0;
+        size_t nt = n_eval < 50 ? n_eval : 50;
+        for (size_t k = n_eval - nt; k < n_eval; k++)
+            tail += ep_y[k] / (double)nt;
         fprintf(f, "episodes %zu, final evaluation %.2f, best %.2f (first at episode %ld), "
-                   "first >= -6.13 at episode %ld\n",
-                n_eval, n_eval ? ep_y[n_eval - 1] : NAN, best, first_at_best, first_at_613);
+                   "first >= -6.13 at episode %ld, mean of the last %zu evaluations %.2f\n",
+                n_eval, n_eval ? ep_y[n_eval - 1] : NAN, best, first_at_best, first_at_613, nt, nt ? tail : NAN);
         fprintf(f, "generations %d, observations %zu, transitions %zu\n", dfq_loop_generation(loop),
                 dfq_loop_observations(loop), dfq_loop_transitions(loop));
         fprintf(f, "time %.1f s: autoencoders %.1f s, FQI %.1f s, evaluation %.1f s, acting %.1f s; "

@@ -285,9 +285,13 @@ int main(int argc, char **argv)
     if (!join(path, sizeof path, run, "summary.txt")) {
         FILE *s = fopen(path, "w");
         for (FILE *f = stdout; f; f = f == stdout ? s : NULL) {
+            double tail = 0;
+            size_t nt = ne < 50 ? ne : 50;
+            for (size_t k = ne - nt; k < ne; k++)
+                tail += ey[k] / (double)nt;
             fprintf(f, "evaluations %zu, final evaluation %.2f, best %.2f (first at episode %ld), first >= -6.13 at "
-                       "episode %ld\n",
-                    ne, final, ne ? best : NAN, best_at, first_613);
+                       "episode %ld, mean of the last %zu evaluations %.2f\n",
+                    ne, final, ne ? best : NAN, best_at, first_613, nt, nt ? tail : NAN);
             fprintf(f, "final model: generation %d; %zu transitions, %zu images stored\n", gen, transitions, im.n);
             char stats[4096], text[8192];
             if (!join(stats, sizeof stats, run, "camera-stats.txt")) {
