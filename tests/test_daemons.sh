@@ -103,9 +103,11 @@ replay)
   "$trainer" --run "$tmp/play" --seed 3 "${fast[@]}" --quiet > "$tmp/play.out" 2>&1 &
   pids+=($!)
   sleep 0.5
-  lcm-logplayer -s 4 "$tmp/sync/transitions.lcmlog" > /dev/null 2>&1
+  # real-time speed: a trainer busy training on a loaded machine must not see its UDP receive
+  # buffer overflow (lcm-logplayer cannot re-send what the socket dropped)
+  lcm-logplayer -s 1 "$tmp/sync/transitions.lcmlog" > /dev/null 2>&1
   want=$(crcs "$tmp/sync" | wc -l)
-  for _ in $(seq 1 600); do
+  for _ in $(seq 1 1500); do
     [ -f "$tmp/play/updates.csv" ] && [ "$(crcs "$tmp/play" | wc -l)" -ge "$want" ] && break
     sleep 0.2
   done
