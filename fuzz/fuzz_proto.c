@@ -1,0 +1,156 @@
+/* fuzz_proto.c: libFuzzer target for the decoding and validation of every message the agent
+ * and the trainer accept (daemons/protocol/dfq_proto.h and daemons/common/dfq_daemon.h):
+ * the allocation-free views of observation_t, transition_t (with dfq_proto_transition_check
+ * and the episode boundaries), model_t, model_chunk_t and evaluation_t, the checked
+ * status_request_t decoder, and the generated decoders of the fixed-size types the daemons
+ * decode as they are (trainer_state_t, model_request_t, update_t).
+ *
+ * Input: u8 selector, then the message. selector % 9 picks the type; bit 4 set writes the
+ * type's fingerprint over the message's first 8 bytes (so mutations reach the fields).
+ *
+ * Checks: 0 or DFQ_ERR_MALFORMED; every view's pointers lie inside the message, with the
+ * lengths it claims; a transition that passes the check has images of the stated size, an
+ * action in 0..3 and a finite reward; a chunk lies inside its model; evaluation steps read
+ * in range.
+ */
+#include <math.h>
+
+#include "dfq_daemon.h"
+#include "dfq_error.h"
+#include "dfq_proto.h"
+#include "fuzz_common.h"
+#include "lcmtypes/dfq_evaluation_t.h"
+#include "lcmtypes/dfq_model_chunk_t.h"
+#include "lcmtypes/dfq_model_request_t.h"
+#include "lcmtypes/dfq_model_t.h"
+#include "lcmtypes/dfq_observation_t.h"
+#include "lcmtypes/dfq_trainer_state_t.h"
+#include "lcmtypes/dfq_transition_t.h"
+#include "lcmtypes/dfq_update_t.h"
+
+static const uint8_t *lo_, *hi_; /* the message being parsed */
+
+static void inside(const uint8_t *p, size_t n)
+{
+    FUZZ_CHECK(n == 0 || (p && p >= lo_ && p + n <= hi_));
+    if (p)
+        fuzz_touch(p, n);
+}
+
+static void check_obs(const dfq_proto_obs *o)
+{
+    FUZZ_CHECK(o->num_pixels >= 0);
+    inside(o->pixels, (size_t)o->num_pixels);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    if (size < 1)
+        return 0;
+    unsigned sel = data[0] % 9, reseal = data[0] & 16;
+    size_t n = size - 1;
+    uint8_t *m = fuzz_copy(data + 1, n);
+    if (!m)
+        return 0;
+    const int64_t hashes[9] = {__dfq_observation_t_get_hash(), __dfq_transition_t_get_hash(),
+                               __dfq_model_t_get_hash(), __dfq_model_chunk_t_get_hash(),
+                               __dfq_evaluation_t_get_hash(), __dfq_status_request_t_get_hash(),
+                               __dfq_trainer_state_t_get_hash(), __dfq_model_request_t_get_hash(),
+                               __dfq_update_t_get_hash()};
+    if (reseal && n >= 8)
+        for (int i = 0; i < 8; i++)
+            m[i] = (uint8_t)((uint64_t)hashes[sel] >> (56 - 8 * i));
+    lo_ = m;
+    hi_ = m + n;
+    int rc;
+    switch (sel) {
+    case 0: {
+        dfq_proto_obs o;
+        rc = dfq_proto_parse_observation(m, n, &o);
+        if (rc == 0)
+            check_obs(&o);
+        break;
+    }
+    case 1: {
+        dfq_proto_transition t;
+        rc = dfq_proto_parse_transition(m, n, &t);
+        if (rc == 0) {
+            check_obs(&t.obs);
+            check_obs(&t.next);
+            size_t px = t.obs.num_pixels > 0 ? (size_t)t.obs.num_pixels : 900;
+            if (dfq_proto_transition_check(&t, px) == NULL) {
+                FUZZ_CHECK(t.seq >= 1 && t.action >= 0 && t.action <= 3 && isfinite(t.reward));
+                FUZZ_CHECK((size_t)t.obs.num_pixels == px && (size_t)t.next.num_pixels == px);
+                FUZZ_CHECK((int64_t)t.obs.width * t.obs.height == t.obs.num_pixels);
+            }
+            dfq_proto_bounds b;
+            dfq_proto_bounds_init(&b);
+            int closes = -1;
+            int ends = dfq_proto_bounds_feed(&b, &t, &closes);
+            FUZZ_CHECK(closes == 0 && (ends == 0 || ends == 1) && b.last_seq == t.seq);
+        }
+        break;
+    }
+    case 2: {
+        dfq_proto_model v;
+        rc = dfq_proto_parse_model(m, n, &v);
+        if (rc == 0) {
+            FUZZ_CHECK(v.size >= 0 && v.size <= DFQ_MODEL_T_MAX_SIZE);
+            inside(v.data, (size_t)v.size);
+        }
+        break;
+    }
+    case 3: {
+        dfq_proto_chunk k;
+        rc = dfq_proto_parse_chunk(m, n, &k);
+        if (rc == 0) {
+            FUZZ_CHECK(k.size >= 1 && k.size <= DFQ_MODEL_CHUNK_T_MAX_DATA && k.offset >= 0);
+            FUZZ_CHECK((int64_t)k.offset + k.size <= k.model_size &&
+                       k.model_size <= DFQ_MODEL_CHUNK_T_MAX_MODEL);
+            inside(k.data, (size_t)k.size);
+        }
+        break;
+    }
+    case 4: {
+        dfq_proto_evaluation e;
+        rc = dfq_proto_parse_evaluation(m, n, &e);
+        if (rc == 0) {
+            FUZZ_CHECK(e.num_starts >= 0 && e.num_starts <= 1024);
+            inside(e.steps_be, 4 * (size_t)e.num_starts);
+            for (int32_t i = -1; i <= e.num_starts; i++)
+                (void)dfq_proto_evaluation_steps(&e, i);
+        }
+        break;
+    }
+    case 5: {
+        dfq_status_request_t r;
+        rc = dfq_daemon_decode_status_request(m, n, &r);
+        if (rc == 0) {
+            FUZZ_CHECK(r.daemon != NULL);
+            fuzz_touch((const uint8_t *)r.daemon, strlen(r.daemon) + 1);
+            dfq_status_request_t_decode_cleanup(&r);
+        } else {
+            FUZZ_CHECK(r.daemon == NULL);
+        }
+        break;
+    }
+    case 6: { /* the agent: fixed size, no arrays; a failed decode leaves nothing */
+        dfq_trainer_state_t s;
+        rc = dfq_trainer_state_t_decode(m, 0, (int)n, &s) < 0 ? DFQ_ERR_MALFORMED : 0;
+        break;
+    }
+    case 7: { /* the trainer */
+        dfq_model_request_t r;
+        rc = dfq_model_request_t_decode(m, 0, (int)n, &r) < 0 ? DFQ_ERR_MALFORMED : 0;
+        break;
+    }
+    default: { /* the trainer, replaying its log */
+        dfq_update_t u;
+        rc = dfq_update_t_decode(m, 0, (int)n, &u) < 0 ? DFQ_ERR_MALFORMED : 0;
+        break;
+    }
+    }
+    FUZZ_CHECK(rc == 0 || rc == DFQ_ERR_MALFORMED);
+    free(m);
+    return 0;
+}

@@ -1,0 +1,117 @@
+/* fuzz_render.c: libFuzzer target for the render daemon's message handling: the screening
+ * of raw messages (daemons/common/dfq_daemon.h: size limit, type fingerprint), the decoding
+ * and the validation of episode_control_t, action_t and status_request_t, exactly as
+ * dfq-render runs them: this file compiles daemons/render/dfq_render.c itself (its main()
+ * renamed) and calls its handlers with a real render_daemon, a real OSMesa renderer and an
+ * in-process LCM (memq://, nothing leaves the process).
+ *
+ * An input is a sequence of messages, each: u8 selector, u16 big-endian length, that many
+ * bytes. selector % 3 picks the channel (control, action, status request); bits 2-3 pick a
+ * fingerprint to write over the first 8 bytes: 1 the channel's own type (so mutations reach
+ * the fields), 2 another channel's type (a wrong-type message), 0 and 3 none. The daemon's
+ * episode state is reset at the start of every input; its counters keep running.
+ *
+ * Checks after every message: received grew by exactly one; at most one drop counter grew;
+ * a control or action message that no counter dropped published exactly one observation; a
+ * running episode's state lies in a free cell of the world and has at most 20 steps.
+ */
+#include "dfq_daemon.h"
+
+int dfq_render_daemon_main(int argc, char **argv);
+#define main dfq_render_daemon_main
+#include "../daemons/render/dfq_render.c"
+#undef main
+
+#include "fuzz_common.h"
+
+static render_daemon daemon_state;
+
+static void setup_once(void)
+{
+    static int ready;
+    if (ready)
+        return;
+    render_daemon *d = &daemon_state;
+    memset(d, 0, sizeof *d);
+    d->sigma = 0.1;
+    d->width = DFQ_WORLD_IMAGE_SIDE;
+    d->height = DFQ_WORLD_IMAGE_SIDE;
+    d->ppm = DFQ_WORLD_PIXELS_PER_METRE;
+    dfq_daemon_counters_init(&d->ctr);
+    if (dfq_gl_render_create(d->width, d->height, d->ppm, &d->gl) != 0)
+        abort();
+    d->bytes = malloc((size_t)d->width * (size_t)d->height);
+    d->lcm = lcm_create("memq://");
+    if (!d->bytes || !d->lcm)
+        abort();
+    ready = 1;
+}
+
+static int64_t drops(const dfq_daemon_counters *c)
+{
+    return c->dropped_malformed + c->dropped_oversized + c->dropped_out_of_sequence + c->unknown;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    setup_once();
+    render_daemon *d = &daemon_state;
+    seed_streams(d, 1);
+    d->episode = 0;
+    d->running = 0;
+    d->last_action = -1;
+    d->last_reward = 0.0;
+    memset(&d->ep, 0, sizeof d->ep);
+
+    typedef void (*handler_fn)(const lcm_recv_buf_t *, const char *, void *);
+    static const handler_fn handlers[3] = {on_control, on_action, on_status_request};
+    static const char *const channels[3] = {DFQ_CHANNEL_EPISODE_CONTROL, DFQ_CHANNEL_ACTION,
+                                            DFQ_CHANNEL_STATUS_REQUEST};
+    const int64_t hashes[3] = {__dfq_episode_control_t_get_hash(), __dfq_action_t_get_hash(),
+                               __dfq_status_request_t_get_hash()};
+    size_t at = 0;
+    while (at + 3 <= size) {
+        unsigned sel = data[at];
+        size_t len = (size_t)data[at + 1] << 8 | data[at + 2];
+        at += 3;
+        if (len > size - at)
+            len = size - at;
+        int ch = (int)(sel % 3), fp = (int)(sel >> 2) & 3;
+        uint8_t *msg = fuzz_copy(data + at, len);
+        at += len;
+        if (!msg)
+            return 0;
+        if (len >= 8 && (fp == 1 || fp == 2)) {
+            uint64_t h = (uint64_t)hashes[fp == 1 ? ch : (ch + 1) % 3];
+            for (int i = 0; i < 8; i++)
+                msg[i] = (uint8_t)(h >> (56 - 8 * i));
+        }
+        lcm_recv_buf_t rbuf;
+        memset(&rbuf, 0, sizeof rbuf);
+        rbuf.data = msg;
+        rbuf.data_size = (uint32_t)len;
+        rbuf.recv_utime = dfq_daemon_utime_now();
+        rbuf.lcm = d->lcm;
+
+        dfq_daemon_counters before = d->ctr;
+        handlers[ch](&rbuf, channels[ch], d);
+        free(msg);
+
+        FUZZ_CHECK(d->ctr.received == before.received + 1);
+        int64_t dropped = drops(&d->ctr) - drops(&before);
+        FUZZ_CHECK(dropped == 0 || dropped == 1);
+        if (ch != 2 && dropped == 0)
+            FUZZ_CHECK(d->ctr.published == before.published + 1);
+        if (ch == 2)
+            FUZZ_CHECK(d->ctr.published - before.published <= 1 - dropped);
+        FUZZ_CHECK(!dfq_daemon_stop_requested());
+        if (d->running) {
+            int col, row;
+            dfq_world_cell_of(d->ep.state, &col, &row);
+            FUZZ_CHECK(dfq_world_cell_is_free(col, row));
+            FUZZ_CHECK(d->ep.steps >= 0 && d->ep.steps <= DFQ_WORLD_MAX_STEPS);
+        }
+    }
+    lcm_handle_timeout(d->lcm, 0); /* nothing is subscribed; keep the queue empty anyway */
+    return 0;
+}
