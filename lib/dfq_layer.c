@@ -1,5 +1,5 @@
 /* dfq_layer.c: connection tables of dense, receptive-field and convolution layers, and the
- * portable batched kernels (forward, backward, gradient) over feature-major activations. */
+ * scalar logistic function; the batched kernels that run on these tables are dfq_kernel.c. */
 #include "dfq_layer.h"
 
 #include <string.h>
@@ -7,8 +7,6 @@
 #include "dfq_alloc.h"
 #include "dfq_error.h"
 
-#define TILE DFQ_LAYER_TILE
-#define DOT_WIDTH 16 /* partial sums per dot product in the weight-gradient kernel */
 
 int dfq_layer_spec_check(const dfq_layer_spec *s)
 {
@@ -207,107 +205,4 @@ void dfq_sigmoid_inplace(float *restrict v, size_t n)
 {
     for (size_t i = 0; i < n; i++)
         v[i] = 1.0f / (1.0f + exp_approx(-v[i]));
-}
-
-/* y[n_out][ld] = sigmoid(bias + W x), x[n_in][ld]; register tiles of TILE columns. */
-void dfq_layer_forward(const dfq_layer *L, const float *params, const float *restrict x,
-                       float *restrict y, size_t ld)
-{
-    const float *w = params, *bias = params + L->n_weights;
-    for (size_t o = 0; o < L->n_out; o++) {
-        float *restrict yo = y + o * ld;
-        const uint32_t k0 = L->row_start[o], k1 = L->row_start[o + 1];
-        for (size_t b0 = 0; b0 < ld; b0 += TILE) {
-            float acc[TILE];
-            for (int j = 0; j < TILE; j++)
-                acc[j] = bias[o];
-            for (uint32_t k = k0; k < k1; k++) {
-                const float wk = w[L->row_weight[k]];
-                const float *restrict xk = x + (size_t)L->row_input[k] * ld + b0;
-                for (int j = 0; j < TILE; j++)
-                    acc[j] += wk * xk[j];
-            }
-            memcpy(yo + b0, acc, sizeof acc);
-        }
-        dfq_sigmoid_inplace(yo, ld);
-    }
-}
-
-/* Adds sum_b d[b] * xk[b] over ld columns (ld a multiple of DOT_WIDTH) for four rows xk at once:
- * out[0..3] += dot(d, x0..x3). Fixed summation order: DOT_WIDTH lanes, then lanes in order. */
-static void dot4_accumulate(const float *restrict d, const float *restrict x0,
-                            const float *restrict x1, const float *restrict x2,
-                            const float *restrict x3, size_t ld, float out[4])
-{
-    float a0[DOT_WIDTH] = {0}, a1[DOT_WIDTH] = {0}, a2[DOT_WIDTH] = {0}, a3[DOT_WIDTH] = {0};
-    for (size_t b = 0; b < ld; b += DOT_WIDTH)
-        for (int j = 0; j < DOT_WIDTH; j++) {
-            a0[j] += d[b + j] * x0[b + j];
-            a1[j] += d[b + j] * x1[b + j];
-            a2[j] += d[b + j] * x2[b + j];
-            a3[j] += d[b + j] * x3[b + j];
-        }
-    float s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-    for (int j = 0; j < DOT_WIDTH; j++) {
-        s0 += a0[j];
-        s1 += a1[j];
-        s2 += a2[j];
-        s3 += a3[j];
-    }
-    out[0] += s0;
-    out[1] += s1;
-    out[2] += s2;
-    out[3] += s3;
-}
-
-/* dy[n_out][ld] (dE/dy, becomes dE/ds) ; x[n_in][ld], y[n_out][ld] ; grad[n_weights + n_out] += ;
- * dx[n_in][ld] = W^T ds (if dx). */
-void dfq_layer_backward(const dfq_layer *L, const float *params, const float *restrict x,
-                        const float *restrict y, float *restrict dy, float *restrict dx,
-                        float *restrict grad, size_t ld)
-{
-    const float *w = params;
-    float *gw = grad, *gbias = grad + L->n_weights;
-    for (size_t o = 0; o < L->n_out; o++) {
-        float *restrict d = dy + o * ld;
-        const float *restrict yo = y + o * ld;
-        float bias_sum = 0.0f;
-        for (size_t b = 0; b < ld; b++) {
-            d[b] = d[b] * yo[b] * (1.0f - yo[b]);
-            bias_sum += d[b];
-        }
-        gbias[o] += bias_sum;
-        const uint32_t k0 = L->row_start[o], k1 = L->row_start[o + 1];
-        uint32_t k = k0;
-        for (; k + 4 <= k1; k += 4) {
-            float sums[4] = {0, 0, 0, 0};
-            dot4_accumulate(d, x + (size_t)L->row_input[k] * ld, x + (size_t)L->row_input[k + 1] * ld,
-                            x + (size_t)L->row_input[k + 2] * ld, x + (size_t)L->row_input[k + 3] * ld,
-                            ld, sums);
-            for (int q = 0; q < 4; q++)
-                gw[L->row_weight[k + q]] += sums[q];
-        }
-        for (; k < k1; k++) {
-            float sums[4] = {0, 0, 0, 0};
-            const float *xk = x + (size_t)L->row_input[k] * ld;
-            dot4_accumulate(d, xk, xk, xk, xk, ld, sums);
-            gw[L->row_weight[k]] += sums[0];
-        }
-    }
-    if (!dx)
-        return;
-    for (size_t i = 0; i < L->n_in; i++) {
-        float *restrict dxi = dx + i * ld;
-        const uint32_t k0 = L->col_start[i], k1 = L->col_start[i + 1];
-        for (size_t b0 = 0; b0 < ld; b0 += TILE) {
-            float acc[TILE] = {0};
-            for (uint32_t k = k0; k < k1; k++) {
-                const float wk = w[L->col_weight[k]];
-                const float *restrict dk = dy + (size_t)L->col_output[k] * ld + b0;
-                for (int j = 0; j < TILE; j++)
-                    acc[j] += wk * dk[j];
-            }
-            memcpy(dxi + b0, acc, sizeof acc);
-        }
-    }
 }

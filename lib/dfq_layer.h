@@ -1,4 +1,5 @@
-/* dfq_layer.h: layers of logistic sigmoid units and their batched kernels (paper §III-B, §III-D).
+/* dfq_layer.h: layers of logistic sigmoid units (paper §III-B, §III-D); their batched forward,
+ * backward and gradient kernels are dfq_kernel.h, run by dfq_engine.h.
  *
  * Three kinds of connection between a layer of inputs and a layer of outputs:
  *  - dense: every output sees every input;
@@ -75,20 +76,6 @@ static inline size_t dfq_layer_n_params(const dfq_layer *layer)
 {
     return layer->n_weights + layer->n_out;
 }
-
-/* Forward pass of nb samples (nb <= ld, ld a multiple of DFQ_LAYER_TILE):
- *   params [n_weights + n_out], x [n_in][ld]  ->  y [n_out][ld],
- *   y[o][b] = sigmoid(bias[o] + sum over connections k of o: w[k] * x[input(k)][b]).
- * All ld columns are computed (padding included). */
-void dfq_layer_forward(const dfq_layer *layer, const float *params, const float *x, float *y,
-                       size_t ld);
-
-/* Backward pass. On entry dy [n_out][ld] holds dE/dy (0 in padding columns); on return it
- * holds dE/ds, the delta at the units' net input. Adds dE/dw and dE/dbias into
- * grad [n_weights + n_out]; writes dE/dx into dx [n_in][ld] unless dx is NULL.
- *   x [n_in][ld] and y [n_out][ld] are the forward pass's input and output. */
-void dfq_layer_backward(const dfq_layer *layer, const float *params, const float *x,
-                        const float *y, float *dy, float *dx, float *grad, size_t ld);
 
 /* The logistic function applied in place to n floats (the kernels' own vectorised exp). */
 void dfq_sigmoid_inplace(float *v, size_t n);
