@@ -237,6 +237,20 @@ static void kill_daemon(void)
     running = 0;
 }
 
+/* A status_request_t whose string length is negative: lcm-gen's decoder would memcpy
+ * (size_t)-16 bytes (found by fuzzing, issue 9). */
+static void publish_poisoned_status_request(bus *b)
+{
+    uint8_t buf[40];
+    memset(buf, 'x', sizeof buf);
+    int64_t hash = __dfq_status_request_t_get_hash();
+    for (int i = 0; i < 8; i++)
+        buf[i] = (uint8_t)((uint64_t)hash >> (56 - 8 * i));
+    memset(buf + 8, 0, 8);                      /* utime */
+    buf[16] = buf[17] = buf[18] = 0xff, buf[19] = 0xf0; /* string length -16 */
+    ck_assert_int_eq(lcm_publish(b->lcm, DFQ_CHANNEL_STATUS_REQUEST, buf, sizeof buf), 0);
+}
+
 static void stop(bus *b, pid_t pid, const char *name)
 {
     lcm_destroy(b->lcm);
@@ -363,8 +377,9 @@ START_TEST(trainer_drops_and_counts_bad_transitions)
     dfq_model_request_t_publish(b->lcm, DFQ_CHANNEL_MODEL_REQUEST, &neg);
     /* a duplicate (a re-send): acknowledged again, not an error */
     send_transition(b, 1);
+    publish_poisoned_status_request(b);
     fresh_status(b);
-    ck_assert_int_eq(b->st.dropped_malformed - s0.dropped_malformed, 6);
+    ck_assert_int_eq(b->st.dropped_malformed - s0.dropped_malformed, 7);
     ck_assert_int_eq(b->st.unknown - s0.unknown, 1);
     ck_assert_int_eq(b->st.dropped_oversized - s0.dropped_oversized, 2);
     ck_assert_int_eq(b->st.dropped_out_of_sequence - s0.dropped_out_of_sequence, 2);
@@ -457,8 +472,9 @@ START_TEST(agent_survives_bad_observations_models_and_no_trainer)
     memset(fake, 7, sizeof fake);
     dfq_model_t m = {0, 50, 10, 64, fake, (int64_t)(dfq_crc32(0, fake, 64) ^ 1u)};
     dfq_model_t_publish(b->lcm, DFQ_CHANNEL_MODEL, &m);
+    publish_poisoned_status_request(b);
     fresh_status(b);
-    ck_assert_int_eq(b->st.dropped_malformed - s0.dropped_malformed, 3); /* size, cut, checksum */
+    ck_assert_int_eq(b->st.dropped_malformed - s0.dropped_malformed, 4); /* size, cut, checksum, request */
     ck_assert_int_eq(b->st.dropped_out_of_sequence - s0.dropped_out_of_sequence, 2);
     ck_assert_int_eq(b->st.unknown - s0.unknown, 1);
     ck_assert_int_eq(b->n_actions, actions); /* it did not act on any of them */

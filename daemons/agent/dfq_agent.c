@@ -927,10 +927,9 @@ static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, v
         DFQ_SCREEN_OK)
         return;
     dfq_status_request_t m;
-    memset(&m, 0, sizeof m);
-    if (dfq_status_request_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        free(m.daemon);
-        a->ctr.dropped_malformed++;
+    if (dfq_daemon_decode_status_request(rbuf->data, rbuf->data_size, &m) != 0) {
+        a->ctr.dropped_malformed++; /* the generated decoder trusts the string length */
+        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped a malformed status request");
         return;
     }
     int mine = !m.daemon || m.daemon[0] == 0 || strcmp(m.daemon, NAME) == 0;

@@ -1020,10 +1020,8 @@ static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, v
     if (!screen(t, rbuf, channel, MAX_STATUS_REQUEST_BYTES, __dfq_status_request_t_get_hash()))
         return;
     dfq_status_request_t m;
-    memset(&m, 0, sizeof m);
-    if (dfq_status_request_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        free(m.daemon); /* the generated decoder leaks the string when a later field is cut off */
-        malformed(t, channel, "cannot decode");
+    if (dfq_daemon_decode_status_request(rbuf->data, rbuf->data_size, &m) != 0) {
+        malformed(t, channel, "cannot decode"); /* the generated decoder trusts the string length */
         return;
     }
     int mine = !m.daemon || m.daemon[0] == 0 || strcmp(m.daemon, NAME) == 0;
