@@ -130,3 +130,10 @@ if(TARGET dfq_proto)
   dfq_add_test(test_daemon_regressions SOURCES test_daemon_regressions.c
                LIBS dfq_daemon_common dfq_proto)
 endif()
+# Sanitizer builds: the third-party leaks of the processes the camera tests start.
+foreach(t test_camera_daemon test_screen_camera test_camera_run)
+  if(TEST ${t})
+    set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT
+                 "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-camera.supp")
+  endif()
+endforeach()

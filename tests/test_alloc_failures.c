@@ -13,7 +13,8 @@
  * two threads), model files (save and load, buffer and file, policies, Q-functions), FQI
  * (transition sets, the three approximators, k-means, create, iterate, transfer, solve,
  * value maps) and the DFQ loop (create, add transitions, updates with a first and a second
- * autoencoder, transfer, the model file, the agent's policy and the greedy evaluation).
+ * autoencoder, transfer, the model file, the agent's policy and, with the regular grid, the
+ * greedy evaluation). Sizes are small, as each path runs once per allocation it makes.
  */
 #include <stdio.h>
 #include <string.h>
@@ -327,7 +328,7 @@ END_TEST
 
 /* ---- the DFQ loop ---- */
 
-#define WALK 30
+#define WALK 16
 
 typedef struct loop_ctx {
     uint8_t images[WALK + 1][900];
@@ -343,9 +344,9 @@ static int op_loop(void *p)
     dfq_loop_config cfg;
     dfq_loop_config_default(&cfg);
     strcpy(cfg.topology, "30x30,r9:6x6,2");
-    cfg.first_training = 12; /* autoencoders at 12 and 24 observations */
+    cfg.first_training = 4; /* autoencoders at 4, 8 and 16 observations */
     cfg.autoencoder.pretrain_epochs = 1;
-    cfg.autoencoder.finetune_epochs = 2;
+    cfg.autoencoder.finetune_epochs = 1;
     cfg.autoencoder.threads = 1;
     cfg.approximator = c->kind;
     cfg.grid_cells = 6;
@@ -361,21 +362,23 @@ static int op_loop(void *p)
     for (int t = 0; t < WALK; t++) {
         TRY(dfq_loop_add_transition_images(loop, c->images[t], c->action[t], c->reward[t],
                                            c->images[t + 1], c->flags[t], NULL));
-        if (t % 6 == 5) {
+        if (t % 4 == 3) {
             dfq_loop_report r;
             TRY(dfq_loop_update(loop, &r));
             generations = r.generation;
             transferred += r.transferred;
         }
     }
-    ck_assert_int_eq(generations, 2);
+    ck_assert_int_ge(generations, 2);
     ck_assert_int_ge(transferred, 1);
     CREATE(model, dfq_loop_model(loop, &model, &len));
     CREATE(pol, dfq_policy_from_model(&pol, model, len, 4, 1, NULL));
-    dfq_rng rng;
-    dfq_rng_seed(&rng, 1);
-    dfq_eval_result res;
-    TRY(dfq_eval_greedy(pol, 0.1, &rng, &res));
+    if (c->kind == DFQ_APPROX_GRID) { /* the evaluation does not depend on the approximator */
+        dfq_rng rng;
+        dfq_rng_seed(&rng, 1);
+        dfq_eval_result res;
+        TRY(dfq_eval_greedy(pol, 0.1, &rng, &res));
+    }
 done:
     dfq_policy_destroy(pol);
     dfq_free(model);

@@ -98,9 +98,11 @@ START_TEST(observation_without_pixels)
 {
     dfq_observation_t m;
     memset(&m, 0, sizeof m);
+    uint8_t none = 0;
     m.width = 1;
     m.height = 1;
     m.num_pixels = 0;
+    m.pixels = &none; /* the generated encoder would memcpy from NULL too */
     int size = dfq_observation_t_encoded_size(&m);
     uint8_t *buf = malloc((size_t)size);
     ck_assert_int_eq(dfq_observation_t_encode(buf, 0, size, &m), size);
