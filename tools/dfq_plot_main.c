@@ -597,16 +597,19 @@ static void cmd_scatter(const args *a)
     const char *xn = a->xcol ? a->xcol : "z1", *yn = a->ycol ? a->ycol : "z2";
     const char *cn = a->classcol ? a->classcol : "class";
     size_t xc = column(&t, xn, 0), yc = column(&t, yn, 0), cc = column(&t, cn, 0);
-    double *x = column_values(&t, xc), *y = column_values(&t, yc);
-    int *cls = xmalloc(t.nrows * sizeof *cls);
     int ncls = a->tile_cols * a->tile_rows;
+    int *cls = xmalloc(t.nrows * sizeof *cls);
     for (size_t i = 0; i < t.nrows; i++) {
         double c = t.v[i * t.ncols + cc];
         cls[i] = isfinite(c) && c >= 0.0 && c < 1e6 ? (int)lround(c) : -1;
-        if (ncls > 0 && cls[i] >= ncls)
-            fail("%s: class %d on data line %zu is outside the %dx%d tiling", t.path, cls[i],
-                 i + 1, a->tile_cols, a->tile_rows);
+        if (ncls > 0 && cls[i] >= ncls) {
+            int bad = cls[i];
+            free(cls);
+            fail("%s: class %d on data line %zu is outside the %dx%d tiling", t.path, bad, i + 1,
+                 a->tile_cols, a->tile_rows);
+        }
     }
+    double *x = column_values(&t, xc), *y = column_values(&t, yc);
     dfq_plot_opts o;
     fill_opts(a, &o, t.names[xc], t.names[yc]);
     check(dfq_plot_scatter(a->out, x, y, cls, t.nrows, a->tile_cols, a->tile_rows, &o), a);
@@ -657,7 +660,9 @@ static void cmd_images(const args *a)
 
 int main(int argc, char **argv)
 {
-    args a;
+    /* static: the failure paths exit() from deep inside, and what they leave allocated stays
+     * reachable from here (no leak report under LeakSanitizer) */
+    static args a;
     parse_args(argc, argv, &a);
     if (strcmp(a.command, "curve") == 0)
         cmd_curve(&a);
