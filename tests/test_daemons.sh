@@ -99,21 +99,41 @@ replay)
            "a transition: bus log not replayed)"
     fi
   done
-  # lcm-logplayer into a live trainer (one update per episode: the sync run's schedule)
-  "$trainer" --run "$tmp/play" --seed 3 "${fast[@]}" --quiet > "$tmp/play.out" 2>&1 &
-  pids+=($!)
-  sleep 0.5
-  # real-time speed: a trainer busy training on a loaded machine must not see its UDP receive
-  # buffer overflow (lcm-logplayer cannot re-send what the socket dropped)
-  lcm-logplayer -s 1 "$tmp/sync/transitions.lcmlog" > /dev/null 2>&1
+  # lcm-logplayer into a live trainer (one update per episode: the sync run's schedule). It
+  # cannot send again what a socket dropped, and a loaded machine does drop datagrams: larger
+  # receive buffers where the kernel allows them, real-time speed, and up to three attempts,
+  # each judged by the trainer's own log (all transitions there, or the attempt is void).
+  url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+  total=$("$trainer" --check-log "$tmp/sync/transitions.lcmlog" | sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p')
   want=$(crcs "$tmp/sync" | wc -l)
-  for _ in $(seq 1 1500); do
-    [ -f "$tmp/play/updates.csv" ] && [ "$(crcs "$tmp/play" | wc -l)" -ge "$want" ] && break
-    sleep 0.2
+  played=0
+  for attempt in 1 2 3; do
+    rm -rf "$tmp/play"
+    "$trainer" --run "$tmp/play" --lcm-url "$url" --seed 3 "${fast[@]}" --quiet > "$tmp/play.out" 2>&1 &
+    pids=($!)
+    sleep 0.5
+    lcm-logplayer -s 1 -l "$url" "$tmp/sync/transitions.lcmlog" > /dev/null 2>&1
+    sleep 1
+    got=$("$trainer" --check-log "$tmp/play/transitions.lcmlog" 2>/dev/null |
+          sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p')
+    if [ "${got:-0}" != "$total" ]; then
+      echo "attempt $attempt: the trainer received transitions 1..${got:-0} of $total (UDP dropped one)"
+      kill -TERM "${pids[0]}"
+      wait "${pids[0]}" || true
+      pids=()
+      continue
+    fi
+    for _ in $(seq 1 1500); do
+      [ -f "$tmp/play/updates.csv" ] && [ "$(crcs "$tmp/play" | wc -l)" -ge "$want" ] && break
+      sleep 0.2
+    done
+    kill -TERM "${pids[0]}"
+    wait "${pids[0]}" || fail "the trainer fed by lcm-logplayer did not exit cleanly"
+    pids=()
+    played=1
+    break
   done
-  kill -TERM "${pids[0]}"
-  wait "${pids[0]}" || fail "the trainer fed by lcm-logplayer did not exit cleanly"
-  pids=()
+  [ "$played" = 1 ] || fail "lcm-logplayer's transitions did not all arrive in three attempts"
   same_models "$tmp/sync" "$tmp/play"
   echo "PASS: $want updates reproduced through lcm-logplayer too"
   ;;
