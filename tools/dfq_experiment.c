@@ -50,6 +50,7 @@ static void usage(FILE *f)
             "  --topology T           autoencoder (default lange2010)\n"
             "  --pretrain-epochs N    per layer pair (default 100)\n"
             "  --finetune-epochs N    (default 300)\n"
+            "  --finetune-delta-max D largest RProp step in fine-tuning (default: RProp's 50)\n"
             "  --threads N            (default 0: one per processor)\n"
             "  --seed S               everything random in the run (default 1)\n"
             "  --stop-at R            stop once the evaluation reaches R (e.g. -5.1)\n"
@@ -64,6 +65,7 @@ typedef struct options {
     int centre_starts, transfer, warm_start, always_replace, approximator;
     const char *topology;
     long pretrain_epochs, finetune_epochs;
+    double finetune_delta_max;
 } options;
 
 static int parse(int argc, char **argv, options *o)
@@ -71,7 +73,7 @@ static int parse(int argc, char **argv, options *o)
     *o = (options){.episodes = 1000, .seed = 1, .threads = 0, .first_training = 100, .grid = 20,
                    .centres = 400, .noise = 0.1, .epsilon = 0.2, .gamma = 0.95, .stop_at = NAN,
                    .transfer = 1, .approximator = DFQ_APPROX_GRID, .topology = "lange2010",
-                   .pretrain_epochs = 100, .finetune_epochs = 300};
+                   .pretrain_epochs = 100, .finetune_epochs = 300, .finetune_delta_max = NAN};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help")) {
@@ -113,6 +115,8 @@ static int parse(int argc, char **argv, options *o)
             bad = dfq_cli_long(v, 0, 100000000, &o->pretrain_epochs);
         else if (!strcmp(a, "--finetune-epochs"))
             bad = dfq_cli_long(v, 0, 100000000, &o->finetune_epochs);
+        else if (!strcmp(a, "--finetune-delta-max"))
+            bad = dfq_cli_double(v, 1e-6, 1000, &o->finetune_delta_max);
         else if (!strcmp(a, "--noise"))
             bad = dfq_cli_double(v, 0, 10, &o->noise);
         else if (!strcmp(a, "--epsilon"))
@@ -250,6 +254,11 @@ int main(int argc, char **argv)
     cfg.keep_better = !o.always_replace;
     cfg.autoencoder.pretrain_epochs = o.pretrain_epochs;
     cfg.autoencoder.finetune_epochs = o.finetune_epochs;
+    if (!isnan(o.finetune_delta_max)) {
+        cfg.autoencoder.finetune_rprop.delta_max = (float)o.finetune_delta_max;
+        if (cfg.autoencoder.finetune_rprop.delta0 > cfg.autoencoder.finetune_rprop.delta_max)
+            cfg.autoencoder.finetune_rprop.delta0 = cfg.autoencoder.finetune_rprop.delta_max;
+    }
     cfg.autoencoder.threads = (int)o.threads;
     cfg.autoencoder.progress = autoencoder_progress;
     cfg.approximator = o.approximator;
