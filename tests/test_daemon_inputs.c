@@ -384,6 +384,8 @@ START_TEST(trainer_drops_and_counts_bad_transitions)
     ck_assert_int_eq(b->st.dropped_oversized - s0.dropped_oversized, 2);
     ck_assert_int_eq(b->st.dropped_out_of_sequence - s0.dropped_out_of_sequence, 2);
     ck_assert_msg(strstr(b->detail, "1 duplicates"), "detail: %s", b->detail);
+    /* the gap (5 arrived while 2 was expected: 2..4 lost or late) is reported on DFQ_STATUS */
+    ck_assert_msg(strstr(b->detail, "1 gaps (last: 5 while 2 expected)"), "detail: %s", b->detail);
     ck_assert_int_eq(b->ts.stored_seq, 1);
 
     /* still working: 2 and 3 are stored */

@@ -34,6 +34,13 @@ typedef int (*dfq_daemon_tick_fn)(void *user);
  * non-zero value, or DFQ_ERR_LCM if lcm_handle_timeout fails. */
 int dfq_daemon_run(lcm_t *lcm, int64_t tick_us, dfq_daemon_tick_fn tick, void *user);
 
+/* Messages LCM may hold for one subscription before the daemon's handler has seen them. LCM
+ * drops what does not fit (its default is 30) before the handler runs, so nothing counts it:
+ * a flood of bad messages during a short stall (a disk sync, an evaluation) would push out
+ * good ones uncounted. 4000 covers about 2 s of a 20 000 messages/s flood spread over the
+ * channels (test daemons_flood); LCM keeps one buffer per queued message. */
+#define DFQ_DAEMON_QUEUE_CAPACITY 4000
+
 /* Counters of one daemon; they map one to one onto dfq_status_t. */
 typedef struct dfq_daemon_counters {
     int64_t start_us;   /* dfq_daemon_monotonic_us() at start */

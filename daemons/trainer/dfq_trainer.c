@@ -13,6 +13,7 @@
  * not wait). Each update is recorded in the log as an update_t, so --replay re-runs the very
  * same updates.
  */
+#include <dirent.h>
 #include <errno.h>
 #include <inttypes.h>
 #include <math.h>
@@ -37,6 +38,7 @@
 #include "dfq_fqi.h"
 #include "dfq_loop.h"
 #include "dfq_model.h"
+#include "dfq_policy.h"
 #include "dfq_proto.h"
 #include "lcmtypes/dfq_model_chunk_t.h"
 #include "lcmtypes/dfq_model_request_t.h"
@@ -56,7 +58,7 @@
 enum { UPDATES_EPISODE = 0, UPDATES_LATEST = 1, UPDATES_LOGGED = 2 };
 
 typedef struct options {
-    const char *url, *run, *replay, *topology, *check, *compare;
+    const char *url, *run, *replay, *topology, *check, *compare, *check_models;
     int updates, replay_updates; /* replay_updates -1: logged if the log has update_t */
     long first_training, threads, grid, centres, pretrain_epochs, finetune_epochs, seed;
     double gamma, status_interval, state_interval;
@@ -95,6 +97,9 @@ typedef struct trainer {
     FILE *updates_csv;
     dfq_daemon_counters ctr;
     int64_t duplicates;
+    /* gaps: transitions that arrived ahead of the next expected seq (one lost or late before
+     * them), the last such, and the seq expected then */
+    int64_t gaps, gap_seq, gap_expected;
 
     /* LCM thread: accepted (appended) transitions, not yet synced */
     int64_t stored_seq, synced_seq;
@@ -150,6 +155,9 @@ static void usage(FILE *f)
             "                         there once each, 1 otherwise; no --run needed\n"
             "  --compare LOG2         with --check-log: also every transition of LOG2 (e.g. lcm-logger's\n"
             "                         log of the bus) must be in LOG, byte for byte\n"
+            "  --check-models DIR     load every *.dfq of DIR as the agent and a restart would (file CRC,\n"
+            "                         sections, network; policies with their Q-function); exit 0 if all\n"
+            "                         load, 1 otherwise; lists left-over temporary files\n"
             "  --topology T           autoencoder (default lange2010)\n"
             "  --first-training N     observations before the first autoencoder (default 100)\n"
             "  --warm-start           train each new autoencoder from the previous weights\n"
@@ -220,6 +228,8 @@ static int parse(int argc, char **argv, options *o)
             o->check = v;
         else if (!strcmp(a, "--compare"))
             o->compare = v;
+        else if (!strcmp(a, "--check-models"))
+            o->check_models = v;
         else if (!strcmp(a, "--topology"))
             o->topology = v;
         else if (!strcmp(a, "--updates")) {
@@ -274,7 +284,7 @@ static int parse(int argc, char **argv, options *o)
         if (bad)
             return dfq_cli_bad(PROGRAM, a, v);
     }
-    if (!o->run && !o->check) {
+    if (!o->run && !o->check && !o->check_models) {
         fprintf(stderr, PROGRAM ": --run DIR is required (try --help)\n");
         return 2;
     }
@@ -697,6 +707,66 @@ static int check_log(const char *path, const char *other, size_t pixels)
     return ok ? 0 : 1;
 }
 
+/* ---- checking the model files ------------------------------------------------------- */
+
+/* Loads every *.dfq of dir as its reader would: autoencoder-gen*.dfq as a network of the
+ * configured topology, every other file (policy-gen*.dfq, latest.dfq) as the agent's policy;
+ * files ending in .tmp are an interrupted atomic write's, never renamed into place. */
+static int check_models(const char *dir, const char *topology)
+{
+    DIR *d = opendir(dir);
+    if (!d) {
+        fprintf(stderr, PROGRAM ": cannot open %s: %s\n", dir, strerror(errno));
+        return 1;
+    }
+    dfq_net *ae = NULL;
+    if (dfq_autoencoder_create(&ae, topology, 1)) {
+        closedir(d);
+        return 2;
+    }
+    long ok = 0, bad = 0, tmp = 0;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        size_t n = strlen(e->d_name);
+        char path[4096];
+        if (n > 4 && !strcmp(e->d_name + n - 4, ".tmp")) {
+            tmp++;
+            printf("%s/%s: temporary file of an interrupted write (not a model)\n", dir, e->d_name);
+            continue;
+        }
+        if (n < 5 || strcmp(e->d_name + n - 4, ".dfq") || join(path, sizeof path, dir, e->d_name))
+            continue;
+        int rc;
+        if (!strncmp(e->d_name, "autoencoder-", 12)) {
+            dfq_net *net = NULL;
+            rc = dfq_model_load_net(path, ae, &net);
+            dfq_net_destroy(net);
+        } else {
+            uint8_t *buf = NULL;
+            size_t len = 0;
+            dfq_policy *p = NULL;
+            int gen = -1;
+            rc = dfq_model_read_file(path, &buf, &len);
+            if (!rc)
+                rc = dfq_policy_from_model(&p, buf, len, 4, 1, &gen);
+            if (!rc && !dfq_policy_qfunction(p))
+                rc = DFQ_ERR_MALFORMED; /* a trainer's model always has a Q-function */
+            dfq_policy_destroy(p);
+            dfq_free(buf);
+        }
+        if (rc) {
+            bad++;
+            printf("%s: does not load: %s\n", path, dfq_strerror(rc));
+        } else {
+            ok++;
+        }
+    }
+    closedir(d);
+    dfq_net_destroy(ae);
+    printf("%s: %ld model files load, %ld do not, %ld temporary files\n", dir, ok, bad, tmp);
+    return bad || ok == 0 ? 1 : 0;
+}
+
 /* ---- offline replay ----------------------------------------------------------------- */
 
 static int replay(trainer *t)
@@ -838,8 +908,10 @@ static void publish_state(trainer *t)
     memset(&s, 0, sizeof s);
     s.utime = dfq_daemon_utime_now();
     s.stored_seq = t->synced_seq;
-    s.model_id = t->model_id;
-    s.model_seq = t->model_seq;
+    /* after a restart the ids go on from the log, but until the first update there is no model
+     * to hand out: announce none (an id with size 0 is an impossible announcement) */
+    s.model_id = t->model ? t->model_id : 0;
+    s.model_seq = t->model ? t->model_seq : 0;
     s.model_size = (int32_t)t->model_size;
     s.model_checksum = t->model_crc;
     s.generation = t->generation;
@@ -860,8 +932,10 @@ static void publish_status(trainer *t, int64_t request_id)
     int busy = t->busy;
     pthread_mutex_unlock(&t->mu);
     snprintf(t->detail, sizeof t->detail,
-             "stored %" PRId64 ", model %" PRId64 " (gen %d) covers %" PRId64 ", %s, %" PRId64 " duplicates", t->synced_seq,
-             t->model_id, t->generation, t->model_seq, busy ? "training" : "idle", t->duplicates);
+             "stored %" PRId64 ", model %" PRId64 " (gen %d) covers %" PRId64 ", %s, %" PRId64 " duplicates, %" PRId64
+             " gaps (last: %" PRId64 " while %" PRId64 " expected)",
+             t->synced_seq, t->model_id, t->generation, t->model_seq, busy ? "training" : "idle", t->duplicates, t->gaps,
+             t->gap_seq, t->gap_expected);
     dfq_status_t st;
     dfq_daemon_fill_status(&t->ctr, NAME, t->detail, 0, 0, &st);
     st.request_id = request_id;
@@ -910,6 +984,9 @@ static void on_transition(const lcm_recv_buf_t *rbuf, const char *channel, void 
     }
     if (v.seq != t->stored_seq + 1) {
         t->ctr.dropped_out_of_sequence++;
+        t->gaps++;
+        t->gap_seq = v.seq;
+        t->gap_expected = t->stored_seq + 1;
         dfq_daemon_log_drop(NAME, t->ctr.dropped_out_of_sequence,
                             "dropped transition %" PRId64 ": expected %" PRId64 " (it will be sent again)", v.seq,
                             t->stored_seq + 1);
@@ -1155,6 +1232,10 @@ static int serve(trainer *t)
     int rc = s1 && s2 && s3 ? DFQ_OK : DFQ_ERR_LCM;
     if (s1)
         lcm_subscription_set_queue_capacity(s1, 100000);
+    if (s2)
+        lcm_subscription_set_queue_capacity(s2, DFQ_DAEMON_QUEUE_CAPACITY);
+    if (s3)
+        lcm_subscription_set_queue_capacity(s3, DFQ_DAEMON_QUEUE_CAPACITY);
     int fd = lcm_get_fileno(t->lcm);
     int64_t next_status = 0, next_state = 0;
     while (!rc && !dfq_daemon_stop_requested()) {
@@ -1232,6 +1313,8 @@ int main(int argc, char **argv)
         fprintf(stderr, PROGRAM ": topology name too long\n");
         return 2;
     }
+    if (t.o.check_models)
+        return check_models(t.o.check_models, t.cfg.topology);
     if (t.o.check) {
         dfq_net *ae = NULL;
         if ((rc = dfq_autoencoder_create(&ae, t.cfg.topology, 1))) {
