@@ -64,12 +64,15 @@ if(TARGET dfq_daemon_common)
   target_compile_definitions(test_daemon_inputs PRIVATE
     DFQ_AGENT_BIN="$<TARGET_FILE:dfq-agent>" DFQ_TRAINER_BIN="$<TARGET_FILE:dfq-trainer>")
   add_dependencies(test_daemon_inputs dfq-agent dfq-trainer)
-  foreach(m noise_free match replay kill)
+  foreach(m noise_free match replay kill agent_kill flood)
     add_test(NAME daemons_${m} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
              ${CMAKE_CURRENT_SOURCE_DIR}/test_daemons.sh ${m} ${CMAKE_BINARY_DIR})
     set_tests_properties(daemons_${m} PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
+  # Issue 9: dfq-flood sends the bad messages of daemons_flood (test_daemons.sh flood).
+  add_executable(dfq-flood dfq_flood.c)
+  target_link_libraries(dfq-flood PRIVATE dfq_daemon_common)
   # A smoke run of the round-trip benchmark of issue 4: it must work end to end; its rate
   # (target 3000 steps/s) is reported, not asserted, since a loaded machine stalls it.
   add_test(NAME bench_render_rate

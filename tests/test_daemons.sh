@@ -11,6 +11,25 @@
 #                                      into a live trainer; sync and async runs) gives identical models
 #   test_daemons.sh kill BUILD         SIGKILL of the trainer in the middle of an autoencoder
 #                                      training and a restart lose no transition (sequence numbers)
+#   test_daemons.sh agent_kill BUILD   SIGKILL of the agent (and of the trainer) while transitions
+#                                      are published but not stored: the restarted agent sends them
+#                                      again from its spool, with their numbers and bytes
+#   test_daemons.sh flood BUILD        a short noisy sync run (daemons_match's settings) twice:
+#                                      undisturbed, and while dfq-flood publishes malformed,
+#                                      oversized and wrong-type messages at DFQ_FLOOD_RATE per s
+#                                      (default 20000), round robin on every channel the render,
+#                                      trainer and agent subscribe to, from the agent's start to
+#                                      its 14th episode. Asserts: both runs give dfq-experiment's
+#                                      curve and models bit for bit; each daemon's counters (those
+#                                      of status_t, printed at exit) hold exactly the malformed,
+#                                      oversized and wrong-type (unknown) messages sent on its
+#                                      channels, after 0 of each in the undisturbed run (if the
+#                                      kernel dropped datagrams at a daemon's socket, /proc/net/udp,
+#                                      the shortfall must be within those drops, and is stated);
+#                                      the agent's step latency (action to observation) under the
+#                                      flood: p99 <= LAT_P99_MS (50 ms, or 3 x the undisturbed p99
+#                                      on a machine loaded so much that this is more), mean <= 3 x
+#                                      the undisturbed mean + 2 ms
 set -euo pipefail
 mode=$1
 build=$2
@@ -29,6 +48,22 @@ fail() { echo "FAIL: $*"; exit 1; }
 # the fast settings of the shorter tests: first autoencoder at 60 observations, few epochs
 fast=(--first-training 60 --pretrain-epochs 4 --finetune-epochs 8)
 
+# lcm-logger (the bus into $tmp/bus.lcmlog) and dfq-render with seed $1, in the background
+start_world() {
+  lcm-logger -f -c '^(?!DFQ_MODEL_CHUNK$).*' "$tmp/bus.lcmlog" > "$tmp/logger.out" 2>&1 &
+  pids+=($!)
+  "$render" --noise 0.1 --seed "$1" > "$tmp/render.out" 2>&1 &
+  pids+=($!)
+}
+# SIGTERM to the restarted trainer PID $1 (it must exit cleanly), then to everything else
+stop_restarted() {
+  kill -TERM "$1"
+  wait "$1" || { cat "$tmp/trainer2.out"; fail "the restarted trainer did not exit cleanly"; }
+  sleep 0.3
+  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+  wait || true
+  pids=()
+}
 # Model CRCs of every update (seq and model_crc columns of updates.csv).
 crcs() { awk -F, 'NR > 1 { print $2, $17 }' "$1/updates.csv"; }
 same_models() { # DIR_A DIR_B: identical updates and identical model files
@@ -142,10 +177,7 @@ kill)
   run=$tmp/run
   mkdir -p "$run"
   topts=(--run "$run" --seed 4 --updates latest "${fast[@]}" --pretrain-epochs 30 --finetune-epochs 60)
-  lcm-logger -f -c '^(?!DFQ_MODEL_CHUNK$).*' "$tmp/bus.lcmlog" > "$tmp/logger.out" 2>&1 &
-  pids+=($!)
-  "$render" --noise 0.1 --seed 4 > "$tmp/render.out" 2>&1 &
-  pids+=($!)
+  start_world 4
   "$trainer" "${topts[@]}" > "$tmp/trainer1.out" 2>&1 &
   t1=$!
   pids+=($t1)
@@ -168,12 +200,7 @@ kill)
   st=0
   wait "$a" || st=$?
   [ "$st" -eq 0 ] || { cat "$tmp/agent.err"; fail "the agent exited with $st"; }
-  kill -TERM "$t2"
-  wait "$t2" || { cat "$tmp/trainer2.out"; fail "the restarted trainer did not exit cleanly"; }
-  sleep 0.3
-  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
-  wait || true
-  pids=()
+  stop_restarted "$t2"
   grep -q "resumed from" "$tmp/trainer2.out" || { cat "$tmp/trainer2.out"; fail "the trainer did not resume"; }
   created=$(sed -n 's/.*evaluations, \([0-9]*\) transitions (\([0-9]*\) acknowledged, \([0-9]*\) not).*/\1 \2 \3/p' "$tmp/agent.err")
   read -r n acked left <<<"$created"
@@ -189,8 +216,189 @@ kill)
     fail "the bus log holds transitions the trainer's log does not"
   echo "PASS: trainer killed at $killed_at of $n transitions; after the restart the log holds 1..$n once each"
   ;;
+agent_kill)
+  run=$tmp/run
+  mkdir -p "$run"
+  topts=(--run "$run" --seed 5 --updates latest "${fast[@]}" --quiet)
+  aopts=(--mode async --episodes 60 --seed 5 --eval local --spool "$tmp/spool.lcmlog" --curve "$tmp/curve.csv" --quiet)
+  start_world 5
+  "$trainer" "${topts[@]}" > "$tmp/trainer1.out" 2>&1 &
+  t1=$!
+  pids+=($t1)
+  sleep 0.5
+  "$agent" "${aopts[@]}" > "$tmp/agent1.out" 2> "$tmp/agent1.err" &
+  a1=$!
+  pids+=($a1)
+  stored() { "$trainer" --check-log "$1" 2>/dev/null | sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p'; }
+  for _ in $(seq 1 600); do [ "$(stored "$run/transitions.lcmlog")" -ge 40 ] 2>/dev/null && break; sleep 0.1; done
+  # the trainer stops answering; the agent (async) acts on and publishes into its socket
+  kill -STOP "$t1"
+  sleep 1.5
+  kill -KILL "$a1" "$t1"
+  wait "$a1" 2>/dev/null || true
+  wait "$t1" 2>/dev/null || true
+  s_kill=$(stored "$run/transitions.lcmlog")
+  p_kill=$("$trainer" --check-log "$tmp/spool.lcmlog" | sed -n 's/.*highest \([0-9]*\),.*/\1/p')
+  echo "agent and trainer killed: the trainer stored 1..$s_kill, the agent had numbered 1..$p_kill"
+  [ "$p_kill" -gt "$s_kill" ] || fail "nothing was in flight at the kill ($p_kill numbered, $s_kill stored)"
+  "$trainer" "${topts[@]}" > "$tmp/trainer2.out" 2>&1 &
+  t2=$!
+  pids+=($t2)
+  sleep 0.3
+  st=0
+  "$agent" "${aopts[@]}" --resume > "$tmp/agent2.out" 2> "$tmp/agent2.err" || st=$?
+  [ "$st" -eq 0 ] || { cat "$tmp/agent2.err"; fail "the restarted agent exited with $st"; }
+  stop_restarted "$t2"
+  grep -q "transitions of the spool ($((s_kill + 1))\.\.$p_kill) are sent again" "$tmp/agent2.err" ||
+    { cat "$tmp/agent2.err"; fail "the restarted agent did not send $((s_kill + 1))..$p_kill again from its spool"; }
+  [ "$(awk -F, 'END { print $1 }' "$tmp/curve.csv")" = 60 ] || fail "the resumed curve does not end at episode 60"
+  check=$("$trainer" --check-log "$run/transitions.lcmlog" --compare "$tmp/spool.lcmlog") ||
+    { echo "$check"; fail "the trainer's log lacks a transition of the agent's spool"; }
+  echo "$check"
+  k=$(sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p' <<<"$check")
+  [ "$k" = "$("$trainer" --check-log "$tmp/spool.lcmlog" | sed -n 's/.*highest \([0-9]*\),.*/\1/p')" ] ||
+    fail "the trainer's log holds 1..$k, the spool more"
+  "$trainer" --check-log "$run/transitions.lcmlog" --compare "$tmp/bus.lcmlog" | tail -n 1
+  "$trainer" --check-log "$run/transitions.lcmlog" --compare "$tmp/bus.lcmlog" > /dev/null ||
+    fail "the bus holds a transition the trainer's log does not have byte for byte (a number used twice)"
+  echo "PASS: agent killed with $((p_kill - s_kill)) transitions not stored; after the restart the log holds 1..$k once each, every published transition byte for byte"
+  ;;
+flood)
+  rate=${DFQ_FLOOD_RATE:-20000}
+  lat_p99_ms=${LAT_P99_MS:-50}
+  flood=$build/tests/dfq-flood
+  url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+  opts=(--noise 0.1 --episodes 16 --seed 2 --first-training 60 --pretrain-epochs 4 --finetune-epochs 8)
+  loop=(--seed 2 --first-training 60 --pretrain-epochs 4 --finetune-epochs 8)
+
+  # socket inode -> kernel drops, for the UDP sockets of process PID
+  socket_drops() {
+    local p=$1 inodes
+    inodes=$(ls -l /proc/"$p"/fd 2>/dev/null | sed -n 's/.*socket:\[\([0-9]*\)\].*/\1/p' | sort -u)
+    awk -v list="$(echo $inodes)" 'BEGIN { n = split(list, x, " "); for (i = 1; i <= n; i++) want[x[i]] = 1 }
+         NR > 1 && ($10 in want) { d += $NF } END { print d + 0 }' /proc/net/udp
+  }
+
+  run() { # NAME RATE: one run into $tmp/NAME (RATE 0: no flood)
+    local name=$1 r=$2 dir=$tmp/$1
+    mkdir -p "$dir"
+    "$render" --lcm-url "$url" --noise 0.1 --seed 2 > "$dir/render.out" 2>&1 &
+    local rp=$!
+    "$trainer" --lcm-url "$url" --run "$dir" --updates episode "${loop[@]}" --quiet > "$dir/trainer.out" 2>&1 &
+    local tp=$!
+    pids=($rp $tp)
+    sleep 0.5
+    local st=0 ap ad=0 x fp="" done_ep
+    "$agent" --lcm-url "$url" --eval local --mode sync --noise 0.1 --episodes 16 --seed 2 --curve "$dir/curve.csv" \
+      > "$dir/agent.out" 2> "$dir/agent.err" &
+    ap=$!
+    pids+=($ap)
+    # the flood runs from the agent's first line (it has subscribed) to its 14th episode, so
+    # every daemon listens during all of it
+    for _ in $(seq 1 100); do grep -q "^dfq-agent:" "$dir/agent.out" 2>/dev/null && break; sleep 0.05; done
+    if [ "$r" != 0 ]; then
+      "$flood" --lcm-url "$url" --rate "$r" > "$dir/flood.out" 2>&1 &
+      fp=$!
+      pids+=($fp)
+    fi
+    while kill -0 "$ap" 2>/dev/null; do # the agent's socket drops, sampled until it exits
+      x=$(socket_drops "$ap")
+      [ "$x" -gt "$ad" ] && ad=$x
+      done_ep=$(awk -F, 'NR > 1 { e = $1 } END { print e + 0 }' "$dir/curve.csv" 2>/dev/null || echo 0)
+      if [ -n "$fp" ] && [ "$done_ep" -ge 14 ]; then
+        kill -TERM "$fp"
+        wait "$fp" || fail "$name: dfq-flood failed"
+        fp=""
+      fi
+      sleep 0.05
+    done
+    wait "$ap" || st=$?
+    [ "$st" -eq 0 ] || { tail -n 20 "$dir/agent.err"; fail "$name: the agent exited with $st"; }
+    [ -z "$fp" ] || fail "$name: the agent finished before its 14th episode was seen; the flood outlasted it"
+    sleep 0.5 # the daemons handle what is still queued
+    echo "$(socket_drops "$rp") $(socket_drops "$tp") $ad" > "$dir/drops"
+    kill -TERM "$tp" "$rp"
+    wait "$tp" || { tail "$dir/trainer.out"; fail "$name: the trainer did not exit cleanly"; }
+    wait "$rp" || { tail "$dir/render.out"; fail "$name: the render daemon did not exit cleanly"; }
+    pids=()
+  }
+
+  counts() { # LOG: "malformed oversized unknown" of the daemon's exit line
+    sed -n 's/.*dropped \([0-9]*\) malformed, \([0-9]*\) oversized, [0-9]* out of sequence, \([0-9]*\) unknown.*/\1 \2 \3/p' "$1" | tail -n 1
+  }
+  latency() { # AGENT_ERR: "mean p99 max" in ms
+    sed -n 's/.*step latency.*: \([0-9]*\) steps, mean \([0-9.]*\) ms, median [0-9.]* ms, p99 \([0-9.]*\) ms, max \([0-9.]*\) ms/\2 \3 \4 \1/p' "$1"
+  }
+  same_as_reference() { # DIR
+    diff <(cut -d, -f1-8 "$tmp/ref/curve.csv") <(cut -d, -f1-8 "$1/curve.csv") > /dev/null ||
+      { diff <(cut -d, -f1-8 "$tmp/ref/curve.csv") <(cut -d, -f1-8 "$1/curve.csv") | head; fail "$1: the learning curve differs from dfq-experiment's"; }
+    local f n=0
+    for f in "$tmp"/ref/models/*.dfq; do
+      cmp -s "$f" "$1/models/$(basename "$f")" || fail "$1: model $(basename "$f") differs from dfq-experiment's"
+      n=$((n + 1))
+    done
+    [ "$n" -ge 4 ] || fail "only $n model files to compare"
+    echo "$(basename "$1"): learning curve and $n model files identical to dfq-experiment's"
+  }
+
+  "$build/tools/dfq-experiment" --out "$tmp/ref" "${opts[@]}" > "$tmp/ref.out" 2>&1 || { cat "$tmp/ref.out"; fail "dfq-experiment failed"; }
+  run calm 0
+  run flood "$rate"
+  same_as_reference "$tmp/calm"
+  same_as_reference "$tmp/flood"
+
+  # the undisturbed run drops nothing of these kinds
+  for d in render:render.out trainer:trainer.out agent:agent.err; do
+    read -r m o u <<<"$(counts "$tmp/calm/${d#*:}")"
+    [ "$m $o $u" = "0 0 0" ] || fail "undisturbed run: ${d%%:*} dropped $m malformed, $o oversized, $u unknown"
+  done
+
+  # what the flood sent on each daemon's channels
+  sent() { # KIND CHANNEL...: the sum of dfq-flood's counts
+    local kind=$1 c s=0 v; shift
+    for c in "$@"; do v=$(awk -v c="$c" -v k="$kind" '$1 == "sent" && $2 == c && $3 == k { print $4 }' "$tmp/flood/flood.out"); s=$((s + v)); done
+    echo $s
+  }
+  read -r total secs achieved < <(awk '$1 == "total" { print $2, $3, $4 }' "$tmp/flood/flood.out")
+  echo "flood: $total messages in $secs s ($achieved per second; asked for $rate), on 9 channels"
+  [ "$total" -gt 0 ] || fail "dfq-flood sent nothing"
+  read -r drop_render drop_trainer drop_agent < "$tmp/flood/drops"
+  declare -A chans=([render]="DFQ_EPISODE_CONTROL DFQ_ACTION DFQ_STATUS_REQUEST"
+                    [trainer]="DFQ_TRANSITION DFQ_MODEL_REQUEST DFQ_STATUS_REQUEST"
+                    [agent]="DFQ_OBSERVATION DFQ_TRAINER_STATE DFQ_MODEL_CHUNK DFQ_MODEL DFQ_STATUS_REQUEST")
+  declare -A logs=([render]=render.out [trainer]=trainer.out [agent]=agent.err)
+  declare -A kdrops=([render]=$drop_render [trainer]=$drop_trainer [agent]=$drop_agent)
+  bad=0
+  for d in render trainer agent; do
+    read -r m o u <<<"$(counts "$tmp/flood/${logs[$d]}")"
+    # shellcheck disable=SC2086
+    sm=$(sent malformed ${chans[$d]}); so=$(sent oversized ${chans[$d]}); su=$(sent wrong ${chans[$d]})
+    echo "$d: sent malformed $sm, oversized $so, wrong type $su; counted malformed $m, oversized $o, unknown $u" \
+         "(kernel socket drops ${kdrops[$d]})"
+    if [ "$m $o $u" != "$sm $so $su" ]; then
+      lost=${kdrops[$d]}
+      if [ "$lost" -gt 0 ] && [ "$m" -le "$sm" ] && [ "$o" -le "$so" ] && [ "$u" -le "$su" ] &&
+         [ $((sm + so + su - m - o - u)) -le "$lost" ]; then
+        echo "  $d: $((sm + so + su - m - o - u)) flood messages never reached it (its socket dropped $lost datagrams)"
+      else
+        bad=1
+      fi
+    fi
+  done
+  [ "$bad" = 0 ] || fail "a daemon's counters do not account for the flood"
+
+  read -r mean0 p990 max0 n0 <<<"$(latency "$tmp/calm/agent.err")"
+  read -r mean1 p991 max1 n1 <<<"$(latency "$tmp/flood/agent.err")"
+  echo "step latency undisturbed: $n0 steps, mean $mean0 ms, p99 $p990 ms, max $max0 ms"
+  echo "step latency under the flood: $n1 steps, mean $mean1 ms, p99 $p991 ms, max $max1 ms"
+  # the bound: LAT_P99_MS, or 3 x the undisturbed p99 on a machine so loaded that it is higher
+  bound=$(awk -v b="$lat_p99_ms" -v p0="$p990" 'BEGIN { print (3 * p0 > b ? 3 * p0 : b) }')
+  awk -v p="$p991" -v b="$bound" 'BEGIN { exit !(p <= b) }' || fail "p99 step latency $p991 ms under the flood (bound $bound ms)"
+  awk -v m="$mean1" -v m0="$mean0" 'BEGIN { exit !(m <= 3 * m0 + 2) }' || fail "mean step latency $mean1 ms under the flood (bound 3 x $mean0 + 2 ms)"
+  echo "PASS: $total bad messages at $achieved/s on every channel: runs identical to dfq-experiment's, every drop counted, p99 step latency $p991 ms (bound $bound ms)"
+  ;;
 *)
-  echo "usage: test_daemons.sh noise_free|match|replay|kill BUILD_DIR" >&2
+  echo "usage: test_daemons.sh noise_free|match|replay|kill|agent_kill|flood BUILD_DIR" >&2
   exit 2
   ;;
 esac

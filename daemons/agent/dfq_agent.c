@@ -17,6 +17,12 @@
  * Random numbers as in dfq-experiment: the seed seeds a dfq_rng `base`; splits 1 and 2 are the
  * world's (its starts and noise: give dfq-render the same --seed), exploration draws from
  * split 3 and the evaluation from split 4.
+ *
+ * Surviving its own crash (--spool FILE): every numbered transition is appended to FILE and
+ * synced before it is published; an agent started again on the same spool sends the ones the
+ * trainer has not stored, with their numbers and bytes, before any new one. --resume goes on
+ * with the episode count of the --curve file. A world that was restarted (its episode numbers
+ * start again at 1) is asked for an episode by number after a start timeout.
  */
 #include <errno.h>
 #include <inttypes.h>
@@ -64,15 +70,16 @@
 #define WINDOW 16                       /* unacknowledged transitions in flight (a burst of 16
                                            fits a default 208 KiB UDP receive buffer) */
 #define N_STARTS DFQ_WORLD_EVAL_STARTS
+#define LAT_BINS 2001 /* 0.1 ms each up to 200 ms, then one for everything longer */
 
 enum { EVAL_WORLD = 0, EVAL_LOCAL = 1, EVAL_NONE = 2 };
 enum { PHASE_IDLE, PHASE_STARTING, PHASE_ACTING, PHASE_WAIT_MODEL, PHASE_DONE };
 
 typedef struct options {
-    const char *url, *eval_url, *curve, *topology, *model;
+    const char *url, *eval_url, *curve, *topology, *model, *spool;
     long episodes, seed, threads, evaluations;
     double epsilon, noise, step_timeout, status_interval, stop_at, linger;
-    int centre_starts, sync, eval, quiet;
+    int centre_starts, sync, eval, quiet, resume;
 } options;
 
 typedef struct agent agent;
@@ -129,6 +136,11 @@ struct agent {
     size_t qn, qcap, qhead;
     int64_t seq_base; /* seq of the first transition created (0: unknown yet) */
     int64_t created, acked, sent_upto, ack_progress_us, resends;
+    /* the spool (--spool): what a previous run of the agent numbered, by seq; sent first */
+    dfq_translog *spool;
+    unacked *rec;
+    size_t nrec;
+    int64_t recovered, spooled;
 
     /* episodes */
     int phase;
@@ -140,7 +152,7 @@ struct agent {
     int64_t start_after;       /* the world's last episode when the start was requested */
     int32_t step;              /* step of the observation awaited */
     int64_t sent_us;
-    int retries, action;
+    int retries, start_retries, action;
     int have_prev;
     dfq_proto_obs prev;
     uint8_t *prev_pixels;
@@ -150,6 +162,9 @@ struct agent {
     int64_t wait_logged_us;
     int steps_in_episode;
     int64_t world_timeouts, abandoned;
+    /* step latency: action sent -> its observation accepted, in 0.1 ms bins (the last: more) */
+    int64_t lat_n, lat_sum_us, lat_max_us;
+    int64_t lat_bins[LAT_BINS];
 
     /* results */
     FILE *curve;
@@ -192,6 +207,10 @@ static void usage(FILE *f)
             "                         again (default 1)\n"
             "  --linger S             at the end, wait up to S seconds for the trainer to acknowledge the\n"
             "                         last transitions (default 30); exit status 3 if some are not\n"
+            "  --spool FILE           append every numbered transition to FILE (synced) before it is\n"
+            "                         sent; started again on FILE, send first what the trainer lacks\n"
+            "  --resume               go on with the run of --curve FILE: the episode count from its\n"
+            "                         last line, lines appended (after a crash of the agent)\n"
             "  --status-interval S    seconds between status heartbeats (default 1)\n"
             "  --quiet                no progress lines\n"
             "  --help                 this text\n");
@@ -210,6 +229,9 @@ static int parse(int argc, char **argv, options *o)
         } else if (!strcmp(a, "--quiet")) {
             o->quiet = 1;
             continue;
+        } else if (!strcmp(a, "--resume")) {
+            o->resume = 1;
+            continue;
         }
         if (strncmp(a, "--", 2) != 0) {
             fprintf(stderr, PROGRAM ": unexpected argument '%s' (try --help)\n", a);
@@ -221,7 +243,9 @@ static int parse(int argc, char **argv, options *o)
         }
         i++;
         int bad = 0;
-        if (!strcmp(a, "--lcm-url"))
+        if (!strcmp(a, "--spool"))
+            o->spool = v;
+        else if (!strcmp(a, "--lcm-url"))
             o->url = v;
         else if (!strcmp(a, "--eval-lcm-url"))
             o->eval_url = v;
@@ -280,6 +304,10 @@ static int parse(int argc, char **argv, options *o)
         }
         if (bad)
             return dfq_cli_bad(PROGRAM, a, v);
+    }
+    if (o->resume && !o->curve) {
+        fprintf(stderr, PROGRAM ": --resume needs --curve FILE (try --help)\n");
+        return 2;
     }
     if (o->evaluations && o->eval == EVAL_NONE) {
         fprintf(stderr, PROGRAM ": --evaluate needs --eval world or local (try --help)\n");
@@ -512,13 +540,102 @@ static void patch_seq(uint8_t *raw, int64_t seq)
         raw[DFQ_PROTO_TRANSITION_SEQ_OFFSET + i] = (uint8_t)((uint64_t)seq >> (56 - 8 * i));
 }
 
-static void number_queue(agent *a)
+/* Appends a numbered transition to the spool (before it is ever published). */
+static int spool_append(agent *a, const unacked *u)
 {
-    for (size_t i = a->qhead; i < a->qn; i++)
+    if (!a->spool)
+        return DFQ_OK;
+    int rc = dfq_translog_append(a->spool, DFQ_CHANNEL_TRANSITION, dfq_daemon_utime_now(), u->raw, u->size);
+    if (!rc)
+        a->spooled++;
+    return rc;
+}
+
+static int spool_sync(agent *a)
+{
+    return a->spool ? dfq_translog_sync(a->spool) : DFQ_OK;
+}
+
+static void spool_failed(agent *a, int rc)
+{
+    fprintf(stderr, PROGRAM ": cannot write the spool %s: %s; stopping\n", a->o.spool, dfq_strerror(rc));
+    dfq_daemon_request_stop();
+}
+
+static int number_queue(agent *a)
+{
+    int rc = DFQ_OK;
+    for (size_t i = a->qhead; i < a->qn && !rc; i++)
         if (!a->q[i].seq) {
             a->q[i].seq = a->seq_base + (a->created - (int64_t)(a->qn - i));
             patch_seq(a->q[i].raw, a->q[i].seq);
+            rc = spool_append(a, &a->q[i]);
         }
+    return rc ? rc : spool_sync(a);
+}
+
+/* A spooled transition of an earlier run (spool scan callback): kept by seq, last copy wins. */
+static int spool_event(void *user, const char *channel, int64_t timestamp, const uint8_t *data, size_t size)
+{
+    agent *a = user;
+    (void)timestamp;
+    dfq_proto_transition v;
+    if (strcmp(channel, DFQ_CHANNEL_TRANSITION) || dfq_proto_parse_transition(data, size, &v) ||
+        dfq_proto_transition_check(&v, a->pixels))
+        return 0;
+    if (a->nrec && v.seq <= a->rec[a->nrec - 1].seq) { /* only ascending runs are kept */
+        while (a->nrec && a->rec[a->nrec - 1].seq >= v.seq)
+            free(a->rec[--a->nrec].raw);
+    }
+    unacked *r = realloc(a->rec, (a->nrec + 1) * sizeof *r);
+    if (!r)
+        return DFQ_ERR_NOMEM;
+    a->rec = r;
+    uint8_t *raw = malloc(size);
+    if (!raw)
+        return DFQ_ERR_NOMEM;
+    memcpy(raw, data, size);
+    a->rec[a->nrec++] = (unacked){v.seq, raw, size};
+    return 0;
+}
+
+/* The trainer stores 1..stored: the spooled transitions after it (stored + 1 onwards, without
+ * a gap) go to the head of the queue, to be sent before anything new. Returns their count. */
+static size_t recover_spool(agent *a, int64_t stored)
+{
+    size_t first = 0, n = 0;
+    while (first < a->nrec && a->rec[first].seq <= stored)
+        first++;
+    while (first + n < a->nrec && a->rec[first + n].seq == stored + 1 + (int64_t)n)
+        n++;
+    if (first + n < a->nrec || (n == 0 && first < a->nrec))
+        fprintf(stderr, PROGRAM ": the spool holds transitions %" PRId64 "..%" PRId64 " but the trainer stores 1..%" PRId64
+                        "; %zu cannot follow and are not sent\n",
+                a->rec[0].seq, a->rec[a->nrec - 1].seq, stored, a->nrec - first - n);
+    size_t live = a->qn - a->qhead;
+    unacked *q = n ? malloc((n + live + 1024) * sizeof *q) : NULL;
+    if (n && !q) {
+        fprintf(stderr, PROGRAM ": out of memory; the spooled transitions are not sent\n");
+        n = 0;
+    }
+    if (n) {
+        memcpy(q, a->rec + first, n * sizeof *q);
+        if (live)
+            memcpy(q + n, a->q + a->qhead, live * sizeof *q);
+        free(a->q);
+        a->q = q;
+        a->qhead = 0;
+        a->qn = n + live;
+        a->qcap = n + live + 1024;
+    }
+    for (size_t i = 0; i < a->nrec; i++)
+        if (i < first || i >= first + n)
+            free(a->rec[i].raw);
+    free(a->rec);
+    a->rec = NULL;
+    a->nrec = 0;
+    a->recovered = (int64_t)n;
+    return n;
 }
 
 static void publish_transition(agent *a, const unacked *u)
@@ -565,13 +682,20 @@ static void on_trainer_state(const lcm_recv_buf_t *rbuf, const char *channel, vo
     }
     int64_t now = dfq_daemon_monotonic_us();
     if (!a->heard) {
-        a->seq_base = s.stored_seq + 1 - 0; /* the first transition created gets stored_seq + 1 */
+        size_t r = recover_spool(a, s.stored_seq);
+        /* the first transition created gets stored_seq + 1, after what the spool brought back */
+        a->seq_base = s.stored_seq + 1 + (int64_t)r;
         a->acked = a->sent_upto = s.stored_seq;
         a->ack_progress_us = now;
-        number_queue(a);
+        int rc = number_queue(a);
+        if (rc)
+            spool_failed(a, rc);
         fprintf(stderr, PROGRAM ": trainer heard: %" PRId64 " transitions stored, model %" PRId64 "; numbering from %" PRId64
-                        "\n",
-                s.stored_seq, s.model_id, a->seq_base);
+                        "%s\n",
+                s.stored_seq, s.model_id, a->seq_base, r ? " (after the spooled ones, sent first)" : "");
+        if (r)
+            fprintf(stderr, PROGRAM ": %zu transitions of the spool (%" PRId64 "..%" PRId64 ") are sent again\n", r,
+                    s.stored_seq + 1, s.stored_seq + (int64_t)r);
     } else if (a->silent_logged_us) {
         fprintf(stderr, PROGRAM ": trainer heard again\n");
     }
@@ -649,6 +773,15 @@ static int make_transition(agent *a, const dfq_proto_obs *o)
         }
     }
     a->q[a->qn++] = (unacked){t.seq, raw, (size_t)size};
+    if (t.seq) { /* numbered: in the spool before it is published */
+        int rc = spool_append(a, &a->q[a->qn - 1]);
+        if (!rc)
+            rc = spool_sync(a);
+        if (rc) {
+            spool_failed(a, rc);
+            return DFQ_OK;
+        }
+    }
     transitions_pump(a, dfq_daemon_monotonic_us());
     return DFQ_OK;
 }
@@ -660,7 +793,9 @@ static void send_control(agent *a)
     dfq_episode_control_t c;
     memset(&c, 0, sizeof c);
     c.utime = dfq_daemon_utime_now();
-    c.episode = 0; /* the world's next number */
+    /* the world's next number; after a start timeout every other request names the number
+     * after the last one seen (a restarted world counts from 1 again) */
+    c.episode = a->start_retries % 2 == 0 ? 0 : a->w->last_episode + (a->start_retries + 1) / 2;
     dfq_state s;
     if (a->eval_episode) {
         dfq_state starts[N_STARTS];
@@ -693,6 +828,7 @@ static void begin_episode(agent *a, int eval)
     a->episode = 0;
     a->step = 0;
     a->retries = 0;
+    a->start_retries = 0;
     a->have_prev = 0;
     a->steps_in_episode = 0;
     a->phase = PHASE_STARTING;
@@ -849,6 +985,15 @@ static void on_observation(const lcm_recv_buf_t *rbuf, const char *channel, void
         return;
     }
     w->last_episode = o.episode; /* only accepted ones: a stray number cannot block the next start */
+    if (a->phase == PHASE_ACTING) {
+        int64_t us = dfq_daemon_monotonic_us() - a->sent_us;
+        int64_t bin = us / 100 < LAT_BINS - 1 ? us / 100 : LAT_BINS - 1;
+        a->lat_bins[bin]++;
+        a->lat_n++;
+        a->lat_sum_us += us;
+        if (us > a->lat_max_us)
+            a->lat_max_us = us;
+    }
     if (a->phase == PHASE_STARTING) {
         a->episode = o.episode;
         a->phase = PHASE_ACTING;
@@ -883,6 +1028,16 @@ static void on_observation(const lcm_recv_buf_t *rbuf, const char *channel, void
     send_action(a);
 }
 
+/* The q-quantile of the step latency in ms (the upper edge of its 0.1 ms bin). */
+static double latency_quantile(const agent *a, double q)
+{
+    int64_t want = (int64_t)ceil(q * (double)a->lat_n), seen = 0;
+    for (int i = 0; i < LAT_BINS; i++)
+        if ((seen += a->lat_bins[i]) >= want && want > 0)
+            return i == LAT_BINS - 1 ? (double)a->lat_max_us / 1000.0 : (i + 1) * 0.1;
+    return 0.0;
+}
+
 /* The world did not answer in time: ask again once, then give the episode up. */
 static void world_timeout(agent *a)
 {
@@ -890,6 +1045,7 @@ static void world_timeout(agent *a)
     dfq_daemon_log_drop(NAME, a->world_timeouts, "no answer from the world on %s within %.1f s (is %s running?)",
                         a->w->name, a->o.step_timeout, "dfq-render");
     if (a->phase == PHASE_STARTING) {
+        a->start_retries++;
         send_control(a);
         return;
     }
@@ -1002,7 +1158,7 @@ static int open_world(agent *a, world *w, const char *url, const char *name, int
     lcm_subscription_t *s = lcm_subscribe(w->lcm, DFQ_CHANNEL_OBSERVATION, on_observation, w);
     if (!s)
         return DFQ_ERR_LCM;
-    lcm_subscription_set_queue_capacity(s, 1000);
+    lcm_subscription_set_queue_capacity(s, DFQ_DAEMON_QUEUE_CAPACITY);
     if (trainer_side) {
         lcm_subscription_t *s1 = lcm_subscribe(w->lcm, DFQ_CHANNEL_TRAINER_STATE, on_trainer_state, w);
         lcm_subscription_t *s2 = lcm_subscribe(w->lcm, DFQ_CHANNEL_MODEL_CHUNK, on_chunk, w);
@@ -1010,7 +1166,10 @@ static int open_world(agent *a, world *w, const char *url, const char *name, int
         lcm_subscription_t *s4 = lcm_subscribe(w->lcm, DFQ_CHANNEL_STATUS_REQUEST, on_status_request, w);
         if (!s1 || !s2 || !s3 || !s4)
             return DFQ_ERR_LCM;
-        lcm_subscription_set_queue_capacity(s2, 1000);
+        lcm_subscription_set_queue_capacity(s1, DFQ_DAEMON_QUEUE_CAPACITY);
+        lcm_subscription_set_queue_capacity(s2, DFQ_DAEMON_QUEUE_CAPACITY);
+        lcm_subscription_set_queue_capacity(s3, DFQ_DAEMON_QUEUE_CAPACITY);
+        lcm_subscription_set_queue_capacity(s4, DFQ_DAEMON_QUEUE_CAPACITY);
     }
     return DFQ_OK;
 }
@@ -1084,15 +1243,54 @@ int main(int argc, char **argv)
         dfq_free(buf);
         install_pending(&a);
     }
-    if (a.o.curve) {
+    if (a.o.curve && a.o.resume) { /* go on after the last episode the curve holds */
+        FILE *f = fopen(a.o.curve, "r");
+        char line[512];
+        long last = 0;
+        while (f && fgets(line, sizeof line, f))
+            if (line[0] >= '0' && line[0] <= '9')
+                last = strtol(line, NULL, 10);
+        if (f)
+            fclose(f);
+        a.train_done = last;
+        a.curve = fopen(a.o.curve, "a");
+        if (a.curve && ftell(a.curve) == 0) {
+            fprintf(a.curve, "episode,eval_reward,successes,optimal,generation,observations,transitions,"
+                             "fqi_iterations,seconds\n");
+            fflush(a.curve);
+        }
+        if (!a.o.quiet)
+            printf(PROGRAM ": resuming after episode %ld of %s\n", last, a.o.curve);
+    } else if (a.o.curve) {
         a.curve = fopen(a.o.curve, "w");
-        if (!a.curve) {
-            fprintf(stderr, PROGRAM ": cannot write %s: %s\n", a.o.curve, strerror(errno));
+        if (a.curve) {
+            fprintf(a.curve, "episode,eval_reward,successes,optimal,generation,observations,transitions,"
+                             "fqi_iterations,seconds\n");
+            fflush(a.curve);
+        }
+    }
+    if (a.o.curve && !a.curve) {
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", a.o.curve, strerror(errno));
+        return 1;
+    }
+    if (a.o.spool) {
+        FILE *f = fopen(a.o.spool, "rb");
+        int have = f && fgetc(f) != EOF;
+        if (f)
+            fclose(f);
+        if (have && (rc = dfq_translog_scan(a.o.spool, spool_event, &a, NULL)) != 0) {
+            fprintf(stderr, PROGRAM ": cannot read the spool %s: %s\n", a.o.spool, dfq_strerror(rc));
             return 1;
         }
-        fprintf(a.curve, "episode,eval_reward,successes,optimal,generation,observations,transitions,"
-                         "fqi_iterations,seconds\n");
-        fflush(a.curve);
+        long torn = 0;
+        if ((rc = dfq_translog_open(a.o.spool, &a.spool, &torn)) != 0) {
+            fprintf(stderr, PROGRAM ": cannot open the spool %s: %s\n", a.o.spool, dfq_strerror(rc));
+            return 1;
+        }
+        if (a.nrec)
+            fprintf(stderr, PROGRAM ": the spool %s holds transitions %" PRId64 "..%" PRId64
+                            " of an earlier run%s; those the trainer lacks go first\n",
+                    a.o.spool, a.rec[0].seq, a.rec[a.nrec - 1].seq, torn ? " (a torn last one cut off)" : "");
     }
     dfq_daemon_counters_init(&a.ctr);
     if (open_world(&a, &a.train_w, a.o.url, "the training bus", 1)) {
@@ -1149,10 +1347,11 @@ int main(int argc, char **argv)
     }
     /* deliver what is not acknowledged yet (--linger seconds at most) */
     int64_t until = dfq_daemon_monotonic_us() + (int64_t)(a.o.linger * 1e6);
-    if (!rc && a.qhead < a.qn && !dfq_daemon_stop_requested())
+    /* (a resumed agent may have nothing left to do but the spool's transitions) */
+    if (!rc && (a.qhead < a.qn || a.nrec) && !dfq_daemon_stop_requested())
         fprintf(stderr, PROGRAM ": waiting up to %.0f s for the trainer to acknowledge %zu transitions\n", a.o.linger,
-                a.qn - a.qhead);
-    while (!rc && a.qhead < a.qn && dfq_daemon_monotonic_us() < until && !dfq_daemon_stop_requested()) {
+                a.qn - a.qhead + a.nrec);
+    while (!rc && (a.qhead < a.qn || a.nrec) && dfq_daemon_monotonic_us() < until && !dfq_daemon_stop_requested()) {
         transitions_pump(&a, dfq_daemon_monotonic_us());
         rc = handle_messages(&a, 10);
     }
@@ -1172,7 +1371,19 @@ int main(int argc, char **argv)
             a.train_done, a.evals_done, a.created, a.acked, a.qn - a.qhead, a.models_installed, a.models_rejected,
             a.world_timeouts, a.abandoned, a.ctr.received, a.ctr.published, a.ctr.dropped_malformed,
             a.ctr.dropped_oversized, a.ctr.dropped_out_of_sequence, a.ctr.unknown);
-    int left_over = a.qhead < a.qn && !dfq_daemon_stop_requested(); /* SIGTERM: a clean exit */
+    fprintf(stderr,
+            PROGRAM ": step latency (action to observation): %" PRId64 " steps, mean %.2f ms, median %.1f ms, "
+                    "p99 %.1f ms, max %.1f ms\n",
+            a.lat_n, a.lat_n ? (double)a.lat_sum_us / (double)a.lat_n / 1000.0 : 0.0, latency_quantile(&a, 0.5),
+            latency_quantile(&a, 0.99), (double)a.lat_max_us / 1000.0);
+    int left_over = (a.qhead < a.qn || a.nrec) && !dfq_daemon_stop_requested(); /* SIGTERM: a clean exit */
+    if (a.spool)
+        fprintf(stderr, PROGRAM ": spool: %" PRId64 " transitions appended, %" PRId64 " brought back from it\n",
+                a.spooled, a.recovered);
+    dfq_translog_close(a.spool);
+    for (size_t i = 0; i < a.nrec; i++)
+        free(a.rec[i].raw);
+    free(a.rec);
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
     fprintf(stderr, PROGRAM ": CPU time %.1f s (user %.1f s, system %.1f s), %.1f s since the start, peak memory %.0f MB\n",

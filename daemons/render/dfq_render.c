@@ -356,6 +356,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "dfq-render: cannot subscribe\n");
         rc = DFQ_ERR_LCM;
     } else {
+        lcm_subscription_set_queue_capacity(s1, DFQ_DAEMON_QUEUE_CAPACITY);
+        lcm_subscription_set_queue_capacity(s2, DFQ_DAEMON_QUEUE_CAPACITY);
+        lcm_subscription_set_queue_capacity(s3, DFQ_DAEMON_QUEUE_CAPACITY);
         fprintf(stderr, "dfq-render: serving %dx%d images at %d px/m, noise %g, seed %" PRIu64 "\n",
                 d.width, d.height, d.ppm, d.sigma, seed);
         rc = dfq_daemon_run(d.lcm, d.status_interval_us, heartbeat, &d);

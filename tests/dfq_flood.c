@@ -1,0 +1,187 @@
+/* dfq_flood.c: dfq-flood, the sender of the flood test (daemons_flood: tests/test_daemons.sh flood,
+ * issue 9).
+ * Publishes bad messages at a fixed rate, round robin, on every channel a daemon subscribes to
+ * (the render daemon's DFQ_EPISODE_CONTROL, DFQ_ACTION; the trainer's DFQ_TRANSITION,
+ * DFQ_MODEL_REQUEST; the agent's DFQ_OBSERVATION, DFQ_TRAINER_STATE, DFQ_MODEL_CHUNK,
+ * DFQ_MODEL; everyone's DFQ_STATUS_REQUEST), three kinds on each:
+ *   malformed  the channel's own type, cut short at a random length (fingerprint intact):
+ *              no decoder accepts a truncated LCM encoding;
+ *   oversized  the channel's own fingerprint followed by zeros, 1..256 bytes over the limit of
+ *              every daemon that listens there (never decoded);
+ *   wrong      a whole valid message of another channel's type (another fingerprint), one
+ *              small enough for the channel's limit (the size is screened first).
+ * None of them is ever valid, so each is exactly one drop in every daemon that subscribes to
+ * the channel. Oversized messages on DFQ_OBSERVATION and DFQ_MODEL (limits 4 MiB and 64 MiB)
+ * are not sent: a few of them fill every receive buffer on the bus.
+ *
+ *   dfq-flood --lcm-url URL --rate MSGS_PER_S [--seconds S]
+ *
+ * Runs until SIGTERM/SIGINT (or S seconds), then prints one line per channel and kind,
+ * "sent CHANNEL KIND COUNT", and "total COUNT SECONDS RATE". */
+#include <inttypes.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <lcm/lcm.h>
+
+#include "dfq_channels.h"
+#include "lcmtypes/dfq_action_t.h"
+#include "lcmtypes/dfq_episode_control_t.h"
+#include "lcmtypes/dfq_model_chunk_t.h"
+#include "lcmtypes/dfq_model_request_t.h"
+#include "lcmtypes/dfq_model_t.h"
+#include "lcmtypes/dfq_observation_t.h"
+#include "lcmtypes/dfq_status_request_t.h"
+#include "lcmtypes/dfq_trainer_state_t.h"
+#include "lcmtypes/dfq_transition_t.h"
+
+enum { MALFORMED, OVERSIZED, WRONG, KINDS };
+static const char *kind_names[KINDS] = {"malformed", "oversized", "wrong"};
+
+typedef struct channel {
+    const char *name;
+    size_t limit;  /* the smallest size limit of the daemons listening (0: no oversized) */
+    uint8_t *good; /* a valid encoding of the channel's own type */
+    int size;
+    int64_t sent[KINDS];
+} channel;
+
+static volatile sig_atomic_t stop_flag;
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop_flag = 1;
+}
+
+#define ENCODE(T, msg, ch)                                                                                             \
+    do {                                                                                                               \
+        (ch)->size = T##_encoded_size(msg);                                                                            \
+        (ch)->good = malloc((size_t)(ch)->size);                                                                       \
+        if (!(ch)->good || T##_encode((ch)->good, 0, (ch)->size, msg) != (ch)->size) {                                 \
+            fprintf(stderr, "dfq-flood: cannot encode\n");                                                             \
+            exit(1);                                                                                                   \
+        }                                                                                                              \
+    } while (0)
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+int main(int argc, char **argv)
+{
+    const char *url = NULL;
+    double rate = 0, seconds = 0;
+    for (int i = 1; i + 1 < argc; i += 2) {
+        if (!strcmp(argv[i], "--lcm-url"))
+            url = argv[i + 1];
+        else if (!strcmp(argv[i], "--rate"))
+            rate = atof(argv[i + 1]);
+        else if (!strcmp(argv[i], "--seconds"))
+            seconds = atof(argv[i + 1]);
+        else {
+            fprintf(stderr, "dfq-flood: unknown option %s\n", argv[i]);
+            return 2;
+        }
+    }
+    if (argc % 2 == 0 || !(rate > 0) || seconds < 0) {
+        fprintf(stderr, "usage: dfq-flood --lcm-url URL --rate MSGS_PER_S [--seconds S]\n");
+        return 2;
+    }
+    static uint8_t px[900], data[100];
+    for (int i = 0; i < 900; i++)
+        px[i] = (uint8_t)(i * 7);
+    channel ch[] = {
+        {DFQ_CHANNEL_EPISODE_CONTROL, 256, NULL, 0, {0}}, {DFQ_CHANNEL_ACTION, 256, NULL, 0, {0}},
+        {DFQ_CHANNEL_STATUS_REQUEST, 1024, NULL, 0, {0}}, {DFQ_CHANNEL_TRANSITION, 2 * (900 + 128) + 256, NULL, 0, {0}},
+        {DFQ_CHANNEL_MODEL_REQUEST, 256, NULL, 0, {0}},   {DFQ_CHANNEL_OBSERVATION, 0, NULL, 0, {0}},
+        {DFQ_CHANNEL_TRAINER_STATE, 512, NULL, 0, {0}},   {DFQ_CHANNEL_MODEL_CHUNK, 32768 + 256, NULL, 0, {0}},
+        {DFQ_CHANNEL_MODEL, 0, NULL, 0, {0}},
+    };
+    const int n = (int)(sizeof ch / sizeof ch[0]);
+    dfq_episode_control_t c = {1, 7, DFQ_EPISODE_CONTROL_T_START_AT, 1.5, 1.5, 0, 0};
+    ENCODE(dfq_episode_control_t, &c, &ch[0]);
+    dfq_action_t a = {1, 7, 3, 2};
+    ENCODE(dfq_action_t, &a, &ch[1]);
+    static char who[] = "flood";
+    dfq_status_request_t sr = {1, who, 99};
+    ENCODE(dfq_status_request_t, &sr, &ch[2]);
+    dfq_observation_t o = {1, 7, 3, 1, -1.0, 0, 0, 30, 30, 900, px, 0.1, 5, 1, 1.5, 1.5};
+    dfq_transition_t t = {1, 1000000, o, 2, -1.0, o, 0, 0};
+    ENCODE(dfq_transition_t, &t, &ch[3]);
+    dfq_model_request_t mr = {1, 5, 0, 131072};
+    ENCODE(dfq_model_request_t, &mr, &ch[4]);
+    ENCODE(dfq_observation_t, &o, &ch[5]);
+    dfq_trainer_state_t ts;
+    memset(&ts, 0, sizeof ts);
+    ts.stored_seq = 5;
+    ENCODE(dfq_trainer_state_t, &ts, &ch[6]);
+    dfq_model_chunk_t mc = {1, 5, 100, 0x1234, 0, 100, data};
+    ENCODE(dfq_model_chunk_t, &mc, &ch[7]);
+    dfq_model_t m = {1, 5, 10, 100, data, 0};
+    ENCODE(dfq_model_t, &m, &ch[8]);
+
+    lcm_t *lcm = lcm_create(url);
+    if (!lcm) {
+        fprintf(stderr, "dfq-flood: cannot create the LCM instance\n");
+        return 1;
+    }
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+    uint8_t *buf = calloc(1, 32768 + 512 + 8);
+    if (!buf)
+        return 1;
+    srand(9);
+    double t0 = now_s();
+    int64_t total = 0;
+    int next = 0; /* round robin over channel x kind */
+    while (!stop_flag && (seconds == 0 || now_s() - t0 < seconds)) {
+        /* pace: send what the rate allows by now, then sleep 1 ms */
+        int64_t due = (int64_t)((now_s() - t0) * rate);
+        while (total < due && !stop_flag) {
+            channel *k = &ch[next / KINDS];
+            int kind = next % KINDS;
+            next = (next + 1) % (n * KINDS);
+            int rc;
+            if (kind == OVERSIZED && !k->limit)
+                continue;
+            if (kind == MALFORMED) {
+                int len = 8 + rand() % (k->size - 8); /* 8 .. size - 1 bytes */
+                rc = lcm_publish(lcm, k->name, k->good, (unsigned)len);
+            } else if (kind == OVERSIZED) {
+                size_t len = k->limit + 1 + (size_t)(rand() % 256);
+                memset(buf, 0, len);
+                memcpy(buf, k->good, 8);
+                rc = lcm_publish(lcm, k->name, buf, (unsigned)len);
+            } else { /* another type that fits the channel's limit (a larger one is oversized) */
+                const channel *other;
+                do
+                    other = &ch[(k - ch + 1 + rand() % (n - 1)) % n];
+                while (k->limit && (size_t)other->size > k->limit);
+                rc = lcm_publish(lcm, k->name, other->good, (unsigned)other->size);
+            }
+            if (rc == 0) {
+                k->sent[kind]++;
+                total++;
+            }
+        }
+        struct timespec d = {0, 1000000};
+        nanosleep(&d, NULL);
+    }
+    double dt = now_s() - t0;
+    for (int i = 0; i < n; i++)
+        for (int kind = 0; kind < KINDS; kind++)
+            printf("sent %s %s %" PRId64 "\n", ch[i].name, kind_names[kind], ch[i].sent[kind]);
+    printf("total %" PRId64 " %.2f %.0f\n", total, dt, dt > 0 ? (double)total / dt : 0.0);
+    for (int i = 0; i < n; i++)
+        free(ch[i].good);
+    free(buf);
+    lcm_destroy(lcm);
+    return 0;
+}
