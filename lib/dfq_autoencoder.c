@@ -126,10 +126,11 @@ void dfq_autoencoder_config_default(dfq_autoencoder_config *cfg)
 {
     memset(cfg, 0, sizeof *cfg);
     cfg->pretrain_epochs = 100;
-    cfg->finetune_epochs = 300;
+    cfg->finetune_epochs = 800;
     dfq_rprop_config_default(&cfg->rprop);
     cfg->finetune_rprop = cfg->rprop;
     cfg->finetune_rprop.delta0 = 1e-3f;
+    cfg->finetune_rprop.delta_max = 1e-3f;
 }
 
 /* Copies the parameters of layer `from` of src into layer `to` of dst (same spec). */

@@ -52,8 +52,11 @@ typedef struct dfq_autoencoder_config {
     void *user;
 } dfq_autoencoder_config;
 
-/* 100 pre-training epochs per layer pair, 300 fine-tuning epochs, iRprop- with its defaults
- * for pre-training and delta0 = 1e-3 for fine-tuning, all processors. */
+/* 100 pre-training epochs per layer pair, 800 fine-tuning epochs, iRprop- with its defaults
+ * for pre-training and steps bounded to delta0 = delta_max = 1e-3 for fine-tuning (bounded
+ * steps keep fine-tuning near the pre-trained weights and fit the images' noise less: the
+ * noisy DFQ experiment and the feature-space evaluation both measured better with them, see
+ * docs/evaluate.md and docs/daemons.md), all processors. */
 void dfq_autoencoder_config_default(dfq_autoencoder_config *cfg);
 
 typedef struct dfq_autoencoder_report {

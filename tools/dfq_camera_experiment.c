@@ -67,7 +67,8 @@ static void usage(FILE *f)
             "  --topology T           autoencoder (default the 80x60 topology below)\n"
             "  --pretrain-epochs N    per layer pair (default 100)\n"
             "  --finetune-epochs N    (default 300)\n"
-            "  --finetune-delta-max D largest RProp step in fine-tuning (default: RProp's 50)\n"
+            "  --finetune-delta-max D largest RProp step in fine-tuning (default 50, RProp's own;\n"
+            "                         the camera figures were measured with it)\n"
             "  --threads N            (default 0: one per processor)\n"
             "  --seed S               everything random in the run (default 1)\n"
             "  --stop-at R            stop once the evaluation reaches R (e.g. -5.1)\n"
@@ -106,7 +107,7 @@ static int parse(int argc, char **argv, options *o)
     *o = (options){.episodes = 635, .seed = 1, .first_training = 100, .grid = 20, .centres = 400,
                    .pretrain_epochs = 100, .finetune_epochs = 300, .screen_w = 320, .screen_h = 240,
                    .width = 80, .height = 60, .samples = -1, .epsilon = 0.2, .gamma = 0.95, .stop_at = NAN,
-                   .finetune_delta_max = NAN, .barrel = NAN, .vignetting = NAN, .gradient = NAN, .angle = NAN, .noise = NAN,
+                   .finetune_delta_max = 50, .barrel = NAN, .vignetting = NAN, .gradient = NAN, .angle = NAN, .noise = NAN,
                    .transfer = 1, .approximator = DFQ_APPROX_IRREGULAR, .topology = DFQ_CAMSIM_TOPOLOGY};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -352,11 +353,9 @@ int main(int argc, char **argv)
     cfg.keep_better = !o.always_replace;
     cfg.autoencoder.pretrain_epochs = o.pretrain_epochs;
     cfg.autoencoder.finetune_epochs = o.finetune_epochs;
-    if (!isnan(o.finetune_delta_max)) {
-        cfg.autoencoder.finetune_rprop.delta_max = (float)o.finetune_delta_max;
-        if (cfg.autoencoder.finetune_rprop.delta0 > cfg.autoencoder.finetune_rprop.delta_max)
-            cfg.autoencoder.finetune_rprop.delta0 = cfg.autoencoder.finetune_rprop.delta_max;
-    }
+    cfg.autoencoder.finetune_rprop.delta_max = (float)o.finetune_delta_max;
+    if (cfg.autoencoder.finetune_rprop.delta0 > cfg.autoencoder.finetune_rprop.delta_max)
+        cfg.autoencoder.finetune_rprop.delta0 = cfg.autoencoder.finetune_rprop.delta_max;
     cfg.autoencoder.threads = (int)o.threads;
     cfg.autoencoder.progress = autoencoder_progress;
     cfg.approximator = o.approximator;

@@ -49,8 +49,8 @@ static void usage(FILE *f)
             "                         observations worse than the current one\n"
             "  --topology T           autoencoder (default lange2010)\n"
             "  --pretrain-epochs N    per layer pair (default 100)\n"
-            "  --finetune-epochs N    (default 300)\n"
-            "  --finetune-delta-max D largest RProp step in fine-tuning (default: RProp's 50)\n"
+            "  --finetune-epochs N    (default 800)\n"
+            "  --finetune-delta-max D largest RProp step in fine-tuning (default 0.001)\n"
             "  --threads N            (default 0: one per processor)\n"
             "  --seed S               everything random in the run (default 1)\n"
             "  --stop-at R            stop once the evaluation reaches R (e.g. -5.1)\n"
@@ -70,10 +70,13 @@ typedef struct options {
 
 static int parse(int argc, char **argv, options *o)
 {
+    dfq_autoencoder_config ad; /* the library's training defaults */
+    dfq_autoencoder_config_default(&ad);
     *o = (options){.episodes = 1000, .seed = 1, .threads = 0, .first_training = 100, .grid = 20,
                    .centres = 400, .noise = 0.1, .epsilon = 0.2, .gamma = 0.95, .stop_at = NAN,
                    .transfer = 1, .approximator = DFQ_APPROX_GRID, .topology = "lange2010",
-                   .pretrain_epochs = 100, .finetune_epochs = 300, .finetune_delta_max = NAN};
+                   .pretrain_epochs = ad.pretrain_epochs, .finetune_epochs = ad.finetune_epochs,
+                   .finetune_delta_max = ad.finetune_rprop.delta_max};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help")) {
@@ -254,11 +257,9 @@ int main(int argc, char **argv)
     cfg.keep_better = !o.always_replace;
     cfg.autoencoder.pretrain_epochs = o.pretrain_epochs;
     cfg.autoencoder.finetune_epochs = o.finetune_epochs;
-    if (!isnan(o.finetune_delta_max)) {
-        cfg.autoencoder.finetune_rprop.delta_max = (float)o.finetune_delta_max;
-        if (cfg.autoencoder.finetune_rprop.delta0 > cfg.autoencoder.finetune_rprop.delta_max)
-            cfg.autoencoder.finetune_rprop.delta0 = cfg.autoencoder.finetune_rprop.delta_max;
-    }
+    cfg.autoencoder.finetune_rprop.delta_max = (float)o.finetune_delta_max;
+    if (cfg.autoencoder.finetune_rprop.delta0 > cfg.autoencoder.finetune_rprop.delta_max)
+        cfg.autoencoder.finetune_rprop.delta0 = cfg.autoencoder.finetune_rprop.delta_max;
     cfg.autoencoder.threads = (int)o.threads;
     cfg.autoencoder.progress = autoencoder_progress;
     cfg.approximator = o.approximator;

@@ -32,10 +32,11 @@ static void usage(FILE *f)
             "  --test LOG            test observations (default: the rest of --data)\n"
             "  --topology T          'lange2010' (default) or e.g. '30x30,r9:22x22,50,2'\n"
             "  --pretrain-epochs N   epochs per shallow autoencoder (default 100; 0: none)\n"
-            "  --finetune-epochs N   epochs of the whole net (default 300)\n"
+            "  --finetune-epochs N   epochs of the whole net (default 800)\n"
             "  --rprop V             irprop- (default), irprop+, rprop+, rprop-\n"
             "  --delta0 D            initial RProp step in pre-training (default 0.1)\n"
             "  --finetune-delta0 D   initial RProp step in fine-tuning (default 0.001)\n"
+            "  --finetune-delta-max D  largest RProp step in fine-tuning (default 0.001)\n"
             "  --threads N           worker threads (default 0: one per processor)\n"
             "  --seed S              initial weights (default 1)\n"
             "  --out FILE            model file to write (default autoencoder.dfq)\n"
@@ -181,6 +182,11 @@ int main(int argc, char **argv)
             if (dfq_cli_double(v, 1e-9, 10, &d))
                 return dfq_cli_bad(PROGRAM, a, v);
             cfg.finetune_rprop.delta0 = (float)d;
+        } else if (!strcmp(a, "--finetune-delta-max")) {
+            double d;
+            if (dfq_cli_double(v, 1e-9, 1000, &d))
+                return dfq_cli_bad(PROGRAM, a, v);
+            cfg.finetune_rprop.delta_max = (float)d;
         } else {
             fprintf(stderr, PROGRAM ": unknown option %s (try --help)\n", a);
             return 2;

@@ -61,7 +61,7 @@ typedef struct options {
     const char *url, *run, *replay, *topology, *check, *compare, *check_models;
     int updates, replay_updates; /* replay_updates -1: logged if the log has update_t */
     long first_training, threads, grid, centres, pretrain_epochs, finetune_epochs, seed;
-    double gamma, status_interval, state_interval;
+    double gamma, status_interval, state_interval, finetune_delta_max;
     int transfer, warm_start, always_replace, approximator, whole_models, quiet;
 } options;
 
@@ -164,7 +164,8 @@ static void usage(FILE *f)
             "  --always-replace       use every new autoencoder, even one that reconstructs the\n"
             "                         observations worse than the current one\n"
             "  --pretrain-epochs N    per layer pair (default 100)\n"
-            "  --finetune-epochs N    (default 300)\n"
+            "  --finetune-epochs N    (default 800)\n"
+            "  --finetune-delta-max D largest RProp step in fine-tuning (default 0.001)\n"
             "  --threads N            (default 0: one per processor)\n"
             "  --approximator A       grid (default), irregular, kernel\n"
             "  --grid N               cells per feature dimension (default 20)\n"
@@ -182,8 +183,12 @@ static void usage(FILE *f)
 
 static int parse(int argc, char **argv, options *o)
 {
+    dfq_autoencoder_config ad; /* the library's training defaults */
+    dfq_autoencoder_config_default(&ad);
     *o = (options){.topology = "lange2010", .replay_updates = -1, .first_training = 100,
-                   .grid = 20, .centres = 400, .pretrain_epochs = 100, .finetune_epochs = 300,
+                   .grid = 20, .centres = 400, .pretrain_epochs = ad.pretrain_epochs,
+                   .finetune_epochs = ad.finetune_epochs,
+                   .finetune_delta_max = ad.finetune_rprop.delta_max,
                    .seed = 1, .gamma = 0.95, .status_interval = 1.0, .state_interval = 0.25,
                    .transfer = 1, .approximator = DFQ_APPROX_GRID};
     for (int i = 1; i < argc; i++) {
@@ -267,6 +272,8 @@ static int parse(int argc, char **argv, options *o)
             bad = dfq_cli_long(v, 0, 100000000, &o->pretrain_epochs);
         else if (!strcmp(a, "--finetune-epochs"))
             bad = dfq_cli_long(v, 0, 100000000, &o->finetune_epochs);
+        else if (!strcmp(a, "--finetune-delta-max"))
+            bad = dfq_cli_double(v, 1e-6, 1000, &o->finetune_delta_max);
         else if (!strcmp(a, "--seed"))
             bad = dfq_cli_long(v, 0, 2147483647L, &o->seed);
         else if (!strcmp(a, "--gamma"))
@@ -371,6 +378,9 @@ static int configure(trainer *t)
     c->keep_better = !t->o.always_replace;
     c->autoencoder.pretrain_epochs = t->o.pretrain_epochs;
     c->autoencoder.finetune_epochs = t->o.finetune_epochs;
+    c->autoencoder.finetune_rprop.delta_max = (float)t->o.finetune_delta_max;
+    if (c->autoencoder.finetune_rprop.delta0 > c->autoencoder.finetune_rprop.delta_max)
+        c->autoencoder.finetune_rprop.delta0 = c->autoencoder.finetune_rprop.delta_max;
     c->autoencoder.threads = (int)t->o.threads;
     c->approximator = t->o.approximator;
     c->grid_cells = (size_t)t->o.grid;
@@ -1294,10 +1304,11 @@ static void write_config(const trainer *t)
     const dfq_loop_config *c = &t->cfg;
     fprintf(f,
             "topology=%s\nfirst_training=%zu\ngrowth=%g\nwarm_start=%d\npretrain_epochs=%ld\nfinetune_epochs=%ld\n"
-            "threads=%d\napproximator=%d\ngrid_cells=%zu\nirregular_centres=%zu\ngamma=%g\ntransfer=%d\nkeep_better=%d\n"
+            "finetune_delta0=%g\nfinetune_delta_max=%g\nthreads=%d\napproximator=%d\ngrid_cells=%zu\nirregular_centres=%zu\ngamma=%g\ntransfer=%d\nkeep_better=%d\n"
             "seed=%" PRIu64 "\nupdates=%s\n",
             c->topology, c->first_training, c->growth, c->warm_start, c->autoencoder.pretrain_epochs,
-            c->autoencoder.finetune_epochs, c->autoencoder.threads, (int)c->approximator, c->grid_cells,
+            c->autoencoder.finetune_epochs, (double)c->autoencoder.finetune_rprop.delta0,
+            (double)c->autoencoder.finetune_rprop.delta_max, c->autoencoder.threads, (int)c->approximator, c->grid_cells,
             c->irregular_centres, c->fqi.gamma, c->transfer, c->keep_better, c->seed,
             t->o.updates == UPDATES_LATEST ? "latest" : "episode");
     fclose(f);
