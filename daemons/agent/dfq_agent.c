@@ -209,6 +209,7 @@ static void usage(FILE *f)
             "                         last transitions (default 30); exit status 3 if some are not\n"
             "  --spool FILE           append every numbered transition to FILE (synced) before it is\n"
             "                         sent; started again on FILE, send first what the trainer lacks\n"
+            "                         (a spool belongs to one run, as the trainer's log does)\n"
             "  --resume               go on with the run of --curve FILE: the episode count from its\n"
             "                         last line, lines appended (after a crash of the agent)\n"
             "  --status-interval S    seconds between status heartbeats (default 1)\n"
