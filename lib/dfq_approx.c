@@ -50,6 +50,7 @@ struct dfq_approx {
     uint32_t *hits; /* params */
     uint32_t *src;  /* params (grids only) */
     uint8_t informed[DFQ_APPROX_MAX_ACTIONS];
+    dfq_approx_unhit unhit; /* what unhit parameters hold */
     /* regular grid */
     size_t cells[DFQ_APPROX_MAX_DIM];
     size_t stride[DFQ_APPROX_MAX_DIM];
@@ -641,6 +642,10 @@ static int cells_refresh(dfq_approx *q, const uint32_t *hits, uint8_t *informed,
     else
         irregular_sources(q, hits, informed, src, scratch);
     dfq_free(scratch);
+    if (q->unhit == DFQ_UNHIT_ZERO) /* an unhit parameter of an informed action is its own */
+        for (size_t p = 0; p < q->params; p++)
+            if (!hits[p] && src[p] != NO_SRC)
+                src[p] = (uint32_t)p;
     return DFQ_OK;
 }
 
@@ -651,8 +656,32 @@ void dfq_approx_fill(dfq_approx *q)
     for (size_t p = 0; p < q->params; p++) {
         if (q->hits[p])
             continue;
-        q->theta[p] = q->src[p] == NO_SRC ? 0.0 : q->theta[q->src[p]];
+        q->theta[p] = q->src[p] == NO_SRC || q->src[p] == p ? 0.0 : q->theta[q->src[p]];
     }
+}
+
+int dfq_approx_set_unhit(dfq_approx *q, dfq_approx_unhit rule)
+{
+    if (!q || (rule != DFQ_UNHIT_NEAREST && rule != DFQ_UNHIT_ZERO))
+        return DFQ_ERR_INVALID;
+    if (q->kind == DFQ_APPROX_KERNEL || rule == q->unhit) {
+        q->unhit = rule;
+        return DFQ_OK;
+    }
+    dfq_approx_unhit old = q->unhit;
+    q->unhit = rule;
+    int rc = cells_refresh(q, q->hits, q->informed, q->src);
+    if (rc < 0) {
+        q->unhit = old;
+        return rc;
+    }
+    dfq_approx_fill(q);
+    return DFQ_OK;
+}
+
+dfq_approx_unhit dfq_approx_get_unhit(const dfq_approx *q)
+{
+    return q->unhit;
 }
 
 void dfq_approx_reset(dfq_approx *q)
@@ -1414,7 +1443,7 @@ int dfq_approx_serialize(const dfq_approx *q, void *buf, size_t cap, size_t *wri
     put_u32(&w, (uint32_t)q->kind);
     put_u32(&w, (uint32_t)q->dim);
     put_u32(&w, (uint32_t)q->actions);
-    put_u32(&w, 0);
+    put_u32(&w, (uint32_t)q->unhit);
     switch (q->kind) {
     case DFQ_APPROX_GRID:
         for (size_t i = 0; i < q->dim; i++)
@@ -1453,7 +1482,7 @@ int dfq_approx_serialize(const dfq_approx *q, void *buf, size_t cap, size_t *wri
 
 /* Parses the body after the header (CRC already verified). */
 static int parse_body(reader *r, dfq_approx_kind kind, size_t dim, size_t actions,
-                      uint64_t total, dfq_approx **out)
+                      dfq_approx_unhit unhit, uint64_t total, dfq_approx **out)
 {
     dfq_approx *q = NULL;
     int rc = DFQ_OK;
@@ -1537,6 +1566,7 @@ static int parse_body(reader *r, dfq_approx_kind kind, size_t dim, size_t action
             rc = DFQ_ERR_MALFORMED;
         q->hits[p] = h;
     }
+    q->unhit = unhit;
     if (rc == DFQ_OK && q->kind != DFQ_APPROX_KERNEL)
         rc = cells_refresh(q, q->hits, q->informed, q->src);
     if (rc < 0) {
@@ -1577,12 +1607,13 @@ int dfq_approx_deserialize(dfq_approx **out, const void *buf, size_t len, size_t
         return DFQ_ERR_CHECKSUM;
     r.end = b + total - CRC_BYTES;
     uint32_t kind = get_u32(&r), dim = get_u32(&r), actions = get_u32(&r);
-    uint32_t reserved = get_u32(&r);
-    if (r.bad || reserved != 0 || check_dims(dim, actions) < 0 ||
+    uint32_t unhit = get_u32(&r);
+    if (r.bad || (unhit != DFQ_UNHIT_NEAREST && unhit != DFQ_UNHIT_ZERO) ||
+        check_dims(dim, actions) < 0 ||
         (kind != DFQ_APPROX_GRID && kind != DFQ_APPROX_IRREGULAR && kind != DFQ_APPROX_KERNEL))
         return DFQ_ERR_MALFORMED;
     dfq_approx *q = NULL;
-    int rc = parse_body(&r, (dfq_approx_kind)kind, dim, actions, total, &q);
+    int rc = parse_body(&r, (dfq_approx_kind)kind, dim, actions, (dfq_approx_unhit)unhit, total, &q);
     if (rc < 0)
         return rc;
     if (r.bad || r.p != r.end) {

@@ -36,15 +36,25 @@
  *   point of action a carries weight 1. Weights are still non-negative and normalised, so
  *   this is still an averager.
  *
- * Parameters no transition informs (documented choice):
- * - A grid cell or irregular cell that no bound transition with action a hit takes, for
+ * Parameters no transition informs, two rules (dfq_approx_set_unhit; the rule travels with
+ * the serialised Q-function):
+ * - DFQ_UNHIT_ZERO, the paper's: a cell that no bound transition with action a hit keeps, for
+ *   action a, Q_0 = 0 (section III-C: "starting with Q_0(z, a) = 0"). With rewards of -1 per
+ *   step that is optimistic: the greedy policy tries an action it has not tried in a cell, and
+ *   every bootstrap into such a cell sees value 0, which draws exploration to what is unknown
+ *   until the data fills it. The noise-free proof of concept needs it (optimum within 65
+ *   episodes in 5 of 5 seeds, 2 of 5 with the other rule); on noisy codes, where fresh noise
+ *   keeps landing in cells with untried actions, the greedy policy chases them (evaluations
+ *   near -20), so the DFQ loop's default is the other rule.
+ * - DFQ_UNHIT_NEAREST (the default, and the rule of Q-functions serialised before the rule
+ *   was stored):
+ *   a grid cell or irregular cell that no bound transition with action a hit takes, for
  *   action a, the parameter of the nearest cell that was hit with action a: for the regular
  *   grid "nearest" counts face-adjacent cell steps (multi-source breadth-first search over
  *   the grid), for the irregular grid it is the Euclidean distance between centres; ties go
- *   to the lowest cell index. Why: a feature point the data never reached is most likely
- *   similar to its closest explored neighbour, an optimistic or pessimistic constant would
- *   instead pull the greedy policy (and every bootstrap through such a cell) towards or away
- *   from the unknown, and the lookup is a fixed weight-1 average, so FQI still converges.
+ *   to the lowest cell index: a feature point the data never reached is taken to be like its
+ *   closest explored neighbour. The lookup is a fixed weight-1 average, so FQI converges
+ *   under either rule.
  *   dfq_approx_fill() writes these values into theta[] so the table is self-contained;
  *   hits[] keeps the counts, so plots can still draw never-hit cells black (the paper's
  *   Fig. 12).
@@ -131,6 +141,18 @@ int dfq_approx_kmeans(const float *points, size_t n, size_t dim,
                       const dfq_approx_kmeans_config *cfg, dfq_rng *rng, float *centres,
                       double *sse);
 
+/* What unhit parameters of a grid or irregular grid hold (see above); the kernel averager
+ * has no unhit parameters and ignores it. */
+typedef enum dfq_approx_unhit {
+    DFQ_UNHIT_NEAREST = 0, /* the nearest hit cell's value for the same action */
+    DFQ_UNHIT_ZERO = 1     /* Q_0 = 0, the paper's initial approximation */
+} dfq_approx_unhit;
+
+/* Sets the rule (new approximators: DFQ_UNHIT_NEAREST) and rewrites the unhit parameters by
+ * it (dfq_approx_fill). DFQ_ERR_INVALID for an unknown rule; DFQ_ERR_NOMEM. */
+int dfq_approx_set_unhit(dfq_approx *q, dfq_approx_unhit rule);
+dfq_approx_unhit dfq_approx_get_unhit(const dfq_approx *q);
+
 /* ---- structure ---- */
 dfq_approx_kind dfq_approx_get_kind(const dfq_approx *q);
 size_t dfq_approx_dim(const dfq_approx *q);
@@ -162,8 +184,8 @@ int dfq_approx_bind(dfq_approx *q, const float *z, const uint8_t *action, size_t
 /* Fit: theta[p] = mean of targets[t] over the t with group[t] == p, for every parameter
  * with hits, then dfq_approx_fill. group, targets: n (as written by dfq_approx_bind). */
 int dfq_approx_fit(dfq_approx *q, const uint32_t *group, const double *targets, size_t n);
-/* Copies into every unhit parameter the value of the hit parameter the rule above assigns
- * to it (0 for uninformed actions). */
+/* Writes every unhit parameter by the rule: the value of the hit parameter it is assigned
+ * (DFQ_UNHIT_NEAREST) or 0 (DFQ_UNHIT_ZERO); 0 for uninformed actions either way. */
 void dfq_approx_fill(dfq_approx *q);
 /* Sets every parameter to 0 (the paper's Q_0), keeping the binding. */
 void dfq_approx_reset(dfq_approx *q);
@@ -173,7 +195,8 @@ void dfq_approx_reset(dfq_approx *q);
 /* Largest number of weights dfq_approx_weights can return (1 for grids). */
 size_t dfq_approx_max_weights(const dfq_approx *q);
 /* The weights of Q(z, a): writes m <= dfq_approx_max_weights entries idx[m] (parameter
- * indices, only hit ones) and w[m] (non-negative, summing to 1) and returns m; 0 if action
+ * indices: hit ones, or under DFQ_UNHIT_ZERO an unhit one, which holds 0) and w[m]
+ * (non-negative, summing to 1) and returns m; 0 if action
  * a is uninformed; DFQ_ERR_INVALID if a >= actions. */
 int dfq_approx_weights(const dfq_approx *q, const float *z, size_t a, uint32_t *idx,
                        double *w);
@@ -195,7 +218,8 @@ size_t dfq_approx_support(const dfq_approx *q, const float *z);
  *   0  u8[4]  magic "DFQA"
  *   4  u32    format version (1)
  *   8  u64    total size in bytes, CRC included
- *  16  u32    kind, u32 dim, u32 actions, u32 reserved (0)
+ *  16  u32    kind, u32 dim, u32 actions, u32 unhit rule (dfq_approx_unhit: 0 or 1; 0 in
+ *             files written before the rule existed)
  *  32  kind-specific structure:
  *        grid:      u32 cells[dim], f32 lo[dim], f32 hi[dim]
  *        irregular: u64 k, f32 centres[k * dim]

@@ -9,8 +9,9 @@
  *       V[j] = max over informed a' of sum_k w[j, a', k] * theta[idx[j, a', k]]
  * which is exactly "mean over the group of r_t + gamma max_a' Q(z'_t, a')": the DP step and
  * the fit of one FQI iteration, with the sum over transitions merged by successor. The
- * iterations run on the hit parameters packed into one dense array (unhit ones are never
- * read: the weights point at hit parameters only), which keeps a sparse 500 x 500 grid's
+ * iterations run on the hit parameters packed into one dense array, plus one slot that
+ * stays 0 for the unhit parameters weights may point at under DFQ_UNHIT_ZERO (under
+ * DFQ_UNHIT_NEAREST they point at hit parameters only), which keeps a sparse 500 x 500 grid's
  * working set in cache; the result is scattered back into the approximator at the end.
  */
 #include "dfq_fqi.h"
@@ -183,7 +184,7 @@ struct dfq_fqi {
     uint32_t *succ_idx; /* succ_row[nsucc * actions] */
     double *succ_w;
     double *v;       /* nsucc */
-    double *theta_c; /* nhit: the hit parameters, packed (succ_idx indexes this) */
+    double *theta_c; /* nhit + 1: the hit parameters, packed (succ_idx indexes this), then 0 */
     double *next;    /* nhit */
     dfq_fqi_stats info;
 };
@@ -260,7 +261,7 @@ static int compile(dfq_fqi *f, const dfq_fqi_transitions *set)
     f->hit = dfq_alloc(f->nhit * sizeof *f->hit);
     f->rbar = dfq_alloc(f->nhit * sizeof *f->rbar);
     f->next = dfq_alloc(f->nhit * sizeof *f->next);
-    f->theta_c = dfq_alloc(f->nhit * sizeof *f->theta_c);
+    f->theta_c = dfq_alloc((f->nhit + 1) * sizeof *f->theta_c); /* + the constant-0 slot */
     f->row = dfq_alloc((f->nhit + 1) * sizeof *f->row);
     order_start = dfq_calloc(f->nhit + 1, sizeof *order_start);
     if (!f->hit || !f->rbar || !f->next || !f->theta_c || !f->row || !order_start)
@@ -294,8 +295,11 @@ static int compile(dfq_fqi *f, const dfq_fqi_transitions *set)
                 rc = m;
                 goto out;
             }
-            for (int k = 0; k < m; k++) /* parameter -> packed position (always hit) */
-                f->succ_idx[nw + (size_t)k] = hitpos[f->succ_idx[nw + (size_t)k]];
+            for (int k = 0; k < m; k++) { /* parameter -> packed position; an unhit one
+                                             (DFQ_UNHIT_ZERO) -> the slot nhit, always 0 */
+                uint32_t p = f->succ_idx[nw + (size_t)k];
+                f->succ_idx[nw + (size_t)k] = hitpos[p] != NONE ? hitpos[p] : (uint32_t)f->nhit;
+            }
             nw += (size_t)m;
         }
         marker[j] = NONE;
@@ -502,6 +506,7 @@ int dfq_fqi_iterate(dfq_fqi *f, const dfq_fqi_config *cfg, dfq_fqi_stats *stats)
     double *theta = dfq_approx_theta_mut(f->q);
     for (size_t h = 0; h < f->nhit; h++)
         f->theta_c[h] = theta[f->hit[h]];
+    f->theta_c[f->nhit] = 0.0; /* what unhit parameters hold under DFQ_UNHIT_ZERO */
     double residual = INFINITY;
     size_t it = 0;
     int converged = 0;

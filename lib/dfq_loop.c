@@ -50,6 +50,7 @@ void dfq_loop_config_default(dfq_loop_config *cfg)
     cfg->kernel_bandwidth = 0.02;
     dfq_fqi_config_default(&cfg->fqi);
     cfg->transfer = 1;
+    cfg->unhit = DFQ_UNHIT_NEAREST;
     cfg->keep_better = 1;
     cfg->actions = 4;
     cfg->seed = 1;
@@ -99,8 +100,9 @@ int dfq_loop_create(dfq_loop **out, const dfq_loop_config *cfg)
         cfg->irregular_centres < 1 || !(cfg->kernel_bandwidth > 0) ||
         memchr(cfg->topology, '\0', sizeof cfg->topology) == NULL)
         return DFQ_ERR_INVALID;
-    if (cfg->approximator != DFQ_APPROX_GRID && cfg->approximator != DFQ_APPROX_IRREGULAR &&
-        cfg->approximator != DFQ_APPROX_KERNEL)
+    if ((cfg->unhit != DFQ_UNHIT_NEAREST && cfg->unhit != DFQ_UNHIT_ZERO) ||
+        (cfg->approximator != DFQ_APPROX_GRID && cfg->approximator != DFQ_APPROX_IRREGULAR &&
+         cfg->approximator != DFQ_APPROX_KERNEL))
         return DFQ_ERR_INVALID;
     dfq_loop *loop = dfq_calloc(1, sizeof *loop);
     if (!loop)
@@ -337,7 +339,7 @@ static int build_set(const dfq_loop *loop, const float *codes, dfq_fqi_transitio
 }
 
 /* The approximator of a new feature space, its geometry from the current codes. */
-static int create_approximator(dfq_loop *loop, dfq_approx **out)
+static int create_geometry(dfq_loop *loop, dfq_approx **out)
 {
     size_t d = loop->code_dim, n = loop->n_obs;
     for (size_t i = 0; i < d; i++) {
@@ -387,6 +389,17 @@ static int create_approximator(dfq_loop *loop, dfq_approx **out)
                                         loop->cfg.kernel_bandwidth * (double)extent,
                                         DFQ_APPROX_DEFAULT_CUTOFF, DFQ_APPROX_DEFAULT_NEIGHBOURS);
     }
+}
+
+/* The approximator of a new generation: its geometry, and the unhit rule of the config. */
+static int create_approximator(dfq_loop *loop, dfq_approx **out)
+{
+    int rc = create_geometry(loop, out);
+    if (!rc && (rc = dfq_approx_set_unhit(*out, loop->cfg.unhit))) {
+        dfq_approx_destroy(*out);
+        *out = NULL;
+    }
+    return rc;
 }
 
 /* Step E: FQI on all transitions; from a transferred Q right after a new encoder. */

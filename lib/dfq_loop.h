@@ -58,6 +58,12 @@ typedef struct dfq_loop_config {
     double kernel_bandwidth;     /* fraction of the code range (0.02) */
     dfq_fqi_config fqi;          /* gamma, tolerance, iteration cap */
     int transfer;                /* 1: transfer Q into each new feature space (default 1) */
+    dfq_approx_unhit unhit;      /* what (cell, action) pairs without data hold: the nearest
+                                    hit cell's value (DFQ_UNHIT_NEAREST, default) or Q_0 = 0,
+                                    the paper's (DFQ_UNHIT_ZERO: optimistic; it finds the
+                                    noise-free optimum in every seed, but on noisy codes it
+                                    chases never-tried cells, evaluations near -20), see
+                                    dfq_approx.h */
     int keep_better;             /* 1: a new autoencoder that reconstructs the current
                                     observations worse than the current one is discarded and
                                     the feature space kept (default 1) */

@@ -630,7 +630,7 @@ START_TEST(serialisation_refuses_damage)
         } edits[] = {
             {4, 2, DFQ_ERR_VERSION},    {12, 1, DFQ_ERR_TRUNCATED}, {16, 7, DFQ_ERR_MALFORMED},
             {20, 0, DFQ_ERR_MALFORMED}, {24, 0, DFQ_ERR_MALFORMED}, {24, 300, DFQ_ERR_MALFORMED},
-            {28, 1, DFQ_ERR_MALFORMED}, {20, 1, DFQ_ERR_MALFORMED},
+            {28, 2, DFQ_ERR_MALFORMED}, {20, 1, DFQ_ERR_MALFORMED}, /* 28: no unhit rule 2 */
         };
         for (size_t e = 0; e < sizeof edits / sizeof edits[0]; e++) {
             memcpy(bad, buf, size);

@@ -79,7 +79,7 @@ same_models() { # DIR_A DIR_B: identical updates and identical model files
 case "$mode" in
 noise_free)
   "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --noise 0 --starts centres --grid 500 \
-    --finetune-epochs 300 --finetune-delta-max 50 --episodes 65 --stop-at -5.1 --seed 1 > "$tmp/out" 2>&1 || { cat "$tmp/out"; fail "dfq-run failed"; }
+    --finetune-epochs 300 --finetune-delta-max 50 --unhit zero --episodes 65 --stop-at -5.1 --seed 1 > "$tmp/out" 2>&1 || { cat "$tmp/out"; fail "dfq-run failed"; }
   summary=$(head -n 1 "$tmp/run/summary.txt")
   echo "$summary"
   best=$(sed -n 's/.*best \(-[0-9.]*\) (first at episode \([0-9-]*\)).*/\1/p' <<<"$summary")

@@ -8,10 +8,11 @@ bin=$1
 seed=${2:-1}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-# fine-tuning of the proof of concept: 300 epochs with RProp's own largest step (the defaults,
-# 800 epochs with steps up to 0.001, are tuned to noisy images)
+# the proof of concept's settings: fine-tuning 300 epochs with RProp's own largest step, and
+# Q_0 = 0 for (cell, action) pairs without data, the paper's optimistic start (the defaults
+# are tuned to noisy images)
 "$bin" --out "$out/run" --episodes 65 --noise 0 --starts centres --grid 500 --seed "$seed" \
-  --finetune-epochs 300 --finetune-delta-max 50 --stop-at -5.1 > "$out/log" 2>&1 || { cat "$out/log"; exit 1; }
+  --finetune-epochs 300 --finetune-delta-max 50 --unhit zero --stop-at -5.1 > "$out/log" 2>&1 || { cat "$out/log"; exit 1; }
 summary=$(head -n 1 "$out/run/summary.txt")
 echo "$summary"
 best=$(sed -n 's/.*best \(-[0-9.]*\) (first at episode \([0-9-]*\)).*/\1/p' <<<"$summary")

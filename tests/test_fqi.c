@@ -258,6 +258,58 @@ START_TEST(gamma_one_without_a_goal_is_reported_not_hung)
 }
 END_TEST
 
+/* Two cells of a 1-D grid over [0, 2), two actions: cell 0 --a0, -1--> cell 1, and in cell 1
+ * a1 stays in cell 1 (-1). (cell 1, a0) and (cell 0, a1) have no data. Values by hand, gamma
+ * 0.9. DFQ_UNHIT_ZERO: Q(1, a0) = 0, so V(1) = 0, Q(1, a1) = -1 + 0.9 * 0 = -1 and
+ * Q(0, a0) = -1 + 0.9 V(1) = -1. DFQ_UNHIT_NEAREST: Q(1, a0) = Q(0, a0) = x and
+ * Q(0, a1) = Q(1, a1) = y with x = y = -1 + 0.9 max(x, y), so both are -1 / 0.1 = -10. */
+START_TEST(unhit_rules_by_hand)
+{
+    static const float z[] = {0.5f, 1.5f}, zn[] = {1.5f, 1.5f};
+    static const int act[] = {0, 1};
+    static const dfq_approx_unhit rules[] = {DFQ_UNHIT_ZERO, DFQ_UNHIT_NEAREST};
+    static const double want[2][4] = {{-1.0, 0.0, 0.0, -1.0}, {-10.0, -10.0, -10.0, -10.0}};
+    for (int k = 0; k < 2; k++) {
+        dfq_fqi_transitions *set = NULL;
+        ck_assert_int_eq(dfq_fqi_transitions_create(&set, 1, 2), DFQ_OK);
+        for (int t = 0; t < 2; t++)
+            ck_assert_int_eq(dfq_fqi_transitions_add(set, z + t, act[t], -1.0, zn + t, 0), DFQ_OK);
+        size_t cells[1] = {2};
+        float lo[1] = {0.0f}, hi[1] = {2.0f};
+        dfq_approx *q = NULL;
+        ck_assert_int_eq(dfq_approx_create_grid(&q, 1, 2, cells, lo, hi), DFQ_OK);
+        ck_assert_int_eq(dfq_approx_get_unhit(q), DFQ_UNHIT_NEAREST); /* a new approximator's */
+        ck_assert_int_eq(dfq_approx_set_unhit(q, rules[k]), DFQ_OK);
+        dfq_fqi_config cfg = config(0.9, 1e-12, 2000);
+        ck_assert_int_eq(dfq_fqi_solve(q, set, &cfg, NULL), DFQ_OK);
+        for (int c = 0; c < 2; c++) {
+            double qv[2];
+            uint8_t inf[2];
+            float zc = 0.5f + (float)c;
+            ck_assert_int_eq(dfq_approx_eval(q, &zc, qv, inf), 2);
+            for (int a = 0; a < 2; a++)
+                ck_assert_double_eq_tol(qv[a], want[k][2 * c + a], 1e-9);
+        }
+        /* The rule travels with the bytes. */
+        size_t size = dfq_approx_serialized_size(q);
+        unsigned char *buf = dfq_alloc(size);
+        ck_assert_int_eq(dfq_approx_serialize(q, buf, size, NULL), DFQ_OK);
+        dfq_approx *r = NULL;
+        ck_assert_int_eq(dfq_approx_deserialize(&r, buf, size, NULL), DFQ_OK);
+        ck_assert_int_eq(dfq_approx_get_unhit(r), rules[k]);
+        float z1 = 1.5f;
+        double qv[2];
+        ck_assert_int_eq(dfq_approx_eval(r, &z1, qv, NULL), 2);
+        ck_assert_double_eq_tol(qv[0], want[k][2], 1e-9);
+        ck_assert_int_eq(dfq_approx_set_unhit(r, (dfq_approx_unhit)2), DFQ_ERR_INVALID);
+        dfq_approx_destroy(r);
+        dfq_free(buf);
+        dfq_approx_destroy(q);
+        dfq_fqi_transitions_destroy(set);
+    }
+}
+END_TEST
+
 START_TEST(timeouts_bootstrap_terminals_do_not)
 {
     /* Flag every transition out of cell (1,0) (9 steps from the goal) as a timeout, as if
@@ -757,6 +809,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, transfer_into_the_same_partition_is_already_converged);
     tcase_add_test(tc, transfer_needs_fewer_iterations);
     tcase_add_test(tc, transfer_checks_its_inputs);
+    tcase_add_test(tc, unhit_rules_by_hand);
     suite_add_tcase(s, tc);
     tc = tcase_create("policy");
     tcase_add_test(tc, epsilon_greedy);

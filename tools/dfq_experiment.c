@@ -42,6 +42,9 @@ static void usage(FILE *f)
             "  --grid N               cells per feature dimension (default 20)\n"
             "  --centres K            irregular grid: k-means centres (default 400)\n"
             "  --gamma G              discount (default 0.95)\n"
+            "  --unhit zero|nearest   what a (cell, action) without data holds: Q_0 = 0, the\n"
+            "                         paper's optimistic start (the noise-free proof of concept),\n"
+            "                         or the nearest cell's value (default: noisy images)\n"
             "  --first-training N     observations before the first autoencoder (default 100)\n"
             "  --no-transfer          FQI from Q = 0 after a new encoder (default: transfer Q)\n"
             "  --warm-start           train each new autoencoder from the previous weights\n"
@@ -62,7 +65,7 @@ typedef struct options {
     const char *out;
     long episodes, seed, threads, first_training, grid, centres;
     double noise, epsilon, gamma, stop_at;
-    int centre_starts, transfer, warm_start, always_replace, approximator;
+    int centre_starts, transfer, warm_start, always_replace, approximator, unhit;
     const char *topology;
     long pretrain_epochs, finetune_epochs;
     double finetune_delta_max;
@@ -122,6 +125,10 @@ static int parse(int argc, char **argv, options *o)
             bad = dfq_cli_double(v, 1e-6, 1000, &o->finetune_delta_max);
         else if (!strcmp(a, "--noise"))
             bad = dfq_cli_double(v, 0, 10, &o->noise);
+        else if (!strcmp(a, "--unhit")) {
+            bad = !v || (strcmp(v, "zero") && strcmp(v, "nearest"));
+            o->unhit = v && !strcmp(v, "zero") ? DFQ_UNHIT_ZERO : DFQ_UNHIT_NEAREST;
+        }
         else if (!strcmp(a, "--epsilon"))
             bad = dfq_cli_double(v, 0, 1, &o->epsilon);
         else if (!strcmp(a, "--gamma"))
@@ -267,6 +274,7 @@ int main(int argc, char **argv)
     cfg.irregular_centres = (size_t)o.centres;
     cfg.fqi.gamma = o.gamma;
     cfg.transfer = o.transfer;
+    cfg.unhit = (dfq_approx_unhit)o.unhit;
     cfg.seed = (uint64_t)o.seed;
     dfq_loop *loop = NULL;
     if ((rc = dfq_loop_create(&loop, &cfg))) {

@@ -62,7 +62,7 @@ typedef struct options {
     int updates, replay_updates; /* replay_updates -1: logged if the log has update_t */
     long first_training, threads, grid, centres, pretrain_epochs, finetune_epochs, seed;
     double gamma, status_interval, state_interval, finetune_delta_max;
-    int transfer, warm_start, always_replace, approximator, whole_models, quiet;
+    int transfer, warm_start, always_replace, approximator, unhit, whole_models, quiet;
 } options;
 
 /* A stored transition on its way into the loop: its encoded bytes (as logged). */
@@ -171,6 +171,8 @@ static void usage(FILE *f)
             "  --grid N               cells per feature dimension (default 20)\n"
             "  --centres K            irregular grid: k-means centres (default 400)\n"
             "  --gamma G              discount (default 0.95)\n"
+            "  --unhit zero|nearest   a (cell, action) without data: Q_0 = 0 (the paper's, for the\n"
+            "                         noise-free proof of concept) or the nearest cell's (default)\n"
             "  --no-transfer          FQI from Q = 0 after a new encoder (default: transfer Q)\n"
             "  --seed S               autoencoder weights and k-means (default 1)\n"
             "  --whole-models         also publish every model whole as model_t on " DFQ_CHANNEL_MODEL "\n"
@@ -249,6 +251,13 @@ static int parse(int argc, char **argv, options *o)
                 o->replay_updates = UPDATES_LOGGED;
             else if (!strcmp(v, "episode"))
                 o->replay_updates = UPDATES_EPISODE;
+            else
+                bad = 1;
+        } else if (!strcmp(a, "--unhit")) {
+            if (!strcmp(v, "zero"))
+                o->unhit = DFQ_UNHIT_ZERO;
+            else if (!strcmp(v, "nearest"))
+                o->unhit = DFQ_UNHIT_NEAREST;
             else
                 bad = 1;
         } else if (!strcmp(a, "--approximator")) {
@@ -387,6 +396,7 @@ static int configure(trainer *t)
     c->irregular_centres = (size_t)t->o.centres;
     c->fqi.gamma = t->o.gamma;
     c->transfer = t->o.transfer;
+    c->unhit = (dfq_approx_unhit)t->o.unhit;
     c->seed = (uint64_t)t->o.seed;
     return DFQ_OK;
 }
@@ -1304,11 +1314,13 @@ static void write_config(const trainer *t)
     const dfq_loop_config *c = &t->cfg;
     fprintf(f,
             "topology=%s\nfirst_training=%zu\ngrowth=%g\nwarm_start=%d\npretrain_epochs=%ld\nfinetune_epochs=%ld\n"
-            "finetune_delta0=%g\nfinetune_delta_max=%g\nthreads=%d\napproximator=%d\ngrid_cells=%zu\nirregular_centres=%zu\ngamma=%g\ntransfer=%d\nkeep_better=%d\n"
+            "finetune_delta0=%g\nfinetune_delta_max=%g\nthreads=%d\napproximator=%d\nunhit=%d\n"
+            "grid_cells=%zu\nirregular_centres=%zu\ngamma=%g\ntransfer=%d\nkeep_better=%d\n"
             "seed=%" PRIu64 "\nupdates=%s\n",
             c->topology, c->first_training, c->growth, c->warm_start, c->autoencoder.pretrain_epochs,
             c->autoencoder.finetune_epochs, (double)c->autoencoder.finetune_rprop.delta0,
-            (double)c->autoencoder.finetune_rprop.delta_max, c->autoencoder.threads, (int)c->approximator, c->grid_cells,
+            (double)c->autoencoder.finetune_rprop.delta_max, c->autoencoder.threads, (int)c->approximator,
+            (int)c->unhit, c->grid_cells,
             c->irregular_centres, c->fqi.gamma, c->transfer, c->keep_better, c->seed,
             t->o.updates == UPDATES_LATEST ? "latest" : "episode");
     fclose(f);
