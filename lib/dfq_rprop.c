@@ -51,6 +51,13 @@ void dfq_rprop_config_default(dfq_rprop_config *cfg)
     cfg->delta_max = 50.0f;
 }
 
+void dfq_rprop_config_bound(dfq_rprop_config *cfg, float delta_max)
+{
+    cfg->delta_max = delta_max;
+    if (cfg->delta0 > delta_max)
+        cfg->delta0 = delta_max;
+}
+
 int dfq_rprop_config_check(const dfq_rprop_config *cfg)
 {
     if (!cfg)

@@ -44,6 +44,8 @@ void dfq_rprop_config_default(dfq_rprop_config *cfg);
 /* 0 if cfg is usable; DFQ_ERR_INVALID if cfg is NULL, the variant unknown, or a parameter
  * out of its range above (NaN and infinities included). */
 int dfq_rprop_config_check(const dfq_rprop_config *cfg);
+/* Bounds the steps: delta_max <- delta_max, and delta0 lowered to it if it was larger. */
+void dfq_rprop_config_bound(dfq_rprop_config *cfg, float delta_max);
 
 /* Per-weight state, arrays of n floats: delta (step sizes), prev_grad (the gradient of the
  * previous update, 0 after a sign change), prev_step (the weight change of the previous

@@ -491,6 +491,21 @@ START_TEST(config_defaults_and_validation)
 }
 END_TEST
 
+START_TEST(config_bound_lowers_only_what_is_above)
+{
+    dfq_rprop_config cfg;
+    dfq_rprop_config_default(&cfg); /* delta0 0.1 */
+    dfq_rprop_config_bound(&cfg, 1e-3f);
+    ck_assert_float_eq(cfg.delta_max, 1e-3f);
+    ck_assert_float_eq(cfg.delta0, 1e-3f); /* lowered to the bound */
+    ck_assert_int_eq(dfq_rprop_config_check(&cfg), DFQ_OK);
+    cfg.delta0 = 1e-4f;
+    dfq_rprop_config_bound(&cfg, 50.0f);
+    ck_assert_float_eq(cfg.delta_max, 50.0f);
+    ck_assert_float_eq(cfg.delta0, 1e-4f); /* below the bound: kept */
+}
+END_TEST
+
 START_TEST(state_init_reset_free)
 {
     dfq_rprop_config c;
@@ -678,6 +693,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, vector_loops_match_scalar_rule);
     tcase_add_test(tc, two_threads_on_ranges_equal_one_update);
     tcase_add_test(tc, config_defaults_and_validation);
+    tcase_add_test(tc, config_bound_lowers_only_what_is_above);
     tcase_add_test(tc, state_init_reset_free);
     tcase_add_test(tc, update_rejects_bad_arguments);
     tcase_add_test(tc, minimises_quadratics);

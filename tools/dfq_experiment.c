@@ -264,9 +264,7 @@ int main(int argc, char **argv)
     cfg.keep_better = !o.always_replace;
     cfg.autoencoder.pretrain_epochs = o.pretrain_epochs;
     cfg.autoencoder.finetune_epochs = o.finetune_epochs;
-    cfg.autoencoder.finetune_rprop.delta_max = (float)o.finetune_delta_max;
-    if (cfg.autoencoder.finetune_rprop.delta0 > cfg.autoencoder.finetune_rprop.delta_max)
-        cfg.autoencoder.finetune_rprop.delta0 = cfg.autoencoder.finetune_rprop.delta_max;
+    dfq_rprop_config_bound(&cfg.autoencoder.finetune_rprop, (float)o.finetune_delta_max);
     cfg.autoencoder.threads = (int)o.threads;
     cfg.autoencoder.progress = autoencoder_progress;
     cfg.approximator = o.approximator;

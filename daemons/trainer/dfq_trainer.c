@@ -387,9 +387,7 @@ static int configure(trainer *t)
     c->keep_better = !t->o.always_replace;
     c->autoencoder.pretrain_epochs = t->o.pretrain_epochs;
     c->autoencoder.finetune_epochs = t->o.finetune_epochs;
-    c->autoencoder.finetune_rprop.delta_max = (float)t->o.finetune_delta_max;
-    if (c->autoencoder.finetune_rprop.delta0 > c->autoencoder.finetune_rprop.delta_max)
-        c->autoencoder.finetune_rprop.delta0 = c->autoencoder.finetune_rprop.delta_max;
+    dfq_rprop_config_bound(&c->autoencoder.finetune_rprop, (float)t->o.finetune_delta_max);
     c->autoencoder.threads = (int)t->o.threads;
     c->approximator = t->o.approximator;
     c->grid_cells = (size_t)t->o.grid;
