@@ -684,6 +684,15 @@ dfq_approx_unhit dfq_approx_get_unhit(const dfq_approx *q)
     return q->unhit;
 }
 
+int dfq_approx_unhit_parse(const char *text)
+{
+    if (text && !strcmp(text, "nearest"))
+        return DFQ_UNHIT_NEAREST;
+    if (text && !strcmp(text, "zero"))
+        return DFQ_UNHIT_ZERO;
+    return -1;
+}
+
 void dfq_approx_reset(dfq_approx *q)
 {
     for (size_t p = 0; p < q->params; p++)

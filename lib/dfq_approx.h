@@ -152,6 +152,8 @@ typedef enum dfq_approx_unhit {
  * it (dfq_approx_fill). DFQ_ERR_INVALID for an unknown rule; DFQ_ERR_NOMEM. */
 int dfq_approx_set_unhit(dfq_approx *q, dfq_approx_unhit rule);
 dfq_approx_unhit dfq_approx_get_unhit(const dfq_approx *q);
+/* The rule named "nearest" or "zero", or -1. */
+int dfq_approx_unhit_parse(const char *text);
 
 /* ---- structure ---- */
 dfq_approx_kind dfq_approx_get_kind(const dfq_approx *q);

@@ -265,6 +265,8 @@ END_TEST
  * Q(0, a1) = Q(1, a1) = y with x = y = -1 + 0.9 max(x, y), so both are -1 / 0.1 = -10. */
 START_TEST(unhit_rules_by_hand)
 {
+    ck_assert_int_eq(dfq_approx_unhit_parse("Zero"), -1);
+    ck_assert_int_eq(dfq_approx_unhit_parse(NULL), -1);
     static const float z[] = {0.5f, 1.5f}, zn[] = {1.5f, 1.5f};
     static const int act[] = {0, 1};
     static const dfq_approx_unhit rules[] = {DFQ_UNHIT_ZERO, DFQ_UNHIT_NEAREST};
@@ -302,6 +304,7 @@ START_TEST(unhit_rules_by_hand)
         ck_assert_int_eq(dfq_approx_eval(r, &z1, qv, NULL), 2);
         ck_assert_double_eq_tol(qv[0], want[k][2], 1e-9);
         ck_assert_int_eq(dfq_approx_set_unhit(r, (dfq_approx_unhit)2), DFQ_ERR_INVALID);
+        ck_assert_int_eq(dfq_approx_unhit_parse(k ? "nearest" : "zero"), rules[k]);
         dfq_approx_destroy(r);
         dfq_free(buf);
         dfq_approx_destroy(q);

@@ -125,10 +125,8 @@ static int parse(int argc, char **argv, options *o)
             bad = dfq_cli_double(v, 1e-6, 1000, &o->finetune_delta_max);
         else if (!strcmp(a, "--noise"))
             bad = dfq_cli_double(v, 0, 10, &o->noise);
-        else if (!strcmp(a, "--unhit")) {
-            bad = !v || (strcmp(v, "zero") && strcmp(v, "nearest"));
-            o->unhit = v && !strcmp(v, "zero") ? DFQ_UNHIT_ZERO : DFQ_UNHIT_NEAREST;
-        }
+        else if (!strcmp(a, "--unhit"))
+            bad = (o->unhit = dfq_approx_unhit_parse(v)) < 0;
         else if (!strcmp(a, "--epsilon"))
             bad = dfq_cli_double(v, 0, 1, &o->epsilon);
         else if (!strcmp(a, "--gamma"))

@@ -254,12 +254,7 @@ static int parse(int argc, char **argv, options *o)
             else
                 bad = 1;
         } else if (!strcmp(a, "--unhit")) {
-            if (!strcmp(v, "zero"))
-                o->unhit = DFQ_UNHIT_ZERO;
-            else if (!strcmp(v, "nearest"))
-                o->unhit = DFQ_UNHIT_NEAREST;
-            else
-                bad = 1;
+            bad = (o->unhit = dfq_approx_unhit_parse(v)) < 0;
         } else if (!strcmp(a, "--approximator")) {
             if (!strcmp(v, "grid"))
                 o->approximator = DFQ_APPROX_GRID;
