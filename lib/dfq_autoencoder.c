@@ -113,6 +113,16 @@ int dfq_autoencoder_create(dfq_net **out, const char *topology, uint64_t seed)
     return DFQ_OK;
 }
 
+uint64_t dfq_autoencoder_candidate_seed(uint64_t seed, int k)
+{
+    if (k <= 0)
+        return seed;
+    dfq_rng rng;
+    dfq_rng_seed(&rng, seed);
+    dfq_rng stream = dfq_rng_split(&rng, 0x63616e6469646174ULL + (uint64_t)k); /* "candidat" */
+    return dfq_rng_next(&stream);
+}
+
 int dfq_autoencoder_encoder(dfq_net **out, const dfq_net *ae)
 {
     if (!ae || ae->n_layers < 2 || ae->n_layers % 2) {
@@ -126,6 +136,7 @@ void dfq_autoencoder_config_default(dfq_autoencoder_config *cfg)
 {
     memset(cfg, 0, sizeof *cfg);
     cfg->pretrain_epochs = 100;
+    cfg->pretrain_epochs_local = 30;
     cfg->finetune_epochs = 800;
     dfq_rprop_config_default(&cfg->rprop);
     cfg->finetune_rprop = cfg->rprop;
@@ -156,7 +167,10 @@ static int pretrain_pair(dfq_net *ae, int i, const float *codes, size_t count,
         rc = dfq_engine_create(&engine, shallow, cfg->threads, cfg->chunk);
     }
     if (!rc) {
-        dfq_train_config tc = {.rprop = cfg->rprop, .epochs = cfg->pretrain_epochs,
+        long epochs = cfg->pretrain_epochs;
+        if (ae->layers[i].spec.kind != DFQ_LAYER_DENSE && cfg->pretrain_epochs_local >= 0)
+            epochs = cfg->pretrain_epochs_local;
+        dfq_train_config tc = {.rprop = cfg->rprop, .epochs = epochs,
                                .progress = cfg->progress, .user = cfg->user};
         rc = dfq_train_rprop(engine, shallow, &tc, codes, NULL, count, stage, NULL);
     }
@@ -207,7 +221,7 @@ int dfq_autoencoder_train(dfq_net *ae, const float *images, size_t count,
 {
     if (!ae || !images || !cfg || ae->n_layers < 2 || ae->n_layers % 2 ||
         dfq_net_inputs(ae) != dfq_net_outputs(ae) || cfg->pretrain_epochs < 0 ||
-        cfg->finetune_epochs < 0)
+        cfg->pretrain_epochs_local < -1 || cfg->finetune_epochs < 0)
         return DFQ_ERR_INVALID;
     if (count == 0)
         return DFQ_ERR_EMPTY;
@@ -241,6 +255,51 @@ int dfq_autoencoder_train(dfq_net *ae, const float *images, size_t count,
     if (!rc && report)
         *report = r;
     return rc;
+}
+
+int dfq_autoencoder_train_best(dfq_net **out, const char *topology, uint64_t seed, int candidates,
+                               const float *images, size_t count, const dfq_autoencoder_config *cfg,
+                               dfq_autoencoder_report *report, int *kept)
+{
+    if (!out)
+        return DFQ_ERR_INVALID;
+    *out = NULL;
+    if (!topology || candidates < 1)
+        return DFQ_ERR_INVALID;
+    dfq_net *best = NULL;
+    dfq_autoencoder_report best_r = {0};
+    double pretrain_s = 0.0, finetune_s = 0.0;
+    int best_k = 0;
+    for (int k = 0; k < candidates; k++) {
+        dfq_net *ae = NULL;
+        dfq_autoencoder_report r;
+        int rc = dfq_autoencoder_create(&ae, topology, dfq_autoencoder_candidate_seed(seed, k));
+        if (!rc)
+            rc = dfq_autoencoder_train(ae, images, count, cfg, &r);
+        if (rc) {
+            dfq_net_destroy(ae);
+            dfq_net_destroy(best);
+            return rc;
+        }
+        pretrain_s += r.pretrain_seconds;
+        finetune_s += r.finetune_seconds;
+        if (!best || r.final_error < best_r.final_error) {
+            dfq_net_destroy(best);
+            best = ae;
+            best_r = r;
+            best_k = k;
+        } else {
+            dfq_net_destroy(ae);
+        }
+    }
+    best_r.pretrain_seconds = pretrain_s;
+    best_r.finetune_seconds = finetune_s;
+    *out = best;
+    if (report)
+        *report = best_r;
+    if (kept)
+        *kept = best_k;
+    return DFQ_OK;
 }
 
 int dfq_autoencoder_error(const dfq_net *ae, const float *images, const float *targets,

@@ -36,11 +36,17 @@ int dfq_topology_parse(const char *topology, dfq_layer_spec *specs, int max_laye
 
 /* A new autoencoder of the topology with random initial weights from seed. */
 int dfq_autoencoder_create(dfq_net **out, const char *topology, uint64_t seed);
+/* The seed of candidate k (0-based) when several autoencoders are trained from different
+ * initial weights and the best kept: k = 0 gives seed itself (one candidate is the plain
+ * dfq_autoencoder_create(seed)), k > 0 an independent seed derived from both. */
+uint64_t dfq_autoencoder_candidate_seed(uint64_t seed, int k);
 /* The encoder half of an autoencoder (its first n_layers / 2 layers), as a network of its own. */
 int dfq_autoencoder_encoder(dfq_net **out, const dfq_net *autoencoder);
 
 typedef struct dfq_autoencoder_config {
     long pretrain_epochs;        /* per shallow autoencoder; 0 skips pre-training */
+    long pretrain_epochs_local;  /* ... instead, for the pairs of local layers (receptive
+                                    fields, convolutions); -1: pretrain_epochs */
     long finetune_epochs;        /* of the whole net; 0 skips fine-tuning */
     dfq_rprop_config rprop;      /* pre-training */
     dfq_rprop_config finetune_rprop; /* fine-tuning: a small initial step keeps what
@@ -52,11 +58,17 @@ typedef struct dfq_autoencoder_config {
     void *user;
 } dfq_autoencoder_config;
 
-/* 100 pre-training epochs per layer pair, 800 fine-tuning epochs, iRprop- with its defaults
- * for pre-training and steps bounded to delta0 = delta_max = 1e-3 for fine-tuning (bounded
- * steps keep fine-tuning near the pre-trained weights and fit the images' noise less: the
- * noisy DFQ experiment and the feature-space evaluation both measured better with them, see
- * docs/evaluate.md and docs/daemons.md), all processors. */
+/* Pre-training: 30 epochs for the pairs of local layers, 100 for the dense ones; then 800
+ * fine-tuning epochs; iRprop- with its defaults for pre-training and steps bounded to
+ * delta0 = delta_max = 1e-3 for fine-tuning; all processors.
+ * Short pre-training of the local pairs matters on noisy images: after 100 epochs the
+ * outermost shallow autoencoder has learnt to pass each pixel on, its noise included (its
+ * error falls below the noise's own), and fine-tuning from there no longer unfolds the
+ * feature space; after 30 it passes on a smoothed image. The dense inner pairs need their
+ * 100 epochs: pre-trained as briefly, the 2-D code carries almost nothing at first and
+ * fine-tuning often stays on the plateau of the mean image. Bounded fine-tuning steps keep
+ * the net near the pre-trained weights and fit the images' noise less. Measured on the
+ * noisy DFQ experiment and the feature-space evaluation: docs/evaluate.md, docs/daemons.md. */
 void dfq_autoencoder_config_default(dfq_autoencoder_config *cfg);
 
 typedef struct dfq_autoencoder_report {
@@ -69,6 +81,18 @@ typedef struct dfq_autoencoder_report {
  * report may be NULL. */
 int dfq_autoencoder_train(dfq_net *autoencoder, const float *images, size_t count,
                           const dfq_autoencoder_config *cfg, dfq_autoencoder_report *report);
+
+/* Trains `candidates` (>= 1) autoencoders of `topology` on the same images, candidate k from
+ * the initial weights of dfq_autoencoder_create(topology, dfq_autoencoder_candidate_seed(seed,
+ * k)), each by dfq_autoencoder_train, and keeps the one that reconstructs the images best (the
+ * lowest final_error; ties: the lower k). Whether fine-tuning unfolds the 2-D feature space
+ * depends on the initial weights, and a folded or collapsed one reconstructs worse. *out gets
+ * the kept net (NULL on failure); report (may be NULL) its errors, with the seconds summed over
+ * all candidates; kept (may be NULL) its k. cfg->progress sees every candidate's training.
+ * DFQ_ERR_INVALID, DFQ_ERR_EMPTY, DFQ_ERR_NOMEM and dfq_autoencoder_train's errors. */
+int dfq_autoencoder_train_best(dfq_net **out, const char *topology, uint64_t seed, int candidates,
+                               const float *images, size_t count, const dfq_autoencoder_config *cfg,
+                               dfq_autoencoder_report *report, int *kept);
 
 /* Reconstruction error per image: sum of squares of (reconstruction - target) over the
  * pixels, averaged over the images; targets NULL: the images themselves. */

@@ -52,6 +52,7 @@ void dfq_loop_config_default(dfq_loop_config *cfg)
     cfg->transfer = 1;
     cfg->unhit = DFQ_UNHIT_NEAREST;
     cfg->keep_better = 1;
+    cfg->candidates = 1;
     cfg->actions = 4;
     cfg->seed = 1;
 }
@@ -97,7 +98,8 @@ int dfq_loop_create(dfq_loop **out, const dfq_loop_config *cfg)
     *out = NULL;
     if (!cfg || cfg->first_training < 1 || !(cfg->growth > 1.0) || cfg->actions < 1 ||
         cfg->actions > DFQ_APPROX_MAX_ACTIONS || cfg->grid_cells < 1 || cfg->grid_margin < 0 ||
-        cfg->irregular_centres < 1 || !(cfg->kernel_bandwidth > 0) ||
+        cfg->irregular_centres < 1 || !(cfg->kernel_bandwidth > 0) || cfg->candidates < 1 ||
+        cfg->candidates > 64 ||
         memchr(cfg->topology, '\0', sizeof cfg->topology) == NULL)
         return DFQ_ERR_INVALID;
     if ((cfg->unhit != DFQ_UNHIT_NEAREST && cfg->unhit != DFQ_UNHIT_ZERO) ||
@@ -241,20 +243,22 @@ static float *observations_as_floats(const dfq_loop *loop)
 static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
 {
     dfq_net *ae = NULL;
-    int rc;
-    if (loop->cfg.warm_start)
-        rc = dfq_net_slice(&ae, loop->ae, 0, loop->ae->n_layers);
-    else
-        rc = dfq_autoencoder_create(&ae, loop->cfg.topology,
-                                    loop->cfg.seed + (uint64_t)loop->generation + 1);
-    float *x = rc ? NULL : observations_as_floats(loop);
-    if (!rc && !x)
-        rc = DFQ_ERR_NOMEM;
+    float *x = observations_as_floats(loop);
+    int rc = x ? DFQ_OK : DFQ_ERR_NOMEM;
     dfq_autoencoder_config ac = loop->cfg.autoencoder;
-    if (loop->cfg.warm_start && loop->generation > 0)
-        ac.pretrain_epochs = 0; /* a warm start fine-tunes the previous, pre-trained net */
-    if (!rc)
-        rc = dfq_autoencoder_train(ae, x, loop->n_obs, &ac, &r->autoencoder);
+    r->candidate = 0;
+    if (!rc && loop->cfg.warm_start) {
+        if (loop->generation > 0)
+            ac.pretrain_epochs = 0; /* a warm start fine-tunes the previous, pre-trained net */
+        rc = dfq_net_slice(&ae, loop->ae, 0, loop->ae->n_layers);
+        if (!rc)
+            rc = dfq_autoencoder_train(ae, x, loop->n_obs, &ac, &r->autoencoder);
+    } else if (!rc) {
+        rc = dfq_autoencoder_train_best(&ae, loop->cfg.topology,
+                                        loop->cfg.seed + (uint64_t)loop->generation + 1,
+                                        (int)loop->cfg.candidates, x, loop->n_obs, &ac,
+                                        &r->autoencoder, &r->candidate);
+    }
     r->previous_error = NAN;
     if (!rc && loop->cfg.keep_better && loop->generation > 0)
         rc = dfq_autoencoder_error(loop->ae, x, NULL, loop->n_obs, ac.threads, &r->previous_error);

@@ -64,6 +64,10 @@ typedef struct dfq_loop_config {
                                     noise-free optimum in every seed, but on noisy codes it
                                     chases never-tried cells, evaluations near -20), see
                                     dfq_approx.h */
+    size_t candidates;           /* autoencoders trained per generation from different initial
+                                    weights, the best reconstruction kept
+                                    (dfq_autoencoder_train_best; default 1; not with
+                                    warm_start) */
     int keep_better;             /* 1: a new autoencoder that reconstructs the current
                                     observations worse than the current one is discarded and
                                     the feature space kept (default 1) */
@@ -83,6 +87,7 @@ typedef struct dfq_loop_report {
     int generation;           /* generation after the update (0: the random encoder) */
     size_t observations, transitions;
     dfq_autoencoder_report autoencoder; /* when trained */
+    int candidate;            /* the kept candidate (0-based) of that training */
     dfq_fqi_stats fqi;
     int fqi_converged;
     int transferred;          /* 1 if FQI started from a transferred Q */

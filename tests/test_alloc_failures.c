@@ -94,7 +94,7 @@ typedef struct ae_ctx {
 static int op_autoencoder(void *p)
 {
     ae_ctx *c = p;
-    dfq_net *ae = NULL, *enc = NULL;
+    dfq_net *ae = NULL, *enc = NULL, *best = NULL;
     int rc;
     CREATE(ae, dfq_autoencoder_create(&ae, AE_TOPOLOGY, 3));
     dfq_autoencoder_config cfg;
@@ -107,7 +107,10 @@ static int op_autoencoder(void *p)
     TRY(dfq_autoencoder_train(ae, c->images, AE_IMAGES, &cfg, &rep));
     TRY(dfq_autoencoder_error(ae, c->images, NULL, AE_IMAGES, c->threads, &err));
     CREATE(enc, dfq_autoencoder_encoder(&enc, ae));
+    CREATE(best, dfq_autoencoder_train_best(&best, AE_TOPOLOGY, 3, 2, c->images, AE_IMAGES, &cfg,
+                                            &rep, NULL));
 done:
+    dfq_net_destroy(best);
     dfq_net_destroy(enc);
     dfq_net_destroy(ae);
     return rc;

@@ -1,6 +1,7 @@
 /* test_autoencoder.c: topology parsing, the whole lange2010 net's gradient against central
  * differences, the encoder half, determinism, and learning: a 2-unit bottleneck autoencoder on
- * images generated here reaches a stated error, and fine-tuning improves on pre-training. */
+ * images generated here reaches a stated error, and fine-tuning improves on pre-training;
+ * the best of several candidates is the one with the lowest error. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -180,6 +181,61 @@ START_TEST(training_is_deterministic)
 }
 END_TEST
 
+/* Candidates: independent seeds, each trained as on its own, the lowest error kept. */
+START_TEST(best_candidate_is_kept)
+{
+    ck_assert(dfq_autoencoder_candidate_seed(5, 0) == 5);
+    uint64_t s1 = dfq_autoencoder_candidate_seed(5, 1), s2 = dfq_autoencoder_candidate_seed(5, 2);
+    ck_assert(s1 != 5 && s2 != 5 && s1 != s2 && dfq_autoencoder_candidate_seed(6, 1) != s1);
+    size_t count;
+    double trivial;
+    float *x = blob_images(&count, &trivial);
+    dfq_autoencoder_config cfg;
+    dfq_autoencoder_config_default(&cfg);
+    cfg.pretrain_epochs = 20;
+    cfg.finetune_epochs = 30;
+    cfg.threads = 1;
+    enum { N = 3 };
+    dfq_net *single[N];
+    double err[N];
+    int want = 0;
+    for (int k = 0; k < N; k++) {
+        dfq_autoencoder_report r;
+        ck_assert_int_eq(dfq_autoencoder_create(&single[k], LEARN_TOPOLOGY,
+                                                dfq_autoencoder_candidate_seed(5, k)), DFQ_OK);
+        ck_assert_int_eq(dfq_autoencoder_train(single[k], x, count, &cfg, &r), DFQ_OK);
+        err[k] = r.final_error;
+        if (err[k] < err[want])
+            want = k;
+    }
+    ck_assert(err[0] != err[1] && err[1] != err[2]); /* the choice matters */
+    dfq_net *best = NULL;
+    dfq_autoencoder_report r;
+    int kept = -1;
+    ck_assert_int_eq(dfq_autoencoder_train_best(&best, LEARN_TOPOLOGY, 5, N, x, count, &cfg, &r, &kept),
+                     DFQ_OK);
+    ck_assert_int_eq(kept, want);
+    ck_assert(r.final_error == err[want]);
+    ck_assert_int_eq(memcmp(best->params, single[want]->params, best->n_params * sizeof(float)), 0);
+    dfq_net_destroy(best);
+    /* one candidate is the plain training from the seed itself */
+    ck_assert_int_eq(dfq_autoencoder_train_best(&best, LEARN_TOPOLOGY, 5, 1, x, count, &cfg, NULL, &kept),
+                     DFQ_OK);
+    ck_assert_int_eq(kept, 0);
+    ck_assert_int_eq(memcmp(best->params, single[0]->params, best->n_params * sizeof(float)), 0);
+    dfq_net_destroy(best);
+    best = (dfq_net *)1;
+    ck_assert_int_eq(dfq_autoencoder_train_best(&best, LEARN_TOPOLOGY, 5, 0, x, count, &cfg, NULL, NULL),
+                     DFQ_ERR_INVALID);
+    ck_assert_ptr_null(best);
+    ck_assert_int_eq(dfq_autoencoder_train_best(&best, NULL, 5, 1, x, count, &cfg, NULL, NULL),
+                     DFQ_ERR_INVALID);
+    for (int k = 0; k < N; k++)
+        dfq_net_destroy(single[k]);
+    dfq_free(x);
+}
+END_TEST
+
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("autoencoder");
@@ -190,6 +246,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, encoder_is_the_first_half);
     tcase_add_test(tc, bottleneck_autoencoder_learns_blobs);
     tcase_add_test(tc, training_is_deterministic);
+    tcase_add_test(tc, best_candidate_is_kept);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -1,6 +1,7 @@
 /* test_loop.c: the DFQ loop's schedule (autoencoders at exactly 100, 200, 400, ... observations),
  * observation storage (each image once), its model file against the agent's policy, resuming
- * from a saved autoencoder, and reproducibility from the seed. */
+ * from a saved autoencoder, reproducibility from the seed, and the best of several autoencoder
+ * candidates. */
 #include <string.h>
 
 #include "dfq_alloc.h"
@@ -44,6 +45,20 @@ static int feed_walk(dfq_loop *loop, dfq_rng *rng, dfq_state *s, uint8_t *prev, 
             return -1;
     }
     return 0;
+}
+
+/* A new loop of cfg fed `steps` transitions of a random walk seeded walk_seed. */
+static dfq_loop *loop_after_walk(const dfq_loop_config *cfg, uint64_t walk_seed, int steps)
+{
+    dfq_loop *loop = NULL;
+    ck_assert_int_eq(dfq_loop_create(&loop, cfg), DFQ_OK);
+    dfq_rng rng;
+    dfq_rng_seed(&rng, walk_seed);
+    dfq_state s = dfq_world_random_start(&rng);
+    uint8_t prev[900];
+    dfq_eval_observe(s, 30, 30, 5, 0.1, &rng, prev);
+    ck_assert_int_eq(feed_walk(loop, &rng, &s, prev, steps), 0);
+    return loop;
 }
 
 START_TEST(autoencoders_at_every_doubling)
@@ -91,14 +106,7 @@ START_TEST(model_file_gives_the_same_policy)
     dfq_loop_config cfg;
     small_config(&cfg, 5);
     cfg.first_training = 50;
-    dfq_loop *loop = NULL;
-    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
-    dfq_rng rng;
-    dfq_rng_seed(&rng, 6);
-    dfq_state s = dfq_world_random_start(&rng);
-    uint8_t prev[900];
-    dfq_eval_observe(s, 30, 30, 5, 0.1, &rng, prev);
-    ck_assert_int_eq(feed_walk(loop, &rng, &s, prev, 120), 0);
+    dfq_loop *loop = loop_after_walk(&cfg, 6, 120);
     dfq_loop_report r;
     ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
     ck_assert_int_eq(r.generation, 1);
@@ -233,6 +241,33 @@ START_TEST(a_worse_autoencoder_is_discarded)
 }
 END_TEST
 
+/* With two candidates the first training keeps the better of the two autoencoders, and
+ * candidate 0 is the one-candidate loop's: the same data give an error at most as large. */
+START_TEST(candidates_keep_the_better_autoencoder)
+{
+    double error[2];
+    int kept = -1;
+    for (int n = 1; n <= 2; n++) {
+        dfq_loop_config cfg;
+        small_config(&cfg, 9);
+        cfg.candidates = (size_t)n;
+        dfq_loop *loop = loop_after_walk(&cfg, 10, 100);
+        dfq_loop_report r;
+        ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+        ck_assert_int_eq(r.trained, 1);
+        error[n - 1] = r.autoencoder.final_error;
+        if (n == 1)
+            ck_assert_int_eq(r.candidate, 0);
+        else
+            kept = r.candidate;
+        dfq_loop_destroy(loop);
+    }
+    ck_assert(kept == 0 || kept == 1);
+    ck_assert(error[1] <= error[0]);
+    ck_assert(kept == 0 ? error[1] == error[0] : error[1] < error[0]);
+}
+END_TEST
+
 START_TEST(bad_arguments_are_refused)
 {
     dfq_loop_config cfg;
@@ -242,6 +277,9 @@ START_TEST(bad_arguments_are_refused)
     ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_ERR_INVALID);
     small_config(&cfg, 1);
     strcpy(cfg.topology, "30x30,r8:6x6,2");
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_ERR_INVALID);
+    small_config(&cfg, 1);
+    cfg.candidates = 0;
     ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_ERR_INVALID);
     small_config(&cfg, 1);
     ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
@@ -267,6 +305,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, reproducible_and_resumable);
     tcase_add_test(tc, a_worse_autoencoder_is_discarded);
     tcase_add_test(tc, bad_arguments_are_refused);
+    tcase_add_test(tc, candidates_keep_the_better_autoencoder);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -66,6 +66,8 @@ static void usage(FILE *f)
             "                         observations worse than the current one\n"
             "  --topology T           autoencoder (default the 80x60 topology below)\n"
             "  --pretrain-epochs N    per layer pair (default 100)\n"
+            "  --pretrain-epochs-local N  instead, for the receptive-field pairs (default -1:\n"
+            "                         --pretrain-epochs; the grid world's 30 is not measured here)\n"
             "  --finetune-epochs N    (default 300)\n"
             "  --finetune-delta-max D largest RProp step in fine-tuning (default 50, RProp's own;\n"
             "                         the camera figures were measured with it)\n"
@@ -81,6 +83,7 @@ static void usage(FILE *f)
 typedef struct options {
     const char *out, *topology;
     long episodes, seed, threads, first_training, grid, centres, pretrain_epochs, finetune_epochs;
+    long pretrain_local;
     long screen_w, screen_h, width, height, samples;
     double epsilon, gamma, stop_at, barrel, vignetting, gradient, angle, noise, finetune_delta_max;
     int transfer, warm_start, always_replace, approximator, plain;
@@ -105,7 +108,7 @@ static int parse_size(const char *v, long *w, long *h)
 static int parse(int argc, char **argv, options *o)
 {
     *o = (options){.episodes = 635, .seed = 1, .first_training = 100, .grid = 20, .centres = 400,
-                   .pretrain_epochs = 100, .finetune_epochs = 300, .screen_w = 320, .screen_h = 240,
+                   .pretrain_epochs = 100, .pretrain_local = -1, .finetune_epochs = 300, .screen_w = 320, .screen_h = 240,
                    .width = 80, .height = 60, .samples = -1, .epsilon = 0.2, .gamma = 0.95, .stop_at = NAN,
                    .finetune_delta_max = 50, .barrel = NAN, .vignetting = NAN, .gradient = NAN, .angle = NAN, .noise = NAN,
                    .transfer = 1, .approximator = DFQ_APPROX_IRREGULAR, .topology = DFQ_CAMSIM_TOPOLOGY};
@@ -154,6 +157,8 @@ static int parse(int argc, char **argv, options *o)
             bad = dfq_cli_long(v, 1, 1000000, &o->centres);
         else if (!strcmp(a, "--pretrain-epochs"))
             bad = dfq_cli_long(v, 0, 100000000, &o->pretrain_epochs);
+        else if (!strcmp(a, "--pretrain-epochs-local"))
+            bad = dfq_cli_long(v, -1, 100000000, &o->pretrain_local);
         else if (!strcmp(a, "--finetune-epochs"))
             bad = dfq_cli_long(v, 0, 100000000, &o->finetune_epochs);
         else if (!strcmp(a, "--samples"))
@@ -352,6 +357,7 @@ int main(int argc, char **argv)
     cfg.warm_start = o.warm_start;
     cfg.keep_better = !o.always_replace;
     cfg.autoencoder.pretrain_epochs = o.pretrain_epochs;
+    cfg.autoencoder.pretrain_epochs_local = o.pretrain_local;
     cfg.autoencoder.finetune_epochs = o.finetune_epochs;
     dfq_rprop_config_bound(&cfg.autoencoder.finetune_rprop, (float)o.finetune_delta_max);
     cfg.autoencoder.threads = (int)o.threads;

@@ -52,8 +52,12 @@ static void usage(FILE *f)
             "                         observations worse than the current one\n"
             "  --topology T           autoencoder (default lange2010)\n"
             "  --pretrain-epochs N    per layer pair (default 100)\n"
+            "  --pretrain-epochs-local N  instead, for the receptive-field pairs (default 30;\n"
+            "                         -1: --pretrain-epochs)\n"
             "  --finetune-epochs N    (default 800)\n"
             "  --finetune-delta-max D largest RProp step in fine-tuning (default 0.001)\n"
+            "  --candidates N         autoencoders per generation from different initial\n"
+            "                         weights, the best reconstruction kept (default 1)\n"
             "  --threads N            (default 0: one per processor)\n"
             "  --seed S               everything random in the run (default 1)\n"
             "  --stop-at R            stop once the evaluation reaches R (e.g. -5.1)\n"
@@ -63,11 +67,11 @@ static void usage(FILE *f)
 
 typedef struct options {
     const char *out;
-    long episodes, seed, threads, first_training, grid, centres;
+    long episodes, seed, threads, first_training, grid, centres, candidates;
     double noise, epsilon, gamma, stop_at;
     int centre_starts, transfer, warm_start, always_replace, approximator, unhit;
     const char *topology;
-    long pretrain_epochs, finetune_epochs;
+    long pretrain_epochs, pretrain_local, finetune_epochs;
     double finetune_delta_max;
 } options;
 
@@ -75,10 +79,11 @@ static int parse(int argc, char **argv, options *o)
 {
     dfq_autoencoder_config ad; /* the library's training defaults */
     dfq_autoencoder_config_default(&ad);
-    *o = (options){.episodes = 1000, .seed = 1, .threads = 0, .first_training = 100, .grid = 20,
+    *o = (options){.episodes = 1000, .seed = 1, .threads = 0, .first_training = 100, .grid = 20, .candidates = 1,
                    .centres = 400, .noise = 0.1, .epsilon = 0.2, .gamma = 0.95, .stop_at = NAN,
                    .transfer = 1, .approximator = DFQ_APPROX_GRID, .topology = "lange2010",
-                   .pretrain_epochs = ad.pretrain_epochs, .finetune_epochs = ad.finetune_epochs,
+                   .pretrain_epochs = ad.pretrain_epochs,
+                   .pretrain_local = ad.pretrain_epochs_local, .finetune_epochs = ad.finetune_epochs,
                    .finetune_delta_max = ad.finetune_rprop.delta_max};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -123,6 +128,10 @@ static int parse(int argc, char **argv, options *o)
             bad = dfq_cli_long(v, 0, 100000000, &o->finetune_epochs);
         else if (!strcmp(a, "--finetune-delta-max"))
             bad = dfq_cli_double(v, 1e-6, 1000, &o->finetune_delta_max);
+        else if (!strcmp(a, "--pretrain-epochs-local"))
+            bad = dfq_cli_long(v, -1, 100000000, &o->pretrain_local);
+        else if (!strcmp(a, "--candidates"))
+            bad = dfq_cli_long(v, 1, 64, &o->candidates);
         else if (!strcmp(a, "--noise"))
             bad = dfq_cli_double(v, 0, 10, &o->noise);
         else if (!strcmp(a, "--unhit"))
@@ -260,7 +269,9 @@ int main(int argc, char **argv)
     cfg.first_training = (size_t)o.first_training;
     cfg.warm_start = o.warm_start;
     cfg.keep_better = !o.always_replace;
+    cfg.candidates = (size_t)o.candidates;
     cfg.autoencoder.pretrain_epochs = o.pretrain_epochs;
+    cfg.autoencoder.pretrain_epochs_local = o.pretrain_local;
     cfg.autoencoder.finetune_epochs = o.finetune_epochs;
     dfq_rprop_config_bound(&cfg.autoencoder.finetune_rprop, (float)o.finetune_delta_max);
     cfg.autoencoder.threads = (int)o.threads;
@@ -337,6 +348,9 @@ int main(int argc, char **argv)
                 policy = next;
             }
         }
+        if (!rc && rep.trained && o.candidates > 1)
+            printf("    kept candidate %d of %ld: error %.3f per image\n", rep.candidate + 1, o.candidates,
+                   rep.autoencoder.final_error);
         if (!rc && rep.kept_previous)
             printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
                    rep.generation, rep.autoencoder.final_error, rep.previous_error);

@@ -32,6 +32,8 @@ static void usage(FILE *f)
             "  --test LOG            test observations (default: the rest of --data)\n"
             "  --topology T          'lange2010' (default) or e.g. '30x30,r9:22x22,50,2'\n"
             "  --pretrain-epochs N   epochs per shallow autoencoder (default 100; 0: none)\n"
+            "  --pretrain-epochs-local N  instead, for receptive-field and convolution pairs\n"
+            "                        (default 30; -1: --pretrain-epochs)\n"
             "  --finetune-epochs N   epochs of the whole net (default 800)\n"
             "  --rprop V             irprop- (default), irprop+, rprop+, rprop-\n"
             "  --delta0 D            initial RProp step in pre-training (default 0.1)\n"
@@ -148,6 +150,9 @@ int main(int argc, char **argv)
             report = v;
         else if (!strcmp(a, "--train-count")) {
             if (dfq_cli_long(v, 1, 100000000, &train_count))
+                return dfq_cli_bad(PROGRAM, a, v);
+        } else if (!strcmp(a, "--pretrain-epochs-local")) {
+            if (dfq_cli_long(v, -1, 100000000, &cfg.pretrain_epochs_local))
                 return dfq_cli_bad(PROGRAM, a, v);
         } else if (!strcmp(a, "--pretrain-epochs")) {
             if (dfq_cli_long(v, 0, 100000000, &cfg.pretrain_epochs))

@@ -60,7 +60,8 @@ enum { UPDATES_EPISODE = 0, UPDATES_LATEST = 1, UPDATES_LOGGED = 2 };
 typedef struct options {
     const char *url, *run, *replay, *topology, *check, *compare, *check_models;
     int updates, replay_updates; /* replay_updates -1: logged if the log has update_t */
-    long first_training, threads, grid, centres, pretrain_epochs, finetune_epochs, seed;
+    long first_training, threads, grid, centres, pretrain_epochs, pretrain_local, finetune_epochs, seed;
+    long candidates;
     double gamma, status_interval, state_interval, finetune_delta_max;
     int transfer, warm_start, always_replace, approximator, unhit, whole_models, quiet;
 } options;
@@ -164,6 +165,10 @@ static void usage(FILE *f)
             "  --always-replace       use every new autoencoder, even one that reconstructs the\n"
             "                         observations worse than the current one\n"
             "  --pretrain-epochs N    per layer pair (default 100)\n"
+            "  --pretrain-epochs-local N  instead, for the receptive-field pairs (default 30;\n"
+            "                         -1: --pretrain-epochs)\n"
+            "  --candidates N         autoencoders per generation from different initial\n"
+            "                         weights, the best reconstruction kept (default 1)\n"
             "  --finetune-epochs N    (default 800)\n"
             "  --finetune-delta-max D largest RProp step in fine-tuning (default 0.001)\n"
             "  --threads N            (default 0: one per processor)\n"
@@ -189,6 +194,7 @@ static int parse(int argc, char **argv, options *o)
     dfq_autoencoder_config_default(&ad);
     *o = (options){.topology = "lange2010", .replay_updates = -1, .first_training = 100,
                    .grid = 20, .centres = 400, .pretrain_epochs = ad.pretrain_epochs,
+                   .pretrain_local = ad.pretrain_epochs_local, .candidates = 1,
                    .finetune_epochs = ad.finetune_epochs,
                    .finetune_delta_max = ad.finetune_rprop.delta_max,
                    .seed = 1, .gamma = 0.95, .status_interval = 1.0, .state_interval = 0.25,
@@ -274,6 +280,10 @@ static int parse(int argc, char **argv, options *o)
             bad = dfq_cli_long(v, 1, 1000000, &o->centres);
         else if (!strcmp(a, "--pretrain-epochs"))
             bad = dfq_cli_long(v, 0, 100000000, &o->pretrain_epochs);
+        else if (!strcmp(a, "--pretrain-epochs-local"))
+            bad = dfq_cli_long(v, -1, 100000000, &o->pretrain_local);
+        else if (!strcmp(a, "--candidates"))
+            bad = dfq_cli_long(v, 1, 64, &o->candidates);
         else if (!strcmp(a, "--finetune-epochs"))
             bad = dfq_cli_long(v, 0, 100000000, &o->finetune_epochs);
         else if (!strcmp(a, "--finetune-delta-max"))
@@ -381,6 +391,8 @@ static int configure(trainer *t)
     c->warm_start = t->o.warm_start;
     c->keep_better = !t->o.always_replace;
     c->autoencoder.pretrain_epochs = t->o.pretrain_epochs;
+    c->autoencoder.pretrain_epochs_local = t->o.pretrain_local;
+    c->candidates = (size_t)t->o.candidates;
     c->autoencoder.finetune_epochs = t->o.finetune_epochs;
     dfq_rprop_config_bound(&c->autoencoder.finetune_rprop, (float)t->o.finetune_delta_max);
     c->autoencoder.threads = (int)t->o.threads;
@@ -1306,12 +1318,13 @@ static void write_config(const trainer *t)
         return;
     const dfq_loop_config *c = &t->cfg;
     fprintf(f,
-            "topology=%s\nfirst_training=%zu\ngrowth=%g\nwarm_start=%d\npretrain_epochs=%ld\nfinetune_epochs=%ld\n"
+            "topology=%s\nfirst_training=%zu\ngrowth=%g\nwarm_start=%d\npretrain_epochs=%ld\n"
+            "pretrain_epochs_local=%ld\ncandidates=%zu\nfinetune_epochs=%ld\n"
             "finetune_delta0=%g\nfinetune_delta_max=%g\nthreads=%d\napproximator=%d\nunhit=%d\n"
             "grid_cells=%zu\nirregular_centres=%zu\ngamma=%g\ntransfer=%d\nkeep_better=%d\n"
             "seed=%" PRIu64 "\nupdates=%s\n",
             c->topology, c->first_training, c->growth, c->warm_start, c->autoencoder.pretrain_epochs,
-            c->autoencoder.finetune_epochs, (double)c->autoencoder.finetune_rprop.delta0,
+            c->autoencoder.pretrain_epochs_local, c->candidates, c->autoencoder.finetune_epochs, (double)c->autoencoder.finetune_rprop.delta0,
             (double)c->autoencoder.finetune_rprop.delta_max, c->autoencoder.threads, (int)c->approximator,
             (int)c->unhit, c->grid_cells,
             c->irregular_centres, c->fqi.gamma, c->transfer, c->keep_better, c->seed,
