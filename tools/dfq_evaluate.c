@@ -31,6 +31,7 @@
 #define TILES 6
 #define MAX_ROWS 8
 #define MAX_SNAPSHOTS 8
+#define MAX_CANDIDATES 16
 #define PCA_MAX 10
 
 /* The paper's numbers (SPEC.md §3, the paper's §V). */
@@ -60,7 +61,14 @@ static void usage(FILE *f)
         "  --model FILE           evaluate this trained autoencoder instead of training one\n"
         "  --topology T           lange2010 (default) or the syntax of dfq-train-ae\n"
         "  --pretrain-epochs N    per layer pair (default 100)\n"
+        "  --pretrain-epochs-local N  instead, for the receptive-field and convolution pairs\n"
+        "                         (default 30: longer, they pass the noise on and fine-tuning\n"
+        "                         no longer unfolds the feature space; -1: --pretrain-epochs)\n"
         "  --finetune-epochs N    of the whole net (default 800)\n"
+        "  --candidates N         autoencoders from different initial weights, the one with\n"
+        "                         the lowest training error kept (default 3; also Table I's),\n"
+        "                         and starts of each adapted task net, the best on the\n"
+        "                         training images kept\n"
         "  --delta0 D             RProp initial step in pre-training (default 0.1)\n"
         "  --finetune-delta0 D    RProp initial step in fine-tuning (default 0.001)\n"
         "  --delta-max D          RProp largest step in pre-training (default 50)\n"
@@ -94,7 +102,7 @@ typedef struct options {
     const char *out, *model, *topology;
     long n_train, n_test, seed, threads;
     double noise;
-    long pretrain_epochs, finetune_epochs, eval_every;
+    long pretrain_epochs, pretrain_local, finetune_epochs, eval_every, candidates;
     double delta0, finetune_delta0, delta_max, finetune_delta_max;
     int variant; /* dfq_rprop_variant, both phases */
     long snapshots[MAX_SNAPSHOTS];
@@ -321,6 +329,7 @@ static double re_of(const dfq_net *ae, const float *x, const float *target, size
 typedef struct tracker {
     const options *o;
     const char *name;      /* printed */
+    int candidate;         /* 1-based, the CSV's last column */
     FILE *csv;             /* may be NULL */
     const dfq_net *ae;
     const dataset *test;
@@ -379,8 +388,8 @@ static int on_progress(void *user, const dfq_train_progress *p)
         }
     }
     if (t->csv)
-        fprintf(t->csv, "%d,%s,%ld,%.6f,%.6f,%.3f\n", p->stage, p->stage_name, p->epoch, p->error,
-                test_error, p->elapsed);
+        fprintf(t->csv, "%d,%s,%ld,%.6f,%.6f,%.3f,%d\n", p->stage, p->stage_name, p->epoch, p->error,
+                test_error, p->elapsed, t->candidate);
     if (finetune && t->curve && t->curve_n < t->curve_cap) {
         double *c = t->curve + 3 * t->curve_n++;
         c[0] = (double)p->epoch, c[1] = p->error, c[2] = test_error;
@@ -400,6 +409,8 @@ typedef struct ae_result {
     double pretrain_s, finetune_s;
     long epochs_done;
     float *pre_recon; /* [3][NPIX] reconstructions of the Fig. 6 images after pre-training */
+    int candidates, kept; /* autoencoders trained from different initial weights; 0-based kept */
+    double cand_train[MAX_CANDIDATES], cand_test[MAX_CANDIDATES]; /* their final errors */
 } ae_result;
 
 static size_t fig6_index[3]; /* the test images of Fig. 6 a-b, chosen in main */
@@ -414,6 +425,7 @@ static void train_ae(const options *o, const char *name, const dataset *train, c
     dfq_autoencoder_config cfg;
     dfq_autoencoder_config_default(&cfg);
     cfg.pretrain_epochs = o->pretrain_epochs;
+    cfg.pretrain_epochs_local = o->pretrain_local;
     cfg.finetune_epochs = 0;
     cfg.rprop.delta0 = (float)o->delta0;
     cfg.finetune_rprop.delta0 = (float)o->finetune_delta0;
@@ -446,8 +458,8 @@ static void train_ae(const options *o, const char *name, const dataset *train, c
             memcpy(x3 + k * NPIX, test->x + fig6_index[k] * NPIX, NPIX * sizeof(float));
         r->pre_recon = forward(r->ae, r->ae->n_layers, x3, 3, 1);
         if (tr->csv)
-            fprintf(tr->csv, "0,pre-trained,0,%.6f,%.6f,%.3f\n", rep.pretrain_error, r->re_pre_noisy,
-                    r->pretrain_s);
+            fprintf(tr->csv, "0,pre-trained,0,%.6f,%.6f,%.3f,%d\n", rep.pretrain_error, r->re_pre_noisy,
+                    r->pretrain_s, tr->candidate);
         tr->curve_cap = (size_t)finetune + 1;
         tr->curve = xalloc(3 * tr->curve_cap * sizeof *tr->curve);
         tr->curve[0] = 0, tr->curve[1] = rep.pretrain_error, tr->curve[2] = r->re_pre_noisy;
@@ -478,6 +490,67 @@ static void ae_result_free(ae_result *r)
     dfq_net_destroy(r->encoder);
     dfq_free(r->pre_recon);
     memset(r, 0, sizeof *r);
+}
+
+static void tracker_free(tracker *t)
+{
+    for (int k = 0; k < MAX_SNAPSHOTS; k++)
+        dfq_free(t->snap_codes[k]);
+    dfq_engine_destroy(t->engine);
+    dfq_free(t->curve);
+    dfq_free(t->recon);
+}
+
+/* Trains o->candidates autoencoders on train, candidate k from the initial weights of
+ * dfq_autoencoder_candidate_seed(seed, k), and keeps the one with the lowest training error:
+ * whether fine-tuning unfolds the feature space depends on the initial weights (one seed in
+ * three fails, docs/evaluate.md), and the training error tells the outcomes apart without
+ * looking at the test images. tr (may be NULL) is the template of every candidate's tracker;
+ * it ends as the kept candidate's (its curve and snapshots). */
+static void train_ae_best(const options *o, const char *name, const dataset *train,
+                          const dataset *test, long finetune, tracker *tr, ae_result *r, uint64_t seed)
+{
+    int n = (int)o->candidates, done = 0;
+    double cand_train[MAX_CANDIDATES], cand_test[MAX_CANDIDATES];
+    tracker kept_tr = {0};
+    memset(r, 0, sizeof *r);
+    for (int k = 0; k < n && !(k > 0 && interrupted); k++) {
+        char cname[128];
+        snprintf(cname, sizeof cname, n > 1 ? "%s %d/%d" : "%s", tr ? tr->name : name, k + 1, n);
+        tracker t = {0};
+        if (tr) {
+            t = *tr;
+            t.name = cname;
+            t.candidate = k + 1;
+        }
+        ae_result c;
+        train_ae(o, cname, train, test, finetune, tr ? &t : NULL, &c,
+                 dfq_autoencoder_candidate_seed(seed, k));
+        cand_train[k] = c.re_train;
+        cand_test[k] = c.re_noisy;
+        done = k + 1;
+        if (k == 0 || c.re_train < r->re_train) { /* trackers first: engines refer to their nets */
+            tracker_free(&kept_tr);
+            ae_result_free(r);
+            *r = c;
+            r->kept = k;
+            if (tr) {
+                kept_tr = t;
+                kept_tr.name = tr->name;
+            }
+        } else {
+            tracker_free(&t);
+            ae_result_free(&c);
+        }
+    }
+    r->candidates = done;
+    memcpy(r->cand_train, cand_train, (size_t)done * sizeof *cand_train);
+    memcpy(r->cand_test, cand_test, (size_t)done * sizeof *cand_test);
+    if (n > 1)
+        say("%s: kept candidate %d of %d (training error %.3f, test error %.3f)", name, r->kept + 1,
+            r->candidates, r->re_train, r->re_noisy);
+    if (tr)
+        *tr = kept_tr;
 }
 
 /* ---- task nets --------------------------------------------------------------------------- */
@@ -543,19 +616,34 @@ static double fixed_task(const options *o, const task *t, const float *ftrain, c
 typedef struct adapted {
     double rate_head, rate, rate_train; /* test rate before adapting (head only), after; train */
     dfq_net *net;                       /* the combined net after adapting */
-    double seconds;
+    double seconds;                     /* all candidates */
+    int candidates, kept;               /* task layers from different initial weights; 0-based */
 } adapted;
+
+/* Why an adapted encoder falls short, for the closing note: a rate on the training images more
+ * than 5 points above the test rate, or 97 % or more there, is overfitting; otherwise the
+ * training has not converged. */
+static const char *adapt_reason(const adapted *a, size_t n_train)
+{
+    static char text[160];
+    if (a->rate_train > a->rate + 0.05 || a->rate_train >= 0.97)
+        snprintf(text, sizeof text, "the whole encoder, adapted to %zu training images, fits them "
+                 "better than new noisy images", n_train);
+    else
+        snprintf(text, sizeof text, "the training images are not fitted either: more "
+                 "--adapt-epochs or larger steps (--adapt-delta-max)");
+    return text;
+}
 
 /* Encoder + task layers: the task layers trained alone (head_epochs), then the whole net
  * (adapt_epochs, the error back-propagated through the encoder). */
-static void adapted_task(const options *o, const task *t, const dfq_net *encoder,
-                         const dataset *train, const dataset *test, const int *hidden, int n_hidden,
-                         adapted *r)
+static void adapted_task_once(const options *o, const task *t, const dfq_net *encoder,
+                              const dataset *train, const dataset *test, const int *hidden,
+                              int n_hidden, uint64_t seed, adapted *r)
 {
     double t0 = dfq_train_clock();
     memset(r, 0, sizeof *r);
-    check(dfq_tasknet_create(&r->net, encoder, 0, hidden, n_hidden, t->out_dim, (uint64_t)o->seed + 11),
-          "combined net");
+    check(dfq_tasknet_create(&r->net, encoder, 0, hidden, n_hidden, t->out_dim, seed), "combined net");
     float *targets = targets_of(t, train);
     dfq_tasknet_config cfg;
     dfq_tasknet_config_default(&cfg);
@@ -582,6 +670,33 @@ static void adapted_task(const options *o, const task *t, const dfq_net *encoder
                            t->out_dim, cfg.threads, &r->rate_train, NULL), "rate");
     dfq_free(targets);
     r->seconds = dfq_train_clock() - t0;
+}
+
+/* adapted_task_once for o->candidates initial weights of the task layers, keeping the combined
+ * net with the highest rate on the training images: with 3 hidden units, whether adapting finds
+ * a good arrangement depends on where the task layers start. */
+static void adapted_task(const options *o, const task *t, const dfq_net *encoder,
+                         const dataset *train, const dataset *test, const int *hidden, int n_hidden,
+                         adapted *r)
+{
+    double seconds = 0.0;
+    memset(r, 0, sizeof *r);
+    int k = 0;
+    for (; k < o->candidates && !(k > 0 && interrupted); k++) {
+        adapted c;
+        adapted_task_once(o, t, encoder, train, test, hidden, n_hidden,
+                          dfq_autoencoder_candidate_seed((uint64_t)o->seed + 11, (int)k), &c);
+        seconds += c.seconds;
+        if (k == 0 || c.rate_train > r->rate_train) {
+            dfq_net_destroy(r->net);
+            *r = c;
+            r->kept = k;
+        } else {
+            dfq_net_destroy(c.net);
+        }
+    }
+    r->candidates = k;
+    r->seconds = seconds;
 }
 
 /* ---- criteria b and d -------------------------------------------------------------------- */
@@ -749,8 +864,8 @@ static const char *verdict(int ok)
 int main(int argc, char **argv)
 {
     options o = {.out = "evaluate-report", .model = NULL, .topology = "lange2010", .n_train = 3100,
-                 .n_test = 3100, .seed = 1, .threads = 0, .noise = 0.1, .pretrain_epochs = 100,
-                 .finetune_epochs = 800, .eval_every = 50, .delta0 = 0.1, .finetune_delta0 = 1e-3,
+                 .n_test = 3100, .seed = 1, .threads = 0, .noise = 0.1, .pretrain_epochs = 100, .pretrain_local = 30,
+                 .finetune_epochs = 800, .eval_every = 50, .candidates = 3, .delta0 = 0.1, .finetune_delta0 = 1e-3,
                  .delta_max = 50, .finetune_delta_max = 1e-3, .variant = DFQ_IRPROP_MINUS,
                  .snapshots = {0, 50, 200, 500, 800}, .n_snapshots = 5, .task_epochs = 3000,
                  .head_epochs = 1000, .adapt_epochs = 500, .adapt_delta0 = 1e-3, .adapt_delta_max = 1e-2,
@@ -791,6 +906,10 @@ int main(int argc, char **argv)
             lp = &o.finetune_epochs;
         else if (!strcmp(a, "--eval-every"))
             lp = &o.eval_every, lo = 1;
+        else if (!strcmp(a, "--pretrain-epochs-local"))
+            lp = &o.pretrain_local, lo = -1;
+        else if (!strcmp(a, "--candidates"))
+            lp = &o.candidates, lo = 1, hi = MAX_CANDIDATES;
         else if (!strcmp(a, "--task-epochs"))
             lp = &o.task_epochs, lo = 1;
         else if (!strcmp(a, "--head-epochs"))
@@ -925,7 +1044,7 @@ int main(int argc, char **argv)
     ae_result main_ae;
     memset(&main_ae, 0, sizeof main_ae);
     FILE *progress_csv = open_csv("finetune.csv",
-                                  "stage,stage_name,epoch,train_error_per_image,test_error_per_image,elapsed_s");
+                                  "stage,stage_name,epoch,train_error_per_image,test_error_per_image,elapsed_s,candidate");
     tracker tr = {.o = &o, .name = "autoencoder", .csv = progress_csv, .last_print = -1e9,
                   .best_test = INFINITY, .best_epoch = -1};
     if (o.model) {
@@ -945,7 +1064,7 @@ int main(int argc, char **argv)
         tr.snap_next = 1;
         say("model %s: test error %.3f per image", o.model, main_ae.re_noisy);
     } else {
-        train_ae(&o, "autoencoder", &train, &test, o.finetune_epochs, &tr, &main_ae, (uint64_t)o.seed);
+        train_ae_best(&o, "autoencoder", &train, &test, o.finetune_epochs, &tr, &main_ae, (uint64_t)o.seed);
         check(dfq_model_save_net(main_ae.ae, path_of("autoencoder.dfq")), "model file");
     }
     fclose(progress_csv);
@@ -1159,7 +1278,7 @@ int main(int argc, char **argv)
         ae_result ra;
         char name[64];
         snprintf(name, sizeof name, "autoencoder %ld", n);
-        train_ae(&o, name, &sub, &test, o.row_finetune_epochs, NULL, &ra, (uint64_t)o.seed + 100 + (uint64_t)k);
+        train_ae_best(&o, name, &sub, &test, o.row_finetune_epochs, NULL, &ra, (uint64_t)o.seed + 100 + (uint64_t)k);
         float *za = forward(ra.encoder, half, sub.x, sub.n, threads);
         float *zb = forward(ra.encoder, half, test.x, test.n, threads);
         double crf = fixed_task(&o, &TASK_TILES, za, zb, 2, &sub, &test, h25, 2, NULL);
@@ -1277,6 +1396,16 @@ int main(int argc, char **argv)
             "images. Error per image = sum of squares over the 900 pixels. Curve: finetune.csv.\n\n",
             o.pretrain_epochs, o.delta0, main_ae.pretrain_s, main_ae.epochs_done, o.finetune_delta0,
             main_ae.finetune_s, train.n);
+    if (!o.model && main_ae.candidates > 1) {
+        mdf("%d candidates trained so, each from other initial weights; kept: candidate %d, the "
+            "lowest training error (the test error is reported, not used to choose):\n\n"
+            "| candidate | training error | test error |\n| --- | --- | --- |\n",
+            main_ae.candidates, main_ae.kept + 1);
+        for (int k = 0; k < main_ae.candidates; k++)
+            mdf("| %d%s | %.3f | %.3f |\n", k + 1, k == main_ae.kept ? " (kept)" : "",
+                main_ae.cand_train[k], main_ae.cand_test[k]);
+        mdf("\n");
+    }
     mdf("| test error per image | against the noisy image | against the noise-free image |\n"
         "| --- | --- | --- |\n| after pre-training | %.3f (paper 17) | %.3f |\n"
         "| after fine-tuning | %.3f (paper 7.3) | %.3f |\n\n",
@@ -1311,8 +1440,9 @@ int main(int argc, char **argv)
         "column over its DL rows reads 40.86 %%, 80.87 %%, 91.59 %%, 99.46 %% (the sample counts of "
         "its smaller rows are not legible in our copy of the text, so ours are our own choice); "
         "PCA 2 and 4 worse than DL, PCA 10 better. Like the paper, rows below 1550 samples draw "
-        "positions at random; each row trains an autoencoder of its own on its samples and is "
-        "tested on the same %zu test images.\n\n", test.n);
+        "positions at random; each row trains an autoencoder of its own on its samples (the best "
+        "of %ld candidates by training error) and is tested on the same %zu test images.\n\n",
+        o.candidates, test.n);
     double cum2 = explained[0] + explained[1], cum4 = cum2 + explained[2] + explained[3], cum10 = 0;
     for (int k = 0; k < PCA_MAX; k++)
         cum10 += explained[k];
@@ -1324,8 +1454,10 @@ int main(int argc, char **argv)
     mdf("A task net with 3 hidden units attached to the encoder (2-3-2): its layers trained alone "
         "for %ld epochs (test rate %s), then the whole net for %ld epochs with the error "
         "back-propagated through the encoder, RProp initial step %g: %s on the test images (%s on "
-        "the training images), %.0f s.\n\n", o.head_epochs, pct(ad_cls.rate_head, b1),
-        o.adapt_epochs, o.adapt_delta0, pct(ad_cls.rate, b2), pct(ad_cls.rate_train, b3), ad_cls.seconds);
+        "the training images), %.0f s. Each adapted net is the best of %d starts of its task "
+        "layers by the rate on the training images (kept here: start %d).\n\n", o.head_epochs,
+        pct(ad_cls.rate_head, b1), o.adapt_epochs, o.adapt_delta0, pct(ad_cls.rate, b2),
+        pct(ad_cls.rate_train, b3), ad_cls.seconds, ad_cls.candidates, ad_cls.kept + 1);
     mdf("Optimal state values: fixed encoder with a 2-17-17-1 task net %s (paper 78.65 %%); "
         "encoder adapted with a 2-12-1 task net %s (paper 99.45 %%; its layers alone: %s).\n\n",
         pct(value_fixed, b1), pct(ad_val.rate, b2), pct(ad_val.rate_head, b3));
@@ -1390,15 +1522,15 @@ int main(int argc, char **argv)
                 100 * crit[0].rob.identification);
         if (!adapt_ok)
             mdf("- adapted classification %.2f %% < 99.46 %% after %ld adapting epochs (%.2f %% "
-                "on the training images): the adapted encoder inherits the noise sensitivity.\n",
-                100 * ad_cls.rate, o.adapt_epochs, 100 * ad_cls.rate_train);
+                "on the training images): %s.\n", 100 * ad_cls.rate, o.adapt_epochs,
+                100 * ad_cls.rate_train, adapt_reason(&ad_cls, train.n));
         if (!vf_ok)
             mdf("- fixed-encoder value regression %.2f %% < 78.65 %%, for the same folds.\n",
                 100 * value_fixed);
         if (!va_ok)
             mdf("- adapted value regression %.2f %% < 99.45 %% after %ld adapting epochs (%.2f %% "
-                "on the training images).\n", 100 * ad_val.rate, o.adapt_epochs,
-                100 * ad_val.rate_train);
+                "on the training images): %s.\n", 100 * ad_val.rate, o.adapt_epochs,
+                100 * ad_val.rate_train, adapt_reason(&ad_val, train.n));
         if (!pca_ok)
             mdf("- PCA with 2 or 4 components was not worse than our 2-D features.\n");
         mdf("\nSmall settings (as in the short test) are expected to fall short; the default "
@@ -1420,13 +1552,9 @@ int main(int argc, char **argv)
     }
     printf("report written to %s (%.0f s)\n", path_of("summary.md"), elapsed);
 
-    for (int k = 0; k < MAX_SNAPSHOTS; k++)
-        dfq_free(tr.snap_codes[k]);
+    tracker_free(&tr);
     for (int k = 0; k < n_crit; k++)
         dfq_free(crit[k].centroids);
-    dfq_engine_destroy(tr.engine);
-    dfq_free(tr.curve);
-    dfq_free(tr.recon);
     dfq_free(ztrain);
     dfq_free(ztest);
     dfq_free(zcls);
