@@ -94,12 +94,12 @@ typedef struct ae_ctx {
 static int op_autoencoder(void *p)
 {
     ae_ctx *c = p;
-    dfq_net *ae = NULL, *enc = NULL, *best = NULL;
+    dfq_net *ae = NULL, *enc = NULL;
     int rc;
     CREATE(ae, dfq_autoencoder_create(&ae, AE_TOPOLOGY, 3));
     dfq_autoencoder_config cfg;
     dfq_autoencoder_config_default(&cfg);
-    cfg.pretrain_epochs = 2;
+    cfg.pretrain_epochs = cfg.pretrain_epochs_local = 2;
     cfg.finetune_epochs = 2;
     cfg.threads = c->threads;
     dfq_autoencoder_report rep;
@@ -107,12 +107,27 @@ static int op_autoencoder(void *p)
     TRY(dfq_autoencoder_train(ae, c->images, AE_IMAGES, &cfg, &rep));
     TRY(dfq_autoencoder_error(ae, c->images, NULL, AE_IMAGES, c->threads, &err));
     CREATE(enc, dfq_autoencoder_encoder(&enc, ae));
-    CREATE(best, dfq_autoencoder_train_best(&best, AE_TOPOLOGY, 3, 2, c->images, AE_IMAGES, &cfg,
-                                            &rep, NULL));
 done:
-    dfq_net_destroy(best);
     dfq_net_destroy(enc);
     dfq_net_destroy(ae);
+    return rc;
+}
+
+/* Two candidates, one epoch each: a failure in the second training must free the first net. */
+static int op_train_best(void *p)
+{
+    ae_ctx *c = p;
+    dfq_net *best = NULL;
+    int rc;
+    dfq_autoencoder_config cfg;
+    dfq_autoencoder_config_default(&cfg);
+    cfg.pretrain_epochs = cfg.pretrain_epochs_local = 1;
+    cfg.finetune_epochs = 1;
+    cfg.threads = 1;
+    CREATE(best, dfq_autoencoder_train_best(&best, AE_TOPOLOGY, 3, 2, c->images, AE_IMAGES, &cfg,
+                                            NULL, NULL));
+done:
+    dfq_net_destroy(best);
     return rc;
 }
 
@@ -132,6 +147,7 @@ START_TEST(autoencoder_create_and_train)
     sweep("autoencoder create+train, 1 thread", op_autoencoder, &c);
     c.threads = 2;
     sweep("autoencoder create+train, 2 threads", op_autoencoder, &c);
+    sweep("autoencoder, best of 2 candidates", op_train_best, &c);
 }
 END_TEST
 
@@ -348,7 +364,7 @@ static int op_loop(void *p)
     dfq_loop_config_default(&cfg);
     strcpy(cfg.topology, "30x30,r9:6x6,2");
     cfg.first_training = 4; /* autoencoders at 4, 8 and 16 observations */
-    cfg.autoencoder.pretrain_epochs = 1;
+    cfg.autoencoder.pretrain_epochs = cfg.autoencoder.pretrain_epochs_local = 1;
     cfg.autoencoder.finetune_epochs = 1;
     cfg.autoencoder.threads = 1;
     cfg.approximator = c->kind;

@@ -137,7 +137,7 @@ static double train_blobs(long pretrain, long finetune, dfq_autoencoder_report *
     ck_assert_int_eq(dfq_autoencoder_create(&ae, LEARN_TOPOLOGY, seed), DFQ_OK);
     dfq_autoencoder_config cfg;
     dfq_autoencoder_config_default(&cfg);
-    cfg.pretrain_epochs = pretrain;
+    cfg.pretrain_epochs = cfg.pretrain_epochs_local = pretrain;
     cfg.finetune_epochs = finetune;
     cfg.threads = 1;
     ck_assert_int_eq(dfq_autoencoder_train(ae, x, count, &cfg, report), DFQ_OK);
@@ -192,7 +192,7 @@ START_TEST(best_candidate_is_kept)
     float *x = blob_images(&count, &trivial);
     dfq_autoencoder_config cfg;
     dfq_autoencoder_config_default(&cfg);
-    cfg.pretrain_epochs = 20;
+    cfg.pretrain_epochs = cfg.pretrain_epochs_local = 20;
     cfg.finetune_epochs = 30;
     cfg.threads = 1;
     enum { N = 3 };

@@ -46,7 +46,7 @@ cleanup() {
 trap cleanup EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 # the fast settings of the shorter tests: first autoencoder at 60 observations, few epochs
-fast=(--first-training 60 --pretrain-epochs 4 --finetune-epochs 8)
+fast=(--first-training 60 --pretrain-epochs 4 --pretrain-epochs-local 4 --finetune-epochs 8)
 
 # lcm-logger (the bus into $tmp/bus.lcmlog) and dfq-render with seed $1, in the background
 start_world() {
@@ -176,7 +176,7 @@ replay)
 kill)
   run=$tmp/run
   mkdir -p "$run"
-  topts=(--run "$run" --seed 4 --updates latest "${fast[@]}" --pretrain-epochs 30 --finetune-epochs 60)
+  topts=(--run "$run" --seed 4 --updates latest "${fast[@]}" --pretrain-epochs 30 --pretrain-epochs-local 30 --finetune-epochs 60)
   start_world 4
   "$trainer" "${topts[@]}" > "$tmp/trainer1.out" 2>&1 &
   t1=$!
@@ -268,8 +268,8 @@ flood)
   lat_p99_ms=${LAT_P99_MS:-50}
   flood=$build/tests/dfq-flood
   url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
-  opts=(--noise 0.1 --episodes 16 --seed 2 --first-training 60 --pretrain-epochs 4 --finetune-epochs 8)
-  loop=(--seed 2 --first-training 60 --pretrain-epochs 4 --finetune-epochs 8)
+  opts=(--noise 0.1 --episodes 16 --seed 2 --first-training 60 --pretrain-epochs 4 --pretrain-epochs-local 4 --finetune-epochs 8)
+  loop=(--seed 2 --first-training 60 --pretrain-epochs 4 --pretrain-epochs-local 4 --finetune-epochs 8)
 
   # socket inode -> kernel drops, for the UDP sockets of process PID
   socket_drops() {

@@ -32,7 +32,7 @@ done
 start=$(date +%s)
 if [ "$MODE" = short ]; then
     "$EVAL" --out "$OUT" --train 465 --test 310 --topology "30x30,r9:15x15,r9:8x8,20,2" \
-        --pretrain-epochs 20 --finetune-epochs 40 --snapshots 0,20,40 --eval-every 20 \
+        --pretrain-epochs 20 --pretrain-epochs-local 20 --finetune-epochs 40 --snapshots 0,20,40 --eval-every 20 \
         --task-epochs 300 --head-epochs 100 --adapt-epochs 10 --rows 155 \
         --robust-samples 3 --cloud-samples 20 --noise-free-epochs 10 --threads 2 >"$tmp/log" 2>&1
 else

@@ -17,7 +17,7 @@ static void small_config(dfq_loop_config *cfg, uint64_t seed)
 {
     dfq_loop_config_default(cfg);
     strcpy(cfg->topology, SMALL_TOPOLOGY);
-    cfg->autoencoder.pretrain_epochs = 2;
+    cfg->autoencoder.pretrain_epochs = cfg->autoencoder.pretrain_epochs_local = 2;
     cfg->autoencoder.finetune_epochs = 3;
     cfg->autoencoder.threads = 1;
     cfg->keep_better = 0; /* every training a new generation: the schedule is the subject */
