@@ -79,7 +79,8 @@ static int parse(int argc, char **argv, options *o)
 {
     dfq_autoencoder_config ad; /* the library's training defaults */
     dfq_autoencoder_config_default(&ad);
-    *o = (options){.episodes = 1000, .seed = 1, .threads = 0, .first_training = 100, .grid = 20, .candidates = 1,
+    *o = (options){.episodes = 1000, .seed = 1, .threads = 0, .first_training = 100, .grid = 20,
+                   .candidates = 1,
                    .centres = 400, .noise = 0.1, .epsilon = 0.2, .gamma = 0.95, .stop_at = NAN,
                    .transfer = 1, .approximator = DFQ_APPROX_GRID, .topology = "lange2010",
                    .pretrain_epochs = ad.pretrain_epochs,

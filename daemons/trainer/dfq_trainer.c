@@ -60,8 +60,8 @@ enum { UPDATES_EPISODE = 0, UPDATES_LATEST = 1, UPDATES_LOGGED = 2 };
 typedef struct options {
     const char *url, *run, *replay, *topology, *check, *compare, *check_models;
     int updates, replay_updates; /* replay_updates -1: logged if the log has update_t */
-    long first_training, threads, grid, centres, pretrain_epochs, pretrain_local, finetune_epochs, seed;
-    long candidates;
+    long first_training, threads, grid, centres, seed;
+    long pretrain_epochs, pretrain_local, finetune_epochs, candidates;
     double gamma, status_interval, state_interval, finetune_delta_max;
     int transfer, warm_start, always_replace, approximator, unhit, whole_models, quiet;
 } options;
@@ -1324,7 +1324,8 @@ static void write_config(const trainer *t)
             "grid_cells=%zu\nirregular_centres=%zu\ngamma=%g\ntransfer=%d\nkeep_better=%d\n"
             "seed=%" PRIu64 "\nupdates=%s\n",
             c->topology, c->first_training, c->growth, c->warm_start, c->autoencoder.pretrain_epochs,
-            c->autoencoder.pretrain_epochs_local, c->candidates, c->autoencoder.finetune_epochs, (double)c->autoencoder.finetune_rprop.delta0,
+            c->autoencoder.pretrain_epochs_local, c->candidates, c->autoencoder.finetune_epochs,
+            (double)c->autoencoder.finetune_rprop.delta0,
             (double)c->autoencoder.finetune_rprop.delta_max, c->autoencoder.threads, (int)c->approximator,
             (int)c->unhit, c->grid_cells,
             c->irregular_centres, c->fqi.gamma, c->transfer, c->keep_better, c->seed,
