@@ -864,8 +864,9 @@ static const char *verdict(int ok)
 int main(int argc, char **argv)
 {
     options o = {.out = "evaluate-report", .model = NULL, .topology = "lange2010", .n_train = 3100,
-                 .n_test = 3100, .seed = 1, .threads = 0, .noise = 0.1, .pretrain_epochs = 100, .pretrain_local = 30,
-                 .finetune_epochs = 800, .eval_every = 50, .candidates = 3, .delta0 = 0.1, .finetune_delta0 = 1e-3,
+                 .n_test = 3100, .seed = 1, .threads = 0, .noise = 0.1, .pretrain_epochs = 100,
+                 .pretrain_local = 30, .finetune_epochs = 800, .eval_every = 50, .candidates = 3,
+                 .delta0 = 0.1, .finetune_delta0 = 1e-3,
                  .delta_max = 50, .finetune_delta_max = 1e-3, .variant = DFQ_IRPROP_MINUS,
                  .snapshots = {0, 50, 200, 500, 800}, .n_snapshots = 5, .task_epochs = 3000,
                  .head_epochs = 1000, .adapt_epochs = 500, .adapt_delta0 = 1e-3, .adapt_delta_max = 1e-2,
@@ -1391,11 +1392,12 @@ int main(int argc, char **argv)
         o.model ? o.model : o.topology, main_ae.ae->n_layers, weights, main_ae.ae->n_params - weights,
         main_ae.ae->n_params, enc->n_params);
     if (!o.model)
-        mdf("Training: %ld RProp (iRprop-) epochs per layer pair, initial step %g (%.0f s), then %ld "
-            "fine-tuning epochs of the whole net with initial step %g (%.0f s); full batch of %zu "
-            "images. Error per image = sum of squares over the 900 pixels. Curve: finetune.csv.\n\n",
-            o.pretrain_epochs, o.delta0, main_ae.pretrain_s, main_ae.epochs_done, o.finetune_delta0,
-            main_ae.finetune_s, train.n);
+        mdf("Training: %ld RProp (iRprop-) epochs per pair of receptive-field or convolution layers "
+            "and %ld per dense pair, initial step %g (%.0f s), then %ld fine-tuning epochs of the "
+            "whole net with initial step %g (%.0f s); full batch of %zu images. Error per image = "
+            "sum of squares over the 900 pixels. Curve: finetune.csv.\n\n",
+            o.pretrain_local >= 0 ? o.pretrain_local : o.pretrain_epochs, o.pretrain_epochs, o.delta0,
+            main_ae.pretrain_s, main_ae.epochs_done, o.finetune_delta0, main_ae.finetune_s, train.n);
     if (!o.model && main_ae.candidates > 1) {
         mdf("%d candidates trained so, each from other initial weights; kept: candidate %d, the "
             "lowest training error (the test error is reported, not used to choose):\n\n"
