@@ -9,7 +9,7 @@ build=$1
 repo=$(cd "$(dirname "$0")/.." && pwd)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-tiny=(--pretrain-epochs 2 --finetune-epochs 5 --first-training 40)
+tiny=(--pretrain-epochs 2 --pretrain-epochs-local 2 --finetune-epochs 5 --first-training 40)
 
 "$build/tools/dfq-camera-experiment" --out "$tmp/inproc" --episodes 4 "${tiny[@]}" --threads 2 > "$tmp/inproc.log" 2>&1 ||
   { cat "$tmp/inproc.log"; exit 1; }

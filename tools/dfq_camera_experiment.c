@@ -66,8 +66,8 @@ static void usage(FILE *f)
             "                         observations worse than the current one\n"
             "  --topology T           autoencoder (default the 80x60 topology below)\n"
             "  --pretrain-epochs N    per layer pair (default 100)\n"
-            "  --pretrain-epochs-local N  instead, for the receptive-field pairs (default -1:\n"
-            "                         --pretrain-epochs; the grid world's 30 is not measured here)\n"
+            "  --pretrain-epochs-local N  instead, for the receptive-field pairs (default 30;\n"
+            "                         -1: --pretrain-epochs)\n"
             "  --finetune-epochs N    (default 300)\n"
             "  --finetune-delta-max D largest RProp step in fine-tuning (default 50, RProp's own;\n"
             "                         the camera figures were measured with it)\n"
@@ -108,7 +108,7 @@ static int parse_size(const char *v, long *w, long *h)
 static int parse(int argc, char **argv, options *o)
 {
     *o = (options){.episodes = 635, .seed = 1, .first_training = 100, .grid = 20, .centres = 400,
-                   .pretrain_epochs = 100, .pretrain_local = -1, .finetune_epochs = 300, .screen_w = 320, .screen_h = 240,
+                   .pretrain_epochs = 100, .pretrain_local = 30, .finetune_epochs = 300, .screen_w = 320, .screen_h = 240,
                    .width = 80, .height = 60, .samples = -1, .epsilon = 0.2, .gamma = 0.95, .stop_at = NAN,
                    .finetune_delta_max = 50, .barrel = NAN, .vignetting = NAN, .gradient = NAN, .angle = NAN, .noise = NAN,
                    .transfer = 1, .approximator = DFQ_APPROX_IRREGULAR, .topology = DFQ_CAMSIM_TOPOLOGY};
