@@ -66,9 +66,7 @@ static void usage(FILE *f)
         "                         no longer unfolds the feature space; -1: --pretrain-epochs)\n"
         "  --finetune-epochs N    of the whole net (default 800)\n"
         "  --candidates N         autoencoders from different initial weights, the one with\n"
-        "                         the lowest training error kept (default 3; also Table I's),\n"
-        "                         and starts of each adapted task net, the best on the\n"
-        "                         training images kept\n"
+        "                         the lowest training error kept (default 3; also Table I's)\n"
         "  --delta0 D             RProp initial step in pre-training (default 0.1)\n"
         "  --finetune-delta0 D    RProp initial step in fine-tuning (default 0.001)\n"
         "  --delta-max D          RProp largest step in pre-training (default 50)\n"
@@ -81,9 +79,17 @@ static void usage(FILE *f)
         "Task nets (paper §V-C, E, F):\n"
         "  --task-epochs N        task nets on fixed features (default 3000)\n"
         "  --head-epochs N        task layers alone before adapting the encoder (default 1000)\n"
-        "  --adapt-epochs N       whole net, error back-propagated into the encoder (default 500)\n"
+        "  --adapt-epochs N       whole net, error back-propagated into the encoder (default 1500)\n"
         "  --adapt-delta0 D       RProp initial step while adapting (default 0.001)\n"
         "  --adapt-delta-max D    RProp largest step while adapting (default 0.01)\n"
+        "  --adapt-noise-copies K while adapting, each training image also in K copies with\n"
+        "                         more noise added (default 3; 0: the training images alone,\n"
+        "                         whose own noise the whole encoder then learns)\n"
+        "  --adapt-noise SIGMA    the noise added to those copies (default: as --noise)\n"
+        "  --adapt-starts N       initial weights of the 2-3-2 task layers on the main\n"
+        "                         encoder, the best kept by its rate on the check images,\n"
+        "                         the training images with new noise (default 3; the\n"
+        "                         2-12-1 value net and Table I's rows: one)\n"
         "  --rows LIST            further Table I rows: training-set sizes with an autoencoder\n"
         "                         of their own (default 1550,775,310; 'none' for none; below\n"
         "                         1550 the positions are drawn at random, as in the paper)\n"
@@ -109,6 +115,9 @@ typedef struct options {
     int n_snapshots;
     long task_epochs, head_epochs, adapt_epochs;
     double adapt_delta0, adapt_delta_max;
+    long adapt_copies;  /* noisy copies of each training image while adapting */
+    long adapt_starts;  /* of the main encoder's 2-3-2 task layers */
+    double adapt_noise; /* their added noise; -1: as --noise */
     long rows[MAX_ROWS];
     int n_rows;
     long row_finetune_epochs; /* -1: as main */
@@ -615,6 +624,7 @@ static double fixed_task(const options *o, const task *t, const float *ftrain, c
 
 typedef struct adapted {
     double rate_head, rate, rate_train; /* test rate before adapting (head only), after; train */
+    double rate_check;                  /* on the check images (adapted_task) */
     dfq_net *net;                       /* the combined net after adapting */
     double seconds;                     /* all candidates */
     int candidates, kept;               /* task layers from different initial weights; 0-based */
@@ -623,22 +633,50 @@ typedef struct adapted {
 /* Why an adapted encoder falls short, for the closing note: a rate on the training images more
  * than 5 points above the test rate, or 97 % or more there, is overfitting; otherwise the
  * training has not converged. */
-static const char *adapt_reason(const adapted *a, size_t n_train)
+static const char *adapt_reason(const adapted *a, size_t n_train, long copies)
 {
-    static char text[160];
+    static char text[200];
     if (a->rate_train > a->rate + 0.05 || a->rate_train >= 0.97)
-        snprintf(text, sizeof text, "the whole encoder, adapted to %zu training images, fits them "
-                 "better than new noisy images", n_train);
+        snprintf(text, sizeof text, "the whole encoder, adapted to %zu training images (and %ld "
+                 "noisier copies of each), fits them better than new noisy images", n_train, copies);
     else
         snprintf(text, sizeof text, "the training images are not fitted either: more "
-                 "--adapt-epochs or larger steps (--adapt-delta-max)");
+                 "--adapt-epochs, larger steps (--adapt-delta-max) or more --adapt-starts");
     return text;
 }
 
-/* Encoder + task layers: the task layers trained alone (head_epochs), then the whole net
- * (adapt_epochs, the error back-propagated through the encoder). */
+/* total images [total][NPIX]: image k is training image k mod n, with N(0, adapt_noise^2)
+ * added per pixel, clipped and 8-bit quantised as on the wire, when k >= n_plain; the noise
+ * from stream `stream` of the seed. */
+static float *noisy_training_images(const options *o, const dataset *train, size_t total,
+                                    size_t n_plain, uint64_t stream)
+{
+    size_t n = train->n;
+    float *x = xalloc(total * NPIX * sizeof *x);
+    dfq_rng base, rng;
+    dfq_rng_seed(&base, (uint64_t)o->seed);
+    rng = dfq_rng_split(&base, stream);
+    uint8_t bytes[NPIX];
+    for (size_t k = 0; k < total; k++) {
+        float *xk = x + k * NPIX;
+        memcpy(xk, train->x + (k % n) * NPIX, NPIX * sizeof *xk);
+        if (k < n_plain || !(o->adapt_noise > 0))
+            continue;
+        dfq_world_add_noise(xk, NPIX, o->adapt_noise, &rng);
+        dfq_world_quantize(xk, NPIX, bytes);
+        for (size_t j = 0; j < NPIX; j++)
+            xk[j] = (float)bytes[j] / 255.0f;
+    }
+    return x;
+}
+
+/* Encoder + task layers: the task layers trained alone on the training images (head_epochs),
+ * then the whole net (adapt_epochs, the error back-propagated through the encoder) on the
+ * adapting set xa [na][NPIX], ta [na][out_dim]; rated on the test images, the training images
+ * and the check images xc [train->n][NPIX] (the training images with noise of their own). */
 static void adapted_task_once(const options *o, const task *t, const dfq_net *encoder,
-                              const dataset *train, const dataset *test, const int *hidden,
+                              const dataset *train, const dataset *test, const float *xa,
+                              const float *ta, size_t na, const float *xc, const int *hidden,
                               int n_hidden, uint64_t seed, adapted *r)
 {
     double t0 = dfq_train_clock();
@@ -661,33 +699,49 @@ static void adapted_task_once(const options *o, const task *t, const dfq_net *en
         tracker quiet = {.o = o, .name = t->name, .last_print = -1e9};
         cfg.progress = on_progress;
         cfg.user = &quiet;
-        check(dfq_tasknet_train(r->net, encoder->n_layers, train->x, targets, train->n, &cfg, NULL),
+        check(dfq_tasknet_train(r->net, encoder->n_layers, xa, ta, na, &cfg, NULL),
               "adapting the encoder");
     }
     check(dfq_tasknet_rate(r->net, test->x, labels_of(t, test), test->n, t->centres, t->n_centres,
                            t->out_dim, cfg.threads, &r->rate, NULL), "rate");
     check(dfq_tasknet_rate(r->net, train->x, labels_of(t, train), train->n, t->centres, t->n_centres,
                            t->out_dim, cfg.threads, &r->rate_train, NULL), "rate");
+    check(dfq_tasknet_rate(r->net, xc, labels_of(t, train), train->n, t->centres, t->n_centres,
+                           t->out_dim, cfg.threads, &r->rate_check, NULL), "rate");
     dfq_free(targets);
     r->seconds = dfq_train_clock() - t0;
 }
 
-/* adapted_task_once for o->candidates initial weights of the task layers, keeping the combined
- * net with the highest rate on the training images: with 3 hidden units, whether adapting finds
- * a good arrangement depends on where the task layers start. */
+/* adapted_task_once for `starts` initial weights of the task layers, keeping the combined net
+ * with the highest rate on the check images: with 3 hidden units, whether adapting finds a good
+ * arrangement depends on where the task layers start, and the rate on the training images
+ * favours the start that learnt their noise best.
+ *
+ * The adapting set: the n training images, then o->adapt_copies copies of them with more noise
+ * (noise injection; without it the whole encoder learns the noise of the training images and
+ * scores far lower on new ones). The check images: one further copy with noise of its own,
+ * never trained on; the test images are not used to choose. */
 static void adapted_task(const options *o, const task *t, const dfq_net *encoder,
                          const dataset *train, const dataset *test, const int *hidden, int n_hidden,
-                         adapted *r)
+                         long starts, adapted *r)
 {
     double seconds = 0.0;
     memset(r, 0, sizeof *r);
+    size_t n = train->n, dim = t->out_dim, na = n * (size_t)(o->adapt_copies + 1);
+    float *xa = noisy_training_images(o, train, na, n, 15);
+    float *xc = noisy_training_images(o, train, n, 0, 16);
+    float *targets = targets_of(t, train), *ta = xalloc(na * dim * sizeof *ta);
+    for (size_t i = 0; i < na; i++)
+        memcpy(ta + i * dim, targets + (i % n) * dim, dim * sizeof *ta);
     int k = 0;
-    for (; k < o->candidates && !(k > 0 && interrupted); k++) {
+    for (; k < starts && !(k > 0 && interrupted); k++) {
         adapted c;
-        adapted_task_once(o, t, encoder, train, test, hidden, n_hidden,
+        adapted_task_once(o, t, encoder, train, test, xa, ta, na, xc, hidden, n_hidden,
                           dfq_autoencoder_candidate_seed((uint64_t)o->seed + 11, (int)k), &c);
         seconds += c.seconds;
-        if (k == 0 || c.rate_train > r->rate_train) {
+        say("%s: start %d of %ld: %.2f %% on the check images (training %.2f %%, test %.2f %%)",
+            t->name, k + 1, starts, 100 * c.rate_check, 100 * c.rate_train, 100 * c.rate);
+        if (k == 0 || c.rate_check > r->rate_check) {
             dfq_net_destroy(r->net);
             *r = c;
             r->kept = k;
@@ -697,6 +751,10 @@ static void adapted_task(const options *o, const task *t, const dfq_net *encoder
     }
     r->candidates = k;
     r->seconds = seconds;
+    dfq_free(targets);
+    dfq_free(xa);
+    dfq_free(xc);
+    dfq_free(ta);
 }
 
 /* ---- criteria b and d -------------------------------------------------------------------- */
@@ -869,7 +927,8 @@ int main(int argc, char **argv)
                  .delta0 = 0.1, .finetune_delta0 = 1e-3,
                  .delta_max = 50, .finetune_delta_max = 1e-3, .variant = DFQ_IRPROP_MINUS,
                  .snapshots = {0, 50, 200, 500, 800}, .n_snapshots = 5, .task_epochs = 3000,
-                 .head_epochs = 1000, .adapt_epochs = 500, .adapt_delta0 = 1e-3, .adapt_delta_max = 1e-2,
+                 .head_epochs = 1000, .adapt_epochs = 1500, .adapt_delta0 = 1e-3, .adapt_delta_max = 1e-2,
+                 .adapt_copies = 3, .adapt_noise = -1, .adapt_starts = 3,
                  .rows = {1550, 775, 310}, .n_rows = 3, .row_finetune_epochs = -1,
                  .robust_samples = 10, .cloud_samples = 300, .noise_free_epochs = -1};
     int snapshots_given = 0;
@@ -917,6 +976,10 @@ int main(int argc, char **argv)
             lp = &o.head_epochs;
         else if (!strcmp(a, "--adapt-epochs"))
             lp = &o.adapt_epochs;
+        else if (!strcmp(a, "--adapt-starts"))
+            lp = &o.adapt_starts, lo = 1, hi = MAX_CANDIDATES;
+        else if (!strcmp(a, "--adapt-noise-copies"))
+            lp = &o.adapt_copies, hi = 64;
         else if (!strcmp(a, "--row-finetune-epochs"))
             lp = &o.row_finetune_epochs;
         else if (!strcmp(a, "--robust-samples"))
@@ -935,6 +998,8 @@ int main(int argc, char **argv)
             dp = &o.adapt_delta0;
         else if (!strcmp(a, "--adapt-delta-max"))
             dp = &o.adapt_delta_max;
+        else if (!strcmp(a, "--adapt-noise"))
+            dp = &o.adapt_noise;
         else if (!strcmp(a, "--delta-max"))
             dp = &o.delta_max;
         else if (!strcmp(a, "--finetune-delta-max"))
@@ -964,7 +1029,7 @@ int main(int argc, char **argv)
         }
         if (lp && dfq_cli_long(v, lo, hi, lp))
             return dfq_cli_bad(PROGRAM, a, v);
-        if (dp && dfq_cli_double(v, dp == &o.noise ? 0.0 : 1e-9, 1000.0, dp))
+        if (dp && dfq_cli_double(v, dp == &o.noise || dp == &o.adapt_noise ? 0.0 : 1e-9, 1000.0, dp))
             return dfq_cli_bad(PROGRAM, a, v);
     }
     if (!snapshots_given) { /* the default list ends at the last epoch */
@@ -986,6 +1051,8 @@ int main(int argc, char **argv)
     }
     if (o.row_finetune_epochs < 0)
         o.row_finetune_epochs = o.finetune_epochs;
+    if (o.adapt_noise < 0)
+        o.adapt_noise = o.noise;
     if (o.noise_free_epochs < 0)
         o.noise_free_epochs = o.finetune_epochs;
     int threads = (int)o.threads;
@@ -1164,11 +1231,11 @@ int main(int argc, char **argv)
     /* ---- adapted encoders (§V-E, §V-F) ---- */
     say("classification with the encoder adapted (task net 2-3-2)");
     adapted ad_cls, ad_val;
-    adapted_task(&o, &TASK_TILES, enc, &train, &test, h3, 1, &ad_cls);
+    adapted_task(&o, &TASK_TILES, enc, &train, &test, h3, 1, o.adapt_starts, &ad_cls);
     say("adapted classification: %.2f %% (task layers alone %.2f %%), %.0f s", 100 * ad_cls.rate,
         100 * ad_cls.rate_head, ad_cls.seconds);
     say("optimal value with the encoder adapted (task net 2-12-1)");
-    adapted_task(&o, &TASK_VALUE, enc, &train, &test, h12, 1, &ad_val);
+    adapted_task(&o, &TASK_VALUE, enc, &train, &test, h12, 1, 1, &ad_val);
     say("adapted value: %.2f %% (task layers alone %.2f %%), %.0f s", 100 * ad_val.rate,
         100 * ad_val.rate_head, ad_val.seconds);
     float *zcls = forward(ad_cls.net, half, test.x, test.n, threads);
@@ -1284,7 +1351,7 @@ int main(int argc, char **argv)
         float *zb = forward(ra.encoder, half, test.x, test.n, threads);
         double crf = fixed_task(&o, &TASK_TILES, za, zb, 2, &sub, &test, h25, 2, NULL);
         adapted ar;
-        adapted_task(&o, &TASK_TILES, ra.encoder, &sub, &test, h3, 1, &ar);
+        adapted_task(&o, &TASK_TILES, ra.encoder, &sub, &test, h3, 1, 1, &ar);
         say("row %ld: test error %.3f, fixed %.2f %%, adapted %.2f %%", n, ra.re_noisy, 100 * crf,
             100 * ar.rate);
         rows[n_rows++] = (row){n, perfect ? "perfect" : "random", ra.re_noisy, crf, ar.rate};
@@ -1340,7 +1407,7 @@ int main(int argc, char **argv)
     }
 
     /* ---- summary.md ---- */
-    char b1[32], b2[32], b3[32];
+    char b1[32], b2[32], b3[32], b4[32];
     double elapsed = dfq_train_clock() - t_start;
     int re_ok = main_ae.re_noisy <= PAPER_RE_FINAL, fixed_ok = cr_fixed >= PAPER_CR_FIXED;
     int adapt_ok = ad_cls.rate >= PAPER_CR_ADAPTED, vf_ok = value_fixed >= PAPER_VALUE_FIXED;
@@ -1455,11 +1522,17 @@ int main(int argc, char **argv)
     mdf("## Adapted encoders (V-E, V-F, Figs. 8-10)\n\n");
     mdf("A task net with 3 hidden units attached to the encoder (2-3-2): its layers trained alone "
         "for %ld epochs (test rate %s), then the whole net for %ld epochs with the error "
-        "back-propagated through the encoder, RProp initial step %g: %s on the test images (%s on "
-        "the training images), %.0f s. Each adapted net is the best of %d starts of its task "
-        "layers by the rate on the training images (kept here: start %d).\n\n", o.head_epochs,
-        pct(ad_cls.rate_head, b1), o.adapt_epochs, o.adapt_delta0, pct(ad_cls.rate, b2),
-        pct(ad_cls.rate_train, b3), ad_cls.seconds, ad_cls.candidates, ad_cls.kept + 1);
+        "back-propagated through the encoder, RProp initial step %g, largest %g: %s on the test "
+        "images (%s on the training images), %.0f s. While adapting, each training image is "
+        "used with %ld copies of it carrying further noise of sigma %g (noise injection: the "
+        "whole encoder otherwise learns the noise of the %zu training images; the test images "
+        "are never used). The 2-3-2 net is the best of %d starts of its task layers by the "
+        "rate on the check images, one more copy of the training images with noise of its own, "
+        "never trained on (kept here: start %d, %s there); the 2-12-1 value net and Table I's "
+        "rows have one start.\n\n", o.head_epochs,
+        pct(ad_cls.rate_head, b1), o.adapt_epochs, o.adapt_delta0, o.adapt_delta_max,
+        pct(ad_cls.rate, b2), pct(ad_cls.rate_train, b3), ad_cls.seconds, o.adapt_copies,
+        o.adapt_noise, train.n, ad_cls.candidates, ad_cls.kept + 1, pct(ad_cls.rate_check, b4));
     mdf("Optimal state values: fixed encoder with a 2-17-17-1 task net %s (paper 78.65 %%); "
         "encoder adapted with a 2-12-1 task net %s (paper 99.45 %%; its layers alone: %s).\n\n",
         pct(value_fixed, b1), pct(ad_val.rate, b2), pct(ad_val.rate_head, b3));
@@ -1525,14 +1598,14 @@ int main(int argc, char **argv)
         if (!adapt_ok)
             mdf("- adapted classification %.2f %% < 99.46 %% after %ld adapting epochs (%.2f %% "
                 "on the training images): %s.\n", 100 * ad_cls.rate, o.adapt_epochs,
-                100 * ad_cls.rate_train, adapt_reason(&ad_cls, train.n));
+                100 * ad_cls.rate_train, adapt_reason(&ad_cls, train.n, o.adapt_copies));
         if (!vf_ok)
             mdf("- fixed-encoder value regression %.2f %% < 78.65 %%, for the same folds.\n",
                 100 * value_fixed);
         if (!va_ok)
             mdf("- adapted value regression %.2f %% < 99.45 %% after %ld adapting epochs (%.2f %% "
                 "on the training images): %s.\n", 100 * ad_val.rate, o.adapt_epochs,
-                100 * ad_val.rate_train, adapt_reason(&ad_val, train.n));
+                100 * ad_val.rate_train, adapt_reason(&ad_val, train.n, o.adapt_copies));
         if (!pca_ok)
             mdf("- PCA with 2 or 4 components was not worse than our 2-D features.\n");
         mdf("\nSmall settings (as in the short test) are expected to fall short; the default "
