@@ -20,7 +20,7 @@ fail() {
 # ---- usage ----
 "$EVAL" --help >"$tmp/help" 2>&1 || fail "--help exits non-zero"
 grep -q "usage: dfq-evaluate" "$tmp/help" || fail "--help prints no usage"
-for bad in "--train 3" "--snapshots 5,2" "--rows ten" "--adapt-noise-copies 65" "--frobnicate 1" "--train"; do
+for bad in "--train 3" "--snapshots 5,2" "--rows ten" "--adapt-noise-copies 65" "--adapt-starts 0" "--frobnicate 1" "--train"; do
     # shellcheck disable=SC2086
     "$EVAL" $bad --out "$tmp/bad" >/dev/null 2>"$tmp/err"
     rc=$?

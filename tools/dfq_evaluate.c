@@ -84,12 +84,13 @@ static void usage(FILE *f)
         "  --adapt-delta-max D    RProp largest step while adapting (default 0.01)\n"
         "  --adapt-noise-copies K while adapting, each training image also in K copies with\n"
         "                         more noise added (default 3; 0: the training images alone,\n"
-        "                         whose own noise the whole encoder then learns)\n"
+        "                         whose own noise the whole encoder then learns; none\n"
+        "                         when the added noise is 0)\n"
         "  --adapt-noise SIGMA    the noise added to those copies (default: as --noise)\n"
         "  --adapt-starts N       initial weights of the 2-3-2 task layers on the main\n"
         "                         encoder, the best kept by its rate on the check images,\n"
         "                         the training images with new noise (default 3; the\n"
-        "                         2-12-1 value net and Table I's rows: one)\n"
+        "                         2-12-1 value net and Table I's further rows: one)\n"
         "  --rows LIST            further Table I rows: training-set sizes with an autoencoder\n"
         "                         of their own (default 1550,775,310; 'none' for none; below\n"
         "                         1550 the positions are drawn at random, as in the paper)\n"
@@ -727,7 +728,9 @@ static void adapted_task(const options *o, const task *t, const dfq_net *encoder
 {
     double seconds = 0.0;
     memset(r, 0, sizeof *r);
-    size_t n = train->n, dim = t->out_dim, na = n * (size_t)(o->adapt_copies + 1);
+    /* copies of nothing but the same images would only cost time */
+    long copies = o->adapt_noise > 0 && o->adapt_epochs > 0 ? o->adapt_copies : 0;
+    size_t n = train->n, dim = t->out_dim, na = n * (size_t)(copies + 1);
     float *xa = noisy_training_images(o, train, na, n, 15);
     float *xc = noisy_training_images(o, train, n, 0, 16);
     float *targets = targets_of(t, train), *ta = xalloc(na * dim * sizeof *ta);
@@ -1529,9 +1532,9 @@ int main(int argc, char **argv)
         "are never used). The 2-3-2 net is the best of %d starts of its task layers by the "
         "rate on the check images, one more copy of the training images with noise of its own, "
         "never trained on (kept here: start %d, %s there); the 2-12-1 value net and Table I's "
-        "rows have one start.\n\n", o.head_epochs,
+        "further rows (--rows) have one start.\n\n", o.head_epochs,
         pct(ad_cls.rate_head, b1), o.adapt_epochs, o.adapt_delta0, o.adapt_delta_max,
-        pct(ad_cls.rate, b2), pct(ad_cls.rate_train, b3), ad_cls.seconds, o.adapt_copies,
+        pct(ad_cls.rate, b2), pct(ad_cls.rate_train, b3), ad_cls.seconds, o.adapt_noise > 0 ? o.adapt_copies : 0L,
         o.adapt_noise, train.n, ad_cls.candidates, ad_cls.kept + 1, pct(ad_cls.rate_check, b4));
     mdf("Optimal state values: fixed encoder with a 2-17-17-1 task net %s (paper 78.65 %%); "
         "encoder adapted with a 2-12-1 task net %s (paper 99.45 %%; its layers alone: %s).\n\n",
