@@ -673,8 +673,9 @@ static float *noisy_training_images(const options *o, const dataset *train, size
 
 /* Encoder + task layers: the task layers trained alone on the training images (head_epochs),
  * then the whole net (adapt_epochs, the error back-propagated through the encoder) on the
- * adapting set xa [na][NPIX], ta [na][out_dim]; rated on the test images, the training images
- * and the check images xc [train->n][NPIX] (the training images with noise of their own). */
+ * adapting set xa [na][NPIX], ta [na][out_dim], whose first train->n rows are the training
+ * images and their targets; rated on the test images, the training images and the check
+ * images xc [train->n][NPIX] (the training images with noise of their own). */
 static void adapted_task_once(const options *o, const task *t, const dfq_net *encoder,
                               const dataset *train, const dataset *test, const float *xa,
                               const float *ta, size_t na, const float *xc, const int *hidden,
@@ -683,12 +684,11 @@ static void adapted_task_once(const options *o, const task *t, const dfq_net *en
     double t0 = dfq_train_clock();
     memset(r, 0, sizeof *r);
     check(dfq_tasknet_create(&r->net, encoder, 0, hidden, n_hidden, t->out_dim, seed), "combined net");
-    float *targets = targets_of(t, train);
     dfq_tasknet_config cfg;
     dfq_tasknet_config_default(&cfg);
     cfg.threads = (int)o->threads;
     cfg.epochs = o->head_epochs;
-    check(dfq_tasknet_train(r->net, encoder->n_layers, train->x, targets, train->n, &cfg, NULL),
+    check(dfq_tasknet_train(r->net, encoder->n_layers, train->x, ta, train->n, &cfg, NULL),
           "task layers");
     check(dfq_tasknet_rate(r->net, test->x, labels_of(t, test), test->n, t->centres, t->n_centres,
                            t->out_dim, cfg.threads, &r->rate_head, NULL), "rate");
@@ -709,7 +709,6 @@ static void adapted_task_once(const options *o, const task *t, const dfq_net *en
                            t->out_dim, cfg.threads, &r->rate_train, NULL), "rate");
     check(dfq_tasknet_rate(r->net, xc, labels_of(t, train), train->n, t->centres, t->n_centres,
                            t->out_dim, cfg.threads, &r->rate_check, NULL), "rate");
-    dfq_free(targets);
     r->seconds = dfq_train_clock() - t0;
 }
 
