@@ -20,7 +20,7 @@ fail() {
 # ---- usage ----
 "$EVAL" --help >"$tmp/help" 2>&1 || fail "--help exits non-zero"
 grep -q "usage: dfq-evaluate" "$tmp/help" || fail "--help prints no usage"
-for bad in "--train 3" "--snapshots 5,2" "--rows ten" "--adapt-noise-copies 65" "--adapt-starts 0" "--frobnicate 1" "--train"; do
+for bad in "--train 3" "--snapshots 5,2" "--rows ten" "--adapt-noise-copies 65" "--adapt-starts 0" "--row-adapt-copies 65" "--row-candidates 0" "--value-adapt-epochs -1" "--frobnicate 1" "--train"; do
     # shellcheck disable=SC2086
     "$EVAL" $bad --out "$tmp/bad" >/dev/null 2>"$tmp/err"
     rc=$?
@@ -32,8 +32,9 @@ done
 start=$(date +%s)
 if [ "$MODE" = short ]; then
     "$EVAL" --out "$OUT" --train 465 --test 310 --topology "30x30,r9:15x15,r9:8x8,20,2" \
-        --pretrain-epochs 20 --pretrain-epochs-local 20 --finetune-epochs 40 --snapshots 0,20,40 --eval-every 20 \
-        --task-epochs 300 --head-epochs 100 --adapt-epochs 10 --rows 155 \
+        --pretrain-epochs 20 --pretrain-epochs-local 20 --finetune-epochs 40 --snapshots 0,20,40 --eval-every 5 \
+        --task-epochs 300 --head-epochs 100 --adapt-epochs 60 --value-adapt-epochs 60 \
+        --adapt-noise-copies 3 --rows 155 \
         --robust-samples 3 --cloud-samples 20 --noise-free-epochs 10 --threads 2 >"$tmp/log" 2>&1
 else
     nice -n 19 "$EVAL" --out "$OUT" >"$tmp/log" 2>&1
@@ -46,7 +47,7 @@ grep -q "^report written to $OUT/summary.md" "$tmp/log" || fail "the report's pa
 
 # Every file, non-empty; PNGs with the PNG signature.
 for f in summary.md finetune.csv reconstruction.csv table1.csv pca.csv tasks.csv criteria.csv \
-    codes_test.csv autoencoder.dfq fig_finetune.png fig6ab_reconstructions.png fig6c_noisy_encoder.png \
+    codes_test.csv adapt.csv adapted_test.csv autoencoder.dfq fig_finetune.png fig_adapt.png fig6ab_reconstructions.png fig6c_noisy_encoder.png \
     fig6c_noise_free_encoder.png fig7_pca.png fig8_class_before.png fig8_class_after.png \
     fig9_topology_before.png fig9_topology_after.png fig10_value_before.png \
     fig10_value_after.png fig5_epoch_0000.png; do
@@ -89,8 +90,32 @@ in_range criteria.csv 7 0 1
 in_range criteria.csv 8 -1 1
 in_range codes_test.csv 5 0 1
 in_range codes_test.csv 6 0 1
-[ "$(tail -n +2 "$OUT/codes_test.csv" | wc -l)" -eq "$([ "$MODE" = short ] && echo 310 || echo 3100)" ] ||
-    fail "codes_test.csv does not hold one row per test image"
+in_range adapt.csv 6 0 1
+in_range adapted_test.csv 9 0 35
+in_range adapted_test.csv 13 0 10
+n_test=$([ "$MODE" = short ] && echo 310 || echo 3100)
+n_train=$([ "$MODE" = short ] && echo 465 || echo 3100)
+for f in codes_test.csv adapted_test.csv; do
+    [ "$(tail -n +2 "$OUT/$f" | wc -l)" -eq "$n_test" ] || fail "$f does not hold one row per test image"
+done
+# Early stopping: each adapted net keeps the weights of its best check, the first start and
+# epoch with the highest rate on the check images in adapt.csv (main encoder), and afterwards
+# scores that rate on the check images again (summary.md).
+for t in "6x6 tiles" "optimal value"; do
+    best=$(awk -F, -v n="$n_train" -v t="$t" '$1 == t && $2 == n && $6 > r { r = $6; s = $3; e = $4 }
+           END { printf "start %d of [0-9]*, epoch %d, %.2f %%", s, e, 100 * r }' "$OUT/adapt.csv")
+    grep -qE "kept( here)?: $best on the check images" "$OUT/summary.md" ||
+        fail "$t: summary.md does not keep the best check in adapt.csv ($best)"
+done
+# The adapted classifier's rate in tasks.csv is its share of correct rows in adapted_test.csv.
+# So is the value net's (class: the optimal number of steps).
+for t in "6x6 tiles:3:9" "optimal value:4:13"; do
+    IFS=: read -r name label nearest <<<"$t"
+    share=$(awk -F, -v l="$label" -v c="$nearest" 'NR > 1 { n++; ok += ($l == $c) }
+            END { printf "%.4f", ok / n }' "$OUT/adapted_test.csv")
+    [ "$share" = "$(awk -F, -v t="$name" '$1 == t && $2 == "DL adapted" { print $5 }' "$OUT/tasks.csv")" ] ||
+        fail "$name: adapted_test.csv's correct share $share differs from tasks.csv's adapted rate"
+done
 # Cumulative explained variance increases and the summary has the main table.
 awk -F, 'NR > 2 && $3 + 1e-9 < prev { exit 1 } NR > 1 { prev = $3 }' "$OUT/pca.csv" ||
     fail "pca.csv: cumulative variance decreases"

@@ -66,7 +66,7 @@ static void usage(FILE *f)
         "                         no longer unfolds the feature space; -1: --pretrain-epochs)\n"
         "  --finetune-epochs N    of the whole net (default 800)\n"
         "  --candidates N         autoencoders from different initial weights, the one with\n"
-        "                         the lowest training error kept (default 3; also Table I's)\n"
+        "                         the lowest training error kept (default 3)\n"
         "  --delta0 D             RProp initial step in pre-training (default 0.1)\n"
         "  --finetune-delta0 D    RProp initial step in fine-tuning (default 0.001)\n"
         "  --delta-max D          RProp largest step in pre-training (default 50)\n"
@@ -75,26 +75,33 @@ static void usage(FILE *f)
         "  --rprop V              irprop- (default), irprop+, rprop+, rprop-\n"
         "  --snapshots LIST       fine-tuning epochs at which the feature space is pictured\n"
         "                         (Fig. 5; default 0,50,200,500,800: 0 is after pre-training)\n"
-        "  --eval-every N         test error every N fine-tuning epochs (default 50)\n"
+        "  --eval-every N         test error every N fine-tuning epochs, and the rate on\n"
+        "                         the check images every N adapting epochs (default 50)\n"
         "Task nets (paper §V-C, E, F):\n"
         "  --task-epochs N        task nets on fixed features (default 3000)\n"
         "  --head-epochs N        task layers alone before adapting the encoder (default 1000)\n"
-        "  --adapt-epochs N       whole net, error back-propagated into the encoder (default 1500)\n"
+        "  --adapt-epochs N       whole net, error back-propagated into the encoder, for the\n"
+        "                         2-3-2 classification and Table I's rows (default 1500);\n"
+        "                         the weights of the epoch with the best rate on the check\n"
+        "                         images are kept\n"
+        "  --value-adapt-epochs N the same for the 2-12-1 value net (default 250)\n"
         "  --adapt-delta0 D       RProp initial step while adapting (default 0.001)\n"
         "  --adapt-delta-max D    RProp largest step while adapting (default 0.01)\n"
         "  --adapt-noise-copies K while adapting, each training image also in K copies with\n"
-        "                         more noise added (default 3; 0: the training images alone,\n"
+        "                         more noise added (default 15; 0: the training images alone,\n"
         "                         whose own noise the whole encoder then learns; none\n"
         "                         when the added noise is 0)\n"
         "  --adapt-noise SIGMA    the noise added to those copies (default: as --noise)\n"
         "  --adapt-starts N       initial weights of the 2-3-2 task layers on the main\n"
         "                         encoder, the best kept by its rate on the check images,\n"
-        "                         the training images with new noise (default 3; the\n"
+        "                         the training images with new noise (default 2; the\n"
         "                         2-12-1 value net and Table I's further rows: one)\n"
         "  --rows LIST            further Table I rows: training-set sizes with an autoencoder\n"
         "                         of their own (default 1550,775,310; 'none' for none; below\n"
         "                         1550 the positions are drawn at random, as in the paper)\n"
         "  --row-finetune-epochs N  fine-tuning epochs of those autoencoders (default: as main)\n"
+        "  --row-candidates N     --candidates for those rows (default 1)\n"
+        "  --row-adapt-copies K   --adapt-noise-copies for those rows (default 3)\n"
         "Criteria b and d, Fig. 6c:\n"
         "  --robust-samples M     noisy images per position for robustness (default 10)\n"
         "  --cloud-samples M      noisy images of each of Fig. 6c's four positions (default 300)\n"
@@ -116,12 +123,15 @@ typedef struct options {
     int n_snapshots;
     long task_epochs, head_epochs, adapt_epochs;
     double adapt_delta0, adapt_delta_max;
-    long adapt_copies;  /* noisy copies of each training image while adapting */
-    long adapt_starts;  /* of the main encoder's 2-3-2 task layers */
-    double adapt_noise; /* their added noise; -1: as --noise */
+    long value_adapt_epochs; /* adapt_epochs of the 2-12-1 value net */
+    long adapt_copies;       /* noisy copies of each training image while adapting */
+    long row_adapt_copies;   /* the same for Table I's further rows */
+    long adapt_starts;       /* of the main encoder's 2-3-2 task layers */
+    double adapt_noise;      /* their added noise; -1: as --noise */
     long rows[MAX_ROWS];
     int n_rows;
     long row_finetune_epochs; /* -1: as main */
+    long row_candidates;      /* autoencoders per further Table I row */
     long robust_samples, cloud_samples;
     long noise_free_epochs;   /* -1: as main */
 } options;
@@ -511,16 +521,17 @@ static void tracker_free(tracker *t)
     dfq_free(t->recon);
 }
 
-/* Trains o->candidates autoencoders on train, candidate k from the initial weights of
+/* Trains `candidates` autoencoders on train, candidate k from the initial weights of
  * dfq_autoencoder_candidate_seed(seed, k), and keeps the one with the lowest training error:
  * whether fine-tuning unfolds the feature space depends on the initial weights (one seed in
  * three fails, docs/evaluate.md), and the training error tells the outcomes apart without
  * looking at the test images. tr (may be NULL) is the template of every candidate's tracker;
  * it ends as the kept candidate's (its curve and snapshots). */
 static void train_ae_best(const options *o, const char *name, const dataset *train,
-                          const dataset *test, long finetune, tracker *tr, ae_result *r, uint64_t seed)
+                          const dataset *test, long finetune, long candidates, tracker *tr,
+                          ae_result *r, uint64_t seed)
 {
-    int n = (int)o->candidates, done = 0;
+    int n = (int)candidates, done = 0;
     double cand_train[MAX_CANDIDATES], cand_test[MAX_CANDIDATES];
     tracker kept_tr = {0};
     memset(r, 0, sizeof *r);
@@ -626,31 +637,94 @@ static double fixed_task(const options *o, const task *t, const float *ftrain, c
 typedef struct adapted {
     double rate_head, rate, rate_train; /* test rate before adapting (head only), after; train */
     double rate_check;                  /* on the check images (adapted_task) */
+    long best_epoch;                    /* the adapting epoch whose weights were kept; 0: none */
+    long copies;                        /* noisy copies of each training image while adapting */
     dfq_net *net;                       /* the combined net after adapting */
-    double seconds;                     /* all candidates */
+    double *check_curve;                /* [check_n][2]: adapting epoch, rate on the check images */
+    size_t check_n;
+    double seconds;                     /* all starts */
     int candidates, kept;               /* task layers from different initial weights; 0-based */
 } adapted;
 
-/* Why an adapted encoder falls short, for the closing note: a rate on the training images more
- * than 5 points above the test rate, or 97 % or more there, is overfitting; otherwise the
- * training has not converged. */
-static const char *adapt_reason(const adapted *a, size_t n_train, long copies)
+/* Frees what an adapted result holds and zeroes it (a zeroed one too). */
+static void adapted_free(adapted *a)
 {
-    static char text[200];
-    if (a->rate_train > a->rate + 0.05 || a->rate_train >= 0.97)
-        snprintf(text, sizeof text, "the whole encoder, adapted to %zu training images (and %ld "
-                 "noisier copies of each), fits them better than new noisy images", n_train, copies);
+    dfq_net_destroy(a->net);
+    dfq_free(a->check_curve);
+    memset(a, 0, sizeof *a);
+}
+
+/* "start 2 of 2, epoch 1450, 99.58 % on the check images", or that nothing adapted. */
+static void kept_text(const adapted *a, char *text, size_t size)
+{
+    if (a->best_epoch > 0)
+        snprintf(text, size, "start %d of %d, epoch %ld, %.2f %% on the check images", a->kept + 1,
+                 a->candidates, a->best_epoch, 100 * a->rate_check);
     else
-        snprintf(text, sizeof text, "the training images are not fitted either: more "
-                 "--adapt-epochs, larger steps (--adapt-delta-max) or more --adapt-starts");
+        snprintf(text, size, "no adapting epoch, %.2f %% on the check images", 100 * a->rate_check);
+}
+
+/* How one encoder is adapted to one task: adapting epochs, noisy copies of each training image
+ * in the adapting set, starts of the task layers. */
+typedef struct adapt_plan {
+    long epochs, copies, starts;
+} adapt_plan;
+
+/* The test images an adapted net misses: all of them, and those of positions with two or more
+ * test images, every one of them missed (a misplaced position rather than noise). */
+typedef struct miss_stats {
+    size_t misses, positions, position_images;
+} miss_stats;
+
+/* nearest[n], labels[n], pos[n] (positions 0 .. n_pos-1) -> *m. */
+static void miss_stats_of(const int *nearest, const int *labels, const int *pos, size_t n,
+                          size_t n_pos, miss_stats *m)
+{
+    size_t *seen = xalloc(n_pos * sizeof *seen), *missed = xalloc(n_pos * sizeof *missed);
+    memset(seen, 0, n_pos * sizeof *seen);
+    memset(missed, 0, n_pos * sizeof *missed);
+    memset(m, 0, sizeof *m);
+    for (size_t i = 0; i < n; i++) {
+        seen[pos[i]]++;
+        if (nearest[i] != labels[i])
+            missed[pos[i]]++, m->misses++;
+    }
+    for (size_t p = 0; p < n_pos; p++)
+        if (seen[p] >= 2 && missed[p] == seen[p])
+            m->positions++, m->position_images += missed[p];
+    dfq_free(seen);
+    dfq_free(missed);
+}
+
+/* Why an adapted encoder falls short, for the closing note: most misses on positions missed in
+ * every image is a misplacement; a rate on the training images more than 2 points above the
+ * test rate is overfitting; otherwise the training has not converged. */
+static const char *adapt_reason(const adapted *a, const miss_stats *m, size_t n_train,
+                                const char *epochs_option)
+{
+    static char text[400];
+    if (m->position_images * 2 >= m->misses && m->positions > 0)
+        snprintf(text, sizeof text, "%zu of its %zu misses are all the test images of %zu "
+                 "positions, which it places in another class whatever the noise "
+                 "(adapted_test.csv): the arrangement the adapting found leaves them on the wrong "
+                 "side of a border; the rest is noise. Another start of the task layers "
+                 "(--adapt-starts, the 2-3-2 net only) or larger steps (--adapt-delta-max) may "
+                 "find another arrangement", m->position_images, m->misses, m->positions);
+    else if (a->rate_train > a->rate + 0.02)
+        snprintf(text, sizeof text, "the whole encoder, adapted to %zu training images (and %ld "
+                 "noisier copies of each), fits them better than new noisy images", n_train,
+                 a->copies);
+    else
+        snprintf(text, sizeof text, "the training images are not fitted either: more %s or "
+                 "larger steps (--adapt-delta-max)", epochs_option);
     return text;
 }
 
-/* total images [total][NPIX]: image k is training image k mod n, with N(0, adapt_noise^2)
- * added per pixel, clipped and 8-bit quantised as on the wire, when k >= n_plain; the noise
- * from stream `stream` of the seed. */
-static float *noisy_training_images(const options *o, const dataset *train, size_t total,
-                                    size_t n_plain, uint64_t stream)
+/* total images [total][NPIX]: image k is training image k mod n, with N(0, sigma^2) added per
+ * pixel, clipped and 8-bit quantised as on the wire, when k >= n_plain; the noise from stream
+ * `stream` of the seed. */
+static float *noisy_training_images(const options *o, const dataset *train, double sigma,
+                                    size_t total, size_t n_plain, uint64_t stream)
 {
     size_t n = train->n;
     float *x = xalloc(total * NPIX * sizeof *x);
@@ -661,9 +735,9 @@ static float *noisy_training_images(const options *o, const dataset *train, size
     for (size_t k = 0; k < total; k++) {
         float *xk = x + k * NPIX;
         memcpy(xk, train->x + (k % n) * NPIX, NPIX * sizeof *xk);
-        if (k < n_plain || !(o->adapt_noise > 0))
+        if (k < n_plain || !(sigma > 0))
             continue;
-        dfq_world_add_noise(xk, NPIX, o->adapt_noise, &rng);
+        dfq_world_add_noise(xk, NPIX, sigma, &rng);
         dfq_world_quantize(xk, NPIX, bytes);
         for (size_t j = 0; j < NPIX; j++)
             xk[j] = (float)bytes[j] / 255.0f;
@@ -671,15 +745,60 @@ static float *noisy_training_images(const options *o, const dataset *train, size
     return x;
 }
 
+static FILE *adapt_csv; /* adapt.csv: every check of every adapting run; NULL: none */
+
+/* Watches an adapting run: every o->eval_every epochs (and after the last) the rate on the
+ * check images, and the weights with the highest rate so far (early stopping on images never
+ * trained on). */
+typedef struct adapt_watch {
+    tracker print;
+    const task *t;
+    dfq_net *net;
+    const float *xc;    /* [n][NPIX] check images */
+    const int *labels;  /* [n] */
+    size_t n;
+    int start;          /* 1-based, for the CSV */
+    float *best_params; /* [net->n_params] */
+    double best_rate;
+    long best_epoch;
+    double *curve;      /* [epochs / eval_every + 2][2]: epoch, check rate */
+    size_t curve_n;
+} adapt_watch;
+
+/* The adapting run's progress callback (user: its adapt_watch): prints, checks, keeps the
+ * best weights; stops when interrupted. */
+static int on_adapt_progress(void *user, const dfq_train_progress *p)
+{
+    adapt_watch *w = user;
+    int stop = on_progress(&w->print, p);
+    if (p->epoch % w->print.o->eval_every && p->epoch != p->epochs && !stop)
+        return stop;
+    double rate = 0.0;
+    check(dfq_tasknet_rate(w->net, w->xc, w->labels, w->n, w->t->centres, w->t->n_centres,
+                           w->t->out_dim, (int)w->print.o->threads, &rate, NULL), "rate");
+    if (adapt_csv)
+        fprintf(adapt_csv, "%s,%zu,%d,%ld,%.6f,%.6f\n", w->t->name, w->n, w->start, p->epoch,
+                p->error, rate);
+    w->curve[2 * w->curve_n] = (double)p->epoch;
+    w->curve[2 * w->curve_n++ + 1] = rate;
+    if (rate > w->best_rate) {
+        w->best_rate = rate;
+        w->best_epoch = p->epoch;
+        memcpy(w->best_params, w->net->params, w->net->n_params * sizeof *w->best_params);
+    }
+    return stop;
+}
+
 /* Encoder + task layers: the task layers trained alone on the training images (head_epochs),
- * then the whole net (adapt_epochs, the error back-propagated through the encoder) on the
+ * then the whole net (plan->epochs, the error back-propagated through the encoder) on the
  * adapting set xa [na][NPIX], ta [na][out_dim], whose first train->n rows are the training
- * images and their targets; rated on the test images, the training images and the check
- * images xc [train->n][NPIX] (the training images with noise of their own). */
+ * images and their targets, keeping the weights of the epoch with the highest rate on the
+ * check images xc [train->n][NPIX] (the training images with noise of their own); rated on
+ * the test images, the training images and the check images. */
 static void adapted_task_once(const options *o, const task *t, const dfq_net *encoder,
                               const dataset *train, const dataset *test, const float *xa,
                               const float *ta, size_t na, const float *xc, const int *hidden,
-                              int n_hidden, uint64_t seed, adapted *r)
+                              int n_hidden, long epochs, int start, uint64_t seed, adapted *r)
 {
     double t0 = dfq_train_clock();
     memset(r, 0, sizeof *r);
@@ -692,16 +811,26 @@ static void adapted_task_once(const options *o, const task *t, const dfq_net *en
           "task layers");
     check(dfq_tasknet_rate(r->net, test->x, labels_of(t, test), test->n, t->centres, t->n_centres,
                            t->out_dim, cfg.threads, &r->rate_head, NULL), "rate");
-    if (o->adapt_epochs > 0 && !interrupted) {
+    if (epochs > 0 && !interrupted) {
         cfg.adapt = 1;
-        cfg.epochs = o->adapt_epochs;
+        cfg.epochs = epochs;
         cfg.rprop.delta0 = (float)o->adapt_delta0;
         cfg.rprop.delta_max = (float)o->adapt_delta_max;
-        tracker quiet = {.o = o, .name = t->name, .last_print = -1e9};
-        cfg.progress = on_progress;
-        cfg.user = &quiet;
+        adapt_watch w = {.print = {.o = o, .name = t->name, .last_print = -1e9}, .t = t,
+                         .net = r->net, .xc = xc, .labels = labels_of(t, train), .n = train->n,
+                         .start = start, .best_rate = -1.0};
+        w.best_params = xalloc(r->net->n_params * sizeof *w.best_params);
+        w.curve = xalloc(2 * ((size_t)(epochs / o->eval_every) + 2) * sizeof *w.curve);
+        cfg.progress = on_adapt_progress;
+        cfg.user = &w;
         check(dfq_tasknet_train(r->net, encoder->n_layers, xa, ta, na, &cfg, NULL),
               "adapting the encoder");
+        if (w.best_rate >= 0.0)
+            memcpy(r->net->params, w.best_params, r->net->n_params * sizeof *w.best_params);
+        r->best_epoch = w.best_epoch;
+        r->check_curve = w.curve;
+        r->check_n = w.curve_n;
+        dfq_free(w.best_params);
     }
     check(dfq_tasknet_rate(r->net, test->x, labels_of(t, test), test->n, t->centres, t->n_centres,
                            t->out_dim, cfg.threads, &r->rate, NULL), "rate");
@@ -712,47 +841,53 @@ static void adapted_task_once(const options *o, const task *t, const dfq_net *en
     r->seconds = dfq_train_clock() - t0;
 }
 
-/* adapted_task_once for `starts` initial weights of the task layers, keeping the combined net
- * with the highest rate on the check images: with 3 hidden units, whether adapting finds a good
- * arrangement depends on where the task layers start, and the rate on the training images
+/* adapted_task_once for plan->starts initial weights of the task layers, keeping the combined
+ * net with the highest rate on the check images: with 3 hidden units, whether adapting finds a
+ * good arrangement depends on where the task layers start, and the rate on the training images
  * favours the start that learnt their noise best.
  *
- * The adapting set: the n training images, then o->adapt_copies copies of them with more noise
+ * The adapting set: the n training images, then plan->copies copies of them with more noise
  * (noise injection; without it the whole encoder learns the noise of the training images and
- * scores far lower on new ones). The check images: one further copy with noise of its own,
- * never trained on; the test images are not used to choose. */
+ * scores far lower on new ones; the more copies, the closer each full-batch gradient is to the
+ * error expected under noise). The check images: one further copy with noise of its own, never
+ * trained on; the test images are not used to choose. */
 static void adapted_task(const options *o, const task *t, const dfq_net *encoder,
                          const dataset *train, const dataset *test, const int *hidden, int n_hidden,
-                         long starts, adapted *r)
+                         const adapt_plan *plan, adapted *r)
 {
     double seconds = 0.0;
     memset(r, 0, sizeof *r);
     /* copies of nothing but the same images would only cost time */
-    long copies = o->adapt_noise > 0 && o->adapt_epochs > 0 ? o->adapt_copies : 0;
+    long copies = o->adapt_noise > 0 && plan->epochs > 0 ? plan->copies : 0;
     size_t n = train->n, dim = t->out_dim, na = n * (size_t)(copies + 1);
-    float *xa = noisy_training_images(o, train, na, n, 15);
-    float *xc = noisy_training_images(o, train, n, 0, 16);
+    float *xa = noisy_training_images(o, train, o->adapt_noise, na, n, 15);
+    /* check images carry noise even when the copies do not: they are never the training images */
+    float *xc = noisy_training_images(o, train, o->adapt_noise > 0 ? o->adapt_noise : o->noise, n,
+                                      0, 16);
     float *targets = targets_of(t, train), *ta = xalloc(na * dim * sizeof *ta);
     for (size_t i = 0; i < na; i++)
         memcpy(ta + i * dim, targets + (i % n) * dim, dim * sizeof *ta);
     int k = 0;
-    for (; k < starts && !(k > 0 && interrupted); k++) {
+    for (; k < plan->starts && !(k > 0 && interrupted); k++) {
         adapted c;
         adapted_task_once(o, t, encoder, train, test, xa, ta, na, xc, hidden, n_hidden,
+                          plan->epochs, k + 1,
                           dfq_autoencoder_candidate_seed((uint64_t)o->seed + 11, (int)k), &c);
         seconds += c.seconds;
-        say("%s: start %d of %ld: %.2f %% on the check images (training %.2f %%, test %.2f %%)",
-            t->name, k + 1, starts, 100 * c.rate_check, 100 * c.rate_train, 100 * c.rate);
+        say("%s: start %d of %ld: %.2f %% on the check images at adapting epoch %ld (training "
+            "%.2f %%, test %.2f %%)", t->name, k + 1, plan->starts, 100 * c.rate_check,
+            c.best_epoch, 100 * c.rate_train, 100 * c.rate);
         if (k == 0 || c.rate_check > r->rate_check) {
-            dfq_net_destroy(r->net);
+            adapted_free(r);
             *r = c;
             r->kept = k;
         } else {
-            dfq_net_destroy(c.net);
+            adapted_free(&c);
         }
     }
     r->candidates = k;
     r->seconds = seconds;
+    r->copies = copies;
     dfq_free(targets);
     dfq_free(xa);
     dfq_free(xc);
@@ -930,8 +1065,9 @@ int main(int argc, char **argv)
                  .delta_max = 50, .finetune_delta_max = 1e-3, .variant = DFQ_IRPROP_MINUS,
                  .snapshots = {0, 50, 200, 500, 800}, .n_snapshots = 5, .task_epochs = 3000,
                  .head_epochs = 1000, .adapt_epochs = 1500, .adapt_delta0 = 1e-3, .adapt_delta_max = 1e-2,
-                 .adapt_copies = 3, .adapt_noise = -1, .adapt_starts = 3,
-                 .rows = {1550, 775, 310}, .n_rows = 3, .row_finetune_epochs = -1,
+                 .adapt_copies = 15, .row_adapt_copies = 3, .value_adapt_epochs = 250,
+                 .adapt_noise = -1, .adapt_starts = 2,
+                 .rows = {1550, 775, 310}, .n_rows = 3, .row_finetune_epochs = -1, .row_candidates = 1,
                  .robust_samples = 10, .cloud_samples = 300, .noise_free_epochs = -1};
     int snapshots_given = 0;
     for (int i = 1; i < argc; i++) {
@@ -982,6 +1118,12 @@ int main(int argc, char **argv)
             lp = &o.adapt_starts, lo = 1, hi = MAX_CANDIDATES;
         else if (!strcmp(a, "--adapt-noise-copies"))
             lp = &o.adapt_copies, hi = 64;
+        else if (!strcmp(a, "--row-candidates"))
+            lp = &o.row_candidates, lo = 1, hi = MAX_CANDIDATES;
+        else if (!strcmp(a, "--row-adapt-copies"))
+            lp = &o.row_adapt_copies, hi = 64;
+        else if (!strcmp(a, "--value-adapt-epochs"))
+            lp = &o.value_adapt_epochs;
         else if (!strcmp(a, "--row-finetune-epochs"))
             lp = &o.row_finetune_epochs;
         else if (!strcmp(a, "--robust-samples"))
@@ -1134,7 +1276,8 @@ int main(int argc, char **argv)
         tr.snap_next = 1;
         say("model %s: test error %.3f per image", o.model, main_ae.re_noisy);
     } else {
-        train_ae_best(&o, "autoencoder", &train, &test, o.finetune_epochs, &tr, &main_ae, (uint64_t)o.seed);
+        train_ae_best(&o, "autoencoder", &train, &test, o.finetune_epochs, o.candidates, &tr, &main_ae,
+                      (uint64_t)o.seed);
         check(dfq_model_save_net(main_ae.ae, path_of("autoencoder.dfq")), "model file");
     }
     fclose(progress_csv);
@@ -1233,11 +1376,15 @@ int main(int argc, char **argv)
     /* ---- adapted encoders (§V-E, §V-F) ---- */
     say("classification with the encoder adapted (task net 2-3-2)");
     adapted ad_cls, ad_val;
-    adapted_task(&o, &TASK_TILES, enc, &train, &test, h3, 1, o.adapt_starts, &ad_cls);
+    adapt_plan cls_plan = {o.adapt_epochs, o.adapt_copies, o.adapt_starts};
+    adapt_plan value_plan = {o.value_adapt_epochs, o.adapt_copies, 1};
+    adapt_plan row_plan = {o.adapt_epochs, o.row_adapt_copies, 1};
+    adapt_csv = open_csv("adapt.csv", "task,training_images,start,epoch,train_error,check_rate");
+    adapted_task(&o, &TASK_TILES, enc, &train, &test, h3, 1, &cls_plan, &ad_cls);
     say("adapted classification: %.2f %% (task layers alone %.2f %%), %.0f s", 100 * ad_cls.rate,
         100 * ad_cls.rate_head, ad_cls.seconds);
     say("optimal value with the encoder adapted (task net 2-12-1)");
-    adapted_task(&o, &TASK_VALUE, enc, &train, &test, h12, 1, 1, &ad_val);
+    adapted_task(&o, &TASK_VALUE, enc, &train, &test, h12, 1, &value_plan, &ad_val);
     say("adapted value: %.2f %% (task layers alone %.2f %%), %.0f s", 100 * ad_val.rate,
         100 * ad_val.rate_head, ad_val.seconds);
     float *zcls = forward(ad_cls.net, half, test.x, test.n, threads);
@@ -1250,6 +1397,33 @@ int main(int argc, char **argv)
              "Feature space before adapting (class k: optimal value -k)", "feature 1", "feature 2");
     scatter2("fig10_value_after.png", zval, 2, test.value, test.n, 0,
              "Encoder adapted to the optimal values (class k: value -k)", "feature 1", "feature 2");
+    miss_stats cls_misses, val_misses;
+    {
+        /* every test image through both adapted nets: where the misses are */
+        float *ycls = forward(ad_cls.net, ad_cls.net->n_layers, test.x, test.n, threads);
+        float *yval = forward(ad_val.net, ad_val.net->n_layers, test.x, test.n, threads);
+        int *ncls = xalloc(test.n * sizeof *ncls), *nval = xalloc(test.n * sizeof *nval);
+        check(dfq_tasknet_nearest(ycls, test.n, 2, TASK_TILES.centres, TASK_TILES.n_centres, ncls),
+              "nearest tile");
+        check(dfq_tasknet_nearest(yval, test.n, 1, TASK_VALUE.centres, TASK_VALUE.n_centres, nval),
+              "nearest value");
+        FILE *f = open_csv("adapted_test.csv", "x,y,tile,optimal_steps,class_feature1,class_feature2,"
+                                               "class_output1,class_output2,class_nearest,"
+                                               "value_feature1,value_feature2,value_output,value_nearest");
+        for (size_t i = 0; i < test.n; i++) {
+            dfq_state s = position_state((size_t)test.pos[i]);
+            fprintf(f, "%.2f,%.2f,%d,%d,%.6f,%.6f,%.6f,%.6f,%d,%.6f,%.6f,%.6f,%d\n", s.x, s.y,
+                    test.tile[i], test.value[i], zcls[2 * i], zcls[2 * i + 1], ycls[2 * i],
+                    ycls[2 * i + 1], ncls[i], zval[2 * i], zval[2 * i + 1], yval[i], nval[i]);
+        }
+        fclose(f);
+        miss_stats_of(ncls, test.tile, test.pos, test.n, P.n, &cls_misses);
+        miss_stats_of(nval, test.value, test.pos, test.n, P.n, &val_misses);
+        dfq_free(ncls);
+        dfq_free(nval);
+        dfq_free(ycls);
+        dfq_free(yval);
+    }
 
     /* ---- noise-free encoder (Fig. 6c) and criteria b, d ---- */
     dataset robust, cloud;
@@ -1348,20 +1522,50 @@ int main(int argc, char **argv)
         ae_result ra;
         char name[64];
         snprintf(name, sizeof name, "autoencoder %ld", n);
-        train_ae_best(&o, name, &sub, &test, o.row_finetune_epochs, NULL, &ra, (uint64_t)o.seed + 100 + (uint64_t)k);
+        train_ae_best(&o, name, &sub, &test, o.row_finetune_epochs, o.row_candidates, NULL, &ra,
+                      (uint64_t)o.seed + 100 + (uint64_t)k);
         float *za = forward(ra.encoder, half, sub.x, sub.n, threads);
         float *zb = forward(ra.encoder, half, test.x, test.n, threads);
         double crf = fixed_task(&o, &TASK_TILES, za, zb, 2, &sub, &test, h25, 2, NULL);
         adapted ar;
-        adapted_task(&o, &TASK_TILES, ra.encoder, &sub, &test, h3, 1, 1, &ar);
+        adapted_task(&o, &TASK_TILES, ra.encoder, &sub, &test, h3, 1, &row_plan, &ar);
         say("row %ld: test error %.3f, fixed %.2f %%, adapted %.2f %%", n, ra.re_noisy, 100 * crf,
             100 * ar.rate);
         rows[n_rows++] = (row){n, perfect ? "perfect" : "random", ra.re_noisy, crf, ar.rate};
-        dfq_net_destroy(ar.net);
+        adapted_free(&ar);
         dfq_free(za);
         dfq_free(zb);
         ae_result_free(&ra);
         dataset_free(&sub);
+    }
+
+    fclose(adapt_csv);
+    adapt_csv = NULL;
+    int have_adapt_plot = ad_cls.check_n > 0 || ad_val.check_n > 0;
+    if (have_adapt_plot) { /* the check rates while adapting, the kept start of each net */
+        const adapted *a[2] = {&ad_cls, &ad_val};
+        const char *label[2] = {"6x6 classification, 2-3-2", "optimal value, 2-12-1"};
+        dfq_plot_series ser[2];
+        double *xs[2] = {NULL, NULL}, *ys[2] = {NULL, NULL};
+        int n_ser = 0;
+        for (int k = 0; k < 2; k++) {
+            size_t n = a[k]->check_n;
+            if (!n)
+                continue;
+            xs[k] = xalloc(n * sizeof *xs[k]);
+            ys[k] = xalloc(n * sizeof *ys[k]);
+            for (size_t i = 0; i < n; i++)
+                xs[k][i] = a[k]->check_curve[2 * i], ys[k][i] = 100 * a[k]->check_curve[2 * i + 1];
+            ser[n_ser++] = (dfq_plot_series){.x = xs[k], .y = ys[k], .n = n, .label = label[k],
+                                             .color = dfq_plot_palette(k), .markers = 1};
+        }
+        dfq_plot_refline ref = {100 * PAPER_CR_ADAPTED, "paper: 99.46 % / 99.45 % on test images",
+                                {120, 120, 120}};
+        dfq_plot_opts po = {.title = "Rate on the check images while adapting the encoder",
+                            .xlabel = "adapting epoch", .ylabel = "correct (%)"};
+        check(dfq_plot_lines(path_of("fig_adapt.png"), ser, n_ser, &ref, 1, &po), "fig_adapt.png");
+        for (int k = 0; k < 2; k++)
+            dfq_free(xs[k]), dfq_free(ys[k]);
     }
 
     /* ---- CSV files ---- */
@@ -1409,7 +1613,7 @@ int main(int argc, char **argv)
     }
 
     /* ---- summary.md ---- */
-    char b1[32], b2[32], b3[32], b4[32];
+    char b1[32], b2[32], b3[32];
     double elapsed = dfq_train_clock() - t_start;
     int re_ok = main_ae.re_noisy <= PAPER_RE_FINAL, fixed_ok = cr_fixed >= PAPER_CR_FIXED;
     int adapt_ok = ad_cls.rate >= PAPER_CR_ADAPTED, vf_ok = value_fixed >= PAPER_VALUE_FIXED;
@@ -1512,8 +1716,8 @@ int main(int argc, char **argv)
         "its smaller rows are not legible in our copy of the text, so ours are our own choice); "
         "PCA 2 and 4 worse than DL, PCA 10 better. Like the paper, rows below 1550 samples draw "
         "positions at random; each row trains an autoencoder of its own on its samples (the best "
-        "of %ld candidates by training error) and is tested on the same %zu test images.\n\n",
-        o.candidates, test.n);
+        "of %ld candidates by training error; the main row: of %ld) and is tested on the same "
+        "%zu test images.\n\n", o.row_candidates, o.candidates, test.n);
     double cum2 = explained[0] + explained[1], cum4 = cum2 + explained[2] + explained[3], cum10 = 0;
     for (int k = 0; k < PCA_MAX; k++)
         cum10 += explained[k];
@@ -1522,22 +1726,34 @@ int main(int argc, char **argv)
         "![Fig. 7](fig7_pca.png)\n\n", train.n, pct(cum2, b1), pct(cum4, b2), pct(cum10, b3));
 
     mdf("## Adapted encoders (V-E, V-F, Figs. 8-10)\n\n");
+    char kept_cls[128], kept_val[128], rows_text[160] = "";
+    kept_text(&ad_cls, kept_cls, sizeof kept_cls);
+    kept_text(&ad_val, kept_val, sizeof kept_val);
+    if (o.n_rows > 0)
+        snprintf(rows_text, sizeof rows_text, " Table I's further rows adapt with one start and %ld "
+                 "noisy copies (--row-adapt-copies) for up to %ld epochs.",
+                 o.adapt_noise > 0 ? o.row_adapt_copies : 0L, o.adapt_epochs);
     mdf("A task net with 3 hidden units attached to the encoder (2-3-2): its layers trained alone "
-        "for %ld epochs (test rate %s), then the whole net for %ld epochs with the error "
+        "for %ld epochs (test rate %s), then the whole net for up to %ld epochs with the error "
         "back-propagated through the encoder, RProp initial step %g, largest %g: %s on the test "
         "images (%s on the training images), %.0f s. While adapting, each training image is "
         "used with %ld copies of it carrying further noise of sigma %g (noise injection: the "
-        "whole encoder otherwise learns the noise of the %zu training images; the test images "
-        "are never used). The 2-3-2 net is the best of %d starts of its task layers by the "
-        "rate on the check images, one more copy of the training images with noise of its own, "
-        "never trained on (kept here: start %d, %s there); the 2-12-1 value net and Table I's "
-        "further rows (--rows) have one start.\n\n", o.head_epochs,
-        pct(ad_cls.rate_head, b1), o.adapt_epochs, o.adapt_delta0, o.adapt_delta_max,
-        pct(ad_cls.rate, b2), pct(ad_cls.rate_train, b3), ad_cls.seconds, o.adapt_noise > 0 ? o.adapt_copies : 0L,
-        o.adapt_noise, train.n, ad_cls.candidates, ad_cls.kept + 1, pct(ad_cls.rate_check, b4));
+        "whole encoder otherwise learns the noise of the %zu training images). Every %ld "
+        "adapting epochs the combined net is rated on the check images, one more copy of the "
+        "training images with noise of its own, never trained on, and the weights of the best "
+        "check are kept (early stopping); of %d starts of the task layers (--adapt-starts) the "
+        "one with the best check is kept (kept here: %s; adapt.csv, the picture below). The "
+        "test images are never used to choose.\n\n",
+        o.head_epochs, pct(ad_cls.rate_head, b1), o.adapt_epochs, o.adapt_delta0,
+        o.adapt_delta_max, pct(ad_cls.rate, b2), pct(ad_cls.rate_train, b3), ad_cls.seconds,
+        ad_cls.copies, o.adapt_noise, train.n, o.eval_every, ad_cls.candidates, kept_cls);
     mdf("Optimal state values: fixed encoder with a 2-17-17-1 task net %s (paper 78.65 %%); "
-        "encoder adapted with a 2-12-1 task net %s (paper 99.45 %%; its layers alone: %s).\n\n",
-        pct(value_fixed, b1), pct(ad_val.rate, b2), pct(ad_val.rate_head, b3));
+        "encoder adapted with a 2-12-1 task net %s (paper 99.45 %%; its layers alone: %s; up to "
+        "%ld adapting epochs with %ld noisy copies, kept: %s; %.0f s).%s\n\n%s",
+        pct(value_fixed, b1), pct(ad_val.rate, b2), pct(ad_val.rate_head, b3),
+        o.value_adapt_epochs, ad_val.copies, kept_val, ad_val.seconds, rows_text,
+        have_adapt_plot ? "The rate on the check images while adapting (the kept start of each "
+                          "net):\n\n![adapting](fig_adapt.png)\n\n" : "");
     mdf("Before and after adapting to the classification (test images by tile), and the grid of "
         "the cell centres mapped into the feature space (Fig. 9):\n\n"
         "![Fig. 8 before](fig8_class_before.png) ![Fig. 8 after](fig8_class_after.png)\n\n"
@@ -1576,7 +1792,7 @@ int main(int argc, char **argv)
     mdf("## Closing note\n\n");
     int all = re_ok && fixed_ok && adapt_ok && vf_ok && va_ok && pca_ok;
     if (all)
-        mdf("Every number of the paper's section V that the issue names is reached or beaten.\n\n");
+        mdf("Every number of the paper's section V in the main table is reached or beaten.\n\n");
     else {
         mdf("Short of the paper:\n\n");
         if (!re_ok && isfinite(tr.best_test) && tr.best_epoch < main_ae.epochs_done)
@@ -1598,16 +1814,16 @@ int main(int argc, char **argv)
                 100 * cr_fixed, 100 * crit[0].top.knn_preservation, crit[0].top.rank_correlation,
                 100 * crit[0].rob.identification);
         if (!adapt_ok)
-            mdf("- adapted classification %.2f %% < 99.46 %% after %ld adapting epochs (%.2f %% "
+            mdf("- adapted classification %.2f %% < 99.46 %% after up to %ld adapting epochs (%.2f %% "
                 "on the training images): %s.\n", 100 * ad_cls.rate, o.adapt_epochs,
-                100 * ad_cls.rate_train, adapt_reason(&ad_cls, train.n, o.adapt_copies));
+                100 * ad_cls.rate_train, adapt_reason(&ad_cls, &cls_misses, train.n, "--adapt-epochs"));
         if (!vf_ok)
             mdf("- fixed-encoder value regression %.2f %% < 78.65 %%, for the same folds.\n",
                 100 * value_fixed);
         if (!va_ok)
-            mdf("- adapted value regression %.2f %% < 99.45 %% after %ld adapting epochs (%.2f %% "
-                "on the training images): %s.\n", 100 * ad_val.rate, o.adapt_epochs,
-                100 * ad_val.rate_train, adapt_reason(&ad_val, train.n, o.adapt_copies));
+            mdf("- adapted value regression %.2f %% < 99.45 %% after up to %ld adapting epochs (%.2f %% "
+                "on the training images): %s.\n", 100 * ad_val.rate, o.value_adapt_epochs,
+                100 * ad_val.rate_train, adapt_reason(&ad_val, &val_misses, train.n, "--value-adapt-epochs"));
         if (!pca_ok)
             mdf("- PCA with 2 or 4 components was not worse than our 2-D features.\n");
         mdf("\nSmall settings (as in the short test) are expected to fall short; the default "
@@ -1640,8 +1856,8 @@ int main(int argc, char **argv)
     dfq_free(zcloud);
     dfq_free(ptrain);
     dfq_free(ptest);
-    dfq_net_destroy(ad_cls.net);
-    dfq_net_destroy(ad_val.net);
+    adapted_free(&ad_cls);
+    adapted_free(&ad_val);
     ae_result_free(&main_ae);
     ae_result_free(&nf);
     dataset_free(&train);
