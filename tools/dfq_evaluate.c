@@ -248,6 +248,18 @@ typedef struct dataset {
     int *value;   /* [n] optimal steps of the cell (0 .. 10) */
 } dataset;
 
+/* x [NPIX] as the wire carries it: N(0, sigma^2) added per pixel (sigma > 0), clipped and
+ * 8-bit quantised, back in [0, 1]. */
+static void wire_image(float *x, double sigma, dfq_rng *rng)
+{
+    uint8_t bytes[NPIX];
+    if (sigma > 0)
+        dfq_world_add_noise(x, NPIX, sigma, rng);
+    dfq_world_quantize(x, NPIX, bytes);
+    for (size_t k = 0; k < NPIX; k++)
+        x[k] = (float)bytes[k] / 255.0f;
+}
+
 /* Images of the positions pos[0 .. n-1] with noise sigma from rng. */
 static void dataset_make(dataset *d, size_t n, const int *pos, double sigma, dfq_rng *rng)
 {
@@ -257,17 +269,12 @@ static void dataset_make(dataset *d, size_t n, const int *pos, double sigma, dfq
     d->pos = xalloc(n * sizeof *d->pos);
     d->tile = xalloc(n * sizeof *d->tile);
     d->value = xalloc(n * sizeof *d->value);
-    uint8_t bytes[NPIX];
     for (size_t i = 0; i < n; i++) {
         dfq_state s = position_state((size_t)pos[i]);
         float *c = d->clean + i * NPIX, *x = d->x + i * NPIX;
         check(dfq_world_render(s, SIDE, SIDE, PPM, c), "render");
         memcpy(x, c, NPIX * sizeof *x);
-        if (sigma > 0)
-            dfq_world_add_noise(x, NPIX, sigma, rng);
-        dfq_world_quantize(x, NPIX, bytes);
-        for (size_t k = 0; k < NPIX; k++)
-            x[k] = (float)bytes[k] / 255.0f;
+        wire_image(x, sigma, rng);
         d->pos[i] = pos[i];
         d->tile[i] = dfq_tasknet_tile_class(s.x, s.y, TILES, TILES);
         d->value[i] = dfq_tasknet_value_class(s.x, s.y);
@@ -731,16 +738,11 @@ static float *noisy_training_images(const options *o, const dataset *train, doub
     dfq_rng base, rng;
     dfq_rng_seed(&base, (uint64_t)o->seed);
     rng = dfq_rng_split(&base, stream);
-    uint8_t bytes[NPIX];
     for (size_t k = 0; k < total; k++) {
         float *xk = x + k * NPIX;
         memcpy(xk, train->x + (k % n) * NPIX, NPIX * sizeof *xk);
-        if (k < n_plain || !(sigma > 0))
-            continue;
-        dfq_world_add_noise(xk, NPIX, sigma, &rng);
-        dfq_world_quantize(xk, NPIX, bytes);
-        for (size_t j = 0; j < NPIX; j++)
-            xk[j] = (float)bytes[j] / 255.0f;
+        if (k >= n_plain && sigma > 0)
+            wire_image(xk, sigma, &rng);
     }
     return x;
 }
