@@ -1,9 +1,11 @@
 /* dfq_model.c: packing, checking and unpacking model files (layout in dfq_model.h). */
 #include "dfq_model.h"
 
+#include <errno.h>
 #include <fcntl.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "dfq_alloc.h"
@@ -249,6 +251,21 @@ int dfq_model_load_net_buffer(const uint8_t *buf, size_t len, const dfq_net *exp
     return dfq_model_net_decode(net->data, net->size, expect, out);
 }
 
+/* Writes all of buf to fd: 0 or the errno of the failure (ENOSPC for a write of nothing). */
+static int write_all(int fd, const uint8_t *buf, size_t len)
+{
+    size_t done = 0;
+    while (done < len) {
+        ssize_t w = write(fd, buf + done, len - done);
+        if (w < 0 && errno == EINTR)
+            continue;
+        if (w <= 0)
+            return w < 0 ? errno : ENOSPC;
+        done += (size_t)w;
+    }
+    return 0;
+}
+
 int dfq_model_write_file(const char *path, const uint8_t *buf, size_t len)
 {
     if (!path || (!buf && len))
@@ -259,24 +276,23 @@ int dfq_model_write_file(const char *path, const uint8_t *buf, size_t len)
         return DFQ_ERR_NOMEM;
     memcpy(tmp, path, n);
     memcpy(tmp + n, ".tmp", 5);
-    int rc = DFQ_ERR_IO;
+    int err = 0;
     int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-        size_t done = 0;
-        while (done < len) {
-            ssize_t w = write(fd, buf + done, len - done);
-            if (w <= 0)
-                break;
-            done += (size_t)w;
-        }
-        int synced = done == len && fsync(fd) == 0;
-        if (close(fd) == 0 && synced && rename(tmp, path) == 0)
-            rc = DFQ_OK;
-        if (rc)
+    if (fd < 0)
+        err = errno;
+    else {
+        err = write_all(fd, buf, len);
+        if (!err && fsync(fd) != 0)
+            err = errno;
+        if (close(fd) != 0 && !err)
+            err = errno;
+        if (!err && rename(tmp, path) != 0)
+            err = errno;
+        if (err)
             unlink(tmp);
     }
     dfq_free(tmp);
-    return rc;
+    return err ? dfq_error_from_errno(err) : DFQ_OK;
 }
 
 int dfq_model_read_file(const char *path, uint8_t **out, size_t *out_len)
@@ -287,28 +303,36 @@ int dfq_model_read_file(const char *path, uint8_t **out, size_t *out_len)
         return DFQ_ERR_INVALID;
     int fd = open(path, O_RDONLY);
     if (fd < 0)
-        return DFQ_ERR_IO;
-    off_t size = lseek(fd, 0, SEEK_END);
-    if (size < 0 || lseek(fd, 0, SEEK_SET) != 0) {
+        return dfq_error_from_errno(errno);
+    struct stat st;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        int rc = fstat(fd, &st) != 0 ? dfq_error_from_errno(errno)
+                 : S_ISDIR(st.st_mode) ? DFQ_ERR_IS_DIRECTORY : DFQ_ERR_MALFORMED;
         close(fd);
-        return DFQ_ERR_IO;
+        return rc;
     }
-    uint8_t *buf = dfq_alloc((size_t)size);
+    size_t size = (size_t)st.st_size;
+    uint8_t *buf = dfq_alloc(size ? size : 1);
     if (!buf) {
         close(fd);
         return DFQ_ERR_NOMEM;
     }
     size_t done = 0;
-    while (done < (size_t)size) {
-        ssize_t r = read(fd, buf + done, (size_t)size - done);
-        if (r <= 0)
+    int err = 0;
+    while (done < size) {
+        ssize_t r = read(fd, buf + done, size - done);
+        if (r < 0 && errno == EINTR)
+            continue;
+        if (r <= 0) {
+            err = r < 0 ? errno : 0;
             break;
+        }
         done += (size_t)r;
     }
     close(fd);
-    if (done != (size_t)size) {
+    if (done != size) {
         dfq_free(buf);
-        return DFQ_ERR_IO;
+        return err ? dfq_error_from_errno(err) : DFQ_ERR_TRUNCATED;
     }
     *out = buf;
     *out_len = done;

@@ -64,9 +64,14 @@ int dfq_model_save_net(const dfq_net *net, const char *path);
 int dfq_model_load_net(const char *path, const dfq_net *expect, dfq_net **out);
 
 /* Writes len bytes to path atomically: into "path.tmp", flushed to disk (fsync), then renamed
- * over path, so a reader sees the old file or the new one, never half of one. DFQ_ERR_IO. */
+ * over path, so a reader sees the old file or the new one, never half of one. Fails with the
+ * code of the operating system's reason (dfq_error_from_errno: DFQ_ERR_NOT_FOUND,
+ * DFQ_ERR_PERMISSION, DFQ_ERR_NO_SPACE, DFQ_ERR_READ_ONLY, ...; DFQ_ERR_IO for another). */
 int dfq_model_write_file(const char *path, const uint8_t *buf, size_t len);
-/* Reads a whole file into a new buffer (free with dfq_free). DFQ_ERR_IO, DFQ_ERR_NOMEM. */
+/* Reads a whole regular file into a new buffer (free with dfq_free). Fails with the code of
+ * the operating system's reason as dfq_model_write_file, DFQ_ERR_IS_DIRECTORY for a folder,
+ * DFQ_ERR_MALFORMED for another kind of file (a device, a pipe), DFQ_ERR_TRUNCATED if it
+ * shrank while being read, or DFQ_ERR_NOMEM. */
 int dfq_model_read_file(const char *path, uint8_t **out, size_t *out_len);
 
 #endif

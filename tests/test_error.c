@@ -1,6 +1,8 @@
 /* test_error.c: every error code has a distinct message and name; unknown codes are handled;
+ * the operating system's reasons map to codes with strerror's text;
  * the replaceable allocator fails exactly when told to and counts live blocks. */
 #include "dfq_check.h"
+#include <errno.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,6 +32,19 @@ START_TEST(messages_are_distinct)
     ck_assert_str_eq(dfq_error_name(DFQ_ERR_CHECKSUM), "DFQ_ERR_CHECKSUM");
     ck_assert_str_eq(dfq_strerror(-12345), "unknown error");
     ck_assert_str_eq(dfq_error_name(42), "DFQ_ERR_UNKNOWN");
+}
+END_TEST
+
+START_TEST(operating_system_reasons_keep_their_text)
+{
+    static const int reasons[] = {ENOENT, EACCES, ENOSPC, EISDIR, ENOTDIR, EROFS};
+    for (size_t i = 0; i < sizeof reasons / sizeof reasons[0]; i++)
+        ck_assert_str_eq(dfq_strerror(dfq_error_from_errno(reasons[i])), strerror(reasons[i]));
+    ck_assert_int_eq(dfq_error_from_errno(EPERM), DFQ_ERR_PERMISSION);
+    ck_assert_int_eq(dfq_error_from_errno(EDQUOT), DFQ_ERR_NO_SPACE);
+    ck_assert_int_eq(dfq_error_from_errno(ENOMEM), DFQ_ERR_NOMEM);
+    ck_assert_int_eq(dfq_error_from_errno(EIO), DFQ_ERR_IO);
+    ck_assert_int_eq(dfq_error_from_errno(0), DFQ_ERR_IO);
 }
 END_TEST
 
@@ -64,6 +79,7 @@ Suite *dfq_test_suite(void)
     Suite *s = suite_create("error");
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, messages_are_distinct);
+    tcase_add_test(tc, operating_system_reasons_keep_their_text);
     tcase_add_test(tc, allocator_fails_on_request);
     tcase_set_timeout(tc, 120);
     suite_add_tcase(s, tc);

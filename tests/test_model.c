@@ -54,9 +54,10 @@ START_TEST(lange2010_file_round_trip_is_bit_exact)
     unlink(path);
     dfq_net_destroy(back);
     dfq_net_destroy(ae);
-    ck_assert_int_eq(dfq_model_load_net("/nonexistent/dir/model.dfq", NULL, &back), DFQ_ERR_IO);
+    ck_assert_int_eq(dfq_model_load_net("/nonexistent/dir/model.dfq", NULL, &back), DFQ_ERR_NOT_FOUND);
+    ck_assert_int_eq(dfq_model_load_net("/tmp", NULL, &back), DFQ_ERR_IS_DIRECTORY);
     dfq_net *net = small_net(1);
-    ck_assert_int_eq(dfq_model_save_net(net, "/nonexistent/dir/model.dfq"), DFQ_ERR_IO);
+    ck_assert_int_eq(dfq_model_save_net(net, "/nonexistent/dir/model.dfq"), DFQ_ERR_NOT_FOUND);
     dfq_net_destroy(net);
     ck_assert_int_eq(dfq_alloc_live(), live);
 }

@@ -1,6 +1,7 @@
 /* test_obslog.c: LCM logs of observations (daemons/common/dfq_obslog): a written log reads
  * back exactly; undecodable events, inconsistent sizes and other image sizes are skipped
- * and counted; other channels are ignored; missing and empty files are errors. */
+ * and counted; other channels are ignored; missing and empty files and folders are errors
+ * with the operating system's reason; a truncated tail or garbage is counted as damage. */
 #include "dfq_check.h"
 #include <math.h>
 #include <stdio.h>
@@ -84,6 +85,7 @@ START_TEST(round_trip_with_bad_events)
     ck_assert_int_eq(dfq_obslog_read(path, NULL, &log), 0);
     ck_assert_uint_eq(log.count, (size_t)written);
     ck_assert_uint_eq(log.malformed, 4);
+    ck_assert_uint_eq(log.damaged_bytes, 0);
     ck_assert_int_eq(log.width, 30);
     ck_assert_int_eq(log.height, 30);
     for (int i = 0; i < written; i++) {
@@ -113,7 +115,9 @@ END_TEST
 START_TEST(missing_and_empty_files)
 {
     dfq_obslog log;
-    ck_assert_int_eq(dfq_obslog_read("/nonexistent/dir/x.lcmlog", NULL, &log), DFQ_ERR_IO);
+    ck_assert_int_eq(dfq_obslog_read("/nonexistent/dir/x.lcmlog", NULL, &log), DFQ_ERR_NOT_FOUND);
+    ck_assert_uint_eq(log.count, 0);
+    ck_assert_int_eq(dfq_obslog_read("/tmp", NULL, &log), DFQ_ERR_IS_DIRECTORY);
     ck_assert_uint_eq(log.count, 0);
     dfq_obslog_free(&log);
     FILE *f = fopen(path, "wb");
@@ -128,27 +132,72 @@ START_TEST(missing_and_empty_files)
     ck_assert_int_eq(dfq_obslog_read(path, NULL, &log), DFQ_ERR_EMPTY);
     dfq_obslog_free(&log);
     dfq_obslog_writer *w = (dfq_obslog_writer *)&w;
-    ck_assert_int_eq(dfq_obslog_writer_open("/nonexistent/dir/x.lcmlog", &w), DFQ_ERR_IO);
+    ck_assert_int_eq(dfq_obslog_writer_open("/nonexistent/dir/x.lcmlog", &w), DFQ_ERR_NOT_FOUND);
     ck_assert_ptr_null(w);
     ck_assert_int_eq(dfq_obslog_writer_close(NULL), 0);
 }
 END_TEST
 
-START_TEST(many_observations_grow)
+/* A log at path of n observations of 6 x 6. */
+static void write_small_log(int n)
 {
     dfq_obslog_writer *w;
     ck_assert_int_eq(dfq_obslog_writer_open(path, &w), 0);
     uint8_t px[36];
-    for (int i = 0; i < 1000; i++) {
+    for (int i = 0; i < n; i++) {
         dfq_observation_t m = make_obs(i, 6, 6, px);
         ck_assert_int_eq(dfq_obslog_writer_write(w, NULL, &m), 0);
     }
     ck_assert_int_eq(dfq_obslog_writer_close(w), 0);
+}
+
+START_TEST(many_observations_grow)
+{
+    uint8_t px[36];
+    write_small_log(1000);
     dfq_obslog log;
     ck_assert_int_eq(dfq_obslog_read(path, NULL, &log), 0);
     ck_assert_uint_eq(log.count, 1000);
     make_obs(999, 6, 6, px);
     ck_assert_mem_eq(log.pixels + 999 * 36, px, 36);
+    dfq_obslog_free(&log);
+}
+END_TEST
+
+/* 5 observations of 6 x 6, then the file cut by `cut` bytes or `junk` bytes appended. */
+static long damaged_log(long cut, const char *junk)
+{
+    write_small_log(5);
+    FILE *f = fopen(path, "ab");
+    ck_assert_ptr_nonnull(f);
+    fputs(junk, f);
+    long size = ftell(f);
+    fclose(f);
+    ck_assert_int_eq(truncate(path, size - cut), 0);
+    return size - (long)strlen(junk); /* the whole log's size */
+}
+
+START_TEST(truncated_and_corrupt_tails_are_counted)
+{
+    dfq_obslog log;
+    long whole = damaged_log(0, "");
+    long event = whole / 5; /* every event has the same size */
+    ck_assert_int_eq(dfq_obslog_read(path, NULL, &log), 0);
+    ck_assert_uint_eq(log.count, 5);
+    ck_assert_uint_eq(log.damaged_bytes, 0);
+    dfq_obslog_free(&log);
+    damaged_log(9, "");
+    ck_assert_int_eq(dfq_obslog_read(path, NULL, &log), 0);
+    ck_assert_uint_eq(log.count, 4);
+    ck_assert_uint_eq(log.damaged_bytes, (size_t)(event - 9));
+    ck_assert_int_eq(log.damage_offset, 4 * event);
+    dfq_obslog_free(&log);
+    damaged_log(0, "garbage");
+    ck_assert_int_eq(dfq_obslog_read(path, NULL, &log), 0);
+    /* LCM's reader checks that a sync word follows an event, so it may give up the last one */
+    ck_assert_uint_ge(log.count, 4);
+    ck_assert_int_eq(log.damage_offset, (int64_t)log.count * event);
+    ck_assert_uint_eq(log.damaged_bytes, (size_t)(whole + 7 - log.damage_offset));
     dfq_obslog_free(&log);
 }
 END_TEST
@@ -201,6 +250,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, missing_and_empty_files);
     tcase_add_test(tc, many_observations_grow);
     tcase_add_test(tc, safe_decode_checks_the_pixel_count);
+    tcase_add_test(tc, truncated_and_corrupt_tails_are_counted);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -12,6 +12,7 @@
 #include <string.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "dfq_alloc.h"
 #include "dfq_cli.h"
@@ -21,6 +22,7 @@
 #include "dfq_model.h"
 #include "dfq_plot.h"
 #include "dfq_report.h"
+#include "dfq_rundir.h"
 #include "dfq_world.h"
 
 #define PROGRAM "dfq-experiment"
@@ -32,7 +34,11 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: " PROGRAM " --out DIR [options]\n"
             "The DFQ grid-world experiment (paper sections IV-C and VI) in one process.\n\n"
-            "  --out DIR              run folder to write (created)\n"
+            "  --out DIR              run folder to write (created; refused if it holds anything)\n"
+            "  --resume DIR           continue the run in DIR with its own options (DIR/options.txt)\n"
+            "                         up to its --episodes or a larger --episodes N (the only\n"
+            "                         option it takes): its episodes are computed again from the\n"
+            "                         seed, checked against its curve.csv, then the run goes on\n"
             "  --episodes N           training episodes (default 1000)\n"
             "  --noise SIGMA          image noise, training and evaluation (default 0.1)\n"
             "  --starts random|centres  episode starts: uniform in the free cells (default) or\n"
@@ -61,12 +67,14 @@ static void usage(FILE *f)
             "  --threads N            (default 0: one per processor)\n"
             "  --seed S               everything random in the run (default 1)\n"
             "  --stop-at R            stop once the evaluation reaches R (e.g. -5.1)\n"
-            "  --help                 this text\n"
-            "Ctrl-C ends the run after the current episode; the run folder is still written.\n");
+            "  -h, --help             this text\n"
+            "Ctrl-C ends the run after the current episode; the run folder is still written, its\n"
+            "summary.txt says the run is incomplete, and --resume DIR continues it.\n");
 }
 
 typedef struct options {
     const char *out;
+    int resume; /* continue the run in `out` (--resume) */
     long episodes, seed, threads, first_training, grid, centres, candidates;
     double noise, epsilon, gamma, stop_at;
     int centre_starts, transfer, warm_start, always_replace, approximator, unhit;
@@ -88,7 +96,7 @@ static int parse(int argc, char **argv, options *o)
                    .finetune_delta_max = ad.finetune_rprop.delta_max};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help")) {
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             exit(0);
         } else if (!strcmp(a, "--no-transfer")) {
@@ -109,6 +117,10 @@ static int parse(int argc, char **argv, options *o)
         int bad = 0;
         if (!strcmp(a, "--out"))
             o->out = v;
+        else if (!strcmp(a, "--resume")) {
+            o->out = v;
+            o->resume = 1;
+        }
         else if (!strcmp(a, "--topology"))
             o->topology = v;
         else if (!strcmp(a, "--episodes"))
@@ -179,6 +191,24 @@ static int join(char *buf, size_t size, const char *dir, const char *name)
     return n > 0 && (size_t)n < size ? 0 : -1;
 }
 
+/* The state of one run of the tool: its options, the DFQ loop and the random streams, the
+ * curve so far and where the time went. */
+typedef struct experiment {
+    options o;
+    dfq_loop_config cfg;
+    dfq_loop *loop;
+    dfq_policy *policy;
+    dfq_rng start_rng, noise_rng, act_rng, eval_rng;
+    dfq_state centres[DFQ_WORLD_EVAL_STARTS];
+    FILE *curve;
+    char **stored;   /* --resume: the rows of curve.csv without their seconds, replayed first */
+    size_t n_stored;
+    double stored_seconds; /* the seconds column of the last stored row */
+    double *ep_x, *ep_y;
+    size_t n_eval;
+    double t_start, t_replayed, t_train, t_fqi, t_eval, t_act;
+} experiment;
+
 /* One training episode: observe, act epsilon-greedily, step, store the transitions. */
 static int run_episode(dfq_loop *loop, dfq_policy *policy, dfq_state start, const options *o,
                        dfq_rng *noise_rng, dfq_rng *act_rng, int *steps)
@@ -247,189 +277,369 @@ static int write_pictures(const options *o, dfq_loop *loop, dfq_policy *policy, 
     return rc;
 }
 
-int main(int argc, char **argv)
+/* --resume DIR [--episodes N]: the arguments of the run in DIR (DIR/options.txt, one a line)
+ * followed by --out DIR and the new --episodes, into a new argv for parse(). 0, 1 (the file
+ * cannot be read) or 2 (another option beside --resume). */
+static int resume_arguments(int argc, char **argv, int *argc_out, char ***argv_out)
 {
-    options o;
-    int rc = parse(argc, argv, &o);
-    if (rc)
-        return rc;
-    if (mkdir(o.out, 0755) != 0 && errno != EEXIST) {
-        fprintf(stderr, PROGRAM ": cannot create %s: %s\n", o.out, strerror(errno));
+    const char *dir = NULL, *episodes = NULL;
+    int resuming = 0;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h"))
+            return 0;
+        resuming |= !strcmp(argv[i], "--resume");
+    }
+    for (int i = 1; resuming && i < argc; i++) {
+        const char **slot = !strcmp(argv[i], "--resume") ? &dir
+                            : !strcmp(argv[i], "--episodes") ? &episodes : NULL;
+        if (!slot || *slot || i + 1 == argc) {
+            fprintf(stderr, PROGRAM ": --resume DIR takes only --episodes N; the run's other options "
+                                    "are in DIR/options.txt (try --help)\n");
+            return 2;
+        }
+        *slot = argv[++i];
+    }
+    if (!dir)
+        return 0;
+    char path[4096];
+    if (join(path, sizeof path, dir, "options.txt"))
+        return dfq_cli_bad(PROGRAM, "--resume", dir);
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, PROGRAM ": cannot resume %s: %s: %s\n", dir, path, strerror(errno));
         return 1;
     }
-    char path[4096];
-    join(path, sizeof path, o.out, "models");
-    mkdir(path, 0755);
+    enum { MAX_ARGS = 256 };
+    static char text[65536];
+    static char *args[MAX_ARGS + 6];
+    size_t used = 0;
+    int n = 0;
+    args[n++] = argv[0];
+    while (n < MAX_ARGS && fgets(text + used, (int)(sizeof text - used), f)) {
+        char *line = text + used;
+        size_t len = strlen(line);
+        used += len + 1;
+        if (len && line[len - 1] == '\n')
+            line[--len] = '\0';
+        if (len && line[0] != '#')
+            args[n++] = line;
+    }
+    fclose(f);
+    args[n++] = "--out";
+    args[n++] = (char *)dir;
+    args[n++] = "--resume";
+    args[n++] = (char *)dir;
+    if (episodes) {
+        args[n++] = "--episodes";
+        args[n++] = (char *)episodes;
+    }
+    *argc_out = n;
+    *argv_out = args;
+    return 0;
+}
 
-    dfq_loop_config cfg;
-    dfq_loop_config_default(&cfg);
-    if (snprintf(cfg.topology, sizeof cfg.topology, "%s", o.topology) >= (int)sizeof cfg.topology) {
+/* DIR/options.txt: the run's arguments but --out, one a line, for --resume. */
+static int write_options(const char *dir, int argc, char **argv)
+{
+    char path[4096];
+    join(path, sizeof path, dir, "options.txt");
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
+    fprintf(f, "# the options of this run, one argument a line (" PROGRAM " --resume reads them)\n");
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--out")) {
+            i++;
+            continue;
+        }
+        fprintf(f, "%s\n", argv[i]);
+    }
+    if (fclose(f) != 0)
+        return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
+    return 0;
+}
+
+/* --resume: reads the whole rows of DIR/curve.csv (a row cut by a kill is dropped from the
+ * file) for the replay and opens it for appending. A new run: creates it with its header. */
+static int open_curve(experiment *r)
+{
+    char path[4096];
+    join(path, sizeof path, r->o.out, "curve.csv");
+    if (!r->o.resume) {
+        if (!(r->curve = fopen(path, "w")))
+            return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
+        fputs(DFQ_RUNDIR_CURVE_HEADER, r->curve);
+        return 0;
+    }
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return dfq_rundir_fail(PROGRAM, "cannot resume from", path, dfq_error_from_errno(errno));
+    r->stored = dfq_calloc((size_t)r->o.episodes + 1, sizeof *r->stored);
+    char line[512];
+    long whole = 0;
+    int header = 1, rc = r->stored ? 0 : dfq_rundir_fail(PROGRAM, "cannot read", path, DFQ_ERR_NOMEM);
+    while (!rc && fgets(line, sizeof line, f)) {
+        size_t len = strlen(line);
+        char *seconds = strrchr(line, ',');
+        if (!len || line[len - 1] != '\n' || !seconds)
+            break; /* the row a kill cut */
+        whole = ftell(f);
+        if (header) {
+            header = 0;
+            continue;
+        }
+        if (r->n_stored == (size_t)r->o.episodes) {
+            fprintf(stderr, PROGRAM ": %s already holds %ld episodes or more; give --episodes N "
+                                    "beyond them to continue it\n", r->o.out, r->o.episodes);
+            rc = 2;
+            break;
+        }
+        *seconds = '\0';
+        r->stored_seconds = atof(seconds + 1);
+        size_t n = strlen(line) + 1;
+        if (!(r->stored[r->n_stored] = dfq_alloc(n)))
+            rc = dfq_rundir_fail(PROGRAM, "cannot read", path, DFQ_ERR_NOMEM);
+        else
+            memcpy(r->stored[r->n_stored++], line, n);
+    }
+    fclose(f);
+    if (!rc && (header || truncate(path, whole) != 0 || !(r->curve = fopen(path, "a"))))
+        rc = dfq_rundir_fail(PROGRAM, "cannot resume from", path,
+                             header ? DFQ_ERR_EMPTY : dfq_error_from_errno(errno));
+    if (!rc && r->n_stored == 0)
+        printf(PROGRAM ": %s holds no episode yet: the run starts again\n", r->o.out);
+    return rc;
+}
+
+/* The loop's configuration from the options. */
+static void configure(experiment *r)
+{
+    const options *o = &r->o;
+    dfq_loop_config *cfg = &r->cfg;
+    dfq_loop_config_default(cfg);
+    snprintf(cfg->topology, sizeof cfg->topology, "%s", o->topology);
+    cfg->first_training = (size_t)o->first_training;
+    cfg->warm_start = o->warm_start;
+    cfg->keep_better = !o->always_replace;
+    cfg->candidates = (size_t)o->candidates;
+    cfg->autoencoder.pretrain_epochs = o->pretrain_epochs;
+    cfg->autoencoder.pretrain_epochs_local = o->pretrain_local;
+    cfg->autoencoder.finetune_epochs = o->finetune_epochs;
+    dfq_rprop_config_bound(&cfg->autoencoder.finetune_rprop, (float)o->finetune_delta_max);
+    cfg->autoencoder.threads = (int)o->threads;
+    cfg->autoencoder.progress = autoencoder_progress;
+    cfg->approximator = o->approximator;
+    cfg->grid_cells = (size_t)o->grid;
+    cfg->irregular_centres = (size_t)o->centres;
+    cfg->fqi.gamma = o->gamma;
+    cfg->transfer = o->transfer;
+    cfg->unhit = (dfq_approx_unhit)o->unhit;
+    cfg->seed = (uint64_t)o->seed;
+}
+
+/* Episode `episode` of the run: act, the DFQ loop, the models of a new generation, the greedy
+ * evaluation, its row of curve.csv (or, while replaying, the check against the stored row).
+ * 0, 1 on failure (message printed); *stop when --stop-at is reached. */
+static int one_episode(experiment *r, long episode, int *stop)
+{
+    const options *o = &r->o;
+    dfq_state start = o->centre_starts ? r->centres[(episode - 1) % DFQ_WORLD_EVAL_STARTS]
+                                       : dfq_world_random_start(&r->start_rng);
+    int steps = 0, replaying = (size_t)episode <= r->n_stored;
+    double t0 = dfq_train_clock();
+    int rc = run_episode(r->loop, r->policy, start, o, &r->noise_rng, &r->act_rng, &steps);
+    double t1 = dfq_train_clock();
+    dfq_loop_report rep;
+    if (!rc && dfq_loop_training_due(r->loop))
+        printf("  episode %ld: training autoencoder generation %d on %zu observations\n", episode,
+               dfq_loop_generation(r->loop) + 1, dfq_loop_observations(r->loop));
+    if (!rc)
+        rc = dfq_loop_update(r->loop, &rep);
+    if (!rc && interrupted)
+        return 0; /* the training it cut short makes this episode another one's: not recorded */
+    double t2 = dfq_train_clock();
+    dfq_policy *next = NULL;
+    if (!rc)
+        rc = dfq_policy_create(&next, dfq_loop_encoder(r->loop), dfq_loop_qfunction(r->loop),
+                               r->cfg.actions, (int)o->threads);
+    if (!rc) {
+        dfq_policy_destroy(r->policy);
+        r->policy = next;
+    }
+    if (!rc && rep.trained && o->candidates > 1)
+        printf("    kept candidate %d of %ld: error %.3f per image\n", rep.candidate + 1, o->candidates,
+               rep.autoencoder.final_error);
+    if (!rc && rep.kept_previous)
+        printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
+               rep.generation, rep.autoencoder.final_error, rep.previous_error);
+    dfq_eval_result ev;
+    if (!rc)
+        rc = dfq_eval_greedy(r->policy, o->noise, &r->eval_rng, &ev);
+    if (rc) {
+        fprintf(stderr, PROGRAM ": episode %ld: %s\n", episode, dfq_strerror(rc));
+        return 1;
+    }
+    if (rep.trained && !rep.kept_previous && !replaying &&
+        dfq_rundir_save_generation(PROGRAM, o->out, r->loop, rep.generation))
+        return 1;
+    double t3 = dfq_train_clock();
+    r->t_act += t1 - t0;
+    r->t_train += rep.seconds_train + rep.seconds_encode;
+    r->t_fqi += rep.seconds_fqi;
+    r->t_eval += t3 - t2;
+    r->ep_x[r->n_eval] = (double)episode;
+    r->ep_y[r->n_eval++] = ev.mean_reward;
+    char row[256];
+    dfq_rundir_curve_row(row, sizeof row, episode, &ev, &rep);
+    if (replaying && strcmp(row, r->stored[episode - 1])) {
+        fprintf(stderr, PROGRAM ": cannot resume %s exactly: episode %ld computed again gives '%s', "
+                                "its curve.csv holds '%s' (another build, processor or --threads?)\n",
+                o->out, episode, row, r->stored[episode - 1]);
+        return 1;
+    }
+    if ((size_t)episode == r->n_stored)
+        r->t_replayed = t3;
+    if (!replaying) {
+        fprintf(r->curve, "%s,%.3f\n", row, r->stored_seconds + t3 - r->t_replayed);
+        fflush(r->curve);
+    }
+    double elapsed = t3 - r->t_start;
+    printf("episode %4ld: %2d steps | eval %6.2f (%2d/30 reach, %2d optimal) | gen %d, %zu obs, "
+           "FQI %zu it%s | %.0f s, eta %.0f s%s\n",
+           episode, steps, ev.mean_reward, ev.successes, ev.optimal, rep.generation, rep.observations,
+           rep.fqi.iterations, rep.transferred ? " (transferred)" : "", elapsed,
+           elapsed / (double)episode * (double)(o->episodes - episode),
+           replaying ? " (replayed, as stored)" : "");
+    fflush(stdout);
+    *stop = !isnan(o->stop_at) && ev.mean_reward >= o->stop_at;
+    return 0;
+}
+
+/* summary.txt (and stdout): scores, how the run ended, where the time went. */
+static void write_summary(const experiment *r, dfq_run_end end)
+{
+    char path[4096], hint[4200];
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    double total = dfq_train_clock() - r->t_start;
+    snprintf(hint, sizeof hint, "; " PROGRAM " --resume %s continues it", r->o.out);
+    join(path, sizeof path, r->o.out, "summary.txt");
+    FILE *s = fopen(path, "w");
+    if (!s)
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
+    for (FILE *f = end == DFQ_RUN_RUNNING ? s : stdout; f; f = (f == stdout ? s : NULL)) {
+        dfq_rundir_print_scores(f, r->ep_x, r->ep_y, r->n_eval, -5.6);
+        fprintf(f, "\ngenerations %d, observations %zu, transitions %zu\n",
+                dfq_loop_generation(r->loop), dfq_loop_observations(r->loop),
+                dfq_loop_transitions(r->loop));
+        fprintf(f, "time %.1f s: autoencoders %.1f s, FQI %.1f s, evaluation %.1f s, acting %.1f s; "
+                   "peak memory %.0f MB\n",
+                total, r->t_train, r->t_fqi, r->t_eval, r->t_act, (double)ru.ru_maxrss / 1024.0);
+        dfq_rundir_print_status(f, end, r->n_eval, r->o.episodes, hint);
+        if (f == stdout)
+            printf("run folder: %s\n", r->o.out);
+    }
+    if (s && fclose(s) != 0)
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
+}
+
+/* The run folder (new, or the one to resume), the loop, the policy and the random streams. */
+static int start_run(experiment *r, int argc, char **argv)
+{
+    options *o = &r->o;
+    char path[4096];
+    if (!o->resume) {
+        if (dfq_rundir_create(PROGRAM, o->out, NULL) || write_options(o->out, argc, argv))
+            return 1;
+        join(path, sizeof path, o->out, "models");
+        if (mkdir(path, 0755) != 0)
+            return dfq_rundir_fail(PROGRAM, "cannot create", path, dfq_error_from_errno(errno));
+    }
+    configure(r);
+    if (strlen(o->topology) >= sizeof r->cfg.topology) {
         fprintf(stderr, PROGRAM ": topology too long\n");
         return 2;
     }
-    cfg.first_training = (size_t)o.first_training;
-    cfg.warm_start = o.warm_start;
-    cfg.keep_better = !o.always_replace;
-    cfg.candidates = (size_t)o.candidates;
-    cfg.autoencoder.pretrain_epochs = o.pretrain_epochs;
-    cfg.autoencoder.pretrain_epochs_local = o.pretrain_local;
-    cfg.autoencoder.finetune_epochs = o.finetune_epochs;
-    dfq_rprop_config_bound(&cfg.autoencoder.finetune_rprop, (float)o.finetune_delta_max);
-    cfg.autoencoder.threads = (int)o.threads;
-    cfg.autoencoder.progress = autoencoder_progress;
-    cfg.approximator = o.approximator;
-    cfg.grid_cells = (size_t)o.grid;
-    cfg.irregular_centres = (size_t)o.centres;
-    cfg.fqi.gamma = o.gamma;
-    cfg.transfer = o.transfer;
-    cfg.unhit = (dfq_approx_unhit)o.unhit;
-    cfg.seed = (uint64_t)o.seed;
-    dfq_loop *loop = NULL;
-    if ((rc = dfq_loop_create(&loop, &cfg))) {
+    int rc = dfq_loop_create(&r->loop, &r->cfg);
+    if (!rc)
+        rc = dfq_policy_create(&r->policy, dfq_loop_encoder(r->loop), NULL, r->cfg.actions,
+                               (int)o->threads);
+    if (rc) {
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
         return rc == DFQ_ERR_INVALID ? 2 : 1;
     }
-    dfq_policy *policy = NULL;
-    if ((rc = dfq_policy_create(&policy, dfq_loop_encoder(loop), NULL, cfg.actions, (int)o.threads))) {
-        fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
-        return 1;
-    }
-    dfq_cli_catch_interrupts(&interrupted);
-
-    dfq_rng base, start_rng, noise_rng, act_rng, eval_rng;
-    dfq_rng_seed(&base, (uint64_t)o.seed);
-    start_rng = dfq_rng_split(&base, 1);
-    noise_rng = dfq_rng_split(&base, 2);
-    act_rng = dfq_rng_split(&base, 3);
-    eval_rng = dfq_rng_split(&base, 4);
-    dfq_state centres[DFQ_WORLD_EVAL_STARTS];
-    dfq_world_eval_starts(centres);
-
-    FILE *curve = NULL;
-    join(path, sizeof path, o.out, "curve.csv");
-    if (!(curve = fopen(path, "w"))) {
-        fprintf(stderr, PROGRAM ": cannot write %s\n", path);
-        return 1;
-    }
-    fprintf(curve, "episode,eval_reward,successes,optimal,generation,observations,transitions,"
-                   "fqi_iterations,seconds\n");
-    double *ep_x = dfq_alloc((size_t)o.episodes * sizeof *ep_x);
-    double *ep_y = dfq_alloc((size_t)o.episodes * sizeof *ep_y);
-    if (!ep_x || !ep_y) {
+    r->ep_x = dfq_alloc((size_t)o->episodes * sizeof *r->ep_x);
+    r->ep_y = dfq_alloc((size_t)o->episodes * sizeof *r->ep_y);
+    if (!r->ep_x || !r->ep_y) {
         fprintf(stderr, PROGRAM ": out of memory\n");
         return 1;
     }
-    double t_start = dfq_train_clock(), t_train = 0, t_fqi = 0, t_eval = 0, t_act = 0, best = -1e9;
-    long first_at_5_6 = -1, first_at_best = -1;
-    size_t n_eval = 0;
+    if ((rc = open_curve(r)))
+        return rc;
+    dfq_rng base;
+    dfq_rng_seed(&base, (uint64_t)o->seed);
+    r->start_rng = dfq_rng_split(&base, 1);
+    r->noise_rng = dfq_rng_split(&base, 2);
+    r->act_rng = dfq_rng_split(&base, 3);
+    r->eval_rng = dfq_rng_split(&base, 4);
+    dfq_world_eval_starts(r->centres);
+    r->t_start = r->t_replayed = dfq_train_clock();
+    write_summary(r, DFQ_RUN_RUNNING);
+    return 0;
+}
+
+static void finish_run(experiment *r)
+{
+    if (r->curve)
+        fclose(r->curve);
+    for (size_t k = 0; r->stored && k < r->n_stored; k++)
+        dfq_free(r->stored[k]);
+    dfq_free(r->stored);
+    dfq_free(r->ep_x);
+    dfq_free(r->ep_y);
+    dfq_policy_destroy(r->policy);
+    dfq_loop_destroy(r->loop);
+}
+
+int main(int argc, char **argv)
+{
+    experiment r;
+    memset(&r, 0, sizeof r);
+    int rc = resume_arguments(argc, argv, &argc, &argv);
+    if (!rc)
+        rc = parse(argc, argv, &r.o);
+    if (!rc)
+        rc = start_run(&r, argc, argv);
+    if (rc) {
+        finish_run(&r);
+        return rc;
+    }
+    const options *o = &r.o;
+    dfq_cli_catch_interrupts(&interrupted);
     printf("%s: %ld episodes, noise %.2f, %s starts, %s approximator (%ld cells/dim), seed %ld -> %s\n",
-           PROGRAM, o.episodes, o.noise, o.centre_starts ? "cell-centre" : "random",
-           o.approximator == DFQ_APPROX_GRID ? "grid" : o.approximator == DFQ_APPROX_IRREGULAR ? "irregular" : "kernel",
-           o.grid, o.seed, o.out);
-    for (long episode = 1; episode <= o.episodes && !rc && !interrupted; episode++) {
-        dfq_state start = o.centre_starts ? centres[(episode - 1) % DFQ_WORLD_EVAL_STARTS]
-                                          : dfq_world_random_start(&start_rng);
-        int steps = 0;
-        double t0 = dfq_train_clock();
-        rc = run_episode(loop, policy, start, &o, &noise_rng, &act_rng, &steps);
-        double t1 = dfq_train_clock();
-        dfq_loop_report rep;
-        if (!rc && dfq_loop_training_due(loop))
-            printf("  episode %ld: training autoencoder generation %d on %zu observations\n", episode,
-                   dfq_loop_generation(loop) + 1, dfq_loop_observations(loop));
-        if (!rc)
-            rc = dfq_loop_update(loop, &rep);
-        double t2 = dfq_train_clock();
-        if (!rc) {
-            dfq_policy *next = NULL;
-            rc = dfq_policy_create(&next, dfq_loop_encoder(loop), dfq_loop_qfunction(loop), cfg.actions,
-                                   (int)o.threads);
-            if (!rc) {
-                dfq_policy_destroy(policy);
-                policy = next;
-            }
-        }
-        if (!rc && rep.trained && o.candidates > 1)
-            printf("    kept candidate %d of %ld: error %.3f per image\n", rep.candidate + 1, o.candidates,
-                   rep.autoencoder.final_error);
-        if (!rc && rep.kept_previous)
-            printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
-                   rep.generation, rep.autoencoder.final_error, rep.previous_error);
-        if (!rc && rep.trained && !rep.kept_previous) {
-            uint8_t *buf = NULL;
-            size_t len = 0;
-            char name[64];
-            snprintf(name, sizeof name, "models/autoencoder-gen%d.dfq", rep.generation);
-            join(path, sizeof path, o.out, name);
-            rc = dfq_model_save_net(dfq_loop_autoencoder(loop), path);
-            if (!rc)
-                rc = dfq_loop_model(loop, &buf, &len);
-            snprintf(name, sizeof name, "models/policy-gen%d.dfq", rep.generation);
-            join(path, sizeof path, o.out, name);
-            if (!rc)
-                rc = dfq_model_write_file(path, buf, len);
-            dfq_free(buf);
-        }
-        dfq_eval_result ev;
-        if (!rc)
-            rc = dfq_eval_greedy(policy, o.noise, &eval_rng, &ev);
-        double t3 = dfq_train_clock();
-        if (rc)
-            break;
-        t_act += t1 - t0;
-        t_train += rep.seconds_train + rep.seconds_encode;
-        t_fqi += rep.seconds_fqi;
-        t_eval += t3 - t2;
-        ep_x[n_eval] = (double)episode;
-        ep_y[n_eval++] = ev.mean_reward;
-        if (ev.mean_reward > best) {
-            best = ev.mean_reward;
-            first_at_best = episode;
-        }
-        if (first_at_5_6 < 0 && ev.mean_reward >= -5.6)
-            first_at_5_6 = episode;
-        fprintf(curve, "%ld,%.4f,%d,%d,%d,%zu,%zu,%zu,%.3f\n", episode, ev.mean_reward, ev.successes,
-                ev.optimal, rep.generation, rep.observations, rep.transitions, rep.fqi.iterations,
-                t3 - t_start);
-        fflush(curve);
-        double elapsed = t3 - t_start;
-        printf("episode %4ld: %2d steps | eval %6.2f (%2d/30 reach, %2d optimal) | gen %d, %zu obs, "
-               "FQI %zu it%s | %.0f s, eta %.0f s\n",
-               episode, steps, ev.mean_reward, ev.successes, ev.optimal, rep.generation, rep.observations,
-               rep.fqi.iterations, rep.transferred ? " (transferred)" : "", elapsed,
-               elapsed / (double)episode * (double)(o.episodes - episode));
-        fflush(stdout);
-        if (!isnan(o.stop_at) && ev.mean_reward >= o.stop_at)
-            break;
+           PROGRAM, o->episodes, o->noise, o->centre_starts ? "cell-centre" : "random",
+           o->approximator == DFQ_APPROX_GRID ? "grid" : o->approximator == DFQ_APPROX_IRREGULAR ? "irregular" : "kernel",
+           o->grid, o->seed, o->out);
+    if (r.n_stored)
+        printf("resuming %s: its %zu episodes are computed again and checked against its curve.csv\n",
+               o->out, r.n_stored);
+    int stop = 0;
+    for (long episode = 1; episode <= o->episodes && !rc && !interrupted && !stop; episode++)
+        rc = one_episode(&r, episode, &stop);
+    if (interrupted && r.n_eval < r.n_stored) {
+        printf(PROGRAM ": interrupted while replaying: %s is as it was\n", o->out);
+        write_summary(&r, DFQ_RUN_INTERRUPTED);
+        finish_run(&r);
+        return 1;
     }
-    fclose(curve);
-    if (rc)
-        fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
-    int prc = write_pictures(&o, loop, policy, ep_x, ep_y, n_eval);
+    int prc = write_pictures(o, r.loop, r.policy, r.ep_x, r.ep_y, r.n_eval);
     if (prc)
-        fprintf(stderr, PROGRAM ": pictures: %s\n", dfq_strerror(prc));
-    struct rusage ru;
-    getrusage(RUSAGE_SELF, &ru);
-    double total = dfq_train_clock() - t_start;
-    join(path, sizeof path, o.out, "summary.txt");
-    FILE *s = fopen(path, "w");
-    for (FILE *f = stdout; f; f = (f == stdout ? s : NULL)) {
-        fprintf(f, "episodes %zu, final evaluation %.2f, best %.2f (first at episode %ld), "
-                   "first >= -5.6 at episode %ld\n",
-                n_eval, n_eval ? ep_y[n_eval - 1] : NAN, best, first_at_best, first_at_5_6);
-        fprintf(f, "generations %d, observations %zu, transitions %zu\n", dfq_loop_generation(loop),
-                dfq_loop_observations(loop), dfq_loop_transitions(loop));
-        fprintf(f, "time %.1f s: autoencoders %.1f s, FQI %.1f s, evaluation %.1f s, acting %.1f s; "
-                   "peak memory %.0f MB\n",
-                total, t_train, t_fqi, t_eval, t_act, (double)ru.ru_maxrss / 1024.0);
-        if (f == stdout)
-            printf("run folder: %s\n", o.out);
-    }
-    if (s)
-        fclose(s);
-    dfq_free(ep_x);
-    dfq_free(ep_y);
-    dfq_policy_destroy(policy);
-    dfq_loop_destroy(loop);
+        fprintf(stderr, PROGRAM ": pictures in %s: %s\n", o->out, dfq_strerror(prc));
+    dfq_run_end end = rc ? DFQ_RUN_FAILED
+                      : stop ? DFQ_RUN_STOPPED
+                      : (long)r.n_eval == o->episodes ? DFQ_RUN_COMPLETE
+                                                      : DFQ_RUN_INTERRUPTED;
+    write_summary(&r, end);
+    finish_run(&r);
     return rc ? 1 : 0;
 }

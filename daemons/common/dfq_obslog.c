@@ -1,10 +1,12 @@
 /* dfq_obslog.c: reading and writing LCM event logs of dfq_observation_t (dfq_obslog.h). */
 #include "dfq_obslog.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include <lcm/eventlog.h>
 
@@ -13,8 +15,46 @@
 
 struct dfq_obslog_writer {
     lcm_eventlog_t *log;
-    int failed;
+    int failed; /* 0 or the DFQ_ERR_* code of the first failed write */
 };
+
+/* Bytes of one event in the file: sync word 4, event number 8, timestamp 8, channel length 4,
+ * data length 4, the channel and the data. */
+static int64_t event_bytes(const lcm_eventlog_event_t *ev)
+{
+    return 28 + (int64_t)ev->channellen + (int64_t)ev->datalen;
+}
+
+/* Opens path for reading as an LCM log: NULL with *rc the operating system's reason (a folder
+ * is DFQ_ERR_IS_DIRECTORY: fopen opens one without complaint). */
+static lcm_eventlog_t *open_for_reading(const char *path, int *rc)
+{
+    struct stat st;
+    if (stat(path, &st) != 0) {
+        *rc = dfq_error_from_errno(errno);
+        return NULL;
+    }
+    if (S_ISDIR(st.st_mode)) {
+        *rc = DFQ_ERR_IS_DIRECTORY;
+        return NULL;
+    }
+    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
+    if (!log)
+        *rc = dfq_error_from_errno(errno);
+    return log;
+}
+
+/* Records where the events stopped being whole: bytes skipped before an event (LCM's reader
+ * looks for the next sync word past garbage) and, at the end, bytes after the last whole event
+ * (a truncated or corrupt tail). */
+static void note_damage(dfq_obslog *out, int64_t at, int64_t bytes)
+{
+    if (bytes <= 0)
+        return;
+    if (out->damaged_bytes == 0)
+        out->damage_offset = at;
+    out->damaged_bytes += (size_t)bytes;
+}
 
 /* Byte offset of num_pixels in an encoded observation_t: fingerprint 8, utime 8, episode 8,
  * step 4, last_action 1, reward 8, terminal 1, timeout 1, width 4, height 4. test_obslog
@@ -60,13 +100,17 @@ int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out)
     memset(out, 0, sizeof *out);
     if (!channel)
         channel = DFQ_CHANNEL_OBSERVATION;
-    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
-    if (!log)
-        return DFQ_ERR_IO;
-    size_t cap = 0, image_bytes = 0;
     int rc = 0;
+    lcm_eventlog_t *log = open_for_reading(path, &rc);
+    if (!log)
+        return rc;
+    size_t cap = 0, image_bytes = 0;
     lcm_eventlog_event_t *ev;
+    int64_t whole_end = 0; /* where the last whole event ended */
     while (rc == 0 && (ev = lcm_eventlog_read_next_event(log)) != NULL) {
+        int64_t end = (int64_t)ftello(log->f);
+        note_damage(out, whole_end, end - event_bytes(ev) - whole_end);
+        whole_end = end;
         if (strcmp(ev->channel, channel) != 0) {
             lcm_eventlog_free_event(ev);
             continue;
@@ -101,13 +145,17 @@ int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out)
         dfq_observation_t_decode_cleanup(&msg);
         lcm_eventlog_free_event(ev);
     }
+    if (rc == 0 && fseeko(log->f, 0, SEEK_END) == 0)
+        note_damage(out, whole_end, (int64_t)ftello(log->f) - whole_end);
     lcm_eventlog_destroy(log);
     if (rc == 0 && out->count == 0)
         rc = DFQ_ERR_EMPTY;
     if (rc) {
-        size_t malformed = out->malformed;
+        dfq_obslog kept = *out;
         dfq_obslog_free(out);
-        out->malformed = malformed;
+        out->malformed = kept.malformed;
+        out->damaged_bytes = kept.damaged_bytes;
+        out->damage_offset = kept.damage_offset;
     }
     return rc;
 }
@@ -129,8 +177,9 @@ int dfq_obslog_writer_open(const char *path, dfq_obslog_writer **out)
         return DFQ_ERR_NOMEM;
     w->log = lcm_eventlog_create(path, "w");
     if (!w->log) {
+        int rc = dfq_error_from_errno(errno);
         free(w);
-        return DFQ_ERR_IO;
+        return rc;
     }
     *out = w;
     return 0;
@@ -147,8 +196,9 @@ int dfq_obslog_writer_write_raw(dfq_obslog_writer *w, const char *channel, int64
     ev.data = (void *)data;
     ev.datalen = size;
     if (lcm_eventlog_write_event(w->log, &ev) != 0) {
-        w->failed = 1;
-        return DFQ_ERR_IO;
+        if (!w->failed)
+            w->failed = dfq_error_from_errno(errno);
+        return w->failed;
     }
     return 0;
 }
@@ -177,9 +227,9 @@ int dfq_obslog_writer_close(dfq_obslog_writer *w)
 {
     if (!w)
         return 0;
-    int rc = w->failed ? DFQ_ERR_IO : 0;
-    if (fflush(w->log->f) != 0 || ferror(w->log->f))
-        rc = DFQ_ERR_IO;
+    int rc = w->failed;
+    if ((fflush(w->log->f) != 0 || ferror(w->log->f)) && !rc)
+        rc = dfq_error_from_errno(errno);
     lcm_eventlog_destroy(w->log);
     free(w);
     return rc;

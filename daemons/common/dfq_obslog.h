@@ -16,12 +16,18 @@ typedef struct dfq_obslog {
     double *states;     /* count * 2: true (x, y), evaluation only; NaN where not known */
     size_t malformed;   /* events on the channel that were skipped: undecodable, an
                            inconsistent size, or another image size than the first */
+    size_t damaged_bytes;  /* bytes of the file in no whole event: garbage the reader skipped
+                              and a truncated or corrupt last event */
+    int64_t damage_offset; /* where the first of them starts (when damaged_bytes > 0) */
 } dfq_obslog;
 
 /* Reads every observation on `channel` (NULL: DFQ_CHANNEL_OBSERVATION) of the LCM log at
- * path; events on other channels are ignored. Returns 0, DFQ_ERR_IO if the file cannot be
- * opened, DFQ_ERR_EMPTY if it holds no valid observation, or DFQ_ERR_NOMEM. *out is
- * always initialised, also on failure, so dfq_obslog_free(out) is always safe. */
+ * path; events on other channels are ignored; the bytes in no whole event are counted in
+ * damaged_bytes (the caller decides whether a damaged log is usable). Returns 0, the
+ * operating system's reason if the file cannot be opened (dfq_error_from_errno;
+ * DFQ_ERR_IS_DIRECTORY for a folder), DFQ_ERR_EMPTY if it holds no valid observation, or
+ * DFQ_ERR_NOMEM. *out is always initialised, also on failure (malformed and the damage still
+ * counted), so dfq_obslog_free(out) is always safe. */
 int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out);
 /* Frees the arrays of a log filled by dfq_obslog_read and zeroes it; NULL is allowed. */
 void dfq_obslog_free(dfq_obslog *log);
@@ -34,8 +40,8 @@ int dfq_obslog_decode(const void *data, size_t size, dfq_observation_t *msg);
 
 typedef struct dfq_obslog_writer dfq_obslog_writer;
 
-/* Creates (truncates) an LCM log at path for writing. Returns 0 and *out, DFQ_ERR_IO or
- * DFQ_ERR_NOMEM (then *out is NULL). */
+/* Creates (truncates) an LCM log at path for writing. Returns 0 and *out, the operating
+ * system's reason (dfq_error_from_errno) or DFQ_ERR_NOMEM (then *out is NULL). */
 int dfq_obslog_writer_open(const char *path, dfq_obslog_writer **out);
 /* Appends msg on channel (NULL: DFQ_CHANNEL_OBSERVATION), timestamped with msg->utime.
  * Returns 0, DFQ_ERR_MALFORMED if msg cannot be encoded, DFQ_ERR_NOMEM or DFQ_ERR_IO. */
@@ -45,7 +51,7 @@ int dfq_obslog_writer_write(dfq_obslog_writer *w, const char *channel,
 int dfq_obslog_writer_write_raw(dfq_obslog_writer *w, const char *channel, int64_t timestamp,
                                 const void *data, int32_t size);
 /* Flushes, closes and frees the writer; returns 0 or DFQ_ERR_IO if the data did not reach
- * the file. NULL is allowed (returns 0). */
+ * the file (the reason's code: DFQ_ERR_NO_SPACE ...). NULL is allowed (returns 0). */
 int dfq_obslog_writer_close(dfq_obslog_writer *w);
 
 #endif

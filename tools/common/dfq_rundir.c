@@ -1,0 +1,152 @@
+/* dfq_rundir.c: new run folders and output checks of the tools (dfq_rundir.h). */
+#include "dfq_rundir.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "dfq_error.h"
+#include "dfq_model.h"
+#include "dfq_alloc.h"
+
+/* The first entries of an existing folder, comma-separated, into buf; how many there are. */
+static int folder_entries(const char *dir, char *buf, size_t size)
+{
+    DIR *d = opendir(dir);
+    int n = 0;
+    buf[0] = '\0';
+    if (!d)
+        return 0;
+    for (struct dirent *e; (e = readdir(d)) != NULL;) {
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
+            continue;
+        size_t used = strlen(buf);
+        if (n < 3)
+            snprintf(buf + used, size - used, "%s%s", n ? ", " : "", e->d_name);
+        else if (n == 3)
+            snprintf(buf + used, size - used, ", ...");
+        n++;
+    }
+    closedir(d);
+    return n;
+}
+
+int dfq_rundir_check_writable(const char *program, const char *path)
+{
+    struct stat st;
+    if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "%s: cannot write %s: %s\n", program, path, strerror(EISDIR));
+        return 1;
+    }
+    char probe[4096];
+    if (snprintf(probe, sizeof probe, "%s.tmp", path) >= (int)sizeof probe) {
+        fprintf(stderr, "%s: cannot write %s: %s\n", program, path, strerror(ENAMETOOLONG));
+        return 1;
+    }
+    int existed = access(probe, F_OK) == 0;
+    int fd = open(probe, O_WRONLY | O_CREAT, 0644);
+    if (fd < 0) {
+        fprintf(stderr, "%s: cannot write %s: %s\n", program, path, strerror(errno));
+        return 1;
+    }
+    close(fd);
+    if (!existed)
+        unlink(probe);
+    return 0;
+}
+
+int dfq_rundir_create(const char *program, const char *dir, const char *hint)
+{
+    if (mkdir(dir, 0755) != 0) {
+        int err = errno;
+        struct stat st;
+        if (err != EEXIST || stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+            fprintf(stderr, "%s: cannot create %s: %s\n", program, dir,
+                    strerror(err));
+            return 1;
+        }
+        char entries[512];
+        if (folder_entries(dir, entries, sizeof entries) > 0) {
+            fprintf(stderr, "%s: %s already holds a run (%s): choose another folder or remove it%s\n",
+                    program, dir, entries, hint ? hint : "");
+            return 1;
+        }
+    }
+    char probe[4096];
+    if (snprintf(probe, sizeof probe, "%s/.write-check", dir) >= (int)sizeof probe)
+        return dfq_rundir_fail(program, "cannot create", dir, DFQ_ERR_INVALID);
+    int fd = open(probe, O_WRONLY | O_CREAT | O_EXCL, 0644);
+    if (fd < 0) {
+        fprintf(stderr, "%s: cannot write in %s: %s\n", program, dir, strerror(errno));
+        return 1;
+    }
+    close(fd);
+    unlink(probe);
+    return 0;
+}
+
+int dfq_rundir_fail(const char *program, const char *what, const char *path, int rc)
+{
+    fprintf(stderr, "%s: %s %s: %s\n", program, what, path, dfq_strerror(rc));
+    return 1;
+}
+
+void dfq_rundir_print_scores(FILE *f, const double *x, const double *y, size_t n, double threshold)
+{
+    if (!n) {
+        fprintf(f, "episodes 0: no evaluation");
+        return;
+    }
+    size_t best = 0, reached = n;
+    for (size_t k = 0; k < n; k++) {
+        if (y[k] > y[best])
+            best = k;
+        if (reached == n && y[k] >= threshold)
+            reached = k;
+    }
+    fprintf(f, "episodes %zu, final evaluation %.2f, best %.2f (first at episode %.0f), first >= %g ",
+            n, y[n - 1], y[best], x[best], threshold);
+    if (reached < n)
+        fprintf(f, "at episode %.0f", x[reached]);
+    else
+        fprintf(f, "never reached");
+}
+
+void dfq_rundir_print_status(FILE *f, dfq_run_end end, size_t done, long wanted, const char *hint)
+{
+    static const char *const what[] = {"complete", "stopped at --stop-at", "INTERRUPTED",
+                                       "FAILED", "INCOMPLETE (running, or killed)"};
+    fprintf(f, "status: %s after episode %zu of %ld", what[end], done, wanted);
+    if (end >= DFQ_RUN_INTERRUPTED)
+        fprintf(f, ": the run is incomplete%s", hint ? hint : "");
+    fprintf(f, "\n");
+}
+
+void dfq_rundir_curve_row(char *buf, size_t size, long episode, const dfq_eval_result *ev,
+                          const dfq_loop_report *rep)
+{
+    snprintf(buf, size, "%ld,%.4f,%d,%d,%d,%zu,%zu,%zu", episode, ev->mean_reward, ev->successes,
+             ev->optimal, rep->generation, rep->observations, rep->transitions, rep->fqi.iterations);
+}
+
+int dfq_rundir_save_generation(const char *program, const char *dir, const dfq_loop *loop,
+                               int generation)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/models/autoencoder-gen%d.dfq", dir, generation);
+    int rc = dfq_model_save_net(dfq_loop_autoencoder(loop), path);
+    if (rc)
+        return dfq_rundir_fail(program, "cannot write", path, rc);
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    snprintf(path, sizeof path, "%s/models/policy-gen%d.dfq", dir, generation);
+    rc = dfq_loop_model(loop, &buf, &len);
+    if (!rc)
+        rc = dfq_model_write_file(path, buf, len);
+    dfq_free(buf);
+    return rc ? dfq_rundir_fail(program, "cannot write", path, rc) : 0;
+}

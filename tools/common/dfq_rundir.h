@@ -1,0 +1,62 @@
+/* dfq_rundir.h: the run folders and output files of the tools. A new run gets a folder of its
+ * own: one that already holds anything is refused before any long work starts, so two runs are
+ * never mixed; files the tool writes at the end are checked writable at the start. Every
+ * message names the path and the operating system's reason; each failure returns 1, the exit
+ * status of a failure (usage errors are 2). */
+#ifndef DFQ_RUNDIR_H
+#define DFQ_RUNDIR_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "dfq_eval.h"
+#include "dfq_loop.h"
+
+/* Creates the folder dir for a new run (an existing empty folder is used) and checks that a
+ * file can be created in it. On failure prints one line on stderr and returns 1: "PROGRAM: DIR
+ * already holds a run (ENTRY, ...): choose another folder or remove it" (then `hint`, if not
+ * NULL, e.g. "; --resume DIR continues it"), or "PROGRAM: cannot create DIR: REASON". */
+int dfq_rundir_create(const char *program, const char *dir, const char *hint);
+
+/* Checks before long work that the file path can be written at the end (by an atomic write
+ * through "path.tmp"): not a folder, its folder exists and takes a new file. 0, or prints
+ * "PROGRAM: cannot write PATH: REASON" and returns 1. Leaves nothing behind. */
+int dfq_rundir_check_writable(const char *program, const char *path);
+
+/* Prints "PROGRAM: WHAT PATH: MESSAGE" for a failed lib/ call rc (dfq_strerror) and returns 1. */
+int dfq_rundir_fail(const char *program, const char *what, const char *path, int rc);
+
+/* The scores line of a run's summary.txt, without the newline: "episodes N, final evaluation
+ * F, best B (first at episode E), first >= T at episode E2" ("first >= T never reached"), or
+ * "episodes 0: no evaluation"; x holds the episodes of the n evaluation rewards y. */
+void dfq_rundir_print_scores(FILE *f, const double *x, const double *y, size_t n, double threshold);
+
+/* How a run ended, for the status line of its summary.txt. */
+typedef enum dfq_run_end {
+    DFQ_RUN_COMPLETE,    /* every episode asked for */
+    DFQ_RUN_STOPPED,     /* --stop-at reached */
+    DFQ_RUN_INTERRUPTED, /* Ctrl-C or SIGTERM */
+    DFQ_RUN_FAILED,      /* an error ended it */
+    DFQ_RUN_RUNNING      /* written at the start: a run killed before its end keeps this one */
+} dfq_run_end;
+
+/* "status: complete (N of N episodes)", "status: INTERRUPTED after episode N of M: the run is
+ * incomplete" ... with `hint` (e.g. "; dfq-experiment --resume DIR continues it") after an
+ * incomplete one, and a newline. */
+void dfq_rundir_print_status(FILE *f, dfq_run_end end, size_t done, long wanted, const char *hint);
+
+/* A row of curve.csv without the seconds column: "episode,eval_reward,successes,optimal,
+ * generation,observations,transitions,fqi_iterations" (the header is DFQ_RUNDIR_CURVE_HEADER). */
+void dfq_rundir_curve_row(char *buf, size_t size, long episode, const dfq_eval_result *ev,
+                          const dfq_loop_report *rep);
+#define DFQ_RUNDIR_CURVE_HEADER                                                                 \
+    "episode,eval_reward,successes,optimal,generation,observations,transitions,fqi_iterations," \
+    "seconds\n"
+
+/* Writes DIR/models/autoencoder-genG.dfq and DIR/models/policy-genG.dfq (the loop's encoder and
+ * Q-function) for the loop's new generation G. 0, or prints "PROGRAM: cannot write PATH:
+ * REASON" and returns 1. */
+int dfq_rundir_save_generation(const char *program, const char *dir, const dfq_loop *loop,
+                               int generation);
+
+#endif
