@@ -96,7 +96,7 @@ static void usage(FILE *out)
             "  --shared DIR     where bench/pytorch_ae.py and bench/peak.py are\n"
             "                   (default $DFQ_SHARED, else " DFQ_SOURCE_DIR "/../shared)\n"
             "  --seed S         random seed (default 1)\n"
-            "  --help           this text\n");
+            "  -h, --help       this text\n");
 }
 
 static int parse_long(const char *s, long lo, long hi, long *out)
@@ -124,7 +124,7 @@ static int parse_args(int argc, char **argv, options *o)
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         long x;
-        if (!strcmp(a, "--help")) {
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             exit(0);
         } else if (!strcmp(a, "--no-torch"))

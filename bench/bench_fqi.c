@@ -53,7 +53,7 @@ static void usage(FILE *out)
             "  --noise S         feature noise standard deviation (default 0.01)\n"
             "  --repeat R        timed runs, the best is reported (default 5)\n"
             "  --seed S          random seed (default 1)\n"
-            "  --help            this text\n");
+            "  -h, --help        this text\n");
 }
 
 static int parse_long(const char *s, long lo, long hi, long *out)
@@ -234,7 +234,7 @@ int main(int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         const char *opt = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         int bad = 0;
-        if (!strcmp(opt, "--help")) {
+        if (!strcmp(opt, "--help") || !strcmp(opt, "-h")) {
             usage(stdout);
             return 0;
         } else if (!val) {

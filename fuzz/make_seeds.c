@@ -409,9 +409,10 @@ static void proto_seeds(void)
 
 int main(int argc, char **argv)
 {
+    int help = argc == 2 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"));
     if (argc != 2 || argv[1][0] == '-') {
-        fprintf(stderr, "usage: dfq-fuzz-seeds DIR\n");
-        return argc == 2 && !strcmp(argv[1], "--help") ? 0 : 2;
+        fprintf(help ? stdout : stderr, "usage: dfq-fuzz-seeds DIR\n");
+        return help ? 0 : 2;
     }
     root = argv[1];
     model_seeds();

@@ -11,6 +11,7 @@ MODE=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 OUT=${3:-$tmp/report}
+rm -rf "$OUT" # dfq-evaluate refuses a folder that holds an earlier report
 failures=0
 fail() {
     echo "FAIL: $*"

@@ -26,6 +26,7 @@
 #include "dfq_model.h"
 #include "dfq_plot.h"
 #include "dfq_report.h"
+#include "dfq_rundir.h"
 #include "dfq_world.h"
 
 #define PROGRAM "dfq-camera-experiment"
@@ -75,9 +76,10 @@ static void usage(FILE *f)
             "  --seed S               everything random in the run (default 1)\n"
             "  --stop-at R            stop once the evaluation reaches R (e.g. -5.1)\n"
             "  --print-topology       print the default topology and exit\n"
-            "  --help                 this text\n"
+            "  -h, --help             this text\n"
             "Default topology: " DFQ_CAMSIM_TOPOLOGY "\n"
-            "Ctrl-C ends the run after the current episode; the run folder is still written.\n");
+            "--out DIR is refused if DIR holds anything. Ctrl-C ends the run after the current\n"
+            "episode; the run folder is still written and its summary.txt says it is incomplete.\n");
 }
 
 typedef struct options {
@@ -114,7 +116,7 @@ static int parse(int argc, char **argv, options *o)
                    .transfer = 1, .approximator = DFQ_APPROX_IRREGULAR, .topology = DFQ_CAMSIM_TOPOLOGY};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help")) {
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             exit(0);
         } else if (!strcmp(a, "--print-topology")) {
@@ -311,13 +313,12 @@ int main(int argc, char **argv)
     int rc = parse(argc, argv, &o);
     if (rc)
         return rc;
-    if (mkdir(o.out, 0755) != 0 && errno != EEXIST) {
-        fprintf(stderr, PROGRAM ": cannot create %s: %s\n", o.out, strerror(errno));
+    if (dfq_rundir_create(PROGRAM, o.out, NULL))
         return 1;
-    }
     char path[4096];
     join(path, sizeof path, o.out, "models");
-    mkdir(path, 0755);
+    if (mkdir(path, 0755) != 0)
+        return dfq_rundir_fail(PROGRAM, "cannot create", path, dfq_error_from_errno(errno));
 
     dfq_screen_layout layout;
     dfq_optics_config optics;
@@ -399,12 +400,11 @@ int main(int argc, char **argv)
 
     FILE *curve = NULL;
     join(path, sizeof path, o.out, "curve.csv");
-    if (!(curve = fopen(path, "w"))) {
-        fprintf(stderr, PROGRAM ": cannot write %s\n", path);
+    if (!(curve = fopen(path, "w")))
+        return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
+    fputs(DFQ_RUNDIR_CURVE_HEADER, curve);
+    if (dfq_rundir_mark_running(PROGRAM, o.out, o.episodes))
         return 1;
-    }
-    fprintf(curve, "episode,eval_reward,successes,optimal,generation,observations,transitions,"
-                   "fqi_iterations,seconds\n");
     const size_t px = dfq_camsim_pixels(cam);
     double *ep_x = dfq_alloc((size_t)o.episodes * sizeof *ep_x);
     double *ep_y = dfq_alloc((size_t)o.episodes * sizeof *ep_y);
@@ -416,9 +416,9 @@ int main(int argc, char **argv)
     if ((rc = write_examples(&o, cam)))
         fprintf(stderr, PROGRAM ": observations.png: %s\n", dfq_strerror(rc));
     rc = 0;
-    double t_start = dfq_train_clock(), t_train = 0, t_fqi = 0, t_eval = 0, t_act = 0, t_policy = 0,
-           best = -1e9;
-    long first_at_613 = -1, first_at_best = -1, acted = 0;
+    double t_start = dfq_train_clock(), t_train = 0, t_fqi = 0, t_eval = 0, t_act = 0, t_policy = 0;
+    long acted = 0;
+    int stopped = 0, failed = 0;
     size_t n_eval = 0;
     printf("%s: %ld episodes, %ldx%ld images of a %dx%d screen (%d px/m); barrel %.2f, %d sample%s/px, "
            "vignetting %.2f, gradient %.2f at %.0f deg, noise %.3f; %s approximator, seed %ld -> %s\n",
@@ -441,6 +441,8 @@ int main(int argc, char **argv)
                    dfq_loop_generation(loop) + 1, dfq_loop_observations(loop));
         if (!rc)
             rc = dfq_loop_update(loop, &rep);
+        if (!rc && interrupted)
+            break; /* the training it cut short makes this episode another one's: not recorded */
         double t2 = dfq_train_clock();
         if (!rc) {
             dfq_policy *next = NULL;
@@ -454,20 +456,10 @@ int main(int argc, char **argv)
         if (!rc && rep.kept_previous)
             printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n", rep.generation,
                    rep.autoencoder.final_error, rep.previous_error);
-        if (!rc && rep.trained && !rep.kept_previous) {
-            uint8_t *buf = NULL;
-            size_t len = 0;
-            char name[64];
-            snprintf(name, sizeof name, "models/autoencoder-gen%d.dfq", rep.generation);
-            join(path, sizeof path, o.out, name);
-            rc = dfq_model_save_net(dfq_loop_autoencoder(loop), path);
-            if (!rc)
-                rc = dfq_loop_model(loop, &buf, &len);
-            snprintf(name, sizeof name, "models/policy-gen%d.dfq", rep.generation);
-            join(path, sizeof path, o.out, name);
-            if (!rc)
-                rc = dfq_model_write_file(path, buf, len);
-            dfq_free(buf);
+        if (!rc && rep.trained && !rep.kept_previous &&
+            dfq_rundir_save_generation(PROGRAM, o.out, loop, rep.generation)) {
+            failed = 1;
+            break;
         }
         dfq_eval_result ev;
         if (!rc)
@@ -481,15 +473,9 @@ int main(int argc, char **argv)
         t_eval += t3 - t2;
         ep_x[n_eval] = (double)episode;
         ep_y[n_eval++] = ev.mean_reward;
-        if (ev.mean_reward > best) {
-            best = ev.mean_reward;
-            first_at_best = episode;
-        }
-        if (first_at_613 < 0 && ev.mean_reward >= -6.13)
-            first_at_613 = episode;
-        fprintf(curve, "%ld,%.4f,%d,%d,%d,%zu,%zu,%zu,%.3f\n", episode, ev.mean_reward, ev.successes,
-                ev.optimal, rep.generation, rep.observations, rep.transitions, rep.fqi.iterations,
-                t3 - t_start);
+        char row[256];
+        dfq_rundir_curve_row(row, sizeof row, episode, &ev, &rep);
+        fprintf(curve, "%s,%.3f\n", row, t3 - t_start);
         fflush(curve);
         double elapsed = t3 - t_start;
         printf("episode %4ld: %2d steps | eval %6.2f (%2d/30 reach, %2d optimal) | gen %d, %zu obs, "
@@ -498,7 +484,7 @@ int main(int argc, char **argv)
                rep.fqi.iterations, rep.transferred ? " (transferred)" : "", elapsed,
                elapsed / (double)episode * (double)(o.episodes - episode));
         fflush(stdout);
-        if (!isnan(o.stop_at) && ev.mean_reward >= o.stop_at)
+        if ((stopped = !isnan(o.stop_at) && ev.mean_reward >= o.stop_at))
             break;
     }
     fclose(curve);
@@ -506,20 +492,25 @@ int main(int argc, char **argv)
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
     int prc = write_pictures(&o, loop, policy, cam, ep_x, ep_y, n_eval);
     if (prc)
-        fprintf(stderr, PROGRAM ": pictures: %s\n", dfq_strerror(prc));
+        fprintf(stderr, PROGRAM ": pictures in %s: %s\n", o.out, dfq_strerror(prc));
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
     double total = dfq_train_clock() - t_start;
+    dfq_run_end end = rc || failed ? DFQ_RUN_FAILED
+                      : stopped ? DFQ_RUN_STOPPED
+                      : (long)n_eval == o.episodes ? DFQ_RUN_COMPLETE
+                                                   : DFQ_RUN_INTERRUPTED;
     join(path, sizeof path, o.out, "summary.txt");
     FILE *s = fopen(path, "w");
+    if (!s)
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
     for (FILE *f = stdout; f; f = (f == stdout ? s : NULL)) {
         double tail = 0;
         size_t nt = n_eval < 50 ? n_eval : 50;
         for (size_t k = n_eval - nt; k < n_eval; k++)
             tail += ep_y[k] / (double)nt;
-        fprintf(f, "episodes %zu, final evaluation %.2f, best %.2f (first at episode %ld), "
-                   "first >= -6.13 at episode %ld, mean of the last %zu evaluations %.2f\n",
-                n_eval, n_eval ? ep_y[n_eval - 1] : NAN, best, first_at_best, first_at_613, nt, nt ? tail : NAN);
+        dfq_rundir_print_scores(f, ep_x, ep_y, n_eval, -6.13);
+        fprintf(f, ", mean of the last %zu evaluations %.2f\n", nt, nt ? tail : NAN);
         fprintf(f, "generations %d, observations %zu, transitions %zu\n", dfq_loop_generation(loop),
                 dfq_loop_observations(loop), dfq_loop_transitions(loop));
         fprintf(f, "time %.1f s: autoencoders %.1f s, FQI %.1f s, evaluation %.1f s, acting %.1f s; "
@@ -527,6 +518,7 @@ int main(int argc, char **argv)
                 total, t_train, t_fqi, t_eval, t_act, (double)ru.ru_maxrss / 1024.0);
         fprintf(f, "acting: %ld images through the encoder and Q-function one at a time, %.0f images/s\n", acted,
                 t_policy > 0 ? (double)acted / t_policy : 0.0);
+        dfq_rundir_print_status(f, end, n_eval, o.episodes, NULL);
         if (f == stdout)
             printf("run folder: %s\n", o.out);
     }
@@ -539,5 +531,5 @@ int main(int argc, char **argv)
     dfq_policy_destroy(policy);
     dfq_loop_destroy(loop);
     dfq_camsim_destroy(cam);
-    return rc ? 1 : 0;
+    return rc || failed ? 1 : 0;
 }

@@ -21,6 +21,7 @@
 #include "dfq_plot.h"
 #include "dfq_policy.h"
 #include "dfq_report.h"
+#include "dfq_rundir.h"
 #include "dfq_world.h"
 #include "lcmtypes/dfq_transition_t.h"
 
@@ -36,7 +37,7 @@ static void usage(FILE *f)
             "  --log FILE             the trainer's transition log (default DIR/transitions.lcmlog)\n"
             "  --curve FILE           the agent's learning curve (default DIR/curve.csv)\n"
             "  --max-images N         stored images encoded for the feature space (default 3000)\n"
-            "  --help                 this text\n");
+            "  -h, --help             this text\n");
 }
 
 typedef struct images {
@@ -149,7 +150,7 @@ int main(int argc, char **argv)
     long max_images = 3000;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help")) {
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             return 0;
         }
@@ -190,17 +191,6 @@ int main(int argc, char **argv)
     /* the learning curve */
     double *ex = NULL, *ey = NULL;
     size_t ne = read_curve(curvep, &ex, &ey);
-    double best = -1e9, final = NAN;
-    long best_at = -1, first_613 = -1;
-    for (size_t k = 0; k < ne; k++) {
-        if (ey[k] > best) {
-            best = ey[k];
-            best_at = (long)ex[k];
-        }
-        if (first_613 < 0 && ey[k] >= -6.13)
-            first_613 = (long)ex[k];
-        final = ey[k];
-    }
     if (ne) {
         dfq_plot_run r = {ex, ey, ne};
         dfq_plot_opts o = {.title = "DFQ on 80x60 camera images of the screen", .xlabel = "episode",
@@ -289,9 +279,8 @@ int main(int argc, char **argv)
             size_t nt = ne < 50 ? ne : 50;
             for (size_t k = ne - nt; k < ne; k++)
                 tail += ey[k] / (double)nt;
-            fprintf(f, "evaluations %zu, final evaluation %.2f, best %.2f (first at episode %ld), first >= -6.13 at "
-                       "episode %ld, mean of the last %zu evaluations %.2f\n",
-                    ne, final, ne ? best : NAN, best_at, first_613, nt, nt ? tail : NAN);
+            dfq_rundir_print_scores(f, ex, ey, ne, -6.13);
+            fprintf(f, ", mean of the last %zu evaluations %.2f\n", nt, nt ? tail : NAN);
             fprintf(f, "final model: generation %d; %zu transitions, %zu images stored\n", gen, transitions, im.n);
             char stats[4096], text[8192];
             if (!join(stats, sizeof stats, run, "camera-stats.txt")) {

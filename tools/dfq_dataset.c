@@ -167,7 +167,7 @@ int main(int argc, char **argv)
     dfq_obslog_writer *w = NULL;
     rc = dfq_obslog_writer_open(out, &w);
     if (rc) {
-        fprintf(stderr, "dfq-dataset: cannot write %s: %s\n", out, strerror(errno));
+        fprintf(stderr, "dfq-dataset: cannot write %s: %s\n", out, dfq_strerror(rc));
         dfq_gl_render_destroy(gl);
         free(pos);
         return 1;
@@ -237,14 +237,15 @@ int main(int argc, char **argv)
             snprintf(path, sizeof path, "%s/obs_%05ld_clean.png", png_dir, i);
             pe |= write_png(path, clean, (int)width, (int)height, (int)png_scale);
             if (pe) {
-                fprintf(stderr, "dfq-dataset: cannot write PNGs into %s\n", png_dir);
+                fprintf(stderr, "dfq-dataset: cannot write %s: %s\n", path, strerror(errno));
                 rc = 1;
             }
         }
     }
 done:
-    if (dfq_obslog_writer_close(w) != 0 && rc == 0) {
-        fprintf(stderr, "dfq-dataset: writing %s failed\n", out);
+    int wrc = dfq_obslog_writer_close(w);
+    if (wrc != 0 && rc == 0) {
+        fprintf(stderr, "dfq-dataset: cannot write %s: %s\n", out, dfq_strerror(wrc));
         rc = 1;
     }
     if (rc == 0)

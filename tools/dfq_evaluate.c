@@ -4,6 +4,7 @@
  * space as it unfolds during fine-tuning, task nets on fixed and adapted features, PCA, and
  * robustness and topology figures. Writes a report folder (summary.md beside the paper's
  * numbers, CSV data, PNG pictures) and prints where it is. See docs/evaluate.md. */
+#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -21,6 +22,7 @@
 #include "dfq_featspace.h"
 #include "dfq_model.h"
 #include "dfq_plot.h"
+#include "dfq_rundir.h"
 #include "dfq_tasknet.h"
 #include "dfq_world.h"
 
@@ -52,7 +54,8 @@ static void usage(FILE *f)
         "Reproduces the paper's section V and writes a report folder: summary.md (every number\n"
         "beside the paper's), CSV data and PNG pictures. Prints the report's path at the end.\n\n"
         "Data (perfect sampling, image i shows free agent position i mod 775):\n"
-        "  --out DIR              report folder (default evaluate-report)\n"
+        "  --out DIR              report folder (default evaluate-report; refused if it\n"
+        "                         holds anything)\n"
         "  --train N              training images (default 3100)\n"
         "  --test N               test images (default 3100)\n"
         "  --noise SIGMA          sensor noise (default 0.1)\n"
@@ -108,7 +111,7 @@ static void usage(FILE *f)
         "  --noise-free-epochs N  fine-tuning epochs of the encoder trained only on noise-free\n"
         "                         images (default: as main; 0 skips Fig. 6c's encoder)\n"
         "  --threads N            worker threads (default 0: one per processor)\n"
-        "  --help                 this text\n"
+        "  -h, --help             this text\n"
         "Ctrl-C stops the current training early; the report is still written.\n");
 }
 
@@ -175,7 +178,7 @@ static FILE *open_csv(const char *name, const char *header)
 {
     FILE *f = fopen(path_of(name), "w");
     if (!f) {
-        fprintf(stderr, PROGRAM ": cannot write %s\n", path_of(name));
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path_of(name), strerror(errno));
         exit(1);
     }
     fprintf(f, "%s\n", header);
@@ -1074,7 +1077,7 @@ int main(int argc, char **argv)
     int snapshots_given = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help")) {
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             return 0;
         }
@@ -1207,10 +1210,11 @@ int main(int argc, char **argv)
     double load0 = load_average();
     dfq_cli_catch_interrupts(&interrupted);
     snprintf(out_dir, sizeof out_dir, "%s", o.out);
-    mkdir(out_dir, 0755);
+    if (dfq_rundir_create(PROGRAM, out_dir, NULL))
+        return 1;
     md = fopen(path_of("summary.md.tmp"), "w");
     if (!md) {
-        fprintf(stderr, PROGRAM ": cannot write into %s\n", out_dir);
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path_of("summary.md.tmp"), strerror(errno));
         return 1;
     }
     positions_init();
@@ -1280,7 +1284,7 @@ int main(int argc, char **argv)
     } else {
         train_ae_best(&o, "autoencoder", &train, &test, o.finetune_epochs, o.candidates, &tr, &main_ae,
                       (uint64_t)o.seed);
-        check(dfq_model_save_net(main_ae.ae, path_of("autoencoder.dfq")), "model file");
+        check(dfq_model_save_net(main_ae.ae, path_of("autoencoder.dfq")), path_of("autoencoder.dfq"));
     }
     fclose(progress_csv);
     dfq_net *enc = main_ae.encoder;
@@ -1842,7 +1846,7 @@ int main(int argc, char **argv)
         interrupted ? "; interrupted with Ctrl-C" : "");
     fclose(md);
     if (rename(path_of("summary.md.tmp"), path_of("summary.md"))) {
-        fprintf(stderr, PROGRAM ": cannot write %s\n", path_of("summary.md"));
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path_of("summary.md"), strerror(errno));
         return 1;
     }
     printf("report written to %s (%.0f s)\n", path_of("summary.md"), elapsed);

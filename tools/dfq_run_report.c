@@ -5,6 +5,7 @@
  * space (Fig. 12) from models/latest.dfq, and summary.txt from curve.csv and updates.csv. The
  * value function spans the codes of every observation in the trainer's log, as dfq-experiment
  * spans the codes of its stored observations, so the two tools draw the same pictures. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,6 +19,7 @@
 #include "dfq_policy.h"
 #include "dfq_proto.h"
 #include "dfq_report.h"
+#include "dfq_rundir.h"
 #include "dfq_world.h"
 
 #define PROGRAM "dfq-run-report"
@@ -263,22 +265,20 @@ int main(int argc, char **argv)
     int urc = read_csv(path, &up);
     join(path, sizeof path, run, "summary.txt");
     FILE *s = fopen(path, "w");
+    if (!s) {
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
+        failed = 1;
+    }
+    double *ex = curve.rows ? malloc(curve.rows * sizeof *ex) : NULL;
+    double *ey = curve.rows ? malloc(curve.rows * sizeof *ey) : NULL;
+    for (size_t r = 0; ex && ey && r < curve.rows; r++) {
+        ex[r] = cell(&curve, r, 0);
+        ey[r] = cell(&curve, r, 1);
+    }
     for (FILE *f = stdout; f; f = f == stdout ? s : NULL) {
-        if (curve.rows) {
-            double best = -1e9, last = cell(&curve, curve.rows - 1, 1);
-            long best_at = -1, at_5_6 = -1;
-            for (size_t r = 0; r < curve.rows; r++) {
-                double y = cell(&curve, r, 1);
-                if (y > best) {
-                    best = y;
-                    best_at = (long)cell(&curve, r, 0);
-                }
-                if (at_5_6 < 0 && y >= -5.6)
-                    at_5_6 = (long)cell(&curve, r, 0);
-            }
-            fprintf(f, "episodes %zu, final evaluation %.2f, best %.2f (first at episode %ld), "
-                       "first >= -5.6 at episode %ld\n",
-                    curve.rows, last, best, best_at, at_5_6);
+        if (ex && ey) {
+            dfq_rundir_print_scores(f, ex, ey, curve.rows, -5.6);
+            fprintf(f, "\n");
         }
         if (!urc && up.rows && up.cols >= 17) {
             double train = 0, encode = 0, fqi = 0, total = 0;
@@ -297,6 +297,8 @@ int main(int argc, char **argv)
     }
     if (s)
         fclose(s);
+    free(ex);
+    free(ey);
     free(curve.v);
     free(up.v);
     return failed;

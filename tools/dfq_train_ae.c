@@ -2,10 +2,10 @@
  * observations of an LCM log: layer-wise pre-training then fine-tuning with RProp, progress
  * on stdout, the model file written atomically, and optionally a report folder with the
  * per-epoch errors (CSV) and test images beside their reconstructions (PNG). */
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "dfq_alloc.h"
 #include "dfq_autoencoder.h"
@@ -15,6 +15,7 @@
 #include "dfq_model.h"
 #include "dfq_obslog.h"
 #include "dfq_png.h"
+#include "dfq_rundir.h"
 
 #define PROGRAM "dfq-train-ae"
 
@@ -28,7 +29,7 @@ static void usage(FILE *f)
             "such logs): layer-wise pre-training, then fine-tuning, RProp throughout.\n\n"
             "  --data LOG            observations to train on (required)\n"
             "  --train-count N       train on the first N images of LOG (default: all); the rest\n"
-            "                        are the test set unless --test is given\n"
+            "                        are the test set unless --test is given (N must leave one)\n"
             "  --test LOG            test observations (default: the rest of --data)\n"
             "  --topology T          'lange2010' (default) or e.g. '30x30,r9:22x22,50,2'\n"
             "  --pretrain-epochs N   epochs per shallow autoencoder (default 100; 0: none)\n"
@@ -41,9 +42,12 @@ static void usage(FILE *f)
             "  --finetune-delta-max D  largest RProp step in fine-tuning (default 0.001)\n"
             "  --threads N           worker threads (default 0: one per processor)\n"
             "  --seed S              initial weights (default 1)\n"
-            "  --out FILE            model file to write (default autoencoder.dfq)\n"
+            "  --out FILE            model file to write (default autoencoder.dfq; checked\n"
+            "                        writable before training)\n"
             "  --report-dir DIR      also write DIR/progress.csv and DIR/reconstructions.png\n"
-            "  --help                this text\n"
+            "                        (refused if DIR holds them from an earlier run)\n"
+            "  -h, --help            this text\n"
+            "A log with a truncated or corrupt part is refused (the damaged bytes are named).\n"
             "Ctrl-C stops the training early; the model trained so far is still written.\n");
 }
 
@@ -75,6 +79,25 @@ static int on_progress(void *user, const dfq_train_progress *p)
         s->last_stage = p->stage;
     }
     return interrupted;
+}
+
+/* Reads the observations of an LCM log for training or testing; a file that cannot be read or
+ * holds bytes in no whole event (truncated, corrupt) is refused with its reason. 0 or 1. */
+static int read_log(const char *path, dfq_obslog *log)
+{
+    int rc = dfq_obslog_read(path, NULL, log);
+    if (rc) {
+        fprintf(stderr, PROGRAM ": cannot read observations from %s: %s\n", path, dfq_strerror(rc));
+        return 1;
+    }
+    if (log->damaged_bytes) {
+        fprintf(stderr, PROGRAM ": %s is damaged: %zu bytes from byte %lld on are no whole LCM event "
+                        "(a truncated or corrupt log); %zu whole observations come before them\n",
+                path, log->damaged_bytes, (long long)log->damage_offset, log->count);
+        dfq_obslog_free(log);
+        return 1;
+    }
+    return 0;
 }
 
 static float *to_floats(const uint8_t *pixels, size_t n)
@@ -112,7 +135,7 @@ static int write_reconstructions(const char *path, dfq_net *ae, const float *x, 
                             (size_t)(c * (w * scale + gap) + px)] = (uint8_t)(255.0f * v + 0.5f);
                     }
             }
-        rc = dfq_png_write(path, img, W, H, 1) ? DFQ_ERR_IO : DFQ_OK;
+        rc = dfq_png_write(path, img, W, H, 1) ? dfq_error_from_errno(errno) : DFQ_OK;
     }
     dfq_engine_destroy(engine);
     dfq_free(y);
@@ -129,7 +152,7 @@ int main(int argc, char **argv)
     dfq_autoencoder_config_default(&cfg);
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help")) {
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             return 0;
         }
@@ -201,6 +224,10 @@ int main(int argc, char **argv)
         fprintf(stderr, PROGRAM ": --data LOG is required (try --help)\n");
         return 2;
     }
+    static const char *const report_files[] = {"progress.csv", "reconstructions.png", NULL};
+    if (dfq_rundir_check_writable(PROGRAM, out) ||
+        (report && dfq_rundir_create(PROGRAM, report, report_files)))
+        return 1;
     cfg.threads = (int)threads;
 
     dfq_net *ae = NULL, *encoder = NULL;
@@ -222,8 +249,7 @@ int main(int argc, char **argv)
 
     dfq_obslog train_log, test_log;
     memset(&test_log, 0, sizeof test_log);
-    if ((rc = dfq_obslog_read(data, NULL, &train_log))) {
-        fprintf(stderr, PROGRAM ": cannot read observations from %s: %s\n", data, dfq_strerror(rc));
+    if (read_log(data, &train_log)) {
         dfq_net_destroy(ae);
         return 1;
     }
@@ -235,15 +261,25 @@ int main(int argc, char **argv)
         dfq_net_destroy(ae);
         return 1;
     }
-    size_t n_train = train_count > 0 && (size_t)train_count < train_log.count ? (size_t)train_count
-                                                                             : train_log.count;
+    if (train_count > 0 && ((size_t)train_count > train_log.count ||
+                            ((size_t)train_count == train_log.count && !test))) {
+        fprintf(stderr, PROGRAM ": --train-count %ld but %s holds %zu observations: %s\n", train_count,
+                data, train_log.count,
+                (size_t)train_count > train_log.count ? "not that many to train on"
+                                                      : "none is left to test on (give --test LOG)");
+        dfq_obslog_free(&train_log);
+        dfq_net_destroy(ae);
+        return 1;
+    }
+    size_t n_train = train_count > 0 ? (size_t)train_count : train_log.count;
     float *x_train = to_floats(train_log.pixels, n_train * n), *x_test = NULL;
     size_t n_test = 0;
     if (test) {
-        if ((rc = dfq_obslog_read(test, NULL, &test_log)) ||
-            (size_t)test_log.width * (size_t)test_log.height != n) {
-            fprintf(stderr, PROGRAM ": cannot use test observations from %s: %s\n", test,
-                    rc ? dfq_strerror(rc) : "another image size");
+        if (read_log(test, &test_log))
+            return 1;
+        if ((size_t)test_log.width * (size_t)test_log.height != n) {
+            fprintf(stderr, PROGRAM ": %s holds %dx%d images, %s %dx%d\n", test, test_log.width,
+                    test_log.height, data, train_log.width, train_log.height);
             return 1;
         }
         n_test = test_log.count;
@@ -261,12 +297,11 @@ int main(int argc, char **argv)
 
     progress_state ps = {.csv = NULL, .last_print = -1e9, .last_stage = -1};
     if (report) {
-        mkdir(report, 0755);
         char path[4096];
         snprintf(path, sizeof path, "%s/progress.csv", report);
         ps.csv = fopen(path, "w");
         if (!ps.csv) {
-            fprintf(stderr, PROGRAM ": cannot write %s\n", path);
+            fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
             return 1;
         }
         fprintf(ps.csv, "stage,stage_name,epoch,error_per_image,elapsed_s\n");
@@ -303,9 +338,10 @@ int main(int argc, char **argv)
         char path[4096];
         snprintf(path, sizeof path, "%s/reconstructions.png", report);
         const float *shown = x_test ? x_test : x_train;
-        if (!write_reconstructions(path, ae, shown, x_test ? n_test : n_train, train_log.width,
-                                   train_log.height))
-            printf("report written to %s (progress.csv, reconstructions.png)\n", report);
+        if ((rc = write_reconstructions(path, ae, shown, x_test ? n_test : n_train, train_log.width,
+                                        train_log.height)))
+            return dfq_rundir_fail(PROGRAM, "cannot write", path, rc);
+        printf("report written to %s (progress.csv, reconstructions.png)\n", report);
     }
     dfq_free(x_train);
     dfq_free(x_test);

@@ -25,7 +25,7 @@ static void usage(FILE *f)
             "  --fps F                frame rate (default 30)\n"
             "  --scale N              enlarge every pixel to N x N (default 1)\n"
             "  --fourcc CODE          codec (default FFV1, lossless; MJPG, XVID ... lossy)\n"
-            "  --help                 this text\n");
+            "  -h, --help             this text\n");
 }
 
 int main(int argc, char **argv)
@@ -35,7 +35,7 @@ int main(int argc, char **argv)
     long scale = 1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help")) {
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             return 0;
         }

@@ -197,7 +197,8 @@ static void usage(FILE *f)
             "  --noise SIGMA          image noise of --eval local (default 0.1)\n"
             "  --evaluate N           evaluation mode: no training, only N evaluations of the current\n"
             "                         model (--model or the trainer's), then exit\n"
-            "  --model FILE           start with this model file instead of the random policy\n"
+            "  --model FILE           start with this policy file (encoder and Q-function, e.g. a\n"
+            "                         run's models/policy-genG.dfq) instead of the random policy\n"
             "  --seed S               exploration and evaluation random numbers (default 1)\n"
             "  --topology T           the random encoder before the first model (default lange2010)\n"
             "  --threads N            encoder threads (default 1)\n"
@@ -1236,12 +1237,21 @@ int main(int argc, char **argv)
         uint8_t *buf = NULL;
         size_t len = 0;
         rc = dfq_model_read_file(a.o.model, &buf, &len);
-        if (rc || accept_model(&a, buf, len, (model_info){0, -1, -1, -1, 0})) {
-            fprintf(stderr, PROGRAM ": cannot use the model %s: %s\n", a.o.model, rc ? dfq_strerror(rc) : "rejected");
-            dfq_free(buf);
+        if (!rc)
+            rc = accept_model(&a, buf, len, (model_info){0, -1, -1, -1, 0});
+        dfq_free(buf);
+        if (rc) {
+            fprintf(stderr, PROGRAM ": cannot use the model %s: %s\n", a.o.model, dfq_strerror(rc));
             return 1;
         }
-        dfq_free(buf);
+        /* an encoder without a Q-function is generation 0's random policy (the trainer's
+         * latest.dfq before its first training); a whole autoencoder is the wrong file */
+        if (!dfq_policy_qfunction(a.pending) && dfq_policy_code_size(a.pending) == a.pixels) {
+            fprintf(stderr, PROGRAM ": cannot use the model %s: it is an autoencoder without a "
+                            "Q-function; --model needs a policy: encoder and Q-function, as "
+                            "models/policy-genG.dfq of a run\n", a.o.model);
+            return 1;
+        }
         install_pending(&a);
     }
     if (a.o.curve && a.o.resume) { /* go on after the last episode the curve holds */

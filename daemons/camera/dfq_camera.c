@@ -600,7 +600,7 @@ static int snapshot(camera *c)
     int rc = 0;
     snprintf(path, sizeof path, "%s-frame.png", c->o.snapshot);
     if (dfq_png_write(path, rgb, w, h, 3)) {
-        fprintf(stderr, PROGRAM ": cannot write %s\n", path);
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
         rc = 1;
     } else {
         printf("%s: the whole %dx%d frame, the crop %d,%d,%d,%d in red\n", path, w, h, cx, cy, cw, ch);
@@ -615,7 +615,7 @@ static int snapshot(camera *c)
             big[(size_t)r * (size_t)(4 * ow) + (size_t)q] = c->out[(size_t)(r / 4) * (size_t)ow + (size_t)(q / 4)];
     snprintf(path, sizeof path, "%s-observation.png", c->o.snapshot);
     if (!rc && dfq_png_write(path, big, 4 * ow, 4 * oh, 1)) {
-        fprintf(stderr, PROGRAM ": cannot write %s\n", path);
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
         rc = 1;
     } else if (!rc) {
         printf("%s: the %dx%d observation, enlarged 4 times\n", path, ow, oh);
@@ -1049,11 +1049,11 @@ int main(int argc, char **argv)
             write_stats(&c, f);
             fclose(f);
         } else {
-            fprintf(stderr, PROGRAM ": cannot write %s\n", c.o.stats);
+            fprintf(stderr, PROGRAM ": cannot write %s: %s\n", c.o.stats, strerror(errno));
         }
     }
     if (c.o.timing && write_timing(&c, c.o.timing) != 0)
-        fprintf(stderr, PROGRAM ": cannot write %s\n", c.o.timing);
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", c.o.timing, strerror(errno));
     lcm_destroy(c.lcm);
     if (joined || !c.thread_started) {
         dfq_capture_close(c.cap);

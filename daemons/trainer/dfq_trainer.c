@@ -64,6 +64,7 @@ typedef struct options {
     long pretrain_epochs, pretrain_local, finetune_epochs, candidates;
     double gamma, status_interval, state_interval, finetune_delta_max;
     int transfer, warm_start, always_replace, approximator, unhit, whole_models, quiet;
+    int force_options; /* resume a run folder although its trainer-config.txt differs */
 } options;
 
 /* A stored transition on its way into the loop: its encoded bytes (as logged). */
@@ -142,7 +143,8 @@ static void usage(FILE *f)
             " (acknowledgements),\n" DFQ_CHANNEL_MODEL_CHUNK ", " DFQ_CHANNEL_UPDATE " and " DFQ_CHANNEL_STATUS
             ". Stores every transition in DIR/transitions.lcmlog\n"
             "(flushed to disk before it is acknowledged), models in DIR/models/, updates in DIR/updates.csv.\n"
-            "Started again on the same DIR it resumes where it stopped.\n\n"
+            "Started again on the same DIR it resumes where it stopped, with the options of\n"
+            "DIR/trainer-config.txt: other options are refused (listed) unless --force-options.\n\n"
             "  --run DIR              run folder (created if needed)\n"
             "  --lcm-url URL          LCM provider (default: $LCM_DEFAULT_URL or LCM's default)\n"
             "  --updates MODE         episode: one update per completed episode, in order (default;\n"
@@ -185,7 +187,9 @@ static void usage(FILE *f)
             "  --status-interval S    seconds between status heartbeats (default 1)\n"
             "  --state-interval S     seconds between trainer_state heartbeats (default 0.25)\n"
             "  --quiet                no progress lines\n"
-            "  --help                 this text\n");
+            "  --force-options        resume DIR with options other than its trainer-config.txt\n"
+            "                         (the file is then rewritten with the new ones)\n"
+            "  -h, --help             this text\n");
 }
 
 static int parse(int argc, char **argv, options *o)
@@ -218,6 +222,9 @@ static int parse(int argc, char **argv, options *o)
             continue;
         } else if (!strcmp(a, "--quiet")) {
             o->quiet = 1;
+            continue;
+        } else if (!strcmp(a, "--force-options")) {
+            o->force_options = 1;
             continue;
         }
         if (strncmp(a, "--", 2) != 0) {
@@ -1308,29 +1315,85 @@ static int serve(trainer *t)
     return rc;
 }
 
-static void write_config(const trainer *t)
+/* The loop's configuration as trainer-config.txt holds it: key=value lines. */
+static void format_config(const trainer *t, char *buf, size_t size)
 {
-    char path[4096];
-    if (join(path, sizeof path, t->o.run, "trainer-config.txt"))
-        return;
-    FILE *f = fopen(path, "w");
-    if (!f)
-        return;
     const dfq_loop_config *c = &t->cfg;
-    fprintf(f,
-            "topology=%s\nfirst_training=%zu\ngrowth=%g\nwarm_start=%d\npretrain_epochs=%ld\n"
-            "pretrain_epochs_local=%ld\ncandidates=%zu\nfinetune_epochs=%ld\n"
-            "finetune_delta0=%g\nfinetune_delta_max=%g\nthreads=%d\napproximator=%d\nunhit=%d\n"
-            "grid_cells=%zu\nirregular_centres=%zu\ngamma=%g\ntransfer=%d\nkeep_better=%d\n"
-            "seed=%" PRIu64 "\nupdates=%s\n",
-            c->topology, c->first_training, c->growth, c->warm_start, c->autoencoder.pretrain_epochs,
-            c->autoencoder.pretrain_epochs_local, c->candidates, c->autoencoder.finetune_epochs,
-            (double)c->autoencoder.finetune_rprop.delta0,
-            (double)c->autoencoder.finetune_rprop.delta_max, c->autoencoder.threads, (int)c->approximator,
-            (int)c->unhit, c->grid_cells,
-            c->irregular_centres, c->fqi.gamma, c->transfer, c->keep_better, c->seed,
-            t->o.updates == UPDATES_LATEST ? "latest" : "episode");
+    snprintf(buf, size,
+             "topology=%s\nfirst_training=%zu\ngrowth=%g\nwarm_start=%d\npretrain_epochs=%ld\n"
+             "pretrain_epochs_local=%ld\ncandidates=%zu\nfinetune_epochs=%ld\n"
+             "finetune_delta0=%g\nfinetune_delta_max=%g\nthreads=%d\napproximator=%d\nunhit=%d\n"
+             "grid_cells=%zu\nirregular_centres=%zu\ngamma=%g\ntransfer=%d\nkeep_better=%d\n"
+             "seed=%" PRIu64 "\nupdates=%s\n",
+             c->topology, c->first_training, c->growth, c->warm_start, c->autoencoder.pretrain_epochs,
+             c->autoencoder.pretrain_epochs_local, c->candidates, c->autoencoder.finetune_epochs,
+             (double)c->autoencoder.finetune_rprop.delta0,
+             (double)c->autoencoder.finetune_rprop.delta_max, c->autoencoder.threads, (int)c->approximator,
+             (int)c->unhit, c->grid_cells,
+             c->irregular_centres, c->fqi.gamma, c->transfer, c->keep_better, c->seed,
+             t->o.updates == UPDATES_LATEST ? "latest" : "episode");
+}
+
+/* The value of the key (key_len characters) in the key=value lines of text, or NULL; *len gets
+ * its length. */
+static const char *config_value(const char *text, const char *key, size_t key_len, size_t *len)
+{
+    for (const char *q = text; *q;) {
+        size_t n = strcspn(q, "\n");
+        if (n > key_len && !strncmp(q, key, key_len) && q[key_len] == '=') {
+            *len = n - key_len - 1;
+            return q + key_len + 1;
+        }
+        q += n + (q[n] != 0);
+    }
+    return NULL;
+}
+
+/* Before a run folder is resumed: the options given must be those of its trainer-config.txt
+ * (none there yet: a new run). 0, or prints every option that differs and returns 1. */
+static int check_config(const trainer *t, const char *path, const char *now)
+{
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return 0;
+    char was[4096] = "", line[512];
+    size_t used = 0;
+    while (fgets(line, sizeof line, f) && used + strlen(line) < sizeof was)
+        used += (size_t)snprintf(was + used, sizeof was - used, "%s", line);
     fclose(f);
+    if (!strcmp(was, now) || t->o.force_options)
+        return 0;
+    fprintf(stderr, PROGRAM ": %s holds a run with other options (%s); they differ in:\n", t->o.run, path);
+    for (const char *p = now; *p;) {
+        size_t len = strcspn(p, "\n"), key = strcspn(p, "="), old_len = 0;
+        const char *old = config_value(was, p, key, &old_len), *value = p + key + 1;
+        size_t value_len = len - key - 1;
+        if (!old || old_len != value_len || strncmp(old, value, value_len))
+            fprintf(stderr, "  %.*s: the run's %.*s, now %.*s\n", (int)key, p, old ? (int)old_len : 6,
+                    old ? old : "(none)", (int)value_len, value);
+        p += len + (p[len] != 0);
+    }
+    fprintf(stderr, PROGRAM ": start it with the run's options, or add --force-options\n");
+    return 1;
+}
+
+/* trainer-config.txt of the run folder, checked against the options given when it exists. */
+static int write_config(const trainer *t)
+{
+    char path[4096], now[4096];
+    if (join(path, sizeof path, t->o.run, "trainer-config.txt")) {
+        fprintf(stderr, PROGRAM ": run folder path too long\n");
+        return 2;
+    }
+    format_config(t, now, sizeof now);
+    if (!t->o.replay && check_config(t, path, now))
+        return 1;
+    FILE *f = fopen(path, "w");
+    if (!f || fputs(now, f) < 0 || fclose(f) != 0) {
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
+        return 1;
+    }
+    return 0;
 }
 
 int main(int argc, char **argv)
@@ -1381,11 +1444,12 @@ int main(int argc, char **argv)
         fprintf(stderr, PROGRAM ": cannot install signal handlers\n");
         return 1;
     }
-    write_config(&t);
+    if ((rc = write_config(&t)))
+        return rc;
     if (t.o.replay) {
         dfq_loop_destroy(t.loop);
         if (open_updates_csv(&t, 1)) {
-            fprintf(stderr, PROGRAM ": cannot write %s\n", t.path_updates);
+            fprintf(stderr, PROGRAM ": cannot write %s: %s\n", t.path_updates, strerror(errno));
             return 1;
         }
         rc = replay(&t);
@@ -1411,7 +1475,7 @@ int main(int argc, char **argv)
     if (torn)
         fprintf(stderr, PROGRAM ": cut %ld bytes of an incomplete last event off %s\n", torn, t.path_log);
     if (open_updates_csv(&t, 0)) {
-        fprintf(stderr, PROGRAM ": cannot write %s\n", t.path_updates);
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", t.path_updates, strerror(errno));
         return 1;
     }
     t.lcm = lcm_create(t.o.url);

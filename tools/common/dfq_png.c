@@ -1,6 +1,7 @@
 /* dfq_png.c: PNG writer over libpng with an atomic rename. */
 #include "dfq_png.h"
 
+#include <errno.h>
 #include <png.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -40,8 +41,11 @@ int dfq_png_write(const char *path, const uint8_t *pixels, int width, int height
         ok = 0;
     if (ok && rename(tmp, path) != 0)
         ok = 0;
-    if (!ok)
+    if (!ok) {
+        int reason = errno; /* the caller reports it */
         remove(tmp);
+        errno = reason;
+    }
     free(tmp);
     return ok ? 0 : -1;
 }

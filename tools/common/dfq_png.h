@@ -6,7 +6,7 @@
 
 /* Writes a width x height image, rows top to bottom, `channels` 1 (grey) or 3 (RGB)
  * interleaved bytes per pixel. The file is written to PATH.tmp and renamed into place.
- * Returns 0, or -1 with errno-style failure (nothing left at path on failure). */
+ * Returns 0, or -1 with errno the reason (nothing left at path on failure). */
 int dfq_png_write(const char *path, const uint8_t *pixels, int width, int height, int channels);
 
 #endif

@@ -13,8 +13,17 @@
 #include "dfq_model.h"
 #include "dfq_alloc.h"
 
-/* The first entries of an existing folder, comma-separated, into buf; how many there are. */
-static int folder_entries(const char *dir, char *buf, size_t size)
+static int is_listed(const char *name, const char *const *names)
+{
+    for (; *names; names++)
+        if (!strcmp(name, *names))
+            return 1;
+    return 0;
+}
+
+/* The first entries of an existing folder (only those named in own, when not NULL),
+ * comma-separated, into buf; how many there are. */
+static int folder_entries(const char *dir, const char *const *own, char *buf, size_t size)
 {
     DIR *d = opendir(dir);
     int n = 0;
@@ -22,7 +31,7 @@ static int folder_entries(const char *dir, char *buf, size_t size)
     if (!d)
         return 0;
     for (struct dirent *e; (e = readdir(d)) != NULL;) {
-        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..") || (own && !is_listed(e->d_name, own)))
             continue;
         size_t used = strlen(buf);
         if (n < 3)
@@ -59,7 +68,7 @@ int dfq_rundir_check_writable(const char *program, const char *path)
     return 0;
 }
 
-int dfq_rundir_create(const char *program, const char *dir, const char *hint)
+int dfq_rundir_create(const char *program, const char *dir, const char *const *own)
 {
     if (mkdir(dir, 0755) != 0) {
         int err = errno;
@@ -70,9 +79,9 @@ int dfq_rundir_create(const char *program, const char *dir, const char *hint)
             return 1;
         }
         char entries[512];
-        if (folder_entries(dir, entries, sizeof entries) > 0) {
-            fprintf(stderr, "%s: %s already holds a run (%s): choose another folder or remove it%s\n",
-                    program, dir, entries, hint ? hint : "");
+        if (folder_entries(dir, own, entries, sizeof entries) > 0) {
+            fprintf(stderr, "%s: %s already holds a run (%s): choose another folder or remove it\n",
+                    program, dir, entries);
             return 1;
         }
     }
@@ -124,6 +133,18 @@ void dfq_rundir_print_status(FILE *f, dfq_run_end end, size_t done, long wanted,
     if (end >= DFQ_RUN_INTERRUPTED)
         fprintf(f, ": the run is incomplete%s", hint ? hint : "");
     fprintf(f, "\n");
+}
+
+int dfq_rundir_mark_running(const char *program, const char *dir, long wanted)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/summary.txt", dir);
+    FILE *f = fopen(path, "w");
+    if (f)
+        dfq_rundir_print_status(f, DFQ_RUN_RUNNING, 0, wanted, NULL);
+    if (!f || fclose(f) != 0)
+        return dfq_rundir_fail(program, "cannot write", path, dfq_error_from_errno(errno));
+    return 0;
 }
 
 void dfq_rundir_curve_row(char *buf, size_t size, long episode, const dfq_eval_result *ev,

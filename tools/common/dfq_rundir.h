@@ -13,10 +13,12 @@
 #include "dfq_loop.h"
 
 /* Creates the folder dir for a new run (an existing empty folder is used) and checks that a
- * file can be created in it. On failure prints one line on stderr and returns 1: "PROGRAM: DIR
- * already holds a run (ENTRY, ...): choose another folder or remove it" (then `hint`, if not
- * NULL, e.g. "; --resume DIR continues it"), or "PROGRAM: cannot create DIR: REASON". */
-int dfq_rundir_create(const char *program, const char *dir, const char *hint);
+ * file can be created in it. A folder that holds a run is refused: one that holds anything, or
+ * when `own` (a NULL-terminated list of names) is given, one that holds any of those files
+ * (a tool that writes into a folder of a script's). On failure prints one line on stderr and
+ * returns 1: "PROGRAM: DIR already holds a run (ENTRY, ...): choose another folder or remove
+ * it", or "PROGRAM: cannot create DIR: REASON". */
+int dfq_rundir_create(const char *program, const char *dir, const char *const *own);
 
 /* Checks before long work that the file path can be written at the end (by an atomic write
  * through "path.tmp"): not a folder, its folder exists and takes a new file. 0, or prints
@@ -44,6 +46,10 @@ typedef enum dfq_run_end {
  * incomplete" ... with `hint` (e.g. "; dfq-experiment --resume DIR continues it") after an
  * incomplete one, and a newline. */
 void dfq_rundir_print_status(FILE *f, dfq_run_end end, size_t done, long wanted, const char *hint);
+
+/* DIR/summary.txt with only the status line "INCOMPLETE (running, or killed)": what a run
+ * killed before its end leaves. 0, or prints "PROGRAM: cannot write PATH: REASON" and 1. */
+int dfq_rundir_mark_running(const char *program, const char *dir, long wanted);
 
 /* A row of curve.csv without the seconds column: "episode,eval_reward,successes,optimal,
  * generation,observations,transitions,fqi_iterations" (the header is DFQ_RUNDIR_CURVE_HEADER). */
