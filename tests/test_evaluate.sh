@@ -8,15 +8,10 @@
 set -u
 EVAL=$1
 MODE=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+# shellcheck source=dfq_test_lib.sh
+. "$(dirname "$0")/dfq_test_lib.sh"
 OUT=${3:-$tmp/report}
 rm -rf "$OUT" # dfq-evaluate refuses a folder that holds an earlier report
-failures=0
-fail() {
-    echo "FAIL: $*"
-    failures=$((failures + 1))
-}
 
 # ---- usage ----
 "$EVAL" --help >"$tmp/help" 2>&1 || fail "--help exits non-zero"

@@ -389,9 +389,7 @@ static int open_curve(experiment *r)
             continue;
         }
         if (r->n_stored == (size_t)r->o.episodes) {
-            fprintf(stderr, PROGRAM ": %s already holds %ld episodes or more; give --episodes N "
-                                    "beyond them to continue it\n", r->o.out, r->o.episodes);
-            rc = 2;
+            r->n_stored++; /* one more than asked for: refused below */
             break;
         }
         *seconds = '\0';
@@ -403,6 +401,11 @@ static int open_curve(experiment *r)
             memcpy(r->stored[r->n_stored++], line, n);
     }
     fclose(f);
+    if (!rc && r->n_stored >= (size_t)r->o.episodes) {
+        fprintf(stderr, PROGRAM ": %s already holds %ld episodes or more; give --episodes N beyond "
+                                "them to continue it\n", r->o.out, r->o.episodes);
+        rc = 2;
+    }
     if (!rc && (header || truncate(path, whole) != 0 || !(r->curve = fopen(path, "a"))))
         rc = dfq_rundir_fail(PROGRAM, "cannot resume from", path,
                              header ? DFQ_ERR_EMPTY : dfq_error_from_errno(errno));

@@ -329,24 +329,25 @@ int main(int argc, char **argv)
         if (!dfq_autoencoder_error(ae, x_test, NULL, n_test, cfg.threads, &test_error))
             printf("test error per image: %.4f on %zu images\n", test_error, n_test);
     }
-    if ((rc = dfq_model_save_net(ae, out))) {
-        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", out, dfq_strerror(rc));
-        return 1;
-    }
-    printf("model written to %s\n", out);
-    if (report) {
+    int status = 0;
+    if ((rc = dfq_model_save_net(ae, out)))
+        status = dfq_rundir_fail(PROGRAM, "cannot write", out, rc);
+    else
+        printf("model written to %s\n", out);
+    if (report && !status) {
         char path[4096];
         snprintf(path, sizeof path, "%s/reconstructions.png", report);
         const float *shown = x_test ? x_test : x_train;
         if ((rc = write_reconstructions(path, ae, shown, x_test ? n_test : n_train, train_log.width,
                                         train_log.height)))
-            return dfq_rundir_fail(PROGRAM, "cannot write", path, rc);
-        printf("report written to %s (progress.csv, reconstructions.png)\n", report);
+            status = dfq_rundir_fail(PROGRAM, "cannot write", path, rc);
+        else
+            printf("report written to %s (progress.csv, reconstructions.png)\n", report);
     }
     dfq_free(x_train);
     dfq_free(x_test);
     dfq_obslog_free(&train_log);
     dfq_obslog_free(&test_log);
     dfq_net_destroy(ae);
-    return 0;
+    return status;
 }

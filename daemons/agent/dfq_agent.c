@@ -385,6 +385,31 @@ static void install_pending(agent *a)
     a->models_installed++;
 }
 
+/* --model: the policy to start with instead of pi_0. 0, or 1 with the reason printed. */
+static int start_model(agent *a)
+{
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    int rc = dfq_model_read_file(a->o.model, &buf, &len);
+    if (!rc)
+        rc = accept_model(a, buf, len, (model_info){0, -1, -1, -1, 0});
+    dfq_free(buf);
+    if (rc) {
+        fprintf(stderr, PROGRAM ": cannot use the model %s: %s\n", a->o.model, dfq_strerror(rc));
+        return 1;
+    }
+    /* an encoder without a Q-function is generation 0's random policy (the trainer's
+     * latest.dfq before its first training); a whole autoencoder is the wrong file */
+    if (!dfq_policy_qfunction(a->pending) && dfq_policy_code_size(a->pending) == a->pixels) {
+        fprintf(stderr, PROGRAM ": cannot use the model %s: it is an autoencoder without a "
+                        "Q-function; --model needs a policy: encoder and Q-function, as "
+                        "models/policy-genG.dfq of a run\n", a->o.model);
+        return 1;
+    }
+    install_pending(a);
+    return 0;
+}
+
 static int64_t newest_model_id(const agent *a)
 {
     return a->pending && a->pend.id > a->cur.id ? a->pend.id : a->cur.id;
@@ -1233,26 +1258,11 @@ int main(int argc, char **argv)
     a.prev_pixels = malloc(a.pixels);
     if (!a.prev_pixels)
         return 1;
-    if (a.o.model) {
-        uint8_t *buf = NULL;
-        size_t len = 0;
-        rc = dfq_model_read_file(a.o.model, &buf, &len);
-        if (!rc)
-            rc = accept_model(&a, buf, len, (model_info){0, -1, -1, -1, 0});
-        dfq_free(buf);
-        if (rc) {
-            fprintf(stderr, PROGRAM ": cannot use the model %s: %s\n", a.o.model, dfq_strerror(rc));
-            return 1;
-        }
-        /* an encoder without a Q-function is generation 0's random policy (the trainer's
-         * latest.dfq before its first training); a whole autoencoder is the wrong file */
-        if (!dfq_policy_qfunction(a.pending) && dfq_policy_code_size(a.pending) == a.pixels) {
-            fprintf(stderr, PROGRAM ": cannot use the model %s: it is an autoencoder without a "
-                            "Q-function; --model needs a policy: encoder and Q-function, as "
-                            "models/policy-genG.dfq of a run\n", a.o.model);
-            return 1;
-        }
-        install_pending(&a);
+    if (a.o.model && start_model(&a)) {
+        dfq_policy_destroy(a.policy);
+        dfq_policy_destroy(a.pending);
+        free(a.prev_pixels);
+        return 1;
     }
     if (a.o.curve && a.o.resume) { /* go on after the last episode the curve holds */
         FILE *f = fopen(a.o.curve, "r");

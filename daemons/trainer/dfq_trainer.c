@@ -1444,8 +1444,10 @@ int main(int argc, char **argv)
         fprintf(stderr, PROGRAM ": cannot install signal handlers\n");
         return 1;
     }
-    if ((rc = write_config(&t)))
+    if ((rc = write_config(&t))) {
+        dfq_loop_destroy(t.loop);
         return rc;
+    }
     if (t.o.replay) {
         dfq_loop_destroy(t.loop);
         if (open_updates_csv(&t, 1)) {

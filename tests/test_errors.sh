@@ -1,0 +1,159 @@
+#!/usr/bin/env bash
+# test_errors.sh: nothing lost, nothing mixed, every failure explained (issue 16). Checks exit
+# statuses (usage errors 2, failures 1) and that messages hold the file's name and the
+# operating system's reason:
+#   - run folders: dfq-experiment, dfq-camera-experiment, dfq-evaluate and dfq-train-ae refuse
+#     a folder that holds a run, before any long work; dfq-experiment --resume: 20 episodes
+#     straight = 10 + --resume to 20 = interrupted (SIGINT) + --resume, curve.csv and models
+#     byte for byte; an interrupted run says so in summary.txt; no -1 sentinel in it;
+#   - dfq-trainer restarted on its run folder with other options lists them and exits 1,
+#     unless --force-options;
+#   - missing files, folders given as files, a read-only file system (a read-only bind mount),
+#     a full disk (a small tmpfs), a file where a folder belongs, permission denied (run as
+#     an unprivileged user); dfq-train-ae checks --out before training, refuses a truncated
+#     log and a --train-count beyond the data; dfq-agent refuses an autoencoder as --model;
+#   - -h and --help of every program and script in tools/ exit 0 and do nothing else.
+# Needs root for the mount namespaces (unshare -m) and setpriv (as CI and ctest run here).
+# Usage: test_errors.sh BUILD_DIR
+set -u
+build=$(cd "$1" && pwd)
+root=$(cd "$(dirname "$0")/.." && pwd)
+# shellcheck source=dfq_test_lib.sh
+. "$root/tests/dfq_test_lib.sh"
+experiment=$build/tools/dfq-experiment
+train_ae=$build/tools/dfq-train-ae
+agent=$build/daemons/agent/dfq-agent
+trainer=$build/daemons/trainer/dfq-trainer
+fast=(--first-training 60 --pretrain-epochs 4 --pretrain-epochs-local 4 --finetune-epochs 8 --threads 2)
+tiny=(--topology 30x30,20,2 --pretrain-epochs 2 --finetune-epochs 2 --threads 1)
+
+# ---- run folders ----
+mkdir -p "$tmp/used" && echo x > "$tmp/used/curve.csv"
+expect 1 "$tmp/used already holds a run (curve.csv)" -- "$experiment" --out "$tmp/used" --episodes 5
+expect 1 "$tmp/used already holds a run" -- "$build/tools/dfq-camera-experiment" --out "$tmp/used" --episodes 5
+if [ -x "$build/tools/dfq-evaluate" ]; then
+  expect 1 "$tmp/used already holds a run" -- "$build/tools/dfq-evaluate" --out "$tmp/used"
+fi
+echo x > "$tmp/afile"
+expect 1 "cannot create $tmp/afile: File exists" -- "$experiment" --out "$tmp/afile"
+expect 1 "cannot create $tmp/none/run: No such file or directory" -- "$experiment" --out "$tmp/none/run"
+mkdir "$tmp/empty" # an empty folder is used
+"$experiment" --out "$tmp/empty" --episodes 1 "${fast[@]}" > /dev/null 2>&1 || fail "an empty --out folder is refused"
+
+"$experiment" --out "$tmp/straight" --episodes 20 "${fast[@]}" > "$tmp/straight.log" 2>&1 ||
+  fail "dfq-experiment 20 episodes: $(tail -n 3 "$tmp/straight.log")"
+"$experiment" --out "$tmp/resumed" --episodes 10 "${fast[@]}" > /dev/null 2>&1 || fail "dfq-experiment 10 episodes"
+expect 2 "already holds 10 episodes" -- "$experiment" --resume "$tmp/resumed" --episodes 10
+expect 2 "--resume DIR takes only --episodes N" -- "$experiment" --resume "$tmp/resumed" --noise 0
+"$experiment" --resume "$tmp/resumed" --episodes 20 > "$tmp/resume.log" 2>&1 ||
+  fail "--resume to 20: $(tail -n 3 "$tmp/resume.log")"
+grep -q "episode   10: .*(replayed, as stored)" "$tmp/resume.log" || fail "--resume does not replay episode 10"
+"$experiment" --out "$tmp/killed" --episodes 20 "${fast[@]}" > "$tmp/killed.log" 2>&1 &
+pid=$!
+for _ in $(seq 100); do # interrupt after the 6th episode
+  [ "$(wc -l 2> /dev/null < "$tmp/killed/curve.csv" || echo 0)" -ge 7 ] && break
+  sleep 0.1
+done
+kill -INT "$pid"
+wait "$pid"
+done_before=$(($(wc -l < "$tmp/killed/curve.csv") - 1))
+[ "$done_before" -lt 20 ] || fail "the run ended before it could be interrupted"
+grep -q "^status: INTERRUPTED after episode $done_before of 20: the run is incomplete; dfq-experiment --resume $tmp/killed continues it" \
+  "$tmp/killed/summary.txt" || fail "summary.txt of an interrupted run: $(tail -n 1 "$tmp/killed/summary.txt")"
+"$experiment" --resume "$tmp/killed" > "$tmp/resume2.log" 2>&1 || fail "--resume after SIGINT: $(tail -n 3 "$tmp/resume2.log")"
+for run in resumed killed; do
+  cmp -s <(cut -d, -f1-8 "$tmp/straight/curve.csv") <(cut -d, -f1-8 "$tmp/$run/curve.csv") ||
+    fail "$run: curve.csv differs from the uninterrupted run's"
+  for f in "$tmp"/straight/models/*.dfq; do
+    cmp -s "$f" "$tmp/$run/models/$(basename "$f")" || fail "$run: $(basename "$f") differs"
+  done
+  grep -q "^status: complete after episode 20 of 20" "$tmp/$run/summary.txt" || fail "$run: summary.txt not complete"
+done
+[ "$(wc -l < "$tmp/straight/curve.csv")" -eq 21 ] || fail "curve.csv of 20 episodes has $(wc -l < "$tmp/straight/curve.csv") lines"
+n_models=$(ls "$tmp"/straight/models/*.dfq | wc -l)
+[ "$n_models" -ge 4 ] || fail "only $n_models models to compare"
+grep -q "first >= -5.6 never reached" "$tmp/straight/summary.txt" || fail "no 'never reached': $(head -n 1 "$tmp/straight/summary.txt")"
+grep -q "episode -1" "$tmp/straight/summary.txt" && fail "a -1 sentinel in summary.txt"
+echo "run folders: refused when used; 20 straight = 10 + resume = SIGINT after $done_before + resume ($n_models models)"
+
+# ---- dfq-trainer: other options on its run folder ----
+timeout -s TERM 1 "$trainer" --run "$tmp/trainer" --lcm-url memq:// --grid 20 --quiet > /dev/null 2>&1
+expect 1 "$tmp/trainer holds a run with other options" "grid_cells: the run's 20, now 30" "seed: the run's 1, now 4" \
+  "--force-options" -- "$trainer" --run "$tmp/trainer" --lcm-url memq:// --grid 30 --seed 4 --quiet
+timeout -s TERM 1 "$trainer" --run "$tmp/trainer" --lcm-url memq:// --grid 30 --quiet --force-options > /dev/null 2>&1
+[ $? -eq 124 ] || fail "the trainer does not serve with --force-options"
+grep -q "^grid_cells=30$" "$tmp/trainer/trainer-config.txt" || fail "--force-options did not rewrite trainer-config.txt"
+
+# ---- files: missing, folders, read-only, full, permission ----
+"$build/tools/dfq-dataset" --count 60 --seed 1 --out "$tmp/obs.lcmlog" > /dev/null 2>&1 || fail "dfq-dataset"
+expect 1 "$tmp/missing.lcmlog: No such file or directory" -- "$train_ae" --data "$tmp/missing.lcmlog" "${tiny[@]}"
+expect 1 "$tmp/used: Is a directory" -- "$train_ae" --data "$tmp/used" "${tiny[@]}"
+expect 1 "cannot write $tmp/used: Is a directory" -- "$train_ae" --data "$tmp/obs.lcmlog" --out "$tmp/used" "${tiny[@]}"
+expect 1 "cannot write $tmp/afile/m.dfq: Not a directory" -- "$train_ae" --data "$tmp/obs.lcmlog" --out "$tmp/afile/m.dfq" "${tiny[@]}"
+grep -q "training on" "$tmp/out" && fail "dfq-train-ae trained before it found --out unwritable"
+expect 1 "--train-count 61 but $tmp/obs.lcmlog holds 60 observations" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 61 "${tiny[@]}"
+expect 1 "none is left to test on" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 60 "${tiny[@]}"
+size=$(stat -c %s "$tmp/obs.lcmlog")
+head -c $((size - 100)) "$tmp/obs.lcmlog" > "$tmp/cut.lcmlog"
+expect 1 "$tmp/cut.lcmlog is damaged" "truncated or corrupt" "59 whole observations" -- \
+  "$train_ae" --data "$tmp/cut.lcmlog" --out "$tmp/m.dfq" "${tiny[@]}"
+"$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 --out "$tmp/ae.dfq" --report-dir "$tmp/report" "${tiny[@]}" > /dev/null 2>&1 ||
+  fail "dfq-train-ae on a whole log"
+expect 1 "$tmp/report already holds a run (" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 --report-dir "$tmp/report" "${tiny[@]}"
+expect 1 "cannot use the model $tmp/ae.dfq: it is an autoencoder without a Q-function" -- \
+  "$agent" --lcm-url memq:// --model "$tmp/ae.dfq"
+expect 1 "cannot use the model $tmp/used: Is a directory" -- "$agent" --lcm-url memq:// --model "$tmp/used"
+expect 1 "cannot use the model $tmp/nothing.dfq: No such file or directory" -- "$agent" --lcm-url memq:// --model "$tmp/nothing.dfq"
+
+mkdir -p "$tmp/ro" "$tmp/full"
+expect 1 "cannot write $tmp/ro/m.dfq: Read-only file system" -- unshare -m sh -c \
+  'mount --bind "$1" "$1" && mount -o remount,bind,ro "$1" && exec "$2" --data "$3" --out "$1/m.dfq" --threads 1' \
+  sh "$tmp/ro" "$train_ae" "$tmp/obs.lcmlog"
+expect 1 "cannot write in $tmp/ro: Read-only file system" -- unshare -m sh -c \
+  'mount --bind "$1" "$1" && mount -o remount,bind,ro "$1" && exec "$2" --out "$1" --episodes 1' \
+  sh "$tmp/ro" "$experiment"
+# a 64 KiB file system: the empty probe fits, the 148 KB model does not
+expect 1 "cannot write $tmp/full/m.dfq: No space left on device" -- unshare -m sh -c \
+  'd=$1 b=$2 l=$3; shift 3; mount -t tmpfs -o size=64k tmpfs "$d" && exec "$b" --data "$l" --out "$d/m.dfq" --train-count 50 "$@"' \
+  sh "$tmp/full" "$train_ae" "$tmp/obs.lcmlog" "${tiny[@]}"
+mkdir -m 755 "$tmp/rootonly"
+chmod 755 "$tmp"
+expect 1 "cannot write $tmp/rootonly/m.dfq: Permission denied" -- \
+  setpriv --reuid 65534 --regid 65534 --clear-groups "$train_ae" --data "$tmp/obs.lcmlog" --out "$tmp/rootonly/m.dfq"
+echo "files: missing, folders, read-only, full, permission named with their reasons"
+
+# ---- -h and --help: exit 0, nothing else ----
+mkdir "$tmp/cwd"
+for b in tools/dfq-experiment tools/dfq-camera-experiment tools/dfq-evaluate tools/dfq-train-ae tools/dfq-dataset \
+         tools/dfq-plot tools/dfq-run-report tools/dfq-camera-report tools/dfq-video daemons/agent/dfq-agent \
+         daemons/trainer/dfq-trainer daemons/render/dfq-render daemons/screen/dfq-screen daemons/camera/dfq-camera \
+         bench/dfq-bench-ae bench/dfq-bench-fqi bench/dfq-bench-render; do
+  [ -x "$build/$b" ] || continue
+  for h in -h --help; do
+    (cd "$tmp/cwd" && "$build/$b" $h > "$tmp/help" 2>&1) || fail "$b $h exits non-zero"
+    grep -qi "usage" "$tmp/help" || fail "$b $h prints no usage"
+  done
+done
+[ -z "$(ls -A "$tmp/cwd")" ] || fail "-h or --help of a program wrote $(ls -A "$tmp/cwd")"
+# The scripts, copied into a scratch tree whose PATH has failing stand-ins for the programs
+# they would run: any action shows as a new file or a call.
+mkdir -p "$tmp/scripts/tools" "$tmp/bin"
+for c in apt-get sudo cmake ctest ninja clang unshare ip; do
+  printf '#!/bin/sh\necho "%s $*" >> "%s/called"\nexit 1\n' "$c" "$tmp" > "$tmp/bin/$c"
+  chmod +x "$tmp/bin/$c"
+done
+for s in quickstart install-deps run-tests train-autoencoder dfq-combine dfq-netns fuzz-smoke; do
+  cp "$root/tools/$s" "$tmp/scripts/tools/"
+  for h in -h --help; do
+    (cd "$tmp/scripts" && PATH="$tmp/bin:$PATH" bash "tools/$s" $h > "$tmp/help" 2>&1) || fail "tools/$s $h exits non-zero"
+    grep -q "^$s: " "$tmp/help" || fail "tools/$s $h does not print its help"
+  done
+done
+[ -e "$tmp/called" ] && fail "--help ran: $(cat "$tmp/called")"
+extra=$(cd "$tmp/scripts" && ls -A | grep -v '^tools$')
+[ -z "$extra" ] || fail "--help of a script made: $extra"
+expect 2 "unknown argument" -- bash "$root/tools/install-deps" --frobnicate
+expect 2 "a command is required" -- bash "$root/tools/dfq-netns"
+echo "help: every program and script"
+
+finish
