@@ -120,6 +120,10 @@ mkdir -m 755 "$tmp/rootonly"
 chmod 755 "$tmp"
 expect 1 "cannot write $tmp/rootonly/m.dfq: Permission denied" -- \
   setpriv --reuid 65534 --regid 65534 --clear-groups "$train_ae" --data "$tmp/obs.lcmlog" --out "$tmp/rootonly/m.dfq"
+if [ -x "$build/daemons/camera/dfq-camera" ]; then # its end-of-run files, before the capture
+  expect 1 "cannot write $tmp/none/stats.txt: No such file or directory" -- \
+    "$build/daemons/camera/dfq-camera" --source "$tmp/no-video.avi" --stats "$tmp/none/stats.txt"
+fi
 echo "files: missing, folders, read-only, full, permission named with their reasons"
 
 # ---- -h and --help: exit 0, nothing else ----

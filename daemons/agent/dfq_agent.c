@@ -47,6 +47,7 @@
 #include "dfq_model.h"
 #include "dfq_policy.h"
 #include "dfq_proto.h"
+#include "dfq_rundir.h"
 #include "dfq_train.h"
 #include "dfq_world.h"
 #include "lcmtypes/dfq_action_t.h"
@@ -1378,8 +1379,10 @@ int main(int argc, char **argv)
     }
     double total = dfq_train_clock() - a.t_start;
     if (!a.o.quiet && a.evals_done) {
-        printf("episodes %ld, final evaluation %.2f, best %.2f (first at episode %ld), first >= -5.6 at episode %ld\n",
-               a.train_done, a.last_reward, a.best, a.first_at_best, a.first_at_5_6);
+        char first[64];
+        printf("episodes %ld, final evaluation %.2f, best %.2f (first at episode %ld), first >= -5.6 %s\n",
+               a.train_done, a.last_reward, a.best, a.first_at_best,
+               dfq_rundir_first_text(a.first_at_5_6, first, sizeof first));
         printf("time %.1f s: acting %.1f s, waiting for the trainer %.1f s, evaluation %.1f s\n", total, a.t_act,
                a.t_wait, a.t_eval);
     }

@@ -50,6 +50,7 @@
 #include "dfq_optics.h"
 #include "dfq_png.h"
 #include "dfq_rng.h"
+#include "dfq_rundir.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_drawn_t.h"
 #include "lcmtypes/dfq_observation_t.h"
@@ -956,6 +957,10 @@ int main(int argc, char **argv)
     int rc = parse(argc, argv, &c.o);
     if (rc)
         return rc;
+    /* the files written at the end, checked before the capture starts */
+    if ((c.o.stats && dfq_rundir_check_writable(PROGRAM, c.o.stats)) ||
+        (c.o.timing && dfq_rundir_check_writable(PROGRAM, c.o.timing)))
+        return 1;
     dfq_capture_quiet();
     char err[256];
     if (dfq_capture_open(&c.cap, c.o.source, c.o.backend, &c.o.req, err, sizeof err) != 0) {

@@ -104,6 +104,15 @@ int dfq_rundir_fail(const char *program, const char *what, const char *path, int
     return 1;
 }
 
+const char *dfq_rundir_first_text(long episode, char *buf, size_t size)
+{
+    if (episode >= 1)
+        snprintf(buf, size, "at episode %ld", episode);
+    else
+        snprintf(buf, size, "never reached");
+    return buf;
+}
+
 void dfq_rundir_print_scores(FILE *f, const double *x, const double *y, size_t n, double threshold)
 {
     if (!n) {
@@ -117,12 +126,10 @@ void dfq_rundir_print_scores(FILE *f, const double *x, const double *y, size_t n
         if (reached == n && y[k] >= threshold)
             reached = k;
     }
-    fprintf(f, "episodes %zu, final evaluation %.2f, best %.2f (first at episode %.0f), first >= %g ",
-            n, y[n - 1], y[best], x[best], threshold);
-    if (reached < n)
-        fprintf(f, "at episode %.0f", x[reached]);
-    else
-        fprintf(f, "never reached");
+    char first[64];
+    fprintf(f, "episodes %zu, final evaluation %.2f, best %.2f (first at episode %.0f), first >= %g %s",
+            n, y[n - 1], y[best], x[best], threshold,
+            dfq_rundir_first_text(reached < n ? (long)x[reached] : -1, first, sizeof first));
 }
 
 void dfq_rundir_print_status(FILE *f, dfq_run_end end, size_t done, long wanted, const char *hint)

@@ -33,6 +33,10 @@ int dfq_rundir_fail(const char *program, const char *what, const char *path, int
  * "episodes 0: no evaluation"; x holds the episodes of the n evaluation rewards y. */
 void dfq_rundir_print_scores(FILE *f, const double *x, const double *y, size_t n, double threshold);
 
+/* "at episode N" for an episode N >= 1, else "never reached" (no -1 in what people read), in
+ * buf; returns buf. */
+const char *dfq_rundir_first_text(long episode, char *buf, size_t size);
+
 /* How a run ended, for the status line of its summary.txt. */
 typedef enum dfq_run_end {
     DFQ_RUN_COMPLETE,    /* every episode asked for */
