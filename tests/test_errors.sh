@@ -34,6 +34,7 @@ expect 1 "$tmp/used already holds a run" -- "$build/tools/dfq-camera-experiment"
 if [ -x "$build/tools/dfq-evaluate" ]; then
   expect 1 "$tmp/used already holds a run" -- "$build/tools/dfq-evaluate" --out "$tmp/used"
 fi
+expect 1 "$tmp/used already holds a run (curve.csv)" -- bash "$root/tools/dfq-combine" --out "$tmp/used" "$tmp/used"
 echo x > "$tmp/afile"
 expect 1 "cannot create $tmp/afile: File exists" -- "$experiment" --out "$tmp/afile"
 expect 1 "cannot create $tmp/none/run: No such file or directory" -- "$experiment" --out "$tmp/none/run"
