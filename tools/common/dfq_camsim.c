@@ -2,6 +2,7 @@
  * feature-space pictures (dfq_camsim.h). */
 #include "dfq_camsim.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -141,7 +142,7 @@ int dfq_camsim_scatter(const float *codes, size_t d, const dfq_state *states, si
     if (!rc && csv_path) {
         FILE *f = fopen(csv_path, "w");
         if (!f)
-            rc = DFQ_ERR_IO;
+            rc = dfq_error_from_errno(errno);
         else {
             fprintf(f, "x,y,z1,z2,cell\n");
             for (size_t i = 0, k = 0; i < n; i++) {
@@ -151,7 +152,7 @@ int dfq_camsim_scatter(const float *codes, size_t d, const dfq_state *states, si
                 k++;
             }
             if (fclose(f) != 0)
-                rc = DFQ_ERR_IO;
+                rc = dfq_error_from_errno(errno);
         }
     }
     if (!rc && png_path) {

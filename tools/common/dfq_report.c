@@ -1,6 +1,7 @@
 /* dfq_report.c: feature-space and value-function pictures of a DFQ run (dfq_report.h). */
 #include "dfq_report.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -44,14 +45,14 @@ int dfq_report_feature_space(dfq_policy *policy, double sigma, uint64_t seed, co
     if (!rc && csv_path) {
         FILE *f = fopen(csv_path, "w");
         if (!f)
-            rc = DFQ_ERR_IO;
+            rc = dfq_error_from_errno(errno);
         else {
             fprintf(f, "x,y,z1,z2,cell\n");
             for (size_t i = 0; i < n; i++)
                 fprintf(f, "%.3f,%.3f,%.6f,%.6f,%d\n", states[i].x, states[i].y, codes[i * d],
                         codes[i * d + 1], cells[i]);
             if (fclose(f) != 0)
-                rc = DFQ_ERR_IO;
+                rc = dfq_error_from_errno(errno);
         }
     }
     if (!rc && png_path) {
@@ -88,13 +89,13 @@ int dfq_report_value_function(const dfq_approx *q, const float *lo, const float 
     if (!rc && csv_path) {
         FILE *f = fopen(csv_path, "w");
         if (!f)
-            rc = DFQ_ERR_IO;
+            rc = dfq_error_from_errno(errno);
         else {
             for (size_t r = 0; r < n; r++)
                 for (size_t c = 0; c < n; c++)
                     fprintf(f, "%.4f%c", values[r * n + c], c + 1 < n ? ',' : '\n');
             if (fclose(f) != 0)
-                rc = DFQ_ERR_IO;
+                rc = dfq_error_from_errno(errno);
         }
     }
     if (!rc && png_path) {
