@@ -466,6 +466,8 @@ static int run_update(trainer *t, dfq_loop *loop, int64_t seq, result *r)
     }
     if (!rc && join(path, sizeof path, t->dir_models, "latest.dfq") == 0)
         rc = dfq_model_write_file(path, r->model, r->model_size);
+    if (rc && rc != DFQ_ERR_STATE && r->model)
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, dfq_strerror(rc));
     r->seconds_total = dfq_train_clock() - t0;
     r->rc = rc;
     if (rc) {
