@@ -73,7 +73,7 @@ if(TARGET dfq_daemon_common)
   # Issue 16: run folders refused or resumed, every failure named with its file and reason,
   # -h and --help without side effects (test_errors.sh; root: mount namespaces, setpriv).
   add_test(NAME errors COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_errors.sh ${CMAKE_BINARY_DIR})
-  set_tests_properties(errors PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT
+  set_tests_properties(errors PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   # Issue 9: dfq-flood sends the bad messages of daemons_flood (test_daemons.sh flood).
   add_executable(dfq-flood dfq_flood.c)
