@@ -4,7 +4,8 @@
 # operating system's reason:
 #   - run folders: dfq-experiment, dfq-camera-experiment, dfq-evaluate and dfq-train-ae refuse
 #     a folder that holds a run, before any long work; dfq-experiment --resume: 20 episodes
-#     straight = 10 + --resume to 20 = interrupted (SIGINT) + --resume, curve.csv and models
+#     straight = 10 + --resume to 20 = interrupted (SIGINT) + --resume = killed (SIGKILL) +
+#     --resume, curve.csv and models
 #     byte for byte; an interrupted run says so in summary.txt; no -1 sentinel in it;
 #   - dfq-trainer restarted on its run folder with other options lists them and exits 1,
 #     unless --force-options;
@@ -49,12 +50,23 @@ expect 2 "--resume DIR takes only --episodes N" -- "$experiment" --resume "$tmp/
 "$experiment" --resume "$tmp/resumed" --episodes 20 > "$tmp/resume.log" 2>&1 ||
   fail "--resume to 20: $(tail -n 3 "$tmp/resume.log")"
 grep -q "episode   10: .*(replayed, as stored)" "$tmp/resume.log" || fail "--resume does not replay episode 10"
-"$experiment" --out "$tmp/killed" --episodes 20 "${fast[@]}" > "$tmp/killed.log" 2>&1 &
-pid=$!
-for _ in $(seq 100); do # interrupt after the 6th episode
-  [ "$(wc -l 2> /dev/null < "$tmp/killed/curve.csv" || echo 0)" -ge 7 ] && break
-  sleep 0.1
-done
+# start_run NAME ROWS: a 20-episode run in $tmp/NAME, back when curve.csv has ROWS lines
+start_run() {
+  "$experiment" --out "$tmp/$1" --episodes 20 "${fast[@]}" > "$tmp/$1.log" 2>&1 &
+  pid=$!
+  for _ in $(seq 200); do
+    [ "$(wc -l 2> /dev/null < "$tmp/$1/curve.csv" || echo 0)" -ge "$2" ] && break
+    sleep 0.05
+  done
+}
+start_run sigkill 5
+kill -KILL "$pid"
+wait "$pid" 2> /dev/null
+grep -q "^status: INCOMPLETE (running, or killed)" "$tmp/sigkill/summary.txt" || fail "summary.txt after SIGKILL"
+"$experiment" --resume "$tmp/sigkill" > "$tmp/resume3.log" 2>&1 || fail "--resume after SIGKILL: $(tail -n 3 "$tmp/resume3.log")"
+start_run killed 7 # Ctrl-C after the 6th episode
+grep -q "^status: INCOMPLETE (running, or killed) after episode 0 of 20: the run is incomplete" "$tmp/killed/summary.txt" ||
+  fail "summary.txt of a running run: $(cat "$tmp/killed/summary.txt")"
 kill -INT "$pid"
 wait "$pid"
 done_before=$(($(wc -l < "$tmp/killed/curve.csv") - 1))
@@ -62,7 +74,7 @@ done_before=$(($(wc -l < "$tmp/killed/curve.csv") - 1))
 grep -q "^status: INTERRUPTED after episode $done_before of 20: the run is incomplete; dfq-experiment --resume $tmp/killed continues it" \
   "$tmp/killed/summary.txt" || fail "summary.txt of an interrupted run: $(tail -n 1 "$tmp/killed/summary.txt")"
 "$experiment" --resume "$tmp/killed" > "$tmp/resume2.log" 2>&1 || fail "--resume after SIGINT: $(tail -n 3 "$tmp/resume2.log")"
-for run in resumed killed; do
+for run in resumed killed sigkill; do
   cmp -s <(cut -d, -f1-8 "$tmp/straight/curve.csv") <(cut -d, -f1-8 "$tmp/$run/curve.csv") ||
     fail "$run: curve.csv differs from the uninterrupted run's"
   for f in "$tmp"/straight/models/*.dfq; do
@@ -75,7 +87,7 @@ n_models=$(ls "$tmp"/straight/models/*.dfq | wc -l)
 [ "$n_models" -ge 4 ] || fail "only $n_models models to compare"
 grep -q "first >= -5.6 never reached" "$tmp/straight/summary.txt" || fail "no 'never reached': $(head -n 1 "$tmp/straight/summary.txt")"
 grep -q "episode -1" "$tmp/straight/summary.txt" && fail "a -1 sentinel in summary.txt"
-echo "run folders: refused when used; 20 straight = 10 + resume = SIGINT after $done_before + resume ($n_models models)"
+echo "run folders: refused when used; 20 straight = 10 + resume = SIGINT after $done_before + resume = SIGKILL + resume ($n_models models)"
 
 # ---- dfq-trainer: other options on its run folder ----
 timeout -s TERM 1 "$trainer" --run "$tmp/trainer" --lcm-url memq:// --grid 20 --quiet > /dev/null 2>&1
