@@ -36,3 +36,91 @@ target_include_directories(dfq_lcmtypes SYSTEM PUBLIC ${gen_dir})
 target_include_directories(dfq_lcmtypes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dfq_lcmtypes PUBLIC PkgConfig::LCM)
 set_target_properties(dfq_lcmtypes PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Python (issue 21): the package `dfq` by lcm-gen -p in ${CMAKE_CURRENT_BINARY_DIR}/python
+# (PYTHONPATH=build/lcmtypes/python), with dfq/channels.py: the channel names of
+# dfq_channels.h and the type of each (CHANNEL_TYPES), read from that header, their one home.
+include(GNUInstallDirs)
+set(py_dir ${CMAKE_CURRENT_BINARY_DIR}/python)
+set(py_files ${py_dir}/dfq/__init__.py)
+foreach(t ${DFQ_LCM_TYPES})
+  list(APPEND py_files ${py_dir}/dfq/${t}.py)
+endforeach()
+add_custom_command(
+  OUTPUT ${py_files}
+  COMMAND ${CMAKE_COMMAND} -E rm -f ${py_dir}/dfq/__init__.py # lcm-gen appends to an old one
+  COMMAND ${LCM_GEN} -p --ppath ${py_dir} ${lcm_files}
+  DEPENDS ${lcm_files}
+  COMMENT "lcm-gen: Python package dfq"
+  VERBATIM)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${CMAKE_CURRENT_SOURCE_DIR}/dfq_channels.h)
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/dfq_channels.h channel_lines
+     REGEX "^#define DFQ_CHANNEL_[A-Z_]+ +\"[A-Z_]+\" +/\\* dfq_[a-z_]+ \\*/")
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/dfq_channels.h all_channel_lines REGEX "^#define DFQ_CHANNEL_")
+list(LENGTH channel_lines n_read)
+list(LENGTH all_channel_lines n_all)
+if(NOT n_read EQUAL n_all)
+  message(FATAL_ERROR "dfq_channels.h: ${n_all} channels, ${n_read} of the form "
+                      "#define DFQ_CHANNEL_X \"NAME\" /* dfq_type_t */")
+endif()
+set(py_channels "# channels.py: the LCM channel names of lcmtypes/dfq_channels.h and the type of\n")
+string(APPEND py_channels "# each channel; written by lcmtypes/CMakeLists.txt from that header.\n\n")
+set(py_channel_types "")
+foreach(line ${channel_lines})
+  string(REGEX REPLACE "^#define DFQ_CHANNEL_([A-Z_]+) +(\"[A-Z_]+\") +/\\* dfq_([a-z_]+) \\*/.*"
+         "\\1 = \\2\n" def "${line}")
+  string(REGEX REPLACE "^#define DFQ_CHANNEL_[A-Z_]+ +(\"[A-Z_]+\") +/\\* dfq_([a-z_]+) \\*/.*"
+         "    \\1: \"\\2\",\n" entry "${line}")
+  string(APPEND py_channels "${def}")
+  string(APPEND py_channel_types "${entry}")
+endforeach()
+string(APPEND py_channels "\n# channel name -> name of its type in this package\n")
+string(APPEND py_channels "CHANNEL_TYPES = {\n${py_channel_types}}\n")
+file(GENERATE OUTPUT ${py_dir}/dfq/channels.py CONTENT "${py_channels}")
+add_custom_target(dfq_lcmtypes_python ALL DEPENDS ${py_files})
+set(DFQ_INSTALL_PYTHONDIR lib/python3/dist-packages CACHE STRING
+    "Where `make install` puts the Python package dfq (relative to the prefix)")
+install(DIRECTORY ${py_dir}/dfq DESTINATION ${DFQ_INSTALL_PYTHONDIR}
+        FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+# The Python with LCM's module `lcm` that runs examples/ in the tests: DFQ_LCM_PYTHON if set,
+# else .venv/ of tools/install-deps when it is there, else python3 (which may lack lcm).
+set(DFQ_LCM_PYTHON "" CACHE FILEPATH "A Python 3 with LCM's module lcm (default: .venv/bin/python3)")
+if(DFQ_LCM_PYTHON)
+  set(DFQ_LCM_PYTHON_EXE ${DFQ_LCM_PYTHON} PARENT_SCOPE)
+elseif(EXISTS ${PROJECT_SOURCE_DIR}/.venv/bin/python3)
+  set(DFQ_LCM_PYTHON_EXE ${PROJECT_SOURCE_DIR}/.venv/bin/python3 PARENT_SCOPE)
+else()
+  set(DFQ_LCM_PYTHON_EXE python3 PARENT_SCOPE)
+endif()
+set(DFQ_LCM_PYTHONPATH ${py_dir} PARENT_SCOPE)
+
+# Java (issue 21): the classes dfq.*_t by lcm-gen -j, compiled against LCM's lcm.jar into
+# dfq_lcmtypes.jar, for lcm-spy (CLASSPATH=build/lcmtypes/dfq_lcmtypes.jar lcm-spy) and
+# Java programs. Built only when a JDK and lcm.jar (Debian: liblcm-java) are found.
+find_package(Java COMPONENTS Development)
+pkg_check_modules(LCM_JAVA QUIET lcm-java)
+if(LCM_JAVA_FOUND)
+  pkg_get_variable(LCM_JAVA_CLASSPATH lcm-java classpath)
+endif()
+find_file(LCM_JAR lcm.jar HINTS ${LCM_JAVA_CLASSPATH} PATHS /usr/share/java /usr/local/share/java)
+if(Java_FOUND AND LCM_JAR)
+  include(UseJava)
+  set(java_dir ${CMAKE_CURRENT_BINARY_DIR}/java)
+  set(java_sources "")
+  foreach(t ${DFQ_LCM_TYPES})
+    list(APPEND java_sources ${java_dir}/dfq/${t}.java)
+  endforeach()
+  add_custom_command(
+    OUTPUT ${java_sources}
+    COMMAND ${LCM_GEN} -j --jpath ${java_dir} ${lcm_files}
+    DEPENDS ${lcm_files}
+    COMMENT "lcm-gen: Java classes of package dfq"
+    VERBATIM)
+  add_jar(dfq_lcmtypes_java SOURCES ${java_sources} INCLUDE_JARS ${LCM_JAR}
+          OUTPUT_NAME dfq_lcmtypes)
+  install_jar(dfq_lcmtypes_java DESTINATION ${CMAKE_INSTALL_DATADIR}/java)
+  message(STATUS "dfq_lcmtypes.jar: built with ${Java_JAVAC_EXECUTABLE} against ${LCM_JAR}")
+else()
+  message(STATUS "dfq_lcmtypes.jar: not built (needs a JDK and lcm.jar: tools/install-deps)")
+endif()
