@@ -127,11 +127,11 @@ if(TARGET dfq-camera AND TARGET dfq-screen AND TARGET dfq-camera-report)
   add_test(NAME test_camera_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_camera_run.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(test_camera_run PROPERTIES LABELS integration TIMEOUT 600)
 endif()
-# Issue 21: examples/print_curve.py (LCM's Python bindings) on a live run and its log.
+# Issue 21: the Python examples (LCM's Python bindings): a live run, its log, a status request.
 if(TARGET dfq_lcmtypes_python AND TARGET dfq-agent)
-  add_test(NAME print_curve COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
-           ${CMAKE_CURRENT_SOURCE_DIR}/test_print_curve.sh ${CMAKE_BINARY_DIR} ${DFQ_LCM_PYTHON_EXE})
-  set_tests_properties(print_curve PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT
+  add_test(NAME python_examples COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+           ${CMAKE_CURRENT_SOURCE_DIR}/test_examples.sh ${CMAKE_BINARY_DIR} ${DFQ_LCM_PYTHON_EXE})
+  set_tests_properties(python_examples PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
 endif()
 # Issue 9: the defects fuzzing found, one test each (their inputs are in fuzz/corpus too).

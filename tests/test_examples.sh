@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# test_print_curve.sh: examples/print_curve.py (LCM's Python bindings and the generated dfq
-# package) on a short live run of tools/dfq-run and on that run's bus.lcmlog: both print
+# test_examples.sh: the Python examples of examples/ (LCM's Python bindings and the generated
+# dfq package), run by ctest inside a private network namespace (tools/dfq-netns).
+# print_curve.py on a short live run of tools/dfq-run and on that run's bus.lcmlog: both print
 # the learning curve the agent wrote to curve.csv (same episodes, rewards, successes, optimal
-# starts, generations). Also: a message that does not decode is counted, not printed; a
-# missing file fails with its name and the reason; no source is a usage error (2).
-# Run by ctest inside a private network namespace (tools/dfq-netns).
+# starts, generations); a message that does not decode is counted, not printed; a missing file
+# fails with its name and the reason; no source is a usage error (2). daemon_status.py: a
+# dfq-render started here answers with its pid and counts the one request it received; asking
+# a daemon that is not there fails (1).
 #
-#   test_print_curve.sh BUILD PYTHON
+#   test_examples.sh BUILD PYTHON
 set -euo pipefail
 build=$1
 python=$2
@@ -16,6 +18,7 @@ pid=""
 cleanup() {
   [ -n "$pid" ] && kill -KILL "$pid" 2>/dev/null
   rm -rf "$tmp"
+  return 0
 }
 trap cleanup EXIT
 fail() { echo "FAIL: $*"; exit 1; }
@@ -23,14 +26,18 @@ export PYTHONPATH=$build/lcmtypes/python
 "$python" -c 'import lcm' 2>/dev/null ||
   fail "$python has no module lcm: run tools/install-deps (it makes .venv/) or set DFQ_LCM_PYTHON"
 print_curve() { "$python" "$root/examples/print_curve.py" "$@"; }
+# waits until a process of this namespace listens on LCM's port 7667 (1DF3) or fails with $1
+wait_listening() {
+  for _ in $(seq 1 200); do grep -q ':1DF3 ' /proc/net/udp && return 0; sleep 0.05; done
+  fail "$1"
+}
 url="udpm://239.255.76.67:7667?ttl=0"
 episodes=5
 
 # live: the subscriber listens before the run starts (its socket on port 7667 = 1DF3 is bound)
 print_curve --lcm-url "$url" --count $episodes > "$tmp/live.txt" 2> "$tmp/live.err" &
 pid=$!
-for _ in $(seq 1 200); do grep -q ':1DF3 ' /proc/net/udp && break; sleep 0.05; done
-grep -q ':1DF3 ' /proc/net/udp || fail "the live subscriber did not subscribe: $(cat "$tmp/live.err")"
+wait_listening "the live subscriber did not subscribe: $(cat "$tmp/live.err")"
 "$root/tools/dfq-run" --build "$build" --episodes $episodes --out "$tmp/run" --lcm-url "$url" \
   --eval-lcm-url "udpm://239.255.76.67:7668?ttl=0" > "$tmp/run.out" 2>&1 ||
   fail "dfq-run: $(tail -5 "$tmp/run.out")"
@@ -76,3 +83,22 @@ st=0; print_curve 2> /dev/null || st=$?
 [ $st -eq 2 ] || fail "no source: exit status $st"
 echo "print_curve.py: $episodes evaluations live and from bus.lcmlog match curve.csv"
 cat "$tmp/log.txt"
+
+# daemon_status.py: the one daemon on the bus answers; nobody else does
+"$build/daemons/render/dfq-render" --lcm-url "$url" > "$tmp/render.out" 2>&1 &
+pid=$!
+wait_listening "dfq-render did not subscribe: $(cat "$tmp/render.out")"
+"$python" "$root/examples/daemon_status.py" --lcm-url "$url" > "$tmp/status.txt" ||
+  fail "daemon_status.py: exit $?: $(cat "$tmp/status.txt")"
+[ "$(wc -l < "$tmp/status.txt")" -eq 1 ] &&
+  grep -Eq "^render: pid $pid, up [0-9]+\.[0-9] s, received 1, published [0-9]+, dropped 0 malformed, 0 oversized, 0 out of sequence, 0 unknown, episode 0 step 0 \(" "$tmp/status.txt" ||
+  fail "daemon_status.py: $(cat "$tmp/status.txt")"
+st=0; "$python" "$root/examples/daemon_status.py" --lcm-url "$url" --daemon trainer --wait 0.3 \
+  > "$tmp/none.txt" 2> "$tmp/none.err" || st=$?
+[ $st -eq 1 ] && [ ! -s "$tmp/none.txt" ] &&
+  grep -q '^daemon_status.py: no daemon answered within 0.3 s$' "$tmp/none.err" ||
+  fail "daemon_status.py --daemon trainer: status $st: $(cat "$tmp/none.txt" "$tmp/none.err")"
+kill -TERM "$pid"
+wait "$pid" || fail "dfq-render: exit status $? after SIGTERM"
+pid=""
+cat "$tmp/status.txt"
