@@ -134,6 +134,14 @@ if(TARGET dfq_lcmtypes_python AND TARGET dfq-agent)
   set_tests_properties(python_examples PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
 endif()
+# Issue 21: lcm-spy's type lookup with dfq_lcmtypes.jar decodes every channel of a live run.
+if(TARGET dfq_lcmtypes_java AND TARGET dfq-agent)
+  get_target_property(dfq_jar dfq_lcmtypes_java JAR_FILE)
+  add_test(NAME lcm_spy_types COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_lcm_spy_types.sh
+           ${CMAKE_BINARY_DIR} ${Java_JAVA_EXECUTABLE} ${LCM_JAR} ${dfq_jar} ${DFQ_LCM_PYTHON_EXE})
+  set_tests_properties(lcm_spy_types PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+endif()
 # Issue 9: the defects fuzzing found, one test each (their inputs are in fuzz/corpus too).
 dfq_add_test(test_fuzz_regressions SOURCES test_fuzz_regressions.c)
 if(TARGET dfq_proto)

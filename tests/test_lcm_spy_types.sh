@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# test_lcm_spy_types.sh: lcm-spy's type database with dfq_lcmtypes.jar decodes every DFQ
+# channel of a live run. A 3-episode tools/dfq-run (its own private network namespace)
+# records bus.lcmlog; tests/SpyDecode.java decodes each message as lcm-spy does (the class of
+# its fingerprint among the jars of CLASSPATH). Every DFQ channel of the log must decode, all
+# its messages, as the type that lcmtypes/dfq_channels.h names (through the generated
+# dfq/channels.py); at least the 9 channels a run records must be there; LCM's own
+# LCM_SELF_TEST must not decode (no dfq type has its fingerprint).
+#
+#   test_lcm_spy_types.sh BUILD JAVA LCM_JAR DFQ_JAR PYTHON
+set -euo pipefail
+build=$1 java=$2 lcm_jar=$3 dfq_jar=$4 python=$5
+root=$(cd "$(dirname "$0")/.." && pwd)
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+"$root/tools/dfq-run" --build "$build" --episodes 3 --out "$tmp/run" > "$tmp/run.out" 2>&1 ||
+  fail "dfq-run: $(tail -5 "$tmp/run.out")"
+CLASSPATH=$dfq_jar "$java" -cp "$lcm_jar:$dfq_jar" "$root/tests/SpyDecode.java" "$tmp/run/bus.lcmlog" \
+  > "$tmp/decoded.txt" 2> "$tmp/java.err" || fail "SpyDecode: $(cat "$tmp/java.err")"
+grep -q '^Found 13 LCM types$' "$tmp/decoded.txt" || fail "lcm-spy's database: $(grep '^Found' "$tmp/decoded.txt")"
+PYTHONPATH=$build/lcmtypes/python "$python" -c '
+from dfq.channels import CHANNEL_TYPES
+for channel, t in CHANNEL_TYPES.items():
+    print(channel, "dfq." + t)' > "$tmp/expected.txt"
+[ "$(wc -l < "$tmp/expected.txt")" -eq 13 ] || fail "dfq/channels.py: $(cat "$tmp/expected.txt")"
+n=0
+while read -r word channel type messages undecodable; do
+  [ "$word" = channel ] || continue
+  case "$channel" in
+    LCM_SELF_TEST)
+      [ "$type" = "?" ] && [ "$undecodable" -eq "$messages" ] || fail "LCM_SELF_TEST decoded as $type" ;;
+    *)
+      grep -qx "$channel $type" "$tmp/expected.txt" || fail "$channel decoded as $type"
+      [ "$undecodable" -eq 0 ] && [ "$messages" -gt 0 ] ||
+        fail "$channel: $undecodable of $messages messages undecodable"
+      n=$((n + 1)) ;;
+  esac
+done < "$tmp/decoded.txt"
+[ $n -ge 9 ] || fail "only $n DFQ channels in the log: $(cat "$tmp/decoded.txt")"
+echo "lcm-spy's types: all $n DFQ channels of the run decode as their types, no message undecodable"
+grep '^channel ' "$tmp/decoded.txt"
