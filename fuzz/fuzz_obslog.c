@@ -42,7 +42,7 @@ static void check_log(const uint8_t *b, size_t len)
         return;
     dfq_obslog log;
     int rc = dfq_obslog_read(path, NULL, &log);
-    FUZZ_CHECK(rc == 0 || rc == DFQ_ERR_EMPTY || rc == DFQ_ERR_NOMEM || rc == DFQ_ERR_IO);
+    FUZZ_CHECK(rc == 0 || rc == DFQ_ERR_EMPTY || rc == DFQ_ERR_NOMEM || rc == DFQ_ERR_IO || rc == DFQ_ERR_NOT_A_LOG);
     if (rc == 0) {
         FUZZ_CHECK(log.count >= 1 && log.width >= 1 && log.height >= 1);
         FUZZ_CHECK(log.width <= DFQ_OBSERVATION_T_MAX_SIDE && log.height <= DFQ_OBSERVATION_T_MAX_SIDE);

@@ -8,7 +8,8 @@ find_program(LCM_GEN lcm-gen REQUIRED)
 set(DFQ_LCM_TYPES action_t episode_control_t model_t observation_t status_request_t status_t
                   drawn_t
                   transition_t
-                  trainer_state_t model_request_t model_chunk_t update_t evaluation_t)
+                  trainer_state_t model_request_t model_chunk_t update_t evaluation_t
+                  log_seal_t)
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(lcm_files "")
 set(gen_sources "")

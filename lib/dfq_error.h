@@ -24,7 +24,8 @@
     X(DFQ_ERR_NOT_CONVERGED, -13, "iteration cap reached before convergence")          \
     X(DFQ_ERR_EMPTY, -14, "no data: the operation needs at least one sample")          \
     X(DFQ_ERR_RENDER, -15, "off-screen rendering (OSMesa/OpenGL) failed")              \
-    X(DFQ_ERR_LCM, -16, "LCM communication failed")
+    X(DFQ_ERR_LCM, -16, "LCM communication failed")                                    \
+    X(DFQ_ERR_NOT_A_LOG, -30, "not an LCM event log: no intact event in the file")
 
 enum dfq_error {
 #define DFQ_ERROR_ENUM(name, value, message) name = value,

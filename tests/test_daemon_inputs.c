@@ -26,6 +26,7 @@
 #include "dfq_channels.h"
 #include "dfq_crc32.h"
 #include "dfq_error.h"
+#include "dfq_eventlog.h"
 #include "dfq_loop.h"
 #include "dfq_proto.h"
 #include "dfq_world.h"
@@ -314,11 +315,12 @@ typedef struct seqs {
     int n;
 } seqs;
 
-static int collect_seqs(void *user, const char *channel, int64_t ts, const uint8_t *data, size_t size)
+static int collect_seqs(void *user, const dfq_eventlog_event *ev)
 {
     seqs *s = user;
     dfq_proto_transition t;
-    if (!strcmp(channel, DFQ_CHANNEL_TRANSITION) && !dfq_proto_parse_transition(data, size, &t) && s->n < 16)
+    if (!strcmp(ev->channel, DFQ_CHANNEL_TRANSITION) && !dfq_proto_parse_transition(ev->data, ev->size, &t) &&
+        s->n < 16)
         s->seq[s->n++] = t.seq;
     return 0;
 }
@@ -398,7 +400,7 @@ START_TEST(trainer_drops_and_counts_bad_transitions)
     /* the log holds 1, 2, 3 exactly once */
     snprintf(log, sizeof log, "%s/transitions.lcmlog", dir);
     seqs s = {{0}, 0};
-    ck_assert_int_eq(dfq_translog_scan(log, collect_seqs, &s, NULL), 0);
+    ck_assert_int_eq(dfq_eventlog_scan(log, collect_seqs, &s, NULL), 0);
     ck_assert_int_eq(s.n, 3);
     for (int i = 0; i < 3; i++)
         ck_assert_int_eq(s.seq[i], i + 1);

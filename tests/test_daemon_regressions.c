@@ -4,10 +4,8 @@
  *   (size_t)-16 bytes: one 40-byte datagram was a segfault of every daemon; lengths beyond
  *   the bytes, zero, or a string without its NUL are refused too;
  * - an observation_t with no pixels made the generated decoder pass NULL to memcpy
- *   (undefined behaviour);
- * - 1 to 3 bytes of a torn event header after the last event of the trainer's log were kept
- *   by the recovery (LCM's reader had read them while looking for the next event), after
- *   which LCM could read neither that event nor any later append: a crash lost data. */
+ *   (undefined behaviour).
+ * The defects of the transition log's recovery are test_eventlog's. */
 #include "dfq_check.h"
 #include <stdio.h>
 #include <stdlib.h>
@@ -123,71 +121,6 @@ START_TEST(observation_without_pixels)
 }
 END_TEST
 
-typedef struct seen {
-    int n;
-    int64_t ts[16];
-} seen;
-
-static int collect(void *user, const char *channel, int64_t timestamp, const uint8_t *data, size_t size)
-{
-    seen *s = user;
-    (void)channel, (void)data, (void)size;
-    if (s->n < 16)
-        s->ts[s->n] = timestamp;
-    s->n++;
-    return 0;
-}
-
-static long size_of(const char *path)
-{
-    struct stat st;
-    ck_assert_int_eq(stat(path, &st), 0);
-    return (long)st.st_size;
-}
-
-START_TEST(translog_recovery_cuts_torn_header_bytes)
-{
-    char path[64];
-    snprintf(path, sizeof path, "/tmp/dfq_test_translog_torn_%ld.lcmlog", (long)getpid());
-    const uint8_t torn[3] = {0xED, 0xA1, 0xDA}; /* the first bytes of the next event's magic */
-    uint8_t data[40];
-    for (int i = 0; i < 40; i++)
-        data[i] = (uint8_t)(7 * i);
-    for (int k = 0; k <= 3; k++) {
-        unlink(path);
-        dfq_translog *log = NULL;
-        long cut = -1;
-        ck_assert_int_eq(dfq_translog_open(path, &log, &cut), 0);
-        ck_assert_int_eq(cut, 0);
-        for (int e = 0; e < 3; e++)
-            ck_assert_int_eq(dfq_translog_append(log, "DFQ_TRANSITION", 10 + e, data, sizeof data), 0);
-        ck_assert_int_eq(dfq_translog_close(log), 0);
-        long complete = size_of(path);
-        FILE *f = fopen(path, "ab"); /* a crash k bytes into the next event */
-        ck_assert_ptr_nonnull(f);
-        ck_assert_uint_eq(fwrite(torn, 1, (size_t)k, f), (size_t)k);
-        ck_assert_int_eq(fclose(f), 0);
-        seen s = {0, {0}};
-        long good = -1;
-        ck_assert_int_eq(dfq_translog_scan(path, collect, &s, &good), 0);
-        ck_assert_int_eq(s.n, 3);
-        ck_assert_int_eq(good, complete); /* before the fix: complete + k */
-        ck_assert_int_eq(dfq_translog_open(path, &log, &cut), 0);
-        ck_assert_int_eq(cut, k);
-        ck_assert_int_eq(size_of(path), complete);
-        ck_assert_int_eq(dfq_translog_append(log, "DFQ_TRANSITION", 99, data, sizeof data), 0);
-        ck_assert_int_eq(dfq_translog_close(log), 0);
-        /* the restarted trainer reads all four, the last one the new append */
-        seen after = {0, {0}};
-        ck_assert_int_eq(dfq_translog_scan(path, collect, &after, &good), 0);
-        ck_assert_msg(after.n == 4, "%d torn bytes: %d events after recovery, want 4", k, after.n);
-        ck_assert_int_eq(after.ts[3], 99);
-        ck_assert_int_eq(good, size_of(path));
-    }
-    unlink(path);
-}
-END_TEST
-
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("daemon_regressions");
@@ -195,7 +128,6 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, status_request_round_trip);
     tcase_add_test(tc, status_request_forged_lengths);
     tcase_add_test(tc, observation_without_pixels);
-    tcase_add_test(tc, translog_recovery_cuts_torn_header_bytes);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -55,6 +55,54 @@ start_world() {
   "$render" --noise 0.1 --seed "$1" > "$tmp/render.out" 2>&1 &
   pids+=($!)
 }
+# A real run's log $1 (transitions 1..$2) with one bit flipped in the sync word of its middle
+# transition: the checker and replay say so and exit 1, a trainer started on the run folder
+# recovers it keeping every other event, the damaged bytes in a quarantine file; a random file
+# as the log or the agent's spool is refused and left as it was.
+damaged_log_costs_one_event() {
+  local log=$1 total=$2 d=$tmp/damaged
+  mkdir -p "$d/run"
+  cp "$log" "$d/run/transitions.lcmlog"
+  # every event and every seal starts with the sync word; events are the even ones
+  mapfile -t syncs < <(LC_ALL=C grep -obUaP '\xed\xa1\xda\x01' "$log" | cut -d: -f1)
+  local i=$(( ${#syncs[@]} / 4 * 2 )) at
+  while [ "$(dd if="$log" bs=1 skip=$(( syncs[i] + 28 )) count=14 status=none)" != DFQ_TRANSITION ]; do
+    i=$((i + 2))
+  done
+  at=${syncs[$i]}
+  printf '\x6d' | dd of="$d/run/transitions.lcmlog" bs=1 seek="$at" conv=notrunc status=none
+  cp "$d/run/transitions.lcmlog" "$d/flipped.lcmlog"
+  if "$trainer" --check-log "$d/flipped.lcmlog" > "$d/check.out" 2>&1; then
+    cat "$d/check.out"; fail "--check-log passed a damaged log"
+  fi
+  grep -q "offset $at, " "$d/check.out" || { cat "$d/check.out"; fail "--check-log did not name offset $at"; }
+  if "$trainer" --run "$d/rep" --replay "$d/flipped.lcmlog" --seed 3 "${fast[@]}" --quiet > "$d/rep.out" 2>&1; then
+    fail "--replay of a log with a gap exited 0"
+  fi
+  grep -q "misses 1 of transitions" "$d/rep.out" || { cat "$d/rep.out"; fail "--replay did not name the gap"; }
+  "$trainer" --run "$d/rep2" --replay "$d/flipped.lcmlog" --allow-gaps --seed 3 "${fast[@]}" --quiet \
+    > "$d/rep2.out" 2>&1 || { cat "$d/rep2.out"; fail "--replay --allow-gaps failed"; }
+  "$trainer" --run "$d/run" --lcm-url memq:// --seed 3 "${fast[@]}" --quiet > "$d/resume.out" 2>&1 &
+  local p=$!
+  for _ in $(seq 1 100); do grep -q "resumed from" "$d/resume.out" && break; sleep 0.1; done
+  kill -TERM "$p"
+  wait "$p" || { cat "$d/resume.out"; fail "the trainer on the damaged run folder failed"; }
+  grep -q "damaged bytes are kept in" "$d/resume.out" || { cat "$d/resume.out"; fail "no quarantine reported"; }
+  local left
+  left=$("$trainer" --check-log "$d/run/transitions.lcmlog" 2>/dev/null | sed -n 's/^[^:]*: \([0-9]*\) transitions.* \([0-9]*\) damaged regions.*/\1 \2/p' || true)
+  [ "$left" = "$((total - 1)) 0" ] ||
+    fail "after recovery: '$left' (transitions, damaged regions); want $((total - 1)) of $total and 0"
+  [ -s "$d/run/transitions.lcmlog.damaged-1" ] || fail "no quarantine file"
+  head -c 4096 /dev/urandom > "$d/random.lcmlog"
+  cp "$d/random.lcmlog" "$d/random.orig"
+  if "$agent" --spool "$d/random.lcmlog" --lcm-url memq:// --episodes 1 > "$d/agent.out" 2>&1; then
+    fail "the agent accepted a random file as its spool"
+  fi
+  cmp -s "$d/random.lcmlog" "$d/random.orig" || fail "the agent changed a random file given as its spool"
+  grep -q "not an LCM event log" "$d/agent.out" || { cat "$d/agent.out"; fail "the agent did not say why"; }
+  echo "PASS: a flipped sync word at offset $at cost 1 of $total transitions; a random spool refused"
+}
+
 # SIGTERM to the restarted trainer PID $1 (it must exit cleanly), then to everything else
 stop_restarted() {
   kill -TERM "$1"
@@ -171,6 +219,7 @@ replay)
   [ "$played" = 1 ] || fail "lcm-logplayer's transitions did not all arrive in three attempts"
   same_models "$tmp/sync" "$tmp/play"
   echo "PASS: $want updates reproduced through lcm-logplayer too"
+  damaged_log_costs_one_event "$tmp/sync/transitions.lcmlog" "$total"
   ;;
 
 kill)

@@ -125,7 +125,9 @@ START_TEST(missing_and_empty_files)
     f = fopen(path, "wb");
     fputs("hello, this is not a log\n", f);
     fclose(f);
-    ck_assert_int_eq(dfq_obslog_read(path, NULL, &log), DFQ_ERR_EMPTY);
+    ck_assert_int_eq(dfq_obslog_read(path, NULL, &log), DFQ_ERR_NOT_A_LOG);
+    ck_assert_uint_eq(log.damaged_regions, 1);
+    ck_assert_uint_eq(log.damaged_bytes, 25);
     dfq_obslog_free(&log);
     dfq_obslog_writer *w = (dfq_obslog_writer *)&w;
     ck_assert_int_eq(dfq_obslog_writer_open("/nonexistent/dir/x.lcmlog", &w), DFQ_ERR_IO);

@@ -4,13 +4,16 @@
  * schedule the trainer's updates, and the transition log: durable appends read back in order,
  * a torn last event cut off on reopening, appends after it readable. */
 #include "dfq_check.h"
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "dfq_error.h"
+#include "dfq_eventlog.h"
 #include "dfq_proto.h"
 #include "lcmtypes/dfq_evaluation_t.h"
 #include "lcmtypes/dfq_model_chunk_t.h"
@@ -295,90 +298,113 @@ typedef struct seen {
     uint8_t first[64];
 } seen;
 
-static int collect(void *user, const char *channel, int64_t timestamp, const uint8_t *data, size_t size)
+static int collect(void *user, const dfq_eventlog_event *ev)
 {
     seen *s = user;
     if (s->n < 64) {
-        s->ts[s->n] = timestamp;
-        snprintf(s->channel[s->n], sizeof s->channel[0], "%s", channel);
-        s->size[s->n] = size;
-        s->first[s->n] = size ? data[0] : 0;
+        s->ts[s->n] = ev->timestamp;
+        snprintf(s->channel[s->n], sizeof s->channel[0], "%s", ev->channel);
+        s->size[s->n] = ev->size;
+        s->first[s->n] = ev->size ? ev->data[0] : 0;
     }
     s->n++;
     return 0;
 }
 
-static int stop_at_three(void *user, const char *channel, int64_t timestamp, const uint8_t *data, size_t size)
+static int stop_at_three(void *user, const dfq_eventlog_event *ev)
 {
-    collect(user, channel, timestamp, data, size);
+    collect(user, ev);
     return ((seen *)user)->n == 3 ? 7 : 0;
 }
 
+/* An event header is 4 + 8 + 8 + 4 + 4 bytes, then channel and data; its seal one more
+ * header, "DFQ_LOG_SEAL" and 16 bytes. */
+#define SEAL_BYTES (28 + 12 + 16)
+
 START_TEST(log_appends_reads_and_recovers_a_torn_end)
 {
-    dfq_translog *log;
-    long torn = -1;
-    ck_assert_int_eq(dfq_translog_open(log_path, &log, &torn), 0);
-    ck_assert_int_eq(torn, 0);
+    dfq_eventlog *log;
+    dfq_eventlog_report r;
+    ck_assert_int_eq(dfq_eventlog_open(log_path, &log, &r, NULL, 0), 0);
+    ck_assert_int_eq(r.damaged, 0);
     uint8_t data[300];
     for (int i = 0; i < 5; i++) {
         memset(data, 10 + i, sizeof data);
-        ck_assert_int_eq(dfq_translog_append(log, i == 2 ? "DFQ_UPDATE" : "DFQ_TRANSITION", 100 + i, data,
+        ck_assert_int_eq(dfq_eventlog_append(log, i == 2 ? "DFQ_UPDATE" : "DFQ_TRANSITION", 100 + i, data,
                                              (size_t)(100 + i)), 0);
     }
-    ck_assert_int_eq(dfq_translog_sync(log), 0);
-    /* durable before close: a reader sees all five now */
+    ck_assert_int_eq(dfq_eventlog_sync(log), 0);
+    /* durable before close: a reader sees all five now, each confirmed by its seal */
     seen s;
     memset(&s, 0, sizeof s);
-    long end = -1;
-    ck_assert_int_eq(dfq_translog_scan(log_path, collect, &s, &end), 0);
+    ck_assert_int_eq(dfq_eventlog_scan(log_path, collect, &s, &r), 0);
     ck_assert_int_eq(s.n, 5);
-    ck_assert_int_eq(dfq_translog_close(log), 0);
+    ck_assert_int_eq(r.events, 5);
+    ck_assert_int_eq(r.sealed, 5);
+    ck_assert_int_eq(r.damaged, 0);
+    ck_assert_int_eq(dfq_eventlog_close(log), 0);
     for (int i = 0; i < 5; i++) {
         ck_assert_int_eq(s.ts[i], 100 + i);
         ck_assert_str_eq(s.channel[i], i == 2 ? "DFQ_UPDATE" : "DFQ_TRANSITION");
         ck_assert_int_eq(s.size[i], 100 + i);
         ck_assert_int_eq(s.first[i], 10 + i);
     }
-    /* an event header is 4 + 8 + 8 + 4 + 4 bytes, then channel and data */
     long expect = 0;
     for (int i = 0; i < 5; i++)
-        expect += 28 + (i == 2 ? 10 : 14) + 100 + i;
-    ck_assert_int_eq(end, expect);
+        expect += 28 + (i == 2 ? 10 : 14) + 100 + i + SEAL_BYTES;
+    ck_assert_int_eq(r.good_end, expect);
+    ck_assert_int_eq(r.size, expect);
+    ck_assert_int_eq(r.next_number, 10); /* five events and five seals, numbered 0..9 */
     /* the callback's non-zero return ends the scan and is returned */
     memset(&s, 0, sizeof s);
-    ck_assert_int_eq(dfq_translog_scan(log_path, stop_at_three, &s, NULL), 7);
+    ck_assert_int_eq(dfq_eventlog_scan(log_path, stop_at_three, &s, NULL), 7);
     ck_assert_int_eq(s.n, 3);
 
     /* a crash in the middle of a sixth event: its first 60 bytes are on disk */
-    ck_assert_int_eq(dfq_translog_open(log_path, &log, &torn), 0);
-    ck_assert_int_eq(torn, 0);
+    ck_assert_int_eq(dfq_eventlog_open(log_path, &log, &r, NULL, 0), 0);
     memset(data, 99, sizeof data);
-    ck_assert_int_eq(dfq_translog_append(log, "DFQ_TRANSITION", 200, data, 250), 0);
-    ck_assert_int_eq(dfq_translog_close(log), 0);
+    ck_assert_int_eq(dfq_eventlog_append(log, "DFQ_TRANSITION", 200, data, 250), 0);
+    ck_assert_int_eq(dfq_eventlog_close(log), 0);
     ck_assert_int_eq(truncate(log_path, expect + 60), 0);
     memset(&s, 0, sizeof s);
-    ck_assert_int_eq(dfq_translog_scan(log_path, collect, &s, &end), 0);
+    ck_assert_int_eq(dfq_eventlog_scan(log_path, collect, &s, &r), 0);
     ck_assert_int_eq(s.n, 5);
-    ck_assert_int_eq(end, expect);
-    /* reopening cuts the torn bytes off; what is appended next reads back after the five */
-    ck_assert_int_eq(dfq_translog_open(log_path, &log, &torn), 0);
-    ck_assert_int_eq(torn, 60);
+    ck_assert_int_eq(r.good_end, expect);
+    ck_assert_int_eq(r.torn_bytes, 60);
+    ck_assert_int_eq(r.damaged, 1);
+    ck_assert(r.region[0].torn);
+    /* reopening quarantines and cuts the torn bytes; what is appended next reads back after
+     * the five */
+    char q[4200];
+    ck_assert_int_eq(dfq_eventlog_open(log_path, &log, &r, q, sizeof q), 0);
+    ck_assert_int_eq(r.torn_bytes, 60);
+    ck_assert_ptr_nonnull(strstr(q, ".damaged-1"));
+    struct stat st;
+    ck_assert_int_eq(stat(q, &st), 0);
+    ck_assert_int_eq(st.st_size, 60);
     memset(data, 55, sizeof data);
-    ck_assert_int_eq(dfq_translog_append(log, "DFQ_TRANSITION", 300, data, 7), 0);
-    ck_assert_int_eq(dfq_translog_close(log), 0);
+    ck_assert_int_eq(dfq_eventlog_append(log, "DFQ_TRANSITION", 300, data, 7), 0);
+    ck_assert_int_eq(dfq_eventlog_close(log), 0);
     memset(&s, 0, sizeof s);
-    ck_assert_int_eq(dfq_translog_scan(log_path, collect, &s, &end), 0);
+    ck_assert_int_eq(dfq_eventlog_scan(log_path, collect, &s, &r), 0);
     ck_assert_int_eq(s.n, 6);
     ck_assert_int_eq(s.ts[5], 300);
     ck_assert_int_eq(s.size[5], 7);
     ck_assert_int_eq(s.first[5], 55);
-    ck_assert_int_eq(end, expect + 28 + 14 + 7);
+    ck_assert_int_eq(r.good_end, expect + 28 + 14 + 7 + SEAL_BYTES);
+    ck_assert_int_eq(r.sealed, 6);
+    char qi[4300];
+    snprintf(qi, sizeof qi, "%s.txt", q);
+    unlink(q);
+    unlink(qi);
 
-    ck_assert_int_eq(dfq_translog_scan("/nonexistent/dir/log", collect, &s, NULL), DFQ_ERR_IO);
-    ck_assert_int_eq(dfq_translog_open("/nonexistent/dir/log", &log, NULL), DFQ_ERR_IO);
+    errno = 0;
+    ck_assert_int_eq(dfq_eventlog_scan("/nonexistent/dir/log", collect, &s, NULL), DFQ_ERR_IO);
+    ck_assert_int_eq(errno, ENOENT);
+    ck_assert_int_eq(dfq_eventlog_open("/nonexistent/dir/log", &log, NULL, NULL, 0), DFQ_ERR_IO);
     ck_assert_ptr_null(log);
-    ck_assert_int_eq(dfq_translog_close(NULL), 0);
+    ck_assert_int_eq(dfq_eventlog_close(NULL), 0);
+    ck_assert_int_eq(dfq_eventlog_append(NULL, "A", 0, data, 1), DFQ_ERR_INVALID);
 }
 END_TEST
 

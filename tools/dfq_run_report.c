@@ -12,7 +12,9 @@
 
 #include "dfq_alloc.h"
 #include "dfq_cli.h"
+#include "dfq_channels.h"
 #include "dfq_error.h"
+#include "dfq_eventlog.h"
 #include "dfq_model.h"
 #include "dfq_plot.h"
 #include "dfq_policy.h"
@@ -128,12 +130,11 @@ static void add_image(codes *c, const uint8_t *px)
         flush_batch(c);
 }
 
-static int on_event(void *user, const char *channel, int64_t ts, const uint8_t *data, size_t size)
+static int on_event(void *user, const dfq_eventlog_event *ev)
 {
     codes *c = user;
-    (void)ts;
     dfq_proto_transition t;
-    if (strcmp(channel, "DFQ_TRANSITION") || dfq_proto_parse_transition(data, size, &t) ||
+    if (strcmp(ev->channel, DFQ_CHANNEL_TRANSITION) || dfq_proto_parse_transition(ev->data, ev->size, &t) ||
         dfq_proto_transition_check(&t, c->pixels))
         return 0;
     if (!c->have_last || memcmp(c->last, t.obs.pixels, c->pixels) != 0)
@@ -237,7 +238,7 @@ int main(int argc, char **argv)
                        .lo = {INFINITY, INFINITY}, .hi = {-INFINITY, -INFINITY}};
             c.batch = malloc(c.cap * c.pixels);
             join(path, sizeof path, run, "transitions.lcmlog");
-            rc = c.batch ? dfq_translog_scan(path, on_event, &c, NULL) : DFQ_ERR_NOMEM;
+            rc = c.batch ? dfq_eventlog_scan(path, on_event, &c, NULL) : DFQ_ERR_NOMEM;
             flush_batch(&c);
             free(c.batch);
             if (!rc)

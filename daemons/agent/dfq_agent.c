@@ -43,6 +43,7 @@
 #include "dfq_crc32.h"
 #include "dfq_daemon.h"
 #include "dfq_error.h"
+#include "dfq_eventlog.h"
 #include "dfq_eval.h"
 #include "dfq_model.h"
 #include "dfq_policy.h"
@@ -137,7 +138,7 @@ struct agent {
     int64_t seq_base; /* seq of the first transition created (0: unknown yet) */
     int64_t created, acked, sent_upto, ack_progress_us, resends;
     /* the spool (--spool): what a previous run of the agent numbered, by seq; sent first */
-    dfq_translog *spool;
+    dfq_eventlog *spool;
     unacked *rec;
     size_t nrec;
     int64_t recovered, spooled;
@@ -546,7 +547,7 @@ static int spool_append(agent *a, const unacked *u)
 {
     if (!a->spool)
         return DFQ_OK;
-    int rc = dfq_translog_append(a->spool, DFQ_CHANNEL_TRANSITION, dfq_daemon_utime_now(), u->raw, u->size);
+    int rc = dfq_eventlog_append(a->spool, DFQ_CHANNEL_TRANSITION, dfq_daemon_utime_now(), u->raw, u->size);
     if (!rc)
         a->spooled++;
     return rc;
@@ -554,7 +555,7 @@ static int spool_append(agent *a, const unacked *u)
 
 static int spool_sync(agent *a)
 {
-    return a->spool ? dfq_translog_sync(a->spool) : DFQ_OK;
+    return a->spool ? dfq_eventlog_sync(a->spool) : DFQ_OK;
 }
 
 static void spool_failed(agent *a, int rc)
@@ -576,12 +577,13 @@ static int number_queue(agent *a)
 }
 
 /* A spooled transition of an earlier run (spool scan callback): kept by seq, last copy wins. */
-static int spool_event(void *user, const char *channel, int64_t timestamp, const uint8_t *data, size_t size)
+static int spool_event(void *user, const dfq_eventlog_event *ev)
 {
     agent *a = user;
-    (void)timestamp;
+    const uint8_t *data = ev->data;
+    size_t size = ev->size;
     dfq_proto_transition v;
-    if (strcmp(channel, DFQ_CHANNEL_TRANSITION) || dfq_proto_parse_transition(data, size, &v) ||
+    if (strcmp(ev->channel, DFQ_CHANNEL_TRANSITION) || dfq_proto_parse_transition(data, size, &v) ||
         dfq_proto_transition_check(&v, a->pixels))
         return 0;
     if (a->nrec && v.seq <= a->rec[a->nrec - 1].seq) { /* only ascending runs are kept */
@@ -1275,23 +1277,19 @@ int main(int argc, char **argv)
         return 1;
     }
     if (a.o.spool) {
-        FILE *f = fopen(a.o.spool, "rb");
-        int have = f && fgetc(f) != EOF;
-        if (f)
-            fclose(f);
-        if (have && (rc = dfq_translog_scan(a.o.spool, spool_event, &a, NULL)) != 0) {
-            fprintf(stderr, PROGRAM ": cannot read the spool %s: %s\n", a.o.spool, dfq_strerror(rc));
+        dfq_eventlog_report recovered;
+        char quarantine[4200];
+        if ((rc = dfq_eventlog_open(a.o.spool, &a.spool, &recovered, quarantine, sizeof quarantine)) != 0 ||
+            (rc = dfq_eventlog_scan(a.o.spool, spool_event, &a, NULL)) != 0) {
+            fprintf(stderr, PROGRAM ": cannot use the spool %s: %s\n", a.o.spool,
+                    rc == DFQ_ERR_IO ? strerror(errno) : dfq_strerror(rc));
             return 1;
         }
-        long torn = 0;
-        if ((rc = dfq_translog_open(a.o.spool, &a.spool, &torn)) != 0) {
-            fprintf(stderr, PROGRAM ": cannot open the spool %s: %s\n", a.o.spool, dfq_strerror(rc));
-            return 1;
-        }
+        dfq_eventlog_describe(stderr, PROGRAM, a.o.spool, &recovered, quarantine);
         if (a.nrec)
             fprintf(stderr, PROGRAM ": the spool %s holds transitions %" PRId64 "..%" PRId64
-                            " of an earlier run%s; those the trainer lacks go first\n",
-                    a.o.spool, a.rec[0].seq, a.rec[a.nrec - 1].seq, torn ? " (a torn last one cut off)" : "");
+                            " of an earlier run; those the trainer lacks go first\n",
+                    a.o.spool, a.rec[0].seq, a.rec[a.nrec - 1].seq);
     }
     dfq_daemon_counters_init(&a.ctr);
     if (open_world(&a, &a.train_w, a.o.url, "the training bus", 1)) {
@@ -1381,7 +1379,7 @@ int main(int argc, char **argv)
     if (a.spool)
         fprintf(stderr, PROGRAM ": spool: %" PRId64 " transitions appended, %" PRId64 " brought back from it\n",
                 a.spooled, a.recovered);
-    dfq_translog_close(a.spool);
+    dfq_eventlog_close(a.spool);
     for (size_t i = 0; i < a.nrec; i++)
         free(a.rec[i].raw);
     free(a.rec);

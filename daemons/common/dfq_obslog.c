@@ -10,6 +10,7 @@
 
 #include "dfq_channels.h"
 #include "dfq_error.h"
+#include "dfq_eventlog.h"
 
 struct dfq_obslog_writer {
     lcm_eventlog_t *log;
@@ -55,59 +56,65 @@ static int grow(dfq_obslog *out, size_t *cap, size_t image_bytes)
     return 0;
 }
 
+typedef struct reader {
+    dfq_obslog *out;
+    const char *channel;
+    size_t cap, image_bytes;
+} reader;
+
+/* Scanner callback: keeps every decodable observation on the channel of the first one's size. */
+static int read_event(void *user, const dfq_eventlog_event *ev)
+{
+    reader *r = user;
+    dfq_obslog *out = r->out;
+    if (strcmp(ev->channel, r->channel) != 0)
+        return 0;
+    dfq_observation_t msg;
+    if (dfq_obslog_decode(ev->data, ev->size, &msg) != 0) {
+        out->malformed++;
+        return 0;
+    }
+    int ok = msg.width > 0 && msg.height > 0 && msg.width <= DFQ_OBSERVATION_T_MAX_SIDE &&
+             msg.height <= DFQ_OBSERVATION_T_MAX_SIDE && (int64_t)msg.width * msg.height == msg.num_pixels;
+    if (ok && out->count == 0) {
+        out->width = msg.width;
+        out->height = msg.height;
+        r->image_bytes = (size_t)msg.num_pixels;
+    }
+    ok = ok && msg.width == out->width && msg.height == out->height;
+    int rc = 0;
+    if (!ok) {
+        out->malformed++;
+    } else {
+        if (out->count == r->cap)
+            rc = grow(out, &r->cap, r->image_bytes);
+        if (rc == 0) {
+            memcpy(out->pixels + out->count * r->image_bytes, msg.pixels, r->image_bytes);
+            out->states[2 * out->count] = msg.has_true_state ? msg.true_x : NAN;
+            out->states[2 * out->count + 1] = msg.has_true_state ? msg.true_y : NAN;
+            out->count++;
+        }
+    }
+    dfq_observation_t_decode_cleanup(&msg);
+    return rc;
+}
+
 int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out)
 {
     memset(out, 0, sizeof *out);
-    if (!channel)
-        channel = DFQ_CHANNEL_OBSERVATION;
-    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
-    if (!log)
-        return DFQ_ERR_IO;
-    size_t cap = 0, image_bytes = 0;
-    int rc = 0;
-    lcm_eventlog_event_t *ev;
-    while (rc == 0 && (ev = lcm_eventlog_read_next_event(log)) != NULL) {
-        if (strcmp(ev->channel, channel) != 0) {
-            lcm_eventlog_free_event(ev);
-            continue;
-        }
-        dfq_observation_t msg;
-        if (ev->datalen < 0 || dfq_obslog_decode(ev->data, (size_t)ev->datalen, &msg) != 0) {
-            out->malformed++;
-            lcm_eventlog_free_event(ev);
-            continue;
-        }
-        int ok = msg.width > 0 && msg.height > 0 &&
-                 msg.width <= DFQ_OBSERVATION_T_MAX_SIDE && msg.height <= DFQ_OBSERVATION_T_MAX_SIDE &&
-                 (int64_t)msg.width * msg.height == msg.num_pixels;
-        if (ok && out->count == 0) {
-            out->width = msg.width;
-            out->height = msg.height;
-            image_bytes = (size_t)msg.num_pixels;
-        }
-        ok = ok && msg.width == out->width && msg.height == out->height;
-        if (!ok) {
-            out->malformed++;
-        } else {
-            if (out->count == cap)
-                rc = grow(out, &cap, image_bytes);
-            if (rc == 0) {
-                memcpy(out->pixels + out->count * image_bytes, msg.pixels, image_bytes);
-                out->states[2 * out->count] = msg.has_true_state ? msg.true_x : NAN;
-                out->states[2 * out->count + 1] = msg.has_true_state ? msg.true_y : NAN;
-                out->count++;
-            }
-        }
-        dfq_observation_t_decode_cleanup(&msg);
-        lcm_eventlog_free_event(ev);
-    }
-    lcm_eventlog_destroy(log);
+    reader r = {out, channel ? channel : DFQ_CHANNEL_OBSERVATION, 0, 0};
+    dfq_eventlog_report rep;
+    int rc = dfq_eventlog_scan(path, read_event, &r, &rep);
+    out->damaged_regions = (size_t)rep.damaged;
+    out->damaged_bytes = (size_t)rep.damaged_bytes;
     if (rc == 0 && out->count == 0)
         rc = DFQ_ERR_EMPTY;
     if (rc) {
-        size_t malformed = out->malformed;
+        dfq_obslog kept = *out;
         dfq_obslog_free(out);
-        out->malformed = malformed;
+        out->malformed = kept.malformed;
+        out->damaged_regions = kept.damaged_regions;
+        out->damaged_bytes = kept.damaged_bytes;
     }
     return rc;
 }

@@ -16,12 +16,15 @@ typedef struct dfq_obslog {
     double *states;     /* count * 2: true (x, y), evaluation only; NaN where not known */
     size_t malformed;   /* events on the channel that were skipped: undecodable, an
                            inconsistent size, or another image size than the first */
+    size_t damaged_regions, damaged_bytes; /* damage in the file (dfq_eventlog_scan) */
 } dfq_obslog;
 
 /* Reads every observation on `channel` (NULL: DFQ_CHANNEL_OBSERVATION) of the LCM log at
- * path; events on other channels are ignored. Returns 0, DFQ_ERR_IO if the file cannot be
- * opened, DFQ_ERR_EMPTY if it holds no valid observation, or DFQ_ERR_NOMEM. *out is
- * always initialised, also on failure, so dfq_obslog_free(out) is always safe. */
+ * path (through dfq_eventlog_scan: damaged regions are skipped and counted in *out);
+ * events on other channels are ignored. Returns 0, DFQ_ERR_IO if the file cannot be
+ * opened (errno says why), DFQ_ERR_NOT_A_LOG, DFQ_ERR_EMPTY if it holds no valid
+ * observation, or DFQ_ERR_NOMEM. *out is always initialised, also on failure (the counts
+ * are kept), so dfq_obslog_free(out) is always safe. */
 int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out);
 /* Frees the arrays of a log filled by dfq_obslog_read and zeroes it; NULL is allowed. */
 void dfq_obslog_free(dfq_obslog *log);

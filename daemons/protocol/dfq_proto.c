@@ -1,5 +1,4 @@
-/* dfq_proto.c: message views, episode boundaries and the trainer's transition log
- * (dfq_proto.h). The byte layouts are LCM's: big-endian integers and IEEE doubles, a nested
+/* dfq_proto.c: message views and episode boundaries (dfq_proto.h). The byte layouts are LCM's: big-endian integers and IEEE doubles, a nested
  * type without its own fingerprint, arrays after their length fields; test_proto checks every
  * view against lcm-gen's encoders. */
 #include "dfq_proto.h"
@@ -10,8 +9,6 @@
 #include <string.h>
 #include <sys/types.h>
 #include <unistd.h>
-
-#include <lcm/eventlog.h>
 
 #include "dfq_error.h"
 #include "lcmtypes/dfq_evaluation_t.h"
@@ -233,130 +230,4 @@ int dfq_proto_bounds_feed(dfq_proto_bounds *b, const dfq_proto_transition *t, in
     b->last_episode = t->next.episode;
     b->last_ended = t->terminal || t->timeout;
     return b->last_ended;
-}
-
-struct dfq_translog {
-    lcm_eventlog_t *log;
-};
-
-/* Where the event ev that lcm_eventlog_read_next_event just returned ends. The reader peeks
- * 4 bytes past each event for the next magic number and steps back, except at the end of
- * the file: with 1 to 3 bytes of a torn header after the last event (a crash in the middle
- * of the next write), ftell is past the event by those bytes, and a recovery that kept them
- * would hide the event (and every later append) from the next reader. So at the end of the
- * file, find the offset in [pos - 3, pos] after which the event's own 28-byte header
- * (magic, number, time, lengths) lies event-size bytes back. */
-static long event_end(FILE *f, const lcm_eventlog_event_t *ev, long pos)
-{
-    if (!feof(f))
-        return pos;
-    long size = 28 + (long)ev->channellen + (long)ev->datalen;
-    for (long back = 0; back <= 3; back++) {
-        long start = pos - back - size;
-        uint8_t h[28];
-        if (start < 0 || pread(fileno(f), h, sizeof h, (off_t)start) != (ssize_t)sizeof h)
-            continue;
-        cursor c = {h, sizeof h, 0};
-        if (rd_u(&c, 4) == 0xEDA1DA01u && rd_i64(&c) == ev->eventnum && rd_i64(&c) == ev->timestamp &&
-            rd_i32(&c) == ev->channellen && rd_i32(&c) == ev->datalen)
-            return pos - back;
-    }
-    return pos;
-}
-
-int dfq_translog_scan(const char *path, dfq_translog_fn fn, void *user, long *good_end)
-{
-    if (good_end)
-        *good_end = 0;
-    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
-    if (!log)
-        return DFQ_ERR_IO;
-    int rc = 0;
-    lcm_eventlog_event_t *ev;
-    while (!rc && (ev = lcm_eventlog_read_next_event(log)) != NULL) {
-        if (good_end)
-            *good_end = event_end(log->f, ev, ftell(log->f));
-        if (ev->datalen >= 0 && ev->channel)
-            rc = fn(user, ev->channel, ev->timestamp, ev->data, (size_t)ev->datalen);
-        lcm_eventlog_free_event(ev);
-    }
-    lcm_eventlog_destroy(log);
-    return rc;
-}
-
-static int count_nothing(void *user, const char *channel, int64_t timestamp, const uint8_t *data,
-                         size_t size)
-{
-    (void)channel, (void)timestamp, (void)data, (void)size;
-    ++*(long *)user;
-    return 0;
-}
-
-int dfq_translog_open(const char *path, dfq_translog **out, long *torn_bytes)
-{
-    *out = NULL;
-    if (torn_bytes)
-        *torn_bytes = 0;
-    FILE *f = fopen(path, "rb");
-    if (f) {
-        if (fseek(f, 0, SEEK_END) != 0) {
-            fclose(f);
-            return DFQ_ERR_IO;
-        }
-        long end = ftell(f);
-        fclose(f);
-        long good = 0, events = 0;
-        if (end > 0 && dfq_translog_scan(path, count_nothing, &events, &good) != 0)
-            return DFQ_ERR_IO;
-        if (good < end) {
-            if (truncate(path, (off_t)good) != 0)
-                return DFQ_ERR_IO;
-            if (torn_bytes)
-                *torn_bytes = end - good;
-        }
-    }
-    dfq_translog *t = calloc(1, sizeof *t);
-    if (!t)
-        return DFQ_ERR_NOMEM;
-    t->log = lcm_eventlog_create(path, "a");
-    if (!t->log) {
-        free(t);
-        return DFQ_ERR_IO;
-    }
-    *out = t;
-    return DFQ_OK;
-}
-
-int dfq_translog_append(dfq_translog *log, const char *channel, int64_t timestamp, const void *data,
-                        size_t size)
-{
-    if (!log || !channel || size > INT32_MAX)
-        return DFQ_ERR_INVALID;
-    lcm_eventlog_event_t ev;
-    memset(&ev, 0, sizeof ev);
-    ev.timestamp = timestamp;
-    ev.channellen = (int32_t)strlen(channel);
-    ev.datalen = (int32_t)size;
-    ev.channel = (char *)channel;
-    ev.data = (void *)data;
-    return lcm_eventlog_write_event(log->log, &ev) == 0 ? DFQ_OK : DFQ_ERR_IO;
-}
-
-int dfq_translog_sync(dfq_translog *log)
-{
-    if (!log)
-        return DFQ_ERR_INVALID;
-    if (fflush(log->log->f) != 0 || fdatasync(fileno(log->log->f)) != 0)
-        return DFQ_ERR_IO;
-    return DFQ_OK;
-}
-
-int dfq_translog_close(dfq_translog *log)
-{
-    if (!log)
-        return DFQ_OK;
-    int rc = dfq_translog_sync(log);
-    lcm_eventlog_destroy(log->log);
-    free(log);
-    return rc;
 }

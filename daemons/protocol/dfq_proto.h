@@ -1,8 +1,7 @@
 /* dfq_proto.h: the agent-trainer protocol's shared pieces: bounds-checked, allocation-free
  * views of untrusted LCM messages (transitions, whole models, model chunks, evaluations),
- * the episode boundaries that schedule the trainer's updates, and the trainer's transition
- * log (an LCM event log, so lcm-logplayer replays it) with durable appends and recovery of
- * a torn last event after a crash.
+ * and the episode boundaries that schedule the trainer's updates. The logs that store them
+ * are dfq_eventlog.h's.
  *
  * Why views: lcm-gen's decoders allocate whatever length a message claims and leak on
  * truncated input. A view walks the encoded bytes once, checks every length against the
@@ -101,27 +100,5 @@ void dfq_proto_bounds_init(dfq_proto_bounds *b);
 /* Feeds transition t. *closes_previous gets 1 if t shows that the previous transition
  * (last_seq before the call) ended an abandoned episode; returns 1 if t itself ends one. */
 int dfq_proto_bounds_feed(dfq_proto_bounds *b, const dfq_proto_transition *t, int *closes_previous);
-
-/* The trainer's log. */
-typedef struct dfq_translog dfq_translog;
-
-/* Opens the log at path for appending, creating it if needed. An incomplete last event (a
- * crash in the middle of a write: never acknowledged) is cut off first; *torn_bytes (may be
- * NULL) gets how many bytes were cut. DFQ_ERR_IO, DFQ_ERR_NOMEM. */
-int dfq_translog_open(const char *path, dfq_translog **out, long *torn_bytes);
-/* Appends an event (buffered; durable only after dfq_translog_sync). DFQ_ERR_IO. */
-int dfq_translog_append(dfq_translog *log, const char *channel, int64_t timestamp, const void *data,
-                        size_t size);
-/* fflush + fdatasync: every appended event is on disk when this returns 0. DFQ_ERR_IO. */
-int dfq_translog_sync(dfq_translog *log);
-/* Syncs and closes; returns the sync's result. NULL is allowed. */
-int dfq_translog_close(dfq_translog *log);
-
-/* Calls fn for every complete event of the LCM log at path, in file order, until fn returns
- * non-zero (which scan returns). *good_end (may be NULL) gets the byte offset just after the
- * last complete event. DFQ_ERR_IO if the file cannot be opened. */
-typedef int (*dfq_translog_fn)(void *user, const char *channel, int64_t timestamp, const uint8_t *data,
-                               size_t size);
-int dfq_translog_scan(const char *path, dfq_translog_fn fn, void *user, long *good_end);
 
 #endif

@@ -35,6 +35,7 @@
 #include "dfq_crc32.h"
 #include "dfq_daemon.h"
 #include "dfq_error.h"
+#include "dfq_eventlog.h"
 #include "dfq_fqi.h"
 #include "dfq_loop.h"
 #include "dfq_model.h"
@@ -63,7 +64,7 @@ typedef struct options {
     long first_training, threads, grid, centres, seed;
     long pretrain_epochs, pretrain_local, finetune_epochs, candidates;
     double gamma, status_interval, state_interval, finetune_delta_max;
-    int transfer, warm_start, always_replace, approximator, unhit, whole_models, quiet;
+    int transfer, warm_start, always_replace, approximator, unhit, whole_models, quiet, allow_gaps;
 } options;
 
 /* A stored transition on its way into the loop: its encoded bytes (as logged). */
@@ -94,7 +95,7 @@ typedef struct trainer {
     size_t pixels;
     char dir_models[4096], path_log[4096], path_updates[4096];
     lcm_t *lcm;
-    dfq_translog *log;
+    dfq_eventlog *log;
     FILE *updates_csv;
     dfq_daemon_counters ctr;
     int64_t duplicates;
@@ -148,12 +149,15 @@ static void usage(FILE *f)
             "  --updates MODE         episode: one update per completed episode, in order (default;\n"
             "                         reproducible); latest: one update over all that arrived meanwhile\n"
             "  --replay LOG           offline: re-train from LOG (a trainer log or an lcm-logger log of a\n"
-            "                         run), write the models into DIR and exit; no LCM\n"
+            "                         run), write the models into DIR and exit; no LCM. Exits 1 if LOG\n"
+            "                         is not an LCM log, holds no transition or misses some\n"
+            "  --allow-gaps           with --replay: replay the transitions present when some are missing\n"
             "  --replay-updates MODE  with --replay: logged (the updates recorded in LOG; default when\n"
             "                         it has any) or episode\n"
-            "  --check-log LOG        print what LOG holds: transitions by sequence number (count, range,\n"
-            "                         duplicates, gaps, a CRC over 1..K) and updates; exit 0 if 1..K are\n"
-            "                         there once each, 1 otherwise; no --run needed\n"
+            "  --check-log LOG        print what LOG holds: its damaged regions, transitions by sequence\n"
+            "                         number (count, range, duplicates, gaps, a CRC over 1..K) and\n"
+            "                         updates; exit 0 only for a clean log (no damage, transitions 1..K\n"
+            "                         once each, K > 0), 1 otherwise; no --run needed\n"
             "  --compare LOG2         with --check-log: also every transition of LOG2 (e.g. lcm-logger's\n"
             "                         log of the bus) must be in LOG, byte for byte\n"
             "  --check-models DIR     load every *.dfq of DIR as the agent and a restart would (file CRC,\n"
@@ -218,6 +222,9 @@ static int parse(int argc, char **argv, options *o)
             continue;
         } else if (!strcmp(a, "--quiet")) {
             o->quiet = 1;
+            continue;
+        } else if (!strcmp(a, "--allow-gaps")) {
+            o->allow_gaps = 1;
             continue;
         }
         if (strncmp(a, "--", 2) != 0) {
@@ -608,10 +615,12 @@ typedef struct scan {
     long bad, duplicates, other;
 } scan;
 
-static int scan_event(void *user, const char *channel, int64_t timestamp, const uint8_t *data, size_t size)
+static int scan_event(void *user, const dfq_eventlog_event *ev)
 {
     scan *s = user;
-    (void)timestamp;
+    const char *channel = ev->channel;
+    const uint8_t *data = ev->data;
+    size_t size = ev->size;
     if (!strcmp(channel, DFQ_CHANNEL_TRANSITION)) {
         dfq_proto_transition v;
         if (dfq_proto_parse_transition(data, size, &v) || dfq_proto_transition_check(&v, s->pixels)) {
@@ -656,7 +665,7 @@ static int scan_event(void *user, const char *channel, int64_t timestamp, const 
         s->last_model_id = u.model_id > s->last_model_id ? u.model_id : s->last_model_id;
         if (push_point(&s->upd_seq, &s->n_upd, &s->cap_upd, u.seq))
             return DFQ_ERR_NOMEM;
-    } else {
+    } else if (strcmp(channel, DFQ_CHANNEL_LOG_SEAL) != 0) {
         s->other++;
     }
     return 0;
@@ -679,7 +688,65 @@ static int64_t scan_contiguous(const scan *s)
     return k;
 }
 
+/* The transitions present, in sequence order (a gap is skipped): an array of pointers into
+ * s->by_seq (free it, not the items). NULL only when out of memory; *n gets the count. */
+static item **scan_present(const scan *s, size_t *n)
+{
+    *n = 0;
+    item **v = malloc(((size_t)s->max_seq + 1) * sizeof *v);
+    if (!v)
+        return NULL;
+    for (int64_t q = 0; q < s->max_seq; q++)
+        if (s->by_seq[q].raw)
+            v[(*n)++] = &s->by_seq[q];
+    return v;
+}
+
+/* Scans the log at path into s (s->pixels set by the caller); prints why if it cannot.
+ * Returns 0, or the scanner's error. */
+static int read_log(const char *path, scan *s, dfq_eventlog_report *rep)
+{
+    int rc = dfq_eventlog_scan(path, scan_event, s, rep);
+    if (rc == DFQ_ERR_IO)
+        fprintf(stderr, PROGRAM ": cannot read %s: %s\n", path, strerror(errno));
+    else if (rc)
+        fprintf(stderr, PROGRAM ": cannot read %s: %s\n", path, dfq_strerror(rc));
+    return rc;
+}
+
 /* ---- checking a log ----------------------------------------------------------------- */
+
+/* Prints what the log at path holds; 0 only for a clean log: intact events only (every one
+ * of ours sealed), transitions 1..N without a gap or a duplicate, none unusable, and N > 0. */
+static int check_one(const char *path, scan *s)
+{
+    dfq_eventlog_report r;
+    if (read_log(path, s, &r))
+        return 1;
+    int64_t k = scan_contiguous(s), present = 0;
+    uint32_t crc = 0;
+    for (int64_t q = 0; q < s->max_seq; q++)
+        if (s->by_seq[q].raw) {
+            present++;
+            if (q < k)
+                crc = dfq_crc32(crc, s->by_seq[q].raw, s->by_seq[q].size);
+        }
+    printf("%s: %" PRId64 " transitions, contiguous 1..%" PRId64 ", highest %" PRId64 ", %ld duplicates, %" PRId64
+           " missing, %ld unusable, %zu updates (last covers 1..%" PRId64 "), %ld intact events (%ld sealed), "
+           "%ld damaged regions (%ld bytes), crc %08" PRIx32 "\n",
+           path, present, k, s->max_seq, s->duplicates, s->max_seq - present, s->bad, s->n_upd,
+           s->n_upd ? s->upd_seq[s->n_upd - 1] : 0, r.events, r.sealed, r.damaged, r.damaged_bytes, crc);
+    dfq_eventlog_describe(stderr, PROGRAM, path, &r, NULL);
+    const char *why = r.damaged ? "damaged regions"
+                      : present == 0 ? "no transition"
+                      : k < s->max_seq ? "transitions missing"
+                      : s->duplicates ? "duplicate transitions"
+                      : s->bad ? "unusable events"
+                                    : NULL;
+    if (why)
+        fprintf(stderr, PROGRAM ": %s is not a clean log: %s\n", path, why);
+    return why ? 1 : 0;
+}
 
 static int check_log(const char *path, const char *other, size_t pixels)
 {
@@ -687,29 +754,13 @@ static int check_log(const char *path, const char *other, size_t pixels)
     memset(&s, 0, sizeof s);
     memset(&o, 0, sizeof o);
     s.pixels = o.pixels = pixels;
-    int rc = dfq_translog_scan(path, scan_event, &s, NULL);
-    if (!rc && other)
-        rc = dfq_translog_scan(other, scan_event, &o, NULL);
-    if (rc) {
-        fprintf(stderr, PROGRAM ": cannot read %s: %s\n", rc == DFQ_ERR_IO ? "a log" : path, dfq_strerror(rc));
-        scan_free(&s);
-        scan_free(&o);
-        return 1;
-    }
-    int64_t k = scan_contiguous(&s), present = 0;
-    uint32_t crc = 0;
-    for (int64_t q = 0; q < s.max_seq; q++)
-        if (s.by_seq[q].raw) {
-            present++;
-            if (q < k)
-                crc = dfq_crc32(crc, s.by_seq[q].raw, s.by_seq[q].size);
-        }
-    printf("%s: %" PRId64 " transitions, contiguous 1..%" PRId64 ", highest %" PRId64 ", %ld duplicates, %" PRId64
-           " missing, %ld unusable, %zu updates (last covers 1..%" PRId64 "), crc %08" PRIx32 "\n",
-           path, present, k, s.max_seq, s.duplicates, s.max_seq - present, s.bad, s.n_upd,
-           s.n_upd ? s.upd_seq[s.n_upd - 1] : 0, crc);
-    int ok = k == s.max_seq && s.duplicates == 0;
+    int bad = check_one(path, &s);
     if (other) {
+        if (read_log(other, &o, NULL)) { /* a bus log: re-sends and other traffic are normal */
+            scan_free(&s);
+            scan_free(&o);
+            return 1;
+        }
         int64_t found = 0, absent = 0, differ = 0;
         for (int64_t q = 0; q < o.max_seq; q++) {
             const item *b = &o.by_seq[q];
@@ -725,11 +776,11 @@ static int check_log(const char *path, const char *other, size_t pixels)
         }
         printf("%s: %" PRId64 " transitions, all in %s byte for byte: %s (%" PRId64 " absent, %" PRId64 " differ)\n",
                other, found + absent + differ, path, absent + differ ? "no" : "yes", absent, differ);
-        ok = ok && absent + differ == 0;
+        bad |= absent + differ != 0;
     }
     scan_free(&s);
     scan_free(&o);
-    return ok ? 0 : 1;
+    return bad ? 1 : 0;
 }
 
 /* ---- checking the model files ------------------------------------------------------- */
@@ -794,73 +845,109 @@ static int check_models(const char *dir, const char *topology)
 
 /* ---- offline replay ----------------------------------------------------------------- */
 
+/* Feeds the transitions v[0..n) (in sequence order) to b and records where episodes end:
+ * each end's seq is pushed onto points (if points is not NULL) and the last one goes to
+ * *last_end (if not NULL; 0 if none). 0 or DFQ_ERR_NOMEM. */
+static int episode_ends(item *const *v, size_t n, dfq_proto_bounds *b, int64_t **points, size_t *n_points,
+                        size_t *cap_points, int64_t *last_end)
+{
+    int rc = 0;
+    if (last_end)
+        *last_end = 0;
+    for (size_t i = 0; i < n && !rc; i++) {
+        dfq_proto_transition tr;
+        dfq_proto_parse_transition(v[i]->raw, v[i]->size, &tr);
+        int64_t previous = b->last_seq;
+        int closes = 0;
+        int ends = dfq_proto_bounds_feed(b, &tr, &closes);
+        if (closes && last_end)
+            *last_end = previous;
+        if (closes && points)
+            rc = push_point(points, n_points, cap_points, previous);
+        if (ends && last_end)
+            *last_end = tr.seq;
+        if (!rc && ends && points)
+            rc = push_point(points, n_points, cap_points, tr.seq);
+    }
+    return rc;
+}
+
+/* Re-trains from the log t->o.replay: 0 on success, 1 if the log cannot be read, holds no
+ * transition, or misses transitions (unless --allow-gaps), or an update fails. */
 static int replay(trainer *t)
 {
     scan s;
     memset(&s, 0, sizeof s);
     s.pixels = t->pixels;
-    int rc = dfq_translog_scan(t->o.replay, scan_event, &s, NULL);
-    if (rc) {
-        fprintf(stderr, PROGRAM ": cannot read %s: %s\n", t->o.replay, dfq_strerror(rc));
+    dfq_eventlog_report r;
+    if (read_log(t->o.replay, &s, &r)) {
         scan_free(&s);
         return 1;
     }
+    dfq_eventlog_describe(stderr, PROGRAM, t->o.replay, &r, NULL);
+    size_t n = 0;
+    item **v = scan_present(&s, &n);
     int64_t k = scan_contiguous(&s);
-    printf(PROGRAM ": replay of %s: transitions 1..%" PRId64 " (%ld duplicates, %ld unusable, %ld other events), "
-                   "%zu logged updates\n",
-           t->o.replay, k, s.duplicates, s.bad, s.other, s.n_upd);
-    if (k < s.max_seq)
-        fprintf(stderr, PROGRAM ": transition %" PRId64 " is missing; replaying 1..%" PRId64 " of %" PRId64 "\n", k + 1,
-                k, s.max_seq);
+    printf(PROGRAM ": replay of %s: %zu transitions, 1..%" PRId64 " contiguous, highest %" PRId64
+                   " (%ld duplicates, %ld unusable, %ld other events), %zu logged updates\n",
+           t->o.replay, n, k, s.max_seq, s.duplicates, s.bad, s.other, s.n_upd);
+    const char *refuse = !v ? "out of memory" : n == 0 ? "it holds no transition" : NULL;
+    if (!refuse && k < s.max_seq && !t->o.allow_gaps) {
+        fprintf(stderr, PROGRAM ": %s misses %" PRId64 " of transitions 1..%" PRId64 " (the first: %" PRId64
+                        "); --allow-gaps replays the %zu present\n",
+                t->o.replay, s.max_seq - (int64_t)n, s.max_seq, k + 1, n);
+        refuse = "transitions are missing";
+    }
+    if (refuse) {
+        fprintf(stderr, PROGRAM ": not replaying %s: %s\n", t->o.replay, refuse);
+        free(v);
+        scan_free(&s);
+        return 1;
+    }
     int mode = t->o.replay_updates >= 0 ? t->o.replay_updates : s.n_upd ? UPDATES_LOGGED : UPDATES_EPISODE;
     int64_t *points = NULL;
     size_t n_points = 0, cap_points = 0;
+    int rc = 0;
     if (mode == UPDATES_LOGGED) {
         for (size_t i = 0; i < s.n_upd; i++)
-            if (s.upd_seq[i] <= k && push_point(&points, &n_points, &cap_points, s.upd_seq[i]))
+            if (s.upd_seq[i] <= s.max_seq && push_point(&points, &n_points, &cap_points, s.upd_seq[i]))
                 rc = DFQ_ERR_NOMEM;
     } else {
         dfq_proto_bounds b;
         dfq_proto_bounds_init(&b);
-        for (int64_t q = 1; q <= k && !rc; q++) {
-            dfq_proto_transition v;
-            dfq_proto_parse_transition(s.by_seq[q - 1].raw, s.by_seq[q - 1].size, &v);
-            int closes = 0;
-            int ends = dfq_proto_bounds_feed(&b, &v, &closes);
-            if (closes)
-                rc = push_point(&points, &n_points, &cap_points, q - 1);
-            if (!rc && ends)
-                rc = push_point(&points, &n_points, &cap_points, q);
-        }
+        rc = episode_ends(v, n, &b, &points, &n_points, &cap_points, NULL);
     }
     printf(PROGRAM ": %zu updates (%s)\n", n_points, mode == UPDATES_LOGGED ? "as logged" : "one per episode");
     dfq_loop *loop = NULL;
     if (!rc)
         rc = dfq_loop_create(&loop, &t->cfg);
-    int64_t added = 0;
+    size_t added = 0;
     double t0 = dfq_train_clock();
     for (size_t i = 0; i < n_points && !rc && !dfq_daemon_stop_requested(); i++) {
-        for (; added < points[i] && !rc; added++)
-            rc = add_to_loop(loop, s.by_seq[added].raw, s.by_seq[added].size);
-        result r;
+        for (; added < n && v[added]->seq <= points[i] && !rc; added++)
+            rc = add_to_loop(loop, v[added]->raw, v[added]->size);
+        result res;
         if (!rc)
-            rc = run_update(t, loop, points[i], &r);
+            rc = run_update(t, loop, points[i], &res);
         if (!rc) {
-            uint32_t crc = model_file_crc(r.model, r.model_size);
-            write_update_row(t, (int64_t)i + 1, (int64_t)i + 1, &r, crc);
-            print_update(t, (int64_t)i + 1, (int64_t)i + 1, &r, crc);
-            dfq_free(r.model);
+            uint32_t crc = model_file_crc(res.model, res.model_size);
+            write_update_row(t, (int64_t)i + 1, (int64_t)i + 1, &res, crc);
+            print_update(t, (int64_t)i + 1, (int64_t)i + 1, &res, crc);
+            dfq_free(res.model);
         }
     }
     if (rc)
         fprintf(stderr, PROGRAM ": replay failed: %s\n", dfq_strerror(rc));
+    else if (dfq_daemon_stop_requested())
+        fprintf(stderr, PROGRAM ": replay interrupted\n");
     else
         printf(PROGRAM ": replay done in %.1f s: %zu updates, generation %d; models in %s\n", dfq_train_clock() - t0,
                n_points, loop ? dfq_loop_generation(loop) : 0, t->dir_models);
     dfq_loop_destroy(loop);
     free(points);
+    free(v);
     scan_free(&s);
-    return rc ? 1 : 0;
+    return rc || dfq_daemon_stop_requested() ? 1 : 0;
 }
 
 /* ---- the worker --------------------------------------------------------------------- */
@@ -1025,7 +1112,7 @@ static void on_transition(const lcm_recv_buf_t *rbuf, const char *channel, void 
         return;
     }
     memcpy(it.raw, rbuf->data, rbuf->data_size);
-    int rc = dfq_translog_append(t->log, DFQ_CHANNEL_TRANSITION, rbuf->recv_utime, rbuf->data, rbuf->data_size);
+    int rc = dfq_eventlog_append(t->log, DFQ_CHANNEL_TRANSITION, rbuf->recv_utime, rbuf->data, rbuf->data_size);
     if (rc) {
         fprintf(stderr, PROGRAM ": cannot append to %s: %s; stopping\n", t->path_log, dfq_strerror(rc));
         t->unsynced.n--;
@@ -1047,7 +1134,7 @@ static int commit(trainer *t)
 {
     if (t->stored_seq == t->synced_seq)
         return DFQ_OK;
-    int rc = dfq_translog_sync(t->log);
+    int rc = dfq_eventlog_sync(t->log);
     if (rc) {
         fprintf(stderr, PROGRAM ": cannot sync %s: %s; stopping\n", t->path_log, dfq_strerror(rc));
         return rc;
@@ -1161,9 +1248,9 @@ static int take_result(trainer *t)
     if (size > (int)sizeof buf || dfq_update_t_encode(buf, 0, size, &u) < 0)
         rc = DFQ_ERR_INVALID;
     if (!rc)
-        rc = dfq_translog_append(t->log, DFQ_CHANNEL_UPDATE, u.utime, buf, (size_t)size);
+        rc = dfq_eventlog_append(t->log, DFQ_CHANNEL_UPDATE, u.utime, buf, (size_t)size);
     if (!rc)
-        rc = dfq_translog_sync(t->log);
+        rc = dfq_eventlog_sync(t->log);
     if (rc) {
         fprintf(stderr, PROGRAM ": cannot log update %" PRId64 ": %s; stopping\n", update, dfq_strerror(rc));
         dfq_free(r.model);
@@ -1191,8 +1278,10 @@ static int take_result(trainer *t)
     return DFQ_OK;
 }
 
-/* Reads the run folder's log back (a restart): the loop gets every complete episode, the
- * newest autoencoder is restored and one update over them is scheduled; the rest waits. */
+/* Reads the run folder's (recovered) log back (a restart): the loop gets every complete
+ * episode, the newest autoencoder is restored and one update over them is scheduled; the
+ * rest waits. Transitions missing from the log (damaged, quarantined by the recovery) are
+ * reported and skipped: every intact one is used, and new ones continue after the highest. */
 static int resume(trainer *t)
 {
     scan s;
@@ -1201,42 +1290,42 @@ static int resume(trainer *t)
     struct stat st;
     if (stat(t->path_log, &st) != 0 || st.st_size == 0)
         return DFQ_OK;
-    int rc = dfq_translog_scan(t->path_log, scan_event, &s, NULL);
+    int rc = read_log(t->path_log, &s, NULL);
+    size_t n = 0;
+    item **v = rc ? NULL : scan_present(&s, &n);
+    if (!rc && !v)
+        rc = DFQ_ERR_NOMEM;
     int64_t k = rc ? 0 : scan_contiguous(&s);
     if (!rc && k < s.max_seq)
-        fprintf(stderr, PROGRAM ": the log misses transition %" PRId64 "; using 1..%" PRId64 "\n", k + 1, k);
+        fprintf(stderr, PROGRAM ": %s misses %" PRId64 " of transitions 1..%" PRId64 " (the first: %" PRId64
+                        "); using the %zu present\n",
+                t->path_log, s.max_seq - (int64_t)n, s.max_seq, k + 1, n);
     dfq_proto_bounds_init(&t->bounds);
     int64_t last_end = 0;
-    for (int64_t q = 1; q <= k && !rc; q++) {
-        dfq_proto_transition v;
-        dfq_proto_parse_transition(s.by_seq[q - 1].raw, s.by_seq[q - 1].size, &v);
-        int closes = 0;
-        int ends = dfq_proto_bounds_feed(&t->bounds, &v, &closes);
-        if (closes)
-            last_end = q - 1;
-        if (ends)
-            last_end = q;
-    }
-    for (int64_t q = 1; q <= last_end && !rc; q++)
-        rc = add_to_loop(t->loop, s.by_seq[q - 1].raw, s.by_seq[q - 1].size);
+    if (!rc)
+        rc = episode_ends(v, n, &t->bounds, NULL, NULL, NULL, &last_end);
+    size_t i = 0;
+    for (; i < n && v[i]->seq <= last_end && !rc; i++)
+        rc = add_to_loop(t->loop, v[i]->raw, v[i]->size);
     if (!rc && last_end > 0)
         rc = restore_autoencoder(t, t->loop);
     if (!rc && last_end > 0)
         rc = push_point(&t->points, &t->n_points, &t->cap_points, last_end);
-    for (int64_t q = last_end + 1; q <= k && !rc; q++) {
-        rc = list_push(&t->queue, s.by_seq[q - 1]);
+    for (; i < n && !rc; i++) {
+        rc = list_push(&t->queue, *v[i]);
         if (!rc)
-            s.by_seq[q - 1].raw = NULL; /* now the queue's */
+            v[i]->raw = NULL; /* now the queue's */
     }
     if (!rc) {
-        t->stored_seq = t->synced_seq = k;
+        t->stored_seq = t->synced_seq = s.max_seq;
         t->update_count = s.last_update;
         t->model_id = s.last_model_id;
         fprintf(stderr,
-                PROGRAM ": resumed from %s: %" PRId64 " transitions (%ld unusable events), %" PRId64
+                PROGRAM ": resumed from %s: %zu transitions (%ld unusable events), %" PRId64
                         " updates so far; updating over 1..%" PRId64 "\n",
-                t->path_log, k, s.bad, s.last_update, last_end);
+                t->path_log, n, s.bad, s.last_update, last_end);
     }
+    free(v);
     scan_free(&s);
     return rc;
 }
@@ -1398,18 +1487,19 @@ int main(int argc, char **argv)
     dfq_daemon_counters_init(&t.ctr);
     dfq_proto_bounds_init(&t.bounds);
     t.t_start = dfq_train_clock();
-    long torn = 0;
+    dfq_eventlog_report recovered;
+    char quarantine[4200];
+    if ((rc = dfq_eventlog_open(t.path_log, &t.log, &recovered, quarantine, sizeof quarantine))) {
+        fprintf(stderr, PROGRAM ": cannot open %s: %s\n", t.path_log,
+                rc == DFQ_ERR_IO ? strerror(errno) : dfq_strerror(rc));
+        return 1;
+    }
+    dfq_eventlog_describe(stderr, PROGRAM, t.path_log, &recovered, quarantine);
     rc = resume(&t);
     if (rc) {
         fprintf(stderr, PROGRAM ": cannot resume from %s: %s\n", t.path_log, dfq_strerror(rc));
         return 1;
     }
-    if ((rc = dfq_translog_open(t.path_log, &t.log, &torn))) {
-        fprintf(stderr, PROGRAM ": cannot open %s: %s\n", t.path_log, dfq_strerror(rc));
-        return 1;
-    }
-    if (torn)
-        fprintf(stderr, PROGRAM ": cut %ld bytes of an incomplete last event off %s\n", torn, t.path_log);
     if (open_updates_csv(&t, 0)) {
         fprintf(stderr, PROGRAM ": cannot write %s\n", t.path_updates);
         return 1;
@@ -1440,7 +1530,7 @@ int main(int argc, char **argv)
     pthread_join(worker, NULL);
     if (!rc)
         rc = crc;
-    int lrc = dfq_translog_close(t.log);
+    int lrc = dfq_eventlog_close(t.log);
     if (!rc)
         rc = lrc;
     struct rusage ru;
