@@ -13,16 +13,16 @@ tiny=(--pretrain-epochs 2 --pretrain-epochs-local 2 --finetune-epochs 5 --first-
 
 "$build/tools/dfq-camera-experiment" --out "$tmp/inproc" --episodes 4 "${tiny[@]}" --threads 2 > "$tmp/inproc.log" 2>&1 ||
   { cat "$tmp/inproc.log"; exit 1; }
-for f in curve.csv learning_curve.png feature_space.png feature_space.csv observations.png summary.txt \
-         models/policy-gen1.dfq; do
+for f in curve.csv learning_curve.png learning_curve.svg feature_space.png feature_space.svg \
+         feature_space.csv observations.png observations.svg summary.txt models/policy-gen1.dfq; do
   [ -s "$tmp/inproc/$f" ] || { echo "in process: missing $f"; cat "$tmp/inproc.log"; exit 1; }
 done
 [ "$(wc -l < "$tmp/inproc/curve.csv")" -eq 5 ] || { echo "in process: curve.csv should have 4 rows"; exit 1; }
 
 DFQ_BUILD_DIR="$build" "$repo/tools/dfq-camera-run" --out "$tmp/run" --episodes 3 --threads 2 \
   --trainer-args "${tiny[*]}" > "$tmp/run.log" 2>&1 || { cat "$tmp/run.log"; exit 1; }
-for f in curve.csv learning_curve.png feature_space.png observations.png summary.txt camera-stats.txt \
-         camera-timing.csv transitions.lcmlog models/latest.dfq; do
+for f in curve.csv learning_curve.png learning_curve.svg feature_space.png feature_space.svg \
+         observations.png observations.svg summary.txt camera-stats.txt camera-timing.csv transitions.lcmlog models/latest.dfq; do
   [ -s "$tmp/run/$f" ] || { echo "daemons: missing $f"; cat "$tmp/run.log"; exit 1; }
 done
 [ "$(wc -l < "$tmp/run/curve.csv")" -eq 4 ] || { echo "daemons: curve.csv should have 3 rows"; exit 1; }

@@ -84,8 +84,8 @@ noise_free)
   echo "$summary"
   best=$(sed -n 's/.*best \(-[0-9.]*\) (first at episode \([0-9-]*\)).*/\1/p' <<<"$summary")
   first=$(sed -n 's/.*best \(-[0-9.]*\) (first at episode \([0-9-]*\)).*/\2/p' <<<"$summary")
-  for f in curve.csv learning_curve.png feature_space.png value_function.png bus.lcmlog transitions.lcmlog \
-           updates.csv models/policy-gen1.dfq models/autoencoder-gen1.dfq models/latest.dfq; do
+  for f in curve.csv learning_curve.png learning_curve.svg feature_space.png feature_space.svg \
+           value_function.png value_function.svg bus.lcmlog transitions.lcmlog updates.csv models/policy-gen1.dfq models/autoencoder-gen1.dfq models/latest.dfq; do
     [ -s "$tmp/run/$f" ] || fail "missing $f"
   done
   "$trainer" --check-log "$tmp/run/transitions.lcmlog" || fail "the trainer's log has gaps or duplicates"

@@ -45,7 +45,7 @@ tail -n 3 "$tmp/log"
 [ "$rc" -eq 0 ] || { fail "dfq-evaluate exit status $rc"; cat "$tmp/log"; }
 grep -q "^report written to $OUT/summary.md" "$tmp/log" || fail "the report's path is not printed"
 
-# Every file, non-empty; PNGs with the PNG signature.
+# Every file, non-empty; PNGs with the PNG signature and each with its SVG beside it.
 for f in summary.md finetune.csv reconstruction.csv table1.csv pca.csv tasks.csv criteria.csv \
     codes_test.csv adapt.csv adapted_test.csv autoencoder.dfq fig_finetune.png fig_adapt.png fig6ab_reconstructions.png fig6c_noisy_encoder.png \
     fig6c_noise_free_encoder.png fig7_pca.png fig8_class_before.png fig8_class_after.png \
@@ -54,7 +54,8 @@ for f in summary.md finetune.csv reconstruction.csv table1.csv pca.csv tasks.csv
     [ -s "$OUT/$f" ] || { fail "$f missing or empty"; continue; }
     case $f in
     *.png) [ "$(head -c 8 "$OUT/$f" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] ||
-        fail "$f is not a PNG" ;;
+        fail "$f is not a PNG"
+        xmllint --noout "$OUT/${f%.png}.svg" || fail "${f%.png}.svg missing or not XML" ;;
     esac
 done
 [ "$(ls "$OUT"/fig5_epoch_*.png 2>/dev/null | wc -l)" -ge 2 ] || fail "fewer than 2 Fig. 5 snapshots"

@@ -17,7 +17,8 @@ summary=$(head -n 1 "$out/run/summary.txt")
 echo "$summary"
 best=$(sed -n 's/.*best \(-[0-9.]*\) (first at episode \([0-9-]*\)).*/\1/p' <<<"$summary")
 first=$(sed -n 's/.*best \(-[0-9.]*\) (first at episode \([0-9-]*\)).*/\2/p' <<<"$summary")
-for f in curve.csv learning_curve.png feature_space.png value_function.png models/policy-gen1.dfq; do
+for f in curve.csv learning_curve.png learning_curve.svg feature_space.png feature_space.svg \
+         value_function.png value_function.svg models/policy-gen1.dfq; do
   [ -s "$out/run/$f" ] || { echo "missing $f"; exit 1; }
 done
 if [ "$best" != "-5.10" ] || [ "$first" -gt 65 ]; then

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # test_plot_cli.sh: dfq-plot end to end. --help; bad arguments give exit status 2 and exactly
 # one line on stderr; unreadable or malformed input gives exit status 1; every command writes
-# a PNG file with the PNG signature and the expected size.
+# a PNG file with the PNG signature and the expected size and an SVG beside it of the same size
+# that xmllint parses; the README's command (no --out) works as written.
 # Usage: test_plot_cli.sh PATH/TO/dfq-plot
 set -u
-PLOT=$1
+PLOT=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 failures=0
@@ -36,14 +37,34 @@ png_size() {
     echo "$((16#${hex:0:8})) $((16#${hex:8:8}))"
 }
 
+# figure FILE.png W H: FILE.png has the size W x H (any size when W is empty) and FILE.svg
+# beside it is well-formed XML with an <svg> of the same size.
+figure() {
+    local png=$1 svg=${1%.png}.svg size
+    size=$(png_size "$png")
+    if [ -z "$size" ]; then
+        fail "$png is no PNG"
+        return
+    fi
+    [ -z "${2:-}" ] || [ "$size" = "$2 $3" ] || fail "$png: $size, want $2 $3"
+    if ! xmllint --noout "$svg" 2>"$tmp/xml"; then
+        fail "$svg is no XML: $(head -c 200 "$tmp/xml")"
+        return
+    fi
+    local w h
+    w=$(xmllint --xpath 'string(/*[local-name()="svg"]/@width)' "$svg")
+    h=$(xmllint --xpath 'string(/*[local-name()="svg"]/@height)' "$svg")
+    [ "${w%px} ${h%px}" = "$size" ] || fail "$svg: ${w}x$h, the PNG is $size"
+}
+
 # ---- help and bad arguments ----
 expect 0 --help
 grep -q "usage: dfq-plot COMMAND" "$tmp/out" || fail "--help does not print the usage"
 expect 0 curve --help
 expect 2
 expect 2 frobnicate --out "$tmp/x.png" a.csv
-expect 2 curve a.csv
 expect 2 curve --out "$tmp/x.png"
+expect 2 curve
 expect 2 curve --out "$tmp/x.png" --ref minus-five a.csv
 expect 2 curve --out "$tmp/x.png" --colour red a.csv
 expect 2 curve --out "$tmp/x.png" --size 10x10 a.csv
@@ -54,6 +75,7 @@ expect 2 heatmap --out "$tmp/x.png" --extent 1,0,0,1 a.csv
 expect 2 heatmap --out "$tmp/x.png" a.csv b.csv
 expect 2 images --out "$tmp/x.png" a.csv
 [ -e "$tmp/x.png" ] && fail "a failed call left $tmp/x.png"
+[ -e "$tmp/x.svg" ] && fail "a failed call left $tmp/x.svg"
 
 # ---- inputs ----
 for r in 1 2 3; do
@@ -75,21 +97,33 @@ grep -q "bad.csv:3" "$tmp/err" || fail "the message does not name the bad line: 
 expect 1 scatter --out "$tmp/x.png" --tiles 2x2 "$tmp/features.csv"
 expect 1 curve --out "$tmp/no/such/dir/x.png" "$tmp/run1.csv"
 [ -e "$tmp/x.png" ] && fail "a failed call left $tmp/x.png"
+[ -e "$tmp/x.svg" ] && fail "a failed call left $tmp/x.svg"
 
 # ---- pictures ----
 expect 0 curve --out "$tmp/curve.png" --title "3 runs" --ref -5.1 "$tmp"/run*.csv
-[ "$(png_size "$tmp/curve.png")" = "800 520" ] || fail "curve.png: $(png_size "$tmp/curve.png")"
+figure "$tmp/curve.png" 800 520
 expect 0 curve --out "$tmp/curve2.png" --size 640x400 --x episode --y avg_reward "$tmp/run1.csv"
-[ "$(png_size "$tmp/curve2.png")" = "640 400" ] || fail "curve2.png: $(png_size "$tmp/curve2.png")"
+figure "$tmp/curve2.png" 640 400
 expect 0 lines --out "$tmp/lines.png" --markers "$tmp/recon.csv"
-[ -n "$(png_size "$tmp/lines.png")" ] || fail "lines.png is no PNG"
+figure "$tmp/lines.png"
 expect 0 scatter --out "$tmp/scatter.png" "$tmp/features.csv"
-[ -n "$(png_size "$tmp/scatter.png")" ] || fail "scatter.png is no PNG"
+figure "$tmp/scatter.png"
 expect 0 heatmap --out "$tmp/heat.png" --cmap grey --label V --top-first "$tmp/grid.csv"
-[ -n "$(png_size "$tmp/heat.png")" ] || fail "heat.png is no PNG"
+figure "$tmp/heat.png"
 expect 0 images --out "$tmp/images.png" --image-width 30 --cols 2 --scale 2 --spacing 3 "$tmp/images.csv"
 # 2 x 2 images of 60 x 60 pixels with 3 pixels around each
-[ "$(png_size "$tmp/images.png")" = "129 129" ] || fail "images.png: $(png_size "$tmp/images.png")"
+figure "$tmp/images.png" 129 129
+
+# ---- the README's command, as written: run folders' curve.csv, no --out (curve.png and
+# curve.svg in the current directory) ----
+for r in 1 2 3; do
+    mkdir -p "$tmp/readme/RUN$r"
+    sed '1s/.*/episode,eval_reward/' "$tmp/run$r.csv" >"$tmp/readme/RUN$r/curve.csv"
+done
+(cd "$tmp/readme" && "$PLOT" curve --ref -5.1 --x episode --y eval_reward RUN*/curve.csv) \
+    >"$tmp/out" 2>"$tmp/err" || fail "the README's dfq-plot curve command: $(cat "$tmp/err")"
+figure "$tmp/readme/curve.png" 800 520
+cmp -s "$tmp/readme/curve.png" "$tmp/curve.png" && fail "the README's curve is the titled one?"
 
 if [ "$failures" -ne 0 ]; then
     echo "$failures check(s) failed"

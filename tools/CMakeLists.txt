@@ -1,26 +1,35 @@
 # Command-line tools: experiments, data sets, training, evaluation and plots.
 
-# Shared by the tools (and daemons that write pictures): PNG output and plotting.
+# Shared by the tools and daemons, each its own library so that a program links only what it
+# uses: dfq_cli (strict number parsing, no dependency; the daemons link only this), dfq_png
+# (raw grey and RGB images through libpng: data sets, reconstructions, the camera's snapshot)
+# and dfq_tooling (the figures, drawn with cairo, and the run reports built on them).
+add_library(dfq_cli STATIC common/dfq_cli.c)
+target_include_directories(dfq_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(dfq_cli PUBLIC m)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
-file(GLOB DFQ_TOOLING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/common/*.c)
-add_library(dfq_tooling STATIC ${DFQ_TOOLING_SOURCES})
+add_library(dfq_png STATIC common/dfq_png.c)
+target_include_directories(dfq_png PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(dfq_png PUBLIC PkgConfig::PNG)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo cairo-svg)
+add_library(dfq_tooling STATIC common/dfq_plot.c common/dfq_report.c common/dfq_camsim.c)
 target_include_directories(dfq_tooling PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
-target_link_libraries(dfq_tooling PUBLIC dfq PkgConfig::PNG m)
+target_link_libraries(dfq_tooling PUBLIC dfq dfq_cli PkgConfig::CAIRO m)
 
 # dfq-dataset: perfect sampling of noisy observations into an LCM log (issue 4).
 if(TARGET dfq_daemon_common)
   add_executable(dfq-dataset dfq_dataset.c)
-  target_link_libraries(dfq-dataset PRIVATE dfq_daemon_common dfq_tooling)
+  target_link_libraries(dfq-dataset PRIVATE dfq_daemon_common dfq_cli dfq_png)
   # dfq-train-ae: trains an autoencoder on the observations of an LCM log (issue 2).
   add_executable(dfq-train-ae dfq_train_ae.c)
-  target_link_libraries(dfq-train-ae PRIVATE dfq_daemon_common dfq_tooling)
+  target_link_libraries(dfq-train-ae PRIVATE dfq_daemon_common dfq_cli dfq_png)
 endif()
 
 # dfq-experiment: the DFQ grid-world experiment in one process (issues 5, 6).
 add_executable(dfq-experiment dfq_experiment.c)
 target_link_libraries(dfq-experiment PRIVATE dfq_tooling)
 
-# dfq-plot: learning curves, line plots, scatter plots, heat maps and image grids as PNG.
+# dfq-plot: learning curves, line plots, scatter plots, heat maps and image grids (PNG + SVG).
 add_executable(dfq-plot dfq_plot_main.c)
 target_link_libraries(dfq-plot PRIVATE dfq_tooling)
 
@@ -62,6 +71,6 @@ if(TARGET dfq_capture)
   # dfq-video: observations of an LCM log as a video file, through OpenCV (issue 8).
   enable_language(CXX) # it links dfq_capture
   add_executable(dfq-video dfq_video.c)
-  target_link_libraries(dfq-video PRIVATE dfq_daemon_common dfq_tooling dfq_capture)
+  target_link_libraries(dfq-video PRIVATE dfq_daemon_common dfq_cli dfq_capture)
   set_target_properties(dfq-video PROPERTIES LINKER_LANGUAGE CXX)
 endif()

@@ -955,12 +955,11 @@ static void topology_plot(const char *file, const float *codes, size_t n, const 
         y[i] = codes[2 * i + 1];
     }
     dfq_plot_opts po = {.title = title, .xlabel = "feature 1", .ylabel = "feature 2"};
-    dfq_plot_canvas *c = NULL;
-    check(dfq_plot_draw_scatter(&c, x, y, tile, n, TILES, TILES, &po), file);
+    dfq_plot_figure *fig = NULL;
+    check(dfq_plot_draw_scatter(&fig, x, y, tile, n, TILES, TILES, &po), file);
     /* The node of cell (i, j): the position at its centre pixel. */
     double nx[TILES][TILES], ny[TILES][TILES];
     int has[TILES][TILES];
-    const dfq_plot_axes *a = &c->axes;
     for (int j = 0; j < TILES; j++)
         for (int i = 0; i < TILES; i++) {
             has[j][i] = 0;
@@ -968,33 +967,26 @@ static void topology_plot(const char *file, const float *codes, size_t n, const 
             for (size_t p = 0; p < P.n; p++)
                 if (P.px[p] == px && P.py[p] == py && isfinite(centroids[2 * p])) {
                     has[j][i] = 1;
-                    nx[j][i] = a->left + (centroids[2 * p] - a->x0) / (a->x1 - a->x0) * (a->right - a->left);
-                    ny[j][i] = a->bottom - (centroids[2 * p + 1] - a->y0) / (a->y1 - a->y0) *
-                                               (a->bottom - a->top);
+                    nx[j][i] = centroids[2 * p];
+                    ny[j][i] = centroids[2 * p + 1];
                 }
         }
-    dfq_plot_clip(c, (int)a->left, (int)a->top, (int)a->right + 1, (int)a->bottom + 1);
     dfq_plot_color ink = {20, 20, 20};
     for (int j = 0; j < TILES; j++)
         for (int i = 0; i < TILES; i++) {
             if (!has[j][i])
                 continue;
-            if (i + 1 < TILES && has[j][i + 1]) {
-                double lx[2] = {nx[j][i], nx[j][i + 1]}, ly[2] = {ny[j][i], ny[j][i + 1]};
-                dfq_plot_polyline(c, lx, ly, 2, 2.0, ink, 0, 0);
-            }
-            if (j + 1 < TILES && has[j + 1][i]) {
-                double lx[2] = {nx[j][i], nx[j + 1][i]}, ly[2] = {ny[j][i], ny[j + 1][i]};
-                dfq_plot_polyline(c, lx, ly, 2, 2.0, ink, 0, 0);
-            }
+            if (i + 1 < TILES && has[j][i + 1])
+                dfq_plot_figure_segment(fig, nx[j][i], ny[j][i], nx[j][i + 1], ny[j][i + 1], 2.0, ink);
+            if (j + 1 < TILES && has[j + 1][i])
+                dfq_plot_figure_segment(fig, nx[j][i], ny[j][i], nx[j + 1][i], ny[j + 1][i], 2.0, ink);
         }
     for (int j = 0; j < TILES; j++)
         for (int i = 0; i < TILES; i++)
             if (has[j][i])
-                dfq_plot_marker(c, nx[j][i], ny[j][i], DFQ_PLOT_CIRCLE, 6, ink, 1.0);
-    dfq_plot_unclip(c);
-    check(dfq_plot_canvas_write(c, path_of(file)), file);
-    dfq_plot_canvas_destroy(c);
+                dfq_plot_figure_marker(fig, nx[j][i], ny[j][i], DFQ_PLOT_CIRCLE, 6, ink);
+    check(dfq_plot_figure_write(fig, path_of(file)), file);
+    dfq_plot_figure_destroy(fig);
     dfq_free(x);
     dfq_free(y);
 }

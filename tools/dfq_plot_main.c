@@ -1,7 +1,7 @@
 /* dfq_plot_main.c: dfq-plot, the command-line front end of tools/common/dfq_plot.h: learning
  * curves, line plots, feature-space scatter plots, heat maps and image grids from CSV files,
- * written as PNG. Exit status 0 on success, 1 when an input cannot be read or a picture cannot
- * be written, 2 for bad arguments. */
+ * written as PNG and SVG. Exit status 0 on success, 1 when an input cannot be read or a
+ * picture cannot be written, 2 for bad arguments. */
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -13,9 +13,10 @@
 #include "dfq_plot.h"
 
 static const char usage_text[] =
-    "usage: dfq-plot COMMAND --out FILE.png [options] INPUT...\n"
+    "usage: dfq-plot COMMAND [--out FILE.png] [options] INPUT...\n"
     "\n"
-    "Draws a figure from CSV files (comma-separated, '#' starts a comment line) as a PNG.\n"
+    "Draws a figure from CSV files (comma-separated, '#' starts a comment line) as a PNG and,\n"
+    "beside it, the same figure as an SVG (FILE.svg).\n"
     "\n"
     "commands:\n"
     "  curve    learning curve: one CSV per run, with a header line; the mean over the runs\n"
@@ -27,7 +28,8 @@ static const char usage_text[] =
     "  images   grid of grey images, one CSV line per image, intensities in [0, max] (Fig. 6)\n"
     "\n"
     "options for every command:\n"
-    "  --out FILE.png      the picture to write (required)\n"
+    "  --out FILE.png      the picture to write, and FILE.svg beside it (default:\n"
+    "                      COMMAND.png and COMMAND.svg in the current directory)\n"
     "  --title TEXT        title above the plot\n"
     "  --xlabel TEXT       x axis label (curve, lines, scatter: default the column name)\n"
     "  --ylabel TEXT       y axis label\n"
@@ -63,6 +65,7 @@ static const char usage_text[] =
     "  --max M             intensity of white (default 1; 255 for 8-bit values)\n"
     "\n"
     "examples:\n"
+    "  dfq-plot curve --ref -5.1 --x episode --y eval_reward RUN*/curve.csv  (curve.png)\n"
     "  dfq-plot curve --out curve.png --title 'DFQ, 5 runs' --ref -5.1 run1.csv run2.csv\n"
     "  dfq-plot scatter --out features.png features.csv\n"
     "  dfq-plot heatmap --out value.png --extent 0,1,0,1 --label 'V(z)' value.csv\n";
@@ -125,6 +128,7 @@ typedef struct args {
     double max;
     const char **inputs;
     size_t ninputs;
+    char default_out[16]; /* COMMAND.png when --out is not given */
 } args;
 
 static double parse_number(const char *opt, const char *s)
@@ -296,8 +300,10 @@ static void parse_args(int argc, char **argv, args *a)
         } else
             usage_error("unknown option '%s'", opt);
     }
-    if (!a->out)
-        usage_error("%s needs --out FILE.png", a->command);
+    if (!a->out) {
+        snprintf(a->default_out, sizeof a->default_out, "%s.png", a->command);
+        a->out = a->default_out;
+    }
     if (a->ninputs == 0)
         usage_error("%s needs an input CSV file", a->command);
     int single = strcmp(a->command, "curve") != 0 && strcmp(a->command, "lines") != 0;

@@ -11,7 +11,7 @@ if(OpenCV_FOUND)
   list(REMOVE_ITEM DFQ_CAPTURE_OPTIONS -Wstrict-prototypes -Wmissing-prototypes) # C-only warnings
   set_target_properties(dfq_capture PROPERTIES COMPILE_OPTIONS "${DFQ_CAPTURE_OPTIONS}")
   add_executable(dfq-camera dfq_camera.c)
-  target_link_libraries(dfq-camera PRIVATE dfq_daemon_common dfq_tooling dfq_capture Threads::Threads)
+  target_link_libraries(dfq-camera PRIVATE dfq_daemon_common dfq_cli dfq_png dfq_capture Threads::Threads)
   set_target_properties(dfq-camera PROPERTIES LINKER_LANGUAGE CXX)
 else()
   message(WARNING "OpenCV (videoio) not found (tools/install-deps installs it): dfq-camera is not built")

@@ -2,7 +2,7 @@
 pkg_check_modules(X11 IMPORTED_TARGET x11)
 if(X11_FOUND)
   add_executable(dfq-screen dfq_screen.c)
-  target_link_libraries(dfq-screen PRIVATE dfq_daemon_common dfq_tooling PkgConfig::X11)
+  target_link_libraries(dfq-screen PRIVATE dfq_daemon_common dfq_cli PkgConfig::X11)
 else()
   message(WARNING "Xlib not found (tools/install-deps installs libx11-dev): dfq-screen is not built")
 endif()

@@ -1,56 +1,155 @@
-/* dfq_plot.c: the canvas (anti-aliased lines, polygons, markers, bitmap text) and the
- * figures built on it: line plots and learning curves, scatter plots, heat maps, image grids.
- * See dfq_plot.h for the coordinate conventions. */
+/* dfq_plot.c: the figures of dfq_plot.h drawn with cairo: line plots and learning curves,
+ * scatter plots, heat maps and image grids. A figure is drawn once on a cairo recording
+ * surface and replayed onto a PNG image and an SVG document, so both show the same strokes. */
 #include "dfq_plot.h"
 
+#include <cairo-svg.h>
+#include <cairo.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "dfq_alloc.h"
 #include "dfq_error.h"
-#include "dfq_plot_font.h"
-#include "dfq_png.h"
 
-/* ---- canvas ------------------------------------------------------------------------------ */
+/* ---- the figure: a recording surface and what was drawn on it ---------------------------- */
 
 #define CANVAS_MAX 16384
+#define FONT_FAMILY "DejaVu Sans" /* fonts-dejavu-core; fontconfig substitutes if missing */
+#define FONT_SIZE 13.0            /* pixels per em: capitals 9.5 pixels high */
+#define TITLE_SIZE 15.0
+#define CAP 0.73                  /* DejaVu Sans: cap height per em */
+#define LINE_H 17                 /* pixels per line of text */
+#define PI 3.14159265358979323846
 
-int dfq_plot_canvas_create(dfq_plot_canvas **out, int width, int height, dfq_plot_color background)
+struct dfq_plot_figure {
+    cairo_surface_t *rec;
+    cairo_t *cr;
+    dfq_plot_info info;
+};
+
+static int figure_create(dfq_plot_figure **out)
 {
-    if (!out)
-        return DFQ_ERR_INVALID;
-    *out = NULL;
-    if (width < 1 || height < 1 || width > CANVAS_MAX || height > CANVAS_MAX)
-        return DFQ_ERR_INVALID;
-    dfq_plot_canvas *c = dfq_calloc(1, sizeof *c);
-    if (!c)
+    dfq_plot_figure *f = dfq_calloc(1, sizeof *f);
+    if (!f)
         return DFQ_ERR_NOMEM;
-    size_t npix = (size_t)width * (size_t)height;
-    c->rgb = dfq_alloc(npix * 3);
-    if (!c->rgb) {
-        dfq_free(c);
+    f->rec = cairo_recording_surface_create(CAIRO_CONTENT_COLOR, NULL);
+    f->cr = cairo_create(f->rec);
+    if (cairo_status(f->cr) != CAIRO_STATUS_SUCCESS) {
+        dfq_plot_figure_destroy(f);
         return DFQ_ERR_NOMEM;
     }
-    for (size_t i = 0; i < npix; i++) {
-        c->rgb[3 * i] = background.r;
-        c->rgb[3 * i + 1] = background.g;
-        c->rgb[3 * i + 2] = background.b;
-    }
-    c->width = width;
-    c->height = height;
-    dfq_plot_unclip(c);
-    *out = c;
+    cairo_select_font_face(f->cr, FONT_FAMILY, CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(f->cr, FONT_SIZE);
+    *out = f;
     return DFQ_OK;
 }
 
-void dfq_plot_canvas_destroy(dfq_plot_canvas *c)
+void dfq_plot_figure_destroy(dfq_plot_figure *f)
 {
-    if (!c)
+    if (!f)
         return;
-    dfq_free(c->rgb);
-    dfq_free(c);
+    if (f->cr)
+        cairo_destroy(f->cr);
+    if (f->rec)
+        cairo_surface_destroy(f->rec);
+    dfq_free(f);
 }
+
+const dfq_plot_info *dfq_plot_figure_info(const dfq_plot_figure *f)
+{
+    return &f->info;
+}
+
+/* Hands the finished figure to *out, or frees it when drawing failed (cairo keeps its first
+ * error in the context: out of memory, the only one our drawing can cause). */
+static int figure_finish(dfq_plot_figure *f, int rc, dfq_plot_figure **out)
+{
+    if (rc == DFQ_OK && cairo_status(f->cr) != CAIRO_STATUS_SUCCESS)
+        rc = DFQ_ERR_NOMEM;
+    if (rc < 0) {
+        dfq_plot_figure_destroy(f);
+        return rc;
+    }
+    *out = f;
+    return DFQ_OK;
+}
+
+int dfq_plot_vector_path(char *buf, size_t size, const char *png_path)
+{
+    size_t len = strlen(png_path);
+    int has_png = len > 4 && strcmp(png_path + len - 4, ".png") == 0;
+    int n = snprintf(buf, size, "%.*s.svg", (int)(has_png ? len - 4 : len), png_path);
+    return n < 0 || (size_t)n >= size ? DFQ_ERR_SIZE : DFQ_OK;
+}
+
+static cairo_status_t write_to_file(void *closure, const unsigned char *data, unsigned int length)
+{
+    return fwrite(data, 1, length, closure) == length ? CAIRO_STATUS_SUCCESS
+                                                      : CAIRO_STATUS_WRITE_ERROR;
+}
+
+/* Replays the figure onto a PNG (svg 0) or an SVG (svg 1) written to path.tmp, then renamed
+ * to path. */
+static int write_one(const dfq_plot_figure *f, const char *path, int svg)
+{
+    char tmp[4096];
+    if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
+        return DFQ_ERR_SIZE;
+    FILE *file = fopen(tmp, "wb");
+    if (!file)
+        return DFQ_ERR_IO;
+    int w = f->info.width, h = f->info.height;
+    cairo_surface_t *s = svg ? cairo_svg_surface_create_for_stream(write_to_file, file, w, h)
+                             : cairo_image_surface_create(CAIRO_FORMAT_RGB24, w, h);
+    if (svg)
+        cairo_svg_surface_set_document_unit(s, CAIRO_SVG_UNIT_PX); /* width="800px", not pt */
+    cairo_t *cr = cairo_create(s);
+    cairo_set_source_surface(cr, f->rec, 0.0, 0.0);
+    cairo_paint(cr);
+    cairo_status_t st = cairo_status(cr);
+    cairo_destroy(cr);
+    if (st == CAIRO_STATUS_SUCCESS && !svg)
+        st = cairo_surface_write_to_png_stream(s, write_to_file, file);
+    cairo_surface_finish(s);
+    if (st == CAIRO_STATUS_SUCCESS)
+        st = cairo_surface_status(s);
+    cairo_surface_destroy(s);
+    int rc = st == CAIRO_STATUS_SUCCESS ? DFQ_OK
+             : st == CAIRO_STATUS_NO_MEMORY ? DFQ_ERR_NOMEM
+                                            : DFQ_ERR_IO;
+    if (fclose(file) != 0 && rc == DFQ_OK)
+        rc = DFQ_ERR_IO;
+    if (rc == DFQ_OK && rename(tmp, path) != 0)
+        rc = DFQ_ERR_IO;
+    if (rc < 0)
+        remove(tmp);
+    return rc;
+}
+
+int dfq_plot_figure_write(const dfq_plot_figure *f, const char *png_path)
+{
+    if (!f || !png_path)
+        return DFQ_ERR_INVALID;
+    char svg_path[4096];
+    int rc = dfq_plot_vector_path(svg_path, sizeof svg_path, png_path);
+    if (rc == DFQ_OK)
+        rc = write_one(f, png_path, 0);
+    if (rc == DFQ_OK && (rc = write_one(f, svg_path, 1)) < 0)
+        remove(png_path);
+    return rc;
+}
+
+/* Writes the figure that a draw function made to path and frees it. */
+static int write_and_destroy(dfq_plot_figure *f, int rc, const char *path)
+{
+    if (rc == DFQ_OK)
+        rc = dfq_plot_figure_write(f, path);
+    dfq_plot_figure_destroy(f);
+    return rc;
+}
+
+/* ---- drawing ----------------------------------------------------------------------------- */
 
 static int clampi(int v, int lo, int hi)
 {
@@ -67,408 +166,138 @@ static double clamp01(double v)
     return v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
 }
 
-void dfq_plot_clip(dfq_plot_canvas *c, int x0, int y0, int x1, int y1)
+static void set_color(cairo_t *cr, dfq_plot_color k, double alpha)
 {
-    c->clip_x0 = clampi(x0, 0, c->width);
-    c->clip_y0 = clampi(y0, 0, c->height);
-    c->clip_x1 = clampi(x1, c->clip_x0, c->width);
-    c->clip_y1 = clampi(y1, c->clip_y0, c->height);
+    cairo_set_source_rgba(cr, k.r / 255.0, k.g / 255.0, k.b / 255.0, alpha);
 }
 
-void dfq_plot_unclip(dfq_plot_canvas *c)
+static void fill_rect(cairo_t *cr, double x0, double y0, double x1, double y1, dfq_plot_color k,
+                      double alpha)
 {
-    c->clip_x0 = 0;
-    c->clip_y0 = 0;
-    c->clip_x1 = c->width;
-    c->clip_y1 = c->height;
+    set_color(cr, k, alpha);
+    cairo_rectangle(cr, x0, y0, x1 - x0, y1 - y0);
+    cairo_fill(cr);
 }
 
-int dfq_plot_canvas_write(const dfq_plot_canvas *c, const char *path)
+/* A one-pixel line from (x0, y0) to (x1, y1) on pixel centres: crisp in the PNG. */
+static void hairline(cairo_t *cr, double x0, double y0, double x1, double y1, dfq_plot_color k)
 {
-    if (!c || !path)
-        return DFQ_ERR_INVALID;
-    return dfq_png_write(path, c->rgb, c->width, c->height, 3) == 0 ? DFQ_OK : DFQ_ERR_IO;
+    set_color(cr, k, 1.0);
+    cairo_set_line_width(cr, 1.0);
+    cairo_set_line_cap(cr, CAIRO_LINE_CAP_SQUARE);
+    cairo_move_to(cr, x0 + 0.5, y0 + 0.5);
+    cairo_line_to(cr, x1 + 0.5, y1 + 0.5);
+    cairo_stroke(cr);
 }
 
-dfq_plot_color dfq_plot_get(const dfq_plot_canvas *c, int x, int y)
+/* Strokes the polyline through (x[i], y[i]), i < n; non-finite points break it. dash > 0:
+ * dashes of `dash` pixels with gaps of `gap`, butt ends; otherwise round joins and ends. */
+static void polyline(cairo_t *cr, const double *x, const double *y, size_t n, double width,
+                     dfq_plot_color k, double dash, double gap)
 {
-    dfq_plot_color k = {0, 0, 0};
-    if (x < 0 || y < 0 || x >= c->width || y >= c->height)
-        return k;
-    const uint8_t *p = c->rgb + 3 * ((size_t)y * (size_t)c->width + (size_t)x);
-    k.r = p[0];
-    k.g = p[1];
-    k.b = p[2];
-    return k;
-}
-
-static uint8_t mix(uint8_t dst, uint8_t src, double a)
-{
-    return (uint8_t)lround((double)dst + ((double)src - (double)dst) * a);
-}
-
-void dfq_plot_blend(dfq_plot_canvas *c, int x, int y, dfq_plot_color color, double alpha)
-{
-    if (x < c->clip_x0 || y < c->clip_y0 || x >= c->clip_x1 || y >= c->clip_y1 || !(alpha > 0.0))
-        return;
-    uint8_t *p = c->rgb + 3 * ((size_t)y * (size_t)c->width + (size_t)x);
-    if (alpha >= 1.0) {
-        p[0] = color.r;
-        p[1] = color.g;
-        p[2] = color.b;
-        return;
-    }
-    p[0] = mix(p[0], color.r, alpha);
-    p[1] = mix(p[1], color.g, alpha);
-    p[2] = mix(p[2], color.b, alpha);
-}
-
-void dfq_plot_fill_rect(dfq_plot_canvas *c, int x0, int y0, int x1, int y1, dfq_plot_color color,
-                        double alpha)
-{
-    x0 = clampi(x0, c->clip_x0, c->clip_x1);
-    x1 = clampi(x1, c->clip_x0, c->clip_x1);
-    y0 = clampi(y0, c->clip_y0, c->clip_y1);
-    y1 = clampi(y1, c->clip_y0, c->clip_y1);
-    for (int y = y0; y < y1; y++)
-        for (int x = x0; x < x1; x++)
-            dfq_plot_blend(c, x, y, color, alpha);
-}
-
-/* ---- coverage masks: shapes are rasterised into a float coverage buffer over their
- * bounding box (inside the clip), then mixed into the canvas once, so that overlapping
- * pieces of one shape (the segments of a polyline) do not darken each other. */
-
-typedef struct mask {
-    int x0, y0, w, h;
-    float *a; /* [h][w] coverage in [0, 1] */
-} mask;
-
-static int mask_init(mask *m, const dfq_plot_canvas *c, double bx0, double by0, double bx1,
-                     double by1)
-{
-    m->a = NULL;
-    m->w = m->h = 0;
-    int x0 = (int)floor(clampd(bx0, c->clip_x0, c->clip_x1));
-    int y0 = (int)floor(clampd(by0, c->clip_y0, c->clip_y1));
-    int x1 = (int)ceil(clampd(bx1, c->clip_x0, c->clip_x1));
-    int y1 = (int)ceil(clampd(by1, c->clip_y0, c->clip_y1));
-    m->x0 = x0;
-    m->y0 = y0;
-    if (x1 <= x0 || y1 <= y0)
-        return DFQ_OK;
-    m->a = dfq_calloc((size_t)(x1 - x0) * (size_t)(y1 - y0), sizeof *m->a);
-    if (!m->a)
-        return DFQ_ERR_NOMEM;
-    m->w = x1 - x0;
-    m->h = y1 - y0;
-    return DFQ_OK;
-}
-
-static void mask_apply(dfq_plot_canvas *c, mask *m, dfq_plot_color color, double alpha)
-{
-    for (int j = 0; j < m->h; j++)
-        for (int i = 0; i < m->w; i++) {
-            float a = m->a[(size_t)j * (size_t)m->w + (size_t)i];
-            if (a > 0.0f)
-                dfq_plot_blend(c, m->x0 + i, m->y0 + j, color, alpha * (a > 1.0f ? 1.0 : a));
-        }
-    dfq_free(m->a);
-    m->a = NULL;
-}
-
-/* The pixel index range [*lo, *hi) of the mask that the interval [a, b] touches. */
-static void mask_span(int origin, int size, double a, double b, int *lo, int *hi)
-{
-    *lo = (int)floor(clampd(a, origin, origin + size)) - origin;
-    *hi = (int)ceil(clampd(b, origin, origin + size)) - origin;
-}
-
-/* Max-accumulates the coverage of the segment (ax, ay)-(bx, by), half width hw (>= 0.5),
- * times gain: round ends, or butt ends when `butt`. */
-static void mask_segment(mask *m, double ax, double ay, double bx, double by, double hw,
-                         double gain, int butt)
-{
-    if (!m->a)
-        return;
-    double dx = bx - ax, dy = by - ay, len = hypot(dx, dy);
-    double ux = len > 0.0 ? dx / len : 1.0, uy = len > 0.0 ? dy / len : 0.0;
-    double r = hw + 1.0;
-    int i0, i1, j0, j1;
-    mask_span(m->x0, m->w, fmin(ax, bx) - r, fmax(ax, bx) + r, &i0, &i1);
-    mask_span(m->y0, m->h, fmin(ay, by) - r, fmax(ay, by) + r, &j0, &j1);
-    for (int j = j0; j < j1; j++)
-        for (int i = i0; i < i1; i++) {
-            double cx = m->x0 + i + 0.5 - ax, cy = m->y0 + j + 0.5 - ay;
-            double t = cx * ux + cy * uy;
-            double cov;
-            if (butt) {
-                double perp = fabs(cy * ux - cx * uy);
-                cov = clamp01(hw + 0.5 - perp) * clamp01(fmin(t, len - t) + 0.5);
-            } else {
-                double tc = clampd(t, 0.0, len);
-                double d = hypot(cx - ux * tc, cy - uy * tc);
-                cov = clamp01(hw + 0.5 - d);
-            }
-            cov *= gain;
-            float *p = &m->a[(size_t)j * (size_t)m->w + (size_t)i];
-            if (cov > *p)
-                *p = (float)cov;
-        }
-}
-
-int dfq_plot_polyline(dfq_plot_canvas *c, const double *x, const double *y, size_t n, double width,
-                      dfq_plot_color color, double dash, double gap)
-{
-    if (!c || (n > 0 && (!x || !y)) || !(width > 0.0) || !isfinite(width) || dash < 0.0 ||
-        gap < 0.0)
-        return DFQ_ERR_INVALID;
-    /* Lines thinner than a pixel are drawn one pixel wide and proportionally fainter. */
-    double hw = fmax(width, 1.0) / 2.0, gain = fmin(width, 1.0);
-    double bx0 = INFINITY, by0 = INFINITY, bx1 = -INFINITY, by1 = -INFINITY;
-    for (size_t i = 0; i < n; i++)
-        if (isfinite(x[i]) && isfinite(y[i])) {
-            bx0 = fmin(bx0, x[i]);
-            bx1 = fmax(bx1, x[i]);
-            by0 = fmin(by0, y[i]);
-            by1 = fmax(by1, y[i]);
-        }
-    if (bx0 > bx1)
-        return DFQ_OK;
-    mask m;
-    int rc = mask_init(&m, c, bx0 - hw - 1.0, by0 - hw - 1.0, bx1 + hw + 1.0, by1 + hw + 1.0);
-    if (rc < 0)
-        return rc;
-    if (!m.a)
-        return DFQ_OK;
-    int dashed = dash > 0.0 && gap > 0.0;
-    double period = dash + gap, pos = 0.0; /* position inside the dash pattern */
-    size_t run = 0;                        /* points in the current unbroken run */
+    set_color(cr, k, 1.0);
+    cairo_set_line_width(cr, width);
+    cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+    cairo_set_line_cap(cr, dash > 0.0 ? CAIRO_LINE_CAP_BUTT : CAIRO_LINE_CAP_ROUND);
+    double pattern[2] = {dash, gap};
+    cairo_set_dash(cr, pattern, dash > 0.0 ? 2 : 0, 0.0);
+    int pen_down = 0;
     for (size_t i = 0; i < n; i++) {
         if (!isfinite(x[i]) || !isfinite(y[i])) {
-            run = 0;
-            pos = 0.0;
+            pen_down = 0;
             continue;
         }
-        if (run++ == 0) {
-            if (!dashed) /* a lone point shows as a dot */
-                mask_segment(&m, x[i], y[i], x[i], y[i], hw, gain, 0);
-            continue;
-        }
-        double ax = x[i - 1], ay = y[i - 1], bx = x[i], by = y[i];
-        if (!dashed) {
-            mask_segment(&m, ax, ay, bx, by, hw, gain, 0);
-            continue;
-        }
-        double len = hypot(bx - ax, by - ay), s = 0.0;
-        while (s < len) {
-            double step;
-            if (pos < dash) {
-                step = fmin(len - s, dash - pos);
-                double t0 = s / len, t1 = (s + step) / len;
-                mask_segment(&m, ax + (bx - ax) * t0, ay + (by - ay) * t0, ax + (bx - ax) * t1,
-                             ay + (by - ay) * t1, hw, gain, 1);
-            } else {
-                step = fmin(len - s, period - pos);
-            }
-            s += step;
-            pos += step;
-            if (pos >= period)
-                pos -= period;
-        }
+        if (pen_down)
+            cairo_line_to(cr, x[i], y[i]);
+        else
+            cairo_move_to(cr, x[i], y[i]);
+        pen_down = 1;
     }
-    mask_apply(c, &m, color, 1.0);
-    return DFQ_OK;
+    cairo_stroke(cr);
+    cairo_set_dash(cr, NULL, 0, 0.0);
 }
 
-/* Vertical sub-samples per pixel row in polygon filling (horizontal coverage is exact). */
-#define POLY_SUB 4
-
-int dfq_plot_polygon(dfq_plot_canvas *c, const double *x, const double *y, size_t n,
-                     dfq_plot_color color, double alpha)
+/* A filled marker `size` pixels across centred at (x, y). */
+static void marker(cairo_t *cr, double x, double y, int shape, double size, dfq_plot_color k,
+                   double alpha)
 {
-    if (!c || (n > 0 && (!x || !y)))
-        return DFQ_ERR_INVALID;
-    if (n < 3)
-        return DFQ_OK;
-    double bx0 = INFINITY, by0 = INFINITY, bx1 = -INFINITY, by1 = -INFINITY;
-    for (size_t i = 0; i < n; i++) {
-        if (!isfinite(x[i]) || !isfinite(y[i]))
-            return DFQ_ERR_INVALID;
-        bx0 = fmin(bx0, x[i]);
-        bx1 = fmax(bx1, x[i]);
-        by0 = fmin(by0, y[i]);
-        by1 = fmax(by1, y[i]);
-    }
-    mask m;
-    int rc = mask_init(&m, c, bx0, by0, bx1, by1);
-    if (rc < 0 || !m.a)
-        return rc;
-    double *cx = dfq_alloc(n * sizeof *cx);
-    int *cw = dfq_alloc(n * sizeof *cw);
-    if (!cx || !cw) {
-        dfq_free(cx);
-        dfq_free(cw);
-        dfq_free(m.a);
-        return DFQ_ERR_NOMEM;
-    }
-    for (int j = 0; j < m.h; j++)
-        for (int s = 0; s < POLY_SUB; s++) {
-            double sy = m.y0 + j + (s + 0.5) / POLY_SUB;
-            size_t nc = 0;
-            for (size_t e = 0; e < n; e++) { /* crossings of the edges with y = sy */
-                size_t f = e + 1 == n ? 0 : e + 1;
-                double ya = y[e], yb = y[f];
-                if (ya == yb || sy < fmin(ya, yb) || sy >= fmax(ya, yb))
-                    continue;
-                double xc = x[e] + (sy - ya) * (x[f] - x[e]) / (yb - ya);
-                int w = yb > ya ? 1 : -1;
-                size_t k = nc++; /* insertion sort by x */
-                while (k > 0 && cx[k - 1] > xc) {
-                    cx[k] = cx[k - 1];
-                    cw[k] = cw[k - 1];
-                    k--;
-                }
-                cx[k] = xc;
-                cw[k] = w;
-            }
-            int wind = 0;
-            for (size_t k = 0; k + 1 < nc; k++) {
-                wind += cw[k];
-                if (wind == 0)
-                    continue;
-                double xa = cx[k] - m.x0, xb = cx[k + 1] - m.x0; /* span [xa, xb) in mask x */
-                int i0 = (int)floor(clampd(xa, 0, m.w)), i1 = (int)ceil(clampd(xb, 0, m.w));
-                float *row = m.a + (size_t)j * (size_t)m.w;
-                for (int i = i0; i < i1; i++) {
-                    double cov = fmin(xb, i + 1.0) - fmax(xa, (double)i);
-                    if (cov > 0.0)
-                        row[i] += (float)(cov / POLY_SUB);
-                }
-            }
-        }
-    dfq_free(cx);
-    dfq_free(cw);
-    mask_apply(c, &m, color, alpha);
-    return DFQ_OK;
-}
-
-/* Is (dx, dy), relative to the centre, inside the marker of radius r? */
-static int marker_inside(int shape, double dx, double dy, double r)
-{
+    if (!isfinite(x) || !isfinite(y))
+        return;
+    double r = size / 2.0;
     switch (shape) {
     case DFQ_PLOT_SQUARE:
-        return fabs(dx) <= 0.85 * r && fabs(dy) <= 0.85 * r;
-    case DFQ_PLOT_TRIANGLE: { /* equilateral, pointing up: apex (0, -R), base at y = R / 2 */
-        double R = 1.25 * r;
-        if (dy > 0.5 * R || dy < -R)
-            return 0;
-        return fabs(dx) <= (dy + R) / (1.5 * R) * (0.866 * R); /* half width at this height */
-    }
+        r *= 0.88; /* the same ink as the circle */
+        cairo_rectangle(cr, x - r, y - r, 2 * r, 2 * r);
+        break;
+    case DFQ_PLOT_TRIANGLE:
+        r *= 1.25;
+        cairo_move_to(cr, x, y - r);
+        cairo_line_to(cr, x + r * 0.866, y + r * 0.5);
+        cairo_line_to(cr, x - r * 0.866, y + r * 0.5);
+        cairo_close_path(cr);
+        break;
     case DFQ_PLOT_DIAMOND:
-        return fabs(dx) + fabs(dy) <= 1.2 * r;
+        r *= 1.2;
+        cairo_move_to(cr, x, y - r);
+        cairo_line_to(cr, x + r, y);
+        cairo_line_to(cr, x, y + r);
+        cairo_line_to(cr, x - r, y);
+        cairo_close_path(cr);
+        break;
     default:
-        return dx * dx + dy * dy <= r * r;
+        cairo_new_sub_path(cr);
+        cairo_arc(cr, x, y, r, 0.0, 2.0 * PI);
     }
+    set_color(cr, k, alpha);
+    cairo_fill(cr);
 }
 
-void dfq_plot_marker(dfq_plot_canvas *c, double x, double y, int shape, double size,
-                     dfq_plot_color color, double alpha)
+/* Text flags: the anchor (x, y) is the LEFT/CENTER/RIGHT end and the TOP (cap line) /
+ * MIDDLE / BASELINE of the text; ROTATE turns it 90 degrees counter-clockwise (reading
+ * upwards, anchors refer to the unrotated text); BOLD is the bold face, TITLE its size. */
+enum {
+    T_LEFT = 0,
+    T_CENTER = 1,
+    T_RIGHT = 2,
+    T_TOP = 0,
+    T_MIDDLE = 4,
+    T_BASELINE = 8,
+    T_ROTATE = 16,
+    T_TITLE = 32
+};
+
+static void text_font(cairo_t *cr, int flags)
 {
-    if (!c || !isfinite(x) || !isfinite(y) || !(size > 0.0))
-        return;
-    double r = size / 2.0, ext = 1.3 * r + 1.0;
-    if (x + ext < c->clip_x0 || x - ext > c->clip_x1 || y + ext < c->clip_y0 ||
-        y - ext > c->clip_y1)
-        return;
-    int i0 = (int)floor(x - ext), i1 = (int)ceil(x + ext);
-    int j0 = (int)floor(y - ext), j1 = (int)ceil(y + ext);
-    enum { SS = 4 };
-    for (int j = j0; j < j1; j++)
-        for (int i = i0; i < i1; i++) {
-            int hits = 0;
-            for (int sj = 0; sj < SS; sj++)
-                for (int si = 0; si < SS; si++)
-                    hits += marker_inside(shape, i + (si + 0.5) / SS - x,
-                                          j + (sj + 0.5) / SS - y, r);
-            if (hits)
-                dfq_plot_blend(c, i, j, color, alpha * hits / (SS * SS));
-        }
+    int title = (flags & T_TITLE) != 0;
+    cairo_select_font_face(cr, FONT_FAMILY, CAIRO_FONT_SLANT_NORMAL,
+                           title ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(cr, title ? TITLE_SIZE : FONT_SIZE);
 }
 
-/* ---- text -------------------------------------------------------------------------------- */
-
-/* Decodes the next UTF-8 character of *s and advances *s; invalid bytes give U+FFFD. */
-static uint32_t utf8_next(const char **s)
+/* The advance width in pixels of one line of UTF-8 text. */
+static double text_width(cairo_t *cr, const char *s, int flags)
 {
-    const unsigned char *p = (const unsigned char *)*s;
-    uint32_t cp = 0xFFFD;
-    size_t len = 1;
-    if (p[0] < 0x80) {
-        cp = p[0];
-    } else if ((p[0] & 0xE0) == 0xC0 && (p[1] & 0xC0) == 0x80) {
-        cp = ((uint32_t)(p[0] & 0x1F) << 6) | (p[1] & 0x3F);
-        len = 2;
-    } else if ((p[0] & 0xF0) == 0xE0 && (p[1] & 0xC0) == 0x80 && (p[2] & 0xC0) == 0x80) {
-        cp = ((uint32_t)(p[0] & 0x0F) << 12) | ((uint32_t)(p[1] & 0x3F) << 6) | (p[2] & 0x3F);
-        len = 3;
-    } else if ((p[0] & 0xF8) == 0xF0 && (p[1] & 0xC0) == 0x80 && (p[2] & 0xC0) == 0x80 &&
-               (p[3] & 0xC0) == 0x80) {
-        cp = ((uint32_t)(p[0] & 0x07) << 18) | ((uint32_t)(p[1] & 0x3F) << 12) |
-             ((uint32_t)(p[2] & 0x3F) << 6) | (p[3] & 0x3F);
-        len = 4;
-    }
-    *s += len;
-    return cp;
+    text_font(cr, flags);
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, s, &e);
+    return e.x_advance;
 }
 
-int dfq_plot_text_width(const char *text, int scale, int flags)
+static void text(cairo_t *cr, double x, double y, const char *s, dfq_plot_color k, int flags)
 {
-    if (!text || !*text)
-        return 0;
-    if (scale < 1)
-        scale = 1;
-    int w = 0;
-    while (*text) {
-        int left, advance;
-        dfq_plot_font_metrics(dfq_plot_font_glyph(utf8_next(&text)), &left, &advance);
-        w += advance * scale + ((flags & DFQ_PLOT_BOLD) ? 1 : 0);
-    }
-    return w - scale; /* no gap after the last glyph */
-}
-
-void dfq_plot_text(dfq_plot_canvas *c, int x, int y, const char *text, dfq_plot_color color,
-                   int scale, int flags)
-{
-    if (!c || !text)
-        return;
-    if (scale < 1)
-        scale = 1;
-    int w = dfq_plot_text_width(text, scale, flags), h = DFQ_PLOT_FONT_CAP * scale;
-    int u0 = (flags & DFQ_PLOT_CENTER) ? -w / 2 : (flags & DFQ_PLOT_RIGHT) ? -w : 0;
-    int v0 = (flags & DFQ_PLOT_MIDDLE) ? -h / 2 : (flags & DFQ_PLOT_BASELINE) ? -h : 0;
-    int bold = (flags & DFQ_PLOT_BOLD) ? 1 : 0, rotate = (flags & DFQ_PLOT_ROTATE) != 0;
-    int pen = u0;
-    while (*text) {
-        const dfq_plot_glyph *g = dfq_plot_font_glyph(utf8_next(&text));
-        int left, advance;
-        dfq_plot_font_metrics(g, &left, &advance);
-        for (int row = 0; row < DFQ_PLOT_FONT_ROWS; row++)
-            for (int col = 0; col < DFQ_PLOT_FONT_COLS; col++) {
-                if (!dfq_plot_font_ink(g, col, row))
-                    continue;
-                for (int sy = 0; sy < scale; sy++)
-                    for (int sx = 0; sx < scale + bold; sx++) {
-                        /* (u, v): the pixel in text space, u along the line, v downwards */
-                        int u = pen + (col - left) * scale + sx, v = v0 + row * scale + sy;
-                        if (rotate)
-                            dfq_plot_blend(c, x + v, y - u - 1, color, 1.0);
-                        else
-                            dfq_plot_blend(c, x + u, y + v, color, 1.0);
-                    }
-            }
-        pen += advance * scale + bold;
-    }
+    double w = text_width(cr, s, flags);
+    double cap = CAP * (flags & T_TITLE ? TITLE_SIZE : FONT_SIZE);
+    double dx = flags & T_CENTER ? -w / 2 : flags & T_RIGHT ? -w : 0.0;
+    double dy = flags & T_BASELINE ? 0.0 : flags & T_MIDDLE ? cap / 2 : cap;
+    cairo_save(cr);
+    cairo_translate(cr, x, y);
+    if (flags & T_ROTATE)
+        cairo_rotate(cr, -PI / 2.0);
+    cairo_move_to(cr, dx, dy);
+    set_color(cr, k, 1.0);
+    cairo_show_text(cr, s);
+    cairo_new_path(cr);
+    cairo_restore(cr);
 }
 
 /* ---- numbers and colours ----------------------------------------------------------------- */
@@ -586,11 +415,12 @@ void dfq_plot_tile_style(int cls, int cols, dfq_plot_color *color, int *shape)
         *shape = ((col / 3) + blocks_per_row * (row / 3)) % DFQ_PLOT_MARKERS;
 }
 
+
 /* ---- figures: the axes box, its ticks, labels, grid and legend --------------------------- */
 
-#define MAX_TICKS 16
 #define TICK_LEN 5
 #define LABEL_GAP 6
+#define FONT_CAP (CAP * FONT_SIZE)
 
 static const dfq_plot_color WHITE = {255, 255, 255};
 static const dfq_plot_color BLACK = {0, 0, 0};
@@ -598,12 +428,12 @@ static const dfq_plot_color INK = {34, 34, 34};     /* frame, ticks, text */
 static const dfq_plot_color GRID = {232, 232, 232}; /* grid lines */
 
 typedef struct fig {
-    dfq_plot_canvas *c;
+    dfq_plot_figure *F;
+    cairo_t *cr;
     const dfq_plot_opts *o;
     int L, T, R, B; /* plot area [L, R) x [T, B) in pixels */
     double x0, x1, y0, y1;
-    double xt[MAX_TICKS], yt[MAX_TICKS], xstep, ystep;
-    size_t nxt, nyt;
+    double xstep, ystep;
 } fig;
 
 /* Data range [*lo, *hi] widened by the fraction pad on each side; an empty range opens up. */
@@ -650,24 +480,22 @@ static void widen(double *lo, double *hi, double v)
     }
 }
 
-static int max_label_width(const double *t, size_t n, double step)
+static double max_label_width(cairo_t *cr, const double *t, size_t n, double step)
 {
-    int w = 0;
+    double w = 0.0;
     for (size_t i = 0; i < n; i++) {
         char buf[64];
         dfq_plot_format_tick(buf, sizeof buf, t[i], step);
-        int tw = dfq_plot_text_width(buf, 1, 0);
-        if (tw > w)
-            w = tw;
+        w = fmax(w, text_width(cr, buf, 0));
     }
     return w;
 }
 
-/* Lays out a figure with data range [x0, x1] x [y0, y1] and creates its white canvas.
+/* Creates a figure with data range [x0, x1] x [y0, y1], lays it out and paints it white.
  * extra_right: pixels reserved right of the plot (a key or colour bar). aspect > 0: the plot
- * area's width / height; the canvas width follows from it unless opts fixes it. */
+ * area's width / height; the picture's width follows from it unless opts fixes it. */
 static int fig_create(fig *f, const dfq_plot_opts *o, double x0, double x1, double y0, double y1,
-                      int def_w, int def_h, int extra_right, double aspect)
+                      int def_w, int def_h, double extra_right, double aspect)
 {
     static const dfq_plot_opts none;
     memset(f, 0, sizeof *f);
@@ -678,17 +506,23 @@ static int fig_create(fig *f, const dfq_plot_opts *o, double x0, double x1, doub
     f->y0 = y0;
     f->y1 = y1;
     int W = o->width > 0 ? o->width : def_w, H = o->height > 0 ? o->height : def_h;
-    int top = o->title ? 18 + DFQ_PLOT_FONT_LINE + 8 : 18;
-    int bottom = TICK_LEN + LABEL_GAP + DFQ_PLOT_FONT_CAP + 14 +
-                 (o->xlabel ? DFQ_PLOT_FONT_LINE + 6 : 0);
+    int top = o->title ? 18 + LINE_H + 8 : 18;
+    int bottom = TICK_LEN + LABEL_GAP + (int)ceil(FONT_CAP) + 14 + (o->xlabel ? LINE_H + 6 : 0);
     int ph = H - top - bottom;
-    if (ph < 40)
+    if (ph < 40 || W > CANVAS_MAX || H > CANVAS_MAX)
         return DFQ_ERR_INVALID;
+    int rc = figure_create(&f->F);
+    if (rc < 0)
+        return rc;
+    f->cr = f->F->cr;
+    dfq_plot_info *in = &f->F->info;
     size_t ymax_ticks = (size_t)clampi(ph / 55, 3, 10);
-    f->nyt = dfq_plot_nice_ticks(y0, y1, ymax_ticks, f->yt, MAX_TICKS, &f->ystep);
-    int left = 14 + (o->ylabel ? DFQ_PLOT_FONT_ROWS + 10 : 0) +
-               max_label_width(f->yt, f->nyt, f->ystep) + LABEL_GAP + TICK_LEN;
-    int right = 24 + extra_right;
+    in->nyticks = dfq_plot_nice_ticks(y0, y1, ymax_ticks, in->yticks, DFQ_PLOT_MAX_TICKS,
+                                      &f->ystep);
+    int left = 14 + (o->ylabel ? LINE_H + 8 : 0) +
+               (int)ceil(max_label_width(f->cr, in->yticks, in->nyticks, f->ystep)) + LABEL_GAP +
+               TICK_LEN;
+    int right = 24 + (int)ceil(extra_right);
     int pw = W - left - right;
     if (aspect > 0.0) {
         if (o->width <= 0) {
@@ -700,19 +534,23 @@ static int fig_create(fig *f, const dfq_plot_opts *o, double x0, double x1, doub
             ph = (int)lround(pw / aspect);
         }
     }
-    if (pw < 40 || ph < 40)
+    if (pw < 40 || ph < 40 || W > CANVAS_MAX) {
+        dfq_plot_figure_destroy(f->F);
+        f->F = NULL;
         return DFQ_ERR_INVALID;
+    }
     f->L = left;
     f->T = top;
     f->R = left + pw;
     f->B = top + ph;
     size_t xmax_ticks = (size_t)clampi(pw / 75, 3, 10);
-    f->nxt = dfq_plot_nice_ticks(x0, x1, xmax_ticks, f->xt, MAX_TICKS, &f->xstep);
-    int rc = dfq_plot_canvas_create(&f->c, W, H, WHITE);
-    if (rc < 0)
-        return rc;
+    in->nxticks = dfq_plot_nice_ticks(x0, x1, xmax_ticks, in->xticks, DFQ_PLOT_MAX_TICKS,
+                                      &f->xstep);
+    in->width = W;
+    in->height = H;
     dfq_plot_axes ax = {f->L, f->T, f->R, f->B, x0, x1, y0, y1};
-    f->c->axes = ax;
+    in->axes = ax;
+    fill_rect(f->cr, 0, 0, W, H, WHITE, 1.0);
     return DFQ_OK;
 }
 
@@ -726,54 +564,61 @@ static double fig_py(const fig *f, double y)
     return f->B - (y - f->y0) / (f->y1 - f->y0) * (f->B - f->T);
 }
 
+static void clip_to_plot(const fig *f)
+{
+    cairo_rectangle(f->cr, f->L, f->T, f->R - f->L, f->B - f->T);
+    cairo_clip(f->cr);
+}
+
 static void fig_grid(fig *f)
 {
     if (f->o->no_grid)
         return;
-    for (size_t i = 0; i < f->nxt; i++) {
-        int px = (int)floor(fig_px(f, f->xt[i]));
+    const dfq_plot_info *in = &f->F->info;
+    for (size_t i = 0; i < in->nxticks; i++) {
+        int px = (int)floor(fig_px(f, in->xticks[i]));
         if (px > f->L && px < f->R - 1)
-            dfq_plot_fill_rect(f->c, px, f->T, px + 1, f->B, GRID, 1.0);
+            hairline(f->cr, px, f->T, px, f->B - 1, GRID);
     }
-    for (size_t i = 0; i < f->nyt; i++) {
-        int py = (int)floor(fig_py(f, f->yt[i]));
+    for (size_t i = 0; i < in->nyticks; i++) {
+        int py = (int)floor(fig_py(f, in->yticks[i]));
         if (py > f->T && py < f->B - 1)
-            dfq_plot_fill_rect(f->c, f->L, py, f->R, py + 1, GRID, 1.0);
+            hairline(f->cr, f->L, py, f->R - 1, py, GRID);
     }
 }
 
 /* The frame around the plot area, ticks and their labels, axis labels and the title. */
 static void fig_frame(fig *f)
 {
-    dfq_plot_canvas *c = f->c;
+    cairo_t *cr = f->cr;
     const dfq_plot_opts *o = f->o;
-    dfq_plot_unclip(c);
-    dfq_plot_fill_rect(c, f->L - 1, f->T - 1, f->R + 1, f->T, INK, 1.0);
-    dfq_plot_fill_rect(c, f->L - 1, f->B, f->R + 1, f->B + 1, INK, 1.0);
-    dfq_plot_fill_rect(c, f->L - 1, f->T, f->L, f->B, INK, 1.0);
-    dfq_plot_fill_rect(c, f->R, f->T, f->R + 1, f->B, INK, 1.0);
+    const dfq_plot_info *in = &f->F->info;
+    cairo_reset_clip(cr);
+    set_color(cr, INK, 1.0);
+    cairo_set_line_width(cr, 1.0);
+    cairo_rectangle(cr, f->L - 0.5, f->T - 0.5, f->R - f->L + 1, f->B - f->T + 1);
+    cairo_stroke(cr);
     char buf[64];
-    for (size_t i = 0; i < f->nxt; i++) {
-        int px = clampi((int)floor(fig_px(f, f->xt[i])), f->L, f->R - 1);
-        dfq_plot_fill_rect(c, px, f->B + 1, px + 1, f->B + 1 + TICK_LEN, INK, 1.0);
-        dfq_plot_format_tick(buf, sizeof buf, f->xt[i], f->xstep);
-        dfq_plot_text(c, px + 1, f->B + 1 + TICK_LEN + LABEL_GAP, buf, INK, 1, DFQ_PLOT_CENTER);
+    for (size_t i = 0; i < in->nxticks; i++) {
+        int px = clampi((int)floor(fig_px(f, in->xticks[i])), f->L, f->R - 1);
+        hairline(cr, px, f->B + 1, px, f->B + TICK_LEN, INK);
+        dfq_plot_format_tick(buf, sizeof buf, in->xticks[i], f->xstep);
+        text(cr, px + 0.5, f->B + 1 + TICK_LEN + LABEL_GAP, buf, INK, T_CENTER);
     }
     int label_right = f->L - 1 - TICK_LEN - LABEL_GAP;
-    for (size_t i = 0; i < f->nyt; i++) {
-        int py = clampi((int)floor(fig_py(f, f->yt[i])), f->T, f->B - 1);
-        dfq_plot_fill_rect(c, f->L - 1 - TICK_LEN, py, f->L - 1, py + 1, INK, 1.0);
-        dfq_plot_format_tick(buf, sizeof buf, f->yt[i], f->ystep);
-        dfq_plot_text(c, label_right, py + 1, buf, INK, 1, DFQ_PLOT_RIGHT | DFQ_PLOT_MIDDLE);
+    for (size_t i = 0; i < in->nyticks; i++) {
+        int py = clampi((int)floor(fig_py(f, in->yticks[i])), f->T, f->B - 1);
+        hairline(cr, f->L - 1 - TICK_LEN, py, f->L - 2, py, INK);
+        dfq_plot_format_tick(buf, sizeof buf, in->yticks[i], f->ystep);
+        text(cr, label_right, py + 0.5, buf, INK, T_RIGHT | T_MIDDLE);
     }
-    int cx = (f->L + f->R) / 2, cy = (f->T + f->B) / 2;
+    double cx = (f->L + f->R) / 2.0, cy = (f->T + f->B) / 2.0;
     if (o->xlabel)
-        dfq_plot_text(c, cx, f->B + 1 + TICK_LEN + LABEL_GAP + DFQ_PLOT_FONT_CAP + 12, o->xlabel,
-                      INK, 1, DFQ_PLOT_CENTER);
+        text(cr, cx, f->B + 1 + TICK_LEN + LABEL_GAP + FONT_CAP + 12, o->xlabel, INK, T_CENTER);
     if (o->ylabel)
-        dfq_plot_text(c, 14, cy, o->ylabel, INK, 1, DFQ_PLOT_ROTATE | DFQ_PLOT_CENTER);
+        text(cr, 14, cy, o->ylabel, INK, T_ROTATE | T_CENTER);
     if (o->title)
-        dfq_plot_text(c, cx, 18, o->title, INK, 1, DFQ_PLOT_CENTER | DFQ_PLOT_BOLD);
+        text(cr, cx, 18, o->title, INK, T_CENTER | T_TITLE);
 }
 
 enum { LEG_LINE, LEG_DASH, LEG_BAND, LEG_MARKER, LEG_LINE_MARKER };
@@ -785,103 +630,149 @@ typedef struct legend_entry {
     const char *label;
 } legend_entry;
 
-#define LEG_ROW 18
+#define LEG_ROW 19
 #define LEG_PAD 8
 #define LEG_SWATCH 28
 #define BAND_ALPHA 0.22
 
-/* Number of pixels in [x0, x1) x [y0, y1) that hold something other than paper or grid. */
-static long ink_in(const dfq_plot_canvas *c, int x0, int y0, int x1, int y1)
+static double legend_width(cairo_t *cr, const legend_entry *e, size_t n)
 {
-    long n = 0;
-    for (int y = y0; y < y1; y++)
-        for (int x = x0; x < x1; x++) {
-            dfq_plot_color k = dfq_plot_get(c, x, y);
-            if (!(k.r == k.g && k.g == k.b && (k.r == 255 || k.r == GRID.r)))
-                n++;
-        }
-    return n;
+    double tw = 0.0;
+    for (size_t i = 0; i < n; i++)
+        tw = fmax(tw, text_width(cr, e[i].label, 0));
+    return LEG_PAD + LEG_SWATCH + 8 + ceil(tw) + LEG_PAD;
 }
 
-/* Draws a legend box with its top-left corner at (x, y), or (x < 0) inside the plot area in
- * the corner where it hides the least of what is drawn. */
-static int draw_legend(fig *f, const legend_entry *e, size_t n, int x, int y)
+/* Draws a legend box with its top-left corner at (x, y). */
+static void draw_legend(fig *f, const legend_entry *e, size_t n, double x, double y)
 {
     if (n == 0)
-        return DFQ_OK;
-    int tw = 0;
+        return;
+    cairo_t *cr = f->cr;
+    double bw = legend_width(cr, e, n), bh = 2 * 5 + (double)n * LEG_ROW;
+    cairo_reset_clip(cr);
+    fill_rect(cr, x, y, x + bw, y + bh, WHITE, 0.9);
+    set_color(cr, (dfq_plot_color){200, 200, 200}, 1.0);
+    cairo_set_line_width(cr, 1.0);
+    cairo_rectangle(cr, x + 0.5, y + 0.5, bw - 1, bh - 1);
+    cairo_stroke(cr);
     for (size_t i = 0; i < n; i++) {
-        int w = dfq_plot_text_width(e[i].label, 1, 0);
-        if (w > tw)
-            tw = w;
-    }
-    int bw = LEG_PAD + LEG_SWATCH + 8 + tw + LEG_PAD, bh = 2 * 5 + (int)n * LEG_ROW;
-    if (x < 0) {
-        const int m = 10;
-        int cand[4][2] = {{f->R - m - bw, f->T + m}, {f->R - m - bw, f->B - m - bh},
-                          {f->L + m, f->T + m}, {f->L + m, f->B - m - bh}};
-        long best = -1;
-        for (int k = 0; k < 4; k++) {
-            long ink = ink_in(f->c, cand[k][0] - 4, cand[k][1] - 4, cand[k][0] + bw + 4,
-                              cand[k][1] + bh + 4);
-            if (best < 0 || ink < best) {
-                best = ink;
-                x = cand[k][0];
-                y = cand[k][1];
-            }
-        }
-    }
-    dfq_plot_canvas *c = f->c;
-    dfq_plot_unclip(c);
-    dfq_plot_fill_rect(c, x, y, x + bw, y + bh, WHITE, 0.9);
-    dfq_plot_color edge = {200, 200, 200};
-    dfq_plot_fill_rect(c, x, y, x + bw, y + 1, edge, 1.0);
-    dfq_plot_fill_rect(c, x, y + bh - 1, x + bw, y + bh, edge, 1.0);
-    dfq_plot_fill_rect(c, x, y, x + 1, y + bh, edge, 1.0);
-    dfq_plot_fill_rect(c, x + bw - 1, y, x + bw, y + bh, edge, 1.0);
-    for (size_t i = 0; i < n; i++) {
-        int cy = y + 5 + (int)i * LEG_ROW + LEG_ROW / 2;
-        /* a 2-pixel line centred on a pixel edge covers two rows fully */
-        double sx0 = x + LEG_PAD, sx1 = x + LEG_PAD + LEG_SWATCH, sy = cy + 0.5;
-        double lx[2] = {sx0, sx1}, ly[2] = {cy + 1.0, cy + 1.0};
-        int rc = DFQ_OK;
+        double cy = y + 5 + (double)i * LEG_ROW + LEG_ROW / 2.0;
+        double sx0 = x + LEG_PAD, sx1 = x + LEG_PAD + LEG_SWATCH;
+        double lx[2] = {sx0, sx1}, ly[2] = {cy, cy};
         switch (e[i].kind) {
         case LEG_LINE:
         case LEG_LINE_MARKER:
-            rc = dfq_plot_polyline(c, lx, ly, 2, 2.0, e[i].color, 0, 0);
+            polyline(cr, lx, ly, 2, 2.0, e[i].color, 0, 0);
             if (e[i].kind == LEG_LINE_MARKER)
-                dfq_plot_marker(c, (sx0 + sx1) / 2, cy + 1.0, DFQ_PLOT_CIRCLE, 7, e[i].color, 1.0);
+                marker(cr, (sx0 + sx1) / 2, cy, DFQ_PLOT_CIRCLE, 7, e[i].color, 1.0);
             break;
         case LEG_DASH:
-            ly[0] = ly[1] = sy;
-            rc = dfq_plot_polyline(c, lx, ly, 2, 1.5, e[i].color, 6, 4);
+            polyline(cr, lx, ly, 2, 1.5, e[i].color, 6, 4);
             break;
         case LEG_BAND:
-            dfq_plot_fill_rect(c, (int)sx0, cy - 5, (int)sx1, cy + 6, e[i].color, BAND_ALPHA);
+            fill_rect(cr, sx0, cy - 5.5, sx1, cy + 5.5, e[i].color, BAND_ALPHA);
             break;
         default:
-            dfq_plot_marker(c, (sx0 + sx1) / 2, sy, e[i].shape, 8, e[i].color, 1.0);
+            marker(cr, (sx0 + sx1) / 2, cy, e[i].shape, 8, e[i].color, 1.0);
         }
-        if (rc < 0)
-            return rc;
-        dfq_plot_text(c, (int)sx1 + 8, cy + 1, e[i].label, INK, 1, DFQ_PLOT_MIDDLE);
+        text(cr, sx1 + 8, cy, e[i].label, INK, T_MIDDLE);
     }
-    return DFQ_OK;
+    f->F->info.legend += n;
 }
 
-/* Writes the canvas that `draw` made to path and frees it. */
-static int write_and_destroy(dfq_plot_canvas *c, int rc, const char *path)
+/* The number of pixels in each of the nbox boxes box[k] = {x0, y0, x1, y1} that hold something
+ * other than paper or grid in what is drawn so far (rendered once for the count), or -1 each
+ * when the rendering fails. */
+static void ink_in(const fig *f, const double (*box)[4], size_t nbox, long *ink)
 {
-    if (rc == DFQ_OK)
-        rc = dfq_plot_canvas_write(c, path);
-    dfq_plot_canvas_destroy(c);
-    return rc;
+    int W = f->F->info.width, H = f->F->info.height;
+    cairo_surface_t *img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
+    cairo_t *cr = cairo_create(img);
+    cairo_set_source_surface(cr, f->F->rec, 0.0, 0.0);
+    cairo_paint(cr);
+    cairo_destroy(cr);
+    cairo_surface_flush(img);
+    const unsigned char *data = cairo_image_surface_get_data(img);
+    int stride = cairo_image_surface_get_stride(img);
+    for (size_t k = 0; k < nbox; k++) {
+        ink[k] = data ? 0 : -1;
+        for (int y = clampi((int)box[k][1], 0, H); data && y < clampi((int)box[k][3], 0, H); y++)
+            for (int x = clampi((int)box[k][0], 0, W); x < clampi((int)box[k][2], 0, W); x++) {
+                uint32_t p = ((const uint32_t *)(const void *)(data + (size_t)y * (size_t)stride))[x];
+                uint32_t r = p >> 16 & 255, g = p >> 8 & 255, b = p & 255;
+                ink[k] += !(r == g && g == b && (r == 255 || r == GRID.r));
+            }
+    }
+    cairo_surface_destroy(img);
 }
+
+/* The legend of a line plot inside the plot area where it hides the least: in a corner, or
+ * just under the first reference line (which often runs along the top). */
+static void place_legend(fig *f, const legend_entry *e, size_t n, const dfq_plot_refline *refs,
+                         size_t nrefs)
+{
+    if (n == 0)
+        return;
+    double bw = legend_width(f->cr, e, n), bh = 2 * 5 + (double)n * LEG_ROW;
+    const double m = 10;
+    double under = nrefs > 0 ? fig_py(f, refs[0].y) + m : f->T + m;
+    if (!(under > f->T + m && under + bh < f->B - m))
+        under = f->T + m;
+    double cand[6][2] = {{f->R - m - bw, f->T + m}, {f->R - m - bw, f->B - m - bh},
+                         {f->L + m, f->T + m}, {f->L + m, f->B - m - bh},
+                         {f->R - m - bw, under}, {f->L + m, under}};
+    double box[6][4];
+    for (size_t k = 0; k < 6; k++) {
+        box[k][0] = cand[k][0] - 4;
+        box[k][1] = cand[k][1] - 4;
+        box[k][2] = cand[k][0] + bw + 4;
+        box[k][3] = cand[k][1] + bh + 4;
+    }
+    long ink[6];
+    ink_in(f, box, 6, ink);
+    size_t best = 0;
+    for (size_t k = 1; k < 6; k++)
+        if (ink[k] < ink[best])
+            best = k;
+    draw_legend(f, e, n, cand[best][0], cand[best][1]);
+}
+
+/* The layout of a drawn figure, for drawing on it. */
+static fig fig_of(dfq_plot_figure *F)
+{
+    const dfq_plot_axes *a = &F->info.axes;
+    fig f = {.F = F, .cr = F->cr, .L = (int)a->left, .T = (int)a->top, .R = (int)a->right,
+             .B = (int)a->bottom, .x0 = a->x0, .x1 = a->x1, .y0 = a->y0, .y1 = a->y1};
+    return f;
+}
+
+void dfq_plot_figure_segment(dfq_plot_figure *F, double x0, double y0, double x1, double y1,
+                             double width, dfq_plot_color color)
+{
+    fig f = fig_of(F);
+    double lx[2] = {fig_px(&f, x0), fig_px(&f, x1)}, ly[2] = {fig_py(&f, y0), fig_py(&f, y1)};
+    cairo_save(F->cr);
+    clip_to_plot(&f);
+    polyline(F->cr, lx, ly, 2, width, color, 0, 0);
+    cairo_restore(F->cr);
+}
+
+void dfq_plot_figure_marker(dfq_plot_figure *F, double x, double y, int shape, double size,
+                            dfq_plot_color color)
+{
+    fig f = fig_of(F);
+    cairo_save(F->cr);
+    clip_to_plot(&f);
+    marker(F->cr, fig_px(&f, x), fig_py(&f, y), shape, size, color, 1.0);
+    cairo_restore(F->cr);
+}
+
 
 /* ---- line plots and learning curves ------------------------------------------------------ */
 
-/* Shades the band of a series: one polygon per run of finite points. xs, ys: scratch of 2n. */
-static int draw_band(fig *f, const dfq_plot_series *s, double *xs, double *ys)
+/* Shades the band of a series: one polygon per run of finite points. */
+static void draw_band(fig *f, const dfq_plot_series *s)
 {
     size_t i = 0;
     while (i < s->n) {
@@ -890,23 +781,56 @@ static int draw_band(fig *f, const dfq_plot_series *s, double *xs, double *ys)
         size_t start = i;
         while (i < s->n && isfinite(s->x[i]) && isfinite(s->lo[i]) && isfinite(s->hi[i]))
             i++;
-        size_t m = i - start;
-        if (m < 2)
+        if (i - start < 2)
             continue;
-        for (size_t k = 0; k < m; k++) { /* upper edge forwards, lower edge backwards */
-            xs[k] = fig_px(f, s->x[start + k]);
-            ys[k] = fig_py(f, s->hi[start + k]);
-            xs[2 * m - 1 - k] = xs[k];
-            ys[2 * m - 1 - k] = fig_py(f, s->lo[start + k]);
-        }
-        int rc = dfq_plot_polygon(f->c, xs, ys, 2 * m, s->color, BAND_ALPHA);
-        if (rc < 0)
-            return rc;
+        for (size_t k = start; k < i; k++) /* upper edge forwards, lower edge backwards */
+            cairo_line_to(f->cr, fig_px(f, s->x[k]), fig_py(f, s->hi[k]));
+        for (size_t k = i; k-- > start;)
+            cairo_line_to(f->cr, fig_px(f, s->x[k]), fig_py(f, s->lo[k]));
+        cairo_close_path(f->cr);
+        set_color(f->cr, s->color, BAND_ALPHA);
+        cairo_fill(f->cr);
     }
-    return DFQ_OK;
 }
 
-int dfq_plot_draw_lines(dfq_plot_canvas **out, const dfq_plot_series *series, size_t nseries,
+/* The line of one series (and its markers); counts the finite points drawn. */
+static void draw_series(fig *f, const dfq_plot_series *S, double *xs, double *ys)
+{
+    for (size_t i = 0; i < S->n; i++) {
+        int ok = isfinite(S->x[i]) && isfinite(S->y[i]);
+        xs[i] = ok ? fig_px(f, S->x[i]) : NAN;
+        ys[i] = ok ? fig_py(f, S->y[i]) : NAN;
+        f->F->info.points += (size_t)ok;
+    }
+    double w = S->width > 0.0 ? S->width : 2.0;
+    polyline(f->cr, xs, ys, S->n, w, S->color, S->dashed ? 8 : 0, 5);
+    if (S->markers)
+        for (size_t i = 0; i < S->n; i++)
+            marker(f->cr, xs[i], ys[i], DFQ_PLOT_CIRCLE, 2.5 * w + 2, S->color, 1.0);
+}
+
+/* The legend entries of the series and reference lines; returns their number. */
+static size_t line_legend(legend_entry *leg, const dfq_plot_series *series, size_t nseries,
+                          const dfq_plot_refline *refs, size_t nrefs)
+{
+    size_t n = 0;
+    for (size_t s = 0; s < nseries; s++) {
+        if (series[s].label) {
+            int kind = series[s].markers  ? LEG_LINE_MARKER
+                       : series[s].dashed ? LEG_DASH
+                                          : LEG_LINE;
+            leg[n++] = (legend_entry){kind, series[s].color, DFQ_PLOT_CIRCLE, series[s].label};
+        }
+        if (series[s].lo && series[s].band_label)
+            leg[n++] = (legend_entry){LEG_BAND, series[s].color, 0, series[s].band_label};
+    }
+    for (size_t r = 0; r < nrefs; r++)
+        if (refs[r].label && isfinite(refs[r].y))
+            leg[n++] = (legend_entry){LEG_DASH, refs[r].color, 0, refs[r].label};
+    return n;
+}
+
+int dfq_plot_draw_lines(dfq_plot_figure **out, const dfq_plot_series *series, size_t nseries,
                         const dfq_plot_refline *refs, size_t nrefs, const dfq_plot_opts *opts)
 {
     if (!out)
@@ -935,83 +859,41 @@ int dfq_plot_draw_lines(dfq_plot_canvas **out, const dfq_plot_series *series, si
     for (size_t r = 0; r < nrefs; r++)
         widen(&y0, &y1, refs[r].y);
     axis_ranges(opts, &x0, &x1, &y0, &y1, 0.03, 0.06);
-    fig f;
-    int rc = fig_create(&f, opts, x0, x1, y0, y1, 800, 520, 0, 0.0);
-    if (rc < 0)
-        return rc;
-    double *xs = dfq_alloc((2 * maxn + 2) * sizeof *xs);
-    double *ys = dfq_alloc((2 * maxn + 2) * sizeof *ys);
+    double *xs = dfq_alloc((maxn + 1) * sizeof *xs), *ys = dfq_alloc((maxn + 1) * sizeof *ys);
     legend_entry *leg = dfq_alloc((2 * nseries + nrefs + 1) * sizeof *leg);
-    size_t nleg = 0;
-    if (!xs || !ys || !leg) {
-        rc = DFQ_ERR_NOMEM;
-        goto done;
-    }
-    fig_grid(&f);
-    dfq_plot_clip(f.c, f.L, f.T, f.R, f.B);
-    for (size_t s = 0; s < nseries && rc == DFQ_OK; s++)
-        if (series[s].lo)
-            rc = draw_band(&f, &series[s], xs, ys);
-    for (size_t r = 0; r < nrefs && rc == DFQ_OK; r++) {
-        if (!isfinite(refs[r].y))
-            continue;
-        double lx[2] = {f.L, f.R}, ly[2];
-        ly[0] = ly[1] = floor(fig_py(&f, refs[r].y)) + 0.5;
-        rc = dfq_plot_polyline(f.c, lx, ly, 2, 1.5, refs[r].color, 7, 4);
-    }
-    for (size_t s = 0; s < nseries && rc == DFQ_OK; s++) {
-        const dfq_plot_series *S = &series[s];
-        for (size_t i = 0; i < S->n; i++) {
-            xs[i] = isfinite(S->x[i]) && isfinite(S->y[i]) ? fig_px(&f, S->x[i]) : NAN;
-            ys[i] = isfinite(S->x[i]) && isfinite(S->y[i]) ? fig_py(&f, S->y[i]) : NAN;
+    fig f;
+    int rc = !xs || !ys || !leg ? DFQ_ERR_NOMEM
+                                : fig_create(&f, opts, x0, x1, y0, y1, 800, 520, 0, 0.0);
+    if (rc == DFQ_OK) {
+        fig_grid(&f);
+        clip_to_plot(&f);
+        for (size_t s = 0; s < nseries; s++)
+            if (series[s].lo)
+                draw_band(&f, &series[s]);
+        for (size_t r = 0; r < nrefs; r++) {
+            double lx[2] = {f.L, f.R}, ly[2];
+            ly[0] = ly[1] = floor(fig_py(&f, refs[r].y)) + 0.5;
+            polyline(f.cr, lx, ly, 2, 1.5, refs[r].color, 7, 4);
         }
-        double w = S->width > 0.0 ? S->width : 2.0;
-        rc = dfq_plot_polyline(f.c, xs, ys, S->n, w, S->color, S->dashed ? 8 : 0, 5);
-        if (S->markers)
-            for (size_t i = 0; i < S->n; i++)
-                dfq_plot_marker(f.c, xs[i], ys[i], DFQ_PLOT_CIRCLE, 2.5 * w + 2, S->color, 1.0);
+        for (size_t s = 0; s < nseries; s++)
+            draw_series(&f, &series[s], xs, ys);
+        cairo_reset_clip(f.cr);
+        place_legend(&f, leg, line_legend(leg, series, nseries, refs, nrefs), refs, nrefs);
+        fig_frame(&f);
+        rc = figure_finish(f.F, rc, out);
     }
-    dfq_plot_unclip(f.c);
-    if (rc < 0)
-        goto done;
-    for (size_t s = 0; s < nseries; s++) {
-        if (series[s].label) {
-            int kind = series[s].markers  ? LEG_LINE_MARKER
-                       : series[s].dashed ? LEG_DASH
-                                          : LEG_LINE;
-            legend_entry e = {kind, series[s].color, DFQ_PLOT_CIRCLE, series[s].label};
-            leg[nleg++] = e;
-        }
-        if (series[s].lo && series[s].band_label) {
-            legend_entry e = {LEG_BAND, series[s].color, 0, series[s].band_label};
-            leg[nleg++] = e;
-        }
-    }
-    for (size_t r = 0; r < nrefs; r++)
-        if (refs[r].label && isfinite(refs[r].y)) {
-            legend_entry e = {LEG_DASH, refs[r].color, 0, refs[r].label};
-            leg[nleg++] = e;
-        }
-    rc = draw_legend(&f, leg, nleg, -1, -1);
-    fig_frame(&f);
-done:
     dfq_free(xs);
     dfq_free(ys);
     dfq_free(leg);
-    if (rc < 0) {
-        dfq_plot_canvas_destroy(f.c);
-        return rc;
-    }
-    *out = f.c;
-    return DFQ_OK;
+    return rc;
 }
 
 int dfq_plot_lines(const char *path, const dfq_plot_series *series, size_t nseries,
                    const dfq_plot_refline *refs, size_t nrefs, const dfq_plot_opts *opts)
 {
-    dfq_plot_canvas *c;
-    int rc = dfq_plot_draw_lines(&c, series, nseries, refs, nrefs, opts);
-    return write_and_destroy(c, rc, path);
+    dfq_plot_figure *f;
+    int rc = dfq_plot_draw_lines(&f, series, nseries, refs, nrefs, opts);
+    return write_and_destroy(f, rc, path);
 }
 
 /* Sorts a[0..n) ascending (shell sort: no allocation, inputs of a few thousand). */
@@ -1095,7 +977,8 @@ int dfq_plot_curve_stats(const dfq_plot_run *runs, size_t nruns, double *x, doub
     return DFQ_OK;
 }
 
-int dfq_plot_draw_learning_curve(dfq_plot_canvas **out, const dfq_plot_run *runs, size_t nruns,
+
+int dfq_plot_draw_learning_curve(dfq_plot_figure **out, const dfq_plot_run *runs, size_t nruns,
                                  double reference, const char *ref_label,
                                  const dfq_plot_opts *opts)
 {
@@ -1145,55 +1028,74 @@ int dfq_plot_draw_learning_curve(dfq_plot_canvas **out, const dfq_plot_run *runs
 int dfq_plot_learning_curve(const char *path, const dfq_plot_run *runs, size_t nruns,
                             double reference, const char *ref_label, const dfq_plot_opts *opts)
 {
-    dfq_plot_canvas *c;
-    int rc = dfq_plot_draw_learning_curve(&c, runs, nruns, reference, ref_label, opts);
-    return write_and_destroy(c, rc, path);
+    dfq_plot_figure *f;
+    int rc = dfq_plot_draw_learning_curve(&f, runs, nruns, reference, ref_label, opts);
+    return write_and_destroy(f, rc, path);
 }
 
 /* ---- scatter plots ----------------------------------------------------------------------- */
 
 #define KEY_CELL 18
+#define KEY_NOTE "(row 0 at the bottom)"
 
 /* The key of a tiling: a cols x rows grid with each tile's marker, row 0 at the bottom. */
-static void draw_tile_key(dfq_plot_canvas *c, int x, int y, int cols, int rows)
+static void draw_tile_key(fig *f, double x, double y, int cols, int rows)
 {
+    cairo_t *cr = f->cr;
     dfq_plot_color line = {205, 205, 205};
-    dfq_plot_text(c, x + cols * KEY_CELL / 2, y, "tile = class", INK, 1, DFQ_PLOT_CENTER);
-    int gy = y + DFQ_PLOT_FONT_LINE + 4;
+    text(cr, x + cols * KEY_CELL / 2.0, y, "tile = class", INK, T_CENTER);
+    double gy = y + LINE_H + 4;
+    for (int i = 0; i <= cols; i++)
+        hairline(cr, x + i * KEY_CELL, gy, x + i * KEY_CELL, gy + rows * KEY_CELL, line);
+    for (int j = 0; j <= rows; j++)
+        hairline(cr, x, gy + j * KEY_CELL, x + cols * KEY_CELL, gy + j * KEY_CELL, line);
     for (int r = 0; r < rows; r++)
         for (int col = 0; col < cols; col++) {
-            int cx = x + col * KEY_CELL, cy = gy + (rows - 1 - r) * KEY_CELL;
+            double cx = x + col * KEY_CELL, cy = gy + (rows - 1 - r) * KEY_CELL;
             dfq_plot_color k;
             int shape;
             dfq_plot_tile_style(r * cols + col, cols, &k, &shape);
-            dfq_plot_marker(c, cx + KEY_CELL / 2.0, cy + KEY_CELL / 2.0, shape, 9, k, 1.0);
+            marker(cr, cx + KEY_CELL / 2.0 + 0.5, cy + KEY_CELL / 2.0 + 0.5, shape, 9, k, 1.0);
         }
-    for (int i = 0; i <= cols; i++)
-        dfq_plot_fill_rect(c, x + i * KEY_CELL, gy, x + i * KEY_CELL + 1, gy + rows * KEY_CELL + 1,
-                           line, 1.0);
-    for (int j = 0; j <= rows; j++)
-        dfq_plot_fill_rect(c, x, gy + j * KEY_CELL, x + cols * KEY_CELL + 1, gy + j * KEY_CELL + 1,
-                           line, 1.0);
     char buf[16];
     for (int i = 0; i < cols; i++) {
         snprintf(buf, sizeof buf, "%d", i);
-        dfq_plot_text(c, x + i * KEY_CELL + KEY_CELL / 2 + 1, gy + rows * KEY_CELL + 5, buf, INK, 1,
-                      DFQ_PLOT_CENTER);
+        text(cr, x + i * KEY_CELL + KEY_CELL / 2.0 + 0.5, gy + rows * KEY_CELL + 5, buf, INK,
+             T_CENTER);
     }
     for (int j = 0; j < rows; j++) {
         snprintf(buf, sizeof buf, "%d", j);
-        dfq_plot_text(c, x - 4, gy + (rows - 1 - j) * KEY_CELL + KEY_CELL / 2 + 1, buf, INK, 1,
-                      DFQ_PLOT_RIGHT | DFQ_PLOT_MIDDLE);
+        text(cr, x - 4, gy + (rows - 1 - j) * KEY_CELL + KEY_CELL / 2.0 + 0.5, buf, INK,
+             T_RIGHT | T_MIDDLE);
     }
-    int ty = gy + rows * KEY_CELL + 5 + DFQ_PLOT_FONT_LINE + 2;
-    dfq_plot_text(c, x + cols * KEY_CELL / 2, ty, "column", INK, 1, DFQ_PLOT_CENTER);
-    dfq_plot_text(c, x + cols * KEY_CELL / 2, ty + DFQ_PLOT_FONT_LINE, "(row 0 at the bottom)",
-                  INK, 1, DFQ_PLOT_CENTER);
+    double ty = gy + rows * KEY_CELL + 5 + LINE_H + 2;
+    text(cr, x + cols * KEY_CELL / 2.0, ty, "column", INK, T_CENTER);
+    text(cr, x + cols * KEY_CELL / 2.0, ty + LINE_H, KEY_NOTE, INK, T_CENTER);
+    f->F->info.legend += (size_t)(cols * rows);
 }
 
 #define MAX_LIST_CLASSES 12
 
-int dfq_plot_draw_scatter(dfq_plot_canvas **out, const double *x, const double *y, const int *cls,
+/* The key beside a scatter plot: the tiling's, or a list of up to 12 classes. */
+static void scatter_key(fig *f, int tile_cols, int tile_rows, int list, int maxcls)
+{
+    double kx = f->R + 30;
+    if (tile_cols > 0 && tile_rows > 0) {
+        double cw = text_width(f->cr, KEY_NOTE, 0), kw = tile_cols * KEY_CELL;
+        draw_tile_key(f, kx + (cw > kw ? (cw - kw) / 2 : 0) + 8, f->T, tile_cols, tile_rows);
+    } else if (list) {
+        legend_entry leg[MAX_LIST_CLASSES];
+        char names[MAX_LIST_CLASSES][24];
+        for (int k = 0; k <= maxcls; k++) {
+            snprintf(names[k], sizeof names[k], "class %d", k);
+            leg[k] = (legend_entry){LEG_MARKER, dfq_plot_palette((size_t)k), DFQ_PLOT_CIRCLE,
+                                    names[k]};
+        }
+        draw_legend(f, leg, (size_t)maxcls + 1, kx, f->T);
+    }
+}
+
+int dfq_plot_draw_scatter(dfq_plot_figure **out, const double *x, const double *y, const int *cls,
                           size_t n, int tile_cols, int tile_rows, const dfq_plot_opts *opts)
 {
     if (!out)
@@ -1216,19 +1118,23 @@ int dfq_plot_draw_scatter(dfq_plot_canvas **out, const double *x, const double *
     }
     axis_ranges(opts, &x0, &x1, &y0, &y1, 0.04, 0.04);
     int list = !tiling && cls && maxcls >= 0 && maxcls < MAX_LIST_CLASSES;
-    int extra = 0;
-    if (tiling) {
-        int kw = tile_cols * KEY_CELL + 1, cw = dfq_plot_text_width("(row 0 at the bottom)", 1, 0);
-        extra = 36 + (kw > cw ? kw : cw);
-    } else if (list) {
-        extra = 30 + LEG_PAD + LEG_SWATCH + 8 + dfq_plot_text_width("class 10", 1, 0) + LEG_PAD;
-    }
+    /* the key's width, measured with the figure's font on a scratch figure */
+    dfq_plot_figure *scratch;
+    int rc = figure_create(&scratch);
+    if (rc < 0)
+        return rc;
+    double extra = 0.0;
+    if (tiling)
+        extra = 36 + fmax(tile_cols * KEY_CELL + 1, text_width(scratch->cr, KEY_NOTE, 0));
+    else if (list)
+        extra = 30 + legend_width(scratch->cr, &(legend_entry){0, BLACK, 0, "class 10"}, 1);
+    dfq_plot_figure_destroy(scratch);
     fig f;
-    int rc = fig_create(&f, opts, x0, x1, y0, y1, 0, 600, extra, 1.0);
+    rc = fig_create(&f, opts, x0, x1, y0, y1, 0, 600, extra, 1.0);
     if (rc < 0)
         return rc;
     fig_grid(&f);
-    dfq_plot_clip(f.c, f.L, f.T, f.R, f.B);
+    clip_to_plot(&f);
     for (size_t i = 0; i < n; i++) {
         if (!isfinite(x[i]) || !isfinite(y[i]) || (cls && cls[i] < 0))
             continue;
@@ -1238,151 +1144,219 @@ int dfq_plot_draw_scatter(dfq_plot_canvas **out, const double *x, const double *
             dfq_plot_tile_style(cls[i], tile_cols, &k, &shape);
         else if (cls)
             k = dfq_plot_palette((size_t)cls[i]);
-        dfq_plot_marker(f.c, fig_px(&f, x[i]), fig_py(&f, y[i]), shape, 7, k, 0.85);
+        marker(f.cr, fig_px(&f, x[i]), fig_py(&f, y[i]), shape, 7, k, 0.85);
+        f.F->info.points++;
     }
-    dfq_plot_unclip(f.c);
-    int kx = f.R + 30;
-    if (tiling) {
-        int cw = dfq_plot_text_width("(row 0 at the bottom)", 1, 0), kw = tile_cols * KEY_CELL;
-        draw_tile_key(f.c, kx + (cw > kw ? (cw - kw) / 2 : 0) + 8, f.T, tile_cols, tile_rows);
-    } else if (list) {
-        legend_entry leg[MAX_LIST_CLASSES];
-        char names[MAX_LIST_CLASSES][24];
-        for (int k = 0; k <= maxcls; k++) {
-            snprintf(names[k], sizeof names[k], "class %d", k);
-            legend_entry e = {LEG_MARKER, dfq_plot_palette((size_t)k), DFQ_PLOT_CIRCLE, names[k]};
-            leg[k] = e;
-        }
-        rc = draw_legend(&f, leg, (size_t)maxcls + 1, kx, f.T);
-    }
+    cairo_reset_clip(f.cr);
+    scatter_key(&f, tile_cols, tile_rows, list, maxcls);
     fig_frame(&f);
-    if (rc < 0) {
-        dfq_plot_canvas_destroy(f.c);
-        return rc;
-    }
-    *out = f.c;
-    return DFQ_OK;
+    return figure_finish(f.F, DFQ_OK, out);
 }
 
 int dfq_plot_scatter(const char *path, const double *x, const double *y, const int *cls, size_t n,
                      int tile_cols, int tile_rows, const dfq_plot_opts *opts)
 {
-    dfq_plot_canvas *c;
-    int rc = dfq_plot_draw_scatter(&c, x, y, cls, n, tile_cols, tile_rows, opts);
-    return write_and_destroy(c, rc, path);
+    dfq_plot_figure *f;
+    int rc = dfq_plot_draw_scatter(&f, x, y, cls, n, tile_cols, tile_rows, opts);
+    return write_and_destroy(f, rc, path);
 }
 
 /* ---- heat maps --------------------------------------------------------------------------- */
 
 #define BAR_W 18
+#define NO_DATA "no data"
 
-int dfq_plot_draw_heatmap(dfq_plot_canvas **out, const double *v, size_t rows, size_t cols,
+/* Paints a w x h RGB24 image onto the rectangle [x0, x1] x [y0, y1], each image pixel a
+ * sharp-edged block (nearest neighbour, also in the SVG). */
+static void paint_image(cairo_t *cr, cairo_surface_t *img, int w, int h, double x0, double y0,
+                        double x1, double y1)
+{
+    cairo_save(cr);
+    cairo_rectangle(cr, x0, y0, x1 - x0, y1 - y0);
+    cairo_clip(cr);
+    cairo_translate(cr, x0, y0);
+    cairo_scale(cr, (x1 - x0) / w, (y1 - y0) / h);
+    cairo_set_source_surface(cr, img, 0.0, 0.0);
+    cairo_pattern_set_filter(cairo_get_source(cr), CAIRO_FILTER_NEAREST);
+    cairo_paint(cr);
+    cairo_restore(cr);
+}
+
+/* The cells of a heat map as an image, row 0 at the bottom; counts cells with and without data. */
+static int heat_cells(fig *f, const double *v, size_t rows, size_t cols, int cmap, double vmin,
+                      double vmax)
+{
+    cairo_surface_t *img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, (int)cols, (int)rows);
+    if (cairo_surface_status(img) != CAIRO_STATUS_SUCCESS) {
+        cairo_surface_destroy(img);
+        return DFQ_ERR_NOMEM;
+    }
+    cairo_surface_flush(img);
+    unsigned char *data = cairo_image_surface_get_data(img);
+    int stride = cairo_image_surface_get_stride(img);
+    dfq_plot_info *in = &f->F->info;
+    for (size_t r = 0; r < rows; r++) {
+        uint32_t *row = (uint32_t *)(void *)(data + (rows - 1 - r) * (size_t)stride);
+        for (size_t c = 0; c < cols; c++) {
+            double val = v[r * cols + c];
+            int ok = isfinite(val);
+            dfq_plot_color k = ok ? dfq_plot_colormap(cmap, (val - vmin) / (vmax - vmin)) : BLACK;
+            row[c] = (uint32_t)k.r << 16 | (uint32_t)k.g << 8 | k.b;
+            in->points += (size_t)ok;
+            in->missing += (size_t)!ok;
+        }
+    }
+    cairo_surface_mark_dirty(img);
+    paint_image(f->cr, img, (int)cols, (int)rows, f->L, f->T, f->R, f->B);
+    cairo_surface_destroy(img);
+    return DFQ_OK;
+}
+
+/* The colour bar right of the plot: the full height of the plot, less a "no data" swatch. */
+static void colour_bar(fig *f, int cmap, const double *bt, size_t nbt, double bstep,
+                       double bar_text, const char *bar_label)
+{
+    cairo_t *cr = f->cr;
+    const dfq_plot_info *in = &f->F->info;
+    int missing = in->missing > 0;
+    double bx = f->R + 26, bt0 = f->T, bb = missing ? f->B - 26 : f->B;
+    cairo_pattern_t *grad = cairo_pattern_create_linear(0.0, bb, 0.0, bt0);
+    for (int i = 0; i <= 32; i++) {
+        dfq_plot_color k = dfq_plot_colormap(cmap, i / 32.0);
+        cairo_pattern_add_color_stop_rgb(grad, i / 32.0, k.r / 255.0, k.g / 255.0, k.b / 255.0);
+    }
+    cairo_rectangle(cr, bx, bt0, BAR_W, bb - bt0);
+    cairo_set_source(cr, grad);
+    cairo_fill(cr);
+    cairo_pattern_destroy(grad);
+    set_color(cr, INK, 1.0);
+    cairo_set_line_width(cr, 1.0);
+    cairo_rectangle(cr, bx - 0.5, bt0 - 0.5, BAR_W + 1, bb - bt0 + 1);
+    cairo_stroke(cr);
+    char buf[64];
+    for (size_t i = 0; i < nbt; i++) {
+        double t = (bt[i] - in->vmin) / (in->vmax - in->vmin);
+        int py = clampi((int)floor(bb - t * (bb - bt0)), (int)bt0, (int)bb - 1);
+        hairline(cr, bx + BAR_W + 1, py, bx + BAR_W + TICK_LEN, py, INK);
+        dfq_plot_format_tick(buf, sizeof buf, bt[i], bstep);
+        text(cr, bx + BAR_W + 1 + TICK_LEN + LABEL_GAP, py + 0.5, buf, INK, T_MIDDLE);
+    }
+    if (missing) {
+        fill_rect(cr, bx, f->B - 12, bx + BAR_W, f->B, BLACK, 1.0);
+        set_color(cr, INK, 1.0);
+        cairo_rectangle(cr, bx - 0.5, f->B - 12.5, BAR_W + 1, 13);
+        cairo_stroke(cr);
+        text(cr, bx + BAR_W + 1 + LABEL_GAP, f->B - 6, NO_DATA, INK, T_MIDDLE);
+    }
+    if (bar_label)
+        text(cr, bx + BAR_W + 1 + TICK_LEN + LABEL_GAP + bar_text + 10 + FONT_CAP,
+             (bt0 + bb) / 2, bar_label, INK, T_ROTATE | T_CENTER);
+}
+
+/* The colour scale of a heat map: the finite values' range, or that of opts; *missing: 1 if a
+ * cell has no data. */
+static void heat_scale(const double *v, size_t cells, const dfq_plot_opts *opts, double *vmin,
+                       double *vmax, int *missing)
+{
+    *vmin = INFINITY;
+    *vmax = -INFINITY;
+    *missing = 0;
+    for (size_t i = 0; i < cells; i++) {
+        if (isfinite(v[i]))
+            widen(vmin, vmax, v[i]);
+        else
+            *missing = 1;
+    }
+    if (opts && opts->vmin < opts->vmax) {
+        *vmin = opts->vmin;
+        *vmax = opts->vmax;
+    } else if (*vmin > *vmax) { /* no data at all */
+        *vmin = 0.0;
+        *vmax = 1.0;
+    } else if (*vmin == *vmax) {
+        pad_range(vmin, vmax, 0.0);
+    }
+}
+
+int dfq_plot_draw_heatmap(dfq_plot_figure **out, const double *v, size_t rows, size_t cols,
                           const double *extent, int cmap, const char *bar_label,
                           const dfq_plot_opts *opts)
 {
     if (!out)
         return DFQ_ERR_INVALID;
     *out = NULL;
-    if (!v || rows == 0 || cols == 0 || rows > 65536 || cols > 65536)
+    if (!v || rows == 0 || cols == 0 || rows > 16384 || cols > 16384)
         return DFQ_ERR_INVALID;
     double ex[4] = {0.0, (double)cols, 0.0, (double)rows};
     if (extent)
         memcpy(ex, extent, sizeof ex);
     if (!(ex[1] > ex[0]) || !(ex[3] > ex[2]) || !isfinite(ex[0] + ex[1] + ex[2] + ex[3]))
         return DFQ_ERR_INVALID;
-    double vmin = INFINITY, vmax = -INFINITY;
-    int missing = 0;
-    for (size_t i = 0; i < rows * cols; i++) {
-        if (isfinite(v[i]))
-            widen(&vmin, &vmax, v[i]);
-        else
-            missing = 1;
-    }
-    if (opts && opts->vmin < opts->vmax) {
-        vmin = opts->vmin;
-        vmax = opts->vmax;
-    } else if (vmin > vmax) { /* no data at all */
-        vmin = 0.0;
-        vmax = 1.0;
-    } else if (vmin == vmax) {
-        pad_range(&vmin, &vmax, 0.0);
-    }
+    double vmin, vmax;
+    int missing;
+    heat_scale(v, rows * cols, opts, &vmin, &vmax, &missing);
     /* The colour bar's ticks, so that the space for their labels can be reserved. */
     int H = opts && opts->height > 0 ? opts->height : 560;
-    double bt[MAX_TICKS], bstep;
+    double bt[DFQ_PLOT_MAX_TICKS], bstep;
     size_t nbt = dfq_plot_nice_ticks(vmin, vmax, (size_t)clampi((H - 100) / 55, 3, 10), bt,
-                                     MAX_TICKS, &bstep);
-    int bar_text = max_label_width(bt, nbt, bstep);
-    if (missing) {
-        int w = dfq_plot_text_width("no data", 1, 0) - TICK_LEN;
-        bar_text = w > bar_text ? w : bar_text;
-    }
-    int extra = 26 + BAR_W + TICK_LEN + LABEL_GAP + bar_text +
-                (bar_label ? 10 + DFQ_PLOT_FONT_ROWS : 0);
-    double aspect = (ex[1] - ex[0]) / (ex[3] - ex[2]);
-    aspect = clampd(aspect, 0.25, 4.0);
-    fig f;
-    int rc = fig_create(&f, opts, ex[0], ex[1], ex[2], ex[3], 0, H, extra, aspect);
+                                     DFQ_PLOT_MAX_TICKS, &bstep);
+    dfq_plot_figure *scratch;
+    int rc = figure_create(&scratch);
     if (rc < 0)
         return rc;
-    double range = vmax - vmin;
-    for (int py = f.T; py < f.B; py++) {
-        double fy = (f.B - (py + 0.5)) / (f.B - f.T); /* 0 at the bottom edge, 1 at the top */
-        size_t r = (size_t)clampd(floor(fy * (double)rows), 0.0, (double)rows - 1.0);
-        for (int px = f.L; px < f.R; px++) {
-            double fx = (px + 0.5 - f.L) / (f.R - f.L);
-            size_t col = (size_t)clampd(floor(fx * (double)cols), 0.0, (double)cols - 1.0);
-            double val = v[r * cols + col];
-            dfq_plot_color k =
-                isfinite(val) ? dfq_plot_colormap(cmap, (val - vmin) / range) : BLACK;
-            dfq_plot_blend(f.c, px, py, k, 1.0);
-        }
+    double bar_text = max_label_width(scratch->cr, bt, nbt, bstep);
+    if (missing)
+        bar_text = fmax(bar_text, text_width(scratch->cr, NO_DATA, 0) - TICK_LEN);
+    dfq_plot_figure_destroy(scratch);
+    double extra = 26 + BAR_W + TICK_LEN + LABEL_GAP + bar_text + (bar_label ? 12 + LINE_H : 0);
+    double aspect = clampd((ex[1] - ex[0]) / (ex[3] - ex[2]), 0.25, 4.0);
+    fig f;
+    rc = fig_create(&f, opts, ex[0], ex[1], ex[2], ex[3], 0, H, extra, aspect);
+    if (rc < 0)
+        return rc;
+    f.F->info.vmin = vmin;
+    f.F->info.vmax = vmax;
+    rc = heat_cells(&f, v, rows, cols, cmap, vmin, vmax);
+    if (rc == DFQ_OK) {
+        fig_frame(&f);
+        colour_bar(&f, cmap, bt, nbt, bstep, bar_text, bar_label);
     }
-    fig_frame(&f);
-    /* The colour bar: the full height of the plot, less a "no data" swatch when needed. */
-    dfq_plot_canvas *c = f.c;
-    int bx = f.R + 26, bt0 = f.T, bb = missing ? f.B - 26 : f.B;
-    for (int py = bt0; py < bb; py++) {
-        double t = (bb - (py + 0.5)) / (bb - bt0);
-        dfq_plot_fill_rect(c, bx, py, bx + BAR_W, py + 1, dfq_plot_colormap(cmap, t), 1.0);
-    }
-    dfq_plot_fill_rect(c, bx - 1, bt0 - 1, bx + BAR_W + 1, bt0, INK, 1.0);
-    dfq_plot_fill_rect(c, bx - 1, bb, bx + BAR_W + 1, bb + 1, INK, 1.0);
-    dfq_plot_fill_rect(c, bx - 1, bt0, bx, bb, INK, 1.0);
-    dfq_plot_fill_rect(c, bx + BAR_W, bt0, bx + BAR_W + 1, bb, INK, 1.0);
-    char buf[64];
-    for (size_t i = 0; i < nbt; i++) {
-        double t = (bt[i] - vmin) / range;
-        int py = clampi((int)floor(bb - t * (bb - bt0)), bt0, bb - 1);
-        dfq_plot_fill_rect(c, bx + BAR_W + 1, py, bx + BAR_W + 1 + TICK_LEN, py + 1, INK, 1.0);
-        dfq_plot_format_tick(buf, sizeof buf, bt[i], bstep);
-        dfq_plot_text(c, bx + BAR_W + 1 + TICK_LEN + LABEL_GAP, py + 1, buf, INK, 1,
-                      DFQ_PLOT_MIDDLE);
-    }
-    if (missing) {
-        dfq_plot_fill_rect(c, bx - 1, f.B - 13, bx + BAR_W + 1, f.B + 1, INK, 1.0);
-        dfq_plot_fill_rect(c, bx, f.B - 12, bx + BAR_W, f.B, BLACK, 1.0);
-        dfq_plot_text(c, bx + BAR_W + 1 + LABEL_GAP, f.B - 5, "no data", INK, 1, DFQ_PLOT_MIDDLE);
-    }
-    if (bar_label)
-        dfq_plot_text(c, bx + BAR_W + 1 + TICK_LEN + LABEL_GAP + bar_text + 10, (bt0 + bb) / 2,
-                      bar_label, INK, 1, DFQ_PLOT_ROTATE | DFQ_PLOT_CENTER);
-    *out = c;
-    return DFQ_OK;
+    return figure_finish(f.F, rc, out);
 }
 
 int dfq_plot_heatmap(const char *path, const double *v, size_t rows, size_t cols,
                      const double *extent, int cmap, const char *bar_label,
                      const dfq_plot_opts *opts)
 {
-    dfq_plot_canvas *c;
-    int rc = dfq_plot_draw_heatmap(&c, v, rows, cols, extent, cmap, bar_label, opts);
-    return write_and_destroy(c, rc, path);
+    dfq_plot_figure *f;
+    int rc = dfq_plot_draw_heatmap(&f, v, rows, cols, extent, cmap, bar_label, opts);
+    return write_and_destroy(f, rc, path);
 }
 
 /* ---- image grids ------------------------------------------------------------------------- */
 
-int dfq_plot_draw_image_grid(dfq_plot_canvas **out, const float *img, size_t n, size_t h, size_t w,
+/* Image k of a grid as a w x h grey RGB24 image. */
+static cairo_surface_t *grey_image(const float *im, size_t h, size_t w)
+{
+    cairo_surface_t *img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, (int)w, (int)h);
+    if (cairo_surface_status(img) != CAIRO_STATUS_SUCCESS)
+        return img;
+    cairo_surface_flush(img);
+    unsigned char *data = cairo_image_surface_get_data(img);
+    int stride = cairo_image_surface_get_stride(img);
+    for (size_t r = 0; r < h; r++) {
+        uint32_t *row = (uint32_t *)(void *)(data + r * (size_t)stride);
+        for (size_t q = 0; q < w; q++) {
+            float val = im[r * w + q];
+            uint32_t g = (uint32_t)lround(255.0 * clamp01(isnan(val) ? 0.0 : (double)val));
+            row[q] = g << 16 | g << 8 | g;
+        }
+    }
+    cairo_surface_mark_dirty(img);
+    return img;
+}
+
+int dfq_plot_draw_image_grid(dfq_plot_figure **out, const float *img, size_t n, size_t h, size_t w,
                              size_t cols, int scale, int spacing, uint8_t background)
 {
     if (!out)
@@ -1397,32 +1371,32 @@ int dfq_plot_draw_image_grid(dfq_plot_canvas **out, const float *img, size_t n, 
     double H = (double)spacing + (double)grid_rows * ((double)h * scale + spacing);
     if (W > CANVAS_MAX || H > CANVAS_MAX)
         return DFQ_ERR_INVALID;
-    dfq_plot_color bg = {background, background, background};
-    dfq_plot_canvas *c;
-    int rc = dfq_plot_canvas_create(&c, (int)W, (int)H, bg);
+    dfq_plot_figure *F;
+    int rc = figure_create(&F);
     if (rc < 0)
         return rc;
-    for (size_t k = 0; k < n; k++) {
-        int ox = spacing + (int)(k % cols) * ((int)w * scale + spacing);
-        int oy = spacing + (int)(k / cols) * ((int)h * scale + spacing);
-        const float *im = img + k * h * w;
-        for (size_t r = 0; r < h; r++)
-            for (size_t q = 0; q < w; q++) {
-                float val = im[r * w + q];
-                uint8_t g = (uint8_t)lround(255.0 * clamp01(isnan(val) ? 0.0 : (double)val));
-                dfq_plot_color k8 = {g, g, g};
-                int px = ox + (int)q * scale, py = oy + (int)r * scale;
-                dfq_plot_fill_rect(c, px, py, px + scale, py + scale, k8, 1.0);
-            }
+    F->info.width = (int)W;
+    F->info.height = (int)H;
+    fill_rect(F->cr, 0, 0, W, H, (dfq_plot_color){background, background, background}, 1.0);
+    for (size_t k = 0; k < n && rc == DFQ_OK; k++) {
+        double ox = spacing + (double)(k % cols) * ((double)w * scale + spacing);
+        double oy = spacing + (double)(k / cols) * ((double)h * scale + spacing);
+        cairo_surface_t *im = grey_image(img + k * h * w, h, w);
+        if (cairo_surface_status(im) != CAIRO_STATUS_SUCCESS)
+            rc = DFQ_ERR_NOMEM;
+        else
+            paint_image(F->cr, im, (int)w, (int)h, ox, oy, ox + (double)w * scale,
+                        oy + (double)h * scale);
+        cairo_surface_destroy(im);
+        F->info.points += h * w;
     }
-    *out = c;
-    return DFQ_OK;
+    return figure_finish(F, rc, out);
 }
 
 int dfq_plot_image_grid(const char *path, const float *img, size_t n, size_t h, size_t w,
                         size_t cols, int scale, int spacing, uint8_t background)
 {
-    dfq_plot_canvas *c;
-    int rc = dfq_plot_draw_image_grid(&c, img, n, h, w, cols, scale, spacing, background);
-    return write_and_destroy(c, rc, path);
+    dfq_plot_figure *f;
+    int rc = dfq_plot_draw_image_grid(&f, img, n, h, w, cols, scale, spacing, background);
+    return write_and_destroy(f, rc, path);
 }

@@ -1,15 +1,15 @@
-/* dfq_plot.h: the pictures of the paper as PNG files, drawn without any plotting program.
+/* dfq_plot.h: the pictures of the paper, drawn with cairo (real fonts through fontconfig, vector
+ * output), each written as a PNG and as an SVG beside it.
  *
- * Two layers. The canvas: an RGB image with anti-aliased lines, filled polygons, markers and
- * text in the embedded bitmap font (dfq_plot_font.h). The figures: learning curves (mean and
- * ±1 s.d. band over runs with a dashed reference line, the paper's Fig. 11), line plots of
- * several series, feature-space scatter plots coloured by a tiling (Fig. 5, 12), heat maps
- * with a colour bar (Fig. 12) and grids of small grey images (Fig. 6). Each figure comes as
- * dfq_plot_draw_X (returns a canvas) and dfq_plot_X (writes a PNG file).
+ * The figures: learning curves (mean and ±1 s.d. band over runs with a dashed reference line,
+ * the paper's Fig. 11), line plots of several series, feature-space scatter plots coloured by a
+ * tiling (Fig. 5, 12), heat maps with a colour bar and never-hit cells black (Fig. 12) and grids
+ * of small grey images (Fig. 6). Each figure comes as dfq_plot_draw_X (a figure in memory, on a
+ * cairo recording surface, that can be drawn on and tells what it drew) and dfq_plot_X (draws
+ * it and writes it). Why cairo and not a plotting program: docs/plots.md.
  *
- * Pixel coordinates are continuous: pixel (i, j) covers [i, i+1) x [j, j+1), its centre is
- * (i + 0.5, j + 0.5), x grows to the right and y downwards. Functions that can fail return 0
- * or a negative DFQ_ERR_* code (lib/dfq_error.h); all memory comes from dfq_alloc.
+ * Pixel coordinates: x grows to the right and y downwards from the top-left corner. Functions
+ * that can fail return 0 or a negative DFQ_ERR_* code (lib/dfq_error.h).
  */
 #ifndef DFQ_PLOT_H
 #define DFQ_PLOT_H
@@ -28,41 +28,37 @@ typedef struct dfq_plot_axes {
     double x0, x1, y0, y1;
 } dfq_plot_axes;
 
-typedef struct dfq_plot_canvas {
-    int width, height;
-    uint8_t *rgb;                       /* [height][width][3], row 0 at the top */
-    int clip_x0, clip_y0, clip_x1, clip_y1; /* drawing is limited to [x0, x1) x [y0, y1) */
-    dfq_plot_axes axes;                 /* the data axes of the last figure drawn on it */
-} dfq_plot_canvas;
+#define DFQ_PLOT_MAX_TICKS 16
 
-/* ---- canvas ------------------------------------------------------------------------------ */
+/* What a figure drew, for the tests (which check the data behind a figure, not its pixels) and
+ * for drawing on top of it. */
+typedef struct dfq_plot_info {
+    int width, height;     /* of the picture, in pixels */
+    dfq_plot_axes axes;    /* the plot area and its data ranges (image grids: all zero) */
+    double xticks[DFQ_PLOT_MAX_TICKS], yticks[DFQ_PLOT_MAX_TICKS];
+    size_t nxticks, nyticks;
+    size_t points;         /* finite points drawn: line vertices, scatter markers, heat map
+                              cells with data, image pixels */
+    size_t legend;         /* legend entries (a tiling's key counts one per tile) */
+    double vmin, vmax;     /* heat map: the colour scale */
+    size_t missing;        /* heat map: cells without data, drawn black */
+} dfq_plot_info;
 
-/* A width x height canvas filled with `background` (1 <= width, height <= 16384). */
-int dfq_plot_canvas_create(dfq_plot_canvas **out, int width, int height, dfq_plot_color background);
-void dfq_plot_canvas_destroy(dfq_plot_canvas *c);
-/* Limits drawing to [x0, x1) x [y0, y1) intersected with the canvas; dfq_plot_unclip undoes it. */
-void dfq_plot_clip(dfq_plot_canvas *c, int x0, int y0, int x1, int y1);
-void dfq_plot_unclip(dfq_plot_canvas *c);
-/* Writes the canvas as an RGB PNG (atomically, through dfq_png). DFQ_ERR_IO on failure. */
-int dfq_plot_canvas_write(const dfq_plot_canvas *c, const char *path);
+/* A drawn figure (opaque: cairo stays inside dfq_plot.c). */
+typedef struct dfq_plot_figure dfq_plot_figure;
 
-/* The colour at pixel (x, y); black outside the canvas. */
-dfq_plot_color dfq_plot_get(const dfq_plot_canvas *c, int x, int y);
-/* Mixes `color` into pixel (x, y) with opacity alpha in [0, 1] (clipped; 1 replaces it). */
-void dfq_plot_blend(dfq_plot_canvas *c, int x, int y, dfq_plot_color color, double alpha);
-/* Fills the pixels [x0, x1) x [y0, y1) with opacity alpha. */
-void dfq_plot_fill_rect(dfq_plot_canvas *c, int x0, int y0, int x1, int y1, dfq_plot_color color,
-                        double alpha);
+const dfq_plot_info *dfq_plot_figure_info(const dfq_plot_figure *f);
+void dfq_plot_figure_destroy(dfq_plot_figure *f);
+/* Writes the figure as a PNG at png_path and as an SVG at dfq_plot_vector_path(png_path),
+ * each to PATH.tmp first and renamed into place (nothing is left behind on failure).
+ * DFQ_ERR_IO when a file cannot be written. */
+int dfq_plot_figure_write(const dfq_plot_figure *f, const char *png_path);
+/* The vector twin of a picture's path: "x.png" gives "x.svg", any other name gets ".svg"
+ * appended. DFQ_ERR_SIZE when it does not fit in size bytes. */
+int dfq_plot_vector_path(char *buf, size_t size, const char *png_path);
 
-/* Anti-aliased polyline through (x[i], y[i]), i < n, `width` pixels wide with round joins.
- * dash > 0 draws dashes of `dash` pixels separated by gaps of `gap` pixels (butt ends).
- * Non-finite points break the line. DFQ_ERR_NOMEM, DFQ_ERR_INVALID for width <= 0. */
-int dfq_plot_polyline(dfq_plot_canvas *c, const double *x, const double *y, size_t n, double width,
-                      dfq_plot_color color, double dash, double gap);
-/* Anti-aliased fill of the polygon (x[i], y[i]), i < n (non-zero winding), with opacity alpha. */
-int dfq_plot_polygon(dfq_plot_canvas *c, const double *x, const double *y, size_t n,
-                     dfq_plot_color color, double alpha);
-
+/* Drawing on a figure in its data coordinates, clipped to the plot area: a line segment
+ * `width` pixels wide and a filled marker `size` pixels across. */
 enum dfq_plot_marker {
     DFQ_PLOT_CIRCLE,
     DFQ_PLOT_SQUARE,
@@ -70,29 +66,10 @@ enum dfq_plot_marker {
     DFQ_PLOT_DIAMOND,
     DFQ_PLOT_MARKERS /* count */
 };
-/* A filled, anti-aliased marker of the given shape, `size` pixels across, centred at (x, y). */
-void dfq_plot_marker(dfq_plot_canvas *c, double x, double y, int shape, double size,
-                     dfq_plot_color color, double alpha);
-
-/* Text flags: the anchor (x, y) is the LEFT/CENTER/RIGHT end and the TOP (cap line) /
- * MIDDLE / BASELINE of the text; ROTATE turns it 90 degrees counter-clockwise (reading upwards,
- * anchors refer to the unrotated text); BOLD doubles the strokes. */
-enum {
-    DFQ_PLOT_LEFT = 0,
-    DFQ_PLOT_CENTER = 1,
-    DFQ_PLOT_RIGHT = 2,
-    DFQ_PLOT_TOP = 0,
-    DFQ_PLOT_MIDDLE = 4,
-    DFQ_PLOT_BASELINE = 8,
-    DFQ_PLOT_ROTATE = 16,
-    DFQ_PLOT_BOLD = 32
-};
-/* Draws one line of UTF-8 text in the bitmap font magnified by the integer `scale` (>= 1).
- * Unknown characters show as a box. */
-void dfq_plot_text(dfq_plot_canvas *c, int x, int y, const char *text, dfq_plot_color color,
-                   int scale, int flags);
-/* The advance width in pixels of `text` drawn with dfq_plot_text (without rotation). */
-int dfq_plot_text_width(const char *text, int scale, int flags);
+void dfq_plot_figure_segment(dfq_plot_figure *f, double x0, double y0, double x1, double y1,
+                             double width, dfq_plot_color color);
+void dfq_plot_figure_marker(dfq_plot_figure *f, double x, double y, int shape, double size,
+                            dfq_plot_color color);
 
 /* ---- numbers and colours ----------------------------------------------------------------- */
 
@@ -155,8 +132,9 @@ typedef struct dfq_plot_refline {
     dfq_plot_color color;
 } dfq_plot_refline;
 
-/* Lines of several series, with reference lines and a legend placed in the emptiest corner. */
-int dfq_plot_draw_lines(dfq_plot_canvas **out, const dfq_plot_series *series, size_t nseries,
+/* Lines of several series, with reference lines and a legend in the corner where it covers the
+ * fewest data points. */
+int dfq_plot_draw_lines(dfq_plot_figure **out, const dfq_plot_series *series, size_t nseries,
                         const dfq_plot_refline *refs, size_t nrefs, const dfq_plot_opts *opts);
 int dfq_plot_lines(const char *path, const dfq_plot_series *series, size_t nseries,
                    const dfq_plot_refline *refs, size_t nrefs, const dfq_plot_opts *opts);
@@ -179,7 +157,7 @@ int dfq_plot_curve_stats(const dfq_plot_run *runs, size_t nruns, double *x, doub
 /* The learning curve of the paper's Fig. 11: the mean over the runs as a line, the ±1 s.d.
  * band shaded (when there are two runs or more), and a dashed reference line at `reference`
  * (none if it is NaN) with legend entry ref_label (NULL: "optimum" and the value). */
-int dfq_plot_draw_learning_curve(dfq_plot_canvas **out, const dfq_plot_run *runs, size_t nruns,
+int dfq_plot_draw_learning_curve(dfq_plot_figure **out, const dfq_plot_run *runs, size_t nruns,
                                  double reference, const char *ref_label,
                                  const dfq_plot_opts *opts);
 int dfq_plot_learning_curve(const char *path, const dfq_plot_run *runs, size_t nruns,
@@ -189,7 +167,7 @@ int dfq_plot_learning_curve(const char *path, const dfq_plot_run *runs, size_t n
  * tile_cols, tile_rows > 0: the classes are tiles of a tiling (dfq_plot_tile_style) and a key
  * of the tiling is drawn beside the plot; otherwise class k gets palette colour k with a list
  * legend for up to 12 classes. cls NULL: all points one colour. Negative classes are skipped. */
-int dfq_plot_draw_scatter(dfq_plot_canvas **out, const double *x, const double *y, const int *cls,
+int dfq_plot_draw_scatter(dfq_plot_figure **out, const double *x, const double *y, const int *cls,
                           size_t n, int tile_cols, int tile_rows, const dfq_plot_opts *opts);
 int dfq_plot_scatter(const char *path, const double *x, const double *y, const int *cls, size_t n,
                      int tile_cols, int tile_rows, const dfq_plot_opts *opts);
@@ -198,7 +176,7 @@ int dfq_plot_scatter(const char *path, const double *x, const double *y, const i
  * rectangle extent = {x0, x1, y0, y1} (NULL: 0..cols by 0..rows), with a colour bar labelled
  * bar_label. Non-finite cells (no data) are black. The colour scale spans the finite values,
  * or opts->vmin .. opts->vmax when vmin < vmax (values outside take the end colours). */
-int dfq_plot_draw_heatmap(dfq_plot_canvas **out, const double *v, size_t rows, size_t cols,
+int dfq_plot_draw_heatmap(dfq_plot_figure **out, const double *v, size_t rows, size_t cols,
                           const double *extent, int cmap, const char *bar_label,
                           const dfq_plot_opts *opts);
 int dfq_plot_heatmap(const char *path, const double *v, size_t rows, size_t cols,
@@ -208,7 +186,7 @@ int dfq_plot_heatmap(const char *path, const double *v, size_t rows, size_t cols
 /* A grid of n grey images img[k][h][w] (intensities in [0, 1], clamped), image k at row k / cols
  * and column k % cols, each pixel magnified to scale x scale, `spacing` pixels of grey level
  * `background` between and around them. */
-int dfq_plot_draw_image_grid(dfq_plot_canvas **out, const float *img, size_t n, size_t h, size_t w,
+int dfq_plot_draw_image_grid(dfq_plot_figure **out, const float *img, size_t n, size_t h, size_t w,
                              size_t cols, int scale, int spacing, uint8_t background);
 int dfq_plot_image_grid(const char *path, const float *img, size_t n, size_t h, size_t w,
                         size_t cols, int scale, int spacing, uint8_t background);
