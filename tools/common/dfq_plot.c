@@ -28,6 +28,25 @@ struct dfq_plot_figure {
     dfq_plot_info info;
 };
 
+#if defined(__SANITIZE_ADDRESS__)
+/* LeakSanitizer's suppressions for every program that draws figures (ASan builds only; added
+ * to those of LSAN_OPTIONS, e.g. tests/lsan-osmesa.supp). fontconfig keeps the font patterns
+ * it resolved for cairo, unreachable, with cairo's font objects under them, for the life of
+ * the process (about 1 kB direct, 125 kB indirect in test_plot); cairo_debug_reset_static_data
+ * at exit would free them, but aborts on the toy font faces cairo itself still holds. */
+const char *__lsan_default_suppressions(void);
+const char *__lsan_default_suppressions(void)
+{
+    return "leak:libfontconfig.so\nleak:libcairo.so\n";
+}
+/* ... without the table of used suppressions on stderr, which the tests read. */
+const char *__lsan_default_options(void);
+const char *__lsan_default_options(void)
+{
+    return "print_suppressions=0";
+}
+#endif
+
 static int figure_create(dfq_plot_figure **out)
 {
     dfq_plot_figure *f = dfq_calloc(1, sizeof *f);
@@ -1166,50 +1185,40 @@ int dfq_plot_scatter(const char *path, const double *x, const double *y, const i
 #define BAR_W 18
 #define NO_DATA "no data"
 
-/* Paints a w x h RGB24 image onto the rectangle [x0, x1] x [y0, y1], each image pixel a
- * sharp-edged block (nearest neighbour, also in the SVG). */
-static void paint_image(cairo_t *cr, cairo_surface_t *img, int w, int h, double x0, double y0,
-                        double x1, double y1)
+/* The cells of a heat map, row 0 at the bottom, as rectangles (runs of equal colour in a row
+ * merged; without anti-aliasing, so that each pixel takes the colour of the cell under its
+ * centre and neighbouring cells leave no seam); counts cells with and without data. */
+static void heat_cells(fig *f, const double *v, size_t rows, size_t cols, int cmap, double vmin,
+                       double vmax)
 {
-    cairo_save(cr);
-    cairo_rectangle(cr, x0, y0, x1 - x0, y1 - y0);
-    cairo_clip(cr);
-    cairo_translate(cr, x0, y0);
-    cairo_scale(cr, (x1 - x0) / w, (y1 - y0) / h);
-    cairo_set_source_surface(cr, img, 0.0, 0.0);
-    cairo_pattern_set_filter(cairo_get_source(cr), CAIRO_FILTER_NEAREST);
-    cairo_paint(cr);
-    cairo_restore(cr);
-}
-
-/* The cells of a heat map as an image, row 0 at the bottom; counts cells with and without data. */
-static int heat_cells(fig *f, const double *v, size_t rows, size_t cols, int cmap, double vmin,
-                      double vmax)
-{
-    cairo_surface_t *img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, (int)cols, (int)rows);
-    if (cairo_surface_status(img) != CAIRO_STATUS_SUCCESS) {
-        cairo_surface_destroy(img);
-        return DFQ_ERR_NOMEM;
-    }
-    cairo_surface_flush(img);
-    unsigned char *data = cairo_image_surface_get_data(img);
-    int stride = cairo_image_surface_get_stride(img);
+    cairo_t *cr = f->cr;
     dfq_plot_info *in = &f->F->info;
+    double cw = (double)(f->R - f->L) / (double)cols, ch = (double)(f->B - f->T) / (double)rows;
+    cairo_save(cr);
+    cairo_set_antialias(cr, CAIRO_ANTIALIAS_NONE);
     for (size_t r = 0; r < rows; r++) {
-        uint32_t *row = (uint32_t *)(void *)(data + (rows - 1 - r) * (size_t)stride);
-        for (size_t c = 0; c < cols; c++) {
-            double val = v[r * cols + c];
-            int ok = isfinite(val);
-            dfq_plot_color k = ok ? dfq_plot_colormap(cmap, (val - vmin) / (vmax - vmin)) : BLACK;
-            row[c] = (uint32_t)k.r << 16 | (uint32_t)k.g << 8 | k.b;
-            in->points += (size_t)ok;
-            in->missing += (size_t)!ok;
+        size_t start = 0;
+        dfq_plot_color run = BLACK;
+        for (size_t c = 0; c <= cols; c++) {
+            dfq_plot_color k = BLACK;
+            if (c < cols) {
+                double val = v[r * cols + c];
+                int ok = isfinite(val);
+                if (ok)
+                    k = dfq_plot_colormap(cmap, (val - vmin) / (vmax - vmin));
+                in->points += (size_t)ok;
+                in->missing += (size_t)!ok;
+            }
+            if (c > 0 && (c == cols || k.r != run.r || k.g != run.g || k.b != run.b)) {
+                double y1 = f->B - (double)r * ch;
+                fill_rect(cr, f->L + (double)start * cw, y1 - ch, f->L + (double)c * cw, y1, run,
+                          1.0);
+                start = c;
+            }
+            run = c == 0 || c == start ? k : run;
         }
     }
-    cairo_surface_mark_dirty(img);
-    paint_image(f->cr, img, (int)cols, (int)rows, f->L, f->T, f->R, f->B);
-    cairo_surface_destroy(img);
-    return DFQ_OK;
+    cairo_restore(cr);
 }
 
 /* The colour bar right of the plot: the full height of the plot, less a "no data" swatch. */
@@ -1316,12 +1325,10 @@ int dfq_plot_draw_heatmap(dfq_plot_figure **out, const double *v, size_t rows, s
         return rc;
     f.F->info.vmin = vmin;
     f.F->info.vmax = vmax;
-    rc = heat_cells(&f, v, rows, cols, cmap, vmin, vmax);
-    if (rc == DFQ_OK) {
-        fig_frame(&f);
-        colour_bar(&f, cmap, bt, nbt, bstep, bar_text, bar_label);
-    }
-    return figure_finish(f.F, rc, out);
+    heat_cells(&f, v, rows, cols, cmap, vmin, vmax);
+    fig_frame(&f);
+    colour_bar(&f, cmap, bt, nbt, bstep, bar_text, bar_label);
+    return figure_finish(f.F, DFQ_OK, out);
 }
 
 int dfq_plot_heatmap(const char *path, const double *v, size_t rows, size_t cols,
@@ -1335,21 +1342,23 @@ int dfq_plot_heatmap(const char *path, const double *v, size_t rows, size_t cols
 
 /* ---- image grids ------------------------------------------------------------------------- */
 
-/* Image k of a grid as a w x h grey RGB24 image. */
-static cairo_surface_t *grey_image(const float *im, size_t h, size_t w)
+/* One grey image im[h][w] of a grid as an RGB24 image magnified scale times (each pixel a
+ * scale x scale block: the SVG embeds it at its size, so no viewer blurs it). */
+static cairo_surface_t *grey_image(const float *im, size_t h, size_t w, int scale)
 {
-    cairo_surface_t *img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, (int)w, (int)h);
+    int W = (int)w * scale, H = (int)h * scale;
+    cairo_surface_t *img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
     if (cairo_surface_status(img) != CAIRO_STATUS_SUCCESS)
         return img;
     cairo_surface_flush(img);
     unsigned char *data = cairo_image_surface_get_data(img);
     int stride = cairo_image_surface_get_stride(img);
-    for (size_t r = 0; r < h; r++) {
-        uint32_t *row = (uint32_t *)(void *)(data + r * (size_t)stride);
-        for (size_t q = 0; q < w; q++) {
-            float val = im[r * w + q];
+    for (int y = 0; y < H; y++) {
+        uint32_t *row = (uint32_t *)(void *)(data + (size_t)y * (size_t)stride);
+        for (int x = 0; x < W; x++) {
+            float val = im[(size_t)(y / scale) * w + (size_t)(x / scale)];
             uint32_t g = (uint32_t)lround(255.0 * clamp01(isnan(val) ? 0.0 : (double)val));
-            row[q] = g << 16 | g << 8 | g;
+            row[x] = g << 16 | g << 8 | g;
         }
     }
     cairo_surface_mark_dirty(img);
@@ -1381,12 +1390,13 @@ int dfq_plot_draw_image_grid(dfq_plot_figure **out, const float *img, size_t n, 
     for (size_t k = 0; k < n && rc == DFQ_OK; k++) {
         double ox = spacing + (double)(k % cols) * ((double)w * scale + spacing);
         double oy = spacing + (double)(k / cols) * ((double)h * scale + spacing);
-        cairo_surface_t *im = grey_image(img + k * h * w, h, w);
-        if (cairo_surface_status(im) != CAIRO_STATUS_SUCCESS)
+        cairo_surface_t *im = grey_image(img + k * h * w, h, w, scale);
+        if (cairo_surface_status(im) != CAIRO_STATUS_SUCCESS) {
             rc = DFQ_ERR_NOMEM;
-        else
-            paint_image(F->cr, im, (int)w, (int)h, ox, oy, ox + (double)w * scale,
-                        oy + (double)h * scale);
+        } else {
+            cairo_set_source_surface(F->cr, im, ox, oy);
+            cairo_paint(F->cr);
+        }
         cairo_surface_destroy(im);
         F->info.points += h * w;
     }
