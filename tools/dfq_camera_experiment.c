@@ -5,8 +5,8 @@
  * very images dfq-screen and dfq-camera --emulate produce. Otherwise as dfq-experiment:
  * episodes from random starts, epsilon-greedy acting, the DFQ loop (lib/dfq_loop) after every
  * episode, the greedy evaluation from the 30 start states on fresh camera images after every
- * episode, and the same run folder (curve.csv, models/, learning_curve.png,
- * feature_space.png, value_function.png with their CSV, summary.txt). It is the fast,
+ * episode, and the same run folder (curve.csv, models/, learning_curve, feature_space,
+ * value_function as .png and .svg with their CSV, summary.txt). It is the fast,
  * reproducible way to tune the 80 x 60 experiment before running it through real daemons and
  * a real screen capture (tools/dfq-camera-run). */
 #include <errno.h>

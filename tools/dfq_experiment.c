@@ -2,8 +2,8 @@
  * and VI in one process (no LCM): episodes with random starts (or the 30 cell centres),
  * epsilon-greedy acting on the current encoder and Q-function, the DFQ loop (lib/dfq_loop)
  * after every episode, and the greedy evaluation from the 30 start states after every episode.
- * Writes a run folder: curve.csv, the model of every generation, learning_curve.png,
- * feature_space.png and value_function.png (with their CSV data) and summary.txt. The daemons
+ * Writes a run folder: curve.csv, the model of every generation, learning_curve,
+ * feature_space and value_function as .png and .svg (with their CSV data) and summary.txt. The daemons
  * run the same loop over LCM (tools/dfq-run); this tool is the reproducible reference. */
 #include <errno.h>
 #include <math.h>

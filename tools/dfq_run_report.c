@@ -27,7 +27,7 @@ static void usage(FILE *f)
     fprintf(f, "usage: " PROGRAM " --run DIR [--noise SIGMA] [--seed S] [--title TEXT]\n"
                "Writes DIR/learning_curve.png (from DIR/curve.csv), DIR/feature_space.png and\n"
                "DIR/value_function.png (with their CSV data, from DIR/models/latest.dfq and the codes of\n"
-               "the observations in DIR/transitions.lcmlog) and DIR/summary.txt.\n"
+               "the observations in DIR/transitions.lcmlog), each with its .svg, and DIR/summary.txt.\n"
                "  --noise SIGMA   noise of the feature-space images (default 0.1)\n"
                "  --seed S        their noise seed (default 1; the image noise uses S + 77)\n"
                "  --title TEXT    title of the learning curve\n");

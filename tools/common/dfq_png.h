@@ -1,4 +1,5 @@
-/* dfq_png.h: writing 8-bit grey and RGB PNG files (libpng), for the pictures the tools write. */
+/* dfq_png.h: writing 8-bit grey and RGB PNG files (libpng) for raw images: the observations of
+ * a data set, reconstructions, the camera's snapshot. Figures are dfq_plot.h's (cairo). */
 #ifndef DFQ_PNG_H
 #define DFQ_PNG_H
 
