@@ -1,5 +1,6 @@
 /* dfq_channels.h: the LCM channel names of the system, defined once. One message type per
- * channel (the type is named beside each); every daemon and tool uses these macros. */
+ * channel (the type is named beside each); every daemon and tool uses these macros.
+ * DFQ_LOG_SEAL is never on the bus: it follows every event in our logs (dfq_eventlog.h). */
 #ifndef DFQ_CHANNELS_H
 #define DFQ_CHANNELS_H
 
@@ -16,6 +17,6 @@
 #define DFQ_CHANNEL_MODEL_CHUNK "DFQ_MODEL_CHUNK"         /* dfq_model_chunk_t */
 #define DFQ_CHANNEL_UPDATE "DFQ_UPDATE"                   /* dfq_update_t */
 #define DFQ_CHANNEL_EVALUATION "DFQ_EVALUATION"           /* dfq_evaluation_t */
-#define DFQ_CHANNEL_LOG_SEAL "DFQ_LOG_SEAL"               /* dfq_log_seal_t (in event logs only) */
+#define DFQ_CHANNEL_LOG_SEAL "DFQ_LOG_SEAL"               /* dfq_log_seal_t */
 
 #endif
