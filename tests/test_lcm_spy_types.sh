@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # test_lcm_spy_types.sh: lcm-spy's type database with dfq_lcmtypes.jar decodes every DFQ
 # channel of a live run. A 3-episode tools/dfq-run (its own private network namespace)
-# records bus.lcmlog; tests/SpyDecode.java decodes each message as lcm-spy does (the class of
-# its fingerprint among the jars of CLASSPATH). Every DFQ channel of the log must decode, all
-# its messages, as the type that lcmtypes/dfq_channels.h names (through the generated
-# dfq/channels.py); at least the 9 channels a run records must be there; LCM's own
-# LCM_SELF_TEST must not decode (no dfq type has its fingerprint).
+# records bus.lcmlog (lcm-logger) and transitions.lcmlog (the trainer's sealed log);
+# tests/SpyDecode.java decodes each message of both as lcm-spy does (the class of its
+# fingerprint among the jars of CLASSPATH; one type per lcmtypes/*.lcm). Every DFQ channel of
+# the logs must decode, all its messages, as the type that lcmtypes/dfq_channels.h names
+# (through the generated dfq/channels.py); at least the 9 channels of the bus and the trainer's
+# DFQ_LOG_SEAL must be there; LCM's own LCM_SELF_TEST must not decode.
 #
 #   test_lcm_spy_types.sh BUILD JAVA LCM_JAR DFQ_JAR PYTHON
 set -euo pipefail
@@ -18,13 +19,15 @@ fail() { echo "FAIL: $*"; exit 1; }
 "$root/tools/dfq-run" --build "$build" --episodes 3 --out "$tmp/run" > "$tmp/run.out" 2>&1 ||
   fail "dfq-run: $(tail -5 "$tmp/run.out")"
 CLASSPATH=$dfq_jar "$java" -cp "$lcm_jar:$dfq_jar" "$root/tests/SpyDecode.java" "$tmp/run/bus.lcmlog" \
-  > "$tmp/decoded.txt" 2> "$tmp/java.err" || fail "SpyDecode: $(cat "$tmp/java.err")"
-grep -q '^Found 13 LCM types$' "$tmp/decoded.txt" || fail "lcm-spy's database: $(grep '^Found' "$tmp/decoded.txt")"
+  "$tmp/run/transitions.lcmlog" > "$tmp/decoded.txt" 2> "$tmp/java.err" || fail "SpyDecode: $(cat "$tmp/java.err")"
+types=$(find "$root/lcmtypes" -name '*.lcm' | wc -l)
+grep -q "^Found $types LCM types\$" "$tmp/decoded.txt" ||
+  fail "lcm-spy's database: $(grep '^Found' "$tmp/decoded.txt") (lcmtypes/ has $types)"
 PYTHONPATH=$build/lcmtypes/python "$python" -c '
 from dfq.channels import CHANNEL_TYPES
 for channel, t in CHANNEL_TYPES.items():
     print(channel, "dfq." + t)' > "$tmp/expected.txt"
-[ "$(wc -l < "$tmp/expected.txt")" -eq 13 ] || fail "dfq/channels.py: $(cat "$tmp/expected.txt")"
+[ "$(wc -l < "$tmp/expected.txt")" -eq "$types" ] || fail "dfq/channels.py: $(cat "$tmp/expected.txt")"
 n=0
 while read -r word channel type messages undecodable; do
   [ "$word" = channel ] || continue
@@ -38,6 +41,7 @@ while read -r word channel type messages undecodable; do
       n=$((n + 1)) ;;
   esac
 done < "$tmp/decoded.txt"
-[ $n -ge 9 ] || fail "only $n DFQ channels in the log: $(cat "$tmp/decoded.txt")"
-echo "lcm-spy's types: all $n DFQ channels of the run decode as their types, no message undecodable"
+grep -q '^channel DFQ_LOG_SEAL ' "$tmp/decoded.txt" || fail "no DFQ_LOG_SEAL in transitions.lcmlog"
+[ $n -ge 10 ] || fail "only $n DFQ channels in the logs: $(cat "$tmp/decoded.txt")"
+echo "lcm-spy's $types types: all $n DFQ channels of the run's logs decode as their types, none undecodable"
 grep '^channel ' "$tmp/decoded.txt"
