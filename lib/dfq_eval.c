@@ -1,4 +1,4 @@
-/* dfq_eval.c: in-process observation and greedy evaluation (dfq_eval.h). */
+/* dfq_eval.c: the greedy evaluation and the maze's reference observation (dfq_eval.h). */
 #include "dfq_eval.h"
 
 #include <string.h>
@@ -25,52 +25,81 @@ int dfq_eval_observe(dfq_state s, int width, int height, int ppm, double sigma, 
     return rc;
 }
 
-int dfq_eval_greedy(dfq_policy *policy, double sigma, dfq_rng *rng, dfq_eval_result *result)
+void dfq_eval_score(const dfq_task *t, int n, const int *steps, const int *reached, const double *returns,
+                    dfq_eval_result *result)
 {
-    enum { N = DFQ_WORLD_EVAL_STARTS, SIDE = DFQ_WORLD_IMAGE_SIDE };
-    if (!policy || !result || dfq_policy_inputs(policy) != SIDE * SIDE)
-        return DFQ_ERR_INVALID;
-    dfq_state starts[N];
-    dfq_world_eval_starts(starts);
-    dfq_world_episode ep[N];
-    int active[N], actions[N];
-    uint8_t *images = dfq_alloc((size_t)N * SIDE * SIDE);
-    if (!images)
-        return DFQ_ERR_NOMEM;
     memset(result, 0, sizeof *result);
-    for (int i = 0; i < N; i++)
-        dfq_world_episode_begin(&ep[i], starts[i]);
+    result->num_starts = n;
+    double total = 0;
+    for (int i = 0; i < n; i++) {
+        double r = returns ? returns[i] : -(double)steps[i];
+        result->steps[i] = steps[i];
+        result->reached[i] = reached[i];
+        result->returns[i] = r;
+        result->successes += reached[i] != 0;
+        result->optimal += reached[i] && t->optimal_return && r >= t->optimal_return(t, i) - 1e-9;
+        total += r;
+    }
+    result->mean_reward = n > 0 ? total / n : 0;
+}
+
+/* Steps the active episodes ep[active[k]] with actions[k]. */
+static int step_all(const dfq_task *t, dfq_task_episode *ep, const int *active, const int *actions, int n,
+                    dfq_rng *rng)
+{
     int rc = DFQ_OK;
-    for (int step = 0; step < DFQ_WORLD_MAX_STEPS && !rc; step++) {
+    for (int k = 0; k < n && !rc; k++)
+        rc = dfq_task_episode_step(t, &ep[active[k]], actions[k], rng, NULL);
+    return rc;
+}
+
+int dfq_eval_run(const dfq_task *t, const dfq_sensor *sn, dfq_policy *policy, dfq_rng *rng,
+                 dfq_eval_result *result)
+{
+    if (!t || !sn || !policy || !result || t->num_eval_starts < 1 || t->num_eval_starts > DFQ_EVAL_MAX_STARTS ||
+        dfq_policy_inputs(policy) != (size_t)sn->width * (size_t)sn->height)
+        return DFQ_ERR_INVALID;
+    const int n_starts = t->num_eval_starts;
+    const size_t px = (size_t)sn->width * (size_t)sn->height;
+    dfq_task_episode *ep = dfq_alloc((size_t)n_starts * sizeof *ep);
+    int *active = dfq_alloc((size_t)n_starts * sizeof *active), *actions = dfq_alloc((size_t)n_starts * sizeof *actions);
+    uint8_t *images = dfq_alloc((size_t)n_starts * px);
+    int rc = ep && active && actions && images ? DFQ_OK : DFQ_ERR_NOMEM;
+    for (int i = 0; i < n_starts && !rc; i++) {
+        dfq_task_state s;
+        t->eval_start(t, i, &s);
+        dfq_task_episode_begin(&ep[i], &s);
+    }
+    for (int step = 0; step < t->step_cap && !rc; step++) {
         int n = 0;
-        for (int i = 0; i < N && !rc; i++)
+        for (int i = 0; i < n_starts && !rc; i++)
             if (!ep[i].terminal && !ep[i].timeout) {
                 active[n] = i;
-                rc = dfq_eval_observe(ep[i].state, SIDE, SIDE, DFQ_WORLD_PIXELS_PER_METRE, sigma, rng,
-                                      images + (size_t)n * SIDE * SIDE);
+                rc = sn->observe(sn, &ep[i].state, rng, images + (size_t)n * px);
                 n++;
             }
         if (rc || n == 0)
             break;
         rc = dfq_policy_act(policy, images, (size_t)n, 0.0, rng, actions, NULL, NULL);
-        for (int k = 0; k < n && !rc; k++) {
-            double reward;
-            rc = dfq_world_episode_step(&ep[active[k]], actions[k], &reward);
+        if (!rc)
+            rc = step_all(t, ep, active, actions, n, rng);
+    }
+    if (!rc) {
+        int *steps = active, *reached = actions; /* reused: every episode has ended */
+        double *returns = dfq_alloc((size_t)n_starts * sizeof *returns);
+        rc = returns ? DFQ_OK : DFQ_ERR_NOMEM;
+        for (int i = 0; i < n_starts && !rc; i++) {
+            steps[i] = ep[i].steps;
+            reached[i] = t->success(t, ep[i].terminal, ep[i].timeout);
+            returns[i] = ep[i].ret;
         }
+        if (!rc)
+            dfq_eval_score(t, n_starts, steps, reached, returns, result);
+        dfq_free(returns);
     }
     dfq_free(images);
-    if (rc)
-        return rc;
-    double total = 0;
-    for (int i = 0; i < N; i++) {
-        int col, row;
-        dfq_world_cell_of(starts[i], &col, &row);
-        result->steps[i] = ep[i].steps;
-        result->reached[i] = ep[i].terminal;
-        result->successes += ep[i].terminal;
-        result->optimal += ep[i].terminal && ep[i].steps == dfq_world_optimal_steps(col, row);
-        total -= ep[i].steps;
-    }
-    result->mean_reward = total / N;
-    return DFQ_OK;
+    dfq_free(actions);
+    dfq_free(active);
+    dfq_free(ep);
+    return rc;
 }

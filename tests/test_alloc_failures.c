@@ -396,7 +396,8 @@ static int op_loop(void *p)
         dfq_rng rng;
         dfq_rng_seed(&rng, 1);
         dfq_eval_result res;
-        TRY(dfq_eval_greedy(pol, 0.1, &rng, &res));
+        dfq_sensor sensor = dfq_task_maze_sensor(0.1);
+        TRY(dfq_eval_run(dfq_task_maze(), &sensor, pol, &rng, &res));
     }
 done:
     dfq_policy_destroy(pol);

@@ -470,8 +470,9 @@ int main(int argc, char **argv)
             dfq_free(buf);
         }
         dfq_eval_result ev;
+        dfq_sensor sensor = dfq_camsim_sensor(cam);
         if (!rc)
-            rc = dfq_camsim_eval_greedy(cam, policy, &eval_rng, &ev);
+            rc = dfq_eval_run(dfq_task_maze(), &sensor, policy, &eval_rng, &ev);
         double t3 = dfq_train_clock();
         if (rc)
             break;

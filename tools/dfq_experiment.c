@@ -371,8 +371,9 @@ int main(int argc, char **argv)
             dfq_free(buf);
         }
         dfq_eval_result ev;
+        dfq_sensor sensor = dfq_task_maze_sensor(o.noise);
         if (!rc)
-            rc = dfq_eval_greedy(policy, o.noise, &eval_rng, &ev);
+            rc = dfq_eval_run(dfq_task_maze(), &sensor, policy, &eval_rng, &ev);
         double t3 = dfq_train_clock();
         if (rc)
             break;

@@ -142,6 +142,7 @@ struct agent {
     unacked *rec;
     size_t nrec;
     int64_t recovered, spooled;
+    dfq_eval_result score; /* the last evaluation */
 
     /* episodes */
     int phase;
@@ -846,20 +847,13 @@ static void send_action(agent *a)
     a->sent_us = dfq_daemon_monotonic_us();
 }
 
-static void record_evaluation(agent *a, const int *steps, const int *reached)
+/* Publishes, writes and prints a scored evaluation (a->score). */
+static void record_evaluation(agent *a)
 {
-    dfq_state starts[N_STARTS];
-    dfq_world_eval_starts(starts);
-    double total = 0;
-    int successes = 0, optimal = 0;
-    for (int i = 0; i < N_STARTS; i++) {
-        int col, row;
-        dfq_world_cell_of(starts[i], &col, &row);
-        total -= steps[i];
-        successes += reached[i];
-        optimal += reached[i] && steps[i] == dfq_world_optimal_steps(col, row);
-    }
-    double mean = total / N_STARTS;
+    const dfq_eval_result *score = &a->score;
+    const int *steps = score->steps;
+    double mean = score->mean_reward;
+    int successes = score->successes, optimal = score->optimal;
     double now = dfq_train_clock();
     a->evals_done++;
     a->last_reward = mean;
@@ -903,15 +897,16 @@ static void begin_evaluation(agent *a)
     a->t_phase = dfq_train_clock();
     install_pending(a);
     if (a->o.eval == EVAL_LOCAL) {
-        dfq_eval_result r;
-        int rc = dfq_eval_greedy(a->policy, a->o.noise, &a->eval_rng, &r);
+        dfq_eval_result *r = &a->score;
+        dfq_sensor sensor = dfq_task_maze_sensor(a->o.noise);
+        int rc = dfq_eval_run(dfq_task_maze(), &sensor, a->policy, &a->eval_rng, r);
         if (rc) {
             fprintf(stderr, PROGRAM ": evaluation failed: %s\n", dfq_strerror(rc));
             dfq_daemon_request_stop();
             return;
         }
         a->t_eval += dfq_train_clock() - a->t_phase;
-        record_evaluation(a, r.steps, r.reached);
+        record_evaluation(a);
         if (a->phase != PHASE_DONE)
             a->phase = PHASE_IDLE;
         return;
@@ -932,7 +927,8 @@ static void end_episode(agent *a, const dfq_proto_obs *o)
         }
         a->t_eval += now - a->t_phase;
         a->phase = PHASE_IDLE;
-        record_evaluation(a, a->eval_steps, a->eval_reached);
+        dfq_eval_score(dfq_task_maze(), N_STARTS, a->eval_steps, a->eval_reached, NULL, &a->score);
+        record_evaluation(a);
         return;
     }
     a->t_act += now - a->t_phase;

@@ -69,55 +69,15 @@ int dfq_camsim_observe(dfq_camsim *c, dfq_state s, dfq_rng *rng, uint8_t *pixels
     return rc;
 }
 
-int dfq_camsim_eval_greedy(dfq_camsim *c, dfq_policy *policy, dfq_rng *rng, dfq_eval_result *result)
+static int camsim_observe(const dfq_sensor *sn, const dfq_task_state *s, dfq_rng *rng, uint8_t *pixels)
 {
-    enum { N = DFQ_WORLD_EVAL_STARTS };
-    if (!c || !policy || !result || dfq_policy_inputs(policy) != dfq_camsim_pixels(c))
-        return DFQ_ERR_INVALID;
-    const size_t px = dfq_camsim_pixels(c);
-    dfq_state starts[N];
-    dfq_world_eval_starts(starts);
-    dfq_world_episode ep[N];
-    int active[N], actions[N];
-    uint8_t *images = dfq_alloc((size_t)N * px);
-    if (!images)
-        return DFQ_ERR_NOMEM;
-    memset(result, 0, sizeof *result);
-    for (int i = 0; i < N; i++)
-        dfq_world_episode_begin(&ep[i], starts[i]);
-    int rc = DFQ_OK;
-    /* all episodes advance together, one batch of images per step */
-    for (int step = 0; step < DFQ_WORLD_MAX_STEPS && !rc; step++) {
-        int n = 0;
-        for (int i = 0; i < N && !rc; i++)
-            if (!ep[i].terminal && !ep[i].timeout) {
-                active[n] = i;
-                rc = dfq_camsim_observe(c, ep[i].state, rng, images + (size_t)n * px);
-                n++;
-            }
-        if (rc || n == 0)
-            break;
-        rc = dfq_policy_act(policy, images, (size_t)n, 0.0, rng, actions, NULL, NULL);
-        for (int k = 0; k < n && !rc; k++) {
-            double reward;
-            rc = dfq_world_episode_step(&ep[active[k]], actions[k], &reward);
-        }
-    }
-    dfq_free(images);
-    if (rc)
-        return rc;
-    double total = 0;
-    for (int i = 0; i < N; i++) {
-        int col, row;
-        dfq_world_cell_of(starts[i], &col, &row);
-        result->steps[i] = ep[i].steps;
-        result->reached[i] = ep[i].terminal;
-        result->successes += ep[i].terminal;
-        result->optimal += ep[i].terminal && ep[i].steps == dfq_world_optimal_steps(col, row);
-        total -= ep[i].steps;
-    }
-    result->mean_reward = total / N;
-    return DFQ_OK;
+    return dfq_camsim_observe(sn->self, (dfq_state){s->v[0], s->v[1]}, rng, pixels);
+}
+
+dfq_sensor dfq_camsim_sensor(dfq_camsim *c)
+{
+    const dfq_optics_config *o = dfq_camsim_optics(c);
+    return (dfq_sensor){o->out_width, o->out_height, camsim_observe, c, 0.0};
 }
 
 int dfq_camsim_scatter(const float *codes, size_t d, const dfq_state *states, size_t n, const char *title,

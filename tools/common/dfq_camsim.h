@@ -35,9 +35,9 @@ const dfq_optics_config *dfq_camsim_optics(const dfq_camsim *c);
  * optics have no noise). */
 int dfq_camsim_observe(dfq_camsim *c, dfq_state s, dfq_rng *rng, uint8_t *pixels);
 
-/* The greedy evaluation (dfq_eval_greedy's protocol: the 30 starts, at most 20 steps, no
- * exploration) on simulated camera images. The policy must take dfq_camsim_pixels inputs. */
-int dfq_camsim_eval_greedy(dfq_camsim *c, dfq_policy *policy, dfq_rng *rng, dfq_eval_result *result);
+/* The simulated camera as a sensor of the maze (dfq_task.h), for dfq_eval_run: images of
+ * dfq_camsim_pixels pixels; c must outlive it. */
+dfq_sensor dfq_camsim_sensor(dfq_camsim *c);
 
 /* Feature-space picture from observations: codes [n][d] (d >= 2, the first two plotted) of
  * images whose true states are states [n]; CSV (x,y,z1,z2,cell) and a scatter plot coloured by
