@@ -27,13 +27,14 @@
     X(DFQ_ERR_NOT_CONVERGED, -13, "iteration cap reached before convergence")          \
     X(DFQ_ERR_EMPTY, -14, "no data: the operation needs at least one sample")          \
     X(DFQ_ERR_RENDER, -15, "off-screen rendering (OSMesa/OpenGL) failed")              \
-    X(DFQ_ERR_LCM, -16, "LCM communication failed")                                   \
+    X(DFQ_ERR_LCM, -16, "LCM communication failed")                                    \
     X(DFQ_ERR_NOT_FOUND, -17, "No such file or directory")                             \
     X(DFQ_ERR_PERMISSION, -18, "Permission denied")                                    \
     X(DFQ_ERR_NO_SPACE, -19, "No space left on device")                                \
     X(DFQ_ERR_IS_DIRECTORY, -20, "Is a directory")                                     \
     X(DFQ_ERR_NOT_DIRECTORY, -21, "Not a directory")                                   \
-    X(DFQ_ERR_READ_ONLY, -22, "Read-only file system")
+    X(DFQ_ERR_READ_ONLY, -22, "Read-only file system")                                 \
+    X(DFQ_ERR_NOT_A_LOG, -30, "not an LCM event log: no intact event in the file")
 
 enum dfq_error {
 #define DFQ_ERROR_ENUM(name, value, message) name = value,

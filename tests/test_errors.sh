@@ -108,7 +108,7 @@ expect 1 "--train-count 61 but $tmp/obs.lcmlog holds 60 observations" -- "$train
 expect 1 "none is left to test on" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 60 "${tiny[@]}"
 size=$(stat -c %s "$tmp/obs.lcmlog")
 head -c $((size - 100)) "$tmp/obs.lcmlog" > "$tmp/cut.lcmlog"
-expect 1 "$tmp/cut.lcmlog is damaged" "truncated or corrupt" "59 whole observations" -- \
+expect 1 "$tmp/cut.lcmlog is damaged" "truncated or corrupt" "59 whole observations besides them" -- \
   "$train_ae" --data "$tmp/cut.lcmlog" --out "$tmp/m.dfq" "${tiny[@]}"
 "$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 --out "$tmp/ae.dfq" --report-dir "$tmp/report" "${tiny[@]}" > /dev/null 2>&1 ||
   fail "dfq-train-ae on a whole log"

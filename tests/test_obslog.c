@@ -129,7 +129,9 @@ START_TEST(missing_and_empty_files)
     f = fopen(path, "wb");
     fputs("hello, this is not a log\n", f);
     fclose(f);
-    ck_assert_int_eq(dfq_obslog_read(path, NULL, &log), DFQ_ERR_EMPTY);
+    ck_assert_int_eq(dfq_obslog_read(path, NULL, &log), DFQ_ERR_NOT_A_LOG);
+    ck_assert_uint_eq(log.damaged_regions, 1);
+    ck_assert_uint_eq(log.damaged_bytes, 25);
     dfq_obslog_free(&log);
     dfq_obslog_writer *w = (dfq_obslog_writer *)&w;
     ck_assert_int_eq(dfq_obslog_writer_open("/nonexistent/dir/x.lcmlog", &w), DFQ_ERR_NOT_FOUND);
@@ -189,15 +191,15 @@ START_TEST(truncated_and_corrupt_tails_are_counted)
     damaged_log(9, "");
     ck_assert_int_eq(dfq_obslog_read(path, NULL, &log), 0);
     ck_assert_uint_eq(log.count, 4);
+    ck_assert_uint_eq(log.damaged_regions, 1);
     ck_assert_uint_eq(log.damaged_bytes, (size_t)(event - 9));
-    ck_assert_int_eq(log.damage_offset, 4 * event);
     dfq_obslog_free(&log);
     damaged_log(0, "garbage");
     ck_assert_int_eq(dfq_obslog_read(path, NULL, &log), 0);
-    /* LCM's reader checks that a sync word follows an event, so it may give up the last one */
+    /* an event is whole only when a sync word (or the end) follows: the last one goes too */
     ck_assert_uint_ge(log.count, 4);
-    ck_assert_int_eq(log.damage_offset, (int64_t)log.count * event);
-    ck_assert_uint_eq(log.damaged_bytes, (size_t)(whole + 7 - log.damage_offset));
+    ck_assert_uint_eq(log.damaged_regions, 1);
+    ck_assert_uint_eq(log.damaged_bytes, (size_t)(whole + 7 - (long)log.count * event));
     dfq_obslog_free(&log);
 }
 END_TEST

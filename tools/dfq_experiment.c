@@ -2,8 +2,8 @@
  * and VI in one process (no LCM): episodes with random starts (or the 30 cell centres),
  * epsilon-greedy acting on the current encoder and Q-function, the DFQ loop (lib/dfq_loop)
  * after every episode, and the greedy evaluation from the 30 start states after every episode.
- * Writes a run folder: curve.csv, the model of every generation, learning_curve.png,
- * feature_space.png and value_function.png (with their CSV data) and summary.txt. The daemons
+ * Writes a run folder: curve.csv, the model of every generation, learning_curve,
+ * feature_space and value_function as .png and .svg (with their CSV data) and summary.txt. The daemons
  * run the same loop over LCM (tools/dfq-run); this tool is the reproducible reference. */
 #include <errno.h>
 #include <math.h>
@@ -476,8 +476,9 @@ static int one_episode(experiment *r, long episode, int *stop)
         printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
                rep.generation, rep.autoencoder.final_error, rep.previous_error);
     dfq_eval_result ev;
+    dfq_sensor sensor = dfq_task_maze_sensor(o->noise);
     if (!rc)
-        rc = dfq_eval_greedy(r->policy, o->noise, &r->eval_rng, &ev);
+        rc = dfq_eval_run(dfq_task_maze(), &sensor, r->policy, &r->eval_rng, &ev);
     if (rc) {
         fprintf(stderr, PROGRAM ": episode %ld: %s\n", episode, dfq_strerror(rc));
         return 1;

@@ -13,7 +13,9 @@
 
 #include "dfq_alloc.h"
 #include "dfq_cli.h"
+#include "dfq_channels.h"
 #include "dfq_error.h"
+#include "dfq_eventlog.h"
 #include "dfq_model.h"
 #include "dfq_plot.h"
 #include "dfq_policy.h"
@@ -29,7 +31,7 @@ static void usage(FILE *f)
     fprintf(f, "usage: " PROGRAM " --run DIR [--noise SIGMA] [--seed S] [--title TEXT]\n"
                "Writes DIR/learning_curve.png (from DIR/curve.csv), DIR/feature_space.png and\n"
                "DIR/value_function.png (with their CSV data, from DIR/models/latest.dfq and the codes of\n"
-               "the observations in DIR/transitions.lcmlog) and DIR/summary.txt.\n"
+               "the observations in DIR/transitions.lcmlog), each with its .svg, and DIR/summary.txt.\n"
                "  --noise SIGMA   noise of the feature-space images (default 0.1)\n"
                "  --seed S        their noise seed (default 1; the image noise uses S + 77)\n"
                "  --title TEXT    title of the learning curve\n");
@@ -130,12 +132,11 @@ static void add_image(codes *c, const uint8_t *px)
         flush_batch(c);
 }
 
-static int on_event(void *user, const char *channel, int64_t ts, const uint8_t *data, size_t size)
+static int on_event(void *user, const dfq_eventlog_event *ev)
 {
     codes *c = user;
-    (void)ts;
     dfq_proto_transition t;
-    if (strcmp(channel, "DFQ_TRANSITION") || dfq_proto_parse_transition(data, size, &t) ||
+    if (strcmp(ev->channel, DFQ_CHANNEL_TRANSITION) || dfq_proto_parse_transition(ev->data, ev->size, &t) ||
         dfq_proto_transition_check(&t, c->pixels))
         return 0;
     if (!c->have_last || memcmp(c->last, t.obs.pixels, c->pixels) != 0)
@@ -239,7 +240,7 @@ int main(int argc, char **argv)
                        .lo = {INFINITY, INFINITY}, .hi = {-INFINITY, -INFINITY}};
             c.batch = malloc(c.cap * c.pixels);
             join(path, sizeof path, run, "transitions.lcmlog");
-            rc = c.batch ? dfq_translog_scan(path, on_event, &c, NULL) : DFQ_ERR_NOMEM;
+            rc = c.batch ? dfq_eventlog_scan(path, on_event, &c, NULL) : DFQ_ERR_NOMEM;
             flush_batch(&c);
             free(c.batch);
             if (!rc)

@@ -91,9 +91,10 @@ static int read_log(const char *path, dfq_obslog *log)
         return 1;
     }
     if (log->damaged_bytes) {
-        fprintf(stderr, PROGRAM ": %s is damaged: %zu bytes from byte %lld on are no whole LCM event "
-                        "(a truncated or corrupt log); %zu whole observations come before them\n",
-                path, log->damaged_bytes, (long long)log->damage_offset, log->count);
+        fprintf(stderr, PROGRAM ": %s is damaged: %zu bytes in %zu region%s are no whole LCM event "
+                        "(a truncated or corrupt log; %zu whole observations besides them)\n",
+                path, log->damaged_bytes, log->damaged_regions, log->damaged_regions == 1 ? "" : "s",
+                log->count);
         dfq_obslog_free(log);
         return 1;
     }

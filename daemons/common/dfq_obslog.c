@@ -6,55 +6,17 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include <lcm/eventlog.h>
 
 #include "dfq_channels.h"
 #include "dfq_error.h"
+#include "dfq_eventlog.h"
 
 struct dfq_obslog_writer {
     lcm_eventlog_t *log;
     int failed; /* 0 or the DFQ_ERR_* code of the first failed write */
 };
-
-/* Bytes of one event in the file: sync word 4, event number 8, timestamp 8, channel length 4,
- * data length 4, the channel and the data. */
-static int64_t event_bytes(const lcm_eventlog_event_t *ev)
-{
-    return 28 + (int64_t)ev->channellen + (int64_t)ev->datalen;
-}
-
-/* Opens path for reading as an LCM log: NULL with *rc the operating system's reason (a folder
- * is DFQ_ERR_IS_DIRECTORY: fopen opens one without complaint). */
-static lcm_eventlog_t *open_for_reading(const char *path, int *rc)
-{
-    struct stat st;
-    if (stat(path, &st) != 0) {
-        *rc = dfq_error_from_errno(errno);
-        return NULL;
-    }
-    if (S_ISDIR(st.st_mode)) {
-        *rc = DFQ_ERR_IS_DIRECTORY;
-        return NULL;
-    }
-    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
-    if (!log)
-        *rc = dfq_error_from_errno(errno);
-    return log;
-}
-
-/* Records where the events stopped being whole: bytes skipped before an event (LCM's reader
- * looks for the next sync word past garbage) and, at the end, bytes after the last whole event
- * (a truncated or corrupt tail). */
-static void note_damage(dfq_obslog *out, int64_t at, int64_t bytes)
-{
-    if (bytes <= 0)
-        return;
-    if (out->damaged_bytes == 0)
-        out->damage_offset = at;
-    out->damaged_bytes += (size_t)bytes;
-}
 
 /* Byte offset of num_pixels in an encoded observation_t: fingerprint 8, utime 8, episode 8,
  * step 4, last_action 1, reward 8, terminal 1, timeout 1, width 4, height 4. test_obslog
@@ -95,67 +57,67 @@ static int grow(dfq_obslog *out, size_t *cap, size_t image_bytes)
     return 0;
 }
 
+typedef struct reader {
+    dfq_obslog *out;
+    const char *channel;
+    size_t cap, image_bytes;
+} reader;
+
+/* Scanner callback: keeps every decodable observation on the channel of the first one's size. */
+static int read_event(void *user, const dfq_eventlog_event *ev)
+{
+    reader *r = user;
+    dfq_obslog *out = r->out;
+    if (strcmp(ev->channel, r->channel) != 0)
+        return 0;
+    dfq_observation_t msg;
+    if (dfq_obslog_decode(ev->data, ev->size, &msg) != 0) {
+        out->malformed++;
+        return 0;
+    }
+    int ok = msg.width > 0 && msg.height > 0 && msg.width <= DFQ_OBSERVATION_T_MAX_SIDE &&
+             msg.height <= DFQ_OBSERVATION_T_MAX_SIDE && (int64_t)msg.width * msg.height == msg.num_pixels;
+    if (ok && out->count == 0) {
+        out->width = msg.width;
+        out->height = msg.height;
+        r->image_bytes = (size_t)msg.num_pixels;
+    }
+    ok = ok && msg.width == out->width && msg.height == out->height;
+    int rc = 0;
+    if (!ok) {
+        out->malformed++;
+    } else {
+        if (out->count == r->cap)
+            rc = grow(out, &r->cap, r->image_bytes);
+        if (rc == 0) {
+            memcpy(out->pixels + out->count * r->image_bytes, msg.pixels, r->image_bytes);
+            out->states[2 * out->count] = msg.has_true_state ? msg.true_x : NAN;
+            out->states[2 * out->count + 1] = msg.has_true_state ? msg.true_y : NAN;
+            out->count++;
+        }
+    }
+    dfq_observation_t_decode_cleanup(&msg);
+    return rc;
+}
+
 int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out)
 {
     memset(out, 0, sizeof *out);
-    if (!channel)
-        channel = DFQ_CHANNEL_OBSERVATION;
-    int rc = 0;
-    lcm_eventlog_t *log = open_for_reading(path, &rc);
-    if (!log)
-        return rc;
-    size_t cap = 0, image_bytes = 0;
-    lcm_eventlog_event_t *ev;
-    int64_t whole_end = 0; /* where the last whole event ended */
-    while (rc == 0 && (ev = lcm_eventlog_read_next_event(log)) != NULL) {
-        int64_t end = (int64_t)ftello(log->f);
-        note_damage(out, whole_end, end - event_bytes(ev) - whole_end);
-        whole_end = end;
-        if (strcmp(ev->channel, channel) != 0) {
-            lcm_eventlog_free_event(ev);
-            continue;
-        }
-        dfq_observation_t msg;
-        if (ev->datalen < 0 || dfq_obslog_decode(ev->data, (size_t)ev->datalen, &msg) != 0) {
-            out->malformed++;
-            lcm_eventlog_free_event(ev);
-            continue;
-        }
-        int ok = msg.width > 0 && msg.height > 0 &&
-                 msg.width <= DFQ_OBSERVATION_T_MAX_SIDE && msg.height <= DFQ_OBSERVATION_T_MAX_SIDE &&
-                 (int64_t)msg.width * msg.height == msg.num_pixels;
-        if (ok && out->count == 0) {
-            out->width = msg.width;
-            out->height = msg.height;
-            image_bytes = (size_t)msg.num_pixels;
-        }
-        ok = ok && msg.width == out->width && msg.height == out->height;
-        if (!ok) {
-            out->malformed++;
-        } else {
-            if (out->count == cap)
-                rc = grow(out, &cap, image_bytes);
-            if (rc == 0) {
-                memcpy(out->pixels + out->count * image_bytes, msg.pixels, image_bytes);
-                out->states[2 * out->count] = msg.has_true_state ? msg.true_x : NAN;
-                out->states[2 * out->count + 1] = msg.has_true_state ? msg.true_y : NAN;
-                out->count++;
-            }
-        }
-        dfq_observation_t_decode_cleanup(&msg);
-        lcm_eventlog_free_event(ev);
-    }
-    if (rc == 0 && fseeko(log->f, 0, SEEK_END) == 0)
-        note_damage(out, whole_end, (int64_t)ftello(log->f) - whole_end);
-    lcm_eventlog_destroy(log);
+    reader r = {out, channel ? channel : DFQ_CHANNEL_OBSERVATION, 0, 0};
+    dfq_eventlog_report rep;
+    int rc = dfq_eventlog_scan(path, read_event, &r, &rep);
+    if (rc == DFQ_ERR_IO)
+        rc = dfq_error_from_errno(errno); /* the scanner leaves the reason in errno */
+    out->damaged_regions = (size_t)rep.damaged;
+    out->damaged_bytes = (size_t)rep.damaged_bytes;
     if (rc == 0 && out->count == 0)
         rc = DFQ_ERR_EMPTY;
     if (rc) {
         dfq_obslog kept = *out;
         dfq_obslog_free(out);
         out->malformed = kept.malformed;
+        out->damaged_regions = kept.damaged_regions;
         out->damaged_bytes = kept.damaged_bytes;
-        out->damage_offset = kept.damage_offset;
     }
     return rc;
 }
