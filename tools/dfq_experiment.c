@@ -3,8 +3,10 @@
  * epsilon-greedy acting on the current encoder and Q-function, the DFQ loop (lib/dfq_loop)
  * after every episode, and the greedy evaluation from the 30 start states after every episode.
  * Writes a run folder: curve.csv, the model of every generation, learning_curve,
- * feature_space and value_function as .png and .svg (with their CSV data) and summary.txt. The daemons
- * run the same loop over LCM (tools/dfq-run); this tool is the reproducible reference. */
+ * feature_space and value_function as .png and .svg (with their CSV data), summary.txt (its
+ * last line says whether the run is complete) and options.txt, from which --resume continues
+ * an incomplete run by replaying its episodes from the seed. The daemons run the same loop
+ * over LCM (tools/dfq-run); this tool is the reproducible reference. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
