@@ -90,11 +90,24 @@ grep -q "episode -1" "$tmp/straight/summary.txt" && fail "a -1 sentinel in summa
 echo "run folders: refused when used; 20 straight = 10 + resume = SIGINT after $done_before + resume = SIGKILL + resume ($n_models models)"
 
 # ---- dfq-trainer: other options on its run folder ----
-timeout -s TERM 1 "$trainer" --run "$tmp/trainer" --lcm-url memq:// --grid 20 --quiet > /dev/null 2>&1
+# serve_briefly ARGS...: the trainer on $tmp/trainer until it serves, then SIGTERM
+serve_briefly() {
+  "$trainer" --run "$tmp/trainer" --lcm-url memq:// --quiet "$@" > "$tmp/trainer.out" 2>&1 &
+  local pid=$! rc
+  for _ in $(seq 200); do
+    grep -q "serving" "$tmp/trainer.out" && break
+    sleep 0.05
+  done
+  kill -TERM "$pid"
+  wait "$pid"
+  rc=$?
+  grep -q "serving" "$tmp/trainer.out" && [ "$rc" -eq 0 ] || fail "the trainer $* did not serve: $(cat "$tmp/trainer.out")"
+}
+serve_briefly --grid 20
 expect 1 "$tmp/trainer holds a run with other options" "grid_cells: the run's 20, now 30" "seed: the run's 1, now 4" \
   "--force-options" -- "$trainer" --run "$tmp/trainer" --lcm-url memq:// --grid 30 --seed 4 --quiet
-timeout -s TERM 1 "$trainer" --run "$tmp/trainer" --lcm-url memq:// --grid 30 --quiet --force-options > /dev/null 2>&1
-[ $? -eq 124 ] || fail "the trainer does not serve with --force-options"
+grep -q "^grid_cells=20$" "$tmp/trainer/trainer-config.txt" || fail "a refused trainer rewrote trainer-config.txt"
+serve_briefly --grid 30 --force-options
 grep -q "^grid_cells=30$" "$tmp/trainer/trainer-config.txt" || fail "--force-options did not rewrite trainer-config.txt"
 
 # ---- files: missing, folders, read-only, full, permission ----
