@@ -1,9 +1,10 @@
 # Benchmarks: speed of the library's kernels, FQI and the daemons, printed beside references.
 
-# dfq-bench-render: the render daemon's action -> observation round-trip rate over LCM.
-if(TARGET dfq_lcmtypes)
+# dfq-bench-render: the render daemon's action -> observation round-trip rate over LCM, and
+# (--images) the renderer's own rate with each GL back end.
+if(TARGET dfq_daemon_common)
   add_executable(dfq-bench-render bench_render.c)
-  target_link_libraries(dfq-bench-render PRIVATE dfq dfq_lcmtypes)
+  target_link_libraries(dfq-bench-render PRIVATE dfq dfq_lcmtypes dfq_daemon_common)
 endif()
 
 # dfq-bench-fqi: FQI to convergence on 100,000 transitions with a 20 x 20 grid (issue 5).

@@ -3,7 +3,11 @@
  * starts as they end (their round trips count in the wall time but not as steps). Prints
  * steps/s and the min/median/max round-trip latency. Run it inside a private network
  * namespace (tools/dfq-netns), either beside a running dfq-render or with --render PATH so it
- * starts (and stops) the daemon itself. Target: >= 3000 steps/s (issue 4). */
+ * starts (and stops) the daemon itself (with --gl NAME as its DFQ_GL). Target: >= 3000
+ * steps/s (issue 4).
+ *
+ * --images N instead renders N noisy 30 x 30 observations in this process with each GL back
+ * end built (dfq_gl_render_observe, no LCM), and prints images/s of each and their ratio. */
 #include <errno.h>
 #include <inttypes.h>
 #include <signal.h>
@@ -18,6 +22,8 @@
 #include <lcm/lcm.h>
 
 #include "dfq_channels.h"
+#include "dfq_error.h"
+#include "dfq_gl_render.h"
 #include "dfq_rng.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
@@ -107,17 +113,84 @@ static int cmp_i64(const void *a, const void *b)
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: dfq-bench-render [--render PATH] [--steps N] [--noise SIGMA] [--seed N]\n"
-               "                        [--min-rate R] [--lcm-url URL]\n"
+    fprintf(f, "usage: dfq-bench-render [--render PATH [--gl osmesa|egl]] [--steps N] [--noise SIGMA]\n"
+               "                        [--seed N] [--min-rate R] [--lcm-url URL]\n"
+               "       dfq-bench-render --images N [--noise SIGMA] [--min-rate R]\n"
                "Round trips action -> observation with the render daemon over LCM; run inside\n"
                "tools/dfq-netns. --render PATH starts PATH (dfq-render) as a child with --noise and\n"
-               "--seed, and stops it at the end. Exits 1 if the rate is below --min-rate.\n");
+               "--seed (and DFQ_GL=NAME with --gl), and stops it at the end. --images N renders N\n"
+               "noisy 30 x 30 observations in this process with each GL back end built instead.\n"
+               "Exits 1 if the rate (steps/s, or images/s of the slowest back end) is below\n"
+               "--min-rate.\n");
+}
+
+static double seconds_since(int64_t t0_us) { return (now_us() - t0_us) / 1e6; }
+
+/* --images: n observations with each back end built, the same states and noise for each;
+ * returns the lowest rate in images/s, or -1 if a renderer fails. */
+static double bench_images(long n, double sigma)
+{
+    static const dfq_gl_backend all[] = {DFQ_GL_OSMESA, DFQ_GL_EGL};
+    double rate[2] = {0, 0}, lowest = -1;
+    uint8_t bytes[900];
+    for (int k = 0; k < 2; k++) {
+        if (!dfq_gl_backend_built(all[k]))
+            continue;
+        dfq_gl_render *gl;
+        int rc = dfq_gl_render_create_with(all[k], 30, 30, 5, &gl);
+        if (rc) {
+            fprintf(stderr, "dfq-bench-render: cannot create the %s renderer: %s\n",
+                    dfq_gl_backend_name(all[k]), dfq_strerror(rc));
+            return -1;
+        }
+        dfq_rng rng;
+        dfq_rng_seed(&rng, 7);
+        for (int w = 0; w < 100; w++) /* warm-up: llvmpipe compiles its shaders */
+            dfq_gl_render_observe(gl, (dfq_state){0.5, 0.5}, sigma, &rng, bytes);
+        int64_t t0 = now_us();
+        for (long i = 0; i < n && !rc; i++) {
+            dfq_state s = {6.0 * dfq_rng_uniform(&rng), 6.0 * dfq_rng_uniform(&rng)};
+            rc = dfq_gl_render_observe(gl, s, sigma, &rng, bytes);
+        }
+        double secs = seconds_since(t0);
+        dfq_gl_render_destroy(gl);
+        if (rc) {
+            fprintf(stderr, "dfq-bench-render: %s: %s\n", dfq_gl_backend_name(all[k]), dfq_strerror(rc));
+            return -1;
+        }
+        rate[k] = n / secs;
+        printf("dfq-bench-render: %-6s %ld images (30 x 30, noise %g) in %.3f s = %.0f images/s "
+               "(%.1f us each)\n", dfq_gl_backend_name(all[k]), n, sigma, secs, rate[k], 1e6 * secs / n);
+        lowest = lowest < 0 || rate[k] < lowest ? rate[k] : lowest;
+    }
+    if (rate[0] > 0 && rate[1] > 0)
+        printf("dfq-bench-render: egl / osmesa = %.2f\n", rate[1] / rate[0]);
+    return lowest;
+}
+
+/* Starts the render daemon at path as a child (DFQ_GL=gl unless gl is NULL); its pid or -1. */
+static pid_t start_render(const char *path, const char *noise, const char *seed, const char *url,
+                          const char *gl)
+{
+    pid_t child = fork();
+    if (child == 0) {
+        if (gl)
+            setenv("DFQ_GL", gl, 1);
+        char *args[] = {(char *)path, "--noise", (char *)noise, "--seed", (char *)seed,
+                        url ? "--lcm-url" : NULL, (char *)url, NULL};
+        execv(path, args);
+        fprintf(stderr, "dfq-bench-render: cannot run %s: %s\n", path, strerror(errno));
+        _exit(127);
+    }
+    if (child < 0)
+        perror("dfq-bench-render: fork");
+    return child;
 }
 
 int main(int argc, char **argv)
 {
-    const char *render = NULL, *url = NULL, *noise = "0.1", *seed = "1";
-    long steps = 20000;
+    const char *render = NULL, *url = NULL, *noise = "0.1", *seed = "1", *gl = NULL;
+    long steps = 20000, images = 0;
     double min_rate = 0.0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -134,6 +207,10 @@ int main(int argc, char **argv)
             render = v;
         else if (!strcmp(a, "--lcm-url"))
             url = v;
+        else if (!strcmp(a, "--gl") && (!strcmp(v, "osmesa") || !strcmp(v, "egl")))
+            gl = v;
+        else if (!strcmp(a, "--images") && (images = strtol(v, NULL, 10)) > 0)
+            ;
         else if (!strcmp(a, "--noise"))
             noise = v;
         else if (!strcmp(a, "--seed"))
@@ -148,21 +225,16 @@ int main(int argc, char **argv)
         }
     }
 
-    pid_t child = -1;
-    if (render) {
-        child = fork();
-        if (child == 0) {
-            char *args[] = {(char *)render, "--noise", (char *)noise, "--seed", (char *)seed,
-                            url ? "--lcm-url" : NULL, (char *)url, NULL};
-            execv(render, args);
-            fprintf(stderr, "dfq-bench-render: cannot run %s: %s\n", render, strerror(errno));
-            _exit(127);
-        }
-        if (child < 0) {
-            perror("dfq-bench-render: fork");
-            return 1;
-        }
+    if (images > 0) {
+        double lowest = bench_images(images, strtod(noise, NULL));
+        if (lowest >= 0 && lowest < min_rate)
+            fprintf(stderr, "dfq-bench-render: %.0f images/s is below --min-rate %.0f\n", lowest,
+                    min_rate);
+        return lowest >= min_rate ? 0 : 1;
     }
+    pid_t child = -1;
+    if (render && (child = start_render(render, noise, seed, url, gl)) < 0)
+        return 1;
     int rc = 1;
     bench b;
     memset(&b, 0, sizeof b);
@@ -212,7 +284,7 @@ int main(int argc, char **argv)
         }
         lat[k] = now_us() - s;
     }
-    double secs = (now_us() - t0) / 1e6;
+    double secs = seconds_since(t0);
     qsort(lat, (size_t)steps, sizeof lat[0], cmp_i64);
     double rate = steps / secs;
     printf("dfq-bench-render: %ld steps (%ld episode restarts) in %.3f s = %.0f steps/s "

@@ -160,7 +160,8 @@ int main(int argc, char **argv)
     dfq_gl_render *gl = NULL;
     int rc = dfq_gl_render_create((int)width, (int)height, (int)ppm, &gl);
     if (rc) {
-        fprintf(stderr, "dfq-dataset: cannot create the renderer: %s\n", dfq_strerror(rc));
+        fprintf(stderr, "dfq-dataset: cannot create the renderer (%s): %s\n", dfq_gl_backend_chosen(),
+                dfq_strerror(rc));
         free(pos);
         return 1;
     }

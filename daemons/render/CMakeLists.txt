@@ -1,3 +1,3 @@
-# dfq-render: the render daemon (the simulated world, rendered with OSMesa).
+# dfq-render: the render daemon (the simulated world, rendered off-screen, OSMesa or EGL).
 add_executable(dfq-render dfq_render.c)
 target_link_libraries(dfq-render PRIVATE dfq_daemon_common)

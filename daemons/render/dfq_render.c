@@ -1,6 +1,6 @@
 /* dfq_render.c: dfq-render, the render daemon. It holds the simulated grid world
  * (lib/dfq_world), starts episodes on episode_control_t, applies action_t, and answers each
- * with an observation_t rendered off-screen by OSMesa with seeded sensor noise. Malformed,
+ * with an observation_t rendered off-screen (OSMesa or EGL) with seeded sensor noise. Malformed,
  * oversized, out-of-sequence and foreign messages are logged, counted in status_t and
  * dropped; the daemon keeps serving. SIGINT/SIGTERM stop it cleanly.
  *
@@ -56,7 +56,8 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: dfq-render [options]\n"
-            "The render daemon: the grid world of SPEC.md section 2, rendered with OSMesa.\n"
+            "The render daemon: the grid world of SPEC.md section 2, rendered off-screen with\n"
+            "OpenGL; the environment variable DFQ_GL=osmesa|egl chooses the back end (now: %s).\n"
             "Listens on " DFQ_CHANNEL_EPISODE_CONTROL ", " DFQ_CHANNEL_ACTION " and "
             DFQ_CHANNEL_STATUS_REQUEST ";\n"
             "publishes " DFQ_CHANNEL_OBSERVATION " (one per episode start and per action) and "
@@ -67,7 +68,7 @@ static void usage(FILE *f)
             "  --width W, --height H  image size in pixels, 1..4096 (default 30 x 30)\n"
             "  --ppm P                pixels per metre, 1..1000 (default 5)\n"
             "  --status-interval S    seconds between status heartbeats (default 1)\n"
-            "  --help                 this text\n");
+            "  --help                 this text\n", dfq_gl_backend_chosen());
 }
 
 static int bad_arg(const char *opt, const char *val, const char *why)
@@ -333,7 +334,8 @@ int main(int argc, char **argv)
 
     int rc = dfq_gl_render_create(d.width, d.height, d.ppm, &d.gl);
     if (rc) {
-        fprintf(stderr, "dfq-render: cannot create the OSMesa renderer: %s\n", dfq_strerror(rc));
+        fprintf(stderr, "dfq-render: cannot create the renderer (%s): %s\n", dfq_gl_backend_chosen(),
+                dfq_strerror(rc));
         return 1;
     }
     d.bytes = malloc((size_t)d.width * (size_t)d.height);
@@ -359,8 +361,9 @@ int main(int argc, char **argv)
         lcm_subscription_set_queue_capacity(s1, DFQ_DAEMON_QUEUE_CAPACITY);
         lcm_subscription_set_queue_capacity(s2, DFQ_DAEMON_QUEUE_CAPACITY);
         lcm_subscription_set_queue_capacity(s3, DFQ_DAEMON_QUEUE_CAPACITY);
-        fprintf(stderr, "dfq-render: serving %dx%d images at %d px/m, noise %g, seed %" PRIu64 "\n",
-                d.width, d.height, d.ppm, d.sigma, seed);
+        fprintf(stderr, "dfq-render: serving %dx%d images at %d px/m, noise %g, seed %" PRIu64
+                ", GL back end %s\n", d.width, d.height, d.ppm, d.sigma, seed,
+                dfq_gl_backend_name(dfq_gl_render_backend(d.gl)));
         rc = dfq_daemon_run(d.lcm, d.status_interval_us, heartbeat, &d);
     }
     if (s1)
