@@ -70,6 +70,21 @@ if(TARGET dfq_daemon_common)
     set_tests_properties(daemons_${m} PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
+  # Issue 21: the renderer's back ends give the same run (test_daemons.sh gl_backends), and
+  # a DFQ_GL that names none of this build's is an error that says so.
+  get_target_property(gl_backends dfq_daemon_common DFQ_GL_BACKENDS)
+  list(JOIN gl_backends " " gl_backends_words)
+  if("egl" IN_LIST gl_backends AND "osmesa" IN_LIST gl_backends)
+    add_test(NAME daemons_gl_backends COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+             ${CMAKE_CURRENT_SOURCE_DIR}/test_daemons.sh gl_backends ${CMAKE_BINARY_DIR})
+    set_tests_properties(daemons_gl_backends PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
+      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+  endif()
+  add_test(NAME render_gl_backend_unknown COMMAND sh -c
+    "out=$(DFQ_GL=vulkan \"$1\" --lcm-url memq:// 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 1 ] &&
+     [ \"$out\" = \"dfq-render: cannot create the renderer (DFQ_GL names no back end of this build, which has: $2): invalid argument\" ]"
+    sh $<TARGET_FILE:dfq-render> "${gl_backends_words}")
+  set_tests_properties(render_gl_backend_unknown PROPERTIES LABELS unit TIMEOUT 30)
   # Issue 9: dfq-flood sends the bad messages of daemons_flood (test_daemons.sh flood).
   add_executable(dfq-flood dfq_flood.c)
   target_link_libraries(dfq-flood PRIVATE dfq_daemon_common)
@@ -79,6 +94,10 @@ if(TARGET dfq_daemon_common)
            COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns $<TARGET_FILE:dfq-bench-render>
                    --render $<TARGET_FILE:dfq-render> --steps 5000 --min-rate 0)
   set_tests_properties(bench_render_rate PROPERTIES LABELS "integration;bench" TIMEOUT 120
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+  # The renderer alone with each back end (images/s of each, reported, not asserted).
+  add_test(NAME bench_render_images COMMAND dfq-bench-render --images 3000 --min-rate 0)
+  set_tests_properties(bench_render_images PROPERTIES LABELS bench TIMEOUT 120
     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
 endif()
 dfq_add_test(test_fqi SOURCES test_fqi.c)

@@ -30,6 +30,10 @@
 #                                      flood: p99 <= LAT_P99_MS (50 ms, or 3 x the undisturbed p99
 #                                      on a machine loaded so much that this is more), mean <= 3 x
 #                                      the undisturbed mean + 2 ms
+#   test_daemons.sh gl_backends BUILD  the same short noisy run through tools/dfq-run (world
+#                                      evaluation: both render daemons draw) with DFQ_GL=osmesa
+#                                      and DFQ_GL=egl: the same learning curve and models, bit
+#                                      for bit, and each render daemon used the back end asked for
 set -euo pipefail
 mode=$1
 build=$2
@@ -110,6 +114,21 @@ match)
   done
   [ "$n" -ge 4 ] || fail "only $n model files to compare"
   echo "PASS: 16 episodes, learning curve and $n model files identical to dfq-experiment's"
+  ;;
+
+gl_backends)
+  for g in osmesa egl; do
+    DFQ_GL=$g "$root/tools/dfq-run" --build "$build" --out "$tmp/$g" --noise 0.1 --episodes 16 --seed 2 \
+      "${fast[@]}" > "$tmp/$g.out" 2>&1 || { cat "$tmp/$g.out"; fail "dfq-run with DFQ_GL=$g failed"; }
+    for log in render render-eval; do
+      grep -q "GL back end $g\$" "$tmp/$g/logs/$log.log" || { cat "$tmp/$g/logs/$log.log"; fail "$log did not render with $g"; }
+    done
+    cut -d, -f1-8 "$tmp/$g/curve.csv" > "$tmp/$g.csv" # the 9th column is wall time
+  done
+  [ "$(wc -l < "$tmp/osmesa.csv")" -eq 17 ] || fail "the OSMesa run wrote $(wc -l < "$tmp/osmesa.csv") lines"
+  diff "$tmp/osmesa.csv" "$tmp/egl.csv" || fail "the EGL run's learning curve differs from the OSMesa run's"
+  same_models "$tmp/osmesa" "$tmp/egl"
+  echo "PASS: 16 episodes, learning curve and $(ls "$tmp/osmesa/models"/*gen*.dfq | wc -l) model files identical with OSMesa and EGL"
   ;;
 
 replay)
@@ -398,7 +417,7 @@ flood)
   echo "PASS: $total bad messages at $achieved/s on every channel: runs identical to dfq-experiment's, every drop counted, p99 step latency $p991 ms (bound $bound ms)"
   ;;
 *)
-  echo "usage: test_daemons.sh noise_free|match|replay|kill|agent_kill|flood BUILD_DIR" >&2
+  echo "usage: test_daemons.sh noise_free|match|gl_backends|replay|kill|agent_kill|flood BUILD_DIR" >&2
   exit 2
   ;;
 esac

@@ -40,5 +40,7 @@ message(STATUS "Renderer back ends: ${gl_built}")
 add_library(dfq_daemon_common STATIC dfq_daemon.c dfq_obslog.c ${gl_sources})
 target_include_directories(dfq_daemon_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(dfq_daemon_common PRIVATE ${gl_defs})
+# the back ends built, for the tests that compare them (tests/CMakeLists.txt)
+set_property(TARGET dfq_daemon_common PROPERTY DFQ_GL_BACKENDS "${gl_built}")
 target_link_libraries(dfq_daemon_common PUBLIC dfq dfq_lcmtypes PkgConfig::LCM ${gl_libs}
                       Threads::Threads m)
