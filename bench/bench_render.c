@@ -126,45 +126,65 @@ static void usage(FILE *f)
 
 static double seconds_since(int64_t t0_us) { return (now_us() - t0_us) / 1e6; }
 
-/* --images: n observations with each back end built, the same states and noise for each;
- * returns the lowest rate in images/s, or -1 if a renderer fails. */
+/* This process's CPU time in microseconds (llvmpipe draws in the calling thread for small
+ * images: LP_NUM_THREADS=0), a rate less at the mercy of other processes than wall time. */
+static int64_t cpu_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* --images: n observations with each back end built, the same states and noise for each, in
+ * 5 rounds that alternate the back ends (so a change in the machine's load hits both); the
+ * best round counts, by wall and by CPU time. Returns the lower of the two best wall-time
+ * rates in images/s, -1 on a failure. */
 static double bench_images(long n, double sigma)
 {
+    enum { ROUNDS = 5 };
     static const dfq_gl_backend all[] = {DFQ_GL_OSMESA, DFQ_GL_EGL};
-    double rate[2] = {0, 0}, lowest = -1;
+    dfq_gl_render *gl[2] = {NULL, NULL};
+    double best[2] = {0, 0}, best_cpu[2] = {0, 0}, lowest = -1;
     uint8_t bytes[900];
-    for (int k = 0; k < 2; k++) {
-        if (!dfq_gl_backend_built(all[k]))
-            continue;
-        dfq_gl_render *gl;
-        int rc = dfq_gl_render_create_with(all[k], 30, 30, 5, &gl);
-        if (rc) {
+    int rc = 0;
+    for (int k = 0; k < 2 && !rc; k++)
+        if (dfq_gl_backend_built(all[k]) && (rc = dfq_gl_render_create_with(all[k], 30, 30, 5, &gl[k])))
             fprintf(stderr, "dfq-bench-render: cannot create the %s renderer: %s\n",
                     dfq_gl_backend_name(all[k]), dfq_strerror(rc));
-            return -1;
+    long per_round = n / ROUNDS > 0 ? n / ROUNDS : 1;
+    for (int round = 0; round < ROUNDS && !rc; round++)
+        for (int k = 0; k < 2 && !rc; k++) {
+            if (!gl[k])
+                continue;
+            dfq_rng rng;
+            dfq_rng_seed(&rng, 7);
+            for (int w = 0; w < 100 && !rc; w++) /* warm-up: the context is made current again */
+                rc = dfq_gl_render_observe(gl[k], (dfq_state){0.5, 0.5}, sigma, &rng, bytes);
+            int64_t t0 = now_us(), c0 = cpu_us();
+            for (long i = 0; i < per_round && !rc; i++) {
+                dfq_state s = {6.0 * dfq_rng_uniform(&rng), 6.0 * dfq_rng_uniform(&rng)};
+                rc = dfq_gl_render_observe(gl[k], s, sigma, &rng, bytes);
+            }
+            double rate = per_round / seconds_since(t0), cpu_rate = per_round * 1e6 / (cpu_us() - c0 + 1);
+            best[k] = rate > best[k] ? rate : best[k];
+            best_cpu[k] = cpu_rate > best_cpu[k] ? cpu_rate : best_cpu[k];
         }
-        dfq_rng rng;
-        dfq_rng_seed(&rng, 7);
-        for (int w = 0; w < 100; w++) /* warm-up: llvmpipe compiles its shaders */
-            dfq_gl_render_observe(gl, (dfq_state){0.5, 0.5}, sigma, &rng, bytes);
-        int64_t t0 = now_us();
-        for (long i = 0; i < n && !rc; i++) {
-            dfq_state s = {6.0 * dfq_rng_uniform(&rng), 6.0 * dfq_rng_uniform(&rng)};
-            rc = dfq_gl_render_observe(gl, s, sigma, &rng, bytes);
+    for (int k = 0; k < 2; k++) {
+        dfq_gl_render_destroy(gl[k]);
+        if (!rc && best[k] > 0) {
+            printf("dfq-bench-render: %-6s %.0f images/s, %.0f per CPU second (30 x 30, noise %g; "
+                   "best of %d rounds of %ld)\n", dfq_gl_backend_name(all[k]), best[k], best_cpu[k],
+                   sigma, ROUNDS, per_round);
+            lowest = lowest < 0 || best[k] < lowest ? best[k] : lowest;
         }
-        double secs = seconds_since(t0);
-        dfq_gl_render_destroy(gl);
-        if (rc) {
-            fprintf(stderr, "dfq-bench-render: %s: %s\n", dfq_gl_backend_name(all[k]), dfq_strerror(rc));
-            return -1;
-        }
-        rate[k] = n / secs;
-        printf("dfq-bench-render: %-6s %ld images (30 x 30, noise %g) in %.3f s = %.0f images/s "
-               "(%.1f us each)\n", dfq_gl_backend_name(all[k]), n, sigma, secs, rate[k], 1e6 * secs / n);
-        lowest = lowest < 0 || rate[k] < lowest ? rate[k] : lowest;
     }
-    if (rate[0] > 0 && rate[1] > 0)
-        printf("dfq-bench-render: egl / osmesa = %.2f\n", rate[1] / rate[0]);
+    if (rc) {
+        fprintf(stderr, "dfq-bench-render: rendering failed: %s\n", dfq_strerror(rc));
+        return -1;
+    }
+    if (best[0] > 0 && best[1] > 0)
+        printf("dfq-bench-render: egl / osmesa = %.2f (wall), %.2f (CPU)\n", best[1] / best[0],
+               best_cpu[1] / best_cpu[0]);
     return lowest;
 }
 

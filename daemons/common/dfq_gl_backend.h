@@ -72,7 +72,7 @@ struct dfq_gl_backend_ops {
     int (*open)(dfq_gl_render *r);
     /* Makes r's context current again (another renderer's may have been); 0 or DFQ_ERR_RENDER. */
     int (*make_current)(dfq_gl_render *r);
-    /* The finished frame (r current): *bottom_up points at the red value of pixel (0, 0), row 0
+    /* The frame just drawn (r current), finished: *bottom_up points at the red value of pixel (0, 0), row 0
      * at the bottom, *stride floats from one pixel's red to the next. 0 or DFQ_ERR_RENDER. */
     int (*frame)(dfq_gl_render *r, const float **bottom_up, size_t *stride);
     /* Releases the context (unbinding it first if it is current) and r->impl; r->impl may be

@@ -38,6 +38,7 @@ static int osmesa_open(dfq_gl_render *r)
 
 static int osmesa_frame(dfq_gl_render *r, const float **bottom_up, size_t *stride)
 {
+    r->gl.Finish(); /* the drawing reaches our buffer */
     *bottom_up = ((osmesa_state *)r->impl)->rgba;
     *stride = 4;
     return 0;

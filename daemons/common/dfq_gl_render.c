@@ -62,18 +62,20 @@ int dfq_gl_backend_resolve(dfq_gl_backend b, dfq_gl_backend *out)
     return 0;
 }
 
+/* The back ends built, as dfq_gl_backend_chosen() lists them. */
+#if defined(DFQ_GL_HAVE_OSMESA) && defined(DFQ_GL_HAVE_EGL)
+#define DFQ_GL_BUILT "osmesa egl"
+#elif defined(DFQ_GL_HAVE_OSMESA)
+#define DFQ_GL_BUILT "osmesa"
+#else
+#define DFQ_GL_BUILT "egl"
+#endif
+
 const char *dfq_gl_backend_chosen(void)
 {
     dfq_gl_backend b;
     if (dfq_gl_backend_resolve(DFQ_GL_AUTO, &b))
-        return "DFQ_GL names no back end of this build, which has: "
-#ifdef DFQ_GL_HAVE_OSMESA
-               "osmesa "
-#endif
-#ifdef DFQ_GL_HAVE_EGL
-               "egl"
-#endif
-            ;
+        return "DFQ_GL names no back end of this build, which has: " DFQ_GL_BUILT;
     return dfq_gl_backend_name(b);
 }
 
@@ -207,7 +209,6 @@ int dfq_gl_render_draw(dfq_gl_render *r, dfq_state s, float *pixels)
     if (ax > -2.0 && ax < r->width + 1.0 && ay > -2.0 && ay < r->height + 1.0)
         quad(gl, ax - 1.0, ay - 1.0, ax + 2.0, ay + 2.0, DFQ_WORLD_AGENT);
     gl->End();
-    gl->Finish();
     const float *src;
     size_t stride;
     if (gl->GetError() != GL_NO_ERROR || r->ops->frame(r, &src, &stride))
