@@ -6,10 +6,11 @@
  * which have no OSMesa).
  *
  * The noise-free picture equals lib's reference dfq_world_render() pixel for pixel (the
- * scene is drawn into a float RGBA buffer, so the SPEC intensities 0, 0.25, 0.5, 1 come out
- * exactly), with either back end; noise and 8-bit quantisation are lib's
+ * scene is drawn into a 32-bit float framebuffer, so the SPEC intensities 0, 0.25, 0.5, 1
+ * come out exactly), with either back end; noise and 8-bit quantisation are lib's
  * dfq_world_add_noise/dfq_world_quantize. A renderer owns one GL context and must be used from
- * one thread at a time (a draw makes its context current when another renderer's is).
+ * the thread that created it (EGL cannot make a context current in a second thread while
+ * the first holds it); a draw makes its context current when another renderer's is.
  */
 #ifndef DFQ_GL_RENDER_H
 #define DFQ_GL_RENDER_H
