@@ -41,6 +41,7 @@ add_test(NAME experiment_noise_free
 set_tests_properties(experiment_noise_free PROPERTIES LABELS integration TIMEOUT 600)
 dfq_add_test(test_world SOURCES test_world.c)
 dfq_add_test(test_task SOURCES test_task.c)
+dfq_add_test(test_slotcar SOURCES test_slotcar.c)
 dfq_add_test(test_crc32 SOURCES test_crc32.c)
 dfq_add_test(test_rprop SOURCES test_rprop.c)
 if(TARGET dfq_daemon_common)
