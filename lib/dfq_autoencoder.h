@@ -8,7 +8,7 @@
  * So a topology of n unit layers makes an autoencoder of 2 (n - 1) connection layers whose
  * first n - 1 layers are the encoder.
  *
- * "lange2010" names the paper's 21-layer net (SPEC.md §3):
+ * "lange2010" names the paper's 21-layer net (docs/world.md):
  *   900-900-484-225-121-113-57-29-15-8-2-8-...-900, 9x9 receptive fields between the five
  *   outermost layers on each side. With the corner-aligned, clipped windows of dfq_layer.h it
  *   has 324 406 weights + 4 806 biases = 329 212 connections; its encoder 141 205.

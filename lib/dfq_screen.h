@@ -6,7 +6,7 @@
  * Geometry: the picture is width x height screen pixels, row 0 at the top. The world (6 m x
  * 6 m) covers the 6 ppm x 6 ppm pixels whose top-left pixel is (left, top); everything else is
  * `background`. Pixel (c, r) shows the world point at its centre, x = (c + 0.5 - left) / ppm,
- * y = 6 - (r + 0.5 - top) / ppm: floor, walls and goal in the world's intensities (SPEC.md
+ * y = 6 - (r + 0.5 - top) / ppm: floor, walls and goal in the world's intensities (docs/world.md
  * section 2), quantised as dfq_world_quantize does (0, 128, 64), and the agent, 255, on the
  * pixels whose centres lie in [x - a/2, x + a/2) x [y - a/2, y + a/2) inside the world, a the
  * agent's side in metres (0.6 m: the reference's 3 pixels at 5 pixels per metre). For that

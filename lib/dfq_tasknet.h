@@ -7,7 +7,7 @@
  * gives the same updates as first_trainable = encoder layers at a fraction of the cost);
  * "adapted" back-propagates the error through the whole encoder.
  *
- * The tasks of the paper, on the grid world (SPEC.md §2):
+ * The tasks of the paper, on the grid world (docs/world.md):
  *  - classification on a cols x rows tiling of the world: the outputs are trained on the
  *    coordinates of the tile's centre, and an output counts as correct when it is closer to
  *    the centre of the correct tile than to the centre of any other tile (§V-C);

@@ -1,4 +1,4 @@
-/* dfq_world.c: the continuous grid world of the paper's section IV-A (SPEC.md §2):
+/* dfq_world.c: the continuous grid world of the paper's section IV-A (docs/world.md):
  * maze, dynamics, starts, optimal values by breadth-first search, and the reference
  * software image formation (render, sensor noise, 8-bit quantisation).
  *

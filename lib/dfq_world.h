@@ -1,4 +1,4 @@
-/* dfq_world.h: the continuous grid world of the paper's section IV-A (SPEC.md §2).
+/* dfq_world.h: the continuous grid world of the paper's section IV-A (docs/world.md).
  *
  * A 6 m x 6 m maze, state s = (x, y) in [0, 6)^2, 36 cells of 1 m; cell (col i, row j)
  * covers [i, i+1) x [j, j+1), row 0 at the bottom. Walls (2,0) (0,1) (2,1) (2,2) (0,5),

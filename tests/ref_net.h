@@ -1,5 +1,5 @@
 /* ref_net.h: an independent extended-precision (long double) evaluation of a dfq_net's error, for gradient
- * checks. It rebuilds every layer's connections from the geometry rules of SPEC.md §3 with
+ * checks. It rebuilds every layer's connections from the geometry rules of docs/world.md with
  * its own code (not the library's tables) and runs sample by sample in long double. */
 #ifndef REF_NET_H
 #define REF_NET_H

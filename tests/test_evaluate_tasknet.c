@@ -80,7 +80,7 @@ START_TEST(tasks_by_hand)
     ck_assert_float_eq_tol(c[2 * 20], 0.1f + 0.8f * 2.5f / 6.0f, 1e-7f);
     ck_assert_float_eq_tol(c[2 * 20 + 1], 0.1f + 0.8f * 3.5f / 6.0f, 1e-7f);
     ck_assert_float_eq_tol(c[71], 0.1f + 0.8f * 5.5f / 6.0f, 1e-7f);
-    /* The paper's two cells: (3.5, 0.5) one step, (1.5, 0.5) nine (SPEC.md §2). */
+    /* The paper's two cells: (3.5, 0.5) one step, (1.5, 0.5) nine (docs/world.md). */
     ck_assert_int_eq(dfq_tasknet_value_class(3.5, 0.5), 1);
     ck_assert_int_eq(dfq_tasknet_value_class(1.5, 0.5), 9);
     ck_assert_int_eq(dfq_tasknet_value_class(0.5, 0.5), 10);

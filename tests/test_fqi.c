@@ -1,5 +1,5 @@
 /* test_fqi.c: Fitted Q-Iteration, Q-value transfer and the policies, on transitions of the
- * grid world made with dfq_world_step. References: the optimal step table of SPEC.md
+ * grid world made with dfq_world_step. References: the optimal step table of docs/world.md
  * section 2 (typed in below, independent of dfq_world_optimal_steps), closed forms, and
  * tests/reference/fqi_reference.py (FQI written from the definitions in Python; its output
  * is tests/reference/fqi_reference.txt, the numbers below are copied from it).
@@ -19,7 +19,7 @@
 #include "dfq_world.h"
 
 
-/* SPEC.md section 2: optimal steps, indexed [row][col]; -1 wall, 0 goal. */
+/* docs/world.md: optimal steps, indexed [row][col]; -1 wall, 0 goal. */
 static const int spec_steps[6][6] = {
     {10, 9, -1, 1, 0, 1}, {-1, 8, -1, 2, 1, 2}, {8, 7, -1, 3, 2, 3},
     {7, 6, 5, 4, 3, 4},   {8, 7, 6, 5, 4, 5},   {-1, 8, 7, 6, 5, 6},

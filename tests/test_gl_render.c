@@ -39,7 +39,7 @@ START_TEST(every_pixel_position_matches_reference)
             checked++;
         }
     ck_assert_int_eq(checked, 900);
-    /* the images are the SPEC's, not just equal to each other: spot checks */
+    /* the images are docs/world.md's, not just equal to each other: spot checks */
     ck_assert_int_eq(dfq_gl_render_draw(r, (dfq_state){3.5, 0.5}, gl), 0);
     ck_assert_float_eq(gl[0], 0.5f);            /* wall (0,5) top-left */
     ck_assert_float_eq(gl[29 * 30 + 20], 0.25f); /* goal, bottom row */
@@ -98,7 +98,7 @@ START_TEST(observe_is_render_noise_quantise)
     ck_assert_int_eq(dfq_gl_render_create(30, 30, 5, &r), 0);
     uint8_t got[900], want[900];
     float ref[900];
-    /* noise-free: the SPEC intensities as bytes 0, 64, 128, 255 */
+    /* noise-free: the reference intensities as bytes 0, 64, 128, 255 */
     ck_assert_int_eq(dfq_gl_render_observe(r, (dfq_state){1.5, 3.5}, 0.0, NULL, got), 0);
     ck_assert_int_eq(dfq_world_render((dfq_state){1.5, 3.5}, 30, 30, 5, ref), 0);
     dfq_world_quantize(ref, 900, want);

@@ -1,4 +1,4 @@
-/* test_world.c: the grid world (lib/dfq_world.c) against SPEC.md §2 and the independent
+/* test_world.c: the grid world (lib/dfq_world.c) against docs/world.md and the independent
  * Python reference tests/reference/world_reference.py (its output world_reference.inc):
  * maze, dynamics at every wall and border, starts, BFS values, episodes (timeout vs
  * terminal), pixel-exact reference renders, sensor noise statistics, quantisation. */
@@ -12,7 +12,7 @@
 
 #include "reference/world_reference.inc"
 
-/* SPEC.md §2's table, typed in from the SPEC (row 5 first; -1 wall, 0 goal). */
+/* docs/world.md's table, typed in from that page (row 5 first; -1 wall, 0 goal). */
 static const int spec_table[6][6] = {
     {-1, 8, 7, 6, 5, 6}, /* row 5 */
     {8, 7, 6, 5, 4, 5},  /* row 4 */
@@ -88,7 +88,7 @@ END_TEST
 
 /* Every cell, every action, several offsets inside the cell (corners included): the next
  * cell is the reference's, the offset inside the cell is kept exactly, reward and terminal
- * flag as SPEC §2 (the goal absorbing with reward 0). */
+ * flag as docs/world.md (the goal absorbing with reward 0). */
 START_TEST(dynamics_every_wall_and_border)
 {
     static const double offsets[] = {0.0, 0.5, 0.25, 0.999999, 1.0}; /* 1.0: just below */
@@ -287,7 +287,7 @@ START_TEST(renders_match_reference_pixel_exact)
             ck_assert_msg(got[i] == ref_renders[k][i], "state (%g,%g) pixel (row %d, col %d): %c want %c",
                           s.x, s.y, i / 30, i % 30, got[i], ref_renders[k][i]);
     }
-    /* the SPEC intensities themselves */
+    /* the reference intensities themselves */
     ck_assert_int_eq(dfq_world_render((dfq_state){0.5, 0.5}, 30, 30, 5, img), 0);
     ck_assert_float_eq(img[0], 0.5f);                 /* top-left: wall (0,5) */
     ck_assert_float_eq(img[29 * 30 + 22], 0.25f);     /* bottom row, x in [4.4,4.6): goal */

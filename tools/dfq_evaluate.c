@@ -34,7 +34,7 @@
 #define MAX_CANDIDATES 16
 #define PCA_MAX 10
 
-/* The paper's numbers (SPEC.md §3, the paper's §V). */
+/* The paper's numbers (the paper's section V; docs/world.md). */
 #define PAPER_RE_PRETRAIN 17.0
 #define PAPER_RE_FINAL 7.3
 #define PAPER_CR_FIXED 0.8010
@@ -1240,7 +1240,7 @@ int main(int argc, char **argv)
     mdf("Written by `" PROGRAM "`");
     for (int i = 1; i < argc; i++)
         mdf(" %s", argv[i]);
-    mdf(". Lange & Riedmiller (2010), section V, reproduced on the grid world of SPEC.md §2.\n\n");
+    mdf(". Lange & Riedmiller (2010), section V, reproduced on the grid world of docs/world.md.\n\n");
     mdf("Data: perfect sampling, %zu training and %zu test images of %d x %d pixels, noise "
         "sigma = %g, 8-bit as on the wire; image i shows the agent at free position i mod %zu "
         "(pixel centres); the test images are new noise draws. Seed %ld.\n\n",

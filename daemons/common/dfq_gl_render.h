@@ -2,7 +2,7 @@
  * rasterizer, no display), shared by the render daemon and the tools.
  *
  * The noise-free picture equals lib's reference dfq_world_render() pixel for pixel (the
- * scene is drawn into a float RGBA buffer, so the SPEC intensities 0, 0.25, 0.5, 1 come out
+ * scene is drawn into a float RGBA buffer, so the reference intensities (docs/world.md) 0, 0.25, 0.5, 1 come out
  * exactly); noise and 8-bit quantisation are lib's dfq_world_add_noise/dfq_world_quantize.
  * A renderer owns one OSMesa context and must be used from one thread at a time (it makes
  * its context current on every draw).

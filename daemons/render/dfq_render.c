@@ -56,7 +56,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: dfq-render [options]\n"
-            "The render daemon: the grid world of SPEC.md section 2, rendered with OSMesa.\n"
+            "The render daemon: the grid world of docs/world.md, rendered with OSMesa.\n"
             "Listens on " DFQ_CHANNEL_EPISODE_CONTROL ", " DFQ_CHANNEL_ACTION " and "
             DFQ_CHANNEL_STATUS_REQUEST ";\n"
             "publishes " DFQ_CHANNEL_OBSERVATION " (one per episode start and per action) and "

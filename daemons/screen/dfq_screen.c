@@ -77,7 +77,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: " PROGRAM " [options]\n"
-            "The labyrinth server (paper section VI): the grid world of SPEC.md section 2 drawn on an\n"
+            "The labyrinth server (paper section VI): the grid world of docs/world.md drawn on an\n"
             "X display for a camera to film. Listens on " DFQ_CHANNEL_EPISODE_CONTROL ", " DFQ_CHANNEL_ACTION
             " and " DFQ_CHANNEL_STATUS_REQUEST ";\n"
             "draws every new state and publishes " DFQ_CHANNEL_DRAWN " when it is on screen, and "

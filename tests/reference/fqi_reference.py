@@ -2,7 +2,7 @@
 """Independent reference for tests/test_fqi.c: Fitted Q-Iteration written from the
 definitions in plain Python (no code shared with lib/), on deterministic data sets.
 
-Data set D1 ("coverage"): for every free non-goal cell (col, row) of the maze of SPEC.md
+Data set D1 ("coverage"): for every free non-goal cell (col, row) of the maze of docs/world.md
 section 2, every offset (ox, oy) in {0.2, 0.5, 0.8}^2 (ox fastest, then oy), every action
 (N, S, E, W = 0..3): s = (col + ox, row + oy), s' = one move, r = -1, terminal iff s' is in
 the goal. Cells in row-major order (row 0 first, then by column). Features z = (x, y) as

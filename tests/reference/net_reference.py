@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Independent reference for tests/test_layer.c: forward pass, sum-of-squares error and its
 gradient for two small autoencoders, computed with numpy in float64 from the geometry rules
-of SPEC.md section 3 (dense masks built here, not taken from the C code).
+of docs/world.md (dense masks built here, not taken from the C code).
 
 Net A "4x4,r3:3x3,2": 16 -> 9 (3x3 receptive fields) -> 2 -> 9 -> 16 (mirrored).
 Net B "4x4,c3:3x3,2": the same with a shared 3x3 kernel (one bias per unit).

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""world_reference.py: an independent reference for tests/test_world.c (SPEC.md section 2).
+"""world_reference.py: an independent reference for tests/test_world.c (docs/world.md).
 
 Writes world_reference.inc beside this script: the maze's next cell for every cell and
 action, the 30 evaluation starts, and pixel-exact noise-free renders of chosen states at
