@@ -1,21 +1,21 @@
-/* fuzz_proto.c: libFuzzer target for the decoding and validation of every message the agent
- * and the trainer accept (daemons/protocol/dfq_proto.h and daemons/common/dfq_daemon.h):
- * the allocation-free views of observation_t, transition_t (with dfq_proto_transition_check
- * and the episode boundaries), model_t, model_chunk_t and evaluation_t, the checked
- * status_request_t decoder, and the generated decoders of the fixed-size types the daemons
- * decode as they are (trainer_state_t, model_request_t, update_t).
+/* fuzz_proto.c: libFuzzer target for the decoding and validation of every message any daemon
+ * accepts (daemons/protocol/dfq_proto.h): the allocation-free views of observation_t,
+ * transition_t (with dfq_proto_transition_check and the episode boundaries), model_t,
+ * model_chunk_t, evaluation_t, status_request_t, trainer_state_t, model_request_t, update_t,
+ * action_t, episode_control_t, drawn_t and status_t.
  *
- * Input: u8 selector, then the message. selector % 9 picks the type; bit 4 set writes the
- * type's fingerprint over the message's first 8 bytes (so mutations reach the fields).
+ * Input: u8 selector, then the message. selector % 16 picks the type (13..15: the first
+ * three again); bit 4 set writes the type's fingerprint over the message's first 8 bytes
+ * (so mutations reach the fields).
  *
  * Checks: 0 or DFQ_ERR_MALFORMED; every view's pointers lie inside the message, with the
- * lengths it claims; a transition that passes the check has images of the stated size, an
- * action in 0..3 and a finite reward; a chunk lies inside its model; evaluation steps read
- * in range.
+ * lengths it claims; strings end with their NUL inside the message; a transition that passes
+ * the check has images of the stated size, an action in 0..3 and a finite reward; a chunk
+ * lies inside its model; evaluation steps read in range; a view that accepts re-encodes
+ * (lcm-gen's encoder) to exactly the bytes it read.
  */
 #include <math.h>
 
-#include "dfq_daemon.h"
 #include "dfq_error.h"
 #include "dfq_proto.h"
 #include "fuzz_common.h"
@@ -24,6 +24,8 @@
 #include "lcmtypes/dfq_model_request_t.h"
 #include "lcmtypes/dfq_model_t.h"
 #include "lcmtypes/dfq_observation_t.h"
+#include "lcmtypes/dfq_status_request_t.h"
+#include "lcmtypes/dfq_status_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
 #include "lcmtypes/dfq_transition_t.h"
 #include "lcmtypes/dfq_update_t.h"
@@ -43,20 +45,41 @@ static void check_obs(const dfq_proto_obs *o)
     inside(o->pixels, (size_t)o->num_pixels);
 }
 
+/* A string a view returned: inside the message, its NUL included. */
+static void check_string(const char *s)
+{
+    FUZZ_CHECK(s != NULL);
+    inside((const uint8_t *)s, strlen(s) + 1);
+}
+
+/* A fixed-size message msg of type T that parse accepted from n bytes: the type's encoded
+ * size is n, and its encoding parses back to the same fields. */
+#define ROUND_TRIP(T, parse, msg, n)                                                         \
+    do {                                                                                     \
+        uint8_t out_[512];                                                                   \
+        int n_ = T##_encoded_size(msg);                                                      \
+        FUZZ_CHECK(n_ == (int)(n) && T##_encode(out_, 0, (int)sizeof out_, msg) == n_);      \
+        T again_;                                                                            \
+        FUZZ_CHECK(parse(out_, (size_t)n_, &again_) == 0);                                   \
+        FUZZ_CHECK(memcmp(&again_, msg, sizeof again_) == 0);                                \
+    } while (0)
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     if (size < 1)
         return 0;
-    unsigned sel = data[0] % 9, reseal = data[0] & 16;
+    unsigned sel = data[0] % 16 % 13, reseal = data[0] & 16;
     size_t n = size - 1;
     uint8_t *m = fuzz_copy(data + 1, n);
     if (!m)
         return 0;
-    const int64_t hashes[9] = {__dfq_observation_t_get_hash(), __dfq_transition_t_get_hash(),
-                               __dfq_model_t_get_hash(), __dfq_model_chunk_t_get_hash(),
-                               __dfq_evaluation_t_get_hash(), __dfq_status_request_t_get_hash(),
-                               __dfq_trainer_state_t_get_hash(), __dfq_model_request_t_get_hash(),
-                               __dfq_update_t_get_hash()};
+    const int64_t hashes[13] = {__dfq_observation_t_get_hash(), __dfq_transition_t_get_hash(),
+                                __dfq_model_t_get_hash(), __dfq_model_chunk_t_get_hash(),
+                                __dfq_evaluation_t_get_hash(), __dfq_status_request_t_get_hash(),
+                                __dfq_trainer_state_t_get_hash(), __dfq_model_request_t_get_hash(),
+                                __dfq_update_t_get_hash(), __dfq_action_t_get_hash(),
+                                __dfq_episode_control_t_get_hash(), __dfq_drawn_t_get_hash(),
+                                __dfq_status_t_get_hash()};
     if (reseal && n >= 8)
         for (int i = 0; i < 8; i++)
             m[i] = (uint8_t)((uint64_t)hashes[sel] >> (56 - 8 * i));
@@ -123,30 +146,61 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         break;
     }
     case 5: {
-        dfq_status_request_t r;
-        rc = dfq_daemon_decode_status_request(m, n, &r);
+        dfq_proto_status_request r;
+        rc = dfq_proto_parse_status_request(m, n, &r);
         if (rc == 0) {
-            FUZZ_CHECK(r.daemon != NULL);
-            fuzz_touch((const uint8_t *)r.daemon, strlen(r.daemon) + 1);
-            dfq_status_request_t_decode_cleanup(&r);
+            check_string(r.daemon);
+            FUZZ_CHECK(28 + strlen(r.daemon) + 1 <= n);
         } else {
             FUZZ_CHECK(r.daemon == NULL);
         }
         break;
     }
-    case 6: { /* the agent: fixed size, no arrays; a failed decode leaves nothing */
-        dfq_trainer_state_t s;
-        rc = dfq_trainer_state_t_decode(m, 0, (int)n, &s) < 0 ? DFQ_ERR_MALFORMED : 0;
+    case 6: {
+        dfq_trainer_state_t v;
+        if ((rc = dfq_proto_parse_trainer_state(m, n, &v)) == 0)
+            ROUND_TRIP(dfq_trainer_state_t, dfq_proto_parse_trainer_state, &v, n);
         break;
     }
-    case 7: { /* the trainer */
-        dfq_model_request_t r;
-        rc = dfq_model_request_t_decode(m, 0, (int)n, &r) < 0 ? DFQ_ERR_MALFORMED : 0;
+    case 7: {
+        dfq_model_request_t v;
+        if ((rc = dfq_proto_parse_model_request(m, n, &v)) == 0)
+            ROUND_TRIP(dfq_model_request_t, dfq_proto_parse_model_request, &v, n);
         break;
     }
-    default: { /* the trainer, replaying its log */
-        dfq_update_t u;
-        rc = dfq_update_t_decode(m, 0, (int)n, &u) < 0 ? DFQ_ERR_MALFORMED : 0;
+    case 8: {
+        dfq_update_t v;
+        if ((rc = dfq_proto_parse_update(m, n, &v)) == 0)
+            ROUND_TRIP(dfq_update_t, dfq_proto_parse_update, &v, n);
+        break;
+    }
+    case 9: {
+        dfq_action_t v;
+        if ((rc = dfq_proto_parse_action(m, n, &v)) == 0)
+            ROUND_TRIP(dfq_action_t, dfq_proto_parse_action, &v, n);
+        break;
+    }
+    case 10: {
+        dfq_episode_control_t v;
+        if ((rc = dfq_proto_parse_control(m, n, &v)) == 0)
+            ROUND_TRIP(dfq_episode_control_t, dfq_proto_parse_control, &v, n);
+        break;
+    }
+    case 11: {
+        dfq_drawn_t v;
+        if ((rc = dfq_proto_parse_drawn(m, n, &v)) == 0)
+            ROUND_TRIP(dfq_drawn_t, dfq_proto_parse_drawn, &v, n);
+        break;
+    }
+    default: {
+        dfq_proto_status v;
+        rc = dfq_proto_parse_status(m, n, &v);
+        if (rc == 0) {
+            check_string(v.daemon);
+            check_string(v.detail);
+        } else {
+            FUZZ_CHECK(v.daemon == NULL && v.detail == NULL);
+        }
         break;
     }
     }

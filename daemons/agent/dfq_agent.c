@@ -64,7 +64,6 @@
 #define NAME "agent"
 #define PROGRAM "dfq-agent"
 #define MAX_STATE_BYTES 512
-#define MAX_STATUS_REQUEST_BYTES 1024
 #define CHUNK_BYTES DFQ_MODEL_CHUNK_T_MAX_DATA
 #define REQUEST_BYTES (4 * CHUNK_BYTES) /* per model_request_t: 4 datagrams in flight */
 #define WINDOW 16                       /* unacknowledged transitions in flight (a burst of 16
@@ -449,25 +448,18 @@ static void fetch_pump(agent *a, int64_t now)
 static void on_chunk(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     agent *a = ((world *)user)->a;
-    dfq_daemon_screen v = dfq_daemon_screen_message(&a->ctr, rbuf, CHUNK_BYTES + 256, __dfq_model_chunk_t_get_hash());
-    if (v != DFQ_SCREEN_OK) {
-        dfq_daemon_log_drop(NAME, v == DFQ_SCREEN_OVERSIZED ? a->ctr.dropped_oversized : a->ctr.unknown,
-                            "dropped a %s message on %s", v == DFQ_SCREEN_OVERSIZED ? "too large" : "foreign", channel);
+    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, CHUNK_BYTES + 256, __dfq_model_chunk_t_get_hash()))
         return;
-    }
     dfq_proto_chunk c;
     if (dfq_proto_parse_chunk(rbuf->data, rbuf->data_size, &c)) {
-        a->ctr.dropped_malformed++;
-        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped a malformed model chunk");
+        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "cannot decode");
         return;
     }
     if (!a->f.buf || c.model_id != a->f.id)
         return; /* another model (an older answer, or someone else's fetch) */
     if (c.model_size != a->f.size || (uint32_t)c.model_checksum != a->f.crc || c.offset % CHUNK_BYTES ||
         c.size != (c.model_size - c.offset < CHUNK_BYTES ? c.model_size - c.offset : CHUNK_BYTES)) {
-        a->ctr.dropped_malformed++;
-        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped a model chunk that does not fit model %" PRId64,
-                            c.model_id);
+        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "a chunk that does not fit the model being fetched");
         return;
     }
     int32_t k = c.offset / CHUNK_BYTES;
@@ -508,13 +500,8 @@ static void on_chunk(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 static void on_model(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     agent *a = ((world *)user)->a;
-    dfq_daemon_screen v = dfq_daemon_screen_message(&a->ctr, rbuf, (size_t)DFQ_MODEL_T_MAX_SIZE + 256,
-                                                    __dfq_model_t_get_hash());
-    if (v != DFQ_SCREEN_OK) {
-        dfq_daemon_log_drop(NAME, v == DFQ_SCREEN_OVERSIZED ? a->ctr.dropped_oversized : a->ctr.unknown,
-                            "dropped a %s message on %s", v == DFQ_SCREEN_OVERSIZED ? "too large" : "foreign", channel);
+    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, (size_t)DFQ_MODEL_T_MAX_SIZE + 256, __dfq_model_t_get_hash()))
         return;
-    }
     dfq_proto_model m;
     if (dfq_proto_parse_model(rbuf->data, rbuf->data_size, &m)) {
         model_rejected(a, "undecodable model_t");
@@ -671,14 +658,11 @@ static void transitions_pump(agent *a, int64_t now)
 static void on_trainer_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     agent *a = ((world *)user)->a;
-    dfq_daemon_screen v = dfq_daemon_screen_message(&a->ctr, rbuf, MAX_STATE_BYTES, __dfq_trainer_state_t_get_hash());
-    if (v != DFQ_SCREEN_OK)
+    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, MAX_STATE_BYTES, __dfq_trainer_state_t_get_hash()))
         return;
     dfq_trainer_state_t s;
-    if (dfq_trainer_state_t_decode(rbuf->data, 0, (int)rbuf->data_size, &s) < 0 || s.stored_seq < 0 ||
-        s.model_id < 0) {
-        a->ctr.dropped_malformed++;
-        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped a malformed trainer state");
+    if (dfq_proto_parse_trainer_state(rbuf->data, rbuf->data_size, &s) || s.stored_seq < 0 || s.model_id < 0) {
+        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "cannot decode, or a negative sequence number");
         return;
     }
     int64_t now = dfq_daemon_monotonic_us();
@@ -951,18 +935,12 @@ static void on_observation(const lcm_recv_buf_t *rbuf, const char *channel, void
 {
     world *w = user;
     agent *a = w->a;
-    dfq_daemon_screen v = dfq_daemon_screen_message(&a->ctr, rbuf, (size_t)DFQ_OBSERVATION_T_MAX_PIXELS + 256,
-                                                    __dfq_observation_t_get_hash());
-    if (v != DFQ_SCREEN_OK) {
-        dfq_daemon_log_drop(NAME, v == DFQ_SCREEN_OVERSIZED ? a->ctr.dropped_oversized : a->ctr.unknown,
-                            "dropped a %s message on %s (%u bytes)", v == DFQ_SCREEN_OVERSIZED ? "too large" : "foreign",
-                            channel, (unsigned)rbuf->data_size);
+    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, (size_t)DFQ_OBSERVATION_T_MAX_PIXELS + 256,
+                           __dfq_observation_t_get_hash()))
         return;
-    }
     dfq_proto_obs o;
     if (dfq_proto_parse_observation(rbuf->data, rbuf->data_size, &o)) {
-        a->ctr.dropped_malformed++;
-        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped an undecodable observation");
+        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "cannot decode");
         return;
     }
     if (o.num_pixels < 0 || (size_t)o.num_pixels != a->pixels || (int64_t)o.width * o.height != o.num_pixels) {
@@ -973,8 +951,7 @@ static void on_observation(const lcm_recv_buf_t *rbuf, const char *channel, void
         return;
     }
     if (o.last_action < -1 || o.last_action > 3 || !isfinite(o.reward) || o.step < 0) {
-        a->ctr.dropped_malformed++;
-        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped an observation with impossible fields");
+        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "impossible fields");
         return;
     }
     int expected = w == a->w && ((a->phase == PHASE_STARTING && o.step == 0 && o.episode > a->start_after) ||
@@ -1080,19 +1057,8 @@ static void publish_status(agent *a, int64_t request_id)
 static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     agent *a = ((world *)user)->a;
-    if (dfq_daemon_screen_message(&a->ctr, rbuf, MAX_STATUS_REQUEST_BYTES, __dfq_status_request_t_get_hash()) !=
-        DFQ_SCREEN_OK)
-        return;
-    dfq_status_request_t m;
-    if (dfq_daemon_decode_status_request(rbuf->data, rbuf->data_size, &m) != 0) {
-        a->ctr.dropped_malformed++; /* the generated decoder trusts the string length */
-        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped a malformed status request");
-        return;
-    }
-    int mine = !m.daemon || m.daemon[0] == 0 || strcmp(m.daemon, NAME) == 0;
-    int64_t id = m.request_id;
-    dfq_status_request_t_decode_cleanup(&m);
-    if (mine)
+    int64_t id;
+    if (dfq_daemon_status_request_for(&a->ctr, NAME, rbuf, channel, &id))
         publish_status(a, id);
 }
 

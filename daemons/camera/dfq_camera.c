@@ -49,6 +49,7 @@
 #include "dfq_error.h"
 #include "dfq_optics.h"
 #include "dfq_png.h"
+#include "dfq_proto.h"
 #include "dfq_rng.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_drawn_t.h"
@@ -61,7 +62,6 @@
 #define RING 4                 /* frames between the capture thread and the main thread */
 #define MAX_DRAWN_BYTES 512
 #define MAX_ACTION_BYTES 256
-#define MAX_STATUS_REQUEST_BYTES 1024
 #define MAX_STATUS_BYTES 4096
 #define REOPEN_FIRST_US 200000
 #define REOPEN_MAX_US 5000000
@@ -812,39 +812,20 @@ static void take_frames(camera *c)
     }
 }
 
-static int screen_msg(camera *c, const lcm_recv_buf_t *rbuf, const char *channel, size_t max, int64_t hash)
-{
-    dfq_daemon_screen v = dfq_daemon_screen_message(&c->ctr, rbuf, max, hash);
-    if (v == DFQ_SCREEN_OVERSIZED)
-        dfq_daemon_log_drop(NAME, c->ctr.dropped_oversized, "dropped an oversized message on %s (%u bytes)", channel,
-                            (unsigned)rbuf->data_size);
-    else if (v == DFQ_SCREEN_UNKNOWN)
-        dfq_daemon_log_drop(NAME, c->ctr.unknown, "dropped a message of an unknown type on %s (%u bytes)", channel,
-                            (unsigned)rbuf->data_size);
-    return v == DFQ_SCREEN_OK;
-}
-
-static void malformed(camera *c, const char *channel, const char *why)
-{
-    c->ctr.dropped_malformed++;
-    dfq_daemon_log_drop(NAME, c->ctr.dropped_malformed, "dropped a malformed message on %s: %s", channel, why);
-}
-
 static void on_drawn(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     camera *c = user;
     int64_t now = dfq_daemon_monotonic_us();
-    if (!screen_msg(c, rbuf, channel, MAX_DRAWN_BYTES, __dfq_drawn_t_get_hash()))
+    if (!dfq_daemon_accept(&c->ctr, NAME, rbuf, channel, MAX_DRAWN_BYTES, __dfq_drawn_t_get_hash()))
         return;
     dfq_drawn_t m;
-    if (dfq_drawn_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        malformed(c, channel, "cannot decode");
+    if (dfq_proto_parse_drawn(rbuf->data, rbuf->data_size, &m) != 0) {
+        dfq_daemon_drop_malformed(&c->ctr, NAME, channel, "cannot decode");
         return;
     }
-    /* decoded with nothing to clean up: the type has no arrays or strings */
     if (m.episode < 0 || m.step < 0 || m.last_action < -1 || m.last_action > 3 || !isfinite(m.reward) ||
         (m.terminal && m.timeout)) {
-        malformed(c, channel, "impossible fields");
+        dfq_daemon_drop_malformed(&c->ctr, NAME, channel, "impossible fields");
         return;
     }
     if (c->o.mode != MODE_SCREEN)
@@ -865,11 +846,11 @@ static void on_action(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 {
     camera *c = user;
     int64_t now = dfq_daemon_utime_now();
-    if (!screen_msg(c, rbuf, channel, MAX_ACTION_BYTES, __dfq_action_t_get_hash()))
+    if (!dfq_daemon_accept(&c->ctr, NAME, rbuf, channel, MAX_ACTION_BYTES, __dfq_action_t_get_hash()))
         return;
     dfq_action_t m;
-    if (dfq_action_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        malformed(c, channel, "cannot decode");
+    if (dfq_proto_parse_action(rbuf->data, rbuf->data_size, &m) != 0) {
+        dfq_daemon_drop_malformed(&c->ctr, NAME, channel, "cannot decode");
         return;
     }
     if (!c->have_last || m.episode != c->last_episode || m.step != c->last_step || c->last_record >= c->nrec ||
@@ -883,36 +864,22 @@ static void on_action(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     camera *c = user;
-    if (rbuf->data_size > MAX_STATUS_BYTES || rbuf->data_size < 8)
+    if (!dfq_daemon_accept(&c->ctr, NAME, rbuf, channel, MAX_STATUS_BYTES, __dfq_status_t_get_hash()))
         return;
-    dfq_status_t m;
-    memset(&m, 0, sizeof m);
-    if (dfq_status_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        free(m.daemon);
-        free(m.detail);
+    dfq_proto_status m;
+    if (dfq_proto_parse_status(rbuf->data, rbuf->data_size, &m) != 0) {
+        dfq_daemon_drop_malformed(&c->ctr, NAME, channel, "cannot decode");
         return;
     }
-    if (m.daemon && !strcmp(m.daemon, "trainer") && m.detail)
+    if (!strcmp(m.daemon, "trainer"))
         c->trainer_busy = strstr(m.detail, "training") != NULL;
-    dfq_status_t_decode_cleanup(&m);
 }
 
 static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     camera *c = user;
-    if (!screen_msg(c, rbuf, channel, MAX_STATUS_REQUEST_BYTES, __dfq_status_request_t_get_hash()))
-        return;
-    dfq_status_request_t m;
-    memset(&m, 0, sizeof m);
-    if (dfq_status_request_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        free(m.daemon); /* the generated decoder leaks the string when a later field is cut off */
-        malformed(c, channel, "cannot decode");
-        return;
-    }
-    int mine = !m.daemon || m.daemon[0] == 0 || strcmp(m.daemon, NAME) == 0;
-    int64_t id = m.request_id;
-    dfq_status_request_t_decode_cleanup(&m);
-    if (mine)
+    int64_t id;
+    if (dfq_daemon_status_request_for(&c->ctr, NAME, rbuf, channel, &id))
         publish_status(c, id);
 }
 
@@ -1003,6 +970,9 @@ int main(int argc, char **argv)
         lcm_subscribe(c.lcm, DFQ_CHANNEL_STATUS, on_status, &c),
         lcm_subscribe(c.lcm, DFQ_CHANNEL_STATUS_REQUEST, on_status_request, &c),
     };
+    for (int k = 0; k < 4; k++)
+        if (subs[k])
+            lcm_subscription_set_queue_capacity(subs[k], DFQ_DAEMON_QUEUE_CAPACITY);
     if (!subs[0] || !subs[1] || !subs[2] || !subs[3]) {
         fprintf(stderr, PROGRAM ": cannot subscribe\n");
         rc = DFQ_ERR_LCM;

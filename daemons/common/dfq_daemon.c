@@ -1,5 +1,6 @@
-/* dfq_daemon.c: signals, clocks, the lcm_handle_timeout loop, message screening and status
- * counters shared by the daemons (see dfq_daemon.h). */
+/* dfq_daemon.c: signals, clocks, the lcm_handle_timeout loop, message screening, drop
+ * counting, the status-request handler and status counters shared by the daemons (see
+ * dfq_daemon.h). */
 #include "dfq_daemon.h"
 
 #include <errno.h>
@@ -12,6 +13,7 @@
 #include <unistd.h>
 
 #include "dfq_error.h"
+#include "dfq_proto.h"
 
 static volatile sig_atomic_t stop_flag = 0;
 
@@ -109,27 +111,47 @@ dfq_daemon_screen dfq_daemon_screen_message(dfq_daemon_counters *c, const lcm_re
     return DFQ_SCREEN_OK;
 }
 
-/* Offsets in an encoded status_request_t: fingerprint 8, utime 8, then the string (int32
- * length with its NUL, the bytes), then request_id 8. */
-#define STATUS_REQUEST_STRING 16
-#define STATUS_REQUEST_FIXED 28
-
-int dfq_daemon_decode_status_request(const void *data, size_t size, dfq_status_request_t *msg)
+int dfq_daemon_accept(dfq_daemon_counters *c, const char *daemon, const lcm_recv_buf_t *rbuf, const char *channel,
+                      size_t max_bytes, int64_t hash)
 {
-    memset(msg, 0, sizeof *msg);
-    if (size < STATUS_REQUEST_FIXED + 1 || size > (size_t)INT32_MAX)
-        return DFQ_ERR_MALFORMED;
-    const uint8_t *b = data;
-    const uint8_t *l = b + STATUS_REQUEST_STRING;
-    int32_t len = (int32_t)((uint32_t)l[0] << 24 | (uint32_t)l[1] << 16 | (uint32_t)l[2] << 8 | l[3]);
-    if (len < 1 || (size_t)len > size - STATUS_REQUEST_FIXED || b[STATUS_REQUEST_STRING + 4 + len - 1] != 0)
-        return DFQ_ERR_MALFORMED;
-    if (dfq_status_request_t_decode(data, 0, (int)size, msg) < 0) {
-        free(msg->daemon); /* the generated decoder leaks the string when a later field is cut off */
-        memset(msg, 0, sizeof *msg);
-        return DFQ_ERR_MALFORMED;
+    dfq_daemon_screen v = dfq_daemon_screen_message(c, rbuf, max_bytes, hash);
+    if (v == DFQ_SCREEN_OVERSIZED)
+        dfq_daemon_log_drop(daemon, c->dropped_oversized, "dropped an oversized message on %s (%u bytes)", channel,
+                            (unsigned)rbuf->data_size);
+    else if (v == DFQ_SCREEN_UNKNOWN)
+        dfq_daemon_log_drop(daemon, c->unknown, "dropped a message of an unknown type on %s (%u bytes)", channel,
+                            (unsigned)rbuf->data_size);
+    return v == DFQ_SCREEN_OK;
+}
+
+void dfq_daemon_drop_malformed(dfq_daemon_counters *c, const char *daemon, const char *channel, const char *why)
+{
+    c->dropped_malformed++;
+    dfq_daemon_log_drop(daemon, c->dropped_malformed, "dropped a malformed message on %s: %s", channel, why);
+}
+
+void dfq_daemon_drop_out_of_sequence(dfq_daemon_counters *c, const char *daemon, const char *channel,
+                                     const char *why)
+{
+    c->dropped_out_of_sequence++;
+    dfq_daemon_log_drop(daemon, c->dropped_out_of_sequence, "dropped an out-of-sequence message on %s: %s", channel,
+                        why);
+}
+
+int dfq_daemon_status_request_for(dfq_daemon_counters *c, const char *daemon, const lcm_recv_buf_t *rbuf,
+                                  const char *channel, int64_t *request_id)
+{
+    *request_id = 0;
+    if (!dfq_daemon_accept(c, daemon, rbuf, channel, DFQ_DAEMON_MAX_STATUS_REQUEST_BYTES,
+                           __dfq_status_request_t_get_hash()))
+        return 0;
+    dfq_proto_status_request r;
+    if (dfq_proto_parse_status_request(rbuf->data, rbuf->data_size, &r) != 0) {
+        dfq_daemon_drop_malformed(c, daemon, channel, "cannot decode");
+        return 0;
     }
-    return 0;
+    *request_id = r.request_id;
+    return r.daemon[0] == 0 || strcmp(r.daemon, daemon) == 0;
 }
 
 void dfq_daemon_fill_status(const dfq_daemon_counters *c, const char *daemon, const char *detail,

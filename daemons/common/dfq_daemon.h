@@ -1,7 +1,8 @@
 /* dfq_daemon.h: the small pieces every DFQ daemon shares: a stop flag set by SIGINT and
  * SIGTERM, the time in microseconds, a loop over lcm_handle_timeout with a periodic tick,
- * screening of received raw messages (size limit, type fingerprint), a checked decoder of
- * status requests and the counters that fill a dfq_status_t. */
+ * screening of received raw messages (size limit, type fingerprint), the drop counting and
+ * status-request handling every subscription shares, and the counters that fill a
+ * dfq_status_t. */
 #ifndef DFQ_DAEMON_H
 #define DFQ_DAEMON_H
 
@@ -62,13 +63,27 @@ typedef enum dfq_daemon_screen {
 dfq_daemon_screen dfq_daemon_screen_message(dfq_daemon_counters *c, const lcm_recv_buf_t *rbuf,
                                             size_t max_bytes, int64_t hash);
 
-/* Decodes a status_request_t from untrusted bytes (fingerprint included). The generated
- * decoder trusts the string's length field: a negative one makes it memcpy gigabytes (a
- * crash), one beyond the bytes allocates that much first, and a string without its NUL is
- * read past its end by the first strcmp. This checks the length (1 .. the bytes at hand) and
- * the terminating NUL before anything is allocated. Returns 0 (free msg with
- * dfq_status_request_t_decode_cleanup) or DFQ_ERR_MALFORMED (nothing to free). */
-int dfq_daemon_decode_status_request(const void *data, size_t size, dfq_status_request_t *msg);
+/* The skeleton of every subscription handler of every daemon, one screening and counting
+ * path: dfq_daemon_accept screens a raw message (dfq_daemon_screen_message) and logs a drop;
+ * then the handler decodes through a view of daemons/protocol (dfq_proto.h) and drops what
+ * the view refuses or the daemon judges impossible (dfq_daemon_drop_malformed) or stale
+ * (dfq_daemon_drop_out_of_sequence). Logs are rate-limited, "dfq-DAEMON: ...". */
+int dfq_daemon_accept(dfq_daemon_counters *c, const char *daemon, const lcm_recv_buf_t *rbuf, const char *channel,
+                      size_t max_bytes, int64_t hash);
+void dfq_daemon_drop_malformed(dfq_daemon_counters *c, const char *daemon, const char *channel, const char *why);
+void dfq_daemon_drop_out_of_sequence(dfq_daemon_counters *c, const char *daemon, const char *channel,
+                                     const char *why);
+
+/* The largest status_request_t a daemon decodes. */
+#define DFQ_DAEMON_MAX_STATUS_REQUEST_BYTES 1024
+
+/* The status-request handler every daemon shares: accepts the message (at most
+ * DFQ_DAEMON_MAX_STATUS_REQUEST_BYTES), decodes it through dfq_proto_parse_status_request
+ * (never lcm-gen's decoder: a negative string length made it memcpy gigabytes) and counts a
+ * malformed one. Returns 1 and sets *request_id if the request asks `daemon` for its status
+ * (names it, or names none), else 0. */
+int dfq_daemon_status_request_for(dfq_daemon_counters *c, const char *daemon, const lcm_recv_buf_t *rbuf,
+                                  const char *channel, int64_t *request_id);
 
 /* Fills msg from the counters; `daemon` and `detail` are borrowed (not copied) and must
  * outlive the message's use. `episode`/`step` are the daemon's current position. */

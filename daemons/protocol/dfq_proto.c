@@ -18,6 +18,8 @@
 #include "lcmtypes/dfq_model_chunk_t.h"
 #include "lcmtypes/dfq_model_t.h"
 #include "lcmtypes/dfq_observation_t.h"
+#include "lcmtypes/dfq_status_request_t.h"
+#include "lcmtypes/dfq_status_t.h"
 #include "lcmtypes/dfq_transition_t.h"
 
 /* A read cursor over untrusted bytes: every read checks the bytes left and sets bad. */
@@ -218,6 +220,168 @@ int32_t dfq_proto_evaluation_steps(const dfq_proto_evaluation *e, int32_t i)
         return 0;
     cursor c = {e->steps_be + 4 * (size_t)i, 4, 0};
     return rd_i32(&c);
+}
+
+/* A string: int32 length (its NUL included, 1 .. the bytes left), the bytes, the NUL last. */
+static const char *rd_string(cursor *c)
+{
+    int32_t len = rd_i32(c);
+    const uint8_t *p = len >= 1 ? rd_bytes(c, len) : NULL;
+    if (!p || p[len - 1] != 0) {
+        c->bad = 1;
+        return NULL;
+    }
+    return (const char *)p;
+}
+
+int dfq_proto_parse_action(const void *data, size_t size, dfq_action_t *m)
+{
+    memset(m, 0, sizeof *m);
+    cursor c;
+    if (!start(&c, data, size, __dfq_action_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    m->utime = rd_i64(&c);
+    m->episode = rd_i64(&c);
+    m->step = rd_i32(&c);
+    m->action = rd_i8(&c);
+    return finish(&c);
+}
+
+int dfq_proto_parse_control(const void *data, size_t size, dfq_episode_control_t *m)
+{
+    memset(m, 0, sizeof *m);
+    cursor c;
+    if (!start(&c, data, size, __dfq_episode_control_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    m->utime = rd_i64(&c);
+    m->episode = rd_i64(&c);
+    m->mode = rd_i8(&c);
+    m->x = rd_f64(&c);
+    m->y = rd_f64(&c);
+    m->reseed = (int8_t)rd_bool(&c);
+    m->seed = rd_i64(&c);
+    return finish(&c);
+}
+
+int dfq_proto_parse_drawn(const void *data, size_t size, dfq_drawn_t *m)
+{
+    memset(m, 0, sizeof *m);
+    cursor c;
+    if (!start(&c, data, size, __dfq_drawn_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    m->utime = rd_i64(&c);
+    m->frame = rd_i64(&c);
+    m->episode = rd_i64(&c);
+    m->step = rd_i32(&c);
+    m->last_action = rd_i8(&c);
+    m->reward = rd_f64(&c);
+    m->terminal = (int8_t)rd_bool(&c);
+    m->timeout = (int8_t)rd_bool(&c);
+    m->screen_width = rd_i32(&c);
+    m->screen_height = rd_i32(&c);
+    m->pixels_per_metre = rd_i32(&c);
+    m->has_true_state = (int8_t)rd_bool(&c);
+    m->true_x = rd_f64(&c);
+    m->true_y = rd_f64(&c);
+    return finish(&c);
+}
+
+int dfq_proto_parse_trainer_state(const void *data, size_t size, dfq_trainer_state_t *m)
+{
+    memset(m, 0, sizeof *m);
+    cursor c;
+    if (!start(&c, data, size, __dfq_trainer_state_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    m->utime = rd_i64(&c);
+    m->stored_seq = rd_i64(&c);
+    m->model_id = rd_i64(&c);
+    m->model_seq = rd_i64(&c);
+    m->model_size = rd_i32(&c);
+    m->model_checksum = rd_i64(&c);
+    m->generation = rd_i32(&c);
+    m->num_observations = rd_i64(&c);
+    m->fqi_iterations = rd_i32(&c);
+    m->training = (int8_t)rd_bool(&c);
+    m->pending_seq = rd_i64(&c);
+    return finish(&c);
+}
+
+int dfq_proto_parse_model_request(const void *data, size_t size, dfq_model_request_t *m)
+{
+    memset(m, 0, sizeof *m);
+    cursor c;
+    if (!start(&c, data, size, __dfq_model_request_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    m->utime = rd_i64(&c);
+    m->model_id = rd_i64(&c);
+    m->offset = rd_i32(&c);
+    m->length = rd_i32(&c);
+    return finish(&c);
+}
+
+int dfq_proto_parse_update(const void *data, size_t size, dfq_update_t *m)
+{
+    memset(m, 0, sizeof *m);
+    cursor c;
+    if (!start(&c, data, size, __dfq_update_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    m->utime = rd_i64(&c);
+    m->update = rd_i64(&c);
+    m->seq = rd_i64(&c);
+    m->model_id = rd_i64(&c);
+    m->generation = rd_i32(&c);
+    m->trained = (int8_t)rd_bool(&c);
+    m->kept_previous = (int8_t)rd_bool(&c);
+    m->transferred = (int8_t)rd_bool(&c);
+    m->num_observations = rd_i64(&c);
+    m->fqi_iterations = rd_i32(&c);
+    m->seconds_train = rd_f64(&c);
+    m->seconds_encode = rd_f64(&c);
+    m->seconds_fqi = rd_f64(&c);
+    m->seconds_total = rd_f64(&c);
+    m->reconstruction_error = rd_f64(&c);
+    return finish(&c);
+}
+
+int dfq_proto_parse_status_request(const void *data, size_t size, dfq_proto_status_request *r)
+{
+    memset(r, 0, sizeof *r);
+    cursor c;
+    if (!start(&c, data, size, __dfq_status_request_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    r->utime = rd_i64(&c);
+    r->daemon = rd_string(&c);
+    r->request_id = rd_i64(&c);
+    int rc = finish(&c);
+    if (rc)
+        memset(r, 0, sizeof *r);
+    return rc;
+}
+
+int dfq_proto_parse_status(const void *data, size_t size, dfq_proto_status *s)
+{
+    memset(s, 0, sizeof *s);
+    cursor c;
+    if (!start(&c, data, size, __dfq_status_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    s->utime = rd_i64(&c);
+    s->daemon = rd_string(&c);
+    s->request_id = rd_i64(&c);
+    s->pid = rd_i32(&c);
+    s->uptime_us = rd_i64(&c);
+    s->received = rd_i64(&c);
+    s->published = rd_i64(&c);
+    s->dropped_malformed = rd_i64(&c);
+    s->dropped_oversized = rd_i64(&c);
+    s->dropped_out_of_sequence = rd_i64(&c);
+    s->unknown = rd_i64(&c);
+    s->episode = rd_i64(&c);
+    s->step = rd_i32(&c);
+    s->detail = rd_string(&c);
+    int rc = finish(&c);
+    if (rc)
+        memset(s, 0, sizeof *s);
+    return rc;
 }
 
 void dfq_proto_bounds_init(dfq_proto_bounds *b)

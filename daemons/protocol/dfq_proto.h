@@ -1,5 +1,7 @@
-/* dfq_proto.h: the agent-trainer protocol's shared pieces: bounds-checked, allocation-free
- * views of untrusted LCM messages (transitions, whole models, model chunks, evaluations),
+/* dfq_proto.h: the protocol's shared pieces: bounds-checked, allocation-free views of every
+ * untrusted LCM message the daemons and tools read (observations, transitions, whole models,
+ * model chunks, evaluations, actions, episode controls, drawn signals, trainer states, model
+ * requests, updates, status requests and statuses),
  * the episode boundaries that schedule the trainer's updates, and the trainer's transition
  * log (an LCM event log, so lcm-logplayer replays it) with durable appends and recovery of
  * a torn last event after a crash.
@@ -13,6 +15,13 @@
 
 #include <stddef.h>
 #include <stdint.h>
+
+#include "lcmtypes/dfq_action_t.h"
+#include "lcmtypes/dfq_drawn_t.h"
+#include "lcmtypes/dfq_episode_control_t.h"
+#include "lcmtypes/dfq_model_request_t.h"
+#include "lcmtypes/dfq_trainer_state_t.h"
+#include "lcmtypes/dfq_update_t.h"
 
 /* Byte offset of transition_t.seq (after the fingerprint and utime); patched in place by
  * the agent when it numbers a transition encoded before the trainer was heard. */
@@ -86,6 +95,42 @@ typedef struct dfq_proto_evaluation {
 /* Accepts 0 <= num_starts <= 1024. */
 int dfq_proto_parse_evaluation(const void *data, size_t size, dfq_proto_evaluation *e);
 int32_t dfq_proto_evaluation_steps(const dfq_proto_evaluation *e, int32_t i);
+
+/* Views of the small messages, into lcm-gen's own structs (they hold no arrays or strings, so
+ * nothing points into the bytes): the fingerprint checked, every field read in bounds, no
+ * byte left over. 0 or DFQ_ERR_MALFORMED; values are for the caller to judge. */
+int dfq_proto_parse_action(const void *data, size_t size, dfq_action_t *m);
+int dfq_proto_parse_control(const void *data, size_t size, dfq_episode_control_t *m);
+int dfq_proto_parse_drawn(const void *data, size_t size, dfq_drawn_t *m);
+int dfq_proto_parse_trainer_state(const void *data, size_t size, dfq_trainer_state_t *m);
+int dfq_proto_parse_model_request(const void *data, size_t size, dfq_model_request_t *m);
+int dfq_proto_parse_update(const void *data, size_t size, dfq_update_t *m);
+
+/* A status_request_t: daemon points into the message, at a string whose length field
+ * (1 .. the bytes left, its NUL included) and terminating NUL were checked. lcm-gen's
+ * decoder trusts that length: a negative one made it memcpy (size_t)-16 bytes (a crash of
+ * every daemon, docs/reliability.md), a large one allocates that much, and a string without
+ * its NUL is read past its end by the first strcmp. */
+typedef struct dfq_proto_status_request {
+    int64_t utime;
+    const char *daemon;
+    int64_t request_id;
+} dfq_proto_status_request;
+int dfq_proto_parse_status_request(const void *data, size_t size, dfq_proto_status_request *r);
+
+/* A status_t (its strings checked and pointing into the message, as above). */
+typedef struct dfq_proto_status {
+    int64_t utime;
+    const char *daemon;
+    int64_t request_id;
+    int32_t pid;
+    int64_t uptime_us, received, published;
+    int64_t dropped_malformed, dropped_oversized, dropped_out_of_sequence, unknown;
+    int64_t episode;
+    int32_t step;
+    const char *detail;
+} dfq_proto_status;
+int dfq_proto_parse_status(const void *data, size_t size, dfq_proto_status *s);
 
 /* Episode boundaries, the trainer's update points: a transition ends an episode if its
  * successor is terminal or a timeout; a transition whose first observation belongs to

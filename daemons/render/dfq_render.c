@@ -22,6 +22,7 @@
 #include "dfq_error.h"
 #include "dfq_gl_render.h"
 #include "dfq_world.h"
+#include "dfq_world_server.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
 #include "lcmtypes/dfq_observation_t.h"
@@ -31,9 +32,6 @@
 #define NAME "render"
 /* Size limits of the requests, far above their encoded sizes (action 21 bytes, control
  * 42, a status request with a short name ~ 30). */
-#define MAX_ACTION_BYTES 256
-#define MAX_CONTROL_BYTES 256
-#define MAX_STATUS_REQUEST_BYTES 1024
 
 typedef struct render_daemon {
     lcm_t *lcm;
@@ -161,64 +159,12 @@ static void publish_observation(render_daemon *d)
         fprintf(stderr, "dfq-render: publishing an observation failed\n");
 }
 
-/* Screens a raw message (size, type); returns 1 if it may be decoded. */
-static int screen(render_daemon *d, const lcm_recv_buf_t *rbuf, const char *channel, size_t max,
-                  int64_t hash)
-{
-    dfq_daemon_screen v = dfq_daemon_screen_message(&d->ctr, rbuf, max, hash);
-    if (v == DFQ_SCREEN_OVERSIZED)
-        dfq_daemon_log_drop(NAME, d->ctr.dropped_oversized, "dropped an oversized message on %s (%u bytes)",
-                            channel, (unsigned)rbuf->data_size);
-    else if (v == DFQ_SCREEN_UNKNOWN)
-        dfq_daemon_log_drop(NAME, d->ctr.unknown, "dropped a message of an unknown type on %s (%u bytes)",
-                            channel, (unsigned)rbuf->data_size);
-    return v == DFQ_SCREEN_OK;
-}
-
-static void malformed(render_daemon *d, const char *channel, const char *why)
-{
-    d->ctr.dropped_malformed++;
-    dfq_daemon_log_drop(NAME, d->ctr.dropped_malformed, "dropped a malformed message on %s: %s", channel, why);
-}
-
-static void out_of_sequence(render_daemon *d, const char *channel, const char *why)
-{
-    d->ctr.dropped_out_of_sequence++;
-    dfq_daemon_log_drop(NAME, d->ctr.dropped_out_of_sequence, "dropped an out-of-sequence message on %s: %s",
-                        channel, why);
-}
-
 static void on_control(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     render_daemon *d = user;
-    if (!screen(d, rbuf, channel, MAX_CONTROL_BYTES, __dfq_episode_control_t_get_hash()))
-        return;
     dfq_episode_control_t m;
-    if (dfq_episode_control_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        malformed(d, channel, "cannot decode");
+    if (!dfq_world_server_control(&d->ctr, NAME, rbuf, channel, d->episode, &m))
         return;
-    }
-    /* decoded with nothing to clean up: the type has no arrays or strings */
-    if (m.mode != DFQ_EPISODE_CONTROL_T_START_RANDOM && m.mode != DFQ_EPISODE_CONTROL_T_START_AT) {
-        malformed(d, channel, "unknown mode");
-        return;
-    }
-    if (m.episode < 0) {
-        malformed(d, channel, "negative episode number");
-        return;
-    }
-    if (m.mode == DFQ_EPISODE_CONTROL_T_START_AT) {
-        int col, row;
-        dfq_world_cell_of((dfq_state){m.x, m.y}, &col, &row);
-        if (!isfinite(m.x) || !isfinite(m.y) || !dfq_world_cell_is_free(col, row)) {
-            malformed(d, channel, "start state not in a free cell");
-            return;
-        }
-    }
-    if (m.episode != 0 && m.episode <= d->episode) {
-        out_of_sequence(d, channel, "episode number not above the current one");
-        return;
-    }
     if (m.reseed)
         seed_streams(d, (uint64_t)m.seed);
     dfq_state s = m.mode == DFQ_EPISODE_CONTROL_T_START_RANDOM ? dfq_world_random_start(&d->start_rng)
@@ -234,25 +180,10 @@ static void on_control(const lcm_recv_buf_t *rbuf, const char *channel, void *us
 static void on_action(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     render_daemon *d = user;
-    if (!screen(d, rbuf, channel, MAX_ACTION_BYTES, __dfq_action_t_get_hash()))
-        return;
     dfq_action_t m;
-    if (dfq_action_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        malformed(d, channel, "cannot decode");
+    if (!dfq_world_server_action(&d->ctr, NAME, rbuf, channel, &m) ||
+        !dfq_world_server_in_sequence(&d->ctr, NAME, channel, &m, d->running, d->episode, &d->ep))
         return;
-    }
-    if (m.action < 0 || m.action >= DFQ_WORLD_ACTIONS) {
-        malformed(d, channel, "action outside 0..3");
-        return;
-    }
-    if (!d->running || m.episode != d->episode || m.step != d->ep.steps) {
-        out_of_sequence(d, channel, "not the current episode and step");
-        return;
-    }
-    if (d->ep.terminal || d->ep.timeout) {
-        out_of_sequence(d, channel, "the episode has ended");
-        return;
-    }
     double reward;
     dfq_world_episode_step(&d->ep, m.action, &reward);
     d->last_action = m.action;
@@ -263,17 +194,8 @@ static void on_action(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     render_daemon *d = user;
-    if (!screen(d, rbuf, channel, MAX_STATUS_REQUEST_BYTES, __dfq_status_request_t_get_hash()))
-        return;
-    dfq_status_request_t m;
-    if (dfq_daemon_decode_status_request(rbuf->data, rbuf->data_size, &m) != 0) {
-        malformed(d, channel, "cannot decode");
-        return;
-    }
-    int mine = !m.daemon || m.daemon[0] == 0 || strcmp(m.daemon, NAME) == 0;
-    int64_t id = m.request_id;
-    dfq_status_request_t_decode_cleanup(&m);
-    if (mine)
+    int64_t id;
+    if (dfq_daemon_status_request_for(&d->ctr, NAME, rbuf, channel, &id))
         publish_status(d, id);
 }
 

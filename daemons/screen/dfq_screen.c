@@ -34,6 +34,7 @@
 #include "dfq_error.h"
 #include "dfq_screen.h"
 #include "dfq_world.h"
+#include "dfq_world_server.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_drawn_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
@@ -42,9 +43,6 @@
 
 #define NAME "screen"
 #define PROGRAM "dfq-screen"
-#define MAX_ACTION_BYTES 256
-#define MAX_CONTROL_BYTES 256
-#define MAX_STATUS_REQUEST_BYTES 1024
 #define TICK_US 20000 /* X events are handled at least this often */
 
 typedef struct screen_daemon {
@@ -271,61 +269,12 @@ static void announce(screen_daemon *d)
         fprintf(stderr, PROGRAM ": publishing a drawn signal failed\n");
 }
 
-static int screen(screen_daemon *d, const lcm_recv_buf_t *rbuf, const char *channel, size_t max, int64_t hash)
-{
-    dfq_daemon_screen v = dfq_daemon_screen_message(&d->ctr, rbuf, max, hash);
-    if (v == DFQ_SCREEN_OVERSIZED)
-        dfq_daemon_log_drop(NAME, d->ctr.dropped_oversized, "dropped an oversized message on %s (%u bytes)", channel,
-                            (unsigned)rbuf->data_size);
-    else if (v == DFQ_SCREEN_UNKNOWN)
-        dfq_daemon_log_drop(NAME, d->ctr.unknown, "dropped a message of an unknown type on %s (%u bytes)", channel,
-                            (unsigned)rbuf->data_size);
-    return v == DFQ_SCREEN_OK;
-}
-
-static void malformed(screen_daemon *d, const char *channel, const char *why)
-{
-    d->ctr.dropped_malformed++;
-    dfq_daemon_log_drop(NAME, d->ctr.dropped_malformed, "dropped a malformed message on %s: %s", channel, why);
-}
-
-static void out_of_sequence(screen_daemon *d, const char *channel, const char *why)
-{
-    d->ctr.dropped_out_of_sequence++;
-    dfq_daemon_log_drop(NAME, d->ctr.dropped_out_of_sequence, "dropped an out-of-sequence message on %s: %s",
-                        channel, why);
-}
-
 static void on_control(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     screen_daemon *d = user;
-    if (!screen(d, rbuf, channel, MAX_CONTROL_BYTES, __dfq_episode_control_t_get_hash()))
-        return;
     dfq_episode_control_t m;
-    if (dfq_episode_control_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        malformed(d, channel, "cannot decode");
+    if (!dfq_world_server_control(&d->ctr, NAME, rbuf, channel, d->episode, &m))
         return;
-    }
-    if (m.mode != DFQ_EPISODE_CONTROL_T_START_RANDOM && m.mode != DFQ_EPISODE_CONTROL_T_START_AT) {
-        malformed(d, channel, "unknown mode");
-        return;
-    }
-    if (m.episode < 0) {
-        malformed(d, channel, "negative episode number");
-        return;
-    }
-    if (m.mode == DFQ_EPISODE_CONTROL_T_START_AT) {
-        int col, row;
-        dfq_world_cell_of((dfq_state){m.x, m.y}, &col, &row);
-        if (!isfinite(m.x) || !isfinite(m.y) || !dfq_world_cell_is_free(col, row)) {
-            malformed(d, channel, "start state not in a free cell");
-            return;
-        }
-    }
-    if (m.episode != 0 && m.episode <= d->episode) {
-        out_of_sequence(d, channel, "episode number not above the current one");
-        return;
-    }
     if (m.reseed) {
         dfq_rng base;
         dfq_rng_seed(&base, (uint64_t)m.seed);
@@ -346,17 +295,9 @@ static void on_control(const lcm_recv_buf_t *rbuf, const char *channel, void *us
 static void on_action(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     screen_daemon *d = user;
-    if (!screen(d, rbuf, channel, MAX_ACTION_BYTES, __dfq_action_t_get_hash()))
-        return;
     dfq_action_t m;
-    if (dfq_action_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        malformed(d, channel, "cannot decode");
+    if (!dfq_world_server_action(&d->ctr, NAME, rbuf, channel, &m))
         return;
-    }
-    if (m.action < 0 || m.action >= DFQ_WORLD_ACTIONS) {
-        malformed(d, channel, "action outside 0..3");
-        return;
-    }
     if (d->running && m.episode == d->episode && d->ep.steps > 0 && m.step == d->ep.steps - 1 &&
         m.action == d->last_action) {
         d->repeats++; /* asked again for the step it already got: say again that it is on screen */
@@ -365,14 +306,8 @@ static void on_action(const lcm_recv_buf_t *rbuf, const char *channel, void *use
         announce(d);
         return;
     }
-    if (!d->running || m.episode != d->episode || m.step != d->ep.steps) {
-        out_of_sequence(d, channel, "not the current episode and step");
+    if (!dfq_world_server_in_sequence(&d->ctr, NAME, channel, &m, d->running, d->episode, &d->ep))
         return;
-    }
-    if (d->ep.terminal || d->ep.timeout) {
-        out_of_sequence(d, channel, "the episode has ended");
-        return;
-    }
     double reward;
     dfq_world_episode_step(&d->ep, m.action, &reward);
     d->last_action = m.action;
@@ -385,19 +320,8 @@ static void on_action(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     screen_daemon *d = user;
-    if (!screen(d, rbuf, channel, MAX_STATUS_REQUEST_BYTES, __dfq_status_request_t_get_hash()))
-        return;
-    dfq_status_request_t m;
-    memset(&m, 0, sizeof m);
-    if (dfq_status_request_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        free(m.daemon); /* the generated decoder leaks the string when a later field is cut off */
-        malformed(d, channel, "cannot decode");
-        return;
-    }
-    int mine = !m.daemon || m.daemon[0] == 0 || strcmp(m.daemon, NAME) == 0;
-    int64_t id = m.request_id;
-    dfq_status_request_t_decode_cleanup(&m);
-    if (mine)
+    int64_t id;
+    if (dfq_daemon_status_request_for(&d->ctr, NAME, rbuf, channel, &id))
         publish_status(d, id);
 }
 
@@ -498,6 +422,11 @@ int main(int argc, char **argv)
     lcm_subscription_t *s2 = lcm_subscribe(d.lcm, DFQ_CHANNEL_ACTION, on_action, &d);
     lcm_subscription_t *s3 = lcm_subscribe(d.lcm, DFQ_CHANNEL_STATUS_REQUEST, on_status_request, &d);
     int rc;
+    if (s1 && s2 && s3) {
+        lcm_subscription_set_queue_capacity(s1, DFQ_DAEMON_QUEUE_CAPACITY);
+        lcm_subscription_set_queue_capacity(s2, DFQ_DAEMON_QUEUE_CAPACITY);
+        lcm_subscription_set_queue_capacity(s3, DFQ_DAEMON_QUEUE_CAPACITY);
+    }
     if (!s1 || !s2 || !s3) {
         fprintf(stderr, PROGRAM ": cannot subscribe\n");
         rc = DFQ_ERR_LCM;

@@ -52,7 +52,6 @@
 #define NAME "trainer"
 #define PROGRAM "dfq-trainer"
 #define MAX_REQUEST_BYTES 256
-#define MAX_STATUS_REQUEST_BYTES 1024
 #define CHUNK_BYTES 32768
 
 enum { UPDATES_EPISODE = 0, UPDATES_LATEST = 1, UPDATES_LOGGED = 2 };
@@ -647,11 +646,12 @@ static int scan_event(void *user, const char *channel, int64_t timestamp, const 
             s->max_seq = v.seq;
     } else if (!strcmp(channel, DFQ_CHANNEL_UPDATE)) {
         dfq_update_t u;
-        if (dfq_update_t_decode(data, 0, (int)size, &u) < 0 || u.update <= s->last_update || u.seq < 0) {
-            if (!(u.update <= s->last_update))
-                s->bad++;
-            return 0; /* an update seen twice (bus logs) counts once */
+        if (dfq_proto_parse_update(data, size, &u) || u.seq < 0) {
+            s->bad++;
+            return 0;
         }
+        if (u.update <= s->last_update)
+            return 0; /* an update seen twice (bus logs) counts once */
         s->last_update = u.update;
         s->last_model_id = u.model_id > s->last_model_id ? u.model_id : s->last_model_id;
         if (push_point(&s->upd_seq, &s->n_upd, &s->cap_upd, u.seq))
@@ -968,38 +968,20 @@ static void publish_status(trainer *t, int64_t request_id)
         t->ctr.published++;
 }
 
-static int screen(trainer *t, const lcm_recv_buf_t *rbuf, const char *channel, size_t max, int64_t hash)
-{
-    dfq_daemon_screen v = dfq_daemon_screen_message(&t->ctr, rbuf, max, hash);
-    if (v == DFQ_SCREEN_OVERSIZED)
-        dfq_daemon_log_drop(NAME, t->ctr.dropped_oversized, "dropped an oversized message on %s (%u bytes)", channel,
-                            (unsigned)rbuf->data_size);
-    else if (v == DFQ_SCREEN_UNKNOWN)
-        dfq_daemon_log_drop(NAME, t->ctr.unknown, "dropped a message of an unknown type on %s (%u bytes)", channel,
-                            (unsigned)rbuf->data_size);
-    return v == DFQ_SCREEN_OK;
-}
-
-static void malformed(trainer *t, const char *channel, const char *why)
-{
-    t->ctr.dropped_malformed++;
-    dfq_daemon_log_drop(NAME, t->ctr.dropped_malformed, "dropped a malformed message on %s: %s", channel, why);
-}
-
 static void on_transition(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     trainer *t = user;
     size_t max = 2 * (t->pixels + 128) + 256;
-    if (!screen(t, rbuf, channel, max, __dfq_transition_t_get_hash()))
+    if (!dfq_daemon_accept(&t->ctr, NAME, rbuf, channel, max, __dfq_transition_t_get_hash()))
         return;
     dfq_proto_transition v;
     if (dfq_proto_parse_transition(rbuf->data, rbuf->data_size, &v)) {
-        malformed(t, channel, "cannot decode");
+        dfq_daemon_drop_malformed(&t->ctr, NAME, channel, "cannot decode");
         return;
     }
     const char *why = dfq_proto_transition_check(&v, t->pixels);
     if (why) {
-        malformed(t, channel, why);
+        dfq_daemon_drop_malformed(&t->ctr, NAME, channel, why);
         return;
     }
     if (v.seq <= t->stored_seq) { /* a re-send: already stored; acknowledge again */
@@ -1094,15 +1076,15 @@ static void send_chunks(trainer *t, int64_t offset, int64_t length)
 static void on_model_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     trainer *t = user;
-    if (!screen(t, rbuf, channel, MAX_REQUEST_BYTES, __dfq_model_request_t_get_hash()))
+    if (!dfq_daemon_accept(&t->ctr, NAME, rbuf, channel, MAX_REQUEST_BYTES, __dfq_model_request_t_get_hash()))
         return;
     dfq_model_request_t m;
-    if (dfq_model_request_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
-        malformed(t, channel, "cannot decode");
+    if (dfq_proto_parse_model_request(rbuf->data, rbuf->data_size, &m)) {
+        dfq_daemon_drop_malformed(&t->ctr, NAME, channel, "cannot decode");
         return;
     }
     if (m.offset < 0 || m.length < 1) {
-        malformed(t, channel, "negative offset or empty range");
+        dfq_daemon_drop_malformed(&t->ctr, NAME, channel, "negative offset or empty range");
         return;
     }
     if (!t->model || m.model_id != t->model_id || m.offset >= (int64_t)t->model_size) {
@@ -1119,17 +1101,8 @@ static void on_model_request(const lcm_recv_buf_t *rbuf, const char *channel, vo
 static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     trainer *t = user;
-    if (!screen(t, rbuf, channel, MAX_STATUS_REQUEST_BYTES, __dfq_status_request_t_get_hash()))
-        return;
-    dfq_status_request_t m;
-    if (dfq_daemon_decode_status_request(rbuf->data, rbuf->data_size, &m) != 0) {
-        malformed(t, channel, "cannot decode"); /* the generated decoder trusts the string length */
-        return;
-    }
-    int mine = !m.daemon || m.daemon[0] == 0 || strcmp(m.daemon, NAME) == 0;
-    int64_t id = m.request_id;
-    dfq_status_request_t_decode_cleanup(&m);
-    if (mine) {
+    int64_t id;
+    if (dfq_daemon_status_request_for(&t->ctr, NAME, rbuf, channel, &id)) {
         commit(t); /* the status counts what was received before the request */
         publish_status(t, id);
     }
