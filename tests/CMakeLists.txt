@@ -71,8 +71,11 @@ if(TARGET dfq_daemon_common)
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
   # Issue 9: dfq-flood sends the bad messages of daemons_flood (test_daemons.sh flood).
-  add_executable(dfq-flood dfq_flood.c)
+  add_executable(dfq-flood dfq_flood.c bus_samples.c)
   target_link_libraries(dfq-flood PRIVATE dfq_daemon_common)
+  # Issue 16: dfq-probe sends every kind of malformed datagram to every channel (daemons_probe).
+  add_executable(dfq-probe dfq_probe.c bus_samples.c)
+  target_link_libraries(dfq-probe PRIVATE dfq_proto)
   # A smoke run of the round-trip benchmark of issue 4: it must work end to end; its rate
   # (target 3000 steps/s) is reported, not asserted, since a loaded machine stalls it.
   add_test(NAME bench_render_rate
@@ -119,8 +122,16 @@ if(TARGET dfq-camera AND TARGET dfq-screen)
   dfq_add_test(test_screen_camera SOURCES test_screen_camera.c camera_client.c
                LIBS dfq_daemon_common LABELS integration NETNS TIMEOUT 180)
   target_compile_definitions(test_screen_camera PRIVATE
-    DFQ_CAMERA_BIN="$<TARGET_FILE:dfq-camera>" DFQ_SCREEN_BIN="$<TARGET_FILE:dfq-screen>")
-  add_dependencies(test_screen_camera dfq-camera dfq-screen)
+    DFQ_CAMERA_BIN="$<TARGET_FILE:dfq-camera>" DFQ_SCREEN_BIN="$<TARGET_FILE:dfq-screen>"
+    DFQ_FLOOD_BIN="$<TARGET_FILE:dfq-flood>" DFQ_PROBE_BIN="$<TARGET_FILE:dfq-probe>")
+  add_dependencies(test_screen_camera dfq-camera dfq-screen dfq-flood dfq-probe)
+endif()
+if(TARGET dfq-camera AND TARGET dfq-screen)
+  # Issue 16: every kind of malformed datagram on every channel, all five daemons on one bus.
+  add_test(NAME daemons_probe COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+           ${CMAKE_CURRENT_SOURCE_DIR}/test_daemons.sh probe ${CMAKE_BINARY_DIR})
+  set_tests_properties(daemons_probe PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-camera.supp")
 endif()
 if(TARGET dfq-camera AND TARGET dfq-screen AND TARGET dfq-camera-report)
   # the whole experiment briefly, in process and through the daemons (tools/dfq-camera-run)

@@ -14,8 +14,7 @@
 #include "dfq_channels.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
-#include "lcmtypes/dfq_observation_t.h"
-#include "lcmtypes/dfq_status_t.h"
+#include "lcmtypes/dfq_status_request_t.h"
 
 int64_t cc_mono_us(void)
 {
@@ -64,11 +63,13 @@ int cc_stop(pid_t pid, int timeout_ms)
     return cc_wait_exit(pid, timeout_ms);
 }
 
+/* Both handlers decode through the views of daemons/protocol: the floods and the probe of
+ * test_screen_camera reach this client too. */
 static void on_obs(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     cc_client *c = user;
-    dfq_observation_t m;
-    if (dfq_observation_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0)
+    dfq_proto_obs m;
+    if (dfq_proto_parse_observation(rbuf->data, rbuf->data_size, &m) != 0)
         return;
     if (c->n_obs < CC_MAX_OBS && m.num_pixels > 0 && m.num_pixels <= CC_MAX_PIXELS) {
         cc_obs *o = &c->obs[c->n_obs];
@@ -78,24 +79,28 @@ static void on_obs(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
             memcpy(o->pixels, m.pixels, (size_t)m.num_pixels);
         c->obs_recv_us[c->n_obs] = cc_mono_us();
     }
-    dfq_observation_t_decode_cleanup(&m);
     c->n_obs++;
 }
 
 static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     cc_client *c = user;
-    dfq_status_t m;
-    if (dfq_status_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0)
+    dfq_proto_status m;
+    if (dfq_proto_parse_status(rbuf->data, rbuf->data_size, &m) != 0)
         return;
-    if (m.daemon && strcmp(m.daemon, "camera") == 0) {
-        snprintf(c->detail, sizeof c->detail, "%s", m.detail ? m.detail : "");
+    for (int k = 0; k < 2; k++)
+        if (strcmp(m.daemon, k == CC_SCREEN ? "screen" : "camera") == 0) {
+            c->last[k] = m;
+            c->last[k].daemon = c->last[k].detail = NULL; /* they point into LCM's buffer */
+            c->n_of[k]++;
+        }
+    if (strcmp(m.daemon, "camera") == 0) {
+        snprintf(c->detail, sizeof c->detail, "%s", m.detail);
         c->published = m.published;
         if (strstr(c->detail, "source lost"))
             c->n_status_lost++;
         c->n_status++;
     }
-    dfq_status_t_decode_cleanup(&m);
 }
 
 void cc_connect(cc_client *c)
@@ -161,6 +166,24 @@ void cc_act(cc_client *c, int action)
 {
     const cc_obs *o = cc_last(c);
     cc_act_for(c, o ? o->episode : 0, o ? o->step : 0, action);
+}
+
+int cc_ask_status(cc_client *c, int64_t id, int timeout_ms)
+{
+    static char every[] = "";
+    dfq_status_request_t r = {0, every, id};
+    int64_t end = cc_mono_us() + (int64_t)timeout_ms * 1000, next = 0;
+    while (c->last[CC_SCREEN].request_id != id || c->last[CC_CAMERA].request_id != id) {
+        int64_t now = cc_mono_us();
+        if (now >= end)
+            return -1;
+        if (now >= next) {
+            dfq_status_request_t_publish(c->lcm, DFQ_CHANNEL_STATUS_REQUEST, &r);
+            next = now + 300000;
+        }
+        lcm_handle_timeout(c->lcm, 20);
+    }
+    return 0;
 }
 
 void cc_read_file(const char *path, char *buf, size_t size)

@@ -1,6 +1,6 @@
 /* camera_client.h: what the camera tests share: starting daemons as children that die with
- * the test, and an LCM client that collects observations and the camera's status and plays
- * the agent (episode starts, actions). */
+ * the test, and an LCM client that collects observations and the screen's and the camera's
+ * status and plays the agent (episode starts, actions). */
 #ifndef CAMERA_CLIENT_H
 #define CAMERA_CLIENT_H
 
@@ -8,6 +8,8 @@
 #include <sys/types.h>
 
 #include <lcm/lcm.h>
+
+#include "dfq_proto.h"
 
 #define CC_MAX_OBS 512
 #define CC_MAX_PIXELS (320 * 240)
@@ -30,7 +32,11 @@ typedef struct cc_client {
     char detail[512];          /* the last camera status detail */
     int64_t published;         /* ... its published counter */
     int n_status_lost;         /* camera statuses that reported the source lost */
+    dfq_proto_status last[2];  /* the last status of dfq-screen, dfq-camera (no strings) */
+    int n_of[2];               /* ... and how many came */
 } cc_client;
+
+enum { CC_SCREEN = 0, CC_CAMERA = 1 };
 
 int64_t cc_mono_us(void);
 /* fork + exec argv[0] with argv; the child gets SIGTERM when the test dies. stderr of the
@@ -54,6 +60,9 @@ void cc_start_at(cc_client *c, double x, double y);
 void cc_act(cc_client *c, int action);
 /* Sends an action for (episode, step). */
 void cc_act_for(cc_client *c, int64_t episode, int32_t step, int action);
+/* Asks every daemon for its status (request id `id`, non-zero) until dfq-screen and
+ * dfq-camera answered it (c->last): 0, or -1 after timeout_ms. */
+int cc_ask_status(cc_client *c, int64_t id, int timeout_ms);
 /* Reads the whole file (for stderr checks) into buf (NUL-terminated). */
 void cc_read_file(const char *path, char *buf, size_t size);
 

@@ -1,9 +1,10 @@
 /* dfq_flood.c: dfq-flood, the sender of the flood test (daemons_flood: tests/test_daemons.sh flood,
  * issue 9).
  * Publishes bad messages at a fixed rate, round robin, on every channel a daemon subscribes to
- * (the render daemon's DFQ_EPISODE_CONTROL, DFQ_ACTION; the trainer's DFQ_TRANSITION,
+ * (the world servers' DFQ_EPISODE_CONTROL, DFQ_ACTION; the trainer's DFQ_TRANSITION,
  * DFQ_MODEL_REQUEST; the agent's DFQ_OBSERVATION, DFQ_TRAINER_STATE, DFQ_MODEL_CHUNK,
- * DFQ_MODEL; everyone's DFQ_STATUS_REQUEST), three kinds on each:
+ * DFQ_MODEL; everyone's DFQ_STATUS_REQUEST), or on the channels --channels names (also the
+ * camera's DFQ_DRAWN and DFQ_STATUS: test_screen_camera), three kinds on each:
  *   malformed  the channel's own type, cut short at a random length (fingerprint intact):
  *              no decoder accepts a truncated LCM encoding;
  *   oversized  the channel's own fingerprint followed by zeros, 1..256 bytes over the limit of
@@ -14,7 +15,7 @@
  * the channel. Oversized messages on DFQ_OBSERVATION and DFQ_MODEL (limits 4 MiB and 64 MiB)
  * are not sent: a few of them fill every receive buffer on the bus.
  *
- *   dfq-flood --lcm-url URL --rate MSGS_PER_S [--seconds S]
+ *   dfq-flood --lcm-url URL --rate MSGS_PER_S [--seconds S] [--channels NAME,NAME...]
  *
  * Runs until SIGTERM/SIGINT (or S seconds), then prints one line per channel and kind,
  * "sent CHANNEL KIND COUNT", and "total COUNT SECONDS RATE". */
@@ -28,16 +29,8 @@
 
 #include <lcm/lcm.h>
 
+#include "bus_samples.h"
 #include "dfq_channels.h"
-#include "lcmtypes/dfq_action_t.h"
-#include "lcmtypes/dfq_episode_control_t.h"
-#include "lcmtypes/dfq_model_chunk_t.h"
-#include "lcmtypes/dfq_model_request_t.h"
-#include "lcmtypes/dfq_model_t.h"
-#include "lcmtypes/dfq_observation_t.h"
-#include "lcmtypes/dfq_status_request_t.h"
-#include "lcmtypes/dfq_trainer_state_t.h"
-#include "lcmtypes/dfq_transition_t.h"
 
 enum { MALFORMED, OVERSIZED, WRONG, KINDS };
 static const char *kind_names[KINDS] = {"malformed", "oversized", "wrong"};
@@ -45,7 +38,7 @@ static const char *kind_names[KINDS] = {"malformed", "oversized", "wrong"};
 typedef struct channel {
     const char *name;
     size_t limit;  /* the smallest size limit of the daemons listening (0: no oversized) */
-    uint8_t *good; /* a valid encoding of the channel's own type */
+    const uint8_t *good; /* a valid encoding of the channel's own type */
     int size;
     int64_t sent[KINDS];
 } channel;
@@ -57,16 +50,6 @@ static void on_signal(int sig)
     stop_flag = 1;
 }
 
-#define ENCODE(T, msg, ch)                                                                                             \
-    do {                                                                                                               \
-        (ch)->size = T##_encoded_size(msg);                                                                            \
-        (ch)->good = malloc((size_t)(ch)->size);                                                                       \
-        if (!(ch)->good || T##_encode((ch)->good, 0, (ch)->size, msg) != (ch)->size) {                                 \
-            fprintf(stderr, "dfq-flood: cannot encode\n");                                                             \
-            exit(1);                                                                                                   \
-        }                                                                                                              \
-    } while (0)
-
 static double now_s(void)
 {
     struct timespec ts;
@@ -77,6 +60,7 @@ static double now_s(void)
 int main(int argc, char **argv)
 {
     const char *url = NULL;
+    char *only = NULL;
     double rate = 0, seconds = 0;
     for (int i = 1; i + 1 < argc; i += 2) {
         if (!strcmp(argv[i], "--lcm-url"))
@@ -85,47 +69,47 @@ int main(int argc, char **argv)
             rate = atof(argv[i + 1]);
         else if (!strcmp(argv[i], "--seconds"))
             seconds = atof(argv[i + 1]);
+        else if (!strcmp(argv[i], "--channels"))
+            only = argv[i + 1];
         else {
             fprintf(stderr, "dfq-flood: unknown option %s\n", argv[i]);
             return 2;
         }
     }
     if (argc % 2 == 0 || !(rate > 0) || seconds < 0) {
-        fprintf(stderr, "usage: dfq-flood --lcm-url URL --rate MSGS_PER_S [--seconds S]\n");
+        fprintf(stderr, "usage: dfq-flood --lcm-url URL --rate MSGS_PER_S [--seconds S] [--channels NAME,NAME...]\n");
         return 2;
     }
-    static uint8_t px[900], data[100];
-    for (int i = 0; i < 900; i++)
-        px[i] = (uint8_t)(i * 7);
-    channel ch[] = {
+    /* the limit: the smallest size limit of the daemons listening (0: no oversized) */
+    channel all[] = {
         {DFQ_CHANNEL_EPISODE_CONTROL, 256, NULL, 0, {0}}, {DFQ_CHANNEL_ACTION, 256, NULL, 0, {0}},
         {DFQ_CHANNEL_STATUS_REQUEST, 1024, NULL, 0, {0}}, {DFQ_CHANNEL_TRANSITION, 2 * (900 + 128) + 256, NULL, 0, {0}},
         {DFQ_CHANNEL_MODEL_REQUEST, 256, NULL, 0, {0}},   {DFQ_CHANNEL_OBSERVATION, 0, NULL, 0, {0}},
         {DFQ_CHANNEL_TRAINER_STATE, 512, NULL, 0, {0}},   {DFQ_CHANNEL_MODEL_CHUNK, 32768 + 256, NULL, 0, {0}},
-        {DFQ_CHANNEL_MODEL, 0, NULL, 0, {0}},
+        {DFQ_CHANNEL_MODEL, 0, NULL, 0, {0}},             {DFQ_CHANNEL_DRAWN, 512, NULL, 0, {0}},
+        {DFQ_CHANNEL_STATUS, 4096, NULL, 0, {0}},
     };
-    const int n = (int)(sizeof ch / sizeof ch[0]);
-    dfq_episode_control_t c = {1, 7, DFQ_EPISODE_CONTROL_T_START_AT, 1.5, 1.5, 0, 0};
-    ENCODE(dfq_episode_control_t, &c, &ch[0]);
-    dfq_action_t a = {1, 7, 3, 2};
-    ENCODE(dfq_action_t, &a, &ch[1]);
-    static char who[] = "flood";
-    dfq_status_request_t sr = {1, who, 99};
-    ENCODE(dfq_status_request_t, &sr, &ch[2]);
-    dfq_observation_t o = {1, 7, 3, 1, -1.0, 0, 0, 30, 30, 900, px, 0.1, 5, 1, 1.5, 1.5};
-    dfq_transition_t t = {1, 1000000, o, 2, -1.0, o, 0, 0};
-    ENCODE(dfq_transition_t, &t, &ch[3]);
-    dfq_model_request_t mr = {1, 5, 0, 131072};
-    ENCODE(dfq_model_request_t, &mr, &ch[4]);
-    ENCODE(dfq_observation_t, &o, &ch[5]);
-    dfq_trainer_state_t ts;
-    memset(&ts, 0, sizeof ts);
-    ts.stored_seq = 5;
-    ENCODE(dfq_trainer_state_t, &ts, &ch[6]);
-    dfq_model_chunk_t mc = {1, 5, 100, 0x1234, 0, 100, data};
-    ENCODE(dfq_model_chunk_t, &mc, &ch[7]);
-    dfq_model_t m = {1, 5, 10, 100, data, 0};
-    ENCODE(dfq_model_t, &m, &ch[8]);
+    const int n_all = (int)(sizeof all / sizeof all[0]), n_default = 9;
+    channel ch[sizeof all / sizeof all[0]];
+    int n = 0;
+    bus_sample samples[BUS_SAMPLES];
+    bus_samples_make(samples);
+    char list[512];
+    snprintf(list, sizeof list, ",%s,", only ? only : "");
+    for (int i = 0; i < n_all; i++) {
+        char name[64];
+        snprintf(name, sizeof name, ",%s,", all[i].name);
+        if (only ? strstr(list, name) == NULL : i >= n_default)
+            continue;
+        const bus_sample *g = bus_sample_of(samples, all[i].name);
+        all[i].good = g->bytes;
+        all[i].size = g->size;
+        ch[n++] = all[i];
+    }
+    if (n < 2) {
+        fprintf(stderr, "dfq-flood: --channels must name two or more of the flooded channels\n");
+        return 2;
+    }
 
     lcm_t *lcm = lcm_create(url);
     if (!lcm) {
@@ -179,8 +163,7 @@ int main(int argc, char **argv)
         for (int kind = 0; kind < KINDS; kind++)
             printf("sent %s %s %" PRId64 "\n", ch[i].name, kind_names[kind], ch[i].sent[kind]);
     printf("total %" PRId64 " %.2f %.0f\n", total, dt, dt > 0 ? (double)total / dt : 0.0);
-    for (int i = 0; i < n; i++)
-        free(ch[i].good);
+    bus_samples_free(samples);
     free(buf);
     lcm_destroy(lcm);
     return 0;

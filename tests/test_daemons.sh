@@ -14,6 +14,11 @@
 #   test_daemons.sh agent_kill BUILD   SIGKILL of the agent (and of the trainer) while transitions
 #                                      are published but not stored: the restarted agent sends them
 #                                      again from its spool, with their numbers and bytes
+#   test_daemons.sh probe BUILD        all five daemons (the screen on Xvfb, the camera filming it)
+#                                      on one bus while dfq-probe sends every kind of malformed
+#                                      datagram to every channel, one channel at a time: every
+#                                      daemon survives each channel, counts the drops, answers a
+#                                      status request afterwards and exits cleanly
 #   test_daemons.sh flood BUILD        a short noisy sync run (daemons_match's settings) twice:
 #                                      undisturbed, and while dfq-flood publishes malformed,
 #                                      oversized and wrong-type messages at DFQ_FLOOD_RATE per s
@@ -397,8 +402,64 @@ flood)
   awk -v m="$mean1" -v m0="$mean0" 'BEGIN { exit !(m <= 3 * m0 + 2) }' || fail "mean step latency $mean1 ms under the flood (bound 3 x $mean0 + 2 ms)"
   echo "PASS: $total bad messages at $achieved/s on every channel: runs identical to dfq-experiment's, every drop counted, p99 step latency $p991 ms (bound $bound ms)"
   ;;
+probe)
+  # all five daemons on one bus: render, trainer and agent learning, screen drawing on Xvfb,
+  # camera filming it; dfq-probe sends every kind of malformed datagram to one channel after
+  # the other, and after each channel every daemon must still be running
+  probe=$build/tests/dfq-probe
+  url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+  command -v Xvfb > /dev/null || fail "Xvfb not found (tools/install-deps)"
+  Xvfb -displayfd 3 -screen 0 640x480x24 -nolisten tcp -noreset 3> "$tmp/display" > "$tmp/xvfb.out" 2>&1 &
+  pids+=($!)
+  for _ in $(seq 1 100); do [ -s "$tmp/display" ] && break; sleep 0.05; done
+  disp=:$(head -n 1 "$tmp/display")
+  [ "$disp" != ":" ] || fail "Xvfb did not start"
+  declare -A dpid
+  "$render" --lcm-url "$url" --seed 3 > "$tmp/render.out" 2>&1 &
+  dpid[render]=$!
+  "$trainer" --lcm-url "$url" --run "$tmp/run" --first-training 100000 --quiet > "$tmp/trainer.out" 2>&1 &
+  dpid[trainer]=$!
+  "$build/daemons/screen/dfq-screen" --lcm-url "$url" --display "$disp" --seed 3 > "$tmp/screen.out" 2>&1 &
+  dpid[screen]=$!
+  "$build/daemons/camera/dfq-camera" --lcm-url "$url" --source \
+    "ximagesrc display-name=$disp use-damage=0 startx=0 starty=0 endx=319 endy=239 ! video/x-raw,framerate=30/1" \
+    > "$tmp/camera.out" 2>&1 &
+  dpid[camera]=$!
+  "$agent" --lcm-url "$url" --eval none --episodes 0 --quiet > "$tmp/agent.out" 2> "$tmp/agent.err" &
+  dpid[agent]=$!
+  pids+=("${dpid[@]}")
+  five=render,trainer,agent,screen,camera
+  "$probe" --lcm-url "$url" --channel none --status $five > "$tmp/status0" ||
+    { cat "$tmp/status0"; fail "not every daemon came up"; }
+  dead=""
+  for c in DFQ_EPISODE_CONTROL DFQ_ACTION DFQ_STATUS_REQUEST DFQ_TRANSITION DFQ_MODEL_REQUEST DFQ_OBSERVATION \
+           DFQ_TRAINER_STATE DFQ_MODEL_CHUNK DFQ_MODEL DFQ_DRAWN DFQ_STATUS DFQ_UPDATE DFQ_EVALUATION; do
+    "$probe" --lcm-url "$url" --channel "$c" --pause 300 | tee -a "$tmp/probe.out"
+    for d in render trainer agent screen camera; do
+      if [ -n "${dpid[$d]}" ] && ! kill -0 "${dpid[$d]}" 2>/dev/null; then
+        st=0; wait "${dpid[$d]}" || st=$?
+        echo "CRASH: dfq-$d died (exit status $st) on the probe of $c"; tail -n 3 "$tmp/$d.out"
+        dead="$dead $d@$c"
+        dpid[$d]=""
+      fi
+    done
+  done
+  [ -z "$dead" ] || fail "daemons killed by malformed datagrams:$dead"
+  "$probe" --lcm-url "$url" --channel none --status $five > "$tmp/status1" || { cat "$tmp/status1"; fail "a daemon stopped answering"; }
+  cat "$tmp/status1"
+  # every daemon counted drops: the probe's datagrams went through its screening
+  while read -r _ d _ r _ m _ o _ q _ u; do
+    read -r _ _ _ r0 _ m0 _ o0 _ _ _ u0 < <(grep "^status $d " "$tmp/status0")
+    [ $((m + o + u - m0 - o0 - u0)) -gt 100 ] || fail "dfq-$d counted only $((m + o + u - m0 - o0 - u0)) drops"
+  done < "$tmp/status1"
+  for d in render trainer agent screen camera; do
+    kill -TERM "${dpid[$d]}"
+    wait "${dpid[$d]}" || { tail -n 5 "$tmp/$d.out"; fail "dfq-$d did not exit cleanly"; }
+  done
+  echo "PASS: $(awk '{ s += $3 } END { print s }' "$tmp/probe.out") malformed datagrams on 13 channels: all five daemons survived, answered and exited cleanly"
+  ;;
 *)
-  echo "usage: test_daemons.sh noise_free|match|replay|kill|agent_kill|flood BUILD_DIR" >&2
+  echo "usage: test_daemons.sh noise_free|match|replay|kill|agent_kill|flood|probe BUILD_DIR" >&2
   exit 2
   ;;
 esac

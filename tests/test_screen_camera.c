@@ -4,9 +4,14 @@
  * observation must carry the state the screen drew and show exactly that state: the
  * lib/dfq_screen picture through lib/dfq_optics (the plain resize, or the emulation with the
  * camera's noise stream), so no frame is paired with a signal it does not show. A repeated
- * action is answered again; the loop runs at 15 images/s or more; both daemons exit 0. */
+ * action is answered again; the loop runs at 15 images/s or more; both daemons exit 0.
+ * Hostile input (issue 16): the probe's malformed datagrams on every channel, then a flood
+ * (dfq-flood on the channels the two daemons serve); both must survive, count exactly the
+ * flood's messages as drops (status_t; less only by what the kernel dropped at their
+ * sockets) and still answer an episode with the right pictures. */
 #include "dfq_check.h"
 
+#include <dirent.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -147,6 +152,17 @@ static void check_obs(const cc_obs *o, int64_t episode, int step, dfq_state s, c
                   (long long)episode, step, s.x, s.y, bad);
 }
 
+/* The rig with a camera that resizes plainly, and those optics (cfg: their configuration). */
+static dfq_optics *start_filming(rig *r, dfq_optics_config *cfg)
+{
+    start_rig(r);
+    start_camera(r, 0);
+    dfq_optics_config_plain(cfg, 320, 240, 80, 60);
+    dfq_optics *optics = NULL;
+    ck_assert_int_eq(dfq_optics_create(&optics, cfg), 0);
+    return optics;
+}
+
 static int cmp_i64(const void *a, const void *b)
 {
     int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
@@ -156,12 +172,8 @@ static int cmp_i64(const void *a, const void *b)
 START_TEST(the_camera_sees_what_the_screen_drew)
 {
     rig r;
-    start_rig(&r);
-    start_camera(&r, 0);
     dfq_optics_config cfg;
-    dfq_optics_config_plain(&cfg, 320, 240, 80, 60);
-    dfq_optics *optics = NULL;
-    ck_assert_int_eq(dfq_optics_create(&optics, &cfg), 0);
+    dfq_optics *optics = start_filming(&r, &cfg);
 
     /* 3 episodes: into the goal, along walls, the 20-step timeout */
     const struct {
@@ -260,12 +272,154 @@ START_TEST(the_camera_sees_what_the_screen_drew)
 }
 END_TEST
 
+/* Datagrams the kernel dropped at the UDP sockets of process pid (/proc/net/udp). */
+static long socket_drops(pid_t pid)
+{
+    char path[64], link[128], line[512];
+    long inodes[64];
+    int n = 0;
+    snprintf(path, sizeof path, "/proc/%d/fd", (int)pid);
+    DIR *dir = opendir(path);
+    if (!dir)
+        return 0;
+    struct dirent *e;
+    while ((e = readdir(dir)) != NULL && n < 64) {
+        char fd[400];
+        snprintf(fd, sizeof fd, "%s/%s", path, e->d_name);
+        ssize_t k = readlink(fd, link, sizeof link - 1);
+        if (k > 0) {
+            link[k] = 0;
+            long inode;
+            if (sscanf(link, "socket:[%ld]", &inode) == 1)
+                inodes[n++] = inode;
+        }
+    }
+    closedir(dir);
+    FILE *f = fopen("/proc/net/udp", "r");
+    long drops = 0;
+    if (!f)
+        return 0;
+    while (fgets(line, sizeof line, f)) {
+        long inode, d;
+        /* sl local rem st tx:rx tr:when retrnsmt uid timeout inode ref pointer drops */
+        if (sscanf(line, " %*s %*s %*s %*s %*s %*s %*s %*s %*s %ld %*s %*s %ld", &inode, &d) == 2)
+            for (int i = 0; i < n; i++)
+                if (inodes[i] == inode)
+                    drops += d;
+    }
+    fclose(f);
+    return drops;
+}
+
+/* The sum of "sent CHANNEL KIND COUNT" lines of dfq-flood's output for the channels in
+ * `channels` (",A,B,"). */
+static long flood_sent(const char *out, const char *channels, const char *kind)
+{
+    FILE *f = fopen(out, "r");
+    ck_assert_ptr_nonnull(f);
+    char ch[64], k[32], key[70];
+    long count, sum = 0;
+    while (fscanf(f, "sent %63s %31s %ld\n", ch, k, &count) == 3) {
+        snprintf(key, sizeof key, ",%s,", ch);
+        if (strstr(channels, key) && !strcmp(k, kind))
+            sum += count;
+    }
+    fclose(f);
+    return sum;
+}
+
+/* 1 if the child pid has not exited. */
+static int running(pid_t pid)
+{
+    int st;
+    return waitpid(pid, &st, WNOHANG) == 0;
+}
+
+#define SERVED_BY_SCREEN ",DFQ_EPISODE_CONTROL,DFQ_ACTION,DFQ_STATUS_REQUEST,"
+#define SERVED_BY_CAMERA ",DFQ_DRAWN,DFQ_ACTION,DFQ_STATUS,DFQ_STATUS_REQUEST,"
+
+START_TEST(screen_and_camera_survive_the_probe_and_a_flood)
+{
+    rig r;
+    dfq_optics_config cfg;
+    dfq_optics *optics = start_filming(&r, &cfg);
+    const cc_obs *o = first_episode(&r, 1.5, 0.5);
+    check_obs(o, o->episode, 0, (dfq_state){1.5, 0.5}, optics, NULL);
+
+    /* the probe: every kind of malformed datagram on every channel the two serve (before the
+     * fix one status request with a negative string length killed both daemons, exit 139) */
+    char cmd[1024], out[300], text[8192];
+    snprintf(out, sizeof out, "%s/probe.out", tmpdir);
+    snprintf(cmd, sizeof cmd,
+             "for c in DFQ_EPISODE_CONTROL DFQ_ACTION DFQ_STATUS_REQUEST DFQ_DRAWN DFQ_STATUS; do "
+             "%s --channel $c --pause 50 || exit 1; done > %s && %s --channel none --status screen,camera >> %s",
+             DFQ_PROBE_BIN, out, DFQ_PROBE_BIN, out);
+    int st = system(cmd);
+    cc_read_file(out, text, sizeof text);
+    printf("%s", text);
+    ck_assert_msg(st == 0 && running(r.screen) && running(r.camera), "after the probe (%d):\n%s", st, text);
+
+    /* the flood: malformed, oversized and wrong-type messages on the channels the two serve */
+    cc_drain(&r.c, 300);
+    ck_assert_int_eq(cc_ask_status(&r.c, 501, 3000), 0);
+    dfq_proto_status before[2] = {r.c.last[CC_SCREEN], r.c.last[CC_CAMERA]};
+    long drops0[2] = {socket_drops(r.screen), socket_drops(r.camera)};
+    snprintf(out, sizeof out, "%s/flood.out", tmpdir);
+    snprintf(cmd, sizeof cmd,
+             "%s --lcm-url udpm://239.255.76.67:7667?ttl=0 --rate 4000 --seconds 3 --channels "
+             "DFQ_EPISODE_CONTROL,DFQ_ACTION,DFQ_STATUS_REQUEST,DFQ_DRAWN,DFQ_STATUS > %s",
+             DFQ_FLOOD_BIN, out);
+    ck_assert_int_eq(system(cmd), 0);
+    cc_drain(&r.c, 500); /* what is still queued */
+    ck_assert_msg(running(r.screen) && running(r.camera), "a daemon died in the flood");
+    ck_assert_int_eq(cc_ask_status(&r.c, 502, 3000), 0);
+    long lost[2] = {socket_drops(r.screen) - drops0[0], socket_drops(r.camera) - drops0[1]};
+    for (int k = 0; k < 2; k++) {
+        const char *served = k == CC_SCREEN ? SERVED_BY_SCREEN : SERVED_BY_CAMERA;
+        long sm = flood_sent(out, served, "malformed"), so = flood_sent(out, served, "oversized"),
+             su = flood_sent(out, served, "wrong");
+        const dfq_proto_status *a = &before[k], *b = &r.c.last[k];
+        long m = (long)(b->dropped_malformed - a->dropped_malformed), ov = (long)(b->dropped_oversized - a->dropped_oversized),
+             u = (long)(b->unknown - a->unknown);
+        printf("flood: %s: sent malformed %ld, oversized %ld, wrong type %ld; counted malformed %ld, oversized %ld, "
+               "unknown %ld (kernel socket drops %ld)\n",
+               k == CC_SCREEN ? "screen" : "camera", sm, so, su, m, ov, u, lost[k]);
+        ck_assert_int_gt(sm, 1000);
+        ck_assert(m <= sm && ov <= so && u <= su);
+        ck_assert_msg(sm + so + su - m - ov - u <= lost[k], "%ld flood messages uncounted, %ld dropped by the kernel",
+                      sm + so + su - m - ov - u, lost[k]);
+    }
+
+    /* and both still do their job: an episode, every picture the drawn state */
+    dfq_state s = {0.5, 4.5};
+    int n0 = r.c.n_obs;
+    cc_start_at(&r.c, s.x, s.y);
+    ck_assert_int_eq(cc_wait(&r.c, &r.c.n_obs, n0, 3000), 0);
+    int64_t episode = cc_last(&r.c)->episode;
+    check_obs(cc_last(&r.c), episode, 0, s, optics, NULL);
+    dfq_world_episode ep;
+    dfq_world_episode_begin(&ep, s);
+    const int moves[4] = {DFQ_ACTION_NORTH, DFQ_ACTION_EAST, DFQ_ACTION_SOUTH, DFQ_ACTION_SOUTH};
+    for (int k = 0; k < 4; k++) {
+        double reward;
+        ck_assert_int_eq(dfq_world_episode_step(&ep, moves[k], &reward), 0);
+        n0 = r.c.n_obs;
+        cc_act(&r.c, moves[k]);
+        ck_assert_int_eq(cc_wait(&r.c, &r.c.n_obs, n0, 3000), 0);
+        check_obs(cc_last(&r.c), episode, ep.steps, ep.state, optics, NULL);
+    }
+    dfq_optics_destroy(optics);
+    stop_rig(&r);
+}
+END_TEST
+
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("screen_camera");
     TCase *tc = tcase_create("screen_camera");
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, the_camera_sees_what_the_screen_drew);
+    tcase_add_test(tc, screen_and_camera_survive_the_probe_and_a_flood);
     suite_add_tcase(s, tc);
     return s;
 }
