@@ -1,4 +1,5 @@
 # fuzz/: fuzz targets for every decoder of outside data (docs/reliability.md).
+# camera (with OpenCV: dfq-camera) compiles the camera daemon's handlers in.
 # With -DDFQ_FUZZ=ON (clang; tools/fuzz-smoke) each target fuzz_X is a libFuzzer binary.
 # In every build the committed corpus fuzz/corpus/X (seeds and the inputs of every crash
 # found) is replayed through the same target as the ctest test fuzz_replay_X: without
@@ -9,6 +10,10 @@ set(DFQ_FUZZ_PROTO_TARGETS proto translog)
 set(targets ${DFQ_FUZZ_LIB_TARGETS})
 if(TARGET dfq_proto)
   list(APPEND targets ${DFQ_FUZZ_PROTO_TARGETS})
+endif()
+if(TARGET dfq-camera)
+  enable_language(CXX) # it links dfq_capture (OpenCV)
+  list(APPEND targets camera) # the camera daemon's handlers (dfq_camera.c compiled in)
 endif()
 if(TARGET dfq_daemon_common)
   list(APPEND targets ${DFQ_FUZZ_DAEMON_TARGETS})
@@ -34,7 +39,10 @@ foreach(t ${targets})
     set(replay_args "")
   endif()
   target_include_directories(fuzz_${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  if(t IN_LIST DFQ_FUZZ_PROTO_TARGETS)
+  if(t STREQUAL camera)
+    target_link_libraries(fuzz_${t} PRIVATE dfq_daemon_common dfq_tooling dfq_capture Threads::Threads)
+    set_target_properties(fuzz_${t} PROPERTIES LINKER_LANGUAGE CXX)
+  elseif(t IN_LIST DFQ_FUZZ_PROTO_TARGETS)
     target_link_libraries(fuzz_${t} PRIVATE dfq_proto dfq_daemon_common)
   elseif(t IN_LIST DFQ_FUZZ_DAEMON_TARGETS)
     target_link_libraries(fuzz_${t} PRIVATE dfq_daemon_common)

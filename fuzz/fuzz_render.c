@@ -22,7 +22,7 @@ int dfq_render_daemon_main(int argc, char **argv);
 #include "../daemons/render/dfq_render.c"
 #undef main
 
-#include "fuzz_common.h"
+#include "fuzz_bus.h"
 
 static render_daemon daemon_state;
 
@@ -70,32 +70,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     const int64_t hashes[3] = {__dfq_episode_control_t_get_hash(), __dfq_action_t_get_hash(),
                                __dfq_status_request_t_get_hash()};
     size_t at = 0;
-    while (at + 3 <= size) {
-        unsigned sel = data[at];
-        size_t len = (size_t)data[at + 1] << 8 | data[at + 2];
-        at += 3;
-        if (len > size - at)
-            len = size - at;
-        int ch = (int)(sel % 3), fp = (int)(sel >> 2) & 3;
-        uint8_t *msg = fuzz_copy(data + at, len);
-        at += len;
-        if (!msg)
-            return 0;
-        if (len >= 8 && (fp == 1 || fp == 2)) {
-            uint64_t h = (uint64_t)hashes[fp == 1 ? ch : (ch + 1) % 3];
-            for (int i = 0; i < 8; i++)
-                msg[i] = (uint8_t)(h >> (56 - 8 * i));
-        }
-        lcm_recv_buf_t rbuf;
-        memset(&rbuf, 0, sizeof rbuf);
-        rbuf.data = msg;
-        rbuf.data_size = (uint32_t)len;
-        rbuf.recv_utime = dfq_daemon_utime_now();
-        rbuf.lcm = d->lcm;
-
+    fuzz_bus_msg m;
+    while (fuzz_bus_next(data, size, &at, 3, hashes, d->lcm, &m)) {
+        int ch = m.channel;
         dfq_daemon_counters before = d->ctr;
-        handlers[ch](&rbuf, channels[ch], d);
-        free(msg);
+        handlers[ch](&m.rbuf, channels[ch], d);
+        free(m.bytes);
 
         FUZZ_CHECK(d->ctr.received == before.received + 1);
         int64_t dropped = drops(&d->ctr) - drops(&before);

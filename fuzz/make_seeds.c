@@ -1,12 +1,14 @@
 /* make_seeds.c: dfq-fuzz-seeds, writes the seed corpus of every fuzz target into
  * DIR/<target>/seed-*: valid inputs made by the library's own writers (model files,
  * serialised Q-functions of the three kinds, policy models, observation logs and messages,
- * message sequences for the render daemon, every message type of the agent and the trainer,
- * a trainer log with a torn last event), so the fuzzers start from the real formats.
+ * message sequences for the render and the camera daemons, every message type of the
+ * protocol's views, a trainer log with a torn last event), so the fuzzers start from the
+ * real formats.
  * The seed-* files of the committed corpus (fuzz/corpus) came from `dfq-fuzz-seeds
  * fuzz/corpus` (the same library version writes the same bytes); the crash-* and timeout-*
- * files are the inputs of the defects fuzzing found, the files named by their SHA-1 the
- * inputs of the fuzzing runs that added coverage (libFuzzer -merge=1).
+ * files are the inputs of the defects fuzzing or the probe (tests/dfq_probe.c) found, the
+ * files named by their SHA-1 the inputs of the fuzzing runs that added coverage (libFuzzer
+ * -merge=1).
  *
  * usage: dfq-fuzz-seeds DIR
  */
@@ -26,12 +28,14 @@
 #include "dfq_obslog.h"
 #include "dfq_rng.h"
 #include "lcmtypes/dfq_action_t.h"
+#include "lcmtypes/dfq_drawn_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
 #include "lcmtypes/dfq_evaluation_t.h"
 #include "lcmtypes/dfq_model_chunk_t.h"
 #include "lcmtypes/dfq_model_request_t.h"
 #include "lcmtypes/dfq_model_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
+#include "lcmtypes/dfq_status_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
 #include "lcmtypes/dfq_transition_t.h"
 #include "lcmtypes/dfq_update_t.h"
@@ -315,6 +319,37 @@ static void render_seeds(void)
     write_seed("render", "timeout", seq, at);
 }
 
+/* fuzz_camera: a drawn signal, the agent's answer, the trainer's heartbeat, status requests. */
+static void camera_seeds(void)
+{
+    uint8_t seq[4096], b[1024];
+    dfq_drawn_t d = {1, 1, 3, 0, -1, 0.0, 0, 0, 320, 240, 40, 1, 1.5, 0.5};
+    size_t at = record(seq, 0, 4, b, dfq_drawn_t_encode(b, 0, sizeof b, &d)); /* own fingerprint */
+    d.frame = 2;
+    d.step = 1;
+    d.last_action = 2;
+    d.reward = -1.0;
+    at = record(seq, at, 4, b, dfq_drawn_t_encode(b, 0, sizeof b, &d)); /* supersedes the first */
+    dfq_action_t a = {5, 3, 1, 0};
+    at = record(seq, at, 5, b, dfq_action_t_encode(b, 0, sizeof b, &a));
+    dfq_status_t st;
+    memset(&st, 0, sizeof st);
+    st.daemon = "trainer";
+    st.detail = "stored 10, model 2 (gen 1) covers 9, training, 0 duplicates";
+    at = record(seq, at, 6, b, dfq_status_t_encode(b, 0, sizeof b, &st));
+    dfq_status_request_t r = {1, "camera", 8};
+    at = record(seq, at, 7, b, dfq_status_request_t_encode(b, 0, sizeof b, &r));
+    write_seed("camera", "signal-answer-status", seq, at);
+    d.terminal = 1;
+    d.timeout = 1; /* impossible */
+    at = record(seq, 0, 4, b, dfq_drawn_t_encode(b, 0, sizeof b, &d));
+    st.detail = "idle";
+    at = record(seq, at, 6, b, dfq_status_t_encode(b, 0, sizeof b, &st));
+    r.daemon = "";
+    at = record(seq, at, 7 | 16, b, dfq_status_request_t_encode(b, 0, sizeof b, &r)); /* stream mode */
+    write_seed("camera", "impossible-idle-every", seq, at);
+}
+
 /* One fuzz_proto seed: the selector byte, then the encoded message. */
 #define PROTO_SEED(name, sel, type, msg)                                                     \
     do {                                                                                     \
@@ -378,6 +413,18 @@ static void proto_seeds(void)
     u.generation = 1;
     u.trained = 1;
     PROTO_SEED("update", 8, update_t, &u);
+    dfq_action_t ac = {1, 4, 2, 3};
+    PROTO_SEED("action", 9, action_t, &ac);
+    dfq_episode_control_t ec = {1, 5, DFQ_EPISODE_CONTROL_T_START_AT, 1.5, 0.5, 1, 77};
+    PROTO_SEED("episode-control", 10, episode_control_t, &ec);
+    dfq_drawn_t dr = {1, 6, 5, 2, 1, -1.0, 0, 0, 320, 240, 40, 1, 2.5, 0.5};
+    PROTO_SEED("drawn", 11, drawn_t, &dr);
+    dfq_status_t sm;
+    memset(&sm, 0, sizeof sm);
+    sm.daemon = "trainer";
+    sm.detail = "stored 10, model 2 (gen 1) covers 9, training, 0 duplicates";
+    sm.received = 10;
+    PROTO_SEED("status", 12, status_t, &sm);
 
     /* a trainer log: transitions, an update, and a torn last event */
     char path[4096];
@@ -417,6 +464,7 @@ int main(int argc, char **argv)
     model_seeds();
     obslog_seeds(root);
     render_seeds();
+    camera_seeds();
     proto_seeds();
     return 0;
 }
