@@ -10,19 +10,18 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <lcm/eventlog.h>
-
 #include "dfq_alloc.h"
 #include "dfq_camsim.h"
 #include "dfq_channels.h"
 #include "dfq_cli.h"
 #include "dfq_error.h"
+#include "dfq_eventlog.h"
 #include "dfq_model.h"
 #include "dfq_plot.h"
 #include "dfq_policy.h"
+#include "dfq_proto.h"
 #include "dfq_report.h"
 #include "dfq_world.h"
-#include "lcmtypes/dfq_transition_t.h"
 
 #define PROGRAM "dfq-camera-report"
 
@@ -46,9 +45,9 @@ typedef struct images {
     dfq_state *states; /* [n]; NaN when not known */
 } images;
 
-static int add_image(images *im, const dfq_observation_t *o)
+static int add_image(images *im, const dfq_proto_obs *o)
 {
-    if (o->num_pixels <= 0 || o->width * o->height != o->num_pixels)
+    if (o->num_pixels <= 0 || (int64_t)o->width * o->height != o->num_pixels)
         return 0;
     if (!im->pixels) {
         im->pixels = (size_t)o->num_pixels;
@@ -75,30 +74,32 @@ static int add_image(images *im, const dfq_observation_t *o)
     return 0;
 }
 
-/* Every episode's first image and every successor image of the transitions in the log. */
+typedef struct log_reader {
+    images *im;
+    size_t *transitions;
+} log_reader;
+
+/* Scanner callback: every episode's first image and every successor image. */
+static int on_event(void *user, const dfq_eventlog_event *ev)
+{
+    log_reader *r = user;
+    dfq_proto_transition t;
+    if (strcmp(ev->channel, DFQ_CHANNEL_TRANSITION) || dfq_proto_parse_transition(ev->data, ev->size, &t))
+        return 0;
+    (*r->transitions)++;
+    int rc = t.obs.step == 0 ? add_image(r->im, &t.obs) : 0;
+    return rc ? rc : add_image(r->im, &t.next);
+}
+
+/* Every episode's first image and every successor image of the transitions in the log (read
+ * through the hardened scanner: damage is skipped and said). */
 static int read_log(const char *path, images *im, size_t *transitions)
 {
-    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
-    if (!log)
-        return DFQ_ERR_IO;
-    int rc = 0;
-    lcm_eventlog_event_t *ev;
-    while (!rc && (ev = lcm_eventlog_read_next_event(log)) != NULL) {
-        if (!strcmp(ev->channel, DFQ_CHANNEL_TRANSITION)) {
-            dfq_transition_t t;
-            memset(&t, 0, sizeof t);
-            if (dfq_transition_t_decode(ev->data, 0, ev->datalen, &t) >= 0) {
-                (*transitions)++;
-                if (t.observation.step == 0)
-                    rc = add_image(im, &t.observation);
-                if (!rc)
-                    rc = add_image(im, &t.next_observation);
-                dfq_transition_t_decode_cleanup(&t);
-            }
-        }
-        lcm_eventlog_free_event(ev);
-    }
-    lcm_eventlog_destroy(log);
+    log_reader r = {im, transitions};
+    dfq_eventlog_report rep;
+    int rc = dfq_eventlog_scan(path, on_event, &r, &rep);
+    if (!rc || rc == DFQ_ERR_NOT_A_LOG)
+        dfq_eventlog_describe(stderr, PROGRAM, path, &rep, NULL);
     return rc;
 }
 
