@@ -7,6 +7,7 @@
 #include "dfq_alloc.h"
 #include "dfq_engine.h"
 #include "dfq_error.h"
+#include "dfq_kernel.h"
 
 #define BATCH_MIN 16 /* batches at least this large go through the engine */
 #define ROW 32       /* floats per grid row in the row layout */

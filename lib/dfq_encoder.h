@@ -19,7 +19,7 @@
 
 #include <stddef.h>
 
-#include "dfq_kernel.h"
+#include "dfq_kernel_isa.h"
 #include "dfq_net.h"
 
 typedef struct dfq_encoder dfq_encoder;

@@ -15,7 +15,7 @@
 
 #include <stddef.h>
 
-#include "dfq_kernel.h"
+#include "dfq_kernel_isa.h"
 #include "dfq_net.h"
 
 #define DFQ_ENGINE_DEFAULT_CHUNK 128 /* measured best for lange2010 (docs/speed.md) */

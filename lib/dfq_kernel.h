@@ -24,24 +24,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "dfq_kernel_isa.h"
 #include "dfq_layer.h"
-
-typedef enum dfq_kernel_isa {
-    DFQ_ISA_AUTO = 0,     /* DFQ_ISA from the environment, else the best supported */
-    DFQ_ISA_PORTABLE = 1, /* plain C */
-    DFQ_ISA_AVX2 = 2,     /* AVX2 + FMA */
-    DFQ_ISA_AVX512 = 3    /* AVX-512F */
-} dfq_kernel_isa;
-
-/* 1 if this build and this CPU can run isa (DFQ_ISA_AUTO and DFQ_ISA_PORTABLE: always). */
-int dfq_kernel_isa_supported(dfq_kernel_isa isa);
-/* The instruction set that DFQ_ISA_AUTO stands for: DFQ_ISA from the environment if it names
- * a supported set, else the best supported one. */
-dfq_kernel_isa dfq_kernel_isa_best(void);
-/* "portable", "avx2", "avx512" ("auto" for DFQ_ISA_AUTO, "unknown" otherwise). */
-const char *dfq_kernel_isa_name(dfq_kernel_isa isa);
-/* The set named by text (as dfq_kernel_isa_name), or -1. */
-int dfq_kernel_isa_parse(const char *text);
 
 #define DFQ_KERNEL_R 4                /* outputs per panel */
 #define DFQ_KERNEL_NONE UINT32_MAX    /* "no weight" in a panel's weight map */
