@@ -1,18 +1,29 @@
 # The one build for libdfq, its daemons, tools, benchmarks and tests. `ctest` runs every test.
+# The library alone needs only a C compiler and pthreads: -DBUILD_TESTING=OFF
+# -DDFQ_BUILD_PROGRAMS=OFF (what a parent project gets by default with add_subdirectory).
+# Installing, find_package(dfq), pkg-config and the Debian package: docs/install.md.
 cmake_minimum_required(VERSION 3.20)
-project(dfq VERSION 0.1.0 LANGUAGES C)
+project(dfq VERSION 0.2.0 LANGUAGES C)
+# PROJECT_IS_TOP_LEVEL needs CMake 3.21.
+string(COMPARE EQUAL "${CMAKE_SOURCE_DIR}" "${PROJECT_SOURCE_DIR}" DFQ_TOP_LEVEL)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+if(DFQ_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+if(DFQ_TOP_LEVEL) # a parent project's cache stays as it is
+  option(BUILD_TESTING "Build the tests and register them with ctest (needs Check)" ON)
+endif()
+option(DFQ_BUILD_PROGRAMS "Build the daemons, tools and benchmarks (need libpng, pkg-config)"
+       ${DFQ_TOP_LEVEL})
+option(DFQ_INSTALL "Install the library, programs and CMake/pkg-config files" ${DFQ_TOP_LEVEL})
 option(DFQ_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(DFQ_ASAN "Build with AddressSanitizer (and LeakSanitizer)" OFF)
 option(DFQ_UBSAN "Build with UndefinedBehaviorSanitizer, aborting on the first report" OFF)
-option(DFQ_BUILD_SYSTEM "Build the LCM message types, daemons and LCM tools (needs LCM, OSMesa)" ON)
+option(DFQ_BUILD_SYSTEM "With the programs: the LCM message types, daemons and LCM tools (need LCM, OSMesa)" ON)
 option(DFQ_FUZZ "Build the libFuzzer targets of fuzz/ (needs clang; see tools/fuzz-smoke)" OFF)
 
 add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wvla
@@ -37,16 +48,35 @@ endif()
 # POSIX interfaces (clock_gettime, sigaction, fsync) for the files outside the C11 core.
 add_compile_definitions(_POSIX_C_SOURCE=200809L)
 
-find_package(Threads REQUIRED)
-find_package(PkgConfig REQUIRED)
-
-enable_testing()
-add_subdirectory(lib)
-if(DFQ_BUILD_SYSTEM)
-  add_subdirectory(lcmtypes)
-  add_subdirectory(daemons)
+# dfq's own tests only when it is the top-level project.
+set(DFQ_TESTS OFF)
+if(BUILD_TESTING AND DFQ_TOP_LEVEL)
+  set(DFQ_TESTS ON)
 endif()
-add_subdirectory(tools)
-add_subdirectory(bench)
-add_subdirectory(tests)
-add_subdirectory(fuzz)
+
+include(GNUInstallDirs)
+include(cmake/dfq_install.cmake)
+find_package(Threads REQUIRED)
+if(DFQ_BUILD_PROGRAMS OR DFQ_TESTS)
+  find_package(PkgConfig REQUIRED)
+endif()
+
+add_subdirectory(lib)
+if(DFQ_BUILD_PROGRAMS)
+  if(DFQ_BUILD_SYSTEM)
+    add_subdirectory(lcmtypes)
+    add_subdirectory(daemons)
+  endif()
+  add_subdirectory(tools)
+  add_subdirectory(bench)
+endif()
+if(DFQ_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DFQ_TESTS OR DFQ_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+if(DFQ_INSTALL)
+  include(cmake/dfq_package.cmake)
+endif()

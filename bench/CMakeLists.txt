@@ -3,14 +3,17 @@
 # dfq-bench-render: the render daemon's action -> observation round-trip rate over LCM.
 if(TARGET dfq_lcmtypes)
   add_executable(dfq-bench-render bench_render.c)
-  target_link_libraries(dfq-bench-render PRIVATE dfq dfq_lcmtypes)
+  target_link_libraries(dfq-bench-render PRIVATE dfq dfq_cli dfq_lcmtypes)
+  dfq_program(dfq-bench-render NOINSTALL)
 endif()
 
 # dfq-bench-fqi: FQI to convergence on 100,000 transitions with a 20 x 20 grid (issue 5).
 add_executable(dfq-bench-fqi bench_fqi.c)
-target_link_libraries(dfq-bench-fqi PRIVATE dfq)
+target_link_libraries(dfq-bench-fqi PRIVATE dfq dfq_cli)
+dfq_program(dfq-bench-fqi NOINSTALL)
 
 # dfq-bench-ae: lange2010 training epochs, encoder throughput, FQI, beside PyTorch (issue 3).
 add_executable(dfq-bench-ae bench_ae.c)
-target_link_libraries(dfq-bench-ae PRIVATE dfq)
+target_link_libraries(dfq-bench-ae PRIVATE dfq dfq_cli)
 target_compile_definitions(dfq-bench-ae PRIVATE DFQ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+dfq_program(dfq-bench-ae NOINSTALL)

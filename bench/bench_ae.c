@@ -33,6 +33,7 @@
 #include "dfq_alloc.h"
 #include "dfq_approx.h"
 #include "dfq_autoencoder.h"
+#include "dfq_cli.h"
 #include "dfq_encoder.h"
 #include "dfq_engine.h"
 #include "dfq_error.h"
@@ -444,6 +445,7 @@ static void run_torch(const options *o, const char *shared, int cpu_clock, torch
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-bench-ae");
     options o;
     if (parse_args(argc, argv, &o)) {
         usage(stderr);

@@ -25,6 +25,7 @@
 
 #include "dfq_alloc.h"
 #include "dfq_approx.h"
+#include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_fqi.h"
 #include "dfq_rng.h"
@@ -227,6 +228,7 @@ static double run_plain(const dfq_fqi_transitions *set, dfq_approx *q, dfq_appro
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-bench-fqi");
     long n = 100000, cells = 20, repeat = 5, seed = 1, centres = 400, neighbours = 16;
     double gamma = DFQ_FQI_DEFAULT_GAMMA, tol = DFQ_FQI_DEFAULT_TOLERANCE, noise = 0.01;
     double bandwidth = 0.01;

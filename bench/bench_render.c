@@ -18,6 +18,7 @@
 #include <lcm/lcm.h>
 
 #include "dfq_channels.h"
+#include "dfq_cli.h"
 #include "dfq_rng.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
@@ -116,6 +117,7 @@ static void usage(FILE *f)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-bench-render");
     const char *render = NULL, *url = NULL, *noise = "0.1", *seed = "1";
     long steps = 20000;
     double min_rate = 0.0;

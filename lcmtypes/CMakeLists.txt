@@ -36,3 +36,11 @@ target_include_directories(dfq_lcmtypes SYSTEM PUBLIC ${gen_dir})
 target_include_directories(dfq_lcmtypes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dfq_lcmtypes PUBLIC PkgConfig::LCM)
 set_target_properties(dfq_lcmtypes PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Installed for other LCM programs: the .lcm files, the C headers and library, the channels.
+if(DFQ_INSTALL)
+  install(FILES ${lcm_files} DESTINATION ${CMAKE_INSTALL_DATADIR}/dfq/lcmtypes)
+  install(FILES ${gen_headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dfq/lcmtypes)
+  install(FILES dfq_channels.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dfq)
+  install(TARGETS dfq_lcmtypes ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()

@@ -1,33 +1,50 @@
 # Command-line tools: experiments, data sets, training, evaluation and plots.
 
+# Every program's command line (numbers, --version): dfq_cli, without libpng, for the daemons
+# and benchmarks too.
+add_library(dfq_cli STATIC common/dfq_cli.c)
+target_include_directories(dfq_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(dfq_cli PUBLIC dfq)
+
 # Shared by the tools (and daemons that write pictures): PNG output and plotting.
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 file(GLOB DFQ_TOOLING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/common/*.c)
+list(REMOVE_ITEM DFQ_TOOLING_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/common/dfq_cli.c)
 add_library(dfq_tooling STATIC ${DFQ_TOOLING_SOURCES})
 target_include_directories(dfq_tooling PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
-target_link_libraries(dfq_tooling PUBLIC dfq PkgConfig::PNG m)
+target_link_libraries(dfq_tooling PUBLIC dfq dfq_cli PkgConfig::PNG m)
+
+# The launcher scripts, installed beside the programs; tools/dfq-layout.sh tells them where the
+# programs are, in a build tree or installed (docs/install.md).
+dfq_script(dfq-run dfq-combine dfq-netns dfq-soak dfq-camera-run)
+dfq_script(train-autoencoder NOINSTALL) # works in the source tree only (build/, runs/)
 
 # dfq-dataset: perfect sampling of noisy observations into an LCM log (issue 4).
 if(TARGET dfq_daemon_common)
   add_executable(dfq-dataset dfq_dataset.c)
   target_link_libraries(dfq-dataset PRIVATE dfq_daemon_common dfq_tooling)
+  dfq_program(dfq-dataset)
   # dfq-train-ae: trains an autoencoder on the observations of an LCM log (issue 2).
   add_executable(dfq-train-ae dfq_train_ae.c)
   target_link_libraries(dfq-train-ae PRIVATE dfq_daemon_common dfq_tooling)
+  dfq_program(dfq-train-ae)
 endif()
 
 # dfq-experiment: the DFQ grid-world experiment in one process (issues 5, 6).
 add_executable(dfq-experiment dfq_experiment.c)
 target_link_libraries(dfq-experiment PRIVATE dfq_tooling)
+dfq_program(dfq-experiment)
 
 # dfq-plot: learning curves, line plots, scatter plots, heat maps and image grids as PNG.
 add_executable(dfq-plot dfq_plot_main.c)
 target_link_libraries(dfq-plot PRIVATE dfq_tooling)
+dfq_program(dfq-plot)
 
 # dfq-run-report: the pictures and summary of a run folder of the daemons (issue 6).
 if(TARGET dfq_proto)
   add_executable(dfq-run-report dfq_run_report.c)
   target_link_libraries(dfq-run-report PRIVATE dfq_proto dfq_tooling)
+  dfq_program(dfq-run-report)
 endif()
 
 # dfq-evaluate: the paper's section V as one report (issue 7). Its PCA goes through OpenCV's
@@ -45,6 +62,7 @@ if(OpenCV_FOUND)
   add_executable(dfq-evaluate dfq_evaluate.c)
   target_link_libraries(dfq-evaluate PRIVATE dfq_tooling dfq_evaluate_pca)
   set_target_properties(dfq-evaluate PROPERTIES LINKER_LANGUAGE CXX)
+  dfq_program(dfq-evaluate)
 else()
   message(WARNING "OpenCV not found (tools/install-deps installs it): dfq-evaluate is not built")
 endif()
@@ -53,10 +71,12 @@ endif()
 # picture through the screen-filming emulation (lib/dfq_screen, lib/dfq_optics).
 add_executable(dfq-camera-experiment dfq_camera_experiment.c)
 target_link_libraries(dfq-camera-experiment PRIVATE dfq_tooling)
+dfq_program(dfq-camera-experiment)
 if(TARGET dfq_daemon_common)
   # dfq-camera-report: pictures and summary of a camera run through the daemons (issue 8).
   add_executable(dfq-camera-report dfq_camera_report.c)
   target_link_libraries(dfq-camera-report PRIVATE dfq_daemon_common dfq_tooling)
+  dfq_program(dfq-camera-report)
 endif()
 if(TARGET dfq_capture)
   # dfq-video: observations of an LCM log as a video file, through OpenCV (issue 8).
@@ -64,4 +84,5 @@ if(TARGET dfq_capture)
   add_executable(dfq-video dfq_video.c)
   target_link_libraries(dfq-video PRIVATE dfq_daemon_common dfq_tooling dfq_capture)
   set_target_properties(dfq-video PROPERTIES LINKER_LANGUAGE CXX)
+  dfq_program(dfq-video)
 endif()

@@ -307,6 +307,7 @@ static int write_examples(const options *o, dfq_camsim *cam)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-camera-experiment");
     options o;
     int rc = parse(argc, argv, &o);
     if (rc)

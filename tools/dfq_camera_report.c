@@ -145,6 +145,7 @@ static int join(char *buf, size_t size, const char *dir, const char *name)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-camera-report");
     const char *run = NULL, *model = NULL, *logp = NULL, *curvep = NULL;
     long max_images = 3000;
     for (int i = 1; i < argc; i++) {

@@ -23,6 +23,7 @@
 #include <time.h>
 
 #include "dfq_channels.h"
+#include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_gl_render.h"
 #include "dfq_obslog.h"
@@ -80,6 +81,7 @@ static int write_png(const char *path, const uint8_t *px, int w, int h, int scal
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-dataset");
     const char *out = NULL, *png_dir = NULL;
     long count = 6200, width = 30, height = 30, ppm = 5, png_count = 6, png_scale = 8;
     double sigma = 0.1;

@@ -1060,6 +1060,7 @@ static const char *verdict(int ok)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-evaluate");
     options o = {.out = "evaluate-report", .model = NULL, .topology = "lange2010", .n_train = 3100,
                  .n_test = 3100, .seed = 1, .threads = 0, .noise = 0.1, .pretrain_epochs = 100,
                  .pretrain_local = 30, .finetune_epochs = 800, .eval_every = 50, .candidates = 3,

@@ -249,6 +249,7 @@ static int write_pictures(const options *o, dfq_loop *loop, dfq_policy *policy, 
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-experiment");
     options o;
     int rc = parse(argc, argv, &o);
     if (rc)

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_plot.h"
 
@@ -660,6 +661,7 @@ static void cmd_images(const args *a)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-plot");
     /* static: the failure paths exit() from deep inside, and what they leave allocated stays
      * reachable from here (no leak report under LeakSanitizer) */
     static args a;

@@ -146,6 +146,7 @@ static int on_event(void *user, const char *channel, int64_t ts, const uint8_t *
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-run-report");
     const char *run = NULL, *title = NULL;
     double noise = 0.1;
     long seed = 1;

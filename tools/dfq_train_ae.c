@@ -122,6 +122,7 @@ static int write_reconstructions(const char *path, dfq_net *ae, const float *x, 
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-train-ae");
     const char *data = NULL, *test = NULL, *topology = "lange2010", *out = "autoencoder.dfq",
                *report = NULL;
     long train_count = -1, seed = 1, threads = 0;

@@ -30,6 +30,7 @@ static void usage(FILE *f)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-video");
     const char *logp = NULL, *out = NULL, *channel = NULL, *fourcc = "FFV1";
     double fps = 30;
     long scale = 1;

@@ -1200,6 +1200,7 @@ static int handle_messages(agent *a, int timeout_ms)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-agent");
     static agent a;
     int rc = parse(argc, argv, &a.o);
     if (rc)

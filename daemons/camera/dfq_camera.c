@@ -951,6 +951,7 @@ static int run(camera *c)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-camera");
     camera c;
     memset(&c, 0, sizeof c);
     int rc = parse(argc, argv, &c.o);

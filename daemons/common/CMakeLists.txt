@@ -3,4 +3,4 @@
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET GLOBAL osmesa)
 add_library(dfq_daemon_common STATIC dfq_daemon.c dfq_gl_render.c dfq_obslog.c)
 target_include_directories(dfq_daemon_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(dfq_daemon_common PUBLIC dfq dfq_lcmtypes PkgConfig::LCM PkgConfig::OSMESA m)
+target_link_libraries(dfq_daemon_common PUBLIC dfq dfq_cli dfq_lcmtypes PkgConfig::LCM PkgConfig::OSMESA m)

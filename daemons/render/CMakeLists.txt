@@ -1,3 +1,4 @@
 # dfq-render: the render daemon (the simulated world, rendered with OSMesa).
 add_executable(dfq-render dfq_render.c)
 target_link_libraries(dfq-render PRIVATE dfq_daemon_common)
+dfq_program(dfq-render)

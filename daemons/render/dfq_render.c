@@ -18,6 +18,7 @@
 #include <lcm/lcm.h>
 
 #include "dfq_channels.h"
+#include "dfq_cli.h"
 #include "dfq_daemon.h"
 #include "dfq_error.h"
 #include "dfq_gl_render.h"
@@ -285,6 +286,7 @@ static int heartbeat(void *user)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-render");
     const char *url = NULL;
     double sigma = 0.1, interval = 1.0;
     uint64_t seed = 1;

@@ -415,6 +415,7 @@ static int tick(void *user)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-screen");
     const char *url = NULL, *display = NULL;
     double interval = 1.0;
     long seed = 1, x = 0, y = 0, width = 320, height = 240, ppm = 0, background = 32;

@@ -1335,6 +1335,7 @@ static void write_config(const trainer *t)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-trainer");
     static trainer t;
     int rc = parse(argc, argv, &t.o);
     if (rc)

@@ -1,4 +1,4 @@
-/* dfq_cli.c: number parsing and the one-line usage error of dfq_cli.h. */
+/* dfq_cli.c: number parsing, the one-line usage error and --version of dfq_cli.h. */
 #include "dfq_cli.h"
 
 #include <errno.h>
@@ -6,6 +6,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "dfq_version.h"
 
 int dfq_cli_long(const char *text, long lo, long hi, long *out)
 {
@@ -37,6 +39,15 @@ int dfq_cli_bad(const char *program, const char *option, const char *value)
 {
     fprintf(stderr, "%s: bad value '%s' for %s (try --help)\n", program, value ? value : "", option);
     return 2;
+}
+
+void dfq_cli_version(int argc, char **argv, const char *program)
+{
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--version")) {
+            printf("%s %s\n", program, DFQ_VERSION);
+            exit(0);
+        }
 }
 
 static volatile sig_atomic_t *interrupt_flag;

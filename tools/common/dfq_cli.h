@@ -1,4 +1,5 @@
-/* dfq_cli.h: strict parsing of command-line numbers for the tools and daemons. */
+/* dfq_cli.h: strict parsing of command-line numbers for the tools and daemons, and the
+ * --version every program answers. */
 #ifndef DFQ_CLI_H
 #define DFQ_CLI_H
 
@@ -10,6 +11,10 @@ int dfq_cli_long(const char *text, long lo, long hi, long *out);
 int dfq_cli_double(const char *text, double lo, double hi, double *out);
 /* "NAME: bad VALUE for --OPTION (try --help)" on stderr; returns 2, the exit code for bad usage. */
 int dfq_cli_bad(const char *program, const char *option, const char *value);
+
+/* If any argument is --version: prints "PROGRAM VERSION" (e.g. "dfq-trainer 0.2.0") on stdout
+ * and exits with status 0. Every program calls it first thing in main(). */
+void dfq_cli_version(int argc, char **argv, const char *program);
 
 /* Makes SIGINT and SIGTERM set *flag to 1 instead of ending the process, so a long-running
  * tool can stop after its current step and still write its results. Returns 0 or -1. */
