@@ -146,3 +146,22 @@ foreach(t test_camera_daemon test_screen_camera test_camera_run)
                  "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-camera.supp")
   endif()
 endforeach()
+# Issue 21: every program of cmake/dfq_install.cmake's registry answers --version and --help.
+get_property(programs GLOBAL PROPERTY DFQ_PROGRAMS)
+get_property(scripts GLOBAL PROPERTY DFQ_SCRIPTS)
+set(program_files ${scripts})
+foreach(p ${programs})
+  list(APPEND program_files $<TARGET_FILE:${p}>)
+endforeach()
+add_test(NAME programs_version
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_version.sh ${PROJECT_VERSION} ${program_files})
+set_tests_properties(programs_version PROPERTIES LABELS unit TIMEOUT 120)
+# Issue 21: the build installed into a prefix, and examples/consumer built against it with
+# find_package(dfq) and with pkg-config; its codes must be those of the same source built here.
+if(TARGET dfq-experiment)
+  add_executable(dfq-consumer-intree ${PROJECT_SOURCE_DIR}/examples/consumer/consumer.c)
+  target_link_libraries(dfq-consumer-intree PRIVATE dfq)
+  add_test(NAME install_consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${CMAKE_COMMAND}
+           ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION} $<TARGET_FILE:dfq-consumer-intree>)
+  set_tests_properties(install_consumer PROPERTIES LABELS integration TIMEOUT 300)
+endif()
