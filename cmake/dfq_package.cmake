@@ -45,5 +45,7 @@ set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "bash, liblcm-bin, iproute2, util-linux")
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "xvfb, gstreamer1.0-plugins-base, gstreamer1.0-plugins-good")
+# the C headers of the message types (include/dfq/lcmtypes) include LCM's
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "liblcm-dev")
 set(CPACK_GENERATOR DEB)
 include(CPack)

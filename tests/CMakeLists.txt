@@ -158,10 +158,24 @@ add_test(NAME programs_version
 set_tests_properties(programs_version PROPERTIES LABELS unit TIMEOUT 120)
 # Issue 21: the build installed into a prefix, and examples/consumer built against it with
 # find_package(dfq) and with pkg-config; its codes must be those of the same source built here.
-if(TARGET dfq-experiment)
+# Not under ASan: the installed libdfq.so carries the ASan runtime, which must load first.
+if(TARGET dfq-experiment AND NOT DFQ_ASAN)
   add_executable(dfq-consumer-intree ${PROJECT_SOURCE_DIR}/examples/consumer/consumer.c)
   target_link_libraries(dfq-consumer-intree PRIVATE dfq)
   add_test(NAME install_consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${CMAKE_COMMAND}
            ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION} $<TARGET_FILE:dfq-consumer-intree>)
   set_tests_properties(install_consumer PROPERTIES LABELS integration TIMEOUT 300)
+endif()
+# Issue 21: the library alone (-DBUILD_TESTING=OFF -DDFQ_BUILD_PROGRAMS=OFF) and as a
+# subproject of a parent that sets no build type (two builds of the library: about 40 s).
+add_test(NAME lib_alone COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_lib_alone.sh ${CMAKE_COMMAND}
+         ${CMAKE_GENERATOR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(lib_alone PROPERTIES LABELS integration TIMEOUT 300)
+# Issue 21: the Debian package built (cpack -G DEB), installed with apt-get, the main job run
+# from /usr/bin (20 episodes), removed. Needs root; label deb (.ci/run runs it: ctest -L deb).
+if(TARGET dfq-run-report)
+  add_test(NAME deb_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_deb.sh ${CMAKE_CPACK_COMMAND}
+           ${CMAKE_BINARY_DIR} ${PROJECT_VERSION})
+  set_tests_properties(deb_package PROPERTIES LABELS "deb;slow" TIMEOUT 900 SKIP_RETURN_CODE 77
+                       RUN_SERIAL ON)
 endif()

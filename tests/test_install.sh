@@ -11,18 +11,8 @@
 # Usage: test_install.sh CMAKE BUILD_DIR SOURCE_DIR VERSION IN_TREE_CONSUMER
 set -u
 cmake=$1 build=$2 src=$3 version=$4 intree=$5
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/shell_check.sh"
 prefix=$tmp/prefix
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
-die() {
-  echo "FAIL: $*"
-  exit 1
-}
 
 "$cmake" --install "$build" --prefix "$prefix" >"$tmp/install.log" 2>&1 || { cat "$tmp/install.log"; die "cmake --install"; }
 soname=libdfq.so.${version%.*}
@@ -74,9 +64,5 @@ for c in "$tmp/cmake-consumer/build/dfq-consumer" "$tmp/pc-consumer/dfq-consumer
   "$c" "$model" >"$tmp/out.txt" || fail "$c failed"
   cmp -s "$tmp/out.txt" "$tmp/intree.txt" || { fail "$c prints other codes than in the tree:"; diff "$tmp/out.txt" "$tmp/intree.txt" | head; }
 done
-if [ "$failures" -ne 0 ]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "PASS: installed into a prefix; find_package and pkg-config consumers print the in-tree codes:"
+finish "installed into a prefix; find_package and pkg-config consumers print the in-tree codes:"
 head -n 3 "$tmp/intree.txt"

@@ -5,13 +5,7 @@
 # Usage: test_plot_cli.sh PATH/TO/dfq-plot
 set -u
 PLOT=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
-fail() {
-    echo "FAIL: $*"
-    failures=$((failures + 1))
-}
+. "$(dirname "$0")/shell_check.sh"
 
 # expect STATUS ARGS...: runs dfq-plot, checks the exit status and a one-line message.
 expect() {
@@ -91,8 +85,4 @@ expect 0 images --out "$tmp/images.png" --image-width 30 --cols 2 --scale 2 --sp
 # 2 x 2 images of 60 x 60 pixels with 3 pixels around each
 [ "$(png_size "$tmp/images.png")" = "129 129" ] || fail "images.png: $(png_size "$tmp/images.png")"
 
-if [ "$failures" -ne 0 ]; then
-    echo "$failures check(s) failed"
-    exit 1
-fi
-echo "all dfq-plot checks passed"
+finish "all dfq-plot checks"

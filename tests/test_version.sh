@@ -8,14 +8,8 @@ set -u
 version=$1
 shift
 [ $# -ge 1 ] || { echo "FAIL: no programs given"; exit 1; }
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/shell_check.sh"
 mkdir "$tmp/cwd"
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
 for p in "$@"; do
   name=${p##*/}
   p=$(cd "$(dirname "$p")" && pwd)/$name
@@ -31,8 +25,4 @@ for p in "$@"; do
   [ "$(wc -l <"$tmp/out")" -ge 2 ] || fail "$name --help: no usage on stdout"
   [ -z "$(ls -A "$tmp/cwd")" ] || { fail "$name --help or --version wrote files: $(ls -A "$tmp/cwd")"; rm -rf "$tmp/cwd"/* "$tmp/cwd"/.[!.]*; }
 done
-if [ "$failures" -ne 0 ]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "PASS: $# programs answer --version ($version) and --help"
+finish "$# programs answer --version ($version) and --help"
