@@ -37,7 +37,7 @@ foreach(t ${targets})
   if(t IN_LIST DFQ_FUZZ_PROTO_TARGETS)
     target_link_libraries(fuzz_${t} PRIVATE dfq_proto dfq_daemon_common)
   elseif(t IN_LIST DFQ_FUZZ_DAEMON_TARGETS)
-    target_link_libraries(fuzz_${t} PRIVATE dfq_daemon_common)
+    target_link_libraries(fuzz_${t} PRIVATE dfq_daemon_common dfq_cli) # fuzz_render: dfq_render.c
   else()
     target_link_libraries(fuzz_${t} PRIVATE dfq)
   endif()

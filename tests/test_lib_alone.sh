@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # test_lib_alone.sh: libdfq needs only a C compiler and pthreads (issue 21). Configures and
 # builds the tree with -DBUILD_TESTING=OFF -DDFQ_BUILD_PROGRAMS=OFF: nothing but the library
-# is built, and pkg-config, Check, libpng, LCM, OSMesa and OpenCV are not even looked for (no
-# trace of them in the cache); it installs without programs. Then a parent project that
+# is built, and pkg-config, Check, libpng, cairo, LCM, OSMesa, OpenCV and Java are not even
+# looked for (no trace of them in the cache); it installs without programs. Then a parent project that
 # includes the tree with add_subdirectory and sets no build type: its CMAKE_BUILD_TYPE stays
 # empty, BUILD_TESTING is not put in its cache, dfq builds no programs, and the consumer of
 # examples/consumer/ builds against dfq::dfq_static.
@@ -11,7 +11,7 @@ set -u
 cmake=$1 generator=$2 src=$3
 . "$(dirname "$0")/shell_check.sh"
 # the cache entries of the optional dependencies' searches
-foreign='^(PKG_CONFIG_EXECUTABLE|CHECK_|PNG_|LCM|OSMESA|OpenCV|X11_)'
+foreign='^(PKG_CONFIG_EXECUTABLE|CHECK_|PNG_|CAIRO_|LCM|OSMESA|OpenCV|X11_|Java_)'
 
 b=$tmp/alone
 "$cmake" -S "$src" -B "$b" -G "$generator" -DBUILD_TESTING=OFF -DDFQ_BUILD_PROGRAMS=OFF >"$tmp/log" 2>&1 &&
