@@ -161,9 +161,11 @@ set(program_files ${scripts})
 foreach(p ${programs})
   list(APPEND program_files $<TARGET_FILE:${p}>)
 endforeach()
-add_test(NAME programs_version
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_version.sh ${PROJECT_VERSION} ${program_files})
-set_tests_properties(programs_version PROPERTIES LABELS unit TIMEOUT 120)
+if(program_files) # none with -DDFQ_BUILD_PROGRAMS=OFF
+  add_test(NAME programs_version
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_version.sh ${PROJECT_VERSION} ${program_files})
+  set_tests_properties(programs_version PROPERTIES LABELS unit TIMEOUT 120)
+endif()
 # Issue 21: the build installed into a prefix, and examples/consumer built against it with
 # find_package(dfq) and with pkg-config; its codes must be those of the same source built here.
 # Not under ASan: the installed libdfq.so carries the ASan runtime, which must load first.
