@@ -164,7 +164,8 @@ endforeach()
 if(program_files) # none with -DDFQ_BUILD_PROGRAMS=OFF
   add_test(NAME programs_version
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_version.sh ${PROJECT_VERSION} ${program_files})
-  set_tests_properties(programs_version PROPERTIES LABELS unit TIMEOUT 120)
+  set_tests_properties(programs_version PROPERTIES LABELS unit TIMEOUT 120 ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-camera.supp") # Mesa, GLib
 endif()
 # Issue 21: the build installed into a prefix, and examples/consumer built against it with
 # find_package(dfq) and with pkg-config; its codes must be those of the same source built here.
