@@ -123,3 +123,11 @@ if(Java_FOUND AND LCM_JAR)
 else()
   message(STATUS "dfq_lcmtypes.jar: not built (needs a JDK and lcm.jar: tools/install-deps)")
 endif()
+
+# Installed for other LCM programs: the .lcm files, the C headers and library, the channels.
+if(DFQ_INSTALL)
+  install(FILES ${lcm_files} DESTINATION ${CMAKE_INSTALL_DATADIR}/dfq/lcmtypes)
+  install(FILES ${gen_headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dfq/lcmtypes)
+  install(FILES dfq_channels.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dfq)
+  install(TARGETS dfq_lcmtypes ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()

@@ -6,13 +6,7 @@
 # Usage: test_plot_cli.sh PATH/TO/dfq-plot
 set -u
 PLOT=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
-fail() {
-    echo "FAIL: $*"
-    failures=$((failures + 1))
-}
+. "$(dirname "$0")/shell_check.sh"
 
 # expect STATUS ARGS...: runs dfq-plot, checks the exit status and a one-line message.
 expect() {
@@ -125,8 +119,4 @@ done
 figure "$tmp/readme/curve.png" 800 520
 cmp -s "$tmp/readme/curve.png" "$tmp/curve.png" && fail "the README's curve is the titled one?"
 
-if [ "$failures" -ne 0 ]; then
-    echo "$failures check(s) failed"
-    exit 1
-fi
-echo "all dfq-plot checks passed"
+finish "all dfq-plot checks"
