@@ -22,6 +22,7 @@
 #include <lcm/lcm.h>
 
 #include "dfq_channels.h"
+#include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_gl_render.h"
 #include "dfq_rng.h"
@@ -209,6 +210,7 @@ static pid_t start_render(const char *path, const char *noise, const char *seed,
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-bench-render");
     const char *render = NULL, *url = NULL, *noise = "0.1", *seed = "1", *gl = NULL;
     long steps = 20000, images = 0;
     double min_rate = 0.0;

@@ -1,8 +1,8 @@
-/* dfq_proto.h: the agent-trainer protocol's shared pieces: bounds-checked, allocation-free
- * views of untrusted LCM messages (transitions, whole models, model chunks, evaluations),
- * the episode boundaries that schedule the trainer's updates, and the trainer's transition
- * log (an LCM event log, so lcm-logplayer replays it) with durable appends and recovery of
- * a torn last event after a crash.
+/* dfq_proto.h: the protocol's shared pieces: bounds-checked, allocation-free views of every
+ * untrusted LCM message the daemons and tools read (observations, transitions, whole models,
+ * model chunks, evaluations, actions, episode controls, drawn signals, trainer states, model
+ * requests, updates, status requests and statuses), and the episode boundaries that schedule
+ * the trainer's updates. The logs that store them are dfq_eventlog.h's.
  *
  * Why views: lcm-gen's decoders allocate whatever length a message claims and leak on
  * truncated input. A view walks the encoded bytes once, checks every length against the
@@ -13,6 +13,13 @@
 
 #include <stddef.h>
 #include <stdint.h>
+
+#include "lcmtypes/dfq_action_t.h"
+#include "lcmtypes/dfq_drawn_t.h"
+#include "lcmtypes/dfq_episode_control_t.h"
+#include "lcmtypes/dfq_model_request_t.h"
+#include "lcmtypes/dfq_trainer_state_t.h"
+#include "lcmtypes/dfq_update_t.h"
 
 /* Byte offset of transition_t.seq (after the fingerprint and utime); patched in place by
  * the agent when it numbers a transition encoded before the trainer was heard. */
@@ -87,6 +94,42 @@ typedef struct dfq_proto_evaluation {
 int dfq_proto_parse_evaluation(const void *data, size_t size, dfq_proto_evaluation *e);
 int32_t dfq_proto_evaluation_steps(const dfq_proto_evaluation *e, int32_t i);
 
+/* Views of the small messages, into lcm-gen's own structs (they hold no arrays or strings, so
+ * nothing points into the bytes): the fingerprint checked, every field read in bounds, no
+ * byte left over. 0 or DFQ_ERR_MALFORMED; values are for the caller to judge. */
+int dfq_proto_parse_action(const void *data, size_t size, dfq_action_t *m);
+int dfq_proto_parse_control(const void *data, size_t size, dfq_episode_control_t *m);
+int dfq_proto_parse_drawn(const void *data, size_t size, dfq_drawn_t *m);
+int dfq_proto_parse_trainer_state(const void *data, size_t size, dfq_trainer_state_t *m);
+int dfq_proto_parse_model_request(const void *data, size_t size, dfq_model_request_t *m);
+int dfq_proto_parse_update(const void *data, size_t size, dfq_update_t *m);
+
+/* A status_request_t: daemon points into the message, at a string whose length field
+ * (1 .. the bytes left, its NUL included) and terminating NUL were checked. lcm-gen's
+ * decoder trusts that length: a negative one made it memcpy (size_t)-16 bytes (a crash of
+ * every daemon, docs/reliability.md), a large one allocates that much, and a string without
+ * its NUL is read past its end by the first strcmp. */
+typedef struct dfq_proto_status_request {
+    int64_t utime;
+    const char *daemon;
+    int64_t request_id;
+} dfq_proto_status_request;
+int dfq_proto_parse_status_request(const void *data, size_t size, dfq_proto_status_request *r);
+
+/* A status_t (its strings checked and pointing into the message, as above). */
+typedef struct dfq_proto_status {
+    int64_t utime;
+    const char *daemon;
+    int64_t request_id;
+    int32_t pid;
+    int64_t uptime_us, received, published;
+    int64_t dropped_malformed, dropped_oversized, dropped_out_of_sequence, unknown;
+    int64_t episode;
+    int32_t step;
+    const char *detail;
+} dfq_proto_status;
+int dfq_proto_parse_status(const void *data, size_t size, dfq_proto_status *s);
+
 /* Episode boundaries, the trainer's update points: a transition ends an episode if its
  * successor is terminal or a timeout; a transition whose first observation belongs to
  * another episode than its predecessor's successor closes the predecessor's episode too
@@ -101,27 +144,5 @@ void dfq_proto_bounds_init(dfq_proto_bounds *b);
 /* Feeds transition t. *closes_previous gets 1 if t shows that the previous transition
  * (last_seq before the call) ended an abandoned episode; returns 1 if t itself ends one. */
 int dfq_proto_bounds_feed(dfq_proto_bounds *b, const dfq_proto_transition *t, int *closes_previous);
-
-/* The trainer's log. */
-typedef struct dfq_translog dfq_translog;
-
-/* Opens the log at path for appending, creating it if needed. An incomplete last event (a
- * crash in the middle of a write: never acknowledged) is cut off first; *torn_bytes (may be
- * NULL) gets how many bytes were cut. DFQ_ERR_IO, DFQ_ERR_NOMEM. */
-int dfq_translog_open(const char *path, dfq_translog **out, long *torn_bytes);
-/* Appends an event (buffered; durable only after dfq_translog_sync). DFQ_ERR_IO. */
-int dfq_translog_append(dfq_translog *log, const char *channel, int64_t timestamp, const void *data,
-                        size_t size);
-/* fflush + fdatasync: every appended event is on disk when this returns 0. DFQ_ERR_IO. */
-int dfq_translog_sync(dfq_translog *log);
-/* Syncs and closes; returns the sync's result. NULL is allowed. */
-int dfq_translog_close(dfq_translog *log);
-
-/* Calls fn for every complete event of the LCM log at path, in file order, until fn returns
- * non-zero (which scan returns). *good_end (may be NULL) gets the byte offset just after the
- * last complete event. DFQ_ERR_IO if the file cannot be opened. */
-typedef int (*dfq_translog_fn)(void *user, const char *channel, int64_t timestamp, const uint8_t *data,
-                               size_t size);
-int dfq_translog_scan(const char *path, dfq_translog_fn fn, void *user, long *good_end);
 
 #endif
