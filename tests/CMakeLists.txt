@@ -36,11 +36,14 @@ dfq_add_test(test_encoder SOURCES test_encoder.c)
 dfq_add_test(test_model SOURCES test_model.c)
 dfq_add_test(test_loop SOURCES test_loop.c)
 # The noise-free proof of concept (paper IV-C) in one process: optimum -5.1 within 65 episodes.
-add_test(NAME experiment_noise_free
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_noise_free.sh $<TARGET_FILE:dfq-experiment> 1)
-set_tests_properties(experiment_noise_free PROPERTIES LABELS integration TIMEOUT 600)
+if(TARGET dfq-experiment)
+  add_test(NAME experiment_noise_free
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_noise_free.sh $<TARGET_FILE:dfq-experiment> 1)
+  set_tests_properties(experiment_noise_free PROPERTIES LABELS integration TIMEOUT 600)
+endif()
 dfq_add_test(test_world SOURCES test_world.c)
 dfq_add_test(test_task SOURCES test_task.c)
+dfq_add_test(test_slotcar SOURCES test_slotcar.c)
 dfq_add_test(test_crc32 SOURCES test_crc32.c)
 dfq_add_test(test_rprop SOURCES test_rprop.c)
 if(TARGET dfq_daemon_common)
@@ -77,9 +80,27 @@ if(TARGET dfq_daemon_common)
   add_test(NAME errors COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_errors.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(errors PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+  # Issue 21: the renderer's back ends give the same run (test_daemons.sh gl_backends), and
+  # a DFQ_GL that names none of this build's is an error that says so.
+  get_target_property(gl_backends dfq_daemon_common DFQ_GL_BACKENDS)
+  list(JOIN gl_backends " " gl_backends_words)
+  if("egl" IN_LIST gl_backends AND "osmesa" IN_LIST gl_backends)
+    add_test(NAME daemons_gl_backends COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+             ${CMAKE_CURRENT_SOURCE_DIR}/test_daemons.sh gl_backends ${CMAKE_BINARY_DIR})
+    set_tests_properties(daemons_gl_backends PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
+      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+  endif()
+  add_test(NAME render_gl_backend_unknown COMMAND sh -c
+    "out=$(DFQ_GL=vulkan \"$1\" --lcm-url memq:// 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 1 ] &&
+     [ \"$out\" = \"dfq-render: cannot create the renderer (DFQ_GL names no back end of this build, which has: $2): invalid argument\" ]"
+    sh $<TARGET_FILE:dfq-render> "${gl_backends_words}")
+  set_tests_properties(render_gl_backend_unknown PROPERTIES LABELS unit TIMEOUT 30)
   # Issue 9: dfq-flood sends the bad messages of daemons_flood (test_daemons.sh flood).
-  add_executable(dfq-flood dfq_flood.c)
+  add_executable(dfq-flood dfq_flood.c bus_samples.c)
   target_link_libraries(dfq-flood PRIVATE dfq_daemon_common)
+  # Issue 16: dfq-probe sends every kind of malformed datagram to every channel (daemons_probe).
+  add_executable(dfq-probe dfq_probe.c bus_samples.c)
+  target_link_libraries(dfq-probe PRIVATE dfq_proto)
   # A smoke run of the round-trip benchmark of issue 4: it must work end to end; its rate
   # (target 3000 steps/s) is reported, not asserted, since a loaded machine stalls it.
   add_test(NAME bench_render_rate
@@ -87,15 +108,23 @@ if(TARGET dfq_daemon_common)
                    --render $<TARGET_FILE:dfq-render> --steps 5000 --min-rate 0)
   set_tests_properties(bench_render_rate PROPERTIES LABELS "integration;bench" TIMEOUT 120
     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+  # The renderer alone with each back end (images/s of each, reported, not asserted).
+  add_test(NAME bench_render_images COMMAND dfq-bench-render --images 3000 --min-rate 0)
+  set_tests_properties(bench_render_images PROPERTIES LABELS bench TIMEOUT 120
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
 endif()
 dfq_add_test(test_fqi SOURCES test_fqi.c)
-dfq_add_test(test_plot SOURCES test_plot.c LIBS dfq_tooling)
-add_test(NAME test_plot_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_cli.sh $<TARGET_FILE:dfq-plot>)
-set_tests_properties(test_plot_cli PROPERTIES LABELS unit TIMEOUT 60)
+if(TARGET dfq_tooling)
+  dfq_add_test(test_plot SOURCES test_plot.c LIBS dfq_tooling)
+  add_test(NAME test_plot_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_cli.sh $<TARGET_FILE:dfq-plot>)
+  set_tests_properties(test_plot_cli PROPERTIES LABELS unit TIMEOUT 60)
+endif()
 dfq_add_test(test_approx SOURCES test_approx.c)
-# dfq-bench-fqi as a check: the compiled FQI and the plain per-transition loop agree (exit 1 if not).
-add_test(NAME bench_fqi COMMAND dfq-bench-fqi --repeat 1)
-set_tests_properties(bench_fqi PROPERTIES LABELS "bench" TIMEOUT 120)
+if(TARGET dfq-bench-fqi)
+  # dfq-bench-fqi as a check: the compiled FQI and the plain per-transition loop agree (exit 1 if not).
+  add_test(NAME bench_fqi COMMAND dfq-bench-fqi --repeat 1)
+  set_tests_properties(bench_fqi PROPERTIES LABELS "bench" TIMEOUT 120)
+endif()
 # Issue 7: task nets and feature-space figures; dfq-evaluate short (default) and full (slow).
 dfq_add_test(test_evaluate_tasknet SOURCES test_evaluate_tasknet.c)
 dfq_add_test(test_evaluate_featspace SOURCES test_evaluate_featspace.c)
@@ -126,8 +155,16 @@ if(TARGET dfq-camera AND TARGET dfq-screen)
   dfq_add_test(test_screen_camera SOURCES test_screen_camera.c camera_client.c
                LIBS dfq_daemon_common LABELS integration NETNS TIMEOUT 180)
   target_compile_definitions(test_screen_camera PRIVATE
-    DFQ_CAMERA_BIN="$<TARGET_FILE:dfq-camera>" DFQ_SCREEN_BIN="$<TARGET_FILE:dfq-screen>")
-  add_dependencies(test_screen_camera dfq-camera dfq-screen)
+    DFQ_CAMERA_BIN="$<TARGET_FILE:dfq-camera>" DFQ_SCREEN_BIN="$<TARGET_FILE:dfq-screen>"
+    DFQ_FLOOD_BIN="$<TARGET_FILE:dfq-flood>" DFQ_PROBE_BIN="$<TARGET_FILE:dfq-probe>")
+  add_dependencies(test_screen_camera dfq-camera dfq-screen dfq-flood dfq-probe)
+endif()
+if(TARGET dfq-camera AND TARGET dfq-screen)
+  # Issue 16: every kind of malformed datagram on every channel, all five daemons on one bus.
+  add_test(NAME daemons_probe COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+           ${CMAKE_CURRENT_SOURCE_DIR}/test_daemons.sh probe ${CMAKE_BINARY_DIR})
+  set_tests_properties(daemons_probe PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-camera.supp")
 endif()
 if(TARGET dfq-camera AND TARGET dfq-screen AND TARGET dfq-camera-report)
   # the whole experiment briefly, in process and through the daemons (tools/dfq-camera-run)
@@ -162,3 +199,39 @@ foreach(t test_camera_daemon test_screen_camera test_camera_run)
                  "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-camera.supp")
   endif()
 endforeach()
+# Issue 21: every program of cmake/dfq_install.cmake's registry answers --version and --help.
+get_property(programs GLOBAL PROPERTY DFQ_PROGRAMS)
+get_property(scripts GLOBAL PROPERTY DFQ_SCRIPTS)
+set(program_files ${scripts})
+foreach(p ${programs})
+  list(APPEND program_files $<TARGET_FILE:${p}>)
+endforeach()
+if(program_files) # none with -DDFQ_BUILD_PROGRAMS=OFF
+  add_test(NAME programs_version
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_version.sh ${PROJECT_VERSION} ${program_files})
+  set_tests_properties(programs_version PROPERTIES LABELS unit TIMEOUT 120 ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-camera.supp") # Mesa, GLib
+endif()
+# Issue 21: the build installed into a prefix, and examples/consumer built against it with
+# find_package(dfq) and with pkg-config; its codes must be those of the same source built here.
+# Not under ASan: the installed libdfq.so carries the ASan runtime, which must load first.
+if(TARGET dfq-experiment AND NOT DFQ_ASAN)
+  add_executable(dfq-consumer-intree ${PROJECT_SOURCE_DIR}/examples/consumer/consumer.c)
+  target_link_libraries(dfq-consumer-intree PRIVATE dfq)
+  add_test(NAME install_consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${CMAKE_COMMAND}
+           ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION} $<TARGET_FILE:dfq-consumer-intree>)
+  set_tests_properties(install_consumer PROPERTIES LABELS integration TIMEOUT 300)
+endif()
+# Issue 21: the library alone (-DBUILD_TESTING=OFF -DDFQ_BUILD_PROGRAMS=OFF) and as a
+# subproject of a parent that sets no build type (two builds of the library: about 40 s).
+add_test(NAME lib_alone COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_lib_alone.sh ${CMAKE_COMMAND}
+         ${CMAKE_GENERATOR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(lib_alone PROPERTIES LABELS integration TIMEOUT 300)
+# Issue 21: the Debian package built (cpack -G DEB), installed with apt-get, the main job run
+# from /usr/bin (20 episodes), removed. Needs root; label deb (.ci/run runs it: ctest -L deb).
+if(TARGET dfq-run-report)
+  add_test(NAME deb_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_deb.sh ${CMAKE_CPACK_COMMAND}
+           ${CMAKE_BINARY_DIR} ${PROJECT_VERSION})
+  set_tests_properties(deb_package PROPERTIES LABELS "deb;slow" TIMEOUT 900 SKIP_RETURN_CODE 77
+                       RUN_SERIAL ON)
+endif()

@@ -172,6 +172,8 @@ for c in apt-get sudo cmake ctest ninja clang unshare ip; do
   printf '#!/bin/sh\necho "%s $*" >> "%s/called"\nexit 1\n' "$c" "$tmp" > "$tmp/bin/$c"
   chmod +x "$tmp/bin/$c"
 done
+cp "$root/tools/dfq-layout.sh" "$tmp/scripts/tools/" # what the scripts source
+cp "$root/CMakeLists.txt" "$tmp/scripts/"               # where dfq-layout.sh reads the version
 for s in quickstart install-deps run-tests train-autoencoder dfq-combine dfq-netns fuzz-smoke; do
   cp "$root/tools/$s" "$tmp/scripts/tools/"
   for h in -h --help; do
@@ -180,7 +182,8 @@ for s in quickstart install-deps run-tests train-autoencoder dfq-combine dfq-net
   done
 done
 [ -e "$tmp/called" ] && fail "--help ran: $(cat "$tmp/called")"
-extra=$(cd "$tmp/scripts" && ls -A | grep -v '^tools$')
+extra=$(cd "$tmp/scripts" && ls -A | grep -v '^tools$\|^CMakeLists.txt$')
+[ "$(ls -A "$tmp/scripts/tools" | wc -l)" -eq 8 ] || extra="$extra $(ls -A "$tmp/scripts/tools")"
 [ -z "$extra" ] || fail "--help of a script made: $extra"
 expect 2 "unknown argument" -- bash "$root/tools/install-deps" --frobnicate
 expect 2 "a command is required" -- bash "$root/tools/dfq-netns"

@@ -1,13 +1,13 @@
 # Command-line tools: experiments, data sets, training, evaluation and plots.
 
 # Shared by the tools and daemons, each its own library so that a program links only what it
-# uses: dfq_cli (strict number parsing, and run folders and output checks over libdfq; the
-# daemons link only this), dfq_png
+# uses: dfq_cli (strict number parsing, --version, and run folders and output checks over
+# libdfq; the daemons link only this), dfq_png
 # (raw grey and RGB images through libpng: data sets, reconstructions, the camera's snapshot)
 # and dfq_tooling (the figures, drawn with cairo, and the run reports built on them).
 add_library(dfq_cli STATIC common/dfq_cli.c common/dfq_rundir.c)
 target_include_directories(dfq_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
-target_link_libraries(dfq_cli PUBLIC dfq m)
+target_link_libraries(dfq_cli PUBLIC dfq m) # dfq: dfq_version.h
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 add_library(dfq_png STATIC common/dfq_png.c)
 target_include_directories(dfq_png PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
@@ -17,27 +17,37 @@ add_library(dfq_tooling STATIC common/dfq_plot.c common/dfq_report.c common/dfq_
 target_include_directories(dfq_tooling PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_tooling PUBLIC dfq dfq_cli PkgConfig::CAIRO m)
 
+# The launcher scripts, installed beside the programs; tools/dfq-layout.sh tells them where the
+# programs are, in a build tree or installed (docs/install.md).
+dfq_script(dfq-run dfq-combine dfq-netns dfq-soak dfq-camera-run)
+dfq_script(train-autoencoder dfq-spy-screenshot NOINSTALL) # source tree only (build/, runs/, docs/)
+
 # dfq-dataset: perfect sampling of noisy observations into an LCM log (issue 4).
 if(TARGET dfq_daemon_common)
   add_executable(dfq-dataset dfq_dataset.c)
   target_link_libraries(dfq-dataset PRIVATE dfq_daemon_common dfq_cli dfq_png)
+  dfq_program(dfq-dataset)
   # dfq-train-ae: trains an autoencoder on the observations of an LCM log (issue 2).
   add_executable(dfq-train-ae dfq_train_ae.c)
   target_link_libraries(dfq-train-ae PRIVATE dfq_daemon_common dfq_cli dfq_png)
+  dfq_program(dfq-train-ae)
 endif()
 
 # dfq-experiment: the DFQ grid-world experiment in one process (issues 5, 6).
 add_executable(dfq-experiment dfq_experiment.c)
 target_link_libraries(dfq-experiment PRIVATE dfq_tooling)
+dfq_program(dfq-experiment)
 
 # dfq-plot: learning curves, line plots, scatter plots, heat maps and image grids (PNG + SVG).
 add_executable(dfq-plot dfq_plot_main.c)
 target_link_libraries(dfq-plot PRIVATE dfq_tooling)
+dfq_program(dfq-plot)
 
 # dfq-run-report: the pictures and summary of a run folder of the daemons (issue 6).
 if(TARGET dfq_proto)
   add_executable(dfq-run-report dfq_run_report.c)
   target_link_libraries(dfq-run-report PRIVATE dfq_proto dfq_tooling)
+  dfq_program(dfq-run-report)
 endif()
 
 # dfq-evaluate: the paper's section V as one report (issue 7). Its PCA goes through OpenCV's
@@ -55,6 +65,7 @@ if(OpenCV_FOUND)
   add_executable(dfq-evaluate dfq_evaluate.c)
   target_link_libraries(dfq-evaluate PRIVATE dfq_tooling dfq_evaluate_pca)
   set_target_properties(dfq-evaluate PROPERTIES LINKER_LANGUAGE CXX)
+  dfq_program(dfq-evaluate)
 else()
   message(WARNING "OpenCV not found (tools/install-deps installs it): dfq-evaluate is not built")
 endif()
@@ -63,10 +74,12 @@ endif()
 # picture through the screen-filming emulation (lib/dfq_screen, lib/dfq_optics).
 add_executable(dfq-camera-experiment dfq_camera_experiment.c)
 target_link_libraries(dfq-camera-experiment PRIVATE dfq_tooling)
+dfq_program(dfq-camera-experiment)
 if(TARGET dfq_daemon_common)
   # dfq-camera-report: pictures and summary of a camera run through the daemons (issue 8).
   add_executable(dfq-camera-report dfq_camera_report.c)
   target_link_libraries(dfq-camera-report PRIVATE dfq_daemon_common dfq_tooling)
+  dfq_program(dfq-camera-report)
 endif()
 if(TARGET dfq_capture)
   # dfq-video: observations of an LCM log as a video file, through OpenCV (issue 8).
@@ -74,4 +87,5 @@ if(TARGET dfq_capture)
   add_executable(dfq-video dfq_video.c)
   target_link_libraries(dfq-video PRIVATE dfq_daemon_common dfq_cli dfq_capture)
   set_target_properties(dfq-video PROPERTIES LINKER_LANGUAGE CXX)
+  dfq_program(dfq-video)
 endif()

@@ -609,6 +609,7 @@ static void finish_run(experiment *r)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-experiment");
     experiment r;
     memset(&r, 0, sizeof r);
     int rc = resume_arguments(argc, argv, &argc, &argv);
