@@ -60,11 +60,16 @@ int dfq_eval_run(const dfq_task *t, const dfq_sensor *sn, dfq_policy *policy, df
         dfq_policy_inputs(policy) != (size_t)sn->width * (size_t)sn->height)
         return DFQ_ERR_INVALID;
     const int n_starts = t->num_eval_starts;
-    const size_t px = (size_t)sn->width * (size_t)sn->height;
+    const size_t px = (size_t)sn->width * (size_t)sn->height, d = dfq_policy_code_size(policy);
+    const int velocity = dfq_policy_velocity(policy);
     dfq_task_episode *ep = dfq_alloc((size_t)n_starts * sizeof *ep);
     int *active = dfq_alloc((size_t)n_starts * sizeof *active), *actions = dfq_alloc((size_t)n_starts * sizeof *actions);
     uint8_t *images = dfq_alloc((size_t)n_starts * px);
-    int rc = ep && active && actions && images ? DFQ_OK : DFQ_ERR_NOMEM;
+    /* velocity features: each episode's last code, and the batch's previous and new codes */
+    float *last = velocity ? dfq_alloc((size_t)n_starts * d * sizeof *last) : NULL;
+    float *prev = velocity ? dfq_alloc((size_t)n_starts * d * sizeof *prev) : NULL;
+    float *now = velocity ? dfq_alloc((size_t)n_starts * d * sizeof *now) : NULL;
+    int rc = ep && active && actions && images && (!velocity || (last && prev && now)) ? DFQ_OK : DFQ_ERR_NOMEM;
     for (int i = 0; i < n_starts && !rc; i++) {
         dfq_task_state s;
         t->eval_start(t, i, &s);
@@ -80,7 +85,11 @@ int dfq_eval_run(const dfq_task *t, const dfq_sensor *sn, dfq_policy *policy, df
             }
         if (rc || n == 0)
             break;
-        rc = dfq_policy_act(policy, images, (size_t)n, 0.0, rng, actions, NULL, NULL);
+        for (int k = 0; velocity && step > 0 && k < n; k++)
+            memcpy(prev + (size_t)k * d, last + (size_t)active[k] * d, d * sizeof *prev);
+        rc = dfq_policy_act_after(policy, images, step > 0 ? prev : NULL, (size_t)n, 0.0, rng, actions, now, NULL);
+        for (int k = 0; velocity && !rc && k < n; k++)
+            memcpy(last + (size_t)active[k] * d, now + (size_t)k * d, d * sizeof *last);
         if (!rc)
             rc = step_all(t, ep, active, actions, n, rng);
     }
@@ -97,6 +106,9 @@ int dfq_eval_run(const dfq_task *t, const dfq_sensor *sn, dfq_policy *policy, df
             dfq_eval_score(t, n_starts, steps, reached, returns, result);
         dfq_free(returns);
     }
+    dfq_free(now);
+    dfq_free(prev);
+    dfq_free(last);
     dfq_free(images);
     dfq_free(actions);
     dfq_free(active);

@@ -12,7 +12,7 @@
 #include "dfq_model.h"
 
 typedef struct stored_transition {
-    uint32_t from, to;
+    uint32_t prev, from, to; /* prev: from's predecessor in its episode (from at its start) */
     float reward;
     uint8_t action, flags;
 } stored_transition;
@@ -21,6 +21,7 @@ struct dfq_loop {
     dfq_loop_config cfg;
     size_t pixels;          /* per observation */
     size_t code_dim;
+    size_t feature_dim;     /* code_dim, or 2 x code_dim with velocity features */
     uint8_t *obs;           /* [obs_cap][pixels] */
     size_t n_obs, obs_cap;
     stored_transition *trans;
@@ -119,7 +120,8 @@ int dfq_loop_create(dfq_loop **out, const dfq_loop_config *cfg)
     }
     loop->pixels = dfq_net_inputs(loop->ae);
     loop->code_dim = dfq_net_outputs(loop->encoder);
-    if (loop->code_dim > DFQ_APPROX_MAX_DIM) {
+    loop->feature_dim = loop->cfg.velocity ? 2 * loop->code_dim : loop->code_dim;
+    if (loop->feature_dim > DFQ_APPROX_MAX_DIM) {
         dfq_loop_destroy(loop);
         return DFQ_ERR_INVALID;
     }
@@ -195,7 +197,10 @@ int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double rewa
         loop->trans = t;
         loop->trans_cap = cap;
     }
-    loop->trans[loop->n_trans++] = (stored_transition){(uint32_t)from, (uint32_t)to, (float)reward,
+    /* the episode goes on if from is the last transition's successor and that did not end */
+    const stored_transition *last = loop->n_trans ? &loop->trans[loop->n_trans - 1] : NULL;
+    size_t prev = last && last->to == from && !(last->flags & (DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT)) ? last->from : from;
+    loop->trans[loop->n_trans++] = (stored_transition){(uint32_t)prev, (uint32_t)from, (uint32_t)to, (float)reward,
                                                        (uint8_t)action, (uint8_t)flags};
     return DFQ_OK;
 }
@@ -326,14 +331,29 @@ static int encode_new(dfq_loop *loop)
     return rc;
 }
 
+/* The state features of observation `cur` whose predecessor is `prev` (cur itself at an
+ * episode's start): its code z, and with velocity features also z - z_prev.
+ * out [feature_dim]. */
+static void features_of(const dfq_loop *loop, const float *codes, size_t prev, size_t cur, float *out)
+{
+    size_t d = loop->code_dim;
+    const float *z = codes + cur * d, *zp = codes + prev * d;
+    for (size_t i = 0; i < d; i++)
+        out[i] = z[i];
+    for (size_t i = 0; loop->feature_dim > d && i < d; i++)
+        out[d + i] = z[i] - zp[i];
+}
+
 /* Feature-space transitions from stored ones with the given codes. */
 static int build_set(const dfq_loop *loop, const float *codes, dfq_fqi_transitions **out)
 {
-    int rc = dfq_fqi_transitions_create(out, loop->code_dim, loop->n_trans);
+    int rc = dfq_fqi_transitions_create(out, loop->feature_dim, loop->n_trans);
+    float zf[DFQ_APPROX_MAX_DIM], zt[DFQ_APPROX_MAX_DIM];
     for (size_t t = 0; t < loop->n_trans && !rc; t++) {
         const stored_transition *s = &loop->trans[t];
-        rc = dfq_fqi_transitions_add(*out, codes + (size_t)s->from * loop->code_dim, s->action,
-                                     s->reward, codes + (size_t)s->to * loop->code_dim, s->flags);
+        features_of(loop, codes, s->prev, s->from, zf);
+        features_of(loop, codes, s->from, s->to, zt);
+        rc = dfq_fqi_transitions_add(*out, zf, s->action, s->reward, zt, s->flags);
     }
     if (rc) {
         dfq_fqi_transitions_destroy(*out);
@@ -342,17 +362,49 @@ static int build_set(const dfq_loop *loop, const float *codes, dfq_fqi_transitio
     return rc;
 }
 
+static int geometry_from(dfq_loop *loop, const float *points, size_t n, size_t d, dfq_approx **out);
+
+/* The points a new feature space's geometry is fitted to: the codes of the observations, or
+ * with velocity features the start features of the transitions ([*n][feature_dim]; *owned
+ * says whether the caller frees them). NULL when out of memory. */
+static const float *geometry_points(const dfq_loop *loop, size_t *n, int *owned)
+{
+    *owned = loop->feature_dim > loop->code_dim;
+    if (!*owned) {
+        *n = loop->n_obs;
+        return loop->codes;
+    }
+    *n = loop->n_trans;
+    float *p = dfq_alloc((loop->n_trans ? loop->n_trans : 1) * loop->feature_dim * sizeof *p);
+    for (size_t t = 0; p && t < loop->n_trans; t++)
+        features_of(loop, loop->codes, loop->trans[t].prev, loop->trans[t].from, p + t * loop->feature_dim);
+    return p;
+}
+
 /* The approximator of a new feature space, its geometry from the current codes. */
 static int create_geometry(dfq_loop *loop, dfq_approx **out)
 {
-    size_t d = loop->code_dim, n = loop->n_obs;
+    size_t d = loop->feature_dim, n;
+    int owned;
+    const float *points = geometry_points(loop, &n, &owned);
+    if (!points)
+        return DFQ_ERR_NOMEM;
+    int rc = geometry_from(loop, points, n, d, out);
+    if (owned)
+        dfq_free((void *)points);
+    return rc;
+}
+
+/* The approximator fitted to points [n][d]. */
+static int geometry_from(dfq_loop *loop, const float *points, size_t n, size_t d, dfq_approx **out)
+{
     for (size_t i = 0; i < d; i++) {
         loop->lo[i] = INFINITY;
         loop->hi[i] = -INFINITY;
     }
     for (size_t k = 0; k < n; k++)
         for (size_t i = 0; i < d; i++) {
-            float v = loop->codes[k * d + i];
+            float v = points[k * d + i];
             loop->lo[i] = v < loop->lo[i] ? v : loop->lo[i];
             loop->hi[i] = v > loop->hi[i] ? v : loop->hi[i];
         }
@@ -382,7 +434,7 @@ static int create_geometry(dfq_loop *loop, dfq_approx **out)
         dfq_approx_kmeans_config_default(&kc, k);
         dfq_rng rng;
         dfq_rng_seed(&rng, loop->cfg.seed ^ (0x9e37u + (uint64_t)loop->generation));
-        int rc = dfq_approx_kmeans(loop->codes, n, d, &kc, &rng, centres, NULL);
+        int rc = dfq_approx_kmeans(points, n, d, &kc, &rng, centres, NULL);
         if (!rc)
             rc = dfq_approx_create_irregular(out, d, loop->cfg.actions, k, centres);
         dfq_free(centres);
@@ -491,6 +543,21 @@ const float *dfq_loop_codes(const dfq_loop *loop, size_t *encoded)
     if (encoded)
         *encoded = loop->encoded;
     return loop->codes;
+}
+
+int dfq_loop_transition_features(const dfq_loop *loop, size_t t, float *from, float *to)
+{
+    if (!loop || t >= loop->n_trans || !from || !to || loop->trans[t].to >= loop->encoded)
+        return DFQ_ERR_INVALID;
+    const stored_transition *s = &loop->trans[t];
+    features_of(loop, loop->codes, s->prev, s->from, from);
+    features_of(loop, loop->codes, s->from, s->to, to);
+    return DFQ_OK;
+}
+
+size_t dfq_loop_feature_size(const dfq_loop *loop)
+{
+    return loop->feature_dim;
 }
 
 int dfq_loop_model(const dfq_loop *loop, uint8_t **out, size_t *out_len)

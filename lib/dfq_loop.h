@@ -71,6 +71,11 @@ typedef struct dfq_loop_config {
     int keep_better;             /* 1: a new autoencoder that reconstructs the current
                                     observations worse than the current one is discarded and
                                     the feature space kept (default 1) */
+    int velocity;                /* 1: FQI's state features are (z_t, z_t - z_{t-1}), the codes
+                                    and their change since the episode's previous observation
+                                    (0 at an episode's first step): the paper's proposal for
+                                    tasks whose velocity matters; the Q-function then has twice
+                                    the code's dimensions (default 0) */
     size_t actions;              /* 4 */
     uint64_t seed;               /* autoencoder weights, k-means */
 } dfq_loop_config;
@@ -130,6 +135,14 @@ const dfq_approx *dfq_loop_qfunction(const dfq_loop *loop);
 /* Codes of the observations [observations][code size] under the current encoder, valid up
  * to the last update (observations added since are not yet encoded). */
 const float *dfq_loop_codes(const dfq_loop *loop, size_t *encoded);
+
+/* The state features of stored transition t (0 <= t < dfq_loop_transitions) under the
+ * current encoder, as FQI sees them: from and to [feature size] (the code size, twice that
+ * with velocity). Valid for the observations encoded by the last update. 0 or
+ * DFQ_ERR_INVALID. */
+int dfq_loop_transition_features(const dfq_loop *loop, size_t t, float *from, float *to);
+/* FQI's state features per observation: the code size, or twice it with velocity. */
+size_t dfq_loop_feature_size(const dfq_loop *loop);
 
 /* A model file for the agent: a DFQ_MODEL_NET section with the encoder, a
  * DFQ_MODEL_QFUNCTION section with the Q-function (absent before the first FQI) and a

@@ -15,7 +15,8 @@ struct dfq_policy {
     dfq_encoder *fast;  /* one image at a time: codes independent of the batch */
     dfq_approx *q;
     size_t actions, inputs, code_size;
-    float *x, *z;       /* scratch for `capacity` images */
+    size_t feature_size; /* the Q-function's input: code_size, or 2 x with velocity features */
+    float *x, *z, *f;    /* scratch for `capacity` images: pixels, codes, features */
     size_t capacity;
 };
 
@@ -28,6 +29,7 @@ void dfq_policy_destroy(dfq_policy *p)
     dfq_approx_destroy(p->q);
     dfq_free(p->x);
     dfq_free(p->z);
+    dfq_free(p->f);
     dfq_free(p);
 }
 
@@ -35,7 +37,9 @@ int dfq_policy_create(dfq_policy **out, const dfq_net *encoder, const dfq_approx
                       size_t actions, int threads)
 {
     *out = NULL;
-    if (!encoder || (q && dfq_approx_dim(q) != dfq_net_outputs(encoder)))
+    /* the Q-function's input: the code, or the code and its change (velocity features) */
+    if (!encoder || (q && dfq_approx_dim(q) != dfq_net_outputs(encoder) &&
+                     dfq_approx_dim(q) != 2 * dfq_net_outputs(encoder)))
         return DFQ_ERR_INVALID;
     if (q)
         actions = dfq_approx_actions(q);
@@ -56,6 +60,7 @@ int dfq_policy_create(dfq_policy **out, const dfq_net *encoder, const dfq_approx
     }
     p->inputs = dfq_net_inputs(p->encoder);
     p->code_size = dfq_net_outputs(p->encoder);
+    p->feature_size = q ? dfq_approx_dim(q) : p->code_size;
     *out = p;
     return DFQ_OK;
 }
@@ -110,15 +115,19 @@ static int reserve(dfq_policy *p, size_t n)
     if (n <= p->capacity)
         return DFQ_OK;
     float *x = dfq_alloc(n * p->inputs * sizeof *x), *z = dfq_alloc(n * p->code_size * sizeof *z);
-    if (!x || !z) {
+    float *f = dfq_alloc(n * p->feature_size * sizeof *f);
+    if (!x || !z || !f) {
         dfq_free(x);
         dfq_free(z);
+        dfq_free(f);
         return DFQ_ERR_NOMEM;
     }
     dfq_free(p->x);
     dfq_free(p->z);
+    dfq_free(p->f);
     p->x = x;
     p->z = z;
+    p->f = f;
     p->capacity = n;
     return DFQ_OK;
 }
@@ -140,13 +149,43 @@ int dfq_policy_encode(dfq_policy *p, const uint8_t *images, size_t n, float *cod
 int dfq_policy_act(dfq_policy *p, const uint8_t *images, size_t n, double epsilon, dfq_rng *rng,
                    int *actions, float *codes, double *values)
 {
+    return dfq_policy_act_after(p, images, NULL, n, epsilon, rng, actions, codes, values);
+}
+
+int dfq_policy_velocity(const dfq_policy *p)
+{
+    return p->feature_size > p->code_size;
+}
+
+/* The Q-function's inputs of the n images whose codes are in p->z: the codes, or with
+ * velocity features (z, z - z_prev), z_prev = prev [n][code size] (NULL: z, a start). */
+static const float *features(dfq_policy *p, const float *prev, size_t n)
+{
+    if (p->feature_size == p->code_size)
+        return p->z;
+    size_t d = p->code_size;
+    for (size_t i = 0; i < n; i++) {
+        const float *z = p->z + i * d, *zp = prev ? prev + i * d : z;
+        float *f = p->f + i * 2 * d;
+        for (size_t k = 0; k < d; k++) {
+            f[k] = z[k];
+            f[d + k] = z[k] - zp[k];
+        }
+    }
+    return p->f;
+}
+
+int dfq_policy_act_after(dfq_policy *p, const uint8_t *images, const float *prev_codes, size_t n,
+                         double epsilon, dfq_rng *rng, int *actions, float *codes, double *values)
+{
     if (!p || !images || !rng || !actions || !(epsilon >= 0.0 && epsilon <= 1.0))
         return DFQ_ERR_INVALID;
     int rc = reserve(p, n);
     if (!rc)
         rc = dfq_policy_encode(p, images, n, p->z);
+    const float *feat = rc ? NULL : features(p, prev_codes, n);
     for (size_t i = 0; i < n && !rc; i++) {
-        const float *z = p->z + i * p->code_size;
+        const float *z = feat + i * p->feature_size;
         double v = 0.0;
         int a;
         if (!p->q)
@@ -163,7 +202,7 @@ int dfq_policy_act(dfq_policy *p, const uint8_t *images, size_t n, double epsilo
         if (values)
             values[i] = v;
         if (codes)
-            memcpy(codes + i * p->code_size, z, p->code_size * sizeof *z);
+            memcpy(codes + i * p->code_size, p->z + i * p->code_size, p->code_size * sizeof *z);
     }
     return rc;
 }

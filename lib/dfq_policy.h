@@ -38,5 +38,13 @@ int dfq_policy_encode(dfq_policy *p, const uint8_t *images, size_t n, float *cod
  * random policy) may be NULL. Returns 0 or an error. */
 int dfq_policy_act(dfq_policy *p, const uint8_t *images, size_t n, double epsilon, dfq_rng *rng,
                    int *actions, float *codes, double *values);
+/* 1 if the policy acts on velocity features (z_t, z_t - z_{t-1}) (dfq_loop_config.velocity:
+ * its Q-function has twice the code's dimensions). */
+int dfq_policy_velocity(const dfq_policy *p);
+/* dfq_policy_act for policies with velocity features: prev_codes [n][code size] are the codes
+ * of each image's predecessor in its episode (for an episode's first image pass its own code,
+ * or NULL for all n: a zero change). Policies without velocity features ignore it. */
+int dfq_policy_act_after(dfq_policy *p, const uint8_t *images, const float *prev_codes, size_t n,
+                         double epsilon, dfq_rng *rng, int *actions, float *codes, double *values);
 
 #endif

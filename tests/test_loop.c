@@ -295,6 +295,81 @@ START_TEST(bad_arguments_are_refused)
 }
 END_TEST
 
+/* Velocity features: (z_t, z_t - z_{t-1}), the change 0 at an episode's first step and
+ * after a timeout or a terminal step; the Q-function has twice the code's dimensions; the
+ * agent's policy acts on the same features, given the previous codes. */
+START_TEST(velocity_features_are_code_and_change)
+{
+    dfq_loop_config cfg;
+    small_config(&cfg, 5);
+    cfg.velocity = 1;
+    cfg.first_training = 60;
+    dfq_loop *loop = loop_after_walk(&cfg, 6, 80);
+    ck_assert_int_eq(dfq_loop_update(loop, NULL), DFQ_OK);
+    ck_assert_uint_eq(dfq_loop_feature_size(loop), 4);
+    const dfq_approx *q = dfq_loop_qfunction(loop);
+    ck_assert_ptr_nonnull(q);
+    ck_assert_uint_eq(dfq_approx_dim(q), 4);
+    size_t encoded = 0;
+    const float *z = dfq_loop_codes(loop, &encoded);
+    ck_assert_uint_eq(encoded, dfq_loop_observations(loop));
+    /* the walk: transition t goes from observation t to t + 1, except after a terminal step,
+     * which starts a new episode at a new observation */
+    int starts = 0, continued = 0;
+    size_t obs = 0;
+    for (size_t t = 0; t < dfq_loop_transitions(loop); t++) {
+        float from[4], to[4];
+        ck_assert_int_eq(dfq_loop_transition_features(loop, t, from, to), 0);
+        /* to = (z(next), z(next) - z(this)); from's code is this observation's */
+        for (int i = 0; i < 2; i++) {
+            ck_assert_float_eq(to[2 + i], to[i] - from[i]);
+            ck_assert_float_eq(from[i], z[obs * 2 + i]);
+        }
+        if (from[2] == 0.0f && from[3] == 0.0f)
+            starts++;
+        else
+            continued++;
+        /* from's change is this code minus the previous observation's */
+        if (t > 0 && (from[2] != 0.0f || from[3] != 0.0f))
+            for (int i = 0; i < 2; i++)
+                ck_assert_float_eq(from[2 + i], z[obs * 2 + i] - z[(obs - 1) * 2 + i]);
+        float next_from[4], next_to[4];
+        if (t + 1 < dfq_loop_transitions(loop) &&
+            dfq_loop_transition_features(loop, t + 1, next_from, next_to) == 0 &&
+            next_from[0] == to[0] && next_from[1] == to[1])
+            obs++; /* the episode goes on from this transition's successor */
+        else
+            obs += 2; /* a new episode: its first observation is a new one */
+    }
+    ck_assert_int_ge(starts, 1);
+    ck_assert_int_ge(continued, 70);
+    ck_assert_int_eq(dfq_loop_transition_features(loop, dfq_loop_transitions(loop), (float[4]){0}, (float[4]){0}),
+                     DFQ_ERR_INVALID);
+    /* the agent's policy from the model file acts on the same features */
+    uint8_t *model = NULL;
+    size_t len = 0;
+    ck_assert_int_eq(dfq_loop_model(loop, &model, &len), DFQ_OK);
+    dfq_policy *pol = NULL;
+    ck_assert_int_eq(dfq_policy_from_model(&pol, model, len, 4, 1, NULL), DFQ_OK);
+    ck_assert(dfq_policy_velocity(pol));
+    dfq_rng rng;
+    dfq_rng_seed(&rng, 1);
+    for (size_t k = 1; k < 20; k++) {
+        const uint8_t *img = dfq_loop_observation(loop, k);
+        float prev[2] = {z[(k - 1) * 2], z[(k - 1) * 2 + 1]}, code[2];
+        int a = -1;
+        ck_assert_int_eq(dfq_policy_act_after(pol, img, prev, 1, 0.0, &rng, &a, code, NULL), 0);
+        float f[4] = {z[k * 2], z[k * 2 + 1], z[k * 2] - prev[0], z[k * 2 + 1] - prev[1]};
+        double v;
+        ck_assert_int_eq(a, dfq_fqi_greedy(q, f, &v));
+        ck_assert_float_eq(code[0], z[k * 2]);
+    }
+    dfq_policy_destroy(pol);
+    dfq_free(model);
+    dfq_loop_destroy(loop);
+}
+END_TEST
+
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("loop");
@@ -306,6 +381,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, a_worse_autoencoder_is_discarded);
     tcase_add_test(tc, bad_arguments_are_refused);
     tcase_add_test(tc, candidates_keep_the_better_autoencoder);
+    tcase_add_test(tc, velocity_features_are_code_and_change);
     suite_add_tcase(s, tc);
     return s;
 }
