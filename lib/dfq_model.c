@@ -1,6 +1,7 @@
 /* dfq_model.c: packing, checking and unpacking model files (layout in dfq_model.h). */
 #include "dfq_model.h"
 
+#include <errno.h>
 #include <fcntl.h>
 #include <stdio.h>
 #include <string.h>
@@ -272,8 +273,11 @@ int dfq_model_write_file(const char *path, const uint8_t *buf, size_t len)
         int synced = done == len && fsync(fd) == 0;
         if (close(fd) == 0 && synced && rename(tmp, path) == 0)
             rc = DFQ_OK;
-        if (rc)
+        if (rc) {
+            int why = errno; /* the caller may report the system's reason */
             unlink(tmp);
+            errno = why;
+        }
     }
     dfq_free(tmp);
     return rc;

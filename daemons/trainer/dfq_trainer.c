@@ -86,6 +86,7 @@ typedef struct result {
     uint8_t *model;
     size_t model_size;
     double seconds_total;
+    char why[4200]; /* a failed model file: "cannot write PATH: the system's reason" */
 } result;
 
 typedef struct trainer {
@@ -430,6 +431,24 @@ static int add_to_loop(dfq_loop *loop, const uint8_t *raw, size_t size)
     return dfq_loop_add_transition_images(loop, v.obs.pixels, v.action, v.reward, v.next.pixels, flags, NULL);
 }
 
+/* The reason of a failure RC of a file operation: the system's (errno, cleared before the
+ * operation) for DFQ_ERR_IO, e.g. "No space left on device". */
+static const char *io_reason(int rc)
+{
+    return rc == DFQ_ERR_IO && errno ? strerror(errno) : dfq_strerror(rc);
+}
+
+/* Writes a model file of an update: the autoencoder NET, or (NULL) the update's model; a
+ * failure is described in r->why with the file and the system's reason (errno). */
+static int write_model(result *r, const char *path, const dfq_net *net)
+{
+    errno = 0;
+    int rc = net ? dfq_model_save_net(net, path) : dfq_model_write_file(path, r->model, r->model_size);
+    if (rc)
+        snprintf(r->why, sizeof r->why, "cannot write %s: %s", path, io_reason(rc));
+    return rc;
+}
+
 /* An update of the loop and its model, and the files it leaves: the autoencoder and first
  * model of a new generation, models/latest.dfq. Used by the worker and by --replay. */
 static int run_update(trainer *t, dfq_loop *loop, int64_t seq, result *r)
@@ -452,13 +471,13 @@ static int run_update(trainer *t, dfq_loop *loop, int64_t seq, result *r)
     if (!rc && r->rep.trained && !r->rep.kept_previous) {
         snprintf(name, sizeof name, "autoencoder-gen%d.dfq", r->rep.generation);
         if (join(path, sizeof path, t->dir_models, name) == 0)
-            rc = dfq_model_save_net(dfq_loop_autoencoder(loop), path);
+            rc = write_model(r, path, dfq_loop_autoencoder(loop));
         snprintf(name, sizeof name, "policy-gen%d.dfq", r->rep.generation);
         if (!rc && join(path, sizeof path, t->dir_models, name) == 0)
-            rc = dfq_model_write_file(path, r->model, r->model_size);
+            rc = write_model(r, path, NULL);
     }
     if (!rc && join(path, sizeof path, t->dir_models, "latest.dfq") == 0)
-        rc = dfq_model_write_file(path, r->model, r->model_size);
+        rc = write_model(r, path, NULL);
     r->seconds_total = dfq_train_clock() - t0;
     r->rc = rc;
     if (rc) {
@@ -839,10 +858,11 @@ static int replay(trainer *t)
         rc = dfq_loop_create(&loop, &t->cfg);
     int64_t added = 0;
     double t0 = dfq_train_clock();
+    result r;
+    r.why[0] = 0;
     for (size_t i = 0; i < n_points && !rc && !dfq_daemon_stop_requested(); i++) {
         for (; added < points[i] && !rc; added++)
             rc = add_to_loop(loop, s.by_seq[added].raw, s.by_seq[added].size);
-        result r;
         if (!rc)
             rc = run_update(t, loop, points[i], &r);
         if (!rc) {
@@ -853,7 +873,7 @@ static int replay(trainer *t)
         }
     }
     if (rc)
-        fprintf(stderr, PROGRAM ": replay failed: %s\n", dfq_strerror(rc));
+        fprintf(stderr, PROGRAM ": replay failed: %s\n", r.why[0] ? r.why : dfq_strerror(rc));
     else
         printf(PROGRAM ": replay done in %.1f s: %zu updates, generation %d; models in %s\n", dfq_train_clock() - t0,
                n_points, loop ? dfq_loop_generation(loop) : 0, t->dir_models);
@@ -1025,9 +1045,10 @@ static void on_transition(const lcm_recv_buf_t *rbuf, const char *channel, void 
         return;
     }
     memcpy(it.raw, rbuf->data, rbuf->data_size);
+    errno = 0;
     int rc = dfq_translog_append(t->log, DFQ_CHANNEL_TRANSITION, rbuf->recv_utime, rbuf->data, rbuf->data_size);
     if (rc) {
-        fprintf(stderr, PROGRAM ": cannot append to %s: %s; stopping\n", t->path_log, dfq_strerror(rc));
+        fprintf(stderr, PROGRAM ": cannot append to %s: %s; stopping\n", t->path_log, io_reason(rc));
         t->unsynced.n--;
         free(it.raw);
         dfq_daemon_request_stop();
@@ -1047,9 +1068,10 @@ static int commit(trainer *t)
 {
     if (t->stored_seq == t->synced_seq)
         return DFQ_OK;
+    errno = 0;
     int rc = dfq_translog_sync(t->log);
     if (rc) {
-        fprintf(stderr, PROGRAM ": cannot sync %s: %s; stopping\n", t->path_log, dfq_strerror(rc));
+        fprintf(stderr, PROGRAM ": cannot sync %s: %s; stopping\n", t->path_log, io_reason(rc));
         return rc;
     }
     pthread_mutex_lock(&t->mu);
@@ -1149,7 +1171,7 @@ static int take_result(trainer *t)
     pthread_mutex_unlock(&t->mu);
     if (r.rc) {
         if (!dfq_daemon_stop_requested())
-            fprintf(stderr, PROGRAM ": update failed: %s; stopping\n", dfq_strerror(r.rc));
+            fprintf(stderr, PROGRAM ": update failed: %s; stopping\n", r.why[0] ? r.why : dfq_strerror(r.rc));
         return r.rc;
     }
     int64_t update = ++t->update_count, model_id = ++t->model_id;
@@ -1160,12 +1182,14 @@ static int take_result(trainer *t)
     int rc = DFQ_OK;
     if (size > (int)sizeof buf || dfq_update_t_encode(buf, 0, size, &u) < 0)
         rc = DFQ_ERR_INVALID;
+    errno = 0;
     if (!rc)
         rc = dfq_translog_append(t->log, DFQ_CHANNEL_UPDATE, u.utime, buf, (size_t)size);
     if (!rc)
         rc = dfq_translog_sync(t->log);
     if (rc) {
-        fprintf(stderr, PROGRAM ": cannot log update %" PRId64 ": %s; stopping\n", update, dfq_strerror(rc));
+        fprintf(stderr, PROGRAM ": cannot log update %" PRId64 " in %s: %s; stopping\n", update, t->path_log,
+                io_reason(rc));
         dfq_free(r.model);
         return rc;
     }
