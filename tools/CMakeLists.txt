@@ -65,3 +65,17 @@ if(TARGET dfq_capture)
   target_link_libraries(dfq-video PRIVATE dfq_daemon_common dfq_tooling dfq_capture)
   set_target_properties(dfq-video PROPERTIES LINKER_LANGUAGE CXX)
 endif()
+
+# The programs the launchers (tools/dfq-run, dfq-soak) start that are not built here, as found
+# now: the lcm-logger of the LCM the daemons link (its prefix first), not whichever is first on
+# PATH at run time (a Python wrapper of that name does not stop on SIGINT).
+if(DFQ_BUILD_SYSTEM)
+  find_program(DFQ_LCM_LOGGER lcm-logger HINTS ${LCM_PREFIX}/bin NO_DEFAULT_PATH)
+  find_program(DFQ_LCM_LOGGER lcm-logger)
+  if(NOT DFQ_LCM_LOGGER)
+    message(WARNING "lcm-logger not found (tools/install-deps installs it): tools/dfq-run cannot record the bus")
+    set(DFQ_LCM_LOGGER "")
+  endif()
+  file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/dfq-programs.sh CONTENT
+       "# Written by CMake (tools/CMakeLists.txt): programs of the launchers, as configured.\nlcm_logger='${DFQ_LCM_LOGGER}'\n")
+endif()
