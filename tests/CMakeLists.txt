@@ -70,6 +70,13 @@ if(TARGET dfq_daemon_common)
     set_tests_properties(daemons_${m} PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
+  # Issue 16: the supervised launchers (test_launchers.sh): a daemon killed, a full disk, a
+  # signal to the launcher, a folder holding a run, --resume. They make their namespaces.
+  foreach(m daemon_kill full_disk sigterm refuse resume soak)
+    add_test(NAME launchers_${m} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_launchers.sh ${m} ${CMAKE_BINARY_DIR})
+    set_tests_properties(launchers_${m} PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT
+      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+  endforeach()
   # Issue 9: dfq-flood sends the bad messages of daemons_flood (test_daemons.sh flood).
   add_executable(dfq-flood dfq_flood.c)
   target_link_libraries(dfq-flood PRIVATE dfq_daemon_common)
@@ -126,6 +133,8 @@ if(TARGET dfq-camera AND TARGET dfq-screen AND TARGET dfq-camera-report)
   # the whole experiment briefly, in process and through the daemons (tools/dfq-camera-run)
   add_test(NAME test_camera_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_camera_run.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(test_camera_run PROPERTIES LABELS integration TIMEOUT 600)
+  add_test(NAME launchers_camera COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_launchers.sh camera ${CMAKE_BINARY_DIR})
+  set_tests_properties(launchers_camera PROPERTIES LABELS integration TIMEOUT 300)
 endif()
 # Issue 9: the defects fuzzing found, one test each (their inputs are in fuzz/corpus too).
 dfq_add_test(test_fuzz_regressions SOURCES test_fuzz_regressions.c)
@@ -134,7 +143,7 @@ if(TARGET dfq_proto)
                LIBS dfq_daemon_common dfq_proto)
 endif()
 # Sanitizer builds: the third-party leaks of the processes the camera tests start.
-foreach(t test_camera_daemon test_screen_camera test_camera_run)
+foreach(t test_camera_daemon test_screen_camera test_camera_run launchers_camera)
   if(TEST ${t})
     set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT
                  "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-camera.supp")

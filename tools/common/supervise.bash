@@ -36,8 +36,11 @@ sup_index() { # NAME: its index in the tables (or 1)
 }
 
 sup_track() {
-  local i
-  i=$(sup_index "$1") || i=${#sup_names[@]}
+  local i idx=("${!sup_names[@]}")
+  if ! i=$(sup_index "$1"); then # after the newest (forgotten ones leave holes)
+    i=0
+    [ ${#idx[@]} -eq 0 ] || i=$((idx[-1] + 1))
+  fi
   sup_names[$i]=$1 sup_pids[$i]=$2 sup_logs[$i]=$3
 }
 

@@ -1,0 +1,233 @@
+#!/usr/bin/env bash
+# test_launchers.sh: the supervised launchers (tools/common/supervise.bash) of issue 16: when a
+# daemon dies, on a full disk and on a signal to the launcher, each launcher ends within 10 s
+# with a non-zero status and a message naming the cause, and no process of the run is left
+# (none in the launcher's PID namespace, none with the run folder in its command line).
+#
+#   test_launchers.sh daemon_kill BUILD   dfq-run; SIGKILL of the trainer after episode 3
+#   test_launchers.sh full_disk BUILD     dfq-run with --out on a 2 MB tmpfs (a private mount
+#                                         namespace): the trainer's first model does not fit
+#   test_launchers.sh sigterm BUILD       SIGTERM to dfq-run after episode 3; then SIGKILL to a
+#                                         second dfq-run (its processes must end all the same)
+#   test_launchers.sh refuse BUILD        dfq-run on a folder holding a run: exit 2; --resume
+#                                         on a folder without one: exit 2
+#   test_launchers.sh resume BUILD        20 episodes at once, and 20 episodes interrupted by
+#                                         SIGTERM after the 8th and resumed (dfq-run --resume):
+#                                         the same curve up to the interruption, episodes 1..20
+#                                         once each, every transition in the trainer's log once
+#   test_launchers.sh camera BUILD        dfq-camera-run; SIGKILL of dfq-camera, then SIGTERM to
+#                                         a second dfq-camera-run (Xvfb and all must end)
+#   test_launchers.sh soak BUILD          dfq-soak; SIGTERM to it during the kill schedule
+set -euo pipefail
+mode=$1
+build=$2
+root=$(cd "$(dirname "$0")/.." && pwd)
+tmp=$(mktemp -d)
+trap 'if [ -n "${DFQ_TEST_KEEP:-}" ]; then echo "kept $tmp"; else rm -rf "$tmp"; fi' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+# the fast settings of test_daemons.sh: first autoencoder at 60 observations, few epochs
+fast=(--eval local --noise 0.1 --seed 2 --first-training 60 --pretrain-epochs 4 --pretrain-epochs-local 4
+      --finetune-epochs 8)
+now() { date +%s.%N; }
+since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.2f", b - a }'; }
+
+launch() { # LOG CMD...: starts a launcher in the background (launcher=$!)
+  local log=$1
+  shift
+  "$@" > "$log" 2>&1 &
+  launcher=$!
+}
+until_line() { # FILE PATTERN N: waits (60 s at most) until FILE has N lines matching PATTERN
+  local i
+  for i in $(seq 1 600); do
+    [ "$(grep -c -- "$2" "$1" 2> /dev/null)" -ge "$3" ] && return 0
+    kill -0 "$launcher" 2> /dev/null || { cat "$1"; fail "the launcher ended early"; }
+    sleep 0.1
+  done
+  cat "$1"
+  fail "no $3 lines '$2' in $1 within 60 s"
+}
+pid_of() { # PATTERN: the pid of the one process whose command line matches
+  local p
+  p=$(pgrep -f -- "$1" | head -n 1)
+  [ -n "$p" ] || fail "no process matching '$1'"
+  echo "$p"
+}
+namespace_of() { ps -o pidns= -p "$1" | tr -d ' '; }
+left() { # NS STRING: the processes (ps) in PID namespace NS or with STRING in their command lines
+  ps -eo pidns=,pid=,args= | awk -v ns="$1" -v s="$2" -v me=$$ '$2 != me && ($1 == ns || index($0, s)) && !/ awk -v ns=/'
+}
+ends_within() { # SECONDS T0: waits for the launcher; sets status and seconds (from T0)
+  local i
+  for i in $(seq 1 $(($1 * 20))); do kill -0 "$launcher" 2> /dev/null || break; sleep 0.05; done
+  kill -0 "$launcher" 2> /dev/null && { kill -KILL "$launcher"; fail "the launcher did not end within $1 s"; }
+  status=0
+  wait "$launcher" || status=$?
+  seconds=$(since "$2")
+}
+nothing_left() { # NS STRING: no process of the run within 2 s of the launcher's end
+  local i l
+  for i in $(seq 1 40); do
+    l=$(left "$1" "$2")
+    [ -z "$l" ] && return 0
+    sleep 0.05
+  done
+  echo "$l"
+  fail "processes of the run outlived the launcher"
+}
+expect() { # LOG TEXT: the launcher's output says TEXT
+  grep -qF -- "$2" "$1" || { cat "$1"; fail "no '$2' in the launcher's output"; }
+}
+stops() { # LOG STRING PATTERN PROGRAM SIGNAL [NAME]: SIGKILL to the daemon NAME (its command line
+  # matches PATTERN): PROGRAM exits 1 naming it; or SIGTERM to PROGRAM: it exits 143 saying so.
+  # Within 10 s, and nothing of the run (in its PID namespace, or with STRING) is left.
+  local victim ns t0 want=1 text="$4: ${6:-} (pid "
+  victim=$(pid_of "$3")
+  ns=$(namespace_of "$victim")
+  [ "$5" = KILL ] || { victim=$launcher want=143 text="$4: interrupted by SIGTERM; stopping every daemon"; }
+  t0=$(now)
+  kill "-$5" "$victim"
+  ends_within 10 "$t0"
+  [ "$status" = "$want" ] || { cat "$1"; fail "$4 exited $status, not $want"; }
+  expect "$1" "$text"
+  [ "$5" != KILL ] || expect "$1" "was killed by signal 9 (KILL); stopping the other daemons"
+  nothing_left "$ns" "$2"
+}
+
+case "$mode" in
+daemon_kill)
+  launch "$tmp/out" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 300 "${fast[@]}"
+  until_line "$tmp/out" '^episode' 3
+  stops "$tmp/out" "$tmp/run" "dfq-trainer .*--run $tmp/run" dfq-run KILL trainer
+  expect "$tmp/out" "the last lines of $tmp/run/logs/trainer.log:"
+  grep -q "^STOPPED at episode [0-9]* of 300: trainer (pid [0-9]*) was killed by signal 9 (KILL)$" "$tmp/run/summary.txt" ||
+    { cat "$tmp/run/summary.txt"; fail "summary.txt does not say why the run stopped"; }
+  grep -A6 'was killed' "$tmp/out"
+  tail -n 1 "$tmp/run/summary.txt"
+  echo "PASS: trainer SIGKILLed: dfq-run exited 1 after $seconds s, nothing of the run left"
+  ;;
+
+full_disk)
+  mkdir "$tmp/disk"
+  ns_cmd=(unshare -m)
+  [ "$(id -u)" -eq 0 ] || ns_cmd=(unshare --user --map-root-user -m)
+  t0=$(now)
+  launch "$tmp/out" "${ns_cmd[@]}" bash -c 'mount -t tmpfs -o size=2m tmpfs "$1" && shift && exec "$@"' _ "$tmp/disk" \
+    "$root/tools/dfq-run" --build "$build" --out "$tmp/disk/run" --episodes 300 "${fast[@]}"
+  until_line "$tmp/out" '^dfq-agent:' 1
+  trainer=$(pid_of "dfq-trainer .*--run $tmp/disk/run")
+  ns=$(namespace_of "$trainer")
+  while kill -0 "$trainer" 2> /dev/null; do sleep 0.05; done
+  t1=$(now)
+  ends_within 10 "$t1"
+  [ "$status" = 1 ] || { cat "$tmp/out"; fail "dfq-run exited $status, not 1"; }
+  expect "$tmp/out" "dfq-run: trainer (pid "
+  expect "$tmp/out" "exited with status 1; stopping the other daemons"
+  grep -q "dfq-trainer: update failed: cannot write $tmp/disk/run/models/[a-z0-9-]*\.dfq: No space left on device; stopping" "$tmp/out" ||
+    { cat "$tmp/out"; fail "the trainer's message does not name the file and the reason"; }
+  nothing_left "$ns" "$tmp/disk/run"
+  grep -A6 'exited with status 1' "$tmp/out"
+  echo "PASS: full disk: the trainer exited 1 naming the file; dfq-run exited 1 $seconds s later" \
+       "($(since "$t0") s after its start), nothing of the run left"
+  ;;
+
+sigterm)
+  launch "$tmp/out" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 300 "${fast[@]}"
+  until_line "$tmp/out" '^episode' 3
+  stops "$tmp/out" "$tmp/run" "dfq-trainer .*--run $tmp/run" dfq-run TERM
+  grep -q "^INTERRUPTED at episode [0-9]* of 300 (SIGTERM)" "$tmp/run/summary.txt" ||
+    { cat "$tmp/run/summary.txt"; fail "summary.txt does not say the run was interrupted"; }
+  tail -n 1 "$tmp/run/summary.txt"
+  echo "PASS: SIGTERM: dfq-run exited 143 after $seconds s, nothing of the run left"
+  # SIGKILL: nothing can run in dfq-run's shell, the kernel stops the rest (dfq-netns --pid)
+  launch "$tmp/out2" "$root/tools/dfq-run" --build "$build" --out "$tmp/run2" --episodes 300 "${fast[@]}"
+  until_line "$tmp/out2" '^episode' 3
+  ns=$(namespace_of "$(pid_of "dfq-trainer .*--run $tmp/run2")")
+  t0=$(now)
+  kill -KILL "$launcher"
+  ends_within 10 "$t0"
+  [ "$status" = 137 ] || fail "dfq-run exited $status after SIGKILL"
+  for _ in $(seq 1 200); do [ -z "$(left "$ns" "$tmp/run2")" ] && break; sleep 0.05; done
+  nothing_left "$ns" "$tmp/run2"
+  echo "PASS: SIGKILL: every process of the run ended $(since "$t0") s after it"
+  ;;
+
+refuse)
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" > "$tmp/out" 2>&1 ||
+    { cat "$tmp/out"; fail "dfq-run failed"; }
+  st=0
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" > "$tmp/out2" 2>&1 || st=$?
+  [ "$st" = 2 ] || { cat "$tmp/out2"; fail "dfq-run on a folder holding a run exited $st, not 2"; }
+  grep -qF "dfq-run: $tmp/run holds a run already ($tmp/run/run-options); --resume continues it" "$tmp/out2" ||
+    { cat "$tmp/out2"; fail "no message naming the folder"; }
+  cat "$tmp/out2"
+  st=0
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/none" --resume > "$tmp/out3" 2>&1 || st=$?
+  [ "$st" = 2 ] || { cat "$tmp/out3"; fail "--resume of nothing exited $st, not 2"; }
+  cat "$tmp/out3"
+  [ ! -e "$tmp/none" ] || fail "--resume of nothing created $tmp/none"
+  echo "PASS: a folder holding a run refused (exit 2), --resume of none refused (exit 2)"
+  ;;
+
+resume)
+  trainer=$build/daemons/trainer/dfq-trainer
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/whole" --episodes 20 "${fast[@]}" > "$tmp/whole.out" 2>&1 ||
+    { cat "$tmp/whole.out"; fail "the uninterrupted run failed"; }
+  launch "$tmp/part.out" "$root/tools/dfq-run" --build "$build" --out "$tmp/part" --episodes 20 "${fast[@]}"
+  until_line "$tmp/part.out" '^episode' 8
+  kill -TERM "$launcher"
+  ends_within 10 "$(now)"
+  [ "$status" = 143 ] || { cat "$tmp/part.out"; fail "the interrupted run exited $status"; }
+  k=$(awk -F, 'NR > 1 { e = $1 } END { print e }' "$tmp/part/curve.csv")
+  grep "^INTERRUPTED at episode $k of 20" "$tmp/part/summary.txt" || fail "summary.txt: no INTERRUPTED at episode $k"
+  stored=$("$trainer" --check-log "$tmp/part/transitions.lcmlog")
+  echo "interrupted after episode $k: $stored"
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/part" --resume > "$tmp/resume.out" 2>&1 ||
+    { cat "$tmp/resume.out"; fail "dfq-run --resume failed"; }
+  grep "^dfq-run: resuming after episode $k of 20" "$tmp/resume.out" || fail "no resuming line"
+  grep -q "^resumed after episode $k$" "$tmp/part/summary.txt" || fail "summary.txt does not say it was resumed"
+  [ "$(cut -d, -f1 "$tmp/part/curve.csv" | tail -n +2 | tr '\n' ' ')" = "$(seq 1 20 | tr '\n' ' ')" ] ||
+    { cat "$tmp/part/curve.csv"; fail "the resumed curve does not hold episodes 1..20 once each"; }
+  # the same curve up to the interruption (sync mode, the same seeds)
+  diff <(cut -d, -f1-8 "$tmp/whole/curve.csv" | head -n $((k + 1))) <(cut -d, -f1-8 "$tmp/part/curve.csv" | head -n $((k + 1))) ||
+    fail "the first $k episodes differ from the uninterrupted run's"
+  check=$("$trainer" --check-log "$tmp/part/transitions.lcmlog" --compare "$tmp/part/agent-spool.lcmlog") ||
+    { echo "$check"; fail "the trainer's log lacks a transition of the agent's spool"; }
+  echo "$check"
+  n=$(sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p' <<<"$check" | head -n 1)
+  steps=$(grep -h '^episode *[0-9]*: *[0-9]* steps' "$tmp/part/logs/agent.log" | awk '{ s += $3 } END { print s }')
+  echo "steps of the agent's episodes (both sessions, the interrupted one's partial episode not counted): $steps; transitions stored: $n"
+  [ "$n" -ge "$steps" ] || fail "the trainer stored $n transitions, the agent's episodes had $steps steps"
+  same=$(diff <(cut -d, -f1-8 "$tmp/whole/curve.csv") <(cut -d, -f1-8 "$tmp/part/curve.csv") | grep -c '^>' || true)
+  echo "uninterrupted and resumed curves: episodes 1..$k identical, $same of the $((20 - k)) later rows differ"
+  echo "PASS: interrupted at episode $k (exit 143, summary says so), resumed to 20; curve identical up to $k"
+  ;;
+
+camera)
+  tiny="--pretrain-epochs 2 --pretrain-epochs-local 2 --finetune-epochs 5 --first-training 40"
+  launch "$tmp/out" env DFQ_BUILD_DIR="$build" "$root/tools/dfq-camera-run" --out "$tmp/run" --episodes 200 --threads 1 \
+    --trainer-args "$tiny"
+  until_line "$tmp/out" '^episode' 2
+  stops "$tmp/out" "$tmp/run" "dfq-camera .*--stats $tmp/run/camera-stats.txt" dfq-camera-run KILL dfq-camera
+  echo "PASS: dfq-camera SIGKILLed: dfq-camera-run exited 1 after $seconds s, nothing left (Xvfb included)"
+  launch "$tmp/out2" env DFQ_BUILD_DIR="$build" "$root/tools/dfq-camera-run" --out "$tmp/run2" --episodes 200 --threads 1 \
+    --trainer-args "$tiny"
+  until_line "$tmp/out2" '^episode' 2
+  stops "$tmp/out2" "$tmp/run2" "dfq-camera .*--stats $tmp/run2/camera-stats.txt" dfq-camera-run TERM
+  echo "PASS: SIGTERM: dfq-camera-run exited 143 after $seconds s, nothing left"
+  ;;
+
+soak)
+  launch "$tmp/out" "$root/tools/dfq-soak" --build "$build" --out "$tmp/soak" --episodes 100 --interval 1:2 \
+    --restart-delay 0.2:0.5 --first-training 60 --pretrain-epochs 4 --finetune-epochs 8
+  until_line "$tmp/out" 'kill [0-9]*:' 2
+  stops "$tmp/out" "$tmp/soak" "dfq-agent .*--curve $tmp/soak/run/curve.csv" dfq-soak TERM
+  grep "^dfq-soak: interrupted by SIGTERM at [0-9.]* s, episode [0-9]*; no checks$" "$tmp/soak/soak.txt" ||
+    fail "soak.txt does not say the soak was interrupted"
+  echo "PASS: SIGTERM during the kill schedule: dfq-soak exited 143 after $seconds s, nothing left"
+  ;;
+*)
+  echo "usage: test_launchers.sh daemon_kill|full_disk|sigterm|refuse|resume|camera|soak BUILD_DIR" >&2
+  exit 2
+  ;;
+esac
