@@ -71,8 +71,8 @@ if(TARGET dfq_daemon_common)
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
   # Issue 16: the supervised launchers (test_launchers.sh): a daemon killed, a full disk, a
-  # signal to the launcher, a folder holding a run, --resume. They make their namespaces.
-  foreach(m daemon_kill full_disk sigterm refuse resume soak)
+  # signal to the launcher, Ctrl-C, a folder holding a run, --resume. They make their namespaces.
+  foreach(m daemon_kill full_disk sigterm ctrl_c refuse resume soak)
     add_test(NAME launchers_${m} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_launchers.sh ${m} ${CMAKE_BINARY_DIR})
     set_tests_properties(launchers_${m} PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")

@@ -9,6 +9,8 @@
 #                                         namespace): the trainer's first model does not fit
 #   test_launchers.sh sigterm BUILD       SIGTERM to dfq-run after episode 3; then SIGKILL to a
 #                                         second dfq-run (its processes must end all the same)
+#   test_launchers.sh ctrl_c BUILD       Ctrl-C on dfq-run's terminal (script(1) gives it one):
+#                                         SIGINT to every process of the terminal's foreground group
 #   test_launchers.sh refuse BUILD        dfq-run on a folder holding a run: exit 2; --resume
 #                                         on a folder without one: exit 2
 #   test_launchers.sh resume BUILD        20 episodes at once, and 20 episodes interrupted by
@@ -152,6 +154,26 @@ sigterm)
   echo "PASS: SIGKILL: every process of the run ended $(since "$t0") s after it"
   ;;
 
+ctrl_c)
+  mkfifo "$tmp/tty"
+  exec 3<> "$tmp/tty" # what is typed on the terminal
+  script -qefc "$(printf '%q ' "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 300 "${fast[@]}")" \
+    /dev/null < "$tmp/tty" > "$tmp/out" 2>&1 & # (launch's & would read /dev/null)
+  launcher=$!
+  until_line "$tmp/out" '^episode' 3
+  ns=$(namespace_of "$(pid_of "dfq-trainer .*--run $tmp/run")")
+  t0=$(now)
+  printf '\003' >&3
+  ends_within 10 "$t0"
+  [ "$status" = 130 ] || { cat "$tmp/out"; fail "dfq-run exited $status, not 130"; }
+  expect "$tmp/out" "dfq-run: interrupted by SIGINT; stopping every daemon"
+  grep -q "^INTERRUPTED at episode [0-9]* of 300 (SIGINT)" "$tmp/run/summary.txt" ||
+    { cat "$tmp/run/summary.txt"; fail "summary.txt does not say the run was interrupted"; }
+  nothing_left "$ns" "$tmp/run"
+  tail -n 1 "$tmp/run/summary.txt"
+  echo "PASS: Ctrl-C: dfq-run exited 130 after $seconds s, nothing of the run left"
+  ;;
+
 refuse)
   "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" > "$tmp/out" 2>&1 ||
     { cat "$tmp/out"; fail "dfq-run failed"; }
@@ -227,7 +249,7 @@ soak)
   echo "PASS: SIGTERM during the kill schedule: dfq-soak exited 143 after $seconds s, nothing left"
   ;;
 *)
-  echo "usage: test_launchers.sh daemon_kill|full_disk|sigterm|refuse|resume|camera|soak BUILD_DIR" >&2
+  echo "usage: test_launchers.sh daemon_kill|full_disk|sigterm|ctrl_c|refuse|resume|camera|soak BUILD_DIR" >&2
   exit 2
   ;;
 esac
