@@ -19,7 +19,8 @@
 #                                         once each, every transition in the trainer's log once
 #   test_launchers.sh camera BUILD        dfq-camera-run; SIGKILL of dfq-camera, then SIGTERM to
 #                                         a second dfq-camera-run (Xvfb and all must end)
-#   test_launchers.sh soak BUILD          dfq-soak; SIGTERM to it during the kill schedule
+#   test_launchers.sh soak BUILD          dfq-soak; SIGTERM to it during the kill schedule, and
+#                                         to a second one during its undisturbed reference run
 set -euo pipefail
 mode=$1
 build=$2
@@ -40,9 +41,10 @@ launch() { # LOG CMD...: starts a launcher in the background (launcher=$!)
   launcher=$!
 }
 until_line() { # FILE PATTERN N: waits (60 s at most) until FILE has N lines matching PATTERN
-  local i
+  local i n
   for i in $(seq 1 600); do
-    [ "$(grep -c -- "$2" "$1" 2> /dev/null)" -ge "$3" ] && return 0
+    n=$(grep -c -- "$2" "$1" 2> /dev/null || true)
+    [ "${n:-0}" -ge "$3" ] && return 0
     kill -0 "$launcher" 2> /dev/null || { cat "$1"; fail "the launcher ended early"; }
     sleep 0.1
   done
@@ -247,6 +249,14 @@ soak)
   grep "^dfq-soak: interrupted by SIGTERM at [0-9.]* s, episode [0-9]*; no checks$" "$tmp/soak/soak.txt" ||
     fail "soak.txt does not say the soak was interrupted"
   echo "PASS: SIGTERM during the kill schedule: dfq-soak exited 143 after $seconds s, nothing left"
+  # its undisturbed reference run (a dfq-run of its own) stops as quickly
+  launch "$tmp/out2" "$root/tools/dfq-soak" --build "$build" --out "$tmp/soak2" --episodes 8 --trainer-kills 1 \
+    --agent-kills 0 --render-kills 0 --interval 1:1 --restart-delay 0.2:0.2 --evals 1 --first-training 60 \
+    --pretrain-epochs 4 --finetune-epochs 8
+  until_line "$tmp/out2" 'the undisturbed run' 1
+  until_line "$tmp/soak2/reference/logs/agent.log" '^episode' 1
+  stops "$tmp/out2" "$tmp/soak2" "dfq-agent .*--curve $tmp/soak2/reference/curve.csv" dfq-soak TERM
+  echo "PASS: SIGTERM during the undisturbed run: dfq-soak exited 143 after $seconds s, nothing left"
   ;;
 *)
   echo "usage: test_launchers.sh daemon_kill|full_disk|sigterm|ctrl_c|refuse|resume|camera|soak BUILD_DIR" >&2
