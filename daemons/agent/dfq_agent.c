@@ -162,6 +162,7 @@ struct agent {
     int64_t wait_logged_us;
     int steps_in_episode;
     int64_t world_timeouts, abandoned;
+    int write_failed; /* the spool or the curve could not be written: exit status 1 */
     /* step latency: action sent -> its observation accepted, in 0.1 ms bins (the last: more) */
     int64_t lat_n, lat_sum_us, lat_max_us;
     int64_t lat_bins[LAT_BINS];
@@ -546,6 +547,7 @@ static int spool_append(agent *a, const unacked *u)
 {
     if (!a->spool)
         return DFQ_OK;
+    errno = 0; /* spool_failed reports the system's reason */
     int rc = dfq_translog_append(a->spool, DFQ_CHANNEL_TRANSITION, dfq_daemon_utime_now(), u->raw, u->size);
     if (!rc)
         a->spooled++;
@@ -554,13 +556,22 @@ static int spool_append(agent *a, const unacked *u)
 
 static int spool_sync(agent *a)
 {
+    errno = 0;
     return a->spool ? dfq_translog_sync(a->spool) : DFQ_OK;
+}
+
+/* A file the agent must write could not be: says which and why (errno), stops, exits 1. */
+static void write_failed(agent *a, const char *path, int rc)
+{
+    fprintf(stderr, PROGRAM ": cannot write %s: %s; stopping\n", path,
+            rc == DFQ_ERR_IO && errno ? strerror(errno) : dfq_strerror(rc));
+    a->write_failed = 1;
+    dfq_daemon_request_stop();
 }
 
 static void spool_failed(agent *a, int rc)
 {
-    fprintf(stderr, PROGRAM ": cannot write the spool %s: %s; stopping\n", a->o.spool, dfq_strerror(rc));
-    dfq_daemon_request_stop();
+    write_failed(a, a->o.spool, rc);
 }
 
 static int number_queue(agent *a)
@@ -875,9 +886,11 @@ static void record_evaluation(agent *a, const int *steps, const int *reached)
     if (dfq_evaluation_t_publish(a->train_w.lcm, DFQ_CHANNEL_EVALUATION, &e) == 0)
         a->ctr.published++;
     if (a->curve) {
+        errno = 0;
         fprintf(a->curve, "%ld,%.4f,%d,%d,%d,%" PRId64 ",%" PRId64 ",%d,%.3f\n", a->train_done, mean, successes, optimal,
                 a->cur.generation, a->cur.observations, a->cur.seq, a->cur.fqi_iterations, now - a->t_start);
-        fflush(a->curve);
+        if (fflush(a->curve) != 0 || ferror(a->curve))
+            write_failed(a, a->o.curve, DFQ_ERR_IO);
     }
     if (!a->o.quiet) {
         double elapsed = now - a->t_start;
@@ -1407,5 +1420,7 @@ int main(int argc, char **argv)
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
         return 1;
     }
+    if (a.write_failed)
+        return 1;
     return left_over ? 3 : 0;
 }
