@@ -7,7 +7,7 @@
 # namespace (tools/dfq-netns --pid), the last sweep also stops whatever else is in it (tee,
 # a daemon's children), and the kernel kills the rest when the launcher ends.
 #
-#   sup_init PROGRAM                   names the messages; installs the signal traps
+#   sup_init PROGRAM                   names the messages; installs the signal and exit traps
 #   sup_start NAME LOG CMD...          starts CMD in the background, stdout and stderr onto LOG
 #   sup_track NAME PID LOG             supervises a child started otherwise (redirections of its own)
 #   sup_forget NAME                    no longer supervised (a daemon the launcher kills on purpose)
@@ -27,6 +27,11 @@ sup_init() {
   sup_prog=$1
   local s
   for s in INT TERM HUP; do trap "sup_interrupted $s" "$s"; done
+  trap 'sup_left_over' EXIT
+}
+
+sup_left_over() { # the launcher ends another way (set -e, exit 1): its daemons stop first
+  [ ${#sup_pids[@]} -eq 0 ] || sup_stop_all || true
 }
 
 sup_index() { # NAME: its index in the tables (or 1)
