@@ -11,8 +11,8 @@
 #   sup_start NAME LOG CMD...          starts CMD in the background, stdout and stderr onto LOG
 #   sup_track NAME PID LOG             supervises a child started otherwise (redirections of its own)
 #   sup_forget NAME                    no longer supervised (a daemon the launcher kills on purpose)
-#   sup_wait [NAME]                    waits until NAME ends (0: it exited 0) or any supervised
-#                                      daemon ends first (1, after sup_fail: a report and exit)
+#   sup_wait [NAME]                    waits until NAME exits 0 (and forgets it); if NAME fails or
+#                                      another daemon ends first, sup_fail reports it and exits 1
 #   sup_alive NAME                     whether NAME runs
 #   sup_check [NAME]                   exits through sup_fail if a supervised daemon (not NAME) ended
 #   sup_stop_all                       stops every daemon; 1 if one exited with a failure
@@ -34,7 +34,7 @@ sup_left_over() { # the launcher ends another way (set -e, exit 1): its daemons 
   [ ${#sup_pids[@]} -eq 0 ] || sup_stop_all || true
 }
 
-sup_index() { # NAME: its index in the tables (or 1)
+sup_index() { # NAME: its index in the tables (status 1: not supervised)
   local i
   for i in "${!sup_names[@]}"; do [ "${sup_names[$i]}" = "$1" ] && { echo "$i"; return 0; }; done
   return 1
