@@ -233,11 +233,15 @@ camera)
     --trainer-args "$tiny"
   until_line "$tmp/out" '^episode' 2
   stops "$tmp/out" "$tmp/run" "dfq-camera .*--stats $tmp/run/camera-stats.txt" dfq-camera-run KILL dfq-camera
+  grep "^STOPPED at episode [0-9]* of 200: dfq-camera (pid [0-9]*) was killed by signal 9 (KILL)$" "$tmp/run/summary.txt" ||
+    { cat "$tmp/run/summary.txt"; fail "summary.txt does not say why the run stopped"; }
   echo "PASS: dfq-camera SIGKILLed: dfq-camera-run exited 1 after $seconds s, nothing left (Xvfb included)"
   launch "$tmp/out2" env DFQ_BUILD_DIR="$build" "$root/tools/dfq-camera-run" --out "$tmp/run2" --episodes 200 --threads 1 \
     --trainer-args "$tiny"
   until_line "$tmp/out2" '^episode' 2
   stops "$tmp/out2" "$tmp/run2" "dfq-camera .*--stats $tmp/run2/camera-stats.txt" dfq-camera-run TERM
+  grep "^INTERRUPTED at episode [0-9]* of 200 (SIGTERM)$" "$tmp/run2/summary.txt" ||
+    { cat "$tmp/run2/summary.txt"; fail "summary.txt does not say the run was interrupted"; }
   echo "PASS: SIGTERM: dfq-camera-run exited 143 after $seconds s, nothing left"
   ;;
 

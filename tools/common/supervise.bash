@@ -17,6 +17,8 @@
 #   sup_check [NAME]                   exits through sup_fail if a supervised daemon (not NAME) ended
 #   sup_stop_all                       stops every daemon; 1 if one exited with a failure
 #   sup_logger BUILD                   the lcm-logger the build found (sets sup_lcm_logger)
+#   sup_episodes CURVE                 the last episode of a curve.csv (0: none)
+#   sup_stop_line WHY CURVE TOTAL      "STOPPED at episode N of TOTAL: WHY" or "INTERRUPTED at ..."
 # A launcher may define sup_on_stop WHY (called once, after the daemons stopped, with
 # "interrupted by SIGTERM" or "trainer (pid P) was killed by signal 9 (KILL)" ...) to record it.
 
@@ -180,4 +182,15 @@ sup_logger() { # BUILD: the lcm-logger CMake found at configure time (BUILD/tool
   }
   echo "$sup_prog: warning: $conf names no lcm-logger (configure the build again);" \
        "using $sup_lcm_logger from PATH" >&2
+}
+
+sup_episodes() { # CURVE: the last episode a learning curve (curve.csv) holds
+  [ -f "$1" ] && awk -F, 'NR > 1 && $1 ~ /^[0-9]+$/ { e = $1 } END { print e + 0 }' "$1" || echo 0
+}
+
+sup_stop_line() { # WHY CURVE TOTAL: the line a summary ends with when the run did not end
+  case "$1" in
+    interrupted*) echo "INTERRUPTED at episode $(sup_episodes "$2") of $3 (${1#interrupted by })" ;;
+    *) echo "STOPPED at episode $(sup_episodes "$2") of $3: $1" ;;
+  esac
 }
