@@ -104,7 +104,7 @@ daemon_kill)
   until_line "$tmp/out" '^episode' 3
   stops "$tmp/out" "$tmp/run" "dfq-trainer .*--run $tmp/run" dfq-run KILL trainer
   expect "$tmp/out" "the last lines of $tmp/run/logs/trainer.log:"
-  grep -q "^STOPPED at episode [0-9]* of 300: trainer (pid [0-9]*) was killed by signal 9 (KILL)$" "$tmp/run/summary.txt" ||
+  grep -q "^STOPPED at episode [0-9]* of 300: trainer (pid [0-9]*) was killed by signal 9 (KILL); dfq-run --resume --out $tmp/run continues it$" "$tmp/run/summary.txt" ||
     { cat "$tmp/run/summary.txt"; fail "summary.txt does not say why the run stopped"; }
   grep -A6 'was killed' "$tmp/out"
   tail -n 1 "$tmp/run/summary.txt"
