@@ -40,6 +40,8 @@ add_test(NAME experiment_noise_free
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_noise_free.sh $<TARGET_FILE:dfq-experiment> 1)
 set_tests_properties(experiment_noise_free PROPERTIES LABELS integration TIMEOUT 600)
 dfq_add_test(test_world SOURCES test_world.c)
+dfq_add_test(test_task SOURCES test_task.c)
+dfq_add_test(test_slotcar SOURCES test_slotcar.c)
 dfq_add_test(test_crc32 SOURCES test_crc32.c)
 dfq_add_test(test_rprop SOURCES test_rprop.c)
 if(TARGET dfq_daemon_common)
@@ -58,6 +60,7 @@ if(TARGET dfq_daemon_common)
                  "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
   dfq_add_test(test_proto SOURCES test_proto.c LIBS dfq_proto)
+  dfq_add_test(test_eventlog SOURCES test_eventlog.c LIBS dfq_proto dfq_daemon_common)
   # Issue 6: bad input to the agent and trainer daemons, and the experiment through the daemons.
   dfq_add_test(test_daemon_inputs SOURCES test_daemon_inputs.c LIBS dfq_proto dfq_daemon_common
                LABELS integration NETNS TIMEOUT 300)
@@ -135,6 +138,21 @@ if(TARGET dfq-camera AND TARGET dfq-screen AND TARGET dfq-camera-report)
   set_tests_properties(test_camera_run PROPERTIES LABELS integration TIMEOUT 600)
   add_test(NAME launchers_camera COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_launchers.sh camera ${CMAKE_BINARY_DIR})
   set_tests_properties(launchers_camera PROPERTIES LABELS integration TIMEOUT 300)
+endif()
+# Issue 21: the Python examples (LCM's Python bindings): a live run, its log, a status request.
+if(TARGET dfq_lcmtypes_python AND TARGET dfq-agent)
+  add_test(NAME python_examples COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+           ${CMAKE_CURRENT_SOURCE_DIR}/test_examples.sh ${CMAKE_BINARY_DIR} ${DFQ_LCM_PYTHON_EXE})
+  set_tests_properties(python_examples PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+endif()
+# Issue 21: lcm-spy's type lookup with dfq_lcmtypes.jar decodes every channel of a live run.
+if(TARGET dfq_lcmtypes_java AND TARGET dfq-agent)
+  get_target_property(dfq_jar dfq_lcmtypes_java JAR_FILE)
+  add_test(NAME lcm_spy_types COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_lcm_spy_types.sh
+           ${CMAKE_BINARY_DIR} ${Java_JAVA_EXECUTABLE} ${LCM_JAR} ${dfq_jar} ${DFQ_LCM_PYTHON_EXE})
+  set_tests_properties(lcm_spy_types PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
 endif()
 # Issue 9: the defects fuzzing found, one test each (their inputs are in fuzz/corpus too).
 dfq_add_test(test_fuzz_regressions SOURCES test_fuzz_regressions.c)

@@ -2,8 +2,8 @@
  * and VI in one process (no LCM): episodes with random starts (or the 30 cell centres),
  * epsilon-greedy acting on the current encoder and Q-function, the DFQ loop (lib/dfq_loop)
  * after every episode, and the greedy evaluation from the 30 start states after every episode.
- * Writes a run folder: curve.csv, the model of every generation, learning_curve.png,
- * feature_space.png and value_function.png (with their CSV data) and summary.txt. The daemons
+ * Writes a run folder: curve.csv, the model of every generation, learning_curve,
+ * feature_space and value_function as .png and .svg (with their CSV data) and summary.txt. The daemons
  * run the same loop over LCM (tools/dfq-run); this tool is the reproducible reference. */
 #include <errno.h>
 #include <math.h>
@@ -371,8 +371,9 @@ int main(int argc, char **argv)
             dfq_free(buf);
         }
         dfq_eval_result ev;
+        dfq_sensor sensor = dfq_task_maze_sensor(o.noise);
         if (!rc)
-            rc = dfq_eval_greedy(policy, o.noise, &eval_rng, &ev);
+            rc = dfq_eval_run(dfq_task_maze(), &sensor, policy, &eval_rng, &ev);
         double t3 = dfq_train_clock();
         if (rc)
             break;
