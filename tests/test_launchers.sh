@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# test_launchers.sh: the supervised launchers (tools/common/supervise.bash) of issue 16: when a
+# test_launchers.sh: the supervised launchers (tools/dfq-supervise.sh) of issue 16: when a
 # daemon dies, on a full disk and on a signal to the launcher, each launcher ends within 10 s
 # with a non-zero status and a message naming the cause, and no process of the run is left
 # (none in the launcher's PID namespace, none with the run folder in its command line).

@@ -147,6 +147,7 @@ static int on_event(void *user, const dfq_eventlog_event *ev)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-run-report");
     const char *run = NULL, *title = NULL;
     double noise = 0.1;
     long seed = 1;

@@ -1,5 +1,5 @@
-# supervise.bash: the supervisor of the launchers (tools/dfq-run, dfq-camera-run, dfq-soak),
-# sourced by them. As s6 or runit do: every daemon is a child started here and reaped here;
+# dfq-supervise.sh: the supervisor of the launchers (tools/dfq-run, dfq-camera-run, dfq-soak),
+# sourced by them after tools/dfq-layout.sh (installed beside it, in PREFIX/share/dfq). As s6 or runit do: every daemon is a child started here and reaped here;
 # the first that exits unexpectedly is named (exit status or signal, the last lines of its
 # log), the others are stopped (SIGTERM, the newest first, SIGKILL after a timeout) and the
 # launcher exits 1; SIGINT, SIGTERM or SIGHUP stop everything the same way and the launcher
@@ -168,8 +168,9 @@ sup_sweep() { # as PID 1 of the launcher's own PID namespace: whatever else is l
   kill -KILL -1 2> /dev/null || true
 }
 
-sup_logger() { # BUILD: the lcm-logger CMake found at configure time (BUILD/tools/dfq-programs.sh)
-  local conf=$1/tools/dfq-programs.sh lcm_logger=""
+sup_logger() { # BUILD: the lcm-logger CMake found at configure time: BUILD/tools/dfq-programs.sh,
+  local conf=$1/tools/dfq-programs.sh lcm_logger="" # or installed beside this file
+  [ -n "$1" ] || conf=$dfq_layout_dir/dfq-programs.sh
   # shellcheck disable=SC1090
   [ -f "$conf" ] && . "$conf"
   if [ -n "$lcm_logger" ] && [ -x "$lcm_logger" ]; then
