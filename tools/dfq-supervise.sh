@@ -22,7 +22,7 @@
 # A launcher may define sup_on_stop WHY (called once, after the daemons stopped, with
 # "interrupted by SIGTERM" or "trainer (pid P) was killed by signal 9 (KILL)" ...) to record it.
 
-sup_prog=launcher sup_names=() sup_pids=() sup_logs=() sup_stopping=""
+sup_prog=launcher sup_names=() sup_pids=() sup_logs=() sup_stopping="" sup_i=0
 sup_stop_timeout=${DFQ_STOP_TIMEOUT:-10}
 
 sup_init() {
@@ -36,15 +36,17 @@ sup_left_over() { # the launcher ends another way (set -e, exit 1): its daemons 
   [ ${#sup_pids[@]} -eq 0 ] || sup_stop_all || true
 }
 
-sup_index() { # NAME: its index in the tables (status 1: not supervised)
-  local i
-  for i in "${!sup_names[@]}"; do [ "${sup_names[$i]}" = "$1" ] && { echo "$i"; return 0; }; done
+sup_index() { # NAME: its index in the tables into sup_i (status 1: not supervised). No $(...):
+  local i      # a Ctrl-C reaches a command substitution's subshell too, and would end it
+  for i in "${!sup_names[@]}"; do [ "${sup_names[$i]}" = "$1" ] && { sup_i=$i; return 0; }; done
   return 1
 }
 
 sup_track() {
   local i idx=("${!sup_names[@]}")
-  if ! i=$(sup_index "$1"); then # after the newest (forgotten ones leave holes)
+  if sup_index "$1"; then
+    i=$sup_i
+  else # after the newest (forgotten ones leave holes)
     i=0
     [ ${#idx[@]} -eq 0 ] || i=$((idx[-1] + 1))
   fi
@@ -59,17 +61,13 @@ sup_start() {
 }
 
 sup_forget() {
-  local i
-  i=$(sup_index "$1") || return 0
-  unset "sup_names[$i]" "sup_pids[$i]" "sup_logs[$i]"
+  sup_index "$1" || return 0
+  unset "sup_names[$sup_i]" "sup_pids[$sup_i]" "sup_logs[$sup_i]"
 }
 
-sup_alive() {
-  local i
-  i=$(sup_index "$1") && kill -0 "${sup_pids[$i]}" 2> /dev/null
-}
+sup_alive() { sup_index "$1" && kill -0 "${sup_pids[$sup_i]}" 2> /dev/null; }
 
-sup_pid() { local i; i=$(sup_index "$1") && echo "${sup_pids[$i]}"; }
+sup_pid() { sup_index "$1" && echo "${sup_pids[$sup_i]}"; }
 
 sup_describe() { # STATUS: "exited with status N" or "was killed by signal N (NAME)"
   if [ "$1" -gt 128 ] && [ "$1" -lt 160 ]; then
@@ -81,6 +79,9 @@ sup_describe() { # STATUS: "exited with status N" or "was killed by signal N (NA
 
 sup_fail() { # INDEX STATUS: a daemon ended unexpectedly: name it, stop the rest, exit 1
   local i=$1 why
+  # a Ctrl-C reaches the daemons and the launcher together: one that stopped on it is no
+  # failure, and the launcher's trap, pending, runs after this sleep (and exits)
+  sleep 0.1
   why="${sup_names[$i]} (pid ${sup_pids[$i]}) $(sup_describe "$2")"
   echo "$sup_prog: $why; stopping the other daemons" >&2
   if [ -s "${sup_logs[$i]}" ]; then
@@ -124,8 +125,8 @@ sup_wait() { # (bash reaps its children at once; `wait -n` misses those it reape
     sup_check "$main"
     if [ -n "$main" ] && ! sup_alive "$main"; then
       st=0
-      wait "$(sup_pid "$main")" 2> /dev/null || st=$?
-      [ "$st" -eq 0 ] || sup_fail "$(sup_index "$main")" "$st"
+      wait "${sup_pids[$sup_i]}" 2> /dev/null || st=$?
+      [ "$st" -eq 0 ] || sup_fail "$sup_i" "$st"
       sup_forget "$main"
       return 0
     fi
