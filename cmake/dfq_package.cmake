@@ -21,8 +21,11 @@ install(FILES ${PROJECT_BINARY_DIR}/dfq.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/p
 if(DFQ_BUILD_PROGRAMS)
   # tools/dfq-layout.sh finds `version` beside itself when installed.
   file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/share/version CONTENT "@PROJECT_VERSION@\n" @ONLY)
-  install(FILES ${PROJECT_SOURCE_DIR}/tools/dfq-layout.sh ${PROJECT_BINARY_DIR}/share/version
-          DESTINATION ${CMAKE_INSTALL_DATADIR}/dfq)
+  install(FILES ${PROJECT_SOURCE_DIR}/tools/dfq-layout.sh ${PROJECT_SOURCE_DIR}/tools/dfq-supervise.sh
+          ${PROJECT_BINARY_DIR}/share/version DESTINATION ${CMAKE_INSTALL_DATADIR}/dfq)
+  if(DFQ_BUILD_SYSTEM) # the lcm-logger the launchers use (tools/CMakeLists.txt)
+    install(FILES ${PROJECT_BINARY_DIR}/tools/dfq-programs.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/dfq)
+  endif()
 endif()
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/HACKING.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
