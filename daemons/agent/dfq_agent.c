@@ -155,6 +155,9 @@ struct agent {
     int64_t sent_us;
     int retries, start_retries, action;
     int have_prev;
+    /* velocity features: the code of this episode's last image under the current policy */
+    float last_code[DFQ_APPROX_MAX_DIM / 2];
+    int have_code;
     dfq_proto_obs prev;
     uint8_t *prev_pixels;
     long train_done, evals_done;
@@ -381,6 +384,7 @@ static void install_pending(agent *a)
         return;
     dfq_policy_destroy(a->policy);
     a->policy = a->pending;
+    a->have_code = 0; /* another encoder: a change of code means nothing across it */
     a->cur = a->pend;
     a->pending = NULL;
     a->models_installed++;
@@ -1005,8 +1009,15 @@ static void on_observation(const lcm_recv_buf_t *rbuf, const char *channel, void
     a->prev.pixels = a->prev_pixels;
     a->have_prev = 1;
     int action = 0;
-    int rc = dfq_policy_act(a->policy, o.pixels, 1, a->eval_episode ? 0.0 : a->o.epsilon,
-                            a->eval_episode ? &a->eval_rng : &a->act_rng, &action, NULL, NULL);
+    int velocity = dfq_policy_velocity(a->policy);
+    float code[DFQ_APPROX_MAX_DIM / 2];
+    const float *prev = velocity && o.step > 0 && a->have_code ? a->last_code : NULL;
+    int rc = dfq_policy_act_after(a->policy, o.pixels, prev, 1, a->eval_episode ? 0.0 : a->o.epsilon,
+                                  a->eval_episode ? &a->eval_rng : &a->act_rng, &action, velocity ? code : NULL, NULL);
+    if (velocity) {
+        memcpy(a->last_code, code, dfq_policy_code_size(a->policy) * sizeof *code);
+        a->have_code = 1;
+    }
     if (rc) {
         fprintf(stderr, PROGRAM ": acting failed: %s; stopping\n", dfq_strerror(rc));
         dfq_daemon_request_stop();
