@@ -292,6 +292,8 @@ int dfq_model_write_file(const char *path, const uint8_t *buf, size_t len)
             unlink(tmp);
     }
     dfq_free(tmp);
+    if (err)
+        errno = err; /* also for a caller that reports errno itself */
     return err ? dfq_error_from_errno(err) : DFQ_OK;
 }
 

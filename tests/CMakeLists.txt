@@ -80,6 +80,13 @@ if(TARGET dfq_daemon_common)
   add_test(NAME errors COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_errors.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(errors PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+  # Issue 16: the supervised launchers (test_launchers.sh): a daemon killed, a full disk, a
+  # signal to the launcher, Ctrl-C, a folder holding a run, --resume. They make their namespaces.
+  foreach(m daemon_kill full_disk sigterm ctrl_c refuse resume soak)
+    add_test(NAME launchers_${m} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_launchers.sh ${m} ${CMAKE_BINARY_DIR})
+    set_tests_properties(launchers_${m} PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT
+      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+  endforeach()
   # Issue 21: the renderer's back ends give the same run (test_daemons.sh gl_backends), and
   # a DFQ_GL that names none of this build's is an error that says so.
   get_target_property(gl_backends dfq_daemon_common DFQ_GL_BACKENDS)
@@ -170,6 +177,8 @@ if(TARGET dfq-camera AND TARGET dfq-screen AND TARGET dfq-camera-report)
   # the whole experiment briefly, in process and through the daemons (tools/dfq-camera-run)
   add_test(NAME test_camera_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_camera_run.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(test_camera_run PROPERTIES LABELS integration TIMEOUT 600)
+  add_test(NAME launchers_camera COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_launchers.sh camera ${CMAKE_BINARY_DIR})
+  set_tests_properties(launchers_camera PROPERTIES LABELS integration TIMEOUT 300)
 endif()
 # Issue 21: the Python examples (LCM's Python bindings): a live run, its log, a status request.
 if(TARGET dfq_lcmtypes_python AND TARGET dfq-agent)
@@ -193,7 +202,7 @@ if(TARGET dfq_proto)
                LIBS dfq_daemon_common dfq_proto)
 endif()
 # Sanitizer builds: the third-party leaks of the processes the camera tests start.
-foreach(t test_camera_daemon test_screen_camera test_camera_run)
+foreach(t test_camera_daemon test_screen_camera test_camera_run launchers_camera)
   if(TEST ${t})
     set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT
                  "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-camera.supp")

@@ -156,6 +156,9 @@ struct agent {
     int64_t sent_us;
     int retries, start_retries, action;
     int have_prev;
+    /* velocity features: the code of this episode's last image under the current policy */
+    float last_code[DFQ_APPROX_MAX_DIM / 2];
+    int have_code;
     dfq_proto_obs prev;
     uint8_t *prev_pixels;
     long train_done, evals_done;
@@ -164,6 +167,7 @@ struct agent {
     int64_t wait_logged_us;
     int steps_in_episode;
     int64_t world_timeouts, abandoned;
+    int write_failed; /* the spool or the curve could not be written: exit status 1 */
     /* step latency: action sent -> its observation accepted, in 0.1 ms bins (the last: more) */
     int64_t lat_n, lat_sum_us, lat_max_us;
     int64_t lat_bins[LAT_BINS];
@@ -382,6 +386,7 @@ static void install_pending(agent *a)
         return;
     dfq_policy_destroy(a->policy);
     a->policy = a->pending;
+    a->have_code = 0; /* another encoder: a change of code means nothing across it */
     a->cur = a->pend;
     a->pending = NULL;
     a->models_installed++;
@@ -562,6 +567,7 @@ static int spool_append(agent *a, const unacked *u)
 {
     if (!a->spool)
         return DFQ_OK;
+    errno = 0; /* spool_failed reports the system's reason */
     int rc = dfq_eventlog_append(a->spool, DFQ_CHANNEL_TRANSITION, dfq_daemon_utime_now(), u->raw, u->size);
     if (!rc)
         a->spooled++;
@@ -570,13 +576,22 @@ static int spool_append(agent *a, const unacked *u)
 
 static int spool_sync(agent *a)
 {
+    errno = 0;
     return a->spool ? dfq_eventlog_sync(a->spool) : DFQ_OK;
+}
+
+/* A file the agent must write could not be: says which and why (errno), stops, exits 1. */
+static void write_failed(agent *a, const char *path, int rc)
+{
+    fprintf(stderr, PROGRAM ": cannot write %s: %s; stopping\n", path,
+            rc == DFQ_ERR_IO && errno ? strerror(errno) : dfq_strerror(rc));
+    a->write_failed = 1;
+    dfq_daemon_request_stop();
 }
 
 static void spool_failed(agent *a, int rc)
 {
-    fprintf(stderr, PROGRAM ": cannot write the spool %s: %s; stopping\n", a->o.spool, dfq_strerror(rc));
-    dfq_daemon_request_stop();
+    write_failed(a, a->o.spool, rc);
 }
 
 static int number_queue(agent *a)
@@ -882,9 +897,11 @@ static void record_evaluation(agent *a)
     if (dfq_evaluation_t_publish(a->train_w.lcm, DFQ_CHANNEL_EVALUATION, &e) == 0)
         a->ctr.published++;
     if (a->curve) {
+        errno = 0;
         fprintf(a->curve, "%ld,%.4f,%d,%d,%d,%" PRId64 ",%" PRId64 ",%d,%.3f\n", a->train_done, mean, successes, optimal,
                 a->cur.generation, a->cur.observations, a->cur.seq, a->cur.fqi_iterations, now - a->t_start);
-        fflush(a->curve);
+        if (fflush(a->curve) != 0 || ferror(a->curve))
+            write_failed(a, a->o.curve, DFQ_ERR_IO);
     }
     if (!a->o.quiet) {
         double elapsed = now - a->t_start;
@@ -1019,8 +1036,15 @@ static void on_observation(const lcm_recv_buf_t *rbuf, const char *channel, void
     a->prev.pixels = a->prev_pixels;
     a->have_prev = 1;
     int action = 0;
-    int rc = dfq_policy_act(a->policy, o.pixels, 1, a->eval_episode ? 0.0 : a->o.epsilon,
-                            a->eval_episode ? &a->eval_rng : &a->act_rng, &action, NULL, NULL);
+    int velocity = dfq_policy_velocity(a->policy);
+    float code[DFQ_APPROX_MAX_DIM / 2];
+    const float *prev = velocity && o.step > 0 && a->have_code ? a->last_code : NULL;
+    int rc = dfq_policy_act_after(a->policy, o.pixels, prev, 1, a->eval_episode ? 0.0 : a->o.epsilon,
+                                  a->eval_episode ? &a->eval_rng : &a->act_rng, &action, velocity ? code : NULL, NULL);
+    if (velocity) {
+        memcpy(a->last_code, code, dfq_policy_code_size(a->policy) * sizeof *code);
+        a->have_code = 1;
+    }
     if (rc) {
         fprintf(stderr, PROGRAM ": acting failed: %s; stopping\n", dfq_strerror(rc));
         dfq_daemon_request_stop();
@@ -1391,5 +1415,7 @@ int main(int argc, char **argv)
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
         return 1;
     }
+    if (a.write_failed)
+        return 1;
     return left_over ? 3 : 0;
 }
