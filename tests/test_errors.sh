@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # test_errors.sh: nothing lost, nothing mixed, every failure explained (issue 16). Checks exit
-# statuses (usage errors 2, failures 1) and that messages hold the file's name and the
+# statuses (usage errors 2, a folder that holds a run too; failures 1) and that messages hold
+# the file's name and the
 # operating system's reason:
 #   - run folders: dfq-experiment, dfq-camera-experiment, dfq-evaluate and dfq-train-ae refuse
 #     a folder that holds a run, before any long work; dfq-experiment --resume: 20 episodes
@@ -30,12 +31,12 @@ tiny=(--topology 30x30,20,2 --pretrain-epochs 2 --finetune-epochs 2 --threads 1)
 
 # ---- run folders ----
 mkdir -p "$tmp/used" && echo x > "$tmp/used/curve.csv"
-expect 1 "$tmp/used already holds a run (curve.csv)" -- "$experiment" --out "$tmp/used" --episodes 5
-expect 1 "$tmp/used already holds a run" -- "$build/tools/dfq-camera-experiment" --out "$tmp/used" --episodes 5
+expect 2 "$tmp/used already holds a run (curve.csv)" -- "$experiment" --out "$tmp/used" --episodes 5
+expect 2 "$tmp/used already holds a run" -- "$build/tools/dfq-camera-experiment" --out "$tmp/used" --episodes 5
 if [ -x "$build/tools/dfq-evaluate" ]; then
-  expect 1 "$tmp/used already holds a run" -- "$build/tools/dfq-evaluate" --out "$tmp/used"
+  expect 2 "$tmp/used already holds a run" -- "$build/tools/dfq-evaluate" --out "$tmp/used"
 fi
-expect 1 "$tmp/used already holds a run (curve.csv)" -- bash "$root/tools/dfq-combine" --out "$tmp/used" "$tmp/used"
+expect 2 "$tmp/used already holds a run (curve.csv)" -- bash "$root/tools/dfq-combine" --out "$tmp/used" "$tmp/used"
 echo x > "$tmp/afile"
 expect 1 "cannot create $tmp/afile: File exists" -- "$experiment" --out "$tmp/afile"
 expect 1 "cannot create $tmp/none/run: No such file or directory" -- "$experiment" --out "$tmp/none/run"
@@ -47,6 +48,7 @@ mkdir "$tmp/empty" # an empty folder is used
 "$experiment" --out "$tmp/resumed" --episodes 10 "${fast[@]}" > /dev/null 2>&1 || fail "dfq-experiment 10 episodes"
 expect 2 "already holds 10 episodes" -- "$experiment" --resume "$tmp/resumed" --episodes 10
 expect 2 "--resume DIR takes only --episodes N" -- "$experiment" --resume "$tmp/resumed" --noise 0
+expect 2 "cannot resume $tmp/used: $tmp/used/options.txt: No such file or directory" -- "$experiment" --resume "$tmp/used"
 "$experiment" --resume "$tmp/resumed" --episodes 20 > "$tmp/resume.log" 2>&1 ||
   fail "--resume to 20: $(tail -n 3 "$tmp/resume.log")"
 grep -q "episode   10: .*(replayed, as stored)" "$tmp/resume.log" || fail "--resume does not replay episode 10"
@@ -104,7 +106,7 @@ serve_briefly() {
   grep -q "serving" "$tmp/trainer.out" && [ "$rc" -eq 0 ] || fail "the trainer $* did not serve: $(cat "$tmp/trainer.out")"
 }
 serve_briefly --grid 20
-expect 1 "$tmp/trainer holds a run with other options" "grid_cells: the run's 20, now 30" "seed: the run's 1, now 4" \
+expect 2 "$tmp/trainer holds a run with other options" "grid_cells: the run's 20, now 30" "seed: the run's 1, now 4" \
   "--force-options" -- "$trainer" --run "$tmp/trainer" --lcm-url memq:// --grid 30 --seed 4 --quiet
 grep -q "^grid_cells=20$" "$tmp/trainer/trainer-config.txt" || fail "a refused trainer rewrote trainer-config.txt"
 serve_briefly --grid 30 --force-options
@@ -125,7 +127,7 @@ expect 1 "$tmp/cut.lcmlog is damaged" "truncated or corrupt" "59 whole observati
   "$train_ae" --data "$tmp/cut.lcmlog" --out "$tmp/m.dfq" "${tiny[@]}"
 "$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 --out "$tmp/ae.dfq" --report-dir "$tmp/report" "${tiny[@]}" > /dev/null 2>&1 ||
   fail "dfq-train-ae on a whole log"
-expect 1 "$tmp/report already holds a run (" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 --report-dir "$tmp/report" "${tiny[@]}"
+expect 2 "$tmp/report already holds a run (" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 --report-dir "$tmp/report" "${tiny[@]}"
 expect 1 "cannot use the model $tmp/ae.dfq: it is an autoencoder without a Q-function" -- \
   "$agent" --lcm-url memq:// --model "$tmp/ae.dfq"
 expect 1 "cannot use the model $tmp/used: Is a directory" -- "$agent" --lcm-url memq:// --model "$tmp/used"

@@ -314,8 +314,8 @@ int main(int argc, char **argv)
     int rc = parse(argc, argv, &o);
     if (rc)
         return rc;
-    if (dfq_rundir_create(PROGRAM, o.out, NULL))
-        return 1;
+    if ((rc = dfq_rundir_create(PROGRAM, o.out, NULL)))
+        return rc;
     char path[4096];
     join(path, sizeof path, o.out, "models");
     if (mkdir(path, 0755) != 0)

@@ -1203,8 +1203,9 @@ int main(int argc, char **argv)
     double load0 = load_average();
     dfq_cli_catch_interrupts(&interrupted);
     snprintf(out_dir, sizeof out_dir, "%s", o.out);
-    if (dfq_rundir_create(PROGRAM, out_dir, NULL))
-        return 1;
+    int drc = dfq_rundir_create(PROGRAM, out_dir, NULL);
+    if (drc)
+        return drc;
     md = fopen(path_of("summary.md.tmp"), "w");
     if (!md) {
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path_of("summary.md.tmp"), strerror(errno));

@@ -309,7 +309,7 @@ static int resume_arguments(int argc, char **argv, int *argc_out, char ***argv_o
     FILE *f = fopen(path, "r");
     if (!f) {
         fprintf(stderr, PROGRAM ": cannot resume %s: %s: %s\n", dir, path, strerror(errno));
-        return 1;
+        return 2; /* no run to resume there: the command named the wrong folder */
     }
     enum { MAX_ARGS = 256 };
     static char text[65536];
@@ -555,8 +555,9 @@ static int start_run(experiment *r, int argc, char **argv)
     options *o = &r->o;
     char path[4096];
     if (!o->resume) {
-        if (dfq_rundir_create(PROGRAM, o->out, NULL) || write_options(o->out, argc, argv))
-            return 1;
+        int refused = dfq_rundir_create(PROGRAM, o->out, NULL);
+        if (refused || (refused = write_options(o->out, argc, argv)))
+            return refused;
         join(path, sizeof path, o->out, "models");
         if (mkdir(path, 0755) != 0)
             return dfq_rundir_fail(PROGRAM, "cannot create", path, dfq_error_from_errno(errno));

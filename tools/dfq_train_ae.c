@@ -227,9 +227,11 @@ int main(int argc, char **argv)
         return 2;
     }
     static const char *const report_files[] = {"progress.csv", "reconstructions.png", NULL};
-    if (dfq_rundir_check_writable(PROGRAM, out) ||
-        (report && dfq_rundir_create(PROGRAM, report, report_files)))
+    if (dfq_rundir_check_writable(PROGRAM, out))
         return 1;
+    int drc = report ? dfq_rundir_create(PROGRAM, report, report_files) : 0;
+    if (drc)
+        return drc;
     cfg.threads = (int)threads;
 
     dfq_net *ae = NULL, *encoder = NULL;

@@ -1436,7 +1436,8 @@ static const char *config_value(const char *text, const char *key, size_t key_le
 }
 
 /* Before a run folder is resumed: the options given must be those of its trainer-config.txt
- * (none there yet: a new run). 0, or prints every option that differs and returns 1. */
+ * (none there yet: a new run). 0, or prints every option that differs and returns 2 (a usage
+ * error: the command does not fit the folder). */
 static int check_config(const trainer *t, const char *path, const char *now)
 {
     FILE *f = fopen(path, "r");
@@ -1460,7 +1461,7 @@ static int check_config(const trainer *t, const char *path, const char *now)
         p += len + (p[len] != 0);
     }
     fprintf(stderr, PROGRAM ": start it with the run's options, or add --force-options\n");
-    return 1;
+    return 2;
 }
 
 /* trainer-config.txt of the run folder, checked against the options given when it exists. */
@@ -1472,8 +1473,9 @@ static int write_config(const trainer *t)
         return 2;
     }
     format_config(t, now, sizeof now);
-    if (!t->o.replay && check_config(t, path, now))
-        return 1;
+    int rc = t->o.replay ? 0 : check_config(t, path, now);
+    if (rc)
+        return rc;
     FILE *f = fopen(path, "w");
     if (!f || fputs(now, f) < 0 || fclose(f) != 0) {
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));

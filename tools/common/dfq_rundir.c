@@ -82,7 +82,7 @@ int dfq_rundir_create(const char *program, const char *dir, const char *const *o
         if (folder_entries(dir, own, entries, sizeof entries) > 0) {
             fprintf(stderr, "%s: %s already holds a run (%s): choose another folder or remove it\n",
                     program, dir, entries);
-            return 1;
+            return 2;
         }
     }
     char probe[4096];

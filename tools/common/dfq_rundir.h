@@ -1,8 +1,8 @@
 /* dfq_rundir.h: the run folders and output files of the tools. A new run gets a folder of its
  * own: one that already holds anything is refused before any long work starts, so two runs are
  * never mixed; files the tool writes at the end are checked writable at the start. Every
- * message names the path and the operating system's reason; each failure returns 1, the exit
- * status of a failure (usage errors are 2). */
+ * message names the path and the operating system's reason; a failure returns 1, the exit
+ * status of a failure, a folder that holds a run 2, that of a usage error. */
 #ifndef DFQ_RUNDIR_H
 #define DFQ_RUNDIR_H
 
@@ -15,9 +15,10 @@
 /* Creates the folder dir for a new run (an existing empty folder is used) and checks that a
  * file can be created in it. A folder that holds a run is refused: one that holds anything, or
  * when `own` (a NULL-terminated list of names) is given, one that holds any of those files
- * (a tool that writes into a folder of a script's). On failure prints one line on stderr and
- * returns 1: "PROGRAM: DIR already holds a run (ENTRY, ...): choose another folder or remove
- * it", or "PROGRAM: cannot create DIR: REASON". */
+ * (a tool that writes into a folder of a script's). Prints one line on stderr and returns 2
+ * (the command named the wrong folder: a usage error, as the launchers' rule) for "PROGRAM: DIR
+ * already holds a run (ENTRY, ...): choose another folder or remove it", 1 for "PROGRAM:
+ * cannot create DIR: REASON". */
 int dfq_rundir_create(const char *program, const char *dir, const char *const *own);
 
 /* Checks before long work that the file path can be written at the end (by an atomic write
