@@ -178,7 +178,8 @@ static int svg_size(const char *path, unsigned *w, unsigned *h)
     buf[n] = '\0';
     const char *svg = strstr(buf, "<svg ");
     const char *end = strstr(buf, "</svg>");
-    if (strncmp(buf, "<?xml version=", 14) != 0 || !svg || !end || strspn(end + 6, "\n") != strlen(end + 6))
+    if (strncmp(buf, "<?xml version=", 14) != 0 || !svg || !end ||
+        strspn(end + 6, "\n") != strlen(end + 6))
         return 0;
     const char *wp = strstr(svg, " width=\""), *hp = strstr(svg, " height=\"");
     char wu[3] = "", hu[3] = "";
@@ -194,7 +195,8 @@ static dfq_plot_color png_pixel(const char *path, int x, int y)
     ck_assert_int_eq(cairo_surface_status(s), CAIRO_STATUS_SUCCESS);
     ck_assert(x >= 0 && y >= 0 && x < cairo_image_surface_get_width(s) &&
               y < cairo_image_surface_get_height(s));
-    const unsigned char *row = cairo_image_surface_get_data(s) + (size_t)y * (size_t)cairo_image_surface_get_stride(s);
+    size_t stride = (size_t)cairo_image_surface_get_stride(s);
+    const unsigned char *row = cairo_image_surface_get_data(s) + (size_t)y * stride;
     uint32_t p = ((const uint32_t *)(const void *)row)[x];
     cairo_surface_destroy(s);
     dfq_plot_color k = {(uint8_t)(p >> 16), (uint8_t)(p >> 8), (uint8_t)p};
@@ -339,9 +341,11 @@ START_TEST(heatmap_reports_its_scale_and_black_cells)
     double cw = (in->axes.right - in->axes.left) / 4, ch = (in->axes.bottom - in->axes.top) / 3;
     for (int r = 0; r < 3; r++)
         for (int q = 0; q < 4; q++) {
-            int px = (int)(in->axes.left + (q + 0.5) * cw), py = (int)(in->axes.bottom - (r + 0.5) * ch);
+            int px = (int)(in->axes.left + (q + 0.5) * cw);
+            int py = (int)(in->axes.bottom - (r + 0.5) * ch);
             double val = v[r * 4 + q];
-            dfq_plot_color want = isnan(val) ? black : dfq_plot_colormap(DFQ_PLOT_CMAP_COLOR, val / 11.0);
+            dfq_plot_color want =
+                isnan(val) ? black : dfq_plot_colormap(DFQ_PLOT_CMAP_COLOR, val / 11.0);
             dfq_plot_color got = png_pixel(path, px, py);
             ck_assert_msg(same(got, want), "cell (%d, %d): (%d, %d, %d), want (%d, %d, %d)", r, q,
                           got.r, got.g, got.b, want.r, want.g, want.b);
@@ -351,7 +355,8 @@ START_TEST(heatmap_reports_its_scale_and_black_cells)
     dfq_plot_figure_destroy(f);
     /* a given colour scale is kept */
     dfq_plot_opts o = {.vmin = -1, .vmax = 20};
-    ck_assert_int_eq(dfq_plot_draw_heatmap(&f, v, 3, 4, NULL, DFQ_PLOT_CMAP_GREY, NULL, &o), DFQ_OK);
+    ck_assert_int_eq(dfq_plot_draw_heatmap(&f, v, 3, 4, NULL, DFQ_PLOT_CMAP_GREY, NULL, &o),
+                     DFQ_OK);
     ck_assert(dfq_plot_figure_info(f)->vmin == -1 && dfq_plot_figure_info(f)->vmax == 20);
     dfq_plot_figure_destroy(f);
     ck_assert(same(dfq_plot_colormap(DFQ_PLOT_CMAP_COLOR, 0.0), (dfq_plot_color){45, 20, 85}));
@@ -374,6 +379,9 @@ START_TEST(image_grid_places_and_scales_images)
     ck_assert_int_eq(in->height, 1 + 2 * (6 + 1));
     ck_assert_uint_eq(in->points, 12);
     char dir[32] = "", path[96];
+    /* without axes, drawing on it leaves it as it is */
+    dfq_plot_figure_segment(f, 0, 0, 1, 1, 3.0, (dfq_plot_color){255, 0, 0});
+    dfq_plot_figure_marker(f, 0.5, 0.5, DFQ_PLOT_SQUARE, 20, (dfq_plot_color){255, 0, 0});
     temp_file(dir, path, sizeof path, "images.png");
     ck_assert_int_eq(dfq_plot_figure_write(f, path), DFQ_OK);
     /* the raster is exact: every image pixel a 3 x 3 block of its grey, slot 3 empty */
@@ -440,7 +448,8 @@ START_TEST(bad_arguments_are_rejected)
 {
     dfq_plot_figure *f = (dfq_plot_figure *)&f;
     double v[4] = {1, 2, 3, 4}, bad_extent[4] = {1, 0, 0, 1};
-    ck_assert_int_eq(dfq_plot_draw_heatmap(&f, v, 2, 2, bad_extent, 0, NULL, NULL), DFQ_ERR_INVALID);
+    ck_assert_int_eq(dfq_plot_draw_heatmap(&f, v, 2, 2, bad_extent, 0, NULL, NULL),
+                     DFQ_ERR_INVALID);
     ck_assert_ptr_null(f);
     ck_assert_int_eq(dfq_plot_draw_heatmap(&f, NULL, 2, 2, NULL, 0, NULL, NULL), DFQ_ERR_INVALID);
     float img[4] = {0};

@@ -718,8 +718,8 @@ static void ink_in(const fig *f, const double (*box)[4], size_t nbox, long *ink)
         ink[k] = data ? 0 : -1;
         for (int y = clampi((int)box[k][1], 0, H); data && y < clampi((int)box[k][3], 0, H); y++)
             for (int x = clampi((int)box[k][0], 0, W); x < clampi((int)box[k][2], 0, W); x++) {
-                uint32_t p = ((const uint32_t *)(const void *)(data + (size_t)y * (size_t)stride))[x];
-                uint32_t r = p >> 16 & 255, g = p >> 8 & 255, b = p & 255;
+                const uint32_t *row = (const void *)(data + (size_t)y * (size_t)stride);
+                uint32_t r = row[x] >> 16 & 255, g = row[x] >> 8 & 255, b = row[x] & 255;
                 ink[k] += !(r == g && g == b && (r == 255 || r == GRID.r));
             }
     }
@@ -757,12 +757,17 @@ static void place_legend(fig *f, const legend_entry *e, size_t n, const dfq_plot
     draw_legend(f, e, n, cand[best][0], cand[best][1]);
 }
 
-/* The layout of a drawn figure, for drawing on it. */
+/* The layout of a drawn figure, for drawing on it (a figure without axes, an image grid,
+ * gets an empty plot area: nothing drawn on it shows). */
 static fig fig_of(dfq_plot_figure *F)
 {
     const dfq_plot_axes *a = &F->info.axes;
     fig f = {.F = F, .cr = F->cr, .L = (int)a->left, .T = (int)a->top, .R = (int)a->right,
              .B = (int)a->bottom, .x0 = a->x0, .x1 = a->x1, .y0 = a->y0, .y1 = a->y1};
+    if (!(a->x1 > a->x0) || !(a->y1 > a->y0)) { /* no axes: a unit range, clipped away */
+        f.x1 = f.x0 + 1.0;
+        f.y1 = f.y0 + 1.0;
+    }
     return f;
 }
 
