@@ -14,6 +14,11 @@
 #   test_daemons.sh agent_kill BUILD   SIGKILL of the agent (and of the trainer) while transitions
 #                                      are published but not stored: the restarted agent sends them
 #                                      again from its spool, with their numbers and bytes
+#   test_daemons.sh probe BUILD        all five daemons (the screen on Xvfb, the camera filming it)
+#                                      on one bus while dfq-probe sends every kind of malformed
+#                                      datagram to every channel, one channel at a time: every
+#                                      daemon survives each channel, counts the drops, answers a
+#                                      status request afterwards and exits cleanly
 #   test_daemons.sh flood BUILD        a short noisy sync run (daemons_match's settings) twice:
 #                                      undisturbed, and while dfq-flood publishes malformed,
 #                                      oversized and wrong-type messages at DFQ_FLOOD_RATE per s
@@ -30,6 +35,10 @@
 #                                      flood: p99 <= LAT_P99_MS (50 ms, or 3 x the undisturbed p99
 #                                      on a machine loaded so much that this is more), mean <= 3 x
 #                                      the undisturbed mean + 2 ms
+#   test_daemons.sh gl_backends BUILD  the same short noisy run through tools/dfq-run (world
+#                                      evaluation: both render daemons draw) with DFQ_GL=osmesa
+#                                      and DFQ_GL=egl: the same learning curve and models, bit
+#                                      for bit, and each render daemon used the back end asked for
 set -euo pipefail
 mode=$1
 build=$2
@@ -55,6 +64,54 @@ start_world() {
   "$render" --noise 0.1 --seed "$1" > "$tmp/render.out" 2>&1 &
   pids+=($!)
 }
+# A real run's log $1 (transitions 1..$2) with one bit flipped in the sync word of its middle
+# transition: the checker and replay say so and exit 1, a trainer started on the run folder
+# recovers it keeping every other event, the damaged bytes in a quarantine file; a random file
+# as the log or the agent's spool is refused and left as it was.
+damaged_log_costs_one_event() {
+  local log=$1 total=$2 d=$tmp/damaged
+  mkdir -p "$d/run"
+  cp "$log" "$d/run/transitions.lcmlog"
+  # every event and every seal starts with the sync word; events are the even ones
+  mapfile -t syncs < <(LC_ALL=C grep -obUaP '\xed\xa1\xda\x01' "$log" | cut -d: -f1)
+  local i=$(( ${#syncs[@]} / 4 * 2 )) at
+  while [ "$(dd if="$log" bs=1 skip=$(( syncs[i] + 28 )) count=14 status=none)" != DFQ_TRANSITION ]; do
+    i=$((i + 2))
+  done
+  at=${syncs[$i]}
+  printf '\x6d' | dd of="$d/run/transitions.lcmlog" bs=1 seek="$at" conv=notrunc status=none
+  cp "$d/run/transitions.lcmlog" "$d/flipped.lcmlog"
+  if "$trainer" --check-log "$d/flipped.lcmlog" > "$d/check.out" 2>&1; then
+    cat "$d/check.out"; fail "--check-log passed a damaged log"
+  fi
+  grep -q "offset $at, " "$d/check.out" || { cat "$d/check.out"; fail "--check-log did not name offset $at"; }
+  if "$trainer" --run "$d/rep" --replay "$d/flipped.lcmlog" --seed 3 "${fast[@]}" --quiet > "$d/rep.out" 2>&1; then
+    fail "--replay of a log with a gap exited 0"
+  fi
+  grep -q "misses 1 of transitions" "$d/rep.out" || { cat "$d/rep.out"; fail "--replay did not name the gap"; }
+  "$trainer" --run "$d/rep2" --replay "$d/flipped.lcmlog" --allow-gaps --seed 3 "${fast[@]}" --quiet \
+    > "$d/rep2.out" 2>&1 || { cat "$d/rep2.out"; fail "--replay --allow-gaps failed"; }
+  "$trainer" --run "$d/run" --lcm-url memq:// --seed 3 "${fast[@]}" --quiet > "$d/resume.out" 2>&1 &
+  local p=$!
+  for _ in $(seq 1 100); do grep -q "resumed from" "$d/resume.out" && break; sleep 0.1; done
+  kill -TERM "$p"
+  wait "$p" || { cat "$d/resume.out"; fail "the trainer on the damaged run folder failed"; }
+  grep -q "damaged bytes are kept in" "$d/resume.out" || { cat "$d/resume.out"; fail "no quarantine reported"; }
+  local left
+  left=$("$trainer" --check-log "$d/run/transitions.lcmlog" 2>/dev/null | sed -n 's/^[^:]*: \([0-9]*\) transitions.* \([0-9]*\) damaged regions.*/\1 \2/p' || true)
+  [ "$left" = "$((total - 1)) 0" ] ||
+    fail "after recovery: '$left' (transitions, damaged regions); want $((total - 1)) of $total and 0"
+  [ -s "$d/run/transitions.lcmlog.damaged-1" ] || fail "no quarantine file"
+  head -c 4096 /dev/urandom > "$d/random.lcmlog"
+  cp "$d/random.lcmlog" "$d/random.orig"
+  if "$agent" --spool "$d/random.lcmlog" --lcm-url memq:// --episodes 1 > "$d/agent.out" 2>&1; then
+    fail "the agent accepted a random file as its spool"
+  fi
+  cmp -s "$d/random.lcmlog" "$d/random.orig" || fail "the agent changed a random file given as its spool"
+  grep -q "not an LCM event log" "$d/agent.out" || { cat "$d/agent.out"; fail "the agent did not say why"; }
+  echo "PASS: a flipped sync word at offset $at cost 1 of $total transitions; a random spool refused"
+}
+
 # SIGTERM to the restarted trainer PID $1 (it must exit cleanly), then to everything else
 stop_restarted() {
   kill -TERM "$1"
@@ -110,6 +167,21 @@ match)
   done
   [ "$n" -ge 4 ] || fail "only $n model files to compare"
   echo "PASS: 16 episodes, learning curve and $n model files identical to dfq-experiment's"
+  ;;
+
+gl_backends)
+  for g in osmesa egl; do
+    DFQ_GL=$g "$root/tools/dfq-run" --build "$build" --out "$tmp/$g" --noise 0.1 --episodes 16 --seed 2 \
+      "${fast[@]}" > "$tmp/$g.out" 2>&1 || { cat "$tmp/$g.out"; fail "dfq-run with DFQ_GL=$g failed"; }
+    for log in render render-eval; do
+      grep -q "GL back end $g\$" "$tmp/$g/logs/$log.log" || { cat "$tmp/$g/logs/$log.log"; fail "$log did not render with $g"; }
+    done
+    cut -d, -f1-8 "$tmp/$g/curve.csv" > "$tmp/$g.csv" # the 9th column is wall time
+  done
+  [ "$(wc -l < "$tmp/osmesa.csv")" -eq 17 ] || fail "the OSMesa run wrote $(wc -l < "$tmp/osmesa.csv") lines"
+  diff "$tmp/osmesa.csv" "$tmp/egl.csv" || fail "the EGL run's learning curve differs from the OSMesa run's"
+  same_models "$tmp/osmesa" "$tmp/egl"
+  echo "PASS: 16 episodes, learning curve and $(ls "$tmp/osmesa/models"/*gen*.dfq | wc -l) model files identical with OSMesa and EGL"
   ;;
 
 replay)
@@ -171,6 +243,7 @@ replay)
   [ "$played" = 1 ] || fail "lcm-logplayer's transitions did not all arrive in three attempts"
   same_models "$tmp/sync" "$tmp/play"
   echo "PASS: $want updates reproduced through lcm-logplayer too"
+  damaged_log_costs_one_event "$tmp/sync/transitions.lcmlog" "$total"
   ;;
 
 kill)
@@ -397,8 +470,64 @@ flood)
   awk -v m="$mean1" -v m0="$mean0" 'BEGIN { exit !(m <= 3 * m0 + 2) }' || fail "mean step latency $mean1 ms under the flood (bound 3 x $mean0 + 2 ms)"
   echo "PASS: $total bad messages at $achieved/s on every channel: runs identical to dfq-experiment's, every drop counted, p99 step latency $p991 ms (bound $bound ms)"
   ;;
+probe)
+  # all five daemons on one bus: render, trainer and agent learning, screen drawing on Xvfb,
+  # camera filming it; dfq-probe sends every kind of malformed datagram to one channel after
+  # the other, and after each channel every daemon must still be running
+  probe=$build/tests/dfq-probe
+  url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+  command -v Xvfb > /dev/null || fail "Xvfb not found (tools/install-deps)"
+  Xvfb -displayfd 3 -screen 0 640x480x24 -nolisten tcp -noreset 3> "$tmp/display" > "$tmp/xvfb.out" 2>&1 &
+  pids+=($!)
+  for _ in $(seq 1 100); do [ -s "$tmp/display" ] && break; sleep 0.05; done
+  disp=:$(head -n 1 "$tmp/display")
+  [ "$disp" != ":" ] || fail "Xvfb did not start"
+  declare -A dpid
+  "$render" --lcm-url "$url" --seed 3 > "$tmp/render.out" 2>&1 &
+  dpid[render]=$!
+  "$trainer" --lcm-url "$url" --run "$tmp/run" --first-training 100000 --quiet > "$tmp/trainer.out" 2>&1 &
+  dpid[trainer]=$!
+  "$build/daemons/screen/dfq-screen" --lcm-url "$url" --display "$disp" --seed 3 > "$tmp/screen.out" 2>&1 &
+  dpid[screen]=$!
+  "$build/daemons/camera/dfq-camera" --lcm-url "$url" --source \
+    "ximagesrc display-name=$disp use-damage=0 startx=0 starty=0 endx=319 endy=239 ! video/x-raw,framerate=30/1" \
+    > "$tmp/camera.out" 2>&1 &
+  dpid[camera]=$!
+  "$agent" --lcm-url "$url" --eval none --episodes 0 --quiet > "$tmp/agent.out" 2> "$tmp/agent.err" &
+  dpid[agent]=$!
+  pids+=("${dpid[@]}")
+  five=render,trainer,agent,screen,camera
+  "$probe" --lcm-url "$url" --channel none --status $five > "$tmp/status0" ||
+    { cat "$tmp/status0"; fail "not every daemon came up"; }
+  dead=""
+  for c in DFQ_EPISODE_CONTROL DFQ_ACTION DFQ_STATUS_REQUEST DFQ_TRANSITION DFQ_MODEL_REQUEST DFQ_OBSERVATION \
+           DFQ_TRAINER_STATE DFQ_MODEL_CHUNK DFQ_MODEL DFQ_DRAWN DFQ_STATUS DFQ_UPDATE DFQ_EVALUATION; do
+    "$probe" --lcm-url "$url" --channel "$c" --pause 300 | tee -a "$tmp/probe.out"
+    for d in render trainer agent screen camera; do
+      if [ -n "${dpid[$d]}" ] && ! kill -0 "${dpid[$d]}" 2>/dev/null; then
+        st=0; wait "${dpid[$d]}" || st=$?
+        echo "CRASH: dfq-$d died (exit status $st) on the probe of $c"; tail -n 3 "$tmp/$d.out"
+        dead="$dead $d@$c"
+        dpid[$d]=""
+      fi
+    done
+  done
+  [ -z "$dead" ] || fail "daemons killed by malformed datagrams:$dead"
+  "$probe" --lcm-url "$url" --channel none --status $five > "$tmp/status1" || { cat "$tmp/status1"; fail "a daemon stopped answering"; }
+  cat "$tmp/status1"
+  # every daemon counted drops: the probe's datagrams went through its screening
+  while read -r _ d _ r _ m _ o _ q _ u; do
+    read -r _ _ _ r0 _ m0 _ o0 _ _ _ u0 < <(grep "^status $d " "$tmp/status0")
+    [ $((m + o + u - m0 - o0 - u0)) -gt 100 ] || fail "dfq-$d counted only $((m + o + u - m0 - o0 - u0)) drops"
+  done < "$tmp/status1"
+  for d in render trainer agent screen camera; do
+    kill -TERM "${dpid[$d]}"
+    wait "${dpid[$d]}" || { tail -n 5 "$tmp/$d.out"; fail "dfq-$d did not exit cleanly"; }
+  done
+  echo "PASS: $(awk '{ s += $3 } END { print s }' "$tmp/probe.out") malformed datagrams on 13 channels: all five daemons survived, answered and exited cleanly"
+  ;;
 *)
-  echo "usage: test_daemons.sh noise_free|match|replay|kill|agent_kill|flood BUILD_DIR" >&2
+  echo "usage: test_daemons.sh noise_free|match|gl_backends|replay|kill|agent_kill|flood|probe BUILD_DIR" >&2
   exit 2
   ;;
 esac
