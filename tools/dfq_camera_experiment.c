@@ -18,6 +18,7 @@
 #include <sys/resource.h>
 #include <sys/stat.h>
 
+#include "dfq_act.h"
 #include "dfq_alloc.h"
 #include "dfq_camsim.h"
 #include "dfq_cli.h"
@@ -216,35 +217,6 @@ static int join(char *buf, size_t size, const char *dir, const char *name)
     return n > 0 && (size_t)n < size ? 0 : -1;
 }
 
-/* One training episode: observe, act epsilon-greedily, step, store the transitions.
- * before/after: scratch images of the camera's size. *act_seconds gets the time spent in
- * the policy (encoding and the Q-function). */
-static int run_episode(dfq_loop *loop, dfq_policy *policy, dfq_camsim *cam, dfq_state start, const options *o,
-                       dfq_rng *noise_rng, dfq_rng *act_rng, uint8_t *before, uint8_t *after, int *steps,
-                       double *act_seconds)
-{
-    const size_t px = dfq_camsim_pixels(cam);
-    dfq_world_episode ep;
-    dfq_world_episode_begin(&ep, start);
-    int rc = dfq_camsim_observe(cam, ep.state, noise_rng, before);
-    while (!rc && !ep.terminal && !ep.timeout) {
-        int action;
-        double reward, t0 = dfq_train_clock();
-        rc = dfq_policy_act(policy, before, 1, o->epsilon, act_rng, &action, NULL, NULL);
-        *act_seconds += dfq_train_clock() - t0;
-        if (!rc)
-            rc = dfq_world_episode_step(&ep, action, &reward);
-        if (!rc)
-            rc = dfq_camsim_observe(cam, ep.state, noise_rng, after);
-        unsigned flags = (ep.terminal ? DFQ_FQI_TERMINAL : 0) | (ep.timeout ? DFQ_FQI_TIMEOUT : 0);
-        if (!rc)
-            rc = dfq_loop_add_transition_images(loop, before, action, reward, after, flags, NULL);
-        memcpy(before, after, px);
-    }
-    *steps = ep.steps;
-    return rc;
-}
-
 static int autoencoder_progress(void *user, const dfq_train_progress *p)
 {
     (void)user;
@@ -406,11 +378,9 @@ int main(int argc, char **argv)
     fputs(DFQ_RUNDIR_CURVE_HEADER, curve);
     if (dfq_rundir_mark_running(PROGRAM, o.out, o.episodes))
         return 1;
-    const size_t px = dfq_camsim_pixels(cam);
     double *ep_x = dfq_alloc((size_t)o.episodes * sizeof *ep_x);
     double *ep_y = dfq_alloc((size_t)o.episodes * sizeof *ep_y);
-    uint8_t *before = dfq_alloc(px), *after = dfq_alloc(px);
-    if (!ep_x || !ep_y || !before || !after) {
+    if (!ep_x || !ep_y) {
         fprintf(stderr, PROGRAM ": out of memory\n");
         return 1;
     }
@@ -433,7 +403,12 @@ int main(int argc, char **argv)
         dfq_state start = dfq_world_random_start(&start_rng);
         int steps = 0;
         double t0 = dfq_train_clock();
-        rc = run_episode(loop, policy, cam, start, &o, &noise_rng, &act_rng, before, after, &steps, &t_policy);
+        dfq_sensor sensor = dfq_camsim_sensor(cam);
+        dfq_task_state s0 = {{start.x, start.y}};
+        dfq_act_stats act;
+        rc = dfq_act_episode(loop, policy, dfq_task_maze(), &sensor, &s0, o.epsilon, &noise_rng, &act_rng, &act);
+        steps = act.steps;
+        t_policy += act.seconds_policy;
         acted += steps;
         double t1 = dfq_train_clock();
         dfq_loop_report rep;
@@ -463,7 +438,6 @@ int main(int argc, char **argv)
             break;
         }
         dfq_eval_result ev;
-        dfq_sensor sensor = dfq_camsim_sensor(cam);
         if (!rc)
             rc = dfq_eval_run(dfq_task_maze(), &sensor, policy, &eval_rng, &ev);
         double t3 = dfq_train_clock();
@@ -526,8 +500,6 @@ int main(int argc, char **argv)
     }
     if (s)
         fclose(s);
-    dfq_free(before);
-    dfq_free(after);
     dfq_free(ep_x);
     dfq_free(ep_y);
     dfq_policy_destroy(policy);

@@ -16,6 +16,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "dfq_act.h"
 #include "dfq_alloc.h"
 #include "dfq_cli.h"
 #include "dfq_error.h"
@@ -210,32 +211,6 @@ typedef struct experiment {
     size_t n_eval;
     double t_start, t_replayed, t_train, t_fqi, t_eval, t_act;
 } experiment;
-
-/* One training episode: observe, act epsilon-greedily, step, store the transitions. */
-static int run_episode(dfq_loop *loop, dfq_policy *policy, dfq_state start, const options *o,
-                       dfq_rng *noise_rng, dfq_rng *act_rng, int *steps)
-{
-    enum { SIDE = DFQ_WORLD_IMAGE_SIDE, PPM = DFQ_WORLD_PIXELS_PER_METRE };
-    uint8_t before[SIDE * SIDE], after[SIDE * SIDE];
-    dfq_world_episode ep;
-    dfq_world_episode_begin(&ep, start);
-    int rc = dfq_eval_observe(ep.state, SIDE, SIDE, PPM, o->noise, noise_rng, before);
-    while (!rc && !ep.terminal && !ep.timeout) {
-        int action;
-        double reward;
-        rc = dfq_policy_act(policy, before, 1, o->epsilon, act_rng, &action, NULL, NULL);
-        if (!rc)
-            rc = dfq_world_episode_step(&ep, action, &reward);
-        if (!rc)
-            rc = dfq_eval_observe(ep.state, SIDE, SIDE, PPM, o->noise, noise_rng, after);
-        unsigned flags = (ep.terminal ? DFQ_FQI_TERMINAL : 0) | (ep.timeout ? DFQ_FQI_TIMEOUT : 0);
-        if (!rc)
-            rc = dfq_loop_add_transition_images(loop, before, action, reward, after, flags, NULL);
-        memcpy(before, after, sizeof before);
-    }
-    *steps = ep.steps;
-    return rc;
-}
 
 static int autoencoder_progress(void *user, const dfq_train_progress *p)
 {
@@ -452,7 +427,12 @@ static int one_episode(experiment *r, long episode, int *stop)
                                        : dfq_world_random_start(&r->start_rng);
     int steps = 0, replaying = (size_t)episode <= r->n_stored;
     double t0 = dfq_train_clock();
-    int rc = run_episode(r->loop, r->policy, start, o, &r->noise_rng, &r->act_rng, &steps);
+    dfq_sensor sensor = dfq_task_maze_sensor(o->noise);
+    dfq_task_state s0 = {{start.x, start.y}};
+    dfq_act_stats act;
+    int rc = dfq_act_episode(r->loop, r->policy, dfq_task_maze(), &sensor, &s0, o->epsilon, &r->noise_rng,
+                             &r->act_rng, &act);
+    steps = act.steps;
     double t1 = dfq_train_clock();
     dfq_loop_report rep;
     if (!rc && dfq_loop_training_due(r->loop))
@@ -478,7 +458,6 @@ static int one_episode(experiment *r, long episode, int *stop)
         printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
                rep.generation, rep.autoencoder.final_error, rep.previous_error);
     dfq_eval_result ev;
-    dfq_sensor sensor = dfq_task_maze_sensor(o->noise);
     if (!rc)
         rc = dfq_eval_run(dfq_task_maze(), &sensor, r->policy, &r->eval_rng, &ev);
     if (rc) {
