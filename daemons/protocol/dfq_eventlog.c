@@ -478,6 +478,21 @@ static int rewrite_intact(const char *path, const mapped *m)
     return rc;
 }
 
+/* Cuts the file at path to `size` bytes and syncs it. */
+static int truncate_synced(const char *path, long size)
+{
+    int fd = open(path, O_WRONLY | O_CLOEXEC);
+    if (fd < 0)
+        return DFQ_ERR_IO;
+    if (ftruncate(fd, (off_t)size) != 0) {
+        int e = errno;
+        close(fd);
+        errno = e;
+        return DFQ_ERR_IO;
+    }
+    return close_synced(fd);
+}
+
 int dfq_eventlog_recover(const char *path, dfq_eventlog_report *rep, char *qname, size_t cap)
 {
     dfq_eventlog_report local;
@@ -505,8 +520,8 @@ int dfq_eventlog_recover(const char *path, dfq_eventlog_report *rep, char *qname
         if (!rc)
             rc = sync_dir_of(path);
         int tail_only = rep->damaged == 1 && rep->torn_bytes > 0;
-        if (!rc && tail_only && truncate(path, (off_t)rep->good_end) != 0)
-            rc = DFQ_ERR_IO;
+        if (!rc && tail_only)
+            rc = truncate_synced(path, rep->good_end);
         if (!rc && !tail_only)
             rc = rewrite_intact(path, &m);
         if (!rc)
