@@ -184,7 +184,11 @@ static inline float exp_approx(float x)
 {
     x = x < 87.0f ? x : 87.0f;
     x = x > -87.0f ? x : -87.0f;
-    float n = (x * 1.44269504088896341f + 12582912.0f) - 12582912.0f; /* round(x / ln 2) */
+    /* round(x / ln 2): adding 1.5 * 2^23 rounds to an integer when the sum is a float; the
+     * assignment to t makes it one where float arithmetic is done in double (FLT_EVAL_METHOD
+     * 1, as on s390x; without it n kept the fraction and the encoder's codes were 1e-2 off) */
+    float t = x * 1.44269504088896341f + 12582912.0f;
+    float n = t - 12582912.0f;
     float r = x - n * 0.693145751953125f;
     r = r - n * 1.428606765330187e-06f;
     float p = 1.0f / 720.0f;
