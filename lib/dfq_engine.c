@@ -8,16 +8,43 @@
  * in thread order and scattered back into canonical parameter order. */
 #include "dfq_engine.h"
 
+#include <stdint.h>
 #include <string.h>
 #if defined(__SSE__) || defined(__x86_64__)
 #include <xmmintrin.h>
-#define DFQ_HAVE_MXCSR 1
 #endif
 
 #include "dfq_alloc.h"
 #include "dfq_error.h"
 #include "dfq_kernel.h"
 #include "dfq_pool.h"
+
+/* Denormals flushed to zero inside the kernels: x86 MXCSR FTZ | DAZ, AArch64 FPCR.FZ (which
+ * flushes denormal inputs too); other targets keep them. fp_flush_end restores the mode. */
+#if defined(__SSE__) || defined(__x86_64__)
+typedef unsigned int fp_mode;
+static fp_mode fp_flush_begin(void)
+{
+    fp_mode saved = _mm_getcsr();
+    _mm_setcsr(saved | 0x8040);
+    return saved;
+}
+static void fp_flush_end(fp_mode saved) { _mm_setcsr(saved); }
+#elif defined(__aarch64__) && defined(__GNUC__)
+typedef uint64_t fp_mode;
+static fp_mode fp_flush_begin(void)
+{
+    fp_mode saved;
+    __asm__ volatile("mrs %0, fpcr" : "=r"(saved));
+    __asm__ volatile("msr fpcr, %0" : : "r"(saved | (UINT64_C(1) << 24)) : "memory");
+    return saved;
+}
+static void fp_flush_end(fp_mode saved) { __asm__ volatile("msr fpcr, %0" : : "r"(saved) : "memory"); }
+#else
+typedef int fp_mode;
+static fp_mode fp_flush_begin(void) { return 0; }
+static void fp_flush_end(fp_mode saved) { (void)saved; }
+#endif
 
 #define SPARE DFQ_KERNEL_R /* spare rows after every activation array (dfq_kernel.h) */
 
@@ -270,10 +297,7 @@ static void engine_job(void *arg, int t, int n)
     dfq_engine *e = J->engine;
     const dfq_net *net = e->net;
     workspace *ws = &e->ws[t];
-#ifdef DFQ_HAVE_MXCSR
-    unsigned int saved_csr = _mm_getcsr();
-    _mm_setcsr(saved_csr | 0x8040); /* flush-to-zero | denormals-are-zero */
-#endif
+    fp_mode saved_mode = fp_flush_begin();
     size_t begin, end;
     dfq_pool_split(J->count, t, n, &begin, &end);
     if (J->kind == JOB_GRADIENT) {
@@ -289,9 +313,7 @@ static void engine_job(void *arg, int t, int n)
         size_t nb = end - first < e->chunk ? end - first : e->chunk;
         run_chunk(J, ws, first, nb);
     }
-#ifdef DFQ_HAVE_MXCSR
-    _mm_setcsr(saved_csr);
-#endif
+    fp_flush_end(saved_mode);
 }
 
 /* Packing the parameters into panel order and summing the threads' gradients are split

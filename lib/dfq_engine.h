@@ -4,8 +4,9 @@
  * chunks of `chunk` samples that fit the caches; each thread has its own activations and its
  * own gradient buffer, summed in thread order at the end. Results therefore depend on the
  * thread count and chunk size but never on timing: the same inputs, threads and chunk give
- * bit-identical outputs. Denormals are flushed to zero inside the kernels (x86 MXCSR FTZ/DAZ).
- * The kernels are the panel kernels of dfq_kernel.h, vectorised for the CPU found at run time.
+ * bit-identical outputs. Denormals are flushed to zero inside the kernels (x86 MXCSR FTZ/DAZ,
+ * AArch64 FPCR.FZ; other targets keep them). The kernels are the panel kernels of
+ * dfq_kernel.h, vectorised for the CPU found at run time.
  *
  * Inputs, targets and outputs are batch-major: sample after sample, count x units floats.
  * The error is the sum over samples and output units of (y - t)^2.
