@@ -138,6 +138,12 @@ if(TARGET dfq-camera AND TARGET dfq-screen AND TARGET dfq-camera-report)
   add_test(NAME test_camera_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_camera_run.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(test_camera_run PROPERTIES LABELS integration TIMEOUT 600)
 endif()
+# Issue 21: a model file written on x86-64 loads and gives the same codes on every target (run
+# under qemu-user by tools/cross-test); make_portable_codes wrote the x86-64 codes it compares.
+dfq_add_test(test_portable SOURCES test_portable.c portable_fixture.c)
+add_executable(make_portable_codes make_portable_codes.c portable_fixture.c)
+target_link_libraries(make_portable_codes PRIVATE dfq)
+target_include_directories(make_portable_codes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # Issue 9: the defects fuzzing found, one test each (their inputs are in fuzz/corpus too).
 dfq_add_test(test_fuzz_regressions SOURCES test_fuzz_regressions.c)
 if(TARGET dfq_proto)
