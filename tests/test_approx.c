@@ -261,7 +261,8 @@ START_TEST(kernel_weights_by_hand)
     uint32_t idx[16];
     double w[16];
     ck_assert_int_eq(dfq_approx_weights(q, origin, 0, idx, w), 3);
-    double d0 = (double)0.1f * 0.1f, d1 = (double)0.2f * 0.2f;
+    /* from the stored floats: a constant 0.1f may keep double precision (FLT_EVAL_METHOD 1) */
+    double d0 = (double)z[0] * z[0], d1 = (double)z[3] * z[3];
     double p0 = exp(-d0 / 0.08), p1 = exp(-d1 / 0.08), s = p0 + 2 * p1;
     ck_assert_uint_eq(idx[0], 0);
     ck_assert_uint_eq(idx[1], 1);
@@ -646,7 +647,10 @@ START_TEST(serialisation_refuses_damage)
         memcpy(bad, buf, size);
         size_t theta0 = size - 4 - dfq_approx_params(q) * 12;
         double nan = NAN;
-        memcpy(bad + theta0, &nan, 8);
+        uint64_t nan_bits;
+        memcpy(&nan_bits, &nan, 8);
+        for (int k = 0; k < 8; k++) /* little-endian, as the format */
+            bad[theta0 + k] = (unsigned char)(nan_bits >> (8 * k));
         uint32_t crc = dfq_crc32(0, bad, size - 4);
         for (int k = 0; k < 4; k++)
             bad[size - 4 + k] = (unsigned char)(crc >> (8 * k));
