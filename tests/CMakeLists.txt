@@ -157,3 +157,9 @@ foreach(t test_camera_daemon test_screen_camera test_camera_run)
                  "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-camera.supp")
   endif()
 endforeach()
+# Under qemu-user (cross builds: tools/cross-test, docs/embedded.md) these take over a minute of
+# CPU each, so they are `slow` there: `tools/cross-test TARGET -L slow` runs them.
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  set_property(TEST test_kernel test_autoencoder test_loop test_alloc_failures
+               test_evaluate_tasknet APPEND PROPERTY LABELS slow)
+endif()
