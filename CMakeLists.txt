@@ -35,8 +35,10 @@ if(DFQ_FUZZ)
   endif()
   add_compile_options($<$<COMPILE_LANGUAGE:C>:-fsanitize=fuzzer-no-link>) # coverage for libFuzzer
 endif()
-# POSIX interfaces (clock_gettime, sigaction, fsync) for the files outside the C11 core.
-add_compile_definitions(_POSIX_C_SOURCE=200809L)
+# POSIX interfaces (clock_gettime, sigaction, fsync) for the files outside the C11 core, and
+# 64-bit file offsets and inode numbers on 32-bit targets (else stat and readdir fail there
+# with EOVERFLOW on large file systems, and files stop at 2 GiB).
+add_compile_definitions(_POSIX_C_SOURCE=200809L _FILE_OFFSET_BITS=64)
 
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
