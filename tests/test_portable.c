@@ -1,8 +1,9 @@
 /* test_portable.c: a model file written on x86-64 (tests/data/portable-policy.dfq, a trained
  * encoder and Q-function from dfq-experiment) loads on every target, its sections re-encode
  * byte for byte, and its policy makes the same images, codes, values and actions of the fixed
- * observations of portable_fixture.c as on x86-64 (tests/data/portable-codes.txt). Run on
- * each cross target under qemu-user by tools/cross-test (docs/embedded.md). */
+ * observations of portable_fixture.c as on x86-64 (tests/data/portable-codes.txt); off x86-64
+ * only the portable kernels exist. Run on each cross target under qemu-user by tools/cross-test
+ * (docs/embedded.md). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -138,12 +139,32 @@ START_TEST(x86_model_re_encodes_byte_for_byte)
 }
 END_TEST
 
+#ifndef __x86_64__
+/* Off x86-64 only the portable kernels are compiled, whatever DFQ_ISA asks for. */
+START_TEST(only_the_portable_kernels_off_x86)
+{
+    ck_assert(!dfq_kernel_isa_supported(DFQ_ISA_AVX2));
+    ck_assert(!dfq_kernel_isa_supported(DFQ_ISA_AVX512));
+    ck_assert_ptr_null(dfq_kernel_ops_get(DFQ_ISA_AVX2));
+    ck_assert_ptr_null(dfq_kernel_ops_get(DFQ_ISA_AVX512));
+    setenv("DFQ_ISA", "avx2", 1);
+    ck_assert_int_eq(dfq_kernel_isa_best(), DFQ_ISA_PORTABLE);
+    unsetenv("DFQ_ISA");
+    ck_assert_int_eq(dfq_kernel_isa_best(), DFQ_ISA_PORTABLE);
+    ck_assert_int_eq(dfq_kernel_ops_get(DFQ_ISA_AUTO)->isa, DFQ_ISA_PORTABLE);
+}
+END_TEST
+#endif
+
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("portable");
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, x86_model_gives_the_x86_codes);
     tcase_add_test(tc, x86_model_re_encodes_byte_for_byte);
+#ifndef __x86_64__
+    tcase_add_test(tc, only_the_portable_kernels_off_x86);
+#endif
     suite_add_tcase(s, tc);
     return s;
 }
