@@ -23,6 +23,7 @@
 #include <time.h>
 
 #include "dfq_channels.h"
+#include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_gl_render.h"
 #include "dfq_obslog.h"
@@ -80,6 +81,7 @@ static int write_png(const char *path, const uint8_t *px, int w, int h, int scal
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-dataset");
     const char *out = NULL, *png_dir = NULL;
     long count = 6200, width = 30, height = 30, ppm = 5, png_count = 6, png_scale = 8;
     double sigma = 0.1;
@@ -160,7 +162,8 @@ int main(int argc, char **argv)
     dfq_gl_render *gl = NULL;
     int rc = dfq_gl_render_create((int)width, (int)height, (int)ppm, &gl);
     if (rc) {
-        fprintf(stderr, "dfq-dataset: cannot create the renderer: %s\n", dfq_strerror(rc));
+        fprintf(stderr, "dfq-dataset: cannot create the renderer (%s): %s\n", dfq_gl_backend_chosen(),
+                dfq_strerror(rc));
         free(pos);
         return 1;
     }

@@ -43,6 +43,7 @@
 #include "dfq_crc32.h"
 #include "dfq_daemon.h"
 #include "dfq_error.h"
+#include "dfq_eventlog.h"
 #include "dfq_eval.h"
 #include "dfq_model.h"
 #include "dfq_policy.h"
@@ -64,7 +65,6 @@
 #define NAME "agent"
 #define PROGRAM "dfq-agent"
 #define MAX_STATE_BYTES 512
-#define MAX_STATUS_REQUEST_BYTES 1024
 #define CHUNK_BYTES DFQ_MODEL_CHUNK_T_MAX_DATA
 #define REQUEST_BYTES (4 * CHUNK_BYTES) /* per model_request_t: 4 datagrams in flight */
 #define WINDOW 16                       /* unacknowledged transitions in flight (a burst of 16
@@ -137,10 +137,11 @@ struct agent {
     int64_t seq_base; /* seq of the first transition created (0: unknown yet) */
     int64_t created, acked, sent_upto, ack_progress_us, resends;
     /* the spool (--spool): what a previous run of the agent numbered, by seq; sent first */
-    dfq_translog *spool;
+    dfq_eventlog *spool;
     unacked *rec;
     size_t nrec;
     int64_t recovered, spooled;
+    dfq_eval_result score; /* the last evaluation */
 
     /* episodes */
     int phase;
@@ -162,6 +163,7 @@ struct agent {
     int64_t wait_logged_us;
     int steps_in_episode;
     int64_t world_timeouts, abandoned;
+    int write_failed; /* the spool or the curve could not be written: exit status 1 */
     /* step latency: action sent -> its observation accepted, in 0.1 ms bins (the last: more) */
     int64_t lat_n, lat_sum_us, lat_max_us;
     int64_t lat_bins[LAT_BINS];
@@ -449,25 +451,18 @@ static void fetch_pump(agent *a, int64_t now)
 static void on_chunk(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     agent *a = ((world *)user)->a;
-    dfq_daemon_screen v = dfq_daemon_screen_message(&a->ctr, rbuf, CHUNK_BYTES + 256, __dfq_model_chunk_t_get_hash());
-    if (v != DFQ_SCREEN_OK) {
-        dfq_daemon_log_drop(NAME, v == DFQ_SCREEN_OVERSIZED ? a->ctr.dropped_oversized : a->ctr.unknown,
-                            "dropped a %s message on %s", v == DFQ_SCREEN_OVERSIZED ? "too large" : "foreign", channel);
+    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, CHUNK_BYTES + 256, __dfq_model_chunk_t_get_hash()))
         return;
-    }
     dfq_proto_chunk c;
     if (dfq_proto_parse_chunk(rbuf->data, rbuf->data_size, &c)) {
-        a->ctr.dropped_malformed++;
-        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped a malformed model chunk");
+        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "cannot decode");
         return;
     }
     if (!a->f.buf || c.model_id != a->f.id)
         return; /* another model (an older answer, or someone else's fetch) */
     if (c.model_size != a->f.size || (uint32_t)c.model_checksum != a->f.crc || c.offset % CHUNK_BYTES ||
         c.size != (c.model_size - c.offset < CHUNK_BYTES ? c.model_size - c.offset : CHUNK_BYTES)) {
-        a->ctr.dropped_malformed++;
-        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped a model chunk that does not fit model %" PRId64,
-                            c.model_id);
+        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "a chunk that does not fit the model being fetched");
         return;
     }
     int32_t k = c.offset / CHUNK_BYTES;
@@ -508,13 +503,8 @@ static void on_chunk(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 static void on_model(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     agent *a = ((world *)user)->a;
-    dfq_daemon_screen v = dfq_daemon_screen_message(&a->ctr, rbuf, (size_t)DFQ_MODEL_T_MAX_SIZE + 256,
-                                                    __dfq_model_t_get_hash());
-    if (v != DFQ_SCREEN_OK) {
-        dfq_daemon_log_drop(NAME, v == DFQ_SCREEN_OVERSIZED ? a->ctr.dropped_oversized : a->ctr.unknown,
-                            "dropped a %s message on %s", v == DFQ_SCREEN_OVERSIZED ? "too large" : "foreign", channel);
+    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, (size_t)DFQ_MODEL_T_MAX_SIZE + 256, __dfq_model_t_get_hash()))
         return;
-    }
     dfq_proto_model m;
     if (dfq_proto_parse_model(rbuf->data, rbuf->data_size, &m)) {
         model_rejected(a, "undecodable model_t");
@@ -546,7 +536,8 @@ static int spool_append(agent *a, const unacked *u)
 {
     if (!a->spool)
         return DFQ_OK;
-    int rc = dfq_translog_append(a->spool, DFQ_CHANNEL_TRANSITION, dfq_daemon_utime_now(), u->raw, u->size);
+    errno = 0; /* spool_failed reports the system's reason */
+    int rc = dfq_eventlog_append(a->spool, DFQ_CHANNEL_TRANSITION, dfq_daemon_utime_now(), u->raw, u->size);
     if (!rc)
         a->spooled++;
     return rc;
@@ -554,13 +545,22 @@ static int spool_append(agent *a, const unacked *u)
 
 static int spool_sync(agent *a)
 {
-    return a->spool ? dfq_translog_sync(a->spool) : DFQ_OK;
+    errno = 0;
+    return a->spool ? dfq_eventlog_sync(a->spool) : DFQ_OK;
+}
+
+/* A file the agent must write could not be: says which and why (errno), stops, exits 1. */
+static void write_failed(agent *a, const char *path, int rc)
+{
+    fprintf(stderr, PROGRAM ": cannot write %s: %s; stopping\n", path,
+            rc == DFQ_ERR_IO && errno ? strerror(errno) : dfq_strerror(rc));
+    a->write_failed = 1;
+    dfq_daemon_request_stop();
 }
 
 static void spool_failed(agent *a, int rc)
 {
-    fprintf(stderr, PROGRAM ": cannot write the spool %s: %s; stopping\n", a->o.spool, dfq_strerror(rc));
-    dfq_daemon_request_stop();
+    write_failed(a, a->o.spool, rc);
 }
 
 static int number_queue(agent *a)
@@ -576,12 +576,13 @@ static int number_queue(agent *a)
 }
 
 /* A spooled transition of an earlier run (spool scan callback): kept by seq, last copy wins. */
-static int spool_event(void *user, const char *channel, int64_t timestamp, const uint8_t *data, size_t size)
+static int spool_event(void *user, const dfq_eventlog_event *ev)
 {
     agent *a = user;
-    (void)timestamp;
+    const uint8_t *data = ev->data;
+    size_t size = ev->size;
     dfq_proto_transition v;
-    if (strcmp(channel, DFQ_CHANNEL_TRANSITION) || dfq_proto_parse_transition(data, size, &v) ||
+    if (strcmp(ev->channel, DFQ_CHANNEL_TRANSITION) || dfq_proto_parse_transition(data, size, &v) ||
         dfq_proto_transition_check(&v, a->pixels))
         return 0;
     if (a->nrec && v.seq <= a->rec[a->nrec - 1].seq) { /* only ascending runs are kept */
@@ -671,14 +672,11 @@ static void transitions_pump(agent *a, int64_t now)
 static void on_trainer_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     agent *a = ((world *)user)->a;
-    dfq_daemon_screen v = dfq_daemon_screen_message(&a->ctr, rbuf, MAX_STATE_BYTES, __dfq_trainer_state_t_get_hash());
-    if (v != DFQ_SCREEN_OK)
+    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, MAX_STATE_BYTES, __dfq_trainer_state_t_get_hash()))
         return;
     dfq_trainer_state_t s;
-    if (dfq_trainer_state_t_decode(rbuf->data, 0, (int)rbuf->data_size, &s) < 0 || s.stored_seq < 0 ||
-        s.model_id < 0) {
-        a->ctr.dropped_malformed++;
-        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped a malformed trainer state");
+    if (dfq_proto_parse_trainer_state(rbuf->data, rbuf->data_size, &s) || s.stored_seq < 0 || s.model_id < 0) {
+        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "cannot decode, or a negative sequence number");
         return;
     }
     int64_t now = dfq_daemon_monotonic_us();
@@ -844,20 +842,13 @@ static void send_action(agent *a)
     a->sent_us = dfq_daemon_monotonic_us();
 }
 
-static void record_evaluation(agent *a, const int *steps, const int *reached)
+/* Publishes, writes and prints a scored evaluation (a->score). */
+static void record_evaluation(agent *a)
 {
-    dfq_state starts[N_STARTS];
-    dfq_world_eval_starts(starts);
-    double total = 0;
-    int successes = 0, optimal = 0;
-    for (int i = 0; i < N_STARTS; i++) {
-        int col, row;
-        dfq_world_cell_of(starts[i], &col, &row);
-        total -= steps[i];
-        successes += reached[i];
-        optimal += reached[i] && steps[i] == dfq_world_optimal_steps(col, row);
-    }
-    double mean = total / N_STARTS;
+    const dfq_eval_result *score = &a->score;
+    const int *steps = score->steps;
+    double mean = score->mean_reward;
+    int successes = score->successes, optimal = score->optimal;
     double now = dfq_train_clock();
     a->evals_done++;
     a->last_reward = mean;
@@ -875,9 +866,11 @@ static void record_evaluation(agent *a, const int *steps, const int *reached)
     if (dfq_evaluation_t_publish(a->train_w.lcm, DFQ_CHANNEL_EVALUATION, &e) == 0)
         a->ctr.published++;
     if (a->curve) {
+        errno = 0;
         fprintf(a->curve, "%ld,%.4f,%d,%d,%d,%" PRId64 ",%" PRId64 ",%d,%.3f\n", a->train_done, mean, successes, optimal,
                 a->cur.generation, a->cur.observations, a->cur.seq, a->cur.fqi_iterations, now - a->t_start);
-        fflush(a->curve);
+        if (fflush(a->curve) != 0 || ferror(a->curve))
+            write_failed(a, a->o.curve, DFQ_ERR_IO);
     }
     if (!a->o.quiet) {
         double elapsed = now - a->t_start;
@@ -901,15 +894,16 @@ static void begin_evaluation(agent *a)
     a->t_phase = dfq_train_clock();
     install_pending(a);
     if (a->o.eval == EVAL_LOCAL) {
-        dfq_eval_result r;
-        int rc = dfq_eval_greedy(a->policy, a->o.noise, &a->eval_rng, &r);
+        dfq_eval_result *r = &a->score;
+        dfq_sensor sensor = dfq_task_maze_sensor(a->o.noise);
+        int rc = dfq_eval_run(dfq_task_maze(), &sensor, a->policy, &a->eval_rng, r);
         if (rc) {
             fprintf(stderr, PROGRAM ": evaluation failed: %s\n", dfq_strerror(rc));
             dfq_daemon_request_stop();
             return;
         }
         a->t_eval += dfq_train_clock() - a->t_phase;
-        record_evaluation(a, r.steps, r.reached);
+        record_evaluation(a);
         if (a->phase != PHASE_DONE)
             a->phase = PHASE_IDLE;
         return;
@@ -930,7 +924,8 @@ static void end_episode(agent *a, const dfq_proto_obs *o)
         }
         a->t_eval += now - a->t_phase;
         a->phase = PHASE_IDLE;
-        record_evaluation(a, a->eval_steps, a->eval_reached);
+        dfq_eval_score(dfq_task_maze(), N_STARTS, a->eval_steps, a->eval_reached, NULL, &a->score);
+        record_evaluation(a);
         return;
     }
     a->t_act += now - a->t_phase;
@@ -951,18 +946,12 @@ static void on_observation(const lcm_recv_buf_t *rbuf, const char *channel, void
 {
     world *w = user;
     agent *a = w->a;
-    dfq_daemon_screen v = dfq_daemon_screen_message(&a->ctr, rbuf, (size_t)DFQ_OBSERVATION_T_MAX_PIXELS + 256,
-                                                    __dfq_observation_t_get_hash());
-    if (v != DFQ_SCREEN_OK) {
-        dfq_daemon_log_drop(NAME, v == DFQ_SCREEN_OVERSIZED ? a->ctr.dropped_oversized : a->ctr.unknown,
-                            "dropped a %s message on %s (%u bytes)", v == DFQ_SCREEN_OVERSIZED ? "too large" : "foreign",
-                            channel, (unsigned)rbuf->data_size);
+    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, (size_t)DFQ_OBSERVATION_T_MAX_PIXELS + 256,
+                           __dfq_observation_t_get_hash()))
         return;
-    }
     dfq_proto_obs o;
     if (dfq_proto_parse_observation(rbuf->data, rbuf->data_size, &o)) {
-        a->ctr.dropped_malformed++;
-        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped an undecodable observation");
+        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "cannot decode");
         return;
     }
     if (o.num_pixels < 0 || (size_t)o.num_pixels != a->pixels || (int64_t)o.width * o.height != o.num_pixels) {
@@ -973,8 +962,7 @@ static void on_observation(const lcm_recv_buf_t *rbuf, const char *channel, void
         return;
     }
     if (o.last_action < -1 || o.last_action > 3 || !isfinite(o.reward) || o.step < 0) {
-        a->ctr.dropped_malformed++;
-        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped an observation with impossible fields");
+        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "impossible fields");
         return;
     }
     int expected = w == a->w && ((a->phase == PHASE_STARTING && o.step == 0 && o.episode > a->start_after) ||
@@ -1080,19 +1068,8 @@ static void publish_status(agent *a, int64_t request_id)
 static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     agent *a = ((world *)user)->a;
-    if (dfq_daemon_screen_message(&a->ctr, rbuf, MAX_STATUS_REQUEST_BYTES, __dfq_status_request_t_get_hash()) !=
-        DFQ_SCREEN_OK)
-        return;
-    dfq_status_request_t m;
-    if (dfq_daemon_decode_status_request(rbuf->data, rbuf->data_size, &m) != 0) {
-        a->ctr.dropped_malformed++; /* the generated decoder trusts the string length */
-        dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed, "dropped a malformed status request");
-        return;
-    }
-    int mine = !m.daemon || m.daemon[0] == 0 || strcmp(m.daemon, NAME) == 0;
-    int64_t id = m.request_id;
-    dfq_status_request_t_decode_cleanup(&m);
-    if (mine)
+    int64_t id;
+    if (dfq_daemon_status_request_for(&a->ctr, NAME, rbuf, channel, &id))
         publish_status(a, id);
 }
 
@@ -1200,6 +1177,7 @@ static int handle_messages(agent *a, int timeout_ms)
 
 int main(int argc, char **argv)
 {
+    dfq_cli_version(argc, argv, "dfq-agent");
     static agent a;
     int rc = parse(argc, argv, &a.o);
     if (rc)
@@ -1275,23 +1253,19 @@ int main(int argc, char **argv)
         return 1;
     }
     if (a.o.spool) {
-        FILE *f = fopen(a.o.spool, "rb");
-        int have = f && fgetc(f) != EOF;
-        if (f)
-            fclose(f);
-        if (have && (rc = dfq_translog_scan(a.o.spool, spool_event, &a, NULL)) != 0) {
-            fprintf(stderr, PROGRAM ": cannot read the spool %s: %s\n", a.o.spool, dfq_strerror(rc));
+        dfq_eventlog_report recovered;
+        char quarantine[4200];
+        if ((rc = dfq_eventlog_open(a.o.spool, &a.spool, &recovered, quarantine, sizeof quarantine)) != 0 ||
+            (rc = dfq_eventlog_scan(a.o.spool, spool_event, &a, NULL)) != 0) {
+            fprintf(stderr, PROGRAM ": cannot use the spool %s: %s\n", a.o.spool,
+                    rc == DFQ_ERR_IO ? strerror(errno) : dfq_strerror(rc));
             return 1;
         }
-        long torn = 0;
-        if ((rc = dfq_translog_open(a.o.spool, &a.spool, &torn)) != 0) {
-            fprintf(stderr, PROGRAM ": cannot open the spool %s: %s\n", a.o.spool, dfq_strerror(rc));
-            return 1;
-        }
+        dfq_eventlog_describe(stderr, PROGRAM, a.o.spool, &recovered, quarantine);
         if (a.nrec)
             fprintf(stderr, PROGRAM ": the spool %s holds transitions %" PRId64 "..%" PRId64
-                            " of an earlier run%s; those the trainer lacks go first\n",
-                    a.o.spool, a.rec[0].seq, a.rec[a.nrec - 1].seq, torn ? " (a torn last one cut off)" : "");
+                            " of an earlier run; those the trainer lacks go first\n",
+                    a.o.spool, a.rec[0].seq, a.rec[a.nrec - 1].seq);
     }
     dfq_daemon_counters_init(&a.ctr);
     if (open_world(&a, &a.train_w, a.o.url, "the training bus", 1)) {
@@ -1381,7 +1355,7 @@ int main(int argc, char **argv)
     if (a.spool)
         fprintf(stderr, PROGRAM ": spool: %" PRId64 " transitions appended, %" PRId64 " brought back from it\n",
                 a.spooled, a.recovered);
-    dfq_translog_close(a.spool);
+    dfq_eventlog_close(a.spool);
     for (size_t i = 0; i < a.nrec; i++)
         free(a.rec[i].raw);
     free(a.rec);
@@ -1407,5 +1381,7 @@ int main(int argc, char **argv)
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
         return 1;
     }
+    if (a.write_failed)
+        return 1;
     return left_over ? 3 : 0;
 }
