@@ -11,6 +11,11 @@ function(dfq_add_test name)
   target_link_libraries(${name} PRIVATE dfq PkgConfig::CHECK ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE DFQ_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  if(CMAKE_C_COMPILER_ID STREQUAL "GNU" AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+    # GCC 12.2 for aarch64 crashes vectorising the tests' fmax() reductions over float arrays
+    # (internal compiler error in vect_transform_reduction); the tests need no vectorisation.
+    target_compile_options(${name} PRIVATE -fno-tree-loop-vectorize)
+  endif()
   if(T_NETNS)
     add_test(NAME ${name} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns $<TARGET_FILE:${name}>)
   else()
@@ -195,6 +200,12 @@ if(TARGET dfq_lcmtypes_java AND TARGET dfq-agent)
   set_tests_properties(lcm_spy_types PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
 endif()
+# Issue 21: a model file written on x86-64 loads and gives the same codes on every target (run
+# under qemu-user by tools/cross-test); make_portable_codes wrote the x86-64 codes it compares.
+dfq_add_test(test_portable SOURCES test_portable.c portable_fixture.c)
+add_executable(make_portable_codes make_portable_codes.c portable_fixture.c)
+target_link_libraries(make_portable_codes PRIVATE dfq)
+target_include_directories(make_portable_codes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # Issue 9: the defects fuzzing found, one test each (their inputs are in fuzz/corpus too).
 dfq_add_test(test_fuzz_regressions SOURCES test_fuzz_regressions.c)
 if(TARGET dfq_proto)
@@ -233,9 +244,12 @@ if(TARGET dfq-experiment AND NOT DFQ_ASAN)
 endif()
 # Issue 21: the library alone (-DBUILD_TESTING=OFF -DDFQ_BUILD_PROGRAMS=OFF) and as a
 # subproject of a parent that sets no build type (two builds of the library: about 40 s).
-add_test(NAME lib_alone COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_lib_alone.sh ${CMAKE_COMMAND}
-         ${CMAKE_GENERATOR} ${PROJECT_SOURCE_DIR})
-set_tests_properties(lib_alone PROPERTIES LABELS integration TIMEOUT 300)
+# Host builds only: in a cross build it would build for the host again.
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME lib_alone COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_lib_alone.sh ${CMAKE_COMMAND}
+           ${CMAKE_GENERATOR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(lib_alone PROPERTIES LABELS integration TIMEOUT 300)
+endif()
 # Issue 21: the Debian package built (cpack -G DEB), installed with apt-get, the main job run
 # from /usr/bin (20 episodes), removed. Needs root; label deb (.ci/run runs it: ctest -L deb).
 if(TARGET dfq-run-report)
@@ -243,4 +257,10 @@ if(TARGET dfq-run-report)
            ${CMAKE_BINARY_DIR} ${PROJECT_VERSION})
   set_tests_properties(deb_package PROPERTIES LABELS "deb;slow" TIMEOUT 900 SKIP_RETURN_CODE 77
                        RUN_SERIAL ON)
+endif()
+# Under qemu-user (cross builds: tools/cross-test, docs/embedded.md) these take over a minute of
+# CPU each, so they are `slow` there: `tools/cross-test TARGET -L slow` runs them.
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  set_property(TEST test_kernel test_autoencoder test_loop test_alloc_failures
+               test_evaluate_tasknet APPEND PROPERTY LABELS slow)
 endif()
