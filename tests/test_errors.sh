@@ -20,8 +20,8 @@
 set -u
 build=$(cd "$1" && pwd)
 root=$(cd "$(dirname "$0")/.." && pwd)
-# shellcheck source=dfq_test_lib.sh
-. "$root/tests/dfq_test_lib.sh"
+# shellcheck source=shell_check.sh
+. "$root/tests/shell_check.sh"
 experiment=$build/tools/dfq-experiment
 train_ae=$build/tools/dfq-train-ae
 agent=$build/daemons/agent/dfq-agent

@@ -8,8 +8,8 @@
 set -u
 EVAL=$1
 MODE=$2
-# shellcheck source=dfq_test_lib.sh
-. "$(dirname "$0")/dfq_test_lib.sh"
+# shellcheck source=shell_check.sh
+. "$(dirname "$0")/shell_check.sh"
 OUT=${3:-$tmp/report}
 rm -rf "$OUT" # dfq-evaluate refuses a folder that holds an earlier report
 
