@@ -28,7 +28,8 @@ int dfq_act_episode(dfq_loop *loop, dfq_policy *policy, const dfq_task *t, const
         rc = dfq_policy_act_after(policy, before, ep.steps > 0 ? prev : NULL, 1, epsilon, act_rng, &action, code,
                                   NULL);
         st.seconds_policy += dfq_train_clock() - t0;
-        memcpy(prev, code, d * sizeof *prev);
+        if (!rc)
+            memcpy(prev, code, d * sizeof *prev);
         if (!rc)
             rc = dfq_task_episode_step(t, &ep, action, world_rng, &reward);
         if (!rc)

@@ -252,6 +252,7 @@ static const double gh_weight[3] = {1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0};
 
 double dfq_slotcar_dp_value(const dfq_slotcar_dp *dp, int k, double s, double v)
 {
+    k = k < 0 ? 0 : k > dp->steps ? dp->steps : k; /* beyond the horizon: its last layer */
     const double *V = dp->value + (size_t)k * dp->n_s * dp->n_v;
     double fs = wrap(s, dp->L) / dp->ds, fv = fmin(fmax(v, 0.0), DFQ_SLOTCAR_MAX_SPEED) / dp->dv;
     int i0 = (int)floor(fs), j0 = (int)floor(fv);
@@ -295,7 +296,8 @@ int dfq_slotcar_dp_action(const dfq_slotcar_dp *dp, int k, double s, double v)
 int dfq_slotcar_dp_create(dfq_slotcar_dp **out, int n_s, int n_v, int steps)
 {
     *out = NULL;
-    if (n_s < 4 || n_v < 2 || steps < 1)
+    if (n_s < 4 || n_v < 2 || steps < 1 || (size_t)n_s > SIZE_MAX / (size_t)n_v ||
+        (size_t)n_s * (size_t)n_v > SIZE_MAX / sizeof(double) / ((size_t)steps + 1))
         return DFQ_ERR_INVALID;
     dfq_slotcar_dp *dp = dfq_calloc(1, sizeof *dp);
     if (!dp)

@@ -90,7 +90,8 @@ typedef struct dfq_slotcar_dp dfq_slotcar_dp;
  * (s in [0, L), v in [0, DFQ_SLOTCAR_MAX_SPEED]). 0, DFQ_ERR_INVALID, DFQ_ERR_NOMEM. */
 int dfq_slotcar_dp_create(dfq_slotcar_dp **out, int n_s, int n_v, int steps);
 void dfq_slotcar_dp_destroy(dfq_slotcar_dp *dp);
-/* The optimal expected return of the `steps_left` remaining steps from (s, v) (interpolated). */
+/* The optimal expected return of the `steps_left` remaining steps from (s, v) (interpolated;
+ * steps_left is clamped to 0 .. the horizon). */
 double dfq_slotcar_dp_value(const dfq_slotcar_dp *dp, int steps_left, double s, double v);
 /* The optimal action with steps_left steps to go from (s, v). */
 int dfq_slotcar_dp_action(const dfq_slotcar_dp *dp, int steps_left, double s, double v);

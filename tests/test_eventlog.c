@@ -9,7 +9,8 @@
  *   - a random file and an empty file.
  * After each: every record the damage did not touch is in the recovered log, byte for byte
  * and in order (checked by sequence number and bytes against the original); in the sealed
- * log no damaged record is ever kept and every damaged one is reported at its offset; the
+ * log no damaged record is ever kept and every flipped byte lies in a reported region (a
+ * damaged seal too); the
  * quarantine file holds exactly the bytes of the reported regions; a file that is not a log
  * is refused and left as it was. The totals are printed for docs/reliability.md. */
 #include "dfq_check.h"
@@ -271,7 +272,7 @@ static void recover_and_check(const original *o, const uint8_t *damaged, size_t 
         ck_assert_msg(rv.foreign == 0, "sealed log, damage at %ld: a damaged record was kept", flip_at);
         ck_assert_msg(lost_damaged == 0 || rep.damaged > 0, "damage at %ld not reported", flip_at);
     }
-    if (o->sealed && flip_at >= 0 && lost_damaged > 0) { /* the region reported covers the flip */
+    if (o->sealed && flip_at >= 0) { /* sealed: every flip is seen, in a region that covers it */
         int covered = 0;
         for (size_t k = 0; k < rep.listed; k++)
             covered |= rep.region[k].offset <= flip_at && flip_at < rep.region[k].offset + rep.region[k].length;
@@ -343,12 +344,19 @@ static void flip_sweep(int sealed, totals *t)
     free_original(&o);
 }
 
-/* Cut at `at`: the records whose event ends at or before it are kept, and nothing else. */
+/* Cut at `at`: the records that end at or before it are kept, and nothing else (sealed: with
+ * their seals; an event whose seal was cut short was never synced, so never acknowledged). */
 static void cut_trial(const original *o, long at, totals *t)
 {
     int touched[MAX_RECORDS] = {0};
-    for (size_t i = 0; i < o->count; i++)
-        touched[i] = o->r[i].offset + (long)o->r[i].event_bytes > at;
+    /* sealed: an append is whole with its seal; but the very first event of a log, its seal
+     * cut within its first 40 bytes (header and channel name), cannot be told from an
+     * unsealed log's event and is kept */
+    for (size_t i = 0; i < o->count; i++) {
+        long event_end = o->r[i].offset + (long)o->r[i].event_bytes;
+        int first_kept = i == 0 && at >= event_end && at < event_end + 40;
+        touched[i] = o->r[i].offset + (long)(o->sealed && !first_kept ? o->r[i].bytes : o->r[i].event_bytes) > at;
+    }
     char path[128], q[4200];
     path_in(path, sizeof path, "trial.lcmlog");
     write_whole(path, o->bytes, (size_t)at);
@@ -474,7 +482,7 @@ START_TEST(the_seal_matches_the_generated_type)
     dfq_log_seal_t s;
     ck_assert_int_eq(dfq_log_seal_t_decode(seal, 0, 16, &s), 16);
     ck_assert_uint_eq((uint32_t)s.event_crc, dfq_crc32(0, b, 32));
-    ck_assert_uint_eq((uint32_t)s.seal_crc, dfq_crc32(0, seal, 12));
+    ck_assert_uint_eq((uint32_t)s.seal_crc, dfq_crc32(0, b + 32, 28 + 12 + 12)); /* the seal up to it */
     free(b);
     unlink(path);
 }

@@ -1041,7 +1041,7 @@ static void on_observation(const lcm_recv_buf_t *rbuf, const char *channel, void
     const float *prev = velocity && o.step > 0 && a->have_code ? a->last_code : NULL;
     int rc = dfq_policy_act_after(a->policy, o.pixels, prev, 1, a->eval_episode ? 0.0 : a->o.epsilon,
                                   a->eval_episode ? &a->eval_rng : &a->act_rng, &action, velocity ? code : NULL, NULL);
-    if (velocity) {
+    if (velocity && !rc) {
         memcpy(a->last_code, code, dfq_policy_code_size(a->policy) * sizeof *code);
         a->have_code = 1;
     }

@@ -4,6 +4,7 @@
 #include "dfq_eventlog.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <fcntl.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -46,6 +47,27 @@ static void put_be64(uint8_t *p, uint64_t v)
     put_be32(p + 4, (uint32_t)v);
 }
 
+static void fill_header(uint8_t h[HEADER_BYTES], int64_t number, int64_t timestamp, size_t channel_len,
+                        size_t data_len)
+{
+    put_be32(h, MAGIC);
+    put_be64(h + 4, (uint64_t)number);
+    put_be64(h + 12, (uint64_t)timestamp);
+    put_be32(h + 20, (uint32_t)channel_len);
+    put_be32(h + 24, (uint32_t)data_len);
+}
+
+/* The seal the writer puts after an event numbered number - 1 with this timestamp and CRC. */
+static void make_seal(uint8_t seal[SEAL_BYTES], int64_t number, int64_t timestamp, uint32_t event_crc)
+{
+    fill_header(seal, number, timestamp, SEAL_CHANNEL_BYTES, SEAL_DATA_BYTES);
+    memcpy(seal + HEADER_BYTES, DFQ_CHANNEL_LOG_SEAL, SEAL_CHANNEL_BYTES);
+    uint8_t *d = seal + HEADER_BYTES + SEAL_CHANNEL_BYTES;
+    put_be64(d, (uint64_t)__dfq_log_seal_t_get_hash());
+    put_be32(d + 8, event_crc);
+    put_be32(d + 12, dfq_crc32(0, seal, SEAL_BYTES - 4));
+}
+
 static int channel_char_ok(uint8_t c)
 {
     return c > 0x20 && c < 0x7f;
@@ -84,14 +106,27 @@ static int frame_at(const uint8_t *b, size_t n, size_t at, int skip_magic, frame
     return 1;
 }
 
-/* A seal whose own CRC holds; *event_crc gets what it says of the event before it. */
+/* A frame that looks like a seal: on the seal channel, or of a seal's sizes with its
+ * fingerprint (a seal whose channel name was damaged). Never an event of its own. */
+static int seal_shaped(const uint8_t *b, const frame *f)
+{
+    const uint8_t *c = b + f->at + HEADER_BYTES;
+    if (f->channel_len == SEAL_CHANNEL_BYTES && memcmp(c, DFQ_CHANNEL_LOG_SEAL, SEAL_CHANNEL_BYTES) == 0)
+        return 1;
+    return f->channel_len == SEAL_CHANNEL_BYTES && f->data_len == SEAL_DATA_BYTES &&
+           get_be64(c + SEAL_CHANNEL_BYTES) == (uint64_t)__dfq_log_seal_t_get_hash();
+}
+
+/* A seal whose own CRC (over every byte of the seal before it: header, channel, fingerprint
+ * and event CRC) holds; *event_crc gets what it says of the event before it. */
 static int is_seal(const uint8_t *b, const frame *f, uint32_t *event_crc)
 {
     if (f->channel_len != SEAL_CHANNEL_BYTES || f->data_len != SEAL_DATA_BYTES ||
         memcmp(b + f->at + HEADER_BYTES, DFQ_CHANNEL_LOG_SEAL, SEAL_CHANNEL_BYTES) != 0)
         return 0;
     const uint8_t *d = b + f->at + HEADER_BYTES + SEAL_CHANNEL_BYTES;
-    if (get_be64(d) != (uint64_t)__dfq_log_seal_t_get_hash() || get_be32(d + 12) != dfq_crc32(0, d, 12))
+    if (get_be64(d) != (uint64_t)__dfq_log_seal_t_get_hash() ||
+        get_be32(d + 12) != dfq_crc32(0, b + f->at, SEAL_BYTES - 4))
         return 0;
     *event_crc = get_be32(d + 8);
     return 1;
@@ -133,8 +168,8 @@ static enum verdict judge(const uint8_t *b, size_t n, const frame *e, size_t *by
     uint32_t said;
     frame s;
     *sealed = 0;
-    if (is_seal(b, e, &said))
-        return NOT_AN_EVENT; /* a seal without its event */
+    if (seal_shaped(b, e))
+        return NOT_AN_EVENT; /* a seal without its event, or a damaged seal */
     uint32_t crc = dfq_crc32(0, b + e->at, e->end - e->at);
     if (frame_at(b, n, e->end, 0, &s) && is_seal(b, &s, &said)) {
         *bytes = s.end - e->at;
@@ -143,11 +178,8 @@ static enum verdict judge(const uint8_t *b, size_t n, const frame *e, size_t *by
         *sealed = 1;
         return INTACT;
     }
-    /* no seal after it, or a damaged one: judged by its framing alone */
-    if (frame_at(b, n, e->end, 1, &s) && is_seal(b, &s, &said) && said == crc) {
-        *bytes = e->end - e->at; /* its seal's magic is damaged: the seal goes, the event stays */
-        return INTACT;
-    }
+    /* no seal after it, or a damaged one (which becomes a damaged region of its own): judged
+     * by its framing alone */
     *bytes = e->end - e->at;
     if (n - e->end < 4 || magic_at(b, n, e->end) || frame_at(b, n, e->end, 1, &s))
         return INTACT; /* the next event starts here (perhaps with a damaged sync word) */
@@ -163,12 +195,16 @@ typedef struct walker {
     damage_fn on_damage;
     void *user;
     dfq_eventlog_report *rep;
+    size_t last;    /* the last plausible header (n: none), once known */
+    int last_known;
 } walker;
 
-static int close_region(walker *w, size_t start, size_t end)
+/* Records the damaged region [start, end); torn: it is the last append, cut short (also
+ * known when it starts as an event cut short and runs to the end). */
+static int close_region(walker *w, size_t start, size_t end, int torn)
 {
     dfq_eventlog_report *r = w->rep;
-    int torn = end == w->n && cut_short(w->b, w->n, start);
+    torn = torn || (end == w->n && cut_short(w->b, w->n, start));
     if (r->listed < DFQ_EVENTLOG_LISTED)
         r->region[r->listed++] = (dfq_eventlog_region){(long)start, (long)(end - start), torn};
     r->damaged++;
@@ -187,8 +223,8 @@ static int emit(walker *w, const frame *e, size_t bytes, int sealed)
     r->events++;
     r->sealed += sealed;
     r->good_end = (long)(e->at + bytes);
-    if (e->number >= r->next_number)
-        r->next_number = e->number + 1 + (sealed ? 1 : 0);
+    if (e->number >= r->next_number) /* saturating: the number is untrusted */
+        r->next_number = e->number > INT64_MAX - 2 ? INT64_MAX : e->number + 1 + (sealed ? 1 : 0);
     if (!w->on_event)
         return 0;
     dfq_eventlog_event ev = {channel, e->number, e->timestamp, w->b + e->at + HEADER_BYTES + e->channel_len,
@@ -212,16 +248,44 @@ static size_t resync(const uint8_t *b, size_t n, size_t from)
     return n;
 }
 
-/* A torn tail starts at `at`: an event cut short there, and no plausible header after it. */
-static int torn_tail_at(const uint8_t *b, size_t n, size_t at)
+/* The offset of the last plausible header in the buffer, or n if there is none (one pass). */
+static size_t last_header(const uint8_t *b, size_t n)
 {
-    if (!cut_short(b, n, at))
-        return 0;
     frame f;
-    for (size_t k = at + 1; k < n; k = resync(b, n, k))
+    size_t last = n;
+    for (size_t k = frame_at(b, n, 0, 0, &f) || cut_short(b, n, 0) ? 0 : resync(b, n, 0); k < n; k = resync(b, n, k))
         if (frame_at(b, n, k, 0, &f))
-            return 0;
-    return 1;
+            last = k;
+    return last;
+}
+
+/* A torn tail starts at `at`: an event cut short there, and no plausible header after it. */
+static int torn_tail_at(walker *w, size_t at)
+{
+    if (!cut_short(w->b, w->n, at))
+        return 0;
+    if (!w->last_known) {
+        w->last = last_header(w->b, w->n);
+        w->last_known = 1;
+    }
+    return w->last == w->n || w->last < at;
+}
+
+/* 1 if what follows the event e to the end of the file is its seal cut short: a prefix of
+ * the very seal the writer puts after it (in a log whose events so far are unsealed, at least
+ * up to the seal's channel name), or nothing at all in a log whose other events are sealed. */
+static int seal_cut_short(walker *w, const frame *e, int sealed_log)
+{
+    size_t left = w->n - e->end;
+    if (left == 0)
+        return sealed_log;
+    /* a short prefix (magic, numbers) could be any next event's: only in a sealed log, or
+     * with the seal's channel name in it, is it a seal */
+    if (left >= SEAL_BYTES || (!sealed_log && left < HEADER_BYTES + SEAL_CHANNEL_BYTES))
+        return 0;
+    uint8_t seal[SEAL_BYTES];
+    make_seal(seal, e->number + 1, e->timestamp, dfq_crc32(0, w->b + e->at, e->end - e->at));
+    return memcmp(w->b + e->end, seal, left) == 0;
 }
 
 static int walk(walker *w)
@@ -234,18 +298,28 @@ static int walk(walker *w)
         size_t bytes = 0;
         int sealed = 0;
         enum verdict v = frame_at(b, n, pos, 0, &e) ? judge(b, n, &e, &bytes, &sealed) : NOT_AN_EVENT;
+        /* in a sealed log, an unsealed event with nothing but a seal cut short after it is the
+         * last append, cut short by a crash before it was synced (so never acknowledged) */
+        int unsealed_last = v == INTACT && !sealed && seal_cut_short(w, &e, w->rep->sealed > 0);
+        if (unsealed_last) {
+            if (damage != (size_t)-1)
+                rc = close_region(w, damage, pos, 0);
+            if (!rc)
+                rc = close_region(w, pos, n, 1);
+            return rc;
+        }
         if (v == INTACT) {
             if (damage != (size_t)-1)
-                rc = close_region(w, damage, pos);
+                rc = close_region(w, damage, pos, 0);
             damage = (size_t)-1;
             if (!rc)
                 rc = emit(w, &e, bytes, sealed);
             pos += bytes;
             continue;
         }
-        if (v == NOT_AN_EVENT && torn_tail_at(b, n, pos)) {
+        if (v == NOT_AN_EVENT && torn_tail_at(w, pos)) {
             if (damage != (size_t)-1)
-                rc = close_region(w, damage, pos);
+                rc = close_region(w, damage, pos, 0);
             damage = pos;
             break; /* the rest is the torn tail */
         }
@@ -254,7 +328,7 @@ static int walk(walker *w)
         pos = v == DAMAGED_EVENT ? pos + bytes : resync(b, n, pos);
     }
     if (!rc && damage != (size_t)-1)
-        rc = close_region(w, damage, n);
+        rc = close_region(w, damage, n, 0);
     return rc;
 }
 
@@ -266,7 +340,7 @@ int dfq_eventlog_scan_buffer(const uint8_t *bytes, size_t n, dfq_eventlog_fn fn,
         rep = &local;
     memset(rep, 0, sizeof *rep);
     rep->size = (long)n;
-    walker w = {bytes, n, fn, NULL, user, rep};
+    walker w = {bytes, n, fn, NULL, user, rep, 0, 0};
     int rc = walk(&w);
     if (rc)
         return rc;
@@ -289,6 +363,8 @@ static int map_file(const char *path, mapped *m)
         return DFQ_ERR_IO;
     struct stat st;
     int e = fstat(fd, &st) != 0 ? errno : S_ISDIR(st.st_mode) ? EISDIR : !S_ISREG(st.st_mode) ? EINVAL : 0;
+    if (!e && ((uintmax_t)st.st_size > SIZE_MAX || (uintmax_t)st.st_size > LONG_MAX))
+        e = EFBIG; /* a 32-bit process cannot map it whole: never judge (or cut) a part */
     if (e) {
         close(fd);
         errno = e;
@@ -416,6 +492,17 @@ static int quarantine_open(const char *path, quarantine *q, char *name, size_t c
             if (fdi >= 0)
                 close(fdi);
             close(fd);
+            unlink(bytes);
+            errno = e;
+            return DFQ_ERR_IO;
+        }
+        if (fprintf(f, "# damaged regions of %s: offset length kind; their bytes, in this order, are in %s\n",
+                    path, bytes) < 0) {
+            int e = errno;
+            fclose(f);
+            close(fd);
+            unlink(bytes);
+            unlink(index);
             errno = e;
             return DFQ_ERR_IO;
         }
@@ -423,10 +510,7 @@ static int quarantine_open(const char *path, quarantine *q, char *name, size_t c
         q->index = f;
         if (name && cap)
             snprintf(name, cap, "%s", bytes);
-        return fprintf(f, "# damaged regions of %s: offset length kind; their bytes, in this order, are in %s\n",
-                       path, bytes) < 0
-                   ? DFQ_ERR_IO
-                   : 0;
+        return 0;
     }
     errno = EEXIST;
     return DFQ_ERR_IO;
@@ -512,7 +596,7 @@ int dfq_eventlog_recover(const char *path, dfq_eventlog_report *rep, char *qname
         quarantine q = {m.b, -1, NULL, 0};
         rc = quarantine_open(path, &q, qname, cap);
         if (!rc) {
-            walker w = {m.b, m.n, NULL, quarantine_region, &q, &(dfq_eventlog_report){0}};
+            walker w = {m.b, m.n, NULL, quarantine_region, &q, &(dfq_eventlog_report){0}, 0, 0};
             rc = walk(&w);
             int rc2 = quarantine_close(&q);
             rc = rc ? rc : rc2;
@@ -577,16 +661,6 @@ int dfq_eventlog_open(const char *path, dfq_eventlog **out, dfq_eventlog_report 
     return 0;
 }
 
-static void fill_header(uint8_t h[HEADER_BYTES], int64_t number, int64_t timestamp, size_t channel_len,
-                        size_t data_len)
-{
-    put_be32(h, MAGIC);
-    put_be64(h + 4, (uint64_t)number);
-    put_be64(h + 12, (uint64_t)timestamp);
-    put_be32(h + 20, (uint32_t)channel_len);
-    put_be32(h + 24, (uint32_t)data_len);
-}
-
 int dfq_eventlog_append(dfq_eventlog *log, const char *channel, int64_t timestamp, const void *data,
                         size_t size)
 {
@@ -602,12 +676,7 @@ int dfq_eventlog_append(dfq_eventlog *log, const char *channel, int64_t timestam
     fill_header(h, log->next_number, timestamp, cl, size);
     uint32_t crc = dfq_crc32(dfq_crc32(dfq_crc32(0, h, sizeof h), channel, cl), data, size);
     uint8_t seal[SEAL_BYTES];
-    fill_header(seal, log->next_number + 1, timestamp, SEAL_CHANNEL_BYTES, SEAL_DATA_BYTES);
-    memcpy(seal + HEADER_BYTES, DFQ_CHANNEL_LOG_SEAL, SEAL_CHANNEL_BYTES);
-    uint8_t *d = seal + HEADER_BYTES + SEAL_CHANNEL_BYTES;
-    put_be64(d, (uint64_t)__dfq_log_seal_t_get_hash());
-    put_be32(d + 8, crc);
-    put_be32(d + 12, dfq_crc32(0, d, 12));
+    make_seal(seal, log->next_number + 1, timestamp, crc);
     if (fwrite(h, 1, sizeof h, log->f) != sizeof h || fwrite(channel, 1, cl, log->f) != cl ||
         (size && fwrite(data, 1, size, log->f) != size) || fwrite(seal, 1, sizeof seal, log->f) != sizeof seal)
         return DFQ_ERR_IO;

@@ -21,8 +21,13 @@
  * is a torn tail: the last write was cut short by a crash. A non-empty file in which no
  * intact event is found (and that is not one torn event) is not an LCM log.
  *
- * Recovery (dfq_eventlog_recover, also run by dfq_eventlog_open) never discards an intact
- * event: it copies every damaged region into a quarantine file beside the log
+ * In a log of sealed events, an event followed only by its seal cut short is the last append,
+ * cut short before it was synced (so never acknowledged): it belongs to the torn tail. A seal
+ * that does not check is a damaged region of its own; its event, judged by its framing, stays
+ * (unsealed, which dfq-trainer --check-log reports).
+ *
+ * Recovery (dfq_eventlog_recover, also run by dfq_eventlog_open) never discards a byte: it
+ * copies every damaged region into a quarantine file beside the log
  * (LOG.damaged-N, with LOG.damaged-N.txt listing offset, length and kind of each region,
  * both synced) and only then removes them from the log: a torn tail by truncation, damage
  * in the middle by writing the intact events to LOG.recovering, syncing it and renaming it

@@ -764,6 +764,7 @@ static int check_one(const char *path, scan *s)
            s->n_upd ? s->upd_seq[s->n_upd - 1] : 0, r.events, r.sealed, r.damaged, r.damaged_bytes, crc);
     dfq_eventlog_describe(stderr, PROGRAM, path, &r, NULL);
     const char *why = r.damaged ? "damaged regions"
+                      : r.sealed > 0 && r.sealed < r.events ? "events without their seal (unverifiable)"
                       : present == 0 ? "no transition"
                       : k < s->max_seq ? "transitions missing"
                       : s->duplicates ? "duplicate transitions"
