@@ -1,0 +1,76 @@
+/* dfq_loop_options.c: the DFQ loop's options (see dfq_loop_options.h). Ranges as the
+ * programs checked them before the table existed. */
+#include "dfq_loop_options.h"
+
+#include <stdio.h>
+
+#include "dfq_cli.h"
+
+static const dfq_opt_choice approximators[] = {
+    {"grid", DFQ_APPROX_GRID}, {"irregular", DFQ_APPROX_IRREGULAR}, {"kernel", DFQ_APPROX_KERNEL},
+    {NULL, 0}};
+static const dfq_opt_choice unhit_values[] = {
+    {"nearest", DFQ_UNHIT_NEAREST}, {"zero", DFQ_UNHIT_ZERO}, {NULL, 0}};
+
+/* --finetune-delta-max bounds the fine-tuning's RProp steps: delta_max, and delta0 if it
+ * is larger (dfq_rprop_config_bound). */
+static int parse_delta_max(const char *text, void *field)
+{
+    double d;
+    if (dfq_cli_double(text, 1e-6, 1000, &d))
+        return -1;
+    dfq_rprop_config_bound(field, (float)d);
+    return 0;
+}
+
+static int format_delta_max(const void *field, char *buf, size_t size)
+{
+    const dfq_rprop_config *r = field;
+    int n = snprintf(buf, size, "%g", (double)r->delta_max);
+    return n < 0 || (size_t)n >= size ? -1 : 0;
+}
+
+#define C dfq_loop_config
+const dfq_opt dfq_loop_options[] = {
+    DFQ_OPT_TEXT_ENTRY(C, topology, "topology", "T", "autoencoder topology"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, first_training, "first-training", 1, 100000000, "N",
+                      "observations before the first autoencoder"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, C, autoencoder.pretrain_epochs, "pretrain-epochs", 0,
+                      100000000, "N", "pre-training epochs per layer pair"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, C, autoencoder.pretrain_epochs_local, "pretrain-epochs-local",
+                      -1, 100000000, "N",
+                      "instead, for the receptive-field pairs\n(-1: --pretrain-epochs)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, C, autoencoder.finetune_epochs, "finetune-epochs", 0,
+                      100000000, "N", "fine-tuning epochs"),
+    DFQ_OPT_CUSTOM_ENTRY(C, autoencoder.finetune_rprop, "finetune-delta-max", parse_delta_max,
+                         format_delta_max, "D", "largest RProp step in fine-tuning"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, candidates, "candidates", 1, 64, "N",
+                      "autoencoders per generation from different initial\n"
+                      "weights, the best reconstruction kept"),
+    DFQ_OPT_FLAG_ENTRY(C, warm_start, "warm-start",
+                       "train each new autoencoder from the previous weights"),
+    DFQ_OPT_UNFLAG_ENTRY(C, keep_better, "always-replace",
+                         "use every new autoencoder, even one that reconstructs\n"
+                         "the observations worse than the current one"),
+    DFQ_OPT_CHOICE_ENTRY(C, approximator, "approximator", approximators, "grid|irregular|kernel",
+                         "the Q-function's approximator"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, grid_cells, "grid", 1, 4096, "N",
+                      "grid: cells per feature dimension"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, irregular_centres, "centres", 1, 1000000, "K",
+                      "irregular grid: k-means centres"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, fqi.gamma, "gamma", 0, 1, "G", "discount"),
+    DFQ_OPT_CHOICE_ENTRY(C, unhit, "unhit", unhit_values, "zero|nearest",
+                         "what a (cell, action) without data holds: the nearest\n"
+                         "cell's value, or Q_0 = 0 (the paper's optimistic start)"),
+    DFQ_OPT_UNFLAG_ENTRY(C, transfer, "no-transfer",
+                         "FQI from Q = 0 after a new encoder (default: transfer Q)"),
+    DFQ_OPT_FLAG_ENTRY(C, velocity, "velocity",
+                       "state features (z_t, z_t - z_{t-1}): codes and their change"),
+};
+#undef C
+const size_t dfq_loop_options_count = DFQ_OPT_COUNT(dfq_loop_options);
+
+dfq_opt_group dfq_loop_options_group(dfq_loop_config *cfg)
+{
+    return (dfq_opt_group){"DFQ loop", dfq_loop_options, dfq_loop_options_count, cfg};
+}

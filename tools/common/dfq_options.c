@@ -1,0 +1,471 @@
+/* dfq_options.c: the option tables of dfq_options.h parsed with getopt_long, rendered as
+ * --help, and read from and written to config files. Numbers go through dfq_cli's strict
+ * parsers (the whole text, in range). */
+#define _GNU_SOURCE
+#include "dfq_options.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <inttypes.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dfq_cli.h"
+
+#define HELP_COLUMN 26
+#define CONFIG_LINE_MAX 4096
+#define VALUE_MAX 1024
+
+/* ---- the options of all groups, in order ---------------------------------------------- */
+
+static size_t option_count(const dfq_opts *p)
+{
+    size_t n = 0;
+    for (size_t g = 0; g < p->ngroups; g++)
+        n += p->groups[g].count;
+    return n;
+}
+
+/* The option with index `k` over all groups, and its group's structure. */
+static const dfq_opt *option_at(const dfq_opts *p, size_t k, void **base)
+{
+    for (size_t g = 0; g < p->ngroups; g++) {
+        if (k < p->groups[g].count) {
+            if (base)
+                *base = p->groups[g].base;
+            return &p->groups[g].opts[k];
+        }
+        k -= p->groups[g].count;
+    }
+    return NULL;
+}
+
+static long option_index(const dfq_opts *p, const char *name)
+{
+    size_t n = option_count(p);
+    for (size_t k = 0; k < n; k++)
+        if (!strcmp(option_at(p, k, NULL)->name, name))
+            return (long)k;
+    return -1;
+}
+
+static int takes_value(const dfq_opt *o)
+{
+    return o->type != DFQ_OPT_FLAG && o->type != DFQ_OPT_UNFLAG;
+}
+
+/* ---- values --------------------------------------------------------------------------- */
+
+static int parse_yes_no(const char *text, int *out)
+{
+    static const char *const yes[] = {"yes", "true", "1", "on"}, *const no[] = {"no", "false", "0", "off"};
+    for (size_t i = 0; i < 4; i++) {
+        if (!strcmp(text, yes[i]))
+            return *out = 1, 0;
+        if (!strcmp(text, no[i]))
+            return *out = 0, 0;
+    }
+    return -1;
+}
+
+/* Stores `text` into the field of `o` at `base`: 0 or -1 (bad value). A flag's text is NULL
+ * on the command line, yes/no in a config file. */
+static int store_value(const dfq_opt *o, void *base, const char *text)
+{
+    void *field = (char *)base + o->offset;
+    long l;
+    double d;
+    int yes = 1;
+    switch (o->type) {
+    case DFQ_OPT_FLAG:
+    case DFQ_OPT_UNFLAG:
+        if (text && parse_yes_no(text, &yes))
+            return -1;
+        *(int *)field = o->type == DFQ_OPT_FLAG ? yes : !yes;
+        return 0;
+    case DFQ_OPT_INT:
+    case DFQ_OPT_LONG:
+    case DFQ_OPT_SIZE:
+    case DFQ_OPT_U64:
+        if (dfq_cli_long(text, (long)o->lo, (long)o->hi, &l))
+            return -1;
+        if (o->type == DFQ_OPT_INT)
+            *(int *)field = (int)l;
+        else if (o->type == DFQ_OPT_LONG)
+            *(long *)field = l;
+        else if (o->type == DFQ_OPT_SIZE)
+            *(size_t *)field = (size_t)l; /* lo >= 0 in the tables of size_t fields */
+        else
+            *(uint64_t *)field = (uint64_t)l;
+        return 0;
+    case DFQ_OPT_DOUBLE:
+        return dfq_cli_double(text, o->lo, o->hi, (double *)field);
+    case DFQ_OPT_FLOAT:
+        if (dfq_cli_double(text, o->lo, o->hi, &d))
+            return -1;
+        *(float *)field = (float)d;
+        return 0;
+    case DFQ_OPT_STRING:
+        *(const char **)field = text;
+        return 0;
+    case DFQ_OPT_TEXT:
+        if (strlen(text) >= o->size)
+            return -1;
+        memcpy(field, text, strlen(text) + 1);
+        return 0;
+    case DFQ_OPT_CHOICE:
+        for (const dfq_opt_choice *c = o->choices; c && c->name; c++)
+            if (!strcmp(c->name, text))
+                return *(int *)field = c->value, 0;
+        return -1;
+    case DFQ_OPT_CUSTOM:
+        return o->parse(text, field);
+    }
+    return -1;
+}
+
+int dfq_opts_format(const dfq_opt *o, const void *base, char *buf, size_t size)
+{
+    const void *field = (const char *)base + o->offset;
+    int n = -1;
+    switch (o->type) {
+    case DFQ_OPT_FLAG:
+        n = snprintf(buf, size, "%s", *(const int *)field ? "yes" : "no");
+        break;
+    case DFQ_OPT_UNFLAG:
+        n = snprintf(buf, size, "%s", *(const int *)field ? "no" : "yes");
+        break;
+    case DFQ_OPT_INT:
+        n = snprintf(buf, size, "%d", *(const int *)field);
+        break;
+    case DFQ_OPT_LONG:
+        n = snprintf(buf, size, "%ld", *(const long *)field);
+        break;
+    case DFQ_OPT_SIZE:
+        n = snprintf(buf, size, "%zu", *(const size_t *)field);
+        break;
+    case DFQ_OPT_U64:
+        n = snprintf(buf, size, "%" PRIu64, *(const uint64_t *)field);
+        break;
+    case DFQ_OPT_DOUBLE:
+        n = snprintf(buf, size, "%.17g", *(const double *)field);
+        break;
+    case DFQ_OPT_FLOAT:
+        n = snprintf(buf, size, "%.9g", (double)*(const float *)field);
+        break;
+    case DFQ_OPT_STRING:
+        n = snprintf(buf, size, "%s", *(const char *const *)field ? *(const char *const *)field : "");
+        break;
+    case DFQ_OPT_TEXT:
+        n = snprintf(buf, size, "%s", (const char *)field);
+        break;
+    case DFQ_OPT_CHOICE:
+        for (const dfq_opt_choice *c = o->choices; c && c->name; c++)
+            if (c->value == *(const int *)field)
+                n = snprintf(buf, size, "%s", c->name);
+        if (n < 0)
+            n = snprintf(buf, size, "%d", *(const int *)field);
+        break;
+    case DFQ_OPT_CUSTOM:
+        return o->format(field, buf, size);
+    }
+    return n < 0 || (size_t)n >= size ? -1 : 0;
+}
+
+/* A short form of a double for --help ("0.001", not "0.0010000000000000000208"). */
+static void format_for_help(const dfq_opt *o, const void *base, char *buf, size_t size)
+{
+    const void *field = (const char *)base + o->offset;
+    if (o->type == DFQ_OPT_DOUBLE)
+        snprintf(buf, size, "%g", *(const double *)field);
+    else if (o->type == DFQ_OPT_FLOAT)
+        snprintf(buf, size, "%g", (double)*(const float *)field);
+    else if (dfq_opts_format(o, base, buf, size))
+        snprintf(buf, size, "...");
+}
+
+static int bad_value(const dfq_opts *p, const dfq_opt *o, const char *text)
+{
+    char name[256];
+    snprintf(name, sizeof name, "--%s", o->name);
+    return dfq_cli_bad(p->program, name, text ? text : "");
+}
+
+/* ---- config files ----------------------------------------------------------------------- */
+
+static char *trim(char *s)
+{
+    while (*s == ' ' || *s == '\t')
+        s++;
+    size_t n = strlen(s);
+    while (n && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\n' || s[n - 1] == '\r'))
+        s[--n] = 0;
+    return s;
+}
+
+static int config_error(const dfq_opts *p, const char *path, long line, const char *what)
+{
+    fprintf(stderr, "%s: %s:%ld: %s\n", p->program, path, line, what);
+    return DFQ_OPTS_USAGE;
+}
+
+/* Keeps a copy of a config file's value for DFQ_OPT_STRING fields. */
+static const char *own(dfq_opts *p, const char *text)
+{
+    char **grown = realloc(p->owned, (p->nowned + 1) * sizeof *grown);
+    if (!grown)
+        return NULL;
+    p->owned = grown;
+    char *copy = strdup(text);
+    if (copy)
+        p->owned[p->nowned++] = copy;
+    return copy;
+}
+
+/* One "name = value" line of a config file. */
+static int config_line(dfq_opts *p, const char *path, long line, char *text)
+{
+    char *eq = strchr(text, '=');
+    char *name = text, *value = NULL;
+    if (eq) {
+        *eq = 0;
+        value = trim(eq + 1);
+    }
+    name = trim(name);
+    long k = option_index(p, name);
+    if (k < 0) {
+        char msg[320];
+        snprintf(msg, sizeof msg, "unknown option '%s'", name);
+        return config_error(p, path, line, msg);
+    }
+    void *base = NULL;
+    const dfq_opt *o = option_at(p, (size_t)k, &base);
+    if (!value && takes_value(o))
+        return config_error(p, path, line, "expected 'name = value'");
+    if (o->type == DFQ_OPT_STRING && !(value = (char *)own(p, value)))
+        return config_error(p, path, line, "out of memory");
+    if (store_value(o, base, value)) {
+        char msg[1400];
+        snprintf(msg, sizeof msg, "bad value '%s' for %s", value ? value : "", name);
+        return config_error(p, path, line, msg);
+    }
+    p->set[k] = 1;
+    return 0;
+}
+
+int dfq_opts_read_config(dfq_opts *p, const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, "%s: cannot read config file %s: %s\n", p->program, path, strerror(errno));
+        return DFQ_OPTS_USAGE;
+    }
+    char buf[CONFIG_LINE_MAX];
+    long line = 0;
+    int ours = 1, rc = 0;
+    while (!rc && fgets(buf, sizeof buf, f)) {
+        line++;
+        if (!strchr(buf, '\n') && !feof(f)) {
+            rc = config_error(p, path, line, "line too long");
+            break;
+        }
+        char *hash = strchr(buf, '#');
+        if (hash)
+            *hash = 0;
+        char *text = trim(buf);
+        size_t n = strlen(text);
+        if (!n)
+            continue;
+        if (text[0] == '[') {
+            if (text[n - 1] != ']')
+                rc = config_error(p, path, line, "expected '[PROGRAM]'");
+            text[n - 1] = 0;
+            ours = !strcmp(trim(text + 1), p->program);
+            continue;
+        }
+        if (ours)
+            rc = config_line(p, path, line, text);
+    }
+    if (!rc && ferror(f)) {
+        fprintf(stderr, "%s: cannot read config file %s: %s\n", p->program, path, strerror(errno));
+        rc = DFQ_OPTS_USAGE;
+    }
+    fclose(f);
+    return rc;
+}
+
+int dfq_opts_write_config(const dfq_opts *p, FILE *f)
+{
+    char value[VALUE_MAX];
+    fprintf(f, "# %s options: read back with --config FILE\n", p->program);
+    size_t n = option_count(p);
+    for (size_t k = 0; k < n; k++) {
+        void *base;
+        const dfq_opt *o = option_at(p, k, &base);
+        if (o->type == DFQ_OPT_STRING && !*(const char **)((char *)base + o->offset)) {
+            fprintf(f, "# %s =\n", o->name);
+            continue;
+        }
+        if (dfq_opts_format(o, base, value, sizeof value))
+            return -1;
+        fprintf(f, "%s = %s\n", o->name, value);
+    }
+    return ferror(f) ? -1 : 0;
+}
+
+/* ---- help --------------------------------------------------------------------------------- */
+
+static void help_option(const dfq_opt *o, const void *base, FILE *f)
+{
+    char head[256], value[VALUE_MAX];
+    int n = snprintf(head, sizeof head, "  --%s%s%s", o->name, o->metavar ? " " : "",
+                     o->metavar ? o->metavar : "");
+    fputs(head, f);
+    int column = n;
+    if (column >= HELP_COLUMN - 1) {
+        fputc('\n', f);
+        column = 0;
+    }
+    fprintf(f, "%*s", HELP_COLUMN - column, "");
+    for (const char *h = o->help ? o->help : ""; *h; h++) {
+        fputc(*h, f);
+        if (*h == '\n')
+            fprintf(f, "%*s", HELP_COLUMN, "");
+    }
+    if (takes_value(o)) {
+        format_for_help(o, base, value, sizeof value);
+        if (o->type != DFQ_OPT_STRING || value[0])
+            fprintf(f, " [%s]", value);
+    }
+    fputc('\n', f);
+}
+
+void dfq_opts_help(const dfq_opts *p, FILE *f)
+{
+    fprintf(f, "usage: %s %s\n", p->program, p->usage ? p->usage : "[options]");
+    if (p->about)
+        fprintf(f, "%s\n", p->about);
+    for (size_t g = 0; g < p->ngroups; g++) {
+        const dfq_opt_group *grp = &p->groups[g];
+        fprintf(f, "\n%s%s", grp->title ? grp->title : "Options", " (defaults in brackets):\n");
+        for (size_t i = 0; i < grp->count; i++)
+            help_option(&grp->opts[i], grp->base, f);
+    }
+    fprintf(f, "\n");
+    if (!p->no_config)
+        fprintf(f, "  --config FILE%*sread options from FILE (name = value lines) at this point\n",
+                HELP_COLUMN - 15, "");
+    fprintf(f, "  -h, --help%*sthis text\n  --version%*sthe program's version\n",
+            HELP_COLUMN - 12, "", HELP_COLUMN - 11, "");
+    if (p->epilog)
+        fprintf(f, "\n%s\n", p->epilog);
+}
+
+/* ---- the command line --------------------------------------------------------------------- */
+
+enum { ID_HELP = 'h', ID_CONFIG = 0x10000, ID_VERSION, ID_FIRST };
+
+static int asked_for_help(int argc, char **argv)
+{
+    for (int i = 1; i < argc && strcmp(argv[i], "--"); i++)
+        if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help"))
+            return 1;
+    return 0;
+}
+
+static struct option *long_options(const dfq_opts *p, size_t n)
+{
+    struct option *lo = calloc(n + 4, sizeof *lo);
+    if (!lo)
+        return NULL;
+    for (size_t k = 0; k < n; k++) {
+        const dfq_opt *o = option_at(p, k, NULL);
+        lo[k] = (struct option){o->name, takes_value(o) ? required_argument : no_argument, NULL,
+                                ID_FIRST + (int)k};
+    }
+    lo[n] = (struct option){"help", no_argument, NULL, ID_HELP};
+    lo[n + 1] = (struct option){"version", no_argument, NULL, ID_VERSION};
+    if (!p->no_config)
+        lo[n + 2] = (struct option){"config", required_argument, NULL, ID_CONFIG};
+    return lo;
+}
+
+/* getopt_long's '?': an unknown or ambiguous option, a missing value or a flag given one. */
+static void report_bad_option(const dfq_opts *p, const char *arg)
+{
+    if (optopt > 0 && optopt < 256)
+        fprintf(stderr, "%s: unknown option -%c (try --help)\n", p->program, optopt);
+    else if (optopt >= ID_CONFIG && strchr(arg, '='))
+        fprintf(stderr, "%s: %s takes no value (try --help)\n", p->program, arg);
+    else if (optopt >= ID_CONFIG)
+        fprintf(stderr, "%s: %s needs a value (try --help)\n", p->program, arg);
+    else
+        fprintf(stderr, "%s: unknown or ambiguous option %s (try --help)\n", p->program, arg);
+}
+
+int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
+{
+    size_t n = option_count(p);
+    p->set = calloc(n + 1, 1);
+    struct option *lo = long_options(p, n);
+    if (!p->set || !lo) {
+        free(lo);
+        fprintf(stderr, "%s: out of memory\n", p->program);
+        return DFQ_OPTS_USAGE;
+    }
+    if (asked_for_help(argc, argv)) { /* before any value changes the defaults shown */
+        free(lo);
+        dfq_opts_help(p, stdout);
+        return DFQ_OPTS_HELP;
+    }
+    int rc = DFQ_OPTS_OK, id, where;
+    optind = 1;
+    opterr = 0;
+    while (!rc && (id = getopt_long(argc, argv, p->operands ? "h" : "+h", lo, &where)) != -1) {
+        if (id == '?' || id == ':') {
+            report_bad_option(p, argv[optind - 1]);
+            rc = DFQ_OPTS_USAGE;
+        } else if (id == ID_CONFIG) {
+            rc = dfq_opts_read_config(p, optarg);
+        } else if (id >= ID_FIRST) {
+            void *base;
+            const dfq_opt *o = option_at(p, (size_t)(id - ID_FIRST), &base);
+            if (store_value(o, base, takes_value(o) ? optarg : NULL))
+                rc = bad_value(p, o, optarg);
+            p->set[id - ID_FIRST] = 1;
+        }
+        /* ID_VERSION: dfq_cli_version, called first in main, has answered it */
+    }
+    free(lo);
+    if (!rc && optind < argc && !p->operands) {
+        fprintf(stderr, "%s: unexpected argument '%s' (try --help)\n", p->program, argv[optind]);
+        rc = DFQ_OPTS_USAGE;
+    }
+    if (first_operand)
+        *first_operand = optind;
+    return rc;
+}
+
+void dfq_opts_free(dfq_opts *p)
+{
+    for (size_t i = 0; i < p->nowned; i++)
+        free(p->owned[i]);
+    free(p->owned);
+    free(p->set);
+    p->owned = NULL;
+    p->set = NULL;
+    p->nowned = 0;
+}
+
+int dfq_opts_exit_status(int result)
+{
+    return result == DFQ_OPTS_HELP ? 0 : 2;
+}
+
+int dfq_opts_given(const dfq_opts *p, const char *name)
+{
+    long k = option_index(p, name);
+    return k >= 0 && p->set && p->set[k];
+}
