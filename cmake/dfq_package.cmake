@@ -33,8 +33,8 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR
 
 # The Debian package dfq_VERSION_ARCH.deb: everything above under /usr. Its library
 # dependencies come from dpkg-shlibdeps; the scripts' programs are named here: lcm-logger
-# (dfq-run, dfq-soak), ip and unshare (dfq-netns); dfq-camera-run's X server and GStreamer
-# plugins are recommended.
+# (dfq-run, dfq-soak), ip and unshare (dfq-netns), nsenter (dfq-hosts); dfq-camera-run's X
+# server and GStreamer plugins are recommended.
 set(CPACK_PACKAGE_NAME dfq)
 set(CPACK_PACKAGE_VENDOR "DFQ")
 set(CPACK_PACKAGE_CONTACT "DFQ developers <dfq@localhost>")

@@ -20,7 +20,7 @@ target_link_libraries(dfq_tooling PUBLIC dfq dfq_cli PkgConfig::CAIRO m)
 
 # The launcher scripts, installed beside the programs; tools/dfq-layout.sh tells them where the
 # programs are, in a build tree or installed (docs/install.md).
-dfq_script(dfq-run dfq-combine dfq-netns dfq-soak dfq-camera-run)
+dfq_script(dfq-run dfq-combine dfq-netns dfq-hosts dfq-soak dfq-camera-run)
 dfq_script(train-autoencoder dfq-spy-screenshot NOINSTALL) # source tree only (build/, runs/, docs/)
 
 # dfq-dataset: perfect sampling of noisy observations into an LCM log (issue 4).
