@@ -92,6 +92,15 @@ if(TARGET dfq_daemon_common)
     set_tests_properties(launchers_${m} PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
+  # Issue 18: simulated hosts (tools/dfq-hosts): three hosts and a datagram across their
+  # bridge, SIGKILL; dfq-run --hosts 2 identical to one host, its traffic across the bridge;
+  # a daemon killed on one host ends the run.
+  foreach(m hosts two_hosts daemon_kill)
+    add_test(NAME hosts_${m} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+             ${CMAKE_CURRENT_SOURCE_DIR}/test_hosts.sh ${m} ${CMAKE_BINARY_DIR})
+    set_tests_properties(hosts_${m} PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT
+      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+  endforeach()
   # Issue 21: the renderer's back ends give the same run (test_daemons.sh gl_backends), and
   # a DFQ_GL that names none of this build's is an error that says so.
   get_target_property(gl_backends dfq_daemon_common DFQ_GL_BACKENDS)
