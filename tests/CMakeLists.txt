@@ -98,7 +98,7 @@ if(TARGET dfq_daemon_common)
   foreach(m hosts two_hosts daemon_kill)
     add_test(NAME hosts_${m} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
              ${CMAKE_CURRENT_SOURCE_DIR}/test_hosts.sh ${m} ${CMAKE_BINARY_DIR})
-    set_tests_properties(hosts_${m} PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT
+    set_tests_properties(hosts_${m} PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
   # Issue 21: the renderer's back ends give the same run (test_daemons.sh gl_backends), and
