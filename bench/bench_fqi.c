@@ -28,6 +28,7 @@
 #include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_fqi.h"
+#include "dfq_kmeans.h"
 #include "dfq_rng.h"
 #include "dfq_world.h"
 
@@ -303,10 +304,10 @@ int main(int argc, char **argv)
         float *c = dfq_alloc((size_t)centres * 2 * sizeof *c);
         dfq_rng rng;
         dfq_rng_seed(&rng, (uint64_t)seed);
-        dfq_approx_kmeans_config kc;
-        dfq_approx_kmeans_config_default(&kc, (size_t)centres);
+        dfq_kmeans_config kc;
+        dfq_kmeans_config_default(&kc, (size_t)centres);
         double t0 = now_s();
-        rc = c ? dfq_approx_kmeans(set->z, set->count, 2, &kc, &rng, c, NULL) : DFQ_ERR_NOMEM;
+        rc = c ? dfq_kmeans(set->z, set->count, 2, &kc, &rng, c, NULL) : DFQ_ERR_NOMEM;
         kmeans_s = now_s() - t0;
         if (rc == DFQ_OK)
             rc = dfq_approx_create_irregular(&q, 2, 4, (size_t)centres, c);

@@ -21,10 +21,9 @@
  *   outside the bounds belong to the nearest border cell (clamped). The paper uses 20x20
  *   (section VI) and 500x500 (section IV-C).
  * - Irregular grid (DFQ_APPROX_IRREGULAR): the Voronoi cells of k centres, found by k-means
- *   clustering of feature points (dfq_approx_kmeans: greedy k-means++ seeding, Lloyd's
- *   iterations, best of several restarts). A point belongs to its nearest centre
- *   (Euclidean, ties to the lowest index; found with a k-d tree); piecewise constant,
- *   parameter index centre * A + a. The cells follow the data: dense clusters of the
+ *   clustering of feature points (dfq_kmeans.h). A point belongs to its nearest centre
+ *   (Euclidean, ties to the lowest index; found with a k-d tree, dfq_kdtree.h); piecewise
+ *   constant, parameter index centre * A + a. The cells follow the data: dense clusters of the
  *   learned feature space get their own cell, empty space none.
  * - Kernel-based averager (DFQ_APPROX_KERNEL), Ormoneit & Sen's kernel-based RL: binding
  *   makes every bound transition t a support point (z_t, a_t) with its own parameter
@@ -42,10 +41,9 @@
  *   action a, Q_0 = 0 (section III-C: "starting with Q_0(z, a) = 0"). With rewards of -1 per
  *   step that is optimistic: the greedy policy tries an action it has not tried in a cell, and
  *   every bootstrap into such a cell sees value 0, which draws exploration to what is unknown
- *   until the data fills it. The noise-free proof of concept needs it (optimum within 65
- *   episodes in 5 of 5 seeds, 2 of 5 with the other rule); on noisy codes, where fresh noise
- *   keeps landing in cells with untried actions, the greedy policy chases them (evaluations
- *   near -20), so the DFQ loop's default is the other rule.
+ *   until the data fills it. On noisy codes fresh noise keeps landing in cells with untried
+ *   actions and the greedy policy chases them, so the DFQ loop's default is the other rule
+ *   (the measurements behind the choice: docs/daemons.md, "Measured").
  * - DFQ_UNHIT_NEAREST (the default, and the rule of Q-functions serialised before the rule
  *   was stored):
  *   a grid cell or irregular cell that no bound transition with action a hit takes, for
@@ -70,8 +68,6 @@
 
 #include <stddef.h>
 #include <stdint.h>
-
-#include "dfq_rng.h"
 
 typedef enum dfq_approx_kind {
     DFQ_APPROX_GRID = 1,
@@ -110,36 +106,6 @@ int dfq_approx_create_kernel(dfq_approx **out, size_t dim, size_t actions, doubl
 int dfq_approx_clone(dfq_approx **out, const dfq_approx *q);
 
 void dfq_approx_destroy(dfq_approx *q);
-
-/* k-means clustering for the irregular grid (dfq_approx_kmeans). */
-typedef struct dfq_approx_kmeans_config {
-    size_t k;          /* centres, >= 1 and <= the number of clustered points */
-    size_t iterations; /* Lloyd steps per run (default 100) */
-    size_t restarts;   /* independent runs (>= 1, default 4); the lowest SSE wins */
-    size_t sample;     /* if 0 < sample < n, cluster a uniform subset of this many points
-                          (default 20000; 0 = all points) */
-} dfq_approx_kmeans_config;
-
-/* k centres, 100 iterations, 4 restarts, a sample of at most 20000 points. */
-void dfq_approx_kmeans_config_default(dfq_approx_kmeans_config *cfg, size_t k);
-
-/* k-means clustering. points: n x dim (row-major, finite); centres: k x dim output; *sse
- * (may be NULL) gets the winning run's sum of squared distances of the clustered points to
- * their nearest centre. If 0 < sample < n, clusters a uniformly drawn subset of `sample`
- * points (without replacement; the same subset for every restart), else all n. Each run:
- * greedy k-means++ seeding (first centre uniform; for each next one, 2 + floor(ln k)
- * candidates drawn with probability proportional to the squared distance to the nearest
- * chosen centre, uniform if every distance is 0, and the candidate that lowers the sum of
- * those squared distances most is kept), then at most `iterations` Lloyd steps (assign each point to its nearest
- * centre, ties to the lowest index; move each centre to the mean of its points, an empty
- * cluster keeps its centre), stopping early when no assignment changes. Of the `restarts`
- * runs the one with the lowest SSE is returned (ties: the earliest). Nearest centres come
- * from a k-d tree (exact, same ties), so a Lloyd step costs about O(points * log k * dim);
- * seeding costs O(points * k * dim * log k). Measured on this project's 2-core machine:
- * 400 centres on a 20000-point sample, 4 restarts: 1.2 s. All randomness from rng. */
-int dfq_approx_kmeans(const float *points, size_t n, size_t dim,
-                      const dfq_approx_kmeans_config *cfg, dfq_rng *rng, float *centres,
-                      double *sse);
 
 /* What unhit parameters of a grid or irregular grid hold (see above); the kernel averager
  * has no unhit parameters and ignores it. */

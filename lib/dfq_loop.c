@@ -9,6 +9,7 @@
 #include "dfq_alloc.h"
 #include "dfq_encoder.h"
 #include "dfq_error.h"
+#include "dfq_kmeans.h"
 #include "dfq_model.h"
 
 typedef struct stored_transition {
@@ -430,11 +431,11 @@ static int geometry_from(dfq_loop *loop, const float *points, size_t n, size_t d
         float *centres = dfq_alloc(k * d * sizeof *centres);
         if (!centres)
             return DFQ_ERR_NOMEM;
-        dfq_approx_kmeans_config kc;
-        dfq_approx_kmeans_config_default(&kc, k);
+        dfq_kmeans_config kc;
+        dfq_kmeans_config_default(&kc, k);
         dfq_rng rng;
         dfq_rng_seed(&rng, loop->cfg.seed ^ (0x9e37u + (uint64_t)loop->generation));
-        int rc = dfq_approx_kmeans(points, n, d, &kc, &rng, centres, NULL);
+        int rc = dfq_kmeans(points, n, d, &kc, &rng, centres, NULL);
         if (!rc)
             rc = dfq_approx_create_irregular(out, d, loop->cfg.actions, k, centres);
         dfq_free(centres);

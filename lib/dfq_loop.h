@@ -60,9 +60,7 @@ typedef struct dfq_loop_config {
     int transfer;                /* 1: transfer Q into each new feature space (default 1) */
     dfq_approx_unhit unhit;      /* what (cell, action) pairs without data hold: the nearest
                                     hit cell's value (DFQ_UNHIT_NEAREST, default) or Q_0 = 0,
-                                    the paper's (DFQ_UNHIT_ZERO: optimistic; it finds the
-                                    noise-free optimum in every seed, but on noisy codes it
-                                    chases never-tried cells, evaluations near -20), see
+                                    the paper's (DFQ_UNHIT_ZERO, optimistic); see
                                     dfq_approx.h */
     size_t candidates;           /* autoencoders trained per generation from different initial
                                     weights, the best reconstruction kept

@@ -132,6 +132,8 @@ if(TARGET dfq_tooling)
   set_tests_properties(test_plot_cli PROPERTIES LABELS unit TIMEOUT 60)
 endif()
 dfq_add_test(test_approx SOURCES test_approx.c)
+dfq_add_test(test_kdtree SOURCES test_kdtree.c)
+dfq_add_test(test_kmeans SOURCES test_kmeans.c)
 if(TARGET dfq-bench-fqi)
   # dfq-bench-fqi as a check: the compiled FQI and the plain per-transition loop agree (exit 1 if not).
   add_test(NAME bench_fqi COMMAND dfq-bench-fqi --repeat 1)

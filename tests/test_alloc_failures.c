@@ -27,6 +27,7 @@
 #include "dfq_error.h"
 #include "dfq_eval.h"
 #include "dfq_fqi.h"
+#include "dfq_kmeans.h"
 #include "dfq_loop.h"
 #include "dfq_model.h"
 #include "dfq_policy.h"
@@ -287,8 +288,8 @@ static int op_fqi(void *p)
     dfq_fqi_stats st;
     TRY(dfq_fqi_iterate(f_grid, &cfg, &st));
     /* a new 3-D feature space: k-means centres, transfer from the grid, iterate */
-    dfq_approx_kmeans_config km;
-    dfq_approx_kmeans_config_default(&km, 12);
+    dfq_kmeans_config km;
+    dfq_kmeans_config_default(&km, 12);
     km.restarts = 2;
     km.iterations = 10;
     dfq_rng rng;
@@ -298,7 +299,7 @@ static int op_fqi(void *p)
         rc = DFQ_ERR_NOMEM;
         goto done;
     }
-    TRY(dfq_approx_kmeans(c->z3, FQI_N, 3, &km, &rng, centres, NULL));
+    TRY(dfq_kmeans(c->z3, FQI_N, 3, &km, &rng, centres, NULL));
     CREATE(irr, dfq_approx_create_irregular(&irr, 3, 4, 12, centres));
     CREATE(f_irr, dfq_fqi_create(&f_irr, irr, set3));
     TRY(dfq_fqi_transfer(f_irr, grid, set2, cfg.gamma));

@@ -1,7 +1,8 @@
 /* test_approx.c: the averagers of dfq_approx.h. Grid cells and clamping, the fill rule for
  * unhit cells (hand-worked cases), kernel weights against a hand formula and against a
- * brute-force search written here, k-means on separated blobs, the byte format (layout,
- * round trips, every corrupted byte and every truncation refused), allocation failures. */
+ * brute-force search written here, the byte format (layout, round trips, every corrupted
+ * byte and every truncation refused), allocation failures. The irregular grid's regions against a linear scan: test_kdtree.c;
+ * k-means: test_kmeans.c. */
 #include "dfq_check.h"
 #include <math.h>
 #include <stdlib.h>
@@ -11,6 +12,7 @@
 #include "dfq_approx.h"
 #include "dfq_crc32.h"
 #include "dfq_error.h"
+#include "dfq_rng.h"
 
 static dfq_approx *grid2(size_t nx, size_t ny, float x0, float y0, float x1, float y1,
                          size_t actions)
@@ -193,52 +195,6 @@ START_TEST(irregular_fill_rule)
 }
 END_TEST
 
-START_TEST(irregular_regions_match_a_linear_scan)
-{
-    /* The k-d tree must give exactly the linear scan's answer, ties to the lowest index:
-     * random centres with duplicates and lattice points (many exact ties), in 1 to 3
-     * dimensions, queries anywhere (also exactly on centres and on split planes). */
-    dfq_rng rng;
-    dfq_rng_seed(&rng, 21);
-    for (size_t dim = 1; dim <= 3; dim++)
-        for (size_t k = 1; k <= 300; k = k * 3 + 1) {
-            float c[300 * 3];
-            for (size_t i = 0; i < k * dim; i++)
-                c[i] = (i % 7 == 3) ? (float)(dfq_rng_below(&rng, 4)) /* lattice: ties */
-                                    : (float)dfq_rng_uniform(&rng) * 4;
-            if (k > 2)
-                memcpy(c + dim, c, dim * sizeof *c); /* a duplicate of centre 0 */
-            dfq_approx *q = NULL;
-            ck_assert_int_eq(dfq_approx_create_irregular(&q, dim, 2, k, c), DFQ_OK);
-            for (int t = 0; t < 2000; t++) {
-                float z[3];
-                for (size_t i = 0; i < dim; i++)
-                    z[i] = t % 3 == 0 ? (float)dfq_rng_below(&rng, 5) - 0.5f
-                                      : (float)(dfq_rng_uniform(&rng) * 5 - 0.5);
-                if (t % 11 == 0)
-                    memcpy(z, c + dfq_rng_below(&rng, k) * dim, dim * sizeof *z);
-                size_t best = 0;
-                double bd = INFINITY;
-                for (size_t j = 0; j < k; j++) {
-                    double d2 = 0;
-                    for (size_t i = 0; i < dim; i++) {
-                        double d = (double)c[j * dim + i] - (double)z[i];
-                        d2 += d * d;
-                    }
-                    if (d2 < bd) {
-                        bd = d2;
-                        best = j;
-                    }
-                }
-                ck_assert_msg(dfq_approx_region(q, z) == (int64_t)best,
-                              "dim %zu k %zu query %d: %lld vs %zu", dim, k, t,
-                              (long long)dfq_approx_region(q, z), best);
-            }
-            dfq_approx_destroy(q);
-        }
-}
-END_TEST
-
 START_TEST(kernel_weights_by_hand)
 {
     /* Support of action 0 at distance 0.1 (t0), 0.2 (t1, t3) and 0.5 (t2) from the query
@@ -402,66 +358,6 @@ START_TEST(kernel_matches_brute_force)
         }
         dfq_approx_destroy(q);
     }
-}
-END_TEST
-
-START_TEST(kmeans_on_blobs)
-{
-    enum { N = 3000 };
-    static const float means[3][2] = {{0, 0}, {5, 1}, {2, 6}};
-    float *pts = dfq_alloc(2 * N * sizeof *pts);
-    ck_assert_ptr_nonnull(pts);
-    dfq_rng rng;
-    dfq_rng_seed(&rng, 5);
-    for (int i = 0; i < N; i++) {
-        pts[2 * i] = means[i % 3][0] + (float)(0.2 * dfq_rng_normal(&rng));
-        pts[2 * i + 1] = means[i % 3][1] + (float)(0.2 * dfq_rng_normal(&rng));
-    }
-    for (int sub = 0; sub < 2; sub++) {
-        dfq_approx_kmeans_config kc;
-        dfq_approx_kmeans_config_default(&kc, 3);
-        kc.sample = sub ? 150 : 0;
-        float c[6];
-        double sse;
-        ck_assert_int_eq(dfq_approx_kmeans(pts, N, 2, &kc, &rng, c, &sse), DFQ_OK);
-        /* Each true mean has one centre within 0.05 (0.1 on the 150-point sample). */
-        for (int m = 0; m < 3; m++) {
-            int found = 0;
-            for (int k = 0; k < 3; k++)
-                found += hypot(c[2 * k] - means[m][0], c[2 * k + 1] - means[m][1]) <
-                         (sub ? 0.1 : 0.05);
-            ck_assert_int_eq(found, 1);
-        }
-        /* SSE ~ points * 2 * 0.2^2 */
-        double want = (sub ? 150 : N) * 2 * 0.04;
-        ck_assert_msg(fabs(sse - want) < 0.15 * want, "sse %g want ~%g", sse, want);
-    }
-    /* Same seed, same centres. */
-    dfq_approx_kmeans_config kc;
-    dfq_approx_kmeans_config_default(&kc, 3);
-    float c1[6], c2[6];
-    dfq_rng r1, r2;
-    dfq_rng_seed(&r1, 77);
-    dfq_rng_seed(&r2, 77);
-    ck_assert_int_eq(dfq_approx_kmeans(pts, N, 2, &kc, &r1, c1, NULL), DFQ_OK);
-    ck_assert_int_eq(dfq_approx_kmeans(pts, N, 2, &kc, &r2, c2, NULL), DFQ_OK);
-    ck_assert_int_eq(memcmp(c1, c2, sizeof c1), 0);
-    /* All points equal: k-means still returns k (duplicate) centres. */
-    float same[8] = {1, 2, 1, 2, 1, 2, 1, 2};
-    kc.k = 2;
-    ck_assert_int_eq(dfq_approx_kmeans(same, 4, 2, &kc, &r1, c1, NULL), DFQ_OK);
-    ck_assert_float_eq(c1[2], 1.0f);
-    ck_assert_float_eq(c1[3], 2.0f);
-    /* Errors. */
-    kc.k = 5;
-    ck_assert_int_eq(dfq_approx_kmeans(same, 4, 2, &kc, &r1, c1, NULL), DFQ_ERR_INVALID);
-    kc.k = 2;
-    kc.restarts = 0;
-    ck_assert_int_eq(dfq_approx_kmeans(same, 4, 2, &kc, &r1, c1, NULL), DFQ_ERR_INVALID);
-    kc.restarts = 1;
-    kc.sample = 1; /* fewer sampled points than centres */
-    ck_assert_int_eq(dfq_approx_kmeans(same, 4, 2, &kc, &r1, c1, NULL), DFQ_ERR_INVALID);
-    dfq_free(pts);
 }
 END_TEST
 
@@ -743,22 +639,6 @@ START_TEST(allocation_failures)
             dfq_approx_eval(src, probe, after, NULL);
             ck_assert_int_eq(memcmp(before, after, sizeof before), 0);
         }
-        /* k-means. */
-        dfq_approx_kmeans_config kc;
-        dfq_approx_kmeans_config_default(&kc, 4);
-        kc.sample = 50;
-        float pts[200], cen[8];
-        for (int i = 0; i < 200; i++)
-            pts[i] = (float)dfq_rng_uniform(&rng);
-        for (long n = 1;; n++) {
-            dfq_alloc_fail_after(n);
-            int rc = dfq_approx_kmeans(pts, 100, 2, &kc, &rng, cen, NULL);
-            dfq_alloc_fail_after(0);
-            ck_assert_int_eq(dfq_alloc_live(), live);
-            if (rc == DFQ_OK)
-                break;
-            ck_assert_int_eq(rc, DFQ_ERR_NOMEM);
-        }
         dfq_free(buf);
         dfq_approx_destroy(src);
     }
@@ -774,10 +654,8 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, creation_checks_arguments);
     tcase_add_test(tc, grid_fill_rule);
     tcase_add_test(tc, irregular_fill_rule);
-    tcase_add_test(tc, irregular_regions_match_a_linear_scan);
     tcase_add_test(tc, kernel_weights_by_hand);
     tcase_add_test(tc, kernel_matches_brute_force);
-    tcase_add_test(tc, kmeans_on_blobs);
     suite_add_tcase(s, tc);
     tc = tcase_create("bytes");
     tcase_add_test(tc, serialisation_round_trip);

@@ -16,6 +16,7 @@
 #include "dfq_approx.h"
 #include "dfq_error.h"
 #include "dfq_fqi.h"
+#include "dfq_kmeans.h"
 #include "dfq_world.h"
 
 
@@ -356,9 +357,9 @@ static dfq_approx *kmeans_grid(const dfq_fqi_transitions *set, size_t k, uint64_
     ck_assert_uint_le(k, 64);
     dfq_rng rng;
     dfq_rng_seed(&rng, seed);
-    dfq_approx_kmeans_config kc;
-    dfq_approx_kmeans_config_default(&kc, k);
-    ck_assert_int_eq(dfq_approx_kmeans(set->z, set->count, 2, &kc, &rng, centres, NULL), DFQ_OK);
+    dfq_kmeans_config kc;
+    dfq_kmeans_config_default(&kc, k);
+    ck_assert_int_eq(dfq_kmeans(set->z, set->count, 2, &kc, &rng, centres, NULL), DFQ_OK);
     dfq_approx *q = NULL;
     ck_assert_int_eq(dfq_approx_create_irregular(&q, 2, 4, k, centres), DFQ_OK);
     return q;
@@ -403,10 +404,10 @@ START_TEST(irregular_grid_finds_separated_cells)
     float centres[30 * 2];
     dfq_rng rng;
     dfq_rng_seed(&rng, 1);
-    dfq_approx_kmeans_config kc;
-    dfq_approx_kmeans_config_default(&kc, 30);
+    dfq_kmeans_config kc;
+    dfq_kmeans_config_default(&kc, 30);
     double sse;
-    ck_assert_int_eq(dfq_approx_kmeans(set->z, set->count, 2, &kc, &rng, centres, &sse), DFQ_OK);
+    ck_assert_int_eq(dfq_kmeans(set->z, set->count, 2, &kc, &rng, centres, &sse), DFQ_OK);
     /* 30 cells x 4 actions x (4 offsets at distance^2 0.01, 4 at 0.02): 30 * 4 * 0.12. */
     ck_assert_double_eq_tol(sse, 14.4, 1e-4);
     int seen[6][6] = {{0}};
