@@ -573,9 +573,11 @@ int dfq_loop_model(const dfq_loop *loop, uint8_t **out, size_t *out_len)
         q = dfq_alloc(q_len);
         rc = q ? dfq_approx_serialize(loop->q, q, q_len, NULL) : DFQ_ERR_NOMEM;
     }
-    char meta[256];
-    int meta_len = snprintf(meta, sizeof meta, "generation=%d\nobservations=%zu\ntransitions=%zu\n",
-                            loop->generation, loop->n_obs, loop->n_trans);
+    char meta[DFQ_MODEL_META_MAX];
+    const dfq_model_meta fields = {loop->generation, (long)loop->n_obs, (long)loop->n_trans};
+    int meta_len = dfq_model_meta_format(&fields, meta, sizeof meta);
+    if (!rc && meta_len < 0)
+        rc = meta_len;
     if (!rc) {
         dfq_model_section sections[3] = {{DFQ_MODEL_NET, net, net_len},
                                          {DFQ_MODEL_META, (const uint8_t *)meta, (size_t)meta_len},

@@ -144,7 +144,8 @@ size_t dfq_loop_feature_size(const dfq_loop *loop);
 
 /* A model file for the agent: a DFQ_MODEL_NET section with the encoder, a
  * DFQ_MODEL_QFUNCTION section with the Q-function (absent before the first FQI) and a
- * DFQ_MODEL_META section "generation=G\nobservations=N\ntransitions=T\n". */
+ * DFQ_MODEL_META section with the generation, observations and transitions
+ * (dfq_model_meta_format). */
 int dfq_loop_model(const dfq_loop *loop, uint8_t **out, size_t *out_len);
 
 /* Resume: installs ae (same topology; copied) as generation `generation`, trained at

@@ -3,6 +3,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -123,6 +124,57 @@ const dfq_model_section *dfq_model_find(const dfq_model_section *sections, int n
         if (sections[i].kind == kind)
             return &sections[i];
     return NULL;
+}
+
+int dfq_model_meta_format(const dfq_model_meta *meta, char *text, size_t cap)
+{
+    if (!meta || !text || meta->generation < 0 || meta->observations < 0 || meta->transitions < 0)
+        return DFQ_ERR_INVALID;
+    int n = snprintf(text, cap, "generation=%ld\nobservations=%ld\ntransitions=%ld\n",
+                     meta->generation, meta->observations, meta->transitions);
+    if (n < 0 || (size_t)n >= cap)
+        return DFQ_ERR_SIZE;
+    return n;
+}
+
+long dfq_model_meta_value(const uint8_t *data, size_t len, const char *key)
+{
+    if (!data || !key)
+        return -1;
+    const size_t klen = strlen(key);
+    for (size_t line = 0; line < len;) {
+        size_t end = line;
+        while (end < len && data[end] != '\n')
+            end++;
+        if (end - line > klen && memcmp(data + line, key, klen) == 0 && data[line + klen] == '=') {
+            size_t i = line + klen + 1;
+            long v = 0;
+            if (i == end)
+                return -1;
+            for (; i < end; i++) {
+                if (data[i] < '0' || data[i] > '9' || v > (LONG_MAX - 9) / 10)
+                    return -1;
+                v = v * 10 + (data[i] - '0');
+            }
+            return v;
+        }
+        line = end + 1;
+    }
+    return -1;
+}
+
+int dfq_model_meta_read(const uint8_t *buf, size_t len, dfq_model_meta *meta)
+{
+    meta->generation = meta->observations = meta->transitions = -1;
+    dfq_model_section s[DFQ_MODEL_MAX_SECTIONS];
+    int n = 0, rc = dfq_model_unpack(buf, len, s, DFQ_MODEL_MAX_SECTIONS, &n);
+    const dfq_model_section *m = rc ? NULL : dfq_model_find(s, n, DFQ_MODEL_META);
+    if (m) {
+        meta->generation = dfq_model_meta_value(m->data, m->size, "generation");
+        meta->observations = dfq_model_meta_value(m->data, m->size, "observations");
+        meta->transitions = dfq_model_meta_value(m->data, m->size, "transitions");
+    }
+    return rc;
 }
 
 #define LAYER_FIELDS 6

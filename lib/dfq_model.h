@@ -8,7 +8,7 @@
  *         24   sections, each: u32 kind, u32 reserved (0), u64 payload length, payload
  *    end - 4   u32      CRC-32 (IEEE, as zlib) of every byte before it
  * Section kinds: DFQ_MODEL_NET (a network), DFQ_MODEL_QFUNCTION (a fitted Q-function,
- * dfq_fqi.h), DFQ_MODEL_META (free text, key=value lines). A network payload is
+ * dfq_fqi.h), DFQ_MODEL_META (text, key=value lines: dfq_model_meta). A network payload is
  *   u32 n_layers; per layer 6 x i32: kind, in_w, in_h, out_w, out_h, window;
  *   u64 n_params; n_params x f32: the parameters in canonical order (dfq_layer.h),
  *   layer after layer, each layer's weights then its biases.
@@ -51,6 +51,29 @@ int dfq_model_pack(const dfq_model_section *sections, int n, uint8_t **out, size
 int dfq_model_unpack(const uint8_t *buf, size_t len, dfq_model_section *sections, int max, int *n);
 /* The first section of a kind, or NULL. */
 const dfq_model_section *dfq_model_find(const dfq_model_section *sections, int n, uint32_t kind);
+
+/* The META section: text lines "key=value\n" with non-negative decimal values. The DFQ loop
+ * writes the three below (dfq_loop_model); every reader of a model's META goes through
+ * dfq_model_meta_read or dfq_model_meta_value. A field of -1 is absent. */
+typedef struct dfq_model_meta {
+    long generation;   /* the autoencoder generation of the model */
+    long observations; /* observations stored when it was made */
+    long transitions;  /* transitions stored when it was made */
+} dfq_model_meta;
+
+#define DFQ_MODEL_META_MAX 256 /* bytes dfq_model_meta_format may need, NUL included */
+
+/* Writes "generation=G\nobservations=N\ntransitions=T\n" into text[cap] (NUL-terminated)
+ * and returns its length (without the NUL); DFQ_ERR_INVALID for a negative field,
+ * DFQ_ERR_SIZE if cap is too small. */
+int dfq_model_meta_format(const dfq_model_meta *meta, char *text, size_t cap);
+/* The value of `key` in META text data[len] (not NUL-terminated; untrusted): the digits after
+ * "key=" at the start of a line, up to the line's end; -1 if no line has the key or its
+ * value is not a plain decimal number below LONG_MAX (the first such line counts). */
+long dfq_model_meta_value(const uint8_t *data, size_t len, const char *key);
+/* The META fields of a packed model buffer[len] (each -1 when absent, all -1 without a META
+ * section). Returns 0 or dfq_model_unpack's error, with every field -1. */
+int dfq_model_meta_read(const uint8_t *buf, size_t len, dfq_model_meta *meta);
 
 /* A network section's payload: encode into a new buffer; decode into a new network. With
  * `expect` not NULL, a network of another topology is DFQ_ERR_TOPOLOGY. */

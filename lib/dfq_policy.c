@@ -1,7 +1,7 @@
 /* dfq_policy.c: encoder + Q-function -> actions (dfq_policy.h). */
 #include "dfq_policy.h"
 
-#include <stdlib.h>
+#include <limits.h>
 #include <string.h>
 
 #include "dfq_alloc.h"
@@ -93,12 +93,8 @@ int dfq_policy_from_model(dfq_policy **out, const uint8_t *buf, size_t len, size
     if (!rc)
         rc = dfq_policy_create(out, encoder, q, actions, threads);
     if (!rc && generation && meta) {
-        char text[128];
-        size_t m = meta->size < sizeof text - 1 ? meta->size : sizeof text - 1;
-        memcpy(text, meta->data, m);
-        text[m] = '\0';
-        if (strncmp(text, "generation=", 11) == 0)
-            *generation = atoi(text + 11);
+        long g = dfq_model_meta_value(meta->data, meta->size, "generation");
+        *generation = g <= INT_MAX ? (int)g : -1;
     }
     dfq_net_destroy(encoder);
     dfq_approx_destroy(q);

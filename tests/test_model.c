@@ -1,5 +1,6 @@
 /* test_model.c: model files: bit-exact save/load round trips (file and buffer), a distinct error
- * for every kind of damage, nothing left allocated on any failure, atomic writes. */
+ * for every kind of damage, nothing left allocated on any failure, atomic writes, the META
+ * section's writer and reader. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -214,6 +215,70 @@ START_TEST(sections_pack_and_unpack)
 }
 END_TEST
 
+/* The META section's one writer and reader: what dfq_model_meta_format writes reads back
+ * through a packed file; keys count only at a line's start; absent keys, non-numbers,
+ * overflow, text without a final newline or NUL, and a damaged file give -1. */
+START_TEST(meta_written_and_read)
+{
+    const dfq_model_meta in = {7, 1234, 1200};
+    char text[DFQ_MODEL_META_MAX];
+    int len = dfq_model_meta_format(&in, text, sizeof text);
+    ck_assert_str_eq(text, "generation=7\nobservations=1234\ntransitions=1200\n");
+    ck_assert_int_eq(len, (int)strlen(text));
+    char small[20];
+    ck_assert_int_eq(dfq_model_meta_format(&in, small, sizeof small), DFQ_ERR_SIZE);
+    const dfq_model_meta negative = {-1, 0, 0};
+    ck_assert_int_eq(dfq_model_meta_format(&negative, text, sizeof text), DFQ_ERR_INVALID);
+    len = dfq_model_meta_format(&in, text, sizeof text);
+
+    const uint8_t net[] = {9};
+    dfq_model_section s[2] = {{DFQ_MODEL_NET, net, 1}, {DFQ_MODEL_META, (const uint8_t *)text, (size_t)len}};
+    uint8_t *buf = NULL;
+    size_t blen = 0;
+    ck_assert_int_eq(dfq_model_pack(s, 2, &buf, &blen), DFQ_OK);
+    dfq_model_meta out;
+    ck_assert_int_eq(dfq_model_meta_read(buf, blen, &out), DFQ_OK);
+    ck_assert_int_eq(out.generation, 7);
+    ck_assert_int_eq(out.observations, 1234);
+    ck_assert_int_eq(out.transitions, 1200);
+    buf[blen - 1] ^= 1; /* the CRC */
+    ck_assert_int_eq(dfq_model_meta_read(buf, blen, &out), DFQ_ERR_CHECKSUM);
+    ck_assert_int_eq(out.generation, -1);
+    ck_assert_int_eq(out.observations, -1);
+    dfq_free(buf);
+    /* No META section: every field absent. */
+    ck_assert_int_eq(dfq_model_pack(s, 1, &buf, &blen), DFQ_OK);
+    ck_assert_int_eq(dfq_model_meta_read(buf, blen, &out), DFQ_OK);
+    ck_assert_int_eq(out.generation, -1);
+    ck_assert_int_eq(out.transitions, -1);
+    dfq_free(buf);
+
+    static const struct {
+        const char *text, *key;
+        long want;
+    } cases[] = {
+        {"generation=3\nobservations=8\n", "observations", 8},
+        {"generation=3\nobservations=8", "observations", 8}, /* no final newline */
+        {"xgeneration=5\ngeneration=6\n", "generation", 6},  /* only at a line's start */
+        {"generations=5\n", "generation", -1},
+        {"observations=12abc\n", "observations", -1},
+        {"observations=-3\n", "observations", -1},
+        {"observations=\n", "observations", -1},
+        {"observations=99999999999999999999999\n", "observations", -1},
+        {"a=1\n\n\nb=2\n", "b", 2},
+        {"", "a", -1},
+        {"transitions=4\ntransitions=5\n", "transitions", 4}, /* the first line counts */
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++)
+        ck_assert_msg(dfq_model_meta_value((const uint8_t *)cases[i].text, strlen(cases[i].text),
+                                           cases[i].key) == cases[i].want,
+                      "case %zu", i);
+    /* The length bounds the scan: a value cut by len reads as its first digits. */
+    const char *cut = "generation=12345";
+    ck_assert_int_eq(dfq_model_meta_value((const uint8_t *)cut, 13, "generation"), 12);
+}
+END_TEST
+
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("model");
@@ -225,6 +290,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, resealed_damage_is_malformed_or_wrong);
     tcase_add_test(tc, allocation_failures_leak_nothing);
     tcase_add_test(tc, sections_pack_and_unpack);
+    tcase_add_test(tc, meta_written_and_read);
     suite_add_tcase(s, tc);
     return s;
 }

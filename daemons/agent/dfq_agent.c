@@ -326,27 +326,6 @@ static int parse(int argc, char **argv, options *o)
 
 /* ---- models ---------------------------------------------------------------------------- */
 
-/* "key=" of a model's META section, or -1. */
-static long meta_value(const uint8_t *buf, size_t len, const char *key)
-{
-    dfq_model_section s[DFQ_MODEL_MAX_SECTIONS];
-    int n = 0;
-    if (dfq_model_unpack(buf, len, s, DFQ_MODEL_MAX_SECTIONS, &n))
-        return -1;
-    const dfq_model_section *m = dfq_model_find(s, n, DFQ_MODEL_META);
-    if (!m)
-        return -1;
-    char text[512], pat[64];
-    size_t k = m->size < sizeof text - 1 ? m->size : sizeof text - 1;
-    memcpy(text, m->data, k);
-    text[k] = 0;
-    snprintf(pat, sizeof pat, "%s=", key);
-    for (const char *p = text; (p = strstr(p, pat)) != NULL; p++)
-        if (p == text || p[-1] == '\n')
-            return strtol(p + strlen(pat), NULL, 10);
-    return -1;
-}
-
 static void model_rejected(agent *a, const char *why)
 {
     a->models_rejected++;
@@ -372,8 +351,10 @@ static int accept_model(agent *a, const uint8_t *buf, size_t len, model_info inf
         return DFQ_ERR_TOPOLOGY;
     }
     info.generation = gen;
-    info.seq = meta_value(buf, len, "transitions");
-    info.observations = meta_value(buf, len, "observations");
+    dfq_model_meta meta;
+    dfq_model_meta_read(buf, len, &meta);
+    info.seq = meta.transitions;
+    info.observations = meta.observations;
     dfq_policy_destroy(a->pending);
     a->pending = p;
     a->pend = info;

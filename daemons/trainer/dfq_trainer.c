@@ -570,25 +570,12 @@ static long model_observations(const char *path)
 {
     uint8_t *buf = NULL;
     size_t len = 0;
-    long obs = -1;
     if (dfq_model_read_file(path, &buf, &len))
         return -1;
-    dfq_model_section s[DFQ_MODEL_MAX_SECTIONS];
-    int n = 0;
-    if (!dfq_model_unpack(buf, len, s, DFQ_MODEL_MAX_SECTIONS, &n)) {
-        const dfq_model_section *m = dfq_model_find(s, n, DFQ_MODEL_META);
-        if (m) {
-            char text[256];
-            size_t k = m->size < sizeof text - 1 ? m->size : sizeof text - 1;
-            memcpy(text, m->data, k);
-            text[k] = 0;
-            const char *p = strstr(text, "observations=");
-            if (p)
-                obs = strtol(p + 13, NULL, 10);
-        }
-    }
+    dfq_model_meta meta;
+    dfq_model_meta_read(buf, len, &meta);
     dfq_free(buf);
-    return obs;
+    return meta.observations;
 }
 
 /* Installs the newest autoencoder of the run folder whose generation's first model tells at
