@@ -421,7 +421,7 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
         return DFQ_OPTS_HELP;
     }
     int rc = DFQ_OPTS_OK, id, where;
-    optind = 1;
+    optind = 0; /* 0, not 1: glibc and musl then reset all their state (a second parse) */
     opterr = 0;
     while (!rc && (id = getopt_long(argc, argv, p->operands ? "h" : "+h", lo, &where)) != -1) {
         if (id == '?' || id == ':') {
