@@ -2,16 +2,17 @@
  * accepts (daemons/protocol/dfq_proto.h): the allocation-free views of observation_t,
  * transition_t (with dfq_proto_transition_check and the episode boundaries), model_t,
  * model_chunk_t, evaluation_t, status_request_t, trainer_state_t, model_request_t, update_t,
- * action_t, episode_control_t, drawn_t and status_t.
+ * action_t, episode_control_t, drawn_t, status_t and task_t (with dfq_proto_task_check).
  *
- * Input: u8 selector, then the message. selector % 16 picks the type (13..15: the first
- * three again); bit 4 set writes the type's fingerprint over the message's first 8 bytes
+ * Input: u8 selector, then the message. selector % 16 picks the type (14, 15: the first
+ * two again); bit 4 set writes the type's fingerprint over the message's first 8 bytes
  * (so mutations reach the fields).
  *
  * Checks: 0 or DFQ_ERR_MALFORMED; every view's pointers lie inside the message, with the
  * lengths it claims; strings end with their NUL inside the message; a transition that passes
  * the check has images of the stated size, an action in 0..3 and a finite reward; a chunk
- * lies inside its model; evaluation steps read in range; a view that accepts re-encodes
+ * lies inside its model; evaluation steps read in range; a task that passes its check has
+ * actions, an image size and start states in range; a view that accepts re-encodes
  * (lcm-gen's encoder) to exactly the bytes it read.
  */
 #include <math.h>
@@ -26,6 +27,7 @@
 #include "lcmtypes/dfq_observation_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
+#include "lcmtypes/dfq_task_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
 #include "lcmtypes/dfq_transition_t.h"
 #include "lcmtypes/dfq_update_t.h"
@@ -68,18 +70,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     if (size < 1)
         return 0;
-    unsigned sel = data[0] % 16 % 13, reseal = data[0] & 16;
+    unsigned sel = data[0] % 16 % 14, reseal = data[0] & 16;
     size_t n = size - 1;
     uint8_t *m = fuzz_copy(data + 1, n);
     if (!m)
         return 0;
-    const int64_t hashes[13] = {__dfq_observation_t_get_hash(), __dfq_transition_t_get_hash(),
+    const int64_t hashes[14] = {__dfq_observation_t_get_hash(), __dfq_transition_t_get_hash(),
                                 __dfq_model_t_get_hash(), __dfq_model_chunk_t_get_hash(),
                                 __dfq_evaluation_t_get_hash(), __dfq_status_request_t_get_hash(),
                                 __dfq_trainer_state_t_get_hash(), __dfq_model_request_t_get_hash(),
                                 __dfq_update_t_get_hash(), __dfq_action_t_get_hash(),
                                 __dfq_episode_control_t_get_hash(), __dfq_drawn_t_get_hash(),
-                                __dfq_status_t_get_hash()};
+                                __dfq_status_t_get_hash(), __dfq_task_t_get_hash()};
     if (reseal && n >= 8)
         for (int i = 0; i < 8; i++)
             m[i] = (uint8_t)((uint64_t)hashes[sel] >> (56 - 8 * i));
@@ -190,6 +192,27 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         dfq_drawn_t v;
         if ((rc = dfq_proto_parse_drawn(m, n, &v)) == 0)
             ROUND_TRIP(dfq_drawn_t, dfq_proto_parse_drawn, &v, n);
+        break;
+    }
+    case 13: {
+        dfq_proto_task v;
+        rc = dfq_proto_parse_task(m, n, &v);
+        if (rc == 0) {
+            check_string(v.world);
+            check_string(v.name);
+            for (int32_t i = 0; i < v.num_actions; i++)
+                check_string(v.action_names[i]);
+            for (int32_t i = 0; i < v.state_dim; i++)
+                check_string(v.state_names[i]);
+            const char *why = dfq_proto_task_check(&v);
+            if (!why) { /* a task the agent would serve: every value in its range */
+                FUZZ_CHECK(v.num_actions >= 1 && v.num_actions <= 16);
+                FUZZ_CHECK((int64_t)v.width * v.height <= DFQ_OBSERVATION_T_MAX_PIXELS);
+                for (int32_t i = 0; i < v.num_listed; i++)
+                    FUZZ_CHECK(isfinite(dfq_proto_task_eval_x(&v, i)));
+            }
+            FUZZ_CHECK(dfq_proto_task_same(&v, &v));
+        }
         break;
     }
     default: {

@@ -26,6 +26,7 @@
 #include "dfq_error.h"
 #include "dfq_model.h"
 #include "dfq_obslog.h"
+#include "dfq_proto.h"
 #include "dfq_rng.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_drawn_t.h"
@@ -395,6 +396,10 @@ static void proto_seeds(void)
         steps[i] = 1 + i % 10;
     dfq_evaluation_t e = {1, 40, -5.5, 30, 12, 30, steps, 3, 2, 400, 399, 120};
     PROTO_SEED("evaluation", 4, evaluation_t, &e);
+    static dfq_proto_task_message task;
+    if (dfq_proto_task_describe(&task, dfq_task_maze(), 30, 30, "render"))
+        die("task", DFQ_ERR_INVALID);
+    PROTO_SEED("task", 13, task_t, &task.msg);
     dfq_status_request_t r = {1, "trainer", 5};
     PROTO_SEED("status-request", 5, status_request_t, &r);
     dfq_trainer_state_t s;

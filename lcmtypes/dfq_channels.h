@@ -17,6 +17,7 @@
 #define DFQ_CHANNEL_MODEL_CHUNK "DFQ_MODEL_CHUNK"         /* dfq_model_chunk_t */
 #define DFQ_CHANNEL_UPDATE "DFQ_UPDATE"                   /* dfq_update_t */
 #define DFQ_CHANNEL_EVALUATION "DFQ_EVALUATION"           /* dfq_evaluation_t */
+#define DFQ_CHANNEL_TASK "DFQ_TASK"                       /* dfq_task_t */
 #define DFQ_CHANNEL_LOG_SEAL "DFQ_LOG_SEAL"               /* dfq_log_seal_t */
 
 #endif

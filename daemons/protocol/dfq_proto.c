@@ -17,6 +17,7 @@
 #include "lcmtypes/dfq_observation_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
+#include "lcmtypes/dfq_task_t.h"
 #include "lcmtypes/dfq_transition_t.h"
 
 /* A read cursor over untrusted bytes: every read checks the bytes left and sets bad. */
@@ -379,6 +380,194 @@ int dfq_proto_parse_status(const void *data, size_t size, dfq_proto_status *s)
     if (rc)
         memset(s, 0, sizeof *s);
     return rc;
+}
+
+/* ---- task announcements ---------------------------------------------------------------- */
+
+/* Up to max strings of an array of n (n checked in 0 .. max first). */
+static void rd_strings(cursor *c, int32_t n, int32_t max, const char **out)
+{
+    if (n < 0 || n > max) {
+        c->bad = 1;
+        return;
+    }
+    for (int32_t i = 0; i < n; i++)
+        out[i] = rd_string(c);
+}
+
+/* n big-endian doubles in place (n checked in 0 .. max). */
+static const uint8_t *rd_doubles(cursor *c, int32_t n, int32_t max)
+{
+    if (n < 0 || n > max) {
+        c->bad = 1;
+        return NULL;
+    }
+    return rd_bytes(c, (int64_t)n * 8);
+}
+
+int dfq_proto_parse_task(const void *data, size_t size, dfq_proto_task *t)
+{
+    memset(t, 0, sizeof *t);
+    cursor c;
+    if (!start(&c, data, size, __dfq_task_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    t->utime = rd_i64(&c);
+    t->body = c.p;
+    t->body_size = c.left;
+    t->version = rd_i32(&c);
+    t->world = rd_string(&c);
+    t->name = rd_string(&c);
+    t->num_actions = rd_i32(&c);
+    rd_strings(&c, t->num_actions, DFQ_PROTO_TASK_MAX_ACTIONS, t->action_names);
+    t->width = rd_i32(&c);
+    t->height = rd_i32(&c);
+    t->step_cap = rd_i32(&c);
+    t->eval_mode = rd_i8(&c);
+    t->num_eval_starts = rd_i32(&c);
+    t->num_listed = rd_i32(&c);
+    t->eval_x_be = rd_doubles(&c, t->num_listed, DFQ_PROTO_TASK_MAX_EVAL_STARTS);
+    t->eval_y_be = rd_doubles(&c, t->num_listed, DFQ_PROTO_TASK_MAX_EVAL_STARTS);
+    t->eval_seed = rd_i64(&c);
+    t->num_optimal = rd_i32(&c);
+    t->optimal_be = rd_doubles(&c, t->num_optimal, DFQ_PROTO_TASK_MAX_EVAL_STARTS);
+    t->state_dim = rd_i32(&c);
+    rd_strings(&c, t->state_dim, 2, t->state_names);
+    int rc = finish(&c);
+    if (rc)
+        memset(t, 0, sizeof *t);
+    return rc;
+}
+
+static double double_at(const uint8_t *be, int32_t n, int32_t i)
+{
+    if (!be || i < 0 || i >= n)
+        return 0;
+    cursor c = {be + 8 * (size_t)i, 8, 0};
+    return rd_f64(&c);
+}
+
+double dfq_proto_task_eval_x(const dfq_proto_task *t, int32_t i)
+{
+    return double_at(t->eval_x_be, t->num_listed, i);
+}
+
+double dfq_proto_task_eval_y(const dfq_proto_task *t, int32_t i)
+{
+    return double_at(t->eval_y_be, t->num_listed, i);
+}
+
+double dfq_proto_task_optimal(const dfq_proto_task *t, int32_t i)
+{
+    return double_at(t->optimal_be, t->num_optimal, i);
+}
+
+static const char *check_names(const char *const *names, int32_t n)
+{
+    for (int32_t i = 0; i < n; i++) {
+        if (!names[i][0])
+            return "an empty name";
+        for (int32_t j = 0; j < i; j++)
+            if (!strcmp(names[i], names[j]))
+                return "two actions of the same name";
+    }
+    return NULL;
+}
+
+static const char *check_eval_starts(const dfq_proto_task *t)
+{
+    if (t->eval_mode != DFQ_TASK_T_EVAL_AT_STATES && t->eval_mode != DFQ_TASK_T_EVAL_SEEDED)
+        return "unknown evaluation mode";
+    if (t->num_eval_starts < 1 || t->num_eval_starts > DFQ_PROTO_TASK_MAX_EVAL_STARTS)
+        return "evaluation starts not in 1 .. 1024";
+    if (t->num_listed != (t->eval_mode == DFQ_TASK_T_EVAL_AT_STATES ? t->num_eval_starts : 0))
+        return "listed evaluation starts disagree with their count and mode";
+    if (t->num_optimal != 0 && t->num_optimal != t->num_eval_starts)
+        return "optimal returns for some evaluation starts only";
+    for (int32_t i = 0; i < t->num_listed; i++)
+        if (!isfinite(dfq_proto_task_eval_x(t, i)) || !isfinite(dfq_proto_task_eval_y(t, i)))
+            return "an evaluation start that is not finite";
+    for (int32_t i = 0; i < t->num_optimal; i++)
+        if (!isfinite(dfq_proto_task_optimal(t, i)))
+            return "an optimal return that is not finite";
+    return NULL;
+}
+
+const char *dfq_proto_task_check(const dfq_proto_task *t)
+{
+    if (t->version != DFQ_TASK_T_VERSION)
+        return "unknown task_t version";
+    if (!t->world || !t->world[0] || !t->name || !t->name[0])
+        return "no world or task name";
+    if (t->num_actions < 1 || t->num_actions > DFQ_PROTO_TASK_MAX_ACTIONS)
+        return "number of actions not in 1 .. 16";
+    const char *why = check_names(t->action_names, t->num_actions);
+    if (why)
+        return why;
+    if (t->width < 1 || t->height < 1 || t->width > DFQ_OBSERVATION_T_MAX_SIDE ||
+        t->height > DFQ_OBSERVATION_T_MAX_SIDE ||
+        (int64_t)t->width * t->height > DFQ_OBSERVATION_T_MAX_PIXELS)
+        return "an image size no observation can carry";
+    if (t->step_cap < 1 || t->step_cap > DFQ_PROTO_TASK_MAX_STEP_CAP)
+        return "step cap not in 1 .. 1000000";
+    if (t->state_dim < 0 || t->state_dim > 2)
+        return "more than two state names";
+    return check_eval_starts(t);
+}
+
+int dfq_proto_task_same(const dfq_proto_task *a, const dfq_proto_task *b)
+{
+    return a->body && b->body && a->body_size == b->body_size &&
+           !memcmp(a->body, b->body, a->body_size);
+}
+
+const char *dfq_proto_task_fits(const dfq_proto_task *t, const dfq_proto_obs *o)
+{
+    if (o->width != t->width || o->height != t->height)
+        return "an image size other than the task's";
+    if (o->last_action < -1 || o->last_action >= t->num_actions)
+        return "an action the task does not have";
+    if (o->step < 0 || o->step > t->step_cap)
+        return "a step beyond the task's cap";
+    return NULL;
+}
+
+int dfq_proto_task_describe(dfq_proto_task_message *m, const dfq_task *task, int width, int height,
+                            const char *world)
+{
+    memset(m, 0, sizeof *m);
+    if (task->state_dim > 2 || task->num_actions > DFQ_PROTO_TASK_MAX_ACTIONS ||
+        task->num_eval_starts > DFQ_PROTO_TASK_MAX_EVAL_STARTS)
+        return DFQ_ERR_INVALID;
+    dfq_task_t *t = &m->msg;
+    t->version = DFQ_TASK_T_VERSION;
+    t->world = (char *)world; /* lcm-gen's types are not const; encoding only reads them */
+    t->name = (char *)task->name;
+    t->num_actions = task->num_actions;
+    for (int i = 0; i < task->num_actions; i++)
+        m->action_names[i] = (char *)task->action_names[i];
+    t->action_names = m->action_names;
+    t->width = width;
+    t->height = height;
+    t->step_cap = task->step_cap;
+    t->eval_mode = DFQ_TASK_T_EVAL_AT_STATES;
+    t->num_eval_starts = t->num_listed = task->num_eval_starts;
+    for (int i = 0; i < task->num_eval_starts; i++) {
+        dfq_task_state s = {{0}};
+        task->eval_start(task, i, &s);
+        m->eval_x[i] = s.v[0];
+        m->eval_y[i] = task->state_dim > 1 ? s.v[1] : 0;
+        if (task->optimal_return)
+            m->optimal[i] = task->optimal_return(task, i);
+    }
+    t->eval_x = m->eval_x;
+    t->eval_y = m->eval_y;
+    t->num_optimal = task->optimal_return ? task->num_eval_starts : 0;
+    t->optimal_returns = m->optimal;
+    t->state_dim = task->state_dim;
+    for (int i = 0; i < task->state_dim; i++)
+        m->state_names[i] = (char *)task->state_names[i];
+    t->state_names = m->state_names;
+    return DFQ_OK;
 }
 
 void dfq_proto_bounds_init(dfq_proto_bounds *b)

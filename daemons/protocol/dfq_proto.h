@@ -1,8 +1,8 @@
 /* dfq_proto.h: the protocol's shared pieces: bounds-checked, allocation-free views of every
  * untrusted LCM message the daemons and tools read (observations, transitions, whole models,
  * model chunks, evaluations, actions, episode controls, drawn signals, trainer states, model
- * requests, updates, status requests and statuses), and the episode boundaries that schedule
- * the trainer's updates. The logs that store them are dfq_eventlog.h's.
+ * requests, updates, status requests, statuses and task announcements), and the episode
+ * boundaries that schedule the trainer's updates. The logs that store them are dfq_eventlog.h's.
  *
  * Why views: lcm-gen's decoders allocate whatever length a message claims and leak on
  * truncated input. A view walks the encoded bytes once, checks every length against the
@@ -14,10 +14,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "dfq_task.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_drawn_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
 #include "lcmtypes/dfq_model_request_t.h"
+#include "lcmtypes/dfq_task_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
 #include "lcmtypes/dfq_update_t.h"
 
@@ -129,6 +131,63 @@ typedef struct dfq_proto_status {
     const char *detail;
 } dfq_proto_status;
 int dfq_proto_parse_status(const void *data, size_t size, dfq_proto_status *s);
+
+/* A task_t (a world's announcement of its task): strings checked and pointing into the
+ * message, the arrays left in place (read them with the accessors below). Only the bytes are
+ * judged here (DFQ_ERR_MALFORMED); whether the task is possible is dfq_proto_task_check's. */
+#define DFQ_PROTO_TASK_MAX_ACTIONS 16
+#define DFQ_PROTO_TASK_MAX_EVAL_STARTS 1024
+#define DFQ_PROTO_TASK_MAX_STEP_CAP 1000000
+typedef struct dfq_proto_task {
+    int64_t utime;
+    int32_t version;
+    const char *world, *name;
+    int32_t num_actions;
+    const char *action_names[DFQ_PROTO_TASK_MAX_ACTIONS];
+    int32_t width, height, step_cap;
+    int8_t eval_mode;
+    int32_t num_eval_starts, num_listed;
+    const uint8_t *eval_x_be, *eval_y_be; /* num_listed big-endian doubles each */
+    int64_t eval_seed;
+    int32_t num_optimal;
+    const uint8_t *optimal_be; /* num_optimal big-endian doubles */
+    int32_t state_dim;
+    const char *state_names[2];
+    const uint8_t *body; /* the encoded task after the fingerprint and utime ... */
+    size_t body_size;    /* ... for dfq_proto_task_same */
+} dfq_proto_task;
+int dfq_proto_parse_task(const void *data, size_t size, dfq_proto_task *t);
+/* NULL if the task is one the agent and trainer can serve: version 1, 1 .. 16 actions with
+ * non-empty distinct names, an image size an observation_t can carry, a step cap in 1 ..
+ * 1e6, a known evaluation mode with 1 .. 1024 starts (listed, finite, for EVAL_AT_STATES;
+ * none listed for EVAL_SEEDED), optimal returns for every start or none, all finite, at
+ * most two state names; else what is wrong, for the log and the status detail. */
+const char *dfq_proto_task_check(const dfq_proto_task *t);
+/* Evaluation start i (0 <= i < num_listed) and the optimal return of start i (0 <= i <
+ * num_optimal); 0 outside. */
+double dfq_proto_task_eval_x(const dfq_proto_task *t, int32_t i);
+double dfq_proto_task_eval_y(const dfq_proto_task *t, int32_t i);
+double dfq_proto_task_optimal(const dfq_proto_task *t, int32_t i);
+/* 1 if a and b announce the same task from the same world (every field but utime). */
+int dfq_proto_task_same(const dfq_proto_task *a, const dfq_proto_task *b);
+/* NULL if observation o fits task t (its image size, an action below num_actions or -1,
+ * its step within the cap); else what does not. */
+const char *dfq_proto_task_fits(const dfq_proto_task *t, const dfq_proto_obs *o);
+
+/* The task_t that announces lib task `task`, seen in images of width x height, served by
+ * world `world`: its evaluation starts listed (EVAL_AT_STATES, the first two state numbers),
+ * its optimal returns when the task knows them. The arrays live in *m; m->msg is ready to
+ * publish while *m and the task live. DFQ_ERR_INVALID for a task the message cannot carry
+ * (more than two state numbers, more starts or actions than allowed). */
+typedef struct dfq_proto_task_message {
+    dfq_task_t msg;
+    char *action_names[DFQ_PROTO_TASK_MAX_ACTIONS];
+    char *state_names[2];
+    double eval_x[DFQ_PROTO_TASK_MAX_EVAL_STARTS], eval_y[DFQ_PROTO_TASK_MAX_EVAL_STARTS];
+    double optimal[DFQ_PROTO_TASK_MAX_EVAL_STARTS];
+} dfq_proto_task_message;
+int dfq_proto_task_describe(dfq_proto_task_message *m, const dfq_task *task, int width, int height,
+                            const char *world);
 
 /* Episode boundaries, the trainer's update points: a transition ends an episode if its
  * successor is terminal or a timeout; a transition whose first observation belongs to

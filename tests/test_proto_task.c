@@ -1,0 +1,211 @@
+/* test_proto_task.c: the task announcement (task_t, daemons/protocol/dfq_proto): the maze and
+ * the slot car described from lib's task tables, encoded by lcm-gen and read back through the
+ * view field by field; every truncation and a trailing byte refused; every kind of impossible
+ * task refused by dfq_proto_task_check with a reason; a change of task seen; observations
+ * that do not fit the task refused. */
+#include "dfq_check.h"
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dfq_error.h"
+#include "dfq_proto.h"
+#include "dfq_slotcar.h"
+#include "dfq_task.h"
+
+static dfq_proto_task_message message; /* large: 24 KiB of start states */
+static uint8_t bytes[65536];
+
+static size_t encode(const dfq_task_t *t)
+{
+    int size = dfq_task_t_encoded_size(t);
+    ck_assert_int_gt(size, 0);
+    ck_assert_int_le(size, (int)sizeof bytes);
+    ck_assert_int_eq(dfq_task_t_encode(bytes, 0, size, t), size);
+    return (size_t)size;
+}
+
+START_TEST(maze_announced_and_read_back)
+{
+    const dfq_task *maze = dfq_task_maze();
+    ck_assert_int_eq(dfq_proto_task_describe(&message, maze, 30, 30, "render"), DFQ_OK);
+    size_t size = encode(&message.msg);
+    dfq_proto_task t;
+    ck_assert_int_eq(dfq_proto_parse_task(bytes, size, &t), DFQ_OK);
+    ck_assert_ptr_null(dfq_proto_task_check(&t));
+    ck_assert_str_eq(t.world, "render");
+    ck_assert_str_eq(t.name, maze->name);
+    ck_assert_int_eq(t.num_actions, 4);
+    for (int i = 0; i < 4; i++)
+        ck_assert_str_eq(t.action_names[i], maze->action_names[i]);
+    ck_assert_int_eq(t.width, 30);
+    ck_assert_int_eq(t.height, 30);
+    ck_assert_int_eq(t.step_cap, 20);
+    ck_assert_int_eq(t.eval_mode, DFQ_TASK_T_EVAL_AT_STATES);
+    ck_assert_int_eq(t.num_eval_starts, 30);
+    ck_assert_int_eq(t.num_optimal, 30);
+    double optimal_sum = 0;
+    for (int i = 0; i < 30; i++) {
+        dfq_task_state s;
+        maze->eval_start(maze, i, &s);
+        ck_assert(dfq_proto_task_eval_x(&t, i) == s.v[0]);
+        ck_assert(dfq_proto_task_eval_y(&t, i) == s.v[1]);
+        ck_assert(dfq_proto_task_optimal(&t, i) == maze->optimal_return(maze, i));
+        optimal_sum += dfq_proto_task_optimal(&t, i);
+    }
+    ck_assert(fabs(optimal_sum / 30 - (-5.1)) < 1e-9); /* the paper's optimum, -5.1 */
+    ck_assert(dfq_proto_task_eval_x(&t, 30) == 0 && dfq_proto_task_optimal(&t, -1) == 0);
+    ck_assert_int_eq(t.state_dim, 2);
+    ck_assert_int_eq(dfq_proto_task_same(&t, &t), 1);
+    for (size_t n = 0; n < size; n++) /* every truncation */
+        ck_assert_int_eq(dfq_proto_parse_task(bytes, n, &t), DFQ_ERR_MALFORMED);
+    ck_assert_int_eq(dfq_proto_parse_task(bytes, size + 1, &t), DFQ_ERR_MALFORMED);
+    bytes[0] ^= 1; /* another type's fingerprint */
+    ck_assert_int_eq(dfq_proto_parse_task(bytes, size, &t), DFQ_ERR_MALFORMED);
+}
+END_TEST
+
+START_TEST(slot_car_announced)
+{
+    const dfq_task *car = dfq_task_slotcar();
+    ck_assert_int_eq(dfq_proto_task_describe(&message, car, DFQ_SLOTCAR_IMAGE_WIDTH,
+                                             DFQ_SLOTCAR_IMAGE_HEIGHT, "track"), DFQ_OK);
+    size_t size = encode(&message.msg);
+    dfq_proto_task t;
+    ck_assert_int_eq(dfq_proto_parse_task(bytes, size, &t), DFQ_OK);
+    ck_assert_ptr_null(dfq_proto_task_check(&t));
+    ck_assert_int_eq(t.num_actions, car->num_actions);
+    ck_assert_int_eq(t.num_eval_starts, car->num_eval_starts);
+    ck_assert_int_eq(t.num_optimal, car->optimal_return ? car->num_eval_starts : 0);
+    ck_assert_int_eq(t.width, DFQ_SLOTCAR_IMAGE_WIDTH);
+}
+END_TEST
+
+/* The maze's announcement with one field spoilt by `spoil`; the reason it is refused. */
+static const char *refused(void (*spoil)(dfq_task_t *))
+{
+    ck_assert_int_eq(dfq_proto_task_describe(&message, dfq_task_maze(), 30, 30, "render"), DFQ_OK);
+    spoil(&message.msg);
+    size_t size = encode(&message.msg);
+    static dfq_proto_task t;
+    int rc = dfq_proto_parse_task(bytes, size, &t);
+    if (rc)
+        return "malformed";
+    return dfq_proto_task_check(&t);
+}
+
+static char *many_names[17] = {"a", "b", "c", "d", "e", "f", "g", "h", "i",
+                               "j", "k", "l", "m", "n", "o", "p", "q"};
+static double many_starts[1025];
+
+static void no_actions(dfq_task_t *t) { t->num_actions = 0; }
+static void seventeen_actions(dfq_task_t *t) { t->num_actions = 17, t->action_names = many_names; }
+static void same_names(dfq_task_t *t) { t->action_names[1] = t->action_names[0]; }
+static void empty_name(dfq_task_t *t) { t->action_names[2] = ""; }
+static void no_width(dfq_task_t *t) { t->width = 0; }
+static void too_wide(dfq_task_t *t) { t->width = 4097; }
+static void too_many_pixels(dfq_task_t *t) { t->width = 4096, t->height = 2048; }
+static void no_step_cap(dfq_task_t *t) { t->step_cap = 0; }
+static void unknown_mode(dfq_task_t *t) { t->eval_mode = 7; }
+static void no_starts(dfq_task_t *t) { t->num_eval_starts = 0, t->num_listed = 0, t->num_optimal = 0; }
+static void too_many_starts(dfq_task_t *t)
+{
+    t->num_eval_starts = t->num_listed = 1025;
+    t->eval_x = t->eval_y = many_starts;
+    t->num_optimal = 0;
+}
+static void listed_but_seeded(dfq_task_t *t) { t->eval_mode = DFQ_TASK_T_EVAL_SEEDED; }
+static void fewer_listed(dfq_task_t *t) { t->num_listed = 29; }
+static void start_not_finite(dfq_task_t *t) { t->eval_x[3] = NAN; }
+static void some_optima(dfq_task_t *t) { t->num_optimal = 12; }
+static void optimum_not_finite(dfq_task_t *t) { t->optimal_returns[0] = INFINITY; }
+static void next_version(dfq_task_t *t) { t->version = 2; }
+static void no_world(dfq_task_t *t) { t->world = ""; }
+static void three_state_names(dfq_task_t *t) { t->state_dim = 3, t->state_names = many_names; }
+
+START_TEST(impossible_tasks_refused)
+{
+    void (*spoils[])(dfq_task_t *) = {
+        no_actions, seventeen_actions, same_names, empty_name, no_width, too_wide,
+        too_many_pixels, no_step_cap, unknown_mode, no_starts, too_many_starts,
+        listed_but_seeded, fewer_listed, start_not_finite, some_optima, optimum_not_finite,
+        next_version, no_world, three_state_names};
+    for (size_t i = 0; i < sizeof spoils / sizeof spoils[0]; i++)
+        ck_assert_msg(refused(spoils[i]) != NULL, "spoilt task %zu accepted", i);
+    /* a seeded evaluation, nothing listed, is a possible task */
+    ck_assert_int_eq(dfq_proto_task_describe(&message, dfq_task_maze(), 30, 30, "gym"), DFQ_OK);
+    message.msg.eval_mode = DFQ_TASK_T_EVAL_SEEDED;
+    message.msg.num_listed = 0;
+    message.msg.num_optimal = 0;
+    message.msg.eval_seed = 12345;
+    dfq_proto_task t;
+    ck_assert_int_eq(dfq_proto_parse_task(bytes, encode(&message.msg), &t), DFQ_OK);
+    ck_assert_ptr_null(dfq_proto_task_check(&t));
+    ck_assert(t.eval_seed == 12345);
+}
+END_TEST
+
+START_TEST(a_change_of_task_is_seen)
+{
+    static uint8_t first[65536];
+    dfq_proto_task a, b;
+    ck_assert_int_eq(dfq_proto_task_describe(&message, dfq_task_maze(), 30, 30, "render"), DFQ_OK);
+    message.msg.utime = 1;
+    size_t n = encode(&message.msg);
+    memcpy(first, bytes, n);
+    ck_assert_int_eq(dfq_proto_parse_task(first, n, &a), DFQ_OK);
+    message.msg.utime = 2; /* a later heartbeat: the same task */
+    ck_assert_int_eq(dfq_proto_parse_task(bytes, encode(&message.msg), &b), DFQ_OK);
+    ck_assert_int_eq(dfq_proto_task_same(&a, &b), 1);
+    message.msg.step_cap = 21;
+    ck_assert_int_eq(dfq_proto_parse_task(bytes, encode(&message.msg), &b), DFQ_OK);
+    ck_assert_int_eq(dfq_proto_task_same(&a, &b), 0);
+    message.msg.step_cap = 20;
+    message.msg.world = "render-2";
+    ck_assert_int_eq(dfq_proto_parse_task(bytes, encode(&message.msg), &b), DFQ_OK);
+    ck_assert_int_eq(dfq_proto_task_same(&a, &b), 0);
+}
+END_TEST
+
+START_TEST(observations_must_fit_the_task)
+{
+    ck_assert_int_eq(dfq_proto_task_describe(&message, dfq_task_maze(), 30, 30, "render"), DFQ_OK);
+    dfq_proto_task t;
+    ck_assert_int_eq(dfq_proto_parse_task(bytes, encode(&message.msg), &t), DFQ_OK);
+    dfq_proto_obs o = {.width = 30, .height = 30, .last_action = 3, .step = 20};
+    ck_assert_ptr_null(dfq_proto_task_fits(&t, &o));
+    o.last_action = -1, o.step = 0;
+    ck_assert_ptr_null(dfq_proto_task_fits(&t, &o));
+    o.width = 31;
+    ck_assert_ptr_nonnull(dfq_proto_task_fits(&t, &o));
+    o.width = 30, o.last_action = 4;
+    ck_assert_ptr_nonnull(dfq_proto_task_fits(&t, &o));
+    o.last_action = 0, o.step = 21;
+    ck_assert_ptr_nonnull(dfq_proto_task_fits(&t, &o));
+}
+END_TEST
+
+START_TEST(tasks_the_message_cannot_carry)
+{
+    dfq_task wide = *dfq_task_maze();
+    wide.state_dim = 3;
+    ck_assert_int_eq(dfq_proto_task_describe(&message, &wide, 30, 30, "w"), DFQ_ERR_INVALID);
+    dfq_task many = *dfq_task_maze();
+    many.num_eval_starts = 1025;
+    ck_assert_int_eq(dfq_proto_task_describe(&message, &many, 30, 30, "w"), DFQ_ERR_INVALID);
+}
+END_TEST
+
+Suite *dfq_test_suite(void)
+{
+    Suite *s = suite_create("proto_task");
+    TCase *tc = tcase_create("task");
+    tcase_add_test(tc, maze_announced_and_read_back);
+    tcase_add_test(tc, slot_car_announced);
+    tcase_add_test(tc, impossible_tasks_refused);
+    tcase_add_test(tc, a_change_of_task_is_seen);
+    tcase_add_test(tc, observations_must_fit_the_task);
+    tcase_add_test(tc, tasks_the_message_cannot_carry);
+    suite_add_tcase(s, tc);
+    return s;
+}
