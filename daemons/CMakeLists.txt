@@ -1,4 +1,4 @@
-# Daemons: long-running LCM processes (render, camera, agent, trainer).
+# Daemons: long-running LCM processes (render, camera, agent, trainer; the Gymnasium world).
 add_subdirectory(common)
 add_subdirectory(render)
 add_subdirectory(screen)
@@ -6,3 +6,4 @@ add_subdirectory(camera)
 add_subdirectory(protocol)
 add_subdirectory(agent)
 add_subdirectory(trainer)
+add_subdirectory(gym)

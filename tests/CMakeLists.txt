@@ -196,6 +196,14 @@ if(TARGET dfq_lcmtypes_python AND TARGET dfq-agent)
   set_tests_properties(python_examples PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
 endif()
+# Issue 17: the Gymnasium world (MountainCar-v0) played by a C agent through the daemons' views.
+if(TARGET dfq_proto AND DFQ_LCM_PYTHON_EXE)
+  add_executable(task_probe task_probe.c)
+  target_link_libraries(task_probe PRIVATE dfq_proto)
+  add_test(NAME gym_world COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+           ${CMAKE_CURRENT_SOURCE_DIR}/test_gym_world.sh ${CMAKE_BINARY_DIR} ${DFQ_LCM_PYTHON_EXE})
+  set_tests_properties(gym_world PROPERTIES LABELS integration TIMEOUT 120)
+endif()
 # Issue 21: lcm-spy's type lookup with dfq_lcmtypes.jar decodes every channel of a live run.
 if(TARGET dfq_lcmtypes_java AND TARGET dfq-agent)
   get_target_property(dfq_jar dfq_lcmtypes_java JAR_FILE)

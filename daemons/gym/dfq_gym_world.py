@@ -1,0 +1,321 @@
+#!/usr/bin/env python3
+"""dfq-gym-world: a DFQ world server for any Gymnasium environment with discrete actions and
+render_mode="rgb_array", speaking the DFQ protocol through LCM's Python bindings.
+
+It announces its task (dfq.task_t on DFQ_TASK: actions, image size, step cap, evaluation
+starts drawn by re-seeding) when it starts and with each heartbeat; it answers
+episode_control_t on DFQ_EPISODE_CONTROL with the episode's first observation_t on
+DFQ_OBSERVATION and action_t on DFQ_ACTION with the next one. The images are the rendered
+frames, cropped (--crop), turned grey (ITU-R BT.601 luma), averaged down to --width x
+--height, with N(0, sigma^2) noise (--noise, on intensities in [0, 1], clipped) and 8-bit
+quantisation, as the maze's sensor does. The true state (the environment's first two state
+numbers, e.g. MountainCar's position and velocity) rides along for scores and pictures only.
+
+Every message from the bus is untrusted: one that does not decode, names an action the task
+does not have or answers another episode or step is counted and dropped (status_t on
+DFQ_STATUS says how many). SIGINT and SIGTERM end it cleanly. Exit status 0, 1 on failure,
+2 on a usage error. Needs the modules lcm, gymnasium (and pygame for the classic-control
+environments' rendering), numpy and the generated package dfq (PYTHONPATH=build/lcmtypes/python);
+tools/install-deps puts them in .venv/.
+
+    dfq-gym-world --env MountainCar-v0 --width 40 --height 30 --lcm-url 'udpm://...?ttl=0'
+"""
+import argparse
+import os
+import signal
+import struct
+import sys
+import time
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # headless rendering
+os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+
+PROGRAM = "dfq-gym-world"
+
+
+def project_version():
+    """The project's version: share/dfq/version when installed, CMakeLists.txt in the tree."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    installed = os.path.join(here, "..", "share", "dfq", "version")
+    try:
+        with open(installed) as f:
+            return f.read().strip()
+    except OSError:
+        pass
+    try:
+        with open(os.path.join(here, "..", "..", "CMakeLists.txt")) as f:
+            for line in f:
+                if line.startswith("project(dfq VERSION "):
+                    return line.split()[2]
+    except OSError:
+        pass
+    return "unknown"
+
+# Action names of environments whose actions have them (others: "0", "1", ...).
+ACTION_NAMES = {
+    "MountainCar-v0": ["push left", "no push", "push right"],
+    "CartPole-v1": ["push left", "push right"],
+    "Acrobot-v1": ["torque -1", "torque 0", "torque +1"],
+}
+STATE_NAMES = {
+    "MountainCar-v0": ["position", "velocity"],
+    "CartPole-v1": ["cart position", "cart velocity"],
+}
+
+
+def parse_crop(text):
+    try:
+        x, y, w, h = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError("expected X,Y,W,H (pixels), got %r" % text)
+    if x < 0 or y < 0 or w < 1 or h < 1:
+        raise argparse.ArgumentTypeError("crop %r: X, Y >= 0 and W, H >= 1" % text)
+    return (x, y, w, h)
+
+
+def bounded(kind, lo, hi):
+    def check(text):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError("not a number: %r" % text)
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError("%r not in %s .. %s" % (text, lo, hi))
+        return v
+    return check
+
+
+def options(argv):
+    p = argparse.ArgumentParser(prog=PROGRAM, description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--env", default="MountainCar-v0", help="Gymnasium environment id [%(default)s]")
+    p.add_argument("--world", default="gym", help="this world's identity on the bus [%(default)s]")
+    p.add_argument("--lcm-url", default="", help="LCM URL (default: LCM's own, LCM_DEFAULT_URL)")
+    p.add_argument("--width", type=bounded(int, 1, 4096), default=40, help="image width [%(default)s]")
+    p.add_argument("--height", type=bounded(int, 1, 4096), default=30, help="image height [%(default)s]")
+    p.add_argument("--crop", type=parse_crop, default=None,
+                   help="X,Y,W,H of the rendered frame to keep (default: all of it)")
+    p.add_argument("--noise", type=bounded(float, 0.0, 10.0), default=0.0,
+                   help="sensor noise sigma on intensities in [0, 1] [%(default)s]")
+    p.add_argument("--seed", type=bounded(int, 0, 2**31 - 1), default=1,
+                   help="training starts and the sensor noise [%(default)s]")
+    p.add_argument("--eval-starts", type=bounded(int, 1, 1024), default=100,
+                   help="evaluation episodes announced [%(default)s]")
+    p.add_argument("--eval-seed", type=bounded(int, 0, 2**40), default=1000000,
+                   help="evaluation episode i starts from reset(seed=EVAL_SEED + i) [%(default)s]")
+    p.add_argument("--step-cap", type=bounded(int, 1, 1000000), default=None,
+                   help="steps before a timeout (default: the environment's own limit)")
+    p.add_argument("--status-interval", type=bounded(float, 0.01, 3600), default=1.0,
+                   help="seconds between heartbeats (task_t and status_t) [%(default)s]")
+    p.add_argument("--version", action="version", version="%s %s" % (PROGRAM, project_version()))
+    return p.parse_args(argv)
+
+
+class Sensor:
+    """Rendered RGB frames to the task's grey images: crop, luma, area average, noise, 8 bits."""
+
+    def __init__(self, np, width, height, crop, sigma, seed):
+        self.np, self.width, self.height, self.crop, self.sigma = np, width, height, crop, sigma
+        self.rng = np.random.default_rng(seed)
+
+    def image(self, frame):
+        np = self.np
+        if self.crop:
+            x, y, w, h = self.crop
+            if y + h > frame.shape[0] or x + w > frame.shape[1]:
+                raise ValueError("crop %s outside the %dx%d frame" % (self.crop, frame.shape[1], frame.shape[0]))
+            frame = frame[y:y + h, x:x + w]
+        rgb = frame[..., :3].astype(np.float64) / 255.0
+        grey = rgb @ np.array([0.299, 0.587, 0.114])
+        grey = self.area_average(grey)
+        if self.sigma > 0:
+            grey = np.clip(grey + self.rng.normal(0.0, self.sigma, grey.shape), 0.0, 1.0)
+        return np.rint(grey * 255.0).astype(np.uint8)
+
+    def area_average(self, grey):
+        """Each output pixel the mean of the input area it covers (fractional edges weighted)."""
+        np = self.np
+
+        def weights(n_in, n_out):
+            edges = np.arange(n_out + 1) * (n_in / n_out)
+            pos = np.arange(n_in + 1)
+            overlap = np.minimum(edges[1:, None], pos[None, 1:]) - np.maximum(edges[:-1, None], pos[None, :-1])
+            m = np.clip(overlap, 0.0, None)
+            return m / m.sum(axis=1, keepdims=True)
+
+        rows = weights(grey.shape[0], self.height)
+        cols = weights(grey.shape[1], self.width)
+        return rows @ grey @ cols.T
+
+
+class GymWorld:
+    def __init__(self, opts, lcm, dfq, gym, np):
+        self.o, self.lcm_mod, self.dfq, self.np = opts, lcm, dfq, np
+        self.env = gym.make(opts.env, render_mode="rgb_array")
+        if not hasattr(self.env.action_space, "n"):
+            raise ValueError("%s: actions are not discrete (%s)" % (opts.env, self.env.action_space))
+        self.num_actions = int(self.env.action_space.n)
+        if not 1 <= self.num_actions <= dfq.task_t.MAX_ACTIONS:
+            raise ValueError("%s: %d actions, at most %d" % (opts.env, self.num_actions, dfq.task_t.MAX_ACTIONS))
+        limit = self.env.spec.max_episode_steps if self.env.spec else None
+        self.step_cap = opts.step_cap or limit or 1000
+        self.sensor = Sensor(np, opts.width, opts.height, opts.crop, opts.noise, opts.seed)
+        self.lc = lcm.LCM(opts.lcm_url) if opts.lcm_url else lcm.LCM()
+        self.counts = dict(received=0, published=0, malformed=0, out_of_sequence=0)
+        self.episode, self.step, self.ended, self.last_obs = 0, 0, True, None
+        self.started = time.time()
+        self.seeded = False
+        self.task = self.describe()
+        self.lc.subscribe(dfq.channels.EPISODE_CONTROL, self.on_control)
+        self.lc.subscribe(dfq.channels.ACTION, self.on_action)
+        self.lc.subscribe(dfq.channels.STATUS_REQUEST, self.on_status_request)
+
+    def describe(self):
+        t = self.dfq.task_t()
+        t.version = self.dfq.task_t.VERSION
+        t.world, t.name = self.o.world, self.o.env
+        t.num_actions = self.num_actions
+        t.action_names = ACTION_NAMES.get(self.o.env, [str(a) for a in range(self.num_actions)])
+        t.width, t.height, t.step_cap = self.o.width, self.o.height, self.step_cap
+        t.eval_mode = self.dfq.task_t.EVAL_SEEDED
+        t.num_eval_starts, t.num_listed, t.eval_x, t.eval_y = self.o.eval_starts, 0, [], []
+        t.eval_seed = self.o.eval_seed
+        t.num_optimal, t.optimal_returns = 0, []
+        t.state_names = STATE_NAMES.get(self.o.env, ["state 0", "state 1"])
+        t.state_dim = len(t.state_names)
+        return t
+
+    def publish(self, channel, msg):
+        msg.utime = int(time.time() * 1e6)
+        self.lc.publish(channel, msg.encode())
+        self.counts["published"] += 1
+
+    def true_state(self, gym_obs):
+        state = getattr(self.env.unwrapped, "state", None)
+        values = list(state) if state is not None else list(self.np.ravel(gym_obs))
+        values = [float(v) for v in values[:2]] + [0.0] * (2 - min(2, len(values)))
+        return values
+
+    def observe(self, gym_obs, action, reward, terminal, timeout):
+        m = self.dfq.observation_t()
+        m.episode, m.step, m.last_action = self.episode, self.step, action
+        m.reward, m.terminal, m.timeout = float(reward), bool(terminal), bool(timeout)
+        pixels = self.sensor.image(self.env.render())
+        m.width, m.height = self.o.width, self.o.height
+        m.num_pixels = m.width * m.height
+        m.pixels = pixels.tobytes()
+        m.noise_sigma, m.pixels_per_metre = self.o.noise, 0
+        m.has_true_state = True
+        m.true_x, m.true_y = self.true_state(gym_obs)
+        self.last_obs = m
+        self.publish(self.dfq.channels.OBSERVATION, m)
+
+    def decode(self, kind, data):
+        self.counts["received"] += 1
+        try:
+            return kind.decode(data)
+        except (ValueError, struct.error, IndexError):
+            self.counts["malformed"] += 1
+            return None
+
+    def on_control(self, channel, data):
+        c = self.decode(self.dfq.episode_control_t, data)
+        if c is None:
+            return
+        if c.mode != self.dfq.episode_control_t.START_RANDOM or (c.episode and c.episode <= self.episode):
+            self.counts["malformed" if c.mode != self.dfq.episode_control_t.START_RANDOM else "out_of_sequence"] += 1
+            return
+        if c.reseed:
+            seed = c.seed % (2**63)
+        elif not self.seeded:
+            seed = self.o.seed  # the first training start; later ones continue the stream
+        else:
+            seed = None
+        self.seeded = True
+        gym_obs, _ = self.env.reset(seed=seed)
+        self.episode = c.episode or self.episode + 1
+        self.step, self.ended = 0, False
+        self.observe(gym_obs, -1, 0.0, False, False)
+
+    def on_action(self, channel, data):
+        a = self.decode(self.dfq.action_t, data)
+        if a is None:
+            return
+        if not 0 <= a.action < self.num_actions:
+            self.counts["malformed"] += 1
+            return
+        if a.episode == self.episode and a.step == self.step - 1 and self.last_obs is not None:
+            self.lc.publish(self.dfq.channels.OBSERVATION, self.last_obs.encode())  # its answer was lost
+            self.counts["published"] += 1
+            return
+        if self.ended or a.episode != self.episode or a.step != self.step:
+            self.counts["out_of_sequence"] += 1
+            return
+        gym_obs, reward, terminated, truncated, _ = self.env.step(a.action)
+        self.step += 1
+        timeout = not terminated and (truncated or self.step >= self.step_cap)
+        self.ended = bool(terminated or timeout)
+        self.observe(gym_obs, a.action, reward, terminated, timeout)
+
+    def on_status_request(self, channel, data):
+        r = self.decode(self.dfq.status_request_t, data)
+        if r is not None and r.daemon in ("", PROGRAM, self.o.world):
+            self.heartbeat(r.request_id)
+
+    def heartbeat(self, request_id=0):
+        self.publish(self.dfq.channels.TASK, self.task)
+        s = self.dfq.status_t()
+        s.daemon, s.request_id, s.pid = self.o.world, request_id, os.getpid()
+        s.uptime_us = int((time.time() - self.started) * 1e6)
+        s.received, s.published = self.counts["received"], self.counts["published"]
+        s.dropped_malformed, s.dropped_out_of_sequence = self.counts["malformed"], self.counts["out_of_sequence"]
+        s.dropped_oversized = s.unknown = 0
+        s.episode, s.step = self.episode, self.step
+        s.detail = "%s, %d actions, %dx%d images" % (self.o.env, self.num_actions, self.o.width, self.o.height)
+        self.publish(self.dfq.channels.STATUS, s)
+
+    def run(self, stop):
+        next_beat = 0.0
+        while not stop():
+            now = time.monotonic()
+            if now >= next_beat:
+                self.heartbeat()
+                next_beat = now + self.o.status_interval
+            try:
+                self.lc.handle_timeout(int(min(100, max(1, (next_beat - now) * 1000))))
+            except OSError:
+                if not stop():  # a signal interrupts the wait: the loop then ends
+                    raise
+
+
+def main(argv):
+    opts = options(argv)
+    try:
+        import lcm
+        import numpy as np
+        import gymnasium as gym
+        import dfq
+        import dfq.channels  # noqa: F401 (dfq.channels below)
+    except ImportError as e:
+        print("%s: %s (run tools/install-deps, which makes .venv/, and set PYTHONPATH to "
+              "build/lcmtypes/python)" % (PROGRAM, e), file=sys.stderr)
+        return 1
+    stopping = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stopping.append(1))
+    try:
+        world = GymWorld(opts, lcm, dfq, gym, np)
+        print("%s: %s as world %r, %d actions, %dx%d images, step cap %d" % (
+            PROGRAM, opts.env, opts.world, world.num_actions, opts.width, opts.height, world.step_cap),
+            file=sys.stderr, flush=True)
+        world.run(lambda: bool(stopping))
+    except (ValueError, OSError, gym.error.Error) as e:
+        print("%s: %s" % (PROGRAM, e), file=sys.stderr)
+        return 1
+    print("%s: stopped (%s)" % (PROGRAM, ", ".join("%s %d" % kv for kv in world.counts.items())),
+          file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

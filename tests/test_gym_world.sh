@@ -1,0 +1,117 @@
+#!/usr/bin/env bash
+# test_gym_world.sh: the Gymnasium world (daemons/gym/dfq_gym_world.py) with MountainCar-v0,
+# inside a private network namespace (ctest runs it through tools/dfq-netns).
+# A C agent (tests/task_probe.c) takes the task from the world's task_t through the daemons'
+# view and check, plays one evaluation episode (re-seeded with eval_seed + 3) and reads every
+# observation through the view and dfq_proto_task_fits; its true states, rewards and ends
+# must equal Gymnasium's own run of the same seed and actions, digit for digit. The sensor's
+# area average against a brute-force one. Hostile input (undecodable bytes, an action the
+# task does not have, a start the world cannot serve, a stale action) is counted and
+# dropped; the world still answers; SIGTERM ends it with status 0. --help and usage errors.
+#
+#   test_gym_world.sh BUILD PYTHON
+set -uo pipefail
+build=$1
+python=$2
+root=$(cd "$(dirname "$0")/.." && pwd)
+world="$root/daemons/gym/dfq_gym_world.py"
+. "$root/tests/shell_check.sh"
+pid=""
+trap '[ -n "$pid" ] && kill -KILL "$pid" 2>/dev/null; rm -rf "$tmp"' EXIT
+export PYTHONPATH=$build/lcmtypes/python SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy
+"$python" -c 'import lcm, gymnasium, pygame, numpy' 2>/dev/null ||
+  die "$python lacks lcm, gymnasium, pygame or numpy: run tools/install-deps (it makes .venv/)"
+url="udpm://239.255.76.67:7667?ttl=0"
+
+# usage
+expect 0 -- "$python" "$world" --help
+grep -q -- "--env" "$tmp/out" || fail "--help lists no --env"
+expect 2 "--width" -- "$python" "$world" --width 0
+expect 0 -- "$python" "$world" --version
+grep -q '^dfq-gym-world ' "$tmp/out" || fail "--version: $(cat "$tmp/out")"
+expect 1 "dfq-gym-world:" -- "$python" "$world" --env CarRacing-v3 --lcm-url "$url"
+
+"$python" "$world" --env MountainCar-v0 --width 60 --height 40 --eval-seed 777 \
+  --status-interval 0.2 --lcm-url "$url" 2> "$tmp/world.err" &
+pid=$!
+"$build/tests/task_probe" "$url" 3 60 > "$tmp/probe.txt" || die "task_probe: $(cat "$tmp/world.err")"
+head -1 "$tmp/probe.txt" | grep -qx 'task MountainCar-v0 world gym actions 3 60x40 cap 200 eval 100 mode 1 seed 777' ||
+  fail "the announced task: $(head -1 "$tmp/probe.txt")"
+[ "$(grep -c '^obs ' "$tmp/probe.txt")" -eq 61 ] || fail "expected 61 observations: $(cat "$tmp/probe.txt")"
+
+# Gymnasium's own run of the same seed and actions
+"$python" - > "$tmp/gym.txt" <<'PY' || die "Gymnasium's own run failed"
+import gymnasium as gym
+env = gym.make("MountainCar-v0")
+env.reset(seed=777 + 3)
+s = env.unwrapped.state
+print("obs 0 -1 0 0 0 %.17g %.17g" % (s[0], s[1]))
+for k in range(60):
+    _, r, term, trunc, _ = env.step(k % 3)
+    s = env.unwrapped.state
+    print("obs %d %d %.17g %d %d %.17g %.17g" % (k + 1, k % 3, r, term, int(trunc and not term), s[0], s[1]))
+PY
+diff <(grep '^obs ' "$tmp/probe.txt" | cut -d' ' -f1-8) "$tmp/gym.txt" ||
+  fail "the world's episode differs from Gymnasium's own"
+[ "$(grep '^obs ' "$tmp/probe.txt" | cut -d' ' -f9 | sort -u | wc -l)" -gt 5 ] ||
+  fail "the images do not change as the car moves"
+
+# hostile input: counted, dropped, the world still answers
+"$python" - "$url" > "$tmp/status.txt" <<'PY' || die "status: $(cat "$tmp/status.txt")"
+import sys, time, lcm
+from dfq import action_t, episode_control_t, status_request_t, status_t, channels
+lc = lcm.LCM(sys.argv[1])
+got = []
+lc.subscribe(channels.STATUS, lambda c, d: got.append(status_t.decode(d)))
+lc.publish(channels.ACTION, b"\x00garbage")
+lc.publish(channels.EPISODE_CONTROL, b"\x01\x02")
+a = action_t(); a.episode, a.step, a.action = 1, 60, 7           # no action 7
+lc.publish(channels.ACTION, a.encode())
+c = episode_control_t(); c.mode = episode_control_t.START_AT      # a gym world cannot
+lc.publish(channels.EPISODE_CONTROL, c.encode())
+a.action, a.step = 1, 5                                           # stale
+lc.publish(channels.ACTION, a.encode())
+r = status_request_t(); r.daemon, r.request_id = "gym", 42
+end = time.time() + 5
+while time.time() < end and not any(s.request_id == 42 for s in got):
+    lc.publish(channels.STATUS_REQUEST, r.encode())
+    lc.handle_timeout(200)
+s = [s for s in got if s.request_id == 42]
+if not s:
+    sys.exit("no answer to the status request")
+print("malformed %d out_of_sequence %d" % (s[-1].dropped_malformed, s[-1].dropped_out_of_sequence))
+PY
+read -r _ malformed _ stale < "$tmp/status.txt"
+[ "$malformed" -ge 4 ] && [ "$stale" -ge 1 ] || fail "hostile input not counted: $(cat "$tmp/status.txt")"
+kill -TERM "$pid"
+rc=0; wait "$pid" || rc=$?
+pid=""
+[ $rc -eq 0 ] || fail "SIGTERM: status $rc: $(cat "$tmp/world.err")"
+grep -q "stopped" "$tmp/world.err" || fail "no clean stop: $(cat "$tmp/world.err")"
+
+# the sensor's area average against a brute-force one (fractional cell edges)
+"$python" - "$world" <<'PY' || fail "the sensor's area average"
+import importlib.util, sys
+import numpy as np
+spec = importlib.util.spec_from_file_location("gw", sys.argv[1]); gw = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(gw)
+rng = np.random.default_rng(5)
+img = rng.random((23, 37))
+s = gw.Sensor(np, 10, 7, None, 0.0, 1)
+got = s.area_average(img)
+want = np.zeros((7, 10))
+for r in range(7):
+    for c in range(10):
+        acc = area = 0.0
+        for i in range(23):
+            for j in range(37):
+                h = max(0.0, min((r + 1) * 23 / 7, i + 1) - max(r * 23 / 7, i))
+                w = max(0.0, min((c + 1) * 37 / 10, j + 1) - max(c * 37 / 10, j))
+                acc += h * w * img[i, j]; area += h * w
+        want[r, c] = acc / area
+assert np.allclose(got, want, atol=1e-12), abs(got - want).max()
+frame = np.zeros((40, 60, 3), np.uint8); frame[:, 30:] = 255          # half white
+g = gw.Sensor(np, 6, 4, None, 0.0, 1).image(frame)
+assert (g[:, :3] == 0).all() and (g[:, 3:] == 255).all(), g
+PY
+finish "task, 61 observations equal to Gymnasium's run, hostile input counted, clean stop"
