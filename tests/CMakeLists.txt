@@ -67,6 +67,7 @@ if(TARGET dfq_daemon_common)
                  "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
   dfq_add_test(test_proto SOURCES test_proto.c LIBS dfq_proto)
+  dfq_add_test(test_proto_task SOURCES test_proto_task.c LIBS dfq_proto)
   dfq_add_test(test_eventlog SOURCES test_eventlog.c LIBS dfq_proto dfq_daemon_common)
   # Issue 6: bad input to the agent and trainer daemons, and the experiment through the daemons.
   dfq_add_test(test_daemon_inputs SOURCES test_daemon_inputs.c LIBS dfq_proto dfq_daemon_common
@@ -131,6 +132,9 @@ if(TARGET dfq_tooling)
   add_test(NAME test_plot_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_cli.sh $<TARGET_FILE:dfq-plot>)
   set_tests_properties(test_plot_cli PROPERTIES LABELS unit TIMEOUT 60)
 endif()
+if(TARGET dfq_cli)
+  dfq_add_test(test_options SOURCES test_options.c LIBS dfq_cli)
+endif()
 dfq_add_test(test_approx SOURCES test_approx.c)
 dfq_add_test(test_kdtree SOURCES test_kdtree.c)
 dfq_add_test(test_kmeans SOURCES test_kmeans.c)
@@ -193,6 +197,14 @@ if(TARGET dfq_lcmtypes_python AND TARGET dfq-agent)
            ${CMAKE_CURRENT_SOURCE_DIR}/test_examples.sh ${CMAKE_BINARY_DIR} ${DFQ_LCM_PYTHON_EXE})
   set_tests_properties(python_examples PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+endif()
+# Issue 17: the Gymnasium world (MountainCar-v0) played by a C agent through the daemons' views.
+if(TARGET dfq_proto AND DFQ_LCM_PYTHON_EXE)
+  add_executable(task_probe task_probe.c)
+  target_link_libraries(task_probe PRIVATE dfq_proto)
+  add_test(NAME gym_world COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+           ${CMAKE_CURRENT_SOURCE_DIR}/test_gym_world.sh ${CMAKE_BINARY_DIR} ${DFQ_LCM_PYTHON_EXE})
+  set_tests_properties(gym_world PROPERTIES LABELS integration TIMEOUT 120)
 endif()
 # Issue 21: lcm-spy's type lookup with dfq_lcmtypes.jar decodes every channel of a live run.
 if(TARGET dfq_lcmtypes_java AND TARGET dfq-agent)
