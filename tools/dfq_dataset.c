@@ -27,43 +27,38 @@
 #include "dfq_error.h"
 #include "dfq_gl_render.h"
 #include "dfq_obslog.h"
+#include "dfq_options.h"
 #include "dfq_png.h"
 #include "dfq_world.h"
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: dfq-dataset --out FILE.lcmlog [options]\n"
-            "Perfect sampling (paper section V-A): N noisy images, the agent's position spread\n"
-            "evenly over every free pixel position (775 at 30x30), as an LCM log of\n"
-            "observations on " DFQ_CHANNEL_OBSERVATION ". Image i shows position i mod P.\n\n"
-            "  --out FILE        the LCM log to write (required)\n"
-            "  --count N         number of images (default 6200: 3100 training + 3100 testing)\n"
-            "  --noise SIGMA     sensor noise standard deviation, 0..10 (default 0.1)\n"
-            "  --seed S          noise seed (default 1)\n"
-            "  --width W --height H --ppm P   image geometry (default 30 30 5)\n"
-            "  --png-dir DIR     also write PNGs of a few observations, noisy and noise-free\n"
-            "  --png-count K     how many observations get PNGs (default 6, spread over the set)\n"
-            "  --png-scale S     enlarge the PNGs S times, nearest neighbour (default 8)\n"
-            "  --help            this text\n");
-}
+typedef struct dataset_options {
+    const char *out, *png_dir;
+    long count, width, height, ppm, png_count, png_scale;
+    double sigma;
+    uint64_t seed;
+} dataset_options;
 
-static int bad(const char *opt, const char *val)
-{
-    fprintf(stderr, "dfq-dataset: bad %s '%s' (try --help)\n", opt, val ? val : "");
-    return 2;
-}
-
-static int to_long(const char *s, long lo, long hi, long *out)
-{
-    char *end;
-    errno = 0;
-    long v = strtol(s, &end, 10);
-    if (errno || end == s || *end || v < lo || v > hi)
-        return -1;
-    *out = v;
-    return 0;
-}
+#define S dataset_options
+static const dfq_opt dataset_table[] = {
+    DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE", "the LCM log to write (required)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, count, "count", 1, 100000000, "N",
+                      "number of images (6200: 3100 training + 3100 testing)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, S, sigma, "noise", 0, 10, "SIGMA",
+                      "sensor noise standard deviation"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_U64, S, seed, "seed", 0, 9007199254740992.0, "S", "noise seed"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, width, "width", 1, DFQ_GL_RENDER_MAX_SIDE, "W",
+                      "image width in pixels"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, height, "height", 1, DFQ_GL_RENDER_MAX_SIDE, "H",
+                      "image height in pixels"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, ppm, "ppm", 1, 1000, "P", "pixels per metre"),
+    DFQ_OPT_STRING_ENTRY(S, png_dir, "png-dir", "DIR",
+                         "also write PNGs of a few observations, noisy and noise-free"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, png_count, "png-count", 1, 1000, "K",
+                      "how many observations get PNGs (spread over the set)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, png_scale, "png-scale", 1, 64, "S",
+                      "enlarge the PNGs S times, nearest neighbour"),
+};
+#undef S
 
 /* Writes a width x height grey image enlarged `scale` times. */
 static int write_png(const char *path, const uint8_t *px, int w, int h, int scale)
@@ -79,65 +74,15 @@ static int write_png(const char *path, const uint8_t *px, int w, int h, int scal
     return rc;
 }
 
-int main(int argc, char **argv)
+/* Renders o->count observations into the log o->out (and PNGs): 0, or 1 or 2 with the
+ * reason on stderr. */
+static int make_dataset(const dataset_options *o)
 {
-    dfq_cli_version(argc, argv, "dfq-dataset");
-    const char *out = NULL, *png_dir = NULL;
-    long count = 6200, width = 30, height = 30, ppm = 5, png_count = 6, png_scale = 8;
-    double sigma = 0.1;
-    uint64_t seed = 1;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        const char *v = i + 1 < argc ? argv[++i] : NULL;
-        if (!v)
-            return bad(a, "(missing value)");
-        char *end;
-        if (!strcmp(a, "--out"))
-            out = v;
-        else if (!strcmp(a, "--png-dir"))
-            png_dir = v;
-        else if (!strcmp(a, "--count")) {
-            if (to_long(v, 1, 100000000, &count))
-                return bad(a, v);
-        } else if (!strcmp(a, "--width")) {
-            if (to_long(v, 1, DFQ_GL_RENDER_MAX_SIDE, &width))
-                return bad(a, v);
-        } else if (!strcmp(a, "--height")) {
-            if (to_long(v, 1, DFQ_GL_RENDER_MAX_SIDE, &height))
-                return bad(a, v);
-        } else if (!strcmp(a, "--ppm")) {
-            if (to_long(v, 1, 1000, &ppm))
-                return bad(a, v);
-        } else if (!strcmp(a, "--png-count")) {
-            if (to_long(v, 1, 1000, &png_count))
-                return bad(a, v);
-        } else if (!strcmp(a, "--png-scale")) {
-            if (to_long(v, 1, 64, &png_scale))
-                return bad(a, v);
-        } else if (!strcmp(a, "--noise")) {
-            errno = 0;
-            sigma = strtod(v, &end);
-            if (errno || end == v || *end || !(sigma >= 0.0 && sigma <= 10.0))
-                return bad(a, v);
-        } else if (!strcmp(a, "--seed")) {
-            errno = 0;
-            unsigned long long s = strtoull(v, &end, 0);
-            if (errno || end == v || *end || *v == '-')
-                return bad(a, v);
-            seed = (uint64_t)s;
-        } else {
-            return bad("option", a);
-        }
-    }
-    if (!out) {
-        fprintf(stderr, "dfq-dataset: --out FILE is required (try --help)\n");
-        return 2;
-    }
-
+    const char *out = o->out, *png_dir = o->png_dir;
+    const long count = o->count, width = o->width, height = o->height, ppm = o->ppm;
+    const long png_count = o->png_count, png_scale = o->png_scale;
+    const double sigma = o->sigma;
+    const uint64_t seed = o->seed;
     /* the free positions, bottom row first */
     size_t npos = 0;
     int *pos = malloc(sizeof(int) * 2 * (size_t)width * (size_t)height);
@@ -259,5 +204,32 @@ done:
     free(clean);
     free(pos);
     dfq_gl_render_destroy(gl);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    dfq_cli_version(argc, argv, "dfq-dataset");
+    dataset_options o = {.count = 6200, .width = 30, .height = 30, .ppm = 5, .png_count = 6,
+                         .png_scale = 8, .sigma = 0.1, .seed = 1};
+    const dfq_opt_group groups[] = {{NULL, dataset_table, DFQ_OPT_COUNT(dataset_table), &o}};
+    dfq_opts p = {.program = "dfq-dataset",
+                  .usage = "--out FILE.lcmlog [options]",
+                  .about = "Perfect sampling (paper section V-A): N noisy images, the agent's "
+                           "position spread\nevenly over every free pixel position (775 at "
+                           "30x30), as an LCM log of\nobservations on " DFQ_CHANNEL_OBSERVATION
+                           ". Image i shows position i mod P.",
+                  .groups = groups,
+                  .ngroups = 1};
+    int rc = dfq_opts_parse(&p, argc, argv, NULL);
+    if (rc) {
+        rc = dfq_opts_exit_status(rc);
+    } else if (!o.out) {
+        fprintf(stderr, "dfq-dataset: --out FILE is required (try --help)\n");
+        rc = 2;
+    } else {
+        rc = make_dataset(&o);
+    }
+    dfq_opts_free(&p); /* after the last use of o: config-file values live in p */
     return rc;
 }

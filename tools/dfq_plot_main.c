@@ -11,11 +11,10 @@
 
 #include "dfq_cli.h"
 #include "dfq_error.h"
+#include "dfq_options.h"
 #include "dfq_plot.h"
 
-static const char usage_text[] =
-    "usage: dfq-plot COMMAND [--out FILE.png] [options] INPUT...\n"
-    "\n"
+static const char about_text[] =
     "Draws a figure from CSV files (comma-separated, '#' starts a comment line) as a PNG and,\n"
     "beside it, the same figure as an SVG (FILE.svg).\n"
     "\n"
@@ -27,49 +26,14 @@ static const char usage_text[] =
     "  heatmap  heat map of a CSV grid of numbers with a colour bar (Fig. 12); 'nan' or an\n"
     "           empty cell means no data and is drawn black\n"
     "  images   grid of grey images, one CSV line per image, intensities in [0, max] (Fig. 6)\n"
-    "\n"
-    "options for every command:\n"
-    "  --out FILE.png      the picture to write, and FILE.svg beside it (default:\n"
-    "                      COMMAND.png and COMMAND.svg in the current directory)\n"
-    "  --title TEXT        title above the plot\n"
-    "  --xlabel TEXT       x axis label (curve, lines, scatter: default the column name)\n"
-    "  --ylabel TEXT       y axis label\n"
-    "  --size WxH          picture size in pixels (default: chosen per figure)\n"
-    "  --xrange A,B        x axis range (default: from the data)\n"
-    "  --yrange A,B        y axis range\n"
-    "  --help              this text\n"
-    "curve:\n"
-    "  --x NAME            x column (default: the first column)\n"
-    "  --y NAME            y column (default: the second column)\n"
-    "  --ref V             dashed reference line at y = V, e.g. --ref -5.1 (the optimum)\n"
-    "  --ref-label TEXT    its legend entry (default: 'optimum V')\n"
-    "lines:\n"
-    "  --x NAME            x column (default: the first column)\n"
-    "  --y NAME[,NAME...]  y columns (default: all other columns)\n"
-    "  --markers           a dot at every point\n"
-    "scatter:\n"
-    "  --x NAME --y NAME   feature columns (default: z1, z2)\n"
-    "  --class NAME        class column (default: class); classes < 0 are left out\n"
-    "  --tiles CxR         classes are tiles class = row*C + col of a C x R tiling, row 0 at\n"
-    "                      the bottom (default: 6x6, the maze); --tiles 0: plain classes\n"
-    "heatmap:\n"
-    "  --extent X0,X1,Y0,Y1  the data rectangle of the grid (default: 0,cols,0,rows)\n"
-    "  --top-first         the first line of the grid is the top row (default: the bottom)\n"
-    "  --cmap color|grey   colour map (default color; grey: brightness = value, as the paper)\n"
-    "  --vrange A,B        colour scale range (default: the finite values)\n"
-    "  --label TEXT        colour bar label\n"
-    "images:\n"
-    "  --image-width W     pixels per image row (required); the height is the line length / W\n"
-    "  --cols N            images per row of the grid (default 10)\n"
-    "  --scale K           magnification (default 4)\n"
-    "  --spacing S         pixels between images (default 2)\n"
-    "  --max M             intensity of white (default 1; 255 for 8-bit values)\n"
-    "\n"
+    "'dfq-plot COMMAND --help' lists the options of one command.";
+
+static const char examples_text[] =
     "examples:\n"
     "  dfq-plot curve --ref -5.1 --x episode --y eval_reward RUN*/curve.csv  (curve.png)\n"
     "  dfq-plot curve --out curve.png --title 'DFQ, 5 runs' --ref -5.1 run1.csv run2.csv\n"
     "  dfq-plot scatter --out features.png features.csv\n"
-    "  dfq-plot heatmap --out value.png --extent 0,1,0,1 --label 'V(z)' value.csv\n";
+    "  dfq-plot heatmap --out value.png --extent 0,1,0,1 --label 'V(z)' value.csv";
 
 /* A one-line complaint about the arguments, exit status 2. */
 static void usage_error(const char *fmt, ...)
@@ -115,192 +79,276 @@ static void *xrealloc(void *p, size_t n)
 
 typedef struct args {
     const char *command, *out, *title, *xlabel, *ylabel;
-    int width, height;
-    double xr[2], yr[2], vr[2];
+    int size[2];                 /* width, height; 0: chosen per figure */
+    double xr[2], yr[2], vr[2];  /* axis and colour ranges; 0,0: from the data */
     const char *xcol, *ycol, *classcol;
     double ref;
     const char *ref_label;
     int markers;
-    int tile_cols, tile_rows;
-    double extent[4];
-    int have_extent, top_first, cmap;
+    int tiles[2];                /* columns, rows; 0,0: plain classes */
+    double extent[4];            /* X0,X1,Y0,Y1; all 0: the grid's own */
+    int top_first, cmap;
     const char *bar_label;
     long image_width, cols, scale, spacing;
     double max;
-    const char **inputs;
+    char **inputs;
     size_t ninputs;
     char default_out[16]; /* COMMAND.png when --out is not given */
+    dfq_opts opts;        /* holds the values read from --config files */
 } args;
 
-static double parse_number(const char *opt, const char *s)
+/* n comma-separated finite numbers of text into v[n]: 0 or -1. */
+static int parse_numbers(const char *text, double *v, int n)
 {
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(v))
-        usage_error("%s needs a number, not '%s'", opt, s);
-    return v;
-}
-
-static long parse_long(const char *opt, const char *s, long lo, long hi)
-{
-    char *end;
-    errno = 0;
-    long v = strtol(s, &end, 10);
-    if (end == s || *end != '\0' || errno == ERANGE || v < lo || v > hi)
-        usage_error("%s needs an integer from %ld to %ld, not '%s'", opt, lo, hi, s);
-    return v;
-}
-
-/* Parses exactly n comma-separated numbers of s into v. */
-static void parse_list(const char *opt, const char *s, double *v, int n)
-{
-    const char *p = s;
+    const char *p = text;
     for (int i = 0; i < n; i++) {
         char *end;
         errno = 0;
         v[i] = strtod(p, &end);
         if (end == p || errno == ERANGE || !isfinite(v[i]) ||
             (i + 1 < n ? *end != ',' : *end != '\0'))
-            usage_error("%s needs %d comma-separated numbers, not '%s'", opt, n, s);
+            return -1;
         p = end + 1;
     }
+    return 0;
 }
 
-static void parse_size(const char *opt, const char *s, int *w, int *h)
+static int format_numbers(const double *v, int n, char *buf, size_t size)
+{
+    size_t used = 0;
+    for (int i = 0; i < n; i++) {
+        int k = snprintf(buf + used, size - used, "%s%g", i ? "," : "", v[i]);
+        if (k < 0 || (size_t)k >= size - used)
+            return -1;
+        used += (size_t)k;
+    }
+    return 0;
+}
+
+/* --xrange, --yrange, --vrange: A,B into double[2]. */
+static int parse_range(const char *text, void *field)
+{
+    return parse_numbers(text, field, 2);
+}
+
+static int format_range(const void *field, char *buf, size_t size)
+{
+    const double *v = field;
+    if (v[0] == 0.0 && v[1] == 0.0)
+        return snprintf(buf, size, "from the data") < (int)size ? 0 : -1;
+    return format_numbers(v, 2, buf, size);
+}
+
+/* --extent: X0,X1,Y0,Y1 with X0 < X1 and Y0 < Y1 into double[4]. */
+static int parse_extent(const char *text, void *field)
+{
+    double *e = field, v[4];
+    if (parse_numbers(text, v, 4) || !(v[1] > v[0]) || !(v[3] > v[2]))
+        return -1;
+    memcpy(e, v, sizeof v);
+    return 0;
+}
+
+static int format_extent(const void *field, char *buf, size_t size)
+{
+    const double *e = field;
+    if (!(e[1] > e[0]))
+        return snprintf(buf, size, "0,cols,0,rows") < (int)size ? 0 : -1;
+    return format_numbers(e, 4, buf, size);
+}
+
+/* AxB with lo <= A, B <= hi into int[2]: 0 or -1. */
+static int parse_pair(const char *text, int *out, long lo, long hi)
 {
     char *end;
-    long a = strtol(s, &end, 10), b = 0;
-    if (end != s && (*end == 'x' || *end == 'X')) {
+    long a = strtol(text, &end, 10), b = 0;
+    if (end != text && (*end == 'x' || *end == 'X')) {
         const char *q = end + 1;
         b = strtol(q, &end, 10);
         if (end == q)
             b = 0;
     }
-    if (*end != '\0' || a < 100 || b < 100 || a > 8000 || b > 8000)
-        usage_error("%s needs WIDTHxHEIGHT in pixels, 100 to 8000 each, not '%s'", opt, s);
-    *w = (int)a;
-    *h = (int)b;
+    if (*end != '\0' || a < lo || b < lo || a > hi || b > hi)
+        return -1;
+    out[0] = (int)a;
+    out[1] = (int)b;
+    return 0;
+}
+
+static int format_pair(const int *v, const char *zero, char *buf, size_t size)
+{
+    int n = v[0] ? snprintf(buf, size, "%dx%d", v[0], v[1]) : snprintf(buf, size, "%s", zero);
+    return n < 0 || (size_t)n >= size ? -1 : 0;
+}
+
+/* --size WxH, 100 to 8000 pixels each. */
+static int parse_size(const char *text, void *field)
+{
+    return parse_pair(text, field, 100, 8000);
+}
+
+static int format_size(const void *field, char *buf, size_t size)
+{
+    return format_pair(field, "chosen per figure", buf, size);
+}
+
+/* --tiles CxR (1 to 64 each) or 0 (plain classes). */
+static int parse_tiles(const char *text, void *field)
+{
+    int *t = field;
+    if (!strcmp(text, "0")) {
+        t[0] = t[1] = 0;
+        return 0;
+    }
+    return parse_pair(text, t, 1, 64);
+}
+
+static int format_tiles(const void *field, char *buf, size_t size)
+{
+    return format_pair(field, "0", buf, size);
+}
+
+/* --help names a choice by its last entry: the aliases come first */
+static const dfq_opt_choice cmaps[] = {{"colour", DFQ_PLOT_CMAP_COLOR}, {"color", DFQ_PLOT_CMAP_COLOR},
+                                       {"gray", DFQ_PLOT_CMAP_GREY},    {"grey", DFQ_PLOT_CMAP_GREY},
+                                       {NULL, 0}};
+
+/* --ref V: a finite number; NaN (the default) draws no reference line. */
+static int parse_ref(const char *text, void *field)
+{
+    return dfq_cli_double(text, -1e300, 1e300, field);
+}
+
+static int format_ref(const void *field, char *buf, size_t size)
+{
+    const double *v = field;
+    int n = isnan(*v) ? snprintf(buf, size, "none") : snprintf(buf, size, "%g", *v);
+    return n < 0 || (size_t)n >= size ? -1 : 0;
+}
+
+#define S args
+static const dfq_opt common_table[] = {
+    DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE.png",
+                         "the picture to write, and FILE.svg beside it (default:\n"
+                         "COMMAND.png and COMMAND.svg in the current directory)"),
+    DFQ_OPT_STRING_ENTRY(S, title, "title", "TEXT", "title above the plot"),
+    DFQ_OPT_STRING_ENTRY(S, xlabel, "xlabel", "TEXT",
+                         "x axis label (curve, lines, scatter: default the column name)"),
+    DFQ_OPT_STRING_ENTRY(S, ylabel, "ylabel", "TEXT", "y axis label"),
+    DFQ_OPT_CUSTOM_ENTRY(S, size, "size", parse_size, format_size, "WxH", "picture size in pixels"),
+    DFQ_OPT_CUSTOM_ENTRY(S, xr, "xrange", parse_range, format_range, "A,B", "x axis range"),
+    DFQ_OPT_CUSTOM_ENTRY(S, yr, "yrange", parse_range, format_range, "A,B", "y axis range"),
+};
+static const dfq_opt columns_table[] = {
+    DFQ_OPT_STRING_ENTRY(S, xcol, "x", "NAME",
+                         "x column (default: curve, lines: the first column;\nscatter: z1)"),
+    DFQ_OPT_STRING_ENTRY(S, ycol, "y", "NAME",
+                         "y column (default: curve: the second column; lines:\n"
+                         "NAME[,NAME...], all other columns; scatter: z2)"),
+};
+static const dfq_opt curve_table[] = {
+    DFQ_OPT_CUSTOM_ENTRY(S, ref, "ref", parse_ref, format_ref, "V",
+                         "dashed reference line at y = V, e.g. --ref -5.1 (the optimum)"),
+    DFQ_OPT_STRING_ENTRY(S, ref_label, "ref-label", "TEXT", "its legend entry (default: 'optimum V')"),
+};
+static const dfq_opt lines_table[] = {
+    DFQ_OPT_FLAG_ENTRY(S, markers, "markers", "a dot at every point"),
+};
+static const dfq_opt scatter_table[] = {
+    DFQ_OPT_STRING_ENTRY(S, classcol, "class", "NAME",
+                         "class column (default: class); classes < 0 are left out"),
+    DFQ_OPT_CUSTOM_ENTRY(S, tiles, "tiles", parse_tiles, format_tiles, "CxR",
+                         "classes are tiles class = row*C + col of a C x R tiling, row 0\n"
+                         "at the bottom (6x6: the maze); 0: plain classes"),
+};
+static const dfq_opt heatmap_table[] = {
+    DFQ_OPT_CUSTOM_ENTRY(S, extent, "extent", parse_extent, format_extent, "X0,X1,Y0,Y1",
+                         "the data rectangle of the grid"),
+    DFQ_OPT_FLAG_ENTRY(S, top_first, "top-first",
+                       "the first line of the grid is the top row (default: the bottom)"),
+    DFQ_OPT_CHOICE_ENTRY(S, cmap, "cmap", cmaps, "color|grey",
+                         "colour map (grey: brightness = value, as the paper)"),
+    DFQ_OPT_CUSTOM_ENTRY(S, vr, "vrange", parse_range, format_range, "A,B", "colour scale range"),
+    DFQ_OPT_STRING_ENTRY(S, bar_label, "label", "TEXT", "colour bar label"),
+};
+static const dfq_opt images_table[] = {
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, image_width, "image-width", 1, 4096, "W",
+                      "pixels per image row (required); the height is the line\nlength / W"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, cols, "cols", 1, 1000, "N", "images per row of the grid"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, scale, "scale", 1, 64, "K", "magnification"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, spacing, "spacing", 0, 100, "S", "pixels between images"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, S, max, "max", 1e-300, 1e300, "M",
+                      "intensity of white (255 for 8-bit values)"),
+};
+#undef S
+
+#define GROUP(TITLE, TABLE) {TITLE, TABLE, DFQ_OPT_COUNT(TABLE), NULL}
+static const struct command {
+    const char *name;
+    int columns; /* takes --x and --y */
+    dfq_opt_group group;
+} commands[] = {
+    {"curve", 1, GROUP("curve", curve_table)},       {"lines", 1, GROUP("lines", lines_table)},
+    {"scatter", 1, GROUP("scatter", scatter_table)}, {"heatmap", 0, GROUP("heatmap", heatmap_table)},
+    {"images", 0, GROUP("images", images_table)},
+};
+#undef GROUP
+enum { COMMANDS = sizeof commands / sizeof commands[0] };
+
+/* The option groups of a command (NULL: all of them, for the overview's --help) into g[];
+ * returns their number. */
+static size_t command_groups(const struct command *c, args *a, dfq_opt_group *g)
+{
+    size_t n = 0;
+    g[n++] = (dfq_opt_group){"every command", common_table, DFQ_OPT_COUNT(common_table), a};
+    if (!c || c->columns)
+        g[n++] = (dfq_opt_group){"curve, lines, scatter", columns_table,
+                                 DFQ_OPT_COUNT(columns_table), a};
+    for (size_t k = 0; k < COMMANDS; k++)
+        if (!c || c == &commands[k]) {
+            g[n] = commands[k].group;
+            g[n++].base = a;
+        }
+    return n;
 }
 
 static void parse_args(int argc, char **argv, args *a)
 {
     memset(a, 0, sizeof *a);
     a->ref = NAN;
-    a->tile_cols = a->tile_rows = 6;
+    a->tiles[0] = a->tiles[1] = 6;
     a->cols = 10;
     a->scale = 4;
     a->spacing = 2;
     a->max = 1.0;
-    a->inputs = xmalloc((size_t)argc * sizeof *a->inputs);
-    for (int i = 1; i < argc; i++)
-        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-            fputs(usage_text, stdout);
-            exit(0);
-        }
-    if (argc < 2)
-        usage_error("no command given");
-    a->command = argv[1];
-    static const char *const commands[] = {"curve", "lines", "scatter", "heatmap", "images"};
-    int known = 0;
-    for (size_t k = 0; k < sizeof commands / sizeof commands[0]; k++)
-        known |= strcmp(a->command, commands[k]) == 0;
-    if (!known)
-        usage_error("unknown command '%s'", a->command);
-    for (int i = 2; i < argc; i++) {
-        const char *opt = argv[i];
-        if (strcmp(opt, "--") == 0) {
-            while (++i < argc)
-                a->inputs[a->ninputs++] = argv[i];
-            break;
-        }
-        if (strncmp(opt, "--", 2) != 0 || opt[2] == '\0') {
-            a->inputs[a->ninputs++] = opt;
-            continue;
-        }
-        if (strcmp(opt, "--markers") == 0) {
-            a->markers = 1;
-            continue;
-        }
-        if (strcmp(opt, "--top-first") == 0) {
-            a->top_first = 1;
-            continue;
-        }
-        if (i + 1 >= argc)
-            usage_error("%s needs a value", opt);
-        const char *val = argv[++i];
-        if (strcmp(opt, "--out") == 0)
-            a->out = val;
-        else if (strcmp(opt, "--title") == 0)
-            a->title = val;
-        else if (strcmp(opt, "--xlabel") == 0)
-            a->xlabel = val;
-        else if (strcmp(opt, "--ylabel") == 0)
-            a->ylabel = val;
-        else if (strcmp(opt, "--size") == 0)
-            parse_size(opt, val, &a->width, &a->height);
-        else if (strcmp(opt, "--xrange") == 0)
-            parse_list(opt, val, a->xr, 2);
-        else if (strcmp(opt, "--yrange") == 0)
-            parse_list(opt, val, a->yr, 2);
-        else if (strcmp(opt, "--vrange") == 0)
-            parse_list(opt, val, a->vr, 2);
-        else if (strcmp(opt, "--x") == 0)
-            a->xcol = val;
-        else if (strcmp(opt, "--y") == 0)
-            a->ycol = val;
-        else if (strcmp(opt, "--class") == 0)
-            a->classcol = val;
-        else if (strcmp(opt, "--ref") == 0)
-            a->ref = parse_number(opt, val);
-        else if (strcmp(opt, "--ref-label") == 0)
-            a->ref_label = val;
-        else if (strcmp(opt, "--tiles") == 0) {
-            if (strcmp(val, "0") == 0) {
-                a->tile_cols = a->tile_rows = 0;
-            } else {
-                char *end;
-                long c = strtol(val, &end, 10), r = 0;
-                if (end != val && (*end == 'x' || *end == 'X')) {
-                    const char *q = end + 1;
-                    r = strtol(q, &end, 10);
-                    if (end == q)
-                        r = 0;
-                }
-                if (*end != '\0' || c < 1 || r < 1 || c > 64 || r > 64)
-                    usage_error("--tiles needs COLSxROWS (1 to 64 each) or 0, not '%s'", val);
-                a->tile_cols = (int)c;
-                a->tile_rows = (int)r;
-            }
-        } else if (strcmp(opt, "--extent") == 0) {
-            parse_list(opt, val, a->extent, 4);
-            if (!(a->extent[1] > a->extent[0]) || !(a->extent[3] > a->extent[2]))
-                usage_error("--extent needs X0 < X1 and Y0 < Y1, not '%s'", val);
-            a->have_extent = 1;
-        } else if (strcmp(opt, "--cmap") == 0) {
-            if (strcmp(val, "color") == 0 || strcmp(val, "colour") == 0)
-                a->cmap = DFQ_PLOT_CMAP_COLOR;
-            else if (strcmp(val, "grey") == 0 || strcmp(val, "gray") == 0)
-                a->cmap = DFQ_PLOT_CMAP_GREY;
-            else
-                usage_error("--cmap is 'color' or 'grey', not '%s'", val);
-        } else if (strcmp(opt, "--label") == 0)
-            a->bar_label = val;
-        else if (strcmp(opt, "--image-width") == 0)
-            a->image_width = parse_long(opt, val, 1, 4096);
-        else if (strcmp(opt, "--cols") == 0)
-            a->cols = parse_long(opt, val, 1, 1000);
-        else if (strcmp(opt, "--scale") == 0)
-            a->scale = parse_long(opt, val, 1, 64);
-        else if (strcmp(opt, "--spacing") == 0)
-            a->spacing = parse_long(opt, val, 0, 100);
-        else if (strcmp(opt, "--max") == 0) {
-            a->max = parse_number(opt, val);
-            if (!(a->max > 0.0))
-                usage_error("--max needs a positive number, not '%s'", val);
-        } else
-            usage_error("unknown option '%s'", opt);
+    const struct command *c = NULL;
+    int shift = argc >= 2 && argv[1][0] != '-'; /* argv[1] is the command */
+    if (shift) {
+        for (size_t k = 0; k < COMMANDS; k++)
+            if (!strcmp(argv[1], commands[k].name))
+                c = &commands[k];
+        if (!c)
+            usage_error("unknown command '%s'", argv[1]);
+        a->command = c->name;
     }
+    static dfq_opt_group groups[2 + COMMANDS];
+    static char usage[64];
+    snprintf(usage, sizeof usage, "%s [--out FILE.png] [options] INPUT...", c ? c->name : "COMMAND");
+    a->opts = (dfq_opts){.program = "dfq-plot",
+                         .usage = usage,
+                         .about = c ? NULL : about_text,
+                         .epilog = examples_text,
+                         .groups = groups,
+                         .ngroups = command_groups(c, a, groups),
+                         .operands = 1};
+    int first = 0;
+    int rc = dfq_opts_parse(&a->opts, argc - shift, argv + shift, &first);
+    if (rc)
+        exit(dfq_opts_exit_status(rc));
+    if (!c)
+        usage_error("no command given");
+    a->inputs = argv + shift + first;
+    a->ninputs = (size_t)(argc - shift - first);
     if (!a->out) {
         snprintf(a->default_out, sizeof a->default_out, "%s.png", a->command);
         a->out = a->default_out;
@@ -484,8 +532,8 @@ static const char *base_name(const char *path)
 static void fill_opts(const args *a, dfq_plot_opts *o, const char *xname, const char *yname)
 {
     memset(o, 0, sizeof *o);
-    o->width = a->width;
-    o->height = a->height;
+    o->width = a->size[0];
+    o->height = a->size[1];
     o->title = a->title;
     o->xlabel = a->xlabel ? a->xlabel : xname;
     o->ylabel = a->ylabel ? a->ylabel : yname;
@@ -604,7 +652,7 @@ static void cmd_scatter(const args *a)
     const char *xn = a->xcol ? a->xcol : "z1", *yn = a->ycol ? a->ycol : "z2";
     const char *cn = a->classcol ? a->classcol : "class";
     size_t xc = column(&t, xn, 0), yc = column(&t, yn, 0), cc = column(&t, cn, 0);
-    int ncls = a->tile_cols * a->tile_rows;
+    int ncls = a->tiles[0] * a->tiles[1];
     int *cls = xmalloc(t.nrows * sizeof *cls);
     for (size_t i = 0; i < t.nrows; i++) {
         double c = t.v[i * t.ncols + cc];
@@ -613,13 +661,13 @@ static void cmd_scatter(const args *a)
             int bad = cls[i];
             free(cls);
             fail("%s: class %d on data line %zu is outside the %dx%d tiling", t.path, bad, i + 1,
-                 a->tile_cols, a->tile_rows);
+                 a->tiles[0], a->tiles[1]);
         }
     }
     double *x = column_values(&t, xc), *y = column_values(&t, yc);
     dfq_plot_opts o;
     fill_opts(a, &o, t.names[xc], t.names[yc]);
-    check(dfq_plot_scatter(a->out, x, y, cls, t.nrows, a->tile_cols, a->tile_rows, &o), a);
+    check(dfq_plot_scatter(a->out, x, y, cls, t.nrows, a->tiles[0], a->tiles[1], &o), a);
     free(x);
     free(y);
     free(cls);
@@ -639,7 +687,7 @@ static void cmd_heatmap(const args *a)
     }
     dfq_plot_opts o;
     fill_opts(a, &o, NULL, NULL);
-    check(dfq_plot_heatmap(a->out, v, t.nrows, t.ncols, a->have_extent ? a->extent : NULL, a->cmap,
+    check(dfq_plot_heatmap(a->out, v, t.nrows, t.ncols, a->extent[1] > a->extent[0] ? a->extent : NULL, a->cmap,
                            a->bar_label, &o),
           a);
     free(v);
@@ -682,6 +730,6 @@ int main(int argc, char **argv)
         cmd_heatmap(&a);
     else
         cmd_images(&a);
-    free(a.inputs);
+    dfq_opts_free(&a.opts);
     return 0;
 }

@@ -14,6 +14,7 @@
 #include "dfq_error.h"
 #include "dfq_model.h"
 #include "dfq_obslog.h"
+#include "dfq_options.h"
 #include "dfq_png.h"
 #include "dfq_rundir.h"
 
@@ -21,35 +22,69 @@
 
 static volatile sig_atomic_t interrupted;
 
-static void usage(FILE *f)
+typedef struct train_options {
+    const char *data, *test, *topology, *out, *report;
+    long train_count, seed;
+    dfq_autoencoder_config ae;
+} train_options;
+
+static const char *const rprop_names[] = {"rprop+", "rprop-", "irprop+", "irprop-"};
+static const dfq_rprop_variant rprop_variants[] = {DFQ_RPROP_PLUS, DFQ_RPROP_MINUS,
+                                                   DFQ_IRPROP_PLUS, DFQ_IRPROP_MINUS};
+
+/* --rprop: the variant of pre-training and fine-tuning alike. field: dfq_autoencoder_config. */
+static int parse_rprop(const char *text, void *field)
 {
-    fprintf(f,
-            "usage: " PROGRAM " --data LOG [options]\n"
-            "Trains a deep autoencoder on the observations of an LCM log (dfq-dataset writes\n"
-            "such logs): layer-wise pre-training, then fine-tuning, RProp throughout.\n\n"
-            "  --data LOG            observations to train on (required)\n"
-            "  --train-count N       train on the first N images of LOG (default: all); the rest\n"
-            "                        are the test set unless --test is given (N must leave one)\n"
-            "  --test LOG            test observations (default: the rest of --data)\n"
-            "  --topology T          'lange2010' (default) or e.g. '30x30,r9:22x22,50,2'\n"
-            "  --pretrain-epochs N   epochs per shallow autoencoder (default 100; 0: none)\n"
-            "  --pretrain-epochs-local N  instead, for receptive-field and convolution pairs\n"
-            "                        (default 30; -1: --pretrain-epochs)\n"
-            "  --finetune-epochs N   epochs of the whole net (default 800)\n"
-            "  --rprop V             irprop- (default), irprop+, rprop+, rprop-\n"
-            "  --delta0 D            initial RProp step in pre-training (default 0.1)\n"
-            "  --finetune-delta0 D   initial RProp step in fine-tuning (default 0.001)\n"
-            "  --finetune-delta-max D  largest RProp step in fine-tuning (default 0.001)\n"
-            "  --threads N           worker threads (default 0: one per processor)\n"
-            "  --seed S              initial weights (default 1)\n"
-            "  --out FILE            model file to write (default autoencoder.dfq; checked\n"
-            "                        writable before training)\n"
-            "  --report-dir DIR      also write DIR/progress.csv and DIR/reconstructions.png\n"
-            "                        (refused if DIR holds them from an earlier run)\n"
-            "  -h, --help            this text\n"
-            "A log with a truncated or corrupt part is refused (the damaged bytes are named).\n"
-            "Ctrl-C stops the training early; the model trained so far is still written.\n");
+    dfq_autoencoder_config *cfg = field;
+    for (int k = 0; k < 4; k++)
+        if (!strcmp(text, rprop_names[k])) {
+            cfg->rprop.variant = cfg->finetune_rprop.variant = rprop_variants[k];
+            return 0;
+        }
+    return -1;
 }
+
+static int format_rprop(const void *field, char *buf, size_t size)
+{
+    const dfq_autoencoder_config *cfg = field;
+    for (int k = 0; k < 4; k++)
+        if (cfg->rprop.variant == rprop_variants[k])
+            return snprintf(buf, size, "%s", rprop_names[k]) < (int)size ? 0 : -1;
+    return -1;
+}
+
+#define S train_options
+static const dfq_opt train_table[] = {
+    DFQ_OPT_STRING_ENTRY(S, data, "data", "LOG", "observations to train on (required)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, train_count, "train-count", 0, 100000000, "N",
+                      "train on the first N images of LOG (0: all); the rest\n"
+                      "are the test set unless --test is given (N must leave one)"),
+    DFQ_OPT_STRING_ENTRY(S, test, "test", "LOG", "test observations (default: the rest of --data)"),
+    DFQ_OPT_STRING_ENTRY(S, topology, "topology", "T", "'lange2010' or e.g. '30x30,r9:22x22,50,2'"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, ae.pretrain_epochs, "pretrain-epochs", 0, 100000000, "N",
+                      "epochs per shallow autoencoder (0: none)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, ae.pretrain_epochs_local, "pretrain-epochs-local", -1,
+                      100000000, "N",
+                      "instead, for receptive-field and convolution pairs\n(-1: --pretrain-epochs)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, ae.finetune_epochs, "finetune-epochs", 0, 100000000, "N",
+                      "epochs of the whole net"),
+    DFQ_OPT_CUSTOM_ENTRY(S, ae, "rprop", parse_rprop, format_rprop, "V",
+                         "irprop-, irprop+, rprop+ or rprop-"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_FLOAT, S, ae.rprop.delta0, "delta0", 1e-9, 10, "D",
+                      "initial RProp step in pre-training"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_FLOAT, S, ae.finetune_rprop.delta0, "finetune-delta0", 1e-9, 10, "D",
+                      "initial RProp step in fine-tuning"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_FLOAT, S, ae.finetune_rprop.delta_max, "finetune-delta-max", 1e-9,
+                      1000, "D", "largest RProp step in fine-tuning"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, S, ae.threads, "threads", 0, 256, "N",
+                      "worker threads (0: one per processor)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, seed, "seed", 0, 2147483647.0, "S", "initial weights"),
+    DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE", "model file to write (checked writable before training)"),
+    DFQ_OPT_STRING_ENTRY(S, report, "report-dir", "DIR",
+                         "also write DIR/progress.csv and DIR/reconstructions.png\n"
+                         "(refused if DIR holds them from an earlier run)"),
+};
+#undef S
 
 typedef struct progress_state {
     FILE *csv;
@@ -144,95 +179,20 @@ static int write_reconstructions(const char *path, dfq_net *ae, const float *x, 
     return rc;
 }
 
-int main(int argc, char **argv)
+/* Trains the autoencoder of o on its logs and writes the model (and report): 0, or 1 or 2
+ * with the reason on stderr. */
+static int train(train_options *o)
 {
-    dfq_cli_version(argc, argv, "dfq-train-ae");
-    const char *data = NULL, *test = NULL, *topology = "lange2010", *out = "autoencoder.dfq",
-               *report = NULL;
-    long train_count = -1, seed = 1, threads = 0;
-    dfq_autoencoder_config cfg;
-    dfq_autoencoder_config_default(&cfg);
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (!v) {
-            fprintf(stderr, PROGRAM ": unknown option or missing value: %s (try --help)\n", a);
-            return 2;
-        }
-        i++;
-        if (!strcmp(a, "--data"))
-            data = v;
-        else if (!strcmp(a, "--test"))
-            test = v;
-        else if (!strcmp(a, "--topology"))
-            topology = v;
-        else if (!strcmp(a, "--out"))
-            out = v;
-        else if (!strcmp(a, "--report-dir"))
-            report = v;
-        else if (!strcmp(a, "--train-count")) {
-            if (dfq_cli_long(v, 1, 100000000, &train_count))
-                return dfq_cli_bad(PROGRAM, a, v);
-        } else if (!strcmp(a, "--pretrain-epochs-local")) {
-            if (dfq_cli_long(v, -1, 100000000, &cfg.pretrain_epochs_local))
-                return dfq_cli_bad(PROGRAM, a, v);
-        } else if (!strcmp(a, "--pretrain-epochs")) {
-            if (dfq_cli_long(v, 0, 100000000, &cfg.pretrain_epochs))
-                return dfq_cli_bad(PROGRAM, a, v);
-        } else if (!strcmp(a, "--finetune-epochs")) {
-            if (dfq_cli_long(v, 0, 100000000, &cfg.finetune_epochs))
-                return dfq_cli_bad(PROGRAM, a, v);
-        } else if (!strcmp(a, "--threads")) {
-            if (dfq_cli_long(v, 0, 256, &threads))
-                return dfq_cli_bad(PROGRAM, a, v);
-        } else if (!strcmp(a, "--seed")) {
-            if (dfq_cli_long(v, 0, 2147483647L, &seed))
-                return dfq_cli_bad(PROGRAM, a, v);
-        } else if (!strcmp(a, "--rprop")) {
-            static const char *names[] = {"rprop+", "rprop-", "irprop+", "irprop-"};
-            static const dfq_rprop_variant variants[] = {DFQ_RPROP_PLUS, DFQ_RPROP_MINUS,
-                                                         DFQ_IRPROP_PLUS, DFQ_IRPROP_MINUS};
-            int found = -1;
-            for (int k = 0; k < 4; k++)
-                if (!strcmp(v, names[k]))
-                    found = k;
-            if (found < 0)
-                return dfq_cli_bad(PROGRAM, a, v);
-            cfg.rprop.variant = cfg.finetune_rprop.variant = variants[found];
-        } else if (!strcmp(a, "--delta0")) {
-            double d;
-            if (dfq_cli_double(v, 1e-9, 10, &d))
-                return dfq_cli_bad(PROGRAM, a, v);
-            cfg.rprop.delta0 = (float)d;
-        } else if (!strcmp(a, "--finetune-delta0")) {
-            double d;
-            if (dfq_cli_double(v, 1e-9, 10, &d))
-                return dfq_cli_bad(PROGRAM, a, v);
-            cfg.finetune_rprop.delta0 = (float)d;
-        } else if (!strcmp(a, "--finetune-delta-max")) {
-            double d;
-            if (dfq_cli_double(v, 1e-9, 1000, &d))
-                return dfq_cli_bad(PROGRAM, a, v);
-            cfg.finetune_rprop.delta_max = (float)d;
-        } else {
-            fprintf(stderr, PROGRAM ": unknown option %s (try --help)\n", a);
-            return 2;
-        }
-    }
-    if (!data) {
-        fprintf(stderr, PROGRAM ": --data LOG is required (try --help)\n");
-        return 2;
-    }
+    const char *data = o->data, *test = o->test, *topology = o->topology, *out = o->out,
+               *report = o->report;
+    const long train_count = o->train_count, seed = o->seed;
+    dfq_autoencoder_config cfg = o->ae;
     static const char *const report_files[] = {"progress.csv", "reconstructions.png", NULL};
     if (dfq_rundir_check_writable(PROGRAM, out))
         return 1;
     int drc = report ? dfq_rundir_create(PROGRAM, report, report_files) : 0;
     if (drc)
         return drc;
-    cfg.threads = (int)threads;
 
     dfq_net *ae = NULL, *encoder = NULL;
     int rc = dfq_autoencoder_create(&ae, topology, (uint64_t)seed);
@@ -354,4 +314,33 @@ int main(int argc, char **argv)
     dfq_obslog_free(&test_log);
     dfq_net_destroy(ae);
     return status;
+}
+
+int main(int argc, char **argv)
+{
+    dfq_cli_version(argc, argv, "dfq-train-ae");
+    train_options o = {.topology = "lange2010", .out = "autoencoder.dfq", .seed = 1};
+    dfq_autoencoder_config_default(&o.ae);
+    const dfq_opt_group groups[] = {{NULL, train_table, DFQ_OPT_COUNT(train_table), &o}};
+    dfq_opts p = {.program = PROGRAM,
+                  .usage = "--data LOG [options]",
+                  .about = "Trains a deep autoencoder on the observations of an LCM log "
+                           "(dfq-dataset writes\nsuch logs): layer-wise pre-training, then "
+                           "fine-tuning, RProp throughout.",
+                  .epilog = "A log with a truncated or corrupt part is refused (the damaged bytes "
+                            "are named).\nCtrl-C stops the training early; the model trained so "
+                            "far is still written.",
+                  .groups = groups,
+                  .ngroups = 1};
+    int rc = dfq_opts_parse(&p, argc, argv, NULL);
+    if (rc) {
+        rc = dfq_opts_exit_status(rc);
+    } else if (!o.data) {
+        fprintf(stderr, PROGRAM ": --data LOG is required (try --help)\n");
+        rc = 2;
+    } else {
+        rc = train(&o);
+    }
+    dfq_opts_free(&p); /* after the last use of o: config-file values live in p */
+    return rc;
 }

@@ -10,65 +10,34 @@
 #include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_obslog.h"
+#include "dfq_options.h"
 
 #define PROGRAM "dfq-video"
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: " PROGRAM " --log LOG --out FILE [options]\n"
-            "Writes the observations of an LCM log as a grey video file (container from FILE's\n"
-            "extension: .avi, .mkv ...).\n\n"
-            "  --log LOG              LCM log with observation_t events\n"
-            "  --channel CH           their channel (default DFQ_OBSERVATION)\n"
-            "  --out FILE             the video file\n"
-            "  --fps F                frame rate (default 30)\n"
-            "  --scale N              enlarge every pixel to N x N (default 1)\n"
-            "  --fourcc CODE          codec (default FFV1, lossless; MJPG, XVID ... lossy)\n"
-            "  -h, --help             this text\n");
-}
+typedef struct video_options {
+    const char *log, *out, *channel, *fourcc;
+    double fps;
+    long scale;
+} video_options;
 
-int main(int argc, char **argv)
+#define S video_options
+static const dfq_opt video_table[] = {
+    DFQ_OPT_STRING_ENTRY(S, log, "log", "LOG", "LCM log with observation_t events (required)"),
+    DFQ_OPT_STRING_ENTRY(S, channel, "channel", "CH", "their channel (default DFQ_OBSERVATION)"),
+    DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE", "the video file (required)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, S, fps, "fps", 0.1, 1000, "F", "frame rate"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, scale, "scale", 1, 64, "N", "enlarge every pixel to N x N"),
+    DFQ_OPT_STRING_ENTRY(S, fourcc, "fourcc", "CODE",
+                         "codec, 4 characters (FFV1: lossless; MJPG, XVID ... lossy)"),
+};
+#undef S
+
+/* Writes the video of o->log into o->out: 0, or 1 with the reason on stderr. */
+static int write_video(const video_options *o)
 {
-    dfq_cli_version(argc, argv, "dfq-video");
-    const char *logp = NULL, *out = NULL, *channel = NULL, *fourcc = "FFV1";
-    double fps = 30;
-    long scale = 1;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (!v) {
-            fprintf(stderr, PROGRAM ": unknown option or missing value: %s (try --help)\n", a);
-            return 2;
-        }
-        i++;
-        int bad = 0;
-        if (!strcmp(a, "--log"))
-            logp = v;
-        else if (!strcmp(a, "--out"))
-            out = v;
-        else if (!strcmp(a, "--channel"))
-            channel = v;
-        else if (!strcmp(a, "--fourcc"))
-            bad = strlen(v) != 4, fourcc = v;
-        else if (!strcmp(a, "--fps"))
-            bad = dfq_cli_double(v, 0.1, 1000, &fps);
-        else if (!strcmp(a, "--scale"))
-            bad = dfq_cli_long(v, 1, 64, &scale);
-        else {
-            fprintf(stderr, PROGRAM ": unknown option %s (try --help)\n", a);
-            return 2;
-        }
-        if (bad)
-            return dfq_cli_bad(PROGRAM, a, v);
-    }
-    if (!logp || !out) {
-        fprintf(stderr, PROGRAM ": --log LOG and --out FILE are required (try --help)\n");
-        return 2;
-    }
+    const char *logp = o->log, *out = o->out, *channel = o->channel, *fourcc = o->fourcc;
+    const double fps = o->fps;
+    const long scale = o->scale;
     dfq_obslog log;
     int rc = dfq_obslog_read(logp, channel, &log);
     if (rc) {
@@ -103,4 +72,30 @@ int main(int argc, char **argv)
     free(frame);
     dfq_obslog_free(&log);
     return rc ? 1 : 0;
+}
+
+int main(int argc, char **argv)
+{
+    dfq_cli_version(argc, argv, "dfq-video");
+    video_options o = {.fourcc = "FFV1", .fps = 30, .scale = 1};
+    const dfq_opt_group groups[] = {{NULL, video_table, DFQ_OPT_COUNT(video_table), &o}};
+    dfq_opts p = {.program = PROGRAM,
+                  .usage = "--log LOG --out FILE [options]",
+                  .about = "Writes the observations of an LCM log as a grey video file (container "
+                           "from FILE's\nextension: .avi, .mkv ...).",
+                  .groups = groups,
+                  .ngroups = 1};
+    int rc = dfq_opts_parse(&p, argc, argv, NULL);
+    if (rc)
+        rc = dfq_opts_exit_status(rc);
+    else if (!o.log || !o.out) {
+        fprintf(stderr, PROGRAM ": --log LOG and --out FILE are required (try --help)\n");
+        rc = 2;
+    } else if (strlen(o.fourcc) != 4) {
+        rc = dfq_cli_bad(PROGRAM, "--fourcc", o.fourcc);
+    } else {
+        rc = write_video(&o);
+    }
+    dfq_opts_free(&p); /* after the last use of o: config-file values live in p */
+    return rc;
 }
