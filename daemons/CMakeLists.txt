@@ -1,5 +1,7 @@
-# Daemons: long-running LCM processes (render, camera, agent, trainer).
+# Daemons: long-running LCM processes (the world server's front ends render and screen,
+# camera, agent, trainer).
 add_subdirectory(common)
+add_subdirectory(world)
 add_subdirectory(render)
 add_subdirectory(screen)
 add_subdirectory(camera)

@@ -40,12 +40,15 @@ foreach(t ${targets})
   endif()
   target_include_directories(fuzz_${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   if(t STREQUAL camera)
-    target_link_libraries(fuzz_${t} PRIVATE dfq_daemon_common dfq_cli dfq_png dfq_capture Threads::Threads)
+    target_link_libraries(fuzz_${t} PRIVATE dfq_world_server dfq_camera_timing dfq_cli dfq_png dfq_capture
+                          Threads::Threads)
     set_target_properties(fuzz_${t} PROPERTIES LINKER_LANGUAGE CXX)
   elseif(t IN_LIST DFQ_FUZZ_PROTO_TARGETS)
     target_link_libraries(fuzz_${t} PRIVATE dfq_proto dfq_daemon_common)
+  elseif(t STREQUAL render)
+    target_link_libraries(fuzz_${t} PRIVATE dfq_world_server dfq_cli) # dfq_render.c compiled in
   elseif(t IN_LIST DFQ_FUZZ_DAEMON_TARGETS)
-    target_link_libraries(fuzz_${t} PRIVATE dfq_daemon_common dfq_cli) # fuzz_render: dfq_render.c
+    target_link_libraries(fuzz_${t} PRIVATE dfq_daemon_common dfq_cli)
   else()
     target_link_libraries(fuzz_${t} PRIVATE dfq)
   endif()

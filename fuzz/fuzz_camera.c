@@ -2,7 +2,8 @@
  * dfq-camera runs them: this file compiles daemons/camera/dfq_camera.c itself (its main()
  * renamed) and calls its handlers of DFQ_DRAWN, DFQ_ACTION, DFQ_STATUS (the trainer's
  * heartbeat; lcm-gen's decoder of it was a crash of the daemon, docs/reliability.md) and
- * DFQ_STATUS_REQUEST with a real camera struct (no source, no capture thread) and an
+ * DFQ_STATUS_REQUEST (the world server's bus side, daemons/world/dfq_world_bus.h) with a real
+ * camera struct (no source, no capture thread) and an
  * in-process LCM (memq://, nothing leaves the process).
  *
  * An input is a message sequence (fuzz_bus.h) on those four channels; bit 4 of a message's
@@ -33,8 +34,12 @@ static void setup_once(void)
         return;
     memset(&cam, 0, sizeof cam);
     pthread_mutex_init(&cam.mu, NULL);
-    cam.lcm = lcm_create("memq://");
-    if (!cam.lcm)
+    cam.bus.name = NAME;
+    cam.bus.program = PROGRAM;
+    cam.bus.status = camera_status;
+    cam.bus.status_user = &cam;
+    cam.bus.lcm = lcm_create("memq://");
+    if (!cam.bus.lcm)
         abort();
     ready = 1;
 }
@@ -43,36 +48,36 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     setup_once();
     camera *c = &cam;
-    dfq_daemon_counters_init(&c->ctr);
+    dfq_daemon_counters_init(&c->bus.ctr);
     c->pending = 0;
     c->superseded = 0;
     c->trainer_busy = -1;
     c->have_last = 0;
 
     typedef void (*handler_fn)(const lcm_recv_buf_t *, const char *, void *);
-    static const handler_fn handlers[4] = {on_drawn, on_action, on_status, on_status_request};
+    static const handler_fn handlers[4] = {on_drawn, on_action, on_status, dfq_world_bus_on_status_request};
     static const char *const channels[4] = {DFQ_CHANNEL_DRAWN, DFQ_CHANNEL_ACTION, DFQ_CHANNEL_STATUS,
                                             DFQ_CHANNEL_STATUS_REQUEST};
     const int64_t hashes[4] = {__dfq_drawn_t_get_hash(), __dfq_action_t_get_hash(), __dfq_status_t_get_hash(),
                                __dfq_status_request_t_get_hash()};
     size_t at = 0;
     fuzz_bus_msg m;
-    while (fuzz_bus_next(data, size, &at, 4, hashes, c->lcm, &m)) {
+    while (fuzz_bus_next(data, size, &at, 4, hashes, c->bus.lcm, &m)) {
         int ch = m.channel;
         c->o.mode = m.sel & 16 ? MODE_STREAM : MODE_SCREEN;
-        dfq_daemon_counters before = c->ctr;
-        handlers[ch](&m.rbuf, channels[ch], c);
+        dfq_daemon_counters before = c->bus.ctr;
+        handlers[ch](&m.rbuf, channels[ch], ch == 3 ? (void *)&c->bus : (void *)c);
         free(m.bytes);
 
-        FUZZ_CHECK(c->ctr.received == before.received + 1);
-        int64_t dropped = c->ctr.dropped_malformed - before.dropped_malformed + c->ctr.dropped_oversized -
-                          before.dropped_oversized + c->ctr.unknown - before.unknown;
+        FUZZ_CHECK(c->bus.ctr.received == before.received + 1);
+        int64_t dropped = c->bus.ctr.dropped_malformed - before.dropped_malformed + c->bus.ctr.dropped_oversized -
+                          before.dropped_oversized + c->bus.ctr.unknown - before.unknown;
         FUZZ_CHECK(dropped == 0 || dropped == 1);
-        FUZZ_CHECK(c->ctr.dropped_out_of_sequence - before.dropped_out_of_sequence <= 1);
+        FUZZ_CHECK(c->bus.ctr.dropped_out_of_sequence - before.dropped_out_of_sequence <= 1);
         if (ch == 3)
-            FUZZ_CHECK(c->ctr.published - before.published <= 1 - dropped);
+            FUZZ_CHECK(c->bus.ctr.published - before.published <= 1 - dropped);
         else
-            FUZZ_CHECK(c->ctr.published == before.published);
+            FUZZ_CHECK(c->bus.ctr.published == before.published);
         if (c->pending) {
             const dfq_drawn_t *s = &c->sig;
             FUZZ_CHECK(s->episode >= 0 && s->step >= 0 && s->last_action >= -1 && s->last_action <= 3);
@@ -81,6 +86,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         FUZZ_CHECK(c->trainer_busy >= -1 && c->trainer_busy <= 1);
         FUZZ_CHECK(!dfq_daemon_stop_requested());
     }
-    lcm_handle_timeout(c->lcm, 0); /* nothing is subscribed; keep the queue empty anyway */
+    lcm_handle_timeout(c->bus.lcm, 0); /* nothing is subscribed; keep the queue empty anyway */
     return 0;
 }

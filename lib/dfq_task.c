@@ -2,6 +2,7 @@
  * sensor (dfq_task.h). */
 #include "dfq_task.h"
 
+#include <math.h>
 #include <string.h>
 
 #include "dfq_error.h"
@@ -84,6 +85,16 @@ static double maze_optimal_return(const dfq_task *t, int i)
     return -(double)dfq_world_optimal_steps(col, row);
 }
 
+static int maze_start_allowed(const dfq_task *t, const dfq_task_state *s)
+{
+    (void)t;
+    if (!isfinite(s->v[0]) || !isfinite(s->v[1]))
+        return 0;
+    int col, row;
+    dfq_world_cell_of(maze_point(s), &col, &row);
+    return dfq_world_cell_is_free(col, row);
+}
+
 static const char *const maze_actions[DFQ_WORLD_ACTIONS] = {"north", "south", "east", "west"};
 static const char *const maze_states[2] = {"x", "y"};
 
@@ -100,6 +111,7 @@ static const dfq_task maze = {
     .step = maze_step,
     .success = maze_success,
     .optimal_return = maze_optimal_return,
+    .start_allowed = maze_start_allowed,
     .self = NULL,
 };
 

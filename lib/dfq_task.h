@@ -48,6 +48,9 @@ struct dfq_task {
     int (*success)(const dfq_task *t, int terminal, int timeout);
     /* The optimal return from evaluation start i; NULL when no optimum is known. */
     double (*optimal_return)(const dfq_task *t, int i);
+    /* 1 if s may start an episode (a start state asked for over the bus, which may be
+     * anything); NULL: every state with finite numbers. The maze: a free cell. */
+    int (*start_allowed)(const dfq_task *t, const dfq_task_state *s);
     const void *self; /* the implementation's data */
 };
 

@@ -210,7 +210,7 @@ target_include_directories(make_portable_codes PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 dfq_add_test(test_fuzz_regressions SOURCES test_fuzz_regressions.c)
 if(TARGET dfq_proto)
   dfq_add_test(test_daemon_regressions SOURCES test_daemon_regressions.c
-               LIBS dfq_daemon_common dfq_proto)
+               LIBS dfq_world_server dfq_daemon_common dfq_proto)
 endif()
 # Sanitizer builds: the third-party leaks of the processes the camera tests start.
 foreach(t test_camera_daemon test_screen_camera test_camera_run launchers_camera)

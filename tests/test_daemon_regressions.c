@@ -231,7 +231,7 @@ START_TEST(fixed_size_views)
 }
 END_TEST
 
-/* The world servers' shared checks (dfq-render, dfq-screen). */
+/* The world server's request checks (dfq-render, dfq-screen), with the maze as the task. */
 static int world_msg(dfq_daemon_counters *c, int control, const void *msg, int64_t current, dfq_episode_control_t *m,
                      dfq_action_t *a)
 {
@@ -242,8 +242,8 @@ static int world_msg(dfq_daemon_counters *c, int control, const void *msg, int64
     memset(&rbuf, 0, sizeof rbuf);
     rbuf.data = buf;
     rbuf.data_size = (uint32_t)n;
-    return control ? dfq_world_server_control(c, "screen", &rbuf, "DFQ_EPISODE_CONTROL", current, m)
-                   : dfq_world_server_action(c, "screen", &rbuf, "DFQ_ACTION", a);
+    return control ? dfq_world_server_control(c, "screen", dfq_task_maze(), &rbuf, "DFQ_EPISODE_CONTROL", current, m)
+                   : dfq_world_server_action(c, "screen", dfq_task_maze(), &rbuf, "DFQ_ACTION", a);
 }
 
 START_TEST(world_server_checks)
@@ -271,8 +271,8 @@ START_TEST(world_server_checks)
     ck_assert_int_eq(world_msg(&c, 0, &good, 0, &m, &a), 1);
     ck_assert_int_eq(world_msg(&c, 0, &bad, 0, &m, &a), 0);
     ck_assert_int_eq(c.dropped_malformed, 5);
-    dfq_world_episode ep;
-    dfq_world_episode_begin(&ep, (dfq_state){0.5, 0.5});
+    dfq_task_episode ep;
+    dfq_task_episode_begin(&ep, &(dfq_task_state){{0.5, 0.5}});
     ck_assert_int_eq(dfq_world_server_in_sequence(&c, "screen", "DFQ_ACTION", &good, 1, 5, &ep), 1);
     ck_assert_int_eq(dfq_world_server_in_sequence(&c, "screen", "DFQ_ACTION", &good, 1, 6, &ep), 0);
     ck_assert_int_eq(dfq_world_server_in_sequence(&c, "screen", "DFQ_ACTION", &good, 0, 5, &ep), 0);

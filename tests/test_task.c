@@ -89,6 +89,27 @@ START_TEST(maze_starts_and_optima_are_the_worlds)
 }
 END_TEST
 
+/* A start asked for over the bus: the free cells only, finite numbers only. */
+START_TEST(maze_start_allowed_is_a_free_cell)
+{
+    const dfq_task *t = dfq_task_maze();
+    ck_assert_ptr_nonnull(t->start_allowed);
+    int free_cells = 0;
+    for (int col = 0; col < DFQ_WORLD_CELLS; col++)
+        for (int row = 0; row < DFQ_WORLD_CELLS; row++) {
+            dfq_task_state s = {{col + 0.5, row + 0.5}};
+            ck_assert_int_eq(t->start_allowed(t, &s), dfq_world_cell_is_free(col, row));
+            free_cells += t->start_allowed(t, &s);
+        }
+    /* the 30 evaluation starts and the goal, not the walls */
+    ck_assert(free_cells > DFQ_WORLD_EVAL_STARTS && free_cells < DFQ_WORLD_CELLS * DFQ_WORLD_CELLS);
+    dfq_task_state outside = {{-0.5, 0.5}}, nan = {{NAN, 0.5}}, inf = {{0.5, INFINITY}};
+    ck_assert_int_eq(t->start_allowed(t, &outside), 0);
+    ck_assert_int_eq(t->start_allowed(t, &nan), 0);
+    ck_assert_int_eq(t->start_allowed(t, &inf), 0);
+}
+END_TEST
+
 START_TEST(score_is_the_mean_return)
 {
     const dfq_task *t = dfq_task_maze();
@@ -135,6 +156,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, maze_task_steps_as_the_world);
     tcase_add_test(tc, maze_episodes_end_and_time_out);
     tcase_add_test(tc, maze_starts_and_optima_are_the_worlds);
+    tcase_add_test(tc, maze_start_allowed_is_a_free_cell);
     tcase_add_test(tc, score_is_the_mean_return);
     tcase_add_test(tc, maze_sensor_is_the_reference_image);
     suite_add_tcase(s, tc);

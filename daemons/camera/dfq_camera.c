@@ -5,7 +5,9 @@
  * region, scales it to the configured size (80 x 60 by default) through lib/dfq_optics
  * (a plain area average for a real camera; with --emulate the screen-filming emulation:
  * barrel distortion, aliasing, vignetting, uneven lighting, sensor noise) and publishes
- * observation_t exactly as dfq-render does, so the agent cannot tell the difference.
+ * observation_t through the world server's bus side (daemons/world/dfq_world_bus.h: the
+ * subscriptions, counters, status and observation publication of dfq-render), so the agent
+ * cannot tell the difference.
  *
  * Modes: `screen` (default) pairs each drawn_t of the labyrinth server (dfq-screen) with the
  * first frame captured at least --settle after the signal arrived and publishes it with the
@@ -42,6 +44,7 @@
 
 #include <lcm/lcm.h>
 
+#include "dfq_camera_timing.h"
 #include "dfq_capture.h"
 #include "dfq_channels.h"
 #include "dfq_cli.h"
@@ -52,10 +55,10 @@
 #include "dfq_proto.h"
 #include "dfq_rng.h"
 #include "dfq_rundir.h"
+#include "dfq_world_bus.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_drawn_t.h"
 #include "lcmtypes/dfq_observation_t.h"
-#include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
 
 #define NAME "camera"
@@ -88,20 +91,9 @@ typedef struct slot {
     int reliable;        /* its capture time is known well enough to pair it */
 } slot;
 
-/* One paired observation's timing (microseconds; -1: not measured). */
-typedef struct record {
-    int64_t utime, episode;
-    int32_t step;
-    int64_t pair_us, latency_us, cycle_us;
-    int busy; /* trainer training: 1, idle: 0, unknown: -1 */
-} record;
-
 typedef struct camera {
     options o;
-    lcm_t *lcm;
-    dfq_daemon_counters ctr;
-    int64_t status_interval_us, next_status_us;
-    char detail[512];
+    dfq_world_bus bus; /* LCM, counters, status, observations: the world server's bus side */
 
     /* shared with the capture thread (mu) */
     pthread_t thread;
@@ -140,8 +132,7 @@ typedef struct camera {
     size_t last_record;
 
     int trainer_busy;
-    record *rec;
-    size_t nrec, caprec;
+    dfq_camera_timing timing;
 } camera;
 
 static void usage(FILE *f)
@@ -458,100 +449,13 @@ static void *capture_main(void *user)
 
 /* ---- statistics --------------------------------------------------------------------------- */
 
-static int cmp_i64(const void *a, const void *b)
-{
-    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
-    return (x > y) - (x < y);
-}
-
-/* Median and 99th percentile (nearest rank) of a field over the records with busy == want
- * (want -2: all); returns the count. */
-static size_t percentiles(const camera *c, size_t field, int want, double *median_ms, double *p99_ms,
-                          double *mean_ms)
-{
-    int64_t *v = malloc((c->nrec ? c->nrec : 1) * sizeof *v);
-    size_t n = 0;
-    double sum = 0;
-    if (!v)
-        return 0;
-    for (size_t i = 0; i < c->nrec; i++) {
-        const record *r = &c->rec[i];
-        int64_t x = field == 0 ? r->pair_us : field == 1 ? r->latency_us : r->cycle_us;
-        if (x < 0 || (want != -2 && r->busy != want))
-            continue;
-        v[n++] = x;
-        sum += (double)x;
-    }
-    if (n) {
-        qsort(v, n, sizeof *v, cmp_i64);
-        *median_ms = v[(n - 1) / 2] / 1000.0;
-        size_t k = (size_t)ceil(0.99 * (double)n);
-        *p99_ms = v[(k ? k : 1) - 1] / 1000.0;
-        *mean_ms = sum / (double)n / 1000.0;
-    } else {
-        *median_ms = *p99_ms = *mean_ms = NAN;
-    }
-    free(v);
-    return n;
-}
-
 /* The summary lines (also the stats file). */
 static void write_stats(const camera *c, FILE *f)
 {
-    static const char *names[3] = {"pairing (drawn signal -> frame)", "frame-to-action (capture -> action published)",
-                                   "cycle (capture -> next step's capture)"};
-    static const struct {
-        int want;
-        const char *label;
-    } parts[3] = {{-2, "all"}, {1, "trainer training"}, {0, "trainer idle"}};
     fprintf(f, "frames %" PRId64 ", observations %" PRId64 ", skipped frames %" PRId64 ", superseded signals %" PRId64
                ", source stopped %" PRId64 " times\n",
-            c->frames, c->ctr.published, c->skipped, c->superseded, c->src_lost);
-    for (size_t field = 0; field < 3; field++)
-        for (int k = 0; k < 3; k++) {
-            double med, p99, mean;
-            size_t n = percentiles(c, field, parts[k].want, &med, &p99, &mean);
-            if (!n)
-                continue;
-            fprintf(f, "%s, %s: n %zu, median %.2f ms, p99 %.2f ms, mean %.2f ms", names[field], parts[k].label, n,
-                    med, p99, mean);
-            if (field == 2)
-                fprintf(f, " -> %.1f images/s end to end", 1000.0 / mean);
-            fputc('\n', f);
-        }
-}
-
-/* Every paired observation's timing as CSV; empty fields were not measured. */
-static int write_timing(const camera *c, const char *path)
-{
-    FILE *f = fopen(path, "w");
-    if (!f)
-        return -1;
-    fprintf(f, "capture_utime,episode,step,pair_us,latency_us,cycle_us,trainer_busy\n");
-    for (size_t i = 0; i < c->nrec; i++) {
-        const record *r = &c->rec[i];
-        fprintf(f, "%" PRId64 ",%" PRId64 ",%d,%" PRId64 ",", r->utime, r->episode, r->step, r->pair_us);
-        if (r->latency_us >= 0)
-            fprintf(f, "%" PRId64, r->latency_us);
-        fputc(',', f);
-        if (r->cycle_us >= 0)
-            fprintf(f, "%" PRId64, r->cycle_us);
-        fprintf(f, ",%d\n", r->busy);
-    }
-    return fclose(f) == 0 ? 0 : -1;
-}
-
-static void add_record(camera *c, const record *r)
-{
-    if (c->nrec == c->caprec) {
-        size_t cap = c->caprec ? 2 * c->caprec : 4096;
-        record *p = realloc(c->rec, cap * sizeof *p);
-        if (!p)
-            return; /* statistics are best effort */
-        c->rec = p;
-        c->caprec = cap;
-    }
-    c->rec[c->nrec++] = *r;
+            c->frames, c->bus.ctr.published, c->skipped, c->superseded, c->src_lost);
+    dfq_camera_timing_write_summary(&c->timing, f);
 }
 
 /* ---- the main thread ---------------------------------------------------------------------- */
@@ -627,8 +531,10 @@ static int snapshot(camera *c)
     return rc;
 }
 
-static void publish_status(camera *c, int64_t request_id)
+/* The status detail and position (dfq_world_bus_status_fn). */
+static void camera_status(void *user, char *detail, size_t n, int64_t *episode, int32_t *step)
 {
+    camera *c = user;
     pthread_mutex_lock(&c->mu);
     int state = c->src_state, w = c->src_w, h = c->src_h;
     double fps = c->src_fps;
@@ -638,27 +544,21 @@ static void publish_status(camera *c, int64_t request_id)
     snprintf(backend, sizeof backend, "%s", c->src_backend);
     pthread_mutex_unlock(&c->mu);
     double med = NAN, p99 = NAN, mean = NAN, cmed = NAN, cp99 = NAN, cmean = NAN;
-    if (c->nrec) {
-        percentiles(c, 1, -2, &med, &p99, &mean);
-        percentiles(c, 2, -2, &cmed, &cp99, &cmean);
-    }
+    dfq_camera_timing_percentiles(&c->timing, DFQ_TIMING_LATENCY, -2, &med, &p99, &mean);
+    dfq_camera_timing_percentiles(&c->timing, DFQ_TIMING_CYCLE, -2, &cmed, &cp99, &cmean);
     if (state == SRC_LOST)
-        snprintf(c->detail, sizeof c->detail, "source lost (%" PRId64 " times): %s; re-opening", lost, err);
+        snprintf(detail, n, "source lost (%" PRId64 " times): %s; re-opening", lost, err);
     else if (c->stalled)
-        snprintf(c->detail, sizeof c->detail, "source stalled: no frame for %.1f s", c->o.stall_s);
+        snprintf(detail, n, "source stalled: no frame for %.1f s", c->o.stall_s);
     else
-        snprintf(c->detail, sizeof c->detail,
+        snprintf(detail, n,
                  "%s %dx%d%s%.1f fps, %s mode; %" PRId64 " frames, %zu paired; frame-to-action median %.1f ms p99 %.1f "
                  "ms; %.1f images/s; source stopped %" PRId64 " times",
                  backend, w, h, fps > 0 ? " at " : "", fps > 0 ? fps : 0.0,
-                 c->o.mode == MODE_SCREEN ? "screen" : "stream", c->frames, c->nrec, med, p99,
+                 c->o.mode == MODE_SCREEN ? "screen" : "stream", c->frames, c->timing.nrec, med, p99,
                  cmean > 0 ? 1000.0 / cmean : 0.0, lost);
-    dfq_status_t st;
-    dfq_daemon_fill_status(&c->ctr, NAME, c->detail, c->have_last ? c->last_episode : 0,
-                           c->have_last ? c->last_step : 0, &st);
-    st.request_id = request_id;
-    if (dfq_status_t_publish(c->lcm, DFQ_CHANNEL_STATUS, &st) == 0)
-        c->ctr.published++;
+    *episode = c->have_last ? c->last_episode : 0;
+    *step = c->have_last ? c->last_step : 0;
 }
 
 /* (Re)creates the optics for a w x h input (the crop, or the whole frame). */
@@ -713,39 +613,27 @@ static int form_image(camera *c, const slot *s)
                             c->out) ? -1 : 0;
 }
 
+/* The observation of frame s: the signal's position (screen mode) or the frame's number
+ * (stream mode). */
 static void publish_observation(camera *c, const slot *s, const dfq_drawn_t *sig)
 {
-    dfq_observation_t obs;
-    memset(&obs, 0, sizeof obs);
-    obs.utime = s->utime;
-    if (sig) {
-        obs.episode = sig->episode;
-        obs.step = sig->step;
-        obs.last_action = sig->last_action;
-        obs.reward = sig->reward;
-        obs.terminal = sig->terminal;
-        obs.timeout = sig->timeout;
-        obs.has_true_state = sig->has_true_state;
-        obs.true_x = sig->true_x;
-        obs.true_y = sig->true_y;
-    } else {
-        obs.episode = c->frames;
-        obs.last_action = -1;
-    }
-    obs.width = (int32_t)c->o.width;
-    obs.height = (int32_t)c->o.height;
-    obs.num_pixels = obs.width * obs.height;
-    obs.pixels = c->out;
-    obs.noise_sigma = dfq_optics_config_of(c->optics)->noise_sigma;
-    obs.pixels_per_metre = 0; /* a camera's scale is not known */
-    if (dfq_observation_t_publish(c->lcm, DFQ_CHANNEL_OBSERVATION, &obs) != 0) {
-        fprintf(stderr, PROGRAM ": publishing an observation failed\n");
+    dfq_world_position p = {.episode = c->frames, .last_action = -1};
+    if (sig)
+        p = (dfq_world_position){.episode = sig->episode,
+                                 .step = sig->step,
+                                 .last_action = sig->last_action,
+                                 .reward = sig->reward,
+                                 .terminal = sig->terminal,
+                                 .timeout = sig->timeout,
+                                 .has_true_state = sig->has_true_state,
+                                 .true_x = sig->true_x,
+                                 .true_y = sig->true_y};
+    /* a camera's scale is not known: pixels_per_metre 0 */
+    if (dfq_world_bus_publish_observation(&c->bus, &p, s->utime, c->out, (int)c->o.width, (int)c->o.height,
+                                          dfq_optics_config_of(c->optics)->noise_sigma, 0) != 0 ||
+        !sig)
         return;
-    }
-    c->ctr.published++;
-    if (!sig)
-        return;
-    record r = {s->utime, sig->episode, sig->step, s->t_us - c->sig_us, -1, -1, c->trainer_busy};
+    dfq_camera_record r = {s->utime, sig->episode, sig->step, s->t_us - c->sig_us, -1, -1, c->trainer_busy};
     if (c->have_last && c->last_episode == sig->episode && sig->step == c->last_step + 1)
         r.cycle_us = s->t_us - c->last_t_us;
     c->have_last = 1;
@@ -753,8 +641,8 @@ static void publish_observation(camera *c, const slot *s, const dfq_drawn_t *sig
     c->last_step = sig->step;
     c->last_utime = s->utime;
     c->last_t_us = s->t_us;
-    add_record(c, &r);
-    c->last_record = c->nrec - 1;
+    dfq_camera_timing_add(&c->timing, &r);
+    c->last_record = c->timing.nrec - 1;
 }
 
 /* New frames from the capture thread, oldest first. */
@@ -817,24 +705,24 @@ static void on_drawn(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 {
     camera *c = user;
     int64_t now = dfq_daemon_monotonic_us();
-    if (!dfq_daemon_accept(&c->ctr, NAME, rbuf, channel, MAX_DRAWN_BYTES, __dfq_drawn_t_get_hash()))
+    if (!dfq_daemon_accept(&c->bus.ctr, NAME, rbuf, channel, MAX_DRAWN_BYTES, __dfq_drawn_t_get_hash()))
         return;
     dfq_drawn_t m;
     if (dfq_proto_parse_drawn(rbuf->data, rbuf->data_size, &m) != 0) {
-        dfq_daemon_drop_malformed(&c->ctr, NAME, channel, "cannot decode");
+        dfq_daemon_drop_malformed(&c->bus.ctr, NAME, channel, "cannot decode");
         return;
     }
     if (m.episode < 0 || m.step < 0 || m.last_action < -1 || m.last_action > 3 || !isfinite(m.reward) ||
         (m.terminal && m.timeout)) {
-        dfq_daemon_drop_malformed(&c->ctr, NAME, channel, "impossible fields");
+        dfq_daemon_drop_malformed(&c->bus.ctr, NAME, channel, "impossible fields");
         return;
     }
     if (c->o.mode != MODE_SCREEN)
         return;
     if (c->pending) {
         c->superseded++; /* the screen moved on before a frame came: that state is gone */
-        c->ctr.dropped_out_of_sequence++;
-        dfq_daemon_log_drop(NAME, c->ctr.dropped_out_of_sequence,
+        c->bus.ctr.dropped_out_of_sequence++;
+        dfq_daemon_log_drop(NAME, c->bus.ctr.dropped_out_of_sequence,
                             "a drawn signal (episode %" PRId64 " step %d) was superseded before a frame came",
                             c->sig.episode, c->sig.step);
     }
@@ -847,46 +735,38 @@ static void on_action(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 {
     camera *c = user;
     int64_t now = dfq_daemon_utime_now();
-    if (!dfq_daemon_accept(&c->ctr, NAME, rbuf, channel, MAX_ACTION_BYTES, __dfq_action_t_get_hash()))
+    if (!dfq_daemon_accept(&c->bus.ctr, NAME, rbuf, channel, MAX_ACTION_BYTES, __dfq_action_t_get_hash()))
         return;
     dfq_action_t m;
     if (dfq_proto_parse_action(rbuf->data, rbuf->data_size, &m) != 0) {
-        dfq_daemon_drop_malformed(&c->ctr, NAME, channel, "cannot decode");
+        dfq_daemon_drop_malformed(&c->bus.ctr, NAME, channel, "cannot decode");
         return;
     }
-    if (!c->have_last || m.episode != c->last_episode || m.step != c->last_step || c->last_record >= c->nrec ||
-        c->rec[c->last_record].latency_us >= 0)
+    if (!c->have_last || m.episode != c->last_episode || m.step != c->last_step || c->last_record >= c->timing.nrec ||
+        c->timing.rec[c->last_record].latency_us >= 0)
         return; /* not an answer to the last observation, or a repeat */
     int64_t t = m.utime > 0 && m.utime - c->last_utime >= 0 && m.utime - c->last_utime < 60000000 ? m.utime : now;
-    c->rec[c->last_record].latency_us = t - c->last_utime;
+    c->timing.rec[c->last_record].latency_us = t - c->last_utime;
 }
 
 /* The trainer's heartbeat says whether it is training ("..., training, ..." in its detail). */
 static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     camera *c = user;
-    if (!dfq_daemon_accept(&c->ctr, NAME, rbuf, channel, MAX_STATUS_BYTES, __dfq_status_t_get_hash()))
+    if (!dfq_daemon_accept(&c->bus.ctr, NAME, rbuf, channel, MAX_STATUS_BYTES, __dfq_status_t_get_hash()))
         return;
     dfq_proto_status m;
     if (dfq_proto_parse_status(rbuf->data, rbuf->data_size, &m) != 0) {
-        dfq_daemon_drop_malformed(&c->ctr, NAME, channel, "cannot decode");
+        dfq_daemon_drop_malformed(&c->bus.ctr, NAME, channel, "cannot decode");
         return;
     }
     if (!strcmp(m.daemon, "trainer"))
         c->trainer_busy = strstr(m.detail, "training") != NULL;
 }
 
-static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
-{
-    camera *c = user;
-    int64_t id;
-    if (dfq_daemon_status_request_for(&c->ctr, NAME, rbuf, channel, &id))
-        publish_status(c, id);
-}
-
 static int run(camera *c)
 {
-    int lfd = lcm_get_fileno(c->lcm);
+    int lfd = lcm_get_fileno(c->bus.lcm);
     while (!dfq_daemon_stop_requested()) {
         int64_t now = dfq_daemon_monotonic_us();
         pthread_mutex_lock(&c->mu);
@@ -900,21 +780,75 @@ static int run(camera *c)
             fprintf(stderr, PROGRAM ": no frame from the source for %.1f s\n", c->o.stall_s);
             due = 1;
         }
-        if (due || now >= c->next_status_us) {
-            publish_status(c, 0);
-            c->next_status_us = now + c->status_interval_us;
-        }
-        int64_t wait = (c->next_status_us - now) / 1000;
+        int64_t wait = dfq_world_bus_heartbeat(&c->bus, due) / 1000;
         struct pollfd p[2] = {{lfd, POLLIN, 0}, {c->wake[0], POLLIN, 0}};
         int r = poll(p, 2, (int)(wait < 1 ? 1 : wait > 100 ? 100 : wait));
         if (r < 0 && errno != EINTR)
             return DFQ_ERR_LCM;
         if (r > 0 && (p[1].revents & POLLIN))
             take_frames(c);
-        if (r > 0 && (p[0].revents & POLLIN) && lcm_handle(c->lcm) != 0)
+        if (r > 0 && (p[0].revents & POLLIN) && lcm_handle(c->bus.lcm) != 0)
             return DFQ_ERR_LCM;
     }
     return 0;
+}
+
+/* Starts the capture thread, serves until a stop request, and stops the thread (waiting at
+ * most 3 s: it may sit in a read of a source that stalled). Returns run's value; *joined
+ * says whether the thread has ended (and its source and ring may be freed). */
+static int serve(camera *c, int *joined)
+{
+    *joined = 0;
+    if (pthread_create(&c->thread, NULL, capture_main, c) != 0) {
+        fprintf(stderr, PROGRAM ": cannot start the capture thread\n");
+        *joined = 1;
+        return DFQ_ERR_THREAD;
+    }
+    fprintf(stderr, PROGRAM ": %s from '%s' (%s%s%.1f fps) -> %ldx%ld observations, %s\n",
+            c->o.mode == MODE_SCREEN ? "pairing frames with drawn signals" : "streaming frames", c->o.source,
+            c->src_backend, c->src_fps > 0 ? ", " : ", rate unknown ", c->src_fps, c->o.width, c->o.height,
+            c->o.emulate ? "emulating a camera filming a screen" : "plain resize");
+    int rc = run(c);
+    dfq_daemon_request_stop();
+    struct timespec dl;
+    clock_gettime(CLOCK_REALTIME, &dl);
+    dl.tv_sec += 3;
+    pthread_mutex_lock(&c->mu);
+    while (!c->thread_done)
+        if (pthread_cond_timedwait(&c->done_cv, &c->mu, &dl) != 0)
+            break;
+    *joined = c->thread_done;
+    pthread_mutex_unlock(&c->mu);
+    if (*joined)
+        pthread_join(c->thread, NULL);
+    else
+        fprintf(stderr, PROGRAM ": the capture thread did not stop (a stalled source); leaving it\n");
+    return rc;
+}
+
+/* The summary on stderr and in --stats, every record in --timing. */
+static void write_results(const camera *c)
+{
+    write_stats(c, stderr);
+    if (c->o.stats) {
+        FILE *f = fopen(c->o.stats, "w");
+        if (f) {
+            write_stats(c, f);
+            fclose(f);
+        } else {
+            fprintf(stderr, PROGRAM ": cannot write %s: %s\n", c->o.stats, strerror(errno));
+        }
+    }
+    if (c->o.timing && dfq_camera_timing_write_csv(&c->timing, c->o.timing) != 0)
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", c->o.timing, strerror(errno));
+}
+
+/* The noise stream of the emulated sensor: dfq_rng_split(seed, 2), as the world server's. */
+static void seed_noise(camera *c)
+{
+    dfq_rng base;
+    dfq_rng_seed(&base, (uint64_t)c->o.seed);
+    c->noise_rng = dfq_rng_split(&base, 2);
 }
 
 int main(int argc, char **argv)
@@ -936,102 +870,40 @@ int main(int argc, char **argv)
         return 1;
     }
     note_source(&c, c.cap);
+    seed_noise(&c);
     c.out = malloc((size_t)c.o.width * (size_t)c.o.height);
-    if (c.o.snapshot) {
-        dfq_rng sbase;
-        dfq_rng_seed(&sbase, (uint64_t)c.o.seed);
-        c.noise_rng = dfq_rng_split(&sbase, 2);
-        rc = c.out ? snapshot(&c) : 1;
+    if (!c.out || c.o.snapshot) {
+        rc = !c.out ? (fprintf(stderr, PROGRAM ": out of memory\n"), 1) : snapshot(&c);
         dfq_capture_close(c.cap);
         dfq_optics_destroy(c.optics);
         free(c.out);
         return rc;
     }
-    c.lcm = lcm_create(c.o.url);
-    if (!c.out || !c.lcm) {
-        fprintf(stderr, PROGRAM ": %s\n", c.out ? "cannot create the LCM instance (check --lcm-url)" : "out of memory");
-        dfq_capture_close(c.cap);
-        free(c.out);
-        return 1;
-    }
-    if (dfq_daemon_install_signals() != 0 || pipe(c.wake) != 0) {
-        fprintf(stderr, PROGRAM ": cannot install signal handlers or make a pipe\n");
-        return 1;
-    }
-    fcntl(c.wake[0], F_SETFL, O_NONBLOCK);
-    fcntl(c.wake[1], F_SETFL, O_NONBLOCK);
-    dfq_rng base;
-    dfq_rng_seed(&base, (uint64_t)c.o.seed);
-    c.noise_rng = dfq_rng_split(&base, 2);
-    dfq_daemon_counters_init(&c.ctr);
-    c.status_interval_us = (int64_t)(c.o.status_interval * 1e6);
     c.trainer_busy = -1;
     c.src_last_frame_us = dfq_daemon_monotonic_us();
     pthread_mutex_init(&c.mu, NULL);
     pthread_cond_init(&c.done_cv, NULL);
-
-    lcm_subscription_t *subs[4] = {
-        lcm_subscribe(c.lcm, DFQ_CHANNEL_DRAWN, on_drawn, &c),
-        lcm_subscribe(c.lcm, DFQ_CHANNEL_ACTION, on_action, &c),
-        lcm_subscribe(c.lcm, DFQ_CHANNEL_STATUS, on_status, &c),
-        lcm_subscribe(c.lcm, DFQ_CHANNEL_STATUS_REQUEST, on_status_request, &c),
-    };
-    for (int k = 0; k < 4; k++)
-        if (subs[k])
-            lcm_subscription_set_queue_capacity(subs[k], DFQ_DAEMON_QUEUE_CAPACITY);
-    if (!subs[0] || !subs[1] || !subs[2] || !subs[3]) {
-        fprintf(stderr, PROGRAM ": cannot subscribe\n");
-        rc = DFQ_ERR_LCM;
-    } else if (pthread_create(&c.thread, NULL, capture_main, &c) != 0) {
-        fprintf(stderr, PROGRAM ": cannot start the capture thread\n");
-        rc = DFQ_ERR_THREAD;
+    int joined = 1;
+    if (dfq_world_bus_open(&c.bus, NAME, PROGRAM, c.o.url, c.o.status_interval, camera_status, &c) != 0)
+        rc = 1;
+    else if (pipe(c.wake) != 0) {
+        fprintf(stderr, PROGRAM ": cannot make a pipe: %s\n", strerror(errno));
+        rc = 1;
     } else {
-        c.thread_started = 1;
-        fprintf(stderr, PROGRAM ": %s from '%s' (%s%s%.1f fps) -> %ldx%ld observations, %s\n",
-                c.o.mode == MODE_SCREEN ? "pairing frames with drawn signals" : "streaming frames", c.o.source,
-                c.src_backend, c.src_fps > 0 ? ", " : ", rate unknown ", c.src_fps, c.o.width, c.o.height,
-                c.o.emulate ? "emulating a camera filming a screen" : "plain resize");
-        rc = run(&c);
-    }
-    dfq_daemon_request_stop();
-    int joined = 0;
-    if (c.thread_started) {
-        /* the thread may sit in a read of a source that stalled: wait at most 3 s for it */
-        struct timespec dl;
-        clock_gettime(CLOCK_REALTIME, &dl);
-        dl.tv_sec += 3;
-        pthread_mutex_lock(&c.mu);
-        while (!c.thread_done)
-            if (pthread_cond_timedwait(&c.done_cv, &c.mu, &dl) != 0)
-                break;
-        joined = c.thread_done;
-        pthread_mutex_unlock(&c.mu);
-        if (joined)
-            pthread_join(c.thread, NULL);
+        fcntl(c.wake[0], F_SETFL, O_NONBLOCK);
+        fcntl(c.wake[1], F_SETFL, O_NONBLOCK);
+        if (dfq_world_bus_subscribe(&c.bus, DFQ_CHANNEL_DRAWN, on_drawn, &c) ||
+            dfq_world_bus_subscribe(&c.bus, DFQ_CHANNEL_ACTION, on_action, &c) ||
+            dfq_world_bus_subscribe(&c.bus, DFQ_CHANNEL_STATUS, on_status, &c))
+            rc = DFQ_ERR_LCM;
         else
-            fprintf(stderr, PROGRAM ": the capture thread did not stop (a stalled source); leaving it\n");
+            rc = serve(&c, &joined);
+        char extra[96];
+        snprintf(extra, sizeof extra, "%" PRId64 " frames, %" PRId64 " superseded signals", c.frames, c.superseded);
+        dfq_world_bus_close(&c.bus, extra);
+        write_results(&c);
     }
-    for (int k = 0; k < 4; k++)
-        if (subs[k])
-            lcm_unsubscribe(c.lcm, subs[k]);
-    fprintf(stderr, PROGRAM ": stopping: %" PRId64 " received, %" PRId64 " published, dropped %" PRId64 " malformed, %" PRId64
-                    " oversized, %" PRId64 " superseded, %" PRId64 " unknown\n",
-            c.ctr.received, c.ctr.published, c.ctr.dropped_malformed, c.ctr.dropped_oversized, c.superseded,
-            c.ctr.unknown);
-    write_stats(&c, stderr);
-    if (c.o.stats) {
-        FILE *f = fopen(c.o.stats, "w");
-        if (f) {
-            write_stats(&c, f);
-            fclose(f);
-        } else {
-            fprintf(stderr, PROGRAM ": cannot write %s: %s\n", c.o.stats, strerror(errno));
-        }
-    }
-    if (c.o.timing && write_timing(&c, c.o.timing) != 0)
-        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", c.o.timing, strerror(errno));
-    lcm_destroy(c.lcm);
-    if (joined || !c.thread_started) {
+    if (joined) {
         dfq_capture_close(c.cap);
         for (int k = 0; k < RING; k++)
             free(c.ring[k].px);
@@ -1039,10 +911,10 @@ int main(int argc, char **argv)
     dfq_optics_destroy(c.optics);
     free(c.out);
     free(c.crop_buf);
-    free(c.rec);
-    if (rc) {
+    dfq_camera_timing_free(&c.timing);
+    if (rc < 0) {
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
         return 1;
     }
-    return 0;
+    return rc;
 }

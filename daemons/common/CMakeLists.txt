@@ -1,7 +1,6 @@
 # dfq_daemon_common: code shared by the daemons and the LCM tools: the off-screen renderer
 # (dfq_gl_render, back ends OSMesa and EGL), the daemon helpers (signals, loop, screening and
-# counters -> status_t), the request checks of the two world servers (render, screen) and LCM
-# logs of observations.
+# counters -> status_t) and LCM logs of observations. The world server is daemons/world.
 #
 # DFQ_GL_BACKEND chooses the renderer's back ends (docs/render.md): `auto` builds each one
 # whose library is found (OSMesa then stays the run-time default; none found is an error),
@@ -38,7 +37,7 @@ if(NOT gl_built)
   message(FATAL_ERROR "DFQ_GL_BACKEND=auto: neither OSMesa nor EGL found (tools/install-deps)")
 endif()
 message(STATUS "Renderer back ends: ${gl_built}")
-add_library(dfq_daemon_common STATIC dfq_daemon.c dfq_obslog.c dfq_world_server.c ${gl_sources})
+add_library(dfq_daemon_common STATIC dfq_daemon.c dfq_obslog.c ${gl_sources})
 target_include_directories(dfq_daemon_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(dfq_daemon_common PRIVATE ${gl_defs})
 # the back ends built, for the tests that compare them (tests/CMakeLists.txt)

@@ -1,10 +1,11 @@
-/* dfq_screen.c: dfq-screen, the labyrinth server of the paper's camera experiment (section VI).
- * It holds the simulated grid world like dfq-render (episode_control_t starts episodes,
- * action_t moves the agent, the same checks, counters and random starts), but instead of
- * rendering observations it draws the current state on an X display (lib/dfq_screen's
- * picture, in a window at a fixed place) and publishes a drawn_t timing signal once the X
- * server has executed the drawing. A camera filming that screen (dfq-camera) pairs the first
- * frame it captures after the signal with it and publishes the observation.
+/* dfq_screen_main.c: dfq-screen, the labyrinth server of the paper's camera experiment
+ * (section VI): the world server (daemons/world/dfq_world_server.h: the task, its episodes,
+ * the request checks, counters and random starts, as dfq-render) with an X display as its
+ * front end. Instead of rendering observations it draws the current state on the display
+ * (lib/dfq_screen's picture, in a window at a fixed place) and publishes a drawn_t timing
+ * signal once the X server has executed the drawing. A camera filming that screen
+ * (dfq-camera) pairs the first frame it captures after the signal with it and publishes the
+ * observation.
  *
  * Drawing: the picture goes into a server-side pixmap, then one XCopyArea puts it in the
  * window, so a screen capture never sees half a picture; XSync waits until the server has
@@ -14,10 +15,8 @@
  * current drawing with a fresh drawn_t (same frame number) instead of being dropped, so a
  * frame lost between screen and camera does not cost the agent its episode.
  *
- * Random numbers as dfq-render: the seed seeds a dfq_rng `base`; random starts draw from
- * dfq_rng_split(&base, 1). (The screen adds no noise: the camera's sensor does.)
+ * The screen adds no noise: the camera's sensor does.
  */
-#include <errno.h>
 #include <inttypes.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,29 +24,19 @@
 
 #include <X11/Xlib.h>
 #include <X11/Xutil.h>
-#include <lcm/lcm.h>
 
 #include "dfq_channels.h"
 #include "dfq_cli.h"
-#include "dfq_daemon.h"
 #include "dfq_error.h"
 #include "dfq_screen.h"
+#include "dfq_task.h"
 #include "dfq_world.h"
 #include "dfq_world_server.h"
-#include "lcmtypes/dfq_action_t.h"
-#include "lcmtypes/dfq_drawn_t.h"
-#include "lcmtypes/dfq_episode_control_t.h"
-#include "lcmtypes/dfq_status_request_t.h"
-#include "lcmtypes/dfq_status_t.h"
 
-#define NAME "screen"
 #define PROGRAM "dfq-screen"
 #define TICK_US 20000 /* X events are handled at least this often */
 
-typedef struct screen_daemon {
-    lcm_t *lcm;
-    dfq_daemon_counters ctr;
-    dfq_rng start_rng;
+typedef struct screen_front {
     dfq_screen_layout layout;
     uint8_t *picture; /* [height][width] grey */
 
@@ -59,16 +48,9 @@ typedef struct screen_daemon {
     XImage *img;
     unsigned long lut[256]; /* grey -> pixel value of the visual */
 
-    dfq_world_episode ep;
-    int64_t episode; /* current episode number, 0 before the first */
-    int running;
-    int last_action;
-    double last_reward;
     int64_t frame;   /* drawings so far */
     int64_t repeats; /* re-announced drawings */
-    int64_t status_interval_us, next_status_us;
-    char detail[160];
-} screen_daemon;
+} screen_front;
 
 static void usage(FILE *f)
 {
@@ -135,7 +117,7 @@ static unsigned long grey_pixel(const Visual *v, unsigned g)
     return p;
 }
 
-static int open_x(screen_daemon *d, const char *display, int x, int y)
+static int open_x(screen_front *d, const char *display, int x, int y)
 {
     d->dpy = XOpenDisplay(display);
     if (!d->dpy) {
@@ -183,7 +165,7 @@ static int open_x(screen_daemon *d, const char *display, int x, int y)
     return 0;
 }
 
-static void close_x(screen_daemon *d)
+static void close_x(screen_front *d)
 {
     if (!d->dpy)
         return;
@@ -200,16 +182,16 @@ static void close_x(screen_daemon *d)
 }
 
 /* Repaints the window from the pixmap (one request: a capture sees all of it or none). */
-static void show(screen_daemon *d)
+static void show(screen_front *d)
 {
     XCopyArea(d->dpy, d->pix, d->win, d->gc, 0, 0, (unsigned)d->layout.width, (unsigned)d->layout.height, 0, 0);
 }
 
-/* Draws the picture of the current state (no agent before the first episode) and waits until
- * the X server has put it on the screen. */
-static void draw(screen_daemon *d)
+/* Draws the picture of state (NULL: the maze without the agent) and waits until the X
+ * server has put it on the screen. */
+static void draw(screen_front *d, const dfq_state *state)
 {
-    dfq_screen_render(&d->layout, d->running ? &d->ep.state : NULL, d->picture);
+    dfq_screen_render(&d->layout, state, d->picture);
     const int w = d->layout.width, h = d->layout.height;
     for (int r = 0; r < h; r++)
         for (int c = 0; c < w; c++)
@@ -219,7 +201,7 @@ static void draw(screen_daemon *d)
     XSync(d->dpy, False);
 }
 
-static void handle_x_events(screen_daemon *d)
+static void handle_x_events(screen_front *d)
 {
     while (XPending(d->dpy)) {
         XEvent ev;
@@ -230,110 +212,52 @@ static void handle_x_events(screen_daemon *d)
     XFlush(d->dpy);
 }
 
-/* ---- LCM ----------------------------------------------------------------------------- */
+/* ---- the world server's front end ------------------------------------------------------ */
 
-static void publish_status(screen_daemon *d, int64_t request_id)
+static void announce(dfq_world_server *s, const screen_front *d)
 {
-    dfq_status_t st;
-    snprintf(d->detail, sizeof d->detail, "%dx%d picture, %d px/m; %" PRId64 " drawings, %" PRId64 " re-announced%s",
-             d->layout.width, d->layout.height, d->layout.ppm, d->frame, d->repeats,
-             d->running ? "" : ", no episode yet");
-    dfq_daemon_fill_status(&d->ctr, NAME, d->detail, d->episode, d->running ? d->ep.steps : 0, &st);
-    st.request_id = request_id;
-    if (dfq_status_t_publish(d->lcm, DFQ_CHANNEL_STATUS, &st) == 0)
-        d->ctr.published++;
+    dfq_world_position p;
+    dfq_world_server_position(s, &p);
+    dfq_world_bus_publish_drawn(&s->bus, &p, d->frame, d->layout.width, d->layout.height, d->layout.ppm);
 }
 
-static void announce(screen_daemon *d)
+/* A new state: drawn and announced (before the first episode: the maze alone, silently). */
+static int present(dfq_world_server *s, void *self)
 {
-    dfq_drawn_t m;
-    memset(&m, 0, sizeof m);
-    m.utime = dfq_daemon_utime_now();
-    m.frame = d->frame;
-    m.episode = d->episode;
-    m.step = d->ep.steps;
-    m.last_action = (int8_t)d->last_action;
-    m.reward = d->last_reward;
-    m.terminal = (int8_t)d->ep.terminal;
-    m.timeout = (int8_t)d->ep.timeout;
-    m.screen_width = d->layout.width;
-    m.screen_height = d->layout.height;
-    m.pixels_per_metre = d->layout.ppm;
-    m.has_true_state = 1;
-    m.true_x = d->ep.state.x;
-    m.true_y = d->ep.state.y;
-    if (dfq_drawn_t_publish(d->lcm, DFQ_CHANNEL_DRAWN, &m) == 0)
-        d->ctr.published++;
-    else
-        fprintf(stderr, PROGRAM ": publishing a drawn signal failed\n");
-}
-
-static void on_control(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
-{
-    screen_daemon *d = user;
-    dfq_episode_control_t m;
-    if (!dfq_world_server_control(&d->ctr, NAME, rbuf, channel, d->episode, &m))
-        return;
-    if (m.reseed) {
-        dfq_rng base;
-        dfq_rng_seed(&base, (uint64_t)m.seed);
-        d->start_rng = dfq_rng_split(&base, 1);
+    screen_front *d = self;
+    if (!s->running) {
+        draw(d, NULL);
+        return 0;
     }
-    dfq_state s = m.mode == DFQ_EPISODE_CONTROL_T_START_RANDOM ? dfq_world_random_start(&d->start_rng)
-                                                               : (dfq_state){m.x, m.y};
-    d->episode = m.episode ? m.episode : d->episode + 1;
-    d->running = 1;
-    d->last_action = -1;
-    d->last_reward = 0.0;
-    dfq_world_episode_begin(&d->ep, s);
     d->frame++;
-    draw(d);
-    announce(d);
-}
-
-static void on_action(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
-{
-    screen_daemon *d = user;
-    dfq_action_t m;
-    if (!dfq_world_server_action(&d->ctr, NAME, rbuf, channel, &m))
-        return;
-    if (d->running && m.episode == d->episode && d->ep.steps > 0 && m.step == d->ep.steps - 1 &&
-        m.action == d->last_action) {
-        d->repeats++; /* asked again for the step it already got: say again that it is on screen */
-        show(d);
-        XSync(d->dpy, False);
-        announce(d);
-        return;
-    }
-    if (!dfq_world_server_in_sequence(&d->ctr, NAME, channel, &m, d->running, d->episode, &d->ep))
-        return;
-    double reward;
-    dfq_world_episode_step(&d->ep, m.action, &reward);
-    d->last_action = m.action;
-    d->last_reward = reward;
-    d->frame++;
-    draw(d);
-    announce(d);
-}
-
-static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
-{
-    screen_daemon *d = user;
-    int64_t id;
-    if (dfq_daemon_status_request_for(&d->ctr, NAME, rbuf, channel, &id))
-        publish_status(d, id);
-}
-
-static int tick(void *user)
-{
-    screen_daemon *d = user;
-    handle_x_events(d);
-    int64_t now = dfq_daemon_monotonic_us();
-    if (now >= d->next_status_us) {
-        publish_status(d, 0);
-        d->next_status_us = now + d->status_interval_us;
-    }
+    draw(d, &(dfq_state){s->ep.state.v[0], s->ep.state.v[1]});
+    announce(s, d);
     return 0;
+}
+
+/* Asked again for the step it already got: say again that it is on screen. */
+static int repeat(dfq_world_server *s, void *self)
+{
+    screen_front *d = self;
+    d->repeats++;
+    show(d);
+    XSync(d->dpy, False);
+    announce(s, d);
+    return 0;
+}
+
+static void describe(const dfq_world_server *s, void *self, char *buf, size_t n)
+{
+    (void)s;
+    const screen_front *d = self;
+    snprintf(buf, n, "%dx%d picture, %d px/m; %" PRId64 " drawings, %" PRId64 " re-announced", d->layout.width,
+             d->layout.height, d->layout.ppm, d->frame, d->repeats);
+}
+
+static void tick(dfq_world_server *s, void *self)
+{
+    (void)s;
+    handle_x_events(self);
 }
 
 int main(int argc, char **argv)
@@ -380,7 +304,7 @@ int main(int argc, char **argv)
             return bad_arg(a, v, "must be seconds in 0.001..3600");
     }
 
-    screen_daemon d;
+    screen_front d;
     memset(&d, 0, sizeof d);
     dfq_screen_layout_default(&d.layout, (int)width, (int)height);
     if (ppm > 0) {
@@ -389,13 +313,6 @@ int main(int argc, char **argv)
         d.layout.top = ((int)height - DFQ_WORLD_CELLS * (int)ppm) / 2;
     }
     d.layout.background = (uint8_t)background;
-    d.status_interval_us = (int64_t)(interval * 1e6);
-    dfq_rng base;
-    dfq_rng_seed(&base, (uint64_t)seed);
-    d.start_rng = dfq_rng_split(&base, 1);
-    dfq_daemon_counters_init(&d.ctr);
-    d.last_action = -1;
-
     d.picture = malloc((size_t)d.layout.width * (size_t)d.layout.height);
     if (!d.picture) {
         fprintf(stderr, PROGRAM ": out of memory\n");
@@ -406,55 +323,14 @@ int main(int argc, char **argv)
         free(d.picture);
         return 1;
     }
-    d.lcm = lcm_create(url);
-    if (!d.lcm) {
-        fprintf(stderr, PROGRAM ": cannot create the LCM instance (check --lcm-url)\n");
-        close_x(&d);
-        free(d.picture);
-        return 1;
-    }
-    if (dfq_daemon_install_signals() != 0) {
-        fprintf(stderr, PROGRAM ": cannot install signal handlers\n");
-        return 1;
-    }
-    draw(&d); /* the maze without the agent until the first episode */
-    lcm_subscription_t *s1 = lcm_subscribe(d.lcm, DFQ_CHANNEL_EPISODE_CONTROL, on_control, &d);
-    lcm_subscription_t *s2 = lcm_subscribe(d.lcm, DFQ_CHANNEL_ACTION, on_action, &d);
-    lcm_subscription_t *s3 = lcm_subscribe(d.lcm, DFQ_CHANNEL_STATUS_REQUEST, on_status_request, &d);
-    int rc;
-    if (s1 && s2 && s3) {
-        lcm_subscription_set_queue_capacity(s1, DFQ_DAEMON_QUEUE_CAPACITY);
-        lcm_subscription_set_queue_capacity(s2, DFQ_DAEMON_QUEUE_CAPACITY);
-        lcm_subscription_set_queue_capacity(s3, DFQ_DAEMON_QUEUE_CAPACITY);
-    }
-    if (!s1 || !s2 || !s3) {
-        fprintf(stderr, PROGRAM ": cannot subscribe\n");
-        rc = DFQ_ERR_LCM;
-    } else {
-        fprintf(stderr,
-                PROGRAM ": drawing a %dx%d picture (%d px/m, world at %d,%d) at %ld,%ld on display %s, seed %ld\n",
-                d.layout.width, d.layout.height, d.layout.ppm, d.layout.left, d.layout.top, x, y,
-                DisplayString(d.dpy), seed);
-        rc = dfq_daemon_run(d.lcm, TICK_US, tick, &d);
-    }
-    if (s1)
-        lcm_unsubscribe(d.lcm, s1);
-    if (s2)
-        lcm_unsubscribe(d.lcm, s2);
-    if (s3)
-        lcm_unsubscribe(d.lcm, s3);
-    fprintf(stderr,
-            PROGRAM ": stopping: %" PRId64 " received, %" PRId64 " published, %" PRId64 " drawings (%" PRId64
-                    " re-announced), dropped %" PRId64 " malformed, %" PRId64 " oversized, %" PRId64
-                    " out of sequence, %" PRId64 " unknown\n",
-            d.ctr.received, d.ctr.published, d.frame, d.repeats, d.ctr.dropped_malformed, d.ctr.dropped_oversized,
-            d.ctr.dropped_out_of_sequence, d.ctr.unknown);
-    lcm_destroy(d.lcm);
+    fprintf(stderr, PROGRAM ": drawing a %dx%d picture (%d px/m, world at %d,%d) at %ld,%ld on display %s\n",
+            d.layout.width, d.layout.height, d.layout.ppm, d.layout.left, d.layout.top, x, y, DisplayString(d.dpy));
+    const dfq_world_server_config cfg = {"screen", PROGRAM, url, dfq_task_maze(), (uint64_t)seed, interval};
+    /* the maze without the agent until the first episode */
+    const dfq_world_front front = {.present = present, .show_at_start = 1, .repeat = repeat, .describe = describe,
+                                   .tick = tick, .tick_us = TICK_US, .self = &d};
+    int rc = dfq_world_server_run(&cfg, &front);
     close_x(&d);
     free(d.picture);
-    if (rc) {
-        fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
-        return 1;
-    }
-    return 0;
+    return rc;
 }
