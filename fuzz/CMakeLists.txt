@@ -40,7 +40,7 @@ foreach(t ${targets})
   endif()
   target_include_directories(fuzz_${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   if(t STREQUAL camera)
-    target_link_libraries(fuzz_${t} PRIVATE dfq_world_server dfq_camera_timing dfq_cli dfq_png dfq_capture
+    target_link_libraries(fuzz_${t} PRIVATE dfq_world_server dfq_camera_parts dfq_cli dfq_png dfq_capture
                           Threads::Threads)
     set_target_properties(fuzz_${t} PROPERTIES LINKER_LANGUAGE CXX)
   elseif(t IN_LIST DFQ_FUZZ_PROTO_TARGETS)

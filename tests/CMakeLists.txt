@@ -158,6 +158,10 @@ dfq_add_test(test_alloc_failures SOURCES test_alloc_failures.c TIMEOUT 900)
 # source and on bad sources; the screen and the camera on Xvfb (ximagesrc).
 dfq_add_test(test_screen SOURCES test_screen.c)
 dfq_add_test(test_optics SOURCES test_optics.c)
+if(TARGET dfq_camera_parts)
+  # the camera's option table: its own value forms, refusals, a config file read back
+  dfq_add_test(test_camera_options SOURCES test_camera_options.c LIBS dfq_camera_parts)
+endif()
 if(TARGET dfq-camera)
   enable_language(CXX) # the tests link dfq_capture (OpenCV)
   dfq_add_test(test_camera_daemon SOURCES test_camera_daemon.c camera_client.c

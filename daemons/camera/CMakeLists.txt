@@ -10,12 +10,13 @@ if(OpenCV_FOUND)
   get_target_property(DFQ_CAPTURE_OPTIONS dfq_capture COMPILE_OPTIONS)
   list(REMOVE_ITEM DFQ_CAPTURE_OPTIONS -Wstrict-prototypes -Wmissing-prototypes) # C-only warnings
   set_target_properties(dfq_capture PROPERTIES COMPILE_OPTIONS "${DFQ_CAPTURE_OPTIONS}")
-  # the timing records (also linked by fuzz_camera, which compiles dfq_camera.c in)
-  add_library(dfq_camera_timing STATIC dfq_camera_timing.c)
-  target_include_directories(dfq_camera_timing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(dfq_camera_timing PRIVATE m)
+  # the option table and the timing records (also linked by fuzz_camera, which compiles
+  # dfq_camera.c in)
+  add_library(dfq_camera_parts STATIC dfq_camera_options.c dfq_camera_timing.c)
+  target_include_directories(dfq_camera_parts PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(dfq_camera_parts PUBLIC dfq_cli dfq_lcmtypes m)
   add_executable(dfq-camera dfq_camera.c)
-  target_link_libraries(dfq-camera PRIVATE dfq_world_server dfq_camera_timing dfq_cli dfq_png dfq_capture
+  target_link_libraries(dfq-camera PRIVATE dfq_world_server dfq_camera_parts dfq_cli dfq_png dfq_capture
                         Threads::Threads)
   set_target_properties(dfq-camera PROPERTIES LINKER_LANGUAGE CXX)
   dfq_program(dfq-camera)

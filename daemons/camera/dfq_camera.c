@@ -44,6 +44,7 @@
 
 #include <lcm/lcm.h>
 
+#include "dfq_camera_options.h"
 #include "dfq_camera_timing.h"
 #include "dfq_capture.h"
 #include "dfq_channels.h"
@@ -70,18 +71,10 @@
 #define REOPEN_FIRST_US 200000
 #define REOPEN_MAX_US 5000000
 
-enum { MODE_SCREEN = 0, MODE_STREAM = 1 };
+enum { MODE_SCREEN = DFQ_CAMERA_SCREEN, MODE_STREAM = DFQ_CAMERA_STREAM };
 enum { SRC_OPEN = 0, SRC_LOST = 1 };
 
-typedef struct options {
-    const char *url, *source, *stats, *timing, *snapshot;
-    dfq_capture_backend backend;
-    dfq_capture_request req;
-    int mode, emulate, crop_x, crop_y, crop_w, crop_h; /* crop_w 0: the whole frame */
-    long width, height, samples, seed;
-    double rate, settle_ms, status_interval, stall_s;
-    double barrel, vignetting, gradient, angle, noise; /* NaN: the mode's default */
-} options;
+typedef dfq_camera_options options;
 
 typedef struct slot {
     uint8_t *px;
@@ -135,175 +128,6 @@ typedef struct camera {
     dfq_camera_timing timing;
 } camera;
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: " PROGRAM " --source SRC [options]\n"
-            "The camera daemon (paper section VI): frames from OpenCV, grey, cropped, scaled, published\n"
-            "as " DFQ_CHANNEL_OBSERVATION ". Listens on " DFQ_CHANNEL_DRAWN " (screen mode), " DFQ_CHANNEL_ACTION
-            " (latency), " DFQ_CHANNEL_STATUS " (the trainer's)\n"
-            "and " DFQ_CHANNEL_STATUS_REQUEST "; publishes " DFQ_CHANNEL_OBSERVATION " and " DFQ_CHANNEL_STATUS ".\n\n"
-            "  --source SRC           a V4L2 device index (0) or path (/dev/video0), a video file, a URL,\n"
-            "                         or a GStreamer pipeline (anything with '!'; ending in appsink, or\n"
-            "                         ' ! videoconvert ! appsink' is appended)\n"
-            "  --backend B            auto (default), v4l2, gstreamer, ffmpeg\n"
-            "  --request-size WxH     ask the device for this frame size\n"
-            "  --request-fps F        ask the device for this frame rate\n"
-            "  --request-fourcc CODE  ask the device for this pixel format (e.g. MJPG)\n"
-            "  --crop X,Y,W,H         region of the frame to use (default: all of it)\n"
-            "  --width W, --height H  observation size (default 80 x 60)\n"
-            "  --mode screen|stream   screen: pair frames with drawn signals (default); stream: every frame\n"
-            "  --rate FPS             stream mode: at most FPS observations/s (files: default their rate;\n"
-            "                         0: as fast as they decode)\n"
-            "  --emulate              emulate filming a screen (barrel 0.08, 1 sample per pixel: aliasing,\n"
-            "                         vignetting 0.3, gradient 0.15 at 30 degrees, noise 0.05); without it\n"
-            "                         a plain area-averaging resize\n"
-            "  --barrel K, --samples S, --vignetting V, --gradient G, --angle DEG, --noise SIGMA\n"
-            "                         set one effect (see docs/camera.md; 0 turns it off)\n"
-            "  --seed N               seed of the emulated sensor noise (default 1)\n"
-            "  --settle MS            pair only frames taken at least MS after a signal (default 1; a real\n"
-            "                         screen and camera: the display's delay plus the exposure)\n"
-            "  --stall S              report the source as stalled after S s without a frame (default 5)\n"
-            "  --stats FILE           write the timing summary to FILE at exit\n"
-            "  --timing FILE          write every paired observation's timing as CSV\n"
-            "  --snapshot PREFIX      write PREFIX-frame.png (a whole frame, the crop outlined in red)\n"
-            "                         and PREFIX-observation.png (what would be published, 4x), then exit\n"
-            "  --lcm-url URL          LCM provider (default: $LCM_DEFAULT_URL or LCM's default)\n"
-            "  --status-interval S    seconds between status heartbeats (default 1)\n"
-            "  --help                 this text\n");
-}
-
-static int bad_arg(const char *opt, const char *val, const char *why)
-{
-    fprintf(stderr, PROGRAM ": bad %s '%s': %s (try --help)\n", opt, val ? val : "", why);
-    return 2;
-}
-
-static int parse_size(const char *v, int *w, int *h)
-{
-    long a, b;
-    char buf[64];
-    const char *x = strchr(v, 'x');
-    if (!x || (size_t)(x - v) >= sizeof buf)
-        return -1;
-    memcpy(buf, v, (size_t)(x - v));
-    buf[x - v] = 0;
-    if (dfq_cli_long(buf, 1, 65535, &a) || dfq_cli_long(x + 1, 1, 65535, &b))
-        return -1;
-    *w = (int)a;
-    *h = (int)b;
-    return 0;
-}
-
-static int parse_crop(const char *v, options *o)
-{
-    long n[4];
-    const char *p = v;
-    for (int k = 0; k < 4; k++) {
-        char buf[32];
-        const char *e = strchr(p, ',');
-        size_t len = e ? (size_t)(e - p) : strlen(p);
-        if ((k < 3) != (e != NULL) || len == 0 || len >= sizeof buf)
-            return -1;
-        memcpy(buf, p, len);
-        buf[len] = 0;
-        if (dfq_cli_long(buf, k < 2 ? 0 : 1, 65535, &n[k]))
-            return -1;
-        p = e ? e + 1 : p + len;
-    }
-    o->crop_x = (int)n[0];
-    o->crop_y = (int)n[1];
-    o->crop_w = (int)n[2];
-    o->crop_h = (int)n[3];
-    return 0;
-}
-
-static int parse(int argc, char **argv, options *o)
-{
-    *o = (options){.width = 80, .height = 60, .samples = -1, .seed = 1, .rate = -1, .settle_ms = 1.0, .status_interval = 1.0,
-                   .stall_s = 5.0, .barrel = NAN, .vignetting = NAN, .gradient = NAN, .angle = NAN, .noise = NAN};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            exit(0);
-        } else if (!strcmp(a, "--emulate")) {
-            o->emulate = 1;
-            continue;
-        }
-        if (strncmp(a, "--", 2) != 0)
-            return bad_arg("argument", a, "unexpected");
-        if (!v)
-            return bad_arg(a, "", "unknown option or missing value");
-        i++;
-        int bad = 0;
-        if (!strcmp(a, "--source"))
-            o->source = v;
-        else if (!strcmp(a, "--lcm-url"))
-            o->url = v;
-        else if (!strcmp(a, "--stats"))
-            o->stats = v;
-        else if (!strcmp(a, "--timing"))
-            o->timing = v;
-        else if (!strcmp(a, "--snapshot"))
-            o->snapshot = v;
-        else if (!strcmp(a, "--backend"))
-            bad = dfq_capture_parse_backend(v, &o->backend);
-        else if (!strcmp(a, "--request-size"))
-            bad = parse_size(v, &o->req.width, &o->req.height);
-        else if (!strcmp(a, "--request-fps"))
-            bad = dfq_cli_double(v, 0.1, 10000, &o->req.fps);
-        else if (!strcmp(a, "--request-fourcc")) {
-            bad = strlen(v) != 4;
-            if (!bad)
-                memcpy(o->req.fourcc, v, 5);
-        } else if (!strcmp(a, "--crop"))
-            bad = parse_crop(v, o);
-        else if (!strcmp(a, "--width"))
-            bad = dfq_cli_long(v, 1, DFQ_OBSERVATION_T_MAX_SIDE, &o->width);
-        else if (!strcmp(a, "--height"))
-            bad = dfq_cli_long(v, 1, DFQ_OBSERVATION_T_MAX_SIDE, &o->height);
-        else if (!strcmp(a, "--mode")) {
-            if (!strcmp(v, "screen"))
-                o->mode = MODE_SCREEN;
-            else if (!strcmp(v, "stream"))
-                o->mode = MODE_STREAM;
-            else
-                bad = 1;
-        } else if (!strcmp(a, "--rate"))
-            bad = dfq_cli_double(v, 0, 10000, &o->rate);
-        else if (!strcmp(a, "--barrel"))
-            bad = dfq_cli_double(v, 0, 1, &o->barrel);
-        else if (!strcmp(a, "--samples"))
-            bad = dfq_cli_long(v, 1, DFQ_OPTICS_MAX_SAMPLES, &o->samples);
-        else if (!strcmp(a, "--vignetting"))
-            bad = dfq_cli_double(v, 0, 1, &o->vignetting);
-        else if (!strcmp(a, "--gradient"))
-            bad = dfq_cli_double(v, 0, 1, &o->gradient);
-        else if (!strcmp(a, "--angle"))
-            bad = dfq_cli_double(v, -360, 360, &o->angle);
-        else if (!strcmp(a, "--noise"))
-            bad = dfq_cli_double(v, 0, 1, &o->noise);
-        else if (!strcmp(a, "--seed"))
-            bad = dfq_cli_long(v, 0, 2147483647L, &o->seed);
-        else if (!strcmp(a, "--settle"))
-            bad = dfq_cli_double(v, 0, 10000, &o->settle_ms);
-        else if (!strcmp(a, "--stall"))
-            bad = dfq_cli_double(v, 0.1, 3600, &o->stall_s);
-        else if (!strcmp(a, "--status-interval"))
-            bad = dfq_cli_double(v, 0.001, 3600, &o->status_interval);
-        else
-            return bad_arg("option", a, "unknown");
-        if (bad)
-            return dfq_cli_bad(PROGRAM, a, v);
-    }
-    if (!o->source) {
-        fprintf(stderr, PROGRAM ": --source SRC is required (try --help)\n");
-        return 2;
-    }
-    return 0;
-}
-
 /* ---- the capture thread ----------------------------------------------------------------- */
 
 static void sleep_us(int64_t us)
@@ -326,6 +150,36 @@ static void note_source(camera *c, const dfq_capture *cap)
     c->src_fps = dfq_capture_fps(cap);
 }
 
+/* Opens the source again after it stopped: 1 if it is open (the backoff back at its
+ * start), or 0 after waiting `*backoff` (which then doubles, up to REOPEN_MAX_US). */
+static int reopen_source(camera *c, int64_t *backoff)
+{
+    const options *o = &c->o;
+    char err[256];
+    dfq_capture *cap = NULL;
+    if (dfq_capture_open(&cap, o->source, (dfq_capture_backend)o->backend, &o->req, err, sizeof err) == 0) {
+        pthread_mutex_lock(&c->mu);
+        c->cap = cap;
+        c->src_state = SRC_OPEN;
+        c->src_reopened++;
+        c->src_last_frame_us = dfq_daemon_monotonic_us();
+        note_source(c, cap);
+        c->status_due = 1;
+        pthread_mutex_unlock(&c->mu);
+        fprintf(stderr, PROGRAM ": source re-opened (%s)\n", c->src_backend);
+        *backoff = REOPEN_FIRST_US;
+        wake_main(c);
+        return 1;
+    }
+    pthread_mutex_lock(&c->mu);
+    snprintf(c->src_error, sizeof c->src_error, "%s", err);
+    pthread_mutex_unlock(&c->mu);
+    for (int64_t t = 0; t < *backoff && !dfq_daemon_stop_requested(); t += 50000)
+        sleep_us(50000);
+    *backoff = *backoff * 2 > REOPEN_MAX_US ? REOPEN_MAX_US : *backoff * 2;
+    return 0;
+}
+
 static void *capture_main(void *user)
 {
     camera *c = user;
@@ -340,30 +194,9 @@ static void *capture_main(void *user)
     long since_open = 0;
     while (!dfq_daemon_stop_requested()) {
         if (!c->cap) {
-            char err[256];
-            dfq_capture *cap = NULL;
-            if (dfq_capture_open(&cap, o->source, o->backend, &o->req, err, sizeof err) == 0) {
-                pthread_mutex_lock(&c->mu);
-                c->cap = cap;
-                c->src_state = SRC_OPEN;
-                c->src_reopened++;
-                c->src_last_frame_us = dfq_daemon_monotonic_us();
-                note_source(c, cap);
-                c->status_due = 1;
-                pthread_mutex_unlock(&c->mu);
-                fprintf(stderr, PROGRAM ": source re-opened (%s)\n", c->src_backend);
-                backoff = REOPEN_FIRST_US;
-                since_open = 0;
-                wake_main(c);
-            } else {
-                pthread_mutex_lock(&c->mu);
-                snprintf(c->src_error, sizeof c->src_error, "%s", err);
-                pthread_mutex_unlock(&c->mu);
-                for (int64_t t = 0; t < backoff && !dfq_daemon_stop_requested(); t += 50000)
-                    sleep_us(50000);
-                backoff = backoff * 2 > REOPEN_MAX_US ? REOPEN_MAX_US : backoff * 2;
+            if (!reopen_source(c, &backoff))
                 continue;
-            }
+            since_open = 0;
         }
         const uint8_t *px;
         int w, h;
@@ -487,11 +320,11 @@ static int snapshot(camera *c)
     for (int r = 0; r < h; r++)
         memcpy(s.px + (size_t)r * (size_t)w, px + (size_t)r * stride, (size_t)w);
     int cx = 0, cy = 0, cw = w, ch = h;
-    if (c->o.crop_w > 0) {
-        cx = c->o.crop_x;
-        cy = c->o.crop_y;
-        cw = c->o.crop_w;
-        ch = c->o.crop_h;
+    if (c->o.crop.w > 0) {
+        cx = c->o.crop.x;
+        cy = c->o.crop.y;
+        cw = c->o.crop.w;
+        ch = c->o.crop.h;
     }
     for (int r = 0; r < h; r++)
         for (int q = 0; q < w; q++) {
@@ -599,13 +432,13 @@ static int form_image(camera *c, const slot *s)
 {
     const options *o = &c->o;
     int x = 0, y = 0, w = s->w, h = s->h;
-    if (o->crop_w > 0) {
-        if (o->crop_x + o->crop_w > s->w || o->crop_y + o->crop_h > s->h)
+    if (o->crop.w > 0) {
+        if (o->crop.x + o->crop.w > s->w || o->crop.y + o->crop.h > s->h)
             return -1;
-        x = o->crop_x;
-        y = o->crop_y;
-        w = o->crop_w;
-        h = o->crop_h;
+        x = o->crop.x;
+        y = o->crop.y;
+        w = o->crop.w;
+        h = o->crop.h;
     }
     if (ensure_optics(c, w, h))
         return -1;
@@ -688,7 +521,7 @@ static void take_frames(camera *c)
         if (form_image(c, &s)) {
             c->bad_frames++;
             dfq_daemon_log_drop(NAME, c->bad_frames, "a %dx%d frame does not hold the crop %d,%d,%d,%d; skipped", s.w,
-                                s.h, c->o.crop_x, c->o.crop_y, c->o.crop_w, c->o.crop_h);
+                                s.h, c->o.crop.x, c->o.crop.y, c->o.crop.w, c->o.crop.h);
             continue;
         }
         if (c->o.mode == MODE_SCREEN) {
@@ -851,70 +684,79 @@ static void seed_noise(camera *c)
     c->noise_rng = dfq_rng_split(&base, 2);
 }
 
+/* The daemon after its options: 0 or 1 (after a message). */
+static int camera_main(camera *c)
+{
+    int rc = 0;
+    /* the files written at the end, checked before the capture starts */
+    if ((c->o.stats && dfq_rundir_check_writable(PROGRAM, c->o.stats)) ||
+        (c->o.timing && dfq_rundir_check_writable(PROGRAM, c->o.timing)))
+        return 1;
+    dfq_capture_quiet();
+    char err[256];
+    if (dfq_capture_open(&c->cap, c->o.source, (dfq_capture_backend)c->o.backend, &c->o.req, err, sizeof err) != 0) {
+        fprintf(stderr, PROGRAM ": cannot open the source '%s': %s\n", c->o.source, err);
+        return 1;
+    }
+    note_source(c, c->cap);
+    seed_noise(c);
+    c->out = malloc((size_t)c->o.width * (size_t)c->o.height);
+    if (!c->out || c->o.snapshot) {
+        rc = !c->out ? (fprintf(stderr, PROGRAM ": out of memory\n"), 1) : snapshot(c);
+        dfq_capture_close(c->cap);
+        dfq_optics_destroy(c->optics);
+        free(c->out);
+        return rc;
+    }
+    c->trainer_busy = -1;
+    c->src_last_frame_us = dfq_daemon_monotonic_us();
+    pthread_mutex_init(&c->mu, NULL);
+    pthread_cond_init(&c->done_cv, NULL);
+    int joined = 1;
+    if (dfq_world_bus_open(&c->bus, NAME, PROGRAM, c->o.url, c->o.status_interval, camera_status, c) != 0)
+        rc = 1;
+    else if (pipe(c->wake) != 0) {
+        fprintf(stderr, PROGRAM ": cannot make a pipe: %s\n", strerror(errno));
+        rc = 1;
+    } else {
+        fcntl(c->wake[0], F_SETFL, O_NONBLOCK);
+        fcntl(c->wake[1], F_SETFL, O_NONBLOCK);
+        if (dfq_world_bus_subscribe(&c->bus, DFQ_CHANNEL_DRAWN, on_drawn, c) ||
+            dfq_world_bus_subscribe(&c->bus, DFQ_CHANNEL_ACTION, on_action, c) ||
+            dfq_world_bus_subscribe(&c->bus, DFQ_CHANNEL_STATUS, on_status, c))
+            rc = DFQ_ERR_LCM;
+        else
+            rc = serve(c, &joined);
+        char extra[96];
+        snprintf(extra, sizeof extra, "%" PRId64 " frames, %" PRId64 " superseded signals", c->frames, c->superseded);
+        dfq_world_bus_close(&c->bus, extra);
+        write_results(c);
+    }
+    if (joined) {
+        dfq_capture_close(c->cap);
+        for (int k = 0; k < RING; k++)
+            free(c->ring[k].px);
+    }
+    dfq_optics_destroy(c->optics);
+    free(c->out);
+    free(c->crop_buf);
+    dfq_camera_timing_free(&c->timing);
+    if (rc < 0) {
+        fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
+        return 1;
+    }
+    return rc;
+}
+
 int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, "dfq-camera");
     camera c;
     memset(&c, 0, sizeof c);
-    int rc = parse(argc, argv, &c.o);
-    if (rc)
-        return rc;
-    /* the files written at the end, checked before the capture starts */
-    if ((c.o.stats && dfq_rundir_check_writable(PROGRAM, c.o.stats)) ||
-        (c.o.timing && dfq_rundir_check_writable(PROGRAM, c.o.timing)))
-        return 1;
-    dfq_capture_quiet();
-    char err[256];
-    if (dfq_capture_open(&c.cap, c.o.source, c.o.backend, &c.o.req, err, sizeof err) != 0) {
-        fprintf(stderr, PROGRAM ": cannot open the source '%s': %s\n", c.o.source, err);
-        return 1;
-    }
-    note_source(&c, c.cap);
-    seed_noise(&c);
-    c.out = malloc((size_t)c.o.width * (size_t)c.o.height);
-    if (!c.out || c.o.snapshot) {
-        rc = !c.out ? (fprintf(stderr, PROGRAM ": out of memory\n"), 1) : snapshot(&c);
-        dfq_capture_close(c.cap);
-        dfq_optics_destroy(c.optics);
-        free(c.out);
-        return rc;
-    }
-    c.trainer_busy = -1;
-    c.src_last_frame_us = dfq_daemon_monotonic_us();
-    pthread_mutex_init(&c.mu, NULL);
-    pthread_cond_init(&c.done_cv, NULL);
-    int joined = 1;
-    if (dfq_world_bus_open(&c.bus, NAME, PROGRAM, c.o.url, c.o.status_interval, camera_status, &c) != 0)
-        rc = 1;
-    else if (pipe(c.wake) != 0) {
-        fprintf(stderr, PROGRAM ": cannot make a pipe: %s\n", strerror(errno));
-        rc = 1;
-    } else {
-        fcntl(c.wake[0], F_SETFL, O_NONBLOCK);
-        fcntl(c.wake[1], F_SETFL, O_NONBLOCK);
-        if (dfq_world_bus_subscribe(&c.bus, DFQ_CHANNEL_DRAWN, on_drawn, &c) ||
-            dfq_world_bus_subscribe(&c.bus, DFQ_CHANNEL_ACTION, on_action, &c) ||
-            dfq_world_bus_subscribe(&c.bus, DFQ_CHANNEL_STATUS, on_status, &c))
-            rc = DFQ_ERR_LCM;
-        else
-            rc = serve(&c, &joined);
-        char extra[96];
-        snprintf(extra, sizeof extra, "%" PRId64 " frames, %" PRId64 " superseded signals", c.frames, c.superseded);
-        dfq_world_bus_close(&c.bus, extra);
-        write_results(&c);
-    }
-    if (joined) {
-        dfq_capture_close(c.cap);
-        for (int k = 0; k < RING; k++)
-            free(c.ring[k].px);
-    }
-    dfq_optics_destroy(c.optics);
-    free(c.out);
-    free(c.crop_buf);
-    dfq_camera_timing_free(&c.timing);
-    if (rc < 0) {
-        fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
-        return 1;
-    }
+    dfq_opts opts;
+    int rc = dfq_camera_options_parse(argc, argv, &c.o, &opts);
+    if (rc < 0)
+        rc = camera_main(&c);
+    dfq_opts_free(&opts);
     return rc;
 }

@@ -37,23 +37,6 @@ void dfq_capture_quiet(void)
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
 }
 
-int dfq_capture_parse_backend(const char *name, dfq_capture_backend *out)
-{
-    static const struct {
-        const char *name;
-        dfq_capture_backend b;
-    } names[] = {{"auto", DFQ_CAPTURE_AUTO},
-                 {"v4l2", DFQ_CAPTURE_V4L2},
-                 {"gstreamer", DFQ_CAPTURE_GSTREAMER},
-                 {"ffmpeg", DFQ_CAPTURE_FFMPEG}};
-    for (const auto &n : names)
-        if (std::strcmp(name, n.name) == 0) {
-            *out = n.b;
-            return 0;
-        }
-    return -1;
-}
-
 static int api_of(dfq_capture_backend b)
 {
     switch (b) {

@@ -64,8 +64,6 @@ double dfq_capture_fps(const dfq_capture *c);
 int dfq_capture_is_file(const dfq_capture *c);
 const char *dfq_capture_backend_name(const dfq_capture *c);
 
-/* Parses "auto", "v4l2", "gstreamer", "ffmpeg": 0 and *out, or -1. */
-int dfq_capture_parse_backend(const char *name, dfq_capture_backend *out);
 
 typedef struct dfq_video_writer dfq_video_writer;
 

@@ -6,7 +6,6 @@
  * foreign messages are logged, counted in status_t and dropped (the world server);
  * SIGINT/SIGTERM stop it cleanly.
  */
-#include <errno.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,69 +15,34 @@
 #include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_gl_render.h"
+#include "dfq_options.h"
 #include "dfq_task.h"
 #include "dfq_world.h"
 #include "dfq_world_server.h"
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: dfq-render [options]\n"
-            "The render daemon: the grid world of docs/world.md, rendered off-screen with OpenGL;\n"
-            "the environment variable DFQ_GL=osmesa|egl chooses the back end (now: %s).\n"
-            "Listens on " DFQ_CHANNEL_EPISODE_CONTROL ", " DFQ_CHANNEL_ACTION " and "
-            DFQ_CHANNEL_STATUS_REQUEST ";\n"
-            "publishes " DFQ_CHANNEL_OBSERVATION " (one per episode start and per action) and "
-            DFQ_CHANNEL_STATUS ".\n\n"
-            "  --lcm-url URL          LCM provider (default: $LCM_DEFAULT_URL or LCM's default)\n"
-            "  --noise SIGMA          sensor noise standard deviation, 0..10 (default 0.1)\n"
-            "  --seed N               seed of starts and noise (default 1)\n"
-            "  --width W, --height H  image size in pixels, 1..4096 (default 30 x 30)\n"
-            "  --ppm P                pixels per metre, 1..1000 (default 5)\n"
-            "  --status-interval S    seconds between status heartbeats (default 1)\n"
-            "  --help                 this text\n", dfq_gl_backend_chosen());
-}
+/* The options of dfq-render. */
+typedef struct render_options {
+    const char *lcm_url;
+    double noise;
+    uint64_t seed;
+    int width, height, ppm;
+    double status_interval;
+} render_options;
 
-static int bad_arg(const char *opt, const char *val, const char *why)
-{
-    fprintf(stderr, "dfq-render: bad %s '%s': %s (try --help)\n", opt, val ? val : "", why);
-    return 2;
-}
-
-static int parse_double(const char *s, double lo, double hi, double *out)
-{
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (errno || end == s || *end || !(v >= lo && v <= hi))
-        return -1;
-    *out = v;
-    return 0;
-}
-
-static int parse_int(const char *s, long lo, long hi, long *out)
-{
-    char *end;
-    errno = 0;
-    long v = strtol(s, &end, 10);
-    if (errno || end == s || *end || v < lo || v > hi)
-        return -1;
-    *out = v;
-    return 0;
-}
-
-static int parse_u64(const char *s, uint64_t *out)
-{
-    char *end;
-    errno = 0;
-    if (*s == '-')
-        return -1;
-    unsigned long long v = strtoull(s, &end, 0);
-    if (errno || end == s || *end)
-        return -1;
-    *out = (uint64_t)v;
-    return 0;
-}
+static const dfq_opt render_table[] = {
+    DFQ_OPT_STRING_ENTRY(render_options, lcm_url, "lcm-url", "URL",
+                         "LCM provider (default: $LCM_DEFAULT_URL or LCM's default)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, render_options, noise, "noise", 0, 10, "SIGMA",
+                      "sensor noise standard deviation"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_U64, render_options, seed, "seed", 0, 2147483647.0, "N", "seed of starts and noise"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, render_options, width, "width", 1, DFQ_GL_RENDER_MAX_SIDE, "W",
+                      "image width in pixels"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, render_options, height, "height", 1, DFQ_GL_RENDER_MAX_SIDE, "H",
+                      "image height in pixels"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, render_options, ppm, "ppm", 1, 1000, "P", "pixels per metre"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, render_options, status_interval, "status-interval", 0.001, 3600, "S",
+                      "seconds between status heartbeats"),
+};
 
 /* The renderer as a sensor of the maze's state (x, y). */
 typedef struct render_front {
@@ -107,65 +71,53 @@ static void describe(const dfq_world_server *s, void *self, char *buf, size_t n)
              f->sensor.sigma, dfq_gl_backend_name(dfq_gl_render_backend(f->gl)));
 }
 
-int main(int argc, char **argv)
+/* Creates the renderer and serves the maze with it. 0, or 1 after a message. */
+static int serve(const render_options *o)
 {
-    dfq_cli_version(argc, argv, "dfq-render");
-    const char *url = NULL;
-    double sigma = 0.1, interval = 1.0;
-    uint64_t seed = 1;
-    long width = DFQ_WORLD_IMAGE_SIDE, height = DFQ_WORLD_IMAGE_SIDE, ppm = DFQ_WORLD_PIXELS_PER_METRE;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--lcm-url") || !strcmp(a, "--noise") || !strcmp(a, "--seed") ||
-            !strcmp(a, "--width") || !strcmp(a, "--height") || !strcmp(a, "--ppm") ||
-            !strcmp(a, "--status-interval")) {
-            if (!v)
-                return bad_arg(a, "", "needs a value");
-            i++;
-        } else {
-            return bad_arg("option", a, "unknown");
-        }
-        if (!strcmp(a, "--lcm-url"))
-            url = v;
-        else if (!strcmp(a, "--noise") && parse_double(v, 0.0, 10.0, &sigma))
-            return bad_arg(a, v, "must be a number in 0..10");
-        else if (!strcmp(a, "--seed") && parse_u64(v, &seed))
-            return bad_arg(a, v, "must be a non-negative integer");
-        else if (!strcmp(a, "--width") && parse_int(v, 1, DFQ_GL_RENDER_MAX_SIDE, &width))
-            return bad_arg(a, v, "must be an integer in 1..4096");
-        else if (!strcmp(a, "--height") && parse_int(v, 1, DFQ_GL_RENDER_MAX_SIDE, &height))
-            return bad_arg(a, v, "must be an integer in 1..4096");
-        else if (!strcmp(a, "--ppm") && parse_int(v, 1, 1000, &ppm))
-            return bad_arg(a, v, "must be an integer in 1..1000");
-        else if (!strcmp(a, "--status-interval") && parse_double(v, 0.001, 3600.0, &interval))
-            return bad_arg(a, v, "must be seconds in 0.001..3600");
-    }
-
     render_front f;
     memset(&f, 0, sizeof f);
-    f.ppm = (int)ppm;
-    int rc = dfq_gl_render_create((int)width, (int)height, f.ppm, &f.gl);
+    f.ppm = o->ppm;
+    int rc = dfq_gl_render_create(o->width, o->height, f.ppm, &f.gl);
     if (rc) {
         fprintf(stderr, "dfq-render: cannot create the renderer (%s): %s\n", dfq_gl_backend_chosen(),
                 dfq_strerror(rc));
         return 1;
     }
-    f.sensor = (dfq_sensor){(int)width, (int)height, gl_observe, f.gl, sigma};
-    f.bytes = malloc((size_t)width * (size_t)height);
+    f.sensor = (dfq_sensor){o->width, o->height, gl_observe, f.gl, o->noise};
+    f.bytes = malloc((size_t)o->width * (size_t)o->height);
     if (!f.bytes) {
         fprintf(stderr, "dfq-render: out of memory\n");
         dfq_gl_render_destroy(f.gl);
         return 1;
     }
-    const dfq_world_server_config cfg = {"render", "dfq-render", url, dfq_task_maze(), seed, interval};
+    const dfq_world_server_config cfg = {"render", "dfq-render", o->lcm_url, dfq_task_maze(), o->seed,
+                                         o->status_interval};
     const dfq_world_front front = {.present = present, .describe = describe, .self = &f};
     rc = dfq_world_server_run(&cfg, &front);
     dfq_gl_render_destroy(f.gl);
     free(f.bytes);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    dfq_cli_version(argc, argv, "dfq-render");
+    render_options o = {NULL, 0.1, 1, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_PIXELS_PER_METRE, 1.0};
+    char about[512];
+    snprintf(about, sizeof about,
+             "The render daemon: the world server with the grid world of docs/world.md, rendered\n"
+             "off-screen with OpenGL; the environment variable DFQ_GL=osmesa|egl chooses the back end\n"
+             "(now: %s). Listens on " DFQ_CHANNEL_EPISODE_CONTROL ", " DFQ_CHANNEL_ACTION " and "
+             DFQ_CHANNEL_STATUS_REQUEST ";\npublishes " DFQ_CHANNEL_OBSERVATION
+             " (one per episode start and per action) and " DFQ_CHANNEL_STATUS ".",
+             dfq_gl_backend_chosen());
+    const dfq_opt_group groups[] = {{NULL, render_table, DFQ_OPT_COUNT(render_table), &o}};
+    dfq_opts opts = {.program = "dfq-render", .about = about, .groups = groups, .ngroups = 1};
+    int rc = dfq_opts_parse(&opts, argc, argv, NULL);
+    if (rc == DFQ_OPTS_OK)
+        rc = serve(&o);
+    else
+        rc = dfq_opts_exit_status(rc);
+    dfq_opts_free(&opts);
     return rc;
 }

@@ -1,4 +1,5 @@
-# dfq-screen: the labyrinth server (issue 8): the world drawn on an X display, drawn_t signals.
+# dfq-screen: the labyrinth server (issue 8): the world server (daemons/world) drawing on an X
+# display, drawn_t signals.
 pkg_check_modules(X11 IMPORTED_TARGET x11)
 if(X11_FOUND)
   add_executable(dfq-screen dfq_screen_main.c)

@@ -28,6 +28,7 @@
 #include "dfq_channels.h"
 #include "dfq_cli.h"
 #include "dfq_error.h"
+#include "dfq_options.h"
 #include "dfq_screen.h"
 #include "dfq_task.h"
 #include "dfq_world.h"
@@ -52,33 +53,33 @@ typedef struct screen_front {
     int64_t repeats; /* re-announced drawings */
 } screen_front;
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: " PROGRAM " [options]\n"
-            "The labyrinth server (paper section VI): the grid world of docs/world.md drawn on an\n"
-            "X display for a camera to film. Listens on " DFQ_CHANNEL_EPISODE_CONTROL ", " DFQ_CHANNEL_ACTION
-            " and " DFQ_CHANNEL_STATUS_REQUEST ";\n"
-            "draws every new state and publishes " DFQ_CHANNEL_DRAWN " when it is on screen, and "
-            DFQ_CHANNEL_STATUS ".\n\n"
-            "  --lcm-url URL          LCM provider (default: $LCM_DEFAULT_URL or LCM's default)\n"
-            "  --display NAME         X display (default: $DISPLAY)\n"
-            "  --x X, --y Y           the window's top-left corner on the screen (default 0 0)\n"
-            "  --width W, --height H  the picture in screen pixels (default 320 x 240)\n"
-            "  --ppm P                screen pixels per metre (default: the largest whose 6 m fit\n"
-            "                         90 %% of the shorter side: 36 at 320 x 240), world centred\n"
-            "  --background V         grey level 0..255 around the world (default 32)\n"
-            "  --seed N               seed of the random starts (default 1)\n"
-            "  --status-interval S    seconds between status heartbeats (default 1)\n"
-            "  --help                 this text\n"
-            "Capture the window with e.g. GStreamer's ximagesrc startx=X starty=Y endx=X+W-1 endy=Y+H-1.\n");
-}
+/* The options of dfq-screen. */
+typedef struct screen_options {
+    const char *lcm_url, *display;
+    int x, y, width, height, ppm, background;
+    uint64_t seed;
+    double status_interval;
+} screen_options;
 
-static int bad_arg(const char *opt, const char *val, const char *why)
-{
-    fprintf(stderr, PROGRAM ": bad %s '%s': %s (try --help)\n", opt, val ? val : "", why);
-    return 2;
-}
+static const dfq_opt screen_table[] = {
+    DFQ_OPT_STRING_ENTRY(screen_options, lcm_url, "lcm-url", "URL",
+                         "LCM provider (default: $LCM_DEFAULT_URL or LCM's default)"),
+    DFQ_OPT_STRING_ENTRY(screen_options, display, "display", "NAME", "X display (default: $DISPLAY)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, screen_options, x, "x", 0, 65535, "X", "the window's left edge on the screen"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, screen_options, y, "y", 0, 65535, "Y", "the window's top edge on the screen"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, screen_options, width, "width", 6, DFQ_SCREEN_MAX_SIDE, "W",
+                      "the picture's width in screen pixels"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, screen_options, height, "height", 6, DFQ_SCREEN_MAX_SIDE, "H",
+                      "the picture's height in screen pixels"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, screen_options, ppm, "ppm", 0, DFQ_SCREEN_MAX_SIDE, "P",
+                      "screen pixels per metre, the world centred (0: the largest whose 6 m fit\n"
+                      "90 % of the shorter side: 36 at 320 x 240)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, screen_options, background, "background", 0, 255, "V",
+                      "grey level around the world"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_U64, screen_options, seed, "seed", 0, 2147483647.0, "N", "seed of the random starts"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, screen_options, status_interval, "status-interval", 0.001, 3600, "S",
+                      "seconds between status heartbeats"),
+};
 
 static int io_error_handler(Display *dpy)
 {
@@ -260,77 +261,59 @@ static void tick(dfq_world_server *s, void *self)
     handle_x_events(self);
 }
 
-int main(int argc, char **argv)
+/* Opens the window and serves the maze on it. 0, or 1 after a message. */
+static int serve(const screen_options *o)
 {
-    dfq_cli_version(argc, argv, "dfq-screen");
-    const char *url = NULL, *display = NULL;
-    double interval = 1.0;
-    long seed = 1, x = 0, y = 0, width = 320, height = 240, ppm = 0, background = 32;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--lcm-url") || !strcmp(a, "--display") || !strcmp(a, "--x") || !strcmp(a, "--y") ||
-            !strcmp(a, "--width") || !strcmp(a, "--height") || !strcmp(a, "--ppm") || !strcmp(a, "--background") ||
-            !strcmp(a, "--seed") || !strcmp(a, "--status-interval")) {
-            if (!v)
-                return bad_arg(a, "", "needs a value");
-            i++;
-        } else {
-            return bad_arg("option", a, "unknown");
-        }
-        if (!strcmp(a, "--lcm-url"))
-            url = v;
-        else if (!strcmp(a, "--display"))
-            display = v;
-        else if (!strcmp(a, "--x") && dfq_cli_long(v, 0, 65535, &x))
-            return bad_arg(a, v, "must be an integer in 0..65535");
-        else if (!strcmp(a, "--y") && dfq_cli_long(v, 0, 65535, &y))
-            return bad_arg(a, v, "must be an integer in 0..65535");
-        else if (!strcmp(a, "--width") && dfq_cli_long(v, 6, DFQ_SCREEN_MAX_SIDE, &width))
-            return bad_arg(a, v, "must be an integer in 6..4096");
-        else if (!strcmp(a, "--height") && dfq_cli_long(v, 6, DFQ_SCREEN_MAX_SIDE, &height))
-            return bad_arg(a, v, "must be an integer in 6..4096");
-        else if (!strcmp(a, "--ppm") && dfq_cli_long(v, 1, DFQ_SCREEN_MAX_SIDE, &ppm))
-            return bad_arg(a, v, "must be an integer in 1..4096");
-        else if (!strcmp(a, "--background") && dfq_cli_long(v, 0, 255, &background))
-            return bad_arg(a, v, "must be an integer in 0..255");
-        else if (!strcmp(a, "--seed") && dfq_cli_long(v, 0, 2147483647L, &seed))
-            return bad_arg(a, v, "must be a non-negative integer");
-        else if (!strcmp(a, "--status-interval") && dfq_cli_double(v, 0.001, 3600.0, &interval))
-            return bad_arg(a, v, "must be seconds in 0.001..3600");
-    }
-
     screen_front d;
     memset(&d, 0, sizeof d);
-    dfq_screen_layout_default(&d.layout, (int)width, (int)height);
-    if (ppm > 0) {
-        d.layout.ppm = (int)ppm;
-        d.layout.left = ((int)width - DFQ_WORLD_CELLS * (int)ppm) / 2;
-        d.layout.top = ((int)height - DFQ_WORLD_CELLS * (int)ppm) / 2;
+    dfq_screen_layout_default(&d.layout, o->width, o->height);
+    if (o->ppm > 0) {
+        d.layout.ppm = o->ppm;
+        d.layout.left = (o->width - DFQ_WORLD_CELLS * o->ppm) / 2;
+        d.layout.top = (o->height - DFQ_WORLD_CELLS * o->ppm) / 2;
     }
-    d.layout.background = (uint8_t)background;
+    d.layout.background = (uint8_t)o->background;
     d.picture = malloc((size_t)d.layout.width * (size_t)d.layout.height);
     if (!d.picture) {
         fprintf(stderr, PROGRAM ": out of memory\n");
         return 1;
     }
-    if (open_x(&d, display, (int)x, (int)y) != 0) {
+    if (open_x(&d, o->display, o->x, o->y) != 0) {
         close_x(&d);
         free(d.picture);
         return 1;
     }
-    fprintf(stderr, PROGRAM ": drawing a %dx%d picture (%d px/m, world at %d,%d) at %ld,%ld on display %s\n",
-            d.layout.width, d.layout.height, d.layout.ppm, d.layout.left, d.layout.top, x, y, DisplayString(d.dpy));
-    const dfq_world_server_config cfg = {"screen", PROGRAM, url, dfq_task_maze(), (uint64_t)seed, interval};
+    fprintf(stderr, PROGRAM ": drawing a %dx%d picture (%d px/m, world at %d,%d) at %d,%d on display %s\n",
+            d.layout.width, d.layout.height, d.layout.ppm, d.layout.left, d.layout.top, o->x, o->y,
+            DisplayString(d.dpy));
+    const dfq_world_server_config cfg = {"screen", PROGRAM, o->lcm_url, dfq_task_maze(), o->seed,
+                                         o->status_interval};
     /* the maze without the agent until the first episode */
     const dfq_world_front front = {.present = present, .show_at_start = 1, .repeat = repeat, .describe = describe,
                                    .tick = tick, .tick_us = TICK_US, .self = &d};
     int rc = dfq_world_server_run(&cfg, &front);
     close_x(&d);
     free(d.picture);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    dfq_cli_version(argc, argv, PROGRAM);
+    screen_options o = {NULL, NULL, 0, 0, 320, 240, 0, 32, 1, 1.0};
+    const dfq_opt_group groups[] = {{NULL, screen_table, DFQ_OPT_COUNT(screen_table), &o}};
+    dfq_opts opts = {
+        .program = PROGRAM,
+        .about = "The labyrinth server (paper section VI): the world server with the grid world of\n"
+                 "docs/world.md drawn on an X display for a camera to film. Listens on\n" DFQ_CHANNEL_EPISODE_CONTROL
+                 ", " DFQ_CHANNEL_ACTION " and " DFQ_CHANNEL_STATUS_REQUEST "; draws every new state and\n"
+                 "publishes " DFQ_CHANNEL_DRAWN " when it is on screen, and " DFQ_CHANNEL_STATUS ".",
+        .epilog = "Capture the window with e.g. GStreamer's ximagesrc startx=X starty=Y endx=X+W-1 endy=Y+H-1.",
+        .groups = groups,
+        .ngroups = 1,
+    };
+    int rc = dfq_opts_parse(&opts, argc, argv, NULL);
+    rc = rc == DFQ_OPTS_OK ? serve(&o) : dfq_opts_exit_status(rc);
+    dfq_opts_free(&opts);
     return rc;
 }
