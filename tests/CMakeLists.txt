@@ -161,6 +161,10 @@ dfq_add_test(test_alloc_failures SOURCES test_alloc_failures.c TIMEOUT 900)
 # source and on bad sources; the screen and the camera on Xvfb (ximagesrc).
 dfq_add_test(test_screen SOURCES test_screen.c)
 dfq_add_test(test_optics SOURCES test_optics.c)
+if(TARGET dfq_camera_parts)
+  # the camera's option table: its own value forms, refusals, a config file read back
+  dfq_add_test(test_camera_options SOURCES test_camera_options.c LIBS dfq_camera_parts)
+endif()
 if(TARGET dfq-camera)
   enable_language(CXX) # the tests link dfq_capture (OpenCV)
   dfq_add_test(test_camera_daemon SOURCES test_camera_daemon.c camera_client.c
@@ -224,7 +228,7 @@ target_include_directories(make_portable_codes PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 dfq_add_test(test_fuzz_regressions SOURCES test_fuzz_regressions.c)
 if(TARGET dfq_proto)
   dfq_add_test(test_daemon_regressions SOURCES test_daemon_regressions.c
-               LIBS dfq_daemon_common dfq_proto)
+               LIBS dfq_world_server dfq_daemon_common dfq_proto)
 endif()
 # Sanitizer builds: the third-party leaks of the processes the camera tests start.
 foreach(t test_camera_daemon test_screen_camera test_camera_run launchers_camera)
