@@ -67,6 +67,7 @@ if(TARGET dfq_daemon_common)
                  "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
   dfq_add_test(test_proto SOURCES test_proto.c LIBS dfq_proto)
+  dfq_add_test(test_transfer SOURCES test_transfer.c LIBS dfq_proto)
   dfq_add_test(test_eventlog SOURCES test_eventlog.c LIBS dfq_proto dfq_daemon_common)
   # Issue 6: bad input to the agent and trainer daemons, and the experiment through the daemons.
   dfq_add_test(test_daemon_inputs SOURCES test_daemon_inputs.c LIBS dfq_proto dfq_daemon_common

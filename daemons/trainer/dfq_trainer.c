@@ -41,6 +41,7 @@
 #include "dfq_model.h"
 #include "dfq_policy.h"
 #include "dfq_proto.h"
+#include "dfq_transfer.h"
 #include "lcmtypes/dfq_model_chunk_t.h"
 #include "lcmtypes/dfq_model_request_t.h"
 #include "lcmtypes/dfq_model_t.h"
@@ -53,7 +54,6 @@
 #define NAME "trainer"
 #define PROGRAM "dfq-trainer"
 #define MAX_REQUEST_BYTES 256
-#define CHUNK_BYTES 32768
 
 enum { UPDATES_EPISODE = 0, UPDATES_LATEST = 1, UPDATES_LOGGED = 2 };
 
@@ -1169,25 +1169,14 @@ static int commit(trainer *t)
     return DFQ_OK;
 }
 
-static void send_chunks(trainer *t, int64_t offset, int64_t length)
+/* Publishes one chunk of the model served (dfq_transfer_serve's callback). */
+static int publish_chunk(void *user, const dfq_model_chunk_t *c)
 {
-    int64_t end = offset + length;
-    if (end > (int64_t)t->model_size)
-        end = (int64_t)t->model_size;
-    for (int64_t o = offset; o < end; o += CHUNK_BYTES) {
-        int64_t n = end - o < CHUNK_BYTES ? end - o : CHUNK_BYTES;
-        dfq_model_chunk_t c;
-        memset(&c, 0, sizeof c);
-        c.utime = dfq_daemon_utime_now();
-        c.model_id = t->model_id;
-        c.model_size = (int32_t)t->model_size;
-        c.model_checksum = t->model_crc;
-        c.offset = (int32_t)o;
-        c.size = (int32_t)n;
-        c.data = t->model + o;
-        if (dfq_model_chunk_t_publish(t->lcm, DFQ_CHANNEL_MODEL_CHUNK, &c) == 0)
-            t->ctr.published++;
-    }
+    trainer *t = user;
+    int rc = dfq_model_chunk_t_publish(t->lcm, DFQ_CHANNEL_MODEL_CHUNK, c);
+    if (rc == 0)
+        t->ctr.published++;
+    return rc;
 }
 
 static void on_model_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -1200,19 +1189,17 @@ static void on_model_request(const lcm_recv_buf_t *rbuf, const char *channel, vo
         dfq_daemon_drop_malformed(&t->ctr, NAME, channel, "cannot decode");
         return;
     }
-    if (m.offset < 0 || m.length < 1) {
+    dfq_transfer_model served = {t->model_id, t->model, t->model_size, t->model_crc};
+    int verdict = dfq_transfer_serve(&served, &m, dfq_daemon_utime_now(), publish_chunk, t, NULL);
+    if (verdict == DFQ_TRANSFER_BAD_RANGE) {
         dfq_daemon_drop_malformed(&t->ctr, NAME, channel, "negative offset or empty range");
-        return;
-    }
-    if (!t->model || m.model_id != t->model_id || m.offset >= (int64_t)t->model_size) {
+    } else if (verdict == DFQ_TRANSFER_NOT_LATEST) {
         t->ctr.dropped_out_of_sequence++;
         dfq_daemon_log_drop(NAME, t->ctr.dropped_out_of_sequence,
                             "request for model %" PRId64 " at %d: the latest is %" PRId64 " (%zu bytes)", m.model_id,
                             m.offset, t->model_id, t->model_size);
         publish_state(t);
-        return;
     }
-    send_chunks(t, m.offset, m.length < DFQ_MODEL_REQUEST_T_MAX_LENGTH ? m.length : DFQ_MODEL_REQUEST_T_MAX_LENGTH);
 }
 
 static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
