@@ -321,9 +321,10 @@ int main(int argc, char **argv)
     static agent a;
     int rc = agent_parse(argc, argv, &a.o);
     if (rc)
-        return rc;
+        return rc < 0 ? 0 : rc;
     if ((rc = setup(&a)) != 0) {
         teardown(&a);
+        agent_options_free();
         return rc;
     }
     a.pr.t_start = dfq_train_clock();
@@ -335,6 +336,7 @@ int main(int argc, char **argv)
     agent_transitions_free(&a); /* (says what the spool did) */
     agent_report_cpu(&a);
     teardown(&a);
+    agent_options_free();
     if (rc) {
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
         return 1;

@@ -16,6 +16,7 @@
 #include "dfq_daemon.h"
 #include "dfq_eval.h"
 #include "dfq_eventlog.h"
+#include "dfq_loop.h"
 #include "dfq_policy.h"
 #include "dfq_proto.h"
 #include "dfq_rng.h"
@@ -36,6 +37,7 @@ typedef struct agent_options {
     long episodes, seed, threads, evaluations;
     double epsilon, noise, step_timeout, status_interval, stop_at, linger;
     int centre_starts, sync, eval, quiet, resume;
+    dfq_loop_config loop; /* the DFQ loop's options the agent takes: --topology */
 } agent_options;
 
 typedef struct agent agent;
@@ -148,8 +150,9 @@ struct agent {
     char detail[256];
 };
 
-/* dfq_agent_options.c */
+/* dfq_agent_options.c: 0, -1 after --help (exit 0), or 2 after a usage error (printed). */
 int agent_parse(int argc, char **argv, agent_options *o);
+void agent_options_free(void); /* at the end: --config values live in the parser */
 
 /* dfq_agent.c */
 void agent_write_failed(agent *a, const char *path, int rc);

@@ -1,4 +1,5 @@
-/* dfq_agent_options.c: dfq-agent's command line: its options, their defaults and --help. */
+/* dfq_agent_options.c: dfq-agent's command line as data: its option table (dfq_options.h),
+ * the DFQ loop's --topology from the shared loop table, the checks across options. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -7,147 +8,132 @@
 #include "dfq_agent.h"
 #include "dfq_channels.h"
 #include "dfq_cli.h"
+#include "dfq_loop_options.h"
+#include "dfq_options.h"
 
-static void usage(FILE *f)
+static const dfq_opt_choice modes[] = {{"sync", 1}, {"async", 0}, {NULL, 0}};
+static const dfq_opt_choice starts[] = {{"random", 0}, {"centres", 1}, {NULL, 0}};
+static const dfq_opt_choice evals[] = {{"world", EVAL_WORLD}, {"local", EVAL_LOCAL}, {"none", EVAL_NONE}, {NULL, 0}};
+
+/* --stop-at R: a reward in [-100, 0], or "none" (NaN: never stop early). */
+static int parse_stop_at(const char *text, void *field)
 {
-    fprintf(f,
-            "usage: " PROGRAM " [options]\n"
-            "The DFQ agent daemon (paper sections III-C step B and VI). Drives episodes in the world\n"
-            "(" DFQ_CHANNEL_EPISODE_CONTROL ", " DFQ_CHANNEL_ACTION " -> " DFQ_CHANNEL_OBSERVATION
-            "), publishes " DFQ_CHANNEL_TRANSITION " until the trainer acknowledges them\n"
-            "(" DFQ_CHANNEL_TRAINER_STATE "), fetches models (" DFQ_CHANNEL_MODEL_REQUEST " -> " DFQ_CHANNEL_MODEL_CHUNK
-            ", or whole on " DFQ_CHANNEL_MODEL "),\n"
-            "evaluates after every episode (" DFQ_CHANNEL_EVALUATION ") and publishes " DFQ_CHANNEL_STATUS ".\n\n"
-            "  --lcm-url URL          LCM provider (default: $LCM_DEFAULT_URL or LCM's default)\n"
-            "  --episodes N           training episodes, then exit (default 1000; 0: no end)\n"
-            "  --mode sync|async      sync: after each episode wait for the model covering it\n"
-            "                         (reproducible; default); async: keep acting while it trains\n"
-            "  --starts random|centres  episode starts: uniform in the free cells (default) or the 30\n"
-            "                         cell centres in turn (the noise-free proof of concept)\n"
-            "  --epsilon E            exploration (default 0.2, as dfq-experiment)\n"
-            "  --eval world|local|none  evaluation after every episode: through the world (default),\n"
-            "                         in process as dfq-experiment does (reference renderer), or none\n"
-            "  --eval-lcm-url URL     evaluate in a world on another bus (default: the training world)\n"
-            "  --noise SIGMA          image noise of --eval local (default 0.1)\n"
-            "  --evaluate N           evaluation mode: no training, only N evaluations of the current\n"
-            "                         model (--model or the trainer's), then exit\n"
-            "  --model FILE           start with this policy file (encoder and Q-function, e.g. a\n"
-            "                         run's models/policy-genG.dfq) instead of the random policy\n"
-            "  --seed S               exploration and evaluation random numbers (default 1)\n"
-            "  --topology T           the random encoder before the first model (default lange2010)\n"
-            "  --threads N            encoder threads (default 1)\n"
-            "  --curve FILE           write the learning curve as CSV (one line per evaluation)\n"
-            "  --stop-at R            stop once an evaluation reaches R (e.g. -5.1)\n"
-            "  --step-timeout S       seconds without an answer from the world before it is asked\n"
-            "                         again (default 1)\n"
-            "  --linger S             at the end, wait up to S seconds for the trainer to acknowledge the\n"
-            "                         last transitions (default 30); exit status 3 if some are not\n"
-            "  --spool FILE           append every numbered transition to FILE (synced) before it is\n"
-            "                         sent; started again on FILE, send first what the trainer lacks\n"
-            "                         (a spool belongs to one run, as the trainer's log does)\n"
-            "  --resume               go on with the run of --curve FILE: the episode count from its\n"
-            "                         last line, lines appended (after a crash of the agent)\n"
-            "  --status-interval S    seconds between status heartbeats (default 1)\n"
-            "  --quiet                no progress lines\n"
-            "  --help                 this text\n");
+    if (!strcmp(text, "none")) {
+        *(double *)field = NAN;
+        return 0;
+    }
+    return dfq_cli_double(text, -100, 0, field) ? -1 : 0;
 }
+
+static int format_stop_at(const void *field, char *buf, size_t size)
+{
+    double v = *(const double *)field;
+    int n = isnan(v) ? snprintf(buf, size, "none") : snprintf(buf, size, "%.17g", v);
+    return n < 0 || (size_t)n >= size ? -1 : 0;
+}
+
+#define O agent_options
+static const dfq_opt agent_opts[] = {
+    DFQ_OPT_STRING_ENTRY(O, url, "lcm-url", "URL", "LCM provider (default: $LCM_DEFAULT_URL or LCM's default)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, episodes, "episodes", 0, 100000000, "N",
+                      "training episodes, then exit (0: no end)"),
+    DFQ_OPT_CHOICE_ENTRY(O, sync, "mode", modes, "sync|async",
+                         "sync: after each episode wait for the model covering it\n"
+                         "(reproducible); async: keep acting while it trains"),
+    DFQ_OPT_CHOICE_ENTRY(O, centre_starts, "starts", starts, "random|centres",
+                         "episode starts: uniform in the free cells or the 30\n"
+                         "cell centres in turn (the noise-free proof of concept)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, epsilon, "epsilon", 0, 1, "E", "exploration (as dfq-experiment)"),
+    DFQ_OPT_CHOICE_ENTRY(O, eval, "eval", evals, "world|local|none",
+                         "evaluation after every episode: through the world, in\n"
+                         "process as dfq-experiment does (reference renderer), or none"),
+    DFQ_OPT_STRING_ENTRY(O, eval_url, "eval-lcm-url", "URL",
+                         "evaluate in a world on another bus (default: the training world)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, noise, "noise", 0, 10, "SIGMA", "image noise of --eval local"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, evaluations, "evaluate", 0, 100000000, "N",
+                      "evaluation mode: no training, only N evaluations of the\n"
+                      "current model (--model or the trainer's), then exit (0: off)"),
+    DFQ_OPT_STRING_ENTRY(O, model, "model", "FILE",
+                         "start with this policy file (encoder and Q-function, e.g. a\n"
+                         "run's models/policy-genG.dfq) instead of the random policy"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, seed, "seed", 0, 2147483647, "S", "exploration and evaluation random numbers"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, threads, "threads", 0, 256, "N", "encoder threads"),
+    DFQ_OPT_STRING_ENTRY(O, curve, "curve", "FILE", "write the learning curve as CSV (one line per evaluation)"),
+    DFQ_OPT_CUSTOM_ENTRY(O, stop_at, "stop-at", parse_stop_at, format_stop_at, "R",
+                         "stop once an evaluation reaches R (e.g. -5.1; none: never)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, step_timeout, "step-timeout", 0.01, 3600, "S",
+                      "seconds without an answer from the world before it is asked again"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, linger, "linger", 0, 86400, "S",
+                      "at the end, wait up to S seconds for the trainer to acknowledge\n"
+                      "the last transitions; exit status 3 if some are not"),
+    DFQ_OPT_STRING_ENTRY(O, spool, "spool", "FILE",
+                         "append every numbered transition to FILE (synced) before it is\n"
+                         "sent; started again on FILE, send first what the trainer lacks\n"
+                         "(a spool belongs to one run, as the trainer's log does)"),
+    DFQ_OPT_FLAG_ENTRY(O, resume, "resume",
+                       "go on with the run of --curve FILE: the episode count from its\n"
+                       "last line, lines appended (after a crash of the agent)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, status_interval, "status-interval", 0.001, 3600, "S",
+                      "seconds between status heartbeats"),
+    DFQ_OPT_FLAG_ENTRY(O, quiet, "quiet", "no progress lines"),
+};
+#undef O
+
+/* The entry of the DFQ loop's table named `name` (the agent's one loop option). */
+static const dfq_opt *loop_option(const char *name)
+{
+    for (size_t i = 0; i < dfq_loop_options_count; i++)
+        if (!strcmp(dfq_loop_options[i].name, name))
+            return &dfq_loop_options[i];
+    return NULL;
+}
+
+/* The parser: the values of --config files point into its copies until agent_options_free. */
+static dfq_opts parser;
+static dfq_opt_group groups[2];
 
 int agent_parse(int argc, char **argv, agent_options *o)
 {
-    *o = (agent_options){.topology = "lange2010", .episodes = 1000, .seed = 1, .threads = 1, .epsilon = 0.2,
-                   .noise = 0.1, .step_timeout = 1.0, .status_interval = 1.0, .stop_at = NAN, .linger = 30,
-                   .sync = 1};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            exit(0);
-        } else if (!strcmp(a, "--quiet")) {
-            o->quiet = 1;
-            continue;
-        } else if (!strcmp(a, "--resume")) {
-            o->resume = 1;
-            continue;
-        }
-        if (strncmp(a, "--", 2) != 0) {
-            fprintf(stderr, PROGRAM ": unexpected argument '%s' (try --help)\n", a);
-            return 2;
-        }
-        if (!v) {
-            fprintf(stderr, PROGRAM ": unknown option or missing value: %s (try --help)\n", a);
-            return 2;
-        }
-        i++;
-        int bad = 0;
-        if (!strcmp(a, "--spool"))
-            o->spool = v;
-        else if (!strcmp(a, "--lcm-url"))
-            o->url = v;
-        else if (!strcmp(a, "--eval-lcm-url"))
-            o->eval_url = v;
-        else if (!strcmp(a, "--curve"))
-            o->curve = v;
-        else if (!strcmp(a, "--topology"))
-            o->topology = v;
-        else if (!strcmp(a, "--model"))
-            o->model = v;
-        else if (!strcmp(a, "--episodes"))
-            bad = dfq_cli_long(v, 0, 100000000, &o->episodes);
-        else if (!strcmp(a, "--evaluate"))
-            bad = dfq_cli_long(v, 1, 100000000, &o->evaluations);
-        else if (!strcmp(a, "--seed"))
-            bad = dfq_cli_long(v, 0, 2147483647L, &o->seed);
-        else if (!strcmp(a, "--threads"))
-            bad = dfq_cli_long(v, 0, 256, &o->threads);
-        else if (!strcmp(a, "--epsilon"))
-            bad = dfq_cli_double(v, 0, 1, &o->epsilon);
-        else if (!strcmp(a, "--noise"))
-            bad = dfq_cli_double(v, 0, 10, &o->noise);
-        else if (!strcmp(a, "--step-timeout"))
-            bad = dfq_cli_double(v, 0.01, 3600, &o->step_timeout);
-        else if (!strcmp(a, "--linger"))
-            bad = dfq_cli_double(v, 0, 86400, &o->linger);
-        else if (!strcmp(a, "--status-interval"))
-            bad = dfq_cli_double(v, 0.001, 3600, &o->status_interval);
-        else if (!strcmp(a, "--stop-at"))
-            bad = dfq_cli_double(v, -100, 0, &o->stop_at);
-        else if (!strcmp(a, "--mode")) {
-            if (!strcmp(v, "sync"))
-                o->sync = 1;
-            else if (!strcmp(v, "async"))
-                o->sync = 0;
-            else
-                bad = 1;
-        } else if (!strcmp(a, "--starts")) {
-            if (!strcmp(v, "random"))
-                o->centre_starts = 0;
-            else if (!strcmp(v, "centres"))
-                o->centre_starts = 1;
-            else
-                bad = 1;
-        } else if (!strcmp(a, "--eval")) {
-            if (!strcmp(v, "world"))
-                o->eval = EVAL_WORLD;
-            else if (!strcmp(v, "local"))
-                o->eval = EVAL_LOCAL;
-            else if (!strcmp(v, "none"))
-                o->eval = EVAL_NONE;
-            else
-                bad = 1;
-        } else {
-            fprintf(stderr, PROGRAM ": unknown option %s (try --help)\n", a);
-            return 2;
-        }
-        if (bad)
-            return dfq_cli_bad(PROGRAM, a, v);
+    *o = (agent_options){.episodes = 1000, .seed = 1, .threads = 1, .epsilon = 0.2, .noise = 0.1,
+                         .step_timeout = 1.0, .status_interval = 1.0, .stop_at = NAN, .linger = 30, .sync = 1};
+    dfq_loop_config_default(&o->loop);
+    const dfq_opt *topology = loop_option("topology");
+    groups[0] = (dfq_opt_group){NULL, agent_opts, DFQ_OPT_COUNT(agent_opts), o};
+    groups[1] = (dfq_opt_group){"The random encoder before the first model (DFQ loop)", topology,
+                                topology ? 1 : 0, &o->loop};
+    parser = (dfq_opts){
+        .program = PROGRAM,
+        .usage = "[options]",
+        .about = "The DFQ agent daemon (paper sections III-C step B and VI). Drives episodes in the\n"
+                 "world (" DFQ_CHANNEL_EPISODE_CONTROL ", " DFQ_CHANNEL_ACTION " -> " DFQ_CHANNEL_OBSERVATION
+                 "), publishes " DFQ_CHANNEL_TRANSITION "\n"
+                 "until the trainer acknowledges them (" DFQ_CHANNEL_TRAINER_STATE "), fetches models\n"
+                 "(" DFQ_CHANNEL_MODEL_REQUEST " -> " DFQ_CHANNEL_MODEL_CHUNK ", or whole on " DFQ_CHANNEL_MODEL
+                 "), evaluates after every episode\n"
+                 "(" DFQ_CHANNEL_EVALUATION ") and publishes " DFQ_CHANNEL_STATUS ".",
+        .groups = groups,
+        .ngroups = sizeof groups / sizeof groups[0],
+    };
+    int rc = dfq_opts_parse(&parser, argc, argv, NULL);
+    if (rc != DFQ_OPTS_OK) {
+        agent_options_free();
+        return dfq_opts_exit_status(rc) == 0 ? -1 : 2;
     }
+    o->topology = o->loop.topology;
     if (o->resume && !o->curve) {
         fprintf(stderr, PROGRAM ": --resume needs --curve FILE (try --help)\n");
+        agent_options_free();
         return 2;
     }
     if (o->evaluations && o->eval == EVAL_NONE) {
         fprintf(stderr, PROGRAM ": --evaluate needs --eval world or local (try --help)\n");
+        agent_options_free();
         return 2;
     }
     return 0;
+}
+
+void agent_options_free(void)
+{
+    dfq_opts_free(&parser);
 }
