@@ -72,8 +72,9 @@ if(TARGET dfq_daemon_common)
   dfq_add_test(test_daemon_inputs SOURCES test_daemon_inputs.c LIBS dfq_proto dfq_daemon_common
                LABELS integration NETNS TIMEOUT 300)
   target_compile_definitions(test_daemon_inputs PRIVATE
-    DFQ_AGENT_BIN="$<TARGET_FILE:dfq-agent>" DFQ_TRAINER_BIN="$<TARGET_FILE:dfq-trainer>")
-  add_dependencies(test_daemon_inputs dfq-agent dfq-trainer)
+    DFQ_AGENT_BIN="$<TARGET_FILE:dfq-agent>" DFQ_TRAINER_BIN="$<TARGET_FILE:dfq-trainer>"
+    DFQ_LOG_BIN="$<TARGET_FILE:dfq-log>")
+  add_dependencies(test_daemon_inputs dfq-agent dfq-trainer dfq-log)
   foreach(m noise_free match replay kill agent_kill flood)
     add_test(NAME daemons_${m} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
              ${CMAKE_CURRENT_SOURCE_DIR}/test_daemons.sh ${m} ${CMAKE_BINARY_DIR})

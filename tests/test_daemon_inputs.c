@@ -325,16 +325,24 @@ static int collect_seqs(void *user, const dfq_eventlog_event *ev)
     return 0;
 }
 
+/* dfq-trainer on the run folder dir (no autoencoder training), once it acknowledges. */
+static bus *start_trainer(char *dir, pid_t *pid)
+{
+    char *argv[] = {"dfq-trainer", "--run", dir, "--first-training", "100000", "--status-interval", "0.2",
+                    "--state-interval", "0.1", "--quiet", NULL};
+    *pid = spawn(DFQ_TRAINER_BIN, argv);
+    bus *b = open_bus("trainer");
+    lcm_subscribe(b->lcm, DFQ_CHANNEL_TRAINER_STATE, on_state, b);
+    ck_assert_msg(wait_count(b, &b->n_states, 0, 5000) == 0, "dfq-trainer did not come up");
+    return b;
+}
+
 START_TEST(trainer_drops_and_counts_bad_transitions)
 {
     char dir[64], log[128];
     snprintf(dir, sizeof dir, "/tmp/dfq_test_inputs_%ld", (long)getpid());
-    char *argv[] = {"dfq-trainer", "--run", dir, "--first-training", "100000", "--status-interval", "0.2",
-                    "--state-interval", "0.1", "--quiet", NULL};
-    pid_t pid = spawn(DFQ_TRAINER_BIN, argv);
-    bus *b = open_bus("trainer");
-    lcm_subscribe(b->lcm, DFQ_CHANNEL_TRAINER_STATE, on_state, b);
-    ck_assert_msg(wait_count(b, &b->n_states, 0, 5000) == 0, "dfq-trainer did not come up");
+    pid_t pid;
+    bus *b = start_trainer(dir, &pid);
     ck_assert_int_eq(b->ts.stored_seq, 0);
     send_transition(b, 1);
     wait_stored(b, 1);
@@ -405,6 +413,56 @@ START_TEST(trainer_drops_and_counts_bad_transitions)
     for (int i = 0; i < 3; i++)
         ck_assert_int_eq(s.seq[i], i + 1);
     char cmd[256];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    ck_assert_int_eq(system(cmd), 0);
+}
+END_TEST
+
+/* A trainer resumed from a log that lacks transition 3 (as after a recovery quarantined it)
+ * stores a copy of 3 that arrives later (the gap is filled, in the log once), and takes a
+ * second copy for a duplicate; new transitions go on after the highest. */
+START_TEST(trainer_fills_a_gap_of_its_log)
+{
+    char dir[64], log[128], cmd[512];
+    snprintf(dir, sizeof dir, "/tmp/dfq_test_gap_%ld", (long)getpid());
+    snprintf(log, sizeof log, "%s/transitions.lcmlog", dir);
+    ck_assert_int_eq(mkdir(dir, 0755), 0);
+    dfq_eventlog *w = NULL;
+    ck_assert_int_eq(dfq_eventlog_open(log, &w, NULL, NULL, 0), 0);
+    for (int64_t q = 1; q <= 5; q++) {
+        int size;
+        uint8_t *buf = transition_bytes(q, &size, 1, -1.0, 30);
+        if (q != 3)
+            ck_assert_int_eq(dfq_eventlog_append(w, DFQ_CHANNEL_TRANSITION, q, buf, (size_t)size), 0);
+        free(buf);
+    }
+    ck_assert_int_eq(dfq_eventlog_close(w), 0);
+    pid_t pid;
+    bus *b = start_trainer(dir, &pid);
+    ck_assert_int_eq(b->ts.stored_seq, 5);
+    fresh_status(b);
+    ck_assert_msg(strstr(b->detail, "1 missing, 0 filled"), "detail: %s", b->detail);
+    send_transition(b, 3);
+    fresh_status(b);
+    ck_assert_msg(strstr(b->detail, "0 duplicates") && strstr(b->detail, "0 missing, 1 filled"), "detail: %s",
+                  b->detail);
+    send_transition(b, 3);
+    send_transition(b, 6);
+    wait_stored(b, 6);
+    fresh_status(b);
+    ck_assert_msg(strstr(b->detail, "1 duplicates") && strstr(b->detail, "0 missing, 1 filled"), "detail: %s",
+                  b->detail);
+    stop(b, pid, "dfq-trainer");
+
+    /* every transition once: 1, 2, 4, 5 as they were, then 3 and 6 */
+    seqs s = {{0}, 0};
+    ck_assert_int_eq(dfq_eventlog_scan(log, collect_seqs, &s, NULL), 0);
+    ck_assert_int_eq(s.n, 6);
+    const int64_t want[] = {1, 2, 4, 5, 3, 6};
+    for (int i = 0; i < 6; i++)
+        ck_assert_int_eq(s.seq[i], want[i]);
+    snprintf(cmd, sizeof cmd, "'%s' check '%s' > /dev/null 2>&1", DFQ_LOG_BIN, log);
+    ck_assert_msg(system(cmd) == 0, "dfq-log check: the log is not clean");
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     ck_assert_int_eq(system(cmd), 0);
 }
@@ -562,7 +620,14 @@ START_TEST(command_lines)
     const char *bad[][2] = {{DFQ_TRAINER_BIN, "--grid 0 --run /tmp"},
                             {DFQ_TRAINER_BIN, "--updates sometimes --run /tmp"},
                             {DFQ_TRAINER_BIN, "--seed"},
-                            {DFQ_TRAINER_BIN, "--replay-updates logged --run /tmp"},
+                            {DFQ_TRAINER_BIN, "--replay x.lcmlog --run /tmp"},
+                            {DFQ_LOG_BIN, ""},
+                            {DFQ_LOG_BIN, "frobnicate x.lcmlog"},
+                            {DFQ_LOG_BIN, "check"},
+                            {DFQ_LOG_BIN, "replay x.lcmlog"},
+                            {DFQ_LOG_BIN, "check x.lcmlog --run /tmp"},
+                            {DFQ_LOG_BIN, "replay x.lcmlog --run /tmp --updates sometimes"},
+                            {DFQ_LOG_BIN, "check-models /tmp --allow-gaps"},
                             {DFQ_TRAINER_BIN, ""},
                             {DFQ_AGENT_BIN, "--epsilon 2"},
                             {DFQ_AGENT_BIN, "--mode fast"},
@@ -587,6 +652,7 @@ Suite *dfq_test_suite(void)
     tcase_set_timeout(tc, 120);
     tcase_add_checked_fixture(tc, NULL, kill_daemon);
     tcase_add_test(tc, trainer_drops_and_counts_bad_transitions);
+    tcase_add_test(tc, trainer_fills_a_gap_of_its_log);
     tcase_add_test(tc, agent_survives_bad_observations_models_and_no_trainer);
     tcase_add_test(tc, command_lines);
     suite_add_tcase(s, tc);

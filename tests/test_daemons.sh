@@ -6,7 +6,7 @@
 #                                      the optimal policy (-5.1) within 65 episodes
 #   test_daemons.sh match BUILD        a noisy run in sync mode with the in-process evaluation
 #                                      gives dfq-experiment's learning curve and models, bit for bit
-#   test_daemons.sh replay BUILD       a recorded run re-trained from its logs (dfq-trainer --replay
+#   test_daemons.sh replay BUILD       a recorded run re-trained from its logs (dfq-log replay
 #                                      of the trainer's log and of lcm-logger's, and lcm-logplayer
 #                                      into a live trainer; sync and async runs) gives identical models
 #   test_daemons.sh kill BUILD         SIGKILL of the trainer in the middle of an autoencoder
@@ -45,6 +45,7 @@ build=$2
 root=$(cd "$(dirname "$0")/.." && pwd)
 render=$build/daemons/render/dfq-render
 trainer=$build/daemons/trainer/dfq-trainer
+dfqlog=$build/daemons/trainer/dfq-log
 agent=$build/daemons/agent/dfq-agent
 tmp=$(mktemp -d)
 pids=()
@@ -81,16 +82,16 @@ damaged_log_costs_one_event() {
   at=${syncs[$i]}
   printf '\x6d' | dd of="$d/run/transitions.lcmlog" bs=1 seek="$at" conv=notrunc status=none
   cp "$d/run/transitions.lcmlog" "$d/flipped.lcmlog"
-  if "$trainer" --check-log "$d/flipped.lcmlog" > "$d/check.out" 2>&1; then
-    cat "$d/check.out"; fail "--check-log passed a damaged log"
+  if "$dfqlog" check "$d/flipped.lcmlog" > "$d/check.out" 2>&1; then
+    cat "$d/check.out"; fail "dfq-log check passed a damaged log"
   fi
-  grep -q "offset $at, " "$d/check.out" || { cat "$d/check.out"; fail "--check-log did not name offset $at"; }
-  if "$trainer" --run "$d/rep" --replay "$d/flipped.lcmlog" --seed 3 "${fast[@]}" --quiet > "$d/rep.out" 2>&1; then
-    fail "--replay of a log with a gap exited 0"
+  grep -q "offset $at, " "$d/check.out" || { cat "$d/check.out"; fail "dfq-log check did not name offset $at"; }
+  if "$dfqlog" replay "$d/flipped.lcmlog" --run "$d/rep" --seed 3 "${fast[@]}" --quiet > "$d/rep.out" 2>&1; then
+    fail "dfq-log replay of a log with a gap exited 0"
   fi
-  grep -q "misses 1 of transitions" "$d/rep.out" || { cat "$d/rep.out"; fail "--replay did not name the gap"; }
-  "$trainer" --run "$d/rep2" --replay "$d/flipped.lcmlog" --allow-gaps --seed 3 "${fast[@]}" --quiet \
-    > "$d/rep2.out" 2>&1 || { cat "$d/rep2.out"; fail "--replay --allow-gaps failed"; }
+  grep -q "misses 1 of transitions" "$d/rep.out" || { cat "$d/rep.out"; fail "dfq-log replay did not name the gap"; }
+  "$dfqlog" replay "$d/flipped.lcmlog" --run "$d/rep2" --allow-gaps --seed 3 "${fast[@]}" --quiet \
+    > "$d/rep2.out" 2>&1 || { cat "$d/rep2.out"; fail "dfq-log replay --allow-gaps failed"; }
   "$trainer" --run "$d/run" --lcm-url memq:// --seed 3 "${fast[@]}" --quiet > "$d/resume.out" 2>&1 &
   local p=$!
   for _ in $(seq 1 100); do grep -q "resumed from" "$d/resume.out" && break; sleep 0.1; done
@@ -98,7 +99,7 @@ damaged_log_costs_one_event() {
   wait "$p" || { cat "$d/resume.out"; fail "the trainer on the damaged run folder failed"; }
   grep -q "damaged bytes are kept in" "$d/resume.out" || { cat "$d/resume.out"; fail "no quarantine reported"; }
   local left
-  left=$("$trainer" --check-log "$d/run/transitions.lcmlog" 2>/dev/null | sed -n 's/^[^:]*: \([0-9]*\) transitions.* \([0-9]*\) damaged regions.*/\1 \2/p' || true)
+  left=$("$dfqlog" check "$d/run/transitions.lcmlog" 2>/dev/null | sed -n 's/^[^:]*: \([0-9]*\) transitions.* \([0-9]*\) damaged regions.*/\1 \2/p' || true)
   [ "$left" = "$((total - 1)) 0" ] ||
     fail "after recovery: '$left' (transitions, damaged regions); want $((total - 1)) of $total and 0"
   [ -s "$d/run/transitions.lcmlog.damaged-1" ] || fail "no quarantine file"
@@ -145,7 +146,7 @@ noise_free)
            value_function.png value_function.svg bus.lcmlog transitions.lcmlog updates.csv models/policy-gen1.dfq models/autoencoder-gen1.dfq models/latest.dfq; do
     [ -s "$tmp/run/$f" ] || fail "missing $f"
   done
-  "$trainer" --check-log "$tmp/run/transitions.lcmlog" || fail "the trainer's log has gaps or duplicates"
+  "$dfqlog" check "$tmp/run/transitions.lcmlog" || fail "the trainer's log has gaps or duplicates"
   [ "$best" = "-5.10" ] && [ "$first" -le 65 ] || fail "best $best first at episode $first (want -5.10 within 65)"
   echo "PASS: optimal policy (-5.10) at episode $first through the daemons"
   ;;
@@ -189,16 +190,16 @@ replay)
     "$root/tools/dfq-run" --build "$build" --out "$tmp/$m" --mode "$m" --eval local --noise 0.1 --episodes 14 \
       --seed 3 "${fast[@]}" > "$tmp/$m.out" 2>&1 || { cat "$tmp/$m.out"; fail "dfq-run --mode $m failed"; }
     # the trainer's own log, read directly
-    "$trainer" --run "$tmp/$m-rep" --replay "$tmp/$m/transitions.lcmlog" --seed 3 "${fast[@]}" --quiet \
-      > "$tmp/$m-rep.out" 2>&1 || { cat "$tmp/$m-rep.out"; fail "--replay of the trainer's log failed"; }
+    "$dfqlog" replay "$tmp/$m/transitions.lcmlog" --run "$tmp/$m-rep" --seed 3 "${fast[@]}" --quiet \
+      > "$tmp/$m-rep.out" 2>&1 || { cat "$tmp/$m-rep.out"; fail "dfq-log replay of the trainer's log failed"; }
     same_models "$tmp/$m" "$tmp/$m-rep"
     # lcm-logger's log of the bus: re-sent transitions, heartbeats and all. lcm-logger listens
     # on UDP like everyone else and may miss a message; the trainer's log is the durable one.
-    if "$trainer" --check-log "$tmp/$m/transitions.lcmlog" --compare "$tmp/$m/bus.lcmlog" | tail -n 1 |
-       grep -q "(0 absent" && [ "$("$trainer" --check-log "$tmp/$m/bus.lcmlog" | sed 's/.*crc //')" = \
-                                "$("$trainer" --check-log "$tmp/$m/transitions.lcmlog" | sed 's/.*crc //')" ]; then
-      "$trainer" --run "$tmp/$m-bus" --replay "$tmp/$m/bus.lcmlog" --seed 3 "${fast[@]}" --quiet \
-        > "$tmp/$m-bus.out" 2>&1 || { cat "$tmp/$m-bus.out"; fail "--replay of the bus log failed"; }
+    if "$dfqlog" check "$tmp/$m/transitions.lcmlog" --compare "$tmp/$m/bus.lcmlog" | tail -n 1 |
+       grep -q "(0 absent" && [ "$("$dfqlog" check "$tmp/$m/bus.lcmlog" | sed 's/.*crc //')" = \
+                                "$("$dfqlog" check "$tmp/$m/transitions.lcmlog" | sed 's/.*crc //')" ]; then
+      "$dfqlog" replay "$tmp/$m/bus.lcmlog" --run "$tmp/$m-bus" --seed 3 "${fast[@]}" --quiet \
+        > "$tmp/$m-bus.out" 2>&1 || { cat "$tmp/$m-bus.out"; fail "dfq-log replay of the bus log failed"; }
       same_models "$tmp/$m" "$tmp/$m-bus"
       echo "$m run: $(crcs "$tmp/$m" | wc -l) updates reproduced from the trainer's log and from the bus log"
     else
@@ -211,7 +212,7 @@ replay)
   # receive buffers where the kernel allows them, real-time speed, and up to three attempts,
   # each judged by the trainer's own log (all transitions there, or the attempt is void).
   url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
-  total=$("$trainer" --check-log "$tmp/sync/transitions.lcmlog" | sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p')
+  total=$("$dfqlog" check "$tmp/sync/transitions.lcmlog" | sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p')
   want=$(crcs "$tmp/sync" | wc -l)
   played=0
   for attempt in 1 2 3; do
@@ -221,7 +222,7 @@ replay)
     sleep 0.5
     lcm-logplayer -s 1 -l "$url" "$tmp/sync/transitions.lcmlog" > /dev/null 2>&1
     sleep 1
-    got=$("$trainer" --check-log "$tmp/play/transitions.lcmlog" 2>/dev/null |
+    got=$("$dfqlog" check "$tmp/play/transitions.lcmlog" 2>/dev/null |
           sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p')
     if [ "${got:-0}" != "$total" ]; then
       echo "attempt $attempt: the trainer received transitions 1..${got:-0} of $total (UDP dropped one)"
@@ -264,7 +265,7 @@ kill)
   sleep 0.3
   kill -KILL "$t1"
   wait "$t1" 2>/dev/null || true
-  killed_at=$("$trainer" --check-log "$run/transitions.lcmlog" | sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p')
+  killed_at=$("$dfqlog" check "$run/transitions.lcmlog" | sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p')
   echo "trainer killed with $killed_at transitions stored"
   sleep 2 # the agent acts on and keeps what is not acknowledged
   "$trainer" "${topts[@]}" > "$tmp/trainer2.out" 2>&1 &
@@ -278,14 +279,14 @@ kill)
   created=$(sed -n 's/.*evaluations, \([0-9]*\) transitions (\([0-9]*\) acknowledged, \([0-9]*\) not).*/\1 \2 \3/p' "$tmp/agent.err")
   read -r n acked left <<<"$created"
   [ "$n" = "$acked" ] && [ "$left" = 0 ] || fail "agent: $created (created, acknowledged, not)"
-  check=$("$trainer" --check-log "$run/transitions.lcmlog") || { echo "$check"; fail "gaps or duplicates in the log"; }
+  check=$("$dfqlog" check "$run/transitions.lcmlog") || { echo "$check"; fail "gaps or duplicates in the log"; }
   echo "$check"
   k=$(sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p' <<<"$check")
   [ "$k" = "$n" ] || fail "the trainer's log holds 1..$k, the agent published 1..$n"
   [ "$killed_at" -lt "$n" ] || fail "the kill came too late ($killed_at of $n)"
   # every transition lcm-logger saw on the bus (it may miss some: UDP) is in the trainer's log
-  "$trainer" --check-log "$run/transitions.lcmlog" --compare "$tmp/bus.lcmlog" | tail -n 1
-  "$trainer" --check-log "$run/transitions.lcmlog" --compare "$tmp/bus.lcmlog" > /dev/null ||
+  "$dfqlog" check "$run/transitions.lcmlog" --compare "$tmp/bus.lcmlog" | tail -n 1
+  "$dfqlog" check "$run/transitions.lcmlog" --compare "$tmp/bus.lcmlog" > /dev/null ||
     fail "the bus log holds transitions the trainer's log does not"
   echo "PASS: trainer killed at $killed_at of $n transitions; after the restart the log holds 1..$n once each"
   ;;
@@ -302,7 +303,7 @@ agent_kill)
   "$agent" "${aopts[@]}" > "$tmp/agent1.out" 2> "$tmp/agent1.err" &
   a1=$!
   pids+=($a1)
-  stored() { "$trainer" --check-log "$1" 2>/dev/null | sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p'; }
+  stored() { "$dfqlog" check "$1" 2>/dev/null | sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p'; }
   for _ in $(seq 1 600); do [ "$(stored "$run/transitions.lcmlog")" -ge 40 ] 2>/dev/null && break; sleep 0.1; done
   # the trainer stops answering; the agent (async) acts on and publishes into its socket
   kill -STOP "$t1"
@@ -311,7 +312,7 @@ agent_kill)
   wait "$a1" 2>/dev/null || true
   wait "$t1" 2>/dev/null || true
   s_kill=$(stored "$run/transitions.lcmlog")
-  p_kill=$("$trainer" --check-log "$tmp/spool.lcmlog" | sed -n 's/.*highest \([0-9]*\),.*/\1/p')
+  p_kill=$("$dfqlog" check "$tmp/spool.lcmlog" | sed -n 's/.*highest \([0-9]*\),.*/\1/p')
   echo "agent and trainer killed: the trainer stored 1..$s_kill, the agent had numbered 1..$p_kill"
   [ "$p_kill" -gt "$s_kill" ] || fail "nothing was in flight at the kill ($p_kill numbered, $s_kill stored)"
   "$trainer" "${topts[@]}" > "$tmp/trainer2.out" 2>&1 &
@@ -325,14 +326,14 @@ agent_kill)
   grep -q "transitions of the spool ($((s_kill + 1))\.\.$p_kill) are sent again" "$tmp/agent2.err" ||
     { cat "$tmp/agent2.err"; fail "the restarted agent did not send $((s_kill + 1))..$p_kill again from its spool"; }
   [ "$(awk -F, 'END { print $1 }' "$tmp/curve.csv")" = 60 ] || fail "the resumed curve does not end at episode 60"
-  check=$("$trainer" --check-log "$run/transitions.lcmlog" --compare "$tmp/spool.lcmlog") ||
+  check=$("$dfqlog" check "$run/transitions.lcmlog" --compare "$tmp/spool.lcmlog") ||
     { echo "$check"; fail "the trainer's log lacks a transition of the agent's spool"; }
   echo "$check"
   k=$(sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p' <<<"$check")
-  [ "$k" = "$("$trainer" --check-log "$tmp/spool.lcmlog" | sed -n 's/.*highest \([0-9]*\),.*/\1/p')" ] ||
+  [ "$k" = "$("$dfqlog" check "$tmp/spool.lcmlog" | sed -n 's/.*highest \([0-9]*\),.*/\1/p')" ] ||
     fail "the trainer's log holds 1..$k, the spool more"
-  "$trainer" --check-log "$run/transitions.lcmlog" --compare "$tmp/bus.lcmlog" | tail -n 1
-  "$trainer" --check-log "$run/transitions.lcmlog" --compare "$tmp/bus.lcmlog" > /dev/null ||
+  "$dfqlog" check "$run/transitions.lcmlog" --compare "$tmp/bus.lcmlog" | tail -n 1
+  "$dfqlog" check "$run/transitions.lcmlog" --compare "$tmp/bus.lcmlog" > /dev/null ||
     fail "the bus holds a transition the trainer's log does not have byte for byte (a number used twice)"
   echo "PASS: agent killed with $((p_kill - s_kill)) transitions not stored; after the restart the log holds 1..$k once each, every published transition byte for byte"
   ;;

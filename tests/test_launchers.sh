@@ -194,7 +194,7 @@ refuse)
   ;;
 
 resume)
-  trainer=$build/daemons/trainer/dfq-trainer
+  dfqlog=$build/daemons/trainer/dfq-log
   "$root/tools/dfq-run" --build "$build" --out "$tmp/whole" --episodes 20 "${fast[@]}" > "$tmp/whole.out" 2>&1 ||
     { cat "$tmp/whole.out"; fail "the uninterrupted run failed"; }
   launch "$tmp/part.out" "$root/tools/dfq-run" --build "$build" --out "$tmp/part" --episodes 20 "${fast[@]}"
@@ -204,7 +204,7 @@ resume)
   [ "$status" = 143 ] || { cat "$tmp/part.out"; fail "the interrupted run exited $status"; }
   k=$(awk -F, 'NR > 1 { e = $1 } END { print e }' "$tmp/part/curve.csv")
   grep "^INTERRUPTED at episode $k of 20" "$tmp/part/summary.txt" || fail "summary.txt: no INTERRUPTED at episode $k"
-  stored=$("$trainer" --check-log "$tmp/part/transitions.lcmlog")
+  stored=$("$dfqlog" check "$tmp/part/transitions.lcmlog")
   echo "interrupted after episode $k: $stored"
   "$root/tools/dfq-run" --build "$build" --out "$tmp/part" --resume > "$tmp/resume.out" 2>&1 ||
     { cat "$tmp/resume.out"; fail "dfq-run --resume failed"; }
@@ -215,7 +215,7 @@ resume)
   # the same curve up to the interruption (sync mode, the same seeds)
   diff <(cut -d, -f1-8 "$tmp/whole/curve.csv" | head -n $((k + 1))) <(cut -d, -f1-8 "$tmp/part/curve.csv" | head -n $((k + 1))) ||
     fail "the first $k episodes differ from the uninterrupted run's"
-  check=$("$trainer" --check-log "$tmp/part/transitions.lcmlog" --compare "$tmp/part/agent-spool.lcmlog") ||
+  check=$("$dfqlog" check "$tmp/part/transitions.lcmlog" --compare "$tmp/part/agent-spool.lcmlog") ||
     { echo "$check"; fail "the trainer's log lacks a transition of the agent's spool"; }
   echo "$check"
   n=$(sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p' <<<"$check" | head -n 1)

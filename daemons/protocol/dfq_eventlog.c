@@ -577,7 +577,9 @@ static int truncate_synced(const char *path, long size)
     return close_synced(fd);
 }
 
-int dfq_eventlog_recover(const char *path, dfq_eventlog_report *rep, char *qname, size_t cap)
+/* dfq_eventlog_recover, handing every intact event of the scan to fn (may be NULL). */
+static int recover_scan(const char *path, dfq_eventlog_fn fn, void *user, dfq_eventlog_report *rep, char *qname,
+                        size_t cap)
 {
     dfq_eventlog_report local;
     if (!rep)
@@ -591,7 +593,7 @@ int dfq_eventlog_recover(const char *path, dfq_eventlog_report *rep, char *qname
         return 0;
     if (rc)
         return rc;
-    rc = dfq_eventlog_scan_buffer(m.b, m.n, NULL, NULL, rep);
+    rc = dfq_eventlog_scan_buffer(m.b, m.n, fn, user, rep);
     if (!rc && rep->damaged > 0) {
         quarantine q = {m.b, -1, NULL, 0};
         rc = quarantine_open(path, &q, qname, cap);
@@ -613,6 +615,11 @@ int dfq_eventlog_recover(const char *path, dfq_eventlog_report *rep, char *qname
     }
     unmap_file(&m);
     return rc;
+}
+
+int dfq_eventlog_recover(const char *path, dfq_eventlog_report *rep, char *qname, size_t cap)
+{
+    return recover_scan(path, NULL, NULL, rep, qname, cap);
 }
 
 void dfq_eventlog_describe(FILE *f, const char *program, const char *path, const dfq_eventlog_report *r,
@@ -640,11 +647,17 @@ struct dfq_eventlog {
 
 int dfq_eventlog_open(const char *path, dfq_eventlog **out, dfq_eventlog_report *rep, char *qname, size_t cap)
 {
+    return dfq_eventlog_open_scan(path, NULL, NULL, out, rep, qname, cap);
+}
+
+int dfq_eventlog_open_scan(const char *path, dfq_eventlog_fn fn, void *user, dfq_eventlog **out,
+                           dfq_eventlog_report *rep, char *qname, size_t cap)
+{
     *out = NULL;
     dfq_eventlog_report local;
     if (!rep)
         rep = &local;
-    int rc = dfq_eventlog_recover(path, rep, qname, cap);
+    int rc = recover_scan(path, fn, user, rep, qname, cap);
     if (rc)
         return rc;
     dfq_eventlog *log = calloc(1, sizeof *log);

@@ -24,7 +24,7 @@
  * In a log of sealed events, an event followed only by its seal cut short is the last append,
  * cut short before it was synced (so never acknowledged): it belongs to the torn tail. A seal
  * that does not check is a damaged region of its own; its event, judged by its framing, stays
- * (unsealed, which dfq-trainer --check-log reports).
+ * (unsealed, which dfq-log check reports).
  *
  * Recovery (dfq_eventlog_recover, also run by dfq_eventlog_open) never discards a byte: it
  * copies every damaged region into a quarantine file beside the log
@@ -106,6 +106,12 @@ typedef struct dfq_eventlog dfq_eventlog;
  * error, DFQ_ERR_IO or DFQ_ERR_NOMEM (then *out is NULL). */
 int dfq_eventlog_open(const char *path, dfq_eventlog **out, dfq_eventlog_report *rep, char *quarantine,
                       size_t cap);
+/* dfq_eventlog_open that also hands every intact event to fn (in file order, as
+ * dfq_eventlog_scan: the events the recovered log keeps), so that a program reads its log back
+ * in the recovery's one pass. A non-zero return of fn stops it before anything is changed
+ * and is returned. */
+int dfq_eventlog_open_scan(const char *path, dfq_eventlog_fn fn, void *user, dfq_eventlog **out,
+                           dfq_eventlog_report *rep, char *qname, size_t cap);
 /* Appends an event and its seal (buffered: durable only after dfq_eventlog_sync).
  * DFQ_ERR_INVALID (a channel name that is empty, too long or not printable ASCII, data over
  * 2 GiB), DFQ_ERR_IO. */

@@ -1,0 +1,425 @@
+/* dfq_log.c: dfq-log, the offline tool of the trainer's run folders (no LCM):
+ *   dfq-log check LOG [--compare LOG2]   what a trainer log (or an lcm-logger log of a run)
+ *                                        holds; exit 0 only for a clean log
+ *   dfq-log check-models DIR             every model file of DIR loads as its reader would
+ *   dfq-log replay LOG --run DIR         re-trains from LOG as the trainer did, writing the
+ *                                        models into DIR (the same updates: the same models)
+ * It shares the trainer's code for reading a log by sequence number (dfq_trainer_scan) and for
+ * an update and the files it writes (dfq_trainer_run). */
+#include <dirent.h>
+#include <errno.h>
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dfq_alloc.h"
+#include "dfq_autoencoder.h"
+#include "dfq_cli.h"
+#include "dfq_crc32.h"
+#include "dfq_daemon.h"
+#include "dfq_error.h"
+#include "dfq_model.h"
+#include "dfq_policy.h"
+#include "dfq_trainer_options.h"
+#include "dfq_trainer_run.h"
+#include "dfq_trainer_scan.h"
+
+#define PROGRAM "dfq-log"
+
+enum { REPLAY_LOGGED = 0, REPLAY_EPISODE = 1, REPLAY_DEFAULT = 2 };
+
+typedef struct log_options {
+    const char *command, *path; /* the sub-command and its LOG or DIR */
+    const char *compare, *run;
+    int updates; /* REPLAY_*: DEFAULT is logged if the log has update_t, else episode */
+    int allow_gaps, quiet;
+    trainer_loop_options loop;
+} log_options;
+
+static void usage(FILE *f)
+{
+    fputs("usage: " PROGRAM " check LOG [--compare LOG2] [--topology T]\n"
+          "       " PROGRAM " check-models DIR [--topology T]\n"
+          "       " PROGRAM " replay LOG --run DIR [--updates logged|episode] [--allow-gaps] [DFQ loop options]\n"
+          "The trainer's logs and models, offline (no LCM).\n\n"
+          "check LOG: prints what LOG holds: its damaged regions, transitions by sequence number\n"
+          "  (count, range, duplicates, gaps, a CRC over 1..K) and updates; exits 0 only for a clean\n"
+          "  log (no damage, transitions 1..K once each, K > 0), 1 otherwise.\n"
+          "  --compare LOG2         also every transition of LOG2 (e.g. lcm-logger's log of the bus)\n"
+          "                         must be in LOG, byte for byte\n"
+          "check-models DIR: loads every *.dfq of DIR as the agent and a restart would (file CRC,\n"
+          "  sections, network; policies with their Q-function); exits 0 if all load, 1 otherwise;\n"
+          "  lists left-over temporary files.\n"
+          "replay LOG: re-trains from LOG (a trainer log or an lcm-logger log of a run), writing the\n"
+          "  models into DIR/models/ and DIR/updates.csv. Exits 1 if LOG is not an LCM log, holds\n"
+          "  no transition or misses some.\n"
+          "  --run DIR              run folder (created if needed)\n"
+          "  --updates MODE         logged (the updates recorded in LOG; default when it has any)\n"
+          "                         or episode (one per completed episode)\n"
+          "  --allow-gaps           replay the transitions present when some are missing\n"
+          "  --quiet                no progress lines\n",
+          f);
+    trainer_loop_usage(f);
+    fputs("  -h, --help             this text\n", f);
+}
+
+/* An option with the value v: 0, 1 a bad value, -1 not one. */
+static int log_option(const char *a, const char *v, log_options *o)
+{
+    if (!strcmp(a, "--compare"))
+        o->compare = v;
+    else if (!strcmp(a, "--run"))
+        o->run = v;
+    else if (!strcmp(a, "--updates")) {
+        if (!strcmp(v, "logged"))
+            o->updates = REPLAY_LOGGED;
+        else if (!strcmp(v, "episode"))
+            o->updates = REPLAY_EPISODE;
+        else
+            return 1;
+    } else
+        return -1;
+    return 0;
+}
+
+/* The options of the sub-command and what they need. 0 or 2. */
+static int check_usage(const log_options *o)
+{
+    const char *c = o->command;
+    const char *why = !o->path                                  ? "a LOG or DIR argument is required"
+                      : o->compare && strcmp(c, "check")        ? "--compare is an option of check"
+                      : !strcmp(c, "replay") && !o->run         ? "replay needs --run DIR"
+                      : strcmp(c, "replay") && o->run           ? "--run is an option of replay"
+                      : strcmp(c, "replay") && o->allow_gaps    ? "--allow-gaps is an option of replay"
+                      : strcmp(c, "replay") && o->updates != REPLAY_DEFAULT ? "--updates is an option of replay"
+                                                                : NULL;
+    if (!why)
+        return 0;
+    fprintf(stderr, PROGRAM ": %s (try --help)\n", why);
+    return 2;
+}
+
+static int parse(int argc, char **argv, log_options *o)
+{
+    *o = (log_options){.updates = REPLAY_DEFAULT};
+    trainer_loop_options_default(&o->loop);
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            exit(0);
+        }
+        int taken = trainer_loop_option(PROGRAM, argc, argv, &i, &o->loop);
+        if (taken == 2)
+            return 2;
+        if (taken)
+            continue;
+        int *flag = !strcmp(a, "--allow-gaps") ? &o->allow_gaps : !strcmp(a, "--quiet") ? &o->quiet : NULL;
+        if (flag) {
+            *flag = 1;
+            continue;
+        }
+        if (strncmp(a, "--", 2) != 0) {
+            const char **slot = !o->command ? &o->command : !o->path ? &o->path : NULL;
+            if (!slot) {
+                fprintf(stderr, PROGRAM ": unexpected argument '%s' (try --help)\n", a);
+                return 2;
+            }
+            *slot = a;
+            continue;
+        }
+        int bad = log_option(a, v ? v : "", o);
+        if (bad < 0 || !v) {
+            fprintf(stderr, PROGRAM ": %s %s (try --help)\n", bad < 0 ? "unknown option" : "missing value:", a);
+            return 2;
+        }
+        i++;
+        if (bad)
+            return dfq_cli_bad(PROGRAM, a, v);
+    }
+    if (!o->command || (strcmp(o->command, "check") && strcmp(o->command, "check-models") &&
+                        strcmp(o->command, "replay"))) {
+        fprintf(stderr, PROGRAM ": %s%s: give check, check-models or replay (try --help)\n",
+                o->command ? "unknown command " : "no command", o->command ? o->command : "");
+        return 2;
+    }
+    return check_usage(o);
+}
+
+/* ---- check ---------------------------------------------------------------------------- */
+
+/* Prints what the log at path holds; 0 only for a clean log: intact events only (every one
+ * of ours sealed), transitions 1..N without a gap or a duplicate, none unusable, and N > 0. */
+static int check_one(const char *path, trainer_scan *s)
+{
+    dfq_eventlog_report r;
+    if (trainer_scan_read(PROGRAM, path, s, &r))
+        return 1;
+    int64_t k = trainer_scan_contiguous(s), present = 0;
+    uint32_t crc = 0;
+    for (int64_t q = 0; q < s->max_seq; q++)
+        if (s->by_seq[q].raw) {
+            present++;
+            if (q < k)
+                crc = dfq_crc32(crc, s->by_seq[q].raw, s->by_seq[q].size);
+        }
+    printf("%s: %" PRId64 " transitions, contiguous 1..%" PRId64 ", highest %" PRId64 ", %ld duplicates, %" PRId64
+           " missing, %ld unusable, %zu updates (last covers 1..%" PRId64 "), %ld intact events (%ld sealed), "
+           "%ld damaged regions (%ld bytes), crc %08" PRIx32 "\n",
+           path, present, k, s->max_seq, s->duplicates, s->max_seq - present, s->bad, s->updates.n,
+           s->updates.n ? s->updates.v[s->updates.n - 1] : 0, r.events, r.sealed, r.damaged, r.damaged_bytes, crc);
+    dfq_eventlog_describe(stderr, PROGRAM, path, &r, NULL);
+    const char *why = r.damaged                                 ? "damaged regions"
+                      : r.sealed > 0 && r.sealed < r.events     ? "events without their seal (unverifiable)"
+                      : present == 0                            ? "no transition"
+                      : k < s->max_seq                          ? "transitions missing"
+                      : s->duplicates                           ? "duplicate transitions"
+                      : s->bad                                  ? "unusable events"
+                                                                : NULL;
+    if (why)
+        fprintf(stderr, PROGRAM ": %s is not a clean log: %s\n", path, why);
+    return why ? 1 : 0;
+}
+
+/* Every transition of o must be in s, byte for byte; prints the verdict. 0 or 1. */
+static int compare_logs(const char *path, const trainer_scan *s, const char *other, const trainer_scan *o)
+{
+    int64_t found = 0, absent = 0, differ = 0;
+    for (int64_t q = 0; q < o->max_seq; q++) {
+        const trainer_item *b = &o->by_seq[q];
+        if (!b->raw)
+            continue;
+        const trainer_item *a = q < s->max_seq ? &s->by_seq[q] : NULL;
+        if (!a || !a->raw)
+            absent++;
+        else if (a->size != b->size || memcmp(a->raw, b->raw, a->size) != 0)
+            differ++;
+        else
+            found++;
+    }
+    printf("%s: %" PRId64 " transitions, all in %s byte for byte: %s (%" PRId64 " absent, %" PRId64 " differ)\n",
+           other, found + absent + differ, path, absent + differ ? "no" : "yes", absent, differ);
+    return absent + differ != 0;
+}
+
+static int check_log(const char *path, const char *other, size_t pixels)
+{
+    trainer_scan s, o;
+    memset(&s, 0, sizeof s);
+    memset(&o, 0, sizeof o);
+    s.pixels = o.pixels = pixels;
+    int bad = check_one(path, &s);
+    if (other) /* a bus log: re-sends and other traffic are normal */
+        bad |= trainer_scan_read(PROGRAM, other, &o, NULL) ? 1 : compare_logs(path, &s, other, &o);
+    trainer_scan_free(&s);
+    trainer_scan_free(&o);
+    return bad ? 1 : 0;
+}
+
+/* ---- check-models ----------------------------------------------------------------------- */
+
+/* Loads one model file as its reader would: autoencoder-gen*.dfq as a network of the topology
+ * of ae, every other file (policy-gen*.dfq, latest.dfq) as the agent's policy. */
+static int load_model(const char *path, const char *name, const dfq_net *ae)
+{
+    int rc;
+    if (!strncmp(name, "autoencoder-", 12)) {
+        dfq_net *net = NULL;
+        rc = dfq_model_load_net(path, ae, &net);
+        dfq_net_destroy(net);
+        return rc;
+    }
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    dfq_policy *p = NULL;
+    int gen = -1;
+    rc = dfq_model_read_file(path, &buf, &len);
+    if (!rc)
+        rc = dfq_policy_from_model(&p, buf, len, 4, 1, &gen);
+    if (!rc && !dfq_policy_qfunction(p))
+        rc = DFQ_ERR_MALFORMED; /* a trainer's model always has a Q-function */
+    dfq_policy_destroy(p);
+    dfq_free(buf);
+    return rc;
+}
+
+/* Loads every *.dfq of dir (load_model); files ending in .tmp are an interrupted atomic
+ * write's, never renamed into place. */
+static int check_models(const char *dir, const char *topology)
+{
+    DIR *d = opendir(dir);
+    if (!d) {
+        fprintf(stderr, PROGRAM ": cannot open %s: %s\n", dir, strerror(errno));
+        return 1;
+    }
+    dfq_net *ae = NULL;
+    if (dfq_autoencoder_create(&ae, topology, 1)) {
+        closedir(d);
+        fprintf(stderr, PROGRAM ": bad --topology %s\n", topology);
+        return 2;
+    }
+    long ok = 0, bad = 0, tmp = 0;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        size_t n = strlen(e->d_name);
+        char path[4096];
+        if (n > 4 && !strcmp(e->d_name + n - 4, ".tmp")) {
+            tmp++;
+            printf("%s/%s: temporary file of an interrupted write (not a model)\n", dir, e->d_name);
+            continue;
+        }
+        if (n < 5 || strcmp(e->d_name + n - 4, ".dfq") || trainer_join(path, sizeof path, dir, e->d_name))
+            continue;
+        int rc = load_model(path, e->d_name, ae);
+        if (rc) {
+            bad++;
+            printf("%s: does not load: %s\n", path, dfq_strerror(rc));
+        } else {
+            ok++;
+        }
+    }
+    closedir(d);
+    dfq_net_destroy(ae);
+    printf("%s: %ld model files load, %ld do not, %ld temporary files\n", dir, ok, bad, tmp);
+    return bad || ok == 0 ? 1 : 0;
+}
+
+/* ---- replay ------------------------------------------------------------------------------ */
+
+/* The transitions to replay (v, n of them) and the update points: 0, or 1 (printed why). */
+static int replay_plan(const log_options *o, const trainer_scan *s, trainer_item **v, size_t n,
+                       trainer_points *points)
+{
+    int64_t k = trainer_scan_contiguous(s);
+    printf(PROGRAM ": replay of %s: %zu transitions, 1..%" PRId64 " contiguous, highest %" PRId64
+                   " (%ld duplicates, %ld unusable, %ld other events), %zu logged updates\n",
+           o->path, n, k, s->max_seq, s->duplicates, s->bad, s->other, s->updates.n);
+    const char *refuse = !v ? "out of memory" : n == 0 ? "it holds no transition" : NULL;
+    if (!refuse && k < s->max_seq && !o->allow_gaps) {
+        fprintf(stderr, PROGRAM ": %s misses %" PRId64 " of transitions 1..%" PRId64 " (the first: %" PRId64
+                        "); --allow-gaps replays the %zu present\n",
+                o->path, s->max_seq - (int64_t)n, s->max_seq, k + 1, n);
+        refuse = "transitions are missing";
+    }
+    if (refuse) {
+        fprintf(stderr, PROGRAM ": not replaying %s: %s\n", o->path, refuse);
+        return 1;
+    }
+    int logged = o->updates == REPLAY_DEFAULT ? s->updates.n > 0 : o->updates == REPLAY_LOGGED;
+    int rc = 0;
+    if (logged) {
+        for (size_t i = 0; i < s->updates.n && !rc; i++)
+            if (s->updates.v[i] <= s->max_seq)
+                rc = trainer_points_push(points, s->updates.v[i]);
+    } else {
+        dfq_proto_bounds b;
+        dfq_proto_bounds_init(&b);
+        rc = trainer_episode_ends(v, n, &b, points, NULL);
+    }
+    if (rc) {
+        fprintf(stderr, PROGRAM ": not replaying %s: %s\n", o->path, dfq_strerror(rc));
+        return 1;
+    }
+    printf(PROGRAM ": %zu updates (%s)\n", points->n, logged ? "as logged" : "one per episode");
+    return 0;
+}
+
+/* The updates at points over the transitions v[0..n). 0 or an error (printed). */
+static int replay_updates(trainer_run *run, const dfq_loop_config *cfg, trainer_item **v, size_t n,
+                          const trainer_points *points)
+{
+    dfq_loop *loop = NULL;
+    int rc = dfq_loop_create(&loop, cfg);
+    size_t added = 0;
+    double t0 = dfq_train_clock();
+    trainer_update u;
+    u.why[0] = 0;
+    for (size_t i = 0; i < points->n && !rc && !dfq_daemon_stop_requested(); i++) {
+        for (; added < n && v[added]->seq <= points->v[i] && !rc; added++)
+            rc = trainer_add_transition(loop, v[added]->raw, v[added]->size);
+        if (!rc)
+            rc = trainer_run_update(run, loop, points->v[i], &u);
+        if (!rc) {
+            trainer_run_record(run, (int64_t)i + 1, (int64_t)i + 1, &u, trainer_model_crc(u.model, u.model_size));
+            dfq_free(u.model);
+        }
+    }
+    if (rc)
+        fprintf(stderr, PROGRAM ": replay failed: %s\n", u.why[0] ? u.why : dfq_strerror(rc));
+    else if (dfq_daemon_stop_requested())
+        fprintf(stderr, PROGRAM ": replay interrupted\n");
+    else
+        printf(PROGRAM ": replay done in %.1f s: %zu updates, generation %d; models in %s\n", dfq_train_clock() - t0,
+               points->n, loop ? dfq_loop_generation(loop) : 0, run->dir_models);
+    dfq_loop_destroy(loop);
+    return rc || dfq_daemon_stop_requested();
+}
+
+/* Re-trains from the log o->path into the run folder o->run: 0 on success, 1 if the log cannot
+ * be read, holds no transition, or misses transitions (unless --allow-gaps), or an update
+ * fails; 2 for a bad configuration. */
+static int replay(const log_options *o, dfq_loop_config *cfg, size_t pixels)
+{
+    trainer_run run;
+    int rc = trainer_run_open(&run, PROGRAM, o->run, o->quiet);
+    if (rc)
+        return rc;
+    trainer_watch_training(cfg, &run);
+    if (dfq_daemon_install_signals() != 0) {
+        fprintf(stderr, PROGRAM ": cannot install signal handlers\n");
+        return 1;
+    }
+    if ((rc = trainer_run_write_config(&run, cfg, "episode", 0, 0)))
+        return rc;
+    if (trainer_run_open_updates(&run, 1)) {
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", run.path_updates, strerror(errno));
+        return 1;
+    }
+    trainer_scan s;
+    memset(&s, 0, sizeof s);
+    s.pixels = pixels;
+    dfq_eventlog_report r;
+    trainer_points points = {0};
+    size_t n = 0;
+    trainer_item **v = NULL;
+    rc = trainer_scan_read(PROGRAM, o->path, &s, &r) ? 1 : 0;
+    if (!rc) {
+        dfq_eventlog_describe(stderr, PROGRAM, o->path, &r, NULL);
+        v = trainer_scan_present(&s, &n);
+        rc = replay_plan(o, &s, v, n, &points);
+    }
+    if (!rc)
+        rc = replay_updates(&run, cfg, v, n, &points) ? 1 : 0;
+    trainer_points_free(&points);
+    free(v);
+    trainer_scan_free(&s);
+    trainer_run_close(&run);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    dfq_cli_version(argc, argv, PROGRAM);
+    log_options o;
+    int rc = parse(argc, argv, &o);
+    if (rc)
+        return rc;
+    dfq_loop_config cfg;
+    if (trainer_loop_configure(&o.loop, &cfg)) {
+        fprintf(stderr, PROGRAM ": topology name too long\n");
+        return 2;
+    }
+    if (!strcmp(o.command, "check-models"))
+        return check_models(o.path, cfg.topology);
+    dfq_net *ae = NULL; /* the topology tells the image size */
+    if ((rc = dfq_autoencoder_create(&ae, cfg.topology, 1))) {
+        fprintf(stderr, PROGRAM ": bad --topology: %s\n", dfq_strerror(rc));
+        return 2;
+    }
+    size_t pixels = dfq_net_inputs(ae);
+    dfq_net_destroy(ae);
+    if (!strcmp(o.command, "check"))
+        return check_log(o.path, o.compare, pixels);
+    return replay(&o, &cfg, pixels);
+}

@@ -1,0 +1,186 @@
+/* dfq_trainer_scan.c: a trainer log read back by sequence number (dfq_trainer_scan.h). */
+#include "dfq_trainer_scan.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dfq_channels.h"
+#include "dfq_error.h"
+#include "lcmtypes/dfq_update_t.h"
+
+/* Highest sequence number a log may hold (a bound on the index array). */
+#define MAX_SEQ 100000000
+
+int trainer_items_push(trainer_items *l, trainer_item it)
+{
+    if (l->n == l->cap) {
+        if (l->head > 0) { /* compact first */
+            memmove(l->v, l->v + l->head, (l->n - l->head) * sizeof *l->v);
+            l->n -= l->head;
+            l->head = 0;
+        }
+        if (l->n == l->cap) {
+            size_t cap = l->cap ? 2 * l->cap : 1024;
+            trainer_item *v = realloc(l->v, cap * sizeof *v);
+            if (!v)
+                return DFQ_ERR_NOMEM;
+            l->v = v;
+            l->cap = cap;
+        }
+    }
+    l->v[l->n++] = it;
+    return DFQ_OK;
+}
+
+void trainer_items_free(trainer_items *l)
+{
+    for (size_t i = l->head; i < l->n; i++)
+        free(l->v[i].raw);
+    free(l->v);
+    memset(l, 0, sizeof *l);
+}
+
+int trainer_points_push(trainer_points *p, int64_t seq)
+{
+    if (p->n && p->v[p->n - 1] >= seq)
+        return DFQ_OK; /* already a point */
+    if (p->n == p->cap) {
+        size_t c = p->cap ? 2 * p->cap : 256;
+        int64_t *v = realloc(p->v, c * sizeof *v);
+        if (!v)
+            return DFQ_ERR_NOMEM;
+        p->v = v;
+        p->cap = c;
+    }
+    p->v[p->n++] = seq;
+    return DFQ_OK;
+}
+
+void trainer_points_free(trainer_points *p)
+{
+    free(p->v);
+    memset(p, 0, sizeof *p);
+}
+
+/* Keeps a transition's bytes at its seq (the first copy; a later one is a duplicate). */
+static int scan_transition(trainer_scan *s, const uint8_t *data, size_t size)
+{
+    dfq_proto_transition v;
+    if (dfq_proto_parse_transition(data, size, &v) || dfq_proto_transition_check(&v, s->pixels) ||
+        v.seq > MAX_SEQ) {
+        s->bad++;
+        return 0;
+    }
+    if ((size_t)v.seq > s->cap) {
+        size_t cap = s->cap ? s->cap : 4096;
+        while (cap < (size_t)v.seq)
+            cap *= 2;
+        trainer_item *p = realloc(s->by_seq, cap * sizeof *p);
+        if (!p)
+            return DFQ_ERR_NOMEM;
+        memset(p + s->cap, 0, (cap - s->cap) * sizeof *p);
+        s->by_seq = p;
+        s->cap = cap;
+    }
+    trainer_item *it = &s->by_seq[v.seq - 1];
+    if (it->raw) {
+        s->duplicates++;
+        return 0;
+    }
+    if (!(it->raw = malloc(size)))
+        return DFQ_ERR_NOMEM;
+    memcpy(it->raw, data, size);
+    it->size = size;
+    it->seq = v.seq;
+    if (v.seq > s->max_seq)
+        s->max_seq = v.seq;
+    return 0;
+}
+
+int trainer_scan_event(void *user, const dfq_eventlog_event *ev)
+{
+    trainer_scan *s = user;
+    if (!strcmp(ev->channel, DFQ_CHANNEL_TRANSITION))
+        return scan_transition(s, ev->data, ev->size);
+    if (!strcmp(ev->channel, DFQ_CHANNEL_UPDATE)) {
+        dfq_update_t u;
+        if (dfq_proto_parse_update(ev->data, ev->size, &u) || u.seq < 0) {
+            s->bad++;
+            return 0;
+        }
+        if (u.update <= s->last_update)
+            return 0; /* an update seen twice (bus logs) counts once */
+        s->last_update = u.update;
+        s->last_model_id = u.model_id > s->last_model_id ? u.model_id : s->last_model_id;
+        return trainer_points_push(&s->updates, u.seq);
+    }
+    if (strcmp(ev->channel, DFQ_CHANNEL_LOG_SEAL) != 0)
+        s->other++;
+    return 0;
+}
+
+int trainer_scan_read(const char *program, const char *path, trainer_scan *s, dfq_eventlog_report *rep)
+{
+    int rc = dfq_eventlog_scan(path, trainer_scan_event, s, rep);
+    if (rc == DFQ_ERR_IO)
+        fprintf(stderr, "%s: cannot read %s: %s\n", program, path, strerror(errno));
+    else if (rc)
+        fprintf(stderr, "%s: cannot read %s: %s\n", program, path, dfq_strerror(rc));
+    return rc;
+}
+
+void trainer_scan_free(trainer_scan *s)
+{
+    for (size_t i = 0; i < s->cap; i++)
+        free(s->by_seq[i].raw);
+    free(s->by_seq);
+    trainer_points_free(&s->updates);
+    s->by_seq = NULL;
+    s->cap = 0;
+}
+
+int64_t trainer_scan_contiguous(const trainer_scan *s)
+{
+    int64_t k = 0;
+    while (k < s->max_seq && s->by_seq[k].raw)
+        k++;
+    return k;
+}
+
+trainer_item **trainer_scan_present(const trainer_scan *s, size_t *n)
+{
+    *n = 0;
+    trainer_item **v = malloc(((size_t)s->max_seq + 1) * sizeof *v);
+    if (!v)
+        return NULL;
+    for (int64_t q = 0; q < s->max_seq; q++)
+        if (s->by_seq[q].raw)
+            v[(*n)++] = &s->by_seq[q];
+    return v;
+}
+
+int trainer_episode_ends(trainer_item *const *v, size_t n, dfq_proto_bounds *b, trainer_points *points,
+                         int64_t *last_end)
+{
+    int rc = 0;
+    if (last_end)
+        *last_end = 0;
+    for (size_t i = 0; i < n && !rc; i++) {
+        dfq_proto_transition tr;
+        dfq_proto_parse_transition(v[i]->raw, v[i]->size, &tr);
+        int64_t previous = b->last_seq;
+        int closes = 0;
+        int ends = dfq_proto_bounds_feed(b, &tr, &closes);
+        if (closes && last_end)
+            *last_end = previous;
+        if (closes && points)
+            rc = trainer_points_push(points, previous);
+        if (ends && last_end)
+            *last_end = tr.seq;
+        if (!rc && ends && points)
+            rc = trainer_points_push(points, tr.seq);
+    }
+    return rc;
+}

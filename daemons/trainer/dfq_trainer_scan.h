@@ -1,0 +1,72 @@
+/* dfq_trainer_scan.h: a trainer log read back by sequence number, for the daemon's restart
+ * and for dfq-log (check, replay): the transitions by seq (a duplicate counted, not kept),
+ * the logged update_t records, and where the episodes end (the update points).
+ * Also the two growing lists the trainer hands between its threads (stored transitions and
+ * update points). */
+#ifndef DFQ_TRAINER_SCAN_H
+#define DFQ_TRAINER_SCAN_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "dfq_eventlog.h"
+#include "dfq_proto.h"
+
+/* A stored transition: its encoded bytes (as logged). */
+typedef struct trainer_item {
+    int64_t seq;
+    uint8_t *raw;
+    size_t size;
+} trainer_item;
+
+/* Transitions in arrival order; items [head, n) are live (the list owns their bytes). */
+typedef struct trainer_items {
+    trainer_item *v;
+    size_t n, cap, head;
+} trainer_items;
+
+int trainer_items_push(trainer_items *l, trainer_item it);
+void trainer_items_free(trainer_items *l);
+
+/* Update points (the seq an update covers up to), ascending. */
+typedef struct trainer_points {
+    int64_t *v;
+    size_t n, cap;
+} trainer_points;
+
+/* Appends seq unless it is not above the last point (then it is one already). 0 or
+ * DFQ_ERR_NOMEM. */
+int trainer_points_push(trainer_points *p, int64_t seq);
+void trainer_points_free(trainer_points *p);
+
+/* What a scan of a log collects. Set pixels (the image size a transition must have) and zero
+ * the rest before the scan. */
+typedef struct trainer_scan {
+    size_t pixels;
+    trainer_item *by_seq;    /* index seq - 1; raw NULL: not in the log */
+    size_t cap;
+    int64_t max_seq;
+    trainer_points updates;  /* the logged updates' seq, in log order */
+    int64_t last_update, last_model_id;
+    long bad, duplicates, other;
+} trainer_scan;
+
+/* The event callback (dfq_eventlog_fn; user: a trainer_scan). */
+int trainer_scan_event(void *user, const dfq_eventlog_event *ev);
+/* Scans the log at path into s; prints "PROGRAM: cannot read PATH: reason" if it cannot.
+ * Returns 0 or the scanner's error. */
+int trainer_scan_read(const char *program, const char *path, trainer_scan *s, dfq_eventlog_report *rep);
+void trainer_scan_free(trainer_scan *s);
+/* K: transitions 1..K are present without a gap. */
+int64_t trainer_scan_contiguous(const trainer_scan *s);
+/* The transitions present, in sequence order (a gap is skipped): an array of pointers into
+ * s->by_seq (free it, not the items). NULL only when out of memory; *n gets the count. */
+trainer_item **trainer_scan_present(const trainer_scan *s, size_t *n);
+
+/* Feeds the transitions v[0..n) (in sequence order) to b and records where episodes end:
+ * each end's seq is pushed onto points (if not NULL) and the last one goes to *last_end (if
+ * not NULL; 0 if none). 0 or DFQ_ERR_NOMEM. */
+int trainer_episode_ends(trainer_item *const *v, size_t n, dfq_proto_bounds *b, trainer_points *points,
+                         int64_t *last_end);
+
+#endif
