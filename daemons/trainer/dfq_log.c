@@ -16,9 +16,11 @@
 #include "dfq_alloc.h"
 #include "dfq_autoencoder.h"
 #include "dfq_cli.h"
+#include "dfq_options.h"
 #include "dfq_crc32.h"
 #include "dfq_daemon.h"
 #include "dfq_error.h"
+#include "dfq_loop_options.h"
 #include "dfq_model.h"
 #include "dfq_policy.h"
 #include "dfq_trainer_options.h"
@@ -27,124 +29,110 @@
 
 #define PROGRAM "dfq-log"
 
-enum { REPLAY_LOGGED = 0, REPLAY_EPISODE = 1, REPLAY_DEFAULT = 2 };
+enum { REPLAY_AUTO = 0, REPLAY_LOGGED = 1, REPLAY_EPISODE = 2 };
 
 typedef struct log_options {
-    const char *command, *path; /* the sub-command and its LOG or DIR */
+    const char *command, *path; /* the sub-command and its LOG or DIR (operands) */
     const char *compare, *run;
-    int updates; /* REPLAY_*: DEFAULT is logged if the log has update_t, else episode */
+    int updates; /* REPLAY_*: AUTO is logged if the log has update_t, else episode */
     int allow_gaps, quiet;
-    trainer_loop_options loop;
 } log_options;
 
-static void usage(FILE *f)
-{
-    fputs("usage: " PROGRAM " check LOG [--compare LOG2] [--topology T]\n"
-          "       " PROGRAM " check-models DIR [--topology T]\n"
-          "       " PROGRAM " replay LOG --run DIR [--updates logged|episode] [--allow-gaps] [DFQ loop options]\n"
-          "The trainer's logs and models, offline (no LCM).\n\n"
-          "check LOG: prints what LOG holds: its damaged regions, transitions by sequence number\n"
-          "  (count, range, duplicates, gaps, a CRC over 1..K) and updates; exits 0 only for a clean\n"
-          "  log (no damage, transitions 1..K once each, K > 0), 1 otherwise.\n"
-          "  --compare LOG2         also every transition of LOG2 (e.g. lcm-logger's log of the bus)\n"
-          "                         must be in LOG, byte for byte\n"
-          "check-models DIR: loads every *.dfq of DIR as the agent and a restart would (file CRC,\n"
-          "  sections, network; policies with their Q-function); exits 0 if all load, 1 otherwise;\n"
-          "  lists left-over temporary files.\n"
-          "replay LOG: re-trains from LOG (a trainer log or an lcm-logger log of a run), writing the\n"
-          "  models into DIR/models/ and DIR/updates.csv. Exits 1 if LOG is not an LCM log, holds\n"
-          "  no transition or misses some.\n"
-          "  --run DIR              run folder (created if needed)\n"
-          "  --updates MODE         logged (the updates recorded in LOG; default when it has any)\n"
-          "                         or episode (one per completed episode)\n"
-          "  --allow-gaps           replay the transitions present when some are missing\n"
-          "  --quiet                no progress lines\n",
-          f);
-    trainer_loop_usage(f);
-    fputs("  -h, --help             this text\n", f);
-}
+static const dfq_opt_choice replay_modes[] = {
+    {"auto", REPLAY_AUTO}, {"logged", REPLAY_LOGGED}, {"episode", REPLAY_EPISODE}, {NULL, 0}};
 
-/* An option with the value v: 0, 1 a bad value, -1 not one. */
-static int log_option(const char *a, const char *v, log_options *o)
-{
-    if (!strcmp(a, "--compare"))
-        o->compare = v;
-    else if (!strcmp(a, "--run"))
-        o->run = v;
-    else if (!strcmp(a, "--updates")) {
-        if (!strcmp(v, "logged"))
-            o->updates = REPLAY_LOGGED;
-        else if (!strcmp(v, "episode"))
-            o->updates = REPLAY_EPISODE;
-        else
-            return 1;
-    } else
-        return -1;
-    return 0;
-}
+#define O log_options
+static const dfq_opt check_options[] = {
+    DFQ_OPT_STRING_ENTRY(O, compare, "compare", "LOG2",
+                         "also every transition of LOG2 (e.g. lcm-logger's log of\n"
+                         "the bus) must be in LOG, byte for byte"),
+};
+static const dfq_opt replay_options[] = {
+    DFQ_OPT_STRING_ENTRY(O, run, "run", "DIR", "run folder (created if needed; required)"),
+    DFQ_OPT_CHOICE_ENTRY(O, updates, "updates", replay_modes, "auto|logged|episode",
+                         "the updates recorded in LOG (logged), one per completed\n"
+                         "episode (episode), or logged if LOG has any (auto)"),
+    DFQ_OPT_FLAG_ENTRY(O, allow_gaps, "allow-gaps", "replay the transitions present when some are missing"),
+    DFQ_OPT_FLAG_ENTRY(O, quiet, "quiet", "no progress lines"),
+};
+#undef O
 
-/* The options of the sub-command and what they need. 0 or 2. */
-static int check_usage(const log_options *o)
+static const char about[] =
+    "The trainer's logs and models, offline (no LCM).\n\n"
+    "check LOG: prints what LOG holds: its damaged regions, transitions by sequence number\n"
+    "  (count, range, duplicates, gaps, a CRC over 1..K) and updates; exits 0 only for a clean\n"
+    "  log (no damage, transitions 1..K once each, K > 0), 1 otherwise.\n"
+    "check-models DIR: loads every *.dfq of DIR as the agent and a restart would (file CRC,\n"
+    "  sections, network; policies with their Q-function); exits 0 if all load, 1 otherwise;\n"
+    "  lists left-over temporary files.\n"
+    "replay LOG: re-trains from LOG (a trainer log or an lcm-logger log of a run) with the DFQ\n"
+    "  loop options given, writing the models into DIR/models/ and DIR/updates.csv. Exits 1 if\n"
+    "  LOG is not an LCM log, holds no transition or misses some.\n"
+    "--topology tells the image size (check) and the autoencoders' topology (check-models).";
+
+/* Options given that the sub-command does not take, and what it needs. 0 or DFQ_OPTS_USAGE. */
+static int check_usage(const dfq_opts *p, const log_options *o)
 {
     const char *c = o->command;
-    const char *why = !o->path                                  ? "a LOG or DIR argument is required"
-                      : o->compare && strcmp(c, "check")        ? "--compare is an option of check"
-                      : !strcmp(c, "replay") && !o->run         ? "replay needs --run DIR"
-                      : strcmp(c, "replay") && o->run           ? "--run is an option of replay"
-                      : strcmp(c, "replay") && o->allow_gaps    ? "--allow-gaps is an option of replay"
-                      : strcmp(c, "replay") && o->updates != REPLAY_DEFAULT ? "--updates is an option of replay"
-                                                                : NULL;
+    int replay = !strcmp(c, "replay"), check = !strcmp(c, "check");
+    const char *why = !o->path                          ? "a LOG or DIR argument is required"
+                      : !check && o->compare            ? "--compare is an option of check"
+                      : replay && !o->run               ? "replay needs --run DIR"
+                      : !replay && (o->run || dfq_opts_given(p, "updates") || o->allow_gaps)
+                          ? "--run, --updates and --allow-gaps are options of replay"
+                          : NULL;
     if (!why)
-        return 0;
+        return DFQ_OPTS_OK;
     fprintf(stderr, PROGRAM ": %s (try --help)\n", why);
-    return 2;
+    return DFQ_OPTS_USAGE;
 }
 
-static int parse(int argc, char **argv, log_options *o)
+/* The sub-command and its operand. DFQ_OPTS_OK or DFQ_OPTS_USAGE. */
+static int take_operands(int argc, char **argv, int first, log_options *o)
 {
-    *o = (log_options){.updates = REPLAY_DEFAULT};
-    trainer_loop_options_default(&o->loop);
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            exit(0);
-        }
-        int taken = trainer_loop_option(PROGRAM, argc, argv, &i, &o->loop);
-        if (taken == 2)
-            return 2;
-        if (taken)
-            continue;
-        int *flag = !strcmp(a, "--allow-gaps") ? &o->allow_gaps : !strcmp(a, "--quiet") ? &o->quiet : NULL;
-        if (flag) {
-            *flag = 1;
-            continue;
-        }
-        if (strncmp(a, "--", 2) != 0) {
-            const char **slot = !o->command ? &o->command : !o->path ? &o->path : NULL;
-            if (!slot) {
-                fprintf(stderr, PROGRAM ": unexpected argument '%s' (try --help)\n", a);
-                return 2;
-            }
-            *slot = a;
-            continue;
-        }
-        int bad = log_option(a, v ? v : "", o);
-        if (bad < 0 || !v) {
-            fprintf(stderr, PROGRAM ": %s %s (try --help)\n", bad < 0 ? "unknown option" : "missing value:", a);
-            return 2;
-        }
-        i++;
-        if (bad)
-            return dfq_cli_bad(PROGRAM, a, v);
-    }
-    if (!o->command || (strcmp(o->command, "check") && strcmp(o->command, "check-models") &&
-                        strcmp(o->command, "replay"))) {
+    if (first < argc)
+        o->command = argv[first];
+    if (first + 1 < argc)
+        o->path = argv[first + 1];
+    if (!o->command ||
+        (strcmp(o->command, "check") && strcmp(o->command, "check-models") && strcmp(o->command, "replay"))) {
         fprintf(stderr, PROGRAM ": %s%s: give check, check-models or replay (try --help)\n",
                 o->command ? "unknown command " : "no command", o->command ? o->command : "");
-        return 2;
+        return DFQ_OPTS_USAGE;
     }
-    return check_usage(o);
+    if (first + 2 < argc) {
+        fprintf(stderr, PROGRAM ": unexpected argument '%s' (try --help)\n", argv[first + 2]);
+        return DFQ_OPTS_USAGE;
+    }
+    return DFQ_OPTS_OK;
+}
+
+/* The options into o and cfg (p keeps the values read from --config files): DFQ_OPTS_OK,
+ * DFQ_OPTS_HELP (printed) or DFQ_OPTS_USAGE. */
+static int parse(int argc, char **argv, dfq_opts *p, log_options *o, dfq_loop_config *cfg)
+{
+    *o = (log_options){.updates = REPLAY_AUTO};
+    dfq_loop_config_default(cfg);
+    dfq_opt_group groups[] = {{"check", check_options, DFQ_OPT_COUNT(check_options), o},
+                              {"replay", replay_options, DFQ_OPT_COUNT(replay_options), o},
+                              dfq_loop_options_group(cfg), trainer_training_group(cfg)};
+    *p = (dfq_opts){.program = PROGRAM,
+                    .usage = "check LOG [--compare LOG2] [--topology T]\n"
+                             "       " PROGRAM " check-models DIR [--topology T]\n"
+                             "       " PROGRAM " replay LOG --run DIR [--updates MODE] [--allow-gaps] [DFQ loop options]",
+                    .about = about,
+                    .groups = groups,
+                    .ngroups = DFQ_OPT_COUNT(groups),
+                    .operands = 1};
+    int first = argc;
+    int rc = dfq_opts_parse(p, argc, argv, &first);
+    if (!rc)
+        rc = take_operands(argc, argv, first, o);
+    if (!rc)
+        rc = check_usage(p, o);
+    p->groups = NULL; /* the values read from --config files stay: o points into them */
+    p->ngroups = 0;
+    return rc;
 }
 
 /* ---- check ---------------------------------------------------------------------------- */
@@ -306,7 +294,7 @@ static int replay_plan(const log_options *o, const trainer_scan *s, trainer_item
         fprintf(stderr, PROGRAM ": not replaying %s: %s\n", o->path, refuse);
         return 1;
     }
-    int logged = o->updates == REPLAY_DEFAULT ? s->updates.n > 0 : o->updates == REPLAY_LOGGED;
+    int logged = o->updates == REPLAY_AUTO ? s->updates.n > 0 : o->updates == REPLAY_LOGGED;
     int rc = 0;
     if (logged) {
         for (size_t i = 0; i < s->updates.n && !rc; i++)
@@ -398,28 +386,32 @@ static int replay(const log_options *o, dfq_loop_config *cfg, size_t pixels)
     return rc;
 }
 
-int main(int argc, char **argv)
+/* The sub-command o->command: its exit status. */
+static int run_command(const log_options *o, dfq_loop_config *cfg)
 {
-    dfq_cli_version(argc, argv, PROGRAM);
-    log_options o;
-    int rc = parse(argc, argv, &o);
-    if (rc)
-        return rc;
-    dfq_loop_config cfg;
-    if (trainer_loop_configure(&o.loop, &cfg)) {
-        fprintf(stderr, PROGRAM ": topology name too long\n");
-        return 2;
-    }
-    if (!strcmp(o.command, "check-models"))
-        return check_models(o.path, cfg.topology);
+    if (!strcmp(o->command, "check-models"))
+        return check_models(o->path, cfg->topology);
     dfq_net *ae = NULL; /* the topology tells the image size */
-    if ((rc = dfq_autoencoder_create(&ae, cfg.topology, 1))) {
+    int rc = dfq_autoencoder_create(&ae, cfg->topology, 1);
+    if (rc) {
         fprintf(stderr, PROGRAM ": bad --topology: %s\n", dfq_strerror(rc));
         return 2;
     }
     size_t pixels = dfq_net_inputs(ae);
     dfq_net_destroy(ae);
-    if (!strcmp(o.command, "check"))
-        return check_log(o.path, o.compare, pixels);
-    return replay(&o, &cfg, pixels);
+    if (!strcmp(o->command, "check"))
+        return check_log(o->path, o->compare, pixels);
+    return replay(o, cfg, pixels);
+}
+
+int main(int argc, char **argv)
+{
+    dfq_cli_version(argc, argv, PROGRAM);
+    dfq_opts p;
+    log_options o;
+    dfq_loop_config cfg;
+    int rc = parse(argc, argv, &p, &o, &cfg);
+    rc = rc ? dfq_opts_exit_status(rc) : run_command(&o, &cfg);
+    dfq_opts_free(&p);
+    return rc;
 }

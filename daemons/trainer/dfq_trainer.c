@@ -26,116 +26,72 @@
 #include "dfq_channels.h"
 #include "dfq_cli.h"
 #include "dfq_error.h"
+#include "dfq_loop_options.h"
+#include "dfq_options.h"
 #include "dfq_trainer.h"
+#include "dfq_trainer_options.h"
 
-static void usage(FILE *f)
-{
-    fputs("usage: " TRAINER_PROGRAM " --run DIR [options]\n"
-          "The DFQ trainer daemon (paper section III-C, steps C-E). Listens on " DFQ_CHANNEL_TRANSITION ",\n"
-          DFQ_CHANNEL_MODEL_REQUEST " and " DFQ_CHANNEL_STATUS_REQUEST "; publishes " DFQ_CHANNEL_TRAINER_STATE
-          " (acknowledgements),\n" DFQ_CHANNEL_MODEL_CHUNK ", " DFQ_CHANNEL_UPDATE " and " DFQ_CHANNEL_STATUS
-          ". Stores every transition in DIR/transitions.lcmlog\n"
-          "(flushed to disk before it is acknowledged), models in DIR/models/, updates in DIR/updates.csv.\n"
-          "Started again on the same DIR it resumes where it stopped, with the options of\n"
-          "DIR/trainer-config.txt: other options are refused (listed) unless --force-options.\n"
-          "dfq-log checks its log and models and re-trains a run offline.\n\n"
-          "  --run DIR              run folder (created if needed)\n"
-          "  --lcm-url URL          LCM provider (default: $LCM_DEFAULT_URL or LCM's default)\n"
-          "  --updates MODE         episode: one update per completed episode, in order (default;\n"
-          "                         reproducible); latest: one update over all that arrived meanwhile\n",
-          f);
-    trainer_loop_usage(f);
-    fputs("  --whole-models         also publish every model whole as model_t on " DFQ_CHANNEL_MODEL "\n"
-          "                         (needs large UDP receive buffers; chunks always work)\n"
-          "  --status-interval S    seconds between status heartbeats (default 1)\n"
-          "  --state-interval S     seconds between trainer_state heartbeats (default 0.25)\n"
-          "  --quiet                no progress lines\n"
-          "  --force-options        resume DIR with options other than its trainer-config.txt\n"
-          "                         (the file is then rewritten with the new ones)\n"
-          "  -h, --help             this text\n",
-          f);
-}
+static const dfq_opt_choice update_modes[] = {{"episode", UPDATES_EPISODE}, {"latest", UPDATES_LATEST}, {NULL, 0}};
 
-/* An option of the daemon's own with the value v: 0, 1 a bad value, -1 not one. */
-static int daemon_option(const char *a, const char *v, trainer_options *o)
-{
-    if (!strcmp(a, "--run"))
-        o->run = v;
-    else if (!strcmp(a, "--lcm-url"))
-        o->url = v;
-    else if (!strcmp(a, "--updates")) {
-        if (!strcmp(v, "episode"))
-            o->updates = UPDATES_EPISODE;
-        else if (!strcmp(v, "latest"))
-            o->updates = UPDATES_LATEST;
-        else
-            return 1;
-    } else if (!strcmp(a, "--status-interval"))
-        return dfq_cli_double(v, 0.001, 3600, &o->status_interval) != 0;
-    else if (!strcmp(a, "--state-interval"))
-        return dfq_cli_double(v, 0.001, 3600, &o->state_interval) != 0;
-    else
-        return -1;
-    return 0;
-}
+#define O trainer_options
+static const dfq_opt daemon_options[] = {
+    DFQ_OPT_STRING_ENTRY(O, run, "run", "DIR", "run folder (created if needed; required)"),
+    DFQ_OPT_STRING_ENTRY(O, url, "lcm-url", "URL", "LCM provider (default: $LCM_DEFAULT_URL or LCM's default)"),
+    DFQ_OPT_CHOICE_ENTRY(O, updates, "updates", update_modes, "episode|latest",
+                         "episode: one update per completed episode, in order\n"
+                         "(reproducible); latest: one over all that arrived meanwhile"),
+    DFQ_OPT_FLAG_ENTRY(O, whole_models, "whole-models",
+                       "also publish every model whole as model_t on " DFQ_CHANNEL_MODEL "\n"
+                       "(needs large UDP receive buffers; chunks always work)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, status_interval, "status-interval", 0.001, 3600, "S",
+                      "seconds between status heartbeats"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, state_interval, "state-interval", 0.001, 3600, "S",
+                      "seconds between trainer_state heartbeats"),
+    DFQ_OPT_FLAG_ENTRY(O, quiet, "quiet", "no progress lines"),
+    DFQ_OPT_FLAG_ENTRY(O, force_options, "force-options",
+                       "resume DIR with options other than its trainer-config.txt\n"
+                       "(the file is then rewritten with the new ones)"),
+};
+#undef O
 
-static int parse(int argc, char **argv, trainer_options *o)
+/* The options into t->o and t->cfg: DFQ_OPTS_OK, DFQ_OPTS_HELP (printed) or DFQ_OPTS_USAGE. */
+static int parse(int argc, char **argv, trainer *t)
 {
-    *o = (trainer_options){.status_interval = 1.0, .state_interval = 0.25};
-    trainer_loop_options_default(&o->loop);
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            exit(0);
-        }
-        int taken = trainer_loop_option(TRAINER_PROGRAM, argc, argv, &i, &o->loop);
-        if (taken == 2)
-            return 2;
-        if (taken)
-            continue;
-        int *flag = !strcmp(a, "--whole-models") ? &o->whole_models
-                    : !strcmp(a, "--quiet")          ? &o->quiet
-                    : !strcmp(a, "--force-options")  ? &o->force_options
-                                                     : NULL;
-        if (flag) {
-            *flag = 1;
-            continue;
-        }
-        if (strncmp(a, "--", 2) != 0) {
-            fprintf(stderr, TRAINER_PROGRAM ": unexpected argument '%s' (try --help)\n", a);
-            return 2;
-        }
-        int bad = daemon_option(a, v ? v : "", o);
-        if (bad < 0) {
-            fprintf(stderr, TRAINER_PROGRAM ": unknown option %s (try --help)\n", a);
-            return 2;
-        }
-        if (!v) {
-            fprintf(stderr, TRAINER_PROGRAM ": missing value: %s (try --help)\n", a);
-            return 2;
-        }
-        i++;
-        if (bad)
-            return dfq_cli_bad(TRAINER_PROGRAM, a, v);
-    }
-    if (!o->run) {
+    t->o = (trainer_options){.status_interval = 1.0, .state_interval = 0.25};
+    dfq_loop_config_default(&t->cfg);
+    dfq_opt_group groups[] = {{"Daemon", daemon_options, DFQ_OPT_COUNT(daemon_options), &t->o},
+                              dfq_loop_options_group(&t->cfg), trainer_training_group(&t->cfg)};
+    dfq_opts *p = &t->opts;
+    *p = (dfq_opts){
+        .program = TRAINER_PROGRAM,
+        .usage = "--run DIR [options]",
+        .about = "The DFQ trainer daemon (paper section III-C, steps C-E). Listens on " DFQ_CHANNEL_TRANSITION ",\n"
+                 DFQ_CHANNEL_MODEL_REQUEST " and " DFQ_CHANNEL_STATUS_REQUEST "; publishes " DFQ_CHANNEL_TRAINER_STATE
+                 " (acknowledgements),\n" DFQ_CHANNEL_MODEL_CHUNK ", " DFQ_CHANNEL_UPDATE " and " DFQ_CHANNEL_STATUS
+                 ". Stores every transition in DIR/transitions.lcmlog\n"
+                 "(flushed to disk before it is acknowledged), models in DIR/models/, updates in DIR/updates.csv.\n"
+                 "Started again on the same DIR it resumes where it stopped, with the options of\n"
+                 "DIR/trainer-config.txt: other options are refused (listed) unless --force-options.\n"
+                 "dfq-log checks its log and models and re-trains a run offline.",
+        .groups = groups,
+        .ngroups = DFQ_OPT_COUNT(groups),
+    };
+    int rc = dfq_opts_parse(p, argc, argv, NULL);
+    p->groups = NULL; /* the values read from --config files stay: t->o points into them */
+    p->ngroups = 0;
+    if (!rc && !t->o.run) {
         fprintf(stderr, TRAINER_PROGRAM ": --run DIR is required (try --help)\n");
-        return 2;
+        rc = DFQ_OPTS_USAGE;
     }
-    return 0;
+    return rc;
 }
 
 /* The run folder, the loop (which validates the configuration and tells the image size) and
  * trainer-config.txt. 0, or the exit status. */
 static int prepare(trainer *t)
 {
-    int rc = trainer_loop_configure(&t->o.loop, &t->cfg);
-    if (rc) {
-        fprintf(stderr, TRAINER_PROGRAM ": topology name too long\n");
-        return 2;
-    }
-    if ((rc = trainer_run_open(&t->run, TRAINER_PROGRAM, t->o.run, t->o.quiet)))
+    int rc = trainer_run_open(&t->run, TRAINER_PROGRAM, t->o.run, t->o.quiet);
+    if (rc)
         return rc;
     trainer_watch_training(&t->cfg, &t->run);
     if ((rc = dfq_loop_create(&t->work.loop, &t->cfg))) {
@@ -200,9 +156,10 @@ int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, TRAINER_PROGRAM);
     static trainer t;
-    int rc = parse(argc, argv, &t.o);
-    if (!rc)
-        rc = prepare(&t);
+    int rc = parse(argc, argv, &t);
+    if (rc)
+        return dfq_opts_exit_status(rc);
+    rc = prepare(&t);
     if (!rc)
         rc = start(&t);
     if (rc) {
@@ -224,6 +181,7 @@ int main(int argc, char **argv)
     trainer_model_free(&t.model);
     dfq_loop_destroy(t.work.loop);
     trainer_run_close(&t.run);
+    dfq_opts_free(&t.opts);
     if (rc && rc != DFQ_ERR_STATE) {
         fprintf(stderr, TRAINER_PROGRAM ": %s\n", dfq_strerror(rc));
         return 1;

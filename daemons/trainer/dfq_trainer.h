@@ -19,8 +19,8 @@
 #include "dfq_daemon.h"
 #include "dfq_eventlog.h"
 #include "dfq_loop.h"
+#include "dfq_options.h"
 #include "dfq_proto.h"
-#include "dfq_trainer_options.h"
 #include "dfq_trainer_run.h"
 #include "dfq_trainer_scan.h"
 
@@ -29,10 +29,10 @@
 
 enum { UPDATES_EPISODE = 0, UPDATES_LATEST = 1 };
 
+/* The daemon's own options (those of the DFQ loop fill trainer.cfg). */
 typedef struct trainer_options {
     const char *url, *run;
     int updates;
-    trainer_loop_options loop;
     double status_interval, state_interval;
     int whole_models, quiet;
     int force_options; /* resume a run folder although its trainer-config.txt differs */
@@ -86,6 +86,7 @@ typedef struct trainer_model {
 } trainer_model;
 
 typedef struct trainer {
+    dfq_opts opts; /* the parser's state: holds the values read from --config files */
     trainer_options o;
     dfq_loop_config cfg;
     size_t pixels;

@@ -100,6 +100,9 @@ static void format_config(const dfq_loop_config *c, const char *updates, char *b
              (double)c->autoencoder.finetune_rprop.delta0, (double)c->autoencoder.finetune_rprop.delta_max,
              c->autoencoder.threads, (int)c->approximator, (int)c->unhit, c->grid_cells, c->irregular_centres,
              c->fqi.gamma, c->transfer, c->keep_better, c->seed, updates);
+    size_t n = strlen(buf);
+    if (c->velocity && n < size) /* only when set: the files of runs without it stay as they were */
+        snprintf(buf + n, size - n, "velocity=1\n");
 }
 
 /* The value of the key (key_len characters) in the key=value lines of text, or NULL; *len gets
