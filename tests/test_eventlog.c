@@ -488,6 +488,58 @@ START_TEST(the_seal_matches_the_generated_type)
 }
 END_TEST
 
+/* The events a scan hands over, by their bytes' CRC (an open_scan callback). */
+typedef struct seen {
+    uint32_t crc[MAX_RECORDS];
+    size_t n;
+    size_t fail_at; /* return DFQ_ERR_NOMEM at this event (0: never) */
+} seen;
+
+static int note_seen(void *user, const dfq_eventlog_event *ev)
+{
+    seen *s = user;
+    if (s->fail_at && s->n + 1 == s->fail_at)
+        return DFQ_ERR_NOMEM;
+    ck_assert_uint_lt(s->n, MAX_RECORDS);
+    s->crc[s->n++] = dfq_crc32(dfq_crc32(0, ev->channel, strlen(ev->channel)), ev->data, ev->size);
+    return 0;
+}
+
+/* dfq_eventlog_open_scan hands over, in the recovery's one pass, exactly the events that the
+ * recovered log holds; a callback's error stops it before the file is changed. */
+START_TEST(opening_hands_over_the_events_the_recovered_log_keeps)
+{
+    original o;
+    make_original(&o, 1);
+    char path[128], q[4200];
+    path_in(path, sizeof path, "open-scan.lcmlog");
+    uint8_t *b = malloc(o.n);
+    ck_assert_ptr_nonnull(b);
+    memcpy(b, o.bytes, o.n);
+    b[o.r[o.count / 2].offset] ^= 0x10; /* the sync word of a middle record */
+    write_whole(path, b, o.n);
+    dfq_eventlog *log = NULL;
+    seen failing = {{0}, 0, 5};
+    ck_assert_int_eq(dfq_eventlog_open_scan(path, note_seen, &failing, &log, NULL, q, sizeof q), DFQ_ERR_NOMEM);
+    ck_assert_ptr_null(log);
+    size_t n = 0;
+    uint8_t *now = read_whole(path, &n);
+    ck_assert_msg(n == o.n && !memcmp(now, b, n), "a failed open changed the log");
+    free(now);
+    seen opened = {{0}, 0, 0}, after = {{0}, 0, 0};
+    dfq_eventlog_report rep;
+    ck_assert_int_eq(dfq_eventlog_open_scan(path, note_seen, &opened, &log, &rep, q, sizeof q), 0);
+    ck_assert_int_eq(rep.damaged, 1);
+    ck_assert_int_eq(dfq_eventlog_close(log), 0);
+    ck_assert_int_eq(dfq_eventlog_scan(path, note_seen, &after, NULL), 0);
+    ck_assert_uint_eq(opened.n, o.count - 1);
+    ck_assert_uint_eq(opened.n, after.n);
+    ck_assert_int_eq(memcmp(opened.crc, after.crc, opened.n * sizeof opened.crc[0]), 0);
+    free(b);
+    free_original(&o);
+}
+END_TEST
+
 static void setup(void)
 {
     /* in memory where the machine has it: the recoveries sync every file they write, and on
@@ -516,6 +568,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, a_cut_keeps_every_complete_record);
     tcase_add_test(tc, a_file_that_is_not_a_log_is_refused_untouched);
     tcase_add_test(tc, the_seal_matches_the_generated_type);
+    tcase_add_test(tc, opening_hands_over_the_events_the_recovered_log_keeps);
     suite_add_tcase(s, tc);
     return s;
 }
