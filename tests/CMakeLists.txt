@@ -137,6 +137,8 @@ if(TARGET dfq_cli)
   dfq_add_test(test_options SOURCES test_options.c LIBS dfq_cli)
 endif()
 dfq_add_test(test_approx SOURCES test_approx.c)
+dfq_add_test(test_kdtree SOURCES test_kdtree.c)
+dfq_add_test(test_kmeans SOURCES test_kmeans.c)
 if(TARGET dfq-bench-fqi)
   # dfq-bench-fqi as a check: the compiled FQI and the plain per-transition loop agree (exit 1 if not).
   add_test(NAME bench_fqi COMMAND dfq-bench-fqi --repeat 1)
@@ -196,6 +198,14 @@ if(TARGET dfq_lcmtypes_python AND TARGET dfq-agent)
            ${CMAKE_CURRENT_SOURCE_DIR}/test_examples.sh ${CMAKE_BINARY_DIR} ${DFQ_LCM_PYTHON_EXE})
   set_tests_properties(python_examples PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+endif()
+# Issue 17: the Gymnasium world (MountainCar-v0) played by a C agent through the daemons' views.
+if(TARGET dfq_proto AND DFQ_LCM_PYTHON_EXE)
+  add_executable(task_probe task_probe.c)
+  target_link_libraries(task_probe PRIVATE dfq_proto)
+  add_test(NAME gym_world COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+           ${CMAKE_CURRENT_SOURCE_DIR}/test_gym_world.sh ${CMAKE_BINARY_DIR} ${DFQ_LCM_PYTHON_EXE})
+  set_tests_properties(gym_world PROPERTIES LABELS integration TIMEOUT 120)
 endif()
 # Issue 21: lcm-spy's type lookup with dfq_lcmtypes.jar decodes every channel of a live run.
 if(TARGET dfq_lcmtypes_java AND TARGET dfq-agent)
