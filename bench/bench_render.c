@@ -23,6 +23,7 @@
 
 #include "dfq_channels.h"
 #include "dfq_cli.h"
+#include "dfq_options.h"
 #include "dfq_error.h"
 #include "dfq_gl_render.h"
 #include "dfq_rng.h"
@@ -112,19 +113,6 @@ static int cmp_i64(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static void usage(FILE *f)
-{
-    fprintf(f, "usage: dfq-bench-render [--render PATH [--gl osmesa|egl]] [--steps N] [--noise SIGMA]\n"
-               "                        [--seed N] [--min-rate R] [--lcm-url URL]\n"
-               "       dfq-bench-render --images N [--noise SIGMA] [--min-rate R]\n"
-               "Round trips action -> observation with the render daemon over LCM; run inside\n"
-               "tools/dfq-netns. --render PATH starts PATH (dfq-render) as a child with --noise and\n"
-               "--seed (and DFQ_GL=NAME with --gl), and stops it at the end. --images N renders N\n"
-               "noisy 30 x 30 observations in this process with each GL back end built instead.\n"
-               "Exits 1 if the rate (steps/s, or images/s of the slowest back end) is below\n"
-               "--min-rate.\n");
-}
-
 static double seconds_since(int64_t t0_us) { return (now_us() - t0_us) / 1e6; }
 
 /* This process's CPU time in microseconds (llvmpipe draws in the calling thread for small
@@ -208,44 +196,51 @@ static pid_t start_render(const char *path, const char *noise, const char *seed,
     return child;
 }
 
+typedef struct bench_render_options {
+    const char *render, *url, *noise, *seed;
+    int gl; /* index into gl_names: 0 none, 1 osmesa, 2 egl */
+    long steps, images;
+    double min_rate;
+} bench_render_options;
+
+static const char *const gl_names[] = {NULL, "osmesa", "egl"};
+static const dfq_opt_choice gl_choices[] = {{"osmesa", 1}, {"egl", 2}, {NULL, 0}};
+
+#define O bench_render_options
+static const dfq_opt bench_render_table[] = {
+    DFQ_OPT_STRING_ENTRY(O, render, "render", "PATH",
+                         "start PATH (dfq-render) as a child with --noise and --seed,\n"
+                         "and stop it at the end"),
+    DFQ_OPT_CHOICE_ENTRY(O, gl, "gl", gl_choices, "osmesa|egl", "the child's DFQ_GL"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, steps, "steps", 1, 100000000, "N", "round trips"),
+    DFQ_OPT_STRING_ENTRY(O, noise, "noise", "SIGMA", "the image noise"),
+    DFQ_OPT_STRING_ENTRY(O, seed, "seed", "N", "the child's seed"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, images, "images", 0, 100000000, "N",
+                      "instead, render N noisy 30 x 30 observations in this process\n"
+                      "with each GL back end built (0: round trips)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, min_rate, "min-rate", 0, 1e12, "R",
+                      "exit 1 if the rate (steps/s, or images/s of the slowest\n"
+                      "back end) is below R"),
+    DFQ_OPT_STRING_ENTRY(O, url, "lcm-url", "URL", "LCM URL (default: LCM's own)"),
+};
+#undef O
+
 int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, "dfq-bench-render");
-    const char *render = NULL, *url = NULL, *noise = "0.1", *seed = "1", *gl = NULL;
-    long steps = 20000, images = 0;
-    double min_rate = 0.0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (!v) {
-            fprintf(stderr, "dfq-bench-render: bad option '%s' (try --help)\n", a);
-            return 2;
-        }
-        i++;
-        if (!strcmp(a, "--render"))
-            render = v;
-        else if (!strcmp(a, "--lcm-url"))
-            url = v;
-        else if (!strcmp(a, "--gl") && (!strcmp(v, "osmesa") || !strcmp(v, "egl")))
-            gl = v;
-        else if (!strcmp(a, "--images") && (images = strtol(v, NULL, 10)) > 0)
-            ;
-        else if (!strcmp(a, "--noise"))
-            noise = v;
-        else if (!strcmp(a, "--seed"))
-            seed = v;
-        else if (!strcmp(a, "--steps") && (steps = strtol(v, NULL, 10)) > 0)
-            ;
-        else if (!strcmp(a, "--min-rate") && (min_rate = strtod(v, NULL)) >= 0)
-            ;
-        else {
-            fprintf(stderr, "dfq-bench-render: bad option '%s %s' (try --help)\n", a, v);
-            return 2;
-        }
-    }
+    bench_render_options o = {.noise = "0.1", .seed = "1", .steps = 20000};
+    dfq_opt_group group = {NULL, bench_render_table, DFQ_OPT_COUNT(bench_render_table), &o};
+    dfq_opts opts = {.program = "dfq-bench-render", .usage = "[options]",
+                     .about = "Round trips action -> observation with the render daemon over LCM (run\n"
+                              "inside tools/dfq-netns), or --images N renders in this process.",
+                     .groups = &group, .ngroups = 1};
+    int prc = dfq_opts_parse(&opts, argc, argv, NULL);
+    dfq_opts_free(&opts);
+    if (prc)
+        return dfq_opts_exit_status(prc);
+    const char *render = o.render, *url = o.url, *noise = o.noise, *seed = o.seed, *gl = gl_names[o.gl];
+    long steps = o.steps, images = o.images;
+    double min_rate = o.min_rate;
 
     if (images > 0) {
         double lowest = bench_images(images, strtod(noise, NULL));

@@ -112,10 +112,10 @@ if(TARGET dfq_daemon_common)
   set_tests_properties(render_gl_backend_unknown PROPERTIES LABELS unit TIMEOUT 30)
   # Issue 9: dfq-flood sends the bad messages of daemons_flood (test_daemons.sh flood).
   add_executable(dfq-flood dfq_flood.c bus_samples.c)
-  target_link_libraries(dfq-flood PRIVATE dfq_daemon_common)
+  target_link_libraries(dfq-flood PRIVATE dfq_daemon_common dfq_cli)
   # Issue 16: dfq-probe sends every kind of malformed datagram to every channel (daemons_probe).
   add_executable(dfq-probe dfq_probe.c bus_samples.c)
-  target_link_libraries(dfq-probe PRIVATE dfq_proto)
+  target_link_libraries(dfq-probe PRIVATE dfq_proto dfq_cli)
   # A smoke run of the round-trip benchmark of issue 4: it must work end to end; its rate
   # (target 3000 steps/s) is reported, not asserted, since a loaded machine stalls it.
   add_test(NAME bench_render_rate

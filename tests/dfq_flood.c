@@ -31,6 +31,7 @@
 
 #include "bus_samples.h"
 #include "dfq_channels.h"
+#include "dfq_options.h"
 
 enum { MALFORMED, OVERSIZED, WRONG, KINDS };
 static const char *kind_names[KINDS] = {"malformed", "oversized", "wrong"};
@@ -57,29 +58,38 @@ static double now_s(void)
     return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
+typedef struct flood_options {
+    const char *url;
+    char only[480]; /* channel names, comma-separated; empty: all */
+    double rate, seconds;
+} flood_options;
+
+#define O flood_options
+static const dfq_opt flood_table[] = {
+    DFQ_OPT_STRING_ENTRY(O, url, "lcm-url", "URL", "LCM URL"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, rate, "rate", 1e-3, 1e9, "MSGS_PER_S", "messages per second"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, seconds, "seconds", 0, 1e6, "S", "how long (0: one round)"),
+    DFQ_OPT_TEXT_ENTRY(O, only, "channels", "NAME,NAME...", "only these channels"),
+};
+#undef O
+
 int main(int argc, char **argv)
 {
-    const char *url = NULL;
-    char *only = NULL;
-    double rate = 0, seconds = 0;
-    for (int i = 1; i + 1 < argc; i += 2) {
-        if (!strcmp(argv[i], "--lcm-url"))
-            url = argv[i + 1];
-        else if (!strcmp(argv[i], "--rate"))
-            rate = atof(argv[i + 1]);
-        else if (!strcmp(argv[i], "--seconds"))
-            seconds = atof(argv[i + 1]);
-        else if (!strcmp(argv[i], "--channels"))
-            only = argv[i + 1];
-        else {
-            fprintf(stderr, "dfq-flood: unknown option %s\n", argv[i]);
-            return 2;
-        }
-    }
-    if (argc % 2 == 0 || !(rate > 0) || seconds < 0) {
-        fprintf(stderr, "usage: dfq-flood --lcm-url URL --rate MSGS_PER_S [--seconds S] [--channels NAME,NAME...]\n");
+    flood_options o = {.rate = 0};
+    dfq_opt_group group = {NULL, flood_table, DFQ_OPT_COUNT(flood_table), &o};
+    dfq_opts opts = {.program = "dfq-flood", .usage = "--lcm-url URL --rate MSGS_PER_S [options]",
+                     .groups = &group, .ngroups = 1, .no_config = 1};
+    int prc = dfq_opts_parse(&opts, argc, argv, NULL);
+    dfq_opts_free(&opts);
+    if (prc)
+        return dfq_opts_exit_status(prc);
+    if (!(o.rate > 0)) {
+        fprintf(stderr, "dfq-flood: --rate is required (try --help)\n");
         return 2;
     }
+    const char *url = o.url;
+    char *only = o.only[0] ? o.only : NULL;
+    double rate = o.rate, seconds = o.seconds;
     /* the limit: the smallest size limit of the daemons listening (0: no oversized) */
     channel all[] = {
         {DFQ_CHANNEL_EPISODE_CONTROL, 256, NULL, 0, {0}}, {DFQ_CHANNEL_ACTION, 256, NULL, 0, {0}},

@@ -28,6 +28,7 @@
 
 #include "bus_samples.h"
 #include "dfq_channels.h"
+#include "dfq_options.h"
 #include "dfq_proto.h"
 #include "lcmtypes/dfq_status_request_t.h"
 
@@ -164,29 +165,34 @@ static int ask_status(lcm_t *lcm, answers *a)
     return missing ? 1 : 0;
 }
 
+typedef struct probe_options {
+    const char *url, *only;
+    char status[1024]; /* daemons, comma-separated */
+    int pause;
+} probe_options;
+
+#define O probe_options
+static const dfq_opt probe_table[] = {
+    DFQ_OPT_STRING_ENTRY(O, url, "lcm-url", "URL", "LCM URL"),
+    DFQ_OPT_STRING_ENTRY(O, only, "channel", "NAME", "only this channel"),
+    DFQ_OPT_TEXT_ENTRY(O, status, "status", "DAEMON,...", "daemons that must answer afterwards"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, O, pause, "pause", 0, 600000, "MS", "pause between channels"),
+};
+#undef O
+
 int main(int argc, char **argv)
 {
-    const char *url = NULL, *only = NULL;
-    char *status = NULL;
-    int pause = 200;
-    for (int i = 1; i + 1 < argc; i += 2) {
-        if (!strcmp(argv[i], "--lcm-url"))
-            url = argv[i + 1];
-        else if (!strcmp(argv[i], "--channel"))
-            only = argv[i + 1];
-        else if (!strcmp(argv[i], "--status"))
-            status = argv[i + 1];
-        else if (!strcmp(argv[i], "--pause"))
-            pause = atoi(argv[i + 1]);
-        else {
-            fprintf(stderr, "dfq-probe: unknown option %s\n", argv[i]);
-            return 2;
-        }
-    }
-    if (argc % 2 == 0 || pause < 0) {
-        fprintf(stderr, "usage: dfq-probe --lcm-url URL [--channel NAME] [--status DAEMON,...] [--pause MS]\n");
-        return 2;
-    }
+    probe_options o = {.pause = 200};
+    dfq_opt_group group = {NULL, probe_table, DFQ_OPT_COUNT(probe_table), &o};
+    dfq_opts opts = {.program = "dfq-probe", .usage = "--lcm-url URL [options]", .groups = &group,
+                     .ngroups = 1, .no_config = 1};
+    int prc = dfq_opts_parse(&opts, argc, argv, NULL);
+    dfq_opts_free(&opts);
+    if (prc)
+        return dfq_opts_exit_status(prc);
+    const char *url = o.url, *only = o.only;
+    char *status = o.status[0] ? o.status : NULL;
+    int pause = o.pause;
     bus_sample ch[BUS_SAMPLES];
     bus_samples_make(ch);
     lcm_t *lcm = lcm_create(url);

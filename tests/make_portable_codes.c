@@ -15,7 +15,7 @@
 
 int main(int argc, char **argv)
 {
-    if (argc != 2 || !strcmp(argv[1], "--help")) {
+    if (argc != 2 || argv[1][0] == '-') { /* no options: -h, --help or any other shows the usage */
         fprintf(argc == 2 ? stdout : stderr, "usage: make_portable_codes MODEL.dfq > CODES.txt\n");
         return argc == 2 ? 0 : 2;
     }

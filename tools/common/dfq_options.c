@@ -178,7 +178,12 @@ int dfq_opts_format(const dfq_opt *o, const void *base, char *buf, size_t size)
 static void format_for_help(const dfq_opt *o, const void *base, char *buf, size_t size)
 {
     const void *field = (const char *)base + o->offset;
-    if (o->type == DFQ_OPT_DOUBLE)
+    int known = o->type != DFQ_OPT_CHOICE;
+    for (const dfq_opt_choice *c = o->choices; !known && c && c->name; c++)
+        known = c->value == *(const int *)field;
+    if (!known) /* a choice that starts as none of its names: no default shown */
+        snprintf(buf, size, "%s", "");
+    else if (o->type == DFQ_OPT_DOUBLE)
         snprintf(buf, size, "%g", *(const double *)field);
     else if (o->type == DFQ_OPT_FLOAT)
         snprintf(buf, size, "%g", (double)*(const float *)field);
@@ -336,7 +341,7 @@ static void help_option(const dfq_opt *o, const void *base, FILE *f)
     }
     if (takes_value(o)) {
         format_for_help(o, base, value, sizeof value);
-        if (o->type != DFQ_OPT_STRING || value[0])
+        if (value[0])
             fprintf(f, " [%s]", value);
     }
     fputc('\n', f);
