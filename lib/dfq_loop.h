@@ -60,9 +60,7 @@ typedef struct dfq_loop_config {
     int transfer;                /* 1: transfer Q into each new feature space (default 1) */
     dfq_approx_unhit unhit;      /* what (cell, action) pairs without data hold: the nearest
                                     hit cell's value (DFQ_UNHIT_NEAREST, default) or Q_0 = 0,
-                                    the paper's (DFQ_UNHIT_ZERO: optimistic; it finds the
-                                    noise-free optimum in every seed, but on noisy codes it
-                                    chases never-tried cells, evaluations near -20), see
+                                    the paper's (DFQ_UNHIT_ZERO, optimistic); see
                                     dfq_approx.h */
     size_t candidates;           /* autoencoders trained per generation from different initial
                                     weights, the best reconstruction kept
@@ -146,7 +144,8 @@ size_t dfq_loop_feature_size(const dfq_loop *loop);
 
 /* A model file for the agent: a DFQ_MODEL_NET section with the encoder, a
  * DFQ_MODEL_QFUNCTION section with the Q-function (absent before the first FQI) and a
- * DFQ_MODEL_META section "generation=G\nobservations=N\ntransitions=T\n". */
+ * DFQ_MODEL_META section with the generation, observations and transitions
+ * (dfq_model_meta_format). */
 int dfq_loop_model(const dfq_loop *loop, uint8_t **out, size_t *out_len);
 
 /* Resume: installs ae (same topology; copied) as generation `generation`, trained at

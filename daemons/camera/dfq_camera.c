@@ -5,7 +5,9 @@
  * region, scales it to the configured size (80 x 60 by default) through lib/dfq_optics
  * (a plain area average for a real camera; with --emulate the screen-filming emulation:
  * barrel distortion, aliasing, vignetting, uneven lighting, sensor noise) and publishes
- * observation_t exactly as dfq-render does, so the agent cannot tell the difference.
+ * observation_t through the world server's bus side (daemons/world/dfq_world_bus.h: the
+ * subscriptions, counters, status and observation publication of dfq-render), so the agent
+ * cannot tell the difference.
  *
  * Modes: `screen` (default) pairs each drawn_t of the labyrinth server (dfq-screen) with the
  * first frame captured at least --settle after the signal arrived and publishes it with the
@@ -42,6 +44,8 @@
 
 #include <lcm/lcm.h>
 
+#include "dfq_camera_options.h"
+#include "dfq_camera_timing.h"
 #include "dfq_capture.h"
 #include "dfq_channels.h"
 #include "dfq_cli.h"
@@ -52,10 +56,10 @@
 #include "dfq_proto.h"
 #include "dfq_rng.h"
 #include "dfq_rundir.h"
+#include "dfq_world_bus.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_drawn_t.h"
 #include "lcmtypes/dfq_observation_t.h"
-#include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
 
 #define NAME "camera"
@@ -67,18 +71,10 @@
 #define REOPEN_FIRST_US 200000
 #define REOPEN_MAX_US 5000000
 
-enum { MODE_SCREEN = 0, MODE_STREAM = 1 };
+enum { MODE_SCREEN = DFQ_CAMERA_SCREEN, MODE_STREAM = DFQ_CAMERA_STREAM };
 enum { SRC_OPEN = 0, SRC_LOST = 1 };
 
-typedef struct options {
-    const char *url, *source, *stats, *timing, *snapshot;
-    dfq_capture_backend backend;
-    dfq_capture_request req;
-    int mode, emulate, crop_x, crop_y, crop_w, crop_h; /* crop_w 0: the whole frame */
-    long width, height, samples, seed;
-    double rate, settle_ms, status_interval, stall_s;
-    double barrel, vignetting, gradient, angle, noise; /* NaN: the mode's default */
-} options;
+typedef dfq_camera_options options;
 
 typedef struct slot {
     uint8_t *px;
@@ -88,20 +84,9 @@ typedef struct slot {
     int reliable;        /* its capture time is known well enough to pair it */
 } slot;
 
-/* One paired observation's timing (microseconds; -1: not measured). */
-typedef struct record {
-    int64_t utime, episode;
-    int32_t step;
-    int64_t pair_us, latency_us, cycle_us;
-    int busy; /* trainer training: 1, idle: 0, unknown: -1 */
-} record;
-
 typedef struct camera {
     options o;
-    lcm_t *lcm;
-    dfq_daemon_counters ctr;
-    int64_t status_interval_us, next_status_us;
-    char detail[512];
+    dfq_world_bus bus; /* LCM, counters, status, observations: the world server's bus side */
 
     /* shared with the capture thread (mu) */
     pthread_t thread;
@@ -140,178 +125,8 @@ typedef struct camera {
     size_t last_record;
 
     int trainer_busy;
-    record *rec;
-    size_t nrec, caprec;
+    dfq_camera_timing timing;
 } camera;
-
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: " PROGRAM " --source SRC [options]\n"
-            "The camera daemon (paper section VI): frames from OpenCV, grey, cropped, scaled, published\n"
-            "as " DFQ_CHANNEL_OBSERVATION ". Listens on " DFQ_CHANNEL_DRAWN " (screen mode), " DFQ_CHANNEL_ACTION
-            " (latency), " DFQ_CHANNEL_STATUS " (the trainer's)\n"
-            "and " DFQ_CHANNEL_STATUS_REQUEST "; publishes " DFQ_CHANNEL_OBSERVATION " and " DFQ_CHANNEL_STATUS ".\n\n"
-            "  --source SRC           a V4L2 device index (0) or path (/dev/video0), a video file, a URL,\n"
-            "                         or a GStreamer pipeline (anything with '!'; ending in appsink, or\n"
-            "                         ' ! videoconvert ! appsink' is appended)\n"
-            "  --backend B            auto (default), v4l2, gstreamer, ffmpeg\n"
-            "  --request-size WxH     ask the device for this frame size\n"
-            "  --request-fps F        ask the device for this frame rate\n"
-            "  --request-fourcc CODE  ask the device for this pixel format (e.g. MJPG)\n"
-            "  --crop X,Y,W,H         region of the frame to use (default: all of it)\n"
-            "  --width W, --height H  observation size (default 80 x 60)\n"
-            "  --mode screen|stream   screen: pair frames with drawn signals (default); stream: every frame\n"
-            "  --rate FPS             stream mode: at most FPS observations/s (files: default their rate;\n"
-            "                         0: as fast as they decode)\n"
-            "  --emulate              emulate filming a screen (barrel 0.08, 1 sample per pixel: aliasing,\n"
-            "                         vignetting 0.3, gradient 0.15 at 30 degrees, noise 0.05); without it\n"
-            "                         a plain area-averaging resize\n"
-            "  --barrel K, --samples S, --vignetting V, --gradient G, --angle DEG, --noise SIGMA\n"
-            "                         set one effect (see docs/camera.md; 0 turns it off)\n"
-            "  --seed N               seed of the emulated sensor noise (default 1)\n"
-            "  --settle MS            pair only frames taken at least MS after a signal (default 1; a real\n"
-            "                         screen and camera: the display's delay plus the exposure)\n"
-            "  --stall S              report the source as stalled after S s without a frame (default 5)\n"
-            "  --stats FILE           write the timing summary to FILE at exit\n"
-            "  --timing FILE          write every paired observation's timing as CSV\n"
-            "  --snapshot PREFIX      write PREFIX-frame.png (a whole frame, the crop outlined in red)\n"
-            "                         and PREFIX-observation.png (what would be published, 4x), then exit\n"
-            "  --lcm-url URL          LCM provider (default: $LCM_DEFAULT_URL or LCM's default)\n"
-            "  --status-interval S    seconds between status heartbeats (default 1)\n"
-            "  --help                 this text\n");
-}
-
-static int bad_arg(const char *opt, const char *val, const char *why)
-{
-    fprintf(stderr, PROGRAM ": bad %s '%s': %s (try --help)\n", opt, val ? val : "", why);
-    return 2;
-}
-
-static int parse_size(const char *v, int *w, int *h)
-{
-    long a, b;
-    char buf[64];
-    const char *x = strchr(v, 'x');
-    if (!x || (size_t)(x - v) >= sizeof buf)
-        return -1;
-    memcpy(buf, v, (size_t)(x - v));
-    buf[x - v] = 0;
-    if (dfq_cli_long(buf, 1, 65535, &a) || dfq_cli_long(x + 1, 1, 65535, &b))
-        return -1;
-    *w = (int)a;
-    *h = (int)b;
-    return 0;
-}
-
-static int parse_crop(const char *v, options *o)
-{
-    long n[4];
-    const char *p = v;
-    for (int k = 0; k < 4; k++) {
-        char buf[32];
-        const char *e = strchr(p, ',');
-        size_t len = e ? (size_t)(e - p) : strlen(p);
-        if ((k < 3) != (e != NULL) || len == 0 || len >= sizeof buf)
-            return -1;
-        memcpy(buf, p, len);
-        buf[len] = 0;
-        if (dfq_cli_long(buf, k < 2 ? 0 : 1, 65535, &n[k]))
-            return -1;
-        p = e ? e + 1 : p + len;
-    }
-    o->crop_x = (int)n[0];
-    o->crop_y = (int)n[1];
-    o->crop_w = (int)n[2];
-    o->crop_h = (int)n[3];
-    return 0;
-}
-
-static int parse(int argc, char **argv, options *o)
-{
-    *o = (options){.width = 80, .height = 60, .samples = -1, .seed = 1, .rate = -1, .settle_ms = 1.0, .status_interval = 1.0,
-                   .stall_s = 5.0, .barrel = NAN, .vignetting = NAN, .gradient = NAN, .angle = NAN, .noise = NAN};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            exit(0);
-        } else if (!strcmp(a, "--emulate")) {
-            o->emulate = 1;
-            continue;
-        }
-        if (strncmp(a, "--", 2) != 0)
-            return bad_arg("argument", a, "unexpected");
-        if (!v)
-            return bad_arg(a, "", "unknown option or missing value");
-        i++;
-        int bad = 0;
-        if (!strcmp(a, "--source"))
-            o->source = v;
-        else if (!strcmp(a, "--lcm-url"))
-            o->url = v;
-        else if (!strcmp(a, "--stats"))
-            o->stats = v;
-        else if (!strcmp(a, "--timing"))
-            o->timing = v;
-        else if (!strcmp(a, "--snapshot"))
-            o->snapshot = v;
-        else if (!strcmp(a, "--backend"))
-            bad = dfq_capture_parse_backend(v, &o->backend);
-        else if (!strcmp(a, "--request-size"))
-            bad = parse_size(v, &o->req.width, &o->req.height);
-        else if (!strcmp(a, "--request-fps"))
-            bad = dfq_cli_double(v, 0.1, 10000, &o->req.fps);
-        else if (!strcmp(a, "--request-fourcc")) {
-            bad = strlen(v) != 4;
-            if (!bad)
-                memcpy(o->req.fourcc, v, 5);
-        } else if (!strcmp(a, "--crop"))
-            bad = parse_crop(v, o);
-        else if (!strcmp(a, "--width"))
-            bad = dfq_cli_long(v, 1, DFQ_OBSERVATION_T_MAX_SIDE, &o->width);
-        else if (!strcmp(a, "--height"))
-            bad = dfq_cli_long(v, 1, DFQ_OBSERVATION_T_MAX_SIDE, &o->height);
-        else if (!strcmp(a, "--mode")) {
-            if (!strcmp(v, "screen"))
-                o->mode = MODE_SCREEN;
-            else if (!strcmp(v, "stream"))
-                o->mode = MODE_STREAM;
-            else
-                bad = 1;
-        } else if (!strcmp(a, "--rate"))
-            bad = dfq_cli_double(v, 0, 10000, &o->rate);
-        else if (!strcmp(a, "--barrel"))
-            bad = dfq_cli_double(v, 0, 1, &o->barrel);
-        else if (!strcmp(a, "--samples"))
-            bad = dfq_cli_long(v, 1, DFQ_OPTICS_MAX_SAMPLES, &o->samples);
-        else if (!strcmp(a, "--vignetting"))
-            bad = dfq_cli_double(v, 0, 1, &o->vignetting);
-        else if (!strcmp(a, "--gradient"))
-            bad = dfq_cli_double(v, 0, 1, &o->gradient);
-        else if (!strcmp(a, "--angle"))
-            bad = dfq_cli_double(v, -360, 360, &o->angle);
-        else if (!strcmp(a, "--noise"))
-            bad = dfq_cli_double(v, 0, 1, &o->noise);
-        else if (!strcmp(a, "--seed"))
-            bad = dfq_cli_long(v, 0, 2147483647L, &o->seed);
-        else if (!strcmp(a, "--settle"))
-            bad = dfq_cli_double(v, 0, 10000, &o->settle_ms);
-        else if (!strcmp(a, "--stall"))
-            bad = dfq_cli_double(v, 0.1, 3600, &o->stall_s);
-        else if (!strcmp(a, "--status-interval"))
-            bad = dfq_cli_double(v, 0.001, 3600, &o->status_interval);
-        else
-            return bad_arg("option", a, "unknown");
-        if (bad)
-            return dfq_cli_bad(PROGRAM, a, v);
-    }
-    if (!o->source) {
-        fprintf(stderr, PROGRAM ": --source SRC is required (try --help)\n");
-        return 2;
-    }
-    return 0;
-}
 
 /* ---- the capture thread ----------------------------------------------------------------- */
 
@@ -335,6 +150,36 @@ static void note_source(camera *c, const dfq_capture *cap)
     c->src_fps = dfq_capture_fps(cap);
 }
 
+/* Opens the source again after it stopped: 1 if it is open (the backoff back at its
+ * start), or 0 after waiting `*backoff` (which then doubles, up to REOPEN_MAX_US). */
+static int reopen_source(camera *c, int64_t *backoff)
+{
+    const options *o = &c->o;
+    char err[256];
+    dfq_capture *cap = NULL;
+    if (dfq_capture_open(&cap, o->source, (dfq_capture_backend)o->backend, &o->req, err, sizeof err) == 0) {
+        pthread_mutex_lock(&c->mu);
+        c->cap = cap;
+        c->src_state = SRC_OPEN;
+        c->src_reopened++;
+        c->src_last_frame_us = dfq_daemon_monotonic_us();
+        note_source(c, cap);
+        c->status_due = 1;
+        pthread_mutex_unlock(&c->mu);
+        fprintf(stderr, PROGRAM ": source re-opened (%s)\n", c->src_backend);
+        *backoff = REOPEN_FIRST_US;
+        wake_main(c);
+        return 1;
+    }
+    pthread_mutex_lock(&c->mu);
+    snprintf(c->src_error, sizeof c->src_error, "%s", err);
+    pthread_mutex_unlock(&c->mu);
+    for (int64_t t = 0; t < *backoff && !dfq_daemon_stop_requested(); t += 50000)
+        sleep_us(50000);
+    *backoff = *backoff * 2 > REOPEN_MAX_US ? REOPEN_MAX_US : *backoff * 2;
+    return 0;
+}
+
 static void *capture_main(void *user)
 {
     camera *c = user;
@@ -349,30 +194,9 @@ static void *capture_main(void *user)
     long since_open = 0;
     while (!dfq_daemon_stop_requested()) {
         if (!c->cap) {
-            char err[256];
-            dfq_capture *cap = NULL;
-            if (dfq_capture_open(&cap, o->source, o->backend, &o->req, err, sizeof err) == 0) {
-                pthread_mutex_lock(&c->mu);
-                c->cap = cap;
-                c->src_state = SRC_OPEN;
-                c->src_reopened++;
-                c->src_last_frame_us = dfq_daemon_monotonic_us();
-                note_source(c, cap);
-                c->status_due = 1;
-                pthread_mutex_unlock(&c->mu);
-                fprintf(stderr, PROGRAM ": source re-opened (%s)\n", c->src_backend);
-                backoff = REOPEN_FIRST_US;
-                since_open = 0;
-                wake_main(c);
-            } else {
-                pthread_mutex_lock(&c->mu);
-                snprintf(c->src_error, sizeof c->src_error, "%s", err);
-                pthread_mutex_unlock(&c->mu);
-                for (int64_t t = 0; t < backoff && !dfq_daemon_stop_requested(); t += 50000)
-                    sleep_us(50000);
-                backoff = backoff * 2 > REOPEN_MAX_US ? REOPEN_MAX_US : backoff * 2;
+            if (!reopen_source(c, &backoff))
                 continue;
-            }
+            since_open = 0;
         }
         const uint8_t *px;
         int w, h;
@@ -458,100 +282,13 @@ static void *capture_main(void *user)
 
 /* ---- statistics --------------------------------------------------------------------------- */
 
-static int cmp_i64(const void *a, const void *b)
-{
-    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
-    return (x > y) - (x < y);
-}
-
-/* Median and 99th percentile (nearest rank) of a field over the records with busy == want
- * (want -2: all); returns the count. */
-static size_t percentiles(const camera *c, size_t field, int want, double *median_ms, double *p99_ms,
-                          double *mean_ms)
-{
-    int64_t *v = malloc((c->nrec ? c->nrec : 1) * sizeof *v);
-    size_t n = 0;
-    double sum = 0;
-    if (!v)
-        return 0;
-    for (size_t i = 0; i < c->nrec; i++) {
-        const record *r = &c->rec[i];
-        int64_t x = field == 0 ? r->pair_us : field == 1 ? r->latency_us : r->cycle_us;
-        if (x < 0 || (want != -2 && r->busy != want))
-            continue;
-        v[n++] = x;
-        sum += (double)x;
-    }
-    if (n) {
-        qsort(v, n, sizeof *v, cmp_i64);
-        *median_ms = v[(n - 1) / 2] / 1000.0;
-        size_t k = (size_t)ceil(0.99 * (double)n);
-        *p99_ms = v[(k ? k : 1) - 1] / 1000.0;
-        *mean_ms = sum / (double)n / 1000.0;
-    } else {
-        *median_ms = *p99_ms = *mean_ms = NAN;
-    }
-    free(v);
-    return n;
-}
-
 /* The summary lines (also the stats file). */
 static void write_stats(const camera *c, FILE *f)
 {
-    static const char *names[3] = {"pairing (drawn signal -> frame)", "frame-to-action (capture -> action published)",
-                                   "cycle (capture -> next step's capture)"};
-    static const struct {
-        int want;
-        const char *label;
-    } parts[3] = {{-2, "all"}, {1, "trainer training"}, {0, "trainer idle"}};
     fprintf(f, "frames %" PRId64 ", observations %" PRId64 ", skipped frames %" PRId64 ", superseded signals %" PRId64
                ", source stopped %" PRId64 " times\n",
-            c->frames, c->ctr.published, c->skipped, c->superseded, c->src_lost);
-    for (size_t field = 0; field < 3; field++)
-        for (int k = 0; k < 3; k++) {
-            double med, p99, mean;
-            size_t n = percentiles(c, field, parts[k].want, &med, &p99, &mean);
-            if (!n)
-                continue;
-            fprintf(f, "%s, %s: n %zu, median %.2f ms, p99 %.2f ms, mean %.2f ms", names[field], parts[k].label, n,
-                    med, p99, mean);
-            if (field == 2)
-                fprintf(f, " -> %.1f images/s end to end", 1000.0 / mean);
-            fputc('\n', f);
-        }
-}
-
-/* Every paired observation's timing as CSV; empty fields were not measured. */
-static int write_timing(const camera *c, const char *path)
-{
-    FILE *f = fopen(path, "w");
-    if (!f)
-        return -1;
-    fprintf(f, "capture_utime,episode,step,pair_us,latency_us,cycle_us,trainer_busy\n");
-    for (size_t i = 0; i < c->nrec; i++) {
-        const record *r = &c->rec[i];
-        fprintf(f, "%" PRId64 ",%" PRId64 ",%d,%" PRId64 ",", r->utime, r->episode, r->step, r->pair_us);
-        if (r->latency_us >= 0)
-            fprintf(f, "%" PRId64, r->latency_us);
-        fputc(',', f);
-        if (r->cycle_us >= 0)
-            fprintf(f, "%" PRId64, r->cycle_us);
-        fprintf(f, ",%d\n", r->busy);
-    }
-    return fclose(f) == 0 ? 0 : -1;
-}
-
-static void add_record(camera *c, const record *r)
-{
-    if (c->nrec == c->caprec) {
-        size_t cap = c->caprec ? 2 * c->caprec : 4096;
-        record *p = realloc(c->rec, cap * sizeof *p);
-        if (!p)
-            return; /* statistics are best effort */
-        c->rec = p;
-        c->caprec = cap;
-    }
-    c->rec[c->nrec++] = *r;
+            c->frames, c->bus.ctr.published, c->skipped, c->superseded, c->src_lost);
+    dfq_camera_timing_write_summary(&c->timing, f);
 }
 
 /* ---- the main thread ---------------------------------------------------------------------- */
@@ -583,11 +320,11 @@ static int snapshot(camera *c)
     for (int r = 0; r < h; r++)
         memcpy(s.px + (size_t)r * (size_t)w, px + (size_t)r * stride, (size_t)w);
     int cx = 0, cy = 0, cw = w, ch = h;
-    if (c->o.crop_w > 0) {
-        cx = c->o.crop_x;
-        cy = c->o.crop_y;
-        cw = c->o.crop_w;
-        ch = c->o.crop_h;
+    if (c->o.crop.w > 0) {
+        cx = c->o.crop.x;
+        cy = c->o.crop.y;
+        cw = c->o.crop.w;
+        ch = c->o.crop.h;
     }
     for (int r = 0; r < h; r++)
         for (int q = 0; q < w; q++) {
@@ -627,8 +364,10 @@ static int snapshot(camera *c)
     return rc;
 }
 
-static void publish_status(camera *c, int64_t request_id)
+/* The status detail and position (dfq_world_bus_status_fn). */
+static void camera_status(void *user, char *detail, size_t n, int64_t *episode, int32_t *step)
 {
+    camera *c = user;
     pthread_mutex_lock(&c->mu);
     int state = c->src_state, w = c->src_w, h = c->src_h;
     double fps = c->src_fps;
@@ -638,27 +377,21 @@ static void publish_status(camera *c, int64_t request_id)
     snprintf(backend, sizeof backend, "%s", c->src_backend);
     pthread_mutex_unlock(&c->mu);
     double med = NAN, p99 = NAN, mean = NAN, cmed = NAN, cp99 = NAN, cmean = NAN;
-    if (c->nrec) {
-        percentiles(c, 1, -2, &med, &p99, &mean);
-        percentiles(c, 2, -2, &cmed, &cp99, &cmean);
-    }
+    dfq_camera_timing_percentiles(&c->timing, DFQ_TIMING_LATENCY, -2, &med, &p99, &mean);
+    dfq_camera_timing_percentiles(&c->timing, DFQ_TIMING_CYCLE, -2, &cmed, &cp99, &cmean);
     if (state == SRC_LOST)
-        snprintf(c->detail, sizeof c->detail, "source lost (%" PRId64 " times): %s; re-opening", lost, err);
+        snprintf(detail, n, "source lost (%" PRId64 " times): %s; re-opening", lost, err);
     else if (c->stalled)
-        snprintf(c->detail, sizeof c->detail, "source stalled: no frame for %.1f s", c->o.stall_s);
+        snprintf(detail, n, "source stalled: no frame for %.1f s", c->o.stall_s);
     else
-        snprintf(c->detail, sizeof c->detail,
+        snprintf(detail, n,
                  "%s %dx%d%s%.1f fps, %s mode; %" PRId64 " frames, %zu paired; frame-to-action median %.1f ms p99 %.1f "
                  "ms; %.1f images/s; source stopped %" PRId64 " times",
                  backend, w, h, fps > 0 ? " at " : "", fps > 0 ? fps : 0.0,
-                 c->o.mode == MODE_SCREEN ? "screen" : "stream", c->frames, c->nrec, med, p99,
+                 c->o.mode == MODE_SCREEN ? "screen" : "stream", c->frames, c->timing.nrec, med, p99,
                  cmean > 0 ? 1000.0 / cmean : 0.0, lost);
-    dfq_status_t st;
-    dfq_daemon_fill_status(&c->ctr, NAME, c->detail, c->have_last ? c->last_episode : 0,
-                           c->have_last ? c->last_step : 0, &st);
-    st.request_id = request_id;
-    if (dfq_status_t_publish(c->lcm, DFQ_CHANNEL_STATUS, &st) == 0)
-        c->ctr.published++;
+    *episode = c->have_last ? c->last_episode : 0;
+    *step = c->have_last ? c->last_step : 0;
 }
 
 /* (Re)creates the optics for a w x h input (the crop, or the whole frame). */
@@ -699,13 +432,13 @@ static int form_image(camera *c, const slot *s)
 {
     const options *o = &c->o;
     int x = 0, y = 0, w = s->w, h = s->h;
-    if (o->crop_w > 0) {
-        if (o->crop_x + o->crop_w > s->w || o->crop_y + o->crop_h > s->h)
+    if (o->crop.w > 0) {
+        if (o->crop.x + o->crop.w > s->w || o->crop.y + o->crop.h > s->h)
             return -1;
-        x = o->crop_x;
-        y = o->crop_y;
-        w = o->crop_w;
-        h = o->crop_h;
+        x = o->crop.x;
+        y = o->crop.y;
+        w = o->crop.w;
+        h = o->crop.h;
     }
     if (ensure_optics(c, w, h))
         return -1;
@@ -713,39 +446,27 @@ static int form_image(camera *c, const slot *s)
                             c->out) ? -1 : 0;
 }
 
+/* The observation of frame s: the signal's position (screen mode) or the frame's number
+ * (stream mode). */
 static void publish_observation(camera *c, const slot *s, const dfq_drawn_t *sig)
 {
-    dfq_observation_t obs;
-    memset(&obs, 0, sizeof obs);
-    obs.utime = s->utime;
-    if (sig) {
-        obs.episode = sig->episode;
-        obs.step = sig->step;
-        obs.last_action = sig->last_action;
-        obs.reward = sig->reward;
-        obs.terminal = sig->terminal;
-        obs.timeout = sig->timeout;
-        obs.has_true_state = sig->has_true_state;
-        obs.true_x = sig->true_x;
-        obs.true_y = sig->true_y;
-    } else {
-        obs.episode = c->frames;
-        obs.last_action = -1;
-    }
-    obs.width = (int32_t)c->o.width;
-    obs.height = (int32_t)c->o.height;
-    obs.num_pixels = obs.width * obs.height;
-    obs.pixels = c->out;
-    obs.noise_sigma = dfq_optics_config_of(c->optics)->noise_sigma;
-    obs.pixels_per_metre = 0; /* a camera's scale is not known */
-    if (dfq_observation_t_publish(c->lcm, DFQ_CHANNEL_OBSERVATION, &obs) != 0) {
-        fprintf(stderr, PROGRAM ": publishing an observation failed\n");
+    dfq_world_position p = {.episode = c->frames, .last_action = -1};
+    if (sig)
+        p = (dfq_world_position){.episode = sig->episode,
+                                 .step = sig->step,
+                                 .last_action = sig->last_action,
+                                 .reward = sig->reward,
+                                 .terminal = sig->terminal,
+                                 .timeout = sig->timeout,
+                                 .has_true_state = sig->has_true_state,
+                                 .true_x = sig->true_x,
+                                 .true_y = sig->true_y};
+    /* a camera's scale is not known: pixels_per_metre 0 */
+    if (dfq_world_bus_publish_observation(&c->bus, &p, s->utime, c->out, (int)c->o.width, (int)c->o.height,
+                                          dfq_optics_config_of(c->optics)->noise_sigma, 0) != 0 ||
+        !sig)
         return;
-    }
-    c->ctr.published++;
-    if (!sig)
-        return;
-    record r = {s->utime, sig->episode, sig->step, s->t_us - c->sig_us, -1, -1, c->trainer_busy};
+    dfq_camera_record r = {s->utime, sig->episode, sig->step, s->t_us - c->sig_us, -1, -1, c->trainer_busy};
     if (c->have_last && c->last_episode == sig->episode && sig->step == c->last_step + 1)
         r.cycle_us = s->t_us - c->last_t_us;
     c->have_last = 1;
@@ -753,8 +474,8 @@ static void publish_observation(camera *c, const slot *s, const dfq_drawn_t *sig
     c->last_step = sig->step;
     c->last_utime = s->utime;
     c->last_t_us = s->t_us;
-    add_record(c, &r);
-    c->last_record = c->nrec - 1;
+    dfq_camera_timing_add(&c->timing, &r);
+    c->last_record = c->timing.nrec - 1;
 }
 
 /* New frames from the capture thread, oldest first. */
@@ -800,7 +521,7 @@ static void take_frames(camera *c)
         if (form_image(c, &s)) {
             c->bad_frames++;
             dfq_daemon_log_drop(NAME, c->bad_frames, "a %dx%d frame does not hold the crop %d,%d,%d,%d; skipped", s.w,
-                                s.h, c->o.crop_x, c->o.crop_y, c->o.crop_w, c->o.crop_h);
+                                s.h, c->o.crop.x, c->o.crop.y, c->o.crop.w, c->o.crop.h);
             continue;
         }
         if (c->o.mode == MODE_SCREEN) {
@@ -817,24 +538,24 @@ static void on_drawn(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 {
     camera *c = user;
     int64_t now = dfq_daemon_monotonic_us();
-    if (!dfq_daemon_accept(&c->ctr, NAME, rbuf, channel, MAX_DRAWN_BYTES, __dfq_drawn_t_get_hash()))
+    if (!dfq_daemon_accept(&c->bus.ctr, NAME, rbuf, channel, MAX_DRAWN_BYTES, __dfq_drawn_t_get_hash()))
         return;
     dfq_drawn_t m;
     if (dfq_proto_parse_drawn(rbuf->data, rbuf->data_size, &m) != 0) {
-        dfq_daemon_drop_malformed(&c->ctr, NAME, channel, "cannot decode");
+        dfq_daemon_drop_malformed(&c->bus.ctr, NAME, channel, "cannot decode");
         return;
     }
     if (m.episode < 0 || m.step < 0 || m.last_action < -1 || m.last_action > 3 || !isfinite(m.reward) ||
         (m.terminal && m.timeout)) {
-        dfq_daemon_drop_malformed(&c->ctr, NAME, channel, "impossible fields");
+        dfq_daemon_drop_malformed(&c->bus.ctr, NAME, channel, "impossible fields");
         return;
     }
     if (c->o.mode != MODE_SCREEN)
         return;
     if (c->pending) {
         c->superseded++; /* the screen moved on before a frame came: that state is gone */
-        c->ctr.dropped_out_of_sequence++;
-        dfq_daemon_log_drop(NAME, c->ctr.dropped_out_of_sequence,
+        c->bus.ctr.dropped_out_of_sequence++;
+        dfq_daemon_log_drop(NAME, c->bus.ctr.dropped_out_of_sequence,
                             "a drawn signal (episode %" PRId64 " step %d) was superseded before a frame came",
                             c->sig.episode, c->sig.step);
     }
@@ -847,46 +568,38 @@ static void on_action(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 {
     camera *c = user;
     int64_t now = dfq_daemon_utime_now();
-    if (!dfq_daemon_accept(&c->ctr, NAME, rbuf, channel, MAX_ACTION_BYTES, __dfq_action_t_get_hash()))
+    if (!dfq_daemon_accept(&c->bus.ctr, NAME, rbuf, channel, MAX_ACTION_BYTES, __dfq_action_t_get_hash()))
         return;
     dfq_action_t m;
     if (dfq_proto_parse_action(rbuf->data, rbuf->data_size, &m) != 0) {
-        dfq_daemon_drop_malformed(&c->ctr, NAME, channel, "cannot decode");
+        dfq_daemon_drop_malformed(&c->bus.ctr, NAME, channel, "cannot decode");
         return;
     }
-    if (!c->have_last || m.episode != c->last_episode || m.step != c->last_step || c->last_record >= c->nrec ||
-        c->rec[c->last_record].latency_us >= 0)
+    if (!c->have_last || m.episode != c->last_episode || m.step != c->last_step || c->last_record >= c->timing.nrec ||
+        c->timing.rec[c->last_record].latency_us >= 0)
         return; /* not an answer to the last observation, or a repeat */
     int64_t t = m.utime > 0 && m.utime - c->last_utime >= 0 && m.utime - c->last_utime < 60000000 ? m.utime : now;
-    c->rec[c->last_record].latency_us = t - c->last_utime;
+    c->timing.rec[c->last_record].latency_us = t - c->last_utime;
 }
 
 /* The trainer's heartbeat says whether it is training ("..., training, ..." in its detail). */
 static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     camera *c = user;
-    if (!dfq_daemon_accept(&c->ctr, NAME, rbuf, channel, MAX_STATUS_BYTES, __dfq_status_t_get_hash()))
+    if (!dfq_daemon_accept(&c->bus.ctr, NAME, rbuf, channel, MAX_STATUS_BYTES, __dfq_status_t_get_hash()))
         return;
     dfq_proto_status m;
     if (dfq_proto_parse_status(rbuf->data, rbuf->data_size, &m) != 0) {
-        dfq_daemon_drop_malformed(&c->ctr, NAME, channel, "cannot decode");
+        dfq_daemon_drop_malformed(&c->bus.ctr, NAME, channel, "cannot decode");
         return;
     }
     if (!strcmp(m.daemon, "trainer"))
         c->trainer_busy = strstr(m.detail, "training") != NULL;
 }
 
-static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
-{
-    camera *c = user;
-    int64_t id;
-    if (dfq_daemon_status_request_for(&c->ctr, NAME, rbuf, channel, &id))
-        publish_status(c, id);
-}
-
 static int run(camera *c)
 {
-    int lfd = lcm_get_fileno(c->lcm);
+    int lfd = lcm_get_fileno(c->bus.lcm);
     while (!dfq_daemon_stop_requested()) {
         int64_t now = dfq_daemon_monotonic_us();
         pthread_mutex_lock(&c->mu);
@@ -900,21 +613,139 @@ static int run(camera *c)
             fprintf(stderr, PROGRAM ": no frame from the source for %.1f s\n", c->o.stall_s);
             due = 1;
         }
-        if (due || now >= c->next_status_us) {
-            publish_status(c, 0);
-            c->next_status_us = now + c->status_interval_us;
-        }
-        int64_t wait = (c->next_status_us - now) / 1000;
+        int64_t wait = dfq_world_bus_heartbeat(&c->bus, due) / 1000;
         struct pollfd p[2] = {{lfd, POLLIN, 0}, {c->wake[0], POLLIN, 0}};
         int r = poll(p, 2, (int)(wait < 1 ? 1 : wait > 100 ? 100 : wait));
         if (r < 0 && errno != EINTR)
             return DFQ_ERR_LCM;
         if (r > 0 && (p[1].revents & POLLIN))
             take_frames(c);
-        if (r > 0 && (p[0].revents & POLLIN) && lcm_handle(c->lcm) != 0)
+        if (r > 0 && (p[0].revents & POLLIN) && lcm_handle(c->bus.lcm) != 0)
             return DFQ_ERR_LCM;
     }
     return 0;
+}
+
+/* Starts the capture thread, serves until a stop request, and stops the thread (waiting at
+ * most 3 s: it may sit in a read of a source that stalled). Returns run's value; *joined
+ * says whether the thread has ended (and its source and ring may be freed). */
+static int serve(camera *c, int *joined)
+{
+    *joined = 0;
+    if (pthread_create(&c->thread, NULL, capture_main, c) != 0) {
+        fprintf(stderr, PROGRAM ": cannot start the capture thread\n");
+        *joined = 1;
+        return DFQ_ERR_THREAD;
+    }
+    fprintf(stderr, PROGRAM ": %s from '%s' (%s%s%.1f fps) -> %ldx%ld observations, %s\n",
+            c->o.mode == MODE_SCREEN ? "pairing frames with drawn signals" : "streaming frames", c->o.source,
+            c->src_backend, c->src_fps > 0 ? ", " : ", rate unknown ", c->src_fps, c->o.width, c->o.height,
+            c->o.emulate ? "emulating a camera filming a screen" : "plain resize");
+    int rc = run(c);
+    dfq_daemon_request_stop();
+    struct timespec dl;
+    clock_gettime(CLOCK_REALTIME, &dl);
+    dl.tv_sec += 3;
+    pthread_mutex_lock(&c->mu);
+    while (!c->thread_done)
+        if (pthread_cond_timedwait(&c->done_cv, &c->mu, &dl) != 0)
+            break;
+    *joined = c->thread_done;
+    pthread_mutex_unlock(&c->mu);
+    if (*joined)
+        pthread_join(c->thread, NULL);
+    else
+        fprintf(stderr, PROGRAM ": the capture thread did not stop (a stalled source); leaving it\n");
+    return rc;
+}
+
+/* The summary on stderr and in --stats, every record in --timing. */
+static void write_results(const camera *c)
+{
+    write_stats(c, stderr);
+    if (c->o.stats) {
+        FILE *f = fopen(c->o.stats, "w");
+        if (f) {
+            write_stats(c, f);
+            fclose(f);
+        } else {
+            fprintf(stderr, PROGRAM ": cannot write %s: %s\n", c->o.stats, strerror(errno));
+        }
+    }
+    if (c->o.timing && dfq_camera_timing_write_csv(&c->timing, c->o.timing) != 0)
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", c->o.timing, strerror(errno));
+}
+
+/* The noise stream of the emulated sensor: dfq_rng_split(seed, 2), as the world server's. */
+static void seed_noise(camera *c)
+{
+    dfq_rng base;
+    dfq_rng_seed(&base, (uint64_t)c->o.seed);
+    c->noise_rng = dfq_rng_split(&base, 2);
+}
+
+/* The daemon after its options: 0 or 1 (after a message). */
+static int camera_main(camera *c)
+{
+    int rc = 0;
+    /* the files written at the end, checked before the capture starts */
+    if ((c->o.stats && dfq_rundir_check_writable(PROGRAM, c->o.stats)) ||
+        (c->o.timing && dfq_rundir_check_writable(PROGRAM, c->o.timing)))
+        return 1;
+    dfq_capture_quiet();
+    char err[256];
+    if (dfq_capture_open(&c->cap, c->o.source, (dfq_capture_backend)c->o.backend, &c->o.req, err, sizeof err) != 0) {
+        fprintf(stderr, PROGRAM ": cannot open the source '%s': %s\n", c->o.source, err);
+        return 1;
+    }
+    note_source(c, c->cap);
+    seed_noise(c);
+    c->out = malloc((size_t)c->o.width * (size_t)c->o.height);
+    if (!c->out || c->o.snapshot) {
+        rc = !c->out ? (fprintf(stderr, PROGRAM ": out of memory\n"), 1) : snapshot(c);
+        dfq_capture_close(c->cap);
+        dfq_optics_destroy(c->optics);
+        free(c->out);
+        return rc;
+    }
+    c->trainer_busy = -1;
+    c->src_last_frame_us = dfq_daemon_monotonic_us();
+    pthread_mutex_init(&c->mu, NULL);
+    pthread_cond_init(&c->done_cv, NULL);
+    int joined = 1;
+    if (dfq_world_bus_open(&c->bus, NAME, PROGRAM, c->o.url, c->o.status_interval, camera_status, c) != 0)
+        rc = 1;
+    else if (pipe(c->wake) != 0) {
+        fprintf(stderr, PROGRAM ": cannot make a pipe: %s\n", strerror(errno));
+        rc = 1;
+    } else {
+        fcntl(c->wake[0], F_SETFL, O_NONBLOCK);
+        fcntl(c->wake[1], F_SETFL, O_NONBLOCK);
+        if (dfq_world_bus_subscribe(&c->bus, DFQ_CHANNEL_DRAWN, on_drawn, c) ||
+            dfq_world_bus_subscribe(&c->bus, DFQ_CHANNEL_ACTION, on_action, c) ||
+            dfq_world_bus_subscribe(&c->bus, DFQ_CHANNEL_STATUS, on_status, c))
+            rc = DFQ_ERR_LCM;
+        else
+            rc = serve(c, &joined);
+        char extra[96];
+        snprintf(extra, sizeof extra, "%" PRId64 " frames, %" PRId64 " superseded signals", c->frames, c->superseded);
+        dfq_world_bus_close(&c->bus, extra);
+        write_results(c);
+    }
+    if (joined) {
+        dfq_capture_close(c->cap);
+        for (int k = 0; k < RING; k++)
+            free(c->ring[k].px);
+    }
+    dfq_optics_destroy(c->optics);
+    free(c->out);
+    free(c->crop_buf);
+    dfq_camera_timing_free(&c->timing);
+    if (rc < 0) {
+        fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
+        return 1;
+    }
+    return rc;
 }
 
 int main(int argc, char **argv)
@@ -922,127 +753,10 @@ int main(int argc, char **argv)
     dfq_cli_version(argc, argv, "dfq-camera");
     camera c;
     memset(&c, 0, sizeof c);
-    int rc = parse(argc, argv, &c.o);
-    if (rc)
-        return rc;
-    /* the files written at the end, checked before the capture starts */
-    if ((c.o.stats && dfq_rundir_check_writable(PROGRAM, c.o.stats)) ||
-        (c.o.timing && dfq_rundir_check_writable(PROGRAM, c.o.timing)))
-        return 1;
-    dfq_capture_quiet();
-    char err[256];
-    if (dfq_capture_open(&c.cap, c.o.source, c.o.backend, &c.o.req, err, sizeof err) != 0) {
-        fprintf(stderr, PROGRAM ": cannot open the source '%s': %s\n", c.o.source, err);
-        return 1;
-    }
-    note_source(&c, c.cap);
-    c.out = malloc((size_t)c.o.width * (size_t)c.o.height);
-    if (c.o.snapshot) {
-        dfq_rng sbase;
-        dfq_rng_seed(&sbase, (uint64_t)c.o.seed);
-        c.noise_rng = dfq_rng_split(&sbase, 2);
-        rc = c.out ? snapshot(&c) : 1;
-        dfq_capture_close(c.cap);
-        dfq_optics_destroy(c.optics);
-        free(c.out);
-        return rc;
-    }
-    c.lcm = lcm_create(c.o.url);
-    if (!c.out || !c.lcm) {
-        fprintf(stderr, PROGRAM ": %s\n", c.out ? "cannot create the LCM instance (check --lcm-url)" : "out of memory");
-        dfq_capture_close(c.cap);
-        free(c.out);
-        return 1;
-    }
-    if (dfq_daemon_install_signals() != 0 || pipe(c.wake) != 0) {
-        fprintf(stderr, PROGRAM ": cannot install signal handlers or make a pipe\n");
-        return 1;
-    }
-    fcntl(c.wake[0], F_SETFL, O_NONBLOCK);
-    fcntl(c.wake[1], F_SETFL, O_NONBLOCK);
-    dfq_rng base;
-    dfq_rng_seed(&base, (uint64_t)c.o.seed);
-    c.noise_rng = dfq_rng_split(&base, 2);
-    dfq_daemon_counters_init(&c.ctr);
-    c.status_interval_us = (int64_t)(c.o.status_interval * 1e6);
-    c.trainer_busy = -1;
-    c.src_last_frame_us = dfq_daemon_monotonic_us();
-    pthread_mutex_init(&c.mu, NULL);
-    pthread_cond_init(&c.done_cv, NULL);
-
-    lcm_subscription_t *subs[4] = {
-        lcm_subscribe(c.lcm, DFQ_CHANNEL_DRAWN, on_drawn, &c),
-        lcm_subscribe(c.lcm, DFQ_CHANNEL_ACTION, on_action, &c),
-        lcm_subscribe(c.lcm, DFQ_CHANNEL_STATUS, on_status, &c),
-        lcm_subscribe(c.lcm, DFQ_CHANNEL_STATUS_REQUEST, on_status_request, &c),
-    };
-    for (int k = 0; k < 4; k++)
-        if (subs[k])
-            lcm_subscription_set_queue_capacity(subs[k], DFQ_DAEMON_QUEUE_CAPACITY);
-    if (!subs[0] || !subs[1] || !subs[2] || !subs[3]) {
-        fprintf(stderr, PROGRAM ": cannot subscribe\n");
-        rc = DFQ_ERR_LCM;
-    } else if (pthread_create(&c.thread, NULL, capture_main, &c) != 0) {
-        fprintf(stderr, PROGRAM ": cannot start the capture thread\n");
-        rc = DFQ_ERR_THREAD;
-    } else {
-        c.thread_started = 1;
-        fprintf(stderr, PROGRAM ": %s from '%s' (%s%s%.1f fps) -> %ldx%ld observations, %s\n",
-                c.o.mode == MODE_SCREEN ? "pairing frames with drawn signals" : "streaming frames", c.o.source,
-                c.src_backend, c.src_fps > 0 ? ", " : ", rate unknown ", c.src_fps, c.o.width, c.o.height,
-                c.o.emulate ? "emulating a camera filming a screen" : "plain resize");
-        rc = run(&c);
-    }
-    dfq_daemon_request_stop();
-    int joined = 0;
-    if (c.thread_started) {
-        /* the thread may sit in a read of a source that stalled: wait at most 3 s for it */
-        struct timespec dl;
-        clock_gettime(CLOCK_REALTIME, &dl);
-        dl.tv_sec += 3;
-        pthread_mutex_lock(&c.mu);
-        while (!c.thread_done)
-            if (pthread_cond_timedwait(&c.done_cv, &c.mu, &dl) != 0)
-                break;
-        joined = c.thread_done;
-        pthread_mutex_unlock(&c.mu);
-        if (joined)
-            pthread_join(c.thread, NULL);
-        else
-            fprintf(stderr, PROGRAM ": the capture thread did not stop (a stalled source); leaving it\n");
-    }
-    for (int k = 0; k < 4; k++)
-        if (subs[k])
-            lcm_unsubscribe(c.lcm, subs[k]);
-    fprintf(stderr, PROGRAM ": stopping: %" PRId64 " received, %" PRId64 " published, dropped %" PRId64 " malformed, %" PRId64
-                    " oversized, %" PRId64 " superseded, %" PRId64 " unknown\n",
-            c.ctr.received, c.ctr.published, c.ctr.dropped_malformed, c.ctr.dropped_oversized, c.superseded,
-            c.ctr.unknown);
-    write_stats(&c, stderr);
-    if (c.o.stats) {
-        FILE *f = fopen(c.o.stats, "w");
-        if (f) {
-            write_stats(&c, f);
-            fclose(f);
-        } else {
-            fprintf(stderr, PROGRAM ": cannot write %s: %s\n", c.o.stats, strerror(errno));
-        }
-    }
-    if (c.o.timing && write_timing(&c, c.o.timing) != 0)
-        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", c.o.timing, strerror(errno));
-    lcm_destroy(c.lcm);
-    if (joined || !c.thread_started) {
-        dfq_capture_close(c.cap);
-        for (int k = 0; k < RING; k++)
-            free(c.ring[k].px);
-    }
-    dfq_optics_destroy(c.optics);
-    free(c.out);
-    free(c.crop_buf);
-    free(c.rec);
-    if (rc) {
-        fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
-        return 1;
-    }
-    return 0;
+    dfq_opts opts;
+    int rc = dfq_camera_options_parse(argc, argv, &c.o, &opts);
+    if (rc < 0)
+        rc = camera_main(&c);
+    dfq_opts_free(&opts);
+    return rc;
 }
