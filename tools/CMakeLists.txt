@@ -62,7 +62,9 @@ if(OpenCV_FOUND)
   get_target_property(DFQ_PCA_OPTIONS dfq_evaluate_pca COMPILE_OPTIONS)
   list(REMOVE_ITEM DFQ_PCA_OPTIONS -Wstrict-prototypes -Wmissing-prototypes) # C-only warnings
   set_target_properties(dfq_evaluate_pca PROPERTIES COMPILE_OPTIONS "${DFQ_PCA_OPTIONS}")
-  add_executable(dfq-evaluate dfq_evaluate.c)
+  add_executable(dfq-evaluate dfq_evaluate.c dfq_evaluate_options.c dfq_evaluate_data.c
+    dfq_evaluate_ae.c dfq_evaluate_tasks.c dfq_evaluate_criteria.c dfq_evaluate_figures.c
+    dfq_evaluate_report.c)
   target_link_libraries(dfq-evaluate PRIVATE dfq_tooling dfq_evaluate_pca)
   set_target_properties(dfq-evaluate PROPERTIES LINKER_LANGUAGE CXX)
   dfq_program(dfq-evaluate)
