@@ -26,8 +26,9 @@
 #define EV_NPIX ((size_t)EV_SIDE * EV_SIDE)
 #define EV_PPM DFQ_WORLD_PIXELS_PER_METRE
 #define EV_TILES 6
-#define EV_MAX_ROWS 8
-#define EV_MAX_SNAPSHOTS 8
+#define EV_LIST_MAX 8 /* numbers in a list option (--snapshots, --rows) */
+#define EV_MAX_ROWS EV_LIST_MAX
+#define EV_MAX_SNAPSHOTS EV_LIST_MAX
 #define EV_MAX_CANDIDATES 16
 #define EV_PCA_MAX 10
 #define EV_MAX_CRITERIA 6
@@ -43,6 +44,12 @@
 
 /* ---- options (dfq_evaluate_options.c) ---------------------------------------------------- */
 
+/* A list of numbers on the command line ("0,50,200"; "none": empty). */
+typedef struct ev_list {
+    long v[EV_LIST_MAX];
+    int n;
+} ev_list;
+
 typedef struct ev_options {
     const char *out, *model, *topology;
     long n_train, n_test, seed, threads;
@@ -50,8 +57,7 @@ typedef struct ev_options {
     long pretrain_epochs, pretrain_local, finetune_epochs, eval_every, candidates;
     double delta0, finetune_delta0, delta_max, finetune_delta_max;
     int variant; /* dfq_rprop_variant, both phases */
-    long snapshots[EV_MAX_SNAPSHOTS];
-    int n_snapshots;
+    ev_list snapshots; /* fine-tuning epochs of Fig. 5 */
     long task_epochs, head_epochs, adapt_epochs;
     double adapt_delta0, adapt_delta_max;
     long value_adapt_epochs; /* adapt_epochs of the 2-12-1 value net */
@@ -59,16 +65,15 @@ typedef struct ev_options {
     long row_adapt_copies;   /* the same for Table I's further rows */
     long adapt_starts;       /* of the main encoder's 2-3-2 task layers */
     double adapt_noise;      /* their added noise; -1: as --noise */
-    long rows[EV_MAX_ROWS];
-    int n_rows;
+    ev_list rows; /* training-set sizes of Table I's further rows */
     long row_finetune_epochs; /* -1: as main */
     long row_candidates;      /* autoencoders per further Table I row */
     long robust_samples, cloud_samples;
     long noise_free_epochs;   /* -1: as main */
 } ev_options;
 
-/* Parses argv into *o (defaults first). 0: run; -1: --help was printed, exit 0; 2: a usage
- * error was printed, exit 2. */
+/* Parses argv into *o (defaults first): 0 to run, else the exit status after --help (0, -1
+ * returned) or a usage error (2, a message printed). */
 int ev_options_parse(ev_options *o, int argc, char **argv);
 
 /* ---- the run: what every part shares (dfq_evaluate_data.c) ------------------------------- */

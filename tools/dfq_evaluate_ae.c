@@ -100,8 +100,8 @@ static int tracker_finetune_epoch(tracker *t, const dfq_train_progress *p, doubl
             k->best_epoch = p->epoch;
         }
     }
-    while (t->test && k->snap_next < o->n_snapshots && o->snapshots[k->snap_next] <= p->epoch) {
-        if ((o->snapshots[k->snap_next] == p->epoch || p->epoch == p->epochs) &&
+    while (t->test && k->snap_next < o->snapshots.n && o->snapshots.v[k->snap_next] <= p->epoch) {
+        if ((o->snapshots.v[k->snap_next] == p->epoch || p->epoch == p->epochs) &&
             tracker_snapshot(t, k->snap_next, p->epoch))
             return 1;
         k->snap_next++;
@@ -156,7 +156,7 @@ static int tracker_start(tracker *t, ev_ae_result *r, const ev_dataset *test, lo
     t->recon = ev_alloc(test->n * EV_NPIX * sizeof(float));
     if (!t->recon)
         return 1;
-    if (o->n_snapshots && o->snapshots[0] == 0) {
+    if (o->snapshots.n && o->snapshots.v[0] == 0) {
         if (tracker_snapshot(t, 0, 0))
             return 1;
         t->track.snap_next = 1;

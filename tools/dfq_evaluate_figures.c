@@ -154,7 +154,7 @@ int ev_fig5_name(const ev_run *run, const ev_ae_section *s, int k, char *file, s
 
 int ev_fig5_count(const ev_run *run)
 {
-    int n = run->o->n_snapshots;
+    int n = run->o->snapshots.n;
     return run->o->model && n < 1 ? 1 : n; /* a loaded model's codes are snapshot 0 */
 }
 

@@ -345,7 +345,7 @@ static void md_fig5(FILE *md, const ev_run *run, const ev_results *r)
     fprintf(md, "## The feature space as it unfolds (V-B, Fig. 5)\n\nTest images in the 2-D feature "
         "space, marked by the tile of the 6 x 6 tiling they fall in (key beside each plot), at "
         "fine-tuning epochs");
-    for (int k = 0; k < o->n_snapshots; k++)
+    for (int k = 0; k < o->snapshots.n; k++)
         if (r->ae.track.snap_codes[k])
             fprintf(md, " %ld", r->ae.track.snap_epoch[k]);
     fprintf(md, " (0: after pre-training):\n\n%s\n\n", fig5_list);
@@ -401,7 +401,7 @@ static void md_adapted(FILE *md, const ev_run *run, const ev_results *r)
     char kept_cls[128], kept_val[128], rows_text[160] = "";
     kept_text(&ad->cls, kept_cls, sizeof kept_cls);
     kept_text(&ad->val, kept_val, sizeof kept_val);
-    if (o->n_rows > 0)
+    if (o->rows.n > 0)
         snprintf(rows_text, sizeof rows_text, " Table I's further rows adapt with one start and %ld "
                  "noisy copies (--row-adapt-copies) for up to %ld epochs.",
                  o->adapt_noise > 0 ? o->row_adapt_copies : 0L, o->adapt_epochs);

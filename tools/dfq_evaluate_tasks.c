@@ -506,8 +506,8 @@ int ev_table1_compute(ev_run *run, const ev_dataset *train, const ev_dataset *te
     memset(s, 0, sizeof *s);
     s->rows[s->n_rows++] = (ev_table_row){(long)train->n, "perfect", ae->ae.re_noisy,
                                           fx->cr_fixed, ad->cls.rate};
-    for (int k = 0; k < o->n_rows && !run->interrupted; k++) {
-        long n = o->rows[k];
+    for (int k = 0; k < o->rows.n && !run->interrupted; k++) {
+        long n = o->rows.v[k];
         int perfect = n >= 1550;
         ev_say(run, "Table I row: %ld training images (%s sampling)", n,
                perfect ? "perfect" : "random");
