@@ -78,7 +78,8 @@ static int compute(ev_run *run, ev_results *r)
         return 1;
     if (!o->model) {
         char path[4096];
-        int rc = dfq_model_save_net(r->ae.ae.ae, ev_path(run, "autoencoder.dfq", path, sizeof path));
+        ev_path(run, "autoencoder.dfq", path, sizeof path);
+        int rc = dfq_model_save_net(r->ae.ae.ae, path);
         if (rc)
             return ev_fail(rc, path);
     }

@@ -203,6 +203,9 @@ int ev_ae_train_best(ev_run *run, const char *name, const ev_dataset *train,
 int ev_ae_train_one(ev_run *run, const char *name, const ev_dataset *train,
                     const ev_dataset *test, long finetune, ev_ae_result *r, uint64_t seed);
 void ev_ae_result_free(ev_ae_result *r);
+/* The reconstructions [3][NPIX] of Fig. 6's three test images through ae: *out new. */
+int ev_fig6_reconstructions(const ev_run *run, const dfq_net *ae, const ev_dataset *test,
+                            float **out);
 /* A progress line at most every 10 s, after the last epoch and when interrupted; returns
  * whether the training is to stop (interrupted). */
 int ev_progress_print(const ev_run *run, const char *name, double *last_print,

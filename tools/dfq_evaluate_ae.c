@@ -129,9 +129,9 @@ static int on_progress(void *user, const dfq_train_progress *p)
     double test_error = NAN;
     if (finetune && tracker_finetune_epoch(t, p, &test_error))
         return t->failed = 1;
-    ev_progress_row row = {.stage = p->stage, .candidate = t->candidate, .stage_name = p->stage_name,
-                           .epoch = p->epoch, .error = p->error, .test_error = test_error,
-                           .elapsed = p->elapsed};
+    ev_progress_row row = {.stage = p->stage, .candidate = t->candidate,
+                           .stage_name = p->stage_name, .epoch = p->epoch, .error = p->error,
+                           .test_error = test_error, .elapsed = p->elapsed};
     if (t->log && log_row(t->log, &row))
         return t->failed = 1;
     ev_finetune_track *k = &t->track;
@@ -161,10 +161,7 @@ static int tracker_start(tracker *t, ev_ae_result *r, const ev_dataset *test, lo
             return 1;
         t->track.snap_next = 1;
     }
-    float x3[3 * EV_NPIX];
-    for (int k = 0; k < 3; k++)
-        memcpy(x3 + k * EV_NPIX, test->x + t->run->fig6_index[k] * EV_NPIX, EV_NPIX * sizeof(float));
-    if (ev_forward(r->ae, r->ae->n_layers, x3, 3, 1, &r->pre_recon))
+    if (ev_fig6_reconstructions(t->run, r->ae, test, &r->pre_recon))
         return 1;
     ev_progress_row row = {.stage = 0, .candidate = t->candidate, .stage_name = "pre-trained",
                            .epoch = 0, .error = pretrain_error, .test_error = r->re_pre_noisy,
@@ -239,8 +236,8 @@ static int train_ae(ev_run *run, const ev_dataset *train, const ev_dataset *test
         return 1;
     if (tracked && tracker_start(t, r, test, finetune, rep.pretrain_error, cfg.threads))
         return 1;
-    ev_say(run, "%s: after pre-training (%.0f s): test error %.3f per image (noise-free target %.3f)",
-           t->name, r->pretrain_s, r->re_pre_noisy, r->re_pre_clean);
+    ev_say(run, "%s: after pre-training (%.0f s): test error %.3f per image (noise-free target "
+        "%.3f)", t->name, r->pretrain_s, r->re_pre_noisy, r->re_pre_clean);
     if (finetune > 0 && !run->interrupted) {
         cfg.pretrain_epochs = 0;
         cfg.finetune_epochs = finetune;
@@ -333,6 +330,15 @@ int ev_ae_train_best(ev_run *run, const char *name, const ev_dataset *train,
     return rc;
 }
 
+int ev_fig6_reconstructions(const ev_run *run, const dfq_net *ae, const ev_dataset *test,
+                            float **out)
+{
+    float x3[3 * EV_NPIX];
+    for (int k = 0; k < 3; k++)
+        memcpy(x3 + k * EV_NPIX, test->x + run->fig6_index[k] * EV_NPIX, EV_NPIX * sizeof(float));
+    return ev_forward(ae, ae->n_layers, x3, 3, 1, out);
+}
+
 /* --model: the autoencoder of a model file, its codes as the one snapshot. */
 static int load_model(ev_run *run, const ev_dataset *train, const ev_dataset *test,
                       ev_ae_section *s)
@@ -372,10 +378,7 @@ static int ae_codes(ev_run *run, const ev_dataset *train, const ev_dataset *test
     if (ev_forward(enc, enc->n_layers, train->x, train->n, threads, &s->ztrain) ||
         ev_forward(enc, enc->n_layers, test->x, test->n, threads, &s->ztest))
         return 1;
-    float x3[3 * EV_NPIX];
-    for (int k = 0; k < 3; k++)
-        memcpy(x3 + k * EV_NPIX, test->x + run->fig6_index[k] * EV_NPIX, EV_NPIX * sizeof(float));
-    return ev_forward(ae, ae->n_layers, x3, 3, 1, &s->recon);
+    return ev_fig6_reconstructions(run, ae, test, &s->recon);
 }
 
 int ev_ae_main(ev_run *run, const ev_dataset *train, const ev_dataset *test, ev_ae_section *s)

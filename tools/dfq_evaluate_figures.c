@@ -72,9 +72,11 @@ static void topology_grid(const ev_run *run, dfq_plot_figure *fig, const double 
             if (!has[j][i])
                 continue;
             if (i + 1 < EV_TILES && has[j][i + 1])
-                dfq_plot_figure_segment(fig, nx[j][i], ny[j][i], nx[j][i + 1], ny[j][i + 1], 2.0, ink);
+                dfq_plot_figure_segment(fig, nx[j][i], ny[j][i], nx[j][i + 1], ny[j][i + 1], 2.0,
+                                        ink);
             if (j + 1 < EV_TILES && has[j + 1][i])
-                dfq_plot_figure_segment(fig, nx[j][i], ny[j][i], nx[j + 1][i], ny[j + 1][i], 2.0, ink);
+                dfq_plot_figure_segment(fig, nx[j][i], ny[j][i], nx[j + 1][i], ny[j + 1][i], 2.0,
+                                        ink);
         }
     for (int j = 0; j < EV_TILES; j++)
         for (int i = 0; i < EV_TILES; i++)
@@ -262,7 +264,8 @@ int ev_figures_write(const ev_run *run, const ev_results *r)
     if (cr->have_nf &&
         scatter_codes(run, "fig6c_noise_free_encoder.png", cr->zcloud_nf, cr->cloud.tile,
                       cr->cloud.n, 0,
-                      "Noisy images of 4 neighbouring positions, encoder trained on noise-free images"))
+                      "Noisy images of 4 neighbouring positions, encoder trained on noise-free "
+                      "images"))
         return 1;
     if (topology_plot(run, "fig9_topology_before.png", r->ae.ztest, test->n, test->tile,
                       cr->crit[0].centroids,

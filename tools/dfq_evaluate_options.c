@@ -11,8 +11,10 @@
 #include "dfq_rprop.h"
 
 #define S ev_options
-#define LONG_OPT(F, NAME, LO, HI, HELP) DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, F, NAME, LO, HI, "N", HELP)
-#define STEP_OPT(F, NAME, HELP) DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, S, F, NAME, 1e-9, 1000.0, "D", HELP)
+#define LONG_OPT(F, NAME, LO, HI, HELP) \
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, F, NAME, LO, HI, "N", HELP)
+#define STEP_OPT(F, NAME, HELP) /* an RProp step */ \
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, S, F, NAME, 1e-9, 1000.0, "D", HELP)
 #define BIG 100000000
 
 /* ---- lists: "0,50,200" or "none" --------------------------------------------------------- */
@@ -188,7 +190,8 @@ static int options_finish(ev_options *o, int snapshots_given)
         }
     if (o->delta0 > o->delta_max || o->finetune_delta0 > o->finetune_delta_max ||
         o->adapt_delta0 > o->adapt_delta_max) {
-        fprintf(stderr, EV_PROGRAM ": an initial RProp step exceeds its largest step (--delta-max)\n");
+        fprintf(stderr,
+                EV_PROGRAM ": an initial RProp step exceeds its largest step (--delta-max)\n");
         return 2;
     }
     if (o->row_finetune_epochs < 0)
@@ -211,9 +214,9 @@ int ev_options_parse(ev_options *o, int argc, char **argv)
         {"Criteria b and d, Fig. 6c", CRITERIA_OPTS, DFQ_OPT_COUNT(CRITERIA_OPTS), o},
     };
     dfq_opts p = {.program = EV_PROGRAM,
-                  .about = "Reproduces the paper's section V and writes a report folder: summary.md "
-                           "(every number\nbeside the paper's), CSV data and PNG pictures. Prints "
-                           "the report's path at the end.",
+                  .about = "Reproduces the paper's section V and writes a report folder: "
+                           "summary.md (every number\nbeside the paper's), CSV data and PNG "
+                           "pictures. Prints the report's path at the end.",
                   .epilog = "Ctrl-C stops the current training early; the report is still written.",
                   .groups = groups, .ngroups = DFQ_OPT_COUNT(groups)};
     int rc = dfq_opts_parse(&p, argc, argv, NULL);

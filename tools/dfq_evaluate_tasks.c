@@ -413,10 +413,11 @@ static int adapted_outputs(ev_run *run, const ev_dataset *test, ev_adapted_secti
     s->nval = ev_alloc(test->n * sizeof *s->nval);
     if (!s->ncls || !s->nval)
         return 1;
-    rc = dfq_tasknet_nearest(s->ycls, test->n, 2, run->tiles.centres, run->tiles.n_centres, s->ncls);
+    const ev_task *tl = &run->tiles, *vl = &run->value;
+    rc = dfq_tasknet_nearest(s->ycls, test->n, 2, tl->centres, tl->n_centres, s->ncls);
     if (rc)
         return ev_fail(rc, "nearest tile");
-    rc = dfq_tasknet_nearest(s->yval, test->n, 1, run->value.centres, run->value.n_centres, s->nval);
+    rc = dfq_tasknet_nearest(s->yval, test->n, 1, vl->centres, vl->n_centres, s->nval);
     if (rc)
         return ev_fail(rc, "nearest value");
     if (miss_stats_of(s->ncls, test->tile, test->pos, test->n, run->P.n, &s->cls_misses) ||
