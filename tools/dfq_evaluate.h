@@ -72,8 +72,8 @@ typedef struct ev_options {
     long noise_free_epochs;   /* -1: as main */
 } ev_options;
 
-/* Parses argv into *o (defaults first): 0 to run, else the exit status after --help (0, -1
- * returned) or a usage error (2, a message printed). */
+/* Parses argv into *o (defaults first). 0: run; -1: --help was printed (exit 0); 2: a usage
+ * error was printed (exit 2). */
 int ev_options_parse(ev_options *o, int argc, char **argv);
 
 /* ---- the run: what every part shares (dfq_evaluate_data.c) ------------------------------- */
