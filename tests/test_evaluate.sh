@@ -23,6 +23,14 @@ for bad in "--train 3" "--snapshots 5,2" "--rows ten" "--adapt-noise-copies 65" 
     [ "$rc" -eq 2 ] || fail "dfq-evaluate $bad: exit status $rc, want 2"
     [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "dfq-evaluate $bad: want one line on stderr"
 done
+# A failure (here the model file) exits 1 with one line naming the file and the reason, and
+# leaves no report behind: no summary.md, no CSV file.
+"$EVAL" --out "$tmp/failed" --model "$tmp/no-such-model.dfq" >/dev/null 2>"$tmp/err"
+rc=$?
+[ "$rc" -eq 1 ] || fail "a missing --model file: exit status $rc, want 1"
+grep -q "no-such-model.dfq: No such file or directory" "$tmp/err" ||
+    fail "a missing --model file: the message does not name the file and reason: $(cat "$tmp/err")"
+[ -z "$(ls -A "$tmp/failed" 2>/dev/null)" ] || fail "a failed run left files: $(ls "$tmp/failed")"
 
 # ---- the report ----
 start=$(date +%s)
