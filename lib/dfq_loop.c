@@ -9,6 +9,7 @@
 #include "dfq_alloc.h"
 #include "dfq_encoder.h"
 #include "dfq_error.h"
+#include "dfq_kmeans.h"
 #include "dfq_model.h"
 
 typedef struct stored_transition {
@@ -430,11 +431,11 @@ static int geometry_from(dfq_loop *loop, const float *points, size_t n, size_t d
         float *centres = dfq_alloc(k * d * sizeof *centres);
         if (!centres)
             return DFQ_ERR_NOMEM;
-        dfq_approx_kmeans_config kc;
-        dfq_approx_kmeans_config_default(&kc, k);
+        dfq_kmeans_config kc;
+        dfq_kmeans_config_default(&kc, k);
         dfq_rng rng;
         dfq_rng_seed(&rng, loop->cfg.seed ^ (0x9e37u + (uint64_t)loop->generation));
-        int rc = dfq_approx_kmeans(points, n, d, &kc, &rng, centres, NULL);
+        int rc = dfq_kmeans(points, n, d, &kc, &rng, centres, NULL);
         if (!rc)
             rc = dfq_approx_create_irregular(out, d, loop->cfg.actions, k, centres);
         dfq_free(centres);
@@ -572,9 +573,11 @@ int dfq_loop_model(const dfq_loop *loop, uint8_t **out, size_t *out_len)
         q = dfq_alloc(q_len);
         rc = q ? dfq_approx_serialize(loop->q, q, q_len, NULL) : DFQ_ERR_NOMEM;
     }
-    char meta[256];
-    int meta_len = snprintf(meta, sizeof meta, "generation=%d\nobservations=%zu\ntransitions=%zu\n",
-                            loop->generation, loop->n_obs, loop->n_trans);
+    char meta[DFQ_MODEL_META_MAX];
+    const dfq_model_meta fields = {loop->generation, (long)loop->n_obs, (long)loop->n_trans};
+    int meta_len = dfq_model_meta_format(&fields, meta, sizeof meta);
+    if (!rc && meta_len < 0)
+        rc = meta_len;
     if (!rc) {
         dfq_model_section sections[3] = {{DFQ_MODEL_NET, net, net_len},
                                          {DFQ_MODEL_META, (const uint8_t *)meta, (size_t)meta_len},
