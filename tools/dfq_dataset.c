@@ -74,6 +74,25 @@ static int write_png(const char *path, const uint8_t *px, int w, int h, int scal
     return rc;
 }
 
+/* The free agent positions (px, py) of a width x height image at ppm pixels per metre,
+ * bottom row first, as pairs in a new array (free()); *npos gets their number. NULL: out of
+ * memory. */
+static int *free_positions(long width, long height, long ppm, size_t *npos)
+{
+    int *pos = malloc(sizeof(int) * 2 * (size_t)width * (size_t)height);
+    *npos = 0;
+    if (!pos)
+        return NULL;
+    for (int py = 0; py < height; py++)
+        for (int px = 0; px < width; px++)
+            if (dfq_world_cell_is_free(px / (int)ppm, py / (int)ppm)) {
+                pos[2 * *npos] = px;
+                pos[2 * *npos + 1] = py;
+                (*npos)++;
+            }
+    return pos;
+}
+
 /* Renders o->count observations into the log o->out (and PNGs): 0, or 1 or 2 with the
  * reason on stderr. */
 static int make_dataset(const dataset_options *o)
@@ -83,20 +102,12 @@ static int make_dataset(const dataset_options *o)
     const long png_count = o->png_count, png_scale = o->png_scale;
     const double sigma = o->sigma;
     const uint64_t seed = o->seed;
-    /* the free positions, bottom row first */
     size_t npos = 0;
-    int *pos = malloc(sizeof(int) * 2 * (size_t)width * (size_t)height);
+    int *pos = free_positions(width, height, ppm, &npos);
     if (!pos) {
         fprintf(stderr, "dfq-dataset: out of memory\n");
         return 1;
     }
-    for (int py = 0; py < height; py++)
-        for (int px = 0; px < width; px++)
-            if (dfq_world_cell_is_free(px / (int)ppm, py / (int)ppm)) {
-                pos[2 * npos] = px;
-                pos[2 * npos + 1] = py;
-                npos++;
-            }
     if (npos == 0) {
         fprintf(stderr, "dfq-dataset: no free agent position in a %ldx%ld image at %ld px/m\n", width,
                 height, ppm);

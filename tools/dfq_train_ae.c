@@ -179,6 +179,30 @@ static int write_reconstructions(const char *path, dfq_net *ae, const float *x, 
     return rc;
 }
 
+/* A new autoencoder of the topology from seed, its size printed: 0, 2 for a bad topology, 1. */
+static int create_autoencoder(const char *topology, long seed, dfq_net **out)
+{
+    dfq_net *ae = NULL, *encoder = NULL;
+    int rc = dfq_autoencoder_create(&ae, topology, (uint64_t)seed);
+    if (rc) {
+        fprintf(stderr, PROGRAM ": topology '%s': %s\n", topology, dfq_strerror(rc));
+        return 2;
+    }
+    if ((rc = dfq_autoencoder_encoder(&encoder, ae)) != DFQ_OK) {
+        fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
+        dfq_net_destroy(ae);
+        return 1;
+    }
+    size_t weights = 0;
+    for (int l = 0; l < ae->n_layers; l++)
+        weights += ae->layers[l].n_weights;
+    printf("topology %s: %d layers, %zu weights + %zu biases = %zu connections; encoder %zu\n",
+           topology, ae->n_layers, weights, ae->n_params - weights, ae->n_params, encoder->n_params);
+    dfq_net_destroy(encoder);
+    *out = ae;
+    return 0;
+}
+
 /* Trains the autoencoder of o on its logs and writes the model (and report): 0, or 1 or 2
  * with the reason on stderr. */
 static int train(train_options *o)
@@ -194,22 +218,10 @@ static int train(train_options *o)
     if (drc)
         return drc;
 
-    dfq_net *ae = NULL, *encoder = NULL;
-    int rc = dfq_autoencoder_create(&ae, topology, (uint64_t)seed);
-    if (rc) {
-        fprintf(stderr, PROGRAM ": topology '%s': %s\n", topology, dfq_strerror(rc));
-        return 2;
-    }
-    if ((rc = dfq_autoencoder_encoder(&encoder, ae)) != DFQ_OK) {
-        fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
-        return 1;
-    }
-    size_t weights = 0;
-    for (int l = 0; l < ae->n_layers; l++)
-        weights += ae->layers[l].n_weights;
-    printf("topology %s: %d layers, %zu weights + %zu biases = %zu connections; encoder %zu\n",
-           topology, ae->n_layers, weights, ae->n_params - weights, ae->n_params, encoder->n_params);
-    dfq_net_destroy(encoder);
+    dfq_net *ae = NULL;
+    int rc = create_autoencoder(topology, seed, &ae);
+    if (rc)
+        return rc;
 
     dfq_obslog train_log, test_log;
     memset(&test_log, 0, sizeof test_log);
