@@ -19,7 +19,8 @@
  * split 3 and the evaluation from split 4.
  *
  * Surviving its own crash (--spool FILE): every numbered transition is appended to FILE and
- * synced before it is published; an agent started again on the same spool sends the ones the
+ * synced before it is published (group commit: one sync when a training episode ends, or
+ * after SPOOL_GROUP transitions or SPOOL_GROUP_US, whichever comes first); an agent started again on the same spool sends the ones the
  * trainer has not stored, with their numbers and bytes, before any new one. --resume goes on
  * with the episode count of the --curve file. A world that was restarted (its episode numbers
  * start again at 1) is asked for an episode by number after a start timeout.
@@ -71,6 +72,8 @@
 #define WINDOW 16                       /* unacknowledged transitions in flight (a burst of 16
                                            fits a default 208 KiB UDP receive buffer) */
 #define N_STARTS DFQ_WORLD_EVAL_STARTS
+#define SPOOL_GROUP 64        /* transitions appended to the spool per sync at most */
+#define SPOOL_GROUP_US 100000 /* the oldest transition not yet synced waits this long at most */
 #define LAT_BINS 2001 /* 0.1 ms each up to 200 ms, then one for everything longer */
 
 enum { EVAL_WORLD = 0, EVAL_LOCAL = 1, EVAL_NONE = 2 };
@@ -142,6 +145,8 @@ struct agent {
     unacked *rec;
     size_t nrec;
     int64_t recovered, spooled;
+    int64_t spool_synced;   /* transitions up to this seq are durable in the spool: publishable */
+    int64_t spool_since_us; /* when the oldest transition not yet synced was appended */
     dfq_eval_result score; /* the last evaluation */
 
     /* episodes */
@@ -577,7 +582,10 @@ static int spool_append(agent *a, const unacked *u)
 static int spool_sync(agent *a)
 {
     errno = 0;
-    return a->spool ? dfq_eventlog_sync(a->spool) : DFQ_OK;
+    int rc = a->spool ? dfq_eventlog_sync(a->spool) : DFQ_OK;
+    if (!rc && a->seq_base)
+        a->spool_synced = a->seq_base + a->created - 1;
+    return rc;
 }
 
 /* A file the agent must write could not be: says which and why (errno), stops, exits 1. */
@@ -592,6 +600,21 @@ static void write_failed(agent *a, const char *path, int rc)
 static void spool_failed(agent *a, int rc)
 {
     write_failed(a, a->o.spool, rc);
+}
+
+/* Group commit: syncs the spool (once for all transitions appended since the last sync) when
+ * forced (a training episode ended), after SPOOL_GROUP transitions or once the oldest has
+ * waited SPOOL_GROUP_US; only synced transitions are published (transitions_pump). */
+static void spool_commit(agent *a, int64_t now, int force)
+{
+    if (!a->spool || !a->seq_base || a->spool_synced >= a->seq_base + a->created - 1)
+        return;
+    if (!force && a->seq_base + a->created - 1 - a->spool_synced < SPOOL_GROUP &&
+        now - a->spool_since_us < SPOOL_GROUP_US)
+        return;
+    int rc = spool_sync(a);
+    if (rc)
+        spool_failed(a, rc);
 }
 
 static int number_queue(agent *a)
@@ -689,7 +712,7 @@ static void transitions_pump(agent *a, int64_t now)
     }
     for (size_t i = a->qhead; i < a->qn; i++) {
         const unacked *u = &a->q[i];
-        if (u->seq > a->acked + WINDOW)
+        if (u->seq > a->acked + WINDOW || (a->spool && u->seq > a->spool_synced))
             break;
         if (u->seq > a->sent_upto) {
             if (a->sent_upto == a->acked)
@@ -803,16 +826,18 @@ static int make_transition(agent *a, const dfq_proto_obs *o)
         }
     }
     a->q[a->qn++] = (unacked){t.seq, raw, (size_t)size};
-    if (t.seq) { /* numbered: in the spool before it is published */
+    int64_t now = dfq_daemon_monotonic_us();
+    if (t.seq) { /* numbered: in the spool before it is published (synced by spool_commit) */
+        if (a->spool && a->spool_synced == t.seq - 1)
+            a->spool_since_us = now;
         int rc = spool_append(a, &a->q[a->qn - 1]);
-        if (!rc)
-            rc = spool_sync(a);
         if (rc) {
             spool_failed(a, rc);
             return DFQ_OK;
         }
+        spool_commit(a, now, 0);
     }
-    transitions_pump(a, dfq_daemon_monotonic_us());
+    transitions_pump(a, now);
     return DFQ_OK;
 }
 
@@ -961,6 +986,7 @@ static void end_episode(agent *a, const dfq_proto_obs *o)
     }
     a->t_act += now - a->t_phase;
     a->train_done++;
+    spool_commit(a, dfq_daemon_monotonic_us(), 1); /* its transitions may go out now */
     a->eval_due = a->o.eval != EVAL_NONE;
     a->wait_seq = a->created; /* numbered later if the trainer was not heard yet */
     a->phase = a->o.sync ? PHASE_WAIT_MODEL : PHASE_IDLE;
@@ -1344,6 +1370,7 @@ int main(int argc, char **argv)
             fprintf(stderr, PROGRAM ": no trainer state for %.0f s (is dfq-trainer running?)%s\n", (double)since / 1e6,
                     a.o.sync ? "; waiting for it" : "; acting on, transitions kept");
         }
+        spool_commit(&a, now, 0);
         transitions_pump(&a, now);
         fetch_pump(&a, now);
         drive(&a, now);
@@ -1359,6 +1386,7 @@ int main(int argc, char **argv)
         fprintf(stderr, PROGRAM ": waiting up to %.0f s for the trainer to acknowledge %zu transitions\n", a.o.linger,
                 a.qn - a.qhead + a.nrec);
     while (!rc && (a.qhead < a.qn || a.nrec) && dfq_daemon_monotonic_us() < until && !dfq_daemon_stop_requested()) {
+        spool_commit(&a, dfq_daemon_monotonic_us(), 1);
         transitions_pump(&a, dfq_daemon_monotonic_us());
         rc = handle_messages(&a, 10);
     }
