@@ -13,8 +13,22 @@ add_executable(dfq-bench-fqi bench_fqi.c)
 target_link_libraries(dfq-bench-fqi PRIVATE dfq dfq_cli)
 dfq_program(dfq-bench-fqi NOINSTALL)
 
+# dfq-bench-peak: the FP32 SGEMM peak through OpenBLAS (libopenblas-dev), the reference for the
+# kernels' fraction of the peak; built only where OpenBLAS and its cblas.h are found.
+find_library(DFQ_OPENBLAS_LIBRARY NAMES openblas)
+find_path(DFQ_CBLAS_INCLUDE_DIR cblas.h PATH_SUFFIXES openblas x86_64-linux-gnu/openblas-pthread)
+if(DFQ_OPENBLAS_LIBRARY AND DFQ_CBLAS_INCLUDE_DIR)
+  add_executable(dfq-bench-peak bench_peak.c)
+  target_include_directories(dfq-bench-peak PRIVATE ${DFQ_CBLAS_INCLUDE_DIR})
+  target_link_libraries(dfq-bench-peak PRIVATE dfq_cli ${DFQ_OPENBLAS_LIBRARY})
+  dfq_program(dfq-bench-peak NOINSTALL)
+endif()
+
 # dfq-bench-ae: lange2010 training epochs, encoder throughput, FQI, beside PyTorch (issue 3).
 add_executable(dfq-bench-ae bench_ae.c)
 target_link_libraries(dfq-bench-ae PRIVATE dfq dfq_cli)
 target_compile_definitions(dfq-bench-ae PRIVATE DFQ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(TARGET dfq-bench-peak)
+  target_compile_definitions(dfq-bench-ae PRIVATE DFQ_BENCH_PEAK="$<TARGET_FILE:dfq-bench-peak>")
+endif()
 dfq_program(dfq-bench-ae NOINSTALL)

@@ -4,20 +4,21 @@
  *  - full-batch RProp training of the whole 21-layer net (dfq_train_rprop, iRprop-), one
  *    epoch = forward + backward over all images + one update; seconds per epoch min / median /
  *    max over --epochs timed epochs after --warm, for each thread count; MCUPS (connections x
- *    images / s), GFLOP/s at 6 FLOP per connection per image (as ../shared/bench/pytorch_ae.py
- *    counts) and their fraction of the SGEMM peak;
+ *    images / s), GFLOP/s at 6 FLOP per connection per image (as bench/pytorch_ae.py counts)
+ *    and their fraction of the SGEMM peak; in --rounds rounds, each round ours then PyTorch's
+ *    (when it runs here), so that a change of the shared machine's speed falls on both: the
+ *    ratio is reported per round and as the median of the rounds with its range;
  *  - the encoder (900 -> 2) forward pass: batch 1 (dfq_encoder_encode, one image at a time)
  *    and batch --count (dfq_encoder_encode_batch), images per second;
  *  - FQI throughput: 100,000 random grid-world transitions on a 20 x 20 regular grid,
  *    transition-updates per second to convergence;
- *  - the CPU's FP32 SGEMM peak: ../shared/bench/peak.py when numpy (and threadpoolctl) are
- *    installed, its best one-thread and two-thread numbers, else the README's figures; and
+ *  - the CPU's FP32 SGEMM peak: dfq-bench-peak (OpenBLAS sgemm, built when libopenblas-dev is
+ *    installed), its best one-thread and two-thread numbers, else the README's figures; and
  *    the multiply-add peak of one core with the kernels' instruction set (a loop of
  *    independent vector FMAs, dfq_kernel_ops.fma_loop) in CPU time;
- *  - when `python3 -c 'import torch'` works, ../shared/bench/pytorch_ae.py (impl band) in the
- *    same session, and the ratios; then the same script again at 1 thread with its clock
- *    (time.perf_counter) replaced by the process CPU time, so that both sides are also
- *    compared in CPU time, which other processes on a shared machine do not inflate;
+ *  - when bench/pytorch_ae.py is there and `python3 -c 'import torch'` works, that script
+ *    (every formulation it has; the fastest is the reference) in the rounds above, and the
+ *    ratios;
  *  - peak memory (getrusage ru_maxrss).
  * Beside every wall-clock time the process CPU time is printed (per thread: divided by the
  * thread count), and the load average at the start: on a shared machine the wall clock
@@ -29,7 +30,9 @@
 #include <string.h>
 #include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
+#include "bench_stats.h"
 #include "dfq_alloc.h"
 #include "dfq_approx.h"
 #include "dfq_autoencoder.h"
@@ -46,36 +49,17 @@
 #endif
 #define MAX_THREADS 8
 #define MAX_EPOCHS 1000
+#define MAX_ROUNDS 50
+#define TORCH_SCRIPT DFQ_SOURCE_DIR "/bench/pytorch_ae.py"
 
 static double now_s(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    return bench_clock_s(CLOCK_MONOTONIC);
 }
 
 static double cpu_s(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-typedef struct stats {
-    double min, med, max;
-} stats;
-
-static stats summarize(double *v, size_t n)
-{
-    qsort(v, n, sizeof *v, cmp_double);
-    stats s = {v[0], n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]), v[n - 1]};
-    return s;
+    return bench_clock_s(CLOCK_PROCESS_CPUTIME_ID);
 }
 
 static void usage(FILE *out)
@@ -90,38 +74,25 @@ static void usage(FILE *out)
             "  --chunk C        samples per cache block (default: the engine's)\n"
             "  --isa NAME       portable, avx2 or avx512 (default: the best the CPU has)\n"
             "  --encode-reps R  batch-1 encodes timed per repetition (default 20000)\n"
-            "  --no-torch       skip the PyTorch reference\n"
-            "  --no-torch-cpu   skip the PyTorch run timed in CPU time\n"
+            "  --rounds R       training rounds per thread count, ours then PyTorch's in each\n"
+            "                   (default 3): medians of the rounds with their range\n"
+            "  --no-torch       skip the PyTorch reference (" TORCH_SCRIPT ")\n"
             "  --no-peak        skip the SGEMM peak measurement (fractions then use 159/323 GFLOP/s)\n"
             "  --no-fqi         skip the FQI measurement\n"
-            "  --shared DIR     where bench/pytorch_ae.py and bench/peak.py are\n"
-            "                   (default $DFQ_SHARED, else " DFQ_SOURCE_DIR "/../shared)\n"
             "  --seed S         random seed (default 1)\n"
             "  -h, --help       this text\n");
 }
 
-static int parse_long(const char *s, long lo, long hi, long *out)
-{
-    char *end = NULL;
-    long v = strtol(s, &end, 10);
-    if (!s[0] || *end || v < lo || v > hi)
-        return -1;
-    *out = v;
-    return 0;
-}
-
 typedef struct options {
-    long epochs, warm, count, chunk, encode_reps, seed;
+    long epochs, warm, count, chunk, encode_reps, seed, rounds;
     int threads[MAX_THREADS], n_threads;
-    int isa, torch, torch_cpu, peak, fqi;
-    const char *shared;
+    int isa, torch, peak, fqi;
 } options;
 
 static int parse_args(int argc, char **argv, options *o)
 {
-    *o = (options){.epochs = 10, .warm = 2, .count = 3100, .encode_reps = 20000, .seed = 1,
-                   .threads = {1, 2}, .n_threads = 2, .isa = DFQ_ISA_AUTO, .torch = 1, .torch_cpu = 1, .peak = 1,
-                   .fqi = 1, .shared = getenv("DFQ_SHARED")};
+    *o = (options){.epochs = 10, .warm = 2, .count = 3100, .encode_reps = 20000, .seed = 1, .rounds = 3,
+                   .threads = {1, 2}, .n_threads = 2, .isa = DFQ_ISA_AUTO, .torch = 1, .peak = 1, .fqi = 1};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         long x;
@@ -130,28 +101,26 @@ static int parse_args(int argc, char **argv, options *o)
             exit(0);
         } else if (!strcmp(a, "--no-torch"))
             o->torch = 0;
-        else if (!strcmp(a, "--no-torch-cpu"))
-            o->torch_cpu = 0;
         else if (!strcmp(a, "--no-peak"))
             o->peak = 0;
         else if (!strcmp(a, "--no-fqi"))
             o->fqi = 0;
         else if (!v)
             return -1;
-        else if (!strcmp(a, "--epochs") && !parse_long(v, 1, MAX_EPOCHS, &x))
+        else if (!strcmp(a, "--epochs") && !dfq_cli_long(v, 1, MAX_EPOCHS, &x))
             o->epochs = x, i++;
-        else if (!strcmp(a, "--warm") && !parse_long(v, 0, 100, &x))
+        else if (!strcmp(a, "--warm") && !dfq_cli_long(v, 0, 100, &x))
             o->warm = x, i++;
-        else if (!strcmp(a, "--count") && !parse_long(v, 1, 1000000, &x))
+        else if (!strcmp(a, "--count") && !dfq_cli_long(v, 1, 1000000, &x))
             o->count = x, i++;
-        else if (!strcmp(a, "--chunk") && !parse_long(v, 1, 1 << 16, &x))
+        else if (!strcmp(a, "--chunk") && !dfq_cli_long(v, 1, 1 << 16, &x))
             o->chunk = x, i++;
-        else if (!strcmp(a, "--encode-reps") && !parse_long(v, 10, 100000000, &x))
+        else if (!strcmp(a, "--encode-reps") && !dfq_cli_long(v, 10, 100000000, &x))
             o->encode_reps = x, i++;
-        else if (!strcmp(a, "--seed") && !parse_long(v, 0, 1L << 40, &x))
+        else if (!strcmp(a, "--seed") && !dfq_cli_long(v, 0, 1L << 40, &x))
             o->seed = x, i++;
-        else if (!strcmp(a, "--shared"))
-            o->shared = v, i++;
+        else if (!strcmp(a, "--rounds") && !dfq_cli_long(v, 1, MAX_ROUNDS, &x))
+            o->rounds = x, i++;
         else if (!strcmp(a, "--isa") && (o->isa = dfq_kernel_isa_parse(v)) > 0)
             i++;
         else if (!strcmp(a, "--threads")) {
@@ -159,7 +128,7 @@ static int parse_args(int argc, char **argv, options *o)
             char buf[128];
             snprintf(buf, sizeof buf, "%s", v);
             for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
-                if (o->n_threads == MAX_THREADS || parse_long(tok, 1, 64, &x))
+                if (o->n_threads == MAX_THREADS || dfq_cli_long(tok, 1, 64, &x))
                     return -1;
                 o->threads[o->n_threads++] = (int)x;
             }
@@ -331,9 +300,7 @@ static int bench_fqi(const options *o, double *seconds, double *updates_per_s, s
 
 static double thread_cpu_s(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    return bench_clock_s(CLOCK_THREAD_CPUTIME_ID);
 }
 
 /* The FP32 multiply-add peak of one core with the kernels' instruction set, timed in thread CPU
@@ -353,15 +320,12 @@ static double fma_peak(dfq_kernel_isa isa)
     return best + (sink < 0 ? 1e-9 : 0);
 }
 
-/* Runs peak.py and takes its best GFLOP/s for 1 and 2 threads (lines "... threads=T  GFLOP/s best= X"). */
-static int python_peak(const char *shared, double peak[3])
+/* Runs dfq-bench-peak and takes its best GFLOP/s for 1 and 2 threads (lines "sgemm threads=T
+ * ... best= X"). -1 when it is not built (no OpenBLAS) or says nothing. */
+static int sgemm_peak(double peak[3])
 {
-    char cmd[1024];
-    snprintf(cmd, sizeof cmd,
-             "python3 -c 'import numpy' 2>/dev/null && env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "
-             "python3 '%s/bench/peak.py' --reps 3 --sizes 2048 2>/dev/null",
-             shared);
-    FILE *p = popen(cmd, "r");
+#ifdef DFQ_BENCH_PEAK
+    FILE *p = popen("'" DFQ_BENCH_PEAK "' --reps 3 --size 2048 --threads 1,2 2>/dev/null", "r");
     if (!p)
         return -1;
     char line[512];
@@ -379,65 +343,63 @@ static int python_peak(const char *shared, double peak[3])
     }
     pclose(p);
     return found ? 0 : -1;
+#else
+    (void)peak;
+    return -1;
+#endif
 }
 
 /* ---- PyTorch ---- */
 
 typedef struct torch_result {
-    double train_med[3], b1_rate[3], big_rate[3];
+    double train_med, b1_rate, big_rate; /* its fastest formulation's */
+    char train_impl[32];
     int ok;
 } torch_result;
 
 static int have_torch(void)
 {
-    return system("python3 -c 'import torch' >/dev/null 2>&1") == 0;
+    return access(TORCH_SCRIPT, R_OK) == 0 && system("python3 -c 'import torch' >/dev/null 2>&1") == 0;
 }
 
-/* cpu_clock: time the script with the process CPU time instead of time.perf_counter, at one
- * thread (its own file is not changed: a wrapper replaces the clock before running it). */
-static void run_torch(const options *o, const char *shared, int cpu_clock, torch_result *r)
+/* One run of bench/pytorch_ae.py at one thread count, every formulation it has; its lines
+ *   train IMPL threads=T: s/epoch min/med/max = a/b/c ...
+ *   infer IMPL threads=T: batch1 X images/s; batch N: Y images/s
+ * are echoed and the fastest of each kind kept. */
+static void run_torch(const options *o, int threads, torch_result *r)
 {
     memset(r, 0, sizeof *r);
     char cmd[2048];
-    if (!cpu_clock)
-        snprintf(cmd, sizeof cmd,
-                 "python3 '%s/bench/pytorch_ae.py' --mode all --impl band --threads 1,2 --epochs %ld "
-                 "--warm %ld --batch %ld 2>&1",
-                 shared, o->epochs, o->warm, o->count);
-    else
-        snprintf(cmd, sizeof cmd,
-                 "python3 -c \"import sys, time; sys.path.insert(0, '%s/bench'); import pytorch_ae; "
-                 "time.perf_counter = time.process_time; sys.argv = ['pytorch_ae.py', '--mode', 'all', "
-                 "'--impl', 'band', '--threads', '1', '--epochs', '%ld', '--warm', '%ld', '--batch', "
-                 "'%ld']; pytorch_ae.main()\" 2>&1",
-                 shared, o->epochs, o->warm, o->count);
-    printf("PyTorch reference, same session%s: %s\n", cpu_clock ? ", timed in process CPU time" : "", cmd);
-    fflush(stdout);
+    snprintf(cmd, sizeof cmd,
+             "python3 '" TORCH_SCRIPT "' --mode all --impl all --threads %d --epochs %ld --warm %ld --batch %ld 2>&1",
+             threads, o->epochs, o->warm, o->count);
     FILE *p = popen(cmd, "r");
     if (!p)
         return;
     char line[1024];
     while (fgets(line, sizeof line, p)) {
-        if (strncmp(line, "train ", 6) && strncmp(line, "infer ", 6) && strncmp(line, "torch", 5) &&
-            strncmp(line, "check", 5))
+        int train = !strncmp(line, "train ", 6), infer = !strncmp(line, "infer ", 6);
+        if (!train && !infer && strncmp(line, "torch", 5))
             continue;
         printf("  | %s", line);
         const char *t = strstr(line, "threads=");
-        int th = t ? atoi(t + 8) : 0;
-        if (th < 1 || th > 2)
+        if (!t || atoi(t + 8) != threads)
             continue;
         const char *m = strstr(line, "min/med/max = ");
         double a, b, c;
-        if (!strncmp(line, "train band", 10) && m && sscanf(m + 14, "%lf/%lf/%lf", &a, &b, &c) == 3) {
-            r->train_med[th] = b;
+        if (train && m && sscanf(m + 14, "%lf/%lf/%lf", &a, &b, &c) == 3 && (!r->ok || b < r->train_med)) {
+            r->train_med = b;
+            sscanf(line + 6, "%31s", r->train_impl);
             r->ok = 1;
         }
         const char *e1 = strstr(line, "batch1 "), *eb = strstr(line, "; batch ");
-        if (!strncmp(line, "infer band", 10) && e1 && eb) {
-            r->b1_rate[th] = atof(e1 + 7);
+        if (infer && e1 && eb) {
+            double b1 = atof(e1 + 7), big = 0;
             const char *colon = strchr(eb + 8, ':');
             if (colon)
-                r->big_rate[th] = atof(colon + 1);
+                big = atof(colon + 1);
+            r->b1_rate = b1 > r->b1_rate ? b1 : r->b1_rate;
+            r->big_rate = big > r->big_rate ? big : r->big_rate;
         }
     }
     pclose(p);
@@ -451,8 +413,6 @@ int main(int argc, char **argv)
         usage(stderr);
         return 2;
     }
-    char shared[512];
-    snprintf(shared, sizeof shared, "%s", o.shared ? o.shared : DFQ_SOURCE_DIR "/../shared");
     dfq_kernel_isa isa = o.isa > 0 ? (dfq_kernel_isa)o.isa : dfq_kernel_isa_best();
     if (!dfq_kernel_isa_supported(isa)) {
         fprintf(stderr, "dfq-bench-ae: instruction set %s not supported here\n", dfq_kernel_isa_name(isa));
@@ -471,10 +431,10 @@ int main(int argc, char **argv)
 
     double peak[3] = {0, 0, 0}, core_peak = fma_peak(isa);
     const char *peak_src = "not measured (--no-peak); README figures 159 / 323 GFLOP/s";
-    if (o.peak && python_peak(shared, peak) == 0)
-        peak_src = "peak.py (numpy/torch SGEMM), wall clock";
+    if (o.peak && sgemm_peak(peak) == 0)
+        peak_src = "dfq-bench-peak (OpenBLAS sgemm 2048), wall clock";
     else if (o.peak)
-        peak_src = "peak.py needs numpy and threadpoolctl; README figures 159 / 323 GFLOP/s";
+        peak_src = "dfq-bench-peak needs libopenblas-dev; README figures 159 / 323 GFLOP/s";
     if (peak[1] <= 0)
         peak[1] = 159, peak[2] = 323;
     if (peak[2] <= 0)
@@ -491,35 +451,64 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < (size_t)o.count * 900; i++)
         x[i] = dfq_rng_uniform_float(&rng, 0.0f, 1.0f);
 
-    double train_med[MAX_THREADS + 1] = {0}, train_cpu[MAX_THREADS + 1] = {0};
+    int torch = o.torch && have_torch();
+    if (o.torch && !torch)
+        printf("PyTorch: %s or `import torch` fails: no side-by-side reference\n", TORCH_SCRIPT);
+    torch_result tr_last[3];
+    memset(tr_last, 0, sizeof tr_last);
+    double train_med[MAX_THREADS + 1] = {0};
     for (int k = 0; k < o.n_threads; k++) {
         int t = o.threads[k];
-        stats s, cpu;
-        double l0 = 0, l1 = 0;
-        int rc = bench_training(&o, x, t, &s, &cpu, &l0, &l1);
-        if (rc) {
-            fprintf(stderr, "dfq-bench-ae: training failed: %s\n", dfq_strerror(rc));
-            return 1;
+        double ours[MAX_ROUNDS], theirs[MAX_ROUNDS], ratio[MAX_ROUNDS];
+        long n_ratio = 0;
+        for (long round = 0; round < o.rounds; round++) {
+            stats s, cpu;
+            double l0 = 0, l1 = 0;
+            int rc = bench_training(&o, x, t, &s, &cpu, &l0, &l1);
+            if (rc) {
+                fprintf(stderr, "dfq-bench-ae: training failed: %s\n", dfq_strerror(rc));
+                return 1;
+            }
+            double gflops = 6.0 * conns * (double)o.count / s.med * 1e-9;
+            double pk = t <= 2 ? peak[t] : peak[1] * t;
+            printf("train threads=%d round %ld: s/epoch min/med/max = %.4f/%.4f/%.4f (n=%ld)  MCUPS=%.1f  "
+                   "GFLOP/s=%.1f (%.0f %% of SGEMM peak)  error/image %.1f -> %.1f\n"
+                   "                 CPU s/epoch per thread min/med/max = %.4f/%.4f/%.4f  "
+                   "GFLOP/s per core=%.1f (%.0f %% of the core's multiply-add peak)\n",
+                   t, round + 1, s.min, s.med, s.max, o.epochs, conns * (double)o.count / s.med * 1e-6, gflops,
+                   100.0 * gflops / pk, l0 / (double)o.count, l1, cpu.min, cpu.med, cpu.max,
+                   6.0 * conns * (double)o.count / cpu.med / t * 1e-9,
+                   100.0 * 6.0 * conns * (double)o.count / cpu.med / t * 1e-9 / core_peak);
+            fflush(stdout);
+            ours[round] = s.med;
+            if (torch && t <= 2) {
+                torch_result tr;
+                run_torch(&o, t, &tr);
+                if (tr.ok) {
+                    theirs[n_ratio] = tr.train_med;
+                    ratio[n_ratio++] = tr.train_med / s.med;
+                    printf("ratio train threads=%d round %ld: PyTorch %s %.4f s / dfq %.4f s = %.2fx\n", t, round + 1,
+                           tr.train_impl, tr.train_med, s.med, tr.train_med / s.med);
+                    tr_last[t] = tr;
+                }
+            }
         }
-        double gflops = 6.0 * conns * (double)o.count / s.med * 1e-9;
-        double pk = t <= 2 ? peak[t] : peak[1] * t;
-        printf("train threads=%d: s/epoch min/med/max = %.4f/%.4f/%.4f (n=%ld)  MCUPS=%.1f  "
-               "GFLOP/s=%.1f (%.0f %% of SGEMM peak)  error/image %.1f -> %.1f\n"
-               "                 CPU s/epoch per thread min/med/max = %.4f/%.4f/%.4f  "
-               "GFLOP/s per core=%.1f (%.0f %% of the core's multiply-add peak)\n",
-               t, s.min, s.med, s.max, o.epochs, conns * (double)o.count / s.med * 1e-6, gflops,
-               100.0 * gflops / pk, l0 / (double)o.count, l1, cpu.min, cpu.med, cpu.max,
-               6.0 * conns * (double)o.count / cpu.med / t * 1e-9,
-               100.0 * 6.0 * conns * (double)o.count / cpu.med / t * 1e-9 / core_peak);
-        if (t <= MAX_THREADS) {
-            train_med[t] = s.med;
-            train_cpu[t] = cpu.med;
+        stats so = summarize(ours, (size_t)o.rounds);
+        printf("train threads=%d over %ld rounds: dfq s/epoch median %.4f (%.4f-%.4f)", t, o.rounds, so.med, so.min,
+               so.max);
+        if (n_ratio) {
+            stats st = summarize(theirs, (size_t)n_ratio), sr = summarize(ratio, (size_t)n_ratio);
+            printf(", PyTorch's fastest %.4f (%.4f-%.4f), ratio median %.2fx (%.2f-%.2fx)", st.med, st.min, st.max,
+                   sr.med, sr.min, sr.max);
         }
+        printf("\n");
+        if (t <= MAX_THREADS)
+            train_med[t] = so.med;
     }
     if (train_med[1] > 0 && train_med[2] > 0)
         printf("train speed-up 2 threads / 1 thread: %.2fx\n", train_med[1] / train_med[2]);
 
-    double enc_b1[3] = {0}, enc_big[3] = {0}, enc_b1_cpu[3] = {0}, enc_big_cpu[3] = {0};
+    double enc_b1[3] = {0}, enc_big[3] = {0};
     for (int k = 0; k < o.n_threads; k++) {
         int t = o.threads[k];
         double b1 = 0, big = 0, b1_cpu = 0, big_cpu = 0;
@@ -535,8 +524,6 @@ int main(int argc, char **argv)
         if (t <= 2) {
             enc_b1[t] = 1.0 / b1;
             enc_big[t] = (double)o.count / big;
-            enc_b1_cpu[t] = 1.0 / b1_cpu;
-            enc_big_cpu[t] = (double)o.count / (big_cpu * t); /* all threads' CPU time */
         }
     }
 
@@ -555,27 +542,14 @@ int main(int argc, char **argv)
     getrusage(RUSAGE_SELF, &ru);
     printf("peak memory (ru_maxrss): %.1f MB\n", (double)ru.ru_maxrss / 1024.0);
 
-    if (o.torch && !have_torch())
-        printf("PyTorch: not installed (pip install torch), no side-by-side reference\n");
-    else if (o.torch) {
-        for (int cpu_clock = 0; cpu_clock <= o.torch_cpu; cpu_clock++) {
-            torch_result tr;
-            run_torch(&o, shared, cpu_clock, &tr);
-            const double *ours_train = cpu_clock ? train_cpu : train_med;
-            const double *ours_b1 = cpu_clock ? enc_b1_cpu : enc_b1, *ours_big = cpu_clock ? enc_big_cpu : enc_big;
-            const char *clock = cpu_clock ? "CPU time" : "wall clock";
-            for (int t = 1; t <= 2 - cpu_clock && tr.ok; t++) {
-                if (tr.train_med[t] > 0 && ours_train[t] > 0)
-                    printf("ratio train threads=%d (%s): PyTorch band %.4f s / dfq %.4f s = %.2fx\n", t, clock,
-                           tr.train_med[t], ours_train[t], tr.train_med[t] / ours_train[t]);
-                if (tr.b1_rate[t] > 0 && ours_b1[t] > 0)
-                    printf("ratio encode batch 1 threads=%d (%s): dfq %.0f / PyTorch %.0f images/s = %.1fx\n", t,
-                           clock, ours_b1[t], tr.b1_rate[t], ours_b1[t] / tr.b1_rate[t]);
-                if (tr.big_rate[t] > 0 && ours_big[t] > 0)
-                    printf("ratio encode batch %ld threads=%d (%s): dfq %.0f / PyTorch %.0f images/s = %.1fx\n",
-                           o.count, t, clock, ours_big[t], tr.big_rate[t], ours_big[t] / tr.big_rate[t]);
-            }
-        }
+    for (int t = 1; t <= 2; t++) { /* the encoder beside the last round's PyTorch run */
+        const torch_result *tr = &tr_last[t];
+        if (tr->b1_rate > 0 && enc_b1[t] > 0)
+            printf("ratio encode batch 1 threads=%d: dfq %.0f / PyTorch %.0f images/s = %.1fx\n", t, enc_b1[t],
+                   tr->b1_rate, enc_b1[t] / tr->b1_rate);
+        if (tr->big_rate > 0 && enc_big[t] > 0)
+            printf("ratio encode batch %ld threads=%d: dfq %.0f / PyTorch %.0f images/s = %.1fx\n", o.count, t,
+                   enc_big[t], tr->big_rate, enc_big[t] / tr->big_rate);
     }
     dfq_free(x);
     return 0;
