@@ -42,12 +42,13 @@
 #include "dfq_error.h"
 #include "dfq_fqi.h"
 #include "dfq_kernel.h"
+#include "dfq_options.h"
 #include "dfq_world.h"
 
 #ifndef DFQ_SOURCE_DIR
 #define DFQ_SOURCE_DIR "."
 #endif
-#define MAX_THREADS 8
+#define MAX_THREADS BENCH_MAX_THREADS
 #define MAX_EPOCHS 1000
 #define MAX_ROUNDS 50
 #define TORCH_SCRIPT DFQ_SOURCE_DIR "/bench/pytorch_ae.py"
@@ -62,83 +63,52 @@ static double cpu_s(void)
     return bench_clock_s(CLOCK_PROCESS_CPUTIME_ID);
 }
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: dfq-bench-ae [options]\n"
-            "Training and encoding speed of the lange2010 autoencoder, beside PyTorch (issue 3).\n"
-            "  --epochs N       timed training epochs per thread count (default 10)\n"
-            "  --warm W         untimed epochs first (default 2)\n"
-            "  --count N        images (default 3100)\n"
-            "  --threads LIST   thread counts, comma-separated (default 1,2)\n"
-            "  --chunk C        samples per cache block (default: the engine's)\n"
-            "  --isa NAME       portable, avx2 or avx512 (default: the best the CPU has)\n"
-            "  --encode-reps R  batch-1 encodes timed per repetition (default 20000)\n"
-            "  --rounds R       training rounds per thread count, ours then PyTorch's in each\n"
-            "                   (default 3): medians of the rounds with their range\n"
-            "  --no-torch       skip the PyTorch reference (" TORCH_SCRIPT ")\n"
-            "  --no-peak        skip the SGEMM peak measurement (fractions then use 159/323 GFLOP/s)\n"
-            "  --no-fqi         skip the FQI measurement\n"
-            "  --seed S         random seed (default 1)\n"
-            "  -h, --help       this text\n");
-}
-
 typedef struct options {
     long epochs, warm, count, chunk, encode_reps, seed, rounds;
-    int threads[MAX_THREADS], n_threads;
+    bench_threads threads;
     int isa, torch, peak, fqi;
 } options;
 
+static const dfq_opt_choice isa_choices[] = {
+    {"auto", DFQ_ISA_AUTO}, {"portable", DFQ_ISA_PORTABLE}, {"avx2", DFQ_ISA_AVX2}, {"avx512", DFQ_ISA_AVX512},
+    {NULL, 0}};
+
+static const dfq_opt bench_table[] = {
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, options, epochs, "epochs", 1, MAX_EPOCHS, "N",
+                      "timed training epochs per thread count and round"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, options, warm, "warm", 0, 100, "W", "untimed epochs first"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, options, count, "count", 1, 1000000, "N", "images"),
+    DFQ_OPT_CUSTOM_ENTRY(options, threads, "threads", bench_threads_parse, bench_threads_format, "LIST",
+                         "thread counts, comma-separated"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, options, chunk, "chunk", 0, 1 << 16, "C",
+                      "samples per cache block (0: the engine's)"),
+    DFQ_OPT_CHOICE_ENTRY(options, isa, "isa", isa_choices, "NAME", "instruction set (auto: the best the CPU has)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, options, encode_reps, "encode-reps", 10, 100000000, "R",
+                      "batch-1 encodes timed per repetition"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, options, rounds, "rounds", 1, MAX_ROUNDS, "R",
+                      "training rounds per thread count, ours then PyTorch's in each:\n"
+                      "medians of the rounds with their range"),
+    DFQ_OPT_UNFLAG_ENTRY(options, torch, "no-torch", "skip the PyTorch reference (bench/pytorch_ae.py)"),
+    DFQ_OPT_UNFLAG_ENTRY(options, peak, "no-peak",
+                         "skip the SGEMM peak measurement (fractions then use 159/323 GFLOP/s)"),
+    DFQ_OPT_UNFLAG_ENTRY(options, fqi, "no-fqi", "skip the FQI measurement"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, options, seed, "seed", 0, 1099511627776.0, "S", "random seed"),
+};
+
+/* 0 and *o filled, or the exit status for --help (0) or a usage error (2) as 1 + status. */
 static int parse_args(int argc, char **argv, options *o)
 {
     *o = (options){.epochs = 10, .warm = 2, .count = 3100, .encode_reps = 20000, .seed = 1, .rounds = 3,
-                   .threads = {1, 2}, .n_threads = 2, .isa = DFQ_ISA_AUTO, .torch = 1, .peak = 1, .fqi = 1};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        long x;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            exit(0);
-        } else if (!strcmp(a, "--no-torch"))
-            o->torch = 0;
-        else if (!strcmp(a, "--no-peak"))
-            o->peak = 0;
-        else if (!strcmp(a, "--no-fqi"))
-            o->fqi = 0;
-        else if (!v)
-            return -1;
-        else if (!strcmp(a, "--epochs") && !dfq_cli_long(v, 1, MAX_EPOCHS, &x))
-            o->epochs = x, i++;
-        else if (!strcmp(a, "--warm") && !dfq_cli_long(v, 0, 100, &x))
-            o->warm = x, i++;
-        else if (!strcmp(a, "--count") && !dfq_cli_long(v, 1, 1000000, &x))
-            o->count = x, i++;
-        else if (!strcmp(a, "--chunk") && !dfq_cli_long(v, 1, 1 << 16, &x))
-            o->chunk = x, i++;
-        else if (!strcmp(a, "--encode-reps") && !dfq_cli_long(v, 10, 100000000, &x))
-            o->encode_reps = x, i++;
-        else if (!strcmp(a, "--seed") && !dfq_cli_long(v, 0, 1L << 40, &x))
-            o->seed = x, i++;
-        else if (!strcmp(a, "--rounds") && !dfq_cli_long(v, 1, MAX_ROUNDS, &x))
-            o->rounds = x, i++;
-        else if (!strcmp(a, "--isa") && (o->isa = dfq_kernel_isa_parse(v)) > 0)
-            i++;
-        else if (!strcmp(a, "--threads")) {
-            o->n_threads = 0;
-            char buf[128];
-            snprintf(buf, sizeof buf, "%s", v);
-            for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
-                if (o->n_threads == MAX_THREADS || dfq_cli_long(tok, 1, 64, &x))
-                    return -1;
-                o->threads[o->n_threads++] = (int)x;
-            }
-            if (!o->n_threads)
-                return -1;
-            i++;
-        } else
-            return -1;
-    }
-    return 0;
+                   .threads = {{1, 2}, 2}, .isa = DFQ_ISA_AUTO, .torch = 1, .peak = 1, .fqi = 1};
+    const dfq_opt_group groups[] = {{NULL, bench_table, DFQ_OPT_COUNT(bench_table), o}};
+    dfq_opts opts = {.program = "dfq-bench-ae",
+                     .about = "Training and encoding speed of the lange2010 autoencoder, beside PyTorch (issue 3).",
+                     .groups = groups,
+                     .ngroups = 1,
+                     .no_config = 1};
+    int rc = dfq_opts_parse(&opts, argc, argv, NULL);
+    dfq_opts_free(&opts);
+    return rc == DFQ_OPTS_OK ? 0 : 1 + dfq_opts_exit_status(rc);
 }
 
 /* ---- training ---- */
@@ -409,10 +379,9 @@ int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, "dfq-bench-ae");
     options o;
-    if (parse_args(argc, argv, &o)) {
-        usage(stderr);
-        return 2;
-    }
+    int prc = parse_args(argc, argv, &o);
+    if (prc)
+        return prc - 1;
     dfq_kernel_isa isa = o.isa > 0 ? (dfq_kernel_isa)o.isa : dfq_kernel_isa_best();
     if (!dfq_kernel_isa_supported(isa)) {
         fprintf(stderr, "dfq-bench-ae: instruction set %s not supported here\n", dfq_kernel_isa_name(isa));
@@ -457,8 +426,8 @@ int main(int argc, char **argv)
     torch_result tr_last[3];
     memset(tr_last, 0, sizeof tr_last);
     double train_med[MAX_THREADS + 1] = {0};
-    for (int k = 0; k < o.n_threads; k++) {
-        int t = o.threads[k];
+    for (int k = 0; k < o.threads.n; k++) {
+        int t = o.threads.v[k];
         double ours[MAX_ROUNDS], theirs[MAX_ROUNDS], ratio[MAX_ROUNDS];
         long n_ratio = 0;
         for (long round = 0; round < o.rounds; round++) {
@@ -509,8 +478,8 @@ int main(int argc, char **argv)
         printf("train speed-up 2 threads / 1 thread: %.2fx\n", train_med[1] / train_med[2]);
 
     double enc_b1[3] = {0}, enc_big[3] = {0};
-    for (int k = 0; k < o.n_threads; k++) {
-        int t = o.threads[k];
+    for (int k = 0; k < o.threads.n; k++) {
+        int t = o.threads.v[k];
         double b1 = 0, big = 0, b1_cpu = 0, big_cpu = 0;
         int rc = bench_encoder(&o, x, t, &b1, &big, &b1_cpu, &big_cpu);
         if (rc) {

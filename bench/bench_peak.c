@@ -16,59 +16,41 @@
 
 #include "bench_stats.h"
 #include "dfq_cli.h"
+#include "dfq_options.h"
 
 void openblas_set_num_threads(int num_threads);
 
 #define MAX_REPS 100
 
-/* An int in [lo, hi] (dfq_cli_long's rules): 0, or -1 when text is not one. */
-static int parse_int(const char *s, int lo, int hi, int *out)
-{
-    long v;
-    if (dfq_cli_long(s, lo, hi, &v))
-        return -1;
-    *out = (int)v;
-    return 0;
-}
+typedef struct peak_options {
+    int size, reps;
+    bench_threads threads;
+} peak_options;
 
-static void usage(FILE *f)
-{
-    fprintf(f, "usage: dfq-bench-peak [--size N] [--reps R] [--threads LIST]\n"
-               "The FP32 SGEMM peak (OpenBLAS cblas_sgemm, N x N, default 2048) at each thread count\n"
-               "(default 1,2): best and median GFLOP/s over R calls (default 5) after one untimed call.\n");
-}
+static const dfq_opt peak_table[] = {
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, peak_options, size, "size", 16, 8192, "N", "matrix side"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, peak_options, reps, "reps", 1, MAX_REPS, "R", "timed calls per thread count"),
+    DFQ_OPT_CUSTOM_ENTRY(peak_options, threads, "threads", bench_threads_parse, bench_threads_format, "LIST",
+                         "thread counts, comma-separated"),
+};
 
 int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, "dfq-bench-peak");
-    int n = 2048, reps = 5, threads[8] = {1, 2}, n_threads = 2;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-            usage(stdout);
-            return 0;
-        }
-        int ok = v != NULL;
-        if (ok && !strcmp(a, "--size"))
-            ok = !parse_int(v, 16, 8192, &n);
-        else if (ok && !strcmp(a, "--reps"))
-            ok = !parse_int(v, 1, MAX_REPS, &reps);
-        else if (ok && !strcmp(a, "--threads")) {
-            char buf[64];
-            snprintf(buf, sizeof buf, "%s", v);
-            n_threads = 0;
-            for (char *tok = strtok(buf, ","); tok && ok; tok = strtok(NULL, ","))
-                ok = n_threads < 8 && !parse_int(tok, 1, 64, &threads[n_threads++]);
-            ok = ok && n_threads > 0;
-        } else
-            ok = 0;
-        if (!ok) {
-            fprintf(stderr, "dfq-bench-peak: bad argument '%s'\n", a);
-            usage(stderr);
-            return 2;
-        }
-        i++;
-    }
+    peak_options o = {2048, 5, {{1, 2}, 2}};
+    const dfq_opt_group groups[] = {{NULL, peak_table, DFQ_OPT_COUNT(peak_table), &o}};
+    dfq_opts opts = {.program = "dfq-bench-peak",
+                     .about = "The FP32 SGEMM peak: OpenBLAS cblas_sgemm on N x N matrices at each thread count,\n"
+                              "best and median GFLOP/s over R calls after one untimed call.",
+                     .groups = groups,
+                     .ngroups = 1,
+                     .no_config = 1};
+    int prc = dfq_opts_parse(&opts, argc, argv, NULL);
+    dfq_opts_free(&opts);
+    if (prc != DFQ_OPTS_OK)
+        return dfq_opts_exit_status(prc);
+    int n = o.size, reps = o.reps, n_threads = o.threads.n;
+    const int *threads = o.threads.v;
     size_t nn = (size_t)n * (size_t)n;
     float *m = malloc(3 * nn * sizeof *m);
     if (!m) {

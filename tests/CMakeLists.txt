@@ -67,13 +67,16 @@ if(TARGET dfq_daemon_common)
                  "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
   dfq_add_test(test_proto SOURCES test_proto.c LIBS dfq_proto)
+  dfq_add_test(test_transfer SOURCES test_transfer.c LIBS dfq_proto)
+  dfq_add_test(test_proto_task SOURCES test_proto_task.c LIBS dfq_proto)
   dfq_add_test(test_eventlog SOURCES test_eventlog.c LIBS dfq_proto dfq_daemon_common)
   # Issue 6: bad input to the agent and trainer daemons, and the experiment through the daemons.
   dfq_add_test(test_daemon_inputs SOURCES test_daemon_inputs.c LIBS dfq_proto dfq_daemon_common
                LABELS integration NETNS TIMEOUT 300)
   target_compile_definitions(test_daemon_inputs PRIVATE
-    DFQ_AGENT_BIN="$<TARGET_FILE:dfq-agent>" DFQ_TRAINER_BIN="$<TARGET_FILE:dfq-trainer>")
-  add_dependencies(test_daemon_inputs dfq-agent dfq-trainer)
+    DFQ_AGENT_BIN="$<TARGET_FILE:dfq-agent>" DFQ_TRAINER_BIN="$<TARGET_FILE:dfq-trainer>"
+    DFQ_LOG_BIN="$<TARGET_FILE:dfq-log>")
+  add_dependencies(test_daemon_inputs dfq-agent dfq-trainer dfq-log)
   foreach(m noise_free match replay kill agent_kill flood)
     add_test(NAME daemons_${m} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
              ${CMAKE_CURRENT_SOURCE_DIR}/test_daemons.sh ${m} ${CMAKE_BINARY_DIR})
@@ -109,10 +112,10 @@ if(TARGET dfq_daemon_common)
   set_tests_properties(render_gl_backend_unknown PROPERTIES LABELS unit TIMEOUT 30)
   # Issue 9: dfq-flood sends the bad messages of daemons_flood (test_daemons.sh flood).
   add_executable(dfq-flood dfq_flood.c bus_samples.c)
-  target_link_libraries(dfq-flood PRIVATE dfq_daemon_common)
+  target_link_libraries(dfq-flood PRIVATE dfq_daemon_common dfq_cli)
   # Issue 16: dfq-probe sends every kind of malformed datagram to every channel (daemons_probe).
   add_executable(dfq-probe dfq_probe.c bus_samples.c)
-  target_link_libraries(dfq-probe PRIVATE dfq_proto)
+  target_link_libraries(dfq-probe PRIVATE dfq_proto dfq_cli)
   # A smoke run of the round-trip benchmark of issue 4: it must work end to end; its rate
   # (target 3000 steps/s) is reported, not asserted, since a loaded machine stalls it.
   add_test(NAME bench_render_rate
@@ -131,7 +134,12 @@ if(TARGET dfq_tooling)
   add_test(NAME test_plot_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_cli.sh $<TARGET_FILE:dfq-plot>)
   set_tests_properties(test_plot_cli PROPERTIES LABELS unit TIMEOUT 60)
 endif()
+if(TARGET dfq_cli)
+  dfq_add_test(test_options SOURCES test_options.c LIBS dfq_cli)
+endif()
 dfq_add_test(test_approx SOURCES test_approx.c)
+dfq_add_test(test_kdtree SOURCES test_kdtree.c)
+dfq_add_test(test_kmeans SOURCES test_kmeans.c)
 if(TARGET dfq-bench-fqi)
   # dfq-bench-fqi as a check: the compiled FQI and the plain per-transition loop agree (exit 1 if not).
   add_test(NAME bench_fqi COMMAND dfq-bench-fqi --repeat 1)
@@ -155,6 +163,10 @@ dfq_add_test(test_alloc_failures SOURCES test_alloc_failures.c TIMEOUT 900)
 # source and on bad sources; the screen and the camera on Xvfb (ximagesrc).
 dfq_add_test(test_screen SOURCES test_screen.c)
 dfq_add_test(test_optics SOURCES test_optics.c)
+if(TARGET dfq_camera_parts)
+  # the camera's option table: its own value forms, refusals, a config file read back
+  dfq_add_test(test_camera_options SOURCES test_camera_options.c LIBS dfq_camera_parts)
+endif()
 if(TARGET dfq-camera)
   enable_language(CXX) # the tests link dfq_capture (OpenCV)
   dfq_add_test(test_camera_daemon SOURCES test_camera_daemon.c camera_client.c
@@ -192,6 +204,14 @@ if(TARGET dfq_lcmtypes_python AND TARGET dfq-agent)
   set_tests_properties(python_examples PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
 endif()
+# Issue 17: the Gymnasium world (MountainCar-v0) played by a C agent through the daemons' views.
+if(TARGET dfq_proto AND DFQ_LCM_PYTHON_EXE)
+  add_executable(task_probe task_probe.c)
+  target_link_libraries(task_probe PRIVATE dfq_proto)
+  add_test(NAME gym_world COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+           ${CMAKE_CURRENT_SOURCE_DIR}/test_gym_world.sh ${CMAKE_BINARY_DIR} ${DFQ_LCM_PYTHON_EXE})
+  set_tests_properties(gym_world PROPERTIES LABELS integration TIMEOUT 120)
+endif()
 # Issue 21: lcm-spy's type lookup with dfq_lcmtypes.jar decodes every channel of a live run.
 if(TARGET dfq_lcmtypes_java AND TARGET dfq-agent)
   get_target_property(dfq_jar dfq_lcmtypes_java JAR_FILE)
@@ -210,7 +230,7 @@ target_include_directories(make_portable_codes PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 dfq_add_test(test_fuzz_regressions SOURCES test_fuzz_regressions.c)
 if(TARGET dfq_proto)
   dfq_add_test(test_daemon_regressions SOURCES test_daemon_regressions.c
-               LIBS dfq_daemon_common dfq_proto)
+               LIBS dfq_world_server dfq_daemon_common dfq_proto)
 endif()
 # Sanitizer builds: the third-party leaks of the processes the camera tests start.
 foreach(t test_camera_daemon test_screen_camera test_camera_run launchers_camera)

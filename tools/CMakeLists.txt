@@ -5,7 +5,8 @@
 # libdfq; the daemons link only this), dfq_png
 # (raw grey and RGB images through libpng: data sets, reconstructions, the camera's snapshot)
 # and dfq_tooling (the figures, drawn with cairo, and the run reports built on them).
-add_library(dfq_cli STATIC common/dfq_cli.c common/dfq_rundir.c)
+add_library(dfq_cli STATIC common/dfq_cli.c common/dfq_rundir.c common/dfq_options.c
+            common/dfq_loop_options.c)
 target_include_directories(dfq_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_cli PUBLIC dfq m) # dfq: dfq_version.h
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
@@ -13,7 +14,8 @@ add_library(dfq_png STATIC common/dfq_png.c)
 target_include_directories(dfq_png PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_png PUBLIC PkgConfig::PNG)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo cairo-svg)
-add_library(dfq_tooling STATIC common/dfq_plot.c common/dfq_report.c common/dfq_camsim.c)
+add_library(dfq_tooling STATIC common/dfq_plot.c common/dfq_plot_lines.c common/dfq_plot_scatter.c
+            common/dfq_plot_maps.c common/dfq_report.c common/dfq_camsim.c)
 target_include_directories(dfq_tooling PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_tooling PUBLIC dfq dfq_cli PkgConfig::CAIRO m)
 
@@ -62,7 +64,9 @@ if(OpenCV_FOUND)
   get_target_property(DFQ_PCA_OPTIONS dfq_evaluate_pca COMPILE_OPTIONS)
   list(REMOVE_ITEM DFQ_PCA_OPTIONS -Wstrict-prototypes -Wmissing-prototypes) # C-only warnings
   set_target_properties(dfq_evaluate_pca PROPERTIES COMPILE_OPTIONS "${DFQ_PCA_OPTIONS}")
-  add_executable(dfq-evaluate dfq_evaluate.c)
+  add_executable(dfq-evaluate dfq_evaluate.c dfq_evaluate_options.c dfq_evaluate_data.c
+    dfq_evaluate_ae.c dfq_evaluate_tasks.c dfq_evaluate_criteria.c dfq_evaluate_figures.c
+    dfq_evaluate_report.c)
   target_link_libraries(dfq-evaluate PRIVATE dfq_tooling dfq_evaluate_pca)
   set_target_properties(dfq-evaluate PROPERTIES LINKER_LANGUAGE CXX)
   dfq_program(dfq-evaluate)
