@@ -89,6 +89,8 @@ typedef struct agent_transitions {
     unacked *rec;
     size_t nrec;
     int64_t recovered, spooled;
+    int64_t spool_synced;   /* transitions up to this seq are durable in the spool: publishable */
+    int64_t spool_since_us; /* when the oldest transition not yet synced was appended */
 } agent_transitions;
 
 /* The episode running in a world. */
@@ -168,6 +170,7 @@ void agent_on_model(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 /* dfq_agent_transitions.c */
 int agent_open_spool(agent *a);
 void agent_transitions_pump(agent *a, int64_t now);
+void agent_spool_commit(agent *a, int64_t now, int force); /* force: a training episode ended */
 int agent_make_transition(agent *a, const dfq_proto_obs *o);
 size_t agent_unacknowledged(const agent *a); /* in the queue and the spool's leftovers */
 void agent_transitions_free(agent *a);
