@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # test_camera_run.sh: the camera experiment end to end, briefly: in process
-# (dfq-camera-experiment) and through the daemons (tools/dfq-camera-run: Xvfb, dfq-screen,
+# (dfq-experiment --sensor camera) and through the daemons (tools/dfq-camera-run: Xvfb, dfq-screen,
 # dfq-camera on ximagesrc, dfq-trainer, dfq-agent), a few episodes with tiny trainings; both run
 # folders must hold the curve, models and pictures, and the daemons' loop must run at 15 images
 # per second or more. Usage: test_camera_run.sh BUILD_DIR
@@ -11,7 +11,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 tiny=(--pretrain-epochs 2 --pretrain-epochs-local 2 --finetune-epochs 5 --first-training 40)
 
-"$build/tools/dfq-camera-experiment" --out "$tmp/inproc" --episodes 4 "${tiny[@]}" --threads 2 > "$tmp/inproc.log" 2>&1 ||
+"$build/tools/dfq-experiment" --sensor camera --out "$tmp/inproc" --episodes 4 "${tiny[@]}" --threads 2 > "$tmp/inproc.log" 2>&1 ||
   { cat "$tmp/inproc.log"; exit 1; }
 for f in curve.csv learning_curve.png learning_curve.svg feature_space.png feature_space.svg \
          feature_space.csv observations.png observations.svg summary.txt models/policy-gen1.dfq; do

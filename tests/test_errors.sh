@@ -3,7 +3,7 @@
 # statuses (usage errors 2, a folder that holds a run too; failures 1) and that messages hold
 # the file's name and the
 # operating system's reason:
-#   - run folders: dfq-experiment, dfq-camera-experiment, dfq-evaluate and dfq-train-ae refuse
+#   - run folders: dfq-experiment (both sensors), dfq-evaluate and dfq-train-ae refuse
 #     a folder that holds a run, before any long work; dfq-experiment --resume: 20 episodes
 #     straight = 10 + --resume to 20 = interrupted (SIGINT) + --resume = killed (SIGKILL) +
 #     --resume, curve.csv and models
@@ -32,7 +32,7 @@ tiny=(--topology 30x30,20,2 --pretrain-epochs 2 --finetune-epochs 2 --threads 1)
 # ---- run folders ----
 mkdir -p "$tmp/used" && echo x > "$tmp/used/curve.csv"
 expect 2 "$tmp/used already holds a run (curve.csv)" -- "$experiment" --out "$tmp/used" --episodes 5
-expect 2 "$tmp/used already holds a run" -- "$build/tools/dfq-camera-experiment" --out "$tmp/used" --episodes 5
+expect 2 "$tmp/used already holds a run" -- "$experiment" --sensor camera --out "$tmp/used" --episodes 5
 if [ -x "$build/tools/dfq-evaluate" ]; then
   expect 2 "$tmp/used already holds a run" -- "$build/tools/dfq-evaluate" --out "$tmp/used"
 fi
@@ -52,6 +52,23 @@ expect 2 "cannot resume $tmp/used: $tmp/used/options.txt: No such file or direct
 "$experiment" --resume "$tmp/resumed" --episodes 20 > "$tmp/resume.log" 2>&1 ||
   fail "--resume to 20: $(tail -n 3 "$tmp/resume.log")"
 grep -q "episode   10: .*(replayed, as stored)" "$tmp/resume.log" || fail "--resume does not replay episode 10"
+# the camera sensor takes every option of the renderer's, --resume too
+cam=(--sensor camera --size 40x30 --topology 40x30,20,2 --first-training 40 --pretrain-epochs 2 --finetune-epochs 2
+     --threads 1 --unhit zero --candidates 2 --starts centres --approximator grid)
+"$experiment" --out "$tmp/cam4" --episodes 4 "${cam[@]}" > "$tmp/cam4.log" 2>&1 || fail "camera: $(tail -n 3 "$tmp/cam4.log")"
+"$experiment" --out "$tmp/cam2" --episodes 2 "${cam[@]}" > /dev/null 2>&1 || fail "camera, 2 episodes"
+"$experiment" --resume "$tmp/cam2" --episodes 4 > "$tmp/cam2.log" 2>&1 || fail "camera --resume: $(tail -n 3 "$tmp/cam2.log")"
+grep -q "kept candidate [12] of 2" "$tmp/cam4.log" || fail "camera: --candidates 2 not used"
+cmp -s <(cut -d, -f1-8 "$tmp/cam4/curve.csv") <(cut -d, -f1-8 "$tmp/cam2/curve.csv") || fail "camera: resumed curve differs"
+for f in "$tmp"/cam4/models/*.dfq; do
+  cmp -s "$f" "$tmp/cam2/models/$(basename "$f")" || fail "camera: resumed $(basename "$f") differs"
+done
+[ -s "$tmp/cam2/observations.png" ] || fail "camera: no observations.png"
+expect 2 "--barrel is an option of --sensor camera" -- "$experiment" --out "$tmp/nofolder" --barrel 0
+expect 2 "the topology takes 4800 inputs, the camera sensor gives 40x30 = 1200 pixels" -- \
+  "$experiment" --out "$tmp/nofolder" --sensor camera --size 40x30 --topology 80x60,20,2
+expect 2 "bad value 'sonar' for --sensor" -- "$experiment" --out "$tmp/nofolder" --sensor sonar
+[ ! -e "$tmp/nofolder" ] || fail "a refused run created its folder"
 # start_run NAME ROWS: a 20-episode run in $tmp/NAME, back when curve.csv has ROWS lines
 start_run() {
   "$experiment" --out "$tmp/$1" --episodes 20 "${fast[@]}" > "$tmp/$1.log" 2>&1 &
@@ -156,7 +173,7 @@ echo "files: missing, folders, read-only, full, permission named with their reas
 
 # ---- -h and --help: exit 0, nothing else ----
 mkdir "$tmp/cwd"
-for b in tools/dfq-experiment tools/dfq-camera-experiment tools/dfq-evaluate tools/dfq-train-ae tools/dfq-dataset \
+for b in tools/dfq-experiment tools/dfq-evaluate tools/dfq-train-ae tools/dfq-dataset \
          tools/dfq-plot tools/dfq-run-report tools/dfq-camera-report tools/dfq-video daemons/agent/dfq-agent \
          daemons/trainer/dfq-trainer daemons/render/dfq-render daemons/screen/dfq-screen daemons/camera/dfq-camera \
          bench/dfq-bench-ae bench/dfq-bench-fqi bench/dfq-bench-render; do

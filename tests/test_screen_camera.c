@@ -239,7 +239,7 @@ START_TEST(the_camera_sees_what_the_screen_drew)
     ck_assert_msg(strstr(text, "frame-to-action (capture -> action published), all: n ") != NULL, "stats: %s", text);
 
     /* the emulation: the camera's images are the screen's picture through dfq_optics' emulation
-     * with its noise stream (split 2 of --seed), image after image: what dfq-camera-experiment
+     * with its noise stream (split 2 of --seed), image after image: what dfq-experiment --sensor camera
      * computes in process */
     int statuses = r.c.n_status;
     start_camera(&r, 1);

@@ -33,7 +33,9 @@ if(TARGET dfq_daemon_common)
   dfq_program(dfq-train-ae)
 endif()
 
-# dfq-experiment: the DFQ grid-world experiment in one process (issues 5, 6).
+# dfq-experiment: the DFQ grid-world experiment in one process (issues 5, 6), with the
+# reference renderer's images or the camera experiment's (issue 8: --sensor camera, the
+# labyrinth screen's picture through the screen-filming emulation, lib/dfq_screen, lib/dfq_optics).
 add_executable(dfq-experiment dfq_experiment.c)
 target_link_libraries(dfq-experiment PRIVATE dfq_tooling)
 dfq_program(dfq-experiment)
@@ -70,11 +72,6 @@ else()
   message(WARNING "OpenCV not found (tools/install-deps installs it): dfq-evaluate is not built")
 endif()
 
-# dfq-camera-experiment: the camera experiment (issue 8) in one process: the labyrinth screen's
-# picture through the screen-filming emulation (lib/dfq_screen, lib/dfq_optics).
-add_executable(dfq-camera-experiment dfq_camera_experiment.c)
-target_link_libraries(dfq-camera-experiment PRIVATE dfq_tooling)
-dfq_program(dfq-camera-experiment)
 if(TARGET dfq_daemon_common)
   # dfq-camera-report: pictures and summary of a camera run through the daemons (issue 8).
   add_executable(dfq-camera-report dfq_camera_report.c)

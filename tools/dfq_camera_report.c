@@ -3,7 +3,7 @@
  * feature space and value function from the trainer's last model on the camera images the
  * trainer stored (its transitions.lcmlog: real captures, with the true states the screen drew,
  * for colouring only), a few of those images, and summary.txt with the scores and the camera's
- * timing figures. The same files as dfq-camera-experiment's run folder. */
+ * timing figures. The same files as dfq-experiment --sensor camera's run folder. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -104,7 +104,7 @@ static int read_log(const char *path, images *im, size_t *transitions)
     return rc;
 }
 
-/* The curve.csv of an agent or dfq-camera-experiment: episode (column 1), eval_reward (2). */
+/* The curve.csv of an agent or dfq-experiment: episode (column 1), eval_reward (2). */
 static size_t read_curve(const char *path, double **x, double **y)
 {
     FILE *f = fopen(path, "r");

@@ -1,12 +1,17 @@
-/* dfq_experiment.c: dfq-experiment, the DFQ grid-world experiment of the paper's sections IV-C
- * and VI in one process (no LCM): episodes with random starts (or the 30 cell centres),
- * epsilon-greedy acting on the current encoder and Q-function, the DFQ loop (lib/dfq_loop)
- * after every episode, and the greedy evaluation from the 30 start states after every episode.
- * Writes a run folder: curve.csv, the model of every generation, learning_curve,
- * feature_space and value_function as .png and .svg (with their CSV data), summary.txt (its
- * last line says whether the run is complete) and options.txt, from which --resume continues
- * an incomplete run by replaying its episodes from the seed. The daemons run the same loop
- * over LCM (tools/dfq-run); this tool is the reproducible reference. */
+/* dfq_experiment.c: dfq-experiment, the DFQ experiments of the paper in one process (no LCM):
+ * the grid world of sections IV-C and VI (--task maze) seen through a sensor (lib/dfq_task.h):
+ * the reference renderer with its noise (--sensor render, 30 x 30 images) or the camera
+ * experiment's images (--sensor camera: the labyrinth server's picture through the
+ * screen-filming emulation, tools/common/dfq_camsim.c, 80 x 60 images, the very images
+ * dfq-screen and dfq-camera --emulate produce). Episodes with random starts (or the 30 cell
+ * centres), epsilon-greedy acting on the current encoder and Q-function (lib/dfq_act), the DFQ
+ * loop (lib/dfq_loop) after every episode, and the greedy evaluation from the 30 start states
+ * after every episode (lib/dfq_eval). Writes a run folder: curve.csv, the model of every
+ * generation, learning_curve, feature_space and value_function as .png and .svg (with their
+ * CSV data; the camera also observations, eight of its images), summary.txt (its last line
+ * says whether the run is complete) and options.txt, from which --resume continues an
+ * incomplete run by replaying its episodes from the seed. The daemons run the same loop over
+ * LCM (tools/dfq-run, tools/dfq-camera-run); this tool is the reproducible reference. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -18,6 +23,7 @@
 
 #include "dfq_act.h"
 #include "dfq_alloc.h"
+#include "dfq_camsim.h"
 #include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_eval.h"
@@ -32,22 +38,48 @@
 
 static volatile sig_atomic_t interrupted;
 
+typedef enum sensor_kind { SENSOR_RENDER, SENSOR_CAMERA } sensor_kind;
+
+/* What differs between the sensors beside their images: the option defaults (each measured
+ * with its sensor) and the summary's threshold (the paper's figure for that experiment). */
+typedef struct sensor_defaults {
+    const char *name;
+    long episodes;
+    dfq_approx_kind approximator;
+    const char *topology;
+    long finetune_epochs;  /* < 0: the library's */
+    double finetune_delta_max; /* <= 0: the library's */
+    double noise;          /* NaN: the camera emulation's own */
+    double threshold;      /* summary.txt: "first >= threshold at episode E" */
+} sensor_defaults;
+
+static const sensor_defaults sensors[] = {
+    [SENSOR_RENDER] = {"render", 1000, DFQ_APPROX_GRID, "lange2010", -1, 0, 0.1, -5.6},
+    [SENSOR_CAMERA] = {"camera", 635, DFQ_APPROX_IRREGULAR, DFQ_CAMSIM_TOPOLOGY, 300, 50, NAN, -6.13},
+};
+
 static void usage(FILE *f)
 {
     fprintf(f,
             "usage: " PROGRAM " --out DIR [options]\n"
-            "The DFQ grid-world experiment (paper sections IV-C and VI) in one process.\n\n"
+            "The DFQ grid-world experiment (paper sections IV-C and VI) in one process.\n"
+            "Defaults given as R / C are those of --sensor render / --sensor camera.\n\n"
             "  --out DIR              run folder to write (created; refused if it holds anything)\n"
             "  --resume DIR           continue the run in DIR with its own options (DIR/options.txt)\n"
             "                         up to its --episodes or a larger --episodes N (the only\n"
             "                         option it takes): its episodes are computed again from the\n"
             "                         seed, checked against its curve.csv, then the run goes on\n"
-            "  --episodes N           training episodes (default 1000)\n"
-            "  --noise SIGMA          image noise, training and evaluation (default 0.1)\n"
+            "  --task maze            the task (default maze: the paper's grid world)\n"
+            "  --sensor render|camera the images: the reference renderer, 30 x 30 with noise\n"
+            "                         (default), or the labyrinth screen's picture through the\n"
+            "                         screen-filming emulation (the camera experiment, section VI)\n"
+            "  --episodes N           training episodes (default 1000 / 635)\n"
+            "  --noise SIGMA          image noise, training and evaluation (default 0.1 / the\n"
+            "                         emulation's 0.05; --plain: 0)\n"
             "  --starts random|centres  episode starts: uniform in the free cells (default) or\n"
             "                         the 30 cell centres in turn (the noise-free proof of concept)\n"
             "  --epsilon E            exploration (default 0.2)\n"
-            "  --approximator A       grid (default), irregular, kernel\n"
+            "  --approximator A       grid, irregular, kernel (default grid / irregular)\n"
             "  --grid N               cells per feature dimension (default 20)\n"
             "  --centres K            irregular grid: k-means centres (default 400)\n"
             "  --gamma G              discount (default 0.95)\n"
@@ -59,18 +91,30 @@ static void usage(FILE *f)
             "  --warm-start           train each new autoencoder from the previous weights\n"
             "  --always-replace       use every new autoencoder, even one that reconstructs the\n"
             "                         observations worse than the current one\n"
-            "  --topology T           autoencoder (default lange2010)\n"
+            "  --topology T           autoencoder (default lange2010 / the 80x60 topology below)\n"
+            "  --print-topology       print the sensor's default topology and exit\n"
             "  --pretrain-epochs N    per layer pair (default 100)\n"
             "  --pretrain-epochs-local N  instead, for the receptive-field pairs (default 30;\n"
             "                         -1: --pretrain-epochs)\n"
-            "  --finetune-epochs N    (default 800)\n"
-            "  --finetune-delta-max D largest RProp step in fine-tuning (default 0.001)\n"
+            "  --finetune-epochs N    (default 800 / 300)\n"
+            "  --finetune-delta-max D largest RProp step in fine-tuning (default 0.001 / 50,\n"
+            "                         RProp's own: the camera figures were measured with it)\n"
             "  --candidates N         autoencoders per generation from different initial\n"
             "                         weights, the best reconstruction kept (default 1)\n"
             "  --threads N            (default 0: one per processor)\n"
             "  --seed S               everything random in the run (default 1)\n"
             "  --stop-at R            stop once the evaluation reaches R (e.g. -5.1)\n"
             "  -h, --help             this text\n"
+            "Options of --sensor camera:\n"
+            "  --screen WxH           the labyrinth server's picture (default 320x240, 40 px/m)\n"
+            "  --size WxH             camera images (default 80x60)\n"
+            "  --plain                no emulation: an ideal camera (area average, no noise)\n"
+            "  --barrel K             barrel distortion (emulation default 0.08; 0: off)\n"
+            "  --samples S            points per pixel and axis (emulation 1: aliasing; 4: smooth)\n"
+            "  --vignetting V         (emulation 0.3; 0: off)\n"
+            "  --gradient G           uneven lighting (emulation 0.15; 0: off)\n"
+            "  --angle DEG            direction of the lighting gradient (default 30)\n"
+            "Camera topology: " DFQ_CAMSIM_TOPOLOGY "\n"
             "Ctrl-C ends the run after the current episode; the run folder is still written, its\n"
             "summary.txt says the run is incomplete, and --resume DIR continues it.\n");
 }
@@ -78,29 +122,109 @@ static void usage(FILE *f)
 typedef struct options {
     const char *out;
     int resume; /* continue the run in `out` (--resume) */
+    sensor_kind sensor;
     long episodes, seed, threads, first_training, grid, centres, candidates;
     double noise, epsilon, gamma, stop_at;
     int centre_starts, transfer, warm_start, always_replace, approximator, unhit;
     const char *topology;
     long pretrain_epochs, pretrain_local, finetune_epochs;
     double finetune_delta_max;
+    /* --sensor camera: the screen, the images and the emulation (NaN, -1: its own) */
+    long screen_w, screen_h, width, height, samples;
+    double barrel, vignetting, gradient, angle;
+    int plain;
+    const char *camera_option; /* the first of them given (refused with another sensor) */
 } options;
 
-static int parse(int argc, char **argv, options *o)
+static int parse_size(const char *v, long *w, long *h)
+{
+    char *end;
+    errno = 0;
+    long a = strtol(v, &end, 10);
+    if (errno || end == v || *end != 'x')
+        return -1;
+    const char *p = end + 1;
+    long b = strtol(p, &end, 10);
+    if (errno || end == p || *end || a < 1 || b < 1 || a > DFQ_SCREEN_MAX_SIDE || b > DFQ_SCREEN_MAX_SIDE)
+        return -1;
+    *w = a;
+    *h = b;
+    return 0;
+}
+
+/* --sensor S anywhere in argv (the defaults of the other options depend on it): 0, or 2 for a
+ * sensor it does not know. */
+static int find_sensor(int argc, char **argv, sensor_kind *sensor)
+{
+    *sensor = SENSOR_RENDER;
+    for (int i = 1; i + 1 < argc; i++)
+        if (!strcmp(argv[i], "--sensor")) {
+            if (!strcmp(argv[i + 1], "render"))
+                *sensor = SENSOR_RENDER;
+            else if (!strcmp(argv[i + 1], "camera"))
+                *sensor = SENSOR_CAMERA;
+            else
+                return dfq_cli_bad(PROGRAM, argv[i], argv[i + 1]);
+        }
+    return 0;
+}
+
+/* The defaults of the sensor's experiment. */
+static void default_options(options *o, sensor_kind sensor)
 {
     dfq_autoencoder_config ad; /* the library's training defaults */
     dfq_autoencoder_config_default(&ad);
-    *o = (options){.episodes = 1000, .seed = 1, .threads = 0, .first_training = 100, .grid = 20,
-                   .candidates = 1,
-                   .centres = 400, .noise = 0.1, .epsilon = 0.2, .gamma = 0.95, .stop_at = NAN,
-                   .transfer = 1, .approximator = DFQ_APPROX_GRID, .topology = "lange2010",
-                   .pretrain_epochs = ad.pretrain_epochs,
-                   .pretrain_local = ad.pretrain_epochs_local, .finetune_epochs = ad.finetune_epochs,
-                   .finetune_delta_max = ad.finetune_rprop.delta_max};
+    const sensor_defaults *d = &sensors[sensor];
+    *o = (options){.sensor = sensor, .episodes = d->episodes, .seed = 1, .threads = 0, .first_training = 100,
+                   .grid = 20, .candidates = 1, .centres = 400, .noise = d->noise, .epsilon = 0.2, .gamma = 0.95,
+                   .stop_at = NAN, .transfer = 1, .approximator = d->approximator, .unhit = DFQ_UNHIT_NEAREST,
+                   .topology = d->topology, .pretrain_epochs = ad.pretrain_epochs,
+                   .pretrain_local = ad.pretrain_epochs_local,
+                   .finetune_epochs = d->finetune_epochs >= 0 ? d->finetune_epochs : ad.finetune_epochs,
+                   .finetune_delta_max = d->finetune_delta_max > 0 ? d->finetune_delta_max
+                                                                   : ad.finetune_rprop.delta_max,
+                   .screen_w = 320, .screen_h = 240, .width = 80, .height = 60, .samples = -1, .barrel = NAN,
+                   .vignetting = NAN, .gradient = NAN, .angle = NAN};
+}
+
+/* The options of --sensor camera: 1 if `a` is one (its value parsed, *bad set), else 0. */
+static int parse_camera_option(options *o, const char *a, const char *v, int *bad)
+{
+    if (!strcmp(a, "--samples"))
+        *bad = dfq_cli_long(v, 1, DFQ_OPTICS_MAX_SAMPLES, &o->samples);
+    else if (!strcmp(a, "--screen"))
+        *bad = parse_size(v, &o->screen_w, &o->screen_h);
+    else if (!strcmp(a, "--size"))
+        *bad = parse_size(v, &o->width, &o->height);
+    else if (!strcmp(a, "--barrel"))
+        *bad = dfq_cli_double(v, 0, 1, &o->barrel);
+    else if (!strcmp(a, "--vignetting"))
+        *bad = dfq_cli_double(v, 0, 1, &o->vignetting);
+    else if (!strcmp(a, "--gradient"))
+        *bad = dfq_cli_double(v, 0, 1, &o->gradient);
+    else if (!strcmp(a, "--angle"))
+        *bad = dfq_cli_double(v, -360, 360, &o->angle);
+    else
+        return 0;
+    if (!o->camera_option)
+        o->camera_option = a;
+    return 1;
+}
+
+static int parse(int argc, char **argv, options *o)
+{
+    sensor_kind sensor;
+    int rc = find_sensor(argc, argv, &sensor);
+    if (rc)
+        return rc;
+    default_options(o, sensor);
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
+            exit(0);
+        } else if (!strcmp(a, "--print-topology")) {
+            printf("%s\n", sensors[sensor].topology);
             exit(0);
         } else if (!strcmp(a, "--no-transfer")) {
             o->transfer = 0;
@@ -110,6 +234,10 @@ static int parse(int argc, char **argv, options *o)
             continue;
         } else if (!strcmp(a, "--always-replace")) {
             o->always_replace = 1;
+            continue;
+        } else if (!strcmp(a, "--plain")) {
+            o->plain = 1;
+            o->camera_option = o->camera_option ? o->camera_option : a;
             continue;
         }
         if (!v) {
@@ -123,7 +251,10 @@ static int parse(int argc, char **argv, options *o)
         else if (!strcmp(a, "--resume")) {
             o->out = v;
             o->resume = 1;
-        }
+        } else if (!strcmp(a, "--sensor"))
+            ; /* find_sensor */
+        else if (!strcmp(a, "--task"))
+            bad = strcmp(v, "maze") != 0;
         else if (!strcmp(a, "--topology"))
             o->topology = v;
         else if (!strcmp(a, "--episodes"))
@@ -149,7 +280,7 @@ static int parse(int argc, char **argv, options *o)
         else if (!strcmp(a, "--candidates"))
             bad = dfq_cli_long(v, 1, 64, &o->candidates);
         else if (!strcmp(a, "--noise"))
-            bad = dfq_cli_double(v, 0, 10, &o->noise);
+            bad = dfq_cli_double(v, 0, sensor == SENSOR_CAMERA ? 1 : 10, &o->noise);
         else if (!strcmp(a, "--unhit"))
             bad = (o->unhit = dfq_approx_unhit_parse(v)) < 0;
         else if (!strcmp(a, "--epsilon"))
@@ -174,12 +305,16 @@ static int parse(int argc, char **argv, options *o)
                 o->approximator = DFQ_APPROX_KERNEL;
             else
                 bad = 1;
-        } else {
+        } else if (!parse_camera_option(o, a, v, &bad)) {
             fprintf(stderr, PROGRAM ": unknown option %s (try --help)\n", a);
             return 2;
         }
         if (bad)
             return dfq_cli_bad(PROGRAM, a, v);
+    }
+    if (o->camera_option && o->sensor != SENSOR_CAMERA) {
+        fprintf(stderr, PROGRAM ": %s is an option of --sensor camera (try --help)\n", o->camera_option);
+        return 2;
     }
     if (!o->out) {
         fprintf(stderr, PROGRAM ": --out DIR is required (try --help)\n");
@@ -194,22 +329,26 @@ static int join(char *buf, size_t size, const char *dir, const char *name)
     return n > 0 && (size_t)n < size ? 0 : -1;
 }
 
-/* The state of one run of the tool: its options, the DFQ loop and the random streams, the
- * curve so far and where the time went. */
+/* The state of one run of the tool: its options, the task and its sensor, the DFQ loop and
+ * the random streams, the curve so far and where the time went. */
 typedef struct experiment {
     options o;
+    const dfq_task *task;
+    dfq_sensor sensor;
+    dfq_camsim *cam; /* --sensor camera */
+    dfq_screen_layout layout;
     dfq_loop_config cfg;
     dfq_loop *loop;
     dfq_policy *policy;
     dfq_rng start_rng, noise_rng, act_rng, eval_rng;
-    dfq_state centres[DFQ_WORLD_EVAL_STARTS];
     FILE *curve;
     char **stored;   /* --resume: the rows of curve.csv without their seconds, replayed first */
     size_t n_stored;
     double stored_seconds; /* the seconds column of the last stored row */
     double *ep_x, *ep_y;
     size_t n_eval;
-    double t_start, t_replayed, t_train, t_fqi, t_eval, t_act;
+    long acted; /* images through the policy while acting */
+    double t_start, t_replayed, t_train, t_fqi, t_eval, t_act, t_policy;
 } experiment;
 
 static int autoencoder_progress(void *user, const dfq_train_progress *p)
@@ -221,32 +360,74 @@ static int autoencoder_progress(void *user, const dfq_train_progress *p)
     return interrupted;
 }
 
-static int write_pictures(const options *o, dfq_loop *loop, dfq_policy *policy, const double *ep_x,
-                          const double *ep_y, size_t n_eval)
+/* The sensor of the options: the reference renderer, or the simulated camera (the screen's
+ * layout and the emulation's optics, each option given overriding the emulation's default).
+ * 0, or 2 (message printed) for options the camera refuses. */
+static int create_sensor(experiment *r)
 {
-    char path[4096], csv[4096];
-    char title[128];
+    const options *o = &r->o;
+    r->task = dfq_task_maze();
+    if (o->sensor == SENSOR_RENDER) {
+        r->sensor = dfq_task_maze_sensor(o->noise);
+        return 0;
+    }
+    dfq_optics_config optics;
+    if (dfq_screen_layout_default(&r->layout, (int)o->screen_w, (int)o->screen_h)) {
+        fprintf(stderr, PROGRAM ": --screen must be at least 6x6\n");
+        return 2;
+    }
+    if (o->plain)
+        dfq_optics_config_plain(&optics, r->layout.width, r->layout.height, (int)o->width, (int)o->height);
+    else
+        dfq_optics_config_emulate(&optics, r->layout.width, r->layout.height, (int)o->width, (int)o->height);
+    if (!isnan(o->barrel))
+        optics.barrel = o->barrel;
+    if (o->samples > 0)
+        optics.samples = (int)o->samples;
+    if (!isnan(o->vignetting))
+        optics.vignetting = o->vignetting;
+    if (!isnan(o->gradient))
+        optics.gradient = o->gradient;
+    if (!isnan(o->angle))
+        optics.angle = o->angle;
+    if (!isnan(o->noise))
+        optics.noise_sigma = o->noise;
+    int rc = dfq_camsim_create(&r->cam, &r->layout, &optics);
+    if (rc) {
+        fprintf(stderr, PROGRAM ": camera emulation: %s\n", dfq_strerror(rc));
+        return 2;
+    }
+    r->sensor = dfq_camsim_sensor(r->cam);
+    return 0;
+}
+
+/* The run's pictures: its learning curve, the feature space of its encoder on the sensor's
+ * images of every free position, and its state-value function over the codes it learnt on. */
+static int write_pictures(const experiment *r)
+{
+    const options *o = &r->o;
+    char path[4096], csv[4096], title[128];
     int rc = DFQ_OK;
-    dfq_plot_run run = {ep_x, ep_y, n_eval};
-    snprintf(title, sizeof title, "DFQ, sigma %.2f, seed %ld", o->noise, o->seed);
+    dfq_plot_run run = {r->ep_x, r->ep_y, r->n_eval};
+    if (o->sensor == SENSOR_CAMERA)
+        snprintf(title, sizeof title, "DFQ on %ldx%ld camera images, seed %ld", o->width, o->height, o->seed);
+    else
+        snprintf(title, sizeof title, "DFQ, sigma %.2f, seed %ld", o->noise, o->seed);
     dfq_plot_opts curve = {.title = title, .xlabel = "episode", .ylabel = "average reward (greedy, 30 starts)"};
-    if (n_eval && !join(path, sizeof path, o->out, "learning_curve.png"))
+    if (r->n_eval && !join(path, sizeof path, o->out, "learning_curve.png"))
         rc = dfq_plot_learning_curve(path, &run, 1, -DFQ_WORLD_OPTIMAL_MEAN_STEPS, "optimal -5.1", &curve);
-    snprintf(title, sizeof title, "feature space, generation %d", dfq_loop_generation(loop));
+    snprintf(title, sizeof title, "feature space, generation %d", dfq_loop_generation(r->loop));
     if (!rc && !join(path, sizeof path, o->out, "feature_space.png") &&
         !join(csv, sizeof csv, o->out, "feature_space.csv"))
-        rc = dfq_report_feature_space(policy, o->noise, (uint64_t)o->seed + 77, title, csv, path);
-    const dfq_approx *q = dfq_loop_qfunction(loop);
+        rc = r->cam ? dfq_camsim_feature_space(r->cam, r->policy, (uint64_t)o->seed + 77, title, csv, path)
+                    : dfq_report_feature_space(r->policy, o->noise, (uint64_t)o->seed + 77, title, csv, path);
+    const dfq_approx *q = dfq_loop_qfunction(r->loop);
     size_t encoded = 0;
-    const float *codes = dfq_loop_codes(loop, &encoded);
+    const float *codes = dfq_loop_codes(r->loop, &encoded);
     if (!rc && q && encoded && dfq_approx_dim(q) == 2) {
-        float lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-        for (size_t k = 0; k < encoded; k++)
-            for (int i = 0; i < 2; i++) {
-                lo[i] = fminf(lo[i], codes[2 * k + i]);
-                hi[i] = fmaxf(hi[i], codes[2 * k + i]);
-            }
-        snprintf(title, sizeof title, "state value, generation %d", dfq_loop_generation(loop));
+        float lo[2], hi[2];
+        dfq_camsim_code_box(codes, encoded, lo, hi);
+        snprintf(title, sizeof title, "state value, generation %d", dfq_loop_generation(r->loop));
         if (!join(path, sizeof path, o->out, "value_function.png") &&
             !join(csv, sizeof csv, o->out, "value_function.csv"))
             rc = dfq_report_value_function(q, lo, hi, 100, title, csv, path);
@@ -423,16 +604,16 @@ static void configure(experiment *r)
 static int one_episode(experiment *r, long episode, int *stop)
 {
     const options *o = &r->o;
-    dfq_state start = o->centre_starts ? r->centres[(episode - 1) % DFQ_WORLD_EVAL_STARTS]
-                                       : dfq_world_random_start(&r->start_rng);
-    int steps = 0, replaying = (size_t)episode <= r->n_stored;
+    dfq_task_state s0;
+    if (o->centre_starts)
+        r->task->eval_start(r->task, (int)((episode - 1) % r->task->num_eval_starts), &s0);
+    else
+        r->task->random_start(r->task, &r->start_rng, &s0);
+    int replaying = (size_t)episode <= r->n_stored;
     double t0 = dfq_train_clock();
-    dfq_sensor sensor = dfq_task_maze_sensor(o->noise);
-    dfq_task_state s0 = {{start.x, start.y}};
     dfq_act_stats act;
-    int rc = dfq_act_episode(r->loop, r->policy, dfq_task_maze(), &sensor, &s0, o->epsilon, &r->noise_rng,
+    int rc = dfq_act_episode(r->loop, r->policy, r->task, &r->sensor, &s0, o->epsilon, &r->noise_rng,
                              &r->act_rng, &act);
-    steps = act.steps;
     double t1 = dfq_train_clock();
     dfq_loop_report rep;
     if (!rc && dfq_loop_training_due(r->loop))
@@ -459,7 +640,7 @@ static int one_episode(experiment *r, long episode, int *stop)
                rep.generation, rep.autoencoder.final_error, rep.previous_error);
     dfq_eval_result ev;
     if (!rc)
-        rc = dfq_eval_run(dfq_task_maze(), &sensor, r->policy, &r->eval_rng, &ev);
+        rc = dfq_eval_run(r->task, &r->sensor, r->policy, &r->eval_rng, &ev);
     if (rc) {
         fprintf(stderr, PROGRAM ": episode %ld: %s\n", episode, dfq_strerror(rc));
         return 1;
@@ -469,6 +650,8 @@ static int one_episode(experiment *r, long episode, int *stop)
         return 1;
     double t3 = dfq_train_clock();
     r->t_act += t1 - t0;
+    r->t_policy += act.seconds_policy;
+    r->acted += act.steps;
     r->t_train += rep.seconds_train + rep.seconds_encode;
     r->t_fqi += rep.seconds_fqi;
     r->t_eval += t3 - t2;
@@ -491,7 +674,7 @@ static int one_episode(experiment *r, long episode, int *stop)
     double elapsed = t3 - r->t_start;
     printf("episode %4ld: %2d steps | eval %6.2f (%2d/30 reach, %2d optimal) | gen %d, %zu obs, "
            "FQI %zu it%s | %.0f s, eta %.0f s%s\n",
-           episode, steps, ev.mean_reward, ev.successes, ev.optimal, rep.generation, rep.observations,
+           episode, act.steps, ev.mean_reward, ev.successes, ev.optimal, rep.generation, rep.observations,
            rep.fqi.iterations, rep.transferred ? " (transferred)" : "", elapsed,
            elapsed / (double)episode * (double)(o->episodes - episode),
            replaying ? " (replayed, as stored)" : "");
@@ -513,13 +696,20 @@ static void write_summary(const experiment *r, dfq_run_end end)
     if (!s)
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
     for (FILE *f = end == DFQ_RUN_RUNNING ? s : stdout; f; f = (f == stdout ? s : NULL)) {
-        dfq_rundir_print_scores(f, r->ep_x, r->ep_y, r->n_eval, -5.6);
-        fprintf(f, "\ngenerations %d, observations %zu, transitions %zu\n",
+        double tail = 0;
+        size_t nt = r->n_eval < 50 ? r->n_eval : 50;
+        for (size_t k = r->n_eval - nt; k < r->n_eval; k++)
+            tail += r->ep_y[k] / (double)nt;
+        dfq_rundir_print_scores(f, r->ep_x, r->ep_y, r->n_eval, sensors[r->o.sensor].threshold);
+        fprintf(f, ", mean of the last %zu evaluations %.2f\n", nt, nt ? tail : NAN);
+        fprintf(f, "generations %d, observations %zu, transitions %zu\n",
                 dfq_loop_generation(r->loop), dfq_loop_observations(r->loop),
                 dfq_loop_transitions(r->loop));
         fprintf(f, "time %.1f s: autoencoders %.1f s, FQI %.1f s, evaluation %.1f s, acting %.1f s; "
                    "peak memory %.0f MB\n",
                 total, r->t_train, r->t_fqi, r->t_eval, r->t_act, (double)ru.ru_maxrss / 1024.0);
+        fprintf(f, "acting: %ld images through the encoder and Q-function one at a time, %.0f images/s\n",
+                r->acted, r->t_policy > 0 ? (double)r->acted / r->t_policy : 0.0);
         dfq_rundir_print_status(f, end, r->n_eval, r->o.episodes, hint);
         if (f == stdout)
             printf("run folder: %s\n", r->o.out);
@@ -528,11 +718,32 @@ static void write_summary(const experiment *r, dfq_run_end end)
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
 }
 
-/* The run folder (new, or the one to resume), the loop, the policy and the random streams. */
+/* The sensor, the run folder (new, or the one to resume), the loop, the policy and the random
+ * streams. */
 static int start_run(experiment *r, int argc, char **argv)
 {
     options *o = &r->o;
     char path[4096];
+    int rc = create_sensor(r);
+    if (rc)
+        return rc;
+    configure(r);
+    if (strlen(o->topology) >= sizeof r->cfg.topology) {
+        fprintf(stderr, PROGRAM ": topology too long\n");
+        return 2;
+    }
+    rc = dfq_loop_create(&r->loop, &r->cfg);
+    if (rc) {
+        fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
+        return rc == DFQ_ERR_INVALID ? 2 : 1;
+    }
+    size_t pixels = (size_t)r->sensor.width * (size_t)r->sensor.height;
+    if (dfq_net_inputs(dfq_loop_autoencoder(r->loop)) != pixels) {
+        fprintf(stderr, PROGRAM ": the topology takes %zu inputs, the %s sensor gives %dx%d = %zu pixels\n",
+                dfq_net_inputs(dfq_loop_autoencoder(r->loop)), sensors[o->sensor].name, r->sensor.width,
+                r->sensor.height, pixels);
+        return 2;
+    }
     if (!o->resume) {
         int refused = dfq_rundir_create(PROGRAM, o->out, NULL);
         if (refused || (refused = write_options(o->out, argc, argv)))
@@ -541,18 +752,10 @@ static int start_run(experiment *r, int argc, char **argv)
         if (mkdir(path, 0755) != 0)
             return dfq_rundir_fail(PROGRAM, "cannot create", path, dfq_error_from_errno(errno));
     }
-    configure(r);
-    if (strlen(o->topology) >= sizeof r->cfg.topology) {
-        fprintf(stderr, PROGRAM ": topology too long\n");
-        return 2;
-    }
-    int rc = dfq_loop_create(&r->loop, &r->cfg);
-    if (!rc)
-        rc = dfq_policy_create(&r->policy, dfq_loop_encoder(r->loop), NULL, r->cfg.actions,
-                               (int)o->threads);
+    rc = dfq_policy_create(&r->policy, dfq_loop_encoder(r->loop), NULL, r->cfg.actions, (int)o->threads);
     if (rc) {
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
-        return rc == DFQ_ERR_INVALID ? 2 : 1;
+        return 1;
     }
     r->ep_x = dfq_alloc((size_t)o->episodes * sizeof *r->ep_x);
     r->ep_y = dfq_alloc((size_t)o->episodes * sizeof *r->ep_y);
@@ -562,16 +765,44 @@ static int start_run(experiment *r, int argc, char **argv)
     }
     if ((rc = open_curve(r)))
         return rc;
+    if (r->cam && !join(path, sizeof path, o->out, "observations.png") &&
+        (rc = dfq_camsim_examples(r->cam, (uint64_t)o->seed + 99, path)))
+        fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
+    /* the random streams: 1 starts, 2 image noise, 3 exploration, 4 evaluation */
     dfq_rng base;
     dfq_rng_seed(&base, (uint64_t)o->seed);
     r->start_rng = dfq_rng_split(&base, 1);
     r->noise_rng = dfq_rng_split(&base, 2);
     r->act_rng = dfq_rng_split(&base, 3);
     r->eval_rng = dfq_rng_split(&base, 4);
-    dfq_world_eval_starts(r->centres);
     r->t_start = r->t_replayed = dfq_train_clock();
     write_summary(r, DFQ_RUN_RUNNING);
     return 0;
+}
+
+/* The run's first line on stdout: what it does. */
+static void print_banner(const experiment *r)
+{
+    const options *o = &r->o;
+    const char *approximator = o->approximator == DFQ_APPROX_GRID        ? "grid"
+                               : o->approximator == DFQ_APPROX_IRREGULAR ? "irregular"
+                                                                         : "kernel";
+    if (r->cam) {
+        const dfq_optics_config *op = dfq_camsim_optics(r->cam);
+        printf("%s: %ld episodes, %ldx%ld images of a %dx%d screen (%d px/m); barrel %.2f, %d sample%s/px, "
+               "vignetting %.2f, gradient %.2f at %.0f deg, noise %.3f; %s starts, %s approximator, seed %ld "
+               "-> %s\n",
+               PROGRAM, o->episodes, o->width, o->height, r->layout.width, r->layout.height, r->layout.ppm,
+               op->barrel, op->samples, op->samples == 1 ? "" : "s", op->vignetting, op->gradient, op->angle,
+               op->noise_sigma, o->centre_starts ? "cell-centre" : "random", approximator, o->seed, o->out);
+        printf("topology %s\n", o->topology);
+    } else
+        printf("%s: %ld episodes, noise %.2f, %s starts, %s approximator (%ld cells/dim), seed %ld -> %s\n",
+               PROGRAM, o->episodes, o->noise, o->centre_starts ? "cell-centre" : "random", approximator,
+               o->grid, o->seed, o->out);
+    if (r->n_stored)
+        printf("resuming %s: its %zu episodes are computed again and checked against its curve.csv\n",
+               o->out, r->n_stored);
 }
 
 static void finish_run(experiment *r)
@@ -585,11 +816,12 @@ static void finish_run(experiment *r)
     dfq_free(r->ep_y);
     dfq_policy_destroy(r->policy);
     dfq_loop_destroy(r->loop);
+    dfq_camsim_destroy(r->cam);
 }
 
 int main(int argc, char **argv)
 {
-    dfq_cli_version(argc, argv, "dfq-experiment");
+    dfq_cli_version(argc, argv, PROGRAM);
     experiment r;
     memset(&r, 0, sizeof r);
     int rc = resume_arguments(argc, argv, &argc, &argv);
@@ -603,13 +835,7 @@ int main(int argc, char **argv)
     }
     const options *o = &r.o;
     dfq_cli_catch_interrupts(&interrupted);
-    printf("%s: %ld episodes, noise %.2f, %s starts, %s approximator (%ld cells/dim), seed %ld -> %s\n",
-           PROGRAM, o->episodes, o->noise, o->centre_starts ? "cell-centre" : "random",
-           o->approximator == DFQ_APPROX_GRID ? "grid" : o->approximator == DFQ_APPROX_IRREGULAR ? "irregular" : "kernel",
-           o->grid, o->seed, o->out);
-    if (r.n_stored)
-        printf("resuming %s: its %zu episodes are computed again and checked against its curve.csv\n",
-               o->out, r.n_stored);
+    print_banner(&r);
     int stop = 0;
     for (long episode = 1; episode <= o->episodes && !rc && !interrupted && !stop; episode++)
         rc = one_episode(&r, episode, &stop);
@@ -619,7 +845,7 @@ int main(int argc, char **argv)
         finish_run(&r);
         return 1;
     }
-    int prc = write_pictures(o, r.loop, r.policy, r.ep_x, r.ep_y, r.n_eval);
+    int prc = write_pictures(&r);
     if (prc)
         fprintf(stderr, PROGRAM ": pictures in %s: %s\n", o->out, dfq_strerror(prc));
     dfq_run_end end = rc ? DFQ_RUN_FAILED

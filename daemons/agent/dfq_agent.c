@@ -1266,8 +1266,7 @@ int main(int argc, char **argv)
         a.train_done = last;
         a.curve = fopen(a.o.curve, "a");
         if (a.curve && ftell(a.curve) == 0) {
-            fprintf(a.curve, "episode,eval_reward,successes,optimal,generation,observations,transitions,"
-                             "fqi_iterations,seconds\n");
+            fputs(DFQ_RUNDIR_CURVE_HEADER, a.curve);
             fflush(a.curve);
         }
         if (!a.o.quiet)
@@ -1275,8 +1274,7 @@ int main(int argc, char **argv)
     } else if (a.o.curve) {
         a.curve = fopen(a.o.curve, "w");
         if (a.curve) {
-            fprintf(a.curve, "episode,eval_reward,successes,optimal,generation,observations,transitions,"
-                             "fqi_iterations,seconds\n");
+            fputs(DFQ_RUNDIR_CURVE_HEADER, a.curve);
             fflush(a.curve);
         }
     }

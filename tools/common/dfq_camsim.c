@@ -175,3 +175,29 @@ int dfq_camsim_feature_space(dfq_camsim *c, dfq_policy *policy, uint64_t seed, c
     dfq_free(states);
     return rc;
 }
+
+int dfq_camsim_examples(dfq_camsim *c, uint64_t seed, const char *png_path)
+{
+    enum { N = 8 };
+    const dfq_state states[N] = {{0.5, 0.5}, {1.5, 0.5}, {3.5, 0.5}, {5.5, 5.5},
+                                 {2.5, 3.5}, {0.5, 4.5}, {4.5, 2.5}, {1.95, 2.3}};
+    if (!c || !png_path)
+        return DFQ_ERR_INVALID;
+    const dfq_optics_config *o = dfq_camsim_optics(c);
+    const size_t px = dfq_camsim_pixels(c);
+    uint8_t *img = dfq_alloc(px);
+    float *f = dfq_alloc(N * px * sizeof *f);
+    int rc = (!img || !f) ? DFQ_ERR_NOMEM : DFQ_OK;
+    dfq_rng rng;
+    dfq_rng_seed(&rng, seed);
+    for (int k = 0; k < N && !rc; k++) {
+        rc = dfq_camsim_observe(c, states[k], &rng, img);
+        for (size_t i = 0; i < px && !rc; i++)
+            f[(size_t)k * px + i] = img[i] / 255.0f;
+    }
+    if (!rc)
+        rc = dfq_plot_image_grid(png_path, f, N, (size_t)o->out_height, (size_t)o->out_width, 4, 4, 4, 96);
+    dfq_free(img);
+    dfq_free(f);
+    return rc;
+}

@@ -2,7 +2,7 @@
  * camera: the labyrinth server's picture (lib/dfq_screen.h) through the screen-filming
  * emulation (lib/dfq_optics.h), exactly what dfq-screen draws and dfq-camera makes of a
  * capture of it. With the greedy evaluation of the paper's section VI and the feature-space
- * picture on such images, for dfq-camera-experiment and the camera run reports. */
+ * picture on such images, for dfq-experiment --sensor camera and the camera run reports. */
 #ifndef DFQ_CAMSIM_H
 #define DFQ_CAMSIM_H
 
@@ -54,5 +54,9 @@ void dfq_camsim_code_box(const float *codes, size_t n, float *lo, float *hi);
  * cells, as dfq_report_feature_space). */
 int dfq_camsim_feature_space(dfq_camsim *c, dfq_policy *policy, uint64_t seed, const char *title,
                              const char *csv_path, const char *png_path);
+
+/* Eight example observations (noise from seed) as a 4 x 2 image grid at png_path, with its
+ * .svg (the paper's Fig. 13, left). */
+int dfq_camsim_examples(dfq_camsim *c, uint64_t seed, const char *png_path);
 
 #endif
