@@ -5,9 +5,11 @@
 # operating system's reason:
 #   - run folders: dfq-experiment (both sensors), dfq-evaluate and dfq-train-ae refuse
 #     a folder that holds a run, before any long work; dfq-experiment --resume: 20 episodes
-#     straight = 10 + --resume to 20 = interrupted (SIGINT) + --resume = killed (SIGKILL) +
-#     --resume, curve.csv and models
-#     byte for byte; an interrupted run says so in summary.txt; no -1 sentinel in it;
+#     straight = 10 + --resume to 20 = the same of an options.txt in the old format (one
+#     argument a line) = interrupted (SIGINT) + --resume = killed (SIGKILL) + --resume,
+#     curve.csv and models byte for byte; an interrupted run says so in summary.txt; no -1
+#     sentinel in it; --sensor camera with the renderer's options: 4 episodes = 2 + --resume
+#     = --config of its options.txt; camera options refused with the renderer;
 #   - dfq-trainer restarted on its run folder with other options lists them and exits 1,
 #     unless --force-options;
 #   - missing files, folders given as files, a read-only file system (a read-only bind mount),
@@ -51,15 +53,25 @@ expect 2 "--resume DIR takes only --episodes N" -- "$experiment" --resume "$tmp/
 expect 2 "cannot resume $tmp/used: $tmp/used/options.txt: No such file or directory" -- "$experiment" --resume "$tmp/used"
 "$experiment" --resume "$tmp/resumed" --episodes 20 > "$tmp/resume.log" 2>&1 ||
   fail "--resume to 20: $(tail -n 3 "$tmp/resume.log")"
+# a run folder of the code before options.txt was a config file: one argument a line
+"$experiment" --out "$tmp/oldform" --episodes 10 "${fast[@]}" > /dev/null 2>&1 || fail "dfq-experiment 10 episodes"
+{ echo "# the options of this run, one argument a line (dfq-experiment --resume reads them)"
+  printf '%s\n' --episodes 10 "${fast[@]}"; } > "$tmp/oldform/options.txt"
+"$experiment" --resume "$tmp/oldform" --episodes 20 > "$tmp/oldform.log" 2>&1 ||
+  fail "--resume of an argument-per-line options.txt: $(tail -n 3 "$tmp/oldform.log")"
 grep -q "episode   10: .*(replayed, as stored)" "$tmp/resume.log" || fail "--resume does not replay episode 10"
 # the camera sensor takes every option of the renderer's, --resume too
 cam=(--sensor camera --size 40x30 --topology 40x30,20,2 --first-training 40 --pretrain-epochs 2 --finetune-epochs 2
      --threads 1 --unhit zero --candidates 2 --starts centres --approximator grid)
 "$experiment" --out "$tmp/cam4" --episodes 4 "${cam[@]}" > "$tmp/cam4.log" 2>&1 || fail "camera: $(tail -n 3 "$tmp/cam4.log")"
 "$experiment" --out "$tmp/cam2" --episodes 2 "${cam[@]}" > /dev/null 2>&1 || fail "camera, 2 episodes"
+"$experiment" --config "$tmp/cam2/options.txt" --episodes 4 --out "$tmp/camconfig" > /dev/null 2>&1 ||
+  fail "camera --config options.txt"
 "$experiment" --resume "$tmp/cam2" --episodes 4 > "$tmp/cam2.log" 2>&1 || fail "camera --resume: $(tail -n 3 "$tmp/cam2.log")"
 grep -q "kept candidate [12] of 2" "$tmp/cam4.log" || fail "camera: --candidates 2 not used"
 cmp -s <(cut -d, -f1-8 "$tmp/cam4/curve.csv") <(cut -d, -f1-8 "$tmp/cam2/curve.csv") || fail "camera: resumed curve differs"
+cmp -s <(cut -d, -f1-8 "$tmp/cam4/curve.csv") <(cut -d, -f1-8 "$tmp/camconfig/curve.csv") ||
+  fail "camera: the run of its --config options.txt differs"
 for f in "$tmp"/cam4/models/*.dfq; do
   cmp -s "$f" "$tmp/cam2/models/$(basename "$f")" || fail "camera: resumed $(basename "$f") differs"
 done
@@ -93,7 +105,7 @@ done_before=$(($(wc -l < "$tmp/killed/curve.csv") - 1))
 grep -q "^status: INTERRUPTED after episode $done_before of 20: the run is incomplete; dfq-experiment --resume $tmp/killed continues it" \
   "$tmp/killed/summary.txt" || fail "summary.txt of an interrupted run: $(tail -n 1 "$tmp/killed/summary.txt")"
 "$experiment" --resume "$tmp/killed" > "$tmp/resume2.log" 2>&1 || fail "--resume after SIGINT: $(tail -n 3 "$tmp/resume2.log")"
-for run in resumed killed sigkill; do
+for run in resumed oldform killed sigkill; do
   cmp -s <(cut -d, -f1-8 "$tmp/straight/curve.csv") <(cut -d, -f1-8 "$tmp/$run/curve.csv") ||
     fail "$run: curve.csv differs from the uninterrupted run's"
   for f in "$tmp"/straight/models/*.dfq; do

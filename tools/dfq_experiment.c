@@ -28,7 +28,9 @@
 #include "dfq_error.h"
 #include "dfq_eval.h"
 #include "dfq_loop.h"
+#include "dfq_loop_options.h"
 #include "dfq_model.h"
+#include "dfq_options.h"
 #include "dfq_plot.h"
 #include "dfq_report.h"
 #include "dfq_rundir.h"
@@ -47,297 +49,141 @@ typedef struct sensor_defaults {
     long episodes;
     dfq_approx_kind approximator;
     const char *topology;
-    long finetune_epochs;  /* < 0: the library's */
+    long finetune_epochs;      /* < 0: the library's */
     double finetune_delta_max; /* <= 0: the library's */
-    double noise;          /* NaN: the camera emulation's own */
-    double threshold;      /* summary.txt: "first >= threshold at episode E" */
+    double noise;              /* the camera: the emulation's */
+    double threshold;          /* summary.txt: "first >= threshold at episode E" */
 } sensor_defaults;
 
 static const sensor_defaults sensors[] = {
     [SENSOR_RENDER] = {"render", 1000, DFQ_APPROX_GRID, "lange2010", -1, 0, 0.1, -5.6},
-    [SENSOR_CAMERA] = {"camera", 635, DFQ_APPROX_IRREGULAR, DFQ_CAMSIM_TOPOLOGY, 300, 50, NAN, -6.13},
+    [SENSOR_CAMERA] = {"camera", 635, DFQ_APPROX_IRREGULAR, DFQ_CAMSIM_TOPOLOGY, 300, 50, 0.05, -6.13},
 };
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: " PROGRAM " --out DIR [options]\n"
-            "The DFQ grid-world experiment (paper sections IV-C and VI) in one process.\n"
-            "Defaults given as R / C are those of --sensor render / --sensor camera.\n\n"
-            "  --out DIR              run folder to write (created; refused if it holds anything)\n"
-            "  --resume DIR           continue the run in DIR with its own options (DIR/options.txt)\n"
-            "                         up to its --episodes or a larger --episodes N (the only\n"
-            "                         option it takes): its episodes are computed again from the\n"
-            "                         seed, checked against its curve.csv, then the run goes on\n"
-            "  --task maze            the task (default maze: the paper's grid world)\n"
-            "  --sensor render|camera the images: the reference renderer, 30 x 30 with noise\n"
-            "                         (default), or the labyrinth screen's picture through the\n"
-            "                         screen-filming emulation (the camera experiment, section VI)\n"
-            "  --episodes N           training episodes (default 1000 / 635)\n"
-            "  --noise SIGMA          image noise, training and evaluation (default 0.1 / the\n"
-            "                         emulation's 0.05; --plain: 0)\n"
-            "  --starts random|centres  episode starts: uniform in the free cells (default) or\n"
-            "                         the 30 cell centres in turn (the noise-free proof of concept)\n"
-            "  --epsilon E            exploration (default 0.2)\n"
-            "  --approximator A       grid, irregular, kernel (default grid / irregular)\n"
-            "  --grid N               cells per feature dimension (default 20)\n"
-            "  --centres K            irregular grid: k-means centres (default 400)\n"
-            "  --gamma G              discount (default 0.95)\n"
-            "  --unhit zero|nearest   what a (cell, action) without data holds: Q_0 = 0, the\n"
-            "                         paper's optimistic start (the noise-free proof of concept),\n"
-            "                         or the nearest cell's value (default: noisy images)\n"
-            "  --first-training N     observations before the first autoencoder (default 100)\n"
-            "  --no-transfer          FQI from Q = 0 after a new encoder (default: transfer Q)\n"
-            "  --warm-start           train each new autoencoder from the previous weights\n"
-            "  --always-replace       use every new autoencoder, even one that reconstructs the\n"
-            "                         observations worse than the current one\n"
-            "  --topology T           autoencoder (default lange2010 / the 80x60 topology below)\n"
-            "  --print-topology       print the sensor's default topology and exit\n"
-            "  --pretrain-epochs N    per layer pair (default 100)\n"
-            "  --pretrain-epochs-local N  instead, for the receptive-field pairs (default 30;\n"
-            "                         -1: --pretrain-epochs)\n"
-            "  --finetune-epochs N    (default 800 / 300)\n"
-            "  --finetune-delta-max D largest RProp step in fine-tuning (default 0.001 / 50,\n"
-            "                         RProp's own: the camera figures were measured with it)\n"
-            "  --candidates N         autoencoders per generation from different initial\n"
-            "                         weights, the best reconstruction kept (default 1)\n"
-            "  --threads N            (default 0: one per processor)\n"
-            "  --seed S               everything random in the run (default 1)\n"
-            "  --stop-at R            stop once the evaluation reaches R (e.g. -5.1)\n"
-            "  -h, --help             this text\n"
-            "Options of --sensor camera:\n"
-            "  --screen WxH           the labyrinth server's picture (default 320x240, 40 px/m)\n"
-            "  --size WxH             camera images (default 80x60)\n"
-            "  --plain                no emulation: an ideal camera (area average, no noise)\n"
-            "  --barrel K             barrel distortion (emulation default 0.08; 0: off)\n"
-            "  --samples S            points per pixel and axis (emulation 1: aliasing; 4: smooth)\n"
-            "  --vignetting V         (emulation 0.3; 0: off)\n"
-            "  --gradient G           uneven lighting (emulation 0.15; 0: off)\n"
-            "  --angle DEG            direction of the lighting gradient (default 30)\n"
-            "Camera topology: " DFQ_CAMSIM_TOPOLOGY "\n"
-            "Ctrl-C ends the run after the current episode; the run folder is still written, its\n"
-            "summary.txt says the run is incomplete, and --resume DIR continues it.\n");
-}
-
+/* The options of the run (beside the DFQ loop's, tools/common/dfq_loop_options.c). */
 typedef struct options {
-    const char *out;
-    int resume; /* continue the run in `out` (--resume) */
-    sensor_kind sensor;
-    long episodes, seed, threads, first_training, grid, centres, candidates;
-    double noise, epsilon, gamma, stop_at;
-    int centre_starts, transfer, warm_start, always_replace, approximator, unhit;
-    const char *topology;
-    long pretrain_epochs, pretrain_local, finetune_epochs;
-    double finetune_delta_max;
-    /* --sensor camera: the screen, the images and the emulation (NaN, -1: its own) */
-    long screen_w, screen_h, width, height, samples;
-    double barrel, vignetting, gradient, angle;
-    int plain;
-    const char *camera_option; /* the first of them given (refused with another sensor) */
+    const char *out, *resume; /* --resume DIR: continue the run in DIR (then out = DIR) */
+    int print_topology;
+    int task;
+    int sensor; /* sensor_kind */
+    long episodes, seed, threads;
+    double noise, epsilon, stop_at;
+    int centre_starts;
 } options;
 
-static int parse_size(const char *v, long *w, long *h)
+/* --screen WxH, --size WxH */
+typedef struct extent {
+    long w, h;
+} extent;
+
+/* The options of --sensor camera: the labyrinth server's picture, the camera images and the
+ * screen-filming emulation (each given one overrides the emulation's or --plain's value). */
+typedef struct camera_options {
+    extent screen, size;
+    int plain, samples;
+    double barrel, vignetting, gradient, angle;
+} camera_options;
+
+static int parse_extent(const char *text, void *field)
 {
+    extent *e = field;
     char *end;
     errno = 0;
-    long a = strtol(v, &end, 10);
-    if (errno || end == v || *end != 'x')
+    long a = strtol(text, &end, 10);
+    if (errno || end == text || *end != 'x')
         return -1;
     const char *p = end + 1;
     long b = strtol(p, &end, 10);
     if (errno || end == p || *end || a < 1 || b < 1 || a > DFQ_SCREEN_MAX_SIDE || b > DFQ_SCREEN_MAX_SIDE)
         return -1;
-    *w = a;
-    *h = b;
+    *e = (extent){a, b};
     return 0;
 }
 
-/* --sensor S anywhere in argv (the defaults of the other options depend on it): 0, or 2 for a
- * sensor it does not know. */
-static int find_sensor(int argc, char **argv, sensor_kind *sensor)
+static int format_extent(const void *field, char *buf, size_t size)
 {
-    *sensor = SENSOR_RENDER;
-    for (int i = 1; i + 1 < argc; i++)
-        if (!strcmp(argv[i], "--sensor")) {
-            if (!strcmp(argv[i + 1], "render"))
-                *sensor = SENSOR_RENDER;
-            else if (!strcmp(argv[i + 1], "camera"))
-                *sensor = SENSOR_CAMERA;
-            else
-                return dfq_cli_bad(PROGRAM, argv[i], argv[i + 1]);
-        }
-    return 0;
+    const extent *e = field;
+    int n = snprintf(buf, size, "%ldx%ld", e->w, e->h);
+    return n < 0 || (size_t)n >= size ? -1 : 0;
 }
 
-/* The defaults of the sensor's experiment. */
-static void default_options(options *o, sensor_kind sensor)
+/* --stop-at R, or none (NaN: never) */
+static int parse_stop_at(const char *text, void *field)
 {
-    dfq_autoencoder_config ad; /* the library's training defaults */
-    dfq_autoencoder_config_default(&ad);
-    const sensor_defaults *d = &sensors[sensor];
-    *o = (options){.sensor = sensor, .episodes = d->episodes, .seed = 1, .threads = 0, .first_training = 100,
-                   .grid = 20, .candidates = 1, .centres = 400, .noise = d->noise, .epsilon = 0.2, .gamma = 0.95,
-                   .stop_at = NAN, .transfer = 1, .approximator = d->approximator, .unhit = DFQ_UNHIT_NEAREST,
-                   .topology = d->topology, .pretrain_epochs = ad.pretrain_epochs,
-                   .pretrain_local = ad.pretrain_epochs_local,
-                   .finetune_epochs = d->finetune_epochs >= 0 ? d->finetune_epochs : ad.finetune_epochs,
-                   .finetune_delta_max = d->finetune_delta_max > 0 ? d->finetune_delta_max
-                                                                   : ad.finetune_rprop.delta_max,
-                   .screen_w = 320, .screen_h = 240, .width = 80, .height = 60, .samples = -1, .barrel = NAN,
-                   .vignetting = NAN, .gradient = NAN, .angle = NAN};
+    if (!strcmp(text, "none"))
+        return *(double *)field = NAN, 0;
+    return dfq_cli_double(text, -100, 0, field) ? -1 : 0;
 }
 
-/* The options of --sensor camera: 1 if `a` is one (its value parsed, *bad set), else 0. */
-static int parse_camera_option(options *o, const char *a, const char *v, int *bad)
+static int format_stop_at(const void *field, char *buf, size_t size)
 {
-    if (!strcmp(a, "--samples"))
-        *bad = dfq_cli_long(v, 1, DFQ_OPTICS_MAX_SAMPLES, &o->samples);
-    else if (!strcmp(a, "--screen"))
-        *bad = parse_size(v, &o->screen_w, &o->screen_h);
-    else if (!strcmp(a, "--size"))
-        *bad = parse_size(v, &o->width, &o->height);
-    else if (!strcmp(a, "--barrel"))
-        *bad = dfq_cli_double(v, 0, 1, &o->barrel);
-    else if (!strcmp(a, "--vignetting"))
-        *bad = dfq_cli_double(v, 0, 1, &o->vignetting);
-    else if (!strcmp(a, "--gradient"))
-        *bad = dfq_cli_double(v, 0, 1, &o->gradient);
-    else if (!strcmp(a, "--angle"))
-        *bad = dfq_cli_double(v, -360, 360, &o->angle);
-    else
-        return 0;
-    if (!o->camera_option)
-        o->camera_option = a;
-    return 1;
+    double v = *(const double *)field;
+    int n = isnan(v) ? snprintf(buf, size, "none") : snprintf(buf, size, "%.17g", v);
+    return n < 0 || (size_t)n >= size ? -1 : 0;
 }
 
-static int parse(int argc, char **argv, options *o)
-{
-    sensor_kind sensor;
-    int rc = find_sensor(argc, argv, &sensor);
-    if (rc)
-        return rc;
-    default_options(o, sensor);
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            exit(0);
-        } else if (!strcmp(a, "--print-topology")) {
-            printf("%s\n", sensors[sensor].topology);
-            exit(0);
-        } else if (!strcmp(a, "--no-transfer")) {
-            o->transfer = 0;
-            continue;
-        } else if (!strcmp(a, "--warm-start")) {
-            o->warm_start = 1;
-            continue;
-        } else if (!strcmp(a, "--always-replace")) {
-            o->always_replace = 1;
-            continue;
-        } else if (!strcmp(a, "--plain")) {
-            o->plain = 1;
-            o->camera_option = o->camera_option ? o->camera_option : a;
-            continue;
-        }
-        if (!v) {
-            fprintf(stderr, PROGRAM ": unknown option or missing value: %s (try --help)\n", a);
-            return 2;
-        }
-        i++;
-        int bad = 0;
-        if (!strcmp(a, "--out"))
-            o->out = v;
-        else if (!strcmp(a, "--resume")) {
-            o->out = v;
-            o->resume = 1;
-        } else if (!strcmp(a, "--sensor"))
-            ; /* find_sensor */
-        else if (!strcmp(a, "--task"))
-            bad = strcmp(v, "maze") != 0;
-        else if (!strcmp(a, "--topology"))
-            o->topology = v;
-        else if (!strcmp(a, "--episodes"))
-            bad = dfq_cli_long(v, 1, 10000000, &o->episodes);
-        else if (!strcmp(a, "--seed"))
-            bad = dfq_cli_long(v, 0, 2147483647L, &o->seed);
-        else if (!strcmp(a, "--threads"))
-            bad = dfq_cli_long(v, 0, 256, &o->threads);
-        else if (!strcmp(a, "--first-training"))
-            bad = dfq_cli_long(v, 1, 100000000, &o->first_training);
-        else if (!strcmp(a, "--grid"))
-            bad = dfq_cli_long(v, 1, 4096, &o->grid);
-        else if (!strcmp(a, "--centres"))
-            bad = dfq_cli_long(v, 1, 1000000, &o->centres);
-        else if (!strcmp(a, "--pretrain-epochs"))
-            bad = dfq_cli_long(v, 0, 100000000, &o->pretrain_epochs);
-        else if (!strcmp(a, "--finetune-epochs"))
-            bad = dfq_cli_long(v, 0, 100000000, &o->finetune_epochs);
-        else if (!strcmp(a, "--finetune-delta-max"))
-            bad = dfq_cli_double(v, 1e-6, 1000, &o->finetune_delta_max);
-        else if (!strcmp(a, "--pretrain-epochs-local"))
-            bad = dfq_cli_long(v, -1, 100000000, &o->pretrain_local);
-        else if (!strcmp(a, "--candidates"))
-            bad = dfq_cli_long(v, 1, 64, &o->candidates);
-        else if (!strcmp(a, "--noise"))
-            bad = dfq_cli_double(v, 0, sensor == SENSOR_CAMERA ? 1 : 10, &o->noise);
-        else if (!strcmp(a, "--unhit"))
-            bad = (o->unhit = dfq_approx_unhit_parse(v)) < 0;
-        else if (!strcmp(a, "--epsilon"))
-            bad = dfq_cli_double(v, 0, 1, &o->epsilon);
-        else if (!strcmp(a, "--gamma"))
-            bad = dfq_cli_double(v, 0, 1, &o->gamma);
-        else if (!strcmp(a, "--stop-at"))
-            bad = dfq_cli_double(v, -100, 0, &o->stop_at);
-        else if (!strcmp(a, "--starts")) {
-            if (!strcmp(v, "random"))
-                o->centre_starts = 0;
-            else if (!strcmp(v, "centres"))
-                o->centre_starts = 1;
-            else
-                bad = 1;
-        } else if (!strcmp(a, "--approximator")) {
-            if (!strcmp(v, "grid"))
-                o->approximator = DFQ_APPROX_GRID;
-            else if (!strcmp(v, "irregular"))
-                o->approximator = DFQ_APPROX_IRREGULAR;
-            else if (!strcmp(v, "kernel"))
-                o->approximator = DFQ_APPROX_KERNEL;
-            else
-                bad = 1;
-        } else if (!parse_camera_option(o, a, v, &bad)) {
-            fprintf(stderr, PROGRAM ": unknown option %s (try --help)\n", a);
-            return 2;
-        }
-        if (bad)
-            return dfq_cli_bad(PROGRAM, a, v);
-    }
-    if (o->camera_option && o->sensor != SENSOR_CAMERA) {
-        fprintf(stderr, PROGRAM ": %s is an option of --sensor camera (try --help)\n", o->camera_option);
-        return 2;
-    }
-    if (!o->out) {
-        fprintf(stderr, PROGRAM ": --out DIR is required (try --help)\n");
-        return 2;
-    }
-    return 0;
-}
+static const dfq_opt_choice tasks[] = {{"maze", 0}, {NULL, 0}};
+static const dfq_opt_choice sensor_names[] = {{"render", SENSOR_RENDER}, {"camera", SENSOR_CAMERA}, {NULL, 0}};
+static const dfq_opt_choice start_kinds[] = {{"random", 0}, {"centres", 1}, {NULL, 0}};
 
-static int join(char *buf, size_t size, const char *dir, const char *name)
-{
-    int n = snprintf(buf, size, "%s/%s", dir, name);
-    return n > 0 && (size_t)n < size ? 0 : -1;
-}
+#define O options
+/* What the command does; not written into the run's options.txt. */
+static const dfq_opt command_options[] = {
+    DFQ_OPT_STRING_ENTRY(O, out, "out", "DIR", "run folder to write (created; refused if it holds anything)"),
+    DFQ_OPT_STRING_ENTRY(O, resume, "resume", "DIR",
+                         "continue the run in DIR with its own options (DIR/options.txt)\n"
+                         "up to its --episodes or a larger --episodes N (the only\n"
+                         "option it takes): its episodes are computed again from the\n"
+                         "seed, checked against its curve.csv, then the run goes on"),
+    DFQ_OPT_FLAG_ENTRY(O, print_topology, "print-topology", "print the sensor's default topology and exit"),
+};
+/* The run's own options. */
+static const dfq_opt run_options[] = {
+    DFQ_OPT_CHOICE_ENTRY(O, task, "task", tasks, "maze", "the task: the paper's grid world"),
+    DFQ_OPT_CHOICE_ENTRY(O, sensor, "sensor", sensor_names, "render|camera",
+                         "the images: the reference renderer's, 30 x 30 with noise,\n"
+                         "or the labyrinth screen's picture through the screen-\n"
+                         "filming emulation (the camera experiment, section VI)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, episodes, "episodes", 1, 10000000, "N", "training episodes"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, noise, "noise", 0, 10, "SIGMA",
+                      "image noise, training and evaluation (the camera's\n"
+                      "sensor noise: at most 1)"),
+    DFQ_OPT_CHOICE_ENTRY(O, centre_starts, "starts", start_kinds, "random|centres",
+                         "episode starts: uniform in the free cells, or the 30 cell\n"
+                         "centres in turn (the noise-free proof of concept)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, epsilon, "epsilon", 0, 1, "E", "exploration"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, threads, "threads", 0, 256, "N", "threads (0: one per processor)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, seed, "seed", 0, 2147483647L, "S", "everything random in the run"),
+    DFQ_OPT_CUSTOM_ENTRY(O, stop_at, "stop-at", parse_stop_at, format_stop_at, "R|none",
+                         "stop once the evaluation reaches R (e.g. -5.1)"),
+};
+#undef O
+#define C camera_options
+static const dfq_opt camera_table[] = {
+    DFQ_OPT_CUSTOM_ENTRY(C, screen, "screen", parse_extent, format_extent, "WxH",
+                         "the labyrinth server's picture (40 px/m at 320x240)"),
+    DFQ_OPT_CUSTOM_ENTRY(C, size, "size", parse_extent, format_extent, "WxH", "camera images"),
+    DFQ_OPT_FLAG_ENTRY(C, plain, "plain", "no emulation: an ideal camera (area average, no noise)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, barrel, "barrel", 0, 1, "K", "barrel distortion (0: off)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, C, samples, "samples", 1, DFQ_OPTICS_MAX_SAMPLES, "S",
+                      "points per pixel and axis (1: aliasing; 4: smooth)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, vignetting, "vignetting", 0, 1, "V", "(0: off)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, gradient, "gradient", 0, 1, "G", "uneven lighting (0: off)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, angle, "angle", -360, 360, "DEG", "direction of the lighting gradient"),
+};
+#undef C
 
 /* The state of one run of the tool: its options, the task and its sensor, the DFQ loop and
  * the random streams, the curve so far and where the time went. */
 typedef struct experiment {
     options o;
+    camera_options cam_o;
+    dfq_loop_config cfg;
+    dfq_optics_config optics; /* --sensor camera */
+    dfq_screen_layout layout;
     const dfq_task *task;
     dfq_sensor sensor;
     dfq_camsim *cam; /* --sensor camera */
-    dfq_screen_layout layout;
-    dfq_loop_config cfg;
     dfq_loop *loop;
     dfq_policy *policy;
     dfq_rng start_rng, noise_rng, act_rng, eval_rng;
@@ -351,6 +197,219 @@ typedef struct experiment {
     double t_start, t_replayed, t_train, t_fqi, t_eval, t_act, t_policy;
 } experiment;
 
+/* The option groups: the command's (with_command), the run's, the DFQ loop's and, when
+ * with_camera, the camera's; 4 at most. */
+static size_t option_groups(experiment *r, int with_command, int with_camera, dfq_opt_group *g)
+{
+    size_t n = 0;
+    if (with_command)
+        g[n++] = (dfq_opt_group){"The command", command_options, DFQ_OPT_COUNT(command_options), &r->o};
+    g[n++] = (dfq_opt_group){"The run", run_options, DFQ_OPT_COUNT(run_options), &r->o};
+    g[n++] = dfq_loop_options_group(&r->cfg);
+    if (with_camera)
+        g[n++] = (dfq_opt_group){"The camera (--sensor camera)", camera_table, DFQ_OPT_COUNT(camera_table), &r->cam_o};
+    return n;
+}
+
+/* The defaults of the sensor's experiment: the library's, the sensor's own over them. */
+static void default_options(experiment *r, sensor_kind sensor)
+{
+    const sensor_defaults *d = &sensors[sensor];
+    r->o = (options){.sensor = sensor, .episodes = d->episodes, .seed = 1, .noise = d->noise, .epsilon = 0.2,
+                     .stop_at = NAN};
+    dfq_loop_config_default(&r->cfg);
+    snprintf(r->cfg.topology, sizeof r->cfg.topology, "%s", d->topology);
+    r->cfg.approximator = d->approximator;
+    if (d->finetune_epochs >= 0)
+        r->cfg.autoencoder.finetune_epochs = d->finetune_epochs;
+    if (d->finetune_delta_max > 0)
+        dfq_rprop_config_bound(&r->cfg.autoencoder.finetune_rprop, (float)d->finetune_delta_max);
+    dfq_optics_config e;
+    dfq_optics_config_emulate(&e, 320, 240, 80, 60);
+    r->cam_o = (camera_options){{320, 240}, {80, 60}, 0, e.samples, e.barrel, e.vignetting, e.gradient, e.angle};
+}
+
+static const char help_about[] =
+    "The DFQ grid-world experiment (paper sections IV-C and VI) in one process.";
+static const char help_epilog[] =
+    "--sensor camera: the defaults of the camera experiment, the figures were measured with\n"
+    "them: --episodes 635, --approximator irregular, --finetune-epochs 300, --finetune-delta-max\n"
+    "50 (RProp's own), --noise 0.05 (the emulation's; --plain: 0) and --topology\n"
+    "  " DFQ_CAMSIM_TOPOLOGY "\n"
+    "Ctrl-C ends the run after the current episode; the run folder is still written, its\n"
+    "summary.txt says the run is incomplete, and --resume DIR continues it.";
+
+/* argv into the options, in two passes when the sensor is not the renderer (its defaults
+ * differ). p (dfq_opts_free it afterwards) tells which options were given. A DFQ_OPTS_*. */
+static int parse_arguments(experiment *r, dfq_opts *p, dfq_opt_group *groups, int argc, char **argv)
+{
+    sensor_kind sensor = SENSOR_RENDER;
+    for (int pass = 0;; pass++) {
+        default_options(r, sensor);
+        dfq_opts_free(p);
+        *p = (dfq_opts){.program = PROGRAM, .usage = "--out DIR [options]", .about = help_about,
+                        .epilog = help_epilog, .groups = groups, .ngroups = option_groups(r, 1, 1, groups)};
+        int rc = dfq_opts_parse(p, argc, argv, NULL);
+        if (rc || pass || r->o.sensor == (int)sensor)
+            return rc;
+        sensor = (sensor_kind)r->o.sensor;
+    }
+}
+
+/* The first option given that is not named in `allowed` (NULL-terminated), or NULL. */
+static const char *given_besides(const dfq_opts *p, const char *const *allowed)
+{
+    for (size_t g = 0; g < p->ngroups; g++)
+        for (size_t i = 0; i < p->groups[g].count; i++) {
+            const char *name = p->groups[g].opts[i].name;
+            int ok = 0;
+            for (const char *const *a = allowed; *a; a++)
+                ok |= !strcmp(*a, name);
+            if (!ok && dfq_opts_given(p, name))
+                return name;
+        }
+    return NULL;
+}
+
+/* The arguments for the run in DIR from its options.txt: "--config PATH", or, for a folder
+ * written before the options were a config file, its lines (one argument a line). 0, or 2
+ * with the message printed. */
+static int resume_arguments(const char *dir, char *path, size_t size, int *argc, char ***argv)
+{
+    enum { MAX_ARGS = 256 };
+    static char text[65536];
+    static char *args[MAX_ARGS + 1];
+    if (snprintf(path, size, "%s/options.txt", dir) >= (int)size)
+        return dfq_cli_bad(PROGRAM, "--resume", dir);
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, PROGRAM ": cannot resume %s: %s: %s\n", dir, path, strerror(errno));
+        return 2; /* no run to resume there: the command named the wrong folder */
+    }
+    size_t used = 0;
+    int n = 0;
+    args[n++] = PROGRAM;
+    while (n < MAX_ARGS && fgets(text + used, (int)(sizeof text - used), f)) {
+        char *line = text + used;
+        size_t len = strlen(line);
+        used += len + 1;
+        if (len && line[len - 1] == '\n')
+            line[--len] = '\0';
+        if (len && line[0] != '#')
+            args[n++] = line;
+    }
+    fclose(f);
+    if (n == 1 || strncmp(args[1], "--", 2)) { /* a config file */
+        args[1] = "--config";
+        args[2] = path;
+        n = 3;
+    }
+    args[n] = NULL;
+    *argc = n;
+    *argv = args;
+    return 0;
+}
+
+/* The camera's optics from its options (each given one over the emulation's or --plain's
+ * value), and their values back into the options, as options.txt records them. */
+static int resolve_camera(experiment *r, const dfq_opts *p)
+{
+    camera_options *c = &r->cam_o;
+    if (dfq_screen_layout_default(&r->layout, (int)c->screen.w, (int)c->screen.h)) {
+        fprintf(stderr, PROGRAM ": --screen must be at least 6x6\n");
+        return 2;
+    }
+    dfq_optics_config *op = &r->optics;
+    if (c->plain)
+        dfq_optics_config_plain(op, r->layout.width, r->layout.height, (int)c->size.w, (int)c->size.h);
+    else
+        dfq_optics_config_emulate(op, r->layout.width, r->layout.height, (int)c->size.w, (int)c->size.h);
+    if (dfq_opts_given(p, "barrel"))
+        op->barrel = c->barrel;
+    if (dfq_opts_given(p, "samples"))
+        op->samples = c->samples;
+    if (dfq_opts_given(p, "vignetting"))
+        op->vignetting = c->vignetting;
+    if (dfq_opts_given(p, "gradient"))
+        op->gradient = c->gradient;
+    if (dfq_opts_given(p, "angle"))
+        op->angle = c->angle;
+    if (dfq_opts_given(p, "noise"))
+        op->noise_sigma = r->o.noise;
+    c->barrel = op->barrel;
+    c->samples = op->samples;
+    c->vignetting = op->vignetting;
+    c->gradient = op->gradient;
+    c->angle = op->angle;
+    r->o.noise = op->noise_sigma;
+    return 0;
+}
+
+/* The command line into r: the options of a new run, or (--resume DIR [--episodes N]) those of
+ * the run in DIR. 0, or the exit status (help: -1, for 0). */
+static int parse(experiment *r, int argc, char **argv)
+{
+    dfq_opt_group groups[4];
+    dfq_opts p = {0};
+    int rc = parse_arguments(r, &p, groups, argc, argv);
+    static const char *const resume_takes[] = {"resume", "episodes", NULL};
+    const char *dir = r->o.resume;
+    long episodes = dfq_opts_given(&p, "episodes") ? r->o.episodes : 0;
+    if (!rc && dir && given_besides(&p, resume_takes)) {
+        fprintf(stderr, PROGRAM ": --resume DIR takes only --episodes N; the run's other options are in "
+                                "DIR/options.txt (try --help)\n");
+        rc = DFQ_OPTS_USAGE;
+    }
+    char path[4096];
+    if (!rc && dir) {
+        rc = resume_arguments(dir, path, sizeof path, &argc, &argv);
+        if (!rc)
+            rc = parse_arguments(r, &p, groups, argc, argv);
+        r->o.out = r->o.resume = dir;
+        r->o.episodes = episodes ? episodes : r->o.episodes;
+    }
+    for (size_t i = 0; !rc && r->o.sensor != SENSOR_CAMERA && i < DFQ_OPT_COUNT(camera_table); i++)
+        if (dfq_opts_given(&p, camera_table[i].name)) {
+            fprintf(stderr, PROGRAM ": --%s is an option of --sensor camera (try --help)\n", camera_table[i].name);
+            rc = DFQ_OPTS_USAGE;
+        }
+    if (!rc && r->o.print_topology) {
+        printf("%s\n", sensors[r->o.sensor].topology);
+        rc = DFQ_OPTS_HELP;
+    }
+    if (!rc && !r->o.out) {
+        fprintf(stderr, PROGRAM ": --out DIR is required (try --help)\n");
+        rc = DFQ_OPTS_USAGE;
+    }
+    if (!rc && r->o.sensor == SENSOR_CAMERA)
+        rc = resolve_camera(r, &p);
+    dfq_opts_free(&p);
+    return rc == DFQ_OPTS_HELP ? -1 : rc ? dfq_opts_exit_status(rc) : 0;
+}
+
+/* DIR/options.txt: the run's options as a config file (--resume and --config read it). */
+static int write_options(experiment *r)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/options.txt", r->o.out);
+    dfq_opt_group groups[4];
+    dfq_opts p = {.program = PROGRAM, .groups = groups,
+                  .ngroups = option_groups(r, 0, r->o.sensor == SENSOR_CAMERA, groups)};
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
+    int bad = dfq_opts_write_config(&p, f);
+    if (fclose(f) != 0 || bad)
+        return dfq_rundir_fail(PROGRAM, "cannot write", path, bad ? DFQ_ERR_IO : dfq_error_from_errno(errno));
+    return 0;
+}
+
+static int join(char *buf, size_t size, const char *dir, const char *name)
+{
+    int n = snprintf(buf, size, "%s/%s", dir, name);
+    return n > 0 && (size_t)n < size ? 0 : -1;
+}
+
 static int autoencoder_progress(void *user, const dfq_train_progress *p)
 {
     (void)user;
@@ -360,39 +419,16 @@ static int autoencoder_progress(void *user, const dfq_train_progress *p)
     return interrupted;
 }
 
-/* The sensor of the options: the reference renderer, or the simulated camera (the screen's
- * layout and the emulation's optics, each option given overriding the emulation's default).
- * 0, or 2 (message printed) for options the camera refuses. */
+/* The sensor of the options: the reference renderer, or the simulated camera. 0, or 2
+ * (message printed) for options the camera refuses. */
 static int create_sensor(experiment *r)
 {
-    const options *o = &r->o;
     r->task = dfq_task_maze();
-    if (o->sensor == SENSOR_RENDER) {
-        r->sensor = dfq_task_maze_sensor(o->noise);
+    if (r->o.sensor == SENSOR_RENDER) {
+        r->sensor = dfq_task_maze_sensor(r->o.noise);
         return 0;
     }
-    dfq_optics_config optics;
-    if (dfq_screen_layout_default(&r->layout, (int)o->screen_w, (int)o->screen_h)) {
-        fprintf(stderr, PROGRAM ": --screen must be at least 6x6\n");
-        return 2;
-    }
-    if (o->plain)
-        dfq_optics_config_plain(&optics, r->layout.width, r->layout.height, (int)o->width, (int)o->height);
-    else
-        dfq_optics_config_emulate(&optics, r->layout.width, r->layout.height, (int)o->width, (int)o->height);
-    if (!isnan(o->barrel))
-        optics.barrel = o->barrel;
-    if (o->samples > 0)
-        optics.samples = (int)o->samples;
-    if (!isnan(o->vignetting))
-        optics.vignetting = o->vignetting;
-    if (!isnan(o->gradient))
-        optics.gradient = o->gradient;
-    if (!isnan(o->angle))
-        optics.angle = o->angle;
-    if (!isnan(o->noise))
-        optics.noise_sigma = o->noise;
-    int rc = dfq_camsim_create(&r->cam, &r->layout, &optics);
+    int rc = dfq_camsim_create(&r->cam, &r->layout, &r->optics);
     if (rc) {
         fprintf(stderr, PROGRAM ": camera emulation: %s\n", dfq_strerror(rc));
         return 2;
@@ -410,7 +446,7 @@ static int write_pictures(const experiment *r)
     int rc = DFQ_OK;
     dfq_plot_run run = {r->ep_x, r->ep_y, r->n_eval};
     if (o->sensor == SENSOR_CAMERA)
-        snprintf(title, sizeof title, "DFQ on %ldx%ld camera images, seed %ld", o->width, o->height, o->seed);
+        snprintf(title, sizeof title, "DFQ on %ldx%ld camera images, seed %ld", r->cam_o.size.w, r->cam_o.size.h, o->seed);
     else
         snprintf(title, sizeof title, "DFQ, sigma %.2f, seed %ld", o->noise, o->seed);
     dfq_plot_opts curve = {.title = title, .xlabel = "episode", .ylabel = "average reward (greedy, 30 starts)"};
@@ -433,88 +469,6 @@ static int write_pictures(const experiment *r)
             rc = dfq_report_value_function(q, lo, hi, 100, title, csv, path);
     }
     return rc;
-}
-
-/* --resume DIR [--episodes N]: the arguments of the run in DIR (DIR/options.txt, one a line)
- * followed by --out DIR and the new --episodes, into a new argv for parse(). 0, 1 (the file
- * cannot be read) or 2 (another option beside --resume). */
-static int resume_arguments(int argc, char **argv, int *argc_out, char ***argv_out)
-{
-    const char *dir = NULL, *episodes = NULL;
-    int resuming = 0;
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h"))
-            return 0;
-        resuming |= !strcmp(argv[i], "--resume");
-    }
-    for (int i = 1; resuming && i < argc; i++) {
-        const char **slot = !strcmp(argv[i], "--resume") ? &dir
-                            : !strcmp(argv[i], "--episodes") ? &episodes : NULL;
-        if (!slot || *slot || i + 1 == argc) {
-            fprintf(stderr, PROGRAM ": --resume DIR takes only --episodes N; the run's other options "
-                                    "are in DIR/options.txt (try --help)\n");
-            return 2;
-        }
-        *slot = argv[++i];
-    }
-    if (!dir)
-        return 0;
-    char path[4096];
-    if (join(path, sizeof path, dir, "options.txt"))
-        return dfq_cli_bad(PROGRAM, "--resume", dir);
-    FILE *f = fopen(path, "r");
-    if (!f) {
-        fprintf(stderr, PROGRAM ": cannot resume %s: %s: %s\n", dir, path, strerror(errno));
-        return 2; /* no run to resume there: the command named the wrong folder */
-    }
-    enum { MAX_ARGS = 256 };
-    static char text[65536];
-    static char *args[MAX_ARGS + 6];
-    size_t used = 0;
-    int n = 0;
-    args[n++] = argv[0];
-    while (n < MAX_ARGS && fgets(text + used, (int)(sizeof text - used), f)) {
-        char *line = text + used;
-        size_t len = strlen(line);
-        used += len + 1;
-        if (len && line[len - 1] == '\n')
-            line[--len] = '\0';
-        if (len && line[0] != '#')
-            args[n++] = line;
-    }
-    fclose(f);
-    args[n++] = "--out";
-    args[n++] = (char *)dir;
-    args[n++] = "--resume";
-    args[n++] = (char *)dir;
-    if (episodes) {
-        args[n++] = "--episodes";
-        args[n++] = (char *)episodes;
-    }
-    *argc_out = n;
-    *argv_out = args;
-    return 0;
-}
-
-/* DIR/options.txt: the run's arguments but --out, one a line, for --resume. */
-static int write_options(const char *dir, int argc, char **argv)
-{
-    char path[4096];
-    join(path, sizeof path, dir, "options.txt");
-    FILE *f = fopen(path, "w");
-    if (!f)
-        return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
-    fprintf(f, "# the options of this run, one argument a line (" PROGRAM " --resume reads them)\n");
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--out")) {
-            i++;
-            continue;
-        }
-        fprintf(f, "%s\n", argv[i]);
-    }
-    if (fclose(f) != 0)
-        return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
-    return 0;
 }
 
 /* --resume: reads the whole rows of DIR/curve.csv (a row cut by a kill is dropped from the
@@ -572,30 +526,12 @@ static int open_curve(experiment *r)
     return rc;
 }
 
-/* The loop's configuration from the options. */
+/* What the loop's configuration takes from the run's options. */
 static void configure(experiment *r)
 {
-    const options *o = &r->o;
-    dfq_loop_config *cfg = &r->cfg;
-    dfq_loop_config_default(cfg);
-    snprintf(cfg->topology, sizeof cfg->topology, "%s", o->topology);
-    cfg->first_training = (size_t)o->first_training;
-    cfg->warm_start = o->warm_start;
-    cfg->keep_better = !o->always_replace;
-    cfg->candidates = (size_t)o->candidates;
-    cfg->autoencoder.pretrain_epochs = o->pretrain_epochs;
-    cfg->autoencoder.pretrain_epochs_local = o->pretrain_local;
-    cfg->autoencoder.finetune_epochs = o->finetune_epochs;
-    dfq_rprop_config_bound(&cfg->autoencoder.finetune_rprop, (float)o->finetune_delta_max);
-    cfg->autoencoder.threads = (int)o->threads;
-    cfg->autoencoder.progress = autoencoder_progress;
-    cfg->approximator = o->approximator;
-    cfg->grid_cells = (size_t)o->grid;
-    cfg->irregular_centres = (size_t)o->centres;
-    cfg->fqi.gamma = o->gamma;
-    cfg->transfer = o->transfer;
-    cfg->unhit = (dfq_approx_unhit)o->unhit;
-    cfg->seed = (uint64_t)o->seed;
+    r->cfg.autoencoder.threads = (int)r->o.threads;
+    r->cfg.autoencoder.progress = autoencoder_progress;
+    r->cfg.seed = (uint64_t)r->o.seed;
 }
 
 /* Episode `episode` of the run: act, the DFQ loop, the models of a new generation, the greedy
@@ -632,8 +568,8 @@ static int one_episode(experiment *r, long episode, int *stop)
         dfq_policy_destroy(r->policy);
         r->policy = next;
     }
-    if (!rc && rep.trained && o->candidates > 1)
-        printf("    kept candidate %d of %ld: error %.3f per image\n", rep.candidate + 1, o->candidates,
+    if (!rc && rep.trained && r->cfg.candidates > 1)
+        printf("    kept candidate %d of %zu: error %.3f per image\n", rep.candidate + 1, r->cfg.candidates,
                rep.autoencoder.final_error);
     if (!rc && rep.kept_previous)
         printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
@@ -720,7 +656,7 @@ static void write_summary(const experiment *r, dfq_run_end end)
 
 /* The sensor, the run folder (new, or the one to resume), the loop, the policy and the random
  * streams. */
-static int start_run(experiment *r, int argc, char **argv)
+static int start_run(experiment *r)
 {
     options *o = &r->o;
     char path[4096];
@@ -728,10 +664,6 @@ static int start_run(experiment *r, int argc, char **argv)
     if (rc)
         return rc;
     configure(r);
-    if (strlen(o->topology) >= sizeof r->cfg.topology) {
-        fprintf(stderr, PROGRAM ": topology too long\n");
-        return 2;
-    }
     rc = dfq_loop_create(&r->loop, &r->cfg);
     if (rc) {
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
@@ -746,7 +678,7 @@ static int start_run(experiment *r, int argc, char **argv)
     }
     if (!o->resume) {
         int refused = dfq_rundir_create(PROGRAM, o->out, NULL);
-        if (refused || (refused = write_options(o->out, argc, argv)))
+        if (refused || (refused = write_options(r)))
             return refused;
         join(path, sizeof path, o->out, "models");
         if (mkdir(path, 0755) != 0)
@@ -784,22 +716,24 @@ static int start_run(experiment *r, int argc, char **argv)
 static void print_banner(const experiment *r)
 {
     const options *o = &r->o;
-    const char *approximator = o->approximator == DFQ_APPROX_GRID        ? "grid"
-                               : o->approximator == DFQ_APPROX_IRREGULAR ? "irregular"
-                                                                         : "kernel";
+    const dfq_loop_config *cfg = &r->cfg;
+    const char *approximator = cfg->approximator == DFQ_APPROX_GRID        ? "grid"
+                               : cfg->approximator == DFQ_APPROX_IRREGULAR ? "irregular"
+                                                                           : "kernel";
     if (r->cam) {
-        const dfq_optics_config *op = dfq_camsim_optics(r->cam);
-        printf("%s: %ld episodes, %ldx%ld images of a %dx%d screen (%d px/m); barrel %.2f, %d sample%s/px, "
+        const dfq_optics_config *op = &r->optics;
+        printf("%s: %ld episodes, %dx%d images of a %dx%d screen (%d px/m); barrel %.2f, %d sample%s/px, "
                "vignetting %.2f, gradient %.2f at %.0f deg, noise %.3f; %s starts, %s approximator, seed %ld "
                "-> %s\n",
-               PROGRAM, o->episodes, o->width, o->height, r->layout.width, r->layout.height, r->layout.ppm,
-               op->barrel, op->samples, op->samples == 1 ? "" : "s", op->vignetting, op->gradient, op->angle,
-               op->noise_sigma, o->centre_starts ? "cell-centre" : "random", approximator, o->seed, o->out);
-        printf("topology %s\n", o->topology);
+               PROGRAM, o->episodes, op->out_width, op->out_height, r->layout.width, r->layout.height,
+               r->layout.ppm, op->barrel, op->samples, op->samples == 1 ? "" : "s", op->vignetting, op->gradient,
+               op->angle, op->noise_sigma, o->centre_starts ? "cell-centre" : "random", approximator, o->seed,
+               o->out);
+        printf("topology %s\n", cfg->topology);
     } else
-        printf("%s: %ld episodes, noise %.2f, %s starts, %s approximator (%ld cells/dim), seed %ld -> %s\n",
+        printf("%s: %ld episodes, noise %.2f, %s starts, %s approximator (%zu cells/dim), seed %ld -> %s\n",
                PROGRAM, o->episodes, o->noise, o->centre_starts ? "cell-centre" : "random", approximator,
-               o->grid, o->seed, o->out);
+               cfg->grid_cells, o->seed, o->out);
     if (r->n_stored)
         printf("resuming %s: its %zu episodes are computed again and checked against its curve.csv\n",
                o->out, r->n_stored);
@@ -824,11 +758,10 @@ int main(int argc, char **argv)
     dfq_cli_version(argc, argv, PROGRAM);
     experiment r;
     memset(&r, 0, sizeof r);
-    int rc = resume_arguments(argc, argv, &argc, &argv);
-    if (!rc)
-        rc = parse(argc, argv, &r.o);
-    if (!rc)
-        rc = start_run(&r, argc, argv);
+    int rc = parse(&r, argc, argv);
+    if (rc)
+        return rc < 0 ? 0 : rc;
+    rc = start_run(&r);
     if (rc) {
         finish_run(&r);
         return rc;
