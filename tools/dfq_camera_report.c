@@ -11,12 +11,12 @@
 #include <string.h>
 
 #include "dfq_alloc.h"
-#include "dfq_camsim.h"
 #include "dfq_channels.h"
 #include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_eventlog.h"
 #include "dfq_model.h"
+#include "dfq_options.h"
 #include "dfq_plot.h"
 #include "dfq_policy.h"
 #include "dfq_proto.h"
@@ -26,18 +26,25 @@
 
 #define PROGRAM "dfq-camera-report"
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: " PROGRAM " --run DIR [options]\n"
-            "Pictures and summary of a camera run (tools/dfq-camera-run) in DIR.\n\n"
-            "  --run DIR              the run folder\n"
-            "  --model FILE           the model (default DIR/models/latest.dfq)\n"
-            "  --log FILE             the trainer's transition log (default DIR/transitions.lcmlog)\n"
-            "  --curve FILE           the agent's learning curve (default DIR/curve.csv)\n"
-            "  --max-images N         stored images encoded for the feature space (default 3000)\n"
-            "  -h, --help             this text\n");
-}
+/* The command line. */
+typedef struct options {
+    const char *run, *model, *log, *curve;
+    long max_images;
+} options;
+
+static const char about[] =
+    "Pictures and summary of a camera run (tools/dfq-camera-run) in DIR.";
+
+#define O options
+static const dfq_opt option_table[] = {
+    DFQ_OPT_STRING_ENTRY(O, run, "run", "DIR", "the run folder"),
+    DFQ_OPT_STRING_ENTRY(O, model, "model", "FILE", "the model (default DIR/models/latest.dfq)"),
+    DFQ_OPT_STRING_ENTRY(O, log, "log", "FILE", "the trainer's transition log (default DIR/transitions.lcmlog)"),
+    DFQ_OPT_STRING_ENTRY(O, curve, "curve", "FILE", "the agent's learning curve (default DIR/curve.csv)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, max_images, "max-images", 10, 1000000, "N",
+                      "stored images encoded for the feature space"),
+};
+#undef O
 
 typedef struct images {
     size_t n, cap, pixels;
@@ -104,202 +111,139 @@ static int read_log(const char *path, images *im, size_t *transitions)
     return rc;
 }
 
-/* The curve.csv of an agent or dfq-experiment: episode (column 1), eval_reward (2). */
-static size_t read_curve(const char *path, double **x, double **y)
-{
-    FILE *f = fopen(path, "r");
-    size_t n = 0, cap = 0;
-    *x = *y = NULL;
-    if (!f)
-        return 0;
-    char line[1024];
-    while (fgets(line, sizeof line, f)) {
-        char *end;
-        double e = strtod(line, &end);
-        if (end == line || *end != ',')
-            continue; /* the header */
-        double r = strtod(end + 1, NULL);
-        if (n == cap) {
-            cap = cap ? 2 * cap : 1024;
-            double *a = realloc(*x, cap * sizeof *a), *b = realloc(*y, cap * sizeof *b);
-            if (!a || !b) {
-                free(a ? a : *x);
-                free(b ? b : *y);
-                *x = *y = NULL;
-                fclose(f);
-                return 0;
-            }
-            *x = a;
-            *y = b;
-        }
-        (*x)[n] = e;
-        (*y)[n++] = r;
-    }
-    fclose(f);
-    return n;
-}
-
 static int join(char *buf, size_t size, const char *dir, const char *name)
 {
     int n = snprintf(buf, size, "%s/%s", dir, name);
     return n > 0 && (size_t)n < size ? 0 : -1;
 }
 
+/* The feature space and value function of the model on (an even subsample of) the stored
+ * images, and eight of them (the paper's Fig. 13, left). */
+static int write_pictures(const options *o, dfq_policy *policy, int gen, const images *im)
+{
+    char path[4096], csv[4096], title[160];
+    size_t n = im->n < (size_t)o->max_images ? im->n : (size_t)o->max_images, d = dfq_policy_code_size(policy);
+    float *codes = dfq_alloc(n * d * sizeof *codes);
+    dfq_state *states = dfq_alloc(n * sizeof *states);
+    int rc = (!codes || !states) ? DFQ_ERR_NOMEM : DFQ_OK;
+    for (size_t k = 0; k < n && !rc; k++) {
+        size_t i = k * im->n / n;
+        states[k] = im->states[i];
+        rc = dfq_policy_encode(policy, im->px + i * im->pixels, 1, codes + k * d);
+    }
+    snprintf(title, sizeof title, "feature space, generation %d (%zu camera images)", gen, n);
+    if (!rc && !join(path, sizeof path, o->run, "feature_space.png") &&
+        !join(csv, sizeof csv, o->run, "feature_space.csv"))
+        rc = dfq_report_scatter(codes, d, states, n, title, csv, path);
+    const dfq_approx *q = dfq_policy_qfunction(policy);
+    if (!rc && q && d == 2) {
+        float lo[2], hi[2];
+        dfq_report_code_box(codes, n, lo, hi);
+        snprintf(title, sizeof title, "state value, generation %d", gen);
+        if (!join(path, sizeof path, o->run, "value_function.png") &&
+            !join(csv, sizeof csv, o->run, "value_function.csv"))
+            rc = dfq_report_value_function(q, lo, hi, 100, title, csv, path);
+    }
+    size_t m = im->n < 8 ? im->n : 8;
+    float *f = dfq_alloc(m * im->pixels * sizeof *f);
+    if (!rc && !f)
+        rc = DFQ_ERR_NOMEM;
+    for (size_t k = 0; k < m && !rc; k++)
+        for (size_t i = 0; i < im->pixels; i++)
+            f[k * im->pixels + i] = im->px[(k * im->n / m) * im->pixels + i] / 255.0f;
+    if (!rc && !join(path, sizeof path, o->run, "observations.png"))
+        rc = dfq_plot_image_grid(path, f, m, (size_t)im->height, (size_t)im->width, 4, 4, 4, 96);
+    dfq_free(f);
+    dfq_free(codes);
+    dfq_free(states);
+    return rc;
+}
+
+/* summary.txt (and stdout): the scores, the final model, the camera's timing figures. 0 or 1. */
+static int write_summary(const char *run, const double *ex, const double *ey, size_t ne, int gen,
+                         size_t transitions, size_t n_images)
+{
+    char path[4096];
+    if (join(path, sizeof path, run, "summary.txt"))
+        return 1;
+    FILE *s = fopen(path, "w");
+    if (!s)
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
+    for (FILE *f = stdout; f; f = f == stdout ? s : NULL) {
+        double tail = 0;
+        size_t nt = ne < 50 ? ne : 50;
+        for (size_t k = ne - nt; k < ne; k++)
+            tail += ey[k] / (double)nt;
+        dfq_rundir_print_scores(f, ex, ey, ne, -6.13);
+        fprintf(f, ", mean of the last %zu evaluations %.2f\n", nt, nt ? tail : NAN);
+        fprintf(f, "final model: generation %d; %zu transitions, %zu images stored\n", gen, transitions, n_images);
+        char stats[4096], text[8192];
+        FILE *c = join(stats, sizeof stats, run, "camera-stats.txt") ? NULL : fopen(stats, "r");
+        if (c) {
+            size_t k = fread(text, 1, sizeof text - 1, c);
+            text[k] = 0;
+            fclose(c);
+            fprintf(f, "camera:\n%s", text);
+        }
+    }
+    return s && fclose(s) == 0 ? 0 : 1;
+}
+
 int main(int argc, char **argv)
 {
-    dfq_cli_version(argc, argv, "dfq-camera-report");
-    const char *run = NULL, *model = NULL, *logp = NULL, *curvep = NULL;
-    long max_images = 3000;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (!v) {
-            fprintf(stderr, PROGRAM ": unknown option or missing value: %s (try --help)\n", a);
-            return 2;
-        }
-        i++;
-        if (!strcmp(a, "--run"))
-            run = v;
-        else if (!strcmp(a, "--model"))
-            model = v;
-        else if (!strcmp(a, "--log"))
-            logp = v;
-        else if (!strcmp(a, "--curve"))
-            curvep = v;
-        else if (!strcmp(a, "--max-images")) {
-            if (dfq_cli_long(v, 10, 1000000, &max_images))
-                return dfq_cli_bad(PROGRAM, a, v);
-        } else {
-            fprintf(stderr, PROGRAM ": unknown option %s (try --help)\n", a);
-            return 2;
-        }
-    }
-    if (!run) {
-        fprintf(stderr, PROGRAM ": --run DIR is required (try --help)\n");
-        return 2;
-    }
-    char mpath[4096], lpath[4096], cpath[4096], path[4096], csv[4096], title[160];
-    if (!model && join(mpath, sizeof mpath, run, "models/latest.dfq") == 0)
-        model = mpath;
-    if (!logp && join(lpath, sizeof lpath, run, "transitions.lcmlog") == 0)
-        logp = lpath;
-    if (!curvep && join(cpath, sizeof cpath, run, "curve.csv") == 0)
-        curvep = cpath;
+    dfq_cli_version(argc, argv, PROGRAM);
+    options o = {.max_images = 3000};
+    int rc = dfq_report_parse(PROGRAM, about, option_table, DFQ_OPT_COUNT(option_table), &o, &o.run, argc,
+                              argv);
+    if (rc)
+        return rc < 0 ? 0 : rc;
+    char mpath[4096], lpath[4096], cpath[4096], path[4096];
+    if (!o.model && join(mpath, sizeof mpath, o.run, "models/latest.dfq") == 0)
+        o.model = mpath;
+    if (!o.log && join(lpath, sizeof lpath, o.run, "transitions.lcmlog") == 0)
+        o.log = lpath;
+    if (!o.curve && join(cpath, sizeof cpath, o.run, "curve.csv") == 0)
+        o.curve = cpath;
     int status = 0;
 
-    /* the learning curve */
     double *ex = NULL, *ey = NULL;
-    size_t ne = read_curve(curvep, &ex, &ey);
-    if (ne) {
-        dfq_plot_run r = {ex, ey, ne};
-        dfq_plot_opts o = {.title = "DFQ on 80x60 camera images of the screen", .xlabel = "episode",
-                           .ylabel = "average reward (greedy, 30 starts)"};
-        int rc = join(path, sizeof path, run, "learning_curve.png") ? DFQ_ERR_INVALID
-                 : dfq_plot_learning_curve(path, &r, 1, -DFQ_WORLD_OPTIMAL_MEAN_STEPS, "optimal -5.1", &o);
-        if (rc) {
-            fprintf(stderr, PROGRAM ": learning_curve.png: %s\n", dfq_strerror(rc));
-            status = 1;
-        }
-    } else {
-        fprintf(stderr, PROGRAM ": no evaluations in %s\n", curvep);
+    size_t ne = 0;
+    rc = dfq_report_read_curve(o.curve, &ex, &ey, &ne);
+    if (!rc && ne && !join(path, sizeof path, o.run, "learning_curve.png"))
+        rc = dfq_report_learning_curve(path, ex, ey, ne, "DFQ on 80x60 camera images of the screen");
+    if (rc || !ne) {
+        fprintf(stderr, PROGRAM ": %s: %s\n", o.curve, rc ? dfq_strerror(rc) : "no evaluations");
         status = 1;
     }
 
-    /* the model and the stored images */
     uint8_t *buf = NULL;
     size_t len = 0;
     dfq_policy *policy = NULL;
     int gen = -1;
-    int rc = dfq_model_read_file(model, &buf, &len);
+    rc = dfq_model_read_file(o.model, &buf, &len);
     if (!rc)
         rc = dfq_policy_from_model(&policy, buf, len, DFQ_WORLD_ACTIONS, 1, &gen);
     dfq_free(buf);
     if (rc) {
-        fprintf(stderr, PROGRAM ": cannot load the model %s: %s\n", model, dfq_strerror(rc));
+        fprintf(stderr, PROGRAM ": cannot load the model %s: %s\n", o.model, dfq_strerror(rc));
         status = 1;
     }
     images im = {0};
     size_t transitions = 0;
-    int lrc = read_log(logp, &im, &transitions);
+    int lrc = read_log(o.log, &im, &transitions);
     if (lrc || !im.n) {
-        fprintf(stderr, PROGRAM ": no images from %s: %s\n", logp, lrc ? dfq_strerror(lrc) : "no transitions");
+        fprintf(stderr, PROGRAM ": no images from %s: %s\n", o.log, lrc ? dfq_strerror(lrc) : "no transitions");
         status = 1;
     }
     if (policy && im.n && dfq_policy_inputs(policy) != im.pixels) {
-        fprintf(stderr, PROGRAM ": the model takes %zu pixels, the log's images have %zu\n", dfq_policy_inputs(policy),
-                im.pixels);
+        fprintf(stderr, PROGRAM ": the model takes %zu pixels, the log's images have %zu\n",
+                dfq_policy_inputs(policy), im.pixels);
         status = 1;
-    } else if (policy && im.n) {
-        /* an even subsample of the stored images */
-        size_t n = im.n < (size_t)max_images ? im.n : (size_t)max_images, d = dfq_policy_code_size(policy);
-        float *codes = dfq_alloc(n * d * sizeof *codes);
-        dfq_state *states = dfq_alloc(n * sizeof *states);
-        rc = (!codes || !states) ? DFQ_ERR_NOMEM : DFQ_OK;
-        for (size_t k = 0; k < n && !rc; k++) {
-            size_t i = k * im.n / n;
-            states[k] = im.states[i];
-            rc = dfq_policy_encode(policy, im.px + i * im.pixels, 1, codes + k * d);
-        }
-        snprintf(title, sizeof title, "feature space, generation %d (%zu camera images)", gen, n);
-        if (!rc && !join(path, sizeof path, run, "feature_space.png") && !join(csv, sizeof csv, run, "feature_space.csv"))
-            rc = dfq_camsim_scatter(codes, d, states, n, title, csv, path);
-        const dfq_approx *q = dfq_policy_qfunction(policy);
-        if (!rc && q && d == 2) {
-            float lo[2], hi[2];
-            dfq_camsim_code_box(codes, n, lo, hi);
-            snprintf(title, sizeof title, "state value, generation %d", gen);
-            if (!join(path, sizeof path, run, "value_function.png") && !join(csv, sizeof csv, run, "value_function.csv"))
-                rc = dfq_report_value_function(q, lo, hi, 100, title, csv, path);
-        }
-        /* eight stored images, evenly spread (the paper's Fig. 13, left) */
-        size_t m = im.n < 8 ? im.n : 8;
-        float *f = dfq_alloc(m * im.pixels * sizeof *f);
-        if (!rc && !f)
-            rc = DFQ_ERR_NOMEM;
-        for (size_t k = 0; k < m && !rc; k++)
-            for (size_t i = 0; i < im.pixels; i++)
-                f[k * im.pixels + i] = im.px[(k * im.n / m) * im.pixels + i] / 255.0f;
-        if (!rc && !join(path, sizeof path, run, "observations.png"))
-            rc = dfq_plot_image_grid(path, f, m, (size_t)im.height, (size_t)im.width, 4, 4, 4, 96);
-        dfq_free(f);
-        dfq_free(codes);
-        dfq_free(states);
-        if (rc) {
-            fprintf(stderr, PROGRAM ": pictures: %s\n", dfq_strerror(rc));
-            status = 1;
-        }
+    } else if (policy && im.n && (rc = write_pictures(&o, policy, gen, &im))) {
+        fprintf(stderr, PROGRAM ": pictures: %s\n", dfq_strerror(rc));
+        status = 1;
     }
-
-    /* the summary, with the camera's timing figures */
-    if (!join(path, sizeof path, run, "summary.txt")) {
-        FILE *s = fopen(path, "w");
-        for (FILE *f = stdout; f; f = f == stdout ? s : NULL) {
-            double tail = 0;
-            size_t nt = ne < 50 ? ne : 50;
-            for (size_t k = ne - nt; k < ne; k++)
-                tail += ey[k] / (double)nt;
-            dfq_rundir_print_scores(f, ex, ey, ne, -6.13);
-            fprintf(f, ", mean of the last %zu evaluations %.2f\n", nt, nt ? tail : NAN);
-            fprintf(f, "final model: generation %d; %zu transitions, %zu images stored\n", gen, transitions, im.n);
-            char stats[4096], text[8192];
-            if (!join(stats, sizeof stats, run, "camera-stats.txt")) {
-                FILE *c = fopen(stats, "r");
-                if (c) {
-                    size_t k = fread(text, 1, sizeof text - 1, c);
-                    text[k] = 0;
-                    fclose(c);
-                    fprintf(f, "camera:\n%s", text);
-                }
-            }
-        }
-        if (s)
-            fclose(s);
-        else
-            status = 1;
-    }
+    status |= write_summary(o.run, ex, ey, ne, gen, transitions, im.n);
     free(ex);
     free(ey);
     free(im.px);

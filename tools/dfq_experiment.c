@@ -31,7 +31,6 @@
 #include "dfq_loop_options.h"
 #include "dfq_model.h"
 #include "dfq_options.h"
-#include "dfq_plot.h"
 #include "dfq_report.h"
 #include "dfq_rundir.h"
 #include "dfq_world.h"
@@ -444,25 +443,23 @@ static int write_pictures(const experiment *r)
     const options *o = &r->o;
     char path[4096], csv[4096], title[128];
     int rc = DFQ_OK;
-    dfq_plot_run run = {r->ep_x, r->ep_y, r->n_eval};
     if (o->sensor == SENSOR_CAMERA)
-        snprintf(title, sizeof title, "DFQ on %ldx%ld camera images, seed %ld", r->cam_o.size.w, r->cam_o.size.h, o->seed);
+        snprintf(title, sizeof title, "DFQ on %dx%d camera images, seed %ld", r->sensor.width, r->sensor.height,
+                 o->seed);
     else
         snprintf(title, sizeof title, "DFQ, sigma %.2f, seed %ld", o->noise, o->seed);
-    dfq_plot_opts curve = {.title = title, .xlabel = "episode", .ylabel = "average reward (greedy, 30 starts)"};
     if (r->n_eval && !join(path, sizeof path, o->out, "learning_curve.png"))
-        rc = dfq_plot_learning_curve(path, &run, 1, -DFQ_WORLD_OPTIMAL_MEAN_STEPS, "optimal -5.1", &curve);
+        rc = dfq_report_learning_curve(path, r->ep_x, r->ep_y, r->n_eval, title);
     snprintf(title, sizeof title, "feature space, generation %d", dfq_loop_generation(r->loop));
     if (!rc && !join(path, sizeof path, o->out, "feature_space.png") &&
         !join(csv, sizeof csv, o->out, "feature_space.csv"))
-        rc = r->cam ? dfq_camsim_feature_space(r->cam, r->policy, (uint64_t)o->seed + 77, title, csv, path)
-                    : dfq_report_feature_space(r->policy, o->noise, (uint64_t)o->seed + 77, title, csv, path);
+        rc = dfq_report_feature_space(&r->sensor, r->policy, (uint64_t)o->seed + 77, title, csv, path);
     const dfq_approx *q = dfq_loop_qfunction(r->loop);
     size_t encoded = 0;
     const float *codes = dfq_loop_codes(r->loop, &encoded);
     if (!rc && q && encoded && dfq_approx_dim(q) == 2) {
         float lo[2], hi[2];
-        dfq_camsim_code_box(codes, encoded, lo, hi);
+        dfq_report_code_box(codes, encoded, lo, hi);
         snprintf(title, sizeof title, "state value, generation %d", dfq_loop_generation(r->loop));
         if (!join(path, sizeof path, o->out, "value_function.png") &&
             !join(csv, sizeof csv, o->out, "value_function.csv"))

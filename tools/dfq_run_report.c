@@ -17,6 +17,7 @@
 #include "dfq_error.h"
 #include "dfq_eventlog.h"
 #include "dfq_model.h"
+#include "dfq_options.h"
 #include "dfq_plot.h"
 #include "dfq_policy.h"
 #include "dfq_proto.h"
@@ -26,16 +27,28 @@
 
 #define PROGRAM "dfq-run-report"
 
-static void usage(FILE *f)
-{
-    fprintf(f, "usage: " PROGRAM " --run DIR [--noise SIGMA] [--seed S] [--title TEXT]\n"
-               "Writes DIR/learning_curve.png (from DIR/curve.csv), DIR/feature_space.png and\n"
-               "DIR/value_function.png (with their CSV data, from DIR/models/latest.dfq and the codes of\n"
-               "the observations in DIR/transitions.lcmlog), each with its .svg, and DIR/summary.txt.\n"
-               "  --noise SIGMA   noise of the feature-space images (default 0.1)\n"
-               "  --seed S        their noise seed (default 1; the image noise uses S + 77)\n"
-               "  --title TEXT    title of the learning curve\n");
-}
+/* The command line. */
+typedef struct options {
+    const char *run, *title;
+    double noise;
+    long seed;
+} options;
+
+static const char about[] =
+    "Writes DIR/learning_curve.png (from DIR/curve.csv), DIR/feature_space.png and\n"
+    "DIR/value_function.png (with their CSV data, from DIR/models/latest.dfq and the\n"
+    "codes of the observations in DIR/transitions.lcmlog), each with its .svg, and\n"
+    "DIR/summary.txt.";
+
+#define O options
+static const dfq_opt option_table[] = {
+    DFQ_OPT_STRING_ENTRY(O, run, "run", "DIR", "the run folder"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, noise, "noise", 0, 10, "SIGMA", "noise of the feature-space images"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, seed, "seed", 0, 2147483647L, "S",
+                      "their noise seed (the image noise uses S + 77)"),
+    DFQ_OPT_STRING_ENTRY(O, title, "title", "TEXT", "title of the learning curve"),
+};
+#undef O
 
 static int join(char *buf, size_t size, const char *dir, const char *name)
 {
@@ -147,139 +160,77 @@ static int on_event(void *user, const dfq_eventlog_event *ev)
     return c->rc;
 }
 
-int main(int argc, char **argv)
+/* The latest model's feature space (one noisy image of every position) and its value function
+ * over the codes of every observation in the trainer's log. 0 or 1 (message printed). */
+static int write_model_pictures(const options *o)
 {
-    dfq_cli_version(argc, argv, "dfq-run-report");
-    const char *run = NULL, *title = NULL;
-    double noise = 0.1;
-    long seed = 1;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (!v) {
-            fprintf(stderr, PROGRAM ": unknown option or missing value: %s (try --help)\n", a);
-            return 2;
-        }
-        i++;
-        if (!strcmp(a, "--run"))
-            run = v;
-        else if (!strcmp(a, "--title"))
-            title = v;
-        else if (!strcmp(a, "--noise")) {
-            if (dfq_cli_double(v, 0, 10, &noise))
-                return dfq_cli_bad(PROGRAM, a, v);
-        } else if (!strcmp(a, "--seed")) {
-            if (dfq_cli_long(v, 0, 2147483647L, &seed))
-                return dfq_cli_bad(PROGRAM, a, v);
-        } else {
-            fprintf(stderr, PROGRAM ": unknown option %s (try --help)\n", a);
-            return 2;
-        }
-    }
-    if (!run) {
-        fprintf(stderr, PROGRAM ": --run DIR is required (try --help)\n");
-        return 2;
-    }
     char path[4096], csv[4096], text[256];
-    int failed = 0;
-
-    /* the learning curve */
-    table curve;
-    join(path, sizeof path, run, "curve.csv");
-    int rc = read_csv(path, &curve);
-    if (rc || curve.rows == 0 || curve.cols < 9) {
-        fprintf(stderr, PROGRAM ": %s: %s\n", path, rc ? dfq_strerror(rc) : "no evaluations");
-        failed = 1;
-    } else {
-        double *x = malloc(curve.rows * sizeof *x), *y = malloc(curve.rows * sizeof *y);
-        if (!x || !y)
-            return 1;
-        for (size_t r = 0; r < curve.rows; r++) {
-            x[r] = cell(&curve, r, 0);
-            y[r] = cell(&curve, r, 1);
-        }
-        dfq_plot_run pr = {x, y, curve.rows};
-        snprintf(text, sizeof text, "DFQ through the daemons, sigma %.2f, seed %ld", noise, seed);
-        dfq_plot_opts o = {.title = title ? title : text, .xlabel = "episode",
-                           .ylabel = "average reward (greedy, 30 starts)"};
-        join(path, sizeof path, run, "learning_curve.png");
-        if ((rc = dfq_plot_learning_curve(path, &pr, 1, -DFQ_WORLD_OPTIMAL_MEAN_STEPS, "optimal -5.1", &o))) {
-            fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
-            failed = 1;
-        }
-        free(x);
-        free(y);
-    }
-
-    /* the latest model's feature space and value function */
     uint8_t *buf = NULL;
     size_t len = 0;
     dfq_policy *policy = NULL;
-    int generation = -1;
-    join(path, sizeof path, run, "models/latest.dfq");
-    rc = dfq_model_read_file(path, &buf, &len);
+    int generation = -1, failed = 0;
+    join(path, sizeof path, o->run, "models/latest.dfq");
+    int rc = dfq_model_read_file(path, &buf, &len);
     if (!rc)
         rc = dfq_policy_from_model(&policy, buf, len, DFQ_WORLD_ACTIONS, 0, &generation);
     dfq_free(buf);
     if (rc) {
         fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
+        return 1;
+    }
+    snprintf(text, sizeof text, "feature space, generation %d", generation);
+    join(path, sizeof path, o->run, "feature_space.png");
+    join(csv, sizeof csv, o->run, "feature_space.csv");
+    dfq_sensor sensor = dfq_task_maze_sensor(o->noise);
+    if ((rc = dfq_report_feature_space(&sensor, policy, (uint64_t)o->seed + 77, text, csv, path))) {
+        fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
         failed = 1;
-    } else {
-        snprintf(text, sizeof text, "feature space, generation %d", generation);
-        join(path, sizeof path, run, "feature_space.png");
-        join(csv, sizeof csv, run, "feature_space.csv");
-        if ((rc = dfq_report_feature_space(policy, noise, (uint64_t)seed + 77, text, csv, path))) {
-            fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
+    }
+    const dfq_approx *q = dfq_policy_qfunction(policy);
+    if (q && dfq_policy_code_size(policy) == 2 && dfq_policy_inputs(policy) <= sizeof((codes *)0)->last) {
+        codes c = {.policy = policy, .pixels = dfq_policy_inputs(policy), .cap = 1024,
+                   .lo = {INFINITY, INFINITY}, .hi = {-INFINITY, -INFINITY}};
+        c.batch = malloc(c.cap * c.pixels);
+        join(path, sizeof path, o->run, "transitions.lcmlog");
+        rc = c.batch ? dfq_eventlog_scan(path, on_event, &c, NULL) : DFQ_ERR_NOMEM;
+        flush_batch(&c);
+        free(c.batch);
+        if (!rc)
+            rc = c.rc;
+        if (!rc && !(c.lo[0] <= c.hi[0]))
+            rc = DFQ_ERR_EMPTY;
+        dfq_report_box_widen(c.lo, c.hi); /* a collapsed feature space still gets a picture */
+        snprintf(text, sizeof text, "state value, generation %d", generation);
+        join(path, sizeof path, o->run, "value_function.png");
+        join(csv, sizeof csv, o->run, "value_function.csv");
+        if (!rc)
+            rc = dfq_report_value_function(q, c.lo, c.hi, 100, text, csv, path);
+        if (rc) {
+            fprintf(stderr, PROGRAM ": value function: %s\n", dfq_strerror(rc));
             failed = 1;
-        }
-        const dfq_approx *q = dfq_policy_qfunction(policy);
-        if (q && dfq_policy_code_size(policy) == 2 && dfq_policy_inputs(policy) <= sizeof((codes *)0)->last) {
-            codes c = {.policy = policy, .pixels = dfq_policy_inputs(policy), .cap = 1024,
-                       .lo = {INFINITY, INFINITY}, .hi = {-INFINITY, -INFINITY}};
-            c.batch = malloc(c.cap * c.pixels);
-            join(path, sizeof path, run, "transitions.lcmlog");
-            rc = c.batch ? dfq_eventlog_scan(path, on_event, &c, NULL) : DFQ_ERR_NOMEM;
-            flush_batch(&c);
-            free(c.batch);
-            if (!rc)
-                rc = c.rc;
-            if (!rc && !(c.lo[0] <= c.hi[0]))
-                rc = DFQ_ERR_EMPTY;
-            snprintf(text, sizeof text, "state value, generation %d", generation);
-            join(path, sizeof path, run, "value_function.png");
-            join(csv, sizeof csv, run, "value_function.csv");
-            if (!rc)
-                rc = dfq_report_value_function(q, c.lo, c.hi, 100, text, csv, path);
-            if (rc) {
-                fprintf(stderr, PROGRAM ": value function: %s\n", dfq_strerror(rc));
-                failed = 1;
-            }
         }
     }
     dfq_policy_destroy(policy);
+    return failed;
+}
 
-    /* summary.txt */
+/* summary.txt (and stdout): the scores of the curve, the trainer's figures from updates.csv.
+ * 0 or 1. */
+static int write_summary(const char *run, const double *ex, const double *ey, size_t ne)
+{
+    char path[4096];
     table up;
     join(path, sizeof path, run, "updates.csv");
-    int urc = read_csv(path, &up);
+    int urc = read_csv(path, &up), failed = 0;
     join(path, sizeof path, run, "summary.txt");
     FILE *s = fopen(path, "w");
     if (!s) {
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
         failed = 1;
     }
-    double *ex = curve.rows ? malloc(curve.rows * sizeof *ex) : NULL;
-    double *ey = curve.rows ? malloc(curve.rows * sizeof *ey) : NULL;
-    for (size_t r = 0; ex && ey && r < curve.rows; r++) {
-        ex[r] = cell(&curve, r, 0);
-        ey[r] = cell(&curve, r, 1);
-    }
     for (FILE *f = stdout; f; f = f == stdout ? s : NULL) {
-        if (ex && ey) {
-            dfq_rundir_print_scores(f, ex, ey, curve.rows, -5.6);
+        if (ne) {
+            dfq_rundir_print_scores(f, ex, ey, ne, -5.6);
             fprintf(f, "\n");
         }
         if (!urc && up.rows && up.cols >= 17) {
@@ -297,11 +248,40 @@ int main(int argc, char **argv)
                     total, train, encode, fqi, total - train - encode - fqi);
         }
     }
-    if (s)
-        fclose(s);
+    if (s && fclose(s) != 0)
+        failed = 1;
+    free(up.v);
+    return failed;
+}
+
+int main(int argc, char **argv)
+{
+    dfq_cli_version(argc, argv, PROGRAM);
+    options o = {.noise = 0.1, .seed = 1};
+    int rc = dfq_report_parse(PROGRAM, about, option_table, DFQ_OPT_COUNT(option_table), &o, &o.run, argc,
+                              argv);
+    if (rc)
+        return rc < 0 ? 0 : rc;
+    char path[4096], text[256];
+    int failed = 0;
+    double *ex = NULL, *ey = NULL;
+    size_t ne = 0;
+    join(path, sizeof path, o.run, "curve.csv");
+    rc = dfq_report_read_curve(path, &ex, &ey, &ne);
+    if (rc || !ne) {
+        fprintf(stderr, PROGRAM ": %s: %s\n", path, rc ? dfq_strerror(rc) : "no evaluations");
+        failed = 1;
+    } else {
+        snprintf(text, sizeof text, "DFQ through the daemons, sigma %.2f, seed %ld", o.noise, o.seed);
+        join(path, sizeof path, o.run, "learning_curve.png");
+        if ((rc = dfq_report_learning_curve(path, ex, ey, ne, o.title ? o.title : text))) {
+            fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
+            failed = 1;
+        }
+    }
+    failed |= write_model_pictures(&o);
+    failed |= write_summary(o.run, ex, ey, ne);
     free(ex);
     free(ey);
-    free(curve.v);
-    free(up.v);
     return failed;
 }

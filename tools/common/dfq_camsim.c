@@ -1,5 +1,4 @@
-/* dfq_camsim.c: simulated camera images of the labyrinth screen, their greedy evaluation and
- * feature-space pictures (dfq_camsim.h). */
+/* dfq_camsim.c: simulated camera images of the labyrinth screen (dfq_camsim.h). */
 #include "dfq_camsim.h"
 
 #include <errno.h>
@@ -79,101 +78,6 @@ dfq_sensor dfq_camsim_sensor(dfq_camsim *c)
 {
     const dfq_optics_config *o = dfq_camsim_optics(c);
     return (dfq_sensor){o->out_width, o->out_height, camsim_observe, c, 0.0};
-}
-
-int dfq_camsim_scatter(const float *codes, size_t d, const dfq_state *states, size_t n, const char *title,
-                       const char *csv_path, const char *png_path)
-{
-    if (!codes || !states || d < 2)
-        return DFQ_ERR_INVALID;
-    double *zx = dfq_alloc((n ? n : 1) * sizeof *zx), *zy = dfq_alloc((n ? n : 1) * sizeof *zy);
-    int *cells = dfq_alloc((n ? n : 1) * sizeof *cells);
-    int rc = (!zx || !zy || !cells) ? DFQ_ERR_NOMEM : DFQ_OK;
-    size_t m = 0;
-    for (size_t i = 0; i < n && !rc; i++) {
-        if (!isfinite(states[i].x) || !isfinite(states[i].y))
-            continue;
-        int col, row;
-        dfq_world_cell_of(states[i], &col, &row);
-        zx[m] = codes[i * d];
-        zy[m] = codes[i * d + 1];
-        cells[m++] = dfq_world_cell_is_free(col, row) ? row * DFQ_WORLD_CELLS + col : -1;
-    }
-    if (!rc && csv_path) {
-        FILE *f = fopen(csv_path, "w");
-        if (!f)
-            rc = dfq_error_from_errno(errno);
-        else {
-            fprintf(f, "x,y,z1,z2,cell\n");
-            for (size_t i = 0, k = 0; i < n; i++) {
-                if (!isfinite(states[i].x) || !isfinite(states[i].y))
-                    continue;
-                fprintf(f, "%.3f,%.3f,%.6f,%.6f,%d\n", states[i].x, states[i].y, zx[k], zy[k], cells[k]);
-                k++;
-            }
-            if (fclose(f) != 0)
-                rc = dfq_error_from_errno(errno);
-        }
-    }
-    if (!rc && png_path) {
-        dfq_plot_opts opts = {.title = title, .xlabel = "z1", .ylabel = "z2"};
-        rc = dfq_plot_scatter(png_path, zx, zy, cells, m, DFQ_WORLD_CELLS, DFQ_WORLD_CELLS, &opts);
-    }
-    dfq_free(zx);
-    dfq_free(zy);
-    dfq_free(cells);
-    return rc;
-}
-
-void dfq_camsim_code_box(const float *codes, size_t n, float *lo, float *hi)
-{
-    for (int j = 0; j < 2; j++) {
-        lo[j] = INFINITY;
-        hi[j] = -INFINITY;
-        for (size_t k = 0; k < n; k++) {
-            lo[j] = fminf(lo[j], codes[2 * k + (size_t)j]);
-            hi[j] = fmaxf(hi[j], codes[2 * k + (size_t)j]);
-        }
-        if (!(hi[j] - lo[j] >= 1e-3f)) {
-            float mid = n ? 0.5f * (lo[j] + hi[j]) : 0.5f;
-            lo[j] = mid - 5e-4f;
-            hi[j] = mid + 5e-4f;
-        }
-    }
-}
-
-int dfq_camsim_feature_space(dfq_camsim *c, dfq_policy *policy, uint64_t seed, const char *title,
-                             const char *csv_path, const char *png_path)
-{
-    enum { SIDE = DFQ_WORLD_IMAGE_SIDE, PPM = DFQ_WORLD_PIXELS_PER_METRE };
-    if (!c || !policy || dfq_policy_inputs(policy) != dfq_camsim_pixels(c) || dfq_policy_code_size(policy) < 2)
-        return DFQ_ERR_INVALID;
-    const size_t px = dfq_camsim_pixels(c), d = dfq_policy_code_size(policy), cap = SIDE * SIDE;
-    uint8_t *image = dfq_alloc(px);
-    float *codes = dfq_alloc(cap * d * sizeof *codes);
-    dfq_state *states = dfq_alloc(cap * sizeof *states);
-    int rc = (!image || !codes || !states) ? DFQ_ERR_NOMEM : DFQ_OK;
-    dfq_rng rng;
-    dfq_rng_seed(&rng, seed);
-    size_t n = 0;
-    for (int py = 0; py < SIDE && !rc; py++)
-        for (int px_ = 0; px_ < SIDE && !rc; px_++) {
-            dfq_state s = {(px_ + 0.5) / PPM, (py + 0.5) / PPM};
-            int col, row;
-            dfq_world_cell_of(s, &col, &row);
-            if (!dfq_world_cell_is_free(col, row))
-                continue;
-            rc = dfq_camsim_observe(c, s, &rng, image);
-            if (!rc)
-                rc = dfq_policy_encode(policy, image, 1, codes + n * d);
-            states[n++] = s;
-        }
-    if (!rc)
-        rc = dfq_camsim_scatter(codes, d, states, n, title, csv_path, png_path);
-    dfq_free(image);
-    dfq_free(codes);
-    dfq_free(states);
-    return rc;
 }
 
 int dfq_camsim_examples(dfq_camsim *c, uint64_t seed, const char *png_path)

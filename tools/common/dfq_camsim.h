@@ -1,8 +1,7 @@
 /* dfq_camsim.h: the camera experiment's image formation in process, without an X display or a
  * camera: the labyrinth server's picture (lib/dfq_screen.h) through the screen-filming
  * emulation (lib/dfq_optics.h), exactly what dfq-screen draws and dfq-camera makes of a
- * capture of it. With the greedy evaluation of the paper's section VI and the feature-space
- * picture on such images, for dfq-experiment --sensor camera and the camera run reports. */
+ * capture of it: a sensor (dfq_task.h) for dfq-experiment --sensor camera. */
 #ifndef DFQ_CAMSIM_H
 #define DFQ_CAMSIM_H
 
@@ -38,22 +37,6 @@ int dfq_camsim_observe(dfq_camsim *c, dfq_state s, dfq_rng *rng, uint8_t *pixels
 /* The simulated camera as a sensor of the maze (dfq_task.h), for dfq_eval_run: images of
  * dfq_camsim_pixels pixels; c must outlive it. */
 dfq_sensor dfq_camsim_sensor(dfq_camsim *c);
-
-/* Feature-space picture from observations: codes [n][d] (d >= 2, the first two plotted) of
- * images whose true states are states [n]; CSV (x,y,z1,z2,cell) and a scatter plot coloured by
- * the 6 x 6 tiling (either path may be NULL). Points whose state is not finite are skipped. */
-int dfq_camsim_scatter(const float *codes, size_t d, const dfq_state *states, size_t n,
-                       const char *title, const char *csv_path, const char *png_path);
-
-/* The bounding box lo[2], hi[2] of n 2-D codes [n][2] for a value-function picture, each side
- * at least 1e-3 wide (a collapsed feature space still gets a picture). */
-void dfq_camsim_code_box(const float *codes, size_t n, float *lo, float *hi);
-
-/* The feature space of the policy's encoder on one simulated observation (noise from seed) of
- * every free agent position of the reference grid (the 775 centres of 0.2 m squares in free
- * cells, as dfq_report_feature_space). */
-int dfq_camsim_feature_space(dfq_camsim *c, dfq_policy *policy, uint64_t seed, const char *title,
-                             const char *csv_path, const char *png_path);
 
 /* Eight example observations (noise from seed) as a 4 x 2 image grid at png_path, with its
  * .svg (the paper's Fig. 13, left). */

@@ -1,4 +1,5 @@
-/* dfq_report.c: feature-space and value-function pictures of a DFQ run (dfq_report.h). */
+/* dfq_report.c: the learning curve, feature-space and value-function pictures of a DFQ run
+ * (dfq_report.h). */
 #include "dfq_report.h"
 
 #include <errno.h>
@@ -8,68 +9,179 @@
 
 #include "dfq_alloc.h"
 #include "dfq_error.h"
-#include "dfq_eval.h"
 #include "dfq_fqi.h"
 #include "dfq_plot.h"
-#include "dfq_world.h"
 
-int dfq_report_feature_space(dfq_policy *policy, double sigma, uint64_t seed, const char *title,
+int dfq_report_parse(const char *program, const char *about, const dfq_opt *table, size_t count, void *base,
+                     const char *const *run, int argc, char **argv)
+{
+    dfq_opt_group group = {NULL, table, count, base};
+    dfq_opts p = {.program = program, .usage = "--run DIR [options]", .about = about, .groups = &group,
+                  .ngroups = 1};
+    int rc = dfq_opts_parse(&p, argc, argv, NULL);
+    dfq_opts_free(&p);
+    if (rc)
+        return rc == DFQ_OPTS_HELP ? -1 : dfq_opts_exit_status(rc);
+    if (!*run) {
+        fprintf(stderr, "%s: --run DIR is required (try --help)\n", program);
+        return 2;
+    }
+    return 0;
+}
+
+int dfq_report_read_curve(const char *path, double **episodes, double **rewards, size_t *n)
+{
+    *episodes = *rewards = NULL;
+    *n = 0;
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return dfq_error_from_errno(errno);
+    size_t cap = 0;
+    int rc = DFQ_OK;
+    char line[1024];
+    while (!rc && fgets(line, sizeof line, f)) {
+        char *end;
+        double e = strtod(line, &end);
+        if (end == line || *end != ',')
+            continue; /* the header */
+        double r = strtod(end + 1, NULL);
+        if (*n == cap) {
+            cap = cap ? 2 * cap : 1024;
+            double *a = realloc(*episodes, cap * sizeof *a);
+            if (a)
+                *episodes = a;
+            double *b = a ? realloc(*rewards, cap * sizeof *b) : NULL;
+            if (b)
+                *rewards = b;
+            if (!a || !b) {
+                rc = DFQ_ERR_NOMEM;
+                break;
+            }
+        }
+        (*episodes)[*n] = e;
+        (*rewards)[(*n)++] = r;
+    }
+    if (!rc && ferror(f))
+        rc = DFQ_ERR_IO;
+    fclose(f);
+    if (rc) {
+        free(*episodes);
+        free(*rewards);
+        *episodes = *rewards = NULL;
+        *n = 0;
+    }
+    return rc;
+}
+
+int dfq_report_learning_curve(const char *png_path, const double *episodes, const double *rewards, size_t n,
+                              const char *title)
+{
+    dfq_plot_run run = {episodes, rewards, n};
+    dfq_plot_opts opts = {.title = title, .xlabel = "episode", .ylabel = "average reward (greedy, 30 starts)"};
+    return dfq_plot_learning_curve(png_path, &run, 1, -DFQ_WORLD_OPTIMAL_MEAN_STEPS, "optimal -5.1", &opts);
+}
+
+int dfq_report_feature_space(const dfq_sensor *sensor, dfq_policy *policy, uint64_t seed, const char *title,
                              const char *csv_path, const char *png_path)
 {
     enum { SIDE = DFQ_WORLD_IMAGE_SIDE, PPM = DFQ_WORLD_PIXELS_PER_METRE };
-    if (!policy || dfq_policy_inputs(policy) != SIDE * SIDE || dfq_policy_code_size(policy) < 2)
+    if (!sensor || !policy || dfq_policy_inputs(policy) != (size_t)sensor->width * (size_t)sensor->height ||
+        dfq_policy_code_size(policy) < 2)
         return DFQ_ERR_INVALID;
-    size_t d = dfq_policy_code_size(policy), cap = SIDE * SIDE, n = 0;
-    uint8_t *images = dfq_alloc(cap * SIDE * SIDE);
+    const size_t px = dfq_policy_inputs(policy), d = dfq_policy_code_size(policy), cap = SIDE * SIDE;
+    uint8_t *images = dfq_alloc(cap * px);
     float *codes = dfq_alloc(cap * d * sizeof *codes);
-    double *zx = dfq_alloc(cap * sizeof *zx), *zy = dfq_alloc(cap * sizeof *zy);
     dfq_state *states = dfq_alloc(cap * sizeof *states);
-    int *cells = dfq_alloc(cap * sizeof *cells);
-    int rc = (!images || !codes || !zx || !zy || !states || !cells) ? DFQ_ERR_NOMEM : DFQ_OK;
+    int rc = (!images || !codes || !states) ? DFQ_ERR_NOMEM : DFQ_OK;
     dfq_rng rng;
     dfq_rng_seed(&rng, seed);
+    size_t n = 0;
     for (int py = 0; py < SIDE && !rc; py++)
-        for (int px = 0; px < SIDE && !rc; px++) {
-            dfq_state s = {(px + 0.5) / PPM, (py + 0.5) / PPM};
+        for (int px_ = 0; px_ < SIDE && !rc; px_++) {
+            dfq_state s = {(px_ + 0.5) / PPM, (py + 0.5) / PPM};
             int col, row;
             dfq_world_cell_of(s, &col, &row);
             if (!dfq_world_cell_is_free(col, row))
                 continue;
-            rc = dfq_eval_observe(s, SIDE, SIDE, PPM, sigma, &rng, images + n * SIDE * SIDE);
-            states[n] = s;
-            cells[n] = row * DFQ_WORLD_CELLS + col;
-            n++;
+            dfq_task_state ts = {{s.x, s.y}};
+            rc = sensor->observe(sensor, &ts, &rng, images + n * px);
+            states[n++] = s;
         }
     if (!rc)
         rc = dfq_policy_encode(policy, images, n, codes);
+    if (!rc)
+        rc = dfq_report_scatter(codes, d, states, n, title, csv_path, png_path);
+    dfq_free(images);
+    dfq_free(codes);
+    dfq_free(states);
+    return rc;
+}
+
+int dfq_report_scatter(const float *codes, size_t d, const dfq_state *states, size_t n, const char *title,
+                       const char *csv_path, const char *png_path)
+{
+    if (!codes || !states || d < 2)
+        return DFQ_ERR_INVALID;
+    double *zx = dfq_alloc((n ? n : 1) * sizeof *zx), *zy = dfq_alloc((n ? n : 1) * sizeof *zy);
+    int *cells = dfq_alloc((n ? n : 1) * sizeof *cells);
+    int rc = (!zx || !zy || !cells) ? DFQ_ERR_NOMEM : DFQ_OK;
+    size_t m = 0;
+    for (size_t i = 0; i < n && !rc; i++) {
+        if (!isfinite(states[i].x) || !isfinite(states[i].y))
+            continue;
+        int col, row;
+        dfq_world_cell_of(states[i], &col, &row);
+        zx[m] = codes[i * d];
+        zy[m] = codes[i * d + 1];
+        cells[m++] = dfq_world_cell_is_free(col, row) ? row * DFQ_WORLD_CELLS + col : -1;
+    }
     if (!rc && csv_path) {
         FILE *f = fopen(csv_path, "w");
         if (!f)
             rc = dfq_error_from_errno(errno);
         else {
             fprintf(f, "x,y,z1,z2,cell\n");
-            for (size_t i = 0; i < n; i++)
-                fprintf(f, "%.3f,%.3f,%.6f,%.6f,%d\n", states[i].x, states[i].y, codes[i * d],
-                        codes[i * d + 1], cells[i]);
+            for (size_t i = 0, k = 0; i < n; i++) {
+                if (!isfinite(states[i].x) || !isfinite(states[i].y))
+                    continue;
+                fprintf(f, "%.3f,%.3f,%.6f,%.6f,%d\n", states[i].x, states[i].y, zx[k], zy[k], cells[k]);
+                k++;
+            }
             if (fclose(f) != 0)
                 rc = dfq_error_from_errno(errno);
         }
     }
     if (!rc && png_path) {
-        for (size_t i = 0; i < n; i++) {
-            zx[i] = codes[i * d];
-            zy[i] = codes[i * d + 1];
-        }
         dfq_plot_opts opts = {.title = title, .xlabel = "z1", .ylabel = "z2"};
-        rc = dfq_plot_scatter(png_path, zx, zy, cells, n, DFQ_WORLD_CELLS, DFQ_WORLD_CELLS, &opts);
+        rc = dfq_plot_scatter(png_path, zx, zy, cells, m, DFQ_WORLD_CELLS, DFQ_WORLD_CELLS, &opts);
     }
-    dfq_free(images);
-    dfq_free(codes);
     dfq_free(zx);
     dfq_free(zy);
-    dfq_free(states);
     dfq_free(cells);
     return rc;
+}
+
+void dfq_report_code_box(const float *codes, size_t n, float *lo, float *hi)
+{
+    for (int j = 0; j < 2; j++) {
+        lo[j] = INFINITY;
+        hi[j] = -INFINITY;
+        for (size_t k = 0; k < n; k++) {
+            lo[j] = fminf(lo[j], codes[2 * k + (size_t)j]);
+            hi[j] = fmaxf(hi[j], codes[2 * k + (size_t)j]);
+        }
+    }
+    dfq_report_box_widen(lo, hi);
+}
+
+void dfq_report_box_widen(float *lo, float *hi)
+{
+    for (int j = 0; j < 2; j++)
+        if (!(hi[j] - lo[j] >= 1e-3f)) {
+            float mid = lo[j] <= hi[j] ? 0.5f * (lo[j] + hi[j]) : 0.5f;
+            lo[j] = mid - 5e-4f;
+            hi[j] = mid + 5e-4f;
+        }
 }
 
 int dfq_report_value_function(const dfq_approx *q, const float *lo, const float *hi, size_t n,

@@ -1,21 +1,54 @@
-/* dfq_report.h: the pictures and tables of a DFQ run folder, shared by the experiment tool and
- * the launch scripts' report step: the feature space of an encoder with the observations of
- * every free position marked by the 6 x 6 tiling of the maze (the paper's Figs. 5 and 12), and
- * the state-value function over the feature space (Fig. 12). */
+/* dfq_report.h: the pictures and tables of a DFQ run folder, shared by dfq-experiment and the
+ * run reports of the daemons' runs (dfq-run-report, dfq-camera-report): the learning curve
+ * from curve.csv (the paper's Fig. 11 for one run), the feature space of an encoder with the
+ * observations of every free position marked by the 6 x 6 tiling of the maze (Figs. 5 and 12)
+ * and the state-value function over the feature space (Fig. 12). curve.csv's header is
+ * DFQ_RUNDIR_CURVE_HEADER (dfq_rundir.h). */
 #ifndef DFQ_REPORT_H
 #define DFQ_REPORT_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "dfq_approx.h"
+#include "dfq_options.h"
 #include "dfq_policy.h"
+#include "dfq_task.h"
+#include "dfq_world.h"
 
-/* Encodes one noisy observation (sigma, seed) of every free agent pixel position (775 at
- * 30 x 30) and writes the codes as CSV (x,y,z1,z2,cell) to csv_path and a scatter plot, each
- * point coloured by the maze cell (6 x 6 tiling) of its true position, to png_path.
- * Either path may be NULL. */
-int dfq_report_feature_space(dfq_policy *policy, double sigma, uint64_t seed, const char *title,
+/* The command line of a run report (PROGRAM --run DIR [options]): the options of `table`
+ * (count entries) into the structure at base, where *run (its --run DIR) must be set. 0 to go
+ * on, -1 after --help (exit 0), or 2 for a usage error (the message printed). */
+int dfq_report_parse(const char *program, const char *about, const dfq_opt *table, size_t count, void *base,
+                     const char *const *run, int argc, char **argv);
+
+/* The evaluations of a curve.csv (dfq-experiment's or the agent's): episode (column 1) and
+ * mean reward (column 2) of every row, into arrays [*n] the caller releases with free().
+ * 0 (an empty curve: *n = 0), or a DFQ_ERR_* (nothing allocated). */
+int dfq_report_read_curve(const char *path, double **episodes, double **rewards, size_t *n);
+
+/* The learning curve of n evaluations with the optimum's line (-5.1), as PNG and SVG. */
+int dfq_report_learning_curve(const char *png_path, const double *episodes, const double *rewards, size_t n,
+                              const char *title);
+
+/* Encodes one observation through `sensor` (noise from seed) of every free agent pixel position
+ * of the reference grid (775 centres of 0.2 m squares) and writes them with
+ * dfq_report_scatter. The sensor's images must be the policy's inputs. */
+int dfq_report_feature_space(const dfq_sensor *sensor, dfq_policy *policy, uint64_t seed, const char *title,
                              const char *csv_path, const char *png_path);
+
+/* Feature-space picture from observations: codes [n][d] (d >= 2, the first two plotted) of
+ * images whose true states are states [n]; CSV (x,y,z1,z2,cell) and a scatter plot coloured by
+ * the 6 x 6 tiling (either path may be NULL). Points whose state is not finite are skipped. */
+int dfq_report_scatter(const float *codes, size_t d, const dfq_state *states, size_t n, const char *title,
+                       const char *csv_path, const char *png_path);
+
+/* The bounding box lo[2], hi[2] of n 2-D codes [n][2] for a value-function picture, each side
+ * at least 1e-3 wide (a collapsed feature space still gets a picture). */
+void dfq_report_code_box(const float *codes, size_t n, float *lo, float *hi);
+/* Widens each side of the box lo[2]..hi[2] narrower than 1e-3 (or empty: lo > hi, then
+ * around 0.5) to 1e-3 about its middle. */
+void dfq_report_box_widen(float *lo, float *hi);
 
 /* The state value V(z) = max_a Q(z, a) over an n x n raster of the box lo..hi (2-D codes),
  * cells no transition reached drawn black, as CSV (row 0 at the bottom) and a grey heat map
