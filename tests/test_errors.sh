@@ -80,6 +80,7 @@ expect 2 "--barrel is an option of --sensor camera" -- "$experiment" --out "$tmp
 expect 2 "the topology takes 4800 inputs, the camera sensor gives 40x30 = 1200 pixels" -- \
   "$experiment" --out "$tmp/nofolder" --sensor camera --size 40x30 --topology 80x60,20,2
 expect 2 "bad value 'sonar' for --sensor" -- "$experiment" --out "$tmp/nofolder" --sensor sonar
+expect 2 "--noise of --sensor camera is at most 1" -- "$experiment" --out "$tmp/nofolder" --sensor camera --noise 2
 [ ! -e "$tmp/nofolder" ] || fail "a refused run created its folder"
 # start_run NAME ROWS: a 20-episode run in $tmp/NAME, back when curve.csv has ROWS lines
 start_run() {

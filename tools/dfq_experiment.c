@@ -333,6 +333,10 @@ static int resolve_camera(experiment *r, const dfq_opts *p)
         op->gradient = c->gradient;
     if (dfq_opts_given(p, "angle"))
         op->angle = c->angle;
+    if (dfq_opts_given(p, "noise") && r->o.noise > 1) {
+        fprintf(stderr, PROGRAM ": --noise of --sensor camera is at most 1 (sensor noise in [0, 1])\n");
+        return 2;
+    }
     if (dfq_opts_given(p, "noise"))
         op->noise_sigma = r->o.noise;
     c->barrel = op->barrel;
