@@ -81,6 +81,13 @@ expect 2 "the topology takes 4800 inputs, the camera sensor gives 40x30 = 1200 p
   "$experiment" --out "$tmp/nofolder" --sensor camera --size 40x30 --topology 80x60,20,2
 expect 2 "bad value 'sonar' for --sensor" -- "$experiment" --out "$tmp/nofolder" --sensor sonar
 expect 2 "--noise of --sensor camera is at most 1" -- "$experiment" --out "$tmp/nofolder" --sensor camera --noise 2
+expect 2 "--task slotcar takes --sensor render" -- "$experiment" --out "$tmp/nofolder" --task slotcar --sensor camera
+# the slot car through the same driver: its 48 x 32 images, velocity features
+"$experiment" --out "$tmp/car" --task slotcar --topology 48x32,20,2 --velocity --episodes 3 --first-training 60 \
+  --pretrain-epochs 2 --finetune-epochs 2 --threads 1 > "$tmp/car.log" 2>&1 || fail "slotcar: $(tail -n 3 "$tmp/car.log")"
+[ "$(wc -l < "$tmp/car/curve.csv")" -eq 4 ] && [ -s "$tmp/car/models/policy-gen1.dfq" ] ||
+  fail "slotcar: no curve of 3 episodes or no model: $(tail -n 3 "$tmp/car.log")"
+grep -q "/24 reach" "$tmp/car.log" || fail "slotcar: not evaluated from its 24 starts"
 [ ! -e "$tmp/nofolder" ] || fail "a refused run created its folder"
 # start_run NAME ROWS: a 20-episode run in $tmp/NAME, back when curve.csv has ROWS lines
 start_run() {

@@ -210,7 +210,7 @@ int main(int argc, char **argv)
     size_t ne = 0;
     rc = dfq_report_read_curve(o.curve, &ex, &ey, &ne);
     if (!rc && ne && !join(path, sizeof path, o.run, "learning_curve.png"))
-        rc = dfq_report_learning_curve(path, ex, ey, ne, "DFQ on 80x60 camera images of the screen");
+        rc = dfq_report_learning_curve(path, dfq_task_maze(), ex, ey, ne, "DFQ on 80x60 camera images of the screen");
     if (rc || !ne) {
         fprintf(stderr, PROGRAM ": %s: %s\n", o.curve, rc ? dfq_strerror(rc) : "no evaluations");
         status = 1;

@@ -33,6 +33,7 @@
 #include "dfq_options.h"
 #include "dfq_report.h"
 #include "dfq_rundir.h"
+#include "dfq_slotcar.h"
 #include "dfq_world.h"
 
 #define PROGRAM "dfq-experiment"
@@ -121,7 +122,19 @@ static int format_stop_at(const void *field, char *buf, size_t size)
     return n < 0 || (size_t)n >= size ? -1 : 0;
 }
 
-static const dfq_opt_choice tasks[] = {{"maze", 0}, {NULL, 0}};
+typedef enum task_id { TASK_MAZE, TASK_SLOTCAR } task_id;
+/* The tasks by name: the task, its reference sensor (--sensor render) and whether it is the
+ * maze (the camera films the maze's screen; the feature-space picture marks its tiling). */
+typedef struct task_kind {
+    const dfq_task *(*task)(void);
+    dfq_sensor (*render)(double sigma);
+    int maze;
+} task_kind;
+static const task_kind task_kinds[] = {
+    [TASK_MAZE] = {dfq_task_maze, dfq_task_maze_sensor, 1},
+    [TASK_SLOTCAR] = {dfq_task_slotcar, dfq_slotcar_sensor, 0},
+};
+static const dfq_opt_choice tasks[] = {{"maze", TASK_MAZE}, {"slotcar", TASK_SLOTCAR}, {NULL, 0}};
 static const dfq_opt_choice sensor_names[] = {{"render", SENSOR_RENDER}, {"camera", SENSOR_CAMERA}, {NULL, 0}};
 static const dfq_opt_choice start_kinds[] = {{"random", 0}, {"centres", 1}, {NULL, 0}};
 
@@ -138,7 +151,10 @@ static const dfq_opt command_options[] = {
 };
 /* The run's own options. */
 static const dfq_opt run_options[] = {
-    DFQ_OPT_CHOICE_ENTRY(O, task, "task", tasks, "maze", "the task: the paper's grid world"),
+    DFQ_OPT_CHOICE_ENTRY(O, task, "task", tasks, "maze|slotcar",
+                         "the task: the paper's grid world, or the slot-car racer\n"
+                         "(lib/dfq_slotcar.h: give --topology for its 48 x 32 images,\n"
+                         "and --velocity)"),
     DFQ_OPT_CHOICE_ENTRY(O, sensor, "sensor", sensor_names, "render|camera",
                          "the images: the reference renderer's, 30 x 30 with noise,\n"
                          "or the labyrinth screen's picture through the screen-\n"
@@ -148,8 +164,9 @@ static const dfq_opt run_options[] = {
                       "image noise, training and evaluation (the camera's\n"
                       "sensor noise: at most 1)"),
     DFQ_OPT_CHOICE_ENTRY(O, centre_starts, "starts", start_kinds, "random|centres",
-                         "episode starts: uniform in the free cells, or the 30 cell\n"
-                         "centres in turn (the noise-free proof of concept)"),
+                         "episode starts: the task's random ones, or its evaluation\n"
+                         "starts in turn (the maze: the 30 cell centres, the noise-\n"
+                         "free proof of concept)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, epsilon, "epsilon", 0, 1, "E", "exploration"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, threads, "threads", 0, 256, "N", "threads (0: one per processor)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, seed, "seed", 0, 2147483647L, "S", "everything random in the run"),
@@ -426,10 +443,16 @@ static int autoencoder_progress(void *user, const dfq_train_progress *p)
  * (message printed) for options the camera refuses. */
 static int create_sensor(experiment *r)
 {
-    r->task = dfq_task_maze();
+    const task_kind *tk = &task_kinds[r->o.task];
+    r->task = tk->task();
     if (r->o.sensor == SENSOR_RENDER) {
-        r->sensor = dfq_task_maze_sensor(r->o.noise);
+        r->sensor = tk->render(r->o.noise);
         return 0;
+    }
+    if (!tk->maze) {
+        fprintf(stderr, PROGRAM ": --sensor camera films the maze's screen: --task %s takes --sensor render\n",
+                r->task->name);
+        return 2;
     }
     int rc = dfq_camsim_create(&r->cam, &r->layout, &r->optics);
     if (rc) {
@@ -450,12 +473,14 @@ static int write_pictures(const experiment *r)
     if (o->sensor == SENSOR_CAMERA)
         snprintf(title, sizeof title, "DFQ on %dx%d camera images, seed %ld", r->sensor.width, r->sensor.height,
                  o->seed);
+    else if (!task_kinds[o->task].maze)
+        snprintf(title, sizeof title, "DFQ, %s, sigma %.2f, seed %ld", r->task->name, o->noise, o->seed);
     else
         snprintf(title, sizeof title, "DFQ, sigma %.2f, seed %ld", o->noise, o->seed);
     if (r->n_eval && !join(path, sizeof path, o->out, "learning_curve.png"))
-        rc = dfq_report_learning_curve(path, r->ep_x, r->ep_y, r->n_eval, title);
+        rc = dfq_report_learning_curve(path, r->task, r->ep_x, r->ep_y, r->n_eval, title);
     snprintf(title, sizeof title, "feature space, generation %d", dfq_loop_generation(r->loop));
-    if (!rc && !join(path, sizeof path, o->out, "feature_space.png") &&
+    if (!rc && task_kinds[o->task].maze && !join(path, sizeof path, o->out, "feature_space.png") &&
         !join(csv, sizeof csv, o->out, "feature_space.csv"))
         rc = dfq_report_feature_space(&r->sensor, r->policy, (uint64_t)o->seed + 77, title, csv, path);
     const dfq_approx *q = dfq_loop_qfunction(r->loop);
@@ -609,9 +634,9 @@ static int one_episode(experiment *r, long episode, int *stop)
         fflush(r->curve);
     }
     double elapsed = t3 - r->t_start;
-    printf("episode %4ld: %2d steps | eval %6.2f (%2d/30 reach, %2d optimal) | gen %d, %zu obs, "
+    printf("episode %4ld: %2d steps | eval %6.2f (%2d/%d reach, %2d optimal) | gen %d, %zu obs, "
            "FQI %zu it%s | %.0f s, eta %.0f s%s\n",
-           episode, act.steps, ev.mean_reward, ev.successes, ev.optimal, rep.generation, rep.observations,
+           episode, act.steps, ev.mean_reward, ev.successes, r->task->num_eval_starts, ev.optimal, rep.generation, rep.observations,
            rep.fqi.iterations, rep.transferred ? " (transferred)" : "", elapsed,
            elapsed / (double)episode * (double)(o->episodes - episode),
            replaying ? " (replayed, as stored)" : "");
@@ -637,7 +662,8 @@ static void write_summary(const experiment *r, dfq_run_end end)
         size_t nt = r->n_eval < 50 ? r->n_eval : 50;
         for (size_t k = r->n_eval - nt; k < r->n_eval; k++)
             tail += r->ep_y[k] / (double)nt;
-        dfq_rundir_print_scores(f, r->ep_x, r->ep_y, r->n_eval, sensors[r->o.sensor].threshold);
+        dfq_rundir_print_scores(f, r->ep_x, r->ep_y, r->n_eval,
+                                task_kinds[r->o.task].maze ? sensors[r->o.sensor].threshold : NAN);
         fprintf(f, ", mean of the last %zu evaluations %.2f\n", nt, nt ? tail : NAN);
         fprintf(f, "generations %d, observations %zu, transitions %zu\n",
                 dfq_loop_generation(r->loop), dfq_loop_observations(r->loop),

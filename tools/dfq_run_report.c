@@ -274,7 +274,7 @@ int main(int argc, char **argv)
     } else {
         snprintf(text, sizeof text, "DFQ through the daemons, sigma %.2f, seed %ld", o.noise, o.seed);
         join(path, sizeof path, o.run, "learning_curve.png");
-        if ((rc = dfq_report_learning_curve(path, ex, ey, ne, o.title ? o.title : text))) {
+        if ((rc = dfq_report_learning_curve(path, dfq_task_maze(), ex, ey, ne, o.title ? o.title : text))) {
             fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
             failed = 1;
         }

@@ -73,12 +73,16 @@ int dfq_report_read_curve(const char *path, double **episodes, double **rewards,
     return rc;
 }
 
-int dfq_report_learning_curve(const char *png_path, const double *episodes, const double *rewards, size_t n,
-                              const char *title)
+int dfq_report_learning_curve(const char *png_path, const dfq_task *task, const double *episodes,
+                              const double *rewards, size_t n, const char *title)
 {
     dfq_plot_run run = {episodes, rewards, n};
-    dfq_plot_opts opts = {.title = title, .xlabel = "episode", .ylabel = "average reward (greedy, 30 starts)"};
-    return dfq_plot_learning_curve(png_path, &run, 1, -DFQ_WORLD_OPTIMAL_MEAN_STEPS, "optimal -5.1", &opts);
+    char ylabel[64];
+    snprintf(ylabel, sizeof ylabel, "average reward (greedy, %d starts)", task->num_eval_starts);
+    dfq_plot_opts opts = {.title = title, .xlabel = "episode", .ylabel = ylabel};
+    int maze = task == dfq_task_maze();
+    return dfq_plot_learning_curve(png_path, &run, 1, maze ? -DFQ_WORLD_OPTIMAL_MEAN_STEPS : NAN,
+                                   maze ? "optimal -5.1" : NULL, &opts);
 }
 
 int dfq_report_feature_space(const dfq_sensor *sensor, dfq_policy *policy, uint64_t seed, const char *title,

@@ -27,9 +27,10 @@ int dfq_report_parse(const char *program, const char *about, const dfq_opt *tabl
  * 0 (an empty curve: *n = 0), or a DFQ_ERR_* (nothing allocated). */
 int dfq_report_read_curve(const char *path, double **episodes, double **rewards, size_t *n);
 
-/* The learning curve of n evaluations with the optimum's line (-5.1), as PNG and SVG. */
-int dfq_report_learning_curve(const char *png_path, const double *episodes, const double *rewards, size_t n,
-                              const char *title);
+/* The learning curve of n evaluations of the task, as PNG and SVG; the maze's with the line
+ * of its optimum (-5.1). */
+int dfq_report_learning_curve(const char *png_path, const dfq_task *task, const double *episodes,
+                              const double *rewards, size_t n, const char *title);
 
 /* Encodes one observation through `sensor` (noise from seed) of every free agent pixel position
  * of the reference grid (775 centres of 0.2 m squares) and writes them with

@@ -127,9 +127,11 @@ void dfq_rundir_print_scores(FILE *f, const double *x, const double *y, size_t n
             reached = k;
     }
     char first[64];
-    fprintf(f, "episodes %zu, final evaluation %.2f, best %.2f (first at episode %.0f), first >= %g %s",
-            n, y[n - 1], y[best], x[best], threshold,
-            dfq_rundir_first_text(reached < n ? (long)x[reached] : -1, first, sizeof first));
+    fprintf(f, "episodes %zu, final evaluation %.2f, best %.2f (first at episode %.0f)", n, y[n - 1], y[best],
+            x[best]);
+    if (!isnan(threshold))
+        fprintf(f, ", first >= %g %s", threshold,
+                dfq_rundir_first_text(reached < n ? (long)x[reached] : -1, first, sizeof first));
 }
 
 void dfq_rundir_print_status(FILE *f, dfq_run_end end, size_t done, long wanted, const char *hint)
