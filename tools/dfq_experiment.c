@@ -1,12 +1,17 @@
-/* dfq_experiment.c: dfq-experiment, the DFQ grid-world experiment of the paper's sections IV-C
- * and VI in one process (no LCM): episodes with random starts (or the 30 cell centres),
- * epsilon-greedy acting on the current encoder and Q-function, the DFQ loop (lib/dfq_loop)
- * after every episode, and the greedy evaluation from the 30 start states after every episode.
- * Writes a run folder: curve.csv, the model of every generation, learning_curve,
- * feature_space and value_function as .png and .svg (with their CSV data), summary.txt (its
- * last line says whether the run is complete) and options.txt, from which --resume continues
- * an incomplete run by replaying its episodes from the seed. The daemons run the same loop
- * over LCM (tools/dfq-run); this tool is the reproducible reference. */
+/* dfq_experiment.c: dfq-experiment, the DFQ experiments of the paper in one process (no LCM):
+ * the grid world of sections IV-C and VI (--task maze) seen through a sensor (lib/dfq_task.h):
+ * the reference renderer with its noise (--sensor render, 30 x 30 images) or the camera
+ * experiment's images (--sensor camera: the labyrinth server's picture through the
+ * screen-filming emulation, tools/common/dfq_camsim.c, 80 x 60 images, the very images
+ * dfq-screen and dfq-camera --emulate produce). Episodes with random starts (or the 30 cell
+ * centres), epsilon-greedy acting on the current encoder and Q-function (lib/dfq_act), the DFQ
+ * loop (lib/dfq_loop) after every episode, and the greedy evaluation from the 30 start states
+ * after every episode (lib/dfq_eval). Writes a run folder: curve.csv, the model of every
+ * generation, learning_curve, feature_space and value_function as .png and .svg (with their
+ * CSV data; the camera also observations, eight of its images), summary.txt (its last line
+ * says whether the run is complete) and options.txt, from which --resume continues an
+ * incomplete run by replaying its episodes from the seed. The daemons run the same loop over
+ * LCM (tools/dfq-run, tools/dfq-camera-run); this tool is the reproducible reference. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -18,280 +23,288 @@
 
 #include "dfq_act.h"
 #include "dfq_alloc.h"
+#include "dfq_camsim.h"
 #include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_eval.h"
 #include "dfq_loop.h"
+#include "dfq_loop_options.h"
 #include "dfq_model.h"
-#include "dfq_plot.h"
+#include "dfq_options.h"
 #include "dfq_report.h"
 #include "dfq_rundir.h"
+#include "dfq_slotcar.h"
 #include "dfq_world.h"
 
 #define PROGRAM "dfq-experiment"
 
 static volatile sig_atomic_t interrupted;
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: " PROGRAM " --out DIR [options]\n"
-            "The DFQ grid-world experiment (paper sections IV-C and VI) in one process.\n\n"
-            "  --out DIR              run folder to write (created; refused if it holds anything)\n"
-            "  --resume DIR           continue the run in DIR with its own options (DIR/options.txt)\n"
-            "                         up to its --episodes or a larger --episodes N (the only\n"
-            "                         option it takes): its episodes are computed again from the\n"
-            "                         seed, checked against its curve.csv, then the run goes on\n"
-            "  --episodes N           training episodes (default 1000)\n"
-            "  --noise SIGMA          image noise, training and evaluation (default 0.1)\n"
-            "  --starts random|centres  episode starts: uniform in the free cells (default) or\n"
-            "                         the 30 cell centres in turn (the noise-free proof of concept)\n"
-            "  --epsilon E            exploration (default 0.2)\n"
-            "  --approximator A       grid (default), irregular, kernel\n"
-            "  --grid N               cells per feature dimension (default 20)\n"
-            "  --centres K            irregular grid: k-means centres (default 400)\n"
-            "  --gamma G              discount (default 0.95)\n"
-            "  --unhit zero|nearest   what a (cell, action) without data holds: Q_0 = 0, the\n"
-            "                         paper's optimistic start (the noise-free proof of concept),\n"
-            "                         or the nearest cell's value (default: noisy images)\n"
-            "  --first-training N     observations before the first autoencoder (default 100)\n"
-            "  --no-transfer          FQI from Q = 0 after a new encoder (default: transfer Q)\n"
-            "  --warm-start           train each new autoencoder from the previous weights\n"
-            "  --always-replace       use every new autoencoder, even one that reconstructs the\n"
-            "                         observations worse than the current one\n"
-            "  --topology T           autoencoder (default lange2010)\n"
-            "  --pretrain-epochs N    per layer pair (default 100)\n"
-            "  --pretrain-epochs-local N  instead, for the receptive-field pairs (default 30;\n"
-            "                         -1: --pretrain-epochs)\n"
-            "  --finetune-epochs N    (default 800)\n"
-            "  --finetune-delta-max D largest RProp step in fine-tuning (default 0.001)\n"
-            "  --candidates N         autoencoders per generation from different initial\n"
-            "                         weights, the best reconstruction kept (default 1)\n"
-            "  --threads N            (default 0: one per processor)\n"
-            "  --seed S               everything random in the run (default 1)\n"
-            "  --stop-at R            stop once the evaluation reaches R (e.g. -5.1)\n"
-            "  -h, --help             this text\n"
-            "Ctrl-C ends the run after the current episode; the run folder is still written, its\n"
-            "summary.txt says the run is incomplete, and --resume DIR continues it.\n");
-}
+typedef enum sensor_kind { SENSOR_RENDER, SENSOR_CAMERA } sensor_kind;
 
-typedef struct options {
-    const char *out;
-    int resume; /* continue the run in `out` (--resume) */
-    long episodes, seed, threads, first_training, grid, centres, candidates;
-    double noise, epsilon, gamma, stop_at;
-    int centre_starts, transfer, warm_start, always_replace, approximator, unhit;
+/* What differs between the sensors beside their images: the option defaults (each measured
+ * with its sensor) and the summary's threshold (the paper's figure for that experiment). */
+typedef struct sensor_defaults {
+    const char *name;
+    long episodes;
+    dfq_approx_kind approximator;
     const char *topology;
-    long pretrain_epochs, pretrain_local, finetune_epochs;
-    double finetune_delta_max;
+    long finetune_epochs;      /* < 0: the library's */
+    double finetune_delta_max; /* <= 0: the library's */
+    double noise;              /* the camera: the emulation's */
+    double threshold;          /* summary.txt: "first >= threshold at episode E" */
+} sensor_defaults;
+
+static const sensor_defaults sensors[] = {
+    [SENSOR_RENDER] = {"render", 1000, DFQ_APPROX_GRID, "lange2010", -1, 0, 0.1, -5.6},
+    [SENSOR_CAMERA] = {"camera", 635, DFQ_APPROX_IRREGULAR, DFQ_CAMSIM_TOPOLOGY, 300, 50, 0.05, -6.13},
+};
+
+/* The options of the run (beside the DFQ loop's, tools/common/dfq_loop_options.c). */
+typedef struct options {
+    const char *out, *resume; /* --resume DIR: continue the run in DIR (then out = DIR) */
+    int print_topology;
+    int task;
+    int sensor; /* sensor_kind */
+    long episodes, seed, threads;
+    double noise, epsilon, stop_at;
+    int centre_starts;
 } options;
 
-static int parse(int argc, char **argv, options *o)
+/* --screen WxH, --size WxH */
+typedef struct extent {
+    long w, h;
+} extent;
+
+/* The options of --sensor camera: the labyrinth server's picture, the camera images and the
+ * screen-filming emulation (each given one overrides the emulation's or --plain's value). */
+typedef struct camera_options {
+    extent screen, size;
+    int plain, samples;
+    double barrel, vignetting, gradient, angle;
+} camera_options;
+
+static int parse_extent(const char *text, void *field)
 {
-    dfq_autoencoder_config ad; /* the library's training defaults */
-    dfq_autoencoder_config_default(&ad);
-    *o = (options){.episodes = 1000, .seed = 1, .threads = 0, .first_training = 100, .grid = 20,
-                   .candidates = 1,
-                   .centres = 400, .noise = 0.1, .epsilon = 0.2, .gamma = 0.95, .stop_at = NAN,
-                   .transfer = 1, .approximator = DFQ_APPROX_GRID, .topology = "lange2010",
-                   .pretrain_epochs = ad.pretrain_epochs,
-                   .pretrain_local = ad.pretrain_epochs_local, .finetune_epochs = ad.finetune_epochs,
-                   .finetune_delta_max = ad.finetune_rprop.delta_max};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            exit(0);
-        } else if (!strcmp(a, "--no-transfer")) {
-            o->transfer = 0;
-            continue;
-        } else if (!strcmp(a, "--warm-start")) {
-            o->warm_start = 1;
-            continue;
-        } else if (!strcmp(a, "--always-replace")) {
-            o->always_replace = 1;
-            continue;
-        }
-        if (!v) {
-            fprintf(stderr, PROGRAM ": unknown option or missing value: %s (try --help)\n", a);
-            return 2;
-        }
-        i++;
-        int bad = 0;
-        if (!strcmp(a, "--out"))
-            o->out = v;
-        else if (!strcmp(a, "--resume")) {
-            o->out = v;
-            o->resume = 1;
-        }
-        else if (!strcmp(a, "--topology"))
-            o->topology = v;
-        else if (!strcmp(a, "--episodes"))
-            bad = dfq_cli_long(v, 1, 10000000, &o->episodes);
-        else if (!strcmp(a, "--seed"))
-            bad = dfq_cli_long(v, 0, 2147483647L, &o->seed);
-        else if (!strcmp(a, "--threads"))
-            bad = dfq_cli_long(v, 0, 256, &o->threads);
-        else if (!strcmp(a, "--first-training"))
-            bad = dfq_cli_long(v, 1, 100000000, &o->first_training);
-        else if (!strcmp(a, "--grid"))
-            bad = dfq_cli_long(v, 1, 4096, &o->grid);
-        else if (!strcmp(a, "--centres"))
-            bad = dfq_cli_long(v, 1, 1000000, &o->centres);
-        else if (!strcmp(a, "--pretrain-epochs"))
-            bad = dfq_cli_long(v, 0, 100000000, &o->pretrain_epochs);
-        else if (!strcmp(a, "--finetune-epochs"))
-            bad = dfq_cli_long(v, 0, 100000000, &o->finetune_epochs);
-        else if (!strcmp(a, "--finetune-delta-max"))
-            bad = dfq_cli_double(v, 1e-6, 1000, &o->finetune_delta_max);
-        else if (!strcmp(a, "--pretrain-epochs-local"))
-            bad = dfq_cli_long(v, -1, 100000000, &o->pretrain_local);
-        else if (!strcmp(a, "--candidates"))
-            bad = dfq_cli_long(v, 1, 64, &o->candidates);
-        else if (!strcmp(a, "--noise"))
-            bad = dfq_cli_double(v, 0, 10, &o->noise);
-        else if (!strcmp(a, "--unhit"))
-            bad = (o->unhit = dfq_approx_unhit_parse(v)) < 0;
-        else if (!strcmp(a, "--epsilon"))
-            bad = dfq_cli_double(v, 0, 1, &o->epsilon);
-        else if (!strcmp(a, "--gamma"))
-            bad = dfq_cli_double(v, 0, 1, &o->gamma);
-        else if (!strcmp(a, "--stop-at"))
-            bad = dfq_cli_double(v, -100, 0, &o->stop_at);
-        else if (!strcmp(a, "--starts")) {
-            if (!strcmp(v, "random"))
-                o->centre_starts = 0;
-            else if (!strcmp(v, "centres"))
-                o->centre_starts = 1;
-            else
-                bad = 1;
-        } else if (!strcmp(a, "--approximator")) {
-            if (!strcmp(v, "grid"))
-                o->approximator = DFQ_APPROX_GRID;
-            else if (!strcmp(v, "irregular"))
-                o->approximator = DFQ_APPROX_IRREGULAR;
-            else if (!strcmp(v, "kernel"))
-                o->approximator = DFQ_APPROX_KERNEL;
-            else
-                bad = 1;
-        } else {
-            fprintf(stderr, PROGRAM ": unknown option %s (try --help)\n", a);
-            return 2;
-        }
-        if (bad)
-            return dfq_cli_bad(PROGRAM, a, v);
-    }
-    if (!o->out) {
-        fprintf(stderr, PROGRAM ": --out DIR is required (try --help)\n");
-        return 2;
-    }
+    extent *e = field;
+    char *end;
+    errno = 0;
+    long a = strtol(text, &end, 10);
+    if (errno || end == text || *end != 'x')
+        return -1;
+    const char *p = end + 1;
+    long b = strtol(p, &end, 10);
+    if (errno || end == p || *end || a < 1 || b < 1 || a > DFQ_SCREEN_MAX_SIDE || b > DFQ_SCREEN_MAX_SIDE)
+        return -1;
+    *e = (extent){a, b};
     return 0;
 }
 
-static int join(char *buf, size_t size, const char *dir, const char *name)
+static int format_extent(const void *field, char *buf, size_t size)
 {
-    int n = snprintf(buf, size, "%s/%s", dir, name);
-    return n > 0 && (size_t)n < size ? 0 : -1;
+    const extent *e = field;
+    int n = snprintf(buf, size, "%ldx%ld", e->w, e->h);
+    return n < 0 || (size_t)n >= size ? -1 : 0;
 }
 
-/* The state of one run of the tool: its options, the DFQ loop and the random streams, the
- * curve so far and where the time went. */
+/* --stop-at R, or none (NaN: never) */
+static int parse_stop_at(const char *text, void *field)
+{
+    if (!strcmp(text, "none"))
+        return *(double *)field = NAN, 0;
+    return dfq_cli_double(text, -100, 0, field) ? -1 : 0;
+}
+
+static int format_stop_at(const void *field, char *buf, size_t size)
+{
+    double v = *(const double *)field;
+    int n = isnan(v) ? snprintf(buf, size, "none") : snprintf(buf, size, "%.17g", v);
+    return n < 0 || (size_t)n >= size ? -1 : 0;
+}
+
+typedef enum task_id { TASK_MAZE, TASK_SLOTCAR } task_id;
+/* The tasks by name: the task, its reference sensor (--sensor render) and whether it is the
+ * maze (the camera films the maze's screen; the feature-space picture marks its tiling). */
+typedef struct task_kind {
+    const dfq_task *(*task)(void);
+    dfq_sensor (*render)(double sigma);
+    int maze;
+} task_kind;
+static const task_kind task_kinds[] = {
+    [TASK_MAZE] = {dfq_task_maze, dfq_task_maze_sensor, 1},
+    [TASK_SLOTCAR] = {dfq_task_slotcar, dfq_slotcar_sensor, 0},
+};
+static const dfq_opt_choice tasks[] = {{"maze", TASK_MAZE}, {"slotcar", TASK_SLOTCAR}, {NULL, 0}};
+static const dfq_opt_choice sensor_names[] = {{"render", SENSOR_RENDER}, {"camera", SENSOR_CAMERA}, {NULL, 0}};
+static const dfq_opt_choice start_kinds[] = {{"random", 0}, {"centres", 1}, {NULL, 0}};
+
+#define O options
+/* What the command does; not written into the run's options.txt. */
+static const dfq_opt command_options[] = {
+    DFQ_OPT_STRING_ENTRY(O, out, "out", "DIR", "run folder to write (created; refused if it holds anything)"),
+    DFQ_OPT_STRING_ENTRY(O, resume, "resume", "DIR",
+                         "continue the run in DIR with its own options (DIR/options.txt)\n"
+                         "up to its --episodes or a larger --episodes N (the only\n"
+                         "option it takes): its episodes are computed again from the\n"
+                         "seed, checked against its curve.csv, then the run goes on"),
+    DFQ_OPT_FLAG_ENTRY(O, print_topology, "print-topology", "print the sensor's default topology and exit"),
+};
+/* The run's own options. */
+static const dfq_opt run_options[] = {
+    DFQ_OPT_CHOICE_ENTRY(O, task, "task", tasks, "maze|slotcar",
+                         "the task: the paper's grid world, or the slot-car racer\n"
+                         "(lib/dfq_slotcar.h: give --topology for its 48 x 32 images,\n"
+                         "and --velocity)"),
+    DFQ_OPT_CHOICE_ENTRY(O, sensor, "sensor", sensor_names, "render|camera",
+                         "the images: the reference renderer's, 30 x 30 with noise,\n"
+                         "or the labyrinth screen's picture through the screen-\n"
+                         "filming emulation (the camera experiment, section VI)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, episodes, "episodes", 1, 10000000, "N", "training episodes"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, noise, "noise", 0, 10, "SIGMA",
+                      "image noise, training and evaluation (the camera's\n"
+                      "sensor noise: at most 1)"),
+    DFQ_OPT_CHOICE_ENTRY(O, centre_starts, "starts", start_kinds, "random|centres",
+                         "episode starts: the task's random ones, or its evaluation\n"
+                         "starts in turn (the maze: the 30 cell centres, the noise-\n"
+                         "free proof of concept)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, epsilon, "epsilon", 0, 1, "E", "exploration"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, threads, "threads", 0, 256, "N", "threads (0: one per processor)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, seed, "seed", 0, 2147483647L, "S", "everything random in the run"),
+    DFQ_OPT_CUSTOM_ENTRY(O, stop_at, "stop-at", parse_stop_at, format_stop_at, "R|none",
+                         "stop once the evaluation reaches R (e.g. -5.1)"),
+};
+#undef O
+#define C camera_options
+static const dfq_opt camera_table[] = {
+    DFQ_OPT_CUSTOM_ENTRY(C, screen, "screen", parse_extent, format_extent, "WxH",
+                         "the labyrinth server's picture (40 px/m at 320x240)"),
+    DFQ_OPT_CUSTOM_ENTRY(C, size, "size", parse_extent, format_extent, "WxH", "camera images"),
+    DFQ_OPT_FLAG_ENTRY(C, plain, "plain", "no emulation: an ideal camera (area average, no noise)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, barrel, "barrel", 0, 1, "K", "barrel distortion (0: off)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, C, samples, "samples", 1, DFQ_OPTICS_MAX_SAMPLES, "S",
+                      "points per pixel and axis (1: aliasing; 4: smooth)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, vignetting, "vignetting", 0, 1, "V", "(0: off)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, gradient, "gradient", 0, 1, "G", "uneven lighting (0: off)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, angle, "angle", -360, 360, "DEG", "direction of the lighting gradient"),
+};
+#undef C
+
+/* The state of one run of the tool: its options, the task and its sensor, the DFQ loop and
+ * the random streams, the curve so far and where the time went. */
 typedef struct experiment {
     options o;
+    camera_options cam_o;
     dfq_loop_config cfg;
+    dfq_optics_config optics; /* --sensor camera */
+    dfq_screen_layout layout;
+    const dfq_task *task;
+    dfq_sensor sensor;
+    dfq_camsim *cam; /* --sensor camera */
     dfq_loop *loop;
     dfq_policy *policy;
     dfq_rng start_rng, noise_rng, act_rng, eval_rng;
-    dfq_state centres[DFQ_WORLD_EVAL_STARTS];
     FILE *curve;
     char **stored;   /* --resume: the rows of curve.csv without their seconds, replayed first */
     size_t n_stored;
     double stored_seconds; /* the seconds column of the last stored row */
     double *ep_x, *ep_y;
     size_t n_eval;
-    double t_start, t_replayed, t_train, t_fqi, t_eval, t_act;
+    long acted; /* images through the policy while acting */
+    double t_start, t_replayed, t_train, t_fqi, t_eval, t_act, t_policy;
 } experiment;
 
-static int autoencoder_progress(void *user, const dfq_train_progress *p)
+/* The option groups: the command's (with_command), the run's, the DFQ loop's and, when
+ * with_camera, the camera's; 4 at most. */
+static size_t option_groups(experiment *r, int with_command, int with_camera, dfq_opt_group *g)
 {
-    (void)user;
-    if (p->epoch == p->epochs && p->stage == p->stages)
-        printf("    autoencoder: %s done, error %.3f per image, %.1f s\n", p->stage_name, p->error,
-               p->elapsed);
-    return interrupted;
+    size_t n = 0;
+    if (with_command)
+        g[n++] = (dfq_opt_group){"The command", command_options, DFQ_OPT_COUNT(command_options), &r->o};
+    g[n++] = (dfq_opt_group){"The run", run_options, DFQ_OPT_COUNT(run_options), &r->o};
+    g[n++] = dfq_loop_options_group(&r->cfg);
+    if (with_camera)
+        g[n++] = (dfq_opt_group){"The camera (--sensor camera)", camera_table, DFQ_OPT_COUNT(camera_table), &r->cam_o};
+    return n;
 }
 
-static int write_pictures(const options *o, dfq_loop *loop, dfq_policy *policy, const double *ep_x,
-                          const double *ep_y, size_t n_eval)
+/* The defaults of the sensor's experiment: the library's, the sensor's own over them. */
+static void default_options(experiment *r, sensor_kind sensor)
 {
-    char path[4096], csv[4096];
-    char title[128];
-    int rc = DFQ_OK;
-    dfq_plot_run run = {ep_x, ep_y, n_eval};
-    snprintf(title, sizeof title, "DFQ, sigma %.2f, seed %ld", o->noise, o->seed);
-    dfq_plot_opts curve = {.title = title, .xlabel = "episode", .ylabel = "average reward (greedy, 30 starts)"};
-    if (n_eval && !join(path, sizeof path, o->out, "learning_curve.png"))
-        rc = dfq_plot_learning_curve(path, &run, 1, -DFQ_WORLD_OPTIMAL_MEAN_STEPS, "optimal -5.1", &curve);
-    snprintf(title, sizeof title, "feature space, generation %d", dfq_loop_generation(loop));
-    if (!rc && !join(path, sizeof path, o->out, "feature_space.png") &&
-        !join(csv, sizeof csv, o->out, "feature_space.csv"))
-        rc = dfq_report_feature_space(policy, o->noise, (uint64_t)o->seed + 77, title, csv, path);
-    const dfq_approx *q = dfq_loop_qfunction(loop);
-    size_t encoded = 0;
-    const float *codes = dfq_loop_codes(loop, &encoded);
-    if (!rc && q && encoded && dfq_approx_dim(q) == 2) {
-        float lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-        for (size_t k = 0; k < encoded; k++)
-            for (int i = 0; i < 2; i++) {
-                lo[i] = fminf(lo[i], codes[2 * k + i]);
-                hi[i] = fmaxf(hi[i], codes[2 * k + i]);
-            }
-        snprintf(title, sizeof title, "state value, generation %d", dfq_loop_generation(loop));
-        if (!join(path, sizeof path, o->out, "value_function.png") &&
-            !join(csv, sizeof csv, o->out, "value_function.csv"))
-            rc = dfq_report_value_function(q, lo, hi, 100, title, csv, path);
-    }
-    return rc;
+    const sensor_defaults *d = &sensors[sensor];
+    r->o = (options){.sensor = sensor, .episodes = d->episodes, .seed = 1, .noise = d->noise, .epsilon = 0.2,
+                     .stop_at = NAN};
+    dfq_loop_config_default(&r->cfg);
+    snprintf(r->cfg.topology, sizeof r->cfg.topology, "%s", d->topology);
+    r->cfg.approximator = d->approximator;
+    if (d->finetune_epochs >= 0)
+        r->cfg.autoencoder.finetune_epochs = d->finetune_epochs;
+    if (d->finetune_delta_max > 0)
+        dfq_rprop_config_bound(&r->cfg.autoencoder.finetune_rprop, (float)d->finetune_delta_max);
+    dfq_optics_config e;
+    dfq_optics_config_emulate(&e, 320, 240, 80, 60);
+    r->cam_o = (camera_options){{320, 240}, {80, 60}, 0, e.samples, e.barrel, e.vignetting, e.gradient, e.angle};
 }
 
-/* --resume DIR [--episodes N]: the arguments of the run in DIR (DIR/options.txt, one a line)
- * followed by --out DIR and the new --episodes, into a new argv for parse(). 0, 1 (the file
- * cannot be read) or 2 (another option beside --resume). */
-static int resume_arguments(int argc, char **argv, int *argc_out, char ***argv_out)
+static const char help_about[] =
+    "The DFQ grid-world experiment (paper sections IV-C and VI) in one process.";
+static const char help_epilog[] =
+    "--sensor camera: the defaults of the camera experiment, the figures were measured with\n"
+    "them: --episodes 635, --approximator irregular, --finetune-epochs 300, --finetune-delta-max\n"
+    "50 (RProp's own), --noise 0.05 (the emulation's; --plain: 0) and --topology\n"
+    "  " DFQ_CAMSIM_TOPOLOGY "\n"
+    "Ctrl-C ends the run after the current episode; the run folder is still written, its\n"
+    "summary.txt says the run is incomplete, and --resume DIR continues it.";
+
+/* argv into the options, in two passes when the sensor is not the renderer (its defaults
+ * differ). p (dfq_opts_free it afterwards) tells which options were given. A DFQ_OPTS_*. */
+static int parse_arguments(experiment *r, dfq_opts *p, dfq_opt_group *groups, int argc, char **argv)
 {
-    const char *dir = NULL, *episodes = NULL;
-    int resuming = 0;
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h"))
-            return 0;
-        resuming |= !strcmp(argv[i], "--resume");
+    sensor_kind sensor = SENSOR_RENDER;
+    for (int pass = 0;; pass++) {
+        default_options(r, sensor);
+        dfq_opts_free(p);
+        *p = (dfq_opts){.program = PROGRAM, .usage = "--out DIR [options]", .about = help_about,
+                        .epilog = help_epilog, .groups = groups, .ngroups = option_groups(r, 1, 1, groups)};
+        int rc = dfq_opts_parse(p, argc, argv, NULL);
+        if (rc || pass || r->o.sensor == (int)sensor)
+            return rc;
+        sensor = (sensor_kind)r->o.sensor;
     }
-    for (int i = 1; resuming && i < argc; i++) {
-        const char **slot = !strcmp(argv[i], "--resume") ? &dir
-                            : !strcmp(argv[i], "--episodes") ? &episodes : NULL;
-        if (!slot || *slot || i + 1 == argc) {
-            fprintf(stderr, PROGRAM ": --resume DIR takes only --episodes N; the run's other options "
-                                    "are in DIR/options.txt (try --help)\n");
-            return 2;
+}
+
+/* The first option given that is not named in `allowed` (NULL-terminated), or NULL. */
+static const char *given_besides(const dfq_opts *p, const char *const *allowed)
+{
+    for (size_t g = 0; g < p->ngroups; g++)
+        for (size_t i = 0; i < p->groups[g].count; i++) {
+            const char *name = p->groups[g].opts[i].name;
+            int ok = 0;
+            for (const char *const *a = allowed; *a; a++)
+                ok |= !strcmp(*a, name);
+            if (!ok && dfq_opts_given(p, name))
+                return name;
         }
-        *slot = argv[++i];
-    }
-    if (!dir)
-        return 0;
-    char path[4096];
-    if (join(path, sizeof path, dir, "options.txt"))
+    return NULL;
+}
+
+/* The arguments for the run in DIR from its options.txt: "--config PATH", or, for a folder
+ * written before the options were a config file, its lines (one argument a line). 0, or 2
+ * with the message printed. */
+static int resume_arguments(const char *dir, char *path, size_t size, int *argc, char ***argv)
+{
+    enum { MAX_ARGS = 256 };
+    static char text[65536];
+    static char *args[MAX_ARGS + 1];
+    if (snprintf(path, size, "%s/options.txt", dir) >= (int)size)
         return dfq_cli_bad(PROGRAM, "--resume", dir);
     FILE *f = fopen(path, "r");
     if (!f) {
         fprintf(stderr, PROGRAM ": cannot resume %s: %s: %s\n", dir, path, strerror(errno));
         return 2; /* no run to resume there: the command named the wrong folder */
     }
-    enum { MAX_ARGS = 256 };
-    static char text[65536];
-    static char *args[MAX_ARGS + 6];
     size_t used = 0;
     int n = 0;
-    args[n++] = argv[0];
+    args[n++] = PROGRAM;
     while (n < MAX_ARGS && fgets(text + used, (int)(sizeof text - used), f)) {
         char *line = text + used;
         size_t len = strlen(line);
@@ -302,38 +315,186 @@ static int resume_arguments(int argc, char **argv, int *argc_out, char ***argv_o
             args[n++] = line;
     }
     fclose(f);
-    args[n++] = "--out";
-    args[n++] = (char *)dir;
-    args[n++] = "--resume";
-    args[n++] = (char *)dir;
-    if (episodes) {
-        args[n++] = "--episodes";
-        args[n++] = (char *)episodes;
+    if (n == 1 || strncmp(args[1], "--", 2)) { /* a config file */
+        args[1] = "--config";
+        args[2] = path;
+        n = 3;
     }
-    *argc_out = n;
-    *argv_out = args;
+    args[n] = NULL;
+    *argc = n;
+    *argv = args;
     return 0;
 }
 
-/* DIR/options.txt: the run's arguments but --out, one a line, for --resume. */
-static int write_options(const char *dir, int argc, char **argv)
+/* The camera's optics from its options (each given one over the emulation's or --plain's
+ * value), and their values back into the options, as options.txt records them. */
+static int resolve_camera(experiment *r, const dfq_opts *p)
+{
+    camera_options *c = &r->cam_o;
+    if (dfq_screen_layout_default(&r->layout, (int)c->screen.w, (int)c->screen.h)) {
+        fprintf(stderr, PROGRAM ": --screen must be at least 6x6\n");
+        return 2;
+    }
+    dfq_optics_config *op = &r->optics;
+    if (c->plain)
+        dfq_optics_config_plain(op, r->layout.width, r->layout.height, (int)c->size.w, (int)c->size.h);
+    else
+        dfq_optics_config_emulate(op, r->layout.width, r->layout.height, (int)c->size.w, (int)c->size.h);
+    if (dfq_opts_given(p, "barrel"))
+        op->barrel = c->barrel;
+    if (dfq_opts_given(p, "samples"))
+        op->samples = c->samples;
+    if (dfq_opts_given(p, "vignetting"))
+        op->vignetting = c->vignetting;
+    if (dfq_opts_given(p, "gradient"))
+        op->gradient = c->gradient;
+    if (dfq_opts_given(p, "angle"))
+        op->angle = c->angle;
+    if (dfq_opts_given(p, "noise") && r->o.noise > 1) {
+        fprintf(stderr, PROGRAM ": --noise of --sensor camera is at most 1 (sensor noise in [0, 1])\n");
+        return 2;
+    }
+    if (dfq_opts_given(p, "noise"))
+        op->noise_sigma = r->o.noise;
+    c->barrel = op->barrel;
+    c->samples = op->samples;
+    c->vignetting = op->vignetting;
+    c->gradient = op->gradient;
+    c->angle = op->angle;
+    r->o.noise = op->noise_sigma;
+    return 0;
+}
+
+/* The command line into r: the options of a new run, or (--resume DIR [--episodes N]) those of
+ * the run in DIR. 0, or the exit status (help: -1, for 0). */
+static int parse(experiment *r, int argc, char **argv)
+{
+    dfq_opt_group groups[4];
+    dfq_opts p = {0};
+    int rc = parse_arguments(r, &p, groups, argc, argv);
+    static const char *const resume_takes[] = {"resume", "episodes", NULL};
+    const char *dir = r->o.resume;
+    long episodes = dfq_opts_given(&p, "episodes") ? r->o.episodes : 0;
+    if (!rc && dir && given_besides(&p, resume_takes)) {
+        fprintf(stderr, PROGRAM ": --resume DIR takes only --episodes N; the run's other options are in "
+                                "DIR/options.txt (try --help)\n");
+        rc = DFQ_OPTS_USAGE;
+    }
+    char path[4096];
+    if (!rc && dir) {
+        rc = resume_arguments(dir, path, sizeof path, &argc, &argv);
+        if (!rc)
+            rc = parse_arguments(r, &p, groups, argc, argv);
+        r->o.out = r->o.resume = dir;
+        r->o.episodes = episodes ? episodes : r->o.episodes;
+    }
+    for (size_t i = 0; !rc && r->o.sensor != SENSOR_CAMERA && i < DFQ_OPT_COUNT(camera_table); i++)
+        if (dfq_opts_given(&p, camera_table[i].name)) {
+            fprintf(stderr, PROGRAM ": --%s is an option of --sensor camera (try --help)\n", camera_table[i].name);
+            rc = DFQ_OPTS_USAGE;
+        }
+    if (!rc && r->o.print_topology) {
+        printf("%s\n", sensors[r->o.sensor].topology);
+        rc = DFQ_OPTS_HELP;
+    }
+    if (!rc && !r->o.out) {
+        fprintf(stderr, PROGRAM ": --out DIR is required (try --help)\n");
+        rc = DFQ_OPTS_USAGE;
+    }
+    if (!rc && r->o.sensor == SENSOR_CAMERA)
+        rc = resolve_camera(r, &p);
+    dfq_opts_free(&p);
+    return rc == DFQ_OPTS_HELP ? -1 : rc ? dfq_opts_exit_status(rc) : 0;
+}
+
+/* DIR/options.txt: the run's options as a config file (--resume and --config read it). */
+static int write_options(experiment *r)
 {
     char path[4096];
-    join(path, sizeof path, dir, "options.txt");
+    snprintf(path, sizeof path, "%s/options.txt", r->o.out);
+    dfq_opt_group groups[4];
+    dfq_opts p = {.program = PROGRAM, .groups = groups,
+                  .ngroups = option_groups(r, 0, r->o.sensor == SENSOR_CAMERA, groups)};
     FILE *f = fopen(path, "w");
     if (!f)
         return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
-    fprintf(f, "# the options of this run, one argument a line (" PROGRAM " --resume reads them)\n");
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--out")) {
-            i++;
-            continue;
-        }
-        fprintf(f, "%s\n", argv[i]);
-    }
-    if (fclose(f) != 0)
-        return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
+    int bad = dfq_opts_write_config(&p, f);
+    if (fclose(f) != 0 || bad)
+        return dfq_rundir_fail(PROGRAM, "cannot write", path, bad ? DFQ_ERR_IO : dfq_error_from_errno(errno));
     return 0;
+}
+
+static int join(char *buf, size_t size, const char *dir, const char *name)
+{
+    int n = snprintf(buf, size, "%s/%s", dir, name);
+    return n > 0 && (size_t)n < size ? 0 : -1;
+}
+
+static int autoencoder_progress(void *user, const dfq_train_progress *p)
+{
+    (void)user;
+    if (p->epoch == p->epochs && p->stage == p->stages)
+        printf("    autoencoder: %s done, error %.3f per image, %.1f s\n", p->stage_name, p->error,
+               p->elapsed);
+    return interrupted;
+}
+
+/* The sensor of the options: the reference renderer, or the simulated camera. 0, or 2
+ * (message printed) for options the camera refuses. */
+static int create_sensor(experiment *r)
+{
+    const task_kind *tk = &task_kinds[r->o.task];
+    r->task = tk->task();
+    if (r->o.sensor == SENSOR_RENDER) {
+        r->sensor = tk->render(r->o.noise);
+        return 0;
+    }
+    if (!tk->maze) {
+        fprintf(stderr, PROGRAM ": --sensor camera films the maze's screen: --task %s takes --sensor render\n",
+                r->task->name);
+        return 2;
+    }
+    int rc = dfq_camsim_create(&r->cam, &r->layout, &r->optics);
+    if (rc) {
+        fprintf(stderr, PROGRAM ": camera emulation: %s\n", dfq_strerror(rc));
+        return 2;
+    }
+    r->sensor = dfq_camsim_sensor(r->cam);
+    return 0;
+}
+
+/* The run's pictures: its learning curve, the feature space of its encoder on the sensor's
+ * images of every free position, and its state-value function over the codes it learnt on. */
+static int write_pictures(const experiment *r)
+{
+    const options *o = &r->o;
+    char path[4096], csv[4096], title[128];
+    int rc = DFQ_OK;
+    if (o->sensor == SENSOR_CAMERA)
+        snprintf(title, sizeof title, "DFQ on %dx%d camera images, seed %ld", r->sensor.width, r->sensor.height,
+                 o->seed);
+    else if (!task_kinds[o->task].maze)
+        snprintf(title, sizeof title, "DFQ, %s, sigma %.2f, seed %ld", r->task->name, o->noise, o->seed);
+    else
+        snprintf(title, sizeof title, "DFQ, sigma %.2f, seed %ld", o->noise, o->seed);
+    if (r->n_eval && !join(path, sizeof path, o->out, "learning_curve.png"))
+        rc = dfq_report_learning_curve(path, r->task, r->ep_x, r->ep_y, r->n_eval, title);
+    snprintf(title, sizeof title, "feature space, generation %d", dfq_loop_generation(r->loop));
+    if (!rc && task_kinds[o->task].maze && !join(path, sizeof path, o->out, "feature_space.png") &&
+        !join(csv, sizeof csv, o->out, "feature_space.csv"))
+        rc = dfq_report_feature_space(&r->sensor, r->policy, (uint64_t)o->seed + 77, title, csv, path);
+    const dfq_approx *q = dfq_loop_qfunction(r->loop);
+    size_t encoded = 0;
+    const float *codes = dfq_loop_codes(r->loop, &encoded);
+    if (!rc && q && encoded && dfq_approx_dim(q) == 2) {
+        float lo[2], hi[2];
+        dfq_report_code_box(codes, encoded, lo, hi);
+        snprintf(title, sizeof title, "state value, generation %d", dfq_loop_generation(r->loop));
+        if (!join(path, sizeof path, o->out, "value_function.png") &&
+            !join(csv, sizeof csv, o->out, "value_function.csv"))
+            rc = dfq_report_value_function(q, lo, hi, 100, title, csv, path);
+    }
+    return rc;
 }
 
 /* --resume: reads the whole rows of DIR/curve.csv (a row cut by a kill is dropped from the
@@ -391,30 +552,12 @@ static int open_curve(experiment *r)
     return rc;
 }
 
-/* The loop's configuration from the options. */
+/* What the loop's configuration takes from the run's options. */
 static void configure(experiment *r)
 {
-    const options *o = &r->o;
-    dfq_loop_config *cfg = &r->cfg;
-    dfq_loop_config_default(cfg);
-    snprintf(cfg->topology, sizeof cfg->topology, "%s", o->topology);
-    cfg->first_training = (size_t)o->first_training;
-    cfg->warm_start = o->warm_start;
-    cfg->keep_better = !o->always_replace;
-    cfg->candidates = (size_t)o->candidates;
-    cfg->autoencoder.pretrain_epochs = o->pretrain_epochs;
-    cfg->autoencoder.pretrain_epochs_local = o->pretrain_local;
-    cfg->autoencoder.finetune_epochs = o->finetune_epochs;
-    dfq_rprop_config_bound(&cfg->autoencoder.finetune_rprop, (float)o->finetune_delta_max);
-    cfg->autoencoder.threads = (int)o->threads;
-    cfg->autoencoder.progress = autoencoder_progress;
-    cfg->approximator = o->approximator;
-    cfg->grid_cells = (size_t)o->grid;
-    cfg->irregular_centres = (size_t)o->centres;
-    cfg->fqi.gamma = o->gamma;
-    cfg->transfer = o->transfer;
-    cfg->unhit = (dfq_approx_unhit)o->unhit;
-    cfg->seed = (uint64_t)o->seed;
+    r->cfg.autoencoder.threads = (int)r->o.threads;
+    r->cfg.autoencoder.progress = autoencoder_progress;
+    r->cfg.seed = (uint64_t)r->o.seed;
 }
 
 /* Episode `episode` of the run: act, the DFQ loop, the models of a new generation, the greedy
@@ -423,16 +566,16 @@ static void configure(experiment *r)
 static int one_episode(experiment *r, long episode, int *stop)
 {
     const options *o = &r->o;
-    dfq_state start = o->centre_starts ? r->centres[(episode - 1) % DFQ_WORLD_EVAL_STARTS]
-                                       : dfq_world_random_start(&r->start_rng);
-    int steps = 0, replaying = (size_t)episode <= r->n_stored;
+    dfq_task_state s0;
+    if (o->centre_starts)
+        r->task->eval_start(r->task, (int)((episode - 1) % r->task->num_eval_starts), &s0);
+    else
+        r->task->random_start(r->task, &r->start_rng, &s0);
+    int replaying = (size_t)episode <= r->n_stored;
     double t0 = dfq_train_clock();
-    dfq_sensor sensor = dfq_task_maze_sensor(o->noise);
-    dfq_task_state s0 = {{start.x, start.y}};
     dfq_act_stats act;
-    int rc = dfq_act_episode(r->loop, r->policy, dfq_task_maze(), &sensor, &s0, o->epsilon, &r->noise_rng,
+    int rc = dfq_act_episode(r->loop, r->policy, r->task, &r->sensor, &s0, o->epsilon, &r->noise_rng,
                              &r->act_rng, &act);
-    steps = act.steps;
     double t1 = dfq_train_clock();
     dfq_loop_report rep;
     if (!rc && dfq_loop_training_due(r->loop))
@@ -451,15 +594,15 @@ static int one_episode(experiment *r, long episode, int *stop)
         dfq_policy_destroy(r->policy);
         r->policy = next;
     }
-    if (!rc && rep.trained && o->candidates > 1)
-        printf("    kept candidate %d of %ld: error %.3f per image\n", rep.candidate + 1, o->candidates,
+    if (!rc && rep.trained && r->cfg.candidates > 1)
+        printf("    kept candidate %d of %zu: error %.3f per image\n", rep.candidate + 1, r->cfg.candidates,
                rep.autoencoder.final_error);
     if (!rc && rep.kept_previous)
         printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
                rep.generation, rep.autoencoder.final_error, rep.previous_error);
     dfq_eval_result ev;
     if (!rc)
-        rc = dfq_eval_run(dfq_task_maze(), &sensor, r->policy, &r->eval_rng, &ev);
+        rc = dfq_eval_run(r->task, &r->sensor, r->policy, &r->eval_rng, &ev);
     if (rc) {
         fprintf(stderr, PROGRAM ": episode %ld: %s\n", episode, dfq_strerror(rc));
         return 1;
@@ -469,6 +612,8 @@ static int one_episode(experiment *r, long episode, int *stop)
         return 1;
     double t3 = dfq_train_clock();
     r->t_act += t1 - t0;
+    r->t_policy += act.seconds_policy;
+    r->acted += act.steps;
     r->t_train += rep.seconds_train + rep.seconds_encode;
     r->t_fqi += rep.seconds_fqi;
     r->t_eval += t3 - t2;
@@ -489,9 +634,9 @@ static int one_episode(experiment *r, long episode, int *stop)
         fflush(r->curve);
     }
     double elapsed = t3 - r->t_start;
-    printf("episode %4ld: %2d steps | eval %6.2f (%2d/30 reach, %2d optimal) | gen %d, %zu obs, "
+    printf("episode %4ld: %2d steps | eval %6.2f (%2d/%d reach, %2d optimal) | gen %d, %zu obs, "
            "FQI %zu it%s | %.0f s, eta %.0f s%s\n",
-           episode, steps, ev.mean_reward, ev.successes, ev.optimal, rep.generation, rep.observations,
+           episode, act.steps, ev.mean_reward, ev.successes, r->task->num_eval_starts, ev.optimal, rep.generation, rep.observations,
            rep.fqi.iterations, rep.transferred ? " (transferred)" : "", elapsed,
            elapsed / (double)episode * (double)(o->episodes - episode),
            replaying ? " (replayed, as stored)" : "");
@@ -513,13 +658,21 @@ static void write_summary(const experiment *r, dfq_run_end end)
     if (!s)
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
     for (FILE *f = end == DFQ_RUN_RUNNING ? s : stdout; f; f = (f == stdout ? s : NULL)) {
-        dfq_rundir_print_scores(f, r->ep_x, r->ep_y, r->n_eval, -5.6);
-        fprintf(f, "\ngenerations %d, observations %zu, transitions %zu\n",
+        double tail = 0;
+        size_t nt = r->n_eval < 50 ? r->n_eval : 50;
+        for (size_t k = r->n_eval - nt; k < r->n_eval; k++)
+            tail += r->ep_y[k] / (double)nt;
+        dfq_rundir_print_scores(f, r->ep_x, r->ep_y, r->n_eval,
+                                task_kinds[r->o.task].maze ? sensors[r->o.sensor].threshold : NAN);
+        fprintf(f, ", mean of the last %zu evaluations %.2f\n", nt, nt ? tail : NAN);
+        fprintf(f, "generations %d, observations %zu, transitions %zu\n",
                 dfq_loop_generation(r->loop), dfq_loop_observations(r->loop),
                 dfq_loop_transitions(r->loop));
         fprintf(f, "time %.1f s: autoencoders %.1f s, FQI %.1f s, evaluation %.1f s, acting %.1f s; "
                    "peak memory %.0f MB\n",
                 total, r->t_train, r->t_fqi, r->t_eval, r->t_act, (double)ru.ru_maxrss / 1024.0);
+        fprintf(f, "acting: %ld images through the encoder and Q-function one at a time, %.0f images/s\n",
+                r->acted, r->t_policy > 0 ? (double)r->acted / r->t_policy : 0.0);
         dfq_rundir_print_status(f, end, r->n_eval, r->o.episodes, hint);
         if (f == stdout)
             printf("run folder: %s\n", r->o.out);
@@ -528,31 +681,40 @@ static void write_summary(const experiment *r, dfq_run_end end)
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
 }
 
-/* The run folder (new, or the one to resume), the loop, the policy and the random streams. */
-static int start_run(experiment *r, int argc, char **argv)
+/* The sensor, the run folder (new, or the one to resume), the loop, the policy and the random
+ * streams. */
+static int start_run(experiment *r)
 {
     options *o = &r->o;
     char path[4096];
+    int rc = create_sensor(r);
+    if (rc)
+        return rc;
+    configure(r);
+    rc = dfq_loop_create(&r->loop, &r->cfg);
+    if (rc) {
+        fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
+        return rc == DFQ_ERR_INVALID ? 2 : 1;
+    }
+    size_t pixels = (size_t)r->sensor.width * (size_t)r->sensor.height;
+    if (dfq_net_inputs(dfq_loop_autoencoder(r->loop)) != pixels) {
+        fprintf(stderr, PROGRAM ": the topology takes %zu inputs, the %s sensor gives %dx%d = %zu pixels\n",
+                dfq_net_inputs(dfq_loop_autoencoder(r->loop)), sensors[o->sensor].name, r->sensor.width,
+                r->sensor.height, pixels);
+        return 2;
+    }
     if (!o->resume) {
         int refused = dfq_rundir_create(PROGRAM, o->out, NULL);
-        if (refused || (refused = write_options(o->out, argc, argv)))
+        if (refused || (refused = write_options(r)))
             return refused;
         join(path, sizeof path, o->out, "models");
         if (mkdir(path, 0755) != 0)
             return dfq_rundir_fail(PROGRAM, "cannot create", path, dfq_error_from_errno(errno));
     }
-    configure(r);
-    if (strlen(o->topology) >= sizeof r->cfg.topology) {
-        fprintf(stderr, PROGRAM ": topology too long\n");
-        return 2;
-    }
-    int rc = dfq_loop_create(&r->loop, &r->cfg);
-    if (!rc)
-        rc = dfq_policy_create(&r->policy, dfq_loop_encoder(r->loop), NULL, r->cfg.actions,
-                               (int)o->threads);
+    rc = dfq_policy_create(&r->policy, dfq_loop_encoder(r->loop), NULL, r->cfg.actions, (int)o->threads);
     if (rc) {
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
-        return rc == DFQ_ERR_INVALID ? 2 : 1;
+        return 1;
     }
     r->ep_x = dfq_alloc((size_t)o->episodes * sizeof *r->ep_x);
     r->ep_y = dfq_alloc((size_t)o->episodes * sizeof *r->ep_y);
@@ -562,16 +724,46 @@ static int start_run(experiment *r, int argc, char **argv)
     }
     if ((rc = open_curve(r)))
         return rc;
+    if (r->cam && !join(path, sizeof path, o->out, "observations.png") &&
+        (rc = dfq_camsim_examples(r->cam, (uint64_t)o->seed + 99, path)))
+        fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
+    /* the random streams: 1 starts, 2 image noise, 3 exploration, 4 evaluation */
     dfq_rng base;
     dfq_rng_seed(&base, (uint64_t)o->seed);
     r->start_rng = dfq_rng_split(&base, 1);
     r->noise_rng = dfq_rng_split(&base, 2);
     r->act_rng = dfq_rng_split(&base, 3);
     r->eval_rng = dfq_rng_split(&base, 4);
-    dfq_world_eval_starts(r->centres);
     r->t_start = r->t_replayed = dfq_train_clock();
     write_summary(r, DFQ_RUN_RUNNING);
     return 0;
+}
+
+/* The run's first line on stdout: what it does. */
+static void print_banner(const experiment *r)
+{
+    const options *o = &r->o;
+    const dfq_loop_config *cfg = &r->cfg;
+    const char *approximator = cfg->approximator == DFQ_APPROX_GRID        ? "grid"
+                               : cfg->approximator == DFQ_APPROX_IRREGULAR ? "irregular"
+                                                                           : "kernel";
+    if (r->cam) {
+        const dfq_optics_config *op = &r->optics;
+        printf("%s: %ld episodes, %dx%d images of a %dx%d screen (%d px/m); barrel %.2f, %d sample%s/px, "
+               "vignetting %.2f, gradient %.2f at %.0f deg, noise %.3f; %s starts, %s approximator, seed %ld "
+               "-> %s\n",
+               PROGRAM, o->episodes, op->out_width, op->out_height, r->layout.width, r->layout.height,
+               r->layout.ppm, op->barrel, op->samples, op->samples == 1 ? "" : "s", op->vignetting, op->gradient,
+               op->angle, op->noise_sigma, o->centre_starts ? "cell-centre" : "random", approximator, o->seed,
+               o->out);
+        printf("topology %s\n", cfg->topology);
+    } else
+        printf("%s: %ld episodes, noise %.2f, %s starts, %s approximator (%zu cells/dim), seed %ld -> %s\n",
+               PROGRAM, o->episodes, o->noise, o->centre_starts ? "cell-centre" : "random", approximator,
+               cfg->grid_cells, o->seed, o->out);
+    if (r->n_stored)
+        printf("resuming %s: its %zu episodes are computed again and checked against its curve.csv\n",
+               o->out, r->n_stored);
 }
 
 static void finish_run(experiment *r)
@@ -585,31 +777,25 @@ static void finish_run(experiment *r)
     dfq_free(r->ep_y);
     dfq_policy_destroy(r->policy);
     dfq_loop_destroy(r->loop);
+    dfq_camsim_destroy(r->cam);
 }
 
 int main(int argc, char **argv)
 {
-    dfq_cli_version(argc, argv, "dfq-experiment");
+    dfq_cli_version(argc, argv, PROGRAM);
     experiment r;
     memset(&r, 0, sizeof r);
-    int rc = resume_arguments(argc, argv, &argc, &argv);
-    if (!rc)
-        rc = parse(argc, argv, &r.o);
-    if (!rc)
-        rc = start_run(&r, argc, argv);
+    int rc = parse(&r, argc, argv);
+    if (rc)
+        return rc < 0 ? 0 : rc;
+    rc = start_run(&r);
     if (rc) {
         finish_run(&r);
         return rc;
     }
     const options *o = &r.o;
     dfq_cli_catch_interrupts(&interrupted);
-    printf("%s: %ld episodes, noise %.2f, %s starts, %s approximator (%ld cells/dim), seed %ld -> %s\n",
-           PROGRAM, o->episodes, o->noise, o->centre_starts ? "cell-centre" : "random",
-           o->approximator == DFQ_APPROX_GRID ? "grid" : o->approximator == DFQ_APPROX_IRREGULAR ? "irregular" : "kernel",
-           o->grid, o->seed, o->out);
-    if (r.n_stored)
-        printf("resuming %s: its %zu episodes are computed again and checked against its curve.csv\n",
-               o->out, r.n_stored);
+    print_banner(&r);
     int stop = 0;
     for (long episode = 1; episode <= o->episodes && !rc && !interrupted && !stop; episode++)
         rc = one_episode(&r, episode, &stop);
@@ -619,7 +805,7 @@ int main(int argc, char **argv)
         finish_run(&r);
         return 1;
     }
-    int prc = write_pictures(o, r.loop, r.policy, r.ep_x, r.ep_y, r.n_eval);
+    int prc = write_pictures(&r);
     if (prc)
         fprintf(stderr, PROGRAM ": pictures in %s: %s\n", o->out, dfq_strerror(prc));
     dfq_run_end end = rc ? DFQ_RUN_FAILED

@@ -26,7 +26,7 @@ static int parse_delta_max(const char *text, void *field)
 static int format_delta_max(const void *field, char *buf, size_t size)
 {
     const dfq_rprop_config *r = field;
-    int n = snprintf(buf, size, "%g", (double)r->delta_max);
+    int n = snprintf(buf, size, "%.9g", (double)r->delta_max); /* a float, exactly */
     return n < 0 || (size_t)n >= size ? -1 : 0;
 }
 
