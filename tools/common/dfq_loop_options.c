@@ -3,6 +3,7 @@
 #include "dfq_loop_options.h"
 
 #include <stdio.h>
+#include <stdlib.h>
 
 #include "dfq_cli.h"
 
@@ -26,7 +27,12 @@ static int parse_delta_max(const char *text, void *field)
 static int format_delta_max(const void *field, char *buf, size_t size)
 {
     const dfq_rprop_config *r = field;
-    int n = snprintf(buf, size, "%.9g", (double)r->delta_max); /* a float, exactly */
+    int n = -1;
+    for (int digits = 6; digits <= 9; digits++) { /* the shortest text that reads back exactly */
+        n = snprintf(buf, size, "%.*g", digits, (double)r->delta_max);
+        if (n < 0 || (size_t)n >= size || (float)strtod(buf, NULL) == r->delta_max)
+            break;
+    }
     return n < 0 || (size_t)n >= size ? -1 : 0;
 }
 
