@@ -26,6 +26,7 @@
 #include "dfq_alloc.h"
 #include "dfq_approx.h"
 #include "dfq_cli.h"
+#include "dfq_options.h"
 #include "dfq_error.h"
 #include "dfq_fqi.h"
 #include "dfq_kmeans.h"
@@ -37,45 +38,6 @@ static double now_s(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: dfq-bench-fqi [options]\n"
-            "FQI speed on random grid-world transitions with a regular grid (issue 5).\n"
-            "  --transitions N   transitions (default 100000)\n"
-            "  --approx KIND     grid, irregular or kernel (default grid)\n"
-            "  --cells C         grid cells per feature dimension (default 20)\n"
-            "  --centres K       irregular grid: k-means centres (default 400)\n"
-            "  --bandwidth B     kernel averager: bandwidth (default 0.01)\n"
-            "  --neighbours M    kernel averager: max neighbours (default 16)\n"
-            "  --gamma G         discount (default 0.95)\n"
-            "  --tolerance T     convergence tolerance (default 1e-6)\n"
-            "  --noise S         feature noise standard deviation (default 0.01)\n"
-            "  --repeat R        timed runs, the best is reported (default 5)\n"
-            "  --seed S          random seed (default 1)\n"
-            "  -h, --help        this text\n");
-}
-
-static int parse_long(const char *s, long lo, long hi, long *out)
-{
-    char *end;
-    long v = strtol(s, &end, 10);
-    if (!*s || *end || v < lo || v > hi)
-        return -1;
-    *out = v;
-    return 0;
-}
-
-static int parse_double(const char *s, double lo, double hi, double *out)
-{
-    char *end;
-    double v = strtod(s, &end);
-    if (!*s || *end || !isfinite(v) || v < lo || v > hi)
-        return -1;
-    *out = v;
-    return 0;
 }
 
 /* The stand-in encoder: true state (x, y) -> about [0, 1]^2, plus noise. */
@@ -227,188 +189,201 @@ static double run_plain(const dfq_fqi_transitions *set, dfq_approx *q, dfq_appro
     return maxdiff;
 }
 
-int main(int argc, char **argv)
-{
-    dfq_cli_version(argc, argv, "dfq-bench-fqi");
-    long n = 100000, cells = 20, repeat = 5, seed = 1, centres = 400, neighbours = 16;
-    double gamma = DFQ_FQI_DEFAULT_GAMMA, tol = DFQ_FQI_DEFAULT_TOLERANCE, noise = 0.01;
-    double bandwidth = 0.01;
-    const char *kind = "grid";
-    for (int i = 1; i < argc; i++) {
-        const char *opt = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
-        int bad = 0;
-        if (!strcmp(opt, "--help") || !strcmp(opt, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!val) {
-            bad = 1;
-        } else if (!strcmp(opt, "--transitions")) {
-            bad = parse_long(val, 1, 100000000, &n);
-        } else if (!strcmp(opt, "--approx")) {
-            kind = val;
-            bad = strcmp(val, "grid") && strcmp(val, "irregular") && strcmp(val, "kernel");
-        } else if (!strcmp(opt, "--centres")) {
-            bad = parse_long(val, 1, 100000, &centres);
-        } else if (!strcmp(opt, "--neighbours")) {
-            bad = parse_long(val, 1, DFQ_APPROX_MAX_NEIGHBOURS, &neighbours);
-        } else if (!strcmp(opt, "--bandwidth")) {
-            bad = parse_double(val, 1e-9, 1e9, &bandwidth);
-        } else if (!strcmp(opt, "--cells")) {
-            bad = parse_long(val, 1, 2000, &cells);
-        } else if (!strcmp(opt, "--repeat")) {
-            bad = parse_long(val, 1, 1000, &repeat);
-        } else if (!strcmp(opt, "--seed")) {
-            bad = parse_long(val, 0, 0x7fffffffL, &seed);
-        } else if (!strcmp(opt, "--gamma")) {
-            bad = parse_double(val, 0.0, 1.0, &gamma);
-        } else if (!strcmp(opt, "--tolerance")) {
-            bad = parse_double(val, 0.0, 1e9, &tol);
-        } else if (!strcmp(opt, "--noise")) {
-            bad = parse_double(val, 0.0, 10.0, &noise);
-        } else {
-            bad = 1;
-        }
-        if (bad) {
-            fprintf(stderr, "dfq-bench-fqi: bad option or value: %s %s (try --help)\n", opt,
-                    val ? val : "");
-            return 2;
-        }
-        i++;
-    }
+typedef struct bench_fqi_options {
+    long transitions, cells, centres, neighbours, repeat, seed;
+    int approximator;
+    double gamma, tolerance, noise, bandwidth;
+} bench_fqi_options;
 
-    dfq_fqi_transitions *set = NULL, *old = NULL;
-    int rc = dfq_fqi_transitions_create(&set, 2, (size_t)n);
-    if (rc == DFQ_OK)
-        rc = dfq_fqi_transitions_create(&old, 2, (size_t)n);
-    int episodes = rc < 0 ? rc : make_data((size_t)n, noise, (uint64_t)seed, set, old);
-    if (episodes < 0) {
-        fprintf(stderr, "dfq-bench-fqi: %s\n", dfq_strerror(episodes));
-        return 1;
+static const dfq_opt_choice approximators[] = {
+    {"grid", DFQ_APPROX_GRID}, {"irregular", DFQ_APPROX_IRREGULAR}, {"kernel", DFQ_APPROX_KERNEL},
+    {NULL, 0}};
+
+#define O bench_fqi_options
+static const dfq_opt bench_fqi_table[] = {
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, transitions, "transitions", 1, 100000000, "N", "transitions"),
+    DFQ_OPT_CHOICE_ENTRY(O, approximator, "approx", approximators, "grid|irregular|kernel",
+                         "the approximator"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, cells, "cells", 1, 2000, "C", "grid cells per feature dimension"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, centres, "centres", 1, 100000, "K", "irregular grid: k-means centres"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, bandwidth, "bandwidth", 1e-9, 1e9, "B", "kernel averager: bandwidth"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, neighbours, "neighbours", 1, DFQ_APPROX_MAX_NEIGHBOURS, "M",
+                      "kernel averager: most neighbours"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, gamma, "gamma", 0, 1, "G", "discount"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, tolerance, "tolerance", 0, 1e9, "T", "convergence tolerance"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, noise, "noise", 0, 10, "S", "feature noise standard deviation"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, repeat, "repeat", 1, 1000, "R", "timed runs, the best is reported"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, seed, "seed", 0, 0x7fffffffL, "S", "random seed"),
+};
+#undef O
+
+/* The approximators of the run: q (and q_plain, a second of the same kind, for the plain
+ * loop; none for the kernel averager) over the new feature space, q_old over the old one. */
+static int make_approximators(const bench_fqi_options *o, const dfq_fqi_transitions *set,
+                              const dfq_fqi_transitions *old, dfq_approx **q, dfq_approx **q_plain,
+                              dfq_approx **q_old, double *kmeans_s)
+{
+    float lo[2], hi[2], olo[2], ohi[2];
+    dfq_fqi_transitions_bounds(set, lo, hi);
+    dfq_fqi_transitions_bounds(old, olo, ohi);
+    size_t grid[2] = {(size_t)o->cells, (size_t)o->cells};
+    int rc;
+    if (o->approximator == DFQ_APPROX_GRID) {
+        rc = dfq_approx_create_grid(q, 2, 4, grid, lo, hi);
+        if (rc == DFQ_OK)
+            rc = dfq_approx_create_grid(q_plain, 2, 4, grid, lo, hi);
+    } else if (o->approximator == DFQ_APPROX_IRREGULAR) {
+        float *c = dfq_alloc((size_t)o->centres * 2 * sizeof *c);
+        dfq_rng rng;
+        dfq_rng_seed(&rng, (uint64_t)o->seed);
+        dfq_kmeans_config kc;
+        dfq_kmeans_config_default(&kc, (size_t)o->centres);
+        double t0 = now_s();
+        rc = c ? dfq_kmeans(set->z, set->count, 2, &kc, &rng, c, NULL) : DFQ_ERR_NOMEM;
+        *kmeans_s = now_s() - t0;
+        if (rc == DFQ_OK)
+            rc = dfq_approx_create_irregular(q, 2, 4, (size_t)o->centres, c);
+        if (rc == DFQ_OK)
+            rc = dfq_approx_create_irregular(q_plain, 2, 4, (size_t)o->centres, c);
+        dfq_free(c);
+    } else {
+        rc = dfq_approx_create_kernel(q, 2, 4, o->bandwidth, DFQ_APPROX_DEFAULT_CUTOFF,
+                                      (size_t)o->neighbours);
     }
+    if (rc == DFQ_OK)
+        rc = dfq_approx_create_grid(q_old, 2, 4, grid, olo, ohi);
+    return rc;
+}
+
+/* Compiled FQI from Q_0 = 0, best of o->repeat; the stats of the last run in *st. */
+static int run_compiled(const bench_fqi_options *o, dfq_approx *q, const dfq_fqi_transitions *set,
+                        const dfq_fqi_config *cfg, dfq_fqi_stats *st)
+{
+    double best_compile = INFINITY, best_iter = INFINITY, best_total = INFINITY;
+    memset(st, 0, sizeof *st);
+    for (long r = 0; r < o->repeat; r++) {
+        dfq_fqi *f = NULL;
+        double t0 = now_s();
+        int rc = dfq_fqi_create(&f, q, set);
+        double t1 = now_s();
+        if (rc == DFQ_OK)
+            rc = dfq_fqi_iterate(f, cfg, st);
+        double t2 = now_s();
+        dfq_fqi_destroy(f);
+        if (rc < 0 && rc != DFQ_ERR_NOT_CONVERGED)
+            return rc;
+        best_compile = fmin(best_compile, t1 - t0);
+        best_iter = fmin(best_iter, t2 - t1);
+        best_total = fmin(best_total, t2 - t0);
+    }
+    printf("FQI (compiled):   %zu iterations, %s, residual %.3g\n", st->iterations,
+           st->converged ? "converged" : "NOT converged (cap reached)", st->residual);
+    printf("  %zu parameters hit, %zu distinct successors, %zu nonzeros per DP step\n",
+           st->params_hit, st->successors, st->nonzeros);
+    printf("  compile %.2f ms + iterate %.2f ms = time to convergence %.2f ms\n",
+           1e3 * best_compile, 1e3 * best_iter, 1e3 * best_total);
+    printf("  %.3g transition-updates/s (iterations x transitions / time to convergence)\n",
+           (double)st->iterations * (double)o->transitions / best_total);
+    if (o->approximator == DFQ_APPROX_GRID && o->cells == 20 && o->transitions == 100000)
+        printf("  target < 100 ms: %s\n", best_total < 0.1 ? "met" : "MISSED");
+    return DFQ_OK;
+}
+
+/* Transfer: Q solved in the old feature space, moved into the new one, then iterated. */
+static int run_transfer(dfq_approx *q, dfq_approx *q_old, const dfq_fqi_transitions *set,
+                        const dfq_fqi_transitions *old, const dfq_fqi_config *cfg, size_t zero_it)
+{
+    dfq_fqi *f = NULL;
+    dfq_fqi_stats st;
+    memset(&st, 0, sizeof st);
+    int rc = dfq_fqi_solve(q_old, old, cfg, NULL);
+    if (rc == DFQ_OK)
+        rc = dfq_fqi_create(&f, q, set);
+    double t0 = now_s();
+    if (rc == DFQ_OK)
+        rc = dfq_fqi_transfer(f, q_old, old, cfg->gamma);
+    double t1 = now_s();
+    if (rc == DFQ_OK)
+        rc = dfq_fqi_iterate(f, cfg, &st);
+    double t2 = now_s();
+    dfq_fqi_destroy(f);
+    if (rc == DFQ_OK)
+        printf("Transfer from the old feature space: %zu iterations (vs %zu from zero), "
+               "transfer %.2f ms + iterate %.2f ms\n",
+               st.iterations, zero_it, 1e3 * (t1 - t0), 1e3 * (t2 - t1));
+    return rc;
+}
+
+static void print_setup(const bench_fqi_options *o, const dfq_fqi_transitions *set, int episodes,
+                        double kmeans_s)
+{
     size_t terminal = 0, timeout = 0;
     for (size_t t = 0; t < set->count; t++) {
         terminal += (set->flags[t] & DFQ_FQI_TERMINAL) != 0;
         timeout += (set->flags[t] & DFQ_FQI_TIMEOUT) != 0;
     }
-    float lo[2], hi[2], olo[2], ohi[2];
-    dfq_fqi_transitions_bounds(set, lo, hi);
-    dfq_fqi_transitions_bounds(old, olo, ohi);
-    size_t grid[2] = {(size_t)cells, (size_t)cells};
-    dfq_approx *q = NULL, *q_old = NULL, *q_plain = NULL;
-    double kmeans_s = 0.0;
-    if (!strcmp(kind, "grid")) {
-        rc = dfq_approx_create_grid(&q, 2, 4, grid, lo, hi);
-        if (rc == DFQ_OK)
-            rc = dfq_approx_create_grid(&q_plain, 2, 4, grid, lo, hi);
-    } else if (!strcmp(kind, "irregular")) {
-        float *c = dfq_alloc((size_t)centres * 2 * sizeof *c);
-        dfq_rng rng;
-        dfq_rng_seed(&rng, (uint64_t)seed);
-        dfq_kmeans_config kc;
-        dfq_kmeans_config_default(&kc, (size_t)centres);
-        double t0 = now_s();
-        rc = c ? dfq_kmeans(set->z, set->count, 2, &kc, &rng, c, NULL) : DFQ_ERR_NOMEM;
-        kmeans_s = now_s() - t0;
-        if (rc == DFQ_OK)
-            rc = dfq_approx_create_irregular(&q, 2, 4, (size_t)centres, c);
-        if (rc == DFQ_OK)
-            rc = dfq_approx_create_irregular(&q_plain, 2, 4, (size_t)centres, c);
-        dfq_free(c);
-    } else {
-        rc = dfq_approx_create_kernel(&q, 2, 4, bandwidth, DFQ_APPROX_DEFAULT_CUTOFF,
-                                      (size_t)neighbours);
-    }
-    if (rc == DFQ_OK)
-        rc = dfq_approx_create_grid(&q_old, 2, 4, grid, olo, ohi);
-    if (rc < 0) {
-        fprintf(stderr, "dfq-bench-fqi: %s\n", dfq_strerror(rc));
-        return 1;
-    }
-    dfq_fqi_config cfg;
-    dfq_fqi_config_default(&cfg);
-    cfg.gamma = gamma;
-    cfg.tolerance = tol;
-
     printf("dfq-bench-fqi: %ld transitions (%d episodes, %zu terminal, %zu timeouts), "
            "gamma %g, tolerance %g, feature noise %g, best of %ld\n",
-           n, episodes, terminal, timeout, gamma, tol, noise, repeat);
-    if (!strcmp(kind, "grid"))
-        printf("approximator: %ldx%ld regular grid\n", cells, cells);
-    else if (!strcmp(kind, "irregular"))
+           o->transitions, episodes, terminal, timeout, o->gamma, o->tolerance, o->noise, o->repeat);
+    if (o->approximator == DFQ_APPROX_GRID)
+        printf("approximator: %ldx%ld regular grid\n", o->cells, o->cells);
+    else if (o->approximator == DFQ_APPROX_IRREGULAR)
         printf("approximator: irregular grid, %ld k-means centres (k-means took %.1f ms)\n",
-               centres, 1e3 * kmeans_s);
+               o->centres, 1e3 * kmeans_s);
     else
         printf("approximator: kernel averager, bandwidth %g, cutoff %g, %ld neighbours\n",
-               bandwidth, DFQ_APPROX_DEFAULT_CUTOFF, neighbours);
+               o->bandwidth, DFQ_APPROX_DEFAULT_CUTOFF, o->neighbours);
+}
 
-    /* Compiled FQI from Q_0 = 0. */
-    double best_compile = INFINITY, best_iter = INFINITY, best_total = INFINITY;
+int main(int argc, char **argv)
+{
+    dfq_cli_version(argc, argv, "dfq-bench-fqi");
+    bench_fqi_options o = {.transitions = 100000, .cells = 20, .centres = 400, .neighbours = 16,
+                           .repeat = 5, .seed = 1, .approximator = DFQ_APPROX_GRID,
+                           .gamma = DFQ_FQI_DEFAULT_GAMMA, .tolerance = DFQ_FQI_DEFAULT_TOLERANCE,
+                           .noise = 0.01, .bandwidth = 0.01};
+    dfq_opt_group group = {NULL, bench_fqi_table, DFQ_OPT_COUNT(bench_fqi_table), &o};
+    dfq_opts opts = {.program = "dfq-bench-fqi", .about = "FQI speed on random grid-world transitions.",
+                     .groups = &group, .ngroups = 1};
+    int prc = dfq_opts_parse(&opts, argc, argv, NULL);
+    dfq_opts_free(&opts);
+    if (prc)
+        return dfq_opts_exit_status(prc);
+
+    size_t n = (size_t)o.transitions;
+    dfq_fqi_transitions *set = NULL, *old = NULL;
+    dfq_approx *q = NULL, *q_old = NULL, *q_plain = NULL;
+    double kmeans_s = 0.0, maxdiff = -1.0;
     dfq_fqi_stats st;
-    memset(&st, 0, sizeof st);
-    for (long r = 0; r < repeat; r++) {
-        dfq_fqi *f = NULL;
-        double t0 = now_s();
-        rc = dfq_fqi_create(&f, q, set);
-        double t1 = now_s();
-        if (rc == DFQ_OK)
-            rc = dfq_fqi_iterate(f, &cfg, &st);
-        double t2 = now_s();
-        dfq_fqi_destroy(f);
-        if (rc < 0 && rc != DFQ_ERR_NOT_CONVERGED) {
-            fprintf(stderr, "dfq-bench-fqi: %s\n", dfq_strerror(rc));
-            return 1;
-        }
-        best_compile = fmin(best_compile, t1 - t0);
-        best_iter = fmin(best_iter, t2 - t1);
-        best_total = fmin(best_total, t2 - t0);
+    dfq_fqi_config cfg;
+    dfq_fqi_config_default(&cfg);
+    cfg.gamma = o.gamma;
+    cfg.tolerance = o.tolerance;
+    int rc = dfq_fqi_transitions_create(&set, 2, n);
+    if (rc == DFQ_OK)
+        rc = dfq_fqi_transitions_create(&old, 2, n);
+    int episodes = rc < 0 ? rc : make_data(n, o.noise, (uint64_t)o.seed, set, old);
+    rc = episodes < 0 ? episodes : make_approximators(&o, set, old, &q, &q_plain, &q_old, &kmeans_s);
+    if (rc == DFQ_OK) {
+        print_setup(&o, set, episodes, kmeans_s);
+        rc = run_compiled(&o, q, set, &cfg, &st);
     }
-    printf("FQI (compiled):   %zu iterations, %s, residual %.3g\n", st.iterations,
-           st.converged ? "converged" : "NOT converged (cap reached)", st.residual);
-    printf("  %zu parameters hit, %zu distinct successors, %zu nonzeros per DP step\n",
-           st.params_hit, st.successors, st.nonzeros);
-    printf("  compile %.2f ms + iterate %.2f ms = time to convergence %.2f ms\n",
-           1e3 * best_compile, 1e3 * best_iter, 1e3 * best_total);
-    printf("  %.3g transition-updates/s (iterations x transitions / time to convergence)\n",
-           (double)st.iterations * (double)n / best_total);
-    if (!strcmp(kind, "grid") && cells == 20 && n == 100000)
-        printf("  target < 100 ms: %s\n", best_total < 0.1 ? "met" : "MISSED");
-
-    /* The plain per-transition loop on the same grid (weight-1 approximators only). */
-    double maxdiff = q_plain ? run_plain(set, q, q_plain, &cfg, repeat) : 0.0;
-    if (maxdiff < 0)
-        return 1;
-
-    /* Transfer: Q solved in the old feature space, moved into the new one. */
-    dfq_fqi *f = NULL;
-    size_t zero_it = st.iterations;
-    rc = dfq_fqi_solve(q_old, old, &cfg, NULL);
-    if (rc == DFQ_OK)
-        rc = dfq_fqi_create(&f, q, set);
-    double t0 = now_s();
-    if (rc == DFQ_OK)
-        rc = dfq_fqi_transfer(f, q_old, old, gamma);
-    double t1 = now_s();
-    if (rc == DFQ_OK)
-        rc = dfq_fqi_iterate(f, &cfg, &st);
-    double t2 = now_s();
-    dfq_fqi_destroy(f);
-    if (rc < 0) {
-        fprintf(stderr, "dfq-bench-fqi: transfer: %s\n", dfq_strerror(rc));
-        return 1;
+    if (rc == DFQ_OK) {
+        /* the plain per-transition loop on the same grid (weight-1 approximators only) */
+        maxdiff = q_plain ? run_plain(set, q, q_plain, &cfg, o.repeat) : 0.0;
+        if (maxdiff >= 0)
+            rc = run_transfer(q, q_old, set, old, &cfg, st.iterations);
     }
-    printf("Transfer from the old feature space: %zu iterations (vs %zu from zero), "
-           "transfer %.2f ms + iterate %.2f ms\n",
-           st.iterations, zero_it, 1e3 * (t1 - t0), 1e3 * (t2 - t1));
-
+    if (rc < 0)
+        fprintf(stderr, "dfq-bench-fqi: %s\n", dfq_strerror(rc));
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
     printf("Peak memory (ru_maxrss): %ld KiB\n", (long)ru.ru_maxrss);
-
     dfq_approx_destroy(q);
     dfq_approx_destroy(q_old);
     dfq_approx_destroy(q_plain);
     dfq_fqi_transitions_destroy(set);
     dfq_fqi_transitions_destroy(old);
     /* Exit status: correctness only (the two loops agree), not the machine's speed. */
-    return maxdiff <= 1e-9 ? 0 : 1;
+    return rc == DFQ_OK && maxdiff >= 0 && maxdiff <= 1e-9 ? 0 : 1;
 }
