@@ -14,7 +14,8 @@ add_library(dfq_png STATIC common/dfq_png.c)
 target_include_directories(dfq_png PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_png PUBLIC PkgConfig::PNG)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo cairo-svg)
-add_library(dfq_tooling STATIC common/dfq_plot.c common/dfq_report.c common/dfq_camsim.c)
+add_library(dfq_tooling STATIC common/dfq_plot.c common/dfq_plot_lines.c common/dfq_plot_scatter.c
+            common/dfq_plot_maps.c common/dfq_report.c common/dfq_camsim.c)
 target_include_directories(dfq_tooling PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_tooling PUBLIC dfq dfq_cli PkgConfig::CAIRO m)
 
@@ -34,7 +35,9 @@ if(TARGET dfq_daemon_common)
   dfq_program(dfq-train-ae)
 endif()
 
-# dfq-experiment: the DFQ grid-world experiment in one process (issues 5, 6).
+# dfq-experiment: the DFQ grid-world experiment in one process (issues 5, 6), with the
+# reference renderer's images or the camera experiment's (issue 8: --sensor camera, the
+# labyrinth screen's picture through the screen-filming emulation, lib/dfq_screen, lib/dfq_optics).
 add_executable(dfq-experiment dfq_experiment.c)
 target_link_libraries(dfq-experiment PRIVATE dfq_tooling)
 dfq_program(dfq-experiment)
@@ -63,7 +66,9 @@ if(OpenCV_FOUND)
   get_target_property(DFQ_PCA_OPTIONS dfq_evaluate_pca COMPILE_OPTIONS)
   list(REMOVE_ITEM DFQ_PCA_OPTIONS -Wstrict-prototypes -Wmissing-prototypes) # C-only warnings
   set_target_properties(dfq_evaluate_pca PROPERTIES COMPILE_OPTIONS "${DFQ_PCA_OPTIONS}")
-  add_executable(dfq-evaluate dfq_evaluate.c)
+  add_executable(dfq-evaluate dfq_evaluate.c dfq_evaluate_options.c dfq_evaluate_data.c
+    dfq_evaluate_ae.c dfq_evaluate_tasks.c dfq_evaluate_criteria.c dfq_evaluate_figures.c
+    dfq_evaluate_report.c)
   target_link_libraries(dfq-evaluate PRIVATE dfq_tooling dfq_evaluate_pca)
   set_target_properties(dfq-evaluate PROPERTIES LINKER_LANGUAGE CXX)
   dfq_program(dfq-evaluate)
@@ -71,11 +76,6 @@ else()
   message(WARNING "OpenCV not found (tools/install-deps installs it): dfq-evaluate is not built")
 endif()
 
-# dfq-camera-experiment: the camera experiment (issue 8) in one process: the labyrinth screen's
-# picture through the screen-filming emulation (lib/dfq_screen, lib/dfq_optics).
-add_executable(dfq-camera-experiment dfq_camera_experiment.c)
-target_link_libraries(dfq-camera-experiment PRIVATE dfq_tooling)
-dfq_program(dfq-camera-experiment)
 if(TARGET dfq_daemon_common)
   # dfq-camera-report: pictures and summary of a camera run through the daemons (issue 8).
   add_executable(dfq-camera-report dfq_camera_report.c)

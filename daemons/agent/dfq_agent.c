@@ -19,7 +19,8 @@
  * split 3 and the evaluation from split 4.
  *
  * Surviving its own crash (--spool FILE): every numbered transition is appended to FILE and
- * synced before it is published; an agent started again on the same spool sends the ones the
+ * synced before it is published (one sync per training episode: dfq_agent_transitions.c);
+ * an agent started again on the same spool sends the ones the
  * trainer has not stored, with their numbers and bytes, before any new one. --resume goes on
  * with the episode count of the --curve file. A world that was restarted (its episode numbers
  * start again at 1) is asked for an episode by number after a start timeout.

@@ -82,6 +82,7 @@ static void end_episode(agent *a, const dfq_proto_obs *o)
     double now = dfq_train_clock();
     a->pr.t_act += now - a->pr.t_phase;
     a->train_done++;
+    agent_spool_commit(a, dfq_daemon_monotonic_us(), 1); /* its transitions may go out now */
     a->ev.due = a->o.eval != EVAL_NONE;
     a->wait_seq = a->tx.created; /* numbered later if the trainer was not heard yet */
     a->ep.phase = a->o.sync ? PHASE_WAIT_MODEL : PHASE_IDLE;

@@ -1,7 +1,9 @@
 /* dfq_agent_transitions.c: the agent's transitions until the trainer acknowledges them as
  * durably stored (trainer_state_t): numbered from the trainer's count, published in a window,
  * sent again after 0.5 s without progress; and the spool (--spool) that keeps them across a
- * crash of the agent. */
+ * crash of the agent, synced in groups: once when a training episode ends, or after
+ * SPOOL_GROUP transitions or SPOOL_GROUP_US, whichever comes first; only synced transitions
+ * are published, so each is durable in the spool before the trainer can see it. */
 #include <errno.h>
 #include <inttypes.h>
 #include <stdio.h>
@@ -16,6 +18,8 @@
 #define MAX_STATE_BYTES 512
 #define WINDOW 16 /* unacknowledged transitions in flight (a burst of 16 fits a default 208 KiB
                      UDP receive buffer) */
+#define SPOOL_GROUP 64        /* transitions appended to the spool per sync at most */
+#define SPOOL_GROUP_US 100000 /* the oldest transition not yet synced waits this long at most */
 
 static void patch_seq(uint8_t *raw, int64_t seq)
 {
@@ -38,12 +42,30 @@ static int spool_append(agent *a, const unacked *u)
 static int spool_sync(agent *a)
 {
     errno = 0;
-    return a->tx.spool ? dfq_eventlog_sync(a->tx.spool) : DFQ_OK;
+    int rc = a->tx.spool ? dfq_eventlog_sync(a->tx.spool) : DFQ_OK;
+    if (!rc && a->tx.seq_base)
+        a->tx.spool_synced = a->tx.seq_base + a->tx.created - 1;
+    return rc;
 }
 
 static void spool_failed(agent *a, int rc)
 {
     agent_write_failed(a, a->o.spool, rc);
+}
+
+/* Group commit: one sync for every transition appended since the last, when forced, after
+ * SPOOL_GROUP of them or once the oldest has waited SPOOL_GROUP_US. */
+void agent_spool_commit(agent *a, int64_t now, int force)
+{
+    const agent_transitions *x = &a->tx;
+    int64_t last = x->seq_base + x->created - 1;
+    if (!x->spool || !x->seq_base || x->spool_synced >= last)
+        return;
+    if (!force && last - x->spool_synced < SPOOL_GROUP && now - x->spool_since_us < SPOOL_GROUP_US)
+        return;
+    int rc = spool_sync(a);
+    if (rc)
+        spool_failed(a, rc);
 }
 
 static int number_queue(agent *a)
@@ -134,6 +156,7 @@ void agent_transitions_pump(agent *a, int64_t now)
 {
     if (!a->tx.seq_base || a->tx.qhead == a->tx.qn)
         return;
+    agent_spool_commit(a, now, 0);
     if (a->tx.sent_upto > a->tx.acked && now - a->tx.ack_progress_us > 500000) {
         a->tx.sent_upto = a->tx.acked;
         a->tx.ack_progress_us = now;
@@ -141,7 +164,7 @@ void agent_transitions_pump(agent *a, int64_t now)
     }
     for (size_t i = a->tx.qhead; i < a->tx.qn; i++) {
         const unacked *u = &a->tx.q[i];
-        if (u->seq > a->tx.acked + WINDOW)
+        if (u->seq > a->tx.acked + WINDOW || (a->tx.spool && u->seq > a->tx.spool_synced))
             break;
         if (u->seq > a->tx.sent_upto) {
             if (a->tx.sent_upto == a->tx.acked)
@@ -255,10 +278,10 @@ int agent_make_transition(agent *a, const dfq_proto_obs *o)
         }
     }
     a->tx.q[a->tx.qn++] = (unacked){t.seq, raw, (size_t)size};
-    if (t.seq) { /* numbered: in the spool before it is published */
+    if (t.seq) { /* numbered: in the spool before it is published (synced by agent_spool_commit) */
+        if (a->tx.spool && a->tx.spool_synced == t.seq - 1)
+            a->tx.spool_since_us = dfq_daemon_monotonic_us();
         int rc = spool_append(a, &a->tx.q[a->tx.qn - 1]);
-        if (!rc)
-            rc = spool_sync(a);
         if (rc) {
             spool_failed(a, rc);
             return DFQ_OK;
