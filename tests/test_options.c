@@ -227,6 +227,16 @@ START_TEST(config_sections_and_errors)
 }
 END_TEST
 
+/* getopt_long takes "--he" for --help and "--vers" for --version: answered, not ignored
+ * (a run started by "dfq-experiment --hel" would be --help's side effect). */
+START_TEST(abbreviated_help_and_version_answered)
+{
+    sample s = defaults();
+    ck_assert_int_eq(PARSE(&s, "--count", "4", "--hel"), DFQ_OPTS_HELP);
+    ck_assert_int_eq(PARSE(&s, "--vers"), DFQ_OPTS_HELP);
+}
+END_TEST
+
 START_TEST(given_options_are_known)
 {
     sample s = defaults();
@@ -297,6 +307,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, config_round_trip);
     tcase_add_test(tc, config_sections_and_errors);
     tcase_add_test(tc, given_options_are_known);
+    tcase_add_test(tc, abbreviated_help_and_version_answered);
     tcase_add_test(tc, loop_table_matches_manual_configuration);
     suite_add_tcase(s, tc);
     return s;

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "dfq_cli.h"
+#include "dfq_version.h"
 
 #define HELP_COLUMN 26
 #define CONFIG_LINE_MAX 4096
@@ -432,6 +433,12 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
         if (id == '?' || id == ':') {
             report_bad_option(p, argv[optind - 1]);
             rc = DFQ_OPTS_USAGE;
+        } else if (id == ID_HELP) { /* "--hel": asked_for_help sees only the whole words */
+            dfq_opts_help(p, stdout);
+            rc = DFQ_OPTS_HELP;
+        } else if (id == ID_VERSION) { /* "--vers": dfq_cli_version answers only the word */
+            printf("%s %s\n", p->program, DFQ_VERSION);
+            rc = DFQ_OPTS_HELP;
         } else if (id == ID_CONFIG) {
             rc = dfq_opts_read_config(p, optarg);
         } else if (id >= ID_FIRST) {
@@ -441,7 +448,6 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
                 rc = bad_value(p, o, optarg);
             p->set[id - ID_FIRST] = 1;
         }
-        /* ID_VERSION: dfq_cli_version, called first in main, has answered it */
     }
     free(lo);
     if (!rc && optind < argc && !p->operands) {

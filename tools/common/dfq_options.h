@@ -92,9 +92,10 @@ enum { DFQ_OPTS_OK = 0, DFQ_OPTS_HELP = 1, DFQ_OPTS_USAGE = 2 };
 
 /* Parses argv into the groups' structures. DFQ_OPTS_OK: *first_operand (may be NULL when
  * operands are refused) is the index of the first operand (argc if none; getopt_long moves
- * operands behind the options). DFQ_OPTS_HELP: the help was printed on stdout (exit 0).
- * DFQ_OPTS_USAGE: a message naming the option and value was printed on stderr (exit 2),
- * or out of memory (a message too). Call dfq_opts_free afterwards in every case. */
+ * operands behind the options). DFQ_OPTS_HELP: the help (or the version, for an abbreviation
+ * of --version) was printed on stdout (exit 0). DFQ_OPTS_USAGE: a message naming the option
+ * and value was printed on stderr (exit 2), or out of memory (a message too). Call
+ * dfq_opts_free afterwards in every case. */
 int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand);
 void dfq_opts_free(dfq_opts *p);
 
