@@ -179,7 +179,7 @@ START_TEST(config_round_trip)
     sample a = defaults();
     ck_assert_int_eq(PARSE(&a, "--flag", "--no-unflag", "--count", "3", "--big", "-2", "--cells",
                            "17", "--seed", "99", "--rate", "0.1", "--step", "0.3", "--out",
-                           "dir with spaces", "--name", "xy", "--colour", "green"),
+                           "dir with spaces", "--name", "x#y", "--colour", "green"),
                      DFQ_OPTS_OK);
     char *path = write_config(&a);
     sample b = defaults();
@@ -187,7 +187,7 @@ START_TEST(config_round_trip)
     ck_assert(a.flag == b.flag && a.unflag == b.unflag && a.count == b.count && a.big == b.big);
     ck_assert(a.cells == b.cells && a.seed == b.seed && a.choice == b.choice);
     ck_assert(a.rate == b.rate && a.step == b.step); /* exact: %.17g and %.9g */
-    ck_assert_str_eq(b.name, "xy");
+    ck_assert_str_eq(b.name, "x#y"); /* '#' starts a comment only after a blank */
     /* later options override the file */
     sample c = defaults();
     ck_assert_int_eq(PARSE(&c, "--config", path, "--count", "8"), DFQ_OPTS_OK);
@@ -210,10 +210,11 @@ static const char *config_with(const char *text)
 START_TEST(config_sections_and_errors)
 {
     sample s = defaults();
-    const char *path = config_with("# comment\ncount = 4  # trailing\n[other]\nunknown = 1\n"
+    const char *path = config_with("# comment\ncount = 4  # trailing\nrate = 0.5\t#tab\n[other]\nunknown = 1\n"
                                    "[prog]\nflag = yes\nno-unflag = no\n");
     ck_assert_int_eq(PARSE(&s, "--config", path), DFQ_OPTS_OK);
     ck_assert_int_eq(s.count, 4);
+    ck_assert(s.rate == 0.5);
     ck_assert_int_eq(s.flag, 1);
     ck_assert_int_eq(s.unflag, 1);
     static const char *const bad[] = {"unknown = 1\n", "count = 99\n", "count\n", "[prog\n",

@@ -211,6 +211,17 @@ static char *trim(char *s)
     return s;
 }
 
+/* Ends the line at its comment: a '#' that starts it or follows a blank (a value such as
+ * "run#3", which dfq_opts_write_config writes as it is, keeps its '#'). */
+static void cut_comment(char *line)
+{
+    for (char *h = strchr(line, '#'); h; h = strchr(h + 1, '#'))
+        if (h == line || h[-1] == ' ' || h[-1] == '\t') {
+            *h = 0;
+            return;
+        }
+}
+
 static int config_error(const dfq_opts *p, const char *path, long line, const char *what)
 {
     fprintf(stderr, "%s: %s:%ld: %s\n", p->program, path, line, what);
@@ -277,9 +288,7 @@ int dfq_opts_read_config(dfq_opts *p, const char *path)
             rc = config_error(p, path, line, "line too long");
             break;
         }
-        char *hash = strchr(buf, '#');
-        if (hash)
-            *hash = 0;
+        cut_comment(buf);
         char *text = trim(buf);
         size_t n = strlen(text);
         if (!n)

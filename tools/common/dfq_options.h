@@ -108,9 +108,9 @@ int dfq_opts_given(const dfq_opts *p, const char *name);
 /* The help text (as -h prints it) on f, with the structures' current values as defaults. */
 void dfq_opts_help(const dfq_opts *p, FILE *f);
 
-/* Reads a config file: "name = value" per line ("#" starts a comment; flags take yes/no);
- * lines under "[NAME]" only if NAME is p->program. 0, or DFQ_OPTS_USAGE with a message
- * naming the file, line and reason on stderr. */
+/* Reads a config file: "name = value" per line ("#" at the start or after a blank begins a
+ * comment; flags take yes/no); lines under "[NAME]" only if NAME is p->program. 0, or
+ * DFQ_OPTS_USAGE with a message naming the file, line and reason on stderr. */
 int dfq_opts_read_config(dfq_opts *p, const char *path);
 
 /* Writes every option of the groups as "name = value" lines (a header comment first;
