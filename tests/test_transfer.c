@@ -4,6 +4,7 @@
  * and reach the receiver through dfq_proto_parse_chunk, as on the bus. The file the receiver
  * assembles must be the served one byte for byte, or nothing. */
 #include "dfq_check.h"
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -226,6 +227,9 @@ START_TEST(forged_chunks_are_refused)
     ck_assert_int_eq(forged(&rx, 8, (int32_t)size, crc, 3 * CHUNK, 9, file), DFQ_TRANSFER_MISFIT);  /* last, cut */
     ck_assert_int_eq(forged(&rx, 8, (int32_t)size, crc, 4 * CHUNK, 10, file), DFQ_TRANSFER_MISFIT); /* past it */
     ck_assert_int_eq(forged(&rx, 8, (int32_t)size, crc, -CHUNK, CHUNK, file), DFQ_TRANSFER_MISFIT);
+    /* no arithmetic on the forged numbers before they are checked (UBSan: no overflow) */
+    ck_assert_int_eq(forged(&rx, 8, (int32_t)size, crc, INT32_MIN, CHUNK, file), DFQ_TRANSFER_MISFIT);
+    ck_assert_int_eq(forged(&rx, 8, INT32_MIN, crc, 1, CHUNK, file), DFQ_TRANSFER_MISFIT);
     ck_assert_int_eq(rx.got, 0);
 
     /* a chunk of the right shape with other bytes: the whole fails its CRC and is fetched

@@ -136,10 +136,11 @@ int dfq_transfer_rx_chunk(dfq_transfer_rx *rx, const dfq_proto_chunk *c, int64_t
 {
     if (!rx->buf || c->model_id != rx->id)
         return DFQ_TRANSFER_OTHER;
-    int32_t rest = c->model_size - c->offset;
     if (c->model_size != rx->size || (uint32_t)c->model_checksum != rx->crc || (c->model_checksum >> 32) != 0 ||
-        c->offset < 0 || c->offset >= rx->size || c->offset % DFQ_TRANSFER_CHUNK_BYTES ||
-        c->size != (rest < DFQ_TRANSFER_CHUNK_BYTES ? rest : DFQ_TRANSFER_CHUNK_BYTES) || !c->data)
+        c->offset < 0 || c->offset >= rx->size || c->offset % DFQ_TRANSFER_CHUNK_BYTES || !c->data)
+        return DFQ_TRANSFER_MISFIT;
+    int32_t rest = rx->size - c->offset; /* (only now: 1 .. size, no overflow) */
+    if (c->size != (rest < DFQ_TRANSFER_CHUNK_BYTES ? rest : DFQ_TRANSFER_CHUNK_BYTES))
         return DFQ_TRANSFER_MISFIT;
     int32_t k = c->offset / DFQ_TRANSFER_CHUNK_BYTES;
     if (rx->have[k])
