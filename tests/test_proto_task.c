@@ -172,8 +172,13 @@ START_TEST(observations_must_fit_the_task)
     ck_assert_int_eq(dfq_proto_task_describe(&message, dfq_task_maze(), 30, 30, "render"), DFQ_OK);
     dfq_proto_task t;
     ck_assert_int_eq(dfq_proto_parse_task(bytes, encode(&message.msg), &t), DFQ_OK);
-    dfq_proto_obs o = {.width = 30, .height = 30, .last_action = 3, .step = 20};
+    dfq_proto_obs o = {.width = 30, .height = 30, .num_pixels = 900, .last_action = 3, .step = 20};
     ck_assert_ptr_null(dfq_proto_task_fits(&t, &o));
+    o.num_pixels = 0; /* 30 x 30 in name only: a reader of width x height pixels overreads */
+    ck_assert_ptr_nonnull(dfq_proto_task_fits(&t, &o));
+    o.num_pixels = 899;
+    ck_assert_ptr_nonnull(dfq_proto_task_fits(&t, &o));
+    o.num_pixels = 900;
     o.last_action = -1, o.step = 0;
     ck_assert_ptr_null(dfq_proto_task_fits(&t, &o));
     o.width = 31;

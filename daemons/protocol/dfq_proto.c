@@ -524,6 +524,9 @@ const char *dfq_proto_task_fits(const dfq_proto_task *t, const dfq_proto_obs *o)
 {
     if (o->width != t->width || o->height != t->height)
         return "an image size other than the task's";
+    const char *why = obs_check(o, (size_t)t->width * (size_t)t->height);
+    if (why)
+        return why;
     if (o->last_action < -1 || o->last_action >= t->num_actions)
         return "an action the task does not have";
     if (o->step < 0 || o->step > t->step_cap)

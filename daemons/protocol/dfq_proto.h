@@ -170,8 +170,8 @@ double dfq_proto_task_eval_y(const dfq_proto_task *t, int32_t i);
 double dfq_proto_task_optimal(const dfq_proto_task *t, int32_t i);
 /* 1 if a and b announce the same task from the same world (every field but utime). */
 int dfq_proto_task_same(const dfq_proto_task *a, const dfq_proto_task *b);
-/* NULL if observation o fits task t (its image size, an action below num_actions or -1,
- * its step within the cap); else what does not. */
+/* NULL if observation o fits task t (its image size, with exactly width x height pixels; an
+ * action below num_actions or -1; its step within the cap); else what does not. */
 const char *dfq_proto_task_fits(const dfq_proto_task *t, const dfq_proto_obs *o);
 
 /* The task_t that announces lib task `task`, seen in images of width x height, served by
