@@ -193,10 +193,13 @@ int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, PROGRAM);
     options o = {.max_images = 3000};
-    int rc = dfq_report_parse(PROGRAM, about, option_table, DFQ_OPT_COUNT(option_table), &o, &o.run, argc,
-                              argv);
-    if (rc)
+    dfq_opts parsed; /* holds the values of a --config file: freed after their last use */
+    int rc = dfq_report_parse(&parsed, PROGRAM, about, option_table, DFQ_OPT_COUNT(option_table), &o, &o.run,
+                              argc, argv);
+    if (rc) {
+        dfq_opts_free(&parsed);
         return rc < 0 ? 0 : rc;
+    }
     char mpath[4096], lpath[4096], cpath[4096], path[4096];
     if (!o.model && join(mpath, sizeof mpath, o.run, "models/latest.dfq") == 0)
         o.model = mpath;
@@ -249,5 +252,6 @@ int main(int argc, char **argv)
     free(im.px);
     free(im.states);
     dfq_policy_destroy(policy);
+    dfq_opts_free(&parsed);
     return status;
 }

@@ -108,13 +108,18 @@ int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, EV_PROGRAM);
     static ev_options o;
-    int rc = ev_options_parse(&o, argc, argv);
-    if (rc)
+    static dfq_opts parsed; /* holds the values of a --config file: freed after their last use */
+    int rc = ev_options_parse(&o, &parsed, argc, argv);
+    if (rc) {
+        dfq_opts_free(&parsed);
         return rc < 0 ? 0 : rc;
+    }
     static ev_run run;
     static ev_results r;
-    if (ev_run_init(&run, &o))
+    if (ev_run_init(&run, &o)) {
+        dfq_opts_free(&parsed);
         return 1;
+    }
     r.load0 = load_average();
     dfq_cli_catch_interrupts(&run.interrupted);
     rc = dfq_rundir_create(EV_PROGRAM, o.out, NULL);
@@ -133,5 +138,6 @@ int main(int argc, char **argv)
     }
     results_free(&r);
     ev_run_free(&run);
+    dfq_opts_free(&parsed);
     return rc;
 }

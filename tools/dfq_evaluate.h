@@ -17,6 +17,7 @@
 
 #include "dfq_featspace.h"
 #include "dfq_net.h"
+#include "dfq_options.h"
 #include "dfq_tasknet.h"
 #include "dfq_train.h"
 #include "dfq_world.h"
@@ -73,8 +74,9 @@ typedef struct ev_options {
 } ev_options;
 
 /* Parses argv into *o (defaults first). 0: run; -1: --help was printed (exit 0); 2: a usage
- * error was printed (exit 2). */
-int ev_options_parse(ev_options *o, int argc, char **argv);
+ * error was printed (exit 2). The strings a --config file gave live in *parsed:
+ * dfq_opts_free(parsed) after the last use of *o, on every path. */
+int ev_options_parse(ev_options *o, dfq_opts *parsed, int argc, char **argv);
 
 /* ---- the run: what every part shares (dfq_evaluate_data.c) ------------------------------- */
 

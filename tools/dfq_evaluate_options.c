@@ -203,7 +203,7 @@ static int options_finish(ev_options *o, int snapshots_given)
     return 0;
 }
 
-int ev_options_parse(ev_options *o, int argc, char **argv)
+int ev_options_parse(ev_options *o, dfq_opts *parsed, int argc, char **argv)
 {
     options_default(o);
     const dfq_opt_group groups[] = {
@@ -221,7 +221,9 @@ int ev_options_parse(ev_options *o, int argc, char **argv)
                   .groups = groups, .ngroups = DFQ_OPT_COUNT(groups)};
     int rc = dfq_opts_parse(&p, argc, argv, NULL);
     int snapshots_given = dfq_opts_given(&p, "snapshots");
-    dfq_opts_free(&p);
+    p.groups = NULL; /* (the groups live only here) */
+    p.ngroups = 0;
+    *parsed = p;
     if (rc == DFQ_OPTS_HELP)
         return -1;
     if (rc)

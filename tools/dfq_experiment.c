@@ -211,6 +211,7 @@ typedef struct experiment {
     size_t n_eval;
     long acted; /* images through the policy while acting */
     double t_start, t_replayed, t_train, t_fqi, t_eval, t_act, t_policy;
+    dfq_opts parsed; /* the command line's parse: the strings of a --config file live here */
 } experiment;
 
 /* The option groups: the command's (with_command), the run's, the DFQ loop's and, when
@@ -403,7 +404,9 @@ static int parse(experiment *r, int argc, char **argv)
     }
     if (!rc && r->o.sensor == SENSOR_CAMERA)
         rc = resolve_camera(r, &p);
-    dfq_opts_free(&p);
+    p.groups = NULL; /* (the groups live only here) */
+    p.ngroups = 0;
+    r->parsed = p; /* freed by finish_run, after the last use of r->o */
     return rc == DFQ_OPTS_HELP ? -1 : rc ? dfq_opts_exit_status(rc) : 0;
 }
 
@@ -778,6 +781,7 @@ static void finish_run(experiment *r)
     dfq_policy_destroy(r->policy);
     dfq_loop_destroy(r->loop);
     dfq_camsim_destroy(r->cam);
+    dfq_opts_free(&r->parsed); /* last: a --config file's strings */
 }
 
 int main(int argc, char **argv)
@@ -786,8 +790,10 @@ int main(int argc, char **argv)
     experiment r;
     memset(&r, 0, sizeof r);
     int rc = parse(&r, argc, argv);
-    if (rc)
+    if (rc) {
+        dfq_opts_free(&r.parsed);
         return rc < 0 ? 0 : rc;
+    }
     rc = start_run(&r);
     if (rc) {
         finish_run(&r);

@@ -258,10 +258,13 @@ int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, PROGRAM);
     options o = {.noise = 0.1, .seed = 1};
-    int rc = dfq_report_parse(PROGRAM, about, option_table, DFQ_OPT_COUNT(option_table), &o, &o.run, argc,
-                              argv);
-    if (rc)
+    dfq_opts parsed; /* holds the values of a --config file: freed after their last use */
+    int rc = dfq_report_parse(&parsed, PROGRAM, about, option_table, DFQ_OPT_COUNT(option_table), &o, &o.run,
+                              argc, argv);
+    if (rc) {
+        dfq_opts_free(&parsed);
         return rc < 0 ? 0 : rc;
+    }
     char path[4096], text[256];
     int failed = 0;
     double *ex = NULL, *ey = NULL;
@@ -283,5 +286,6 @@ int main(int argc, char **argv)
     failed |= write_summary(o.run, ex, ey, ne);
     free(ex);
     free(ey);
+    dfq_opts_free(&parsed);
     return failed;
 }

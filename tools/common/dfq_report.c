@@ -12,14 +12,15 @@
 #include "dfq_fqi.h"
 #include "dfq_plot.h"
 
-int dfq_report_parse(const char *program, const char *about, const dfq_opt *table, size_t count, void *base,
-                     const char *const *run, int argc, char **argv)
+int dfq_report_parse(dfq_opts *p, const char *program, const char *about, const dfq_opt *table, size_t count,
+                     void *base, const char *const *run, int argc, char **argv)
 {
     dfq_opt_group group = {NULL, table, count, base};
-    dfq_opts p = {.program = program, .usage = "--run DIR [options]", .about = about, .groups = &group,
-                  .ngroups = 1};
-    int rc = dfq_opts_parse(&p, argc, argv, NULL);
-    dfq_opts_free(&p);
+    *p = (dfq_opts){.program = program, .usage = "--run DIR [options]", .about = about, .groups = &group,
+                    .ngroups = 1};
+    int rc = dfq_opts_parse(p, argc, argv, NULL);
+    p->groups = NULL; /* (the group lives only here) */
+    p->ngroups = 0;
     if (rc)
         return rc == DFQ_OPTS_HELP ? -1 : dfq_opts_exit_status(rc);
     if (!*run) {

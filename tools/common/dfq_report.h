@@ -18,9 +18,10 @@
 
 /* The command line of a run report (PROGRAM --run DIR [options]): the options of `table`
  * (count entries) into the structure at base, where *run (its --run DIR) must be set. 0 to go
- * on, -1 after --help (exit 0), or 2 for a usage error (the message printed). */
-int dfq_report_parse(const char *program, const char *about, const dfq_opt *table, size_t count, void *base,
-                     const char *const *run, int argc, char **argv);
+ * on, -1 after --help (exit 0), or 2 for a usage error (the message printed). The values a
+ * --config file gave live in *p: dfq_opts_free(p) after their last use, on every path. */
+int dfq_report_parse(dfq_opts *p, const char *program, const char *about, const dfq_opt *table, size_t count,
+                     void *base, const char *const *run, int argc, char **argv);
 
 /* The evaluations of a curve.csv (dfq-experiment's or the agent's): episode (column 1) and
  * mean reward (column 2) of every row, into arrays [*n] the caller releases with free().
