@@ -179,7 +179,7 @@ START_TEST(config_round_trip)
     sample a = defaults();
     ck_assert_int_eq(PARSE(&a, "--flag", "--no-unflag", "--count", "3", "--big", "-2", "--cells",
                            "17", "--seed", "99", "--rate", "0.1", "--step", "0.3", "--out",
-                           "dir with spaces", "--name", "xy", "--colour", "green"),
+                           "dir with spaces", "--name", "x#y", "--colour", "green"),
                      DFQ_OPTS_OK);
     char *path = write_config(&a);
     sample b = defaults();
@@ -187,7 +187,7 @@ START_TEST(config_round_trip)
     ck_assert(a.flag == b.flag && a.unflag == b.unflag && a.count == b.count && a.big == b.big);
     ck_assert(a.cells == b.cells && a.seed == b.seed && a.choice == b.choice);
     ck_assert(a.rate == b.rate && a.step == b.step); /* exact: %.17g and %.9g */
-    ck_assert_str_eq(b.name, "xy");
+    ck_assert_str_eq(b.name, "x#y"); /* '#' starts a comment only after a blank */
     /* later options override the file */
     sample c = defaults();
     ck_assert_int_eq(PARSE(&c, "--config", path, "--count", "8"), DFQ_OPTS_OK);
@@ -210,10 +210,11 @@ static const char *config_with(const char *text)
 START_TEST(config_sections_and_errors)
 {
     sample s = defaults();
-    const char *path = config_with("# comment\ncount = 4  # trailing\n[other]\nunknown = 1\n"
+    const char *path = config_with("# comment\ncount = 4  # trailing\nrate = 0.5\t#tab\n[other]\nunknown = 1\n"
                                    "[prog]\nflag = yes\nno-unflag = no\n");
     ck_assert_int_eq(PARSE(&s, "--config", path), DFQ_OPTS_OK);
     ck_assert_int_eq(s.count, 4);
+    ck_assert(s.rate == 0.5);
     ck_assert_int_eq(s.flag, 1);
     ck_assert_int_eq(s.unflag, 1);
     static const char *const bad[] = {"unknown = 1\n", "count = 99\n", "count\n", "[prog\n",
@@ -224,6 +225,16 @@ START_TEST(config_sections_and_errors)
     }
     unlink(path);
     ck_assert_int_eq(PARSE(&s, "--config", "/nonexistent/dir/x.conf"), DFQ_OPTS_USAGE);
+}
+END_TEST
+
+/* getopt_long takes "--he" for --help and "--vers" for --version: answered, not ignored
+ * (a run started by "dfq-experiment --hel" would be --help's side effect). */
+START_TEST(abbreviated_help_and_version_answered)
+{
+    sample s = defaults();
+    ck_assert_int_eq(PARSE(&s, "--count", "4", "--hel"), DFQ_OPTS_HELP);
+    ck_assert_int_eq(PARSE(&s, "--vers"), DFQ_OPTS_HELP);
 }
 END_TEST
 
@@ -297,6 +308,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, config_round_trip);
     tcase_add_test(tc, config_sections_and_errors);
     tcase_add_test(tc, given_options_are_known);
+    tcase_add_test(tc, abbreviated_help_and_version_answered);
     tcase_add_test(tc, loop_table_matches_manual_configuration);
     suite_add_tcase(s, tc);
     return s;

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "dfq_cli.h"
+#include "dfq_version.h"
 
 #define HELP_COLUMN 26
 #define CONFIG_LINE_MAX 4096
@@ -210,6 +211,17 @@ static char *trim(char *s)
     return s;
 }
 
+/* Ends the line at its comment: a '#' that starts it or follows a blank (a value such as
+ * "run#3", which dfq_opts_write_config writes as it is, keeps its '#'). */
+static void cut_comment(char *line)
+{
+    for (char *h = strchr(line, '#'); h; h = strchr(h + 1, '#'))
+        if (h == line || h[-1] == ' ' || h[-1] == '\t') {
+            *h = 0;
+            return;
+        }
+}
+
 static int config_error(const dfq_opts *p, const char *path, long line, const char *what)
 {
     fprintf(stderr, "%s: %s:%ld: %s\n", p->program, path, line, what);
@@ -276,9 +288,7 @@ int dfq_opts_read_config(dfq_opts *p, const char *path)
             rc = config_error(p, path, line, "line too long");
             break;
         }
-        char *hash = strchr(buf, '#');
-        if (hash)
-            *hash = 0;
+        cut_comment(buf);
         char *text = trim(buf);
         size_t n = strlen(text);
         if (!n)
@@ -432,6 +442,12 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
         if (id == '?' || id == ':') {
             report_bad_option(p, argv[optind - 1]);
             rc = DFQ_OPTS_USAGE;
+        } else if (id == ID_HELP) { /* "--hel": asked_for_help sees only the whole words */
+            dfq_opts_help(p, stdout);
+            rc = DFQ_OPTS_HELP;
+        } else if (id == ID_VERSION) { /* "--vers": dfq_cli_version answers only the word */
+            printf("%s %s\n", p->program, DFQ_VERSION);
+            rc = DFQ_OPTS_HELP;
         } else if (id == ID_CONFIG) {
             rc = dfq_opts_read_config(p, optarg);
         } else if (id >= ID_FIRST) {
@@ -441,7 +457,6 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
                 rc = bad_value(p, o, optarg);
             p->set[id - ID_FIRST] = 1;
         }
-        /* ID_VERSION: dfq_cli_version, called first in main, has answered it */
     }
     free(lo);
     if (!rc && optind < argc && !p->operands) {

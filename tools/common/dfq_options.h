@@ -92,9 +92,10 @@ enum { DFQ_OPTS_OK = 0, DFQ_OPTS_HELP = 1, DFQ_OPTS_USAGE = 2 };
 
 /* Parses argv into the groups' structures. DFQ_OPTS_OK: *first_operand (may be NULL when
  * operands are refused) is the index of the first operand (argc if none; getopt_long moves
- * operands behind the options). DFQ_OPTS_HELP: the help was printed on stdout (exit 0).
- * DFQ_OPTS_USAGE: a message naming the option and value was printed on stderr (exit 2),
- * or out of memory (a message too). Call dfq_opts_free afterwards in every case. */
+ * operands behind the options). DFQ_OPTS_HELP: the help (or the version, for an abbreviation
+ * of --version) was printed on stdout (exit 0). DFQ_OPTS_USAGE: a message naming the option
+ * and value was printed on stderr (exit 2), or out of memory (a message too). Call
+ * dfq_opts_free afterwards in every case. */
 int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand);
 void dfq_opts_free(dfq_opts *p);
 
@@ -107,9 +108,9 @@ int dfq_opts_given(const dfq_opts *p, const char *name);
 /* The help text (as -h prints it) on f, with the structures' current values as defaults. */
 void dfq_opts_help(const dfq_opts *p, FILE *f);
 
-/* Reads a config file: "name = value" per line ("#" starts a comment; flags take yes/no);
- * lines under "[NAME]" only if NAME is p->program. 0, or DFQ_OPTS_USAGE with a message
- * naming the file, line and reason on stderr. */
+/* Reads a config file: "name = value" per line ("#" at the start or after a blank begins a
+ * comment; flags take yes/no); lines under "[NAME]" only if NAME is p->program. 0, or
+ * DFQ_OPTS_USAGE with a message naming the file, line and reason on stderr. */
 int dfq_opts_read_config(dfq_opts *p, const char *path);
 
 /* Writes every option of the groups as "name = value" lines (a header comment first;
