@@ -7,7 +7,8 @@
  * barrel distortion, aliasing, vignetting, uneven lighting, sensor noise) and publishes
  * observation_t through the world server's bus side (daemons/world/dfq_world_bus.h: the
  * subscriptions, counters, status and observation publication of dfq-render), so the agent
- * cannot tell the difference.
+ * cannot tell the difference; it announces the maze's task_t in its observations' size
+ * (world `camera` or --world) at its start and with every heartbeat.
  *
  * Modes: `screen` (default) pairs each drawn_t of the labyrinth server (dfq-screen) with the
  * first frame captured at least --settle after the signal arrived and publishes it with the
@@ -56,6 +57,7 @@
 #include "dfq_proto.h"
 #include "dfq_rng.h"
 #include "dfq_rundir.h"
+#include "dfq_task.h"
 #include "dfq_world_bus.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_drawn_t.h"
@@ -714,6 +716,9 @@ static int camera_main(camera *c)
     pthread_cond_init(&c->done_cv, NULL);
     int joined = 1;
     if (dfq_world_bus_open(&c->bus, NAME, PROGRAM, c->o.url, c->o.status_interval, camera_status, c) != 0)
+        rc = 1;
+    else if (dfq_world_bus_announce(&c->bus, dfq_task_maze(), (int)c->o.width, (int)c->o.height,
+                                    c->o.world ? c->o.world : NAME))
         rc = 1;
     else if (pipe(c->wake) != 0) {
         fprintf(stderr, PROGRAM ": cannot make a pipe: %s\n", strerror(errno));

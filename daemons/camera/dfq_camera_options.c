@@ -203,6 +203,9 @@ static const dfq_opt output_table[] = {
                          "write PREFIX-frame.png (a whole frame, the crop outlined in red)\n"
                          "and PREFIX-observation.png (what would be published, 4x), then exit"),
     DFQ_OPT_STRING_ENTRY(O, url, "lcm-url", "URL", "LCM provider (default: $LCM_DEFAULT_URL or LCM's default)"),
+    DFQ_OPT_STRING_ENTRY(O, world, "world", "NAME",
+                         "the world's identity in the task it announces: the maze in\n"
+                         "observations of --width x --height (default: camera)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, status_interval, "status-interval", 0.001, 3600, "S",
                       "seconds between status heartbeats"),
 };

@@ -14,7 +14,7 @@ typedef struct dfq_camera_crop {
 } dfq_camera_crop;
 
 typedef struct dfq_camera_options {
-    const char *url, *source, *stats, *timing, *snapshot;
+    const char *url, *source, *stats, *timing, *snapshot, *world;
     int backend; /* a dfq_capture_backend */
     dfq_capture_request req;
     int mode, emulate;

@@ -22,7 +22,7 @@
 
 /* The options of dfq-render. */
 typedef struct render_options {
-    const char *lcm_url;
+    const char *lcm_url, *world;
     double noise;
     uint64_t seed;
     int width, height, ppm;
@@ -32,6 +32,8 @@ typedef struct render_options {
 static const dfq_opt render_table[] = {
     DFQ_OPT_STRING_ENTRY(render_options, lcm_url, "lcm-url", "URL",
                          "LCM provider (default: $LCM_DEFAULT_URL or LCM's default)"),
+    DFQ_OPT_STRING_ENTRY(render_options, world, "world", "NAME",
+                         "the world's identity in the task it announces (default: render)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, render_options, noise, "noise", 0, 10, "SIGMA",
                       "sensor noise standard deviation"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_U64, render_options, seed, "seed", 0, 2147483647.0, "N", "seed of starts and noise"),
@@ -91,7 +93,7 @@ static int serve(const render_options *o)
         return 1;
     }
     const dfq_world_server_config cfg = {"render", "dfq-render", o->lcm_url, dfq_task_maze(), o->seed,
-                                         o->status_interval};
+                                         o->status_interval, o->world, o->width, o->height};
     const dfq_world_front front = {.present = present, .describe = describe, .self = &f};
     rc = dfq_world_server_run(&cfg, &front);
     dfq_gl_render_destroy(f.gl);
@@ -102,14 +104,15 @@ static int serve(const render_options *o)
 int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, "dfq-render");
-    render_options o = {NULL, 0.1, 1, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_PIXELS_PER_METRE, 1.0};
+    render_options o = {NULL, NULL, 0.1, 1, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_PIXELS_PER_METRE, 1.0};
     char about[512];
     snprintf(about, sizeof about,
              "The render daemon: the world server with the grid world of docs/world.md, rendered\n"
              "off-screen with OpenGL; the environment variable DFQ_GL=osmesa|egl chooses the back end\n"
              "(now: %s). Listens on " DFQ_CHANNEL_EPISODE_CONTROL ", " DFQ_CHANNEL_ACTION " and "
              DFQ_CHANNEL_STATUS_REQUEST ";\npublishes " DFQ_CHANNEL_OBSERVATION
-             " (one per episode start and per action) and " DFQ_CHANNEL_STATUS ".",
+             " (one per episode start and per action), " DFQ_CHANNEL_TASK " (its task, at the start\n"
+             "and with every heartbeat) and " DFQ_CHANNEL_STATUS ".",
              dfq_gl_backend_chosen());
     const dfq_opt_group groups[] = {{NULL, render_table, DFQ_OPT_COUNT(render_table), &o}};
     dfq_opts opts = {.program = "dfq-render", .about = about, .groups = groups, .ngroups = 1};

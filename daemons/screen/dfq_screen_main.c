@@ -55,7 +55,7 @@ typedef struct screen_front {
 
 /* The options of dfq-screen. */
 typedef struct screen_options {
-    const char *lcm_url, *display;
+    const char *lcm_url, *display, *world;
     int x, y, width, height, ppm, background;
     uint64_t seed;
     double status_interval;
@@ -65,6 +65,9 @@ static const dfq_opt screen_table[] = {
     DFQ_OPT_STRING_ENTRY(screen_options, lcm_url, "lcm-url", "URL",
                          "LCM provider (default: $LCM_DEFAULT_URL or LCM's default)"),
     DFQ_OPT_STRING_ENTRY(screen_options, display, "display", "NAME", "X display (default: $DISPLAY)"),
+    DFQ_OPT_STRING_ENTRY(screen_options, world, "world", "NAME",
+                         "the world's identity in the task it announces, with the picture's size\n"
+                         "(default: screen)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, screen_options, x, "x", 0, 65535, "X", "the window's left edge on the screen"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, screen_options, y, "y", 0, 65535, "Y", "the window's top edge on the screen"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, screen_options, width, "width", 6, DFQ_SCREEN_MAX_SIDE, "W",
@@ -287,7 +290,7 @@ static int serve(const screen_options *o)
             d.layout.width, d.layout.height, d.layout.ppm, d.layout.left, d.layout.top, o->x, o->y,
             DisplayString(d.dpy));
     const dfq_world_server_config cfg = {"screen", PROGRAM, o->lcm_url, dfq_task_maze(), o->seed,
-                                         o->status_interval};
+                                         o->status_interval, o->world, d.layout.width, d.layout.height};
     /* the maze without the agent until the first episode */
     const dfq_world_front front = {.present = present, .show_at_start = 1, .repeat = repeat, .describe = describe,
                                    .tick = tick, .tick_us = TICK_US, .self = &d};
@@ -300,7 +303,7 @@ static int serve(const screen_options *o)
 int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, PROGRAM);
-    screen_options o = {NULL, NULL, 0, 0, 320, 240, 0, 32, 1, 1.0};
+    screen_options o = {NULL, NULL, NULL, 0, 0, 320, 240, 0, 32, 1, 1.0};
     const dfq_opt_group groups[] = {{NULL, screen_table, DFQ_OPT_COUNT(screen_table), &o}};
     dfq_opts opts = {
         .program = PROGRAM,

@@ -10,6 +10,7 @@
 #include "lcmtypes/dfq_drawn_t.h"
 #include "lcmtypes/dfq_observation_t.h"
 #include "lcmtypes/dfq_status_t.h"
+#include "lcmtypes/dfq_task_t.h"
 
 /* The position's fields into an observation_t or a drawn_t (the same names in both). */
 #define COPY_POSITION(m, p)                                \
@@ -73,6 +74,29 @@ int dfq_world_bus_subscribe(dfq_world_bus *b, const char *channel, lcm_msg_handl
     return 0;
 }
 
+int dfq_world_bus_announce(dfq_world_bus *b, const dfq_task *task, int width, int height, const char *world)
+{
+    int rc = dfq_proto_task_describe(&b->task, task, width, height, world);
+    if (rc) {
+        fprintf(stderr, "%s: cannot announce the %s task: %s\n", b->program, task->name, dfq_strerror(rc));
+        return 1;
+    }
+    b->has_task = 1;
+    dfq_world_bus_publish_task(b);
+    return 0;
+}
+
+void dfq_world_bus_publish_task(dfq_world_bus *b)
+{
+    if (!b->has_task)
+        return;
+    b->task.msg.utime = dfq_daemon_utime_now();
+    if (dfq_task_t_publish(b->lcm, DFQ_CHANNEL_TASK, &b->task.msg) == 0)
+        b->ctr.published++;
+    else
+        fprintf(stderr, "%s: publishing the task failed\n", b->program);
+}
+
 void dfq_world_bus_publish_status(dfq_world_bus *b, int64_t request_id)
 {
     int64_t episode = 0;
@@ -91,6 +115,7 @@ int64_t dfq_world_bus_heartbeat(dfq_world_bus *b, int due)
 {
     int64_t now = dfq_daemon_monotonic_us();
     if (due || now + DFQ_WORLD_BUS_HEARTBEAT_SLACK_US >= b->next_status_us) {
+        dfq_world_bus_publish_task(b);
         dfq_world_bus_publish_status(b, 0);
         b->next_status_us = now + b->status_interval_us;
     }

@@ -3,8 +3,9 @@
  * subscriptions (queue capacity DFQ_DAEMON_QUEUE_CAPACITY; every handler screens and counts
  * through dfq_daemon_accept and decodes through the views of daemons/protocol), the status
  * heartbeat and the answer to status requests, the publication of observation_t and drawn_t
- * from one description of the world's position, and the line every one of them prints when
- * it stops. The world itself (episodes, requests) is dfq_world_server.h. */
+ * from one description of the world's position, the announcement of the task served
+ * (task_t on DFQ_TASK: once when announced and with every heartbeat), and the line every one
+ * of them prints when it stops. The world itself (episodes, requests) is dfq_world_server.h. */
 #ifndef DFQ_WORLD_BUS_H
 #define DFQ_WORLD_BUS_H
 
@@ -14,6 +15,8 @@
 #include <lcm/lcm.h>
 
 #include "dfq_daemon.h"
+#include "dfq_proto.h"
+#include "dfq_task.h"
 
 #define DFQ_WORLD_BUS_MAX_SUBSCRIPTIONS 8
 
@@ -43,6 +46,8 @@ typedef struct dfq_world_bus {
     lcm_subscription_t *subs[DFQ_WORLD_BUS_MAX_SUBSCRIPTIONS];
     int num_subs;
     char detail[512];
+    int has_task; /* dfq_world_bus_announce succeeded: task goes out with every heartbeat */
+    dfq_proto_task_message task;
 } dfq_world_bus;
 
 /* Creates the LCM instance (url NULL: LCM's default), installs the signal handlers, starts
@@ -55,9 +60,16 @@ void dfq_world_bus_on_status_request(const lcm_recv_buf_t *rbuf, const char *cha
 /* Subscribes handler to channel with the daemons' queue capacity. 0, or -1 with a message. */
 int dfq_world_bus_subscribe(dfq_world_bus *b, const char *channel, lcm_msg_handler_t handler, void *user);
 
+/* Announces `task` seen in width x height images, served by world `world` (which must live
+ * as long as the bus): builds its task_t (dfq_proto_task_describe), publishes it now and
+ * with every heartbeat after. 0, or 1 with a message (a task the message cannot carry). */
+int dfq_world_bus_announce(dfq_world_bus *b, const dfq_task *task, int width, int height, const char *world);
+/* Publishes the task_t announced (nothing before dfq_world_bus_announce) and counts it. */
+void dfq_world_bus_publish_task(dfq_world_bus *b);
+
 /* Publishes a status_t (request_id 0: a heartbeat) and counts it. */
 void dfq_world_bus_publish_status(dfq_world_bus *b, int64_t request_id);
-/* The heartbeat: publishes the status if `due` or its interval has passed since the last
+/* The heartbeat: publishes the task announced and the status if `due` or its interval has passed since the last
  * one (less DFQ_WORLD_BUS_HEARTBEAT_SLACK_US, so that a loop woken once per interval does
  * not miss every second one by a few microseconds); returns the microseconds until the
  * next is due. */

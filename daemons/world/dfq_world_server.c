@@ -231,6 +231,11 @@ int dfq_world_server_open(dfq_world_server *s, const dfq_world_server_config *cf
     dfq_world_server_reset(s, cfg->seed);
     if (dfq_world_bus_open(&s->bus, cfg->name, cfg->program, cfg->lcm_url, cfg->status_interval, status_of, s))
         return 1;
+    if (cfg->width > 0 &&
+        dfq_world_bus_announce(&s->bus, cfg->task, cfg->width, cfg->height, cfg->world ? cfg->world : cfg->name)) {
+        dfq_world_server_close(s);
+        return 1;
+    }
     int rc = front->show_at_start ? front->present(s, front->self) : 0;
     if (rc)
         fprintf(stderr, "%s: showing the world failed: %s\n", cfg->program, dfq_strerror(rc));

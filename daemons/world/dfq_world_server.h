@@ -58,6 +58,10 @@ typedef struct dfq_world_server_config {
     const dfq_task *task;
     uint64_t seed;
     double status_interval; /* seconds between status heartbeats */
+    /* the task_t announced on DFQ_TASK (dfq_world_bus_announce): the world's identity (NULL:
+     * name) and the size of the images the agent gets; width 0: no announcement */
+    const char *world;
+    int width, height;
 } dfq_world_server_config;
 
 struct dfq_world_server {
@@ -78,7 +82,7 @@ struct dfq_world_server {
 int dfq_world_server_run(const dfq_world_server_config *cfg, const dfq_world_front *front);
 
 /* The parts of run (also for the fuzz target): open initialises s (seed, no episode), opens
- * the bus, shows the start (show_at_start) and subscribes DFQ_EPISODE_CONTROL and
+ * the bus, announces the task (cfg->width > 0), shows the start (show_at_start) and subscribes DFQ_EPISODE_CONTROL and
  * DFQ_ACTION to the two handlers; 0, or 1 with a message (nothing left open). close prints
  * the stop line and closes the bus. reset goes back to before the first episode with the
  * streams of `seed` (counters keep running). */
