@@ -27,6 +27,7 @@ int dfq_policy_from_model(dfq_policy **out, const uint8_t *buf, size_t len, size
 void dfq_policy_destroy(dfq_policy *p);
 
 size_t dfq_policy_inputs(const dfq_policy *p);
+size_t dfq_policy_actions(const dfq_policy *p);
 size_t dfq_policy_code_size(const dfq_policy *p);
 const dfq_net *dfq_policy_encoder(const dfq_policy *p);
 const dfq_approx *dfq_policy_qfunction(const dfq_policy *p); /* NULL: random policy */

@@ -29,6 +29,7 @@
 #include "dfq_eventlog.h"
 #include "dfq_loop.h"
 #include "dfq_proto.h"
+#include "dfq_task.h"
 #include "dfq_world.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
@@ -38,6 +39,7 @@
 #include "lcmtypes/dfq_observation_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
+#include "lcmtypes/dfq_task_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
 #include "lcmtypes/dfq_transition_t.h"
 
@@ -468,6 +470,27 @@ START_TEST(trainer_fills_a_gap_of_its_log)
 }
 END_TEST
 
+/* The fake world's task: the maze in width x height images from world `world`, changed by
+ * `forge` (may be NULL) before it is published. */
+static void publish_task(bus *b, const char *world, int width, int height, void (*forge)(dfq_task_t *))
+{
+    static dfq_proto_task_message m;
+    ck_assert_int_eq(dfq_proto_task_describe(&m, dfq_task_maze(), width, height, world), 0);
+    if (forge)
+        forge(&m.msg);
+    ck_assert_int_eq(dfq_task_t_publish(b->lcm, DFQ_CHANNEL_TASK, &m.msg), 0);
+}
+
+/* Announces the maze in 30 x 30 images until the agent starts an episode. */
+static void announce_until_started(bus *b)
+{
+    for (int k = 0; k < 50 && b->n_controls == 0; k++) {
+        publish_task(b, "fake", 30, 30, NULL);
+        drain(b, 100);
+    }
+    ck_assert_msg(b->n_controls > 0, "the agent did not start an episode after the task");
+}
+
 /* Waits until the agent has asked for the next action's observation (auto_serve off). */
 static void wait_action(bus *b, int before)
 {
@@ -485,6 +508,7 @@ START_TEST(agent_survives_bad_observations_models_and_no_trainer)
     lcm_subscribe(b->lcm, DFQ_CHANNEL_MODEL_REQUEST, on_request, b);
     b->auto_serve = 1;
     pid_t pid = spawn(DFQ_AGENT_BIN, argv);
+    announce_until_started(b);
 
     /* no trainer: the agent acts on, keeps its transitions and publishes none yet */
     ck_assert_msg(wait_count(b, &b->n_actions, 30, 10000) == 0, "the agent does not act without a trainer");
@@ -514,7 +538,7 @@ START_TEST(agent_survives_bad_observations_models_and_no_trainer)
     int32_t want = b->action.step + 1;
     int actions = b->n_actions;
     publish_obs(b, ep, want, 40, 40);     /* wrong size */
-    publish_obs(b, ep, want + 5, 30, 30); /* out of sequence */
+    publish_obs(b, ep, 0, 30, 30);        /* out of sequence (want + 5 could pass the step cap) */
     publish_obs(b, ep + 3, 0, 30, 30);    /* another episode */
     uint8_t junk[200];
     for (int i = 0; i < 200; i++)

@@ -1,6 +1,7 @@
 /* dfq_agent.c: dfq-agent, the agent daemon: step B of DFQ (paper section III-C) and the
  * experiment's driver (section VI). It starts episodes in the world (episode_control_t to the
- * render or camera daemon), encodes each observation with the current encoder, acts
+ * render or camera daemon, whose task_t on DFQ_TASK it waits for first and takes the
+ * actions, the evaluation starts and the checks of every observation from), encodes each observation with the current encoder, acts
  * epsilon-greedily on the current Q-function (uniformly at random before the first model:
  * the initial strategy pi_0), and publishes every completed transition (o_t, a_t, r_t+1,
  * o_t+1, flags, seq) until the trainer acknowledges it as durably stored (trainer_state_t),
@@ -83,9 +84,14 @@ static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, v
         publish_status(a, id);
 }
 
-/* PHASE_IDLE: the next evaluation or training episode, or the end. */
-static void drive_idle(agent *a)
+/* PHASE_IDLE: the next evaluation or training episode, or the end, once the worlds they
+ * run in have announced their tasks. */
+static void drive_idle(agent *a, int64_t now)
 {
+    int evaluating = a->o.evaluations || a->ev.due;
+    const agent_world *w = !evaluating ? &a->train_w : a->o.eval == EVAL_WORLD ? a->eval_w : NULL;
+    if (w && !agent_task_ready(a, w, now))
+        return; /* (an evaluation in process needs no world) */
     if (a->o.evaluations) { /* evaluation mode: --model's or the trainer's latest model */
         if (a->ev.done >= a->o.evaluations) {
             a->ep.phase = PHASE_DONE;
@@ -113,7 +119,7 @@ static void drive(agent *a, int64_t now)
 {
     switch (a->ep.phase) {
     case PHASE_IDLE:
-        drive_idle(a);
+        drive_idle(a, now);
         return;
     case PHASE_STARTING:
     case PHASE_ACTING:
@@ -154,6 +160,10 @@ static int open_world(agent *a, agent_world *w, const char *url, const char *nam
     if (!s)
         return DFQ_ERR_LCM;
     lcm_subscription_set_queue_capacity(s, DFQ_DAEMON_QUEUE_CAPACITY);
+    lcm_subscription_t *st = lcm_subscribe(w->lcm, DFQ_CHANNEL_TASK, agent_on_task, w);
+    if (!st)
+        return DFQ_ERR_LCM;
+    lcm_subscription_set_queue_capacity(st, DFQ_DAEMON_QUEUE_CAPACITY);
     if (trainer_side) {
         lcm_subscription_t *s1 = lcm_subscribe(w->lcm, DFQ_CHANNEL_TRAINER_STATE, agent_on_trainer_state, w);
         lcm_subscription_t *s2 = lcm_subscribe(w->lcm, DFQ_CHANNEL_MODEL_CHUNK, agent_on_chunk, w);
@@ -192,8 +202,30 @@ static int handle_messages(agent *a, int timeout_ms)
     return 0;
 }
 
-/* The random numbers (as dfq-experiment's), pi_0 (a random encoder, step A, and no
- * Q-function) or --model's policy, the curve and the spool. 0, or the exit status. */
+/* pi_0: a random encoder (step A, the same for the same seed) and no Q-function, acting
+ * with a->num_actions actions; replaces the current policy. 0, or the exit status. */
+int agent_random_policy(agent *a)
+{
+    dfq_net *ae = NULL, *enc = NULL;
+    dfq_policy *p = NULL;
+    int rc = dfq_autoencoder_create(&ae, a->o.topology, (uint64_t)a->o.seed);
+    if (!rc)
+        rc = dfq_autoencoder_encoder(&enc, ae);
+    if (!rc)
+        rc = dfq_policy_create(&p, enc, NULL, a->num_actions, (int)a->o.threads);
+    dfq_net_destroy(ae);
+    dfq_net_destroy(enc);
+    if (rc) {
+        fprintf(stderr, PROGRAM ": bad --topology '%s': %s\n", a->o.topology, dfq_strerror(rc));
+        return 2;
+    }
+    dfq_policy_destroy(a->m.policy);
+    a->m.policy = p;
+    return 0;
+}
+
+/* The random numbers (as dfq-experiment's), pi_0 or --model's policy, the curve and the
+ * spool. 0, or the exit status. */
 static int setup(agent *a)
 {
     a->pr.best = -1e9;
@@ -205,18 +237,10 @@ static int setup(agent *a)
     (void)dfq_rng_split(&base, 2); /* the world's noise */
     a->act_rng = dfq_rng_split(&base, 3);
     a->eval_rng = dfq_rng_split(&base, 4);
-    dfq_net *ae = NULL, *enc = NULL;
-    int rc = dfq_autoencoder_create(&ae, a->o.topology, (uint64_t)a->o.seed);
-    if (!rc)
-        rc = dfq_autoencoder_encoder(&enc, ae);
-    if (!rc)
-        rc = dfq_policy_create(&a->m.policy, enc, NULL, DFQ_WORLD_ACTIONS, (int)a->o.threads);
-    dfq_net_destroy(ae);
-    dfq_net_destroy(enc);
-    if (rc) {
-        fprintf(stderr, PROGRAM ": bad --topology '%s': %s\n", a->o.topology, dfq_strerror(rc));
-        return 2;
-    }
+    a->num_actions = DFQ_WORLD_ACTIONS;
+    int rc = agent_random_policy(a);
+    if (rc)
+        return rc;
     a->pixels = dfq_policy_inputs(a->m.policy);
     a->ep.prev_pixels = malloc(a->pixels);
     if (!a->ep.prev_pixels)
@@ -304,6 +328,7 @@ static void teardown(agent *a)
 {
     agent_transitions_free(a);
     agent_models_free(a);
+    agent_task_free(a);
     free(a->ep.prev_pixels);
     a->ep.prev_pixels = NULL;
     if (a->pr.curve)
@@ -330,6 +355,7 @@ int main(int argc, char **argv)
     }
     a.pr.t_start = dfq_train_clock();
     a.ep.phase = PHASE_IDLE;
+    a.task_wait_since_us = dfq_daemon_monotonic_us();
     print_start(&a);
     rc = run(&a);
     agent_report_end(&a, (int64_t)(a.tx.qn - a.tx.qhead));
@@ -342,7 +368,7 @@ int main(int argc, char **argv)
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));
         return 1;
     }
-    if (a.write_failed)
+    if (a.write_failed || a.task_failed)
         return 1;
     return left_over ? 3 : 0;
 }

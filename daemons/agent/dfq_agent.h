@@ -3,7 +3,9 @@
  * dfq_agent_options.c: the command line; dfq_agent_episodes.c: episodes in the world and
  * acting on observations; dfq_agent_eval.c: the evaluations; dfq_agent_transitions.c: the
  * transitions until the trainer acknowledges them, and the spool; dfq_agent_models.c: model
- * installation (fetched through dfq_transfer); dfq_agent_report.c: curve.csv and progress. */
+ * installation (fetched through dfq_transfer); dfq_agent_report.c: curve.csv and progress;
+ * dfq_agent_task.c: the task each world announces (task_t), which the agent takes its
+ * actions, evaluation starts and checks from. */
 #ifndef DFQ_AGENT_H
 #define DFQ_AGENT_H
 
@@ -22,20 +24,20 @@
 #include "dfq_rng.h"
 #include "dfq_transfer.h"
 #include "dfq_world.h"
+#include "lcmtypes/dfq_episode_control_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
 
 #define NAME "agent"
 #define PROGRAM "dfq-agent"
-#define N_STARTS DFQ_WORLD_EVAL_STARTS
 #define LAT_BINS 2001 /* 0.1 ms each up to 200 ms, then one for everything longer */
 
 enum { EVAL_WORLD = 0, EVAL_LOCAL = 1, EVAL_NONE = 2 };
 enum { PHASE_IDLE, PHASE_STARTING, PHASE_ACTING, PHASE_WAIT_MODEL, PHASE_DONE };
 
 typedef struct agent_options {
-    const char *url, *eval_url, *curve, *topology, *model, *spool;
+    const char *url, *eval_url, *curve, *topology, *model, *spool, *world;
     long episodes, seed, threads, evaluations;
-    double epsilon, noise, step_timeout, status_interval, stop_at, linger;
+    double epsilon, noise, step_timeout, status_interval, stop_at, linger, task_timeout;
     int centre_starts, sync, eval, quiet, resume;
     dfq_loop_config loop; /* the DFQ loop's options the agent takes: --topology */
 } agent_options;
@@ -48,6 +50,11 @@ typedef struct agent_world {
     lcm_t *lcm;
     int64_t last_episode; /* episode of the last observation accepted from it */
     const char *name;
+    /* the task its world announced (dfq_agent_task.c): the view of task_raw's bytes */
+    int has_task;
+    uint8_t *task_raw;
+    dfq_proto_task task;
+    int64_t task_changes; /* announcements of another task after the first, refused */
 } agent_world;
 
 /* What a model says about itself. */
@@ -119,7 +126,7 @@ typedef struct agent_episode {
 /* The evaluations (paper section VI). */
 typedef struct agent_evaluation {
     int index; /* start of the evaluation episode through the world */
-    int steps[N_STARTS], reached[N_STARTS];
+    int steps[DFQ_EVAL_MAX_STARTS], reached[DFQ_EVAL_MAX_STARTS];
     dfq_eval_result score; /* the last evaluation */
     long done;
     int due;
@@ -149,6 +156,10 @@ struct agent {
     int64_t wait_seq;          /* sync: the model must cover this transition */
     int64_t wait_logged_us;
     int write_failed; /* the spool or the curve could not be written: exit status 1 */
+    int task_failed;  /* no possible task, or one the policy cannot act in: exit status 1 */
+    size_t num_actions;         /* the training world's task's (DFQ_WORLD_ACTIONS before) */
+    int64_t task_wait_since_us; /* when the agent began to wait for the tasks */
+    dfq_task scoring;           /* the evaluation world's task as dfq_eval_score needs it */
     char detail[256];
 };
 
@@ -158,6 +169,7 @@ void agent_options_free(void); /* at the end: --config values live in the parser
 
 /* dfq_agent.c */
 void agent_write_failed(agent *a, const char *path, int rc);
+int agent_random_policy(agent *a); /* pi_0 with a->num_actions actions; 0 or the exit status */
 
 /* dfq_agent_models.c */
 int agent_start_model(agent *a);
@@ -185,6 +197,18 @@ double agent_latency_quantile(const agent *a, double q);
 /* dfq_agent_eval.c */
 void agent_begin_evaluation(agent *a);
 void agent_end_evaluation_episode(agent *a, const dfq_proto_obs *o);
+
+/* dfq_agent_task.c */
+void agent_on_task(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
+/* 1 if world w's task is known; 0 if not yet (after --task-timeout: an error that stops) */
+int agent_task_ready(agent *a, const agent_world *w, int64_t now);
+/* 1 if observation o fits w's task; else counted and logged as malformed (out of sequence
+ * before the task), 0 */
+int agent_task_fits(agent *a, const agent_world *w, const char *channel, const dfq_proto_obs *o);
+/* The start of evaluation episode i in w: START_AT a listed state or START_RANDOM reseeded */
+void agent_task_start(const agent_world *w, int i, dfq_episode_control_t *c);
+const dfq_task *agent_task_scoring(agent *a, const agent_world *w);
+void agent_task_free(agent *a);
 
 /* dfq_agent_report.c */
 int agent_open_curve(agent *a);

@@ -24,23 +24,12 @@ static void send_control(agent *a)
     /* the world's next number; after a start timeout every other request names the number
      * after the last one seen (a restarted world counts from 1 again) */
     c.episode = e->start_retries % 2 == 0 ? 0 : e->w->last_episode + (e->start_retries + 1) / 2;
-    dfq_state s;
-    if (e->eval) {
-        dfq_state starts[N_STARTS];
-        dfq_world_eval_starts(starts);
-        s = starts[a->ev.index];
-        c.mode = DFQ_EPISODE_CONTROL_T_START_AT;
-    } else if (a->o.centre_starts) {
-        dfq_state starts[N_STARTS];
-        dfq_world_eval_starts(starts);
-        s = starts[a->train_done % N_STARTS];
-        c.mode = DFQ_EPISODE_CONTROL_T_START_AT;
-    } else {
-        s = (dfq_state){0, 0};
+    if (e->eval)
+        agent_task_start(e->w, a->ev.index, &c);
+    else if (a->o.centre_starts)
+        agent_task_start(e->w, (int)(a->train_done % e->w->task.num_eval_starts), &c);
+    else
         c.mode = DFQ_EPISODE_CONTROL_T_START_RANDOM;
-    }
-    c.x = s.x;
-    c.y = s.y;
     e->start_after = e->w->last_episode;
     if (dfq_episode_control_t_publish(e->w->lcm, DFQ_CHANNEL_EPISODE_CONTROL, &c) == 0)
         a->ctr.published++;
@@ -92,8 +81,8 @@ static void end_episode(agent *a, const dfq_proto_obs *o)
         agent_report_episode(a, now);
 }
 
-/* An observation from the bus: 1 if it is well formed, of the encoder's size and the one
- * the running episode awaits; else counted and logged as dropped, 0. */
+/* An observation from the bus: 1 if it is well formed, of the encoder's size, fits the
+ * world's task and is the one the running episode awaits; else counted and logged as dropped, 0. */
 static int screen_observation(agent *a, const agent_world *w, const char *channel, const dfq_proto_obs *o)
 {
     const agent_episode *e = &a->ep;
@@ -104,7 +93,9 @@ static int screen_observation(agent *a, const agent_world *w, const char *channe
                             o->width, o->height, o->num_pixels, a->pixels);
         return 0;
     }
-    if (o->last_action < -1 || o->last_action > 3 || !isfinite(o->reward) || o->step < 0) {
+    if (!agent_task_fits(a, w, channel, o))
+        return 0;
+    if (!isfinite(o->reward)) {
         dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "impossible fields");
         return 0;
     }

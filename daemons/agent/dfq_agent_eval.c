@@ -1,6 +1,7 @@
 /* dfq_agent_eval.c: the agent's evaluation after every training episode (paper section VI):
- * the greedy policy from the 30 start states, either through the world (one episode per
- * start, scored by lib's dfq_eval_score) or in process (lib's dfq_eval_run with the reference
+ * the greedy policy from the evaluation world's task's starts (the maze's 30), either through
+ * the world (one episode per start, scored by lib's dfq_eval_score with the task's optimal
+ * returns and the maze's -1 per step) or in process (lib's dfq_eval_run with the reference
  * renderer, as dfq-experiment does); no exploration, nothing stored. */
 #include <math.h>
 #include <stdio.h>
@@ -18,12 +19,12 @@ static void record_evaluation(agent *a)
 {
     const dfq_eval_result *score = &a->ev.score;
     a->ev.done++;
-    int32_t st[N_STARTS];
-    for (int i = 0; i < N_STARTS; i++)
+    int32_t st[DFQ_EVAL_MAX_STARTS];
+    for (int i = 0; i < score->num_starts; i++)
         st[i] = score->steps[i];
     const model_info *cur = &a->m.cur;
     dfq_evaluation_t e = {dfq_daemon_utime_now(), a->train_done, score->mean_reward, score->successes,
-                          score->optimal, N_STARTS, st, cur->id, cur->generation, cur->observations, cur->seq,
+                          score->optimal, score->num_starts, st, cur->id, cur->generation, cur->observations, cur->seq,
                           cur->fqi_iterations};
     if (dfq_evaluation_t_publish(a->train_w.lcm, DFQ_CHANNEL_EVALUATION, &e) == 0)
         a->ctr.published++;
@@ -65,12 +66,13 @@ void agent_end_evaluation_episode(agent *a, const dfq_proto_obs *o)
     agent_evaluation *ev = &a->ev;
     ev->steps[ev->index] = o->step;
     ev->reached[ev->index] = o->terminal;
-    if (++ev->index < N_STARTS) {
+    const dfq_task *scoring = agent_task_scoring(a, a->eval_w);
+    if (++ev->index < scoring->num_eval_starts) {
         agent_begin_episode(a, 1);
         return;
     }
     a->pr.t_eval += now - a->pr.t_phase;
     a->ep.phase = PHASE_IDLE;
-    dfq_eval_score(dfq_task_maze(), N_STARTS, ev->steps, ev->reached, NULL, &ev->score);
+    dfq_eval_score(scoring, scoring->num_eval_starts, ev->steps, ev->reached, NULL, &ev->score);
     record_evaluation(a);
 }

@@ -28,7 +28,7 @@ static int accept_model(agent *a, const uint8_t *buf, size_t len, model_info inf
 {
     dfq_policy *p = NULL;
     int gen = -1;
-    int rc = dfq_policy_from_model(&p, buf, len, DFQ_WORLD_ACTIONS, (int)a->o.threads, &gen);
+    int rc = dfq_policy_from_model(&p, buf, len, a->num_actions, (int)a->o.threads, &gen);
     if (rc) {
         char why[128];
         snprintf(why, sizeof why, "model %" PRId64 ": %s", info.id, dfq_strerror(rc));

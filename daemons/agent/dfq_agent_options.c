@@ -61,6 +61,11 @@ static const dfq_opt agent_opts[] = {
     DFQ_OPT_STRING_ENTRY(O, curve, "curve", "FILE", "write the learning curve as CSV (one line per evaluation)"),
     DFQ_OPT_CUSTOM_ENTRY(O, stop_at, "stop-at", parse_stop_at, format_stop_at, "R",
                          "stop once an evaluation reaches R (e.g. -5.1; none: never)"),
+    DFQ_OPT_STRING_ENTRY(O, world, "world", "NAME",
+                         "take the task (" DFQ_CHANNEL_TASK ") only from the world of this identity\n"
+                         "(render, camera, ...; default: the first world that announces one)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, task_timeout, "task-timeout", 0.01, 3600, "S",
+                      "seconds to wait for a world's task before giving up"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, step_timeout, "step-timeout", 0.01, 3600, "S",
                       "seconds without an answer from the world before it is asked again"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, linger, "linger", 0, 86400, "S",
@@ -95,7 +100,7 @@ static dfq_opt_group groups[2];
 int agent_parse(int argc, char **argv, agent_options *o)
 {
     *o = (agent_options){.episodes = 1000, .seed = 1, .threads = 1, .epsilon = 0.2, .noise = 0.1,
-                         .step_timeout = 1.0, .status_interval = 1.0, .stop_at = NAN, .linger = 30, .sync = 1};
+                         .step_timeout = 1.0, .task_timeout = 10.0, .status_interval = 1.0, .stop_at = NAN, .linger = 30, .sync = 1};
     dfq_loop_config_default(&o->loop);
     const dfq_opt *topology = loop_option("topology");
     groups[0] = (dfq_opt_group){NULL, agent_opts, DFQ_OPT_COUNT(agent_opts), o};
@@ -104,10 +109,9 @@ int agent_parse(int argc, char **argv, agent_options *o)
     parser = (dfq_opts){
         .program = PROGRAM,
         .usage = "[options]",
-        .about = "The DFQ agent daemon (paper sections III-C step B and VI). Drives episodes in the\n"
-                 "world (" DFQ_CHANNEL_EPISODE_CONTROL ", " DFQ_CHANNEL_ACTION " -> " DFQ_CHANNEL_OBSERVATION
-                 "), publishes " DFQ_CHANNEL_TRANSITION "\n"
-                 "until the trainer acknowledges them (" DFQ_CHANNEL_TRAINER_STATE "), fetches models\n"
+        .about = "The DFQ agent daemon (paper sections III-C step B and VI). Takes its task from the\n"
+                 "world (" DFQ_CHANNEL_TASK "), drives episodes in it (" DFQ_CHANNEL_EPISODE_CONTROL ", " DFQ_CHANNEL_ACTION
+                 " ->\n" DFQ_CHANNEL_OBSERVATION "), publishes " DFQ_CHANNEL_TRANSITION " until the trainer acknowledges them (" DFQ_CHANNEL_TRAINER_STATE "), fetches models\n"
                  "(" DFQ_CHANNEL_MODEL_REQUEST " -> " DFQ_CHANNEL_MODEL_CHUNK ", or whole on " DFQ_CHANNEL_MODEL
                  "), evaluates after every episode\n"
                  "(" DFQ_CHANNEL_EVALUATION ") and publishes " DFQ_CHANNEL_STATUS ".",
