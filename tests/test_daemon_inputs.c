@@ -4,7 +4,9 @@
  * out of order, duplicates, foreign and oversized messages, model requests for models that do
  * not exist); for the agent a world and a trainer (no trainer at first, observations of the
  * wrong size, cut, foreign or out of order, a model_t that fails its checksum, a model whose
- * chunks do not match the announced CRC, then a good model). Every bad message must be counted
+ * chunks do not match the announced CRC, then a good model) and a world announcing impossible
+ * tasks, tasks of another world, a task its observations do not fit and a change of task, or
+ * no task at all. Every bad message must be counted
  * in status_t and dropped, and the daemons must keep working and exit cleanly on SIGTERM. */
 #include "dfq_check.h"
 #include <inttypes.h>
@@ -638,6 +640,91 @@ START_TEST(agent_survives_bad_observations_models_and_no_trainer)
 }
 END_TEST
 
+static void no_actions(dfq_task_t *t) { t->num_actions = 0; }
+
+/* 1025 listed starts, one more than a task may have. */
+static void too_many_starts(dfq_task_t *t)
+{
+    static double xs[DFQ_TASK_T_MAX_EVAL_STARTS + 1], ys[DFQ_TASK_T_MAX_EVAL_STARTS + 1];
+    for (int i = 0; i <= DFQ_TASK_T_MAX_EVAL_STARTS; i++)
+        xs[i] = ys[i] = 0.5;
+    t->num_eval_starts = t->num_listed = DFQ_TASK_T_MAX_EVAL_STARTS + 1;
+    t->eval_x = xs;
+    t->eval_y = ys;
+}
+
+static void another_step_cap(dfq_task_t *t) { t->step_cap = 50; }
+
+/* A world that announces impossible tasks, another world's task, a task its observations
+ * do not fit (45 x 20: the encoder's 900 pixels, not the images' 30 x 30) and then a change
+ * of task: each refused and counted, no episode before a possible task, no action on an
+ * observation that does not fit it, and a clean exit. */
+START_TEST(agent_refuses_impossible_and_changed_tasks)
+{
+    char *argv[] = {"dfq-agent", "--mode", "async", "--episodes", "0", "--eval", "none", "--world", "fake",
+                    "--task-timeout", "60", "--step-timeout", "60", "--status-interval", "0.2", "--quiet",
+                    "--linger", "0", NULL};
+    bus *b = open_bus("agent");
+    lcm_subscribe(b->lcm, DFQ_CHANNEL_EPISODE_CONTROL, on_control, b);
+    lcm_subscribe(b->lcm, DFQ_CHANNEL_ACTION, on_action, b);
+    b->auto_serve = 1;
+    pid_t pid = spawn(DFQ_AGENT_BIN, argv);
+    ck_assert_msg(wait_count(b, &b->n_status, 0, 5000) == 0, "no heartbeat from dfq-agent");
+    fresh_status(b);
+    dfq_status_t s0 = b->st;
+    void (*impossible[])(dfq_task_t *) = {no_actions, too_many_starts};
+    for (int i = 0; i < 2; i++) {
+        publish_task(b, "fake", 30, 30, impossible[i]);
+        fresh_status(b);
+        ck_assert_int_eq(b->st.dropped_malformed - s0.dropped_malformed, i + 1);
+    }
+    publish_task(b, "other", 30, 30, NULL); /* not the world it waits for */
+    fresh_status(b);
+    ck_assert_int_eq(b->st.unknown - s0.unknown, 1);
+    drain(b, 300);
+    ck_assert_int_eq(b->n_controls, 0);
+    ck_assert_msg(strstr(b->detail, "idle"), "detail: %s", b->detail);
+
+    /* a possible task whose image size the observations do not have */
+    publish_task(b, "fake", 45, 20, NULL);
+    ck_assert_msg(wait_count(b, &b->n_controls, 0, 5000) == 0, "no episode after a possible task");
+    drain(b, 300);
+    fresh_status(b);
+    ck_assert_int_eq(b->st.dropped_malformed - s0.dropped_malformed, 3); /* the one observation */
+    ck_assert_int_eq(b->n_controls, 1);
+    ck_assert_int_eq(b->n_actions, 0);
+
+    /* a change of task: refused, the first holds (its observations still do not fit) */
+    fresh_status(b);
+    dfq_status_t s1 = b->st;
+    publish_task(b, "fake", 45, 20, another_step_cap);
+    fresh_status(b);
+    ck_assert_int_eq(b->st.dropped_malformed - s1.dropped_malformed, 1);
+    publish_task(b, "fake", 45, 20, NULL); /* the same task again: nothing to refuse */
+    fresh_status(b);
+    ck_assert_int_eq(b->st.dropped_malformed - s1.dropped_malformed, 1);
+    ck_assert_int_eq(b->n_actions, 0);
+    stop(b, pid, "dfq-agent");
+}
+END_TEST
+
+/* No world announces a task: the agent gives up after --task-timeout, names the world it
+ * waited for and exits 1. */
+START_TEST(agent_without_a_task_names_the_world)
+{
+    char cmd[512];
+    snprintf(cmd, sizeof cmd,
+             "'%s' --world nowhere --task-timeout 0.3 --episodes 1 --eval none --quiet --linger 0 2>&1 | "
+             "grep -q \"no possible task from world 'nowhere'\"",
+             DFQ_AGENT_BIN);
+    ck_assert_msg(system(cmd) == 0, "no message naming the world");
+    snprintf(cmd, sizeof cmd, "'%s' --world nowhere --task-timeout 0.3 --episodes 1 --eval none --quiet --linger 0 "
+             "> /dev/null 2>&1", DFQ_AGENT_BIN);
+    int st = system(cmd);
+    ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 1, "exit status %d, want 1", st);
+}
+END_TEST
+
 START_TEST(command_lines)
 {
     char cmd[512];
@@ -678,6 +765,8 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, trainer_drops_and_counts_bad_transitions);
     tcase_add_test(tc, trainer_fills_a_gap_of_its_log);
     tcase_add_test(tc, agent_survives_bad_observations_models_and_no_trainer);
+    tcase_add_test(tc, agent_refuses_impossible_and_changed_tasks);
+    tcase_add_test(tc, agent_without_a_task_names_the_world);
     tcase_add_test(tc, command_lines);
     suite_add_tcase(s, tc);
     return s;
