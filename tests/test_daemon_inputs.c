@@ -30,6 +30,7 @@
 #include "dfq_error.h"
 #include "dfq_eventlog.h"
 #include "dfq_loop.h"
+#include "dfq_model.h"
 #include "dfq_proto.h"
 #include "dfq_task.h"
 #include "dfq_world.h"
@@ -493,6 +494,17 @@ static void announce_until_started(bus *b)
     ck_assert_msg(b->n_controls > 0, "the agent did not start an episode after the task");
 }
 
+/* The model file of an untrained DFQ loop (the defaults: 4 actions); dfq_free it. */
+static void untrained_model(uint8_t **file, size_t *len)
+{
+    dfq_loop_config cfg;
+    dfq_loop_config_default(&cfg);
+    dfq_loop *loop = NULL;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), 0);
+    ck_assert_int_eq(dfq_loop_model(loop, file, len), 0);
+    dfq_loop_destroy(loop);
+}
+
 /* Waits until the agent has asked for the next action's observation (auto_serve off). */
 static void wait_action(bus *b, int before)
 {
@@ -596,14 +608,9 @@ START_TEST(agent_survives_bad_observations_models_and_no_trainer)
 
     /* a good model, fetched in chunks: installed at the next episode start */
     b->auto_serve = 1;
-    dfq_loop_config cfg;
-    dfq_loop_config_default(&cfg);
-    dfq_loop *loop = NULL;
-    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), 0);
     uint8_t *file = NULL;
     size_t len = 0;
-    ck_assert_int_eq(dfq_loop_model(loop, &file, &len), 0);
-    dfq_loop_destroy(loop);
+    untrained_model(&file, &len);
     b->serve = file;
     b->serve_len = len;
     b->serve_id = 12;
@@ -708,6 +715,49 @@ START_TEST(agent_refuses_impossible_and_changed_tasks)
 }
 END_TEST
 
+static void three_actions(dfq_task_t *t) { t->num_actions = 3; }
+
+/* A --model that acts with 4 actions in a world whose task has 3: a clear error, exit 1. */
+START_TEST(agent_refuses_a_model_with_other_actions)
+{
+    uint8_t *file = NULL;
+    size_t len = 0;
+    untrained_model(&file, &len);
+    char path[64], out[96], cmd[256];
+    snprintf(path, sizeof path, "/tmp/dfq_test_actions_%ld.dfq", (long)getpid());
+    snprintf(out, sizeof out, "/tmp/dfq_test_actions_%ld.err", (long)getpid());
+    ck_assert_int_eq(dfq_model_write_file(path, file, len), 0);
+    dfq_free(file);
+    char *argv[] = {"dfq-agent", "--model", path, "--world", "fake", "--episodes", "1", "--eval", "none",
+                    "--quiet", "--linger", "0", NULL};
+    bus *b = open_bus("agent");
+    pid_t pid = fork();
+    if (pid == 0) { /* the agent with its stderr in `out` */
+        prctl(PR_SET_PDEATHSIG, SIGTERM);
+        if (!freopen(out, "w", stderr))
+            _exit(126);
+        execv(DFQ_AGENT_BIN, argv);
+        _exit(127);
+    }
+    ck_assert_int_gt(pid, 0);
+    running = pid;
+    int st = 0;
+    pid_t done = 0;
+    for (int k = 0; k < 100 && (done = waitpid(pid, &st, WNOHANG)) == 0; k++) {
+        publish_task(b, "fake", 30, 30, three_actions);
+        drain(b, 100);
+    }
+    ck_assert_msg(done == pid, "the agent did not stop");
+    running = 0;
+    lcm_destroy(b->lcm);
+    ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 1, "exit status %d, want 1", st);
+    snprintf(cmd, sizeof cmd, "grep -q \"has 3 actions, but the policy (%s) acts with 4\" '%s'", path, out);
+    ck_assert_msg(system(cmd) == 0, "no clear error in %s", out);
+    unlink(path);
+    unlink(out);
+}
+END_TEST
+
 /* No world announces a task: the agent gives up after --task-timeout, names the world it
  * waited for and exits 1. */
 START_TEST(agent_without_a_task_names_the_world)
@@ -767,6 +817,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, agent_survives_bad_observations_models_and_no_trainer);
     tcase_add_test(tc, agent_refuses_impossible_and_changed_tasks);
     tcase_add_test(tc, agent_without_a_task_names_the_world);
+    tcase_add_test(tc, agent_refuses_a_model_with_other_actions);
     tcase_add_test(tc, command_lines);
     suite_add_tcase(s, tc);
     return s;
