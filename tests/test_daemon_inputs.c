@@ -4,7 +4,9 @@
  * out of order, duplicates, foreign and oversized messages, model requests for models that do
  * not exist); for the agent a world and a trainer (no trainer at first, observations of the
  * wrong size, cut, foreign or out of order, a model_t that fails its checksum, a model whose
- * chunks do not match the announced CRC, then a good model). Every bad message must be counted
+ * chunks do not match the announced CRC, then a good model) and a world announcing impossible
+ * tasks, tasks of another world, a task its observations do not fit and a change of task, or
+ * no task at all. Every bad message must be counted
  * in status_t and dropped, and the daemons must keep working and exit cleanly on SIGTERM. */
 #include "dfq_check.h"
 #include <inttypes.h>
@@ -28,7 +30,9 @@
 #include "dfq_error.h"
 #include "dfq_eventlog.h"
 #include "dfq_loop.h"
+#include "dfq_model.h"
 #include "dfq_proto.h"
+#include "dfq_task.h"
 #include "dfq_world.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
@@ -38,6 +42,7 @@
 #include "lcmtypes/dfq_observation_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
+#include "lcmtypes/dfq_task_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
 #include "lcmtypes/dfq_transition_t.h"
 
@@ -468,6 +473,38 @@ START_TEST(trainer_fills_a_gap_of_its_log)
 }
 END_TEST
 
+/* The fake world's task: the maze in width x height images from world `world`, changed by
+ * `forge` (may be NULL) before it is published. */
+static void publish_task(bus *b, const char *world, int width, int height, void (*forge)(dfq_task_t *))
+{
+    static dfq_proto_task_message m;
+    ck_assert_int_eq(dfq_proto_task_describe(&m, dfq_task_maze(), width, height, world), 0);
+    if (forge)
+        forge(&m.msg);
+    ck_assert_int_eq(dfq_task_t_publish(b->lcm, DFQ_CHANNEL_TASK, &m.msg), 0);
+}
+
+/* Announces the maze in 30 x 30 images until the agent starts an episode. */
+static void announce_until_started(bus *b)
+{
+    for (int k = 0; k < 50 && b->n_controls == 0; k++) {
+        publish_task(b, "fake", 30, 30, NULL);
+        drain(b, 100);
+    }
+    ck_assert_msg(b->n_controls > 0, "the agent did not start an episode after the task");
+}
+
+/* The model file of an untrained DFQ loop (the defaults: 4 actions); dfq_free it. */
+static void untrained_model(uint8_t **file, size_t *len)
+{
+    dfq_loop_config cfg;
+    dfq_loop_config_default(&cfg);
+    dfq_loop *loop = NULL;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), 0);
+    ck_assert_int_eq(dfq_loop_model(loop, file, len), 0);
+    dfq_loop_destroy(loop);
+}
+
 /* Waits until the agent has asked for the next action's observation (auto_serve off). */
 static void wait_action(bus *b, int before)
 {
@@ -485,6 +522,7 @@ START_TEST(agent_survives_bad_observations_models_and_no_trainer)
     lcm_subscribe(b->lcm, DFQ_CHANNEL_MODEL_REQUEST, on_request, b);
     b->auto_serve = 1;
     pid_t pid = spawn(DFQ_AGENT_BIN, argv);
+    announce_until_started(b);
 
     /* no trainer: the agent acts on, keeps its transitions and publishes none yet */
     ck_assert_msg(wait_count(b, &b->n_actions, 30, 10000) == 0, "the agent does not act without a trainer");
@@ -514,7 +552,7 @@ START_TEST(agent_survives_bad_observations_models_and_no_trainer)
     int32_t want = b->action.step + 1;
     int actions = b->n_actions;
     publish_obs(b, ep, want, 40, 40);     /* wrong size */
-    publish_obs(b, ep, want + 5, 30, 30); /* out of sequence */
+    publish_obs(b, ep, 0, 30, 30);        /* out of sequence (want + 5 could pass the step cap) */
     publish_obs(b, ep + 3, 0, 30, 30);    /* another episode */
     uint8_t junk[200];
     for (int i = 0; i < 200; i++)
@@ -570,14 +608,9 @@ START_TEST(agent_survives_bad_observations_models_and_no_trainer)
 
     /* a good model, fetched in chunks: installed at the next episode start */
     b->auto_serve = 1;
-    dfq_loop_config cfg;
-    dfq_loop_config_default(&cfg);
-    dfq_loop *loop = NULL;
-    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), 0);
     uint8_t *file = NULL;
     size_t len = 0;
-    ck_assert_int_eq(dfq_loop_model(loop, &file, &len), 0);
-    dfq_loop_destroy(loop);
+    untrained_model(&file, &len);
     b->serve = file;
     b->serve_len = len;
     b->serve_id = 12;
@@ -611,6 +644,134 @@ START_TEST(agent_survives_bad_observations_models_and_no_trainer)
     ck_assert_int_eq(b->contig, b->max_seq);
     ck_assert_int_gt(b->max_seq, first_max);
     stop(b, pid, "dfq-agent");
+}
+END_TEST
+
+static void no_actions(dfq_task_t *t) { t->num_actions = 0; }
+
+/* 1025 listed starts, one more than a task may have. */
+static void too_many_starts(dfq_task_t *t)
+{
+    static double xs[DFQ_TASK_T_MAX_EVAL_STARTS + 1], ys[DFQ_TASK_T_MAX_EVAL_STARTS + 1];
+    for (int i = 0; i <= DFQ_TASK_T_MAX_EVAL_STARTS; i++)
+        xs[i] = ys[i] = 0.5;
+    t->num_eval_starts = t->num_listed = DFQ_TASK_T_MAX_EVAL_STARTS + 1;
+    t->eval_x = xs;
+    t->eval_y = ys;
+}
+
+static void another_step_cap(dfq_task_t *t) { t->step_cap = 50; }
+
+/* A world that announces impossible tasks, another world's task, a task its observations
+ * do not fit (45 x 20: the encoder's 900 pixels, not the images' 30 x 30) and then a change
+ * of task: each refused and counted, no episode before a possible task, no action on an
+ * observation that does not fit it, and a clean exit. */
+START_TEST(agent_refuses_impossible_and_changed_tasks)
+{
+    char *argv[] = {"dfq-agent", "--mode", "async", "--episodes", "0", "--eval", "none", "--world", "fake",
+                    "--task-timeout", "60", "--step-timeout", "60", "--status-interval", "0.2", "--quiet",
+                    "--linger", "0", NULL};
+    bus *b = open_bus("agent");
+    lcm_subscribe(b->lcm, DFQ_CHANNEL_EPISODE_CONTROL, on_control, b);
+    lcm_subscribe(b->lcm, DFQ_CHANNEL_ACTION, on_action, b);
+    b->auto_serve = 1;
+    pid_t pid = spawn(DFQ_AGENT_BIN, argv);
+    ck_assert_msg(wait_count(b, &b->n_status, 0, 5000) == 0, "no heartbeat from dfq-agent");
+    fresh_status(b);
+    dfq_status_t s0 = b->st;
+    void (*impossible[])(dfq_task_t *) = {no_actions, too_many_starts};
+    for (int i = 0; i < 2; i++) {
+        publish_task(b, "fake", 30, 30, impossible[i]);
+        fresh_status(b);
+        ck_assert_int_eq(b->st.dropped_malformed - s0.dropped_malformed, i + 1);
+    }
+    publish_task(b, "other", 30, 30, NULL); /* not the world it waits for */
+    fresh_status(b);
+    ck_assert_int_eq(b->st.unknown - s0.unknown, 1);
+    drain(b, 300);
+    ck_assert_int_eq(b->n_controls, 0);
+    ck_assert_msg(strstr(b->detail, "idle"), "detail: %s", b->detail);
+
+    /* a possible task whose image size the observations do not have */
+    publish_task(b, "fake", 45, 20, NULL);
+    ck_assert_msg(wait_count(b, &b->n_controls, 0, 5000) == 0, "no episode after a possible task");
+    drain(b, 300);
+    fresh_status(b);
+    ck_assert_int_eq(b->st.dropped_malformed - s0.dropped_malformed, 3); /* the one observation */
+    ck_assert_int_eq(b->n_controls, 1);
+    ck_assert_int_eq(b->n_actions, 0);
+
+    /* a change of task: refused, the first holds (its observations still do not fit) */
+    fresh_status(b);
+    dfq_status_t s1 = b->st;
+    publish_task(b, "fake", 45, 20, another_step_cap);
+    fresh_status(b);
+    ck_assert_int_eq(b->st.dropped_malformed - s1.dropped_malformed, 1);
+    publish_task(b, "fake", 45, 20, NULL); /* the same task again: nothing to refuse */
+    fresh_status(b);
+    ck_assert_int_eq(b->st.dropped_malformed - s1.dropped_malformed, 1);
+    ck_assert_int_eq(b->n_actions, 0);
+    stop(b, pid, "dfq-agent");
+}
+END_TEST
+
+static void three_actions(dfq_task_t *t) { t->num_actions = 3; }
+
+/* A --model that acts with 4 actions in a world whose task has 3: a clear error, exit 1. */
+START_TEST(agent_refuses_a_model_with_other_actions)
+{
+    uint8_t *file = NULL;
+    size_t len = 0;
+    untrained_model(&file, &len);
+    char path[64], out[96], cmd[256];
+    snprintf(path, sizeof path, "/tmp/dfq_test_actions_%ld.dfq", (long)getpid());
+    snprintf(out, sizeof out, "/tmp/dfq_test_actions_%ld.err", (long)getpid());
+    ck_assert_int_eq(dfq_model_write_file(path, file, len), 0);
+    dfq_free(file);
+    char *argv[] = {"dfq-agent", "--model", path, "--world", "fake", "--episodes", "1", "--eval", "none",
+                    "--quiet", "--linger", "0", NULL};
+    bus *b = open_bus("agent");
+    pid_t pid = fork();
+    if (pid == 0) { /* the agent with its stderr in `out` */
+        prctl(PR_SET_PDEATHSIG, SIGTERM);
+        if (!freopen(out, "w", stderr))
+            _exit(126);
+        execv(DFQ_AGENT_BIN, argv);
+        _exit(127);
+    }
+    ck_assert_int_gt(pid, 0);
+    running = pid;
+    int st = 0;
+    pid_t done = 0;
+    for (int k = 0; k < 100 && (done = waitpid(pid, &st, WNOHANG)) == 0; k++) {
+        publish_task(b, "fake", 30, 30, three_actions);
+        drain(b, 100);
+    }
+    ck_assert_msg(done == pid, "the agent did not stop");
+    running = 0;
+    lcm_destroy(b->lcm);
+    ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 1, "exit status %d, want 1", st);
+    snprintf(cmd, sizeof cmd, "grep -q \"has 3 actions, but the policy (%s) acts with 4\" '%s'", path, out);
+    ck_assert_msg(system(cmd) == 0, "no clear error in %s", out);
+    unlink(path);
+    unlink(out);
+}
+END_TEST
+
+/* No world announces a task: the agent gives up after --task-timeout, names the world it
+ * waited for and exits 1. */
+START_TEST(agent_without_a_task_names_the_world)
+{
+    char cmd[512];
+    snprintf(cmd, sizeof cmd,
+             "'%s' --world nowhere --task-timeout 0.3 --episodes 1 --eval none --quiet --linger 0 2>&1 | "
+             "grep -q \"no possible task from world 'nowhere'\"",
+             DFQ_AGENT_BIN);
+    ck_assert_msg(system(cmd) == 0, "no message naming the world");
+    snprintf(cmd, sizeof cmd, "'%s' --world nowhere --task-timeout 0.3 --episodes 1 --eval none --quiet --linger 0 "
+             "> /dev/null 2>&1", DFQ_AGENT_BIN);
+    int st = system(cmd);
+    ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 1, "exit status %d, want 1", st);
 }
 END_TEST
 
@@ -654,6 +815,9 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, trainer_drops_and_counts_bad_transitions);
     tcase_add_test(tc, trainer_fills_a_gap_of_its_log);
     tcase_add_test(tc, agent_survives_bad_observations_models_and_no_trainer);
+    tcase_add_test(tc, agent_refuses_impossible_and_changed_tasks);
+    tcase_add_test(tc, agent_without_a_task_names_the_world);
+    tcase_add_test(tc, agent_refuses_a_model_with_other_actions);
     tcase_add_test(tc, command_lines);
     suite_add_tcase(s, tc);
     return s;
