@@ -18,6 +18,8 @@
 #   sup_stop_all                       stops every daemon; 1 if one exited with a failure
 #   sup_logger BUILD                   the lcm-logger the build found (sets sup_lcm_logger)
 #   sup_episodes CURVE                 the last episode of a curve.csv (0: none)
+#   sup_run_config FILE LOOP_ARRAY     writes the grid-world run's settings for its daemons
+#                                      (run.conf: a [PROGRAM] section each, read with --config)
 #   sup_stop_line WHY CURVE TOTAL      "STOPPED at episode N of TOTAL: WHY" or "INTERRUPTED at ..."
 # A launcher may define sup_on_stop WHY (called once, after the daemons stopped, with
 # "interrupted by SIGTERM" or "trainer (pid P) was killed by signal 9 (KILL)" ...) to record it.
@@ -195,4 +197,28 @@ sup_stop_line() { # WHY CURVE TOTAL: the line a summary ends with when the run d
     interrupted*) echo "INTERRUPTED at episode $(sup_episodes "$2") of $3 (${1#interrupted by })" ;;
     *) echo "STOPPED at episode $(sup_episodes "$2") of $3: $1" ;;
   esac
+}
+
+sup_run_config() { # FILE LOOP_ARRAY: the settings of a grid-world run of dfq-render, dfq-trainer
+  # (the loop's options: the array named LOOP_ARRAY, as --name value and flags) and dfq-agent,
+  # from the launcher's variables noise, seed, updates, episodes, mode, starts, epsilon, eval,
+  # stop_at; the daemons read their own [PROGRAM] section with --config FILE
+  local -n sup_loop=$2
+  local i=0 o
+  {
+    echo "# the settings of this run; each daemon reads its section (--config FILE)"
+    printf '[dfq-render]\nnoise = %s\nseed = %s\n' "$noise" "$seed"
+    printf '[dfq-trainer]\nseed = %s\nupdates = %s\n' "$seed" "$updates"
+    while [ $i -lt ${#sup_loop[@]} ]; do
+      o=${sup_loop[$i]#--}
+      case "$o" in
+        no-transfer|warm-start|always-replace|whole-models) echo "$o = yes"; i=$((i + 1)) ;;
+        *) echo "$o = ${sup_loop[$((i + 1))]}"; i=$((i + 2)) ;;
+      esac
+    done
+    printf '[dfq-agent]\nepisodes = %s\nmode = %s\nstarts = %s\nepsilon = %s\neval = %s\n' \
+      "$episodes" "$mode" "${starts:-random}" "${epsilon:-0.2}" "${eval:-world}"
+    printf 'noise = %s\nseed = %s\n' "$noise" "$seed"
+    [ -z "${stop_at:-}" ] || echo "stop-at = $stop_at"
+  } > "$1"
 }
