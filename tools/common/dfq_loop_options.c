@@ -27,12 +27,12 @@ static int parse_delta_max(const char *text, void *field)
 static int format_delta_max(const void *field, char *buf, size_t size)
 {
     const dfq_rprop_config *r = field;
-    int n = -1;
-    for (int digits = 6; digits <= 9; digits++) { /* the shortest text that reads back exactly */
-        n = snprintf(buf, size, "%.*g", digits, (double)r->delta_max);
-        if (n < 0 || (size_t)n >= size || (float)strtod(buf, NULL) == r->delta_max)
-            break;
-    }
+    char text[32];
+    int digits = 6; /* the shortest text that reads back exactly: %.9g always does */
+    while (digits < 9 && (snprintf(text, sizeof text, "%.*g", digits, (double)r->delta_max),
+                          (float)strtod(text, NULL) != r->delta_max))
+        digits++;
+    int n = snprintf(buf, size, "%.*g", digits, (double)r->delta_max);
     return n < 0 || (size_t)n >= size ? -1 : 0;
 }
 
