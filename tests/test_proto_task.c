@@ -122,6 +122,8 @@ static void optimum_not_finite(dfq_task_t *t) { t->optimal_returns[0] = INFINITY
 static void next_version(dfq_task_t *t) { t->version = 2; }
 static void no_world(dfq_task_t *t) { t->world = ""; }
 static void three_state_names(dfq_task_t *t) { t->state_dim = 3, t->state_names = many_names; }
+static void seed_overflows(dfq_task_t *t) { t->eval_seed = INT64_MAX - 3; }
+static void negative_seed(dfq_task_t *t) { t->eval_seed = -1; }
 
 START_TEST(impossible_tasks_refused)
 {
@@ -129,7 +131,7 @@ START_TEST(impossible_tasks_refused)
         no_actions, seventeen_actions, same_names, empty_name, no_width, too_wide,
         too_many_pixels, no_step_cap, unknown_mode, no_starts, too_many_starts,
         listed_but_seeded, fewer_listed, start_not_finite, some_optima, optimum_not_finite,
-        next_version, no_world, three_state_names};
+        next_version, no_world, three_state_names, seed_overflows, negative_seed};
     for (size_t i = 0; i < sizeof spoils / sizeof spoils[0]; i++)
         ck_assert_msg(refused(spoils[i]) != NULL, "spoilt task %zu accepted", i);
     /* a seeded evaluation, nothing listed, is a possible task */

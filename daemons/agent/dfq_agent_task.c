@@ -129,7 +129,7 @@ void agent_task_start(const agent_world *w, int i, dfq_episode_control_t *c)
     if (t->eval_mode == DFQ_TASK_T_EVAL_SEEDED) {
         c->mode = DFQ_EPISODE_CONTROL_T_START_RANDOM;
         c->reseed = 1;
-        c->seed = t->eval_seed + i;
+        c->seed = t->eval_seed + i; /* no overflow: dfq_proto_task_check bounds eval_seed */
         return;
     }
     c->mode = DFQ_EPISODE_CONTROL_T_START_AT;

@@ -481,6 +481,8 @@ static const char *check_eval_starts(const dfq_proto_task *t)
         return "evaluation starts not in 1 .. 1024";
     if (t->num_listed != (t->eval_mode == DFQ_TASK_T_EVAL_AT_STATES ? t->num_eval_starts : 0))
         return "listed evaluation starts disagree with their count and mode";
+    if (t->eval_seed < 0 || t->eval_seed > INT64_MAX - DFQ_PROTO_TASK_MAX_EVAL_STARTS)
+        return "evaluation seed not in 0 .. 2^63 - 1025 (eval_seed + i must not overflow)";
     if (t->num_optimal != 0 && t->num_optimal != t->num_eval_starts)
         return "optimal returns for some evaluation starts only";
     for (int32_t i = 0; i < t->num_listed; i++)

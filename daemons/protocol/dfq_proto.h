@@ -160,7 +160,8 @@ int dfq_proto_parse_task(const void *data, size_t size, dfq_proto_task *t);
 /* NULL if the task is one the agent and trainer can serve: version 1, 1 .. 16 actions with
  * non-empty distinct names, an image size an observation_t can carry, a step cap in 1 ..
  * 1e6, a known evaluation mode with 1 .. 1024 starts (listed, finite, for EVAL_AT_STATES;
- * none listed for EVAL_SEEDED), optimal returns for every start or none, all finite, at
+ * none listed for EVAL_SEEDED), an evaluation seed to which a start's index can be added,
+ * optimal returns for every start or none, all finite, at
  * most two state names; else what is wrong, for the log and the status detail. */
 const char *dfq_proto_task_check(const dfq_proto_task *t);
 /* Evaluation start i (0 <= i < num_listed) and the optimal return of start i (0 <= i <
