@@ -170,9 +170,12 @@ int main(int argc, char **argv)
             t.pixels, t.cfg.topology, t.o.run, t.store.synced_seq);
     rc = trainer_serve(&t);
     int crc = trainer_store_commit(&t);
-    trainer_worker_stop(&t);
+    trainer_worker_join(&t);
     if (!rc)
         rc = crc;
+    if (!rc)
+        rc = trainer_serve_finish(&t);
+    trainer_worker_free(&t);
     int lrc = trainer_store_close(&t);
     if (!rc)
         rc = lrc;

@@ -101,6 +101,9 @@ typedef struct trainer {
 /* dfq_trainer_bus.c */
 void trainer_publish_state(trainer *t);
 int trainer_serve(trainer *t);
+/* After trainer_worker_join: logs and announces an update the worker finished while the
+ * daemon was stopping, so that every model file in the run folder is a logged update. */
+int trainer_serve_finish(trainer *t);
 
 /* dfq_trainer_store.c */
 /* Opens (recovering) the run folder's log and reads it back: the loop gets every complete
@@ -119,7 +122,10 @@ int trainer_store_close(trainer *t);
 
 /* dfq_trainer_worker.c */
 int trainer_worker_start(trainer *t);
-void trainer_worker_stop(trainer *t);
+/* Stops the worker (a training in progress at its next epoch) and waits for it; a result it
+ * finished stays to be taken (trainer_serve_finish). */
+void trainer_worker_join(trainer *t);
+void trainer_worker_free(trainer *t);
 /* The worker's result if one is ready (1, *out gets it), else 0. */
 int trainer_worker_take(trainer *t, trainer_update *out);
 int trainer_worker_busy(trainer *t);

@@ -141,6 +141,12 @@ static int take_result(trainer *t)
     return DFQ_OK;
 }
 
+int trainer_serve_finish(trainer *t)
+{
+    int rc = take_result(t);
+    return rc == DFQ_ERR_STATE ? DFQ_OK : rc; /* a training stopped by the request */
+}
+
 static int heartbeat_due(int64_t *next, double interval, int64_t now)
 {
     if (now < *next)

@@ -94,7 +94,7 @@ int trainer_worker_start(trainer *t)
     return DFQ_OK;
 }
 
-void trainer_worker_stop(trainer *t)
+void trainer_worker_join(trainer *t)
 {
     trainer_work *w = &t->work;
     pthread_mutex_lock(&w->mu);
@@ -103,6 +103,11 @@ void trainer_worker_stop(trainer *t)
     pthread_mutex_unlock(&w->mu);
     dfq_daemon_request_stop(); /* a training in progress stops at its next epoch */
     pthread_join(w->thread, NULL);
+}
+
+void trainer_worker_free(trainer *t)
+{
+    trainer_work *w = &t->work;
     if (w->has_result)
         dfq_free(w->res.model);
     w->has_result = 0;
