@@ -207,6 +207,38 @@ static const char *config_with(const char *text)
     return path;
 }
 
+/* Values a bare "name = value" line would lose (edge blanks, " #", a leading quote, quotes and
+ * backslashes inside) are written quoted and read back as they were; a quoted value that is
+ * not closed, or is followed by text, is refused. */
+START_TEST(config_values_that_need_quotes)
+{
+    static const char *const values[] = {" lead", "trail ", "a #b", "#x", "\"q\"", "b\\s\"", "\t", "x#y"};
+    for (size_t i = 0; i < sizeof values / sizeof values[0]; i++) {
+        sample a = defaults();
+        a.out = values[i];
+        char *path = write_config(&a);
+        sample b = defaults();
+        char *argv[] = {"prog", "--config", path, NULL};
+        dfq_opt_group g = {"Sample", sample_options, DFQ_OPT_COUNT(sample_options), &b};
+        dfq_opts p = {.program = "prog", .groups = &g, .ngroups = 1};
+        ck_assert_int_eq(dfq_opts_parse(&p, 3, argv, NULL), DFQ_OPTS_OK);
+        ck_assert_str_eq(b.out, values[i]); /* (owned by p until dfq_opts_free) */
+        dfq_opts_free(&p);
+        unlink(path);
+    }
+    static const char *const bad[] = {"out = \"open\n", "out = \"a\" b\n"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        sample s = defaults();
+        ck_assert_msg(PARSE(&s, "--config", config_with(bad[i])) == DFQ_OPTS_USAGE, "%s", bad[i]);
+    }
+    sample s = defaults();
+    ck_assert_int_eq(PARSE(&s, "--config", config_with("name = \"a b\" # comment\n")), DFQ_OPTS_OK);
+    ck_assert_str_eq(s.name, "a b");
+    unlink(config_with(""));
+}
+END_TEST
+
+
 START_TEST(config_sections_and_errors)
 {
     sample s = defaults();
@@ -225,6 +257,9 @@ START_TEST(config_sections_and_errors)
     }
     unlink(path);
     ck_assert_int_eq(PARSE(&s, "--config", "/nonexistent/dir/x.conf"), DFQ_OPTS_USAGE);
+    /* a directory opens but cannot be read: a failure (exit 1), not a usage error */
+    ck_assert_int_eq(PARSE(&s, "--config", "/"), DFQ_OPTS_FAILURE);
+    ck_assert_int_eq(dfq_opts_exit_status(DFQ_OPTS_FAILURE), 1);
 }
 END_TEST
 
@@ -307,6 +342,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, help_shows_the_structure_defaults);
     tcase_add_test(tc, config_round_trip);
     tcase_add_test(tc, config_sections_and_errors);
+    tcase_add_test(tc, config_values_that_need_quotes);
     tcase_add_test(tc, given_options_are_known);
     tcase_add_test(tc, abbreviated_help_and_version_answered);
     tcase_add_test(tc, loop_table_matches_manual_configuration);

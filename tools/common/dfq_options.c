@@ -241,16 +241,9 @@ static const char *own(dfq_opts *p, const char *text)
     return copy;
 }
 
-/* One "name = value" line of a config file. */
-static int config_line(dfq_opts *p, const char *path, long line, char *text)
+/* One "name = value" line of a config file, split (value NULL: no '='). */
+static int config_line(dfq_opts *p, const char *path, long line, const char *name, const char *value)
 {
-    char *eq = strchr(text, '=');
-    char *name = text, *value = NULL;
-    if (eq) {
-        *eq = 0;
-        value = trim(eq + 1);
-    }
-    name = trim(name);
     long k = option_index(p, name);
     if (k < 0) {
         char msg[320];
@@ -261,14 +254,59 @@ static int config_line(dfq_opts *p, const char *path, long line, char *text)
     const dfq_opt *o = option_at(p, (size_t)k, &base);
     if (!value && takes_value(o))
         return config_error(p, path, line, "expected 'name = value'");
-    if (o->type == DFQ_OPT_STRING && !(value = (char *)own(p, value)))
-        return config_error(p, path, line, "out of memory");
+    if (o->type == DFQ_OPT_STRING && !(value = own(p, value))) {
+        config_error(p, path, line, "out of memory");
+        return DFQ_OPTS_FAILURE;
+    }
     if (store_value(o, base, value)) {
         char msg[1400];
         snprintf(msg, sizeof msg, "bad value '%s' for %s", value ? value : "", name);
         return config_error(p, path, line, msg);
     }
     p->set[k] = 1;
+    return 0;
+}
+
+/* A quoted value at q (q[0] is '"'): unescaped in place (\" and \\), then only blanks or a
+ * comment may follow. The value, or NULL if the quote is not closed or text follows it. */
+static char *unquote(char *q)
+{
+    char *out = q, *in = q + 1;
+    for (; *in && *in != '"'; in++) {
+        if (*in == '\\' && (in[1] == '"' || in[1] == '\\'))
+            in++;
+        *out++ = *in;
+    }
+    if (*in != '"')
+        return NULL;
+    char *rest = trim(in + 1);
+    if (*rest && *rest != '#')
+        return NULL;
+    *out = 0;
+    return q;
+}
+
+/* Splits a config file's line at its '=' into *name and *value (NULL: no '='): a value in
+ * double quotes is taken as written (dfq_opts_write_config quotes a value that a bare one
+ * would lose: edge blanks, a comment sign after a blank, a leading quote), a bare value ends
+ * at a comment and loses its edge blanks. 0, or -1 for a malformed quoted value. */
+static int config_split(char *text, char **name, char **value)
+{
+    char *eq = strchr(text, '=');
+    char *q = eq ? eq + 1 + strspn(eq + 1, " \t") : NULL;
+    *value = NULL;
+    if (q && *q == '"') {
+        *eq = 0;
+        *name = trim(text);
+        *value = unquote(q);
+        return *value ? 0 : -1;
+    }
+    cut_comment(text);
+    if ((eq = strchr(text, '='))) {
+        *eq = 0;
+        *value = trim(eq + 1);
+    }
+    *name = trim(text);
     return 0;
 }
 
@@ -288,8 +326,10 @@ int dfq_opts_read_config(dfq_opts *p, const char *path)
             rc = config_error(p, path, line, "line too long");
             break;
         }
-        cut_comment(buf);
         char *text = trim(buf);
+        if (text[0] == '#' || text[0] == '[')
+            cut_comment(text);
+        text = trim(text);
         size_t n = strlen(text);
         if (!n)
             continue;
@@ -300,15 +340,45 @@ int dfq_opts_read_config(dfq_opts *p, const char *path)
             ours = !strcmp(trim(text + 1), p->program);
             continue;
         }
-        if (ours)
-            rc = config_line(p, path, line, text);
+        char *name, *value;
+        if (ours && config_split(text, &name, &value))
+            rc = config_error(p, path, line, "a quoted value must end with '\"' and nothing after it");
+        else if (ours)
+            rc = config_line(p, path, line, name, value);
     }
     if (!rc && ferror(f)) {
         fprintf(stderr, "%s: cannot read config file %s: %s\n", p->program, path, strerror(errno));
-        rc = DFQ_OPTS_USAGE;
+        rc = DFQ_OPTS_FAILURE;
     }
     fclose(f);
     return rc;
+}
+
+/* 1 if a bare value would not read back as written: edge blanks, empty, a leading quote or
+ * comment sign, a comment sign after a blank. */
+static int needs_quotes(const char *v)
+{
+    size_t n = strlen(v);
+    if (n == 0)
+        return 0; /* an empty value reads back empty */
+    if (v[0] == ' ' || v[0] == '\t' || v[0] == '"' || v[0] == '#' || v[n - 1] == ' ' || v[n - 1] == '\t' ||
+        v[n - 1] == '\r')
+        return 1;
+    for (const char *h = strchr(v, '#'); h; h = strchr(h + 1, '#'))
+        if (h[-1] == ' ' || h[-1] == '\t')
+            return 1;
+    return 0;
+}
+
+static void write_quoted(FILE *f, const char *name, const char *v)
+{
+    fprintf(f, "%s = \"", name);
+    for (; *v; v++) {
+        if (*v == '"' || *v == '\\')
+            fputc('\\', f);
+        fputc(*v, f);
+    }
+    fputs("\"\n", f);
 }
 
 int dfq_opts_write_config(const dfq_opts *p, FILE *f)
@@ -323,9 +393,12 @@ int dfq_opts_write_config(const dfq_opts *p, FILE *f)
             fprintf(f, "# %s =\n", o->name);
             continue;
         }
-        if (dfq_opts_format(o, base, value, sizeof value))
-            return -1;
-        fprintf(f, "%s = %s\n", o->name, value);
+        if (dfq_opts_format(o, base, value, sizeof value) || strchr(value, '\n'))
+            return -1; /* (a line break cannot be written into a line) */
+        if (needs_quotes(value))
+            write_quoted(f, o->name, value);
+        else
+            fprintf(f, "%s = %s\n", o->name, value);
     }
     return ferror(f) ? -1 : 0;
 }
@@ -428,7 +501,7 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
     if (!p->set || !lo) {
         free(lo);
         fprintf(stderr, "%s: out of memory\n", p->program);
-        return DFQ_OPTS_USAGE;
+        return DFQ_OPTS_FAILURE;
     }
     if (asked_for_help(argc, argv)) { /* before any value changes the defaults shown */
         free(lo);
@@ -481,7 +554,7 @@ void dfq_opts_free(dfq_opts *p)
 
 int dfq_opts_exit_status(int result)
 {
-    return result == DFQ_OPTS_HELP ? 0 : 2;
+    return result == DFQ_OPTS_HELP ? 0 : result == DFQ_OPTS_FAILURE ? 1 : 2;
 }
 
 int dfq_opts_given(const dfq_opts *p, const char *name)

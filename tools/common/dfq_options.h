@@ -88,18 +88,20 @@ typedef struct dfq_opts {
     size_t nowned;
 } dfq_opts;
 
-enum { DFQ_OPTS_OK = 0, DFQ_OPTS_HELP = 1, DFQ_OPTS_USAGE = 2 };
+enum { DFQ_OPTS_OK = 0, DFQ_OPTS_HELP = 1, DFQ_OPTS_USAGE = 2, DFQ_OPTS_FAILURE = 3 };
 
 /* Parses argv into the groups' structures. DFQ_OPTS_OK: *first_operand (may be NULL when
  * operands are refused) is the index of the first operand (argc if none; getopt_long moves
  * operands behind the options). DFQ_OPTS_HELP: the help (or the version, for an abbreviation
  * of --version) was printed on stdout (exit 0). DFQ_OPTS_USAGE: a message naming the option
- * and value was printed on stderr (exit 2), or out of memory (a message too). Call
- * dfq_opts_free afterwards in every case. */
+ * and value was printed on stderr (exit 2). DFQ_OPTS_FAILURE: out of memory, or a config file
+ * that could not be read to its end (a message naming it; exit 1). Call dfq_opts_free
+ * afterwards in every case. */
 int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand);
 void dfq_opts_free(dfq_opts *p);
 
-/* The exit status for a dfq_opts_parse result other than DFQ_OPTS_OK: 0 for help, 2 else. */
+/* The exit status for a dfq_opts_parse result other than DFQ_OPTS_OK: 0 for help, 1 for a
+ * failure, 2 for a usage error. */
 int dfq_opts_exit_status(int result);
 
 /* 1 if the option NAME was given (command line or config file), 0 if not or unknown. */
@@ -110,7 +112,8 @@ void dfq_opts_help(const dfq_opts *p, FILE *f);
 
 /* Reads a config file: "name = value" per line ("#" at the start or after a blank begins a
  * comment; flags take yes/no); lines under "[NAME]" only if NAME is p->program. 0, or
- * DFQ_OPTS_USAGE with a message naming the file, line and reason on stderr. */
+ * DFQ_OPTS_USAGE with a message naming the file, line and reason on stderr (DFQ_OPTS_FAILURE
+ * if reading failed midway or memory ran out). */
 int dfq_opts_read_config(dfq_opts *p, const char *path);
 
 /* Writes every option of the groups as "name = value" lines (a header comment first;
