@@ -156,6 +156,14 @@ static int car_success(const dfq_task *t, int terminal, int timeout)
     return !terminal && timeout; /* it stayed on the track to the end */
 }
 
+/* A start asked for over the bus: on the track's arc [0, L) at a speed the car can have. */
+static int car_start_allowed(const dfq_task *t, const dfq_task_state *st)
+{
+    (void)t;
+    double s = st->v[0], v = st->v[1];
+    return s >= 0 && s < dfq_slotcar_length() && v >= 0 && v <= DFQ_SLOTCAR_MAX_SPEED;
+}
+
 static const char *const car_actions[DFQ_SLOTCAR_ACTIONS] = {"brake", "slow", "half", "full"};
 static const char *const car_states[2] = {"position", "speed"};
 
@@ -172,6 +180,7 @@ static const dfq_task slotcar = {
     .step = car_step,
     .success = car_success,
     .optimal_return = NULL, /* known only as a mean over the motor noise: dfq_slotcar_rollouts */
+    .start_allowed = car_start_allowed,
     .self = NULL,
 };
 

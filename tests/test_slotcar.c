@@ -74,6 +74,31 @@ START_TEST(flies_off_in_a_curve_too_fast_for_its_grip)
 }
 END_TEST
 
+/* A start asked for over the bus: on the arc at a possible speed, else refused. */
+START_TEST(start_allowed_on_the_track_only)
+{
+    const dfq_task *t = dfq_task_slotcar();
+    ck_assert_ptr_nonnull(t->start_allowed);
+    double L = dfq_slotcar_length();
+    static const double ok[][2] = {{0, 0}, {1.5, 2.0}, {0, DFQ_SLOTCAR_MAX_SPEED}};
+    static const double bad[][2] = {{-0.01, 1}, {0, -0.1}, {0, DFQ_SLOTCAR_MAX_SPEED + 0.01}, {1, NAN}, {NAN, 1}};
+    dfq_task_state st = {{0}};
+    for (size_t i = 0; i < sizeof ok / sizeof ok[0]; i++) {
+        st.v[0] = ok[i][0];
+        st.v[1] = ok[i][1];
+        ck_assert_msg(t->start_allowed(t, &st), "(%g, %g) refused", ok[i][0], ok[i][1]);
+    }
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        st.v[0] = bad[i][0];
+        st.v[1] = bad[i][1];
+        ck_assert_msg(!t->start_allowed(t, &st), "(%g, %g) allowed", bad[i][0], bad[i][1]);
+    }
+    st.v[0] = L; /* the arc is [0, L) */
+    st.v[1] = 1;
+    ck_assert(!t->start_allowed(t, &st));
+}
+END_TEST
+
 START_TEST(image_shows_track_and_car)
 {
     enum { W = DFQ_SLOTCAR_IMAGE_WIDTH, H = DFQ_SLOTCAR_IMAGE_HEIGHT };
@@ -188,6 +213,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, track_is_a_closed_rounded_rectangle);
     tcase_add_test(tc, one_step_by_hand);
     tcase_add_test(tc, flies_off_in_a_curve_too_fast_for_its_grip);
+    tcase_add_test(tc, start_allowed_on_the_track_only);
     tcase_add_test(tc, image_shows_track_and_car);
     tcase_add_test(tc, dp_matches_expectimax_on_a_short_horizon);
     tcase_add_test(tc, dp_policy_beats_every_constant_throttle);
