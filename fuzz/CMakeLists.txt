@@ -6,7 +6,7 @@
 # libFuzzer by fuzz_replay.c, with it by the libFuzzer binary itself (-runs=0).
 set(DFQ_FUZZ_LIB_TARGETS model approx policy)
 set(DFQ_FUZZ_DAEMON_TARGETS obslog render)
-set(DFQ_FUZZ_PROTO_TARGETS proto translog)
+set(DFQ_FUZZ_PROTO_TARGETS proto translog transfer)
 set(targets ${DFQ_FUZZ_LIB_TARGETS})
 if(TARGET dfq_proto)
   list(APPEND targets ${DFQ_FUZZ_PROTO_TARGETS})

@@ -459,6 +459,23 @@ static void proto_seeds(void)
         die(path, 0);
 }
 
+/* Transfer scripts (fuzz_transfer.c): a whole fetch chunk by chunk, one served by the
+ * serving end, a fetch with a wrong announced CRC (fetched twice, then given up), mutated
+ * chunks. */
+static void transfer_seeds(void)
+{
+    static const uint8_t whole[] = {3, 7, 0xd0, 0x07, 0, 3, 0, 0, 1, 0, 0, 1, 1, 0, 1, 2, 0};
+    static const uint8_t served[] = {3, 9, 0xd0, 0x07, 0, 3, 0, 0, 3, 0, 32, 0, 3, 0, 1};
+    static const uint8_t wrong_crc[] = {2, 5, 0x10, 0x00, 1, 2, 3, 4, 0, 3, 0, 0, 1, 0, 0,
+                                        0, 3, 0, 20, 1, 0, 0, 0, 3, 0, 20};
+    static const uint8_t mutated[] = {3, 1, 0xd0, 0x07, 0, 3, 0, 0, 1, 0, 1, 1, 0, 2, 1, 0, 3, 1, 0, 4,
+                                      1, 0, 5, 1, 0, 6, 1, 3, 0, 1, 0, 0, 1, 0, 0, 4, 0, 3, 0, 0, 5};
+    write_seed("transfer", "whole", whole, sizeof whole);
+    write_seed("transfer", "served", served, sizeof served);
+    write_seed("transfer", "wrong-crc", wrong_crc, sizeof wrong_crc);
+    write_seed("transfer", "mutated", mutated, sizeof mutated);
+}
+
 int main(int argc, char **argv)
 {
     int help = argc == 2 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"));
@@ -472,5 +489,6 @@ int main(int argc, char **argv)
     render_seeds();
     camera_seeds();
     proto_seeds();
+    transfer_seeds();
     return 0;
 }
