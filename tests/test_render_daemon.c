@@ -1,6 +1,7 @@
 /* test_render_daemon.c: dfq-render over LCM, run by ctest inside a private network namespace
  * (tools/dfq-netns): episode starts and actions in, the right observations out (states,
- * flags, rewards, pixels equal to lib's reference pipeline, reproducible noise); malformed,
+ * flags, rewards, pixels equal to lib's reference pipeline, reproducible noise, the same
+ * image for an action asked again); malformed,
  * oversized, foreign and out-of-sequence messages counted in status_t and dropped while the
  * daemon keeps answering; clean exit on SIGTERM; a dfq-dataset log replayed by
  * lcm-logplayer arrives intact. */
@@ -273,6 +274,20 @@ START_TEST(noise_is_reproducible_from_the_seed)
     dfq_world_add_noise(ref, 900, 0.1, &noise);
     dfq_world_quantize(ref, 900, want);
     ck_assert_mem_eq(c.px, want, 900);
+    /* the agent lost that observation and asks again (step 0, the same action): the same
+     * image again, no noise drawn, so the next step's image is the one it would have been */
+    int again = c.n_obs;
+    dfq_action_t repeat = {0, c.obs.episode, 0, DFQ_ACTION_T_EAST};
+    ck_assert_int_eq(dfq_action_t_publish(c.lcm, DFQ_CHANNEL_ACTION, &repeat), 0);
+    ck_assert_msg(wait_count(&c, &c.n_obs, again, 2000) == 0, "no observation for an action asked again");
+    ck_assert_int_eq(c.obs.step, 1);
+    ck_assert_mem_eq(c.px, want, 900);
+    act(&c, DFQ_ACTION_T_NORTH);
+    ck_assert_int_eq(c.obs.step, 2);
+    dfq_world_render((dfq_state){c.obs.true_x, c.obs.true_y}, 30, 30, 5, ref);
+    dfq_world_add_noise(ref, 900, 0.1, &noise);
+    dfq_world_quantize(ref, 900, want);
+    ck_assert_mem_eq(c.px, want, 900);
 
     /* reseeding through episode control restarts both streams */
     dfq_rng_seed(&base, 1234);
@@ -356,7 +371,7 @@ START_TEST(bad_messages_are_counted_and_dropped)
     ck_assert_int_eq(c.obs.episode, 1);
     act(&c, DFQ_ACTION_T_SOUTH);
     expect_state(&c, 5.5, 4.5, 1);
-    dfq_action_t dup = {0, 1, 0, DFQ_ACTION_T_SOUTH};      /* answers step 0 again */
+    dfq_action_t dup = {0, 1, 0, DFQ_ACTION_T_WEST};       /* step 0 again, another action */
     dfq_action_t_publish(c.lcm, DFQ_CHANNEL_ACTION, &dup);
     dfq_action_t wrong_ep = {0, 7, 1, DFQ_ACTION_T_SOUTH}; /* another episode */
     dfq_action_t_publish(c.lcm, DFQ_CHANNEL_ACTION, &wrong_ep);

@@ -2,10 +2,12 @@
  * OpenGL renderer as its sensor: it holds the task (the maze of lib/dfq_task), starts episodes
  * on episode_control_t, applies action_t, and answers each with an observation_t rendered
  * off-screen (OSMesa or EGL) with seeded sensor noise, one dfq_rng_normal per pixel in
- * pixel order from the server's noise stream. Malformed, oversized, out-of-sequence and
+ * pixel order from the server's noise stream; an action that asks again for the step the
+ * agent already got (its observation was lost) is answered with the same image. Malformed, oversized, out-of-sequence and
  * foreign messages are logged, counted in status_t and dropped (the world server);
  * SIGINT/SIGTERM stop it cleanly.
  */
+#include <inttypes.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -50,8 +52,9 @@ static const dfq_opt render_table[] = {
 typedef struct render_front {
     dfq_gl_render *gl;
     dfq_sensor sensor;
-    uint8_t *bytes;
+    uint8_t *bytes; /* the last image published */
     int ppm;
+    int64_t repeats; /* observations published again for an agent that asked again */
 } render_front;
 
 static int gl_observe(const dfq_sensor *sn, const dfq_task_state *s, dfq_rng *rng, uint8_t *pixels)
@@ -65,12 +68,20 @@ static int present(dfq_world_server *s, void *self)
     return dfq_world_server_publish_observed(s, &f->sensor, f->bytes, f->ppm);
 }
 
+/* The agent lost the observation of this step and asked again: the same image. */
+static int repeat(dfq_world_server *s, void *self)
+{
+    render_front *f = self;
+    f->repeats++;
+    return dfq_world_server_publish_again(s, &f->sensor, f->bytes, f->ppm);
+}
+
 static void describe(const dfq_world_server *s, void *self, char *buf, size_t n)
 {
     (void)s;
     const render_front *f = self;
-    snprintf(buf, n, "%dx%d %d px/m noise %g, GL back end %s", f->sensor.width, f->sensor.height, f->ppm,
-             f->sensor.sigma, dfq_gl_backend_name(dfq_gl_render_backend(f->gl)));
+    snprintf(buf, n, "%dx%d %d px/m noise %g, %" PRId64 " observations sent again, GL back end %s", f->sensor.width,
+             f->sensor.height, f->ppm, f->sensor.sigma, f->repeats, dfq_gl_backend_name(dfq_gl_render_backend(f->gl)));
 }
 
 /* Creates the renderer and serves the maze with it. 0, or 1 after a message. */
@@ -94,7 +105,7 @@ static int serve(const render_options *o)
     }
     const dfq_world_server_config cfg = {"render", "dfq-render", o->lcm_url, dfq_task_maze(), o->seed,
                                          o->status_interval, o->world, o->width, o->height};
-    const dfq_world_front front = {.present = present, .describe = describe, .self = &f};
+    const dfq_world_front front = {.present = present, .repeat = repeat, .describe = describe, .self = &f};
     rc = dfq_world_server_run(&cfg, &front);
     dfq_gl_render_destroy(f.gl);
     free(f.bytes);

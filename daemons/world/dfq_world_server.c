@@ -120,6 +120,12 @@ int dfq_world_server_publish_observed(dfq_world_server *s, const dfq_sensor *sn,
     int rc = sn->observe(sn, &s->ep.state, &s->noise_rng, pixels);
     if (rc)
         return rc;
+    return dfq_world_server_publish_again(s, sn, pixels, pixels_per_metre);
+}
+
+int dfq_world_server_publish_again(dfq_world_server *s, const dfq_sensor *sn, const uint8_t *pixels,
+                                   int pixels_per_metre)
+{
     dfq_world_position p;
     dfq_world_server_position(s, &p);
     dfq_world_bus_publish_observation(&s->bus, &p, dfq_daemon_utime_now(), pixels, sn->width, sn->height, sn->sigma,

@@ -101,6 +101,11 @@ void dfq_world_server_position(const dfq_world_server *s, dfq_world_position *p)
  * of the current position at pixels_per_metre. 0 or the sensor's DFQ_ERR_*. */
 int dfq_world_server_publish_observed(dfq_world_server *s, const dfq_sensor *sn, uint8_t *pixels,
                                       int pixels_per_metre);
+/* The same observation again (a front's repeat): pixels as the last
+ * dfq_world_server_publish_observed left them, no noise drawn, so a run in which an agent
+ * had to ask again for a lost observation sees what it would have seen. 0. */
+int dfq_world_server_publish_again(dfq_world_server *s, const dfq_sensor *sn, const uint8_t *pixels,
+                                   int pixels_per_metre);
 
 /* The request checks (also for tests). 1 (and *m) if rbuf is an episode start the server at
  * episode `current` may begin: a known mode, an episode number of 0 (the next) or above
