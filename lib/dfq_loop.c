@@ -35,7 +35,6 @@ struct dfq_loop {
     size_t encoded;
     float *old_codes;       /* codes of the previous generation, for transfer */
     dfq_approx *q, *old_q;
-    float lo[DFQ_APPROX_MAX_DIM], hi[DFQ_APPROX_MAX_DIM];
 };
 
 void dfq_loop_config_default(dfq_loop_config *cfg)
@@ -54,6 +53,8 @@ void dfq_loop_config_default(dfq_loop_config *cfg)
     cfg->transfer = 1;
     cfg->unhit = DFQ_UNHIT_NEAREST;
     cfg->keep_better = 1;
+    cfg->accept = DFQ_LOOP_ACCEPT_RECONSTRUCTION;
+    cfg->holdout = 0.2;
     cfg->candidates = 1;
     cfg->actions = 4;
     cfg->seed = 1;
@@ -101,12 +102,13 @@ int dfq_loop_create(dfq_loop **out, const dfq_loop_config *cfg)
     if (!cfg || cfg->first_training < 1 || !(cfg->growth > 1.0) || cfg->actions < 1 ||
         cfg->actions > DFQ_APPROX_MAX_ACTIONS || cfg->grid_cells < 1 || cfg->grid_margin < 0 ||
         cfg->irregular_centres < 1 || !(cfg->kernel_bandwidth > 0) || cfg->candidates < 1 ||
-        cfg->candidates > 64 ||
+        cfg->candidates > 64 || !(cfg->holdout > 0.0 && cfg->holdout < 1.0) ||
         memchr(cfg->topology, '\0', sizeof cfg->topology) == NULL)
         return DFQ_ERR_INVALID;
     if ((cfg->unhit != DFQ_UNHIT_NEAREST && cfg->unhit != DFQ_UNHIT_ZERO) ||
         (cfg->approximator != DFQ_APPROX_GRID && cfg->approximator != DFQ_APPROX_IRREGULAR &&
-         cfg->approximator != DFQ_APPROX_KERNEL))
+         cfg->approximator != DFQ_APPROX_KERNEL) ||
+        (cfg->accept != DFQ_LOOP_ACCEPT_RECONSTRUCTION && cfg->accept != DFQ_LOOP_ACCEPT_RESIDUAL))
         return DFQ_ERR_INVALID;
     dfq_loop *loop = dfq_calloc(1, sizeof *loop);
     if (!loop)
@@ -246,6 +248,20 @@ static float *observations_as_floats(const dfq_loop *loop)
     return x;
 }
 
+static int compare_residuals(const dfq_loop *loop, const dfq_net *candidate, dfq_loop_report *r);
+
+/* 1 if the held-out residuals do not tell the feature spaces apart: either is NaN, or they
+ * are equal to 1e-6 of the larger (before the data reach the goal every Q-function is the
+ * constant -1 / (1 - gamma), whatever the space, and both residuals are 0). */
+static int residuals_tie(const dfq_loop_report *r)
+{
+    double a = r->residual_current, b = r->residual_candidate;
+    if (isnan(a) || isnan(b))
+        return 1;
+    double scale = fabs(a) > fabs(b) ? fabs(a) : fabs(b);
+    return fabs(a - b) <= 1e-6 * scale + 1e-12;
+}
+
 static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
 {
     dfq_net *ae = NULL;
@@ -265,26 +281,32 @@ static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
                                         (int)loop->cfg.candidates, x, loop->n_obs, &ac,
                                         &r->autoencoder, &r->candidate);
     }
-    r->previous_error = NAN;
+    int by_residual = loop->cfg.accept == DFQ_LOOP_ACCEPT_RESIDUAL;
+    r->previous_error = r->residual_current = r->residual_candidate = NAN;
     if (!rc && loop->cfg.keep_better && loop->generation > 0)
         rc = dfq_autoencoder_error(loop->ae, x, NULL, loop->n_obs, ac.threads, &r->previous_error);
     dfq_free(x);
+    if (!rc && by_residual && loop->generation > 0)
+        rc = compare_residuals(loop, ae, r);
     if (rc) {
         dfq_net_destroy(ae);
         return rc;
     }
     r->trained = 1;
     double next = ceil((double)loop->n_obs * loop->cfg.growth);
-    if (!(r->previous_error > r->autoencoder.final_error)) {
-        /* the candidate reconstructs the data worse than the current net: keep the current
-         * feature space (and its Q-function); the schedule moves on all the same */
-        if (loop->cfg.keep_better && loop->generation > 0) {
-            dfq_net_destroy(ae);
-            r->kept_previous = 1;
-            loop->trained_at = loop->n_obs;
-            loop->next_training = next > (double)SIZE_MAX / 2 ? SIZE_MAX / 2 : (size_t)next;
-            return DFQ_OK;
-        }
+    int worse_reconstruction = loop->cfg.keep_better && !(r->previous_error > r->autoencoder.final_error);
+    int discard = loop->generation > 0 &&
+                  (by_residual && !residuals_tie(r) ? !(r->residual_candidate < r->residual_current)
+                                                    : worse_reconstruction);
+    if (discard) {
+        /* the candidate reconstructs the data worse than the current net, or fits their
+         * held-out transitions worse: keep the current feature space (and its Q-function);
+         * the schedule moves on all the same */
+        dfq_net_destroy(ae);
+        r->kept_previous = 1;
+        loop->trained_at = loop->n_obs;
+        loop->next_training = next > (double)SIZE_MAX / 2 ? SIZE_MAX / 2 : (size_t)next;
+        return DFQ_OK;
     }
     /* keep the previous codes and Q for the transfer */
     if (!loop->old_codes) {
@@ -312,24 +334,32 @@ static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
     return DFQ_OK;
 }
 
-/* Encodes the observations not yet encoded with the current encoder, one image at a time
- * (10 us each), exactly as dfq_policy does. */
-static int encode_new(dfq_loop *loop)
+/* Encodes observations first .. n_obs - 1 with `fast` into codes [n_obs][code_dim], one
+ * image at a time (10 us each), exactly as dfq_policy does; *done gets the index after the
+ * last one encoded. */
+static int encode_observations(const dfq_loop *loop, dfq_encoder *fast, size_t first, float *codes,
+                               size_t *done)
 {
     float *x = dfq_alloc(loop->pixels * sizeof *x);
     if (!x)
         return DFQ_ERR_NOMEM;
     int rc = DFQ_OK;
-    for (; loop->encoded < loop->n_obs && !rc; loop->encoded++) {
-        const uint8_t *src = loop->obs + loop->encoded * loop->pixels;
+    size_t k = first;
+    for (; k < loop->n_obs && !rc; k++) {
+        const uint8_t *src = loop->obs + k * loop->pixels;
         for (size_t i = 0; i < loop->pixels; i++)
             x[i] = (float)src[i] * (1.0f / 255.0f);
-        rc = dfq_encoder_encode(loop->fast, x, loop->codes + loop->encoded * loop->code_dim);
+        rc = dfq_encoder_encode(fast, x, codes + k * loop->code_dim);
     }
-    if (rc)
-        loop->encoded--; /* the failed one is not encoded */
+    *done = rc ? k - 1 : k; /* the failed one is not encoded */
     dfq_free(x);
     return rc;
+}
+
+/* Encodes the observations not yet encoded with the current encoder. */
+static int encode_new(dfq_loop *loop)
+{
+    return encode_observations(loop, loop->fast, loop->encoded, loop->codes, &loop->encoded);
 }
 
 /* The state features of observation `cur` whose predecessor is `prev` (cur itself at an
@@ -345,13 +375,17 @@ static void features_of(const dfq_loop *loop, const float *codes, size_t prev, s
         out[d + i] = z[i] - zp[i];
 }
 
-/* Feature-space transitions from stored ones with the given codes. */
-static int build_set(const dfq_loop *loop, const float *codes, dfq_fqi_transitions **out)
+/* Feature-space transitions from stored ones with the given codes: every one, or with a
+ * mask [n_trans] those whose mask is `want`. */
+static int build_subset(const dfq_loop *loop, const float *codes, const uint8_t *mask, uint8_t want,
+                        dfq_fqi_transitions **out)
 {
     int rc = dfq_fqi_transitions_create(out, loop->feature_dim, loop->n_trans);
     float zf[DFQ_APPROX_MAX_DIM], zt[DFQ_APPROX_MAX_DIM];
     for (size_t t = 0; t < loop->n_trans && !rc; t++) {
         const stored_transition *s = &loop->trans[t];
+        if (mask && mask[t] != want)
+            continue;
         features_of(loop, codes, s->prev, s->from, zf);
         features_of(loop, codes, s->from, s->to, zt);
         rc = dfq_fqi_transitions_add(*out, zf, s->action, s->reward, zt, s->flags);
@@ -363,31 +397,37 @@ static int build_set(const dfq_loop *loop, const float *codes, dfq_fqi_transitio
     return rc;
 }
 
-static int geometry_from(dfq_loop *loop, const float *points, size_t n, size_t d, dfq_approx **out);
+/* Feature-space transitions from every stored one with the given codes. */
+static int build_set(const dfq_loop *loop, const float *codes, dfq_fqi_transitions **out)
+{
+    return build_subset(loop, codes, NULL, 0, out);
+}
+
+static int geometry_from(const dfq_loop *loop, const float *points, size_t n, size_t d, dfq_approx **out);
 
 /* The points a new feature space's geometry is fitted to: the codes of the observations, or
  * with velocity features the start features of the transitions ([*n][feature_dim]; *owned
  * says whether the caller frees them). NULL when out of memory. */
-static const float *geometry_points(const dfq_loop *loop, size_t *n, int *owned)
+static const float *geometry_points(const dfq_loop *loop, const float *codes, size_t *n, int *owned)
 {
     *owned = loop->feature_dim > loop->code_dim;
     if (!*owned) {
         *n = loop->n_obs;
-        return loop->codes;
+        return codes;
     }
     *n = loop->n_trans;
     float *p = dfq_alloc((loop->n_trans ? loop->n_trans : 1) * loop->feature_dim * sizeof *p);
     for (size_t t = 0; p && t < loop->n_trans; t++)
-        features_of(loop, loop->codes, loop->trans[t].prev, loop->trans[t].from, p + t * loop->feature_dim);
+        features_of(loop, codes, loop->trans[t].prev, loop->trans[t].from, p + t * loop->feature_dim);
     return p;
 }
 
-/* The approximator of a new feature space, its geometry from the current codes. */
-static int create_geometry(dfq_loop *loop, dfq_approx **out)
+/* The approximator of a new feature space, its geometry from the codes [n_obs][code_dim]. */
+static int create_geometry(const dfq_loop *loop, const float *codes, dfq_approx **out)
 {
     size_t d = loop->feature_dim, n;
     int owned;
-    const float *points = geometry_points(loop, &n, &owned);
+    const float *points = geometry_points(loop, codes, &n, &owned);
     if (!points)
         return DFQ_ERR_NOMEM;
     int rc = geometry_from(loop, points, n, d, out);
@@ -397,26 +437,27 @@ static int create_geometry(dfq_loop *loop, dfq_approx **out)
 }
 
 /* The approximator fitted to points [n][d]. */
-static int geometry_from(dfq_loop *loop, const float *points, size_t n, size_t d, dfq_approx **out)
+static int geometry_from(const dfq_loop *loop, const float *points, size_t n, size_t d, dfq_approx **out)
 {
+    float lo[DFQ_APPROX_MAX_DIM], hi[DFQ_APPROX_MAX_DIM];
     for (size_t i = 0; i < d; i++) {
-        loop->lo[i] = INFINITY;
-        loop->hi[i] = -INFINITY;
+        lo[i] = INFINITY;
+        hi[i] = -INFINITY;
     }
     for (size_t k = 0; k < n; k++)
         for (size_t i = 0; i < d; i++) {
             float v = points[k * d + i];
-            loop->lo[i] = v < loop->lo[i] ? v : loop->lo[i];
-            loop->hi[i] = v > loop->hi[i] ? v : loop->hi[i];
+            lo[i] = v < lo[i] ? v : lo[i];
+            hi[i] = v > hi[i] ? v : hi[i];
         }
     float extent = 0.0f;
     for (size_t i = 0; i < d; i++) {
-        float w = loop->hi[i] - loop->lo[i];
+        float w = hi[i] - lo[i];
         if (!(w > 1e-6f))
             w = 1e-6f;
         float m = (float)loop->cfg.grid_margin * w;
-        loop->lo[i] -= m;
-        loop->hi[i] = loop->lo[i] + w + 2.0f * m;
+        lo[i] -= m;
+        hi[i] = lo[i] + w + 2.0f * m;
         extent = w > extent ? w : extent;
     }
     switch (loop->cfg.approximator) {
@@ -424,7 +465,7 @@ static int geometry_from(dfq_loop *loop, const float *points, size_t n, size_t d
         size_t cells[DFQ_APPROX_MAX_DIM];
         for (size_t i = 0; i < d; i++)
             cells[i] = loop->cfg.grid_cells;
-        return dfq_approx_create_grid(out, d, loop->cfg.actions, cells, loop->lo, loop->hi);
+        return dfq_approx_create_grid(out, d, loop->cfg.actions, cells, lo, hi);
     }
     case DFQ_APPROX_IRREGULAR: {
         size_t k = loop->cfg.irregular_centres < n ? loop->cfg.irregular_centres : n;
@@ -448,10 +489,11 @@ static int geometry_from(dfq_loop *loop, const float *points, size_t n, size_t d
     }
 }
 
-/* The approximator of a new generation: its geometry, and the unhit rule of the config. */
-static int create_approximator(dfq_loop *loop, dfq_approx **out)
+/* The approximator of a new feature space with codes [n_obs][code_dim]: its geometry, and
+ * the unhit rule of the config. */
+static int create_approximator(const dfq_loop *loop, const float *codes, dfq_approx **out)
 {
-    int rc = create_geometry(loop, out);
+    int rc = create_geometry(loop, codes, out);
     if (!rc && (rc = dfq_approx_set_unhit(*out, loop->cfg.unhit))) {
         dfq_approx_destroy(*out);
         *out = NULL;
@@ -467,7 +509,7 @@ static int run_fqi(dfq_loop *loop, dfq_loop_report *r)
     int fresh_space = loop->q == NULL;
     int rc = DFQ_OK;
     if (fresh_space)
-        rc = create_approximator(loop, &loop->q);
+        rc = create_approximator(loop, loop->codes, &loop->q);
     if (!rc)
         rc = build_set(loop, loop->codes, &set);
     if (!rc)
@@ -492,6 +534,98 @@ static int run_fqi(dfq_loop *loop, dfq_loop_report *r)
         dfq_approx_destroy(loop->q);
         loop->q = NULL;
     }
+    return rc;
+}
+
+/* The held-out transitions of DFQ_LOOP_ACCEPT_RESIDUAL: mask[t] = 1 for a fraction holdout,
+ * drawn from the seed and the generation. [n_trans], NULL when out of memory. */
+static uint8_t *holdout_mask(const dfq_loop *loop)
+{
+    uint8_t *mask = dfq_alloc(loop->n_trans ? loop->n_trans : 1);
+    dfq_rng base, rng;
+    dfq_rng_seed(&base, loop->cfg.seed);
+    rng = dfq_rng_split(&base, 0x686f6c64u + (uint64_t)loop->generation); /* "hold" */
+    for (size_t t = 0; mask && t < loop->n_trans; t++)
+        mask[t] = dfq_rng_uniform(&rng) < loop->cfg.holdout;
+    return mask;
+}
+
+/* The mean squared Bellman residual of q on the transitions of set; *held gets how many were
+ * measured (those whose action q is informed about). NaN when none. */
+static double bellman_residual(const dfq_approx *q, const dfq_fqi_transitions *set, double gamma,
+                               size_t *held)
+{
+    double sum = 0.0, qv[DFQ_APPROX_MAX_ACTIONS];
+    uint8_t informed[DFQ_APPROX_MAX_ACTIONS];
+    size_t n = 0, d = set->dim;
+    for (size_t t = 0; t < set->count; t++) {
+        dfq_approx_eval(q, set->z + t * d, qv, informed);
+        if (!informed[set->action[t]])
+            continue;
+        double target = set->reward[t], next = 0.0;
+        if (!(set->flags[t] & DFQ_FQI_TERMINAL) && dfq_fqi_greedy(q, set->z_next + t * d, &next) >= 0)
+            target += gamma * next;
+        double e = qv[set->action[t]] - target;
+        sum += e * e;
+        n++;
+    }
+    *held = n;
+    return n ? sum / (double)n : NAN;
+}
+
+int dfq_loop_heldout_residual(const dfq_loop *loop, const float *codes, double *residual, size_t *held)
+{
+    if (!loop || !codes || !residual)
+        return DFQ_ERR_INVALID;
+    *residual = NAN;
+    size_t measured = 0;
+    uint8_t *mask = holdout_mask(loop);
+    dfq_fqi_transitions *fit = NULL, *test = NULL;
+    dfq_approx *q = NULL;
+    int rc = mask ? DFQ_OK : DFQ_ERR_NOMEM;
+    if (!rc)
+        rc = build_subset(loop, codes, mask, 0, &fit);
+    if (!rc)
+        rc = build_subset(loop, codes, mask, 1, &test);
+    if (!rc && fit->count > 0 && test->count > 0) {
+        rc = create_approximator(loop, codes, &q);
+        if (!rc) {
+            rc = dfq_fqi_solve(q, fit, &loop->cfg.fqi, NULL);
+            if (rc == DFQ_ERR_NOT_CONVERGED)
+                rc = DFQ_OK; /* the last iterate, as step E uses it */
+        }
+        if (!rc)
+            *residual = bellman_residual(q, test, loop->cfg.fqi.gamma, &measured);
+    }
+    if (held)
+        *held = measured;
+    dfq_approx_destroy(q);
+    dfq_fqi_transitions_destroy(fit);
+    dfq_fqi_transitions_destroy(test);
+    dfq_free(mask);
+    return rc;
+}
+
+/* DFQ_LOOP_ACCEPT_RESIDUAL: the held-out residuals of the current feature space and of the
+ * candidate autoencoder's (every observation encoded by it) into r. */
+static int compare_residuals(const dfq_loop *loop, const dfq_net *candidate, dfq_loop_report *r)
+{
+    dfq_net *encoder = NULL;
+    dfq_encoder *fast = NULL;
+    float *codes = dfq_alloc((loop->n_obs ? loop->n_obs : 1) * loop->code_dim * sizeof *codes);
+    size_t done;
+    int rc = codes ? dfq_autoencoder_encoder(&encoder, candidate) : DFQ_ERR_NOMEM;
+    if (!rc)
+        rc = dfq_encoder_create(&fast, encoder, 1);
+    if (!rc)
+        rc = encode_observations(loop, fast, 0, codes, &done);
+    if (!rc)
+        rc = dfq_loop_heldout_residual(loop, loop->codes, &r->residual_current, NULL);
+    if (!rc)
+        rc = dfq_loop_heldout_residual(loop, codes, &r->residual_candidate, NULL);
+    dfq_encoder_destroy(fast);
+    dfq_net_destroy(encoder);
+    dfq_free(codes);
     return rc;
 }
 

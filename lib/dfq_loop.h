@@ -11,9 +11,25 @@
  *    number the last one was trained on: at 100, 200, 400, ... observations. Each training
  *    is a new generation; by default a fresh net from random weights (seed + generation),
  *    layer-wise pre-trained and fine-tuned; optionally warm-started from the previous one.
- *    With keep_better (default), a candidate whose reconstruction error on the observations is
- *    not below the current net's is discarded, and the current feature space stays: a single
- *    badly converged training must not throw away a good encoder.
+ *    Whether the candidate replaces the current feature space is the acceptance rule's call:
+ *    - DFQ_LOOP_ACCEPT_RECONSTRUCTION (default): with keep_better (default), a candidate
+ *      whose reconstruction error on the observations is not below the current net's is
+ *      discarded, and the current feature space stays: a single badly converged training
+ *      must not throw away a good encoder; without keep_better every candidate replaces it
+ *      (the paper).
+ *    - DFQ_LOOP_ACCEPT_RESIDUAL: what control needs, from the stored transitions only. A
+ *      fixed fraction `holdout` of the transitions is drawn (dfq_rng from the seed and the
+ *      generation); in the current and in the candidate's feature space a fresh
+ *      approximator (its geometry from that space's codes of all observations, as a new
+ *      generation gets) is fitted by FQI from Q_0 = 0 on the other transitions, and the
+ *      mean squared Bellman residual (Q(z,a) - r - gamma max_a' Q(z',a'))^2 of the fitted Q
+ *      on the held-out transitions is measured (dfq_loop_heldout_residual). The candidate
+ *      replaces the current space only if its residual is lower. When the two residuals do
+ *      not tell the spaces apart (equal to 1e-6, e.g. 0 and 0 before any transition reached
+ *      the goal, when every Q-function is the constant -1 / (1 - gamma)), the reconstruction
+ *      rule above decides.
+ *    A discarded candidate leaves the generation, its encoder and its Q-function as they
+ *    were; the schedule moves on all the same.
  * D. Every stored observation is encoded with the current encoder (incrementally: only new
  *    observations, unless the encoder changed), giving F_Z.
  * E. FQI on F_Z from Q_0 = 0 (or, right after a new encoder with `transfer` on, from the Q
@@ -44,6 +60,12 @@
 #include "dfq_fqi.h"
 #include "dfq_net.h"
 
+/* The rules that accept or discard a newly trained autoencoder (step C). */
+typedef enum dfq_loop_accept {
+    DFQ_LOOP_ACCEPT_RECONSTRUCTION = 0, /* the lower reconstruction error (with keep_better) */
+    DFQ_LOOP_ACCEPT_RESIDUAL = 1        /* the lower held-out Bellman residual of FQI */
+} dfq_loop_accept;
+
 typedef struct dfq_loop_config {
     char topology[512];          /* autoencoder topology (default "lange2010") */
     size_t first_training;       /* observations before the first autoencoder (100) */
@@ -69,6 +91,10 @@ typedef struct dfq_loop_config {
     int keep_better;             /* 1: a new autoencoder that reconstructs the current
                                     observations worse than the current one is discarded and
                                     the feature space kept (default 1) */
+    dfq_loop_accept accept;      /* which rule accepts a new feature space (above; default
+                                    DFQ_LOOP_ACCEPT_RECONSTRUCTION) */
+    double holdout;              /* DFQ_LOOP_ACCEPT_RESIDUAL: the fraction of transitions
+                                    held out of the fit, in (0, 1) (default 0.2) */
     int velocity;                /* 1: FQI's state features are (z_t, z_t - z_{t-1}), the codes
                                     and their change since the episode's previous observation
                                     (0 at an episode's first step): the paper's proposal for
@@ -84,9 +110,14 @@ void dfq_loop_config_default(dfq_loop_config *cfg);
 
 typedef struct dfq_loop_report {
     int trained;              /* 1 if this update trained a new autoencoder */
-    int kept_previous;        /* 1 if it was discarded (keep_better): the generation stays */
+    int kept_previous;        /* 1 if it was discarded (the acceptance rule): the generation
+                                 stays */
     double previous_error;    /* the current net's error per image on the same data (NaN
                                  when not measured) */
+    double residual_current;  /* DFQ_LOOP_ACCEPT_RESIDUAL: the held-out Bellman residual in
+                                 the current feature space and in the candidate's (NaN when
+                                 not measured) */
+    double residual_candidate;
     int generation;           /* generation after the update (0: the random encoder) */
     size_t observations, transitions;
     dfq_autoencoder_report autoencoder; /* when trained */
@@ -141,6 +172,17 @@ const float *dfq_loop_codes(const dfq_loop *loop, size_t *encoded);
 int dfq_loop_transition_features(const dfq_loop *loop, size_t t, float *from, float *to);
 /* FQI's state features per observation: the code size, or twice it with velocity. */
 size_t dfq_loop_feature_size(const dfq_loop *loop);
+
+/* The measure of DFQ_LOOP_ACCEPT_RESIDUAL for the feature space given by codes
+ * [dfq_loop_observations][code size] (one per stored observation, e.g. dfq_loop_codes after
+ * an update): the mean squared Bellman residual, on the held-out fraction cfg.holdout of the
+ * stored transitions (drawn from the seed and the current generation: the same transitions
+ * for every codes), of the Q-function FQI fits from Q_0 = 0 on the others with a fresh
+ * approximator of the configured kind whose geometry is fitted to these codes. Held-out
+ * transitions whose action no fitted transition took are left out. *held (may be NULL) gets
+ * the number of held-out transitions measured. *residual is NaN when none is, or when no
+ * transition is left to fit. 0 or a DFQ_ERR_*. */
+int dfq_loop_heldout_residual(const dfq_loop *loop, const float *codes, double *residual, size_t *held);
 
 /* A model file for the agent: a DFQ_MODEL_NET section with the encoder, a
  * DFQ_MODEL_QFUNCTION section with the Q-function (absent before the first FQI) and a

@@ -7,7 +7,8 @@
 #     a folder that holds a run, before any long work; dfq-experiment --resume: 20 episodes
 #     straight = 10 + --resume to 20 = the same of an options.txt in the old format (one
 #     argument a line) = interrupted (SIGINT) + --resume = killed (SIGKILL) + --resume,
-#     curve.csv and models byte for byte; an interrupted run says so in summary.txt; no -1
+#     curve.csv (its candidate column too) and models byte for byte, a curve.csv without the
+#     candidate column resumed in its own columns; an interrupted run says so in summary.txt; no -1
 #     sentinel in it; --sensor camera with the renderer's options: 4 episodes = 2 + --resume
 #     = --config of its options.txt; camera options refused with the renderer;
 #   - dfq-trainer restarted on its run folder with other options lists them and exits 1,
@@ -60,6 +61,15 @@ expect 2 "cannot resume $tmp/used: $tmp/used/options.txt: No such file or direct
 "$experiment" --resume "$tmp/oldform" --episodes 20 > "$tmp/oldform.log" 2>&1 ||
   fail "--resume of an argument-per-line options.txt: $(tail -n 3 "$tmp/oldform.log")"
 grep -q "episode   10: .*(replayed, as stored)" "$tmp/resume.log" || fail "--resume does not replay episode 10"
+# a curve.csv of the code before its candidate column: resumed in its own 9 columns
+"$experiment" --out "$tmp/oldcurve" --episodes 10 "${fast[@]}" > /dev/null 2>&1 || fail "dfq-experiment 10 episodes"
+cut -d, -f1-9 "$tmp/oldcurve/curve.csv" > "$tmp/oldcurve.csv" && mv "$tmp/oldcurve.csv" "$tmp/oldcurve/curve.csv"
+"$experiment" --resume "$tmp/oldcurve" --episodes 20 > "$tmp/oldcurve.log" 2>&1 ||
+  fail "--resume of a curve.csv without the candidate column: $(tail -n 3 "$tmp/oldcurve.log")"
+awk -F, 'NF != 9 { bad++ } END { exit bad > 0 }' "$tmp/oldcurve/curve.csv" ||
+  fail "--resume of a 9-column curve.csv mixed in other rows"
+cmp -s <(cut -d, -f1-8 "$tmp/straight/curve.csv") <(cut -d, -f1-8 "$tmp/oldcurve/curve.csv") ||
+  fail "oldcurve: curve.csv differs from the uninterrupted run's"
 # the camera sensor takes every option of the renderer's, --resume too
 cam=(--sensor camera --size 40x30 --topology 40x30,20,2 --first-training 40 --pretrain-epochs 2 --finetune-epochs 2
      --threads 1 --unhit zero --candidates 2 --starts centres --approximator grid)
@@ -114,14 +124,20 @@ grep -q "^status: INTERRUPTED after episode $done_before of 20: the run is incom
   "$tmp/killed/summary.txt" || fail "summary.txt of an interrupted run: $(tail -n 1 "$tmp/killed/summary.txt")"
 "$experiment" --resume "$tmp/killed" > "$tmp/resume2.log" 2>&1 || fail "--resume after SIGINT: $(tail -n 3 "$tmp/resume2.log")"
 for run in resumed oldform killed sigkill; do
-  cmp -s <(cut -d, -f1-8 "$tmp/straight/curve.csv") <(cut -d, -f1-8 "$tmp/$run/curve.csv") ||
-    fail "$run: curve.csv differs from the uninterrupted run's"
+  cmp -s <(cut -d, -f1-8,10 "$tmp/straight/curve.csv") <(cut -d, -f1-8,10 "$tmp/$run/curve.csv") ||
+    fail "$run: curve.csv (without its seconds) differs from the uninterrupted run's"
   for f in "$tmp"/straight/models/*.dfq; do
     cmp -s "$f" "$tmp/$run/models/$(basename "$f")" || fail "$run: $(basename "$f") differs"
   done
   grep -q "^status: complete after episode 20 of 20" "$tmp/$run/summary.txt" || fail "$run: summary.txt not complete"
 done
 [ "$(wc -l < "$tmp/straight/curve.csv")" -eq 21 ] || fail "curve.csv of 20 episodes has $(wc -l < "$tmp/straight/curve.csv") lines"
+# the candidate column: 1 where the generation counts up, -1 or 0 where it stays
+awk -F, 'NR == 1 { if ($10 != "candidate") exit 1; g = 0; next }
+  { if (($5 != g) != ($10 == 1) || ($10 != 0 && $10 != 1 && $10 != -1)) exit 1; g = $5 }' \
+  "$tmp/straight/curve.csv" || fail "curve.csv's candidate column does not mark the generations"
+grep -q ',1$' "$tmp/straight/curve.csv" || fail "curve.csv marks no new feature space"
+
 n_models=$(ls "$tmp"/straight/models/*.dfq | wc -l)
 [ "$n_models" -ge 4 ] || fail "only $n_models models to compare"
 grep -q "first >= -5.6 never reached" "$tmp/straight/summary.txt" || fail "no 'never reached': $(head -n 1 "$tmp/straight/summary.txt")"

@@ -1,7 +1,8 @@
 /* test_loop.c: the DFQ loop's schedule (autoencoders at exactly 100, 200, 400, ... observations),
  * observation storage (each image once), its model file against the agent's policy, resuming
- * from a saved autoencoder, reproducibility from the seed, and the best of several autoencoder
- * candidates. */
+ * from a saved autoencoder, reproducibility from the seed, the best of several autoencoder
+ * candidates, and the held-out Bellman residual that accepts a new feature space. */
+#include <math.h>
 #include <string.h>
 
 #include "dfq_alloc.h"
@@ -200,44 +201,54 @@ START_TEST(reproducible_and_resumable)
 END_TEST
 
 /* keep_better: a candidate that reconstructs worse (here: one trained for no epochs at all)
- * is discarded, the generation and its Q-function stay, the schedule moves on. */
+ * is discarded, the generation and its Q-function stay, the schedule moves on. The same with
+ * --accept residual when the residuals cannot tell the spaces apart (one transition, no
+ * goal: both are 0 or NaN): the reconstruction decides. */
 START_TEST(a_worse_autoencoder_is_discarded)
 {
-    dfq_loop_config cfg;
-    small_config(&cfg, 11);
-    cfg.autoencoder.finetune_epochs = 60;
-    dfq_loop *trained = NULL, *loop = NULL;
-    ck_assert_int_eq(dfq_loop_create(&trained, &cfg), DFQ_OK);
-    dfq_rng rng;
-    dfq_rng_seed(&rng, 12);
-    dfq_state s = dfq_world_random_start(&rng);
-    uint8_t prev[900];
-    dfq_eval_observe(s, 30, 30, 5, 0.1, &rng, prev);
-    ck_assert_int_eq(feed_walk(trained, &rng, &s, prev, 150), 0);
-    ck_assert_int_eq(dfq_loop_update(trained, NULL), DFQ_OK);
-    ck_assert_int_eq(dfq_loop_generation(trained), 1);
-    cfg.keep_better = 1;
-    cfg.autoencoder.pretrain_epochs = 0;
-    cfg.autoencoder.finetune_epochs = 0;
-    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
-    for (size_t id = 0; id < dfq_loop_observations(trained); id++)
-        ck_assert_int_eq(dfq_loop_add_observation(loop, dfq_loop_observation(trained, id), NULL), DFQ_OK);
-    ck_assert_int_eq(dfq_loop_add_transition(loop, 0, 1, -1.0, 1, 0), DFQ_OK);
-    size_t n = dfq_loop_observations(loop);
-    ck_assert_int_eq(dfq_loop_restore(loop, dfq_loop_autoencoder(trained), 1, n / 2), DFQ_OK);
-    dfq_loop_report r;
-    ck_assert(dfq_loop_training_due(loop));
-    ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
-    ck_assert_int_eq(r.trained, 1);
-    ck_assert_int_eq(r.kept_previous, 1);
-    ck_assert_double_lt(r.previous_error, r.autoencoder.final_error);
-    ck_assert_int_eq(dfq_loop_generation(loop), 1);
-    ck_assert_uint_eq(dfq_loop_next_training(loop), 2 * n);
-    ck_assert_int_eq(memcmp(dfq_loop_autoencoder(loop)->params, dfq_loop_autoencoder(trained)->params,
-                            dfq_loop_autoencoder(loop)->n_params * sizeof(float)), 0);
-    ck_assert_ptr_nonnull(dfq_loop_qfunction(loop));
-    dfq_loop_destroy(loop);
-    dfq_loop_destroy(trained);
+    for (int rule = DFQ_LOOP_ACCEPT_RECONSTRUCTION; rule <= DFQ_LOOP_ACCEPT_RESIDUAL; rule++) {
+        dfq_loop_config cfg;
+        small_config(&cfg, 11);
+        cfg.autoencoder.finetune_epochs = 60;
+        dfq_loop *trained = NULL, *loop = NULL;
+        ck_assert_int_eq(dfq_loop_create(&trained, &cfg), DFQ_OK);
+        dfq_rng rng;
+        dfq_rng_seed(&rng, 12);
+        dfq_state s = dfq_world_random_start(&rng);
+        uint8_t prev[900];
+        dfq_eval_observe(s, 30, 30, 5, 0.1, &rng, prev);
+        ck_assert_int_eq(feed_walk(trained, &rng, &s, prev, 150), 0);
+        ck_assert_int_eq(dfq_loop_update(trained, NULL), DFQ_OK);
+        ck_assert_int_eq(dfq_loop_generation(trained), 1);
+        cfg.keep_better = 1;
+        cfg.accept = (dfq_loop_accept)rule;
+        cfg.autoencoder.pretrain_epochs = 0;
+        cfg.autoencoder.finetune_epochs = 0;
+        ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
+        for (size_t id = 0; id < dfq_loop_observations(trained); id++)
+            ck_assert_int_eq(dfq_loop_add_observation(loop, dfq_loop_observation(trained, id), NULL), DFQ_OK);
+        ck_assert_int_eq(dfq_loop_add_transition(loop, 0, 1, -1.0, 1, 0), DFQ_OK);
+        size_t n = dfq_loop_observations(loop);
+        ck_assert_int_eq(dfq_loop_restore(loop, dfq_loop_autoencoder(trained), 1, n / 2), DFQ_OK);
+        dfq_loop_report r;
+        ck_assert(dfq_loop_training_due(loop));
+        ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+        ck_assert_int_eq(r.trained, 1);
+        ck_assert_int_eq(r.kept_previous, 1);
+        ck_assert_double_lt(r.previous_error, r.autoencoder.final_error);
+        if (rule == DFQ_LOOP_ACCEPT_RECONSTRUCTION)
+            ck_assert(isnan(r.residual_current) && isnan(r.residual_candidate));
+        else /* no transition held out, or none left to fit: NaN; else the same 0 */
+            ck_assert((isnan(r.residual_current) && isnan(r.residual_candidate)) ||
+                      r.residual_current == r.residual_candidate);
+        ck_assert_int_eq(dfq_loop_generation(loop), 1);
+        ck_assert_uint_eq(dfq_loop_next_training(loop), 2 * n);
+        ck_assert_int_eq(memcmp(dfq_loop_autoencoder(loop)->params, dfq_loop_autoencoder(trained)->params,
+                                dfq_loop_autoencoder(loop)->n_params * sizeof(float)), 0);
+        ck_assert_ptr_nonnull(dfq_loop_qfunction(loop));
+        dfq_loop_destroy(loop);
+        dfq_loop_destroy(trained);
+    }
 }
 END_TEST
 
@@ -268,6 +279,174 @@ START_TEST(candidates_keep_the_better_autoencoder)
 }
 END_TEST
 
+/* A random walk as feed_walk's, recording the true state of every stored observation:
+ * states [room] gets them by id. */
+static void walk_with_states(dfq_loop *loop, uint64_t seed, int steps, dfq_state *states, size_t room)
+{
+    dfq_rng rng;
+    dfq_rng_seed(&rng, seed);
+    dfq_state s = dfq_world_random_start(&rng);
+    uint8_t prev[900], next[900];
+    dfq_eval_observe(s, 30, 30, 5, 0.1, &rng, prev);
+    for (int k = 0; k < steps; k++) {
+        int action = (int)dfq_rng_below(&rng, 4), terminal;
+        double reward;
+        dfq_state n = dfq_world_step(s, action, &reward, &terminal);
+        ck_assert_int_eq(dfq_eval_observe(n, 30, 30, 5, 0.1, &rng, next), 0);
+        size_t before = dfq_loop_observations(loop);
+        ck_assert_int_eq(dfq_loop_add_transition_images(loop, prev, action, reward, next,
+                                                        terminal ? DFQ_FQI_TERMINAL : 0, NULL), 0);
+        size_t after = dfq_loop_observations(loop);
+        ck_assert_uint_le(after, room);
+        states[after - 1] = n;
+        if (after == before + 2)
+            states[after - 2] = s;
+        memcpy(prev, next, sizeof next);
+        s = terminal ? dfq_world_random_start(&rng) : n;
+        if (terminal)
+            dfq_eval_observe(s, 30, 30, 5, 0.1, &rng, prev);
+    }
+}
+
+/* The measure of --accept residual: codes that are the true positions fit the held-out
+ * transitions far better than the same codes given to the wrong observations (a feature
+ * space that scatters the states), and the measure is a pure function of the codes. */
+START_TEST(heldout_residual_prefers_codes_that_know_the_state)
+{
+    enum { STEPS = 1500, ROOM = 2 * STEPS + 2 };
+    dfq_loop_config cfg;
+    small_config(&cfg, 21);
+    cfg.first_training = 100000; /* no training: only the measure */
+    dfq_loop *loop = NULL;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
+    dfq_state *states = dfq_alloc(ROOM * sizeof *states);
+    float *good = dfq_alloc(ROOM * 2 * sizeof *good), *scrambled = dfq_alloc(ROOM * 2 * sizeof *scrambled);
+    ck_assert(states && good && scrambled);
+    walk_with_states(loop, 22, STEPS, states, ROOM);
+    size_t n = dfq_loop_observations(loop);
+    for (size_t k = 0; k < n; k++) {
+        good[2 * k] = (float)states[k].x;
+        good[2 * k + 1] = (float)states[k].y;
+    }
+    dfq_rng rng;
+    dfq_rng_seed(&rng, 23);
+    memcpy(scrambled, good, n * 2 * sizeof *good);
+    for (size_t k = n - 1; k > 0; k--) { /* Fisher-Yates over the observations */
+        size_t j = (size_t)dfq_rng_below(&rng, k + 1);
+        float t0 = scrambled[2 * k], t1 = scrambled[2 * k + 1];
+        scrambled[2 * k] = scrambled[2 * j];
+        scrambled[2 * k + 1] = scrambled[2 * j + 1];
+        scrambled[2 * j] = t0;
+        scrambled[2 * j + 1] = t1;
+    }
+    double r_good, r_bad, again;
+    size_t held_good, held_bad;
+    ck_assert_int_eq(dfq_loop_heldout_residual(loop, good, &r_good, &held_good), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_heldout_residual(loop, scrambled, &r_bad, &held_bad), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_heldout_residual(loop, good, &again, NULL), DFQ_OK);
+    ck_assert(again == r_good);
+    /* about holdout (0.2) of the transitions, the same ones for both */
+    ck_assert_uint_eq(held_good, held_bad);
+    ck_assert_uint_gt(held_good, STEPS / 10);
+    ck_assert_uint_lt(held_good, STEPS * 3 / 10);
+    ck_assert(isfinite(r_good) && isfinite(r_bad));
+    ck_assert_double_lt(r_good, 0.1 * r_bad);
+    dfq_free(states);
+    dfq_free(good);
+    dfq_free(scrambled);
+    dfq_loop_destroy(loop);
+}
+END_TEST
+
+/* --accept residual at a training: the loop of `cfg` fed the walk of walk_seed, with
+ * `current` installed as generation 1 so that a training is due; its report. */
+static dfq_loop *residual_decision(const dfq_loop_config *cfg, const dfq_net *current, dfq_loop_report *r)
+{
+    dfq_loop *loop = loop_after_walk(cfg, 12, 400);
+    size_t n = dfq_loop_observations(loop);
+    ck_assert_int_eq(dfq_loop_restore(loop, current, 1, n / 2), DFQ_OK);
+    ck_assert(dfq_loop_training_due(loop));
+    ck_assert_int_eq(dfq_loop_update(loop, r), DFQ_OK);
+    ck_assert_int_eq(r->trained, 1);
+    ck_assert(isfinite(r->residual_current) && isfinite(r->residual_candidate));
+    ck_assert(isnan(r->previous_error)); /* the reconstruction is not the criterion */
+    ck_assert_ptr_nonnull(dfq_loop_qfunction(loop));
+    return loop;
+}
+
+/* --accept residual keeps a trained feature space against an untrained candidate (random
+ * weights: no epochs), and takes a trained candidate over an untrained current space. */
+START_TEST(residual_rule_rejects_and_accepts)
+{
+    dfq_loop_config cfg;
+    small_config(&cfg, 11);
+    cfg.autoencoder.pretrain_epochs = cfg.autoencoder.pretrain_epochs_local = 10;
+    cfg.autoencoder.finetune_epochs = 300;
+    dfq_loop *trained = loop_after_walk(&cfg, 12, 400);
+    ck_assert_int_eq(dfq_loop_update(trained, NULL), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_generation(trained), 1);
+    dfq_loop_config untrained = cfg;
+    untrained.autoencoder.pretrain_epochs = untrained.autoencoder.pretrain_epochs_local = 0;
+    untrained.autoencoder.finetune_epochs = 0;
+    dfq_loop *random_net = NULL;
+    ck_assert_int_eq(dfq_loop_create(&random_net, &untrained), DFQ_OK);
+
+    /* must reject: the candidate is a net of random weights */
+    untrained.accept = DFQ_LOOP_ACCEPT_RESIDUAL;
+    dfq_loop_report r;
+    dfq_loop *loop = residual_decision(&untrained, dfq_loop_autoencoder(trained), &r);
+    ck_assert_int_eq(r.kept_previous, 1);
+    ck_assert_double_gt(r.residual_candidate, r.residual_current);
+    ck_assert_int_eq(dfq_loop_generation(loop), 1);
+    const dfq_net *kept = dfq_loop_autoencoder(loop), *want = dfq_loop_autoencoder(trained);
+    ck_assert_int_eq(memcmp(kept->params, want->params, kept->n_params * sizeof(float)), 0);
+    dfq_loop_destroy(loop);
+
+    /* must accept: a trained candidate against the random net as the current space */
+    cfg.accept = DFQ_LOOP_ACCEPT_RESIDUAL;
+    loop = residual_decision(&cfg, dfq_loop_autoencoder(random_net), &r);
+    ck_assert_int_eq(r.kept_previous, 0);
+    ck_assert_double_lt(r.residual_candidate, r.residual_current);
+    ck_assert_int_eq(dfq_loop_generation(loop), 2);
+    kept = dfq_loop_autoencoder(loop);
+    want = dfq_loop_autoencoder(random_net);
+    ck_assert_int_ne(memcmp(kept->params, want->params, kept->n_params * sizeof(float)), 0);
+    dfq_loop_destroy(loop);
+    dfq_loop_destroy(random_net);
+    dfq_loop_destroy(trained);
+}
+END_TEST
+
+/* --accept residual with residuals that cannot tell the spaces apart (one stored transition:
+ * nothing to fit or nothing held out): a candidate that reconstructs better than the current
+ * net (random weights) is taken, as the reconstruction rule would. */
+START_TEST(a_residual_tie_is_decided_by_the_reconstruction)
+{
+    dfq_loop_config cfg;
+    small_config(&cfg, 11);
+    cfg.autoencoder.finetune_epochs = 60;
+    cfg.keep_better = 1;
+    cfg.accept = DFQ_LOOP_ACCEPT_RESIDUAL;
+    dfq_loop *walked = loop_after_walk(&cfg, 12, 150), *loop = NULL;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
+    for (size_t id = 0; id < dfq_loop_observations(walked); id++)
+        ck_assert_int_eq(dfq_loop_add_observation(loop, dfq_loop_observation(walked, id), NULL), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_add_transition(loop, 0, 1, -1.0, 1, 0), DFQ_OK);
+    size_t n = dfq_loop_observations(loop);
+    /* generation 1 is the loop's own random net (generation 0's weights) */
+    ck_assert_int_eq(dfq_loop_restore(loop, dfq_loop_autoencoder(walked), 1, n / 2), DFQ_OK);
+    dfq_loop_report r;
+    ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+    ck_assert_int_eq(r.trained, 1);
+    ck_assert(isnan(r.residual_current) && isnan(r.residual_candidate));
+    ck_assert_double_gt(r.previous_error, r.autoencoder.final_error);
+    ck_assert_int_eq(r.kept_previous, 0);
+    ck_assert_int_eq(dfq_loop_generation(loop), 2);
+    dfq_loop_destroy(loop);
+    dfq_loop_destroy(walked);
+}
+END_TEST
+
 START_TEST(bad_arguments_are_refused)
 {
     dfq_loop_config cfg;
@@ -280,6 +459,12 @@ START_TEST(bad_arguments_are_refused)
     ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_ERR_INVALID);
     small_config(&cfg, 1);
     cfg.candidates = 0;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_ERR_INVALID);
+    small_config(&cfg, 1);
+    cfg.holdout = 0.0;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_ERR_INVALID);
+    small_config(&cfg, 1);
+    cfg.accept = (dfq_loop_accept)7;
     ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_ERR_INVALID);
     small_config(&cfg, 1);
     ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
@@ -379,6 +564,9 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, model_file_gives_the_same_policy);
     tcase_add_test(tc, reproducible_and_resumable);
     tcase_add_test(tc, a_worse_autoencoder_is_discarded);
+    tcase_add_test(tc, heldout_residual_prefers_codes_that_know_the_state);
+    tcase_add_test(tc, residual_rule_rejects_and_accepts);
+    tcase_add_test(tc, a_residual_tie_is_decided_by_the_reconstruction);
     tcase_add_test(tc, bad_arguments_are_refused);
     tcase_add_test(tc, candidates_keep_the_better_autoencoder);
     tcase_add_test(tc, velocity_features_are_code_and_change);

@@ -204,7 +204,8 @@ typedef struct experiment {
     dfq_policy *policy;
     dfq_rng start_rng, noise_rng, act_rng, eval_rng;
     FILE *curve;
-    char **stored;   /* --resume: the rows of curve.csv without their seconds, replayed first */
+    int curve_marked; /* curve.csv has the candidate column (a run older than it has not) */
+    char **stored;   /* --resume: the rows' first 8 columns of curve.csv, replayed first */
     size_t n_stored;
     double stored_seconds; /* the seconds column of the last stored row */
     double *ep_x, *ep_y;
@@ -509,7 +510,8 @@ static int open_curve(experiment *r)
     if (!r->o.resume) {
         if (!(r->curve = fopen(path, "w")))
             return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
-        fputs(DFQ_RUNDIR_CURVE_HEADER, r->curve);
+        fputs(DFQ_RUNDIR_CURVE_HEADER_MARKED, r->curve);
+        r->curve_marked = 1;
         return 0;
     }
     FILE *f = fopen(path, "r");
@@ -521,12 +523,15 @@ static int open_curve(experiment *r)
     int header = 1, rc = r->stored ? 0 : dfq_rundir_fail(PROGRAM, "cannot read", path, DFQ_ERR_NOMEM);
     while (!rc && fgets(line, sizeof line, f)) {
         size_t len = strlen(line);
-        char *seconds = strrchr(line, ',');
+        char *seconds = line; /* the comma before the ninth column */
+        for (int k = 0; k < 8 && seconds; k++)
+            seconds = strchr(seconds + (k > 0), ',');
         if (!len || line[len - 1] != '\n' || !seconds)
             break; /* the row a kill cut */
         whole = ftell(f);
         if (header) {
             header = 0;
+            r->curve_marked = strstr(line, DFQ_RUNDIR_CURVE_MARK_COLUMN) != NULL; /* else: older */
             continue;
         }
         if (r->n_stored == (size_t)r->o.episodes) {
@@ -600,9 +605,16 @@ static int one_episode(experiment *r, long episode, int *stop)
     if (!rc && rep.trained && r->cfg.candidates > 1)
         printf("    kept candidate %d of %zu: error %.3f per image\n", rep.candidate + 1, r->cfg.candidates,
                rep.autoencoder.final_error);
-    if (!rc && rep.kept_previous)
+    if (!rc && rep.kept_previous && rep.residual_candidate != rep.residual_current &&
+        !isnan(rep.residual_current))
+        printf("    kept generation %d: the candidate's held-out residual %.6f is not below its %.6f\n",
+               rep.generation, rep.residual_candidate, rep.residual_current);
+    else if (!rc && rep.kept_previous)
         printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
                rep.generation, rep.autoencoder.final_error, rep.previous_error);
+    else if (!rc && rep.trained && !isnan(rep.residual_current))
+        printf("    new generation %d: its held-out residual %.6f against the previous %.6f\n",
+               rep.generation, rep.residual_candidate, rep.residual_current);
     dfq_eval_result ev;
     if (!rc)
         rc = dfq_eval_run(r->task, &r->sensor, r->policy, &r->eval_rng, &ev);
@@ -633,7 +645,10 @@ static int one_episode(experiment *r, long episode, int *stop)
     if ((size_t)episode == r->n_stored)
         r->t_replayed = t3;
     if (!replaying) {
-        fprintf(r->curve, "%s,%.3f\n", row, r->stored_seconds + t3 - r->t_replayed);
+        fprintf(r->curve, "%s,%.3f", row, r->stored_seconds + t3 - r->t_replayed);
+        if (r->curve_marked)
+            fprintf(r->curve, ",%d", dfq_rundir_curve_candidate(&rep));
+        fputc('\n', r->curve);
         fflush(r->curve);
     }
     double elapsed = t3 - r->t_start;

@@ -164,6 +164,11 @@ void dfq_rundir_curve_row(char *buf, size_t size, long episode, const dfq_eval_r
              ev->optimal, rep->generation, rep->observations, rep->transitions, rep->fqi.iterations);
 }
 
+int dfq_rundir_curve_candidate(const dfq_loop_report *rep)
+{
+    return !rep->trained ? 0 : rep->kept_previous ? -1 : 1;
+}
+
 int dfq_rundir_save_generation(const char *program, const char *dir, const dfq_loop *loop,
                                int generation)
 {

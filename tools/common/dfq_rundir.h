@@ -61,9 +61,20 @@ int dfq_rundir_mark_running(const char *program, const char *dir, long wanted);
  * generation,observations,transitions,fqi_iterations" (the header is DFQ_RUNDIR_CURVE_HEADER). */
 void dfq_rundir_curve_row(char *buf, size_t size, long episode, const dfq_eval_result *ev,
                           const dfq_loop_report *rep);
-#define DFQ_RUNDIR_CURVE_HEADER                                                                 \
+/* The columns of curve.csv up to its seconds: what every writer gives (the agent's too). */
+#define DFQ_RUNDIR_CURVE_COLUMNS                                                                \
     "episode,eval_reward,successes,optimal,generation,observations,transitions,fqi_iterations," \
-    "seconds\n"
+    "seconds"
+#define DFQ_RUNDIR_CURVE_HEADER DFQ_RUNDIR_CURVE_COLUMNS "\n"
+/* dfq-experiment's curve.csv marks the changes of feature space in a last column after the
+ * seconds: "candidate", what happened to the autoencoder trained after the episode
+ * (dfq_rundir_curve_candidate). Old tools read the columns before it unchanged. */
+#define DFQ_RUNDIR_CURVE_HEADER_MARKED DFQ_RUNDIR_CURVE_COLUMNS ",candidate\n"
+#define DFQ_RUNDIR_CURVE_MARK_COLUMN ",candidate"
+/* The candidate column of an episode: 0 no autoencoder was trained after it, 1 one was and
+ * replaced the feature space (the generation column counts up), -1 one was and the
+ * acceptance rule discarded it (the generation stays). */
+int dfq_rundir_curve_candidate(const dfq_loop_report *rep);
 
 /* Writes DIR/models/autoencoder-genG.dfq and DIR/models/policy-genG.dfq (the loop's encoder and
  * Q-function) for the loop's new generation G. 0, or prints "PROGRAM: cannot write PATH:
