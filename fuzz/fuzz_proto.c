@@ -10,7 +10,7 @@
  *
  * Checks: 0 or DFQ_ERR_MALFORMED; every view's pointers lie inside the message, with the
  * lengths it claims; strings end with their NUL inside the message; a transition that passes
- * the check has images of the stated size, an action in 0..3 and a finite reward; a chunk
+ * the check has images of the stated size, an action in 0..15 and a finite reward; a chunk
  * lies inside its model; evaluation steps read in range; a task that passes its check has
  * actions, an image size and start states in range; a view that accepts re-encodes
  * (lcm-gen's encoder) to exactly the bytes it read.
@@ -104,7 +104,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             check_obs(&t.next);
             size_t px = t.obs.num_pixels > 0 ? (size_t)t.obs.num_pixels : 900;
             if (dfq_proto_transition_check(&t, px) == NULL) {
-                FUZZ_CHECK(t.seq >= 1 && t.action >= 0 && t.action <= 3 && isfinite(t.reward));
+                FUZZ_CHECK(t.seq >= 1 && t.action >= 0 && t.action <= 15 && isfinite(t.reward));
                 FUZZ_CHECK((size_t)t.obs.num_pixels == px && (size_t)t.next.num_pixels == px);
                 FUZZ_CHECK((int64_t)t.obs.width * t.obs.height == t.obs.num_pixels);
             }

@@ -129,7 +129,7 @@ START_TEST(transition_values_are_checked)
         free(b);                                                                                   \
     } while (0)
     CHECK_SPOILED(t.seq = 0, "sequence");
-    CHECK_SPOILED(t.action = 4, "action");
+    CHECK_SPOILED(t.action = 16, "action");
     CHECK_SPOILED(t.action = -1, "action");
     CHECK_SPOILED(t.reward = NAN, "reward");
     CHECK_SPOILED(t.reward = INFINITY, "reward");

@@ -1,8 +1,9 @@
 /* test_proto_task.c: the task announcement (task_t, daemons/protocol/dfq_proto): the maze and
  * the slot car described from lib's task tables, encoded by lcm-gen and read back through the
  * view field by field; every truncation and a trailing byte refused; every kind of impossible
- * task refused by dfq_proto_task_check with a reason; a change of task seen; observations
- * that do not fit the task refused. */
+ * task refused by dfq_proto_task_check with a reason; a change of task seen (and the same task
+ * from another world told apart from it); observations and transitions that do not fit the
+ * task refused. */
 #include "dfq_check.h"
 #include <math.h>
 #include <stdlib.h>
@@ -162,10 +163,47 @@ START_TEST(a_change_of_task_is_seen)
     message.msg.step_cap = 21;
     ck_assert_int_eq(dfq_proto_parse_task(bytes, encode(&message.msg), &b), DFQ_OK);
     ck_assert_int_eq(dfq_proto_task_same(&a, &b), 0);
+    ck_assert_int_eq(dfq_proto_task_same_task(&a, &b), 0);
     message.msg.step_cap = 20;
     message.msg.world = "render-2";
     ck_assert_int_eq(dfq_proto_parse_task(bytes, encode(&message.msg), &b), DFQ_OK);
     ck_assert_int_eq(dfq_proto_task_same(&a, &b), 0);
+    /* another world of the same task, even with a name of another length: the same task */
+    ck_assert_int_eq(dfq_proto_task_same_task(&a, &b), 1);
+    ck_assert_int_eq(dfq_proto_task_same_task(&b, &a), 1);
+    message.msg.world = "r";
+    message.msg.name = "mazf";
+    ck_assert_int_eq(dfq_proto_parse_task(bytes, encode(&message.msg), &b), DFQ_OK);
+    ck_assert_int_eq(dfq_proto_task_same_task(&a, &b), 0);
+    message.msg.name = "maze";
+    message.msg.action_names[3] = "up";
+    ck_assert_int_eq(dfq_proto_parse_task(bytes, encode(&message.msg), &b), DFQ_OK);
+    ck_assert_int_eq(dfq_proto_task_same_task(&a, &b), 0);
+}
+END_TEST
+
+START_TEST(transitions_must_fit_the_task)
+{
+    ck_assert_int_eq(dfq_proto_task_describe(&message, dfq_task_slotcar(), DFQ_SLOTCAR_IMAGE_WIDTH,
+                                             DFQ_SLOTCAR_IMAGE_HEIGHT, "render"), DFQ_OK);
+    message.msg.num_actions = 3; /* a three-action task of 48 x 32 images */
+    dfq_proto_task t;
+    ck_assert_int_eq(dfq_proto_parse_task(bytes, encode(&message.msg), &t), DFQ_OK);
+    const int px = DFQ_SLOTCAR_IMAGE_WIDTH * DFQ_SLOTCAR_IMAGE_HEIGHT;
+    dfq_proto_transition v = {.seq = 1, .action = 2};
+    v.obs = (dfq_proto_obs){.width = DFQ_SLOTCAR_IMAGE_WIDTH, .height = DFQ_SLOTCAR_IMAGE_HEIGHT, .num_pixels = px,
+                            .last_action = -1, .step = 0};
+    v.next = v.obs;
+    v.next.last_action = 2, v.next.step = 1;
+    ck_assert_ptr_null(dfq_proto_task_fits_transition(&t, &v));
+    v.action = 3; /* within the protocol's 16, not the task's 3 */
+    ck_assert_ptr_nonnull(dfq_proto_task_fits_transition(&t, &v));
+    v.action = 2, v.next.width = 32, v.next.height = 48; /* the pixels, transposed */
+    ck_assert_ptr_nonnull(dfq_proto_task_fits_transition(&t, &v));
+    v.next.width = DFQ_SLOTCAR_IMAGE_WIDTH, v.next.height = DFQ_SLOTCAR_IMAGE_HEIGHT, v.obs.step = 101;
+    ck_assert_ptr_nonnull(dfq_proto_task_fits_transition(&t, &v));
+    v.obs.step = 0, v.next.last_action = 3;
+    ck_assert_ptr_nonnull(dfq_proto_task_fits_transition(&t, &v));
 }
 END_TEST
 
@@ -212,6 +250,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, impossible_tasks_refused);
     tcase_add_test(tc, a_change_of_task_is_seen);
     tcase_add_test(tc, observations_must_fit_the_task);
+    tcase_add_test(tc, transitions_must_fit_the_task);
     tcase_add_test(tc, tasks_the_message_cannot_carry);
     suite_add_tcase(s, tc);
     return s;

@@ -143,8 +143,8 @@ const char *dfq_proto_transition_check(const dfq_proto_transition *t, size_t pix
         return "sequence number below 1";
     if ((why = obs_check(&t->obs, pixels)) || (why = obs_check(&t->next, pixels)))
         return why;
-    if (t->action < 0 || t->action > 3)
-        return "action outside 0..3";
+    if (t->action < 0 || t->action >= DFQ_PROTO_TASK_MAX_ACTIONS)
+        return "action outside 0..15"; /* the task's own number: dfq_proto_task_fits_transition */
     if (!isfinite(t->reward))
         return "reward not finite";
     if (t->obs.terminal || t->obs.timeout)
@@ -520,6 +520,26 @@ int dfq_proto_task_same(const dfq_proto_task *a, const dfq_proto_task *b)
 {
     return a->body && b->body && a->body_size == b->body_size &&
            !memcmp(a->body, b->body, a->body_size);
+}
+
+int dfq_proto_task_same_task(const dfq_proto_task *a, const dfq_proto_task *b)
+{
+    /* the body after the version and the world's string (a checked view: both are there) */
+    if (!a->body || !b->body || a->version != b->version)
+        return 0;
+    size_t skip_a = 4 + 4 + strlen(a->world) + 1, skip_b = 4 + 4 + strlen(b->world) + 1;
+    return skip_a <= a->body_size && skip_b <= b->body_size && a->body_size - skip_a == b->body_size - skip_b &&
+           !memcmp(a->body + skip_a, b->body + skip_b, a->body_size - skip_a);
+}
+
+const char *dfq_proto_task_fits_transition(const dfq_proto_task *t, const dfq_proto_transition *v)
+{
+    const char *why = dfq_proto_task_fits(t, &v->obs);
+    if (!why)
+        why = dfq_proto_task_fits(t, &v->next);
+    if (!why && v->action >= t->num_actions)
+        why = "an action the task does not have";
+    return why;
 }
 
 const char *dfq_proto_task_fits(const dfq_proto_task *t, const dfq_proto_obs *o)

@@ -58,8 +58,9 @@ typedef struct dfq_proto_transition {
  * over. Checks the structure only; dfq_proto_transition_check judges the values. */
 int dfq_proto_parse_transition(const void *data, size_t size, dfq_proto_transition *t);
 /* NULL if t is a usable transition of images of `pixels` pixels, else why not: seq < 1, an
- * image of another size (or width x height != num_pixels), an action outside 0..3, a reward
- * that is not finite, a terminal successor that is also a timeout... */
+ * image of another size (or width x height != num_pixels), an action outside 0..15 (the
+ * protocol's bound; the task's is dfq_proto_task_fits_transition's), a reward that is not
+ * finite, a terminal successor that is also a timeout... */
 const char *dfq_proto_transition_check(const dfq_proto_transition *t, size_t pixels);
 
 /* A whole model_t: data points into the message. */
@@ -138,6 +139,8 @@ int dfq_proto_parse_status(const void *data, size_t size, dfq_proto_status *s);
 #define DFQ_PROTO_TASK_MAX_ACTIONS 16
 #define DFQ_PROTO_TASK_MAX_EVAL_STARTS 1024
 #define DFQ_PROTO_TASK_MAX_STEP_CAP 1000000
+/* The largest task_t a daemon decodes: 16 names, 3 x 1024 doubles and a few strings. */
+#define DFQ_PROTO_TASK_MAX_BYTES (64 * 1024)
 typedef struct dfq_proto_task {
     int64_t utime;
     int32_t version;
@@ -171,9 +174,15 @@ double dfq_proto_task_eval_y(const dfq_proto_task *t, int32_t i);
 double dfq_proto_task_optimal(const dfq_proto_task *t, int32_t i);
 /* 1 if a and b announce the same task from the same world (every field but utime). */
 int dfq_proto_task_same(const dfq_proto_task *a, const dfq_proto_task *b);
+/* 1 if a and b announce the same task, from whichever worlds (every field but utime and world):
+ * a trainer learns one task from every world that serves it. */
+int dfq_proto_task_same_task(const dfq_proto_task *a, const dfq_proto_task *b);
 /* NULL if observation o fits task t (its image size, with exactly width x height pixels; an
  * action below num_actions or -1; its step within the cap); else what does not. */
 const char *dfq_proto_task_fits(const dfq_proto_task *t, const dfq_proto_obs *o);
+/* NULL if transition v (checked by dfq_proto_transition_check) fits task t: both its
+ * observations (dfq_proto_task_fits) and its action; else why not. */
+const char *dfq_proto_task_fits_transition(const dfq_proto_task *t, const dfq_proto_transition *v);
 
 /* The task_t that announces lib task `task`, seen in images of width x height, served by
  * world `world`: its evaluation starts listed (EVAL_AT_STATES, the first two state numbers),
