@@ -330,7 +330,10 @@ static int collect_seqs(void *user, const dfq_eventlog_event *ev)
     return 0;
 }
 
-/* dfq-trainer on the run folder dir (no autoencoder training), once it acknowledges. */
+static void publish_task(bus *b, const char *world, int width, int height, void (*forge)(dfq_task_t *));
+
+/* dfq-trainer on the run folder dir (no autoencoder training), once it acknowledges, told the
+ * maze's task (it stores no transition before its task). */
 static bus *start_trainer(char *dir, pid_t *pid)
 {
     char *argv[] = {"dfq-trainer", "--run", dir, "--first-training", "100000", "--status-interval", "0.2",
@@ -339,6 +342,7 @@ static bus *start_trainer(char *dir, pid_t *pid)
     bus *b = open_bus("trainer");
     lcm_subscribe(b->lcm, DFQ_CHANNEL_TRAINER_STATE, on_state, b);
     ck_assert_msg(wait_count(b, &b->n_states, 0, 5000) == 0, "dfq-trainer did not come up");
+    publish_task(b, "test", DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_IMAGE_SIDE, NULL);
     return b;
 }
 

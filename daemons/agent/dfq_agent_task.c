@@ -13,9 +13,6 @@
 #include "dfq_error.h"
 #include "lcmtypes/dfq_task_t.h"
 
-/* The largest task_t decoded: 16 names, 3 x 1024 doubles and a few strings. */
-#define MAX_TASK_BYTES (64 * 1024)
-
 static void refuse(agent *a, const char *channel, const char *world, const char *why)
 {
     char text[256];
@@ -66,7 +63,7 @@ void agent_on_task(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     agent_world *w = user;
     agent *a = w->a;
-    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, MAX_TASK_BYTES, __dfq_task_t_get_hash()))
+    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, DFQ_PROTO_TASK_MAX_BYTES, __dfq_task_t_get_hash()))
         return;
     dfq_proto_task t;
     if (dfq_proto_parse_task(rbuf->data, rbuf->data_size, &t) != 0) {

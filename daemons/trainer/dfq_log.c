@@ -67,9 +67,12 @@ static const char about[] =
     "  sections, network; policies with their Q-function); exits 0 if all load, 1 otherwise;\n"
     "  lists left-over temporary files.\n"
     "replay LOG: re-trains from LOG (a trainer log or an lcm-logger log of a run) with the DFQ\n"
-    "  loop options given, writing the models into DIR/models/ and DIR/updates.csv. Exits 1 if\n"
-    "  LOG is not an LCM log, holds no transition or misses some.\n"
-    "--topology tells the image size (check) and the autoencoders' topology (check-models).";
+    "  loop options given, writing the models into DIR/models/ and DIR/updates.csv; the number\n"
+    "  of actions is that of the task LOG records (task_t; none: the maze's). Exits 1 if LOG is\n"
+    "  not an LCM log, holds no transition or misses some, 2 if its task's images do not fit\n"
+    "  --topology.\n"
+    "--topology tells the image size (check: if given, else that of the task the log records,\n"
+    "  else the maze's) and the autoencoders' topology (check-models).";
 
 /* Options given that the sub-command does not take, and what it needs. 0 or DFQ_OPTS_USAGE. */
 static int check_usage(const dfq_opts *p, const log_options *o)
@@ -136,6 +139,44 @@ static int parse(int argc, char **argv, dfq_opts *p, log_options *o, dfq_loop_co
     return rc;
 }
 
+/* ---- the task ------------------------------------------------------------------------- */
+
+/* The maze's number of actions, which the logs before task_t were all made with. */
+#define LEGACY_ACTIONS 4
+
+/* What the log's scan s says of its task, into buf: "task 'NAME' of world 'W' (A actions,
+ * W x H images)", or that it records none (then the maze's, as every run before task_t). */
+static const char *describe_task(const trainer_scan *s, char *buf, size_t n)
+{
+    dfq_proto_task v;
+    if (!trainer_scan_task(s, &v))
+        snprintf(buf, n, "no task (a log from before the task announcement: the maze's %d actions)", LEGACY_ACTIONS);
+    else
+        snprintf(buf, n, "task '%s' of world '%s' (%d actions, %d x %d images)%s", v.name, v.world, v.num_actions,
+                 v.width, v.height, s->task_changes ? " and others after it" : "");
+    return buf;
+}
+
+/* The loop's actions from the log's task (none: the maze's); 0, or 2 (printed) if its images
+ * are not the size the topology takes. */
+static int take_task(const char *path, const trainer_scan *s, dfq_loop_config *cfg, size_t pixels)
+{
+    dfq_proto_task v;
+    char text[512];
+    printf(PROGRAM ": %s holds %s\n", path, describe_task(s, text, sizeof text));
+    if (!trainer_scan_task(s, &v)) {
+        cfg->actions = LEGACY_ACTIONS;
+        return 0;
+    }
+    if ((size_t)v.width * (size_t)v.height != pixels) {
+        fprintf(stderr, PROGRAM ": %s: the task's %d x %d images do not fit --topology %.120s (%zu pixels)\n", path,
+                v.width, v.height, cfg->topology, pixels);
+        return 2;
+    }
+    cfg->actions = (size_t)v.num_actions;
+    return 0;
+}
+
 /* ---- check ---------------------------------------------------------------------------- */
 
 /* Prints what the log at path holds; 0 only for a clean log: intact events only (every one
@@ -153,11 +194,13 @@ static int check_one(const char *path, trainer_scan *s)
             if (q < k)
                 crc = dfq_crc32(crc, s->by_seq[q].raw, s->by_seq[q].size);
         }
+    char task[512];
     printf("%s: %" PRId64 " transitions, contiguous 1..%" PRId64 ", highest %" PRId64 ", %ld duplicates, %" PRId64
            " missing, %ld unusable, %zu updates (last covers 1..%" PRId64 "), %ld intact events (%ld sealed), "
-           "%ld damaged regions (%ld bytes), crc %08" PRIx32 "\n",
+           "%ld damaged regions (%ld bytes), %s, crc %08" PRIx32 "\n",
            path, present, k, s->max_seq, s->duplicates, s->max_seq - present, s->bad, s->updates.n,
-           s->updates.n ? s->updates.v[s->updates.n - 1] : 0, r.events, r.sealed, r.damaged, r.damaged_bytes, crc);
+           s->updates.n ? s->updates.v[s->updates.n - 1] : 0, r.events, r.sealed, r.damaged, r.damaged_bytes,
+           describe_task(s, task, sizeof task), crc);
     dfq_eventlog_describe(stderr, PROGRAM, path, &r, NULL);
     const char *why = r.damaged                                 ? "damaged regions"
                       : r.sealed > 0 && r.sealed < r.events     ? "events without their seal (unverifiable)"
@@ -192,12 +235,13 @@ static int compare_logs(const char *path, const trainer_scan *s, const char *oth
     return absent + differ != 0;
 }
 
-static int check_log(const char *path, const char *other, size_t pixels)
+static int check_log(const char *path, const char *other, size_t pixels, int pixels_from_task)
 {
     trainer_scan s, o;
     memset(&s, 0, sizeof s);
     memset(&o, 0, sizeof o);
     s.pixels = o.pixels = pixels;
+    s.pixels_from_task = o.pixels_from_task = pixels_from_task;
     int bad = check_one(path, &s);
     if (other) /* a bus log: re-sends and other traffic are normal */
         bad |= trainer_scan_read(PROGRAM, other, &o, NULL) ? 1 : compare_logs(path, &s, other, &o);
@@ -225,7 +269,7 @@ static int load_model(const char *path, const char *name, const dfq_net *ae)
     int gen = -1;
     rc = dfq_model_read_file(path, &buf, &len);
     if (!rc)
-        rc = dfq_policy_from_model(&p, buf, len, 4, 1, &gen);
+        rc = dfq_policy_from_model(&p, buf, len, 1, 1, &gen); /* the actions: its Q-function's */
     if (!rc && !dfq_policy_qfunction(p))
         rc = DFQ_ERR_MALFORMED; /* a trainer's model always has a Q-function */
     dfq_policy_destroy(p);
@@ -375,6 +419,9 @@ static int replay(const log_options *o, dfq_loop_config *cfg, size_t pixels)
     rc = trainer_scan_read(PROGRAM, o->path, &s, &r) ? 1 : 0;
     if (!rc) {
         dfq_eventlog_describe(stderr, PROGRAM, o->path, &r, NULL);
+        rc = take_task(o->path, &s, cfg, pixels);
+    }
+    if (!rc) {
         v = trainer_scan_present(&s, &n);
         rc = replay_plan(o, &s, v, n, &points);
     }
@@ -387,8 +434,9 @@ static int replay(const log_options *o, dfq_loop_config *cfg, size_t pixels)
     return rc;
 }
 
-/* The sub-command o->command: its exit status. */
-static int run_command(const log_options *o, dfq_loop_config *cfg)
+/* The sub-command o->command: its exit status. topology_given: --topology was given (else
+ * check takes a log's image size from the task it records). */
+static int run_command(const log_options *o, dfq_loop_config *cfg, int topology_given)
 {
     if (!strcmp(o->command, "check-models"))
         return check_models(o->path, cfg->topology);
@@ -401,7 +449,7 @@ static int run_command(const log_options *o, dfq_loop_config *cfg)
     size_t pixels = dfq_net_inputs(ae);
     dfq_net_destroy(ae);
     if (!strcmp(o->command, "check"))
-        return check_log(o->path, o->compare, pixels);
+        return check_log(o->path, o->compare, pixels, !topology_given);
     return replay(o, cfg, pixels);
 }
 
@@ -412,7 +460,7 @@ int main(int argc, char **argv)
     log_options o;
     dfq_loop_config cfg;
     int rc = parse(argc, argv, &p, &o, &cfg);
-    rc = rc ? dfq_opts_exit_status(rc) : run_command(&o, &cfg);
+    rc = rc ? dfq_opts_exit_status(rc) : run_command(&o, &cfg, dfq_opts_given(&p, "topology"));
     dfq_opts_free(&p);
     return rc;
 }

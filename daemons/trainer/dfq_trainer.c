@@ -65,13 +65,15 @@ static int parse(int argc, char **argv, trainer *t)
     *p = (dfq_opts){
         .program = TRAINER_PROGRAM,
         .usage = "--run DIR [options]",
-        .about = "The DFQ trainer daemon (paper section III-C, steps C-E). Listens on " DFQ_CHANNEL_TRANSITION ",\n"
-                 DFQ_CHANNEL_MODEL_REQUEST " and " DFQ_CHANNEL_STATUS_REQUEST "; publishes " DFQ_CHANNEL_TRAINER_STATE
+        .about = "The DFQ trainer daemon (paper section III-C, steps C-E). Listens on " DFQ_CHANNEL_TASK
+                 " (the world's task: its images\nmust be the size --topology takes; nothing is stored before it), "
+                 DFQ_CHANNEL_TRANSITION ",\n" DFQ_CHANNEL_MODEL_REQUEST " and " DFQ_CHANNEL_STATUS_REQUEST "; publishes " DFQ_CHANNEL_TRAINER_STATE
                  " (acknowledgements),\n" DFQ_CHANNEL_MODEL_CHUNK ", " DFQ_CHANNEL_UPDATE " and " DFQ_CHANNEL_STATUS
                  ". Stores every transition in DIR/transitions.lcmlog\n"
                  "(flushed to disk before it is acknowledged), models in DIR/models/, updates in DIR/updates.csv.\n"
                  "Started again on the same DIR it resumes where it stopped, with the options of\n"
-                 "DIR/trainer-config.txt: other options are refused (listed) unless --force-options.\n"
+                 "DIR/trainer-config.txt: other options are refused (listed) unless --force-options;\n"
+                 "a task on the bus other than the one its log records stops it (exit status 2).\n"
                  "dfq-log checks its log and models and re-trains a run offline.",
         .groups = groups,
         .ngroups = DFQ_OPT_COUNT(groups),
@@ -114,8 +116,9 @@ static int start(trainer *t)
     pthread_cond_init(&t->work.cv, NULL);
     dfq_daemon_counters_init(&t->bus.ctr);
     t->t_start = dfq_train_clock();
-    if (trainer_store_open(t))
-        return 1;
+    int rc = trainer_store_open(t);
+    if (rc)
+        return rc;
     if (trainer_run_open_updates(&t->run, 0)) {
         fprintf(stderr, TRAINER_PROGRAM ": cannot write %s: %s\n", t->run.path_updates, strerror(errno));
         return 1;
@@ -125,7 +128,7 @@ static int start(trainer *t)
         fprintf(stderr, TRAINER_PROGRAM ": cannot create the LCM instance (check --lcm-url)\n");
         return 1;
     }
-    int rc = trainer_worker_start(t);
+    rc = trainer_worker_start(t);
     if (rc) {
         fprintf(stderr, TRAINER_PROGRAM ": cannot start the worker: %s\n",
                 rc == DFQ_ERR_IO ? "cannot create a pipe" : dfq_strerror(rc));
@@ -164,10 +167,13 @@ int main(int argc, char **argv)
         rc = start(&t);
     if (rc) {
         dfq_loop_destroy(t.work.loop);
+        trainer_task_free(&t);
         return rc;
     }
-    fprintf(stderr, TRAINER_PROGRAM ": serving; %zu-pixel images, %s, run folder %s, %" PRId64 " transitions stored\n",
-            t.pixels, t.cfg.topology, t.o.run, t.store.synced_seq);
+    fprintf(stderr,
+            TRAINER_PROGRAM ": serving; %zu-pixel images, %s, run folder %s, %" PRId64 " transitions stored; task %s\n",
+            t.pixels, t.cfg.topology, t.o.run, t.store.synced_seq,
+            t.task.known ? t.task.view.name : "none yet (waiting for " DFQ_CHANNEL_TASK ")");
     rc = trainer_serve(&t);
     int crc = trainer_store_commit(&t);
     trainer_worker_join(&t);
@@ -185,6 +191,10 @@ int main(int argc, char **argv)
     dfq_loop_destroy(t.work.loop);
     trainer_run_close(&t.run);
     dfq_opts_free(&t.opts);
+    int task_status = t.task.exit_status;
+    trainer_task_free(&t);
+    if (task_status)
+        return task_status;
     if (rc && rc != DFQ_ERR_STATE) {
         fprintf(stderr, TRAINER_PROGRAM ": %s\n", dfq_strerror(rc));
         return 1;

@@ -6,6 +6,8 @@
  *                         group commit, the restart from the log
  *   dfq_trainer_worker.c  the training worker thread and its hand-over of updates
  *   dfq_trainer_models.c  the latest model: installed after an update, served in chunks
+ *   dfq_trainer_task.c    the task learnt: from the run's log or the bus's task_t, recorded
+ *                         in the log, the loop made for its actions; another task refused
  * and, shared with dfq-log, dfq_trainer_run (the run folder, one update) and dfq_trainer_scan
  * (a log by sequence number). */
 #ifndef DFQ_TRAINER_H
@@ -85,6 +87,19 @@ typedef struct trainer_model {
     int generation, fqi_iterations;
 } trainer_model;
 
+/* The task the run learns (LCM thread; dfq_trainer_task.c). Nothing is stored before the
+ * bus has announced it (confirmed); a resumed run knows it from its log first. */
+typedef struct trainer_task {
+    uint8_t *raw;        /* the task_t's bytes, as logged */
+    size_t size;
+    dfq_proto_task view; /* of raw (known) */
+    int known;           /* from the log or the bus */
+    int legacy;          /* the log holds transitions but no task: a maze run from before task_t */
+    int confirmed;       /* the bus announced it: transitions are stored */
+    int exit_status;     /* 2: the bus's task is not the run's, or does not fit the options */
+    int64_t changes;     /* announcements of another task after the first, refused */
+} trainer_task;
+
 typedef struct trainer {
     dfq_opts opts; /* the parser's state: holds the values read from --config files */
     trainer_options o;
@@ -95,6 +110,7 @@ typedef struct trainer {
     trainer_store store;
     trainer_work work;
     trainer_model model;
+    trainer_task task;
     double t_start;
 } trainer;
 
@@ -106,9 +122,10 @@ int trainer_serve(trainer *t);
 int trainer_serve_finish(trainer *t);
 
 /* dfq_trainer_store.c */
-/* Opens (recovering) the run folder's log and reads it back: the loop gets every complete
- * episode, the newest autoencoder is restored and one update over them is scheduled. Prints
- * why not; 0 or 1. */
+/* Opens (recovering) the run folder's log and reads it back: the task it records is taken
+ * (trainer_task_from_log), the loop gets every complete episode, the newest autoencoder is
+ * restored and one update over them is scheduled. Prints why not; 0, 1 or 2 (the log's task
+ * does not fit the options). */
 int trainer_store_open(trainer *t);
 /* A screened transition v (bytes data, size) from the bus: appended if it is the next or
  * fills a gap, else counted as a duplicate or a gap. */
@@ -119,6 +136,22 @@ int trainer_store_commit(trainer *t);
 /* Logs update_t (encoded, size bytes) durably. */
 int trainer_store_log_update(trainer *t, int64_t update, const uint8_t *buf, size_t size, int64_t utime);
 int trainer_store_close(trainer *t);
+
+/* dfq_trainer_task.c */
+/* After the log's scan s, before it is read back: the task the log records (the loop made
+ * anew for its number of actions) or, for a log of transitions without one, the maze's of
+ * runs before task_t. 0, or the exit status (2: the task's images do not fit --topology). */
+int trainer_task_from_log(trainer *t, const trainer_scan *s);
+/* The handler of DFQ_TASK (user: the trainer): the first possible task is the run's (logged
+ * durably before any transition is stored); a resumed run's must be its log's, else the
+ * trainer stops with exit status 2; a later other one is refused and counted. */
+void trainer_on_task(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
+/* NULL if the screened transition v may be stored: the task is confirmed and v fits it;
+ * else why not (*late 1: before the task, to be sent again). */
+const char *trainer_task_admits(const trainer *t, const dfq_proto_transition *v, int *late);
+/* The task for the status detail: "task NAME" or "waiting for the task". */
+const char *trainer_task_label(const trainer *t);
+void trainer_task_free(trainer *t);
 
 /* dfq_trainer_worker.c */
 int trainer_worker_start(trainer *t);

@@ -1,5 +1,6 @@
 /* dfq_trainer_bus.c: the trainer's LCM side: transitions screened (hardened views of
- * daemons/protocol) and handed to the store, acknowledgements (trainer_state_t) after each
+ * daemons/protocol, the task's fit) and handed to the store, the task announcements
+ * (dfq_trainer_task.c), acknowledgements (trainer_state_t) after each
  * group commit and as a heartbeat, status replies and heartbeats, each update announced
  * (update_t) once it is logged, and the main loop that drives it all. */
 #include <errno.h>
@@ -48,9 +49,9 @@ static void publish_status(trainer *t, int64_t request_id)
 {
     const trainer_store *st = &t->store;
     snprintf(t->bus.detail, sizeof t->bus.detail,
-             "stored %" PRId64 ", model %" PRId64 " (gen %d) covers %" PRId64 ", %s, %" PRId64 " duplicates, %" PRId64
+             "task %s, stored %" PRId64 ", model %" PRId64 " (gen %d) covers %" PRId64 ", %s, %" PRId64 " duplicates, %" PRId64
              " gaps (last: %" PRId64 " while %" PRId64 " expected), %zu missing, %" PRId64 " filled",
-             st->synced_seq, t->model.id, t->model.generation, t->model.seq,
+             trainer_task_label(t), st->synced_seq, t->model.id, t->model.generation, t->model.seq,
              trainer_worker_busy(t) ? "training" : "idle", st->duplicates, st->gaps, st->gap_seq, st->gap_expected,
              st->n_missing, st->filled);
     dfq_status_t s;
@@ -72,6 +73,13 @@ static void on_transition(const lcm_recv_buf_t *rbuf, const char *channel, void 
         return;
     }
     const char *why = dfq_proto_transition_check(&v, t->pixels);
+    int late = 0;
+    if (!why)
+        why = trainer_task_admits(t, &v, &late);
+    if (why && late) {
+        dfq_daemon_drop_out_of_sequence(&t->bus.ctr, TRAINER_NAME, channel, why);
+        return;
+    }
     if (why) {
         dfq_daemon_drop_malformed(&t->bus.ctr, TRAINER_NAME, channel, why);
         return;
@@ -207,13 +215,16 @@ int trainer_serve(trainer *t)
     lcm_subscription_t *s1 = lcm_subscribe(lcm, DFQ_CHANNEL_TRANSITION, on_transition, t);
     lcm_subscription_t *s2 = lcm_subscribe(lcm, DFQ_CHANNEL_MODEL_REQUEST, trainer_on_model_request, t);
     lcm_subscription_t *s3 = lcm_subscribe(lcm, DFQ_CHANNEL_STATUS_REQUEST, on_status_request, t);
-    int rc = s1 && s2 && s3 ? DFQ_OK : DFQ_ERR_LCM;
+    lcm_subscription_t *s4 = lcm_subscribe(lcm, DFQ_CHANNEL_TASK, trainer_on_task, t);
+    int rc = s1 && s2 && s3 && s4 ? DFQ_OK : DFQ_ERR_LCM;
     if (s1)
         lcm_subscription_set_queue_capacity(s1, 100000);
     if (s2)
         lcm_subscription_set_queue_capacity(s2, DFQ_DAEMON_QUEUE_CAPACITY);
     if (s3)
         lcm_subscription_set_queue_capacity(s3, DFQ_DAEMON_QUEUE_CAPACITY);
+    if (s4)
+        lcm_subscription_set_queue_capacity(s4, DFQ_DAEMON_QUEUE_CAPACITY);
     if (!rc)
         rc = serve_loop(t);
     if (s1)
@@ -222,5 +233,7 @@ int trainer_serve(trainer *t)
         lcm_unsubscribe(lcm, s2);
     if (s3)
         lcm_unsubscribe(lcm, s3);
+    if (s4)
+        lcm_unsubscribe(lcm, s4);
     return rc;
 }

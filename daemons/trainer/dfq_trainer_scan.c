@@ -68,7 +68,8 @@ void trainer_points_free(trainer_points *p)
 static int scan_transition(trainer_scan *s, const uint8_t *data, size_t size)
 {
     dfq_proto_transition v;
-    if (dfq_proto_parse_transition(data, size, &v) || dfq_proto_transition_check(&v, s->pixels) ||
+    size_t pixels = s->pixels_from_task && s->task ? s->task_pixels : s->pixels;
+    if (dfq_proto_parse_transition(data, size, &v) || dfq_proto_transition_check(&v, pixels) ||
         v.seq > MAX_SEQ) {
         s->bad++;
         return 0;
@@ -99,11 +100,39 @@ static int scan_transition(trainer_scan *s, const uint8_t *data, size_t size)
     return 0;
 }
 
+/* Keeps the first possible task_t's bytes; counts another task after it. */
+static int scan_task(trainer_scan *s, const uint8_t *data, size_t size)
+{
+    dfq_proto_task v, first;
+    if (dfq_proto_parse_task(data, size, &v) || dfq_proto_task_check(&v)) {
+        s->bad++;
+        return 0;
+    }
+    if (s->task) {
+        if (trainer_scan_task(s, &first) && !dfq_proto_task_same_task(&first, &v))
+            s->task_changes++;
+        return 0;
+    }
+    if (!(s->task = malloc(size)))
+        return DFQ_ERR_NOMEM;
+    memcpy(s->task, data, size);
+    s->task_size = size;
+    s->task_pixels = (size_t)v.width * (size_t)v.height;
+    return 0;
+}
+
+int trainer_scan_task(const trainer_scan *s, dfq_proto_task *view)
+{
+    return s->task && dfq_proto_parse_task(s->task, s->task_size, view) == 0;
+}
+
 int trainer_scan_event(void *user, const dfq_eventlog_event *ev)
 {
     trainer_scan *s = user;
     if (!strcmp(ev->channel, DFQ_CHANNEL_TRANSITION))
         return scan_transition(s, ev->data, ev->size);
+    if (!strcmp(ev->channel, DFQ_CHANNEL_TASK))
+        return scan_task(s, ev->data, ev->size);
     if (!strcmp(ev->channel, DFQ_CHANNEL_UPDATE)) {
         dfq_update_t u;
         if (dfq_proto_parse_update(ev->data, ev->size, &u) || u.seq < 0) {
@@ -137,6 +166,8 @@ void trainer_scan_free(trainer_scan *s)
         free(s->by_seq[i].raw);
     free(s->by_seq);
     trainer_points_free(&s->updates);
+    free(s->task);
+    s->task = NULL;
     s->by_seq = NULL;
     s->cap = 0;
 }

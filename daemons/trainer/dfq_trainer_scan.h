@@ -1,6 +1,7 @@
 /* dfq_trainer_scan.h: a trainer log read back by sequence number, for the daemon's restart
  * and for dfq-log (check, replay): the transitions by seq (a duplicate counted, not kept),
- * the logged update_t records, and where the episodes end (the update points).
+ * the logged update_t records, the task (the first possible task_t), and where the episodes
+ * end (the update points).
  * Also the two growing lists the trainer hands between its threads (stored transitions and
  * update points). */
 #ifndef DFQ_TRAINER_SCAN_H
@@ -39,16 +40,21 @@ typedef struct trainer_points {
 int trainer_points_push(trainer_points *p, int64_t seq);
 void trainer_points_free(trainer_points *p);
 
-/* What a scan of a log collects. Set pixels (the image size a transition must have) and zero
- * the rest before the scan. */
+/* What a scan of a log collects. Set pixels (the image size a transition must have; with
+ * pixels_from_task, the size of the task the log recorded before it, if any) and zero the rest
+ * before the scan. */
 typedef struct trainer_scan {
     size_t pixels;
+    int pixels_from_task;
     trainer_item *by_seq;    /* index seq - 1; raw NULL: not in the log */
     size_t cap;
     int64_t max_seq;
     trainer_points updates;  /* the logged updates' seq, in log order */
     int64_t last_update, last_model_id;
     long bad, duplicates, other;
+    uint8_t *task;           /* the first possible task_t's bytes (NULL: none in the log) */
+    size_t task_size, task_pixels;
+    long task_changes;       /* task_t of another task after it (a bus log of several) */
 } trainer_scan;
 
 /* The event callback (dfq_eventlog_fn; user: a trainer_scan). */
@@ -57,6 +63,8 @@ int trainer_scan_event(void *user, const dfq_eventlog_event *ev);
  * Returns 0 or the scanner's error. */
 int trainer_scan_read(const char *program, const char *path, trainer_scan *s, dfq_eventlog_report *rep);
 void trainer_scan_free(trainer_scan *s);
+/* 1 and *view if the log recorded a task, else 0 (a log from before task_t: the maze's). */
+int trainer_scan_task(const trainer_scan *s, dfq_proto_task *view);
 /* K: transitions 1..K are present without a gap. */
 int64_t trainer_scan_contiguous(const trainer_scan *s);
 /* The transitions present, in sequence order (a gap is skipped): an array of pointers into

@@ -147,6 +147,11 @@ int trainer_store_open(trainer *t)
         return 1;
     }
     dfq_eventlog_describe(stderr, TRAINER_PROGRAM, t->run.path_log, &recovered, quarantine);
+    int status = trainer_task_from_log(t, &s);
+    if (status) {
+        trainer_scan_free(&s);
+        return status;
+    }
     rc = recovered.events > 0 ? resume(t, &s) : DFQ_OK;
     trainer_scan_free(&s);
     if (rc) {
