@@ -127,6 +127,8 @@ typedef struct agent_episode {
 typedef struct agent_evaluation {
     int index; /* start of the evaluation episode through the world */
     int steps[DFQ_EVAL_MAX_STARTS], reached[DFQ_EVAL_MAX_STARTS];
+    double returns[DFQ_EVAL_MAX_STARTS]; /* the sums of the world's rewards */
+    double ret;                          /* of the running evaluation episode */
     dfq_eval_result score; /* the last evaluation */
     long done;
     int due;

@@ -165,6 +165,8 @@ void agent_on_observation(const lcm_recv_buf_t *rbuf, const char *channel, void 
     w->last_episode = o.episode; /* only accepted ones: a stray number cannot block the next start */
     if (e->phase == PHASE_ACTING)
         count_latency(e);
+    if (e->eval) /* the evaluation's return: the world's rewards (the maze: -1 a step) */
+        a->ev.ret = e->phase == PHASE_STARTING ? 0.0 : a->ev.ret + o.reward;
     if (e->phase == PHASE_STARTING) {
         e->episode = o.episode;
         e->phase = PHASE_ACTING;

@@ -1,10 +1,12 @@
 /* dfq_agent_eval.c: the agent's evaluation after every training episode (paper section VI):
  * the greedy policy from the evaluation world's task's starts (the maze's 30), either through
  * the world (one episode per start, scored by lib's dfq_eval_score with the task's optimal
- * returns and the maze's -1 per step) or in process (lib's dfq_eval_run with the reference
- * renderer, as dfq-experiment does); no exploration, nothing stored. */
+ * returns, each episode's return the sum of the world's rewards, a success an episode that
+ * ended in a terminal state) or in process (the maze only: lib's dfq_eval_run with the
+ * reference renderer, as dfq-experiment does); no exploration, nothing stored. */
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "dfq_agent.h"
 #include "dfq_channels.h"
@@ -41,6 +43,13 @@ void agent_begin_evaluation(agent *a)
     agent_install_pending(a);
     if (a->o.eval == EVAL_LOCAL) {
         dfq_eval_result *r = &a->ev.score;
+        if (strcmp(a->train_w.task.name, dfq_task_maze()->name) != 0) {
+            fprintf(stderr, PROGRAM ": --eval local evaluates the maze in process, not the task '%s'; stopping\n",
+                    a->train_w.task.name);
+            a->task_failed = 1;
+            dfq_daemon_request_stop();
+            return;
+        }
         dfq_sensor sensor = dfq_task_maze_sensor(a->o.noise);
         int rc = dfq_eval_run(dfq_task_maze(), &sensor, a->m.policy, &a->eval_rng, r);
         if (rc) {
@@ -66,6 +75,7 @@ void agent_end_evaluation_episode(agent *a, const dfq_proto_obs *o)
     agent_evaluation *ev = &a->ev;
     ev->steps[ev->index] = o->step;
     ev->reached[ev->index] = o->terminal;
+    ev->returns[ev->index] = ev->ret;
     const dfq_task *scoring = agent_task_scoring(a, a->eval_w);
     if (++ev->index < scoring->num_eval_starts) {
         agent_begin_episode(a, 1);
@@ -73,6 +83,6 @@ void agent_end_evaluation_episode(agent *a, const dfq_proto_obs *o)
     }
     a->pr.t_eval += now - a->pr.t_phase;
     a->ep.phase = PHASE_IDLE;
-    dfq_eval_score(scoring, scoring->num_eval_starts, ev->steps, ev->reached, NULL, &ev->score);
+    dfq_eval_score(scoring, scoring->num_eval_starts, ev->steps, ev->reached, ev->returns, &ev->score);
     record_evaluation(a);
 }

@@ -74,9 +74,9 @@ void agent_report_evaluation(agent *a, const dfq_eval_result *score)
     if (a->o.quiet)
         return;
     double elapsed = now - p->t_start;
-    printf("episode %4ld: %2d steps | eval %6.2f (%2d/30 reach, %2d optimal) | model %" PRId64 " gen %d, %" PRId64
+    printf("episode %4ld: %2d steps | eval %6.2f (%2d/%d reach, %2d optimal) | model %" PRId64 " gen %d, %" PRId64
            " obs, FQI %d it | %.0f s",
-           a->train_done, a->ep.steps, mean, score->successes, score->optimal, cur->id, cur->generation,
+           a->train_done, a->ep.steps, mean, score->successes, score->num_starts, score->optimal, cur->id, cur->generation,
            cur->observations, cur->fqi_iterations, elapsed);
     if (a->o.episodes > 0 && a->train_done > 0)
         printf(", eta %.0f s", elapsed / (double)a->train_done * (double)(a->o.episodes - a->train_done));
