@@ -1,5 +1,7 @@
 /* dfq_render.c: dfq-render, the world server (daemons/world/dfq_world_server.h) with the
- * OpenGL renderer as its sensor: it holds the task (the maze of lib/dfq_task), starts episodes
+ * OpenGL renderer as its sensor: it holds the task (the maze of lib/dfq_task; --task slotcar
+ * the slot-car racer of lib/dfq_slotcar, seen through lib's reference sensor, which has no
+ * OpenGL rendering yet), starts episodes
  * on episode_control_t, applies action_t, and answers each with an observation_t rendered
  * off-screen (OSMesa or EGL) with seeded sensor noise, one dfq_rng_normal per pixel in
  * pixel order from the server's noise stream. Malformed, oversized, out-of-sequence and
@@ -16,13 +18,18 @@
 #include "dfq_error.h"
 #include "dfq_gl_render.h"
 #include "dfq_options.h"
+#include "dfq_slotcar.h"
 #include "dfq_task.h"
 #include "dfq_world.h"
 #include "dfq_world_server.h"
 
 /* The options of dfq-render. */
+enum { TASK_MAZE, TASK_SLOTCAR };
+static const dfq_opt_choice tasks[] = {{"maze", TASK_MAZE}, {"slotcar", TASK_SLOTCAR}, {NULL, 0}};
+
 typedef struct render_options {
     const char *lcm_url, *world;
+    int task;
     double noise;
     uint64_t seed;
     int width, height, ppm;
@@ -34,6 +41,10 @@ static const dfq_opt render_table[] = {
                          "LCM provider (default: $LCM_DEFAULT_URL or LCM's default)"),
     DFQ_OPT_STRING_ENTRY(render_options, world, "world", "NAME",
                          "the world's identity in the task it announces (default: render)"),
+    DFQ_OPT_CHOICE_ENTRY(render_options, task, "task", tasks, "maze|slotcar",
+                         "the task: the grid world (OpenGL), or the slot-car racer\n"
+                         "(lib's reference sensor, 48 x 32 images; --width, --height\n"
+                         "and --ppm are the maze's)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, render_options, noise, "noise", 0, 10, "SIGMA",
                       "sensor noise standard deviation"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_U64, render_options, seed, "seed", 0, 2147483647.0, "N", "seed of starts and noise"),
@@ -73,9 +84,39 @@ static void describe(const dfq_world_server *s, void *self, char *buf, size_t n)
              f->sensor.sigma, dfq_gl_backend_name(dfq_gl_render_backend(f->gl)));
 }
 
+static void describe_reference(const dfq_world_server *s, void *self, char *buf, size_t n)
+{
+    (void)s;
+    const render_front *f = self;
+    snprintf(buf, n, "%dx%d %d px/m noise %g, lib's reference sensor", f->sensor.width, f->sensor.height, f->ppm,
+             f->sensor.sigma);
+}
+
+/* Serves the slot car through lib's reference sensor. 0, or 1 after a message. */
+static int serve_slotcar(const render_options *o)
+{
+    render_front f;
+    memset(&f, 0, sizeof f);
+    f.ppm = DFQ_SLOTCAR_PIXELS_PER_METRE;
+    f.sensor = dfq_slotcar_sensor(o->noise);
+    f.bytes = malloc((size_t)f.sensor.width * (size_t)f.sensor.height);
+    if (!f.bytes) {
+        fprintf(stderr, "dfq-render: out of memory\n");
+        return 1;
+    }
+    const dfq_world_server_config cfg = {"render", "dfq-render", o->lcm_url, dfq_task_slotcar(), o->seed,
+                                         o->status_interval, o->world, f.sensor.width, f.sensor.height};
+    const dfq_world_front front = {.present = present, .describe = describe_reference, .self = &f};
+    int rc = dfq_world_server_run(&cfg, &front);
+    free(f.bytes);
+    return rc;
+}
+
 /* Creates the renderer and serves the maze with it. 0, or 1 after a message. */
 static int serve(const render_options *o)
 {
+    if (o->task == TASK_SLOTCAR)
+        return serve_slotcar(o);
     render_front f;
     memset(&f, 0, sizeof f);
     f.ppm = o->ppm;
@@ -104,7 +145,7 @@ static int serve(const render_options *o)
 int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, "dfq-render");
-    render_options o = {NULL, NULL, 0.1, 1, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_PIXELS_PER_METRE, 1.0};
+    render_options o = {NULL, NULL, TASK_MAZE, 0.1, 1, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_PIXELS_PER_METRE, 1.0};
     char about[512];
     snprintf(about, sizeof about,
              "The render daemon: the world server with the grid world of docs/world.md, rendered\n"
