@@ -29,6 +29,10 @@ import time
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # headless rendering
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+# one BLAS thread: the sensor's small matrix products take 3 ms a frame so, but 270 ms when
+# OpenBLAS's threads contend for a loaded machine's cores (set before numpy is imported)
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 PROGRAM = "dfq-gym-world"
 
