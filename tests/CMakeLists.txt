@@ -77,7 +77,8 @@ if(TARGET dfq_daemon_common)
     DFQ_AGENT_BIN="$<TARGET_FILE:dfq-agent>" DFQ_TRAINER_BIN="$<TARGET_FILE:dfq-trainer>"
     DFQ_LOG_BIN="$<TARGET_FILE:dfq-log>")
   add_dependencies(test_daemon_inputs dfq-agent dfq-trainer dfq-log)
-  foreach(m noise_free match replay kill agent_kill flood)
+  # (slotcar, issue 17: DFQ on the slot car; the trainer takes, records and holds to its task)
+  foreach(m noise_free match replay kill agent_kill flood slotcar)
     add_test(NAME daemons_${m} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
              ${CMAKE_CURRENT_SOURCE_DIR}/test_daemons.sh ${m} ${CMAKE_BINARY_DIR})
     set_tests_properties(daemons_${m} PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
@@ -224,6 +225,13 @@ if(TARGET dfq_proto AND DFQ_LCM_PYTHON_EXE)
   add_test(NAME gym_world COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
            ${CMAKE_CURRENT_SOURCE_DIR}/test_gym_world.sh ${CMAKE_BINARY_DIR} ${DFQ_LCM_PYTHON_EXE})
   set_tests_properties(gym_world PROPERTIES LABELS integration TIMEOUT 120)
+  # Issue 17: DFQ on MountainCar-v0 through the daemons (test_daemons.sh gym).
+  if(TARGET dfq-trainer AND TARGET dfq-agent)
+    add_test(NAME daemons_gym COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+             ${CMAKE_CURRENT_SOURCE_DIR}/test_daemons.sh gym ${CMAKE_BINARY_DIR})
+    set_tests_properties(daemons_gym PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT
+      "DFQ_PYTHON=${DFQ_LCM_PYTHON_EXE};LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
+  endif()
 endif()
 # Issue 21: lcm-spy's type lookup with dfq_lcmtypes.jar decodes every channel of a live run.
 if(TARGET dfq_lcmtypes_java AND TARGET dfq-agent)

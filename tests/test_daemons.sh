@@ -35,6 +35,19 @@
 #                                      flood: p99 <= LAT_P99_MS (50 ms, or 3 x the undisturbed p99
 #                                      on a machine loaded so much that this is more), mean <= 3 x
 #                                      the undisturbed mean + 2 ms
+#   test_daemons.sh slotcar BUILD      dfq-run --task slotcar --velocity, 3 episodes: the trainer
+#                                      takes the task from the world's task_t and records it in its
+#                                      log (dfq-log check: 4 actions, 48 x 32 images, every
+#                                      transition of that size, a clean log), a trained generation's
+#                                      models load, the evaluations are the world's rewards; dfq-log
+#                                      replay gives the same models with --velocity and others
+#                                      without; the trainer refuses (exit 2) the run folder with the
+#                                      maze's world on the bus and a new run whose --topology does
+#                                      not fit the images; so does replay with such a topology
+#   test_daemons.sh gym BUILD          dfq-run --task gym:MountainCar-v0 (2 evaluation starts, a
+#                                      40-step cap, $DFQ_PYTHON): the task recorded (3 actions,
+#                                      40 x 30 images), 80 transitions, a trained generation, every
+#                                      evaluation -40
 #   test_daemons.sh gl_backends BUILD  the same short noisy run through tools/dfq-run (world
 #                                      evaluation: both render daemons draw) with DFQ_GL=osmesa
 #                                      and DFQ_GL=egl: the same learning curve and models, bit
@@ -133,6 +146,15 @@ same_models() { # DIR_A DIR_B: identical updates and identical model files
     cmp -s "$f" "$b/models/$(basename "$f")" || fail "$b/models/$(basename "$f") differs"
   done
 }
+
+# dfq-log check passes LOG ($1) and names $2; prints its line (transitions: its count)
+checked() {
+  "$dfqlog" check "$1" > "$tmp/check.out" 2>&1 || { cat "$tmp/check.out"; fail "dfq-log check $1"; }
+  grep -q "$2" "$tmp/check.out" || { cat "$tmp/check.out"; fail "dfq-log check does not name $2"; }
+  head -n 1 "$tmp/check.out"
+}
+transitions() { sed -n 's/^[^:]*: \([0-9]*\) transitions, .*/\1/p' "$tmp/check.out"; }
+tfast=("${fast[@]}" --threads 1)
 
 case "$mode" in
 noise_free)
@@ -527,8 +549,87 @@ probe)
   done
   echo "PASS: $(awk '{ s += $3 } END { print s }' "$tmp/probe.out") malformed datagrams on 13 channels: all five daemons survived, answered and exited cleanly"
   ;;
+slotcar)
+  car=(--task slotcar --velocity --grid 12 --seed 2 "${tfast[@]}")
+  topo=48x32,r9:16x11,64,2
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 3 "${car[@]}" > "$tmp/run.out" 2>&1 ||
+    { cat "$tmp/run.out"; fail "dfq-run --task slotcar failed"; }
+  grep -q "learning the task 'slotcar' of world 'render': 4 actions, 48 x 32 images, step cap 100" \
+    "$tmp/run/logs/trainer.log" || { cat "$tmp/run/logs/trainer.log"; fail "the trainer did not take the task"; }
+  checked "$tmp/run/transitions.lcmlog" "task 'slotcar' of world 'render' (4 actions, 48 x 32 images)"
+  n=$(transitions)
+  [ "$n" -ge 20 ] || fail "only $n transitions stored"
+  grep -q "dropped 0 malformed" "$tmp/run/logs/trainer.log" || fail "the trainer dropped transitions as malformed"
+  [ -f "$tmp/run/models/autoencoder-gen1.dfq" ] || fail "no trained generation"
+  "$dfqlog" check-models "$tmp/run/models" --topology "$topo" > "$tmp/models.out" ||
+    { cat "$tmp/models.out"; fail "the models do not load"; }
+  [ "$(wc -l < "$tmp/run/curve.csv")" -eq 4 ] || fail "curve.csv: $(cat "$tmp/run/curve.csv")"
+  # the slot car's rewards are metres of progress: a return of whole steps would be the maze's
+  awk -F, 'NR > 1 && $2 != int($2) { frac = 1 } END { exit !frac }' "$tmp/run/curve.csv" ||
+    fail "the evaluations are whole numbers (steps, not the world's rewards): $(cat "$tmp/run/curve.csv")"
+  # the log replays to the same models with the run's options, and velocity was in them
+  "$dfqlog" replay "$tmp/run/transitions.lcmlog" --run "$tmp/rep" --topology "$topo" "${car[@]:2}" \
+    --quiet > "$tmp/rep.out" 2>&1 || { cat "$tmp/rep.out"; fail "dfq-log replay failed"; }
+  same_models "$tmp/run" "$tmp/rep"
+  blind=()
+  for a in "${car[@]:2}"; do [ "$a" = --velocity ] || blind+=("$a"); done
+  "$dfqlog" replay "$tmp/run/transitions.lcmlog" --run "$tmp/blind" --topology "$topo" "${blind[@]}" \
+    --quiet > "$tmp/blind.out" 2>&1 || { cat "$tmp/blind.out"; fail "dfq-log replay without --velocity failed"; }
+  ! cmp -s "$tmp/run/models/latest.dfq" "$tmp/blind/models/latest.dfq" ||
+    fail "the models without --velocity equal the run's: velocity did not reach the trainer"
+  set +e
+  "$dfqlog" replay "$tmp/run/transitions.lcmlog" --run "$tmp/bad" > "$tmp/bad.out" 2>&1
+  rc=$?
+  set -e
+  [ "$rc" -eq 2 ] && grep -q "the task's 48 x 32 images do not fit --topology lange2010" "$tmp/bad.out" ||
+    { cat "$tmp/bad.out"; fail "replay with the maze's topology: status $rc"; }
+  # the trainer resumed on the run folder with the maze's world on the bus refuses, status 2;
+  # so does a new run whose topology does not fit the slot car's images
+  refused() { # NAME RENDER_ARGS...: dfq-trainer ${targs[@]} beside dfq-render RENDER_ARGS; its status
+    local name=$1 w rc
+    shift
+    "$render" "$@" > "$tmp/$name-world.out" 2>&1 &
+    w=$!
+    pids=($w)
+    set +e
+    timeout 30 "$trainer" "${targs[@]}" > "$tmp/$name.out" 2>&1
+    rc=$?
+    set -e
+    kill -TERM "$w"
+    wait "$w" || true
+    pids=()
+    echo "$rc" > "$tmp/$name.rc"
+  }
+  targs=(--config "$tmp/run/run.conf" --run "$tmp/run" --quiet)
+  refused resumed --seed 1
+  targs=(--run "$tmp/new" --quiet)
+  refused new --task slotcar --seed 1
+  [ "$(cat "$tmp/resumed.rc")" = 2 ] && grep -q "holds a run of the task 'slotcar'.*but the bus has the task 'maze'" \
+    "$tmp/resumed.out" || { cat "$tmp/resumed.out"; fail "the resumed trainer did not refuse the maze (status $(cat "$tmp/resumed.rc"))"; }
+  [ "$(cat "$tmp/new.rc")" = 2 ] && grep -q "cannot learn the task 'slotcar'.*1536 pixels, but --topology lange2010 takes 900" \
+    "$tmp/new.out" || { cat "$tmp/new.out"; fail "a trainer of 900 pixels did not refuse the slot car (status $(cat "$tmp/new.rc"))"; }
+  echo "PASS: slot car through the daemons: $n transitions of 48 x 32, task recorded, models replayed; mismatches refused"
+  ;;
+
+gym)
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --task gym:MountainCar-v0 --episodes 2 --seed 2 \
+    --eval-starts 2 --step-cap 40 --velocity --grid 12 --first-training 40 "${tfast[@]:2}" > "$tmp/run.out" 2>&1 ||
+    { cat "$tmp/run.out"; cat "$tmp/run/logs/render.log" 2>/dev/null || true; fail "dfq-run --task gym:MountainCar-v0 failed"; }
+  grep -q "learning the task 'MountainCar-v0' of world 'gym': 3 actions, 40 x 30 images, step cap 40" \
+    "$tmp/run/logs/trainer.log" || { cat "$tmp/run/logs/trainer.log"; fail "the trainer did not take the task"; }
+  checked "$tmp/run/transitions.lcmlog" "task 'MountainCar-v0' of world 'gym' (3 actions, 40 x 30 images)"
+  n=$(transitions)
+  [ "$n" -eq 80 ] || fail "$n transitions stored, want 2 episodes of 40"
+  [ -f "$tmp/run/models/autoencoder-gen1.dfq" ] || fail "no trained generation"
+  "$dfqlog" check-models "$tmp/run/models" --topology 40x30,r9:20x15,64,2 > "$tmp/models.out" ||
+    { cat "$tmp/models.out"; fail "the models do not load"; }
+  [ "$(cut -d, -f2 "$tmp/run/curve.csv" | tail -n +2 | sort -u)" = "-40.0000" ] ||
+    fail "evaluations: $(cat "$tmp/run/curve.csv")"
+  echo "PASS: MountainCar-v0 through the daemons: $n transitions of 40 x 30, 3 actions, task recorded, models load"
+  ;;
+
 *)
-  echo "usage: test_daemons.sh noise_free|match|gl_backends|replay|kill|agent_kill|flood|probe BUILD_DIR" >&2
+  echo "usage: test_daemons.sh noise_free|match|gl_backends|replay|kill|agent_kill|flood|probe|slotcar|gym BUILD_DIR" >&2
   exit 2
   ;;
 esac

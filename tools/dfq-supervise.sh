@@ -212,7 +212,7 @@ sup_run_config() { # FILE LOOP_ARRAY: the settings of a grid-world run of dfq-re
     while [ $i -lt ${#sup_loop[@]} ]; do
       o=${sup_loop[$i]#--}
       case "$o" in
-        no-transfer|warm-start|always-replace|whole-models) echo "$o = yes"; i=$((i + 1)) ;;
+        no-transfer|warm-start|always-replace|whole-models|velocity) echo "$o = yes"; i=$((i + 1)) ;;
         *) echo "$o = ${sup_loop[$((i + 1))]}"; i=$((i + 2)) ;;
       esac
     done
