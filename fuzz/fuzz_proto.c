@@ -212,6 +212,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                     FUZZ_CHECK(isfinite(dfq_proto_task_eval_x(&v, i)));
             }
             FUZZ_CHECK(dfq_proto_task_same(&v, &v));
+            FUZZ_CHECK(dfq_proto_task_same_task(&v, &v)); /* reads only inside the message */
         }
         break;
     }
