@@ -41,9 +41,10 @@
 #                                      transition of that size, a clean log), a trained generation's
 #                                      models load, the evaluations are the world's rewards; dfq-log
 #                                      replay gives the same models with --velocity and others
-#                                      without; the trainer refuses (exit 2) the run folder with the
-#                                      maze's world on the bus and a new run whose --topology does
-#                                      not fit the images; so does replay with such a topology
+#                                      without; the trainer refuses the maze's world on the bus for
+#                                      the run folder and the slot car's for a new run whose
+#                                      --topology does not fit its images, and stops (exit 2) after
+#                                      --task-timeout; so does replay with such a topology (exit 2)
 #   test_daemons.sh gym BUILD          dfq-run --task gym:MountainCar-v0 (2 evaluation starts, a
 #                                      40-step cap, $DFQ_PYTHON): the task recorded (3 actions,
 #                                      40 x 30 images), 80 transitions, a trained generation, every
@@ -600,10 +601,12 @@ slotcar)
     pids=()
     echo "$rc" > "$tmp/$name.rc"
   }
-  targs=(--config "$tmp/run/run.conf" --run "$tmp/run" --quiet)
+  targs=(--config "$tmp/run/run.conf" --run "$tmp/run" --quiet --task-timeout 2)
   refused resumed --seed 1
-  targs=(--run "$tmp/new" --quiet)
+  targs=(--run "$tmp/new" --quiet --task-timeout 2)
   refused new --task slotcar --seed 1
+  grep -q "refused the task of world 'render': cannot learn" "$tmp/new.out" ||
+    { cat "$tmp/new.out"; fail "the trainer did not refuse the task it cannot learn before it stopped"; }
   [ "$(cat "$tmp/resumed.rc")" = 2 ] && grep -q "holds a run of the task 'slotcar'.*but the bus has the task 'maze'" \
     "$tmp/resumed.out" || { cat "$tmp/resumed.out"; fail "the resumed trainer did not refuse the maze (status $(cat "$tmp/resumed.rc"))"; }
   [ "$(cat "$tmp/new.rc")" = 2 ] && grep -q "cannot learn the task 'slotcar'.*1536 pixels, but --topology lange2010 takes 900" \

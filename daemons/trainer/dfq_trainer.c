@@ -47,6 +47,9 @@ static const dfq_opt daemon_options[] = {
                       "seconds between status heartbeats"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, state_interval, "state-interval", 0.001, 3600, "S",
                       "seconds between trainer_state heartbeats"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, task_timeout, "task-timeout", 0.01, 3600, "S",
+                      "stop (exit status 2) when for S seconds only tasks it cannot\n"
+                      "learn were announced (another's images, not the run's)"),
     DFQ_OPT_FLAG_ENTRY(O, quiet, "quiet", "no progress lines"),
     DFQ_OPT_FLAG_ENTRY(O, force_options, "force-options",
                        "resume DIR with options other than its trainer-config.txt\n"
@@ -57,7 +60,7 @@ static const dfq_opt daemon_options[] = {
 /* The options into t->o and t->cfg: DFQ_OPTS_OK, DFQ_OPTS_HELP (printed) or DFQ_OPTS_USAGE. */
 static int parse(int argc, char **argv, trainer *t)
 {
-    t->o = (trainer_options){.status_interval = 1.0, .state_interval = 0.25};
+    t->o = (trainer_options){.status_interval = 1.0, .state_interval = 0.25, .task_timeout = 10.0};
     dfq_loop_config_default(&t->cfg);
     dfq_opt_group groups[] = {{"Daemon", daemon_options, DFQ_OPT_COUNT(daemon_options), &t->o},
                               dfq_loop_options_group(&t->cfg), trainer_training_group(&t->cfg)};
@@ -67,13 +70,13 @@ static int parse(int argc, char **argv, trainer *t)
         .usage = "--run DIR [options]",
         .about = "The DFQ trainer daemon (paper section III-C, steps C-E). Listens on " DFQ_CHANNEL_TASK
                  " (the world's task: its images\nmust be the size --topology takes; nothing is stored before it), "
-                 DFQ_CHANNEL_TRANSITION ",\n" DFQ_CHANNEL_MODEL_REQUEST " and " DFQ_CHANNEL_STATUS_REQUEST "; publishes " DFQ_CHANNEL_TRAINER_STATE
-                 " (acknowledgements),\n" DFQ_CHANNEL_MODEL_CHUNK ", " DFQ_CHANNEL_UPDATE " and " DFQ_CHANNEL_STATUS
+                 DFQ_CHANNEL_TRANSITION ",\n" DFQ_CHANNEL_MODEL_REQUEST " and " DFQ_CHANNEL_STATUS_REQUEST
+                 "; publishes " DFQ_CHANNEL_TRAINER_STATE " (acknowledgements),\n" DFQ_CHANNEL_MODEL_CHUNK ", " DFQ_CHANNEL_UPDATE " and " DFQ_CHANNEL_STATUS
                  ". Stores every transition in DIR/transitions.lcmlog\n"
                  "(flushed to disk before it is acknowledged), models in DIR/models/, updates in DIR/updates.csv.\n"
                  "Started again on the same DIR it resumes where it stopped, with the options of\n"
                  "DIR/trainer-config.txt: other options are refused (listed) unless --force-options;\n"
-                 "a task on the bus other than the one its log records stops it (exit status 2).\n"
+                 "only tasks on the bus other than the one its log records stop it (exit status 2).\n"
                  "dfq-log checks its log and models and re-trains a run offline.",
         .groups = groups,
         .ngroups = DFQ_OPT_COUNT(groups),

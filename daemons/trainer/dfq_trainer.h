@@ -36,6 +36,7 @@ typedef struct trainer_options {
     const char *url, *run;
     int updates;
     double status_interval, state_interval;
+    double task_timeout; /* seconds of only tasks it cannot learn before it stops (exit 2) */
     int whole_models, quiet;
     int force_options; /* resume a run folder although its trainer-config.txt differs */
 } trainer_options;
@@ -98,6 +99,7 @@ typedef struct trainer_task {
     int confirmed;       /* the bus announced it: transitions are stored */
     int exit_status;     /* 2: the bus's task is not the run's, or does not fit the options */
     int64_t changes;     /* announcements of another task after the first, refused */
+    int64_t refused_since_us; /* the first refusal of a task before one was taken (0: none) */
 } trainer_task;
 
 typedef struct trainer {
@@ -142,9 +144,11 @@ int trainer_store_close(trainer *t);
  * anew for its number of actions) or, for a log of transitions without one, the maze's of
  * runs before task_t. 0, or the exit status (2: the task's images do not fit --topology). */
 int trainer_task_from_log(trainer *t, const trainer_scan *s);
-/* The handler of DFQ_TASK (user: the trainer): the first possible task is the run's (logged
- * durably before any transition is stored); a resumed run's must be its log's, else the
- * trainer stops with exit status 2; a later other one is refused and counted. */
+/* The handler of DFQ_TASK (user: the trainer): the first possible task it can learn is the
+ * run's (logged durably before any transition is stored; a resumed run's must be its log's);
+ * one it cannot learn is refused and counted (another world of the bus may serve the right
+ * one), and if only such tasks come for --task-timeout seconds the trainer stops with exit
+ * status 2; after the run's task, another one is refused and counted. */
 void trainer_on_task(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
 /* NULL if the screened transition v may be stored: the task is confirmed and v fits it;
  * else why not (*late 1: before the task, to be sent again). */

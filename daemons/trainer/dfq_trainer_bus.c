@@ -49,8 +49,8 @@ static void publish_status(trainer *t, int64_t request_id)
 {
     const trainer_store *st = &t->store;
     snprintf(t->bus.detail, sizeof t->bus.detail,
-             "task %s, stored %" PRId64 ", model %" PRId64 " (gen %d) covers %" PRId64 ", %s, %" PRId64 " duplicates, %" PRId64
-             " gaps (last: %" PRId64 " while %" PRId64 " expected), %zu missing, %" PRId64 " filled",
+             "task %s, stored %" PRId64 ", model %" PRId64 " (gen %d) covers %" PRId64 ", %s, %" PRId64
+             " duplicates, %" PRId64 " gaps (last: %" PRId64 " while %" PRId64 " expected), %zu missing, %" PRId64 " filled",
              trainer_task_label(t), st->synced_seq, t->model.id, t->model.generation, t->model.seq,
              trainer_worker_busy(t) ? "training" : "idle", st->duplicates, st->gaps, st->gap_seq, st->gap_expected,
              st->n_missing, st->filled);

@@ -4,9 +4,12 @@
  * is made for its number of actions, and its bytes are logged durably (an event on DFQ_TASK in
  * transitions.lcmlog) before the first transition is stored. A restart and dfq-log replay read
  * it back from there; a log of transitions without one is a maze run from before task_t. A
- * resumed run stores nothing until the bus announces its task: another one stops the trainer
- * with exit status 2. After that, another task on the bus is refused and counted. Every
- * transition must fit the task (dfq_proto_task_fits_transition). */
+ * resumed run stores nothing until the bus announces its task. A task it cannot learn (images
+ * of another size, not the resumed run's) is refused and counted, since another world on the
+ * bus may serve the right one (dfq-screen beside dfq-camera); only such tasks for
+ * --task-timeout seconds stop the trainer with exit status 2. After the run's task, another
+ * one is refused and counted. Every transition must fit the task
+ * (dfq_proto_task_fits_transition). */
 #include <errno.h>
 #include <inttypes.h>
 #include <stdio.h>
@@ -23,7 +26,7 @@
 
 static void refuse(trainer *t, const char *channel, const char *world, const char *why)
 {
-    char text[256];
+    char text[768];
     snprintf(text, sizeof text, "refused the task of world '%s': %s", world, why);
     dfq_daemon_drop_malformed(&t->bus.ctr, TRAINER_NAME, channel, text);
 }
@@ -34,6 +37,23 @@ static void stop(trainer *t, int status, const char *why)
     fprintf(stderr, "%s: %s; stopping\n", TRAINER_PROGRAM, why);
     t->task.exit_status = status;
     dfq_daemon_request_stop();
+}
+
+/* A task the run cannot learn, before it has one: refused and counted, as another world of
+ * the bus may announce the right one; after --task-timeout seconds of only such tasks the
+ * trainer stops with exit status 2. */
+static void cannot_learn(trainer *t, const char *channel, const char *world, const char *why)
+{
+    int64_t now = dfq_daemon_monotonic_us();
+    if (!t->task.refused_since_us)
+        t->task.refused_since_us = now;
+    if (now - t->task.refused_since_us < (int64_t)(t->o.task_timeout * 1e6)) {
+        refuse(t, channel, world, why);
+        return;
+    }
+    char text[768];
+    snprintf(text, sizeof text, "%s (no other task for %.1f s)", why, t->o.task_timeout);
+    stop(t, 2, text);
 }
 
 /* NULL if the trainer can learn task v with its options (its images are the size the
@@ -133,7 +153,7 @@ static int record(trainer *t, int64_t utime)
 
 /* The first possible task of a run with none in its log: checked against the options (and a
  * legacy log's maze), the loop made for it, logged. */
-static void adopt(trainer *t, const lcm_recv_buf_t *rbuf, const dfq_proto_task *v)
+static void adopt(trainer *t, const lcm_recv_buf_t *rbuf, const char *channel, const dfq_proto_task *v)
 {
     char why[256], text[768], desc[256];
     const char *no = fits_options(t, v, why, sizeof why);
@@ -141,7 +161,7 @@ static void adopt(trainer *t, const lcm_recv_buf_t *rbuf, const dfq_proto_task *
         no = "the run's log is a maze run's (it records no task)";
     if (no) {
         snprintf(text, sizeof text, "cannot learn the task %s: %s", describe(v, desc, sizeof desc), no);
-        stop(t, 2, text);
+        cannot_learn(t, channel, v->world, text);
         return;
     }
     int rc = keep(t, rbuf->data, rbuf->data_size);
@@ -186,14 +206,14 @@ void trainer_on_task(const lcm_recv_buf_t *rbuf, const char *channel, void *user
         return;
     }
     if (!k->known) {
-        adopt(t, rbuf, &v);
+        adopt(t, rbuf, channel, &v);
         return;
     }
     char text[768], mine[256], theirs[256];
     if (!dfq_proto_task_same_task(&k->view, &v)) {
         snprintf(text, sizeof text, "%s holds a run of the task %s, but the bus has the task %s", t->o.run,
                  describe(&k->view, mine, sizeof mine), describe(&v, theirs, sizeof theirs));
-        stop(t, 2, text);
+        cannot_learn(t, channel, v.world, text);
         return;
     }
     k->confirmed = 1;
