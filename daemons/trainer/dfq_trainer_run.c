@@ -97,7 +97,9 @@ static void format_config(const dfq_loop_config *c, const char *updates, char *b
              c->fqi.gamma, c->transfer, c->keep_better, c->seed, updates);
     size_t n = strlen(buf);
     if (c->velocity && n < size) /* only when set: the files of runs without it stay as they were */
-        snprintf(buf + n, size - n, "velocity=1\n");
+        n += (size_t)snprintf(buf + n, size - n, "velocity=1\n");
+    if (c->accept != DFQ_LOOP_ACCEPT_RECONSTRUCTION && n < size) /* likewise */
+        snprintf(buf + n, size - n, "accept=%d\nholdout=%g\n", (int)c->accept, c->holdout);
 }
 
 /* The value of the key (key_len characters) in the key=value lines of text, or NULL; *len gets
