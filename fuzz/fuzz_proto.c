@@ -2,10 +2,11 @@
  * accepts (daemons/protocol/dfq_proto.h): the allocation-free views of observation_t,
  * transition_t (with dfq_proto_transition_check and the episode boundaries), model_t,
  * model_chunk_t, evaluation_t, status_request_t, trainer_state_t, model_request_t, update_t,
- * action_t, episode_control_t, drawn_t, status_t and task_t (with dfq_proto_task_check).
+ * action_t, episode_control_t, drawn_t, status_t, task_t (with dfq_proto_task_check), and a
+ * fleet's fleet_transition_t and robot_ack_t (with dfq_proto_robot_ack_check).
  *
- * Input: u8 selector, then the message. selector % 16 picks the type (14, 15: the first
- * two again); bit 4 set writes the type's fingerprint over the message's first 8 bytes
+ * Input: u8 selector, then the message. selector % 16 picks the type (14: fleet_transition_t,
+ * 15: robot_ack_t); bit 4 set writes the type's fingerprint over the message's first 8 bytes
  * (so mutations reach the fields).
  *
  * Checks: 0 or DFQ_ERR_MALFORMED; every view's pointers lie inside the message, with the
@@ -21,10 +22,12 @@
 #include "dfq_proto.h"
 #include "fuzz_common.h"
 #include "lcmtypes/dfq_evaluation_t.h"
+#include "lcmtypes/dfq_fleet_transition_t.h"
 #include "lcmtypes/dfq_model_chunk_t.h"
 #include "lcmtypes/dfq_model_request_t.h"
 #include "lcmtypes/dfq_model_t.h"
 #include "lcmtypes/dfq_observation_t.h"
+#include "lcmtypes/dfq_robot_ack_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
 #include "lcmtypes/dfq_task_t.h"
@@ -70,18 +73,19 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     if (size < 1)
         return 0;
-    unsigned sel = data[0] % 16 % 14, reseal = data[0] & 16;
+    unsigned sel = data[0] % 16, reseal = data[0] & 16;
     size_t n = size - 1;
     uint8_t *m = fuzz_copy(data + 1, n);
     if (!m)
         return 0;
-    const int64_t hashes[14] = {__dfq_observation_t_get_hash(), __dfq_transition_t_get_hash(),
+    const int64_t hashes[16] = {__dfq_observation_t_get_hash(), __dfq_transition_t_get_hash(),
                                 __dfq_model_t_get_hash(), __dfq_model_chunk_t_get_hash(),
                                 __dfq_evaluation_t_get_hash(), __dfq_status_request_t_get_hash(),
                                 __dfq_trainer_state_t_get_hash(), __dfq_model_request_t_get_hash(),
                                 __dfq_update_t_get_hash(), __dfq_action_t_get_hash(),
                                 __dfq_episode_control_t_get_hash(), __dfq_drawn_t_get_hash(),
-                                __dfq_status_t_get_hash(), __dfq_task_t_get_hash()};
+                                __dfq_status_t_get_hash(), __dfq_task_t_get_hash(),
+                                __dfq_fleet_transition_t_get_hash(), __dfq_robot_ack_t_get_hash()};
     if (reseal && n >= 8)
         for (int i = 0; i < 8; i++)
             m[i] = (uint8_t)((uint64_t)hashes[sel] >> (56 - 8 * i));
@@ -96,7 +100,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             check_obs(&o);
         break;
     }
-    case 1: {
+    case 1:
+    case 14: { /* a transition_t or a fleet_transition_t: the one view reads both */
         dfq_proto_transition t;
         rc = dfq_proto_parse_transition(m, n, &t);
         if (rc == 0) {
@@ -104,9 +109,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             check_obs(&t.next);
             size_t px = t.obs.num_pixels > 0 ? (size_t)t.obs.num_pixels : 900;
             if (dfq_proto_transition_check(&t, px) == NULL) {
-                FUZZ_CHECK(t.seq >= 1 && t.action >= 0 && t.action <= 3 && isfinite(t.reward));
+                FUZZ_CHECK(t.robot ? t.robot_seq >= 1 && t.seq >= 0 : t.seq >= 1);
+                FUZZ_CHECK(t.action >= 0 && t.action <= 3 && isfinite(t.reward));
+                FUZZ_CHECK(!t.robot || !dfq_proto_robot_name_check(t.robot));
                 FUZZ_CHECK((size_t)t.obs.num_pixels == px && (size_t)t.next.num_pixels == px);
                 FUZZ_CHECK((int64_t)t.obs.width * t.obs.height == t.obs.num_pixels);
+            }
+            if (t.robot) { /* the numbers lie where the view says, inside the message */
+                check_string(t.robot);
+                FUZZ_CHECK(t.seq_offset + 8 <= n && t.robot_seq_offset + 8 <= n);
             }
             dfq_proto_bounds b;
             dfq_proto_bounds_init(&b);
@@ -212,6 +223,24 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                     FUZZ_CHECK(isfinite(dfq_proto_task_eval_x(&v, i)));
             }
             FUZZ_CHECK(dfq_proto_task_same(&v, &v));
+        }
+        break;
+    }
+    case 15: {
+        dfq_proto_robot_ack v;
+        rc = dfq_proto_parse_robot_ack(m, n, &v);
+        if (rc == 0) {
+            FUZZ_CHECK(v.num_robots >= 0 && v.num_robots <= DFQ_ROBOT_ACK_T_MAX_ROBOTS);
+            for (int32_t i = 0; i < v.num_robots; i++)
+                check_string(v.robots[i]);
+            inside(v.stored_be, 8 * (size_t)v.num_robots);
+            inside(v.model_seq_be, 8 * (size_t)v.num_robots);
+            if (!dfq_proto_robot_ack_check(&v)) /* every robot found where it is listed */
+                for (int32_t i = 0; i < v.num_robots; i++)
+                    FUZZ_CHECK(dfq_proto_robot_ack_find(&v, v.robots[i]) == i &&
+                               dfq_proto_robot_ack_model_seq(&v, i) <= dfq_proto_robot_ack_stored(&v, i));
+        } else {
+            FUZZ_CHECK(v.num_robots == 0);
         }
         break;
     }

@@ -385,6 +385,12 @@ static void proto_seeds(void)
     PROTO_SEED("observation", 0, observation_t, &o);
     dfq_transition_t t = transition(3, px, 1);
     PROTO_SEED("transition", 1, transition_t, &t);
+    dfq_fleet_transition_t ft = {6, DFQ_FLEET_TRANSITION_T_VERSION, "robot-2", 4, transition(0, px, 1)};
+    PROTO_SEED("fleet-transition", 14, fleet_transition_t, &ft);
+    char *robots[2] = {"robot-1", "robot-2"};
+    int64_t stored[2] = {40, 3}, covered[2] = {20, 3};
+    dfq_robot_ack_t ack = {7, DFQ_ROBOT_ACK_T_VERSION, 2, 2, robots, stored, covered};
+    PROTO_SEED("robot-ack", 15, robot_ack_t, &ack);
     for (int i = 0; i < 64; i++)
         data[i] = (uint8_t)(i * 5);
     dfq_model_t m = {1, 2, 100, 64, data, 0x1234};

@@ -9,7 +9,7 @@ set(DFQ_LCM_TYPES action_t episode_control_t model_t observation_t status_reques
                   drawn_t
                   transition_t
                   trainer_state_t model_request_t model_chunk_t update_t evaluation_t
-                  log_seal_t task_t)
+                  log_seal_t task_t fleet_transition_t robot_ack_t)
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(lcm_files "")
 set(gen_sources "")

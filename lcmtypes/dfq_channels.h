@@ -18,6 +18,8 @@
 #define DFQ_CHANNEL_UPDATE "DFQ_UPDATE"                   /* dfq_update_t */
 #define DFQ_CHANNEL_EVALUATION "DFQ_EVALUATION"           /* dfq_evaluation_t */
 #define DFQ_CHANNEL_TASK "DFQ_TASK"                       /* dfq_task_t */
+#define DFQ_CHANNEL_FLEET_TRANSITION "DFQ_FLEET_TRANSITION" /* dfq_fleet_transition_t */
+#define DFQ_CHANNEL_ROBOT_ACK "DFQ_ROBOT_ACK"             /* dfq_robot_ack_t */
 #define DFQ_CHANNEL_LOG_SEAL "DFQ_LOG_SEAL"               /* dfq_log_seal_t */
 
 #endif

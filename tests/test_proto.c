@@ -1,6 +1,7 @@
 /* test_proto.c: the agent-trainer protocol (daemons/protocol/dfq_proto): every message view
  * against lcm-gen's encoders (all fields, every truncation, forged lengths, trailing bytes,
- * another type's fingerprint), the value checks of a transition, the episode boundaries that
+ * another type's fingerprint) with a fleet's transitions and acknowledgements, the value
+ * checks of a transition, the episode boundaries that
  * schedule the trainer's updates, and the transition log: durable appends read back in order,
  * a torn last event cut off on reopening, appends after it readable. */
 #include "dfq_check.h"
@@ -16,8 +17,10 @@
 #include "dfq_eventlog.h"
 #include "dfq_proto.h"
 #include "lcmtypes/dfq_evaluation_t.h"
+#include "lcmtypes/dfq_fleet_transition_t.h"
 #include "lcmtypes/dfq_model_chunk_t.h"
 #include "lcmtypes/dfq_model_t.h"
+#include "lcmtypes/dfq_robot_ack_t.h"
 #include "lcmtypes/dfq_transition_t.h"
 
 static uint8_t px_a[900], px_b[900];
@@ -150,6 +153,144 @@ START_TEST(transition_values_are_checked)
     ck_assert_ptr_null(dfq_proto_transition_check(&v, 900));
     ck_assert_ptr_nonnull(dfq_proto_transition_check(&v, 1600));
     free(b);
+}
+END_TEST
+
+static uint8_t *encode_fleet(const dfq_fleet_transition_t *f, int *size)
+{
+    *size = dfq_fleet_transition_t_encoded_size(f);
+    uint8_t *b = malloc((size_t)*size);
+    ck_assert_ptr_nonnull(b);
+    ck_assert_int_eq(dfq_fleet_transition_t_encode(b, 0, *size, f), *size);
+    return b;
+}
+
+/* A big-endian int64 at p. */
+static int64_t be64(const uint8_t *p)
+{
+    uint64_t v = 0;
+    for (int i = 0; i < 8; i++)
+        v = (v << 8) | p[i];
+    return (int64_t)v;
+}
+
+START_TEST(fleet_transition_view_matches_the_generated_encoder)
+{
+    dfq_fleet_transition_t f = {99, DFQ_FLEET_TRANSITION_T_VERSION, "robot-12", 4242, transition(0, 7, 4, 0, 1)};
+    int size;
+    uint8_t *b = encode_fleet(&f, &size);
+    ck_assert_int_eq(size, 179 + 900 + 900 + 8 + 4 + 4 + 9 + 8);
+    dfq_proto_transition v;
+    ck_assert_int_eq(dfq_proto_parse_transition(b, (size_t)size, &v), 0);
+    ck_assert_str_eq(v.robot, "robot-12");
+    ck_assert_int_eq(v.version, 1);
+    ck_assert_int_eq(v.robot_seq, 4242);
+    ck_assert_int_eq(v.seq, 0);
+    ck_assert_int_eq(v.utime, 77); /* the transition's own time */
+    ck_assert(v.timeout && !v.terminal);
+    ck_assert_int_eq(v.action, 3);
+    ck_assert_mem_eq(v.obs.pixels, px_a, 900);
+    ck_assert_mem_eq(v.next.pixels, px_b, 900);
+    ck_assert_ptr_null(dfq_proto_transition_check(&v, 900)); /* seq 0: as sent by a robot */
+    /* the robot's and the trainer's numbers sit where the view and the agent say */
+    ck_assert_uint_eq(v.robot_seq_offset, dfq_proto_fleet_robot_seq_offset("robot-12"));
+    ck_assert_int_eq(be64(b + v.robot_seq_offset), 4242);
+    ck_assert_int_eq(be64(b + v.seq_offset), 0);
+    for (int i = 0; i < 8; i++)
+        b[v.seq_offset + (size_t)i] = (uint8_t)(i == 7 ? 5 : 0);
+    dfq_fleet_transition_t back;
+    ck_assert_int_eq(dfq_fleet_transition_t_decode(b, 0, size, &back), size);
+    ck_assert_int_eq(back.transition.seq, 5);
+    ck_assert_int_eq(back.robot_seq, 4242);
+    dfq_fleet_transition_t_decode_cleanup(&back);
+    /* every truncation and a trailing byte are refused, and so is a transition_t's fingerprint */
+    for (int n = 0; n < size; n++)
+        ck_assert_int_eq(dfq_proto_parse_transition(b, (size_t)n, &v), DFQ_ERR_MALFORMED);
+    uint8_t *longer = malloc((size_t)size + 1);
+    ck_assert_ptr_nonnull(longer);
+    memcpy(longer, b, (size_t)size);
+    longer[size] = 0;
+    ck_assert_int_eq(dfq_proto_parse_transition(longer, (size_t)size + 1, &v), DFQ_ERR_MALFORMED);
+    free(longer);
+    /* the name's length forged beyond the bytes, or its NUL replaced */
+    uint8_t save = b[20];
+    b[20] = 0x7f;
+    ck_assert_int_eq(dfq_proto_parse_transition(b, (size_t)size, &v), DFQ_ERR_MALFORMED);
+    b[20] = save;
+    b[24 + 8] = 'x';
+    ck_assert_int_eq(dfq_proto_parse_transition(b, (size_t)size, &v), DFQ_ERR_MALFORMED);
+    free(b);
+    /* the values: another version, a robot seq below 1, names that are no robot's */
+    const char *bad_names[] = {"", "robot 1", "r\tx", "0123456789012345678901234567890123456789012345678901234567890123"};
+    for (int k = -1; k < 6; k++) {
+        dfq_fleet_transition_t g = f;
+        if (k == -1)
+            g.version = 2;
+        else if (k == 0)
+            g.robot_seq = 0;
+        else if (k == 1)
+            g.transition.seq = -1;
+        else
+            g.robot = (char *)bad_names[k - 2];
+        b = encode_fleet(&g, &size);
+        ck_assert_int_eq(dfq_proto_parse_transition(b, (size_t)size, &v), 0);
+        ck_assert_ptr_nonnull(dfq_proto_transition_check(&v, 900));
+        free(b);
+    }
+    ck_assert_ptr_null(dfq_proto_robot_name_check("robot-1"));
+    ck_assert_ptr_null(dfq_proto_robot_name_check("012345678901234567890123456789012345678901234567890123456789012"));
+    ck_assert_ptr_nonnull(dfq_proto_robot_name_check(NULL));
+}
+END_TEST
+
+START_TEST(robot_ack_view_and_checks)
+{
+    char *names[3] = {"robot-1", "robot-2", "arm"};
+    int64_t stored[3] = {10, 0, 123456789012LL}, covered[3] = {7, 0, 5};
+    dfq_robot_ack_t a = {55, DFQ_ROBOT_ACK_T_VERSION, 9, 3, names, stored, covered};
+    int size = dfq_robot_ack_t_encoded_size(&a);
+    uint8_t *b = malloc((size_t)size + 1);
+    ck_assert_ptr_nonnull(b);
+    ck_assert_int_eq(dfq_robot_ack_t_encode(b, 0, size, &a), size);
+    dfq_proto_robot_ack v;
+    ck_assert_int_eq(dfq_proto_parse_robot_ack(b, (size_t)size, &v), 0);
+    ck_assert_ptr_null(dfq_proto_robot_ack_check(&v));
+    ck_assert_int_eq(v.utime, 55);
+    ck_assert_int_eq(v.model_id, 9);
+    ck_assert_int_eq(v.num_robots, 3);
+    ck_assert_int_eq(dfq_proto_robot_ack_find(&v, "arm"), 2);
+    ck_assert_int_eq(dfq_proto_robot_ack_find(&v, "robot-3"), -1);
+    ck_assert_int_eq(dfq_proto_robot_ack_stored(&v, 2), 123456789012LL);
+    ck_assert_int_eq(dfq_proto_robot_ack_model_seq(&v, 0), 7);
+    ck_assert_int_eq(dfq_proto_robot_ack_stored(&v, -1), 0); /* not listed: none stored */
+    ck_assert_int_eq(dfq_proto_robot_ack_model_seq(&v, 3), 0);
+    for (int n = 0; n < size; n++)
+        ck_assert_int_eq(dfq_proto_parse_robot_ack(b, (size_t)n, &v), DFQ_ERR_MALFORMED);
+    b[size] = 0;
+    ck_assert_int_eq(dfq_proto_parse_robot_ack(b, (size_t)size + 1, &v), DFQ_ERR_MALFORMED);
+    /* more robots than an acknowledgement lists, and a negative count (forged) */
+    uint8_t save[4];
+    memcpy(save, b + 28, 4);
+    memcpy(b + 28, "\x00\x00\x00\x41", 4);
+    ck_assert_int_eq(dfq_proto_parse_robot_ack(b, (size_t)size, &v), DFQ_ERR_MALFORMED);
+    memcpy(b + 28, "\xff\xff\xff\xff", 4);
+    ck_assert_int_eq(dfq_proto_parse_robot_ack(b, (size_t)size, &v), DFQ_ERR_MALFORMED);
+    memcpy(b + 28, save, 4);
+    ck_assert_int_eq(dfq_proto_parse_robot_ack(b, (size_t)size, &v), 0);
+    free(b);
+    /* the values: a name twice, model_seq above stored_seq, a negative count, another version */
+    for (int k = 0; k < 5; k++) {
+        char *n2[3] = {"robot-1", k == 0 ? "robot-1" : "robot-2", k == 4 ? "a b" : "arm"};
+        int64_t s2[3] = {10, k == 2 ? -1 : 0, 5}, c2[3] = {k == 1 ? 11 : 7, 0, 5};
+        dfq_robot_ack_t g = {1, k == 3 ? 2 : DFQ_ROBOT_ACK_T_VERSION, 1, 3, n2, s2, c2};
+        size = dfq_robot_ack_t_encoded_size(&g);
+        b = malloc((size_t)size);
+        ck_assert_ptr_nonnull(b);
+        ck_assert_int_eq(dfq_robot_ack_t_encode(b, 0, size, &g), size);
+        ck_assert_int_eq(dfq_proto_parse_robot_ack(b, (size_t)size, &v), 0);
+        ck_assert_ptr_nonnull(dfq_proto_robot_ack_check(&v));
+        free(b);
+    }
 }
 END_TEST
 
@@ -414,6 +555,8 @@ Suite *dfq_test_suite(void)
     TCase *tc = tcase_create("views");
     tcase_add_test(tc, transition_view_matches_the_generated_encoder);
     tcase_add_test(tc, transition_values_are_checked);
+    tcase_add_test(tc, fleet_transition_view_matches_the_generated_encoder);
+    tcase_add_test(tc, robot_ack_view_and_checks);
     tcase_add_test(tc, model_chunk_and_evaluation_views);
     tcase_add_test(tc, episode_boundaries);
     suite_add_tcase(s, tc);

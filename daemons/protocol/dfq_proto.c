@@ -12,9 +12,11 @@
 
 #include "dfq_error.h"
 #include "lcmtypes/dfq_evaluation_t.h"
+#include "lcmtypes/dfq_fleet_transition_t.h"
 #include "lcmtypes/dfq_model_chunk_t.h"
 #include "lcmtypes/dfq_model_t.h"
 #include "lcmtypes/dfq_observation_t.h"
+#include "lcmtypes/dfq_robot_ack_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
 #include "lcmtypes/dfq_task_t.h"
@@ -110,21 +112,70 @@ int dfq_proto_parse_observation(const void *data, size_t size, dfq_proto_obs *o)
     return finish(&c);
 }
 
+/* The fields of a transition_t after its fingerprint (nested in fleet_transition_t too). */
+static void rd_transition(cursor *c, dfq_proto_transition *t)
+{
+    t->utime = rd_i64(c);
+    t->seq = rd_i64(c);
+    rd_obs(c, &t->obs);
+    t->action = rd_i8(c);
+    t->reward = rd_f64(c);
+    rd_obs(c, &t->next);
+    t->terminal = rd_bool(c);
+    t->timeout = rd_bool(c);
+}
+
+/* A string: int32 length (its NUL included, 1 .. the bytes left), the bytes, the NUL last. */
+static const char *rd_string(cursor *c)
+{
+    int32_t len = rd_i32(c);
+    const uint8_t *p = len >= 1 ? rd_bytes(c, len) : NULL;
+    if (!p || p[len - 1] != 0) {
+        c->bad = 1;
+        return NULL;
+    }
+    return (const char *)p;
+}
+
 int dfq_proto_parse_transition(const void *data, size_t size, dfq_proto_transition *t)
 {
     memset(t, 0, sizeof *t);
     cursor c;
-    if (!start(&c, data, size, __dfq_transition_t_get_hash()))
+    if (start(&c, data, size, __dfq_transition_t_get_hash())) {
+        rd_transition(&c, t);
+        t->robot_seq = t->seq;
+        t->seq_offset = t->robot_seq_offset = DFQ_PROTO_TRANSITION_SEQ_OFFSET;
+        return finish(&c);
+    }
+    if (!start(&c, data, size, __dfq_fleet_transition_t_get_hash()))
         return DFQ_ERR_MALFORMED;
-    t->utime = rd_i64(&c);
-    t->seq = rd_i64(&c);
-    rd_obs(&c, &t->obs);
-    t->action = rd_i8(&c);
-    t->reward = rd_f64(&c);
-    rd_obs(&c, &t->next);
-    t->terminal = rd_bool(&c);
-    t->timeout = rd_bool(&c);
-    return finish(&c);
+    (void)rd_i64(&c); /* the sender's time: the transition's own is kept */
+    t->version = rd_i32(&c);
+    t->robot = rd_string(&c);
+    t->robot_seq_offset = size - c.left;
+    t->robot_seq = rd_i64(&c);
+    t->seq_offset = size - c.left + 8;
+    rd_transition(&c, t);
+    int rc = finish(&c);
+    if (rc)
+        memset(t, 0, sizeof *t);
+    return rc;
+}
+
+size_t dfq_proto_fleet_robot_seq_offset(const char *robot)
+{
+    return 8 + 8 + 4 + 4 + strlen(robot) + 1; /* fingerprint, utime, version, the string */
+}
+
+const char *dfq_proto_robot_name_check(const char *robot)
+{
+    size_t n = robot ? strlen(robot) : 0;
+    if (n < 1 || n > DFQ_PROTO_ROBOT_NAME_MAX)
+        return "a robot's name must have 1 to 63 characters";
+    for (size_t i = 0; i < n; i++)
+        if (robot[i] <= ' ' || robot[i] > '~')
+            return "a robot's name must be printable, without blanks";
+    return NULL;
 }
 
 static const char *obs_check(const dfq_proto_obs *o, size_t pixels)
@@ -139,8 +190,18 @@ static const char *obs_check(const dfq_proto_obs *o, size_t pixels)
 const char *dfq_proto_transition_check(const dfq_proto_transition *t, size_t pixels)
 {
     const char *why;
-    if (t->seq < 1)
+    if (t->robot) {
+        if (t->version != DFQ_FLEET_TRANSITION_T_VERSION)
+            return "an unknown version of fleet_transition_t";
+        if ((why = dfq_proto_robot_name_check(t->robot)))
+            return why;
+        if (t->robot_seq < 1)
+            return "robot sequence number below 1";
+        if (t->seq < 0)
+            return "negative sequence number";
+    } else if (t->seq < 1) {
         return "sequence number below 1";
+    }
     if ((why = obs_check(&t->obs, pixels)) || (why = obs_check(&t->next, pixels)))
         return why;
     if (t->action < 0 || t->action > 3)
@@ -220,18 +281,6 @@ int32_t dfq_proto_evaluation_steps(const dfq_proto_evaluation *e, int32_t i)
     return rd_i32(&c);
 }
 
-/* A string: int32 length (its NUL included, 1 .. the bytes left), the bytes, the NUL last. */
-static const char *rd_string(cursor *c)
-{
-    int32_t len = rd_i32(c);
-    const uint8_t *p = len >= 1 ? rd_bytes(c, len) : NULL;
-    if (!p || p[len - 1] != 0) {
-        c->bad = 1;
-        return NULL;
-    }
-    return (const char *)p;
-}
-
 int dfq_proto_parse_action(const void *data, size_t size, dfq_action_t *m)
 {
     memset(m, 0, sizeof *m);
@@ -302,6 +351,74 @@ int dfq_proto_parse_trainer_state(const void *data, size_t size, dfq_trainer_sta
     m->training = (int8_t)rd_bool(&c);
     m->pending_seq = rd_i64(&c);
     return finish(&c);
+}
+
+int dfq_proto_parse_robot_ack(const void *data, size_t size, dfq_proto_robot_ack *a)
+{
+    memset(a, 0, sizeof *a);
+    cursor c;
+    if (!start(&c, data, size, __dfq_robot_ack_t_get_hash()))
+        return DFQ_ERR_MALFORMED;
+    a->utime = rd_i64(&c);
+    a->version = rd_i32(&c);
+    a->model_id = rd_i64(&c);
+    a->num_robots = rd_i32(&c);
+    if (a->num_robots < 0 || a->num_robots > DFQ_ROBOT_ACK_T_MAX_ROBOTS) {
+        memset(a, 0, sizeof *a);
+        return DFQ_ERR_MALFORMED;
+    }
+    for (int32_t i = 0; i < a->num_robots; i++)
+        a->robots[i] = rd_string(&c);
+    a->stored_be = rd_bytes(&c, (int64_t)a->num_robots * 8);
+    a->model_seq_be = rd_bytes(&c, (int64_t)a->num_robots * 8);
+    int rc = finish(&c);
+    if (rc)
+        memset(a, 0, sizeof *a);
+    return rc;
+}
+
+static int64_t be_i64(const uint8_t *p, int32_t i)
+{
+    cursor c = {p + 8 * (size_t)i, 8, 0};
+    return rd_i64(&c);
+}
+
+int64_t dfq_proto_robot_ack_stored(const dfq_proto_robot_ack *a, int32_t i)
+{
+    return i >= 0 && i < a->num_robots ? be_i64(a->stored_be, i) : 0;
+}
+
+int64_t dfq_proto_robot_ack_model_seq(const dfq_proto_robot_ack *a, int32_t i)
+{
+    return i >= 0 && i < a->num_robots ? be_i64(a->model_seq_be, i) : 0;
+}
+
+const char *dfq_proto_robot_ack_check(const dfq_proto_robot_ack *a)
+{
+    if (a->version != DFQ_ROBOT_ACK_T_VERSION)
+        return "an unknown version of robot_ack_t";
+    if (a->model_id < 0)
+        return "a negative model id";
+    for (int32_t i = 0; i < a->num_robots; i++) {
+        const char *why = dfq_proto_robot_name_check(a->robots[i]);
+        if (why)
+            return why;
+        for (int32_t k = 0; k < i; k++)
+            if (!strcmp(a->robots[k], a->robots[i]))
+                return "a robot listed twice";
+        int64_t stored = dfq_proto_robot_ack_stored(a, i), covered = dfq_proto_robot_ack_model_seq(a, i);
+        if (stored < 0 || covered < 0 || covered > stored)
+            return "a robot's counts are not 0 <= model_seq <= stored_seq";
+    }
+    return NULL;
+}
+
+int32_t dfq_proto_robot_ack_find(const dfq_proto_robot_ack *a, const char *robot)
+{
+    for (int32_t i = 0; i < a->num_robots; i++)
+        if (!strcmp(a->robots[i], robot))
+            return i;
+    return -1;
 }
 
 int dfq_proto_parse_model_request(const void *data, size_t size, dfq_model_request_t *m)

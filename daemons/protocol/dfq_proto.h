@@ -1,7 +1,7 @@
 /* dfq_proto.h: the protocol's shared pieces: bounds-checked, allocation-free views of every
  * untrusted LCM message the daemons and tools read (observations, transitions, whole models,
- * model chunks, evaluations, actions, episode controls, drawn signals, trainer states, model
- * requests, updates, status requests, statuses and task announcements), and the episode
+ * model chunks, evaluations, actions, episode controls, drawn signals, trainer states, robot
+ * acknowledgements, model requests, updates, status requests, statuses and task announcements), and the episode
  * boundaries that schedule the trainer's updates. The logs that store them are dfq_eventlog.h's.
  *
  * Why views: lcm-gen's decoders allocate whatever length a message claims and leak on
@@ -18,7 +18,9 @@
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_drawn_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
+#include "lcmtypes/dfq_fleet_transition_t.h"
 #include "lcmtypes/dfq_model_request_t.h"
+#include "lcmtypes/dfq_robot_ack_t.h"
 #include "lcmtypes/dfq_task_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
 #include "lcmtypes/dfq_update_t.h"
@@ -45,22 +47,58 @@ typedef struct dfq_proto_obs {
 /* An observation_t from untrusted bytes (fingerprint included): 0 or DFQ_ERR_MALFORMED. */
 int dfq_proto_parse_observation(const void *data, size_t size, dfq_proto_obs *o);
 
+/* A transition: of a transition_t (robot NULL, robot_seq = seq), or of a robot of a fleet
+ * (a fleet_transition_t: robot, its robot_seq, and seq the trainer's order, 0 on the bus).
+ * seq_offset and robot_seq_offset: where the two numbers lie in the message's bytes (one
+ * place for a transition_t), for the agent and the trainer to patch them in place. */
 typedef struct dfq_proto_transition {
     int64_t utime, seq;
     dfq_proto_obs obs, next;
     int8_t action;
     double reward;
     int terminal, timeout;
+    int32_t version;   /* fleet_transition_t's (0 for a transition_t) */
+    const char *robot; /* NULL for a transition_t */
+    int64_t robot_seq;
+    size_t seq_offset, robot_seq_offset;
 } dfq_proto_transition;
 
-/* A transition_t from untrusted bytes (fingerprint included): 0, or DFQ_ERR_MALFORMED if the
- * fingerprint is another type's, a length is negative or beyond the bytes, or bytes are left
- * over. Checks the structure only; dfq_proto_transition_check judges the values. */
+/* A transition_t or a fleet_transition_t from untrusted bytes (fingerprint included): 0, or
+ * DFQ_ERR_MALFORMED if the fingerprint is another type's, a length is negative or beyond the
+ * bytes, a string lacks its NUL, or bytes are left over. Checks the structure only;
+ * dfq_proto_transition_check judges the values. */
 int dfq_proto_parse_transition(const void *data, size_t size, dfq_proto_transition *t);
-/* NULL if t is a usable transition of images of `pixels` pixels, else why not: seq < 1, an
- * image of another size (or width x height != num_pixels), an action outside 0..3, a reward
- * that is not finite, a terminal successor that is also a timeout... */
+/* NULL if t is a usable transition of images of `pixels` pixels, else why not: seq < 1 (a
+ * fleet's: robot_seq < 1, seq < 0, another version, a robot name that is not one), an image
+ * of another size (or width x height != num_pixels), an action outside 0..3, a reward that
+ * is not finite, a terminal successor that is also a timeout... */
 const char *dfq_proto_transition_check(const dfq_proto_transition *t, size_t pixels);
+
+/* A robot's identity on the bus (its world's, task_t.world): NULL if it is one (1 ..
+ * DFQ_PROTO_ROBOT_NAME_MAX printable bytes without blanks), else why not. */
+#define DFQ_PROTO_ROBOT_NAME_MAX 63
+const char *dfq_proto_robot_name_check(const char *robot);
+/* Byte offset of fleet_transition_t.robot_seq in a message from robot (its name's length
+ * decides it), for the agent to number an encoded transition in place. */
+size_t dfq_proto_fleet_robot_seq_offset(const char *robot);
+
+/* A robot_ack_t: the names checked as strings and pointing into the message, the counts left
+ * in place (read them with the accessors). dfq_proto_robot_ack_check judges the values: the
+ * version, names that are robots' and distinct, 0 <= model_seq <= stored_seq. */
+typedef struct dfq_proto_robot_ack {
+    int64_t utime;
+    int32_t version;
+    int64_t model_id;
+    int32_t num_robots;
+    const char *robots[64]; /* DFQ_ROBOT_ACK_T_MAX_ROBOTS */
+    const uint8_t *stored_be, *model_seq_be; /* num_robots big-endian int64 each */
+} dfq_proto_robot_ack;
+int dfq_proto_parse_robot_ack(const void *data, size_t size, dfq_proto_robot_ack *a);
+const char *dfq_proto_robot_ack_check(const dfq_proto_robot_ack *a);
+/* The index of robot in the acknowledgement, or -1; its counts (0 outside). */
+int32_t dfq_proto_robot_ack_find(const dfq_proto_robot_ack *a, const char *robot);
+int64_t dfq_proto_robot_ack_stored(const dfq_proto_robot_ack *a, int32_t i);
+int64_t dfq_proto_robot_ack_model_seq(const dfq_proto_robot_ack *a, int32_t i);
 
 /* A whole model_t: data points into the message. */
 typedef struct dfq_proto_model {
