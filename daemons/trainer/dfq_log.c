@@ -304,7 +304,9 @@ static int replay_plan(const log_options *o, const trainer_scan *s, trainer_item
     } else {
         dfq_proto_bounds b;
         dfq_proto_bounds_init(&b);
-        rc = trainer_episode_ends(v, n, &b, points, NULL);
+        trainer_robots robots = {NULL, 0}; /* a fleet's episodes end per robot */
+        rc = trainer_episode_ends(v, n, &b, &robots, points, NULL);
+        trainer_robots_free(&robots);
     }
     if (rc) {
         fprintf(stderr, PROGRAM ": not replaying %s: %s\n", o->path, dfq_strerror(rc));

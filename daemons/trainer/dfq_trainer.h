@@ -1,7 +1,7 @@
 /* dfq_trainer.h: the trainer daemon's state and its parts, one file each:
  *   dfq_trainer.c         options, start-up and shutdown (main)
  *   dfq_trainer_bus.c     the LCM side: subscriptions and screening, acknowledgements
- *                         (trainer_state_t), status, the main loop
+ *                         (trainer_state_t, and robot_ack_t for a fleet), status, the main loop
  *   dfq_trainer_store.c   durable storage: the transition log (daemons/protocol/dfq_eventlog),
  *                         group commit, the restart from the log
  *   dfq_trainer_worker.c  the training worker thread and its hand-over of updates
@@ -60,6 +60,8 @@ typedef struct trainer_store {
     /* gaps: transitions that arrived ahead of the next expected seq (one lost or late before
      * them), the last such, and the seq expected then */
     int64_t gaps, gap_seq, gap_expected;
+    trainer_robots robots;          /* a fleet's robots (fleet_transition_t), per robot */
+    int64_t robots_refused;         /* transitions of a robot beyond the table's room */
 } trainer_store;
 
 /* The worker thread and what it shares with the LCM thread (under mu). */
@@ -114,6 +116,11 @@ int trainer_store_open(trainer *t);
  * fills a gap, else counted as a duplicate or a gap. */
 void trainer_store_transition(trainer *t, const dfq_proto_transition *v, const uint8_t *data, size_t size,
                               int64_t recv_utime);
+/* A screened transition of a fleet's robot (v->robot set): appended at the trainer's next
+ * seq if it is the robot's next or fills a gap of the robot's, else counted as the robot's
+ * duplicate or gap. */
+void trainer_store_fleet_transition(trainer *t, const dfq_proto_transition *v, const uint8_t *data, size_t size,
+                                    int64_t recv_utime);
 /* Makes the appended transitions durable, then hands them to the worker and acknowledges. */
 int trainer_store_commit(trainer *t);
 /* Logs update_t (encoded, size bytes) durably. */

@@ -13,10 +13,39 @@
 #include "dfq_error.h"
 #include "dfq_trainer.h"
 #include "lcmtypes/dfq_model_request_t.h"
+#include "lcmtypes/dfq_robot_ack_t.h"
 #include "lcmtypes/dfq_status_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
 #include "lcmtypes/dfq_transition_t.h"
 #include "lcmtypes/dfq_update_t.h"
+
+/* The acknowledgement of every robot of a fleet (none before the first robot's transition):
+ * what each has stored and synced, and what the latest model covers of it. */
+static void publish_robot_ack(trainer *t)
+{
+    trainer_robots *rs = &t->store.robots;
+    if (rs->n == 0)
+        return;
+    char *names[DFQ_ROBOT_ACK_T_MAX_ROBOTS];
+    int64_t stored[DFQ_ROBOT_ACK_T_MAX_ROBOTS], covered[DFQ_ROBOT_ACK_T_MAX_ROBOTS];
+    for (size_t i = 0; i < rs->n; i++) {
+        trainer_robot *r = &rs->v[i];
+        if (t->model.bytes)
+            trainer_robot_cover(r, t->model.seq);
+        names[i] = r->name;
+        stored[i] = r->acked;
+        covered[i] = r->covered < r->acked ? r->covered : r->acked;
+    }
+    dfq_robot_ack_t a = {.utime = dfq_daemon_utime_now(),
+                         .version = DFQ_ROBOT_ACK_T_VERSION,
+                         .model_id = t->model.bytes ? t->model.id : 0,
+                         .num_robots = (int32_t)rs->n,
+                         .robots = names,
+                         .stored_seq = stored,
+                         .model_seq = covered};
+    if (dfq_robot_ack_t_publish(t->bus.lcm, DFQ_CHANNEL_ROBOT_ACK, &a) == 0)
+        t->bus.ctr.published++;
+}
 
 void trainer_publish_state(trainer *t)
 {
@@ -41,6 +70,7 @@ void trainer_publish_state(trainer *t)
     pthread_mutex_unlock(&t->work.mu);
     if (dfq_trainer_state_t_publish(t->bus.lcm, DFQ_CHANNEL_TRAINER_STATE, &s) == 0)
         t->bus.ctr.published++;
+    publish_robot_ack(t);
     t->bus.state_due = 0;
 }
 
@@ -53,6 +83,12 @@ static void publish_status(trainer *t, int64_t request_id)
              st->synced_seq, t->model.id, t->model.generation, t->model.seq,
              trainer_worker_busy(t) ? "training" : "idle", st->duplicates, st->gaps, st->gap_seq, st->gap_expected,
              st->n_missing, st->filled);
+    size_t used = strlen(t->bus.detail);
+    for (size_t i = 0; i < st->robots.n && used < sizeof t->bus.detail; i++) { /* as room allows */
+        const trainer_robot *r = &st->robots.v[i];
+        int k = snprintf(t->bus.detail + used, sizeof t->bus.detail - used, "; %s %" PRId64, r->name, r->acked);
+        used = k < 0 ? sizeof t->bus.detail : used + (size_t)k;
+    }
     dfq_status_t s;
     dfq_daemon_fill_status(&t->bus.ctr, TRAINER_NAME, t->bus.detail, 0, 0, &s);
     s.request_id = request_id;
@@ -60,11 +96,15 @@ static void publish_status(trainer *t, int64_t request_id)
         t->bus.ctr.published++;
 }
 
+/* A transition_t (DFQ_TRANSITION) or a robot's fleet_transition_t (DFQ_FLEET_TRANSITION),
+ * screened and handed to the store. */
 static void on_transition(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     trainer *t = user;
-    size_t max = 2 * (t->pixels + 128) + 256;
-    if (!dfq_daemon_accept(&t->bus.ctr, TRAINER_NAME, rbuf, channel, max, __dfq_transition_t_get_hash()))
+    int fleet = !strcmp(channel, DFQ_CHANNEL_FLEET_TRANSITION);
+    size_t max = 2 * (t->pixels + 128) + 256 + (fleet ? 96 : 0);
+    int64_t hash = fleet ? __dfq_fleet_transition_t_get_hash() : __dfq_transition_t_get_hash();
+    if (!dfq_daemon_accept(&t->bus.ctr, TRAINER_NAME, rbuf, channel, max, hash))
         return;
     dfq_proto_transition v;
     if (dfq_proto_parse_transition(rbuf->data, rbuf->data_size, &v)) {
@@ -76,7 +116,14 @@ static void on_transition(const lcm_recv_buf_t *rbuf, const char *channel, void 
         dfq_daemon_drop_malformed(&t->bus.ctr, TRAINER_NAME, channel, why);
         return;
     }
-    trainer_store_transition(t, &v, rbuf->data, rbuf->data_size, rbuf->recv_utime);
+    if (!fleet != !v.robot) { /* the fingerprint was screened: cannot happen */
+        dfq_daemon_drop_malformed(&t->bus.ctr, TRAINER_NAME, channel, "another type than the channel's");
+        return;
+    }
+    if (fleet)
+        trainer_store_fleet_transition(t, &v, rbuf->data, rbuf->data_size, rbuf->recv_utime);
+    else
+        trainer_store_transition(t, &v, rbuf->data, rbuf->data_size, rbuf->recv_utime);
 }
 
 static void on_status_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -207,9 +254,12 @@ int trainer_serve(trainer *t)
     lcm_subscription_t *s1 = lcm_subscribe(lcm, DFQ_CHANNEL_TRANSITION, on_transition, t);
     lcm_subscription_t *s2 = lcm_subscribe(lcm, DFQ_CHANNEL_MODEL_REQUEST, trainer_on_model_request, t);
     lcm_subscription_t *s3 = lcm_subscribe(lcm, DFQ_CHANNEL_STATUS_REQUEST, on_status_request, t);
-    int rc = s1 && s2 && s3 ? DFQ_OK : DFQ_ERR_LCM;
+    lcm_subscription_t *s4 = lcm_subscribe(lcm, DFQ_CHANNEL_FLEET_TRANSITION, on_transition, t);
+    int rc = s1 && s2 && s3 && s4 ? DFQ_OK : DFQ_ERR_LCM;
     if (s1)
         lcm_subscription_set_queue_capacity(s1, 100000);
+    if (s4)
+        lcm_subscription_set_queue_capacity(s4, 100000);
     if (s2)
         lcm_subscription_set_queue_capacity(s2, DFQ_DAEMON_QUEUE_CAPACITY);
     if (s3)
@@ -222,5 +272,7 @@ int trainer_serve(trainer *t)
         lcm_unsubscribe(lcm, s2);
     if (s3)
         lcm_unsubscribe(lcm, s3);
+    if (s4)
+        lcm_unsubscribe(lcm, s4);
     return rc;
 }

@@ -8,6 +8,7 @@
 
 #include "dfq_channels.h"
 #include "dfq_error.h"
+#include "lcmtypes/dfq_robot_ack_t.h"
 #include "lcmtypes/dfq_update_t.h"
 
 /* Highest sequence number a log may hold (a bound on the index array). */
@@ -64,26 +65,116 @@ void trainer_points_free(trainer_points *p)
     memset(p, 0, sizeof *p);
 }
 
+/* Grows the zero-filled array *v of *cap elements of elem bytes (doubling from 4096) to
+ * hold at least need; new elements are zero. 0 or DFQ_ERR_NOMEM (*v, *cap unchanged). */
+static int grow_zeroed(void **v, size_t *cap, size_t need, size_t elem)
+{
+    if (need <= *cap)
+        return DFQ_OK;
+    size_t c = *cap ? *cap : 4096;
+    while (c < need)
+        c *= 2;
+    uint8_t *p = realloc(*v, c * elem);
+    if (!p)
+        return DFQ_ERR_NOMEM;
+    memset(p + *cap * elem, 0, (c - *cap) * elem);
+    *v = p;
+    *cap = c;
+    return DFQ_OK;
+}
+
+trainer_robot *trainer_robots_find(trainer_robots *rs, const char *name, int create)
+{
+    for (size_t i = 0; i < rs->n; i++)
+        if (!strcmp(rs->v[i].name, name))
+            return &rs->v[i];
+    if (!create || rs->n >= DFQ_ROBOT_ACK_T_MAX_ROBOTS || dfq_proto_robot_name_check(name))
+        return NULL;
+    trainer_robot *v = realloc(rs->v, (rs->n + 1) * sizeof *v);
+    if (!v)
+        return NULL;
+    rs->v = v;
+    trainer_robot *r = &v[rs->n++];
+    memset(r, 0, sizeof *r);
+    snprintf(r->name, sizeof r->name, "%s", name);
+    dfq_proto_bounds_init(&r->bounds);
+    return r;
+}
+
+int trainer_robot_has(const trainer_robot *r, int64_t seq)
+{
+    return seq >= 1 && seq <= r->high && r->global[seq - 1] != 0;
+}
+
+int trainer_robot_put(trainer_robot *r, int64_t seq, int64_t global)
+{
+    if (seq < 1 || seq > MAX_SEQ)
+        return DFQ_ERR_INVALID;
+    void *g = r->global;
+    if (grow_zeroed(&g, &r->cap, (size_t)seq, sizeof *r->global))
+        return DFQ_ERR_NOMEM;
+    r->global = g;
+    r->global[seq - 1] = global;
+    if (seq > r->high)
+        r->high = seq;
+    while (r->contiguous < r->high && r->global[r->contiguous])
+        r->contiguous++;
+    return DFQ_OK;
+}
+
+void trainer_robot_cover(trainer_robot *r, int64_t model_seq)
+{
+    while (r->covered < r->contiguous && r->global[r->covered] <= model_seq)
+        r->covered++;
+}
+
+void trainer_robots_free(trainer_robots *rs)
+{
+    for (size_t i = 0; i < rs->n; i++)
+        free(rs->v[i].global);
+    free(rs->v);
+    rs->v = NULL;
+    rs->n = 0;
+}
+
+/* A robot's transition of the log: recorded at its robot's seq; 1, or 0 if the robot holds
+ * that seq already (a duplicate) or cannot be added. */
+static int scan_robot(trainer_scan *s, const dfq_proto_transition *v)
+{
+    trainer_robot *r = trainer_robots_find(&s->robots, v->robot, 1);
+    if (!r || v->robot_seq > MAX_SEQ) {
+        s->bad++;
+        return 0;
+    }
+    if (trainer_robot_has(r, v->robot_seq)) {
+        s->duplicates++;
+        return 0;
+    }
+    return trainer_robot_put(r, v->robot_seq, v->seq) ? -1 : 1;
+}
+
 /* Keeps a transition's bytes at its seq (the first copy; a later one is a duplicate). */
 static int scan_transition(trainer_scan *s, const uint8_t *data, size_t size)
 {
     dfq_proto_transition v;
-    if (dfq_proto_parse_transition(data, size, &v) || dfq_proto_transition_check(&v, s->pixels) ||
+    if (dfq_proto_parse_transition(data, size, &v) || dfq_proto_transition_check(&v, s->pixels) || v.seq < 1 ||
         v.seq > MAX_SEQ) {
         s->bad++;
         return 0;
     }
-    if ((size_t)v.seq > s->cap) {
-        size_t cap = s->cap ? s->cap : 4096;
-        while (cap < (size_t)v.seq)
-            cap *= 2;
-        trainer_item *p = realloc(s->by_seq, cap * sizeof *p);
-        if (!p)
-            return DFQ_ERR_NOMEM;
-        memset(p + s->cap, 0, (cap - s->cap) * sizeof *p);
-        s->by_seq = p;
-        s->cap = cap;
+    if ((size_t)v.seq <= s->cap && s->by_seq[v.seq - 1].raw) {
+        s->duplicates++;
+        return 0;
     }
+    if (v.robot) {
+        int kept = scan_robot(s, &v);
+        if (kept <= 0)
+            return kept < 0 ? DFQ_ERR_NOMEM : 0;
+    }
+    void *p = s->by_seq;
+    if (grow_zeroed(&p, &s->cap, (size_t)v.seq, sizeof *s->by_seq))
+        return DFQ_ERR_NOMEM;
+    s->by_seq = p;
     trainer_item *it = &s->by_seq[v.seq - 1];
     if (it->raw) {
         s->duplicates++;
@@ -137,6 +228,7 @@ void trainer_scan_free(trainer_scan *s)
         free(s->by_seq[i].raw);
     free(s->by_seq);
     trainer_points_free(&s->updates);
+    trainer_robots_free(&s->robots);
     s->by_seq = NULL;
     s->cap = 0;
 }
@@ -161,8 +253,8 @@ trainer_item **trainer_scan_present(const trainer_scan *s, size_t *n)
     return v;
 }
 
-int trainer_episode_ends(trainer_item *const *v, size_t n, dfq_proto_bounds *b, trainer_points *points,
-                         int64_t *last_end)
+int trainer_episode_ends(trainer_item *const *v, size_t n, dfq_proto_bounds *global, trainer_robots *robots,
+                         trainer_points *points, int64_t *last_end)
 {
     int rc = 0;
     if (last_end)
@@ -170,6 +262,13 @@ int trainer_episode_ends(trainer_item *const *v, size_t n, dfq_proto_bounds *b, 
     for (size_t i = 0; i < n && !rc; i++) {
         dfq_proto_transition tr;
         dfq_proto_parse_transition(v[i]->raw, v[i]->size, &tr);
+        dfq_proto_bounds *b = global;
+        if (tr.robot) {
+            trainer_robot *r = trainer_robots_find(robots, tr.robot, 1);
+            if (!r)
+                return DFQ_ERR_NOMEM;
+            b = &r->bounds;
+        }
         int64_t previous = b->last_seq;
         int closes = 0;
         int ends = dfq_proto_bounds_feed(b, &tr, &closes);

@@ -4,7 +4,9 @@
  * or handed to the worker; each update_t is logged before its model is published. A restart
  * recovers the log (damage quarantined), reads it back in the same scan, puts every complete
  * episode into the loop, restores the newest autoencoder and schedules one update. The
- * transitions missing from a recovered log are remembered: a copy that arrives fills the gap. */
+ * transitions missing from a recovered log are remembered: a copy that arrives fills the gap.
+ * A fleet's transitions (fleet_transition_t) are kept contiguous per robot: each robot's next
+ * (or one its log lacks) is appended at the trainer's next seq, in the order they arrive. */
 #include <errno.h>
 #include <inttypes.h>
 #include <stdlib.h>
@@ -101,8 +103,12 @@ static int resume(trainer *t, trainer_scan *s)
                 TRAINER_PROGRAM, t->run.path_log, s->max_seq - (int64_t)n, s->max_seq, k + 1, n);
     int64_t last_end = 0;
     int rc = note_missing(st, s, n);
+    st->robots = s->robots; /* the fleet's robots: their numbers, and their bounds from here */
+    memset(&s->robots, 0, sizeof s->robots);
+    for (size_t r = 0; r < st->robots.n; r++)
+        st->robots.v[r].acked = st->robots.v[r].contiguous;
     if (!rc)
-        rc = trainer_episode_ends(v, n, &st->bounds, NULL, &last_end);
+        rc = trainer_episode_ends(v, n, &st->bounds, &st->robots, NULL, &last_end);
     size_t i = 0;
     for (; i < n && v[i]->seq <= last_end && !rc; i++)
         rc = trainer_add_transition(t->work.loop, v[i]->raw, v[i]->size);
@@ -216,6 +222,19 @@ static void store_earlier(trainer *t, const dfq_proto_transition *v, const uint8
             t->run.path_log, st->n_missing);
 }
 
+/* Feeds a stored transition (at the trainer's seq v->seq) to the bounds b: the update
+ * points of the episodes it ends. */
+static void feed_bounds(trainer_store *st, dfq_proto_bounds *b, const dfq_proto_transition *v)
+{
+    int64_t previous = b->last_seq;
+    int closes = 0;
+    int ends = dfq_proto_bounds_feed(b, v, &closes);
+    if (closes)
+        trainer_points_push(&st->unsynced_points, previous);
+    if (ends)
+        trainer_points_push(&st->unsynced_points, v->seq);
+}
+
 void trainer_store_transition(trainer *t, const dfq_proto_transition *v, const uint8_t *data, size_t size,
                               int64_t recv_utime)
 {
@@ -239,12 +258,60 @@ void trainer_store_transition(trainer *t, const dfq_proto_transition *v, const u
     if (append(t, v->seq, data, size, recv_utime))
         return;
     st->stored_seq = v->seq;
-    int closes = 0;
-    int ends = dfq_proto_bounds_feed(&st->bounds, v, &closes);
-    if (closes)
-        trainer_points_push(&st->unsynced_points, v->seq - 1);
-    if (ends)
-        trainer_points_push(&st->unsynced_points, v->seq);
+    feed_bounds(st, &st->bounds, v);
+}
+
+void trainer_store_fleet_transition(trainer *t, const dfq_proto_transition *v, const uint8_t *data, size_t size,
+                                    int64_t recv_utime)
+{
+    trainer_store *st = &t->store;
+    dfq_daemon_counters *ctr = &t->bus.ctr;
+    trainer_robot *r = trainer_robots_find(&st->robots, v->robot, 1);
+    if (!r) {
+        st->robots_refused++;
+        dfq_daemon_drop_malformed(ctr, TRAINER_NAME, DFQ_CHANNEL_FLEET_TRANSITION,
+                                  "more robots than an acknowledgement lists (or out of memory)");
+        return;
+    }
+    t->bus.state_due = 1; /* a robot re-sending (or a new one) hears where it stands */
+    if (trainer_robot_has(r, v->robot_seq)) {
+        r->duplicates++;
+        st->duplicates++;
+        return;
+    }
+    if (v->robot_seq > r->high + 1) {
+        r->gaps++;
+        ctr->dropped_out_of_sequence++;
+        dfq_daemon_log_drop(TRAINER_NAME, ctr->dropped_out_of_sequence,
+                            "dropped transition %" PRId64 " of robot %s: expected %" PRId64 " (it will be sent again)",
+                            v->robot_seq, r->name, r->contiguous + 1);
+        return;
+    }
+    int fills = v->robot_seq <= r->high;
+    int64_t seq = st->stored_seq + 1;
+    uint8_t *copy = malloc(size);
+    if (!copy || trainer_robot_put(r, v->robot_seq, seq)) {
+        free(copy);
+        fprintf(stderr, "%s: out of memory; transition %" PRId64 " of robot %s not stored\n", TRAINER_PROGRAM,
+                v->robot_seq, v->robot);
+        dfq_daemon_request_stop();
+        return;
+    }
+    memcpy(copy, data, size);
+    for (int i = 0; i < 8; i++) /* its place in the trainer's order */
+        copy[v->seq_offset + (size_t)i] = (uint8_t)((uint64_t)seq >> (56 - 8 * i));
+    int rc = append(t, seq, copy, size, recv_utime);
+    free(copy);
+    if (rc) {
+        r->global[v->robot_seq - 1] = 0;
+        return;
+    }
+    st->stored_seq = seq;
+    if (fills)
+        st->filled++;
+    dfq_proto_transition placed = *v;
+    placed.seq = seq;
+    feed_bounds(st, &r->bounds, &placed);
 }
 
 int trainer_store_commit(trainer *t)
@@ -274,6 +341,8 @@ int trainer_store_commit(trainer *t)
     st->unsynced.n = st->unsynced.head = 0;
     st->unsynced_points.n = 0;
     st->synced_seq = st->stored_seq;
+    for (size_t i = 0; i < st->robots.n; i++)
+        st->robots.v[i].acked = st->robots.v[i].contiguous;
     trainer_publish_state(t);
     return DFQ_OK;
 }
@@ -301,5 +370,6 @@ int trainer_store_close(trainer *t)
     free(st->missing);
     st->missing = NULL;
     st->n_missing = 0;
+    trainer_robots_free(&st->robots);
     return rc;
 }
