@@ -26,6 +26,11 @@
  * with the episode count of the --curve file. A world that was restarted (its episode numbers
  * start again at 1) is asked for an episode by number after a start timeout.
  *
+ * A robot of a fleet (--fleet, its identity the training world's --world NAME): its
+ * transitions carry that name and the robot's own numbers (fleet_transition_t), the trainer
+ * acknowledges them per robot (robot_ack_t), and --trainer-lcm-url may put the trainer on a
+ * bus of its own while the world stays on the robot's.
+ *
  * This file is the daemon's core: setup, the schedule (drive), the buses, status and the end.
  * The concerns live in files of their own (dfq_agent.h lists them).
  */
@@ -72,7 +77,7 @@ static void publish_status(agent *a, int64_t request_id)
     dfq_status_t st;
     dfq_daemon_fill_status(&a->ctr, NAME, a->detail, a->ep.episode, a->ep.step, &st);
     st.request_id = request_id;
-    if (dfq_status_t_publish(a->train_w.lcm, DFQ_CHANNEL_STATUS, &st) == 0)
+    if (dfq_status_t_publish(a->trainer_w->lcm, DFQ_CHANNEL_STATUS, &st) == 0)
         a->ctr.published++;
 }
 
@@ -129,8 +134,7 @@ static void drive(agent *a, int64_t now)
     case PHASE_WAIT_MODEL: {
         if (!a->tx.seq_base)
             break;
-        int64_t need = a->tx.seq_base + a->wait_seq - 1;
-        if ((a->m.pending && a->m.pend.seq >= need) || a->m.cur.seq >= need) {
+        if (agent_model_covers(a, a->tx.seq_base + a->wait_seq - 1)) {
             agent_install_pending(a);
             a->pr.t_wait += dfq_train_clock() - a->pr.t_phase;
             a->ep.phase = PHASE_IDLE;
@@ -149,45 +153,57 @@ static void drive(agent *a, int64_t now)
     }
 }
 
-static int open_world(agent *a, agent_world *w, const char *url, const char *name, int trainer_side)
+enum { SIDE_WORLD = 1, SIDE_TRAINER = 2 };
+
+/* Subscribes handler on channel of bus w (with the daemons' queue capacity). */
+static int subscribe(agent_world *w, const char *channel, lcm_msg_handler_t handler)
+{
+    lcm_subscription_t *s = lcm_subscribe(w->lcm, channel, handler, w);
+    if (!s)
+        return DFQ_ERR_LCM;
+    lcm_subscription_set_queue_capacity(s, DFQ_DAEMON_QUEUE_CAPACITY);
+    return DFQ_OK;
+}
+
+/* A bus with a world on it (SIDE_WORLD), the trainer (SIDE_TRAINER), or both. */
+static int open_world(agent *a, agent_world *w, const char *url, const char *name, int sides)
 {
     w->a = a;
     w->name = name;
     w->lcm = lcm_create(url);
     if (!w->lcm)
         return DFQ_ERR_LCM;
-    lcm_subscription_t *s = lcm_subscribe(w->lcm, DFQ_CHANNEL_OBSERVATION, agent_on_observation, w);
-    if (!s)
-        return DFQ_ERR_LCM;
-    lcm_subscription_set_queue_capacity(s, DFQ_DAEMON_QUEUE_CAPACITY);
-    lcm_subscription_t *st = lcm_subscribe(w->lcm, DFQ_CHANNEL_TASK, agent_on_task, w);
-    if (!st)
-        return DFQ_ERR_LCM;
-    lcm_subscription_set_queue_capacity(st, DFQ_DAEMON_QUEUE_CAPACITY);
-    if (trainer_side) {
-        lcm_subscription_t *s1 = lcm_subscribe(w->lcm, DFQ_CHANNEL_TRAINER_STATE, agent_on_trainer_state, w);
-        lcm_subscription_t *s2 = lcm_subscribe(w->lcm, DFQ_CHANNEL_MODEL_CHUNK, agent_on_chunk, w);
-        lcm_subscription_t *s3 = lcm_subscribe(w->lcm, DFQ_CHANNEL_MODEL, agent_on_model, w);
-        lcm_subscription_t *s4 = lcm_subscribe(w->lcm, DFQ_CHANNEL_STATUS_REQUEST, on_status_request, w);
-        if (!s1 || !s2 || !s3 || !s4)
-            return DFQ_ERR_LCM;
-        lcm_subscription_set_queue_capacity(s1, DFQ_DAEMON_QUEUE_CAPACITY);
-        lcm_subscription_set_queue_capacity(s2, DFQ_DAEMON_QUEUE_CAPACITY);
-        lcm_subscription_set_queue_capacity(s3, DFQ_DAEMON_QUEUE_CAPACITY);
-        lcm_subscription_set_queue_capacity(s4, DFQ_DAEMON_QUEUE_CAPACITY);
+    int rc = DFQ_OK;
+    if (sides & SIDE_WORLD) {
+        rc = subscribe(w, DFQ_CHANNEL_OBSERVATION, agent_on_observation);
+        if (!rc)
+            rc = subscribe(w, DFQ_CHANNEL_TASK, agent_on_task);
     }
-    return DFQ_OK;
+    if (!rc && (sides & SIDE_TRAINER)) {
+        rc = subscribe(w, DFQ_CHANNEL_TRAINER_STATE, agent_on_trainer_state);
+        if (!rc)
+            rc = subscribe(w, DFQ_CHANNEL_MODEL_CHUNK, agent_on_chunk);
+        if (!rc)
+            rc = subscribe(w, DFQ_CHANNEL_MODEL, agent_on_model);
+        if (!rc)
+            rc = subscribe(w, DFQ_CHANNEL_STATUS_REQUEST, on_status_request);
+        if (!rc && a->o.fleet)
+            rc = subscribe(w, DFQ_CHANNEL_ROBOT_ACK, agent_on_robot_ack);
+    }
+    return rc;
 }
 
-/* Handles what arrived on both buses, waiting at most timeout_ms. */
+/* Handles what arrived on the buses (training, evaluation, trainer's), waiting at most
+ * timeout_ms. */
 static int handle_messages(agent *a, int timeout_ms)
 {
-    agent_world *ws[2] = {&a->train_w, a->eval_w != &a->train_w ? a->eval_w : NULL};
-    struct pollfd p[2];
+    agent_world *ws[3] = {&a->train_w, a->eval_w != &a->train_w ? a->eval_w : NULL,
+                          a->trainer_w != &a->train_w ? a->trainer_w : NULL};
+    struct pollfd p[3];
     int n = 0;
-    for (int i = 0; i < 2; i++)
+    for (int i = 0; i < 3; i++)
         if (ws[i])
-            p[n++] = (struct pollfd){lcm_get_fileno(ws[i]->lcm), POLLIN, 0};
+            ws[n] = ws[i], p[n++] = (struct pollfd){lcm_get_fileno(ws[i]->lcm), POLLIN, 0};
     int r = poll(p, (nfds_t)n, timeout_ms);
     if (r < 0)
         return errno == EINTR ? 0 : DFQ_ERR_LCM;
@@ -250,13 +266,21 @@ static int setup(agent *a)
     if (agent_open_curve(a) || agent_open_spool(a))
         return 1;
     dfq_daemon_counters_init(&a->ctr);
-    if (open_world(a, &a->train_w, a->o.url, "the training bus", 1)) {
+    int sides = a->o.trainer_url ? SIDE_WORLD : SIDE_WORLD | SIDE_TRAINER;
+    if (open_world(a, &a->train_w, a->o.url, "the training bus", sides)) {
         fprintf(stderr, PROGRAM ": cannot create the LCM instance (check --lcm-url)\n");
         return 1;
     }
-    a->eval_w = &a->train_w;
+    a->eval_w = a->trainer_w = &a->train_w;
+    if (a->o.trainer_url) {
+        if (open_world(a, &a->trainer_w_own, a->o.trainer_url, "the trainer's bus", SIDE_TRAINER)) {
+            fprintf(stderr, PROGRAM ": cannot create the LCM instance (check --trainer-lcm-url)\n");
+            return 1;
+        }
+        a->trainer_w = &a->trainer_w_own;
+    }
     if (a->o.eval_url) {
-        if (open_world(a, &a->eval_w_own, a->o.eval_url, "the evaluation bus", 0)) {
+        if (open_world(a, &a->eval_w_own, a->o.eval_url, "the evaluation bus", SIDE_WORLD)) {
             fprintf(stderr, PROGRAM ": cannot create the LCM instance (check --eval-lcm-url)\n");
             return 1;
         }
@@ -338,7 +362,9 @@ static void teardown(agent *a)
         lcm_destroy(a->train_w.lcm);
     if (a->eval_w_own.lcm)
         lcm_destroy(a->eval_w_own.lcm);
-    a->train_w.lcm = a->eval_w_own.lcm = NULL;
+    if (a->trainer_w_own.lcm)
+        lcm_destroy(a->trainer_w_own.lcm);
+    a->train_w.lcm = a->eval_w_own.lcm = a->trainer_w_own.lcm = NULL;
 }
 
 int main(int argc, char **argv)

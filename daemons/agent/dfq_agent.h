@@ -35,10 +35,11 @@ enum { EVAL_WORLD = 0, EVAL_LOCAL = 1, EVAL_NONE = 2 };
 enum { PHASE_IDLE, PHASE_STARTING, PHASE_ACTING, PHASE_WAIT_MODEL, PHASE_DONE };
 
 typedef struct agent_options {
-    const char *url, *eval_url, *curve, *topology, *model, *spool, *world;
+    const char *url, *eval_url, *trainer_url, *curve, *topology, *model, *spool, *world;
     long episodes, seed, threads, evaluations;
     double epsilon, noise, step_timeout, status_interval, stop_at, linger, task_timeout;
     int centre_starts, sync, eval, quiet, resume;
+    int fleet; /* a robot of a fleet: fleet_transition_t as robot --world, robot_ack_t */
     dfq_loop_config loop; /* the DFQ loop's options the agent takes: --topology */
 } agent_options;
 
@@ -98,6 +99,10 @@ typedef struct agent_transitions {
     int64_t recovered, spooled;
     int64_t spool_synced;   /* transitions up to this seq are durable in the spool: publishable */
     int64_t spool_since_us; /* when the oldest transition not yet synced was appended */
+    int ack_heard;          /* an acknowledgement was heard: the numbering is known */
+    /* a robot of a fleet: the last robot_ack_t's model and what it covers of this robot */
+    int64_t fleet_model_id, fleet_covered;
+    int states_since_robot_ack; /* trainer_state_t heard since the last robot_ack_t */
 } agent_transitions;
 
 /* The episode running in a world. */
@@ -144,6 +149,7 @@ struct agent {
     agent_options o;
     size_t pixels;
     agent_world train_w, eval_w_own, *eval_w;
+    agent_world trainer_w_own, *trainer_w; /* the trainer's bus (the training bus by default) */
     dfq_daemon_counters ctr;
     dfq_rng act_rng, eval_rng;
     agent_trainer tr;
@@ -187,6 +193,9 @@ int agent_make_transition(agent *a, const dfq_proto_obs *o);
 size_t agent_unacknowledged(const agent *a); /* in the queue and the spool's leftovers */
 void agent_transitions_free(agent *a);
 void agent_on_trainer_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
+void agent_on_robot_ack(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
+/* Sync mode: 1 if the installed or pending model covers the agent's transition seq. */
+int agent_model_covers(const agent *a, int64_t seq);
 
 /* dfq_agent_episodes.c */
 void agent_begin_episode(agent *a, int eval);

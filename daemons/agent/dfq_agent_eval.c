@@ -26,7 +26,7 @@ static void record_evaluation(agent *a)
     dfq_evaluation_t e = {dfq_daemon_utime_now(), a->train_done, score->mean_reward, score->successes,
                           score->optimal, score->num_starts, st, cur->id, cur->generation, cur->observations, cur->seq,
                           cur->fqi_iterations};
-    if (dfq_evaluation_t_publish(a->train_w.lcm, DFQ_CHANNEL_EVALUATION, &e) == 0)
+    if (dfq_evaluation_t_publish(a->trainer_w->lcm, DFQ_CHANNEL_EVALUATION, &e) == 0)
         a->ctr.published++;
     agent_report_evaluation(a, score);
     if (!isnan(a->o.stop_at) && score->mean_reward >= a->o.stop_at)

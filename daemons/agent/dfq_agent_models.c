@@ -96,7 +96,7 @@ static int64_t newest_model_id(const agent *a)
 static void publish_request(agent *a, dfq_model_request_t *r)
 {
     r->utime = dfq_daemon_utime_now();
-    if (dfq_model_request_t_publish(a->train_w.lcm, DFQ_CHANNEL_MODEL_REQUEST, r) == 0)
+    if (dfq_model_request_t_publish(a->trainer_w->lcm, DFQ_CHANNEL_MODEL_REQUEST, r) == 0)
         a->ctr.published++;
 }
 

@@ -64,6 +64,13 @@ static const dfq_opt agent_opts[] = {
     DFQ_OPT_STRING_ENTRY(O, world, "world", "NAME",
                          "take the task (" DFQ_CHANNEL_TASK ") only from the world of this identity\n"
                          "(render, camera, ...; default: the first world that announces one)"),
+    DFQ_OPT_FLAG_ENTRY(O, fleet, "fleet",
+                       "a robot of a fleet, its identity --world NAME: transitions as\n"
+                       DFQ_CHANNEL_FLEET_TRANSITION " with the robot's own numbers, acknowledged per\n"
+                       "robot (" DFQ_CHANNEL_ROBOT_ACK ")"),
+    DFQ_OPT_STRING_ENTRY(O, trainer_url, "trainer-lcm-url", "URL",
+                         "the trainer on another bus than the training world (transitions,\n"
+                         "acknowledgements, models, evaluations, status; default: --lcm-url)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, task_timeout, "task-timeout", 0.01, 3600, "S",
                       "seconds to wait for a world's task before giving up"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, step_timeout, "step-timeout", 0.01, 3600, "S",
@@ -126,6 +133,14 @@ int agent_parse(int argc, char **argv, agent_options *o)
     o->topology = o->loop.topology;
     if (o->resume && !o->curve) {
         fprintf(stderr, PROGRAM ": --resume needs --curve FILE (try --help)\n");
+        agent_options_free();
+        return 2;
+    }
+    const char *why = o->fleet ? dfq_proto_robot_name_check(o->world) : NULL;
+    if (o->fleet && !o->world)
+        why = "needs --world NAME, the robot's identity";
+    if (why) {
+        fprintf(stderr, PROGRAM ": --fleet: %s (try --help)\n", why);
         agent_options_free();
         return 2;
     }

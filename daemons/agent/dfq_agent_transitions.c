@@ -13,6 +13,8 @@
 #include "dfq_agent.h"
 #include "dfq_channels.h"
 #include "dfq_error.h"
+#include "lcmtypes/dfq_fleet_transition_t.h"
+#include "lcmtypes/dfq_robot_ack_t.h"
 #include "lcmtypes/dfq_transition_t.h"
 
 #define MAX_STATE_BYTES 512
@@ -21,10 +23,12 @@
 #define SPOOL_GROUP 64        /* transitions appended to the spool per sync at most */
 #define SPOOL_GROUP_US 100000 /* the oldest transition not yet synced waits this long at most */
 
-static void patch_seq(uint8_t *raw, int64_t seq)
+/* Numbers an encoded transition in place: transition_t.seq, or a robot's robot_seq. */
+static void patch_seq(const agent *a, uint8_t *raw, int64_t seq)
 {
+    size_t at = a->o.fleet ? dfq_proto_fleet_robot_seq_offset(a->o.world) : DFQ_PROTO_TRANSITION_SEQ_OFFSET;
     for (int i = 0; i < 8; i++)
-        raw[DFQ_PROTO_TRANSITION_SEQ_OFFSET + i] = (uint8_t)((uint64_t)seq >> (56 - 8 * i));
+        raw[at + (size_t)i] = (uint8_t)((uint64_t)seq >> (56 - 8 * i));
 }
 
 /* Appends a numbered transition to the spool (before it is ever published). */
@@ -33,7 +37,8 @@ static int spool_append(agent *a, const unacked *u)
     if (!a->tx.spool)
         return DFQ_OK;
     errno = 0; /* spool_failed reports the system's reason */
-    int rc = dfq_eventlog_append(a->tx.spool, DFQ_CHANNEL_TRANSITION, dfq_daemon_utime_now(), u->raw, u->size);
+    const char *channel = a->o.fleet ? DFQ_CHANNEL_FLEET_TRANSITION : DFQ_CHANNEL_TRANSITION;
+    int rc = dfq_eventlog_append(a->tx.spool, channel, dfq_daemon_utime_now(), u->raw, u->size);
     if (!rc)
         a->tx.spooled++;
     return rc;
@@ -74,22 +79,25 @@ static int number_queue(agent *a)
     for (size_t i = a->tx.qhead; i < a->tx.qn && !rc; i++)
         if (!a->tx.q[i].seq) {
             a->tx.q[i].seq = a->tx.seq_base + (a->tx.created - (int64_t)(a->tx.qn - i));
-            patch_seq(a->tx.q[i].raw, a->tx.q[i].seq);
+            patch_seq(a, a->tx.q[i].raw, a->tx.q[i].seq);
             rc = spool_append(a, &a->tx.q[i]);
         }
     return rc ? rc : spool_sync(a);
 }
 
-/* A spooled transition of an earlier run (spool scan callback): kept by seq, last copy wins. */
+/* A spooled transition of an earlier run (spool scan callback): kept by seq (a robot's: its
+ * own, its name the agent's), last copy wins. */
 static int spool_event(void *user, const dfq_eventlog_event *ev)
 {
     agent *a = user;
     const uint8_t *data = ev->data;
     size_t size = ev->size;
     dfq_proto_transition v;
-    if (strcmp(ev->channel, DFQ_CHANNEL_TRANSITION) || dfq_proto_parse_transition(data, size, &v) ||
-        dfq_proto_transition_check(&v, a->pixels))
+    const char *channel = a->o.fleet ? DFQ_CHANNEL_FLEET_TRANSITION : DFQ_CHANNEL_TRANSITION;
+    if (strcmp(ev->channel, channel) || dfq_proto_parse_transition(data, size, &v) ||
+        dfq_proto_transition_check(&v, a->pixels) || (a->o.fleet && (!v.robot || strcmp(v.robot, a->o.world))))
         return 0;
+    v.seq = v.robot_seq;
     if (a->tx.nrec && v.seq <= a->tx.rec[a->tx.nrec - 1].seq) { /* only ascending runs are kept */
         while (a->tx.nrec && a->tx.rec[a->tx.nrec - 1].seq >= v.seq)
             free(a->tx.rec[--a->tx.nrec].raw);
@@ -147,7 +155,8 @@ static size_t recover_spool(agent *a, int64_t stored)
 
 static void publish_transition(agent *a, const unacked *u)
 {
-    if (lcm_publish(a->train_w.lcm, DFQ_CHANNEL_TRANSITION, u->raw, (unsigned)u->size) == 0)
+    const char *channel = a->o.fleet ? DFQ_CHANNEL_FLEET_TRANSITION : DFQ_CHANNEL_TRANSITION;
+    if (lcm_publish(a->trainer_w->lcm, channel, u->raw, (unsigned)u->size) == 0)
         a->ctr.published++;
 }
 
@@ -175,47 +184,38 @@ void agent_transitions_pump(agent *a, int64_t now)
     }
 }
 
-void agent_on_trainer_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+/* The trainer acknowledges 1..stored of this agent's transitions (trainer_state_t's
+ * stored_seq, or a robot's count in robot_ack_t): the first time, the numbering starts after
+ * it (after the spool's transitions it lacks, which go first); later ones drop what is
+ * acknowledged from the queue. */
+static void take_ack(agent *a, int64_t stored, int64_t model_id, int64_t now)
 {
-    agent *a = ((agent_world *)user)->a;
-    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, MAX_STATE_BYTES, __dfq_trainer_state_t_get_hash()))
-        return;
-    dfq_trainer_state_t s;
-    if (dfq_proto_parse_trainer_state(rbuf->data, rbuf->data_size, &s) || s.stored_seq < 0 || s.model_id < 0) {
-        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "cannot decode, or a negative sequence number");
-        return;
-    }
-    int64_t now = dfq_daemon_monotonic_us();
-    if (!a->tr.heard) {
-        size_t r = recover_spool(a, s.stored_seq);
-        /* the first transition created gets stored_seq + 1, after what the spool brought back */
-        a->tx.seq_base = s.stored_seq + 1 + (int64_t)r;
-        a->tx.acked = a->tx.sent_upto = s.stored_seq;
+    if (!a->tx.ack_heard) {
+        a->tx.ack_heard = 1;
+        size_t r = recover_spool(a, stored);
+        /* the first transition created gets stored + 1, after what the spool brought back */
+        a->tx.seq_base = stored + 1 + (int64_t)r;
+        a->tx.acked = a->tx.sent_upto = stored;
         a->tx.ack_progress_us = now;
         int rc = number_queue(a);
         if (rc)
             spool_failed(a, rc);
-        fprintf(stderr, PROGRAM ": trainer heard: %" PRId64 " transitions stored, model %" PRId64 "; numbering from %" PRId64
+        fprintf(stderr, PROGRAM ": trainer heard: %" PRId64 " transitions %s, model %" PRId64 "; numbering from %" PRId64
                         "%s\n",
-                s.stored_seq, s.model_id, a->tx.seq_base, r ? " (after the spooled ones, sent first)" : "");
+                stored, a->o.fleet ? "of this robot stored" : "stored", model_id, a->tx.seq_base,
+                r ? " (after the spooled ones, sent first)" : "");
         if (r)
             fprintf(stderr, PROGRAM ": %zu transitions of the spool (%" PRId64 "..%" PRId64 ") are sent again\n", r,
-                    s.stored_seq + 1, s.stored_seq + (int64_t)r);
-    } else if (a->tr.silent_logged_us) {
-        fprintf(stderr, PROGRAM ": trainer heard again\n");
+                    stored + 1, stored + (int64_t)r);
     }
-    a->tr.heard = 1;
-    a->tr.heard_us = now;
-    a->tr.silent_logged_us = 0;
-    a->tr.ts = s;
     int64_t last = a->tx.seq_base + a->tx.created - 1;
-    int64_t ack = s.stored_seq < last ? s.stored_seq : last;
-    if (s.stored_seq < a->tx.acked) {
+    int64_t ack = stored < last ? stored : last;
+    if (stored < a->tx.acked) {
         a->ctr.dropped_out_of_sequence++;
         dfq_daemon_log_drop(NAME, a->ctr.dropped_out_of_sequence,
                             "the trainer stores %" PRId64 " transitions but acknowledged %" PRId64
                             " before (another log?)",
-                            s.stored_seq, a->tx.acked);
+                            stored, a->tx.acked);
     }
     if (ack > a->tx.acked) {
         a->tx.acked = ack;
@@ -229,6 +229,63 @@ void agent_on_trainer_state(const lcm_recv_buf_t *rbuf, const char *channel, voi
         if (a->tx.sent_upto < a->tx.acked)
             a->tx.sent_upto = a->tx.acked;
     }
+}
+
+void agent_on_trainer_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    agent *a = ((agent_world *)user)->a;
+    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, MAX_STATE_BYTES, __dfq_trainer_state_t_get_hash()))
+        return;
+    dfq_trainer_state_t s;
+    if (dfq_proto_parse_trainer_state(rbuf->data, rbuf->data_size, &s) || s.stored_seq < 0 || s.model_id < 0) {
+        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, "cannot decode, or a negative sequence number");
+        return;
+    }
+    int64_t now = dfq_daemon_monotonic_us();
+    if (a->tr.heard && a->tr.silent_logged_us)
+        fprintf(stderr, PROGRAM ": trainer heard again\n");
+    a->tr.heard = 1;
+    a->tr.heard_us = now;
+    a->tr.silent_logged_us = 0;
+    a->tr.ts = s;
+    if (!a->o.fleet) {
+        take_ack(a, s.stored_seq, s.model_id, now);
+        return;
+    }
+    /* a robot: the trainer sends a robot_ack_t after each state once it knows a robot; two
+     * states without one between them: it knows none, so none of this robot's is stored (a
+     * spool's transitions are sent from 1; the trainer keeps each robot's once) */
+    if (++a->tx.states_since_robot_ack >= 2 && !a->tx.ack_heard)
+        take_ack(a, 0, s.model_id, now);
+}
+
+void agent_on_robot_ack(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    agent *a = ((agent_world *)user)->a;
+    size_t max = 64 + (size_t)DFQ_ROBOT_ACK_T_MAX_ROBOTS * (DFQ_PROTO_ROBOT_NAME_MAX + 1 + 4 + 16);
+    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, max, __dfq_robot_ack_t_get_hash()))
+        return;
+    dfq_proto_robot_ack ack;
+    const char *why = dfq_proto_parse_robot_ack(rbuf->data, rbuf->data_size, &ack) ? "cannot decode"
+                                                                                     : dfq_proto_robot_ack_check(&ack);
+    if (why) {
+        dfq_daemon_drop_malformed(&a->ctr, NAME, channel, why);
+        return;
+    }
+    a->tx.states_since_robot_ack = 0;
+    int32_t i = dfq_proto_robot_ack_find(&ack, a->o.world);
+    a->tx.fleet_model_id = ack.model_id;
+    a->tx.fleet_covered = dfq_proto_robot_ack_model_seq(&ack, i);
+    take_ack(a, dfq_proto_robot_ack_stored(&ack, i), ack.model_id, dfq_daemon_monotonic_us());
+}
+
+int agent_model_covers(const agent *a, int64_t seq)
+{
+    const agent_models *m = &a->m;
+    if (!a->o.fleet)
+        return (m->pending && m->pend.seq >= seq) || m->cur.seq >= seq;
+    int64_t newest = m->pending && m->pend.id > m->cur.id ? m->pend.id : m->cur.id;
+    return a->tx.fleet_covered >= seq && newest >= a->tx.fleet_model_id;
 }
 
 /* Stores the transition prev --action--> o (pixels of o copied in the encoding). */
@@ -251,10 +308,17 @@ int agent_make_transition(agent *a, const dfq_proto_obs *o)
     t.terminal = (int8_t)o->terminal;
     t.timeout = (int8_t)o->timeout;
     a->tx.created++;
-    t.seq = a->tx.seq_base ? a->tx.seq_base + a->tx.created - 1 : 0;
-    int size = dfq_transition_t_encoded_size(&t);
+    int64_t seq = a->tx.seq_base ? a->tx.seq_base + a->tx.created - 1 : 0;
+    /* a robot's: its name and its own number, the trainer's seq 0 (the trainer sets it) */
+    dfq_fleet_transition_t f = {t.utime, DFQ_FLEET_TRANSITION_T_VERSION, (char *)a->o.world, seq, t};
+    t.seq = a->o.fleet ? 0 : seq;
+    f.transition.seq = 0;
+    int size = a->o.fleet ? dfq_fleet_transition_t_encoded_size(&f) : dfq_transition_t_encoded_size(&t);
     uint8_t *raw = malloc((size_t)size);
-    if (!raw || dfq_transition_t_encode(raw, 0, size, &t) != size) {
+    int done = !raw ? -1
+               : a->o.fleet ? dfq_fleet_transition_t_encode(raw, 0, size, &f)
+                            : dfq_transition_t_encode(raw, 0, size, &t);
+    if (done != size) {
         free(raw);
         a->tx.created--;
         return DFQ_ERR_NOMEM;
@@ -277,9 +341,9 @@ int agent_make_transition(agent *a, const dfq_proto_obs *o)
             a->tx.qcap = cap;
         }
     }
-    a->tx.q[a->tx.qn++] = (unacked){t.seq, raw, (size_t)size};
-    if (t.seq) { /* numbered: in the spool before it is published (synced by agent_spool_commit) */
-        if (a->tx.spool && a->tx.spool_synced == t.seq - 1)
+    a->tx.q[a->tx.qn++] = (unacked){seq, raw, (size_t)size};
+    if (seq) { /* numbered: in the spool before it is published (synced by agent_spool_commit) */
+        if (a->tx.spool && a->tx.spool_synced == seq - 1)
             a->tx.spool_since_us = dfq_daemon_monotonic_us();
         int rc = spool_append(a, &a->tx.q[a->tx.qn - 1]);
         if (rc) {
