@@ -97,11 +97,18 @@ if(TARGET dfq_daemon_common)
   endforeach()
   # Issue 18: simulated hosts (tools/dfq-hosts): three hosts and a datagram across their
   # bridge, SIGKILL; dfq-run --hosts 2 identical to one host, its traffic across the bridge;
-  # a daemon killed on one host ends the run.
-  foreach(m hosts two_hosts daemon_kill)
-    add_test(NAME hosts_${m} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
-             ${CMAKE_CURRENT_SOURCE_DIR}/test_hosts.sh ${m} ${CMAKE_BINARY_DIR})
-    set_tests_properties(hosts_${m} PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
+  # a daemon killed on one host ends the run (test_hosts.sh). A fleet (two robots, one
+  # trainer, three hosts) through a robot's link down for 30 s, a robot's host killed and
+  # restarted, the trainer's host killed and restarted: transitions lost = 0 by each robot's
+  # numbers and its spool's bytes, the time to resume (test_fleet.sh).
+  foreach(t hosts:hosts hosts:two_hosts hosts:daemon_kill
+            fleet:link_down fleet:robot_host_kill fleet:trainer_host_kill)
+    string(REPLACE ":" ";" t ${t})
+    list(GET t 0 script)
+    list(GET t 1 m)
+    add_test(NAME ${script}_${m} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
+             ${CMAKE_CURRENT_SOURCE_DIR}/test_${script}.sh ${m} ${CMAKE_BINARY_DIR})
+    set_tests_properties(${script}_${m} PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
   # Issue 21: the renderer's back ends give the same run (test_daemons.sh gl_backends), and

@@ -149,7 +149,8 @@ static int on_event(void *user, const dfq_eventlog_event *ev)
 {
     codes *c = user;
     dfq_proto_transition t;
-    if (strcmp(ev->channel, DFQ_CHANNEL_TRANSITION) || dfq_proto_parse_transition(ev->data, ev->size, &t) ||
+    int ours = !strcmp(ev->channel, DFQ_CHANNEL_TRANSITION) || !strcmp(ev->channel, DFQ_CHANNEL_FLEET_TRANSITION);
+    if (!ours || dfq_proto_parse_transition(ev->data, ev->size, &t) ||
         dfq_proto_transition_check(&t, c->pixels))
         return 0;
     if (!c->have_last || memcmp(c->last, t.obs.pixels, c->pixels) != 0)

@@ -1,6 +1,7 @@
 /* dfq_log.c: dfq-log, the offline tool of the trainer's run folders (no LCM):
  *   dfq-log check LOG [--compare LOG2]   what a trainer log (or an lcm-logger log of a run)
- *                                        holds; exit 0 only for a clean log
+ *                                        holds (a fleet's: per robot); exit 0 only for a
+ *                                        clean log
  *   dfq-log check-models DIR             every model file of DIR loads as its reader would
  *   dfq-log replay LOG --run DIR         re-trains from LOG as the trainer did, writing the
  *                                        models into DIR (the same updates: the same models)
@@ -14,6 +15,7 @@
 #include <string.h>
 
 #include "dfq_alloc.h"
+#include "dfq_channels.h"
 #include "dfq_autoencoder.h"
 #include "dfq_cli.h"
 #include "dfq_options.h"
@@ -46,7 +48,7 @@ static const dfq_opt_choice replay_modes[] = {
 static const dfq_opt check_options[] = {
     DFQ_OPT_STRING_ENTRY(O, compare, "compare", "LOG2",
                          "also every transition of LOG2 (e.g. lcm-logger's log of\n"
-                         "the bus) must be in LOG, byte for byte"),
+                         "the bus, a robot's spool) must be in LOG, byte for byte"),
 };
 static const dfq_opt replay_options[] = {
     DFQ_OPT_STRING_ENTRY(O, run, "run", "DIR", "run folder (created if needed; required)"),
@@ -159,10 +161,17 @@ static int check_one(const char *path, trainer_scan *s)
            path, present, k, s->max_seq, s->duplicates, s->max_seq - present, s->bad, s->updates.n,
            s->updates.n ? s->updates.v[s->updates.n - 1] : 0, r.events, r.sealed, r.damaged, r.damaged_bytes, crc);
     dfq_eventlog_describe(stderr, PROGRAM, path, &r, NULL);
+    int64_t robot_gaps = 0;
+    for (size_t i = 0; i < s->robots.n; i++) { /* a fleet's: each robot's own numbers */
+        const trainer_robot *b = &s->robots.v[i];
+        printf("%s: robot %s: contiguous 1..%" PRId64 ", highest %" PRId64 "\n", path, b->name, b->contiguous, b->high);
+        robot_gaps += b->high - b->contiguous;
+    }
     const char *why = r.damaged                                 ? "damaged regions"
                       : r.sealed > 0 && r.sealed < r.events     ? "events without their seal (unverifiable)"
-                      : present == 0                            ? "no transition"
+                      : present == 0 && s->robots.n == 0        ? "no transition"
                       : k < s->max_seq                          ? "transitions missing"
+                      : robot_gaps                              ? "a robot's transitions missing"
                       : s->duplicates                           ? "duplicate transitions"
                       : s->bad                                  ? "unusable events"
                                                                 : NULL;
@@ -192,6 +201,65 @@ static int compare_logs(const char *path, const trainer_scan *s, const char *oth
     return absent + differ != 0;
 }
 
+/* Comparing a log of a fleet's transitions (a robot's spool, a bus log) with a trainer log:
+ * each robot transition once (the first copy), looked up by robot and robot seq. */
+typedef struct fleet_compare {
+    const trainer_scan *s;
+    size_t pixels;
+    trainer_robots seen;
+    int64_t found, absent, differ;
+    int failed;
+} fleet_compare;
+
+/* One event of the other log: a robot's transition must be in the trainer's log with the
+ * same bytes but for the trainer's seq, which it set (dfq_eventlog_fn). */
+static int fleet_compare_event(void *user, const dfq_eventlog_event *ev)
+{
+    fleet_compare *c = user;
+    dfq_proto_transition v;
+    if (strcmp(ev->channel, DFQ_CHANNEL_FLEET_TRANSITION) || dfq_proto_parse_transition(ev->data, ev->size, &v) ||
+        dfq_proto_transition_check(&v, c->pixels))
+        return 0;
+    trainer_robot *seen = trainer_robots_find(&c->seen, v.robot, 1);
+    if (!seen || trainer_robot_has(seen, v.robot_seq))
+        return 0; /* a re-send */
+    if (trainer_robot_put(seen, v.robot_seq, 1)) {
+        c->failed = 1;
+        return DFQ_ERR_NOMEM;
+    }
+    trainer_robot *r = trainer_robots_find((trainer_robots *)&c->s->robots, v.robot, 0);
+    int64_t at = r && trainer_robot_has(r, v.robot_seq) ? r->global[v.robot_seq - 1] : 0;
+    const trainer_item *it = at >= 1 && (size_t)at <= c->s->cap ? &c->s->by_seq[at - 1] : NULL;
+    size_t skip = v.seq_offset, n = ev->size;
+    if (!it || !it->raw)
+        c->absent++;
+    else if (it->size != n || memcmp(it->raw, ev->data, skip) || memcmp(it->raw + skip + 8, ev->data + skip + 8, n - skip - 8))
+        c->differ++;
+    else
+        c->found++;
+    return 0;
+}
+
+/* Every robot transition of other in s (the trainer's seq aside); prints the verdict if other
+ * holds any. 0 or 1. */
+static int compare_fleet(const char *path, const trainer_scan *s, const char *other, size_t pixels)
+{
+    fleet_compare c = {s, pixels, {NULL, 0}, 0, 0, 0, 0};
+    int rc = dfq_eventlog_scan(other, fleet_compare_event, &c, NULL);
+    size_t robots = c.seen.n;
+    trainer_robots_free(&c.seen);
+    if (rc || c.failed) {
+        fprintf(stderr, PROGRAM ": cannot compare %s: %s\n", other, dfq_strerror(rc ? rc : DFQ_ERR_NOMEM));
+        return 1;
+    }
+    if (robots == 0)
+        return 0;
+    printf("%s: %" PRId64 " transitions of %zu robots, all in %s byte for byte (the trainer's seq aside): %s (%" PRId64
+           " absent, %" PRId64 " differ)\n",
+           other, c.found + c.absent + c.differ, robots, path, c.absent + c.differ ? "no" : "yes", c.absent, c.differ);
+    return c.absent + c.differ != 0;
+}
+
 static int check_log(const char *path, const char *other, size_t pixels)
 {
     trainer_scan s, o;
@@ -199,8 +267,10 @@ static int check_log(const char *path, const char *other, size_t pixels)
     memset(&o, 0, sizeof o);
     s.pixels = o.pixels = pixels;
     int bad = check_one(path, &s);
-    if (other) /* a bus log: re-sends and other traffic are normal */
+    if (other) { /* a bus log: re-sends and other traffic are normal */
         bad |= trainer_scan_read(PROGRAM, other, &o, NULL) ? 1 : compare_logs(path, &s, other, &o);
+        bad |= compare_fleet(path, &s, other, pixels);
+    }
     trainer_scan_free(&s);
     trainer_scan_free(&o);
     return bad ? 1 : 0;

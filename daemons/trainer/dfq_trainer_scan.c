@@ -157,10 +157,14 @@ static int scan_robot(trainer_scan *s, const dfq_proto_transition *v)
 static int scan_transition(trainer_scan *s, const uint8_t *data, size_t size)
 {
     dfq_proto_transition v;
-    if (dfq_proto_parse_transition(data, size, &v) || dfq_proto_transition_check(&v, s->pixels) || v.seq < 1 ||
-        v.seq > MAX_SEQ) {
+    if (dfq_proto_parse_transition(data, size, &v) || dfq_proto_transition_check(&v, s->pixels) ||
+        (v.seq < 1 && !v.robot) || v.seq > MAX_SEQ) {
         s->bad++;
         return 0;
+    }
+    if (v.seq == 0) { /* a robot's, as sent (its spool, a bus log): counted for the robot only */
+        v.seq = -1;
+        return scan_robot(s, &v) < 0 ? DFQ_ERR_NOMEM : 0;
     }
     if ((size_t)v.seq <= s->cap && s->by_seq[v.seq - 1].raw) {
         s->duplicates++;
@@ -193,8 +197,8 @@ static int scan_transition(trainer_scan *s, const uint8_t *data, size_t size)
 int trainer_scan_event(void *user, const dfq_eventlog_event *ev)
 {
     trainer_scan *s = user;
-    if (!strcmp(ev->channel, DFQ_CHANNEL_TRANSITION))
-        return scan_transition(s, ev->data, ev->size);
+    if (!strcmp(ev->channel, DFQ_CHANNEL_TRANSITION) || !strcmp(ev->channel, DFQ_CHANNEL_FLEET_TRANSITION))
+        return scan_transition(s, ev->data, ev->size); /* (the view tells the two types apart) */
     if (!strcmp(ev->channel, DFQ_CHANNEL_UPDATE)) {
         dfq_update_t u;
         if (dfq_proto_parse_update(ev->data, ev->size, &u) || u.seq < 0) {

@@ -45,7 +45,8 @@ void trainer_points_free(trainer_points *p);
  * and covered by the latest model, and its episode boundaries (each robot's own). */
 typedef struct trainer_robot {
     char name[DFQ_PROTO_ROBOT_NAME_MAX + 1];
-    int64_t *global;    /* [r - 1]: the trainer's seq of the robot's transition r; 0: none */
+    int64_t *global;    /* [r - 1]: the trainer's seq of the robot's transition r; 0: none;
+                         * -1: one as a robot sent it (seq 0: a spool's, a bus log's) */
     size_t cap;
     int64_t high;       /* the robot's highest seq stored */
     int64_t contiguous; /* its 1 .. contiguous are stored */

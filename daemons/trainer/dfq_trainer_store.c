@@ -178,8 +178,9 @@ static long find_missing(const trainer_store *st, int64_t seq)
     return lo < st->n_missing && st->missing[lo] == seq ? (long)lo : -1;
 }
 
-/* Appends the transition to the log and to the unsynced list. 0, or stops the daemon. */
-static int append(trainer *t, int64_t seq, const uint8_t *data, size_t size, int64_t recv_utime)
+/* Appends the transition (of channel's type) to the log and to the unsynced list. 0, or
+ * stops the daemon. */
+static int append(trainer *t, const char *channel, int64_t seq, const uint8_t *data, size_t size, int64_t recv_utime)
 {
     trainer_store *st = &t->store;
     trainer_item it = {seq, malloc(size), size};
@@ -190,7 +191,7 @@ static int append(trainer *t, int64_t seq, const uint8_t *data, size_t size, int
     }
     memcpy(it.raw, data, size);
     errno = 0;
-    int rc = dfq_eventlog_append(st->log, DFQ_CHANNEL_TRANSITION, recv_utime, data, size);
+    int rc = dfq_eventlog_append(st->log, channel, recv_utime, data, size);
     if (rc) {
         fprintf(stderr, "%s: cannot append to %s: %s; stopping\n", TRAINER_PROGRAM, t->run.path_log,
                 trainer_io_reason(rc));
@@ -213,7 +214,7 @@ static void store_earlier(trainer *t, const dfq_proto_transition *v, const uint8
         t->bus.state_due = 1;
         return;
     }
-    if (append(t, v->seq, data, size, recv_utime))
+    if (append(t, DFQ_CHANNEL_TRANSITION, v->seq, data, size, recv_utime))
         return;
     memmove(st->missing + at, st->missing + at + 1, (st->n_missing - (size_t)at - 1) * sizeof *st->missing);
     st->n_missing--;
@@ -255,7 +256,7 @@ void trainer_store_transition(trainer *t, const dfq_proto_transition *v, const u
         t->bus.state_due = 1;
         return;
     }
-    if (append(t, v->seq, data, size, recv_utime))
+    if (append(t, DFQ_CHANNEL_TRANSITION, v->seq, data, size, recv_utime))
         return;
     st->stored_seq = v->seq;
     feed_bounds(st, &st->bounds, v);
@@ -300,7 +301,7 @@ void trainer_store_fleet_transition(trainer *t, const dfq_proto_transition *v, c
     memcpy(copy, data, size);
     for (int i = 0; i < 8; i++) /* its place in the trainer's order */
         copy[v->seq_offset + (size_t)i] = (uint8_t)((uint64_t)seq >> (56 - 8 * i));
-    int rc = append(t, seq, copy, size, recv_utime);
+    int rc = append(t, DFQ_CHANNEL_FLEET_TRANSITION, seq, copy, size, recv_utime);
     free(copy);
     if (rc) {
         r->global[v->robot_seq - 1] = 0;
