@@ -8,6 +8,14 @@ if(TARGET dfq_daemon_common)
   dfq_program(dfq-bench-render NOINSTALL)
 endif()
 
+# dfq-bench-fleet: how many transitions per second one trainer stores durably when K fake
+# robots flood it (issue 18; bench/fleet-capacity runs it against a trainer).
+if(TARGET dfq_daemon_common)
+  add_executable(dfq-bench-fleet bench_fleet.c)
+  target_link_libraries(dfq-bench-fleet PRIVATE dfq dfq_cli dfq_lcmtypes dfq_daemon_common)
+  dfq_program(dfq-bench-fleet NOINSTALL)
+endif()
+
 # dfq-bench-fqi: FQI to convergence on 100,000 transitions with a 20 x 20 grid (issue 5).
 add_executable(dfq-bench-fqi bench_fqi.c)
 target_link_libraries(dfq-bench-fqi PRIVATE dfq dfq_cli)

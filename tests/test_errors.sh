@@ -196,7 +196,7 @@ mkdir "$tmp/cwd"
 for b in tools/dfq-experiment tools/dfq-evaluate tools/dfq-train-ae tools/dfq-dataset \
          tools/dfq-plot tools/dfq-run-report tools/dfq-camera-report tools/dfq-video daemons/agent/dfq-agent \
          daemons/trainer/dfq-trainer daemons/trainer/dfq-log daemons/render/dfq-render daemons/screen/dfq-screen \
-         daemons/camera/dfq-camera bench/dfq-bench-ae bench/dfq-bench-fqi bench/dfq-bench-render; do
+         daemons/camera/dfq-camera bench/dfq-bench-ae bench/dfq-bench-fqi bench/dfq-bench-render bench/dfq-bench-fleet; do
   [ -x "$build/$b" ] || continue
   for h in -h --help; do
     (cd "$tmp/cwd" && "$build/$b" $h > "$tmp/help" 2>&1) || fail "$b $h exits non-zero"
