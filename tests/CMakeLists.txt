@@ -97,12 +97,13 @@ if(TARGET dfq_daemon_common)
   endforeach()
   # Issue 18: simulated hosts (tools/dfq-hosts): three hosts and a datagram across their
   # bridge, SIGKILL; dfq-run --hosts 2 identical to one host, its traffic across the bridge;
-  # a daemon killed on one host ends the run (test_hosts.sh). A fleet (two robots, one
+  # a daemon killed on one host ends the run (test_hosts.sh). dfq-run --robots 1 identical
+  # to the plain run, --robots 2 on three hosts loses nothing. A fleet (two robots, one
   # trainer, three hosts) through a robot's link down for 30 s, a robot's host killed and
   # restarted, the trainer's host killed and restarted: transitions lost = 0 by each robot's
   # numbers and its spool's bytes, the time to resume (test_fleet.sh).
   foreach(t hosts:hosts hosts:two_hosts hosts:daemon_kill
-            fleet:link_down fleet:robot_host_kill fleet:trainer_host_kill)
+            fleet:run fleet:link_down fleet:robot_host_kill fleet:trainer_host_kill)
     string(REPLACE ":" ";" t ${t})
     list(GET t 0 script)
     list(GET t 1 m)

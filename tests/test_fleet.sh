@@ -11,6 +11,10 @@
 #                                       started again 3 s later on its spool
 #   test_fleet.sh trainer_host_kill BUILD every process of the trainer's host SIGKILLed, the
 #                                       trainer started again 3 s later on its run folder
+#   test_fleet.sh run BUILD             dfq-run --robots 1 (the fleet's protocol) against dfq-run
+#                                       (transition_t): curve.csv and every model identical;
+#                                       dfq-run --robots 2 --hosts 3: both robots' transitions
+#                                       in the trainer's log, 1..K each, their spools byte for byte
 #
 # Each: the fleet goes on (every robot's stored count grows after the fault), the time each
 # robot needed to resume is printed (both watched from the end of the fault until the trainer
@@ -25,12 +29,40 @@ build=${2:-}
 root=$(cd "$(dirname "$0")/.." && pwd)
 hosts=$root/tools/dfq-hosts
 case "$mode" in
-link_down | robot_host_kill | trainer_host_kill) ;;
+link_down | robot_host_kill | trainer_host_kill | run) ;;
 *)
-  echo "usage: test_fleet.sh link_down|robot_host_kill|trainer_host_kill BUILD_DIR [SECONDS]" >&2
+  echo "usage: test_fleet.sh link_down|robot_host_kill|trainer_host_kill|run BUILD_DIR [SECONDS]" >&2
   exit 2
   ;;
 esac
+if [ "$mode" = run ]; then # dfq-run makes its namespaces and hosts itself
+  . "$root/tests/shell_check.sh"
+  short=(--seed 2 --first-training 60 --pretrain-epochs 4 --pretrain-epochs-local 4 --finetune-epochs 8 --threads 1)
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/plain" --episodes 12 "${short[@]}" > "$tmp/plain.out" 2>&1 ||
+    { tail -n 30 "$tmp/plain.out"; die "dfq-run failed"; }
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/one" --episodes 12 --robots 1 "${short[@]}" > "$tmp/one.out" 2>&1 ||
+    { tail -n 30 "$tmp/one.out"; die "dfq-run --robots 1 failed"; }
+  [ "$(awk -F, 'NR > 1' "$tmp/one/curve.csv" | wc -l)" = 12 ] || fail "the fleet's curve has not 12 episodes"
+  diff <(cut -d, -f1-8 "$tmp/plain/curve.csv") <(cut -d, -f1-8 "$tmp/one/curve.csv") || fail "the curves differ"
+  models=$(cd "$tmp/plain/models" && ls -- *.dfq)
+  [ "$(cd "$tmp/one/models" && ls -- *.dfq)" = "$models" ] || fail "other models: $(ls "$tmp/one/models")"
+  for m in $models; do cmp "$tmp/plain/models/$m" "$tmp/one/models/$m" || fail "models/$m differs"; done
+  "$build/daemons/trainer/dfq-log" check "$tmp/one/transitions.lcmlog" | grep -q "robot robot-1: contiguous" ||
+    fail "the --robots 1 log holds no robot's transitions"
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/two" --episodes 4 --robots 2 --hosts 3 "${short[@]}" > "$tmp/two.out" 2>&1 ||
+    { tail -n 30 "$tmp/two.out"; die "dfq-run --robots 2 --hosts 3 failed"; }
+  grep -q '^host 3 ' "$tmp/two/summary.txt" || fail "summary.txt lacks the trainer's host"
+  "$build/daemons/trainer/dfq-log" check "$tmp/two/transitions.lcmlog" > "$tmp/check" 2>&1 ||
+    { cat "$tmp/check"; fail "the fleet's log is not clean"; }
+  for k in 1 2; do
+    grep -q "robot robot-$k: contiguous 1\.\.[1-9]" "$tmp/check" || { cat "$tmp/check"; fail "no transitions of robot $k"; }
+    "$build/daemons/trainer/dfq-log" check "$tmp/two/transitions.lcmlog" --compare "$tmp/two/robot-$k/agent-spool.lcmlog" \
+      > "$tmp/compare" 2>&1 || { cat "$tmp/compare"; fail "robot $k's spool is not in the log byte for byte"; }
+  done
+  grep "robot robot-" "$tmp/check"
+  finish "--robots 1 identical to the plain run ($(wc -w <<< "$models") models); two robots on three hosts, nothing lost"
+  exit
+fi
 if [ -z "${DFQ_HOSTS_NETNS:-}" ]; then
   [ "$(readlink /proc/self/ns/net)" != "$(readlink /proc/1/ns/net)" ] || [ "$(id -u)" != 0 ] ||
     { echo "FAIL: run me inside tools/dfq-netns" >&2; exit 1; }
