@@ -36,6 +36,7 @@
 #include "dfq_world.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
+#include "lcmtypes/dfq_fleet_transition_t.h"
 #include "lcmtypes/dfq_model_chunk_t.h"
 #include "lcmtypes/dfq_model_request_t.h"
 #include "lcmtypes/dfq_model_t.h"
@@ -418,6 +419,99 @@ START_TEST(trainer_drops_and_counts_bad_transitions)
     for (int i = 0; i < 3; i++)
         ck_assert_int_eq(s.seq[i], i + 1);
     char cmd[256];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    ck_assert_int_eq(system(cmd), 0);
+}
+END_TEST
+
+/* A fleet's robots (fleet_transition_t, robot_ack_t): the last acknowledgement's bytes. */
+static uint8_t ack_raw[8192];
+static size_t ack_size;
+static int n_acks;
+
+static void on_robot_ack(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    if (rbuf->data_size <= sizeof ack_raw) {
+        memcpy(ack_raw, rbuf->data, rbuf->data_size);
+        ack_size = rbuf->data_size;
+        n_acks++;
+    }
+}
+
+/* Robot robot's stored count in the last robot_ack_t: -1 if not listed, -2 if none yet. */
+static int64_t acked(const char *robot)
+{
+    dfq_proto_robot_ack a;
+    if (!ack_size || dfq_proto_parse_robot_ack(ack_raw, ack_size, &a) || dfq_proto_robot_ack_check(&a))
+        return -2;
+    int32_t i = dfq_proto_robot_ack_find(&a, robot);
+    return i < 0 ? -1 : dfq_proto_robot_ack_stored(&a, i);
+}
+
+static void wait_acked(bus *b, const char *robot, int64_t n)
+{
+    for (int k = 0; k < 100 && acked(robot) != n; k++)
+        wait_count(b, &n_acks, n_acks, 100);
+    ck_assert_int_eq(acked(robot), n);
+}
+
+/* Robot robot's transition q (of version version) on DFQ_FLEET_TRANSITION. */
+static void send_fleet(bus *b, const char *robot, int64_t q, int32_t version)
+{
+    dfq_observation_t o1 = {0, 1, (int32_t)q - 1, -1, 0, 0, 0, 30, 30, 900, px1, 0, 5, 0, 0, 0};
+    dfq_observation_t o2 = {0, 1, (int32_t)q, 0, -1, 0, 0, 30, 30, 900, px2, 0, 5, 0, 0, 0};
+    dfq_fleet_transition_t f = {0, version, (char *)robot, q, {0, 0, o1, 1, -1.0, o2, 0, 0}};
+    ck_assert_int_eq(dfq_fleet_transition_t_publish(b->lcm, DFQ_CHANNEL_FLEET_TRANSITION, &f), 0);
+}
+
+/* Two robots' transitions interleaved: each robot's stored contiguous and acknowledged on its
+ * own (a robot's gap, duplicate, bad name or version counted), the log rebuilt per robot by a
+ * restarted trainer. */
+START_TEST(trainer_keeps_each_robot_contiguous)
+{
+    char dir[64], cmd[512];
+    snprintf(dir, sizeof dir, "/tmp/dfq_test_fleet_%ld", (long)getpid());
+    pid_t pid;
+    bus *b = start_trainer(dir, &pid);
+    lcm_subscribe(b->lcm, DFQ_CHANNEL_ROBOT_ACK, on_robot_ack, NULL);
+    send_fleet(b, "robot-a", 1, 1);
+    send_fleet(b, "robot-b", 1, 1);
+    send_fleet(b, "robot-a", 2, 1);
+    wait_acked(b, "robot-a", 2);
+    ck_assert_int_eq(acked("robot-b"), 1);
+    ck_assert_int_eq(acked("robot-c"), -1);
+    fresh_status(b);
+    dfq_status_t s0 = b->st;
+    send_fleet(b, "robot-a", 4, 1); /* robot-a's 3 is missing: dropped, sent again later */
+    send_fleet(b, "robot-b", 1, 1); /* a re-send */
+    send_fleet(b, "robot c", 2, 1); /* no robot's name */
+    send_fleet(b, "robot-b", 2, 2); /* a version the trainer does not know */
+    int size;
+    uint8_t *plain = transition_bytes(1, &size, 1, -1.0, 30); /* another type on the channel */
+    lcm_publish(b->lcm, DFQ_CHANNEL_FLEET_TRANSITION, plain, (unsigned)size);
+    free(plain);
+    fresh_status(b);
+    ck_assert_int_eq(b->st.dropped_out_of_sequence - s0.dropped_out_of_sequence, 1);
+    ck_assert_int_eq(b->st.dropped_malformed - s0.dropped_malformed, 2);
+    ck_assert_int_eq(b->st.unknown - s0.unknown, 1);
+    ck_assert_msg(strstr(b->detail, "1 duplicates"), "detail: %s", b->detail);
+    send_fleet(b, "robot-a", 3, 1);
+    send_fleet(b, "robot-a", 4, 1);
+    wait_acked(b, "robot-a", 4);
+    ck_assert_int_eq(acked("robot-b"), 1);
+    ck_assert_int_eq(b->ts.stored_seq, 5); /* the trainer's own order: all robots' */
+    stop(b, pid, "dfq-trainer");
+    ack_size = 0;
+    b = start_trainer(dir, &pid); /* the log gives every robot its numbers back */
+    lcm_subscribe(b->lcm, DFQ_CHANNEL_ROBOT_ACK, on_robot_ack, NULL);
+    wait_acked(b, "robot-a", 4);
+    ck_assert_int_eq(acked("robot-b"), 1);
+    send_fleet(b, "robot-b", 2, 1);
+    wait_acked(b, "robot-b", 2);
+    stop(b, pid, "dfq-trainer");
+    snprintf(cmd, sizeof cmd, "'%s' check '%s/transitions.lcmlog' | grep -q 'robot robot-a: contiguous 1..4, highest 4'",
+             DFQ_LOG_BIN, dir);
+    ck_assert_msg(system(cmd) == 0, "dfq-log check: robot-a is not 1..4");
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     ck_assert_int_eq(system(cmd), 0);
 }
@@ -813,6 +907,7 @@ Suite *dfq_test_suite(void)
     tcase_set_timeout(tc, 120);
     tcase_add_checked_fixture(tc, NULL, kill_daemon);
     tcase_add_test(tc, trainer_drops_and_counts_bad_transitions);
+    tcase_add_test(tc, trainer_keeps_each_robot_contiguous);
     tcase_add_test(tc, trainer_fills_a_gap_of_its_log);
     tcase_add_test(tc, agent_survives_bad_observations_models_and_no_trainer);
     tcase_add_test(tc, agent_refuses_impossible_and_changed_tasks);
