@@ -3,13 +3,15 @@
  * (dfq_proto_task_check); the first possible one of a world holds for the run (a change is
  * refused and counted), every observation must fit it (dfq_proto_task_fits), and the
  * number of actions, the evaluation starts and the optimal returns come from it. Episodes
- * in a world wait for its task; a world silent for --task-timeout seconds is an error. */
+ * in a world wait for its task; a world silent for --task-timeout seconds is an error. A
+ * robot whose trainer is on another bus passes its training world's task on to it. */
 #include <inttypes.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "dfq_agent.h"
+#include "dfq_channels.h"
 #include "dfq_error.h"
 #include "lcmtypes/dfq_task_t.h"
 
@@ -59,6 +61,17 @@ static void keep(agent *a, agent_world *w, const lcm_recv_buf_t *rbuf)
         adopt_actions(a, w);
 }
 
+/* A robot of a fleet whose trainer is on another bus (--trainer-lcm-url) passes its training
+ * world's task on, as the world announced it: the trainer learns the task from its robots.
+ * Only the task the agent holds, at the world's own announcement rate. */
+static void relay(agent *a, agent_world *w, const lcm_recv_buf_t *rbuf)
+{
+    if (w != &a->train_w || a->trainer_w == w)
+        return;
+    if (lcm_publish(a->trainer_w->lcm, DFQ_CHANNEL_TASK, rbuf->data, rbuf->data_size) == 0)
+        a->ctr.published++;
+}
+
 void agent_on_task(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     agent_world *w = user;
@@ -80,6 +93,8 @@ void agent_on_task(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
         if (!dfq_proto_task_same(&w->task, &t)) {
             w->task_changes++;
             refuse(a, channel, t.world, "the task changed during the run (the first one holds)");
+        } else {
+            relay(a, w, rbuf);
         }
         return;
     }
@@ -89,6 +104,8 @@ void agent_on_task(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
         return;
     }
     keep(a, w, rbuf);
+    if (w->has_task)
+        relay(a, w, rbuf);
 }
 
 int agent_task_ready(agent *a, const agent_world *w, int64_t now)

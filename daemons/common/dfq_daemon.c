@@ -15,12 +15,14 @@
 #include "dfq_error.h"
 #include "dfq_proto.h"
 
-static volatile sig_atomic_t stop_flag = 0;
+static volatile sig_atomic_t stop_flag = 0, signals_seen = 0;
 
 static void on_signal(int sig)
 {
     (void)sig;
     stop_flag = 1;
+    if (signals_seen < 100)
+        signals_seen++;
 }
 
 int64_t dfq_daemon_utime_now(void)
@@ -57,6 +59,11 @@ int dfq_daemon_stop_requested(void)
 void dfq_daemon_request_stop(void)
 {
     stop_flag = 1;
+}
+
+int dfq_daemon_signals(void)
+{
+    return signals_seen;
 }
 
 int dfq_daemon_run(lcm_t *lcm, int64_t tick_us, dfq_daemon_tick_fn tick, void *user)

@@ -25,6 +25,8 @@ int dfq_daemon_install_signals(void);
 /* 1 once SIGINT/SIGTERM arrived or dfq_daemon_request_stop() was called. */
 int dfq_daemon_stop_requested(void);
 void dfq_daemon_request_stop(void);
+/* How many SIGINT/SIGTERM arrived (a second one may mean "now"). */
+int dfq_daemon_signals(void);
 
 /* Called about every tick_us microseconds from dfq_daemon_run(); a non-zero return stops
  * the loop and becomes run's return value. */
