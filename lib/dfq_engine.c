@@ -192,7 +192,10 @@ int dfq_engine_create(dfq_engine **out, const dfq_net *net, int threads, size_t 
     e->net = net;
     e->ops = dfq_kernel_ops_get(DFQ_ISA_AUTO);
     e->chunk = chunk ? chunk : DFQ_ENGINE_DEFAULT_CHUNK;
-    e->ld = (e->chunk + DFQ_LAYER_TILE - 1) / DFQ_LAYER_TILE * DFQ_LAYER_TILE;
+    /* one 16-float vector more than the columns computed: a row stride of an odd number of
+     * cache lines, so that the rows a panel reads do not all fall into the same few sets of
+     * the L1 cache (a stride of 512 bytes uses 8 of its 64 sets; measured 12 % of an epoch) */
+    e->ld = (e->chunk + DFQ_LAYER_TILE - 1) / DFQ_LAYER_TILE * DFQ_LAYER_TILE + 16;
     for (int l = 0; l <= net->n_layers; l++)
         if (dfq_net_units(net, l) > e->max_units)
             e->max_units = dfq_net_units(net, l);

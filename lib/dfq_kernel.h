@@ -77,7 +77,7 @@ typedef struct dfq_enc_dense {
 enum { DFQ_KERNEL_LINEAR = 0, DFQ_KERNEL_SIGMOID = 1, DFQ_KERNEL_DELTA = 2 }; /* modes */
 
 /* The kernels of one instruction set. Shapes: x, y, d are feature-major [rows][ld] with the
- * spare rows of dfq_panels; ld a multiple of DFQ_LAYER_TILE. */
+ * spare rows of dfq_panels; ld a multiple of 16. */
 typedef struct dfq_kernel_ops {
     dfq_kernel_isa isa;
     /* y[out rows][ld] = f(bias + Wp x) (bias NULL: none) on columns [0, width), width a

@@ -1,7 +1,8 @@
 /* dfq_kernel_body.inc: the fast kernels of dfq_kernel.h, written once over 16-float vectors
  * and included by dfq_kernel.c once per instruction set, with KISA set to 1 (portable C),
  * 2 (AVX2 + FMA) or 3 (AVX-512F) and K(name) giving every name its suffix. Only the vector
- * primitives at the top differ between the sets; the kernels below are shared.
+ * primitives at the top differ between the sets; the kernels below are shared, except the
+ * two panel kernels of AVX2, which have register tiles of their own (dfq_kernel_avx2.inc).
  */
 
 /* ---- 16-float vectors: vf (floats), vi (int32 lanes) ---------------------------------- */
@@ -150,12 +151,33 @@ static inline void K(reduce16_add)(const vf acc[16], float *out)
         for (int b = 0; b < 4; b++)
             out[4 * a + b] += K(vhsum)(acc[4 * b + a]);
 }
+/* dst[c][r] = src[r][c] for an 8 x 8 block: src rows sstride apart, dst rows dstride apart */
+static inline void K(transpose8)(const float *src, size_t sstride, float *dst, size_t dstride)
+{
+    __m256 r[8], t[8];
+    for (int i = 0; i < 8; i++)
+        r[i] = _mm256_loadu_ps(src + (size_t)i * sstride);
+    for (int i = 0; i < 8; i += 2) {
+        t[i] = _mm256_unpacklo_ps(r[i], r[i + 1]);
+        t[i + 1] = _mm256_unpackhi_ps(r[i], r[i + 1]);
+    }
+    for (int i = 0; i < 8; i += 4) { /* r[i + k]: column k (+ 4 in the upper lane) of rows i .. i + 3 */
+        r[i] = _mm256_shuffle_ps(t[i], t[i + 2], 0x44);
+        r[i + 1] = _mm256_shuffle_ps(t[i], t[i + 2], 0xEE);
+        r[i + 2] = _mm256_shuffle_ps(t[i + 1], t[i + 3], 0x44);
+        r[i + 3] = _mm256_shuffle_ps(t[i + 1], t[i + 3], 0xEE);
+    }
+    for (int k = 0; k < 4; k++) {
+        _mm256_storeu_ps(dst + (size_t)k * dstride, _mm256_permute2f128_ps(r[k], r[4 + k], 0x20));
+        _mm256_storeu_ps(dst + (size_t)(k + 4) * dstride, _mm256_permute2f128_ps(r[k], r[4 + k], 0x31));
+    }
+}
 /* dst[c][r] = src[r][c] for a 16 x 16 block: src rows sstride apart, dst rows dstride apart */
 static inline void K(transpose16)(const float *src, size_t sstride, float *dst, size_t dstride)
 {
-    for (size_t c = 0; c < 16; c++)
-        for (size_t r = 0; r < 16; r++)
-            dst[c * dstride + r] = src[r * sstride + c];
+    for (size_t i = 0; i < 16; i += 8)
+        for (size_t j = 0; j < 16; j += 8)
+            K(transpose8)(src + i * sstride + j, sstride, dst + j * dstride + i, dstride);
 }
 #define KCOLS 1
 #define KCHAINS 6
@@ -269,7 +291,10 @@ static inline vf K(vsigmoid)(vf s)
 
 /* ---- panel kernels -------------------------------------------------------------------- */
 
-#if KISA != 1
+#if KISA == 2
+#include "dfq_kernel_avx2.inc"
+
+#elif KISA == 3
 /* y[out rows][ld] = f(bias + Wp x) on the first `width` columns (a multiple of 64, <= ld):
  * Wp [4 n_entries], bias [4 n_panels] or NULL, x [n_in + 4][ld], y [n_out + 4][ld]. f by mode: DFQ_KERNEL_LINEAR the identity,
  * DFQ_KERNEL_SIGMOID the logistic function, DFQ_KERNEL_DELTA multiplication by
