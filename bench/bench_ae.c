@@ -13,12 +13,15 @@
  *  - FQI throughput: 100,000 random grid-world transitions on a 20 x 20 regular grid,
  *    transition-updates per second to convergence;
  *  - the CPU's FP32 SGEMM peak: dfq-bench-peak (OpenBLAS sgemm, built when libopenblas-dev is
- *    installed), its best one-thread and two-thread numbers, else the README's figures; and
+ *    installed), its best one-thread and two-thread numbers in wall clock and in CPU time (the
+ *    fraction of the latter is the one that holds on a shared machine), else the README's
+ *    figures; and
  *    the multiply-add peak of one core with the kernels' instruction set (a loop of
  *    independent vector FMAs, dfq_kernel_ops.fma_loop) in CPU time;
- *  - when bench/pytorch_ae.py is there and `python3 -c 'import torch'` works, that script
- *    (every formulation it has; the fastest is the reference) in the rounds above, and the
- *    ratios;
+ *  - when bench/pytorch_ae.py is there and PyTorch imports (the interpreter is
+ *    $DFQ_TORCH_PYTHON, else bench/.venv-torch/bin/python as bench/install-torch makes it,
+ *    else python3), that script (the formulations of --torch-impl; the fastest is the
+ *    reference) in the rounds above, and the ratios;
  *  - peak memory (getrusage ru_maxrss).
  * Beside every wall-clock time the process CPU time is printed (per thread: divided by the
  * thread count), and the load average at the start: on a shared machine the wall clock
@@ -52,6 +55,7 @@
 #define MAX_EPOCHS 1000
 #define MAX_ROUNDS 50
 #define TORCH_SCRIPT DFQ_SOURCE_DIR "/bench/pytorch_ae.py"
+#define TORCH_VENV_PYTHON DFQ_SOURCE_DIR "/bench/.venv-torch/bin/python"
 
 static double now_s(void)
 {
@@ -67,6 +71,7 @@ typedef struct options {
     long epochs, warm, count, chunk, encode_reps, seed, rounds;
     bench_threads threads;
     int isa, torch, peak, fqi;
+    char torch_impl[128];
 } options;
 
 static const dfq_opt_choice isa_choices[] = {
@@ -89,6 +94,9 @@ static const dfq_opt bench_table[] = {
                       "training rounds per thread count, ours then PyTorch's in each:\n"
                       "medians of the rounds with their range"),
     DFQ_OPT_UNFLAG_ENTRY(options, torch, "no-torch", "skip the PyTorch reference (bench/pytorch_ae.py)"),
+    DFQ_OPT_TEXT_ENTRY(options, torch_impl, "torch-impl", "LIST",
+                       "PyTorch formulations, comma-separated (bench/pytorch_ae.py --impl):\n"
+                       "dense, band, dense-compile, band-compile, band-bf16, or all"),
     DFQ_OPT_UNFLAG_ENTRY(options, peak, "no-peak",
                          "skip the SGEMM peak measurement (fractions then use 159/323 GFLOP/s)"),
     DFQ_OPT_UNFLAG_ENTRY(options, fqi, "no-fqi", "skip the FQI measurement"),
@@ -99,7 +107,8 @@ static const dfq_opt bench_table[] = {
 static int parse_args(int argc, char **argv, options *o)
 {
     *o = (options){.epochs = 10, .warm = 2, .count = 3100, .encode_reps = 20000, .seed = 1, .rounds = 3,
-                   .threads = {{1, 2}, 2}, .isa = DFQ_ISA_AUTO, .torch = 1, .peak = 1, .fqi = 1};
+                   .threads = {{1, 2}, 2}, .isa = DFQ_ISA_AUTO, .torch = 1, .peak = 1, .fqi = 1,
+                   .torch_impl = "all"};
     const dfq_opt_group groups[] = {{NULL, bench_table, DFQ_OPT_COUNT(bench_table), o}};
     dfq_opts opts = {.program = "dfq-bench-ae",
                      .about = "Training and encoding speed of the lange2010 autoencoder, beside PyTorch (issue 3).",
@@ -108,7 +117,14 @@ static int parse_args(int argc, char **argv, options *o)
                      .no_config = 1};
     int rc = dfq_opts_parse(&opts, argc, argv, NULL);
     dfq_opts_free(&opts);
-    return rc == DFQ_OPTS_OK ? 0 : 1 + dfq_opts_exit_status(rc);
+    if (rc != DFQ_OPTS_OK)
+        return 1 + dfq_opts_exit_status(rc);
+    /* the list goes into a shell command: names only */
+    if (!o->torch_impl[0] || strspn(o->torch_impl, "abcdefghijklmnopqrstuvwxyz0123456789,-") != strlen(o->torch_impl)) {
+        fprintf(stderr, "dfq-bench-ae: --torch-impl: a comma-separated list of names, not '%s'\n", o->torch_impl);
+        return 1 + 2;
+    }
+    return 0;
 }
 
 /* ---- training ---- */
@@ -291,8 +307,9 @@ static double fma_peak(dfq_kernel_isa isa)
 }
 
 /* Runs dfq-bench-peak and takes its best GFLOP/s for 1 and 2 threads (lines "sgemm threads=T
- * ... best= X"). -1 when it is not built (no OpenBLAS) or says nothing. */
-static int sgemm_peak(double peak[3])
+ * ... best= X ... (free cores best= Y)"): peak[] in wall clock, peak_cpu[] per thread in CPU
+ * time (0 if not printed). -1 when it is not built (no OpenBLAS) or says nothing. */
+static int sgemm_peak(double peak[3], double peak_cpu[3])
 {
 #ifdef DFQ_BENCH_PEAK
     FILE *p = popen("'" DFQ_BENCH_PEAK "' --reps 3 --size 2048 --threads 1,2 2>/dev/null", "r");
@@ -306,6 +323,9 @@ static int sgemm_peak(double peak[3])
             continue;
         int th = atoi(t + 8);
         double v = atof(g + 5);
+        const char *f = strstr(line, "free cores best=");
+        if (th >= 1 && th <= 2 && f && atof(f + 16) > peak_cpu[th])
+            peak_cpu[th] = atof(f + 16);
         if (th >= 1 && th <= 2 && v > peak[th]) {
             peak[th] = v;
             found = 1;
@@ -315,6 +335,7 @@ static int sgemm_peak(double peak[3])
     return found ? 0 : -1;
 #else
     (void)peak;
+    (void)peak_cpu;
     return -1;
 #endif
 }
@@ -322,14 +343,26 @@ static int sgemm_peak(double peak[3])
 /* ---- PyTorch ---- */
 
 typedef struct torch_result {
-    double train_med, b1_rate, big_rate; /* its fastest formulation's */
+    double train_med, train_cpu, b1_rate, big_rate; /* its fastest formulation's */
     char train_impl[32];
     int ok;
 } torch_result;
 
+/* The interpreter that runs bench/pytorch_ae.py: $DFQ_TORCH_PYTHON, else the venv of
+ * bench/install-torch, else python3. */
+static const char *torch_python(void)
+{
+    const char *env = getenv("DFQ_TORCH_PYTHON");
+    if (env && env[0] && !strchr(env, '\''))
+        return env;
+    return access(TORCH_VENV_PYTHON, X_OK) == 0 ? TORCH_VENV_PYTHON : "python3";
+}
+
 static int have_torch(void)
 {
-    return access(TORCH_SCRIPT, R_OK) == 0 && system("python3 -c 'import torch' >/dev/null 2>&1") == 0;
+    char cmd[1024];
+    snprintf(cmd, sizeof cmd, "'%s' -c 'import torch' >/dev/null 2>&1", torch_python());
+    return access(TORCH_SCRIPT, R_OK) == 0 && system(cmd) == 0;
 }
 
 /* One run of bench/pytorch_ae.py at one thread count, every formulation it has; its lines
@@ -341,8 +374,8 @@ static void run_torch(const options *o, int threads, torch_result *r)
     memset(r, 0, sizeof *r);
     char cmd[2048];
     snprintf(cmd, sizeof cmd,
-             "python3 '" TORCH_SCRIPT "' --mode all --impl all --threads %d --epochs %ld --warm %ld --batch %ld 2>&1",
-             threads, o->epochs, o->warm, o->count);
+             "'%s' '" TORCH_SCRIPT "' --mode all --impl %s --threads %d --epochs %ld --warm %ld --batch %ld 2>&1",
+             torch_python(), o->torch_impl, threads, o->epochs, o->warm, o->count);
     FILE *p = popen(cmd, "r");
     if (!p)
         return;
@@ -359,6 +392,8 @@ static void run_torch(const options *o, int threads, torch_result *r)
         double a, b, c;
         if (train && m && sscanf(m + 14, "%lf/%lf/%lf", &a, &b, &c) == 3 && (!r->ok || b < r->train_med)) {
             r->train_med = b;
+            const char *cp = strstr(line, "cpu/epoch med = ");
+            r->train_cpu = cp ? atof(cp + 16) : 0.0;
             sscanf(line + 6, "%31s", r->train_impl);
             r->ok = 1;
         }
@@ -398,9 +433,9 @@ int main(int argc, char **argv)
         fclose(la);
     }
 
-    double peak[3] = {0, 0, 0}, core_peak = fma_peak(isa);
+    double peak[3] = {0, 0, 0}, peak_cpu[3] = {0, 0, 0}, core_peak = fma_peak(isa);
     const char *peak_src = "not measured (--no-peak); README figures 159 / 323 GFLOP/s";
-    if (o.peak && sgemm_peak(peak) == 0)
+    if (o.peak && sgemm_peak(peak, peak_cpu) == 0)
         peak_src = "dfq-bench-peak (OpenBLAS sgemm 2048), wall clock";
     else if (o.peak)
         peak_src = "dfq-bench-peak needs libopenblas-dev; README figures 159 / 323 GFLOP/s";
@@ -409,6 +444,10 @@ int main(int argc, char **argv)
     if (peak[2] <= 0)
         peak[2] = 2 * peak[1];
     printf("FP32 SGEMM peak: %.1f GFLOP/s (1 thread), %.1f GFLOP/s (2 threads) [%s]\n", peak[1], peak[2], peak_src);
+    if (peak_cpu[1] > 0)
+        printf("FP32 SGEMM peak in CPU time (per thread's CPU second): %.1f GFLOP/s (1 thread), %.1f GFLOP/s "
+               "(2 threads)\n",
+               peak_cpu[1], peak_cpu[2]);
     printf("FP32 multiply-add peak of one core, %s, in CPU time: %.1f GFLOP/s\n", dfq_kernel_isa_name(isa),
            core_peak);
 
@@ -422,13 +461,14 @@ int main(int argc, char **argv)
 
     int torch = o.torch && have_torch();
     if (o.torch && !torch)
-        printf("PyTorch: %s or `import torch` fails: no side-by-side reference\n", TORCH_SCRIPT);
+        printf("PyTorch: %s or `import torch` (%s) fails: no side-by-side reference (bench/install-torch)\n",
+               TORCH_SCRIPT, torch_python());
     torch_result tr_last[3];
     memset(tr_last, 0, sizeof tr_last);
     double train_med[MAX_THREADS + 1] = {0};
     for (int k = 0; k < o.threads.n; k++) {
         int t = o.threads.v[k];
-        double ours[MAX_ROUNDS], theirs[MAX_ROUNDS], ratio[MAX_ROUNDS];
+        double ours[MAX_ROUNDS], theirs[MAX_ROUNDS], ratio[MAX_ROUNDS], cpu_ratio[MAX_ROUNDS];
         long n_ratio = 0;
         for (long round = 0; round < o.rounds; round++) {
             stats s, cpu;
@@ -448,6 +488,10 @@ int main(int argc, char **argv)
                    100.0 * gflops / pk, l0 / (double)o.count, l1, cpu.min, cpu.med, cpu.max,
                    6.0 * conns * (double)o.count / cpu.med / t * 1e-9,
                    100.0 * 6.0 * conns * (double)o.count / cpu.med / t * 1e-9 / core_peak);
+            if (t <= 2 && peak_cpu[t] > 0) /* both per core in CPU time: what other processes do not lower */
+                printf("                 %.0f %% of the SGEMM peak per core in CPU time (%.1f GFLOP/s)\n",
+                       100.0 * 6.0 * conns * (double)o.count / cpu.med / t * 1e-9 / (peak_cpu[t] / t),
+                       peak_cpu[t] / t);
             fflush(stdout);
             ours[round] = s.med;
             if (torch && t <= 2) {
@@ -455,9 +499,12 @@ int main(int argc, char **argv)
                 run_torch(&o, t, &tr);
                 if (tr.ok) {
                     theirs[n_ratio] = tr.train_med;
+                    cpu_ratio[n_ratio] = tr.train_cpu / cpu.med;
                     ratio[n_ratio++] = tr.train_med / s.med;
-                    printf("ratio train threads=%d round %ld: PyTorch %s %.4f s / dfq %.4f s = %.2fx\n", t, round + 1,
-                           tr.train_impl, tr.train_med, s.med, tr.train_med / s.med);
+                    printf("ratio train threads=%d round %ld: PyTorch %s %.4f s / dfq %.4f s = %.2fx "
+                           "(CPU per thread %.4f / %.4f s = %.2fx)\n",
+                           t, round + 1, tr.train_impl, tr.train_med, s.med, tr.train_med / s.med, tr.train_cpu,
+                           cpu.med, tr.train_cpu / cpu.med);
                     tr_last[t] = tr;
                 }
             }
@@ -467,8 +514,9 @@ int main(int argc, char **argv)
                so.max);
         if (n_ratio) {
             stats st = summarize(theirs, (size_t)n_ratio), sr = summarize(ratio, (size_t)n_ratio);
-            printf(", PyTorch's fastest %.4f (%.4f-%.4f), ratio median %.2fx (%.2f-%.2fx)", st.med, st.min, st.max,
-                   sr.med, sr.min, sr.max);
+            stats sc = summarize(cpu_ratio, (size_t)n_ratio);
+            printf(", PyTorch's fastest %.4f (%.4f-%.4f), ratio median %.2fx (%.2f-%.2fx), in CPU time %.2fx "
+                   "(%.2f-%.2fx)", st.med, st.min, st.max, sr.med, sr.min, sr.max, sc.med, sc.min, sc.max);
         }
         printf("\n");
         if (t <= MAX_THREADS)
