@@ -286,6 +286,10 @@ def main():
             time_training(torch, impl, x, args)
         if args.mode in ("infer", "all") and not impl.endswith("-bf16"):
             time_inference(torch, impl, x, args)
+    import resource
+
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    print(f"torch peak memory (ru_maxrss): {rss:.1f} MB", flush=True)
     return 0
 
 
