@@ -328,7 +328,7 @@ static int deliver_rest(agent *a)
             agent_unacknowledged(a), signalled ? " (a second signal stops at once)" : "");
     int rc = 0;
     while (!rc && agent_unacknowledged(a) && (now = dfq_daemon_monotonic_us()) < until &&
-           dfq_daemon_signals() < (signalled ? 2 : 1)) {
+           (signalled ? dfq_daemon_signals() < 2 : !dfq_daemon_stop_requested())) {
         agent_transitions_pump(a, now);
         rc = handle_messages(a, 10);
     }
