@@ -1,13 +1,12 @@
 /* dfq_render.c: dfq-render, the world server (daemons/world/dfq_world_server.h) with the
  * OpenGL renderer as its sensor: it holds the task (the maze of lib/dfq_task; --task slotcar
  * the slot-car racer of lib/dfq_slotcar, seen through lib's reference sensor, which has no
- * OpenGL rendering yet), starts episodes
- * on episode_control_t, applies action_t, and answers each with an observation_t rendered
- * off-screen (OSMesa or EGL) with seeded sensor noise, one dfq_rng_normal per pixel in
- * pixel order from the server's noise stream; an action that asks again for the step the
- * agent already got (its observation was lost) is answered with the same image. Malformed, oversized, out-of-sequence and
- * foreign messages are logged, counted in status_t and dropped (the world server);
- * SIGINT/SIGTERM stop it cleanly.
+ * OpenGL rendering yet), starts episodes on episode_control_t, applies action_t, and answers
+ * each with an observation_t rendered off-screen (OSMesa or EGL) with seeded sensor noise,
+ * one dfq_rng_normal per pixel in pixel order from the server's noise stream; an action that
+ * asks again for the step the agent already got (its observation was lost) is answered with
+ * the same image. Malformed, oversized, out-of-sequence and foreign messages are logged,
+ * counted in status_t and dropped (the world server); SIGINT/SIGTERM stop it cleanly.
  */
 #include <inttypes.h>
 #include <stdint.h>
@@ -91,16 +90,9 @@ static void describe(const dfq_world_server *s, void *self, char *buf, size_t n)
 {
     (void)s;
     const render_front *f = self;
-    snprintf(buf, n, "%dx%d %d px/m noise %g, %" PRId64 " observations sent again, GL back end %s", f->sensor.width,
-             f->sensor.height, f->ppm, f->sensor.sigma, f->repeats, dfq_gl_backend_name(dfq_gl_render_backend(f->gl)));
-}
-
-static void describe_reference(const dfq_world_server *s, void *self, char *buf, size_t n)
-{
-    (void)s;
-    const render_front *f = self;
-    snprintf(buf, n, "%dx%d %d px/m noise %g, lib's reference sensor", f->sensor.width, f->sensor.height, f->ppm,
-             f->sensor.sigma);
+    snprintf(buf, n, "%dx%d %d px/m noise %g, %" PRId64 " observations sent again, %s%s", f->sensor.width,
+             f->sensor.height, f->ppm, f->sensor.sigma, f->repeats, f->gl ? "GL back end " : "lib's reference sensor",
+             f->gl ? dfq_gl_backend_name(dfq_gl_render_backend(f->gl)) : "");
 }
 
 /* Serves the slot car through lib's reference sensor. 0, or 1 after a message. */
@@ -117,7 +109,7 @@ static int serve_slotcar(const render_options *o)
     }
     const dfq_world_server_config cfg = {"render", "dfq-render", o->lcm_url, dfq_task_slotcar(), o->seed,
                                          o->status_interval, o->world, f.sensor.width, f.sensor.height};
-    const dfq_world_front front = {.present = present, .describe = describe_reference, .self = &f};
+    const dfq_world_front front = {.present = present, .repeat = repeat, .describe = describe, .self = &f};
     int rc = dfq_world_server_run(&cfg, &front);
     free(f.bytes);
     return rc;
