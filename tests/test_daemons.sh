@@ -69,6 +69,10 @@ cleanup() {
 }
 trap cleanup EXIT
 fail() { echo "FAIL: $*"; exit 1; }
+# dfq-log check's summary line of LOG. A log whose writer was killed may end in a torn event, so
+# check exits 1 (not clean), but the summary still counts the intact records, which is what the
+# kill tests compare: its status is not the point there.
+log_summary() { "$dfqlog" check "$1" 2>/dev/null || true; }
 # the fast settings of the shorter tests: first autoencoder at 60 observations, few epochs
 fast=(--first-training 60 --pretrain-epochs 4 --pretrain-epochs-local 4 --finetune-epochs 8)
 
@@ -288,7 +292,7 @@ kill)
   sleep 0.3
   kill -KILL "$t1"
   wait "$t1" 2>/dev/null || true
-  killed_at=$("$dfqlog" check "$run/transitions.lcmlog" | sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p')
+  killed_at=$(log_summary "$run/transitions.lcmlog" | sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p')
   echo "trainer killed with $killed_at transitions stored"
   sleep 2 # the agent acts on and keeps what is not acknowledged
   "$trainer" "${topts[@]}" > "$tmp/trainer2.out" 2>&1 &
@@ -326,7 +330,7 @@ agent_kill)
   "$agent" "${aopts[@]}" > "$tmp/agent1.out" 2> "$tmp/agent1.err" &
   a1=$!
   pids+=($a1)
-  stored() { "$dfqlog" check "$1" 2>/dev/null | sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p'; }
+  stored() { log_summary "$1" | sed -n 's/.*contiguous 1\.\.\([0-9]*\),.*/\1/p'; }
   for _ in $(seq 1 600); do [ "$(stored "$run/transitions.lcmlog")" -ge 40 ] 2>/dev/null && break; sleep 0.1; done
   # the trainer stops answering; the agent (async) acts on and publishes into its socket
   kill -STOP "$t1"
@@ -335,7 +339,7 @@ agent_kill)
   wait "$a1" 2>/dev/null || true
   wait "$t1" 2>/dev/null || true
   s_kill=$(stored "$run/transitions.lcmlog")
-  p_kill=$("$dfqlog" check "$tmp/spool.lcmlog" | sed -n 's/.*highest \([0-9]*\),.*/\1/p')
+  p_kill=$(log_summary "$tmp/spool.lcmlog" | sed -n 's/.*highest \([0-9]*\),.*/\1/p')
   echo "agent and trainer killed: the trainer stored 1..$s_kill, the agent had numbered 1..$p_kill"
   [ "$p_kill" -gt "$s_kill" ] || fail "nothing was in flight at the kill ($p_kill numbered, $s_kill stored)"
   "$trainer" "${topts[@]}" > "$tmp/trainer2.out" 2>&1 &
