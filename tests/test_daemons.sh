@@ -8,7 +8,8 @@
 #                                      gives dfq-experiment's learning curve and models, bit for bit
 #   test_daemons.sh replay BUILD       a recorded run re-trained from its logs (dfq-log replay
 #                                      of the trainer's log and of lcm-logger's, and lcm-logplayer
-#                                      into a live trainer; sync and async runs) gives identical models
+#                                      into a live trainer; sync and async runs) gives identical models;
+#                                      a generation written but never logged is not used by a restart
 #   test_daemons.sh kill BUILD         SIGKILL of the trainer in the middle of an autoencoder
 #                                      training and a restart lose no transition (sequence numbers)
 #   test_daemons.sh agent_kill BUILD   SIGKILL of the agent (and of the trainer) while transitions
@@ -272,6 +273,22 @@ replay)
   same_models "$tmp/sync" "$tmp/play"
   echo "PASS: $want updates reproduced through lcm-logplayer too"
   damaged_log_costs_one_event "$tmp/sync/transitions.lcmlog" "$total"
+  # a generation whose model files were written but whose update_t was never logged (the
+  # trainer killed between the two): a trainer restarted on the run folder does not use it,
+  # since a replay of the log would not make it, and resumes with the newest logged one
+  models=$tmp/sync/models
+  g=$(ls "$models" | sed -n 's/^autoencoder-gen\([0-9]*\)\.dfq$/\1/p' | sort -n | tail -n 1)
+  cp "$models/autoencoder-gen$g.dfq" "$models/autoencoder-gen$((g + 1)).dfq"
+  cp "$models/policy-gen$g.dfq" "$models/policy-gen$((g + 1)).dfq"
+  "$trainer" --config "$tmp/sync/run.conf" --run "$tmp/sync" > "$tmp/unlogged.out" 2>&1 &
+  t=$!
+  for _ in $(seq 1 100); do grep -q "resumed from" "$tmp/unlogged.out" && break; sleep 0.1; done
+  kill -TERM "$t"
+  wait "$t" || { cat "$tmp/unlogged.out"; fail "the trainer restarted beside an unlogged generation failed"; }
+  grep -q "policy-gen$((g + 1)).dfq is of generation $((g + 1)), which no update in the log made; not used" \
+    "$tmp/unlogged.out" && grep -q "resumed with autoencoder generation $g " "$tmp/unlogged.out" ||
+    { cat "$tmp/unlogged.out"; fail "the restarted trainer used generation $((g + 1)), which the log does not record"; }
+  echo "PASS: an unlogged generation $((g + 1)) is not used by a restart (it resumed with generation $g)"
   ;;
 
 kill)

@@ -34,8 +34,12 @@ static long model_observations(const char *path)
 }
 
 /* Installs the newest autoencoder of the run folder whose generation's first model tells at
- * how many observations it was trained, if the loop holds that many. */
-static int restore_autoencoder(const trainer_run *run, dfq_loop *loop)
+ * how many observations it was trained, if the loop holds that many and the log records an
+ * update that made it (logged_generation: the highest one the log's updates report). A
+ * generation written but not logged (the trainer killed between its model files and its
+ * update_t) is not used: a replay of the log would not make it, and the next generation the
+ * restarted trainer trains replaces its files. */
+static int restore_autoencoder(const trainer_run *run, dfq_loop *loop, int32_t logged_generation)
 {
     for (int g = 64; g >= 1; g--) {
         char path[4096], name[64];
@@ -45,6 +49,11 @@ static int restore_autoencoder(const trainer_run *run, dfq_loop *loop)
         long trained_at = model_observations(path);
         if (trained_at < 1)
             continue;
+        if (g > logged_generation) {
+            fprintf(stderr, "%s: %s is of generation %d, which no update in the log made; not used\n",
+                    run->program, path, g);
+            continue;
+        }
         snprintf(name, sizeof name, "autoencoder-gen%d.dfq", g);
         trainer_join(path, sizeof path, run->dir_models, name);
         dfq_net *ae = NULL;
@@ -113,7 +122,7 @@ static int resume(trainer *t, trainer_scan *s)
     for (; i < n && v[i]->seq <= last_end && !rc; i++)
         rc = trainer_add_transition(t->work.loop, v[i]->raw, v[i]->size);
     if (!rc && last_end > 0)
-        rc = restore_autoencoder(&t->run, t->work.loop);
+        rc = restore_autoencoder(&t->run, t->work.loop, s->last_generation);
     if (!rc && last_end > 0)
         rc = trainer_points_push(&t->work.points, last_end);
     for (; i < n && !rc; i++) {
