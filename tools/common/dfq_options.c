@@ -430,6 +430,12 @@ static void help_option(const dfq_opt *o, const void *base, FILE *f)
     fputc('\n', f);
 }
 
+/* 1 if group b has a's title (both NULL, or the same text): b's options go on under a's heading. */
+static int continues(const dfq_opt_group *a, const dfq_opt_group *b)
+{
+    return a->title == b->title || (a->title && b->title && !strcmp(a->title, b->title));
+}
+
 void dfq_opts_help(const dfq_opts *p, FILE *f)
 {
     fprintf(f, "usage: %s %s\n", p->program, p->usage ? p->usage : "[options]");
@@ -437,7 +443,8 @@ void dfq_opts_help(const dfq_opts *p, FILE *f)
         fprintf(f, "%s\n", p->about);
     for (size_t g = 0; g < p->ngroups; g++) {
         const dfq_opt_group *grp = &p->groups[g];
-        fprintf(f, "\n%s%s", grp->title ? grp->title : "Options", " (defaults in brackets):\n");
+        if (!g || !continues(&p->groups[g - 1], grp))
+            fprintf(f, "\n%s%s", grp->title ? grp->title : "Options", " (defaults in brackets):\n");
         for (size_t i = 0; i < grp->count; i++)
             help_option(&grp->opts[i], grp->base, f);
     }

@@ -63,7 +63,8 @@ typedef struct dfq_opt {
 
 /* One table and the structure it fills. */
 typedef struct dfq_opt_group {
-    const char *title; /* heading in --help; NULL: none */
+    const char *title; /* heading in --help (NULL: "Options"); a group with the previous
+                          group's title goes on under its heading (one list over structures) */
     const dfq_opt *opts;
     size_t count;
     void *base;
