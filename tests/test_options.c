@@ -1,7 +1,8 @@
 /* test_options.c: the option tables of tools/common/dfq_options (every type, ranges, the
  * getopt_long forms, --help rendered with the structures' defaults, config files written and
- * read back, sections, errors) and the DFQ loop's table (tools/common/dfq_loop_options)
- * against the configuration set field by field. */
+ * read back, sections, errors), the DFQ loop's tables (tools/common/dfq_loop_options)
+ * against the configuration set field by field, and the autoencoder's
+ * (tools/common/dfq_autoencoder_options): the bound on the steps, the variant, the check. */
 #include "dfq_check.h"
 #include <math.h>
 #include <stdint.h>
@@ -10,6 +11,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "dfq_autoencoder_options.h"
 #include "dfq_loop_options.h"
 #include "dfq_options.h"
 
@@ -122,16 +124,22 @@ START_TEST(prefixes_operands_and_double_dash)
 }
 END_TEST
 
+/* The --help of p as a string into *buf (free it). */
+static void help_of(const dfq_opts *p, char **buf)
+{
+    size_t len = 0;
+    FILE *f = open_memstream(buf, &len);
+    ck_assert_ptr_nonnull(f);
+    dfq_opts_help(p, f);
+    fclose(f);
+}
+
 static char *help_text(sample *s)
 {
     dfq_opt_group g = {"Sample", sample_options, DFQ_OPT_COUNT(sample_options), s};
     dfq_opts p = {.program = "prog", .usage = "--out DIR", .groups = &g, .ngroups = 1};
     char *buf = NULL;
-    size_t len = 0;
-    FILE *f = open_memstream(&buf, &len);
-    ck_assert_ptr_nonnull(f);
-    dfq_opts_help(&p, f);
-    fclose(f);
+    help_of(&p, &buf);
     return buf;
 }
 
@@ -293,8 +301,8 @@ START_TEST(loop_table_matches_manual_configuration)
     dfq_loop_config got, want;
     dfq_loop_config_default(&got);
     dfq_loop_config_default(&want);
-    dfq_opt_group g = dfq_loop_options_group(&got);
-    dfq_opts p = {.program = "prog", .groups = &g, .ngroups = 1};
+    dfq_opt_group g[DFQ_LOOP_OPTION_GROUPS];
+    dfq_opts p = {.program = "prog", .groups = g, .ngroups = dfq_loop_options_groups(&got, g)};
     char *argv[] = {"prog", "--topology", "small", "--first-training", "60", "--pretrain-epochs",
                     "4", "--pretrain-epochs-local", "-1", "--finetune-epochs", "8",
                     "--finetune-delta-max", "0.0001", "--candidates", "3", "--warm-start",
@@ -333,6 +341,64 @@ START_TEST(loop_table_matches_manual_configuration)
 }
 END_TEST
 
+/* The loop's three groups are one list under one heading in --help, the autoencoder's
+ * options among them with their defaults. */
+START_TEST(loop_groups_share_one_heading)
+{
+    dfq_loop_config cfg;
+    dfq_loop_config_default(&cfg);
+    dfq_opt_group g[DFQ_LOOP_OPTION_GROUPS];
+    dfq_opts p = {.program = "prog", .groups = g, .ngroups = dfq_loop_options_groups(&cfg, g)};
+    char *buf = NULL;
+    help_of(&p, &buf);
+    static const char once[] = "\nDFQ loop (defaults in brackets):\n";
+    const char *heading = strstr(buf, once);
+    ck_assert_ptr_nonnull(heading);
+    ck_assert_ptr_null(strstr(heading + strlen(once), "(defaults in brackets)"));
+    ck_assert_ptr_null(strstr(buf, "\nOptions (defaults"));
+    const char *first = strstr(buf, "--first-training N"), *pre = strstr(buf, "--pretrain-epochs N"),
+               *bound = strstr(buf, "--finetune-delta-max D"), *cand = strstr(buf, "--candidates N");
+    ck_assert(first && pre && bound && cand && first < pre && pre < bound && bound < cand);
+    ck_assert_ptr_nonnull(strstr(bound, "[0.001]\n"));
+    ck_assert_ptr_null(dfq_loop_option("finetune-delta-max")); /* the autoencoder's, not the loop's */
+    ck_assert_ptr_nonnull(dfq_loop_option("topology"));
+    free(buf);
+}
+END_TEST
+
+/* The autoencoder's options: --finetune-delta-max bounds the initial step given before it,
+ * --rprop sets both phases, and an initial step above its bound is a usage error. */
+START_TEST(autoencoder_options_bound_and_check)
+{
+    dfq_autoencoder_config cfg;
+    dfq_autoencoder_config_default(&cfg);
+    dfq_opt_group g[2] = {dfq_autoencoder_options_group("Autoencoder", &cfg),
+                          dfq_autoencoder_rprop_group("Autoencoder", &cfg)};
+    dfq_opts p = {.program = "prog", .groups = g, .ngroups = 2};
+    char *argv[] = {"prog", "--finetune-delta0", "0.01", "--finetune-delta-max", "0.002",
+                    "--rprop", "rprop+", "--delta0", "0.5", "--pretrain-epochs-local", "7", NULL};
+    ck_assert_int_eq(dfq_opts_parse(&p, (int)(sizeof argv / sizeof argv[0]) - 1, argv, NULL),
+                     DFQ_OPTS_OK);
+    dfq_opts_free(&p);
+    ck_assert(cfg.finetune_rprop.delta_max == 0.002f && cfg.finetune_rprop.delta0 == 0.002f);
+    ck_assert(cfg.rprop.variant == DFQ_RPROP_PLUS && cfg.finetune_rprop.variant == DFQ_RPROP_PLUS);
+    ck_assert(cfg.rprop.delta0 == 0.5f && cfg.rprop.delta_max == 50.0f);
+    ck_assert(cfg.pretrain_epochs_local == 7 && cfg.pretrain_epochs == 100);
+    FILE *saved = stderr;
+    stderr = fopen("/dev/null", "w");
+    ck_assert_int_eq(dfq_autoencoder_options_check("prog", &cfg), 0);
+    cfg.finetune_rprop.delta0 = 0.003f; /* --finetune-delta0 after the bound */
+    int fine = dfq_autoencoder_options_check("prog", &cfg);
+    cfg.finetune_rprop.delta0 = 0.002f;
+    cfg.rprop.delta0 = 60.0f;
+    int pre = dfq_autoencoder_options_check("prog", &cfg);
+    fclose(stderr);
+    stderr = saved;
+    ck_assert_int_eq(fine, 2);
+    ck_assert_int_eq(pre, 2);
+}
+END_TEST
+
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("options");
@@ -347,6 +413,8 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, given_options_are_known);
     tcase_add_test(tc, abbreviated_help_and_version_answered);
     tcase_add_test(tc, loop_table_matches_manual_configuration);
+    tcase_add_test(tc, loop_groups_share_one_heading);
+    tcase_add_test(tc, autoencoder_options_bound_and_check);
     suite_add_tcase(s, tc);
     return s;
 }

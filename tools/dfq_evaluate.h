@@ -15,6 +15,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "dfq_autoencoder.h"
 #include "dfq_featspace.h"
 #include "dfq_net.h"
 #include "dfq_options.h"
@@ -55,9 +56,8 @@ typedef struct ev_options {
     const char *out, *model, *topology;
     long n_train, n_test, seed, threads;
     double noise;
-    long pretrain_epochs, pretrain_local, finetune_epochs, eval_every, candidates;
-    double delta0, finetune_delta0, delta_max, finetune_delta_max;
-    int variant; /* dfq_rprop_variant, both phases */
+    dfq_autoencoder_config ae; /* epochs, RProp (its threads: from `threads` when training) */
+    long eval_every, candidates;
     ev_list snapshots; /* fine-tuning epochs of Fig. 5 */
     long task_epochs, head_epochs, adapt_epochs;
     double adapt_delta0, adapt_delta_max;

@@ -198,15 +198,8 @@ static int ae_rate(ev_ae_result *r, const ev_dataset *train, const ev_dataset *t
 
 static void ae_config(const ev_options *o, dfq_autoencoder_config *cfg)
 {
-    dfq_autoencoder_config_default(cfg);
-    cfg->pretrain_epochs = o->pretrain_epochs;
-    cfg->pretrain_epochs_local = o->pretrain_local;
+    *cfg = o->ae;
     cfg->finetune_epochs = 0;
-    cfg->rprop.delta0 = (float)o->delta0;
-    cfg->finetune_rprop.delta0 = (float)o->finetune_delta0;
-    cfg->rprop.delta_max = (float)o->delta_max;
-    cfg->finetune_rprop.delta_max = (float)o->finetune_delta_max;
-    cfg->rprop.variant = cfg->finetune_rprop.variant = (dfq_rprop_variant)o->variant;
     cfg->threads = (int)o->threads;
 }
 
@@ -393,7 +386,7 @@ int ev_ae_main(ev_run *run, const ev_dataset *train, const ev_dataset *test, ev_
     } else {
         tracker tr = {.run = run, .name = "autoencoder", .log = s, .test = test,
                       .last_print = -1e9, .track = s->track};
-        int rc = train_best(run, "autoencoder", train, test, o->finetune_epochs, o->candidates,
+        int rc = train_best(run, "autoencoder", train, test, o->ae.finetune_epochs, o->candidates,
                             &tr, &s->ae, (uint64_t)o->seed);
         dfq_engine_destroy(tr.engine);
         dfq_free(tr.recon);

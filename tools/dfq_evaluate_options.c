@@ -1,10 +1,12 @@
 /* dfq_evaluate_options.c: dfq-evaluate's command line as data (tools/common/dfq_options.h):
- * the tables of its options, their defaults (ev_options_default), ranges and help, and the
- * checks across options after parsing. */
+ * the tables of its options (the autoencoder's own from tools/common/dfq_autoencoder_options),
+ * their defaults (options_default), ranges and help, and the checks across options after
+ * parsing. */
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
+#include "dfq_autoencoder_options.h"
 #include "dfq_cli.h"
 #include "dfq_evaluate.h"
 #include "dfq_options.h"
@@ -74,31 +76,19 @@ static const dfq_opt DATA_OPTS[] = {
                       "noise, sampling and initial weights"),
 };
 
-static const dfq_opt_choice RPROP_CHOICES[] = {
-    {"rprop+", DFQ_RPROP_PLUS}, {"rprop-", DFQ_RPROP_MINUS}, {"irprop+", DFQ_IRPROP_PLUS},
-    {"irprop-", DFQ_IRPROP_MINUS}, {NULL, 0}};
-
 static const dfq_opt AE_OPTS[] = {
     DFQ_OPT_STRING_ENTRY(S, model, "model", "FILE",
                          "evaluate this trained autoencoder instead of training one"),
     DFQ_OPT_STRING_ENTRY(S, topology, "topology", "T", "lange2010 or the syntax of dfq-train-ae"),
-    LONG_OPT(pretrain_epochs, "pretrain-epochs", 0, BIG, "per layer pair"),
-    LONG_OPT(pretrain_local, "pretrain-epochs-local", -1, BIG,
-             "instead, for the receptive-field and convolution pairs\n"
-             "(longer, they pass the noise on and fine-tuning no\n"
-             "longer unfolds the feature space; -1: --pretrain-epochs)"),
-    LONG_OPT(finetune_epochs, "finetune-epochs", 0, BIG, "of the whole net"),
+};
+
+/* (the autoencoder's own options between these: tools/common/dfq_autoencoder_options.c) */
+static const dfq_opt AE_MORE_OPTS[] = {
     LONG_OPT(candidates, "candidates", 1, EV_MAX_CANDIDATES,
              "autoencoders from different initial weights, the one\n"
              "with the lowest training error kept"),
-    STEP_OPT(delta0, "delta0", "RProp initial step in pre-training"),
-    STEP_OPT(finetune_delta0, "finetune-delta0", "RProp initial step in fine-tuning"),
-    STEP_OPT(delta_max, "delta-max", "RProp largest step in pre-training"),
-    STEP_OPT(finetune_delta_max, "finetune-delta-max",
-             "RProp largest step in fine-tuning (bounded steps\n"
-             "overfit the noise of the training images less)"),
-    DFQ_OPT_CHOICE_ENTRY(S, variant, "rprop", RPROP_CHOICES, "V",
-                         "irprop-, irprop+, rprop+ or rprop-, both phases"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_FLOAT, S, ae.rprop.delta_max, "delta-max", 1e-9, 1000.0, "D",
+                      "RProp largest step in pre-training"),
     DFQ_OPT_CUSTOM_ENTRY(S, snapshots, "snapshots", parse_snapshots, format_list, "LIST",
                          "fine-tuning epochs at which the feature space is\n"
                          "pictured (Fig. 5; 0 is after pre-training; by default\n"
@@ -156,14 +146,12 @@ static const dfq_opt CRITERIA_OPTS[] = {
     LONG_OPT(threads, "threads", 0, 256, "worker threads (0: one per processor)"),
 };
 
-/* The defaults: the paper's section V. */
+/* The defaults: the paper's section V (set here, whatever the library's defaults). */
 static void options_default(ev_options *o)
 {
     *o = (ev_options){.out = "evaluate-report", .model = NULL, .topology = "lange2010",
                       .n_train = 3100, .n_test = 3100, .seed = 1, .threads = 0, .noise = 0.1,
-                      .pretrain_epochs = 100, .pretrain_local = 30, .finetune_epochs = 800,
-                      .eval_every = 50, .candidates = 3, .delta0 = 0.1, .finetune_delta0 = 1e-3,
-                      .delta_max = 50, .finetune_delta_max = 1e-3, .variant = DFQ_IRPROP_MINUS,
+                      .eval_every = 50, .candidates = 3,
                       .snapshots = {{0, 50, 200, 500, 800}, 5}, .task_epochs = 3000,
                       .head_epochs = 1000, .adapt_epochs = 1500, .adapt_delta0 = 1e-3,
                       .adapt_delta_max = 1e-2, .adapt_copies = 15, .row_adapt_copies = 3,
@@ -171,6 +159,16 @@ static void options_default(ev_options *o)
                       .rows = {{1550, 775, 310}, 3}, .row_finetune_epochs = -1,
                       .row_candidates = 1, .robust_samples = 10, .cloud_samples = 300,
                       .noise_free_epochs = -1};
+    dfq_autoencoder_config *ae = &o->ae;
+    dfq_autoencoder_config_default(ae);
+    ae->pretrain_epochs = 100;
+    ae->pretrain_epochs_local = 30;
+    ae->finetune_epochs = 800;
+    ae->rprop.variant = ae->finetune_rprop.variant = DFQ_IRPROP_MINUS;
+    ae->rprop.delta0 = 0.1f;
+    ae->rprop.delta_max = 50;
+    ae->finetune_rprop.delta0 = 1e-3f;
+    ae->finetune_rprop.delta_max = 1e-3f;
 }
 
 /* The checks across options and the defaults that follow others. 0 or 2 (printed). */
@@ -178,9 +176,9 @@ static int options_finish(ev_options *o, int snapshots_given)
 {
     if (!snapshots_given) { /* the default list ends at the last epoch */
         int n = 0;
-        while (n < o->snapshots.n && o->snapshots.v[n] < o->finetune_epochs)
+        while (n < o->snapshots.n && o->snapshots.v[n] < o->ae.finetune_epochs)
             n++;
-        o->snapshots.v[n++] = o->finetune_epochs;
+        o->snapshots.v[n++] = o->ae.finetune_epochs;
         o->snapshots.n = n;
     }
     for (int k = 1; k < o->snapshots.n; k++)
@@ -188,28 +186,33 @@ static int options_finish(ev_options *o, int snapshots_given)
             fprintf(stderr, EV_PROGRAM ": --snapshots must be increasing\n");
             return 2;
         }
-    if (o->delta0 > o->delta_max || o->finetune_delta0 > o->finetune_delta_max ||
-        o->adapt_delta0 > o->adapt_delta_max) {
-        fprintf(stderr,
-                EV_PROGRAM ": an initial RProp step exceeds its largest step (--delta-max)\n");
+    if (dfq_autoencoder_options_check(EV_PROGRAM, &o->ae))
+        return 2;
+    if (o->adapt_delta0 > o->adapt_delta_max) {
+        fprintf(stderr, EV_PROGRAM ": --adapt-delta0 %g exceeds --adapt-delta-max %g\n",
+                o->adapt_delta0, o->adapt_delta_max);
         return 2;
     }
     if (o->row_finetune_epochs < 0)
-        o->row_finetune_epochs = o->finetune_epochs;
+        o->row_finetune_epochs = o->ae.finetune_epochs;
     if (o->adapt_noise < 0)
         o->adapt_noise = o->noise;
     if (o->noise_free_epochs < 0)
-        o->noise_free_epochs = o->finetune_epochs;
+        o->noise_free_epochs = o->ae.finetune_epochs;
     return 0;
 }
 
 int ev_options_parse(ev_options *o, dfq_opts *parsed, int argc, char **argv)
 {
+    static const char AE_TITLE[] = "Autoencoder (paper §V-A)";
     options_default(o);
     const dfq_opt_group groups[] = {
         {"Data (perfect sampling, image i shows free agent position i mod 775)", DATA_OPTS,
          DFQ_OPT_COUNT(DATA_OPTS), o},
-        {"Autoencoder (paper §V-A)", AE_OPTS, DFQ_OPT_COUNT(AE_OPTS), o},
+        {AE_TITLE, AE_OPTS, DFQ_OPT_COUNT(AE_OPTS), o},
+        dfq_autoencoder_options_group(AE_TITLE, &o->ae),
+        dfq_autoencoder_rprop_group(AE_TITLE, &o->ae),
+        {AE_TITLE, AE_MORE_OPTS, DFQ_OPT_COUNT(AE_MORE_OPTS), o},
         {"Task nets (paper §V-C, E, F)", TASK_OPTS, DFQ_OPT_COUNT(TASK_OPTS), o},
         {"Criteria b and d, Fig. 6c", CRITERIA_OPTS, DFQ_OPT_COUNT(CRITERIA_OPTS), o},
     };
@@ -217,7 +220,11 @@ int ev_options_parse(ev_options *o, dfq_opts *parsed, int argc, char **argv)
                   .about = "Reproduces the paper's section V and writes a report folder: "
                            "summary.md (every number\nbeside the paper's), CSV data and PNG "
                            "pictures. Prints the report's path at the end.",
-                  .epilog = "Ctrl-C stops the current training early; the report is still written.",
+                  .epilog = "Short pre-training of the receptive-field pairs matters on noisy images: "
+                            "longer, they pass the\nnoise on and fine-tuning no longer unfolds the "
+                            "feature space. Bounded fine-tuning steps\noverfit the noise of the "
+                            "training images less.\n"
+                            "Ctrl-C stops the current training early; the report is still written.",
                   .groups = groups, .ngroups = DFQ_OPT_COUNT(groups)};
     int rc = dfq_opts_parse(&p, argc, argv, NULL);
     int snapshots_given = dfq_opts_given(&p, "snapshots");

@@ -312,8 +312,10 @@ static void md_reconstruction(FILE *md, const ev_run *run, const ev_results *r)
             "convolution layers and %ld per dense pair, initial step %g (%.0f s), then %ld "
             "fine-tuning epochs of the whole net with initial step %g (%.0f s); full batch of %zu "
             "images. Error per image = sum of squares over the 900 pixels. Curve: finetune.csv.\n"
-            "\n", o->pretrain_local >= 0 ? o->pretrain_local : o->pretrain_epochs,
-            o->pretrain_epochs, o->delta0, a->pretrain_s, a->epochs_done, o->finetune_delta0,
+            "\n", o->ae.pretrain_epochs_local >= 0 ? o->ae.pretrain_epochs_local
+                                                    : o->ae.pretrain_epochs,
+            o->ae.pretrain_epochs, (double)o->ae.rprop.delta0, a->pretrain_s, a->epochs_done,
+            (double)o->ae.finetune_rprop.delta0,
             a->finetune_s, r->train.n);
     if (!o->model && a->candidates > 1) {
         fprintf(md, "%d candidates trained so, each from other initial weights; kept: candidate "

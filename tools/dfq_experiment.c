@@ -216,14 +216,16 @@ typedef struct experiment {
 } experiment;
 
 /* The option groups: the command's (with_command), the run's, the DFQ loop's and, when
- * with_camera, the camera's; 4 at most. */
+ * with_camera, the camera's; OPTION_GROUPS at most. */
+enum { OPTION_GROUPS = 3 + DFQ_LOOP_OPTION_GROUPS };
+
 static size_t option_groups(experiment *r, int with_command, int with_camera, dfq_opt_group *g)
 {
     size_t n = 0;
     if (with_command)
         g[n++] = (dfq_opt_group){"The command", command_options, DFQ_OPT_COUNT(command_options), &r->o};
     g[n++] = (dfq_opt_group){"The run", run_options, DFQ_OPT_COUNT(run_options), &r->o};
-    g[n++] = dfq_loop_options_group(&r->cfg);
+    n += dfq_loop_options_groups(&r->cfg, g + n);
     if (with_camera)
         g[n++] = (dfq_opt_group){"The camera (--sensor camera)", camera_table, DFQ_OPT_COUNT(camera_table), &r->cam_o};
     return n;
@@ -371,7 +373,7 @@ static int resolve_camera(experiment *r, const dfq_opts *p)
  * the run in DIR. 0, or the exit status (help: -1, for 0). */
 static int parse(experiment *r, int argc, char **argv)
 {
-    dfq_opt_group groups[4];
+    dfq_opt_group groups[OPTION_GROUPS];
     dfq_opts p = {0};
     int rc = parse_arguments(r, &p, groups, argc, argv);
     static const char *const resume_takes[] = {"resume", "episodes", NULL};
@@ -416,7 +418,7 @@ static int write_options(experiment *r)
 {
     char path[4096];
     snprintf(path, sizeof path, "%s/options.txt", r->o.out);
-    dfq_opt_group groups[4];
+    dfq_opt_group groups[OPTION_GROUPS];
     dfq_opts p = {.program = PROGRAM, .groups = groups,
                   .ngroups = option_groups(r, 0, r->o.sensor == SENSOR_CAMERA, groups)};
     FILE *f = fopen(path, "w");

@@ -9,6 +9,7 @@
 
 #include "dfq_alloc.h"
 #include "dfq_autoencoder.h"
+#include "dfq_autoencoder_options.h"
 #include "dfq_cli.h"
 #include "dfq_engine.h"
 #include "dfq_error.h"
@@ -28,54 +29,18 @@ typedef struct train_options {
     dfq_autoencoder_config ae;
 } train_options;
 
-static const char *const rprop_names[] = {"rprop+", "rprop-", "irprop+", "irprop-"};
-static const dfq_rprop_variant rprop_variants[] = {DFQ_RPROP_PLUS, DFQ_RPROP_MINUS,
-                                                   DFQ_IRPROP_PLUS, DFQ_IRPROP_MINUS};
-
-/* --rprop: the variant of pre-training and fine-tuning alike. field: dfq_autoencoder_config. */
-static int parse_rprop(const char *text, void *field)
-{
-    dfq_autoencoder_config *cfg = field;
-    for (int k = 0; k < 4; k++)
-        if (!strcmp(text, rprop_names[k])) {
-            cfg->rprop.variant = cfg->finetune_rprop.variant = rprop_variants[k];
-            return 0;
-        }
-    return -1;
-}
-
-static int format_rprop(const void *field, char *buf, size_t size)
-{
-    const dfq_autoencoder_config *cfg = field;
-    for (int k = 0; k < 4; k++)
-        if (cfg->rprop.variant == rprop_variants[k])
-            return snprintf(buf, size, "%s", rprop_names[k]) < (int)size ? 0 : -1;
-    return -1;
-}
-
 #define S train_options
-static const dfq_opt train_table[] = {
+static const dfq_opt data_table[] = {
     DFQ_OPT_STRING_ENTRY(S, data, "data", "LOG", "observations to train on (required)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, train_count, "train-count", 0, 100000000, "N",
                       "train on the first N images of LOG (0: all); the rest\n"
                       "are the test set unless --test is given (N must leave one)"),
     DFQ_OPT_STRING_ENTRY(S, test, "test", "LOG", "test observations (default: the rest of --data)"),
     DFQ_OPT_STRING_ENTRY(S, topology, "topology", "T", "'lange2010' or e.g. '30x30,r9:22x22,50,2'"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, ae.pretrain_epochs, "pretrain-epochs", 0, 100000000, "N",
-                      "epochs per shallow autoencoder (0: none)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, ae.pretrain_epochs_local, "pretrain-epochs-local", -1,
-                      100000000, "N",
-                      "instead, for receptive-field and convolution pairs\n(-1: --pretrain-epochs)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, ae.finetune_epochs, "finetune-epochs", 0, 100000000, "N",
-                      "epochs of the whole net"),
-    DFQ_OPT_CUSTOM_ENTRY(S, ae, "rprop", parse_rprop, format_rprop, "V",
-                         "irprop-, irprop+, rprop+ or rprop-"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_FLOAT, S, ae.rprop.delta0, "delta0", 1e-9, 10, "D",
-                      "initial RProp step in pre-training"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_FLOAT, S, ae.finetune_rprop.delta0, "finetune-delta0", 1e-9, 10, "D",
-                      "initial RProp step in fine-tuning"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_FLOAT, S, ae.finetune_rprop.delta_max, "finetune-delta-max", 1e-9,
-                      1000, "D", "largest RProp step in fine-tuning"),
+};
+
+/* (the autoencoder's options between these: tools/common/dfq_autoencoder_options.c) */
+static const dfq_opt run_table[] = {
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, S, ae.threads, "threads", 0, 256, "N",
                       "worker threads (0: one per processor)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, seed, "seed", 0, 2147483647.0, "S", "initial weights"),
@@ -333,7 +298,10 @@ int main(int argc, char **argv)
     dfq_cli_version(argc, argv, "dfq-train-ae");
     train_options o = {.topology = "lange2010", .out = "autoencoder.dfq", .seed = 1};
     dfq_autoencoder_config_default(&o.ae);
-    const dfq_opt_group groups[] = {{NULL, train_table, DFQ_OPT_COUNT(train_table), &o}};
+    const dfq_opt_group groups[] = {{NULL, data_table, DFQ_OPT_COUNT(data_table), &o},
+                                    dfq_autoencoder_options_group(NULL, &o.ae),
+                                    dfq_autoencoder_rprop_group(NULL, &o.ae),
+                                    {NULL, run_table, DFQ_OPT_COUNT(run_table), &o}};
     dfq_opts p = {.program = PROGRAM,
                   .usage = "--data LOG [options]",
                   .about = "Trains a deep autoencoder on the observations of an LCM log "
@@ -343,14 +311,14 @@ int main(int argc, char **argv)
                             "are named).\nCtrl-C stops the training early; the model trained so "
                             "far is still written.",
                   .groups = groups,
-                  .ngroups = 1};
+                  .ngroups = DFQ_OPT_COUNT(groups)};
     int rc = dfq_opts_parse(&p, argc, argv, NULL);
     if (rc) {
         rc = dfq_opts_exit_status(rc);
     } else if (!o.data) {
         fprintf(stderr, PROGRAM ": --data LOG is required (try --help)\n");
         rc = 2;
-    } else {
+    } else if (!(rc = dfq_autoencoder_options_check(PROGRAM, &o.ae))) {
         rc = train(&o);
     }
     dfq_opts_free(&p); /* after the last use of o: config-file values live in p */

@@ -91,15 +91,6 @@ static const dfq_opt agent_opts[] = {
 };
 #undef O
 
-/* The entry of the DFQ loop's table named `name` (the agent's one loop option). */
-static const dfq_opt *loop_option(const char *name)
-{
-    for (size_t i = 0; i < dfq_loop_options_count; i++)
-        if (!strcmp(dfq_loop_options[i].name, name))
-            return &dfq_loop_options[i];
-    return NULL;
-}
-
 /* The parser: the values of --config files point into its copies until agent_options_free. */
 static dfq_opts parser;
 static dfq_opt_group groups[2];
@@ -109,7 +100,7 @@ int agent_parse(int argc, char **argv, agent_options *o)
     *o = (agent_options){.episodes = 1000, .seed = 1, .threads = 1, .epsilon = 0.2, .noise = 0.1,
                          .step_timeout = 1.0, .task_timeout = 10.0, .status_interval = 1.0, .stop_at = NAN, .linger = 30, .sync = 1};
     dfq_loop_config_default(&o->loop);
-    const dfq_opt *topology = loop_option("topology");
+    const dfq_opt *topology = dfq_loop_option("topology") /* the agent's one loop option */;
     groups[0] = (dfq_opt_group){NULL, agent_opts, DFQ_OPT_COUNT(agent_opts), o};
     groups[1] = (dfq_opt_group){"The random encoder before the first model (DFQ loop)", topology,
                                 topology ? 1 : 0, &o->loop};

@@ -119,16 +119,18 @@ static int parse(int argc, char **argv, dfq_opts *p, log_options *o, dfq_loop_co
 {
     *o = (log_options){.updates = REPLAY_AUTO};
     dfq_loop_config_default(cfg);
-    dfq_opt_group groups[] = {{"check", check_options, DFQ_OPT_COUNT(check_options), o},
-                              {"replay", replay_options, DFQ_OPT_COUNT(replay_options), o},
-                              dfq_loop_options_group(cfg), trainer_training_group(cfg)};
+    dfq_opt_group groups[3 + DFQ_LOOP_OPTION_GROUPS] = {
+        {"check", check_options, DFQ_OPT_COUNT(check_options), o},
+        {"replay", replay_options, DFQ_OPT_COUNT(replay_options), o}};
+    size_t ngroups = 2 + dfq_loop_options_groups(cfg, groups + 2);
+    groups[ngroups++] = trainer_training_group(cfg);
     *p = (dfq_opts){.program = PROGRAM,
                     .usage = "check LOG [--compare LOG2] [--topology T]\n"
                              "       " PROGRAM " check-models DIR [--topology T]\n"
                              "       " PROGRAM " replay LOG --run DIR [--updates MODE] [--allow-gaps] [DFQ loop options]",
                     .about = about,
                     .groups = groups,
-                    .ngroups = DFQ_OPT_COUNT(groups),
+                    .ngroups = ngroups,
                     .operands = 1};
     int first = argc;
     int rc = dfq_opts_parse(p, argc, argv, &first);

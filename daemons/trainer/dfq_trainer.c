@@ -62,8 +62,10 @@ static int parse(int argc, char **argv, trainer *t)
 {
     t->o = (trainer_options){.status_interval = 1.0, .state_interval = 0.25, .task_timeout = 10.0};
     dfq_loop_config_default(&t->cfg);
-    dfq_opt_group groups[] = {{"Daemon", daemon_options, DFQ_OPT_COUNT(daemon_options), &t->o},
-                              dfq_loop_options_group(&t->cfg), trainer_training_group(&t->cfg)};
+    dfq_opt_group groups[2 + DFQ_LOOP_OPTION_GROUPS] = {
+        {"Daemon", daemon_options, DFQ_OPT_COUNT(daemon_options), &t->o}};
+    size_t ngroups = 1 + dfq_loop_options_groups(&t->cfg, groups + 1);
+    groups[ngroups++] = trainer_training_group(&t->cfg);
     dfq_opts *p = &t->opts;
     *p = (dfq_opts){
         .program = TRAINER_PROGRAM,
@@ -79,7 +81,7 @@ static int parse(int argc, char **argv, trainer *t)
                  "only tasks on the bus other than the one its log records stop it (exit status 2).\n"
                  "dfq-log checks its log and models and re-trains a run offline.",
         .groups = groups,
-        .ngroups = DFQ_OPT_COUNT(groups),
+        .ngroups = ngroups,
     };
     int rc = dfq_opts_parse(p, argc, argv, NULL);
     p->groups = NULL; /* the values read from --config files stay: t->o points into them */

@@ -1,11 +1,11 @@
-/* dfq_loop_options.c: the DFQ loop's options (see dfq_loop_options.h). Ranges as the
- * programs checked them before the table existed. */
+/* dfq_loop_options.c: the DFQ loop's options (see dfq_loop_options.h): its own two tables
+ * around the autoencoder's (tools/common/dfq_autoencoder_options.c). Ranges as the programs
+ * checked them before the table existed. */
 #include "dfq_loop_options.h"
 
-#include <stdio.h>
-#include <stdlib.h>
+#include <string.h>
 
-#include "dfq_cli.h"
+#include "dfq_autoencoder_options.h"
 
 static const dfq_opt_choice approximators[] = {
     {"grid", DFQ_APPROX_GRID}, {"irregular", DFQ_APPROX_IRREGULAR}, {"kernel", DFQ_APPROX_KERNEL},
@@ -15,43 +15,14 @@ static const dfq_opt_choice accept_rules[] = {
 static const dfq_opt_choice unhit_values[] = {
     {"nearest", DFQ_UNHIT_NEAREST}, {"zero", DFQ_UNHIT_ZERO}, {NULL, 0}};
 
-/* --finetune-delta-max bounds the fine-tuning's RProp steps: delta_max, and delta0 if it
- * is larger (dfq_rprop_config_bound). */
-static int parse_delta_max(const char *text, void *field)
-{
-    double d;
-    if (dfq_cli_double(text, 1e-6, 1000, &d))
-        return -1;
-    dfq_rprop_config_bound(field, (float)d);
-    return 0;
-}
-
-static int format_delta_max(const void *field, char *buf, size_t size)
-{
-    const dfq_rprop_config *r = field;
-    char text[32];
-    int digits = 6; /* the shortest text that reads back exactly: %.9g always does */
-    while (digits < 9 && (snprintf(text, sizeof text, "%.*g", digits, (double)r->delta_max),
-                          (float)strtod(text, NULL) != r->delta_max))
-        digits++;
-    int n = snprintf(buf, size, "%.*g", digits, (double)r->delta_max);
-    return n < 0 || (size_t)n >= size ? -1 : 0;
-}
-
 #define C dfq_loop_config
-const dfq_opt dfq_loop_options[] = {
+static const dfq_opt before_autoencoder[] = {
     DFQ_OPT_TEXT_ENTRY(C, topology, "topology", "T", "autoencoder topology"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, first_training, "first-training", 1, 100000000, "N",
                       "observations before the first autoencoder"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, C, autoencoder.pretrain_epochs, "pretrain-epochs", 0,
-                      100000000, "N", "pre-training epochs per layer pair"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, C, autoencoder.pretrain_epochs_local, "pretrain-epochs-local",
-                      -1, 100000000, "N",
-                      "instead, for the receptive-field pairs\n(-1: --pretrain-epochs)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, C, autoencoder.finetune_epochs, "finetune-epochs", 0,
-                      100000000, "N", "fine-tuning epochs"),
-    DFQ_OPT_CUSTOM_ENTRY(C, autoencoder.finetune_rprop, "finetune-delta-max", parse_delta_max,
-                         format_delta_max, "D", "largest RProp step in fine-tuning"),
+};
+
+static const dfq_opt after_autoencoder[] = {
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, candidates, "candidates", 1, 64, "N",
                       "autoencoders per generation from different initial\n"
                       "weights, the best reconstruction kept"),
@@ -83,9 +54,23 @@ const dfq_opt dfq_loop_options[] = {
                        "state features (z_t, z_t - z_{t-1}): codes and their change"),
 };
 #undef C
-const size_t dfq_loop_options_count = DFQ_OPT_COUNT(dfq_loop_options);
 
-dfq_opt_group dfq_loop_options_group(dfq_loop_config *cfg)
+size_t dfq_loop_options_groups(dfq_loop_config *cfg, dfq_opt_group *groups)
 {
-    return (dfq_opt_group){"DFQ loop", dfq_loop_options, dfq_loop_options_count, cfg};
+    static const char title[] = "DFQ loop";
+    groups[0] = (dfq_opt_group){title, before_autoencoder, DFQ_OPT_COUNT(before_autoencoder), cfg};
+    groups[1] = dfq_autoencoder_options_group(title, &cfg->autoencoder);
+    groups[2] = (dfq_opt_group){title, after_autoencoder, DFQ_OPT_COUNT(after_autoencoder), cfg};
+    return DFQ_LOOP_OPTION_GROUPS;
+}
+
+const dfq_opt *dfq_loop_option(const char *name)
+{
+    const dfq_opt *tables[] = {before_autoencoder, after_autoencoder};
+    const size_t counts[] = {DFQ_OPT_COUNT(before_autoencoder), DFQ_OPT_COUNT(after_autoencoder)};
+    for (size_t t = 0; t < 2; t++)
+        for (size_t i = 0; i < counts[t]; i++)
+            if (!strcmp(tables[t][i].name, name))
+                return &tables[t][i];
+    return NULL;
 }
