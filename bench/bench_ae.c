@@ -410,6 +410,203 @@ static void run_torch(const options *o, int threads, torch_result *r)
     pclose(p);
 }
 
+/* ---- the report ---- */
+
+#define CONNECTIONS 329212.0         /* of lange2010 */
+#define ENCODER_CONNECTIONS 141205.0 /* of its encoder */
+
+/* The machine's peaks: SGEMM in wall clock and per thread in CPU time ([1]: one thread, [2]:
+ * two), and one core's multiply-add peak in CPU time. */
+typedef struct peaks {
+    double wall[3], cpu[3], core;
+} peaks;
+
+static void print_header(const options *o, dfq_kernel_isa isa)
+{
+    printf("dfq-bench-ae: lange2010 (%.0f connections, encoder %.0f), %ld random images, kernels %s\n",
+           CONNECTIONS, ENCODER_CONNECTIONS, o->count, dfq_kernel_isa_name(isa));
+    FILE *la = fopen("/proc/loadavg", "r");
+    char load[128] = "";
+    if (la) {
+        if (fgets(load, sizeof load, la))
+            printf("load average at start (other processes share the CPUs): %s", load);
+        fclose(la);
+    }
+}
+
+/* Measures (or with --no-peak assumes) the peaks and prints them. */
+static void measure_peaks(const options *o, dfq_kernel_isa isa, peaks *pk)
+{
+    *pk = (peaks){{0, 0, 0}, {0, 0, 0}, fma_peak(isa)};
+    const char *peak_src = "not measured (--no-peak); README figures 159 / 323 GFLOP/s";
+    if (o->peak && sgemm_peak(pk->wall, pk->cpu) == 0)
+        peak_src = "dfq-bench-peak (OpenBLAS sgemm 2048), wall clock";
+    else if (o->peak)
+        peak_src = "dfq-bench-peak needs libopenblas-dev; README figures 159 / 323 GFLOP/s";
+    if (pk->wall[1] <= 0)
+        pk->wall[1] = 159, pk->wall[2] = 323;
+    if (pk->wall[2] <= 0)
+        pk->wall[2] = 2 * pk->wall[1];
+    printf("FP32 SGEMM peak: %.1f GFLOP/s (1 thread), %.1f GFLOP/s (2 threads) [%s]\n", pk->wall[1],
+           pk->wall[2], peak_src);
+    if (pk->cpu[1] > 0)
+        printf("FP32 SGEMM peak in CPU time (per thread's CPU second): %.1f GFLOP/s (1 thread), %.1f GFLOP/s "
+               "(2 threads)\n",
+               pk->cpu[1], pk->cpu[2]);
+    printf("FP32 multiply-add peak of one core, %s, in CPU time: %.1f GFLOP/s\n", dfq_kernel_isa_name(isa),
+           pk->core);
+}
+
+/* One training round's line: its epoch times in wall clock and CPU time against the peaks. */
+static void print_round(const options *o, int t, long round, const peaks *pk, const stats *s,
+                        const stats *cpu, double l0, double l1)
+{
+    double gflops = 6.0 * CONNECTIONS * (double)o->count / s->med * 1e-9;
+    double core_gflops = 6.0 * CONNECTIONS * (double)o->count / cpu->med / t * 1e-9;
+    double peak = t <= 2 ? pk->wall[t] : pk->wall[1] * t;
+    printf("train threads=%d round %ld: s/epoch min/med/max = %.4f/%.4f/%.4f (n=%ld)  MCUPS=%.1f  "
+           "GFLOP/s=%.1f (%.0f %% of SGEMM peak)  error/image %.1f -> %.1f\n"
+           "                 CPU s/epoch per thread min/med/max = %.4f/%.4f/%.4f  "
+           "GFLOP/s per core=%.1f (%.0f %% of the core's multiply-add peak)\n",
+           t, round + 1, s->min, s->med, s->max, o->epochs, CONNECTIONS * (double)o->count / s->med * 1e-6,
+           gflops, 100.0 * gflops / peak, l0 / (double)o->count, l1, cpu->min, cpu->med, cpu->max,
+           core_gflops, 100.0 * core_gflops / pk->core);
+    if (t <= 2 && pk->cpu[t] > 0) /* both per core in CPU time: what other processes do not lower */
+        printf("                 %.0f %% of the SGEMM peak per core in CPU time (%.1f GFLOP/s)\n",
+               100.0 * core_gflops / (pk->cpu[t] / t), pk->cpu[t] / t);
+    fflush(stdout);
+}
+
+/* The --rounds training rounds at t threads, each ours then (torch) PyTorch's, and their
+ * medians; *median gets ours, tr_last[t] (t <= 2) PyTorch's last run. 0, or 1 (printed). */
+static int bench_thread_count(const options *o, const float *x, int t, const peaks *pk, int torch,
+                              torch_result tr_last[3], double *median)
+{
+    double ours[MAX_ROUNDS], theirs[MAX_ROUNDS], ratio[MAX_ROUNDS], cpu_ratio[MAX_ROUNDS];
+    long n_ratio = 0;
+    for (long round = 0; round < o->rounds; round++) {
+        stats s, cpu;
+        double l0 = 0, l1 = 0;
+        int rc = bench_training(o, x, t, &s, &cpu, &l0, &l1);
+        if (rc) {
+            fprintf(stderr, "dfq-bench-ae: training failed: %s\n", dfq_strerror(rc));
+            return 1;
+        }
+        print_round(o, t, round, pk, &s, &cpu, l0, l1);
+        ours[round] = s.med;
+        if (!torch || t > 2)
+            continue;
+        torch_result tr;
+        run_torch(o, t, &tr);
+        if (!tr.ok)
+            continue;
+        theirs[n_ratio] = tr.train_med;
+        cpu_ratio[n_ratio] = tr.train_cpu / cpu.med;
+        ratio[n_ratio++] = tr.train_med / s.med;
+        printf("ratio train threads=%d round %ld: PyTorch %s %.4f s / dfq %.4f s = %.2fx "
+               "(CPU per thread %.4f / %.4f s = %.2fx)\n",
+               t, round + 1, tr.train_impl, tr.train_med, s.med, tr.train_med / s.med, tr.train_cpu,
+               cpu.med, tr.train_cpu / cpu.med);
+        tr_last[t] = tr;
+    }
+    stats so = summarize(ours, (size_t)o->rounds);
+    printf("train threads=%d over %ld rounds: dfq s/epoch median %.4f (%.4f-%.4f)", t, o->rounds, so.med,
+           so.min, so.max);
+    if (n_ratio) {
+        stats st = summarize(theirs, (size_t)n_ratio), sr = summarize(ratio, (size_t)n_ratio);
+        stats sc = summarize(cpu_ratio, (size_t)n_ratio);
+        printf(", PyTorch's fastest %.4f (%.4f-%.4f), ratio median %.2fx (%.2f-%.2fx), in CPU time %.2fx "
+               "(%.2f-%.2fx)", st.med, st.min, st.max, sr.med, sr.min, sr.max, sc.med, sc.min, sc.max);
+    }
+    printf("\n");
+    *median = so.med;
+    return 0;
+}
+
+/* The encoder at every thread count; rate_b1[t] and rate_big[t] (t <= 2) its images per
+ * second at batch 1 and batch --count. 0, or 1 (printed). */
+static int bench_encoders(const options *o, const float *x, double rate_b1[3], double rate_big[3])
+{
+    for (int k = 0; k < o->threads.n; k++) {
+        int t = o->threads.v[k];
+        double b1 = 0, big = 0, b1_cpu = 0, big_cpu = 0;
+        int rc = bench_encoder(o, x, t, &b1, &big, &b1_cpu, &big_cpu);
+        if (rc) {
+            fprintf(stderr, "dfq-bench-ae: encoder failed: %s\n", dfq_strerror(rc));
+            return 1;
+        }
+        printf("encode threads=%d: batch 1 %.0f images/s (%.2f us/image); batch %ld %.0f images/s (%.2f ms)\n"
+               "                  CPU per thread: batch 1 %.2f us/image; batch %ld %.2f ms\n",
+               t, 1.0 / b1, b1 * 1e6, o->count, (double)o->count / big, big * 1e3, b1_cpu * 1e6,
+               o->count, big_cpu * 1e3);
+        if (t <= 2) {
+            rate_b1[t] = 1.0 / b1;
+            rate_big[t] = (double)o->count / big;
+        }
+    }
+    return 0;
+}
+
+static void report_fqi(const options *o)
+{
+    double sec = 0, ups = 0;
+    size_t it = 0;
+    int rc = bench_fqi(o, &sec, &ups, &it);
+    if (rc)
+        printf("FQI: failed: %s\n", dfq_strerror(rc));
+    else
+        printf("FQI: 100000 transitions, 20x20 grid: %zu iterations to convergence in %.4f s, "
+               "%.1f M transition-updates/s\n", it, sec, ups * 1e-6);
+}
+
+/* The encoder beside the last round's PyTorch run. */
+static void print_encoder_ratios(const options *o, const torch_result tr_last[3], const double rate_b1[3],
+                                 const double rate_big[3])
+{
+    for (int t = 1; t <= 2; t++) {
+        const torch_result *tr = &tr_last[t];
+        if (tr->b1_rate > 0 && rate_b1[t] > 0)
+            printf("ratio encode batch 1 threads=%d: dfq %.0f / PyTorch %.0f images/s = %.1fx\n", t, rate_b1[t],
+                   tr->b1_rate, rate_b1[t] / tr->b1_rate);
+        if (tr->big_rate > 0 && rate_big[t] > 0)
+            printf("ratio encode batch %ld threads=%d: dfq %.0f / PyTorch %.0f images/s = %.1fx\n", o->count, t,
+                   rate_big[t], tr->big_rate, rate_big[t] / tr->big_rate);
+    }
+}
+
+/* Training at every thread count, then the encoder, FQI and memory: 0, or 1 (printed). */
+static int run_benchmarks(const options *o, const float *x, const peaks *pk)
+{
+    int torch = o->torch && have_torch();
+    if (o->torch && !torch)
+        printf("PyTorch: %s or `import torch` (%s) fails: no side-by-side reference (bench/install-torch)\n",
+               TORCH_SCRIPT, torch_python());
+    torch_result tr_last[3];
+    memset(tr_last, 0, sizeof tr_last);
+    double train_med[MAX_THREADS + 1] = {0};
+    for (int k = 0; k < o->threads.n; k++) {
+        int t = o->threads.v[k];
+        double median = 0;
+        if (bench_thread_count(o, x, t, pk, torch, tr_last, &median))
+            return 1;
+        if (t <= MAX_THREADS)
+            train_med[t] = median;
+    }
+    if (train_med[1] > 0 && train_med[2] > 0)
+        printf("train speed-up 2 threads / 1 thread: %.2fx\n", train_med[1] / train_med[2]);
+
+    double rate_b1[3] = {0}, rate_big[3] = {0};
+    if (bench_encoders(o, x, rate_b1, rate_big))
+        return 1;
+    if (o->fqi)
+        report_fqi(o);
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    printf("peak memory (ru_maxrss): %.1f MB\n", (double)ru.ru_maxrss / 1024.0);
+    print_encoder_ratios(o, tr_last, rate_b1, rate_big);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, "dfq-bench-ae");
@@ -422,34 +619,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "dfq-bench-ae: instruction set %s not supported here\n", dfq_kernel_isa_name(isa));
         return 2;
     }
-    const double conns = 329212.0, enc_conns = 141205.0;
-    printf("dfq-bench-ae: lange2010 (%.0f connections, encoder %.0f), %ld random images, kernels %s\n",
-           conns, enc_conns, o.count, dfq_kernel_isa_name(isa));
-    FILE *la = fopen("/proc/loadavg", "r");
-    char load[128] = "";
-    if (la) {
-        if (fgets(load, sizeof load, la))
-            printf("load average at start (other processes share the CPUs): %s", load);
-        fclose(la);
-    }
-
-    double peak[3] = {0, 0, 0}, peak_cpu[3] = {0, 0, 0}, core_peak = fma_peak(isa);
-    const char *peak_src = "not measured (--no-peak); README figures 159 / 323 GFLOP/s";
-    if (o.peak && sgemm_peak(peak, peak_cpu) == 0)
-        peak_src = "dfq-bench-peak (OpenBLAS sgemm 2048), wall clock";
-    else if (o.peak)
-        peak_src = "dfq-bench-peak needs libopenblas-dev; README figures 159 / 323 GFLOP/s";
-    if (peak[1] <= 0)
-        peak[1] = 159, peak[2] = 323;
-    if (peak[2] <= 0)
-        peak[2] = 2 * peak[1];
-    printf("FP32 SGEMM peak: %.1f GFLOP/s (1 thread), %.1f GFLOP/s (2 threads) [%s]\n", peak[1], peak[2], peak_src);
-    if (peak_cpu[1] > 0)
-        printf("FP32 SGEMM peak in CPU time (per thread's CPU second): %.1f GFLOP/s (1 thread), %.1f GFLOP/s "
-               "(2 threads)\n",
-               peak_cpu[1], peak_cpu[2]);
-    printf("FP32 multiply-add peak of one core, %s, in CPU time: %.1f GFLOP/s\n", dfq_kernel_isa_name(isa),
-           core_peak);
+    print_header(&o, isa);
+    peaks pk;
+    measure_peaks(&o, isa, &pk);
 
     float *x = dfq_alloc((size_t)o.count * 900 * sizeof *x);
     if (!x)
@@ -458,116 +630,7 @@ int main(int argc, char **argv)
     dfq_rng_seed(&rng, (uint64_t)o.seed);
     for (size_t i = 0; i < (size_t)o.count * 900; i++)
         x[i] = dfq_rng_uniform_float(&rng, 0.0f, 1.0f);
-
-    int torch = o.torch && have_torch();
-    if (o.torch && !torch)
-        printf("PyTorch: %s or `import torch` (%s) fails: no side-by-side reference (bench/install-torch)\n",
-               TORCH_SCRIPT, torch_python());
-    torch_result tr_last[3];
-    memset(tr_last, 0, sizeof tr_last);
-    double train_med[MAX_THREADS + 1] = {0};
-    for (int k = 0; k < o.threads.n; k++) {
-        int t = o.threads.v[k];
-        double ours[MAX_ROUNDS], theirs[MAX_ROUNDS], ratio[MAX_ROUNDS], cpu_ratio[MAX_ROUNDS];
-        long n_ratio = 0;
-        for (long round = 0; round < o.rounds; round++) {
-            stats s, cpu;
-            double l0 = 0, l1 = 0;
-            int rc = bench_training(&o, x, t, &s, &cpu, &l0, &l1);
-            if (rc) {
-                fprintf(stderr, "dfq-bench-ae: training failed: %s\n", dfq_strerror(rc));
-                return 1;
-            }
-            double gflops = 6.0 * conns * (double)o.count / s.med * 1e-9;
-            double pk = t <= 2 ? peak[t] : peak[1] * t;
-            printf("train threads=%d round %ld: s/epoch min/med/max = %.4f/%.4f/%.4f (n=%ld)  MCUPS=%.1f  "
-                   "GFLOP/s=%.1f (%.0f %% of SGEMM peak)  error/image %.1f -> %.1f\n"
-                   "                 CPU s/epoch per thread min/med/max = %.4f/%.4f/%.4f  "
-                   "GFLOP/s per core=%.1f (%.0f %% of the core's multiply-add peak)\n",
-                   t, round + 1, s.min, s.med, s.max, o.epochs, conns * (double)o.count / s.med * 1e-6, gflops,
-                   100.0 * gflops / pk, l0 / (double)o.count, l1, cpu.min, cpu.med, cpu.max,
-                   6.0 * conns * (double)o.count / cpu.med / t * 1e-9,
-                   100.0 * 6.0 * conns * (double)o.count / cpu.med / t * 1e-9 / core_peak);
-            if (t <= 2 && peak_cpu[t] > 0) /* both per core in CPU time: what other processes do not lower */
-                printf("                 %.0f %% of the SGEMM peak per core in CPU time (%.1f GFLOP/s)\n",
-                       100.0 * 6.0 * conns * (double)o.count / cpu.med / t * 1e-9 / (peak_cpu[t] / t),
-                       peak_cpu[t] / t);
-            fflush(stdout);
-            ours[round] = s.med;
-            if (torch && t <= 2) {
-                torch_result tr;
-                run_torch(&o, t, &tr);
-                if (tr.ok) {
-                    theirs[n_ratio] = tr.train_med;
-                    cpu_ratio[n_ratio] = tr.train_cpu / cpu.med;
-                    ratio[n_ratio++] = tr.train_med / s.med;
-                    printf("ratio train threads=%d round %ld: PyTorch %s %.4f s / dfq %.4f s = %.2fx "
-                           "(CPU per thread %.4f / %.4f s = %.2fx)\n",
-                           t, round + 1, tr.train_impl, tr.train_med, s.med, tr.train_med / s.med, tr.train_cpu,
-                           cpu.med, tr.train_cpu / cpu.med);
-                    tr_last[t] = tr;
-                }
-            }
-        }
-        stats so = summarize(ours, (size_t)o.rounds);
-        printf("train threads=%d over %ld rounds: dfq s/epoch median %.4f (%.4f-%.4f)", t, o.rounds, so.med, so.min,
-               so.max);
-        if (n_ratio) {
-            stats st = summarize(theirs, (size_t)n_ratio), sr = summarize(ratio, (size_t)n_ratio);
-            stats sc = summarize(cpu_ratio, (size_t)n_ratio);
-            printf(", PyTorch's fastest %.4f (%.4f-%.4f), ratio median %.2fx (%.2f-%.2fx), in CPU time %.2fx "
-                   "(%.2f-%.2fx)", st.med, st.min, st.max, sr.med, sr.min, sr.max, sc.med, sc.min, sc.max);
-        }
-        printf("\n");
-        if (t <= MAX_THREADS)
-            train_med[t] = so.med;
-    }
-    if (train_med[1] > 0 && train_med[2] > 0)
-        printf("train speed-up 2 threads / 1 thread: %.2fx\n", train_med[1] / train_med[2]);
-
-    double enc_b1[3] = {0}, enc_big[3] = {0};
-    for (int k = 0; k < o.threads.n; k++) {
-        int t = o.threads.v[k];
-        double b1 = 0, big = 0, b1_cpu = 0, big_cpu = 0;
-        int rc = bench_encoder(&o, x, t, &b1, &big, &b1_cpu, &big_cpu);
-        if (rc) {
-            fprintf(stderr, "dfq-bench-ae: encoder failed: %s\n", dfq_strerror(rc));
-            return 1;
-        }
-        printf("encode threads=%d: batch 1 %.0f images/s (%.2f us/image); batch %ld %.0f images/s (%.2f ms)\n"
-               "                  CPU per thread: batch 1 %.2f us/image; batch %ld %.2f ms\n",
-               t, 1.0 / b1, b1 * 1e6, o.count, (double)o.count / big, big * 1e3, b1_cpu * 1e6,
-               o.count, big_cpu * 1e3);
-        if (t <= 2) {
-            enc_b1[t] = 1.0 / b1;
-            enc_big[t] = (double)o.count / big;
-        }
-    }
-
-    if (o.fqi) {
-        double sec = 0, ups = 0;
-        size_t it = 0;
-        int rc = bench_fqi(&o, &sec, &ups, &it);
-        if (rc)
-            printf("FQI: failed: %s\n", dfq_strerror(rc));
-        else
-            printf("FQI: 100000 transitions, 20x20 grid: %zu iterations to convergence in %.4f s, "
-                   "%.1f M transition-updates/s\n", it, sec, ups * 1e-6);
-    }
-
-    struct rusage ru;
-    getrusage(RUSAGE_SELF, &ru);
-    printf("peak memory (ru_maxrss): %.1f MB\n", (double)ru.ru_maxrss / 1024.0);
-
-    for (int t = 1; t <= 2; t++) { /* the encoder beside the last round's PyTorch run */
-        const torch_result *tr = &tr_last[t];
-        if (tr->b1_rate > 0 && enc_b1[t] > 0)
-            printf("ratio encode batch 1 threads=%d: dfq %.0f / PyTorch %.0f images/s = %.1fx\n", t, enc_b1[t],
-                   tr->b1_rate, enc_b1[t] / tr->b1_rate);
-        if (tr->big_rate > 0 && enc_big[t] > 0)
-            printf("ratio encode batch %ld threads=%d: dfq %.0f / PyTorch %.0f images/s = %.1fx\n", o.count, t,
-                   enc_big[t], tr->big_rate, enc_big[t] / tr->big_rate);
-    }
+    int rc = run_benchmarks(&o, x, &pk);
     dfq_free(x);
-    return 0;
+    return rc;
 }
