@@ -19,7 +19,7 @@ if(TARGET dfq_daemon_common)
   list(APPEND targets ${DFQ_FUZZ_DAEMON_TARGETS})
   # dfq-fuzz-seeds: writes the seed corpus (make_seeds.c).
   add_executable(dfq-fuzz-seeds make_seeds.c)
-  target_link_libraries(dfq-fuzz-seeds PRIVATE dfq_daemon_common)
+  target_link_libraries(dfq-fuzz-seeds PRIVATE dfq_daemon_common dfq_cli) # dfq_cli: --help
 endif()
 
 set(supp "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan-osmesa.supp")

@@ -23,9 +23,11 @@
 #include "dfq_approx.h"
 #include "dfq_autoencoder.h"
 #include "dfq_channels.h"
+#include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_model.h"
 #include "dfq_obslog.h"
+#include "dfq_options.h"
 #include "dfq_proto.h"
 #include "dfq_rng.h"
 #include "lcmtypes/dfq_action_t.h"
@@ -484,12 +486,21 @@ static void transfer_seeds(void)
 
 int main(int argc, char **argv)
 {
-    int help = argc == 2 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"));
-    if (argc != 2 || argv[1][0] == '-') {
-        fprintf(help ? stdout : stderr, "usage: dfq-fuzz-seeds DIR\n");
-        return help ? 0 : 2;
+    dfq_cli_version(argc, argv, "dfq-fuzz-seeds");
+    dfq_opts p = {.program = "dfq-fuzz-seeds",
+                  .usage = "DIR",
+                  .about = "Writes the seed corpus of every fuzz target into DIR/<target>/seed-*.",
+                  .operands = 1,
+                  .no_config = 1};
+    int first = argc, rc = dfq_opts_parse(&p, argc, argv, &first);
+    dfq_opts_free(&p);
+    if (rc)
+        return dfq_opts_exit_status(rc);
+    if (argc - first != 1) {
+        fprintf(stderr, "dfq-fuzz-seeds: one folder DIR, not %d arguments (try --help)\n", argc - first);
+        return 2;
     }
-    root = argv[1];
+    root = argv[first];
     model_seeds();
     obslog_seeds(root);
     render_seeds();
