@@ -11,6 +11,7 @@
 #include "dfq_error.h"
 #include "dfq_kmeans.h"
 #include "dfq_model.h"
+#include "dfq_trial.h"
 
 typedef struct stored_transition {
     uint32_t prev, from, to; /* prev: from's predecessor in its episode (from at its start) */
@@ -35,6 +36,13 @@ struct dfq_loop {
     size_t encoded;
     float *old_codes;       /* codes of the previous generation, for transfer */
     dfq_approx *q, *old_q;
+    /* DFQ_LOOP_ACCEPT_TRIAL: the training episodes' returns, stamped with the feature space
+     * that acted (`acting`; a new stamp for each one installed); during a trial the previous
+     * autoencoder (its approximator is old_q) and its stamp */
+    dfq_trial_ledger returns;
+    uint32_t acting, stamps;
+    dfq_net *trial_previous;
+    uint32_t trial_previous_stamp;
 };
 
 void dfq_loop_config_default(dfq_loop_config *cfg)
@@ -55,6 +63,8 @@ void dfq_loop_config_default(dfq_loop_config *cfg)
     cfg->keep_better = 1;
     cfg->accept = DFQ_LOOP_ACCEPT_RECONSTRUCTION;
     cfg->holdout = 0.2;
+    cfg->trial_episodes = 20;
+    cfg->trial_margin = 1.0;
     cfg->candidates = 1;
     cfg->actions = 4;
     cfg->seed = 1;
@@ -73,6 +83,8 @@ void dfq_loop_destroy(dfq_loop *loop)
     dfq_free(loop->old_codes);
     dfq_approx_destroy(loop->q);
     dfq_approx_destroy(loop->old_q);
+    dfq_net_destroy(loop->trial_previous);
+    dfq_trial_ledger_free(&loop->returns);
     dfq_free(loop);
 }
 
@@ -102,18 +114,21 @@ int dfq_loop_create(dfq_loop **out, const dfq_loop_config *cfg)
     if (!cfg || cfg->first_training < 1 || !(cfg->growth > 1.0) || cfg->actions < 1 ||
         cfg->actions > DFQ_APPROX_MAX_ACTIONS || cfg->grid_cells < 1 || cfg->grid_margin < 0 ||
         cfg->irregular_centres < 1 || !(cfg->kernel_bandwidth > 0) || cfg->candidates < 1 ||
-        cfg->candidates > 64 || !(cfg->holdout > 0.0 && cfg->holdout < 1.0) ||
+        cfg->candidates > 64 || !(cfg->holdout > 0.0 && cfg->holdout < 1.0) || cfg->trial_episodes < 1 ||
+        !isfinite(cfg->trial_margin) ||
         memchr(cfg->topology, '\0', sizeof cfg->topology) == NULL)
         return DFQ_ERR_INVALID;
     if ((cfg->unhit != DFQ_UNHIT_NEAREST && cfg->unhit != DFQ_UNHIT_ZERO) ||
         (cfg->approximator != DFQ_APPROX_GRID && cfg->approximator != DFQ_APPROX_IRREGULAR &&
          cfg->approximator != DFQ_APPROX_KERNEL) ||
-        (cfg->accept != DFQ_LOOP_ACCEPT_RECONSTRUCTION && cfg->accept != DFQ_LOOP_ACCEPT_RESIDUAL))
+        (cfg->accept != DFQ_LOOP_ACCEPT_RECONSTRUCTION && cfg->accept != DFQ_LOOP_ACCEPT_RESIDUAL &&
+         cfg->accept != DFQ_LOOP_ACCEPT_TRIAL))
         return DFQ_ERR_INVALID;
     dfq_loop *loop = dfq_calloc(1, sizeof *loop);
     if (!loop)
         return DFQ_ERR_NOMEM;
     loop->cfg = *cfg;
+    dfq_trial_ledger_init(&loop->returns);
     int rc = dfq_autoencoder_create(&loop->ae, cfg->topology, cfg->seed);
     if (!rc)
         rc = install_encoder(loop);
@@ -202,7 +217,14 @@ int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double rewa
     }
     /* the episode goes on if from is the last transition's successor and that did not end */
     const stored_transition *last = loop->n_trans ? &loop->trans[loop->n_trans - 1] : NULL;
-    size_t prev = last && last->to == from && !(last->flags & (DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT)) ? last->from : from;
+    int continues = last && last->to == from && !(last->flags & (DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT));
+    size_t prev = continues ? last->from : from;
+    int rc = loop->cfg.accept != DFQ_LOOP_ACCEPT_TRIAL
+                 ? DFQ_OK
+                 : dfq_trial_ledger_add(&loop->returns, loop->n_trans, continues, reward,
+                                        (flags & (DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT)) != 0, loop->acting);
+    if (rc)
+        return rc;
     loop->trans[loop->n_trans++] = (stored_transition){(uint32_t)prev, (uint32_t)from, (uint32_t)to, (float)reward,
                                                        (uint8_t)action, (uint8_t)flags};
     return DFQ_OK;
@@ -234,7 +256,7 @@ int dfq_loop_add_transition_images(dfq_loop *loop, const uint8_t *from, int acti
 
 int dfq_loop_training_due(const dfq_loop *loop)
 {
-    return loop->n_obs >= loop->next_training;
+    return loop->n_obs >= loop->next_training && !loop->trial_previous;
 }
 
 /* floats [n][pixels] in [0, 1] from the stored bytes */
@@ -323,7 +345,20 @@ static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
         dfq_net_destroy(ae);
         return rc;
     }
-    dfq_net_destroy(previous);
+    /* DFQ_LOOP_ACCEPT_TRIAL: on trial if the previous feature space (not the random
+     * encoder) acted in a complete episode; it is kept alongside until the trial ends */
+    size_t before = loop->generation > 0 && loop->cfg.accept == DFQ_LOOP_ACCEPT_TRIAL
+                        ? dfq_trial_ledger_count(&loop->returns, loop->acting)
+                        : 0;
+    if (before) {
+        r->trial = DFQ_LOOP_TRIAL_STARTED;
+        r->trial_before = dfq_trial_ledger_mean(&loop->returns, loop->acting, loop->cfg.trial_episodes, 1,
+                                                &r->trial_n_before);
+        loop->trial_previous = previous;
+        loop->trial_previous_stamp = loop->acting;
+    } else
+        dfq_net_destroy(previous);
+    loop->acting = ++loop->stamps;
     memcpy(loop->old_codes, loop->codes, loop->n_obs * loop->code_dim * sizeof(float));
     dfq_approx_destroy(loop->old_q);
     loop->old_q = loop->q; /* NULL if no FQI ran in the previous generation */
@@ -629,15 +664,53 @@ static int compare_residuals(const dfq_loop *loop, const dfq_net *candidate, dfq
     return rc;
 }
 
+/* DFQ_LOOP_ACCEPT_TRIAL: a trial whose candidate acted in trial_episodes complete episodes
+ * is decided. Kept: the candidate is final. Reverted: the previous autoencoder and its
+ * approximator are reinstated (every observation encoded again by it, FQI from Q_0 then
+ * re-fits its Q on all transitions) and the candidate is discarded. */
+static int decide_trial(dfq_loop *loop, dfq_loop_report *r)
+{
+    size_t n = loop->cfg.trial_episodes;
+    if (dfq_trial_ledger_count(&loop->returns, loop->acting) < n)
+        return DFQ_OK;
+    r->trial_before = dfq_trial_ledger_mean(&loop->returns, loop->trial_previous_stamp, n, 1, &r->trial_n_before);
+    r->trial_after = dfq_trial_ledger_mean(&loop->returns, loop->acting, n, 0, &r->trial_n_after);
+    if (!dfq_trial_verdict(r->trial_before, r->trial_after, loop->cfg.trial_margin)) {
+        dfq_net_destroy(loop->trial_previous);
+        loop->trial_previous = NULL;
+        r->trial = DFQ_LOOP_TRIAL_KEPT;
+        return DFQ_OK;
+    }
+    dfq_net *candidate = loop->ae;
+    loop->ae = loop->trial_previous;
+    int rc = install_encoder(loop);
+    if (rc) {
+        loop->ae = candidate; /* as it was: the trial goes on */
+        return rc;
+    }
+    dfq_net_destroy(candidate);
+    loop->trial_previous = NULL;
+    dfq_approx_destroy(loop->q);
+    loop->q = loop->old_q; /* its geometry; step E fits its values from Q_0 */
+    loop->old_q = NULL;
+    loop->generation--;
+    loop->acting = loop->trial_previous_stamp;
+    r->trial = DFQ_LOOP_TRIAL_REVERTED;
+    return DFQ_OK;
+}
+
 int dfq_loop_update(dfq_loop *loop, dfq_loop_report *report)
 {
     if (!loop)
         return DFQ_ERR_INVALID;
     dfq_loop_report r;
     memset(&r, 0, sizeof r);
+    r.trial_before = r.trial_after = NAN;
     int rc = DFQ_OK;
     double t0 = dfq_train_clock();
-    if (dfq_loop_training_due(loop)) {
+    if (loop->trial_previous) {
+        rc = decide_trial(loop, &r); /* a training due waits for the next update */
+    } else if (dfq_loop_training_due(loop)) {
         rc = encode_new(loop); /* every observation gets its old code, for the transfer */
         if (!rc)
             rc = train_autoencoder(loop, &r);
@@ -661,6 +734,13 @@ int dfq_loop_update(dfq_loop *loop, dfq_loop_report *report)
 }
 
 int dfq_loop_generation(const dfq_loop *loop) { return loop->generation; }
+
+int dfq_loop_trial_running(const dfq_loop *loop, size_t *episodes)
+{
+    if (episodes)
+        *episodes = loop->trial_previous ? dfq_trial_ledger_count(&loop->returns, loop->acting) : 0;
+    return loop->trial_previous != NULL;
+}
 size_t dfq_loop_observations(const dfq_loop *loop) { return loop->n_obs; }
 size_t dfq_loop_transitions(const dfq_loop *loop) { return loop->n_trans; }
 size_t dfq_loop_next_training(const dfq_loop *loop) { return loop->next_training; }
@@ -742,6 +822,13 @@ int dfq_loop_restore(dfq_loop *loop, const dfq_net *ae, int generation, size_t t
     dfq_approx_destroy(loop->q);
     dfq_approx_destroy(loop->old_q);
     loop->q = loop->old_q = NULL;
+    dfq_net_destroy(loop->trial_previous); /* no trial is resumed */
+    loop->trial_previous = NULL;
+    size_t first = 0; /* the episodes from observation trained_at on are this generation's */
+    while (first < loop->n_trans && loop->trans[first].from < trained_at)
+        first++;
+    loop->acting = ++loop->stamps;
+    dfq_trial_ledger_restamp(&loop->returns, first, loop->acting);
     loop->generation = generation;
     loop->trained_at = trained_at;
     double next = generation == 0 ? (double)loop->cfg.first_training

@@ -28,8 +28,28 @@
  *      not tell the spaces apart (equal to 1e-6, e.g. 0 and 0 before any transition reached
  *      the goal, when every Q-function is the constant -1 / (1 - gamma)), the reconstruction
  *      rule above decides.
+ *    - DFQ_LOOP_ACCEPT_TRIAL: what the policy earns, from the stored transitions' rewards
+ *      (the training episodes', never an evaluation's). A candidate that passes the
+ *      reconstruction rule (keep_better) replaces the feature space provisionally: the
+ *      previous autoencoder and approximator are kept alongside, and the candidate acts for
+ *      the next trial_episodes complete training episodes (dfq_trial.h says what an episode
+ *      is; it counts for the feature space current when its first transition is stored). At the first update after the last of them the mean undiscounted return of
+ *      those episodes is compared with the mean of the last trial_episodes complete episodes
+ *      the previous feature space acted in before the change (fewer if it acted in fewer):
+ *      worse by more than trial_margin, and the trial reverts: the previous autoencoder,
+ *      its codes and its approximator are reinstated (the generation counts back) and step
+ *      E of that update re-fits its Q by FQI from Q_0 on every transition now stored, as
+ *      every update within a generation does; the candidate is discarded. Otherwise the
+ *      candidate becomes final. An update decides a trial or trains, never both, and no
+ *      autoencoder is trained while a trial runs: one that falls due waits until the trial
+ *      is decided (the next update after it). No trial (the candidate is final at once) for
+ *      the first generation, or when the previous feature space acted in no complete
+ *      episode. A run that ends inside a trial ends with the candidate (undecided,
+ *      dfq_loop_trial_running).
  *    A discarded candidate leaves the generation, its encoder and its Q-function as they
- *    were; the schedule moves on all the same.
+ *    were; the schedule moves on all the same (after a revert too: the next candidate comes at
+ *    growth x the observations the reverted one was trained on, from the same seed +
+ *    generation, as after a discard).
  * D. Every stored observation is encoded with the current encoder (incrementally: only new
  *    observations, unless the encoder changed), giving F_Z.
  * E. FQI on F_Z from Q_0 = 0 (or, right after a new encoder with `transfer` on, from the Q
@@ -63,8 +83,17 @@
 /* The rules that accept or discard a newly trained autoencoder (step C). */
 typedef enum dfq_loop_accept {
     DFQ_LOOP_ACCEPT_RECONSTRUCTION = 0, /* the lower reconstruction error (with keep_better) */
-    DFQ_LOOP_ACCEPT_RESIDUAL = 1        /* the lower held-out Bellman residual of FQI */
+    DFQ_LOOP_ACCEPT_RESIDUAL = 1,       /* the lower held-out Bellman residual of FQI */
+    DFQ_LOOP_ACCEPT_TRIAL = 2           /* the candidate's training episodes' returns */
 } dfq_loop_accept;
+
+/* What an update did to a trial of DFQ_LOOP_ACCEPT_TRIAL (dfq_loop_report.trial). */
+typedef enum dfq_loop_trial {
+    DFQ_LOOP_TRIAL_NONE = 0,     /* nothing (every update of the other rules) */
+    DFQ_LOOP_TRIAL_STARTED = 1,  /* a candidate was installed on trial */
+    DFQ_LOOP_TRIAL_KEPT = 2,     /* a trial ended: the candidate is final */
+    DFQ_LOOP_TRIAL_REVERTED = 3  /* a trial ended: the previous generation is back */
+} dfq_loop_trial;
 
 typedef struct dfq_loop_config {
     char topology[512];          /* autoencoder topology (default "lange2010") */
@@ -95,6 +124,12 @@ typedef struct dfq_loop_config {
                                     DFQ_LOOP_ACCEPT_RECONSTRUCTION) */
     double holdout;              /* DFQ_LOOP_ACCEPT_RESIDUAL: the fraction of transitions
                                     held out of the fit, in (0, 1) (default 0.2) */
+    size_t trial_episodes;       /* DFQ_LOOP_ACCEPT_TRIAL: the candidate's complete training
+                                    episodes, and at most as many before it, compared
+                                    (default 20) */
+    double trial_margin;         /* DFQ_LOOP_ACCEPT_TRIAL: the trial reverts if its mean
+                                    return is below the one before by more than this
+                                    (return units; default 1.0, one step of the maze) */
     int velocity;                /* 1: FQI's state features are (z_t, z_t - z_{t-1}), the codes
                                     and their change since the episode's previous observation
                                     (0 at an episode's first step): the paper's proposal for
@@ -118,6 +153,11 @@ typedef struct dfq_loop_report {
                                  the current feature space and in the candidate's (NaN when
                                  not measured) */
     double residual_candidate;
+    dfq_loop_trial trial;     /* DFQ_LOOP_ACCEPT_TRIAL: what this update did to a trial */
+    double trial_before;      /* the mean return of the episodes before the change and of */
+    double trial_after;       /* the trial's so far (NaN when none); when a trial started */
+    size_t trial_n_before;    /* or ended, and how many episodes each mean is of */
+    size_t trial_n_after;
     int generation;           /* generation after the update (0: the random encoder) */
     size_t observations, transitions;
     dfq_autoencoder_report autoencoder; /* when trained */
@@ -144,13 +184,16 @@ int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double rewa
 int dfq_loop_add_transition_images(dfq_loop *loop, const uint8_t *from, int action,
                                    double reward, const uint8_t *to, unsigned flags, size_t *seq);
 
-/* 1 if the next dfq_loop_update will train an autoencoder. */
+/* 1 if the next dfq_loop_update will train an autoencoder (never while a trial runs). */
 int dfq_loop_training_due(const dfq_loop *loop);
 /* Steps C (if due), D and E. report may be NULL. E runs once an encoder was trained and
  * transitions are stored. */
 int dfq_loop_update(dfq_loop *loop, dfq_loop_report *report);
 
 int dfq_loop_generation(const dfq_loop *loop);
+/* DFQ_LOOP_ACCEPT_TRIAL: 1 while the current generation is on trial (the previous one kept
+ * alongside); *episodes (may be NULL) gets its complete episodes so far. */
+int dfq_loop_trial_running(const dfq_loop *loop, size_t *episodes);
 size_t dfq_loop_observations(const dfq_loop *loop);
 size_t dfq_loop_transitions(const dfq_loop *loop);
 /* Observations the next autoencoder will be trained at. */
@@ -192,7 +235,9 @@ int dfq_loop_model(const dfq_loop *loop, uint8_t **out, size_t *out_len);
 
 /* Resume: installs ae (same topology; copied) as generation `generation`, trained at
  * `trained_at` observations, so the next training happens at growth x trained_at. Call
- * after re-adding the stored transitions and before dfq_loop_update. */
+ * after re-adding the stored transitions and before dfq_loop_update. A trial is not
+ * resumed: the generation is final, and the episodes that start at or after observation
+ * trained_at count as the ones it acted in. */
 int dfq_loop_restore(dfq_loop *loop, const dfq_net *ae, int generation, size_t trained_at);
 
 #endif

@@ -40,6 +40,7 @@ dfq_add_test(test_kernel SOURCES test_kernel.c)
 dfq_add_test(test_encoder SOURCES test_encoder.c)
 dfq_add_test(test_model SOURCES test_model.c)
 dfq_add_test(test_loop SOURCES test_loop.c)
+dfq_add_test(test_trial SOURCES test_trial.c)
 # The noise-free proof of concept (paper IV-C) in one process: optimum -5.1 within 65 episodes.
 if(TARGET dfq-experiment)
   add_test(NAME experiment_noise_free

@@ -1,7 +1,11 @@
 /* test_loop.c: the DFQ loop's schedule (autoencoders at exactly 100, 200, 400, ... observations),
  * observation storage (each image once), its model file against the agent's policy, resuming
  * from a saved autoencoder, reproducibility from the seed, the best of several autoencoder
- * candidates, and the held-out Bellman residual that accepts a new feature space. */
+ * candidates, the held-out Bellman residual that accepts a new feature space, and the trial
+ * rule driven with constructed episodes whose trial returns are worse, equal or better than
+ * before the change: a revert reinstates exactly the policy the previous generation would have
+ * (byte for byte the model of a loop that never changed), a keep makes the candidate final,
+ * and no autoencoder is trained while a trial runs. */
 #include <math.h>
 #include <string.h>
 
@@ -555,6 +559,178 @@ START_TEST(velocity_features_are_code_and_change)
 }
 END_TEST
 
+/* --accept trial: trials of TRIAL episodes; without keep_better every candidate goes on trial */
+#define TRIAL 4
+
+static void trial_config(dfq_loop_config *cfg)
+{
+    small_config(cfg, 11);
+    cfg->accept = DFQ_LOOP_ACCEPT_TRIAL;
+    cfg->trial_episodes = TRIAL;
+    cfg->first_training = 50;
+}
+
+/* One episode of at most 5 random steps in the grid world (fewer if it reaches the goal),
+ * its return `ret` spread over its transitions. */
+static void feed_episode(dfq_loop *loop, dfq_rng *rng, double ret)
+{
+    uint8_t img[6][900];
+    int actions[5], n = 0, terminal = 0;
+    dfq_state s = dfq_world_random_start(rng);
+    ck_assert_int_eq(dfq_eval_observe(s, 30, 30, 5, 0.1, rng, img[0]), 0);
+    for (; n < 5 && !terminal; n++) {
+        double reward;
+        actions[n] = (int)dfq_rng_below(rng, 4);
+        s = dfq_world_step(s, actions[n], &reward, &terminal);
+        ck_assert_int_eq(dfq_eval_observe(s, 30, 30, 5, 0.1, rng, img[n + 1]), 0);
+    }
+    for (int k = 0; k < n; k++) {
+        unsigned flags = k + 1 < n ? 0 : terminal ? DFQ_FQI_TERMINAL : DFQ_FQI_TIMEOUT;
+        ck_assert_int_eq(dfq_loop_add_transition_images(loop, img[k], actions[k], ret / n, img[k + 1], flags, NULL),
+                         DFQ_OK);
+    }
+}
+
+/* What drive() saw. */
+typedef struct drive_result {
+    int episodes;                    /* fed */
+    dfq_loop_report started, ended;  /* the updates that started and decided the trial */
+    int decided;
+    double returns[200];             /* of each episode fed */
+} drive_result;
+
+/* Episodes from seed, an update after each (as dfq-experiment does), until the update that
+ * decides a trial or `max` episodes. Their returns: given[e] if given, else -5 outside a
+ * trial and trial_return inside one. No training while a trial runs or in the update that
+ * decides it; none of the first generation goes on trial. */
+static void drive(dfq_loop *loop, uint64_t seed, int max, double trial_return, const double *given,
+                  drive_result *d)
+{
+    memset(d, 0, sizeof *d);
+    dfq_rng rng;
+    dfq_rng_seed(&rng, seed);
+    for (int e = 0; e < max && !d->decided; e++) {
+        int on_trial = dfq_loop_trial_running(loop, NULL);
+        d->returns[e] = given ? given[e] : on_trial ? trial_return : -5.0;
+        feed_episode(loop, &rng, d->returns[e]);
+        int due = dfq_loop_training_due(loop);
+        ck_assert(!due || !on_trial);
+        dfq_loop_report r;
+        ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+        ck_assert_int_eq(r.trained, due);
+        if (r.trained && r.generation == 1)
+            ck_assert_int_eq(r.trial, DFQ_LOOP_TRIAL_NONE); /* the first: nothing to compare */
+        if (r.trial == DFQ_LOOP_TRIAL_STARTED)
+            d->started = r;
+        d->decided = r.trial == DFQ_LOOP_TRIAL_KEPT || r.trial == DFQ_LOOP_TRIAL_REVERTED;
+        if (d->decided)
+            d->ended = r;
+        d->episodes = e + 1;
+    }
+}
+
+/* The returns of the trial, against -5 before it: a revert exactly when worse by more than
+ * the margin (1.0). A revert gives generation 1 back with the very model of a loop that
+ * never trained generation 2 and was fed the same episodes; a keep leaves generation 2. */
+START_TEST(trial_reverts_a_worse_candidate_and_keeps_the_others)
+{
+    static const struct {
+        double trial_return;
+        int reverts;
+    } cases[] = {{-10.0, 1}, {-6.5, 1}, {-5.5, 0}, {-5.0, 0}, {-3.0, 0}};
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        dfq_loop_config cfg;
+        trial_config(&cfg);
+        dfq_loop *loop = NULL;
+        ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
+        static drive_result d;
+        drive(loop, 21, 200, cases[c].trial_return, NULL, &d);
+        ck_assert_msg(d.decided, "case %zu: no trial decided in %d episodes", c, d.episodes);
+        ck_assert_int_eq(d.started.generation, 2);
+        ck_assert_uint_eq(d.started.trial_n_before, TRIAL);
+        ck_assert(fabs(d.started.trial_before + 5.0) < 1e-5);
+        ck_assert_uint_eq(d.ended.trial_n_after, TRIAL);
+        ck_assert_uint_eq(d.ended.trial_n_before, TRIAL);
+        ck_assert(fabs(d.ended.trial_after - cases[c].trial_return) < 1e-5);
+        ck_assert_int_eq(d.ended.trial, cases[c].reverts ? DFQ_LOOP_TRIAL_REVERTED : DFQ_LOOP_TRIAL_KEPT);
+        ck_assert_int_eq(d.ended.generation, cases[c].reverts ? 1 : 2);
+        ck_assert_int_eq(dfq_loop_generation(loop), d.ended.generation);
+        ck_assert(!dfq_loop_trial_running(loop, NULL));
+        ck_assert(!d.ended.transferred);
+        if (cases[c].reverts) {
+            /* the control: the same episodes, generation 2 never due */
+            dfq_loop_config never = cfg;
+            never.growth = 1000.0;
+            dfq_loop *control = NULL;
+            ck_assert_int_eq(dfq_loop_create(&control, &never), DFQ_OK);
+            static drive_result dc;
+            drive(control, 21, d.episodes, 0.0, d.returns, &dc);
+            ck_assert_int_eq(dfq_loop_generation(control), 1);
+            uint8_t *m0, *m1;
+            size_t l0, l1;
+            ck_assert_int_eq(dfq_loop_model(loop, &m0, &l0), DFQ_OK);
+            ck_assert_int_eq(dfq_loop_model(control, &m1, &l1), DFQ_OK);
+            ck_assert_uint_eq(l0, l1);
+            ck_assert_msg(memcmp(m0, m1, l0) == 0, "case %zu: the reverted model is not generation 1's", c);
+            dfq_free(m0);
+            dfq_free(m1);
+            dfq_loop_destroy(control);
+        }
+        dfq_loop_destroy(loop);
+    }
+}
+END_TEST
+
+/* A training that falls due during a trial (growth 1.05: due at once) waits: the update
+ * after the one that decided the trial trains it; a run may end inside a trial, and
+ * dfq_loop_restore ends one (the restored generation final). */
+START_TEST(a_training_due_in_a_trial_waits_for_its_end)
+{
+    dfq_loop_config cfg;
+    trial_config(&cfg);
+    cfg.growth = 1.05;
+    dfq_loop *loop = NULL;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
+    static drive_result d;
+    drive(loop, 22, 200, -5.0, NULL, &d);
+    ck_assert(d.decided && d.ended.trial == DFQ_LOOP_TRIAL_KEPT && !d.ended.trained);
+    ck_assert_uint_ge(dfq_loop_observations(loop), dfq_loop_next_training(loop)); /* overdue */
+    ck_assert(dfq_loop_training_due(loop));
+    dfq_rng rng;
+    dfq_rng_seed(&rng, 23);
+    feed_episode(loop, &rng, -5.0);
+    dfq_loop_report r;
+    ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+    ck_assert(r.trained && r.trial == DFQ_LOOP_TRIAL_STARTED && r.generation == 3);
+    ck_assert_uint_eq(r.trial_n_before, TRIAL); /* generation 2's own trial episodes */
+    size_t episodes = 9;
+    feed_episode(loop, &rng, -5.0);
+    ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+    ck_assert(dfq_loop_trial_running(loop, &episodes) && episodes == 1 && !r.trained);
+    /* a restore: no trial, the restored generation acts */
+    ck_assert_int_eq(dfq_loop_restore(loop, dfq_loop_autoencoder(loop), 3, r.observations), DFQ_OK);
+    ck_assert(!dfq_loop_trial_running(loop, &episodes) && episodes == 0);
+    dfq_loop_destroy(loop);
+}
+END_TEST
+
+START_TEST(bad_trial_settings_are_refused)
+{
+    dfq_loop_config cfg;
+    trial_config(&cfg);
+    dfq_loop *loop = NULL;
+    cfg.trial_episodes = 0;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_ERR_INVALID);
+    trial_config(&cfg);
+    cfg.trial_margin = NAN;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_ERR_INVALID);
+    trial_config(&cfg);
+    cfg.accept = (dfq_loop_accept)3;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_ERR_INVALID);
+    ck_assert_ptr_null(loop);
+}
+END_TEST
+
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("loop");
@@ -570,6 +746,9 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, bad_arguments_are_refused);
     tcase_add_test(tc, candidates_keep_the_better_autoencoder);
     tcase_add_test(tc, velocity_features_are_code_and_change);
+    tcase_add_test(tc, trial_reverts_a_worse_candidate_and_keeps_the_others);
+    tcase_add_test(tc, a_training_due_in_a_trial_waits_for_its_end);
+    tcase_add_test(tc, bad_trial_settings_are_refused);
     suite_add_tcase(s, tc);
     return s;
 }
