@@ -46,6 +46,10 @@ if(TARGET dfq-experiment)
   add_test(NAME experiment_noise_free
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_noise_free.sh $<TARGET_FILE:dfq-experiment> 1)
   set_tests_properties(experiment_noise_free PROPERTIES LABELS integration TIMEOUT 600)
+  # --accept trial briefly: trials kept and reverted, marked in curve.csv
+  add_test(NAME experiment_trial
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_trial.sh $<TARGET_FILE:dfq-experiment>)
+  set_tests_properties(experiment_trial PROPERTIES LABELS integration TIMEOUT 300)
 endif()
 dfq_add_test(test_world SOURCES test_world.c)
 dfq_add_test(test_task SOURCES test_task.c)

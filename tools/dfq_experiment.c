@@ -615,6 +615,8 @@ static int one_episode(experiment *r, long episode, int *stop)
     else if (!rc && rep.trained && !isnan(rep.residual_current))
         printf("    new generation %d: its held-out residual %.6f against the previous %.6f\n",
                rep.generation, rep.residual_candidate, rep.residual_current);
+    if (!rc)
+        dfq_rundir_print_trial(stdout, "    ", &rep);
     dfq_eval_result ev;
     if (!rc)
         rc = dfq_eval_run(r->task, &r->sensor, r->policy, &r->eval_rng, &ev);
@@ -686,6 +688,10 @@ static void write_summary(const experiment *r, dfq_run_end end)
         fprintf(f, "generations %d, observations %zu, transitions %zu\n",
                 dfq_loop_generation(r->loop), dfq_loop_observations(r->loop),
                 dfq_loop_transitions(r->loop));
+        size_t tried;
+        if (dfq_loop_trial_running(r->loop, &tried))
+            fprintf(f, "generation %d still on trial (%zu of %zu episodes): it is the run's last policy\n",
+                    dfq_loop_generation(r->loop), tried, r->cfg.trial_episodes);
         fprintf(f, "time %.1f s: autoencoders %.1f s, FQI %.1f s, evaluation %.1f s, acting %.1f s; "
                    "peak memory %.0f MB\n",
                 total, r->t_train, r->t_fqi, r->t_eval, r->t_act, (double)ru.ru_maxrss / 1024.0);

@@ -11,7 +11,8 @@ static const dfq_opt_choice approximators[] = {
     {"grid", DFQ_APPROX_GRID}, {"irregular", DFQ_APPROX_IRREGULAR}, {"kernel", DFQ_APPROX_KERNEL},
     {NULL, 0}};
 static const dfq_opt_choice accept_rules[] = {
-    {"reconstruction", DFQ_LOOP_ACCEPT_RECONSTRUCTION}, {"residual", DFQ_LOOP_ACCEPT_RESIDUAL}, {NULL, 0}};
+    {"reconstruction", DFQ_LOOP_ACCEPT_RECONSTRUCTION}, {"residual", DFQ_LOOP_ACCEPT_RESIDUAL},
+    {"trial", DFQ_LOOP_ACCEPT_TRIAL}, {NULL, 0}};
 static const dfq_opt_choice unhit_values[] = {
     {"nearest", DFQ_UNHIT_NEAREST}, {"zero", DFQ_UNHIT_ZERO}, {NULL, 0}};
 
@@ -60,13 +61,22 @@ const dfq_opt dfq_loop_options[] = {
     DFQ_OPT_UNFLAG_ENTRY(C, keep_better, "always-replace",
                          "use every new autoencoder, even one that reconstructs\n"
                          "the observations worse than the current one"),
-    DFQ_OPT_CHOICE_ENTRY(C, accept, "accept", accept_rules, "reconstruction|residual",
+    DFQ_OPT_CHOICE_ENTRY(C, accept, "accept", accept_rules, "reconstruction|residual|trial",
                          "which new autoencoder replaces the current one: one that\n"
                          "reconstructs the observations better (see --always-\n"
                          "replace), or one whose feature space gives a lower FQI\n"
-                         "Bellman residual on held-out stored transitions"),
+                         "Bellman residual on held-out stored transitions, or\n"
+                         "(trial) one that reconstructs better, on trial: if its\n"
+                         "first training episodes' mean return falls short of the\n"
+                         "previous space's before it, the previous space is back"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, holdout, "holdout", 0.01, 0.9, "F",
                       "--accept residual: the fraction of transitions held out"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, trial_episodes, "trial-episodes", 1, 100000, "T",
+                      "--accept trial: the training episodes of a trial, and\n"
+                      "at most as many before it, compared"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, trial_margin, "trial-margin", -1000000, 1000000, "M",
+                      "--accept trial: revert if the trial's mean return is\n"
+                      "below the one before by more than M"),
     DFQ_OPT_CHOICE_ENTRY(C, approximator, "approximator", approximators, "grid|irregular|kernel",
                          "the Q-function's approximator"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, grid_cells, "grid", 1, 4096, "N",

@@ -166,7 +166,22 @@ void dfq_rundir_curve_row(char *buf, size_t size, long episode, const dfq_eval_r
 
 int dfq_rundir_curve_candidate(const dfq_loop_report *rep)
 {
+    if (rep->trial == DFQ_LOOP_TRIAL_KEPT || rep->trial == DFQ_LOOP_TRIAL_REVERTED)
+        return rep->trial == DFQ_LOOP_TRIAL_KEPT ? 2 : -2;
     return !rep->trained ? 0 : rep->kept_previous ? -1 : 1;
+}
+
+void dfq_rundir_print_trial(FILE *f, const char *prefix, const dfq_loop_report *rep)
+{
+    if (rep->trial == DFQ_LOOP_TRIAL_STARTED)
+        fprintf(f, "%sgeneration %d on trial: the previous one's last %zu training episodes returned %.2f\n",
+                prefix, rep->generation, rep->trial_n_before, rep->trial_before);
+    else if (rep->trial != DFQ_LOOP_TRIAL_NONE)
+        fprintf(f, "%s%s %d%s: the trial's %zu training episodes returned %.2f, the previous generation's "
+                   "%zu before it %.2f\n",
+                prefix, rep->trial == DFQ_LOOP_TRIAL_KEPT ? "generation" : "back to generation", rep->generation,
+                rep->trial == DFQ_LOOP_TRIAL_KEPT ? " stays" : "", rep->trial_n_after, rep->trial_after,
+                rep->trial_n_before, rep->trial_before);
 }
 
 int dfq_rundir_save_generation(const char *program, const char *dir, const dfq_loop *loop,

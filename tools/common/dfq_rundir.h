@@ -73,8 +73,15 @@ void dfq_rundir_curve_row(char *buf, size_t size, long episode, const dfq_eval_r
 #define DFQ_RUNDIR_CURVE_MARK_COLUMN ",candidate"
 /* The candidate column of an episode: 0 no autoencoder was trained after it, 1 one was and
  * replaced the feature space (the generation column counts up), -1 one was and the
- * acceptance rule discarded it (the generation stays). */
+ * acceptance rule discarded it (the generation stays). --accept trial also: 1 the new one is
+ * on trial, 2 its trial ended and it is final, -2 its trial ended in a revert (the generation
+ * column counts back down). */
 int dfq_rundir_curve_candidate(const dfq_loop_report *rep);
+
+/* The line of an update that started or ended a trial of --accept trial (nothing for other
+ * updates), after `prefix`: "generation G on trial ...", "generation G stays ..." or "back to
+ * generation G ...", with the mean returns compared. */
+void dfq_rundir_print_trial(FILE *f, const char *prefix, const dfq_loop_report *rep);
 
 /* Writes DIR/models/autoencoder-genG.dfq and DIR/models/policy-genG.dfq (the loop's encoder and
  * Q-function) for the loop's new generation G. 0, or prints "PROGRAM: cannot write PATH:
