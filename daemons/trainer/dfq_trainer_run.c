@@ -14,6 +14,7 @@
 #include "dfq_fqi.h"
 #include "dfq_model.h"
 #include "dfq_proto.h"
+#include "dfq_rundir.h"
 
 /* Set by the progress callback when a stop request interrupted a training. */
 static volatile int training_aborted;
@@ -99,7 +100,9 @@ static void format_config(const dfq_loop_config *c, const char *updates, char *b
     if (c->velocity && n < size) /* only when set: the files of runs without it stay as they were */
         n += (size_t)snprintf(buf + n, size - n, "velocity=1\n");
     if (c->accept != DFQ_LOOP_ACCEPT_RECONSTRUCTION && n < size) /* likewise */
-        snprintf(buf + n, size - n, "accept=%d\nholdout=%g\n", (int)c->accept, c->holdout);
+        n += (size_t)snprintf(buf + n, size - n, "accept=%d\nholdout=%g\n", (int)c->accept, c->holdout);
+    if (c->accept == DFQ_LOOP_ACCEPT_TRIAL && n < size)
+        snprintf(buf + n, size - n, "trial_episodes=%zu\ntrial_margin=%g\n", c->trial_episodes, c->trial_margin);
 }
 
 /* The value of the key (key_len characters) in the key=value lines of text, or NULL; *len gets
@@ -256,13 +259,14 @@ void trainer_run_record(const trainer_run *r, int64_t update, int64_t model_id, 
                         uint32_t crc)
 {
     const dfq_loop_report *p = &u->rep;
+    int kept = p->trial == DFQ_LOOP_TRIAL_REVERTED ? 2 : p->kept_previous; /* 2: a trial reverted */
     if (r->updates_csv) {
         fprintf(r->updates_csv,
                 "%" PRId64 ",%" PRId64 ",%" PRId64 ",%d,%d,%d,%zu,%zu,%zu,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%zu,%08" PRIx32
                 ",%d\n",
                 update, u->seq, model_id, p->generation, p->trained, p->transferred, p->observations, p->transitions,
                 p->fqi.iterations, p->fqi_converged, p->trained ? p->autoencoder.final_error : 0.0, p->seconds_train,
-                p->seconds_encode, p->seconds_fqi, u->seconds_total, u->model_size, crc, p->kept_previous);
+                p->seconds_encode, p->seconds_fqi, u->seconds_total, u->model_size, crc, kept);
         fflush(r->updates_csv);
     }
     if (r->quiet)
@@ -270,6 +274,9 @@ void trainer_run_record(const trainer_run *r, int64_t update, int64_t model_id, 
     if (p->kept_previous)
         printf("%s:     kept generation %d: the candidate's error %.3f is not below its %.3f\n", r->program,
                p->generation, p->autoencoder.final_error, p->previous_error);
+    char prefix[64];
+    snprintf(prefix, sizeof prefix, "%s:     ", r->program);
+    dfq_rundir_print_trial(stdout, prefix, p);
     printf("%s: update %" PRId64 ": transitions 1..%" PRId64 ", gen %d, %zu obs, FQI %zu it%s, %.2f s -> model %" PRId64
            " (%zu bytes, crc %08" PRIx32 ")\n",
            r->program, update, u->seq, p->generation, p->observations, p->fqi.iterations,

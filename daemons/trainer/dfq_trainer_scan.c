@@ -238,8 +238,7 @@ int trainer_scan_event(void *user, const dfq_eventlog_event *ev)
             return 0; /* an update seen twice (bus logs) counts once */
         s->last_update = u.update;
         s->last_model_id = u.model_id > s->last_model_id ? u.model_id : s->last_model_id;
-        if (u.generation > s->last_generation)
-            s->last_generation = u.generation;
+        s->last_generation = u.generation; /* the last one's: a trial may have reverted */
         return trainer_points_push(&s->updates, u.seq);
     }
     if (strcmp(ev->channel, DFQ_CHANNEL_LOG_SEAL) != 0)

@@ -85,7 +85,7 @@ typedef struct trainer_scan {
     int64_t max_seq;
     trainer_points updates;  /* the logged updates' seq, in log order */
     int64_t last_update, last_model_id;
-    int32_t last_generation; /* the highest autoencoder generation a logged update reports */
+    int32_t last_generation; /* the autoencoder generation the last logged update reports */
     long bad, duplicates, other;
     uint8_t *task;           /* the first possible task_t's bytes (NULL: none in the log) */
     size_t task_size, task_pixels;

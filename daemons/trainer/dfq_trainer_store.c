@@ -35,10 +35,12 @@ static long model_observations(const char *path)
 
 /* Installs the newest autoencoder of the run folder whose generation's first model tells at
  * how many observations it was trained, if the loop holds that many and the log records an
- * update that made it (logged_generation: the highest one the log's updates report). A
+ * update that made it (logged_generation: the one the log's last update reports). A
  * generation written but not logged (the trainer killed between its model files and its
  * update_t) is not used: a replay of the log would not make it, and the next generation the
- * restarted trainer trains replaces its files. */
+ * restarted trainer trains replaces its files; nor is one that --accept trial reverted (its
+ * files stay until the next candidate's replace them). A trial under way is not resumed:
+ * its candidate is restored as final (dfq_loop_restore). */
 static int restore_autoencoder(const trainer_run *run, dfq_loop *loop, int32_t logged_generation)
 {
     for (int g = 64; g >= 1; g--) {
