@@ -339,7 +339,7 @@ START_TEST(loop_table_matches_manual_configuration)
     ck_assert(got.accept == DFQ_LOOP_ACCEPT_RESIDUAL && got.holdout == 0.3);
     ck_assert(got.trial_episodes == 12 && got.trial_margin == -2.5 && want.trial_episodes == 20);
     char *trial[] = {"prog", "--accept", "trial", NULL};
-    p = (dfq_opts){.program = "prog", .groups = &g, .ngroups = 1};
+    p = (dfq_opts){.program = "prog", .groups = g, .ngroups = dfq_loop_options_groups(&got, g)};
     ck_assert_int_eq(dfq_opts_parse(&p, 3, trial, NULL), DFQ_OPTS_OK);
     dfq_opts_free(&p);
     ck_assert(got.accept == DFQ_LOOP_ACCEPT_TRIAL);
