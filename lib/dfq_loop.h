@@ -33,8 +33,9 @@
  *      reconstruction rule (keep_better) replaces the feature space provisionally: the
  *      previous autoencoder and approximator are kept alongside, and the candidate acts for
  *      the next trial_episodes complete training episodes (dfq_trial.h says what an episode
- *      is; it counts for the feature space current when its first transition is stored). At the first update after the last of them the mean undiscounted return of
- *      those episodes is compared with the mean of the last trial_episodes complete episodes
+ *      is; it counts for the feature space current when its first transition is stored).
+ *      At the first update after the last of them the mean undiscounted return of those
+ *      episodes is compared with the mean of the last trial_episodes complete episodes
  *      the previous feature space acted in before the change (fewer if it acted in fewer):
  *      worse by more than trial_margin, and the trial reverts: the previous autoencoder,
  *      its codes and its approximator are reinstated (the generation counts back) and step

@@ -285,7 +285,7 @@ replay)
   for _ in $(seq 1 100); do grep -q "resumed from" "$tmp/unlogged.out" && break; sleep 0.1; done
   kill -TERM "$t"
   wait "$t" || { cat "$tmp/unlogged.out"; fail "the trainer restarted beside an unlogged generation failed"; }
-  grep -q "policy-gen$((g + 1)).dfq is of generation $((g + 1)), which no update in the log made; not used" \
+  grep -q "policy-gen$((g + 1)).dfq is of generation $((g + 1)), newer than the $g of the log's last update; not used" \
     "$tmp/unlogged.out" && grep -q "resumed with autoencoder generation $g " "$tmp/unlogged.out" ||
     { cat "$tmp/unlogged.out"; fail "the restarted trainer used generation $((g + 1)), which the log does not record"; }
   echo "PASS: an unlogged generation $((g + 1)) is not used by a restart (it resumed with generation $g)"

@@ -52,8 +52,8 @@ static int restore_autoencoder(const trainer_run *run, dfq_loop *loop, int32_t l
         if (trained_at < 1)
             continue;
         if (g > logged_generation) {
-            fprintf(stderr, "%s: %s is of generation %d, which no update in the log made; not used\n",
-                    run->program, path, g);
+            fprintf(stderr, "%s: %s is of generation %d, newer than the %d of the log's last update; not used\n",
+                    run->program, path, g, logged_generation);
             continue;
         }
         snprintf(name, sizeof name, "autoencoder-gen%d.dfq", g);
