@@ -166,8 +166,10 @@ void dfq_rundir_curve_row(char *buf, size_t size, long episode, const dfq_eval_r
 
 int dfq_rundir_curve_candidate(const dfq_loop_report *rep)
 {
-    if (rep->trial == DFQ_LOOP_TRIAL_KEPT || rep->trial == DFQ_LOOP_TRIAL_REVERTED)
-        return rep->trial == DFQ_LOOP_TRIAL_KEPT ? 2 : -2;
+    if (rep->trial == DFQ_LOOP_TRIAL_KEPT)
+        return 2;
+    if (rep->trial == DFQ_LOOP_TRIAL_REVERTED)
+        return -2;
     return !rep->trained ? 0 : rep->kept_previous ? -1 : 1;
 }
 
