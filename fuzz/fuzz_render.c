@@ -40,7 +40,7 @@ static void setup_once(void)
         abort();
     f->sensor = (dfq_sensor){DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_IMAGE_SIDE, gl_observe, f->gl, 0.1};
     f->bytes = malloc((size_t)DFQ_WORLD_IMAGE_SIDE * DFQ_WORLD_IMAGE_SIDE);
-    const dfq_world_server_config cfg = {"render", "dfq-render", "memq://", dfq_task_maze(), 1, 1.0, NULL, 0, 0};
+    const dfq_world_server_config cfg = {"render", "dfq-render", "memq://", dfq_task_maze(), 1, 1.0, NULL, 0, 0, 0.0};
     const dfq_world_front front = {.present = present, .describe = describe, .self = f};
     if (!f->bytes || dfq_world_server_open(&server, &cfg, &front) != 0)
         abort();

@@ -181,8 +181,12 @@ noise_free)
 
 match)
   opts=(--noise 0.1 --episodes 16 --seed 2 "${fast[@]}")
-  "$root/tools/dfq-run" --build "$build" --out "$tmp/live" --eval local "${opts[@]}" > "$tmp/out" 2>&1 ||
-    { cat "$tmp/out"; fail "dfq-run failed"; }
+  # a world that takes 20 ms a step, as a robot does: the same results, each step paced
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/live" --eval local --step-period 0.02 "${opts[@]}" \
+    > "$tmp/out" 2>&1 || { cat "$tmp/out"; fail "dfq-run failed"; }
+  median=$(sed -n 's/.*step latency (action to observation): .* median \([0-9.]*\) ms.*/\1/p' "$tmp/live/logs/agent.err")
+  [ -n "$median" ] || fail "no step latency in the agent's log"
+  awk -v m="$median" 'BEGIN { exit !(m >= 19.9) }' || fail "the median step took $median ms with --step-period 0.02"
   "$build/tools/dfq-experiment" --out "$tmp/ref" "${opts[@]}" > "$tmp/ref.out" 2>&1 ||
     { cat "$tmp/ref.out"; fail "dfq-experiment failed"; }
   cut -d, -f1-8 "$tmp/ref/curve.csv" > "$tmp/ref.csv"
@@ -195,7 +199,7 @@ match)
     n=$((n + 1))
   done
   [ "$n" -ge 4 ] || fail "only $n model files to compare"
-  echo "PASS: 16 episodes, learning curve and $n model files identical to dfq-experiment's"
+  echo "PASS: 16 episodes at 20 ms a step (median $median ms), learning curve and $n model files identical to dfq-experiment's"
   ;;
 
 gl_backends)

@@ -132,13 +132,6 @@ typedef struct camera {
 
 /* ---- the capture thread ----------------------------------------------------------------- */
 
-static void sleep_us(int64_t us)
-{
-    struct timespec ts = {(time_t)(us / 1000000), (long)(us % 1000000) * 1000};
-    while (nanosleep(&ts, &ts) != 0 && errno == EINTR)
-        ;
-}
-
 static void wake_main(camera *c)
 {
     char b = 1;
@@ -177,7 +170,7 @@ static int reopen_source(camera *c, int64_t *backoff)
     snprintf(c->src_error, sizeof c->src_error, "%s", err);
     pthread_mutex_unlock(&c->mu);
     for (int64_t t = 0; t < *backoff && !dfq_daemon_stop_requested(); t += 50000)
-        sleep_us(50000);
+        dfq_daemon_sleep_us(50000);
     *backoff = *backoff * 2 > REOPEN_MAX_US ? REOPEN_MAX_US : *backoff * 2;
     return 0;
 }
@@ -218,7 +211,7 @@ static void *capture_main(void *user)
                     c->src_lost == 1 ? "" : "s");
             wake_main(c);
             for (int64_t t = 0; t < backoff && !dfq_daemon_stop_requested(); t += 50000)
-                sleep_us(50000);
+                dfq_daemon_sleep_us(50000);
             continue;
         }
         int64_t t = dfq_daemon_monotonic_us(), ut = dfq_daemon_utime_now();
@@ -228,7 +221,7 @@ static void *capture_main(void *user)
             if (fps > 0) {
                 int64_t period = (int64_t)(1e6 / fps);
                 if (next_frame_us > t) {
-                    sleep_us(next_frame_us - t);
+                    dfq_daemon_sleep_us(next_frame_us - t);
                     int64_t now = dfq_daemon_monotonic_us();
                     ut += now - t;
                     t = now;

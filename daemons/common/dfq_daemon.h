@@ -18,6 +18,8 @@
 int64_t dfq_daemon_utime_now(void);
 /* Microseconds of a monotonic clock, for intervals. */
 int64_t dfq_daemon_monotonic_us(void);
+/* Sleeps us microseconds (nothing if us <= 0), going on after a signal handler ran. */
+void dfq_daemon_sleep_us(int64_t us);
 
 /* Installs SIGINT and SIGTERM handlers that only set the stop flag (and ignores SIGPIPE).
  * Returns 0 or -1 (errno set). */

@@ -34,7 +34,7 @@ typedef struct render_options {
     double noise;
     uint64_t seed;
     int width, height, ppm;
-    double status_interval;
+    double status_interval, step_period;
 } render_options;
 
 static const dfq_opt render_table[] = {
@@ -56,6 +56,9 @@ static const dfq_opt render_table[] = {
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, render_options, ppm, "ppm", 1, 1000, "P", "pixels per metre"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, render_options, status_interval, "status-interval", 0.001, 3600, "S",
                       "seconds between status heartbeats"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, render_options, step_period, "step-period", 0, 60, "S",
+                      "answer a step no sooner than S seconds after the previous\n"
+                      "observation: a robot that takes real time (results unchanged)"),
 };
 
 /* The renderer as a sensor of the maze's state (x, y). */
@@ -108,7 +111,7 @@ static int serve_slotcar(const render_options *o)
         return 1;
     }
     const dfq_world_server_config cfg = {"render", "dfq-render", o->lcm_url, dfq_task_slotcar(), o->seed,
-                                         o->status_interval, o->world, f.sensor.width, f.sensor.height};
+                                         o->status_interval, o->world, f.sensor.width, f.sensor.height, o->step_period};
     const dfq_world_front front = {.present = present, .repeat = repeat, .describe = describe, .self = &f};
     int rc = dfq_world_server_run(&cfg, &front);
     free(f.bytes);
@@ -137,7 +140,7 @@ static int serve(const render_options *o)
         return 1;
     }
     const dfq_world_server_config cfg = {"render", "dfq-render", o->lcm_url, dfq_task_maze(), o->seed,
-                                         o->status_interval, o->world, o->width, o->height};
+                                         o->status_interval, o->world, o->width, o->height, o->step_period};
     const dfq_world_front front = {.present = present, .repeat = repeat, .describe = describe, .self = &f};
     rc = dfq_world_server_run(&cfg, &front);
     dfq_gl_render_destroy(f.gl);
@@ -148,7 +151,7 @@ static int serve(const render_options *o)
 int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, "dfq-render");
-    render_options o = {NULL, NULL, TASK_MAZE, 0.1, 1, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_PIXELS_PER_METRE, 1.0};
+    render_options o = {NULL, NULL, TASK_MAZE, 0.1, 1, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_PIXELS_PER_METRE, 1.0, 0.0};
     char about[512];
     snprintf(about, sizeof about,
              "The render daemon: the world server with the grid world of docs/world.md, rendered\n"

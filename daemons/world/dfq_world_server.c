@@ -136,6 +136,7 @@ int dfq_world_server_publish_again(dfq_world_server *s, const dfq_sensor *sn, co
 /* Hands the new state to the front end; its failure stops the server. */
 static void show_state(dfq_world_server *s)
 {
+    s->shown_us = dfq_daemon_monotonic_us();
     int rc = s->front.present(s, s->front.self);
     if (rc) {
         fprintf(stderr, "%s: showing the world failed (%s); stopping\n", s->bus.program, dfq_strerror(rc));
@@ -187,6 +188,7 @@ void dfq_world_server_on_action(const lcm_recv_buf_t *rbuf, const char *channel,
     }
     if (!dfq_world_server_in_sequence(&s->bus.ctr, s->bus.name, channel, &m, s->running, s->episode, &s->ep))
         return;
+    dfq_daemon_sleep_us(s->shown_us + s->step_period_us - dfq_daemon_monotonic_us());
     double reward = 0.0;
     dfq_task_episode_step(s->task, &s->ep, m.action, &s->dynamics_rng, &reward);
     s->last_action = m.action;
@@ -234,6 +236,7 @@ int dfq_world_server_open(dfq_world_server *s, const dfq_world_server_config *cf
     memset(s, 0, sizeof *s);
     s->task = cfg->task;
     s->front = *front;
+    s->step_period_us = (int64_t)(cfg->step_period * 1e6);
     dfq_world_server_reset(s, cfg->seed);
     if (dfq_world_bus_open(&s->bus, cfg->name, cfg->program, cfg->lcm_url, cfg->status_interval, status_of, s))
         return 1;

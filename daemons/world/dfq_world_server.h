@@ -62,6 +62,10 @@ typedef struct dfq_world_server_config {
      * name) and the size of the images the agent gets; width 0: no announcement */
     const char *world;
     int width, height;
+    /* seconds: a step's observation is shown no sooner than this after the previous one (a
+       real robot's actuation and camera period, so that a simulated one takes real time; the
+       results do not change); 0: at once */
+    double step_period;
 } dfq_world_server_config;
 
 struct dfq_world_server {
@@ -74,6 +78,8 @@ struct dfq_world_server {
     int running;     /* an episode has been started */
     int last_action; /* -1 at an episode start */
     double last_reward;
+    int64_t step_period_us; /* the config's step_period */
+    int64_t shown_us;       /* monotonic time the current state was shown */
 };
 
 /* Serves cfg's task with front until SIGINT/SIGTERM or a front end's error: opens the
