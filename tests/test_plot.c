@@ -3,7 +3,8 @@
  * reports having drawn, nice ticks and learning-curve statistics against
  * tests/reference/plot_reference.py, the PNG (signature, size, read back by cairo) and the SVG
  * (XML prologue, an <svg> of the same size) written beside each other, never-hit heat-map
- * cells black, and allocation failures that leak nothing. */
+ * cells black, a scatter plot's points in the colour of their value (no value: black), and
+ * allocation failures that leak nothing. */
 #include "dfq_check.h"
 
 #include <cairo.h>
@@ -317,6 +318,39 @@ START_TEST(scatter_reports_its_points_and_key)
 }
 END_TEST
 
+START_TEST(value_scatter_colours_points_by_their_value)
+{
+    /* the last point has no position (skipped: its value does not stretch the scale), the third
+     * no value (black, "no data") */
+    const double x[4] = {0, 1, 2, NAN}, y[4] = {0, 2, 1, 1}, v[4] = {1, 3, NAN, 5};
+    dfq_plot_figure *f;
+    ck_assert_int_eq(dfq_plot_draw_value_scatter(&f, x, y, v, 4, DFQ_PLOT_CMAP_COLOR, "speed", NULL), DFQ_OK);
+    const dfq_plot_info *in = dfq_plot_figure_info(f);
+    ck_assert_uint_eq(in->points, 2);
+    ck_assert_uint_eq(in->missing, 1);
+    ck_assert(in->vmin == 1 && in->vmax == 3);
+    ck_assert(in->axes.x0 < 0 && in->axes.x1 > 2 && in->axes.y0 < 0 && in->axes.y1 > 2);
+    char dir[32] = "", path[96];
+    temp_file(dir, path, sizeof path, "values.png");
+    ck_assert_int_eq(dfq_plot_figure_write(f, path), DFQ_OK);
+    const dfq_plot_axes *a = &in->axes;
+    for (int i = 0; i < 3; i++) { /* each marker's centre: its colour at alpha 0.85 over white */
+        int px = (int)(a->left + (x[i] - a->x0) / (a->x1 - a->x0) * (a->right - a->left));
+        int py = (int)(a->bottom - (y[i] - a->y0) / (a->y1 - a->y0) * (a->bottom - a->top));
+        dfq_plot_color k = isnan(v[i]) ? black : dfq_plot_colormap(DFQ_PLOT_CMAP_COLOR, (v[i] - 1) / 2);
+        dfq_plot_color got = png_pixel(path, px, py);
+        int want[3] = {k.r, k.g, k.b}, have[3] = {got.r, got.g, got.b};
+        for (int c = 0; c < 3; c++)
+            ck_assert_msg(abs(have[c] - (int)lround(0.85 * want[c] + 0.15 * 255)) <= 6, "point %d: channel %d is %d",
+                          i, c, have[c]);
+    }
+    assert_written(f, path);
+    ck_assert_int_eq(rmdir(dir), 0);
+    dfq_plot_figure_destroy(f);
+    ck_assert_int_eq(dfq_plot_draw_value_scatter(&f, NULL, y, v, 4, 0, NULL, NULL), DFQ_ERR_INVALID);
+}
+END_TEST
+
 START_TEST(heatmap_reports_its_scale_and_black_cells)
 {
     double v[3 * 4];
@@ -534,6 +568,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(figures, learning_curve_reports_its_mean_band_and_reference);
     tcase_add_test(figures, scatter_reports_its_points_and_key);
     tcase_add_test(figures, heatmap_reports_its_scale_and_black_cells);
+    tcase_add_test(figures, value_scatter_colours_points_by_their_value);
     tcase_add_test(figures, image_grid_places_and_scales_images);
     tcase_add_test(figures, figures_are_written_as_png_and_svg);
     tcase_add_test(figures, bad_arguments_are_rejected);

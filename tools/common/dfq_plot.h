@@ -3,8 +3,9 @@
  *
  * The figures: learning curves (mean and ±1 s.d. band over runs with a dashed reference line,
  * the paper's Fig. 11), line plots of several series, feature-space scatter plots coloured by a
- * tiling (Fig. 5, 12), heat maps with a colour bar and never-hit cells black (Fig. 12) and grids
- * of small grey images (Fig. 6). Each figure comes as dfq_plot_draw_X (a figure in memory, on a
+ * tiling (Fig. 5, 12), heat maps with a colour bar and never-hit cells black (Fig. 12), scatter
+ * plots coloured by a value with a colour bar (a task's own states) and grids of small grey
+ * images (Fig. 6). Each figure comes as dfq_plot_draw_X (a figure in memory, on a
  * cairo recording surface, that can be drawn on and tells what it drew) and dfq_plot_X (draws
  * it and writes it). Why cairo and not a plotting program: docs/plots.md.
  *
@@ -182,6 +183,16 @@ int dfq_plot_draw_heatmap(dfq_plot_figure **out, const double *v, size_t rows, s
 int dfq_plot_heatmap(const char *path, const double *v, size_t rows, size_t cols,
                      const double *extent, int cmap, const char *bar_label,
                      const dfq_plot_opts *opts);
+
+/* Scatter plot of the points (x[i], y[i]), i < n, each coloured by its value v[i] in the colour
+ * map, with a colour bar labelled bar_label (the true state of a task's observations coloured
+ * by one of its numbers, or by the state value). Points whose value is not finite are drawn
+ * black ("no data"), those whose x or y is not finite are skipped. The colour scale spans the
+ * finite values of the points drawn, or opts->vmin .. opts->vmax when vmin < vmax. */
+int dfq_plot_draw_value_scatter(dfq_plot_figure **out, const double *x, const double *y, const double *v,
+                                size_t n, int cmap, const char *bar_label, const dfq_plot_opts *opts);
+int dfq_plot_value_scatter(const char *path, const double *x, const double *y, const double *v, size_t n,
+                           int cmap, const char *bar_label, const dfq_plot_opts *opts);
 
 /* A grid of n grey images img[k][h][w] (intensities in [0, 1], clamped), image k at row k / cols
  * and column k % cols, each pixel magnified to scale x scale, `spacing` pixels of grey level

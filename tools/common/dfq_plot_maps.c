@@ -1,5 +1,5 @@
-/* dfq_plot_maps.c: heat maps with a colour bar, and grids of grey images (dfq_plot.h),
- * drawn with the helpers of dfq_plot.c. */
+/* dfq_plot_maps.c: heat maps and scatter plots coloured by a value, each with a colour bar,
+ * and grids of grey images (dfq_plot.h), drawn with the helpers of dfq_plot.c. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -90,6 +90,21 @@ static void colour_bar(fig *f, int cmap, const double *bt, size_t nbt, double bs
                   (bt0 + bb) / 2, bar_label, INK, T_ROTATE | T_CENTER);
 }
 
+/* The colour scale from the range vmin .. vmax of the finite values (vmin > vmax: none), or
+ * that of opts. */
+static void finish_scale(const dfq_plot_opts *opts, double *vmin, double *vmax)
+{
+    if (opts && opts->vmin < opts->vmax) {
+        *vmin = opts->vmin;
+        *vmax = opts->vmax;
+    } else if (*vmin > *vmax) { /* no data at all */
+        *vmin = 0.0;
+        *vmax = 1.0;
+    } else if (*vmin == *vmax) {
+        plot_pad_range(vmin, vmax, 0.0);
+    }
+}
+
 /* The colour scale of a heat map: the finite values' range, or that of opts; *missing: 1 if a
  * cell has no data. */
 static void heat_scale(const double *v, size_t cells, const dfq_plot_opts *opts, double *vmin,
@@ -104,15 +119,30 @@ static void heat_scale(const double *v, size_t cells, const dfq_plot_opts *opts,
         else
             *missing = 1;
     }
-    if (opts && opts->vmin < opts->vmax) {
-        *vmin = opts->vmin;
-        *vmax = opts->vmax;
-    } else if (*vmin > *vmax) { /* no data at all */
-        *vmin = 0.0;
-        *vmax = 1.0;
-    } else if (*vmin == *vmax) {
-        plot_pad_range(vmin, vmax, 0.0);
-    }
+    finish_scale(opts, vmin, vmax);
+}
+
+/* The colour bar's ticks for a figure H pixels high and the width the bar, its labels and its
+ * title take right of the plot. */
+typedef struct bar_layout {
+    double ticks[DFQ_PLOT_MAX_TICKS], step, text, extra;
+    size_t nticks;
+} bar_layout;
+
+static int measure_bar(bar_layout *b, int H, double vmin, double vmax, int missing, const char *bar_label)
+{
+    b->nticks = dfq_plot_nice_ticks(vmin, vmax, (size_t)clampi((H - 100) / 55, 3, 10), b->ticks,
+                                    DFQ_PLOT_MAX_TICKS, &b->step);
+    dfq_plot_figure *scratch;
+    int rc = plot_figure_create(&scratch);
+    if (rc < 0)
+        return rc;
+    b->text = plot_max_label_width(scratch->cr, b->ticks, b->nticks, b->step);
+    if (missing)
+        b->text = fmax(b->text, plot_text_width(scratch->cr, NO_DATA, 0) - TICK_LEN);
+    dfq_plot_figure_destroy(scratch);
+    b->extra = 26 + BAR_W + TICK_LEN + LABEL_GAP + b->text + (bar_label ? 12 + LINE_H : 0);
+    return 0;
 }
 
 int dfq_plot_draw_heatmap(dfq_plot_figure **out, const double *v, size_t rows, size_t cols,
@@ -132,30 +162,21 @@ int dfq_plot_draw_heatmap(dfq_plot_figure **out, const double *v, size_t rows, s
     double vmin, vmax;
     int missing;
     heat_scale(v, rows * cols, opts, &vmin, &vmax, &missing);
-    /* The colour bar's ticks, so that the space for their labels can be reserved. */
     int H = opts && opts->height > 0 ? opts->height : 560;
-    double bt[DFQ_PLOT_MAX_TICKS], bstep;
-    size_t nbt = dfq_plot_nice_ticks(vmin, vmax, (size_t)clampi((H - 100) / 55, 3, 10), bt,
-                                     DFQ_PLOT_MAX_TICKS, &bstep);
-    dfq_plot_figure *scratch;
-    int rc = plot_figure_create(&scratch);
+    bar_layout bar;
+    int rc = measure_bar(&bar, H, vmin, vmax, missing, bar_label);
     if (rc < 0)
         return rc;
-    double bar_text = plot_max_label_width(scratch->cr, bt, nbt, bstep);
-    if (missing)
-        bar_text = fmax(bar_text, plot_text_width(scratch->cr, NO_DATA, 0) - TICK_LEN);
-    dfq_plot_figure_destroy(scratch);
-    double extra = 26 + BAR_W + TICK_LEN + LABEL_GAP + bar_text + (bar_label ? 12 + LINE_H : 0);
     double aspect = clampd((ex[1] - ex[0]) / (ex[3] - ex[2]), 0.25, 4.0);
     fig f;
-    rc = plot_fig_create(&f, opts, ex[0], ex[1], ex[2], ex[3], 0, H, extra, aspect);
+    rc = plot_fig_create(&f, opts, ex[0], ex[1], ex[2], ex[3], 0, H, bar.extra, aspect);
     if (rc < 0)
         return rc;
     f.F->info.vmin = vmin;
     f.F->info.vmax = vmax;
     heat_cells(&f, v, rows, cols, cmap, vmin, vmax);
     plot_fig_frame(&f);
-    colour_bar(&f, cmap, bt, nbt, bstep, bar_text, bar_label);
+    colour_bar(&f, cmap, bar.ticks, bar.nticks, bar.step, bar.text, bar_label);
     return plot_figure_finish(f.F, DFQ_OK, out);
 }
 
@@ -165,6 +186,66 @@ int dfq_plot_heatmap(const char *path, const double *v, size_t rows, size_t cols
 {
     dfq_plot_figure *f;
     int rc = dfq_plot_draw_heatmap(&f, v, rows, cols, extent, cmap, bar_label, opts);
+    return plot_write_and_destroy(f, rc, path);
+}
+
+/* ---- scatter plots coloured by a value ---------------------------------------------------- */
+
+int dfq_plot_draw_value_scatter(dfq_plot_figure **out, const double *x, const double *y, const double *v,
+                                size_t n, int cmap, const char *bar_label, const dfq_plot_opts *opts)
+{
+    if (!out)
+        return DFQ_ERR_INVALID;
+    *out = NULL;
+    if (n > 0 && (!x || !y || !v))
+        return DFQ_ERR_INVALID;
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY, vmin = INFINITY, vmax = -INFINITY;
+    int missing = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(x[i]) || !isfinite(y[i]))
+            continue;
+        plot_widen(&x0, &x1, x[i]);
+        plot_widen(&y0, &y1, y[i]);
+        if (isfinite(v[i]))
+            plot_widen(&vmin, &vmax, v[i]);
+        else
+            missing = 1;
+    }
+    finish_scale(opts, &vmin, &vmax);
+    plot_axis_ranges(opts, &x0, &x1, &y0, &y1, 0.04, 0.04);
+    int H = opts && opts->height > 0 ? opts->height : 560;
+    bar_layout bar;
+    int rc = measure_bar(&bar, H, vmin, vmax, missing, bar_label);
+    fig f;
+    if (!rc)
+        rc = plot_fig_create(&f, opts, x0, x1, y0, y1, 0, H, bar.extra, 1.0);
+    if (rc < 0)
+        return rc;
+    dfq_plot_info *in = &f.F->info;
+    in->vmin = vmin;
+    in->vmax = vmax;
+    plot_fig_grid(&f);
+    plot_clip_to_plot(&f);
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(x[i]) || !isfinite(y[i]))
+            continue;
+        int ok = isfinite(v[i]);
+        dfq_plot_color k = ok ? dfq_plot_colormap(cmap, (v[i] - vmin) / (vmax - vmin)) : BLACK;
+        plot_marker(f.cr, fig_px(&f, x[i]), fig_py(&f, y[i]), DFQ_PLOT_CIRCLE, 6, k, 0.85);
+        in->points += (size_t)ok;
+        in->missing += (size_t)!ok;
+    }
+    cairo_reset_clip(f.cr);
+    plot_fig_frame(&f);
+    colour_bar(&f, cmap, bar.ticks, bar.nticks, bar.step, bar.text, bar_label);
+    return plot_figure_finish(f.F, DFQ_OK, out);
+}
+
+int dfq_plot_value_scatter(const char *path, const double *x, const double *y, const double *v, size_t n,
+                           int cmap, const char *bar_label, const dfq_plot_opts *opts)
+{
+    dfq_plot_figure *f;
+    int rc = dfq_plot_draw_value_scatter(&f, x, y, v, n, cmap, bar_label, opts);
     return plot_write_and_destroy(f, rc, path);
 }
 
