@@ -589,6 +589,26 @@ slotcar)
   # the slot car's rewards are metres of progress: a return of whole steps would be the maze's
   awk -F, 'NR > 1 && $2 != int($2) { frac = 1 } END { exit !frac }' "$tmp/run/curve.csv" ||
     fail "the evaluations are whole numbers (steps, not the world's rewards): $(cat "$tmp/run/curve.csv")"
+  # dfq-run-report's pictures of the car's own states: one row per stored observation (the n
+  # transitions and the first image of each of the 3 episodes), the true states of the log's
+  # observations (from row to row within an episode the distance is the mean of the two speeds
+  # times the step of 0.1 s; a pair across an episode's start or the track's end is exempt),
+  # the same in every CSV, and V at every row
+  for f in feature_space_position feature_space_speed value_function; do
+    for e in png svg csv; do [ -s "$tmp/run/$f.$e" ] || fail "dfq-run-report wrote no $f.$e"; done
+  done
+  [ ! -e "$tmp/run/feature_space.png" ] || fail "the maze's tiling drawn for the slot car"
+  rows=$(($(wc -l < "$tmp/run/value_function.csv") - 1))
+  [ "$rows" -eq $((n + 3)) ] || fail "value_function.csv has $rows rows for $n transitions of 3 episodes"
+  head -n 1 "$tmp/run/value_function.csv" | grep -qx 'observation,position,speed,V' || fail "value_function.csv's header"
+  paste -d, "$tmp/run/feature_space_position.csv" "$tmp/run/feature_space_speed.csv" "$tmp/run/value_function.csv" |
+    awk -F, 'NR > 1 && ($4 != $10 || $8 != $11 || $1 != $9 || $2 != $6) { bad++ } END { exit bad > 0 }' ||
+    fail "the CSVs disagree on the observations' codes or states"
+  awk -F, -v episodes=3 'NR > 2 && $2 >= s - 1 { d = $2 - s; checked++
+      if (d - 0.5 * (v + $3) * 0.1 > 1e-5 || 0.5 * (v + $3) * 0.1 - d > 1e-5) broken++ }
+    NR > 1 { s = $2; v = $3; if ($4 !~ /nan/) valued++ }
+    END { exit !(checked > (NR - 1) / 2 && broken <= episodes - 1 && valued == NR - 1) }' "$tmp/run/value_function.csv" ||
+    fail "value_function.csv: the states do not follow the car's dynamics, or V is missing"
   # the log replays to the same models with the run's options, and velocity was in them
   "$dfqlog" replay "$tmp/run/transitions.lcmlog" --run "$tmp/rep" --topology "$topo" "${car[@]:2}" \
     --quiet > "$tmp/rep.out" 2>&1 || { cat "$tmp/rep.out"; fail "dfq-log replay failed"; }
@@ -647,6 +667,18 @@ gym)
   [ -f "$tmp/run/models/autoencoder-gen1.dfq" ] || fail "no trained generation"
   "$dfqlog" check-models "$tmp/run/models" --topology 40x30,r9:20x15,64,2 > "$tmp/models.out" ||
     { cat "$tmp/models.out"; fail "the models do not load"; }
+  # dfq-run-report's pictures of the car's true states (the position and velocity Gymnasium
+  # gave): a row per stored observation (80 transitions, the first image of each of the 2
+  # episodes), each position the last one plus the new velocity (MountainCar's update; exempt:
+  # the episode's start and a stop at the left wall), V at every row
+  for f in feature_space_position feature_space_velocity value_function; do
+    for e in png svg csv; do [ -s "$tmp/run/$f.$e" ] || fail "dfq-run-report wrote no $f.$e"; done
+  done
+  head -n 1 "$tmp/run/value_function.csv" | grep -qx 'observation,position,velocity,V' || fail "value_function.csv's header"
+  awk -F, 'NR > 2 { d = $2 - x - $3; if (d > 1e-5 || d < -1e-5) broken += $2 > -1.19999 }
+    NR > 1 { x = $2; if ($4 !~ /nan/) valued++ }
+    END { exit !(NR - 1 == 82 && broken <= 1 && valued == NR - 1) }' "$tmp/run/value_function.csv" ||
+    fail "value_function.csv: not 82 rows, states that are not MountainCar's, or V missing"
   [ "$(cut -d, -f2 "$tmp/run/curve.csv" | tail -n +2 | sort -u)" = "-40.0000" ] ||
     fail "evaluations: $(cat "$tmp/run/curve.csv")"
   echo "PASS: MountainCar-v0 through the daemons: $n transitions of 40 x 30, 3 actions, task recorded, models load"

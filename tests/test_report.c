@@ -2,19 +2,27 @@
  * curve.csv's evaluations read back as written (the header skipped, a missing file an error
  * with nothing allocated), the code box of a value-function picture (exact bounds; a collapsed
  * or empty side widened to 1e-3 about its middle), the feature space refused for a sensor
- * whose images are not the policy's inputs, and the scatter's CSV (free cells numbered by
- * the 6 x 6 tiling, wall cells -1, states that are not finite skipped). */
+ * whose images are not the policy's inputs, the scatter's CSV (free cells numbered by the
+ * 6 x 6 tiling, wall cells -1, states that are not finite skipped), and a task's own
+ * pictures after three slot-car episodes with velocity features: one CSV row per stored
+ * observation, the recorded true states those of the stored images (each image rendered
+ * again from its state; every step's distance the mean of its two speeds times the step
+ * time; every episode opens at its start) and V that of the policy acting on the images. */
 #include "dfq_check.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include "dfq_act.h"
 #include "dfq_error.h"
+#include "dfq_loop.h"
 #include "dfq_report.h"
 #include "dfq_rundir.h"
+#include "dfq_slotcar.h"
 
 static void temp_path(char *buf, size_t size, const char *name)
 {
@@ -115,6 +123,139 @@ START_TEST(scatter_csv_numbers_cells_by_the_tiling)
 }
 END_TEST
 
+/* The rows "observation,a,b,c" of a CSV after its header into rows [cap][3]; their count. */
+static size_t read_rows(const char *path, const char *header, double (*rows)[3], size_t cap)
+{
+    FILE *f = fopen(path, "r");
+    ck_assert_msg(f != NULL, "%s missing", path);
+    char line[256];
+    ck_assert_ptr_nonnull(fgets(line, sizeof line, f));
+    ck_assert_str_eq(line, header);
+    size_t n = 0, id;
+    while (fgets(line, sizeof line, f)) {
+        ck_assert_uint_lt(n, cap);
+        ck_assert_int_eq(sscanf(line, "%zu,%lf,%lf,%lf", &id, &rows[n][0], &rows[n][1], &rows[n][2]), 4);
+        ck_assert_uint_eq(id, n);
+        n++;
+    }
+    fclose(f);
+    return n;
+}
+
+enum { CAR_EPISODES = 3, MAX_OBS = 3 * 101 };
+
+START_TEST(task_pictures_follow_the_stored_observations)
+{
+    const dfq_task *car = dfq_task_slotcar();
+    dfq_sensor sensor = dfq_slotcar_sensor(0.0);
+    dfq_loop_config cfg;
+    dfq_loop_config_default(&cfg);
+    snprintf(cfg.topology, sizeof cfg.topology, "48x32,20,2");
+    cfg.first_training = 60;
+    cfg.autoencoder.pretrain_epochs = 30;
+    cfg.autoencoder.finetune_epochs = 30;
+    cfg.autoencoder.threads = 1;
+    cfg.velocity = 1;
+    cfg.approximator = DFQ_APPROX_KERNEL; /* V varies with every feature, the velocity ones too */
+    cfg.seed = 3;
+    dfq_loop *loop;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), 0);
+    dfq_policy *policy;
+    ck_assert_int_eq(dfq_policy_create(&policy, dfq_loop_encoder(loop), NULL, cfg.actions, 1), 0);
+    dfq_report_states st;
+    dfq_report_states_init(&st, car->state_dim, car->state_names);
+    dfq_sensor recording = dfq_report_states_sensor(&st, &sensor);
+    dfq_rng world, act;
+    dfq_rng_seed(&world, 5);
+    dfq_rng_seed(&act, 6);
+    size_t first[CAR_EPISODES + 1] = {0}; /* each episode's first observation */
+    dfq_task_state starts[CAR_EPISODES];
+    for (int e = 0; e < CAR_EPISODES; e++) {
+        car->random_start(car, &world, &starts[e]);
+        ck_assert_int_eq(dfq_act_episode(loop, policy, car, &recording, &starts[e], 0.2, &world, &act, NULL), 0);
+        ck_assert_int_eq(dfq_report_states_episode(&st, dfq_loop_observations(loop)), 0);
+        first[e + 1] = dfq_loop_observations(loop);
+        ck_assert_int_eq(dfq_loop_update(loop, NULL), 0);
+        dfq_policy_destroy(policy);
+        ck_assert_int_eq(dfq_policy_create(&policy, dfq_loop_encoder(loop), dfq_loop_qfunction(loop), cfg.actions, 1), 0);
+    }
+    size_t n = dfq_loop_observations(loop), encoded;
+    const float *codes = dfq_loop_codes(loop, &encoded);
+    ck_assert_uint_eq(st.n, n);
+    ck_assert_uint_eq(encoded, n);
+    ck_assert_int_ge(dfq_loop_generation(loop), 1);
+    ck_assert_uint_eq(dfq_approx_dim(dfq_loop_qfunction(loop)), 4); /* (z, z - z_prev) */
+    char dir[256], path[512];
+    temp_path(dir, sizeof dir, "task");
+    ck_assert_int_eq(mkdir(dir, 0755), 0);
+    ck_assert_int_eq(dfq_report_task_pictures(dir, &st, codes, 2, dfq_loop_qfunction(loop), 1), 0);
+    static double pos[MAX_OBS][3], speed[MAX_OBS][3], value[MAX_OBS][3];
+    ck_assert_uint_le(n, MAX_OBS);
+    snprintf(path, sizeof path, "%s/feature_space_position.csv", dir);
+    ck_assert_uint_eq(read_rows(path, "observation,z1,z2,position\n", pos, MAX_OBS), n);
+    snprintf(path, sizeof path, "%s/feature_space_speed.csv", dir);
+    ck_assert_uint_eq(read_rows(path, "observation,z1,z2,speed\n", speed, MAX_OBS), n);
+    snprintf(path, sizeof path, "%s/value_function.csv", dir);
+    ck_assert_uint_eq(read_rows(path, "observation,position,speed,V\n", value, MAX_OBS), n);
+    const size_t px = (size_t)sensor.width * (size_t)sensor.height;
+    uint8_t image[DFQ_SLOTCAR_IMAGE_WIDTH * DFQ_SLOTCAR_IMAGE_HEIGHT];
+    float prev[2], code[2];
+    size_t finite = 0, moving = 0, velocity_matters = 0;
+    dfq_rng unused;
+    dfq_rng_seed(&unused, 1);
+    for (int e = 0; e < CAR_EPISODES; e++)
+        for (size_t k = first[e]; k < first[e + 1]; k++) {
+            const double *s = st.v + 2 * k;
+            /* the state is the stored image's: rendered again it gives the same bytes */
+            dfq_task_state ts = {{s[0], s[1]}};
+            ck_assert_int_eq(sensor.observe(&sensor, &ts, &unused, image), 0);
+            ck_assert_int_eq(memcmp(image, dfq_loop_observation(loop, k), px), 0);
+            if (k == first[e]) { /* the episode's start, both numbers */
+                ck_assert_double_eq_tol(s[0], starts[e].v[0], 1e-12);
+                ck_assert_double_eq_tol(s[1], starts[e].v[1], 1e-12);
+            } else { /* the step's distance: the mean of the two speeds times 0.1 s */
+                double d = fmod(s[0] - s[-2] + dfq_slotcar_length(), dfq_slotcar_length());
+                ck_assert_double_eq_tol(d, 0.5 * (s[-1] + s[1]) * DFQ_SLOTCAR_DT, 1e-9);
+                moving += d > 1e-3;
+            }
+            ck_assert_double_eq_tol(pos[k][2], s[0], 1e-6);
+            ck_assert_double_eq_tol(speed[k][2], s[1], 1e-6);
+            ck_assert_double_eq_tol(value[k][0], s[0], 1e-6);
+            ck_assert_double_eq_tol(value[k][1], s[1], 1e-6);
+            ck_assert_double_eq_tol(pos[k][0], codes[2 * k], 1e-6);
+            ck_assert_double_eq_tol(speed[k][1], codes[2 * k + 1], 1e-6);
+            /* V as the policy computes it acting on the image after its predecessor's */
+            int a;
+            double v;
+            ck_assert_int_eq(dfq_policy_act_after(policy, dfq_loop_observation(loop, k), k == first[e] ? NULL : prev,
+                                                  1, 0.0, &unused, &a, code, &v), 0);
+            double v0;
+            ck_assert_int_eq(dfq_policy_act_after(policy, dfq_loop_observation(loop, k), NULL, 1, 0.0, &unused, &a,
+                                                  code, &v0), 0);
+            memcpy(prev, code, sizeof prev);
+            velocity_matters += v0 != v;
+            if (!isnan(value[k][2])) {
+                ck_assert_double_eq_tol(value[k][2], v, 1e-5);
+                finite++;
+            }
+        }
+    ck_assert_uint_gt(finite, n / 2);
+    ck_assert_uint_gt(moving, n / 2);
+    ck_assert_uint_gt(velocity_matters, n / 10); /* (the check of V sees the velocity features) */
+    const char *pictures[] = {"feature_space_position", "feature_space_speed", "value_function"};
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            snprintf(path, sizeof path, "%s/%s.%s", dir, pictures[i], (const char *[]){"png", "svg", "csv"}[j]);
+            ck_assert_msg(access(path, R_OK) == 0, "%s missing", path);
+            unlink(path);
+        }
+    rmdir(dir);
+    dfq_report_states_free(&st);
+    dfq_policy_destroy(policy);
+    dfq_loop_destroy(loop);
+}
+END_TEST
+
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("report");
@@ -123,6 +264,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, code_box_is_exact_or_widened);
     tcase_add_test(tc, feature_space_needs_the_policys_images);
     tcase_add_test(tc, scatter_csv_numbers_cells_by_the_tiling);
+    tcase_add_test(tc, task_pictures_follow_the_stored_observations);
     suite_add_tcase(s, tc);
     return s;
 }

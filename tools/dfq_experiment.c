@@ -8,7 +8,8 @@
  * loop (lib/dfq_loop) after every episode, and the greedy evaluation from the 30 start states
  * after every episode (lib/dfq_eval). Writes a run folder: curve.csv, the model of every
  * generation, learning_curve, feature_space and value_function as .png and .svg (with their
- * CSV data; the camera also observations, eight of its images), summary.txt (its last line
+ * CSV data; another task: feature_space_STATE for each true-state number; the camera also
+ * observations, eight of its images), summary.txt (its last line
  * says whether the run is complete) and options.txt, from which --resume continues an
  * incomplete run by replaying its episodes from the seed. The daemons run the same loop over
  * LCM (tools/dfq-run, tools/dfq-camera-run); this tool is the reproducible reference. */
@@ -200,6 +201,8 @@ typedef struct experiment {
     const dfq_task *task;
     dfq_sensor sensor;
     dfq_camsim *cam; /* --sensor camera */
+    dfq_report_states states; /* a task other than the maze: the true states of the stored */
+    dfq_sensor recording;     /* observations, recorded through this sensor while acting */
     dfq_loop *loop;
     dfq_policy *policy;
     dfq_rng start_rng, noise_rng, act_rng, eval_rng;
@@ -470,7 +473,9 @@ static int create_sensor(experiment *r)
 }
 
 /* The run's pictures: its learning curve, the feature space of its encoder on the sensor's
- * images of every free position, and its state-value function over the codes it learnt on. */
+ * images of every free position, and its state-value function over the codes it learnt on;
+ * for another task the codes of its stored observations coloured by their true states and the
+ * state value over the true state. */
 static int write_pictures(const experiment *r)
 {
     const options *o = &r->o;
@@ -492,6 +497,15 @@ static int write_pictures(const experiment *r)
     const dfq_approx *q = dfq_loop_qfunction(r->loop);
     size_t encoded = 0;
     const float *codes = dfq_loop_codes(r->loop, &encoded);
+    if (!task_kinds[o->task].maze) {
+        dfq_report_states done = r->states; /* the observations the last update encoded */
+        done.n = encoded < done.n ? encoded : done.n;
+        if (rc || !encoded)
+            return rc;
+        return done.n < encoded ? DFQ_ERR_STATE
+                                : dfq_report_task_pictures(o->out, &done, codes, dfq_policy_code_size(r->policy), q,
+                                                           dfq_loop_generation(r->loop));
+    }
     if (!rc && q && encoded && dfq_approx_dim(q) == 2) {
         float lo[2], hi[2];
         dfq_report_code_box(codes, encoded, lo, hi);
@@ -584,8 +598,11 @@ static int one_episode(experiment *r, long episode, int *stop)
     int replaying = (size_t)episode <= r->n_stored;
     double t0 = dfq_train_clock();
     dfq_act_stats act;
-    int rc = dfq_act_episode(r->loop, r->policy, r->task, &r->sensor, &s0, o->epsilon, &r->noise_rng,
-                             &r->act_rng, &act);
+    const dfq_sensor *acting = task_kinds[o->task].maze ? &r->sensor : &r->recording;
+    int rc = dfq_act_episode(r->loop, r->policy, r->task, acting, &s0, o->epsilon, &r->noise_rng, &r->act_rng,
+                             &act);
+    if (!rc && acting == &r->recording)
+        rc = dfq_report_states_episode(&r->states, dfq_loop_observations(r->loop));
     double t1 = dfq_train_clock();
     dfq_loop_report rep;
     if (!rc && dfq_loop_training_due(r->loop))
@@ -716,6 +733,10 @@ static int start_run(experiment *r)
     int rc = create_sensor(r);
     if (rc)
         return rc;
+    if (!task_kinds[o->task].maze) {
+        dfq_report_states_init(&r->states, r->task->state_dim, r->task->state_names);
+        r->recording = dfq_report_states_sensor(&r->states, &r->sensor);
+    }
     configure(r);
     rc = dfq_loop_create(&r->loop, &r->cfg);
     if (rc) {
@@ -804,6 +825,7 @@ static void finish_run(experiment *r)
     dfq_policy_destroy(r->policy);
     dfq_loop_destroy(r->loop);
     dfq_camsim_destroy(r->cam);
+    dfq_report_states_free(&r->states);
     dfq_opts_free(&r->parsed); /* last: a --config file's strings */
 }
 

@@ -4,7 +4,10 @@
  * marked by the 6 x 6 tiling (Figs. 5 and 12) and the state-value function over the feature
  * space (Fig. 12) from models/latest.dfq, and summary.txt from curve.csv and updates.csv. The
  * value function spans the codes of every observation in the trainer's log, as dfq-experiment
- * spans the codes of its stored observations, so the two tools draw the same pictures. */
+ * spans the codes of its stored observations, so the two tools draw the same pictures. For a
+ * task other than the maze (the task_t the trainer recorded in its log) the codes of those
+ * observations coloured by each number of their true state and the state value over the true
+ * state (dfq_report_task_pictures, as dfq-experiment draws them). */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -38,7 +41,8 @@ static const char about[] =
     "Writes DIR/learning_curve.png (from DIR/curve.csv), DIR/feature_space.png and\n"
     "DIR/value_function.png (with their CSV data, from DIR/models/latest.dfq and the\n"
     "codes of the observations in DIR/transitions.lcmlog), each with its .svg, and\n"
-    "DIR/summary.txt.";
+    "DIR/summary.txt. For a task other than the maze: DIR/feature_space_STATE.png for\n"
+    "each true-state number and DIR/value_function.png over the true state.";
 
 #define O options
 static const dfq_opt option_table[] = {
@@ -109,13 +113,18 @@ static int read_csv(const char *path, table *t)
 
 static double cell(const table *t, size_t row, size_t col) { return t->v[row * t->cols + col]; }
 
-/* Codes of the log's observations, stored once per image as the loop stores them. */
+/* The log's observations, stored once per image as the loop stores them: their codes under
+ * the latest encoder, their true states and predecessors, and the task the log recorded. */
 typedef struct codes {
     dfq_policy *policy;
-    size_t pixels, n, cap;
+    size_t pixels, d, n, cap, encoded;
     uint8_t *batch, last[4096];
     int have_last;
-    float lo[2], hi[2];
+    float *z; /* [encoded][d] */
+    dfq_report_states states;
+    int have_task, maze;
+    char names[2][64];
+    const char *name_ptrs[2];
     int rc;
 } codes;
 
@@ -123,49 +132,120 @@ static void flush_batch(codes *c)
 {
     if (!c->n || c->rc)
         return;
-    float *z = malloc(c->n * 2 * sizeof *z);
+    float *z = realloc(c->z, (c->encoded + c->n) * c->d * sizeof *z);
     if (!z) {
         c->rc = DFQ_ERR_NOMEM;
         return;
     }
-    c->rc = dfq_policy_encode(c->policy, c->batch, c->n, z);
-    for (size_t k = 0; k < c->n && !c->rc; k++)
-        for (int i = 0; i < 2; i++) {
-            c->lo[i] = fminf(c->lo[i], z[2 * k + i]);
-            c->hi[i] = fmaxf(c->hi[i], z[2 * k + i]);
-        }
-    free(z);
+    c->z = z;
+    c->rc = dfq_policy_encode(c->policy, c->batch, c->n, z + c->encoded * c->d);
+    c->encoded += c->n;
     c->n = 0;
 }
 
-static void add_image(codes *c, const uint8_t *px)
+/* Stores an image with its state (NULL: none) and predecessor. */
+static void add_image(codes *c, const uint8_t *px, const dfq_proto_obs *o, size_t pred)
 {
+    double state[2] = {o->true_x, o->true_y};
+    if (!c->rc)
+        c->rc = dfq_report_states_add(&c->states, o->has_true_state ? state : NULL, pred);
     memcpy(c->batch + c->n * c->pixels, px, c->pixels);
     if (++c->n == c->cap)
         flush_batch(c);
+}
+
+/* The first possible task_t of the log: whether it is the maze, its state names (the states are
+ * the two numbers an observation_t carries). */
+static void take_task(codes *c, const dfq_eventlog_event *ev)
+{
+    dfq_proto_task t;
+    if (c->have_task || dfq_proto_parse_task(ev->data, ev->size, &t) || dfq_proto_task_check(&t))
+        return;
+    c->have_task = 1;
+    c->maze = !strcmp(t.name, "maze");
+    for (int j = 0; j < 2; j++) {
+        snprintf(c->names[j], sizeof c->names[j], "%s", j < t.state_dim && t.state_names[j] ? t.state_names[j] : j ? "y" : "x");
+        c->name_ptrs[j] = c->names[j];
+    }
 }
 
 static int on_event(void *user, const dfq_eventlog_event *ev)
 {
     codes *c = user;
     dfq_proto_transition t;
+    if (!strcmp(ev->channel, DFQ_CHANNEL_TASK))
+        take_task(c, ev);
     int ours = !strcmp(ev->channel, DFQ_CHANNEL_TRANSITION) || !strcmp(ev->channel, DFQ_CHANNEL_FLEET_TRANSITION);
     if (!ours || dfq_proto_parse_transition(ev->data, ev->size, &t) ||
         dfq_proto_transition_check(&t, c->pixels))
         return 0;
     if (!c->have_last || memcmp(c->last, t.obs.pixels, c->pixels) != 0)
-        add_image(c, t.obs.pixels);
-    add_image(c, t.next.pixels);
+        add_image(c, t.obs.pixels, &t.obs, c->states.n); /* an episode's start */
+    add_image(c, t.next.pixels, &t.next, c->states.n - 1);
     memcpy(c->last, t.next.pixels, c->pixels);
     c->have_last = 1;
     return c->rc;
 }
 
-/* The latest model's feature space (one noisy image of every position) and its value function
- * over the codes of every observation in the trainer's log. 0 or 1 (message printed). */
-static int write_model_pictures(const options *o)
+/* The codes, states and task of the observations in the trainer's log (c->rc: why not). */
+static void scan_log(const options *o, dfq_policy *policy, codes *c)
+{
+    char path[4096];
+    *c = (codes){.policy = policy, .pixels = dfq_policy_inputs(policy), .d = dfq_policy_code_size(policy),
+                 .cap = 1024, .maze = 1, .name_ptrs = {"x", "y"}};
+    dfq_report_states_init(&c->states, 2, c->name_ptrs);
+    if (c->pixels > sizeof c->last) {
+        c->rc = DFQ_ERR_SIZE;
+        return;
+    }
+    c->batch = malloc(c->cap * c->pixels);
+    join(path, sizeof path, o->run, "transitions.lcmlog");
+    int rc = c->batch ? dfq_eventlog_scan(path, on_event, c, NULL) : DFQ_ERR_NOMEM;
+    flush_batch(c);
+    free(c->batch);
+    c->batch = NULL;
+    if (rc && !c->rc)
+        c->rc = rc;
+}
+
+/* The maze's pictures: the feature space of one noisy image of every position, and the value
+ * function over the codes of every observation in the trainer's log (c). 0 or 1. */
+static int maze_pictures(const options *o, dfq_policy *policy, const codes *c, int generation)
 {
     char path[4096], csv[4096], text[256];
+    int failed = 0, rc;
+    snprintf(text, sizeof text, "feature space, generation %d", generation);
+    join(path, sizeof path, o->run, "feature_space.png");
+    join(csv, sizeof csv, o->run, "feature_space.csv");
+    dfq_sensor sensor = dfq_task_maze_sensor(o->noise);
+    if ((rc = dfq_report_feature_space(&sensor, policy, (uint64_t)o->seed + 77, text, csv, path))) {
+        fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
+        failed = 1;
+    }
+    const dfq_approx *q = dfq_policy_qfunction(policy);
+    if (q && c->d == 2 && c->pixels <= sizeof c->last) {
+        float lo[2], hi[2];
+        rc = c->rc ? c->rc : !c->encoded ? DFQ_ERR_EMPTY : 0;
+        dfq_report_code_box(c->z, c->encoded, lo, hi); /* a collapsed feature space still gets a picture */
+        snprintf(text, sizeof text, "state value, generation %d", generation);
+        join(path, sizeof path, o->run, "value_function.png");
+        join(csv, sizeof csv, o->run, "value_function.csv");
+        if (!rc)
+            rc = dfq_report_value_function(q, lo, hi, 100, text, csv, path);
+        if (rc) {
+            fprintf(stderr, PROGRAM ": value function: %s\n", dfq_strerror(rc));
+            failed = 1;
+        }
+    }
+    return failed;
+}
+
+/* The latest model's pictures: the maze's (maze_pictures), or another task's feature space by
+ * its true states and value over them (dfq_report_task_pictures) from the codes of every
+ * observation in the trainer's log. 0 or 1 (message printed). */
+static int write_model_pictures(const options *o)
+{
+    char path[4096];
     uint8_t *buf = NULL;
     size_t len = 0;
     dfq_policy *policy = NULL;
@@ -179,38 +259,21 @@ static int write_model_pictures(const options *o)
         fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
         return 1;
     }
-    snprintf(text, sizeof text, "feature space, generation %d", generation);
-    join(path, sizeof path, o->run, "feature_space.png");
-    join(csv, sizeof csv, o->run, "feature_space.csv");
-    dfq_sensor sensor = dfq_task_maze_sensor(o->noise);
-    if ((rc = dfq_report_feature_space(&sensor, policy, (uint64_t)o->seed + 77, text, csv, path))) {
-        fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
-        failed = 1;
-    }
-    const dfq_approx *q = dfq_policy_qfunction(policy);
-    if (q && dfq_policy_code_size(policy) == 2 && dfq_policy_inputs(policy) <= sizeof((codes *)0)->last) {
-        codes c = {.policy = policy, .pixels = dfq_policy_inputs(policy), .cap = 1024,
-                   .lo = {INFINITY, INFINITY}, .hi = {-INFINITY, -INFINITY}};
-        c.batch = malloc(c.cap * c.pixels);
-        join(path, sizeof path, o->run, "transitions.lcmlog");
-        rc = c.batch ? dfq_eventlog_scan(path, on_event, &c, NULL) : DFQ_ERR_NOMEM;
-        flush_batch(&c);
-        free(c.batch);
+    codes c;
+    scan_log(o, policy, &c);
+    if (c.maze)
+        failed = maze_pictures(o, policy, &c, generation);
+    else {
+        rc = c.rc ? c.rc : c.encoded != c.states.n ? DFQ_ERR_STATE : 0;
         if (!rc)
-            rc = c.rc;
-        if (!rc && !(c.lo[0] <= c.hi[0]))
-            rc = DFQ_ERR_EMPTY;
-        dfq_report_box_widen(c.lo, c.hi); /* a collapsed feature space still gets a picture */
-        snprintf(text, sizeof text, "state value, generation %d", generation);
-        join(path, sizeof path, o->run, "value_function.png");
-        join(csv, sizeof csv, o->run, "value_function.csv");
-        if (!rc)
-            rc = dfq_report_value_function(q, c.lo, c.hi, 100, text, csv, path);
+            rc = dfq_report_task_pictures(o->run, &c.states, c.z, c.d, dfq_policy_qfunction(policy), generation);
         if (rc) {
-            fprintf(stderr, PROGRAM ": value function: %s\n", dfq_strerror(rc));
+            fprintf(stderr, PROGRAM ": the task's pictures in %s: %s\n", o->run, dfq_strerror(rc));
             failed = 1;
         }
     }
+    free(c.z);
+    dfq_report_states_free(&c.states);
     dfq_policy_destroy(policy);
     return failed;
 }

@@ -2,7 +2,9 @@
  * run reports of the daemons' runs (dfq-run-report, dfq-camera-report): the learning curve
  * from curve.csv (the paper's Fig. 11 for one run), the feature space of an encoder with the
  * observations of every free position marked by the 6 x 6 tiling of the maze (Figs. 5 and 12)
- * and the state-value function over the feature space (Fig. 12). curve.csv's header is
+ * and the state-value function over the feature space (Fig. 12); for a task other than the
+ * maze the codes of the stored observations coloured by each true-state number and the state
+ * value over the true state (dfq_report_task_pictures). curve.csv's header is
  * DFQ_RUNDIR_CURVE_HEADER (dfq_rundir.h). */
 #ifndef DFQ_REPORT_H
 #define DFQ_REPORT_H
@@ -57,5 +59,49 @@ void dfq_report_box_widen(float *lo, float *hi);
  * (brightness proportional to the value, as in the paper). */
 int dfq_report_value_function(const dfq_approx *q, const float *lo, const float *hi, size_t n,
                               const char *title, const char *csv_path, const char *png_path);
+
+/* ---- a task other than the maze: its pictures over its true states ------------------------ */
+
+/* The true states of a run's stored observations, in the order the DFQ loop stores them (the
+ * trainer's log, or dfq-experiment's episodes through dfq_report_states_sensor): for each its
+ * dim state numbers (NaN where the observation carried none) and its predecessor in its
+ * episode (itself at an episode's start), from which its velocity features come. */
+typedef struct dfq_report_states {
+    int dim;                  /* 1 .. DFQ_TASK_MAX_STATE */
+    const char *const *names; /* dim names (the task's state_names) */
+    size_t n, cap;
+    double *v;                /* [n][dim] */
+    size_t *pred;             /* [n] */
+    /* dfq_report_states_sensor: the sensor it observes through and the states of the images
+     * of the current episode */
+    const dfq_sensor *inner;
+    double *seen;             /* [nseen][dim] */
+    size_t nseen, seen_cap;
+} dfq_report_states;
+
+/* An empty record of states of dim numbers named names[dim] (the strings must outlive it). */
+void dfq_report_states_init(dfq_report_states *s, int dim, const char *const *names);
+void dfq_report_states_free(dfq_report_states *s);
+/* Appends a stored observation: its state (dim numbers; NULL: unknown) and its predecessor
+ * (its own index s->n at an episode's start). 0 or DFQ_ERR_NOMEM / DFQ_ERR_INVALID. */
+int dfq_report_states_add(dfq_report_states *s, const double *state, size_t pred);
+/* A sensor that observes through inner and remembers the state of every image it makes; after
+ * each episode dfq_report_states_episode(s, the loop's observations) makes them the states
+ * of the episode's stored observations (its first image is not stored again when it equals
+ * the last stored one). s and inner must outlive the sensor. */
+dfq_sensor dfq_report_states_sensor(dfq_report_states *s, const dfq_sensor *inner);
+/* 0, DFQ_ERR_NOMEM, or DFQ_ERR_STATE when `stored` does not fit the episode's images. */
+int dfq_report_states_episode(dfq_report_states *s, size_t stored);
+
+/* The pictures of a task other than the maze, into directory dir, from the codes
+ * [s->n][code_size] (code_size >= 2; the first two drawn) of the stored observations whose
+ * states are s: for every state number NAME, feature_space_NAME.png/.svg/.csv (the codes
+ * coloured by it; NAME with characters other than letters, digits, '-' and '_' as '_'), and
+ * with a Q-function q (NULL: none) of the codes (dim code_size) or of velocity features (dim
+ * 2 code_size: (z, z - z_pred)) and at least two state numbers, value_function.png/.svg/.csv:
+ * V = max_a Q(features, a) at every stored observation (NaN where no action is informed) over
+ * the first two state numbers. CSV rows are the observations in order. 0 or a DFQ_ERR_*. */
+int dfq_report_task_pictures(const char *dir, const dfq_report_states *s, const float *codes, size_t code_size,
+                             const dfq_approx *q, int generation);
 
 #endif
