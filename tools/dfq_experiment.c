@@ -9,10 +9,10 @@
  * after every episode (lib/dfq_eval). Writes a run folder: curve.csv, the model of every
  * generation, learning_curve, feature_space and value_function as .png and .svg (with their
  * CSV data; another task: feature_space_STATE for each true-state number; the camera also
- * observations, eight of its images), summary.txt (its last line
- * says whether the run is complete) and options.txt, from which --resume continues an
- * incomplete run by replaying its episodes from the seed. The daemons run the same loop over
- * LCM (tools/dfq-run, tools/dfq-camera-run); this tool is the reproducible reference. */
+ * observations, eight of its images), summary.txt (its last line says whether the run is
+ * complete) and options.txt, from which --resume continues an incomplete run by replaying its
+ * episodes from the seed. The daemons run the same loop over LCM (tools/dfq-run,
+ * tools/dfq-camera-run); this tool is the reproducible reference. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>

@@ -133,7 +133,7 @@ static void range_label(char *buf, size_t size, const char *name, const double *
             hi = fmax(hi, v[i * stride]);
         }
     if (lo <= hi)
-        snprintf(buf, size, "%s, %.4g .. %.4g", name, lo, hi);
+        snprintf(buf, size, "%s, %.6g .. %.6g", name, lo, hi);
     else
         snprintf(buf, size, "%s (no data)", name);
 }
