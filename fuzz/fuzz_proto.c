@@ -2,12 +2,14 @@
  * accepts (daemons/protocol/dfq_proto.h): the allocation-free views of observation_t,
  * transition_t (with dfq_proto_transition_check and the episode boundaries), model_t,
  * model_chunk_t, evaluation_t, status_request_t, trainer_state_t, model_request_t, update_t,
- * action_t, episode_control_t, drawn_t, status_t, task_t (with dfq_proto_task_check), and a
- * fleet's fleet_transition_t and robot_ack_t (with dfq_proto_robot_ack_check).
+ * action_t, episode_control_t, drawn_t, status_t, task_t and task2_t (with
+ * dfq_proto_task_check and the success rule), and a fleet's fleet_transition_t and
+ * robot_ack_t (with dfq_proto_robot_ack_check).
  *
  * Input: u8 selector, then the message. selector % 16 picks the type (14: fleet_transition_t,
- * 15: robot_ack_t); bit 4 set writes the type's fingerprint over the message's first 8 bytes
- * (so mutations reach the fields).
+ * 15: robot_ack_t), except that 32 (bit 5 with the low four bits 0) picks task2_t, the type
+ * 16; bit 4 set writes the type's fingerprint over the message's first 8 bytes (so mutations
+ * reach the fields).
  *
  * Checks: 0 or DFQ_ERR_MALFORMED; every view's pointers lie inside the message, with the
  * lengths it claims; strings end with their NUL inside the message; a transition that passes
@@ -30,6 +32,7 @@
 #include "lcmtypes/dfq_robot_ack_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
+#include "lcmtypes/dfq_task2_t.h"
 #include "lcmtypes/dfq_task_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
 #include "lcmtypes/dfq_transition_t.h"
@@ -74,18 +77,21 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (size < 1)
         return 0;
     unsigned sel = data[0] % 16, reseal = data[0] & 16;
+    if (sel == 0 && (data[0] & 32))
+        sel = 16; /* task2_t */
     size_t n = size - 1;
     uint8_t *m = fuzz_copy(data + 1, n);
     if (!m)
         return 0;
-    const int64_t hashes[16] = {__dfq_observation_t_get_hash(), __dfq_transition_t_get_hash(),
+    const int64_t hashes[17] = {__dfq_observation_t_get_hash(), __dfq_transition_t_get_hash(),
                                 __dfq_model_t_get_hash(), __dfq_model_chunk_t_get_hash(),
                                 __dfq_evaluation_t_get_hash(), __dfq_status_request_t_get_hash(),
                                 __dfq_trainer_state_t_get_hash(), __dfq_model_request_t_get_hash(),
                                 __dfq_update_t_get_hash(), __dfq_action_t_get_hash(),
                                 __dfq_episode_control_t_get_hash(), __dfq_drawn_t_get_hash(),
                                 __dfq_status_t_get_hash(), __dfq_task_t_get_hash(),
-                                __dfq_fleet_transition_t_get_hash(), __dfq_robot_ack_t_get_hash()};
+                                __dfq_fleet_transition_t_get_hash(), __dfq_robot_ack_t_get_hash(),
+                                __dfq_task2_t_get_hash()};
     if (reseal && n >= 8)
         for (int i = 0; i < 8; i++)
             m[i] = (uint8_t)((uint64_t)hashes[sel] >> (56 - 8 * i));
@@ -205,7 +211,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             ROUND_TRIP(dfq_drawn_t, dfq_proto_parse_drawn, &v, n);
         break;
     }
-    case 13: {
+    case 13: /* task_t */
+    case 16: { /* task2_t: the same view */
         dfq_proto_task v;
         rc = dfq_proto_parse_task(m, n, &v);
         if (rc == 0) {
@@ -221,7 +228,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 FUZZ_CHECK((int64_t)v.width * v.height <= DFQ_OBSERVATION_T_MAX_PIXELS);
                 for (int32_t i = 0; i < v.num_listed; i++)
                     FUZZ_CHECK(isfinite(dfq_proto_task_eval_x(&v, i)));
+                FUZZ_CHECK(v.success >= DFQ_TASK2_T_SUCCESS_TERMINAL && v.success <= DFQ_TASK2_T_SUCCESS_RETURN);
+                FUZZ_CHECK(v.type_version == DFQ_TASK2_T_VERSION || v.success == DFQ_TASK2_T_SUCCESS_TERMINAL);
+                FUZZ_CHECK(dfq_proto_task_success(&v, 1, 0, 0) == (v.success == DFQ_TASK2_T_SUCCESS_TERMINAL ||
+                                                                   (v.success == DFQ_TASK2_T_SUCCESS_RETURN &&
+                                                                    v.success_return <= 0)));
             }
+            char text[64]; /* every rule, a known or an unknown one, in words */
+            dfq_proto_task_success_text(&v, text, sizeof text);
+            FUZZ_CHECK(text[0] != 0);
             FUZZ_CHECK(dfq_proto_task_same(&v, &v));
             FUZZ_CHECK(dfq_proto_task_same_task(&v, &v)); /* reads only inside the message */
         }

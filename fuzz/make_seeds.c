@@ -30,6 +30,7 @@
 #include "dfq_options.h"
 #include "dfq_proto.h"
 #include "dfq_rng.h"
+#include "dfq_slotcar.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_drawn_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
@@ -407,7 +408,17 @@ static void proto_seeds(void)
     static dfq_proto_task_message task;
     if (dfq_proto_task_describe(&task, dfq_task_maze(), 30, 30, "render"))
         die("task", DFQ_ERR_INVALID);
-    PROTO_SEED("task", 13, task_t, &task.msg);
+    PROTO_SEED("task2", 32, task2_t, &task.msg);
+    dfq_task_t task_v1; /* an older world's announcement */
+    dfq_proto_task_v1(&task.msg, &task_v1);
+    PROTO_SEED("task", 13, task_t, &task_v1);
+    if (dfq_proto_task_describe(&task, dfq_task_slotcar(), DFQ_SLOTCAR_IMAGE_WIDTH, DFQ_SLOTCAR_IMAGE_HEIGHT,
+                                "track"))
+        die("task", DFQ_ERR_INVALID);
+    PROTO_SEED("task2-timeout", 32, task2_t, &task.msg); /* the slot car's rule */
+    task.msg.success = DFQ_TASK2_T_SUCCESS_RETURN;
+    task.msg.success_return = -50;
+    PROTO_SEED("task2-return", 32, task2_t, &task.msg);
     dfq_status_request_t r = {1, "trainer", 5};
     PROTO_SEED("status-request", 5, status_request_t, &r);
     dfq_trainer_state_t s;

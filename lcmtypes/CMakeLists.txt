@@ -9,7 +9,7 @@ set(DFQ_LCM_TYPES action_t episode_control_t model_t observation_t status_reques
                   drawn_t
                   transition_t
                   trainer_state_t model_request_t model_chunk_t update_t evaluation_t
-                  log_seal_t task_t fleet_transition_t robot_ack_t)
+                  log_seal_t task_t task2_t fleet_transition_t robot_ack_t)
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(lcm_files "")
 set(gen_sources "")
@@ -57,7 +57,7 @@ add_custom_command(
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${CMAKE_CURRENT_SOURCE_DIR}/dfq_channels.h)
 # A channel line: #define DFQ_CHANNEL_X "NAME" /* dfq_type_t */
-set(channel_re "^#define DFQ_CHANNEL_([A-Z_]+) +(\"[A-Z_]+\") +/\\* dfq_([a-z_]+) \\*/")
+set(channel_re "^#define DFQ_CHANNEL_([A-Z_]+) +(\"[A-Z_]+\") +/\\* dfq_([a-z0-9_]+) \\*/")
 file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/dfq_channels.h channel_lines REGEX "${channel_re}")
 file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/dfq_channels.h all_channel_lines REGEX "^#define DFQ_CHANNEL_")
 list(LENGTH channel_lines n_read)

@@ -43,6 +43,7 @@
 #include "lcmtypes/dfq_observation_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
+#include "lcmtypes/dfq_task2_t.h"
 #include "lcmtypes/dfq_task_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
 #include "lcmtypes/dfq_transition_t.h"
@@ -331,7 +332,7 @@ static int collect_seqs(void *user, const dfq_eventlog_event *ev)
     return 0;
 }
 
-static void publish_task(bus *b, const char *world, int width, int height, void (*forge)(dfq_task_t *));
+static void publish_task(bus *b, const char *world, int width, int height, void (*forge)(dfq_task2_t *));
 
 /* dfq-trainer on the run folder dir (no autoencoder training), once it acknowledges, told the
  * maze's task (it stores no transition before its task). */
@@ -573,13 +574,23 @@ END_TEST
 
 /* The fake world's task: the maze in width x height images from world `world`, changed by
  * `forge` (may be NULL) before it is published. */
-static void publish_task(bus *b, const char *world, int width, int height, void (*forge)(dfq_task_t *))
+static void publish_task(bus *b, const char *world, int width, int height, void (*forge)(dfq_task2_t *))
 {
     static dfq_proto_task_message m;
     ck_assert_int_eq(dfq_proto_task_describe(&m, dfq_task_maze(), width, height, world), 0);
     if (forge)
         forge(&m.msg);
-    ck_assert_int_eq(dfq_task_t_publish(b->lcm, DFQ_CHANNEL_TASK, &m.msg), 0);
+    ck_assert_int_eq(dfq_task2_t_publish(b->lcm, DFQ_CHANNEL_TASK, &m.msg), 0);
+}
+
+/* The same maze as an older world announces it: a task_t (version 1, the maze's rule). */
+static void publish_old_task(bus *b, const char *world, int width, int height)
+{
+    static dfq_proto_task_message m;
+    ck_assert_int_eq(dfq_proto_task_describe(&m, dfq_task_maze(), width, height, world), 0);
+    dfq_task_t v1;
+    dfq_proto_task_v1(&m.msg, &v1);
+    ck_assert_int_eq(dfq_task_t_publish(b->lcm, DFQ_CHANNEL_TASK, &v1), 0);
 }
 
 /* Announces the maze in 30 x 30 images until the agent starts an episode. */
@@ -745,10 +756,10 @@ START_TEST(agent_survives_bad_observations_models_and_no_trainer)
 }
 END_TEST
 
-static void no_actions(dfq_task_t *t) { t->num_actions = 0; }
+static void no_actions(dfq_task2_t *t) { t->num_actions = 0; }
 
 /* 1025 listed starts, one more than a task may have. */
-static void too_many_starts(dfq_task_t *t)
+static void too_many_starts(dfq_task2_t *t)
 {
     static double xs[DFQ_TASK_T_MAX_EVAL_STARTS + 1], ys[DFQ_TASK_T_MAX_EVAL_STARTS + 1];
     for (int i = 0; i <= DFQ_TASK_T_MAX_EVAL_STARTS; i++)
@@ -758,12 +769,16 @@ static void too_many_starts(dfq_task_t *t)
     t->eval_y = ys;
 }
 
-static void another_step_cap(dfq_task_t *t) { t->step_cap = 50; }
+static void another_step_cap(dfq_task2_t *t) { t->step_cap = 50; }
+static void unknown_success_rule(dfq_task2_t *t) { t->success = 4; }
+static void timeout_rule(dfq_task2_t *t) { t->success = DFQ_TASK2_T_SUCCESS_TIMEOUT; }
 
-/* A world that announces impossible tasks, another world's task, a task its observations
- * do not fit (45 x 20: the encoder's 900 pixels, not the images' 30 x 30) and then a change
- * of task: each refused and counted, no episode before a possible task, no action on an
- * observation that does not fit it, and a clean exit. */
+/* A world that announces impossible tasks (an unknown success rule among them), another
+ * world's task, a task its observations do not fit (45 x 20: the encoder's 900 pixels, not
+ * the images' 30 x 30; as an older world's task_t) and then a change of task (of the step
+ * cap, of the success rule): each refused and counted, no episode before a possible task, no
+ * action on an observation that does not fit it, the task2_t of the same maze taken as the
+ * same task, and a clean exit. */
 START_TEST(agent_refuses_impossible_and_changed_tasks)
 {
     char *argv[] = {"dfq-agent", "--mode", "async", "--episodes", "0", "--eval", "none", "--world", "fake",
@@ -777,8 +792,8 @@ START_TEST(agent_refuses_impossible_and_changed_tasks)
     ck_assert_msg(wait_count(b, &b->n_status, 0, 5000) == 0, "no heartbeat from dfq-agent");
     fresh_status(b);
     dfq_status_t s0 = b->st;
-    void (*impossible[])(dfq_task_t *) = {no_actions, too_many_starts};
-    for (int i = 0; i < 2; i++) {
+    void (*impossible[])(dfq_task2_t *) = {no_actions, too_many_starts, unknown_success_rule};
+    for (int i = 0; i < 3; i++) {
         publish_task(b, "fake", 30, 30, impossible[i]);
         fresh_status(b);
         ck_assert_int_eq(b->st.dropped_malformed - s0.dropped_malformed, i + 1);
@@ -790,12 +805,12 @@ START_TEST(agent_refuses_impossible_and_changed_tasks)
     ck_assert_int_eq(b->n_controls, 0);
     ck_assert_msg(strstr(b->detail, "idle"), "detail: %s", b->detail);
 
-    /* a possible task whose image size the observations do not have */
-    publish_task(b, "fake", 45, 20, NULL);
+    /* a possible task whose image size the observations do not have, from an older world */
+    publish_old_task(b, "fake", 45, 20);
     ck_assert_msg(wait_count(b, &b->n_controls, 0, 5000) == 0, "no episode after a possible task");
     drain(b, 300);
     fresh_status(b);
-    ck_assert_int_eq(b->st.dropped_malformed - s0.dropped_malformed, 3); /* the one observation */
+    ck_assert_int_eq(b->st.dropped_malformed - s0.dropped_malformed, 4); /* the one observation */
     ck_assert_int_eq(b->n_controls, 1);
     ck_assert_int_eq(b->n_actions, 0);
 
@@ -805,15 +820,18 @@ START_TEST(agent_refuses_impossible_and_changed_tasks)
     publish_task(b, "fake", 45, 20, another_step_cap);
     fresh_status(b);
     ck_assert_int_eq(b->st.dropped_malformed - s1.dropped_malformed, 1);
-    publish_task(b, "fake", 45, 20, NULL); /* the same task again: nothing to refuse */
+    publish_task(b, "fake", 45, 20, timeout_rule);
     fresh_status(b);
-    ck_assert_int_eq(b->st.dropped_malformed - s1.dropped_malformed, 1);
+    ck_assert_int_eq(b->st.dropped_malformed - s1.dropped_malformed, 2);
+    publish_task(b, "fake", 45, 20, NULL); /* the same task again (a task2_t): nothing to refuse */
+    fresh_status(b);
+    ck_assert_int_eq(b->st.dropped_malformed - s1.dropped_malformed, 2);
     ck_assert_int_eq(b->n_actions, 0);
     stop(b, pid, "dfq-agent");
 }
 END_TEST
 
-static void three_actions(dfq_task_t *t) { t->num_actions = 3; }
+static void three_actions(dfq_task2_t *t) { t->num_actions = 3; }
 
 /* A --model that acts with 4 actions in a world whose task has 3: a clear error, exit 1. */
 START_TEST(agent_refuses_a_model_with_other_actions)

@@ -3,7 +3,8 @@
 # channel of a live run. A 3-episode tools/dfq-run (its own private network namespace)
 # records bus.lcmlog (lcm-logger) and transitions.lcmlog (the trainer's sealed log);
 # tests/SpyDecode.java decodes each message of both as lcm-spy does (the class of its
-# fingerprint among the jars of CLASSPATH; one type per lcmtypes/*.lcm). Every DFQ channel of
+# fingerprint among the jars of CLASSPATH; one type per lcmtypes/*.lcm, one channel per type
+# but task_t, which older worlds sent on DFQ_TASK). Every DFQ channel of
 # the logs must decode, all its messages, as the type that lcmtypes/dfq_channels.h names
 # (through the generated dfq/channels.py); at least the 9 channels of the bus and the trainer's
 # DFQ_LOG_SEAL must be there; LCM's own LCM_SELF_TEST must not decode.
@@ -27,7 +28,8 @@ PYTHONPATH=$build/lcmtypes/python "$python" -c '
 from dfq.channels import CHANNEL_TYPES
 for channel, t in CHANNEL_TYPES.items():
     print(channel, "dfq." + t)' > "$tmp/expected.txt"
-[ "$(wc -l < "$tmp/expected.txt")" -eq "$types" ] || fail "dfq/channels.py: $(cat "$tmp/expected.txt")"
+older=1 # dfq_task_t: read on DFQ_TASK beside its successor dfq_task2_t, no channel of its own
+[ "$(wc -l < "$tmp/expected.txt")" -eq $((types - older)) ] || fail "dfq/channels.py: $(cat "$tmp/expected.txt")"
 n=0
 while read -r word channel type messages undecodable; do
   [ "$word" = channel ] || continue

@@ -1,8 +1,9 @@
-/* dfq_agent_task.c: the task the agent serves, taken from the bus: each world's task_t
- * (DFQ_TASK) is screened, decoded through the view (dfq_proto_parse_task) and judged
- * (dfq_proto_task_check); the first possible one of a world holds for the run (a change is
- * refused and counted), every observation must fit it (dfq_proto_task_fits), and the
- * number of actions, the evaluation starts and the optimal returns come from it. Episodes
+/* dfq_agent_task.c: the task the agent serves, taken from the bus: each world's task2_t (or
+ * an older world's task_t) on DFQ_TASK is screened, decoded through the view
+ * (dfq_proto_parse_task) and judged (dfq_proto_task_check); the first possible one of a world
+ * holds for the run (a change is refused and counted), every observation must fit it
+ * (dfq_proto_task_fits), and the number of actions, the evaluation starts, the optimal
+ * returns and the success rule come from it. Episodes
  * in a world wait for its task; a world silent for --task-timeout seconds is an error. A
  * robot whose trainer is on another bus passes its training world's task on to it. */
 #include <inttypes.h>
@@ -13,7 +14,6 @@
 #include "dfq_agent.h"
 #include "dfq_channels.h"
 #include "dfq_error.h"
-#include "lcmtypes/dfq_task_t.h"
 
 static void refuse(agent *a, const char *channel, const char *world, const char *why)
 {
@@ -52,11 +52,14 @@ static void keep(agent *a, agent_world *w, const lcm_recv_buf_t *rbuf)
     }
     w->has_task = 1;
     const dfq_proto_task *t = &w->task;
+    char success[64];
+    dfq_proto_task_success_text(t, success, sizeof success);
     fprintf(stderr,
             PROGRAM ": %s: the task '%s' of world '%s': %d actions, %d x %d images, step cap %d, %d evaluation "
-                    "starts (%s)%s\n",
+                    "starts (%s)%s, success: %s\n",
             w->name, t->name, t->world, t->num_actions, t->width, t->height, t->step_cap, t->num_eval_starts,
-            t->eval_mode == DFQ_TASK_T_EVAL_AT_STATES ? "listed" : "seeded", t->num_optimal ? ", optimum known" : "");
+            t->eval_mode == DFQ_TASK_T_EVAL_AT_STATES ? "listed" : "seeded", t->num_optimal ? ", optimum known" : "",
+            success);
     if (w == &a->train_w || (w == a->eval_w && a->o.evaluations))
         adopt_actions(a, w);
 }
@@ -76,7 +79,8 @@ void agent_on_task(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     agent_world *w = user;
     agent *a = w->a;
-    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, DFQ_PROTO_TASK_MAX_BYTES, __dfq_task_t_get_hash()))
+    if (!dfq_daemon_accept(&a->ctr, NAME, rbuf, channel, DFQ_PROTO_TASK_MAX_BYTES,
+                           dfq_proto_task_hash(rbuf->data, rbuf->data_size)))
         return;
     dfq_proto_task t;
     if (dfq_proto_parse_task(rbuf->data, rbuf->data_size, &t) != 0) {

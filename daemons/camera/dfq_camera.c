@@ -7,7 +7,7 @@
  * barrel distortion, aliasing, vignetting, uneven lighting, sensor noise) and publishes
  * observation_t through the world server's bus side (daemons/world/dfq_world_bus.h: the
  * subscriptions, counters, status and observation publication of dfq-render), so the agent
- * cannot tell the difference; it announces the maze's task_t in its observations' size
+ * cannot tell the difference; it announces the maze's task2_t in its observations' size
  * (world `camera` or --world) at its start and with every heartbeat.
  *
  * Modes: `screen` (default) pairs each drawn_t of the labyrinth server (dfq-screen) with the

@@ -19,6 +19,7 @@
 #include "lcmtypes/dfq_robot_ack_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
+#include "lcmtypes/dfq_task2_t.h"
 #include "lcmtypes/dfq_task_t.h"
 #include "lcmtypes/dfq_transition_t.h"
 
@@ -526,12 +527,15 @@ int dfq_proto_parse_task(const void *data, size_t size, dfq_proto_task *t)
 {
     memset(t, 0, sizeof *t);
     cursor c;
-    if (!start(&c, data, size, __dfq_task_t_get_hash()))
+    if (start(&c, data, size, __dfq_task2_t_get_hash()))
+        t->type_version = DFQ_TASK2_T_VERSION;
+    else if (start(&c, data, size, __dfq_task_t_get_hash()))
+        t->type_version = DFQ_TASK_T_VERSION;
+    else
         return DFQ_ERR_MALFORMED;
     t->utime = rd_i64(&c);
-    t->body = c.p;
-    t->body_size = c.left;
     t->version = rd_i32(&c);
+    t->common = c.p;
     t->world = rd_string(&c);
     t->name = rd_string(&c);
     t->num_actions = rd_i32(&c);
@@ -549,10 +553,24 @@ int dfq_proto_parse_task(const void *data, size_t size, dfq_proto_task *t)
     t->optimal_be = rd_doubles(&c, t->num_optimal, DFQ_PROTO_TASK_MAX_EVAL_STARTS);
     t->state_dim = rd_i32(&c);
     rd_strings(&c, t->state_dim, 2, t->state_names);
+    t->common_size = c.bad ? 0 : (size_t)(c.p - t->common);
+    t->success = DFQ_TASK2_T_SUCCESS_TERMINAL; /* task_t's rule: the maze's */
+    if (t->type_version == DFQ_TASK2_T_VERSION) {
+        t->success = rd_i8(&c);
+        t->success_return = rd_f64(&c);
+    }
     int rc = finish(&c);
     if (rc)
         memset(t, 0, sizeof *t);
     return rc;
+}
+
+int64_t dfq_proto_task_hash(const void *data, size_t size)
+{
+    cursor c;
+    if (start(&c, data, size, __dfq_task_t_get_hash()))
+        return __dfq_task_t_get_hash();
+    return __dfq_task2_t_get_hash();
 }
 
 static double double_at(const uint8_t *be, int32_t n, int32_t i)
@@ -611,10 +629,23 @@ static const char *check_eval_starts(const dfq_proto_task *t)
     return NULL;
 }
 
+static const char *success_name(int rule);
+
+static const char *check_success(const dfq_proto_task *t)
+{
+    if (!success_name(t->success))
+        return "unknown success rule";
+    if (t->success == DFQ_TASK2_T_SUCCESS_RETURN && !isfinite(t->success_return))
+        return "a success return that is not finite";
+    if (t->success != DFQ_TASK2_T_SUCCESS_RETURN && t->success_return != 0)
+        return "a success return with a rule other than SUCCESS_RETURN";
+    return NULL;
+}
+
 const char *dfq_proto_task_check(const dfq_proto_task *t)
 {
-    if (t->version != DFQ_TASK_T_VERSION)
-        return "unknown task_t version";
+    if (t->version != t->type_version)
+        return "unknown version of the task announcement (task_t: 1, task2_t: 2)";
     if (!t->world || !t->world[0] || !t->name || !t->name[0])
         return "no world or task name";
     if (t->num_actions < 1 || t->num_actions > DFQ_PROTO_TASK_MAX_ACTIONS)
@@ -630,23 +661,56 @@ const char *dfq_proto_task_check(const dfq_proto_task *t)
         return "step cap not in 1 .. 1000000";
     if (t->state_dim < 0 || t->state_dim > 2)
         return "more than two state names";
-    return check_eval_starts(t);
+    why = check_eval_starts(t);
+    return why ? why : check_success(t);
+}
+
+int dfq_proto_task_success(const dfq_proto_task *t, int terminal, int timeout, double ret)
+{
+    switch (t->success) {
+    case DFQ_TASK2_T_SUCCESS_TERMINAL: return terminal != 0;
+    case DFQ_TASK2_T_SUCCESS_TIMEOUT: return !terminal && timeout;
+    case DFQ_TASK2_T_SUCCESS_RETURN: return ret >= t->success_return;
+    default: return 0; /* SUCCESS_NONE (an unknown rule never passes dfq_proto_task_check) */
+    }
+}
+
+/* The name of success rule `rule`; NULL if unknown. */
+static const char *success_name(int rule)
+{
+    static const char *const names[] = {"terminal", "timeout", "none", "return"};
+    return rule >= 0 && rule < (int)(sizeof names / sizeof names[0]) ? names[rule] : NULL;
+}
+
+void dfq_proto_task_success_text(const dfq_proto_task *t, char *text, size_t size)
+{
+    const char *name = success_name(t->success);
+    if (!name)
+        snprintf(text, size, "unknown (%d)", t->success);
+    else if (t->success == DFQ_TASK2_T_SUCCESS_RETURN)
+        snprintf(text, size, "%s >= %g", name, t->success_return);
+    else
+        snprintf(text, size, "%s", name);
+}
+
+/* The shared fields of a and b from byte `skip_a`, `skip_b` of each on, and their success rules. */
+static int same_from(const dfq_proto_task *a, size_t skip_a, const dfq_proto_task *b, size_t skip_b)
+{
+    return a->common && b->common && skip_a <= a->common_size && skip_b <= b->common_size &&
+           a->common_size - skip_a == b->common_size - skip_b &&
+           !memcmp(a->common + skip_a, b->common + skip_b, a->common_size - skip_a) && a->success == b->success &&
+           !memcmp(&a->success_return, &b->success_return, sizeof a->success_return);
 }
 
 int dfq_proto_task_same(const dfq_proto_task *a, const dfq_proto_task *b)
 {
-    return a->body && b->body && a->body_size == b->body_size &&
-           !memcmp(a->body, b->body, a->body_size);
+    return same_from(a, 0, b, 0);
 }
 
 int dfq_proto_task_same_task(const dfq_proto_task *a, const dfq_proto_task *b)
 {
-    /* the body after the version and the world's string (a checked view: both are there) */
-    if (!a->body || !b->body || a->version != b->version)
-        return 0;
-    size_t skip_a = 4 + 4 + strlen(a->world) + 1, skip_b = 4 + 4 + strlen(b->world) + 1;
-    return skip_a <= a->body_size && skip_b <= b->body_size && a->body_size - skip_a == b->body_size - skip_b &&
-           !memcmp(a->body + skip_a, b->body + skip_b, a->body_size - skip_a);
+    /* after the world's string (a parsed view: it is there) */
+    return a->common && b->common && same_from(a, 4 + strlen(a->world) + 1, b, 4 + strlen(b->world) + 1);
 }
 
 const char *dfq_proto_task_fits_transition(const dfq_proto_task *t, const dfq_proto_transition *v)
@@ -673,15 +737,27 @@ const char *dfq_proto_task_fits(const dfq_proto_task *t, const dfq_proto_obs *o)
     return NULL;
 }
 
+/* The success rule of lib task `task` (its success function asked about both ends of an
+ * episode), or -1 if none of the announcement's. */
+static int success_rule(const dfq_task *task)
+{
+    int at_terminal = task->success(task, 1, 0) != 0, at_timeout = task->success(task, 0, 1) != 0;
+    if (at_terminal && at_timeout)
+        return -1;
+    return at_terminal ? DFQ_TASK2_T_SUCCESS_TERMINAL
+                       : at_timeout ? DFQ_TASK2_T_SUCCESS_TIMEOUT : DFQ_TASK2_T_SUCCESS_NONE;
+}
+
 int dfq_proto_task_describe(dfq_proto_task_message *m, const dfq_task *task, int width, int height,
                             const char *world)
 {
     memset(m, 0, sizeof *m);
+    int rule = success_rule(task);
     if (task->state_dim > 2 || task->num_actions > DFQ_PROTO_TASK_MAX_ACTIONS ||
-        task->num_eval_starts > DFQ_PROTO_TASK_MAX_EVAL_STARTS)
+        task->num_eval_starts > DFQ_PROTO_TASK_MAX_EVAL_STARTS || rule < 0)
         return DFQ_ERR_INVALID;
-    dfq_task_t *t = &m->msg;
-    t->version = DFQ_TASK_T_VERSION;
+    dfq_task2_t *t = &m->msg;
+    t->version = DFQ_TASK2_T_VERSION;
     t->world = (char *)world; /* lcm-gen's types are not const; encoding only reads them */
     t->name = (char *)task->name;
     t->num_actions = task->num_actions;
@@ -709,7 +785,19 @@ int dfq_proto_task_describe(dfq_proto_task_message *m, const dfq_task *task, int
     for (int i = 0; i < task->state_dim; i++)
         m->state_names[i] = (char *)task->state_names[i];
     t->state_names = m->state_names;
+    t->success = (int8_t)rule;
     return DFQ_OK;
+}
+
+void dfq_proto_task_v1(const dfq_task2_t *m, dfq_task_t *v1)
+{
+    *v1 = (dfq_task_t){.utime = m->utime, .version = DFQ_TASK_T_VERSION, .world = m->world, .name = m->name,
+                       .num_actions = m->num_actions, .action_names = m->action_names, .width = m->width,
+                       .height = m->height, .step_cap = m->step_cap, .eval_mode = m->eval_mode,
+                       .num_eval_starts = m->num_eval_starts, .num_listed = m->num_listed, .eval_x = m->eval_x,
+                       .eval_y = m->eval_y, .eval_seed = m->eval_seed, .num_optimal = m->num_optimal,
+                       .optimal_returns = m->optimal_returns, .state_dim = m->state_dim,
+                       .state_names = m->state_names};
 }
 
 void dfq_proto_bounds_init(dfq_proto_bounds *b)

@@ -21,6 +21,7 @@
 #include "lcmtypes/dfq_fleet_transition_t.h"
 #include "lcmtypes/dfq_model_request_t.h"
 #include "lcmtypes/dfq_robot_ack_t.h"
+#include "lcmtypes/dfq_task2_t.h"
 #include "lcmtypes/dfq_task_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
 #include "lcmtypes/dfq_update_t.h"
@@ -171,17 +172,20 @@ typedef struct dfq_proto_status {
 } dfq_proto_status;
 int dfq_proto_parse_status(const void *data, size_t size, dfq_proto_status *s);
 
-/* A task_t (a world's announcement of its task): strings checked and pointing into the
- * message, the arrays left in place (read them with the accessors below). Only the bytes are
- * judged here (DFQ_ERR_MALFORMED); whether the task is possible is dfq_proto_task_check's. */
+/* A task announcement: a task2_t (version 2, with the success rule) or an older world's or
+ * log's task_t (version 1: the maze's rule, SUCCESS_TERMINAL), told apart by the fingerprint.
+ * Strings checked and pointing into the message, the arrays left in place (read them with the
+ * accessors below). Only the bytes are judged here (DFQ_ERR_MALFORMED); whether the task is
+ * possible is dfq_proto_task_check's. */
 #define DFQ_PROTO_TASK_MAX_ACTIONS 16
 #define DFQ_PROTO_TASK_MAX_EVAL_STARTS 1024
 #define DFQ_PROTO_TASK_MAX_STEP_CAP 1000000
-/* The largest task_t a daemon decodes: 16 names, 3 x 1024 doubles and a few strings. */
+/* The largest task announcement a daemon decodes: 16 names, 3 x 1024 doubles, a few strings. */
 #define DFQ_PROTO_TASK_MAX_BYTES (64 * 1024)
 typedef struct dfq_proto_task {
     int64_t utime;
-    int32_t version;
+    int32_t type_version; /* the VERSION of the type read: 1 task_t, 2 task2_t */
+    int32_t version;      /* the sender's version field */
     const char *world, *name;
     int32_t num_actions;
     const char *action_names[DFQ_PROTO_TASK_MAX_ACTIONS];
@@ -194,26 +198,39 @@ typedef struct dfq_proto_task {
     const uint8_t *optimal_be; /* num_optimal big-endian doubles */
     int32_t state_dim;
     const char *state_names[2];
-    const uint8_t *body; /* the encoded task after the fingerprint and utime ... */
-    size_t body_size;    /* ... for dfq_proto_task_same */
+    int8_t success;        /* DFQ_TASK2_T_SUCCESS_*; task_t's: SUCCESS_TERMINAL */
+    double success_return; /* SUCCESS_RETURN's threshold; task_t's: 0 */
+    const uint8_t *common; /* the encoded fields from world through state_names, which both ... */
+    size_t common_size;    /* ... types share, for dfq_proto_task_same */
 } dfq_proto_task;
 int dfq_proto_parse_task(const void *data, size_t size, dfq_proto_task *t);
-/* NULL if the task is one the agent and trainer can serve: version 1, 1 .. 16 actions with
- * non-empty distinct names, an image size an observation_t can carry, a step cap in 1 ..
- * 1e6, a known evaluation mode with 1 .. 1024 starts (listed, finite, for EVAL_AT_STATES;
- * none listed for EVAL_SEEDED), an evaluation seed to which a start's index can be added,
- * optimal returns for every start or none, all finite, at
- * most two state names; else what is wrong, for the log and the status detail. */
+/* The fingerprint a daemon screens a message on DFQ_TASK against (dfq_daemon_accept): the
+ * message's own if it is task_t's or task2_t's, else task2_t's (so it is of an unknown type). */
+int64_t dfq_proto_task_hash(const void *data, size_t size);
+/* NULL if the task is one the agent and trainer can serve: its type's version, 1 .. 16
+ * actions with non-empty distinct names, an image size an observation_t can carry, a step
+ * cap in 1 .. 1e6, a known evaluation mode with 1 .. 1024 starts (listed, finite, for
+ * EVAL_AT_STATES; none listed for EVAL_SEEDED), an evaluation seed to which a start's index
+ * can be added, optimal returns for every start or none, all finite, at most two state
+ * names, a known success rule (SUCCESS_RETURN: a finite threshold; the others: 0); else what
+ * is wrong, for the log and the status detail. */
 const char *dfq_proto_task_check(const dfq_proto_task *t);
 /* Evaluation start i (0 <= i < num_listed) and the optimal return of start i (0 <= i <
  * num_optimal); 0 outside. */
 double dfq_proto_task_eval_x(const dfq_proto_task *t, int32_t i);
 double dfq_proto_task_eval_y(const dfq_proto_task *t, int32_t i);
 double dfq_proto_task_optimal(const dfq_proto_task *t, int32_t i);
-/* 1 if a and b announce the same task from the same world (every field but utime). */
+/* 1 if an evaluation episode of task t (checked) that ended so (terminal, timeout: the last
+ * observation's flags; ret: the sum of its rewards) is a success by the task's rule. */
+int dfq_proto_task_success(const dfq_proto_task *t, int terminal, int timeout, double ret);
+/* Task t's success rule in words, for logs: "terminal", "timeout", "none", "return >= R", or
+ * "unknown (N)"; at most size bytes with the NUL (64 hold every rule). */
+void dfq_proto_task_success_text(const dfq_proto_task *t, char *text, size_t size);
+/* 1 if a and b announce the same task from the same world (every field but utime and the
+ * version: a task_t is the task2_t of the same fields with SUCCESS_TERMINAL). */
 int dfq_proto_task_same(const dfq_proto_task *a, const dfq_proto_task *b);
-/* 1 if a and b announce the same task, from whichever worlds (every field but utime and world):
- * a trainer learns one task from every world that serves it. */
+/* 1 if a and b announce the same task, from whichever worlds (as dfq_proto_task_same, the world
+ * aside): a trainer learns one task from every world that serves it. */
 int dfq_proto_task_same_task(const dfq_proto_task *a, const dfq_proto_task *b);
 /* NULL if observation o fits task t (its image size, with exactly width x height pixels; an
  * action below num_actions or -1; its step within the cap); else what does not. */
@@ -222,13 +239,15 @@ const char *dfq_proto_task_fits(const dfq_proto_task *t, const dfq_proto_obs *o)
  * observations (dfq_proto_task_fits) and its action; else why not. */
 const char *dfq_proto_task_fits_transition(const dfq_proto_task *t, const dfq_proto_transition *v);
 
-/* The task_t that announces lib task `task`, seen in images of width x height, served by
+/* The task2_t that announces lib task `task`, seen in images of width x height, served by
  * world `world`: its evaluation starts listed (EVAL_AT_STATES, the first two state numbers),
- * its optimal returns when the task knows them. The arrays live in *m; m->msg is ready to
- * publish while *m and the task live. DFQ_ERR_INVALID for a task the message cannot carry
- * (more than two state numbers, more starts or actions than allowed). */
+ * its optimal returns when the task knows them, its success rule read from task->success
+ * (success(1, 0) alone: SUCCESS_TERMINAL; success(0, 1) alone: SUCCESS_TIMEOUT; neither:
+ * SUCCESS_NONE). The arrays live in *m; m->msg is ready to publish while *m and the task
+ * live. DFQ_ERR_INVALID for a task the message cannot carry (more than two state numbers,
+ * more starts or actions than allowed, a success rule none of these). */
 typedef struct dfq_proto_task_message {
-    dfq_task_t msg;
+    dfq_task2_t msg;
     char *action_names[DFQ_PROTO_TASK_MAX_ACTIONS];
     char *state_names[2];
     double eval_x[DFQ_PROTO_TASK_MAX_EVAL_STARTS], eval_y[DFQ_PROTO_TASK_MAX_EVAL_STARTS];
@@ -236,6 +255,10 @@ typedef struct dfq_proto_task_message {
 } dfq_proto_task_message;
 int dfq_proto_task_describe(dfq_proto_task_message *m, const dfq_task *task, int width, int height,
                             const char *world);
+/* The task_t (version 1) of an older world with the fields of announcement m, its arrays
+ * shared with m (the success rule left out: task_t's is the maze's): what tests and seed
+ * corpora send as an old world's. */
+void dfq_proto_task_v1(const dfq_task2_t *m, dfq_task_t *v1);
 
 /* Episode boundaries, the trainer's update points: a transition ends an episode if its
  * successor is terminal or a timeout; a transition whose first observation belongs to

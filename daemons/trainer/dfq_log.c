@@ -63,16 +63,17 @@ static const dfq_opt replay_options[] = {
 static const char about[] =
     "The trainer's logs and models, offline (no LCM).\n\n"
     "check LOG: prints what LOG holds: its damaged regions, transitions by sequence number\n"
-    "  (count, range, duplicates, gaps, a CRC over 1..K) and updates; exits 0 only for a clean\n"
+    "  (count, range, duplicates, gaps, a CRC over 1..K), updates and the task with its success\n"
+    "  rule; exits 0 only for a clean\n"
     "  log (no damage, transitions 1..K once each, K > 0), 1 otherwise.\n"
     "check-models DIR: loads every *.dfq of DIR as the agent and a restart would (file CRC,\n"
     "  sections, network; policies with their Q-function); exits 0 if all load, 1 otherwise;\n"
     "  lists left-over temporary files.\n"
     "replay LOG: re-trains from LOG (a trainer log or an lcm-logger log of a run) with the DFQ\n"
     "  loop options given, writing the models into DIR/models/ and DIR/updates.csv; the number\n"
-    "  of actions is that of the task LOG records (task_t; none: the maze's). Exits 1 if LOG is\n"
-    "  not an LCM log, holds no transition or misses some, 2 if its task's images do not fit\n"
-    "  --topology.\n"
+    "  of actions is that of the task LOG records (task2_t or task_t; none: the maze's).\n"
+    "  Exits 1 if LOG is not an LCM log, holds no transition or misses some, 2 if its task's\n"
+    "  images do not fit --topology.\n"
     "--topology tells the image size (check: if given, else that of the task the log records,\n"
     "  else the maze's) and the autoencoders' topology (check-models).";
 
@@ -149,15 +150,20 @@ static int parse(int argc, char **argv, dfq_opts *p, log_options *o, dfq_loop_co
 #define LEGACY_ACTIONS 4
 
 /* What the log's scan s says of its task, into buf: "task 'NAME' of world 'W' (A actions,
- * W x H images)", or that it records none (then the maze's, as every run before task_t). */
+ * W x H images), success: RULE (task2_t)" (task_t: an older world's, the maze's rule), or
+ * that it records none (then the maze's, as every run before task_t). */
 static const char *describe_task(const trainer_scan *s, char *buf, size_t n)
 {
     dfq_proto_task v;
-    if (!trainer_scan_task(s, &v))
+    char success[64];
+    if (!trainer_scan_task(s, &v)) {
         snprintf(buf, n, "no task (a log from before the task announcement: the maze's %d actions)", LEGACY_ACTIONS);
-    else
-        snprintf(buf, n, "task '%s' of world '%s' (%d actions, %d x %d images)%s", v.name, v.world, v.num_actions,
-                 v.width, v.height, s->task_changes ? " and others after it" : "");
+        return buf;
+    }
+    dfq_proto_task_success_text(&v, success, sizeof success);
+    snprintf(buf, n, "task '%s' of world '%s' (%d actions, %d x %d images), success: %s (%s)%s", v.name, v.world,
+             v.num_actions, v.width, v.height, success, v.type_version == DFQ_TASK2_T_VERSION ? "task2_t" : "task_t",
+             s->task_changes ? " and others after it" : "");
     return buf;
 }
 

@@ -1,6 +1,6 @@
 /* dfq_trainer_task.c: the task the trainer learns (dfq_trainer.h). A new run takes it from
- * the first possible task_t on DFQ_TASK (screened, decoded by the view dfq_proto_parse_task,
- * judged by dfq_proto_task_check): its images must be the size --topology takes, the DFQ loop
+ * the first possible task2_t or task_t on DFQ_TASK (screened, decoded by the view
+ * dfq_proto_parse_task, judged by dfq_proto_task_check): its images must be the size --topology takes, the DFQ loop
  * is made for its number of actions, and its bytes are logged durably (an event on DFQ_TASK in
  * transitions.lcmlog) before the first transition is stored. A restart and dfq-log replay read
  * it back from there; a log of transitions without one is a maze run from before task_t. A
@@ -19,7 +19,6 @@
 #include "dfq_channels.h"
 #include "dfq_error.h"
 #include "dfq_trainer.h"
-#include "lcmtypes/dfq_task_t.h"
 
 /* The maze's number of actions, which the logs before task_t were all made with. */
 #define LEGACY_ACTIONS 4
@@ -184,7 +183,8 @@ void trainer_on_task(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 {
     trainer *t = user;
     trainer_task *k = &t->task;
-    if (!dfq_daemon_accept(&t->bus.ctr, TRAINER_NAME, rbuf, channel, DFQ_PROTO_TASK_MAX_BYTES, __dfq_task_t_get_hash()))
+    if (!dfq_daemon_accept(&t->bus.ctr, TRAINER_NAME, rbuf, channel, DFQ_PROTO_TASK_MAX_BYTES,
+                           dfq_proto_task_hash(rbuf->data, rbuf->data_size)))
         return;
     dfq_proto_task v;
     if (dfq_proto_parse_task(rbuf->data, rbuf->data_size, &v) != 0) {

@@ -10,7 +10,7 @@
 #include "lcmtypes/dfq_drawn_t.h"
 #include "lcmtypes/dfq_observation_t.h"
 #include "lcmtypes/dfq_status_t.h"
-#include "lcmtypes/dfq_task_t.h"
+#include "lcmtypes/dfq_task2_t.h"
 
 /* The position's fields into an observation_t or a drawn_t (the same names in both). */
 #define COPY_POSITION(m, p)                                \
@@ -91,7 +91,7 @@ void dfq_world_bus_publish_task(dfq_world_bus *b)
     if (!b->has_task)
         return;
     b->task.msg.utime = dfq_daemon_utime_now();
-    if (dfq_task_t_publish(b->lcm, DFQ_CHANNEL_TASK, &b->task.msg) == 0)
+    if (dfq_task2_t_publish(b->lcm, DFQ_CHANNEL_TASK, &b->task.msg) == 0)
         b->ctr.published++;
     else
         fprintf(stderr, "%s: publishing the task failed\n", b->program);

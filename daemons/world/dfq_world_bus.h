@@ -4,7 +4,7 @@
  * through dfq_daemon_accept and decodes through the views of daemons/protocol), the status
  * heartbeat and the answer to status requests, the publication of observation_t and drawn_t
  * from one description of the world's position, the announcement of the task served
- * (task_t on DFQ_TASK: once when announced and with every heartbeat), and the line every one
+ * (task2_t on DFQ_TASK: once when announced and with every heartbeat), and the line every one
  * of them prints when it stops. The world itself (episodes, requests) is dfq_world_server.h. */
 #ifndef DFQ_WORLD_BUS_H
 #define DFQ_WORLD_BUS_H
@@ -61,10 +61,10 @@ void dfq_world_bus_on_status_request(const lcm_recv_buf_t *rbuf, const char *cha
 int dfq_world_bus_subscribe(dfq_world_bus *b, const char *channel, lcm_msg_handler_t handler, void *user);
 
 /* Announces `task` seen in width x height images, served by world `world` (which must live
- * as long as the bus): builds its task_t (dfq_proto_task_describe), publishes it now and
+ * as long as the bus): builds its task2_t (dfq_proto_task_describe), publishes it now and
  * with every heartbeat after. 0, or 1 with a message (a task the message cannot carry). */
 int dfq_world_bus_announce(dfq_world_bus *b, const dfq_task *task, int width, int height, const char *world);
-/* Publishes the task_t announced (nothing before dfq_world_bus_announce) and counts it. */
+/* Publishes the task2_t announced (nothing before dfq_world_bus_announce) and counts it. */
 void dfq_world_bus_publish_task(dfq_world_bus *b);
 
 /* Publishes a status_t (request_id 0: a heartbeat) and counts it. */

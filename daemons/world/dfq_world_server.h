@@ -58,7 +58,7 @@ typedef struct dfq_world_server_config {
     const dfq_task *task;
     uint64_t seed;
     double status_interval; /* seconds between status heartbeats */
-    /* the task_t announced on DFQ_TASK (dfq_world_bus_announce): the world's identity (NULL:
+    /* the task2_t announced on DFQ_TASK (dfq_world_bus_announce): the world's identity (NULL:
      * name) and the size of the images the agent gets; width 0: no announcement */
     const char *world;
     int width, height;
