@@ -82,7 +82,10 @@ if(TARGET dfq_daemon_common)
     DFQ_AGENT_BIN="$<TARGET_FILE:dfq-agent>" DFQ_TRAINER_BIN="$<TARGET_FILE:dfq-trainer>"
     DFQ_LOG_BIN="$<TARGET_FILE:dfq-log>")
   add_dependencies(test_daemon_inputs dfq-agent dfq-trainer dfq-log)
-  # (slotcar, issue 17: DFQ on the slot car; the trainer takes, records and holds to its task)
+  # (slotcar, issue 17: DFQ on the slot car; the trainer takes, records and holds to its task;
+  # eval_outcomes reads the evaluations' steps from the run's bus log)
+  add_executable(eval_outcomes eval_outcomes.c)
+  target_link_libraries(eval_outcomes PRIVATE dfq_proto)
   foreach(m noise_free match replay kill agent_kill flood slotcar)
     add_test(NAME daemons_${m} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
              ${CMAKE_CURRENT_SOURCE_DIR}/test_daemons.sh ${m} ${CMAKE_BINARY_DIR})

@@ -38,9 +38,11 @@
 #                                      the undisturbed mean + 2 ms
 #   test_daemons.sh slotcar BUILD      dfq-run --task slotcar --velocity, 3 episodes: the trainer
 #                                      takes the task from the world's task_t and records it in its
-#                                      log (dfq-log check: 4 actions, 48 x 32 images, every
-#                                      transition of that size, a clean log), a trained generation's
-#                                      models load, the evaluations are the world's rewards; dfq-log
+#                                      log (dfq-log check: 4 actions, 48 x 32 images, success
+#                                      rule timeout, every transition of that size, a clean log), a
+#                                      trained generation's models load, the evaluations are the
+#                                      world's rewards, their successes (on the bus, in curve.csv)
+#                                      the starts that ran the whole step cap; dfq-log
 #                                      replay gives the same models with --velocity and others
 #                                      without; the trainer refuses the maze's world on the bus for
 #                                      the run folder and the slot car's for a new run whose
@@ -48,8 +50,9 @@
 #                                      --task-timeout; so does replay with such a topology (exit 2)
 #   test_daemons.sh gym BUILD          dfq-run --task gym:MountainCar-v0 (2 evaluation starts, a
 #                                      40-step cap, $DFQ_PYTHON): the task recorded (3 actions,
-#                                      40 x 30 images), 80 transitions, a trained generation, every
-#                                      evaluation -40
+#                                      40 x 30 images, success rule terminal), 80 transitions, a
+#                                      trained generation, every evaluation -40 with no success
+#                                      (no flag reached, every start at the cap)
 #   test_daemons.sh gl_backends BUILD  the same short noisy run through tools/dfq-run (world
 #                                      evaluation: both render daemons draw) with DFQ_GL=osmesa
 #                                      and DFQ_GL=egl: the same learning curve and models, bit
@@ -578,7 +581,8 @@ slotcar)
     { cat "$tmp/run.out"; fail "dfq-run --task slotcar failed"; }
   grep -q "learning the task 'slotcar' of world 'render': 4 actions, 48 x 32 images, step cap 100" \
     "$tmp/run/logs/trainer.log" || { cat "$tmp/run/logs/trainer.log"; fail "the trainer did not take the task"; }
-  checked "$tmp/run/transitions.lcmlog" "task 'slotcar' of world 'render' (4 actions, 48 x 32 images)"
+  checked "$tmp/run/transitions.lcmlog" \
+    "task 'slotcar' of world 'render' (4 actions, 48 x 32 images), success: timeout (task2_t)"
   n=$(transitions)
   [ "$n" -ge 20 ] || fail "only $n transitions stored"
   grep -q "dropped 0 malformed" "$tmp/run/logs/trainer.log" || fail "the trainer dropped transitions as malformed"
@@ -589,6 +593,16 @@ slotcar)
   # the slot car's rewards are metres of progress: a return of whole steps would be the maze's
   awk -F, 'NR > 1 && $2 != int($2) { frac = 1 } END { exit !frac }' "$tmp/run/curve.csv" ||
     fail "the evaluations are whole numbers (steps, not the world's rewards): $(cat "$tmp/run/curve.csv")"
+  # a success is a start that stayed on the track for the whole step cap (the task2_t's rule,
+  # SUCCESS_TIMEOUT), not a crash (a terminal state): in every evaluation on the bus and in
+  # curve.csv's successes column
+  grep -q "the task 'slotcar' of world 'render'.*, success: timeout" "$tmp/run/logs/agent.err" ||
+    fail "the agent did not take the slot car's success rule: $(grep task "$tmp/run/logs/agent.err")"
+  "$build/tests/eval_outcomes" "$tmp/run/bus.lcmlog" 100 > "$tmp/outcomes.txt" || fail "eval_outcomes"
+  [ "$(wc -l < "$tmp/outcomes.txt")" -eq 3 ] && awk '$2 != $3 { bad = 1 } END { exit bad }' "$tmp/outcomes.txt" ||
+    fail "successes are not the starts that reached the step cap (episode successes at-cap starts): $(cat "$tmp/outcomes.txt")"
+  [ "$(tail -n +2 "$tmp/run/curve.csv" | cut -d, -f1,3)" = "$(awk '{ print $1 "," $2 }' "$tmp/outcomes.txt")" ] ||
+    fail "curve.csv's successes are not the evaluations': $(cat "$tmp/run/curve.csv") vs $(cat "$tmp/outcomes.txt")"
   # the log replays to the same models with the run's options, and velocity was in them
   "$dfqlog" replay "$tmp/run/transitions.lcmlog" --run "$tmp/rep" --topology "$topo" "${car[@]:2}" \
     --quiet > "$tmp/rep.out" 2>&1 || { cat "$tmp/rep.out"; fail "dfq-log replay failed"; }
@@ -641,7 +655,8 @@ gym)
     { cat "$tmp/run.out"; cat "$tmp/run/logs/render.log" 2>/dev/null || true; fail "dfq-run --task gym:MountainCar-v0 failed"; }
   grep -q "learning the task 'MountainCar-v0' of world 'gym': 3 actions, 40 x 30 images, step cap 40" \
     "$tmp/run/logs/trainer.log" || { cat "$tmp/run/logs/trainer.log"; fail "the trainer did not take the task"; }
-  checked "$tmp/run/transitions.lcmlog" "task 'MountainCar-v0' of world 'gym' (3 actions, 40 x 30 images)"
+  checked "$tmp/run/transitions.lcmlog" \
+    "task 'MountainCar-v0' of world 'gym' (3 actions, 40 x 30 images), success: terminal (task2_t)"
   n=$(transitions)
   [ "$n" -eq 80 ] || fail "$n transitions stored, want 2 episodes of 40"
   [ -f "$tmp/run/models/autoencoder-gen1.dfq" ] || fail "no trained generation"
@@ -649,6 +664,12 @@ gym)
     { cat "$tmp/models.out"; fail "the models do not load"; }
   [ "$(cut -d, -f2 "$tmp/run/curve.csv" | tail -n +2 | sort -u)" = "-40.0000" ] ||
     fail "evaluations: $(cat "$tmp/run/curve.csv")"
+  # MountainCar's success is the flag (terminated): none within 40 steps, though every start
+  # reached the step cap (the slot car's rule would count them all)
+  "$build/tests/eval_outcomes" "$tmp/run/bus.lcmlog" 40 > "$tmp/outcomes.txt" || fail "eval_outcomes"
+  [ "$(awk '{ print $2, $3, $4 }' "$tmp/outcomes.txt" | sort -u)" = "0 2 2" ] ||
+    fail "successes of the evaluations (episode successes at-cap starts): $(cat "$tmp/outcomes.txt")"
+  [ "$(cut -d, -f3 "$tmp/run/curve.csv" | tail -n +2 | sort -u)" = 0 ] || fail "successes: $(cat "$tmp/run/curve.csv")"
   echo "PASS: MountainCar-v0 through the daemons: $n transitions of 40 x 30, 3 actions, task recorded, models load"
   ;;
 

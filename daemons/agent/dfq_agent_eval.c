@@ -1,9 +1,10 @@
 /* dfq_agent_eval.c: the agent's evaluation after every training episode (paper section VI):
  * the greedy policy from the evaluation world's task's starts (the maze's 30), either through
  * the world (one episode per start, scored by lib's dfq_eval_score with the task's optimal
- * returns, each episode's return the sum of the world's rewards, a success an episode that
- * ended in a terminal state) or in process (the maze only: lib's dfq_eval_run with the
- * reference renderer, as dfq-experiment does); no exploration, nothing stored. */
+ * returns, each episode's return the sum of the world's rewards, a success one that the
+ * task's announced rule counts: dfq_proto_task_success) or in process (the maze only: lib's
+ * dfq_eval_run with the reference renderer, as dfq-experiment does); no exploration,
+ * nothing stored. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -74,8 +75,8 @@ void agent_end_evaluation_episode(agent *a, const dfq_proto_obs *o)
     double now = dfq_train_clock();
     agent_evaluation *ev = &a->ev;
     ev->steps[ev->index] = o->step;
-    ev->reached[ev->index] = o->terminal;
     ev->returns[ev->index] = ev->ret;
+    ev->reached[ev->index] = dfq_proto_task_success(&a->eval_w->task, o->terminal, o->timeout, ev->ret);
     const dfq_task *scoring = agent_task_scoring(a, a->eval_w);
     if (++ev->index < scoring->num_eval_starts) {
         agent_begin_episode(a, 1);
