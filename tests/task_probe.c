@@ -1,12 +1,12 @@
 /* task_probe.c: a C agent for a world written in another language (the Gymnasium bridge):
- * it waits for the world's task_t and reads it through the daemons' view and check
+ * it waits for the world's task2_t and reads it through the daemons' view and check
  * (dfq_proto_parse_task, dfq_proto_task_check), starts one episode the way an evaluation
  * does (START_RANDOM, re-seeded with the task's eval_seed + START), plays the actions
  * 0, 1, ..., num_actions - 1 in turn and reads every observation through
- * dfq_proto_parse_observation and dfq_proto_task_fits. Prints the task, then one line per
- * observation (step, last action, reward, terminal, timeout, the true state with 17 digits,
- * the pixels' sum) for the test to compare with Gymnasium's own run. Exit 0, 1 on a refused
- * or missing message.
+ * dfq_proto_parse_observation and dfq_proto_task_fits. Prints the task (with its version and
+ * success rule), then one line per observation (step, last action, reward, terminal,
+ * timeout, the true state with 17 digits, the pixels' sum) for the test to compare with
+ * Gymnasium's own run. Exit 0, 1 on a refused or missing message.
  *
  *   task_probe URL START STEPS */
 #include <stdio.h>
@@ -105,9 +105,11 @@ int main(int argc, char **argv)
         return 1;
     }
     const dfq_proto_task *t = &p.task;
-    printf("task %s world %s actions %d %dx%d cap %d eval %d mode %d seed %lld\n", t->name, t->world,
-           t->num_actions, t->width, t->height, t->step_cap, t->num_eval_starts, t->eval_mode,
-           (long long)t->eval_seed);
+    char success[64];
+    dfq_proto_task_success_text(t, success, sizeof success);
+    printf("task %s world %s actions %d %dx%d cap %d eval %d mode %d seed %lld version %d success %s\n", t->name,
+           t->world, t->num_actions, t->width, t->height, t->step_cap, t->num_eval_starts, t->eval_mode,
+           (long long)t->eval_seed, t->version, success);
     dfq_episode_control_t c = {.episode = 1, .mode = DFQ_EPISODE_CONTROL_T_START_RANDOM, .reseed = 1,
                                .seed = t->eval_seed + start};
     if (dfq_episode_control_t_publish(lcm, DFQ_CHANNEL_EPISODE_CONTROL, &c) || wait_for(lcm, &p, &p.have_obs))

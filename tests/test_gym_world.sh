@@ -2,12 +2,14 @@
 # test_gym_world.sh: the Gymnasium world (daemons/gym/dfq_gym_world.py) with MountainCar-v0,
 # inside a private network namespace (ctest runs it through tools/dfq-netns).
 # A C agent (tests/task_probe.c) takes the task from the world's task_t through the daemons'
-# view and check, plays one evaluation episode (re-seeded with eval_seed + 3) and reads every
+# view and check (a task2_t: MountainCar's success the flag, terminal), plays one evaluation episode (re-seeded with eval_seed + 3) and reads every
 # observation through the view and dfq_proto_task_fits; its true states, rewards and ends
 # must equal Gymnasium's own run of the same seed and actions, digit for digit. The sensor's
 # area average against a brute-force one. Hostile input (undecodable bytes, an action the
 # task does not have, a start the world cannot serve, a stale action) is counted and
-# dropped; the world still answers; SIGTERM ends it with status 0. --help and usage errors.
+# dropped; the world still answers; SIGTERM ends it with status 0. CartPole-v1 announces its
+# success as the step cap reached (timeout), --success-return R a return of at least R.
+# --help and usage errors.
 #
 #   test_gym_world.sh BUILD PYTHON
 set -uo pipefail
@@ -30,12 +32,14 @@ expect 2 "--width" -- "$python" "$world" --width 0
 expect 0 -- "$python" "$world" --version
 grep -q '^dfq-gym-world ' "$tmp/out" || fail "--version: $(cat "$tmp/out")"
 expect 1 "dfq-gym-world:" -- "$python" "$world" --env CarRacing-v3 --lcm-url "$url"
+expect 2 "two rules" -- "$python" "$world" --success timeout --success-return 1
 
 "$python" "$world" --env MountainCar-v0 --width 60 --height 40 --eval-seed 777 \
   --status-interval 0.2 --lcm-url "$url" 2> "$tmp/world.err" &
 pid=$!
 "$build/tests/task_probe" "$url" 3 60 > "$tmp/probe.txt" || die "task_probe: $(cat "$tmp/world.err")"
-head -1 "$tmp/probe.txt" | grep -qx 'task MountainCar-v0 world gym actions 3 60x40 cap 200 eval 100 mode 1 seed 777' ||
+head -1 "$tmp/probe.txt" |
+  grep -qx 'task MountainCar-v0 world gym actions 3 60x40 cap 200 eval 100 mode 1 seed 777 version 2 success terminal' ||
   fail "the announced task: $(head -1 "$tmp/probe.txt")"
 [ "$(grep -c '^obs ' "$tmp/probe.txt")" -eq 61 ] || fail "expected 61 observations: $(cat "$tmp/probe.txt")"
 
@@ -89,6 +93,22 @@ pid=""
 [ $rc -eq 0 ] || fail "SIGTERM: status $rc: $(cat "$tmp/world.err")"
 grep -q "stopped" "$tmp/world.err" || fail "no clean stop: $(cat "$tmp/world.err")"
 
+# the success rule announced: CartPole's by default, a return threshold when asked for
+rule() { # ENV EXPECTED WORLD_ARGS...: the success rule task_probe reads from the world's task
+  local env=$1 want=$2
+  shift 2
+  "$python" "$world" --env "$env" --width 20 --height 20 --status-interval 0.2 --lcm-url "$url" "$@" \
+    2> "$tmp/rule.err" &
+  pid=$!
+  "$build/tests/task_probe" "$url" 0 1 > "$tmp/rule.txt" || die "task_probe on $env: $(cat "$tmp/rule.err")"
+  kill -TERM "$pid"
+  wait "$pid" || fail "$env: status $?: $(cat "$tmp/rule.err")"
+  pid=""
+  head -1 "$tmp/rule.txt" | grep -q " version 2 success $want\$" || fail "$env $*: $(head -1 "$tmp/rule.txt")"
+}
+rule CartPole-v1 timeout
+rule MountainCar-v0 "return >= -150.5" --success-return -150.5
+
 # the sensor's area average against a brute-force one (fractional cell edges)
 "$python" - "$world" <<'PY' || fail "the sensor's area average"
 import importlib.util, sys
@@ -114,4 +134,4 @@ frame = np.zeros((40, 60, 3), np.uint8); frame[:, 30:] = 255          # half whi
 g = gw.Sensor(np, 6, 4, None, 0.0, 1).image(frame)
 assert (g[:, :3] == 0).all() and (g[:, 3:] == 255).all(), g
 PY
-finish "task, 61 observations equal to Gymnasium's run, hostile input counted, clean stop"
+finish "task, 61 observations equal to Gymnasium's run, hostile input counted, clean stop, success rules"

@@ -2,8 +2,9 @@
 """dfq-gym-world: a DFQ world server for any Gymnasium environment with discrete actions and
 render_mode="rgb_array", speaking the DFQ protocol through LCM's Python bindings.
 
-It announces its task (dfq.task_t on DFQ_TASK: actions, image size, step cap, evaluation
-starts drawn by re-seeding) when it starts and with each heartbeat; it answers
+It announces its task (dfq.task2_t on DFQ_TASK: actions, image size, step cap, evaluation
+starts drawn by re-seeding, what counts as a success: --success, by default the
+environment's own, SUCCESS_RULES) when it starts and with each heartbeat; it answers
 episode_control_t on DFQ_EPISODE_CONTROL with the episode's first observation_t on
 DFQ_OBSERVATION and action_t on DFQ_ACTION with the next one. The images are the rendered
 frames, cropped (--crop), turned grey (ITU-R BT.601 luma), averaged down to --width x
@@ -65,6 +66,13 @@ STATE_NAMES = {
     "MountainCar-v0": ["position", "velocity"],
     "CartPole-v1": ["cart position", "cart velocity"],
 }
+# What counts as a success of an evaluation episode (task2_t.success) where it is not the
+# terminal state (Gymnasium's `terminated`: MountainCar's flag, Acrobot's height): CartPole
+# succeeds by standing until the step cap, and terminates when it falls.
+SUCCESS_RULES = {
+    "CartPole-v0": "timeout",
+    "CartPole-v1": "timeout",
+}
 
 
 def parse_crop(text):
@@ -109,10 +117,20 @@ def options(argv):
                    help="evaluation episode i starts from reset(seed=EVAL_SEED + i) [%(default)s]")
     p.add_argument("--step-cap", type=bounded(int, 1, 1000000), default=None,
                    help="steps before a timeout (default: the environment's own limit)")
+    p.add_argument("--success", choices=("terminal", "timeout", "none"), default=None,
+                   help="a successful evaluation episode: terminal (it terminated), timeout (it "
+                        "reached the step cap without), none (default: the environment's, "
+                        "SUCCESS_RULES, else terminal)")
+    p.add_argument("--success-return", type=bounded(float, -1e300, 1e300), default=None, metavar="R",
+                   help="a successful evaluation episode is one whose return is at least R "
+                        "(instead of --success)")
     p.add_argument("--status-interval", type=bounded(float, 0.01, 3600), default=1.0,
-                   help="seconds between heartbeats (task_t and status_t) [%(default)s]")
+                   help="seconds between heartbeats (task2_t and status_t) [%(default)s]")
     p.add_argument("--version", action="version", version="%s %s" % (PROGRAM, project_version()))
-    return p.parse_args(argv)
+    opts = p.parse_args(argv)
+    if opts.success is not None and opts.success_return is not None:
+        p.error("--success and --success-return are two rules: give one")
+    return opts
 
 
 class Sensor:
@@ -159,8 +177,8 @@ class GymWorld:
         if not hasattr(self.env.action_space, "n"):
             raise ValueError("%s: actions are not discrete (%s)" % (opts.env, self.env.action_space))
         self.num_actions = int(self.env.action_space.n)
-        if not 1 <= self.num_actions <= dfq.task_t.MAX_ACTIONS:
-            raise ValueError("%s: %d actions, at most %d" % (opts.env, self.num_actions, dfq.task_t.MAX_ACTIONS))
+        if not 1 <= self.num_actions <= dfq.task2_t.MAX_ACTIONS:
+            raise ValueError("%s: %d actions, at most %d" % (opts.env, self.num_actions, dfq.task2_t.MAX_ACTIONS))
         limit = self.env.spec.max_episode_steps if self.env.spec else None
         self.step_cap = opts.step_cap or limit or 1000
         self.sensor = Sensor(np, opts.width, opts.height, opts.crop, opts.noise, opts.seed)
@@ -175,19 +193,28 @@ class GymWorld:
         self.lc.subscribe(dfq.channels.STATUS_REQUEST, self.on_status_request)
 
     def describe(self):
-        t = self.dfq.task_t()
-        t.version = self.dfq.task_t.VERSION
+        t = self.dfq.task2_t()
+        t.version = self.dfq.task2_t.VERSION
         t.world, t.name = self.o.world, self.o.env
         t.num_actions = self.num_actions
         t.action_names = ACTION_NAMES.get(self.o.env, [str(a) for a in range(self.num_actions)])
         t.width, t.height, t.step_cap = self.o.width, self.o.height, self.step_cap
-        t.eval_mode = self.dfq.task_t.EVAL_SEEDED
+        t.eval_mode = self.dfq.task2_t.EVAL_SEEDED
         t.num_eval_starts, t.num_listed, t.eval_x, t.eval_y = self.o.eval_starts, 0, [], []
         t.eval_seed = self.o.eval_seed
         t.num_optimal, t.optimal_returns = 0, []
         t.state_names = STATE_NAMES.get(self.o.env, ["state 0", "state 1"])
         t.state_dim = len(t.state_names)
+        t.success, t.success_return = self.success_rule()
         return t
+
+    def success_rule(self):
+        """task2_t's success and success_return from --success, --success-return, the table."""
+        rules = {"terminal": self.dfq.task2_t.SUCCESS_TERMINAL, "timeout": self.dfq.task2_t.SUCCESS_TIMEOUT,
+                 "none": self.dfq.task2_t.SUCCESS_NONE}
+        if self.o.success_return is not None:
+            return self.dfq.task2_t.SUCCESS_RETURN, self.o.success_return
+        return rules[self.o.success or SUCCESS_RULES.get(self.o.env, "terminal")], 0.0
 
     def publish(self, channel, msg):
         msg.utime = int(time.time() * 1e6)
@@ -309,9 +336,9 @@ def main(argv):
         signal.signal(sig, lambda *_: stopping.append(1))
     try:
         world = GymWorld(opts, lcm, dfq, gym, np)
-        print("%s: %s as world %r, %d actions, %dx%d images, step cap %d" % (
-            PROGRAM, opts.env, opts.world, world.num_actions, opts.width, opts.height, world.step_cap),
-            file=sys.stderr, flush=True)
+        print("%s: %s as world %r, %d actions, %dx%d images, step cap %d, success rule %d" % (
+            PROGRAM, opts.env, opts.world, world.num_actions, opts.width, opts.height, world.step_cap,
+            world.task.success), file=sys.stderr, flush=True)
         world.run(lambda: bool(stopping))
     except (ValueError, OSError, gym.error.Error) as e:
         print("%s: %s" % (PROGRAM, e), file=sys.stderr)
