@@ -14,7 +14,15 @@
  * / time to convergence: each FQI iteration is one DP update per transition, whatever the
  * implementation does internally. A plain per-transition FQI loop (every iteration one pass
  * over all transitions) runs beside it as a baseline and must reach the same Q-function.
- * Peak memory: getrusage ru_maxrss.
+ * Peak memory: getrusage ru_maxrss; the approximator's own memory after binding (measured as
+ * the heap bytes a clone of it takes, glibc's mallinfo2) and the compiled FQI's.
+ *
+ * --dim 4 (issue 17): the features DFQ's loop makes with `velocity` (lib/dfq_loop.c,
+ * features_of): (z_t, z_t - z_{t-1}), the stand-in code and its change since the episode's
+ * previous step (0 at the episode's first step), and for the successor (z'_t, z'_t - z_t).
+ * As in 2-D every encoding is a fresh noisy draw, so the first two dimensions are exactly
+ * the 2-D data of the same seed; z_{t-1} is the previous transition's start code. --cells C
+ * gives C^4 cells; the old feature space of the transfer run gets velocity features too.
  */
 #include <math.h>
 #include <stdio.h>
@@ -32,6 +40,10 @@
 #include "dfq_kmeans.h"
 #include "dfq_rng.h"
 #include "dfq_world.h"
+
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 static double now_s(void)
 {
@@ -56,7 +68,43 @@ static void encode_old(dfq_state s, double noise, dfq_rng *rng, float *z)
     z[1] = (float)(s.y / 6.0 + noise * dfq_rng_normal(rng));
 }
 
-/* n transitions of random-action episodes, encoded twice (new and old feature spaces). */
+/* Bytes the heap holds (glibc: arena and mmapped blocks; the bench is single-threaded);
+ * 0 without glibc, so the memory figures read 0. */
+static size_t heap_in_use(void)
+{
+#ifdef __GLIBC__
+    struct mallinfo2 mi = mallinfo2();
+    return mi.uordblks + mi.hblkhd;
+#else
+    return 0;
+#endif
+}
+
+/* The heap bytes of a bound approximator: those its clone takes. 0 when out of memory. */
+static size_t approx_bytes(const dfq_approx *q)
+{
+    dfq_approx *c = NULL;
+    size_t before = heap_in_use();
+    if (dfq_approx_clone(&c, q) < 0)
+        return 0;
+    size_t bytes = heap_in_use() - before;
+    dfq_approx_destroy(c);
+    return bytes;
+}
+
+/* Appends the transition from code z (its episode predecessor's code zprev, z itself at the
+ * episode's first step) to code zn into set: features z[2] in 2-D, (z, z - zprev) in 4-D
+ * (dfq_loop's velocity features), the successor's (zn, zn - z) likewise. */
+static int add_transition(dfq_fqi_transitions *set, const float *zprev, const float *z, int a,
+                          double r, const float *zn, unsigned flags)
+{
+    float f[4] = {z[0], z[1], z[0] - zprev[0], z[1] - zprev[1]};
+    float fn[4] = {zn[0], zn[1], zn[0] - z[0], zn[1] - z[1]};
+    return dfq_fqi_transitions_add(set, f, a, r, fn, flags);
+}
+
+/* n transitions of random-action episodes, encoded twice (new and old feature spaces), with
+ * the sets' dimension (2, or 4 with velocity features). */
 static int make_data(size_t n, double noise, uint64_t seed, dfq_fqi_transitions *set,
                      dfq_fqi_transitions *old)
 {
@@ -67,6 +115,7 @@ static int make_data(size_t n, double noise, uint64_t seed, dfq_fqi_transitions 
     while (set->count < n) {
         dfq_state s = dfq_world_random_start(&rng);
         episodes++;
+        float zp[2], zop[2];
         for (int step = 1; step <= DFQ_WORLD_MAX_STEPS && set->count < n; step++) {
             int a = (int)dfq_rng_below(&rng, DFQ_WORLD_ACTIONS), term;
             double r;
@@ -79,11 +128,17 @@ static int make_data(size_t n, double noise, uint64_t seed, dfq_fqi_transitions 
             encode(next, noise, &enc, zn);
             encode_old(s, noise, &enc, zo);
             encode_old(next, noise, &enc, zon);
-            int rc = dfq_fqi_transitions_add(set, z, a, r, zn, flags);
+            if (step == 1) {
+                memcpy(zp, z, sizeof zp);
+                memcpy(zop, zo, sizeof zop);
+            }
+            int rc = add_transition(set, zp, z, a, r, zn, flags);
             if (rc == DFQ_OK)
-                rc = dfq_fqi_transitions_add(old, zo, a, r, zon, flags);
+                rc = add_transition(old, zop, zo, a, r, zon, flags);
             if (rc < 0)
                 return rc;
+            memcpy(zp, z, sizeof zp);
+            memcpy(zop, zo, sizeof zop);
             if (term)
                 break;
             s = next;
@@ -160,7 +215,7 @@ static double run_plain(const dfq_fqi_transitions *set, dfq_approx *q, dfq_appro
                 double w;
                 if (set->flags[t] & DFQ_FQI_TERMINAL)
                     succ[t * 4 + a] = UINT32_MAX;
-                else if (dfq_approx_weights(q_plain, set->z_next + 2 * t, a, &idx, &w) == 1)
+                else if (dfq_approx_weights(q_plain, set->z_next + set->dim * t, a, &idx, &w) == 1)
                     succ[t * 4 + a] = idx;
                 else
                     rc = DFQ_ERR_STATE;
@@ -191,9 +246,11 @@ static double run_plain(const dfq_fqi_transitions *set, dfq_approx *q, dfq_appro
 
 typedef struct bench_fqi_options {
     long transitions, cells, centres, neighbours, repeat, seed;
-    int approximator;
+    int approximator, dim;
     double gamma, tolerance, noise, bandwidth;
 } bench_fqi_options;
+
+static const dfq_opt_choice dims[] = {{"2", 2}, {"4", 4}, {NULL, 0}};
 
 static const dfq_opt_choice approximators[] = {
     {"grid", DFQ_APPROX_GRID}, {"irregular", DFQ_APPROX_IRREGULAR}, {"kernel", DFQ_APPROX_KERNEL},
@@ -202,6 +259,9 @@ static const dfq_opt_choice approximators[] = {
 #define O bench_fqi_options
 static const dfq_opt bench_fqi_table[] = {
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, transitions, "transitions", 1, 100000000, "N", "transitions"),
+    DFQ_OPT_CHOICE_ENTRY(O, dim, "dim", dims, "2|4",
+                         "feature dimension: the code, or 4 with its velocity\n"
+                         "(z, z - z_prev) as DFQ's loop makes them with velocity"),
     DFQ_OPT_CHOICE_ENTRY(O, approximator, "approx", approximators, "grid|irregular|kernel",
                          "the approximator"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, cells, "cells", 1, 2000, "C", "grid cells per feature dimension"),
@@ -223,35 +283,36 @@ static int make_approximators(const bench_fqi_options *o, const dfq_fqi_transiti
                               const dfq_fqi_transitions *old, dfq_approx **q, dfq_approx **q_plain,
                               dfq_approx **q_old, double *kmeans_s)
 {
-    float lo[2], hi[2], olo[2], ohi[2];
+    const size_t d = (size_t)o->dim;
+    float lo[4], hi[4], olo[4], ohi[4];
     dfq_fqi_transitions_bounds(set, lo, hi);
     dfq_fqi_transitions_bounds(old, olo, ohi);
-    size_t grid[2] = {(size_t)o->cells, (size_t)o->cells};
+    size_t grid[4] = {(size_t)o->cells, (size_t)o->cells, (size_t)o->cells, (size_t)o->cells};
     int rc;
     if (o->approximator == DFQ_APPROX_GRID) {
-        rc = dfq_approx_create_grid(q, 2, 4, grid, lo, hi);
+        rc = dfq_approx_create_grid(q, d, 4, grid, lo, hi);
         if (rc == DFQ_OK)
-            rc = dfq_approx_create_grid(q_plain, 2, 4, grid, lo, hi);
+            rc = dfq_approx_create_grid(q_plain, d, 4, grid, lo, hi);
     } else if (o->approximator == DFQ_APPROX_IRREGULAR) {
-        float *c = dfq_alloc((size_t)o->centres * 2 * sizeof *c);
+        float *c = dfq_alloc((size_t)o->centres * d * sizeof *c);
         dfq_rng rng;
         dfq_rng_seed(&rng, (uint64_t)o->seed);
         dfq_kmeans_config kc;
         dfq_kmeans_config_default(&kc, (size_t)o->centres);
         double t0 = now_s();
-        rc = c ? dfq_kmeans(set->z, set->count, 2, &kc, &rng, c, NULL) : DFQ_ERR_NOMEM;
+        rc = c ? dfq_kmeans(set->z, set->count, d, &kc, &rng, c, NULL) : DFQ_ERR_NOMEM;
         *kmeans_s = now_s() - t0;
         if (rc == DFQ_OK)
-            rc = dfq_approx_create_irregular(q, 2, 4, (size_t)o->centres, c);
+            rc = dfq_approx_create_irregular(q, d, 4, (size_t)o->centres, c);
         if (rc == DFQ_OK)
-            rc = dfq_approx_create_irregular(q_plain, 2, 4, (size_t)o->centres, c);
+            rc = dfq_approx_create_irregular(q_plain, d, 4, (size_t)o->centres, c);
         dfq_free(c);
     } else {
-        rc = dfq_approx_create_kernel(q, 2, 4, o->bandwidth, DFQ_APPROX_DEFAULT_CUTOFF,
+        rc = dfq_approx_create_kernel(q, d, 4, o->bandwidth, DFQ_APPROX_DEFAULT_CUTOFF,
                                       (size_t)o->neighbours);
     }
     if (rc == DFQ_OK)
-        rc = dfq_approx_create_grid(q_old, 2, 4, grid, olo, ohi);
+        rc = dfq_approx_create_grid(q_old, d, 4, grid, olo, ohi);
     return rc;
 }
 
@@ -260,6 +321,7 @@ static int run_compiled(const bench_fqi_options *o, dfq_approx *q, const dfq_fqi
                         const dfq_fqi_config *cfg, dfq_fqi_stats *st)
 {
     double best_compile = INFINITY, best_iter = INFINITY, best_total = INFINITY;
+    size_t fqi_bytes = 0;
     memset(st, 0, sizeof *st);
     for (long r = 0; r < o->repeat; r++) {
         dfq_fqi *f = NULL;
@@ -269,7 +331,9 @@ static int run_compiled(const bench_fqi_options *o, dfq_approx *q, const dfq_fqi
         if (rc == DFQ_OK)
             rc = dfq_fqi_iterate(f, cfg, st);
         double t2 = now_s();
+        size_t with_fqi = heap_in_use();
         dfq_fqi_destroy(f);
+        fqi_bytes = with_fqi - heap_in_use();
         if (rc < 0 && rc != DFQ_ERR_NOT_CONVERGED)
             return rc;
         best_compile = fmin(best_compile, t1 - t0);
@@ -284,8 +348,13 @@ static int run_compiled(const bench_fqi_options *o, dfq_approx *q, const dfq_fqi
            1e3 * best_compile, 1e3 * best_iter, 1e3 * best_total);
     printf("  %.3g transition-updates/s (iterations x transitions / time to convergence)\n",
            (double)st->iterations * (double)o->transitions / best_total);
-    if (o->approximator == DFQ_APPROX_GRID && o->cells == 20 && o->transitions == 100000)
+    if (o->approximator == DFQ_APPROX_GRID && o->cells == 20 && o->transitions == 100000 &&
+        o->dim == 2)
         printf("  target < 100 ms: %s\n", best_total < 0.1 ? "met" : "MISSED");
+    printf("  per iteration %.3f ms; memory: approximator %.1f KiB (%zu parameters), "
+           "compiled FQI %.1f KiB\n",
+           1e3 * best_iter / (double)(st->iterations ? st->iterations : 1),
+           (double)approx_bytes(q) / 1024.0, dfq_approx_params(q), (double)fqi_bytes / 1024.0);
     return DFQ_OK;
 }
 
@@ -325,7 +394,12 @@ static void print_setup(const bench_fqi_options *o, const dfq_fqi_transitions *s
     printf("dfq-bench-fqi: %ld transitions (%d episodes, %zu terminal, %zu timeouts), "
            "gamma %g, tolerance %g, feature noise %g, best of %ld\n",
            o->transitions, episodes, terminal, timeout, o->gamma, o->tolerance, o->noise, o->repeat);
-    if (o->approximator == DFQ_APPROX_GRID)
+    if (o->dim == 4)
+        printf("features: 4-D, (z, z - z_prev) (DFQ's velocity features)\n");
+    if (o->approximator == DFQ_APPROX_GRID && o->dim == 4)
+        printf("approximator: %ldx%ldx%ldx%ld regular grid (%ld cells)\n", o->cells, o->cells,
+               o->cells, o->cells, o->cells * o->cells * o->cells * o->cells);
+    else if (o->approximator == DFQ_APPROX_GRID)
         printf("approximator: %ldx%ld regular grid\n", o->cells, o->cells);
     else if (o->approximator == DFQ_APPROX_IRREGULAR)
         printf("approximator: irregular grid, %ld k-means centres (k-means took %.1f ms)\n",
@@ -339,7 +413,7 @@ int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, "dfq-bench-fqi");
     bench_fqi_options o = {.transitions = 100000, .cells = 20, .centres = 400, .neighbours = 16,
-                           .repeat = 5, .seed = 1, .approximator = DFQ_APPROX_GRID,
+                           .repeat = 5, .seed = 1, .approximator = DFQ_APPROX_GRID, .dim = 2,
                            .gamma = DFQ_FQI_DEFAULT_GAMMA, .tolerance = DFQ_FQI_DEFAULT_TOLERANCE,
                            .noise = 0.01, .bandwidth = 0.01};
     dfq_opt_group group = {NULL, bench_fqi_table, DFQ_OPT_COUNT(bench_fqi_table), &o};
@@ -359,9 +433,9 @@ int main(int argc, char **argv)
     dfq_fqi_config_default(&cfg);
     cfg.gamma = o.gamma;
     cfg.tolerance = o.tolerance;
-    int rc = dfq_fqi_transitions_create(&set, 2, n);
+    int rc = dfq_fqi_transitions_create(&set, (size_t)o.dim, n);
     if (rc == DFQ_OK)
-        rc = dfq_fqi_transitions_create(&old, 2, n);
+        rc = dfq_fqi_transitions_create(&old, (size_t)o.dim, n);
     int episodes = rc < 0 ? rc : make_data(n, o.noise, (uint64_t)o.seed, set, old);
     rc = episodes < 0 ? episodes : make_approximators(&o, set, old, &q, &q_plain, &q_old, &kmeans_s);
     if (rc == DFQ_OK) {
