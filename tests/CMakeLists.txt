@@ -152,6 +152,7 @@ if(TARGET dfq_daemon_common)
     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
 endif()
 dfq_add_test(test_fqi SOURCES test_fqi.c)
+dfq_add_test(test_fqi_4d SOURCES test_fqi_4d.c)
 if(TARGET dfq_tooling)
   dfq_add_test(test_plot SOURCES test_plot.c LIBS dfq_tooling)
   dfq_add_test(test_report SOURCES test_report.c LIBS dfq_tooling)
@@ -171,6 +172,9 @@ if(TARGET dfq-bench-fqi)
   # dfq-bench-fqi as a check: the compiled FQI and the plain per-transition loop agree (exit 1 if not).
   add_test(NAME bench_fqi COMMAND dfq-bench-fqi --repeat 1)
   set_tests_properties(bench_fqi PROPERTIES LABELS "bench" TIMEOUT 120)
+  # the same in 4-D (velocity features), 12^4 cells: the two loops agree there too
+  add_test(NAME bench_fqi_4d COMMAND dfq-bench-fqi --repeat 1 --dim 4 --cells 12 --transitions 10000)
+  set_tests_properties(bench_fqi_4d PROPERTIES LABELS "bench" TIMEOUT 120)
 endif()
 # Issue 7: task nets and feature-space figures; dfq-evaluate short (default) and full (slow).
 dfq_add_test(test_evaluate_tasknet SOURCES test_evaluate_tasknet.c)
