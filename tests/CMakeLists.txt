@@ -107,9 +107,10 @@ if(TARGET dfq_daemon_common)
   # to the plain run, --robots 2 on three hosts loses nothing. A fleet (two robots, one
   # trainer, three hosts) through a robot's link down for 30 s, a robot's host killed and
   # restarted, the trainer's host killed and restarted: transitions lost = 0 by each robot's
-  # numbers and its spool's bytes, the time to resume (test_fleet.sh).
+  # numbers and its spool's bytes, the time to resume; a trainer and a fleet agent flooded
+  # on the fleet's channels count every bad message and then store a run whole (test_fleet.sh).
   foreach(t hosts:hosts hosts:two_hosts hosts:daemon_kill
-            fleet:run fleet:link_down fleet:robot_host_kill fleet:trainer_host_kill)
+            fleet:run fleet:link_down fleet:robot_host_kill fleet:trainer_host_kill fleet:flood)
     string(REPLACE ":" ";" t ${t})
     list(GET t 0 script)
     list(GET t 1 m)

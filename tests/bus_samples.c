@@ -10,10 +10,12 @@
 #include "lcmtypes/dfq_drawn_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
 #include "lcmtypes/dfq_evaluation_t.h"
+#include "lcmtypes/dfq_fleet_transition_t.h"
 #include "lcmtypes/dfq_model_chunk_t.h"
 #include "lcmtypes/dfq_model_request_t.h"
 #include "lcmtypes/dfq_model_t.h"
 #include "lcmtypes/dfq_observation_t.h"
+#include "lcmtypes/dfq_robot_ack_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
 #include "lcmtypes/dfq_status_t.h"
 #include "lcmtypes/dfq_trainer_state_t.h"
@@ -71,6 +73,13 @@ void bus_samples_make(bus_sample s[BUS_SAMPLES])
     int32_t steps[30] = {0};
     dfq_evaluation_t e = {1, 40, -5.5, 30, 12, 30, steps, 3, 2, 400, 399, 120};
     ENCODE(dfq_evaluation_t, &e, &s[12], DFQ_CHANNEL_EVALUATION);
+    t.seq = 0; /* a robot's transition: the trainer numbers it */
+    dfq_fleet_transition_t f = {1000000, DFQ_FLEET_TRANSITION_T_VERSION, who, 1, t};
+    ENCODE(dfq_fleet_transition_t, &f, &s[13], DFQ_CHANNEL_FLEET_TRANSITION);
+    static char *robots[] = {who};
+    static int64_t stored[] = {3}, covered[] = {2};
+    dfq_robot_ack_t ack = {1000000, DFQ_ROBOT_ACK_T_VERSION, 5, 1, robots, stored, covered};
+    ENCODE(dfq_robot_ack_t, &ack, &s[14], DFQ_CHANNEL_ROBOT_ACK);
 }
 
 void bus_samples_free(bus_sample s[BUS_SAMPLES])

@@ -11,7 +11,7 @@ typedef struct bus_sample {
     int size;
 } bus_sample;
 
-#define BUS_SAMPLES 13
+#define BUS_SAMPLES 15
 
 /* Encodes the samples (observations of 30 x 30 pixels, as dfq-render's); exits 1 if out of
  * memory. */

@@ -2,9 +2,11 @@
  * issue 9).
  * Publishes bad messages at a fixed rate, round robin, on every channel a daemon subscribes to
  * (the world servers' DFQ_EPISODE_CONTROL, DFQ_ACTION; the trainer's DFQ_TRANSITION,
- * DFQ_MODEL_REQUEST; the agent's DFQ_OBSERVATION, DFQ_TRAINER_STATE, DFQ_MODEL_CHUNK,
- * DFQ_MODEL; everyone's DFQ_STATUS_REQUEST), or on the channels --channels names (also the
- * camera's DFQ_DRAWN and DFQ_STATUS: test_screen_camera), three kinds on each:
+ * DFQ_FLEET_TRANSITION, DFQ_MODEL_REQUEST; the agent's DFQ_OBSERVATION, DFQ_TRAINER_STATE,
+ * DFQ_MODEL_CHUNK, DFQ_MODEL and a fleet agent's DFQ_ROBOT_ACK; everyone's
+ * DFQ_STATUS_REQUEST), or on the channels --channels names (also the camera's DFQ_DRAWN and
+ * DFQ_STATUS: test_screen_camera; the fleet's two: fleet_flood, tests/test_fleet.sh), three
+ * kinds on each:
  *   malformed  the channel's own type, cut short at a random length (fingerprint intact):
  *              no decoder accepts a truncated LCM encoding;
  *   oversized  the channel's own fingerprint followed by zeros, 1..256 bytes over the limit of
@@ -96,10 +98,13 @@ int main(int argc, char **argv)
         {DFQ_CHANNEL_STATUS_REQUEST, 1024, NULL, 0, {0}}, {DFQ_CHANNEL_TRANSITION, 2 * (900 + 128) + 256, NULL, 0, {0}},
         {DFQ_CHANNEL_MODEL_REQUEST, 256, NULL, 0, {0}},   {DFQ_CHANNEL_OBSERVATION, 0, NULL, 0, {0}},
         {DFQ_CHANNEL_TRAINER_STATE, 512, NULL, 0, {0}},   {DFQ_CHANNEL_MODEL_CHUNK, 32768 + 256, NULL, 0, {0}},
-        {DFQ_CHANNEL_MODEL, 0, NULL, 0, {0}},             {DFQ_CHANNEL_DRAWN, 512, NULL, 0, {0}},
-        {DFQ_CHANNEL_STATUS, 4096, NULL, 0, {0}},
+        {DFQ_CHANNEL_MODEL, 0, NULL, 0, {0}},
+        /* the fleet's: the trainer's limit a transition's + 96, a fleet agent's 64 robots' */
+        {DFQ_CHANNEL_FLEET_TRANSITION, 2 * (900 + 128) + 256 + 96, NULL, 0, {0}},
+        {DFQ_CHANNEL_ROBOT_ACK, 64 + 64 * (63 + 1 + 4 + 16), NULL, 0, {0}},
+        {DFQ_CHANNEL_DRAWN, 512, NULL, 0, {0}},           {DFQ_CHANNEL_STATUS, 4096, NULL, 0, {0}},
     };
-    const int n_all = (int)(sizeof all / sizeof all[0]), n_default = 9;
+    const int n_all = (int)(sizeof all / sizeof all[0]), n_default = 11;
     channel ch[sizeof all / sizeof all[0]];
     int n = 0;
     bus_sample samples[BUS_SAMPLES];

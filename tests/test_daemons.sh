@@ -389,13 +389,7 @@ flood)
   opts=(--noise 0.1 --episodes 16 --seed 2 --first-training 60 --pretrain-epochs 4 --pretrain-epochs-local 4 --finetune-epochs 8)
   loop=(--seed 2 --first-training 60 --pretrain-epochs 4 --pretrain-epochs-local 4 --finetune-epochs 8)
 
-  # socket inode -> kernel drops, for the UDP sockets of process PID
-  socket_drops() {
-    local p=$1 inodes
-    inodes=$(ls -l /proc/"$p"/fd 2>/dev/null | sed -n 's/.*socket:\[\([0-9]*\)\].*/\1/p' | sort -u)
-    awk -v list="$(echo $inodes)" 'BEGIN { n = split(list, x, " "); for (i = 1; i <= n; i++) want[x[i]] = 1 }
-         NR > 1 && ($10 in want) { d += $NF } END { print d + 0 }' /proc/net/udp
-  }
+  . "$root/tests/flood_check.sh" # socket_drops, flood_accounted
 
   run() { # NAME RATE: one run into $tmp/NAME (RATE 0: no flood)
     local name=$1 r=$2 dir=$tmp/$1
@@ -472,36 +466,19 @@ flood)
   done
 
   # what the flood sent on each daemon's channels
-  sent() { # KIND CHANNEL...: the sum of dfq-flood's counts
-    local kind=$1 c s=0 v; shift
-    for c in "$@"; do v=$(awk -v c="$c" -v k="$kind" '$1 == "sent" && $2 == c && $3 == k { print $4 }' "$tmp/flood/flood.out"); s=$((s + v)); done
-    echo $s
-  }
   read -r total secs achieved < <(awk '$1 == "total" { print $2, $3, $4 }' "$tmp/flood/flood.out")
-  echo "flood: $total messages in $secs s ($achieved per second; asked for $rate), on 9 channels"
+  echo "flood: $total messages in $secs s ($achieved per second; asked for $rate), on 11 channels"
   [ "$total" -gt 0 ] || fail "dfq-flood sent nothing"
   read -r drop_render drop_trainer drop_agent < "$tmp/flood/drops"
   declare -A chans=([render]="DFQ_EPISODE_CONTROL DFQ_ACTION DFQ_STATUS_REQUEST"
-                    [trainer]="DFQ_TRANSITION DFQ_MODEL_REQUEST DFQ_STATUS_REQUEST"
+                    [trainer]="DFQ_TRANSITION DFQ_FLEET_TRANSITION DFQ_MODEL_REQUEST DFQ_STATUS_REQUEST"
                     [agent]="DFQ_OBSERVATION DFQ_TRAINER_STATE DFQ_MODEL_CHUNK DFQ_MODEL DFQ_STATUS_REQUEST")
   declare -A logs=([render]=render.out [trainer]=trainer.out [agent]=agent.err)
   declare -A kdrops=([render]=$drop_render [trainer]=$drop_trainer [agent]=$drop_agent)
   bad=0
   for d in render trainer agent; do
-    read -r m o u <<<"$(counts "$tmp/flood/${logs[$d]}")"
     # shellcheck disable=SC2086
-    sm=$(sent malformed ${chans[$d]}); so=$(sent oversized ${chans[$d]}); su=$(sent wrong ${chans[$d]})
-    echo "$d: sent malformed $sm, oversized $so, wrong type $su; counted malformed $m, oversized $o, unknown $u" \
-         "(kernel socket drops ${kdrops[$d]})"
-    if [ "$m $o $u" != "$sm $so $su" ]; then
-      lost=${kdrops[$d]}
-      if [ "$lost" -gt 0 ] && [ "$m" -le "$sm" ] && [ "$o" -le "$so" ] && [ "$u" -le "$su" ] &&
-         [ $((sm + so + su - m - o - u)) -le "$lost" ]; then
-        echo "  $d: $((sm + so + su - m - o - u)) flood messages never reached it (its socket dropped $lost datagrams)"
-      else
-        bad=1
-      fi
-    fi
+    flood_accounted "$d" "$tmp/flood/flood.out" "$(counts "$tmp/flood/${logs[$d]}")" "${kdrops[$d]}" ${chans[$d]} || bad=1
   done
   [ "$bad" = 0 ] || fail "a daemon's counters do not account for the flood"
 

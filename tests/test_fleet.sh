@@ -15,23 +15,30 @@
 #                                       (transition_t): curve.csv and every model identical;
 #                                       dfq-run --robots 2 --hosts 3: both robots' transitions
 #                                       in the trainer's log, 1..K each, their spools byte for byte
+#   test_fleet.sh flood BUILD           a trainer and a fleet agent (no world yet) while dfq-flood
+#                                       sends malformed, oversized and wrong-type messages on
+#                                       DFQ_FLEET_TRANSITION and DFQ_ROBOT_ACK: both survive, each's
+#                                       status_t drop counters rise by exactly what was sent on the
+#                                       channel it subscribes to (tests/flood_check.sh); then the
+#                                       world starts and 3 episodes are stored whole (dfq-log check
+#                                       clean, 1..K once each, the spool byte for byte)
 #
-# Each: the fleet goes on (every robot's stored count grows after the fault), the time each
-# robot needed to resume is printed (both watched from the end of the fault until the trainer
-# stored a transition the robot made after it; for the robot the fault spared: until it
-# stored one more than it had then), and at the end transitions lost = 0: the worlds are
-# stopped, every robot's spool is acknowledged, the trainer's log holds each robot's
-# transitions 1..K once each (K its spool's highest) and every spooled transition byte for byte
-# (dfq-log check --compare).
+# Each fault (the first three): the fleet goes on (every robot's stored count grows after the
+# fault), the time each robot needed to resume is printed (both watched from the end of the
+# fault until the trainer stored a transition the robot made after it; for the robot the fault
+# spared: until it stored one more than it had then), and at the end transitions lost = 0:
+# the worlds are stopped, every robot's spool is acknowledged, the trainer's log holds each
+# robot's transitions 1..K once each (K its spool's highest) and every spooled transition byte
+# for byte (dfq-log check --compare).
 set -uo pipefail
 mode=${1:-}
 build=${2:-}
 root=$(cd "$(dirname "$0")/.." && pwd)
 hosts=$root/tools/dfq-hosts
 case "$mode" in
-link_down | robot_host_kill | trainer_host_kill | run) ;;
+link_down | robot_host_kill | trainer_host_kill | run | flood) ;;
 *)
-  echo "usage: test_fleet.sh link_down|robot_host_kill|trainer_host_kill|run BUILD_DIR [SECONDS]" >&2
+  echo "usage: test_fleet.sh link_down|robot_host_kill|trainer_host_kill|run|flood BUILD_DIR [SECONDS]" >&2
   exit 2
   ;;
 esac
@@ -61,6 +68,70 @@ if [ "$mode" = run ]; then # dfq-run makes its namespaces and hosts itself
   done
   grep "robot robot-" "$tmp/check"
   finish "--robots 1 identical to the plain run ($(wc -w <<< "$models") models); two robots on three hosts, nothing lost"
+  exit
+fi
+if [ "$mode" = flood ]; then # one host: the namespace ctest's dfq-netns made
+  [ "$(readlink /proc/self/ns/net)" != "$(readlink /proc/1/ns/net)" ] || [ "$(id -u)" != 0 ] ||
+    { echo "FAIL: run me inside tools/dfq-netns" >&2; exit 1; }
+  . "$root/tests/shell_check.sh"
+  . "$root/tests/flood_check.sh" # socket_drops, flood_sent, flood_accounted
+  url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304" wurl="udpm://239.255.76.67:7671?ttl=0"
+  dfqlog=$build/daemons/trainer/dfq-log probe=$build/tests/dfq-probe
+  loop=(--first-training 60 --pretrain-epochs 4 --pretrain-epochs-local 4 --finetune-epochs 8 --threads 1 --seed 2)
+  pids=()
+  trap 'kill "${pids[@]}" 2> /dev/null; rm -rf "$tmp"' EXIT
+  "$build/daemons/trainer/dfq-trainer" --lcm-url "$url" --run "$tmp/run" --updates latest --quiet "${loop[@]}" \
+    > "$tmp/trainer.log" 2>&1 &
+  tp=$! pids+=($!)
+  # the robot waits for its world's task while the flood runs (it has subscribed to the trainer's bus)
+  "$build/daemons/agent/dfq-agent" --fleet --world robot-1 --lcm-url "$wurl" --trainer-lcm-url "$url" --seed 2 \
+    --episodes 3 --eval none --threads 1 --task-timeout 300 --spool "$tmp/spool" --curve "$tmp/curve.csv" \
+    > "$tmp/agent.log" 2>&1 &
+  ap=$! pids+=($!)
+  status() { # FILE: both daemons' status_t counters (dfq-probe), a few tries while they start
+    local i
+    for i in 1 2 3 4 5; do "$probe" --lcm-url "$url" --channel none --status trainer,agent > "$1" && return 0; done
+    cat "$1" "$tmp"/*.log
+    die "the trainer or the agent does not answer a status request"
+  }
+  rise() { # DAEMON: "MALFORMED OVERSIZED UNKNOWN" counted between status0 and status1
+    awk -v d="$1" '$1 == "status" && $2 == d { m[FILENAME] = $6; o[FILENAME] = $8; u[FILENAME] = $12 }
+      END { a = ARGV[1]; b = ARGV[2]; print m[b] - m[a], o[b] - o[a], u[b] - u[a] }' "$tmp/status0" "$tmp/status1"
+  }
+  status "$tmp/status0"
+  kt=$(socket_drops "$tp") ka=$(socket_drops "$ap")
+  "$build/tests/dfq-flood" --lcm-url "$url" --rate 1500 --seconds 3 --channels DFQ_FLEET_TRANSITION,DFQ_ROBOT_ACK \
+    > "$tmp/flood.out" || die "dfq-flood failed"
+  sleep 1 # what is still queued
+  for p in trainer:$tp agent:$ap; do kill -0 "${p#*:}" 2> /dev/null || die "the ${p%%:*} died in the flood"; done
+  status "$tmp/status1"
+  cat "$tmp/flood.out"
+  for c in DFQ_FLEET_TRANSITION DFQ_ROBOT_ACK; do
+    for k in malformed oversized wrong; do [ "$(flood_sent "$tmp/flood.out" "$k" "$c")" -gt 0 ] || fail "no $k message on $c"; done
+  done
+  flood_accounted trainer "$tmp/flood.out" "$(rise trainer)" $(($(socket_drops "$tp") - kt)) DFQ_FLEET_TRANSITION ||
+    fail "the trainer's counters do not account for the flood on DFQ_FLEET_TRANSITION"
+  flood_accounted agent "$tmp/flood.out" "$(rise agent)" $(($(socket_drops "$ap") - ka)) DFQ_ROBOT_ACK ||
+    fail "the fleet agent's counters do not account for the flood on DFQ_ROBOT_ACK"
+  # right after it: the robot's world starts, 3 episodes, every transition stored once
+  "$build/daemons/render/dfq-render" --lcm-url "$wurl" --world robot-1 --seed 2 > "$tmp/render.log" 2>&1 &
+  rp=$! pids+=($!)
+  for _ in $(seq 1 3000); do kill -0 "$ap" 2> /dev/null || break; sleep 0.1; done
+  kill -0 "$ap" 2> /dev/null && { tail "$tmp"/*.log; die "the agent did not finish 3 episodes within 300 s"; }
+  st=0
+  wait "$ap" || st=$?
+  [ "$st" = 0 ] || { tail "$tmp/agent.log"; fail "the agent exited with $st"; }
+  kill -TERM "$rp" "$tp"
+  wait "$tp" || { tail "$tmp/trainer.log"; fail "the trainer did not exit cleanly"; }
+  wait "$rp" || fail "the world did not exit cleanly"
+  n=$("$dfqlog" check "$tmp/spool" 2> /dev/null | awk '$2 == "robot" { sub(",", "", $7); print $7 }')
+  "$dfqlog" check "$tmp/run/transitions.lcmlog" > "$tmp/check" 2>&1 || { cat "$tmp/check"; fail "the trainer's log is not clean"; }
+  grep -q "robot robot-1: contiguous 1\.\.$n, highest $n$" "$tmp/check" ||
+    { cat "$tmp/check"; fail "the log does not hold the spool's 1..$n once each"; }
+  "$dfqlog" check "$tmp/run/transitions.lcmlog" --compare "$tmp/spool" > "$tmp/compare" 2>&1 ||
+    { cat "$tmp/compare"; fail "the spool is not in the log byte for byte"; }
+  [ "$(grep -c '^episode *[0-9]*:' "$tmp/agent.log")" = 3 ] || { tail "$tmp/agent.log"; fail "the robot did not run 3 episodes"; }
+  finish "$(awk '$1 == "total" { print $2 }' "$tmp/flood.out") bad messages on the fleet's channels, every one counted; then 1..$n stored"
   exit
 fi
 if [ -z "${DFQ_HOSTS_NETNS:-}" ]; then
