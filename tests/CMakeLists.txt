@@ -104,13 +104,14 @@ if(TARGET dfq_daemon_common)
   # Issue 18: simulated hosts (tools/dfq-hosts): three hosts and a datagram across their
   # bridge, SIGKILL; dfq-run --hosts 2 identical to one host, its traffic across the bridge;
   # a daemon killed on one host ends the run (test_hosts.sh). dfq-run --robots 1 identical
-  # to the plain run, --robots 2 on three hosts loses nothing. A fleet (two robots, one
+  # to the plain run, --robots 2 on three hosts loses nothing, --robots 2 interrupted and
+  # resumed goes on after robot 1's last evaluated episode and loses nothing. A fleet (two robots, one
   # trainer, three hosts) through a robot's link down for 30 s, a robot's host killed and
   # restarted, the trainer's host killed and restarted: transitions lost = 0 by each robot's
   # numbers and its spool's bytes, the time to resume; a trainer and a fleet agent flooded
   # on the fleet's channels count every bad message and then store a run whole (test_fleet.sh).
   foreach(t hosts:hosts hosts:two_hosts hosts:daemon_kill
-            fleet:run fleet:link_down fleet:robot_host_kill fleet:trainer_host_kill fleet:flood)
+            fleet:run fleet:link_down fleet:robot_host_kill fleet:trainer_host_kill fleet:resume fleet:flood)
     string(REPLACE ":" ";" t ${t})
     list(GET t 0 script)
     list(GET t 1 m)

@@ -15,6 +15,12 @@
 #                                       (transition_t): curve.csv and every model identical;
 #                                       dfq-run --robots 2 --hosts 3: both robots' transitions
 #                                       in the trainer's log, 1..K each, their spools byte for byte
+#   test_fleet.sh resume BUILD          dfq-run --robots 2, 6 episodes of robot 1, SIGTERM after
+#                                       its 3rd, then dfq-run --resume on the same folder: robot
+#                                       1's curve goes on after its last evaluated episode (1..6
+#                                       once each), both robots went on, and the trainer's log
+#                                       holds each robot's 1..K once (K its spool's highest) and
+#                                       every spooled transition byte for byte
 #   test_fleet.sh flood BUILD           a trainer and a fleet agent (no world yet) while dfq-flood
 #                                       sends malformed, oversized and wrong-type messages on
 #                                       DFQ_FLEET_TRANSITION and DFQ_ROBOT_ACK: both survive, each's
@@ -36,9 +42,9 @@ build=${2:-}
 root=$(cd "$(dirname "$0")/.." && pwd)
 hosts=$root/tools/dfq-hosts
 case "$mode" in
-link_down | robot_host_kill | trainer_host_kill | run | flood) ;;
+link_down | robot_host_kill | trainer_host_kill | run | resume | flood) ;;
 *)
-  echo "usage: test_fleet.sh link_down|robot_host_kill|trainer_host_kill|run|flood BUILD_DIR [SECONDS]" >&2
+  echo "usage: test_fleet.sh link_down|robot_host_kill|trainer_host_kill|run|resume|flood BUILD_DIR [SECONDS]" >&2
   exit 2
   ;;
 esac
@@ -68,6 +74,46 @@ if [ "$mode" = run ]; then # dfq-run makes its namespaces and hosts itself
   done
   grep "robot robot-" "$tmp/check"
   finish "--robots 1 identical to the plain run ($(wc -w <<< "$models") models); two robots on three hosts, nothing lost"
+  exit
+fi
+if [ "$mode" = resume ]; then # dfq-run makes its namespaces itself
+  . "$root/tests/shell_check.sh"
+  dfqlog=$build/daemons/trainer/dfq-log run=$tmp/run
+  short=(--seed 2 --first-training 60 --pretrain-epochs 4 --pretrain-epochs-local 4 --finetune-epochs 8 --threads 1)
+  episodes() { awk -F, 'NR > 1 { e = $1 } END { print e + 0 }' "$run/curve.csv" 2> /dev/null || echo 0; }
+  spooled() { # K: the highest transition of robot K's spool
+    "$dfqlog" check "$run/robot-$1/agent-spool.lcmlog" 2> /dev/null |
+      awk '$2 == "robot" { sub(",", "", $7); print $7; f = 1 } END { if (!f) print 0 }'
+  }
+  "$root/tools/dfq-run" --build "$build" --out "$run" --episodes 6 --robots 2 "${short[@]}" > "$tmp/first.out" 2>&1 &
+  launcher=$!
+  for _ in $(seq 1 3000); do [ "$(episodes)" -ge 3 ] && break; kill -0 "$launcher" 2> /dev/null || break; sleep 0.1; done
+  kill -TERM "$launcher"
+  st=0
+  wait "$launcher" || st=$?
+  [ "$st" = 143 ] || { tail -n 30 "$tmp/first.out"; die "the interrupted dfq-run exited $st, not 143"; }
+  k=$(episodes) made1=$(spooled 1) made2=$(spooled 2)
+  [ "$k" -ge 3 ] && [ "$k" -lt 6 ] || die "interrupted after episode $k, not within 3..5"
+  grep -q "^INTERRUPTED at episode $k of 6" "$run/summary.txt" || fail "summary.txt: no INTERRUPTED at episode $k"
+  echo "interrupted after episode $k of robot 1: spools robot-1 1..$made1, robot-2 1..$made2"
+  "$root/tools/dfq-run" --build "$build" --out "$run" --resume > "$tmp/resume.out" 2>&1 ||
+    { tail -n 30 "$tmp/resume.out"; die "dfq-run --resume failed"; }
+  grep -q "^dfq-run: resuming after episode $k of 6" "$tmp/resume.out" || fail "no resuming line"
+  grep -q "^resumed after episode $k$" "$run/summary.txt" || fail "summary.txt does not say it was resumed"
+  [ "$(cut -d, -f1 "$run/curve.csv" | tail -n +2 | tr '\n' ' ')" = "$(seq 1 6 | tr '\n' ' ')" ] ||
+    { cat "$run/curve.csv"; fail "the resumed curve does not hold episodes 1..6 once each"; }
+  "$dfqlog" check "$run/transitions.lcmlog" > "$tmp/check" 2>&1 || { cat "$tmp/check"; fail "the trainer's log is not clean"; }
+  for r in 1 2; do
+    n=$(spooled "$r")
+    made=made$r
+    [ "$n" -gt "${!made}" ] || fail "robot $r made nothing after the resume (its spool 1..$n)"
+    grep -q "robot robot-$r: contiguous 1\.\.$n, highest $n$" "$tmp/check" ||
+      { cat "$tmp/check"; fail "robot $r: the log does not hold its spool's 1..$n once each"; }
+    "$dfqlog" check "$run/transitions.lcmlog" --compare "$run/robot-$r/agent-spool.lcmlog" > "$tmp/compare" 2>&1 ||
+      { cat "$tmp/compare"; fail "robot $r: its spool is not in the log byte for byte"; }
+  done
+  grep "robot robot-" "$tmp/check"
+  finish "interrupted after episode $k, resumed to 6: robot-1 1..$(spooled 1), robot-2 1..$(spooled 2), nothing lost"
   exit
 fi
 if [ "$mode" = flood ]; then # one host: the namespace ctest's dfq-netns made
