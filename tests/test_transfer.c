@@ -361,6 +361,132 @@ START_TEST(the_server_answers_only_its_latest_model)
 }
 END_TEST
 
+/* Receivers on one bus (every chunk reaches each of them) fetching m from a server that
+ * keeps a dfq_transfer_recent; receiver i hears the announcement from round start[i] on (a
+ * round: 10 ms of a simulated clock, the receivers' pump each round). Each must end with the
+ * file; *sent gets the chunks the server published, *skipped those it did not send again. */
+static void fetch_together(int receivers, const int *start, size_t size, int *sent, int64_t *skipped)
+{
+    uint8_t *file = make_file(size, 3);
+    dfq_transfer_model m = {5, file, size, dfq_transfer_file_crc(file, size)};
+    static dfq_transfer_recent recent;
+    memset(&recent, 0, sizeof recent);
+    static net w;
+    memset(&w, 0, sizeof w);
+    dfq_transfer_rx rx[4];
+    int done[4] = {0}, left = receivers;
+    ck_assert_int_le(receivers, 4);
+    for (int i = 0; i < receivers; i++)
+        dfq_transfer_rx_init(&rx[i]);
+    int64_t now = 1000000;
+    for (int round = 0; round < 1000 && left > 0; round++, now += 10000) {
+        dfq_model_request_t req;
+        for (int i = 0; i < receivers; i++)
+            if (round >= start[i] && !done[i] &&
+                dfq_transfer_rx_pump(&rx[i], m.id, (int32_t)size, m.crc, 4, now, &req) == DFQ_TRANSFER_REQUEST)
+                ck_assert_int_eq(dfq_transfer_serve_recent(&m, &recent, &req, 7, now, publish_chunk, &w, NULL),
+                                 DFQ_TRANSFER_SERVED);
+        while (w.n > 0) { /* each datagram to every receiver listening, in order */
+            int n = w.n;
+            uint8_t *d[MAX_DGRAMS];
+            int sz[MAX_DGRAMS];
+            memcpy(d, w.dgram, (size_t)n * sizeof *d);
+            memcpy(sz, w.size, (size_t)n * sizeof *sz);
+            w.n = 0;
+            for (int j = 0; j < n; j++) {
+                for (int i = 0; i < receivers; i++) {
+                    if (round < start[i] || done[i])
+                        continue;
+                    int v = deliver(&w, &rx[i], d[j], sz[j], now, &req);
+                    if (v == DFQ_TRANSFER_REQUEST)
+                        ck_assert_int_eq(
+                            dfq_transfer_serve_recent(&m, &recent, &req, 7, now, publish_chunk, &w, NULL),
+                            DFQ_TRANSFER_SERVED);
+                    if (v == DFQ_TRANSFER_COMPLETE) {
+                        ck_assert_int_eq(memcmp(rx[i].buf, file, size), 0);
+                        dfq_transfer_rx_reset(&rx[i]);
+                        done[i] = 1;
+                        left--;
+                    }
+                }
+                free(d[j]);
+            }
+        }
+    }
+    ck_assert_int_eq(left, 0);
+    ck_assert_int_eq(recent.sent, w.sent);
+    *sent = w.sent;
+    *skipped = recent.skipped;
+    free(file);
+}
+
+START_TEST(receivers_fetching_at_once_get_each_chunk_once)
+{
+    size_t size = 19 * CHUNK + 1234; /* 20 chunks */
+    int sent;
+    int64_t skipped;
+    /* one receiver: as without the memory, every chunk once, nothing left out */
+    fetch_together(1, (int[]){0}, size, &sent, &skipped);
+    ck_assert_int_eq(sent, 20);
+    ck_assert_int_eq(skipped, 0);
+    /* three at once: the file once; the two others' requests (5 ranges each) left out */
+    fetch_together(3, (int[]){0, 0, 0}, size, &sent, &skipped);
+    ck_assert_int_eq(sent, 20);
+    ck_assert_int_eq(skipped, 2 * 20);
+    /* four, one of them 30 ms late (the chunks it asks for went out less than 50 ms before,
+     * and it missed them): its retry after DFQ_TRANSFER_RETRY_US is answered, it ends too */
+    fetch_together(4, (int[]){0, 0, 0, 3}, size, &sent, &skipped);
+    ck_assert_int_eq(sent, 2 * 20);
+    ck_assert_int_eq(skipped, 2 * 20 + 4);
+}
+END_TEST
+
+START_TEST(the_memory_of_sent_chunks_is_per_model_and_short)
+{
+    size_t size = 6 * CHUNK;
+    uint8_t *file = make_file(size, 4);
+    dfq_transfer_model m = {6, file, size, dfq_transfer_file_crc(file, size)};
+    static dfq_transfer_recent recent;
+    memset(&recent, 0, sizeof recent);
+    int n[2] = {0, 0}, published = -1;
+    dfq_model_request_t r = {0, 6, 0, 2 * CHUNK};
+    ck_assert_int_eq(dfq_transfer_serve_recent(&m, &recent, &r, 1, 1000000, count_chunk, n, &published),
+                     DFQ_TRANSFER_SERVED);
+    ck_assert_int_eq(published, 2);
+    /* again at once: nothing; a range overlapping it: only the new chunks */
+    n[1] = 0;
+    ck_assert_int_eq(dfq_transfer_serve_recent(&m, &recent, &r, 1, 1000000 + DFQ_TRANSFER_RESEND_US - 1, count_chunk,
+                                               n, &published),
+                     DFQ_TRANSFER_SERVED);
+    ck_assert_int_eq(published, 0);
+    r.length = 3 * CHUNK;
+    n[1] = 2 * CHUNK;
+    ck_assert_int_eq(dfq_transfer_serve_recent(&m, &recent, &r, 1, 1000001, count_chunk, n, &published),
+                     DFQ_TRANSFER_SERVED);
+    ck_assert_int_eq(published, 0); /* the third publish fails (count_chunk): not remembered */
+    ck_assert_int_eq(recent.sent, 2);
+    ck_assert_int_eq(recent.skipped, 4);
+    /* the window over: sent again */
+    n[0] = 10;
+    n[1] = 0;
+    r.length = 2 * CHUNK;
+    ck_assert_int_eq(dfq_transfer_serve_recent(&m, &recent, &r, 1, 1000000 + DFQ_TRANSFER_RESEND_US, count_chunk, n,
+                                               &published),
+                     DFQ_TRANSFER_SERVED);
+    ck_assert_int_eq(published, 2);
+    /* another model: its chunks are new */
+    dfq_transfer_model next = {7, file, size, m.crc};
+    r.model_id = 7;
+    n[1] = 0;
+    ck_assert_int_eq(dfq_transfer_serve_recent(&next, &recent, &r, 1, 1000000 + DFQ_TRANSFER_RESEND_US, count_chunk,
+                                               n, &published),
+                     DFQ_TRANSFER_SERVED);
+    ck_assert_int_eq(published, 2);
+    ck_assert_int_eq(recent.id, 7);
+    free(file);
+}
+END_TEST
+
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("transfer");
@@ -371,6 +497,8 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, a_file_with_a_wrong_trailer_is_given_up);
     tcase_add_test(tc, a_newer_announcement_replaces_the_fetch);
     tcase_add_test(tc, the_server_answers_only_its_latest_model);
+    tcase_add_test(tc, receivers_fetching_at_once_get_each_chunk_once);
+    tcase_add_test(tc, the_memory_of_sent_chunks_is_per_model_and_short);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -15,18 +15,36 @@ uint32_t dfq_transfer_file_crc(const uint8_t *file, size_t size)
 int dfq_transfer_serve(const dfq_transfer_model *m, const dfq_model_request_t *r, int64_t utime,
                        dfq_transfer_publish_fn publish, void *user, int *published)
 {
+    return dfq_transfer_serve_recent(m, NULL, r, utime, 0, publish, user, published);
+}
+
+int dfq_transfer_serve_recent(const dfq_transfer_model *m, dfq_transfer_recent *recent, const dfq_model_request_t *r,
+                              int64_t utime, int64_t now_us, dfq_transfer_publish_fn publish, void *user,
+                              int *published)
+{
     if (published)
         *published = 0;
     if (r->offset < 0 || r->length < 1)
         return DFQ_TRANSFER_BAD_RANGE;
     if (!m || !m->data || r->model_id != m->id || r->offset >= (int64_t)m->size)
         return DFQ_TRANSFER_NOT_LATEST;
+    if (recent && recent->id != m->id) {
+        memset(recent->sent_us, 0, sizeof recent->sent_us);
+        recent->id = m->id;
+    }
     int64_t length = r->length < DFQ_MODEL_REQUEST_T_MAX_LENGTH ? r->length : DFQ_MODEL_REQUEST_T_MAX_LENGTH;
     int64_t end = r->offset + length;
     if (end > (int64_t)m->size)
         end = (int64_t)m->size;
     for (int64_t o = r->offset; o < end; o += DFQ_TRANSFER_CHUNK_BYTES) {
         int64_t n = end - o < DFQ_TRANSFER_CHUNK_BYTES ? end - o : DFQ_TRANSFER_CHUNK_BYTES;
+        /* a chunk off the grid (an offset not a multiple of the chunk size) is never remembered */
+        int64_t k = o % DFQ_TRANSFER_CHUNK_BYTES == 0 ? o / DFQ_TRANSFER_CHUNK_BYTES : -1;
+        if (recent && k >= 0 && k < DFQ_TRANSFER_MAX_CHUNKS && recent->sent_us[k] &&
+            now_us - recent->sent_us[k] < DFQ_TRANSFER_RESEND_US) {
+            recent->skipped++;
+            continue;
+        }
         dfq_model_chunk_t c;
         memset(&c, 0, sizeof c);
         c.utime = utime;
@@ -36,8 +54,14 @@ int dfq_transfer_serve(const dfq_transfer_model *m, const dfq_model_request_t *r
         c.offset = (int32_t)o;
         c.size = (int32_t)n;
         c.data = (uint8_t *)(m->data + o);
-        if (publish(user, &c) == 0 && published)
+        if (publish(user, &c) != 0)
+            continue;
+        if (published)
             (*published)++;
+        if (recent && k >= 0 && k < DFQ_TRANSFER_MAX_CHUNKS) {
+            recent->sent_us[k] = now_us;
+            recent->sent++;
+        }
     }
     return DFQ_TRANSFER_SERVED;
 }
@@ -62,16 +86,20 @@ void dfq_transfer_rx_give_up(dfq_transfer_rx *rx)
     dfq_transfer_rx_reset(rx);
 }
 
-/* The next range to ask for: from next_request, or once past the end from the first chunk
- * still missing. */
+/* The next range to ask for: from the first chunk still missing at or after next_request,
+ * or once past the end from the first chunk still missing (chunks another receiver asked for
+ * are not asked for again). */
 static void next_range(dfq_transfer_rx *rx, int64_t now_us, dfq_model_request_t *req)
 {
-    if (rx->next_request >= rx->chunks) {
-        int32_t k = 0;
+    int32_t k = rx->next_request;
+    while (k < rx->chunks && rx->have[k])
+        k++;
+    if (k >= rx->chunks) {
+        k = 0;
         while (k < rx->chunks && rx->have[k])
             k++;
-        rx->next_request = k;
     }
+    rx->next_request = k;
     *req = (dfq_model_request_t){0, rx->id, rx->next_request * DFQ_TRANSFER_CHUNK_BYTES, DFQ_TRANSFER_REQUEST_BYTES};
     rx->next_request += DFQ_TRANSFER_REQUEST_CHUNKS;
     rx->progress_us = now_us;

@@ -7,6 +7,11 @@
  * last one is complete, asks again after DFQ_TRANSFER_RETRY_US without progress, and hands
  * the file over only whole, with the announced CRC and the file's own trailer both right.
  *
+ * The bus delivers every chunk to every receiver, so receivers fetching the same model (a
+ * fleet's robots after an announcement) take the chunks whoever asked for them, and a server
+ * that keeps a dfq_transfer_recent does not send a chunk again that it sent less than
+ * DFQ_TRANSFER_RESEND_US before: N receivers cost about one file, not N.
+ *
  * Neither end calls LCM: the server hands each chunk to a publish callback, the receiver fills
  * the request to publish; the daemons do the bus, the counting and the logging. */
 #ifndef DFQ_TRANSFER_H
@@ -24,6 +29,10 @@
 #define DFQ_TRANSFER_REQUEST_BYTES (DFQ_TRANSFER_REQUEST_CHUNKS * DFQ_TRANSFER_CHUNK_BYTES)
 #define DFQ_TRANSFER_RETRY_US 100000 /* 0.1 s without a chunk: the request was lost; ask again */
 #define DFQ_TRANSFER_TRIES 2         /* fetches of a model that fails its CRC before it is given up */
+/* a chunk sent less than this before is not sent again (every receiver on the bus got it);
+ * below DFQ_TRANSFER_RETRY_US, so that a receiver's retry after a loss is always answered */
+#define DFQ_TRANSFER_RESEND_US 50000
+#define DFQ_TRANSFER_MAX_CHUNKS (DFQ_MODEL_CHUNK_T_MAX_MODEL / DFQ_TRANSFER_CHUNK_BYTES)
 
 /* The model file's own CRC: of every byte before its trailer (0 for fewer than 4 bytes). */
 uint32_t dfq_transfer_file_crc(const uint8_t *file, size_t size);
@@ -54,6 +63,21 @@ enum dfq_transfer_served {
  * accepted. Returns an enum dfq_transfer_served. */
 int dfq_transfer_serve(const dfq_transfer_model *m, const dfq_model_request_t *r, int64_t utime,
                        dfq_transfer_publish_fn publish, void *user, int *published);
+
+/* What a server sent lately: for the model id, when each chunk was last handed to publish. */
+typedef struct dfq_transfer_recent {
+    int64_t id;                               /* the model (0: none yet) */
+    int64_t sent_us[DFQ_TRANSFER_MAX_CHUNKS]; /* chunk k's time (the caller's monotonic clock; 0: never) */
+    int64_t sent, skipped;                    /* chunks handed to publish, and not sent again, all told */
+} dfq_transfer_recent;
+
+/* As dfq_transfer_serve, but a chunk of the range that recent (not NULL) says was handed to
+ * publish less than DFQ_TRANSFER_RESEND_US before now_us is left out (recent->skipped); the
+ * others are recorded at now_us once publish accepted them. A request for another model than
+ * recent's starts it afresh (model ids only grow). */
+int dfq_transfer_serve_recent(const dfq_transfer_model *m, dfq_transfer_recent *recent, const dfq_model_request_t *r,
+                              int64_t utime, int64_t now_us, dfq_transfer_publish_fn publish, void *user,
+                              int *published);
 
 /* ---- the receiving end (the agent) ---- */
 

@@ -158,6 +158,10 @@ static void print_summary(const trainer *t)
                             " oversized, %" PRId64 " out of sequence, %" PRId64 " unknown, %" PRId64 " duplicates\n",
             t->store.synced_seq, t->model.update_count, c->received, c->published, c->dropped_malformed,
             c->dropped_oversized, c->dropped_out_of_sequence, c->unknown, t->store.duplicates);
+    fprintf(stderr,
+            TRAINER_PROGRAM ": model chunks: %" PRId64 " sent, %" PRId64
+                            " asked for again within %d ms of being sent (not sent again)\n",
+            t->model.recent.sent, t->model.recent.skipped, DFQ_TRANSFER_RESEND_US / 1000);
 }
 
 int main(int argc, char **argv)

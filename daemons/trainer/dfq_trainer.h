@@ -25,6 +25,7 @@
 #include "dfq_proto.h"
 #include "dfq_trainer_run.h"
 #include "dfq_trainer_scan.h"
+#include "dfq_transfer.h"
 
 #define TRAINER_NAME "trainer"
 #define TRAINER_PROGRAM "dfq-trainer"
@@ -88,6 +89,7 @@ typedef struct trainer_model {
     uint32_t crc; /* the model file's own CRC */
     int64_t id, seq, update_count, observations;
     int generation, fqi_iterations;
+    dfq_transfer_recent recent; /* the chunks sent lately: sent once for every robot asking */
 } trainer_model;
 
 /* The task the run learns (LCM thread; dfq_trainer_task.c). Nothing is stored before the

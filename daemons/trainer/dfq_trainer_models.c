@@ -1,6 +1,7 @@
 /* dfq_trainer_models.c: the trainer's latest model: installed after each update, published
  * whole on request of --whole-models, and served in chunks (model_request_t ->
- * model_chunk_t) to the agent. */
+ * model_chunk_t) to the agents: a chunk sent less than DFQ_TRANSFER_RESEND_US before is not
+ * sent again, as every robot of a fleet on the bus received it. */
 #include <inttypes.h>
 #include <string.h>
 
@@ -68,7 +69,8 @@ void trainer_on_model_request(const lcm_recv_buf_t *rbuf, const char *channel, v
         return;
     }
     dfq_transfer_model served = {t->model.id, t->model.bytes, t->model.size, t->model.crc};
-    int verdict = dfq_transfer_serve(&served, &m, dfq_daemon_utime_now(), publish_chunk, t, NULL);
+    int verdict = dfq_transfer_serve_recent(&served, &t->model.recent, &m, dfq_daemon_utime_now(),
+                                            dfq_daemon_monotonic_us(), publish_chunk, t, NULL);
     if (verdict == DFQ_TRANSFER_BAD_RANGE) {
         dfq_daemon_drop_malformed(ctr, TRAINER_NAME, channel, "negative offset or empty range");
     } else if (verdict == DFQ_TRANSFER_NOT_LATEST) {
