@@ -28,44 +28,18 @@
  * Transition sets
  */
 
+/* Grows the set's five arrays to hold at least `cap` transitions (dfq_grow_arrays): exactly
+ * `cap` from an empty set, by doubling later. */
 static int set_reserve(dfq_fqi_transitions *s, size_t cap)
 {
-    if (cap <= s->capacity)
-        return DFQ_OK;
-    if (cap > SIZE_MAX / (s->dim * sizeof(float)) / 2)
-        return DFQ_ERR_NOMEM;
-    float *z = dfq_alloc(cap * s->dim * sizeof *z);
-    float *zn = dfq_alloc(cap * s->dim * sizeof *zn);
-    uint8_t *a = dfq_alloc(cap);
-    double *r = dfq_alloc(cap * sizeof *r);
-    uint8_t *f = dfq_alloc(cap);
-    if (!z || !zn || !a || !r || !f) {
-        dfq_free(z);
-        dfq_free(zn);
-        dfq_free(a);
-        dfq_free(r);
-        dfq_free(f);
-        return DFQ_ERR_NOMEM;
-    }
-    if (s->count) {
-        memcpy(z, s->z, s->count * s->dim * sizeof *z);
-        memcpy(zn, s->z_next, s->count * s->dim * sizeof *zn);
-        memcpy(a, s->action, s->count);
-        memcpy(r, s->reward, s->count * sizeof *r);
-        memcpy(f, s->flags, s->count);
-    }
-    dfq_free(s->z);
-    dfq_free(s->z_next);
-    dfq_free(s->action);
-    dfq_free(s->reward);
-    dfq_free(s->flags);
-    s->z = z;
-    s->z_next = zn;
-    s->action = a;
-    s->reward = r;
-    s->flags = f;
-    s->capacity = cap;
-    return DFQ_OK;
+    const dfq_grow_array arrays[] = {
+        {(void **)&s->z, s->dim * sizeof *s->z},
+        {(void **)&s->z_next, s->dim * sizeof *s->z_next},
+        {(void **)&s->action, sizeof *s->action},
+        {(void **)&s->reward, sizeof *s->reward},
+        {(void **)&s->flags, sizeof *s->flags},
+    };
+    return dfq_grow_arrays(arrays, 5, &s->capacity, cap, cap);
 }
 
 int dfq_fqi_transitions_create(dfq_fqi_transitions **out, size_t dim, size_t capacity)
@@ -111,11 +85,9 @@ int dfq_fqi_transitions_add(dfq_fqi_transitions *set, const float *z, int action
     for (size_t i = 0; i < set->dim; i++)
         if (!isfinite(z[i]) || !isfinite(z_next[i]))
             return DFQ_ERR_INVALID;
-    if (set->count == set->capacity) {
-        int rc = set_reserve(set, set->capacity * 2);
-        if (rc < 0)
-            return rc;
-    }
+    int rc = set_reserve(set, set->count + 1);
+    if (rc < 0)
+        return rc;
     size_t t = set->count;
     memcpy(set->z + t * set->dim, z, set->dim * sizeof *z);
     memcpy(set->z_next + t * set->dim, z_next, set->dim * sizeof *z_next);

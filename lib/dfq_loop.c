@@ -155,32 +155,13 @@ static int reserve_observations(dfq_loop *loop, size_t need)
         return DFQ_OK;
     if (need > UINT32_MAX)
         return DFQ_ERR_INVALID;
-    size_t cap = loop->obs_cap ? loop->obs_cap : 256;
-    while (cap < need)
-        cap *= 2;
-    uint8_t *obs = dfq_alloc(cap * loop->pixels);
-    float *codes = dfq_alloc(cap * loop->code_dim * sizeof *codes);
-    float *old = loop->old_codes ? dfq_alloc(cap * loop->code_dim * sizeof *old) : NULL;
-    if (!obs || !codes || (loop->old_codes && !old)) {
-        dfq_free(obs);
-        dfq_free(codes);
-        dfq_free(old);
-        return DFQ_ERR_NOMEM;
-    }
-    if (loop->n_obs) {
-        memcpy(obs, loop->obs, loop->n_obs * loop->pixels);
-        memcpy(codes, loop->codes, loop->n_obs * loop->code_dim * sizeof *codes);
-        if (old)
-            memcpy(old, loop->old_codes, loop->n_obs * loop->code_dim * sizeof *old);
-    }
-    dfq_free(loop->obs);
-    dfq_free(loop->codes);
-    dfq_free(loop->old_codes);
-    loop->obs = obs;
-    loop->codes = codes;
-    loop->old_codes = old;
-    loop->obs_cap = cap;
-    return DFQ_OK;
+    const dfq_grow_array arrays[] = {
+        {(void **)&loop->obs, loop->pixels},
+        {(void **)&loop->codes, loop->code_dim * sizeof *loop->codes},
+        {loop->old_codes ? (void **)&loop->old_codes : NULL, /* only once it exists */
+         loop->code_dim * sizeof *loop->old_codes},
+    };
+    return dfq_grow_arrays(arrays, 3, &loop->obs_cap, need, 256);
 }
 
 int dfq_loop_add_observation(dfq_loop *loop, const uint8_t *pixels, size_t *id)
@@ -204,25 +185,18 @@ int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double rewa
         (size_t)action >= loop->cfg.actions || !isfinite(reward) ||
         (flags & ~(unsigned)(DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT)))
         return DFQ_ERR_INVALID;
-    if (loop->n_trans == loop->trans_cap) {
-        size_t cap = loop->trans_cap ? 2 * loop->trans_cap : 256;
-        stored_transition *t = dfq_alloc(cap * sizeof *t);
-        if (!t)
-            return DFQ_ERR_NOMEM;
-        if (loop->n_trans)
-            memcpy(t, loop->trans, loop->n_trans * sizeof *t);
-        dfq_free(loop->trans);
-        loop->trans = t;
-        loop->trans_cap = cap;
-    }
+    int rc = dfq_grow((void **)&loop->trans, &loop->trans_cap, loop->n_trans + 1, 256,
+                      sizeof *loop->trans);
+    if (rc)
+        return rc;
     /* the episode goes on if from is the last transition's successor and that did not end */
     const stored_transition *last = loop->n_trans ? &loop->trans[loop->n_trans - 1] : NULL;
     int continues = last && last->to == from && !(last->flags & (DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT));
     size_t prev = continues ? last->from : from;
-    int rc = loop->cfg.accept != DFQ_LOOP_ACCEPT_TRIAL
-                 ? DFQ_OK
-                 : dfq_trial_ledger_add(&loop->returns, loop->n_trans, continues, reward,
-                                        (flags & (DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT)) != 0, loop->acting);
+    rc = loop->cfg.accept != DFQ_LOOP_ACCEPT_TRIAL
+             ? DFQ_OK
+             : dfq_trial_ledger_add(&loop->returns, loop->n_trans, continues, reward,
+                                    (flags & (DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT)) != 0, loop->acting);
     if (rc)
         return rc;
     loop->trans[loop->n_trans++] = (stored_transition){(uint32_t)prev, (uint32_t)from, (uint32_t)to, (float)reward,

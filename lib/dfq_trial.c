@@ -24,16 +24,10 @@ void dfq_trial_ledger_free(dfq_trial_ledger *l)
 int dfq_trial_ledger_add(dfq_trial_ledger *l, size_t t, int continues, double reward, int ends,
                          uint32_t stamp)
 {
-    if (ends && l->n == l->cap) { /* room first: a failure leaves the ledger as it was */
-        size_t cap = l->cap ? 2 * l->cap : 64;
-        dfq_trial_episode *v = dfq_alloc(cap * sizeof *v);
-        if (!v)
-            return DFQ_ERR_NOMEM;
-        if (l->n)
-            memcpy(v, l->v, l->n * sizeof *v);
-        dfq_free(l->v);
-        l->v = v;
-        l->cap = cap;
+    if (ends) { /* room first: a failure leaves the ledger as it was */
+        int rc = dfq_grow((void **)&l->v, &l->cap, l->n + 1, 64, sizeof *l->v);
+        if (rc)
+            return rc;
     }
     if (!continues || !l->is_open) {
         l->open = (dfq_trial_episode){t, 0.0, stamp};

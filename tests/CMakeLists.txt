@@ -33,6 +33,7 @@ function(dfq_add_test name)
 endfunction()
 
 dfq_add_test(test_error SOURCES test_error.c)
+dfq_add_test(test_alloc SOURCES test_alloc.c)
 dfq_add_test(test_rng SOURCES test_rng.c)
 dfq_add_test(test_layer SOURCES test_layer.c ref_net.c)
 dfq_add_test(test_autoencoder SOURCES test_autoencoder.c ref_net.c)

@@ -1,13 +1,10 @@
 /* test_error.c: every error code has a distinct message and name; unknown codes are handled;
- * the operating system's reasons map to codes with strerror's text;
- * the replaceable allocator fails exactly when told to and counts live blocks. */
+ * the operating system's reasons map to codes with strerror's text (the allocator's tests are
+ * in test_alloc.c). */
 #include "dfq_check.h"
 #include <errno.h>
-#include <stdint.h>
-#include <stdlib.h>
 #include <string.h>
 
-#include "dfq_alloc.h"
 #include "dfq_error.h"
 
 static const int all_codes[] = {
@@ -48,39 +45,12 @@ START_TEST(operating_system_reasons_keep_their_text)
 }
 END_TEST
 
-START_TEST(allocator_fails_on_request)
-{
-    long live = dfq_alloc_live();
-    void *a = dfq_alloc(100);
-    ck_assert_ptr_nonnull(a);
-    ck_assert_uint_eq((uintptr_t)a % 64, 0);
-    ck_assert_int_eq(dfq_alloc_live(), live + 1);
-    dfq_alloc_fail_after(2);
-    void *b = dfq_alloc(10);
-    ck_assert_ptr_nonnull(b);
-    ck_assert_ptr_null(dfq_alloc(10));
-    ck_assert_ptr_null(dfq_calloc(3, 4));
-    dfq_alloc_fail_after(0);
-    unsigned char *c = dfq_calloc(5, 7);
-    ck_assert_ptr_nonnull(c);
-    for (int i = 0; i < 35; i++)
-        ck_assert_uint_eq(c[i], 0);
-    ck_assert_ptr_null(dfq_calloc(SIZE_MAX / 2, 4));
-    dfq_free(a);
-    dfq_free(b);
-    dfq_free(c);
-    dfq_free(NULL);
-    ck_assert_int_eq(dfq_alloc_live(), live);
-}
-END_TEST
-
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("error");
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, messages_are_distinct);
     tcase_add_test(tc, operating_system_reasons_keep_their_text);
-    tcase_add_test(tc, allocator_fails_on_request);
     tcase_set_timeout(tc, 120);
     suite_add_tcase(s, tc);
     return s;
