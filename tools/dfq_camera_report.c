@@ -64,18 +64,11 @@ static int add_image(images *im, const dfq_proto_obs *o)
     }
     if ((size_t)o->num_pixels != im->pixels)
         return 0;
-    if (im->n == im->cap) {
-        size_t cap = im->cap ? 2 * im->cap : 1024;
-        uint8_t *p = realloc(im->px, cap * im->pixels);
-        if (!p)
-            return DFQ_ERR_NOMEM;
-        im->px = p;
-        dfq_state *s = realloc(im->states, cap * sizeof *s);
-        if (!s)
-            return DFQ_ERR_NOMEM;
-        im->states = s;
-        im->cap = cap;
-    }
+    const dfq_grow_array arrays[] = {{(void **)&im->px, im->pixels},
+                                     {(void **)&im->states, sizeof *im->states}};
+    int rc = dfq_grow_arrays(arrays, 2, &im->cap, im->n + 1, 1024);
+    if (rc)
+        return rc;
     memcpy(im->px + im->n * im->pixels, o->pixels, im->pixels);
     im->states[im->n] = o->has_true_state ? (dfq_state){o->true_x, o->true_y} : (dfq_state){NAN, NAN};
     im->n++;
@@ -249,8 +242,8 @@ int main(int argc, char **argv)
     status |= write_summary(o.run, ex, ey, ne, gen, transitions, im.n);
     free(ex);
     free(ey);
-    free(im.px);
-    free(im.states);
+    dfq_free(im.px);
+    dfq_free(im.states);
     dfq_policy_destroy(policy);
     dfq_opts_free(&parsed);
     return status;

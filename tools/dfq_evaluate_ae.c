@@ -43,16 +43,10 @@ static void tracker_free(tracker *t)
 
 static int log_row(ev_ae_section *s, const ev_progress_row *row)
 {
-    if (s->progress_n == s->progress_cap) {
-        size_t cap = s->progress_cap ? 2 * s->progress_cap : 1024;
-        ev_progress_row *p = ev_alloc(cap * sizeof *p);
-        if (!p)
-            return 1;
-        if (s->progress_n)
-            memcpy(p, s->progress, s->progress_n * sizeof *p);
-        dfq_free(s->progress);
-        s->progress = p;
-        s->progress_cap = cap;
+    if (dfq_grow((void **)&s->progress, &s->progress_cap, s->progress_n + 1, 1024,
+                 sizeof *s->progress)) {
+        fprintf(stderr, EV_PROGRAM ": out of memory\n");
+        return 1;
     }
     s->progress[s->progress_n++] = *row;
     return 0;

@@ -94,8 +94,8 @@ typedef struct agent_transitions {
     int64_t created, acked, sent_upto, ack_progress_us, resends;
     /* the spool: what a previous run of the agent numbered, by seq; sent first */
     dfq_eventlog *spool;
-    unacked *rec;
-    size_t nrec;
+    unacked *rec; /* [reccap], from dfq_grow */
+    size_t nrec, reccap;
     int64_t recovered, spooled;
     int64_t spool_synced;   /* transitions up to this seq are durable in the spool: publishable */
     int64_t spool_since_us; /* when the oldest transition not yet synced was appended */

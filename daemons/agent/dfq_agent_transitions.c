@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "dfq_agent.h"
+#include "dfq_alloc.h"
 #include "dfq_channels.h"
 #include "dfq_error.h"
 #include "lcmtypes/dfq_fleet_transition_t.h"
@@ -102,10 +103,8 @@ static int spool_event(void *user, const dfq_eventlog_event *ev)
         while (a->tx.nrec && a->tx.rec[a->tx.nrec - 1].seq >= v.seq)
             free(a->tx.rec[--a->tx.nrec].raw);
     }
-    unacked *r = realloc(a->tx.rec, (a->tx.nrec + 1) * sizeof *r);
-    if (!r)
+    if (dfq_grow((void **)&a->tx.rec, &a->tx.reccap, a->tx.nrec + 1, 256, sizeof *a->tx.rec))
         return DFQ_ERR_NOMEM;
-    a->tx.rec = r;
     uint8_t *raw = malloc(size);
     if (!raw)
         return DFQ_ERR_NOMEM;
@@ -128,7 +127,7 @@ static size_t recover_spool(agent *a, int64_t stored)
                         "; %zu cannot follow and are not sent\n",
                 a->tx.rec[0].seq, a->tx.rec[a->tx.nrec - 1].seq, stored, a->tx.nrec - first - n);
     size_t live = a->tx.qn - a->tx.qhead;
-    unacked *q = n ? malloc((n + live + 1024) * sizeof *q) : NULL;
+    unacked *q = n ? dfq_alloc((n + live + 1024) * sizeof *q) : NULL;
     if (n && !q) {
         fprintf(stderr, PROGRAM ": out of memory; the spooled transitions are not sent\n");
         n = 0;
@@ -137,7 +136,7 @@ static size_t recover_spool(agent *a, int64_t stored)
         memcpy(q, a->tx.rec + first, n * sizeof *q);
         if (live)
             memcpy(q + n, a->tx.q + a->tx.qhead, live * sizeof *q);
-        free(a->tx.q);
+        dfq_free(a->tx.q);
         a->tx.q = q;
         a->tx.qhead = 0;
         a->tx.qn = n + live;
@@ -146,9 +145,9 @@ static size_t recover_spool(agent *a, int64_t stored)
     for (size_t i = 0; i < a->tx.nrec; i++)
         if (i < first || i >= first + n)
             free(a->tx.rec[i].raw);
-    free(a->tx.rec);
+    dfq_free(a->tx.rec);
     a->tx.rec = NULL;
-    a->tx.nrec = 0;
+    a->tx.nrec = a->tx.reccap = 0;
     a->tx.recovered = (int64_t)n;
     return n;
 }
@@ -323,23 +322,15 @@ int agent_make_transition(agent *a, const dfq_proto_obs *o)
         a->tx.created--;
         return DFQ_ERR_NOMEM;
     }
-    if (a->tx.qn == a->tx.qcap) {
-        if (a->tx.qhead > 0) {
-            memmove(a->tx.q, a->tx.q + a->tx.qhead, (a->tx.qn - a->tx.qhead) * sizeof *a->tx.q);
-            a->tx.qn -= a->tx.qhead;
-            a->tx.qhead = 0;
-        }
-        if (a->tx.qn == a->tx.qcap) {
-            size_t cap = a->tx.qcap ? 2 * a->tx.qcap : 1024;
-            unacked *q = realloc(a->tx.q, cap * sizeof *q);
-            if (!q) {
-                free(raw);
-                a->tx.created--;
-                return DFQ_ERR_NOMEM;
-            }
-            a->tx.q = q;
-            a->tx.qcap = cap;
-        }
+    if (a->tx.qn == a->tx.qcap && a->tx.qhead > 0) { /* compact first */
+        memmove(a->tx.q, a->tx.q + a->tx.qhead, (a->tx.qn - a->tx.qhead) * sizeof *a->tx.q);
+        a->tx.qn -= a->tx.qhead;
+        a->tx.qhead = 0;
+    }
+    if (dfq_grow((void **)&a->tx.q, &a->tx.qcap, a->tx.qn + 1, 1024, sizeof *a->tx.q)) {
+        free(raw);
+        a->tx.created--;
+        return DFQ_ERR_NOMEM;
     }
     a->tx.q[a->tx.qn++] = (unacked){seq, raw, (size_t)size};
     if (seq) { /* numbered: in the spool before it is published (synced by agent_spool_commit) */
@@ -392,12 +383,12 @@ void agent_transitions_free(agent *a)
     a->tx.spool = NULL;
     for (size_t i = 0; i < a->tx.nrec; i++)
         free(a->tx.rec[i].raw);
-    free(a->tx.rec);
+    dfq_free(a->tx.rec);
     a->tx.rec = NULL;
-    a->tx.nrec = 0;
+    a->tx.nrec = a->tx.reccap = 0;
     for (size_t i = a->tx.qhead; i < a->tx.qn; i++)
         free(a->tx.q[i].raw);
-    free(a->tx.q);
+    dfq_free(a->tx.q);
     a->tx.q = NULL;
     a->tx.qn = a->tx.qhead = a->tx.qcap = 0;
 }

@@ -5,16 +5,12 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "dfq_alloc.h"
+
 void dfq_camera_timing_add(dfq_camera_timing *t, const dfq_camera_record *r)
 {
-    if (t->nrec == t->caprec) {
-        size_t cap = t->caprec ? 2 * t->caprec : 4096;
-        dfq_camera_record *p = realloc(t->rec, cap * sizeof *p);
-        if (!p)
-            return; /* statistics are best effort */
-        t->rec = p;
-        t->caprec = cap;
-    }
+    if (dfq_grow((void **)&t->rec, &t->caprec, t->nrec + 1, 4096, sizeof *t->rec))
+        return; /* statistics are best effort */
     t->rec[t->nrec++] = *r;
 }
 
@@ -101,7 +97,7 @@ int dfq_camera_timing_write_csv(const dfq_camera_timing *t, const char *path)
 
 void dfq_camera_timing_free(dfq_camera_timing *t)
 {
-    free(t->rec);
+    dfq_free(t->rec);
     t->rec = NULL;
     t->nrec = t->caprec = 0;
 }

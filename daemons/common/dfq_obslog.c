@@ -9,6 +9,7 @@
 
 #include <lcm/eventlog.h>
 
+#include "dfq_alloc.h"
 #include "dfq_channels.h"
 #include "dfq_error.h"
 #include "dfq_eventlog.h"
@@ -42,19 +43,12 @@ int dfq_obslog_decode(const void *data, size_t size, dfq_observation_t *msg)
     return 0;
 }
 
+/* Room for one more observation in out's pixels and states (*cap of each, dfq_grow_arrays). */
 static int grow(dfq_obslog *out, size_t *cap, size_t image_bytes)
 {
-    size_t ncap = *cap ? 2 * *cap : 256;
-    uint8_t *p = realloc(out->pixels, ncap * image_bytes);
-    if (!p)
-        return DFQ_ERR_NOMEM;
-    out->pixels = p;
-    double *s = realloc(out->states, ncap * 2 * sizeof(double));
-    if (!s)
-        return DFQ_ERR_NOMEM;
-    out->states = s;
-    *cap = ncap;
-    return 0;
+    const dfq_grow_array arrays[] = {{(void **)&out->pixels, image_bytes},
+                                     {(void **)&out->states, 2 * sizeof *out->states}};
+    return dfq_grow_arrays(arrays, 2, cap, out->count + 1, 256);
 }
 
 typedef struct reader {
@@ -87,8 +81,7 @@ static int read_event(void *user, const dfq_eventlog_event *ev)
     if (!ok) {
         out->malformed++;
     } else {
-        if (out->count == r->cap)
-            rc = grow(out, &r->cap, r->image_bytes);
+        rc = grow(out, &r->cap, r->image_bytes);
         if (rc == 0) {
             memcpy(out->pixels + out->count * r->image_bytes, msg.pixels, r->image_bytes);
             out->states[2 * out->count] = msg.has_true_state ? msg.true_x : NAN;
@@ -126,8 +119,8 @@ void dfq_obslog_free(dfq_obslog *log)
 {
     if (!log)
         return;
-    free(log->pixels);
-    free(log->states);
+    dfq_free(log->pixels);
+    dfq_free(log->states);
     memset(log, 0, sizeof *log);
 }
 

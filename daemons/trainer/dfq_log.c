@@ -289,7 +289,7 @@ static int fleet_compare_event(void *user, const dfq_eventlog_event *ev)
  * holds any. 0 or 1. */
 static int compare_fleet(const char *path, const trainer_scan *s, const char *other, size_t pixels)
 {
-    fleet_compare c = {s, pixels, {NULL, 0}, 0, 0, 0, 0};
+    fleet_compare c = {s, pixels, {NULL, 0, 0}, 0, 0, 0, 0};
     int rc = dfq_eventlog_scan(other, fleet_compare_event, &c, NULL);
     size_t robots = c.seen.n;
     trainer_robots_free(&c.seen);
@@ -420,7 +420,7 @@ static int replay_plan(const log_options *o, const trainer_scan *s, trainer_item
     } else {
         dfq_proto_bounds b;
         dfq_proto_bounds_init(&b);
-        trainer_robots robots = {NULL, 0}; /* a fleet's episodes end per robot */
+        trainer_robots robots = {NULL, 0, 0}; /* a fleet's episodes end per robot */
         rc = trainer_episode_ends(v, n, &b, &robots, points, NULL);
         trainer_robots_free(&robots);
     }

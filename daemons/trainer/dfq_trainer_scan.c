@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dfq_alloc.h"
 #include "dfq_channels.h"
 #include "dfq_error.h"
 #include "lcmtypes/dfq_robot_ack_t.h"
@@ -16,21 +17,13 @@
 
 int trainer_items_push(trainer_items *l, trainer_item it)
 {
-    if (l->n == l->cap) {
-        if (l->head > 0) { /* compact first */
-            memmove(l->v, l->v + l->head, (l->n - l->head) * sizeof *l->v);
-            l->n -= l->head;
-            l->head = 0;
-        }
-        if (l->n == l->cap) {
-            size_t cap = l->cap ? 2 * l->cap : 1024;
-            trainer_item *v = realloc(l->v, cap * sizeof *v);
-            if (!v)
-                return DFQ_ERR_NOMEM;
-            l->v = v;
-            l->cap = cap;
-        }
+    if (l->n == l->cap && l->head > 0) { /* compact first */
+        memmove(l->v, l->v + l->head, (l->n - l->head) * sizeof *l->v);
+        l->n -= l->head;
+        l->head = 0;
     }
+    if (dfq_grow((void **)&l->v, &l->cap, l->n + 1, 1024, sizeof *l->v))
+        return DFQ_ERR_NOMEM;
     l->v[l->n++] = it;
     return DFQ_OK;
 }
@@ -39,7 +32,7 @@ void trainer_items_free(trainer_items *l)
 {
     for (size_t i = l->head; i < l->n; i++)
         free(l->v[i].raw);
-    free(l->v);
+    dfq_free(l->v);
     memset(l, 0, sizeof *l);
 }
 
@@ -47,39 +40,27 @@ int trainer_points_push(trainer_points *p, int64_t seq)
 {
     if (p->n && p->v[p->n - 1] >= seq)
         return DFQ_OK; /* already a point */
-    if (p->n == p->cap) {
-        size_t c = p->cap ? 2 * p->cap : 256;
-        int64_t *v = realloc(p->v, c * sizeof *v);
-        if (!v)
-            return DFQ_ERR_NOMEM;
-        p->v = v;
-        p->cap = c;
-    }
+    if (dfq_grow((void **)&p->v, &p->cap, p->n + 1, 256, sizeof *p->v))
+        return DFQ_ERR_NOMEM;
     p->v[p->n++] = seq;
     return DFQ_OK;
 }
 
 void trainer_points_free(trainer_points *p)
 {
-    free(p->v);
+    dfq_free(p->v);
     memset(p, 0, sizeof *p);
 }
 
-/* Grows the zero-filled array *v of *cap elements of elem bytes (doubling from 4096) to
- * hold at least need; new elements are zero. 0 or DFQ_ERR_NOMEM (*v, *cap unchanged). */
+/* Grows the zero-filled array *v (from dfq_alloc) of *cap elements of elem bytes (dfq_grow,
+ * doubling from 4096) to hold at least need; new elements are zero. 0 or DFQ_ERR_NOMEM (*v,
+ * *cap unchanged). */
 static int grow_zeroed(void **v, size_t *cap, size_t need, size_t elem)
 {
-    if (need <= *cap)
-        return DFQ_OK;
-    size_t c = *cap ? *cap : 4096;
-    while (c < need)
-        c *= 2;
-    uint8_t *p = realloc(*v, c * elem);
-    if (!p)
+    size_t old = *cap;
+    if (dfq_grow(v, cap, need, 4096, elem))
         return DFQ_ERR_NOMEM;
-    memset(p + *cap * elem, 0, (c - *cap) * elem);
-    *v = p;
-    *cap = c;
+    memset((uint8_t *)*v + old * elem, 0, (*cap - old) * elem);
     return DFQ_OK;
 }
 
@@ -90,11 +71,9 @@ trainer_robot *trainer_robots_find(trainer_robots *rs, const char *name, int cre
             return &rs->v[i];
     if (!create || rs->n >= DFQ_ROBOT_ACK_T_MAX_ROBOTS || dfq_proto_robot_name_check(name))
         return NULL;
-    trainer_robot *v = realloc(rs->v, (rs->n + 1) * sizeof *v);
-    if (!v)
+    if (dfq_grow((void **)&rs->v, &rs->cap, rs->n + 1, 4, sizeof *rs->v))
         return NULL;
-    rs->v = v;
-    trainer_robot *r = &v[rs->n++];
+    trainer_robot *r = &rs->v[rs->n++];
     memset(r, 0, sizeof *r);
     snprintf(r->name, sizeof r->name, "%s", name);
     dfq_proto_bounds_init(&r->bounds);
@@ -131,10 +110,10 @@ void trainer_robot_cover(trainer_robot *r, int64_t model_seq)
 void trainer_robots_free(trainer_robots *rs)
 {
     for (size_t i = 0; i < rs->n; i++)
-        free(rs->v[i].global);
-    free(rs->v);
+        dfq_free(rs->v[i].global);
+    dfq_free(rs->v);
     rs->v = NULL;
-    rs->n = 0;
+    rs->n = rs->cap = 0;
 }
 
 /* A robot's transition of the log: recorded at its robot's seq; 1, or 0 if the robot holds
@@ -260,7 +239,7 @@ void trainer_scan_free(trainer_scan *s)
 {
     for (size_t i = 0; i < s->cap; i++)
         free(s->by_seq[i].raw);
-    free(s->by_seq);
+    dfq_free(s->by_seq);
     trainer_points_free(&s->updates);
     free(s->task);
     s->task = NULL;

@@ -58,8 +58,8 @@ typedef struct trainer_robot {
 } trainer_robot;
 
 typedef struct trainer_robots {
-    trainer_robot *v;
-    size_t n;
+    trainer_robot *v; /* [cap], from dfq_grow */
+    size_t n, cap;
 } trainer_robots;
 
 /* The robot called name; added (if create) when it is new. NULL if it is not there, when

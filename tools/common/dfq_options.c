@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dfq_alloc.h"
 #include "dfq_cli.h"
 #include "dfq_version.h"
 
@@ -231,10 +232,8 @@ static int config_error(const dfq_opts *p, const char *path, long line, const ch
 /* Keeps a copy of a config file's value for DFQ_OPT_STRING fields. */
 static const char *own(dfq_opts *p, const char *text)
 {
-    char **grown = realloc(p->owned, (p->nowned + 1) * sizeof *grown);
-    if (!grown)
+    if (dfq_grow((void **)&p->owned, &p->owned_cap, p->nowned + 1, 8, sizeof *p->owned))
         return NULL;
-    p->owned = grown;
     char *copy = strdup(text);
     if (copy)
         p->owned[p->nowned++] = copy;
@@ -552,11 +551,11 @@ void dfq_opts_free(dfq_opts *p)
 {
     for (size_t i = 0; i < p->nowned; i++)
         free(p->owned[i]);
-    free(p->owned);
+    dfq_free(p->owned);
     free(p->set);
     p->owned = NULL;
     p->set = NULL;
-    p->nowned = 0;
+    p->nowned = p->owned_cap = 0;
 }
 
 int dfq_opts_exit_status(int result)

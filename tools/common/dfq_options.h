@@ -85,8 +85,8 @@ typedef struct dfq_opts {
     /* filled by dfq_opts_parse, released by dfq_opts_free */
     unsigned char *set;   /* per option (groups in order): 1 if given on the command line or
                              in a config file */
-    char **owned;         /* values read from config files */
-    size_t nowned;
+    char **owned;         /* values read from config files ([owned_cap], from dfq_grow) */
+    size_t nowned, owned_cap;
 } dfq_opts;
 
 enum { DFQ_OPTS_OK = 0, DFQ_OPTS_HELP = 1, DFQ_OPTS_USAGE = 2, DFQ_OPTS_FAILURE = 3 };
