@@ -6,6 +6,8 @@
 #include <string.h>
 
 #include "dfq_channels.h"
+#include "dfq_proto.h"
+#include "dfq_task.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_drawn_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
@@ -80,6 +82,12 @@ void bus_samples_make(bus_sample s[BUS_SAMPLES])
     static int64_t stored[] = {3}, covered[] = {2};
     dfq_robot_ack_t ack = {1000000, DFQ_ROBOT_ACK_T_VERSION, 5, 1, robots, stored, covered};
     ENCODE(dfq_robot_ack_t, &ack, &s[14], DFQ_CHANNEL_ROBOT_ACK);
+    static dfq_proto_task_message task; /* the maze's, as a world announces it */
+    if (dfq_proto_task_describe(&task, dfq_task_maze(), 30, 30, who)) {
+        fprintf(stderr, "bus_samples: cannot describe the maze's task\n");
+        exit(1);
+    }
+    ENCODE(dfq_task2_t, &task.msg, &s[15], DFQ_CHANNEL_TASK);
 }
 
 void bus_samples_free(bus_sample s[BUS_SAMPLES])

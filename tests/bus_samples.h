@@ -11,10 +11,10 @@ typedef struct bus_sample {
     int size;
 } bus_sample;
 
-#define BUS_SAMPLES 15
+#define BUS_SAMPLES 16
 
-/* Encodes the samples (observations of 30 x 30 pixels, as dfq-render's); exits 1 if out of
- * memory. */
+/* Encodes the samples (observations of 30 x 30 pixels, as dfq-render's; DFQ_TASK's the
+ * maze's task2_t of world "flood", dfq_proto_task_describe); exits 1 if out of memory. */
 void bus_samples_make(bus_sample s[BUS_SAMPLES]);
 void bus_samples_free(bus_sample s[BUS_SAMPLES]);
 /* The sample of channel, or NULL. */
