@@ -1,8 +1,9 @@
 # flood_check.sh: what a flood of bad messages (dfq-flood, tests/dfq_flood.c) must leave in a
 # daemon's drop counters, sourced by the flood tests (test_daemons.sh flood, test_fleet.sh
 # flood): every message sent on a channel the daemon subscribes to is exactly one drop of its
-# kind (malformed, oversized, unknown: another type), unless the kernel dropped datagrams at
-# the daemon's sockets (/proc/net/udp): then the shortfall must be within those, and is stated.
+# kind (malformed, oversized, unknown: another type; an impossible or changed task on DFQ_TASK
+# is refused as malformed), unless the kernel dropped datagrams at the daemon's sockets
+# (/proc/net/udp): then the shortfall must be within those, and is stated.
 
 # socket_drops PID: the datagrams the kernel dropped at the UDP sockets of process PID so far
 socket_drops() {
@@ -24,15 +25,16 @@ flood_sent() {
 }
 
 # flood_accounted NAME FLOOD_OUT "M O U" KERNEL_DROPS CHANNEL...: prints what was sent on the
-# daemon's channels against what it counted (M malformed, O oversized, U unknown); status 1 if
-# the counts do not account for the flood
+# daemon's channels against what it counted (M malformed, O oversized, U unknown; the
+# impossible tasks among the malformed); status 1 if the counts do not account for the flood
 flood_accounted() {
-  local name=$1 out=$2 m o u lost=$4 sm so su short
+  local name=$1 out=$2 m o u lost=$4 sm si so su short
   read -r m o u <<< "$3"
   shift 4
-  sm=$(flood_sent "$out" malformed "$@") so=$(flood_sent "$out" oversized "$@") su=$(flood_sent "$out" wrong "$@")
-  echo "$name: sent malformed $sm, oversized $so, wrong type $su; counted malformed $m, oversized $o, unknown $u" \
-    "(kernel socket drops $lost)"
+  si=$(flood_sent "$out" impossible "$@")
+  sm=$(($(flood_sent "$out" malformed "$@") + si)) so=$(flood_sent "$out" oversized "$@") su=$(flood_sent "$out" wrong "$@")
+  echo "$name: sent malformed $sm (impossible tasks $si among them), oversized $so, wrong type $su;" \
+    "counted malformed $m, oversized $o, unknown $u (kernel socket drops $lost)"
   [ "$m $o $u" != "$sm $so $su" ] || return 0
   short=$((sm + so + su - m - o - u))
   if [ "$lost" -gt 0 ] && [ "$m" -le "$sm" ] && [ "$o" -le "$so" ] && [ "$u" -le "$su" ] && [ "$short" -le "$lost" ]; then

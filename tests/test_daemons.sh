@@ -22,13 +22,16 @@
 #                                      status request afterwards and exits cleanly
 #   test_daemons.sh flood BUILD        a short noisy sync run (daemons_match's settings) twice:
 #                                      undisturbed, and while dfq-flood publishes malformed,
-#                                      oversized and wrong-type messages at DFQ_FLOOD_RATE per s
+#                                      oversized and wrong-type messages (and on DFQ_TASK
+#                                      impossible and changed tasks) at DFQ_FLOOD_RATE per s
 #                                      (default 20000), round robin on every channel the render,
-#                                      trainer and agent subscribe to, from the agent's start to
-#                                      its 14th episode. Asserts: both runs give dfq-experiment's
-#                                      curve and models bit for bit; each daemon's counters (those
-#                                      of status_t, printed at exit) hold exactly the malformed,
-#                                      oversized and wrong-type (unknown) messages sent on its
+#                                      trainer and agent subscribe to, from the agent's start (once
+#                                      it and the trainer hold the world's task) to its 14th
+#                                      episode. Asserts: both runs give dfq-experiment's curve and
+#                                      models bit for bit; each daemon's counters (those of
+#                                      status_t, printed at exit) hold exactly the malformed (the
+#                                      refused tasks among them), oversized and wrong-type
+#                                      (unknown) messages sent on its
 #                                      channels, after 0 of each in the undisturbed run (if the
 #                                      kernel dropped datagrams at a daemon's socket, /proc/net/udp,
 #                                      the shortfall must be within those drops, and is stated);
@@ -415,6 +418,10 @@ flood)
     # the flood runs from the agent's first line (it has subscribed) to its 14th episode, so
     # every daemon listens during all of it
     for _ in $(seq 1 100); do grep -q "^dfq-agent:" "$dir/agent.out" 2>/dev/null && break; sleep 0.05; done
+    # and after both hold the world's task: the flood's forged tasks on DFQ_TASK must find a
+    # task there to differ from (one of them is a valid task, which would be taken first)
+    for _ in $(seq 1 200); do holds_task "$dir" && break; sleep 0.05; done
+    holds_task "$dir" || fail "$name: the agent or the trainer holds no task after 10 s"
     if [ "$r" != 0 ]; then
       "$flood" --lcm-url "$url" --rate "$r" > "$dir/flood.out" 2>&1 &
       fp=$!
@@ -442,6 +449,10 @@ flood)
     pids=()
   }
 
+  holds_task() { # DIR: status 0 if the agent and the trainer of the run in DIR took the world's task
+    grep -q "the task 'maze' of world 'render'" "$1/agent.err" 2>/dev/null &&
+      grep -q "learning the task 'maze' of world 'render'" "$1/trainer.out" 2>/dev/null
+  }
   counts() { # LOG: "malformed oversized unknown" of the daemon's exit line
     sed -n 's/.*dropped \([0-9]*\) malformed, \([0-9]*\) oversized, [0-9]* out of sequence, \([0-9]*\) unknown.*/\1 \2 \3/p' "$1" | tail -n 1
   }
@@ -474,12 +485,12 @@ flood)
 
   # what the flood sent on each daemon's channels
   read -r total secs achieved < <(awk '$1 == "total" { print $2, $3, $4 }' "$tmp/flood/flood.out")
-  echo "flood: $total messages in $secs s ($achieved per second; asked for $rate), on 11 channels"
+  echo "flood: $total messages in $secs s ($achieved per second; asked for $rate), on 12 channels"
   [ "$total" -gt 0 ] || fail "dfq-flood sent nothing"
   read -r drop_render drop_trainer drop_agent < "$tmp/flood/drops"
   declare -A chans=([render]="DFQ_EPISODE_CONTROL DFQ_ACTION DFQ_STATUS_REQUEST"
-                    [trainer]="DFQ_TRANSITION DFQ_FLEET_TRANSITION DFQ_MODEL_REQUEST DFQ_STATUS_REQUEST"
-                    [agent]="DFQ_OBSERVATION DFQ_TRAINER_STATE DFQ_MODEL_CHUNK DFQ_MODEL DFQ_STATUS_REQUEST")
+                    [trainer]="DFQ_TRANSITION DFQ_FLEET_TRANSITION DFQ_MODEL_REQUEST DFQ_TASK DFQ_STATUS_REQUEST"
+                    [agent]="DFQ_OBSERVATION DFQ_TRAINER_STATE DFQ_MODEL_CHUNK DFQ_MODEL DFQ_TASK DFQ_STATUS_REQUEST")
   declare -A logs=([render]=render.out [trainer]=trainer.out [agent]=agent.err)
   declare -A kdrops=([render]=$drop_render [trainer]=$drop_trainer [agent]=$drop_agent)
   bad=0
