@@ -2,7 +2,8 @@
  * DIR/<target>/seed-*: valid inputs made by the library's own writers (model files,
  * serialised Q-functions of the three kinds, policy models, observation logs and messages,
  * message sequences for the render and the camera daemons, every message type of the
- * protocol's views, a trainer log with a torn last event), so the fuzzers start from the
+ * protocol's views, a trainer log with a torn last event; and a well-formed task2_t of an
+ * impossible task, an unknown success rule, for the refusal), so the fuzzers start from the
  * real formats.
  * The seed-* files of the committed corpus (fuzz/corpus) came from `dfq-fuzz-seeds
  * fuzz/corpus` (the same library version writes the same bytes); the crash-* and timeout-*
@@ -419,6 +420,9 @@ static void proto_seeds(void)
     task.msg.success = DFQ_TASK2_T_SUCCESS_RETURN;
     task.msg.success_return = -50;
     PROTO_SEED("task2-return", 32, task2_t, &task.msg);
+    task.msg.success = DFQ_TASK2_T_SUCCESS_RETURN + 1; /* well-formed, but an impossible task */
+    task.msg.success_return = 0;
+    PROTO_SEED("task2-impossible", 32, task2_t, &task.msg);
     dfq_status_request_t r = {1, "trainer", 5};
     PROTO_SEED("status-request", 5, status_request_t, &r);
     dfq_trainer_state_t s;
