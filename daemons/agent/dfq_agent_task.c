@@ -93,6 +93,11 @@ void agent_on_task(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
                             a->o.world);
         return;
     }
+    const char *why = dfq_proto_task_check(&t); /* first: an impossible task says why, held task or not */
+    if (why) {
+        refuse(a, channel, t.world, why);
+        return;
+    }
     if (w->has_task) {
         if (!dfq_proto_task_same(&w->task, &t)) {
             w->task_changes++;
@@ -100,11 +105,6 @@ void agent_on_task(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
         } else {
             relay(a, w, rbuf);
         }
-        return;
-    }
-    const char *why = dfq_proto_task_check(&t);
-    if (why) {
-        refuse(a, channel, t.world, why);
         return;
     }
     keep(a, w, rbuf);
