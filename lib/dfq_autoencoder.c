@@ -142,6 +142,7 @@ void dfq_autoencoder_config_default(dfq_autoencoder_config *cfg)
     cfg->finetune_rprop = cfg->rprop;
     cfg->finetune_rprop.delta0 = 1e-3f;
     cfg->finetune_rprop.delta_max = 1e-3f;
+    cfg->pretrain_stop = cfg->finetune_stop = (dfq_train_stop){.rel = 0.0, .patience = 10};
 }
 
 /* Copies the parameters of layer `from` of src into layer `to` of dst (same spec). */
@@ -154,7 +155,8 @@ static void copy_layer(dfq_net *dst, int to, const dfq_net *src, int from)
 /* Trains the shallow autoencoder of pair i on codes [count][units(i)] and writes its two
  * layers back into the deep net. */
 static int pretrain_pair(dfq_net *ae, int i, const float *codes, size_t count,
-                         const dfq_autoencoder_config *cfg, dfq_train_progress *stage)
+                         const dfq_autoencoder_config *cfg, dfq_train_progress *stage,
+                         dfq_train_result *done)
 {
     int mirror = ae->n_layers - 1 - i;
     dfq_layer_spec specs[2] = {ae->layers[i].spec, ae->layers[mirror].spec};
@@ -170,9 +172,9 @@ static int pretrain_pair(dfq_net *ae, int i, const float *codes, size_t count,
         long epochs = cfg->pretrain_epochs;
         if (ae->layers[i].spec.kind != DFQ_LAYER_DENSE && cfg->pretrain_epochs_local >= 0)
             epochs = cfg->pretrain_epochs_local;
-        dfq_train_config tc = {.rprop = cfg->rprop, .epochs = epochs,
-                               .progress = cfg->progress, .user = cfg->user};
-        rc = dfq_train_rprop(engine, shallow, &tc, codes, NULL, count, stage, NULL);
+        dfq_train_config tc = {.rprop = cfg->rprop, .epochs = epochs, .progress = cfg->progress,
+                               .user = cfg->user, .stop = cfg->pretrain_stop};
+        rc = dfq_train_rprop_run(engine, shallow, &tc, codes, NULL, count, stage, NULL, done);
     }
     if (!rc) {
         copy_layer(ae, i, shallow, 0);
@@ -186,7 +188,7 @@ static int pretrain_pair(dfq_net *ae, int i, const float *codes, size_t count,
 /* Layer-wise pre-training: pairs 0 .. half-1, the codes of pair i computed by the encoder
  * layers below it (already pre-trained). */
 static int pretrain(dfq_net *ae, const float *images, size_t count, const dfq_autoencoder_config *cfg,
-                    double start)
+                    double start, dfq_autoencoder_report *r)
 {
     int half = ae->n_layers / 2;
     dfq_engine *engine = NULL;
@@ -208,8 +210,11 @@ static int pretrain(dfq_net *ae, const float *images, size_t count, const dfq_au
         }
         dfq_train_progress stage = {.stage = i + 1, .stages = half + 1, .stage_name = "pre-training",
                                     .elapsed = dfq_train_clock() - start};
-        if (!rc)
-            rc = pretrain_pair(ae, i, input, count, cfg, &stage);
+        dfq_train_result done;
+        if (!rc && !(rc = pretrain_pair(ae, i, input, count, cfg, &stage, &done))) {
+            r->pretrain_epochs_run += done.epochs;
+            r->pretrain_converged += done.end == DFQ_TRAIN_END_CONVERGED;
+        }
     }
     dfq_free(codes);
     dfq_engine_destroy(engine);
@@ -221,7 +226,8 @@ int dfq_autoencoder_train(dfq_net *ae, const float *images, size_t count,
 {
     if (!ae || !images || !cfg || ae->n_layers < 2 || ae->n_layers % 2 ||
         dfq_net_inputs(ae) != dfq_net_outputs(ae) || cfg->pretrain_epochs < 0 ||
-        cfg->pretrain_epochs_local < -1 || cfg->finetune_epochs < 0)
+        cfg->pretrain_epochs_local < -1 || cfg->finetune_epochs < 0 ||
+        dfq_train_stop_check(&cfg->pretrain_stop) || dfq_train_stop_check(&cfg->finetune_stop))
         return DFQ_ERR_INVALID;
     if (count == 0)
         return DFQ_ERR_EMPTY;
@@ -232,7 +238,7 @@ int dfq_autoencoder_train(dfq_net *ae, const float *images, size_t count,
         return rc;
     dfq_autoencoder_report r = {0};
     double start = dfq_train_clock();
-    if (cfg->pretrain_epochs > 0 && (rc = pretrain(ae, images, count, cfg, start)))
+    if (cfg->pretrain_epochs > 0 && (rc = pretrain(ae, images, count, cfg, start, &r)))
         return rc;
     r.pretrain_seconds = dfq_train_clock() - start;
     dfq_engine *engine = NULL;
@@ -244,12 +250,16 @@ int dfq_autoencoder_train(dfq_net *ae, const float *images, size_t count,
     if (!rc && cfg->finetune_epochs > 0) {
         int half = ae->n_layers / 2;
         dfq_train_config tc = {.rprop = cfg->finetune_rprop, .epochs = cfg->finetune_epochs,
-                               .progress = cfg->progress, .user = cfg->user};
+                               .progress = cfg->progress, .user = cfg->user,
+                               .stop = cfg->finetune_stop};
         dfq_train_progress stage = {.stage = half + 1, .stages = half + 1, .stage_name = "fine-tuning",
                                     .elapsed = dfq_train_clock() - start};
         double t0 = dfq_train_clock();
-        rc = dfq_train_rprop(engine, ae, &tc, images, NULL, count, &stage, &r.final_error);
+        dfq_train_result done = {0};
+        rc = dfq_train_rprop_run(engine, ae, &tc, images, NULL, count, &stage, &r.final_error, &done);
         r.finetune_seconds = dfq_train_clock() - t0;
+        r.finetune_epochs_run = done.epochs;
+        r.finetune_end = done.end;
     }
     dfq_engine_destroy(engine);
     if (!rc && report)

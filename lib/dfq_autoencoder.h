@@ -52,6 +52,8 @@ typedef struct dfq_autoencoder_config {
     dfq_rprop_config finetune_rprop; /* fine-tuning: a small initial step keeps what
                                         pre-training learned (the first update moves every
                                         weight by delta0) */
+    dfq_train_stop pretrain_stop; /* stopping rules (dfq_train.h) of each pair's pre-training */
+    dfq_train_stop finetune_stop; /* and of fine-tuning; rel 0: off (the paper's fixed epochs) */
     int threads;                 /* 0: one per processor */
     size_t chunk;                /* samples per cache block; 0: the engine's default */
     dfq_train_callback progress; /* may be NULL */
@@ -68,17 +70,22 @@ typedef struct dfq_autoencoder_config {
  * 100 epochs: pre-trained as briefly, the 2-D code carries almost nothing at first and
  * fine-tuning often stays on the plateau of the mean image. Bounded fine-tuning steps keep
  * the net near the pre-trained weights and fit the images' noise less. Measured on the
- * noisy DFQ experiment and the feature-space evaluation: docs/evaluate.md, docs/daemons.md. */
+ * noisy DFQ experiment and the feature-space evaluation: docs/evaluate.md, docs/daemons.md.
+ * Both stopping rules off (rel 0), with a patience of 10 epochs should one be turned on. */
 void dfq_autoencoder_config_default(dfq_autoencoder_config *cfg);
 
 typedef struct dfq_autoencoder_report {
     double pretrain_error; /* reconstruction error per image after pre-training (sum of squares) */
     double final_error;    /* ... after fine-tuning (= pretrain_error if not fine-tuned) */
     double pretrain_seconds, finetune_seconds;
+    long pretrain_epochs_run;  /* summed over the pairs */
+    int pretrain_converged;    /* pairs that their stopping rule ended */
+    long finetune_epochs_run;
+    dfq_train_end finetune_end; /* why fine-tuning ended (DFQ_TRAIN_END_EPOCHS if none ran) */
 } dfq_autoencoder_report;
 
 /* Pre-trains and fine-tunes `autoencoder` in place on images [count][n_in] in [0, 1].
- * report may be NULL. */
+ * report may be NULL. DFQ_ERR_INVALID also for an unusable stopping rule. */
 int dfq_autoencoder_train(dfq_net *autoencoder, const float *images, size_t count,
                           const dfq_autoencoder_config *cfg, dfq_autoencoder_report *report);
 
@@ -87,8 +94,8 @@ int dfq_autoencoder_train(dfq_net *autoencoder, const float *images, size_t coun
  * k)), each by dfq_autoencoder_train, and keeps the one that reconstructs the images best (the
  * lowest final_error; ties: the lower k). Whether fine-tuning unfolds the 2-D feature space
  * depends on the initial weights, and a folded or collapsed one reconstructs worse. *out gets
- * the kept net (NULL on failure); report (may be NULL) its errors, with the seconds summed over
- * all candidates; kept (may be NULL) its k. cfg->progress sees every candidate's training.
+ * the kept net (NULL on failure); report (may be NULL) its errors and epochs, with the
+ * seconds summed over all candidates; kept (may be NULL) its k. cfg->progress sees every candidate's training.
  * DFQ_ERR_INVALID, DFQ_ERR_EMPTY, DFQ_ERR_NOMEM and dfq_autoencoder_train's errors. */
 int dfq_autoencoder_train_best(dfq_net **out, const char *topology, uint64_t seed, int candidates,
                                const float *images, size_t count, const dfq_autoencoder_config *cfg,

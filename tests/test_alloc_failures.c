@@ -102,6 +102,7 @@ static int op_autoencoder(void *p)
     dfq_autoencoder_config_default(&cfg);
     cfg.pretrain_epochs = cfg.pretrain_epochs_local = 2;
     cfg.finetune_epochs = 2;
+    cfg.pretrain_stop = cfg.finetune_stop = (dfq_train_stop){1e-3, 1, 0}; /* their windows too */
     cfg.threads = c->threads;
     dfq_autoencoder_report rep;
     double err = 0.0;
