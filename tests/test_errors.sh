@@ -164,6 +164,11 @@ expect 2 "$tmp/trainer holds a run with other options" "grid_cells: the run's 20
 grep -q "^grid_cells=20$" "$tmp/trainer/trainer-config.txt" || fail "a refused trainer rewrote trainer-config.txt"
 serve_briefly --grid 30 --force-options
 grep -q "^grid_cells=30$" "$tmp/trainer/trainer-config.txt" || fail "--force-options did not rewrite trainer-config.txt"
+grep -q "^finetune_stop=" "$tmp/trainer/trainer-config.txt" && fail "trainer-config.txt names the stopping rule that is off"
+serve_briefly --grid 30 --finetune-stop 1e-3 --force-options
+grep -q "^finetune_stop=0.001$" "$tmp/trainer/trainer-config.txt" && grep -q "^finetune_patience=10$" "$tmp/trainer/trainer-config.txt" ||
+  fail "trainer-config.txt does not record --finetune-stop: $(cat "$tmp/trainer/trainer-config.txt")"
+head -n 1 "$tmp/trainer/updates.csv" | grep -q ",kept_previous,finetune_epochs$" || fail "updates.csv: no last column finetune_epochs"
 
 # ---- files: missing, folders, read-only, full, permission ----
 "$build/tools/dfq-dataset" --count 60 --seed 1 --out "$tmp/obs.lcmlog" > /dev/null 2>&1 || fail "dfq-dataset"

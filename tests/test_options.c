@@ -374,7 +374,8 @@ START_TEST(loop_groups_share_one_heading)
 END_TEST
 
 /* The autoencoder's options: --finetune-delta-max bounds the initial step given before it,
- * --rprop sets both phases, and an initial step above its bound is a usage error. */
+ * --rprop sets both phases, the stopping rules keep the default patience when only REL is
+ * given, and an initial step above its bound is a usage error. */
 START_TEST(autoencoder_options_bound_and_check)
 {
     dfq_autoencoder_config cfg;
@@ -383,7 +384,9 @@ START_TEST(autoencoder_options_bound_and_check)
                           dfq_autoencoder_rprop_group("Autoencoder", &cfg)};
     dfq_opts p = {.program = "prog", .groups = g, .ngroups = 2};
     char *argv[] = {"prog", "--finetune-delta0", "0.01", "--finetune-delta-max", "0.002",
-                    "--rprop", "rprop+", "--delta0", "0.5", "--pretrain-epochs-local", "7", NULL};
+                    "--rprop", "rprop+", "--delta0", "0.5", "--pretrain-epochs-local", "7",
+                    "--finetune-stop", "1e-3", "--finetune-patience", "20", "--pretrain-stop", "0.01",
+                    NULL};
     ck_assert_int_eq(dfq_opts_parse(&p, (int)(sizeof argv / sizeof argv[0]) - 1, argv, NULL),
                      DFQ_OPTS_OK);
     dfq_opts_free(&p);
@@ -391,6 +394,9 @@ START_TEST(autoencoder_options_bound_and_check)
     ck_assert(cfg.rprop.variant == DFQ_RPROP_PLUS && cfg.finetune_rprop.variant == DFQ_RPROP_PLUS);
     ck_assert(cfg.rprop.delta0 == 0.5f && cfg.rprop.delta_max == 50.0f);
     ck_assert(cfg.pretrain_epochs_local == 7 && cfg.pretrain_epochs == 100);
+    ck_assert(cfg.finetune_stop.rel == 1e-3 && cfg.finetune_stop.patience == 20 &&
+              cfg.finetune_stop.min_epochs == 0);
+    ck_assert(cfg.pretrain_stop.rel == 0.01 && cfg.pretrain_stop.patience == 10); /* default */
     FILE *saved = stderr;
     stderr = fopen("/dev/null", "w");
     ck_assert_int_eq(dfq_autoencoder_options_check("prog", &cfg), 0);

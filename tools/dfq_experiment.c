@@ -621,6 +621,9 @@ static int one_episode(experiment *r, long episode, int *stop)
         dfq_policy_destroy(r->policy);
         r->policy = next;
     }
+    if (!rc && rep.trained && rep.autoencoder.finetune_end == DFQ_TRAIN_END_CONVERGED)
+        printf("    fine-tuning converged after %ld of %ld epochs (--finetune-stop)\n",
+               rep.autoencoder.finetune_epochs_run, r->cfg.autoencoder.finetune_epochs);
     if (!rc && rep.trained && r->cfg.candidates > 1)
         printf("    kept candidate %d of %zu: error %.3f per image\n", rep.candidate + 1, r->cfg.candidates,
                rep.autoencoder.final_error);

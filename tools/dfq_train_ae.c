@@ -168,6 +168,23 @@ static int create_autoencoder(const char *topology, long seed, dfq_net **out)
     return 0;
 }
 
+/* The train errors, seconds and (with a stopping rule) the epochs run of a training. */
+static void print_training(const dfq_autoencoder_report *r, const dfq_autoencoder_config *cfg)
+{
+    printf("%strain error per image: %.4f after pre-training (%.1f s), %.4f after fine-tuning (%.1f s",
+           interrupted ? "(interrupted) " : "", r->pretrain_error, r->pretrain_seconds, r->final_error,
+           r->finetune_seconds);
+    if (r->finetune_epochs_run > 0)
+        printf(", %.3f s per epoch", r->finetune_seconds / (double)r->finetune_epochs_run);
+    printf(")\n");
+    if (cfg->pretrain_stop.rel > 0 || cfg->finetune_stop.rel > 0)
+        printf("epochs: %ld of pre-training (%d pairs converged), %ld of %ld of fine-tuning (%s)\n",
+               r->pretrain_epochs_run, r->pretrain_converged, r->finetune_epochs_run, cfg->finetune_epochs,
+               r->finetune_end == DFQ_TRAIN_END_CONVERGED ? "converged"
+               : r->finetune_end == DFQ_TRAIN_END_CALLBACK ? "interrupted"
+                                                            : "all ran");
+}
+
 /* Trains the autoencoder of o on its logs and writes the model (and report): 0, or 1 or 2
  * with the reason on stderr. */
 static int train(train_options *o)
@@ -259,12 +276,7 @@ static int train(train_options *o)
         fprintf(stderr, PROGRAM ": training failed: %s\n", dfq_strerror(rc));
         return 1;
     }
-    printf("%strain error per image: %.4f after pre-training (%.1f s), %.4f after fine-tuning (%.1f s",
-           interrupted ? "(interrupted) " : "", r.pretrain_error, r.pretrain_seconds, r.final_error,
-           r.finetune_seconds);
-    if (cfg.finetune_epochs > 0)
-        printf(", %.3f s per epoch", r.finetune_seconds / (double)cfg.finetune_epochs);
-    printf(")\n");
+    print_training(&r, &cfg);
     if (n_test) {
         double test_error = 0;
         if (!dfq_autoencoder_error(ae, x_test, NULL, n_test, cfg.threads, &test_error))

@@ -68,7 +68,7 @@ int trainer_run_open_updates(trainer_run *r, int truncate_it)
     if (fresh)
         fprintf(r->updates_csv, "update,seq,model_id,generation,trained,transferred,observations,transitions,"
                                 "fqi_iterations,fqi_converged,reconstruction_error,seconds_train,seconds_encode,"
-                                "seconds_fqi,seconds_total,model_size,model_crc,kept_previous\n");
+                                "seconds_fqi,seconds_total,model_size,model_crc,kept_previous,finetune_epochs\n");
     fflush(r->updates_csv);
     return DFQ_OK;
 }
@@ -102,7 +102,15 @@ static void format_config(const dfq_loop_config *c, const char *updates, char *b
     if (c->accept != DFQ_LOOP_ACCEPT_RECONSTRUCTION && n < size) /* likewise */
         n += (size_t)snprintf(buf + n, size - n, "accept=%d\nholdout=%g\n", (int)c->accept, c->holdout);
     if (c->accept == DFQ_LOOP_ACCEPT_TRIAL && n < size)
-        snprintf(buf + n, size - n, "trial_episodes=%zu\ntrial_margin=%g\n", c->trial_episodes, c->trial_margin);
+        n += (size_t)snprintf(buf + n, size - n, "trial_episodes=%zu\ntrial_margin=%g\n", c->trial_episodes,
+                              c->trial_margin);
+    const dfq_train_stop *fine = &c->autoencoder.finetune_stop, *pre = &c->autoencoder.pretrain_stop;
+    if (fine->rel > 0 && n < size) /* likewise */
+        n += (size_t)snprintf(buf + n, size - n,
+                              "finetune_stop=%.17g\nfinetune_patience=%ld\nfinetune_min_epochs=%ld\n", fine->rel,
+                              fine->patience, fine->min_epochs);
+    if (pre->rel > 0 && n < size)
+        snprintf(buf + n, size - n, "pretrain_stop=%.17g\npretrain_patience=%ld\n", pre->rel, pre->patience);
 }
 
 /* The value of the key (key_len characters) in the key=value lines of text, or NULL; *len gets
@@ -263,10 +271,11 @@ void trainer_run_record(const trainer_run *r, int64_t update, int64_t model_id, 
     if (r->updates_csv) {
         fprintf(r->updates_csv,
                 "%" PRId64 ",%" PRId64 ",%" PRId64 ",%d,%d,%d,%zu,%zu,%zu,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%zu,%08" PRIx32
-                ",%d\n",
+                ",%d,%ld\n",
                 update, u->seq, model_id, p->generation, p->trained, p->transferred, p->observations, p->transitions,
                 p->fqi.iterations, p->fqi_converged, p->trained ? p->autoencoder.final_error : 0.0, p->seconds_train,
-                p->seconds_encode, p->seconds_fqi, u->seconds_total, u->model_size, crc, kept);
+                p->seconds_encode, p->seconds_fqi, u->seconds_total, u->model_size, crc, kept,
+                p->trained ? p->autoencoder.finetune_epochs_run : 0L);
         fflush(r->updates_csv);
     }
     if (r->quiet)

@@ -11,6 +11,7 @@
 #define STEP_MIN 1e-6
 #define STEP_MAX 1000
 #define EPOCHS_MAX 100000000
+#define PATIENCE_MAX 100000 /* the stopping rule keeps patience + 1 errors */
 
 /* --finetune-delta-max: field is the fine-tuning's dfq_rprop_config. */
 static int parse_delta_max(const char *text, void *field)
@@ -73,6 +74,19 @@ static const dfq_opt training_options[] = {
                          format_delta_max, "D",
                          "largest RProp step in fine-tuning (its initial step\n"
                          "is lowered to it if larger)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, finetune_stop.rel, "finetune-stop", 0, 1, "REL",
+                      "end fine-tuning when its training error fell by less\n"
+                      "than REL (relative) over --finetune-patience epochs\n"
+                      "(0: off, every epoch runs, the paper's rule; not yet\n"
+                      "measured against the learning figures)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, C, finetune_stop.patience, "finetune-patience", 1,
+                      PATIENCE_MAX, "N", "epochs --finetune-stop compares over"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, C, finetune_stop.min_epochs, "finetune-min-epochs", 0,
+                      EPOCHS_MAX, "N", "--finetune-stop lets at least N epochs run"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, pretrain_stop.rel, "pretrain-stop", 0, 1, "REL",
+                      "the same rule for each pair's pre-training (0: off)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, C, pretrain_stop.patience, "pretrain-patience", 1,
+                      PATIENCE_MAX, "N", "epochs --pretrain-stop compares over"),
 };
 
 static const dfq_opt rprop_options[] = {

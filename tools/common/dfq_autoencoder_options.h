@@ -11,7 +11,9 @@
 
 /* --pretrain-epochs, --pretrain-epochs-local, --finetune-epochs and --finetune-delta-max,
  * which bounds the fine-tuning's steps: delta_max, and delta0 lowered to it if it is larger
- * (dfq_rprop_config_bound). Every program that trains an autoencoder takes these. */
+ * (dfq_rprop_config_bound); the stopping rules (dfq_train_stop): --finetune-stop,
+ * --finetune-patience, --finetune-min-epochs, --pretrain-stop, --pretrain-patience. Every
+ * program that trains an autoencoder takes these. */
 dfq_opt_group dfq_autoencoder_options_group(const char *title, dfq_autoencoder_config *cfg);
 
 /* --rprop (the variant of pre-training and fine-tuning alike), --delta0 (pre-training's
