@@ -541,7 +541,8 @@ probe)
     { cat "$tmp/status0"; fail "not every daemon came up"; }
   dead=""
   for c in DFQ_EPISODE_CONTROL DFQ_ACTION DFQ_STATUS_REQUEST DFQ_TRANSITION DFQ_MODEL_REQUEST DFQ_OBSERVATION \
-           DFQ_TRAINER_STATE DFQ_MODEL_CHUNK DFQ_MODEL DFQ_DRAWN DFQ_STATUS DFQ_UPDATE DFQ_EVALUATION; do
+           DFQ_TRAINER_STATE DFQ_MODEL_CHUNK DFQ_MODEL DFQ_DRAWN DFQ_STATUS DFQ_UPDATE DFQ_EVALUATION DFQ_TASK \
+           DFQ_FLEET_TRANSITION DFQ_ROBOT_ACK; do
     "$probe" --lcm-url "$url" --channel "$c" --pause 300 | tee -a "$tmp/probe.out"
     for d in render trainer agent screen camera; do
       if [ -n "${dpid[$d]}" ] && ! kill -0 "${dpid[$d]}" 2>/dev/null; then
@@ -564,7 +565,7 @@ probe)
     kill -TERM "${dpid[$d]}"
     wait "${dpid[$d]}" || { tail -n 5 "$tmp/$d.out"; fail "dfq-$d did not exit cleanly"; }
   done
-  echo "PASS: $(awk '{ s += $3 } END { print s }' "$tmp/probe.out") malformed datagrams on 13 channels: all five daemons survived, answered and exited cleanly"
+  echo "PASS: $(awk '{ s += $3 } END { print s }' "$tmp/probe.out") malformed datagrams on 16 channels: all five daemons survived, answered and exited cleanly"
   ;;
 slotcar)
   car=(--task slotcar --velocity --grid 12 --seed 2 "${tfast[@]}")
