@@ -1,5 +1,6 @@
 /* dfq_kmeans.c: the k-means clustering of dfq_kmeans.h (greedy k-means++ seeding, Lloyd's
- * iterations with nearest centres from a k-d tree, best of several restarts). */
+ * iterations with nearest centres from a k-d tree, best of several restarts; or one warm run
+ * from given centres). */
 #include "dfq_kmeans.h"
 
 #include <math.h>
@@ -52,18 +53,15 @@ static size_t d2_sample(const double *d2, size_t m, double total, dfq_rng *rng)
     return last_positive; /* rounding left u beyond the last partial sum */
 }
 
-/* One k-means++ seeding and Lloyd run into centres[k x dim]; returns its SSE. */
-static double kmeans_run(kmeans_work *w, dfq_rng *rng, float *centres)
+/* Greedy k-means++ seeding of centres given..k-1 [k x dim], w->d2 holding each point's
+ * squared distance to its nearest of the given centres 0..given-1: draw `trials` candidates
+ * by D^2 sampling and keep the one that lowers the potential sum_i d2[i] most (ties: the
+ * first drawn). */
+static void seed_centres(kmeans_work *w, dfq_rng *rng, float *centres, size_t given)
 {
     const size_t m = w->m, dim = w->dim, k = w->k;
-    size_t first = (size_t)dfq_rng_below(rng, m);
-    memcpy(centres, point_at(w->points, w->sel, first, dim), dim * sizeof *centres);
-    for (size_t i = 0; i < m; i++)
-        w->d2[i] = dfq_kdtree_dist2(point_at(w->points, w->sel, i, dim), centres, dim);
-    /* Greedy k-means++: draw `trials` candidates by D^2 sampling and keep the one that
-     * lowers the potential sum_i d2[i] most (ties: the first drawn). */
     size_t trials = 2 + (size_t)log((double)k);
-    for (size_t c = 1; c < k; c++) {
+    for (size_t c = given; c < k; c++) {
         double total = 0.0;
         for (size_t i = 0; i < m; i++)
             total += w->d2[i];
@@ -90,6 +88,12 @@ static double kmeans_run(kmeans_work *w, dfq_rng *rng, float *centres)
                 w->d2[i] = dd;
         }
     }
+}
+
+/* At most w->iterations Lloyd steps from centres[k x dim]; returns the SSE. */
+static double lloyd(kmeans_work *w, float *centres)
+{
+    const size_t m = w->m, dim = w->dim, k = w->k;
     for (size_t i = 0; i < m; i++)
         w->assign[i] = UINT32_MAX;
     for (size_t it = 0; it < w->iterations; it++) {
@@ -128,13 +132,39 @@ static double kmeans_run(kmeans_work *w, dfq_rng *rng, float *centres)
     return sse;
 }
 
-int dfq_kmeans(const float *points, size_t n, size_t dim, const dfq_kmeans_config *cfg,
-               dfq_rng *rng, float *centres, double *sse)
+/* One k-means++ seeding and Lloyd run into centres[k x dim]; returns its SSE. */
+static double kmeans_run(kmeans_work *w, dfq_rng *rng, float *centres)
+{
+    const size_t m = w->m, dim = w->dim;
+    size_t first = (size_t)dfq_rng_below(rng, m);
+    memcpy(centres, point_at(w->points, w->sel, first, dim), dim * sizeof *centres);
+    for (size_t i = 0; i < m; i++)
+        w->d2[i] = dfq_kdtree_dist2(point_at(w->points, w->sel, i, dim), centres, dim);
+    seed_centres(w, rng, centres, 1);
+    return lloyd(w, centres);
+}
+
+/* A warm run: the given centres, the rest seeded, then Lloyd (dfq_kmeans_refine). */
+static double warm_run(kmeans_work *w, dfq_rng *rng, float *centres, size_t given)
+{
+    dfq_kdtree_build(&w->tree, centres, given, w->dim);
+    for (size_t i = 0; i < w->m; i++) {
+        const float *p = point_at(w->points, w->sel, i, w->dim);
+        size_t c = dfq_kdtree_nearest(&w->tree, centres, w->dim, p);
+        w->d2[i] = dfq_kdtree_dist2(p, centres + c * w->dim, w->dim);
+    }
+    seed_centres(w, rng, centres, given);
+    return lloyd(w, centres);
+}
+
+/* dfq_kmeans (given 0) and dfq_kmeans_refine (given >= 1 centres, one warm run). */
+static int kmeans(const float *points, size_t n, size_t dim, const dfq_kmeans_config *cfg, dfq_rng *rng,
+                  float *centres, size_t given, double *sse)
 {
     if (!points || !cfg || !rng || !centres || n < 1 || dim < 1 || dim > DFQ_KMEANS_MAX_DIM ||
-        cfg->k < 1 || cfg->restarts < 1 || n > UINT32_MAX)
+        cfg->k < 1 || cfg->restarts < 1 || n > UINT32_MAX || given > cfg->k)
         return DFQ_ERR_INVALID;
-    if (!dfq_kdtree_finite(points, n * dim))
+    if (!dfq_kdtree_finite(points, n * dim) || !dfq_kdtree_finite(centres, given * dim))
         return DFQ_ERR_INVALID;
     const size_t k = cfg->k;
     size_t m = (cfg->sample > 0 && cfg->sample < n) ? cfg->sample : n;
@@ -142,7 +172,7 @@ int dfq_kmeans(const float *points, size_t n, size_t dim, const dfq_kmeans_confi
         return DFQ_ERR_INVALID;
     kmeans_work w = {.points = points, .m = m, .dim = dim, .k = k, .iterations = cfg->iterations};
     size_t *sel = m < n ? dfq_alloc(n * sizeof *sel) : NULL;
-    float *trial = cfg->restarts > 1 ? dfq_alloc(k * dim * sizeof *trial) : NULL;
+    float *trial = cfg->restarts > 1 && !given ? dfq_alloc(k * dim * sizeof *trial) : NULL;
     w.d2 = dfq_alloc(m * sizeof *w.d2);
     w.sums = dfq_alloc(k * dim * sizeof *w.sums);
     w.counts = dfq_alloc(k * sizeof *w.counts);
@@ -150,7 +180,7 @@ int dfq_kmeans(const float *points, size_t n, size_t dim, const dfq_kmeans_confi
     int rc = DFQ_OK;
     int tree_rc = dfq_kdtree_reserve(&w.tree, k);
     if (!w.d2 || !w.sums || !w.counts || !w.assign || (m < n && !sel) ||
-        (cfg->restarts > 1 && !trial) || tree_rc < 0) {
+        (cfg->restarts > 1 && !given && !trial) || tree_rc < 0) {
         rc = DFQ_ERR_NOMEM;
         goto out;
     }
@@ -165,8 +195,8 @@ int dfq_kmeans(const float *points, size_t n, size_t dim, const dfq_kmeans_confi
         }
         w.sel = sel;
     }
-    double best = kmeans_run(&w, rng, centres);
-    for (size_t r = 1; r < cfg->restarts; r++) {
+    double best = given ? warm_run(&w, rng, centres, given) : kmeans_run(&w, rng, centres);
+    for (size_t r = 1; r < cfg->restarts && !given; r++) {
         double s = kmeans_run(&w, rng, trial);
         if (s < best) {
             best = s;
@@ -184,4 +214,18 @@ out:
     dfq_free(w.assign);
     dfq_kdtree_free(&w.tree);
     return rc;
+}
+
+int dfq_kmeans(const float *points, size_t n, size_t dim, const dfq_kmeans_config *cfg,
+               dfq_rng *rng, float *centres, double *sse)
+{
+    return kmeans(points, n, dim, cfg, rng, centres, 0, sse);
+}
+
+int dfq_kmeans_refine(const float *points, size_t n, size_t dim, const dfq_kmeans_config *cfg,
+                      dfq_rng *rng, size_t given, float *centres, double *sse)
+{
+    if (given < 1)
+        return DFQ_ERR_INVALID;
+    return kmeans(points, n, dim, cfg, rng, centres, given, sse);
 }

@@ -1,6 +1,7 @@
 /* dfq_kmeans.h: k-means clustering of feature points, the centres of the irregular grid
  * (dfq_approx_create_irregular, the paper's section III-C averagers over a learned feature
- * space): greedy k-means++ seeding, Lloyd's iterations, best of several restarts.
+ * space): greedy k-means++ seeding, Lloyd's iterations, best of several restarts; and a
+ * warm start from given centres (the DFQ loop's refit within a generation).
  */
 #ifndef DFQ_KMEANS_H
 #define DFQ_KMEANS_H
@@ -39,5 +40,14 @@ void dfq_kmeans_config_default(dfq_kmeans_config *cfg, size_t k);
  * (non-finite points, k above the clustered points, ...), DFQ_ERR_NOMEM. */
 int dfq_kmeans(const float *points, size_t n, size_t dim, const dfq_kmeans_config *cfg,
                dfq_rng *rng, float *centres, double *sse);
+
+/* Warm-started k-means: one run (cfg->restarts is not used) from the `given` centres
+ * centres[0 .. given-1] (1 <= given <= k, finite), e.g. a previous clustering of points that
+ * have since grown. Centres given .. k-1 are seeded by the greedy k-means++ rule above against
+ * the given ones (the D^2 distances to the nearest given centre), then at most `iterations`
+ * Lloyd steps move all k, as in dfq_kmeans; the sample (cfg->sample) is drawn as there. With
+ * given == k no seeding draws: only the sample uses rng. centres [k x dim] in and out. */
+int dfq_kmeans_refine(const float *points, size_t n, size_t dim, const dfq_kmeans_config *cfg,
+                      dfq_rng *rng, size_t given, float *centres, double *sse);
 
 #endif

@@ -2,7 +2,9 @@
  * true means, SSE near its expectation, with and without sampling); the result is a fixed
  * point of Lloyd's step checked by brute force here (every centre the mean of the points
  * nearest to it, SSE recomputed by a linear scan); more restarts never do worse; the same
- * seed gives the same centres; argument errors; allocation failures leak nothing. */
+ * seed gives the same centres; argument errors; allocation failures leak nothing. The warm
+ * start dfq_kmeans_refine: from given centres it gives exactly the Lloyd steps computed by brute
+ * force here, a converged clustering stays put, missing centres are seeded. */
 #include "dfq_check.h"
 #include <math.h>
 #include <string.h>
@@ -86,16 +88,24 @@ static void blob_points(float *pts, int n, int blobs, dfq_rng *rng)
     }
 }
 
+/* blob_points from a generator seeded `seed` (left in *rng), and the default configuration for
+ * k centres over all points (no sample) in *kc. */
+static void blobs_and_config(float *pts, int n, int blobs, uint64_t seed, dfq_rng *rng, dfq_kmeans_config *kc,
+                             size_t k)
+{
+    dfq_rng_seed(rng, seed);
+    blob_points(pts, n, blobs, rng);
+    dfq_kmeans_config_default(kc, k);
+    kc->sample = 0;
+}
+
 START_TEST(result_is_a_lloyd_fixed_point)
 {
     enum { N = 1200, K = 12 };
     static float pts[2 * N];
     dfq_rng rng;
-    dfq_rng_seed(&rng, 21);
-    blob_points(pts, N, 8, &rng);
     dfq_kmeans_config kc;
-    dfq_kmeans_config_default(&kc, K);
-    kc.sample = 0;
+    blobs_and_config(pts, N, 8, 21, &rng, &kc, K);
     float c[2 * K];
     double sse = -1.0;
     ck_assert_int_eq(dfq_kmeans(pts, N, 2, &kc, &rng, c, &sse), DFQ_OK);
@@ -144,6 +154,103 @@ START_TEST(result_is_a_lloyd_fixed_point)
 }
 END_TEST
 
+/* Brute-force Lloyd from c[2k] on pts[2n]: at most `iterations` steps (nearest centre, ties to
+ * the lowest index; each centre the mean of its points, summed in double in point order; an
+ * empty cluster keeps its centre), stopping when no assignment changes. */
+static void brute_lloyd(const float *pts, int n, float *c, int k, int iterations)
+{
+    int *assign = dfq_alloc((size_t)n * sizeof *assign);
+    ck_assert_ptr_nonnull(assign);
+    for (int i = 0; i < n; i++)
+        assign[i] = -1;
+    for (int it = 0; it < iterations; it++) {
+        int changed = 0;
+        for (int i = 0; i < n; i++) {
+            int best = 0;
+            double bd = INFINITY;
+            for (int j = 0; j < k; j++) {
+                double dx = (double)pts[2 * i] - c[2 * j], dy = (double)pts[2 * i + 1] - c[2 * j + 1];
+                if (dx * dx + dy * dy < bd) {
+                    bd = dx * dx + dy * dy;
+                    best = j;
+                }
+            }
+            changed += assign[i] != best;
+            assign[i] = best;
+        }
+        if (!changed)
+            break;
+        for (int j = 0; j < k; j++) {
+            double sx = 0, sy = 0;
+            int m = 0;
+            for (int i = 0; i < n; i++)
+                if (assign[i] == j) {
+                    sx += pts[2 * i];
+                    sy += pts[2 * i + 1];
+                    m++;
+                }
+            if (m) {
+                c[2 * j] = (float)(sx / m);
+                c[2 * j + 1] = (float)(sy / m);
+            }
+        }
+    }
+    dfq_free(assign);
+}
+
+START_TEST(refine_from_given_centres)
+{
+    enum { N = 900, K = 10 };
+    static float pts[2 * N];
+    float warm[2 * K], want[2 * K];
+    dfq_rng rng;
+    dfq_kmeans_config kc;
+    blobs_and_config(pts, N, 6, 31, &rng, &kc, K);
+    kc.iterations = 3; /* fewer steps than convergence takes from this start */
+    for (int j = 0; j < K; j++) { /* a poor start: points 0..K-1 moved aside */
+        warm[2 * j] = pts[2 * j] + 1.0f;
+        warm[2 * j + 1] = pts[2 * j + 1] - 0.5f;
+    }
+    memcpy(want, warm, sizeof want);
+    brute_lloyd(pts, N, want, K, 3);
+    ck_assert_int_ne(memcmp(want, warm, sizeof want), 0); /* the steps moved the centres */
+    float got[2 * K];
+    memcpy(got, warm, sizeof got);
+    double sse;
+    ck_assert_int_eq(dfq_kmeans_refine(pts, N, 2, &kc, &rng, K, got, &sse), DFQ_OK);
+    for (int i = 0; i < 2 * K; i++)
+        ck_assert_float_eq(got[i], want[i]);
+    /* A converged clustering is a fixed point of the warm start. */
+    kc.iterations = 100;
+    float conv[2 * K], again[2 * K];
+    ck_assert_int_eq(dfq_kmeans(pts, N, 2, &kc, &rng, conv, &sse), DFQ_OK);
+    memcpy(again, conv, sizeof again);
+    double sse2;
+    ck_assert_int_eq(dfq_kmeans_refine(pts, N, 2, &kc, &rng, K, again, &sse2), DFQ_OK);
+    ck_assert_int_eq(memcmp(again, conv, sizeof conv), 0);
+    ck_assert_double_eq(sse2, sse);
+    /* Three given centres, seven seeded: a Lloyd fixed point of all ten, better than the
+     * three alone. */
+    float three[2 * K];
+    memcpy(three, conv, 3 * 2 * sizeof *three);
+    ck_assert_int_eq(dfq_kmeans_refine(pts, N, 2, &kc, &rng, 3, three, &sse2), DFQ_OK);
+    memcpy(again, three, sizeof again);
+    brute_lloyd(pts, N, again, K, 1);
+    ck_assert_int_eq(memcmp(again, three, sizeof again), 0);
+    double sse3;
+    kc.k = 3;
+    float only[6];
+    memcpy(only, conv, sizeof only);
+    ck_assert_int_eq(dfq_kmeans_refine(pts, N, 2, &kc, &rng, 3, only, &sse3), DFQ_OK);
+    ck_assert_double_lt(sse2, sse3);
+    /* Errors: no given centre, more given than k, a non-finite one. */
+    ck_assert_int_eq(dfq_kmeans_refine(pts, N, 2, &kc, &rng, 0, only, NULL), DFQ_ERR_INVALID);
+    ck_assert_int_eq(dfq_kmeans_refine(pts, N, 2, &kc, &rng, 4, three, NULL), DFQ_ERR_INVALID);
+    only[1] = NAN;
+    ck_assert_int_eq(dfq_kmeans_refine(pts, N, 2, &kc, &rng, 3, only, NULL), DFQ_ERR_INVALID);
+}
+END_TEST
+
 START_TEST(allocation_failures)
 {
     dfq_rng rng;
@@ -175,6 +282,7 @@ Suite *dfq_test_suite(void)
     TCase *tc = tcase_create("clustering");
     tcase_add_test(tc, kmeans_on_blobs);
     tcase_add_test(tc, result_is_a_lloyd_fixed_point);
+    tcase_add_test(tc, refine_from_given_centres);
     tcase_add_test(tc, allocation_failures);
     suite_add_tcase(s, tc);
     return s;
