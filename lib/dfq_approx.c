@@ -208,6 +208,10 @@ size_t dfq_approx_regions(const dfq_approx *q)
 {
     return q->regions;
 }
+const float *dfq_approx_centres(const dfq_approx *q)
+{
+    return q->kind == DFQ_APPROX_IRREGULAR ? q->centres : NULL;
+}
 const double *dfq_approx_theta(const dfq_approx *q)
 {
     return q->theta;

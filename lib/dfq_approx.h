@@ -129,6 +129,8 @@ size_t dfq_approx_actions(const dfq_approx *q);
 size_t dfq_approx_params(const dfq_approx *q);
 /* Grid and irregular grid: number of cells; kernel: number of support points. */
 size_t dfq_approx_regions(const dfq_approx *q);
+/* Irregular grid: its centres [regions x dim]; NULL for the other kinds. */
+const float *dfq_approx_centres(const dfq_approx *q);
 /* The parameter table theta[params] and its hit counts hits[params] (transitions averaged
  * into each parameter at the last bind). Writable theta is for dfq_fqi and tests; after
  * writing hit parameters by hand, call dfq_approx_fill. */

@@ -9,7 +9,7 @@
 #include "dfq_alloc.h"
 #include "dfq_encoder.h"
 #include "dfq_error.h"
-#include "dfq_kmeans.h"
+#include "dfq_geometry.h"
 #include "dfq_model.h"
 #include "dfq_trial.h"
 
@@ -36,6 +36,7 @@ struct dfq_loop {
     size_t encoded;
     float *old_codes;       /* codes of the previous generation, for transfer */
     dfq_approx *q, *old_q;
+    size_t geometry_at, old_geometry_at; /* observations when q's, old_q's geometry was fitted */
     /* DFQ_LOOP_ACCEPT_TRIAL: the training episodes' returns, stamped with the feature space
      * that acted (`acting`; a new stamp for each one installed); during a trial the previous
      * autoencoder (its approximator is old_q) and its stamp */
@@ -115,7 +116,7 @@ int dfq_loop_create(dfq_loop **out, const dfq_loop_config *cfg)
         cfg->actions > DFQ_APPROX_MAX_ACTIONS || cfg->grid_cells < 1 || cfg->grid_margin < 0 ||
         cfg->irregular_centres < 1 || !(cfg->kernel_bandwidth > 0) || cfg->candidates < 1 ||
         cfg->candidates > 64 || !(cfg->holdout > 0.0 && cfg->holdout < 1.0) || cfg->trial_episodes < 1 ||
-        !isfinite(cfg->trial_margin) ||
+        !isfinite(cfg->trial_margin) || !(cfg->refit_growth == 0.0 || (cfg->refit_growth >= 1.0 && isfinite(cfg->refit_growth))) ||
         memchr(cfg->topology, '\0', sizeof cfg->topology) == NULL)
         return DFQ_ERR_INVALID;
     if ((cfg->unhit != DFQ_UNHIT_NEAREST && cfg->unhit != DFQ_UNHIT_ZERO) ||
@@ -362,6 +363,7 @@ static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
     memcpy(loop->old_codes, loop->codes, loop->n_obs * loop->code_dim * sizeof(float));
     dfq_approx_destroy(loop->old_q);
     loop->old_q = loop->q; /* NULL if no FQI ran in the previous generation */
+    loop->old_geometry_at = loop->geometry_at;
     loop->q = NULL;
     loop->generation++;
     loop->trained_at = loop->n_obs;
@@ -438,8 +440,6 @@ static int build_set(const dfq_loop *loop, const float *codes, dfq_fqi_transitio
     return build_subset(loop, codes, NULL, 0, out);
 }
 
-static int geometry_from(const dfq_loop *loop, const float *points, size_t n, size_t d, dfq_approx **out);
-
 /* The points a new feature space's geometry is fitted to: the codes of the observations, or
  * with velocity features the start features of the transitions ([*n][feature_dim]; *owned
  * says whether the caller frees them). NULL when out of memory. */
@@ -457,78 +457,32 @@ static const float *geometry_points(const dfq_loop *loop, const float *codes, si
     return p;
 }
 
-/* The approximator of a new feature space, its geometry from the codes [n_obs][code_dim]. */
-static int create_geometry(const dfq_loop *loop, const float *codes, dfq_approx **out)
+/* The approximator of a new feature space, its geometry from the codes [n_obs][code_dim]
+ * (dfq_geometry_fit); with warm, a refit of the current space's within the generation. */
+static int create_geometry(const dfq_loop *loop, const float *codes, const dfq_approx *warm, dfq_approx **out)
 {
     size_t d = loop->feature_dim, n;
     int owned;
     const float *points = geometry_points(loop, codes, &n, &owned);
     if (!points)
         return DFQ_ERR_NOMEM;
-    int rc = geometry_from(loop, points, n, d, out);
+    dfq_rng rng;
+    if (warm)
+        dfq_geometry_refit_rng(loop->cfg.seed, loop->generation, loop->n_obs, &rng);
+    else
+        dfq_rng_seed(&rng, loop->cfg.seed ^ (0x9e37u + (uint64_t)loop->generation));
+    int rc = dfq_geometry_fit(&loop->cfg, points, n, d, &rng, warm, out);
     if (owned)
         dfq_free((void *)points);
     return rc;
 }
 
-/* The approximator fitted to points [n][d]. */
-static int geometry_from(const dfq_loop *loop, const float *points, size_t n, size_t d, dfq_approx **out)
+/* The approximator of a new feature space with codes [n_obs][code_dim] (or with warm, the
+ * refit of the current one): its geometry, and the unhit rule of the config. */
+static int create_approximator(const dfq_loop *loop, const float *codes, const dfq_approx *warm,
+                               dfq_approx **out)
 {
-    float lo[DFQ_APPROX_MAX_DIM], hi[DFQ_APPROX_MAX_DIM];
-    for (size_t i = 0; i < d; i++) {
-        lo[i] = INFINITY;
-        hi[i] = -INFINITY;
-    }
-    for (size_t k = 0; k < n; k++)
-        for (size_t i = 0; i < d; i++) {
-            float v = points[k * d + i];
-            lo[i] = v < lo[i] ? v : lo[i];
-            hi[i] = v > hi[i] ? v : hi[i];
-        }
-    float extent = 0.0f;
-    for (size_t i = 0; i < d; i++) {
-        float w = hi[i] - lo[i];
-        if (!(w > 1e-6f))
-            w = 1e-6f;
-        float m = (float)loop->cfg.grid_margin * w;
-        lo[i] -= m;
-        hi[i] = lo[i] + w + 2.0f * m;
-        extent = w > extent ? w : extent;
-    }
-    switch (loop->cfg.approximator) {
-    case DFQ_APPROX_GRID: {
-        size_t cells[DFQ_APPROX_MAX_DIM];
-        for (size_t i = 0; i < d; i++)
-            cells[i] = loop->cfg.grid_cells;
-        return dfq_approx_create_grid(out, d, loop->cfg.actions, cells, lo, hi);
-    }
-    case DFQ_APPROX_IRREGULAR: {
-        size_t k = loop->cfg.irregular_centres < n ? loop->cfg.irregular_centres : n;
-        float *centres = dfq_alloc(k * d * sizeof *centres);
-        if (!centres)
-            return DFQ_ERR_NOMEM;
-        dfq_kmeans_config kc;
-        dfq_kmeans_config_default(&kc, k);
-        dfq_rng rng;
-        dfq_rng_seed(&rng, loop->cfg.seed ^ (0x9e37u + (uint64_t)loop->generation));
-        int rc = dfq_kmeans(points, n, d, &kc, &rng, centres, NULL);
-        if (!rc)
-            rc = dfq_approx_create_irregular(out, d, loop->cfg.actions, k, centres);
-        dfq_free(centres);
-        return rc;
-    }
-    default:
-        return dfq_approx_create_kernel(out, d, loop->cfg.actions,
-                                        loop->cfg.kernel_bandwidth * (double)extent,
-                                        DFQ_APPROX_DEFAULT_CUTOFF, DFQ_APPROX_DEFAULT_NEIGHBOURS);
-    }
-}
-
-/* The approximator of a new feature space with codes [n_obs][code_dim]: its geometry, and
- * the unhit rule of the config. */
-static int create_approximator(const dfq_loop *loop, const float *codes, dfq_approx **out)
-{
-    int rc = create_geometry(loop, codes, out);
+    int rc = create_geometry(loop, codes, warm, out);
     if (!rc && (rc = dfq_approx_set_unhit(*out, loop->cfg.unhit))) {
         dfq_approx_destroy(*out);
         *out = NULL;
@@ -536,23 +490,19 @@ static int create_approximator(const dfq_loop *loop, const float *codes, dfq_app
     return rc;
 }
 
-/* Step E: FQI on all transitions; from a transferred Q right after a new encoder. */
-static int run_fqi(dfq_loop *loop, dfq_loop_report *r)
+/* FQI on all transitions into loop->q, from Q_0, or (from != NULL) from the Q transferred
+ * out of `from`, whose features come from from_codes [n_obs][code_dim] (section III-D). */
+static int run_fqi(dfq_loop *loop, const dfq_approx *from, const float *from_codes, dfq_loop_report *r)
 {
     dfq_fqi_transitions *set = NULL, *old_set = NULL;
     dfq_fqi *fqi = NULL;
-    int fresh_space = loop->q == NULL;
-    int rc = DFQ_OK;
-    if (fresh_space)
-        rc = create_approximator(loop, loop->codes, &loop->q);
-    if (!rc)
-        rc = build_set(loop, loop->codes, &set);
+    int rc = build_set(loop, loop->codes, &set);
     if (!rc)
         rc = dfq_fqi_create(&fqi, loop->q, set);
-    if (!rc && fresh_space && loop->cfg.transfer && loop->old_q && loop->generation > 0) {
-        rc = build_set(loop, loop->old_codes, &old_set);
+    if (!rc && from) {
+        rc = build_set(loop, from_codes, &old_set);
         if (!rc)
-            rc = dfq_fqi_transfer(fqi, loop->old_q, old_set, loop->cfg.fqi.gamma);
+            rc = dfq_fqi_transfer(fqi, from, old_set, loop->cfg.fqi.gamma);
         if (!rc)
             r->transferred = 1;
     }
@@ -565,11 +515,44 @@ static int run_fqi(dfq_loop *loop, dfq_loop_report *r)
     dfq_fqi_destroy(fqi);
     dfq_fqi_transitions_destroy(set);
     dfq_fqi_transitions_destroy(old_set);
-    if (rc && fresh_space) {
+    return rc;
+}
+
+/* Step E. A new feature space: a new approximator, FQI from the Q transferred out of the
+ * previous space (with transfer). The same space whose data grew by refit_growth since its
+ * geometry was fitted (not in an update that reinstated it: `may_refit` 0): the geometry
+ * refitted to the current codes and FQI from the Q carried over from the previous geometry
+ * (with transfer; the same dfq_fqi_transfer, within one feature space). Otherwise FQI from
+ * Q_0 in the current approximator. */
+static int fit_q(dfq_loop *loop, int may_refit, dfq_loop_report *r)
+{
+    dfq_approx *previous = loop->q;
+    int rc;
+    if (!previous) {
+        rc = create_approximator(loop, loop->codes, NULL, &loop->q);
+        int transfer = loop->cfg.transfer && loop->old_q && loop->generation > 0;
+        if (!rc)
+            rc = run_fqi(loop, transfer ? loop->old_q : NULL, loop->old_codes, r);
+    } else if (may_refit && dfq_geometry_refit_due(loop->cfg.refit_growth, loop->n_obs, loop->geometry_at)) {
+        rc = create_approximator(loop, loop->codes, previous, &loop->q);
+        if (!rc)
+            rc = run_fqi(loop, loop->cfg.transfer ? previous : NULL, loop->codes, r);
+        if (rc) {
+            dfq_approx_destroy(loop->q); /* the previous geometry stays */
+            loop->q = previous;
+            return rc;
+        }
+        dfq_approx_destroy(previous);
+        r->refitted = 1;
+    } else
+        return run_fqi(loop, NULL, NULL, r);
+    if (rc) {
         dfq_approx_destroy(loop->q);
         loop->q = NULL;
+        return rc;
     }
-    return rc;
+    loop->geometry_at = loop->n_obs;
+    return DFQ_OK;
 }
 
 /* The held-out transitions of DFQ_LOOP_ACCEPT_RESIDUAL: mask[t] = 1 for a fraction holdout,
@@ -623,7 +606,7 @@ int dfq_loop_heldout_residual(const dfq_loop *loop, const float *codes, double *
     if (!rc)
         rc = build_subset(loop, codes, mask, 1, &test);
     if (!rc && fit->count > 0 && test->count > 0) {
-        rc = create_approximator(loop, codes, &q);
+        rc = create_approximator(loop, codes, NULL, &q);
         if (!rc) {
             rc = dfq_fqi_solve(q, fit, &loop->cfg.fqi, NULL);
             if (rc == DFQ_ERR_NOT_CONVERGED)
@@ -692,6 +675,7 @@ static int decide_trial(dfq_loop *loop, dfq_loop_report *r)
     loop->trial_previous = NULL;
     dfq_approx_destroy(loop->q);
     loop->q = loop->old_q; /* its geometry; step E fits its values from Q_0 */
+    loop->geometry_at = loop->old_geometry_at;
     loop->old_q = NULL;
     loop->generation--;
     loop->acting = loop->trial_previous_stamp;
@@ -720,7 +704,7 @@ int dfq_loop_update(dfq_loop *loop, dfq_loop_report *report)
         rc = encode_new(loop);
     double t2 = dfq_train_clock();
     if (!rc && loop->n_trans > 0 && loop->generation > 0)
-        rc = run_fqi(loop, &r);
+        rc = fit_q(loop, r.trial != DFQ_LOOP_TRIAL_REVERTED, &r);
     double t3 = dfq_train_clock();
     r.generation = loop->generation;
     r.observations = loop->n_obs;

@@ -54,18 +54,31 @@
  * D. Every stored observation is encoded with the current encoder (incrementally: only new
  *    observations, unless the encoder changed), giving F_Z.
  * E. FQI on F_Z from Q_0 = 0 (or, right after a new encoder with `transfer` on, from the Q
- *    transferred out of the previous feature space: section III-D). Not before the first
+ *    transferred out of the previous feature space: section III-D; after a refit of the
+ *    approximator's geometry, refit_growth below, from the Q carried into the new cells). Not before the first
  *    trained encoder: the random encoder maps every image to nearly the same code, and a
  *    Q-function on it would replace the random exploration strategy pi_0 by one constant
  *    action, so until the first training the strategy stays pi_0 (no Q-function).
  * F. The current encoder and Q-function are handed out (dfq_loop_model packs them into a
  *    model file for the agent); the caller derives the epsilon-greedy strategy from them.
  *
- * The approximator's geometry is fixed for a generation: a regular grid of grid_cells cells
- * per dimension over the bounding box of the codes when the encoder was trained, widened by
- * grid_margin of its extent on each side (later codes outside fall into border cells); an
- * irregular grid of irregular_centres k-means centres of those codes; or a kernel averager
- * whose bandwidth is kernel_bandwidth times the box's largest extent.
+ * The approximator's geometry (dfq_geometry.h) is by default fixed for a generation: a
+ * regular grid of grid_cells cells per dimension over the bounding box of the codes at the
+ * generation's first FQI, widened by grid_margin of its extent on each side (later codes
+ * outside fall into border cells); an irregular grid of irregular_centres k-means centres of
+ * those codes; or a kernel averager whose bandwidth is kernel_bandwidth times the box's
+ * largest extent. With refit_growth >= 1 the geometry follows the data within a generation,
+ * with no new encoder: at the first update whose observations exceed refit_growth x those
+ * the geometry was last fitted at (a new feature space's first FQI, or the last refit) it is
+ * fitted again to the codes of every stored observation (with velocity: to the transitions'
+ * start features): the irregular grid by k-means warm-started from its current centres
+ * (dfq_kmeans_refine, at most DFQ_GEOMETRY_REFIT_ITERATIONS Lloyd steps, its random numbers
+ * from dfq_geometry_refit_rng: the seed, the generation and the observations), the regular
+ * grid and the kernel by the box of the current codes. Step E of that update then starts FQI
+ * from the previous approximator's Q carried into the new cells by the transfer of section
+ * III-D (dfq_fqi_transfer, old and new features the same codes; from Q_0 without transfer),
+ * and the report says `refitted`. No refit in an update that reinstated a feature space (a
+ * trial's revert); a reinstated space keeps the count its geometry was fitted at.
  *
  * Reproducibility: the same configuration, seed, thread count and transition sequence give
  * bit-identical autoencoders and Q-functions.
@@ -136,6 +149,9 @@ typedef struct dfq_loop_config {
                                     (0 at an episode's first step): the paper's proposal for
                                     tasks whose velocity matters; the Q-function then has twice
                                     the code's dimensions (default 0) */
+    double refit_growth;         /* 0 (default): the approximator's geometry is fixed for a
+                                    generation; F >= 1: refitted to the current codes whenever
+                                    the observations exceed F x those at its last fit (above) */
     size_t actions;              /* 4 */
     uint64_t seed;               /* autoencoder weights, k-means */
 } dfq_loop_config;
@@ -166,6 +182,8 @@ typedef struct dfq_loop_report {
     dfq_fqi_stats fqi;
     int fqi_converged;
     int transferred;          /* 1 if FQI started from a transferred Q */
+    int refitted;             /* 1 if the approximator's geometry was refitted within the
+                                 generation (refit_growth) before this update's FQI */
     double seconds_train, seconds_encode, seconds_fqi;
 } dfq_loop_report;
 

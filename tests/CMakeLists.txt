@@ -39,7 +39,8 @@ dfq_add_test(test_autoencoder SOURCES test_autoencoder.c ref_net.c)
 dfq_add_test(test_kernel SOURCES test_kernel.c)
 dfq_add_test(test_encoder SOURCES test_encoder.c)
 dfq_add_test(test_model SOURCES test_model.c)
-dfq_add_test(test_loop SOURCES test_loop.c)
+dfq_add_test(test_loop SOURCES test_loop.c loop_walk.c)
+dfq_add_test(test_geometry SOURCES test_geometry.c loop_walk.c)
 dfq_add_test(test_trial SOURCES test_trial.c)
 # The noise-free proof of concept (paper IV-C) in one process: optimum -5.1 within 65 episodes.
 if(TARGET dfq-experiment)
@@ -324,6 +325,6 @@ endif()
 # Under qemu-user (cross builds: tools/cross-test, docs/embedded.md) these take over a minute of
 # CPU each, so they are `slow` there: `tools/cross-test TARGET -L slow` runs them.
 if(CMAKE_CROSSCOMPILING_EMULATOR)
-  set_property(TEST test_kernel test_autoencoder test_loop test_alloc_failures
+  set_property(TEST test_kernel test_autoencoder test_loop test_geometry test_alloc_failures
                test_evaluate_tasknet APPEND PROPERTY LABELS slow)
 endif()

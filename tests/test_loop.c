@@ -15,56 +15,7 @@
 #include "dfq_eval.h"
 #include "dfq_loop.h"
 #include "dfq_policy.h"
-
-#define SMALL_TOPOLOGY "30x30,r9:6x6,2"
-
-static void small_config(dfq_loop_config *cfg, uint64_t seed)
-{
-    dfq_loop_config_default(cfg);
-    strcpy(cfg->topology, SMALL_TOPOLOGY);
-    cfg->autoencoder.pretrain_epochs = cfg->autoencoder.pretrain_epochs_local = 2;
-    cfg->autoencoder.finetune_epochs = 3;
-    cfg->autoencoder.threads = 1;
-    cfg->keep_better = 0; /* every training a new generation: the schedule is the subject */
-    cfg->seed = seed;
-}
-
-/* A random walk through the world: transition t goes from image t to image t + 1, so every
- * transition after the first adds exactly one observation. */
-static int feed_walk(dfq_loop *loop, dfq_rng *rng, dfq_state *s, uint8_t *prev, int steps)
-{
-    uint8_t next[900];
-    for (int k = 0; k < steps; k++) {
-        int action = (int)dfq_rng_below(rng, 4);
-        double reward;
-        int terminal;
-        dfq_state n = dfq_world_step(*s, action, &reward, &terminal);
-        if (dfq_eval_observe(n, 30, 30, 5, 0.1, rng, next))
-            return -1;
-        if (dfq_loop_add_transition_images(loop, prev, action, reward, next,
-                                           terminal ? DFQ_FQI_TERMINAL : 0, NULL))
-            return -1;
-        memcpy(prev, next, sizeof next);
-        *s = terminal ? dfq_world_random_start(rng) : n;
-        if (terminal && dfq_eval_observe(*s, 30, 30, 5, 0.1, rng, prev))
-            return -1;
-    }
-    return 0;
-}
-
-/* A new loop of cfg fed `steps` transitions of a random walk seeded walk_seed. */
-static dfq_loop *loop_after_walk(const dfq_loop_config *cfg, uint64_t walk_seed, int steps)
-{
-    dfq_loop *loop = NULL;
-    ck_assert_int_eq(dfq_loop_create(&loop, cfg), DFQ_OK);
-    dfq_rng rng;
-    dfq_rng_seed(&rng, walk_seed);
-    dfq_state s = dfq_world_random_start(&rng);
-    uint8_t prev[900];
-    dfq_eval_observe(s, 30, 30, 5, 0.1, &rng, prev);
-    ck_assert_int_eq(feed_walk(loop, &rng, &s, prev, steps), 0);
-    return loop;
-}
+#include "loop_walk.h"
 
 START_TEST(autoencoders_at_every_doubling)
 {
