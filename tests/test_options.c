@@ -343,6 +343,12 @@ START_TEST(loop_table_matches_manual_configuration)
     ck_assert_int_eq(dfq_opts_parse(&p, 3, trial, NULL), DFQ_OPTS_OK);
     dfq_opts_free(&p);
     ck_assert(got.accept == DFQ_LOOP_ACCEPT_TRIAL);
+    ck_assert(got.refit_growth == 0.0); /* off unless asked for */
+    char *refit[] = {"prog", "--refit-growth", "1.25", NULL};
+    p = (dfq_opts){.program = "prog", .groups = g, .ngroups = dfq_loop_options_groups(&got, g)};
+    ck_assert_int_eq(dfq_opts_parse(&p, 3, refit, NULL), DFQ_OPTS_OK);
+    dfq_opts_free(&p);
+    ck_assert(got.refit_growth == 1.25);
     ck_assert(got.grid_cells == 500 && got.irregular_centres == 77 && got.fqi.gamma == 0.9);
     ck_assert(got.autoencoder.finetune_rprop.delta0 == 0.0001f); /* bounded by delta_max */
 }

@@ -208,6 +208,7 @@ typedef struct experiment {
     dfq_rng start_rng, noise_rng, act_rng, eval_rng;
     FILE *curve;
     int curve_marked; /* curve.csv has the candidate column (a run older than it has not) */
+    int curve_refit;  /* and the refit column (a run with --refit-growth) */
     char **stored;   /* --resume: the rows' first 8 columns of curve.csv, replayed first */
     size_t n_stored;
     double stored_seconds; /* the seconds column of the last stored row */
@@ -526,8 +527,12 @@ static int open_curve(experiment *r)
     if (!r->o.resume) {
         if (!(r->curve = fopen(path, "w")))
             return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
-        fputs(DFQ_RUNDIR_CURVE_HEADER_MARKED, r->curve);
         r->curve_marked = 1;
+        r->curve_refit = r->cfg.refit_growth > 0;
+        if (r->curve_refit)
+            fputs(DFQ_RUNDIR_CURVE_COLUMNS DFQ_RUNDIR_CURVE_MARK_COLUMN DFQ_RUNDIR_CURVE_REFIT_COLUMN "\n", r->curve);
+        else
+            fputs(DFQ_RUNDIR_CURVE_HEADER_MARKED, r->curve);
         return 0;
     }
     FILE *f = fopen(path, "r");
@@ -548,6 +553,7 @@ static int open_curve(experiment *r)
         if (header) {
             header = 0;
             r->curve_marked = strstr(line, DFQ_RUNDIR_CURVE_MARK_COLUMN) != NULL; /* else: older */
+            r->curve_refit = strstr(line, DFQ_RUNDIR_CURVE_REFIT_COLUMN) != NULL;
             continue;
         }
         if (r->n_stored == (size_t)r->o.episodes) {
@@ -669,14 +675,16 @@ static int one_episode(experiment *r, long episode, int *stop)
         fprintf(r->curve, "%s,%.3f", row, r->stored_seconds + t3 - r->t_replayed);
         if (r->curve_marked)
             fprintf(r->curve, ",%d", dfq_rundir_curve_candidate(&rep));
+        if (r->curve_refit)
+            fprintf(r->curve, ",%d", rep.refitted);
         fputc('\n', r->curve);
         fflush(r->curve);
     }
     double elapsed = t3 - r->t_start;
     printf("episode %4ld: %2d steps | eval %6.2f (%2d/%d reach, %2d optimal) | gen %d, %zu obs, "
-           "FQI %zu it%s | %.0f s, eta %.0f s%s\n",
+           "FQI %zu it%s%s | %.0f s, eta %.0f s%s\n",
            episode, act.steps, ev.mean_reward, ev.successes, r->task->num_eval_starts, ev.optimal, rep.generation, rep.observations,
-           rep.fqi.iterations, rep.transferred ? " (transferred)" : "", elapsed,
+           rep.fqi.iterations, rep.transferred ? " (transferred)" : "", rep.refitted ? " (refitted)" : "", elapsed,
            elapsed / (double)episode * (double)(o->episodes - episode),
            replaying ? " (replayed, as stored)" : "");
     fflush(stdout);

@@ -485,7 +485,7 @@ static int replay(const log_options *o, dfq_loop_config *cfg, size_t pixels)
     }
     if ((rc = trainer_run_write_config(&run, cfg, "episode", 0, 0)))
         return rc;
-    if (trainer_run_open_updates(&run, 1)) {
+    if (trainer_run_open_updates(&run, 1, cfg->refit_growth > 0)) {
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", run.path_updates, strerror(errno));
         return 1;
     }

@@ -124,7 +124,7 @@ static int start(trainer *t)
     int rc = trainer_store_open(t);
     if (rc)
         return rc;
-    if (trainer_run_open_updates(&t->run, 0)) {
+    if (trainer_run_open_updates(&t->run, 0, t->cfg.refit_growth > 0)) {
         fprintf(stderr, TRAINER_PROGRAM ": cannot write %s: %s\n", t->run.path_updates, strerror(errno));
         return 1;
     }

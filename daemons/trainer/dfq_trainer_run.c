@@ -58,17 +58,25 @@ int trainer_run_open(trainer_run *r, const char *program, const char *dir, int q
     return 0;
 }
 
-int trainer_run_open_updates(trainer_run *r, int truncate_it)
+int trainer_run_open_updates(trainer_run *r, int truncate_it, int with_refit)
 {
     struct stat st;
     int fresh = truncate_it || stat(r->path_updates, &st) != 0 || st.st_size == 0;
+    r->refit_column = fresh && with_refit;
+    FILE *old = fresh ? NULL : fopen(r->path_updates, "r");
+    char header[512];
+    if (old && fgets(header, sizeof header, old))
+        r->refit_column = strstr(header, ",refitted") != NULL;
+    if (old)
+        fclose(old);
     r->updates_csv = fopen(r->path_updates, truncate_it ? "w" : "a");
     if (!r->updates_csv)
         return DFQ_ERR_IO;
     if (fresh)
         fprintf(r->updates_csv, "update,seq,model_id,generation,trained,transferred,observations,transitions,"
                                 "fqi_iterations,fqi_converged,reconstruction_error,seconds_train,seconds_encode,"
-                                "seconds_fqi,seconds_total,model_size,model_crc,kept_previous\n");
+                                "seconds_fqi,seconds_total,model_size,model_crc,kept_previous%s\n",
+                r->refit_column ? ",refitted" : "");
     fflush(r->updates_csv);
     return DFQ_OK;
 }
@@ -263,10 +271,13 @@ void trainer_run_record(const trainer_run *r, int64_t update, int64_t model_id, 
     if (r->updates_csv) {
         fprintf(r->updates_csv,
                 "%" PRId64 ",%" PRId64 ",%" PRId64 ",%d,%d,%d,%zu,%zu,%zu,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%zu,%08" PRIx32
-                ",%d\n",
+                ",%d",
                 update, u->seq, model_id, p->generation, p->trained, p->transferred, p->observations, p->transitions,
                 p->fqi.iterations, p->fqi_converged, p->trained ? p->autoencoder.final_error : 0.0, p->seconds_train,
                 p->seconds_encode, p->seconds_fqi, u->seconds_total, u->model_size, crc, kept);
+        if (r->refit_column)
+            fprintf(r->updates_csv, ",%d", p->refitted);
+        fputc('\n', r->updates_csv);
         fflush(r->updates_csv);
     }
     if (r->quiet)

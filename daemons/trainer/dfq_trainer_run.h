@@ -17,6 +17,7 @@ typedef struct trainer_run {
     const char *dir;
     char dir_models[4096], path_log[4096], path_updates[4096];
     FILE *updates_csv;   /* NULL until trainer_run_open_updates */
+    int refit_column;    /* updates.csv has the last column "refitted" */
     int quiet;           /* no progress or update lines */
 } trainer_run;
 
@@ -40,8 +41,11 @@ const char *trainer_io_reason(int rc);
 /* Creates the run folder DIR and DIR/models (if needed) and sets the paths. Prints why not;
  * returns 0, 1 (cannot create) or 2 (a path too long). */
 int trainer_run_open(trainer_run *r, const char *program, const char *dir, int quiet);
-/* Opens updates.csv, truncated or appended to (its header when it is new). DFQ_ERR_IO. */
-int trainer_run_open_updates(trainer_run *r, int truncate_it);
+/* Opens updates.csv, truncated or appended to (its header when it is new). A new file gets a
+ * last column "refitted" (1: the update refitted the approximator's geometry within the
+ * generation) when with_refit (the loop's refit_growth > 0); an existing one keeps the
+ * columns of its header. DFQ_ERR_IO. */
+int trainer_run_open_updates(trainer_run *r, int truncate_it, int with_refit);
 /* Writes trainer-config.txt: the loop's configuration and the update mode UPDATES as key=value
  * lines. With check, an existing file must hold the same (else every difference is printed
  * and 2 returned, unless force: then it is rewritten). 0, 1 (cannot write) or 2. */

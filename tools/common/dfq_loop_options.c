@@ -54,6 +54,11 @@ static const dfq_opt after_autoencoder[] = {
                       "grid: cells per feature dimension"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, irregular_centres, "centres", 1, 1000000, "K",
                       "irregular grid: k-means centres"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, refit_growth, "refit-growth", 0, 1000, "F",
+                      "refit the approximator's cells to the current codes\n"
+                      "within a generation whenever the observations exceed\n"
+                      "F x those at the last fit (F >= 1; 0 = off; irregular:\n"
+                      "k-means warm-started from its centres; not yet measured)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, fqi.gamma, "gamma", 0, 1, "G", "discount"),
     DFQ_OPT_CHOICE_ENTRY(C, unhit, "unhit", unhit_values, "zero|nearest",
                          "what a (cell, action) without data holds: the nearest\n"

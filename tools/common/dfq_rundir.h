@@ -77,6 +77,11 @@ void dfq_rundir_curve_row(char *buf, size_t size, long episode, const dfq_eval_r
  * on trial, 2 its trial ended and it is final, -2 its trial ended in a revert (the generation
  * column counts back down). */
 int dfq_rundir_curve_candidate(const dfq_loop_report *rep);
+/* With --refit-growth (dfq_loop_config.refit_growth > 0) a new run's curve.csv has one more
+ * column after the candidate: "refit", 1 if the update after the episode refitted the
+ * approximator's geometry within the generation (dfq_loop_report.refitted), else 0. Without
+ * it the file is as before. */
+#define DFQ_RUNDIR_CURVE_REFIT_COLUMN ",refit"
 
 /* The line of an update that started or ended a trial of --accept trial (nothing for other
  * updates), after `prefix`: "generation G on trial ...", "generation G stays ..." or "back to
