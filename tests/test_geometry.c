@@ -4,7 +4,8 @@
  * afresh); the refitted irregular grid's centres are exactly a warm-started k-means
  * (dfq_kmeans_refine, recomputed here) of the current codes from the previous centres; the Q
  * that FQI starts from is the previous Q carried over by dfq_fqi_transfer (recomputed here,
- * with one FQI step so the start shows); with the option off nothing changes (a loop with
+ * with one FQI step so the start shows); the refitted regular grid is the box of the current
+ * codes with the margin; with the option off nothing changes (a loop with
  * refit_growth 0 gives byte-identical models to one with the option on until its first refit);
  * invalid growth factors are refused. */
 #include <math.h>
@@ -155,6 +156,52 @@ START_TEST(refit_is_a_warm_kmeans_and_starts_from_the_transfer)
 }
 END_TEST
 
+START_TEST(grid_refit_is_the_box_of_the_current_codes)
+{
+    dfq_loop_config cfg;
+    refit_config(&cfg);
+    cfg.approximator = DFQ_APPROX_GRID;
+    dfq_loop *loop = NULL;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
+    walk w;
+    walk_start(&w, 16);
+    ck_assert_int_eq(feed_walk(loop, &w.rng, &w.s, w.prev, 50), 0);
+    dfq_loop_report r;
+    ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+    dfq_approx *old_q = NULL;
+    ck_assert_int_eq(dfq_approx_clone(&old_q, dfq_loop_qfunction(loop)), DFQ_OK);
+    ck_assert_int_eq(feed_walk(loop, &w.rng, &w.s, w.prev, 40), 0);
+    ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+    ck_assert_int_eq(r.refitted, 1);
+    /* the box of every current code, widened by the margin on each side */
+    size_t n = dfq_loop_observations(loop);
+    const float *z = all_codes(loop);
+    float lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (size_t i = 0; i < n; i++)
+        for (int d = 0; d < 2; d++) {
+            lo[d] = fminf(lo[d], z[2 * i + d]);
+            hi[d] = fmaxf(hi[d], z[2 * i + d]);
+        }
+    for (int d = 0; d < 2; d++) {
+        float width = hi[d] - lo[d], m = (float)cfg.grid_margin * width;
+        lo[d] -= m;
+        hi[d] = lo[d] + width + 2.0f * m;
+    }
+    dfq_approx *want = NULL;
+    size_t cells[2] = {cfg.grid_cells, cfg.grid_cells};
+    ck_assert_int_eq(dfq_approx_create_grid(&want, 2, 4, cells, lo, hi), DFQ_OK);
+    size_t moved = 0;
+    for (size_t i = 0; i < n; i++) {
+        ck_assert_int_eq(dfq_approx_region(dfq_loop_qfunction(loop), z + 2 * i), dfq_approx_region(want, z + 2 * i));
+        moved += dfq_approx_region(old_q, z + 2 * i) != dfq_approx_region(want, z + 2 * i);
+    }
+    ck_assert_uint_gt(moved, 0); /* the data outgrew the first box */
+    dfq_approx_destroy(want);
+    dfq_approx_destroy(old_q);
+    dfq_loop_destroy(loop);
+}
+END_TEST
+
 START_TEST(off_changes_nothing_until_the_first_refit)
 {
     dfq_loop_config on, off;
@@ -215,6 +262,7 @@ Suite *dfq_test_suite(void)
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, refits_at_the_growth_points);
     tcase_add_test(tc, refit_is_a_warm_kmeans_and_starts_from_the_transfer);
+    tcase_add_test(tc, grid_refit_is_the_box_of_the_current_codes);
     tcase_add_test(tc, off_changes_nothing_until_the_first_refit);
     tcase_add_test(tc, invalid_growth_is_refused);
     suite_add_tcase(s, tc);
