@@ -508,11 +508,14 @@ static int fit_q(dfq_loop *loop, int may_refit, dfq_loop_report *r)
         if (!rc)
             rc = run_fqi(loop, transfer ? loop->old_q : NULL, loop->old_codes, r);
     } else if (may_refit && dfq_geometry_refit_due(loop->cfg.refit_growth, loop->n_obs, loop->geometry_at)) {
-        rc = create_approximator(loop, loop->codes, previous, &loop->q);
-        if (!rc)
-            rc = run_fqi(loop, loop->cfg.transfer ? previous : NULL, loop->codes, r);
+        dfq_approx *refitted = NULL;
+        rc = create_approximator(loop, loop->codes, previous, &refitted);
+        if (rc)
+            return rc;
+        loop->q = refitted;
+        rc = run_fqi(loop, loop->cfg.transfer ? previous : NULL, loop->codes, r);
         if (rc) {
-            dfq_approx_destroy(loop->q); /* the previous geometry stays */
+            dfq_approx_destroy(refitted); /* the previous geometry stays */
             loop->q = previous;
             return rc;
         }

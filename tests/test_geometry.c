@@ -7,7 +7,8 @@
  * with one FQI step so the start shows); the refitted regular grid is the box of the current
  * codes with the margin; with the option off nothing changes (a loop with
  * refit_growth 0 gives byte-identical models to one with the option on until its first refit);
- * invalid growth factors are refused. */
+ * a refit out of memory keeps the previous approximator and leaks nothing; invalid growth
+ * factors are refused. */
 #include <math.h>
 #include <string.h>
 
@@ -34,6 +35,19 @@ static uint8_t *model_of(const dfq_loop *loop, size_t *len)
     uint8_t *buf = NULL;
     ck_assert_int_eq(dfq_loop_model(loop, &buf, len), DFQ_OK);
     return buf;
+}
+
+/* A loop of cfg after 50 steps of a walk from seed (w) and the update that makes generation 1. */
+static dfq_loop *first_generation(const dfq_loop_config *cfg, uint64_t seed, walk *w)
+{
+    dfq_loop *loop = NULL;
+    ck_assert_int_eq(dfq_loop_create(&loop, cfg), DFQ_OK);
+    walk_start(w, seed);
+    ck_assert_int_eq(feed_walk(loop, &w->rng, &w->s, w->prev, 50), 0);
+    dfq_loop_report r;
+    ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+    ck_assert_int_eq(r.generation, 1);
+    return loop;
 }
 
 START_TEST(refits_at_the_growth_points)
@@ -161,13 +175,9 @@ START_TEST(grid_refit_is_the_box_of_the_current_codes)
     dfq_loop_config cfg;
     refit_config(&cfg);
     cfg.approximator = DFQ_APPROX_GRID;
-    dfq_loop *loop = NULL;
-    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
     walk w;
-    walk_start(&w, 16);
-    ck_assert_int_eq(feed_walk(loop, &w.rng, &w.s, w.prev, 50), 0);
+    dfq_loop *loop = first_generation(&cfg, 16, &w);
     dfq_loop_report r;
-    ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
     dfq_approx *old_q = NULL;
     ck_assert_int_eq(dfq_approx_clone(&old_q, dfq_loop_qfunction(loop)), DFQ_OK);
     ck_assert_int_eq(feed_walk(loop, &w.rng, &w.s, w.prev, 40), 0);
@@ -237,6 +247,41 @@ START_TEST(off_changes_nothing_until_the_first_refit)
 }
 END_TEST
 
+/* A refit that runs out of memory at any allocation keeps the previous approximator: the loop
+ * goes on (the next update refits), and nothing leaks. */
+START_TEST(refit_out_of_memory_keeps_the_previous_geometry)
+{
+    dfq_loop_config cfg;
+    refit_config(&cfg);
+    const long live = dfq_alloc_live();
+    long n = 1;
+    for (;; n++) {
+        walk w;
+        dfq_loop *loop = first_generation(&cfg, 17, &w);
+        dfq_loop_report r;
+        ck_assert_int_eq(feed_walk(loop, &w.rng, &w.s, w.prev, 20), 0);
+        dfq_alloc_fail_after(n);
+        int rc = dfq_loop_update(loop, &r);
+        dfq_alloc_fail_after(0);
+        if (rc == DFQ_OK)
+            ck_assert_int_eq(r.refitted, 1);
+        else {
+            ck_assert_int_eq(rc, DFQ_ERR_NOMEM);
+            ck_assert_ptr_nonnull(dfq_loop_qfunction(loop));
+            ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK); /* the refit comes now */
+            ck_assert_int_eq(r.refitted, 1);
+        }
+        size_t len;
+        dfq_free(model_of(loop, &len));
+        dfq_loop_destroy(loop);
+        ck_assert_int_eq(dfq_alloc_live(), live);
+        if (rc == DFQ_OK)
+            break;
+    }
+    ck_assert_int_gt(n, 5); /* the update allocates: failures were exercised */
+}
+END_TEST
+
 START_TEST(invalid_growth_is_refused)
 {
     static const double bad[] = {0.5, 0.999, -1.0, NAN, INFINITY};
@@ -264,6 +309,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, refit_is_a_warm_kmeans_and_starts_from_the_transfer);
     tcase_add_test(tc, grid_refit_is_the_box_of_the_current_codes);
     tcase_add_test(tc, off_changes_nothing_until_the_first_refit);
+    tcase_add_test(tc, refit_out_of_memory_keeps_the_previous_geometry);
     tcase_add_test(tc, invalid_growth_is_refused);
     suite_add_tcase(s, tc);
     return s;
