@@ -17,7 +17,9 @@ typedef struct dfq_act_stats {
 } dfq_act_stats;
 
 /* Runs one episode of task t from start: observe through sn, act with policy (epsilon-greedy,
- * draws from act_rng; velocity features from the episode's previous code), step (the task's
+ * draws from act_rng; velocity features from the episode's previous code; with the loop's
+ * frames = 2 its input is the pair of the episode's previous and current images, built as
+ * the loop builds it, dfq_frames.h), step (the task's
  * noise from world_rng), store (o, a, r, o') in loop with its terminal and timeout flags,
  * until the episode ends. The sensor's noise comes from world_rng too, before and after each
  * step. stats may be NULL. Returns 0 or the first error. */

@@ -37,7 +37,9 @@ void dfq_eval_score(const dfq_task *t, int n, const int *steps, const int *reach
 
 /* Greedy evaluation of the policy on task t seen through sensor sn: one episode from each
  * evaluation start, all advancing together (one batch of images per step), noise and noisy
- * dynamics drawn from rng. The policy must take the sensor's width x height inputs. */
+ * dynamics drawn from rng. The policy must take the sensor's width x height inputs, or twice
+ * that: two frames (dfq_loop_config.frames = 2), each episode's previous and current image
+ * stacked (dfq_frames.h; its first image repeated at its start). */
 int dfq_eval_run(const dfq_task *t, const dfq_sensor *sn, dfq_policy *policy, dfq_rng *rng,
                  dfq_eval_result *result);
 

@@ -9,6 +9,7 @@
 #include "dfq_alloc.h"
 #include "dfq_encoder.h"
 #include "dfq_error.h"
+#include "dfq_frames.h"
 #include "dfq_geometry.h"
 #include "dfq_model.h"
 #include "dfq_trial.h"
@@ -67,6 +68,7 @@ void dfq_loop_config_default(dfq_loop_config *cfg)
     cfg->trial_episodes = 20;
     cfg->trial_margin = 1.0;
     cfg->candidates = 1;
+    cfg->frames = 1;
     cfg->actions = 4;
     cfg->seed = 1;
 }
@@ -115,7 +117,7 @@ int dfq_loop_create(dfq_loop **out, const dfq_loop_config *cfg)
     if (!cfg || cfg->first_training < 1 || !(cfg->growth > 1.0) || cfg->actions < 1 ||
         cfg->actions > DFQ_APPROX_MAX_ACTIONS || cfg->grid_cells < 1 || cfg->grid_margin < 0 ||
         cfg->irregular_centres < 1 || !(cfg->kernel_bandwidth > 0) || cfg->candidates < 1 ||
-        cfg->candidates > 64 || !(cfg->holdout > 0.0 && cfg->holdout < 1.0) || cfg->trial_episodes < 1 ||
+        cfg->candidates > 64 || cfg->frames < 1 || cfg->frames > 2 || !(cfg->holdout > 0.0 && cfg->holdout < 1.0) || cfg->trial_episodes < 1 ||
         !isfinite(cfg->trial_margin) || !(cfg->refit_growth == 0.0 || (cfg->refit_growth >= 1.0 && isfinite(cfg->refit_growth))) ||
         memchr(cfg->topology, '\0', sizeof cfg->topology) == NULL)
         return DFQ_ERR_INVALID;
@@ -137,7 +139,11 @@ int dfq_loop_create(dfq_loop **out, const dfq_loop_config *cfg)
         dfq_loop_destroy(loop);
         return rc;
     }
-    loop->pixels = dfq_net_inputs(loop->ae);
+    loop->pixels = dfq_net_inputs(loop->ae) / cfg->frames;
+    if (loop->pixels * cfg->frames != dfq_net_inputs(loop->ae)) {
+        dfq_loop_destroy(loop);
+        return DFQ_ERR_INVALID;
+    }
     loop->code_dim = dfq_net_outputs(loop->encoder);
     loop->feature_dim = loop->cfg.velocity ? 2 * loop->code_dim : loop->code_dim;
     if (loop->feature_dim > DFQ_APPROX_MAX_DIM) {
@@ -234,15 +240,76 @@ int dfq_loop_training_due(const dfq_loop *loop)
     return loop->n_obs >= loop->next_training && !loop->trial_previous;
 }
 
-/* floats [n][pixels] in [0, 1] from the stored bytes */
+/* frames 2: each observation's predecessor [n_obs], the `from` of the transition that led to
+ * it (itself if none: an episode's start; an observation reused as the next episode's start
+ * keeps its first role). Built from the stored transitions when needed, not kept. */
+static uint32_t *observation_predecessors(const dfq_loop *loop)
+{
+    uint32_t *pred = dfq_alloc((loop->n_obs ? loop->n_obs : 1) * sizeof *pred);
+    if (!pred)
+        return NULL;
+    for (size_t k = 0; k < loop->n_obs; k++)
+        pred[k] = (uint32_t)k;
+    for (size_t t = loop->n_trans; t-- > 0;) /* backwards: the first transition to an id wins */
+        pred[loop->trans[t].to] = loop->trans[t].from;
+    return pred;
+}
+
+/* The autoencoder's input for observation k as bytes: the stored image (frames 1), or the pair
+ * (predecessor pred[k], k) stacked into scratch [2 x pixels] (frames 2). */
+static const uint8_t *observation_input(const dfq_loop *loop, const uint32_t *pred, size_t k, uint8_t *scratch)
+{
+    const uint8_t *cur = loop->obs + k * loop->pixels;
+    if (loop->cfg.frames == 1)
+        return cur;
+    dfq_frames_stack(loop->obs + (size_t)pred[k] * loop->pixels, cur, loop->pixels, scratch);
+    return scratch;
+}
+
+/* The autoencoder's inputs of observations first .. n_obs - 1 (floats [n][inputs] in [0, 1])
+ * through `each`; stops at its first error. */
+static int for_each_input(const dfq_loop *loop, size_t first, int (*each)(void *, size_t, const float *),
+                          void *arg)
+{
+    const size_t inputs = loop->pixels * loop->cfg.frames;
+    uint32_t *pred = loop->cfg.frames == 1 ? NULL : observation_predecessors(loop);
+    uint8_t *scratch = dfq_alloc(inputs);
+    float *x = dfq_alloc(inputs * sizeof *x);
+    int rc = x && scratch && (loop->cfg.frames == 1 || pred) ? DFQ_OK : DFQ_ERR_NOMEM;
+    for (size_t k = first; k < loop->n_obs && !rc; k++) {
+        const uint8_t *src = observation_input(loop, pred, k, scratch);
+        for (size_t i = 0; i < inputs; i++)
+            x[i] = (float)src[i] * (1.0f / 255.0f);
+        rc = each(arg, k, x);
+    }
+    dfq_free(x);
+    dfq_free(scratch);
+    dfq_free(pred);
+    return rc;
+}
+
+typedef struct input_copy {
+    float *x;
+    size_t inputs;
+} input_copy;
+
+static int copy_input(void *arg, size_t k, const float *x)
+{
+    input_copy *c = arg;
+    memcpy(c->x + k * c->inputs, x, c->inputs * sizeof *x);
+    return DFQ_OK;
+}
+
+/* The autoencoder's training set: floats [n_obs][inputs] in [0, 1] from the stored bytes */
 static float *observations_as_floats(const dfq_loop *loop)
 {
-    size_t n = loop->n_obs * loop->pixels;
-    float *x = dfq_alloc(n * sizeof *x);
-    if (x)
-        for (size_t i = 0; i < n; i++)
-            x[i] = (float)loop->obs[i] * (1.0f / 255.0f);
-    return x;
+    input_copy c = {NULL, loop->pixels * loop->cfg.frames};
+    c.x = dfq_alloc((loop->n_obs ? loop->n_obs : 1) * c.inputs * sizeof *c.x);
+    if (c.x && for_each_input(loop, 0, copy_input, &c)) {
+        dfq_free(c.x);
+        c.x = NULL;
+    }
+    return c.x;
 }
 
 static int compare_residuals(const dfq_loop *loop, const dfq_net *candidate, dfq_loop_report *r);
@@ -348,22 +415,27 @@ static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
 /* Encodes observations first .. n_obs - 1 with `fast` into codes [n_obs][code_dim], one
  * image at a time (10 us each), exactly as dfq_policy does; *done gets the index after the
  * last one encoded. */
+typedef struct encoding {
+    dfq_encoder *fast;
+    float *codes;
+    size_t code_dim, done;
+} encoding;
+
+static int encode_input(void *arg, size_t k, const float *x)
+{
+    encoding *e = arg;
+    int rc = dfq_encoder_encode(e->fast, x, e->codes + k * e->code_dim);
+    if (!rc)
+        e->done = k + 1;
+    return rc;
+}
+
 static int encode_observations(const dfq_loop *loop, dfq_encoder *fast, size_t first, float *codes,
                                size_t *done)
 {
-    float *x = dfq_alloc(loop->pixels * sizeof *x);
-    if (!x)
-        return DFQ_ERR_NOMEM;
-    int rc = DFQ_OK;
-    size_t k = first;
-    for (; k < loop->n_obs && !rc; k++) {
-        const uint8_t *src = loop->obs + k * loop->pixels;
-        for (size_t i = 0; i < loop->pixels; i++)
-            x[i] = (float)src[i] * (1.0f / 255.0f);
-        rc = dfq_encoder_encode(fast, x, codes + k * loop->code_dim);
-    }
-    *done = rc ? k - 1 : k; /* the failed one is not encoded */
-    dfq_free(x);
+    encoding e = {fast, codes, loop->code_dim, first};
+    int rc = for_each_input(loop, first, encode_input, &e);
+    *done = e.done; /* the failed one is not encoded */
     return rc;
 }
 
@@ -703,6 +775,8 @@ int dfq_loop_trial_running(const dfq_loop *loop, size_t *episodes)
     return loop->trial_previous != NULL;
 }
 size_t dfq_loop_observations(const dfq_loop *loop) { return loop->n_obs; }
+size_t dfq_loop_pixels(const dfq_loop *loop) { return loop->pixels; }
+size_t dfq_loop_frames(const dfq_loop *loop) { return loop->cfg.frames; }
 size_t dfq_loop_transitions(const dfq_loop *loop) { return loop->n_trans; }
 size_t dfq_loop_next_training(const dfq_loop *loop) { return loop->next_training; }
 const dfq_net *dfq_loop_autoencoder(const dfq_loop *loop) { return loop->ae; }

@@ -149,6 +149,18 @@ typedef struct dfq_loop_config {
                                     (0 at an episode's first step): the paper's proposal for
                                     tasks whose velocity matters; the Q-function then has twice
                                     the code's dimensions (default 0) */
+    size_t frames;               /* the autoencoder's input: 1 (default) the current image;
+                                    2 the pair (previous, current) of the episode's
+                                    consecutive images stacked vertically (dfq_frames.h: an
+                                    episode's first image paired with itself), so the code
+                                    itself can carry the motion; the topology then takes
+                                    2 x the image's pixels (a W x H sensor: W x 2H). The
+                                    observations are still stored once, single images: each
+                                    pair is built, when the autoencoder is trained or
+                                    encodes, from the observation and its predecessor, the
+                                    `from` of the stored transition that led to it (the
+                                    observation itself if none did: an episode's start). In
+                                    process only (dfq_act, dfq_eval); not yet measured */
     double refit_growth;         /* 0 (default): the approximator's geometry is fixed for a
                                     generation; F >= 1: refitted to the current codes whenever
                                     the observations exceed F x those at its last fit (above) */
@@ -192,7 +204,8 @@ typedef struct dfq_loop dfq_loop;
 int dfq_loop_create(dfq_loop **out, const dfq_loop_config *cfg);
 void dfq_loop_destroy(dfq_loop *loop);
 
-/* Stores an observation (dfq_net_inputs(autoencoder) pixels) and gives its id. */
+/* Stores an observation (dfq_loop_pixels: the image, dfq_net_inputs(autoencoder) / frames
+ * pixels) and gives its id. */
 int dfq_loop_add_observation(dfq_loop *loop, const uint8_t *pixels, size_t *id);
 /* Stores the transition between two stored observations; flags DFQ_FQI_TERMINAL/_TIMEOUT. */
 int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double reward, size_t to,
@@ -214,6 +227,9 @@ int dfq_loop_generation(const dfq_loop *loop);
  * alongside); *episodes (may be NULL) gets its complete episodes so far. */
 int dfq_loop_trial_running(const dfq_loop *loop, size_t *episodes);
 size_t dfq_loop_observations(const dfq_loop *loop);
+/* The pixels of one stored observation, and the frames per autoencoder input (config). */
+size_t dfq_loop_pixels(const dfq_loop *loop);
+size_t dfq_loop_frames(const dfq_loop *loop);
 size_t dfq_loop_transitions(const dfq_loop *loop);
 /* Observations the next autoencoder will be trained at. */
 size_t dfq_loop_next_training(const dfq_loop *loop);

@@ -43,6 +43,7 @@ dfq_add_test(test_model SOURCES test_model.c)
 dfq_add_test(test_loop SOURCES test_loop.c loop_walk.c)
 dfq_add_test(test_geometry SOURCES test_geometry.c loop_walk.c)
 dfq_add_test(test_trial SOURCES test_trial.c)
+dfq_add_test(test_frames SOURCES test_frames.c)
 # The noise-free proof of concept (paper IV-C) in one process: optimum -5.1 within 65 episodes.
 if(TARGET dfq-experiment)
   add_test(NAME experiment_noise_free
