@@ -492,7 +492,8 @@ static int write_pictures(const experiment *r)
     if (r->n_eval && !join(path, sizeof path, o->out, "learning_curve.png"))
         rc = dfq_report_learning_curve(path, r->task, r->ep_x, r->ep_y, r->n_eval, title);
     snprintf(title, sizeof title, "feature space, generation %d", dfq_loop_generation(r->loop));
-    if (!rc && task_kinds[o->task].maze && !join(path, sizeof path, o->out, "feature_space.png") &&
+    /* the feature-space picture encodes single images: not with --frames 2 */
+    if (!rc && task_kinds[o->task].maze && r->cfg.frames == 1 && !join(path, sizeof path, o->out, "feature_space.png") &&
         !join(csv, sizeof csv, o->out, "feature_space.csv"))
         rc = dfq_report_feature_space(&r->sensor, r->policy, (uint64_t)o->seed + 77, title, csv, path);
     const dfq_approx *q = dfq_loop_qfunction(r->loop);
@@ -755,10 +756,10 @@ static int start_run(experiment *r)
         return rc == DFQ_ERR_INVALID ? 2 : 1;
     }
     size_t pixels = (size_t)r->sensor.width * (size_t)r->sensor.height;
-    if (dfq_net_inputs(dfq_loop_autoencoder(r->loop)) != pixels) {
-        fprintf(stderr, PROGRAM ": the topology takes %zu inputs, the %s sensor gives %dx%d = %zu pixels\n",
+    if (dfq_net_inputs(dfq_loop_autoencoder(r->loop)) != r->cfg.frames * pixels) {
+        fprintf(stderr, PROGRAM ": the topology takes %zu inputs, the %s sensor gives %dx%d = %zu pixels%s\n",
                 dfq_net_inputs(dfq_loop_autoencoder(r->loop)), sensors[o->sensor].name, r->sensor.width,
-                r->sensor.height, pixels);
+                r->sensor.height, pixels, r->cfg.frames == 2 ? " (--frames 2: the topology takes twice that)" : "");
         return 2;
     }
     if (!o->resume) {

@@ -139,6 +139,10 @@ static int parse(int argc, char **argv, dfq_opts *p, log_options *o, dfq_loop_co
         rc = take_operands(argc, argv, first, o);
     if (!rc)
         rc = check_usage(p, o);
+    if (!rc && cfg->frames != 1) { /* as the trainer: the agent does not build the pairs yet */
+        fprintf(stderr, PROGRAM ": --frames 2 runs in process only (dfq-experiment) for now\n");
+        rc = DFQ_OPTS_USAGE;
+    }
     p->groups = NULL; /* the values read from --config files stay: o points into them */
     p->ngroups = 0;
     return rc;

@@ -90,6 +90,10 @@ static int parse(int argc, char **argv, trainer *t)
         fprintf(stderr, TRAINER_PROGRAM ": --run DIR is required (try --help)\n");
         rc = DFQ_OPTS_USAGE;
     }
+    if (!rc && t->cfg.frames != 1) { /* the agent does not build the pairs yet */
+        fprintf(stderr, TRAINER_PROGRAM ": --frames 2 runs in process only (dfq-experiment) for now\n");
+        rc = DFQ_OPTS_USAGE;
+    }
     return rc;
 }
 

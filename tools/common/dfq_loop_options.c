@@ -67,6 +67,11 @@ static const dfq_opt after_autoencoder[] = {
                          "FQI from Q = 0 after a new encoder (default: transfer Q)"),
     DFQ_OPT_FLAG_ENTRY(C, velocity, "velocity",
                        "state features (z_t, z_t - z_{t-1}): codes and their change"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, frames, "frames", 1, 2, "N",
+                      "the autoencoder's input: 1 image, or 2: the episode's\n"
+                      "previous and current image stacked vertically (the\n"
+                      "topology takes W x 2H; in process only; not yet\n"
+                      "measured)"),
 };
 #undef C
 
