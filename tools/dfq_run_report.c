@@ -83,15 +83,9 @@ static int read_csv(const char *path, table *t)
             header = 0;
             continue;
         }
-        if (t->rows == cap) {
-            cap = cap ? 2 * cap : 1024;
-            double *v = realloc(t->v, cap * t->cols * sizeof *v);
-            if (!v) {
-                rc = DFQ_ERR_NOMEM;
-                break;
-            }
-            t->v = v;
-        }
+        rc = dfq_grow((void **)&t->v, &cap, t->rows + 1, 1024, t->cols * sizeof *t->v);
+        if (rc)
+            break;
         char *p = line;
         for (size_t c = 0; c < t->cols; c++) {
             char *end;
@@ -117,7 +111,7 @@ static double cell(const table *t, size_t row, size_t col) { return t->v[row * t
  * the latest encoder, their true states and predecessors, and the task the log recorded. */
 typedef struct codes {
     dfq_policy *policy;
-    size_t pixels, d, n, cap, encoded;
+    size_t pixels, d, n, cap, encoded, z_cap;
     uint8_t *batch, last[4096];
     int have_last;
     float *z; /* [encoded][d] */
@@ -132,13 +126,9 @@ static void flush_batch(codes *c)
 {
     if (!c->n || c->rc)
         return;
-    float *z = realloc(c->z, (c->encoded + c->n) * c->d * sizeof *z);
-    if (!z) {
-        c->rc = DFQ_ERR_NOMEM;
-        return;
-    }
-    c->z = z;
-    c->rc = dfq_policy_encode(c->policy, c->batch, c->n, z + c->encoded * c->d);
+    c->rc = dfq_grow((void **)&c->z, &c->z_cap, c->encoded + c->n, c->n, c->d * sizeof *c->z);
+    if (!c->rc)
+        c->rc = dfq_policy_encode(c->policy, c->batch, c->n, c->z + c->encoded * c->d);
     c->encoded += c->n;
     c->n = 0;
 }
@@ -272,7 +262,7 @@ static int write_model_pictures(const options *o)
             failed = 1;
         }
     }
-    free(c.z);
+    dfq_free(c.z);
     dfq_report_states_free(&c.states);
     dfq_policy_destroy(policy);
     return failed;
@@ -314,7 +304,7 @@ static int write_summary(const char *run, const double *ex, const double *ey, si
     }
     if (s && fclose(s) != 0)
         failed = 1;
-    free(up.v);
+    dfq_free(up.v);
     return failed;
 }
 

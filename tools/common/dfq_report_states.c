@@ -24,41 +24,24 @@ void dfq_report_states_init(dfq_report_states *s, int dim, const char *const *na
 
 void dfq_report_states_free(dfq_report_states *s)
 {
-    free(s->v);
-    free(s->pred);
-    free(s->seen);
+    dfq_free(s->v);
+    dfq_free(s->pred);
+    dfq_free(s->seen);
     s->v = s->seen = NULL;
     s->pred = NULL;
     s->n = s->cap = s->nseen = s->seen_cap = 0;
 }
 
-/* Room for one more row of dim doubles in *rows (holding n of cap). */
-static int grow_rows(double **rows, size_t n, size_t *cap, int dim)
-{
-    if (n < *cap)
-        return 0;
-    size_t c = *cap ? 2 * *cap : 1024;
-    double *v = realloc(*rows, c * (size_t)dim * sizeof *v);
-    if (!v)
-        return DFQ_ERR_NOMEM;
-    *rows = v;
-    *cap = c;
-    return 0;
-}
+/* The first capacity of the arrays of rows. */
+#define ROWS_FIRST 1024
 
 int dfq_report_states_add(dfq_report_states *s, const double *state, size_t pred)
 {
     if (s->dim < 1 || s->dim > DFQ_TASK_MAX_STATE || pred > s->n)
         return DFQ_ERR_INVALID;
-    size_t cap = s->cap;
-    int rc = grow_rows(&s->v, s->n, &cap, s->dim);
-    if (!rc && cap != s->cap) {
-        size_t *p = realloc(s->pred, cap * sizeof *p);
-        if (!p)
-            return DFQ_ERR_NOMEM; /* (s->v is larger than needed: harmless) */
-        s->pred = p;
-        s->cap = cap;
-    }
+    const dfq_grow_array rows[] = {{(void **)&s->v, (size_t)s->dim * sizeof *s->v},
+                                   {(void **)&s->pred, sizeof *s->pred}};
+    int rc = dfq_grow_arrays(rows, 2, &s->cap, s->n + 1, ROWS_FIRST);
     if (rc)
         return rc;
     for (int j = 0; j < s->dim; j++)
@@ -72,7 +55,7 @@ static int recording_observe(const dfq_sensor *sn, const dfq_task_state *state, 
     dfq_report_states *s = sn->self;
     int rc = s->inner->observe(s->inner, state, rng, pixels);
     if (!rc)
-        rc = grow_rows(&s->seen, s->nseen, &s->seen_cap, s->dim);
+        rc = dfq_grow((void **)&s->seen, &s->seen_cap, s->nseen + 1, ROWS_FIRST, (size_t)s->dim * sizeof *s->seen);
     if (!rc)
         memcpy(s->seen + s->nseen++ * (size_t)s->dim, state->v, (size_t)s->dim * sizeof *s->seen);
     return rc;
@@ -90,8 +73,11 @@ dfq_sensor dfq_report_states_sensor(dfq_report_states *s, const dfq_sensor *inne
 
 int dfq_report_states_episode(dfq_report_states *s, size_t stored)
 {
-    size_t seen = s->nseen, added = stored >= s->n ? stored - s->n : SIZE_MAX;
+    size_t seen = s->nseen;
     s->nseen = 0;
+    if (stored < s->n)
+        return DFQ_ERR_STATE;
+    size_t added = stored - s->n;
     if (added != seen && added + 1 != seen)
         return DFQ_ERR_STATE;
     /* the episode's first image was not stored again: it continues the last stored one */
