@@ -63,10 +63,13 @@ int trainer_run_open_updates(trainer_run *r, int truncate_it, int with_refit)
     struct stat st;
     int fresh = truncate_it || stat(r->path_updates, &st) != 0 || st.st_size == 0;
     r->refit_column = fresh && with_refit;
+    r->finetune_column = 1;
     FILE *old = fresh ? NULL : fopen(r->path_updates, "r");
     char header[512];
-    if (old && fgets(header, sizeof header, old))
+    if (old && fgets(header, sizeof header, old)) { /* a resumed run keeps its header's columns */
         r->refit_column = strstr(header, ",refitted") != NULL;
+        r->finetune_column = strstr(header, ",finetune_epochs") != NULL;
+    }
     if (old)
         fclose(old);
     r->updates_csv = fopen(r->path_updates, truncate_it ? "w" : "a");
@@ -281,11 +284,12 @@ void trainer_run_record(const trainer_run *r, int64_t update, int64_t model_id, 
     if (r->updates_csv) {
         fprintf(r->updates_csv,
                 "%" PRId64 ",%" PRId64 ",%" PRId64 ",%d,%d,%d,%zu,%zu,%zu,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%zu,%08" PRIx32
-                ",%d,%ld",
+                ",%d",
                 update, u->seq, model_id, p->generation, p->trained, p->transferred, p->observations, p->transitions,
                 p->fqi.iterations, p->fqi_converged, p->trained ? p->autoencoder.final_error : 0.0, p->seconds_train,
-                p->seconds_encode, p->seconds_fqi, u->seconds_total, u->model_size, crc, kept,
-                p->trained ? p->autoencoder.finetune_epochs_run : 0L);
+                p->seconds_encode, p->seconds_fqi, u->seconds_total, u->model_size, crc, kept);
+        if (r->finetune_column)
+            fprintf(r->updates_csv, ",%ld", p->trained ? p->autoencoder.finetune_epochs_run : 0L);
         if (r->refit_column)
             fprintf(r->updates_csv, ",%d", p->refitted);
         fputc('\n', r->updates_csv);

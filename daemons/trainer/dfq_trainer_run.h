@@ -18,6 +18,8 @@ typedef struct trainer_run {
     char dir_models[4096], path_log[4096], path_updates[4096];
     FILE *updates_csv;   /* NULL until trainer_run_open_updates */
     int refit_column;    /* updates.csv has the last column "refitted" */
+    int finetune_column; /* updates.csv has the column "finetune_epochs" (not in runs of older
+                            builds, which a resume continues with their own columns) */
     int quiet;           /* no progress or update lines */
 } trainer_run;
 
