@@ -56,9 +56,10 @@ static const dfq_opt render_table[] = {
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, render_options, ppm, "ppm", 1, 1000, "P", "pixels per metre"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, render_options, status_interval, "status-interval", 0.001, 3600, "S",
                       "seconds between status heartbeats"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, render_options, step_period, "step-period", 0, 60, "S",
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, render_options, step_period, "step-period", 0, 1, "S",
                       "answer a step no sooner than S seconds after the previous\n"
-                      "observation: a robot that takes real time (results unchanged)"),
+                      "observation: a robot that takes real time (results unchanged;\n"
+                      "at most 1 s, as the server waits in its handler)"),
 };
 
 /* The renderer as a sensor of the maze's state (x, y). */
