@@ -190,9 +190,14 @@ match)
   # a world that takes 20 ms a step, as a robot does: the same results, each step paced
   "$root/tools/dfq-run" --build "$build" --out "$tmp/live" --eval local --step-period 0.02 "${opts[@]}" \
     > "$tmp/out" 2>&1 || { cat "$tmp/out"; fail "dfq-run failed"; }
-  median=$(sed -n 's/.*step latency (action to observation): .* median \([0-9.]*\) ms.*/\1/p' "$tmp/live/logs/agent.err")
-  [ -n "$median" ] || fail "no step latency in the agent's log"
-  awk -v m="$median" 'BEGIN { exit !(m >= 19.9) }' || fail "the median step took $median ms with --step-period 0.02"
+  # the world answers each step at least 20 ms after the observation before it, so the agent's
+  # acting time is close to 20 ms a step (at least 15 ms here: the agent's own share of a step
+  # is not in it; without the period it is about 1 ms a step)
+  steps=$(sed -n 's/.*step latency (action to observation): \([0-9]*\) steps.*/\1/p' "$tmp/live/logs/agent.err")
+  acting=$(sed -n 's/^agent time .*: acting \([0-9.]*\) s,.*/\1/p' "$tmp/live/summary.txt")
+  [ -n "$steps" ] && [ -n "$acting" ] || fail "no step count or acting time in the agent's log and summary"
+  awk -v n="$steps" -v a="$acting" 'BEGIN { exit !(a >= 0.75 * 0.02 * n) }' ||
+    fail "$steps steps took $acting s of acting with --step-period 0.02"
   "$build/tools/dfq-experiment" --out "$tmp/ref" "${opts[@]}" > "$tmp/ref.out" 2>&1 ||
     { cat "$tmp/ref.out"; fail "dfq-experiment failed"; }
   cut -d, -f1-8 "$tmp/ref/curve.csv" > "$tmp/ref.csv"
@@ -205,7 +210,7 @@ match)
     n=$((n + 1))
   done
   [ "$n" -ge 4 ] || fail "only $n model files to compare"
-  echo "PASS: 16 episodes at 20 ms a step (median $median ms), learning curve and $n model files identical to dfq-experiment's"
+  echo "PASS: 16 episodes at 20 ms a step ($steps steps, $acting s acting), learning curve and $n model files identical to dfq-experiment's"
   ;;
 
 gl_backends)
