@@ -67,6 +67,16 @@ static long expected_stop(const double *e, long n, const dfq_train_stop *s)
     return 0;
 }
 
+/* A rel with which the rule of patience p fires at epoch k of the logged errors e at the
+ * latest (the errors' own relative gain there, a hair above; any small rel where the error
+ * rose): the rules are set from the errors, since the kernels of each processor round
+ * differently and so train along slightly different paths. */
+static double rel_firing_by(const double *e, long k, long p)
+{
+    double before = e[k - p], gain = (before - e[k]) / before;
+    return gain > 0 ? gain * (1.0 + 1e-6) : 1e-9;
+}
+
 /* Trains the autoencoder of seed 3 as one net (no pre-training) for `epochs` with `stop`;
  * the net is returned, the callback's errors in log (stage 1). */
 static dfq_net *train(const float *x, long epochs, dfq_train_stop stop, error_log *log,
@@ -100,15 +110,19 @@ START_TEST(rule_stops_at_the_epoch_the_errors_say)
     ck_assert_int_eq(full.epochs[1], EPOCHS);
     dfq_net_destroy(a);
     long first = 0;
-    const dfq_train_stop rules[] = {{1e-2, 5, 0}, {1e-3, 10, 0}, {1e-3, 3, 0}, {1e-2, 5, 0}};
-    for (size_t i = 0; i < sizeof rules / sizeof rules[0]; i++) {
-        dfq_train_stop s = rules[i];
-        if (i == 3)
+    const long patience[] = {5, 10, 3, 5}, by[] = {60, 150, 30, 0};
+    for (size_t i = 0; i < sizeof patience / sizeof patience[0]; i++) {
+        dfq_train_stop s = {0.0, patience[i], 0};
+        long latest = by[i];
+        if (i == 3) {
             s.min_epochs = first + 17; /* later than the rule alone would stop */
+            latest = s.min_epochs + 20;
+        }
+        s.rel = rel_firing_by(full.e[1], latest, s.patience);
         long want = expected_stop(full.e[1], EPOCHS, &s);
         if (i == 0)
             first = want;
-        ck_assert_msg(want > s.patience + 1 && want < EPOCHS, "rule %zu: stop at %ld", i, want);
+        ck_assert_msg(want >= s.patience + 1 && want <= latest, "rule %zu: stop at %ld", i, want);
         ck_assert(want >= s.min_epochs);
         double e_stopped, e_shorter;
         dfq_net *b = train(x, EPOCHS, s, &stopped, &r, &e_stopped);
