@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "dfq_act.h"
+#include "dfq_alloc.h"
 #include "dfq_error.h"
 #include "dfq_loop.h"
 #include "dfq_report.h"
@@ -48,8 +49,8 @@ START_TEST(curve_is_read_as_written)
     ck_assert_double_eq(y[1], -5.1);
     ck_assert_double_eq(x[2], 10);
     ck_assert_double_eq(y[2], -20);
-    free(x);
-    free(y);
+    dfq_free(x);
+    dfq_free(y);
     unlink(path);
     ck_assert_int_lt(dfq_report_read_curve(path, &x, &y, &n), 0);
     ck_assert_ptr_null(x);

@@ -240,8 +240,8 @@ int main(int argc, char **argv)
         status = 1;
     }
     status |= write_summary(o.run, ex, ey, ne, gen, transitions, im.n);
-    free(ex);
-    free(ey);
+    dfq_free(ex);
+    dfq_free(ey);
     dfq_free(im.px);
     dfq_free(im.states);
     dfq_policy_destroy(policy);

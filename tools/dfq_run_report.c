@@ -338,8 +338,8 @@ int main(int argc, char **argv)
     }
     failed |= write_model_pictures(&o);
     failed |= write_summary(o.run, ex, ey, ne);
-    free(ex);
-    free(ey);
+    dfq_free(ex);
+    dfq_free(ey);
     dfq_opts_free(&parsed);
     return failed;
 }

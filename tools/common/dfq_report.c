@@ -46,19 +46,10 @@ int dfq_report_read_curve(const char *path, double **episodes, double **rewards,
         if (end == line || *end != ',')
             continue; /* the header */
         double r = strtod(end + 1, NULL);
-        if (*n == cap) {
-            cap = cap ? 2 * cap : 1024;
-            double *a = realloc(*episodes, cap * sizeof *a);
-            if (a)
-                *episodes = a;
-            double *b = a ? realloc(*rewards, cap * sizeof *b) : NULL;
-            if (b)
-                *rewards = b;
-            if (!a || !b) {
-                rc = DFQ_ERR_NOMEM;
-                break;
-            }
-        }
+        const dfq_grow_array columns[] = {{(void **)episodes, sizeof **episodes}, {(void **)rewards, sizeof **rewards}};
+        rc = dfq_grow_arrays(columns, 2, &cap, *n + 1, 1024);
+        if (rc)
+            break;
         (*episodes)[*n] = e;
         (*rewards)[(*n)++] = r;
     }
@@ -66,8 +57,8 @@ int dfq_report_read_curve(const char *path, double **episodes, double **rewards,
         rc = DFQ_ERR_IO;
     fclose(f);
     if (rc) {
-        free(*episodes);
-        free(*rewards);
+        dfq_free(*episodes);
+        dfq_free(*rewards);
         *episodes = *rewards = NULL;
         *n = 0;
     }

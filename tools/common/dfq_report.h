@@ -26,7 +26,7 @@ int dfq_report_parse(dfq_opts *p, const char *program, const char *about, const 
                      void *base, const char *const *run, int argc, char **argv);
 
 /* The evaluations of a curve.csv (dfq-experiment's or the agent's): episode (column 1) and
- * mean reward (column 2) of every row, into arrays [*n] the caller releases with free().
+ * mean reward (column 2) of every row, into arrays [*n] the caller releases with dfq_free().
  * 0 (an empty curve: *n = 0), or a DFQ_ERR_* (nothing allocated). */
 int dfq_report_read_curve(const char *path, double **episodes, double **rewards, size_t *n);
 
