@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dfq_alloc.h"
 #include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_options.h"
@@ -67,12 +68,14 @@ static void *xmalloc(size_t n)
     return p;
 }
 
-static void *xrealloc(void *p, size_t n)
+/* dfq_grow of an array read from or made for `what` (a file name); out of memory exits. The
+ * array is released with dfq_free. */
+static void grow(void **array, size_t *cap, size_t needed, size_t first, size_t elem_size,
+                 const char *what)
 {
-    p = realloc(p, n ? n : 1);
-    if (!p)
-        fail("out of memory");
-    return p;
+    int rc = dfq_grow(array, cap, needed, first, elem_size);
+    if (rc < 0)
+        fail("%s: %s", what, dfq_strerror(rc));
 }
 
 /* ---- arguments --------------------------------------------------------------------------- */
@@ -419,24 +422,21 @@ static void read_table(const char *path, table *t)
     if (!f)
         fail("cannot open %s: %s", path, strerror(errno));
     char *line = NULL;
-    size_t cap = 0, len = 0, lineno = 0, vcap = 0;
+    size_t cap = 0, len = 0, lineno = 0, rows_cap = 0; /* rows_cap: rows of t->v */
     char **fields = NULL;
     size_t fcap = 0;
     int c;
     for (;;) {
         len = 0;
         while ((c = fgetc(f)) != EOF && c != '\n') {
-            if (len + 2 > cap) {
-                cap = cap ? 2 * cap : 256;
-                line = xrealloc(line, cap);
-            }
+            if (len + 2 > cap)
+                grow((void **)&line, &cap, len + 2, 256, 1, path);
             line[len++] = (char)c;
         }
         if (c == EOF && len == 0)
             break;
         lineno++;
-        if (!line)
-            line = xrealloc(line, cap = 256);
+        grow((void **)&line, &cap, len + 1, 256, 1, path);
         line[len] = '\0';
         char *s = trim(line);
         if (*s == '\0' || *s == '#')
@@ -444,10 +444,7 @@ static void read_table(const char *path, table *t)
         size_t nf = 1;
         for (const char *p = s; *p; p++)
             nf += *p == ',';
-        if (nf > fcap) {
-            fcap = nf;
-            fields = xrealloc(fields, fcap * sizeof *fields);
-        }
+        grow((void **)&fields, &fcap, nf, 16, sizeof *fields, path);
         split(s, fields, fcap);
         if (t->ncols == 0) {
             t->ncols = nf;
@@ -467,10 +464,7 @@ static void read_table(const char *path, table *t)
         }
         if (nf != t->ncols)
             fail("%s:%zu: %zu fields where the first line has %zu", path, lineno, nf, t->ncols);
-        if ((t->nrows + 1) * t->ncols > vcap) {
-            vcap = vcap ? 2 * vcap : 64 * t->ncols;
-            t->v = xrealloc(t->v, vcap * sizeof *t->v);
-        }
+        grow((void **)&t->v, &rows_cap, t->nrows + 1, 64, t->ncols * sizeof *t->v, path);
         for (size_t k = 0; k < nf; k++)
             if (!cell_number(fields[k], &t->v[t->nrows * t->ncols + k]))
                 fail("%s:%zu: not a number: '%s'", path, lineno, fields[k]);
@@ -478,8 +472,8 @@ static void read_table(const char *path, table *t)
     }
     int err = ferror(f);
     fclose(f);
-    free(line);
-    free(fields);
+    dfq_free(line);
+    dfq_free(fields);
     if (err)
         fail("cannot read %s", path);
     if (t->nrows == 0)
@@ -492,7 +486,7 @@ static void free_table(table *t)
         for (size_t k = 0; k < t->ncols; k++)
             free(t->names[k]);
     free(t->names);
-    free(t->v);
+    dfq_free(t->v);
 }
 
 /* The index of column `name`, or `fallback` when name is NULL. */
@@ -603,11 +597,10 @@ static void cmd_lines(const args *a)
         if (ny == 0)
             fail("%s has no y column", t[f].path);
         for (size_t j = 0; j < ny; j++) {
-            if (ns == scap) {
-                scap = scap ? 2 * scap : 8;
-                s = xrealloc(s, scap * sizeof *s);
-                labels = xrealloc(labels, scap * sizeof *labels);
-            }
+            const dfq_grow_array series[] = {{(void **)&s, sizeof *s}, {(void **)&labels, sizeof *labels}};
+            int rc = dfq_grow_arrays(series, 2, &scap, ns + 1, 8);
+            if (rc < 0)
+                fail("%s: %s", t[f].path, dfq_strerror(rc));
             const char *col = t[f].names[yc[j]];
             const char *file = base_name(t[f].path);
             size_t len = strlen(col) + strlen(file) + 4;
@@ -640,8 +633,8 @@ static void cmd_lines(const args *a)
     }
     for (size_t f = 0; f < a->ninputs; f++)
         free_table(&t[f]);
-    free(s);
-    free(labels);
+    dfq_free(s);
+    dfq_free(labels);
     free(t);
 }
 
