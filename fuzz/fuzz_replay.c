@@ -10,6 +10,8 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "dfq_alloc.h"
+#include "dfq_error.h"
 #include "fuzz_common.h"
 
 static int run_file(const char *path)
@@ -19,37 +21,33 @@ static int run_file(const char *path)
         fprintf(stderr, "fuzz-replay: cannot open %s\n", path);
         return -1;
     }
-    size_t cap = 4096, n = 0;
-    uint8_t *buf = malloc(cap);
+    size_t cap = 0, n = 0;
+    uint8_t *buf = NULL;
     for (;;) {
-        if (!buf) {
+        if (dfq_grow((void **)&buf, &cap, n + 1, 4096, 1) != DFQ_OK) {
+            dfq_free(buf);
             fclose(f);
             return -1;
         }
         n += fread(buf + n, 1, cap - n, f);
         if (n < cap)
             break;
-        uint8_t *grown = realloc(buf, 2 * cap);
-        if (!grown)
-            free(buf);
-        buf = grown;
-        cap *= 2;
     }
     int bad = ferror(f);
     fclose(f);
     if (bad) {
-        free(buf);
+        dfq_free(buf);
         fprintf(stderr, "fuzz-replay: cannot read %s\n", path);
         return -1;
     }
     /* an exact-size copy, so ASan sees reads past the end of the input */
     uint8_t *exact = malloc(n ? n : 1);
     if (!exact) {
-        free(buf);
+        dfq_free(buf);
         return -1;
     }
     memcpy(exact, buf, n);
-    free(buf);
+    dfq_free(buf);
     LLVMFuzzerTestOneInput(exact, n);
     free(exact);
     return 1;
@@ -73,13 +71,8 @@ static long run_dir(const char *dir)
     while ((e = readdir(d)) != NULL) {
         if (e->d_name[0] == '.')
             continue;
-        if (count == cap) {
-            cap = cap ? 2 * cap : 64;
-            char **grown = realloc(names, cap * sizeof *names);
-            if (!grown)
-                break;
-            names = grown;
-        }
+        if (dfq_grow((void **)&names, &cap, count + 1, 64, sizeof *names) != DFQ_OK)
+            break;
         size_t len = strlen(dir) + strlen(e->d_name) + 2;
         names[count] = malloc(len);
         if (!names[count])
@@ -100,7 +93,7 @@ static long run_dir(const char *dir)
         }
         free(names[i]);
     }
-    free(names);
+    dfq_free(names);
     return done;
 }
 
