@@ -83,13 +83,17 @@ if(TARGET dfq_daemon_common)
   dfq_add_test(test_transfer SOURCES test_transfer.c LIBS dfq_proto)
   dfq_add_test(test_proto_task SOURCES test_proto_task.c LIBS dfq_proto)
   dfq_add_test(test_eventlog SOURCES test_eventlog.c LIBS dfq_proto dfq_daemon_common)
-  # Issue 6: bad input to the agent and trainer daemons, and the experiment through the daemons.
-  dfq_add_test(test_daemon_inputs SOURCES test_daemon_inputs.c LIBS dfq_proto dfq_daemon_common
-               LABELS integration NETNS TIMEOUT 300)
-  target_compile_definitions(test_daemon_inputs PRIVATE
-    DFQ_AGENT_BIN="$<TARGET_FILE:dfq-agent>" DFQ_TRAINER_BIN="$<TARGET_FILE:dfq-trainer>"
-    DFQ_LOG_BIN="$<TARGET_FILE:dfq-log>")
-  add_dependencies(test_daemon_inputs dfq-agent dfq-trainer dfq-log)
+  # Issue 6: bad input to the trainer and agent daemons (the test's side of the bus:
+  # daemon_peer.c), and the experiment through the daemons.
+  dfq_add_test(test_trainer_inputs SOURCES test_trainer_inputs.c daemon_peer.c
+               LIBS dfq_proto dfq_daemon_common LABELS integration NETNS TIMEOUT 300)
+  target_compile_definitions(test_trainer_inputs PRIVATE
+    DFQ_TRAINER_BIN="$<TARGET_FILE:dfq-trainer>" DFQ_LOG_BIN="$<TARGET_FILE:dfq-log>")
+  add_dependencies(test_trainer_inputs dfq-trainer dfq-log)
+  dfq_add_test(test_agent_inputs SOURCES test_agent_inputs.c daemon_peer.c
+               LIBS dfq_proto dfq_daemon_common LABELS integration NETNS TIMEOUT 300)
+  target_compile_definitions(test_agent_inputs PRIVATE DFQ_AGENT_BIN="$<TARGET_FILE:dfq-agent>")
+  add_dependencies(test_agent_inputs dfq-agent)
   # (slotcar, issue 17: DFQ on the slot car; the trainer takes, records and holds to its task;
   # eval_outcomes reads the evaluations' steps from the run's bus log)
   add_executable(eval_outcomes eval_outcomes.c)
