@@ -105,6 +105,7 @@ rule() { # ENV EXPECTED WORLD_ARGS...: the success rule task_probe reads from th
   wait "$pid" || fail "$env: status $?: $(cat "$tmp/rule.err")"
   pid=""
   head -1 "$tmp/rule.txt" | grep -q " version 2 success $want\$" || fail "$env $*: $(head -1 "$tmp/rule.txt")"
+  grep -qF "success rule $want" "$tmp/rule.err" || fail "$env $*: the world does not name its rule: $(cat "$tmp/rule.err")"
 }
 rule CartPole-v1 timeout
 rule MountainCar-v0 "return >= -150.5" --success-return -150.5

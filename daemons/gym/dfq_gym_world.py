@@ -208,13 +208,25 @@ class GymWorld:
         t.success, t.success_return = self.success_rule()
         return t
 
+    def success_names(self):
+        """task2_t's success rules by the names the C side gives them (dfq_proto_task_success_text)."""
+        t = self.dfq.task2_t
+        return {"terminal": t.SUCCESS_TERMINAL, "timeout": t.SUCCESS_TIMEOUT, "none": t.SUCCESS_NONE,
+                "return": t.SUCCESS_RETURN}
+
     def success_rule(self):
         """task2_t's success and success_return from --success, --success-return, the table."""
-        rules = {"terminal": self.dfq.task2_t.SUCCESS_TERMINAL, "timeout": self.dfq.task2_t.SUCCESS_TIMEOUT,
-                 "none": self.dfq.task2_t.SUCCESS_NONE}
         if self.o.success_return is not None:
             return self.dfq.task2_t.SUCCESS_RETURN, self.o.success_return
-        return rules[self.o.success or SUCCESS_RULES.get(self.o.env, "terminal")], 0.0
+        return self.success_names()[self.o.success or SUCCESS_RULES.get(self.o.env, "terminal")], 0.0
+
+    def success_text(self):
+        """The task's success rule in words, as dfq_proto_task_success_text writes it: terminal,
+        timeout, none or return >= R."""
+        name = {v: k for k, v in self.success_names().items()}[self.task.success]
+        if self.task.success == self.dfq.task2_t.SUCCESS_RETURN:
+            return "%s >= %g" % (name, self.task.success_return)
+        return name
 
     def publish(self, channel, msg):
         msg.utime = int(time.time() * 1e6)
@@ -336,9 +348,9 @@ def main(argv):
         signal.signal(sig, lambda *_: stopping.append(1))
     try:
         world = GymWorld(opts, lcm, dfq, gym, np)
-        print("%s: %s as world %r, %d actions, %dx%d images, step cap %d, success rule %d" % (
+        print("%s: %s as world %r, %d actions, %dx%d images, step cap %d, success rule %s" % (
             PROGRAM, opts.env, opts.world, world.num_actions, opts.width, opts.height, world.step_cap,
-            world.task.success), file=sys.stderr, flush=True)
+            world.success_text()), file=sys.stderr, flush=True)
         world.run(lambda: bool(stopping))
     except (ValueError, OSError, gym.error.Error) as e:
         print("%s: %s" % (PROGRAM, e), file=sys.stderr)
