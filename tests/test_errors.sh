@@ -97,7 +97,7 @@ expect 2 "--task slotcar takes --sensor render" -- "$experiment" --out "$tmp/nof
   --pretrain-epochs 2 --finetune-epochs 2 --threads 1 > "$tmp/car.log" 2>&1 || fail "slotcar: $(tail -n 3 "$tmp/car.log")"
 [ "$(wc -l < "$tmp/car/curve.csv")" -eq 4 ] && [ -s "$tmp/car/models/policy-gen1.dfq" ] ||
   fail "slotcar: no curve of 3 episodes or no model: $(tail -n 3 "$tmp/car.log")"
-grep -q "/24 reach" "$tmp/car.log" || fail "slotcar: not evaluated from its 24 starts"
+grep -q "/24 successes" "$tmp/car.log" || fail "slotcar: not evaluated from its 24 starts"
 [ ! -e "$tmp/nofolder" ] || fail "a refused run created its folder"
 # start_run NAME ROWS: a 20-episode run in $tmp/NAME, back when curve.csv has ROWS lines
 start_run() {

@@ -685,7 +685,7 @@ static int one_episode(experiment *r, long episode, int *stop)
         fflush(r->curve);
     }
     double elapsed = t3 - r->t_start;
-    printf("episode %4ld: %2d steps | eval %6.2f (%2d/%d reach, %2d optimal) | gen %d, %zu obs, "
+    printf("episode %4ld: %2d steps | eval %6.2f (%2d/%d successes, %2d optimal) | gen %d, %zu obs, "
            "FQI %zu it%s%s | %.0f s, eta %.0f s%s\n",
            episode, act.steps, ev.mean_reward, ev.successes, r->task->num_eval_starts, ev.optimal, rep.generation, rep.observations,
            rep.fqi.iterations, rep.transferred ? " (transferred)" : "", rep.refitted ? " (refitted)" : "", elapsed,

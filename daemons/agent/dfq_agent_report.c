@@ -74,7 +74,7 @@ void agent_report_evaluation(agent *a, const dfq_eval_result *score)
     if (a->o.quiet)
         return;
     double elapsed = now - p->t_start;
-    printf("episode %4ld: %2d steps | eval %6.2f (%2d/%d reach, %2d optimal) | model %" PRId64 " gen %d, %" PRId64
+    printf("episode %4ld: %2d steps | eval %6.2f (%2d/%d successes, %2d optimal) | model %" PRId64 " gen %d, %" PRId64
            " obs, FQI %d it | %.0f s",
            a->train_done, a->ep.steps, mean, score->successes, score->num_starts, score->optimal, cur->id, cur->generation,
            cur->observations, cur->fqi_iterations, elapsed);
