@@ -104,10 +104,6 @@ static void check(const uint8_t *b, size_t len)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    check(data, size);
-    uint8_t *copy = fuzz_copy(data, size);
-    if (copy && fuzz_reseal_approx(copy, size))
-        check(copy, size);
-    free(copy);
+    fuzz_check_as_is_and_resealed(data, size, check, fuzz_reseal_approx);
     return 0;
 }

@@ -21,6 +21,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "dfq_crc32.h"
 
@@ -113,6 +114,35 @@ static inline uint8_t *fuzz_copy(const uint8_t *data, size_t size)
     if (c && size)
         memcpy(c, data, size);
     return c;
+}
+
+/* Runs check on the input as it is, then on a resealed copy (reseal: fuzz_reseal_approx or
+ * fuzz_reseal_model) if resealing changed anything. */
+static inline void fuzz_check_as_is_and_resealed(const uint8_t *data, size_t size,
+                                                 void (*check)(const uint8_t *, size_t),
+                                                 int (*reseal)(uint8_t *, size_t))
+{
+    check(data, size);
+    uint8_t *copy = fuzz_copy(data, size);
+    if (copy && reseal(copy, size))
+        check(copy, size);
+    free(copy);
+}
+
+/* Writes the input to the file /tmp/dfq-fuzz-NAME-PID.EXT (one file per target and process,
+ * rewritten for every input), for the loaders that read files. Its path, or NULL if it could
+ * not be written. */
+static inline const char *fuzz_write_input(const char *name, const char *ext, const uint8_t *data, size_t size)
+{
+    static char path[96];
+    snprintf(path, sizeof path, "/tmp/dfq-fuzz-%s-%ld.%s", name, (long)getpid(), ext);
+    FILE *f = fopen(path, "wb");
+    if (!f)
+        return NULL;
+    size_t written = size ? fwrite(data, 1, size, f) : 0;
+    if (fclose(f) != 0 || written != size)
+        return NULL;
+    return path;
 }
 
 #endif

@@ -7,7 +7,6 @@
  * the sections it lists lie inside the buffer; a loaded network saves and loads back to the
  * same parameters, bit for bit, and has the topology it was checked against.
  */
-#include <unistd.h>
 
 #include "dfq_alloc.h"
 #include "dfq_autoencoder.h"
@@ -76,15 +75,8 @@ static void check_load(const uint8_t *b, size_t len, const dfq_net *expect)
 /* The file loader: the same bytes through a temporary file. */
 static void check_file(const uint8_t *b, size_t len)
 {
-    static char path[64];
-    if (!path[0]) {
-        snprintf(path, sizeof path, "/tmp/dfq-fuzz-model-%ld.dfqm", (long)getpid());
-    }
-    FILE *f = fopen(path, "wb");
-    if (!f)
-        return;
-    size_t w = len ? fwrite(b, 1, len, f) : 0;
-    if (fclose(f) != 0 || w != len)
+    const char *path = fuzz_write_input("model", "dfqm", b, len);
+    if (!path)
         return;
     long live = dfq_alloc_live();
     dfq_net *net = (dfq_net *)1;

@@ -9,7 +9,6 @@
  * the bytes at hand) pixels; LeakSanitizer (libFuzzer's -detect_leaks) catches anything a
  * failed decode leaves behind.
  */
-#include <unistd.h>
 
 #include "dfq_channels.h"
 #include "dfq_error.h"
@@ -31,14 +30,8 @@ static void check_decode(const uint8_t *b, size_t len)
 
 static void check_log(const uint8_t *b, size_t len)
 {
-    static char path[64];
-    if (!path[0])
-        snprintf(path, sizeof path, "/tmp/dfq-fuzz-obslog-%ld.lcmlog", (long)getpid());
-    FILE *f = fopen(path, "wb");
-    if (!f)
-        return;
-    size_t w = len ? fwrite(b, 1, len, f) : 0;
-    if (fclose(f) != 0 || w != len)
+    const char *path = fuzz_write_input("obslog", "lcmlog", b, len);
+    if (!path)
         return;
     dfq_obslog log;
     int rc = dfq_obslog_read(path, NULL, &log);

@@ -86,14 +86,8 @@ static void remove_quarantine(const char *q)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    static char path[64];
-    if (!path[0])
-        snprintf(path, sizeof path, "/tmp/dfq-fuzz-translog-%ld.lcmlog", (long)getpid());
-    FILE *f = fopen(path, "wb");
-    if (!f)
-        return 0;
-    size_t w = size ? fwrite(data, 1, size, f) : 0;
-    if (fclose(f) != 0 || w != size)
+    const char *path = fuzz_write_input("translog", "lcmlog", data, size);
+    if (!path)
         return 0;
 
     scan_state before = {0};
