@@ -189,10 +189,8 @@ int main(int argc, char **argv)
     dfq_opts parsed; /* holds the values of a --config file: freed after their last use */
     int rc = dfq_report_parse(&parsed, PROGRAM, about, option_table, DFQ_OPT_COUNT(option_table), &o, &o.run,
                               argc, argv);
-    if (rc) {
-        dfq_opts_free(&parsed);
+    if (rc)
         return rc < 0 ? 0 : rc;
-    }
     char mpath[4096], lpath[4096], cpath[4096], path[4096];
     if (!o.model && join(mpath, sizeof mpath, o.run, "models/latest.dfq") == 0)
         o.model = mpath;

@@ -21,13 +21,15 @@ int dfq_report_parse(dfq_opts *p, const char *program, const char *about, const 
     int rc = dfq_opts_parse(p, argc, argv, NULL);
     p->groups = NULL; /* (the group lives only here) */
     p->ngroups = 0;
-    if (rc)
-        return rc == DFQ_OPTS_HELP ? -1 : dfq_opts_exit_status(rc);
-    if (!*run) {
+    if (rc) {
+        rc = rc == DFQ_OPTS_HELP ? -1 : dfq_opts_exit_status(rc);
+    } else if (!*run) {
         fprintf(stderr, "%s: --run DIR is required (try --help)\n", program);
-        return 2;
+        rc = 2;
     }
-    return 0;
+    if (rc)
+        dfq_opts_free(p);
+    return rc;
 }
 
 int dfq_report_read_curve(const char *path, double **episodes, double **rewards, size_t *n)

@@ -21,7 +21,8 @@
 /* The command line of a run report (PROGRAM --run DIR [options]): the options of `table`
  * (count entries) into the structure at base, where *run (its --run DIR) must be set. 0 to go
  * on, -1 after --help (exit 0), or 2 for a usage error (the message printed). The values a
- * --config file gave live in *p: dfq_opts_free(p) after their last use, on every path. */
+ * --config file gave live in *p: after a 0, dfq_opts_free(p) after their last use (on any
+ * other return *p is freed already). */
 int dfq_report_parse(dfq_opts *p, const char *program, const char *about, const dfq_opt *table, size_t count,
                      void *base, const char *const *run, int argc, char **argv);
 
