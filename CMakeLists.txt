@@ -26,8 +26,20 @@ option(DFQ_UBSAN "Build with UndefinedBehaviorSanitizer, aborting on the first r
 option(DFQ_BUILD_SYSTEM "With the programs: the LCM message types, daemons and LCM tools (need LCM, OSMesa)" ON)
 option(DFQ_FUZZ "Build the libFuzzer targets of fuzz/ (needs clang; see tools/fuzz-smoke)" OFF)
 
-add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wvla
-                    -Wno-unused-parameter)
+set(DFQ_C_ONLY_WARNINGS -Wstrict-prototypes -Wmissing-prototypes)
+add_compile_options(-Wall -Wextra -Wshadow ${DFQ_C_ONLY_WARNINGS} -Wvla -Wno-unused-parameter)
+# dfq_opencv_library(NAME SOURCE...): the static library NAME of C++ sources that wrap OpenCV
+# behind a C header in the calling directory (which has found OpenCV and enabled CXX):
+# OpenCV's headers as system headers, without the C-only warnings.
+function(dfq_opencv_library name)
+  add_library(${name} STATIC ${ARGN})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${name} SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(${name} PRIVATE ${OpenCV_LIBS})
+  get_target_property(options ${name} COMPILE_OPTIONS)
+  list(REMOVE_ITEM options ${DFQ_C_ONLY_WARNINGS})
+  set_target_properties(${name} PROPERTIES COMPILE_OPTIONS "${options}")
+endfunction()
 if(DFQ_WERROR)
   add_compile_options(-Werror)
 endif()

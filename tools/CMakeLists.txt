@@ -59,13 +59,7 @@ endif()
 find_package(OpenCV QUIET COMPONENTS core)
 if(OpenCV_FOUND)
   enable_language(CXX)
-  add_library(dfq_evaluate_pca STATIC dfq_evaluate_pca.cpp)
-  target_include_directories(dfq_evaluate_pca PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_include_directories(dfq_evaluate_pca SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-  target_link_libraries(dfq_evaluate_pca PRIVATE ${OpenCV_LIBS})
-  get_target_property(DFQ_PCA_OPTIONS dfq_evaluate_pca COMPILE_OPTIONS)
-  list(REMOVE_ITEM DFQ_PCA_OPTIONS -Wstrict-prototypes -Wmissing-prototypes) # C-only warnings
-  set_target_properties(dfq_evaluate_pca PROPERTIES COMPILE_OPTIONS "${DFQ_PCA_OPTIONS}")
+  dfq_opencv_library(dfq_evaluate_pca dfq_evaluate_pca.cpp)
   add_executable(dfq-evaluate dfq_evaluate.c dfq_evaluate_options.c dfq_evaluate_data.c
     dfq_evaluate_ae.c dfq_evaluate_tasks.c dfq_evaluate_criteria.c dfq_evaluate_figures.c
     dfq_evaluate_report.c)

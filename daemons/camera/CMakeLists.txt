@@ -3,13 +3,7 @@
 find_package(OpenCV QUIET COMPONENTS core imgproc videoio)
 if(OpenCV_FOUND)
   enable_language(CXX)
-  add_library(dfq_capture STATIC dfq_capture.cpp)
-  target_include_directories(dfq_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_include_directories(dfq_capture SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-  target_link_libraries(dfq_capture PRIVATE ${OpenCV_LIBS})
-  get_target_property(DFQ_CAPTURE_OPTIONS dfq_capture COMPILE_OPTIONS)
-  list(REMOVE_ITEM DFQ_CAPTURE_OPTIONS -Wstrict-prototypes -Wmissing-prototypes) # C-only warnings
-  set_target_properties(dfq_capture PROPERTIES COMPILE_OPTIONS "${DFQ_CAPTURE_OPTIONS}")
+  dfq_opencv_library(dfq_capture dfq_capture.cpp)
   # the option table and the timing records (also linked by fuzz_camera, which compiles
   # dfq_camera.c in)
   add_library(dfq_camera_parts STATIC dfq_camera_options.c dfq_camera_timing.c)
