@@ -223,8 +223,8 @@ void dfq_slotcar_render(double s, float *pixels)
     double x, y;
     dfq_slotcar_point(s, &x, &y);
     int cx = (int)floor(ppm * x) + M, cy = (int)floor(ppm * y) + M; /* counted from the bottom */
-    for (int dy = -1; dy <= 1; dy++)
-        for (int dx = -1; dx <= 1; dx++) {
+    for (int dy = -DFQ_SLOTCAR_CAR_HALF; dy <= DFQ_SLOTCAR_CAR_HALF; dy++)
+        for (int dx = -DFQ_SLOTCAR_CAR_HALF; dx <= DFQ_SLOTCAR_CAR_HALF; dx++) {
             int c = cx + dx, r = H - 1 - (cy + dy);
             if (c >= 0 && c < W && r >= 0 && r < H)
                 pixels[r * W + c] = 1.0f;

@@ -22,7 +22,8 @@
  * fixed positions spread over the track with speeds 0, 0.5 and 1 m/s in turn.
  *
  * The reference images: the track a grey band (0.5) DFQ_SLOTCAR_TRACK_HALF_WIDTH either side
- * of its centre line on a black floor, the car a 3 x 3 square of 1.0 at its position,
+ * of its centre line on a black floor, the car a square of 1.0, 2 * DFQ_SLOTCAR_CAR_HALF + 1
+ * pixels wide, at its position,
  * DFQ_SLOTCAR_PIXELS_PER_METRE pixels per metre with a margin; the maze's noise model.
  *
  * The reference policy: dynamic programming on the true state (dfq_slotcar_dp): the optimal
@@ -55,6 +56,7 @@
 #define DFQ_SLOTCAR_MAX_SPEED 4.0      /* m/s: above the top speed (3.75), the DP grid's end */
 
 #define DFQ_SLOTCAR_PIXELS_PER_METRE 10
+#define DFQ_SLOTCAR_CAR_HALF 2         /* pixels either side of the car's centre pixel: 5 x 5 */
 #define DFQ_SLOTCAR_MARGIN 4           /* pixels around the track's outline */
 #define DFQ_SLOTCAR_IMAGE_WIDTH (40 + 2 * DFQ_SLOTCAR_MARGIN)
 #define DFQ_SLOTCAR_IMAGE_HEIGHT (24 + 2 * DFQ_SLOTCAR_MARGIN)

@@ -112,7 +112,7 @@ START_TEST(image_shows_track_and_car)
         differ += a[i] != b[i];
         ck_assert(a[i] == 0.0f || a[i] == 0.5f || a[i] == 1.0f);
     }
-    ck_assert_int_eq(car_a, 9);
+    ck_assert_int_eq(car_a, 25); /* 5 x 5: none of it outside the image at s = 0 */
     /* the band is 0.3 m wide (3 to 4 pixel centres across) along 11.6 m (116 pixels) */
     ck_assert_int_ge(track, 3 * 100);
     ck_assert_int_le(track, 4 * 116);
