@@ -218,7 +218,13 @@ int dfq_loop_add_transition_images(dfq_loop *loop, const uint8_t *from, int acti
         return DFQ_ERR_INVALID;
     size_t before_obs = loop->n_obs, id_from, id_to;
     int rc = DFQ_OK;
-    if (loop->n_obs && memcmp(loop->obs + (loop->n_obs - 1) * loop->pixels, from, loop->pixels) == 0)
+    /* with two frames an image equal to the last one after an episode's end starts another
+     * episode and is stored again: its pair is (from, from), as dfq_act and the agent act on
+     * it, while the stored one's is (its predecessor, it) */
+    const stored_transition *last = loop->n_trans ? &loop->trans[loop->n_trans - 1] : NULL;
+    int new_episode = last && (last->flags & (DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT));
+    if (loop->n_obs && !(loop->cfg.frames == 2 && new_episode) &&
+        memcmp(loop->obs + (loop->n_obs - 1) * loop->pixels, from, loop->pixels) == 0)
         id_from = loop->n_obs - 1;
     else
         rc = dfq_loop_add_observation(loop, from, &id_from);
@@ -241,8 +247,9 @@ int dfq_loop_training_due(const dfq_loop *loop)
 }
 
 /* frames 2: each observation's predecessor [n_obs], the `from` of the transition that led to
- * it (itself if none: an episode's start; an observation reused as the next episode's start
- * keeps its first role). Built from the stored transitions when needed, not kept. */
+ * it (itself if none: an episode's start; dfq_loop_add_transition_images stores an episode's
+ * start anew, but an observation given twice to dfq_loop_add_transition keeps its first
+ * role). Built from the stored transitions when needed, not kept. */
 static uint32_t *observation_predecessors(const dfq_loop *loop)
 {
     uint32_t *pred = dfq_alloc((loop->n_obs ? loop->n_obs : 1) * sizeof *pred);

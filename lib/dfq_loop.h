@@ -159,8 +159,9 @@ typedef struct dfq_loop_config {
                                     pair is built, when the autoencoder is trained or
                                     encodes, from the observation and its predecessor, the
                                     `from` of the stored transition that led to it (the
-                                    observation itself if none did: an episode's start). In
-                                    process only (dfq_act, dfq_eval); not yet measured */
+                                    observation itself if none did: an episode's start).
+                                    Acting builds the same pairs (dfq_act, dfq_eval, the
+                                    agent daemon); not yet measured */
     double refit_growth;         /* 0 (default): the approximator's geometry is fixed for a
                                     generation; F >= 1: refitted to the current codes whenever
                                     the observations exceed F x those at its last fit (above) */
@@ -211,8 +212,9 @@ int dfq_loop_add_observation(dfq_loop *loop, const uint8_t *pixels, size_t *id);
 int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double reward, size_t to,
                             unsigned flags);
 /* Stores a transition given by its two images; `from` is not stored again if it equals the
- * last stored observation (the previous step's successor). *seq (may be NULL) gets the
- * transition's index. */
+ * last stored observation (the previous step's successor; with frames 2 only while the
+ * episode goes on, the last transition neither terminal nor a timeout: an episode's start
+ * is paired with itself). *seq (may be NULL) gets the transition's index. */
 int dfq_loop_add_transition_images(dfq_loop *loop, const uint8_t *from, int action,
                                    double reward, const uint8_t *to, unsigned flags, size_t *seq);
 

@@ -2,7 +2,8 @@
  * the codes the loop computes and the training set its autoencoder sees are exactly those of
  * the pairs (previous, current) built here independently from the episodes fed (an episode's
  * first image paired with itself); the observations are still stored once, single images;
- * sizes that do not split into two frames, and frames other than 1 or 2, are refused. The
+ * an episode that starts on the image the last one ended on is paired with itself; sizes
+ * that do not split into two frames, and frames other than 1 or 2, are refused. The
  * acting and evaluation side runs in the smoke test experiment_slotcar_frames. */
 #include <string.h>
 
@@ -35,12 +36,14 @@ typedef struct record {
     size_t n;
 } record;
 
-/* One episode of `steps` random images (the last transition terminal) into loop and rec. */
-static void feed_episode(dfq_loop *loop, dfq_rng *rng, int steps, record *rec)
+/* One episode of `steps` random images (the last transition terminal, or a timeout) into
+ * loop and rec, starting at image `start` (NULL: a random one). */
+static void feed_episode_from(dfq_loop *loop, dfq_rng *rng, const uint8_t *start, int steps, unsigned last_flag,
+                              record *rec)
 {
     uint8_t img[PX], next[PX];
     for (size_t i = 0; i < PX; i++)
-        img[i] = (uint8_t)dfq_rng_below(rng, 256);
+        img[i] = start ? start[i] : (uint8_t)dfq_rng_below(rng, 256);
     size_t first = rec->n;
     memcpy(rec->image[rec->n], img, PX);
     memcpy(rec->pair[rec->n], img, PX); /* the first image repeated */
@@ -49,7 +52,7 @@ static void feed_episode(dfq_loop *loop, dfq_rng *rng, int steps, record *rec)
     for (int k = 0; k < steps; k++) {
         for (size_t i = 0; i < PX; i++)
             next[i] = (uint8_t)dfq_rng_below(rng, 256);
-        unsigned flags = k == steps - 1 ? DFQ_FQI_TERMINAL : 0;
+        unsigned flags = k == steps - 1 ? last_flag : 0;
         ck_assert_int_eq(dfq_loop_add_transition_images(loop, img, (int)(k % 4), -1.0, next, flags, NULL),
                          DFQ_OK);
         ck_assert_uint_lt(rec->n, MAX_OBS);
@@ -61,6 +64,11 @@ static void feed_episode(dfq_loop *loop, dfq_rng *rng, int steps, record *rec)
     }
     ck_assert_uint_eq(dfq_loop_observations(loop), rec->n);
     ck_assert(rec->n > first);
+}
+
+static void feed_episode(dfq_loop *loop, dfq_rng *rng, int steps, record *rec)
+{
+    feed_episode_from(loop, rng, NULL, steps, DFQ_FQI_TERMINAL, rec);
 }
 
 static void as_floats(const uint8_t *bytes, size_t n, float *x)
@@ -137,6 +145,47 @@ START_TEST(pairs_are_previous_and_current)
 }
 END_TEST
 
+/* An episode that starts on the image the last one ended on (byte for byte: a noise-free
+ * world back in the same state) is acted on as (s0, s0); the loop stores that start again,
+ * so its code is the one of (s0, s0), not of (the last episode's previous image, s0). With
+ * one frame the image is still stored once. */
+START_TEST(a_start_on_the_last_image_is_paired_with_itself)
+{
+    dfq_loop_config cfg;
+    frames_config(&cfg);
+    dfq_loop *loop = NULL;
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
+    static record rec;
+    rec.n = 0;
+    dfq_rng rng;
+    dfq_rng_seed(&rng, 4);
+    feed_episode_from(loop, &rng, NULL, 4, DFQ_FQI_TIMEOUT, &rec);
+    feed_episode_from(loop, &rng, rec.image[rec.n - 1], 4, DFQ_FQI_TERMINAL, &rec);
+    feed_episode_from(loop, &rng, rec.image[rec.n - 1], 5, DFQ_FQI_TIMEOUT, &rec); /* 15: trains */
+    dfq_loop_report r;
+    ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
+    ck_assert_int_eq(r.trained, 1);
+    check_codes(loop, &rec);
+    dfq_loop_destroy(loop);
+    /* one frame: the same images, the starts not stored again (and the results as before) */
+    frames_config(&cfg);
+    cfg.frames = 1;
+    strcpy(cfg.topology, "6x4,12,2");
+    ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
+    ck_assert_uint_eq(rec.n, 16); /* episodes at observations 0-4, 5-9 and 10-15 */
+    for (size_t k = 0; k + 1 < rec.n; k++) {
+        if (k == 4 || k == 9)
+            continue; /* k + 1: an episode's start */
+        unsigned flags = k == 3 || k == 14 ? DFQ_FQI_TIMEOUT : k == 8 ? DFQ_FQI_TERMINAL : 0;
+        ck_assert_int_eq(dfq_loop_add_transition_images(loop, rec.image[k], 0, -1.0, rec.image[k + 1], flags, NULL),
+                         DFQ_OK);
+    }
+    ck_assert_uint_eq(dfq_loop_transitions(loop), 13);
+    ck_assert_uint_eq(dfq_loop_observations(loop), 14);
+    dfq_loop_destroy(loop);
+}
+END_TEST
+
 START_TEST(sizes_must_split_into_two_frames)
 {
     dfq_loop_config cfg;
@@ -163,6 +212,7 @@ Suite *dfq_test_suite(void)
     TCase *tc = tcase_create("core");
     tcase_set_timeout(tc, 60); /* milliseconds of training: far below */
     tcase_add_test(tc, pairs_are_previous_and_current);
+    tcase_add_test(tc, a_start_on_the_last_image_is_paired_with_itself);
     tcase_add_test(tc, sizes_must_split_into_two_frames);
     suite_add_tcase(s, tc);
     return s;
