@@ -257,9 +257,10 @@ static int setup(agent *a)
     int rc = agent_random_policy(a);
     if (rc)
         return rc;
-    a->pixels = dfq_policy_inputs(a->m.policy);
-    a->ep.prev_pixels = malloc(a->pixels);
-    if (!a->ep.prev_pixels)
+    a->inputs = dfq_policy_inputs(a->m.policy);
+    a->ep.prev_pixels = malloc(a->inputs);
+    a->ep.pair = malloc(a->inputs);
+    if (!a->ep.prev_pixels || !a->ep.pair)
         return 1;
     if (a->o.model && agent_start_model(a))
         return 1;
@@ -372,6 +373,8 @@ static void teardown(agent *a)
     agent_task_free(a);
     free(a->ep.prev_pixels);
     a->ep.prev_pixels = NULL;
+    free(a->ep.pair);
+    a->ep.pair = NULL;
     if (a->pr.curve)
         fclose(a->pr.curve);
     a->pr.curve = NULL;

@@ -1,7 +1,7 @@
 /* dfq_agent.h: the agent daemon's state, one sub-structure per concern, and the functions
  * its files share. dfq_agent.c: the daemon core (main, the schedule, the buses, status);
  * dfq_agent_options.c: the command line; dfq_agent_episodes.c: episodes in the world and
- * acting on observations; dfq_agent_eval.c: the evaluations; dfq_agent_transitions.c: the
+ * acting on observations (one image, or two frames); dfq_agent_eval.c: the evaluations; dfq_agent_transitions.c: the
  * transitions until the trainer acknowledges them, and the spool; dfq_agent_models.c: model
  * installation (fetched through dfq_transfer); dfq_agent_report.c: curve.csv and progress;
  * dfq_agent_task.c: the task each world announces (task_t), which the agent takes its
@@ -120,7 +120,8 @@ typedef struct agent_episode {
     float last_code[DFQ_APPROX_MAX_DIM / 2];
     int have_code;
     dfq_proto_obs prev;
-    uint8_t *prev_pixels;
+    uint8_t *prev_pixels; /* [inputs]: the image of prev */
+    uint8_t *pair;        /* [inputs]: two frames, the policy's input (previous, current) */
     int steps;                 /* steps so far */
     int64_t world_timeouts, abandoned;
     /* step latency: action sent -> its observation accepted, in 0.1 ms bins (the last: more) */
@@ -149,7 +150,7 @@ typedef struct agent_progress {
 
 struct agent {
     agent_options o;
-    size_t pixels;
+    size_t inputs; /* the policy's: an image's pixels, or twice them (two frames, dfq_frames.h) */
     agent_world train_w, eval_w_own, *eval_w;
     agent_world trainer_w_own, *trainer_w; /* the trainer's bus (the training bus by default) */
     dfq_daemon_counters ctr;
@@ -200,6 +201,9 @@ void agent_on_robot_ack(const lcm_recv_buf_t *rbuf, const char *channel, void *u
 int agent_model_covers(const agent *a, int64_t seq);
 
 /* dfq_agent_episodes.c */
+/* The frames per policy input for images of num_pixels: 1, 2 (the policy takes the pairs
+ * (previous, current) of an episode's images, --frames 2 of the trainer), or 0 (neither). */
+size_t agent_frames(const agent *a, int64_t num_pixels);
 void agent_begin_episode(agent *a, int eval);
 void agent_world_timeout(agent *a);
 void agent_on_observation(const lcm_recv_buf_t *rbuf, const char *channel, void *user);

@@ -1,7 +1,8 @@
 /* dfq_agent_episodes.c: the agent's episodes in a world (episode_control_t, then action_t ->
  * observation_t step by step), acting on each observation (the paper's step B: the current
  * policy epsilon-greedy, through lib's dfq_policy_act_after as dfq_act_episode does in
- * process), the step latency, and what the agent does when the world does not answer. */
+ * process; a policy of two frames acts on the pair of the episode's previous and current
+ * images, an episode's first image with itself, dfq_frames.h), the step latency, and what the agent does when the world does not answer. */
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
@@ -10,6 +11,7 @@
 #include "dfq_agent.h"
 #include "dfq_channels.h"
 #include "dfq_error.h"
+#include "dfq_frames.h"
 #include "dfq_train.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
@@ -81,16 +83,23 @@ static void end_episode(agent *a, const dfq_proto_obs *o)
         agent_report_episode(a, now);
 }
 
-/* An observation from the bus: 1 if it is well formed, of the encoder's size, fits the
+size_t agent_frames(const agent *a, int64_t num_pixels)
+{
+    return num_pixels < 0 ? 0 : dfq_frames_per_input(a->inputs, (size_t)num_pixels);
+}
+
+/* An observation from the bus: 1 if it is well formed, of the encoder's size (one or two
+ * frames), fits the
  * world's task and is the one the running episode awaits; else counted and logged as dropped, 0. */
 static int screen_observation(agent *a, const agent_world *w, const char *channel, const dfq_proto_obs *o)
 {
     const agent_episode *e = &a->ep;
-    if (o->num_pixels < 0 || (size_t)o->num_pixels != a->pixels || (int64_t)o->width * o->height != o->num_pixels) {
+    if (!agent_frames(a, o->num_pixels) || (int64_t)o->width * o->height != o->num_pixels) {
         a->ctr.dropped_malformed++;
         dfq_daemon_log_drop(NAME, a->ctr.dropped_malformed,
-                            "dropped an observation of the wrong size (%d x %d, %d pixels; the encoder takes %zu)",
-                            o->width, o->height, o->num_pixels, a->pixels);
+                            "dropped an observation of the wrong size (%d x %d, %d pixels; the encoder takes %zu: "
+                            "one image or two)",
+                            o->width, o->height, o->num_pixels, a->inputs);
         return 0;
     }
     if (!agent_task_fits(a, w, channel, o))
@@ -122,16 +131,17 @@ static void count_latency(agent_episode *e)
         e->lat_max_us = us;
 }
 
-/* Step B on observation o: the action (epsilon-greedy in training, greedy in an evaluation;
- * velocity features from the episode's previous code) is sent to the world. */
-static void act(agent *a, const dfq_proto_obs *o)
+/* Step B on observation o, the policy's input `input` (o's image, or the pair of frames): the
+ * action (epsilon-greedy in training, greedy in an evaluation; velocity features from the
+ * episode's previous code) is sent to the world. */
+static void act(agent *a, const dfq_proto_obs *o, const uint8_t *input)
 {
     agent_episode *e = &a->ep;
     int action = 0;
     int velocity = dfq_policy_velocity(a->m.policy);
     float code[DFQ_APPROX_MAX_DIM / 2];
     const float *prev = velocity && o->step > 0 && e->have_code ? e->last_code : NULL;
-    int rc = dfq_policy_act_after(a->m.policy, o->pixels, prev, 1, e->eval ? 0.0 : a->o.epsilon,
+    int rc = dfq_policy_act_after(a->m.policy, input, prev, 1, e->eval ? 0.0 : a->o.epsilon,
                                   e->eval ? &a->eval_rng : &a->act_rng, &action, velocity ? code : NULL, NULL);
     if (velocity && !rc) {
         memcpy(e->last_code, code, dfq_policy_code_size(a->m.policy) * sizeof *code);
@@ -183,12 +193,16 @@ void agent_on_observation(const lcm_recv_buf_t *rbuf, const char *channel, void 
         end_episode(a, &o);
         return;
     }
+    /* two frames: the pair (the episode's previous image, o's) as dfq_act builds it */
+    const size_t px = (size_t)o.num_pixels;
+    if (agent_frames(a, o.num_pixels) == 2)
+        dfq_frames_stack(e->have_prev ? e->prev_pixels : NULL, o.pixels, px, e->pair);
     /* remember o as the next transition's first observation */
     e->prev = o;
-    memcpy(e->prev_pixels, o.pixels, a->pixels);
+    memcpy(e->prev_pixels, o.pixels, px);
     e->prev.pixels = e->prev_pixels;
     e->have_prev = 1;
-    act(a, &o);
+    act(a, &o, agent_frames(a, o.num_pixels) == 2 ? e->pair : o.pixels);
 }
 
 /* The q-quantile of the step latency in ms (the upper edge of its 0.1 ms bin). */

@@ -35,7 +35,7 @@ static int accept_model(agent *a, const uint8_t *buf, size_t len, model_info inf
         model_rejected(a, why);
         return rc;
     }
-    if (dfq_policy_inputs(p) != a->pixels) {
+    if (dfq_policy_inputs(p) != a->inputs) {
         dfq_policy_destroy(p);
         model_rejected(a, "its encoder expects images of another size");
         return DFQ_ERR_TOPOLOGY;
@@ -78,7 +78,7 @@ int agent_start_model(agent *a)
     }
     /* an encoder without a Q-function is generation 0's random policy (the trainer's
      * latest.dfq before its first training); a whole autoencoder is the wrong file */
-    if (!dfq_policy_qfunction(a->m.pending) && dfq_policy_code_size(a->m.pending) == a->pixels) {
+    if (!dfq_policy_qfunction(a->m.pending) && dfq_policy_code_size(a->m.pending) == a->inputs) {
         fprintf(stderr, PROGRAM ": cannot use the model %s: it is an autoencoder without a "
                         "Q-function; --model needs a policy: encoder and Q-function, as "
                         "models/policy-genG.dfq of a run\n", a->o.model);

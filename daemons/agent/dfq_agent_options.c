@@ -112,7 +112,9 @@ int agent_parse(int argc, char **argv, agent_options *o)
                  " ->\n" DFQ_CHANNEL_OBSERVATION "), publishes " DFQ_CHANNEL_TRANSITION " until the trainer acknowledges them (" DFQ_CHANNEL_TRAINER_STATE "), fetches models\n"
                  "(" DFQ_CHANNEL_MODEL_REQUEST " -> " DFQ_CHANNEL_MODEL_CHUNK ", or whole on " DFQ_CHANNEL_MODEL
                  "), evaluates after every episode\n"
-                 "(" DFQ_CHANNEL_EVALUATION ") and publishes " DFQ_CHANNEL_STATUS ".",
+                 "(" DFQ_CHANNEL_EVALUATION ") and publishes " DFQ_CHANNEL_STATUS ". A policy whose encoder takes twice the\n"
+                 "task's image (--topology W x 2H, the trainer's --frames 2) acts on the pair (previous,\n"
+                 "current) of the episode's images stacked, its first image paired with itself.",
         .groups = groups,
         .ngroups = sizeof groups / sizeof groups[0],
     };

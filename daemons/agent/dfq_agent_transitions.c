@@ -96,7 +96,7 @@ static int spool_event(void *user, const dfq_eventlog_event *ev)
     dfq_proto_transition v;
     const char *channel = a->o.fleet ? DFQ_CHANNEL_FLEET_TRANSITION : DFQ_CHANNEL_TRANSITION;
     if (strcmp(ev->channel, channel) || dfq_proto_parse_transition(data, size, &v) ||
-        dfq_proto_transition_check(&v, a->pixels) || (a->o.fleet && (!v.robot || strcmp(v.robot, a->o.world))))
+        !agent_frames(a, v.obs.num_pixels) || dfq_proto_transition_check(&v, (size_t)v.obs.num_pixels) || (a->o.fleet && (!v.robot || strcmp(v.robot, a->o.world))))
         return 0;
     v.seq = v.robot_seq;
     if (a->tx.nrec && v.seq <= a->tx.rec[a->tx.nrec - 1].seq) { /* only ascending runs are kept */
