@@ -22,6 +22,7 @@
 #include "dfq_crc32.h"
 #include "dfq_daemon.h"
 #include "dfq_error.h"
+#include "dfq_frames.h"
 #include "dfq_loop_options.h"
 #include "dfq_model.h"
 #include "dfq_policy.h"
@@ -73,9 +74,11 @@ static const char about[] =
     "  loop options given, writing the models into DIR/models/ and DIR/updates.csv; the number\n"
     "  of actions is that of the task LOG records (task2_t or task_t; none: the maze's).\n"
     "  Exits 1 if LOG is not an LCM log, holds no transition or misses some, 2 if its task's\n"
-    "  images do not fit --topology.\n"
+    "  images do not fit --topology. With --frames 2 the autoencoder takes the pairs (previous,\n"
+    "  current) of an episode's images, built from the stored transitions as the trainer does.\n"
     "--topology tells the image size (check: if given, else that of the task the log records,\n"
-    "  else the maze's) and the autoencoders' topology (check-models).";
+    "  else the maze's; half its inputs with --frames 2) and the autoencoders' topology\n"
+    "  (check-models).";
 
 /* Options given that the sub-command does not take, and what it needs. 0 or DFQ_OPTS_USAGE. */
 static int check_usage(const dfq_opts *p, const log_options *o)
@@ -139,10 +142,6 @@ static int parse(int argc, char **argv, dfq_opts *p, log_options *o, dfq_loop_co
         rc = take_operands(argc, argv, first, o);
     if (!rc)
         rc = check_usage(p, o);
-    if (!rc && cfg->frames != 1) { /* as the trainer: the agent does not build the pairs yet */
-        fprintf(stderr, PROGRAM ": --frames 2 runs in process only (dfq-experiment) for now\n");
-        rc = DFQ_OPTS_USAGE;
-    }
     p->groups = NULL; /* the values read from --config files stay: o points into them */
     p->ngroups = 0;
     return rc;
@@ -530,8 +529,13 @@ static int run_command(const log_options *o, dfq_loop_config *cfg, int topology_
         fprintf(stderr, PROGRAM ": bad --topology: %s\n", dfq_strerror(rc));
         return 2;
     }
-    size_t pixels = dfq_net_inputs(ae);
+    size_t inputs = dfq_net_inputs(ae), pixels = inputs / cfg->frames; /* frames 2: a pair's half */
     dfq_net_destroy(ae);
+    if (dfq_frames_per_input(inputs, pixels) != cfg->frames) {
+        fprintf(stderr, PROGRAM ": --topology %.120s takes %zu inputs: not two frames (--frames 2)\n", cfg->topology,
+                inputs);
+        return 2;
+    }
     if (!strcmp(o->command, "check"))
         return check_log(o->path, o->compare, pixels, !topology_given);
     return replay(o, cfg, pixels);

@@ -71,7 +71,8 @@ static int parse(int argc, char **argv, trainer *t)
         .program = TRAINER_PROGRAM,
         .usage = "--run DIR [options]",
         .about = "The DFQ trainer daemon (paper section III-C, steps C-E). Listens on " DFQ_CHANNEL_TASK
-                 " (the world's task: its images\nmust be the size --topology takes; nothing is stored before it), "
+                 " (the world's task: its images\nmust be the size --topology takes, half of it with --frames 2, whose pairs of an\n"
+                 "episode's consecutive images the agent acts on too; nothing is stored before it), "
                  DFQ_CHANNEL_TRANSITION ",\n" DFQ_CHANNEL_MODEL_REQUEST " and " DFQ_CHANNEL_STATUS_REQUEST
                  "; publishes " DFQ_CHANNEL_TRAINER_STATE " (acknowledgements),\n" DFQ_CHANNEL_MODEL_CHUNK ", " DFQ_CHANNEL_UPDATE " and " DFQ_CHANNEL_STATUS
                  ". Stores every transition in DIR/transitions.lcmlog\n"
@@ -90,10 +91,6 @@ static int parse(int argc, char **argv, trainer *t)
         fprintf(stderr, TRAINER_PROGRAM ": --run DIR is required (try --help)\n");
         rc = DFQ_OPTS_USAGE;
     }
-    if (!rc && t->cfg.frames != 1) { /* the agent does not build the pairs yet */
-        fprintf(stderr, TRAINER_PROGRAM ": --frames 2 runs in process only (dfq-experiment) for now\n");
-        rc = DFQ_OPTS_USAGE;
-    }
     return rc;
 }
 
@@ -109,7 +106,7 @@ static int prepare(trainer *t)
         fprintf(stderr, TRAINER_PROGRAM ": %s\n", dfq_strerror(rc));
         return rc == DFQ_ERR_INVALID || rc == DFQ_ERR_MALFORMED ? 2 : 1;
     }
-    t->pixels = dfq_net_inputs(dfq_loop_autoencoder(t->work.loop));
+    t->pixels = dfq_loop_pixels(t->work.loop); /* --frames 2: half the autoencoder's inputs */
     if (dfq_daemon_install_signals() != 0) {
         fprintf(stderr, TRAINER_PROGRAM ": cannot install signal handlers\n");
         return 1;

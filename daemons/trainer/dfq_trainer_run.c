@@ -110,6 +110,8 @@ static void format_config(const dfq_loop_config *c, const char *updates, char *b
     size_t n = strlen(buf);
     if (c->velocity && n < size) /* only when set: the files of runs without it stay as they were */
         n += (size_t)snprintf(buf + n, size - n, "velocity=1\n");
+    if (c->frames != 1 && n < size) /* likewise */
+        n += (size_t)snprintf(buf + n, size - n, "frames=%zu\n", c->frames);
     if (c->refit_growth > 0 && n < size) /* likewise */
         n += (size_t)snprintf(buf + n, size - n, "refit_growth=%g\n", c->refit_growth);
     if (c->accept != DFQ_LOOP_ACCEPT_RECONSTRUCTION && n < size) /* likewise */

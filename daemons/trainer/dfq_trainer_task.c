@@ -62,8 +62,8 @@ static const char *fits_options(const trainer *t, const dfq_proto_task *v, char 
     size_t pixels = (size_t)v->width * (size_t)v->height;
     if (pixels == t->pixels)
         return NULL;
-    snprintf(buf, n, "its %d x %d images have %zu pixels, but --topology %.120s takes %zu", v->width, v->height, pixels,
-             t->cfg.topology, t->pixels);
+    snprintf(buf, n, "its %d x %d images have %zu pixels, but --topology %.120s takes %zu%s", v->width, v->height, pixels,
+             t->cfg.topology, t->pixels, t->cfg.frames == 2 ? " a frame (--frames 2)" : "");
     return buf;
 }
 

@@ -70,8 +70,8 @@ static const dfq_opt after_autoencoder[] = {
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, frames, "frames", 1, 2, "N",
                       "the autoencoder's input: 1 image, or 2: the episode's\n"
                       "previous and current image stacked vertically (the\n"
-                      "topology takes W x 2H; in process only; not yet\n"
-                      "measured)"),
+                      "topology takes W x 2H; the agent acts on the same\n"
+                      "pairs; not yet measured)"),
 };
 #undef C
 
