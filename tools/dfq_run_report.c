@@ -18,6 +18,7 @@
 #include "dfq_cli.h"
 #include "dfq_channels.h"
 #include "dfq_error.h"
+#include "dfq_frames.h"
 #include "dfq_eventlog.h"
 #include "dfq_model.h"
 #include "dfq_options.h"
@@ -108,12 +109,13 @@ static int read_csv(const char *path, table *t)
 static double cell(const table *t, size_t row, size_t col) { return t->v[row * t->cols + col]; }
 
 /* The log's observations, stored once per image as the loop stores them: their codes under
- * the latest encoder, their true states and predecessors, and the task the log recorded. */
+ * the latest encoder (of the pairs of frames the loop builds if it takes two, dfq_frames.h),
+ * their true states and predecessors, and the task the log recorded. */
 typedef struct codes {
     dfq_policy *policy;
-    size_t pixels, d, n, cap, encoded, z_cap;
+    size_t pixels, d, n, cap, encoded, z_cap; /* pixels: the encoder's inputs */
     uint8_t *batch, last[4096];
-    int have_last;
+    int have_last, last_ended;
     float *z; /* [encoded][d] */
     dfq_report_states states;
     int have_task, maze;
@@ -133,13 +135,17 @@ static void flush_batch(codes *c)
     c->n = 0;
 }
 
-/* Stores an image with its state (NULL: none) and predecessor. */
-static void add_image(codes *c, const uint8_t *px, const dfq_proto_obs *o, size_t pred)
+/* Stores an image with its state (NULL: none) and predecessor; with two frames the encoder's
+ * input is the pair (previous, px) (previous NULL: an episode's start, px twice). */
+static void add_image(codes *c, const uint8_t *previous, const uint8_t *px, const dfq_proto_obs *o, size_t pred)
 {
     double state[2] = {o->true_x, o->true_y};
     if (!c->rc)
         c->rc = dfq_report_states_add(&c->states, o->has_true_state ? state : NULL, pred);
-    memcpy(c->batch + c->n * c->pixels, px, c->pixels);
+    if (dfq_frames_per_input(c->pixels, (size_t)o->num_pixels) == 2)
+        dfq_frames_stack(previous, px, (size_t)o->num_pixels, c->batch + c->n * c->pixels);
+    else
+        memcpy(c->batch + c->n * c->pixels, px, c->pixels);
     if (++c->n == c->cap)
         flush_batch(c);
 }
@@ -166,14 +172,19 @@ static int on_event(void *user, const dfq_eventlog_event *ev)
     if (!strcmp(ev->channel, DFQ_CHANNEL_TASK))
         take_task(c, ev);
     int ours = !strcmp(ev->channel, DFQ_CHANNEL_TRANSITION) || !strcmp(ev->channel, DFQ_CHANNEL_FLEET_TRANSITION);
-    if (!ours || dfq_proto_parse_transition(ev->data, ev->size, &t) ||
-        dfq_proto_transition_check(&t, c->pixels))
+    if (!ours || dfq_proto_parse_transition(ev->data, ev->size, &t) || t.obs.num_pixels < 0)
         return 0;
-    if (!c->have_last || memcmp(c->last, t.obs.pixels, c->pixels) != 0)
-        add_image(c, t.obs.pixels, &t.obs, c->states.n); /* an episode's start */
-    add_image(c, t.next.pixels, &t.next, c->states.n - 1);
-    memcpy(c->last, t.next.pixels, c->pixels);
+    size_t frames = dfq_frames_per_input(c->pixels, (size_t)t.obs.num_pixels), px = c->pixels / (frames ? frames : 1);
+    if (!frames || dfq_proto_transition_check(&t, px))
+        return 0;
+    /* an episode's start, stored anew unless it is the last image (with two frames: only
+     * while the episode goes on), as dfq_loop_add_transition_images stores it */
+    if (!c->have_last || memcmp(c->last, t.obs.pixels, px) != 0 || (frames == 2 && c->last_ended))
+        add_image(c, NULL, t.obs.pixels, &t.obs, c->states.n);
+    add_image(c, t.obs.pixels, t.next.pixels, &t.next, c->states.n - 1);
+    memcpy(c->last, t.next.pixels, px);
     c->have_last = 1;
+    c->last_ended = t.terminal || t.timeout;
     return c->rc;
 }
 
@@ -208,7 +219,9 @@ static int maze_pictures(const options *o, dfq_policy *policy, const codes *c, i
     join(path, sizeof path, o->run, "feature_space.png");
     join(csv, sizeof csv, o->run, "feature_space.csv");
     dfq_sensor sensor = dfq_task_maze_sensor(o->noise);
-    if ((rc = dfq_report_feature_space(&sensor, policy, (uint64_t)o->seed + 77, text, csv, path))) {
+    /* the feature space encodes single images: not with two frames (as dfq-experiment) */
+    int single = dfq_policy_inputs(policy) == (size_t)sensor.width * (size_t)sensor.height;
+    if (single && (rc = dfq_report_feature_space(&sensor, policy, (uint64_t)o->seed + 77, text, csv, path))) {
         fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
         failed = 1;
     }
