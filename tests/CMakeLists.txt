@@ -94,7 +94,11 @@ if(TARGET dfq_daemon_common)
   # eval_outcomes reads the evaluations' steps from the run's bus log)
   add_executable(eval_outcomes eval_outcomes.c)
   target_link_libraries(eval_outcomes PRIVATE dfq_proto)
-  foreach(m noise_free match replay kill agent_kill flood slotcar)
+  # (frames, --frames 2 through the daemons: frames_actions replays the agent's greedy
+  # actions of a bus log on pairs of frames)
+  add_executable(frames_actions frames_actions.c)
+  target_link_libraries(frames_actions PRIVATE dfq_proto)
+  foreach(m noise_free match replay kill agent_kill flood slotcar frames)
     add_test(NAME daemons_${m} COMMAND ${PROJECT_SOURCE_DIR}/tools/dfq-netns
              ${CMAKE_CURRENT_SOURCE_DIR}/test_daemons.sh ${m} ${CMAKE_BINARY_DIR})
     set_tests_properties(daemons_${m} PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT

@@ -51,6 +51,14 @@
 #                                      the run folder and the slot car's for a new run whose
 #                                      --topology does not fit its images, and stops (exit 2) after
 #                                      --task-timeout; so does replay with such a topology (exit 2)
+#   test_daemons.sh frames BUILD       dfq-run --task slotcar --frames 2, 3 episodes, evaluated
+#                                      through the training world: the trainer records frames=2,
+#                                      its models take 48 x 64 (two 48 x 32 frames); every greedy
+#                                      action of the last evaluation (on the bus) is the last
+#                                      model's on the pair (previous, current) built here, and
+#                                      many differ from those on the image repeated; the report
+#                                      encodes one pair per stored observation; dfq-log replay
+#                                      gives the same models and refuses a one-frame topology
 #   test_daemons.sh gym BUILD          dfq-run --task gym:MountainCar-v0 (2 evaluation starts, a
 #                                      40-step cap, $DFQ_PYTHON): the task recorded (3 actions,
 #                                      40 x 30 images, success rule terminal), 80 transitions, a
@@ -667,6 +675,43 @@ slotcar)
   echo "PASS: slot car through the daemons: $n transitions of 48 x 32, task recorded, models replayed; mismatches refused"
   ;;
 
+frames)
+  car=(--task slotcar --frames 2 --grid 12 --seed 2 "${tfast[@]}")
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 3 --eval-world same "${car[@]}" \
+    > "$tmp/run.out" 2>&1 || { cat "$tmp/run.out"; fail "dfq-run --task slotcar --frames 2 failed"; }
+  grep -qx "frames=2" "$tmp/run/trainer-config.txt" || fail "trainer-config.txt does not record frames=2"
+  grep -q "dropped 0 malformed" "$tmp/run/logs/agent.err" || fail "the agent dropped observations as malformed"
+  [ "$(wc -l < "$tmp/run/curve.csv")" -eq 4 ] || fail "curve.csv: $(cat "$tmp/run/curve.csv")"
+  [ -f "$tmp/run/models/autoencoder-gen1.dfq" ] || fail "no trained generation"
+  "$dfqlog" check-models "$tmp/run/models" --topology 48x64,r9:16x22,64,2 > "$tmp/models.out" ||
+    { cat "$tmp/models.out"; fail "the models do not load"; }
+  starts=$(sed -n 's/.*step cap [0-9]*, \([0-9]*\) evaluation starts.*/\1/p' "$tmp/run/logs/agent.err" | head -n 1)
+  [ -n "$starts" ] || fail "no evaluation starts in the agent's log"
+  # the last evaluation's episodes (the bus's last), acted on by the last model: the pairs
+  # (frames_actions fails unless the model takes two frames of the bus's 48 x 32 images)
+  read -r steps agree differ < <("$build/tests/frames_actions" "$tmp/run/bus.lcmlog" "$tmp/run/models/latest.dfq" \
+    "$starts") || fail "frames_actions"
+  [ "$steps" -ge "$starts" ] && [ "$agree" = "$steps" ] ||
+    fail "of $steps greedy actions $agree are the model's on the pairs (previous, current)"
+  [ "$differ" -gt 0 ] || fail "no action differs on the image repeated: the test cannot tell the pairs apart"
+  # one row per stored observation (the curve's last count), each the code of its pair
+  obs=$(tail -n 1 "$tmp/run/curve.csv" | cut -d, -f6)
+  rows=$(($(wc -l < "$tmp/run/value_function.csv") - 1))
+  [ "$rows" -eq "$obs" ] || fail "value_function.csv has $rows rows for $obs stored observations"
+  "$dfqlog" replay "$tmp/run/transitions.lcmlog" --run "$tmp/rep" --topology 48x64,r9:16x22,64,2 "${car[@]:2}" \
+    --quiet > "$tmp/rep.out" 2>&1 || { cat "$tmp/rep.out"; fail "dfq-log replay --frames 2 failed"; }
+  same_models "$tmp/run" "$tmp/rep"
+  set +e
+  "$dfqlog" replay "$tmp/run/transitions.lcmlog" --run "$tmp/bad" --topology 48x32,r9:16x11,64,2 "${car[@]:2}" \
+    > "$tmp/bad.out" 2>&1
+  rc=$?
+  set -e
+  [ "$rc" -eq 2 ] && grep -q "the task's 48 x 32 images do not fit --topology 48x32" "$tmp/bad.out" ||
+    { cat "$tmp/bad.out"; fail "replay --frames 2 with a one-frame topology: status $rc"; }
+  echo "PASS: --frames 2 through the daemons: $agree of $steps greedy actions on the pairs ($differ other on" \
+       "the image repeated), $obs observations, models replayed"
+  ;;
+
 gym)
   "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --task gym:MountainCar-v0 --episodes 2 --seed 2 \
     --eval-starts 2 --step-cap 40 --velocity --grid 12 --first-training 40 "${tfast[@]:2}" > "$tmp/run.out" 2>&1 ||
@@ -704,7 +749,7 @@ gym)
   ;;
 
 *)
-  echo "usage: test_daemons.sh noise_free|match|gl_backends|replay|kill|agent_kill|flood|probe|slotcar|gym BUILD_DIR" >&2
+  echo "usage: test_daemons.sh noise_free|match|gl_backends|replay|kill|agent_kill|flood|probe|slotcar|frames|gym BUILD_DIR" >&2
   exit 2
   ;;
 esac
