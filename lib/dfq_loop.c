@@ -185,8 +185,9 @@ int dfq_loop_add_observation(dfq_loop *loop, const uint8_t *pixels, size_t *id)
     return DFQ_OK;
 }
 
-int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double reward, size_t to,
-                            unsigned flags)
+/* dfq_loop_add_transition; starts: from begins an episode, whatever the last transition. */
+static int store_transition(dfq_loop *loop, size_t from, int action, double reward, size_t to, unsigned flags,
+                            int starts)
 {
     if (!loop || from >= loop->n_obs || to >= loop->n_obs || action < 0 ||
         (size_t)action >= loop->cfg.actions || !isfinite(reward) ||
@@ -198,7 +199,7 @@ int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double rewa
         return rc;
     /* the episode goes on if from is the last transition's successor and that did not end */
     const stored_transition *last = loop->n_trans ? &loop->trans[loop->n_trans - 1] : NULL;
-    int continues = last && last->to == from && !(last->flags & (DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT));
+    int continues = !starts && last && last->to == from && !(last->flags & (DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT));
     size_t prev = continues ? last->from : from;
     rc = loop->cfg.accept != DFQ_LOOP_ACCEPT_TRIAL
              ? DFQ_OK
@@ -211,6 +212,12 @@ int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double rewa
     return DFQ_OK;
 }
 
+int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double reward, size_t to,
+                            unsigned flags)
+{
+    return store_transition(loop, from, action, reward, to, flags, 0);
+}
+
 int dfq_loop_add_transition_images(dfq_loop *loop, const uint8_t *from, int action,
                                    double reward, const uint8_t *to, unsigned flags, size_t *seq)
 {
@@ -218,11 +225,13 @@ int dfq_loop_add_transition_images(dfq_loop *loop, const uint8_t *from, int acti
         return DFQ_ERR_INVALID;
     size_t before_obs = loop->n_obs, id_from, id_to;
     int rc = DFQ_OK;
-    /* with two frames an image equal to the last one after an episode's end starts another
-     * episode and is stored again: its pair is (from, from), as dfq_act and the agent act on
-     * it, while the stored one's is (its predecessor, it) */
+    /* with two frames an image equal to the last one after an episode's end (or marked as a
+     * start) starts another episode and is stored again: its pair is (from, from), as dfq_act
+     * and the agent act on it, while the stored one's is (its predecessor, it) */
+    const int starts = (flags & DFQ_LOOP_EPISODE_START) != 0;
+    flags &= ~DFQ_LOOP_EPISODE_START;
     const stored_transition *last = loop->n_trans ? &loop->trans[loop->n_trans - 1] : NULL;
-    int new_episode = last && (last->flags & (DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT));
+    int new_episode = starts || (last && (last->flags & (DFQ_FQI_TERMINAL | DFQ_FQI_TIMEOUT)));
     if (loop->n_obs && !(loop->cfg.frames == 2 && new_episode) &&
         memcmp(loop->obs + (loop->n_obs - 1) * loop->pixels, from, loop->pixels) == 0)
         id_from = loop->n_obs - 1;
@@ -231,7 +240,7 @@ int dfq_loop_add_transition_images(dfq_loop *loop, const uint8_t *from, int acti
     if (!rc)
         rc = dfq_loop_add_observation(loop, to, &id_to);
     if (!rc)
-        rc = dfq_loop_add_transition(loop, id_from, action, reward, id_to, flags);
+        rc = store_transition(loop, id_from, action, reward, id_to, flags, starts);
     if (rc) {
         loop->n_obs = before_obs; /* all or nothing */
         return rc;

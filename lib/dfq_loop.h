@@ -214,7 +214,11 @@ int dfq_loop_add_transition(dfq_loop *loop, size_t from, int action, double rewa
 /* Stores a transition given by its two images; `from` is not stored again if it equals the
  * last stored observation (the previous step's successor; with frames 2 only while the
  * episode goes on, the last transition neither terminal nor a timeout: an episode's start
- * is paired with itself). *seq (may be NULL) gets the transition's index. */
+ * is paired with itself). flags: DFQ_FQI_TERMINAL/_TIMEOUT, and DFQ_LOOP_EPISODE_START if
+ * the caller knows that `from` starts an episode (the last one may have been given up
+ * without an end): then it never continues the last transition. *seq (may be NULL) gets the
+ * transition's index. */
+#define DFQ_LOOP_EPISODE_START 4u
 int dfq_loop_add_transition_images(dfq_loop *loop, const uint8_t *from, int action,
                                    double reward, const uint8_t *to, unsigned flags, size_t *seq);
 

@@ -36,10 +36,11 @@ typedef struct record {
     size_t n;
 } record;
 
-/* One episode of `steps` random images (the last transition terminal, or a timeout) into
- * loop and rec, starting at image `start` (NULL: a random one). */
-static void feed_episode_from(dfq_loop *loop, dfq_rng *rng, const uint8_t *start, int steps, unsigned last_flag,
-                              record *rec)
+/* One episode of `steps` random images into loop and rec, starting at image `start` (NULL: a
+ * random one), its first transition's flags first_flag, its last's last_flag (terminal, a
+ * timeout, or 0: given up). */
+static void feed_episode_from(dfq_loop *loop, dfq_rng *rng, const uint8_t *start, int steps, unsigned first_flag,
+                              unsigned last_flag, record *rec)
 {
     uint8_t img[PX], next[PX];
     for (size_t i = 0; i < PX; i++)
@@ -52,7 +53,7 @@ static void feed_episode_from(dfq_loop *loop, dfq_rng *rng, const uint8_t *start
     for (int k = 0; k < steps; k++) {
         for (size_t i = 0; i < PX; i++)
             next[i] = (uint8_t)dfq_rng_below(rng, 256);
-        unsigned flags = k == steps - 1 ? last_flag : 0;
+        unsigned flags = (k == steps - 1 ? last_flag : 0) | (k == 0 ? first_flag : 0);
         ck_assert_int_eq(dfq_loop_add_transition_images(loop, img, (int)(k % 4), -1.0, next, flags, NULL),
                          DFQ_OK);
         ck_assert_uint_lt(rec->n, MAX_OBS);
@@ -68,7 +69,7 @@ static void feed_episode_from(dfq_loop *loop, dfq_rng *rng, const uint8_t *start
 
 static void feed_episode(dfq_loop *loop, dfq_rng *rng, int steps, record *rec)
 {
-    feed_episode_from(loop, rng, NULL, steps, DFQ_FQI_TERMINAL, rec);
+    feed_episode_from(loop, rng, NULL, steps, 0, DFQ_FQI_TERMINAL, rec);
 }
 
 static void as_floats(const uint8_t *bytes, size_t n, float *x)
@@ -147,8 +148,9 @@ END_TEST
 
 /* An episode that starts on the image the last one ended on (byte for byte: a noise-free
  * world back in the same state) is acted on as (s0, s0); the loop stores that start again,
- * so its code is the one of (s0, s0), not of (the last episode's previous image, s0). With
- * one frame the image is still stored once. */
+ * so its code is the one of (s0, s0), not of (the last episode's previous image, s0); so
+ * after an episode given up without an end when the start is marked (DFQ_LOOP_EPISODE_START,
+ * as the trainer marks a step 0). With one frame the image is still stored once. */
 START_TEST(a_start_on_the_last_image_is_paired_with_itself)
 {
     dfq_loop_config cfg;
@@ -159,12 +161,16 @@ START_TEST(a_start_on_the_last_image_is_paired_with_itself)
     rec.n = 0;
     dfq_rng rng;
     dfq_rng_seed(&rng, 4);
-    feed_episode_from(loop, &rng, NULL, 4, DFQ_FQI_TIMEOUT, &rec);
-    feed_episode_from(loop, &rng, rec.image[rec.n - 1], 4, DFQ_FQI_TERMINAL, &rec);
-    feed_episode_from(loop, &rng, rec.image[rec.n - 1], 5, DFQ_FQI_TIMEOUT, &rec); /* 15: trains */
+    feed_episode_from(loop, &rng, NULL, 4, 0, DFQ_FQI_TIMEOUT, &rec);
+    feed_episode_from(loop, &rng, rec.image[rec.n - 1], 4, 0, DFQ_FQI_TERMINAL, &rec);
+    feed_episode_from(loop, &rng, rec.image[rec.n - 1], 5, 0, DFQ_FQI_TIMEOUT, &rec); /* 15: trains */
     dfq_loop_report r;
     ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
     ck_assert_int_eq(r.trained, 1);
+    check_codes(loop, &rec);
+    feed_episode_from(loop, &rng, NULL, 3, 0, 0, &rec); /* given up */
+    feed_episode_from(loop, &rng, rec.image[rec.n - 1], 3, DFQ_LOOP_EPISODE_START, DFQ_FQI_TIMEOUT, &rec);
+    ck_assert_int_eq(dfq_loop_update(loop, &r), DFQ_OK);
     check_codes(loop, &rec);
     dfq_loop_destroy(loop);
     /* one frame: the same images, the starts not stored again (and the results as before) */
@@ -172,8 +178,8 @@ START_TEST(a_start_on_the_last_image_is_paired_with_itself)
     cfg.frames = 1;
     strcpy(cfg.topology, "6x4,12,2");
     ck_assert_int_eq(dfq_loop_create(&loop, &cfg), DFQ_OK);
-    ck_assert_uint_eq(rec.n, 16); /* episodes at observations 0-4, 5-9 and 10-15 */
-    for (size_t k = 0; k + 1 < rec.n; k++) {
+    ck_assert_uint_eq(rec.n, 24); /* the first three episodes: observations 0-4, 5-9, 10-15 */
+    for (size_t k = 0; k + 1 < 16; k++) {
         if (k == 4 || k == 9)
             continue; /* k + 1: an episode's start */
         unsigned flags = k == 3 || k == 14 ? DFQ_FQI_TIMEOUT : k == 8 ? DFQ_FQI_TERMINAL : 0;

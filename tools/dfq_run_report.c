@@ -178,8 +178,8 @@ static int on_event(void *user, const dfq_eventlog_event *ev)
     if (!frames || dfq_proto_transition_check(&t, px))
         return 0;
     /* an episode's start, stored anew unless it is the last image (with two frames: only
-     * while the episode goes on), as dfq_loop_add_transition_images stores it */
-    if (!c->have_last || memcmp(c->last, t.obs.pixels, px) != 0 || (frames == 2 && c->last_ended))
+     * while the episode goes on, not at a step 0), as the trainer stores it */
+    if (!c->have_last || memcmp(c->last, t.obs.pixels, px) != 0 || (frames == 2 && (c->last_ended || t.obs.step == 0)))
         add_image(c, NULL, t.obs.pixels, &t.obs, c->states.n);
     add_image(c, t.obs.pixels, t.next.pixels, &t.next, c->states.n - 1);
     memcpy(c->last, t.next.pixels, px);

@@ -219,7 +219,9 @@ int trainer_add_transition(dfq_loop *loop, const uint8_t *raw, size_t size)
     dfq_proto_transition v;
     if (dfq_proto_parse_transition(raw, size, &v))
         return DFQ_ERR_MALFORMED;
-    unsigned flags = (v.terminal ? DFQ_FQI_TERMINAL : 0) | (v.timeout ? DFQ_FQI_TIMEOUT : 0);
+    /* step 0: an episode's start, also after one the agent gave up without an end */
+    unsigned flags = (v.terminal ? DFQ_FQI_TERMINAL : 0) | (v.timeout ? DFQ_FQI_TIMEOUT : 0) |
+                     (v.obs.step == 0 ? DFQ_LOOP_EPISODE_START : 0);
     return dfq_loop_add_transition_images(loop, v.obs.pixels, v.action, v.reward, v.next.pixels, flags, NULL);
 }
 
