@@ -58,7 +58,10 @@
 #                                      model's on the pair (previous, current) built here, and
 #                                      many differ from those on the image repeated; the report
 #                                      encodes one pair per stored observation; dfq-log replay
-#                                      gives the same models and refuses a one-frame topology
+#                                      gives the same models and refuses a one-frame topology;
+#                                      and the maze with --frames 2 in sync mode with the
+#                                      in-process evaluation gives dfq-experiment's learning
+#                                      curve and models, bit for bit (as match)
 #   test_daemons.sh gym BUILD          dfq-run --task gym:MountainCar-v0 (2 evaluation starts, a
 #                                      40-step cap, $DFQ_PYTHON): the task recorded (3 actions,
 #                                      40 x 30 images, success rule terminal), 80 transitions, a
@@ -710,6 +713,21 @@ frames)
     { cat "$tmp/bad.out"; fail "replay --frames 2 with a one-frame topology: status $rc"; }
   echo "PASS: --frames 2 through the daemons: $agree of $steps greedy actions on the pairs ($differ other on" \
        "the image repeated), $obs observations, models replayed"
+  maze=(--noise 0.1 --episodes 16 --seed 2 "${fast[@]}" --frames 2 --topology 30x60,r9:15x30,64,2)
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/maze" --eval local "${maze[@]}" > "$tmp/maze.out" 2>&1 ||
+    { cat "$tmp/maze.out"; fail "dfq-run --frames 2 (maze) failed"; }
+  "$build/tools/dfq-experiment" --out "$tmp/mazeref" "${maze[@]}" > "$tmp/mazeref.out" 2>&1 ||
+    { cat "$tmp/mazeref.out"; fail "dfq-experiment --frames 2 failed"; }
+  [ "$(wc -l < "$tmp/mazeref/curve.csv")" -eq 17 ] || fail "dfq-experiment wrote $(wc -l < "$tmp/mazeref/curve.csv") lines"
+  diff <(cut -d, -f1-8 "$tmp/mazeref/curve.csv") <(cut -d, -f1-8 "$tmp/maze/curve.csv") ||
+    fail "the daemons' learning curve with --frames 2 differs from dfq-experiment's"
+  n=0
+  for f in "$tmp"/mazeref/models/*.dfq; do
+    cmp "$f" "$tmp/maze/models/$(basename "$f")" || fail "model $(basename "$f") differs"
+    n=$((n + 1))
+  done
+  [ "$n" -ge 2 ] || fail "only $n model files to compare"
+  echo "PASS: the maze with --frames 2: learning curve and $n model files identical to dfq-experiment's"
   ;;
 
 gym)
