@@ -170,6 +170,26 @@ same_models() { # DIR_A DIR_B: identical updates and identical model files
   done
 }
 
+# dfq-experiment with the options of the array named $1, into $tmp/$3, gives the daemons' run
+# $tmp/$2: the same learning curve of 16 episodes (its first 8 columns: the later ones are
+# wall times) and model files, at least $4 of them, bit for bit; their count into n
+as_experiment() {
+  local -n exp_opts=$1
+  local live=$tmp/$2 ref=$tmp/$3 f
+  "$build/tools/dfq-experiment" --out "$ref" "${exp_opts[@]}" > "$ref.out" 2>&1 ||
+    { cat "$ref.out"; fail "dfq-experiment failed"; }
+  cut -d, -f1-8 "$ref/curve.csv" > "$ref.csv"
+  cut -d, -f1-8 "$live/curve.csv" > "$live.csv"
+  [ "$(wc -l < "$ref.csv")" -eq 17 ] || fail "dfq-experiment wrote $(wc -l < "$ref.csv") lines"
+  diff "$ref.csv" "$live.csv" || fail "the daemons' learning curve differs from dfq-experiment's"
+  n=0
+  for f in "$ref"/models/*.dfq; do
+    cmp "$f" "$live/models/$(basename "$f")" || fail "model $(basename "$f") differs"
+    n=$((n + 1))
+  done
+  [ "$n" -ge "$4" ] || fail "only $n model files to compare"
+}
+
 # dfq-log check passes LOG ($1) and names $2; prints its line (transitions: its count)
 checked() {
   "$dfqlog" check "$1" > "$tmp/check.out" 2>&1 || { cat "$tmp/check.out"; fail "dfq-log check $1"; }
@@ -209,18 +229,7 @@ match)
   [ -n "$steps" ] && [ -n "$acting" ] || fail "no step count or acting time in the agent's log and summary"
   awk -v n="$steps" -v a="$acting" 'BEGIN { exit !(a >= 0.75 * 0.02 * n) }' ||
     fail "$steps steps took $acting s of acting with --step-period 0.02"
-  "$build/tools/dfq-experiment" --out "$tmp/ref" "${opts[@]}" > "$tmp/ref.out" 2>&1 ||
-    { cat "$tmp/ref.out"; fail "dfq-experiment failed"; }
-  cut -d, -f1-8 "$tmp/ref/curve.csv" > "$tmp/ref.csv"
-  cut -d, -f1-8 "$tmp/live/curve.csv" > "$tmp/live.csv"
-  [ "$(wc -l < "$tmp/ref.csv")" -eq 17 ] || fail "dfq-experiment wrote $(wc -l < "$tmp/ref.csv") lines"
-  diff "$tmp/ref.csv" "$tmp/live.csv" || fail "the daemons' learning curve differs from dfq-experiment's"
-  n=0
-  for f in "$tmp"/ref/models/*.dfq; do
-    cmp "$f" "$tmp/live/models/$(basename "$f")" || fail "model $(basename "$f") differs"
-    n=$((n + 1))
-  done
-  [ "$n" -ge 4 ] || fail "only $n model files to compare"
+  as_experiment opts live ref 4
   echo "PASS: 16 episodes at 20 ms a step ($steps steps, $acting s acting), learning curve and $n model files identical to dfq-experiment's"
   ;;
 
@@ -716,17 +725,7 @@ frames)
   maze=(--noise 0.1 --episodes 16 --seed 2 "${fast[@]}" --frames 2 --topology 30x60,r9:15x30,64,2)
   "$root/tools/dfq-run" --build "$build" --out "$tmp/maze" --eval local "${maze[@]}" > "$tmp/maze.out" 2>&1 ||
     { cat "$tmp/maze.out"; fail "dfq-run --frames 2 (maze) failed"; }
-  "$build/tools/dfq-experiment" --out "$tmp/mazeref" "${maze[@]}" > "$tmp/mazeref.out" 2>&1 ||
-    { cat "$tmp/mazeref.out"; fail "dfq-experiment --frames 2 failed"; }
-  [ "$(wc -l < "$tmp/mazeref/curve.csv")" -eq 17 ] || fail "dfq-experiment wrote $(wc -l < "$tmp/mazeref/curve.csv") lines"
-  diff <(cut -d, -f1-8 "$tmp/mazeref/curve.csv") <(cut -d, -f1-8 "$tmp/maze/curve.csv") ||
-    fail "the daemons' learning curve with --frames 2 differs from dfq-experiment's"
-  n=0
-  for f in "$tmp"/mazeref/models/*.dfq; do
-    cmp "$f" "$tmp/maze/models/$(basename "$f")" || fail "model $(basename "$f") differs"
-    n=$((n + 1))
-  done
-  [ "$n" -ge 2 ] || fail "only $n model files to compare"
+  as_experiment maze maze mazeref 2
   echo "PASS: the maze with --frames 2: learning curve and $n model files identical to dfq-experiment's"
   ;;
 
