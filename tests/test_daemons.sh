@@ -51,6 +51,17 @@
 #                                      the run folder and the slot car's for a new run whose
 #                                      --topology does not fit its images, and stops (exit 2) after
 #                                      --task-timeout; so does replay with such a topology (exit 2)
+#   test_daemons.sh frames BUILD       dfq-run --task slotcar --frames 2, 3 episodes, evaluated
+#                                      through the training world: the trainer records frames=2,
+#                                      its models take 48 x 64 (two 48 x 32 frames); every greedy
+#                                      action of the last evaluation (on the bus) is the last
+#                                      model's on the pair (previous, current) built here, and
+#                                      many differ from those on the image repeated; the report
+#                                      encodes one pair per stored observation; dfq-log replay
+#                                      gives the same models and refuses a one-frame topology;
+#                                      and the maze with --frames 2 in sync mode with the
+#                                      in-process evaluation gives dfq-experiment's learning
+#                                      curve and models, bit for bit (as match)
 #   test_daemons.sh gym BUILD          dfq-run --task gym:MountainCar-v0 (2 evaluation starts, a
 #                                      40-step cap, $DFQ_PYTHON): the task recorded (3 actions,
 #                                      40 x 30 images, success rule terminal), 80 transitions, a
@@ -159,6 +170,26 @@ same_models() { # DIR_A DIR_B: identical updates and identical model files
   done
 }
 
+# dfq-experiment with the options of the array named $1, into $tmp/$3, gives the daemons' run
+# $tmp/$2: the same learning curve of 16 episodes (its first 8 columns: the later ones are
+# wall times) and model files, at least $4 of them, bit for bit; their count into n
+as_experiment() {
+  local -n exp_opts=$1
+  local live=$tmp/$2 ref=$tmp/$3 f
+  "$build/tools/dfq-experiment" --out "$ref" "${exp_opts[@]}" > "$ref.out" 2>&1 ||
+    { cat "$ref.out"; fail "dfq-experiment failed"; }
+  cut -d, -f1-8 "$ref/curve.csv" > "$ref.csv"
+  cut -d, -f1-8 "$live/curve.csv" > "$live.csv"
+  [ "$(wc -l < "$ref.csv")" -eq 17 ] || fail "dfq-experiment wrote $(wc -l < "$ref.csv") lines"
+  diff "$ref.csv" "$live.csv" || fail "the daemons' learning curve differs from dfq-experiment's"
+  n=0
+  for f in "$ref"/models/*.dfq; do
+    cmp "$f" "$live/models/$(basename "$f")" || fail "model $(basename "$f") differs"
+    n=$((n + 1))
+  done
+  [ "$n" -ge "$4" ] || fail "only $n model files to compare"
+}
+
 # dfq-log check passes LOG ($1) and names $2; prints its line (transitions: its count)
 checked() {
   "$dfqlog" check "$1" > "$tmp/check.out" 2>&1 || { cat "$tmp/check.out"; fail "dfq-log check $1"; }
@@ -198,18 +229,7 @@ match)
   [ -n "$steps" ] && [ -n "$acting" ] || fail "no step count or acting time in the agent's log and summary"
   awk -v n="$steps" -v a="$acting" 'BEGIN { exit !(a >= 0.75 * 0.02 * n) }' ||
     fail "$steps steps took $acting s of acting with --step-period 0.02"
-  "$build/tools/dfq-experiment" --out "$tmp/ref" "${opts[@]}" > "$tmp/ref.out" 2>&1 ||
-    { cat "$tmp/ref.out"; fail "dfq-experiment failed"; }
-  cut -d, -f1-8 "$tmp/ref/curve.csv" > "$tmp/ref.csv"
-  cut -d, -f1-8 "$tmp/live/curve.csv" > "$tmp/live.csv"
-  [ "$(wc -l < "$tmp/ref.csv")" -eq 17 ] || fail "dfq-experiment wrote $(wc -l < "$tmp/ref.csv") lines"
-  diff "$tmp/ref.csv" "$tmp/live.csv" || fail "the daemons' learning curve differs from dfq-experiment's"
-  n=0
-  for f in "$tmp"/ref/models/*.dfq; do
-    cmp "$f" "$tmp/live/models/$(basename "$f")" || fail "model $(basename "$f") differs"
-    n=$((n + 1))
-  done
-  [ "$n" -ge 4 ] || fail "only $n model files to compare"
+  as_experiment opts live ref 4
   echo "PASS: 16 episodes at 20 ms a step ($steps steps, $acting s acting), learning curve and $n model files identical to dfq-experiment's"
   ;;
 
@@ -667,6 +687,48 @@ slotcar)
   echo "PASS: slot car through the daemons: $n transitions of 48 x 32, task recorded, models replayed; mismatches refused"
   ;;
 
+frames)
+  car=(--task slotcar --frames 2 --grid 12 --seed 2 "${tfast[@]}")
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 3 --eval-world same "${car[@]}" \
+    > "$tmp/run.out" 2>&1 || { cat "$tmp/run.out"; fail "dfq-run --task slotcar --frames 2 failed"; }
+  grep -qx "frames=2" "$tmp/run/trainer-config.txt" || fail "trainer-config.txt does not record frames=2"
+  grep -q "dropped 0 malformed" "$tmp/run/logs/agent.err" || fail "the agent dropped observations as malformed"
+  [ "$(wc -l < "$tmp/run/curve.csv")" -eq 4 ] || fail "curve.csv: $(cat "$tmp/run/curve.csv")"
+  [ -f "$tmp/run/models/autoencoder-gen1.dfq" ] || fail "no trained generation"
+  "$dfqlog" check-models "$tmp/run/models" --topology 48x64,r9:16x22,64,2 > "$tmp/models.out" ||
+    { cat "$tmp/models.out"; fail "the models do not load"; }
+  starts=$(sed -n 's/.*step cap [0-9]*, \([0-9]*\) evaluation starts.*/\1/p' "$tmp/run/logs/agent.err" | head -n 1)
+  [ -n "$starts" ] || fail "no evaluation starts in the agent's log"
+  # the last evaluation's episodes (the bus's last), acted on by the last model: the pairs
+  # (frames_actions fails unless the model takes two frames of the bus's 48 x 32 images)
+  read -r steps agree differ < <("$build/tests/frames_actions" "$tmp/run/bus.lcmlog" "$tmp/run/models/latest.dfq" \
+    "$starts") || fail "frames_actions"
+  [ "$steps" -ge "$starts" ] && [ "$agree" = "$steps" ] ||
+    fail "of $steps greedy actions $agree are the model's on the pairs (previous, current)"
+  [ "$differ" -gt 0 ] || fail "no action differs on the image repeated: the test cannot tell the pairs apart"
+  # one row per stored observation (the curve's last count), each the code of its pair
+  obs=$(tail -n 1 "$tmp/run/curve.csv" | cut -d, -f6)
+  rows=$(($(wc -l < "$tmp/run/value_function.csv") - 1))
+  [ "$rows" -eq "$obs" ] || fail "value_function.csv has $rows rows for $obs stored observations"
+  "$dfqlog" replay "$tmp/run/transitions.lcmlog" --run "$tmp/rep" --topology 48x64,r9:16x22,64,2 "${car[@]:2}" \
+    --quiet > "$tmp/rep.out" 2>&1 || { cat "$tmp/rep.out"; fail "dfq-log replay --frames 2 failed"; }
+  same_models "$tmp/run" "$tmp/rep"
+  set +e
+  "$dfqlog" replay "$tmp/run/transitions.lcmlog" --run "$tmp/bad" --topology 48x32,r9:16x11,64,2 "${car[@]:2}" \
+    > "$tmp/bad.out" 2>&1
+  rc=$?
+  set -e
+  [ "$rc" -eq 2 ] && grep -q "the task's 48 x 32 images do not fit --topology 48x32" "$tmp/bad.out" ||
+    { cat "$tmp/bad.out"; fail "replay --frames 2 with a one-frame topology: status $rc"; }
+  echo "PASS: --frames 2 through the daemons: $agree of $steps greedy actions on the pairs ($differ other on" \
+       "the image repeated), $obs observations, models replayed"
+  maze=(--noise 0.1 --episodes 16 --seed 2 "${fast[@]}" --frames 2 --topology 30x60,r9:15x30,64,2)
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/maze" --eval local "${maze[@]}" > "$tmp/maze.out" 2>&1 ||
+    { cat "$tmp/maze.out"; fail "dfq-run --frames 2 (maze) failed"; }
+  as_experiment maze maze mazeref 2
+  echo "PASS: the maze with --frames 2: learning curve and $n model files identical to dfq-experiment's"
+  ;;
+
 gym)
   "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --task gym:MountainCar-v0 --episodes 2 --seed 2 \
     --eval-starts 2 --step-cap 40 --velocity --grid 12 --first-training 40 "${tfast[@]:2}" > "$tmp/run.out" 2>&1 ||
@@ -704,7 +766,7 @@ gym)
   ;;
 
 *)
-  echo "usage: test_daemons.sh noise_free|match|gl_backends|replay|kill|agent_kill|flood|probe|slotcar|gym BUILD_DIR" >&2
+  echo "usage: test_daemons.sh noise_free|match|gl_backends|replay|kill|agent_kill|flood|probe|slotcar|frames|gym BUILD_DIR" >&2
   exit 2
   ;;
 esac

@@ -110,6 +110,8 @@ static void format_config(const dfq_loop_config *c, const char *updates, char *b
     size_t n = strlen(buf);
     if (c->velocity && n < size) /* only when set: the files of runs without it stay as they were */
         n += (size_t)snprintf(buf + n, size - n, "velocity=1\n");
+    if (c->frames != 1 && n < size) /* likewise */
+        n += (size_t)snprintf(buf + n, size - n, "frames=%zu\n", c->frames);
     if (c->refit_growth > 0 && n < size) /* likewise */
         n += (size_t)snprintf(buf + n, size - n, "refit_growth=%g\n", c->refit_growth);
     if (c->accept != DFQ_LOOP_ACCEPT_RECONSTRUCTION && n < size) /* likewise */
@@ -217,7 +219,9 @@ int trainer_add_transition(dfq_loop *loop, const uint8_t *raw, size_t size)
     dfq_proto_transition v;
     if (dfq_proto_parse_transition(raw, size, &v))
         return DFQ_ERR_MALFORMED;
-    unsigned flags = (v.terminal ? DFQ_FQI_TERMINAL : 0) | (v.timeout ? DFQ_FQI_TIMEOUT : 0);
+    /* step 0: an episode's start, also after one the agent gave up without an end */
+    unsigned flags = (v.terminal ? DFQ_FQI_TERMINAL : 0) | (v.timeout ? DFQ_FQI_TIMEOUT : 0) |
+                     (v.obs.step == 0 ? DFQ_LOOP_EPISODE_START : 0);
     return dfq_loop_add_transition_images(loop, v.obs.pixels, v.action, v.reward, v.next.pixels, flags, NULL);
 }
 
