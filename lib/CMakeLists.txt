@@ -4,10 +4,11 @@
 # (shared) and dfq::dfq_static; the same names exist as aliases for add_subdirectory users.
 file(GLOB DFQ_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 # The public headers, installed into include/dfq: everything but the kernels' and the
-# approximator's internals.
+# approximator's and the loop's internals.
 file(GLOB DFQ_PUBLIC_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
 list(REMOVE_ITEM DFQ_PUBLIC_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/dfq_kernel.h
-     ${CMAKE_CURRENT_SOURCE_DIR}/dfq_pool.h ${CMAKE_CURRENT_SOURCE_DIR}/dfq_approx_internal.h)
+     ${CMAKE_CURRENT_SOURCE_DIR}/dfq_pool.h ${CMAKE_CURRENT_SOURCE_DIR}/dfq_approx_internal.h
+     ${CMAKE_CURRENT_SOURCE_DIR}/dfq_loop_internal.h)
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/include)
 configure_file(dfq_version.h.in ${gen_dir}/dfq_version.h @ONLY)
 list(APPEND DFQ_PUBLIC_HEADERS ${gen_dir}/dfq_version.h)

@@ -1,5 +1,6 @@
 /* dfq_loop.c: storage of observations and transitions, the re-training schedule, encoding,
- * FQI and Q transfer of the DFQ loop (dfq_loop.h). */
+ * FQI and Q transfer of the DFQ loop (dfq_loop.h); the held-out residual of
+ * DFQ_LOOP_ACCEPT_RESIDUAL is in dfq_loop_residual.c. */
 #include "dfq_loop.h"
 
 #include <math.h>
@@ -12,40 +13,8 @@
 #include "dfq_frames.h"
 #include "dfq_geometry.h"
 #include "dfq_model.h"
+#include "dfq_loop_internal.h"
 #include "dfq_trial.h"
-
-typedef struct stored_transition {
-    uint32_t prev, from, to; /* prev: from's predecessor in its episode (from at its start) */
-    float reward;
-    uint8_t action, flags;
-} stored_transition;
-
-struct dfq_loop {
-    dfq_loop_config cfg;
-    size_t pixels;          /* per observation */
-    size_t code_dim;
-    size_t feature_dim;     /* code_dim, or 2 x code_dim with velocity features */
-    uint8_t *obs;           /* [obs_cap][pixels] */
-    size_t n_obs, obs_cap;
-    stored_transition *trans;
-    size_t n_trans, trans_cap;
-    dfq_net *ae, *encoder;
-    dfq_encoder *fast;      /* the encoder, one image at a time (as the agent's policy) */
-    int generation;
-    size_t trained_at, next_training;
-    float *codes;           /* [obs_cap][code_dim] */
-    size_t encoded;
-    float *old_codes;       /* codes of the previous generation, for transfer */
-    dfq_approx *q, *old_q;
-    size_t geometry_at, old_geometry_at; /* observations when q's, old_q's geometry was fitted */
-    /* DFQ_LOOP_ACCEPT_TRIAL: the training episodes' returns, stamped with the feature space
-     * that acted (`acting`; a new stamp for each one installed); during a trial the previous
-     * autoencoder (its approximator is old_q) and its stamp */
-    dfq_trial_ledger returns;
-    uint32_t acting, stamps;
-    dfq_net *trial_previous;
-    uint32_t trial_previous_stamp;
-};
 
 void dfq_loop_config_default(dfq_loop_config *cfg)
 {
@@ -312,18 +281,42 @@ static float *observations_as_floats(const dfq_loop *loop)
     return c.x;
 }
 
-static int compare_residuals(const dfq_loop *loop, const dfq_net *candidate, dfq_loop_report *r);
-
-/* 1 if the held-out residuals do not tell the feature spaces apart: either is NaN, or they
- * are equal to 1e-6 of the larger (before the data reach the goal every Q-function is the
- * constant -1 / (1 - gamma), whatever the space, and both residuals are 0). */
-static int residuals_tie(const dfq_loop_report *r)
+/* Makes the candidate `ae` (taken over: destroyed on failure) the current feature space, the
+ * next generation, in an update whose observations all have their codes in the current one:
+ * those codes and the approximator are kept for the transfer (old_codes, old_q). With
+ * on_trial the previous autoencoder is kept alongside (trial_previous) until the trial ends,
+ * else destroyed. */
+static int install_candidate(dfq_loop *loop, dfq_net *ae, int on_trial)
 {
-    double a = r->residual_current, b = r->residual_candidate;
-    if (isnan(a) || isnan(b))
-        return 1;
-    double scale = fabs(a) > fabs(b) ? fabs(a) : fabs(b);
-    return fabs(a - b) <= 1e-6 * scale + 1e-12;
+    if (!loop->old_codes) {
+        loop->old_codes = dfq_alloc(loop->obs_cap * loop->code_dim * sizeof(float));
+        if (!loop->old_codes) {
+            dfq_net_destroy(ae);
+            return DFQ_ERR_NOMEM;
+        }
+    }
+    dfq_net *previous = loop->ae;
+    loop->ae = ae;
+    int rc = install_encoder(loop);
+    if (rc) {
+        loop->ae = previous;
+        dfq_net_destroy(ae);
+        return rc;
+    }
+    if (on_trial) {
+        loop->trial_previous = previous;
+        loop->trial_previous_stamp = loop->acting;
+    } else
+        dfq_net_destroy(previous);
+    loop->acting = ++loop->stamps;
+    memcpy(loop->old_codes, loop->codes, loop->n_obs * loop->code_dim * sizeof(float));
+    dfq_approx_destroy(loop->old_q);
+    loop->old_q = loop->q; /* NULL if no FQI ran in the previous generation */
+    loop->old_geometry_at = loop->geometry_at;
+    loop->q = NULL;
+    loop->generation++;
+    loop->trained_at = loop->n_obs;
+    return DFQ_OK;
 }
 
 static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
@@ -351,7 +344,7 @@ static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
         rc = dfq_autoencoder_error(loop->ae, x, NULL, loop->n_obs, ac.threads, &r->previous_error);
     dfq_free(x);
     if (!rc && by_residual && loop->generation > 0)
-        rc = compare_residuals(loop, ae, r);
+        rc = dfq_loop_compare_residuals(loop, ae, r);
     if (rc) {
         dfq_net_destroy(ae);
         return rc;
@@ -360,7 +353,7 @@ static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
     double next = ceil((double)loop->n_obs * loop->cfg.growth);
     int worse_reconstruction = loop->cfg.keep_better && !(r->previous_error > r->autoencoder.final_error);
     int discard = loop->generation > 0 &&
-                  (by_residual && !residuals_tie(r) ? !(r->residual_candidate < r->residual_current)
+                  (by_residual && !dfq_loop_residuals_tie(r) ? !(r->residual_candidate < r->residual_current)
                                                     : worse_reconstruction);
     if (discard) {
         /* the candidate reconstructs the data worse than the current net, or fits their
@@ -372,42 +365,18 @@ static int train_autoencoder(dfq_loop *loop, dfq_loop_report *r)
         loop->next_training = next > (double)SIZE_MAX / 2 ? SIZE_MAX / 2 : (size_t)next;
         return DFQ_OK;
     }
-    /* keep the previous codes and Q for the transfer */
-    if (!loop->old_codes) {
-        loop->old_codes = dfq_alloc(loop->obs_cap * loop->code_dim * sizeof(float));
-        if (!loop->old_codes) {
-            dfq_net_destroy(ae);
-            return DFQ_ERR_NOMEM;
-        }
-    }
-    dfq_net *previous = loop->ae;
-    loop->ae = ae;
-    if ((rc = install_encoder(loop))) {
-        loop->ae = previous;
-        dfq_net_destroy(ae);
-        return rc;
-    }
     /* DFQ_LOOP_ACCEPT_TRIAL: on trial if the previous feature space (not the random
      * encoder) acted in a complete episode; it is kept alongside until the trial ends */
     size_t before = loop->generation > 0 && loop->cfg.accept == DFQ_LOOP_ACCEPT_TRIAL
                         ? dfq_trial_ledger_count(&loop->returns, loop->acting)
                         : 0;
+    if ((rc = install_candidate(loop, ae, before > 0)))
+        return rc;
     if (before) {
         r->trial = DFQ_LOOP_TRIAL_STARTED;
-        r->trial_before = dfq_trial_ledger_mean(&loop->returns, loop->acting, loop->cfg.trial_episodes, 1,
-                                                &r->trial_n_before);
-        loop->trial_previous = previous;
-        loop->trial_previous_stamp = loop->acting;
-    } else
-        dfq_net_destroy(previous);
-    loop->acting = ++loop->stamps;
-    memcpy(loop->old_codes, loop->codes, loop->n_obs * loop->code_dim * sizeof(float));
-    dfq_approx_destroy(loop->old_q);
-    loop->old_q = loop->q; /* NULL if no FQI ran in the previous generation */
-    loop->old_geometry_at = loop->geometry_at;
-    loop->q = NULL;
-    loop->generation++;
-    loop->trained_at = loop->n_obs;
+        r->trial_before = dfq_trial_ledger_mean(&loop->returns, loop->trial_previous_stamp,
+                                                loop->cfg.trial_episodes, 1, &r->trial_n_before);
+    }
     loop->next_training = next > (double)SIZE_MAX / 2 ? SIZE_MAX / 2 : (size_t)next;
     return DFQ_OK;
 }
@@ -430,8 +399,8 @@ static int encode_input(void *arg, size_t k, const float *x)
     return rc;
 }
 
-static int encode_observations(const dfq_loop *loop, dfq_encoder *fast, size_t first, float *codes,
-                               size_t *done)
+int dfq_loop_encode_observations(const dfq_loop *loop, dfq_encoder *fast, size_t first, float *codes,
+                                 size_t *done)
 {
     encoding e = {fast, codes, loop->code_dim, first};
     int rc = for_each_input(loop, first, encode_input, &e);
@@ -442,7 +411,7 @@ static int encode_observations(const dfq_loop *loop, dfq_encoder *fast, size_t f
 /* Encodes the observations not yet encoded with the current encoder. */
 static int encode_new(dfq_loop *loop)
 {
-    return encode_observations(loop, loop->fast, loop->encoded, loop->codes, &loop->encoded);
+    return dfq_loop_encode_observations(loop, loop->fast, loop->encoded, loop->codes, &loop->encoded);
 }
 
 /* The state features of observation `cur` whose predecessor is `prev` (cur itself at an
@@ -460,8 +429,8 @@ static void features_of(const dfq_loop *loop, const float *codes, size_t prev, s
 
 /* Feature-space transitions from stored ones with the given codes: every one, or with a
  * mask [n_trans] those whose mask is `want`. */
-static int build_subset(const dfq_loop *loop, const float *codes, const uint8_t *mask, uint8_t want,
-                        dfq_fqi_transitions **out)
+int dfq_loop_build_subset(const dfq_loop *loop, const float *codes, const uint8_t *mask, uint8_t want,
+                          dfq_fqi_transitions **out)
 {
     int rc = dfq_fqi_transitions_create(out, loop->feature_dim, loop->n_trans);
     float zf[DFQ_APPROX_MAX_DIM], zt[DFQ_APPROX_MAX_DIM];
@@ -483,7 +452,7 @@ static int build_subset(const dfq_loop *loop, const float *codes, const uint8_t 
 /* Feature-space transitions from every stored one with the given codes. */
 static int build_set(const dfq_loop *loop, const float *codes, dfq_fqi_transitions **out)
 {
-    return build_subset(loop, codes, NULL, 0, out);
+    return dfq_loop_build_subset(loop, codes, NULL, 0, out);
 }
 
 /* The points a new feature space's geometry is fitted to: the codes of the observations, or
@@ -525,8 +494,8 @@ static int create_geometry(const dfq_loop *loop, const float *codes, const dfq_a
 
 /* The approximator of a new feature space with codes [n_obs][code_dim] (or with warm, the
  * refit of the current one): its geometry, and the unhit rule of the config. */
-static int create_approximator(const dfq_loop *loop, const float *codes, const dfq_approx *warm,
-                               dfq_approx **out)
+int dfq_loop_create_approximator(const dfq_loop *loop, const float *codes, const dfq_approx *warm,
+                                 dfq_approx **out)
 {
     int rc = create_geometry(loop, codes, warm, out);
     if (!rc && (rc = dfq_approx_set_unhit(*out, loop->cfg.unhit))) {
@@ -575,13 +544,13 @@ static int fit_q(dfq_loop *loop, int may_refit, dfq_loop_report *r)
     dfq_approx *previous = loop->q;
     int rc;
     if (!previous) {
-        rc = create_approximator(loop, loop->codes, NULL, &loop->q);
+        rc = dfq_loop_create_approximator(loop, loop->codes, NULL, &loop->q);
         int transfer = loop->cfg.transfer && loop->old_q && loop->generation > 0;
         if (!rc)
             rc = run_fqi(loop, transfer ? loop->old_q : NULL, loop->old_codes, r);
     } else if (may_refit && dfq_geometry_refit_due(loop->cfg.refit_growth, loop->n_obs, loop->geometry_at)) {
         dfq_approx *refitted = NULL;
-        rc = create_approximator(loop, loop->codes, previous, &refitted);
+        rc = dfq_loop_create_approximator(loop, loop->codes, previous, &refitted);
         if (rc)
             return rc;
         loop->q = refitted;
@@ -604,110 +573,13 @@ static int fit_q(dfq_loop *loop, int may_refit, dfq_loop_report *r)
     return DFQ_OK;
 }
 
-/* The held-out transitions of DFQ_LOOP_ACCEPT_RESIDUAL: mask[t] = 1 for a fraction holdout,
- * drawn from the seed and the generation. [n_trans], NULL when out of memory. */
-static uint8_t *holdout_mask(const dfq_loop *loop)
+/* The end of a trial (decide_trial, or a given change). keep: the candidate is final (the
+ * previous autoencoder is released). Else the revert: the previous autoencoder and its
+ * approximator are reinstated (every observation encoded again by it, FQI from Q_0 then re-fits
+ * its Q on all transitions) and the candidate is discarded; on failure the trial goes on. */
+static int end_trial(dfq_loop *loop, int keep, dfq_loop_report *r)
 {
-    uint8_t *mask = dfq_alloc(loop->n_trans ? loop->n_trans : 1);
-    dfq_rng base, rng;
-    dfq_rng_seed(&base, loop->cfg.seed);
-    rng = dfq_rng_split(&base, 0x686f6c64u + (uint64_t)loop->generation); /* "hold" */
-    for (size_t t = 0; mask && t < loop->n_trans; t++)
-        mask[t] = dfq_rng_uniform(&rng) < loop->cfg.holdout;
-    return mask;
-}
-
-/* The mean squared Bellman residual of q on the transitions of set; *held gets how many were
- * measured (those whose action q is informed about). NaN when none. */
-static double bellman_residual(const dfq_approx *q, const dfq_fqi_transitions *set, double gamma,
-                               size_t *held)
-{
-    double sum = 0.0, qv[DFQ_APPROX_MAX_ACTIONS];
-    uint8_t informed[DFQ_APPROX_MAX_ACTIONS];
-    size_t n = 0, d = set->dim;
-    for (size_t t = 0; t < set->count; t++) {
-        dfq_approx_eval(q, set->z + t * d, qv, informed);
-        if (!informed[set->action[t]])
-            continue;
-        double target = set->reward[t], next = 0.0;
-        if (!(set->flags[t] & DFQ_FQI_TERMINAL) && dfq_fqi_greedy(q, set->z_next + t * d, &next) >= 0)
-            target += gamma * next;
-        double e = qv[set->action[t]] - target;
-        sum += e * e;
-        n++;
-    }
-    *held = n;
-    return n ? sum / (double)n : NAN;
-}
-
-int dfq_loop_heldout_residual(const dfq_loop *loop, const float *codes, double *residual, size_t *held)
-{
-    if (!loop || !codes || !residual)
-        return DFQ_ERR_INVALID;
-    *residual = NAN;
-    size_t measured = 0;
-    uint8_t *mask = holdout_mask(loop);
-    dfq_fqi_transitions *fit = NULL, *test = NULL;
-    dfq_approx *q = NULL;
-    int rc = mask ? DFQ_OK : DFQ_ERR_NOMEM;
-    if (!rc)
-        rc = build_subset(loop, codes, mask, 0, &fit);
-    if (!rc)
-        rc = build_subset(loop, codes, mask, 1, &test);
-    if (!rc && fit->count > 0 && test->count > 0) {
-        rc = create_approximator(loop, codes, NULL, &q);
-        if (!rc) {
-            rc = dfq_fqi_solve(q, fit, &loop->cfg.fqi, NULL);
-            if (rc == DFQ_ERR_NOT_CONVERGED)
-                rc = DFQ_OK; /* the last iterate, as step E uses it */
-        }
-        if (!rc)
-            *residual = bellman_residual(q, test, loop->cfg.fqi.gamma, &measured);
-    }
-    if (held)
-        *held = measured;
-    dfq_approx_destroy(q);
-    dfq_fqi_transitions_destroy(fit);
-    dfq_fqi_transitions_destroy(test);
-    dfq_free(mask);
-    return rc;
-}
-
-/* DFQ_LOOP_ACCEPT_RESIDUAL: the held-out residuals of the current feature space and of the
- * candidate autoencoder's (every observation encoded by it) into r. */
-static int compare_residuals(const dfq_loop *loop, const dfq_net *candidate, dfq_loop_report *r)
-{
-    dfq_net *encoder = NULL;
-    dfq_encoder *fast = NULL;
-    float *codes = dfq_alloc((loop->n_obs ? loop->n_obs : 1) * loop->code_dim * sizeof *codes);
-    size_t done;
-    int rc = codes ? dfq_autoencoder_encoder(&encoder, candidate) : DFQ_ERR_NOMEM;
-    if (!rc)
-        rc = dfq_encoder_create(&fast, encoder, 1);
-    if (!rc)
-        rc = encode_observations(loop, fast, 0, codes, &done);
-    if (!rc)
-        rc = dfq_loop_heldout_residual(loop, loop->codes, &r->residual_current, NULL);
-    if (!rc)
-        rc = dfq_loop_heldout_residual(loop, codes, &r->residual_candidate, NULL);
-    dfq_encoder_destroy(fast);
-    dfq_net_destroy(encoder);
-    dfq_free(codes);
-    return rc;
-}
-
-/* DFQ_LOOP_ACCEPT_TRIAL: a trial whose candidate acted in trial_episodes complete episodes
- * is decided. Kept: the candidate is final. Reverted: the previous autoencoder and its
- * approximator are reinstated (every observation encoded again by it, FQI from Q_0 then
- * re-fits its Q on all transitions) and the candidate is discarded. */
-static int decide_trial(dfq_loop *loop, dfq_loop_report *r)
-{
-    size_t n = loop->cfg.trial_episodes;
-    if (dfq_trial_ledger_count(&loop->returns, loop->acting) < n)
-        return DFQ_OK;
-    r->trial_before = dfq_trial_ledger_mean(&loop->returns, loop->trial_previous_stamp, n, 1, &r->trial_n_before);
-    r->trial_after = dfq_trial_ledger_mean(&loop->returns, loop->acting, n, 0, &r->trial_n_after);
-    if (!dfq_trial_verdict(r->trial_before, r->trial_after, loop->cfg.trial_margin)) {
+    if (keep) {
         dfq_net_destroy(loop->trial_previous);
         loop->trial_previous = NULL;
         r->trial = DFQ_LOOP_TRIAL_KEPT;
@@ -732,13 +604,54 @@ static int decide_trial(dfq_loop *loop, dfq_loop_report *r)
     return DFQ_OK;
 }
 
+/* DFQ_LOOP_ACCEPT_TRIAL: a trial whose candidate acted in trial_episodes complete episodes
+ * is decided by dfq_trial_verdict (end_trial). */
+static int decide_trial(dfq_loop *loop, dfq_loop_report *r)
+{
+    size_t n = loop->cfg.trial_episodes;
+    if (dfq_trial_ledger_count(&loop->returns, loop->acting) < n)
+        return DFQ_OK;
+    r->trial_before = dfq_trial_ledger_mean(&loop->returns, loop->trial_previous_stamp, n, 1, &r->trial_n_before);
+    r->trial_after = dfq_trial_ledger_mean(&loop->returns, loop->acting, n, 0, &r->trial_n_after);
+    return end_trial(loop, !dfq_trial_verdict(r->trial_before, r->trial_after, loop->cfg.trial_margin), r);
+}
+
+/* A report with nothing measured yet. */
+static void report_start(dfq_loop_report *r)
+{
+    memset(r, 0, sizeof *r);
+    r->trial_before = r->trial_after = NAN;
+}
+
+/* Steps D and E after step C (r->trial says whether it reinstated a feature space, which gets
+ * no refit), which ran from t0 and failed with rc (then nothing more is done); the report's
+ * counts and times into *report (may be NULL). */
+static int finish_update(dfq_loop *loop, int rc, dfq_loop_report *r, double t0, dfq_loop_report *report)
+{
+    double t1 = dfq_train_clock();
+    if (!rc)
+        rc = encode_new(loop);
+    double t2 = dfq_train_clock();
+    if (!rc && loop->n_trans > 0 && loop->generation > 0)
+        rc = fit_q(loop, r->trial != DFQ_LOOP_TRIAL_REVERTED, r);
+    double t3 = dfq_train_clock();
+    r->generation = loop->generation;
+    r->observations = loop->n_obs;
+    r->transitions = loop->n_trans;
+    r->seconds_train = t1 - t0;
+    r->seconds_encode = t2 - t1;
+    r->seconds_fqi = t3 - t2;
+    if (report)
+        *report = *r;
+    return rc;
+}
+
 int dfq_loop_update(dfq_loop *loop, dfq_loop_report *report)
 {
     if (!loop)
         return DFQ_ERR_INVALID;
     dfq_loop_report r;
-    memset(&r, 0, sizeof r);
-    r.trial_before = r.trial_after = NAN;
+    report_start(&r);
     int rc = DFQ_OK;
     double t0 = dfq_train_clock();
     if (loop->trial_previous) {
@@ -748,22 +661,35 @@ int dfq_loop_update(dfq_loop *loop, dfq_loop_report *report)
         if (!rc)
             rc = train_autoencoder(loop, &r);
     }
-    double t1 = dfq_train_clock();
-    if (!rc)
-        rc = encode_new(loop);
-    double t2 = dfq_train_clock();
-    if (!rc && loop->n_trans > 0 && loop->generation > 0)
-        rc = fit_q(loop, r.trial != DFQ_LOOP_TRIAL_REVERTED, &r);
-    double t3 = dfq_train_clock();
-    r.generation = loop->generation;
-    r.observations = loop->n_obs;
-    r.transitions = loop->n_trans;
-    r.seconds_train = t1 - t0;
-    r.seconds_encode = t2 - t1;
-    r.seconds_fqi = t3 - t2;
-    if (report)
-        *report = r;
-    return rc;
+    return finish_update(loop, rc, &r, t0, report);
+}
+
+int dfq_loop_update_given(dfq_loop *loop, dfq_loop_change change, const dfq_net *ae, dfq_loop_report *report)
+{
+    int installs = change == DFQ_LOOP_CHANGE_FINAL || change == DFQ_LOOP_CHANGE_TRIAL;
+    int ends = change == DFQ_LOOP_CHANGE_KEEP || change == DFQ_LOOP_CHANGE_REVERT;
+    if (!loop || (!installs && !ends && change != DFQ_LOOP_CHANGE_NONE) ||
+        (installs && (!ae || !dfq_net_same_topology(ae, loop->ae))))
+        return DFQ_ERR_INVALID;
+    if ((installs || ends) && (loop->trial_previous != NULL) != ends)
+        return DFQ_ERR_STATE; /* a change while a trial runs, or a trial's end without one */
+    dfq_loop_report r;
+    report_start(&r);
+    loop->next_training = SIZE_MAX; /* no training of its own from now on */
+    double t0 = dfq_train_clock();
+    int rc = DFQ_OK;
+    if (installs) {
+        dfq_net *copy = NULL;
+        rc = encode_new(loop); /* every observation gets its old code, for the transfer */
+        if (!rc)
+            rc = dfq_net_slice(&copy, ae, 0, ae->n_layers);
+        if (!rc)
+            rc = install_candidate(loop, copy, change == DFQ_LOOP_CHANGE_TRIAL);
+        r.trained = !rc;
+        r.trial = !rc && change == DFQ_LOOP_CHANGE_TRIAL ? DFQ_LOOP_TRIAL_STARTED : DFQ_LOOP_TRIAL_NONE;
+    } else if (ends)
+        rc = end_trial(loop, change == DFQ_LOOP_CHANGE_KEEP, &r);
+    return finish_update(loop, rc, &r, t0, report);
 }
 
 int dfq_loop_generation(const dfq_loop *loop) { return loop->generation; }

@@ -173,7 +173,8 @@ typedef struct dfq_loop_config {
 void dfq_loop_config_default(dfq_loop_config *cfg);
 
 typedef struct dfq_loop_report {
-    int trained;              /* 1 if this update trained a new autoencoder */
+    int trained;              /* 1 if this update trained a new autoencoder
+                                 (dfq_loop_update_given: installed the given one) */
     int kept_previous;        /* 1 if it was discarded (the acceptance rule): the generation
                                  stays */
     double previous_error;    /* the current net's error per image on the same data (NaN
@@ -221,6 +222,30 @@ int dfq_loop_training_due(const dfq_loop *loop);
 /* Steps C (if due), D and E. report may be NULL. E runs once an encoder was trained and
  * transitions are stored. */
 int dfq_loop_update(dfq_loop *loop, dfq_loop_report *report);
+
+/* The changes of feature space an update of dfq_loop_update_given makes in step C instead of
+ * training: another run's, replayed (dfq-experiment --encoders-from). */
+typedef enum dfq_loop_change {
+    DFQ_LOOP_CHANGE_NONE = 0,  /* the feature space stays */
+    DFQ_LOOP_CHANGE_FINAL = 1, /* the given autoencoder replaces it (the next generation), as an
+                                  accepted candidate: final at once */
+    DFQ_LOOP_CHANGE_TRIAL = 2, /* the same on trial: the previous one is kept alongside */
+    DFQ_LOOP_CHANGE_KEEP = 3,  /* the trial ends: the candidate is final */
+    DFQ_LOOP_CHANGE_REVERT = 4 /* the trial ends in a revert: the previous feature space is
+                                  back, as in DFQ_LOOP_ACCEPT_TRIAL's */
+} dfq_loop_change;
+
+/* An update whose step C is `change` (ae: the autoencoder of FINAL and TRIAL, same topology,
+ * copied; else ignored) instead of the schedule's training and the acceptance rule's
+ * decision: each change does to the codes, the approximator (kept for the transfer, or
+ * reinstated) and the generation exactly what the same change does in dfq_loop_update, then
+ * steps D and E as there (refit_growth, transfer, unhit ... from the config). From the first
+ * call on the loop trains no autoencoder of its own (dfq_loop_training_due is 0,
+ * dfq_loop_next_training SIZE_MAX): drive it with this function alone. The report marks
+ * FINAL and TRIAL as trained (trial DFQ_LOOP_TRIAL_STARTED for TRIAL; the trial means NaN),
+ * KEEP and REVERT as the trial's end. DFQ_ERR_INVALID for a bad change or autoencoder,
+ * DFQ_ERR_STATE for FINAL or TRIAL while a trial runs or KEEP or REVERT while none does. */
+int dfq_loop_update_given(dfq_loop *loop, dfq_loop_change change, const dfq_net *ae, dfq_loop_report *report);
 
 int dfq_loop_generation(const dfq_loop *loop);
 /* DFQ_LOOP_ACCEPT_TRIAL: 1 while the current generation is on trial (the previous one kept
