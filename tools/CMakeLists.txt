@@ -15,7 +15,8 @@ target_include_directories(dfq_png PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_png PUBLIC PkgConfig::PNG)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo cairo-svg)
 add_library(dfq_tooling STATIC common/dfq_plot.c common/dfq_plot_lines.c common/dfq_plot_scatter.c
-            common/dfq_plot_maps.c common/dfq_report.c common/dfq_report_states.c common/dfq_camsim.c)
+            common/dfq_plot_maps.c common/dfq_report.c common/dfq_report_states.c common/dfq_camsim.c
+            common/dfq_camsim_options.c)
 target_include_directories(dfq_tooling PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_tooling PUBLIC dfq dfq_cli PkgConfig::CAIRO m)
 

@@ -25,6 +25,7 @@
 #include "dfq_act.h"
 #include "dfq_alloc.h"
 #include "dfq_camsim.h"
+#include "dfq_camsim_options.h"
 #include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_eval.h"
@@ -71,42 +72,6 @@ typedef struct options {
     double noise, epsilon, stop_at;
     int centre_starts;
 } options;
-
-/* --screen WxH, --size WxH */
-typedef struct extent {
-    long w, h;
-} extent;
-
-/* The options of --sensor camera: the labyrinth server's picture, the camera images and the
- * screen-filming emulation (each given one overrides the emulation's or --plain's value). */
-typedef struct camera_options {
-    extent screen, size;
-    int plain, samples;
-    double barrel, vignetting, gradient, angle;
-} camera_options;
-
-static int parse_extent(const char *text, void *field)
-{
-    extent *e = field;
-    char *end;
-    errno = 0;
-    long a = strtol(text, &end, 10);
-    if (errno || end == text || *end != 'x')
-        return -1;
-    const char *p = end + 1;
-    long b = strtol(p, &end, 10);
-    if (errno || end == p || *end || a < 1 || b < 1 || a > DFQ_SCREEN_MAX_SIDE || b > DFQ_SCREEN_MAX_SIDE)
-        return -1;
-    *e = (extent){a, b};
-    return 0;
-}
-
-static int format_extent(const void *field, char *buf, size_t size)
-{
-    const extent *e = field;
-    int n = snprintf(buf, size, "%ldx%ld", e->w, e->h);
-    return n < 0 || (size_t)n >= size ? -1 : 0;
-}
 
 /* --stop-at R, or none (NaN: never) */
 static int parse_stop_at(const char *text, void *field)
@@ -175,26 +140,12 @@ static const dfq_opt run_options[] = {
                          "stop once the evaluation reaches R (e.g. -5.1)"),
 };
 #undef O
-#define C camera_options
-static const dfq_opt camera_table[] = {
-    DFQ_OPT_CUSTOM_ENTRY(C, screen, "screen", parse_extent, format_extent, "WxH",
-                         "the labyrinth server's picture (40 px/m at 320x240)"),
-    DFQ_OPT_CUSTOM_ENTRY(C, size, "size", parse_extent, format_extent, "WxH", "camera images"),
-    DFQ_OPT_FLAG_ENTRY(C, plain, "plain", "no emulation: an ideal camera (area average, no noise)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, barrel, "barrel", 0, 1, "K", "barrel distortion (0: off)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, C, samples, "samples", 1, DFQ_OPTICS_MAX_SAMPLES, "S",
-                      "points per pixel and axis (1: aliasing; 4: smooth)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, vignetting, "vignetting", 0, 1, "V", "(0: off)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, gradient, "gradient", 0, 1, "G", "uneven lighting (0: off)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, angle, "angle", -360, 360, "DEG", "direction of the lighting gradient"),
-};
-#undef C
 
 /* The state of one run of the tool: its options, the task and its sensor, the DFQ loop and
  * the random streams, the curve so far and where the time went. */
 typedef struct experiment {
     options o;
-    camera_options cam_o;
+    dfq_camsim_options cam_o;
     dfq_loop_config cfg;
     dfq_optics_config optics; /* --sensor camera */
     dfq_screen_layout layout;
@@ -231,7 +182,7 @@ static size_t option_groups(experiment *r, int with_command, int with_camera, df
     g[n++] = (dfq_opt_group){"The run", run_options, DFQ_OPT_COUNT(run_options), &r->o};
     n += dfq_loop_options_groups(&r->cfg, g + n);
     if (with_camera)
-        g[n++] = (dfq_opt_group){"The camera (--sensor camera)", camera_table, DFQ_OPT_COUNT(camera_table), &r->cam_o};
+        g[n++] = (dfq_opt_group){"The camera (--sensor camera)", dfq_camsim_option_table, DFQ_CAMSIM_OPTION_COUNT, &r->cam_o};
     return n;
 }
 
@@ -248,9 +199,7 @@ static void default_options(experiment *r, sensor_kind sensor)
         r->cfg.autoencoder.finetune_epochs = d->finetune_epochs;
     if (d->finetune_delta_max > 0)
         dfq_rprop_config_bound(&r->cfg.autoencoder.finetune_rprop, (float)d->finetune_delta_max);
-    dfq_optics_config e;
-    dfq_optics_config_emulate(&e, 320, 240, 80, 60);
-    r->cam_o = (camera_options){{320, 240}, {80, 60}, 0, e.samples, e.barrel, e.vignetting, e.gradient, e.angle};
+    dfq_camsim_options_default(&r->cam_o);
 }
 
 static const char help_about[] =
@@ -334,43 +283,19 @@ static int resume_arguments(const char *dir, char *path, size_t size, int *argc,
     return 0;
 }
 
-/* The camera's optics from its options (each given one over the emulation's or --plain's
- * value), and their values back into the options, as options.txt records them. */
+/* The camera's optics from its options (dfq_camsim_options_resolve) and --noise, and their
+ * values back into the options, as options.txt records them. 0, or 2 (message printed). */
 static int resolve_camera(experiment *r, const dfq_opts *p)
 {
-    camera_options *c = &r->cam_o;
-    if (dfq_screen_layout_default(&r->layout, (int)c->screen.w, (int)c->screen.h)) {
-        fprintf(stderr, PROGRAM ": --screen must be at least 6x6\n");
-        return 2;
-    }
-    dfq_optics_config *op = &r->optics;
-    if (c->plain)
-        dfq_optics_config_plain(op, r->layout.width, r->layout.height, (int)c->size.w, (int)c->size.h);
-    else
-        dfq_optics_config_emulate(op, r->layout.width, r->layout.height, (int)c->size.w, (int)c->size.h);
-    if (dfq_opts_given(p, "barrel"))
-        op->barrel = c->barrel;
-    if (dfq_opts_given(p, "samples"))
-        op->samples = c->samples;
-    if (dfq_opts_given(p, "vignetting"))
-        op->vignetting = c->vignetting;
-    if (dfq_opts_given(p, "gradient"))
-        op->gradient = c->gradient;
-    if (dfq_opts_given(p, "angle"))
-        op->angle = c->angle;
-    if (dfq_opts_given(p, "noise") && r->o.noise > 1) {
+    int rc = dfq_camsim_options_resolve(&r->cam_o, p, PROGRAM, &r->layout, &r->optics);
+    if (!rc && dfq_opts_given(p, "noise") && r->o.noise > 1) {
         fprintf(stderr, PROGRAM ": --noise of --sensor camera is at most 1 (sensor noise in [0, 1])\n");
-        return 2;
+        rc = 2;
     }
-    if (dfq_opts_given(p, "noise"))
-        op->noise_sigma = r->o.noise;
-    c->barrel = op->barrel;
-    c->samples = op->samples;
-    c->vignetting = op->vignetting;
-    c->gradient = op->gradient;
-    c->angle = op->angle;
-    r->o.noise = op->noise_sigma;
-    return 0;
+    if (!rc && dfq_opts_given(p, "noise"))
+        r->optics.noise_sigma = r->o.noise;
+    r->o.noise = r->optics.noise_sigma;
+    return rc;
 }
 
 /* The command line into r: the options of a new run, or (--resume DIR [--episodes N]) those of
@@ -396,9 +321,10 @@ static int parse(experiment *r, int argc, char **argv)
         r->o.out = r->o.resume = dir;
         r->o.episodes = episodes ? episodes : r->o.episodes;
     }
-    for (size_t i = 0; !rc && r->o.sensor != SENSOR_CAMERA && i < DFQ_OPT_COUNT(camera_table); i++)
-        if (dfq_opts_given(&p, camera_table[i].name)) {
-            fprintf(stderr, PROGRAM ": --%s is an option of --sensor camera (try --help)\n", camera_table[i].name);
+    for (size_t i = 0; !rc && r->o.sensor != SENSOR_CAMERA && i < DFQ_CAMSIM_OPTION_COUNT; i++)
+        if (dfq_opts_given(&p, dfq_camsim_option_table[i].name)) {
+            fprintf(stderr, PROGRAM ": --%s is an option of --sensor camera (try --help)\n",
+                    dfq_camsim_option_table[i].name);
             rc = DFQ_OPTS_USAGE;
         }
     if (!rc && r->o.print_topology) {
