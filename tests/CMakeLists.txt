@@ -53,6 +53,10 @@ if(TARGET dfq-experiment)
   add_test(NAME experiment_trial
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_trial.sh $<TARGET_FILE:dfq-experiment>)
   set_tests_properties(experiment_trial PROPERTIES LABELS integration TIMEOUT 300)
+  # dfq-experiment --encoders-from: a replay of a run's feature spaces is the run bit for bit
+  add_test(NAME experiment_encoders
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_encoders.sh $<TARGET_FILE:dfq-experiment>)
+  set_tests_properties(experiment_encoders PROPERTIES LABELS integration TIMEOUT 300)
   # --frames 2 on the slot car briefly: the autoencoder on pairs of consecutive images
   add_test(NAME experiment_slotcar_frames
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_frames.sh $<TARGET_FILE:dfq-experiment>)

@@ -33,6 +33,7 @@
 #include "dfq_loop_options.h"
 #include "dfq_model.h"
 #include "dfq_options.h"
+#include "dfq_replay.h"
 #include "dfq_report.h"
 #include "dfq_rundir.h"
 #include "dfq_slotcar.h"
@@ -65,6 +66,7 @@ static const sensor_defaults sensors[] = {
 /* The options of the run (beside the DFQ loop's, tools/common/dfq_loop_options.c). */
 typedef struct options {
     const char *out, *resume; /* --resume DIR: continue the run in DIR (then out = DIR) */
+    const char *encoders_from; /* --encoders-from RUN: act with RUN's feature spaces */
     int print_topology;
     int task;
     int sensor; /* sensor_kind */
@@ -138,6 +140,13 @@ static const dfq_opt run_options[] = {
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, seed, "seed", 0, 2147483647L, "S", "everything random in the run"),
     DFQ_OPT_CUSTOM_ENTRY(O, stop_at, "stop-at", parse_stop_at, format_stop_at, "R|none",
                          "stop once the evaluation reaches R (e.g. -5.1)"),
+    DFQ_OPT_STRING_ENTRY(O, encoders_from, "encoders-from", "RUN",
+                         "train no autoencoder: act in the feature spaces of the\n"
+                         "earlier run folder RUN (of this task, sensor, topology and\n"
+                         "seed), changed after the same episodes as there\n"
+                         "(RUN/curve.csv, RUN/models/autoencoder-genG.dfq); the\n"
+                         "approximator, FQI, refit ... as this run's options say, the\n"
+                         "schedule, acceptance and training options unused"),
 };
 #undef O
 
@@ -156,6 +165,7 @@ typedef struct experiment {
     dfq_sensor recording;     /* observations, recorded through this sensor while acting */
     dfq_loop *loop;
     dfq_policy *policy;
+    dfq_replay replay; /* --encoders-from */
     dfq_rng start_rng, noise_rng, act_rng, eval_rng;
     FILE *curve;
     int curve_marked; /* curve.csv has the candidate column (a run older than it has not) */
@@ -517,6 +527,67 @@ static void configure(experiment *r)
     r->cfg.seed = (uint64_t)r->o.seed;
 }
 
+/* The update after episode `episode`: the loop's own (step C by its schedule and acceptance
+ * rule) or, with --encoders-from, RUN's change of feature space after that episode. */
+static int update(experiment *r, long episode, dfq_loop_report *rep)
+{
+    if (r->o.encoders_from) {
+        dfq_replay_step s = dfq_replay_at(&r->replay, episode);
+        return dfq_loop_update_given(r->loop, s.change, s.ae, rep);
+    }
+    if (dfq_loop_training_due(r->loop))
+        printf("  episode %ld: training autoencoder generation %d on %zu observations\n", episode,
+               dfq_loop_generation(r->loop) + 1, dfq_loop_observations(r->loop));
+    return dfq_loop_update(r->loop, rep);
+}
+
+/* What the update after episode `episode` did to the feature space, on stdout. */
+static void print_update(const experiment *r, long episode, const dfq_loop_report *rep)
+{
+    static const char *const given[] = {
+        [DFQ_LOOP_CHANGE_FINAL] = "new generation %d", [DFQ_LOOP_CHANGE_TRIAL] = "generation %d on trial",
+        [DFQ_LOOP_CHANGE_KEEP] = "generation %d stays (its trial kept)",
+        [DFQ_LOOP_CHANGE_REVERT] = "back to generation %d (the trial reverted)"};
+    if (r->o.encoders_from) {
+        dfq_replay_step s = dfq_replay_at(&r->replay, episode);
+        if (s.change != DFQ_LOOP_CHANGE_NONE) {
+            fputs("    ", stdout);
+            printf(given[s.change], rep->generation);
+            printf(", as after episode %ld of %s\n", episode, r->o.encoders_from);
+        }
+        return;
+    }
+    if (rep->trained && rep->autoencoder.finetune_end == DFQ_TRAIN_END_CONVERGED)
+        printf("    fine-tuning converged after %ld of %ld epochs (--finetune-stop)\n",
+               rep->autoencoder.finetune_epochs_run, r->cfg.autoencoder.finetune_epochs);
+    if (rep->trained && r->cfg.candidates > 1)
+        printf("    kept candidate %d of %zu: error %.3f per image\n", rep->candidate + 1, r->cfg.candidates,
+               rep->autoencoder.final_error);
+    if (rep->kept_previous && rep->residual_candidate != rep->residual_current &&
+        !isnan(rep->residual_current))
+        printf("    kept generation %d: the candidate's held-out residual %.6f is not below its %.6f\n",
+               rep->generation, rep->residual_candidate, rep->residual_current);
+    else if (rep->kept_previous)
+        printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
+               rep->generation, rep->autoencoder.final_error, rep->previous_error);
+    else if (rep->trained && !isnan(rep->residual_current))
+        printf("    new generation %d: its held-out residual %.6f against the previous %.6f\n",
+               rep->generation, rep->residual_candidate, rep->residual_current);
+    dfq_rundir_print_trial(stdout, "    ", rep);
+}
+
+/* The models of a new generation; a reverted one's renamed (dfq_rundir_keep_reverted). 0, or 1
+ * (message printed). */
+static int save_models(const experiment *r, const dfq_loop_report *rep)
+{
+    if (rep->trained && !rep->kept_previous &&
+        dfq_rundir_save_generation(PROGRAM, r->o.out, r->loop, rep->generation))
+        return 1;
+    if (rep->trial == DFQ_LOOP_TRIAL_REVERTED && dfq_rundir_keep_reverted(PROGRAM, r->o.out, rep->generation + 1))
+        return 1;
+    return 0;
+}
+
 /* Episode `episode` of the run: act, the DFQ loop, the models of a new generation, the greedy
  * evaluation, its row of curve.csv (or, while replaying, the check against the stored row).
  * 0, 1 on failure (message printed); *stop when --stop-at is reached. */
@@ -538,11 +609,8 @@ static int one_episode(experiment *r, long episode, int *stop)
         rc = dfq_report_states_episode(&r->states, dfq_loop_observations(r->loop));
     double t1 = dfq_train_clock();
     dfq_loop_report rep;
-    if (!rc && dfq_loop_training_due(r->loop))
-        printf("  episode %ld: training autoencoder generation %d on %zu observations\n", episode,
-               dfq_loop_generation(r->loop) + 1, dfq_loop_observations(r->loop));
     if (!rc)
-        rc = dfq_loop_update(r->loop, &rep);
+        rc = update(r, episode, &rep);
     if (!rc && interrupted)
         return 0; /* the training it cut short makes this episode another one's: not recorded */
     double t2 = dfq_train_clock();
@@ -554,24 +622,8 @@ static int one_episode(experiment *r, long episode, int *stop)
         dfq_policy_destroy(r->policy);
         r->policy = next;
     }
-    if (!rc && rep.trained && rep.autoencoder.finetune_end == DFQ_TRAIN_END_CONVERGED)
-        printf("    fine-tuning converged after %ld of %ld epochs (--finetune-stop)\n",
-               rep.autoencoder.finetune_epochs_run, r->cfg.autoencoder.finetune_epochs);
-    if (!rc && rep.trained && r->cfg.candidates > 1)
-        printf("    kept candidate %d of %zu: error %.3f per image\n", rep.candidate + 1, r->cfg.candidates,
-               rep.autoencoder.final_error);
-    if (!rc && rep.kept_previous && rep.residual_candidate != rep.residual_current &&
-        !isnan(rep.residual_current))
-        printf("    kept generation %d: the candidate's held-out residual %.6f is not below its %.6f\n",
-               rep.generation, rep.residual_candidate, rep.residual_current);
-    else if (!rc && rep.kept_previous)
-        printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
-               rep.generation, rep.autoencoder.final_error, rep.previous_error);
-    else if (!rc && rep.trained && !isnan(rep.residual_current))
-        printf("    new generation %d: its held-out residual %.6f against the previous %.6f\n",
-               rep.generation, rep.residual_candidate, rep.residual_current);
     if (!rc)
-        dfq_rundir_print_trial(stdout, "    ", &rep);
+        print_update(r, episode, &rep);
     dfq_eval_result ev;
     if (!rc)
         rc = dfq_eval_run(r->task, &r->sensor, r->policy, &r->eval_rng, &ev);
@@ -579,8 +631,7 @@ static int one_episode(experiment *r, long episode, int *stop)
         fprintf(stderr, PROGRAM ": episode %ld: %s\n", episode, dfq_strerror(rc));
         return 1;
     }
-    if (rep.trained && !rep.kept_previous && !replaying &&
-        dfq_rundir_save_generation(PROGRAM, o->out, r->loop, rep.generation))
+    if (!replaying && save_models(r, &rep))
         return 1;
     double t3 = dfq_train_clock();
     r->t_act += t1 - t0;
@@ -662,6 +713,36 @@ static void write_summary(const experiment *r, dfq_run_end end)
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
 }
 
+/* --encoders-from RUN: RUN's options (RUN/options.txt) must be of this run's task, sensor,
+ * topology and seed (the images, the feature spaces and every random stream the same). 0, or
+ * 2 with the message printed. */
+static int check_encoders_run(const experiment *r)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/options.txt", r->o.encoders_from);
+    char *args[] = {PROGRAM, "--config", path, NULL};
+    dfq_opt_group groups[OPTION_GROUPS];
+    dfq_opts p = {0};
+    experiment *run = dfq_calloc(1, sizeof *run);
+    int rc = run ? parse_arguments(run, &p, groups, 3, args) : DFQ_OPTS_USAGE;
+    const char *differs = !run || rc                          ? NULL
+                          : run->o.task != r->o.task           ? "task"
+                          : run->o.sensor != r->o.sensor       ? "sensor"
+                          : strcmp(run->cfg.topology, r->cfg.topology) ? "topology"
+                          : run->o.seed != r->o.seed           ? "seed"
+                                                               : NULL;
+    if (!run)
+        fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(DFQ_ERR_NOMEM));
+    else if (rc)
+        fprintf(stderr, PROGRAM ": --encoders-from %s: %s is not a run's options\n", r->o.encoders_from, path);
+    else if (differs)
+        fprintf(stderr, PROGRAM ": --encoders-from %s: its %s (%s) is not this run's: the feature spaces of "
+                        "another %s cannot be replayed\n", r->o.encoders_from, differs, path, differs);
+    dfq_opts_free(&p);
+    dfq_free(run);
+    return !run ? 1 : rc || differs ? 2 : 0;
+}
+
 /* The sensor, the run folder (new, or the one to resume), the loop, the policy and the random
  * streams. */
 static int start_run(experiment *r)
@@ -688,6 +769,9 @@ static int start_run(experiment *r)
                 r->sensor.height, pixels, r->cfg.frames == 2 ? " (--frames 2: the topology takes twice that)" : "");
         return 2;
     }
+    if (o->encoders_from && ((rc = check_encoders_run(r)) ||
+                             (rc = dfq_replay_open(&r->replay, PROGRAM, o->encoders_from, dfq_loop_autoencoder(r->loop)))))
+        return rc;
     if (!o->resume) {
         int refused = dfq_rundir_create(PROGRAM, o->out, NULL);
         if (refused || (refused = write_options(r)))
@@ -746,6 +830,9 @@ static void print_banner(const experiment *r)
         printf("%s: %ld episodes, noise %.2f, %s starts, %s approximator (%zu cells/dim), seed %ld -> %s\n",
                PROGRAM, o->episodes, o->noise, o->centre_starts ? "cell-centre" : "random", approximator,
                cfg->grid_cells, o->seed, o->out);
+    if (o->encoders_from)
+        printf("no autoencoder trained: the feature spaces of %s, changed after its %zu episodes' updates as "
+               "there (its last generation %d)\n", o->encoders_from, r->replay.n, dfq_replay_at(&r->replay, 0).generation);
     if (r->n_stored)
         printf("resuming %s: its %zu episodes are computed again and checked against its curve.csv\n",
                o->out, r->n_stored);
@@ -761,6 +848,7 @@ static void finish_run(experiment *r)
     dfq_free(r->ep_x);
     dfq_free(r->ep_y);
     dfq_policy_destroy(r->policy);
+    dfq_replay_free(&r->replay);
     dfq_loop_destroy(r->loop);
     dfq_camsim_destroy(r->cam);
     dfq_report_states_free(&r->states);

@@ -186,20 +186,46 @@ void dfq_rundir_print_trial(FILE *f, const char *prefix, const dfq_loop_report *
                 rep->trial_n_before, rep->trial_before);
 }
 
+int dfq_rundir_model_path(char *buf, size_t size, const char *dir, const char *kind, int generation,
+                          int reverted)
+{
+    int n = reverted > 0 ? snprintf(buf, size, "%s/models/%s-gen%d-reverted%d.dfq", dir, kind, generation, reverted)
+                         : snprintf(buf, size, "%s/models/%s-gen%d.dfq", dir, kind, generation);
+    return n > 0 && (size_t)n < size ? 0 : -1;
+}
+
 int dfq_rundir_save_generation(const char *program, const char *dir, const dfq_loop *loop,
                                int generation)
 {
     char path[4096];
-    snprintf(path, sizeof path, "%s/models/autoencoder-gen%d.dfq", dir, generation);
+    dfq_rundir_model_path(path, sizeof path, dir, "autoencoder", generation, 0);
     int rc = dfq_model_save_net(dfq_loop_autoencoder(loop), path);
     if (rc)
         return dfq_rundir_fail(program, "cannot write", path, rc);
     uint8_t *buf = NULL;
     size_t len = 0;
-    snprintf(path, sizeof path, "%s/models/policy-gen%d.dfq", dir, generation);
+    dfq_rundir_model_path(path, sizeof path, dir, "policy", generation, 0);
     rc = dfq_loop_model(loop, &buf, &len);
     if (!rc)
         rc = dfq_model_write_file(path, buf, len);
     dfq_free(buf);
     return rc ? dfq_rundir_fail(program, "cannot write", path, rc) : 0;
+}
+
+int dfq_rundir_keep_reverted(const char *program, const char *dir, int generation)
+{
+    static const char *const kinds[] = {"autoencoder", "policy"};
+    char from[4096], to[4096];
+    struct stat st;
+    int k = 1;
+    while (!dfq_rundir_model_path(to, sizeof to, dir, kinds[0], generation, k) && stat(to, &st) == 0)
+        k++;
+    for (int i = 0; i < 2; i++) {
+        if (dfq_rundir_model_path(from, sizeof from, dir, kinds[i], generation, 0) ||
+            dfq_rundir_model_path(to, sizeof to, dir, kinds[i], generation, k))
+            return dfq_rundir_fail(program, "cannot rename", from, DFQ_ERR_INVALID);
+        if (rename(from, to) != 0)
+            return dfq_rundir_fail(program, "cannot rename", from, dfq_error_from_errno(errno));
+    }
+    return 0;
 }

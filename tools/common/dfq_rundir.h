@@ -88,10 +88,22 @@ int dfq_rundir_curve_candidate(const dfq_loop_report *rep);
  * generation G ...", with the mean returns compared. */
 void dfq_rundir_print_trial(FILE *f, const char *prefix, const dfq_loop_report *rep);
 
+/* The path of a run folder's model file into buf: DIR/models/KIND-genG.dfq (KIND "autoencoder"
+ * or "policy"), the generation G the run has (or last had); with reverted = K >= 1
+ * DIR/models/KIND-genG-revertedK.dfq, the K-th candidate of generation G whose trial (--accept
+ * trial) was reverted. 0, or -1 if the path does not fit. */
+int dfq_rundir_model_path(char *buf, size_t size, const char *dir, const char *kind, int generation,
+                          int reverted);
+
 /* Writes DIR/models/autoencoder-genG.dfq and DIR/models/policy-genG.dfq (the loop's encoder and
  * Q-function) for the loop's new generation G. 0, or prints "PROGRAM: cannot write PATH:
  * REASON" and returns 1. */
 int dfq_rundir_save_generation(const char *program, const char *dir, const dfq_loop *loop,
                                int generation);
+/* After a trial's revert of generation G: renames DIR/models/autoencoder-genG.dfq and
+ * policy-genG.dfq to the ...-genG-revertedK.dfq names, K the first free one, so that the
+ * reverted candidate survives the next candidate of generation G (dfq-experiment
+ * --encoders-from replays it). 0, or prints "PROGRAM: cannot rename PATH: REASON" and 1. */
+int dfq_rundir_keep_reverted(const char *program, const char *dir, int generation);
 
 #endif

@@ -1,0 +1,184 @@
+/* dfq_replay.c: an earlier run's changes of feature space and autoencoders (dfq_replay.h). */
+#include "dfq_replay.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "dfq_alloc.h"
+#include "dfq_error.h"
+#include "dfq_model.h"
+#include "dfq_rundir.h"
+
+/* "PROGRAM: PATH:LINE: not a run's curve.csv: WHY" (line 0: none); 2. */
+static int not_a_curve(const char *program, const char *path, size_t line, const char *why)
+{
+    if (line)
+        fprintf(stderr, "%s: %s:%zu: not a run's curve.csv: %s\n", program, path, line, why);
+    else
+        fprintf(stderr, "%s: %s: not a run's curve.csv: %s\n", program, path, why);
+    return 2;
+}
+
+/* Column `col` (1-based) of a row as an integer into *v. 0, or -1 if it is not one. */
+static int int_column(const char *row, int col, long *v)
+{
+    const char *p = row;
+    for (int k = 1; k < col && p; k++)
+        if ((p = strchr(p, ',')))
+            p++;
+    if (!p)
+        return -1;
+    char *end;
+    errno = 0;
+    *v = strtol(p, &end, 10);
+    return errno || end == p || (*end != ',' && *end != '\n' && *end) ? -1 : 0;
+}
+
+/* The rows of the curve: each one's change from the generation (and candidate) column;
+ * installs as DFQ_LOOP_CHANGE_FINAL for now. 0 or 2 (printed), 1 out of memory. */
+static int read_changes(dfq_replay *rp, const char *program, const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, "%s: cannot read %s: %s\n", program, path, strerror(errno));
+        return 2;
+    }
+    char line[1024];
+    size_t cap = 0, row = 1;
+    int rc = 0, candidates = 0;
+    long before = 0;
+    if (!fgets(line, sizeof line, f) || strncmp(line, DFQ_RUNDIR_CURVE_COLUMNS, strlen(DFQ_RUNDIR_CURVE_COLUMNS)))
+        rc = not_a_curve(program, path, 1, "its header is not " DFQ_RUNDIR_CURVE_COLUMNS "...");
+    else
+        candidates = !strncmp(line + strlen(DFQ_RUNDIR_CURVE_COLUMNS), DFQ_RUNDIR_CURVE_MARK_COLUMN,
+                              strlen(DFQ_RUNDIR_CURVE_MARK_COLUMN));
+    while (!rc && fgets(line, sizeof line, f)) {
+        row++;
+        if (!strchr(line, '\n') && feof(f))
+            break; /* the row a kill cut */
+        long episode, g, mark = 0;
+        if (int_column(line, 1, &episode) || int_column(line, 5, &g) ||
+            (candidates && int_column(line, 10, &mark)))
+            rc = not_a_curve(program, path, row, "a row without its episode, generation or candidate");
+        else if (episode != (long)rp->n + 1)
+            rc = not_a_curve(program, path, row, "the episodes do not count 1, 2, 3, ...");
+        else if ((g != before && g != before + 1 && g != before - 1) || g < 0)
+            rc = not_a_curve(program, path, row, "the generation changes by more than one");
+        else if (candidates && ((g == before + 1) != (mark == 1) || (g == before - 1) != (mark == -2) ||
+                                mark < -2 || mark > 2))
+            rc = not_a_curve(program, path, row, "the candidate column does not match the generation's change");
+        else if ((rc = dfq_grow((void **)&rp->steps, &cap, rp->n + 1, 256, sizeof *rp->steps)))
+            rc = 1;
+        if (rc)
+            break;
+        dfq_loop_change c = g > before    ? DFQ_LOOP_CHANGE_FINAL
+                            : g < before  ? DFQ_LOOP_CHANGE_REVERT
+                            : mark == 2   ? DFQ_LOOP_CHANGE_KEEP
+                                          : DFQ_LOOP_CHANGE_NONE;
+        rp->steps[rp->n++] = (dfq_replay_step){c, (int)g, NULL, 0};
+        before = g;
+    }
+    if (rc == 1)
+        fprintf(stderr, "%s: cannot read %s: %s\n", program, path, dfq_strerror(DFQ_ERR_NOMEM));
+    fclose(f);
+    return rc;
+}
+
+/* Installs whose next change ends a trial become DFQ_LOOP_CHANGE_TRIAL; each trial's end must
+ * follow its start; reverted installs get their K. 0 or 2 (printed). */
+static int mark_trials(dfq_replay *rp, const char *program, const char *path)
+{
+    size_t last = (size_t)-1; /* the last change so far */
+    for (size_t k = 0; k < rp->n; k++) {
+        dfq_replay_step *s = &rp->steps[k];
+        if (s->change == DFQ_LOOP_CHANGE_NONE)
+            continue;
+        int ends = s->change == DFQ_LOOP_CHANGE_KEEP || s->change == DFQ_LOOP_CHANGE_REVERT;
+        if (ends && (last == (size_t)-1 || rp->steps[last].change != DFQ_LOOP_CHANGE_FINAL))
+            return not_a_curve(program, path, k + 2, "a trial ends that did not start");
+        if (ends)
+            rp->steps[last].change = DFQ_LOOP_CHANGE_TRIAL;
+        if (s->change == DFQ_LOOP_CHANGE_REVERT) {
+            int reverted = 1; /* the how-manieth reverted candidate of its generation */
+            for (size_t j = 0; j < last; j++)
+                reverted += rp->steps[j].reverted && rp->steps[j].generation == rp->steps[last].generation;
+            rp->steps[last].reverted = reverted;
+        }
+        last = k;
+    }
+    return 0;
+}
+
+/* 1 if no install after step k is of step k's generation. */
+static int last_of_generation(const dfq_replay *rp, size_t k)
+{
+    for (size_t j = k + 1; j < rp->n; j++)
+        if ((rp->steps[j].change == DFQ_LOOP_CHANGE_FINAL || rp->steps[j].change == DFQ_LOOP_CHANGE_TRIAL) &&
+            rp->steps[j].generation == rp->steps[k].generation)
+            return 0;
+    return 1;
+}
+
+/* The autoencoder of every install. 0 or 2 (printed). */
+static int load_models(dfq_replay *rp, const char *program, const char *dir, const dfq_net *like)
+{
+    char path[4096];
+    struct stat st;
+    for (size_t k = 0; k < rp->n; k++) {
+        dfq_replay_step *s = &rp->steps[k];
+        if (s->change != DFQ_LOOP_CHANGE_FINAL && s->change != DFQ_LOOP_CHANGE_TRIAL)
+            continue;
+        if (dfq_rundir_model_path(path, sizeof path, dir, "autoencoder", s->generation, s->reverted)) {
+            fprintf(stderr, "%s: %s: the path is too long\n", program, dir);
+            return 2;
+        }
+        if (s->reverted && stat(path, &st) != 0 && last_of_generation(rp, k)) /* a folder older than */
+            dfq_rundir_model_path(path, sizeof path, dir, "autoencoder", s->generation, 0); /* those names */
+        int rc = dfq_model_load_net(path, like, &s->ae);
+        if (rc) {
+            fprintf(stderr, "%s: cannot use %s, the autoencoder of generation %d installed after episode %zu: %s\n",
+                    program, path, s->generation, k + 1,
+                    rc == DFQ_ERR_TOPOLOGY ? "its topology is not this run's" : dfq_strerror(rc));
+            return 2;
+        }
+    }
+    return 0;
+}
+
+int dfq_replay_open(dfq_replay *rp, const char *program, const char *dir, const dfq_net *like)
+{
+    *rp = (dfq_replay){NULL, 0};
+    char path[4096];
+    int rc = snprintf(path, sizeof path, "%s/curve.csv", dir) >= (int)sizeof path ? 2 : 0;
+    if (rc)
+        fprintf(stderr, "%s: %s: the path is too long\n", program, dir);
+    if (!rc)
+        rc = read_changes(rp, program, path);
+    if (!rc && rp->n == 0)
+        rc = not_a_curve(program, path, 0, "it holds no episode");
+    if (!rc)
+        rc = mark_trials(rp, program, path);
+    if (!rc)
+        rc = load_models(rp, program, dir, like);
+    if (rc)
+        dfq_replay_free(rp);
+    return rc;
+}
+
+dfq_replay_step dfq_replay_at(const dfq_replay *rp, long episode)
+{
+    if (episode >= 1 && (size_t)episode <= rp->n)
+        return rp->steps[episode - 1];
+    return (dfq_replay_step){DFQ_LOOP_CHANGE_NONE, rp->n ? rp->steps[rp->n - 1].generation : 0, NULL, 0};
+}
+
+void dfq_replay_free(dfq_replay *rp)
+{
+    for (size_t k = 0; rp->steps && k < rp->n; k++)
+        dfq_net_destroy(rp->steps[k].ae);
+    dfq_free(rp->steps);
+    *rp = (dfq_replay){NULL, 0};
+}
