@@ -5,7 +5,8 @@
  * rule driven with constructed episodes whose trial returns are worse, equal or better than
  * before the change: a revert reinstates exactly the policy the previous generation would have
  * (byte for byte the model of a loop that never changed), a keep makes the candidate final,
- * and no autoencoder is trained while a trial runs. */
+ * and no autoencoder is trained while a trial runs; a loop given another's autoencoders at
+ * the same updates (dfq_loop_update_given) ends with its model. */
 #include <math.h>
 #include <string.h>
 
@@ -108,6 +109,19 @@ END_TEST
 
 /* Two loops fed the same walk: the same models, byte for byte; and a third loop that replays
  * the walk and restores the saved autoencoder continues exactly like the original. */
+/* The two loops' model files are the same bytes. */
+static void assert_same_model(const dfq_loop *a, const dfq_loop *b)
+{
+    uint8_t *m0, *m1;
+    size_t l0, l1;
+    ck_assert_int_eq(dfq_loop_model(a, &m0, &l0), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_model(b, &m1, &l1), DFQ_OK);
+    ck_assert_uint_eq(l0, l1);
+    ck_assert_int_eq(memcmp(m0, m1, l0), 0);
+    dfq_free(m0);
+    dfq_free(m1);
+}
+
 START_TEST(reproducible_and_resumable)
 {
     dfq_loop *loops[3] = {NULL, NULL, NULL};
@@ -127,12 +141,7 @@ START_TEST(reproducible_and_resumable)
         }
     }
     ck_assert_int_eq(dfq_loop_generation(loops[0]), 2);
-    uint8_t *m0, *m1;
-    size_t l0, l1;
-    ck_assert_int_eq(dfq_loop_model(loops[0], &m0, &l0), DFQ_OK);
-    ck_assert_int_eq(dfq_loop_model(loops[1], &m1, &l1), DFQ_OK);
-    ck_assert_uint_eq(l0, l1);
-    ck_assert_int_eq(memcmp(m0, m1, l0), 0);
+    assert_same_model(loops[0], loops[1]);
     /* resume: the stored data again, then the last autoencoder */
     dfq_loop *orig = loops[0], *resumed = loops[2];
     for (size_t id = 0; id < dfq_loop_observations(orig); id++)
@@ -148,9 +157,72 @@ START_TEST(reproducible_and_resumable)
     const float *c0 = dfq_loop_codes(orig, &e0), *c2 = dfq_loop_codes(resumed, &e2);
     ck_assert_uint_eq(e0, e2);
     ck_assert_int_eq(memcmp(c0, c2, e0 * 2 * sizeof(float)), 0);
-    dfq_free(m0);
-    dfq_free(m1);
     for (int i = 0; i < 3; i++)
+        dfq_loop_destroy(loops[i]);
+}
+END_TEST
+
+/* dfq_loop_update_given: a loop given another loop's autoencoders at the updates that
+ * installed them (the same transitions) ends byte for byte with its model, and trains none of
+ * its own; bad changes and changes out of turn are refused. */
+START_TEST(given_changes_replay_a_loop)
+{
+    enum { UPDATES = 250 };
+    dfq_loop_config cfg;
+    small_config(&cfg, 7);
+    dfq_loop *loops[2] = {NULL, NULL};
+    static dfq_net *installed[UPDATES];
+    memset(installed, 0, sizeof installed);
+    for (int i = 0; i < 2; i++) {
+        ck_assert_int_eq(dfq_loop_create(&loops[i], &cfg), DFQ_OK);
+        dfq_rng rng;
+        dfq_rng_seed(&rng, 8);
+        dfq_state s = dfq_world_random_start(&rng);
+        uint8_t prev[900];
+        dfq_eval_observe(s, 30, 30, 5, 0.1, &rng, prev);
+        for (int k = 0; k < UPDATES; k++) {
+            ck_assert_int_eq(feed_walk(loops[i], &rng, &s, prev, 1), 0);
+            dfq_loop_report r;
+            if (i == 0) {
+                ck_assert_int_eq(dfq_loop_update(loops[0], &r), DFQ_OK);
+                if (r.trained && !r.kept_previous) {
+                    const dfq_net *ae = dfq_loop_autoencoder(loops[0]);
+                    ck_assert_int_eq(dfq_net_slice(&installed[k], ae, 0, ae->n_layers), DFQ_OK);
+                }
+                continue;
+            }
+            dfq_loop_change change = installed[k] ? DFQ_LOOP_CHANGE_FINAL : DFQ_LOOP_CHANGE_NONE;
+            ck_assert_int_eq(dfq_loop_update_given(loops[1], change, installed[k], &r), DFQ_OK);
+            ck_assert_int_eq(r.trained, installed[k] != NULL);
+            ck_assert(!dfq_loop_training_due(loops[1]));
+        }
+    }
+    ck_assert_int_eq(dfq_loop_generation(loops[0]), 2);
+    ck_assert_int_eq(dfq_loop_generation(loops[1]), 2);
+    ck_assert_uint_eq(dfq_loop_next_training(loops[1]), SIZE_MAX);
+    assert_same_model(loops[0], loops[1]);
+    /* refused: no trial to end, no autoencoder, another topology, an unknown change */
+    dfq_net *other = NULL;
+    ck_assert_int_eq(dfq_autoencoder_create(&other, "30x30,r9:5x5,2", 1), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_update_given(loops[1], DFQ_LOOP_CHANGE_KEEP, NULL, NULL), DFQ_ERR_STATE);
+    ck_assert_int_eq(dfq_loop_update_given(loops[1], DFQ_LOOP_CHANGE_REVERT, NULL, NULL), DFQ_ERR_STATE);
+    ck_assert_int_eq(dfq_loop_update_given(loops[1], DFQ_LOOP_CHANGE_FINAL, NULL, NULL), DFQ_ERR_INVALID);
+    ck_assert_int_eq(dfq_loop_update_given(loops[1], DFQ_LOOP_CHANGE_TRIAL, other, NULL), DFQ_ERR_INVALID);
+    ck_assert_int_eq(dfq_loop_update_given(loops[1], (dfq_loop_change)9, NULL, NULL), DFQ_ERR_INVALID);
+    /* a trial in progress takes no new candidate, then ends */
+    ck_assert_int_eq(dfq_loop_update_given(loops[1], DFQ_LOOP_CHANGE_TRIAL, dfq_loop_autoencoder(loops[0]), NULL),
+                     DFQ_OK);
+    ck_assert(dfq_loop_trial_running(loops[1], NULL));
+    ck_assert_int_eq(dfq_loop_update_given(loops[1], DFQ_LOOP_CHANGE_FINAL, dfq_loop_autoencoder(loops[0]), NULL),
+                     DFQ_ERR_STATE);
+    ck_assert_int_eq(dfq_loop_generation(loops[1]), 3);
+    ck_assert_int_eq(dfq_loop_update_given(loops[1], DFQ_LOOP_CHANGE_REVERT, NULL, NULL), DFQ_OK);
+    ck_assert_int_eq(dfq_loop_generation(loops[1]), 2);
+    ck_assert(!dfq_loop_trial_running(loops[1], NULL));
+    dfq_net_destroy(other);
+    for (int k = 0; k < UPDATES; k++)
+        dfq_net_destroy(installed[k]);
+    for (int i = 0; i < 2; i++)
         dfq_loop_destroy(loops[i]);
 }
 END_TEST
@@ -690,6 +762,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, autoencoders_at_every_doubling);
     tcase_add_test(tc, model_file_gives_the_same_policy);
     tcase_add_test(tc, reproducible_and_resumable);
+    tcase_add_test(tc, given_changes_replay_a_loop);
     tcase_add_test(tc, a_worse_autoencoder_is_discarded);
     tcase_add_test(tc, heldout_residual_prefers_codes_that_know_the_state);
     tcase_add_test(tc, residual_rule_rejects_and_accepts);
