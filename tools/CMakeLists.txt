@@ -6,7 +6,7 @@
 # (raw grey and RGB images through libpng: data sets, reconstructions, the camera's snapshot)
 # and dfq_tooling (the figures, drawn with cairo, and the run reports built on them).
 add_library(dfq_cli STATIC common/dfq_cli.c common/dfq_rundir.c common/dfq_options.c
-            common/dfq_loop_options.c common/dfq_autoencoder_options.c)
+            common/dfq_loop_options.c common/dfq_autoencoder_options.c common/dfq_replay.c)
 target_include_directories(dfq_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_cli PUBLIC dfq m) # dfq: dfq_version.h
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
@@ -15,7 +15,8 @@ target_include_directories(dfq_png PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_png PUBLIC PkgConfig::PNG)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo cairo-svg)
 add_library(dfq_tooling STATIC common/dfq_plot.c common/dfq_plot_lines.c common/dfq_plot_scatter.c
-            common/dfq_plot_maps.c common/dfq_report.c common/dfq_report_states.c common/dfq_camsim.c)
+            common/dfq_plot_maps.c common/dfq_report.c common/dfq_report_states.c common/dfq_camsim.c
+            common/dfq_camsim_options.c)
 target_include_directories(dfq_tooling PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_tooling PUBLIC dfq dfq_cli PkgConfig::CAIRO m)
 

@@ -25,6 +25,7 @@
 #include "dfq_act.h"
 #include "dfq_alloc.h"
 #include "dfq_camsim.h"
+#include "dfq_camsim_options.h"
 #include "dfq_cli.h"
 #include "dfq_error.h"
 #include "dfq_eval.h"
@@ -32,6 +33,7 @@
 #include "dfq_loop_options.h"
 #include "dfq_model.h"
 #include "dfq_options.h"
+#include "dfq_replay.h"
 #include "dfq_report.h"
 #include "dfq_rundir.h"
 #include "dfq_slotcar.h"
@@ -64,6 +66,7 @@ static const sensor_defaults sensors[] = {
 /* The options of the run (beside the DFQ loop's, tools/common/dfq_loop_options.c). */
 typedef struct options {
     const char *out, *resume; /* --resume DIR: continue the run in DIR (then out = DIR) */
+    const char *encoders_from; /* --encoders-from RUN: act with RUN's feature spaces */
     int print_topology;
     int task;
     int sensor; /* sensor_kind */
@@ -71,42 +74,6 @@ typedef struct options {
     double noise, epsilon, stop_at;
     int centre_starts;
 } options;
-
-/* --screen WxH, --size WxH */
-typedef struct extent {
-    long w, h;
-} extent;
-
-/* The options of --sensor camera: the labyrinth server's picture, the camera images and the
- * screen-filming emulation (each given one overrides the emulation's or --plain's value). */
-typedef struct camera_options {
-    extent screen, size;
-    int plain, samples;
-    double barrel, vignetting, gradient, angle;
-} camera_options;
-
-static int parse_extent(const char *text, void *field)
-{
-    extent *e = field;
-    char *end;
-    errno = 0;
-    long a = strtol(text, &end, 10);
-    if (errno || end == text || *end != 'x')
-        return -1;
-    const char *p = end + 1;
-    long b = strtol(p, &end, 10);
-    if (errno || end == p || *end || a < 1 || b < 1 || a > DFQ_SCREEN_MAX_SIDE || b > DFQ_SCREEN_MAX_SIDE)
-        return -1;
-    *e = (extent){a, b};
-    return 0;
-}
-
-static int format_extent(const void *field, char *buf, size_t size)
-{
-    const extent *e = field;
-    int n = snprintf(buf, size, "%ldx%ld", e->w, e->h);
-    return n < 0 || (size_t)n >= size ? -1 : 0;
-}
 
 /* --stop-at R, or none (NaN: never) */
 static int parse_stop_at(const char *text, void *field)
@@ -173,28 +140,21 @@ static const dfq_opt run_options[] = {
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, seed, "seed", 0, 2147483647L, "S", "everything random in the run"),
     DFQ_OPT_CUSTOM_ENTRY(O, stop_at, "stop-at", parse_stop_at, format_stop_at, "R|none",
                          "stop once the evaluation reaches R (e.g. -5.1)"),
+    DFQ_OPT_STRING_ENTRY(O, encoders_from, "encoders-from", "RUN",
+                         "train no autoencoder: act in the feature spaces of the\n"
+                         "earlier run folder RUN (of this task, sensor, topology and\n"
+                         "seed), changed after the same episodes as there\n"
+                         "(RUN/curve.csv, RUN/models/autoencoder-genG.dfq); the\n"
+                         "approximator, FQI, refit ... as this run's options say, the\n"
+                         "schedule, acceptance and training options unused"),
 };
 #undef O
-#define C camera_options
-static const dfq_opt camera_table[] = {
-    DFQ_OPT_CUSTOM_ENTRY(C, screen, "screen", parse_extent, format_extent, "WxH",
-                         "the labyrinth server's picture (40 px/m at 320x240)"),
-    DFQ_OPT_CUSTOM_ENTRY(C, size, "size", parse_extent, format_extent, "WxH", "camera images"),
-    DFQ_OPT_FLAG_ENTRY(C, plain, "plain", "no emulation: an ideal camera (area average, no noise)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, barrel, "barrel", 0, 1, "K", "barrel distortion (0: off)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, C, samples, "samples", 1, DFQ_OPTICS_MAX_SAMPLES, "S",
-                      "points per pixel and axis (1: aliasing; 4: smooth)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, vignetting, "vignetting", 0, 1, "V", "(0: off)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, gradient, "gradient", 0, 1, "G", "uneven lighting (0: off)"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, angle, "angle", -360, 360, "DEG", "direction of the lighting gradient"),
-};
-#undef C
 
 /* The state of one run of the tool: its options, the task and its sensor, the DFQ loop and
  * the random streams, the curve so far and where the time went. */
 typedef struct experiment {
     options o;
-    camera_options cam_o;
+    dfq_camsim_options cam_o;
     dfq_loop_config cfg;
     dfq_optics_config optics; /* --sensor camera */
     dfq_screen_layout layout;
@@ -205,6 +165,7 @@ typedef struct experiment {
     dfq_sensor recording;     /* observations, recorded through this sensor while acting */
     dfq_loop *loop;
     dfq_policy *policy;
+    dfq_replay replay; /* --encoders-from */
     dfq_rng start_rng, noise_rng, act_rng, eval_rng;
     FILE *curve;
     int curve_marked; /* curve.csv has the candidate column (a run older than it has not) */
@@ -231,7 +192,7 @@ static size_t option_groups(experiment *r, int with_command, int with_camera, df
     g[n++] = (dfq_opt_group){"The run", run_options, DFQ_OPT_COUNT(run_options), &r->o};
     n += dfq_loop_options_groups(&r->cfg, g + n);
     if (with_camera)
-        g[n++] = (dfq_opt_group){"The camera (--sensor camera)", camera_table, DFQ_OPT_COUNT(camera_table), &r->cam_o};
+        g[n++] = (dfq_opt_group){"The camera (--sensor camera)", dfq_camsim_option_table, DFQ_CAMSIM_OPTION_COUNT, &r->cam_o};
     return n;
 }
 
@@ -248,9 +209,7 @@ static void default_options(experiment *r, sensor_kind sensor)
         r->cfg.autoencoder.finetune_epochs = d->finetune_epochs;
     if (d->finetune_delta_max > 0)
         dfq_rprop_config_bound(&r->cfg.autoencoder.finetune_rprop, (float)d->finetune_delta_max);
-    dfq_optics_config e;
-    dfq_optics_config_emulate(&e, 320, 240, 80, 60);
-    r->cam_o = (camera_options){{320, 240}, {80, 60}, 0, e.samples, e.barrel, e.vignetting, e.gradient, e.angle};
+    dfq_camsim_options_default(&r->cam_o);
 }
 
 static const char help_about[] =
@@ -334,43 +293,19 @@ static int resume_arguments(const char *dir, char *path, size_t size, int *argc,
     return 0;
 }
 
-/* The camera's optics from its options (each given one over the emulation's or --plain's
- * value), and their values back into the options, as options.txt records them. */
+/* The camera's optics from its options (dfq_camsim_options_resolve) and --noise, and their
+ * values back into the options, as options.txt records them. 0, or 2 (message printed). */
 static int resolve_camera(experiment *r, const dfq_opts *p)
 {
-    camera_options *c = &r->cam_o;
-    if (dfq_screen_layout_default(&r->layout, (int)c->screen.w, (int)c->screen.h)) {
-        fprintf(stderr, PROGRAM ": --screen must be at least 6x6\n");
-        return 2;
-    }
-    dfq_optics_config *op = &r->optics;
-    if (c->plain)
-        dfq_optics_config_plain(op, r->layout.width, r->layout.height, (int)c->size.w, (int)c->size.h);
-    else
-        dfq_optics_config_emulate(op, r->layout.width, r->layout.height, (int)c->size.w, (int)c->size.h);
-    if (dfq_opts_given(p, "barrel"))
-        op->barrel = c->barrel;
-    if (dfq_opts_given(p, "samples"))
-        op->samples = c->samples;
-    if (dfq_opts_given(p, "vignetting"))
-        op->vignetting = c->vignetting;
-    if (dfq_opts_given(p, "gradient"))
-        op->gradient = c->gradient;
-    if (dfq_opts_given(p, "angle"))
-        op->angle = c->angle;
-    if (dfq_opts_given(p, "noise") && r->o.noise > 1) {
+    int rc = dfq_camsim_options_resolve(&r->cam_o, p, PROGRAM, &r->layout, &r->optics);
+    if (!rc && dfq_opts_given(p, "noise") && r->o.noise > 1) {
         fprintf(stderr, PROGRAM ": --noise of --sensor camera is at most 1 (sensor noise in [0, 1])\n");
-        return 2;
+        rc = 2;
     }
-    if (dfq_opts_given(p, "noise"))
-        op->noise_sigma = r->o.noise;
-    c->barrel = op->barrel;
-    c->samples = op->samples;
-    c->vignetting = op->vignetting;
-    c->gradient = op->gradient;
-    c->angle = op->angle;
-    r->o.noise = op->noise_sigma;
-    return 0;
+    if (!rc && dfq_opts_given(p, "noise"))
+        r->optics.noise_sigma = r->o.noise;
+    r->o.noise = r->optics.noise_sigma;
+    return rc;
 }
 
 /* The command line into r: the options of a new run, or (--resume DIR [--episodes N]) those of
@@ -396,9 +331,10 @@ static int parse(experiment *r, int argc, char **argv)
         r->o.out = r->o.resume = dir;
         r->o.episodes = episodes ? episodes : r->o.episodes;
     }
-    for (size_t i = 0; !rc && r->o.sensor != SENSOR_CAMERA && i < DFQ_OPT_COUNT(camera_table); i++)
-        if (dfq_opts_given(&p, camera_table[i].name)) {
-            fprintf(stderr, PROGRAM ": --%s is an option of --sensor camera (try --help)\n", camera_table[i].name);
+    for (size_t i = 0; !rc && r->o.sensor != SENSOR_CAMERA && i < DFQ_CAMSIM_OPTION_COUNT; i++)
+        if (dfq_opts_given(&p, dfq_camsim_option_table[i].name)) {
+            fprintf(stderr, PROGRAM ": --%s is an option of --sensor camera (try --help)\n",
+                    dfq_camsim_option_table[i].name);
             rc = DFQ_OPTS_USAGE;
         }
     if (!rc && r->o.print_topology) {
@@ -591,6 +527,67 @@ static void configure(experiment *r)
     r->cfg.seed = (uint64_t)r->o.seed;
 }
 
+/* The update after episode `episode`: the loop's own (step C by its schedule and acceptance
+ * rule) or, with --encoders-from, RUN's change of feature space after that episode. */
+static int update(experiment *r, long episode, dfq_loop_report *rep)
+{
+    if (r->o.encoders_from) {
+        dfq_replay_step s = dfq_replay_at(&r->replay, episode);
+        return dfq_loop_update_given(r->loop, s.change, s.ae, rep);
+    }
+    if (dfq_loop_training_due(r->loop))
+        printf("  episode %ld: training autoencoder generation %d on %zu observations\n", episode,
+               dfq_loop_generation(r->loop) + 1, dfq_loop_observations(r->loop));
+    return dfq_loop_update(r->loop, rep);
+}
+
+/* What the update after episode `episode` did to the feature space, on stdout. */
+static void print_update(const experiment *r, long episode, const dfq_loop_report *rep)
+{
+    static const char *const given[] = {
+        [DFQ_LOOP_CHANGE_FINAL] = "new generation %d", [DFQ_LOOP_CHANGE_TRIAL] = "generation %d on trial",
+        [DFQ_LOOP_CHANGE_KEEP] = "generation %d stays (its trial kept)",
+        [DFQ_LOOP_CHANGE_REVERT] = "back to generation %d (the trial reverted)"};
+    if (r->o.encoders_from) {
+        dfq_replay_step s = dfq_replay_at(&r->replay, episode);
+        if (s.change != DFQ_LOOP_CHANGE_NONE) {
+            fputs("    ", stdout);
+            printf(given[s.change], rep->generation);
+            printf(", as after episode %ld of %s\n", episode, r->o.encoders_from);
+        }
+        return;
+    }
+    if (rep->trained && rep->autoencoder.finetune_end == DFQ_TRAIN_END_CONVERGED)
+        printf("    fine-tuning converged after %ld of %ld epochs (--finetune-stop)\n",
+               rep->autoencoder.finetune_epochs_run, r->cfg.autoencoder.finetune_epochs);
+    if (rep->trained && r->cfg.candidates > 1)
+        printf("    kept candidate %d of %zu: error %.3f per image\n", rep->candidate + 1, r->cfg.candidates,
+               rep->autoencoder.final_error);
+    if (rep->kept_previous && rep->residual_candidate != rep->residual_current &&
+        !isnan(rep->residual_current))
+        printf("    kept generation %d: the candidate's held-out residual %.6f is not below its %.6f\n",
+               rep->generation, rep->residual_candidate, rep->residual_current);
+    else if (rep->kept_previous)
+        printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
+               rep->generation, rep->autoencoder.final_error, rep->previous_error);
+    else if (rep->trained && !isnan(rep->residual_current))
+        printf("    new generation %d: its held-out residual %.6f against the previous %.6f\n",
+               rep->generation, rep->residual_candidate, rep->residual_current);
+    dfq_rundir_print_trial(stdout, "    ", rep);
+}
+
+/* The models of a new generation; a reverted one's renamed (dfq_rundir_keep_reverted). 0, or 1
+ * (message printed). */
+static int save_models(const experiment *r, const dfq_loop_report *rep)
+{
+    if (rep->trained && !rep->kept_previous &&
+        dfq_rundir_save_generation(PROGRAM, r->o.out, r->loop, rep->generation))
+        return 1;
+    if (rep->trial == DFQ_LOOP_TRIAL_REVERTED && dfq_rundir_keep_reverted(PROGRAM, r->o.out, rep->generation + 1))
+        return 1;
+    return 0;
+}
+
 /* Episode `episode` of the run: act, the DFQ loop, the models of a new generation, the greedy
  * evaluation, its row of curve.csv (or, while replaying, the check against the stored row).
  * 0, 1 on failure (message printed); *stop when --stop-at is reached. */
@@ -612,11 +609,8 @@ static int one_episode(experiment *r, long episode, int *stop)
         rc = dfq_report_states_episode(&r->states, dfq_loop_observations(r->loop));
     double t1 = dfq_train_clock();
     dfq_loop_report rep;
-    if (!rc && dfq_loop_training_due(r->loop))
-        printf("  episode %ld: training autoencoder generation %d on %zu observations\n", episode,
-               dfq_loop_generation(r->loop) + 1, dfq_loop_observations(r->loop));
     if (!rc)
-        rc = dfq_loop_update(r->loop, &rep);
+        rc = update(r, episode, &rep);
     if (!rc && interrupted)
         return 0; /* the training it cut short makes this episode another one's: not recorded */
     double t2 = dfq_train_clock();
@@ -628,24 +622,8 @@ static int one_episode(experiment *r, long episode, int *stop)
         dfq_policy_destroy(r->policy);
         r->policy = next;
     }
-    if (!rc && rep.trained && rep.autoencoder.finetune_end == DFQ_TRAIN_END_CONVERGED)
-        printf("    fine-tuning converged after %ld of %ld epochs (--finetune-stop)\n",
-               rep.autoencoder.finetune_epochs_run, r->cfg.autoencoder.finetune_epochs);
-    if (!rc && rep.trained && r->cfg.candidates > 1)
-        printf("    kept candidate %d of %zu: error %.3f per image\n", rep.candidate + 1, r->cfg.candidates,
-               rep.autoencoder.final_error);
-    if (!rc && rep.kept_previous && rep.residual_candidate != rep.residual_current &&
-        !isnan(rep.residual_current))
-        printf("    kept generation %d: the candidate's held-out residual %.6f is not below its %.6f\n",
-               rep.generation, rep.residual_candidate, rep.residual_current);
-    else if (!rc && rep.kept_previous)
-        printf("    kept generation %d: the candidate's error %.3f is not below its %.3f\n",
-               rep.generation, rep.autoencoder.final_error, rep.previous_error);
-    else if (!rc && rep.trained && !isnan(rep.residual_current))
-        printf("    new generation %d: its held-out residual %.6f against the previous %.6f\n",
-               rep.generation, rep.residual_candidate, rep.residual_current);
     if (!rc)
-        dfq_rundir_print_trial(stdout, "    ", &rep);
+        print_update(r, episode, &rep);
     dfq_eval_result ev;
     if (!rc)
         rc = dfq_eval_run(r->task, &r->sensor, r->policy, &r->eval_rng, &ev);
@@ -653,8 +631,7 @@ static int one_episode(experiment *r, long episode, int *stop)
         fprintf(stderr, PROGRAM ": episode %ld: %s\n", episode, dfq_strerror(rc));
         return 1;
     }
-    if (rep.trained && !rep.kept_previous && !replaying &&
-        dfq_rundir_save_generation(PROGRAM, o->out, r->loop, rep.generation))
+    if (!replaying && save_models(r, &rep))
         return 1;
     double t3 = dfq_train_clock();
     r->t_act += t1 - t0;
@@ -736,6 +713,36 @@ static void write_summary(const experiment *r, dfq_run_end end)
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
 }
 
+/* --encoders-from RUN: RUN's options (RUN/options.txt) must be of this run's task, sensor,
+ * topology and seed (the images, the feature spaces and every random stream the same). 0, or
+ * 2 with the message printed. */
+static int check_encoders_run(const experiment *r)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/options.txt", r->o.encoders_from);
+    char *args[] = {PROGRAM, "--config", path, NULL};
+    dfq_opt_group groups[OPTION_GROUPS];
+    dfq_opts p = {0};
+    experiment *run = dfq_calloc(1, sizeof *run);
+    int rc = run ? parse_arguments(run, &p, groups, 3, args) : DFQ_OPTS_USAGE;
+    const char *differs = !run || rc                          ? NULL
+                          : run->o.task != r->o.task           ? "task"
+                          : run->o.sensor != r->o.sensor       ? "sensor"
+                          : strcmp(run->cfg.topology, r->cfg.topology) ? "topology"
+                          : run->o.seed != r->o.seed           ? "seed"
+                                                               : NULL;
+    if (!run)
+        fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(DFQ_ERR_NOMEM));
+    else if (rc)
+        fprintf(stderr, PROGRAM ": --encoders-from %s: %s is not a run's options\n", r->o.encoders_from, path);
+    else if (differs)
+        fprintf(stderr, PROGRAM ": --encoders-from %s: its %s (%s) is not this run's: the feature spaces of "
+                        "another %s cannot be replayed\n", r->o.encoders_from, differs, path, differs);
+    dfq_opts_free(&p);
+    dfq_free(run);
+    return !run ? 1 : rc || differs ? 2 : 0;
+}
+
 /* The sensor, the run folder (new, or the one to resume), the loop, the policy and the random
  * streams. */
 static int start_run(experiment *r)
@@ -762,6 +769,9 @@ static int start_run(experiment *r)
                 r->sensor.height, pixels, r->cfg.frames == 2 ? " (--frames 2: the topology takes twice that)" : "");
         return 2;
     }
+    if (o->encoders_from && ((rc = check_encoders_run(r)) ||
+                             (rc = dfq_replay_open(&r->replay, PROGRAM, o->encoders_from, dfq_loop_autoencoder(r->loop)))))
+        return rc;
     if (!o->resume) {
         int refused = dfq_rundir_create(PROGRAM, o->out, NULL);
         if (refused || (refused = write_options(r)))
@@ -820,6 +830,9 @@ static void print_banner(const experiment *r)
         printf("%s: %ld episodes, noise %.2f, %s starts, %s approximator (%zu cells/dim), seed %ld -> %s\n",
                PROGRAM, o->episodes, o->noise, o->centre_starts ? "cell-centre" : "random", approximator,
                cfg->grid_cells, o->seed, o->out);
+    if (o->encoders_from)
+        printf("no autoencoder trained: the feature spaces of %s, changed after its %zu episodes' updates as "
+               "there (its last generation %d)\n", o->encoders_from, r->replay.n, dfq_replay_at(&r->replay, 0).generation);
     if (r->n_stored)
         printf("resuming %s: its %zu episodes are computed again and checked against its curve.csv\n",
                o->out, r->n_stored);
@@ -835,6 +848,7 @@ static void finish_run(experiment *r)
     dfq_free(r->ep_x);
     dfq_free(r->ep_y);
     dfq_policy_destroy(r->policy);
+    dfq_replay_free(&r->replay);
     dfq_loop_destroy(r->loop);
     dfq_camsim_destroy(r->cam);
     dfq_report_states_free(&r->states);
