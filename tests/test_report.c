@@ -1,13 +1,15 @@
 /* test_report.c: tools/common/dfq_report, the run folders' shared reading and pictures:
  * curve.csv's evaluations read back as written (the header skipped, a missing file an error
  * with nothing allocated), the code box of a value-function picture (exact bounds; a collapsed
- * or empty side widened to 1e-3 about its middle), the feature space refused for a sensor
- * whose images are not the policy's inputs, the scatter's CSV (free cells numbered by the
- * 6 x 6 tiling, wall cells -1, states that are not finite skipped), and a task's own
- * pictures after three slot-car episodes with velocity features: one CSV row per stored
- * observation, the recorded true states those of the stored images (each image rendered
- * again from its state; every step's distance the mean of its two speeds times the step
- * time; every episode opens at its start) and V that of the policy acting on the images. */
+ * or empty side widened to 1e-3 about its middle only to draw it), the value function of a
+ * feature space collapsed to a point (the value learnt there in every cell, not NaN), the
+ * feature space refused for a sensor whose images are not the policy's inputs, the scatter's
+ * CSV (free cells numbered by the 6 x 6 tiling, wall cells -1, states that are not finite
+ * skipped), and a task's own pictures after three slot-car episodes with velocity features:
+ * one CSV row per stored observation, the recorded true states those of the stored images
+ * (each image rendered again from its state; every step's distance the mean of its two speeds
+ * times the step time; every episode opens at its start) and V that of the policy acting on
+ * the images. */
 #include "dfq_check.h"
 
 #include <math.h>
@@ -20,6 +22,8 @@
 #include "dfq_act.h"
 #include "dfq_alloc.h"
 #include "dfq_error.h"
+#include "dfq_fqi.h"
+#include "dfq_geometry.h"
 #include "dfq_loop.h"
 #include "dfq_report.h"
 #include "dfq_rundir.h"
@@ -59,19 +63,19 @@ START_TEST(curve_is_read_as_written)
 }
 END_TEST
 
-START_TEST(code_box_is_exact_or_widened)
+START_TEST(code_box_is_exact_and_widened_to_draw)
 {
     const float codes[] = {0.25f, 0.5f, -0.75f, 0.5f, 0.125f, 0.5f}; /* z2 collapsed at 0.5 */
     float lo[2], hi[2];
     dfq_report_code_box(codes, 3, lo, hi);
     ck_assert_float_eq(lo[0], -0.75f);
     ck_assert_float_eq(hi[0], 0.25f);
-    ck_assert_float_eq(lo[1], 0.5f - 5e-4f);
-    ck_assert_float_eq(hi[1], 0.5f + 5e-4f);
-    dfq_report_code_box(codes, 0, lo, hi); /* no codes: a box about 0.5 */
+    ck_assert_float_eq(lo[1], 0.5f); /* the raster samples the collapsed side itself */
+    ck_assert_float_eq(hi[1], 0.5f);
+    dfq_report_code_box(codes, 0, lo, hi); /* no codes: the point 0.5, 0.5 */
     for (int j = 0; j < 2; j++) {
-        ck_assert_float_eq(lo[j], 0.5f - 5e-4f);
-        ck_assert_float_eq(hi[j], 0.5f + 5e-4f);
+        ck_assert_float_eq(lo[j], 0.5f);
+        ck_assert_float_eq(hi[j], 0.5f);
     }
     float l[2] = {2.0f, -1.0f}, h[2] = {2.0004f, 3.0f};
     dfq_report_box_widen(l, h);
@@ -79,6 +83,52 @@ START_TEST(code_box_is_exact_or_widened)
     ck_assert_float_eq(h[0], 0.5f * (2.0f + 2.0004f) + 5e-4f);
     ck_assert_float_eq(l[1], -1.0f);
     ck_assert_float_eq(h[1], 3.0f);
+}
+END_TEST
+
+/* Every code at one point, as a short run's encoder may leave them: the loop's grid is fitted
+ * to a box 1e-6 wide about it (dfq_geometry), far inside the 1e-3 the picture is drawn over.
+ * The raster samples the codes' own box, so every cell has the value learnt at the point
+ * (two terminal transitions: V = max(-1, -3)), and the picture is still drawn. */
+START_TEST(value_function_of_a_collapsed_feature_space)
+{
+    const float point[2] = {0.3f, 0.7f};
+    dfq_loop_config cfg;
+    dfq_loop_config_default(&cfg);
+    ck_assert_int_eq(cfg.approximator, DFQ_APPROX_GRID);
+    dfq_rng rng;
+    dfq_rng_seed(&rng, 1);
+    dfq_approx *q;
+    ck_assert_int_eq(dfq_geometry_fit(&cfg, point, 1, 2, &rng, NULL, &q), 0);
+    dfq_fqi_transitions *set;
+    ck_assert_int_eq(dfq_fqi_transitions_create(&set, 2, 2), 0);
+    ck_assert_int_eq(dfq_fqi_transitions_add(set, point, 0, -1.0, point, DFQ_FQI_TERMINAL), 0);
+    ck_assert_int_eq(dfq_fqi_transitions_add(set, point, 1, -3.0, point, DFQ_FQI_TERMINAL), 0);
+    ck_assert_int_eq(dfq_fqi_solve(q, set, NULL, NULL), 0);
+    float lo[2], hi[2];
+    dfq_report_code_box(point, 1, lo, hi);
+    char csv[256], png[256];
+    temp_path(csv, sizeof csv, "value.csv");
+    temp_path(png, sizeof png, "value.png");
+    ck_assert_int_eq(dfq_report_value_function(q, lo, hi, 100, "t", csv, png), 0);
+    FILE *f = fopen(csv, "r");
+    ck_assert_ptr_nonnull(f);
+    char cell[32];
+    size_t cells = 0;
+    while (fscanf(f, "%31[^,\n]%*c", cell) == 1) {
+        ck_assert_str_eq(cell, "-1.0000");
+        cells++;
+    }
+    fclose(f);
+    ck_assert_uint_eq(cells, 100 * 100);
+    ck_assert_int_eq(access(png, R_OK), 0);
+    unlink(csv);
+    unlink(png);
+    png[strlen(png) - 3] = '\0';
+    strcat(png, "svg");
+    unlink(png);
+    dfq_fqi_transitions_destroy(set);
+    dfq_approx_destroy(q);
 }
 END_TEST
 
@@ -262,7 +312,8 @@ Suite *dfq_test_suite(void)
     Suite *s = suite_create("report");
     TCase *tc = tcase_create("report");
     tcase_add_test(tc, curve_is_read_as_written);
-    tcase_add_test(tc, code_box_is_exact_or_widened);
+    tcase_add_test(tc, code_box_is_exact_and_widened_to_draw);
+    tcase_add_test(tc, value_function_of_a_collapsed_feature_space);
     tcase_add_test(tc, feature_space_needs_the_policys_images);
     tcase_add_test(tc, scatter_csv_numbers_cells_by_the_tiling);
     tcase_add_test(tc, task_pictures_follow_the_stored_observations);

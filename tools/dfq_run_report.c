@@ -216,7 +216,7 @@ static int maze_pictures(const options *o, dfq_policy *policy, const codes *c, i
     if (q && c->d == 2 && c->pixels <= sizeof c->last) {
         float lo[2], hi[2];
         rc = c->rc ? c->rc : !c->encoded ? DFQ_ERR_EMPTY : 0;
-        dfq_report_code_box(c->z, c->encoded, lo, hi); /* a collapsed feature space still gets a picture */
+        dfq_report_code_box(c->z, c->encoded, lo, hi);
         snprintf(text, sizeof text, "state value, generation %d", generation);
         join(path, sizeof path, o->run, "value_function.png");
         join(csv, sizeof csv, o->run, "value_function.csv");

@@ -168,8 +168,9 @@ void dfq_report_code_box(const float *codes, size_t n, float *lo, float *hi)
             lo[j] = fminf(lo[j], codes[2 * k + (size_t)j]);
             hi[j] = fmaxf(hi[j], codes[2 * k + (size_t)j]);
         }
+        if (!n)
+            lo[j] = hi[j] = 0.5f;
     }
-    dfq_report_box_widen(lo, hi);
 }
 
 void dfq_report_box_widen(float *lo, float *hi)
@@ -209,7 +210,9 @@ int dfq_report_value_function(const dfq_approx *q, const float *lo, const float 
         }
     }
     if (!rc && png_path) {
-        double extent[4] = {lo[0], hi[0], lo[1], hi[1]};
+        float wlo[2] = {lo[0], lo[1]}, whi[2] = {hi[0], hi[1]};
+        dfq_report_box_widen(wlo, whi); /* a collapsed feature space still gets a picture */
+        double extent[4] = {wlo[0], whi[0], wlo[1], whi[1]};
         dfq_plot_opts opts = {.title = title, .xlabel = "z1", .ylabel = "z2"};
         rc = dfq_plot_heatmap(png_path, values, n, n, extent, DFQ_PLOT_CMAP_GREY, "V(z)", &opts);
     }

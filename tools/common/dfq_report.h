@@ -48,16 +48,19 @@ int dfq_report_feature_space(const dfq_sensor *sensor, dfq_policy *policy, uint6
 int dfq_report_scatter(const float *codes, size_t d, const dfq_state *states, size_t n, const char *title,
                        const char *csv_path, const char *png_path);
 
-/* The bounding box lo[2], hi[2] of n 2-D codes [n][2] for a value-function picture, each side
- * at least 1e-3 wide (a collapsed feature space still gets a picture). */
+/* The exact bounding box lo[2], hi[2] of n 2-D codes [n][2] for a value-function picture (a
+ * collapsed side has lo = hi; no codes: the point 0.5, 0.5). */
 void dfq_report_code_box(const float *codes, size_t n, float *lo, float *hi);
 /* Widens each side of the box lo[2]..hi[2] narrower than 1e-3 (or empty: lo > hi, then
- * around 0.5) to 1e-3 about its middle. */
+ * around 0.5) to 1e-3 about its middle: the extent a value-function picture is drawn over. */
 void dfq_report_box_widen(float *lo, float *hi);
 
-/* The state value V(z) = max_a Q(z, a) over an n x n raster of the box lo..hi (2-D codes),
- * cells no transition reached drawn black, as CSV (row 0 at the bottom) and a grey heat map
- * (brightness proportional to the value, as in the paper). */
+/* The state value V(z) = max_a Q(z, a) over an n x n raster of the box lo..hi (2-D codes,
+ * lo <= hi), cells no transition reached NaN and drawn black, as CSV (row 0 at the bottom)
+ * and a grey heat map (brightness proportional to the value, as in the paper). The raster
+ * samples the box itself, however narrow: a feature space collapsed to less than the
+ * approximator's own cells (a grid's box is at least 1e-6 wide) keeps its values. Only the
+ * picture's extent is widened (dfq_report_box_widen), so that it can be drawn. */
 int dfq_report_value_function(const dfq_approx *q, const float *lo, const float *hi, size_t n,
                               const char *title, const char *csv_path, const char *png_path);
 
