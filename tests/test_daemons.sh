@@ -5,7 +5,8 @@
 #   test_daemons.sh noise_free BUILD   the proof of concept (paper IV-C) through tools/dfq-run:
 #                                      the optimal policy (-5.1) within 65 episodes
 #   test_daemons.sh match BUILD        a noisy run in sync mode with the in-process evaluation
-#                                      gives dfq-experiment's learning curve and models, bit for bit
+#                                      gives dfq-experiment's learning curve and models, bit for bit,
+#                                      and dfq-run-report its value function (with values)
 #   test_daemons.sh replay BUILD       a recorded run re-trained from its logs (dfq-log replay
 #                                      of the trainer's log and of lcm-logger's, and lcm-logplayer
 #                                      into a live trainer; sync and async runs) gives identical models;
@@ -210,7 +211,13 @@ match)
     n=$((n + 1))
   done
   [ "$n" -ge 4 ] || fail "only $n model files to compare"
-  echo "PASS: 16 episodes at 20 ms a step ($steps steps, $acting s acting), learning curve and $n model files identical to dfq-experiment's"
+  # dfq-run-report's value function over the codes of the trainer's log is dfq-experiment's
+  # over the loop's, and has values ("nan" has no digit): these codes collapse to a box
+  # narrower than the approximator's cells, which a widened raster missed everywhere
+  cmp "$tmp/ref/value_function.csv" "$tmp/live/value_function.csv" ||
+    fail "the daemons' value_function.csv differs from dfq-experiment's"
+  grep -q '[0-9]' "$tmp/live/value_function.csv" || fail "value_function.csv is NaN in every cell"
+  echo "PASS: 16 episodes at 20 ms a step ($steps steps, $acting s acting), learning curve, $n model files and value function identical to dfq-experiment's"
   ;;
 
 gl_backends)
