@@ -117,6 +117,9 @@ if(TARGET dfq_daemon_common)
   # Issue 16: run folders refused or resumed, every failure named with its file and reason,
   # -h and --help without side effects (test_errors.sh; root: mount namespaces, setpriv).
   add_test(NAME errors COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_errors.sh ${CMAKE_BINARY_DIR})
+  # tools/dfq-combine's table (losses of a good policy, after a change or inside a generation)
+  add_test(NAME combine COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_combine.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(combine PROPERTIES LABELS unit TIMEOUT 60)
   set_tests_properties(errors PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   # Issue 16: the supervised launchers (test_launchers.sh): a daemon killed, a full disk, a

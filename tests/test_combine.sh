@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# test_combine.sh: tools/dfq-combine's table against runs whose figures are known by
+# construction: a run that loses a good policy for 30 episodes right after a change of feature
+# space (one loss, after a change), one that falls the same way inside a generation (one loss,
+# not after a change), one that only falls from a level below the target - 1 (no loss), and one
+# flat at -5.0 (no change, no loss); the first episode at the target, the final evaluation,
+# the mean of the last 100 and the worst figures.
+set -euo pipefail
+build=$1
+root=$(cd "$(dirname "$0")/.." && pwd)
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*" >&2; cat "$tmp/out" >&2 2> /dev/null || true; exit 1; }
+
+# run NAME LEVEL_BEFORE LEVEL_IN_THE_DIP CHANGE_AT: 300 episodes, the dip at episodes 151-180;
+# the generation goes from 1 to 2 after episode CHANGE_AT (0: never)
+run() {
+  mkdir -p "$tmp/$1"
+  awk -v a="$2" -v d="$3" -v c="$4" 'BEGIN {
+      print "episode,eval_reward,successes,optimal,generation,observations,transitions,fqi_iterations,seconds"
+      for (e = 1; e <= 300; e++) {
+        y = (e > 150 && e <= 180) ? d : a; g = (c > 0 && e > c) ? 2 : 1
+        printf "%d,%.4f,30,0,%d,%d,%d,10,%d\n", e, y, g, 10 * e, 10 * e, e } }' > "$tmp/$1/curve.csv"
+}
+run after -5.2 -7.0 148
+run inside -5.2 -7.0 0
+run low -8.0 -10.0 148
+run flat -5.0 -5.0 0
+bash "$root/tools/dfq-combine" --build "$build" --out "$tmp/c" "$tmp/after" "$tmp/inside" "$tmp/low" "$tmp/flat" \
+  > "$tmp/out" 2>&1 || fail "dfq-combine failed"
+row() { awk -v r="$tmp/$1" '$1 == r { $1 = ""; print substr($0, 2) }' "$tmp/c/summary.txt"; }
+# first, best, final, last100, episodes, changes, losses, after a change
+[ "$(row after)" = "1 -5.20 -5.20 -5.20 300 1 1 1" ] || fail "after: $(row after)"
+[ "$(row inside)" = "1 -5.20 -5.20 -5.20 300 0 1 0" ] || fail "inside: $(row inside)"
+[ "$(row low)" = "never -8.00 -8.00 -8.00 300 1 0 0" ] || fail "low: $(row low)"
+[ "$(row flat)" = "1 -5.00 -5.00 -5.00 300 0 0 0" ] || fail "flat: $(row flat)"
+grep -q "worst final evaluation -8.00, worst mean of the last evaluations -8.00" "$tmp/c/summary.txt" ||
+  fail "worst figures: $(tail -n 1 "$tmp/c/summary.txt")"
+# the last 100 of a run whose last 100 hold the dip: 30 at -7.0, 70 at -5.2
+bash "$root/tools/dfq-combine" --build "$build" --out "$tmp/c2" --last 150 "$tmp/after" > "$tmp/out" 2>&1 ||
+  fail "dfq-combine --last 150 failed"
+awk -v r="$tmp/after" '$1 == r && $5 == "-5.56" { ok = 1 } END { exit !ok }' "$tmp/c2/summary.txt" ||
+  fail "--last 150: $(cat "$tmp/c2/summary.txt")"
+echo "PASS: dfq-combine's first, final, last-N, changes and losses on four constructed runs"
