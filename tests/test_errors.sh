@@ -183,8 +183,20 @@ size=$(stat -c %s "$tmp/obs.lcmlog")
 head -c $((size - 100)) "$tmp/obs.lcmlog" > "$tmp/cut.lcmlog"
 expect 1 "$tmp/cut.lcmlog is damaged" "truncated or corrupt" "59 whole observations besides them" -- \
   "$train_ae" --data "$tmp/cut.lcmlog" --out "$tmp/m.dfq" "${tiny[@]}"
-"$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 --out "$tmp/ae.dfq" --report-dir "$tmp/report" "${tiny[@]}" > /dev/null 2>&1 ||
-  fail "dfq-train-ae on a whole log"
+"$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 --out "$tmp/ae.dfq" --report-dir "$tmp/report" \
+  --codes "$tmp/codes.csv" "${tiny[@]}" > /dev/null 2>&1 || fail "dfq-train-ae on a whole log"
+# --codes: a header, then 50 training and 10 test rows, codes in (0, 1), each image's true
+# state: dfq-dataset's images 0..24 are the 25 free pixels of the bottom row (x = 0.1 m and on at
+# 5 px/m, y = 0.1 m), 25..49 the next row's; the test rows are images 50..59 (50 at 0.1, 0.5)
+awk -F, 'NR == 1 { ok = $0 == "set,observation,z1,z2,x,y"; next }
+  { n++; want = n <= 50 ? "train" : "test"; i = n <= 50 ? n - 1 : n - 51
+    ok = ok && $1 == want && $2 == i && $3 > 0 && $3 < 1 && $4 > 0 && $4 < 1 && $5 > 0 && $5 < 6 && $6 > 0 && $6 < 6 }
+  n == 1 { ok = ok && $5 == 0.1 && $6 == 0.1 } n == 25 { ok = ok && $5 == 5.9 && $6 == 0.1 }
+  n == 26 { ok = ok && $5 == 0.1 && $6 == 0.3 }
+  n == 51 { ok = ok && $5 == 0.1 && $6 == 0.5 }
+  END { exit !(ok && n == 60) }' "$tmp/codes.csv" || fail "dfq-train-ae --codes: $(head -n 3 "$tmp/codes.csv")"
+expect 1 "cannot write $tmp/used: Is a directory" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 \
+  --out "$tmp/ae2.dfq" --codes "$tmp/used" "${tiny[@]}"
 expect 2 "$tmp/report already holds a run (" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 --report-dir "$tmp/report" "${tiny[@]}"
 expect 1 "cannot use the model $tmp/ae.dfq: it is an autoencoder without a Q-function" -- \
   "$agent" --lcm-url memq:// --model "$tmp/ae.dfq"

@@ -1,7 +1,8 @@
 /* dfq_train_ae.c: dfq-train-ae, trains a deep autoencoder (lange2010 by default) on the
  * observations of an LCM log: layer-wise pre-training then fine-tuning with RProp, progress
  * on stdout, the model file written atomically, and optionally a report folder with the
- * per-epoch errors (CSV) and test images beside their reconstructions (PNG). */
+ * per-epoch errors (CSV) and test images beside their reconstructions (PNG), and optionally
+ * the codes of every training and test image beside its true state (CSV). */
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -24,7 +25,7 @@
 static volatile sig_atomic_t interrupted;
 
 typedef struct train_options {
-    const char *data, *test, *topology, *out, *report;
+    const char *data, *test, *topology, *out, *report, *codes;
     long train_count, seed;
     dfq_autoencoder_config ae;
 } train_options;
@@ -48,6 +49,9 @@ static const dfq_opt run_table[] = {
     DFQ_OPT_STRING_ENTRY(S, report, "report-dir", "DIR",
                          "also write DIR/progress.csv and DIR/reconstructions.png\n"
                          "(refused if DIR holds them from an earlier run)"),
+    DFQ_OPT_STRING_ENTRY(S, codes, "codes", "FILE",
+                         "also write the codes of every training and test image\n"
+                         "with its true state (CSV: set,observation,z1,z2,x,y)"),
 };
 #undef S
 
@@ -142,6 +146,52 @@ static int write_reconstructions(const char *path, dfq_net *ae, const float *x, 
     dfq_free(y);
     dfq_free(img);
     return rc;
+}
+
+/* The codes of the training images x_train[n_train] and the test images x_test[n_test] (each the
+ * net's inputs; true states states_train[n_train][2], states_test[n_test][2]) written to path as
+ * CSV rows set,observation,z1,z2,x,y: 0, or 1 with the reason on stderr. */
+static int write_codes(const char *path, const dfq_net *ae, const float *x_train, size_t n_train,
+                       const double *states_train, const float *x_test, size_t n_test,
+                       const double *states_test)
+{
+    static const char *const set_names[2] = {"train", "test"};
+    const float *const x[2] = {x_train, x_test};
+    const size_t count[2] = {n_train, n_test};
+    const double *const states[2] = {states_train, states_test};
+    dfq_net *encoder = NULL;
+    dfq_engine *engine = NULL;
+    float *z = NULL;
+    FILE *f = NULL;
+    int rc = dfq_autoencoder_encoder(&encoder, ae);
+    if (!rc)
+        rc = dfq_engine_create(&engine, encoder, 1, 0);
+    if (!rc && !(f = fopen(path, "w")))
+        rc = dfq_error_from_errno(errno);
+    if (!rc && fprintf(f, "set,observation,z1,z2,x,y\n") < 0)
+        rc = DFQ_ERR_IO;
+    for (int set = 0; set < 2 && !rc; set++) {
+        if (!count[set])
+            continue;
+        if (!(z = dfq_alloc(2 * count[set] * sizeof *z)))
+            rc = DFQ_ERR_NOMEM;
+        if (!rc)
+            rc = dfq_engine_forward(engine, x[set], count[set], encoder->n_layers, z);
+        for (size_t i = 0; i < count[set] && !rc; i++)
+            if (fprintf(f, "%s,%zu,%.7g,%.7g,%.9g,%.9g\n", set_names[set], i, (double)z[2 * i],
+                        (double)z[2 * i + 1], states[set][2 * i], states[set][2 * i + 1]) < 0)
+                rc = DFQ_ERR_IO;
+        dfq_free(z);
+        z = NULL;
+    }
+    if (f && fclose(f) && !rc)
+        rc = dfq_error_from_errno(errno);
+    dfq_engine_destroy(engine);
+    dfq_net_destroy(encoder);
+    if (rc)
+        return dfq_rundir_fail(PROGRAM, "cannot write", path, rc);
+    printf("codes written to %s\n", path);
+    return 0;
 }
 
 /* A new autoencoder of the topology from seed, its size printed: 0, 2 for a bad topology, 1. */
@@ -287,6 +337,9 @@ static int train(train_options *o)
         status = dfq_rundir_fail(PROGRAM, "cannot write", out, rc);
     else
         printf("model written to %s\n", out);
+    if (o->codes && !status)
+        status = write_codes(o->codes, ae, x_train, n_train, train_log.states, x_test, n_test,
+                             test ? test_log.states : train_log.states + 2 * n_train);
     if (report && !status) {
         char path[4096];
         snprintf(path, sizeof path, "%s/reconstructions.png", report);
