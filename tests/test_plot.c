@@ -3,8 +3,9 @@
  * reports having drawn, nice ticks and learning-curve statistics against
  * tests/reference/plot_reference.py, the PNG (signature, size, read back by cairo) and the SVG
  * (XML prologue, an <svg> of the same size) written beside each other, never-hit heat-map
- * cells black, a scatter plot's points in the colour of their value (no value: black), and
- * allocation failures that leak nothing. */
+ * cells black, a scatter plot's points in the colour of their value (no value: black), a
+ * learning curve's marks as pixel columns of their colours (and none, the picture unchanged),
+ * and allocation failures that leak nothing. */
 #include "dfq_check.h"
 
 #include <cairo.h>
@@ -280,6 +281,90 @@ START_TEST(learning_curve_reports_its_mean_band_and_reference)
     f = (dfq_plot_figure *)&none; /* must be reset to NULL */
     ck_assert_int_eq(dfq_plot_draw_learning_curve(&f, &none, 1, NAN, NULL, NULL), DFQ_ERR_EMPTY);
     ck_assert_ptr_null(f);
+}
+END_TEST
+
+/* The fraction of the plot area's rows whose pixel in column col of the PNG is exactly k. */
+static double column_share(const char *path, const dfq_plot_info *in, int col, dfq_plot_color k)
+{
+    int hit = 0, rows = 0;
+    for (int y = (int)in->axes.top + 1; y < (int)in->axes.bottom - 1; y++, rows++)
+        hit += same(png_pixel(path, col, y), k);
+    return (double)hit / rows;
+}
+
+/* The pixel column of data x in a figure. */
+static int column_of(const dfq_plot_info *in, double x)
+{
+    const dfq_plot_axes *a = &in->axes;
+    return (int)floor(a->left + (x - a->x0) / (a->x1 - a->x0) * (a->right - a->left));
+}
+
+START_TEST(learning_curve_marks_the_changes_of_feature_space)
+{
+    double x[11], y[11];
+    for (int i = 0; i < 11; i++) {
+        x[i] = i;
+        y[i] = -10 + 0.3 * i;
+    }
+    dfq_plot_run run = {x, y, 11};
+    const dfq_plot_mark marks[] = {{2.5, DFQ_PLOT_MARK_NEW},        {5.5, DFQ_PLOT_MARK_REVERTED},
+                                   {7.5, DFQ_PLOT_MARK_DISCARDED},  {99, DFQ_PLOT_MARK_KEPT},
+                                   {NAN, DFQ_PLOT_MARK_NEW},        {4.5, DFQ_PLOT_MARK_KINDS}};
+    dfq_plot_opts with = {.title = "marks", .marks = marks, .nmarks = 6};
+    dfq_plot_opts unseen = {.title = "marks", .marks = marks + 3, .nmarks = 3}; /* none drawable */
+    dfq_plot_opts none = {.title = "marks"};
+    char dir[64] = "", png[3][256];
+    temp_file(dir, png[0], sizeof png[0], "with.png");
+    temp_file(dir, png[1], sizeof png[1], "unseen.png");
+    temp_file(dir, png[2], sizeof png[2], "none.png");
+    const dfq_plot_opts *opts[3] = {&with, &unseen, &none};
+    dfq_plot_figure *f[3];
+    for (int k = 0; k < 3; k++) {
+        ck_assert_int_eq(dfq_plot_draw_learning_curve(&f[k], &run, 1, NAN, NULL, opts[k]), DFQ_OK);
+        ck_assert_int_eq(dfq_plot_figure_write(f[k], png[k]), DFQ_OK);
+    }
+    const dfq_plot_info *in = dfq_plot_figure_info(f[0]);
+    ck_assert_uint_eq(in->marks, 3); /* outside the range, at NaN, of no kind: not drawn */
+    ck_assert_uint_eq(in->legend, 4); /* the curve and the three kinds drawn */
+    ck_assert_uint_eq(dfq_plot_figure_info(f[1])->marks, 0);
+    ck_assert_uint_eq(dfq_plot_figure_info(f[1])->legend, 1);
+    ck_assert(in->axes.x0 == dfq_plot_figure_info(f[2])->axes.x0); /* marks never widen x */
+    ck_assert(in->axes.x1 == dfq_plot_figure_info(f[2])->axes.x1);
+    dfq_plot_color grey, red, dotted;
+    double dash, gap;
+    dfq_plot_mark_style(DFQ_PLOT_MARK_NEW, &grey, &dash, &gap);
+    ck_assert(dash == 0);
+    dfq_plot_mark_style(DFQ_PLOT_MARK_REVERTED, &red, &dash, &gap);
+    ck_assert(dash > 0 && red.r > 2 * red.g);
+    dfq_plot_mark_style(DFQ_PLOT_MARK_DISCARDED, &dotted, &dash, &gap);
+    ck_assert(dash > 0 && !same(dotted, grey));
+    /* each mark a column of its colour (the legend may hide a part), solid, dashed, dotted */
+    ck_assert_double_ge(column_share(png[0], in, column_of(in, 2.5), grey), 0.7);
+    double r = column_share(png[0], in, column_of(in, 5.5), red);
+    ck_assert(r >= 0.35 && r <= 0.7);
+    double d = column_share(png[0], in, column_of(in, 7.5), dotted);
+    ck_assert(d >= 0.2 && d <= 0.5);
+    /* without marks the columns hold none of them */
+    ck_assert_double_eq(column_share(png[2], in, column_of(in, 2.5), grey), 0);
+    ck_assert_double_eq(column_share(png[2], in, column_of(in, 5.5), red), 0);
+    /* marks that are not drawn leave the picture exactly as without marks */
+    static unsigned char bytes[2][1 << 20];
+    size_t n[2];
+    for (int k = 0; k < 2; k++) {
+        FILE *file = fopen(png[k + 1], "rb");
+        ck_assert_ptr_nonnull(file);
+        n[k] = fread(bytes[k], 1, sizeof bytes[k], file);
+        fclose(file);
+        ck_assert_uint_lt(n[k], sizeof bytes[k]);
+    }
+    ck_assert_uint_eq(n[0], n[1]);
+    ck_assert_int_eq(memcmp(bytes[0], bytes[1], n[0]), 0);
+    for (int k = 0; k < 3; k++) {
+        assert_written(f[k], png[k]);
+        dfq_plot_figure_destroy(f[k]);
+    }
+    ck_assert_int_eq(rmdir(dir), 0);
 }
 END_TEST
 
@@ -566,6 +651,7 @@ Suite *dfq_test_suite(void)
     suite_add_tcase(s, numbers);
     TCase *figures = tcase_create("figures");
     tcase_add_test(figures, learning_curve_reports_its_mean_band_and_reference);
+    tcase_add_test(figures, learning_curve_marks_the_changes_of_feature_space);
     tcase_add_test(figures, scatter_reports_its_points_and_key);
     tcase_add_test(figures, heatmap_reports_its_scale_and_black_cells);
     tcase_add_test(figures, value_scatter_colours_points_by_their_value);

@@ -615,6 +615,13 @@ void plot_draw_legend(fig *f, const legend_entry *e, size_t n, double x, double 
         case LEG_BAND:
             plot_fill_rect(cr, sx0, cy - 5.5, sx1, cy + 5.5, e[i].color, BAND_ALPHA);
             break;
+        case LEG_VMARK: { /* a short line in the mark's style, on a pixel row */
+            double dash, gap, my[2] = {floor(cy) + 0.5, floor(cy) + 0.5};
+            dfq_plot_color k;
+            dfq_plot_mark_style(e[i].shape, &k, &dash, &gap);
+            plot_polyline(cr, lx, my, 2, 1.5, k, dash, gap);
+            break;
+        }
         default:
             plot_marker(cr, (sx0 + sx1) / 2, cy, e[i].shape, 8, e[i].color, 1.0);
         }

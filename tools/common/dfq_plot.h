@@ -2,7 +2,8 @@
  * output), each written as a PNG and as an SVG beside it.
  *
  * The figures: learning curves (mean and ±1 s.d. band over runs with a dashed reference line,
- * the paper's Fig. 11), line plots of several series, feature-space scatter plots coloured by a
+ * the paper's Fig. 11), line plots of several series (both with vertical marks of the changes
+ * of feature space), feature-space scatter plots coloured by a
  * tiling (Fig. 5, 12), heat maps with a colour bar and never-hit cells black (Fig. 12), scatter
  * plots coloured by a value with a colour bar (a task's own states) and grids of small grey
  * images (Fig. 6). Each figure comes as dfq_plot_draw_X (a figure in memory, on a
@@ -41,6 +42,7 @@ typedef struct dfq_plot_info {
     size_t points;         /* finite points drawn: line vertices, scatter markers, heat map
                               cells with data, image pixels */
     size_t legend;         /* legend entries (a tiling's key counts one per tile) */
+    size_t marks;          /* line plots: vertical marks drawn (dfq_plot_opts.marks) */
     double vmin, vmax;     /* heat map: the colour scale */
     size_t missing;        /* heat map: cells without data, drawn black */
 } dfq_plot_info;
@@ -102,14 +104,38 @@ void dfq_plot_tile_style(int cls, int cols, dfq_plot_color *color, int *shape);
 
 /* ---- figures ----------------------------------------------------------------------------- */
 
+/* A vertical mark across a line plot at data x: a change of feature space during a run
+ * (the candidate column of curve.csv, docs/daemons.md). Each kind has its style and legend
+ * entry: NEW "new feature space" solid grey, DISCARDED "candidate discarded" dotted grey,
+ * KEPT "trial kept" dashed green, REVERTED "trial reverted" dashed red; each one pixel wide
+ * on a pixel column, under the lines. */
+enum dfq_plot_mark_kind {
+    DFQ_PLOT_MARK_NEW,
+    DFQ_PLOT_MARK_DISCARDED,
+    DFQ_PLOT_MARK_KEPT,
+    DFQ_PLOT_MARK_REVERTED,
+    DFQ_PLOT_MARK_KINDS /* count */
+};
+typedef struct dfq_plot_mark {
+    double x;
+    int kind; /* enum dfq_plot_mark_kind */
+} dfq_plot_mark;
+
+/* The style of a kind of mark: its colour and its dash pattern (dash 0: solid). */
+void dfq_plot_mark_style(int kind, dfq_plot_color *color, double *dash, double *gap);
+
 /* Options shared by the figures. Zero-initialised means: default size, no title or labels,
- * ranges from the data (a range applies when min < max), light grid on. */
+ * ranges from the data (a range applies when min < max), light grid on, no marks. */
 typedef struct dfq_plot_opts {
     int width, height;
     const char *title, *xlabel, *ylabel;
     double xmin, xmax, ymin, ymax;
     double vmin, vmax; /* the colour scale of a heat map */
     int no_grid;
+    /* line plots and learning curves: nmarks vertical marks (those outside the x range, of
+     * an unknown kind or at a non-finite x are not drawn; they never widen the range) */
+    const dfq_plot_mark *marks;
+    size_t nmarks;
 } dfq_plot_opts;
 
 /* One line of a line plot: points (x[i], y[i]), i < n (non-finite y leave a gap). With lo and

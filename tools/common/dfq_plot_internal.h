@@ -56,7 +56,7 @@ typedef struct fig {
     double xstep, ystep;
 } fig;
 
-enum { LEG_LINE, LEG_DASH, LEG_BAND, LEG_MARKER, LEG_LINE_MARKER };
+enum { LEG_LINE, LEG_DASH, LEG_BAND, LEG_MARKER, LEG_LINE_MARKER, LEG_VMARK /* shape: its kind */ };
 
 typedef struct legend_entry {
     int kind;

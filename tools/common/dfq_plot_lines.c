@@ -48,9 +48,54 @@ static void draw_series(fig *f, const dfq_plot_series *S, double *xs, double *ys
             plot_marker(f->cr, xs[i], ys[i], DFQ_PLOT_CIRCLE, 2.5 * w + 2, S->color, 1.0);
 }
 
-/* The legend entries of the series and reference lines; returns their number. */
+void dfq_plot_mark_style(int kind, dfq_plot_color *color, double *dash, double *gap)
+{
+    static const struct {
+        dfq_plot_color color;
+        double dash, gap;
+    } style[DFQ_PLOT_MARK_KINDS] = {
+        [DFQ_PLOT_MARK_NEW] = {{110, 110, 110}, 0, 0},
+        [DFQ_PLOT_MARK_DISCARDED] = {{140, 140, 140}, 2, 3},
+        [DFQ_PLOT_MARK_KEPT] = {{44, 160, 44}, 6, 4},
+        [DFQ_PLOT_MARK_REVERTED] = {{214, 39, 40}, 6, 4},
+    };
+    int k = kind >= 0 && kind < DFQ_PLOT_MARK_KINDS ? kind : DFQ_PLOT_MARK_NEW;
+    *color = style[k].color;
+    *dash = style[k].dash;
+    *gap = style[k].gap;
+}
+
+static int mark_drawable(const fig *f, const dfq_plot_mark *m)
+{
+    return m->kind >= 0 && m->kind < DFQ_PLOT_MARK_KINDS && isfinite(m->x) && m->x >= f->x0 &&
+           m->x <= f->x1;
+}
+
+/* The vertical marks of the options, one pixel wide on the column of their x, across the
+ * plot area; counts them and records which kinds were drawn in seen[]. */
+static void draw_marks(fig *f, int *seen)
+{
+    for (size_t i = 0; i < f->o->nmarks; i++) {
+        const dfq_plot_mark *m = &f->o->marks[i];
+        if (!mark_drawable(f, m))
+            continue;
+        dfq_plot_color k;
+        double dash, gap, px = floor(fig_px(f, m->x)) + 0.5;
+        double lx[2] = {px, px}, ly[2] = {f->T, f->B};
+        dfq_plot_mark_style(m->kind, &k, &dash, &gap);
+        plot_polyline(f->cr, lx, ly, 2, 1.0, k, dash, gap);
+        seen[m->kind] = 1;
+        f->F->info.marks++;
+    }
+}
+
+static const char *const mark_labels[DFQ_PLOT_MARK_KINDS] = {
+    "new feature space", "candidate discarded", "trial kept", "trial reverted"};
+
+/* The legend entries of the series, reference lines and kinds of mark drawn (seen[kind]);
+ * returns their number. */
 static size_t line_legend(legend_entry *leg, const dfq_plot_series *series, size_t nseries,
-                          const dfq_plot_refline *refs, size_t nrefs)
+                          const dfq_plot_refline *refs, size_t nrefs, const int *seen)
 {
     size_t n = 0;
     for (size_t s = 0; s < nseries; s++) {
@@ -66,6 +111,9 @@ static size_t line_legend(legend_entry *leg, const dfq_plot_series *series, size
     for (size_t r = 0; r < nrefs; r++)
         if (refs[r].label && isfinite(refs[r].y))
             leg[n++] = (legend_entry){LEG_DASH, refs[r].color, 0, refs[r].label};
+    for (int k = 0; k < DFQ_PLOT_MARK_KINDS; k++)
+        if (seen[k])
+            leg[n++] = (legend_entry){LEG_VMARK, INK, k, mark_labels[k]};
     return n;
 }
 
@@ -75,7 +123,7 @@ int dfq_plot_draw_lines(dfq_plot_figure **out, const dfq_plot_series *series, si
     if (!out)
         return DFQ_ERR_INVALID;
     *out = NULL;
-    if ((nseries > 0 && !series) || (nrefs > 0 && !refs))
+    if ((nseries > 0 && !series) || (nrefs > 0 && !refs) || (opts && opts->nmarks > 0 && !opts->marks))
         return DFQ_ERR_INVALID;
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
     size_t maxn = 0;
@@ -99,13 +147,15 @@ int dfq_plot_draw_lines(dfq_plot_figure **out, const dfq_plot_series *series, si
         plot_widen(&y0, &y1, refs[r].y);
     plot_axis_ranges(opts, &x0, &x1, &y0, &y1, 0.03, 0.06);
     double *xs = dfq_alloc((maxn + 1) * sizeof *xs), *ys = dfq_alloc((maxn + 1) * sizeof *ys);
-    legend_entry *leg = dfq_alloc((2 * nseries + nrefs + 1) * sizeof *leg);
+    legend_entry *leg = dfq_alloc((2 * nseries + nrefs + DFQ_PLOT_MARK_KINDS) * sizeof *leg);
+    int seen[DFQ_PLOT_MARK_KINDS] = {0};
     fig f;
     int rc = !xs || !ys || !leg ? DFQ_ERR_NOMEM
                                 : plot_fig_create(&f, opts, x0, x1, y0, y1, 800, 520, 0, 0.0);
     if (rc == DFQ_OK) {
         plot_fig_grid(&f);
         plot_clip_to_plot(&f);
+        draw_marks(&f, seen);
         for (size_t s = 0; s < nseries; s++)
             if (series[s].lo)
                 draw_band(&f, &series[s]);
@@ -117,7 +167,8 @@ int dfq_plot_draw_lines(dfq_plot_figure **out, const dfq_plot_series *series, si
         for (size_t s = 0; s < nseries; s++)
             draw_series(&f, &series[s], xs, ys);
         cairo_reset_clip(f.cr);
-        plot_place_legend(&f, leg, line_legend(leg, series, nseries, refs, nrefs), refs, nrefs);
+        plot_place_legend(&f, leg, line_legend(leg, series, nseries, refs, nrefs, seen), refs,
+                          nrefs);
         plot_fig_frame(&f);
         rc = plot_figure_finish(f.F, rc, out);
     }
