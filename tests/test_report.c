@@ -63,6 +63,75 @@ START_TEST(curve_is_read_as_written)
 }
 END_TEST
 
+/* The marks m [n] read are want [nwant], in order; frees m. */
+static void assert_marks(dfq_plot_mark *m, size_t n, const dfq_plot_mark *want, size_t nwant)
+{
+    ck_assert_uint_eq(n, nwant);
+    for (size_t k = 0; k < n; k++) {
+        ck_assert_double_eq(m[k].x, want[k].x);
+        ck_assert_int_eq(m[k].kind, want[k].kind);
+    }
+    dfq_free(m);
+}
+
+START_TEST(changes_of_feature_space_are_read_as_marks)
+{
+    char path[256], updates[256];
+    temp_path(path, sizeof path, "marks-curve.csv");
+    temp_path(updates, sizeof updates, "marks-updates.csv");
+    /* dfq-experiment's curve: the candidate column says it all (the generation column too, but
+     * a discarded candidate (-1) and a trial kept (2) only there) */
+    FILE *f = fopen(path, "w");
+    ck_assert_ptr_nonnull(f);
+    fputs(DFQ_RUNDIR_CURVE_HEADER_MARKED, f);
+    fputs("1,-18,0,0,0,21,20,0,0.5,0\n2,-17,0,0,1,42,40,3,1.0,1\n3,-16,0,0,1,63,60,3,1.5,-1\n"
+          "4,-15,0,0,2,84,80,3,2.0,1\n5,-14,0,0,1,99,95,3,2.5,-2\n6,-13,0,0,2,120,110,3,3.0,1\n"
+          "7,-12,0,0,2,140,130,3,3.5,2\n",
+          f);
+    fclose(f);
+    dfq_plot_mark *m = NULL;
+    size_t n = 99;
+    ck_assert_int_eq(dfq_report_read_marks(path, NULL, &m, &n), 0);
+    const dfq_plot_mark want[] = {{2, DFQ_PLOT_MARK_NEW},      {3, DFQ_PLOT_MARK_DISCARDED},
+                                  {4, DFQ_PLOT_MARK_NEW},      {5, DFQ_PLOT_MARK_REVERTED},
+                                  {6, DFQ_PLOT_MARK_NEW},      {7, DFQ_PLOT_MARK_KEPT}};
+    assert_marks(m, n, want, 6);
+
+    /* the daemons' curve: the generation column, and the trainer's discarded candidates from
+     * updates.csv at the first evaluation that covers their transitions */
+    f = fopen(path, "w");
+    ck_assert_ptr_nonnull(f);
+    fputs(DFQ_RUNDIR_CURVE_HEADER, f);
+    fputs("1,-18,0,0,0,21,20,0,0.5\n2,-17,0,0,1,42,40,3,1.0\n3,-16,0,0,1,63,60,3,1.5\n"
+          "4,-15,0,0,2,84,80,3,2.0\n5,-14,0,0,1,99,95,3,2.5\n",
+          f);
+    fclose(f);
+    f = fopen(updates, "w");
+    ck_assert_ptr_nonnull(f);
+    fputs("update,seq,model_id,generation,trained,transferred,observations,transitions,fqi_iterations,"
+          "fqi_converged,reconstruction_error,seconds_train,seconds_encode,seconds_fqi,seconds_total,"
+          "model_size,model_crc,kept_previous,finetune_epochs\n",
+          f);
+    fputs("1,40,1,1,1,0,42,40,3,1,0.1,1,0,0,1,5,00000000,0,40\n"
+          "2,58,2,1,1,0,60,58,3,1,0.1,1,0,0,1,5,00000000,1,40\n"  /* discarded: at episode 3 */
+          "3,95,3,1,1,0,99,95,3,1,0.1,1,0,0,1,5,00000000,2,40\n", /* reverted: the curve has it */
+          f);
+    fclose(f);
+    ck_assert_int_eq(dfq_report_read_marks(path, updates, &m, &n), 0);
+    const dfq_plot_mark daemons[] = {{2, DFQ_PLOT_MARK_NEW}, {4, DFQ_PLOT_MARK_NEW},
+                                     {5, DFQ_PLOT_MARK_REVERTED}, {3, DFQ_PLOT_MARK_DISCARDED}};
+    assert_marks(m, n, daemons, 4);
+    unlink(updates); /* no updates.csv: only the curve's changes */
+    ck_assert_int_eq(dfq_report_read_marks(path, updates, &m, &n), 0);
+    ck_assert_uint_eq(n, 3);
+    dfq_free(m);
+    unlink(path);
+    ck_assert_int_lt(dfq_report_read_marks(path, NULL, &m, &n), 0);
+    ck_assert_ptr_null(m);
+    ck_assert_uint_eq(n, 0);
+}
+END_TEST
+
 START_TEST(code_box_is_exact_and_widened_to_draw)
 {
     const float codes[] = {0.25f, 0.5f, -0.75f, 0.5f, 0.125f, 0.5f}; /* z2 collapsed at 0.5 */
@@ -312,6 +381,7 @@ Suite *dfq_test_suite(void)
     Suite *s = suite_create("report");
     TCase *tc = tcase_create("report");
     tcase_add_test(tc, curve_is_read_as_written);
+    tcase_add_test(tc, changes_of_feature_space_are_read_as_marks);
     tcase_add_test(tc, code_box_is_exact_and_widened_to_draw);
     tcase_add_test(tc, value_function_of_a_collapsed_feature_space);
     tcase_add_test(tc, feature_space_needs_the_policys_images);

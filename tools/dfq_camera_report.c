@@ -202,9 +202,15 @@ int main(int argc, char **argv)
 
     double *ex = NULL, *ey = NULL;
     size_t ne = 0;
+    dfq_plot_mark *marks = NULL; /* the changes of feature space (none if they cannot be read) */
+    size_t nmarks = 0;
     rc = dfq_report_read_curve(o.curve, &ex, &ey, &ne);
+    if (!rc && ne && !join(path, sizeof path, o.run, "updates.csv"))
+        dfq_report_read_marks(o.curve, path, &marks, &nmarks);
     if (!rc && ne && !join(path, sizeof path, o.run, "learning_curve.png"))
-        rc = dfq_report_learning_curve(path, dfq_task_maze(), ex, ey, ne, "DFQ on 80x60 camera images of the screen");
+        rc = dfq_report_learning_curve(path, dfq_task_maze(), ex, ey, ne, marks, nmarks,
+                                       "DFQ on 80x60 camera images of the screen");
+    dfq_free(marks);
     if (rc || !ne) {
         fprintf(stderr, PROGRAM ": %s: %s\n", o.curve, rc ? dfq_strerror(rc) : "no evaluations");
         status = 1;

@@ -174,7 +174,8 @@ typedef struct experiment {
     size_t n_stored;
     double stored_seconds; /* the seconds column of the last stored row */
     double *ep_x, *ep_y;
-    size_t n_eval;
+    size_t n_eval, n_marks;
+    dfq_plot_mark *marks; /* the changes of feature space (the candidate column), to draw */
     long acted; /* images through the policy while acting */
     double t_start, t_replayed, t_train, t_fqi, t_eval, t_act, t_policy;
     dfq_opts parsed; /* the command line's parse: the strings of a --config file live here */
@@ -426,7 +427,7 @@ static int write_pictures(const experiment *r)
     else
         snprintf(title, sizeof title, "DFQ, sigma %.2f, seed %ld", o->noise, o->seed);
     if (r->n_eval && !join(path, sizeof path, o->out, "learning_curve.png"))
-        rc = dfq_report_learning_curve(path, r->task, r->ep_x, r->ep_y, r->n_eval, title);
+        rc = dfq_report_learning_curve(path, r->task, r->ep_x, r->ep_y, r->n_eval, r->marks, r->n_marks, title);
     snprintf(title, sizeof title, "feature space, generation %d", dfq_loop_generation(r->loop));
     /* the feature-space picture encodes single images: not with --frames 2 */
     if (!rc && task_kinds[o->task].maze && r->cfg.frames == 1 && !join(path, sizeof path, o->out, "feature_space.png") &&
@@ -642,6 +643,9 @@ static int one_episode(experiment *r, long episode, int *stop)
     r->t_eval += t3 - t2;
     r->ep_x[r->n_eval] = (double)episode;
     r->ep_y[r->n_eval++] = ev.mean_reward;
+    int mark = dfq_report_mark_kind(dfq_rundir_curve_candidate(&rep));
+    if (mark >= 0)
+        r->marks[r->n_marks++] = (dfq_plot_mark){(double)episode, mark};
     char row[256];
     dfq_rundir_curve_row(row, sizeof row, episode, &ev, &rep);
     if (replaying && strcmp(row, r->stored[episode - 1])) {
@@ -787,7 +791,8 @@ static int start_run(experiment *r)
     }
     r->ep_x = dfq_alloc((size_t)o->episodes * sizeof *r->ep_x);
     r->ep_y = dfq_alloc((size_t)o->episodes * sizeof *r->ep_y);
-    if (!r->ep_x || !r->ep_y) {
+    r->marks = dfq_alloc((size_t)o->episodes * sizeof *r->marks);
+    if (!r->ep_x || !r->ep_y || !r->marks) {
         fprintf(stderr, PROGRAM ": out of memory\n");
         return 1;
     }
@@ -847,6 +852,7 @@ static void finish_run(experiment *r)
     dfq_free(r->stored);
     dfq_free(r->ep_x);
     dfq_free(r->ep_y);
+    dfq_free(r->marks);
     dfq_policy_destroy(r->policy);
     dfq_replay_free(&r->replay);
     dfq_loop_destroy(r->loop);

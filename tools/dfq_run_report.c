@@ -340,12 +340,21 @@ int main(int argc, char **argv)
         fprintf(stderr, PROGRAM ": %s: %s\n", path, rc ? dfq_strerror(rc) : "no evaluations");
         failed = 1;
     } else {
+        dfq_plot_mark *marks = NULL; /* the changes of feature space */
+        size_t nmarks = 0;
+        char updates[4096];
+        join(updates, sizeof updates, o.run, "updates.csv");
+        if ((rc = dfq_report_read_marks(path, updates, &marks, &nmarks)))
+            fprintf(stderr, PROGRAM ": %s: %s (drawn without its changes of feature space)\n", path,
+                    dfq_strerror(rc));
         snprintf(text, sizeof text, "DFQ through the daemons, sigma %.2f, seed %ld", o.noise, o.seed);
         join(path, sizeof path, o.run, "learning_curve.png");
-        if ((rc = dfq_report_learning_curve(path, dfq_task_maze(), ex, ey, ne, o.title ? o.title : text))) {
+        if ((rc = dfq_report_learning_curve(path, dfq_task_maze(), ex, ey, ne, marks, nmarks,
+                                            o.title ? o.title : text))) {
             fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
             failed = 1;
         }
+        dfq_free(marks);
     }
     failed |= write_model_pictures(&o);
     failed |= write_summary(o.run, ex, ey, ne);

@@ -22,21 +22,6 @@ static int not_a_curve(const char *program, const char *path, size_t line, const
     return 2;
 }
 
-/* Column `col` (1-based) of a row as an integer into *v. 0, or -1 if it is not one. */
-static int int_column(const char *row, int col, long *v)
-{
-    const char *p = row;
-    for (int k = 1; k < col && p; k++)
-        if ((p = strchr(p, ',')))
-            p++;
-    if (!p)
-        return -1;
-    char *end;
-    errno = 0;
-    *v = strtol(p, &end, 10);
-    return errno || end == p || (*end != ',' && *end != '\n' && *end) ? -1 : 0;
-}
-
 /* The rows of the curve: each one's change from the generation (and candidate) column;
  * installs as DFQ_LOOP_CHANGE_FINAL for now. 0 or 2 (printed), 1 out of memory. */
 static int read_changes(dfq_replay *rp, const char *program, const char *path)
@@ -60,8 +45,8 @@ static int read_changes(dfq_replay *rp, const char *program, const char *path)
         if (!strchr(line, '\n') && feof(f))
             break; /* the row a kill cut */
         long episode, g, mark = 0;
-        if (int_column(line, 1, &episode) || int_column(line, 5, &g) ||
-            (candidates && int_column(line, 10, &mark)))
+        if (dfq_rundir_int_column(line, 1, &episode) || dfq_rundir_int_column(line, 5, &g) ||
+            (candidates && dfq_rundir_int_column(line, 10, &mark)))
             rc = not_a_curve(program, path, row, "a row without its episode, generation or candidate");
         else if (episode != (long)rp->n + 1)
             rc = not_a_curve(program, path, row, "the episodes do not count 1, 2, 3, ...");

@@ -6,11 +6,13 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "dfq_alloc.h"
 #include "dfq_error.h"
 #include "dfq_fqi.h"
 #include "dfq_plot.h"
+#include "dfq_rundir.h"
 
 int dfq_report_parse(dfq_opts *p, const char *program, const char *about, const dfq_opt *table, size_t count,
                      void *base, const char *const *run, int argc, char **argv)
@@ -67,13 +69,124 @@ int dfq_report_read_curve(const char *path, double **episodes, double **rewards,
     return rc;
 }
 
+int dfq_report_mark_kind(int candidate)
+{
+    switch (candidate) {
+    case 1:
+        return DFQ_PLOT_MARK_NEW;
+    case -1:
+        return DFQ_PLOT_MARK_DISCARDED;
+    case 2:
+        return DFQ_PLOT_MARK_KEPT;
+    case -2:
+        return DFQ_PLOT_MARK_REVERTED;
+    default:
+        return -1;
+    }
+}
+
+/* Appends the mark {x, kind} to *marks [*n] (capacity *cap). */
+static int add_mark(dfq_plot_mark **marks, size_t *n, size_t *cap, double x, int kind)
+{
+    int rc = dfq_grow((void **)marks, cap, *n + 1, 16, sizeof **marks);
+    if (!rc)
+        (*marks)[(*n)++] = (dfq_plot_mark){x, kind};
+    return rc;
+}
+
+/* The rows of curve.csv: the marks of its changes (as dfq_report_read_marks says), the
+ * episode and transitions of every row into ep, tr [*rows], and whether it has the candidate
+ * column into *marked. */
+static int curve_marks(FILE *f, dfq_plot_mark **marks, size_t *n, size_t *cap, long **ep, long **tr,
+                       size_t *rows, int *marked)
+{
+    char line[1024];
+    if (!fgets(line, sizeof line, f))
+        return ferror(f) ? DFQ_ERR_IO : DFQ_OK;
+    *marked = strstr(line, DFQ_RUNDIR_CURVE_MARK_COLUMN) != NULL;
+    int rc = DFQ_OK;
+    size_t rcap = 0;
+    long before = 0;
+    while (!rc && fgets(line, sizeof line, f)) {
+        long episode, g, transitions, candidate = 0;
+        if (dfq_rundir_int_column(line, 1, &episode) || dfq_rundir_int_column(line, 5, &g) ||
+            dfq_rundir_int_column(line, 7, &transitions) ||
+            (*marked && dfq_rundir_int_column(line, 10, &candidate)))
+            continue;
+        const dfq_grow_array columns[] = {{(void **)ep, sizeof **ep}, {(void **)tr, sizeof **tr}};
+        if ((rc = dfq_grow_arrays(columns, 2, &rcap, *rows + 1, 1024)))
+            break;
+        (*ep)[*rows] = episode;
+        (*tr)[(*rows)++] = transitions;
+        int kind = *marked        ? dfq_report_mark_kind((int)candidate)
+                   : g > before   ? DFQ_PLOT_MARK_NEW
+                   : g < before   ? DFQ_PLOT_MARK_REVERTED
+                                  : -1;
+        before = g;
+        if (kind >= 0)
+            rc = add_mark(marks, n, cap, (double)episode, kind);
+    }
+    return !rc && ferror(f) ? DFQ_ERR_IO : rc;
+}
+
+/* The candidates updates.csv records as discarded (kept_previous, its column 18, is 1), each
+ * marked at the first of the rows (ep, tr) whose transitions reach its own (column 8). */
+static int discarded_marks(FILE *f, dfq_plot_mark **marks, size_t *n, size_t *cap, const long *ep,
+                           const long *tr, size_t rows)
+{
+    char line[1024];
+    int rc = DFQ_OK;
+    if (!fgets(line, sizeof line, f) || !strstr(line, ",transitions,") || !strstr(line, ",kept_previous"))
+        return ferror(f) ? DFQ_ERR_IO : DFQ_OK; /* not the trainer's table: nothing to mark */
+    while (!rc && fgets(line, sizeof line, f)) {
+        long transitions, kept;
+        if (dfq_rundir_int_column(line, 8, &transitions) || dfq_rundir_int_column(line, 18, &kept) || kept != 1)
+            continue;
+        size_t k = 0;
+        while (k < rows && tr[k] < transitions)
+            k++;
+        if (k < rows)
+            rc = add_mark(marks, n, cap, (double)ep[k], DFQ_PLOT_MARK_DISCARDED);
+    }
+    return !rc && ferror(f) ? DFQ_ERR_IO : rc;
+}
+
+int dfq_report_read_marks(const char *curve_path, const char *updates_path, dfq_plot_mark **marks,
+                          size_t *n)
+{
+    *marks = NULL;
+    *n = 0;
+    FILE *f = fopen(curve_path, "r");
+    if (!f)
+        return dfq_error_from_errno(errno);
+    long *ep = NULL, *tr = NULL;
+    size_t cap = 0, rows = 0;
+    int marked = 0, rc = curve_marks(f, marks, n, &cap, &ep, &tr, &rows, &marked);
+    fclose(f);
+    FILE *u = !rc && !marked && updates_path ? fopen(updates_path, "r") : NULL;
+    if (u) {
+        rc = discarded_marks(u, marks, n, &cap, ep, tr, rows);
+        fclose(u);
+    }
+    dfq_free(ep);
+    dfq_free(tr);
+    if (rc) {
+        dfq_free(*marks);
+        *marks = NULL;
+        *n = 0;
+    }
+    return rc;
+}
+
 int dfq_report_learning_curve(const char *png_path, const dfq_task *task, const double *episodes,
-                              const double *rewards, size_t n, const char *title)
+                              const double *rewards, size_t n, const dfq_plot_mark *marks,
+                              size_t nmarks, const char *title)
 {
     dfq_plot_run run = {episodes, rewards, n};
     char ylabel[64];
     snprintf(ylabel, sizeof ylabel, "average reward (greedy, %d starts)", task->num_eval_starts);
-    dfq_plot_opts opts = {.title = title, .xlabel = "episode", .ylabel = ylabel};
+    dfq_plot_opts opts = {.title = title, .xlabel = "episode", .ylabel = ylabel, .marks = marks,
+                          .nmarks = nmarks};
     int maze = task == dfq_task_maze();
     return dfq_plot_learning_curve(png_path, &run, 1, maze ? -DFQ_WORLD_OPTIMAL_MEAN_STEPS : NAN,
                                    maze ? "optimal -5.1" : NULL, &opts);

@@ -1,9 +1,9 @@
 /* dfq_report.h: the pictures and tables of a DFQ run folder, shared by dfq-experiment and the
  * run reports of the daemons' runs (dfq-run-report, dfq-camera-report): the learning curve
- * from curve.csv (the paper's Fig. 11 for one run), the feature space of an encoder with the
- * observations of every free position marked by the 6 x 6 tiling of the maze (Figs. 5 and 12)
- * and the state-value function over the feature space (Fig. 12); for a task other than the
- * maze the codes of the stored observations coloured by each true-state number and the state
+ * from curve.csv (the paper's Fig. 11 for one run, its changes of feature space marked), the
+ * feature space of an encoder with the observations of every free position marked by the 6 x 6
+ * tiling of the maze (Figs. 5 and 12) and the state-value function over the feature space
+ * (Fig. 12); for a task other than the maze the codes of the stored observations coloured by each true-state number and the state
  * value over the true state (dfq_report_task_pictures). curve.csv's header is
  * DFQ_RUNDIR_CURVE_HEADER (dfq_rundir.h). */
 #ifndef DFQ_REPORT_H
@@ -14,6 +14,7 @@
 
 #include "dfq_approx.h"
 #include "dfq_options.h"
+#include "dfq_plot.h"
 #include "dfq_policy.h"
 #include "dfq_task.h"
 #include "dfq_world.h"
@@ -31,10 +32,27 @@ int dfq_report_parse(dfq_opts *p, const char *program, const char *about, const 
  * 0 (an empty curve: *n = 0), or a DFQ_ERR_* (nothing allocated). */
 int dfq_report_read_curve(const char *path, double **episodes, double **rewards, size_t *n);
 
-/* The learning curve of n evaluations of the task, as PNG and SVG; the maze's with the line
- * of its optimum (-5.1). */
+/* The kind of mark (dfq_plot.h) of a value of curve.csv's candidate column
+ * (dfq_rundir_curve_candidate): 1 DFQ_PLOT_MARK_NEW, -1 DFQ_PLOT_MARK_DISCARDED, 2
+ * DFQ_PLOT_MARK_KEPT, -2 DFQ_PLOT_MARK_REVERTED; -1 for 0 (no training) and any other value. */
+int dfq_report_mark_kind(int candidate);
+
+/* The changes of feature space of a run as marks at their episodes, for its learning curve:
+ * from curve.csv's candidate column where it has one (dfq-experiment's), else from its
+ * generation column (counting up: a new feature space; down: a trial reverted) and, with
+ * updates_path (the trainer's updates.csv; NULL or a missing file: none), the candidates the
+ * trainer discarded (kept_previous 1), each at the first evaluation of a model covering at
+ * least its transitions. Rows that cannot be read are skipped. Into an array [*n] the caller
+ * releases with dfq_free() (NULL when *n = 0); 0, or a DFQ_ERR_* (nothing allocated). */
+int dfq_report_read_marks(const char *curve_path, const char *updates_path, dfq_plot_mark **marks,
+                          size_t *n);
+
+/* The learning curve of n evaluations of the task, as PNG and SVG, with nmarks changes of
+ * feature space marked (marks may be NULL when nmarks is 0); the maze's with the line of its
+ * optimum (-5.1). */
 int dfq_report_learning_curve(const char *png_path, const dfq_task *task, const double *episodes,
-                              const double *rewards, size_t n, const char *title);
+                              const double *rewards, size_t n, const dfq_plot_mark *marks,
+                              size_t nmarks, const char *title);
 
 /* Encodes one observation through `sensor` (noise from seed) of every free agent pixel position
  * of the reference grid (775 centres of 0.2 m squares) and writes them with

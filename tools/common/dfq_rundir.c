@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -162,6 +163,20 @@ void dfq_rundir_curve_row(char *buf, size_t size, long episode, const dfq_eval_r
 {
     snprintf(buf, size, "%ld,%.4f,%d,%d,%d,%zu,%zu,%zu", episode, ev->mean_reward, ev->successes,
              ev->optimal, rep->generation, rep->observations, rep->transitions, rep->fqi.iterations);
+}
+
+int dfq_rundir_int_column(const char *row, int col, long *v)
+{
+    const char *p = row;
+    for (int k = 1; k < col && p; k++)
+        if ((p = strchr(p, ',')))
+            p++;
+    if (!p)
+        return -1;
+    char *end;
+    errno = 0;
+    *v = strtol(p, &end, 10);
+    return errno || end == p || (*end != ',' && *end != '\n' && *end) ? -1 : 0;
 }
 
 int dfq_rundir_curve_candidate(const dfq_loop_report *rep)

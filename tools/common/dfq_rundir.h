@@ -77,6 +77,9 @@ void dfq_rundir_curve_row(char *buf, size_t size, long episode, const dfq_eval_r
  * on trial, 2 its trial ended and it is final, -2 its trial ended in a revert (the generation
  * column counts back down). */
 int dfq_rundir_curve_candidate(const dfq_loop_report *rep);
+/* Column col (1-based) of a CSV row (of curve.csv, updates.csv) as an integer into *v: 0, or
+ * -1 if it is none. */
+int dfq_rundir_int_column(const char *row, int col, long *v);
 /* With --refit-growth (dfq_loop_config.refit_growth > 0) a new run's curve.csv has one more
  * column after the candidate: "refit", 1 if the update after the episode refitted the
  * approximator's geometry within the generation (dfq_loop_report.refitted), else 0. Without
