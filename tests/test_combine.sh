@@ -36,7 +36,7 @@ row() { awk -v r="$tmp/$1" '$1 == r { $1 = ""; print substr($0, 2) }' "$tmp/c/su
 [ "$(row flat)" = "1 -5.00 -5.00 -5.00 300 0 0 0" ] || fail "flat: $(row flat)"
 grep -q "worst final evaluation -8.00, worst mean of the last evaluations -8.00" "$tmp/c/summary.txt" ||
   fail "worst figures: $(tail -n 1 "$tmp/c/summary.txt")"
-# the last 100 of a run whose last 100 hold the dip: 30 at -7.0, 70 at -5.2
+# the last 150 of a run hold the dip: 30 at -7.0 and 120 at -5.2, a mean of -5.56
 bash "$root/tools/dfq-combine" --build "$build" --out "$tmp/c2" --last 150 "$tmp/after" > "$tmp/out" 2>&1 ||
   fail "dfq-combine --last 150 failed"
 awk -v r="$tmp/after" '$1 == r && $5 == "-5.56" { ok = 1 } END { exit !ok }' "$tmp/c2/summary.txt" ||

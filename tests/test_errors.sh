@@ -197,6 +197,9 @@ awk -F, 'NR == 1 { ok = $0 == "set,observation,z1,z2,x,y"; next }
   END { exit !(ok && n == 60) }' "$tmp/codes.csv" || fail "dfq-train-ae --codes: $(head -n 3 "$tmp/codes.csv")"
 expect 1 "cannot write $tmp/used: Is a directory" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 \
   --out "$tmp/ae2.dfq" --codes "$tmp/used" "${tiny[@]}"
+[ ! -e "$tmp/ae2.dfq" ] || fail "dfq-train-ae trained before finding --codes unwritable"
+expect 2 "--codes writes 2-D codes (z1, z2); 30x30,20,5 has 5" -- "$train_ae" --data "$tmp/obs.lcmlog" \
+  --train-count 50 --out "$tmp/ae3.dfq" --codes "$tmp/codes5.csv" "${tiny[@]}" --topology 30x30,20,5
 expect 2 "$tmp/report already holds a run (" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 --report-dir "$tmp/report" "${tiny[@]}"
 expect 1 "cannot use the model $tmp/ae.dfq: it is an autoencoder without a Q-function" -- \
   "$agent" --lcm-url memq:// --model "$tmp/ae.dfq"

@@ -250,8 +250,16 @@ static int train(train_options *o)
     if (drc)
         return drc;
 
+    if (o->codes && dfq_rundir_check_writable(PROGRAM, o->codes))
+        return 1;
     dfq_net *ae = NULL;
     int rc = create_autoencoder(topology, seed, &ae);
+    if (!rc && o->codes && dfq_net_units(ae, ae->n_layers / 2) != 2) {
+        fprintf(stderr, PROGRAM ": --codes writes 2-D codes (z1, z2); %s has %zu\n", topology,
+                dfq_net_units(ae, ae->n_layers / 2));
+        dfq_net_destroy(ae);
+        rc = 2;
+    }
     if (rc)
         return rc;
 
