@@ -307,7 +307,7 @@ START_TEST(loop_table_matches_manual_configuration)
                     "4", "--pretrain-epochs-local", "-1", "--finetune-epochs", "8",
                     "--finetune-delta-max", "0.0001", "--candidates", "3", "--warm-start",
                     "--always-replace", "--accept", "residual", "--holdout", "0.3", "--approximator", "kernel", "--grid", "500", "--centres",
-                    "77", "--gamma", "0.9", "--unhit", "zero", "--no-transfer", "--velocity", "--trial-episodes",
+                    "77", "--bandwidth", "0.035", "--gamma", "0.9", "--unhit", "zero", "--no-transfer", "--velocity", "--trial-episodes",
                     "12", "--trial-margin", "-2.5", NULL};
     ck_assert_int_eq(dfq_opts_parse(&p, (int)(sizeof argv / sizeof argv[0]) - 1, argv, NULL),
                      DFQ_OPTS_OK);
@@ -336,6 +336,7 @@ START_TEST(loop_table_matches_manual_configuration)
     ck_assert(got.autoencoder.finetune_rprop.delta0 == want.autoencoder.finetune_rprop.delta0);
     ck_assert(got.warm_start == 1 && got.keep_better == 0 && got.transfer == 0 && got.velocity == 1);
     ck_assert(got.approximator == DFQ_APPROX_KERNEL && got.unhit == DFQ_UNHIT_ZERO);
+    ck_assert(got.kernel_bandwidth == 0.035 && want.kernel_bandwidth == 0.02);
     ck_assert(got.accept == DFQ_LOOP_ACCEPT_RESIDUAL && got.holdout == 0.3);
     ck_assert(got.trial_episodes == 12 && got.trial_margin == -2.5 && want.trial_episodes == 20);
     char *trial[] = {"prog", "--accept", "trial", NULL};

@@ -54,6 +54,9 @@ static const dfq_opt after_autoencoder[] = {
                       "grid: cells per feature dimension"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, irregular_centres, "centres", 1, 1000000, "K",
                       "irregular grid: k-means centres"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, kernel_bandwidth, "bandwidth", 1e-4, 10, "B",
+                      "kernel: the Gaussian's width, a fraction of the\n"
+                      "codes' range"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, refit_growth, "refit-growth", 0, 1000, "F",
                       "refit the approximator's cells to the current codes\n"
                       "within a generation whenever the observations exceed\n"
