@@ -1,7 +1,8 @@
 /* test_report.c: tools/common/dfq_report, the run folders' shared reading and pictures:
  * curve.csv's evaluations read back as written (the header skipped, a missing file an error
- * with nothing allocated), the code box of a value-function picture (exact bounds; a collapsed
- * or empty side widened to 1e-3 about its middle only to draw it), the value function of a
+ * with nothing allocated), its change columns read strictly (each refusal at its line, a row
+ * a kill cut left out) or leniently (unreadable rows skipped), the code box of a
+ * value-function picture (exact bounds; a collapsed or empty side widened to 1e-3 about its middle only to draw it), the value function of a
  * feature space collapsed to a point (the value learnt there in every cell, not NaN), the
  * feature space refused for a sensor whose images are not the policy's inputs, the scatter's
  * CSV (free cells numbered by the 6 x 6 tiling, wall cells -1, states that are not finite
@@ -129,6 +130,77 @@ START_TEST(changes_of_feature_space_are_read_as_marks)
     ck_assert_int_lt(dfq_report_read_marks(path, NULL, &m, &n), 0);
     ck_assert_ptr_null(m);
     ck_assert_uint_eq(n, 0);
+}
+END_TEST
+
+/* dfq_rundir_read_changes of the text `csv` in `mode`: its result, *c filled. */
+static int read_changes_of(const char *csv, dfq_rundir_read_mode mode, dfq_rundir_changes *c)
+{
+    FILE *f = fmemopen((void *)csv, strlen(csv), "r");
+    ck_assert_ptr_nonnull(f);
+    int rc = dfq_rundir_read_changes(f, mode, c);
+    fclose(f);
+    return rc;
+}
+
+START_TEST(change_columns_are_read_strictly_or_leniently)
+{
+    /* a run's curve, its last row cut by a kill, the fourth without its transitions */
+    const char *curve = DFQ_RUNDIR_CURVE_COLUMNS ",candidate\n"
+                        "1,-18,0,0,0,21,20,0,0.5,0\n2,-17,0,0,1,42,40,3,1.0,1\n3,-16,0,0,1,63,60,3,1.5,-1\n"
+                        "4,-15,0,0,0,84,,3,2.0,-2\n5,-14,0,0,0,99,95";
+    dfq_rundir_changes c;
+    ck_assert_int_eq(read_changes_of(curve, DFQ_RUNDIR_STRICT, &c), 0);
+    ck_assert_int_eq(c.marked, 1);
+    ck_assert_uint_eq(c.n, 4);
+    const long want[4][4] = {{1, 0, 20, 0}, {2, 1, 40, 1}, {3, 1, 60, -1}, {4, 0, -1, -2}};
+    for (size_t k = 0; k < 4; k++) {
+        const dfq_rundir_change *r = &c.rows[k];
+        ck_assert_int_eq(r->episode, want[k][0]);
+        ck_assert_int_eq(r->generation, want[k][1]);
+        ck_assert_int_eq(r->transitions, want[k][2]);
+        ck_assert_int_eq(r->candidate, want[k][3]);
+    }
+    dfq_free(c.rows);
+    /* leniently: the rows without transitions skipped, the cut row's columns read */
+    ck_assert_int_eq(read_changes_of(curve, DFQ_RUNDIR_LENIENT, &c), 0);
+    ck_assert_uint_eq(c.n, 3);
+    ck_assert_int_eq(c.rows[2].episode, 3);
+    dfq_free(c.rows);
+
+    /* what the strict read refuses, at which line */
+    static const struct {
+        const char *csv;
+        size_t line;
+        const char *why;
+    } refused[] = {
+        {"", 1, "its header is not"},
+        {"round,eval_reward\n1,-18,0,0,0,21,20,0,0.5\n", 1, "its header is not"},
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5\n3,-18,0,0,0,21,20,0,0.5\n", 3, "the episodes do not"},
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,x,21,20,0,0.5\n", 2, "a row without its episode"},
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,2,21,20,0,0.5\n", 2, "the generation changes by more"},
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,-1,21,20,0,0.5\n", 2, "the generation changes by more"},
+        {DFQ_RUNDIR_CURVE_HEADER_MARKED "1,-18,0,0,0,21,20,0,0.5\n", 2, "a row without its episode"},
+        {DFQ_RUNDIR_CURVE_HEADER_MARKED "1,-18,0,0,1,21,20,0,0.5,-1\n", 2, "the candidate column does not"},
+        {DFQ_RUNDIR_CURVE_HEADER_MARKED "1,-18,0,0,0,21,20,0,0.5,3\n", 2, "the candidate column does not"},
+    };
+    for (size_t k = 0; k < sizeof refused / sizeof refused[0]; k++) {
+        ck_assert_int_eq(read_changes_of(refused[k].csv, DFQ_RUNDIR_STRICT, &c), DFQ_ERR_MALFORMED);
+        ck_assert_ptr_null(c.rows);
+        ck_assert_uint_eq(c.n, 0);
+        ck_assert_uint_eq(c.bad_line, refused[k].line);
+        ck_assert_msg(!strncmp(c.why, refused[k].why, strlen(refused[k].why)), "case %zu: %s", k, c.why);
+    }
+    /* ... and the lenient read takes: what it can read, the candidate column anywhere */
+    ck_assert_int_eq(read_changes_of("episode,x,candidate\n1,-18,0,0,x,21,20,0,0.5,1\n2,-18,0,0,1,21,20,0,0.5,1\n",
+                                     DFQ_RUNDIR_LENIENT, &c),
+                     0);
+    ck_assert_int_eq(c.marked, 1);
+    ck_assert_uint_eq(c.n, 1);
+    ck_assert_int_eq(c.rows[0].episode, 2);
+    dfq_free(c.rows);
+    ck_assert_int_eq(read_changes_of("", DFQ_RUNDIR_LENIENT, &c), 0);
+    ck_assert_uint_eq(c.n, 0);
 }
 END_TEST
 
@@ -382,6 +454,7 @@ Suite *dfq_test_suite(void)
     TCase *tc = tcase_create("report");
     tcase_add_test(tc, curve_is_read_as_written);
     tcase_add_test(tc, changes_of_feature_space_are_read_as_marks);
+    tcase_add_test(tc, change_columns_are_read_strictly_or_leniently);
     tcase_add_test(tc, code_box_is_exact_and_widened_to_draw);
     tcase_add_test(tc, value_function_of_a_collapsed_feature_space);
     tcase_add_test(tc, feature_space_needs_the_policys_images);

@@ -22,8 +22,9 @@ static int not_a_curve(const char *program, const char *path, size_t line, const
     return 2;
 }
 
-/* The rows of the curve: each one's change from the generation (and candidate) column;
- * installs as DFQ_LOOP_CHANGE_FINAL for now. 0 or 2 (printed), 1 out of memory. */
+/* The rows of the curve (dfq_rundir_read_changes, strict): each one's change from the
+ * generation (and candidate) column; installs as DFQ_LOOP_CHANGE_FINAL for now. 0 or 2
+ * (printed), 1 out of memory. */
 static int read_changes(dfq_replay *rp, const char *program, const char *path)
 {
     FILE *f = fopen(path, "r");
@@ -31,45 +32,27 @@ static int read_changes(dfq_replay *rp, const char *program, const char *path)
         fprintf(stderr, "%s: cannot read %s: %s\n", program, path, strerror(errno));
         return 2;
     }
-    char line[1024];
-    size_t cap = 0, row = 1;
-    int rc = 0, candidates = 0;
+    dfq_rundir_changes c;
+    int rc = dfq_rundir_read_changes(f, DFQ_RUNDIR_STRICT, &c);
+    fclose(f);
+    if (rc == DFQ_ERR_MALFORMED)
+        return not_a_curve(program, path, c.bad_line, c.why);
+    if (!rc && c.n && !(rp->steps = dfq_alloc(c.n * sizeof *rp->steps)))
+        rc = DFQ_ERR_NOMEM;
     long before = 0;
-    if (!fgets(line, sizeof line, f) || strncmp(line, DFQ_RUNDIR_CURVE_COLUMNS, strlen(DFQ_RUNDIR_CURVE_COLUMNS)))
-        rc = not_a_curve(program, path, 1, "its header is not " DFQ_RUNDIR_CURVE_COLUMNS "...");
-    else
-        candidates = !strncmp(line + strlen(DFQ_RUNDIR_CURVE_COLUMNS), DFQ_RUNDIR_CURVE_MARK_COLUMN,
-                              strlen(DFQ_RUNDIR_CURVE_MARK_COLUMN));
-    while (!rc && fgets(line, sizeof line, f)) {
-        row++;
-        if (!strchr(line, '\n') && feof(f))
-            break; /* the row a kill cut */
-        long episode, g, mark = 0;
-        if (dfq_rundir_int_column(line, 1, &episode) || dfq_rundir_int_column(line, 5, &g) ||
-            (candidates && dfq_rundir_int_column(line, 10, &mark)))
-            rc = not_a_curve(program, path, row, "a row without its episode, generation or candidate");
-        else if (episode != (long)rp->n + 1)
-            rc = not_a_curve(program, path, row, "the episodes do not count 1, 2, 3, ...");
-        else if ((g != before && g != before + 1 && g != before - 1) || g < 0)
-            rc = not_a_curve(program, path, row, "the generation changes by more than one");
-        else if (candidates && ((g == before + 1) != (mark == 1) || (g == before - 1) != (mark == -2) ||
-                                mark < -2 || mark > 2))
-            rc = not_a_curve(program, path, row, "the candidate column does not match the generation's change");
-        else if ((rc = dfq_grow((void **)&rp->steps, &cap, rp->n + 1, 256, sizeof *rp->steps)))
-            rc = 1;
-        if (rc)
-            break;
-        dfq_loop_change c = g > before    ? DFQ_LOOP_CHANGE_FINAL
-                            : g < before  ? DFQ_LOOP_CHANGE_REVERT
-                            : mark == 2   ? DFQ_LOOP_CHANGE_KEEP
-                                          : DFQ_LOOP_CHANGE_NONE;
-        rp->steps[rp->n++] = (dfq_replay_step){c, (int)g, NULL, 0};
+    for (size_t k = 0; !rc && k < c.n; k++) {
+        long g = c.rows[k].generation;
+        dfq_loop_change change = g > before                 ? DFQ_LOOP_CHANGE_FINAL
+                                 : g < before               ? DFQ_LOOP_CHANGE_REVERT
+                                 : c.rows[k].candidate == 2 ? DFQ_LOOP_CHANGE_KEEP
+                                                            : DFQ_LOOP_CHANGE_NONE;
+        rp->steps[rp->n++] = (dfq_replay_step){change, (int)g, NULL, 0};
         before = g;
     }
-    if (rc == 1)
-        fprintf(stderr, "%s: cannot read %s: %s\n", program, path, dfq_strerror(DFQ_ERR_NOMEM));
-    fclose(f);
-    return rc;
+    dfq_free(c.rows);
+    if (rc)
+        fprintf(stderr, "%s: cannot read %s: %s\n", program, path, dfq_strerror(rc));
+    return rc == DFQ_ERR_NOMEM ? 1 : rc ? 2 : 0;
 }
 
 /* Installs whose next change ends a trial become DFQ_LOOP_CHANGE_TRIAL; each trial's end must

@@ -94,45 +94,27 @@ static int add_mark(dfq_plot_mark **marks, size_t *n, size_t *cap, double x, int
     return rc;
 }
 
-/* The rows of curve.csv: the marks of its changes (as dfq_report_read_marks says), the
- * episode and transitions of every row into ep, tr [*rows], and whether it has the candidate
- * column into *marked. */
-static int curve_marks(FILE *f, dfq_plot_mark **marks, size_t *n, size_t *cap, long **ep, long **tr,
-                       size_t *rows, int *marked)
+/* The marks of the changes of a curve's rows (as dfq_report_read_marks says). */
+static int curve_marks(const dfq_rundir_changes *c, dfq_plot_mark **marks, size_t *n, size_t *cap)
 {
-    char line[1024];
-    if (!fgets(line, sizeof line, f))
-        return ferror(f) ? DFQ_ERR_IO : DFQ_OK;
-    *marked = strstr(line, DFQ_RUNDIR_CURVE_MARK_COLUMN) != NULL;
     int rc = DFQ_OK;
-    size_t rcap = 0;
     long before = 0;
-    while (!rc && fgets(line, sizeof line, f)) {
-        long episode, g, transitions, candidate = 0;
-        if (dfq_rundir_int_column(line, 1, &episode) || dfq_rundir_int_column(line, 5, &g) ||
-            dfq_rundir_int_column(line, 7, &transitions) ||
-            (*marked && dfq_rundir_int_column(line, 10, &candidate)))
-            continue;
-        const dfq_grow_array columns[] = {{(void **)ep, sizeof **ep}, {(void **)tr, sizeof **tr}};
-        if ((rc = dfq_grow_arrays(columns, 2, &rcap, *rows + 1, 1024)))
-            break;
-        (*ep)[*rows] = episode;
-        (*tr)[(*rows)++] = transitions;
-        int kind = *marked        ? dfq_report_mark_kind((int)candidate)
-                   : g > before   ? DFQ_PLOT_MARK_NEW
-                   : g < before   ? DFQ_PLOT_MARK_REVERTED
-                                  : -1;
-        before = g;
+    for (size_t k = 0; !rc && k < c->n; k++) {
+        const dfq_rundir_change *r = &c->rows[k];
+        int kind = c->marked                ? dfq_report_mark_kind((int)r->candidate)
+                   : r->generation > before ? DFQ_PLOT_MARK_NEW
+                   : r->generation < before ? DFQ_PLOT_MARK_REVERTED
+                                            : -1;
+        before = r->generation;
         if (kind >= 0)
-            rc = add_mark(marks, n, cap, (double)episode, kind);
+            rc = add_mark(marks, n, cap, (double)r->episode, kind);
     }
-    return !rc && ferror(f) ? DFQ_ERR_IO : rc;
+    return rc;
 }
 
 /* The candidates updates.csv records as discarded (kept_previous, its column 18, is 1), each
- * marked at the first of the rows (ep, tr) whose transitions reach its own (column 8). */
-static int discarded_marks(FILE *f, dfq_plot_mark **marks, size_t *n, size_t *cap, const long *ep,
-                           const long *tr, size_t rows)
+ * marked at the first of the curve's rows whose transitions reach its own (column 8). */
+static int discarded_marks(FILE *f, dfq_plot_mark **marks, size_t *n, size_t *cap, const dfq_rundir_changes *c)
 {
     char line[1024];
     int rc = DFQ_OK;
@@ -143,10 +125,10 @@ static int discarded_marks(FILE *f, dfq_plot_mark **marks, size_t *n, size_t *ca
         if (dfq_rundir_int_column(line, 8, &transitions) || dfq_rundir_int_column(line, 18, &kept) || kept != 1)
             continue;
         size_t k = 0;
-        while (k < rows && tr[k] < transitions)
+        while (k < c->n && c->rows[k].transitions < transitions)
             k++;
-        if (k < rows)
-            rc = add_mark(marks, n, cap, (double)ep[k], DFQ_PLOT_MARK_DISCARDED);
+        if (k < c->n)
+            rc = add_mark(marks, n, cap, (double)c->rows[k].episode, DFQ_PLOT_MARK_DISCARDED);
     }
     return !rc && ferror(f) ? DFQ_ERR_IO : rc;
 }
@@ -159,17 +141,18 @@ int dfq_report_read_marks(const char *curve_path, const char *updates_path, dfq_
     FILE *f = fopen(curve_path, "r");
     if (!f)
         return dfq_error_from_errno(errno);
-    long *ep = NULL, *tr = NULL;
-    size_t cap = 0, rows = 0;
-    int marked = 0, rc = curve_marks(f, marks, n, &cap, &ep, &tr, &rows, &marked);
+    dfq_rundir_changes c;
+    size_t cap = 0;
+    int rc = dfq_rundir_read_changes(f, DFQ_RUNDIR_LENIENT, &c);
     fclose(f);
-    FILE *u = !rc && !marked && updates_path ? fopen(updates_path, "r") : NULL;
+    if (!rc)
+        rc = curve_marks(&c, marks, n, &cap);
+    FILE *u = !rc && !c.marked && updates_path ? fopen(updates_path, "r") : NULL;
     if (u) {
-        rc = discarded_marks(u, marks, n, &cap, ep, tr, rows);
+        rc = discarded_marks(u, marks, n, &cap, &c);
         fclose(u);
     }
-    dfq_free(ep);
-    dfq_free(tr);
+    dfq_free(c.rows);
     if (rc) {
         dfq_free(*marks);
         *marks = NULL;

@@ -1,4 +1,4 @@
-/* dfq_rundir.c: new run folders and output checks of the tools (dfq_rundir.h). */
+/* dfq_rundir.c: new run folders, output checks and curve.csv's columns of the tools (dfq_rundir.h). */
 #include "dfq_rundir.h"
 
 #include <dirent.h>
@@ -177,6 +177,85 @@ int dfq_rundir_int_column(const char *row, int col, long *v)
     errno = 0;
     *v = strtol(p, &end, 10);
     return errno || end == p || (*end != ',' && *end != '\n' && *end) ? -1 : 0;
+}
+
+/* Why row r (after a row of generation `before`, the first: 0) cannot be a run's, by the strict
+ * rules of dfq_rundir_read_changes; NULL if it can. */
+static const char *strict_refusal(const dfq_rundir_changes *c, const dfq_rundir_change *r, long before)
+{
+    if (r->episode != (long)c->n + 1)
+        return "the episodes do not count 1, 2, 3, ...";
+    if ((r->generation != before && r->generation != before + 1 && r->generation != before - 1) ||
+        r->generation < 0)
+        return "the generation changes by more than one";
+    if (c->marked && ((r->generation == before + 1) != (r->candidate == 1) ||
+                      (r->generation == before - 1) != (r->candidate == -2) || r->candidate < -2 ||
+                      r->candidate > 2))
+        return "the candidate column does not match the generation's change";
+    return NULL;
+}
+
+/* The header line of a curve.csv: whether it names the candidate column into c->marked. 0
+ * (lenient: also for an empty file), DFQ_ERR_MALFORMED (strict: none, or not a run's) or
+ * DFQ_ERR_IO (lenient: a read error). */
+static int read_curve_header(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_changes *c)
+{
+    static const size_t columns = sizeof DFQ_RUNDIR_CURVE_COLUMNS - 1;
+    char line[1024];
+    if (!fgets(line, sizeof line, f) ||
+        (mode == DFQ_RUNDIR_STRICT && strncmp(line, DFQ_RUNDIR_CURVE_COLUMNS, columns))) {
+        if (mode == DFQ_RUNDIR_STRICT) {
+            c->bad_line = 1;
+            c->why = "its header is not " DFQ_RUNDIR_CURVE_COLUMNS "...";
+            return DFQ_ERR_MALFORMED;
+        }
+        return ferror(f) ? DFQ_ERR_IO : 0;
+    }
+    if (mode == DFQ_RUNDIR_STRICT)
+        c->marked = !strncmp(line + columns, DFQ_RUNDIR_CURVE_MARK_COLUMN, strlen(DFQ_RUNDIR_CURVE_MARK_COLUMN));
+    else
+        c->marked = strstr(line, DFQ_RUNDIR_CURVE_MARK_COLUMN) != NULL;
+    return 0;
+}
+
+int dfq_rundir_read_changes(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_changes *c)
+{
+    *c = (dfq_rundir_changes){0};
+    int strict = mode == DFQ_RUNDIR_STRICT, rc = read_curve_header(f, mode, c);
+    char line[1024];
+    size_t cap = 0, lines = 1;
+    long before = 0;
+    while (!rc && fgets(line, sizeof line, f)) {
+        lines++;
+        if (strict && !strchr(line, '\n') && feof(f))
+            break; /* the row a kill cut */
+        dfq_rundir_change r = {0, 0, -1, 0};
+        int missing = dfq_rundir_int_column(line, 1, &r.episode) || dfq_rundir_int_column(line, 5, &r.generation) ||
+                      (c->marked && dfq_rundir_int_column(line, 10, &r.candidate));
+        if (dfq_rundir_int_column(line, 7, &r.transitions)) {
+            r.transitions = -1;
+            missing |= !strict; /* only the lenient read's marks of discarded candidates need it */
+        }
+        if (missing && !strict)
+            continue;
+        c->why = missing ? "a row without its episode, generation or candidate"
+                         : strict ? strict_refusal(c, &r, before) : NULL;
+        if (c->why) {
+            c->bad_line = lines;
+            rc = DFQ_ERR_MALFORMED;
+        } else if (!(rc = dfq_grow((void **)&c->rows, &cap, c->n + 1, 256, sizeof *c->rows))) {
+            c->rows[c->n++] = r;
+            before = r.generation;
+        }
+    }
+    if (!rc && ferror(f))
+        rc = DFQ_ERR_IO;
+    if (rc) {
+        dfq_free(c->rows);
+        c->rows = NULL;
+        c->n = 0;
+    }
+    return rc;
 }
 
 int dfq_rundir_curve_candidate(const dfq_loop_report *rep)
