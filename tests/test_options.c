@@ -1,8 +1,9 @@
 /* test_options.c: the option tables of tools/common/dfq_options (every type, ranges, the
  * getopt_long forms, --help rendered with the structures' defaults, config files written and
- * read back, sections, errors), the DFQ loop's tables (tools/common/dfq_loop_options)
- * against the configuration set field by field, and the autoencoder's
- * (tools/common/dfq_autoencoder_options): the bound on the steps, the variant, the check. */
+ * read back, sections, errors, values found by name in any group), the DFQ loop's tables
+ * (tools/common/dfq_loop_options) against the configuration set field by field, and the
+ * autoencoder's (tools/common/dfq_autoencoder_options): the bound on the steps, the variant,
+ * the check. */
 #include "dfq_check.h"
 #include <math.h>
 #include <stdint.h>
@@ -295,6 +296,25 @@ START_TEST(given_options_are_known)
 }
 END_TEST
 
+START_TEST(values_are_found_by_name_in_any_group)
+{
+    sample a = defaults(), b = defaults();
+    b.choice = 7;
+    snprintf(b.name, sizeof b.name, "xyz");
+    dfq_opt_group g[] = {{"A", sample_options, 4, &a}, {"B", sample_options + 4, DFQ_OPT_COUNT(sample_options) - 4, &b}};
+    dfq_opts p = {.program = "prog", .groups = g, .ngroups = 2};
+    char buf[16];
+    ck_assert_int_eq(dfq_opts_value(&p, "big", buf, sizeof buf), 0); /* group A's */
+    ck_assert_str_eq(buf, "7");
+    ck_assert_int_eq(dfq_opts_value(&p, "colour", buf, sizeof buf), 0); /* group B's */
+    ck_assert_str_eq(buf, "green");
+    ck_assert_int_eq(dfq_opts_value(&p, "name", buf, sizeof buf), 0);
+    ck_assert_str_eq(buf, "xyz");
+    ck_assert_int_eq(dfq_opts_value(&p, "nonexistent", buf, sizeof buf), -1);
+    ck_assert_int_eq(dfq_opts_value(&p, "name", buf, 3), -1); /* "xyz" does not fit */
+}
+END_TEST
+
 /* The loop table sets the same fields as the tools did by hand. */
 START_TEST(loop_table_matches_manual_configuration)
 {
@@ -430,6 +450,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, config_sections_and_errors);
     tcase_add_test(tc, config_values_that_need_quotes);
     tcase_add_test(tc, given_options_are_known);
+    tcase_add_test(tc, values_are_found_by_name_in_any_group);
     tcase_add_test(tc, abbreviated_help_and_version_answered);
     tcase_add_test(tc, loop_table_matches_manual_configuration);
     tcase_add_test(tc, loop_groups_share_one_heading);

@@ -532,10 +532,8 @@ static void configure(experiment *r)
  * rule) or, with --encoders-from, RUN's change of feature space after that episode. */
 static int update(experiment *r, long episode, dfq_loop_report *rep)
 {
-    if (r->o.encoders_from) {
-        dfq_replay_step s = dfq_replay_at(&r->replay, episode);
-        return dfq_loop_update_given(r->loop, s.change, s.ae, rep);
-    }
+    if (r->o.encoders_from)
+        return dfq_replay_update(&r->replay, r->loop, episode, rep);
     if (dfq_loop_training_due(r->loop))
         printf("  episode %ld: training autoencoder generation %d on %zu observations\n", episode,
                dfq_loop_generation(r->loop) + 1, dfq_loop_observations(r->loop));
@@ -545,17 +543,8 @@ static int update(experiment *r, long episode, dfq_loop_report *rep)
 /* What the update after episode `episode` did to the feature space, on stdout. */
 static void print_update(const experiment *r, long episode, const dfq_loop_report *rep)
 {
-    static const char *const given[] = {
-        [DFQ_LOOP_CHANGE_FINAL] = "new generation %d", [DFQ_LOOP_CHANGE_TRIAL] = "generation %d on trial",
-        [DFQ_LOOP_CHANGE_KEEP] = "generation %d stays (its trial kept)",
-        [DFQ_LOOP_CHANGE_REVERT] = "back to generation %d (the trial reverted)"};
     if (r->o.encoders_from) {
-        dfq_replay_step s = dfq_replay_at(&r->replay, episode);
-        if (s.change != DFQ_LOOP_CHANGE_NONE) {
-            fputs("    ", stdout);
-            printf(given[s.change], rep->generation);
-            printf(", as after episode %ld of %s\n", episode, r->o.encoders_from);
-        }
+        dfq_replay_print_step(stdout, "    ", &r->replay, episode, rep->generation, r->o.encoders_from);
         return;
     }
     if (rep->trained && rep->autoencoder.finetune_end == DFQ_TRAIN_END_CONVERGED)
@@ -717,34 +706,28 @@ static void write_summary(const experiment *r, dfq_run_end end)
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
 }
 
-/* --encoders-from RUN: RUN's options (RUN/options.txt) must be of this run's task, sensor,
- * topology and seed (the images, the feature spaces and every random stream the same). 0, or
- * 2 with the message printed. */
-static int check_encoders_run(const experiment *r)
+/* --encoders-from RUN: RUN's options (RUN/options.txt, read as this run's) must be of this
+ * run's task, sensor, topology and seed (the images, the feature spaces and every random
+ * stream the same); then its feature spaces (dfq_replay_open). 0, or 1 or 2 with the message
+ * printed. */
+static int open_encoders_run(experiment *r)
 {
+    static const char *const same[] = {"task", "sensor", "topology", "seed", NULL};
     char path[4096];
     snprintf(path, sizeof path, "%s/options.txt", r->o.encoders_from);
     char *args[] = {PROGRAM, "--config", path, NULL};
-    dfq_opt_group groups[OPTION_GROUPS];
-    dfq_opts p = {0};
+    dfq_opt_group groups[OPTION_GROUPS], own[OPTION_GROUPS];
+    dfq_opts its = {0}, mine = {.groups = own, .ngroups = option_groups(r, 1, 1, own)};
     experiment *run = dfq_calloc(1, sizeof *run);
-    int rc = run ? parse_arguments(run, &p, groups, 3, args) : DFQ_OPTS_USAGE;
-    const char *differs = !run || rc                          ? NULL
-                          : run->o.task != r->o.task           ? "task"
-                          : run->o.sensor != r->o.sensor       ? "sensor"
-                          : strcmp(run->cfg.topology, r->cfg.topology) ? "topology"
-                          : run->o.seed != r->o.seed           ? "seed"
-                                                               : NULL;
-    if (!run)
+    int rc = 1;
+    if (run)
+        rc = dfq_replay_check_options(PROGRAM, r->o.encoders_from, path, parse_arguments(run, &its, groups, 3, args),
+                                      &mine, &its, same);
+    else
         fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(DFQ_ERR_NOMEM));
-    else if (rc)
-        fprintf(stderr, PROGRAM ": --encoders-from %s: %s is not a run's options\n", r->o.encoders_from, path);
-    else if (differs)
-        fprintf(stderr, PROGRAM ": --encoders-from %s: its %s (%s) is not this run's: the feature spaces of "
-                        "another %s cannot be replayed\n", r->o.encoders_from, differs, path, differs);
-    dfq_opts_free(&p);
+    dfq_opts_free(&its);
     dfq_free(run);
-    return !run ? 1 : rc || differs ? 2 : 0;
+    return rc ? rc : dfq_replay_open(&r->replay, PROGRAM, r->o.encoders_from, dfq_loop_autoencoder(r->loop));
 }
 
 /* The sensor, the run folder (new, or the one to resume), the loop, the policy and the random
@@ -773,8 +756,7 @@ static int start_run(experiment *r)
                 r->sensor.height, pixels, r->cfg.frames == 2 ? " (--frames 2: the topology takes twice that)" : "");
         return 2;
     }
-    if (o->encoders_from && ((rc = check_encoders_run(r)) ||
-                             (rc = dfq_replay_open(&r->replay, PROGRAM, o->encoders_from, dfq_loop_autoencoder(r->loop)))))
+    if (o->encoders_from && (rc = open_encoders_run(r)))
         return rc;
     if (!o->resume) {
         int refused = dfq_rundir_create(PROGRAM, o->out, NULL);
@@ -836,8 +818,7 @@ static void print_banner(const experiment *r)
                PROGRAM, o->episodes, o->noise, o->centre_starts ? "cell-centre" : "random", approximator,
                cfg->grid_cells, o->seed, o->out);
     if (o->encoders_from)
-        printf("no autoencoder trained: the feature spaces of %s, changed after its %zu episodes' updates as "
-               "there (its last generation %d)\n", o->encoders_from, r->replay.n, dfq_replay_at(&r->replay, 0).generation);
+        dfq_replay_print_banner(stdout, &r->replay, o->encoders_from);
     if (r->n_stored)
         printf("resuming %s: its %zu episodes are computed again and checked against its curve.csv\n",
                o->out, r->n_stored);

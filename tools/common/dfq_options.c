@@ -568,3 +568,11 @@ int dfq_opts_given(const dfq_opts *p, const char *name)
     long k = option_index(p, name);
     return k >= 0 && p->set && p->set[k];
 }
+
+int dfq_opts_value(const dfq_opts *p, const char *name, char *buf, size_t size)
+{
+    long k = option_index(p, name);
+    void *base = NULL;
+    const dfq_opt *o = k >= 0 ? option_at(p, (size_t)k, &base) : NULL;
+    return o ? dfq_opts_format(o, base, buf, size) : -1;
+}

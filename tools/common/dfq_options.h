@@ -125,4 +125,8 @@ int dfq_opts_write_config(const dfq_opts *p, FILE *f);
  * show it): 0, or -1 if it does not fit in `size`. */
 int dfq_opts_format(const dfq_opt *o, const void *base, char *buf, size_t size);
 
+/* The current value of option `name` of p's groups as text (dfq_opts_format) into buf: 0, or
+ * -1 if none of the groups has it or the value does not fit in `size`. */
+int dfq_opts_value(const dfq_opts *p, const char *name, char *buf, size_t size);
+
 #endif

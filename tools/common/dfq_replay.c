@@ -150,3 +150,49 @@ void dfq_replay_free(dfq_replay *rp)
     dfq_free(rp->steps);
     *rp = (dfq_replay){NULL, 0};
 }
+
+int dfq_replay_check_options(const char *program, const char *run, const char *path, int parsed,
+                             const dfq_opts *mine, const dfq_opts *its, const char *const *same)
+{
+    if (parsed) {
+        fprintf(stderr, "%s: --encoders-from %s: %s is not a run's options\n", program, run, path);
+        return 2;
+    }
+    for (; *same; same++) {
+        char this_run[1024], that_run[1024];
+        if (dfq_opts_value(mine, *same, this_run, sizeof this_run) ||
+            dfq_opts_value(its, *same, that_run, sizeof that_run) || strcmp(this_run, that_run)) {
+            fprintf(stderr, "%s: --encoders-from %s: its %s (%s) is not this run's: the feature spaces of "
+                            "another %s cannot be replayed\n", program, run, *same, path, *same);
+            return 2;
+        }
+    }
+    return 0;
+}
+
+int dfq_replay_update(const dfq_replay *rp, dfq_loop *loop, long episode, dfq_loop_report *rep)
+{
+    dfq_replay_step s = dfq_replay_at(rp, episode);
+    return dfq_loop_update_given(loop, s.change, s.ae, rep);
+}
+
+void dfq_replay_print_step(FILE *f, const char *prefix, const dfq_replay *rp, long episode, int generation,
+                           const char *run)
+{
+    static const char *const given[] = {
+        [DFQ_LOOP_CHANGE_FINAL] = "new generation %d", [DFQ_LOOP_CHANGE_TRIAL] = "generation %d on trial",
+        [DFQ_LOOP_CHANGE_KEEP] = "generation %d stays (its trial kept)",
+        [DFQ_LOOP_CHANGE_REVERT] = "back to generation %d (the trial reverted)"};
+    dfq_replay_step s = dfq_replay_at(rp, episode);
+    if (s.change == DFQ_LOOP_CHANGE_NONE)
+        return;
+    fputs(prefix, f);
+    fprintf(f, given[s.change], generation);
+    fprintf(f, ", as after episode %ld of %s\n", episode, run);
+}
+
+void dfq_replay_print_banner(FILE *f, const dfq_replay *rp, const char *run)
+{
+    fprintf(f, "no autoencoder trained: the feature spaces of %s, changed after its %zu episodes' updates as "
+               "there (its last generation %d)\n", run, rp->n, dfq_replay_at(rp, 0).generation);
+}
