@@ -16,13 +16,6 @@
 #include "lcmtypes/dfq_episode_control_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
 
-int64_t cc_mono_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
 pid_t cc_spawn(char *const argv[], const char *err_path)
 {
     pid_t pid = fork();
@@ -43,9 +36,9 @@ pid_t cc_spawn(char *const argv[], const char *err_path)
 
 int cc_wait_exit(pid_t pid, int timeout_ms)
 {
-    int64_t end = cc_mono_us() + (int64_t)timeout_ms * 1000;
+    int64_t end = bus_wait_clock_us() + (int64_t)timeout_ms * 1000;
     int st;
-    while (cc_mono_us() < end) {
+    while (bus_wait_clock_us() < end) {
         pid_t r = waitpid(pid, &st, WNOHANG);
         if (r == pid)
             return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
@@ -77,7 +70,7 @@ static void on_obs(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
                       m.noise_sigma, m.terminal, m.timeout, m.has_true_state, malloc((size_t)m.num_pixels)};
         if (o->pixels)
             memcpy(o->pixels, m.pixels, (size_t)m.num_pixels);
-        c->obs_recv_us[c->n_obs] = cc_mono_us();
+        c->obs_recv_us[c->n_obs] = bus_wait_clock_us();
     }
     c->n_obs++;
 }
@@ -125,21 +118,12 @@ void cc_close(cc_client *c)
 
 int cc_wait(cc_client *c, const int *counter, int before, int timeout_ms)
 {
-    int64_t end = cc_mono_us() + (int64_t)timeout_ms * 1000;
-    while (*counter <= before) {
-        int64_t left = end - cc_mono_us();
-        if (left <= 0)
-            return -1;
-        lcm_handle_timeout(c->lcm, (int)(left / 1000) + 1);
-    }
-    return 0;
+    return bus_wait_count(c->lcm, counter, before, timeout_ms);
 }
 
 void cc_drain(cc_client *c, int ms)
 {
-    int64_t end = cc_mono_us() + (int64_t)ms * 1000;
-    while (cc_mono_us() < end)
-        lcm_handle_timeout(c->lcm, 10);
+    bus_wait_drain(c->lcm, ms);
 }
 
 const cc_obs *cc_last(const cc_client *c)
@@ -172,9 +156,9 @@ int cc_ask_status(cc_client *c, int64_t id, int timeout_ms)
 {
     static char every[] = "";
     dfq_status_request_t r = {0, every, id};
-    int64_t end = cc_mono_us() + (int64_t)timeout_ms * 1000, next = 0;
+    int64_t end = bus_wait_clock_us() + (int64_t)timeout_ms * 1000, next = 0;
     while (c->last[CC_SCREEN].request_id != id || c->last[CC_CAMERA].request_id != id) {
-        int64_t now = cc_mono_us();
+        int64_t now = bus_wait_clock_us();
         if (now >= end)
             return -1;
         if (now >= next) {

@@ -9,6 +9,7 @@
 
 #include <lcm/lcm.h>
 
+#include "bus_wait.h"
 #include "dfq_proto.h"
 
 #define CC_MAX_OBS 512
@@ -38,7 +39,6 @@ typedef struct cc_client {
 
 enum { CC_SCREEN = 0, CC_CAMERA = 1 };
 
-int64_t cc_mono_us(void);
 /* fork + exec argv[0] with argv; the child gets SIGTERM when the test dies. stderr of the
  * child goes to err_path if not NULL. */
 pid_t cc_spawn(char *const argv[], const char *err_path);

@@ -8,20 +8,13 @@
 #include <string.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
-#include <time.h>
 #include <unistd.h>
 
+#include "bus_wait.h"
 #include "dfq_channels.h"
 #include "dfq_proto.h"
 #include "dfq_task.h"
 #include "lcmtypes/dfq_status_request_t.h"
-
-int64_t mono_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
@@ -41,21 +34,12 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 
 int wait_count(bus *b, const int *counter, int before, int timeout_ms)
 {
-    int64_t end = mono_us() + (int64_t)timeout_ms * 1000;
-    while (*counter <= before) {
-        int64_t left = end - mono_us();
-        if (left <= 0)
-            return -1;
-        lcm_handle_timeout(b->lcm, (int)(left / 1000) + 1);
-    }
-    return 0;
+    return bus_wait_count(b->lcm, counter, before, timeout_ms);
 }
 
 void drain(bus *b, int ms)
 {
-    int64_t end = mono_us() + (int64_t)ms * 1000;
-    while (mono_us() < end)
-        lcm_handle_timeout(b->lcm, 10);
+    bus_wait_drain(b->lcm, ms);
 }
 
 void fresh_status(bus *b)

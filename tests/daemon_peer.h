@@ -53,7 +53,6 @@ typedef struct bus {
 
 extern pid_t running; /* the daemon under test, killed by the fixture if a check fails */
 
-int64_t mono_us(void);
 /* Waits until *counter > before while handling the bus: 0, or -1 after timeout_ms. */
 int wait_count(bus *b, const int *counter, int before, int timeout_ms);
 /* Handles the bus for ms milliseconds. */

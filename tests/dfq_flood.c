@@ -44,6 +44,7 @@
 #include <lcm/lcm.h>
 
 #include "bus_samples.h"
+#include "bus_wait.h"
 #include "dfq_channels.h"
 #include "dfq_options.h"
 #include "dfq_proto.h"
@@ -74,9 +75,7 @@ static void on_signal(int sig)
 
 static double now_s(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+    return (double)bus_wait_clock_us() * 1e-6;
 }
 
 static int64_t fingerprint(const uint8_t *b)

@@ -27,6 +27,7 @@
 #include <lcm/lcm.h>
 
 #include "bus_samples.h"
+#include "bus_wait.h"
 #include "dfq_channels.h"
 #include "dfq_options.h"
 #include "dfq_proto.h"
@@ -37,9 +38,7 @@ static uint8_t scratch[BIG + 64];
 
 static int64_t mono_ms(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+    return bus_wait_clock_us() / 1000;
 }
 
 static void sleep_ms(int ms)

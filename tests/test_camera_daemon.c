@@ -128,8 +128,8 @@ START_TEST(a_video_file_recorded_from_the_render_daemon)
     cc_client c;
     cc_connect(&c);
     int want = 2 * n + 5; /* more than two passes */
-    int64_t t0 = cc_mono_us();
-    while (c.n_obs < want && cc_mono_us() - t0 < 20000000)
+    int64_t t0 = bus_wait_clock_us();
+    while (c.n_obs < want && bus_wait_clock_us() - t0 < 20000000)
         cc_wait(&c, &c.n_obs, c.n_obs, 500);
     ck_assert_msg(c.n_obs >= want, "only %d observations from the video file", c.n_obs);
     int first = -1;
@@ -186,8 +186,8 @@ START_TEST(a_gstreamer_test_source_that_ends_is_reopened)
     cc_client c;
     cc_connect(&c);
     int want = 110; /* more than two runs of the pipeline */
-    int64_t t0 = cc_mono_us();
-    while (c.n_obs < want && cc_mono_us() - t0 < 20000000)
+    int64_t t0 = bus_wait_clock_us();
+    while (c.n_obs < want && bus_wait_clock_us() - t0 < 20000000)
         cc_wait(&c, &c.n_obs, c.n_obs, 500);
     ck_assert_msg(c.n_obs >= want, "only %d observations from videotestsrc", c.n_obs);
     int64_t gaps[CC_MAX_OBS];

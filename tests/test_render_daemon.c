@@ -15,11 +15,11 @@
 #include <sys/prctl.h>
 #include <sys/types.h>
 #include <sys/wait.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
 
+#include "bus_wait.h"
 #include "dfq_channels.h"
 #include "dfq_obslog.h"
 #include "dfq_world.h"
@@ -38,13 +38,6 @@ typedef struct client {
     dfq_status_t st;       /* the last render status (strings not kept) */
     int64_t next_request;  /* request ids for fresh_status */
 } client;
-
-static int64_t mono_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 static void on_obs(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
@@ -76,27 +69,6 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *use
     dfq_status_t_decode_cleanup(&m);
 }
 
-/* Handles messages until *counter exceeds `before` or timeout_ms passes. 0 or -1. */
-static int wait_count(client *c, const int *counter, int before, int timeout_ms)
-{
-    int64_t end = mono_us() + (int64_t)timeout_ms * 1000;
-    while (*counter <= before) {
-        int64_t left = end - mono_us();
-        if (left <= 0)
-            return -1;
-        lcm_handle_timeout(c->lcm, (int)(left / 1000) + 1);
-    }
-    return 0;
-}
-
-/* Drains for `ms` milliseconds (to see that nothing arrives). */
-static void drain(client *c, int ms)
-{
-    int64_t end = mono_us() + (int64_t)ms * 1000;
-    while (mono_us() < end)
-        lcm_handle_timeout(c->lcm, 10);
-}
-
 /* An up-to-date status: asks with a new request id and waits for the status that echoes
  * it; the daemon handles messages in order, so it counts everything sent before. */
 static void fresh_status(client *c)
@@ -106,7 +78,7 @@ static void fresh_status(client *c)
     ck_assert_int_eq(dfq_status_request_t_publish(c->lcm, DFQ_CHANNEL_STATUS_REQUEST, &q), 0);
     for (int k = 0; k < 100; k++) {
         int before = c->n_status;
-        ck_assert_msg(wait_count(c, &c->n_status, before, 2000) == 0, "no status from dfq-render");
+        ck_assert_msg(bus_wait_count(c->lcm, &c->n_status, before, 2000) == 0, "no status from dfq-render");
         if (c->st.request_id == id)
             return;
     }
@@ -136,7 +108,7 @@ static void connect_client(client *c)
     for (int k = 0; k < 100 && c->n_status == 0; k++) { /* until the daemon is up */
         dfq_status_request_t q = {0, "render", 0};
         dfq_status_request_t_publish(c->lcm, DFQ_CHANNEL_STATUS_REQUEST, &q);
-        wait_count(c, &c->n_status, 0, 100);
+        bus_wait_count(c->lcm, &c->n_status, 0, 100);
     }
     ck_assert_msg(c->n_status > 0, "dfq-render did not come up");
 }
@@ -155,7 +127,7 @@ static void start_at(client *c, int64_t episode, double x, double y)
     int before = c->n_obs;
     dfq_episode_control_t m = {0, episode, DFQ_EPISODE_CONTROL_T_START_AT, x, y, 0, 0};
     ck_assert_int_eq(dfq_episode_control_t_publish(c->lcm, DFQ_CHANNEL_EPISODE_CONTROL, &m), 0);
-    ck_assert_msg(wait_count(c, &c->n_obs, before, 2000) == 0, "no observation after an episode start");
+    ck_assert_msg(bus_wait_count(c->lcm, &c->n_obs, before, 2000) == 0, "no observation after an episode start");
 }
 
 static void act(client *c, int action)
@@ -163,7 +135,7 @@ static void act(client *c, int action)
     int before = c->n_obs;
     dfq_action_t a = {0, c->obs.episode, c->obs.step, (int8_t)action};
     ck_assert_int_eq(dfq_action_t_publish(c->lcm, DFQ_CHANNEL_ACTION, &a), 0);
-    ck_assert_msg(wait_count(c, &c->n_obs, before, 2000) == 0, "no observation after an action");
+    ck_assert_msg(bus_wait_count(c->lcm, &c->n_obs, before, 2000) == 0, "no observation after an action");
 }
 
 static void expect_state(const client *c, double x, double y, int32_t step)
@@ -218,7 +190,7 @@ START_TEST(episodes_and_actions_round_trip)
     fresh_status(&c);
     ck_assert_int_eq(c.obs.step, 4);
     ck_assert_int_eq(c.st.dropped_out_of_sequence, 1);
-    drain(&c, 50);
+    bus_wait_drain(c.lcm, 50);
     ck_assert_int_eq(c.n_obs, before);
 
     /* a random start: reproducible from --seed (starts come from split(base, 1)) */
@@ -229,7 +201,7 @@ START_TEST(episodes_and_actions_round_trip)
     before = c.n_obs;
     dfq_episode_control_t rnd = {0, 0, DFQ_EPISODE_CONTROL_T_START_RANDOM, 0, 0, 0, 0};
     dfq_episode_control_t_publish(c.lcm, DFQ_CHANNEL_EPISODE_CONTROL, &rnd);
-    ck_assert_int_eq(wait_count(&c, &c.n_obs, before, 2000), 0);
+    ck_assert_int_eq(bus_wait_count(c.lcm, &c.n_obs, before, 2000), 0);
     ck_assert_int_eq(c.obs.episode, 2);
     expect_state(&c, want.x, want.y, 0);
 
@@ -279,7 +251,7 @@ START_TEST(noise_is_reproducible_from_the_seed)
     int again = c.n_obs;
     dfq_action_t repeat = {0, c.obs.episode, 0, DFQ_ACTION_T_EAST};
     ck_assert_int_eq(dfq_action_t_publish(c.lcm, DFQ_CHANNEL_ACTION, &repeat), 0);
-    ck_assert_msg(wait_count(&c, &c.n_obs, again, 2000) == 0, "no observation for an action asked again");
+    ck_assert_msg(bus_wait_count(c.lcm, &c.n_obs, again, 2000) == 0, "no observation for an action asked again");
     ck_assert_int_eq(c.obs.step, 1);
     ck_assert_mem_eq(c.px, want, 900);
     act(&c, DFQ_ACTION_T_NORTH);
@@ -297,7 +269,7 @@ START_TEST(noise_is_reproducible_from_the_seed)
     int before = c.n_obs;
     dfq_episode_control_t m = {0, 0, DFQ_EPISODE_CONTROL_T_START_RANDOM, 0, 0, 1, 1234};
     dfq_episode_control_t_publish(c.lcm, DFQ_CHANNEL_EPISODE_CONTROL, &m);
-    ck_assert_int_eq(wait_count(&c, &c.n_obs, before, 2000), 0);
+    ck_assert_int_eq(bus_wait_count(c.lcm, &c.n_obs, before, 2000), 0);
     ck_assert_double_eq(c.obs.true_x, s.x);
     ck_assert_double_eq(c.obs.true_y, s.y);
     dfq_world_render(s, 30, 30, 5, ref);
@@ -386,7 +358,7 @@ START_TEST(bad_messages_are_counted_and_dropped)
     int before = c.n_status;
     dfq_status_request_t other = {0, "trainer", 99};
     dfq_status_request_t_publish(c.lcm, DFQ_CHANNEL_STATUS_REQUEST, &other);
-    drain(&c, 100);
+    bus_wait_drain(c.lcm, 100);
     ck_assert_int_le(c.n_status - before, 1); /* at most a heartbeat (every 0.5 s) */
     ck_assert(c.st.request_id != 99);
     stop_daemon(&c, pid);
@@ -416,7 +388,7 @@ START_TEST(logplayer_replays_a_dataset_log)
     }
     /* 40 images 1 ms apart; compare each as it arrives */
     int seen = 0;
-    while (seen < 40 && wait_count(&c, &c.n_obs, seen, 5000) == 0) {
+    while (seen < 40 && bus_wait_count(c.lcm, &c.n_obs, seen, 5000) == 0) {
         ck_assert_int_eq(c.n_obs, seen + 1);
         ck_assert_mem_eq(c.px, log.pixels + (size_t)seen * 900, 900);
         ck_assert_double_eq(c.obs.true_x, log.states[2 * seen]);

@@ -200,7 +200,7 @@ START_TEST(the_camera_sees_what_the_screen_drew)
             double reward;
             ck_assert_int_eq(dfq_world_episode_step(&ep, a, &reward), 0);
             int before = r.c.n_obs;
-            int64_t sent = cc_mono_us();
+            int64_t sent = bus_wait_clock_us();
             cc_act(&r.c, a);
             ck_assert_msg(cc_wait(&r.c, &r.c.n_obs, before, 3000) == 0, "no observation for step %d", ep.steps);
             if (ncycles < 128)
