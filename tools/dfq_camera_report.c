@@ -104,12 +104,6 @@ static int read_log(const char *path, images *im, size_t *transitions)
     return rc;
 }
 
-static int join(char *buf, size_t size, const char *dir, const char *name)
-{
-    int n = snprintf(buf, size, "%s/%s", dir, name);
-    return n > 0 && (size_t)n < size ? 0 : -1;
-}
-
 /* The feature space and value function of the model on (an even subsample of) the stored
  * images, and eight of them (the paper's Fig. 13, left). */
 static int write_pictures(const options *o, dfq_policy *policy, int gen, const images *im)
@@ -125,16 +119,16 @@ static int write_pictures(const options *o, dfq_policy *policy, int gen, const i
         rc = dfq_policy_encode(policy, im->px + i * im->pixels, 1, codes + k * d);
     }
     snprintf(title, sizeof title, "feature space, generation %d (%zu camera images)", gen, n);
-    if (!rc && !join(path, sizeof path, o->run, "feature_space.png") &&
-        !join(csv, sizeof csv, o->run, "feature_space.csv"))
+    if (!rc && !dfq_rundir_join(path, sizeof path, o->run, "feature_space.png") &&
+        !dfq_rundir_join(csv, sizeof csv, o->run, "feature_space.csv"))
         rc = dfq_report_scatter(codes, d, states, n, title, csv, path);
     const dfq_approx *q = dfq_policy_qfunction(policy);
     if (!rc && q && d == 2) {
         float lo[2], hi[2];
         dfq_report_code_box(codes, n, lo, hi);
         snprintf(title, sizeof title, "state value, generation %d", gen);
-        if (!join(path, sizeof path, o->run, "value_function.png") &&
-            !join(csv, sizeof csv, o->run, "value_function.csv"))
+        if (!dfq_rundir_join(path, sizeof path, o->run, "value_function.png") &&
+            !dfq_rundir_join(csv, sizeof csv, o->run, "value_function.csv"))
             rc = dfq_report_value_function(q, lo, hi, 100, title, csv, path);
     }
     size_t m = im->n < 8 ? im->n : 8;
@@ -144,7 +138,7 @@ static int write_pictures(const options *o, dfq_policy *policy, int gen, const i
     for (size_t k = 0; k < m && !rc; k++)
         for (size_t i = 0; i < im->pixels; i++)
             f[k * im->pixels + i] = im->px[(k * im->n / m) * im->pixels + i] / 255.0f;
-    if (!rc && !join(path, sizeof path, o->run, "observations.png"))
+    if (!rc && !dfq_rundir_join(path, sizeof path, o->run, "observations.png"))
         rc = dfq_plot_image_grid(path, f, m, (size_t)im->height, (size_t)im->width, 4, 4, 4, 96);
     dfq_free(f);
     dfq_free(codes);
@@ -157,7 +151,7 @@ static int write_summary(const char *run, const double *ex, const double *ey, si
                          size_t transitions, size_t n_images)
 {
     char path[4096];
-    if (join(path, sizeof path, run, "summary.txt"))
+    if (dfq_rundir_join(path, sizeof path, run, "summary.txt"))
         return 1;
     FILE *s = fopen(path, "w");
     if (!s)
@@ -171,7 +165,7 @@ static int write_summary(const char *run, const double *ex, const double *ey, si
         fprintf(f, ", mean of the last %zu evaluations %.2f\n", nt, nt ? tail : NAN);
         fprintf(f, "final model: generation %d; %zu transitions, %zu images stored\n", gen, transitions, n_images);
         char stats[4096], text[8192];
-        FILE *c = join(stats, sizeof stats, run, "camera-stats.txt") ? NULL : fopen(stats, "r");
+        FILE *c = dfq_rundir_join(stats, sizeof stats, run, "camera-stats.txt") ? NULL : fopen(stats, "r");
         if (c) {
             size_t k = fread(text, 1, sizeof text - 1, c);
             text[k] = 0;
@@ -192,11 +186,11 @@ int main(int argc, char **argv)
     if (rc)
         return rc < 0 ? 0 : rc;
     char mpath[4096], lpath[4096], cpath[4096], path[4096];
-    if (!o.model && join(mpath, sizeof mpath, o.run, "models/latest.dfq") == 0)
+    if (!o.model && dfq_rundir_join(mpath, sizeof mpath, o.run, "models/latest.dfq") == 0)
         o.model = mpath;
-    if (!o.log && join(lpath, sizeof lpath, o.run, "transitions.lcmlog") == 0)
+    if (!o.log && dfq_rundir_join(lpath, sizeof lpath, o.run, "transitions.lcmlog") == 0)
         o.log = lpath;
-    if (!o.curve && join(cpath, sizeof cpath, o.run, "curve.csv") == 0)
+    if (!o.curve && dfq_rundir_join(cpath, sizeof cpath, o.run, "curve.csv") == 0)
         o.curve = cpath;
     int status = 0;
 
@@ -205,9 +199,9 @@ int main(int argc, char **argv)
     dfq_plot_mark *marks = NULL; /* the changes of feature space (none if they cannot be read) */
     size_t nmarks = 0;
     rc = dfq_report_read_curve(o.curve, &ex, &ey, &ne);
-    if (!rc && ne && !join(path, sizeof path, o.run, "updates.csv"))
+    if (!rc && ne && !dfq_rundir_join(path, sizeof path, o.run, "updates.csv"))
         dfq_report_read_marks(o.curve, path, &marks, &nmarks);
-    if (!rc && ne && !join(path, sizeof path, o.run, "learning_curve.png"))
+    if (!rc && ne && !dfq_rundir_join(path, sizeof path, o.run, "learning_curve.png"))
         rc = dfq_report_learning_curve(path, dfq_task_maze(), ex, ey, ne, marks, nmarks,
                                        "DFQ on 80x60 camera images of the screen");
     dfq_free(marks);

@@ -371,12 +371,6 @@ static int write_options(experiment *r)
     return 0;
 }
 
-static int join(char *buf, size_t size, const char *dir, const char *name)
-{
-    int n = snprintf(buf, size, "%s/%s", dir, name);
-    return n > 0 && (size_t)n < size ? 0 : -1;
-}
-
 static int autoencoder_progress(void *user, const dfq_train_progress *p)
 {
     (void)user;
@@ -426,12 +420,13 @@ static int write_pictures(const experiment *r)
         snprintf(title, sizeof title, "DFQ, %s, sigma %.2f, seed %ld", r->task->name, o->noise, o->seed);
     else
         snprintf(title, sizeof title, "DFQ, sigma %.2f, seed %ld", o->noise, o->seed);
-    if (r->n_eval && !join(path, sizeof path, o->out, "learning_curve.png"))
+    if (r->n_eval && !dfq_rundir_join(path, sizeof path, o->out, "learning_curve.png"))
         rc = dfq_report_learning_curve(path, r->task, r->ep_x, r->ep_y, r->n_eval, r->marks, r->n_marks, title);
     snprintf(title, sizeof title, "feature space, generation %d", dfq_loop_generation(r->loop));
     /* the feature-space picture encodes single images: not with --frames 2 */
-    if (!rc && task_kinds[o->task].maze && r->cfg.frames == 1 && !join(path, sizeof path, o->out, "feature_space.png") &&
-        !join(csv, sizeof csv, o->out, "feature_space.csv"))
+    if (!rc && task_kinds[o->task].maze && r->cfg.frames == 1 &&
+        !dfq_rundir_join(path, sizeof path, o->out, "feature_space.png") &&
+        !dfq_rundir_join(csv, sizeof csv, o->out, "feature_space.csv"))
         rc = dfq_report_feature_space(&r->sensor, r->policy, (uint64_t)o->seed + 77, title, csv, path);
     const dfq_approx *q = dfq_loop_qfunction(r->loop);
     size_t encoded = 0;
@@ -449,8 +444,8 @@ static int write_pictures(const experiment *r)
         float lo[2], hi[2];
         dfq_report_code_box(codes, encoded, lo, hi);
         snprintf(title, sizeof title, "state value, generation %d", dfq_loop_generation(r->loop));
-        if (!join(path, sizeof path, o->out, "value_function.png") &&
-            !join(csv, sizeof csv, o->out, "value_function.csv"))
+        if (!dfq_rundir_join(path, sizeof path, o->out, "value_function.png") &&
+            !dfq_rundir_join(csv, sizeof csv, o->out, "value_function.csv"))
             rc = dfq_report_value_function(q, lo, hi, 100, title, csv, path);
     }
     return rc;
@@ -461,7 +456,7 @@ static int write_pictures(const experiment *r)
 static int open_curve(experiment *r)
 {
     char path[4096];
-    join(path, sizeof path, r->o.out, "curve.csv");
+    dfq_rundir_join(path, sizeof path, r->o.out, "curve.csv");
     if (!r->o.resume) {
         if (!(r->curve = fopen(path, "w")))
             return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
@@ -674,7 +669,7 @@ static void write_summary(const experiment *r, dfq_run_end end)
     getrusage(RUSAGE_SELF, &ru);
     double total = dfq_train_clock() - r->t_start;
     snprintf(hint, sizeof hint, "; " PROGRAM " --resume %s continues it", r->o.out);
-    join(path, sizeof path, r->o.out, "summary.txt");
+    dfq_rundir_join(path, sizeof path, r->o.out, "summary.txt");
     FILE *s = fopen(path, "w");
     if (!s)
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
@@ -762,7 +757,7 @@ static int start_run(experiment *r)
         int refused = dfq_rundir_create(PROGRAM, o->out, NULL);
         if (refused || (refused = write_options(r)))
             return refused;
-        join(path, sizeof path, o->out, "models");
+        dfq_rundir_join(path, sizeof path, o->out, "models");
         if (mkdir(path, 0755) != 0)
             return dfq_rundir_fail(PROGRAM, "cannot create", path, dfq_error_from_errno(errno));
     }
@@ -780,7 +775,7 @@ static int start_run(experiment *r)
     }
     if ((rc = open_curve(r)))
         return rc;
-    if (r->cam && !join(path, sizeof path, o->out, "observations.png") &&
+    if (r->cam && !dfq_rundir_join(path, sizeof path, o->out, "observations.png") &&
         (rc = dfq_camsim_examples(r->cam, (uint64_t)o->seed + 99, path)))
         fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
     /* the random streams: 1 starts, 2 image noise, 3 exploration, 4 evaluation */

@@ -55,12 +55,6 @@ static const dfq_opt option_table[] = {
 };
 #undef O
 
-static int join(char *buf, size_t size, const char *dir, const char *name)
-{
-    int n = snprintf(buf, size, "%s/%.200s", dir, name);
-    return n > 0 && (size_t)n < size ? 0 : -1;
-}
-
 /* Column `col` (0-based) of every data line of a CSV with a header. */
 typedef struct table {
     double *v; /* rows x cols */
@@ -200,7 +194,7 @@ static void scan_log(const options *o, dfq_policy *policy, codes *c)
         return;
     }
     c->batch = malloc(c->cap * c->pixels);
-    join(path, sizeof path, o->run, "transitions.lcmlog");
+    dfq_rundir_join(path, sizeof path, o->run, "transitions.lcmlog");
     int rc = c->batch ? dfq_eventlog_scan(path, on_event, c, NULL) : DFQ_ERR_NOMEM;
     flush_batch(c);
     free(c->batch);
@@ -216,8 +210,8 @@ static int maze_pictures(const options *o, dfq_policy *policy, const codes *c, i
     char path[4096], csv[4096], text[256];
     int failed = 0, rc;
     snprintf(text, sizeof text, "feature space, generation %d", generation);
-    join(path, sizeof path, o->run, "feature_space.png");
-    join(csv, sizeof csv, o->run, "feature_space.csv");
+    dfq_rundir_join(path, sizeof path, o->run, "feature_space.png");
+    dfq_rundir_join(csv, sizeof csv, o->run, "feature_space.csv");
     dfq_sensor sensor = dfq_task_maze_sensor(o->noise);
     /* the feature space encodes single images: not with two frames (as dfq-experiment) */
     int single = dfq_policy_inputs(policy) == (size_t)sensor.width * (size_t)sensor.height;
@@ -231,8 +225,8 @@ static int maze_pictures(const options *o, dfq_policy *policy, const codes *c, i
         rc = c->rc ? c->rc : !c->encoded ? DFQ_ERR_EMPTY : 0;
         dfq_report_code_box(c->z, c->encoded, lo, hi);
         snprintf(text, sizeof text, "state value, generation %d", generation);
-        join(path, sizeof path, o->run, "value_function.png");
-        join(csv, sizeof csv, o->run, "value_function.csv");
+        dfq_rundir_join(path, sizeof path, o->run, "value_function.png");
+        dfq_rundir_join(csv, sizeof csv, o->run, "value_function.csv");
         if (!rc)
             rc = dfq_report_value_function(q, lo, hi, 100, text, csv, path);
         if (rc) {
@@ -253,7 +247,7 @@ static int write_model_pictures(const options *o)
     size_t len = 0;
     dfq_policy *policy = NULL;
     int generation = -1, failed = 0;
-    join(path, sizeof path, o->run, "models/latest.dfq");
+    dfq_rundir_join(path, sizeof path, o->run, "models/latest.dfq");
     int rc = dfq_model_read_file(path, &buf, &len);
     if (!rc)
         rc = dfq_policy_from_model(&policy, buf, len, DFQ_WORLD_ACTIONS, 0, &generation);
@@ -287,9 +281,9 @@ static int write_summary(const char *run, const double *ex, const double *ey, si
 {
     char path[4096];
     table up;
-    join(path, sizeof path, run, "updates.csv");
+    dfq_rundir_join(path, sizeof path, run, "updates.csv");
     int urc = read_csv(path, &up), failed = 0;
-    join(path, sizeof path, run, "summary.txt");
+    dfq_rundir_join(path, sizeof path, run, "summary.txt");
     FILE *s = fopen(path, "w");
     if (!s) {
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
@@ -334,7 +328,7 @@ int main(int argc, char **argv)
     int failed = 0;
     double *ex = NULL, *ey = NULL;
     size_t ne = 0;
-    join(path, sizeof path, o.run, "curve.csv");
+    dfq_rundir_join(path, sizeof path, o.run, "curve.csv");
     rc = dfq_report_read_curve(path, &ex, &ey, &ne);
     if (rc || !ne) {
         fprintf(stderr, PROGRAM ": %s: %s\n", path, rc ? dfq_strerror(rc) : "no evaluations");
@@ -343,12 +337,12 @@ int main(int argc, char **argv)
         dfq_plot_mark *marks = NULL; /* the changes of feature space */
         size_t nmarks = 0;
         char updates[4096];
-        join(updates, sizeof updates, o.run, "updates.csv");
+        dfq_rundir_join(updates, sizeof updates, o.run, "updates.csv");
         if ((rc = dfq_report_read_marks(path, updates, &marks, &nmarks)))
             fprintf(stderr, PROGRAM ": %s: %s (drawn without its changes of feature space)\n", path,
                     dfq_strerror(rc));
         snprintf(text, sizeof text, "DFQ through the daemons, sigma %.2f, seed %ld", o.noise, o.seed);
-        join(path, sizeof path, o.run, "learning_curve.png");
+        dfq_rundir_join(path, sizeof path, o.run, "learning_curve.png");
         if ((rc = dfq_report_learning_curve(path, dfq_task_maze(), ex, ey, ne, marks, nmarks,
                                             o.title ? o.title : text))) {
             fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));

@@ -280,6 +280,12 @@ void dfq_rundir_print_trial(FILE *f, const char *prefix, const dfq_loop_report *
                 rep->trial_n_before, rep->trial_before);
 }
 
+int dfq_rundir_join(char *buf, size_t size, const char *dir, const char *name)
+{
+    int n = snprintf(buf, size, "%s/%s", dir, name);
+    return n > 0 && (size_t)n < size ? 0 : -1;
+}
+
 int dfq_rundir_model_path(char *buf, size_t size, const char *dir, const char *kind, int generation,
                           int reverted)
 {

@@ -126,6 +126,9 @@ int dfq_rundir_read_changes(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_chang
  * generation G ...", with the mean returns compared. */
 void dfq_rundir_print_trial(FILE *f, const char *prefix, const dfq_loop_report *rep);
 
+/* The path DIR/NAME of a file of a run folder into buf: 0, or -1 if it does not fit. */
+int dfq_rundir_join(char *buf, size_t size, const char *dir, const char *name);
+
 /* The path of a run folder's model file into buf: DIR/models/KIND-genG.dfq (KIND "autoencoder"
  * or "policy"), the generation G the run has (or last had); with reverted = K >= 1
  * DIR/models/KIND-genG-revertedK.dfq, the K-th candidate of generation G whose trial (--accept
