@@ -1,9 +1,9 @@
 /* test_options.c: the option tables of tools/common/dfq_options (every type, ranges, the
  * getopt_long forms, --help rendered with the structures' defaults, config files written and
- * read back, sections, errors, values found by name in any group), the DFQ loop's tables
- * (tools/common/dfq_loop_options) against the configuration set field by field, and the
- * autoencoder's (tools/common/dfq_autoencoder_options): the bound on the steps, the variant,
- * the check. */
+ * read back, sections, errors, the options given, values found by name in any group), the
+ * DFQ loop's tables (tools/common/dfq_loop_options) against the configuration set field by
+ * field, and the autoencoder's (tools/common/dfq_autoencoder_options): the bound on the
+ * steps, the variant, the check. */
 #include "dfq_check.h"
 #include <math.h>
 #include <stdint.h>
@@ -292,6 +292,9 @@ START_TEST(given_options_are_known)
     ck_assert_int_eq(dfq_opts_given(&p, "rate"), 1);
     ck_assert_int_eq(dfq_opts_given(&p, "count"), 0);
     ck_assert_int_eq(dfq_opts_given(&p, "nonexistent"), 0);
+    const char *const rate_only[] = {"rate", NULL}, *const others[] = {"count", "seed", NULL};
+    ck_assert_ptr_null(dfq_opts_given_besides(&p, rate_only));
+    ck_assert_str_eq(dfq_opts_given_besides(&p, others), "rate");
     dfq_opts_free(&p);
 }
 END_TEST

@@ -240,21 +240,6 @@ static int parse_arguments(experiment *r, dfq_opts *p, dfq_opt_group *groups, in
     }
 }
 
-/* The first option given that is not named in `allowed` (NULL-terminated), or NULL. */
-static const char *given_besides(const dfq_opts *p, const char *const *allowed)
-{
-    for (size_t g = 0; g < p->ngroups; g++)
-        for (size_t i = 0; i < p->groups[g].count; i++) {
-            const char *name = p->groups[g].opts[i].name;
-            int ok = 0;
-            for (const char *const *a = allowed; *a; a++)
-                ok |= !strcmp(*a, name);
-            if (!ok && dfq_opts_given(p, name))
-                return name;
-        }
-    return NULL;
-}
-
 /* The arguments for the run in DIR from its options.txt: "--config PATH", or, for a folder
  * written before the options were a config file, its lines (one argument a line). 0, or 2
  * with the message printed. */
@@ -319,7 +304,7 @@ static int parse(experiment *r, int argc, char **argv)
     static const char *const resume_takes[] = {"resume", "episodes", NULL};
     const char *dir = r->o.resume;
     long episodes = dfq_opts_given(&p, "episodes") ? r->o.episodes : 0;
-    if (!rc && dir && given_besides(&p, resume_takes)) {
+    if (!rc && dir && dfq_opts_given_besides(&p, resume_takes)) {
         fprintf(stderr, PROGRAM ": --resume DIR takes only --episodes N; the run's other options are in "
                                 "DIR/options.txt (try --help)\n");
         rc = DFQ_OPTS_USAGE;

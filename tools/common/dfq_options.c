@@ -569,6 +569,20 @@ int dfq_opts_given(const dfq_opts *p, const char *name)
     return k >= 0 && p->set && p->set[k];
 }
 
+const char *dfq_opts_given_besides(const dfq_opts *p, const char *const *allowed)
+{
+    size_t n = option_count(p);
+    for (size_t k = 0; k < n; k++) {
+        const char *name = option_at(p, k, NULL)->name;
+        int ok = 0;
+        for (const char *const *a = allowed; *a; a++)
+            ok |= !strcmp(*a, name);
+        if (!ok && p->set && p->set[k])
+            return name;
+    }
+    return NULL;
+}
+
 int dfq_opts_value(const dfq_opts *p, const char *name, char *buf, size_t size)
 {
     long k = option_index(p, name);

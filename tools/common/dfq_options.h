@@ -107,6 +107,9 @@ int dfq_opts_exit_status(int result);
 
 /* 1 if the option NAME was given (command line or config file), 0 if not or unknown. */
 int dfq_opts_given(const dfq_opts *p, const char *name);
+/* The name of the first option given (in the groups' order) that is not named in `allowed`
+ * (NULL-terminated), or NULL: a command that takes only some of the options. */
+const char *dfq_opts_given_besides(const dfq_opts *p, const char *const *allowed);
 
 /* The help text (as -h prints it) on f, with the structures' current values as defaults. */
 void dfq_opts_help(const dfq_opts *p, FILE *f);
