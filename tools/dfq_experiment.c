@@ -240,21 +240,6 @@ static int parse_arguments(experiment *r, dfq_opts *p, dfq_opt_group *groups, in
     }
 }
 
-/* The first option given that is not named in `allowed` (NULL-terminated), or NULL. */
-static const char *given_besides(const dfq_opts *p, const char *const *allowed)
-{
-    for (size_t g = 0; g < p->ngroups; g++)
-        for (size_t i = 0; i < p->groups[g].count; i++) {
-            const char *name = p->groups[g].opts[i].name;
-            int ok = 0;
-            for (const char *const *a = allowed; *a; a++)
-                ok |= !strcmp(*a, name);
-            if (!ok && dfq_opts_given(p, name))
-                return name;
-        }
-    return NULL;
-}
-
 /* The arguments for the run in DIR from its options.txt: "--config PATH", or, for a folder
  * written before the options were a config file, its lines (one argument a line). 0, or 2
  * with the message printed. */
@@ -319,7 +304,7 @@ static int parse(experiment *r, int argc, char **argv)
     static const char *const resume_takes[] = {"resume", "episodes", NULL};
     const char *dir = r->o.resume;
     long episodes = dfq_opts_given(&p, "episodes") ? r->o.episodes : 0;
-    if (!rc && dir && given_besides(&p, resume_takes)) {
+    if (!rc && dir && dfq_opts_given_besides(&p, resume_takes)) {
         fprintf(stderr, PROGRAM ": --resume DIR takes only --episodes N; the run's other options are in "
                                 "DIR/options.txt (try --help)\n");
         rc = DFQ_OPTS_USAGE;
@@ -371,12 +356,6 @@ static int write_options(experiment *r)
     return 0;
 }
 
-static int join(char *buf, size_t size, const char *dir, const char *name)
-{
-    int n = snprintf(buf, size, "%s/%s", dir, name);
-    return n > 0 && (size_t)n < size ? 0 : -1;
-}
-
 static int autoencoder_progress(void *user, const dfq_train_progress *p)
 {
     (void)user;
@@ -426,12 +405,13 @@ static int write_pictures(const experiment *r)
         snprintf(title, sizeof title, "DFQ, %s, sigma %.2f, seed %ld", r->task->name, o->noise, o->seed);
     else
         snprintf(title, sizeof title, "DFQ, sigma %.2f, seed %ld", o->noise, o->seed);
-    if (r->n_eval && !join(path, sizeof path, o->out, "learning_curve.png"))
+    if (r->n_eval && !dfq_rundir_join(path, sizeof path, o->out, "learning_curve.png"))
         rc = dfq_report_learning_curve(path, r->task, r->ep_x, r->ep_y, r->n_eval, r->marks, r->n_marks, title);
     snprintf(title, sizeof title, "feature space, generation %d", dfq_loop_generation(r->loop));
     /* the feature-space picture encodes single images: not with --frames 2 */
-    if (!rc && task_kinds[o->task].maze && r->cfg.frames == 1 && !join(path, sizeof path, o->out, "feature_space.png") &&
-        !join(csv, sizeof csv, o->out, "feature_space.csv"))
+    if (!rc && task_kinds[o->task].maze && r->cfg.frames == 1 &&
+        !dfq_rundir_join(path, sizeof path, o->out, "feature_space.png") &&
+        !dfq_rundir_join(csv, sizeof csv, o->out, "feature_space.csv"))
         rc = dfq_report_feature_space(&r->sensor, r->policy, (uint64_t)o->seed + 77, title, csv, path);
     const dfq_approx *q = dfq_loop_qfunction(r->loop);
     size_t encoded = 0;
@@ -449,8 +429,8 @@ static int write_pictures(const experiment *r)
         float lo[2], hi[2];
         dfq_report_code_box(codes, encoded, lo, hi);
         snprintf(title, sizeof title, "state value, generation %d", dfq_loop_generation(r->loop));
-        if (!join(path, sizeof path, o->out, "value_function.png") &&
-            !join(csv, sizeof csv, o->out, "value_function.csv"))
+        if (!dfq_rundir_join(path, sizeof path, o->out, "value_function.png") &&
+            !dfq_rundir_join(csv, sizeof csv, o->out, "value_function.csv"))
             rc = dfq_report_value_function(q, lo, hi, 100, title, csv, path);
     }
     return rc;
@@ -461,7 +441,7 @@ static int write_pictures(const experiment *r)
 static int open_curve(experiment *r)
 {
     char path[4096];
-    join(path, sizeof path, r->o.out, "curve.csv");
+    dfq_rundir_join(path, sizeof path, r->o.out, "curve.csv");
     if (!r->o.resume) {
         if (!(r->curve = fopen(path, "w")))
             return dfq_rundir_fail(PROGRAM, "cannot write", path, dfq_error_from_errno(errno));
@@ -532,10 +512,8 @@ static void configure(experiment *r)
  * rule) or, with --encoders-from, RUN's change of feature space after that episode. */
 static int update(experiment *r, long episode, dfq_loop_report *rep)
 {
-    if (r->o.encoders_from) {
-        dfq_replay_step s = dfq_replay_at(&r->replay, episode);
-        return dfq_loop_update_given(r->loop, s.change, s.ae, rep);
-    }
+    if (r->o.encoders_from)
+        return dfq_replay_update(&r->replay, r->loop, episode, rep);
     if (dfq_loop_training_due(r->loop))
         printf("  episode %ld: training autoencoder generation %d on %zu observations\n", episode,
                dfq_loop_generation(r->loop) + 1, dfq_loop_observations(r->loop));
@@ -545,17 +523,8 @@ static int update(experiment *r, long episode, dfq_loop_report *rep)
 /* What the update after episode `episode` did to the feature space, on stdout. */
 static void print_update(const experiment *r, long episode, const dfq_loop_report *rep)
 {
-    static const char *const given[] = {
-        [DFQ_LOOP_CHANGE_FINAL] = "new generation %d", [DFQ_LOOP_CHANGE_TRIAL] = "generation %d on trial",
-        [DFQ_LOOP_CHANGE_KEEP] = "generation %d stays (its trial kept)",
-        [DFQ_LOOP_CHANGE_REVERT] = "back to generation %d (the trial reverted)"};
     if (r->o.encoders_from) {
-        dfq_replay_step s = dfq_replay_at(&r->replay, episode);
-        if (s.change != DFQ_LOOP_CHANGE_NONE) {
-            fputs("    ", stdout);
-            printf(given[s.change], rep->generation);
-            printf(", as after episode %ld of %s\n", episode, r->o.encoders_from);
-        }
+        dfq_replay_print_step(stdout, "    ", &r->replay, episode, rep->generation, r->o.encoders_from);
         return;
     }
     if (rep->trained && rep->autoencoder.finetune_end == DFQ_TRAIN_END_CONVERGED)
@@ -685,7 +654,7 @@ static void write_summary(const experiment *r, dfq_run_end end)
     getrusage(RUSAGE_SELF, &ru);
     double total = dfq_train_clock() - r->t_start;
     snprintf(hint, sizeof hint, "; " PROGRAM " --resume %s continues it", r->o.out);
-    join(path, sizeof path, r->o.out, "summary.txt");
+    dfq_rundir_join(path, sizeof path, r->o.out, "summary.txt");
     FILE *s = fopen(path, "w");
     if (!s)
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
@@ -717,34 +686,28 @@ static void write_summary(const experiment *r, dfq_run_end end)
         fprintf(stderr, PROGRAM ": cannot write %s: %s\n", path, strerror(errno));
 }
 
-/* --encoders-from RUN: RUN's options (RUN/options.txt) must be of this run's task, sensor,
- * topology and seed (the images, the feature spaces and every random stream the same). 0, or
- * 2 with the message printed. */
-static int check_encoders_run(const experiment *r)
+/* --encoders-from RUN: RUN's options (RUN/options.txt, read as this run's) must be of this
+ * run's task, sensor, topology and seed (the images, the feature spaces and every random
+ * stream the same); then its feature spaces (dfq_replay_open). 0, or 1 or 2 with the message
+ * printed. */
+static int open_encoders_run(experiment *r)
 {
+    static const char *const same[] = {"task", "sensor", "topology", "seed", NULL};
     char path[4096];
     snprintf(path, sizeof path, "%s/options.txt", r->o.encoders_from);
     char *args[] = {PROGRAM, "--config", path, NULL};
-    dfq_opt_group groups[OPTION_GROUPS];
-    dfq_opts p = {0};
+    dfq_opt_group groups[OPTION_GROUPS], own[OPTION_GROUPS];
+    dfq_opts its = {0}, mine = {.groups = own, .ngroups = option_groups(r, 1, 1, own)};
     experiment *run = dfq_calloc(1, sizeof *run);
-    int rc = run ? parse_arguments(run, &p, groups, 3, args) : DFQ_OPTS_USAGE;
-    const char *differs = !run || rc                          ? NULL
-                          : run->o.task != r->o.task           ? "task"
-                          : run->o.sensor != r->o.sensor       ? "sensor"
-                          : strcmp(run->cfg.topology, r->cfg.topology) ? "topology"
-                          : run->o.seed != r->o.seed           ? "seed"
-                                                               : NULL;
-    if (!run)
+    int rc = 1;
+    if (run)
+        rc = dfq_replay_check_options(PROGRAM, r->o.encoders_from, path, parse_arguments(run, &its, groups, 3, args),
+                                      &mine, &its, same);
+    else
         fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(DFQ_ERR_NOMEM));
-    else if (rc)
-        fprintf(stderr, PROGRAM ": --encoders-from %s: %s is not a run's options\n", r->o.encoders_from, path);
-    else if (differs)
-        fprintf(stderr, PROGRAM ": --encoders-from %s: its %s (%s) is not this run's: the feature spaces of "
-                        "another %s cannot be replayed\n", r->o.encoders_from, differs, path, differs);
-    dfq_opts_free(&p);
+    dfq_opts_free(&its);
     dfq_free(run);
-    return !run ? 1 : rc || differs ? 2 : 0;
+    return rc ? rc : dfq_replay_open(&r->replay, PROGRAM, r->o.encoders_from, dfq_loop_autoencoder(r->loop));
 }
 
 /* The sensor, the run folder (new, or the one to resume), the loop, the policy and the random
@@ -773,14 +736,13 @@ static int start_run(experiment *r)
                 r->sensor.height, pixels, r->cfg.frames == 2 ? " (--frames 2: the topology takes twice that)" : "");
         return 2;
     }
-    if (o->encoders_from && ((rc = check_encoders_run(r)) ||
-                             (rc = dfq_replay_open(&r->replay, PROGRAM, o->encoders_from, dfq_loop_autoencoder(r->loop)))))
+    if (o->encoders_from && (rc = open_encoders_run(r)))
         return rc;
     if (!o->resume) {
         int refused = dfq_rundir_create(PROGRAM, o->out, NULL);
         if (refused || (refused = write_options(r)))
             return refused;
-        join(path, sizeof path, o->out, "models");
+        dfq_rundir_join(path, sizeof path, o->out, "models");
         if (mkdir(path, 0755) != 0)
             return dfq_rundir_fail(PROGRAM, "cannot create", path, dfq_error_from_errno(errno));
     }
@@ -798,7 +760,7 @@ static int start_run(experiment *r)
     }
     if ((rc = open_curve(r)))
         return rc;
-    if (r->cam && !join(path, sizeof path, o->out, "observations.png") &&
+    if (r->cam && !dfq_rundir_join(path, sizeof path, o->out, "observations.png") &&
         (rc = dfq_camsim_examples(r->cam, (uint64_t)o->seed + 99, path)))
         fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
     /* the random streams: 1 starts, 2 image noise, 3 exploration, 4 evaluation */
@@ -836,8 +798,7 @@ static void print_banner(const experiment *r)
                PROGRAM, o->episodes, o->noise, o->centre_starts ? "cell-centre" : "random", approximator,
                cfg->grid_cells, o->seed, o->out);
     if (o->encoders_from)
-        printf("no autoencoder trained: the feature spaces of %s, changed after its %zu episodes' updates as "
-               "there (its last generation %d)\n", o->encoders_from, r->replay.n, dfq_replay_at(&r->replay, 0).generation);
+        dfq_replay_print_banner(stdout, &r->replay, o->encoders_from);
     if (r->n_stored)
         printf("resuming %s: its %zu episodes are computed again and checked against its curve.csv\n",
                o->out, r->n_stored);

@@ -107,6 +107,9 @@ int dfq_opts_exit_status(int result);
 
 /* 1 if the option NAME was given (command line or config file), 0 if not or unknown. */
 int dfq_opts_given(const dfq_opts *p, const char *name);
+/* The name of the first option given (in the groups' order) that is not named in `allowed`
+ * (NULL-terminated), or NULL: a command that takes only some of the options. */
+const char *dfq_opts_given_besides(const dfq_opts *p, const char *const *allowed);
 
 /* The help text (as -h prints it) on f, with the structures' current values as defaults. */
 void dfq_opts_help(const dfq_opts *p, FILE *f);
@@ -124,5 +127,9 @@ int dfq_opts_write_config(const dfq_opts *p, FILE *f);
 /* The value of option `o` in the structure at `base` as text (as --help and the config file
  * show it): 0, or -1 if it does not fit in `size`. */
 int dfq_opts_format(const dfq_opt *o, const void *base, char *buf, size_t size);
+
+/* The current value of option `name` of p's groups as text (dfq_opts_format) into buf: 0, or
+ * -1 if none of the groups has it or the value does not fit in `size`. */
+int dfq_opts_value(const dfq_opts *p, const char *name, char *buf, size_t size);
 
 #endif

@@ -22,8 +22,9 @@ static int not_a_curve(const char *program, const char *path, size_t line, const
     return 2;
 }
 
-/* The rows of the curve: each one's change from the generation (and candidate) column;
- * installs as DFQ_LOOP_CHANGE_FINAL for now. 0 or 2 (printed), 1 out of memory. */
+/* The rows of the curve (dfq_rundir_read_changes, strict): each one's change from the
+ * generation (and candidate) column; installs as DFQ_LOOP_CHANGE_FINAL for now. 0 or 2
+ * (printed), 1 out of memory. */
 static int read_changes(dfq_replay *rp, const char *program, const char *path)
 {
     FILE *f = fopen(path, "r");
@@ -31,45 +32,27 @@ static int read_changes(dfq_replay *rp, const char *program, const char *path)
         fprintf(stderr, "%s: cannot read %s: %s\n", program, path, strerror(errno));
         return 2;
     }
-    char line[1024];
-    size_t cap = 0, row = 1;
-    int rc = 0, candidates = 0;
+    dfq_rundir_changes c;
+    int rc = dfq_rundir_read_changes(f, DFQ_RUNDIR_STRICT, &c);
+    fclose(f);
+    if (rc == DFQ_ERR_MALFORMED)
+        return not_a_curve(program, path, c.bad_line, c.why);
+    if (!rc && c.n && !(rp->steps = dfq_alloc(c.n * sizeof *rp->steps)))
+        rc = DFQ_ERR_NOMEM;
     long before = 0;
-    if (!fgets(line, sizeof line, f) || strncmp(line, DFQ_RUNDIR_CURVE_COLUMNS, strlen(DFQ_RUNDIR_CURVE_COLUMNS)))
-        rc = not_a_curve(program, path, 1, "its header is not " DFQ_RUNDIR_CURVE_COLUMNS "...");
-    else
-        candidates = !strncmp(line + strlen(DFQ_RUNDIR_CURVE_COLUMNS), DFQ_RUNDIR_CURVE_MARK_COLUMN,
-                              strlen(DFQ_RUNDIR_CURVE_MARK_COLUMN));
-    while (!rc && fgets(line, sizeof line, f)) {
-        row++;
-        if (!strchr(line, '\n') && feof(f))
-            break; /* the row a kill cut */
-        long episode, g, mark = 0;
-        if (dfq_rundir_int_column(line, 1, &episode) || dfq_rundir_int_column(line, 5, &g) ||
-            (candidates && dfq_rundir_int_column(line, 10, &mark)))
-            rc = not_a_curve(program, path, row, "a row without its episode, generation or candidate");
-        else if (episode != (long)rp->n + 1)
-            rc = not_a_curve(program, path, row, "the episodes do not count 1, 2, 3, ...");
-        else if ((g != before && g != before + 1 && g != before - 1) || g < 0)
-            rc = not_a_curve(program, path, row, "the generation changes by more than one");
-        else if (candidates && ((g == before + 1) != (mark == 1) || (g == before - 1) != (mark == -2) ||
-                                mark < -2 || mark > 2))
-            rc = not_a_curve(program, path, row, "the candidate column does not match the generation's change");
-        else if ((rc = dfq_grow((void **)&rp->steps, &cap, rp->n + 1, 256, sizeof *rp->steps)))
-            rc = 1;
-        if (rc)
-            break;
-        dfq_loop_change c = g > before    ? DFQ_LOOP_CHANGE_FINAL
-                            : g < before  ? DFQ_LOOP_CHANGE_REVERT
-                            : mark == 2   ? DFQ_LOOP_CHANGE_KEEP
-                                          : DFQ_LOOP_CHANGE_NONE;
-        rp->steps[rp->n++] = (dfq_replay_step){c, (int)g, NULL, 0};
+    for (size_t k = 0; !rc && k < c.n; k++) {
+        long g = c.rows[k].generation;
+        dfq_loop_change change = g > before                 ? DFQ_LOOP_CHANGE_FINAL
+                                 : g < before               ? DFQ_LOOP_CHANGE_REVERT
+                                 : c.rows[k].candidate == 2 ? DFQ_LOOP_CHANGE_KEEP
+                                                            : DFQ_LOOP_CHANGE_NONE;
+        rp->steps[rp->n++] = (dfq_replay_step){change, (int)g, NULL, 0};
         before = g;
     }
-    if (rc == 1)
-        fprintf(stderr, "%s: cannot read %s: %s\n", program, path, dfq_strerror(DFQ_ERR_NOMEM));
-    fclose(f);
-    return rc;
+    dfq_free(c.rows);
+    if (rc)
+        fprintf(stderr, "%s: cannot read %s: %s\n", program, path, dfq_strerror(rc));
+    return rc == DFQ_ERR_NOMEM ? 1 : rc ? 2 : 0;
 }
 
 /* Installs whose next change ends a trial become DFQ_LOOP_CHANGE_TRIAL; each trial's end must
@@ -166,4 +149,50 @@ void dfq_replay_free(dfq_replay *rp)
         dfq_net_destroy(rp->steps[k].ae);
     dfq_free(rp->steps);
     *rp = (dfq_replay){NULL, 0};
+}
+
+int dfq_replay_check_options(const char *program, const char *run, const char *path, int parsed,
+                             const dfq_opts *mine, const dfq_opts *its, const char *const *same)
+{
+    if (parsed) {
+        fprintf(stderr, "%s: --encoders-from %s: %s is not a run's options\n", program, run, path);
+        return 2;
+    }
+    for (; *same; same++) {
+        char this_run[1024], that_run[1024];
+        if (dfq_opts_value(mine, *same, this_run, sizeof this_run) ||
+            dfq_opts_value(its, *same, that_run, sizeof that_run) || strcmp(this_run, that_run)) {
+            fprintf(stderr, "%s: --encoders-from %s: its %s (%s) is not this run's: the feature spaces of "
+                            "another %s cannot be replayed\n", program, run, *same, path, *same);
+            return 2;
+        }
+    }
+    return 0;
+}
+
+int dfq_replay_update(const dfq_replay *rp, dfq_loop *loop, long episode, dfq_loop_report *rep)
+{
+    dfq_replay_step s = dfq_replay_at(rp, episode);
+    return dfq_loop_update_given(loop, s.change, s.ae, rep);
+}
+
+void dfq_replay_print_step(FILE *f, const char *prefix, const dfq_replay *rp, long episode, int generation,
+                           const char *run)
+{
+    static const char *const given[] = {
+        [DFQ_LOOP_CHANGE_FINAL] = "new generation %d", [DFQ_LOOP_CHANGE_TRIAL] = "generation %d on trial",
+        [DFQ_LOOP_CHANGE_KEEP] = "generation %d stays (its trial kept)",
+        [DFQ_LOOP_CHANGE_REVERT] = "back to generation %d (the trial reverted)"};
+    dfq_replay_step s = dfq_replay_at(rp, episode);
+    if (s.change == DFQ_LOOP_CHANGE_NONE)
+        return;
+    fputs(prefix, f);
+    fprintf(f, given[s.change], generation);
+    fprintf(f, ", as after episode %ld of %s\n", episode, run);
+}
+
+void dfq_replay_print_banner(FILE *f, const dfq_replay *rp, const char *run)
+{
+    fprintf(f, "no autoencoder trained: the feature spaces of %s, changed after its %zu episodes' updates as "
+               "there (its last generation %d)\n", run, rp->n, dfq_replay_at(rp, 0).generation);
 }
