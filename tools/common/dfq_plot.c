@@ -40,7 +40,10 @@ int plot_figure_create(dfq_plot_figure **out)
     dfq_plot_figure *f = dfq_calloc(1, sizeof *f);
     if (!f)
         return DFQ_ERR_NOMEM;
-    f->rec = cairo_recording_surface_create(CAIRO_CONTENT_COLOR, NULL);
+    /* Bounded by the largest canvas: cairo 1.16 leaves the extents of an unbounded recording
+     * surface uninitialised, and the SVG then came out shifted by them in some runs. */
+    const cairo_rectangle_t canvas = {0.0, 0.0, CANVAS_MAX, CANVAS_MAX};
+    f->rec = cairo_recording_surface_create(CAIRO_CONTENT_COLOR, &canvas);
     f->cr = cairo_create(f->rec);
     if (cairo_status(f->cr) != CAIRO_STATUS_SUCCESS) {
         dfq_plot_figure_destroy(f);
