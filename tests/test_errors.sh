@@ -169,6 +169,12 @@ serve_briefly --grid 30 --finetune-stop 1e-3 --force-options
 grep -q "^finetune_stop=0.001$" "$tmp/trainer/trainer-config.txt" && grep -q "^finetune_patience=10$" "$tmp/trainer/trainer-config.txt" ||
   fail "trainer-config.txt does not record --finetune-stop: $(cat "$tmp/trainer/trainer-config.txt")"
 head -n 1 "$tmp/trainer/updates.csv" | grep -q ",kept_previous,finetune_epochs$" || fail "updates.csv: no last column finetune_epochs"
+grep -q "^kernel_bandwidth=" "$tmp/trainer/trainer-config.txt" && fail "trainer-config.txt names the default bandwidth"
+serve_briefly --grid 30 --approximator kernel --force-options # the default bandwidth: no line, as before it was an option
+grep -q "^kernel_bandwidth=" "$tmp/trainer/trainer-config.txt" && fail "trainer-config.txt names the default bandwidth"
+serve_briefly --grid 30 --approximator kernel
+expect 2 "kernel_bandwidth: the run's (none), now 0.029999999999999999" -- \
+  "$trainer" --run "$tmp/trainer" --lcm-url memq:// --grid 30 --approximator kernel --bandwidth 0.03 --quiet
 
 # ---- files: missing, folders, read-only, full, permission ----
 "$build/tools/dfq-dataset" --count 60 --seed 1 --out "$tmp/obs.lcmlog" > /dev/null 2>&1 || fail "dfq-dataset"

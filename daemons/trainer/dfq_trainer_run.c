@@ -112,8 +112,10 @@ static void format_config(const dfq_loop_config *c, const char *updates, char *b
         n += (size_t)snprintf(buf + n, size - n, "velocity=1\n");
     if (c->frames != 1 && n < size) /* likewise */
         n += (size_t)snprintf(buf + n, size - n, "frames=%zu\n", c->frames);
-    if (c->approximator == DFQ_APPROX_KERNEL && n < size) /* likewise */
-        n += (size_t)snprintf(buf + n, size - n, "kernel_bandwidth=%g\n", c->kernel_bandwidth);
+    dfq_loop_config defaults;
+    dfq_loop_config_default(&defaults);
+    if (c->kernel_bandwidth != defaults.kernel_bandwidth && n < size) /* likewise */
+        n += (size_t)snprintf(buf + n, size - n, "kernel_bandwidth=%.17g\n", c->kernel_bandwidth);
     if (c->refit_growth > 0 && n < size) /* likewise */
         n += (size_t)snprintf(buf + n, size - n, "refit_growth=%g\n", c->refit_growth);
     if (c->accept != DFQ_LOOP_ACCEPT_RECONSTRUCTION && n < size) /* likewise */
