@@ -23,8 +23,8 @@ static int not_a_curve(const char *program, const char *path, size_t line, const
 }
 
 /* The rows of the curve (dfq_rundir_read_changes, strict): each one's change from the
- * generation (and candidate) column; installs as DFQ_LOOP_CHANGE_FINAL for now. 0 or 2
- * (printed), 1 out of memory. */
+ * generation (and candidate) column; installs as DFQ_LOOP_CHANGE_FINAL for now. 0, 2 a
+ * missing file or one that is not a run's curve (printed), 1 out of memory or a read error. */
 static int read_changes(dfq_replay *rp, const char *program, const char *path)
 {
     FILE *f = fopen(path, "r");
@@ -33,7 +33,7 @@ static int read_changes(dfq_replay *rp, const char *program, const char *path)
         return 2;
     }
     dfq_rundir_changes c;
-    int rc = dfq_rundir_read_changes(f, DFQ_RUNDIR_STRICT, &c);
+    int rc = dfq_rundir_read_changes(f, DFQ_RUNDIR_STRICT, &c), err = errno;
     fclose(f);
     if (rc == DFQ_ERR_MALFORMED)
         return not_a_curve(program, path, c.bad_line, c.why);
@@ -51,8 +51,9 @@ static int read_changes(dfq_replay *rp, const char *program, const char *path)
     }
     dfq_free(c.rows);
     if (rc)
-        fprintf(stderr, "%s: cannot read %s: %s\n", program, path, dfq_strerror(rc));
-    return rc == DFQ_ERR_NOMEM ? 1 : rc ? 2 : 0;
+        fprintf(stderr, "%s: cannot read %s: %s\n", program, path,
+                rc == DFQ_ERR_IO ? strerror(err) : dfq_strerror(rc));
+    return rc ? 1 : 0; /* out of memory or a read error: failures, not usage */
 }
 
 /* Installs whose next change ends a trial become DFQ_LOOP_CHANGE_TRIAL; each trial's end must

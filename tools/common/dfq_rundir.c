@@ -202,14 +202,17 @@ static int read_curve_header(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_chan
 {
     static const size_t columns = sizeof DFQ_RUNDIR_CURVE_COLUMNS - 1;
     char line[1024];
-    if (!fgets(line, sizeof line, f) ||
+    int got = fgets(line, sizeof line, f) != NULL;
+    if (!got && ferror(f))
+        return DFQ_ERR_IO; /* errno says why */
+    if (!got ||
         (mode == DFQ_RUNDIR_STRICT && strncmp(line, DFQ_RUNDIR_CURVE_COLUMNS, columns))) {
         if (mode == DFQ_RUNDIR_STRICT) {
             c->bad_line = 1;
             c->why = "its header is not " DFQ_RUNDIR_CURVE_COLUMNS "...";
             return DFQ_ERR_MALFORMED;
         }
-        return ferror(f) ? DFQ_ERR_IO : 0;
+        return 0;
     }
     if (mode == DFQ_RUNDIR_STRICT)
         c->marked = !strncmp(line + columns, DFQ_RUNDIR_CURVE_MARK_COLUMN, strlen(DFQ_RUNDIR_CURVE_MARK_COLUMN));
