@@ -162,7 +162,7 @@ START_TEST(change_columns_are_read_strictly_or_leniently)
         ck_assert_int_eq(r->candidate, want[k][3]);
     }
     dfq_free(c.rows);
-    /* leniently: the rows without transitions skipped, the cut row's columns read */
+    /* leniently: the rows without transitions skipped, and the cut row (no candidate column) */
     ck_assert_int_eq(read_changes_of(curve, DFQ_RUNDIR_LENIENT, &c), 0);
     ck_assert_uint_eq(c.n, 3);
     ck_assert_int_eq(c.rows[2].episode, 3);

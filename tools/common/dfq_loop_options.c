@@ -56,7 +56,7 @@ static const dfq_opt after_autoencoder[] = {
                       "irregular grid: k-means centres"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, kernel_bandwidth, "bandwidth", 1e-4, 10, "B",
                       "kernel: the Gaussian's width, a fraction of the\n"
-                      "codes' range"),
+                      "codes' largest extent"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, refit_growth, "refit-growth", 0, 1000, "F",
                       "refit the approximator's cells to the current codes\n"
                       "within a generation whenever the observations exceed\n"
