@@ -2,8 +2,9 @@
  * curve.csv's evaluations read back as written (the header skipped, a missing file an error
  * with nothing allocated), its change columns read strictly (each refusal at its line, a row
  * a kill cut left out) or leniently (unreadable rows skipped), the code box of a
- * value-function picture (exact bounds; a collapsed or empty side widened to 1e-3 about its middle only to draw it), the value function of a
- * feature space collapsed to a point (the value learnt there in every cell, not NaN), the
+ * value-function picture (exact bounds; a collapsed or empty side widened to 1e-3 about its
+ * middle only to draw it), the value function of a feature space collapsed to a point (the
+ * value learnt there in every cell, not NaN), the
  * feature space refused for a sensor whose images are not the policy's inputs, the scatter's
  * CSV (free cells numbered by the 6 x 6 tiling, wall cells -1, states that are not finite
  * skipped), and a task's own pictures after three slot-car episodes with velocity features:

@@ -1,4 +1,6 @@
-/* dfq_replay.c: an earlier run's changes of feature space and autoencoders (dfq_replay.h). */
+/* dfq_replay.c: an earlier run's changes of feature space and autoencoders, the check of its
+ * options against this run's, the replayed updates and the lines printed about them
+ * (dfq_replay.h). */
 #include "dfq_replay.h"
 
 #include <errno.h>
