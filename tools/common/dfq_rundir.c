@@ -1,4 +1,5 @@
-/* dfq_rundir.c: new run folders, output checks and curve.csv's columns of the tools (dfq_rundir.h). */
+/* dfq_rundir.c: new run folders, output checks and curve.csv's columns of the tools
+ * (dfq_rundir.h). */
 #include "dfq_rundir.h"
 
 #include <dirent.h>
@@ -197,7 +198,7 @@ static const char *strict_refusal(const dfq_rundir_changes *c, const dfq_rundir_
 
 /* The header line of a curve.csv: whether it names the candidate column into c->marked. 0
  * (lenient: also for an empty file), DFQ_ERR_MALFORMED (strict: none, or not a run's) or
- * DFQ_ERR_IO (lenient: a read error). */
+ * DFQ_ERR_IO (either mode: a read error, errno set). */
 static int read_curve_header(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_changes *c)
 {
     static const size_t columns = sizeof DFQ_RUNDIR_CURVE_COLUMNS - 1;
