@@ -232,6 +232,7 @@ typedef struct ev_adapted {
     size_t check_n;
     double seconds;                     /* all starts */
     int candidates, kept;               /* task layers from different initial weights; 0-based */
+    int starts_planned;                 /* candidates <= it: a perfect check ends the starts */
 } ev_adapted;
 
 /* How one encoder is adapted to one task: adapting epochs, noisy copies of each training image

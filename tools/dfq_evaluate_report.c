@@ -399,7 +399,11 @@ static void md_table1(FILE *md, const ev_run *run, const ev_results *r)
 /* "start 2 of 2, epoch 1450, 99.58 % on the check images", or that nothing adapted. */
 static void kept_text(const ev_adapted *a, char *text, size_t size)
 {
-    if (a->best_epoch > 0)
+    if (a->best_epoch > 0 && a->candidates < a->starts_planned && a->rate_check >= 1.0)
+        snprintf(text, size, "start %d of %d, epoch %ld, %.2f %% on the check images: right on "
+                 "every one, so adapting stopped there and the other starts were not run",
+                 a->kept + 1, a->starts_planned, a->best_epoch, 100 * a->rate_check);
+    else if (a->best_epoch > 0)
         snprintf(text, size, "start %d of %d, epoch %ld, %.2f %% on the check images", a->kept + 1,
                  a->candidates, a->best_epoch, 100 * a->rate_check);
     else
@@ -414,7 +418,7 @@ static void md_adapted(FILE *md, const ev_run *run, const ev_results *r)
     char b1[32], b2[32], b3[32];
     int have_adapt_plot = ad->cls.check_n > 0 || ad->val.check_n > 0;
     fprintf(md, "## Adapted encoders (V-E, V-F, Figs. 8-10)\n\n");
-    char kept_cls[128], kept_val[128], rows_text[160] = "";
+    char kept_cls[192], kept_val[192], rows_text[160] = "";
     kept_text(&ad->cls, kept_cls, sizeof kept_cls);
     kept_text(&ad->val, kept_val, sizeof kept_val);
     if (o->rows.n > 0)
@@ -434,7 +438,7 @@ static void md_adapted(FILE *md, const ev_run *run, const ev_results *r)
         "images are never used to choose.\n\n", o->head_epochs, pct(ad->cls.rate_head, b1),
         o->adapt_epochs, o->adapt_delta0, o->adapt_delta_max, pct(ad->cls.rate, b2),
         pct(ad->cls.rate_train, b3), ad->cls.seconds, ad->cls.copies, o->adapt_noise, r->train.n,
-        o->eval_every, ad->cls.candidates, kept_cls);
+        o->eval_every, ad->cls.starts_planned, kept_cls);
     fprintf(md, "Optimal state values: fixed encoder with a 2-17-17-1 task net %s (paper 78.65 "
         "%%); encoder adapted with a 2-12-1 task net %s (paper 99.45 %%; its layers alone: %s; up "
         "to %ld adapting epochs with %ld noisy copies, kept: %s; %.0f s).%s\n\n%s",

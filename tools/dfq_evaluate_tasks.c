@@ -152,7 +152,8 @@ void ev_adapted_free(ev_adapted *a)
 
 /* Watches an adapting run: every o->eval_every epochs (and after the last) the rate on the
  * check images, and the weights with the highest rate so far (early stopping on images never
- * trained on). */
+ * trained on). A check with every image right ends the run: only a strictly higher rate replaces
+ * the kept weights, so no later epoch could be kept, and the result is that of the full run. */
 typedef struct adapt_watch {
     ev_run *run;
     double last_print;
@@ -194,6 +195,11 @@ static int on_adapt_progress(void *user, const dfq_train_progress *p)
         w->best_rate = rate;
         w->best_epoch = p->epoch;
         memcpy(w->best_params, w->net->params, w->net->n_params * sizeof *w->best_params);
+    }
+    if (rate >= 1.0 && p->epoch < p->epochs) {
+        ev_say(w->run, "%s: every check image right at adapting epoch %ld of %ld: stopped, as no "
+               "later epoch could be kept", w->t->name, p->epoch, p->epochs);
+        return 1;
     }
     return stop;
 }
@@ -290,7 +296,9 @@ static int adapted_starts(ev_run *run, const ev_task *t, const dfq_net *encoder,
     const ev_options *o = run->o;
     double seconds = 0.0;
     int k = 0;
-    for (; k < plan->starts && !(k > 0 && run->interrupted); k++) {
+    /* a start right on every check image cannot be beaten (a later one replaces it only when
+     * strictly better), so the further starts are not run */
+    for (; k < plan->starts && !(k > 0 && (run->interrupted || r->rate_check >= 1.0)); k++) {
         ev_adapted c;
         int rc = adapted_task_once(run, t, encoder, train, test, d, hidden, n_hidden,
                                    plan->epochs, k + 1,
@@ -312,7 +320,14 @@ static int adapted_starts(ev_run *run, const ev_task *t, const dfq_net *encoder,
             ev_adapted_free(&c);
         }
     }
+    if (k + 1 == plan->starts && !run->interrupted)
+        ev_say(run, "%s: start %d not run: start %d is right on every check image", t->name,
+               k + 1, r->kept + 1);
+    else if (k < plan->starts && !run->interrupted)
+        ev_say(run, "%s: starts %d to %ld not run: start %d is right on every check image",
+               t->name, k + 1, plan->starts, r->kept + 1);
     r->candidates = k;
+    r->starts_planned = (int)plan->starts;
     r->seconds = seconds;
     return 0;
 }
