@@ -15,12 +15,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include <lcm/lcm.h>
 
 #include "dfq_channels.h"
 #include "dfq_cli.h"
+#include "dfq_daemon.h"
 #include "dfq_options.h"
 #include "dfq_proto.h"
 #include "lcmtypes/dfq_fleet_transition_t.h"
@@ -42,13 +42,6 @@ typedef struct bench {
     double seconds;
     robot r[MAX_ROBOTS];
 } bench;
-
-static int64_t now_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 /* Robot i's transition: an observation of its own pixels, action i % 4, reward -1, never
  * an episode's end. 0, or -1 if out of memory. */
@@ -87,7 +80,7 @@ static void on_ack(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
         int64_t s = dfq_proto_robot_ack_stored(&a, dfq_proto_robot_ack_find(&a, r->name));
         if (s > r->acked) {
             r->acked = s;
-            r->progress_us = now_us();
+            r->progress_us = dfq_daemon_monotonic_us();
         }
     }
 }
@@ -145,12 +138,12 @@ int main(int argc, char **argv)
             return 1;
         }
     lcm_subscribe(lcm, DFQ_CHANNEL_ROBOT_ACK, on_ack, &b);
-    int64_t t0 = now_us(), end = t0 + (int64_t)(b.seconds * 1e6);
+    int64_t t0 = dfq_daemon_monotonic_us(), end = t0 + (int64_t)(b.seconds * 1e6);
     for (long i = 0; i < b.robots; i++)
         b.r[i].progress_us = t0;
     int fd = lcm_get_fileno(lcm);
     int64_t now;
-    while ((now = now_us()) < end) {
+    while ((now = dfq_daemon_monotonic_us()) < end) {
         for (long i = 0; i < b.robots; i++)
             pump(lcm, &b.r[i], b.window, now);
         struct pollfd q = {fd, POLLIN, 0};

@@ -23,6 +23,7 @@
 
 #include "dfq_channels.h"
 #include "dfq_cli.h"
+#include "dfq_daemon.h"
 #include "dfq_options.h"
 #include "dfq_error.h"
 #include "dfq_gl_render.h"
@@ -40,20 +41,6 @@ typedef struct bench {
     int32_t step;
     int terminal, timeout;
 } bench;
-
-static int64_t now_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
-static int64_t utime_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 static void on_obs(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
@@ -83,9 +70,9 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 /* Handles messages until *flag is set or timeout_us passes; returns 0 or -1 on timeout. */
 static int wait_for(bench *b, int *flag, int64_t timeout_us)
 {
-    int64_t end = now_us() + timeout_us;
+    int64_t end = dfq_daemon_monotonic_us() + timeout_us;
     while (!*flag) {
-        int64_t left = end - now_us();
+        int64_t left = end - dfq_daemon_monotonic_us();
         if (left <= 0)
             return -1;
         int ms = (int)((left + 999) / 1000);
@@ -99,7 +86,7 @@ static int start_episode(bench *b)
 {
     dfq_episode_control_t c;
     memset(&c, 0, sizeof c);
-    c.utime = utime_now();
+    c.utime = dfq_daemon_utime_now();
     c.mode = DFQ_EPISODE_CONTROL_T_START_RANDOM;
     b->got_obs = 0;
     if (dfq_episode_control_t_publish(b->lcm, DFQ_CHANNEL_EPISODE_CONTROL, &c) != 0)
@@ -113,7 +100,7 @@ static int cmp_i64(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static double seconds_since(int64_t t0_us) { return (now_us() - t0_us) / 1e6; }
+static double seconds_since(int64_t t0_us) { return (dfq_daemon_monotonic_us() - t0_us) / 1e6; }
 
 /* This process's CPU time in microseconds (llvmpipe draws in the calling thread for small
  * images: LP_NUM_THREADS=0), a rate less at the mercy of other processes than wall time. */
@@ -149,7 +136,7 @@ static double bench_images(long n, double sigma)
             dfq_rng_seed(&rng, 7);
             for (int w = 0; w < 100 && !rc; w++) /* warm-up: the context is made current again */
                 rc = dfq_gl_render_observe(gl[k], (dfq_state){0.5, 0.5}, sigma, &rng, bytes);
-            int64_t t0 = now_us(), c0 = cpu_us();
+            int64_t t0 = dfq_daemon_monotonic_us(), c0 = cpu_us();
             for (long i = 0; i < per_round && !rc; i++) {
                 dfq_state s = {6.0 * dfq_rng_uniform(&rng), 6.0 * dfq_rng_uniform(&rng)};
                 rc = dfq_gl_render_observe(gl[k], s, sigma, &rng, bytes);
@@ -265,7 +252,7 @@ int main(int argc, char **argv)
     lcm_subscribe(b.lcm, DFQ_CHANNEL_STATUS, on_status, &b);
     /* wait for the daemon: ask for its status until it answers (10 s at most) */
     for (int k = 0; k < 100 && !b.got_status; k++) {
-        dfq_status_request_t q = {utime_now(), "render", 1};
+        dfq_status_request_t q = {dfq_daemon_utime_now(), "render", 1};
         dfq_status_request_t_publish(b.lcm, DFQ_CHANNEL_STATUS_REQUEST, &q);
         wait_for(&b, &b.got_status, 100000);
     }
@@ -281,7 +268,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "dfq-bench-render: no observation after an episode start\n");
         goto out;
     }
-    int64_t t0 = now_us();
+    int64_t t0 = dfq_daemon_monotonic_us();
     for (long k = 0; k < steps; k++) {
         if (b.terminal || b.timeout) {
             if (start_episode(&b)) {
@@ -290,16 +277,16 @@ int main(int argc, char **argv)
             }
             episodes++;
         }
-        dfq_action_t a = {utime_now(), b.episode, b.step, (int8_t)dfq_rng_below(&rng, 4)};
+        dfq_action_t a = {dfq_daemon_utime_now(), b.episode, b.step, (int8_t)dfq_rng_below(&rng, 4)};
         int32_t want = b.step + 1;
         b.got_obs = 0;
-        int64_t s = now_us();
+        int64_t s = dfq_daemon_monotonic_us();
         dfq_action_t_publish(b.lcm, DFQ_CHANNEL_ACTION, &a);
         if (wait_for(&b, &b.got_obs, 2000000) || b.step != want) {
             fprintf(stderr, "dfq-bench-render: step %ld: no answer (or a wrong one) within 2 s\n", k);
             goto out;
         }
-        lat[k] = now_us() - s;
+        lat[k] = dfq_daemon_monotonic_us() - s;
     }
     double secs = seconds_since(t0);
     qsort(lat, (size_t)steps, sizeof lat[0], cmp_i64);
