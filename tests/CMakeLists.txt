@@ -74,8 +74,8 @@ if(TARGET dfq_daemon_common)
   dfq_add_test(test_gl_render SOURCES test_gl_render.c LIBS dfq_daemon_common)
   dfq_add_test(test_obslog SOURCES test_obslog.c LIBS dfq_daemon_common)
   # bus_wait.c: the clock and the waits on the bus of every test and tool that listens to
-  # the daemons (here and below).
-  dfq_add_test(test_render_daemon SOURCES test_render_daemon.c bus_wait.c LIBS dfq_daemon_common
+  # the daemons (here and below); child.c: the daemons the tests start and stop.
+  dfq_add_test(test_render_daemon SOURCES test_render_daemon.c bus_wait.c child.c LIBS dfq_daemon_common
                LABELS integration NETNS TIMEOUT 120)
   target_compile_definitions(test_render_daemon PRIVATE
     DFQ_RENDER_BIN="$<TARGET_FILE:dfq-render>" DFQ_DATASET_BIN="$<TARGET_FILE:dfq-dataset>")
@@ -93,12 +93,12 @@ if(TARGET dfq_daemon_common)
   dfq_add_test(test_eventlog SOURCES test_eventlog.c LIBS dfq_proto dfq_daemon_common)
   # Issue 6: bad input to the trainer and agent daemons (the test's side of the bus:
   # daemon_peer.c), and the experiment through the daemons.
-  dfq_add_test(test_trainer_inputs SOURCES test_trainer_inputs.c daemon_peer.c bus_wait.c
+  dfq_add_test(test_trainer_inputs SOURCES test_trainer_inputs.c daemon_peer.c bus_wait.c child.c
                LIBS dfq_proto dfq_daemon_common LABELS integration NETNS TIMEOUT 300)
   target_compile_definitions(test_trainer_inputs PRIVATE
     DFQ_TRAINER_BIN="$<TARGET_FILE:dfq-trainer>" DFQ_LOG_BIN="$<TARGET_FILE:dfq-log>")
   add_dependencies(test_trainer_inputs dfq-trainer dfq-log)
-  dfq_add_test(test_agent_inputs SOURCES test_agent_inputs.c daemon_peer.c bus_wait.c
+  dfq_add_test(test_agent_inputs SOURCES test_agent_inputs.c daemon_peer.c bus_wait.c child.c
                LIBS dfq_proto dfq_daemon_common LABELS integration NETNS TIMEOUT 300)
   target_compile_definitions(test_agent_inputs PRIVATE DFQ_AGENT_BIN="$<TARGET_FILE:dfq-agent>")
   add_dependencies(test_agent_inputs dfq-agent)
@@ -232,14 +232,14 @@ if(TARGET dfq_camera_parts)
 endif()
 if(TARGET dfq-camera)
   enable_language(CXX) # the tests link dfq_capture (OpenCV)
-  dfq_add_test(test_camera_daemon SOURCES test_camera_daemon.c camera_client.c bus_wait.c
+  dfq_add_test(test_camera_daemon SOURCES test_camera_daemon.c camera_client.c bus_wait.c child.c
                LIBS dfq_daemon_common dfq_capture LABELS integration NETNS TIMEOUT 180)
   target_compile_definitions(test_camera_daemon PRIVATE
     DFQ_CAMERA_BIN="$<TARGET_FILE:dfq-camera>" DFQ_RENDER_BIN="$<TARGET_FILE:dfq-render>")
   add_dependencies(test_camera_daemon dfq-camera dfq-render)
 endif()
 if(TARGET dfq-camera AND TARGET dfq-screen)
-  dfq_add_test(test_screen_camera SOURCES test_screen_camera.c camera_client.c bus_wait.c
+  dfq_add_test(test_screen_camera SOURCES test_screen_camera.c camera_client.c bus_wait.c child.c
                LIBS dfq_daemon_common LABELS integration NETNS TIMEOUT 180)
   target_compile_definitions(test_screen_camera PRIVATE
     DFQ_CAMERA_BIN="$<TARGET_FILE:dfq-camera>" DFQ_SCREEN_BIN="$<TARGET_FILE:dfq-screen>"

@@ -1,60 +1,15 @@
-/* camera_client.c: child processes and the LCM test client of the camera tests (camera_client.h). */
+/* camera_client.c: the LCM test client of the camera tests (camera_client.h). */
 #include "camera_client.h"
 
-#include <fcntl.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <time.h>
-#include <unistd.h>
 
 #include "dfq_channels.h"
 #include "lcmtypes/dfq_action_t.h"
 #include "lcmtypes/dfq_episode_control_t.h"
 #include "lcmtypes/dfq_status_request_t.h"
-
-pid_t cc_spawn(char *const argv[], const char *err_path)
-{
-    pid_t pid = fork();
-    if (pid == 0) {
-        prctl(PR_SET_PDEATHSIG, SIGTERM); /* never outlive a failed test */
-        if (err_path) {
-            int fd = open(err_path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-            if (fd >= 0) {
-                dup2(fd, 2);
-                close(fd);
-            }
-        }
-        execv(argv[0], argv);
-        _exit(127);
-    }
-    return pid;
-}
-
-int cc_wait_exit(pid_t pid, int timeout_ms)
-{
-    int64_t end = bus_wait_clock_us() + (int64_t)timeout_ms * 1000;
-    int st;
-    while (bus_wait_clock_us() < end) {
-        pid_t r = waitpid(pid, &st, WNOHANG);
-        if (r == pid)
-            return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
-        struct timespec ts = {0, 10000000};
-        nanosleep(&ts, NULL);
-    }
-    kill(pid, SIGKILL);
-    waitpid(pid, &st, 0);
-    return -1;
-}
-
-int cc_stop(pid_t pid, int timeout_ms)
-{
-    kill(pid, SIGTERM);
-    return cc_wait_exit(pid, timeout_ms);
-}
 
 /* Both handlers decode through the views of daemons/protocol: the floods and the probe of
  * test_screen_camera reach this client too. */

@@ -1,6 +1,6 @@
-/* camera_client.h: what the camera tests share: starting daemons as children that die with
- * the test, and an LCM client that collects observations and the screen's and the camera's
- * status and plays the agent (episode starts, actions). */
+/* camera_client.h: what the camera tests share: an LCM client that collects observations and
+ * the screen's and the camera's status and plays the agent (episode starts, actions); their
+ * daemons are started with child.h. */
 #ifndef CAMERA_CLIENT_H
 #define CAMERA_CLIENT_H
 
@@ -38,14 +38,6 @@ typedef struct cc_client {
 } cc_client;
 
 enum { CC_SCREEN = 0, CC_CAMERA = 1 };
-
-/* fork + exec argv[0] with argv; the child gets SIGTERM when the test dies. stderr of the
- * child goes to err_path if not NULL. */
-pid_t cc_spawn(char *const argv[], const char *err_path);
-/* SIGTERM, then waits up to timeout_ms; returns the exit status (or -1 if it had to be killed). */
-int cc_stop(pid_t pid, int timeout_ms);
-/* Waits for the child to exit by itself; the exit status, or -1 after timeout_ms (then killed). */
-int cc_wait_exit(pid_t pid, int timeout_ms);
 
 void cc_connect(cc_client *c);
 void cc_close(cc_client *c);

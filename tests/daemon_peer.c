@@ -6,11 +6,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include "bus_wait.h"
+#include "child.h"
 #include "dfq_channels.h"
 #include "dfq_proto.h"
 #include "dfq_task.h"
@@ -104,12 +104,7 @@ void stop(bus *b, pid_t pid, const char *name)
 
 pid_t spawn(const char *bin, char *const argv[])
 {
-    pid_t pid = fork();
-    if (pid == 0) {
-        prctl(PR_SET_PDEATHSIG, SIGTERM);
-        execv(bin, argv);
-        _exit(127);
-    }
+    pid_t pid = child_spawn(bin, argv, NULL);
     ck_assert_int_gt(pid, 0);
     running = pid;
     return pid;

@@ -11,12 +11,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
 
+#include "child.h"
 #include "daemon_peer.h"
 #include "dfq_alloc.h"
 #include "dfq_channels.h"
@@ -379,14 +379,7 @@ START_TEST(agent_refuses_a_model_with_other_actions)
     char *argv[] = {"dfq-agent", "--model", path, "--world", "fake", "--episodes", "1", "--eval", "none",
                     "--quiet", "--linger", "0", NULL};
     bus *b = open_bus("agent");
-    pid_t pid = fork();
-    if (pid == 0) { /* the agent with its stderr in `out` */
-        prctl(PR_SET_PDEATHSIG, SIGTERM);
-        if (!freopen(out, "w", stderr))
-            _exit(126);
-        execv(DFQ_AGENT_BIN, argv);
-        _exit(127);
-    }
+    pid_t pid = child_spawn(DFQ_AGENT_BIN, argv, out); /* the agent with its stderr in `out` */
     ck_assert_int_gt(pid, 0);
     running = pid;
     int st = 0;

@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "camera_client.h"
+#include "child.h"
 #include "dfq_capture.h"
 #include "dfq_channels.h"
 #include "dfq_rng.h"
@@ -43,9 +44,9 @@ static void expect_refusal(const char *source, int status, const char *message)
     snprintf(err, sizeof err, "%s/stderr", tmpdir);
     char *argv[] = {DFQ_CAMERA_BIN, "--source", (char *)source, NULL};
     char *argv_none[] = {DFQ_CAMERA_BIN, NULL};
-    pid_t pid = cc_spawn(source ? argv : argv_none, err);
+    pid_t pid = child_spawn(DFQ_CAMERA_BIN, source ? argv : argv_none, err);
     ck_assert_int_gt(pid, 0);
-    int st = cc_wait_exit(pid, 20000);
+    int st = child_wait_exit(pid, 20000);
     cc_read_file(err, text, sizeof text);
     ck_assert_msg(st == status, "dfq-camera --source '%s' exited with %d, not %d; stderr: %s", source ? source : "",
                   st, status, text);
@@ -67,7 +68,7 @@ END_TEST
 static int record_render(uint8_t frames[][900], int max)
 {
     char *argv[] = {DFQ_RENDER_BIN, "--noise", "0.1", "--seed", "4", NULL};
-    pid_t render = cc_spawn(argv, NULL);
+    pid_t render = child_spawn(argv[0], argv, NULL);
     ck_assert_int_gt(render, 0);
     cc_client c;
     cc_connect(&c);
@@ -90,7 +91,7 @@ static int record_render(uint8_t frames[][900], int max)
         memcpy(frames[n++], cc_last(&c)->pixels, 900);
     }
     cc_close(&c);
-    ck_assert_int_eq(cc_stop(render, 5000), 0);
+    ck_assert_int_eq(child_stop(render, 5000), 0);
     return n;
 }
 
@@ -123,7 +124,7 @@ START_TEST(a_video_file_recorded_from_the_render_daemon)
     /* the plain resize of UP x UP blocks with 4 x 4 bilinear samples gives the frames back exactly */
     char *argv[] = {DFQ_CAMERA_BIN, "--source", video, "--mode", "stream", "--width", "30", "--height", "30",
                     "--status-interval", "0.2", NULL};
-    pid_t cam = cc_spawn(argv, NULL);
+    pid_t cam = child_spawn(argv[0], argv, NULL);
     ck_assert_int_gt(cam, 0);
     cc_client c;
     cc_connect(&c);
@@ -169,7 +170,7 @@ START_TEST(a_video_file_recorded_from_the_render_daemon)
     cc_drain(&c, 300);
     ck_assert_msg(strstr(c.detail, "source stopped") != NULL, "status detail '%s'", c.detail);
     cc_close(&c);
-    ck_assert_int_eq(cc_stop(cam, 5000), 0);
+    ck_assert_int_eq(child_stop(cam, 5000), 0);
     remove_tmpdir();
 }
 END_TEST
@@ -181,7 +182,7 @@ START_TEST(a_gstreamer_test_source_that_ends_is_reopened)
                     "videotestsrc is-live=true num-buffers=45 pattern=solid-color foreground-color=0xff808080 ! "
                     "video/x-raw,width=160,height=120,framerate=30/1",
                     "--mode", "stream", "--status-interval", "0.2", NULL};
-    pid_t cam = cc_spawn(argv, NULL);
+    pid_t cam = child_spawn(argv[0], argv, NULL);
     ck_assert_int_gt(cam, 0);
     cc_client c;
     cc_connect(&c);
@@ -218,7 +219,7 @@ START_TEST(a_gstreamer_test_source_that_ends_is_reopened)
     ck_assert_msg(median_ms > 25.0 && median_ms < 45.0, "median gap %.1f ms, not 33 ms", median_ms);
     ck_assert_msg(c.n_status_lost >= 2, "the pipeline's ends were not reported (%d)", c.n_status_lost);
     cc_close(&c);
-    ck_assert_int_eq(cc_stop(cam, 5000), 0);
+    ck_assert_int_eq(child_stop(cam, 5000), 0);
 }
 END_TEST
 

@@ -12,7 +12,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/prctl.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -20,6 +19,7 @@
 #include <lcm/lcm.h>
 
 #include "bus_wait.h"
+#include "child.h"
 #include "dfq_channels.h"
 #include "dfq_obslog.h"
 #include "dfq_world.h"
@@ -87,13 +87,9 @@ static void fresh_status(client *c)
 
 static pid_t spawn_daemon(const char *noise, const char *seed)
 {
-    pid_t pid = fork();
-    if (pid == 0) {
-        prctl(PR_SET_PDEATHSIG, SIGTERM); /* never outlive a failed test */
-        execl(DFQ_RENDER_BIN, "dfq-render", "--noise", noise, "--seed", seed, "--status-interval",
-              "0.5", (char *)NULL);
-        _exit(127);
-    }
+    char *argv[] = {"dfq-render", "--noise", (char *)noise, "--seed", (char *)seed,
+                    "--status-interval", "0.5", NULL};
+    pid_t pid = child_spawn(DFQ_RENDER_BIN, argv, NULL);
     ck_assert_int_gt(pid, 0);
     return pid;
 }
@@ -380,12 +376,9 @@ START_TEST(logplayer_replays_a_dataset_log)
     c.lcm = lcm_create(NULL);
     ck_assert_ptr_nonnull(c.lcm);
     lcm_subscribe(c.lcm, DFQ_CHANNEL_OBSERVATION, on_obs, &c);
-    pid_t pid = fork();
-    if (pid == 0) {
-        prctl(PR_SET_PDEATHSIG, SIGTERM);
-        execlp("lcm-logplayer", "lcm-logplayer", "--speed=1", path, (char *)NULL);
-        _exit(127);
-    }
+    char *player[] = {"lcm-logplayer", "--speed=1", path, NULL};
+    pid_t pid = child_spawn("lcm-logplayer", player, NULL);
+    ck_assert_int_gt(pid, 0);
     /* 40 images 1 ms apart; compare each as it arrives */
     int seen = 0;
     while (seen < 40 && bus_wait_count(c.lcm, &c.n_obs, seen, 5000) == 0) {

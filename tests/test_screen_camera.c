@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include "camera_client.h"
+#include "child.h"
 #include "dfq_optics.h"
 #include "dfq_rng.h"
 #include "dfq_screen.h"
@@ -71,7 +72,7 @@ static void start_camera(rig *r, int emulate)
     char *plain[] = {DFQ_CAMERA_BIN, "--source", r->pipeline, "--stats", r->stats, "--timing", r->timing,
                      "--status-interval", "0.5", NULL};
     char *emu[] = {DFQ_CAMERA_BIN, "--source", r->pipeline, "--emulate", "--seed", "5", "--status-interval", "0.5", NULL};
-    r->camera = cc_spawn(emulate ? emu : plain, NULL);
+    r->camera = child_spawn(DFQ_CAMERA_BIN, emulate ? emu : plain, NULL);
     ck_assert_int_gt(r->camera, 0);
 }
 
@@ -86,7 +87,7 @@ static void start_rig(rig *r)
     char disp[32];
     snprintf(disp, sizeof disp, ":%d", r->display);
     char *screen[] = {DFQ_SCREEN_BIN, "--display", disp, "--seed", "3", NULL};
-    r->screen = cc_spawn(screen, NULL);
+    r->screen = child_spawn(screen[0], screen, NULL);
     ck_assert_int_gt(r->screen, 0);
     snprintf(r->pipeline, sizeof r->pipeline,
              "ximagesrc display-name=:%d use-damage=0 startx=0 starty=0 endx=319 endy=239 ! "
@@ -100,9 +101,9 @@ static void stop_rig(rig *r)
 {
     cc_close(&r->c);
     if (r->camera)
-        ck_assert_int_eq(cc_stop(r->camera, 5000), 0);
-    ck_assert_int_eq(cc_stop(r->screen, 5000), 0);
-    cc_stop(r->xvfb, 5000);
+        ck_assert_int_eq(child_stop(r->camera, 5000), 0);
+    ck_assert_int_eq(child_stop(r->screen, 5000), 0);
+    child_stop(r->xvfb, 5000);
     char cmd[300];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
     ck_assert_int_eq(system(cmd), 0);
@@ -231,7 +232,7 @@ START_TEST(the_camera_sees_what_the_screen_drew)
     ck_assert_msg(med < 1000.0 / 15.0, "median action -> observation %.1f ms: below 15 images/s", med);
     dfq_optics_destroy(optics);
     optics = NULL;
-    ck_assert_int_eq(cc_stop(r.camera, 5000), 0);
+    ck_assert_int_eq(child_stop(r.camera, 5000), 0);
     r.camera = 0;
     char text[4096];
     cc_read_file(r.stats, text, sizeof text);
