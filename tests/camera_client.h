@@ -5,7 +5,6 @@
 #define CAMERA_CLIENT_H
 
 #include <stdint.h>
-#include <sys/types.h>
 
 #include <lcm/lcm.h>
 

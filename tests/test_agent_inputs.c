@@ -7,7 +7,6 @@
  * Every bad message must be counted in status_t and dropped, and the agent must keep working
  * and exit cleanly on SIGTERM (or exit 1 with a clear error). Also its bad command lines. */
 #include "dfq_check.h"
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>

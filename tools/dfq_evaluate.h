@@ -226,6 +226,7 @@ typedef struct ev_adapted {
     double rate_head, rate, rate_train; /* test rate before adapting (head only), after; train */
     double rate_check;                  /* on the check images */
     long best_epoch;                    /* the adapting epoch whose weights were kept; 0: none */
+    long stopped_epoch;                 /* where a perfect check ended adapting; 0: at the cap */
     long copies;                        /* noisy copies of each training image while adapting */
     dfq_net *net;                       /* the combined net after adapting */
     double *check_curve;                /* [check_n][2]: adapting epoch, rate on the check images */

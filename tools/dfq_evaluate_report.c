@@ -396,18 +396,23 @@ static void md_table1(FILE *md, const ev_run *run, const ev_results *r)
         "7](fig7_pca.png)\n\n", r->train.n, pct(cum2, b1), pct(cum4, b2), pct(cum10, b3));
 }
 
-/* "start 2 of 2, epoch 1450, 99.58 % on the check images", or that nothing adapted. */
+/* "start 2 of 2, epoch 1450, 99.58 % on the check images", with why adapting or the starts
+ * ended early, or that nothing adapted. */
 static void kept_text(const ev_adapted *a, char *text, size_t size)
 {
-    if (a->best_epoch > 0 && a->candidates < a->starts_planned && a->rate_check >= 1.0)
-        snprintf(text, size, "start %d of %d, epoch %ld, %.2f %% on the check images: right on "
-                 "every one, so adapting stopped there and the other starts were not run",
-                 a->kept + 1, a->starts_planned, a->best_epoch, 100 * a->rate_check);
-    else if (a->best_epoch > 0)
-        snprintf(text, size, "start %d of %d, epoch %ld, %.2f %% on the check images", a->kept + 1,
-                 a->candidates, a->best_epoch, 100 * a->rate_check);
-    else
+    if (a->best_epoch <= 0) {
         snprintf(text, size, "no adapting epoch, %.2f %% on the check images", 100 * a->rate_check);
+        return;
+    }
+    int skipped = a->candidates < a->starts_planned, perfect = a->rate_check >= 1.0;
+    snprintf(text, size, "start %d of %d, epoch %ld, %.2f %% on the check images%s%s", a->kept + 1,
+             a->starts_planned, a->best_epoch, 100 * a->rate_check,
+             perfect && a->stopped_epoch > 0 ? ": right on every one, so adapting stopped there"
+             : perfect                      ? ": right on every one"
+                                            : "",
+             skipped && perfect ? " and the other starts were not run"
+             : skipped          ? " (interrupted before the other starts)"
+                                : "");
 }
 
 static void md_adapted(FILE *md, const ev_run *run, const ev_results *r)

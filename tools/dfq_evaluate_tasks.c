@@ -169,6 +169,7 @@ typedef struct adapt_watch {
     long best_epoch;
     double *curve;      /* [epochs / eval_every + 2][2]: epoch, check rate */
     size_t curve_n;
+    long stopped;       /* the epoch a perfect check ended the run at; 0: it ran to its end */
 } adapt_watch;
 
 /* The adapting run's progress callback (user: its adapt_watch): prints, checks, keeps the
@@ -199,6 +200,7 @@ static int on_adapt_progress(void *user, const dfq_train_progress *p)
     if (rate >= 1.0 && p->epoch < p->epochs) {
         ev_say(w->run, "%s: every check image right at adapting epoch %ld of %ld: stopped, as no "
                "later epoch could be kept", w->t->name, p->epoch, p->epochs);
+        w->stopped = p->epoch;
         return 1;
     }
     return stop;
@@ -236,6 +238,7 @@ static int adapt_whole(ev_run *run, const ev_task *t, const dfq_net *encoder,
     if (!rc && w.best_rate >= 0.0)
         memcpy(r->net->params, w.best_params, r->net->n_params * sizeof *w.best_params);
     r->best_epoch = w.best_epoch;
+    r->stopped_epoch = w.stopped;
     r->check_curve = w.curve;
     r->check_n = w.curve_n;
     dfq_free(w.best_params);
@@ -402,9 +405,13 @@ const char *ev_adapt_reason(const ev_adapted *a, const ev_miss_stats *m, size_t 
         snprintf(text, sizeof text, "%zu of its %zu misses are all the test images of %zu "
                  "positions, which it places in another class whatever the noise "
                  "(adapted_test.csv): the arrangement the adapting found leaves them on the wrong "
-                 "side of a border; the rest is noise. Another start of the task layers "
-                 "(--adapt-starts, the 2-3-2 net only) or larger steps (--adapt-delta-max) may "
-                 "find another arrangement", m->position_images, m->misses, m->positions);
+                 "side of a border; the rest is noise. %s", m->position_images, m->misses,
+                 m->positions,
+                 a->rate_check >= 1.0
+                     ? "Every check image is right, so the check cannot tell it from a better "
+                       "arrangement; larger steps (--adapt-delta-max) may find another"
+                     : "Another start of the task layers (--adapt-starts, the 2-3-2 net only) "
+                       "or larger steps (--adapt-delta-max) may find another arrangement");
     else if (a->rate_train > a->rate + 0.02)
         snprintf(text, sizeof text, "the whole encoder, adapted to %zu training images (and %ld "
                  "noisier copies of each), fits them better than new noisy images", n_train,
