@@ -155,7 +155,7 @@ static void options_default(ev_options *o)
                       .snapshots = {{0, 50, 200, 500, 800}, 5}, .task_epochs = 3000,
                       .head_epochs = 1000, .adapt_epochs = 1500, .adapt_delta0 = 1e-3,
                       .adapt_delta_max = 1e-2, .adapt_copies = 15, .row_adapt_copies = 3,
-                      .value_adapt_epochs = 250, .adapt_noise = -1, .adapt_starts = 2,
+                      .value_adapt_epochs = 400, .adapt_noise = -1, .adapt_starts = 2,
                       .rows = {{1550, 775, 310}, 3}, .row_finetune_epochs = -1,
                       .row_candidates = 1, .robust_samples = 10, .cloud_samples = 300,
                       .noise_free_epochs = -1};
