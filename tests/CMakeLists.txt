@@ -259,6 +259,11 @@ if(TARGET dfq-camera AND TARGET dfq-screen AND TARGET dfq-camera-report)
   set_tests_properties(test_camera_run PROPERTIES LABELS integration TIMEOUT 600)
   add_test(NAME launchers_camera COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_launchers.sh camera ${CMAKE_BINARY_DIR})
   set_tests_properties(launchers_camera PROPERTIES LABELS integration TIMEOUT 300)
+  # dfq-camera-run's refusals (a folder holding a run, a missing parent, bad options): before
+  # anything starts, so no X display and no network
+  add_test(NAME launchers_camera_refuse COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_launchers.sh camera_refuse
+           ${CMAKE_BINARY_DIR})
+  set_tests_properties(launchers_camera_refuse PROPERTIES LABELS integration TIMEOUT 120)
 endif()
 # Issue 21: the Python examples (LCM's Python bindings): a live run, its log, a status request.
 if(TARGET dfq_lcmtypes_python AND TARGET dfq-agent)
@@ -303,7 +308,7 @@ if(TARGET dfq_proto)
                LIBS dfq_world_server dfq_daemon_common dfq_proto)
 endif()
 # Sanitizer builds: the third-party leaks of the processes the camera tests start.
-foreach(t test_camera_daemon test_screen_camera test_camera_run launchers_camera)
+foreach(t test_camera_daemon test_screen_camera test_camera_run launchers_camera launchers_camera_refuse)
   if(TEST ${t})
     set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT
                  "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-camera.supp")

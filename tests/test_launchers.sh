@@ -19,6 +19,11 @@
 #                                         once each, every transition in the trainer's log once
 #   test_launchers.sh camera BUILD        dfq-camera-run; SIGKILL of dfq-camera, then SIGTERM to
 #                                         a second dfq-camera-run (Xvfb and all must end)
+#   test_launchers.sh camera_refuse BUILD dfq-camera-run on a dfq-experiment run folder (also
+#                                         inside, DFQ_CAMERA_RUN_INNER=1): exit 2, its files
+#                                         untouched; --out under a missing parent: exit 1;
+#                                         --out without a value, an unknown option: exit 2;
+#                                         --help after another option: the help (no X, no network)
 #   test_launchers.sh soak BUILD          dfq-soak; SIGTERM to it during the kill schedule, and
 #                                         to a second one during its undisturbed reference run
 set -euo pipefail
@@ -245,6 +250,32 @@ camera)
   echo "PASS: SIGTERM: dfq-camera-run exited 143 after $seconds s, nothing left"
   ;;
 
+camera_refuse)
+  "$build/tools/dfq-experiment" --out "$tmp/exp" --episodes 1 --first-training 60 --pretrain-epochs 2 \
+    --pretrain-epochs-local 2 --finetune-epochs 2 --threads 1 > "$tmp/exp.out" 2>&1 || { cat "$tmp/exp.out"; fail "dfq-experiment failed"; }
+  listing() { (cd "$tmp/exp" && find . -printf '%p %s %T@\n' | sort && find . -type f -exec md5sum {} + | sort); }
+  before=$(listing)
+  camera_run() { # WANT TEXT ARGS...: dfq-camera-run ARGS exits WANT saying TEXT
+    local want=$1 text=$2 st=0
+    shift 2
+    env DFQ_BUILD_DIR="$build" "$@" > "$tmp/out" 2>&1 || st=$?
+    [ "$st" = "$want" ] || { cat "$tmp/out"; fail "$* exited $st, not $want"; }
+    grep -qF -- "$text" "$tmp/out" || { cat "$tmp/out"; fail "$*: no '$text'"; }
+  }
+  for inner in "" 1; do # (the display does not exist: a run that started would fail at once)
+    camera_run 2 "dfq-camera-run: $tmp/exp holds a run already ($tmp/exp/curve.csv); choose another --out" \
+      DFQ_CAMERA_RUN_INNER=$inner "$root/tools/dfq-camera-run" --out "$tmp/exp" --display :dfq-none --episodes 1
+    [ "$(listing)" = "$before" ] || { diff <(echo "$before") <(listing); fail "the refused run's folder changed"; }
+  done
+  camera_run 1 "dfq-camera-run: cannot create $tmp/none/run: No such file or directory" \
+    "$root/tools/dfq-camera-run" --out "$tmp/none/run" --display :dfq-none --episodes 1
+  [ ! -e "$tmp/none" ] || fail "--out under a missing parent made $tmp/none"
+  camera_run 2 "dfq-camera-run: --out needs a value" "$root/tools/dfq-camera-run" --episodes 1 --out
+  camera_run 2 "dfq-camera-run: unknown option --bogus" "$root/tools/dfq-camera-run" --episodes 1 --bogus
+  camera_run 0 "dfq-camera-run: the paper's camera experiment" "$root/tools/dfq-camera-run" --episodes 5 --help
+  echo "PASS: a folder holding a run refused (exit 2, its files untouched), a missing parent (exit 1), bad options (exit 2), a late --help"
+  ;;
+
 soak)
   launch "$tmp/out" "$root/tools/dfq-soak" --build "$build" --out "$tmp/soak" --episodes 100 --interval 1:2 \
     --restart-delay 0.2:0.5 --first-training 60 --pretrain-epochs 4 --finetune-epochs 8
@@ -263,7 +294,7 @@ soak)
   echo "PASS: SIGTERM during the undisturbed run: dfq-soak exited 143 after $seconds s, nothing left"
   ;;
 *)
-  echo "usage: test_launchers.sh daemon_kill|full_disk|sigterm|ctrl_c|refuse|resume|camera|soak BUILD_DIR" >&2
+  echo "usage: test_launchers.sh daemon_kill|full_disk|sigterm|ctrl_c|refuse|resume|camera|camera_refuse|soak BUILD_DIR" >&2
   exit 2
   ;;
 esac

@@ -9,7 +9,8 @@
 #   installed    the scripts beside the programs in PREFIX/bin, this file in PREFIX/share/dfq
 #                beside `version` (written by the build); run folders under ./runs.
 # Sets dfq_version, dfq_build (the default build directory: "" when installed), dfq_runs and,
-# in the source tree, dfq_root; functions dfq_bin, dfq_need_bins, dfq_print_version.
+# in the source tree, dfq_root; functions dfq_bin, dfq_need_bins, dfq_print_version, and for
+# a launcher's --out: dfq_refuse_run, dfq_make_out; dfq_usage prints a script's help.
 dfq_layout_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 if [ -f "$dfq_layout_dir/version" ]; then
   dfq_build=""
@@ -47,4 +48,32 @@ dfq_need_bins() {
 # dfq_print_version SCRIPT: "SCRIPT VERSION", as every dfq program answers --version.
 dfq_print_version() {
   echo "$1 $dfq_version"
+}
+
+# dfq_usage: the calling script's help, its header comment (from line 2 to the first line that
+# is not a comment) without the "# ".
+dfq_usage() {
+  sed -n '2,/^[^#]/{/^#/p}' "$0" | sed 's/^# \{0,1\}//'
+}
+
+# dfq_refuse_run SCRIPT DIR FILE...: exits 2 if DIR holds one of FILE... (a run's files or
+# folders): "SCRIPT: DIR holds a run already (DIR/FILE); choose another --out".
+dfq_refuse_run() {
+  local script=$1 dir=$2 f
+  shift 2
+  for f in "$@"; do
+    [ -e "$dir/$f" ] || continue
+    echo "$script: $dir holds a run already ($dir/$f); choose another --out" >&2
+    exit 2
+  done
+}
+
+# dfq_make_out SCRIPT DIR: DIR made (its parent must exist: no mkdir -p) unless it is a
+# folder already; else exits 1 with "SCRIPT: cannot create DIR: REASON" (the OS's reason).
+dfq_make_out() {
+  local err
+  [ -d "$2" ] && return 0
+  err=$(mkdir -- "$2" 2>&1) && return 0
+  echo "$1: cannot create $2: ${err##*: }" >&2
+  exit 1
 }
