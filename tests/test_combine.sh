@@ -41,4 +41,29 @@ bash "$root/tools/dfq-combine" --build "$build" --out "$tmp/c2" --last 150 "$tmp
   fail "dfq-combine --last 150 failed"
 awk -v r="$tmp/after" '$1 == r && $5 == "-5.56" { ok = 1 } END { exit !ok }' "$tmp/c2/summary.txt" ||
   fail "--last 150: $(cat "$tmp/c2/summary.txt")"
-echo "PASS: dfq-combine's first, final, last-N, changes and losses on four constructed runs"
+
+# refused: STATUS TEXT ARGS...: dfq-combine ARGS exits STATUS saying TEXT, and makes no $tmp/no
+refused() {
+  local want=$1 text=$2 st=0
+  shift 2
+  bash "$root/tools/dfq-combine" --build "$build" "$@" > "$tmp/out" 2>&1 || st=$?
+  [ "$st" = "$want" ] || fail "dfq-combine $*: exit $st, not $want"
+  grep -qF -- "$text" "$tmp/out" || fail "dfq-combine $*: no '$text'"
+  [ ! -e "$tmp/no" ] || fail "dfq-combine $*: made $tmp/no ($(ls -A "$tmp/no"))"
+}
+refused 2 "dfq-combine: --target wants a number, not 'abc'" --out "$tmp/no" --target abc "$tmp/flat"
+refused 1 "dfq-combine: cannot create $tmp/none/x: No such file or directory" --out "$tmp/none/x" "$tmp/flat"
+[ ! -e "$tmp/none" ] || fail "--out under a missing parent made $tmp/none"
+mkdir -p "$tmp/folder/curve.csv" "$tmp/empty" "$tmp/header" "$tmp/garbage" "$tmp/badrow"
+: > "$tmp/empty/curve.csv"
+head -n 1 "$tmp/flat/curve.csv" > "$tmp/header/curve.csv"
+printf 'garbage\n1,2,3\n' > "$tmp/garbage/curve.csv"
+{ head -n 3 "$tmp/flat/curve.csv"; echo "3,-5.0,30,0,x,30,30,10,3"; } > "$tmp/badrow/curve.csv"
+refused 1 "dfq-combine: $tmp/missing/curve.csv: No such file or directory" --out "$tmp/no" "$tmp/flat" "$tmp/missing"
+refused 1 "dfq-combine: $tmp/folder/curve.csv: Is a directory" --out "$tmp/no" "$tmp/folder"
+refused 1 "dfq-combine: $tmp/empty/curve.csv is empty" --out "$tmp/no" "$tmp/empty"
+refused 1 "dfq-combine: $tmp/header/curve.csv holds no episodes" --out "$tmp/no" "$tmp/header"
+refused 1 "dfq-combine: $tmp/garbage/curve.csv, line 1: not the header of a learning curve" --out "$tmp/no" "$tmp/garbage"
+refused 1 "dfq-combine: $tmp/badrow/curve.csv, line 4: no episode, eval_reward or generation: 3,-5.0,30,0,x" \
+  --out "$tmp/no" "$tmp/flat" "$tmp/badrow"
+echo "PASS: dfq-combine's first, final, last-N, changes and losses on four constructed runs; bad inputs refused"
