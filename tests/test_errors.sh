@@ -17,7 +17,8 @@
 #     a full disk (a small tmpfs), a file where a folder belongs, permission denied (run as
 #     an unprivileged user); dfq-train-ae checks --out before training, refuses a truncated
 #     log and a --train-count beyond the data; dfq-agent refuses an autoencoder as --model;
-#   - -h and --help of every program and script in tools/ exit 0 and do nothing else.
+#   - -h and --help of every program and script in tools/ exit 0 and do nothing else;
+#     train-autoencoder refuses a bad extra argument before making anything.
 # Needs root for the mount namespaces (unshare -m) and setpriv (as CI and ctest run here).
 # Usage: test_errors.sh BUILD_DIR
 set -u
@@ -268,6 +269,14 @@ extra=$(cd "$tmp/scripts" && ls -A | grep -v '^tools$\|^CMakeLists.txt$')
 [ -z "$extra" ] || fail "--help of a script made: $extra"
 expect 2 "unknown argument" -- bash "$root/tools/install-deps" --frobnicate
 expect 2 "a command is required" -- bash "$root/tools/dfq-netns"
+# train-autoencoder checks its extra arguments (dfq-train-ae's checks) before it makes its
+# folder and the data set; with good ones it trains (in the scratch tree: its runs/)
+ln -s "$build" "$tmp/scripts/build"
+expect 2 "dfq-train-ae: unknown or ambiguous option --bogus" -- bash "$tmp/scripts/tools/train-autoencoder" --bogus
+expect 2 "dfq-train-ae: topology 'nope'" -- bash "$tmp/scripts/tools/train-autoencoder" --topology nope
+[ ! -e "$tmp/scripts/runs" ] || fail "train-autoencoder with a bad argument made $(ls -R "$tmp/scripts/runs" | head -c 200)"
+expect 0 -- bash "$tmp/scripts/tools/train-autoencoder" --pretrain-epochs 1 --finetune-epochs 1 --threads 1
+ls "$tmp"/scripts/runs/autoencoder-*/lange2010.dfq > /dev/null 2>&1 || fail "train-autoencoder made no model: $(tail -n 3 "$tmp/out")"
 echo "help: every program and script"
 
 finish
