@@ -17,8 +17,8 @@
 #     a full disk (a small tmpfs), a file where a folder belongs, permission denied (run as
 #     an unprivileged user); dfq-train-ae checks --out before training, refuses a truncated
 #     log and a --train-count beyond the data; dfq-agent refuses an autoencoder as --model;
-#   - -h and --help of every program and script in tools/ exit 0 and do nothing else;
-#     train-autoencoder refuses a bad extra argument before making anything.
+#   - -h and --help of every program and script in tools/ exit 0 and do nothing else (after
+#     other options too); train-autoencoder refuses a bad extra argument before making anything.
 # Needs root for the mount namespaces (unshare -m) and setpriv (as CI and ctest run here).
 # Usage: test_errors.sh BUILD_DIR
 set -u
@@ -256,19 +256,26 @@ for c in apt-get sudo cmake ctest ninja clang unshare ip; do
 done
 cp "$root/tools/dfq-layout.sh" "$tmp/scripts/tools/" # what the scripts source
 cp "$root/CMakeLists.txt" "$tmp/scripts/"               # where dfq-layout.sh reads the version
-for s in quickstart install-deps run-tests train-autoencoder dfq-combine dfq-netns fuzz-smoke; do
+for s in quickstart install-deps run-tests train-autoencoder dfq-combine dfq-netns dfq-hosts dfq-camera-run fuzz-smoke; do
   cp "$root/tools/$s" "$tmp/scripts/tools/"
   for h in -h --help; do
     (cd "$tmp/scripts" && PATH="$tmp/bin:$PATH" bash "tools/$s" $h > "$tmp/help" 2>&1) || fail "tools/$s $h exits non-zero"
     grep -q "^$s: " "$tmp/help" || fail "tools/$s $h does not print its help"
   done
 done
+# --help after other options (the launchers parse them all first): the help too
+for c in "dfq-camera-run --episodes 5" "dfq-hosts --hosts 2" "dfq-netns --pid"; do
+  (cd "$tmp/scripts" && PATH="$tmp/bin:$PATH" bash "tools/${c%% *}" ${c#* } --help > "$tmp/help" 2>&1) ||
+    fail "tools/$c --help exits non-zero"
+  grep -q "^${c%% *}: " "$tmp/help" || fail "tools/$c --help does not print its help"
+done
 [ -e "$tmp/called" ] && fail "--help ran: $(cat "$tmp/called")"
 extra=$(cd "$tmp/scripts" && ls -A | grep -v '^tools$\|^CMakeLists.txt$')
-[ "$(ls -A "$tmp/scripts/tools" | wc -l)" -eq 8 ] || extra="$extra $(ls -A "$tmp/scripts/tools")"
+[ "$(ls -A "$tmp/scripts/tools" | wc -l)" -eq 10 ] || extra="$extra $(ls -A "$tmp/scripts/tools")"
 [ -z "$extra" ] || fail "--help of a script made: $extra"
 expect 2 "unknown argument" -- bash "$root/tools/install-deps" --frobnicate
 expect 2 "a command is required" -- bash "$root/tools/dfq-netns"
+expect 2 "dfq-netns: unknown option --bogus" -- bash "$root/tools/dfq-netns" --bogus
 # train-autoencoder checks its extra arguments (dfq-train-ae's checks) before it makes its
 # folder and the data set; with good ones it trains (in the scratch tree: its runs/)
 ln -s "$build" "$tmp/scripts/build"
