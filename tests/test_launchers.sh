@@ -11,7 +11,9 @@
 #                                         second dfq-run (its processes must end all the same)
 #   test_launchers.sh ctrl_c BUILD       Ctrl-C on dfq-run's terminal (script(1) gives it one):
 #                                         SIGINT to every process of the terminal's foreground group
-#   test_launchers.sh refuse BUILD        dfq-run on a folder holding a run: exit 2; --resume
+#   test_launchers.sh refuse BUILD        dfq-run and dfq-soak with a bad value: exit 2 before
+#                                         any folder or daemon (the same folder then runs);
+#                                         dfq-run on a folder holding a run: exit 2; --resume
 #                                         on a folder without one: exit 2
 #   test_launchers.sh resume BUILD        20 episodes at once, and 20 episodes interrupted by
 #                                         SIGTERM after the 8th and resumed (dfq-run --resume):
@@ -177,6 +179,24 @@ ctrl_c)
   ;;
 
 refuse)
+  # bad values, checked by the daemons (--check-options) before anything is made or started:
+  # exit 2, no folder, and the corrected command then runs in that folder
+  refused() { # STATUS TEXT FOLDER CMD...: CMD exits STATUS saying TEXT and makes no FOLDER
+    local want=$1 text=$2 folder=$3 st=0
+    shift 3
+    mkdir -p "$tmp/tmpdir"
+    TMPDIR=$tmp/tmpdir timeout 60 "$@" > "$tmp/bad" 2>&1 || st=$? # (a run let start would time out)
+    [ "$st" = "$want" ] || { cat "$tmp/bad"; fail "$* exited $st, not $want"; }
+    grep -qF -- "$text" "$tmp/bad" || { cat "$tmp/bad"; fail "$*: no '$text' in its output"; }
+    [ ! -e "$folder" ] || fail "$* made $folder"
+  }
+  refused 2 "bad value 'abc' for noise" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" --noise abc
+  refused 2 "bad value 'abc' for grid" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" --grid abc
+  refused 2 "bad value '2' for epsilon" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --epsilon 2
+  refused 2 "bad value 'x' for --step-period" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --step-period x
+  refused 2 "bad value 'abc' for grid" "$tmp/soak" "$root/tools/dfq-soak" --build "$build" --out "$tmp/soak" --grid abc
+  refused 2 "bad value '11' for noise" "$tmp/soak" "$root/tools/dfq-soak" --build "$build" --out "$tmp/soak" --noise 11
+  [ -z "$(ls -A "$tmp/tmpdir")" ] || fail "the check left $(ls "$tmp/tmpdir") in TMPDIR"
   "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" > "$tmp/out" 2>&1 ||
     { cat "$tmp/out"; fail "dfq-run failed"; }
   st=0
@@ -190,7 +210,8 @@ refuse)
   [ "$st" = 2 ] || { cat "$tmp/out3"; fail "--resume of nothing exited $st, not 2"; }
   cat "$tmp/out3"
   [ ! -e "$tmp/none" ] || fail "--resume of nothing created $tmp/none"
-  echo "PASS: a folder holding a run refused (exit 2), --resume of none refused (exit 2)"
+  echo "PASS: bad values refused before anything started (exit 2)," \
+       "a folder holding a run refused (exit 2), --resume of none refused (exit 2)"
   ;;
 
 resume)

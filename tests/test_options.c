@@ -282,6 +282,25 @@ START_TEST(abbreviated_help_and_version_answered)
 }
 END_TEST
 
+/* --check-options parses everything as a run would (values, ranges, config files) and then
+ * tells the program to do nothing (DFQ_OPTS_HELP: exit 0); a bad value is still refused. */
+START_TEST(check_options_parses_and_stops)
+{
+    sample s = defaults();
+    ck_assert_int_eq(PARSE(&s, "--count", "5", "--check-options"), DFQ_OPTS_HELP);
+    ck_assert_int_eq(s.count, 5);
+    ck_assert_int_eq(PARSE(&s, "--check-options", "--count", "11"), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--check-options", "--config", config_with("count = 0\n")), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--check-options", "stray"), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--check-options", "--config", config_with("count = 7\n")), DFQ_OPTS_HELP);
+    ck_assert_int_eq(s.count, 7);
+    unlink(config_with(""));
+    char *h = help_text(&s);
+    ck_assert_ptr_nonnull(strstr(h, "  --check-options"));
+    free(h);
+}
+END_TEST
+
 START_TEST(given_options_are_known)
 {
     sample s = defaults();
@@ -456,6 +475,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, given_options_are_known);
     tcase_add_test(tc, values_are_found_by_name_in_any_group);
     tcase_add_test(tc, abbreviated_help_and_version_answered);
+    tcase_add_test(tc, check_options_parses_and_stops);
     tcase_add_test(tc, loop_table_matches_manual_configuration);
     tcase_add_test(tc, loop_groups_share_one_heading);
     tcase_add_test(tc, autoencoder_options_bound_and_check);

@@ -21,6 +21,8 @@
 #   sup_run_config FILE LOOP_ARRAY     writes the grid-world run's settings for its daemons
 #                                      (run.conf: a [PROGRAM] section each, read with --config)
 #   sup_stop_line WHY CURVE TOTAL      "STOPPED at episode N of TOTAL: WHY" or "INTERRUPTED at ..."
+#   sup_check_options CMD...           CMD --check-options: the daemon parses its options as it
+#                                      would run, starts nothing; its status (2: refused) if not 0
 # A launcher may define sup_on_stop WHY (called once, after the daemons stopped, with
 # "interrupted by SIGTERM" or "trainer (pid P) was killed by signal 9 (KILL)" ...) to record it.
 
@@ -221,4 +223,12 @@ sup_run_config() { # FILE LOOP_ARRAY: the settings of a grid-world run of dfq-re
     printf 'noise = %s\nseed = %s\n' "$noise" "$seed"
     [ -z "${stop_at:-}" ] || echo "stop-at = $stop_at"
   } > "$1"
+}
+
+sup_check_options() { # CMD...: whether a daemon takes these options (docs/daemons.md, "Options")
+  local st=0
+  "$@" --check-options > /dev/null || st=$?
+  [ "$st" -eq 0 ] && return 0
+  echo "$sup_prog: ${1##*/} refuses the options of the run (above); nothing was started" >&2
+  return "$st"
 }

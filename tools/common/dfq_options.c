@@ -451,6 +451,9 @@ void dfq_opts_help(const dfq_opts *p, FILE *f)
     if (!p->no_config)
         fprintf(f, "  --config FILE%*sread options from FILE (name = value lines) at this point\n",
                 HELP_COLUMN - 15, "");
+    fprintf(f, "  --check-options%*sparse the options (and --config files) as a run would, then\n"
+               "%*sexit: 0 if they hold, 2 with the message if not; nothing else is done\n",
+            HELP_COLUMN - 17, "", HELP_COLUMN, "");
     fprintf(f, "  -h, --help%*sthis text\n  --version%*sthe program's version\n",
             HELP_COLUMN - 12, "", HELP_COLUMN - 11, "");
     if (p->epilog)
@@ -459,7 +462,7 @@ void dfq_opts_help(const dfq_opts *p, FILE *f)
 
 /* ---- the command line --------------------------------------------------------------------- */
 
-enum { ID_HELP = 'h', ID_CONFIG = 0x10000, ID_VERSION, ID_FIRST };
+enum { ID_HELP = 'h', ID_CONFIG = 0x10000, ID_VERSION, ID_CHECK, ID_FIRST };
 
 static int asked_for_help(int argc, char **argv)
 {
@@ -471,7 +474,7 @@ static int asked_for_help(int argc, char **argv)
 
 static struct option *long_options(const dfq_opts *p, size_t n)
 {
-    struct option *lo = calloc(n + 4, sizeof *lo);
+    struct option *lo = calloc(n + 5, sizeof *lo);
     if (!lo)
         return NULL;
     for (size_t k = 0; k < n; k++) {
@@ -481,8 +484,9 @@ static struct option *long_options(const dfq_opts *p, size_t n)
     }
     lo[n] = (struct option){"help", no_argument, NULL, ID_HELP};
     lo[n + 1] = (struct option){"version", no_argument, NULL, ID_VERSION};
+    lo[n + 2] = (struct option){"check-options", no_argument, NULL, ID_CHECK};
     if (!p->no_config)
-        lo[n + 2] = (struct option){"config", required_argument, NULL, ID_CONFIG};
+        lo[n + 3] = (struct option){"config", required_argument, NULL, ID_CONFIG};
     return lo;
 }
 
@@ -514,7 +518,7 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
         dfq_opts_help(p, stdout);
         return DFQ_OPTS_HELP;
     }
-    int rc = DFQ_OPTS_OK, id, where;
+    int rc = DFQ_OPTS_OK, id, where, check_only = 0;
     optind = 0; /* 0, not 1: glibc and musl then reset all their state (a second parse) */
     opterr = 0;
     while (!rc && (id = getopt_long(argc, argv, p->operands ? "h" : "+h", lo, &where)) != -1) {
@@ -527,6 +531,8 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
         } else if (id == ID_VERSION) { /* "--vers": dfq_cli_version answers only the word */
             printf("%s %s\n", p->program, DFQ_VERSION);
             rc = DFQ_OPTS_HELP;
+        } else if (id == ID_CHECK) {
+            check_only = 1;
         } else if (id == ID_CONFIG) {
             rc = dfq_opts_read_config(p, optarg);
         } else if (id >= ID_FIRST) {
@@ -542,6 +548,8 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
         fprintf(stderr, "%s: unexpected argument '%s' (try --help)\n", p->program, argv[optind]);
         rc = DFQ_OPTS_USAGE;
     }
+    if (!rc && check_only) /* --check-options: the options hold; the program does nothing */
+        rc = DFQ_OPTS_HELP;
     if (first_operand)
         *first_operand = optind;
     return rc;

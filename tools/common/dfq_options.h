@@ -2,9 +2,10 @@
  * options (name, type, field offset, range, help); a program lists the tables it takes, each
  * with the structure it fills, and dfq_opts_parse does the rest with getopt_long: --opt VALUE,
  * --opt=VALUE, unique prefixes, -h/--help (rendered from the tables, the defaults read from the
- * structures as the library's *_default() left them), "--" ending the options, and
+ * structures as the library's *_default() left them), "--" ending the options,
  * --config FILE, which reads "name = value" lines at that point of the command line (later
- * options override it). dfq_opts_write_config writes the values back in that format, so a run
+ * options override it), and --check-options, which parses everything as a run would and then
+ * ends the program (the launchers ask every daemon so before they start anything). dfq_opts_write_config writes the values back in that format, so a run
  * folder's config file reproduces the run. Used by every daemon and tool. */
 #ifndef DFQ_OPTIONS_H
 #define DFQ_OPTIONS_H
@@ -94,10 +95,11 @@ enum { DFQ_OPTS_OK = 0, DFQ_OPTS_HELP = 1, DFQ_OPTS_USAGE = 2, DFQ_OPTS_FAILURE 
 /* Parses argv into the groups' structures. DFQ_OPTS_OK: *first_operand (may be NULL when
  * operands are refused) is the index of the first operand (argc if none; getopt_long moves
  * operands behind the options). DFQ_OPTS_HELP: the help (or the version, for an abbreviation
- * of --version) was printed on stdout (exit 0). DFQ_OPTS_USAGE: a message naming the option
- * and value was printed on stderr (exit 2). DFQ_OPTS_FAILURE: out of memory, or a config file
- * that could not be read to its end (a message naming it; exit 1). Call dfq_opts_free
- * afterwards in every case. */
+ * of --version) was printed on stdout, or --check-options found every option good; exit 0
+ * without doing anything.
+ * DFQ_OPTS_USAGE: a message naming the option and value was printed on stderr (exit 2).
+ * DFQ_OPTS_FAILURE: out of memory, or a config file that could not be read to its end (a
+ * message naming it; exit 1). Call dfq_opts_free afterwards in every case. */
 int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand);
 void dfq_opts_free(dfq_opts *p);
 
