@@ -12,9 +12,9 @@
 #   test_launchers.sh ctrl_c BUILD       Ctrl-C on dfq-run's terminal (script(1) gives it one):
 #                                         SIGINT to every process of the terminal's foreground group
 #   test_launchers.sh refuse BUILD        dfq-run and dfq-soak with a bad value: exit 2 before
-#                                         any folder or daemon (the same folder then runs);
-#                                         dfq-run on a folder holding a run: exit 2; --resume
-#                                         on a folder without one: exit 2
+#                                         any folder or daemon (the same folder then runs), with
+#                                         --out's parent missing: exit 1; dfq-run on a folder
+#                                         holding a run: exit 2; --resume on one without: exit 2
 #   test_launchers.sh resume BUILD        20 episodes at once, and 20 episodes interrupted by
 #                                         SIGTERM after the 8th and resumed (dfq-run --resume):
 #                                         the same curve up to the interruption, episodes 1..20
@@ -196,6 +196,11 @@ refuse)
   refused 2 "bad value 'x' for --step-period" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --step-period x
   refused 2 "bad value 'abc' for grid" "$tmp/soak" "$root/tools/dfq-soak" --build "$build" --out "$tmp/soak" --grid abc
   refused 2 "bad value '11' for noise" "$tmp/soak" "$root/tools/dfq-soak" --build "$build" --out "$tmp/soak" --noise 11
+  # an --out whose parent folder is missing: exit 1 at once, nothing made
+  refused 1 "cannot create $tmp/nope/deep/run: No such file or directory" "$tmp/nope" \
+    "$root/tools/dfq-run" --build "$build" --out "$tmp/nope/deep/run" --episodes 2 "${fast[@]}"
+  refused 1 "cannot create $tmp/nope6/a/soak: No such file or directory" "$tmp/nope6" \
+    "$root/tools/dfq-soak" --build "$build" --out "$tmp/nope6/a/soak" --episodes 1
   [ -z "$(ls -A "$tmp/tmpdir")" ] || fail "the check left $(ls "$tmp/tmpdir") in TMPDIR"
   "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" > "$tmp/out" 2>&1 ||
     { cat "$tmp/out"; fail "dfq-run failed"; }
@@ -210,7 +215,7 @@ refuse)
   [ "$st" = 2 ] || { cat "$tmp/out3"; fail "--resume of nothing exited $st, not 2"; }
   cat "$tmp/out3"
   [ ! -e "$tmp/none" ] || fail "--resume of nothing created $tmp/none"
-  echo "PASS: bad values refused before anything started (exit 2)," \
+  echo "PASS: bad values refused before anything started (exit 2), a missing parent of --out (exit 1)," \
        "a folder holding a run refused (exit 2), --resume of none refused (exit 2)"
   ;;
 

@@ -9,7 +9,8 @@
 #   installed    the scripts beside the programs in PREFIX/bin, this file in PREFIX/share/dfq
 #                beside `version` (written by the build); run folders under ./runs.
 # Sets dfq_version, dfq_build (the default build directory: "" when installed), dfq_runs and,
-# in the source tree, dfq_root; functions dfq_bin, dfq_need_bins, dfq_print_version.
+# in the source tree, dfq_root; functions dfq_bin, dfq_need_bins, dfq_print_version,
+# dfq_make_dir.
 dfq_layout_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 if [ -f "$dfq_layout_dir/version" ]; then
   dfq_build=""
@@ -47,4 +48,14 @@ dfq_need_bins() {
 # dfq_print_version SCRIPT: "SCRIPT VERSION", as every dfq program answers --version.
 dfq_print_version() {
   echo "$1 $dfq_version"
+}
+
+# dfq_make_dir SCRIPT DIR: the folder DIR made if it is missing, but not its parents (a
+# mistyped --out is no new tree of folders); exits 1 naming DIR and the reason otherwise.
+dfq_make_dir() {
+  local why
+  [ -d "$2" ] && return 0
+  why=$(mkdir -- "$2" 2>&1) && return 0
+  echo "$1: cannot create $2: ${why##*: }" >&2
+  exit 1
 }
