@@ -265,8 +265,9 @@ START_TEST(config_sections_and_errors)
         ck_assert_msg(PARSE(&s, "--config", config_with(bad[i])) == DFQ_OPTS_USAGE, "%s", bad[i]);
     }
     unlink(path);
-    ck_assert_int_eq(PARSE(&s, "--config", "/nonexistent/dir/x.conf"), DFQ_OPTS_USAGE);
-    /* a directory opens but cannot be read: a failure (exit 1), not a usage error */
+    /* a file that is missing, or a directory that opens but cannot be read: a failure
+     * (exit 1), not a usage error */
+    ck_assert_int_eq(PARSE(&s, "--config", "/nonexistent/dir/x.conf"), DFQ_OPTS_FAILURE);
     ck_assert_int_eq(PARSE(&s, "--config", "/"), DFQ_OPTS_FAILURE);
     ck_assert_int_eq(dfq_opts_exit_status(DFQ_OPTS_FAILURE), 1);
 }
@@ -291,6 +292,7 @@ START_TEST(check_options_parses_and_stops)
     ck_assert_int_eq(s.count, 5);
     ck_assert_int_eq(PARSE(&s, "--check-options", "--count", "11"), DFQ_OPTS_USAGE);
     ck_assert_int_eq(PARSE(&s, "--check-options", "--config", config_with("count = 0\n")), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--check-options", "--config", "/nonexistent/x.conf"), DFQ_OPTS_FAILURE);
     ck_assert_int_eq(PARSE(&s, "--check-options", "stray"), DFQ_OPTS_USAGE);
     ck_assert_int_eq(PARSE(&s, "--check-options", "--config", config_with("count = 7\n")), DFQ_OPTS_HELP);
     ck_assert_int_eq(s.count, 7);

@@ -312,9 +312,9 @@ static int config_split(char *text, char **name, char **value)
 int dfq_opts_read_config(dfq_opts *p, const char *path)
 {
     FILE *f = fopen(path, "r");
-    if (!f) {
+    if (!f) { /* a failure, not a usage error: the file named is missing or unreadable */
         fprintf(stderr, "%s: cannot read config file %s: %s\n", p->program, path, strerror(errno));
-        return DFQ_OPTS_USAGE;
+        return DFQ_OPTS_FAILURE;
     }
     char buf[CONFIG_LINE_MAX];
     long line = 0;

@@ -98,8 +98,9 @@ enum { DFQ_OPTS_OK = 0, DFQ_OPTS_HELP = 1, DFQ_OPTS_USAGE = 2, DFQ_OPTS_FAILURE 
  * of --version) was printed on stdout, or --check-options found every option good; exit 0
  * without doing anything.
  * DFQ_OPTS_USAGE: a message naming the option and value was printed on stderr (exit 2).
- * DFQ_OPTS_FAILURE: out of memory, or a config file that could not be read to its end (a
- * message naming it; exit 1). Call dfq_opts_free afterwards in every case. */
+ * DFQ_OPTS_FAILURE: out of memory, or a config file that could not be opened or read to its
+ * end (a message naming it and the reason; exit 1). Call dfq_opts_free afterwards in every
+ * case. */
 int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand);
 void dfq_opts_free(dfq_opts *p);
 
@@ -119,7 +120,7 @@ void dfq_opts_help(const dfq_opts *p, FILE *f);
 /* Reads a config file: "name = value" per line ("#" at the start or after a blank begins a
  * comment; flags take yes/no); lines under "[NAME]" only if NAME is p->program. 0, or
  * DFQ_OPTS_USAGE with a message naming the file, line and reason on stderr (DFQ_OPTS_FAILURE
- * if reading failed midway or memory ran out). */
+ * if the file cannot be opened, reading failed midway or memory ran out). */
 int dfq_opts_read_config(dfq_opts *p, const char *path);
 
 /* Writes every option of the groups as "name = value" lines (a header comment first;
