@@ -283,6 +283,25 @@ START_TEST(abbreviated_help_and_version_answered)
 }
 END_TEST
 
+/* An option whose value is missing does not take the next option for it ("--out --count"
+ * made a file named "--count"); values that start with one '-' are values. */
+START_TEST(missing_value_not_taken_from_the_next_option)
+{
+    sample s = defaults();
+    ck_assert_int_eq(PARSE(&s, "--out", "--count", "3"), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--name", "--flag"), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--config", "--flag"), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--out", "--"), DFQ_OPTS_USAGE);
+    s = defaults();
+    ck_assert_int_eq(PARSE(&s, "--out", "-", "--big", "-5", "--name", "-x"), DFQ_OPTS_OK);
+    ck_assert_str_eq(s.out, "-");
+    ck_assert_int_eq(s.big, -5);
+    ck_assert_str_eq(s.name, "-x");
+    ck_assert_int_eq(PARSE(&s, "--out=--odd"), DFQ_OPTS_OK); /* written so on purpose */
+    ck_assert_str_eq(s.out, "--odd");
+}
+END_TEST
+
 /* --check-options parses everything as a run would (values, ranges, config files) and then
  * tells the program to do nothing (DFQ_OPTS_HELP: exit 0); a bad value is still refused. */
 START_TEST(check_options_parses_and_stops)
@@ -477,6 +496,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, given_options_are_known);
     tcase_add_test(tc, values_are_found_by_name_in_any_group);
     tcase_add_test(tc, abbreviated_help_and_version_answered);
+    tcase_add_test(tc, missing_value_not_taken_from_the_next_option);
     tcase_add_test(tc, check_options_parses_and_stops);
     tcase_add_test(tc, loop_table_matches_manual_configuration);
     tcase_add_test(tc, loop_groups_share_one_heading);

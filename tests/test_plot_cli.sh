@@ -68,6 +68,8 @@ expect 2 heatmap --out "$tmp/x.png" --cmap rainbow a.csv
 expect 2 heatmap --out "$tmp/x.png" --extent 1,0,0,1 a.csv
 expect 2 heatmap --out "$tmp/x.png" a.csv b.csv
 expect 2 images --out "$tmp/x.png" a.csv
+# a missing value takes no option for it
+expect 2 curve --out --ref a.csv
 [ -e "$tmp/x.png" ] && fail "a failed call left $tmp/x.png"
 [ -e "$tmp/x.svg" ] && fail "a failed call left $tmp/x.svg"
 

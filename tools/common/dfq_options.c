@@ -490,6 +490,17 @@ static struct option *long_options(const dfq_opts *p, size_t n)
     return lo;
 }
 
+/* The option getopt_long just returned as `id`, if it took the next argument for its value
+ * and that starts with "--": its value is missing and the next option was taken for it (a
+ * value such as "-" or "-5" is taken, "--opt=--x" too, written so on purpose). Its name
+ * without "--", or NULL. */
+static const char *took_an_option(const dfq_opts *p, int id, char **argv)
+{
+    const dfq_opt *o = id >= ID_FIRST ? option_at(p, (size_t)(id - ID_FIRST), NULL) : NULL;
+    const char *name = id == ID_CONFIG ? "config" : o && takes_value(o) ? o->name : NULL;
+    return name && optarg == argv[optind - 1] && !strncmp(optarg, "--", 2) ? name : NULL;
+}
+
 /* getopt_long's '?': an unknown or ambiguous option, a missing value or a flag given one. */
 static void report_bad_option(const dfq_opts *p, const char *arg)
 {
@@ -519,11 +530,15 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
         return DFQ_OPTS_HELP;
     }
     int rc = DFQ_OPTS_OK, id, where, check_only = 0;
+    const char *missing;
     optind = 0; /* 0, not 1: glibc and musl then reset all their state (a second parse) */
     opterr = 0;
     while (!rc && (id = getopt_long(argc, argv, p->operands ? "h" : "+h", lo, &where)) != -1) {
         if (id == '?' || id == ':') {
             report_bad_option(p, argv[optind - 1]);
+            rc = DFQ_OPTS_USAGE;
+        } else if ((missing = took_an_option(p, id, argv))) {
+            fprintf(stderr, "%s: --%s needs a value (try --help)\n", p->program, missing);
             rc = DFQ_OPTS_USAGE;
         } else if (id == ID_HELP) { /* "--hel": asked_for_help sees only the whole words */
             dfq_opts_help(p, stdout);

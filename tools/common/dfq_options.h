@@ -5,7 +5,8 @@
  * structures as the library's *_default() left them), "--" ending the options,
  * --config FILE, which reads "name = value" lines at that point of the command line (later
  * options override it), and --check-options, which parses everything as a run would and then
- * ends the program (the launchers ask every daemon so before they start anything). dfq_opts_write_config writes the values back in that format, so a run
+ * ends the program (the launchers ask every daemon so before they start anything). A value
+ * that starts with "--" as the next argument is refused as missing. dfq_opts_write_config writes the values back in that format, so a run
  * folder's config file reproduces the run. Used by every daemon and tool. */
 #ifndef DFQ_OPTIONS_H
 #define DFQ_OPTIONS_H
