@@ -302,6 +302,23 @@ START_TEST(missing_value_not_taken_from_the_next_option)
 }
 END_TEST
 
+/* -h, --help and --version are answered where an option stands: not as an option's value,
+ * not after "--" (they are operands there). */
+START_TEST(help_and_version_only_where_an_option_stands)
+{
+    sample s = defaults();
+    ck_assert_int_eq(PARSE(&s, "--out", "--help"), DFQ_OPTS_USAGE);   /* a missing value */
+    ck_assert_int_eq(PARSE(&s, "--out", "--version"), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--out", "-h"), DFQ_OPTS_OK);          /* a value */
+    ck_assert_str_eq(s.out, "-h");
+    int first = -1;
+    ck_assert_int_eq(parse_into(&s, 1, &first, (const char *const[]){"a", "--", "--help", "--version", NULL}),
+                     DFQ_OPTS_OK);
+    ck_assert_int_eq(first, 2);
+    ck_assert_int_eq(PARSE(&s, "--", "--version"), DFQ_OPTS_USAGE); /* an operand, refused here */
+}
+END_TEST
+
 /* --check-options parses everything as a run would (values, ranges, config files) and then
  * tells the program to do nothing (DFQ_OPTS_HELP: exit 0); a bad value is still refused. */
 START_TEST(check_options_parses_and_stops)
@@ -497,6 +514,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, values_are_found_by_name_in_any_group);
     tcase_add_test(tc, abbreviated_help_and_version_answered);
     tcase_add_test(tc, missing_value_not_taken_from_the_next_option);
+    tcase_add_test(tc, help_and_version_only_where_an_option_stands);
     tcase_add_test(tc, check_options_parses_and_stops);
     tcase_add_test(tc, loop_table_matches_manual_configuration);
     tcase_add_test(tc, loop_groups_share_one_heading);

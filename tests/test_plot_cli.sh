@@ -68,8 +68,15 @@ expect 2 heatmap --out "$tmp/x.png" --cmap rainbow a.csv
 expect 2 heatmap --out "$tmp/x.png" --extent 1,0,0,1 a.csv
 expect 2 heatmap --out "$tmp/x.png" a.csv b.csv
 expect 2 images --out "$tmp/x.png" a.csv
-# a missing value takes no option for it
+# a missing value takes no option for it; --help and --version only where an option stands
+expect 2 curve --title --version a.csv
+expect 2 curve --title --help a.csv
 expect 2 curve --out --ref a.csv
+"$PLOT" curve --out "$tmp/x.png" -- --version >"$tmp/out" 2>"$tmp/err"
+grep -q "dfq-plot [0-9]" "$tmp/out" && fail "'-- --version' printed the version"
+"$PLOT" --version >"$tmp/out" 2>"$tmp/err" && grep -q "^dfq-plot [0-9]" "$tmp/out" || fail "--version: $(cat "$tmp/out" "$tmp/err")"
+"$PLOT" curve --ref -5 --version >"$tmp/out" 2>"$tmp/err" && grep -q "^dfq-plot [0-9]" "$tmp/out" ||
+    fail "curve --ref -5 --version: $(cat "$tmp/out" "$tmp/err")"
 [ -e "$tmp/x.png" ] && fail "a failed call left $tmp/x.png"
 [ -e "$tmp/x.svg" ] && fail "a failed call left $tmp/x.svg"
 

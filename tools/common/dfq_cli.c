@@ -43,11 +43,10 @@ int dfq_cli_bad(const char *program, const char *option, const char *value)
 
 void dfq_cli_version(int argc, char **argv, const char *program)
 {
-    for (int i = 1; i < argc; i++)
-        if (!strcmp(argv[i], "--version")) {
-            printf("%s %s\n", program, DFQ_VERSION);
-            exit(0);
-        }
+    if (argc >= 2 && !strcmp(argv[1], "--version")) {
+        printf("%s %s\n", program, DFQ_VERSION);
+        exit(0);
+    }
 }
 
 static volatile sig_atomic_t *interrupt_flag;

@@ -12,8 +12,10 @@ int dfq_cli_double(const char *text, double lo, double hi, double *out);
 /* "NAME: bad VALUE for --OPTION (try --help)" on stderr; returns 2, the exit code for bad usage. */
 int dfq_cli_bad(const char *program, const char *option, const char *value);
 
-/* If any argument is --version: prints "PROGRAM VERSION" (e.g. "dfq-trainer 0.2.0") on stdout
- * and exits with status 0. Every program calls it first thing in main(). */
+/* If the first argument is --version: prints "PROGRAM VERSION" (e.g. "dfq-trainer 0.2.0") on
+ * stdout and exits with status 0. Every program calls it first thing in main(); a --version
+ * later on the command line is dfq_opts_parse's, which knows the options that take a value
+ * (`--title --version` is no request for the version) and stops at "--". */
 void dfq_cli_version(int argc, char **argv, const char *program);
 
 /* Makes SIGINT and SIGTERM set *flag to 1 instead of ending the process, so a long-running

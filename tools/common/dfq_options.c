@@ -464,12 +464,10 @@ void dfq_opts_help(const dfq_opts *p, FILE *f)
 
 enum { ID_HELP = 'h', ID_CONFIG = 0x10000, ID_VERSION, ID_CHECK, ID_FIRST };
 
-static int asked_for_help(int argc, char **argv)
+/* getopt_long's short options: with operands refused, the first one ends the options. */
+static const char *short_options(const dfq_opts *p)
 {
-    for (int i = 1; i < argc && strcmp(argv[i], "--"); i++)
-        if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help"))
-            return 1;
-    return 0;
+    return p->operands ? "h" : "+h";
 }
 
 static struct option *long_options(const dfq_opts *p, size_t n)
@@ -488,6 +486,20 @@ static struct option *long_options(const dfq_opts *p, size_t n)
     if (!p->no_config)
         lo[n + 3] = (struct option){"config", required_argument, NULL, ID_CONFIG};
     return lo;
+}
+
+/* ID_HELP or ID_VERSION if the command line asks for it (or an abbreviation) where an option
+ * stands, not as an option's value nor after "--"; else 0. A first getopt_long pass that
+ * stores nothing, so that the help shows the defaults and a bad value does not hide it. */
+static int asked_for_help(const dfq_opts *p, int argc, char **argv, const struct option *lo)
+{
+    int id, where;
+    optind = 0; /* 0, not 1: glibc and musl then reset all their state (a second parse) */
+    opterr = 0;
+    while ((id = getopt_long(argc, argv, short_options(p), lo, &where)) != -1)
+        if (id == ID_HELP || id == ID_VERSION)
+            return id;
+    return 0;
 }
 
 /* The option getopt_long just returned as `id`, if it took the next argument for its value
@@ -524,28 +536,25 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
         fprintf(stderr, "%s: out of memory\n", p->program);
         return DFQ_OPTS_FAILURE;
     }
-    if (asked_for_help(argc, argv)) { /* before any value changes the defaults shown */
-        free(lo);
-        dfq_opts_help(p, stdout);
-        return DFQ_OPTS_HELP;
-    }
     int rc = DFQ_OPTS_OK, id, where, check_only = 0;
     const char *missing;
-    optind = 0; /* 0, not 1: glibc and musl then reset all their state (a second parse) */
-    opterr = 0;
-    while (!rc && (id = getopt_long(argc, argv, p->operands ? "h" : "+h", lo, &where)) != -1) {
+    int asked = asked_for_help(p, argc, argv, lo); /* before any value changes the defaults */
+    if (asked == ID_HELP)
+        dfq_opts_help(p, stdout);
+    else if (asked == ID_VERSION)
+        printf("%s %s\n", p->program, DFQ_VERSION);
+    if (asked) {
+        free(lo);
+        return DFQ_OPTS_HELP;
+    }
+    optind = 0;
+    while (!rc && (id = getopt_long(argc, argv, short_options(p), lo, &where)) != -1) {
         if (id == '?' || id == ':') {
             report_bad_option(p, argv[optind - 1]);
             rc = DFQ_OPTS_USAGE;
         } else if ((missing = took_an_option(p, id, argv))) {
             fprintf(stderr, "%s: --%s needs a value (try --help)\n", p->program, missing);
             rc = DFQ_OPTS_USAGE;
-        } else if (id == ID_HELP) { /* "--hel": asked_for_help sees only the whole words */
-            dfq_opts_help(p, stdout);
-            rc = DFQ_OPTS_HELP;
-        } else if (id == ID_VERSION) { /* "--vers": dfq_cli_version answers only the word */
-            printf("%s %s\n", p->program, DFQ_VERSION);
-            rc = DFQ_OPTS_HELP;
         } else if (id == ID_CHECK) {
             check_only = 1;
         } else if (id == ID_CONFIG) {

@@ -95,9 +95,9 @@ enum { DFQ_OPTS_OK = 0, DFQ_OPTS_HELP = 1, DFQ_OPTS_USAGE = 2, DFQ_OPTS_FAILURE 
 
 /* Parses argv into the groups' structures. DFQ_OPTS_OK: *first_operand (may be NULL when
  * operands are refused) is the index of the first operand (argc if none; getopt_long moves
- * operands behind the options). DFQ_OPTS_HELP: the help (or the version, for an abbreviation
- * of --version) was printed on stdout, or --check-options found every option good; exit 0
- * without doing anything.
+ * operands behind the options). DFQ_OPTS_HELP: the help or the version was printed on stdout
+ * (-h, --help, --version or an abbreviation, where an option stands: not as a value, not
+ * after "--"), or --check-options found every option good; exit 0 without doing anything.
  * DFQ_OPTS_USAGE: a message naming the option and value was printed on stderr (exit 2).
  * DFQ_OPTS_FAILURE: out of memory, or a config file that could not be opened or read to its
  * end (a message naming it and the reason; exit 1). Call dfq_opts_free afterwards in every
