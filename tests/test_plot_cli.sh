@@ -68,6 +68,11 @@ expect 2 heatmap --out "$tmp/x.png" --cmap rainbow a.csv
 expect 2 heatmap --out "$tmp/x.png" --extent 1,0,0,1 a.csv
 expect 2 heatmap --out "$tmp/x.png" a.csv b.csv
 expect 2 images --out "$tmp/x.png" a.csv
+# a reversed or empty range is refused as --extent's is, not ignored
+expect 2 curve --out "$tmp/x.png" --yrange -5,-30 a.csv
+expect 2 curve --out "$tmp/x.png" --xrange 5,1 a.csv
+expect 2 curve --out "$tmp/x.png" --yrange 3,3 a.csv
+expect 2 heatmap --out "$tmp/x.png" --vrange 5,1 a.csv
 # a missing value takes no option for it; --help and --version only where an option stands
 expect 2 curve --title --version a.csv
 expect 2 curve --title --help a.csv
@@ -99,6 +104,11 @@ expect 1 curve --out "$tmp/x.png" "$tmp/bad.csv"
 grep -q "bad.csv:3" "$tmp/err" || fail "the message does not name the bad line: $(cat "$tmp/err")"
 expect 1 scatter --out "$tmp/x.png" --tiles 2x2 "$tmp/features.csv"
 expect 1 curve --out "$tmp/no/such/dir/x.png" "$tmp/run1.csv"
+grep -qF "cannot write $tmp/no/such/dir/x.png: No such file or directory" "$tmp/err" ||
+    fail "no reason for the output: $(cat "$tmp/err")"
+mkdir "$tmp/folder"
+expect 1 curve --out "$tmp/x.png" "$tmp/folder"
+grep -qF "cannot read $tmp/folder: Is a directory" "$tmp/err" || fail "no reason for the input: $(cat "$tmp/err")"
 [ -e "$tmp/x.png" ] && fail "a failed call left $tmp/x.png"
 [ -e "$tmp/x.svg" ] && fail "a failed call left $tmp/x.svg"
 

@@ -128,10 +128,14 @@ static int format_numbers(const double *v, int n, char *buf, size_t size)
     return 0;
 }
 
-/* --xrange, --yrange, --vrange: A,B into double[2]. */
+/* --xrange, --yrange, --vrange: A,B with A < B into double[2] (as --extent's). */
 static int parse_range(const char *text, void *field)
 {
-    return parse_numbers(text, field, 2);
+    double *r = field, v[2];
+    if (parse_numbers(text, v, 2) || !(v[1] > v[0]))
+        return -1;
+    memcpy(r, v, sizeof v);
+    return 0;
 }
 
 static int format_range(const void *field, char *buf, size_t size)
@@ -239,8 +243,8 @@ static const dfq_opt common_table[] = {
                          "x axis label (curve, lines, scatter: default the column name)"),
     DFQ_OPT_STRING_ENTRY(S, ylabel, "ylabel", "TEXT", "y axis label"),
     DFQ_OPT_CUSTOM_ENTRY(S, size, "size", parse_size, format_size, "WxH", "picture size in pixels"),
-    DFQ_OPT_CUSTOM_ENTRY(S, xr, "xrange", parse_range, format_range, "A,B", "x axis range"),
-    DFQ_OPT_CUSTOM_ENTRY(S, yr, "yrange", parse_range, format_range, "A,B", "y axis range"),
+    DFQ_OPT_CUSTOM_ENTRY(S, xr, "xrange", parse_range, format_range, "A,B", "x axis range, A < B"),
+    DFQ_OPT_CUSTOM_ENTRY(S, yr, "yrange", parse_range, format_range, "A,B", "y axis range, A < B"),
 };
 static const dfq_opt columns_table[] = {
     DFQ_OPT_STRING_ENTRY(S, xcol, "x", "NAME",
@@ -271,7 +275,7 @@ static const dfq_opt heatmap_table[] = {
                        "the first line of the grid is the top row (default: the bottom)"),
     DFQ_OPT_CHOICE_ENTRY(S, cmap, "cmap", cmaps, "color|grey",
                          "colour map (grey: brightness = value, as the paper)"),
-    DFQ_OPT_CUSTOM_ENTRY(S, vr, "vrange", parse_range, format_range, "A,B", "colour scale range"),
+    DFQ_OPT_CUSTOM_ENTRY(S, vr, "vrange", parse_range, format_range, "A,B", "colour scale range, A < B"),
     DFQ_OPT_STRING_ENTRY(S, bar_label, "label", "TEXT", "colour bar label"),
 };
 static const dfq_opt images_table[] = {
@@ -433,6 +437,8 @@ static void read_table(const char *path, table *t)
                 grow((void **)&line, &cap, len + 2, 256, 1, path);
             line[len++] = (char)c;
         }
+        if (c == EOF && ferror(f)) /* (a folder opens, its first read fails: EISDIR) */
+            fail("cannot read %s: %s", path, strerror(errno));
         if (c == EOF && len == 0)
             break;
         lineno++;
@@ -470,12 +476,9 @@ static void read_table(const char *path, table *t)
                 fail("%s:%zu: not a number: '%s'", path, lineno, fields[k]);
         t->nrows++;
     }
-    int err = ferror(f);
     fclose(f);
     dfq_free(line);
     dfq_free(fields);
-    if (err)
-        fail("cannot read %s", path);
     if (t->nrows == 0)
         fail("%s has no data lines", path);
 }
@@ -539,10 +542,12 @@ static void fill_opts(const args *a, dfq_plot_opts *o, const char *xname, const 
     o->vmax = a->vr[1];
 }
 
+/* A plot's result: a write that failed names the file and the reason, which the plot
+ * functions leave in errno (dfq_png, dfq_plot's file writer). */
 static void check(int rc, const args *a)
 {
     if (rc == DFQ_ERR_IO)
-        fail("cannot write %s", a->out);
+        fail("cannot write %s: %s", a->out, strerror(errno));
     if (rc < 0)
         fail("%s: %s", a->out, dfq_strerror(rc));
 }
