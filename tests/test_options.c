@@ -265,8 +265,9 @@ START_TEST(config_sections_and_errors)
         ck_assert_msg(PARSE(&s, "--config", config_with(bad[i])) == DFQ_OPTS_USAGE, "%s", bad[i]);
     }
     unlink(path);
-    ck_assert_int_eq(PARSE(&s, "--config", "/nonexistent/dir/x.conf"), DFQ_OPTS_USAGE);
-    /* a directory opens but cannot be read: a failure (exit 1), not a usage error */
+    /* a file that is missing, or a directory that opens but cannot be read: a failure
+     * (exit 1), not a usage error */
+    ck_assert_int_eq(PARSE(&s, "--config", "/nonexistent/dir/x.conf"), DFQ_OPTS_FAILURE);
     ck_assert_int_eq(PARSE(&s, "--config", "/"), DFQ_OPTS_FAILURE);
     ck_assert_int_eq(dfq_opts_exit_status(DFQ_OPTS_FAILURE), 1);
 }
@@ -279,6 +280,62 @@ START_TEST(abbreviated_help_and_version_answered)
     sample s = defaults();
     ck_assert_int_eq(PARSE(&s, "--count", "4", "--hel"), DFQ_OPTS_HELP);
     ck_assert_int_eq(PARSE(&s, "--vers"), DFQ_OPTS_HELP);
+}
+END_TEST
+
+/* An option whose value is missing does not take the next option for it ("--out --count"
+ * made a file named "--count"); values that start with one '-' are values. */
+START_TEST(missing_value_not_taken_from_the_next_option)
+{
+    sample s = defaults();
+    ck_assert_int_eq(PARSE(&s, "--out", "--count", "3"), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--name", "--flag"), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--config", "--flag"), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--out", "--"), DFQ_OPTS_USAGE);
+    s = defaults();
+    ck_assert_int_eq(PARSE(&s, "--out", "-", "--big", "-5", "--name", "-x"), DFQ_OPTS_OK);
+    ck_assert_str_eq(s.out, "-");
+    ck_assert_int_eq(s.big, -5);
+    ck_assert_str_eq(s.name, "-x");
+    ck_assert_int_eq(PARSE(&s, "--out=--odd"), DFQ_OPTS_OK); /* written so on purpose */
+    ck_assert_str_eq(s.out, "--odd");
+}
+END_TEST
+
+/* -h, --help and --version are answered where an option stands: not as an option's value,
+ * not after "--" (they are operands there). */
+START_TEST(help_and_version_only_where_an_option_stands)
+{
+    sample s = defaults();
+    ck_assert_int_eq(PARSE(&s, "--out", "--help"), DFQ_OPTS_USAGE);   /* a missing value */
+    ck_assert_int_eq(PARSE(&s, "--out", "--version"), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--out", "-h"), DFQ_OPTS_OK);          /* a value */
+    ck_assert_str_eq(s.out, "-h");
+    int first = -1;
+    ck_assert_int_eq(parse_into(&s, 1, &first, (const char *const[]){"a", "--", "--help", "--version", NULL}),
+                     DFQ_OPTS_OK);
+    ck_assert_int_eq(first, 2);
+    ck_assert_int_eq(PARSE(&s, "--", "--version"), DFQ_OPTS_USAGE); /* an operand, refused here */
+}
+END_TEST
+
+/* --check-options parses everything as a run would (values, ranges, config files) and then
+ * tells the program to do nothing (DFQ_OPTS_HELP: exit 0); a bad value is still refused. */
+START_TEST(check_options_parses_and_stops)
+{
+    sample s = defaults();
+    ck_assert_int_eq(PARSE(&s, "--count", "5", "--check-options"), DFQ_OPTS_HELP);
+    ck_assert_int_eq(s.count, 5);
+    ck_assert_int_eq(PARSE(&s, "--check-options", "--count", "11"), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--check-options", "--config", config_with("count = 0\n")), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--check-options", "--config", "/nonexistent/x.conf"), DFQ_OPTS_FAILURE);
+    ck_assert_int_eq(PARSE(&s, "--check-options", "stray"), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(PARSE(&s, "--check-options", "--config", config_with("count = 7\n")), DFQ_OPTS_HELP);
+    ck_assert_int_eq(s.count, 7);
+    unlink(config_with(""));
+    char *h = help_text(&s);
+    ck_assert_ptr_nonnull(strstr(h, "  --check-options"));
+    free(h);
 }
 END_TEST
 
@@ -456,6 +513,9 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, given_options_are_known);
     tcase_add_test(tc, values_are_found_by_name_in_any_group);
     tcase_add_test(tc, abbreviated_help_and_version_answered);
+    tcase_add_test(tc, missing_value_not_taken_from_the_next_option);
+    tcase_add_test(tc, help_and_version_only_where_an_option_stands);
+    tcase_add_test(tc, check_options_parses_and_stops);
     tcase_add_test(tc, loop_table_matches_manual_configuration);
     tcase_add_test(tc, loop_groups_share_one_heading);
     tcase_add_test(tc, autoencoder_options_bound_and_check);

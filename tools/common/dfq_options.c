@@ -312,9 +312,9 @@ static int config_split(char *text, char **name, char **value)
 int dfq_opts_read_config(dfq_opts *p, const char *path)
 {
     FILE *f = fopen(path, "r");
-    if (!f) {
+    if (!f) { /* a failure, not a usage error: the file named is missing or unreadable */
         fprintf(stderr, "%s: cannot read config file %s: %s\n", p->program, path, strerror(errno));
-        return DFQ_OPTS_USAGE;
+        return DFQ_OPTS_FAILURE;
     }
     char buf[CONFIG_LINE_MAX];
     long line = 0;
@@ -451,6 +451,9 @@ void dfq_opts_help(const dfq_opts *p, FILE *f)
     if (!p->no_config)
         fprintf(f, "  --config FILE%*sread options from FILE (name = value lines) at this point\n",
                 HELP_COLUMN - 15, "");
+    fprintf(f, "  --check-options%*sparse the options (and --config files) as a run would, then\n"
+               "%*sexit: 0 if they hold, 2 with the message if not; nothing else is done\n",
+            HELP_COLUMN - 17, "", HELP_COLUMN, "");
     fprintf(f, "  -h, --help%*sthis text\n  --version%*sthe program's version\n",
             HELP_COLUMN - 12, "", HELP_COLUMN - 11, "");
     if (p->epilog)
@@ -459,19 +462,17 @@ void dfq_opts_help(const dfq_opts *p, FILE *f)
 
 /* ---- the command line --------------------------------------------------------------------- */
 
-enum { ID_HELP = 'h', ID_CONFIG = 0x10000, ID_VERSION, ID_FIRST };
+enum { ID_HELP = 'h', ID_CONFIG = 0x10000, ID_VERSION, ID_CHECK, ID_FIRST };
 
-static int asked_for_help(int argc, char **argv)
+/* getopt_long's short options: with operands refused, the first one ends the options. */
+static const char *short_options(const dfq_opts *p)
 {
-    for (int i = 1; i < argc && strcmp(argv[i], "--"); i++)
-        if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help"))
-            return 1;
-    return 0;
+    return p->operands ? "h" : "+h";
 }
 
 static struct option *long_options(const dfq_opts *p, size_t n)
 {
-    struct option *lo = calloc(n + 4, sizeof *lo);
+    struct option *lo = calloc(n + 5, sizeof *lo);
     if (!lo)
         return NULL;
     for (size_t k = 0; k < n; k++) {
@@ -481,9 +482,35 @@ static struct option *long_options(const dfq_opts *p, size_t n)
     }
     lo[n] = (struct option){"help", no_argument, NULL, ID_HELP};
     lo[n + 1] = (struct option){"version", no_argument, NULL, ID_VERSION};
+    lo[n + 2] = (struct option){"check-options", no_argument, NULL, ID_CHECK};
     if (!p->no_config)
-        lo[n + 2] = (struct option){"config", required_argument, NULL, ID_CONFIG};
+        lo[n + 3] = (struct option){"config", required_argument, NULL, ID_CONFIG};
     return lo;
+}
+
+/* ID_HELP or ID_VERSION if the command line asks for it (or an abbreviation) where an option
+ * stands, not as an option's value nor after "--"; else 0. A first getopt_long pass that
+ * stores nothing, so that the help shows the defaults and a bad value does not hide it. */
+static int asked_for_help(const dfq_opts *p, int argc, char **argv, const struct option *lo)
+{
+    int id, where;
+    optind = 0; /* 0, not 1: glibc and musl then reset all their state (a second parse) */
+    opterr = 0;
+    while ((id = getopt_long(argc, argv, short_options(p), lo, &where)) != -1)
+        if (id == ID_HELP || id == ID_VERSION)
+            return id;
+    return 0;
+}
+
+/* The option getopt_long just returned as `id`, if it took the next argument for its value
+ * and that starts with "--": its value is missing and the next option was taken for it (a
+ * value such as "-" or "-5" is taken, "--opt=--x" too, written so on purpose). Its name
+ * without "--", or NULL. */
+static const char *took_an_option(const dfq_opts *p, int id, char **argv)
+{
+    const dfq_opt *o = id >= ID_FIRST ? option_at(p, (size_t)(id - ID_FIRST), NULL) : NULL;
+    const char *name = id == ID_CONFIG ? "config" : o && takes_value(o) ? o->name : NULL;
+    return name && optarg == argv[optind - 1] && !strncmp(optarg, "--", 2) ? name : NULL;
 }
 
 /* getopt_long's '?': an unknown or ambiguous option, a missing value or a flag given one. */
@@ -509,24 +536,27 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
         fprintf(stderr, "%s: out of memory\n", p->program);
         return DFQ_OPTS_FAILURE;
     }
-    if (asked_for_help(argc, argv)) { /* before any value changes the defaults shown */
-        free(lo);
+    int rc = DFQ_OPTS_OK, id, where, check_only = 0;
+    const char *missing;
+    int asked = asked_for_help(p, argc, argv, lo); /* before any value changes the defaults */
+    if (asked == ID_HELP)
         dfq_opts_help(p, stdout);
+    else if (asked == ID_VERSION)
+        printf("%s %s\n", p->program, DFQ_VERSION);
+    if (asked) {
+        free(lo);
         return DFQ_OPTS_HELP;
     }
-    int rc = DFQ_OPTS_OK, id, where;
-    optind = 0; /* 0, not 1: glibc and musl then reset all their state (a second parse) */
-    opterr = 0;
-    while (!rc && (id = getopt_long(argc, argv, p->operands ? "h" : "+h", lo, &where)) != -1) {
+    optind = 0;
+    while (!rc && (id = getopt_long(argc, argv, short_options(p), lo, &where)) != -1) {
         if (id == '?' || id == ':') {
             report_bad_option(p, argv[optind - 1]);
             rc = DFQ_OPTS_USAGE;
-        } else if (id == ID_HELP) { /* "--hel": asked_for_help sees only the whole words */
-            dfq_opts_help(p, stdout);
-            rc = DFQ_OPTS_HELP;
-        } else if (id == ID_VERSION) { /* "--vers": dfq_cli_version answers only the word */
-            printf("%s %s\n", p->program, DFQ_VERSION);
-            rc = DFQ_OPTS_HELP;
+        } else if ((missing = took_an_option(p, id, argv))) {
+            fprintf(stderr, "%s: --%s needs a value (try --help)\n", p->program, missing);
+            rc = DFQ_OPTS_USAGE;
+        } else if (id == ID_CHECK) {
+            check_only = 1;
         } else if (id == ID_CONFIG) {
             rc = dfq_opts_read_config(p, optarg);
         } else if (id >= ID_FIRST) {
@@ -542,6 +572,8 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
         fprintf(stderr, "%s: unexpected argument '%s' (try --help)\n", p->program, argv[optind]);
         rc = DFQ_OPTS_USAGE;
     }
+    if (!rc && check_only) /* --check-options: the options hold; the program does nothing */
+        rc = DFQ_OPTS_HELP;
     if (first_operand)
         *first_operand = optind;
     return rc;

@@ -2,9 +2,11 @@
  * options (name, type, field offset, range, help); a program lists the tables it takes, each
  * with the structure it fills, and dfq_opts_parse does the rest with getopt_long: --opt VALUE,
  * --opt=VALUE, unique prefixes, -h/--help (rendered from the tables, the defaults read from the
- * structures as the library's *_default() left them), "--" ending the options, and
+ * structures as the library's *_default() left them), "--" ending the options,
  * --config FILE, which reads "name = value" lines at that point of the command line (later
- * options override it). dfq_opts_write_config writes the values back in that format, so a run
+ * options override it), and --check-options, which parses everything as a run would and then
+ * ends the program (the launchers ask every daemon so before they start anything). A value
+ * that starts with "--" as the next argument is refused as missing. dfq_opts_write_config writes the values back in that format, so a run
  * folder's config file reproduces the run. Used by every daemon and tool. */
 #ifndef DFQ_OPTIONS_H
 #define DFQ_OPTIONS_H
@@ -93,11 +95,13 @@ enum { DFQ_OPTS_OK = 0, DFQ_OPTS_HELP = 1, DFQ_OPTS_USAGE = 2, DFQ_OPTS_FAILURE 
 
 /* Parses argv into the groups' structures. DFQ_OPTS_OK: *first_operand (may be NULL when
  * operands are refused) is the index of the first operand (argc if none; getopt_long moves
- * operands behind the options). DFQ_OPTS_HELP: the help (or the version, for an abbreviation
- * of --version) was printed on stdout (exit 0). DFQ_OPTS_USAGE: a message naming the option
- * and value was printed on stderr (exit 2). DFQ_OPTS_FAILURE: out of memory, or a config file
- * that could not be read to its end (a message naming it; exit 1). Call dfq_opts_free
- * afterwards in every case. */
+ * operands behind the options). DFQ_OPTS_HELP: the help or the version was printed on stdout
+ * (-h, --help, --version or an abbreviation, where an option stands: not as a value, not
+ * after "--"), or --check-options found every option good; exit 0 without doing anything.
+ * DFQ_OPTS_USAGE: a message naming the option and value was printed on stderr (exit 2).
+ * DFQ_OPTS_FAILURE: out of memory, or a config file that could not be opened or read to its
+ * end (a message naming it and the reason; exit 1). Call dfq_opts_free afterwards in every
+ * case. */
 int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand);
 void dfq_opts_free(dfq_opts *p);
 
@@ -117,7 +121,7 @@ void dfq_opts_help(const dfq_opts *p, FILE *f);
 /* Reads a config file: "name = value" per line ("#" at the start or after a blank begins a
  * comment; flags take yes/no); lines under "[NAME]" only if NAME is p->program. 0, or
  * DFQ_OPTS_USAGE with a message naming the file, line and reason on stderr (DFQ_OPTS_FAILURE
- * if reading failed midway or memory ran out). */
+ * if the file cannot be opened, reading failed midway or memory ran out). */
 int dfq_opts_read_config(dfq_opts *p, const char *path);
 
 /* Writes every option of the groups as "name = value" lines (a header comment first;
