@@ -8,9 +8,11 @@
 #     straight = 10 + --resume to 20 = the same of an options.txt in the old format (one
 #     argument a line) = interrupted (SIGINT) + --resume = killed (SIGKILL) + --resume,
 #     curve.csv (its candidate column too) and models byte for byte, a curve.csv without the
-#     candidate column resumed in its own columns; an interrupted run says so in summary.txt; no -1
-#     sentinel in it; --sensor camera with the renderer's options: 4 episodes = 2 + --resume
-#     = --config of its options.txt; camera options refused with the renderer;
+#     candidate column resumed in its own columns; a damaged row anywhere in curve.csv refused
+#     with the folder unchanged, only a last row without its newline computed again; an
+#     interrupted run says so in summary.txt; no -1 sentinel in it; --sensor camera with the
+#     renderer's options: 4 episodes = 2 + --resume = --config of its options.txt; camera
+#     options refused with the renderer;
 #   - dfq-trainer restarted on its run folder with other options lists them and exits 1,
 #     unless --force-options;
 #   - missing files, folders given as files, a read-only file system (a read-only bind mount),
@@ -54,6 +56,26 @@ expect 2 "--resume DIR takes only --episodes N" -- "$experiment" --resume "$tmp/
 expect 2 "cannot resume $tmp/used: $tmp/used/options.txt: No such file or directory" -- "$experiment" --resume "$tmp/used"
 "$experiment" --resume "$tmp/resumed" --episodes 20 > "$tmp/resume.log" 2>&1 ||
   fail "--resume to 20: $(tail -n 3 "$tmp/resume.log")"
+# snapshot DIR: every entry of DIR with its size, time and (files) contents
+snapshot() { (cd "$1" && find . -printf '%p %s %T@\n' | sort && find . -type f -exec sha1sum {} + | sort); }
+# a damaged curve.csv: refused, nothing changed; only a last row without its newline is cut
+cp -r "$tmp/resumed" "$tmp/damaged"
+sed -i '3s/^\(2,[^,]*,[^,]*\),.*/\1/' "$tmp/damaged/curve.csv" # row 2 cut short, rows 3..20 intact
+snapshot "$tmp/damaged" > "$tmp/damaged.before"
+expect 1 "cannot resume from $tmp/damaged/curve.csv: line 3 is damaged" "$tmp/damaged is left as it was" -- \
+  "$experiment" --resume "$tmp/damaged" --episodes 21
+snapshot "$tmp/damaged" | cmp -s - "$tmp/damaged.before" || fail "a refused --resume changed its folder"
+cp -r "$tmp/resumed" "$tmp/garbage"
+{ head -c 120 "$tmp/resumed/curve.csv"; echo zz; } > "$tmp/garbage/curve.csv"
+snapshot "$tmp/garbage" > "$tmp/garbage.before"
+expect 1 "cannot resume from $tmp/garbage/curve.csv: line 2 is damaged" -- "$experiment" --resume "$tmp/garbage" --episodes 21
+snapshot "$tmp/garbage" | cmp -s - "$tmp/garbage.before" || fail "a refused --resume changed its folder"
+cp -r "$tmp/resumed" "$tmp/cutrow"
+head -c -5 "$tmp/resumed/curve.csv" > "$tmp/cutrow/curve.csv" # row 20 without its newline
+"$experiment" --resume "$tmp/cutrow" --episodes 20 > "$tmp/cutrow.log" 2>&1 || fail "--resume of a cut row: $(tail -n 3 "$tmp/cutrow.log")"
+grep -q "its last row, cut by a kill, is computed again" "$tmp/cutrow.log" || fail "--resume does not say it computes the cut row again"
+cmp -s <(cut -d, -f1-8,10 "$tmp/resumed/curve.csv") <(cut -d, -f1-8,10 "$tmp/cutrow/curve.csv") ||
+  fail "cutrow: curve.csv differs from the uncut run's"
 # a run folder of the code before options.txt was a config file: one argument a line
 "$experiment" --out "$tmp/oldform" --episodes 10 "${fast[@]}" > /dev/null 2>&1 || fail "dfq-experiment 10 episodes"
 { echo "# the options of this run, one argument a line (dfq-experiment --resume reads them)"

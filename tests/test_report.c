@@ -146,15 +146,18 @@ static int read_changes_of(const char *csv, dfq_rundir_read_mode mode, dfq_rundi
 
 START_TEST(change_columns_are_read_strictly_or_leniently)
 {
-    /* a run's curve, its last row cut by a kill, the fourth without its transitions */
-    const char *curve = DFQ_RUNDIR_CURVE_COLUMNS ",candidate\n"
-                        "1,-18,0,0,0,21,20,0,0.5,0\n2,-17,0,0,1,42,40,3,1.0,1\n3,-16,0,0,1,63,60,3,1.5,-1\n"
-                        "4,-15,0,0,0,84,,3,2.0,-2\n5,-14,0,0,0,99,95";
+    /* a run's curve (with the refit column), its last row cut by a kill */
+    const char *curve = DFQ_RUNDIR_CURVE_COLUMNS ",candidate,refit\n"
+                        "1,-18,0,0,0,21,20,0,0.5,0,0\n2,-17,0,0,1,42,40,3,1.0,1,0\n3,-16,0,0,1,63,60,3,1.5,-1,1\n"
+                        "4,-15,0,0,0,84,80,3,2.0,-2,0\n5,-14,0,0,0,99,95";
     dfq_rundir_changes c;
     ck_assert_int_eq(read_changes_of(curve, DFQ_RUNDIR_STRICT, &c), 0);
     ck_assert_int_eq(c.marked, 1);
+    ck_assert_int_eq(c.refit, 1);
+    ck_assert_uint_eq(c.columns, 11);
     ck_assert_uint_eq(c.n, 4);
-    const long want[4][4] = {{1, 0, 20, 0}, {2, 1, 40, 1}, {3, 1, 60, -1}, {4, 0, -1, -2}};
+    ck_assert_int_eq(c.whole, strstr(curve, "5,-14") - curve); /* where the cut row starts */
+    const long want[4][4] = {{1, 0, 20, 0}, {2, 1, 40, 1}, {3, 1, 60, -1}, {4, 0, 80, -2}};
     for (size_t k = 0; k < 4; k++) {
         const dfq_rundir_change *r = &c.rows[k];
         ck_assert_int_eq(r->episode, want[k][0]);
@@ -163,8 +166,16 @@ START_TEST(change_columns_are_read_strictly_or_leniently)
         ck_assert_int_eq(r->candidate, want[k][3]);
     }
     dfq_free(c.rows);
+    /* a whole file: nothing cut */
+    ck_assert_int_eq(read_changes_of(DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5\n", DFQ_RUNDIR_STRICT, &c), 0);
+    ck_assert_int_eq(c.marked, 0);
+    ck_assert_int_eq(c.whole, strlen(DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5\n"));
+    dfq_free(c.rows);
     /* leniently: the rows without transitions skipped, and the cut row (no candidate column) */
-    ck_assert_int_eq(read_changes_of(curve, DFQ_RUNDIR_LENIENT, &c), 0);
+    const char *gaps = DFQ_RUNDIR_CURVE_COLUMNS ",candidate\n"
+                       "1,-18,0,0,0,21,20,0,0.5,0\n2,-17,0,0,1,42,40,3,1.0,1\n3,-16,0,0,1,63,60,3,1.5,-1\n"
+                       "4,-15,0,0,0,84,,3,2.0,-2\n5,-14,0,0,0,99,95";
+    ck_assert_int_eq(read_changes_of(gaps, DFQ_RUNDIR_LENIENT, &c), 0);
     ck_assert_uint_eq(c.n, 3);
     ck_assert_int_eq(c.rows[2].episode, 3);
     dfq_free(c.rows);
@@ -184,6 +195,15 @@ START_TEST(change_columns_are_read_strictly_or_leniently)
         {DFQ_RUNDIR_CURVE_HEADER_MARKED "1,-18,0,0,0,21,20,0,0.5\n", 2, "a row without its episode"},
         {DFQ_RUNDIR_CURVE_HEADER_MARKED "1,-18,0,0,1,21,20,0,0.5,-1\n", 2, "the candidate column does not"},
         {DFQ_RUNDIR_CURVE_HEADER_MARKED "1,-18,0,0,0,21,20,0,0.5,3\n", 2, "the candidate column does not"},
+        /* a damaged row before whole ones: not a row a kill cut (--resume keeps every row) */
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5\n2,-20.0000,0\n3,-18,0,0,0,21,20,0,0.5\n", 3,
+         "a row without its episode"},
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5\n2,-18,0,0,0,21,,0,0.5\n", 3, "a row without its episode"},
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5zz\n", 2, "a row that is not a number for each"},
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5,1\n", 2, "a row that is not a number for each"},
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0\n2,-18,0,0,0,21,20,0,0.5\n", 2,
+         "a row that is not a number for each"},
+        {DFQ_RUNDIR_CURVE_HEADER_MARKED "1,-18,0,0,0,21,20,0,,0\n", 2, "a row that is not a number for each"},
     };
     for (size_t k = 0; k < sizeof refused / sizeof refused[0]; k++) {
         ck_assert_int_eq(read_changes_of(refused[k].csv, DFQ_RUNDIR_STRICT, &c), DFQ_ERR_MALFORMED);

@@ -436,8 +436,11 @@ static int write_pictures(const experiment *r)
     return rc;
 }
 
-/* --resume: reads the whole rows of DIR/curve.csv (a row cut by a kill is dropped from the
- * file) for the replay and opens it for appending. A new run: creates it with its header. */
+/* --resume: DIR/curve.csv read strictly (dfq_rundir_read_changes): a damaged row anywhere is
+ * refused with the folder left as it was; only a last row a kill cut (no newline) is dropped
+ * from the file, to be computed again. The rows' first 8 columns are kept for the replay, the
+ * file opened for appending. A new run: creates it with its header. 0, or the exit status
+ * (message printed). */
 static int open_curve(experiment *r)
 {
     char path[4096];
@@ -451,53 +454,62 @@ static int open_curve(experiment *r)
             fputs(DFQ_RUNDIR_CURVE_COLUMNS DFQ_RUNDIR_CURVE_MARK_COLUMN DFQ_RUNDIR_CURVE_REFIT_COLUMN "\n", r->curve);
         else
             fputs(DFQ_RUNDIR_CURVE_HEADER_MARKED, r->curve);
+        fflush(r->curve); /* a run killed in its first episode leaves a header to resume from */
         return 0;
     }
     FILE *f = fopen(path, "r");
     if (!f)
         return dfq_rundir_fail(PROGRAM, "cannot resume from", path, dfq_error_from_errno(errno));
-    r->stored = dfq_calloc((size_t)r->o.episodes + 1, sizeof *r->stored);
-    char line[512];
-    long whole = 0;
-    int header = 1, rc = r->stored ? 0 : dfq_rundir_fail(PROGRAM, "cannot read", path, DFQ_ERR_NOMEM);
-    while (!rc && fgets(line, sizeof line, f)) {
-        size_t len = strlen(line);
-        char *seconds = line; /* the comma before the ninth column */
-        for (int k = 0; k < 8 && seconds; k++)
-            seconds = strchr(seconds + (k > 0), ',');
-        if (!len || line[len - 1] != '\n' || !seconds)
-            break; /* the row a kill cut */
-        whole = ftell(f);
-        if (header) {
-            header = 0;
-            r->curve_marked = strstr(line, DFQ_RUNDIR_CURVE_MARK_COLUMN) != NULL; /* else: older */
-            r->curve_refit = strstr(line, DFQ_RUNDIR_CURVE_REFIT_COLUMN) != NULL;
-            continue;
-        }
-        if (r->n_stored == (size_t)r->o.episodes) {
-            r->n_stored++; /* one more than asked for: refused below */
-            break;
-        }
+    dfq_rundir_changes c;
+    int rc = dfq_rundir_read_changes(f, DFQ_RUNDIR_STRICT, &c), err = errno;
+    dfq_free(c.rows); /* only their count is needed: the rows are compared as text */
+    if (rc == DFQ_ERR_MALFORMED)
+        fprintf(stderr, PROGRAM ": cannot resume from %s: line %zu is damaged (%s); %s is left as it was\n",
+                path, c.bad_line, c.why, r->o.out);
+    else if (rc)
+        fprintf(stderr, PROGRAM ": cannot resume from %s: %s\n", path,
+                rc == DFQ_ERR_IO ? strerror(err) : dfq_strerror(rc));
+    else if (c.n >= (size_t)r->o.episodes) {
+        fprintf(stderr, PROGRAM ": %s already holds %ld episodes or more; give --episodes N beyond "
+                                "them to continue it\n", r->o.out, r->o.episodes);
+        fclose(f);
+        return 2;
+    }
+    r->stored = rc ? NULL : dfq_calloc(c.n + 1, sizeof *r->stored);
+    if (!rc && !r->stored)
+        rc = dfq_rundir_fail(PROGRAM, "cannot read", path, DFQ_ERR_NOMEM);
+    char line[1024];
+    if (!rc)
+        rewind(f);
+    for (size_t k = 0; !rc && k <= c.n && fgets(line, sizeof line, f); k++) {
+        if (k == 0)
+            continue; /* the header */
+        char *seconds = line; /* the comma before the ninth column: the rows have them all */
+        for (int col = 0; col < 8; col++)
+            seconds = strchr(seconds + (col > 0), ',');
         *seconds = '\0';
         r->stored_seconds = atof(seconds + 1);
-        size_t n = strlen(line) + 1;
+        size_t n = (size_t)(seconds - line) + 1;
         if (!(r->stored[r->n_stored] = dfq_alloc(n)))
             rc = dfq_rundir_fail(PROGRAM, "cannot read", path, DFQ_ERR_NOMEM);
         else
             memcpy(r->stored[r->n_stored++], line, n);
     }
+    if (!rc && r->n_stored != c.n)
+        rc = dfq_rundir_fail(PROGRAM, "cannot resume from", path, DFQ_ERR_IO); /* changed while read */
+    int cut = !rc && fgetc(f) != EOF;
     fclose(f);
-    if (!rc && r->n_stored >= (size_t)r->o.episodes) {
-        fprintf(stderr, PROGRAM ": %s already holds %ld episodes or more; give --episodes N beyond "
-                                "them to continue it\n", r->o.out, r->o.episodes);
-        rc = 2;
-    }
-    if (!rc && (header || truncate(path, whole) != 0 || !(r->curve = fopen(path, "a"))))
-        rc = dfq_rundir_fail(PROGRAM, "cannot resume from", path,
-                             header ? DFQ_ERR_EMPTY : dfq_error_from_errno(errno));
-    if (!rc && r->n_stored == 0)
+    if (rc)
+        return 1;
+    r->curve_marked = c.marked; /* else: older */
+    r->curve_refit = c.refit;
+    if (cut)
+        printf(PROGRAM ": %s: its last row, cut by a kill, is computed again\n", path);
+    if (truncate(path, c.whole) != 0 || !(r->curve = fopen(path, "a")))
+        return dfq_rundir_fail(PROGRAM, "cannot resume from", path, dfq_error_from_errno(errno));
+    if (r->n_stored == 0)
         printf(PROGRAM ": %s holds no episode yet: the run starts again\n", r->o.out);
-    return rc;
+    return 0;
 }
 
 /* What the loop's configuration takes from the run's options. */

@@ -219,7 +219,25 @@ static int read_curve_header(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_chan
         c->marked = !strncmp(line + columns, DFQ_RUNDIR_CURVE_MARK_COLUMN, strlen(DFQ_RUNDIR_CURVE_MARK_COLUMN));
     else
         c->marked = strstr(line, DFQ_RUNDIR_CURVE_MARK_COLUMN) != NULL;
+    c->refit = c->marked && strstr(line, DFQ_RUNDIR_CURVE_MARK_COLUMN DFQ_RUNDIR_CURVE_REFIT_COLUMN) != NULL;
+    c->columns = 1;
+    for (const char *p = line; (p = strchr(p, ',')) != NULL; p++)
+        c->columns++;
     return 0;
+}
+
+/* 1 if the row `line` (its newline included) is `columns` numbers separated by commas. */
+static int numbers_row(const char *line, size_t columns)
+{
+    const char *p = line;
+    for (size_t k = 0; k < columns; k++) {
+        char *end;
+        strtod(p, &end);
+        if (end == p || *end != (k + 1 < columns ? ',' : '\n'))
+            return 0;
+        p = end + 1;
+    }
+    return *p == '\0';
 }
 
 int dfq_rundir_read_changes(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_changes *c)
@@ -229,31 +247,34 @@ int dfq_rundir_read_changes(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_chang
     char line[1024];
     size_t cap = 0, lines = 1;
     long before = 0;
+    c->whole = strict ? ftell(f) : 0;
     while (!rc && fgets(line, sizeof line, f)) {
         lines++;
-        if (strict && !strchr(line, '\n') && feof(f))
+        int ended = strchr(line, '\n') != NULL;
+        if (strict && !ended && feof(f))
             break; /* the row a kill cut */
-        dfq_rundir_change r = {0, 0, -1, 0};
+        dfq_rundir_change r = {0, 0, 0, 0};
         int missing = dfq_rundir_int_column(line, 1, &r.episode) || dfq_rundir_int_column(line, 5, &r.generation) ||
+                      dfq_rundir_int_column(line, 7, &r.transitions) ||
                       (c->marked && dfq_rundir_int_column(line, 10, &r.candidate));
-        if (dfq_rundir_int_column(line, 7, &r.transitions)) {
-            r.transitions = -1;
-            missing |= !strict; /* only the lenient read's marks of discarded candidates need it */
-        }
         if (missing && !strict)
             continue;
-        c->why = missing ? "a row without its episode, generation or candidate"
-                         : strict ? strict_refusal(c, &r, before) : NULL;
+        c->why = missing                          ? "a row without its episode, generation, transitions or candidate"
+                 : !strict                        ? NULL
+                 : !ended                         ? "a row too long, or not text"
+                 : !numbers_row(line, c->columns) ? "a row that is not a number for each column of the header"
+                                                  : strict_refusal(c, &r, before);
         if (c->why) {
             c->bad_line = lines;
             rc = DFQ_ERR_MALFORMED;
         } else if (!(rc = dfq_grow((void **)&c->rows, &cap, c->n + 1, 256, sizeof *c->rows))) {
             c->rows[c->n++] = r;
             before = r.generation;
+            c->whole = strict ? ftell(f) : 0;
         }
     }
-    if (!rc && ferror(f))
-        rc = DFQ_ERR_IO;
+    if (!rc && (ferror(f) || c->whole < 0))
+        rc = DFQ_ERR_IO; /* errno says why */
     if (rc) {
         dfq_free(c->rows);
         c->rows = NULL;

@@ -86,7 +86,7 @@ int dfq_rundir_int_column(const char *row, int col, long *v);
 typedef struct dfq_rundir_change {
     long episode;     /* column 1 */
     long generation;  /* column 5 */
-    long transitions; /* column 7; -1 where a strict read found none */
+    long transitions; /* column 7 */
     long candidate;   /* column 10, the candidate column; 0 in a curve without it */
 } dfq_rundir_change;
 
@@ -94,26 +94,29 @@ typedef struct dfq_rundir_changes {
     dfq_rundir_change *rows; /* [n], released with dfq_free() (NULL when n = 0) */
     size_t n;
     int marked;      /* the header has the candidate column */
+    int refit;       /* and the refit column right after it */
+    size_t columns;  /* the columns the header names */
+    long whole;      /* strict: the bytes of the header and the rows read (where a cut row starts) */
     size_t bad_line; /* DFQ_ERR_MALFORMED: the line refused (1: the header), */
     const char *why; /* and why ("the episodes do not count 1, 2, 3, ...") */
 } dfq_rundir_changes;
 
 /* How dfq_rundir_read_changes takes a curve.csv: leniently for pictures of any run (the
- * learning curve's marks), strictly for one whose changes are acted on again
- * (dfq-experiment --encoders-from). */
+ * learning curve's marks), strictly for one whose rows are acted on again (dfq-experiment
+ * --encoders-from, --resume). */
 typedef enum dfq_rundir_read_mode { DFQ_RUNDIR_LENIENT, DFQ_RUNDIR_STRICT } dfq_rundir_read_mode;
 
 /* Reads the change columns of curve.csv (of any writer: dfq-experiment's with the candidate
  * column, the agent's without) from f into *c. Lenient: the header is not checked, only
  * whether it names the candidate column; rows without an episode, generation, transitions
  * or (with that column) candidate are skipped (the header among them). Strict: the header
- * must start DFQ_RUNDIR_CURVE_COLUMNS, the candidate column right after it if any; a last row
- * a kill cut (no newline) is left out; every other row must have its episode, generation
- * and candidate, the episodes count 1, 2, 3, ..., the generation changes by at most one and
- * never below 0, and the candidate column matches the generation's change (1 up, -2 down, in
- * -2 .. 2); the first row that does not stops the read with DFQ_ERR_MALFORMED, c->bad_line
- * and c->why set. 0, DFQ_ERR_MALFORMED, DFQ_ERR_NOMEM or DFQ_ERR_IO (a read error); nothing
- * is held on failure. */
+ * must start DFQ_RUNDIR_CURVE_COLUMNS, the candidate column right after it if any; only a
+ * last row a kill cut (no newline) is left out (c->whole: where it starts); every other row,
+ * anywhere, must be a number for each column of the header, the episodes count 1, 2, 3, ...,
+ * the generation changes by at most one and never below 0, and the candidate column matches
+ * the generation's change (1 up, -2 down, in -2 .. 2); the first row that does not (a damaged
+ * file) stops the read with DFQ_ERR_MALFORMED, c->bad_line and c->why set. 0,
+ * DFQ_ERR_MALFORMED, DFQ_ERR_NOMEM or DFQ_ERR_IO (a read error); nothing is held on failure. */
 int dfq_rundir_read_changes(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_changes *c);
 /* With --refit-growth (dfq_loop_config.refit_growth > 0) a new run's curve.csv has one more
  * column after the candidate: "refit", 1 if the update after the episode refitted the
