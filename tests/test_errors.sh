@@ -17,8 +17,9 @@
 #     unless --force-options;
 #   - missing files, folders given as files, a read-only file system (a read-only bind mount),
 #     a full disk (a small tmpfs), a file where a folder belongs, permission denied (run as
-#     an unprivileged user); dfq-train-ae checks --out before training, refuses a truncated
-#     log and a --train-count beyond the data; dfq-agent refuses an autoencoder as --model;
+#     an unprivileged user), a folder that user cannot list refused (not taken for empty);
+#     dfq-train-ae checks --out before training, refuses a truncated log and a --train-count
+#     beyond the data; dfq-agent refuses an autoencoder as --model;
 #   - -h and --help of every program and script in tools/ exit 0 and do nothing else.
 # Needs root for the mount namespaces (unshare -m) and setpriv (as CI and ctest run here).
 # Usage: test_errors.sh BUILD_DIR
@@ -249,6 +250,14 @@ mkdir -m 755 "$tmp/rootonly"
 chmod 755 "$tmp"
 expect 1 "cannot write $tmp/rootonly/m.dfq: Permission denied" -- \
   setpriv --reuid 65534 --regid 65534 --clear-groups "$train_ae" --data "$tmp/obs.lcmlog" --out "$tmp/rootonly/m.dfq"
+# a folder its user cannot list (write and search only) is not taken for an empty one
+mkdir "$tmp/unlisted" && echo x > "$tmp/unlisted/curve.csv" && chown 65534 "$tmp/unlisted/curve.csv" &&
+  chmod 333 "$tmp/unlisted" # curve.csv its user could overwrite
+expect 1 "cannot list $tmp/unlisted: Permission denied" -- \
+  setpriv --reuid 65534 --regid 65534 --clear-groups "$experiment" --out "$tmp/unlisted" --episodes 1 "${tiny[@]}"
+chmod 755 "$tmp/unlisted"
+[ "$(ls "$tmp/unlisted")" = curve.csv ] && [ "$(cat "$tmp/unlisted/curve.csv")" = x ] ||
+  fail "a run into a folder it cannot list changed it: $(ls "$tmp/unlisted")"
 if [ -x "$build/daemons/camera/dfq-camera" ]; then # its end-of-run files, before the capture
   expect 1 "cannot write $tmp/none/stats.txt: No such file or directory" -- \
     "$build/daemons/camera/dfq-camera" --source "$tmp/no-video.avi" --stats "$tmp/none/stats.txt"

@@ -25,15 +25,17 @@ static int is_listed(const char *name, const char *const *names)
 }
 
 /* The first entries of an existing folder (only those named in own, when not NULL),
- * comma-separated, into buf; how many there are. */
+ * comma-separated, into buf; how many there are, or -1 (errno set) if the folder cannot be
+ * listed: a folder not seen into is not an empty one. */
 static int folder_entries(const char *dir, const char *const *own, char *buf, size_t size)
 {
     DIR *d = opendir(dir);
     int n = 0;
     buf[0] = '\0';
     if (!d)
-        return 0;
-    for (struct dirent *e; (e = readdir(d)) != NULL;) {
+        return -1;
+    struct dirent *e;
+    for (errno = 0; (e = readdir(d)) != NULL; errno = 0) {
         if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..") || (own && !is_listed(e->d_name, own)))
             continue;
         size_t used = strlen(buf);
@@ -43,8 +45,10 @@ static int folder_entries(const char *dir, const char *const *own, char *buf, si
             snprintf(buf + used, size - used, ", ...");
         n++;
     }
+    int err = errno;
     closedir(d);
-    return n;
+    errno = err;
+    return err ? -1 : n;
 }
 
 int dfq_rundir_check_writable(const char *program, const char *path)
@@ -77,12 +81,16 @@ int dfq_rundir_create(const char *program, const char *dir, const char *const *o
         int err = errno;
         struct stat st;
         if (err != EEXIST || stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
-            fprintf(stderr, "%s: cannot create %s: %s\n", program, dir,
-                    strerror(err));
+            fprintf(stderr, "%s: cannot create %s: %s\n", program, dir, strerror(err));
             return 1;
         }
         char entries[512];
-        if (folder_entries(dir, own, entries, sizeof entries) > 0) {
+        int n = folder_entries(dir, own, entries, sizeof entries);
+        if (n < 0) {
+            fprintf(stderr, "%s: cannot list %s: %s\n", program, dir, strerror(errno));
+            return 1;
+        }
+        if (n > 0) {
             fprintf(stderr, "%s: %s already holds a run (%s): choose another folder or remove it\n",
                     program, dir, entries);
             return 2;
