@@ -44,7 +44,7 @@ if [ -x "$build/tools/dfq-evaluate" ]; then
 fi
 expect 2 "$tmp/used already holds a run (curve.csv)" -- bash "$root/tools/dfq-combine" --out "$tmp/used" "$tmp/used"
 echo x > "$tmp/afile"
-expect 1 "cannot create $tmp/afile: File exists" -- "$experiment" --out "$tmp/afile"
+expect 1 "cannot create $tmp/afile: Not a directory" -- "$experiment" --out "$tmp/afile"
 expect 1 "cannot create $tmp/none/run: No such file or directory" -- "$experiment" --out "$tmp/none/run"
 mkdir "$tmp/empty" # an empty folder is used
 "$experiment" --out "$tmp/empty" --episodes 1 "${fast[@]}" > /dev/null 2>&1 || fail "an empty --out folder is refused"

@@ -80,7 +80,11 @@ int dfq_rundir_create(const char *program, const char *dir, const char *const *o
     if (mkdir(dir, 0755) != 0) {
         int err = errno;
         struct stat st;
-        if (err != EEXIST || stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        if (err == EEXIST && stat(dir, &st) != 0)
+            err = errno; /* e.g. a dangling symbolic link */
+        else if (err == EEXIST && !S_ISDIR(st.st_mode))
+            err = ENOTDIR; /* a file of that name: "File exists" would not say why */
+        if (err != EEXIST) {
             fprintf(stderr, "%s: cannot create %s: %s\n", program, dir, strerror(err));
             return 1;
         }

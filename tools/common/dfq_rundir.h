@@ -18,8 +18,8 @@
  * (a tool that writes into a folder of a script's). Prints one line on stderr and returns 2
  * (the command named the wrong folder: a usage error, as the launchers' rule) for "PROGRAM: DIR
  * already holds a run (ENTRY, ...): choose another folder or remove it", 1 for "PROGRAM:
- * cannot create DIR: REASON" and for "PROGRAM: cannot list DIR: REASON" (an existing folder
- * that cannot be read is not taken for an empty one). */
+ * cannot create DIR: REASON" (a file DIR: "Not a directory") and for "PROGRAM: cannot list
+ * DIR: REASON" (an existing folder that cannot be read is not taken for an empty one). */
 int dfq_rundir_create(const char *program, const char *dir, const char *const *own);
 
 /* Checks before long work that the file path can be written at the end (by an atomic write
