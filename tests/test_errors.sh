@@ -113,6 +113,8 @@ expect 2 "--barrel is an option of --sensor camera" -- "$experiment" --out "$tmp
 expect 2 "the topology takes 4800 inputs, the camera sensor gives 40x30 = 1200 pixels" -- \
   "$experiment" --out "$tmp/nofolder" --sensor camera --size 40x30 --topology 80x60,20,2
 expect 2 "bad value 'sonar' for --sensor" -- "$experiment" --out "$tmp/nofolder" --sensor sonar
+expect 2 "bad --topology 'garbage': invalid argument" -- "$experiment" --out "$tmp/nofolder" --topology garbage
+expect 2 "bad --topology '30x30,0,2': invalid argument" -- "$experiment" --out "$tmp/nofolder" --topology 30x30,0,2
 expect 2 "--noise of --sensor camera is at most 1" -- "$experiment" --out "$tmp/nofolder" --sensor camera --noise 2
 expect 2 "--task slotcar takes --sensor render" -- "$experiment" --out "$tmp/nofolder" --task slotcar --sensor camera
 # the slot car through the same driver: its 48 x 32 images, velocity features

@@ -23,14 +23,20 @@ for bad in "--train 3" "--snapshots 5,2" "--rows ten" "--adapt-noise-copies 65" 
     [ "$rc" -eq 2 ] || fail "dfq-evaluate $bad: exit status $rc, want 2"
     [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "dfq-evaluate $bad: want one line on stderr"
 done
-# A failure (here the model file) exits 1 with one line naming the file and the reason, and
-# leaves no report behind: no summary.md, no CSV file.
+# A failure (here the model file) exits 1 with one line naming the file and the reason; the
+# model is read before the report folder is made, so no folder is left behind. A bad
+# --topology is a usage error, found as early.
 "$EVAL" --out "$tmp/failed" --model "$tmp/no-such-model.dfq" >/dev/null 2>"$tmp/err"
 rc=$?
 [ "$rc" -eq 1 ] || fail "a missing --model file: exit status $rc, want 1"
 grep -q "no-such-model.dfq: No such file or directory" "$tmp/err" ||
     fail "a missing --model file: the message does not name the file and reason: $(cat "$tmp/err")"
-[ -z "$(ls -A "$tmp/failed" 2>/dev/null)" ] || fail "a failed run left files: $(ls "$tmp/failed")"
+[ ! -e "$tmp/failed" ] || fail "a missing --model file left a report folder: $(ls -A "$tmp/failed")"
+echo garbage >"$tmp/garbage.dfq"
+expect 1 "$tmp/garbage.dfq: not a DFQ model file" -- "$EVAL" --out "$tmp/failed" --model "$tmp/garbage.dfq"
+[ ! -e "$tmp/failed" ] || fail "a damaged --model file left a report folder"
+expect 2 "bad --topology 'bogus': invalid argument" -- "$EVAL" --out "$tmp/failed" --topology bogus
+[ ! -e "$tmp/failed" ] || fail "a bad --topology left a report folder"
 
 # ---- the report ----
 start=$(date +%s)

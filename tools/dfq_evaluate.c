@@ -122,7 +122,9 @@ int main(int argc, char **argv)
     }
     r.load0 = load_average();
     dfq_cli_catch_interrupts(&run.interrupted);
-    rc = dfq_rundir_create(EV_PROGRAM, o.out, NULL);
+    rc = ev_ae_open(&run, &r.ae); /* a bad --model or --topology makes no report folder */
+    if (!rc)
+        rc = dfq_rundir_create(EV_PROGRAM, o.out, NULL);
     if (!rc)
         rc = compute(&run, &r);
     if (!rc) {

@@ -195,7 +195,12 @@ typedef struct ev_ae_section {
     float *recon;        /* [3][NPIX] the Fig. 6 images after fine-tuning */
 } ev_ae_section;
 
-/* Trains (or with --model loads) the main autoencoder on train, rated on test. */
+/* Before the report folder is made: with --model reads the model into s->ae.ae and checks it
+ * is an autoencoder of 900 pixels with a 2-D code (1 if not, printed), else checks --topology
+ * (dfq_autoencoder_topology_check: 2 if bad). 0 on success; s is new either way. */
+int ev_ae_open(ev_run *run, ev_ae_section *s);
+/* Trains (or with --model rates the one ev_ae_open read) the main autoencoder on train, rated
+ * on test. */
 int ev_ae_main(ev_run *run, const ev_dataset *train, const ev_dataset *test, ev_ae_section *s);
 /* Trains `candidates` autoencoders, keeping the lowest training error, without tracking. */
 int ev_ae_train_best(ev_run *run, const char *name, const ev_dataset *train,

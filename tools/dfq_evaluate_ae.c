@@ -8,6 +8,7 @@
 
 #include "dfq_alloc.h"
 #include "dfq_autoencoder.h"
+#include "dfq_autoencoder_options.h"
 #include "dfq_engine.h"
 #include "dfq_error.h"
 #include "dfq_evaluate.h"
@@ -326,13 +327,15 @@ int ev_fig6_reconstructions(const ev_run *run, const dfq_net *ae, const ev_datas
     return ev_forward(ae, ae->n_layers, x3, 3, 1, out);
 }
 
-/* --model: the autoencoder of a model file, its codes as the one snapshot. */
-static int load_model(ev_run *run, const ev_dataset *train, const ev_dataset *test,
-                      ev_ae_section *s)
+int ev_ae_open(ev_run *run, ev_ae_section *s)
 {
     const ev_options *o = run->o;
     ev_ae_result *r = &s->ae;
-    int threads = (int)o->threads;
+    memset(s, 0, sizeof *s);
+    s->track.best_test = INFINITY;
+    s->track.best_epoch = -1;
+    if (!o->model)
+        return dfq_autoencoder_topology_check(EV_PROGRAM, o->topology);
     int rc = dfq_model_load_net(o->model, NULL, &r->ae);
     if (rc)
         return ev_fail(rc, o->model);
@@ -342,6 +345,16 @@ static int load_model(ev_run *run, const ev_dataset *train, const ev_dataset *te
                 o->model);
         return 1;
     }
+    return 0;
+}
+
+/* --model: the autoencoder ev_ae_open read, its codes as the one snapshot. */
+static int load_model(ev_run *run, const ev_dataset *train, const ev_dataset *test,
+                      ev_ae_section *s)
+{
+    const ev_options *o = run->o;
+    ev_ae_result *r = &s->ae;
+    int threads = (int)o->threads;
     r->re_pre_noisy = r->re_pre_clean = NAN;
     if (ae_rate(r, train, test, threads))
         return 1;
@@ -371,9 +384,6 @@ static int ae_codes(ev_run *run, const ev_dataset *train, const ev_dataset *test
 int ev_ae_main(ev_run *run, const ev_dataset *train, const ev_dataset *test, ev_ae_section *s)
 {
     const ev_options *o = run->o;
-    memset(s, 0, sizeof *s);
-    s->track.best_test = INFINITY;
-    s->track.best_epoch = -1;
     if (o->model) {
         if (load_model(run, train, test, s))
             return 1;

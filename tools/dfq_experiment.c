@@ -24,6 +24,7 @@
 
 #include "dfq_act.h"
 #include "dfq_alloc.h"
+#include "dfq_autoencoder_options.h"
 #include "dfq_camsim.h"
 #include "dfq_camsim_options.h"
 #include "dfq_cli.h"
@@ -736,6 +737,8 @@ static int start_run(experiment *r)
         r->recording = dfq_report_states_sensor(&r->states, &r->sensor);
     }
     configure(r);
+    if ((rc = dfq_autoencoder_topology_check(PROGRAM, r->cfg.topology)))
+        return rc;
     rc = dfq_loop_create(&r->loop, &r->cfg);
     if (rc) {
         fprintf(stderr, PROGRAM ": %s\n", dfq_strerror(rc));

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "dfq_cli.h"
+#include "dfq_error.h"
 
 #define STEP_MIN 1e-6
 #define STEP_MAX 1000
@@ -124,4 +125,16 @@ int dfq_autoencoder_options_check(const char *program, const dfq_autoencoder_con
         return 2;
     }
     return 0;
+}
+
+int dfq_autoencoder_topology_check(const char *program, const char *topology)
+{
+    dfq_net *ae = NULL;
+    int rc = dfq_autoencoder_create(&ae, topology, 1);
+    dfq_net_destroy(ae);
+    if (rc == DFQ_ERR_NOMEM)
+        fprintf(stderr, "%s: --topology '%s': %s\n", program, topology, dfq_strerror(rc));
+    else if (rc)
+        fprintf(stderr, "%s: bad --topology '%s': %s\n", program, topology, dfq_strerror(rc));
+    return rc == DFQ_ERR_NOMEM ? 1 : rc ? 2 : 0;
 }
