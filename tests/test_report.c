@@ -225,6 +225,69 @@ START_TEST(change_columns_are_read_strictly_or_leniently)
 }
 END_TEST
 
+/* Writes the text `what` into DIR/models/KIND-genG(-revertedK).dfq. */
+static void write_model(const char *dir, const char *kind, int k, const char *what)
+{
+    char path[512];
+    ck_assert_int_eq(dfq_rundir_model_path(path, sizeof path, dir, kind, 2, k), 0);
+    FILE *f = fopen(path, "w");
+    ck_assert_ptr_nonnull(f);
+    fputs(what, f);
+    fclose(f);
+}
+
+/* The text of DIR/models/KIND-genG(-revertedK).dfq, "" if there is none. */
+static const char *model_text(const char *dir, const char *kind, int k)
+{
+    static char text[64];
+    char path[512];
+    ck_assert_int_eq(dfq_rundir_model_path(path, sizeof path, dir, kind, 2, k), 0);
+    FILE *f = fopen(path, "r");
+    text[0] = '\0';
+    if (f) {
+        ck_assert_ptr_nonnull(fgets(text, sizeof text, f));
+        fclose(f);
+    }
+    return text;
+}
+
+START_TEST(reverted_candidates_are_kept_again_after_a_kill)
+{
+    char dir[256], models[512];
+    temp_path(dir, sizeof dir, "reverted");
+    snprintf(models, sizeof models, "%s/models", dir);
+    ck_assert_int_eq(mkdir(dir, 0755), 0);
+    ck_assert_int_eq(mkdir(models, 0755), 0);
+    write_model(dir, "autoencoder", 0, "a1");
+    write_model(dir, "policy", 0, "p1");
+    ck_assert_int_eq(dfq_rundir_keep_reverted("test", dir, 2), 0);
+    ck_assert_str_eq(model_text(dir, "autoencoder", 1), "a1");
+    ck_assert_str_eq(model_text(dir, "policy", 1), "p1");
+    /* the same revert again (its episode computed again after a kill): nothing to do */
+    ck_assert_int_eq(dfq_rundir_keep_reverted("test", dir, 2), 0);
+    ck_assert_str_eq(model_text(dir, "autoencoder", 1), "a1");
+    ck_assert_str_eq(model_text(dir, "policy", 1), "p1");
+    ck_assert_str_eq(model_text(dir, "autoencoder", 2), "");
+    /* the next candidate of generation 2 reverted: its own K; a kill between its renames */
+    write_model(dir, "autoencoder", 0, "a2");
+    write_model(dir, "policy", 0, "p2");
+    ck_assert_int_eq(dfq_rundir_keep_reverted("test", dir, 2), 0);
+    ck_assert_str_eq(model_text(dir, "autoencoder", 2), "a2");
+    ck_assert_str_eq(model_text(dir, "policy", 2), "p2");
+    write_model(dir, "autoencoder", 3, "a3"); /* the autoencoder renamed, the policy not */
+    write_model(dir, "policy", 0, "p3");
+    ck_assert_int_eq(dfq_rundir_keep_reverted("test", dir, 2), 0);
+    ck_assert_str_eq(model_text(dir, "policy", 3), "p3");
+    ck_assert_str_eq(model_text(dir, "policy", 0), "");
+    ck_assert_str_eq(model_text(dir, "autoencoder", 4), "");
+    /* no candidate at all: an error */
+    ck_assert_int_eq(dfq_rundir_keep_reverted("test", models, 2), 1);
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "rm -r '%s'", dir);
+    ck_assert_int_eq(system(cmd), 0);
+}
+END_TEST
+
 START_TEST(code_box_is_exact_and_widened_to_draw)
 {
     const float codes[] = {0.25f, 0.5f, -0.75f, 0.5f, 0.125f, 0.5f}; /* z2 collapsed at 0.5 */
@@ -476,6 +539,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, curve_is_read_as_written);
     tcase_add_test(tc, changes_of_feature_space_are_read_as_marks);
     tcase_add_test(tc, change_columns_are_read_strictly_or_leniently);
+    tcase_add_test(tc, reverted_candidates_are_kept_again_after_a_kill);
     tcase_add_test(tc, code_box_is_exact_and_widened_to_draw);
     tcase_add_test(tc, value_function_of_a_collapsed_feature_space);
     tcase_add_test(tc, feature_space_needs_the_policys_images);

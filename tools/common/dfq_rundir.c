@@ -357,11 +357,15 @@ int dfq_rundir_keep_reverted(const char *program, const char *dir, int generatio
     int k = 1;
     while (!dfq_rundir_model_path(to, sizeof to, dir, kinds[0], generation, k) && stat(to, &st) == 0)
         k++;
+    /* a kill after this revert's renames, before its curve.csv row: the episode computed again
+     * (--resume) finds the candidate under the last K already, and finishes what is left */
+    if (k > 1 && !dfq_rundir_model_path(from, sizeof from, dir, kinds[0], generation, 0) && stat(from, &st) != 0)
+        k--;
     for (int i = 0; i < 2; i++) {
         if (dfq_rundir_model_path(from, sizeof from, dir, kinds[i], generation, 0) ||
             dfq_rundir_model_path(to, sizeof to, dir, kinds[i], generation, k))
             return dfq_rundir_fail(program, "cannot rename", from, DFQ_ERR_INVALID);
-        if (rename(from, to) != 0)
+        if (rename(from, to) != 0 && !(errno == ENOENT && stat(to, &st) == 0))
             return dfq_rundir_fail(program, "cannot rename", from, dfq_error_from_errno(errno));
     }
     return 0;

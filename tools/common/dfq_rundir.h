@@ -148,7 +148,10 @@ int dfq_rundir_save_generation(const char *program, const char *dir, const dfq_l
 /* After a trial's revert of generation G: renames DIR/models/autoencoder-genG.dfq and
  * policy-genG.dfq to the ...-genG-revertedK.dfq names, K the first free one, so that the
  * reverted candidate survives the next candidate of generation G (dfq-experiment
- * --encoders-from replays it). 0, or prints "PROGRAM: cannot rename PATH: REASON" and 1. */
+ * --encoders-from replays it). Called again for the same revert (its episode computed again
+ * by --resume after a kill), it finishes the renames instead: no autoencoder-genG.dfq but a
+ * ...-revertedK one, K the last, is that revert's. 0, or prints "PROGRAM: cannot rename PATH:
+ * REASON" and 1. */
 int dfq_rundir_keep_reverted(const char *program, const char *dir, int generation);
 
 #endif
