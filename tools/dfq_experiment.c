@@ -470,24 +470,25 @@ static int open_curve(experiment *r)
     else if (rc)
         fprintf(stderr, PROGRAM ": cannot resume from %s: %s\n", path,
                 rc == DFQ_ERR_IO ? strerror(err) : dfq_strerror(rc));
-    else if (c.n >= (size_t)r->o.episodes) {
+    else if (c.n >= (size_t)r->o.episodes)
         fprintf(stderr, PROGRAM ": %s already holds %ld episodes or more; give --episodes N beyond "
                                 "them to continue it\n", r->o.out, r->o.episodes);
+    if (rc || c.n >= (size_t)r->o.episodes) {
         fclose(f);
-        return 2;
+        return rc ? 1 : 2;
     }
-    r->stored = rc ? NULL : dfq_calloc(c.n + 1, sizeof *r->stored);
-    if (!rc && !r->stored)
+    if (!(r->stored = dfq_calloc(c.n + 1, sizeof *r->stored)))
         rc = dfq_rundir_fail(PROGRAM, "cannot read", path, DFQ_ERR_NOMEM);
     char line[1024];
-    if (!rc)
-        rewind(f);
+    rewind(f);
     for (size_t k = 0; !rc && k <= c.n && fgets(line, sizeof line, f); k++) {
         if (k == 0)
             continue; /* the header */
-        char *seconds = line; /* the comma before the ninth column: the rows have them all */
-        for (int col = 0; col < 8; col++)
+        char *seconds = line; /* the comma before the ninth column: the rows read have them all */
+        for (int col = 0; col < 8 && seconds; col++)
             seconds = strchr(seconds + (col > 0), ',');
+        if (!seconds)
+            break; /* the file changed since: refused below */
         *seconds = '\0';
         r->stored_seconds = atof(seconds + 1);
         size_t n = (size_t)(seconds - line) + 1;
