@@ -8,15 +8,18 @@
 #     straight = 10 + --resume to 20 = the same of an options.txt in the old format (one
 #     argument a line) = interrupted (SIGINT) + --resume = killed (SIGKILL) + --resume,
 #     curve.csv (its candidate column too) and models byte for byte, a curve.csv without the
-#     candidate column resumed in its own columns; an interrupted run says so in summary.txt; no -1
-#     sentinel in it; --sensor camera with the renderer's options: 4 episodes = 2 + --resume
-#     = --config of its options.txt; camera options refused with the renderer;
+#     candidate column resumed in its own columns; a damaged row anywhere in curve.csv refused
+#     with the folder unchanged, only a last row without its newline computed again; an
+#     interrupted run says so in summary.txt; no -1 sentinel in it; --sensor camera with the
+#     renderer's options: 4 episodes = 2 + --resume = --config of its options.txt; camera
+#     options refused with the renderer;
 #   - dfq-trainer restarted on its run folder with other options lists them and exits 1,
 #     unless --force-options;
 #   - missing files, folders given as files, a read-only file system (a read-only bind mount),
 #     a full disk (a small tmpfs), a file where a folder belongs, permission denied (run as
-#     an unprivileged user); dfq-train-ae checks --out before training, refuses a truncated
-#     log and a --train-count beyond the data; dfq-agent refuses an autoencoder as --model;
+#     an unprivileged user), a folder that user cannot list refused (not taken for empty);
+#     dfq-train-ae checks --out before training, refuses a truncated log and a --train-count
+#     beyond the data; dfq-agent refuses an autoencoder as --model;
 #   - -h and --help of every program and script in tools/ exit 0 and do nothing else (after
 #     other options too); train-autoencoder refuses a bad extra argument before making anything.
 # Needs root for the mount namespaces (unshare -m) and setpriv (as CI and ctest run here).
@@ -42,7 +45,7 @@ if [ -x "$build/tools/dfq-evaluate" ]; then
 fi
 expect 2 "$tmp/used already holds a run (curve.csv)" -- bash "$root/tools/dfq-combine" --out "$tmp/used" "$tmp/used"
 echo x > "$tmp/afile"
-expect 1 "cannot create $tmp/afile: File exists" -- "$experiment" --out "$tmp/afile"
+expect 1 "cannot create $tmp/afile: Not a directory" -- "$experiment" --out "$tmp/afile"
 expect 1 "cannot create $tmp/none/run: No such file or directory" -- "$experiment" --out "$tmp/none/run"
 mkdir "$tmp/empty" # an empty folder is used
 "$experiment" --out "$tmp/empty" --episodes 1 "${fast[@]}" > /dev/null 2>&1 || fail "an empty --out folder is refused"
@@ -55,6 +58,26 @@ expect 2 "--resume DIR takes only --episodes N" -- "$experiment" --resume "$tmp/
 expect 2 "cannot resume $tmp/used: $tmp/used/options.txt: No such file or directory" -- "$experiment" --resume "$tmp/used"
 "$experiment" --resume "$tmp/resumed" --episodes 20 > "$tmp/resume.log" 2>&1 ||
   fail "--resume to 20: $(tail -n 3 "$tmp/resume.log")"
+# snapshot DIR: every entry of DIR with its size, time and (files) contents
+snapshot() { (cd "$1" && find . -printf '%p %s %T@\n' | sort && find . -type f -exec sha1sum {} + | sort); }
+# a damaged curve.csv: refused, nothing changed; only a last row without its newline is cut
+cp -r "$tmp/resumed" "$tmp/damaged"
+sed -i '3s/^\(2,[^,]*,[^,]*\),.*/\1/' "$tmp/damaged/curve.csv" # row 2 cut short, rows 3..20 intact
+snapshot "$tmp/damaged" > "$tmp/damaged.before"
+expect 1 "cannot resume from $tmp/damaged/curve.csv: line 3 is damaged" "$tmp/damaged is left as it was" -- \
+  "$experiment" --resume "$tmp/damaged" --episodes 21
+snapshot "$tmp/damaged" | cmp -s - "$tmp/damaged.before" || fail "a refused --resume changed its folder"
+cp -r "$tmp/resumed" "$tmp/garbage"
+{ head -c 120 "$tmp/resumed/curve.csv"; echo zz; } > "$tmp/garbage/curve.csv"
+snapshot "$tmp/garbage" > "$tmp/garbage.before"
+expect 1 "cannot resume from $tmp/garbage/curve.csv: line 2 is damaged" -- "$experiment" --resume "$tmp/garbage" --episodes 21
+snapshot "$tmp/garbage" | cmp -s - "$tmp/garbage.before" || fail "a refused --resume changed its folder"
+cp -r "$tmp/resumed" "$tmp/cutrow"
+head -c -5 "$tmp/resumed/curve.csv" > "$tmp/cutrow/curve.csv" # row 20 without its newline
+"$experiment" --resume "$tmp/cutrow" --episodes 20 > "$tmp/cutrow.log" 2>&1 || fail "--resume of a cut row: $(tail -n 3 "$tmp/cutrow.log")"
+grep -q "its last row, cut by a kill, is computed again" "$tmp/cutrow.log" || fail "--resume does not say it computes the cut row again"
+cmp -s <(cut -d, -f1-8,10 "$tmp/resumed/curve.csv") <(cut -d, -f1-8,10 "$tmp/cutrow/curve.csv") ||
+  fail "cutrow: curve.csv differs from the uncut run's"
 # a run folder of the code before options.txt was a config file: one argument a line
 "$experiment" --out "$tmp/oldform" --episodes 10 "${fast[@]}" > /dev/null 2>&1 || fail "dfq-experiment 10 episodes"
 { echo "# the options of this run, one argument a line (dfq-experiment --resume reads them)"
@@ -91,6 +114,8 @@ expect 2 "--barrel is an option of --sensor camera" -- "$experiment" --out "$tmp
 expect 2 "the topology takes 4800 inputs, the camera sensor gives 40x30 = 1200 pixels" -- \
   "$experiment" --out "$tmp/nofolder" --sensor camera --size 40x30 --topology 80x60,20,2
 expect 2 "bad value 'sonar' for --sensor" -- "$experiment" --out "$tmp/nofolder" --sensor sonar
+expect 2 "bad --topology 'garbage': invalid argument" -- "$experiment" --out "$tmp/nofolder" --topology garbage
+expect 2 "bad --topology '30x30,0,2': invalid argument" -- "$experiment" --out "$tmp/nofolder" --topology 30x30,0,2
 expect 2 "--noise of --sensor camera is at most 1" -- "$experiment" --out "$tmp/nofolder" --sensor camera --noise 2
 expect 2 "--task slotcar takes --sensor render" -- "$experiment" --out "$tmp/nofolder" --task slotcar --sensor camera
 # the slot car through the same driver: its 48 x 32 images, velocity features
@@ -228,6 +253,14 @@ mkdir -m 755 "$tmp/rootonly"
 chmod 755 "$tmp"
 expect 1 "cannot write $tmp/rootonly/m.dfq: Permission denied" -- \
   setpriv --reuid 65534 --regid 65534 --clear-groups "$train_ae" --data "$tmp/obs.lcmlog" --out "$tmp/rootonly/m.dfq"
+# a folder its user cannot list (write and search only) is not taken for an empty one
+mkdir "$tmp/unlisted" && echo x > "$tmp/unlisted/curve.csv" && chown 65534 "$tmp/unlisted/curve.csv" &&
+  chmod 333 "$tmp/unlisted" # curve.csv its user could overwrite
+expect 1 "cannot list $tmp/unlisted: Permission denied" -- \
+  setpriv --reuid 65534 --regid 65534 --clear-groups "$experiment" --out "$tmp/unlisted" --episodes 1 "${tiny[@]}"
+chmod 755 "$tmp/unlisted"
+[ "$(ls "$tmp/unlisted")" = curve.csv ] && [ "$(cat "$tmp/unlisted/curve.csv")" = x ] ||
+  fail "a run into a folder it cannot list changed it: $(ls "$tmp/unlisted")"
 if [ -x "$build/daemons/camera/dfq-camera" ]; then # its end-of-run files, before the capture
   expect 1 "cannot write $tmp/none/stats.txt: No such file or directory" -- \
     "$build/daemons/camera/dfq-camera" --source "$tmp/no-video.avi" --stats "$tmp/none/stats.txt"

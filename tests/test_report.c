@@ -146,15 +146,18 @@ static int read_changes_of(const char *csv, dfq_rundir_read_mode mode, dfq_rundi
 
 START_TEST(change_columns_are_read_strictly_or_leniently)
 {
-    /* a run's curve, its last row cut by a kill, the fourth without its transitions */
-    const char *curve = DFQ_RUNDIR_CURVE_COLUMNS ",candidate\n"
-                        "1,-18,0,0,0,21,20,0,0.5,0\n2,-17,0,0,1,42,40,3,1.0,1\n3,-16,0,0,1,63,60,3,1.5,-1\n"
-                        "4,-15,0,0,0,84,,3,2.0,-2\n5,-14,0,0,0,99,95";
+    /* a run's curve (with the refit column), its last row cut by a kill */
+    const char *curve = DFQ_RUNDIR_CURVE_COLUMNS ",candidate,refit\n"
+                        "1,-18,0,0,0,21,20,0,0.5,0,0\n2,-17,0,0,1,42,40,3,1.0,1,0\n3,-16,0,0,1,63,60,3,1.5,-1,1\n"
+                        "4,-15,0,0,0,84,80,3,2.0,-2,0\n5,-14,0,0,0,99,95";
     dfq_rundir_changes c;
     ck_assert_int_eq(read_changes_of(curve, DFQ_RUNDIR_STRICT, &c), 0);
     ck_assert_int_eq(c.marked, 1);
+    ck_assert_int_eq(c.refit, 1);
+    ck_assert_uint_eq(c.columns, 11);
     ck_assert_uint_eq(c.n, 4);
-    const long want[4][4] = {{1, 0, 20, 0}, {2, 1, 40, 1}, {3, 1, 60, -1}, {4, 0, -1, -2}};
+    ck_assert_int_eq(c.whole, strstr(curve, "5,-14") - curve); /* where the cut row starts */
+    const long want[4][4] = {{1, 0, 20, 0}, {2, 1, 40, 1}, {3, 1, 60, -1}, {4, 0, 80, -2}};
     for (size_t k = 0; k < 4; k++) {
         const dfq_rundir_change *r = &c.rows[k];
         ck_assert_int_eq(r->episode, want[k][0]);
@@ -163,8 +166,16 @@ START_TEST(change_columns_are_read_strictly_or_leniently)
         ck_assert_int_eq(r->candidate, want[k][3]);
     }
     dfq_free(c.rows);
+    /* a whole file: nothing cut */
+    ck_assert_int_eq(read_changes_of(DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5\n", DFQ_RUNDIR_STRICT, &c), 0);
+    ck_assert_int_eq(c.marked, 0);
+    ck_assert_int_eq(c.whole, strlen(DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5\n"));
+    dfq_free(c.rows);
     /* leniently: the rows without transitions skipped, and the cut row (no candidate column) */
-    ck_assert_int_eq(read_changes_of(curve, DFQ_RUNDIR_LENIENT, &c), 0);
+    const char *gaps = DFQ_RUNDIR_CURVE_COLUMNS ",candidate\n"
+                       "1,-18,0,0,0,21,20,0,0.5,0\n2,-17,0,0,1,42,40,3,1.0,1\n3,-16,0,0,1,63,60,3,1.5,-1\n"
+                       "4,-15,0,0,0,84,,3,2.0,-2\n5,-14,0,0,0,99,95";
+    ck_assert_int_eq(read_changes_of(gaps, DFQ_RUNDIR_LENIENT, &c), 0);
     ck_assert_uint_eq(c.n, 3);
     ck_assert_int_eq(c.rows[2].episode, 3);
     dfq_free(c.rows);
@@ -184,6 +195,15 @@ START_TEST(change_columns_are_read_strictly_or_leniently)
         {DFQ_RUNDIR_CURVE_HEADER_MARKED "1,-18,0,0,0,21,20,0,0.5\n", 2, "a row without its episode"},
         {DFQ_RUNDIR_CURVE_HEADER_MARKED "1,-18,0,0,1,21,20,0,0.5,-1\n", 2, "the candidate column does not"},
         {DFQ_RUNDIR_CURVE_HEADER_MARKED "1,-18,0,0,0,21,20,0,0.5,3\n", 2, "the candidate column does not"},
+        /* a damaged row before whole ones: not a row a kill cut (--resume keeps every row) */
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5\n2,-20.0000,0\n3,-18,0,0,0,21,20,0,0.5\n", 3,
+         "a row without its episode"},
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5\n2,-18,0,0,0,21,,0,0.5\n", 3, "a row without its episode"},
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5zz\n", 2, "a row that is not a number for each"},
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0,0.5,1\n", 2, "a row that is not a number for each"},
+        {DFQ_RUNDIR_CURVE_HEADER "1,-18,0,0,0,21,20,0\n2,-18,0,0,0,21,20,0,0.5\n", 2,
+         "a row that is not a number for each"},
+        {DFQ_RUNDIR_CURVE_HEADER_MARKED "1,-18,0,0,0,21,20,0,,0\n", 2, "a row that is not a number for each"},
     };
     for (size_t k = 0; k < sizeof refused / sizeof refused[0]; k++) {
         ck_assert_int_eq(read_changes_of(refused[k].csv, DFQ_RUNDIR_STRICT, &c), DFQ_ERR_MALFORMED);
@@ -202,6 +222,69 @@ START_TEST(change_columns_are_read_strictly_or_leniently)
     dfq_free(c.rows);
     ck_assert_int_eq(read_changes_of("", DFQ_RUNDIR_LENIENT, &c), 0);
     ck_assert_uint_eq(c.n, 0);
+}
+END_TEST
+
+/* Writes the text `what` into DIR/models/KIND-genG(-revertedK).dfq. */
+static void write_model(const char *dir, const char *kind, int k, const char *what)
+{
+    char path[512];
+    ck_assert_int_eq(dfq_rundir_model_path(path, sizeof path, dir, kind, 2, k), 0);
+    FILE *f = fopen(path, "w");
+    ck_assert_ptr_nonnull(f);
+    fputs(what, f);
+    fclose(f);
+}
+
+/* The text of DIR/models/KIND-genG(-revertedK).dfq, "" if there is none. */
+static const char *model_text(const char *dir, const char *kind, int k)
+{
+    static char text[64];
+    char path[512];
+    ck_assert_int_eq(dfq_rundir_model_path(path, sizeof path, dir, kind, 2, k), 0);
+    FILE *f = fopen(path, "r");
+    text[0] = '\0';
+    if (f) {
+        ck_assert_ptr_nonnull(fgets(text, sizeof text, f));
+        fclose(f);
+    }
+    return text;
+}
+
+START_TEST(reverted_candidates_are_kept_again_after_a_kill)
+{
+    char dir[256], models[512];
+    temp_path(dir, sizeof dir, "reverted");
+    snprintf(models, sizeof models, "%s/models", dir);
+    ck_assert_int_eq(mkdir(dir, 0755), 0);
+    ck_assert_int_eq(mkdir(models, 0755), 0);
+    write_model(dir, "autoencoder", 0, "a1");
+    write_model(dir, "policy", 0, "p1");
+    ck_assert_int_eq(dfq_rundir_keep_reverted("test", dir, 2), 0);
+    ck_assert_str_eq(model_text(dir, "autoencoder", 1), "a1");
+    ck_assert_str_eq(model_text(dir, "policy", 1), "p1");
+    /* the same revert again (its episode computed again after a kill): nothing to do */
+    ck_assert_int_eq(dfq_rundir_keep_reverted("test", dir, 2), 0);
+    ck_assert_str_eq(model_text(dir, "autoencoder", 1), "a1");
+    ck_assert_str_eq(model_text(dir, "policy", 1), "p1");
+    ck_assert_str_eq(model_text(dir, "autoencoder", 2), "");
+    /* the next candidate of generation 2 reverted: its own K; a kill between its renames */
+    write_model(dir, "autoencoder", 0, "a2");
+    write_model(dir, "policy", 0, "p2");
+    ck_assert_int_eq(dfq_rundir_keep_reverted("test", dir, 2), 0);
+    ck_assert_str_eq(model_text(dir, "autoencoder", 2), "a2");
+    ck_assert_str_eq(model_text(dir, "policy", 2), "p2");
+    write_model(dir, "autoencoder", 3, "a3"); /* the autoencoder renamed, the policy not */
+    write_model(dir, "policy", 0, "p3");
+    ck_assert_int_eq(dfq_rundir_keep_reverted("test", dir, 2), 0);
+    ck_assert_str_eq(model_text(dir, "policy", 3), "p3");
+    ck_assert_str_eq(model_text(dir, "policy", 0), "");
+    ck_assert_str_eq(model_text(dir, "autoencoder", 4), "");
+    /* no candidate at all: an error */
+    ck_assert_int_eq(dfq_rundir_keep_reverted("test", models, 2), 1);
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "rm -r '%s'", dir);
+    ck_assert_int_eq(system(cmd), 0);
 }
 END_TEST
 
@@ -456,6 +539,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, curve_is_read_as_written);
     tcase_add_test(tc, changes_of_feature_space_are_read_as_marks);
     tcase_add_test(tc, change_columns_are_read_strictly_or_leniently);
+    tcase_add_test(tc, reverted_candidates_are_kept_again_after_a_kill);
     tcase_add_test(tc, code_box_is_exact_and_widened_to_draw);
     tcase_add_test(tc, value_function_of_a_collapsed_feature_space);
     tcase_add_test(tc, feature_space_needs_the_policys_images);

@@ -25,15 +25,17 @@ static int is_listed(const char *name, const char *const *names)
 }
 
 /* The first entries of an existing folder (only those named in own, when not NULL),
- * comma-separated, into buf; how many there are. */
+ * comma-separated, into buf; how many there are, or -1 (errno set) if the folder cannot be
+ * listed: a folder not seen into is not an empty one. */
 static int folder_entries(const char *dir, const char *const *own, char *buf, size_t size)
 {
     DIR *d = opendir(dir);
     int n = 0;
     buf[0] = '\0';
     if (!d)
-        return 0;
-    for (struct dirent *e; (e = readdir(d)) != NULL;) {
+        return -1;
+    struct dirent *e;
+    for (errno = 0; (e = readdir(d)) != NULL; errno = 0) {
         if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..") || (own && !is_listed(e->d_name, own)))
             continue;
         size_t used = strlen(buf);
@@ -43,8 +45,10 @@ static int folder_entries(const char *dir, const char *const *own, char *buf, si
             snprintf(buf + used, size - used, ", ...");
         n++;
     }
+    int err = errno;
     closedir(d);
-    return n;
+    errno = err;
+    return err ? -1 : n;
 }
 
 int dfq_rundir_check_writable(const char *program, const char *path)
@@ -76,13 +80,21 @@ int dfq_rundir_create(const char *program, const char *dir, const char *const *o
     if (mkdir(dir, 0755) != 0) {
         int err = errno;
         struct stat st;
-        if (err != EEXIST || stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
-            fprintf(stderr, "%s: cannot create %s: %s\n", program, dir,
-                    strerror(err));
+        if (err == EEXIST && stat(dir, &st) != 0)
+            err = errno; /* e.g. a dangling symbolic link */
+        else if (err == EEXIST && !S_ISDIR(st.st_mode))
+            err = ENOTDIR; /* a file of that name: "File exists" would not say why */
+        if (err != EEXIST) {
+            fprintf(stderr, "%s: cannot create %s: %s\n", program, dir, strerror(err));
             return 1;
         }
         char entries[512];
-        if (folder_entries(dir, own, entries, sizeof entries) > 0) {
+        int n = folder_entries(dir, own, entries, sizeof entries);
+        if (n < 0) {
+            fprintf(stderr, "%s: cannot list %s: %s\n", program, dir, strerror(errno));
+            return 1;
+        }
+        if (n > 0) {
             fprintf(stderr, "%s: %s already holds a run (%s): choose another folder or remove it\n",
                     program, dir, entries);
             return 2;
@@ -219,7 +231,25 @@ static int read_curve_header(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_chan
         c->marked = !strncmp(line + columns, DFQ_RUNDIR_CURVE_MARK_COLUMN, strlen(DFQ_RUNDIR_CURVE_MARK_COLUMN));
     else
         c->marked = strstr(line, DFQ_RUNDIR_CURVE_MARK_COLUMN) != NULL;
+    c->refit = c->marked && strstr(line, DFQ_RUNDIR_CURVE_MARK_COLUMN DFQ_RUNDIR_CURVE_REFIT_COLUMN) != NULL;
+    c->columns = 1;
+    for (const char *p = line; (p = strchr(p, ',')) != NULL; p++)
+        c->columns++;
     return 0;
+}
+
+/* 1 if the row `line` (its newline included) is `columns` numbers separated by commas. */
+static int numbers_row(const char *line, size_t columns)
+{
+    const char *p = line;
+    for (size_t k = 0; k < columns; k++) {
+        char *end;
+        strtod(p, &end);
+        if (end == p || *end != (k + 1 < columns ? ',' : '\n'))
+            return 0;
+        p = end + 1;
+    }
+    return *p == '\0';
 }
 
 int dfq_rundir_read_changes(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_changes *c)
@@ -229,31 +259,34 @@ int dfq_rundir_read_changes(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_chang
     char line[1024];
     size_t cap = 0, lines = 1;
     long before = 0;
+    c->whole = strict ? ftell(f) : 0;
     while (!rc && fgets(line, sizeof line, f)) {
         lines++;
-        if (strict && !strchr(line, '\n') && feof(f))
+        int ended = strchr(line, '\n') != NULL;
+        if (strict && !ended && feof(f))
             break; /* the row a kill cut */
-        dfq_rundir_change r = {0, 0, -1, 0};
+        dfq_rundir_change r = {0, 0, 0, 0};
         int missing = dfq_rundir_int_column(line, 1, &r.episode) || dfq_rundir_int_column(line, 5, &r.generation) ||
+                      dfq_rundir_int_column(line, 7, &r.transitions) ||
                       (c->marked && dfq_rundir_int_column(line, 10, &r.candidate));
-        if (dfq_rundir_int_column(line, 7, &r.transitions)) {
-            r.transitions = -1;
-            missing |= !strict; /* only the lenient read's marks of discarded candidates need it */
-        }
         if (missing && !strict)
             continue;
-        c->why = missing ? "a row without its episode, generation or candidate"
-                         : strict ? strict_refusal(c, &r, before) : NULL;
+        c->why = missing                          ? "a row without its episode, generation, transitions or candidate"
+                 : !strict                        ? NULL
+                 : !ended                         ? "a row too long, or not text"
+                 : !numbers_row(line, c->columns) ? "a row that is not a number for each column of the header"
+                                                  : strict_refusal(c, &r, before);
         if (c->why) {
             c->bad_line = lines;
             rc = DFQ_ERR_MALFORMED;
         } else if (!(rc = dfq_grow((void **)&c->rows, &cap, c->n + 1, 256, sizeof *c->rows))) {
             c->rows[c->n++] = r;
             before = r.generation;
+            c->whole = strict ? ftell(f) : 0;
         }
     }
-    if (!rc && ferror(f))
-        rc = DFQ_ERR_IO;
+    if (!rc && (ferror(f) || c->whole < 0))
+        rc = DFQ_ERR_IO; /* errno says why */
     if (rc) {
         dfq_free(c->rows);
         c->rows = NULL;
@@ -324,11 +357,15 @@ int dfq_rundir_keep_reverted(const char *program, const char *dir, int generatio
     int k = 1;
     while (!dfq_rundir_model_path(to, sizeof to, dir, kinds[0], generation, k) && stat(to, &st) == 0)
         k++;
+    /* a kill after this revert's renames, before its curve.csv row: the episode computed again
+     * (--resume) finds the candidate under the last K already, and finishes what is left */
+    if (k > 1 && !dfq_rundir_model_path(from, sizeof from, dir, kinds[0], generation, 0) && stat(from, &st) != 0)
+        k--;
     for (int i = 0; i < 2; i++) {
         if (dfq_rundir_model_path(from, sizeof from, dir, kinds[i], generation, 0) ||
             dfq_rundir_model_path(to, sizeof to, dir, kinds[i], generation, k))
             return dfq_rundir_fail(program, "cannot rename", from, DFQ_ERR_INVALID);
-        if (rename(from, to) != 0)
+        if (rename(from, to) != 0 && !(errno == ENOENT && stat(to, &st) == 0))
             return dfq_rundir_fail(program, "cannot rename", from, dfq_error_from_errno(errno));
     }
     return 0;

@@ -18,7 +18,8 @@
  * (a tool that writes into a folder of a script's). Prints one line on stderr and returns 2
  * (the command named the wrong folder: a usage error, as the launchers' rule) for "PROGRAM: DIR
  * already holds a run (ENTRY, ...): choose another folder or remove it", 1 for "PROGRAM:
- * cannot create DIR: REASON". */
+ * cannot create DIR: REASON" (a file DIR: "Not a directory") and for "PROGRAM: cannot list
+ * DIR: REASON" (an existing folder that cannot be read is not taken for an empty one). */
 int dfq_rundir_create(const char *program, const char *dir, const char *const *own);
 
 /* Checks before long work that the file path can be written at the end (by an atomic write
@@ -86,7 +87,7 @@ int dfq_rundir_int_column(const char *row, int col, long *v);
 typedef struct dfq_rundir_change {
     long episode;     /* column 1 */
     long generation;  /* column 5 */
-    long transitions; /* column 7; -1 where a strict read found none */
+    long transitions; /* column 7 */
     long candidate;   /* column 10, the candidate column; 0 in a curve without it */
 } dfq_rundir_change;
 
@@ -94,26 +95,29 @@ typedef struct dfq_rundir_changes {
     dfq_rundir_change *rows; /* [n], released with dfq_free() (NULL when n = 0) */
     size_t n;
     int marked;      /* the header has the candidate column */
+    int refit;       /* and the refit column right after it */
+    size_t columns;  /* the columns the header names */
+    long whole;      /* strict: the bytes of the header and the rows read (where a cut row starts) */
     size_t bad_line; /* DFQ_ERR_MALFORMED: the line refused (1: the header), */
     const char *why; /* and why ("the episodes do not count 1, 2, 3, ...") */
 } dfq_rundir_changes;
 
 /* How dfq_rundir_read_changes takes a curve.csv: leniently for pictures of any run (the
- * learning curve's marks), strictly for one whose changes are acted on again
- * (dfq-experiment --encoders-from). */
+ * learning curve's marks), strictly for one whose rows are acted on again (dfq-experiment
+ * --encoders-from, --resume). */
 typedef enum dfq_rundir_read_mode { DFQ_RUNDIR_LENIENT, DFQ_RUNDIR_STRICT } dfq_rundir_read_mode;
 
 /* Reads the change columns of curve.csv (of any writer: dfq-experiment's with the candidate
  * column, the agent's without) from f into *c. Lenient: the header is not checked, only
  * whether it names the candidate column; rows without an episode, generation, transitions
  * or (with that column) candidate are skipped (the header among them). Strict: the header
- * must start DFQ_RUNDIR_CURVE_COLUMNS, the candidate column right after it if any; a last row
- * a kill cut (no newline) is left out; every other row must have its episode, generation
- * and candidate, the episodes count 1, 2, 3, ..., the generation changes by at most one and
- * never below 0, and the candidate column matches the generation's change (1 up, -2 down, in
- * -2 .. 2); the first row that does not stops the read with DFQ_ERR_MALFORMED, c->bad_line
- * and c->why set. 0, DFQ_ERR_MALFORMED, DFQ_ERR_NOMEM or DFQ_ERR_IO (a read error); nothing
- * is held on failure. */
+ * must start DFQ_RUNDIR_CURVE_COLUMNS, the candidate column right after it if any; only a
+ * last row a kill cut (no newline) is left out (c->whole: where it starts); every other row,
+ * anywhere, must be a number for each column of the header, the episodes count 1, 2, 3, ...,
+ * the generation changes by at most one and never below 0, and the candidate column matches
+ * the generation's change (1 up, -2 down, in -2 .. 2); the first row that does not (a damaged
+ * file) stops the read with DFQ_ERR_MALFORMED, c->bad_line and c->why set. 0,
+ * DFQ_ERR_MALFORMED, DFQ_ERR_NOMEM or DFQ_ERR_IO (a read error); nothing is held on failure. */
 int dfq_rundir_read_changes(FILE *f, dfq_rundir_read_mode mode, dfq_rundir_changes *c);
 /* With --refit-growth (dfq_loop_config.refit_growth > 0) a new run's curve.csv has one more
  * column after the candidate: "refit", 1 if the update after the episode refitted the
@@ -144,7 +148,10 @@ int dfq_rundir_save_generation(const char *program, const char *dir, const dfq_l
 /* After a trial's revert of generation G: renames DIR/models/autoencoder-genG.dfq and
  * policy-genG.dfq to the ...-genG-revertedK.dfq names, K the first free one, so that the
  * reverted candidate survives the next candidate of generation G (dfq-experiment
- * --encoders-from replays it). 0, or prints "PROGRAM: cannot rename PATH: REASON" and 1. */
+ * --encoders-from replays it). Called again for the same revert (its episode computed again
+ * by --resume after a kill), it finishes the renames instead: no autoencoder-genG.dfq but a
+ * ...-revertedK one, K the last, is that revert's. 0, or prints "PROGRAM: cannot rename PATH:
+ * REASON" and 1. */
 int dfq_rundir_keep_reverted(const char *program, const char *dir, int generation);
 
 #endif
