@@ -119,6 +119,10 @@ if(TARGET dfq_daemon_common)
   # Issue 16: run folders refused or resumed, every failure named with its file and reason,
   # -h and --help without side effects (test_errors.sh; root: mount namespaces, setpriv).
   add_test(NAME errors COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_errors.sh ${CMAKE_BINARY_DIR})
+  # The tools check what they read and write before writing, keep what a user recorded and
+  # name each failure's file and reason (test_tool_files.sh; fast, no network).
+  add_test(NAME tool_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_tool_files.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(tool_files PROPERTIES LABELS unit TIMEOUT 120)
   # tools/dfq-combine's table (losses of a good policy, after a change or inside a generation)
   add_test(NAME combine COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_combine.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(combine PROPERTIES LABELS unit TIMEOUT 60)

@@ -240,8 +240,8 @@ int agent_random_policy(agent *a)
     return 0;
 }
 
-/* The random numbers (as dfq-experiment's), pi_0 or --model's policy, the curve and the
- * spool. 0, or the exit status. */
+/* The random numbers (as dfq-experiment's), pi_0 or --model's policy, the buses, then the
+ * curve and the spool (nothing is written before the buses exist). 0, or the exit status. */
 static int setup(agent *a)
 {
     a->pr.best = -1e9;
@@ -254,7 +254,9 @@ static int setup(agent *a)
     a->act_rng = dfq_rng_split(&base, 3);
     a->eval_rng = dfq_rng_split(&base, 4);
     a->num_actions = DFQ_WORLD_ACTIONS;
-    int rc = agent_random_policy(a);
+    int rc = agent_check_curve(a);
+    if (!rc)
+        rc = agent_random_policy(a);
     if (rc)
         return rc;
     a->inputs = dfq_policy_inputs(a->m.policy);
@@ -263,8 +265,6 @@ static int setup(agent *a)
     if (!a->ep.prev_pixels || !a->ep.pair)
         return 1;
     if (a->o.model && agent_start_model(a))
-        return 1;
-    if (agent_open_curve(a) || agent_open_spool(a))
         return 1;
     dfq_daemon_counters_init(&a->ctr);
     int sides = a->o.trainer_url ? SIDE_WORLD : SIDE_WORLD | SIDE_TRAINER;
@@ -287,6 +287,8 @@ static int setup(agent *a)
         }
         a->eval_w = &a->eval_w_own;
     }
+    if (agent_open_curve(a) || agent_open_spool(a))
+        return 1;
     if (dfq_daemon_install_signals() != 0) {
         fprintf(stderr, PROGRAM ": cannot install signal handlers\n");
         return 1;

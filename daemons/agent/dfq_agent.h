@@ -226,6 +226,7 @@ const dfq_task *agent_task_scoring(agent *a, const agent_world *w);
 void agent_task_free(agent *a);
 
 /* dfq_agent_report.c */
+int agent_check_curve(const agent *a);
 int agent_open_curve(agent *a);
 void agent_report_evaluation(agent *a, const dfq_eval_result *score);
 void agent_report_episode(agent *a, double now);

@@ -58,7 +58,9 @@ static const dfq_opt agent_opts[] = {
                          "run's models/policy-genG.dfq) instead of the random policy"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, seed, "seed", 0, 2147483647, "S", "exploration and evaluation random numbers"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, threads, "threads", 0, 256, "N", "encoder threads"),
-    DFQ_OPT_STRING_ENTRY(O, curve, "curve", "FILE", "write the learning curve as CSV (one line per evaluation)"),
+    DFQ_OPT_STRING_ENTRY(O, curve, "curve", "FILE",
+                         "write the learning curve as CSV (one line per evaluation); a FILE\n"
+                         "that holds one already is refused unless --resume"),
     DFQ_OPT_CUSTOM_ENTRY(O, stop_at, "stop-at", parse_stop_at, format_stop_at, "R",
                          "stop once an evaluation reaches R (e.g. -5.1; none: never)"),
     DFQ_OPT_STRING_ENTRY(O, world, "world", "NAME",

@@ -1,5 +1,5 @@
 /* dfq_agent_report.c: what the agent writes for people: curve.csv (one line per evaluation;
- * --resume appends after the last episode it holds), the progress line of every episode and
+ * --resume appends after the last episode it holds, without it an existing one is refused), the progress line of every episode and
  * the summary at the end (results, times, counters, step latency, CPU time). */
 #include <errno.h>
 #include <inttypes.h>
@@ -12,6 +12,16 @@
 #include "dfq_error.h"
 #include "dfq_rundir.h"
 #include "dfq_train.h"
+
+/* --curve FILE before anything is opened: without --resume an existing curve that holds
+ * anything is refused, so that a new run never overwrites one (--resume continues it). 0, or
+ * 2 (the command named the wrong file: a usage error) with the reason printed. */
+int agent_check_curve(const agent *a)
+{
+    if (!a->o.curve || a->o.resume)
+        return 0;
+    return dfq_rundir_refuse_existing(PROGRAM, a->o.curve, "--resume continues it, or choose another --curve");
+}
 
 /* --curve FILE: created, or with --resume opened for appending after its last episode (the
  * episode count goes on from there). 0, or 1 with the reason printed. */

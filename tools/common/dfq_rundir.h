@@ -26,6 +26,14 @@ int dfq_rundir_create(const char *program, const char *dir, const char *const *o
  * "PROGRAM: cannot write PATH: REASON" and returns 1. Leaves nothing behind. */
 int dfq_rundir_check_writable(const char *program, const char *path);
 
+/* Before anything is written: an output file that exists and holds anything is refused, so
+ * that nothing a user recorded is overwritten (an empty file, a missing one or a folder is
+ * left to the writer, which names its reason). 0, or prints "PROGRAM: PATH exists already (N
+ * bytes): HINT" (HINT e.g. "choose another --out or remove it") and returns 2: the command
+ * named the wrong file, a usage error as for a folder that holds a run. Leaves the file as it
+ * is. */
+int dfq_rundir_refuse_existing(const char *program, const char *path, const char *hint);
+
 /* Prints "PROGRAM: WHAT PATH: MESSAGE" for a failed lib/ call rc (dfq_strerror) and returns 1. */
 int dfq_rundir_fail(const char *program, const char *what, const char *path, int rc);
 

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# test_tool_files.sh: the tools and daemons check what they read and what they write before
+# they write anything, never overwrite what a user recorded, and name the file and the
+# operating system's reason of a failure:
+#   - dfq-agent: a --curve that holds a curve is refused without --resume (exit 2) and left
+#     as it was; the curve and the spool are opened only once the buses exist;
+# Usage: test_tool_files.sh BUILD_DIR
+set -u
+build=$(cd "$1" && pwd)
+root=$(cd "$(dirname "$0")/.." && pwd)
+# shellcheck source=shell_check.sh
+. "$root/tests/shell_check.sh"
+agent=$build/daemons/agent/dfq-agent
+nobus=(--lcm-url bogus://) # an LCM instance that cannot be made: the agent fails at its buses
+
+# ---- dfq-agent --curve ----
+printf '%s\n' "episode,eval_reward" "1,-20" "2,-18" > "$tmp/curve.csv"
+cp "$tmp/curve.csv" "$tmp/curve.orig"
+expect 2 "$tmp/curve.csv exists already" "--resume continues it" -- \
+  "$agent" "${nobus[@]}" --curve "$tmp/curve.csv" --spool "$tmp/spool.lcmlog"
+cmp -s "$tmp/curve.csv" "$tmp/curve.orig" || fail "dfq-agent without --resume changed an existing curve"
+[ ! -e "$tmp/spool.lcmlog" ] || fail "dfq-agent refused its --curve but made its --spool"
+expect 1 "cannot create the LCM instance" -- "$agent" "${nobus[@]}" --curve "$tmp/curve.csv" --resume
+cmp -s "$tmp/curve.csv" "$tmp/curve.orig" || fail "dfq-agent --resume that failed at its buses changed the curve"
+expect 1 "cannot create the LCM instance" -- "$agent" "${nobus[@]}" --curve "$tmp/new.csv" --spool "$tmp/spool.lcmlog"
+[ ! -e "$tmp/new.csv" ] && [ ! -e "$tmp/spool.lcmlog" ] ||
+  fail "dfq-agent wrote its curve or spool before its buses existed: $(ls "$tmp")"
+: > "$tmp/empty.csv" # an empty file holds no curve: it is used
+expect 1 "cannot create the LCM instance" -- "$agent" "${nobus[@]}" --curve "$tmp/empty.csv"
+echo "dfq-agent: an existing curve kept"
+
+finish
