@@ -4,6 +4,7 @@
 # operating system's reason of a failure:
 #   - dfq-agent: a --curve that holds a curve is refused without --resume (exit 2) and left
 #     as it was; the curve and the spool are opened only once the buses exist;
+#   - dfq-dataset: an existing --out is refused, --png-dir is checked before --out is opened;
 # Usage: test_tool_files.sh BUILD_DIR
 set -u
 build=$(cd "$1" && pwd)
@@ -11,6 +12,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 # shellcheck source=shell_check.sh
 . "$root/tests/shell_check.sh"
 agent=$build/daemons/agent/dfq-agent
+dataset=$build/tools/dfq-dataset
 nobus=(--lcm-url bogus://) # an LCM instance that cannot be made: the agent fails at its buses
 
 # ---- dfq-agent --curve ----
@@ -28,5 +30,19 @@ expect 1 "cannot create the LCM instance" -- "$agent" "${nobus[@]}" --curve "$tm
 : > "$tmp/empty.csv" # an empty file holds no curve: it is used
 expect 1 "cannot create the LCM instance" -- "$agent" "${nobus[@]}" --curve "$tmp/empty.csv"
 echo "dfq-agent: an existing curve kept"
+
+# ---- dfq-dataset: both outputs checked first ----
+echo precious > "$tmp/x.lcmlog"
+expect 2 "$tmp/x.lcmlog exists already" -- "$dataset" --out "$tmp/x.lcmlog" --count 5
+[ "$(cat "$tmp/x.lcmlog")" = precious ] || fail "dfq-dataset overwrote an existing --out"
+expect 1 "cannot create $tmp/none/d: No such file or directory" -- \
+  "$dataset" --out "$tmp/y.lcmlog" --count 5 --png-dir "$tmp/none/d"
+echo x > "$tmp/afile"
+expect 1 "cannot create $tmp/afile: File exists" -- "$dataset" --out "$tmp/y.lcmlog" --count 5 --png-dir "$tmp/afile"
+[ ! -e "$tmp/y.lcmlog" ] || fail "dfq-dataset wrote --out before it found --png-dir unusable"
+"$dataset" --out "$tmp/obs.lcmlog" --count 20 --png-dir "$tmp/png" --png-count 2 > /dev/null 2>&1 ||
+  fail "dfq-dataset into a new --out and --png-dir"
+[ "$(ls "$tmp/png" | wc -l)" -eq 4 ] || fail "dfq-dataset wrote $(ls "$tmp/png" | wc -l) PNGs, want 4"
+echo "dfq-dataset: outputs checked before either is written"
 
 finish

@@ -19,7 +19,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <time.h>
 
 #include "dfq_channels.h"
@@ -29,6 +28,7 @@
 #include "dfq_obslog.h"
 #include "dfq_options.h"
 #include "dfq_png.h"
+#include "dfq_rundir.h"
 #include "dfq_world.h"
 
 typedef struct dataset_options {
@@ -40,7 +40,7 @@ typedef struct dataset_options {
 
 #define S dataset_options
 static const dfq_opt dataset_table[] = {
-    DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE", "the LCM log to write (required)"),
+    DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE", "the LCM log to write (required; an existing one is refused)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, count, "count", 1, 100000000, "N",
                       "number of images (6200: 3100 training + 3100 testing)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, S, sigma, "noise", 0, 10, "SIGMA",
@@ -52,7 +52,8 @@ static const dfq_opt dataset_table[] = {
                       "image height in pixels"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, ppm, "ppm", 1, 1000, "P", "pixels per metre"),
     DFQ_OPT_STRING_ENTRY(S, png_dir, "png-dir", "DIR",
-                         "also write PNGs of a few observations, noisy and noise-free"),
+                         "also write PNGs of a few observations, noisy and noise-free, into\n"
+                         "this new folder (an existing one must be empty)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, png_count, "png-count", 1, 1000, "K",
                       "how many observations get PNGs (spread over the set)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, png_scale, "png-scale", 1, 64, "S",
@@ -93,8 +94,8 @@ static int *free_positions(long width, long height, long ppm, size_t *npos)
     return pos;
 }
 
-/* Renders o->count observations into the log o->out (and PNGs): 0, or 1 or 2 with the
- * reason on stderr. */
+/* Renders o->count observations into the new log o->out (and PNGs into the new folder
+ * o->png_dir): 0, or 1 or 2 with the reason on stderr. */
 static int make_dataset(const dataset_options *o)
 {
     const char *out = o->out, *png_dir = o->png_dir;
@@ -115,8 +116,19 @@ static int make_dataset(const dataset_options *o)
         return 2;
     }
 
+    /* both outputs checked before either is made: an existing log is never overwritten,
+     * --png-dir is a new (or empty) folder */
+    int rc = dfq_rundir_refuse_existing("dfq-dataset", out, "choose another --out or remove it");
+    if (!rc)
+        rc = dfq_rundir_check_writable("dfq-dataset", out);
+    if (!rc && png_dir)
+        rc = dfq_rundir_create("dfq-dataset", png_dir, NULL);
+    if (rc) {
+        free(pos);
+        return rc;
+    }
     dfq_gl_render *gl = NULL;
-    int rc = dfq_gl_render_create((int)width, (int)height, (int)ppm, &gl);
+    rc = dfq_gl_render_create((int)width, (int)height, (int)ppm, &gl);
     if (rc) {
         fprintf(stderr, "dfq-dataset: cannot create the renderer (%s): %s\n", dfq_gl_backend_chosen(),
                 dfq_strerror(rc));
@@ -130,11 +142,6 @@ static int make_dataset(const dataset_options *o)
         dfq_gl_render_destroy(gl);
         free(pos);
         return 1;
-    }
-    if (png_dir && mkdir(png_dir, 0777) != 0 && errno != EEXIST) {
-        fprintf(stderr, "dfq-dataset: cannot create %s: %s\n", png_dir, strerror(errno));
-        png_dir = NULL;
-        rc = 1;
     }
     dfq_rng base, noise;
     dfq_rng_seed(&base, seed);
