@@ -5,6 +5,7 @@
 #   - dfq-agent: a --curve that holds a curve is refused without --resume (exit 2) and left
 #     as it was; the curve and the spool are opened only once the buses exist;
 #   - dfq-dataset: an existing --out is refused, --png-dir is checked before --out is opened;
+#   - dfq-video: a truncated log is refused as dfq-train-ae refuses it, --out checked first.
 # Usage: test_tool_files.sh BUILD_DIR
 set -u
 build=$(cd "$1" && pwd)
@@ -13,6 +14,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 . "$root/tests/shell_check.sh"
 agent=$build/daemons/agent/dfq-agent
 dataset=$build/tools/dfq-dataset
+video=$build/tools/dfq-video
 nobus=(--lcm-url bogus://) # an LCM instance that cannot be made: the agent fails at its buses
 
 # ---- dfq-agent --curve ----
@@ -44,5 +46,16 @@ expect 1 "cannot create $tmp/afile: File exists" -- "$dataset" --out "$tmp/y.lcm
   fail "dfq-dataset into a new --out and --png-dir"
 [ "$(ls "$tmp/png" | wc -l)" -eq 4 ] || fail "dfq-dataset wrote $(ls "$tmp/png" | wc -l) PNGs, want 4"
 echo "dfq-dataset: outputs checked before either is written"
+
+# ---- dfq-video: a damaged log refused, --out checked ----
+head -c 3000 "$tmp/obs.lcmlog" > "$tmp/trunc.lcmlog"
+if [ -x "$video" ]; then
+  expect 1 "$tmp/trunc.lcmlog is damaged: 954 bytes in 1 region" -- "$video" --log "$tmp/trunc.lcmlog" --out "$tmp/t.avi"
+  [ ! -e "$tmp/t.avi" ] || fail "dfq-video wrote a video of a damaged log"
+  expect 1 "cannot write $tmp/none/x.avi: No such file or directory" -- "$video" --log "$tmp/obs.lcmlog" --out "$tmp/none/x.avi"
+  "$video" --log "$tmp/obs.lcmlog" --out "$tmp/v.avi" > "$tmp/video.out" 2>&1 || fail "dfq-video: $(cat "$tmp/video.out")"
+  grep -q "20 frames" "$tmp/video.out" || fail "dfq-video: $(cat "$tmp/video.out")"
+  echo "dfq-video: a damaged log refused"
+fi
 
 finish

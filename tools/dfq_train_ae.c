@@ -85,26 +85,6 @@ static int on_progress(void *user, const dfq_train_progress *p)
     return interrupted;
 }
 
-/* Reads the observations of an LCM log for training or testing; a file that cannot be read or
- * holds bytes in no whole event (truncated, corrupt) is refused with its reason. 0 or 1. */
-static int read_log(const char *path, dfq_obslog *log)
-{
-    int rc = dfq_obslog_read(path, NULL, log);
-    if (rc) {
-        fprintf(stderr, PROGRAM ": cannot read observations from %s: %s\n", path, dfq_strerror(rc));
-        return 1;
-    }
-    if (log->damaged_bytes) {
-        fprintf(stderr, PROGRAM ": %s is damaged: %zu bytes in %zu region%s are no whole LCM event "
-                        "(a truncated or corrupt log; %zu whole observations besides them)\n",
-                path, log->damaged_bytes, log->damaged_regions, log->damaged_regions == 1 ? "" : "s",
-                log->count);
-        dfq_obslog_free(log);
-        return 1;
-    }
-    return 0;
-}
-
 static float *to_floats(const uint8_t *pixels, size_t n)
 {
     float *x = dfq_alloc(n * sizeof *x);
@@ -265,7 +245,7 @@ static int train(train_options *o)
 
     dfq_obslog train_log, test_log;
     memset(&test_log, 0, sizeof test_log);
-    if (read_log(data, &train_log)) {
+    if (dfq_obslog_read_whole(PROGRAM, data, NULL, &train_log)) {
         dfq_net_destroy(ae);
         return 1;
     }
@@ -291,7 +271,7 @@ static int train(train_options *o)
     float *x_train = to_floats(train_log.pixels, n_train * n), *x_test = NULL;
     size_t n_test = 0;
     if (test) {
-        if (read_log(test, &test_log))
+        if (dfq_obslog_read_whole(PROGRAM, test, NULL, &test_log))
             return 1;
         if ((size_t)test_log.width * (size_t)test_log.height != n) {
             fprintf(stderr, PROGRAM ": %s holds %dx%d images, %s %dx%d\n", test, test_log.width,

@@ -8,9 +8,9 @@
 
 #include "dfq_capture.h"
 #include "dfq_cli.h"
-#include "dfq_error.h"
 #include "dfq_obslog.h"
 #include "dfq_options.h"
+#include "dfq_rundir.h"
 
 #define PROGRAM "dfq-video"
 
@@ -32,19 +32,17 @@ static const dfq_opt video_table[] = {
 };
 #undef S
 
-/* Writes the video of o->log into o->out: 0, or 1 with the reason on stderr. */
+/* Writes the video of o->log into o->out (checked writable first; a damaged log is refused,
+ * as dfq-train-ae refuses it): 0, or 1 with the reason on stderr. */
 static int write_video(const video_options *o)
 {
     const char *logp = o->log, *out = o->out, *channel = o->channel, *fourcc = o->fourcc;
     const double fps = o->fps;
     const long scale = o->scale;
     dfq_obslog log;
-    int rc = dfq_obslog_read(logp, channel, &log);
-    if (rc) {
-        fprintf(stderr, PROGRAM ": %s: %s\n", logp, dfq_strerror(rc));
-        dfq_obslog_free(&log);
+    if (dfq_rundir_check_writable(PROGRAM, out) || dfq_obslog_read_whole(PROGRAM, logp, channel, &log))
         return 1;
-    }
+    int rc = 0;
     const int w = log.width * (int)scale, h = log.height * (int)scale;
     uint8_t *frame = malloc((size_t)w * (size_t)h);
     dfq_video_writer *vw = NULL;

@@ -115,6 +115,24 @@ int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out)
     return rc;
 }
 
+int dfq_obslog_read_whole(const char *program, const char *path, const char *channel, dfq_obslog *out)
+{
+    int rc = dfq_obslog_read(path, channel, out);
+    if (rc) {
+        fprintf(stderr, "%s: cannot read observations from %s: %s\n", program, path, dfq_strerror(rc));
+        return 1;
+    }
+    if (out->damaged_bytes) {
+        fprintf(stderr, "%s: %s is damaged: %zu bytes in %zu region%s are no whole LCM event "
+                        "(a truncated or corrupt log; %zu whole observations besides them)\n",
+                program, path, out->damaged_bytes, out->damaged_regions, out->damaged_regions == 1 ? "" : "s",
+                out->count);
+        dfq_obslog_free(out);
+        return 1;
+    }
+    return 0;
+}
+
 void dfq_obslog_free(dfq_obslog *log)
 {
     if (!log)

@@ -27,6 +27,11 @@ typedef struct dfq_obslog {
  * DFQ_ERR_NOMEM. *out is always initialised, also on failure (the counts
  * are kept), so dfq_obslog_free(out) is always safe. */
 int dfq_obslog_read(const char *path, const char *channel, dfq_obslog *out);
+/* dfq_obslog_read for a tool that needs every observation of the log: a file that cannot be
+ * read or holds bytes in no whole event (truncated, corrupt) is refused. 0, or prints
+ * "PROGRAM: cannot read observations from PATH: REASON" or "PROGRAM: PATH is damaged: N bytes
+ * in R regions are no whole LCM event (...)" on stderr and returns 1 (*out freed). */
+int dfq_obslog_read_whole(const char *program, const char *path, const char *channel, dfq_obslog *out);
 /* Frees the arrays of a log filled by dfq_obslog_read and zeroes it; NULL is allowed. */
 void dfq_obslog_free(dfq_obslog *log);
 
