@@ -5,7 +5,9 @@
 #   - dfq-agent: a --curve that holds a curve is refused without --resume (exit 2) and left
 #     as it was; the curve and the spool are opened only once the buses exist;
 #   - dfq-dataset: an existing --out is refused, --png-dir is checked before --out is opened;
-#   - dfq-video: a truncated log is refused as dfq-train-ae refuses it, --out checked first.
+#   - dfq-video: a truncated log is refused as dfq-train-ae refuses it, --out checked first;
+#   - dfq-run-report, dfq-camera-report: missing and unreadable inputs and unwritable folders
+#     named with the reason; nothing written without a curve.
 # Usage: test_tool_files.sh BUILD_DIR
 set -u
 build=$(cd "$1" && pwd)
@@ -15,6 +17,8 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 agent=$build/daemons/agent/dfq-agent
 dataset=$build/tools/dfq-dataset
 video=$build/tools/dfq-video
+run_report=$build/tools/dfq-run-report
+camera_report=$build/tools/dfq-camera-report
 nobus=(--lcm-url bogus://) # an LCM instance that cannot be made: the agent fails at its buses
 
 # ---- dfq-agent --curve ----
@@ -57,5 +61,26 @@ if [ -x "$video" ]; then
   grep -q "20 frames" "$tmp/video.out" || fail "dfq-video: $(cat "$tmp/video.out")"
   echo "dfq-video: a damaged log refused"
 fi
+
+# ---- the reports: inputs first, their reasons and paths ----
+"$build/tools/dfq-experiment" --out "$tmp/exp" --episodes 3 --first-training 40 --pretrain-epochs 2 \
+  --pretrain-epochs-local 2 --finetune-epochs 2 --threads 1 --topology 30x30,20,2 > /dev/null 2>&1 || fail "dfq-experiment"
+mkdir -p "$tmp/r1/models" && cp "$tmp/exp/curve.csv" "$tmp/r1/" && cp "$tmp/exp/models/policy-gen1.dfq" "$tmp/r1/models/latest.dfq"
+expect 1 "$tmp/r1/transitions.lcmlog: No such file or directory" -- "$run_report" --run "$tmp/r1"
+[ -s "$tmp/r1/learning_curve.png" ] || fail "dfq-run-report drew no learning curve of a run without its log"
+echo garbage > "$tmp/r1/transitions.lcmlog"
+expect 1 "$tmp/r1/transitions.lcmlog: not an LCM event log" -- "$run_report" --run "$tmp/r1"
+mkdir "$tmp/e1"
+expect 1 "$tmp/e1/curve.csv: No such file or directory" -- "$run_report" --run "$tmp/e1"
+expect 1 "$tmp/e1/curve.csv: No such file or directory" -- "$camera_report" --run "$tmp/e1"
+[ -z "$(ls -A "$tmp/e1")" ] || fail "a report on an empty folder wrote $(ls -A "$tmp/e1")"
+mkdir "$tmp/c1" && cp "$tmp/exp/curve.csv" "$tmp/c1/"
+expect 1 "no images from $tmp/none.lcmlog: No such file or directory" -- "$camera_report" --run "$tmp/c1" --log "$tmp/none.lcmlog"
+if [ "$(id -u)" = 0 ] && command -v setpriv > /dev/null; then # a folder the report may not write in
+  mkdir -m 755 "$tmp/ro" && cp "$tmp/exp/curve.csv" "$tmp/ro/" && chmod 555 "$tmp/ro" && chmod 755 "$tmp"
+  expect 1 "cannot write $tmp/ro/learning_curve.png: Permission denied" -- \
+    setpriv --reuid 65534 --regid 65534 --clear-groups "$run_report" --run "$tmp/ro"
+fi
+echo "the reports: their inputs read first, every failure named"
 
 finish

@@ -93,15 +93,21 @@ static int on_event(void *user, const dfq_eventlog_event *ev)
 }
 
 /* Every episode's first image and every successor image of the transitions in the log (read
- * through the hardened scanner: damage is skipped and said). */
+ * through the hardened scanner: damage is skipped and said). 0, or 1 with "PROGRAM: no images
+ * from PATH: REASON" printed. */
 static int read_log(const char *path, images *im, size_t *transitions)
 {
     log_reader r = {im, transitions};
     dfq_eventlog_report rep;
     int rc = dfq_eventlog_scan(path, on_event, &r, &rep);
+    int err = errno; /* the scanner's reason for DFQ_ERR_IO */
     if (!rc || rc == DFQ_ERR_NOT_A_LOG)
         dfq_eventlog_describe(stderr, PROGRAM, path, &rep, NULL);
-    return rc;
+    if (!rc && im->n)
+        return 0;
+    fprintf(stderr, PROGRAM ": no images from %s: %s\n", path,
+            !rc ? "no transitions" : rc == DFQ_ERR_IO ? strerror(err) : dfq_strerror(rc));
+    return 1;
 }
 
 /* The feature space and value function of the model on (an even subsample of) the stored
@@ -192,24 +198,15 @@ int main(int argc, char **argv)
         o.log = lpath;
     if (!o.curve && dfq_rundir_join(cpath, sizeof cpath, o.run, "curve.csv") == 0)
         o.curve = cpath;
-    int status = 0;
-
+    /* every input read and the outputs checked before anything is written: without the
+     * curve nothing is; without the model or the log the curve and the summary are */
     double *ex = NULL, *ey = NULL;
     size_t ne = 0;
-    dfq_plot_mark *marks = NULL; /* the changes of feature space (none if they cannot be read) */
-    size_t nmarks = 0;
-    rc = dfq_report_read_curve(o.curve, &ex, &ey, &ne);
-    if (!rc && ne && !dfq_rundir_join(path, sizeof path, o.run, "updates.csv"))
-        dfq_report_read_marks(o.curve, path, &marks, &nmarks);
-    if (!rc && ne && !dfq_rundir_join(path, sizeof path, o.run, "learning_curve.png"))
-        rc = dfq_report_learning_curve(path, dfq_task_maze(), ex, ey, ne, marks, nmarks,
-                                       "DFQ on 80x60 camera images of the screen");
-    dfq_free(marks);
-    if (rc || !ne) {
-        fprintf(stderr, PROGRAM ": %s: %s\n", o.curve, rc ? dfq_strerror(rc) : "no evaluations");
-        status = 1;
+    int status = 0;
+    if (dfq_report_begin(PROGRAM, o.run, o.curve, &ex, &ey, &ne)) {
+        dfq_opts_free(&parsed);
+        return 1;
     }
-
     uint8_t *buf = NULL;
     size_t len = 0;
     dfq_policy *policy = NULL;
@@ -224,11 +221,19 @@ int main(int argc, char **argv)
     }
     images im = {0};
     size_t transitions = 0;
-    int lrc = read_log(o.log, &im, &transitions);
-    if (lrc || !im.n) {
-        fprintf(stderr, PROGRAM ": no images from %s: %s\n", o.log, lrc ? dfq_strerror(lrc) : "no transitions");
+    status |= read_log(o.log, &im, &transitions);
+
+    dfq_plot_mark *marks = NULL; /* the changes of feature space (none if they cannot be read) */
+    size_t nmarks = 0;
+    if (!dfq_rundir_join(path, sizeof path, o.run, "updates.csv"))
+        dfq_report_read_marks(o.curve, path, &marks, &nmarks);
+    if (!dfq_rundir_join(path, sizeof path, o.run, "learning_curve.png") &&
+        (rc = dfq_report_learning_curve(path, dfq_task_maze(), ex, ey, ne, marks, nmarks,
+                                        "DFQ on 80x60 camera images of the screen"))) {
+        fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
         status = 1;
     }
+    dfq_free(marks);
     if (policy && im.n && dfq_policy_inputs(policy) != im.pixels) {
         fprintf(stderr, PROGRAM ": the model takes %zu pixels, the log's images have %zu\n",
                 dfq_policy_inputs(policy), im.pixels);

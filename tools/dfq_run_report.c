@@ -182,29 +182,42 @@ static int on_event(void *user, const dfq_eventlog_event *ev)
     return c->rc;
 }
 
-/* The codes, states and task of the observations in the trainer's log (c->rc: why not). */
-static void scan_log(const options *o, dfq_policy *policy, codes *c)
+/* The codes, states and task of the observations in the trainer's log. 0, or 1 (c->rc says
+ * why) with "PROGRAM: DIR/transitions.lcmlog: REASON" printed. */
+static int scan_log(const options *o, dfq_policy *policy, codes *c)
 {
     char path[4096];
     *c = (codes){.policy = policy, .pixels = dfq_policy_inputs(policy), .d = dfq_policy_code_size(policy),
                  .cap = 1024, .maze = 1, .name_ptrs = {"x", "y"}};
     dfq_report_states_init(&c->states, 2, c->name_ptrs);
+    dfq_rundir_join(path, sizeof path, o->run, "transitions.lcmlog");
     if (c->pixels > sizeof c->last) {
         c->rc = DFQ_ERR_SIZE;
-        return;
+        fprintf(stderr, PROGRAM ": %s: images of %zu pixels: %s\n", path, c->pixels, dfq_strerror(c->rc));
+        return 1;
     }
     c->batch = malloc(c->cap * c->pixels);
-    dfq_rundir_join(path, sizeof path, o->run, "transitions.lcmlog");
     int rc = c->batch ? dfq_eventlog_scan(path, on_event, c, NULL) : DFQ_ERR_NOMEM;
+    int err = errno; /* the scanner's reason for DFQ_ERR_IO */
     flush_batch(c);
     free(c->batch);
     c->batch = NULL;
     if (rc && !c->rc)
         c->rc = rc;
+    else if (!c->rc && !c->encoded)
+        c->rc = DFQ_ERR_EMPTY;
+    if (!c->rc)
+        return 0;
+    if (c->rc == DFQ_ERR_EMPTY)
+        fprintf(stderr, PROGRAM ": %s holds no transitions to draw the model's pictures from\n", path);
+    else
+        fprintf(stderr, PROGRAM ": %s: %s\n", path, c->rc == DFQ_ERR_IO ? strerror(err) : dfq_strerror(c->rc));
+    return 1;
 }
 
 /* The maze's pictures: the feature space of one noisy image of every position, and the value
- * function over the codes of every observation in the trainer's log (c). 0 or 1. */
+ * function over the codes of every observation in the trainer's log (c; not if it could not
+ * be read). 0 or 1. */
 static int maze_pictures(const options *o, dfq_policy *policy, const codes *c, int generation)
 {
     char path[4096], csv[4096], text[256];
@@ -220,17 +233,14 @@ static int maze_pictures(const options *o, dfq_policy *policy, const codes *c, i
         failed = 1;
     }
     const dfq_approx *q = dfq_policy_qfunction(policy);
-    if (q && c->d == 2 && c->pixels <= sizeof c->last) {
+    if (q && c->d == 2 && !c->rc) {
         float lo[2], hi[2];
-        rc = c->rc ? c->rc : !c->encoded ? DFQ_ERR_EMPTY : 0;
         dfq_report_code_box(c->z, c->encoded, lo, hi);
         snprintf(text, sizeof text, "state value, generation %d", generation);
         dfq_rundir_join(path, sizeof path, o->run, "value_function.png");
         dfq_rundir_join(csv, sizeof csv, o->run, "value_function.csv");
-        if (!rc)
-            rc = dfq_report_value_function(q, lo, hi, 100, text, csv, path);
-        if (rc) {
-            fprintf(stderr, PROGRAM ": value function: %s\n", dfq_strerror(rc));
+        if ((rc = dfq_report_value_function(q, lo, hi, 100, text, csv, path))) {
+            fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
             failed = 1;
         }
     }
@@ -257,11 +267,11 @@ static int write_model_pictures(const options *o)
         return 1;
     }
     codes c;
-    scan_log(o, policy, &c);
+    failed = scan_log(o, policy, &c);
     if (c.maze)
-        failed = maze_pictures(o, policy, &c, generation);
-    else {
-        rc = c.rc ? c.rc : c.encoded != c.states.n ? DFQ_ERR_STATE : 0;
+        failed |= maze_pictures(o, policy, &c, generation);
+    else if (!failed) {
+        rc = c.encoded != c.states.n ? DFQ_ERR_STATE : 0;
         if (!rc)
             rc = dfq_report_task_pictures(o->run, &c.states, c.z, c.d, dfq_policy_qfunction(policy), generation);
         if (rc) {
@@ -315,6 +325,28 @@ static int write_summary(const char *run, const double *ex, const double *ey, si
     return failed;
 }
 
+/* learning_curve.png of the curve's evaluations (ex, ey [ne]), the changes of feature space
+ * marked (from curve.csv and updates.csv). 0 or 1 (message printed). */
+static int write_learning_curve(const options *o, const double *ex, const double *ey, size_t ne)
+{
+    char path[4096], updates[4096], text[256];
+    dfq_plot_mark *marks = NULL;
+    size_t nmarks = 0;
+    dfq_rundir_join(path, sizeof path, o->run, "curve.csv");
+    dfq_rundir_join(updates, sizeof updates, o->run, "updates.csv");
+    int rc = dfq_report_read_marks(path, updates, &marks, &nmarks), failed = 0;
+    if (rc)
+        fprintf(stderr, PROGRAM ": %s: %s (drawn without its changes of feature space)\n", path, dfq_strerror(rc));
+    snprintf(text, sizeof text, "DFQ through the daemons, sigma %.2f, seed %ld", o->noise, o->seed);
+    dfq_rundir_join(path, sizeof path, o->run, "learning_curve.png");
+    if ((rc = dfq_report_learning_curve(path, dfq_task_maze(), ex, ey, ne, marks, nmarks, o->title ? o->title : text))) {
+        fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
+        failed = 1;
+    }
+    dfq_free(marks);
+    return failed;
+}
+
 int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, PROGRAM);
@@ -324,34 +356,17 @@ int main(int argc, char **argv)
                               argc, argv);
     if (rc)
         return rc < 0 ? 0 : rc;
-    char path[4096], text[256];
-    int failed = 0;
+    char path[4096];
     double *ex = NULL, *ey = NULL;
     size_t ne = 0;
+    /* the curve read and the outputs checked before anything is written */
     dfq_rundir_join(path, sizeof path, o.run, "curve.csv");
-    rc = dfq_report_read_curve(path, &ex, &ey, &ne);
-    if (rc || !ne) {
-        fprintf(stderr, PROGRAM ": %s: %s\n", path, rc ? dfq_strerror(rc) : "no evaluations");
-        failed = 1;
-    } else {
-        dfq_plot_mark *marks = NULL; /* the changes of feature space */
-        size_t nmarks = 0;
-        char updates[4096];
-        dfq_rundir_join(updates, sizeof updates, o.run, "updates.csv");
-        if ((rc = dfq_report_read_marks(path, updates, &marks, &nmarks)))
-            fprintf(stderr, PROGRAM ": %s: %s (drawn without its changes of feature space)\n", path,
-                    dfq_strerror(rc));
-        snprintf(text, sizeof text, "DFQ through the daemons, sigma %.2f, seed %ld", o.noise, o.seed);
-        dfq_rundir_join(path, sizeof path, o.run, "learning_curve.png");
-        if ((rc = dfq_report_learning_curve(path, dfq_task_maze(), ex, ey, ne, marks, nmarks,
-                                            o.title ? o.title : text))) {
-            fprintf(stderr, PROGRAM ": %s: %s\n", path, dfq_strerror(rc));
-            failed = 1;
-        }
-        dfq_free(marks);
+    int failed = dfq_report_begin(PROGRAM, o.run, path, &ex, &ey, &ne);
+    if (!failed) {
+        failed = write_learning_curve(&o, ex, ey, ne);
+        failed |= write_model_pictures(&o);
+        failed |= write_summary(o.run, ex, ey, ne);
     }
-    failed |= write_model_pictures(&o);
-    failed |= write_summary(o.run, ex, ey, ne);
     dfq_free(ex);
     dfq_free(ey);
     dfq_opts_free(&parsed);

@@ -34,6 +34,26 @@ int dfq_report_parse(dfq_opts *p, const char *program, const char *about, const 
     return rc;
 }
 
+int dfq_report_begin(const char *program, const char *run, const char *curve, double **episodes,
+                     double **rewards, size_t *n)
+{
+    static const char *const outputs[] = {"learning_curve.png", "summary.txt"};
+    int rc = dfq_report_read_curve(curve, episodes, rewards, n), failed = rc || !*n;
+    if (failed)
+        fprintf(stderr, "%s: %s: %s\n", program, curve, rc ? dfq_strerror(rc) : "no evaluations");
+    for (size_t k = 0; k < sizeof outputs / sizeof outputs[0] && !failed; k++) {
+        char path[4096];
+        failed = dfq_rundir_join(path, sizeof path, run, outputs[k]) ? 1 : dfq_rundir_check_writable(program, path);
+    }
+    if (failed) {
+        dfq_free(*episodes);
+        dfq_free(*rewards);
+        *episodes = *rewards = NULL;
+        *n = 0;
+    }
+    return failed;
+}
+
 int dfq_report_read_curve(const char *path, double **episodes, double **rewards, size_t *n)
 {
     *episodes = *rewards = NULL;

@@ -32,6 +32,13 @@ int dfq_report_parse(dfq_opts *p, const char *program, const char *about, const 
  * 0 (an empty curve: *n = 0), or a DFQ_ERR_* (nothing allocated). */
 int dfq_report_read_curve(const char *path, double **episodes, double **rewards, size_t *n);
 
+/* The start of a run report, before it writes anything: the evaluations of the curve.csv at
+ * curve (dfq_report_read_curve; it must hold one at least), and DIR/learning_curve.png and
+ * DIR/summary.txt checked writable (dfq_rundir_check_writable). 0, or 1 with "PROGRAM: PATH:
+ * REASON" printed (nothing allocated). */
+int dfq_report_begin(const char *program, const char *run, const char *curve, double **episodes,
+                     double **rewards, size_t *n);
+
 /* The kind of mark (dfq_plot.h) of a value of curve.csv's candidate column
  * (dfq_rundir_curve_candidate): 1 DFQ_PLOT_MARK_NEW, -1 DFQ_PLOT_MARK_DISCARDED, 2
  * DFQ_PLOT_MARK_KEPT, -2 DFQ_PLOT_MARK_REVERTED; -1 for 0 (no training) and any other value. */
