@@ -6,8 +6,9 @@
 #     as it was; the curve and the spool are opened only once the buses exist;
 #   - dfq-dataset: an existing --out is refused, --png-dir is checked before --out is opened;
 #   - dfq-video: a truncated log is refused as dfq-train-ae refuses it, --out checked first;
-#   - dfq-run-report, dfq-camera-report: missing and unreadable inputs and unwritable folders
-#     named with the reason; nothing written without a curve.
+#   - dfq-run-report, dfq-camera-report, dfq-log: missing and unreadable inputs and
+#     unwritable folders named with the reason; dfq-log replay and the reports write nothing
+#     when their input cannot be read.
 # Usage: test_tool_files.sh BUILD_DIR
 set -u
 build=$(cd "$1" && pwd)
@@ -19,6 +20,7 @@ dataset=$build/tools/dfq-dataset
 video=$build/tools/dfq-video
 run_report=$build/tools/dfq-run-report
 camera_report=$build/tools/dfq-camera-report
+dfqlog=$build/daemons/trainer/dfq-log
 nobus=(--lcm-url bogus://) # an LCM instance that cannot be made: the agent fails at its buses
 
 # ---- dfq-agent --curve ----
@@ -82,5 +84,12 @@ if [ "$(id -u)" = 0 ] && command -v setpriv > /dev/null; then # a folder the rep
     setpriv --reuid 65534 --regid 65534 --clear-groups "$run_report" --run "$tmp/ro"
 fi
 echo "the reports: their inputs read first, every failure named"
+
+# ---- dfq-log: one message per failure, replay reads its log first ----
+expect 1 "cannot read $tmp/none.lcmlog: No such file or directory" -- "$dfqlog" check "$tmp/obs.lcmlog" --compare "$tmp/none.lcmlog"
+[ "$(grep -c "$tmp/none.lcmlog" "$tmp/err")" = 1 ] || fail "dfq-log check --compare: $(cat "$tmp/err")"
+expect 1 "cannot read $tmp/none.lcmlog: No such file or directory" -- "$dfqlog" replay "$tmp/none.lcmlog" --run "$tmp/l15"
+[ ! -e "$tmp/l15" ] || fail "dfq-log replay of a missing log made $(ls -A "$tmp/l15")"
+echo "dfq-log: the log read before the run folder is made"
 
 finish

@@ -300,10 +300,12 @@ static int compare_fleet(const char *path, const trainer_scan *s, const char *ot
 {
     fleet_compare c = {s, pixels, {NULL, 0, 0}, 0, 0, 0, 0};
     int rc = dfq_eventlog_scan(other, fleet_compare_event, &c, NULL);
+    int err = errno; /* the scanner's reason for DFQ_ERR_IO */
     size_t robots = c.seen.n;
     trainer_robots_free(&c.seen);
     if (rc || c.failed) {
-        fprintf(stderr, PROGRAM ": cannot compare %s: %s\n", other, dfq_strerror(rc ? rc : DFQ_ERR_NOMEM));
+        fprintf(stderr, PROGRAM ": cannot compare %s: %s\n", other,
+                rc == DFQ_ERR_IO ? strerror(err) : dfq_strerror(rc ? rc : DFQ_ERR_NOMEM));
         return 1;
     }
     if (robots == 0)
@@ -322,9 +324,11 @@ static int check_log(const char *path, const char *other, size_t pixels, int pix
     s.pixels = o.pixels = pixels;
     s.pixels_from_task = o.pixels_from_task = pixels_from_task;
     int bad = check_one(path, &s);
-    if (other) { /* a bus log: re-sends and other traffic are normal */
-        bad |= trainer_scan_read(PROGRAM, other, &o, NULL) ? 1 : compare_logs(path, &s, other, &o);
-        bad |= compare_fleet(path, &s, other, s.pixels_from_task && s.task ? s.task_pixels : pixels);
+    if (other) { /* a bus log: re-sends and other traffic are normal (one message if unreadable) */
+        if (trainer_scan_read(PROGRAM, other, &o, NULL))
+            bad = 1;
+        else
+            bad |= compare_logs(path, &s, other, &o) | compare_fleet(path, &s, other, s.pixels_from_task && s.task ? s.task_pixels : pixels);
     }
     trainer_scan_free(&s);
     trainer_scan_free(&o);
@@ -473,25 +477,11 @@ static int replay_updates(trainer_run *run, const dfq_loop_config *cfg, trainer_
 }
 
 /* Re-trains from the log o->path into the run folder o->run: 0 on success, 1 if the log cannot
- * be read, holds no transition, or misses transitions (unless --allow-gaps), or an update
- * fails; 2 for a bad configuration. */
+ * be read, holds no transition, or misses transitions (unless --allow-gaps: all found before
+ * the run folder gets anything), or an update fails; 2 for a bad configuration. */
 static int replay(const log_options *o, dfq_loop_config *cfg, size_t pixels)
 {
-    trainer_run run;
-    int rc = trainer_run_open(&run, PROGRAM, o->run, o->quiet);
-    if (rc)
-        return rc;
-    trainer_watch_training(cfg, &run);
-    if (dfq_daemon_install_signals() != 0) {
-        fprintf(stderr, PROGRAM ": cannot install signal handlers\n");
-        return 1;
-    }
-    if ((rc = trainer_run_write_config(&run, cfg, "episode", 0, 0)))
-        return rc;
-    if (trainer_run_open_updates(&run, 1, cfg->refit_growth > 0)) {
-        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", run.path_updates, strerror(errno));
-        return 1;
-    }
+    /* the log read and its plan made before the run folder gets anything */
     trainer_scan s;
     memset(&s, 0, sizeof s);
     s.pixels = pixels;
@@ -499,7 +489,7 @@ static int replay(const log_options *o, dfq_loop_config *cfg, size_t pixels)
     trainer_points points = {0};
     size_t n = 0;
     trainer_item **v = NULL;
-    rc = trainer_scan_read(PROGRAM, o->path, &s, &r) ? 1 : 0;
+    int rc = trainer_scan_read(PROGRAM, o->path, &s, &r) ? 1 : 0;
     if (!rc) {
         dfq_eventlog_describe(stderr, PROGRAM, o->path, &r, NULL);
         rc = take_task(o->path, &s, cfg, pixels);
@@ -508,12 +498,29 @@ static int replay(const log_options *o, dfq_loop_config *cfg, size_t pixels)
         v = trainer_scan_present(&s, &n);
         rc = replay_plan(o, &s, v, n, &points);
     }
+    trainer_run run;
+    int opened = 0;
+    if (!rc && !(rc = trainer_run_open(&run, PROGRAM, o->run, o->quiet))) {
+        opened = 1;
+        trainer_watch_training(cfg, &run);
+        if (dfq_daemon_install_signals() != 0) {
+            fprintf(stderr, PROGRAM ": cannot install signal handlers\n");
+            rc = 1;
+        }
+    }
+    if (!rc)
+        rc = trainer_run_write_config(&run, cfg, "episode", 0, 0);
+    if (!rc && trainer_run_open_updates(&run, 1, cfg->refit_growth > 0)) {
+        fprintf(stderr, PROGRAM ": cannot write %s: %s\n", run.path_updates, strerror(errno));
+        rc = 1;
+    }
     if (!rc)
         rc = replay_updates(&run, cfg, v, n, &points) ? 1 : 0;
     trainer_points_free(&points);
     free(v);
     trainer_scan_free(&s);
-    trainer_run_close(&run);
+    if (opened)
+        trainer_run_close(&run);
     return rc;
 }
 
