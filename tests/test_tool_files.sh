@@ -6,9 +6,9 @@
 #     as it was; the curve and the spool are opened only once the buses exist;
 #   - dfq-dataset: an existing --out is refused, --png-dir is checked before --out is opened;
 #   - dfq-video: a truncated log is refused as dfq-train-ae refuses it, --out checked first;
-#   - dfq-run-report, dfq-camera-report, dfq-log: missing and unreadable inputs and
-#     unwritable folders named with the reason; dfq-log replay and the reports write nothing
-#     when their input cannot be read.
+#   - dfq-run-report, dfq-camera-report, dfq-log, dfq-camera: missing and unreadable inputs
+#     and unwritable folders named with the reason; dfq-log replay and the reports write
+#     nothing when their input cannot be read.
 # Usage: test_tool_files.sh BUILD_DIR
 set -u
 build=$(cd "$1" && pwd)
@@ -21,6 +21,7 @@ video=$build/tools/dfq-video
 run_report=$build/tools/dfq-run-report
 camera_report=$build/tools/dfq-camera-report
 dfqlog=$build/daemons/trainer/dfq-log
+camera=$build/daemons/camera/dfq-camera
 nobus=(--lcm-url bogus://) # an LCM instance that cannot be made: the agent fails at its buses
 
 # ---- dfq-agent --curve ----
@@ -91,5 +92,11 @@ expect 1 "cannot read $tmp/none.lcmlog: No such file or directory" -- "$dfqlog" 
 expect 1 "cannot read $tmp/none.lcmlog: No such file or directory" -- "$dfqlog" replay "$tmp/none.lcmlog" --run "$tmp/l15"
 [ ! -e "$tmp/l15" ] || fail "dfq-log replay of a missing log made $(ls -A "$tmp/l15")"
 echo "dfq-log: the log read before the run folder is made"
+
+# ---- dfq-camera: a missing source file ----
+if [ -x "$camera" ]; then
+  expect 1 "cannot open the source '$tmp/nope.avi': No such file or directory" -- "$camera" --source "$tmp/nope.avi"
+  echo "dfq-camera: a missing source named with its reason"
+fi
 
 finish

@@ -3,6 +3,7 @@
 // of the camera daemon is C.
 #include "dfq_capture.h"
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -12,6 +13,7 @@
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <sys/stat.h>
 
 struct dfq_capture {
     cv::VideoCapture cap;
@@ -65,6 +67,7 @@ int dfq_capture_open(dfq_capture **out, const char *source, dfq_capture_backend 
         return -1;
     }
     std::string src(source);
+    struct stat st;
     bool ok = false;
     try {
         bool digits = src.find_first_not_of("0123456789") == std::string::npos;
@@ -75,6 +78,13 @@ int dfq_capture_open(dfq_capture **out, const char *source, dfq_capture_backend 
             if (src.find("appsink") == std::string::npos)
                 src += " ! videoconvert ! video/x-raw,format=BGR ! appsink max-buffers=1 drop=true sync=false";
             ok = c->cap.open(src, cv::CAP_GSTREAMER);
+        } else if (src.find("://") == std::string::npos && src.find('%') == std::string::npos &&
+                   stat(source, &st) != 0) {
+            /* a file or device path (not a URL, not an image-sequence pattern) that is not
+             * there: the operating system's reason, before OpenCV tries its backends */
+            set_err(err, err_size, std::strerror(errno));
+            delete c;
+            return -1;
         } else {
             ok = c->cap.open(src, api_of(backend));
         }

@@ -43,7 +43,7 @@ typedef struct dfq_capture dfq_capture;
 void dfq_capture_quiet(void);
 
 /* Opens source with backend; req may be NULL. Returns 0 and *out, or -1 (*out NULL) with the
- * reason in err. */
+ * reason in err (for a file or device path that does not exist, the operating system's). */
 int dfq_capture_open(dfq_capture **out, const char *source, dfq_capture_backend backend,
                      const dfq_capture_request *req, char *err, size_t err_size);
 /* Closes and frees; NULL is allowed. */
