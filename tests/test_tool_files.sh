@@ -8,7 +8,9 @@
 #   - dfq-video: a truncated log is refused as dfq-train-ae refuses it, --out checked first;
 #   - dfq-run-report, dfq-camera-report, dfq-log, dfq-camera: missing and unreadable inputs
 #     and unwritable folders named with the reason; dfq-log replay and the reports write
-#     nothing when their input cannot be read.
+#     nothing when their input cannot be read;
+#   - dfq-train-ae refuses an existing --out; dfq-trainer refuses a bad --topology before it
+#     makes its folder, and a folder of dfq-experiment's.
 # Usage: test_tool_files.sh BUILD_DIR
 set -u
 build=$(cd "$1" && pwd)
@@ -22,6 +24,8 @@ run_report=$build/tools/dfq-run-report
 camera_report=$build/tools/dfq-camera-report
 dfqlog=$build/daemons/trainer/dfq-log
 camera=$build/daemons/camera/dfq-camera
+train_ae=$build/tools/dfq-train-ae
+trainer=$build/daemons/trainer/dfq-trainer
 nobus=(--lcm-url bogus://) # an LCM instance that cannot be made: the agent fails at its buses
 
 # ---- dfq-agent --curve ----
@@ -98,5 +102,18 @@ if [ -x "$camera" ]; then
   expect 1 "cannot open the source '$tmp/nope.avi': No such file or directory" -- "$camera" --source "$tmp/nope.avi"
   echo "dfq-camera: a missing source named with its reason"
 fi
+
+# ---- dfq-train-ae, dfq-trainer: an existing model and a run of another tool kept (a trainer
+# that accepted its folder would serve: timeout ends it) ----
+mkdir "$tmp/ae" && echo model > "$tmp/ae/autoencoder.dfq"
+expect 2 "autoencoder.dfq exists already" -- sh -c 'cd "$1" && exec "$2" --data "$3" --topology 30x30,20,2' \
+  sh "$tmp/ae" "$train_ae" "$tmp/obs.lcmlog"
+[ "$(cat "$tmp/ae/autoencoder.dfq")" = model ] || fail "dfq-train-ae replaced an existing --out"
+expect 2 "bad --topology 'bogus': invalid argument" -- timeout 20 "$trainer" --topology bogus --run "$tmp/tr" --lcm-url memq://
+[ ! -e "$tmp/tr" ] || fail "dfq-trainer with a bad --topology made $(ls -A "$tmp/tr")"
+ls -A "$tmp/exp" > "$tmp/exp.before"
+expect 2 "$tmp/exp already holds a run (options.txt)" -- timeout 20 "$trainer" --run "$tmp/exp" --lcm-url memq://
+ls -A "$tmp/exp" | cmp -s - "$tmp/exp.before" || fail "dfq-trainer added to a dfq-experiment run: $(ls -A "$tmp/exp")"
+echo "dfq-train-ae, dfq-trainer: nothing replaced, nothing made before the checks"
 
 finish

@@ -45,7 +45,9 @@ static const dfq_opt run_table[] = {
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, S, ae.threads, "threads", 0, 256, "N",
                       "worker threads (0: one per processor)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, seed, "seed", 0, 2147483647.0, "S", "initial weights"),
-    DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE", "model file to write (checked writable before training)"),
+    DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE",
+                         "model file to write (checked writable before training; an\n"
+                         "existing one is refused)"),
     DFQ_OPT_STRING_ENTRY(S, report, "report-dir", "DIR",
                          "also write DIR/progress.csv and DIR/reconstructions.png\n"
                          "(refused if DIR holds them from an earlier run)"),
@@ -224,9 +226,12 @@ static int train(train_options *o)
     const long train_count = o->train_count, seed = o->seed;
     dfq_autoencoder_config cfg = o->ae;
     static const char *const report_files[] = {"progress.csv", "reconstructions.png", NULL};
+    int drc = dfq_rundir_refuse_existing(PROGRAM, out, "choose another --out or remove it");
+    if (drc)
+        return drc;
     if (dfq_rundir_check_writable(PROGRAM, out))
         return 1;
-    int drc = report ? dfq_rundir_create(PROGRAM, report, report_files) : 0;
+    drc = report ? dfq_rundir_create(PROGRAM, report, report_files) : 0;
     if (drc)
         return drc;
 

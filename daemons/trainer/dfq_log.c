@@ -530,14 +530,10 @@ static int run_command(const log_options *o, dfq_loop_config *cfg, int topology_
 {
     if (!strcmp(o->command, "check-models"))
         return check_models(o->path, cfg->topology);
-    dfq_net *ae = NULL; /* the topology tells the image size */
-    int rc = dfq_autoencoder_create(&ae, cfg->topology, 1);
-    if (rc) {
-        fprintf(stderr, PROGRAM ": bad --topology: %s\n", dfq_strerror(rc));
+    size_t inputs = 0; /* the topology tells the image size */
+    if (trainer_check_topology(PROGRAM, cfg->topology, &inputs))
         return 2;
-    }
-    size_t inputs = dfq_net_inputs(ae), pixels = inputs / cfg->frames; /* frames 2: a pair's half */
-    dfq_net_destroy(ae);
+    size_t pixels = inputs / cfg->frames; /* frames 2: a pair's half */
     if (dfq_frames_per_input(inputs, pixels) != cfg->frames) {
         fprintf(stderr, PROGRAM ": --topology %.120s takes %zu inputs: not two frames (--frames 2)\n", cfg->topology,
                 inputs);

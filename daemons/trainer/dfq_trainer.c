@@ -94,11 +94,12 @@ static int parse(int argc, char **argv, trainer *t)
     return rc;
 }
 
-/* The run folder, the loop (which validates the configuration and tells the image size) and
- * trainer-config.txt. 0, or the exit status. */
+/* The loop (which validates the configuration and tells the image size), then the run folder
+ * and trainer-config.txt. 0, or the exit status. */
 static int prepare(trainer *t)
 {
-    int rc = trainer_run_open(&t->run, TRAINER_PROGRAM, t->o.run, t->o.quiet);
+    /* the configuration checked before the run folder gets anything */
+    int rc = trainer_check_topology(TRAINER_PROGRAM, t->cfg.topology, NULL);
     if (rc)
         return rc;
     trainer_watch_training(&t->cfg, &t->run);
@@ -106,6 +107,8 @@ static int prepare(trainer *t)
         fprintf(stderr, TRAINER_PROGRAM ": %s\n", dfq_strerror(rc));
         return rc == DFQ_ERR_INVALID || rc == DFQ_ERR_MALFORMED ? 2 : 1;
     }
+    if ((rc = trainer_run_open(&t->run, TRAINER_PROGRAM, t->o.run, t->o.quiet)))
+        return rc;
     t->pixels = dfq_loop_pixels(t->work.loop); /* --frames 2: half the autoencoder's inputs */
     if (dfq_daemon_install_signals() != 0) {
         fprintf(stderr, TRAINER_PROGRAM ": cannot install signal handlers\n");

@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 
 #include "dfq_alloc.h"
+#include "dfq_autoencoder.h"
 #include "dfq_crc32.h"
 #include "dfq_daemon.h"
 #include "dfq_error.h"
@@ -35,16 +36,30 @@ const char *trainer_io_reason(int rc)
     return rc == DFQ_ERR_IO && errno ? strerror(errno) : dfq_strerror(rc);
 }
 
+int trainer_check_topology(const char *program, const char *topology, size_t *inputs)
+{
+    dfq_net *ae = NULL;
+    int rc = dfq_autoencoder_create(&ae, topology, 1);
+    if (!rc && inputs)
+        *inputs = dfq_net_inputs(ae);
+    dfq_net_destroy(ae);
+    if (!rc)
+        return 0;
+    fprintf(stderr, "%s: bad --topology '%s': %s\n", program, topology, dfq_strerror(rc));
+    return 2;
+}
+
 int trainer_run_open(trainer_run *r, const char *program, const char *dir, int quiet)
 {
     memset(r, 0, sizeof *r);
     r->program = program;
     r->dir = dir;
     r->quiet = quiet;
-    if (mkdir(dir, 0755) != 0 && errno != EEXIST) {
-        fprintf(stderr, "%s: cannot create %s: %s\n", program, dir, strerror(errno));
-        return 1;
-    }
+    /* a trainer's folder is its own or a launcher's: one of dfq-experiment's is refused */
+    static const char *const experiment_files[] = {"options.txt", NULL};
+    int rc = dfq_rundir_create(program, dir, experiment_files);
+    if (rc)
+        return rc;
     if (trainer_join(r->dir_models, sizeof r->dir_models, dir, "models") ||
         trainer_join(r->path_log, sizeof r->path_log, dir, "transitions.lcmlog") ||
         trainer_join(r->path_updates, sizeof r->path_updates, dir, "updates.csv")) {

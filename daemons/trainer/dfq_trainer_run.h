@@ -40,8 +40,13 @@ int trainer_join(char *buf, size_t size, const char *dir, const char *name);
  * operation) for DFQ_ERR_IO, e.g. "No space left on device". */
 const char *trainer_io_reason(int rc);
 
-/* Creates the run folder DIR and DIR/models (if needed) and sets the paths. Prints why not;
- * returns 0, 1 (cannot create) or 2 (a path too long). */
+/* Checks the autoencoder topology of a loop's configuration before anything is made: 0 and
+ * *inputs (its number of inputs; inputs may be NULL), or prints "PROGRAM: bad --topology 'T':
+ * REASON" and returns 2. */
+int trainer_check_topology(const char *program, const char *topology, size_t *inputs);
+/* Creates the run folder DIR and DIR/models (if needed) and sets the paths. A folder that
+ * holds a run of dfq-experiment (its options.txt) is refused. Prints why not; returns 0, 1
+ * (cannot create or write in it) or 2 (a path too long, dfq-experiment's folder). */
 int trainer_run_open(trainer_run *r, const char *program, const char *dir, int quiet);
 /* Opens updates.csv, truncated or appended to (its header when it is new). A new file gets a
  * last column "refitted" (1: the update refitted the approximator's geometry within the
