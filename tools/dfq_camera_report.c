@@ -199,7 +199,8 @@ int main(int argc, char **argv)
     if (!o.curve && dfq_rundir_join(cpath, sizeof cpath, o.run, "curve.csv") == 0)
         o.curve = cpath;
     /* every input read and the outputs checked before anything is written: without the
-     * curve nothing is; without the model or the log the curve and the summary are */
+     * curve nothing is written; without the model or the log the learning curve and
+     * summary.txt still are */
     double *ex = NULL, *ey = NULL;
     size_t ne = 0;
     int status = 0;
@@ -222,7 +223,6 @@ int main(int argc, char **argv)
     images im = {0};
     size_t transitions = 0;
     status |= read_log(o.log, &im, &transitions);
-
     dfq_plot_mark *marks = NULL; /* the changes of feature space (none if they cannot be read) */
     size_t nmarks = 0;
     if (!dfq_rundir_join(path, sizeof path, o.run, "updates.csv"))

@@ -183,7 +183,7 @@ static int on_event(void *user, const dfq_eventlog_event *ev)
 }
 
 /* The codes, states and task of the observations in the trainer's log. 0, or 1 (c->rc says
- * why) with "PROGRAM: DIR/transitions.lcmlog: REASON" printed. */
+ * why) with the reason printed ("PROGRAM: DIR/transitions.lcmlog: REASON" for the log's). */
 static int scan_log(const options *o, dfq_policy *policy, codes *c)
 {
     char path[4096];
@@ -193,7 +193,8 @@ static int scan_log(const options *o, dfq_policy *policy, codes *c)
     dfq_rundir_join(path, sizeof path, o->run, "transitions.lcmlog");
     if (c->pixels > sizeof c->last) {
         c->rc = DFQ_ERR_SIZE;
-        fprintf(stderr, PROGRAM ": %s: images of %zu pixels: %s\n", path, c->pixels, dfq_strerror(c->rc));
+        fprintf(stderr, PROGRAM ": the model takes %zu inputs, the pictures at most %zu: %s\n", c->pixels,
+                sizeof c->last, dfq_strerror(c->rc));
         return 1;
     }
     c->batch = malloc(c->cap * c->pixels);

@@ -328,7 +328,8 @@ static int check_log(const char *path, const char *other, size_t pixels, int pix
         if (trainer_scan_read(PROGRAM, other, &o, NULL))
             bad = 1;
         else
-            bad |= compare_logs(path, &s, other, &o) | compare_fleet(path, &s, other, s.pixels_from_task && s.task ? s.task_pixels : pixels);
+            bad |= compare_logs(path, &s, other, &o) |
+                   compare_fleet(path, &s, other, s.pixels_from_task && s.task ? s.task_pixels : pixels);
     }
     trainer_scan_free(&s);
     trainer_scan_free(&o);
