@@ -45,7 +45,9 @@ static const dfq_opt run_table[] = {
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, S, ae.threads, "threads", 0, 256, "N",
                       "worker threads (0: one per processor)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, seed, "seed", 0, 2147483647.0, "S", "initial weights"),
-    DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE", "model file to write (checked writable before training)"),
+    DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE",
+                         "model file to write (checked writable before training; an\n"
+                         "existing one is refused)"),
     DFQ_OPT_STRING_ENTRY(S, report, "report-dir", "DIR",
                          "also write DIR/progress.csv and DIR/reconstructions.png\n"
                          "(refused if DIR holds them from an earlier run)"),
@@ -83,26 +85,6 @@ static int on_progress(void *user, const dfq_train_progress *p)
         s->last_stage = p->stage;
     }
     return interrupted;
-}
-
-/* Reads the observations of an LCM log for training or testing; a file that cannot be read or
- * holds bytes in no whole event (truncated, corrupt) is refused with its reason. 0 or 1. */
-static int read_log(const char *path, dfq_obslog *log)
-{
-    int rc = dfq_obslog_read(path, NULL, log);
-    if (rc) {
-        fprintf(stderr, PROGRAM ": cannot read observations from %s: %s\n", path, dfq_strerror(rc));
-        return 1;
-    }
-    if (log->damaged_bytes) {
-        fprintf(stderr, PROGRAM ": %s is damaged: %zu bytes in %zu region%s are no whole LCM event "
-                        "(a truncated or corrupt log; %zu whole observations besides them)\n",
-                path, log->damaged_bytes, log->damaged_regions, log->damaged_regions == 1 ? "" : "s",
-                log->count);
-        dfq_obslog_free(log);
-        return 1;
-    }
-    return 0;
 }
 
 static float *to_floats(const uint8_t *pixels, size_t n)
@@ -244,9 +226,12 @@ static int train(train_options *o)
     const long train_count = o->train_count, seed = o->seed;
     dfq_autoencoder_config cfg = o->ae;
     static const char *const report_files[] = {"progress.csv", "reconstructions.png", NULL};
+    int drc = dfq_rundir_refuse_existing(PROGRAM, out, "choose another --out or remove it");
+    if (drc)
+        return drc;
     if (dfq_rundir_check_writable(PROGRAM, out))
         return 1;
-    int drc = report ? dfq_rundir_create(PROGRAM, report, report_files) : 0;
+    drc = report ? dfq_rundir_create(PROGRAM, report, report_files) : 0;
     if (drc)
         return drc;
 
@@ -265,7 +250,7 @@ static int train(train_options *o)
 
     dfq_obslog train_log, test_log;
     memset(&test_log, 0, sizeof test_log);
-    if (read_log(data, &train_log)) {
+    if (dfq_obslog_read_whole(PROGRAM, data, NULL, &train_log)) {
         dfq_net_destroy(ae);
         return 1;
     }
@@ -291,7 +276,7 @@ static int train(train_options *o)
     float *x_train = to_floats(train_log.pixels, n_train * n), *x_test = NULL;
     size_t n_test = 0;
     if (test) {
-        if (read_log(test, &test_log))
+        if (dfq_obslog_read_whole(PROGRAM, test, NULL, &test_log))
             return 1;
         if ((size_t)test_log.width * (size_t)test_log.height != n) {
             fprintf(stderr, PROGRAM ": %s holds %dx%d images, %s %dx%d\n", test, test_log.width,
