@@ -51,7 +51,7 @@ expect 2 "$tmp/x.lcmlog exists already" -- "$dataset" --out "$tmp/x.lcmlog" --co
 expect 1 "cannot create $tmp/none/d: No such file or directory" -- \
   "$dataset" --out "$tmp/y.lcmlog" --count 5 --png-dir "$tmp/none/d"
 echo x > "$tmp/afile"
-expect 1 "cannot create $tmp/afile: File exists" -- "$dataset" --out "$tmp/y.lcmlog" --count 5 --png-dir "$tmp/afile"
+expect 1 "cannot create $tmp/afile: Not a directory" -- "$dataset" --out "$tmp/y.lcmlog" --count 5 --png-dir "$tmp/afile"
 [ ! -e "$tmp/y.lcmlog" ] || fail "dfq-dataset wrote --out before it found --png-dir unusable"
 "$dataset" --out "$tmp/obs.lcmlog" --count 20 --png-dir "$tmp/png" --png-count 2 > /dev/null 2>&1 ||
   fail "dfq-dataset into a new --out and --png-dir"
