@@ -35,6 +35,7 @@ agent=$build/daemons/agent/dfq-agent
 trainer=$build/daemons/trainer/dfq-trainer
 fast=(--first-training 60 --pretrain-epochs 4 --pretrain-epochs-local 4 --finetune-epochs 8 --threads 2)
 tiny=(--topology 30x30,20,2 --pretrain-epochs 2 --finetune-epochs 2 --threads 1)
+tiny_out=(--out "$tmp/tiny-unused.dfq") # for the checks that fail before training (no model made)
 
 # ---- run folders ----
 mkdir -p "$tmp/used" && echo x > "$tmp/used/curve.csv"
@@ -204,13 +205,13 @@ expect 2 "kernel_bandwidth: the run's (none), now 0.029999999999999999" -- \
 
 # ---- files: missing, folders, read-only, full, permission ----
 "$build/tools/dfq-dataset" --count 60 --seed 1 --out "$tmp/obs.lcmlog" > /dev/null 2>&1 || fail "dfq-dataset"
-expect 1 "$tmp/missing.lcmlog: No such file or directory" -- "$train_ae" --data "$tmp/missing.lcmlog" "${tiny[@]}"
-expect 1 "$tmp/used: Is a directory" -- "$train_ae" --data "$tmp/used" "${tiny[@]}"
+expect 1 "$tmp/missing.lcmlog: No such file or directory" -- "$train_ae" --data "$tmp/missing.lcmlog" "${tiny_out[@]}" "${tiny[@]}"
+expect 1 "$tmp/used: Is a directory" -- "$train_ae" --data "$tmp/used" "${tiny_out[@]}" "${tiny[@]}"
 expect 1 "cannot write $tmp/used: Is a directory" -- "$train_ae" --data "$tmp/obs.lcmlog" --out "$tmp/used" "${tiny[@]}"
 expect 1 "cannot write $tmp/afile/m.dfq: Not a directory" -- "$train_ae" --data "$tmp/obs.lcmlog" --out "$tmp/afile/m.dfq" "${tiny[@]}"
 grep -q "training on" "$tmp/out" && fail "dfq-train-ae trained before it found --out unwritable"
-expect 1 "--train-count 61 but $tmp/obs.lcmlog holds 60 observations" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 61 "${tiny[@]}"
-expect 1 "none is left to test on" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 60 "${tiny[@]}"
+expect 1 "--train-count 61 but $tmp/obs.lcmlog holds 60 observations" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 61 "${tiny_out[@]}" "${tiny[@]}"
+expect 1 "none is left to test on" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 60 "${tiny_out[@]}" "${tiny[@]}"
 size=$(stat -c %s "$tmp/obs.lcmlog")
 head -c $((size - 100)) "$tmp/obs.lcmlog" > "$tmp/cut.lcmlog"
 expect 1 "$tmp/cut.lcmlog is damaged" "truncated or corrupt" "59 whole observations besides them" -- \
@@ -232,7 +233,10 @@ expect 1 "cannot write $tmp/used: Is a directory" -- "$train_ae" --data "$tmp/ob
 [ ! -e "$tmp/ae2.dfq" ] || fail "dfq-train-ae trained before finding --codes unwritable"
 expect 2 "--codes writes 2-D codes (z1, z2); 30x30,20,5 has 5" -- "$train_ae" --data "$tmp/obs.lcmlog" \
   --train-count 50 --out "$tmp/ae3.dfq" --codes "$tmp/codes5.csv" "${tiny[@]}" --topology 30x30,20,5
-expect 2 "$tmp/report already holds a run (" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 --report-dir "$tmp/report" "${tiny[@]}"
+expect 2 "bad --topology 'nope': invalid argument" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 \
+  "${tiny_out[@]}" --report-dir "$tmp/report-bad" "${tiny[@]}" --topology nope
+[ ! -e "$tmp/report-bad" ] || fail "dfq-train-ae made --report-dir before it refused the topology"
+expect 2 "$tmp/report already holds a run (" -- "$train_ae" --data "$tmp/obs.lcmlog" --train-count 50 --report-dir "$tmp/report" "${tiny_out[@]}" "${tiny[@]}"
 expect 1 "cannot use the model $tmp/ae.dfq: it is an autoencoder without a Q-function" -- \
   "$agent" --lcm-url memq:// --model "$tmp/ae.dfq"
 expect 1 "cannot use the model $tmp/used: Is a directory" -- "$agent" --lcm-url memq:// --model "$tmp/used"
@@ -313,7 +317,7 @@ expect 2 "dfq-netns: unknown option --bogus" -- bash "$root/tools/dfq-netns" --b
 # folder and the data set; with good ones it trains (in the scratch tree: its runs/)
 ln -s "$build" "$tmp/scripts/build"
 expect 2 "dfq-train-ae: unknown or ambiguous option --bogus" -- bash "$tmp/scripts/tools/train-autoencoder" --bogus
-expect 2 "dfq-train-ae: topology 'nope'" -- bash "$tmp/scripts/tools/train-autoencoder" --topology nope
+expect 2 "dfq-train-ae: bad --topology 'nope'" -- bash "$tmp/scripts/tools/train-autoencoder" --topology nope
 [ ! -e "$tmp/scripts/runs" ] || fail "train-autoencoder with a bad argument made $(ls -R "$tmp/scripts/runs" | head -c 200)"
 expect 0 -- bash "$tmp/scripts/tools/train-autoencoder" --pretrain-epochs 1 --finetune-epochs 1 --threads 1
 ls "$tmp"/scripts/runs/autoencoder-*/lange2010.dfq > /dev/null 2>&1 || fail "train-autoencoder made no model: $(tail -n 3 "$tmp/out")"

@@ -182,7 +182,7 @@ static int create_autoencoder(const char *topology, long seed, dfq_net **out)
     dfq_net *ae = NULL, *encoder = NULL;
     int rc = dfq_autoencoder_create(&ae, topology, (uint64_t)seed);
     if (rc) {
-        fprintf(stderr, PROGRAM ": topology '%s': %s\n", topology, dfq_strerror(rc));
+        fprintf(stderr, PROGRAM ": bad --topology '%s': %s\n", topology, dfq_strerror(rc));
         return 2;
     }
     if ((rc = dfq_autoencoder_encoder(&encoder, ae)) != DFQ_OK) {
@@ -226,27 +226,27 @@ static int train(train_options *o)
     const long train_count = o->train_count, seed = o->seed;
     dfq_autoencoder_config cfg = o->ae;
     static const char *const report_files[] = {"progress.csv", "reconstructions.png", NULL};
-    int drc = dfq_rundir_refuse_existing(PROGRAM, out, "choose another --out or remove it");
-    if (drc)
-        return drc;
+    int rc = dfq_rundir_refuse_existing(PROGRAM, out, "choose another --out or remove it");
+    if (rc)
+        return rc;
     if (dfq_rundir_check_writable(PROGRAM, out))
         return 1;
-    drc = report ? dfq_rundir_create(PROGRAM, report, report_files) : 0;
-    if (drc)
-        return drc;
-
     if (o->codes && dfq_rundir_check_writable(PROGRAM, o->codes))
         return 1;
     dfq_net *ae = NULL;
-    int rc = create_autoencoder(topology, seed, &ae);
+    rc = create_autoencoder(topology, seed, &ae);
     if (!rc && o->codes && dfq_net_units(ae, ae->n_layers / 2) != 2) {
         fprintf(stderr, PROGRAM ": --codes writes 2-D codes (z1, z2); %s has %zu\n", topology,
                 dfq_net_units(ae, ae->n_layers / 2));
-        dfq_net_destroy(ae);
         rc = 2;
     }
-    if (rc)
+    /* the report folder last: a usage error above leaves nothing made */
+    if (!rc && report)
+        rc = dfq_rundir_create(PROGRAM, report, report_files);
+    if (rc) {
+        dfq_net_destroy(ae);
         return rc;
+    }
 
     dfq_obslog train_log, test_log;
     memset(&test_log, 0, sizeof test_log);
