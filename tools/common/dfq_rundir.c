@@ -101,9 +101,9 @@ int dfq_rundir_create(const char *program, const char *dir, const char *const *o
         }
     }
     char probe[4096];
-    if (snprintf(probe, sizeof probe, "%s/.write-check", dir) >= (int)sizeof probe)
+    if (snprintf(probe, sizeof probe, "%s/.write-check-XXXXXX", dir) >= (int)sizeof probe)
         return dfq_rundir_fail(program, "cannot create", dir, DFQ_ERR_INVALID);
-    int fd = open(probe, O_WRONLY | O_CREAT | O_EXCL, 0644);
+    int fd = mkstemp(probe); /* a name of its own: a probe a kill left behind blocks nothing */
     if (fd < 0) {
         fprintf(stderr, "%s: cannot write in %s: %s\n", program, dir, strerror(errno));
         return 1;
