@@ -129,6 +129,16 @@ damaged_log_costs_one_event() {
   grep -q "misses 1 of transitions" "$d/rep.out" || { cat "$d/rep.out"; fail "dfq-log replay did not name the gap"; }
   "$dfqlog" replay "$d/flipped.lcmlog" --run "$d/rep2" --allow-gaps --seed 3 "${fast[@]}" --quiet \
     > "$d/rep2.out" 2>&1 || { cat "$d/rep2.out"; fail "dfq-log replay --allow-gaps failed"; }
+  # a replay into a folder that holds a trainer's run (here the one just replayed) is refused,
+  # the folder as it was
+  local before; before=$(cd "$d/rep2" && find . -type f -exec md5sum {} + | sort)
+  local st=0
+  "$dfqlog" replay "$d/flipped.lcmlog" --run "$d/rep2" --allow-gaps --seed 3 "${fast[@]}" --quiet \
+    > "$d/rep3.out" 2>&1 || st=$?
+  [ "$st" = 2 ] && grep -q "rep2 already holds a run (" "$d/rep3.out" ||
+    { cat "$d/rep3.out"; fail "dfq-log replay into a replayed run: status $st"; }
+  [ "$(cd "$d/rep2" && find . -type f -exec md5sum {} + | sort)" = "$before" ] ||
+    fail "dfq-log replay changed the run it refused"
   "$trainer" --run "$d/run" --lcm-url memq:// --seed 3 "${fast[@]}" --quiet > "$d/resume.out" 2>&1 &
   local p=$!
   for _ in $(seq 1 100); do grep -q "resumed from" "$d/resume.out" && break; sleep 0.1; done

@@ -501,7 +501,7 @@ static int replay(const log_options *o, dfq_loop_config *cfg, size_t pixels)
     }
     trainer_run run;
     int opened = 0;
-    if (!rc && !(rc = trainer_run_open(&run, PROGRAM, o->run, o->quiet))) {
+    if (!rc && !(rc = trainer_run_open(&run, PROGRAM, o->run, o->quiet, 1))) {
         opened = 1;
         trainer_watch_training(cfg, &run);
         if (dfq_daemon_install_signals() != 0) {

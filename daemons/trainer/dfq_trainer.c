@@ -107,7 +107,7 @@ static int prepare(trainer *t)
         fprintf(stderr, TRAINER_PROGRAM ": %s\n", dfq_strerror(rc));
         return rc == DFQ_ERR_INVALID || rc == DFQ_ERR_MALFORMED ? 2 : 1;
     }
-    if ((rc = trainer_run_open(&t->run, TRAINER_PROGRAM, t->o.run, t->o.quiet)))
+    if ((rc = trainer_run_open(&t->run, TRAINER_PROGRAM, t->o.run, t->o.quiet, 0)))
         return rc;
     t->pixels = dfq_loop_pixels(t->work.loop); /* --frames 2: half the autoencoder's inputs */
     if (dfq_daemon_install_signals() != 0) {

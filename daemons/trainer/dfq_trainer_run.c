@@ -49,15 +49,18 @@ int trainer_check_topology(const char *program, const char *topology, size_t *in
     return 2;
 }
 
-int trainer_run_open(trainer_run *r, const char *program, const char *dir, int quiet)
+int trainer_run_open(trainer_run *r, const char *program, const char *dir, int quiet, int fresh)
 {
     memset(r, 0, sizeof *r);
     r->program = program;
     r->dir = dir;
     r->quiet = quiet;
-    /* a trainer's folder is its own or a launcher's: one of dfq-experiment's is refused */
+    /* a trainer's folder is its own or a launcher's: one of dfq-experiment's is refused; a
+     * fresh one (a replay's) holds no trainer's run either, which the replay would overwrite */
     static const char *const experiment_files[] = {"options.txt", NULL};
-    int rc = dfq_rundir_create(program, dir, experiment_files);
+    static const char *const run_files[] = {"options.txt", "updates.csv", "trainer-config.txt",
+                                            "transitions.lcmlog", "models", NULL};
+    int rc = dfq_rundir_create(program, dir, fresh ? run_files : experiment_files);
     if (rc)
         return rc;
     if (trainer_join(r->dir_models, sizeof r->dir_models, dir, "models") ||

@@ -45,9 +45,11 @@ const char *trainer_io_reason(int rc);
  * REASON" and returns 2. */
 int trainer_check_topology(const char *program, const char *topology, size_t *inputs);
 /* Creates the run folder DIR and DIR/models (if needed) and sets the paths. A folder that
- * holds a run of dfq-experiment (its options.txt) is refused. Prints why not; returns 0, 1
- * (cannot create or write in it) or 2 (a path too long, dfq-experiment's folder). */
-int trainer_run_open(trainer_run *r, const char *program, const char *dir, int quiet);
+ * holds a run of dfq-experiment (its options.txt) is refused, and when fresh (a replay, which
+ * writes every file anew) one that holds a trainer's run too (updates.csv, trainer-config.txt,
+ * transitions.lcmlog, models). Prints why not; returns 0, 1 (cannot create or write in it) or
+ * 2 (a path too long, a folder refused). */
+int trainer_run_open(trainer_run *r, const char *program, const char *dir, int quiet, int fresh);
 /* Opens updates.csv, truncated or appended to (its header when it is new). A new file gets a
  * last column "refitted" (1: the update refitted the approximator's geometry within the
  * generation) when with_refit (the loop's refit_growth > 0); an existing one keeps the
