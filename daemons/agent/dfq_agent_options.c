@@ -123,7 +123,7 @@ int agent_parse(int argc, char **argv, agent_options *o)
     int rc = dfq_opts_parse(&parser, argc, argv, NULL);
     if (rc != DFQ_OPTS_OK) {
         agent_options_free();
-        return dfq_opts_exit_status(rc) == 0 ? -1 : 2;
+        return rc == DFQ_OPTS_HELP ? -1 : dfq_opts_exit_status(rc);
     }
     o->topology = o->loop.topology;
     if (o->resume && !o->curve) {
