@@ -198,6 +198,7 @@ refuse)
   refused 2 "bad value 'abc' for noise" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" --noise abc
   refused 2 "bad value 'abc' for grid" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" --grid abc
   refused 2 "bad value '2' for epsilon" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --epsilon 2
+  refused 2 "bad --topology 'bogus'" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --topology bogus
   refused 2 "bad value 'x' for --step-period" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --step-period x
   refused 2 "bad value 'abc' for grid" "$tmp/soak" "$root/tools/dfq-soak" --build "$build" --out "$tmp/soak" --grid abc
   refused 2 "bad value '11' for noise" "$tmp/soak" "$root/tools/dfq-soak" --build "$build" --out "$tmp/soak" --noise 11

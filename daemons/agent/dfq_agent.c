@@ -241,7 +241,8 @@ int agent_random_policy(agent *a)
 }
 
 /* The random numbers (as dfq-experiment's), pi_0 or --model's policy, the buses, then the
- * curve and the spool (nothing is written before the buses exist). 0, or the exit status. */
+ * curve and the spool (nothing is written before the buses exist). 0, the exit status, or -1
+ * after --check-options (exit 0). */
 static int setup(agent *a)
 {
     a->pr.best = -1e9;
@@ -259,6 +260,8 @@ static int setup(agent *a)
         rc = agent_random_policy(a);
     if (rc)
         return rc;
+    if (a->o.check_only)
+        return -1; /* --check-options: the options and the topology hold; nothing opened */
     a->inputs = dfq_policy_inputs(a->m.policy);
     a->ep.prev_pixels = malloc(a->inputs);
     a->ep.pair = malloc(a->inputs);
@@ -399,7 +402,7 @@ int main(int argc, char **argv)
     if ((rc = setup(&a)) != 0) {
         teardown(&a);
         agent_options_free();
-        return rc;
+        return rc < 0 ? 0 : rc;
     }
     a.pr.t_start = dfq_train_clock();
     a.ep.phase = PHASE_IDLE;

@@ -39,6 +39,7 @@ typedef struct agent_options {
     long episodes, seed, threads, evaluations;
     double epsilon, noise, step_timeout, status_interval, stop_at, linger, task_timeout;
     int centre_starts, sync, eval, quiet, resume;
+    int check_only; /* --check-options: stop (exit 0) once --topology is checked too */
     int fleet; /* a robot of a fleet: fleet_transition_t as robot --world, robot_ack_t */
     dfq_loop_config loop; /* the DFQ loop's options the agent takes: --topology */
 } agent_options;

@@ -119,6 +119,7 @@ int agent_parse(int argc, char **argv, agent_options *o)
                  "current) of the episode's images stacked, its first image paired with itself.",
         .groups = groups,
         .ngroups = sizeof groups / sizeof groups[0],
+        .checks_after = &o->check_only,
     };
     int rc = dfq_opts_parse(&parser, argc, argv, NULL);
     if (rc != DFQ_OPTS_OK) {

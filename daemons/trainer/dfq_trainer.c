@@ -83,11 +83,12 @@ static int parse(int argc, char **argv, trainer *t)
                  "dfq-log checks its log and models and re-trains a run offline.",
         .groups = groups,
         .ngroups = ngroups,
+        .checks_after = &t->check_only,
     };
     int rc = dfq_opts_parse(p, argc, argv, NULL);
     p->groups = NULL; /* the values read from --config files stay: t->o points into them */
     p->ngroups = 0;
-    if (!rc && !t->o.run) {
+    if (!rc && !t->o.run && !t->check_only) { /* (--check-options: the launchers name no run yet) */
         fprintf(stderr, TRAINER_PROGRAM ": --run DIR is required (try --help)\n");
         rc = DFQ_OPTS_USAGE;
     }
@@ -107,6 +108,8 @@ static int prepare(trainer *t)
         fprintf(stderr, TRAINER_PROGRAM ": %s\n", dfq_strerror(rc));
         return rc == DFQ_ERR_INVALID || rc == DFQ_ERR_MALFORMED ? 2 : 1;
     }
+    if (t->check_only)
+        return 0; /* --check-options: the configuration holds; nothing made */
     if ((rc = trainer_run_open(&t->run, TRAINER_PROGRAM, t->o.run, t->o.quiet, 0)))
         return rc;
     t->pixels = dfq_loop_pixels(t->work.loop); /* --frames 2: half the autoencoder's inputs */
@@ -176,6 +179,11 @@ int main(int argc, char **argv)
     if (rc)
         return dfq_opts_exit_status(rc);
     rc = prepare(&t);
+    if (!rc && t.check_only) {
+        dfq_loop_destroy(t.work.loop);
+        dfq_opts_free(&t.opts);
+        return 0;
+    }
     if (!rc)
         rc = start(&t);
     if (rc) {

@@ -108,6 +108,7 @@ typedef struct trainer_task {
 
 typedef struct trainer {
     dfq_opts opts; /* the parser's state: holds the values read from --config files */
+    int check_only; /* --check-options: stop (exit 0) once the configuration is checked */
     trainer_options o;
     dfq_loop_config cfg;
     size_t pixels;

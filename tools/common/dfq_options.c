@@ -572,8 +572,12 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
         fprintf(stderr, "%s: unexpected argument '%s' (try --help)\n", p->program, argv[optind]);
         rc = DFQ_OPTS_USAGE;
     }
-    if (!rc && check_only) /* --check-options: the options hold; the program does nothing */
-        rc = DFQ_OPTS_HELP;
+    if (!rc && check_only) { /* --check-options: the options hold; the program does nothing */
+        if (p->checks_after)
+            *p->checks_after = 1; /* after its own checks */
+        else
+            rc = DFQ_OPTS_HELP;
+    }
     if (first_operand)
         *first_operand = optind;
     return rc;

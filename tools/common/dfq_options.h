@@ -84,6 +84,10 @@ typedef struct dfq_opts {
     int operands;         /* 1: arguments that are not options are allowed (dfq_opts_parse
                              returns where they start); 0: refused */
     int no_config;        /* 1: no built-in --config option */
+    int *checks_after;    /* not NULL: the program checks more after parsing (a topology, an
+                             option that needs another); --check-options then sets *checks_after
+                             to 1 and parsing returns DFQ_OPTS_OK, and the program makes those
+                             checks and exits 0 before doing anything else */
     /* filled by dfq_opts_parse, released by dfq_opts_free */
     unsigned char *set;   /* per option (groups in order): 1 if given on the command line or
                              in a config file */
@@ -97,7 +101,8 @@ enum { DFQ_OPTS_OK = 0, DFQ_OPTS_HELP = 1, DFQ_OPTS_USAGE = 2, DFQ_OPTS_FAILURE 
  * operands are refused) is the index of the first operand (argc if none; getopt_long moves
  * operands behind the options). DFQ_OPTS_HELP: the help or the version was printed on stdout
  * (-h, --help, --version or an abbreviation, where an option stands: not as a value, not
- * after "--"), or --check-options found every option good; exit 0 without doing anything.
+ * after "--"), or --check-options found every option good (unless checks_after); exit 0
+ * without doing anything.
  * DFQ_OPTS_USAGE: a message naming the option and value was printed on stderr (exit 2).
  * DFQ_OPTS_FAILURE: out of memory, or a config file that could not be opened or read to its
  * end (a message naming it and the reason; exit 1). Call dfq_opts_free afterwards in every
