@@ -68,11 +68,16 @@ dfq_refuse_run() {
   done
 }
 
-# dfq_make_out SCRIPT DIR: DIR made (its parent must exist: no mkdir -p) unless it is a
-# folder already; else exits 1 with "SCRIPT: cannot create DIR: REASON" (the OS's reason).
+# dfq_make_out SCRIPT DIR: DIR made (its parent must exist: no mkdir -p; only the runs folder,
+# $dfq_runs, is made when DIR is right in it) unless it is a folder already; else exits 1 with
+# "SCRIPT: cannot create DIR: REASON" (the OS's reason).
 dfq_make_out() {
-  local err
+  local err parent
   [ -d "$2" ] && return 0
+  parent=$(dirname -- "$2")
+  if [ ! -e "$parent" ] && [ "$(cd "$(dirname -- "$parent")" 2> /dev/null && pwd)/$(basename -- "$parent")" = "$dfq_runs" ]; then
+    mkdir -- "$parent" 2> /dev/null || true
+  fi
   err=$(mkdir -- "$2" 2>&1) && return 0
   echo "$1: cannot create $2: ${err##*: }" >&2
   exit 1
