@@ -335,7 +335,7 @@ int ev_ae_open(ev_run *run, ev_ae_section *s)
     s->track.best_test = INFINITY;
     s->track.best_epoch = -1;
     if (!o->model)
-        return dfq_autoencoder_topology_check(EV_PROGRAM, o->topology);
+        return dfq_autoencoder_topology_check(EV_PROGRAM, o->topology, NULL);
     int rc = dfq_model_load_net(o->model, NULL, &r->ae);
     if (rc)
         return ev_fail(rc, o->model);

@@ -738,7 +738,7 @@ static int start_run(experiment *r)
         r->recording = dfq_report_states_sensor(&r->states, &r->sensor);
     }
     configure(r);
-    if ((rc = dfq_autoencoder_topology_check(PROGRAM, r->cfg.topology)))
+    if ((rc = dfq_autoencoder_topology_check(PROGRAM, r->cfg.topology, NULL)))
         return rc;
     rc = dfq_loop_create(&r->loop, &r->cfg);
     if (rc) {

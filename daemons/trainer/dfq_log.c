@@ -17,6 +17,7 @@
 #include "dfq_alloc.h"
 #include "dfq_channels.h"
 #include "dfq_autoencoder.h"
+#include "dfq_autoencoder_options.h"
 #include "dfq_cli.h"
 #include "dfq_options.h"
 #include "dfq_crc32.h"
@@ -52,7 +53,9 @@ static const dfq_opt check_options[] = {
                          "the bus, a robot's spool) must be in LOG, byte for byte"),
 };
 static const dfq_opt replay_options[] = {
-    DFQ_OPT_STRING_ENTRY(O, run, "run", "DIR", "run folder (created if needed; required)"),
+    DFQ_OPT_STRING_ENTRY(O, run, "run", "DIR",
+                         "run folder (created if needed; one that holds a run, the\n"
+                         "trainer's or dfq-experiment's, is refused; required)"),
     DFQ_OPT_CHOICE_ENTRY(O, updates, "updates", replay_modes, "auto|logged|episode",
                          "the updates recorded in LOG (logged), one per completed\n"
                          "episode (episode), or logged if LOG has any (auto)"),
@@ -532,7 +535,7 @@ static int run_command(const log_options *o, dfq_loop_config *cfg, int topology_
     if (!strcmp(o->command, "check-models"))
         return check_models(o->path, cfg->topology);
     size_t inputs = 0; /* the topology tells the image size */
-    if (trainer_check_topology(PROGRAM, cfg->topology, &inputs))
+    if (dfq_autoencoder_topology_check(PROGRAM, cfg->topology, &inputs))
         return 2;
     size_t pixels = inputs / cfg->frames; /* frames 2: a pair's half */
     if (dfq_frames_per_input(inputs, pixels) != cfg->frames) {

@@ -23,6 +23,7 @@
 #include <string.h>
 #include <sys/resource.h>
 
+#include "dfq_autoencoder_options.h"
 #include "dfq_channels.h"
 #include "dfq_cli.h"
 #include "dfq_error.h"
@@ -35,7 +36,9 @@ static const dfq_opt_choice update_modes[] = {{"episode", UPDATES_EPISODE}, {"la
 
 #define O trainer_options
 static const dfq_opt daemon_options[] = {
-    DFQ_OPT_STRING_ENTRY(O, run, "run", "DIR", "run folder (created if needed; required)"),
+    DFQ_OPT_STRING_ENTRY(O, run, "run", "DIR",
+                         "run folder (created if needed; one of dfq-experiment's is\n"
+                         "refused; required)"),
     DFQ_OPT_STRING_ENTRY(O, url, "lcm-url", "URL", "LCM provider (default: $LCM_DEFAULT_URL or LCM's default)"),
     DFQ_OPT_CHOICE_ENTRY(O, updates, "updates", update_modes, "episode|latest",
                          "episode: one update per completed episode, in order\n"
@@ -100,7 +103,7 @@ static int parse(int argc, char **argv, trainer *t)
 static int prepare(trainer *t)
 {
     /* the configuration checked before the run folder gets anything */
-    int rc = trainer_check_topology(TRAINER_PROGRAM, t->cfg.topology, NULL);
+    int rc = dfq_autoencoder_topology_check(TRAINER_PROGRAM, t->cfg.topology, NULL);
     if (rc)
         return rc;
     trainer_watch_training(&t->cfg, &t->run);

@@ -8,7 +8,6 @@
 #include <sys/stat.h>
 
 #include "dfq_alloc.h"
-#include "dfq_autoencoder.h"
 #include "dfq_crc32.h"
 #include "dfq_daemon.h"
 #include "dfq_error.h"
@@ -34,19 +33,6 @@ int trainer_join(char *buf, size_t size, const char *dir, const char *name)
 const char *trainer_io_reason(int rc)
 {
     return rc == DFQ_ERR_IO && errno ? strerror(errno) : dfq_strerror(rc);
-}
-
-int trainer_check_topology(const char *program, const char *topology, size_t *inputs)
-{
-    dfq_net *ae = NULL;
-    int rc = dfq_autoencoder_create(&ae, topology, 1);
-    if (!rc && inputs)
-        *inputs = dfq_net_inputs(ae);
-    dfq_net_destroy(ae);
-    if (!rc)
-        return 0;
-    fprintf(stderr, "%s: bad --topology '%s': %s\n", program, topology, dfq_strerror(rc));
-    return 2;
 }
 
 int trainer_run_open(trainer_run *r, const char *program, const char *dir, int quiet, int fresh)

@@ -40,10 +40,6 @@ int trainer_join(char *buf, size_t size, const char *dir, const char *name);
  * operation) for DFQ_ERR_IO, e.g. "No space left on device". */
 const char *trainer_io_reason(int rc);
 
-/* Checks the autoencoder topology of a loop's configuration before anything is made: 0 and
- * *inputs (its number of inputs; inputs may be NULL), or prints "PROGRAM: bad --topology 'T':
- * REASON" and returns 2. */
-int trainer_check_topology(const char *program, const char *topology, size_t *inputs);
 /* Creates the run folder DIR and DIR/models (if needed) and sets the paths. A folder that
  * holds a run of dfq-experiment (its options.txt) is refused, and when fresh (a replay, which
  * writes every file anew) one that holds a trainer's run too (updates.csv, trainer-config.txt,

@@ -127,10 +127,12 @@ int dfq_autoencoder_options_check(const char *program, const dfq_autoencoder_con
     return 0;
 }
 
-int dfq_autoencoder_topology_check(const char *program, const char *topology)
+int dfq_autoencoder_topology_check(const char *program, const char *topology, size_t *inputs)
 {
     dfq_net *ae = NULL;
     int rc = dfq_autoencoder_create(&ae, topology, 1);
+    if (!rc && inputs)
+        *inputs = dfq_net_inputs(ae);
     dfq_net_destroy(ae);
     if (rc == DFQ_ERR_NOMEM)
         fprintf(stderr, "%s: --topology '%s': %s\n", program, topology, dfq_strerror(rc));

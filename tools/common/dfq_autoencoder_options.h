@@ -25,8 +25,9 @@ dfq_opt_group dfq_autoencoder_rprop_group(const char *title, dfq_autoencoder_con
 int dfq_autoencoder_options_check(const char *program, const dfq_autoencoder_config *cfg);
 
 /* Checks --topology before anything is made: 0 if it makes an autoencoder (the check of
- * dfq_autoencoder_create: dfq_topology_parse and the layers); else 2 (a usage error) with
- * "program: bad --topology 'T': REASON" on stderr, 1 out of memory. */
-int dfq_autoencoder_topology_check(const char *program, const char *topology);
+ * dfq_autoencoder_create: dfq_topology_parse and the layers), with *inputs (may be NULL) its
+ * number of inputs; else 2 (a usage error) with "program: bad --topology 'T': REASON" on
+ * stderr, 1 out of memory. */
+int dfq_autoencoder_topology_check(const char *program, const char *topology, size_t *inputs);
 
 #endif
