@@ -113,6 +113,15 @@ int dfq_rundir_create(const char *program, const char *dir, const char *const *o
     return 0;
 }
 
+int dfq_rundir_refuse_existing(const char *program, const char *path, const char *hint)
+{
+    struct stat st;
+    if (stat(path, &st) != 0 || !S_ISREG(st.st_mode) || st.st_size == 0)
+        return 0;
+    fprintf(stderr, "%s: %s exists already (%lld bytes): %s\n", program, path, (long long)st.st_size, hint);
+    return 2;
+}
+
 int dfq_rundir_fail(const char *program, const char *what, const char *path, int rc)
 {
     fprintf(stderr, "%s: %s %s: %s\n", program, what, path, dfq_strerror(rc));
