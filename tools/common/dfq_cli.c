@@ -41,10 +41,15 @@ int dfq_cli_bad(const char *program, const char *option, const char *value)
     return 2;
 }
 
+void dfq_cli_print_version(const char *program)
+{
+    printf("%s %s\n", program, DFQ_VERSION);
+}
+
 void dfq_cli_version(int argc, char **argv, const char *program)
 {
     if (argc >= 2 && !strcmp(argv[1], "--version")) {
-        printf("%s %s\n", program, DFQ_VERSION);
+        dfq_cli_print_version(program);
         exit(0);
     }
 }

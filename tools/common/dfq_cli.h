@@ -17,6 +17,8 @@ int dfq_cli_bad(const char *program, const char *option, const char *value);
  * later on the command line is dfq_opts_parse's, which knows the options that take a value
  * (`--title --version` is no request for the version) and stops at "--". */
 void dfq_cli_version(int argc, char **argv, const char *program);
+/* The line "PROGRAM VERSION" on stdout (what --version prints, wherever it is parsed). */
+void dfq_cli_print_version(const char *program);
 
 /* Makes SIGINT and SIGTERM set *flag to 1 instead of ending the process, so a long-running
  * tool can stop after its current step and still write its results. Returns 0 or -1. */

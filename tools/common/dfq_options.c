@@ -14,7 +14,6 @@
 
 #include "dfq_alloc.h"
 #include "dfq_cli.h"
-#include "dfq_version.h"
 
 #define HELP_COLUMN 26
 #define CONFIG_LINE_MAX 4096
@@ -542,7 +541,7 @@ int dfq_opts_parse(dfq_opts *p, int argc, char **argv, int *first_operand)
     if (asked == ID_HELP)
         dfq_opts_help(p, stdout);
     else if (asked == ID_VERSION)
-        printf("%s %s\n", p->program, DFQ_VERSION);
+        dfq_cli_print_version(p->program);
     if (asked) {
         free(lo);
         return DFQ_OPTS_HELP;
