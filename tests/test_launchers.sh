@@ -207,6 +207,17 @@ refuse)
     "$root/tools/dfq-run" --build "$build" --out "$tmp/nope/deep/run" --episodes 2 "${fast[@]}"
   refused 1 "cannot create $tmp/nope6/a/soak: No such file or directory" "$tmp/nope6" \
     "$root/tools/dfq-soak" --build "$build" --out "$tmp/nope6/a/soak" --episodes 1
+  # a file given as --out: "Not a directory", the file as it was; a run right in runs/ makes
+  # runs/ itself (dfq_make_out of dfq-layout.sh)
+  echo precious > "$tmp/afile"
+  refused 1 "cannot create $tmp/afile: Not a directory" "$tmp/afile/none" \
+    "$root/tools/dfq-run" --build "$build" --out "$tmp/afile" --episodes 2 "${fast[@]}"
+  [ "$(cat "$tmp/afile")" = precious ] || fail "dfq-run changed the file given as --out"
+  (
+    . "$root/tools/dfq-layout.sh"
+    dfq_runs=$tmp/runs # (the project's runs folder, here a new one)
+    dfq_make_out test "$tmp/runs/r1" && [ -d "$tmp/runs/r1" ] || fail "dfq_make_out in a new runs folder"
+  )
   [ -z "$(ls -A "$tmp/tmpdir")" ] || fail "the check left $(ls "$tmp/tmpdir") in TMPDIR"
   "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" > "$tmp/out" 2>&1 ||
     { cat "$tmp/out"; fail "dfq-run failed"; }

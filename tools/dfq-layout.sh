@@ -74,6 +74,10 @@ dfq_refuse_run() {
 dfq_make_out() {
   local err parent
   [ -d "$2" ] && return 0
+  if [ -e "$2" ]; then # a file where the folder belongs, as dfq_rundir_create says it
+    echo "$1: cannot create $2: Not a directory" >&2
+    exit 1
+  fi
   parent=$(dirname -- "$2")
   if [ ! -e "$parent" ] && [ "$(cd "$(dirname -- "$parent")" 2> /dev/null && pwd)/$(basename -- "$parent")" = "$dfq_runs" ]; then
     mkdir -- "$parent" 2> /dev/null || true
