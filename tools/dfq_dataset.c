@@ -40,7 +40,7 @@ typedef struct dataset_options {
 
 #define S dataset_options
 static const dfq_opt dataset_table[] = {
-    DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE", "the LCM log to write (required; an existing one is refused)"),
+    DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE", "the LCM log to write (required; one that holds anything is refused)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, count, "count", 1, 100000000, "N",
                       "number of images (6200: 3100 training + 3100 testing)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, S, sigma, "noise", 0, 10, "SIGMA",

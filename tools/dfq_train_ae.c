@@ -46,8 +46,8 @@ static const dfq_opt run_table[] = {
                       "worker threads (0: one per processor)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, S, seed, "seed", 0, 2147483647.0, "S", "initial weights"),
     DFQ_OPT_STRING_ENTRY(S, out, "out", "FILE",
-                         "model file to write (checked writable before training; an\n"
-                         "existing one is refused)"),
+                         "model file to write (checked writable before training; one\n"
+                         "that holds anything is refused)"),
     DFQ_OPT_STRING_ENTRY(S, report, "report-dir", "DIR",
                          "also write DIR/progress.csv and DIR/reconstructions.png\n"
                          "(refused if DIR holds them from an earlier run)"),
