@@ -309,9 +309,15 @@ camera_refuse)
     "$root/tools/dfq-camera-run" --out "$tmp/none/run" --display :dfq-none --episodes 1
   [ ! -e "$tmp/none" ] || fail "--out under a missing parent made $tmp/none"
   camera_run 2 "dfq-camera-run: --out needs a value" "$root/tools/dfq-camera-run" --episodes 1 --out
+  # a bad value for a daemon: refused by that daemon (--check-options) before anything is made
+  camera_run 2 "bad value '2' for epsilon" "$root/tools/dfq-camera-run" --out "$tmp/cam1" --display :dfq-none --epsilon 2
+  camera_run 2 "bad value 'abc' for --grid" "$root/tools/dfq-camera-run" --out "$tmp/cam1" --display :dfq-none \
+    --trainer-args "--grid abc"
+  camera_run 2 "bad value 'abc' for --crop" "$root/tools/dfq-camera-run" --out "$tmp/cam1" --display :dfq-none --crop abc
+  [ ! -e "$tmp/cam1" ] || fail "dfq-camera-run made $tmp/cam1 for options a daemon refuses"
   camera_run 2 "dfq-camera-run: unknown option --bogus" "$root/tools/dfq-camera-run" --episodes 1 --bogus
   camera_run 0 "dfq-camera-run: the paper's camera experiment" "$root/tools/dfq-camera-run" --episodes 5 --help
-  echo "PASS: a folder holding a run refused (exit 2, its files untouched), a missing parent (exit 1), bad options (exit 2), a late --help"
+  echo "PASS: a folder holding a run refused (exit 2, its files untouched), a missing parent (exit 1), bad options (exit 2, the daemons' too), a late --help"
   ;;
 
 soak)
