@@ -313,6 +313,8 @@ extra=$(cd "$tmp/scripts" && ls -A | grep -v '^tools$\|^CMakeLists.txt$')
 expect 2 "unknown argument" -- bash "$root/tools/install-deps" --frobnicate
 expect 2 "a command is required" -- bash "$root/tools/dfq-netns"
 expect 2 "dfq-netns: unknown option --bogus" -- bash "$root/tools/dfq-netns" --bogus
+expect 2 "dfq-run: unknown option --bogus" -- bash "$root/tools/dfq-run" --bogus
+expect 2 "dfq-run: missing value for --episodes" -- bash "$root/tools/dfq-run" --episodes
 # train-autoencoder checks its extra arguments (dfq-train-ae's checks) before it makes its
 # folder and the data set; with good ones it trains (in the scratch tree: its runs/)
 ln -s "$build" "$tmp/scripts/build"
