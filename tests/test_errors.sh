@@ -313,6 +313,10 @@ extra=$(cd "$tmp/scripts" && ls -A | grep -v '^tools$\|^CMakeLists.txt$')
 expect 2 "unknown argument" -- bash "$root/tools/install-deps" --frobnicate
 expect 2 "a command is required" -- bash "$root/tools/dfq-netns"
 expect 2 "dfq-netns: unknown option --bogus" -- bash "$root/tools/dfq-netns" --bogus
+# a write probe a kill left behind (dfq_rundir_create's .write-check-XXXXXX) is no run
+mkdir "$tmp/probe-left" && : > "$tmp/probe-left/.write-check-AbC123"
+"$build/tools/dfq-dataset" --out "$tmp/probe.lcmlog" --count 2 --png-dir "$tmp/probe-left" --png-count 1 \
+  > "$tmp/probe.out" 2>&1 || { cat "$tmp/probe.out"; fail "a left-over write probe made a folder refused"; }
 expect 2 "dfq-run: unknown option --bogus" -- bash "$root/tools/dfq-run" --bogus
 expect 2 "dfq-run: missing value for --episodes" -- bash "$root/tools/dfq-run" --episodes
 # train-autoencoder checks its extra arguments (dfq-train-ae's checks) before it makes its

@@ -27,6 +27,8 @@ static int is_listed(const char *name, const char *const *names)
 /* The first entries of an existing folder (only those named in own, when not NULL),
  * comma-separated, into buf; how many there are, or -1 (errno set) if the folder cannot be
  * listed: a folder not seen into is not an empty one. */
+#define WRITE_PROBE ".write-check-" /* the probe of dfq_rundir_create, then 6 random characters */
+
 static int folder_entries(const char *dir, const char *const *own, char *buf, size_t size)
 {
     DIR *d = opendir(dir);
@@ -36,7 +38,8 @@ static int folder_entries(const char *dir, const char *const *own, char *buf, si
         return -1;
     struct dirent *e;
     for (errno = 0; (e = readdir(d)) != NULL; errno = 0) {
-        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..") || (own && !is_listed(e->d_name, own)))
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..") || (own && !is_listed(e->d_name, own)) ||
+            !strncmp(e->d_name, WRITE_PROBE, strlen(WRITE_PROBE))) /* a probe a kill left behind */
             continue;
         size_t used = strlen(buf);
         if (n < 3)
@@ -101,7 +104,7 @@ int dfq_rundir_create(const char *program, const char *dir, const char *const *o
         }
     }
     char probe[4096];
-    if (snprintf(probe, sizeof probe, "%s/.write-check-XXXXXX", dir) >= (int)sizeof probe)
+    if (snprintf(probe, sizeof probe, "%s/" WRITE_PROBE "XXXXXX", dir) >= (int)sizeof probe)
         return dfq_rundir_fail(program, "cannot create", dir, DFQ_ERR_INVALID);
     int fd = mkstemp(probe); /* a name of its own: a probe a kill left behind blocks nothing */
     if (fd < 0) {
