@@ -535,8 +535,9 @@ static int run_command(const log_options *o, dfq_loop_config *cfg, int topology_
     if (!strcmp(o->command, "check-models"))
         return check_models(o->path, cfg->topology);
     size_t inputs = 0; /* the topology tells the image size */
-    if (dfq_autoencoder_topology_check(PROGRAM, cfg->topology, &inputs))
-        return 2;
+    int rc = dfq_autoencoder_topology_check(PROGRAM, cfg->topology, &inputs);
+    if (rc)
+        return rc;
     size_t pixels = inputs / cfg->frames; /* frames 2: a pair's half */
     if (dfq_frames_per_input(inputs, pixels) != cfg->frames) {
         fprintf(stderr, PROGRAM ": --topology %.120s takes %zu inputs: not two frames (--frames 2)\n", cfg->topology,
