@@ -314,6 +314,8 @@ camera_refuse)
   camera_run 2 "bad value 'abc' for --grid" "$root/tools/dfq-camera-run" --out "$tmp/cam1" --display :dfq-none \
     --trainer-args "--grid abc"
   camera_run 2 "bad value 'abc' for --crop" "$root/tools/dfq-camera-run" --out "$tmp/cam1" --display :dfq-none --crop abc
+  camera_run 2 "bad --fps 'abc'" "$root/tools/dfq-camera-run" --out "$tmp/cam1" --display :dfq-none --fps abc
+  camera_run 2 "bad --trainer-nice '30'" "$root/tools/dfq-camera-run" --out "$tmp/cam1" --display :dfq-none --trainer-nice 30
   [ ! -e "$tmp/cam1" ] || fail "dfq-camera-run made $tmp/cam1 for options a daemon refuses"
   camera_run 2 "dfq-camera-run: unknown option --bogus" "$root/tools/dfq-camera-run" --episodes 1 --bogus
   camera_run 0 "dfq-camera-run: the paper's camera experiment" "$root/tools/dfq-camera-run" --episodes 5 --help
