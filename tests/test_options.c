@@ -339,6 +339,31 @@ START_TEST(check_options_parses_and_stops)
 }
 END_TEST
 
+/* With checks_after the program makes its own checks: --check-options sets the flag and the
+ * parse is OK; without --check-options the flag stays 0; --help still wins. */
+START_TEST(check_options_left_to_the_program)
+{
+    sample s = defaults();
+    dfq_opt_group g = {"Sample", sample_options, DFQ_OPT_COUNT(sample_options), &s};
+    int checks = 0;
+    dfq_opts p = {.program = "prog", .groups = &g, .ngroups = 1, .checks_after = &checks};
+    char *argv[] = {"prog", "--count", "5", "--check-options", NULL};
+    ck_assert_int_eq(dfq_opts_parse(&p, 4, argv, NULL), DFQ_OPTS_OK);
+    ck_assert_int_eq(checks, 1);
+    ck_assert_int_eq(s.count, 5);
+    dfq_opts_free(&p);
+    checks = 0;
+    char *plain[] = {"prog", "--count", "6", NULL};
+    ck_assert_int_eq(dfq_opts_parse(&p, 3, plain, NULL), DFQ_OPTS_OK);
+    ck_assert_int_eq(checks, 0);
+    dfq_opts_free(&p);
+    char *bad[] = {"prog", "--check-options", "--count", "11", NULL};
+    ck_assert_int_eq(dfq_opts_parse(&p, 4, bad, NULL), DFQ_OPTS_USAGE);
+    ck_assert_int_eq(checks, 0);
+    dfq_opts_free(&p);
+}
+END_TEST
+
 START_TEST(given_options_are_known)
 {
     sample s = defaults();
@@ -516,6 +541,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, missing_value_not_taken_from_the_next_option);
     tcase_add_test(tc, help_and_version_only_where_an_option_stands);
     tcase_add_test(tc, check_options_parses_and_stops);
+    tcase_add_test(tc, check_options_left_to_the_program);
     tcase_add_test(tc, loop_table_matches_manual_configuration);
     tcase_add_test(tc, loop_groups_share_one_heading);
     tcase_add_test(tc, autoencoder_options_bound_and_check);
