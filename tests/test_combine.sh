@@ -28,7 +28,8 @@ run low -8.0 -10.0 148
 run flat -5.0 -5.0 0
 bash "$root/tools/dfq-combine" --build "$build" --out "$tmp/c" "$tmp/after" "$tmp/inside" "$tmp/low" "$tmp/flat" \
   > "$tmp/out" 2>&1 || fail "dfq-combine failed"
-row() { awk -v r="$tmp/$1" '$1 == r { $1 = ""; print substr($0, 2) }' "$tmp/c/summary.txt"; }
+# row RUN [OUT]: RUN's row of OUT/summary.txt (OUT: c) without its name
+row() { awk -v r="$tmp/$1" '$1 == r { $1 = ""; print substr($0, 2) }' "$tmp/${2:-c}/summary.txt"; }
 # first, best, final, last100, episodes, changes, losses, after a change
 [ "$(row after)" = "1 -5.20 -5.20 -5.20 300 1 1 1" ] || fail "after: $(row after)"
 [ "$(row inside)" = "1 -5.20 -5.20 -5.20 300 0 1 0" ] || fail "inside: $(row inside)"
@@ -41,6 +42,17 @@ bash "$root/tools/dfq-combine" --build "$build" --out "$tmp/c2" --last 150 "$tmp
   fail "dfq-combine --last 150 failed"
 awk -v r="$tmp/after" '$1 == r && $5 == "-5.56" { ok = 1 } END { exit !ok }' "$tmp/c2/summary.txt" ||
   fail "--last 150: $(cat "$tmp/c2/summary.txt")"
+# a run killed while writing its row 302: that unterminated row is left out, with a note, and
+# the 300 complete ones count (a final of -9 would make the row and the worst figures differ)
+mkdir -p "$tmp/killed"
+{ cat "$tmp/flat/curve.csv"; printf '301,-9.0000,0,0,1,3010,3010,10,301\n302,-9.0,0,0'; } > "$tmp/killed/curve.csv"
+bash "$root/tools/dfq-combine" --build "$build" --out "$tmp/c3" --last 1 "$tmp/flat" "$tmp/killed" > "$tmp/out" 2>&1 ||
+  fail "dfq-combine of a killed run failed"
+grep -qF "$tmp/killed/curve.csv: its last row has no newline (a run killed while writing it): left out" "$tmp/out" ||
+  fail "no note of the left-out row"
+[ "$(row killed c3)" = "1 -5.00 -9.00 -9.00 301 0 0 0" ] || fail "killed: $(row killed c3)"
+grep -q "^301,-9.0000,0.0000,1$" "$tmp/c3/combined.csv" || fail "combined row 301: $(tail -n 1 "$tmp/c3/combined.csv")"
+! grep -q "^302," "$tmp/c3/combined.csv" || fail "the unterminated row 302 was combined"
 
 # refused: STATUS TEXT ARGS...: dfq-combine ARGS exits STATUS saying TEXT, and makes no $tmp/no
 refused() {
@@ -66,4 +78,4 @@ refused 1 "dfq-combine: $tmp/header/curve.csv holds no episodes" --out "$tmp/no"
 refused 1 "dfq-combine: $tmp/garbage/curve.csv, line 1: not the header of a learning curve" --out "$tmp/no" "$tmp/garbage"
 refused 1 "dfq-combine: $tmp/badrow/curve.csv, line 4: no episode, eval_reward or generation: 3,-5.0,30,0,x" \
   --out "$tmp/no" "$tmp/flat" "$tmp/badrow"
-echo "PASS: dfq-combine's first, final, last-N, changes and losses on four constructed runs; bad inputs refused"
+echo "PASS: dfq-combine's first, final, last-N, changes and losses on four constructed runs and a killed one; bad inputs refused"
