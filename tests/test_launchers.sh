@@ -12,7 +12,8 @@
 #   test_launchers.sh ctrl_c BUILD       Ctrl-C on dfq-run's terminal (script(1) gives it one):
 #                                         SIGINT to every process of the terminal's foreground group
 #   test_launchers.sh refuse BUILD        dfq-run and dfq-soak with a bad value: exit 2 before
-#                                         any folder or daemon (the same folder then runs), with
+#                                         any folder or daemon (the same folder then runs), also
+#                                         with the variables of their inner copy set by hand; with
 #                                         --out's parent missing: exit 1; dfq-run on a folder
 #                                         holding a run: exit 2; --resume on one without: exit 2
 #   test_launchers.sh resume BUILD        20 episodes at once, and 20 episodes interrupted by
@@ -22,7 +23,7 @@
 #   test_launchers.sh camera BUILD        dfq-camera-run; SIGKILL of dfq-camera, then SIGTERM to
 #                                         a second dfq-camera-run (Xvfb and all must end)
 #   test_launchers.sh camera_refuse BUILD dfq-camera-run on a dfq-experiment run folder (also
-#                                         inside, DFQ_CAMERA_RUN_INNER=1): exit 2, its files
+#                                         as the copy inside its dfq-netns): exit 2, its files
 #                                         untouched; --out under a missing parent: exit 1;
 #                                         --out without a value, an unknown option: exit 2;
 #                                         --help after another option: the help (no X, no network)
@@ -186,18 +187,28 @@ ctrl_c)
 refuse)
   # bad values, checked by the daemons (--check-options) before anything is made or started:
   # exit 2, no folder, and the corrected command then runs in that folder
-  refused() { # STATUS TEXT FOLDER CMD...: CMD exits STATUS saying TEXT and makes no FOLDER
+  refused() { # STATUS TEXT FOLDER CMD...: CMD exits STATUS saying TEXT and makes no FOLDER ("": none)
     local want=$1 text=$2 folder=$3 st=0
     shift 3
     mkdir -p "$tmp/tmpdir"
     TMPDIR=$tmp/tmpdir timeout 60 "$@" > "$tmp/bad" 2>&1 || st=$? # (a run let start would time out)
     [ "$st" = "$want" ] || { cat "$tmp/bad"; fail "$* exited $st, not $want"; }
     grep -qF -- "$text" "$tmp/bad" || { cat "$tmp/bad"; fail "$*: no '$text' in its output"; }
-    [ ! -e "$folder" ] || fail "$* made $folder"
+    [ -z "$folder" ] || [ ! -e "$folder" ] || fail "$* made $folder"
   }
   refused 2 "bad value 'abc' for noise" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" --noise abc
   refused 2 "bad value 'abc' for grid" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" --grid abc
   refused 2 "bad value '2' for epsilon" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --epsilon 2
+  # what the launchers tell the copy they start again in their namespace, set by hand outside
+  # one dfq-netns made, skips no check (in a bare namespace of our own, lo down: were the
+  # variables believed, the run would start there, reach no one and not exit 2)
+  bare_netns=(unshare --net --)
+  [ "$(id -u)" = 0 ] || bare_netns=(unshare --user --map-root-user --net --)
+  by_hand=("${bare_netns[@]}" env -u DFQ_NETNS_INSIDE DFQ_OPTIONS_CHECKED=1 DFQ_RUN_IN_NETNS=1)
+  refused 2 "bad value '2' for epsilon" "$tmp/run" "${by_hand[@]}" "$root/tools/dfq-run" --build "$build" \
+    --out "$tmp/run" --epsilon 2
+  refused 2 "bad value 'abc' for grid" "$tmp/soak" "${by_hand[@]}" "$root/tools/dfq-soak" --build "$build" \
+    --out "$tmp/soak" --grid abc
   refused 2 "bad --topology 'bogus'" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --topology bogus
   refused 2 "bad value 'x' for --step-period" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --step-period x
   refused 2 "bad value 'abc' for grid" "$tmp/soak" "$root/tools/dfq-soak" --build "$build" --out "$tmp/soak" --grid abc
@@ -210,7 +221,7 @@ refuse)
   # a file given as --out: "Not a directory", the file as it was; a run right in runs/ makes
   # runs/ itself (dfq_make_out of dfq-layout.sh)
   echo precious > "$tmp/afile"
-  refused 1 "cannot create $tmp/afile: Not a directory" "$tmp/afile/none" \
+  refused 1 "cannot create $tmp/afile: Not a directory" "" \
     "$root/tools/dfq-run" --build "$build" --out "$tmp/afile" --episodes 2 "${fast[@]}"
   [ "$(cat "$tmp/afile")" = precious ] || fail "dfq-run changed the file given as --out"
   (
@@ -300,9 +311,12 @@ camera_refuse)
     [ "$st" = "$want" ] || { cat "$tmp/out"; fail "$* exited $st, not $want"; }
     grep -qF -- "$text" "$tmp/out" || { cat "$tmp/out"; fail "$*: no '$text'"; }
   }
-  for inner in "" 1; do # (the display does not exist: a run that started would fail at once)
+  # outside, and as the copy started again inside its namespace (the display does not exist:
+  # a run that started would fail at once)
+  for inner in "" "$root/tools/dfq-netns --pid env DFQ_CAMERA_RUN_INNER=1"; do
+    # shellcheck disable=SC2086
     camera_run 2 "dfq-camera-run: $tmp/exp holds a run already ($tmp/exp/curve.csv); choose another --out" \
-      DFQ_CAMERA_RUN_INNER=$inner "$root/tools/dfq-camera-run" --out "$tmp/exp" --display :dfq-none --episodes 1
+      $inner "$root/tools/dfq-camera-run" --out "$tmp/exp" --display :dfq-none --episodes 1
     [ "$(listing)" = "$before" ] || { diff <(echo "$before") <(listing); fail "the refused run's folder changed"; }
   done
   camera_run 1 "dfq-camera-run: cannot create $tmp/none/run: No such file or directory" \

@@ -10,7 +10,8 @@
 #                beside `version` (written by the build); run folders under ./runs.
 # Sets dfq_version, dfq_build (the default build directory: "" when installed), dfq_runs and,
 # in the source tree, dfq_root; functions dfq_bin, dfq_need_bins, dfq_print_version, and for
-# a launcher's --out: dfq_refuse_run, dfq_make_out; dfq_usage prints a script's help.
+# a launcher's --out: dfq_refuse_run, dfq_make_out; dfq_usage prints a script's help;
+# dfq_inside_own_netns for a launcher started again in its namespace.
 dfq_layout_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 if [ -f "$dfq_layout_dir/version" ]; then
   dfq_build=""
@@ -85,4 +86,13 @@ dfq_make_out() {
   err=$(mkdir -- "$2" 2>&1) && return 0
   echo "$1: cannot create $2: ${err##*: }" >&2
   exit 1
+}
+
+# dfq_inside_own_netns: true in a network namespace that tools/dfq-netns made (it exports
+# DFQ_NETNS_INSIDE, the namespace's identity, to its command), false anywhere else. A
+# launcher believes what its environment says it did before it started itself again in its
+# namespace (DFQ_RUN_IN_NETNS, DFQ_CAMERA_RUN_INNER, DFQ_OPTIONS_CHECKED) only where this holds:
+# set by hand on the machine's own network, they are ignored.
+dfq_inside_own_netns() {
+  [ -n "${DFQ_NETNS_INSIDE:-}" ] && [ "$DFQ_NETNS_INSIDE" = "$(readlink /proc/self/ns/net)" ]
 }
