@@ -327,6 +327,10 @@ camera_refuse)
   camera_run 2 "bad value '2' for epsilon" "$root/tools/dfq-camera-run" --out "$tmp/cam1" --display :dfq-none --epsilon 2
   camera_run 2 "bad value 'abc' for --grid" "$root/tools/dfq-camera-run" --out "$tmp/cam1" --display :dfq-none \
     --trainer-args "--grid abc"
+  # the check gives each daemon what the run gives it: the agent's --curve with --resume too
+  # (the run then starts, and ends at the missing display)
+  camera_run 1 "cannot open the X display ':dfq-none'" "$root/tools/dfq-camera-run" --out "$tmp/cam2" \
+    --display :dfq-none --episodes 1 --agent-args "--resume"
   camera_run 2 "bad value 'abc' for --crop" "$root/tools/dfq-camera-run" --out "$tmp/cam1" --display :dfq-none --crop abc
   camera_run 2 "bad --fps 'abc'" "$root/tools/dfq-camera-run" --out "$tmp/cam1" --display :dfq-none --fps abc
   camera_run 2 "bad --trainer-nice '30'" "$root/tools/dfq-camera-run" --out "$tmp/cam1" --display :dfq-none --trainer-nice 30
