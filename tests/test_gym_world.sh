@@ -9,7 +9,7 @@
 # task does not have, a start the world cannot serve, a stale action) is counted and
 # dropped; the world still answers; SIGTERM ends it with status 0. CartPole-v1 announces its
 # success as the step cap reached (timeout), --success-return R a return of at least R.
-# --help and usage errors.
+# --help and usage errors; bench/gym-codes refuses a used, missing or non-folder --out first.
 #
 #   test_gym_world.sh BUILD PYTHON
 set -uo pipefail
@@ -135,4 +135,13 @@ frame = np.zeros((40, 60, 3), np.uint8); frame[:, 30:] = 255          # half whi
 g = gw.Sensor(np, 6, 4, None, 0.0, 1).image(frame)
 assert (g[:, :3] == 0).all() and (g[:, 3:] == 255).all(), g
 PY
-finish "task, 61 observations equal to Gymnasium's run, hostile input counted, clean stop, success rules"
+
+# bench/gym-codes checks its folder before it renders or makes anything
+codes=(-- "$python" "$root/bench/gym-codes" --build "$build")
+mkdir "$tmp/measured" && : > "$tmp/measured/codes.csv" && : > "$tmp/afile"
+expect 2 "$tmp/measured holds a measurement already ($tmp/measured/codes.csv)" "${codes[@]}" --out "$tmp/measured"
+[ "$(ls "$tmp/measured")" = codes.csv ] || fail "gym-codes changed a used folder: $(ls "$tmp/measured")"
+expect 1 "gym-codes: cannot create $tmp/none/m: No such file or directory" "${codes[@]}" --out "$tmp/none/m"
+[ ! -e "$tmp/none" ] || fail "gym-codes made the missing parent $tmp/none"
+expect 1 "gym-codes: cannot create $tmp/afile: Not a directory" "${codes[@]}" --out "$tmp/afile"
+finish "task, 61 observations equal to Gymnasium's run, hostile input counted, clean stop, success rules, gym-codes' folder"
