@@ -43,7 +43,7 @@ bash "$root/tools/dfq-combine" --build "$build" --out "$tmp/c2" --last 150 "$tmp
 awk -v r="$tmp/after" '$1 == r && $5 == "-5.56" { ok = 1 } END { exit !ok }' "$tmp/c2/summary.txt" ||
   fail "--last 150: $(cat "$tmp/c2/summary.txt")"
 # a run killed while writing its row 302: that unterminated row is left out, with a note, and
-# the 300 complete ones count (a final of -9 would make the row and the worst figures differ)
+# its 301 complete rows count (row 301's -9 the final)
 mkdir -p "$tmp/killed"
 { cat "$tmp/flat/curve.csv"; printf '301,-9.0000,0,0,1,3010,3010,10,301\n302,-9.0,0,0'; } > "$tmp/killed/curve.csv"
 bash "$root/tools/dfq-combine" --build "$build" --out "$tmp/c3" --last 1 "$tmp/flat" "$tmp/killed" > "$tmp/out" 2>&1 ||
@@ -66,11 +66,16 @@ refused() {
 refused 2 "dfq-combine: --target wants a number, not 'abc'" --out "$tmp/no" --target abc "$tmp/flat"
 refused 1 "dfq-combine: cannot create $tmp/none/x: No such file or directory" --out "$tmp/none/x" "$tmp/flat"
 [ ! -e "$tmp/none" ] || fail "--out under a missing parent made $tmp/none"
-mkdir -p "$tmp/folder/curve.csv" "$tmp/empty" "$tmp/header" "$tmp/garbage" "$tmp/badrow"
+mkdir -p "$tmp/folder/curve.csv" "$tmp/empty" "$tmp/header" "$tmp/garbage" "$tmp/badrow" "$tmp/badcell" \
+  "$tmp/short" "$tmp/word" "$tmp/onlycut"
 : > "$tmp/empty/curve.csv"
 head -n 1 "$tmp/flat/curve.csv" > "$tmp/header/curve.csv"
 printf 'garbage\n1,2,3\n' > "$tmp/garbage/curve.csv"
 { head -n 3 "$tmp/flat/curve.csv"; echo "3,-5.0,30,0,x,30,30,10,3"; } > "$tmp/badrow/curve.csv"
+{ head -n 3 "$tmp/flat/curve.csv"; echo "3,-5.0,x,0,1,30,30,10,3"; } > "$tmp/badcell/curve.csv"
+{ head -n 3 "$tmp/flat/curve.csv"; echo "3,-5.0,30,0,1,30"; } > "$tmp/short/curve.csv"
+printf 'garbage' > "$tmp/word/curve.csv"
+{ head -n 1 "$tmp/flat/curve.csv"; printf '1,-5.0,30'; } > "$tmp/onlycut/curve.csv"
 refused 1 "dfq-combine: $tmp/missing/curve.csv: No such file or directory" --out "$tmp/no" "$tmp/flat" "$tmp/missing"
 refused 1 "dfq-combine: $tmp/folder/curve.csv: Is a directory" --out "$tmp/no" "$tmp/folder"
 refused 1 "dfq-combine: $tmp/empty/curve.csv is empty" --out "$tmp/no" "$tmp/empty"
@@ -78,4 +83,11 @@ refused 1 "dfq-combine: $tmp/header/curve.csv holds no episodes" --out "$tmp/no"
 refused 1 "dfq-combine: $tmp/garbage/curve.csv, line 1: not the header of a learning curve" --out "$tmp/no" "$tmp/garbage"
 refused 1 "dfq-combine: $tmp/badrow/curve.csv, line 4: no episode, eval_reward or generation: 3,-5.0,30,0,x" \
   --out "$tmp/no" "$tmp/flat" "$tmp/badrow"
+# what dfq-plot would refuse is refused first, naming the run's own file
+refused 1 "dfq-combine: $tmp/badcell/curve.csv, line 4, column 3: not a number: x" --out "$tmp/no" "$tmp/badcell"
+refused 1 "dfq-combine: $tmp/short/curve.csv, line 4: 6 columns where the header has 9" --out "$tmp/no" "$tmp/short"
+refused 1 "dfq-combine: $tmp/word/curve.csv, line 1: not the header of a learning curve" --out "$tmp/no" "$tmp/word"
+refused 1 "dfq-combine: $tmp/onlycut/curve.csv holds no episodes, only a row without its newline" \
+  --out "$tmp/no" "$tmp/onlycut"
+TMPDIR=$tmp/notmp refused 1 "dfq-combine: cannot make a temporary folder in $tmp/notmp" --out "$tmp/no" "$tmp/flat"
 echo "PASS: dfq-combine's first, final, last-N, changes and losses on four constructed runs and a killed one; bad inputs refused"
