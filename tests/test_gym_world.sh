@@ -138,9 +138,10 @@ PY
 
 # bench/gym-codes checks its folder before it renders or makes anything
 codes=(-- "$python" "$root/bench/gym-codes" --build "$build")
-mkdir "$tmp/measured" && : > "$tmp/measured/codes.csv" && : > "$tmp/afile"
-expect 2 "$tmp/measured holds a measurement already ($tmp/measured/codes.csv)" "${codes[@]}" --out "$tmp/measured"
-[ "$(ls "$tmp/measured")" = codes.csv ] || fail "gym-codes changed a used folder: $(ls "$tmp/measured")"
+mkdir "$tmp/measured" && echo kept > "$tmp/measured/images.lcmlog" && : > "$tmp/afile"
+expect 2 "$tmp/measured holds a measurement already ($tmp/measured/images.lcmlog)" "${codes[@]}" --out "$tmp/measured"
+[ "$(ls "$tmp/measured")" = images.lcmlog ] && [ "$(cat "$tmp/measured/images.lcmlog")" = kept ] ||
+  fail "gym-codes changed a used folder: $(ls "$tmp/measured")"
 expect 1 "gym-codes: cannot create $tmp/none/m: No such file or directory" "${codes[@]}" --out "$tmp/none/m"
 [ ! -e "$tmp/none" ] || fail "gym-codes made the missing parent $tmp/none"
 expect 1 "gym-codes: cannot create $tmp/afile: Not a directory" "${codes[@]}" --out "$tmp/afile"

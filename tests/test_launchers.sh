@@ -201,7 +201,8 @@ refuse)
   refused 2 "bad value '2' for epsilon" "$tmp/run" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --epsilon 2
   # what the launchers tell the copy they start again in their namespace, set by hand outside
   # one dfq-netns made, skips no check (in a bare namespace of our own, lo down: were the
-  # variables believed, the run would start there, reach no one and not exit 2)
+  # variables believed, the run would start there, reach no one and not exit 2) and no namespace
+  # (below)
   bare_netns=(unshare --net --)
   [ "$(id -u)" = 0 ] || bare_netns=(unshare --user --map-root-user --net --)
   by_hand=("${bare_netns[@]}" env -u DFQ_NETNS_INSIDE DFQ_OPTIONS_CHECKED=1 DFQ_RUN_IN_NETNS=1)
@@ -230,7 +231,9 @@ refuse)
     dfq_make_out test "$tmp/runs/r1" && [ -d "$tmp/runs/r1" ] || fail "dfq_make_out in a new runs folder"
   )
   [ -z "$(ls -A "$tmp/tmpdir")" ] || fail "the check left $(ls "$tmp/tmpdir") in TMPDIR"
-  "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" > "$tmp/out" 2>&1 ||
+  # the corrected command runs, started with those variables in that bare namespace too: it goes
+  # into a namespace of its own (believed, it would run in the bare one, lo down, and fail)
+  "${by_hand[@]}" "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" > "$tmp/out" 2>&1 ||
     { cat "$tmp/out"; fail "dfq-run failed"; }
   st=0
   "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --episodes 2 "${fast[@]}" > "$tmp/out2" 2>&1 || st=$?
@@ -313,10 +316,11 @@ camera_refuse)
   }
   # outside, and as the copy started again inside its namespace (the display does not exist:
   # a run that started would fail at once)
-  for inner in "" "$root/tools/dfq-netns --pid env DFQ_CAMERA_RUN_INNER=1"; do
-    # shellcheck disable=SC2086
+  for inner in 0 1; do
+    wrap=()
+    [ "$inner" = 0 ] || wrap=("$root/tools/dfq-netns" --pid env DFQ_CAMERA_RUN_INNER=1)
     camera_run 2 "dfq-camera-run: $tmp/exp holds a run already ($tmp/exp/curve.csv); choose another --out" \
-      $inner "$root/tools/dfq-camera-run" --out "$tmp/exp" --display :dfq-none --episodes 1
+      "${wrap[@]}" "$root/tools/dfq-camera-run" --out "$tmp/exp" --display :dfq-none --episodes 1
     [ "$(listing)" = "$before" ] || { diff <(echo "$before") <(listing); fail "the refused run's folder changed"; }
   done
   camera_run 1 "dfq-camera-run: cannot create $tmp/none/run: No such file or directory" \
