@@ -122,7 +122,8 @@ if(TARGET dfq_daemon_common)
   # The tools check what they read and write before writing, keep what a user recorded and
   # name each failure's file and reason (test_tool_files.sh; fast, no network).
   add_test(NAME tool_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_tool_files.sh ${CMAKE_BINARY_DIR})
-  set_tests_properties(tool_files PROPERTIES LABELS unit TIMEOUT 120)
+  set_tests_properties(tool_files PROPERTIES LABELS unit TIMEOUT 120 ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp") # (dfq-dataset renders)
   # tools/dfq-combine's table (losses of a good policy, after a change or inside a generation)
   add_test(NAME combine COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_combine.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(combine PROPERTIES LABELS unit TIMEOUT 60)
