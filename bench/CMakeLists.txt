@@ -40,3 +40,9 @@ if(TARGET dfq-bench-peak)
   target_compile_definitions(dfq-bench-ae PRIVATE DFQ_BENCH_PEAK="$<TARGET_FILE:dfq-bench-peak>")
 endif()
 dfq_program(dfq-bench-ae NOINSTALL)
+
+# dfq-bench-truestate: FQI with the library's averagers on a task's true state, batch RL as DFQ
+# does it (issue 17): the reference lines of MountainCar-v0 and the slot car.
+add_executable(dfq-bench-truestate bench_truestate.c)
+target_link_libraries(dfq-bench-truestate PRIVATE dfq dfq_cli)
+dfq_program(dfq-bench-truestate NOINSTALL)

@@ -363,3 +363,10 @@ if(CMAKE_CROSSCOMPILING_EMULATOR)
   set_property(TEST test_kernel test_autoencoder test_loop test_geometry test_alloc_failures
                test_evaluate_tasknet APPEND PROPERTY LABELS slow)
 endif()
+# Issue 17: dfq-bench-truestate, FQI on the true state: usage, a short MountainCar run beats
+# pushing right, and (with .venv's Gymnasium) the C dynamics equal MountainCar-v0's.
+if(TARGET dfq-bench-truestate)
+  add_test(NAME bench_truestate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_truestate.sh
+           ${CMAKE_BINARY_DIR} ${DFQ_LCM_PYTHON_EXE})
+  set_tests_properties(bench_truestate PROPERTIES LABELS bench TIMEOUT 60)
+endif()

@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# test_bench_truestate.sh: dfq-bench-truestate (bench/bench_truestate.c), FQI on a task's true
+# state. Usage errors; the baseline, the constant action 'push right' on MountainCar's 100
+# evaluation starts, scores -200 (no start reaches the flag in 200 steps); a short batch-RL run
+# with exploring starts (grid 12, 200 episodes, seed 4) ends well above it, its CSV one row a
+# fit; the slot car's constant slow throttle scores about the docs' 8.85. Where PYTHON has
+# Gymnasium: the C dynamics give Gymnasium's MountainCar-v0 trajectories digit for digit
+# (%.17g of the float64 state) for fixed action sequences that touch the left wall, the speed
+# limit and the flag, and the evaluation starts are reset(seed=1000000 + i)'s.
+#
+#   test_bench_truestate.sh BUILD [PYTHON]
+set -uo pipefail
+build=$1
+python=${2:-}
+root=$(cd "$(dirname "$0")/.." && pwd)
+. "$root/tests/shell_check.sh"
+bin=$build/bench/dfq-bench-truestate
+
+# usage
+expect 0 -- "$bin" --help
+grep -q -- "--explore-starts" "$tmp/out" || fail "--help lists no --explore-starts"
+expect 2 "--grid" -- "$bin" --grid 0
+expect 2 "--grid" -- "$bin" --grid 12x
+expect 2 "--constant" -- "$bin" --constant 3
+expect 2 "--task" -- "$bin" --task cartpole
+expect 1 "$tmp/no/such.csv" -- "$bin" --episodes 1 --out "$tmp/no/such.csv"
+
+# the baseline: push right from every evaluation start
+expect 0 -- "$bin" --constant 2
+grep -q "constant action 2 (right): mean return -200.00, 0 of 100 successes" "$tmp/out" ||
+  fail "push right: $(cat "$tmp/out")"
+
+# a short run with exploring starts beats it
+expect 0 -- "$bin" --explore-starts --grid 12 --episodes 200 --seed 4 --out "$tmp/curve.csv"
+rows=$(tail -n +2 "$tmp/curve.csv" | wc -l)
+[ "$rows" -eq 10 ] || fail "curve.csv has $rows rows, want 10 (a fit every 20 episodes)"
+head -1 "$tmp/curve.csv" | grep -q "^episodes,transitions,mean_return,successes," ||
+  fail "curve.csv header: $(head -1 "$tmp/curve.csv")"
+last=$(tail -1 "$tmp/curve.csv")
+awk -F, '$1 == 200 && $3 > -180 && $4 >= 50 { ok = 1 } END { exit !ok }' <<< "$last" ||
+  fail "200 episodes of grid 12 end at '$last', want a mean return above -180 (push right: -200) and 50 successes"
+
+# the slot car: its own evaluation starts (24, 10 rollouts each)
+expect 0 -- "$bin" --task slotcar --constant 1
+awk '/constant action 1 \(slow\)/ { v = $7 + 0; ok = v > 8.5 && v < 9.2 } END { exit !ok }' "$tmp/out" ||
+  fail "slot car, slow throttle: $(cat "$tmp/out"), want about 8.85 (docs/tasks.md)"
+expect 0 -- "$bin" --task slotcar --episodes 20 --fit-every 10
+grep -q "^episodes 20, transitions" "$tmp/out" || fail "slot car run: $(cat "$tmp/out")"
+
+# the dynamics against Gymnasium's
+if [ -z "$python" ] || ! "$python" -c 'import gymnasium, numpy' 2>/dev/null; then
+  finish "Gymnasium not found (PYTHON '${python}'): dynamics not compared"
+  exit 0
+fi
+long=$(printf '0%.0s' $(seq 25))$(printf '2%.0s' $(seq 40))$(printf '0%.0s' $(seq 40))$(printf '2%.0s' $(seq 95))
+printf '%s\n' "-0.5 0 2220001112" "-1.1 -0.06 0000000000001" "-0.9 0.069 2222" \
+  "0.4 0.05 22222" "-0.5 0 $long" > "$tmp/cases.txt"
+cat > "$tmp/gym.py" <<'PY'
+import sys
+import gymnasium
+import numpy as np
+
+tmp = sys.argv[1]
+env = gymnasium.make("MountainCar-v0")
+with open(tmp + "/gym_starts.txt", "w") as f:
+    for i in range(100):
+        env.reset(seed=1000000 + i)
+        s = env.unwrapped.state
+        f.write("%d %.17g %.17g\n" % (i, s[0], s[1]))
+for k, line in enumerate(open(tmp + "/cases.txt")):
+    p, v, actions = line.split()
+    env.reset(seed=0)
+    env.unwrapped.state = np.array([float(p), float(v)])
+    with open("%s/gym_trace%d.txt" % (tmp, k), "w") as f:
+        for c in actions:
+            _, r, terminated, _, _ = env.unwrapped.step(int(c))
+            s = env.unwrapped.state
+            f.write("%s %.17g %.17g %.17g %d\n" % (c, s[0], s[1], r, terminated))
+            if terminated:
+                break
+PY
+"$python" "$tmp/gym.py" "$tmp" > "$tmp/gym.log" 2>&1 || die "Gymnasium's side: $(cat "$tmp/gym.log")"
+"$bin" --list-starts > "$tmp/starts.txt"
+cmp -s "$tmp/starts.txt" "$tmp/gym_starts.txt" ||
+  fail "evaluation starts differ from reset(seed=1000000 + i): $(diff "$tmp/starts.txt" "$tmp/gym_starts.txt" | head -4)"
+k=0
+goals=0
+while read -r p v actions; do
+  "$bin" --trace "$actions" --trace-position "$p" --trace-velocity "$v" > "$tmp/trace$k.txt"
+  cmp -s "$tmp/trace$k.txt" "$tmp/gym_trace$k.txt" ||
+    fail "trace from ($p, $v) differs from Gymnasium's: $(diff "$tmp/trace$k.txt" "$tmp/gym_trace$k.txt" | head -4)"
+  [ -s "$tmp/trace$k.txt" ] || fail "trace from ($p, $v) is empty"
+  goals=$((goals + $(awk '$5 == 1' "$tmp/trace$k.txt" | wc -l)))
+  k=$((k + 1))
+done < "$tmp/cases.txt"
+[ "$goals" -eq 2 ] || fail "$goals traces reach the flag, want 2"
+grep -q "^0 -1.2 0 " "$tmp/trace1.txt" || fail "the trace from (-1.1, -0.06) does not stop at the wall"
+grep -q " 0.070000000000000007 " "$tmp/trace2.txt" || fail "the trace from (-0.9, 0.069) never reaches the speed limit"
+finish "dynamics equal Gymnasium's"
