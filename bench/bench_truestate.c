@@ -284,16 +284,21 @@ static void features(const truestate_run *run, const dfq_task_state *s, float *z
         z[i] = (float)((s->v[i] - run->lo[i]) / (run->hi[i] - run->lo[i]));
 }
 
-/* A training start: the task's own, or uniform over the box. */
-static void training_start(const truestate_run *run, dfq_rng *rng, dfq_task_state *s)
+/* A state drawn uniformly over the box. */
+static void uniform_state(const truestate_run *run, dfq_rng *rng, dfq_task_state *s)
 {
-    if (!run->o->explore_starts) {
-        run->task->random_start(run->task, rng, s);
-        return;
-    }
     memset(s, 0, sizeof *s);
     for (int i = 0; i < 2; i++)
         s->v[i] = run->lo[i] + (run->hi[i] - run->lo[i]) * dfq_rng_uniform(rng);
+}
+
+/* A training start: the task's own, or uniform over the box. */
+static void training_start(const truestate_run *run, dfq_rng *rng, dfq_task_state *s)
+{
+    if (run->o->explore_starts)
+        uniform_state(run, rng, s);
+    else
+        run->task->random_start(run->task, rng, s);
 }
 
 /* The action at s: the constant one (q NULL), or q's greedy action. */
@@ -448,9 +453,7 @@ static int add_uniform_samples(const truestate_run *run, dfq_rng *rng, long n,
         double r;
         int terminal;
         int a = (int)dfq_rng_below(rng, (uint64_t)t->num_actions);
-        memset(&s, 0, sizeof s);
-        for (int k = 0; k < 2; k++)
-            s.v[k] = run->lo[k] + (run->hi[k] - run->lo[k]) * dfq_rng_uniform(rng);
+        uniform_state(run, rng, &s);
         t->step(t, &s, a, rng, &next, &r, &terminal);
         features(run, &s, z);
         features(run, &next, zn);
