@@ -9,6 +9,8 @@
 # task does not have, a start the world cannot serve, a stale action) is counted and
 # dropped; the world still answers; SIGTERM ends it with status 0. CartPole-v1 announces its
 # success as the step cap reached (timeout), --success-return R a return of at least R.
+# --explore-starts: training starts spread over MountainCar's box and reproducible from the
+# seed, the evaluation episode still Gymnasium's own; CartPole and Acrobot refused (exit 2).
 # --help and usage errors.
 #
 #   test_gym_world.sh BUILD PYTHON
@@ -93,6 +95,62 @@ pid=""
 [ $rc -eq 0 ] || fail "SIGTERM: status $rc: $(cat "$tmp/world.err")"
 grep -q "stopped" "$tmp/world.err" || fail "no clean stop: $(cat "$tmp/world.err")"
 
+# --explore-starts: training starts (not reseeded) anywhere in the observation box, from a
+# stream of their own (the same with and without evaluation episodes between them); the
+# evaluation start (reseeded) and its steps still Gymnasium's own run
+starts() { # FIRST_EPISODE: 40 training starts' true states, one a line
+  "$python" - "$url" "$1" <<'PY'
+import sys, lcm
+from dfq import episode_control_t, observation_t, channels
+lc = lcm.LCM(sys.argv[1])
+got = {}
+lc.subscribe(channels.OBSERVATION, lambda c, d: got.setdefault(observation_t.decode(d).episode, observation_t.decode(d)))
+for e in range(int(sys.argv[2]), int(sys.argv[2]) + 40):
+    c = episode_control_t(); c.episode, c.mode, c.reseed = e, episode_control_t.START_RANDOM, False
+    for _ in range(100):  # again until answered (the world may be starting; it drops repeats)
+        lc.publish(channels.EPISODE_CONTROL, c.encode())
+        lc.handle_timeout(100)
+        if e in got:
+            break
+    o = got.get(e)
+    if o is None or o.step != 0 or not o.has_true_state:
+        sys.exit("no first observation of training episode %d" % e)
+    print("%.17g %.17g" % (o.true_x, o.true_y))
+PY
+}
+explore_world() { # the world with --explore-starts, seed 5, evaluation seed 777
+  "$python" "$world" --env MountainCar-v0 --width 20 --height 20 --eval-seed 777 --seed 5 --explore-starts \
+    --status-interval 0.2 --lcm-url "$url" 2> "$tmp/explore.err" &
+  pid=$!
+}
+stop_world() {
+  kill -TERM "$pid"
+  wait "$pid" || fail "--explore-starts: status $?: $(cat "$tmp/explore.err")"
+  pid=""
+}
+explore_world
+"$build/tests/task_probe" "$url" 3 60 > "$tmp/explore-probe.txt" || die "task_probe, --explore-starts: $(cat "$tmp/explore.err")"
+diff <(grep '^obs ' "$tmp/explore-probe.txt" | cut -d' ' -f1-8) "$tmp/gym.txt" ||
+  fail "--explore-starts: the evaluation episode differs from Gymnasium's own"
+starts 2 > "$tmp/starts-1.txt" || fail "--explore-starts: $(cat "$tmp/starts-1.txt")"
+stop_world
+grep -q "exploring training starts" "$tmp/explore.err" || fail "--explore-starts not said: $(cat "$tmp/explore.err")"
+explore_world # again, the training starts without the evaluation episode before them
+starts 1 > "$tmp/starts-2.txt" || fail "--explore-starts: $(cat "$tmp/starts-2.txt")"
+stop_world
+cmp -s "$tmp/starts-1.txt" "$tmp/starts-2.txt" || fail "--explore-starts: the training starts are not reproducible"
+awk '$1 < -1.2 || $1 > 0.6 || $2 < -0.07 || $2 > 0.07 { out++ }
+     $1 < -0.6 || $1 > -0.4 || $2 != 0 { spread++ }
+     NR == 1 || $1 < x0 { x0 = $1 } NR == 1 || $1 > x1 { x1 = $1 }
+     NR == 1 || $2 < v0 { v0 = $2 } NR == 1 || $2 > v1 { v1 = $2 }
+     END { exit !(NR == 40 && !out && spread >= 36 && x1 - x0 > 1.2 && v1 - v0 > 0.09) }' "$tmp/starts-1.txt" ||
+  fail "--explore-starts: training starts not spread over the box: $(tr '\n' ' ' < "$tmp/starts-1.txt")"
+# refused: an unbounded box (CartPole's velocities), a state not of the box's shape (Acrobot)
+expect 2 "not a bounded box" -- "$python" "$world" --env CartPole-v1 --explore-starts --lcm-url "$url"
+expect 2 "not a bounded box" -- "$python" "$world" --env CartPole-v1 --explore-starts --check-options
+expect 2 "no settable state" -- "$python" "$world" --env Acrobot-v1 --explore-starts --check-options
+expect 0 -- "$python" "$world" --env MountainCar-v0 --explore-starts --check-options
+
 # the success rule announced: CartPole's by default, a return threshold when asked for
 rule() { # ENV EXPECTED WORLD_ARGS...: the success rule task_probe reads from the world's task
   local env=$1 want=$2
@@ -135,4 +193,4 @@ frame = np.zeros((40, 60, 3), np.uint8); frame[:, 30:] = 255          # half whi
 g = gw.Sensor(np, 6, 4, None, 0.0, 1).image(frame)
 assert (g[:, :3] == 0).all() and (g[:, 3:] == 255).all(), g
 PY
-finish "task, 61 observations equal to Gymnasium's run, hostile input counted, clean stop, success rules"
+finish "task, 61 observations equal to Gymnasium's run, hostile input counted, clean stop, exploring starts, success rules"

@@ -12,6 +12,14 @@ frames, cropped (--crop), turned grey (ITU-R BT.601 luma), averaged down to --wi
 quantisation, as the maze's sensor does. The true state (the environment's first two state
 numbers, e.g. MountainCar's position and velocity) rides along for scores and pictures only.
 
+With --explore-starts a training start (START_RANDOM without reseed) puts the environment
+in a state drawn uniformly from its observation box (a stream of its own from --seed), the
+exploring starts of batch RL: MountainCar's own reset leaves the car in the valley at rest,
+where random actions never reach the flag. Evaluation starts (reseeded) stay the
+environment's own reset(seed=EVAL_SEED + i). An environment whose box is unbounded, or whose
+state is not a vector of the box's shape (env.unwrapped.state), is refused (exit 2).
+--check-options makes the environment and checks all this, and starts nothing.
+
 Every message from the bus is untrusted: one that does not decode, names an action the task
 does not have or answers another episode or step is counted and dropped (status_t on
 DFQ_STATUS says how many). SIGINT and SIGTERM end it cleanly. Exit status 0, 1 on failure,
@@ -124,6 +132,11 @@ def options(argv):
     p.add_argument("--success-return", type=bounded(float, -1e300, 1e300), default=None, metavar="R",
                    help="a successful evaluation episode is one whose return is at least R "
                         "(instead of --success)")
+    p.add_argument("--explore-starts", action="store_true",
+                   help="training starts (not the reseeded evaluation ones) in a state drawn "
+                        "uniformly from the observation box (bounded, the state's shape)")
+    p.add_argument("--check-options", action="store_true",
+                   help="make the environment, check the options against it, start nothing")
     p.add_argument("--status-interval", type=bounded(float, 0.01, 3600), default=1.0,
                    help="seconds between heartbeats (task2_t and status_t) [%(default)s]")
     p.add_argument("--version", action="version", version="%s %s" % (PROGRAM, project_version()))
@@ -131,6 +144,35 @@ def options(argv):
     if opts.success is not None and opts.success_return is not None:
         p.error("--success and --success-return are two rules: give one")
     return opts
+
+
+class Refused(ValueError):
+    """The options do not fit the environment (a usage error: exit 2)."""
+
+
+def open_env(opts, gym, np, max_actions):
+    """The environment, its number of actions and, with --explore-starts, its observation box
+    (low, high); refuses (Refused) what the options cannot serve."""
+    env = gym.make(opts.env, render_mode="rgb_array")
+    if not hasattr(env.action_space, "n"):
+        raise ValueError("%s: actions are not discrete (%s)" % (opts.env, env.action_space))
+    num_actions = int(env.action_space.n)
+    if not 1 <= num_actions <= max_actions:
+        raise ValueError("%s: %d actions, at most %d" % (opts.env, num_actions, max_actions))
+    box = None
+    if opts.explore_starts:
+        space = env.observation_space
+        low, high = (np.asarray(getattr(space, k, None), dtype=np.float64) for k in ("low", "high"))
+        if low.ndim == 0 or low.shape != high.shape or not (np.isfinite(low).all() and np.isfinite(high).all()):
+            raise Refused("--explore-starts: %s's observation space %s is not a bounded box" % (opts.env, space))
+        env.reset(seed=opts.seed)  # the state exists after a reset (the first start seeds again)
+        state = getattr(env.unwrapped, "state", None)
+        if state is None or np.shape(state) != low.shape:
+            raise Refused("--explore-starts: %s has no settable state of its observation box's shape %s "
+                          "(env.unwrapped.state: %s)" % (opts.env, low.shape,
+                                                         None if state is None else np.shape(state)))
+        box = (low, high)
+    return env, num_actions, box
 
 
 class Sensor:
@@ -173,12 +215,9 @@ class Sensor:
 class GymWorld:
     def __init__(self, opts, lcm, dfq, gym, np):
         self.o, self.lcm_mod, self.dfq, self.np = opts, lcm, dfq, np
-        self.env = gym.make(opts.env, render_mode="rgb_array")
-        if not hasattr(self.env.action_space, "n"):
-            raise ValueError("%s: actions are not discrete (%s)" % (opts.env, self.env.action_space))
-        self.num_actions = int(self.env.action_space.n)
-        if not 1 <= self.num_actions <= dfq.task2_t.MAX_ACTIONS:
-            raise ValueError("%s: %d actions, at most %d" % (opts.env, self.num_actions, dfq.task2_t.MAX_ACTIONS))
+        self.env, self.num_actions, self.box = open_env(opts, gym, np, dfq.task2_t.MAX_ACTIONS)
+        # the exploring starts' own stream (the sensor's noise is default_rng(seed))
+        self.start_rng = np.random.default_rng([1, opts.seed])
         limit = self.env.spec.max_episode_steps if self.env.spec else None
         self.step_cap = opts.step_cap or limit or 1000
         self.sensor = Sensor(np, opts.width, opts.height, opts.crop, opts.noise, opts.seed)
@@ -253,6 +292,15 @@ class GymWorld:
         self.last_obs = m
         self.publish(self.dfq.channels.OBSERVATION, m)
 
+    def explore_start(self):
+        """A training start anywhere in the observation box: the state drawn uniformly, set into
+        the environment reset just before; its observation."""
+        low, high = self.box
+        state = self.start_rng.uniform(low, high)
+        old = self.env.unwrapped.state
+        self.env.unwrapped.state = state.astype(getattr(old, "dtype", state.dtype))
+        return state.astype(self.env.observation_space.dtype)
+
     def decode(self, kind, data):
         self.counts["received"] += 1
         try:
@@ -276,6 +324,8 @@ class GymWorld:
             seed = None
         self.seeded = True
         gym_obs, _ = self.env.reset(seed=seed)
+        if self.box is not None and not c.reseed:
+            gym_obs = self.explore_start()
         self.episode = c.episode or self.episode + 1
         self.step, self.ended = 0, False
         self.observe(gym_obs, -1, 0.0, False, False)
@@ -347,11 +397,18 @@ def main(argv):
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stopping.append(1))
     try:
+        if opts.check_options:
+            open_env(opts, gym, np, dfq.task2_t.MAX_ACTIONS)
+            return 0
         world = GymWorld(opts, lcm, dfq, gym, np)
-        print("%s: %s as world %r, %d actions, %dx%d images, step cap %d, success rule %s" % (
+        print("%s: %s as world %r, %d actions, %dx%d images, step cap %d, success rule %s%s" % (
             PROGRAM, opts.env, opts.world, world.num_actions, opts.width, opts.height, world.step_cap,
-            world.success_text()), file=sys.stderr, flush=True)
+            world.success_text(), ", exploring training starts" if world.box is not None else ""),
+            file=sys.stderr, flush=True)
         world.run(lambda: bool(stopping))
+    except Refused as e:
+        print("%s: %s" % (PROGRAM, e), file=sys.stderr)
+        return 2
     except (ValueError, OSError, gym.error.Error) as e:
         print("%s: %s" % (PROGRAM, e), file=sys.stderr)
         return 1
