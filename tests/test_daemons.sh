@@ -67,7 +67,10 @@
 #                                      40-step cap, $DFQ_PYTHON): the task recorded (3 actions,
 #                                      40 x 30 images, success rule terminal), 80 transitions, a
 #                                      trained generation, every evaluation -40 with no success
-#                                      (no flag reached, every start at the cap)
+#                                      (no flag reached, every start at the cap); --explore-starts
+#                                      reaches the training world only (its first start moving,
+#                                      the evaluation world's log silent about it); refused for
+#                                      the maze and for CartPole (unbounded), nothing started
 #   test_daemons.sh gl_backends BUILD  the same short noisy run through tools/dfq-run (world
 #                                      evaluation: both render daemons draw) with DFQ_GL=osmesa
 #                                      and DFQ_GL=egl: the same learning curve and models, bit
@@ -748,7 +751,7 @@ frames)
 
 gym)
   "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --task gym:MountainCar-v0 --episodes 2 --seed 2 \
-    --eval-starts 2 --step-cap 40 --velocity --grid 12 --first-training 40 "${tfast[@]:2}" > "$tmp/run.out" 2>&1 ||
+    --eval-starts 2 --step-cap 40 --velocity --grid 12 --first-training 40 --explore-starts "${tfast[@]:2}" > "$tmp/run.out" 2>&1 ||
     { cat "$tmp/run.out"; cat "$tmp/run/logs/render.log" 2>/dev/null || true; fail "dfq-run --task gym:MountainCar-v0 failed"; }
   grep -q "learning the task 'MountainCar-v0' of world 'gym': 3 actions, 40 x 30 images, step cap 40" \
     "$tmp/run/logs/trainer.log" || { cat "$tmp/run/logs/trainer.log"; fail "the trainer did not take the task"; }
@@ -771,6 +774,22 @@ gym)
     NR > 1 { x = $2; if ($4 !~ /nan/) valued++ }
     END { exit !(NR - 1 == 82 && broken <= 1 && valued == NR - 1) }' "$tmp/run/value_function.csv" ||
     fail "value_function.csv: not 82 rows, states that are not MountainCar's, or V missing"
+  # --explore-starts: the first training start moves (Gymnasium's own is at rest), the
+  # evaluation world has its own starts (evaluated -40 above, from the valley)
+  awk -F, 'NR == 2 { exit !($3 != 0 && $3 >= -0.07 && $3 <= 0.07) }' "$tmp/run/value_function.csv" ||
+    fail "--explore-starts: the first training start is Gymnasium's: $(sed -n 2p "$tmp/run/value_function.csv")"
+  grep -q "exploring training starts" "$tmp/run/logs/render.log" || fail "the training world has no --explore-starts"
+  ! grep -q "exploring" "$tmp/run/logs/render-eval.log" || fail "the evaluation world has --explore-starts"
+  grep -qz -- "--explore-starts" "$tmp/run/run-options" || fail "--explore-starts not in run-options"
+  expect_run() { # TEXT DFQ-RUN-OPTIONS...: refused with exit 2, TEXT said, no folder made
+    local text=$1 rc=0
+    shift
+    "$root/tools/dfq-run" --build "$build" --out "$tmp/refused" "$@" > "$tmp/refused.out" 2>&1 || rc=$?
+    [ "$rc" -eq 2 ] && grep -qF -- "$text" "$tmp/refused.out" && [ ! -e "$tmp/refused" ] ||
+      fail "dfq-run $*: exit $rc, want 2 and '$text': $(cat "$tmp/refused.out")"
+  }
+  expect_run "an option of --task gym:ENV" --task maze --explore-starts
+  expect_run "not a bounded box" --task gym:CartPole-v1 --explore-starts
   [ "$(cut -d, -f2 "$tmp/run/curve.csv" | tail -n +2 | sort -u)" = "-40.0000" ] ||
     fail "evaluations: $(cat "$tmp/run/curve.csv")"
   # MountainCar's success is the flag (terminated): none within 40 steps, though every start
