@@ -95,8 +95,8 @@ pid=""
 [ $rc -eq 0 ] || fail "SIGTERM: status $rc: $(cat "$tmp/world.err")"
 grep -q "stopped" "$tmp/world.err" || fail "no clean stop: $(cat "$tmp/world.err")"
 
-# --explore-starts: training starts (not reseeded) anywhere in the observation box, from a
-# stream of their own (the same with and without evaluation episodes between them); the
+# --explore-starts: training starts (not reseeded) anywhere in the observation box, from the
+# seed and the episode's number (the same with and without evaluation episodes before them); the
 # evaluation start (reseeded) and its steps still Gymnasium's own run
 starts() { # FIRST_EPISODE: 40 training starts' true states, one a line
   "$python" - "$url" "$1" <<'PY'
@@ -136,7 +136,7 @@ starts 2 > "$tmp/starts-1.txt" || fail "--explore-starts: $(cat "$tmp/starts-1.t
 stop_world
 grep -q "exploring training starts" "$tmp/explore.err" || fail "--explore-starts not said: $(cat "$tmp/explore.err")"
 explore_world # again, the training starts without the evaluation episode before them
-starts 1 > "$tmp/starts-2.txt" || fail "--explore-starts: $(cat "$tmp/starts-2.txt")"
+starts 2 > "$tmp/starts-2.txt" || fail "--explore-starts: $(cat "$tmp/starts-2.txt")"
 stop_world
 cmp -s "$tmp/starts-1.txt" "$tmp/starts-2.txt" || fail "--explore-starts: the training starts are not reproducible"
 awk '$1 < -1.2 || $1 > 0.6 || $2 < -0.07 || $2 > 0.07 { out++ }

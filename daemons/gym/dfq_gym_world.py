@@ -13,7 +13,8 @@ quantisation, as the maze's sensor does. The true state (the environment's first
 numbers, e.g. MountainCar's position and velocity) rides along for scores and pictures only.
 
 With --explore-starts a training start (START_RANDOM without reseed) puts the environment
-in a state drawn uniformly from its observation box (a stream of its own from --seed), the
+in a state drawn uniformly from its observation box (from --seed and the episode's number,
+so a resumed run or one with evaluation episodes in between draws the same), the
 exploring starts of batch RL: MountainCar's own reset leaves the car in the valley at rest,
 where random actions never reach the flag. Evaluation starts (reseeded) stay the
 environment's own reset(seed=EVAL_SEED + i). An environment whose box is unbounded, or whose
@@ -216,8 +217,6 @@ class GymWorld:
     def __init__(self, opts, lcm, dfq, gym, np):
         self.o, self.lcm_mod, self.dfq, self.np = opts, lcm, dfq, np
         self.env, self.num_actions, self.box = open_env(opts, gym, np, dfq.task2_t.MAX_ACTIONS)
-        # the exploring starts' own stream (the sensor's noise is default_rng(seed))
-        self.start_rng = np.random.default_rng([1, opts.seed])
         limit = self.env.spec.max_episode_steps if self.env.spec else None
         self.step_cap = opts.step_cap or limit or 1000
         self.sensor = Sensor(np, opts.width, opts.height, opts.crop, opts.noise, opts.seed)
@@ -293,10 +292,11 @@ class GymWorld:
         self.publish(self.dfq.channels.OBSERVATION, m)
 
     def explore_start(self):
-        """A training start anywhere in the observation box: the state drawn uniformly, set into
-        the environment reset just before; its observation."""
+        """A training start anywhere in the observation box: the state drawn uniformly (from the
+        seed and the episode's number; the sensor's noise is default_rng(seed)), set into the
+        environment reset just before; its observation."""
         low, high = self.box
-        state = self.start_rng.uniform(low, high)
+        state = self.np.random.default_rng([1, self.o.seed, self.episode]).uniform(low, high)
         old = self.env.unwrapped.state
         self.env.unwrapped.state = state.astype(getattr(old, "dtype", state.dtype))
         return state.astype(self.env.observation_space.dtype)
@@ -324,9 +324,9 @@ class GymWorld:
             seed = None
         self.seeded = True
         gym_obs, _ = self.env.reset(seed=seed)
+        self.episode = c.episode or self.episode + 1
         if self.box is not None and not c.reseed:
             gym_obs = self.explore_start()
-        self.episode = c.episode or self.episode + 1
         self.step, self.ended = 0, False
         self.observe(gym_obs, -1, 0.0, False, False)
 
