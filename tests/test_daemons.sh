@@ -790,6 +790,8 @@ gym)
   }
   expect_run "an option of --task gym:ENV" --task maze --explore-starts
   expect_run "not a bounded box" --task gym:CartPole-v1 --explore-starts
+  grep -qF "dfq-run: dfq_gym_world.py refuses the options of the run" "$tmp/refused.out" ||
+    fail "the refusal names not the world's script: $(cat "$tmp/refused.out")"
   [ "$(cut -d, -f2 "$tmp/run/curve.csv" | tail -n +2 | sort -u)" = "-40.0000" ] ||
     fail "evaluations: $(cat "$tmp/run/curve.csv")"
   # MountainCar's success is the flag (terminated): none within 40 steps, though every start

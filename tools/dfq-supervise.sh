@@ -226,9 +226,10 @@ sup_run_config() { # FILE LOOP_ARRAY: the settings of a grid-world run of dfq-re
 }
 
 sup_check_options() { # CMD...: whether a daemon takes these options (docs/daemons.md, "Options")
-  local st=0
+  local st=0 name=${1##*/}
+  case "$name" in python*) name=${2##*/} ;; esac # (a daemon run by its interpreter: the script)
   "$@" --check-options > /dev/null || st=$?
   [ "$st" -eq 0 ] && return 0
-  echo "$sup_prog: ${1##*/} refuses the options of the run (above); nothing was started" >&2
+  echo "$sup_prog: $name refuses the options of the run (above); nothing was started" >&2
   return "$st"
 }
