@@ -250,8 +250,9 @@ static int maze_pictures(const options *o, dfq_policy *policy, const codes *c, i
 
 /* The latest model's pictures: the maze's (maze_pictures), or another task's feature space by
  * its true states and value over them (dfq_report_task_pictures) from the codes of every
- * observation in the trainer's log. 0 or 1 (message printed). */
-static int write_model_pictures(const options *o)
+ * observation in the trainer's log. *maze: whether the log's task is the maze (1 when the log
+ * was not read). 0 or 1 (message printed). */
+static int write_model_pictures(const options *o, int *maze)
 {
     char path[4096];
     uint8_t *buf = NULL;
@@ -269,6 +270,7 @@ static int write_model_pictures(const options *o)
     }
     codes c;
     failed = scan_log(o, policy, &c);
+    *maze = c.maze;
     if (c.maze)
         failed |= maze_pictures(o, policy, &c, generation);
     else if (!failed) {
@@ -286,9 +288,9 @@ static int write_model_pictures(const options *o)
     return failed;
 }
 
-/* summary.txt (and stdout): the scores of the curve, the trainer's figures from updates.csv.
- * 0 or 1. */
-static int write_summary(const char *run, const double *ex, const double *ey, size_t ne)
+/* summary.txt (and stdout): the scores of the curve (for the maze the first episode at -5.6 or
+ * better; another task has no such mark), the trainer's figures from updates.csv. 0 or 1. */
+static int write_summary(const char *run, const double *ex, const double *ey, size_t ne, int maze)
 {
     char path[4096];
     table up;
@@ -302,7 +304,7 @@ static int write_summary(const char *run, const double *ex, const double *ey, si
     }
     for (FILE *f = stdout; f; f = f == stdout ? s : NULL) {
         if (ne) {
-            dfq_rundir_print_scores(f, ex, ey, ne, -5.6);
+            dfq_rundir_print_scores(f, ex, ey, ne, maze ? -5.6 : NAN);
             fprintf(f, "\n");
         }
         if (!urc && up.rows && up.cols >= 17) {
@@ -364,9 +366,10 @@ int main(int argc, char **argv)
     dfq_rundir_join(path, sizeof path, o.run, "curve.csv");
     int failed = dfq_report_begin(PROGRAM, o.run, path, &ex, &ey, &ne);
     if (!failed) {
+        int maze = 1;
         failed = write_learning_curve(&o, ex, ey, ne);
-        failed |= write_model_pictures(&o);
-        failed |= write_summary(o.run, ex, ey, ne);
+        failed |= write_model_pictures(&o, &maze);
+        failed |= write_summary(o.run, ex, ey, ne, maze);
     }
     dfq_free(ex);
     dfq_free(ey);
