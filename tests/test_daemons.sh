@@ -788,9 +788,11 @@ gym)
     [ "$rc" -eq 2 ] && grep -qF -- "$text" "$tmp/refused.out" && [ ! -e "$tmp/refused" ] ||
       fail "dfq-run $*: exit $rc, want 2 and '$text': $(cat "$tmp/refused.out")"
   }
-  # the summary scores the curve without the maze's mark of -5.6
-  grep -q "^episodes 2, final evaluation -40.00" "$tmp/run/summary.txt" && ! grep -q "first >=" "$tmp/run/summary.txt" ||
-    fail "summary: $(head -n 1 "$tmp/run/summary.txt")"
+  # the summary and the agent's last report score the curve without the maze's mark of -5.6
+  for f in summary.txt logs/agent.log; do
+    grep -q "^episodes 2, final evaluation -40.00" "$tmp/run/$f" && ! grep -q "first >=" "$tmp/run/$f" ||
+      fail "$f: $(grep "final evaluation" "$tmp/run/$f")"
+  done
   expect_run "an option of --task gym:ENV" --task maze --explore-starts
   expect_run "not a bounded box" --task gym:CartPole-v1 --explore-starts
   grep -qF "dfq-run: dfq_gym_world.py refuses the options of the run" "$tmp/refused.out" ||

@@ -11,6 +11,7 @@
 #include "dfq_agent.h"
 #include "dfq_error.h"
 #include "dfq_rundir.h"
+#include "dfq_task.h"
 #include "dfq_train.h"
 
 /* --curve FILE before anything is opened: without --resume an existing curve that holds
@@ -117,9 +118,11 @@ void agent_report_end(agent *a, int64_t left)
     double total = dfq_train_clock() - p->t_start;
     if (!a->o.quiet && a->ev.done) {
         char first[64];
-        printf("episodes %ld, final evaluation %.2f, best %.2f (first at episode %ld), first >= -5.6 %s\n",
-               a->train_done, p->last_reward, p->best, p->first_at_best,
-               dfq_rundir_first_text(p->first_at_5_6, first, sizeof first));
+        printf("episodes %ld, final evaluation %.2f, best %.2f (first at episode %ld)", a->train_done,
+               p->last_reward, p->best, p->first_at_best);
+        if (!a->train_w.has_task || !strcmp(a->train_w.task.name, dfq_task_maze()->name)) /* the maze's mark */
+            printf(", first >= -5.6 %s", dfq_rundir_first_text(p->first_at_5_6, first, sizeof first));
+        printf("\n");
         printf("time %.1f s: acting %.1f s, waiting for the trainer %.1f s, evaluation %.1f s\n", total, p->t_act,
                p->t_wait, p->t_eval);
     }
