@@ -805,7 +805,14 @@ gym)
   [ "$(awk '{ print $2, $3, $4 }' "$tmp/outcomes.txt" | sort -u)" = "0 2 2" ] ||
     fail "successes of the evaluations (episode successes at-cap starts): $(cat "$tmp/outcomes.txt")"
   [ "$(cut -d, -f3 "$tmp/run/curve.csv" | tail -n +2 | sort -u)" = 0 ] || fail "successes: $(cat "$tmp/run/curve.csv")"
-  echo "PASS: MountainCar-v0 through the daemons: $n transitions of 40 x 30, 3 actions, task recorded, models load"
+  # --resume: the new training world numbers its episodes on from 3 (--first-episode), so
+  # episode 3 (observation 82) does not start where episode 1 (observation 0) did
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --resume --episodes 3 > "$tmp/resume.out" 2>&1 ||
+    { cat "$tmp/resume.out"; fail "dfq-run --resume of the gym run failed"; }
+  first_state() { awk -F, -v o="$1" '$1 == o { print $2, $3 }' "$tmp/run/value_function.csv"; }
+  [ -n "$(first_state 82)" ] && [ "$(first_state 82)" != "$(first_state 0)" ] ||
+    fail "--resume: episode 3 starts at '$(first_state 82)', episode 1 at '$(first_state 0)'"
+  echo "PASS: MountainCar-v0 through the daemons: $n transitions of 40 x 30, 3 actions, task recorded, models load, resumed with new starts"
   ;;
 
 *)

@@ -10,7 +10,8 @@
 # dropped; the world still answers; SIGTERM ends it with status 0. CartPole-v1 announces its
 # success as the step cap reached (timeout), --success-return R a return of at least R.
 # --explore-starts: training starts spread over MountainCar's box and reproducible from the
-# seed, the evaluation episode still Gymnasium's own; CartPole and Acrobot refused (exit 2).
+# seed and the episode's number (--first-episode for the unnumbered ones), the evaluation
+# episode still Gymnasium's own; CartPole and Acrobot refused (exit 2).
 # --help and usage errors; bench/gym-codes refuses a used, missing or non-folder --out first.
 #
 #   test_gym_world.sh BUILD PYTHON
@@ -96,31 +97,46 @@ pid=""
 grep -q "stopped" "$tmp/world.err" || fail "no clean stop: $(cat "$tmp/world.err")"
 
 # --explore-starts: training starts (not reseeded) anywhere in the observation box, from the
-# seed and the episode's number (the same with and without evaluation episodes before them); the
+# seed and the episode's number (named: the same with and without evaluation episodes before them); the
 # evaluation start (reseeded) and its steps still Gymnasium's own run
-starts() { # FIRST_EPISODE: 40 training starts' true states, one a line
-  "$python" - "$url" "$1" <<'PY'
+starts() { # FIRST_EPISODE [unnamed]: 40 training starts' true states (episodes FIRST_EPISODE
+  # on), one a line; unnamed: the requests leave the numbers to the world, as dfq-agent does
+  "$python" - "$url" "$1" "${2:-}" <<'PY'
 import sys, lcm
 from dfq import episode_control_t, observation_t, channels
 lc = lcm.LCM(sys.argv[1])
-got = {}
+got, up = {}, []
 lc.subscribe(channels.OBSERVATION, lambda c, d: got.setdefault(observation_t.decode(d).episode, observation_t.decode(d)))
+lc.subscribe(channels.TASK, lambda c, d: up.append(1))
+unnamed = sys.argv[3] == "unnamed"
+for _ in range(100):  # the world's heartbeat first: an unnamed request must not be lost
+    if up:
+        break
+    lc.handle_timeout(100)
 for e in range(int(sys.argv[2]), int(sys.argv[2]) + 40):
-    c = episode_control_t(); c.episode, c.mode, c.reseed = e, episode_control_t.START_RANDOM, False
-    for _ in range(100):  # again until answered (the world may be starting; it drops repeats)
-        lc.publish(channels.EPISODE_CONTROL, c.encode())
-        lc.handle_timeout(100)
-        if e in got:
+    c = episode_control_t(); c.mode, c.reseed = episode_control_t.START_RANDOM, False
+    c.episode = 0 if unnamed else e
+    if unnamed:
+        got.clear()
+    for _ in range(1 if unnamed else 100):  # named: again until answered (repeats are dropped);
+        lc.publish(channels.EPISODE_CONTROL, c.encode())  # unnamed: once, each starts an episode
+        for _ in range(50 if unnamed else 1):
+            lc.handle_timeout(100)
+            if got:
+                break
+        if e in got or (unnamed and got):
             break
+    if unnamed and sorted(got) != [e]:
+        sys.exit("the world numbered unnamed episode %d as %s" % (e, sorted(got) or "none"))
     o = got.get(e)
     if o is None or o.step != 0 or not o.has_true_state:
         sys.exit("no first observation of training episode %d" % e)
     print("%.17g %.17g" % (o.true_x, o.true_y))
 PY
 }
-explore_world() { # the world with --explore-starts, seed 5, evaluation seed 777
+explore_world() { # [OPTIONS...]: the world with --explore-starts, seed 5, evaluation seed 777
   "$python" "$world" --env MountainCar-v0 --width 20 --height 20 --eval-seed 777 --seed 5 --explore-starts \
-    --status-interval 0.2 --lcm-url "$url" 2> "$tmp/explore.err" &
+    --status-interval 0.2 --lcm-url "$url" "$@" 2> "$tmp/explore.err" &
   pid=$!
 }
 stop_world() {
@@ -139,6 +155,13 @@ explore_world # again, the training starts without the evaluation episode before
 starts 2 > "$tmp/starts-2.txt" || fail "--explore-starts: $(cat "$tmp/starts-2.txt")"
 stop_world
 cmp -s "$tmp/starts-1.txt" "$tmp/starts-2.txt" || fail "--explore-starts: the training starts are not reproducible"
+# episodes the agent leaves unnumbered: the world numbers them from --first-episode (a resumed
+# run's), so they draw the starts of those numbers, not those of episodes 1, 2, ... again
+explore_world --first-episode 2
+starts 2 unnamed > "$tmp/starts-3.txt" || fail "--first-episode: $(cat "$tmp/starts-3.txt")"
+stop_world
+cmp -s "$tmp/starts-1.txt" "$tmp/starts-3.txt" || fail "--first-episode 2: not the starts of episodes 2 on"
+expect 2 "--first-episode" -- "$python" "$world" --first-episode 0 --check-options
 awk '$1 < -1.2 || $1 > 0.6 || $2 < -0.07 || $2 > 0.07 { out++ }
      $1 < -0.6 || $1 > -0.4 || $2 != 0 { spread++ }
      NR == 1 || $1 < x0 { x0 = $1 } NR == 1 || $1 > x1 { x1 = $1 }

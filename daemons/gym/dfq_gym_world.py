@@ -14,7 +14,8 @@ numbers, e.g. MountainCar's position and velocity) rides along for scores and pi
 
 With --explore-starts a training start (START_RANDOM without reseed) puts the environment
 in a state drawn uniformly from its observation box (from --seed and the episode's number,
-so a resumed run or one with evaluation episodes in between draws the same), the
+which the world counts on from --first-episode where the agent gives none: tools/dfq-run
+gives a resumed run's training world its next episode, so no start repeats), the
 exploring starts of batch RL: MountainCar's own reset leaves the car in the valley at rest,
 where random actions never reach the flag. Evaluation starts (reseeded) stay the
 environment's own reset(seed=EVAL_SEED + i). An environment whose box is unbounded, or whose
@@ -136,6 +137,9 @@ def options(argv):
     p.add_argument("--explore-starts", action="store_true",
                    help="training starts (not the reseeded evaluation ones) in a state drawn "
                         "uniformly from the observation box (bounded, the state's shape)")
+    p.add_argument("--first-episode", type=bounded(int, 1, 2**62), default=1, metavar="N",
+                   help="the number of the first episode the agent does not number itself (a "
+                        "resumed run's next one: exploring starts are drawn by it) [%(default)s]")
     p.add_argument("--check-options", action="store_true",
                    help="make the environment, check the options against it, start nothing")
     p.add_argument("--status-interval", type=bounded(float, 0.01, 3600), default=1.0,
@@ -222,7 +226,7 @@ class GymWorld:
         self.sensor = Sensor(np, opts.width, opts.height, opts.crop, opts.noise, opts.seed)
         self.lc = lcm.LCM(opts.lcm_url) if opts.lcm_url else lcm.LCM()
         self.counts = dict(received=0, published=0, malformed=0, out_of_sequence=0)
-        self.episode, self.step, self.ended, self.last_obs = 0, 0, True, None
+        self.episode, self.step, self.ended, self.last_obs = opts.first_episode - 1, 0, True, None
         self.started = time.time()
         self.seeded = False
         self.task = self.describe()
