@@ -36,6 +36,7 @@
 #include "dfq_kmeans.h"
 #include "dfq_options.h"
 #include "dfq_rng.h"
+#include "dfq_rundir.h"
 #include "dfq_slotcar.h"
 #include "dfq_task.h"
 
@@ -243,7 +244,7 @@ static const dfq_opt truestate_table[] = {
                       "the evaluation's noise, the same at every evaluation"),
     DFQ_OPT_STRING_ENTRY(O, out, "out", "CSV",
                          "write the curve: episodes, transitions, mean return, successes,\n"
-                         "FQI iterations, seconds"),
+                         "FQI iterations, seconds (a file that holds anything is refused)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_INT, O, constant, "constant", -1, DFQ_TASK_MAX_ACTIONS - 1, "A",
                       "score the constant action A on the evaluation starts and end\n"
                       "(-1: learn)"),
@@ -604,6 +605,11 @@ int main(int argc, char **argv)
                 o.constant, run.task->num_actions - 1);
         return 2;
     }
+    if (o.out && (o.list_starts || o.trace || o.constant >= 0)) {
+        fprintf(stderr, "%s: --out is the curve of a learning run: not with --list-starts, --trace or "
+                        "--constant (try --help)\n", PROGRAM);
+        return 2;
+    }
     if (o.list_starts) {
         for (int i = 0; i < run.task->num_eval_starts; i++) {
             dfq_task_state s;
@@ -628,6 +634,8 @@ int main(int argc, char **argv)
         return 0;
     }
     FILE *csv = NULL;
+    if (o.out && dfq_rundir_refuse_existing(PROGRAM, o.out, "choose another --out or remove it"))
+        return 2; /* a curve a user kept is never overwritten */
     if (o.out && !(csv = fopen(o.out, "w"))) {
         fprintf(stderr, "%s: %s: %s\n", PROGRAM, o.out, strerror(errno));
         return 1;
@@ -635,9 +643,14 @@ int main(int argc, char **argv)
     int rc = learn(&run, csv);
     if (rc < 0)
         fprintf(stderr, "%s: %s\n", PROGRAM, dfq_strerror(rc));
-    if (csv && (ferror(csv) | fclose(csv))) {
-        fprintf(stderr, "%s: %s: %s\n", PROGRAM, o.out, strerror(errno));
-        return 1;
+    if (csv) {
+        errno = 0;
+        int bad = ferror(csv);
+        int closed = fclose(csv);
+        if (bad || closed) {
+            fprintf(stderr, "%s: %s: %s\n", PROGRAM, o.out, errno ? strerror(errno) : "write error");
+            return 1;
+        }
     }
     return rc < 0 ? 1 : 0;
 }

@@ -24,6 +24,12 @@ expect 2 "--grid" -- "$bin" --grid 12x
 expect 2 "--constant" -- "$bin" --constant 3
 expect 2 "--task" -- "$bin" --task cartpole
 expect 1 "$tmp/no/such.csv" -- "$bin" --episodes 1 --out "$tmp/no/such.csv"
+expect 2 "--out is the curve of a learning run" -- "$bin" --constant 2 --out "$tmp/c.csv"
+[ ! -e "$tmp/c.csv" ] || fail "--constant made its --out"
+# an existing curve is never overwritten
+echo keep > "$tmp/kept.csv"
+expect 2 "$tmp/kept.csv exists already" -- "$bin" --episodes 20 --out "$tmp/kept.csv"
+[ "$(cat "$tmp/kept.csv")" = keep ] || fail "--out overwrote an existing file"
 
 # the baseline: push right from every evaluation start
 expect 0 -- "$bin" --constant 2
