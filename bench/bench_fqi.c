@@ -38,6 +38,7 @@
 #include "dfq_error.h"
 #include "dfq_fqi.h"
 #include "dfq_kmeans.h"
+#include "dfq_loop_options.h"
 #include "dfq_rng.h"
 #include "dfq_world.h"
 
@@ -252,9 +253,6 @@ typedef struct bench_fqi_options {
 
 static const dfq_opt_choice dims[] = {{"2", 2}, {"4", 4}, {NULL, 0}};
 
-static const dfq_opt_choice approximators[] = {
-    {"grid", DFQ_APPROX_GRID}, {"irregular", DFQ_APPROX_IRREGULAR}, {"kernel", DFQ_APPROX_KERNEL},
-    {NULL, 0}};
 
 #define O bench_fqi_options
 static const dfq_opt bench_fqi_table[] = {
@@ -262,7 +260,7 @@ static const dfq_opt bench_fqi_table[] = {
     DFQ_OPT_CHOICE_ENTRY(O, dim, "dim", dims, "2|4",
                          "feature dimension: the code, or 4 with its velocity\n"
                          "(z, z - z_prev) as DFQ's loop makes them with velocity"),
-    DFQ_OPT_CHOICE_ENTRY(O, approximator, "approx", approximators, "grid|irregular|kernel",
+    DFQ_OPT_CHOICE_ENTRY(O, approximator, "approx", dfq_loop_approximator_choices, "grid|irregular|kernel",
                          "the approximator"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, cells, "cells", 1, 2000, "C", "grid cells per feature dimension"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, centres, "centres", 1, 100000, "K", "irregular grid: k-means centres"),

@@ -34,6 +34,7 @@
 #include "dfq_error.h"
 #include "dfq_fqi.h"
 #include "dfq_kmeans.h"
+#include "dfq_loop_options.h"
 #include "dfq_options.h"
 #include "dfq_rng.h"
 #include "dfq_rundir.h"
@@ -199,16 +200,11 @@ static int format_grid(const void *field, char *buf, size_t size)
 
 static const dfq_opt_choice tasks[] = {
     {"mountaincar", TASK_MOUNTAINCAR}, {"slotcar", TASK_SLOTCAR}, {NULL, 0}};
-static const dfq_opt_choice approximators[] = {
-    {"grid", DFQ_APPROX_GRID}, {"irregular", DFQ_APPROX_IRREGULAR}, {"kernel", DFQ_APPROX_KERNEL},
-    {NULL, 0}};
-static const dfq_opt_choice unhit_rules[] = {
-    {"nearest", DFQ_UNHIT_NEAREST}, {"zero", DFQ_UNHIT_ZERO}, {NULL, 0}};
 
 #define O truestate_options
 static const dfq_opt truestate_table[] = {
     DFQ_OPT_CHOICE_ENTRY(O, task, "task", tasks, "mountaincar|slotcar", "the task"),
-    DFQ_OPT_CHOICE_ENTRY(O, approximator, "approximator", approximators, "grid|irregular|kernel",
+    DFQ_OPT_CHOICE_ENTRY(O, approximator, "approximator", dfq_loop_approximator_choices, "grid|irregular|kernel",
                          "the averager"),
     DFQ_OPT_CUSTOM_ENTRY(O, grid, "grid", parse_grid, format_grid, "C|CxD",
                          "regular grid: cells per dimension (position x velocity);\n"
@@ -219,7 +215,7 @@ static const dfq_opt truestate_table[] = {
                       "kernel averager: bandwidth in units of the state box"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, neighbours, "neighbours", 1, DFQ_APPROX_MAX_NEIGHBOURS, "M",
                       "kernel averager: most neighbours"),
-    DFQ_OPT_CHOICE_ENTRY(O, unhit, "unhit", unhit_rules, "nearest|zero",
+    DFQ_OPT_CHOICE_ENTRY(O, unhit, "unhit", dfq_loop_unhit_choices, "nearest|zero",
                          "what parameters no transition hit hold (dfq_approx.h)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, episodes, "episodes", 1, 10000000, "N", "training episodes"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, fit_every, "fit-every", 1, 10000000, "K",
@@ -431,10 +427,10 @@ static void print_setup(const truestate_run *run)
            o->fit_every, o->epsilon, o->gamma, o->seed);
     if (o->approximator == DFQ_APPROX_GRID)
         printf("approximator: %ld x %ld regular grid over the state box, unhit %s\n",
-               o->grid.c[0], o->grid.c[1], unhit_rules[o->unhit].name);
+               o->grid.c[0], o->grid.c[1], dfq_loop_unhit_choices[o->unhit].name);
     else if (o->approximator == DFQ_APPROX_IRREGULAR)
         printf("approximator: irregular grid, %ld k-means centres, unhit %s\n", o->centres,
-               unhit_rules[o->unhit].name);
+               dfq_loop_unhit_choices[o->unhit].name);
     else
         printf("approximator: kernel averager, bandwidth %g of the box, %ld neighbours\n",
                o->bandwidth, o->neighbours);

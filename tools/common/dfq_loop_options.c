@@ -7,13 +7,13 @@
 
 #include "dfq_autoencoder_options.h"
 
-static const dfq_opt_choice approximators[] = {
+const dfq_opt_choice dfq_loop_approximator_choices[] = {
     {"grid", DFQ_APPROX_GRID}, {"irregular", DFQ_APPROX_IRREGULAR}, {"kernel", DFQ_APPROX_KERNEL},
     {NULL, 0}};
 static const dfq_opt_choice accept_rules[] = {
     {"reconstruction", DFQ_LOOP_ACCEPT_RECONSTRUCTION}, {"residual", DFQ_LOOP_ACCEPT_RESIDUAL},
     {"trial", DFQ_LOOP_ACCEPT_TRIAL}, {NULL, 0}};
-static const dfq_opt_choice unhit_values[] = {
+const dfq_opt_choice dfq_loop_unhit_choices[] = {
     {"nearest", DFQ_UNHIT_NEAREST}, {"zero", DFQ_UNHIT_ZERO}, {NULL, 0}};
 
 #define C dfq_loop_config
@@ -48,7 +48,7 @@ static const dfq_opt after_autoencoder[] = {
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, trial_margin, "trial-margin", -1000000, 1000000, "M",
                       "--accept trial: revert if the trial's mean return is\n"
                       "below the one before by more than M"),
-    DFQ_OPT_CHOICE_ENTRY(C, approximator, "approximator", approximators, "grid|irregular|kernel",
+    DFQ_OPT_CHOICE_ENTRY(C, approximator, "approximator", dfq_loop_approximator_choices, "grid|irregular|kernel",
                          "the Q-function's approximator"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_SIZE, C, grid_cells, "grid", 1, 4096, "N",
                       "grid: cells per feature dimension"),
@@ -63,7 +63,7 @@ static const dfq_opt after_autoencoder[] = {
                       "F x those at the last fit (F >= 1; 0 = off; irregular:\n"
                       "k-means warm-started from its centres; not yet measured)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, C, fqi.gamma, "gamma", 0, 1, "G", "discount"),
-    DFQ_OPT_CHOICE_ENTRY(C, unhit, "unhit", unhit_values, "zero|nearest",
+    DFQ_OPT_CHOICE_ENTRY(C, unhit, "unhit", dfq_loop_unhit_choices, "zero|nearest",
                          "what a (cell, action) without data holds: the nearest\n"
                          "cell's value, or Q_0 = 0 (the paper's optimistic start)"),
     DFQ_OPT_UNFLAG_ENTRY(C, transfer, "no-transfer",

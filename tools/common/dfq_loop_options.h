@@ -18,6 +18,12 @@ enum { DFQ_LOOP_OPTION_GROUPS = 3 };
  * returns their number. */
 size_t dfq_loop_options_groups(dfq_loop_config *cfg, dfq_opt_group *groups);
 
+/* The names of the approximators (dfq_approx_kind: grid, irregular, kernel) and of the rules
+ * for unhit parameters (dfq_approx_unhit: nearest, zero), each list in the enum's order and
+ * ended by {NULL, 0}: for the other programs that take the same choices (the benchmarks). */
+extern const dfq_opt_choice dfq_loop_approximator_choices[];
+extern const dfq_opt_choice dfq_loop_unhit_choices[];
+
 /* The entry of the loop's own tables named `name` (not the autoencoder's), or NULL. */
 const dfq_opt *dfq_loop_option(const char *name);
 
