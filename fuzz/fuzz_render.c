@@ -40,7 +40,7 @@ static void setup_once(void)
         abort();
     f->sensor = (dfq_sensor){DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_IMAGE_SIDE, gl_observe, f->gl, 0.1};
     f->bytes = malloc((size_t)DFQ_WORLD_IMAGE_SIDE * DFQ_WORLD_IMAGE_SIDE);
-    const dfq_world_server_config cfg = {"render", "dfq-render", "memq://", dfq_task_maze(), 1, 1.0, NULL, 0, 0, 0.0};
+    const dfq_world_server_config cfg = {"render", "dfq-render", "memq://", dfq_task_maze(), 1, 1.0, NULL, 0, 0, 0.0, 1};
     const dfq_world_front front = {.present = present, .describe = describe, .self = f};
     if (!f->bytes || dfq_world_server_open(&server, &cfg, &front) != 0)
         abort();
@@ -56,7 +56,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     setup_once();
     dfq_world_server *d = &server;
-    dfq_world_server_reset(d, 1);
+    dfq_world_server_reset(d, 1, 1);
 
     typedef void (*handler_fn)(const lcm_recv_buf_t *, const char *, void *);
     static const handler_fn handlers[3] = {dfq_world_server_on_control, dfq_world_server_on_action,

@@ -1,7 +1,7 @@
 /* test_render_daemon.c: dfq-render over LCM, run by ctest inside a private network namespace
  * (tools/dfq-netns): episode starts and actions in, the right observations out (states,
  * flags, rewards, pixels equal to lib's reference pipeline, reproducible noise, the same
- * image for an action asked again); malformed,
+ * image for an action asked again, streams of its own for a resumed run's world); malformed,
  * oversized, foreign and out-of-sequence messages counted in status_t and dropped while the
  * daemon keeps answering; clean exit on SIGTERM; a dfq-dataset log replayed by
  * lcm-logplayer arrives intact. */
@@ -85,13 +85,19 @@ static void fresh_status(client *c)
     ck_abort_msg("no answer to status request %lld", (long long)id);
 }
 
-static pid_t spawn_daemon(const char *noise, const char *seed)
+/* dfq-render with --noise and --seed, and --first-episode unless first is NULL. */
+static pid_t spawn_world(const char *noise, const char *seed, const char *first)
 {
     char *argv[] = {"dfq-render", "--noise", (char *)noise, "--seed", (char *)seed,
-                    "--status-interval", "0.5", NULL};
+                    "--status-interval", "0.5", first ? "--first-episode" : NULL, (char *)first, NULL};
     pid_t pid = child_spawn(DFQ_RENDER_BIN, argv, NULL);
     ck_assert_int_gt(pid, 0);
     return pid;
+}
+
+static pid_t spawn_daemon(const char *noise, const char *seed)
+{
+    return spawn_world(noise, seed, NULL);
 }
 
 static void connect_client(client *c)
@@ -219,6 +225,19 @@ START_TEST(episodes_and_actions_round_trip)
 }
 END_TEST
 
+/* The last observation is the state s seen with the next noise of `noise`. */
+static void expect_noisy(const client *c, dfq_state s, dfq_rng *noise)
+{
+    float ref[900];
+    uint8_t want[900];
+    ck_assert_double_eq(c->obs.true_x, s.x);
+    ck_assert_double_eq(c->obs.true_y, s.y);
+    dfq_world_render(s, 30, 30, 5, ref);
+    dfq_world_add_noise(ref, 900, 0.1, noise);
+    dfq_world_quantize(ref, 900, want);
+    ck_assert_mem_eq(c->px, want, 900);
+}
+
 START_TEST(noise_is_reproducible_from_the_seed)
 {
     pid_t pid = spawn_daemon("0.1", "9");
@@ -266,12 +285,42 @@ START_TEST(noise_is_reproducible_from_the_seed)
     dfq_episode_control_t m = {0, 0, DFQ_EPISODE_CONTROL_T_START_RANDOM, 0, 0, 1, 1234};
     dfq_episode_control_t_publish(c.lcm, DFQ_CHANNEL_EPISODE_CONTROL, &m);
     ck_assert_int_eq(bus_wait_count(c.lcm, &c.n_obs, before, 2000), 0);
-    ck_assert_double_eq(c.obs.true_x, s.x);
-    ck_assert_double_eq(c.obs.true_y, s.y);
-    dfq_world_render(s, 30, 30, 5, ref);
-    dfq_world_add_noise(ref, 900, 0.1, &noise);
-    dfq_world_quantize(ref, 900, want);
-    ck_assert_mem_eq(c.px, want, 900);
+    expect_noisy(&c, s, &noise);
+    stop_daemon(&c, pid);
+}
+END_TEST
+
+/* Starts an unnumbered episode at a random start and waits for its observation. */
+static void start_random(client *c)
+{
+    int before = c->n_obs;
+    dfq_episode_control_t m = {0, 0, DFQ_EPISODE_CONTROL_T_START_RANDOM, 0, 0, 0, 0};
+    ck_assert_int_eq(dfq_episode_control_t_publish(c->lcm, DFQ_CHANNEL_EPISODE_CONTROL, &m), 0);
+    ck_assert_msg(bus_wait_count(c->lcm, &c->n_obs, before, 2000) == 0, "no observation after a random start");
+}
+
+/* A resumed run's world (--first-episode 7) numbers the unnumbered episodes from 7 and draws
+ * its starts and noise from base stream 3 + 7 of the seed's, not the first world's again. */
+START_TEST(a_resumed_world_draws_streams_of_its_own)
+{
+    dfq_rng first, seeded;
+    dfq_rng_seed(&first, 5);
+    seeded = first;
+    dfq_rng resumed = dfq_rng_split(&seeded, 3 + 7);
+    dfq_rng first_starts = dfq_rng_split(&first, 1);
+    dfq_rng starts = dfq_rng_split(&resumed, 1), noise = dfq_rng_split(&resumed, 2);
+    pid_t pid = spawn_world("0.1", "5", "7");
+    client c;
+    connect_client(&c);
+    int differs = 0;
+    for (int k = 0; k < 3; k++) {
+        dfq_state s = dfq_world_random_start(&starts), old = dfq_world_random_start(&first_starts);
+        differs += s.x != old.x || s.y != old.y;
+        start_random(&c);
+        ck_assert_int_eq(c.obs.episode, 7 + k);
+        expect_noisy(&c, s, &noise);
+    }
+    ck_assert_msg(differs > 0, "the resumed world's starts are the first world's");
     stop_daemon(&c, pid);
 }
 END_TEST
@@ -402,7 +451,7 @@ START_TEST(command_line)
     char cmd[512];
     snprintf(cmd, sizeof cmd, "'%s' --help >/dev/null", DFQ_RENDER_BIN);
     ck_assert_int_eq(system(cmd), 0);
-    static const char *bad[] = {"--noise -1", "--noise abc", "--seed -3", "--width 0", "--ppm x",
+    static const char *bad[] = {"--noise -1", "--noise abc", "--seed -3", "--width 0", "--ppm x", "--first-episode 0",
                                 "--frobnicate", "--noise"};
     for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
         snprintf(cmd, sizeof cmd, "'%s' %s 2>/dev/null", DFQ_RENDER_BIN, bad[k]);
@@ -419,6 +468,7 @@ Suite *dfq_test_suite(void)
     tcase_add_test(tc, command_line);
     tcase_add_test(tc, episodes_and_actions_round_trip);
     tcase_add_test(tc, noise_is_reproducible_from_the_seed);
+    tcase_add_test(tc, a_resumed_world_draws_streams_of_its_own);
     tcase_add_test(tc, bad_messages_are_counted_and_dropped);
     tcase_add_test(tc, logplayer_replays_a_dataset_log);
     tcase_set_timeout(tc, 100);

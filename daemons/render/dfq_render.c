@@ -35,6 +35,7 @@ typedef struct render_options {
     uint64_t seed;
     int width, height, ppm;
     double status_interval, step_period;
+    long first_episode;
 } render_options;
 
 static const dfq_opt render_table[] = {
@@ -60,6 +61,10 @@ static const dfq_opt render_table[] = {
                       "answer a step no sooner than S seconds after the previous\n"
                       "observation: a robot that takes real time (results unchanged;\n"
                       "at most 1 s, as the server waits in its handler)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, render_options, first_episode, "first-episode", 1, 1e15, "N",
+                      "number the episodes the agent leaves unnumbered from N on, and\n"
+                      "for N > 1 (a resumed run's world) draw starts, noise and motor\n"
+                      "noise from streams of their own, not the first world's again"),
 };
 
 /* The renderer as a sensor of the maze's state (x, y). */
@@ -112,7 +117,8 @@ static int serve_slotcar(const render_options *o)
         return 1;
     }
     const dfq_world_server_config cfg = {"render", "dfq-render", o->lcm_url, dfq_task_slotcar(), o->seed,
-                                         o->status_interval, o->world, f.sensor.width, f.sensor.height, o->step_period};
+                                         o->status_interval, o->world, f.sensor.width, f.sensor.height, o->step_period,
+                                         o->first_episode};
     const dfq_world_front front = {.present = present, .repeat = repeat, .describe = describe, .self = &f};
     int rc = dfq_world_server_run(&cfg, &front);
     free(f.bytes);
@@ -141,7 +147,8 @@ static int serve(const render_options *o)
         return 1;
     }
     const dfq_world_server_config cfg = {"render", "dfq-render", o->lcm_url, dfq_task_maze(), o->seed,
-                                         o->status_interval, o->world, o->width, o->height, o->step_period};
+                                         o->status_interval, o->world, o->width, o->height, o->step_period,
+                                         o->first_episode};
     const dfq_world_front front = {.present = present, .repeat = repeat, .describe = describe, .self = &f};
     rc = dfq_world_server_run(&cfg, &front);
     dfq_gl_render_destroy(f.gl);
@@ -152,7 +159,7 @@ static int serve(const render_options *o)
 int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, "dfq-render");
-    render_options o = {NULL, NULL, TASK_MAZE, 0.1, 1, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_PIXELS_PER_METRE, 1.0, 0.0};
+    render_options o = {NULL, NULL, TASK_MAZE, 0.1, 1, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_IMAGE_SIDE, DFQ_WORLD_PIXELS_PER_METRE, 1.0, 0.0, 1};
     char about[512];
     snprintf(about, sizeof about,
              "The render daemon: the world server with the grid world of docs/world.md, rendered\n"

@@ -290,7 +290,7 @@ static int serve(const screen_options *o)
             d.layout.width, d.layout.height, d.layout.ppm, d.layout.left, d.layout.top, o->x, o->y,
             DisplayString(d.dpy));
     const dfq_world_server_config cfg = {"screen", PROGRAM, o->lcm_url, dfq_task_maze(), o->seed,
-                                         o->status_interval, o->world, d.layout.width, d.layout.height, 0.0};
+                                         o->status_interval, o->world, d.layout.width, d.layout.height, 0.0, 1};
     /* the maze without the agent until the first episode */
     const dfq_world_front front = {.present = present, .show_at_start = 1, .repeat = repeat, .describe = describe,
                                    .tick = tick, .tick_us = TICK_US, .self = &d};

@@ -91,10 +91,14 @@ int dfq_world_server_in_sequence(dfq_daemon_counters *c, const char *daemon, con
 
 /* ---- the episodes ---------------------------------------------------------------------- */
 
-static void seed_streams(dfq_world_server *s, uint64_t seed)
+/* The streams of `seed` (an episode_control_t's reseed: first_episode 0), or of a world that
+ * begins at episode first_episode > 1, whose base is a stream of its own (the header). */
+static void seed_streams(dfq_world_server *s, uint64_t seed, int64_t first_episode)
 {
     dfq_rng base;
     dfq_rng_seed(&base, seed);
+    if (first_episode > 1)
+        base = dfq_rng_split(&base, 3 + (uint64_t)first_episode);
     s->start_rng = dfq_rng_split(&base, 1);
     s->noise_rng = dfq_rng_split(&base, 2);
     s->dynamics_rng = dfq_rng_split(&base, 3);
@@ -151,7 +155,7 @@ void dfq_world_server_on_control(const lcm_recv_buf_t *rbuf, const char *channel
     if (!dfq_world_server_control(&s->bus.ctr, s->bus.name, s->task, rbuf, channel, s->episode, &m))
         return;
     if (m.reseed)
-        seed_streams(s, (uint64_t)m.seed);
+        seed_streams(s, (uint64_t)m.seed, 0);
     dfq_task_state start;
     if (m.mode == DFQ_EPISODE_CONTROL_T_START_RANDOM)
         s->task->random_start(s->task, &s->start_rng, &start);
@@ -221,11 +225,11 @@ static int tick(void *user)
     return 0;
 }
 
-void dfq_world_server_reset(dfq_world_server *s, uint64_t seed)
+void dfq_world_server_reset(dfq_world_server *s, uint64_t seed, int64_t first_episode)
 {
-    seed_streams(s, seed);
+    seed_streams(s, seed, first_episode);
     memset(&s->ep, 0, sizeof s->ep);
-    s->episode = 0;
+    s->episode = first_episode > 1 ? first_episode - 1 : 0;
     s->running = 0;
     s->last_action = -1;
     s->last_reward = 0.0;
@@ -237,7 +241,7 @@ int dfq_world_server_open(dfq_world_server *s, const dfq_world_server_config *cf
     s->task = cfg->task;
     s->front = *front;
     s->step_period_us = (int64_t)(cfg->step_period * 1e6);
-    dfq_world_server_reset(s, cfg->seed);
+    dfq_world_server_reset(s, cfg->seed, cfg->first_episode);
     if (dfq_world_bus_open(&s->bus, cfg->name, cfg->program, cfg->lcm_url, cfg->status_interval, status_of, s))
         return 1;
     if (cfg->width > 0 &&
@@ -274,8 +278,11 @@ int dfq_world_server_run(const dfq_world_server_config *cfg, const dfq_world_fro
     char what[256] = "";
     if (front->describe)
         front->describe(&s, front->self, what, sizeof what);
-    fprintf(stderr, "%s: serving the %s world, seed %" PRIu64 ": %s\n", cfg->program, cfg->task->name, cfg->seed,
-            what);
+    char resumed[96] = "";
+    if (cfg->first_episode > 1)
+        snprintf(resumed, sizeof resumed, ", episodes from %" PRId64 " (streams of their own)", cfg->first_episode);
+    fprintf(stderr, "%s: serving the %s world, seed %" PRIu64 "%s: %s\n", cfg->program, cfg->task->name, cfg->seed,
+            resumed, what);
     int64_t tick_us = front->tick_us > 0 ? front->tick_us : s.bus.status_interval_us;
     int rc = dfq_daemon_run(s.bus.lcm, tick_us, tick, &s);
     if (rc)

@@ -11,7 +11,11 @@
  * Random numbers: the seed (config, or an episode_control_t with reseed) seeds a dfq_rng
  * `base`; random starts draw from dfq_rng_split(&base, 1) (the task's random_start), the
  * sensor's noise from dfq_rng_split(&base, 2) (noise_rng), a task's noisy dynamics from
- * dfq_rng_split(&base, 3) (the maze draws none). */
+ * dfq_rng_split(&base, 3) (the maze draws none). A world that begins at episode N > 1 (the
+ * training world of a resumed run, config first_episode) takes as its base
+ * dfq_rng_split(&base, 3 + N) instead, so that it does not repeat the starts, noise and
+ * dynamics the run's first world drew from the same seed; an episode_control_t with reseed
+ * seeds base itself, whatever the first episode. */
 #ifndef DFQ_WORLD_SERVER_H
 #define DFQ_WORLD_SERVER_H
 
@@ -66,6 +70,10 @@ typedef struct dfq_world_server_config {
        real robot's actuation and camera period, so that a simulated one takes real time; the
        results do not change); 0: at once */
     double step_period;
+    /* the number of the first episode the world starts without a number from the agent (0 or
+       1: a new run's world; N > 1: a resumed run's, which also draws from streams of its own,
+       see above) */
+    int64_t first_episode;
 } dfq_world_server_config;
 
 struct dfq_world_server {
@@ -91,10 +99,10 @@ int dfq_world_server_run(const dfq_world_server_config *cfg, const dfq_world_fro
  * the bus, announces the task (cfg->width > 0), shows the start (show_at_start) and subscribes DFQ_EPISODE_CONTROL and
  * DFQ_ACTION to the two handlers; 0, or 1 with a message (nothing left open). close prints
  * the stop line and closes the bus. reset goes back to before the first episode with the
- * streams of `seed` (counters keep running). */
+ * streams of `seed` and `first_episode` (0 or 1: a new world's; counters keep running). */
 int dfq_world_server_open(dfq_world_server *s, const dfq_world_server_config *cfg, const dfq_world_front *front);
 void dfq_world_server_close(dfq_world_server *s);
-void dfq_world_server_reset(dfq_world_server *s, uint64_t seed);
+void dfq_world_server_reset(dfq_world_server *s, uint64_t seed, int64_t first_episode);
 /* The subscription handlers (user: the dfq_world_server). */
 void dfq_world_server_on_control(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
 void dfq_world_server_on_action(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
