@@ -705,10 +705,13 @@ slotcar)
   [ "$(cat "$tmp/new.rc")" = 2 ] && grep -q "cannot learn the task 'slotcar'.*1536 pixels, but --topology lange2010 takes 900" \
     "$tmp/new.out" || { cat "$tmp/new.out"; fail "a trainer of 900 pixels did not refuse the slot car (status $(cat "$tmp/new.rc"))"; }
   # --resume: the new training world numbers its episodes from 4 and draws its starts and
-  # noise from streams of its own (test_render_daemon checks which), not the first world's
-  "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --resume --episodes 4 > "$tmp/resume.out" 2>&1 ||
-    { cat "$tmp/resume.out"; fail "dfq-run --resume of the slot-car run failed"; }
-  [ "$(wc -l < "$tmp/run/curve.csv")" -eq 5 ] || fail "resumed curve.csv: $(cat "$tmp/run/curve.csv")"
+  # noise from streams of its own (test_render_daemon checks which), not the first world's;
+  # --eval-every 3 evaluates after episodes 6 and 7 (the last) only, 4 and 5 a progress line
+  "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --resume --episodes 7 --eval-every 3 \
+    > "$tmp/resume.out" 2>&1 || { cat "$tmp/resume.out"; fail "dfq-run --resume of the slot-car run failed"; }
+  [ "$(tail -n +2 "$tmp/run/curve.csv" | cut -d, -f1 | tr '\n' ' ')" = "1 2 3 6 7 " ] ||
+    fail "resumed curve.csv with --eval-every 3: $(cat "$tmp/run/curve.csv")"
+  grep -q "^episode    5: .* steps | model" "$tmp/run/logs/agent.log" || fail "no progress line of episode 5"
   grep -q "serving the slotcar world, seed [0-9]*, episodes from 4 (streams of their own)" "$tmp/run/logs/render.log" ||
     fail "the resumed training world was not told its first episode: $(grep serving "$tmp/run/logs/render.log")"
   ! grep -q "episodes from" "$tmp/run/logs/render-eval.log" || fail "the evaluation world was told a first episode"

@@ -204,7 +204,7 @@ sup_stop_line() { # WHY CURVE TOTAL: the line a summary ends with when the run d
 sup_run_config() { # FILE LOOP_ARRAY: the settings of a grid-world run of dfq-render, dfq-trainer
   # (the loop's options: the array named LOOP_ARRAY, as --name value and flags) and dfq-agent,
   # from the launcher's variables noise, seed, updates, episodes, mode, starts, epsilon, eval,
-  # stop_at; the daemons read their own [PROGRAM] section with --config FILE
+  # stop_at, eval_every; the daemons read their own [PROGRAM] section with --config FILE
   local -n sup_loop=$2
   local i=0 o
   {
@@ -222,6 +222,7 @@ sup_run_config() { # FILE LOOP_ARRAY: the settings of a grid-world run of dfq-re
       "$episodes" "$mode" "${starts:-random}" "${epsilon:-0.2}" "${eval:-world}"
     printf 'noise = %s\nseed = %s\n' "$noise" "$seed"
     [ -z "${stop_at:-}" ] || echo "stop-at = $stop_at"
+    [ -z "${eval_every:-}" ] || echo "eval-every = $eval_every"
   } > "$1"
 }
 

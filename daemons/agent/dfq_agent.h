@@ -36,7 +36,7 @@ enum { PHASE_IDLE, PHASE_STARTING, PHASE_ACTING, PHASE_WAIT_MODEL, PHASE_DONE };
 
 typedef struct agent_options {
     const char *url, *eval_url, *trainer_url, *curve, *topology, *model, *spool, *world;
-    long episodes, seed, threads, evaluations;
+    long episodes, seed, threads, evaluations, eval_every;
     double epsilon, noise, step_timeout, status_interval, stop_at, linger, task_timeout;
     int centre_starts, sync, eval, quiet, resume;
     int check_only; /* --check-options: stop (exit 0) once --topology is checked too */

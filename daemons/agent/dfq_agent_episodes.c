@@ -74,12 +74,13 @@ static void end_episode(agent *a, const dfq_proto_obs *o)
     a->pr.t_act += now - a->pr.t_phase;
     a->train_done++;
     agent_spool_commit(a, dfq_daemon_monotonic_us(), 1); /* its transitions may go out now */
-    a->ev.due = a->o.eval != EVAL_NONE;
+    a->ev.due = a->o.eval != EVAL_NONE &&
+                (a->train_done % a->o.eval_every == 0 || (a->o.episodes > 0 && a->train_done >= a->o.episodes));
     a->wait_seq = a->tx.created; /* numbered later if the trainer was not heard yet */
     a->ep.phase = a->o.sync ? PHASE_WAIT_MODEL : PHASE_IDLE;
     a->pr.t_phase = now;
     a->wait_logged_us = dfq_daemon_monotonic_us();
-    if (a->o.eval == EVAL_NONE)
+    if (!a->ev.due)
         agent_report_episode(a, now);
 }
 

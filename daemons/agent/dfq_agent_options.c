@@ -45,8 +45,12 @@ static const dfq_opt agent_opts[] = {
                          "cell centres in turn (the noise-free proof of concept)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, epsilon, "epsilon", 0, 1, "E", "exploration (as dfq-experiment)"),
     DFQ_OPT_CHOICE_ENTRY(O, eval, "eval", evals, "world|local|none",
-                         "evaluation after every episode: through the world, in\n"
+                         "evaluation after the episodes: through the world, in\n"
                          "process as dfq-experiment does (reference renderer), or none"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, eval_every, "eval-every", 1, 100000000, "N",
+                      "evaluate after every N-th training episode and after the last\n"
+                      "(--episodes); the episodes between print their progress line\n"
+                      "only (curve.csv has a line per evaluation)"),
     DFQ_OPT_STRING_ENTRY(O, eval_url, "eval-lcm-url", "URL",
                          "evaluate in a world on another bus (default: the training world)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, noise, "noise", 0, 10, "SIGMA", "image noise of --eval local"),
@@ -99,7 +103,7 @@ static dfq_opt_group groups[2];
 
 int agent_parse(int argc, char **argv, agent_options *o)
 {
-    *o = (agent_options){.episodes = 1000, .seed = 1, .threads = 1, .epsilon = 0.2, .noise = 0.1,
+    *o = (agent_options){.episodes = 1000, .eval_every = 1, .seed = 1, .threads = 1, .epsilon = 0.2, .noise = 0.1,
                          .step_timeout = 1.0, .task_timeout = 10.0, .status_interval = 1.0, .stop_at = NAN, .linger = 30, .sync = 1};
     dfq_loop_config_default(&o->loop);
     const dfq_opt *topology = dfq_loop_option("topology") /* the agent's one loop option */;
@@ -113,7 +117,7 @@ int agent_parse(int argc, char **argv, agent_options *o)
                  "world (" DFQ_CHANNEL_TASK "), drives episodes in it (" DFQ_CHANNEL_EPISODE_CONTROL ", " DFQ_CHANNEL_ACTION
                  " ->\n" DFQ_CHANNEL_OBSERVATION "), publishes " DFQ_CHANNEL_TRANSITION " until the trainer acknowledges them (" DFQ_CHANNEL_TRAINER_STATE "), fetches models\n"
                  "(" DFQ_CHANNEL_MODEL_REQUEST " -> " DFQ_CHANNEL_MODEL_CHUNK ", or whole on " DFQ_CHANNEL_MODEL
-                 "), evaluates after every episode\n"
+                 "), evaluates after every episode (--eval-every)\n"
                  "(" DFQ_CHANNEL_EVALUATION ") and publishes " DFQ_CHANNEL_STATUS ". A policy whose encoder takes twice the\n"
                  "task's image (--topology W x 2H, the trainer's --frames 2) acts on the pair (previous,\n"
                  "current) of the episode's images stacked, its first image paired with itself.",
