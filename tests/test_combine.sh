@@ -12,21 +12,24 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*" >&2; cat "$tmp/out" >&2 2> /dev/null || true; exit 1; }
 
-# run NAME LEVEL_BEFORE LEVEL_IN_THE_DIP CHANGE_AT: 300 episodes, the dip at episodes 151-180;
-# the generation goes from 1 to 2 after episode CHANGE_AT (0: never)
+# run NAME LEVEL_BEFORE LEVEL_IN_THE_DIP CHANGE_AT [EVERY]: 300 episodes, the dip at episodes
+# 151-180; the generation goes from 1 to 2 after episode CHANGE_AT (0: never); with EVERY the
+# 300 rows are the evaluations after every EVERY-th episode (--eval-every), numbered so
 run() {
   mkdir -p "$tmp/$1"
-  awk -v a="$2" -v d="$3" -v c="$4" 'BEGIN {
+  awk -v a="$2" -v d="$3" -v c="$4" -v every="${5:-1}" 'BEGIN {
       print "episode,eval_reward,successes,optimal,generation,observations,transitions,fqi_iterations,seconds"
       for (e = 1; e <= 300; e++) {
         y = (e > 150 && e <= 180) ? d : a; g = (c > 0 && e > c) ? 2 : 1
-        printf "%d,%.4f,30,0,%d,%d,%d,10,%d\n", e, y, g, 10 * e, 10 * e, e } }' > "$tmp/$1/curve.csv"
+        printf "%d,%.4f,30,0,%d,%d,%d,10,%d\n", e * every, y, g, 10 * e, 10 * e, e } }' > "$tmp/$1/curve.csv"
 }
 run after -5.2 -7.0 148
 run inside -5.2 -7.0 0
 run low -8.0 -10.0 148
 run flat -5.0 -5.0 0
+run every5 -5.2 -7.0 148 5
 bash "$root/tools/dfq-combine" --build "$build" --out "$tmp/c" "$tmp/after" "$tmp/inside" "$tmp/low" "$tmp/flat" \
+  "$tmp/every5" \
   > "$tmp/out" 2>&1 || fail "dfq-combine failed"
 # row RUN [OUT]: RUN's row of OUT/summary.txt (OUT: c) without its name
 row() { awk -v r="$tmp/$1" '$1 == r { $1 = ""; print substr($0, 2) }' "$tmp/${2:-c}/summary.txt"; }
@@ -35,6 +38,9 @@ row() { awk -v r="$tmp/$1" '$1 == r { $1 = ""; print substr($0, 2) }' "$tmp/${2:
 [ "$(row inside)" = "1 -5.20 -5.20 -5.20 300 0 1 0" ] || fail "inside: $(row inside)"
 [ "$(row low)" = "never -8.00 -8.00 -8.00 300 1 0 0" ] || fail "low: $(row low)"
 [ "$(row flat)" = "1 -5.00 -5.00 -5.00 300 0 0 0" ] || fail "flat: $(row flat)"
+# a curve of every 5th episode: its 1 500 episodes, the same loss after a change (windows of
+# evaluations), the first at the target its first row's episode
+[ "$(row every5)" = "5 -5.20 -5.20 -5.20 1500 1 1 1" ] || fail "every5: $(row every5)"
 grep -q "worst final evaluation -8.00, worst mean of the last evaluations -8.00" "$tmp/c/summary.txt" ||
   fail "worst figures: $(tail -n 1 "$tmp/c/summary.txt")"
 # the last 150 of a run hold the dip: 30 at -7.0 and 120 at -5.2, a mean of -5.56

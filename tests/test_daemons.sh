@@ -704,16 +704,23 @@ slotcar)
     "$tmp/resumed.out" || { cat "$tmp/resumed.out"; fail "the resumed trainer did not refuse the maze (status $(cat "$tmp/resumed.rc"))"; }
   [ "$(cat "$tmp/new.rc")" = 2 ] && grep -q "cannot learn the task 'slotcar'.*1536 pixels, but --topology lange2010 takes 900" \
     "$tmp/new.out" || { cat "$tmp/new.out"; fail "a trainer of 900 pixels did not refuse the slot car (status $(cat "$tmp/new.rc"))"; }
-  # --resume: the new training world numbers its episodes from 4 and draws its starts and
-  # noise from streams of its own (test_render_daemon checks which), not the first world's;
-  # --eval-every 3 evaluates after episodes 6 and 7 (the last) only, 4 and 5 a progress line
+  # --resume: the new training world numbers its episodes from above the curve's last (3) and
+  # the last session's first (as if a session had begun at episode 9 and ended before its
+  # first evaluation), and draws its starts and noise from streams of its own
+  # (test_render_daemon checks which); --eval-every 3 evaluates after episodes 6 and 7 (the
+  # last) only, 4 and 5 a progress line
+  [ "$(cat "$tmp/run/world-first-episode")" = 1 ] || fail "world-first-episode of the first session"
+  echo 9 > "$tmp/run/world-first-episode"
   "$root/tools/dfq-run" --build "$build" --out "$tmp/run" --resume --episodes 7 --eval-every 3 \
     > "$tmp/resume.out" 2>&1 || { cat "$tmp/resume.out"; fail "dfq-run --resume of the slot-car run failed"; }
   [ "$(tail -n +2 "$tmp/run/curve.csv" | cut -d, -f1 | tr '\n' ' ')" = "1 2 3 6 7 " ] ||
     fail "resumed curve.csv with --eval-every 3: $(cat "$tmp/run/curve.csv")"
   grep -q "^episode    5: .* steps | model" "$tmp/run/logs/agent.log" || fail "no progress line of episode 5"
-  grep -q "serving the slotcar world, seed [0-9]*, episodes from 4 (streams of their own)" "$tmp/run/logs/render.log" ||
-    fail "the resumed training world was not told its first episode: $(grep serving "$tmp/run/logs/render.log")"
+  grep -q "^episodes 7 (5 evaluations), final evaluation" "$tmp/run/summary.txt" ||
+    fail "summary.txt: $(head -n 1 "$tmp/run/summary.txt")"
+  grep -q "serving the slotcar world, seed [0-9]*, episodes from 10 (streams of their own)" "$tmp/run/logs/render.log" &&
+    [ "$(cat "$tmp/run/world-first-episode")" = 10 ] ||
+    fail "the resumed training world was not told episode 10: $(grep serving "$tmp/run/logs/render.log")"
   ! grep -q "episodes from" "$tmp/run/logs/render-eval.log" || fail "the evaluation world was told a first episode"
   echo "PASS: slot car through the daemons: $n transitions of 48 x 32, task recorded, models replayed; mismatches refused; resumed with streams of its own"
   ;;

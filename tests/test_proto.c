@@ -373,48 +373,54 @@ START_TEST(model_chunk_and_evaluation_views)
 }
 END_TEST
 
-static dfq_proto_transition view(int64_t seq, int64_t episode, int64_t next_episode, int terminal, int timeout)
+/* Transition seq from step `step` of episode `episode`. */
+static dfq_proto_transition view(int64_t seq, int64_t episode, int32_t step, int64_t next_episode, int terminal,
+                                 int timeout)
 {
     dfq_proto_transition v;
     memset(&v, 0, sizeof v);
     v.seq = seq;
     v.obs.episode = episode;
+    v.obs.step = step;
+    v.next.step = step + 1;
     v.next.episode = next_episode;
     v.terminal = terminal;
     v.timeout = timeout;
     return v;
 }
 
+/* Feeds transition (seq, episode, step, next_episode, terminal, timeout) to b: whether it
+ * ends an episode and whether it closes the previous one are `ends` and `closes`. */
+static void expect_feed(dfq_proto_bounds *b, int64_t seq, int64_t episode, int32_t step, int64_t next_episode,
+                        int terminal, int timeout, int ends, int closes)
+{
+    dfq_proto_transition v = view(seq, episode, step, next_episode, terminal, timeout);
+    int closed = -1;
+    ck_assert_int_eq(dfq_proto_bounds_feed(b, &v, &closed), ends);
+    ck_assert_msg(closed == closes, "transition %lld: closes_previous %d, want %d", (long long)seq, closed, closes);
+    ck_assert_int_eq(b->last_seq, seq);
+}
+
 START_TEST(episode_boundaries)
 {
     dfq_proto_bounds b;
     dfq_proto_bounds_init(&b);
-    int closes;
     /* episode 1: three steps into the goal */
-    dfq_proto_transition v = view(1, 1, 1, 0, 0);
-    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 0);
-    ck_assert_int_eq(closes, 0);
-    v = view(2, 1, 1, 0, 0);
-    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 0);
-    v = view(3, 1, 1, 1, 0);
-    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 1);
-    ck_assert_int_eq(closes, 0);
-    /* episode 2 (numbers may jump: the world also ran evaluation episodes) ends in a timeout */
-    v = view(4, 9, 9, 0, 0);
-    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 0);
-    ck_assert_int_eq(closes, 0); /* the previous one had ended already */
-    v = view(5, 9, 9, 0, 1);
-    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 1);
+    expect_feed(&b, 1, 1, 0, 1, 0, 0, 0, 0);
+    expect_feed(&b, 2, 1, 1, 1, 0, 0, 0, 0);
+    expect_feed(&b, 3, 1, 2, 1, 1, 0, 1, 0);
+    /* episode 2 (numbers may jump: the world also ran evaluation episodes) ends in a timeout;
+     * its first transition closes nothing, the previous one had ended already */
+    expect_feed(&b, 4, 9, 0, 9, 0, 0, 0, 0);
+    expect_feed(&b, 5, 9, 1, 9, 0, 1, 1, 0);
     /* episode 3 abandoned after two steps; episode 4's first transition closes it */
-    v = view(6, 12, 12, 0, 0);
-    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 0);
-    v = view(7, 12, 12, 0, 0);
-    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 0);
-    ck_assert_int_eq(closes, 0);
-    v = view(8, 13, 13, 0, 0);
-    ck_assert_int_eq(dfq_proto_bounds_feed(&b, &v, &closes), 0);
-    ck_assert_int_eq(closes, 1);
-    ck_assert_int_eq(b.last_seq, 8);
+    expect_feed(&b, 6, 12, 0, 12, 0, 0, 0, 0);
+    expect_feed(&b, 7, 12, 1, 12, 0, 0, 0, 0);
+    expect_feed(&b, 8, 13, 0, 13, 0, 0, 0, 1);
+    /* episode 4 abandoned after its first step too, and a restarted world (a resumed run's)
+     * numbers its first episode 13 again: a step 0 after an open episode closes it as well */
+    expect_feed(&b, 9, 13, 0, 13, 0, 0, 0, 1);
+    expect_feed(&b, 10, 13, 1, 13, 0, 0, 0, 0);
 }
 END_TEST
 

@@ -8,8 +8,9 @@
  * sending again what is not acknowledged. New models are fetched in chunks
  * (model_request_t -> model_chunk_t) and swapped in between episodes, only once whole and
  * only if both the announced CRC and the model file's own CRC hold. After every training
- * episode it evaluates the greedy policy from the 30 start states (20-step cap, fresh noise,
- * no exploration, nothing stored) and publishes an evaluation_t and a line of curve.csv.
+ * episode (every N-th with --eval-every N, and the last) it evaluates the greedy policy from
+ * the task's evaluation starts (fresh noise, no exploration, nothing stored) and publishes an
+ * evaluation_t and a line of curve.csv.
  *
  * Synchronous mode (--mode sync) waits after each training episode for the model that covers
  * all of its transitions, as the paper's loop does, so a run is reproducible from its seeds;

@@ -1,4 +1,5 @@
-/* dfq_agent_eval.c: the agent's evaluation after every training episode (paper section VI):
+/* dfq_agent_eval.c: the agent's evaluation after the training episodes (paper section VI; every
+ * one, or every N-th and the last with --eval-every N):
  * the greedy policy from the evaluation world's task's starts (the maze's 30), either through
  * the world (one episode per start, scored by lib's dfq_eval_score with the task's optimal
  * returns, each episode's return the sum of the world's rewards, a success one that the

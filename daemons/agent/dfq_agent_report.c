@@ -95,7 +95,8 @@ void agent_report_evaluation(agent *a, const dfq_eval_result *score)
     fflush(stdout);
 }
 
-/* The progress line of a training episode without an evaluation (--eval none). */
+/* The progress line of a training episode without an evaluation (--eval none, or one that
+ * --eval-every N skips). */
 void agent_report_episode(agent *a, double now)
 {
     if (a->o.quiet)

@@ -808,7 +808,7 @@ void dfq_proto_bounds_init(dfq_proto_bounds *b)
 
 int dfq_proto_bounds_feed(dfq_proto_bounds *b, const dfq_proto_transition *t, int *closes_previous)
 {
-    *closes_previous = b->last_seq > 0 && !b->last_ended && t->obs.episode != b->last_episode;
+    *closes_previous = b->last_seq > 0 && !b->last_ended && (t->obs.episode != b->last_episode || t->obs.step == 0);
     b->last_seq = t->seq;
     b->last_episode = t->next.episode;
     b->last_ended = t->terminal || t->timeout;

@@ -262,8 +262,10 @@ void dfq_proto_task_v1(const dfq_task2_t *m, dfq_task_t *v1);
 
 /* Episode boundaries, the trainer's update points: a transition ends an episode if its
  * successor is terminal or a timeout; a transition whose first observation belongs to
- * another episode than its predecessor's successor closes the predecessor's episode too
- * (an episode the agent abandoned when the world stopped answering). Feed the transitions
+ * another episode than its predecessor's successor, or that starts at step 0, closes the
+ * predecessor's episode too (an episode the agent abandoned when the world stopped
+ * answering; step 0: also when a restarted world, a resumed run's, numbers its first
+ * episode as the abandoned one was). Feed the transitions
  * in sequence order; the same sequence gives the same points, live or replayed. */
 typedef struct dfq_proto_bounds {
     int64_t last_seq;      /* last transition fed (0: none) */

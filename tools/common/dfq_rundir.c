@@ -154,8 +154,10 @@ void dfq_rundir_print_scores(FILE *f, const double *x, const double *y, size_t n
             reached = k;
     }
     char first[64];
-    fprintf(f, "episodes %zu, final evaluation %.2f, best %.2f (first at episode %.0f)", n, y[n - 1], y[best],
-            x[best]);
+    fprintf(f, "episodes %.0f", x[n - 1]);
+    if (x[n - 1] != (double)n) /* not one evaluation per episode (--eval-every, a resumed curve) */
+        fprintf(f, " (%zu evaluations)", n);
+    fprintf(f, ", final evaluation %.2f, best %.2f (first at episode %.0f)", y[n - 1], y[best], x[best]);
     if (!isnan(threshold))
         fprintf(f, ", first >= %g %s", threshold,
                 dfq_rundir_first_text(reached < n ? (long)x[reached] : -1, first, sizeof first));

@@ -40,7 +40,8 @@ int dfq_rundir_fail(const char *program, const char *what, const char *path, int
 
 /* The scores line of a run's summary.txt, without the newline: "episodes N, final evaluation
  * F, best B (first at episode E), first >= T at episode E2" ("first >= T never reached"), or
- * "episodes 0: no evaluation"; x holds the episodes of the n evaluation rewards y. A NaN
+ * "episodes 0: no evaluation"; x holds the episodes of the n evaluation rewards y, N is the
+ * last of them, followed by " (n evaluations)" where n is not N (--eval-every). A NaN
  * threshold (a task without one) leaves out the "first >=" part. */
 void dfq_rundir_print_scores(FILE *f, const double *x, const double *y, size_t n, double threshold);
 
