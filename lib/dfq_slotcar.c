@@ -3,6 +3,7 @@
 #include "dfq_slotcar.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <string.h>
 
 #include "dfq_alloc.h"
@@ -211,15 +212,30 @@ static double centre_distance(double x, double y)
     return best;
 }
 
-void dfq_slotcar_render(double s, float *pixels)
+enum { IMAGE_PIXELS = DFQ_SLOTCAR_IMAGE_WIDTH * DFQ_SLOTCAR_IMAGE_HEIGHT };
+/* The track without the car, [H][W] row-major, top row first: 0.5 on the track, 0 beside it;
+ * computed once (its distances to the centre line cost 8 segments per pixel, most of an
+ * image's time), shared read-only by every thread after pthread_once. */
+static float track_image[IMAGE_PIXELS];
+static pthread_once_t track_once = PTHREAD_ONCE_INIT;
+
+static void draw_track(void)
 {
     enum { W = DFQ_SLOTCAR_IMAGE_WIDTH, H = DFQ_SLOTCAR_IMAGE_HEIGHT, M = DFQ_SLOTCAR_MARGIN };
     const double ppm = DFQ_SLOTCAR_PIXELS_PER_METRE;
     for (int row = 0; row < H; row++)
         for (int col = 0; col < W; col++) {
             double x = (col - M + 0.5) / ppm, y = (H - 1 - row - M + 0.5) / ppm;
-            pixels[row * W + col] = centre_distance(x, y) <= DFQ_SLOTCAR_TRACK_HALF_WIDTH ? 0.5f : 0.0f;
+            track_image[row * W + col] = centre_distance(x, y) <= DFQ_SLOTCAR_TRACK_HALF_WIDTH ? 0.5f : 0.0f;
         }
+}
+
+void dfq_slotcar_render(double s, float *pixels)
+{
+    enum { W = DFQ_SLOTCAR_IMAGE_WIDTH, H = DFQ_SLOTCAR_IMAGE_HEIGHT, M = DFQ_SLOTCAR_MARGIN };
+    const double ppm = DFQ_SLOTCAR_PIXELS_PER_METRE;
+    pthread_once(&track_once, draw_track);
+    memcpy(pixels, track_image, sizeof track_image);
     double x, y;
     dfq_slotcar_point(s, &x, &y);
     int cx = (int)floor(ppm * x) + M, cy = (int)floor(ppm * y) + M; /* counted from the bottom */
@@ -233,7 +249,7 @@ void dfq_slotcar_render(double s, float *pixels)
 
 static int car_observe(const dfq_sensor *sn, const dfq_task_state *st, dfq_rng *rng, uint8_t *pixels)
 {
-    enum { N = DFQ_SLOTCAR_IMAGE_WIDTH * DFQ_SLOTCAR_IMAGE_HEIGHT };
+    enum { N = IMAGE_PIXELS };
     float f[N];
     dfq_slotcar_render(st->v[0], f);
     if (sn->sigma > 0)
