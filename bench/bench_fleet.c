@@ -23,6 +23,7 @@
 #include "dfq_daemon.h"
 #include "dfq_options.h"
 #include "dfq_proto.h"
+#include "dfq_task.h"
 #include "lcmtypes/dfq_fleet_transition_t.h"
 #include "lcmtypes/dfq_robot_ack_t.h"
 
@@ -43,8 +44,10 @@ typedef struct bench {
     robot r[MAX_ROBOTS];
 } bench;
 
-/* Robot i's transition: an observation of its own pixels, action i % 4, reward -1, never
- * an episode's end. 0, or -1 if out of memory. */
+/* Robot i's transition: an observation of its own pixels, action i % 4, reward -1, from step
+ * 1 to step 2 of episode 1 every time: never an episode's end nor its start (a step 0 after
+ * an open episode would close it, dfq_proto_bounds_feed), so the trainer only stores. 0, or
+ * -1 if out of memory. */
 static int make_robot(robot *r, long i, const char *prefix)
 {
     static uint8_t px[2][900];
@@ -55,7 +58,7 @@ static int make_robot(robot *r, long i, const char *prefix)
     snprintf(r->name, sizeof r->name, "%s-%ld", prefix, i + 1);
     dfq_observation_t o[2];
     for (int k = 0; k < 2; k++)
-        o[k] = (dfq_observation_t){1, 1, k, (int8_t)(k ? i % 4 : -1), k ? -1.0 : 0.0, 0, 0, 30, 30, 900, px[k],
+        o[k] = (dfq_observation_t){1, 1, k + 1, (int8_t)(k ? i % 4 : -1), k ? -1.0 : 0.0, 0, 0, 30, 30, 900, px[k],
                                    0.1, 5, 0, 0, 0};
     dfq_fleet_transition_t f = {1, DFQ_FLEET_TRANSITION_T_VERSION, r->name, 1,
                                 {1, 0, o[0], (int8_t)(i % 4), -1.0, o[1], 0, 0}};
@@ -138,12 +141,22 @@ int main(int argc, char **argv)
             return 1;
         }
     lcm_subscribe(lcm, DFQ_CHANNEL_ROBOT_ACK, on_ack, &b);
-    int64_t t0 = dfq_daemon_monotonic_us(), end = t0 + (int64_t)(b.seconds * 1e6);
+    /* the maze's task, as a world announces it: the trainer stores no transition before it */
+    dfq_proto_task_message task;
+    if (dfq_proto_task_describe(&task, dfq_task_maze(), 30, 30, b.prefix)) {
+        fprintf(stderr, "dfq-bench-fleet: cannot describe the maze's task\n");
+        return 1;
+    }
+    int64_t t0 = dfq_daemon_monotonic_us(), end = t0 + (int64_t)(b.seconds * 1e6), announced = 0;
     for (long i = 0; i < b.robots; i++)
         b.r[i].progress_us = t0;
     int fd = lcm_get_fileno(lcm);
     int64_t now;
     while ((now = dfq_daemon_monotonic_us()) < end) {
+        if (now - announced > 200000) { /* every 0.2 s, as a heartbeat */
+            dfq_task2_t_publish(lcm, DFQ_CHANNEL_TASK, &task.msg);
+            announced = now;
+        }
         for (long i = 0; i < b.robots; i++)
             pump(lcm, &b.r[i], b.window, now);
         struct pollfd q = {fd, POLLIN, 0};

@@ -155,6 +155,9 @@ if(TARGET dfq_daemon_common)
     set_tests_properties(${script}_${m} PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-osmesa.supp")
   endforeach()
+  # bench/fleet-capacity measures a trainer that only stores (test_fleet_capacity.sh)
+  add_test(NAME fleet_capacity COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_fleet_capacity.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(fleet_capacity PROPERTIES LABELS integration TIMEOUT 120)
   # Issue 21: the renderer's back ends give the same run (test_daemons.sh gl_backends), and
   # a DFQ_GL that names none of this build's is an error that says so.
   get_target_property(gl_backends dfq_daemon_common DFQ_GL_BACKENDS)

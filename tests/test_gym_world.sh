@@ -10,7 +10,8 @@
 # dropped; the world still answers; SIGTERM ends it with status 0. CartPole-v1 announces its
 # success as the step cap reached (timeout), --success-return R a return of at least R.
 # --explore-starts: training starts spread over MountainCar's box and reproducible from the
-# seed and the episode's number (--first-episode for the unnumbered ones), the evaluation
+# seed and the episode's number (--first-episode for the unnumbered ones, and a resumed
+# session's draws of its own), the evaluation
 # episode still Gymnasium's own; CartPole and Acrobot refused (exit 2).
 # --help and usage errors; bench/gym-codes refuses a used, missing or non-folder --out first.
 #
@@ -156,11 +157,17 @@ starts 2 > "$tmp/starts-2.txt" || fail "--explore-starts: $(cat "$tmp/starts-2.t
 stop_world
 cmp -s "$tmp/starts-1.txt" "$tmp/starts-2.txt" || fail "--explore-starts: the training starts are not reproducible"
 # episodes the agent leaves unnumbered: the world numbers them from --first-episode (a resumed
-# run's), so they draw the starts of those numbers, not those of episodes 1, 2, ... again
+# run's session), and draws their starts from that too: not the first session's starts of the
+# same numbers (episodes 2 on above), and the same again from a fresh world of that session
 explore_world --first-episode 2
 starts 2 unnamed > "$tmp/starts-3.txt" || fail "--first-episode: $(cat "$tmp/starts-3.txt")"
 stop_world
-cmp -s "$tmp/starts-1.txt" "$tmp/starts-3.txt" || fail "--first-episode 2: not the starts of episodes 2 on"
+explore_world --first-episode 2
+starts 2 unnamed > "$tmp/starts-4.txt" || fail "--first-episode: $(cat "$tmp/starts-4.txt")"
+stop_world
+cmp -s "$tmp/starts-3.txt" "$tmp/starts-4.txt" || fail "--first-episode 2: the starts are not reproducible"
+[ "$(paste -d' ' "$tmp/starts-1.txt" "$tmp/starts-3.txt" | awk '$1 == $3 || $2 == $4' | wc -l)" = 0 ] ||
+  fail "--first-episode 2: a start of the first session's again"
 expect 2 "--first-episode" -- "$python" "$world" --first-episode 0 --check-options
 awk '$1 < -1.2 || $1 > 0.6 || $2 < -0.07 || $2 > 0.07 { out++ }
      $1 < -0.6 || $1 > -0.4 || $2 != 0 { spread++ }

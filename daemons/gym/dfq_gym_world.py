@@ -14,8 +14,9 @@ numbers, e.g. MountainCar's position and velocity) rides along for scores and pi
 
 With --explore-starts a training start (START_RANDOM without reseed) puts the environment
 in a state drawn uniformly from its observation box (from --seed and the episode's number,
-which the world counts on from --first-episode where the agent gives none: tools/dfq-run
-gives a resumed run's training world its next episode, so no start repeats), the
+which the world counts on from --first-episode where the agent gives none, and with
+--first-episode N > 1 from N too: tools/dfq-run gives each resumed session's training world
+a new N above the last, so no start repeats), the
 exploring starts of batch RL: MountainCar's own reset leaves the car in the valley at rest,
 where random actions never reach the flag. Evaluation starts (reseeded) stay the
 environment's own reset(seed=EVAL_SEED + i). An environment whose box is unbounded, or whose
@@ -139,7 +140,8 @@ def options(argv):
                         "uniformly from the observation box (bounded, the state's shape)")
     p.add_argument("--first-episode", type=bounded(int, 1, 2**62), default=1, metavar="N",
                    help="the number of the first episode the agent does not number itself (a "
-                        "resumed run's next one: exploring starts are drawn by it) [%(default)s]")
+                        "resumed run's next one: exploring starts are drawn by it and by the "
+                        "episode's number) [%(default)s]")
     p.add_argument("--check-options", action="store_true",
                    help="make the environment, check the options against it, start nothing")
     p.add_argument("--status-interval", type=bounded(float, 0.01, 3600), default=1.0,
@@ -297,10 +299,14 @@ class GymWorld:
 
     def explore_start(self):
         """A training start anywhere in the observation box: the state drawn uniformly (from the
-        seed and the episode's number; the sensor's noise is default_rng(seed)), set into the
-        environment reset just before; its observation."""
+        seed and the episode's number, and for a resumed run's world also its --first-episode, so
+        that no session draws another's starts even where their numbers meet; the sensor's noise
+        is default_rng(seed)), set into the environment reset just before; its observation."""
         low, high = self.box
-        state = self.np.random.default_rng([1, self.o.seed, self.episode]).uniform(low, high)
+        key = [1, self.o.seed, self.episode]
+        if self.o.first_episode > 1:
+            key.append(self.o.first_episode)
+        state = self.np.random.default_rng(key).uniform(low, high)
         old = self.env.unwrapped.state
         self.env.unwrapped.state = state.astype(getattr(old, "dtype", state.dtype))
         return state.astype(self.env.observation_space.dtype)
