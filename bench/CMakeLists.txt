@@ -16,6 +16,12 @@ if(TARGET dfq_daemon_common)
   dfq_program(dfq-bench-fleet NOINSTALL)
 endif()
 
+# dfq-bench-codes: how precisely an autoencoder's codes tell the slot car's position and speed
+# (issue 17: the measurement behind the velocity features).
+add_executable(dfq-bench-codes bench_codes.c)
+target_link_libraries(dfq-bench-codes PRIVATE dfq dfq_cli)
+dfq_program(dfq-bench-codes NOINSTALL)
+
 # dfq-bench-fqi: FQI to convergence on 100,000 transitions with a 20 x 20 grid (issue 5).
 add_executable(dfq-bench-fqi bench_fqi.c)
 target_link_libraries(dfq-bench-fqi PRIVATE dfq dfq_cli)

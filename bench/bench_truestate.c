@@ -164,11 +164,12 @@ typedef struct grid_cells {
 } grid_cells;
 
 typedef struct truestate_options {
-    int task, approximator, unhit, explore_starts, list_starts, constant;
+    int task, approximator, unhit, explore_starts, list_starts, constant, features, point_pixel;
     grid_cells grid;
     long episodes, fit_every, seed, eval_seed, eval_rollouts, centres, neighbours, max_iterations,
         samples;
-    double epsilon, gamma, tolerance, bandwidth, trace_position, trace_velocity;
+    double epsilon, gamma, tolerance, bandwidth, trace_position, trace_velocity, velocity_gain,
+        point_noise, velocity_smoothing;
     const char *out, *trace;
 } truestate_options;
 
@@ -201,9 +202,35 @@ static int format_grid(const void *field, char *buf, size_t size)
 static const dfq_opt_choice tasks[] = {
     {"mountaincar", TASK_MOUNTAINCAR}, {"slotcar", TASK_SLOTCAR}, {NULL, 0}};
 
+/* What the averager sees of the state (the slot car's feature spaces of an ideal encoder). */
+enum { FEATURES_STATE = 1, FEATURES_POSITION, FEATURES_POINT, FEATURES_POINT_VELOCITY };
+static const dfq_opt_choice feature_kinds[] = {{"state", FEATURES_STATE},
+                                               {"position", FEATURES_POSITION},
+                                               {"point", FEATURES_POINT},
+                                               {"point-velocity", FEATURES_POINT_VELOCITY},
+                                               {NULL, 0}};
+#define MAX_FEATURES 4
+
 #define O truestate_options
 static const dfq_opt truestate_table[] = {
     DFQ_OPT_CHOICE_ENTRY(O, task, "task", tasks, "mountaincar|slotcar", "the task"),
+    DFQ_OPT_CHOICE_ENTRY(O, features, "features", feature_kinds, "state|position|point|point-velocity",
+                         "what the averager sees: the state scaled to the unit box; the first\n"
+                         "state number only (velocity-blind); the slot car's position on the\n"
+                         "image plane (x, y), a perfect encoder's 2-D code; that and its change\n"
+                         "since the episode's previous step (x, y, dx, dy), times\n"
+                         "--velocity-gain: the velocity features of a perfect encoder"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, velocity_gain, "velocity-gain", 1e-6, 1e6, "G",
+                      "point-velocity: the factor of the change (dx, dy)"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, point_noise, "point-noise", 0, 100, "M",
+                      "point, point-velocity: Gaussian noise of this deviation (m) on each\n"
+                      "observation's point, as an encoder's error (dfq-bench-codes measures it)"),
+    DFQ_OPT_FLAG_ENTRY(O, point_pixel, "point-pixel",
+                       "point, point-velocity: the point snapped to the slot car image's pixel\n"
+                       "grid (the pixel its car is drawn around), before --point-noise"),
+    DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, velocity_smoothing, "velocity-smoothing", 0, 0.999, "B",
+                      "point-velocity: the change is smoothed, m_t = B m_{t-1} + (1 - B)\n"
+                      "(p_t - p_{t-1}), m = 0 at an episode's first step (0: the change itself)"),
     DFQ_OPT_CHOICE_ENTRY(O, approximator, "approximator", dfq_loop_approximator_choices, "grid|irregular|kernel",
                          "the averager"),
     DFQ_OPT_CUSTOM_ENTRY(O, grid, "grid", parse_grid, format_grid, "C|CxD",
@@ -265,6 +292,7 @@ typedef struct truestate_run {
     const truestate_options *o;
     const dfq_task *task;
     double lo[2], hi[2]; /* the state box */
+    size_t dim;          /* the averager's input: the number of features */
 } truestate_run;
 
 static double now_s(void)
@@ -274,11 +302,46 @@ static double now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* The averager's input: the state scaled to the unit box. */
-static void features(const truestate_run *run, const dfq_task_state *s, float *z)
+#define TRACK_UNIT 4.0 /* m: the image plane's features are in units of the track's width */
+
+/* What the averager sees along one episode: the features of each observation, computed once
+ * (an observation's noise is drawn once, its features are the start of one transition and the
+ * successor of the one before). */
+typedef struct observer {
+    const truestate_run *run;
+    dfq_rng *noise; /* the points' noise */
+    int started;
+    double point[2], change[2]; /* the last observation's noisy point, its smoothed change */
+} observer;
+
+/* The features z[run->dim] of the episode's next observation s. */
+static void observe(observer *ob, const dfq_task_state *s, float *z)
 {
-    for (int i = 0; i < 2; i++)
-        z[i] = (float)((s->v[i] - run->lo[i]) / (run->hi[i] - run->lo[i]));
+    const truestate_run *run = ob->run;
+    const truestate_options *o = run->o;
+    if (o->features == FEATURES_STATE || o->features == FEATURES_POSITION) {
+        for (size_t i = 0; i < run->dim; i++)
+            z[i] = (float)((s->v[i] - run->lo[i]) / (run->hi[i] - run->lo[i]));
+        return;
+    }
+    double p[2];
+    dfq_slotcar_point(s->v[0], &p[0], &p[1]);
+    for (int i = 0; i < 2; i++) {
+        if (o->point_pixel) /* the centre of the pixel dfq_slotcar_render draws the car around */
+            p[i] = (floor(DFQ_SLOTCAR_PIXELS_PER_METRE * p[i]) + 0.5) / DFQ_SLOTCAR_PIXELS_PER_METRE;
+        if (o->point_noise > 0)
+            p[i] += o->point_noise * dfq_rng_normal(ob->noise);
+        p[i] /= TRACK_UNIT;
+        double step = ob->started ? p[i] - ob->point[i] : 0.0; /* none at the first step */
+        ob->change[i] = ob->started ? o->velocity_smoothing * ob->change[i] +
+                                          (1.0 - o->velocity_smoothing) * step
+                                    : 0.0;
+        ob->point[i] = p[i];
+        z[i] = (float)p[i];
+        if (o->features == FEATURES_POINT_VELOCITY)
+            z[2 + i] = (float)(o->velocity_gain * ob->change[i]);
+    }
+    ob->started = 1;
 }
 
 /* A state drawn uniformly over the box. */
@@ -298,13 +361,14 @@ static void training_start(const truestate_run *run, dfq_rng *rng, dfq_task_stat
         run->task->random_start(run->task, rng, s);
 }
 
-/* The action at s: the constant one (q NULL), or q's greedy action. */
-static int act(const truestate_run *run, const dfq_approx *q, const dfq_task_state *s)
+/* The action at the episode's next observation s: the constant one (q NULL), or q's greedy
+ * action. */
+static int act(observer *ob, const dfq_approx *q, const dfq_task_state *s)
 {
     if (!q)
-        return run->o->constant;
-    float z[2];
-    features(run, s, z);
+        return ob->run->o->constant;
+    float z[MAX_FEATURES];
+    observe(ob, s, z);
     return dfq_fqi_greedy(q, z, NULL);
 }
 
@@ -314,18 +378,21 @@ static int act(const truestate_run *run, const dfq_approx *q, const dfq_task_sta
 static int evaluate(const truestate_run *run, const dfq_approx *q, double *mean, int *successes)
 {
     const dfq_task *t = run->task;
-    dfq_rng rng;
+    dfq_rng rng, noise; /* the motor's, the points' (--point-noise) */
     dfq_rng_seed(&rng, (uint64_t)run->o->eval_seed);
+    dfq_rng_seed(&noise, (uint64_t)run->o->eval_seed);
+    noise = dfq_rng_split(&noise, 1);
     double sum = 0.0;
     *successes = 0;
     for (int i = 0; i < t->num_eval_starts; i++)
         for (long r = 0; r < run->o->eval_rollouts; r++) {
             dfq_task_state start;
             dfq_task_episode ep;
+            observer ob = {.run = run, .noise = &noise};
             t->eval_start(t, i, &start);
             dfq_task_episode_begin(&ep, &start);
             while (!ep.terminal && !ep.timeout) {
-                int a = act(run, q, &ep.state);
+                int a = act(&ob, q, &ep.state);
                 int rc = a < 0 ? a : dfq_task_episode_step(t, &ep, a, &rng, NULL);
                 if (rc < 0)
                     return rc;
@@ -345,22 +412,24 @@ static int train_episode(const truestate_run *run, const dfq_approx *q, dfq_rng 
     const dfq_task *t = run->task;
     dfq_task_state start;
     dfq_task_episode ep;
+    observer ob = {.run = run, .noise = rng};
+    float z[MAX_FEATURES], zn[MAX_FEATURES];
     training_start(run, rng, &start);
     dfq_task_episode_begin(&ep, &start);
+    observe(&ob, &ep.state, z);
     while (!ep.terminal && !ep.timeout) {
-        float z[2], zn[2];
         double r;
-        features(run, &ep.state, z);
         int a = q ? dfq_fqi_epsilon_greedy(q, z, run->o->epsilon, rng)
                   : (int)dfq_rng_below(rng, (uint64_t)t->num_actions);
         int rc = a < 0 ? a : dfq_task_episode_step(t, &ep, a, rng, &r);
         if (rc < 0)
             return rc;
-        features(run, &ep.state, zn);
+        observe(&ob, &ep.state, zn);
         unsigned flags = ep.terminal ? DFQ_FQI_TERMINAL : ep.timeout ? DFQ_FQI_TIMEOUT : 0u;
         rc = dfq_fqi_transitions_add(set, z, a, r, zn, flags);
         if (rc < 0)
             return rc;
+        memcpy(z, zn, sizeof z);
     }
     return DFQ_OK;
 }
@@ -371,23 +440,31 @@ static int make_approximator(const truestate_run *run, const dfq_fqi_transitions
                              dfq_rng *rng, dfq_approx **q)
 {
     const truestate_options *o = run->o;
-    const size_t A = (size_t)run->task->num_actions;
+    const size_t A = (size_t)run->task->num_actions, d = run->dim;
     int rc;
     if (o->approximator == DFQ_APPROX_GRID) {
-        size_t cells[2] = {(size_t)o->grid.c[0], (size_t)o->grid.c[1]};
-        const float lo[2] = {0.0f, 0.0f}, hi[2] = {1.0f, 1.0f};
-        rc = dfq_approx_create_grid(q, 2, A, cells, lo, hi);
+        /* the state: the unit box, CxD cells; an encoder's features: their bounding box, C
+         * cells a dimension (as the DFQ loop's grid) */
+        size_t cells[MAX_FEATURES];
+        float lo[MAX_FEATURES] = {0.0f, 0.0f}, hi[MAX_FEATURES] = {1.0f, 1.0f};
+        for (size_t i = 0; i < d; i++)
+            cells[i] = (size_t)o->grid.c[o->features == FEATURES_STATE ? i : 0];
+        rc = o->features == FEATURES_STATE || o->features == FEATURES_POSITION
+                 ? DFQ_OK
+                 : dfq_fqi_transitions_bounds(set, lo, hi);
+        if (rc == DFQ_OK)
+            rc = dfq_approx_create_grid(q, d, A, cells, lo, hi);
     } else if (o->approximator == DFQ_APPROX_IRREGULAR) {
         size_t k = (size_t)o->centres < set->count ? (size_t)o->centres : set->count;
-        float *c = dfq_alloc(k * 2 * sizeof *c);
+        float *c = dfq_alloc(k * d * sizeof *c);
         dfq_kmeans_config kc;
         dfq_kmeans_config_default(&kc, k);
-        rc = c ? dfq_kmeans(set->z, set->count, 2, &kc, rng, c, NULL) : DFQ_ERR_NOMEM;
+        rc = c ? dfq_kmeans(set->z, set->count, d, &kc, rng, c, NULL) : DFQ_ERR_NOMEM;
         if (rc == DFQ_OK)
-            rc = dfq_approx_create_irregular(q, 2, A, k, c);
+            rc = dfq_approx_create_irregular(q, d, A, k, c);
         dfq_free(c);
     } else {
-        rc = dfq_approx_create_kernel(q, 2, A, o->bandwidth, DFQ_APPROX_DEFAULT_CUTOFF,
+        rc = dfq_approx_create_kernel(q, d, A, o->bandwidth, DFQ_APPROX_DEFAULT_CUTOFF,
                                       (size_t)o->neighbours);
     }
     if (rc == DFQ_OK)
@@ -434,6 +511,12 @@ static void print_setup(const truestate_run *run)
     else
         printf("approximator: kernel averager, bandwidth %g of the box, %ld neighbours\n",
                o->bandwidth, o->neighbours);
+    printf("features: %s (%zu)", feature_kinds[o->features - 1].name, run->dim);
+    if (o->features >= FEATURES_POINT)
+        printf(", point noise %g m%s", o->point_noise, o->point_pixel ? ", on the pixel grid" : "");
+    if (o->features == FEATURES_POINT_VELOCITY)
+        printf(", velocity gain %g, smoothing %g", o->velocity_gain, o->velocity_smoothing);
+    printf("\n");
     printf("evaluation: %d starts x %ld rollouts, eval seed %ld\n", run->task->num_eval_starts,
            o->eval_rollouts, o->eval_seed);
 }
@@ -446,14 +529,15 @@ static int add_uniform_samples(const truestate_run *run, dfq_rng *rng, long n,
     const dfq_task *t = run->task;
     for (long i = 0; i < n; i++) {
         dfq_task_state s, next;
-        float z[2], zn[2];
+        float z[MAX_FEATURES], zn[MAX_FEATURES];
         double r;
         int terminal;
         int a = (int)dfq_rng_below(rng, (uint64_t)t->num_actions);
         uniform_state(run, rng, &s);
         t->step(t, &s, a, rng, &next, &r, &terminal);
-        features(run, &s, z);
-        features(run, &next, zn);
+        observer ob = {.run = run, .noise = rng};
+        observe(&ob, &s, z);
+        observe(&ob, &next, zn);
         int rc = dfq_fqi_transitions_add(set, z, a, r, zn, terminal ? DFQ_FQI_TERMINAL : 0u);
         if (rc < 0)
             return rc;
@@ -507,7 +591,7 @@ static int learn(const truestate_run *run, FILE *csv)
     dfq_fqi_transitions *set = NULL;
     dfq_approx *q = NULL;
     truestate_best best = {-INFINITY, 0};
-    int rc = dfq_fqi_transitions_create(&set, 2, 4096);
+    int rc = dfq_fqi_transitions_create(&set, run->dim, 4096);
     double t0 = now_s();
     print_setup(run);
     if (csv)
@@ -565,7 +649,8 @@ int main(int argc, char **argv)
                            .eval_rollouts = 1, .centres = 400, .neighbours = 16,
                            .max_iterations = 10000, .epsilon = 0.2, .gamma = 0.99,
                            .tolerance = DFQ_FQI_DEFAULT_TOLERANCE, .bandwidth = 0.02,
-                           .trace_position = -0.5};
+                           .trace_position = -0.5, .features = FEATURES_STATE,
+                           .velocity_gain = 1.0};
     dfq_opt_group group = {NULL, truestate_table, DFQ_OPT_COUNT(truestate_table), &o};
     dfq_opts opts = {.program = PROGRAM,
                      .about = "FQI with the library's averagers on a task's true state, batch "
@@ -596,6 +681,12 @@ int main(int argc, char **argv)
         run.lo[1] = -MC_MAX_SPEED;
         run.hi[1] = MC_MAX_SPEED;
     }
+    if (o.task != TASK_SLOTCAR && o.features >= FEATURES_POINT) {
+        fprintf(stderr, "%s: --features %s: the slot car's only (try --help)\n", PROGRAM,
+                feature_kinds[o.features - 1].name);
+        return 2;
+    }
+    run.dim = o.features == FEATURES_POSITION ? 1 : o.features == FEATURES_POINT_VELOCITY ? 4 : 2;
     if (o.constant >= run.task->num_actions) {
         fprintf(stderr, "%s: --constant %d: the task has actions 0..%d (try --help)\n", PROGRAM,
                 o.constant, run.task->num_actions - 1);

@@ -368,9 +368,15 @@ if(CMAKE_CROSSCOMPILING_EMULATOR)
                test_evaluate_tasknet APPEND PROPERTY LABELS slow)
 endif()
 # Issue 17: dfq-bench-truestate, FQI on the true state: usage, a short MountainCar run beats
-# pushing right, and (with .venv's Gymnasium) the C dynamics equal MountainCar-v0's.
+# pushing right, the slot car's feature spaces of a perfect encoder, and (with .venv's
+# Gymnasium) the C dynamics equal MountainCar-v0's.
 if(TARGET dfq-bench-truestate)
   add_test(NAME bench_truestate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_truestate.sh
            ${CMAKE_BINARY_DIR} ${DFQ_LCM_PYTHON_EXE})
   set_tests_properties(bench_truestate PROPERTIES LABELS bench TIMEOUT 60)
+endif()
+# dfq-bench-codes: usage, and what noise-free codes tell of the slot car's position and speed.
+if(TARGET dfq-bench-codes)
+  add_test(NAME bench_codes COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_codes.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(bench_codes PROPERTIES LABELS bench TIMEOUT 120)
 endif()

@@ -3,7 +3,9 @@
 # state. Usage errors; the baseline, the constant action 'push right' on MountainCar's 100
 # evaluation starts, scores -200 (no start reaches the flag in 200 steps); a short batch-RL run
 # with exploring starts (grid 12, 200 episodes, seed 4) ends well above it, its CSV one row a
-# fit; the slot car's constant slow throttle scores about the docs' 8.85. Where PYTHON has
+# fit; the slot car's constant slow throttle scores about the docs' 8.85, and of the feature
+# spaces of a perfect encoder (--features) the point on the image and its change learn it,
+# the point alone or a noisy change do not. Where PYTHON has
 # Gymnasium: the C dynamics give Gymnasium's MountainCar-v0 trajectories digit for digit
 # (%.17g of the float64 state) for fixed action sequences that touch the left wall, the speed
 # limit and the flag, and the evaluation starts are reset(seed=1000000 + i)'s.
@@ -52,6 +54,23 @@ awk '/constant action 1 \(slow\)/ { v = $7 + 0; ok = v > 8.5 && v < 9.2 } END { 
   fail "slot car, slow throttle: $(cat "$tmp/out"), want about 8.85 (docs/tasks.md)"
 expect 0 -- "$bin" --task slotcar --episodes 20 --fit-every 10
 grep -q "^episodes 20, transitions" "$tmp/out" || fail "slot car run: $(cat "$tmp/out")"
+
+# the slot car's feature spaces of a perfect encoder (grid 12 a dimension, 600 episodes, seed 1):
+# the point on the image and its change learn the task (11.78, against the slow throttle's
+# 8.85); the point alone does not (3.08), nor the point and change with 5 cm of noise on each
+# observation's point (-1.79): what a code's change must carry (docs/tasks.md)
+features_run() { # want-test message options...
+  local want=$1 what=$2; shift 2
+  expect 0 -- "$bin" --task slotcar --grid 12 --episodes 600 --seed 1 "$@"
+  awk -v want="$want" '/^episodes 600,/ { v = $7 + 0; ok = (want == "high") ? v > 10 : v < 5 }
+    END { exit !ok }' "$tmp/out" || fail "$what: $(grep '^episodes 600,' "$tmp/out")"
+}
+features_run high "point and change" --features point-velocity
+features_run low "point alone" --features point
+features_run low "point and change, 5 cm noise" --features point-velocity --point-noise 0.05
+grep -q "features: point-velocity (4), point noise 0.05 m, velocity gain 1, smoothing 0" "$tmp/out" ||
+  fail "the setup line names no features: $(head -3 "$tmp/out")"
+expect 2 "the slot car's only" -- "$bin" --features point
 
 # the dynamics against Gymnasium's
 if [ -z "$python" ] || ! "$python" -c 'import gymnasium, numpy' 2>/dev/null; then
