@@ -659,6 +659,16 @@ int main(int argc, char **argv)
     int prc = dfq_opts_parse(&opts, argc, argv, NULL);
     int given_grid = dfq_opts_given(&opts, "grid"), given_gamma = dfq_opts_given(&opts, "gamma"),
         given_rollouts = dfq_opts_given(&opts, "eval-rollouts");
+    /* the options of the image plane's features, and the first of them given without them */
+    static const char *const point_options[] = {"point-noise", "point-pixel", "velocity-gain",
+                                                "velocity-smoothing"};
+    const char *stray = NULL;
+    for (size_t i = 0; i < sizeof point_options / sizeof *point_options; i++) {
+        int needs_velocity = i >= 2;
+        if (!stray && dfq_opts_given(&opts, point_options[i]) &&
+            (o.features < (needs_velocity ? FEATURES_POINT_VELOCITY : FEATURES_POINT)))
+            stray = point_options[i];
+    }
     dfq_opts_free(&opts);
     if (prc)
         return dfq_opts_exit_status(prc);
@@ -683,6 +693,11 @@ int main(int argc, char **argv)
     }
     if (o.task != TASK_SLOTCAR && o.features >= FEATURES_POINT) {
         fprintf(stderr, "%s: --features %s: the slot car's only (try --help)\n", PROGRAM,
+                feature_kinds[o.features - 1].name);
+        return 2;
+    }
+    if (stray) {
+        fprintf(stderr, "%s: --%s: not a feature of --features %s (try --help)\n", PROGRAM, stray,
                 feature_kinds[o.features - 1].name);
         return 2;
     }
