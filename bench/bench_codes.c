@@ -6,8 +6,8 @@
  * nearest table entry (a perfect decoder of the code, whatever shape its curve has):
  *  - the position of noisy images: RMS and median error, the share off by more than 0.5 m;
  *  - the speed in one step's two codes: for a car moving at v m/s, two noisy images 0.1 v m
- *    apart, the difference of their positions read back over 0.1 s; its mean and RMS error at
- *    v = 0.5, 1, 2 and 3 m/s;
+ *    apart, the difference of their positions read back over 0.1 s; its mean, RMS error and
+ *    median error at v = 0.5, 1, 2 and 3 m/s;
  *  - the correlation of |z - z_prev| (what an averager of the velocity features (z, z - z_prev)
  *    sees) with v, over speeds drawn uniformly from [0, 4] m/s.
  * A code whose position error is larger than a step's travel (0.05-0.4 m) carries no speed in
@@ -19,8 +19,10 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench_stats.h"
 #include "dfq_alloc.h"
 #include "dfq_autoencoder.h"
+#include "dfq_autoencoder_options.h"
 #include "dfq_cli.h"
 #include "dfq_engine.h"
 #include "dfq_error.h"
@@ -42,8 +44,9 @@ static const double test_speeds[NUM_SPEEDS] = {0.5, 1.0, 2.0, 3.0};
 
 typedef struct codes_options {
     const char *topology;
-    long seed, train, test, threads, finetune_epochs;
+    long seed, train, test, threads;
     double noise;
+    dfq_autoencoder_config ae; /* the training's schedule (its own option group) */
 } codes_options;
 
 #define O codes_options
@@ -55,42 +58,36 @@ static const dfq_opt codes_table[] = {
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, test, "test", 10, 100000, "N",
                       "test positions, evenly spread over the lap"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, noise, "noise", 0, 1, "SIGMA", "the images' noise"),
-    DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, finetune_epochs, "finetune-epochs", -1, 1000000, "N",
-                      "fine-tuning epochs (-1 the library's default)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, threads, "threads", 0, 1024, "N",
                       "training threads (0: one per processor)"),
 };
 #undef O
 
-/* The sensor's image of the car at s: rendered, noise sigma added (rng), quantised. */
-static void car_image(double s, double sigma, dfq_rng *rng, float *img)
+/* The reference sensor's image of the car at s (noise sigma from rng), as the DFQ loop sees
+ * it: bytes / 255. */
+static int car_image(double s, double sigma, dfq_rng *rng, float *img)
 {
     uint8_t bytes[PIXELS];
-    dfq_slotcar_render(s, img);
-    if (sigma > 0)
-        dfq_world_add_noise(img, PIXELS, sigma, rng);
-    dfq_world_quantize(img, PIXELS, bytes);
+    dfq_sensor sn = dfq_slotcar_sensor(sigma);
+    dfq_task_state st = {{s, 0.0}};
+    int rc = sn.observe(&sn, &st, rng, bytes);
     for (int k = 0; k < PIXELS; k++)
         img[k] = bytes[k] / 255.0f;
-}
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static int by_value(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
+    return rc;
 }
 
 /* The code of one image, z[d]. */
 static int encode(dfq_engine *engine, const dfq_net *encoder, const float *img, float *z)
 {
     return dfq_engine_forward(engine, img, 1, encoder->n_layers, z);
+}
+
+/* The code z[d] of the sensor's image of the car at s (img: room for the image). */
+static int encode_car(dfq_engine *engine, const dfq_net *encoder, double s, double sigma,
+                      dfq_rng *rng, float *img, float *z)
+{
+    int rc = car_image(s, sigma, rng, img);
+    return rc ? rc : encode(engine, encoder, img, z);
 }
 
 /* The expected code every TABLE_STEP m around the lap (the mean code of TABLE_NOISY noisy
@@ -115,8 +112,7 @@ static int table_build(dfq_engine *engine, const dfq_net *encoder, size_t d, dou
         float *zk = t->z + k * d, z[MAX_CODE];
         memset(zk, 0, d * sizeof *zk);
         for (int j = 0; j < images; j++) {
-            car_image((double)k * TABLE_STEP, sigma, rng, img);
-            int rc = encode(engine, encoder, img, z);
+            int rc = encode_car(engine, encoder, (double)k * TABLE_STEP, sigma, rng, img, z);
             if (rc)
                 return rc;
             for (size_t i = 0; i < d; i++)
@@ -170,8 +166,7 @@ static int measure_at(dfq_engine *engine, const dfq_net *encoder, const code_tab
     float z1[MAX_CODE], z2[MAX_CODE];
     int rc;
     for (int k = 0; k < NOISY_PER_POSITION; k++) {
-        car_image(s, sigma, rng, img);
-        if ((rc = encode(engine, encoder, img, z1)))
+        if ((rc = encode_car(engine, encoder, s, sigma, rng, img, z1)))
             return rc;
         double e = fabs(lap_difference(s, table_position(t, z1)));
         st->err_sq += e * e;
@@ -180,10 +175,8 @@ static int measure_at(dfq_engine *engine, const dfq_net *encoder, const code_tab
     }
     for (int j = 0; j < NUM_SPEEDS; j++) {
         double step = test_speeds[j] * STEP_SECONDS;
-        car_image(s - step / 2, sigma, rng, img);
-        rc = encode(engine, encoder, img, z1);
-        car_image(s + step / 2, sigma, rng, img);
-        rc = rc ? rc : encode(engine, encoder, img, z2);
+        rc = encode_car(engine, encoder, s - step / 2, sigma, rng, img, z1);
+        rc = rc ? rc : encode_car(engine, encoder, s + step / 2, sigma, rng, img, z2);
         if (rc)
             return rc;
         double v = lap_difference(table_position(t, z1), table_position(t, z2)) / STEP_SECONDS;
@@ -205,10 +198,8 @@ static int speed_correlation(dfq_engine *engine, const dfq_net *encoder, size_t 
         double s = dfq_rng_uniform(rng) * dfq_slotcar_length();
         double v = DFQ_SLOTCAR_MAX_SPEED * dfq_rng_uniform(rng);
         int rc;
-        car_image(s, sigma, rng, img);
-        rc = encode(engine, encoder, img, z1);
-        car_image(s + v * STEP_SECONDS, sigma, rng, img);
-        rc = rc ? rc : encode(engine, encoder, img, z2);
+        rc = encode_car(engine, encoder, s, sigma, rng, img, z1);
+        rc = rc ? rc : encode_car(engine, encoder, s + v * STEP_SECONDS, sigma, rng, img, z2);
         if (rc)
             return rc;
         double m = 0;
@@ -235,17 +226,17 @@ static int train(const codes_options *o, dfq_net **ae, double *secs)
         return DFQ_ERR_NOMEM;
     dfq_rng rng;
     dfq_rng_seed(&rng, (uint64_t)o->seed);
-    for (size_t i = 0; i < n; i++)
-        car_image(dfq_rng_uniform(&rng) * dfq_slotcar_length(), o->noise, &rng, images + i * PIXELS);
-    dfq_autoencoder_config cfg;
-    dfq_autoencoder_config_default(&cfg);
+    int rc = DFQ_OK;
+    for (size_t i = 0; rc == DFQ_OK && i < n; i++)
+        rc = car_image(dfq_rng_uniform(&rng) * dfq_slotcar_length(), o->noise, &rng, images + i * PIXELS);
+    dfq_autoencoder_config cfg = o->ae;
     cfg.threads = (int)o->threads;
-    if (o->finetune_epochs >= 0)
-        cfg.finetune_epochs = o->finetune_epochs;
     dfq_autoencoder_report rep;
-    double t0 = now_s();
-    int rc = dfq_autoencoder_train_best(ae, o->topology, (uint64_t)o->seed, 1, images, n, &cfg, &rep, NULL);
-    *secs = now_s() - t0;
+    double t0 = bench_clock_s(CLOCK_MONOTONIC);
+    if (rc == DFQ_OK)
+        rc = dfq_autoencoder_train_best(ae, o->topology, (uint64_t)o->seed, 1, images, n, &cfg, &rep,
+                                        NULL);
+    *secs = bench_clock_s(CLOCK_MONOTONIC) - t0;
     if (rc == DFQ_OK)
         printf("trained on %zu images in %.1f s: reconstruction error %.2f per image\n", n, *secs,
                rep.final_error);
@@ -283,25 +274,24 @@ static int run(const codes_options *o)
         rc = speed_correlation(engine, encoder, d, o->noise, 4 * o->test, &rng, img, &corr);
     if (rc == DFQ_OK) {
         long m = st.n * NOISY_PER_POSITION;
-        qsort(st.err_abs, (size_t)m, sizeof *st.err_abs, by_value);
-        double rms = sqrt(st.err_sq / (double)m);
+        double rms = sqrt(st.err_sq / (double)m), median = summarize(st.err_abs, (size_t)m).med;
+        double speed_median[NUM_SPEEDS];
+        for (int j = 0; j < NUM_SPEEDS; j++)
+            speed_median[j] = summarize(st.speed_abs[j], (size_t)st.n).med;
         printf("code: %zu numbers; read back by the nearest of %zu mean codes %g m apart\n", d,
                table.n, TABLE_STEP);
         printf("position: RMS error %.3f m, median %.3f m, %.1f %% off by more than 0.5 m\n", rms,
-               st.err_abs[m / 2], 100.0 * (double)st.far / (double)m);
-        for (int j = 0; j < NUM_SPEEDS; j++) {
-            qsort(st.speed_abs[j], (size_t)st.n, sizeof *st.speed_abs[j], by_value);
+               median, 100.0 * (double)st.far / (double)m);
+        for (int j = 0; j < NUM_SPEEDS; j++)
             printf("speed %.1f m/s read from one step's two codes: mean %.2f, RMS error %.2f m/s, "
                    "median %.2f m/s\n", test_speeds[j], st.speed_sum[j] / (double)st.n,
-                   sqrt(st.speed_sq[j] / (double)st.n), st.speed_abs[j][st.n / 2]);
-        }
+                   sqrt(st.speed_sq[j] / (double)st.n), speed_median[j]);
         printf("correlation of |z - z_prev| with the speed (v uniform on [0, %g] m/s): %.3f\n",
                DFQ_SLOTCAR_MAX_SPEED, corr);
         printf("summary: topology,seed,seconds,position_rms,position_median,speed1_rms,"
                "speed1_median,correlation\n");
         printf("summary %s,%ld,%.1f,%.4f,%.4f,%.3f,%.3f,%.3f\n", o->topology, o->seed, secs, rms,
-               st.err_abs[m / 2], sqrt(st.speed_sq[1] / (double)st.n), st.speed_abs[1][st.n / 2],
-               corr);
+               median, sqrt(st.speed_sq[1] / (double)st.n), speed_median[1], corr);
     }
     dfq_free(table.z);
     dfq_engine_destroy(engine);
@@ -318,16 +308,30 @@ int main(int argc, char **argv)
 {
     dfq_cli_version(argc, argv, PROGRAM);
     codes_options o = {.topology = "48x32,r9:16x11,64,2", .seed = 1, .train = 2000, .test = 500,
-                       .threads = 1, .finetune_epochs = -1, .noise = 0.1};
-    dfq_opt_group group = {NULL, codes_table, DFQ_OPT_COUNT(codes_table), &o};
+                       .threads = 1, .noise = 0.1};
+    dfq_autoencoder_config_default(&o.ae);
+    int check_only = 0;
+    dfq_opt_group groups[] = {{NULL, codes_table, DFQ_OPT_COUNT(codes_table), &o},
+                              dfq_autoencoder_options_group("Training", &o.ae)};
     dfq_opts opts = {.program = PROGRAM,
                      .about = "How precisely an autoencoder's codes tell the slot car's position "
                               "and speed: the measurement behind the velocity features.",
-                     .groups = &group, .ngroups = 1};
+                     .groups = groups, .ngroups = 2, .checks_after = &check_only};
     int prc = dfq_opts_parse(&opts, argc, argv, NULL);
     dfq_opts_free(&opts);
     if (prc)
         return dfq_opts_exit_status(prc);
+    size_t inputs = 0;
+    int bad = dfq_autoencoder_topology_check(PROGRAM, o.topology, &inputs);
+    if (bad)
+        return bad;
+    if (inputs != PIXELS) {
+        fprintf(stderr, "%s: --topology '%s' takes %zu inputs, the slot car's images %d x %d = %d "
+                        "(try --help)\n", PROGRAM, o.topology, inputs, W, H, PIXELS);
+        return 2;
+    }
+    if ((bad = dfq_autoencoder_options_check(PROGRAM, &o.ae)) || check_only)
+        return bad;
     int rc = run(&o);
     if (rc < 0) {
         fprintf(stderr, "%s: %s\n", PROGRAM, dfq_strerror(rc));

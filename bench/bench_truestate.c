@@ -14,7 +14,12 @@
  *
  * The averagers see the state scaled to the unit box: the regular grid's cells divide the box
  * evenly, the kernel averager's bandwidth is in those units, the irregular grid's k-means
- * centres come from the data at every fit.
+ * centres come from the data at every fit. --features gives them instead what a perfect
+ * encoder of the slot car's images would: the arc position alone, the car's point on the image
+ * plane (in units of the track's width), or that point and its change since the episode's
+ * previous step (the DFQ loop's velocity features), optionally snapped to the image's pixel
+ * grid, noisy, or smoothed; each observation's features are computed once (an observer per
+ * episode), so a transition's successor features are the next one's start features.
  *
  * --trace ACTIONS prints the trajectory of an action sequence from a given state and
  * --list-starts the evaluation starts (tests/test_bench_truestate.sh compares both with
@@ -217,9 +222,10 @@ static const dfq_opt truestate_table[] = {
     DFQ_OPT_CHOICE_ENTRY(O, features, "features", feature_kinds, "state|position|point|point-velocity",
                          "what the averager sees: the state scaled to the unit box; the first\n"
                          "state number only (velocity-blind); the slot car's position on the\n"
-                         "image plane (x, y), a perfect encoder's 2-D code; that and its change\n"
-                         "since the episode's previous step (x, y, dx, dy), times\n"
-                         "--velocity-gain: the velocity features of a perfect encoder"),
+                         "image plane (x, y, in units of the track's width), a perfect encoder's\n"
+                         "2-D code; that and its change since the episode's previous step\n"
+                         "(x, y, dx, dy; dx and dy times --velocity-gain): the velocity\n"
+                         "features of a perfect encoder"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, velocity_gain, "velocity-gain", 1e-6, 1e6, "G",
                       "point-velocity: the factor of the change (dx, dy)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, point_noise, "point-noise", 0, 100, "M",
@@ -235,11 +241,14 @@ static const dfq_opt truestate_table[] = {
                          "the averager"),
     DFQ_OPT_CUSTOM_ENTRY(O, grid, "grid", parse_grid, format_grid, "C|CxD",
                          "regular grid: cells per dimension (position x velocity);\n"
-                         "default 20 (mountaincar), 116x40 (slotcar)"),
+                         "default 20 (mountaincar), 116x40 (slotcar); other --features\n"
+                         "take C (in each of their dimensions, over their bounding box),\n"
+                         "default 116 (position), 12 (point, point-velocity)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, centres, "centres", 1, 100000, "K",
                       "irregular grid: k-means centres"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_DOUBLE, O, bandwidth, "bandwidth", 1e-6, 10, "B",
-                      "kernel averager: bandwidth in units of the state box"),
+                      "kernel averager: bandwidth in units of the state box (of the\n"
+                      "track's width for point features)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, neighbours, "neighbours", 1, DFQ_APPROX_MAX_NEIGHBOURS, "M",
                       "kernel averager: most neighbours"),
     DFQ_OPT_CHOICE_ENTRY(O, unhit, "unhit", dfq_loop_unhit_choices, "nearest|zero",
@@ -302,7 +311,6 @@ static double now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-#define TRACK_UNIT 4.0 /* m: the image plane's features are in units of the track's width */
 
 /* What the averager sees along one episode: the features of each observation, computed once
  * (an observation's noise is drawn once, its features are the start of one transition and the
@@ -331,7 +339,7 @@ static void observe(observer *ob, const dfq_task_state *s, float *z)
             p[i] = (floor(DFQ_SLOTCAR_PIXELS_PER_METRE * p[i]) + 0.5) / DFQ_SLOTCAR_PIXELS_PER_METRE;
         if (o->point_noise > 0)
             p[i] += o->point_noise * dfq_rng_normal(ob->noise);
-        p[i] /= TRACK_UNIT;
+        p[i] /= DFQ_SLOTCAR_WIDTH; /* in units of the track's width */
         double step = ob->started ? p[i] - ob->point[i] : 0.0; /* none at the first step */
         ob->change[i] = ob->started ? o->velocity_smoothing * ob->change[i] +
                                           (1.0 - o->velocity_smoothing) * step
@@ -502,9 +510,14 @@ static void print_setup(const truestate_run *run)
            "gamma %g, seed %ld\n",
            PROGRAM, run->task->name, o->explore_starts ? "exploring" : "the task's", o->episodes,
            o->fit_every, o->epsilon, o->gamma, o->seed);
-    if (o->approximator == DFQ_APPROX_GRID)
+    if (o->approximator == DFQ_APPROX_GRID && o->features == FEATURES_STATE)
         printf("approximator: %ld x %ld regular grid over the state box, unhit %s\n",
                o->grid.c[0], o->grid.c[1], dfq_loop_unhit_choices[o->unhit].name);
+    else if (o->approximator == DFQ_APPROX_GRID)
+        printf("approximator: regular grid of %ld cells in each of %zu dimensions over the %s, "
+               "unhit %s\n", o->grid.c[0], run->dim,
+               o->features == FEATURES_POSITION ? "unit interval" : "features' bounding box",
+               dfq_loop_unhit_choices[o->unhit].name);
     else if (o->approximator == DFQ_APPROX_IRREGULAR)
         printf("approximator: irregular grid, %ld k-means centres, unhit %s\n", o->centres,
                dfq_loop_unhit_choices[o->unhit].name);
@@ -651,24 +664,27 @@ int main(int argc, char **argv)
                            .tolerance = DFQ_FQI_DEFAULT_TOLERANCE, .bandwidth = 0.02,
                            .trace_position = -0.5, .features = FEATURES_STATE,
                            .velocity_gain = 1.0};
+    int check_only = 0;
     dfq_opt_group group = {NULL, truestate_table, DFQ_OPT_COUNT(truestate_table), &o};
     dfq_opts opts = {.program = PROGRAM,
                      .about = "FQI with the library's averagers on a task's true state, batch "
                               "RL as DFQ does it: the true-state reference of the dynamic tasks.",
-                     .groups = &group, .ngroups = 1};
+                     .groups = &group, .ngroups = 1, .checks_after = &check_only};
     int prc = dfq_opts_parse(&opts, argc, argv, NULL);
     int given_grid = dfq_opts_given(&opts, "grid"), given_gamma = dfq_opts_given(&opts, "gamma"),
         given_rollouts = dfq_opts_given(&opts, "eval-rollouts");
     /* the options of the image plane's features, and the first of them given without them */
-    static const char *const point_options[] = {"point-noise", "point-pixel", "velocity-gain",
-                                                "velocity-smoothing"};
+    static const struct {
+        const char *name;
+        int features; /* the first kind of --features that has it */
+    } point_options[] = {{"point-noise", FEATURES_POINT},
+                         {"point-pixel", FEATURES_POINT},
+                         {"velocity-gain", FEATURES_POINT_VELOCITY},
+                         {"velocity-smoothing", FEATURES_POINT_VELOCITY}};
     const char *stray = NULL;
-    for (size_t i = 0; i < sizeof point_options / sizeof *point_options; i++) {
-        int needs_velocity = i >= 2;
-        if (!stray && dfq_opts_given(&opts, point_options[i]) &&
-            (o.features < (needs_velocity ? FEATURES_POINT_VELOCITY : FEATURES_POINT)))
-            stray = point_options[i];
-    }
+    for (size_t i = 0; i < sizeof point_options / sizeof *point_options; i++)
+        if (!stray && dfq_opts_given(&opts, point_options[i].name) && o.features < point_options[i].features)
+            stray = point_options[i].name;
     dfq_opts_free(&opts);
     if (prc)
         return dfq_opts_exit_status(prc);
@@ -679,7 +695,9 @@ int main(int argc, char **argv)
         run.hi[0] = dfq_slotcar_length();
         run.hi[1] = DFQ_SLOTCAR_MAX_SPEED;
         if (!given_grid)
-            o.grid = (grid_cells){{116, 40}};
+            o.grid = o.features == FEATURES_STATE ? (grid_cells){{116, 40}}
+                     : o.features == FEATURES_POSITION ? (grid_cells){{116, 116}}
+                                                       : (grid_cells){{12, 12}};
         if (!given_gamma)
             o.gamma = 0.95;
         if (!given_rollouts)
@@ -697,8 +715,19 @@ int main(int argc, char **argv)
         return 2;
     }
     if (stray) {
-        fprintf(stderr, "%s: --%s: not a feature of --features %s (try --help)\n", PROGRAM, stray,
-                feature_kinds[o.features - 1].name);
+        fprintf(stderr, "%s: --%s: only with --features %s (try --help)\n", PROGRAM, stray,
+                strstr(stray, "velocity") ? "point-velocity" : "point or point-velocity");
+        return 2;
+    }
+    if (o.features != FEATURES_STATE && given_grid && o.grid.c[0] != o.grid.c[1]) {
+        fprintf(stderr, "%s: --grid CxD is the state's (position x velocity): --features %s takes "
+                        "C, cells in every dimension (try --help)\n",
+                PROGRAM, feature_kinds[o.features - 1].name);
+        return 2;
+    }
+    if (o.samples > 0 && o.features == FEATURES_POINT_VELOCITY) {
+        fprintf(stderr, "%s: --samples: one-step samples have no previous step for --features "
+                        "point-velocity (try --help)\n", PROGRAM);
         return 2;
     }
     run.dim = o.features == FEATURES_POSITION ? 1 : o.features == FEATURES_POINT_VELOCITY ? 4 : 2;
@@ -712,6 +741,8 @@ int main(int argc, char **argv)
                         "--constant (try --help)\n", PROGRAM);
         return 2;
     }
+    if (check_only)
+        return 0;
     if (o.list_starts) {
         for (int i = 0; i < run.task->num_eval_starts; i++) {
             dfq_task_state s;

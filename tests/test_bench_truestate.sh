@@ -71,9 +71,15 @@ features_run low "point and change, 5 cm noise" --features point-velocity --poin
 grep -q "features: point-velocity (4), point noise 0.05 m, velocity gain 1, smoothing 0" "$tmp/out" ||
   fail "the setup line names no features: $(head -3 "$tmp/out")"
 expect 2 "the slot car's only" -- "$bin" --features point
-expect 2 "--point-noise: not a feature of --features state" -- "$bin" --task slotcar --point-noise 0.1
-expect 2 "--velocity-smoothing: not a feature of --features point" -- \
+expect 2 "--point-noise: only with --features point or point-velocity" -- \
+  "$bin" --task slotcar --point-noise 0.1
+expect 2 "--point-noise: only with" -- "$bin" --task slotcar --point-noise 0.1 --check-options
+expect 2 "--velocity-smoothing: only with --features point-velocity" -- \
   "$bin" --task slotcar --features point --velocity-smoothing 0.5
+expect 2 "--grid CxD is the state's" -- "$bin" --task slotcar --features point --grid 5x7
+expect 2 "--samples: one-step samples have no previous step" -- \
+  "$bin" --task slotcar --features point-velocity --samples 100
+expect 0 -- "$bin" --task slotcar --features point-velocity --velocity-gain 10 --check-options
 
 # the dynamics against Gymnasium's
 if [ -z "$python" ] || ! "$python" -c 'import gymnasium, numpy' 2>/dev/null; then
