@@ -201,6 +201,7 @@ if(TARGET dfq_tooling)
 endif()
 if(TARGET dfq_cli)
   dfq_add_test(test_options SOURCES test_options.c LIBS dfq_cli)
+  dfq_add_test(test_train_meter SOURCES test_train_meter.c LIBS dfq_cli)
   # the strings of a --config file outlive the parse in the programs that read them
   add_test(NAME config_strings COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_config_strings.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(config_strings PROPERTIES LABELS unit TIMEOUT 120)

@@ -6,7 +6,8 @@
 # (raw grey and RGB images through libpng: data sets, reconstructions, the camera's snapshot)
 # and dfq_tooling (the figures, drawn with cairo, and the run reports built on them).
 add_library(dfq_cli STATIC common/dfq_cli.c common/dfq_rundir.c common/dfq_options.c
-            common/dfq_loop_options.c common/dfq_autoencoder_options.c common/dfq_replay.c)
+            common/dfq_loop_options.c common/dfq_autoencoder_options.c common/dfq_replay.c
+            common/dfq_train_meter.c)
 target_include_directories(dfq_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(dfq_cli PUBLIC dfq m) # dfq: dfq_version.h
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)

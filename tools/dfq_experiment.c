@@ -38,6 +38,7 @@
 #include "dfq_report.h"
 #include "dfq_rundir.h"
 #include "dfq_slotcar.h"
+#include "dfq_train_meter.h"
 #include "dfq_world.h"
 
 #define PROGRAM "dfq-experiment"
@@ -178,6 +179,7 @@ typedef struct experiment {
     size_t n_eval, n_marks;
     dfq_plot_mark *marks; /* the changes of feature space (the candidate column), to draw */
     long acted; /* images through the policy while acting */
+    dfq_train_meter meter; /* the autoencoders' progress lines */
     double t_start, t_replayed, t_train, t_fqi, t_eval, t_act, t_policy;
     dfq_opts parsed; /* the command line's parse: the strings of a --config file live here */
 } experiment;
@@ -357,9 +359,17 @@ static int write_options(experiment *r)
     return 0;
 }
 
+/* A line every AUTOENCODER_PROGRESS_INTERVAL seconds of a long training, and its end. */
+#define AUTOENCODER_PROGRESS_INTERVAL 30.0 /* s */
+
 static int autoencoder_progress(void *user, const dfq_train_progress *p)
 {
-    (void)user;
+    experiment *r = user;
+    char line[256];
+    if (dfq_train_meter_line(&r->meter, p, 0, line, sizeof line)) {
+        printf("    autoencoder: %s\n", line);
+        fflush(stdout);
+    }
     if (p->epoch == p->epochs && p->stage == p->stages)
         printf("    autoencoder: %s done, error %.3f per image, %.1f s\n", p->stage_name, p->error,
                p->elapsed);
@@ -519,6 +529,8 @@ static void configure(experiment *r)
 {
     r->cfg.autoencoder.threads = (int)r->o.threads;
     r->cfg.autoencoder.progress = autoencoder_progress;
+    r->cfg.autoencoder.user = r;
+    dfq_train_meter_init(&r->meter, AUTOENCODER_PROGRESS_INTERVAL, 0);
     r->cfg.seed = (uint64_t)r->o.seed;
 }
 

@@ -19,6 +19,7 @@
 #include "dfq_options.h"
 #include "dfq_png.h"
 #include "dfq_rundir.h"
+#include "dfq_train_meter.h"
 
 #define PROGRAM "dfq-train-ae"
 
@@ -59,8 +60,7 @@ static const dfq_opt run_table[] = {
 
 typedef struct progress_state {
     FILE *csv;
-    double last_print;
-    int last_stage;
+    dfq_train_meter meter; /* a line a second, at each stage's start and end */
 } progress_state;
 
 static int on_progress(void *user, const dfq_train_progress *p)
@@ -68,21 +68,10 @@ static int on_progress(void *user, const dfq_train_progress *p)
     progress_state *s = user;
     if (s->csv)
         fprintf(s->csv, "%d,%s,%ld,%.6f,%.3f\n", p->stage, p->stage_name, p->epoch, p->error, p->elapsed);
-    if (p->elapsed - s->last_print >= 1.0 || p->epoch == p->epochs || p->stage != s->last_stage ||
-        interrupted) {
-        static double stage_start;
-        static int stage_seen = -1;
-        if (stage_seen != p->stage) {
-            stage_seen = p->stage;
-            stage_start = p->elapsed;
-        }
-        double per_epoch = (p->elapsed - stage_start) / (double)p->epoch;
-        printf("[%s %d/%d] epoch %ld/%ld  error %.4f  elapsed %.1f s  stage eta %.1f s\n",
-               p->stage_name, p->stage, p->stages, p->epoch, p->epochs, p->error, p->elapsed,
-               per_epoch * (double)(p->epochs - p->epoch));
+    char line[256];
+    if (dfq_train_meter_line(&s->meter, p, p->stage != s->meter.stage || interrupted, line, sizeof line)) {
+        printf("%s\n", line);
         fflush(stdout);
-        s->last_print = p->elapsed;
-        s->last_stage = p->stage;
     }
     return interrupted;
 }
@@ -296,7 +285,8 @@ static int train(train_options *o)
     printf("training on %zu images of %dx%d from %s (%zu malformed events skipped), testing on %zu\n",
            n_train, train_log.width, train_log.height, data, train_log.malformed, n_test);
 
-    progress_state ps = {.csv = NULL, .last_print = -1e9, .last_stage = -1};
+    progress_state ps = {.csv = NULL};
+    dfq_train_meter_init(&ps.meter, 1.0, 1);
     if (report) {
         char path[4096];
         snprintf(path, sizeof path, "%s/progress.csv", report);

@@ -202,13 +202,18 @@ int trainer_run_write_config(const trainer_run *r, const dfq_loop_config *c, con
 
 /* ---- one update ----------------------------------------------------------------------- */
 
+#define TRAINER_PROGRESS_INTERVAL 30.0 /* s between the progress lines of a long training */
+
 static int progress(void *user, const dfq_train_progress *p)
 {
-    const trainer_run *r = user;
+    trainer_run *r = user;
     if (dfq_daemon_stop_requested()) {
         training_aborted = 1;
         return 1;
     }
+    char line[256];
+    if (dfq_train_meter_line(&r->meter, p, 0, line, sizeof line) && !r->quiet)
+        printf("%s:     %s\n", r->program, line);
     if (!r->quiet && p->epoch == p->epochs)
         printf("%s:     %s done (stage %d/%d), error %.3f per image, %.1f s\n", r->program, p->stage_name, p->stage,
                p->stages, p->error, p->elapsed);
@@ -218,6 +223,7 @@ static int progress(void *user, const dfq_train_progress *p)
 
 void trainer_watch_training(dfq_loop_config *c, trainer_run *r)
 {
+    dfq_train_meter_init(&r->meter, TRAINER_PROGRESS_INTERVAL, 0);
     c->autoencoder.progress = progress;
     c->autoencoder.user = r;
 }

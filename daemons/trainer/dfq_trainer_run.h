@@ -10,6 +10,7 @@
 #include <stdio.h>
 
 #include "dfq_loop.h"
+#include "dfq_train_meter.h"
 
 /* The run folder and where its messages go. */
 typedef struct trainer_run {
@@ -21,6 +22,7 @@ typedef struct trainer_run {
     int finetune_column; /* updates.csv has the column "finetune_epochs" (not in runs of older
                             builds, which a resume continues with their own columns) */
     int quiet;           /* no progress or update lines */
+    dfq_train_meter meter; /* the progress lines of a long training (the worker's) */
 } trainer_run;
 
 /* What one update gives (the worker hands it to the LCM thread). */
