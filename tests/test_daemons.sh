@@ -619,6 +619,9 @@ slotcar)
     { cat "$tmp/run.out"; fail "dfq-run --task slotcar failed"; }
   grep -q "learning the task 'slotcar' of world 'render': 4 actions, 48 x 32 images, step cap 100" \
     "$tmp/run/logs/trainer.log" || { cat "$tmp/run/logs/trainer.log"; fail "the trainer did not take the task"; }
+  # a progress line every 30 s of a training, not one an epoch (these trainings take seconds)
+  lines=$(grep -c '\] epoch [0-9]*/[0-9]*  error' "$tmp/run/logs/trainer.log" || true)
+  [ "$lines" -le 10 ] || fail "the trainer printed $lines progress lines for trainings of seconds"
   checked "$tmp/run/transitions.lcmlog" \
     "task 'slotcar' of world 'render' (4 actions, 48 x 32 images), success: timeout (task2_t)"
   n=$(transitions)

@@ -76,12 +76,35 @@ START_TEST(a_new_training_begins_again)
 }
 END_TEST
 
+/* A short training that printed nothing, then a long one in the same stage (a warm-started
+ * generation fine-tunes only): the second's estimate counts its own epochs only. */
+START_TEST(a_new_training_after_a_silent_one)
+{
+    dfq_train_meter m;
+    char line[256];
+    dfq_train_meter_init(&m, 30.0, 0);
+    dfq_train_progress p;
+    for (long e = 1; e <= 10; e++) {
+        p = at(2, e, 10, 10.0 + (double)e); /* 11-20 s: no line */
+        ck_assert(!dfq_train_meter_line(&m, &p, 0, line, sizeof line));
+    }
+    int printed = 0;
+    for (long e = 1; e <= 100 && !printed; e++) {
+        p = at(2, e, 100, 2.0 * (double)e); /* the next training: 2 s an epoch */
+        printed = dfq_train_meter_line(&m, &p, 0, line, sizeof line);
+    }
+    ck_assert(printed); /* at 30 s: epoch 15, 28 s for the 14 after the first, 85 left */
+    ck_assert_str_eq(line, "[fine-tuning 2/2] epoch 15/100  error 0.5000  elapsed 30.0 s  stage eta 170.0 s");
+}
+END_TEST
+
 Suite *dfq_test_suite(void)
 {
     Suite *s = suite_create("train_meter");
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, lines_at_the_interval_and_stage_ends);
     tcase_add_test(tc, a_new_training_begins_again);
+    tcase_add_test(tc, a_new_training_after_a_silent_one);
     suite_add_tcase(s, tc);
     return s;
 }

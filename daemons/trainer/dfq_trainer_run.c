@@ -35,12 +35,15 @@ const char *trainer_io_reason(int rc)
     return rc == DFQ_ERR_IO && errno ? strerror(errno) : dfq_strerror(rc);
 }
 
+#define TRAINER_PROGRESS_INTERVAL 30.0 /* s between the progress lines of a long training */
+
 int trainer_run_open(trainer_run *r, const char *program, const char *dir, int quiet, int fresh)
 {
     memset(r, 0, sizeof *r);
     r->program = program;
     r->dir = dir;
     r->quiet = quiet;
+    dfq_train_meter_init(&r->meter, TRAINER_PROGRESS_INTERVAL, 0);
     /* a trainer's folder is its own or a launcher's: one of dfq-experiment's is refused; a
      * fresh one (a replay's) holds no trainer's run either, which the replay would overwrite */
     static const char *const experiment_files[] = {"options.txt", NULL};
@@ -202,8 +205,6 @@ int trainer_run_write_config(const trainer_run *r, const dfq_loop_config *c, con
 
 /* ---- one update ----------------------------------------------------------------------- */
 
-#define TRAINER_PROGRESS_INTERVAL 30.0 /* s between the progress lines of a long training */
-
 static int progress(void *user, const dfq_train_progress *p)
 {
     trainer_run *r = user;
@@ -223,7 +224,6 @@ static int progress(void *user, const dfq_train_progress *p)
 
 void trainer_watch_training(dfq_loop_config *c, trainer_run *r)
 {
-    dfq_train_meter_init(&r->meter, TRAINER_PROGRESS_INTERVAL, 0);
     c->autoencoder.progress = progress;
     c->autoencoder.user = r;
 }

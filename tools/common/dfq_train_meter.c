@@ -11,8 +11,10 @@ void dfq_train_meter_init(dfq_train_meter *m, double interval, int stage_ends)
 int dfq_train_meter_line(dfq_train_meter *m, const dfq_train_progress *p, int force, char *buf,
                          size_t size)
 {
-    if (p->elapsed < m->last_line) /* a new training */
-        dfq_train_meter_init(m, m->interval, m->stage_ends);
+    if (m->stage && (p->elapsed < m->prev_elapsed || (p->stage == m->stage && p->epoch <= m->prev_epoch)))
+        dfq_train_meter_init(m, m->interval, m->stage_ends); /* a new training */
+    m->prev_elapsed = p->elapsed;
+    m->prev_epoch = p->epoch;
     if (m->stage != p->stage) {
         m->stage = p->stage;
         m->stage_start = p->elapsed;
