@@ -37,8 +37,8 @@
 enum { W = DFQ_SLOTCAR_IMAGE_WIDTH, H = DFQ_SLOTCAR_IMAGE_HEIGHT, PIXELS = W * H };
 enum { NOISY_PER_POSITION = 8, NUM_SPEEDS = 4 };
 static const double test_speeds[NUM_SPEEDS] = {0.5, 1.0, 2.0, 3.0};
-#define STEP_SECONDS 0.1 /* the slot car's step */
-#define TABLE_STEP 0.01  /* m between the noise-free codes a code is read back from */
+#define STEP_SECONDS DFQ_SLOTCAR_DT /* the slot car's step */
+#define TABLE_STEP 0.01  /* m between the mean codes a code is read back from */
 #define TABLE_NOISY 16   /* noisy images a table entry averages */
 #define MAX_CODE 16      /* code numbers at most */
 
@@ -51,7 +51,8 @@ typedef struct codes_options {
 
 #define O codes_options
 static const dfq_opt codes_table[] = {
-    DFQ_OPT_STRING_ENTRY(O, topology, "topology", "T", "the autoencoder (docs/topology.md)"),
+    DFQ_OPT_STRING_ENTRY(O, topology, "topology", "T", "the autoencoder: the syntax of dfq-train-ae, e.g.\n"
+                         "'48x32,r9:16x11,64,2' (the slot car's)"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, seed, "seed", 0, 0x7fffffffL, "S",
                       "the images, their noise and the autoencoder's weights"),
     DFQ_OPT_NUM_ENTRY(DFQ_OPT_LONG, O, train, "train", 10, 1000000, "N", "training images"),
@@ -63,16 +64,15 @@ static const dfq_opt codes_table[] = {
 };
 #undef O
 
-/* The reference sensor's image of the car at s (noise sigma from rng), as the DFQ loop sees
- * it: bytes / 255. */
+/* The reference sensor's image of the car at s (noise sigma from rng), as the DFQ loop gives
+ * it to an encoder. */
 static int car_image(double s, double sigma, dfq_rng *rng, float *img)
 {
     uint8_t bytes[PIXELS];
     dfq_sensor sn = dfq_slotcar_sensor(sigma);
     dfq_task_state st = {{s, 0.0}};
     int rc = sn.observe(&sn, &st, rng, bytes);
-    for (int k = 0; k < PIXELS; k++)
-        img[k] = bytes[k] / 255.0f;
+    dfq_world_unquantize(bytes, PIXELS, img);
     return rc;
 }
 

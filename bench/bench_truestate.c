@@ -311,7 +311,6 @@ static double now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-
 /* What the averager sees along one episode: the features of each observation, computed once
  * (an observation's noise is drawn once, its features are the start of one transition and the
  * successor of the one before). */
@@ -681,10 +680,10 @@ int main(int argc, char **argv)
                          {"point-pixel", FEATURES_POINT},
                          {"velocity-gain", FEATURES_POINT_VELOCITY},
                          {"velocity-smoothing", FEATURES_POINT_VELOCITY}};
-    const char *stray = NULL;
-    for (size_t i = 0; i < sizeof point_options / sizeof *point_options; i++)
-        if (!stray && dfq_opts_given(&opts, point_options[i].name) && o.features < point_options[i].features)
-            stray = point_options[i].name;
+    int stray = -1;
+    for (int i = 0; i < (int)(sizeof point_options / sizeof *point_options); i++)
+        if (stray < 0 && dfq_opts_given(&opts, point_options[i].name) && o.features < point_options[i].features)
+            stray = i;
     dfq_opts_free(&opts);
     if (prc)
         return dfq_opts_exit_status(prc);
@@ -714,9 +713,10 @@ int main(int argc, char **argv)
                 feature_kinds[o.features - 1].name);
         return 2;
     }
-    if (stray) {
-        fprintf(stderr, "%s: --%s: only with --features %s (try --help)\n", PROGRAM, stray,
-                strstr(stray, "velocity") ? "point-velocity" : "point or point-velocity");
+    if (stray >= 0) {
+        fprintf(stderr, "%s: --%s: only with --features %s (try --help)\n", PROGRAM,
+                point_options[stray].name,
+                point_options[stray].features == FEATURES_POINT ? "point or point-velocity" : "point-velocity");
         return 2;
     }
     if (o.features != FEATURES_STATE && given_grid && o.grid.c[0] != o.grid.c[1]) {

@@ -15,6 +15,7 @@
 #include "dfq_model.h"
 #include "dfq_loop_internal.h"
 #include "dfq_trial.h"
+#include "dfq_world.h"
 
 void dfq_loop_config_default(dfq_loop_config *cfg)
 {
@@ -262,9 +263,7 @@ static int for_each_input(const dfq_loop *loop, size_t first, int (*each)(void *
     float *x = dfq_alloc(inputs * sizeof *x);
     int rc = x && scratch && (loop->cfg.frames == 1 || pred) ? DFQ_OK : DFQ_ERR_NOMEM;
     for (size_t k = first; k < loop->n_obs && !rc; k++) {
-        const uint8_t *src = observation_input(loop, pred, k, scratch);
-        for (size_t i = 0; i < inputs; i++)
-            x[i] = (float)src[i] * (1.0f / 255.0f);
+        dfq_world_unquantize(observation_input(loop, pred, k, scratch), inputs, x);
         rc = each(arg, k, x);
     }
     dfq_free(x);

@@ -9,6 +9,7 @@
 #include "dfq_error.h"
 #include "dfq_fqi.h"
 #include "dfq_model.h"
+#include "dfq_world.h"
 
 struct dfq_policy {
     dfq_net *encoder;
@@ -136,8 +137,7 @@ int dfq_policy_encode(dfq_policy *p, const uint8_t *images, size_t n, float *cod
     int rc = reserve(p, n);
     if (rc)
         return rc;
-    for (size_t i = 0; i < n * p->inputs; i++)
-        p->x[i] = (float)images[i] * (1.0f / 255.0f);
+    dfq_world_unquantize(images, n * p->inputs, p->x);
     for (size_t i = 0; i < n && !rc; i++)
         rc = dfq_encoder_encode(p->fast, p->x + i * p->inputs, codes + i * p->code_size);
     return rc;

@@ -238,6 +238,12 @@ void dfq_world_quantize(const float *pixels, size_t n, uint8_t *bytes)
     }
 }
 
+void dfq_world_unquantize(const uint8_t *bytes, size_t n, float *pixels)
+{
+    for (size_t i = 0; i < n; i++)
+        pixels[i] = (float)bytes[i] * (1.0f / 255.0f);
+}
+
 void dfq_world_episode_begin(dfq_world_episode *ep, dfq_state s)
 {
     ep->state = s;

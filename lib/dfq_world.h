@@ -76,6 +76,9 @@ int dfq_world_render(dfq_state s, int width, int height, int pixels_per_metre, f
 void dfq_world_add_noise(float *pixels, size_t n, double sigma, dfq_rng *rng);
 /* 8-bit grey: byte = floor(255 * v + 0.5) of v clipped to [0, 1]. */
 void dfq_world_quantize(const float *pixels, size_t n, uint8_t *bytes);
+/* Back to [0, 1]: pixels[i] = bytes[i] * (1 / 255) in float, the inputs an encoder is given
+ * (the DFQ loop's training and a policy's encoding alike). */
+void dfq_world_unquantize(const uint8_t *bytes, size_t n, float *pixels);
 
 /* An episode of at most DFQ_WORLD_MAX_STEPS steps. `terminal` is set when a step enters
  * the goal; `timeout` when the cap is reached outside the goal (not a terminal state:
